@@ -1,0 +1,271 @@
+"""Command line: ``python -m houghcore {stats,detect,simplify,table,accumulate}``.
+
+User errors (missing or malformed file, bad option, a grid too big for memory) print one line
+on stderr naming the file and the problem and exit with code 2, never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A user error: one line on stderr, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):            # one line, not usage + message
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
+    return v
+
+
+def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None:
+    g = p.add_mutually_exclusive_group(required=required)
+    g.add_argument("--cell-size", type=_positive_float, metavar="S", help="cube edge s in mesh units")
+    g.add_argument("--resolution", type=_positive_int, metavar="N",
+                   help="cubes along the longest bounding-box edge (default 48)")
+
+
+def _detect_options(p: argparse.ArgumentParser) -> None:
+    _grid_options(p)
+    p.add_argument("--spheres", type=_positive_int, default=1, metavar="K", help="spheres to find (default 1)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="houghcore", description="Sphere Hough transform of face-normal lines: "
+                     "detect spheres in triangle meshes and replace their faces by the sphere.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    p = sub.add_parser("stats", help="V, E, F and file bytes of a mesh")
+    p.add_argument("mesh")
+    p.add_argument("--json", action="store_true")
+    p = sub.add_parser("detect", help="find spheres")
+    p.add_argument("mesh")
+    _detect_options(p)
+    p.add_argument("--json", action="store_true")
+    p = sub.add_parser("simplify", help="replace the spheres' faces and write the simplified OBJ")
+    p.add_argument("mesh")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.obj")
+    _detect_options(p)
+    p.add_argument("--preview", metavar="OUT.glb", help="also write a mesh with each sphere tessellated")
+    p.add_argument("--json", action="store_true")
+    p = sub.add_parser("table", help="the paper's Table I over several meshes")
+    p.add_argument("meshes", nargs="+", metavar="MESH")
+    _detect_options(p)
+    p.add_argument("--format", choices=("md", "csv", "json"), default="md")
+    p = sub.add_parser("accumulate", help="save the vote grid as .npy")
+    p.add_argument("mesh")
+    _grid_options(p, required=True)
+    p.add_argument("--origin", type=float, nargs=3, metavar=("X", "Y", "Z"))
+    p.add_argument("--shape", type=_positive_int, nargs=3, metavar=("NX", "NY", "NZ"))
+    p.add_argument("-o", "--output", required=True, metavar="VOTES.npy")
+    return parser
+
+
+def _params(args):
+    from .pipeline import Parameters
+
+    return Parameters(cell_size=getattr(args, "cell_size", None), resolution=getattr(args, "resolution", None),
+                      spheres=getattr(args, "spheres", 1),
+                      origin=tuple(args.origin) if getattr(args, "origin", None) else None,
+                      shape=tuple(args.shape) if getattr(args, "shape", None) else None)
+
+
+def _load(path: str):
+    from .mesh import load_mesh
+
+    return load_mesh(path)
+
+
+def _detect(mesh, params, label: str):
+    from .pipeline import detect
+    from .progress import Progress
+
+    with Progress(f"{label}: spheres") as prog:
+        return detect(mesh, params, progress=prog)
+
+
+def _sphere_json(fit) -> dict:
+    return fit.sphere.as_dict()
+
+
+def _detection_json(det) -> dict:
+    from .mesh import mesh_stats
+
+    return {"mesh": mesh_stats(det.mesh).as_dict(), "grid": det.grid.as_dict(),
+            "degenerate_faces": det.frames.n_degenerate, "triangulated_polygons": det.mesh.triangulated,
+            "spheres": [_sphere_json(f) for f in det.fits]}
+
+
+def _print_spheres(det, out) -> None:
+    g = det.grid
+    print(f"grid: cube {g.cell_size:.6g}, shape {g.shape[0]}x{g.shape[1]}x{g.shape[2]}, "
+          f"origin ({', '.join(f'{v:.6g}' for v in g.origin)})", file=out)
+    if det.frames.n_degenerate:
+        print(f"zero-area faces left out of voting: {det.frames.n_degenerate}", file=out)
+    if not det.fits:
+        print("no sphere found", file=out)
+    for n, f in enumerate(det.fits, 1):
+        c = f.sphere.center
+        print(f"sphere {n}: centre ({c[0]:.6g}, {c[1]:.6g}, {c[2]:.6g}) radius {f.sphere.radius:.6g} "
+              f"faces {len(f.faces)} votes {f.votes:.0f} cell {list(f.cell)} "
+              f"(paper radius {f.curve.radius:.6g}, rms {f.rms:.3g})", file=out)
+
+
+def cmd_stats(args, out) -> int:
+    from .mesh import mesh_stats
+
+    mesh = _load(args.mesh)
+    st = mesh_stats(mesh)
+    if args.json:
+        print(json.dumps(st.as_dict()), file=out)
+    else:
+        print(f"{args.mesh}: V {st.vertices:,}  E {st.edges:,}  F {st.faces:,}  bytes {st.bytes:,}"
+              + (f"  ({mesh.triangulated} polygons triangulated)" if mesh.triangulated else ""), file=out)
+    return 0
+
+
+def cmd_detect(args, out) -> int:
+    det = _detect(_load(args.mesh), _params(args), args.mesh)
+    if args.json:
+        print(json.dumps(_detection_json(det)), file=out)
+    else:
+        _print_spheres(det, out)
+    return 0
+
+
+def cmd_simplify(args, out) -> int:
+    from .export import ensure_not_input, sidecar_path, write_obj, write_preview, write_sidecar
+    from .pipeline import simplify, table_row
+
+    for target in filter(None, (args.output, args.preview)):
+        ensure_not_input(target, args.mesh)
+    mesh = _load(args.mesh)
+    params = _params(args)
+    det = _detect(mesh, params, args.mesh)
+    simp = simplify(mesh, det.spheres)
+    fmt = mesh.number_format or "%.6f"
+    write_obj(args.output, simp.vertices, simp.faces, primitives=simp.primitives, number_format=fmt)
+    side = sidecar_path(args.output)
+    write_sidecar(side, source=os.path.abspath(args.mesh), parameters=params.as_dict(), primitives=simp.primitives)
+    if args.preview:
+        write_preview(args.preview, simp.vertices, simp.faces, simp.primitives)
+    row = table_row(mesh, simp)
+    if args.json:
+        d = _detection_json(det)
+        d.update(table=row.as_dict(), output=args.output, sidecar=str(side), preview=args.preview)
+        print(json.dumps(d), file=out)
+    else:
+        _print_spheres(det, out)
+        b, a = row.before, row.after
+        print(f"before: V {b.vertices:,} E {b.edges:,} F {b.faces:,} bytes {b.bytes:,}", file=out)
+        print(f"after:  V {a.vertices:,} E {a.edges:,} F {a.faces:,} bytes {a.bytes:,} "
+              f"({row.decrease('bytes'):.2f} % smaller)", file=out)
+        print(f"wrote {args.output} and {side}" + (f" and {args.preview}" if args.preview else ""), file=out)
+    return 0
+
+
+def cmd_table(args, out) -> int:
+    from .mesh import MeshError
+    from .metrics import format_table
+    from .pipeline import simplify, table_row
+
+    rows, failed = [], 0
+    params = _params(args)
+    for path in args.meshes:
+        try:
+            mesh = _load(path)
+            det = _detect(mesh, params, path)
+            rows.append(table_row(mesh, simplify(mesh, det.spheres)))
+        except (MeshError, ValueError, OSError) as exc:
+            print(f"houghcore: {_message(exc, path)} (skipped)", file=sys.stderr)
+            failed += 1
+    out.write(format_table(rows, args.format))
+    return EXIT_USAGE if failed else 0
+
+
+def cmd_accumulate(args, out) -> int:
+    from .export import atomic_write_npy
+    from .normals import face_frames
+    from .pipeline import accumulate, make_grid
+
+    mesh = _load(args.mesh)
+    grid = make_grid(mesh.bounds, _params(args))
+    grid.check_memory(4)
+    votes = accumulate(face_frames(mesh.vertices, mesh.faces), grid)
+    atomic_write_npy(args.output, votes)
+    print(f"wrote {args.output}: votes of shape {votes.shape}, max {int(votes.max())}, "
+          f"cube {grid.cell_size:.6g}", file=out)
+    return 0
+
+
+COMMANDS = {"stats": cmd_stats, "detect": cmd_detect, "simplify": cmd_simplify, "table": cmd_table,
+            "accumulate": cmd_accumulate}
+
+
+def _message(exc: BaseException, path: str | None) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if isinstance(exc, OSError) and exc.filename and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}"
+    if path and path not in text:
+        text = f"{path}: {text}"
+    return text
+
+
+def main(argv=None, out=None) -> int:
+    out = out or sys.stdout
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_USAGE
+    path = getattr(args, "mesh", None)
+    try:
+        return _run(args, out, path)
+    except BrokenPipeError:                       # `houghcore detect ... | head`
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 0
+
+
+def _run(args, out, path) -> int:
+    from .grid import GridTooLargeError
+    from .mesh import MeshError
+
+    try:
+        return COMMANDS[args.command](args, out)
+    except BrokenPipeError:
+        raise
+    except (MeshError, GridTooLargeError, ValueError, OSError, MemoryError) as exc:
+        if isinstance(exc, MemoryError):
+            exc = MemoryError("not enough memory for this grid (use a larger cube size)")
+        print(f"houghcore: {_message(exc, path)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("houghcore: interrupted", file=sys.stderr)
+        return 130

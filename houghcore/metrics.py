@@ -1,0 +1,100 @@
+"""The paper's Table I: V, E, F and bytes before and after, percentage decrease, summary rows."""
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+COLUMNS = ("vertices", "edges", "faces", "bytes")
+
+
+@dataclass(frozen=True)
+class Counts:
+    vertices: int
+    edges: int
+    faces: int
+    bytes: int
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """One model's line of Table I."""
+
+    model: str
+    before: Counts
+    after: Counts
+    primitives: int
+
+    def decrease(self, column: str) -> float:
+        """Percentage decrease of a column (positive when the simplified model is smaller)."""
+        b, a = getattr(self.before, column), getattr(self.after, column)
+        return 100.0 * (b - a) / b if b else 0.0
+
+    def as_dict(self) -> dict:
+        return {"model": self.model, "before": self.before.as_dict(), "after": self.after.as_dict(),
+                "primitives": self.primitives,
+                "decrease_percent": {c: self.decrease(c) for c in COLUMNS}}
+
+
+HEADER = ("Model", "Orig. #V", "Orig. #E", "Orig. #F", "Orig. size (OBJ)",
+          "New #V", "New #E", "New #F", "New size (OBJ)", "% decrease")
+
+
+def _values(row: TableRow) -> list[float]:
+    b, a = row.before, row.after
+    return [b.vertices, b.edges, b.faces, b.bytes, a.vertices, a.edges, a.faces, a.bytes,
+            row.decrease("bytes")]
+
+
+def summary(rows: list[TableRow]) -> tuple[np.ndarray, np.ndarray]:
+    """Average and sample standard deviation (ddof=1, as the paper's Std. Dev.) per column."""
+    vals = np.array([_values(r) for r in rows], dtype=np.float64)
+    mean = vals.mean(axis=0)
+    std = vals.std(axis=0, ddof=1) if len(rows) > 1 else np.zeros_like(mean)
+    return mean, std
+
+
+def _fmt(v: float, column: int, integral: bool) -> str:
+    if column == 8:
+        return f"{v:.2f} %"
+    if column in (3, 7):
+        return f"{v / 1000:.0f}kB" if integral else f"{v / 1000:.2f}kB"
+    return f"{int(round(v)):,}" if integral else f"{v:,.2f}"
+
+
+def format_table(rows: list[TableRow], fmt: str = "md") -> str:
+    """Table I over ``rows`` as Markdown, CSV or JSON, with Average and Std. Dev. rows."""
+    if fmt == "json":
+        out = {"rows": [r.as_dict() for r in rows]}
+        if rows:
+            mean, std = summary(rows)
+            out["average"] = dict(zip(HEADER[1:], map(float, mean)))
+            out["std_dev"] = dict(zip(HEADER[1:], map(float, std)))
+        return json.dumps(out, indent=2)
+    if fmt == "csv":
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(HEADER)
+        for r in rows:
+            w.writerow([r.model, *(_values(r)[:8]), f"{r.decrease('bytes'):.4f}"])
+        if rows:
+            mean, std = summary(rows)
+            w.writerow(["Average", *(f"{v:.4f}" for v in mean)])
+            w.writerow(["Std. Dev.", *(f"{v:.4f}" for v in std)])
+        return buf.getvalue()
+    if fmt != "md":
+        raise ValueError(f"unknown table format {fmt!r} (md, csv or json)")
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    for r in rows:
+        lines.append("| " + " | ".join([r.model] + [_fmt(v, i, True) for i, v in enumerate(_values(r))]) + " |")
+    if rows:
+        mean, std = summary(rows)
+        lines.append("| Average | " + " | ".join(_fmt(v, i, False) for i, v in enumerate(mean)) + " |")
+        lines.append("| Std. Dev. | " + " | ".join(_fmt(v, i, False) for i, v in enumerate(std)) + " |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,173 @@
+"""The one pipeline both the CLI and the viewer run: frames -> grid -> votes -> peaks ->
+spheres -> substitution -> Table I counts.
+
+Each step is a plain function so the viewer can run them one at a time (move the cube size,
+step through peaks, accept a sphere); :func:`detect` chains them for batch use.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from .accumulator import vote
+from .grid import VoxelGrid
+from .mesh import Mesh, count_edges, mesh_stats
+from .metrics import Counts, TableRow
+from .normals import FaceFrames, face_frames
+from .peaks import Peaks, find_peaks
+from .primitives import Sphere
+from .sphere import SphereFit, SphereOptions, fit_sphere_at_peak
+from .substitute import Simplified, substitute
+
+#: Cubes along the longest bounding-box edge when neither cell size nor resolution is given.
+DEFAULT_RESOLUTION = 48
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Everything that decides a detection; recorded in the provenance sidecar.
+
+    Parameters
+    ----------
+    cell_size : float, optional
+        Cube edge ``s`` in mesh units. Takes precedence over ``resolution``.
+    resolution : int, optional
+        Cubes along the longest bounding-box edge; default :data:`DEFAULT_RESOLUTION`.
+    origin, shape : optional
+        Explicit grid origin (3,) and shape (3,); default the bounding-box minimum and
+        ``ceil(extent / s)``.
+    spheres : int
+        How many spheres to find (fewer when the mesh has no more).
+    peaks_per_sphere : int
+        Peaks tried for each sphere; the one whose sphere replaces most faces wins.
+    min_distance : int
+        Non-maximum suppression radius in cubes.
+    area_weighted : bool
+        Votes weighted by face area instead of 1 per face.
+    """
+
+    cell_size: float | None = None
+    resolution: int | None = None
+    origin: tuple | None = None
+    shape: tuple | None = None
+    spheres: int = 1
+    peaks_per_sphere: int = 6
+    min_distance: int = 2
+    area_weighted: bool = False
+    sphere: SphereOptions = field(default_factory=SphereOptions)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["sphere"] = asdict(self.sphere)
+        return d
+
+
+def make_grid(bounds, params: Parameters) -> VoxelGrid:
+    """The accumulator grid the parameters ask for, over the mesh bounding box ``(2, 3)``."""
+    if params.cell_size is not None:
+        return VoxelGrid.from_cell_size(bounds, params.cell_size, origin=params.origin, shape=params.shape)
+    grid = VoxelGrid.from_resolution(bounds, params.resolution or DEFAULT_RESOLUTION, origin=params.origin)
+    if params.shape is not None:
+        grid = replace(grid, shape=tuple(params.shape))
+    return grid
+
+
+def accumulate(frames: FaceFrames, grid: VoxelGrid, *, active=None, area_weighted: bool = False) -> np.ndarray:
+    """Votes of the faces' normal lines; zero-area and inactive faces do not vote."""
+    mask = frames.valid if active is None else (frames.valid & np.asarray(active, bool))
+    weights = frames.areas if area_weighted else None
+    return vote(frames.centroids, frames.normals, grid, weights=weights, mask=mask)
+
+
+def fit_peaks(mesh: Mesh, frames: FaceFrames, grid: VoxelGrid, votes: np.ndarray, peaks: Peaks, *,
+              active=None, options: SphereOptions | None = None) -> list[SphereFit | None]:
+    """The sphere of each peak (None where a peak holds no sphere)."""
+    return [fit_sphere_at_peak(mesh.vertices, mesh.faces, frames, grid, cell, votes=v, active=active,
+                               options=options)
+            for cell, v in zip(peaks.cells, peaks.votes)]
+
+
+@dataclass(frozen=True)
+class Detection:
+    """The result of :func:`detect`: grid, first vote array, spheres in the order found."""
+
+    mesh: Mesh
+    params: Parameters
+    grid: VoxelGrid
+    frames: FaceFrames
+    votes: np.ndarray
+    fits: list
+
+    @property
+    def spheres(self) -> list[Sphere]:
+        return [f.sphere for f in self.fits]
+
+
+def detect(mesh: Mesh, params: Parameters | None = None, *, frames: FaceFrames | None = None,
+           progress=None) -> Detection:
+    """Find up to ``params.spheres`` distinct spheres.
+
+    After each sphere its faces stop voting, the votes are cast again and the next peak is
+    taken, so K requested spheres are K distinct spheres. For each sphere the top
+    ``peaks_per_sphere`` peaks are fitted and the sphere replacing most faces is kept; peaks
+    that hold no sphere are excluded from later rounds.
+    """
+    params = params or Parameters()
+    frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
+    grid = make_grid(mesh.bounds, params)
+    grid.check_memory(8 if params.area_weighted else 4)
+    active = np.ones(mesh.n_faces, bool)
+    fits: list[SphereFit] = []
+    first_votes = None
+    failed: list = []
+    for k in range(params.spheres):
+        if progress:
+            progress(k, params.spheres)
+        votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
+        if first_votes is None:
+            first_votes = votes
+        best = None
+        for _ in range(4):                      # up to 4 batches of peaks if all fail
+            peaks = find_peaks(votes, grid, min_distance=params.min_distance,
+                               num_peaks=params.peaks_per_sphere,
+                               exclude=np.array(failed, np.int64).reshape(-1, 3))
+            if len(peaks) == 0:
+                break
+            results = fit_peaks(mesh, frames, grid, votes, peaks, active=active, options=params.sphere)
+            for cell, fit in zip(peaks.cells, results):
+                if fit is None:
+                    failed.append(cell)
+                elif best is None or len(fit.faces) > len(best.faces):
+                    best = fit
+            if best is not None:
+                break
+        if best is None:
+            break
+        fits.append(best)
+        active[best.faces] = False
+    if first_votes is None:
+        first_votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
+    return Detection(mesh, params, grid, frames, first_votes, fits)
+
+
+def simplify(mesh: Mesh, primitives) -> Simplified:
+    """The mesh with the primitives' faces removed (see :func:`houghcore.substitute.substitute`)."""
+    return substitute(mesh.vertices, mesh.faces, primitives)
+
+
+def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) -> TableRow:
+    """Table I counts: the input file against the simplified OBJ, primitives included."""
+    from .export import obj_text
+
+    st = mesh_stats(mesh)
+    fmt = mesh.number_format or "%.6f"
+    after_bytes = len(obj_text(simplified.vertices, simplified.faces, primitives=simplified.primitives,
+                               number_format=fmt).encode())
+    before = Counts(st.vertices, st.edges, st.faces, int(st.bytes if st.bytes is not None else
+                    len(obj_text(mesh.vertices, mesh.faces, number_format=fmt).encode())))
+    after = Counts(len(simplified.vertices), count_edges(simplified.faces), len(simplified.faces), after_bytes)
+    import os
+
+    label = name or (os.path.splitext(os.path.basename(mesh.path))[0] if mesh.path else "mesh")
+    return TableRow(label, before, after, len(simplified.primitives))

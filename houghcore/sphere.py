@@ -1,0 +1,367 @@
+"""A sphere for an accumulator peak: sub-cube centre, the paper's radius rule, refit, faces.
+
+Steps, each kept visible in :class:`SphereFit`:
+
+1. **Candidates**: the faces whose normal lines pass within ``candidate_pad`` cubes of the
+   peak cube's centre (votes split across neighbouring cubes are gathered again).
+2. **Sub-cube centre**: the least-squares point nearest the candidate lines, reweighted so
+   that lines far from it stop pulling (:func:`nearest_point_to_lines`).
+3. **The paper's radius rule**: grow a sphere about that centre C from radius ``s``; F_A(r)
+   counts the inside faces (centroid within r) whose normal line hits C (passes within the
+   cube's circumradius of it), F_B(r) those whose line misses; the radius is the smallest r
+   where F_A - F_B is largest (:func:`radius_curve`). When noise leaves F_A - F_B <= 0
+   everywhere, the hit ball is doubled (up to 8 times the cube) and the rule applied again.
+4. **Refit**: a robust geometric least-squares sphere through the vertices of the F_A faces,
+   then alternating assignment and refit (:func:`fit_sphere_points`).
+5. **Assignment**: a face belongs to the sphere when all its vertices lie within a tolerance
+   of the surface (three robust standard deviations of the inliers' residuals, at least
+   ``min_tolerance * r``) and its normal is within an angle of the radial direction with the
+   sphere's orientation (zero-area faces need only the vertex test); connected patches that
+   are tiny beside the largest one are dropped (:func:`assign_faces`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .accumulator import line_point_distance
+from .grid import VoxelGrid
+from .normals import FaceFrames
+from .primitives import Sphere
+from .typed import Bool, Faces, Float, Int, Points
+
+MAD_TO_SIGMA = 1.4826
+
+
+@dataclass(frozen=True)
+class SphereOptions:
+    """Tuning of the sphere step; the defaults hold for every kind of mesh the tests build.
+
+    Parameters
+    ----------
+    candidate_pad : float
+        Lines within this many cubes of the peak cube's centre are candidates.
+    min_faces : int
+        A sphere must replace at least this many faces.
+    tolerance_sigmas : float
+        Vertices within this many robust standard deviations of the surface are on it.
+    min_tolerance : float
+        The distance tolerance is at least this fraction of the radius.
+    min_angle, max_angle : float
+        Bounds, in degrees, of the allowed angle between a face normal and the radial direction.
+    min_patch : float
+        Connected patches with fewer faces than this fraction of the largest patch are dropped.
+    iterations : int
+        Assignment / refit rounds.
+    """
+
+    candidate_pad: float = 2.0
+    min_faces: int = 8
+    tolerance_sigmas: float = 3.0
+    min_tolerance: float = 2e-3
+    min_angle: float = 20.0
+    max_angle: float = 60.0
+    min_patch: float = 0.05
+    iterations: int = 4
+
+
+@dataclass(frozen=True)
+class RadiusCurve:
+    """The paper's radius criterion about a centre: F_A(r), F_B(r) sampled for plotting.
+
+    ``radius`` is the exact arg-max over all face distances, not over the samples.
+    """
+
+    radii: Float
+    fa: Int
+    fb: Int
+    radius: float
+    hit_radius: float
+    best_score: int
+
+    @property
+    def score(self) -> Int:
+        return self.fa - self.fb
+
+
+@dataclass(frozen=True)
+class SphereFit:
+    """Everything the sphere step found for one peak."""
+
+    sphere: Sphere
+    cell: tuple[int, int, int]
+    votes: float
+    seed_center: Float            # the sub-cube centre (least-squares point of the lines)
+    curve: RadiusCurve
+    tolerance: float              # distance tolerance used for the assignment
+    max_angle: float              # degrees
+    rms: float                    # RMS distance of the assigned vertices to the sphere
+    candidates: Int = field(repr=False, default_factory=lambda: np.zeros(0, np.int64))
+
+    @property
+    def faces(self) -> Int:
+        return self.sphere.faces
+
+
+# --------------------------------------------------------------------------- centre
+def nearest_point_to_lines(points: Points, directions: Points, *, weights: Float | None = None) -> Float | None:
+    """Least-squares point nearest the lines ``p_i + t d_i`` (unit ``d_i``); None if degenerate.
+
+    Solves ``sum w_i (I - d_i d_i^T) x = sum w_i (I - d_i d_i^T) p_i``.
+    """
+    d = np.asarray(directions, dtype=np.float64)
+    p = np.asarray(points, dtype=np.float64)
+    w = np.ones(len(d)) if weights is None else np.asarray(weights, dtype=np.float64)
+    if len(d) < 2 or w.sum() <= 0:
+        return None
+    proj = np.eye(3)[None] - d[:, :, None] * d[:, None, :]
+    A = np.einsum("n,nij->ij", w, proj)
+    b = np.einsum("n,nij,nj->i", w, proj, p)
+    ev = np.linalg.eigvalsh(A)
+    if ev[0] <= 1e-6 * max(ev[-1], 1e-300):
+        return None                               # (nearly) parallel lines: no point
+    return np.linalg.solve(A, b)
+
+
+def robust_line_center(points: Points, directions: Points, start: Float, *, scale: float,
+                       iterations: int = 8) -> Float:
+    """Reweighted least-squares point of the lines, starting near ``start``.
+
+    Lines farther than ``max(2.5 sigma, scale)`` from the current point get no weight
+    (sigma from the median line distance), so clutter crossing the block stops pulling.
+    """
+    c = np.asarray(start, dtype=np.float64)
+    for _ in range(iterations):
+        dist = line_point_distance(points, directions, c)
+        sigma = MAD_TO_SIGMA * np.median(dist) if len(dist) else 0.0
+        w = (dist <= max(2.5 * sigma, scale)).astype(np.float64)
+        # local coordinates about c keep precision far from the origin
+        x = nearest_point_to_lines(points - c, directions, weights=w)
+        if x is None:
+            break
+        c = c + x
+        if np.linalg.norm(x) < 1e-9 * scale:
+            break
+    return c
+
+
+# --------------------------------------------------------------------------- radius
+def radius_curve(centroids: Points, line_dist: Float, center: Float, *, cell_size: float,
+                 hit_radius: float, active: Bool, samples: int = 256) -> RadiusCurve:
+    """The paper's rule: the smallest r >= s where F_A(r) - F_B(r) is largest."""
+    d = np.linalg.norm(centroids[active] - center, axis=1)
+    hit = line_dist[active] <= hit_radius
+    order = np.argsort(d, kind="stable")
+    d, hit = d[order], hit[order]
+    score = np.cumsum(np.where(hit, 1, -1))
+    # evaluate only at the last face of each distinct distance, and from r = s on
+    last = np.ones(len(d), bool)
+    last[:-1] = d[1:] != d[:-1]
+    ok = last & (d >= cell_size)
+    if ok.any():
+        idx = np.flatnonzero(ok)
+        best = idx[np.argmax(score[idx])]
+        radius, best_score = float(d[best]), int(score[best])
+        if best_score <= 0:
+            radius = float(cell_size)
+    else:
+        radius, best_score = float(cell_size), 0
+    rmax = float(d[-1]) if len(d) else cell_size
+    radii = np.linspace(cell_size, max(rmax, cell_size), samples)
+    dh, dm = d[hit], d[~hit]
+    fa = np.searchsorted(dh, radii, side="right").astype(np.int64)
+    fb = np.searchsorted(dm, radii, side="right").astype(np.int64)
+    return RadiusCurve(radii, fa, fb, radius, float(hit_radius), best_score)
+
+
+# --------------------------------------------------------------------------- refit
+def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None,
+                      f_scale: float | None = None) -> tuple[Float, float, float]:
+    """Geometric least-squares sphere through points: ``(center, radius, rms)``.
+
+    An algebraic (Kasa) fit seeds a robust (soft-L1) Gauss-Newton refinement of the
+    distances ``|p - c| - r``. Coordinates are centred and scaled first, so the fit is the
+    same in any unit and far from the origin.
+    """
+    from scipy.optimize import least_squares
+
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) < 4:
+        raise ValueError(f"a sphere fit needs at least 4 points, got {len(p)}")
+    mid = p.mean(axis=0)
+    q = p - mid
+    unit = float(np.sqrt((q * q).sum(axis=1).mean())) or 1.0
+    q /= unit
+    if init is None:
+        A = np.column_stack([2 * q, np.ones(len(q))])
+        sol, *_ = np.linalg.lstsq(A, (q * q).sum(axis=1), rcond=None)
+        c0 = sol[:3]
+        r0 = float(np.sqrt(max(sol[3] + c0 @ c0, 1e-12)))
+    else:
+        c0 = (np.asarray(init[0], dtype=np.float64) - mid) / unit
+        r0 = float(init[1]) / unit
+
+    def resid(x):
+        return np.linalg.norm(q - x[:3], axis=1) - x[3]
+
+    def jac(x):
+        diff = q - x[:3]
+        n = np.linalg.norm(diff, axis=1, keepdims=True)
+        n[n == 0] = 1.0
+        return np.column_stack([-diff / n, -np.ones(len(q))])
+
+    fs = 1e-2 * r0 if f_scale is None else max(f_scale / unit, 1e-9 * r0)
+    res = least_squares(resid, np.r_[c0, r0], jac=jac, loss="soft_l1", f_scale=fs,
+                        x_scale="jac", max_nfev=50)
+    c, r = res.x[:3], abs(float(res.x[3]))
+    rms = float(np.sqrt(np.mean(resid(res.x) ** 2))) * unit
+    return c * unit + mid, r * unit, rms
+
+
+# --------------------------------------------------------------------------- assignment
+def radial_cosines(frames: FaceFrames, center: Float) -> Float:
+    """Cosine between each face normal and the direction from ``center`` to its centroid."""
+    radial = frames.centroids - center
+    n = np.linalg.norm(radial, axis=1)
+    n[n == 0] = 1.0
+    return np.einsum("ij,ij->i", frames.normals, radial) / n
+
+
+def orientation(cosines: Float) -> int:
+    """+1 when the faces point outwards, -1 inwards, 0 when mixed (then |cos| is used)."""
+    if len(cosines) == 0:
+        return 0
+    out = float(np.mean(cosines > 0))
+    return 1 if out >= 0.8 else (-1 if out <= 0.2 else 0)
+
+
+def _patches(faces: Faces, n_vertices: int) -> Int:
+    """Connected-component label of each face (faces sharing a vertex are connected)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(faces)
+    rows = np.repeat(np.arange(m), 3)
+    graph = coo_matrix((np.ones(3 * m), (rows, m + faces.reshape(-1))), shape=(m + n_vertices,) * 2)
+    _, labels = connected_components(graph, directed=False)
+    return labels[:m]
+
+
+def assign_faces(vertex_residual: Float, faces: Faces, frames: FaceFrames, cosines: Float, *,
+                 tolerance: float, max_angle: float, sign: int, allowed: Bool,
+                 min_patch: float = 0.05) -> Int:
+    """Faces on the sphere: vertices within ``tolerance``, normal within ``max_angle``."""
+    on = np.all(np.abs(vertex_residual[faces]) <= tolerance, axis=1) & allowed
+    cmin = np.cos(np.radians(max_angle))
+    aligned = (sign * cosines >= cmin) if sign else (np.abs(cosines) >= cmin)
+    on &= aligned | ~frames.valid
+    idx = np.flatnonzero(on)
+    if len(idx) == 0 or min_patch <= 0:
+        return idx
+    used, inv = np.unique(faces[idx], return_inverse=True)
+    labels = _patches(inv.reshape(-1, 3), len(used))
+    sizes = np.bincount(labels)
+    keep = sizes[labels] >= max(min_patch * sizes.max(), 1)
+    return idx[keep]
+
+
+def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid: VoxelGrid,
+                       cell, *, votes: float = 0.0, active: Bool | None = None,
+                       options: SphereOptions | None = None) -> SphereFit | None:
+    """The sphere of the peak cube ``cell``, or None when no sphere of enough faces is there.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    frames : FaceFrames
+        Centroids and normals of ``faces``.
+    grid : VoxelGrid
+    cell : (3,) int
+    votes : float
+        The peak's votes (kept for the record).
+    active : (m,) bool, optional
+        Faces still in the mesh (not yet replaced); default all.
+    """
+    opt = options or SphereOptions()
+    s = grid.cell_size
+    m = len(faces)
+    alive = np.ones(m, bool) if active is None else np.asarray(active, bool)
+    voting = alive & frames.valid
+    cell = tuple(int(v) for v in cell)
+    peak_center = grid.cell_center(cell)
+
+    # 1-2. candidates and the sub-cube centre
+    vidx = np.flatnonzero(voting)
+    dist0 = line_point_distance(frames.centroids[vidx], frames.normals[vidx], peak_center)
+    cand = vidx[dist0 <= opt.candidate_pad * s]
+    if len(cand) < opt.min_faces:
+        return None
+    center = robust_line_center(frames.centroids[cand], frames.normals[cand], peak_center, scale=s)
+    if np.linalg.norm(center - peak_center) > 2 * opt.candidate_pad * s:
+        center = peak_center                       # the lines do not meet near this cube
+
+    # 3. the paper's radius rule about C
+    line_dist = np.full(m, np.inf)
+    line_dist[vidx] = line_point_distance(frames.centroids[vidx], frames.normals[vidx], center)
+    hit_radius = 0.5 * np.sqrt(3.0) * s
+    for _ in range(4):
+        curve = radius_curve(frames.centroids, line_dist, center, cell_size=s,
+                             hit_radius=hit_radius, active=voting)
+        if curve.best_score > 0:
+            break
+        hit_radius *= 2.0
+    else:
+        return None
+
+    # 4. refit, seeded by the F_A faces at the chosen radius
+    dc = np.linalg.norm(frames.centroids - center, axis=1)
+    seed = voting & (line_dist <= curve.hit_radius) & (dc <= curve.radius)
+    seed_faces = np.flatnonzero(seed)
+    if len(seed_faces) < opt.min_faces:
+        return None
+    pts = vertices[np.unique(faces[seed_faces])]
+    r_seed = float(np.median(np.linalg.norm(pts - center, axis=1)))
+    try:
+        c, r, _ = fit_sphere_points(pts, init=(center, r_seed), f_scale=0.05 * r_seed)
+    except ValueError:
+        return None
+    assigned = seed_faces
+    tol, angle, sign = 0.0, opt.max_angle, 0
+    for _ in range(opt.iterations):
+        if not (np.isfinite(r) and r > 0):
+            return None
+        vres = np.linalg.norm(vertices - c, axis=1) - r
+        cos = radial_cosines(frames, c)
+        inl_v = np.unique(faces[assigned])
+        sigma = MAD_TO_SIGMA * float(np.median(np.abs(vres[inl_v])))
+        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
+        valid_assigned = assigned[frames.valid[assigned]]
+        sign = orientation(cos[valid_assigned])
+        ang = np.degrees(np.arccos(np.clip(sign * cos[valid_assigned] if sign else
+                                           np.abs(cos[valid_assigned]), -1, 1)))
+        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
+        new = assign_faces(vres, faces, frames, cos, tolerance=tol, max_angle=angle, sign=sign,
+                           allowed=alive, min_patch=opt.min_patch)
+        if len(new) < opt.min_faces:
+            return None
+        same = len(new) == len(assigned) and np.array_equal(new, assigned)
+        assigned = new
+        if same:
+            break
+        pts = vertices[np.unique(faces[assigned])]
+        try:
+            c, r, _ = fit_sphere_points(pts, init=(c, r), f_scale=max(tol, 1e-12))
+        except ValueError:
+            return None
+
+    vres = np.linalg.norm(vertices[np.unique(faces[assigned])] - c, axis=1) - r
+    rms = float(np.sqrt(np.mean(vres ** 2)))
+    sphere = Sphere(c, r, assigned, info={
+        "votes": float(votes), "cell": list(cell),
+        "paper_radius": curve.radius, "seed_center": [float(v) for v in center],
+        "tolerance": tol, "max_angle": angle, "rms": rms, "orientation": sign,
+    })
+    return SphereFit(sphere=sphere, cell=cell, votes=float(votes), seed_center=center, curve=curve,
+                     tolerance=tol, max_angle=angle, rms=rms, candidates=cand)

@@ -1,0 +1,37 @@
+"""houghcore stays free of any GUI import and starts fast."""
+import ast
+import pkgutil
+import subprocess
+import sys
+from pathlib import Path
+
+import houghcore
+
+GUI = {"PySide6", "pyvista", "pyvistaqt", "vtk", "vtkmodules", "superqt", "qtpy", "app", "matplotlib"}
+
+
+def test_no_module_of_houghcore_imports_a_gui_package():
+    root = Path(houghcore.__file__).parent
+    offenders = []
+    for path in root.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+                [node.module] if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 else [])
+            offenders += [f"{path.name}: {n}" for n in names if n.split(".")[0] in GUI]
+    assert offenders == []
+
+
+def test_importing_every_module_loads_no_gui_package():
+    mods = [f"houghcore.{m.name}" for m in pkgutil.iter_modules(houghcore.__path__) if m.name != "__main__"]
+    code = ("import sys\n" + "".join(f"import {m}\n" for m in mods)
+            + f"bad = sorted(m for m in sys.modules if m.split('.')[0] in {sorted(GUI)!r})\nprint(bad)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+def test_help_imports_neither_numba_nor_scipy():
+    code = ("import sys\nfrom houghcore.cli import build_parser\nbuild_parser().format_help()\n"
+            "print(sorted(m for m in ('numba', 'scipy', 'trimesh') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr

@@ -1,0 +1,39 @@
+"""The real meshes in ../shared/models (skipped cleanly when that folder is absent)."""
+import json
+
+import numpy as np
+import pytest
+
+from houghcore.cli import main
+from houghcore.mesh import load_mesh, mesh_stats
+from houghcore.pipeline import Parameters, detect, simplify, table_row
+
+
+def test_cow_counts_match_table_one(shared_models):
+    st = mesh_stats(load_mesh(shared_models / "cow.obj"))
+    assert (st.vertices, st.edges, st.faces, st.bytes) == (2903, 8706, 5804, 180177)
+
+
+def test_exact_unit_sphere_is_found_whole(shared_models):
+    mesh = load_mesh(shared_models / "sphere.obj")
+    (s,) = detect(mesh, Parameters()).spheres
+    assert np.linalg.norm(s.center) < 1e-4 and s.radius == pytest.approx(1.0, abs=1e-4)
+    assert len(s.faces) == mesh.n_faces                      # every face replaced
+    row = table_row(mesh, simplify(mesh, [s]))
+    assert row.after.faces == 0 and row.after.vertices == 0 and row.decrease("bytes") > 99
+
+
+@pytest.mark.parametrize("name", ["cow", "spot", "penguin", "human_man"])
+def test_one_sphere_on_real_meshes_is_consistent(shared_models, name):
+    mesh = load_mesh(shared_models / f"{name}.obj")
+    det = detect(mesh, Parameters())
+    assert len(det.spheres) == 1
+    s = det.spheres[0]
+    # the sphere's centre lies inside the mesh's bounding box and its faces lie on it
+    lo, hi = mesh.bounds
+    assert np.all(s.center > lo) and np.all(s.center < hi)
+    d = np.abs(np.linalg.norm(mesh.vertices[mesh.faces[s.faces]] - s.center, axis=2) - s.radius)
+    assert d.max() <= s.info["tolerance"] * (1 + 1e-9)
+    row = table_row(mesh, simplify(mesh, [s]))
+    assert row.after.faces == mesh.n_faces - len(s.faces)
+    assert 0 < row.decrease("bytes") < 100 and row.after.vertices < row.before.vertices

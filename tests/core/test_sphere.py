@@ -1,0 +1,134 @@
+"""Sphere detection with default parameters on synthetic meshes of every kind of difficulty.
+
+Each case recovers centre and radius within 1 % of r (3 % with noise) and the sphere's faces
+(recall >= 0.9, precision >= 0.98 on clean meshes) through the one pipeline (``detect``).
+"""
+import numpy as np
+import pytest
+
+from houghcore import synthetic as S
+from houghcore.mesh import from_arrays
+from houghcore.pipeline import Parameters, detect
+from houghcore.sphere import fit_sphere_points, nearest_point_to_lines, radius_curve
+
+
+def _detect(scene, k):
+    return detect(from_arrays(scene.vertices, scene.faces), Parameters(spheres=k))
+
+
+def _check(scene, det, *, rel=0.01, recall=0.9, precision=0.98):
+    truths = scene.spheres()
+    found = det.spheres
+    assert len(found) >= len(truths), f"found {len(found)} spheres, expected {len(truths)}"
+    for part, p in truths:
+        s = min(found, key=lambda f: np.linalg.norm(f.center - p.center) + abs(f.radius - p.radius))
+        assert np.linalg.norm(s.center - p.center) <= rel * p.radius, (s.center, p.center)
+        assert abs(s.radius - p.radius) <= rel * p.radius, (s.radius, p.radius)
+        truth = set(scene.faces_of(part).tolist())
+        got = set(s.faces.tolist())
+        tp = len(truth & got)
+        assert tp / len(truth) >= recall, f"recall {tp / len(truth):.3f}"
+        assert tp / len(got) >= precision, f"precision {tp / len(got):.3f}"
+
+
+CLEAN = {
+    "icosphere": lambda: S.combine(S.icosphere((0.3, -0.2, 0.1), 1.0, 3)),
+    "uv-sphere-thin-poles": lambda: S.combine(S.uv_sphere((0, 0, 0), 2.0, (32, 96))),
+    "dome-on-box": lambda: S.combine(S.sphere_cap((0, 0, 0.5), 1.0, 4, min_z=0.05),
+                                     S.box((0, 0, 0), (3, 3, 1), 3)),
+    "quarter-sphere": lambda: S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.5, axis=(1, 1, 0))),
+    "sphere-among-boxes": lambda: S.combine(S.box((-1.6, 0, 0), (1, 2, 1), 3), S.icosphere((0, 0, 0), 0.5, 3),
+                                            S.box((1.3, 0.2, 0), (1, 1, 3), 3),
+                                            S.cylinder((0, 1.8, 0), 0.4, 2.0, 48)),
+    "small-sphere-big-scene": lambda: S.combine(S.box((0, 0, 0), (20, 20, 1), 3),
+                                                S.icosphere((3, 4, 1.5), 0.4, 3)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CLEAN))
+def test_clean_scenes(name):
+    scene = CLEAN[name]()
+    _check(scene, _detect(scene, len(scene.spheres())))
+
+
+def test_vertex_noise():
+    scene = S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), S.box((2.2, 0, 0), (1.5, 1.5, 1.5), 3)),
+                        0.01, rng=1)
+    _check(scene, _detect(scene, 1), rel=0.03, recall=0.9, precision=0.95)
+
+
+def test_far_from_origin_in_millimetres():
+    scene = S.transform(CLEAN["sphere-among-boxes"](), scale=1000.0, translation=(3e6, -1e6, 2e6))
+    _check(scene, _detect(scene, 1))
+
+
+def test_several_sizes_touching_and_overlapping():
+    scene = S.combine(S.icosphere((0, 0, 0), 1.0, 4),
+                      S.icosphere((1.5, 0, 0), 0.5, 3),          # touches the first at (1, 0, 0)
+                      S.icosphere((-0.8, 1.2, 0), 0.7, 3),       # overlaps the first
+                      S.box((0, -2.5, 0), (2, 1, 1), 3))
+    det = _detect(scene, 3)
+    _check(scene, det)
+    faces = [set(s.faces.tolist()) for s in det.spheres]
+    assert all(not (a & b) for i, a in enumerate(faces) for b in faces[i + 1:]), "spheres share faces"
+
+
+def test_k_requested_spheres_are_distinct_and_stop_when_none_left():
+    scene = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((4, 0, 0), 1.0, 3),
+                      S.box((2, 3, 0), (2, 1, 1), 3))
+    det = _detect(scene, 5)
+    centres = np.array([s.center for s in det.spheres])
+    assert len(det.spheres) >= 2
+    for a in range(len(centres)):
+        for b in range(a + 1, len(centres)):
+            assert np.linalg.norm(centres[a] - centres[b]) > 0.5
+    # the two real spheres come first, each exactly once
+    first = sorted(det.spheres[:2], key=lambda s: s.center[0])
+    assert np.allclose(first[0].center, [0, 0, 0], atol=0.01) and np.allclose(first[1].center, [4, 0, 0], atol=0.01)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_invariance_under_similarity(seed):
+    base = CLEAN["sphere-among-boxes"]()
+    rot = S.random_rotation(seed)
+    moved = S.transform(base, scale=3.7, rotation=rot, translation=(5, -2, 9))
+    a, b = _detect(base, 1).spheres[0], _detect(moved, 1).spheres[0]
+    assert np.allclose(3.7 * rot @ a.center + [5, -2, 9], b.center, atol=1e-3 * 3.7 * a.radius)
+    assert b.radius == pytest.approx(3.7 * a.radius, rel=1e-3)
+    assert np.array_equal(a.faces, b.faces)
+
+
+def test_nearest_point_to_lines_is_exact_for_concurrent_lines():
+    rng = np.random.default_rng(3)
+    q = np.array([10.0, -4.0, 2.5])
+    d = rng.normal(size=(50, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    p = q + d * rng.uniform(-5, 5, size=(50, 1))
+    assert np.allclose(nearest_point_to_lines(p, d), q, atol=1e-9)
+    assert nearest_point_to_lines(p[:5], np.tile(d[:1], (5, 1))) is None   # parallel lines
+
+
+def test_fit_sphere_points_far_from_origin_and_partial():
+    rng = np.random.default_rng(4)
+    u = rng.normal(size=(400, 3))
+    u = u[u[:, 2] > 0.3]                                  # a cap only
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    c = np.array([1e6, 2e6, -3e5])
+    c_fit, r_fit, rms = fit_sphere_points(c + 0.25 * u)
+    assert np.allclose(c_fit, c, atol=1e-6) and r_fit == pytest.approx(0.25, rel=1e-8) and rms < 1e-8
+
+
+def test_radius_curve_peaks_at_the_sphere():
+    # 100 faces on a sphere of radius 2 whose lines hit C, 60 clutter faces beyond it that miss
+    rng = np.random.default_rng(5)
+    on = rng.normal(size=(100, 3))
+    on = 2 * on / np.linalg.norm(on, axis=1, keepdims=True)
+    far = rng.normal(size=(60, 3))
+    far = 3 * far / np.linalg.norm(far, axis=1, keepdims=True)
+    cen = np.concatenate([on, far])
+    line_dist = np.r_[np.zeros(100), np.full(60, 1.0)]
+    curve = radius_curve(cen, line_dist, np.zeros(3), cell_size=0.1, hit_radius=0.1, active=np.ones(160, bool))
+    assert curve.radius == pytest.approx(2.0)
+    assert curve.best_score == 100
+    i = np.searchsorted(curve.radii, 2.5)
+    assert curve.fa[i] == 100 and curve.fb[i] == 0 and curve.fb[-1] == 60
