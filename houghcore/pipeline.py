@@ -80,6 +80,11 @@ def accumulate(frames: FaceFrames, grid: VoxelGrid, *, active=None, area_weighte
     return vote(frames.centroids, frames.normals, grid, weights=weights, mask=mask)
 
 
+def _same_sphere(point, fit: SphereFit, grid: VoxelGrid) -> bool:
+    """Is a peak at ``point`` the centre of ``fit`` seen again (within 3 cubes or r/10)?"""
+    return bool(np.linalg.norm(point - fit.sphere.center) <= max(3 * grid.cell_size, 0.1 * fit.sphere.radius))
+
+
 def fit_peaks(mesh: Mesh, frames: FaceFrames, grid: VoxelGrid, votes: np.ndarray, peaks: Peaks, *,
               active=None, options: SphereOptions | None = None) -> list[SphereFit | None]:
     """The sphere of each peak (None where a peak holds no sphere)."""
@@ -134,11 +139,17 @@ def detect(mesh: Mesh, params: Parameters | None = None, *, frames: FaceFrames |
                                exclude=np.array(failed, np.int64).reshape(-1, 3))
             if len(peaks) == 0:
                 break
-            results = fit_peaks(mesh, frames, grid, votes, peaks, active=active, options=params.sphere)
-            for cell, fit in zip(peaks.cells, results):
+            found: list[SphereFit] = []
+            for cell, v, centre in zip(peaks.cells, peaks.votes, peaks.centers):
+                if any(_same_sphere(centre, f, grid) for f in found):
+                    continue                    # split votes of a sphere already fitted
+                fit = fit_sphere_at_peak(mesh.vertices, mesh.faces, frames, grid, cell, votes=v,
+                                         active=active, options=params.sphere)
                 if fit is None:
                     failed.append(cell)
-                elif best is None or len(fit.faces) > len(best.faces):
+                    continue
+                found.append(fit)
+                if best is None or len(fit.faces) > len(best.faces):
                     best = fit
             if best is not None:
                 break

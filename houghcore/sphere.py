@@ -177,18 +177,20 @@ def radius_curve(centroids: Points, line_dist: Float, center: Float, *, cell_siz
 
 # --------------------------------------------------------------------------- refit
 def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None,
-                      f_scale: float | None = None) -> tuple[Float, float, float]:
+                      f_scale: float | None = None, max_points: int = 200_000,
+                      iterations: int = 50) -> tuple[Float, float, float]:
     """Geometric least-squares sphere through points: ``(center, radius, rms)``.
 
-    An algebraic (Kasa) fit seeds a robust (soft-L1) Gauss-Newton refinement of the
-    distances ``|p - c| - r``. Coordinates are centred and scaled first, so the fit is the
-    same in any unit and far from the origin.
+    An algebraic (Kasa) fit, or ``init``, seeds a robust Gauss-Newton refinement of the
+    distances ``|p - c| - r`` (iteratively reweighted with the soft-L1 loss of scale
+    ``f_scale``). Coordinates are centred and scaled first, so the fit is the same in any unit
+    and far from the origin. More than ``max_points`` points are thinned by a fixed stride.
     """
-    from scipy.optimize import least_squares
-
     p = np.asarray(points, dtype=np.float64)
     if len(p) < 4:
         raise ValueError(f"a sphere fit needs at least 4 points, got {len(p)}")
+    if len(p) > max_points:
+        p = p[:: int(np.ceil(len(p) / max_points))]
     mid = p.mean(axis=0)
     q = p - mid
     unit = float(np.sqrt((q * q).sum(axis=1).mean())) or 1.0
@@ -196,26 +198,30 @@ def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None
     if init is None:
         A = np.column_stack([2 * q, np.ones(len(q))])
         sol, *_ = np.linalg.lstsq(A, (q * q).sum(axis=1), rcond=None)
-        c0 = sol[:3]
-        r0 = float(np.sqrt(max(sol[3] + c0 @ c0, 1e-12)))
+        c = sol[:3]
+        r = float(np.sqrt(max(sol[3] + c @ c, 1e-12)))
     else:
-        c0 = (np.asarray(init[0], dtype=np.float64) - mid) / unit
-        r0 = float(init[1]) / unit
-
-    def resid(x):
-        return np.linalg.norm(q - x[:3], axis=1) - x[3]
-
-    def jac(x):
-        diff = q - x[:3]
-        n = np.linalg.norm(diff, axis=1, keepdims=True)
-        n[n == 0] = 1.0
-        return np.column_stack([-diff / n, -np.ones(len(q))])
-
-    fs = 1e-2 * r0 if f_scale is None else max(f_scale / unit, 1e-9 * r0)
-    res = least_squares(resid, np.r_[c0, r0], jac=jac, loss="soft_l1", f_scale=fs,
-                        x_scale="jac", max_nfev=50)
-    c, r = res.x[:3], abs(float(res.x[3]))
-    rms = float(np.sqrt(np.mean(resid(res.x) ** 2))) * unit
+        c = (np.asarray(init[0], dtype=np.float64) - mid) / unit
+        r = float(init[1]) / unit
+    fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
+    for _ in range(iterations):
+        diff = q - c
+        dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        dist[dist == 0] = 1e-300
+        res = dist - r
+        w = 1.0 / np.sqrt(1.0 + (res / fs) ** 2)          # soft-L1 IRLS weights
+        J = np.empty((len(q), 4))
+        J[:, :3] = -diff / dist[:, None]
+        J[:, 3] = -1.0
+        JW = J * w[:, None]
+        step = np.linalg.lstsq(JW.T @ J, -(JW.T @ res), rcond=None)[0]
+        c = c + step[:3]
+        r = r + float(step[3])
+        if np.linalg.norm(step) < 1e-12 * max(r, 1.0):
+            break
+    r = abs(r)
+    res = np.linalg.norm(q - c, axis=1) - r
+    rms = float(np.sqrt(np.mean(res ** 2))) * unit
     return c * unit + mid, r * unit, rms
 
 
@@ -259,8 +265,8 @@ def assign_faces(vertex_residual: Float, faces: Faces, frames: FaceFrames, cosin
     idx = np.flatnonzero(on)
     if len(idx) == 0 or min_patch <= 0:
         return idx
-    used, inv = np.unique(faces[idx], return_inverse=True)
-    labels = _patches(inv.reshape(-1, 3), len(used))
+    used, local = _compact(faces[idx], len(vertex_residual))
+    labels = _patches(local, len(used))
     sizes = np.bincount(labels)
     keep = sizes[labels] >= max(min_patch * sizes.max(), 1)
     return idx[keep]
@@ -317,46 +323,22 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
 
     # 4. refit, seeded by the F_A faces at the chosen radius
     dc = np.linalg.norm(frames.centroids - center, axis=1)
-    seed = voting & (line_dist <= curve.hit_radius) & (dc <= curve.radius)
-    seed_faces = np.flatnonzero(seed)
+    seed_faces = np.flatnonzero(voting & (line_dist <= curve.hit_radius) & (dc <= curve.radius))
     if len(seed_faces) < opt.min_faces:
         return None
-    pts = vertices[np.unique(faces[seed_faces])]
+    pts = vertices[_used(faces, seed_faces, len(vertices))]
     r_seed = float(np.median(np.linalg.norm(pts - center, axis=1)))
     try:
         c, r, _ = fit_sphere_points(pts, init=(center, r_seed), f_scale=0.05 * r_seed)
     except ValueError:
         return None
-    assigned = seed_faces
-    tol, angle, sign = 0.0, opt.max_angle, 0
-    for _ in range(opt.iterations):
-        if not (np.isfinite(r) and r > 0):
-            return None
-        vres = np.linalg.norm(vertices - c, axis=1) - r
-        cos = radial_cosines(frames, c)
-        inl_v = np.unique(faces[assigned])
-        sigma = MAD_TO_SIGMA * float(np.median(np.abs(vres[inl_v])))
-        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
-        valid_assigned = assigned[frames.valid[assigned]]
-        sign = orientation(cos[valid_assigned])
-        ang = np.degrees(np.arccos(np.clip(sign * cos[valid_assigned] if sign else
-                                           np.abs(cos[valid_assigned]), -1, 1)))
-        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
-        new = assign_faces(vres, faces, frames, cos, tolerance=tol, max_angle=angle, sign=sign,
-                           allowed=alive, min_patch=opt.min_patch)
-        if len(new) < opt.min_faces:
-            return None
-        same = len(new) == len(assigned) and np.array_equal(new, assigned)
-        assigned = new
-        if same:
-            break
-        pts = vertices[np.unique(faces[assigned])]
-        try:
-            c, r, _ = fit_sphere_points(pts, init=(c, r), f_scale=max(tol, 1e-12))
-        except ValueError:
-            return None
-
-    vres = np.linalg.norm(vertices[np.unique(faces[assigned])] - c, axis=1) - r
+    # the sphere must stay where the lines meet, and no larger than the grid
+    limits = (center, max(2 * opt.candidate_pad * s, 0.5 * r_seed), float(np.linalg.norm(grid.bounds[1] - grid.bounds[0])))
+    fit = _refine(vertices, faces, frames, alive, seed_faces, c, r, opt, limits)
+    if fit is None:
+        return None
+    c, r, assigned, tol, angle, sign = fit
+    vres = np.linalg.norm(vertices[_used(faces, assigned, len(vertices))] - c, axis=1) - r
     rms = float(np.sqrt(np.mean(vres ** 2)))
     sphere = Sphere(c, r, assigned, info={
         "votes": float(votes), "cell": list(cell),
@@ -365,3 +347,73 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
     })
     return SphereFit(sphere=sphere, cell=cell, votes=float(votes), seed_center=center, curve=curve,
                      tolerance=tol, max_angle=angle, rms=rms, candidates=cand)
+
+
+def _compact(faces: Faces, n_vertices: int) -> tuple[Int, Faces]:
+    """The vertices ``faces`` use (ascending) and the faces re-indexed into them."""
+    mask = np.zeros(n_vertices, bool)
+    mask[faces.reshape(-1)] = True
+    used = np.flatnonzero(mask)
+    remap = np.full(n_vertices, -1, np.int64)
+    remap[used] = np.arange(len(used))
+    return used, remap[faces]
+
+
+def _used(faces: Faces, which: Int, n_vertices: int) -> Int:
+    """Indices of the vertices the faces ``which`` use, ascending."""
+    mask = np.zeros(n_vertices, bool)
+    mask[faces[which].reshape(-1)] = True
+    return np.flatnonzero(mask)
+
+
+def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
+    """Alternate assignment and refit; faces are looked at only near the sphere.
+
+    ``limits = (seed centre, max drift, max radius)``: a fit whose centre leaves the place
+    where the normal lines meet, or that grows larger than the grid (a plane seen as a huge
+    sphere), is no sphere of this peak. Returns ``(center, radius, faces, tolerance,
+    max_angle, orientation)`` or None.
+    """
+    tol, angle, sign = 0.0, opt.max_angle, 0
+    region = None
+    seed_c, max_drift, max_r = limits
+    for it in range(opt.iterations):
+        if not (np.isfinite(r) and 0 < r <= max_r and np.linalg.norm(c - seed_c) <= max_drift):
+            return None
+        if region is None or np.linalg.norm(c - region_c) + r > region_r:
+            # faces whose centroid can be on the sphere: within 2 r of its centre
+            region_c, region_r = c.copy(), 2.0 * r
+            region = np.flatnonzero(alive & (np.linalg.norm(frames.centroids - c, axis=1) <= region_r))
+            rverts, local = _compact(faces[region], len(vertices))
+            in_region = np.full(len(faces), -1, np.int64)
+            in_region[region] = np.arange(len(region))
+            sub = FaceFrames(frames.centroids[region], frames.normals[region], frames.areas[region],
+                             frames.valid[region])
+        vres = np.linalg.norm(vertices[rverts] - c, axis=1) - r
+        cos = radial_cosines(sub, c)
+        pos = in_region[assigned]
+        pos = pos[pos >= 0]
+        if len(pos) < opt.min_faces:
+            return None
+        inl = _used(local, pos, len(rverts))
+        sigma = MAD_TO_SIGMA * float(np.median(np.abs(vres[inl])))
+        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
+        vpos = pos[sub.valid[pos]]
+        sign = orientation(cos[vpos])
+        ang = np.degrees(np.arccos(np.clip(sign * cos[vpos] if sign else np.abs(cos[vpos]), -1, 1)))
+        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) \
+            if len(ang) else opt.max_angle
+        new = region[assign_faces(vres, local, sub, cos, tolerance=tol, max_angle=angle, sign=sign,
+                                  allowed=np.ones(len(region), bool), min_patch=opt.min_patch)]
+        if len(new) < opt.min_faces:
+            return None
+        converged = len(new) == len(assigned) and np.array_equal(new, assigned)
+        assigned = new
+        if converged or it == opt.iterations - 1:
+            break                                   # (c, r) is the sphere these faces were assigned to
+        try:
+            c, r, _ = fit_sphere_points(vertices[_used(faces, assigned, len(vertices))], init=(c, r),
+                                        f_scale=max(tol, 1e-12))
+        except ValueError:
+            return None
+    return c, r, assigned, tol, angle, sign
