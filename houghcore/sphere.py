@@ -54,6 +54,9 @@ class SphereOptions:
         Connected patches with fewer faces than this fraction of the largest patch are dropped.
     iterations : int
         Assignment / refit rounds.
+    min_curvature : float
+        Least median of ``r |n_i - n_j| / |c_i - c_j|`` over neighbouring faces (1 on a
+        sphere, 0 on a plane): flat clutter that happens to lie near a sphere is no sphere.
     """
 
     candidate_pad: float = 2.0
@@ -64,6 +67,7 @@ class SphereOptions:
     max_angle: float = 60.0
     min_patch: float = 0.05
     iterations: int = 4
+    min_curvature: float = 0.4
 
 
 @dataclass(frozen=True)
@@ -338,15 +342,41 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
     if fit is None:
         return None
     c, r, assigned, tol, angle, sign = fit
+    kappa = curvature_consistency(frames, assigned, c, r)
+    if kappa < opt.min_curvature:
+        return None
     vres = np.linalg.norm(vertices[_used(faces, assigned, len(vertices))] - c, axis=1) - r
     rms = float(np.sqrt(np.mean(vres ** 2)))
     sphere = Sphere(c, r, assigned, info={
         "votes": float(votes), "cell": list(cell),
         "paper_radius": curve.radius, "seed_center": [float(v) for v in center],
-        "tolerance": tol, "max_angle": angle, "rms": rms, "orientation": sign,
+        "tolerance": tol, "max_angle": angle, "rms": rms, "orientation": sign, "curvature": kappa,
     })
     return SphereFit(sphere=sphere, cell=cell, votes=float(votes), seed_center=center, curve=curve,
                      tolerance=tol, max_angle=angle, rms=rms, candidates=cand)
+
+
+def curvature_consistency(frames: FaceFrames, faces: Int, center: Float, radius: float, *,
+                          neighbours: int = 3) -> float:
+    """Median of ``r |n_i - n_j| / |c_i - c_j|`` over each face and its nearest faces.
+
+    On a sphere of radius r the normals turn as fast as the centroids move, so the ratio is
+    about 1 (more under noise); on planes it is 0. Neighbours are found by centroid
+    (a KD-tree), so unwelded meshes work too. Normals are first turned to face away from
+    ``center``, so orientation does not matter.
+    """
+    from scipy.spatial import cKDTree
+
+    idx = np.asarray(faces)[frames.valid[faces]]
+    if len(idx) < 2:
+        return 0.0
+    c = frames.centroids[idx]
+    n = frames.normals[idx] * np.where(np.einsum("ij,ij->i", frames.normals[idx], c - center) < 0, -1.0, 1.0)[:, None]
+    k = min(neighbours + 1, len(idx))
+    dist, j = cKDTree(c).query(c, k=k)
+    dn = np.linalg.norm(n[:, None, :] - n[j[:, 1:]], axis=2)
+    ratio = radius * dn / np.maximum(dist[:, 1:], 1e-300)
+    return float(np.median(ratio))
 
 
 def _compact(faces: Faces, n_vertices: int) -> tuple[Int, Faces]:

@@ -132,3 +132,70 @@ def test_radius_curve_peaks_at_the_sphere():
     assert curve.best_score == 100
     i = np.searchsorted(curve.radii, 2.5)
     assert curve.fa[i] == 100 and curve.fb[i] == 0 and curve.fb[-1] == 60
+
+
+def _flip(scene, fraction, seed=0):
+    rng = np.random.default_rng(seed)
+    f = scene.faces.copy()
+    m = rng.random(len(f)) < fraction
+    f[m] = f[m][:, ::-1]
+    return S.Scene(scene.vertices, f, scene.labels, scene.parts)
+
+
+def _soup(scene):
+    """Every face with its own three vertices, as in an STL file."""
+    v = scene.vertices[scene.faces].reshape(-1, 3)
+    return S.Scene(v, np.arange(len(v)).reshape(-1, 3), scene.labels, scene.parts)
+
+
+def _with_box(sphere):
+    return S.combine(sphere, S.box((2.2, 0, 0), (1.5, 1.5, 1.5), 3))
+
+
+@pytest.mark.parametrize("name, make", [
+    ("inside-out", lambda: _flip(_with_box(S.icosphere((0, 0, 0), 1.0, 3)), 1.0)),
+    ("mixed-orientation", lambda: _flip(_with_box(S.icosphere((0, 0, 0), 1.0, 3)), 0.5)),
+    ("triangle-soup", lambda: _soup(_with_box(S.icosphere((0, 0, 0), 1.0, 3)))),
+    ("low-poly-80-faces", lambda: _with_box(S.icosphere((0, 0, 0), 1.0, 1))),
+    ("closed-hemisphere", lambda: S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.0),
+                                            S.box((0, 0, -0.05), (2.2, 2.2, 0.1), 3))),
+])
+def test_orientation_connectivity_and_tessellation(name, make):
+    scene = make()
+    _check(scene, _detect(scene, 1))
+
+
+def test_stronger_noise_two_percent():
+    scene = S.add_noise(_with_box(S.icosphere((0, 0, 0), 1.0, 4)), 0.02, rng=2)
+    _check(scene, _detect(scene, 1), rel=0.03, recall=0.85, precision=0.95)
+
+
+def test_planes_and_boxes_are_not_spheres():
+    # only flat faces: no peak may become a sphere (a plane would fit as a huge sphere)
+    scene = S.combine(S.box((0, 0, 0), (2, 1, 1), 4), S.box((3, 0, 0), (1, 3, 1), 4),
+                      S.box((0, 3, 0), (4, 1, 2), 4))
+    assert _detect(scene, 3).spheres == []
+
+
+def test_a_big_sphere_beside_fine_boxes_gives_only_the_sphere():
+    scene = S.combine(S.icosphere((0, 0, 0), 1.0, 5), S.box((2.2, 0, 0), (1.5, 1.5, 1.5), 5))
+    det = _detect(scene, 3)
+    _check(scene, det)
+    assert len(det.spheres) == 1
+
+
+def test_curvature_consistency_is_one_on_spheres_and_zero_on_planes():
+    from houghcore.normals import face_frames
+    from houghcore.sphere import curvature_consistency
+
+    ball = S.icosphere((1, 2, 3), 2.0, 4)
+    fr = face_frames(ball.vertices, ball.faces)
+    k = curvature_consistency(fr, np.arange(len(ball.faces)), np.array([1.0, 2, 3]), 2.0)
+    assert k == pytest.approx(1.0, abs=0.1)
+    # flipping every face changes nothing; a plane gives 0 whatever sphere it is tested against
+    fr_flip = face_frames(ball.vertices, ball.faces[:, ::-1])
+    assert curvature_consistency(fr_flip, np.arange(len(ball.faces)), np.array([1.0, 2, 3]), 2.0) == pytest.approx(k)
+    slab = S.box((0, 0, 0), (4, 4, 0.01), 4)
+    fr = face_frames(slab.vertices, slab.faces)
+    top = np.flatnonzero(fr.normals[:, 2] > 0.9)
+    assert curvature_consistency(fr, top, np.array([0.0, 0, -1]), 1.0) == 0.0
