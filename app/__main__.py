@@ -1,0 +1,234 @@
+"""``python -m app [MESH]`` (console script ``hough-simplify``): the viewer, or a headless figure.
+
+Without output options the window opens (on the demo mesh when no MESH is given). With any
+of ``--screenshot``, ``--grab-window``, ``--save-workspace`` or ``--export`` the same window
+is built, everything is computed synchronously, the files are written and the process
+exits 0 with no interaction. Bad input (a missing or malformed mesh or workspace, a bad
+option, a grid too large, a peak that does not exist) prints ONE line on stderr and exits 2.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+EXIT_USAGE = 2
+PROG = "hough-simplify"
+
+
+class UsageError(Exception):
+    """One line on stderr, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (0 < v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def _int_in(lo: int, hi: int | None = None):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if v < lo or (hi is not None and v > hi):
+            raise argparse.ArgumentTypeError(f"expected {lo}..{hi if hi is not None else ''}, got {v}")
+        return v
+    return parse
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got {text!r}") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"size must be 16..8192 pixels each way, got {text!r}")
+    return w, h
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=PROG, description="Viewer/editor of the sphere Hough transform of face-normal lines.")
+    p.add_argument("mesh", nargs="?", metavar="MESH", help="mesh to open (default: the built-in demo)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--cell-size", type=_positive_float, metavar="S", help="cube edge s in mesh units")
+    g.add_argument("--resolution", type=_int_in(1), metavar="N", help="cubes along the longest bounding-box edge")
+    p.add_argument("--peak", type=_int_in(1), metavar="K", help="show peak K (1 = most votes)")
+    p.add_argument("--accept", action="store_true", help="accept the sphere of the current peak")
+    p.add_argument("--workspace", metavar="FILE", help="open a saved workspace (mesh, parameters, substitutions, camera)")
+    p.add_argument("--camera", choices=("isometric", "+x", "-x", "+y", "-y", "+z", "-z"), help="camera preset")
+    p.add_argument("--screenshot", metavar="FILE", help="write the 3-D view (.png, .svg, .pdf) and exit")
+    p.add_argument("--scale", type=_int_in(1, 4), default=1, metavar="N", help="screenshot scale 1..4")
+    p.add_argument("--transparent", action="store_true", help="transparent screenshot background")
+    p.add_argument("--no-scalar-bar", action="store_true", help="leave the vote colour bar out of the screenshot")
+    p.add_argument("--legend", action="store_true", help="add a legend of the visible layers to the screenshot")
+    p.add_argument("--size", type=_size, metavar="WxH", help="size of the 3-D view in pixels")
+    p.add_argument("--grab-window", metavar="FILE", help="write the whole window, panels included (.png), and exit")
+    p.add_argument("--save-workspace", metavar="FILE", help="write the workspace (.json) and exit")
+    p.add_argument("--export", metavar="OUT.obj", help="write the simplified model (+ .primitives.json) and exit")
+    return p
+
+
+def _headless(args) -> bool:
+    return any((args.screenshot, args.grab_window, args.save_workspace, args.export))
+
+
+def _check(args) -> None:
+    if (args.scale != 1 or args.transparent or args.no_scalar_bar or args.legend) and not args.screenshot:
+        raise UsageError(f"{PROG}: --scale, --transparent, --no-scalar-bar and --legend need --screenshot")
+    if args.accept and not _headless(args):
+        raise UsageError(f"{PROG}: --accept needs an output option (--screenshot, --grab-window, ...)")
+    if args.grab_window and not args.grab_window.lower().endswith(".png"):
+        raise UsageError(f"{PROG}: --grab-window writes PNG; expected a .png file, got {args.grab_window}")
+
+
+def _prepare(args):
+    """Check everything that can be checked before any window exists.
+
+    Returns (Loaded, Workspace or None, cube size or None); raises the one-line errors.
+    """
+    from houghcore.export import ensure_not_input
+    from houghcore.pipeline import Parameters, make_grid
+
+    from . import jobs
+    from . import workspace as wsio
+    from .demo import demo_path
+
+    ws = wsio.load(args.workspace) if args.workspace else None
+    path = args.mesh or (ws.mesh_path if ws is not None else str(demo_path()))
+    for out in filter(None, (args.export, args.save_workspace, args.screenshot, args.grab_window)):
+        if os.path.exists(path):
+            ensure_not_input(out, path)
+    loaded = jobs.load(path)
+    if ws is not None:
+        wsio.check_faces(ws, loaded.mesh.n_faces)
+    cell = None
+    if args.cell_size or args.resolution:
+        grid = make_grid(loaded.mesh.bounds, Parameters(cell_size=args.cell_size, resolution=args.resolution))
+        grid.check_memory(4)                     # GridTooLargeError -> exit 2
+        cell = grid.cell_size
+    return loaded, ws, cell
+
+
+def _run_headless(args, window, cell_size) -> list[str]:
+    """Apply the options to the (synchronous) window and write the outputs."""
+    st, ctl = window.state, window.controller
+    if "sha256 mismatch" in st.error:            # reported, not fatal
+        print(f"{PROG}: warning: {st.error}", file=sys.stderr)
+        st.error = ""
+    if cell_size is not None:
+        st.cell_size = cell_size
+    if st.error:
+        raise ValueError(st.error)
+    if args.peak:
+        if args.peak > len(st.peaks):
+            raise ValueError(f"--peak {args.peak}: there are {len(st.peaks)} peaks at s = {st.cell_size:.6g}")
+        st.peak_index = args.peak - 1
+    if args.accept and not ctl.accept():
+        raise ValueError(f"peak {st.peak_index + 1} holds no sphere to accept")
+    if args.camera:
+        ctl.camera_preset(args.camera)
+    written = []
+    if args.export:
+        written += ctl.export(args.export)
+    if args.save_workspace:
+        ctl.save_workspace(args.save_workspace)
+        written.append(args.save_workspace)
+    from qtpy.QtWidgets import QApplication
+
+    ctl.scene.render()
+    QApplication.processEvents()
+    if args.screenshot:
+        ctl.screenshot(args.screenshot, scale=args.scale, transparent=args.transparent,
+                       scalar_bar=not args.no_scalar_bar, legend=args.legend)
+        written.append(args.screenshot)
+    if args.grab_window:
+        ctl.grab_window(window, args.grab_window)
+        written.append(args.grab_window)
+    return written
+
+
+def main(argv=None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        _check(args)
+    except UsageError as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_USAGE
+    from houghcore.grid import GridTooLargeError
+    from houghcore.mesh import MeshError
+
+    from .workspace import WorkspaceError
+
+    headless = _headless(args)
+    try:
+        if headless:
+            loaded, ws, cell = _prepare(args)
+        else:
+            loaded = ws = cell = None
+            if args.mesh and not os.path.isfile(args.mesh):
+                raise MeshError(args.mesh, "no such file")
+        from qtpy.QtWidgets import QApplication
+
+        app = QApplication.instance() or QApplication(sys.argv[:1])
+        app.setApplicationName(PROG)
+        app.setOrganizationName(PROG)
+        from .main_window import create_window
+
+        window = create_window(synchronous=headless)
+        if args.size:
+            window.scene.widget.setFixedSize(*args.size)
+            window.adjustSize()
+        window.show()
+        if headless:
+            try:
+                window.controller.show_loaded(loaded, restore=ws)
+                written = _run_headless(args, window, cell)
+            finally:
+                window.close()
+                window.deleteLater()
+            print("wrote " + ", ".join(written))
+            return 0
+        _open_interactive(args, window)
+        return app.exec()
+    except (MeshError, WorkspaceError, GridTooLargeError, ValueError, OSError) as exc:
+        print(f"{PROG}: {' '.join(str(exc).split()) or type(exc).__name__}", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print(f"{PROG}: not enough memory for this grid (use a larger cube size)", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _open_interactive(args, window) -> None:
+    from .demo import demo_path
+    from .workspace import Workspace
+
+    if args.workspace:
+        window.open_path(args.workspace)
+        return
+    path = os.fspath(args.mesh or demo_path())
+    if args.cell_size or args.peak:              # applied once the mesh is loaded
+        window.controller.open(path, restore=Workspace(path, cell_size=args.cell_size,
+                                                       peak_index=(args.peak or 1) - 1))
+        window.add_recent(path)
+    else:
+        window.open_path(path)
+    if args.resolution or args.camera:
+        print(f"{PROG}: note: --resolution and --camera apply in figure mode only", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,181 @@
+"""Menus, shortcuts and the file dialogs of the main window.
+
+Every action either assigns the state (next/previous peak, colour bar) or calls one
+controller command (open, accept, reject, undo, export, ...). File errors are shown in the
+status bar, never raised into Qt.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from qtpy.QtGui import QAction, QKeySequence
+from qtpy.QtWidgets import QFileDialog
+
+from .dialogs import (MESH_FILTER, PLOT_FILTER, WORKSPACE_FILTER, ExportDialog, ScreenshotDialog)
+
+CAMERA_PRESETS = (("Isometric", "isometric"), ("From +X", "+x"), ("From −X", "-x"), ("From +Y", "+y"),
+                  ("From −Y", "-y"), ("From +Z (top)", "+z"), ("From −Z (bottom)", "-z"))
+
+
+def _guard(window, fn):
+    """Run a file command; show OSError/ValueError in the status bar."""
+    def run(*_):
+        try:
+            fn()
+        except (OSError, ValueError) as exc:
+            window.state.error = " ".join(str(exc).split()) or type(exc).__name__
+    return run
+
+
+def _stem(window) -> str:
+    path = window.state.mesh_path
+    return str(Path(path).with_suffix("")) if path else os.path.join(os.getcwd(), "mesh")
+
+
+def install_actions(window) -> dict[str, QAction]:
+    st, ctl = window.state, window.controller
+    acts: dict[str, QAction] = {}
+
+    def add(menu, key, text, slot, shortcut=None, *, checkable=False):
+        a = QAction(text, window)
+        a.setObjectName(f"action_{key}")
+        if shortcut:
+            keys = shortcut if isinstance(shortcut, (list, tuple)) else [shortcut]
+            a.setShortcuts([QKeySequence(k) for k in keys])
+        a.setCheckable(checkable)
+        (a.toggled if checkable else a.triggered).connect(slot)
+        menu.addAction(a)
+        acts[key] = a
+        return a
+
+    bar = window.menuBar()
+    # -- File ------------------------------------------------------------------------------
+    m = bar.addMenu("&File")
+    add(m, "open", "&Open mesh or workspace…", lambda: _open_dialog(window), QKeySequence.StandardKey.Open)
+    add(m, "open_demo", "Open &demo", lambda: window.open_path(_demo()))
+    recent = m.addMenu("Open &recent")
+    recent.aboutToShow.connect(lambda: _fill_recent(window, recent))
+    m.addSeparator()
+    add(m, "save_workspace", "&Save workspace…", _guard(window, lambda: _save_workspace(window)),
+        QKeySequence.StandardKey.Save)
+    add(m, "export", "&Export simplified model…", _guard(window, lambda: _export(window)), "Ctrl+E")
+    add(m, "screenshot", "Screens&hot of the 3-D view…", _guard(window, lambda: _screenshot(window)), "Ctrl+Shift+S")
+    add(m, "save_plot", "Save criterion &plot…", _guard(window, lambda: _save_plot(window)))
+    add(m, "save_table", "Save &Table I…", _guard(window, lambda: _save_table(window)))
+    add(m, "grab", "Save &window image…", _guard(window, lambda: _grab(window)))
+    m.addSeparator()
+    add(m, "quit", "&Quit", window.close, QKeySequence.StandardKey.Quit)
+    # -- Edit ------------------------------------------------------------------------------
+    m = bar.addMenu("&Edit")
+    add(m, "undo", "&Undo", ctl.undo, "Ctrl+Z")
+    add(m, "redo", "&Redo", ctl.redo, ["Ctrl+Shift+Z", "Ctrl+Y"])
+    m.addSeparator()
+    add(m, "accept", "&Accept candidate sphere", ctl.accept, "A")
+    add(m, "reject", "Re&ject peak", ctl.reject, "R")
+    add(m, "next_peak", "&Next peak", lambda: _step(st, +1), ["N", "PgDown"])
+    add(m, "previous_peak", "&Previous peak", lambda: _step(st, -1), ["P", "PgUp"])
+    add(m, "clear", "&Clear substitutions", ctl.clear)
+    m.addSeparator()
+    add(m, "cancel", "Cancel running work", ctl.cancel, "Esc")
+    # -- View ------------------------------------------------------------------------------
+    m = bar.addMenu("&View")
+    cam = m.addMenu("&Camera")
+    for n, (text, name) in enumerate(CAMERA_PRESETS):
+        add(cam, f"camera_{name}", text, lambda _=False, p=name: ctl.camera_preset(p), f"Ctrl+{n}")
+    bar_action = add(m, "scalar_bar", "Vote colour &bar", lambda on: setattr(st, "show_scalar_bar", bool(on)),
+                     checkable=True)
+    m.addSeparator()
+    for dock in window.docks.values():
+        m.addAction(dock.toggleViewAction())
+
+    def redraw_edit(*_):
+        acts["undo"].setEnabled(st.can_undo)
+        acts["redo"].setEnabled(st.can_redo)
+        acts["accept"].setEnabled(st.candidate is not None)
+        acts["reject"].setEnabled(st.current_peak is not None)
+        loaded = st.mesh is not None
+        for key in ("save_workspace", "export", "screenshot", "clear", "save_table"):
+            acts[key].setEnabled(loaded)
+
+    def redraw_bar(on):
+        bar_action.blockSignals(True)
+        bar_action.setChecked(bool(on))
+        bar_action.blockSignals(False)
+
+    for field in ("can_undo", "can_redo", "candidate", "peaks", "peak_index", "mesh"):
+        window.bind(field, redraw_edit, now=False)
+    window.bind("show_scalar_bar", redraw_bar)
+    redraw_edit()
+    return acts
+
+
+def _step(state, delta: int) -> None:
+    if state.peaks:
+        state.peak_index = min(max(state.peak_index + delta, 0), len(state.peaks) - 1)
+
+
+def _demo() -> str:
+    from .demo import demo_path
+
+    return str(demo_path())
+
+
+def _open_dialog(window) -> None:
+    path, _ = QFileDialog.getOpenFileName(window, "Open mesh or workspace", "", MESH_FILTER)
+    if path:
+        window.open_path(path)
+
+
+def _fill_recent(window, menu) -> None:
+    menu.clear()
+    files = window.recent_files()
+    for path in files:
+        a = menu.addAction(path)
+        a.triggered.connect(lambda _=False, p=path: window.open_path(p))
+    if not files:
+        menu.addAction("(none)").setEnabled(False)
+
+
+def _save_workspace(window) -> None:
+    path, _ = QFileDialog.getSaveFileName(window, "Save workspace", _stem(window) + ".workspace.json",
+                                          WORKSPACE_FILTER)
+    if path:
+        window.controller.save_workspace(path)
+        window.add_recent(path)
+
+
+def _export(window) -> None:
+    opts = ExportDialog.ask(_stem(window) + ".simplified.obj", window)
+    if opts:
+        window.controller.export(opts.path, preview=opts.preview)
+
+
+def _screenshot(window) -> None:
+    opts = ScreenshotDialog.ask(_stem(window) + ".png", window)
+    if opts:
+        window.controller.screenshot(opts.path, scale=opts.scale, transparent=opts.transparent,
+                                     scalar_bar=opts.scalar_bar, legend=opts.legend)
+
+
+def _save_plot(window) -> None:
+    path, _ = QFileDialog.getSaveFileName(window, "Save criterion plot", _stem(window) + ".criterion.png",
+                                          PLOT_FILTER)
+    if path:
+        window.plot.save(path)
+        window.state.status = f"Wrote {os.path.basename(path)}"
+
+
+def _save_table(window) -> None:
+    path, _ = QFileDialog.getSaveFileName(window, "Save Table I", _stem(window) + ".table.md",
+                                          "Markdown (*.md);;CSV (*.csv);;JSON (*.json)")
+    if path:
+        window.controller.save_table(path)
+
+
+def _grab(window) -> None:
+    path, _ = QFileDialog.getSaveFileName(window, "Save window image", _stem(window) + ".window.png",
+                                          "PNG image (*.png)")
+    if path:
+        window.controller.grab_window(window, path)
+        window.state.status = f"Wrote {os.path.basename(path)}"

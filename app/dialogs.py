@@ -1,0 +1,109 @@
+"""Small option dialogs for the file commands: screenshot and model export.
+
+Each returns plain options (a dataclass) or None when cancelled; the main window hands
+them to the controller. No state is touched here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from qtpy.QtWidgets import (QCheckBox, QComboBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout,
+                            QHBoxLayout, QLineEdit, QPushButton, QWidget)
+
+MESH_FILTER = "Meshes (*.obj *.ply *.stl *.off *.glb *.gltf);;Workspaces (*.json);;All files (*)"
+IMAGE_FILTER = "PNG image (*.png);;SVG (*.svg);;PDF (*.pdf)"
+PLOT_FILTER = "PNG image (*.png);;SVG (*.svg);;PDF (*.pdf)"
+WORKSPACE_FILTER = "Workspace (*.json)"
+
+
+@dataclass(frozen=True)
+class ScreenshotOptions:
+    path: str
+    scale: int = 1
+    transparent: bool = False
+    scalar_bar: bool = True
+    legend: bool = False
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    path: str
+    preview: str | None = None
+
+
+class _PathRow(QWidget):
+    def __init__(self, path: str, title: str, file_filter: str, parent=None) -> None:
+        super().__init__(parent)
+        self.title, self.filter = title, file_filter
+        self.edit = QLineEdit(path, self)
+        browse = QPushButton("…", self)
+        browse.setFixedWidth(32)
+        browse.clicked.connect(self._browse)
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.edit, 1)
+        lay.addWidget(browse)
+
+    def _browse(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, self.title, self.edit.text(), self.filter)
+        if path:
+            self.edit.setText(path)
+
+
+class ScreenshotDialog(QDialog):
+    def __init__(self, default_path: str, parent=None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle("Screenshot of the 3-D view")
+        self.path = _PathRow(default_path, "Save screenshot", IMAGE_FILTER, self)
+        self.scale = QComboBox(self)
+        self.scale.addItems(["x1", "x2", "x3", "x4"])
+        self.transparent = QCheckBox("transparent background (PNG)", self)
+        self.scalar_bar = QCheckBox("vote colour bar", self)
+        self.scalar_bar.setChecked(True)
+        self.legend = QCheckBox("legend of the visible layers", self)
+        form = QFormLayout(self)
+        form.addRow("file", self.path)
+        form.addRow("scale", self.scale)
+        form.addRow(self.transparent)
+        form.addRow(self.scalar_bar)
+        form.addRow(self.legend)
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Save | QDialogButtonBox.StandardButton.Cancel)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        form.addRow(buttons)
+
+    def options(self) -> ScreenshotOptions:
+        return ScreenshotOptions(self.path.edit.text(), self.scale.currentIndex() + 1,
+                                 self.transparent.isChecked(), self.scalar_bar.isChecked(),
+                                 self.legend.isChecked())
+
+    @classmethod
+    def ask(cls, default_path: str, parent=None) -> ScreenshotOptions | None:
+        dlg = cls(default_path, parent)
+        return dlg.options() if dlg.exec() == QDialog.DialogCode.Accepted and dlg.options().path else None
+
+
+class ExportDialog(QDialog):
+    def __init__(self, default_path: str, parent=None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle("Export the simplified model")
+        self.path = _PathRow(default_path, "Export simplified OBJ", "OBJ (*.obj)", self)
+        self.preview = QCheckBox("also write a preview with the spheres tessellated (.glb)", self)
+        form = QFormLayout(self)
+        form.addRow("OBJ", self.path)
+        form.addRow(self.preview)
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Save | QDialogButtonBox.StandardButton.Cancel)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        form.addRow(buttons)
+
+    def options(self) -> ExportOptions:
+        path = self.path.edit.text()
+        preview = str(Path(path).with_suffix(".preview.glb")) if self.preview.isChecked() and path else None
+        return ExportOptions(path, preview)
+
+    @classmethod
+    def ask(cls, default_path: str, parent=None) -> ExportOptions | None:
+        dlg = cls(default_path, parent)
+        return dlg.options() if dlg.exec() == QDialog.DialogCode.Accepted and dlg.options().path else None

@@ -1,0 +1,126 @@
+"""The controller's undoable edit commands: accept, reject, remove, clear, undo, redo.
+
+Each edit replaces ``state.accepted`` / ``state.rejected`` with new tuples and is recorded
+in :class:`app.history.History`. After an edit the accepted faces stop voting: the votes
+are cast again and the peaks recomputed, as ``houghcore.pipeline.detect`` does between
+spheres; the live Table I row is recomputed too. Mixed into :class:`app.controller.Controller`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import jobs
+from .history import Snapshot
+from .state import Substitution
+
+
+class EditCommands:
+    def accept(self) -> bool:
+        """Accept the current candidate sphere: its faces stop voting, votes are cast again."""
+        if not self.analysis_is_current():
+            self.state.error = "the votes are being recomputed; accept again when they are shown"
+            return False
+        fit = self.current_fit()
+        if fit is None:
+            self.state.error = "no sphere at this peak to accept"
+            return False
+        sub = Substitution.from_fit(fit, self.analysis.grid.cell_size)
+        return self._edit(f"Accept sphere r={sub.radius:.4g}", accepted=self.state.accepted + (sub,),
+                          peak_index=0)
+
+    def reject(self) -> bool:
+        """Reject the current peak: it is excluded from the peak search at this cube size."""
+        a, st = self.analysis, self.state
+        row = st.current_peak
+        if not self.analysis_is_current():
+            self.state.error = "the votes are being recomputed; reject again when they are shown"
+            return False
+        if row is None:
+            self.state.error = "no peak to reject"
+            return False
+        fit = self.current_fit()
+        if fit is not None:
+            sub = Substitution.from_fit(fit, a.grid.cell_size)
+        else:
+            sub = Substitution(row.center, 0.0, (), row.cell, float(a.grid.cell_size), row.votes)
+        return self._edit(f"Reject peak {row.rank}", rejected=st.rejected + (sub,))
+
+    def remove(self, kind: str, index: int) -> bool:
+        """Remove accepted (``kind="accepted"``) or rejected substitution ``index``."""
+        subs = getattr(self.state, kind)
+        if not 0 <= index < len(subs):
+            return False
+        rest = subs[:index] + subs[index + 1:]
+        return self._edit(f"Remove {kind} substitution {index + 1}", **{kind: rest})
+
+    def clear(self) -> bool:
+        return self._edit("Clear substitutions", accepted=(), rejected=(), peak_index=0)
+
+    def undo(self) -> bool:
+        edit = self.history.undo()
+        if edit is not None:
+            self._apply(edit.before, f"Undid: {edit.label}")
+        return edit is not None
+
+    def redo(self) -> bool:
+        edit = self.history.redo()
+        if edit is not None:
+            self._apply(edit.after, f"Redid: {edit.label}")
+        return edit is not None
+
+    def analysis_is_current(self) -> bool:
+        """True when the analysis shown is the one of the current cube size and substitutions."""
+        a = self.analysis
+        return a is not None and (a.active_key, a.exclude) == self.analysis_key(self.state.cell_size)
+
+    def _edit(self, label: str, *, accepted=None, rejected=None, peak_index=None) -> bool:
+        if self.loaded is None:
+            return False
+        st = self.state
+        before = Snapshot(st.accepted, st.rejected)
+        after = Snapshot(before.accepted if accepted is None else tuple(accepted),
+                         before.rejected if rejected is None else tuple(rejected))
+        if after == before:
+            return False
+        self.history.push(label, before, after)
+        self._apply(after, label, peak_index=peak_index)
+        return True
+
+    def _apply(self, snap: Snapshot, label: str, *, peak_index=None) -> None:
+        st = self.state
+        self._quiet += 1
+        try:
+            st.accepted, st.rejected = snap.accepted, snap.rejected
+            if peak_index is not None:
+                st.peak_index = peak_index
+            st.can_undo, st.can_redo = self.history.can_undo, self.history.can_redo
+        finally:
+            self._quiet -= 1
+        st.status, st.error = label, ""
+        self._substitutions_changed()
+
+    def _on_substitutions(self, value=None, old=None) -> None:
+        if not self._quiet:                 # assigned from outside the edit commands
+            self._substitutions_changed()
+
+    def _substitutions_changed(self) -> None:
+        if self.loaded is None:
+            return
+        self._draw_substitutions()
+        self.scene.render()
+        self._timer.stop()
+        self._request_analysis()
+        self._request_table()
+
+    def _draw_substitutions(self) -> None:
+        st = self.state
+        self.scene.set_accepted_spheres([(np.asarray(s.center), s.radius) for s in st.accepted])
+        fit = self.current_fit()
+        self.scene.set_face_state(hidden=st.removed_faces(), highlighted=fit.faces if fit is not None else None)
+        self._draw_normals()
+
+    def _request_table(self) -> None:
+        spheres = [s.sphere() for s in self.state.accepted]
+        self.runner.submit("table", jobs.table, self.loaded.mesh, spheres, label="Counting",
+                           on_done=lambda row: setattr(self.state, "table", row), on_error=self._fail)
+

@@ -1,0 +1,97 @@
+"""The controller's file commands: export the simplified model, workspaces, screenshots.
+
+Export calls the same ``houghcore.export`` functions as ``houghcore simplify`` (see
+:func:`app.jobs.export_model`) and never overwrites the input mesh. Mixed into
+:class:`app.controller.Controller`.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+
+from . import jobs
+
+from . import workspace as wsio
+
+
+class FileCommands:
+    def export(self, out, *, preview=None) -> list[str]:
+        """Write the simplified model exactly as ``houghcore simplify`` does."""
+        if self.loaded is None:
+            raise ValueError("no mesh is open")
+        params = replace(self.params, cell_size=float(self.state.cell_size), spheres=len(self.state.accepted))
+        spheres = [s.sphere() for s in self.state.accepted]
+        written = jobs.export_model(self.loaded.mesh, spheres, params, out, preview=preview)
+        self.state.status = "Wrote " + ", ".join(os.path.basename(p) for p in written)
+        return written
+
+    def save_table(self, path) -> None:
+        """Table I of the current result as Markdown, CSV or JSON (by extension), as the CLI prints it."""
+        from houghcore.export import atomic_write_text
+        from houghcore.metrics import format_table
+
+        if self.state.table is None:
+            raise ValueError("no Table I yet: open a mesh first")
+        ext = os.path.splitext(os.fspath(path))[1].lower().lstrip(".")
+        fmt = {"md": "md", "markdown": "md", "csv": "csv", "json": "json"}.get(ext)
+        if fmt is None:
+            raise ValueError(f"Table I is written as .md, .csv or .json, got {path}")
+        atomic_write_text(path, format_table([self.state.table], fmt))
+        self.state.status = f"Wrote {os.path.basename(os.fspath(path))}"
+
+    def workspace(self) -> wsio.Workspace:
+        st = self.state
+        params = replace(self.params, cell_size=st.cell_size).as_dict()
+        return wsio.Workspace(
+            mesh_path=self.loaded.mesh.path or "", sha256=self.loaded.sha256, cell_size=float(st.cell_size),
+            parameters=params, accepted=st.accepted, rejected=st.rejected, peak_index=st.peak_index,
+            layers=dict(st.layers), normals_length=st.normals_length, volume_threshold=st.volume_threshold,
+            show_scalar_bar=st.show_scalar_bar, camera=self.scene.camera_state())
+
+    def save_workspace(self, path) -> None:
+        if self.loaded is None or not self.loaded.mesh.path:
+            raise ValueError("a workspace needs a mesh opened from a file")
+        from houghcore.export import ensure_not_input
+
+        ensure_not_input(path, self.loaded.mesh.path)
+        wsio.save(path, self.workspace())
+        self.state.status = f"Saved workspace {os.path.basename(path)}"
+
+    def load_workspace(self, path) -> None:
+        """Open the workspace's mesh and restore its parameters, substitutions and camera."""
+        ws = wsio.load(path)
+        self.open(ws.mesh_path, restore=ws)
+
+    def screenshot(self, path, *, scale: int = 1, transparent: bool = False, scalar_bar: bool = True,
+                   legend: bool = False):
+        """The 3-D view as PNG (x1..x4, optionally transparent) or SVG/PDF (by extension).
+
+        ``scalar_bar``/``legend`` choose the colour bar and layer legend of this image only.
+        The input mesh is never overwritten. Returns the image array.
+        """
+        protect = [self.loaded.mesh.path] if self.loaded is not None and self.loaded.mesh.path else []
+        img = self.scene.screenshot(os.fspath(path), scale=int(scale), transparent=bool(transparent),
+                                    scalar_bar=bool(scalar_bar), legend=bool(legend), protect=protect)
+        self.state.status = f"Wrote {os.path.basename(os.fspath(path))}"
+        return img
+
+    def grab_window(self, window, path):
+        """The whole window, panels included (``QWidget.grab``), as PNG."""
+        from .screenshot import grab_window
+
+        protect = [self.loaded.mesh.path] if self.loaded is not None and self.loaded.mesh.path else []
+        self.scene.render()
+        return grab_window(window, os.fspath(path), protect=protect)
+
+    def _apply_workspace_fields(self, ws: wsio.Workspace) -> None:
+        st = self.state
+        if ws.cell_size:
+            st.cell_size = float(ws.cell_size)
+        st.accepted, st.rejected = tuple(ws.accepted), tuple(ws.rejected)
+        st.peak_index = max(int(ws.peak_index), 0)
+        if ws.layers:
+            st.layers = {**st.layers, **{k: v for k, v in ws.layers.items() if k in st.layers}}
+        for name in ("normals_length", "volume_threshold", "show_scalar_bar"):
+            if getattr(ws, name) is not None:
+                setattr(st, name, type(getattr(st, name))(getattr(ws, name)))
+

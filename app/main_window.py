@@ -1,0 +1,179 @@
+"""The main window: the 3-D view in the centre, the panels in docks, a status bar.
+
+It composes; it does not compute. Panels talk only to the state; their requests (accept,
+reject, remove) and the menu commands go to the controller. The status bar shows the
+state's status or error line and, when work has run for more than ``BUSY_DELAY_MS``, a busy
+indicator with a Cancel button.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from qtpy.QtCore import QSettings, Qt, QTimer
+from qtpy.QtWidgets import QDockWidget, QLabel, QMainWindow, QProgressBar, QToolButton, QWidget
+
+from .criterion_plot import CriterionPlot
+from .layers_panel import LayersPanel
+from .params_panel import ParamsPanel
+from .peaks_panel import PeaksPanel
+from .stats_panel import StatsPanel
+from .substitutions_panel import SubstitutionsPanel
+from .viewbase import StateView
+
+BUSY_DELAY_MS = 300
+WORKSPACE_SUFFIX = ".json"
+
+
+class MainWindow(QMainWindow, StateView):
+    def __init__(self, state, controller, scene, *, settings: QSettings | None = None, parent=None) -> None:
+        super().__init__(parent)
+        self.state, self.controller, self.scene = state, controller, scene
+        self.settings = settings if settings is not None else QSettings("hough-simplify", "viewer")
+        self.setObjectName("main_window")
+        self.setAcceptDrops(True)
+        widget = getattr(scene, "widget", None)
+        self.setCentralWidget(widget if isinstance(widget, QWidget) else QLabel("3-D view unavailable"))
+        self.params = ParamsPanel(state, self)
+        self.peaks = PeaksPanel(state, self)
+        self.substitutions = SubstitutionsPanel(state, self)
+        self.stats = StatsPanel(state, self)
+        self.plot = CriterionPlot(state, self)
+        self.layers = LayersPanel(state, self)
+        self.docks = {}
+        left = Qt.DockWidgetArea.LeftDockWidgetArea
+        right = Qt.DockWidgetArea.RightDockWidgetArea
+        for name, title, panel, area in (("params", "Cube size", self.params, left),
+                                         ("peaks", "Peaks", self.peaks, left),
+                                         ("substitutions", "Substitutions", self.substitutions, left),
+                                         ("plot", "Radius criterion", self.plot, right),
+                                         ("stats", "Table I", self.stats, right),
+                                         ("layers", "Layers", self.layers, right)):
+            dock = QDockWidget(title, self)
+            dock.setObjectName(f"dock_{name}")
+            dock.setWidget(panel)
+            self.addDockWidget(area, dock)
+            self.docks[name] = dock
+        self.peaks.acceptRequested.connect(controller.accept)
+        self.peaks.rejectRequested.connect(controller.reject)
+        self.substitutions.removeRequested.connect(controller.remove)
+        self._build_status_bar()
+        from .actions import install_actions
+
+        self.actions_ = install_actions(self)
+        self.bind("mesh", self._redraw_title)
+        self.bind("status", lambda _: self._redraw_message())
+        self.bind("error", lambda _: self._redraw_message())
+        self.bind("busy", self._redraw_busy)
+        self.resize(1400, 900)
+
+    # -- status bar ----------------------------------------------------------------------
+    def _build_status_bar(self) -> None:
+        bar = self.statusBar()
+        self.message = QLabel(self)
+        self.message.setObjectName("status_message")
+        self.busy_label = QLabel(self)
+        self.progress = QProgressBar(self)
+        self.progress.setRange(0, 0)                # indeterminate
+        self.progress.setMaximumWidth(120)
+        self.cancel_button = QToolButton(self)
+        self.cancel_button.setText("Cancel")
+        self.cancel_button.setObjectName("cancel")
+        self.cancel_button.clicked.connect(self.controller.cancel)
+        bar.addWidget(self.message, 1)
+        for w in (self.busy_label, self.progress, self.cancel_button):
+            bar.addPermanentWidget(w)
+            w.hide()
+        self._busy_timer = QTimer(self)
+        self._busy_timer.setSingleShot(True)
+        self._busy_timer.setInterval(BUSY_DELAY_MS)
+        self._busy_timer.timeout.connect(self._show_busy)
+
+    def _redraw_message(self) -> None:
+        err = self.state.error
+        self.message.setText(err or self.state.status)
+        self.message.setStyleSheet("color: #c62828;" if err else "")
+        self.message.setToolTip(err or self.state.status)
+
+    def _redraw_busy(self, text: str) -> None:
+        if text:
+            self.busy_label.setText(text + "…")
+            if not self.progress.isVisible() and not self._busy_timer.isActive():
+                self._busy_timer.start()
+        else:
+            self._busy_timer.stop()
+            for w in (self.busy_label, self.progress, self.cancel_button):
+                w.hide()
+
+    def _show_busy(self) -> None:
+        if self.state.busy:
+            for w in (self.busy_label, self.progress, self.cancel_button):
+                w.show()
+
+    def _redraw_title(self, mesh) -> None:
+        self.setWindowTitle("hough-simplify" + (f" — {mesh.name}" if mesh is not None else ""))
+
+    # -- opening -------------------------------------------------------------------------
+    def open_path(self, path) -> None:
+        """Open a mesh or a workspace (``.json``); errors go to the status bar."""
+        from .workspace import WorkspaceError
+
+        path = os.fspath(path)
+        try:
+            if Path(path).suffix.lower() == WORKSPACE_SUFFIX:
+                self.controller.load_workspace(path)
+            else:
+                self.controller.open(path)
+        except (WorkspaceError, OSError, ValueError) as exc:
+            self.state.error = str(exc)
+            return
+        self.add_recent(path)
+
+    def recent_files(self) -> list[str]:
+        value = self.settings.value("recent", [])
+        if isinstance(value, str):
+            value = [value]
+        return [str(v) for v in (value or [])]
+
+    def add_recent(self, path: str, *, limit: int = 10) -> None:
+        path = os.path.abspath(path)
+        items = [path] + [p for p in self.recent_files() if p != path]
+        self.settings.setValue("recent", items[:limit])
+
+    # -- drag and drop -------------------------------------------------------------------
+    def dragEnterEvent(self, event) -> None:
+        if any(u.isLocalFile() for u in event.mimeData().urls()):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event) -> None:
+        files = [u.toLocalFile() for u in event.mimeData().urls() if u.isLocalFile()]
+        if files:
+            self.open_path(files[0])
+            event.acceptProposedAction()
+
+    def closeEvent(self, event) -> None:
+        self.controller.shutdown()
+        try:
+            self.scene.close()
+        finally:
+            super().closeEvent(event)
+
+
+def create_window(*, synchronous: bool = False, settings: QSettings | None = None, scene=None,
+                  debounce_ms: int = 150):
+    """Build state, 3-D view, controller and window; returns the window.
+
+    ``scene`` replaces the real :class:`app.scene_view.SceneView` (e.g. a mock in tests).
+    """
+    from .controller import Controller
+    from .state import AppState
+
+    state = AppState()
+    if scene is None:
+        from .scene_view import SceneView
+
+        scene = SceneView()
+    controller = Controller(state, scene, synchronous=synchronous, debounce_ms=debounce_ms)
+    window = MainWindow(state, controller, scene, settings=settings)
+    controller.setParent(window)
+    return window

@@ -1,0 +1,116 @@
+"""The accumulator peaks: a spinner for the current peak, the peak list, Accept and Reject.
+
+The list shows rank, votes, centre, and the radius and face count of each peak's sphere as
+the worker's fits arrive ("…" while pending, "no sphere" when the peak holds none).
+Choosing a row or a spinner value assigns ``state.peak_index``. Accept and Reject are
+requests (Qt signals) the main window routes to the controller's undoable edit commands.
+"""
+from __future__ import annotations
+
+from qtpy.QtCore import Signal
+from qtpy.QtWidgets import (QAbstractItemView, QHBoxLayout, QHeaderView, QLabel, QPushButton, QSpinBox,
+                            QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget)
+from superqt.utils import signals_blocked
+
+from .viewbase import StateView
+
+COLUMNS = ("rank", "votes", "centre", "radius", "faces")
+
+
+def _cells(row) -> list[str]:
+    centre = ", ".join(f"{v:.3g}" for v in row.center)
+    if row.status == "pending":
+        radius = faces = "…"
+    elif row.status == "none":
+        radius, faces = "no sphere", "–"
+    else:
+        radius, faces = f"{row.radius:.4g}", f"{row.faces:,}"
+    return [str(row.rank), f"{row.votes:,.0f}", centre, radius, faces]
+
+
+class PeaksPanel(QWidget, StateView):
+    acceptRequested = Signal()
+    rejectRequested = Signal()
+
+    def __init__(self, state, parent=None) -> None:
+        super().__init__(parent)
+        self.state = state
+        self.spin = QSpinBox(self)
+        self.spin.setObjectName("peak_spin")
+        self.spin.setPrefix("peak ")
+        self.count = QLabel("of 0", self)
+        self.table = QTableWidget(0, len(COLUMNS), self)
+        self.table.setObjectName("peak_table")
+        self.table.setHorizontalHeaderLabels(COLUMNS)
+        self.table.verticalHeader().setVisible(False)
+        self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
+        self.table.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
+        self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        self.table.horizontalHeader().setStretchLastSection(True)
+        self.accept_button = QPushButton("Accept (A)", self)
+        self.accept_button.setObjectName("accept")
+        self.accept_button.setToolTip("Replace the candidate's faces by its sphere")
+        self.reject_button = QPushButton("Reject (R)", self)
+        self.reject_button.setObjectName("reject")
+        self.reject_button.setToolTip("Skip this peak at this cube size")
+        top = QHBoxLayout()
+        top.addWidget(self.spin)
+        top.addWidget(self.count, 1)
+        buttons = QHBoxLayout()
+        buttons.addWidget(self.accept_button)
+        buttons.addWidget(self.reject_button)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        lay.addLayout(top)
+        lay.addWidget(self.table, 1)
+        lay.addLayout(buttons)
+
+        self.spin.valueChanged.connect(self._user_spin)
+        self.table.itemSelectionChanged.connect(self._user_row)
+        self.accept_button.clicked.connect(self.acceptRequested)
+        self.reject_button.clicked.connect(self.rejectRequested)
+        self.bind("peaks", self._redraw_peaks)
+        self.bind("peak_index", self._redraw_index)
+        self.bind("candidate", self._redraw_buttons)
+
+    # -- user -> state -------------------------------------------------------------------
+    def _user_spin(self, rank: int) -> None:
+        if rank >= 1:
+            self.state.peak_index = rank - 1
+
+    def _user_row(self) -> None:
+        rows = self.table.selectionModel().selectedRows()
+        if rows:
+            self.state.peak_index = rows[0].row()
+
+    # -- state -> widgets ----------------------------------------------------------------
+    def _redraw_peaks(self, peaks) -> None:
+        with signals_blocked(self.table), signals_blocked(self.spin):
+            if self.table.rowCount() != len(peaks):
+                self.table.setRowCount(len(peaks))
+            for r, row in enumerate(peaks):
+                for c, text in enumerate(_cells(row)):
+                    item = self.table.item(r, c)
+                    if item is None:
+                        self.table.setItem(r, c, QTableWidgetItem(text))
+                    elif item.text() != text:
+                        item.setText(text)
+            self.spin.setRange(1 if peaks else 0, max(len(peaks), 0))
+            self.count.setText(f"of {len(peaks)}")
+        self._redraw_index(self.state.peak_index)
+        self._redraw_buttons(self.state.candidate)
+
+    def _redraw_index(self, index: int) -> None:
+        with signals_blocked(self.table), signals_blocked(self.spin):
+            if 0 <= index < self.table.rowCount():
+                self.table.selectRow(index)
+                self.table.scrollToItem(self.table.item(index, 0))
+                self.spin.setValue(index + 1)
+            else:
+                self.table.clearSelection()
+        self._redraw_buttons(self.state.candidate)
+
+    def _redraw_buttons(self, candidate) -> None:
+        self.accept_button.setEnabled(candidate is not None)
+        self.reject_button.setEnabled(self.state.current_peak is not None)

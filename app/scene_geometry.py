@@ -1,0 +1,131 @@
+"""Display geometry for the 3-D view: numpy arrays in, pyvista datasets out (no actors, no Qt).
+
+Accumulator cube ``(i, j, k)`` is drawn as the box ``origin + cell_size * [i, i+1] x ...``.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyvista as pv
+
+from . import colors
+
+FEATURE_ANGLE = 40.0                        # degrees: sharper mesh edges are not smoothed
+_VOXEL = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0],
+                   [0, 0, 1], [1, 0, 1], [0, 1, 1], [1, 1, 1]], dtype=np.float64)
+_VOXEL_QUADS = np.array([[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4],
+                         [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]], dtype=np.int64)
+
+
+def points(a, name: str) -> np.ndarray:
+    a = np.asarray(a, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 3 or not np.isfinite(a).all():
+        raise ValueError(f"{name} must be a finite (n, 3) array, got shape {a.shape}")
+    return a
+
+
+def radii(r) -> np.ndarray:
+    r = np.asarray(r, dtype=np.float64)
+    if not (np.isfinite(r).all() and (r > 0).all()):
+        raise ValueError(f"sphere radii must be positive and finite, got {r}")
+    return r
+
+
+def segments(start: np.ndarray, end: np.ndarray) -> pv.PolyData:
+    """One line set: segment ``i`` joins ``start[i]`` and ``end[i]``."""
+    if start.shape != end.shape:
+        raise ValueError(f"points and directions must match, got {start.shape} and {end.shape}")
+    n = len(start)
+    pts = np.empty((2 * n, 3))
+    pts[0::2], pts[1::2] = start, end
+    cells = np.column_stack([np.full(n, 2), np.arange(0, 2 * n, 2), np.arange(1, 2 * n, 2)])
+    return pv.PolyData(pts, lines=cells.ravel())
+
+
+def shaded(v: np.ndarray, f: np.ndarray, *, feature_angle: float = FEATURE_ANGLE) -> pv.PolyData:
+    """The mesh with point normals for smooth shading, split along edges sharper than
+    ``feature_angle`` degrees (box edges stay crisp). Faces keep their order."""
+    poly = pv.PolyData.from_regular_faces(v, f)
+    if len(f) == 0:
+        return poly
+    out = poly.compute_normals(cell_normals=False, point_normals=True, split_vertices=True,
+                               feature_angle=feature_angle, consistent_normals=False,
+                               auto_orient_normals=False, non_manifold_traversal=False)
+    if out.n_cells != len(f):                # never seen; fall back to flat shading
+        return poly
+    shaded = pv.PolyData.from_regular_faces(out.points, out.regular_faces)
+    shaded.point_data.active_normals = out.point_data["Normals"]
+    return shaded
+
+
+def face_mask(sel, n: int, name: str) -> np.ndarray | None:
+    """A bool mask over ``n`` faces from ``None``, a bool mask or an index array."""
+    if sel is None:
+        return None
+    sel = np.asarray(sel)
+    if sel.dtype == bool:
+        if sel.shape != (n,):
+            raise ValueError(f"{name} mask must have shape ({n},), got {sel.shape}")
+        return sel
+    if sel.size and (not np.issubdtype(sel.dtype, np.integer) or sel.min() < 0 or sel.max() >= n):
+        raise ValueError(f"{name} must be a bool mask or face indices in [0, {n})")
+    mask = np.zeros(n, dtype=bool)
+    mask[sel.ravel()] = True
+    return mask
+
+
+def cap_threshold(votes: np.ndarray, threshold: float, cap: int) -> tuple[float, np.ndarray, bool]:
+    """The lowest threshold >= ``threshold`` that selects at most ``cap`` cubes, its mask,
+    and whether it had to be raised (ties at the cut are all dropped, never half-kept)."""
+    mask = votes >= threshold
+    n = int(np.count_nonzero(mask))
+    if n <= cap:
+        return float(threshold), mask, False
+    sel = votes[mask]
+    kth = np.partition(sel, n - cap)[n - cap]            # the cap-th largest value
+    if np.count_nonzero(sel >= kth) <= cap:
+        thr = float(kth)
+    else:                                               # ties at kth: the next value up
+        above = sel[sel > kth]
+        thr = float(above.min()) if above.size else float(np.nextafter(kth, np.inf))
+    return thr, votes >= thr, True
+
+
+def cubes(votes: np.ndarray, mask: np.ndarray, origin, size: float) -> pv.PolyData:
+    """The selected cubes as quads (6 per cube, corners not shared), cell data "votes"."""
+    ijk = np.argwhere(mask)
+    pts = np.asarray(origin) + size * (ijk[:, None, :] + _VOXEL[None])
+    quads = np.arange(len(ijk))[:, None, None] * 8 + _VOXEL_QUADS[None]
+    poly = pv.PolyData.from_regular_faces(pts.reshape(-1, 3).astype(np.float32), quads.reshape(-1, 4))
+    poly.cell_data["votes"] = np.repeat(votes[mask].astype(np.float32), 6)
+    return poly
+
+
+def spheres(centers: np.ndarray, radii: np.ndarray, *, res: int = 32) -> pv.PolyData:
+    """Many tessellated spheres merged into one PolyData with point normals."""
+    unit = pv.Sphere(radius=1.0, theta_resolution=res, phi_resolution=res // 2)
+    up, uf = np.asarray(unit.points, dtype=np.float64), unit.regular_faces
+    pts = centers[:, None, :] + radii[:, None, None] * up[None]
+    faces = uf[None] + (np.arange(len(centers)) * len(up))[:, None, None]
+    poly = pv.PolyData.from_regular_faces(pts.reshape(-1, 3), faces.reshape(-1, 3))
+    poly.point_data.active_normals = np.tile(up, (len(centers), 1))
+    return poly
+
+
+def legend(entries) -> "vtkLegendBoxActor":
+    """A legend box (upper left): a colour swatch and black text per ``[label, colour]``."""
+    from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
+
+    box = vtkLegendBoxActor()
+    box.SetNumberOfEntries(len(entries))
+    for i, (text, color) in enumerate(entries):
+        icon = pv.ImageData(dimensions=(16, 16, 1))
+        icon.point_data["rgb"] = np.tile(np.array(pv.Color(color).int_rgb, np.uint8), (256, 1))
+        box.SetEntry(i, icon, text, pv.Color(colors.TEXT).float_rgb)
+    box.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
+    height = min(0.06 * len(entries), 0.9)
+    box.SetPosition(0.02, 0.98 - height)
+    box.SetPosition2(0.3, height)
+    box.SetUseBackground(True)
+    box.SetBackgroundColor(pv.Color(colors.BACKGROUND).float_rgb)
+    box.SetBorder(True)
+    return box

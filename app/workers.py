@@ -1,0 +1,205 @@
+"""Background jobs: generator functions run off the GUI thread, one at a time, newest wins.
+
+A job is a generator function (a plain function is wrapped). Each ``yield`` hands a partial
+result to ``on_yield`` in the GUI thread and is also where a cancelled job stops. Jobs are
+grouped by *kind* ("load", "analysis", "table", ...): submitting a job of a kind makes the
+earlier jobs of that kind stale (a generation counter), so their late results are dropped
+and they are asked to quit at their next ``yield``.
+
+Jobs run on a private one-thread pool, so the numba kernels and the caches never see two
+jobs at once; a stale job still queued returns at once without computing. With
+``synchronous=True`` (tests, headless figure mode) a job runs to completion inside
+:meth:`Runner.submit` and its callbacks are called before ``submit`` returns.
+"""
+from __future__ import annotations
+
+import inspect
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from qtpy.QtCore import QObject, QThreadPool, Signal, Slot
+
+
+def _as_generator(fn):
+    if inspect.isgeneratorfunction(fn):
+        return fn
+
+    def gen(*args, **kwargs):
+        return fn(*args, **kwargs)
+        yield  # pragma: no cover  (makes this a generator function)
+
+    gen.__name__ = getattr(fn, "__name__", "job")
+    return gen
+
+
+@dataclass
+class Job:
+    kind: str
+    generation: int
+    label: str
+    on_yield: Callable | None = None
+    on_done: Callable | None = None
+    on_error: Callable | None = None
+    started: float = field(default_factory=time.perf_counter)
+    worker: object = None
+
+
+class _Relay(QObject):
+    """Lives in the GUI thread; worker signals connect to its slots (queued delivery)."""
+
+    def __init__(self, runner: "Runner", job: Job) -> None:
+        super().__init__()
+        self.runner, self.job = runner, job
+
+    @Slot(object)
+    def yielded(self, value) -> None:
+        self.runner._deliver(self.job, "yield", value)
+
+    @Slot(object)
+    def returned(self, value) -> None:
+        self.runner._deliver(self.job, "done", value)
+
+    @Slot(object)
+    def errored(self, exc) -> None:
+        self.runner._deliver(self.job, "error", exc)
+
+    @Slot()
+    def finished(self) -> None:
+        self.runner._finish(self.job)
+
+
+class Runner(QObject):
+    """Runs jobs off the GUI thread (or synchronously) and drops stale results.
+
+    Signals
+    -------
+    activity(str)
+        The labels of the current (non-stale) running jobs joined by ", ", "" when idle.
+    """
+
+    activity = Signal(str)
+
+    def __init__(self, *, synchronous: bool = False, parent=None) -> None:
+        super().__init__(parent)
+        self.synchronous = bool(synchronous)
+        self._generation: dict[str, int] = {}
+        self._running: dict[int, Job] = {}        # id(job) -> job, current or stale
+        self._relays: dict[int, _Relay] = {}
+        self._pool = QThreadPool(self)
+        self._pool.setMaxThreadCount(1)
+        self._last_activity = ""
+
+    # -- public ---------------------------------------------------------------------------
+    def submit(self, kind: str, fn, *args, label: str = "", on_yield=None, on_done=None,
+               on_error=None, **kwargs) -> Job:
+        """Start ``fn(*args, **kwargs)``; earlier jobs of ``kind`` become stale."""
+        gen = self._generation.get(kind, 0) + 1
+        self._generation[kind] = gen
+        for old in list(self._running.values()):
+            if old.kind == kind and old.worker is not None:
+                old.worker.quit()
+        job = Job(kind, gen, label or kind, on_yield, on_done, on_error)
+        genfn = _as_generator(fn)
+        if self.synchronous:
+            self._run_inline(job, genfn, args, kwargs)
+            return job
+        from superqt.utils import create_worker
+
+        def guarded(*a, **k):
+            if not self.is_current(job):        # queued behind a newer job: skip the work
+                return None
+            return (yield from genfn(*a, **k))
+
+        worker = create_worker(guarded, *args, _start_thread=False, **kwargs)
+        relay = _Relay(self, job)
+        worker.yielded.connect(relay.yielded)
+        worker.returned.connect(relay.returned)
+        worker.errored.connect(relay.errored)
+        worker.finished.connect(relay.finished)
+        job.worker = worker
+        self._running[id(job)] = job
+        self._relays[id(job)] = relay
+        self._emit_activity()
+        self._pool.start(worker)
+        return job
+
+    def is_current(self, job: Job) -> bool:
+        return self._generation.get(job.kind, 0) == job.generation
+
+    def cancel(self, kind: str | None = None) -> list[str]:
+        """Make the running jobs of ``kind`` (all kinds when None) stale; their kinds."""
+        kinds = []
+        for job in list(self._running.values()):
+            if (kind is None or job.kind == kind) and self.is_current(job):
+                self._generation[job.kind] = job.generation + 1
+                if job.worker is not None:
+                    job.worker.quit()
+                kinds.append(job.kind)
+        self._emit_activity()
+        return kinds
+
+    def current_labels(self) -> list[str]:
+        return [j.label for j in self._running.values() if self.is_current(j)]
+
+    def elapsed(self) -> float:
+        """Seconds the oldest current job has been running (0 when idle)."""
+        now = time.perf_counter()
+        return max((now - j.started for j in self._running.values() if self.is_current(j)), default=0.0)
+
+    def wait(self, timeout_ms: int = 30000) -> bool:
+        """Block until every job finished and its results were delivered (tests, shutdown)."""
+        from qtpy.QtCore import QCoreApplication
+
+        deadline = time.perf_counter() + timeout_ms / 1000
+        while self._running:
+            self._pool.waitForDone(20)
+            QCoreApplication.processEvents()
+            if time.perf_counter() > deadline:
+                return False
+        return True
+
+    def shutdown(self, timeout_ms: int = 5000) -> None:
+        self.cancel()
+        self._pool.waitForDone(timeout_ms)
+
+    # -- delivery -------------------------------------------------------------------------
+    def _run_inline(self, job: Job, genfn, args, kwargs) -> None:
+        self._running[id(job)] = job
+        self._emit_activity()
+        try:
+            it = genfn(*args, **kwargs)
+            while True:
+                try:
+                    value = next(it)
+                except StopIteration as stop:
+                    self._deliver(job, "done", stop.value)
+                    break
+                self._deliver(job, "yield", value)
+                if not self.is_current(job):
+                    it.close()
+                    break
+        except Exception as exc:  # noqa: BLE001 - handed to the job's error callback
+            self._deliver(job, "error", exc)
+        finally:
+            self._finish(job)
+
+    def _deliver(self, job: Job, what: str, value) -> None:
+        if not self.is_current(job):
+            return
+        cb = {"yield": job.on_yield, "done": job.on_done, "error": job.on_error}[what]
+        if cb is not None:
+            cb(value)
+        elif what == "error":
+            raise value
+
+    def _finish(self, job: Job) -> None:
+        self._running.pop(id(job), None)
+        self._relays.pop(id(job), None)
+        self._emit_activity()
+
+    def _emit_activity(self) -> None:
+        text = ", ".join(dict.fromkeys(self.current_labels()))
+        if text != self._last_activity:
+            self._last_activity = text
+            self.activity.emit(text)
