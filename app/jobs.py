@@ -7,7 +7,6 @@ these run in a worker thread (or inline in tests) and can be tested on their own
 from __future__ import annotations
 
 import hashlib
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -121,24 +120,11 @@ def table(mesh, spheres):
 def export_model(mesh, spheres, params, out, *, preview=None) -> list[str]:
     """Write the simplified OBJ, its primitives sidecar and optionally a preview, as the CLI.
 
-    Same calls as ``houghcore.cli.cmd_simplify``; refuses to overwrite the input mesh.
-    Returns the paths written.
+    The very function ``houghcore.cli.cmd_simplify`` calls; refuses to overwrite the input
+    mesh. Returns the paths written.
     """
-    from houghcore.export import ensure_not_input, sidecar_path, write_obj, write_preview, write_sidecar
+    from houghcore.export import write_simplified
     from houghcore.pipeline import simplify
 
-    source = mesh.path
-    for target in filter(None, (out, preview)):
-        if source:
-            ensure_not_input(target, source)
-    simp = simplify(mesh, list(spheres))
-    fmt = mesh.number_format or "%.6f"
-    write_obj(out, simp.vertices, simp.faces, primitives=simp.primitives, number_format=fmt)
-    side = sidecar_path(out)
-    write_sidecar(side, source=os.path.abspath(source) if source else None,
-                  parameters=params.as_dict(), primitives=simp.primitives)
-    written = [str(out), str(side)]
-    if preview:
-        write_preview(preview, simp.vertices, simp.faces, simp.primitives)
-        written.append(str(preview))
-    return written
+    w = write_simplified(out, mesh, simplify(mesh, list(spheres)), parameters=params.as_dict(), preview=preview)
+    return [str(w["obj"]), str(w["sidecar"])] + ([str(w["preview"])] if w["preview"] else [])

@@ -52,6 +52,7 @@ def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None
 def _detect_options(p: argparse.ArgumentParser) -> None:
     _grid_options(p)
     p.add_argument("--spheres", type=_positive_int, default=1, metavar="K", help="spheres to find (default 1)")
+    p.add_argument("--area-weighted", action="store_true", help="weight each face's vote by its area")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -88,7 +89,7 @@ def _params(args):
     from .pipeline import Parameters
 
     return Parameters(cell_size=getattr(args, "cell_size", None), resolution=getattr(args, "resolution", None),
-                      spheres=getattr(args, "spheres", 1),
+                      spheres=getattr(args, "spheres", 1), area_weighted=getattr(args, "area_weighted", False),
                       origin=tuple(args.origin) if getattr(args, "origin", None) else None,
                       shape=tuple(args.shape) if getattr(args, "shape", None) else None)
 
@@ -157,25 +158,21 @@ def cmd_detect(args, out) -> int:
 
 
 def cmd_simplify(args, out) -> int:
-    from .export import ensure_not_input, sidecar_path, write_obj, write_preview, write_sidecar
+    from .export import ensure_not_input, write_simplified
     from .pipeline import simplify, table_row
 
     for target in filter(None, (args.output, args.preview)):
-        ensure_not_input(target, args.mesh)
+        ensure_not_input(target, args.mesh)  # before the detection runs; write_simplified checks again
     mesh = _load(args.mesh)
     params = _params(args)
     det = _detect(mesh, params, args.mesh)
     simp = simplify(mesh, det.spheres)
-    fmt = mesh.number_format or "%.6f"
-    write_obj(args.output, simp.vertices, simp.faces, primitives=simp.primitives, number_format=fmt)
-    side = sidecar_path(args.output)
-    write_sidecar(side, source=os.path.abspath(args.mesh), parameters=params.as_dict(), primitives=simp.primitives)
-    if args.preview:
-        write_preview(args.preview, simp.vertices, simp.faces, simp.primitives)
+    written = write_simplified(args.output, mesh, simp, parameters=params.as_dict(), preview=args.preview)
+    side = written["sidecar"]
     row = table_row(mesh, simp)
     if args.json:
         d = _detection_json(det)
-        d.update(table=row.as_dict(), output=args.output, sidecar=str(side), preview=args.preview)
+        d.update(table=row.as_dict(), output=args.output, sidecar=side, preview=args.preview)
         print(json.dumps(d), file=out)
     else:
         _print_spheres(det, out)

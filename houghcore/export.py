@@ -5,8 +5,10 @@ crash or an error never leaves a half-written or clobbered output.
 Notes
 -----
 The OBJ layout is ``# header`` lines, ``v x y z`` lines in the given printf number format,
-one ``#sphere cx cy cz r`` line per primitive, then ``f a b c`` lines with 1-based indices.
-The primitive lines are comments, so any OBJ reader loads the remaining mesh unchanged.
+``vt`` and ``vn`` lines when the mesh has them, one ``#sphere cx cy cz r`` line per
+primitive, then ``f a b c`` lines (``f a/b/c ...`` with texture coordinates or normals) with
+1-based indices. The primitive lines are comments, so any OBJ reader loads the remaining
+mesh unchanged.
 """
 from __future__ import annotations
 
@@ -105,7 +107,9 @@ def _check_number_format(number_format: str) -> None:
         raise ValueError(f"number_format must be a printf format for one number, e.g. '%.6f', got {number_format!r}")
 
 
-def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=()) -> str:
+def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=(), texcoords=None,
+             face_texcoords=None, file_normals=None, face_file_normals=None, texcoord_format: str | None = None,
+             normal_format: str | None = None) -> str:
     """The OBJ text of a triangle mesh plus primitive comment lines.
 
     Parameters
@@ -114,12 +118,19 @@ def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", hea
     faces : (m, 3) int
         0-based indices into ``vertices``; written 1-based.
     primitives : sequence of Sphere
-        Each written as its ``obj_line(number_format)`` comment, between the ``v`` and
-        ``f`` lines.
+        Each written as its ``obj_line(number_format)`` comment, between the ``v`` (``vt``,
+        ``vn``) and ``f`` lines.
     number_format : str
         printf format of one coordinate, e.g. the source's (``Mesh.number_format``).
     header_lines : sequence of str
         Comment lines at the top (``"# "`` is prepended unless a line starts with ``#``).
+    texcoords, face_texcoords : (t, k) float and (m, 3) int, optional
+        ``vt`` lines (k = 1, 2 or 3 numbers) and each corner's 0-based index into them, ``-1``
+        for a corner without one; faces are then written ``f a/b c/d e/f``.
+    file_normals, face_file_normals : (q, 3) float and (m, 3) int, optional
+        ``vn`` lines and their corner indices (``f a//c ...`` or ``f a/b/c ...``).
+    texcoord_format, normal_format : str, optional
+        printf formats of the ``vt`` and ``vn`` numbers; default ``number_format``.
 
     Returns
     -------
@@ -130,6 +141,10 @@ def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", hea
     ------
     ValueError
         Bad shapes, non-finite coordinates, indices out of range, or a bad number format.
+
+    Notes
+    -----
+    Texture coordinates and file normals are written as given, NaN included.
     """
     v = np.asarray(vertices, dtype=np.float64) if np.size(vertices) else np.zeros((0, 3))
     f = np.asarray(faces, dtype=np.int64) if np.size(faces) else np.zeros((0, 3), np.int64)
@@ -141,18 +156,114 @@ def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", hea
         raise ValueError(f"vertex {int(np.flatnonzero(~np.isfinite(v).all(axis=1))[0])} has a non-finite coordinate")
     if len(f) and (f.min() < 0 or f.max() >= len(v)):
         raise ValueError(f"face indices must lie in 0..{len(v) - 1}, got {f.min()}..{f.max()}")
-    _check_number_format(number_format)
+    texcoord_format = texcoord_format or number_format
+    normal_format = normal_format or number_format
+    for fmt in (number_format, texcoord_format, normal_format):
+        _check_number_format(fmt)
+    vt, ft = _corner_attribute("texcoords", texcoords, face_texcoords, f, (1, 2, 3))
+    vn, fn = _corner_attribute("file_normals", file_normals, face_file_normals, f, (3,))
     head = [h if h.startswith("#") else "# " + h for h in (" ".join(str(x).splitlines()) for x in header_lines)]
     prims = [p.obj_line(number_format) for p in primitives]
-    vtext = (f"v {number_format} {number_format} {number_format}\n" * len(v)) % tuple(v.ravel().tolist())
-    ftext = ("f %d %d %d\n" * len(f)) % tuple((f + 1).ravel().tolist())
-    return "".join(line + "\n" for line in head) + vtext + "".join(p + "\n" for p in prims) + ftext
+    return ("".join(line + "\n" for line in head) + _records("v", v, number_format)
+            + _records("vt", vt, texcoord_format) + _records("vn", vn, normal_format)
+            + "".join(p + "\n" for p in prims) + _face_lines(f, ft, fn))
 
 
-def write_obj(path, vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=()) -> int:
-    """Write :func:`obj_text` to ``path`` atomically; return the file size in bytes."""
-    text = obj_text(vertices, faces, primitives=primitives, number_format=number_format, header_lines=header_lines)
+def _corner_attribute(name, values, index, faces, widths):
+    if values is None and index is None:
+        return None, None
+    if values is None or index is None:
+        raise ValueError(f"{name} and face_{name} must be given together")
+    values = np.asarray(values, dtype=np.float64)
+    index = np.asarray(index, dtype=np.int64).reshape(-1, 3) if np.size(index) == 0 else np.asarray(index, np.int64)
+    values = values.reshape(0, widths[-1]) if values.size == 0 and values.ndim != 2 else values
+    if values.ndim != 2 or values.shape[1] not in widths:
+        raise ValueError(f"{name} must have shape (t, {' or '.join(map(str, widths))}), got {values.shape}")
+    if index.shape != faces.shape:
+        raise ValueError(f"face_{name} must have the shape of faces {faces.shape}, got {index.shape}")
+    if index.size and (index.min() < -1 or index.max() >= len(values)):
+        raise ValueError(f"face_{name} must lie in -1..{len(values) - 1}, got {index.min()}..{index.max()}")
+    return values, index
+
+
+def _records(keyword: str, values, number_format: str) -> str:
+    """``keyword x y ...`` lines of the rows of ``values`` (None: no lines)."""
+    if values is None or not len(values):
+        return ""
+    line = keyword + (" " + number_format) * values.shape[1] + "\n"
+    return (line * len(values)) % tuple(values.ravel().tolist())
+
+
+_CORNER = {0: "%d", 1: "%d/%d", 2: "%d//%d", 3: "%d/%d/%d"}
+
+
+def _face_lines(f, ft, fn) -> str:
+    """``f`` lines; each corner ``v``, ``v/vt``, ``v//vn`` or ``v/vt/vn`` as it has them."""
+    if not len(f):
+        return ""
+    if ft is None and fn is None:
+        return ("f %d %d %d\n" * len(f)) % tuple((f + 1).ravel().tolist())
+    zeros = np.zeros(f.shape, np.int64)
+    has_t = ft >= 0 if ft is not None else zeros.astype(bool)
+    has_n = fn >= 0 if fn is not None else zeros.astype(bool)
+    shape = has_t * 1 + has_n * 2                     # per corner: which of vt, vn it has
+    combo = shape @ np.array([16, 4, 1])              # per face
+    kinds = np.unique(combo)
+    lines = np.empty(len(f), object) if len(kinds) > 1 else None
+    for kind in kinds:
+        rows = np.flatnonzero(combo == kind) if lines is not None else slice(None)
+        corner = [int(kind) >> s & 3 for s in (4, 2, 0)]
+        cols = []
+        for c, k in enumerate(corner):
+            cols.append(f[rows, c] + 1)
+            if k & 1:
+                cols.append(ft[rows, c] + 1)
+            if k & 2:
+                cols.append(fn[rows, c] + 1)
+        fmt = "f " + " ".join(_CORNER[k] for k in corner) + "\n"
+        n = len(cols[0])
+        text = (fmt * n) % tuple(np.stack(cols, axis=1).ravel().tolist())
+        if lines is None:
+            return text
+        lines[rows] = text.split("\n")[:-1]
+    return "\n".join(lines.tolist()) + "\n"
+
+
+def write_obj(path, vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=(),
+              **corners) -> int:
+    """Write :func:`obj_text` to ``path`` atomically; return the file size in bytes.
+
+    ``corners`` are :func:`obj_text`'s texture-coordinate and normal keywords.
+    """
+    text = obj_text(vertices, faces, primitives=primitives, number_format=number_format, header_lines=header_lines,
+                    **corners)
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def simplified_obj_text(mesh, simplified) -> str:
+    """The exact text :func:`write_simplified` writes: the kept mesh, its texture coordinates
+    and file normals, and the primitives, in the source mesh's number formats.
+
+    Parameters
+    ----------
+    mesh : houghcore.mesh.Mesh
+        The input mesh (its number formats are used).
+    simplified : houghcore.substitute.Simplified
+    """
+    return obj_text(simplified.vertices, simplified.faces, primitives=simplified.primitives,
+                    **_obj_style(mesh, simplified))
+
+
+def mesh_obj_text(mesh) -> str:
+    """``mesh`` itself as :func:`write_simplified` would write it (no primitives): Table I's
+    before-bytes for a mesh that has no file."""
+    return obj_text(mesh.vertices, mesh.faces, **_obj_style(mesh, mesh))
+
+
+def _obj_style(mesh, part) -> dict:
+    return {"number_format": mesh.number_format or "%.6f", "texcoord_format": mesh.texcoord_format,
+            "normal_format": mesh.normal_format, "texcoords": part.texcoords, "face_texcoords": part.face_texcoords,
+            "file_normals": part.file_normals, "face_file_normals": part.face_file_normals}
 
 
 def read_obj_primitives(path) -> list[Sphere]:
@@ -263,6 +374,57 @@ def ensure_not_input(out_path, input_path) -> None:
         raise ValueError(f"refusing to overwrite the input mesh {input_path}")
 
 
+def write_simplified(out_obj, mesh, simplified, *, parameters: dict, preview=None) -> dict:
+    """Write the simplified model: the OBJ, its provenance sidecar and optionally a preview.
+
+    The one export of the simplified model; ``houghcore simplify`` and the viewer both call it.
+
+    Parameters
+    ----------
+    out_obj : str or os.PathLike
+        The OBJ to write (:func:`simplified_obj_text`); the sidecar goes to
+        :func:`sidecar_path` of it.
+    mesh : houghcore.mesh.Mesh
+        The input mesh: its path is never overwritten, its number formats are used.
+    simplified : houghcore.substitute.Simplified
+    parameters : dict
+        The detection parameters, recorded in the sidecar.
+    preview : str or os.PathLike, optional
+        Also write the kept mesh with each primitive tessellated (:func:`write_preview`).
+
+    Returns
+    -------
+    dict
+        ``{"obj": path, "sidecar": path, "preview": path or None, "bytes": size of the OBJ}``.
+
+    Raises
+    ------
+    ValueError
+        A target is the input mesh, two targets are the same file, or the preview format is
+        not one of :data:`PREVIEW_FORMATS`. Nothing is written then.
+    FileNotFoundError
+        A target's directory does not exist (checked before anything is written).
+    """
+    side = sidecar_path(out_obj)
+    targets = [Path(out_obj), side] + ([Path(preview)] if preview else [])
+    for t in targets:
+        if mesh.path:
+            ensure_not_input(t, mesh.path)
+        if not t.parent.is_dir():
+            raise FileNotFoundError(f"cannot write {t}: the directory {t.parent} does not exist")
+    if len({t.resolve() for t in targets}) < len(targets):
+        raise ValueError(f"the outputs {', '.join(map(str, targets))} must be different files")
+    if preview and Path(preview).suffix.lower() not in PREVIEW_FORMATS:
+        raise ValueError(f"preview format must be one of {', '.join(PREVIEW_FORMATS)}, got {Path(preview).name!r}")
+    n = atomic_write_bytes(out_obj, simplified_obj_text(mesh, simplified).encode("utf-8"))
+    write_sidecar(side, source=os.path.abspath(mesh.path) if mesh.path else None, parameters=parameters,
+                  primitives=simplified.primitives)
+    if preview:
+        write_preview(preview, simplified.vertices, simplified.faces, simplified.primitives)
+    return {"obj": str(out_obj), "sidecar": str(side), "preview": str(preview) if preview else None, "bytes": n}
+
+
 __all__ = ["PREVIEW_FORMATS", "atomic_write_bytes", "atomic_write_npy", "atomic_write_text",
-           "ensure_not_input", "obj_text", "read_obj_primitives", "sidecar_path", "sidecar_text",
-           "write_obj", "write_preview", "write_sidecar"]
+           "ensure_not_input", "mesh_obj_text", "obj_text", "read_obj_primitives", "sidecar_path",
+           "sidecar_text", "simplified_obj_text", "write_obj", "write_preview", "write_sidecar",
+           "write_simplified"]

@@ -80,6 +80,15 @@ def accumulate(frames: FaceFrames, grid: VoxelGrid, *, active=None, area_weighte
     return vote(frames.centroids, frames.normals, grid, weights=weights, mask=mask)
 
 
+def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, pad: float = 0.0) -> np.ndarray:
+    """The paper's face references of a cube: the voting faces whose normal line passes
+    through cube ``cell`` (grown by ``pad`` cubes on every side)."""
+    from .accumulator import lines_through_cell
+
+    mask = frames.valid if active is None else (frames.valid & np.asarray(active, bool))
+    return lines_through_cell(frames.centroids, frames.normals, grid, cell, mask=mask, pad=pad)
+
+
 def _same_sphere(point, fit: SphereFit, grid: VoxelGrid) -> bool:
     """Is a peak at ``point`` the centre of ``fit`` seen again (within 3 cubes or r/10)?"""
     return bool(np.linalg.norm(point - fit.sphere.center) <= max(3 * grid.cell_size, 0.1 * fit.sphere.radius))
@@ -163,22 +172,28 @@ def detect(mesh: Mesh, params: Parameters | None = None, *, frames: FaceFrames |
 
 
 def simplify(mesh: Mesh, primitives) -> Simplified:
-    """The mesh with the primitives' faces removed (see :func:`houghcore.substitute.substitute`)."""
-    return substitute(mesh.vertices, mesh.faces, primitives)
+    """The mesh with the primitives' faces removed, its texture coordinates and file normals
+    carried along (see :func:`houghcore.substitute.substitute`)."""
+    return substitute(mesh.vertices, mesh.faces, primitives, texcoords=mesh.texcoords,
+                      face_texcoords=mesh.face_texcoords, file_normals=mesh.file_normals,
+                      face_file_normals=mesh.face_file_normals)
 
 
 def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) -> TableRow:
-    """Table I counts: the input file against the simplified OBJ, primitives included."""
-    from .export import obj_text
+    """Table I counts: the input file against the simplified OBJ, primitives included.
 
-    st = mesh_stats(mesh)
-    fmt = mesh.number_format or "%.6f"
-    after_bytes = len(obj_text(simplified.vertices, simplified.faces, primitives=simplified.primitives,
-                               number_format=fmt).encode())
-    before = Counts(st.vertices, st.edges, st.faces, int(st.bytes if st.bytes is not None else
-                    len(obj_text(mesh.vertices, mesh.faces, number_format=fmt).encode())))
-    after = Counts(len(simplified.vertices), count_edges(simplified.faces), len(simplified.faces), after_bytes)
+    The after-bytes are those of :func:`houghcore.export.simplified_obj_text`, the exact file
+    :func:`houghcore.export.write_simplified` writes; a mesh without a file counts its own
+    OBJ text as the before-bytes.
+    """
     import os
 
+    from .export import mesh_obj_text, simplified_obj_text
+
+    st = mesh_stats(mesh)
+    after_bytes = len(simplified_obj_text(mesh, simplified).encode("utf-8"))
+    before_bytes = st.bytes if st.bytes is not None else len(mesh_obj_text(mesh).encode("utf-8"))
+    before = Counts(st.vertices, st.edges, st.faces, int(before_bytes))
+    after = Counts(len(simplified.vertices), count_edges(simplified.faces), len(simplified.faces), after_bytes)
     label = name or (os.path.splitext(os.path.basename(mesh.path))[0] if mesh.path else "mesh")
     return TableRow(label, before, after, len(simplified.primitives))

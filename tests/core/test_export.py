@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from houghcore.export import (PREVIEW_FORMATS, atomic_write_bytes, atomic_write_npy, atomic_write_text,
-                              ensure_not_input, obj_text, read_obj_primitives, sidecar_path, write_obj,
-                              write_preview, write_sidecar)
-from houghcore.mesh import load_mesh
+                              ensure_not_input, mesh_obj_text, obj_text, read_obj_primitives, sidecar_path,
+                              simplified_obj_text, write_obj, write_preview, write_sidecar, write_simplified)
+from houghcore.mesh import from_arrays, load_mesh
+from houghcore.pipeline import simplify, table_row
 from houghcore.primitives import Sphere
 
 MODELS = Path(__file__).resolve().parents[2].parent / "shared" / "models"
@@ -176,6 +177,125 @@ def test_cow_write_obj_size_within_one_percent(tmp_path):
     mesh = load_mesh(src)
     n = write_obj(tmp_path / "cow.obj", mesh.vertices, mesh.faces, number_format=mesh.number_format)
     assert n == pytest.approx(180177, rel=0.01) and n < 180177
+
+
+def test_obj_text_writes_texcoords_normals_and_each_corner_shape():
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]])
+    f = [[0, 1, 2], [1, 3, 2], [0, 1, 3], [0, 3, 2]]
+    ft = [[0, 1, 2], [-1, -1, -1], [0, 1, -1], [2, 2, 2]]
+    fn = [[0, 0, 0], [0, 0, 0], [-1, -1, -1], [-1, 0, -1]]
+    text = obj_text(v, f, number_format="%.1f", texcoords=[[0, 0], [1, 0], [0.5, 1]], face_texcoords=ft,
+                    file_normals=[[0, 0, 1]], face_file_normals=fn, texcoord_format="%.2f", normal_format="%g",
+                    primitives=[Sphere(np.array([1.0, 2.0, 3.0]), 0.5)])
+    assert text == ("v 0.0 0.0 0.0\nv 1.0 0.0 0.0\nv 0.0 1.0 0.0\nv 1.0 1.0 0.0\n"
+                    "vt 0.00 0.00\nvt 1.00 0.00\nvt 0.50 1.00\nvn 0 0 1\n#sphere 1.0 2.0 3.0 0.5\n"
+                    "f 1/1/1 2/2/1 3/3/1\nf 2//1 4//1 3//1\nf 1/1 2/2 4\nf 1/3 4/3/1 3/3\n")
+    uniform = obj_text(v[:3], [[0, 1, 2]], number_format="%g", texcoords=[[0.0, 0.5, 1.0]], face_texcoords=[[0, 0, 0]])
+    assert uniform == "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0.5 1\nf 1/1 2/1 3/1\n"
+    with pytest.raises(ValueError, match="texcoords and face_texcoords must be given together"):
+        obj_text(v, f, texcoords=[[0, 0]])
+    with pytest.raises(ValueError, match=r"face_file_normals must lie in -1\.\.0"):
+        obj_text(v, f, file_normals=[[0, 0, 1]], face_file_normals=np.ones((4, 3), int))
+    with pytest.raises(ValueError, match="face_texcoords must have the shape of faces"):
+        obj_text(v, f, texcoords=[[0, 0]], face_texcoords=[[0, 0, 0]])
+
+
+def test_textured_obj_round_trip(tmp_path):
+    rng = np.random.default_rng(3)
+    v = rng.uniform(-1, 1, (5, 3))
+    f = np.array([[0, 1, 2], [0, 2, 3], [1, 3, 4]])
+    uv, ft = rng.uniform(0, 1, (4, 3)), np.array([[0, 1, 2], [0, 2, 3], [3, 2, 1]])
+    vn, fn = rng.normal(size=(2, 3)), np.array([[0, 0, 1], [1, 1, 1], [0, 1, 0]])
+    n = write_obj(tmp_path / "t.obj", v, f, number_format="%.17g", texcoords=uv, face_texcoords=ft,
+                  file_normals=vn, face_file_normals=fn)
+    back = load_mesh(tmp_path / "t.obj")
+    assert n == back.file_bytes
+    for got, want in ((back.vertices, v), (back.faces, f), (back.texcoords, uv), (back.face_texcoords, ft),
+                      (back.file_normals, vn), (back.face_file_normals, fn)):
+        np.testing.assert_array_equal(got, want)
+    assert (back.number_format, back.texcoord_format, back.normal_format) == ("%.17g",) * 3
+
+
+def test_spot_rewrite_keeps_its_texture_coordinates(tmp_path):
+    src = MODELS / "spot.obj"
+    if not src.is_file():
+        pytest.skip(f"{src} not available")
+    mesh = load_mesh(src)
+    text = mesh_obj_text(mesh)
+    assert abs(len(text.encode()) - mesh.file_bytes) <= 0.01 * mesh.file_bytes
+    assert text == src.read_text()                      # v, vt and "f v/vt" only: reproduced byte for byte
+    write_obj(tmp_path / "spot.obj", mesh.vertices, mesh.faces, number_format=mesh.number_format,
+              texcoords=mesh.texcoords, face_texcoords=mesh.face_texcoords, texcoord_format=mesh.texcoord_format)
+    back = load_mesh(tmp_path / "spot.obj")
+    np.testing.assert_array_equal(back.texcoords, mesh.texcoords)
+    np.testing.assert_array_equal(back.face_texcoords, mesh.face_texcoords)
+    np.testing.assert_array_equal(back.vertices, mesh.vertices)
+
+
+# -- the simplified model --------------------------------------------------------------------
+@pytest.fixture
+def textured(tmp_path, mesh):
+    """The octahedron as a file with per-corner texture coordinates, and a sphere taking 3 faces."""
+    v, f = mesh
+    uv = np.linspace(0, 1, 2 * len(f) * 3).reshape(-1, 2)
+    ft = np.arange(len(f) * 3).reshape(-1, 3)
+    src = tmp_path / "in.obj"
+    write_obj(src, v, f, number_format="%.9g", texcoords=uv, face_texcoords=ft)
+    return load_mesh(src), [Sphere(np.zeros(3), 1.2345, faces=[1, 4, 6], info={"votes": 9})]
+
+
+def test_write_simplified_writes_obj_sidecar_preview(tmp_path, textured):
+    import trimesh
+
+    mesh, spheres = textured
+    simp = simplify(mesh, spheres)
+    out = tmp_path / "out"
+    out.mkdir()
+    got = write_simplified(out / "s.obj", mesh, simp, parameters={"cell_size": np.float64(0.1)},
+                           preview=out / "p.glb")
+    assert got == {"obj": str(out / "s.obj"), "sidecar": str(out / "s.primitives.json"),
+                   "preview": str(out / "p.glb"), "bytes": (out / "s.obj").stat().st_size}
+    text = (out / "s.obj").read_text()
+    assert text == simplified_obj_text(mesh, simp)
+    assert got["bytes"] == table_row(mesh, simp).after.bytes          # Table I counts the file written
+    back = load_mesh(out / "s.obj")
+    assert back.n_faces == mesh.n_faces - 3 and back.texcoords.shape == (3 * back.n_faces, 2)
+    kept = [0, 2, 3, 5, 7]
+    np.testing.assert_array_equal(back.vertices[back.faces], mesh.vertices[mesh.faces[kept]])
+    np.testing.assert_array_equal(back.texcoords[back.face_texcoords], mesh.texcoords[mesh.face_texcoords[kept]])
+    (p,) = read_obj_primitives(out / "s.obj")
+    assert p.radius == pytest.approx(1.2345)
+    side = json.loads((out / "s.primitives.json").read_text())
+    assert side["source"] == os.path.abspath(mesh.path) and side["parameters"] == {"cell_size": 0.1}
+    assert side["primitives"][0]["faces"] == [1, 4, 6]
+    assert len(trimesh.load(out / "p.glb", force="mesh", process=False).faces) == 5 + 320 * 4
+    no_preview = write_simplified(out / "t.obj", mesh, simp, parameters={})
+    assert no_preview["preview"] is None and (out / "t.obj").read_text() == text
+
+
+def test_write_simplified_of_arrays_has_no_source(tmp_path, mesh):
+    m = from_arrays(*mesh)
+    got = write_simplified(tmp_path / "s.obj", m, simplify(m, []), parameters={})
+    assert json.loads(Path(got["sidecar"]).read_text())["source"] is None
+    assert got["bytes"] == len(mesh_obj_text(m).encode()) == table_row(m, simplify(m, [])).before.bytes
+
+
+@pytest.mark.parametrize("target, preview, error, message", [
+    ("in.obj", None, ValueError, "refusing to overwrite the input mesh"),
+    ("s.obj", "in.obj", ValueError, "refusing to overwrite the input mesh"),
+    ("s.obj", "s.obj", ValueError, "must be different files"),
+    ("s.obj", "p.xyz", ValueError, "preview format must be one of"),
+    ("s.obj", "missing/p.glb", FileNotFoundError, "does not exist"),
+    ("missing/s.obj", None, FileNotFoundError, "does not exist"),
+])
+def test_write_simplified_checks_every_target_before_writing(tmp_path, textured, target, preview, error, message):
+    mesh, spheres = textured
+    before = sorted(p.name for p in tmp_path.iterdir())
+    source = Path(mesh.path).read_bytes()
+    with pytest.raises(error, match=message):
+        write_simplified(tmp_path / target, mesh, simplify(mesh, spheres), parameters={},
+                         preview=tmp_path / preview if preview else None)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before and Path(mesh.path).read_bytes() == source
 
 
 # -- sidecar ----------------------------------------------------------------------------------

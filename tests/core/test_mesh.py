@@ -118,6 +118,7 @@ def test_every_format_keeps_file_order_and_counts(tmp_path, case):
     assert m.file_bytes == (tmp_path / name).stat().st_size
     assert m.vertices.dtype == np.float64 and m.faces.dtype == np.int64
     assert not m.vertices.flags.writeable and not m.faces.flags.writeable
+    assert m.texcoords is m.face_texcoords is m.file_normals is m.face_file_normals is None
 
 
 def test_glb_concatenates_nodes_in_file_order_with_transforms(tmp_path):
@@ -173,6 +174,140 @@ def test_obj_relative_indices_slashes_materials_and_continuations(tmp_path):
     m = load_mesh(write(tmp_path, "m.obj", text.encode()))
     np.testing.assert_array_equal(m.faces, [[0, 1, 2], [0, 1, 3], [1, 2, 3], [0, 2, 3]])
     assert m.number_format == "%.6g"
+    # corners without /vt or /vn are -1
+    np.testing.assert_array_equal(m.face_texcoords, [[0, 0, 0], [-1, -1, -1], [-1, -1, -1], [-1, -1, -1]])
+    np.testing.assert_array_equal(m.face_file_normals, [[0, 0, 0], [0, 0, 0], [-1, -1, -1], [-1, -1, -1]])
+    np.testing.assert_array_equal(m.texcoords, [[0, 0]])
+    np.testing.assert_array_equal(m.file_normals, [[0, 0, 1]])
+
+
+QUAD_AND_RELATIVE = ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+                     "vt 0.25 0.5\nvt 0.75 0.5\nvt 0.5 1\nvt 0 0\nvn 0 0 1\nvn 0 0 -1\n"
+                     "f 1/1/1 2/2/1 3/3/1 4/4/1\n"          # a quad: its corners are fanned like its vertices
+                     "f -4/-4/-2 -2/-2/-2 -1/-1/-1\n")      # relative to the records read so far
+
+
+def test_obj_texture_coordinates_and_normals_per_corner(tmp_path):
+    m = load_mesh(write(tmp_path, "m.obj", QUAD_AND_RELATIVE.encode()))
+    np.testing.assert_array_equal(m.faces, [[0, 1, 2], [0, 2, 3], [0, 2, 3]])
+    np.testing.assert_array_equal(m.face_texcoords, [[0, 1, 2], [0, 2, 3], [0, 2, 3]])
+    np.testing.assert_array_equal(m.face_file_normals, [[0, 0, 0], [0, 0, 0], [0, 0, 1]])
+    np.testing.assert_array_equal(m.texcoords, [[0.25, 0.5], [0.75, 0.5], [0.5, 1], [0, 0]])
+    np.testing.assert_array_equal(m.file_normals, [[0, 0, 1], [0, 0, -1]])
+    assert (m.triangulated, m.texcoord_format, m.normal_format) == (1, "%.6g", "%.6g")
+    assert m.texcoords.dtype == np.float64 and m.face_texcoords.dtype == np.int64
+    assert not m.texcoords.flags.writeable and not m.face_file_normals.flags.writeable
+
+
+@pytest.mark.parametrize("records, faces, texcoords, normals", [
+    ("vt 0.5 0.25 0.125\nvt 1 1 1\n", "f 1/1 2/2 3/1\n", [[0.5, 0.25, 0.125], [1, 1, 1]], None),  # 3 kept
+    ("vt 0.5 0.25\nvt 1 1 1\n", "f 1/1 2/2 3/1\n", [[0.5, 0.25, 0], [1, 1, 1]], None),      # w = 0 default
+    ("vt 0.5\n", "f 1/1 2/1 3/1\n", [[0.5]], None),                                         # u only
+    ("vn 0 0 1\n", "f 1//1 2//1 3//1\n", None, [[0, 0, 1]]),
+    ("vn nan nan nan\n", "f 1//1 2//1 3//1\n", None, [[np.nan] * 3]),                        # kept as written
+    ("", "f 1/1/1 2/1/1 3/1/1\n", None, None),                 # indices without records: ignored
+    ("vt x y\nvn 0 0\n", "f 1 2 3\n", None, None),           # records no face uses: not read
+])
+def test_obj_corner_attribute_variants(tmp_path, records, faces, texcoords, normals):
+    m = load_mesh(write(tmp_path, "m.obj", ("v 0 0 0\nv 1 0 0\nv 0 1 0\n" + records + faces).encode()))
+    np.testing.assert_array_equal(m.faces, [[0, 1, 2]])
+    for got, want in ((m.texcoords, texcoords), (m.file_normals, normals)):
+        assert (got is None) == (want is None)
+        if want is not None:
+            np.testing.assert_array_equal(got, want)
+
+
+def _obj_text_strategy():
+    """Valid OBJ text whose faces all have one corner shape, in varied spacing and index style."""
+    number = st.floats(-10, 10, allow_nan=False).map(lambda x: "%.6g" % x)
+
+    @st.composite
+    def build(draw):
+        nv, nt, nn = draw(st.integers(3, 7)), draw(st.integers(1, 4)), draw(st.integers(1, 4))
+        shape = draw(st.sampled_from(["{v}", "{v}/{t}", "{v}/{t}/{n}", "{v}//{n}"]))
+        gap = draw(st.sampled_from([" ", "\t", "  ", " \t"]))
+        lines = [gap.join(["v"] + draw(st.lists(number, min_size=3, max_size=3))) for _ in range(nv)]
+        lines += [gap.join(["vt"] + draw(st.lists(number, min_size=2, max_size=3))) for _ in range(nt)]
+        lines += [gap.join(["vn"] + draw(st.lists(number, min_size=3, max_size=3))) for _ in range(nn)]
+        lines.append(draw(st.sampled_from(["# comment", "usemtl a", "g part", "s off"])))
+
+        def index(n):
+            k = draw(st.integers(1, n))
+            return str(-k if draw(st.booleans()) else k)
+
+        for _ in range(draw(st.integers(1, 6))):
+            corners = [shape.format(v=index(nv), t=index(nt), n=index(nn)) for _ in range(draw(st.integers(3, 5)))]
+            lines.append(gap.join(["f"] + corners) + draw(st.sampled_from(["", " "])))
+        return "\n".join(lines) + draw(st.sampled_from(["", "\n", "\r\n"]))
+
+    return build()
+
+
+def _read_both_ways(text: str):
+    """``read_obj`` as is, and with the line-by-line readers only (each a dict or the error message)."""
+    from unittest import mock
+
+    from houghcore import obj_reader
+    from houghcore.readers import ParseError
+
+    def attempt():
+        try:
+            return obj_reader.read_obj(text.encode())
+        except ParseError as exc:
+            return str(exc)
+
+    fast = attempt()
+    with mock.patch.object(obj_reader, "_face_corners", obj_reader._face_corners_by_line), \
+            mock.patch.object(obj_reader, "_numbers", obj_reader._numbers_by_line):
+        return fast, attempt()
+
+
+def _assert_same_fields(fast, slow):
+    assert type(fast) is type(slow), (fast, slow)
+    if isinstance(fast, str):
+        assert fast == slow
+        return
+    assert fast.keys() == slow.keys()
+    for key in fast:
+        if isinstance(fast[key], np.ndarray) or isinstance(slow[key], np.ndarray):
+            np.testing.assert_array_equal(fast[key], slow[key], err_msg=key)
+            assert fast[key].dtype == slow[key].dtype
+        else:
+            assert fast[key] == slow[key], key
+
+
+@pytest.mark.parametrize("faces", [
+    "f 1/1/1 2 3/1\n",            # as many slashes as a uniform v/vt face, but mixed
+    "f 1//1 2/1/1 3/1/1\n",       # v//vn among v/vt/vn
+    "f 1//1 2/1/1 3//\n",         # ... with as many numbers as three v//vn corners
+    "f 1//1 2/1/1 //1\n",
+    "f 1//1 2/1/1 /1/\n",
+    "f 1/1 2/ 3/1\n",             # an empty vt field
+    "f 1/1/1 2/1/1 3/1/1\nf 1/1 2/1 3/1 1/1 2/1 3/1\n",   # 2 slashes per token on average only
+    "f /1 2/1 3/1\n",             # an empty vertex field
+    "f 1/1 2/1 3/1/\n",
+    "f 1 2 3\nf 1/1 2/1 3/1\n",  # faces with and without texture coordinates
+    "f 1/1 2\x01/1 3/1\n",       # a control byte inside a corner
+    "f 1/1 2/1 3/1 # comment\n",
+])
+def test_obj_irregular_corners_read_like_line_by_line(faces):
+    fast, slow = _read_both_ways("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n" + faces)
+    _assert_same_fields(fast, slow)
+
+
+@settings(max_examples=80, deadline=None, database=None)
+@given(text=_obj_text_strategy())
+def test_obj_vectorised_reader_equals_the_line_by_line_reader(text):
+    """The fast path (one fromstring per record kind) against the reference, one line at a time."""
+    from unittest import mock
+
+    from houghcore import obj_reader
+
+    with mock.patch.object(obj_reader, "_face_corners_by_line", wraps=obj_reader._face_corners_by_line) as f_spy, \
+            mock.patch.object(obj_reader, "_numbers_by_line", wraps=obj_reader._numbers_by_line) as n_spy:
+        fast = obj_reader.read_obj(text.encode())
+    assert not f_spy.called and all(len(c.args[1]) == 0 for c in n_spy.call_args_list)  # it was the fast path
+    _assert_same_fields(fast, _read_both_ways(text)[1])
 
 
 @pytest.mark.parametrize("name, counts, nbytes", [("cow", (2903, 8706, 5804), 180177),
@@ -187,6 +322,12 @@ def test_shared_models_match_table_one(name, counts, nbytes):
     assert st.as_dict() == {"vertices": counts[0], "edges": counts[1], "faces": counts[2], "bytes": nbytes}
     assert m.number_format == {"cow": "%.6f", "spot": "%.6g"}[name]
     assert m.triangulated == 0
+    if name == "spot":  # 3225 vt records, "f v/vt" faces
+        assert m.texcoords.shape == (3225, 2) and m.face_texcoords.shape == (5856, 3)
+        assert m.texcoord_format == "%.6g" and m.face_texcoords.min() == 0 and m.face_texcoords.max() == 3224
+    else:
+        assert m.texcoords is None
+    assert m.file_normals is None
     # the first vertex as written in the file
     first = next(line for line in path.read_text().splitlines() if line.startswith("v "))
     np.testing.assert_array_equal(m.vertices[0], [float(t) for t in first.split()[1:]])
@@ -245,6 +386,27 @@ def test_from_arrays_validates(vertices, faces, problem):
     assert info.value.path == "arrays.obj" and "\n" not in str(info.value)
 
 
+def test_from_arrays_corner_attributes():
+    uv = np.array([[0, 0], [1, 0], [0, 1]], float)
+    ft = np.array([[0, 1, 2], [0, 2, -1], [-1, -1, -1], [2, 1, 0], [0, 0, 0], [1, 1, 1], [2, 2, 2],
+                   [0, 1, 2], [0, 1, 2], [0, 1, 2]])
+    m = from_arrays(V, TRIS, texcoords=uv, face_texcoords=ft, number_format="%.4f")
+    np.testing.assert_array_equal(m.face_texcoords, ft)
+    assert m.texcoord_format == "%.4f" and m.file_normals is None
+    cases = [({"texcoords": uv}, "texcoords and face_texcoords must be given together"),
+             ({"texcoords": uv[:, :1].repeat(4, 1), "face_texcoords": ft},
+              "texcoords must have shape (t, 1 or 2 or 3)"),
+             ({"texcoords": uv, "face_texcoords": ft[:4]}, "face_texcoords must have shape (10, 3) like faces"),
+             ({"texcoords": uv, "face_texcoords": ft + (np.arange(10) == 6)[:, None]},
+              "face 6 refers to texcoords row 3, but there are 3"),
+             ({"file_normals": uv, "face_file_normals": ft}, "file_normals must have shape (t, 3)"),
+             ({"file_normals": np.zeros((3, 3)), "face_file_normals": ft - 1}, "face 1 refers to file_normals row -2")]
+    for kwargs, problem in cases:
+        with pytest.raises(MeshError) as info:
+            from_arrays(V, TRIS, path="a.obj", **kwargs)
+        assert problem in str(info.value), (kwargs.keys(), str(info.value))
+
+
 def _truncated_glb() -> bytes:
     return glb_bytes()[0][:-40]
 
@@ -263,10 +425,23 @@ BAD_FILES = [
     ("obj index too big", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n",
      "face 1 (line 5) refers to vertex 9, but the file has 3 vertices"),
     ("obj index 0", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "index 0; OBJ indices start at 1"),
-    ("obj relative index too far back", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 -2 -1\n", "face 0 (line 4)"),
+    ("obj relative index too far back", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 -2 -1\n",
+     "face 0 (line 4) refers to vertex -4, but only 3 vertices come before it"),
     ("obj two-corner face", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "face 0 (line 4) has 2 corners"),
     ("obj short vertex", "m.obj", b"v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1: expected 3 coordinates"),
     ("obj word as index", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", "line 4: face indices must be integers"),
+    ("obj texcoord index too big", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1/1 2/2 3/1\n",
+     "face 1 (line 6) refers to texture coordinate 2, but the file has 1 texture coordinates"),
+    ("obj normal index 0", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//0 3//1\n",
+     "face 0 (line 5) has normal index 0; OBJ indices start at 1"),
+    ("obj relative normal too far back", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//-2 2//1 3//1\n",
+     "face 0 (line 5) refers to normal -2, but only 1 normals come before it"),
+    ("obj bad texcoord", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 x\nf 1/1 2/1 3/1\n",
+     "line 4: expected 1 to 3 texture coordinates, got '0 x'"),
+    ("obj short normal", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 1\nf 1//1 2//1 3//1\n",
+     "line 4: expected 3 normal components"),
+    ("obj four-part corner", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n",
+     "line 4: face indices must be integers"),
     ("off garbage", "m.off", b"not an off file\n1 2 3\n", "must start with 'OFF'"),
     ("off truncated", "m.off", b"OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n", "the file is truncated"),
     ("off negative index", "m.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n", "refers to vertex -1"),
@@ -332,12 +507,68 @@ def test_unreadable_file(tmp_path, monkeypatch):
         load_mesh(path)
 
 
-@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="needs a non-root POSIX user")
-def test_unreadable_file_by_mode(tmp_path):
-    path = write(tmp_path, "m.obj", obj_bytes())
-    path.chmod(0)
-    with pytest.raises(MeshError, match="permission denied"):
+def _try_load(path) -> str:
+    try:
         load_mesh(path)
+        return "ok"
+    except BaseException as exc:  # noqa: BLE001 - reported, not raised
+        return f"{type(exc).__name__}: {exc}"
+
+
+def _load_as_nobody(paths) -> list[str]:
+    """:func:`_try_load` of each path in a forked child that has dropped root for ``nobody``.
+
+    Root reads any file whatever its mode, so the permission check needs another user. The
+    child does not exec (the interpreter may live where ``nobody`` cannot reach); it only
+    switches gid and uid, loads, and writes its euid and the results to a pipe.
+    """
+    import pwd
+
+    try:
+        user = pwd.getpwnam("nobody")
+        uid, gid = user.pw_uid, user.pw_gid
+    except KeyError:
+        uid = gid = 65534
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: never returns into pytest
+        try:
+            os.close(read_end)
+            os.setgroups([])
+            os.setgid(gid)
+            os.setuid(uid)
+            os.write(write_end, json.dumps([os.geteuid()] + [_try_load(p) for p in paths]).encode())
+        finally:
+            os._exit(0)
+    os.close(write_end)
+    with os.fdopen(read_end, "rb") as fh:
+        report = fh.read()
+    os.waitpid(pid, 0)
+    euid, *results = json.loads(report)
+    assert euid == uid != 0
+    return results
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX permission bits")
+def test_unreadable_file_by_mode():
+    """A file of mode 000 (and, as root, one in a folder only root may search) is a one-line
+    MeshError; a readable file beside it loads, so the failure is the mode's."""
+    import shutil
+    import tempfile
+
+    root = os.geteuid() == 0
+    folder = Path(tempfile.mkdtemp(prefix="hough-mode-"))  # not under tmp_path: its parents are 0700
+    try:
+        folder.chmod(0o755)
+        readable, unreadable = write(folder, "ok.obj", obj_bytes()), write(folder, "m.obj", obj_bytes())
+        unreadable.chmod(0)
+        (folder / "locked").mkdir(mode=0o700)
+        hidden = write(folder / "locked", "m.obj", obj_bytes())
+        paths = [readable, unreadable] + ([hidden] if root else [])
+        results = _load_as_nobody(paths) if root else [_try_load(p) for p in paths]
+        assert results == ["ok"] + [f"MeshError: {p}: cannot be read (permission denied)" for p in paths[1:]]
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 @pytest.mark.parametrize("case", list(FORMAT_CASES) + ["glb"])

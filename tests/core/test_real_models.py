@@ -37,3 +37,27 @@ def test_one_sphere_on_real_meshes_is_consistent(shared_models, name):
     row = table_row(mesh, simplify(mesh, [s]))
     assert row.after.faces == mesh.n_faces - len(s.faces)
     assert 0 < row.decrease("bytes") < 100 and row.after.vertices < row.before.vertices
+
+
+def test_simplified_spot_keeps_its_texture_coordinates(shared_models, tmp_path):
+    """Table I compares like with like: the textured input against a textured output."""
+    import io
+
+    src, out = shared_models / "spot.obj", tmp_path / "spot.obj"
+    mesh = load_mesh(src)
+    printed = io.StringIO()
+    assert main(["simplify", str(src), "-o", str(out), "--json"], out=printed) == 0
+    d = json.loads(printed.getvalue())
+    after = d["table"]["after"]
+    assert after["bytes"] == out.stat().st_size
+    replaced = sorted(f for p in json.loads((tmp_path / "spot.primitives.json").read_text())["primitives"]
+                      for f in p["faces"])
+    kept = np.setdiff1d(np.arange(mesh.n_faces), replaced)
+    back = load_mesh(out)
+    assert back.n_faces == after["faces"] == len(kept) and back.texcoord_format == mesh.texcoord_format
+    np.testing.assert_array_equal(back.vertices[back.faces], mesh.vertices[mesh.faces[kept]])
+    np.testing.assert_array_equal(back.texcoords[back.face_texcoords], mesh.texcoords[mesh.face_texcoords[kept]])
+    # the bytes shrink about as much as the faces (they shrank 46 % when the vt lines were dropped)
+    faces_less = 1 - len(kept) / mesh.n_faces
+    bytes_less = 1 - after["bytes"] / mesh.file_bytes
+    assert 0 < bytes_less < faces_less + 0.02
