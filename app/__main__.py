@@ -5,6 +5,11 @@ of ``--screenshot``, ``--grab-window``, ``--save-workspace`` or ``--export`` the
 is built, everything is computed synchronously, the files are written and the process
 exits 0 with no interaction. Bad input (a missing or malformed mesh or workspace, a bad
 option, a grid too large, a peak that does not exist) prints ONE line on stderr and exits 2.
+
+The interactive viewer autosaves its session (:mod:`app.autosave`) and at start offers to
+restore one left by a viewer that was killed (:mod:`app.recovery`; ``--restore`` /
+``--no-restore`` decide without asking). Figure mode never asks and never deletes an
+autosave; with ``--restore`` it renders the newest one.
 """
 from __future__ import annotations
 
@@ -76,6 +81,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grab-window", metavar="FILE", help="write the whole window, panels included (.png), and exit")
     p.add_argument("--save-workspace", metavar="FILE", help="write the workspace (.json) and exit")
     p.add_argument("--export", metavar="OUT.obj", help="write the simplified model (+ .primitives.json) and exit")
+    r = p.add_mutually_exclusive_group()
+    r.add_argument("--restore", dest="restore", action="store_true", default=None,
+                   help="restore the autosave of a viewer that did not exit cleanly, without asking")
+    r.add_argument("--no-restore", dest="restore", action="store_false",
+                   help="discard such autosaves without asking")
     return p
 
 
@@ -90,6 +100,9 @@ def _check(args) -> None:
         raise UsageError(f"{PROG}: --accept needs an output option (--screenshot, --grab-window, ...)")
     if args.grab_window and not args.grab_window.lower().endswith(".png"):
         raise UsageError(f"{PROG}: --grab-window writes PNG; expected a .png file, got {args.grab_window}")
+    if args.restore and _headless(args) and (args.workspace or args.mesh):
+        raise UsageError(f"{PROG}: in figure mode --restore renders the autosaved session; "
+                         "it excludes --workspace and MESH")
 
 
 def _prepare(args):
@@ -105,6 +118,13 @@ def _prepare(args):
     from .demo import demo_path
 
     ws = wsio.load(args.workspace) if args.workspace else None
+    if args.restore:
+        from .recovery import restorable
+
+        found = restorable()
+        if found is None:
+            raise wsio.WorkspaceError("--restore: there is no autosaved session to restore")
+        ws = found.workspace
     path = args.mesh or (ws.mesh_path if ws is not None else str(demo_path()))
     for out in filter(None, (args.export, args.save_workspace, args.screenshot, args.grab_window)):
         if os.path.exists(path):
@@ -170,6 +190,10 @@ def main(argv=None) -> int:
 
     from .workspace import WorkspaceError
 
+    from qtpy.QtCore import QCoreApplication
+
+    QCoreApplication.setOrganizationName(PROG)   # before any QApplication: the autosave folder
+    QCoreApplication.setApplicationName(PROG)    # (QStandardPaths.AppDataLocation) depends on them
     headless = _headless(args)
     try:
         if headless:
@@ -181,11 +205,9 @@ def main(argv=None) -> int:
         from qtpy.QtWidgets import QApplication
 
         app = QApplication.instance() or QApplication(sys.argv[:1])
-        app.setApplicationName(PROG)
-        app.setOrganizationName(PROG)
         from .main_window import create_window
 
-        window = create_window(synchronous=headless)
+        window = create_window(synchronous=headless, autosave=not headless)
         if args.size:
             window.scene.widget.setFixedSize(*args.size)
             window.adjustSize()
@@ -199,7 +221,16 @@ def main(argv=None) -> int:
                 window.deleteLater()
             print("wrote " + ", ".join(written))
             return 0
-        _open_interactive(args, window)
+        _autosave_on_crash(window)
+        from .recovery import policy_from, recover
+
+        try:
+            restoring = recover(window, policy=policy_from(args.restore))
+        except OSError as exc:                   # an unreadable autosave folder: start anyway
+            window.state.error = f"autosave: {' '.join(str(exc).split())}"
+            restoring = False
+        if not restoring:
+            _open_interactive(args, window)
         return app.exec()
     except (MeshError, WorkspaceError, GridTooLargeError, ValueError, OSError) as exc:
         print(f"{PROG}: {' '.join(str(exc).split()) or type(exc).__name__}", file=sys.stderr)
@@ -210,6 +241,24 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+
+
+def _autosave_on_crash(window) -> None:
+    """An exception escaping a Qt slot: report it in the status bar and autosave at once."""
+    previous = sys.excepthook
+
+    def hook(kind, exc, tb):
+        previous(kind, exc, tb)
+        if not issubclass(kind, Exception):
+            return
+        try:
+            window.state.error = f"internal error: {' '.join(str(exc).split()) or kind.__name__}"
+            if window.autosaver is not None:
+                window.autosaver.flush()
+        except Exception:  # noqa: BLE001 - never fail inside the excepthook
+            pass
+
+    sys.excepthook = hook
 
 
 def _open_interactive(args, window) -> None:

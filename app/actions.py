@@ -19,12 +19,14 @@ CAMERA_PRESETS = (("Isometric", "isometric"), ("From +X", "+x"), ("From −X", "
 
 
 def _guard(window, fn):
-    """Run a file command; show OSError/ValueError in the status bar."""
+    """Run a file command; show its error in the status bar (the session stays as it was)."""
     def run(*_):
         try:
             fn()
         except (OSError, ValueError) as exc:
             window.state.error = " ".join(str(exc).split()) or type(exc).__name__
+        except Exception as exc:  # noqa: BLE001 - e.g. a VTK or PIL failure while writing
+            window.state.error = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
     return run
 
 
@@ -162,7 +164,7 @@ def _save_plot(window) -> None:
     path, _ = QFileDialog.getSaveFileName(window, "Save criterion plot", _stem(window) + ".criterion.png",
                                           PLOT_FILTER)
     if path:
-        window.plot.save(path)
+        window.plot.save(path, protect=[window.state.mesh_path] if window.state.mesh_path else ())
         window.state.status = f"Wrote {os.path.basename(path)}"
 
 

@@ -277,7 +277,11 @@ class Controller(EditCommands, FileCommands, QObject):
         a.fits[i] = fit
 
     def _on_analysis_error(self, exc) -> None:
-        self.state.error = f"analysis failed: {message(exc)}"
+        """Keep what is shown; peaks still waiting for their fit are marked failed."""
+        st = self.state
+        st.error = f"analysis failed: {message(exc)}"
+        if any(r.status == "pending" for r in st.peaks):
+            st.peaks = tuple(replace(r, status="failed") if r.status == "pending" else r for r in st.peaks)
         self._revert_cell_size()
 
     # == the current peak ==================================================================

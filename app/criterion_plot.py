@@ -2,7 +2,7 @@
 
 Draws ``state.candidate.curve`` (a ``houghcore.sphere.RadiusCurve``) on a matplotlib QtAgg
 canvas, with the chosen radius marked. The figure is saved as PNG/SVG/PDF by
-:meth:`CriterionPlot.save` (``Figure.savefig``).
+:meth:`CriterionPlot.save` (``Figure.savefig``, atomically).
 """
 from __future__ import annotations
 
@@ -66,6 +66,13 @@ class CriterionPlot(QWidget, StateView):
                          fontsize=9)
         self.canvas.draw_idle()
 
-    def save(self, path, *, dpi: int = 200, transparent: bool = False) -> None:
-        """Write the plot; the format follows the extension (png, svg, pdf)."""
-        self.figure.savefig(path, dpi=dpi, transparent=transparent)
+    def save(self, path, *, dpi: int = 200, transparent: bool = False, protect=()) -> None:
+        """Write the plot; the format follows the extension (png, svg, pdf).
+
+        Atomically (a temporary file beside ``path``, then ``os.replace``), never over a
+        ``protect`` path such as the input mesh (:func:`app.screenshot.atomic_path`).
+        """
+        from .screenshot import atomic_path
+
+        with atomic_path(path, protect) as tmp:
+            self.figure.savefig(tmp, dpi=dpi, transparent=transparent, format=tmp.suffix[1:].lower())

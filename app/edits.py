@@ -18,7 +18,7 @@ class EditCommands:
     def accept(self) -> bool:
         """Accept the current candidate sphere: its faces stop voting, votes are cast again."""
         if not self.analysis_is_current():
-            self.state.error = "the votes are being recomputed; accept again when they are shown"
+            self.state.error = self._not_current("accept")
             return False
         fit = self.current_fit()
         if fit is None:
@@ -33,7 +33,7 @@ class EditCommands:
         a, st = self.analysis, self.state
         row = st.current_peak
         if not self.analysis_is_current():
-            self.state.error = "the votes are being recomputed; reject again when they are shown"
+            self.state.error = self._not_current("reject")
             return False
         if row is None:
             self.state.error = "no peak to reject"
@@ -67,6 +67,12 @@ class EditCommands:
         if edit is not None:
             self._apply(edit.after, f"Redid: {edit.label}")
         return edit is not None
+
+    def _not_current(self, verb: str) -> str:
+        if self.runner.running("analysis") or self.runner.running("load") or self._timer.isActive():
+            return f"the votes are being recomputed; {verb} again when they are shown"
+        return (f"the peaks shown are out of date (the last analysis failed); change the cube size "
+                f"or undo, then {verb} again")
 
     def analysis_is_current(self) -> bool:
         """True when the analysis shown is the one of the current cube size and substitutions."""

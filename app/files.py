@@ -1,7 +1,8 @@
 """The controller's file commands: export the simplified model, workspaces, screenshots.
 
 Export calls the same ``houghcore.export`` functions as ``houghcore simplify`` (see
-:func:`app.jobs.export_model`) and never overwrites the input mesh. Mixed into
+:func:`app.jobs.export_model`). Every file is written atomically (temporary file, then
+rename) and none ever replaces the input mesh. Mixed into
 :class:`app.controller.Controller`.
 """
 from __future__ import annotations
@@ -27,7 +28,7 @@ class FileCommands:
 
     def save_table(self, path) -> None:
         """Table I of the current result as Markdown, CSV or JSON (by extension), as the CLI prints it."""
-        from houghcore.export import atomic_write_text
+        from houghcore.export import atomic_write_text, ensure_not_input
         from houghcore.metrics import format_table
 
         if self.state.table is None:
@@ -36,6 +37,8 @@ class FileCommands:
         fmt = {"md": "md", "markdown": "md", "csv": "csv", "json": "json"}.get(ext)
         if fmt is None:
             raise ValueError(f"Table I is written as .md, .csv or .json, got {path}")
+        if self.loaded is not None and self.loaded.mesh.path:
+            ensure_not_input(path, self.loaded.mesh.path)
         atomic_write_text(path, format_table([self.state.table], fmt))
         self.state.status = f"Wrote {os.path.basename(os.fspath(path))}"
 

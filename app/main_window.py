@@ -29,6 +29,7 @@ class MainWindow(QMainWindow, StateView):
     def __init__(self, state, controller, scene, *, settings: QSettings | None = None, parent=None) -> None:
         super().__init__(parent)
         self.state, self.controller, self.scene = state, controller, scene
+        self.autosaver = None                       # app.autosave.Autosaver, set by create_window
         self.settings = settings if settings is not None else QSettings("hough-simplify", "viewer")
         self.setObjectName("main_window")
         self.setAcceptDrops(True)
@@ -152,18 +153,23 @@ class MainWindow(QMainWindow, StateView):
             event.acceptProposedAction()
 
     def closeEvent(self, event) -> None:
+        """A clean exit: stop the work, remove this session's autosave, release the view."""
         self.controller.shutdown()
         try:
+            if self.autosaver is not None:
+                self.autosaver.close()
             self.scene.close()
         finally:
             super().closeEvent(event)
 
 
 def create_window(*, synchronous: bool = False, settings: QSettings | None = None, scene=None,
-                  debounce_ms: int = 150):
+                  debounce_ms: int = 150, autosave=False, autosave_ms: int | None = None):
     """Build state, 3-D view, controller and window; returns the window.
 
     ``scene`` replaces the real :class:`app.scene_view.SceneView` (e.g. a mock in tests).
+    ``autosave``: False (none), True (into :func:`app.autosave.autosave_dir`) or a folder;
+    the session is then autosaved ``autosave_ms`` after a change (see :mod:`app.autosave`).
     """
     from .controller import Controller
     from .state import AppState
@@ -176,4 +182,9 @@ def create_window(*, synchronous: bool = False, settings: QSettings | None = Non
     controller = Controller(state, scene, synchronous=synchronous, debounce_ms=debounce_ms)
     window = MainWindow(state, controller, scene, settings=settings)
     controller.setParent(window)
+    if autosave is not False and autosave is not None:
+        from .autosave import DELAY_MS, Autosaver
+
+        window.autosaver = Autosaver(controller, None if autosave is True else autosave, parent=window,
+                                     delay_ms=DELAY_MS if autosave_ms is None else autosave_ms)
     return window

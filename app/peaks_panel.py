@@ -1,7 +1,8 @@
 """The accumulator peaks: a spinner for the current peak, the peak list, Accept and Reject.
 
 The list shows rank, votes, centre, and the radius and face count of each peak's sphere as
-the worker's fits arrive ("…" while pending, "no sphere" when the peak holds none).
+the worker's fits arrive ("…" while pending, "no sphere" when the peak holds none, "fit
+failed" when the analysis stopped on an error).
 Choosing a row or a spinner value assigns ``state.peak_index``. Accept and Reject are
 requests (Qt signals) the main window routes to the controller's undoable edit commands.
 """
@@ -21,8 +22,8 @@ def _cells(row) -> list[str]:
     centre = ", ".join(f"{v:.3g}" for v in row.center)
     if row.status == "pending":
         radius = faces = "…"
-    elif row.status == "none":
-        radius, faces = "no sphere", "–"
+    elif row.status in ("none", "failed"):
+        radius, faces = ("no sphere" if row.status == "none" else "fit failed"), "–"
     else:
         radius, faces = f"{row.radius:.4g}", f"{row.faces:,}"
     return [str(row.rank), f"{row.votes:,.0f}", centre, radius, faces]

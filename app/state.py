@@ -86,7 +86,8 @@ class Substitution:
 
 @dataclass(frozen=True)
 class PeakRow:
-    """One line of the peak list. ``status``: "pending" (not fitted yet), "sphere", "none"."""
+    """One line of the peak list. ``status``: "pending" (not fitted yet), "sphere", "none",
+    "failed" (the analysis stopped on an error before fitting it)."""
 
     rank: int                               # 1-based
     cell: tuple[int, int, int]

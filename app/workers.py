@@ -45,6 +45,19 @@ class Job:
     worker: object = None
 
 
+@dataclass(frozen=True)
+class _Failure:
+    """A job's exception, carried out of the worker as its return value.
+
+    superqt reads a ``RuntimeError`` (and its subclasses: ``NotImplementedError``,
+    ``RecursionError``) leaving a generator as "the worker was deleted": it only warns and
+    emits neither ``errored`` nor ``finished``, so the error would vanish and the job
+    would look busy forever. Every exception therefore leaves the worker this way.
+    """
+
+    exc: BaseException
+
+
 class _Relay(QObject):
     """Lives in the GUI thread; worker signals connect to its slots (queued delivery)."""
 
@@ -58,7 +71,10 @@ class _Relay(QObject):
 
     @Slot(object)
     def returned(self, value) -> None:
-        self.runner._deliver(self.job, "done", value)
+        if isinstance(value, _Failure):
+            self.runner._deliver(self.job, "error", value.exc)
+        else:
+            self.runner._deliver(self.job, "done", value)
 
     @Slot(object)
     def errored(self, exc) -> None:
@@ -109,7 +125,10 @@ class Runner(QObject):
         def guarded(*a, **k):
             if not self.is_current(job):        # queued behind a newer job: skip the work
                 return None
-            return (yield from genfn(*a, **k))
+            try:
+                return (yield from genfn(*a, **k))
+            except Exception as exc:  # noqa: BLE001 - delivered to on_error (see _Failure)
+                return _Failure(exc)
 
         worker = create_worker(guarded, *args, _start_thread=False, **kwargs)
         relay = _Relay(self, job)
@@ -138,6 +157,10 @@ class Runner(QObject):
                 kinds.append(job.kind)
         self._emit_activity()
         return kinds
+
+    def running(self, kind: str) -> bool:
+        """Whether a current (non-stale) job of ``kind`` has not finished yet."""
+        return any(j.kind == kind and self.is_current(j) for j in self._running.values())
 
     def current_labels(self) -> list[str]:
         return [j.label for j in self._running.values() if self.is_current(j)]
@@ -185,13 +208,32 @@ class Runner(QObject):
             self._finish(job)
 
     def _deliver(self, job: Job, what: str, value) -> None:
+        """Hand a result to its callback in the GUI thread.
+
+        A result callback that raises is the job's error too: inline, ``_run_inline``
+        catches it; from a worker, the job is made stale (its later results are dropped)
+        and ``on_error`` gets the exception instead of Qt printing it and moving on.
+        """
         if not self.is_current(job):
             return
         cb = {"yield": job.on_yield, "done": job.on_done, "error": job.on_error}[what]
-        if cb is not None:
+        if cb is None:
+            if what == "error":
+                raise value
+            return
+        if what == "error" or self.synchronous:
             cb(value)
-        elif what == "error":
-            raise value
+            return
+        try:
+            cb(value)
+        except Exception as exc:  # noqa: BLE001 - handed to the job's error callback
+            self._generation[job.kind] = job.generation + 1
+            if job.worker is not None:
+                job.worker.quit()
+            self._emit_activity()
+            if job.on_error is None:
+                raise
+            job.on_error(exc)
 
     def _finish(self, job: Job) -> None:
         self._running.pop(id(job), None)

@@ -1,0 +1,147 @@
+"""A job that raises never loses the session: the state stays, the error is in the status bar.
+
+The window runs its jobs in the real worker thread (``synchronous=False``); a houghcore
+function the jobs call is monkeypatched to raise, then restored to show the next action works.
+"""
+from __future__ import annotations
+
+import houghcore.pipeline as pipeline
+import pytest
+from qtpy.QtCore import QSettings
+
+from app.main_window import create_window
+from app.workers import Runner
+from houghcore import synthetic as S
+from houghcore.export import write_obj
+
+
+@pytest.fixture
+def mesh_file(tmp_path):
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
+                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
+    path = tmp_path / "two_spheres.obj"
+    write_obj(path, sc.vertices, sc.faces, number_format="%.9g")
+    return path
+
+
+def _ready(w) -> bool:
+    st, ctl = w.state, w.controller
+    return (not st.busy and bool(st.peaks) and ctl.analysis_is_current()
+            and all(r.status != "pending" for r in st.peaks))
+
+
+@pytest.fixture
+def window(qtbot, tmp_path, mesh_file):
+    w = create_window(synchronous=False, debounce_ms=20,
+                      settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat))
+    qtbot.addWidget(w)
+    w.show()
+    qtbot.waitExposed(w)
+    w.open_path(mesh_file)
+    qtbot.waitUntil(lambda: _ready(w), timeout=20000)
+    assert w.controller.accept()
+    qtbot.waitUntil(lambda: _ready(w), timeout=20000)
+    yield w
+    w.controller.shutdown()
+
+
+def _session(w):
+    st = w.state
+    return st.mesh, st.accepted, st.rejected, st.peaks, st.cell_size, st.table, len(w.scene.shown_faces())
+
+
+def _raise(text):
+    def boom(*args, **kwargs):
+        raise RuntimeError(text)
+    return boom
+
+
+def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window, monkeypatch):
+    w, st = window, window.state
+    before = _session(w)
+    monkeypatch.setattr(pipeline, "accumulate", _raise("voting kernel crashed"))
+    st.cell_size = st.cell_size * 0.9
+    qtbot.waitUntil(lambda: "voting kernel crashed" in st.error and not st.busy, timeout=10000)
+    assert "analysis failed: voting kernel crashed" in w.message.text()
+    assert _session(w) == before                     # cube size snapped back, nothing else moved
+    assert w.controller.analysis_is_current()        # the result shown is still a valid one
+
+    monkeypatch.undo()
+    st.cell_size = before[4] * 0.9                   # the same change again, now it works
+    qtbot.waitUntil(lambda: _ready(w) and st.cell_size == pytest.approx(before[4] * 0.9), timeout=20000)
+    assert st.error == "" and st.peaks != before[3] and st.accepted == before[1]
+    assert w.controller.accept() and len(st.accepted) == 2
+
+
+def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkeypatch):
+    w, st = window, window.state
+    mesh, accepted, _, peaks, cell, _, shown = _session(w)
+    monkeypatch.setattr(pipeline, "accumulate", _raise("out of voting"))
+    assert w.controller.accept()                     # the edit itself is the user's work: kept
+    qtbot.waitUntil(lambda: "out of voting" in st.error and not st.busy, timeout=10000)
+    assert len(st.accepted) == len(accepted) + 1 and st.accepted[:-1] == accepted
+    assert st.mesh == mesh and st.peaks == peaks and st.cell_size == cell
+    assert len(w.scene.shown_faces()) < shown       # its faces are replaced on screen
+    assert not w.controller.accept()
+    assert "last analysis failed" in st.error        # not "being recomputed": nothing is running
+    monkeypatch.undo()
+    assert w.controller.undo()                       # a good action: undo re-votes
+    qtbot.waitUntil(lambda: _ready(w), timeout=20000)
+    assert st.accepted == accepted and st.peaks == peaks and st.error == ""
+
+
+def test_a_failing_fit_marks_the_unfitted_peaks_and_keeps_the_edits(qtbot, window, monkeypatch):
+    w, st = window, window.state
+    real, calls = pipeline.fit_peaks, []
+
+    def second_fit_fails(*args, **kwargs):
+        calls.append(1)
+        if len(calls) > 1:
+            raise RuntimeError("fit diverged")
+        return real(*args, **kwargs)
+
+    accepted = st.accepted
+    monkeypatch.setattr(pipeline, "fit_peaks", second_fit_fails)
+    st.cell_size = st.cell_size * 0.85
+    qtbot.waitUntil(lambda: "fit diverged" in st.error and not st.busy, timeout=20000)
+    assert st.accepted == accepted
+    statuses = [r.status for r in st.peaks]
+    assert statuses[0] in ("sphere", "none") and set(statuses[1:]) == {"failed"}
+    assert w.peaks.table.item(1, 3).text() == "fit failed"
+    monkeypatch.undo()
+    st.peak_index = 0
+    st.cell_size = st.cell_size * 0.9
+    qtbot.waitUntil(lambda: _ready(w), timeout=20000)
+    assert "failed" not in {r.status for r in st.peaks} and st.error == ""
+
+
+def test_a_failing_table_keeps_the_last_table(qtbot, window, monkeypatch):
+    w, st = window, window.state
+    table = st.table
+    monkeypatch.setattr(pipeline, "simplify", _raise("cannot count"))
+    assert w.controller.reject()
+    qtbot.waitUntil(lambda: "cannot count" in st.error and not st.busy, timeout=10000)
+    assert st.table is table and len(st.rejected) == 1
+    assert "cannot count" in w.message.text()
+
+
+def test_a_raising_result_handler_is_the_jobs_error(qtbot):
+    runner = Runner(synchronous=False)
+    errors, later = [], []
+
+    def steps():
+        yield 1
+        yield 2
+        return 3
+
+    def handler(value):
+        later.append(value)
+        raise ValueError(f"cannot show {value}")
+
+    runner.submit("k", steps, on_yield=handler, on_done=later.append, on_error=errors.append)
+    assert runner.wait(5000)
+    assert [str(e) for e in errors] == ["cannot show 1"] and later == [1]   # later results dropped
+    got = []
+    runner.submit("k", steps, on_done=got.append)                           # the kind still works
+    assert runner.wait(5000) and got == [3]
+    assert runner.current_labels() == []
