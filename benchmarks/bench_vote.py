@@ -92,7 +92,7 @@ print(json.dumps({"faces": len(f), "votes": int(votes.sum()), "import": t1 - t0,
 
 def whole_process(n_faces_target=850_000, repeats=3):
     """Wall time of a fresh interpreter doing load -> normals -> vote on an 850 k-face PLY."""
-    side = int(round(np.sqrt(n_faces_target / 2)))
+    side = int(round(np.sqrt(n_faces_target / 4)))  # a UV sphere has about 4 side^2 faces
     mesh = trimesh.creation.uv_sphere(radius=1.0, count=[side, side])
     v, f = jittered(mesh, np.random.default_rng(1), 0.1)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
@@ -116,6 +116,7 @@ def main(argv=None):
     ap.add_argument("--resolutions", type=int, nargs="+", default=[64, 128, 256])
     ap.add_argument("--threads", type=int, nargs="+", default=None,
                     help="thread counts (default 1 and 2, capped at the cores numba sees)")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per row; the best counts")
     args = ap.parse_args(argv)
     max_threads = numba.config.NUMBA_NUM_THREADS
     threads = args.threads or sorted({1, min(2, max_threads)})
@@ -137,13 +138,13 @@ def main(argv=None):
             for th in threads:
                 numba.set_num_threads(th)
                 vote(c, n, grid, mask=ok)  # warm caches and pages
-                sec, votes = best_of(lambda: vote(c, n, grid, mask=ok))
+                sec, votes = best_of(lambda: vote(c, n, grid, mask=ok), args.repeats)
                 total = int(votes.sum())
                 rate = total / sec / 1e6
                 print(f"{len(f):>9} {res:>5} {th:>7} {total:>12} {sec:>8.3f} {rate:>9.0f} {rate / th:>9.0f}",
                       flush=True)
     numba.set_num_threads(max_threads)
-    wall, parts = whole_process()
+    wall, parts = whole_process(repeats=args.repeats)
     print(f"whole process, {parts['faces']} faces, grid 128, {max_threads} threads: {wall:.2f} s wall "
           f"(Python start + imports {parts['import']:.2f} s incl. numba, load {parts['load']:.2f} s, "
           f"normals {parts['normals']:.2f} s, vote {parts['vote']:.2f} s incl. cached JIT load; "

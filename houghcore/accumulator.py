@@ -2,20 +2,23 @@
 
 Notes
 -----
-Lines are converted to grid units first (:meth:`VoxelGrid.to_local`: cube ``(i, j, k)`` is
-``[i, i+1) x [j, j+1) x [k, k+1)``), in float64, with unit directions and each line's anchor
-moved to its point nearest the grid centre; the kernel works in index space only.
+Lines are first put in grid units, in float64: ``(p - origin) / cell_size`` as in
+:meth:`VoxelGrid.to_local` (cube ``(i, j, k)`` is ``[i, i+1) x [j, j+1) x [k, k+1)``), each
+anchored at its point nearest the grid centre, directions scaled to a largest component of
+1. The kernel then works in index space only, so world offsets and units do not matter.
 
-The traversal is canonical: a line's crossings of the planes ``x = j`` (``y = j``,
-``z = j``) happen at ``t = (j - p) / d`` evaluated by one formula everywhere, ordered by
-``t`` and, on ties, x before y before z. The cubes a line visits are the cube after each
-crossing inside the grid box. The grid is cut into slabs along axis 0; each slab starts its
-lines from that same order, so any slab count (hence any thread count) gives the identical
-array. A direction component that is exactly 0 puts the line in cube ``floor(p)`` on that
-axis (a line lying in a grid plane votes on the upper side). A cube the line only touches
-along an edge or at a corner may or may not be counted.
+The traversal is canonical. A line crosses the plane ``x = j`` at ``t = (j - p) * (1 / d)``,
+one formula everywhere; crossings are ordered by ``t``, ties x before y before z. The line
+visits the cube after each crossing inside the grid box. The grid is cut into slabs along
+axis 0 (contiguous in C order), one task per slab; a slab starts each line from that same
+order, so every cube is written by one task, exactly, and any slab or thread count gives the
+identical array. A direction component that is exactly 0 puts the line in cube ``floor(p)``
+on that axis (a line in a grid plane votes on its upper side). A cube that a line only
+touches along an edge or at a corner may or may not be counted.
 """
 from __future__ import annotations
+
+from contextlib import contextmanager
 
 import numba
 import numpy as np
@@ -24,221 +27,258 @@ from numba import njit, prange
 from .grid import VoxelGrid
 from .typed import Bool, Float, Int, Points
 
-#: Direction components smaller than this (of a unit vector) are treated as exactly 0; the
-#: line moves less than 1e-190 cubes along that axis across any grid.
+#: Direction components below this (the largest being 1) count as 0: the line moves less
+#: than 1e-190 cubes along that axis across any grid.
 TINY_COMPONENT = 1e-200
-#: Stands in for the crossing time of an axis the line never crosses.
+#: Crossing time of an axis a line never crosses.
 HUGE = 1e300
-#: Slabs per thread. Each (line, slab) pair costs a setup of about as much as 6 votes, so
-#: slabs are few and cut where they balance the work (:func:`_slab_bounds`).
-SLABS_PER_THREAD = 2
+#: Slabs per thread. A (line, slab) pair costs a setup worth about 10 votes, so slabs are
+#: few and cut where they balance the votes (:func:`_slab_bounds`).
+SLABS_PER_THREAD = 1
+#: ... but no slab much larger than this many bytes, for the cache (256^3 int32: 4 slabs).
+SLAB_BYTES = 16 * 2**20
+#: Fewer lines than this run on the calling thread: waking the pool costs more.
+PARALLEL_MIN_LINES = 4096
 
 
-# -- validation and preparation (numpy, float64) -------------------------------------------
-def _select(points, directions, mask):
-    """Validated float64 copies of the selected lines and their original indices."""
-    p = np.asarray(points, dtype=np.float64)
-    d = np.asarray(directions, dtype=np.float64)
+@contextmanager
+def _threads_for(n_lines: int):
+    """All of numba's threads, or only the calling one for a small job."""
+    before = numba.get_num_threads()
+    if n_lines < PARALLEL_MIN_LINES:
+        numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
+# -- preparation ---------------------------------------------------------------------------
+def _prepare(points, directions, grid: VoxelGrid, mask, extents: bool = True):
+    """Validate; the selected lines in grid units and their extents (:func:`_local_lines`),
+    and their indices."""
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    d = np.ascontiguousarray(directions, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:
         raise ValueError(f"points must have shape (n, 3), got {p.shape}")
     if d.shape != p.shape:
         raise ValueError(f"directions must have the shape of points {p.shape}, got {d.shape}")
-    index = np.arange(len(p), dtype=np.int64)
-    if mask is not None:
+    if mask is None:
+        index = np.arange(len(p), dtype=np.int64)
+    else:
         m = np.asarray(mask)
         if m.shape != (len(p),) or m.dtype != np.bool_:
             raise ValueError(f"mask must be a ({len(p)},) bool array, got {m.dtype} {m.shape}")
-        p, d, index = p[m], d[m], index[m]
-    bad = ~(np.isfinite(p).all(axis=1) & np.isfinite(d).all(axis=1))
-    if bad.any():
-        raise ValueError(f"{int(bad.sum())} line(s) have non-finite points or directions, "
-                         f"first line {int(index[np.argmax(bad)])}")
-    zero = ~d.any(axis=1)
-    if zero.any():
-        raise ValueError(f"{int(zero.sum())} line(s) have a zero direction, "
-                         f"first line {int(index[np.argmax(zero)])}")
-    return p, d, index
+        index = np.flatnonzero(m)
+    p, d = p.view(), d.view()
+    p.flags.writeable = d.flags.writeable = False  # one kernel specialisation for all input
+    shape = np.asarray(grid.shape, dtype=np.int64)
+    with _threads_for(len(index)):
+        q, u, inv, status, first, last, count = _local_lines(
+            p, d, index, np.asarray(grid.origin), grid.cell_size, shape, extents)
+    for code, problem in ((1, "non-finite points or directions"), (2, "a zero direction"),
+                          (3, "points too far from the grid to express in cube units")):
+        bad = status == code
+        if bad.any():
+            raise ValueError(f"{int(bad.sum())} line(s) have {problem}, "
+                             f"first line {int(index[np.argmax(bad)])}")
+    return q, u, inv, first, last, count, index
 
 
-def _local_lines(p: Points, d: Points, grid: VoxelGrid) -> tuple[Float, Float, Float]:
-    """Lines in grid units: anchors nearest the grid centre, unit directions, reciprocals."""
-    u = d / np.abs(d).max(axis=1)[:, None]  # no under- or overflow in the norm
-    u /= np.sqrt(np.einsum("ij,ij->i", u, u))[:, None]
-    u[np.abs(u) < TINY_COMPONENT] = 0.0
-    q = grid.to_local(p)
-    t = np.einsum("ij,ij->i", 0.5 * np.asarray(grid.shape, dtype=np.float64) - q, u)
-    q += t[:, None] * u
-    with np.errstate(divide="ignore"):
-        inv = np.where(u != 0.0, 1.0 / u, 0.0)
-    return q, u, inv
+@njit(parallel=True, cache=True, fastmath=False)
+def _local_lines(p, d, index, origin, cell, shape, extents):
+    """Lines ``index`` in grid units: anchors ``q`` (nearest the grid centre), directions
+    ``u`` (largest component 1), reciprocals ``inv`` (0 for a 0 component); ``status`` 1:
+    non-finite, 2: zero direction, 3: overflow in grid units; with ``extents``,
+    :func:`_extent` of each line."""
+    n = len(index)
+    q, u, inv = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    status = np.zeros(n, np.int8)
+    first, last, count = np.zeros(n, np.int32), np.zeros(n, np.int32), np.zeros(n, np.int64)
+    reach2 = (0.5 * np.sqrt(np.sum(shape.astype(np.float64) ** 2)) + 1.0) ** 2
+    for k in prange(n):
+        i = index[k]
+        if not (np.isfinite(p[i, 0]) and np.isfinite(p[i, 1]) and np.isfinite(p[i, 2])
+                and np.isfinite(d[i, 0]) and np.isfinite(d[i, 1]) and np.isfinite(d[i, 2])):
+            status[k] = 1
+            continue
+        scale = max(abs(d[i, 0]), abs(d[i, 1]), abs(d[i, 2]))
+        if scale == 0.0:
+            status[k] = 2
+            continue
+        uu, t = 0.0, 0.0
+        for a in range(3):
+            u[k, a] = d[i, a] / scale
+            if abs(u[k, a]) < TINY_COMPONENT:
+                u[k, a] = 0.0
+            q[k, a] = (p[i, a] - origin[a]) / cell
+            if not np.isfinite(q[k, a]):
+                status[k] = 3
+            uu += u[k, a] * u[k, a]
+            t += (0.5 * shape[a] - q[k, a]) * u[k, a]
+        if status[k]:
+            continue
+        r2 = 0.0
+        for a in range(3):
+            q[k, a] += t / uu * u[k, a]
+            r2 += (q[k, a] - 0.5 * shape[a]) ** 2
+            if u[k, a] != 0.0:
+                inv[k, a] = 1.0 / u[k, a]
+        # a line farther than the half diagonal from the centre misses (and the kernel can
+        # rely on |q| being of the grid's size)
+        if extents and r2 <= reach2:
+            first[k], last[k], count[k] = _extent(q[k, 0], q[k, 1], q[k, 2], u[k, 0], u[k, 1],
+                                                  u[k, 2], inv[k, 0], inv[k, 1], inv[k, 2],
+                                                  shape[0], shape[1], shape[2])
+    return q, u, inv, status, first, last, count
 
 
 # -- kernel (index space) ------------------------------------------------------------------
-@njit(cache=True, fastmath=False, inline="always")
+@njit(cache=True, fastmath=False)
 def _cell_after(p, d, inv, axis, lo, hi, t_ev, rank):
-    """Cube index (in ``[lo, hi)``) along ``axis`` after the last crossing of a plane
-    ``axis = j`` that comes before the event ``(t_ev, rank)``: crossing time ``t < t_ev``, or
-    ``t == t_ev`` and ``axis < rank``. ``d`` is nonzero; the answer is known to be in range."""
-    c = np.floor(p + d * t_ev)
-    c = min(max(c, float(lo)), float(hi - 1))
-    if d > 0.0:  # crossing plane j enters cube j
-        while c > lo:
-            t = (c - p) * inv
-            if t < t_ev or (t == t_ev and axis < rank):
-                break
-            c -= 1.0
-        while c < hi - 1:
-            t = (c + 1.0 - p) * inv
-            if not (t < t_ev or (t == t_ev and axis < rank)):
-                break
-            c += 1.0
-    else:  # crossing plane j enters cube j - 1
-        while c < hi - 1:
-            t = (c + 1.0 - p) * inv
-            if t < t_ev or (t == t_ev and axis < rank):
-                break
-            c += 1.0
-        while c > lo:
-            t = (c - p) * inv
-            if not (t < t_ev or (t == t_ev and axis < rank)):
-                break
-            c -= 1.0
-    return int(c)
+    """The cube in ``[lo, hi)`` along ``axis`` after the last crossing that comes before the
+    event ``(t_ev, rank)``: ``t < t_ev``, or ``t == t_ev`` and ``axis < rank``. ``d != 0``."""
+    sgn, off = (1, 0.0) if d > 0.0 else (-1, 1.0)  # cube c is entered through plane c + off
+    first, last = (lo, hi - 1) if d > 0.0 else (hi - 1, lo)
+    c = int(min(max(np.floor(p + d * t_ev), lo), hi - 1))  # a guess, then the exact test
+    while c != first:
+        t = (c + off - p) * inv
+        if t < t_ev or (t == t_ev and axis < rank):
+            break
+        c -= sgn
+    while c != last:
+        t = (c + sgn + off - p) * inv
+        if not (t < t_ev or (t == t_ev and axis < rank)):
+            break
+        c += sgn
+    return c
 
 
-@njit(cache=True, fastmath=False, inline="always")
-def _event(p, d, inv, lo, hi, a, t_in, a_in, t_out, a_out):
-    """Fold axis ``a``'s entry and exit crossings of ``[lo, hi]`` into the running events."""
-    e0 = (lo - p) * inv
-    e1 = (hi - p) * inv
+@njit(cache=True, fastmath=False)
+def _clip_axis(p, d, inv, a, lo, hi, t_in, a_in, t_out, a_out):
+    """Fold axis ``a``'s slab ``[lo, hi]`` into the entry and exit events of the line (all
+    scalars: no array traffic in the hot path); ``a_in`` = -2 marks a miss."""
+    if d == 0.0:  # for integer bounds: lo <= floor(p) < hi
+        return (t_in, a_in, t_out, a_out) if lo <= p < hi else (t_in, -2, t_out, a_out)
+    e0, e1 = (lo - p) * inv, (hi - p) * inv
     if d < 0.0:
         e0, e1 = e1, e0
-    if e0 > t_in or (e0 == t_in and a > a_in):
+    if a_in != -2 and (e0 > t_in or (e0 == t_in and a > a_in)):
         t_in, a_in = e0, a
     if e1 < t_out or (e1 == t_out and a < a_out):
         t_out, a_out = e1, a
     return t_in, a_in, t_out, a_out
 
 
-@njit(cache=True, fastmath=False, inline="always")
-def _clip(p, d, inv, lo, hi):
-    """Entry event ``(t_in, a_in)`` and exit event ``(t_out, a_out)`` of a line and the box
-    ``[lo, hi)`` (3 each); ``ok`` is False when the line visits no cube of the box."""
-    t_in, a_in, t_out, a_out = -np.inf, -1, np.inf, 3
-    for a in range(3):
-        if d[a] == 0.0:
-            c = np.floor(p[a])
-            if c < lo[a] or c >= hi[a]:
-                return False, t_in, a_in, t_out, a_out
-        else:
-            t_in, a_in, t_out, a_out = _event(p[a], d[a], inv[a], lo[a], hi[a], a,
-                                              t_in, a_in, t_out, a_out)
-    return (t_in < t_out or (t_in == t_out and a_in < a_out)), t_in, a_in, t_out, a_out
+@njit(cache=True, fastmath=False)
+def _clip(px, py, pz, dx, dy, dz, vx, vy, vz, x0, x1, y0, y1, z0, z1):
+    """``(ok, t_in, a_in, t_out, a_out)``: entry and exit events of the line and the box
+    ``[x0, x1) x [y0, y1) x [z0, z1)``; ``ok``: the line visits a cube of the box."""
+    t_in, a_in, t_out, a_out = _clip_axis(px, dx, vx, 0, x0, x1, -np.inf, -1, np.inf, 3)
+    t_in, a_in, t_out, a_out = _clip_axis(py, dy, vy, 1, y0, y1, t_in, a_in, t_out, a_out)
+    t_in, a_in, t_out, a_out = _clip_axis(pz, dz, vz, 2, z0, z1, t_in, a_in, t_out, a_out)
+    ok = a_in != -2 and (t_in < t_out or (t_in == t_out and a_in < a_out))
+    return ok, t_in, a_in, t_out, a_out
 
 
-@njit(cache=True, fastmath=False, inline="always")
-def _start(p, d, inv, a, lo, hi, t_in, a_in, t_out, a_out, stride):
-    """One axis's share of the first cube's flat index, then the DDA state on that axis:
-    anchor, reciprocal, next plane, its crossing time, plane step, index jump and the stop
-    time (a crossing at ``t >= stop`` leaves the box)."""
-    if d == 0.0:  # never crossed; anchor -HUGE and reciprocal 1 keep the time finite, huge
+@njit(cache=True, fastmath=False)
+def _axis_start(p, d, inv, a, lo, hi, t_in, a_in, t_out, a_out, stride):
+    """DDA state on one axis: flat-index offset of the first cube, anchor, reciprocal, next
+    plane, its crossing time, plane step, index jump, and the time from which a crossing
+    leaves the box (an axis never crossed gets anchor -HUGE, reciprocal 1: time HUGE)."""
+    if d == 0.0:
         return int(np.floor(p)) * stride, -HUGE, 1.0, 0.0, HUGE, 0.0, 0, HUGE
     c = _cell_after(p, d, inv, a, lo, hi, t_in, a_in + 1)
-    if d > 0.0:
-        plane, sign, jump = c + 1.0, 1.0, stride
-    else:
-        plane, sign, jump = float(c), -1.0, -stride
-    # the exit event is (t_out, a_out): a crossing at t_out leaves when a >= a_out
-    stop = t_out if a >= a_out else np.nextafter(t_out, np.inf)
+    plane, sign, jump = (c + 1.0, 1.0, stride) if d > 0.0 else (float(c), -1.0, -stride)
+    stop = t_out if a >= a_out else np.nextafter(t_out, np.inf)  # exit event (t_out, a_out)
     return c * stride, p, inv, plane, (plane - p) * inv, sign, jump, stop
 
 
 @njit(cache=True, fastmath=False)
-def _trace(p, d, inv, w, lo, hi, strides, max_steps, out):
-    """Add ``w`` to every cube of the box ``[lo, hi)`` that the line visits."""
-    ok, t_in, a_in, t_out, a_out = _clip(p, d, inv, lo, hi)
+def _extent(px, py, pz, dx, dy, dz, vx, vy, vz, nx, ny, nz):
+    """First and last x index of the cubes the line visits in the grid, and how many cubes
+    (0: none)."""
+    ok, t_in, a_in, t_out, a_out = _clip(px, py, pz, dx, dy, dz, vx, vy, vz, 0, nx, 0, ny, 0, nz)
     if not ok:
-        return
-    ox, px, vx, bx, tx, sx, jx, ex = _start(p[0], d[0], inv[0], 0, lo[0], hi[0],
-                                            t_in, a_in, t_out, a_out, strides[0])
-    oy, py, vy, by, ty, sy, jy, ey = _start(p[1], d[1], inv[1], 1, lo[1], hi[1],
-                                            t_in, a_in, t_out, a_out, strides[1])
-    oz, pz, vz, bz, tz, sz, jz, ez = _start(p[2], d[2], inv[2], 2, lo[2], hi[2],
-                                            t_in, a_in, t_out, a_out, strides[2])
-    idx = ox + oy + oz
-    for _ in range(max_steps):
-        out[idx] += w
-        if tx <= ty and tx <= tz:  # ties: x before y before z, as in _cell_after
-            if tx >= ex:
-                break
-            idx += jx
-            bx += sx
-            tx = (bx - px) * vx
-        elif ty <= tz:
-            if ty >= ey:
-                break
-            idx += jy
-            by += sy
-            ty = (by - py) * vy
-        else:
-            if tz >= ez:
-                break
-            idx += jz
-            bz += sz
-            tz = (bz - pz) * vz
+        return 0, 0, 0
+    cubes, first, last = 1, 0, 0
+    for a, p, d, v, n in ((0, px, dx, vx, nx), (1, py, dy, vy, ny), (2, pz, dz, vz, nz)):
+        c0 = c1 = int(np.floor(p))
+        if d != 0.0:
+            c0 = _cell_after(p, d, v, a, 0, n, t_in, a_in + 1)
+            c1 = _cell_after(p, d, v, a, 0, n, t_out, a_out)
+        cubes += abs(c1 - c0)
+        if a == 0:
+            first, last = min(c0, c1), max(c0, c1)
+    return first, last, cubes
 
 
-@njit(parallel=True, cache=True, fastmath=False)
-def _extents(p, d, inv, nx, ny, nz):
-    """First and last x index of the cubes each line visits, and their number (0: none)."""
-    n = p.shape[0]
-    first = np.zeros(n, np.int32)
-    last = np.zeros(n, np.int32)
-    count = np.zeros(n, np.int64)
-    lo = np.zeros(3, np.int64)
-    hi = np.array([nx, ny, nz], np.int64)
-    for i in prange(n):
-        ok, t_in, a_in, t_out, a_out = _clip(p[i], d[i], inv[i], lo, hi)
+@njit(cache=True, fastmath=False)
+def _trace_slab(q, u, inv, w, first, last, count, x0, x1, ny, nz, out):
+    """Add ``w[i]`` to every cube of the slab ``[x0, x1) x [0, ny) x [0, nz)`` that line
+    ``i`` visits, lines in input order (Amanatides-Woo, in the canonical order)."""
+    max_steps = x1 - x0 + ny + nz + 3
+    for i in range(q.shape[0]):
+        # a cube of slack either side: the slab's own clipping has the final word
+        if count[i] == 0 or last[i] + 1 < x0 or first[i] - 1 >= x1:
+            continue
+        ok, t_in, a_in, t_out, a_out = _clip(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2],
+                                             inv[i, 0], inv[i, 1], inv[i, 2], x0, x1, 0, ny, 0, nz)
         if not ok:
             continue
-        steps = 1
-        for a in range(3):
-            if d[i, a] == 0.0:
-                c0 = c1 = int(np.floor(p[i, a]))
+        ox, px, vx, bx, tx, sx, jx, ex = _axis_start(q[i, 0], u[i, 0], inv[i, 0], 0, x0, x1,
+                                                     t_in, a_in, t_out, a_out, ny * nz)
+        oy, py, vy, by, ty, sy, jy, ey = _axis_start(q[i, 1], u[i, 1], inv[i, 1], 1, 0, ny,
+                                                     t_in, a_in, t_out, a_out, nz)
+        oz, pz, vz, bz, tz, sz, jz, ez = _axis_start(q[i, 2], u[i, 2], inv[i, 2], 2, 0, nz,
+                                                     t_in, a_in, t_out, a_out, 1)
+        idx, wi = ox + oy + oz, w[i]
+        for _ in range(max_steps):
+            out[idx] += wi
+            if tx <= ty and tx <= tz:  # ties: x, then y, then z
+                if tx >= ex:
+                    break
+                idx += jx
+                bx += sx
+                tx = (bx - px) * vx
+            elif ty <= tz:
+                if ty >= ey:
+                    break
+                idx += jy
+                by += sy
+                ty = (by - py) * vy
             else:
-                c0 = _cell_after(p[i, a], d[i, a], inv[i, a], a, 0, hi[a], t_in, a_in + 1)
-                c1 = _cell_after(p[i, a], d[i, a], inv[i, a], a, 0, hi[a], t_out, a_out)
-            steps += abs(c1 - c0)
-            if a == 0:
-                first[i], last[i] = min(c0, c1), max(c0, c1)
-        count[i] = steps
-    return first, last, count
+                if tz >= ez:
+                    break
+                idx += jz
+                bz += sz
+                tz = (bz - pz) * vz
 
 
 @njit(parallel=True, cache=True, fastmath=False)
-def _vote_kernel(p, d, inv, w, first, last, count, bounds, ny, nz, out):
-    """Slab ``s`` (x in ``[bounds[s], bounds[s+1])``) traces every line that reaches it.
-
-    Slabs are disjoint, so each cube is written by one thread, lines in input order."""
-    strides = np.array([ny * nz, nz, 1], np.int64)
-    max_steps = bounds[-1] + ny + nz + 3
+def _vote_kernel(q, u, inv, w, first, last, count, bounds, ny, nz, out):
+    """Slab ``s`` (x in ``[bounds[s], bounds[s+1])``) traces every line that reaches it
+    into the flat C-order ``out``; no two slabs share a cube."""
     for s in prange(len(bounds) - 1):
-        lo = np.array([bounds[s], 0, 0], np.int64)
-        hi = np.array([bounds[s + 1], ny, nz], np.int64)
-        for i in range(p.shape[0]):
-            # one cube of slack: the slab's own clipping has the final word
-            if count[i] == 0 or last[i] + 1 < lo[0] or first[i] - 1 >= hi[0]:
-                continue
-            _trace(p[i], d[i], inv[i], w[i], lo, hi, strides, max_steps, out)
+        _trace_slab(q, u, inv, w, first, last, count, bounds[s], bounds[s + 1], ny, nz, out)
     return out
 
 
-def _slab_bounds(first, last, count, nx: int, n_slabs: int):
-    """Slab edges along x that give each slab about the same number of votes."""
-    hit = count > 0
-    f, l, c = first[hit], last[hit], count[hit].astype(np.float64)
-    density = c / (l - f + 1)  # a line's votes spread evenly over its x planes
-    step = np.bincount(f, density, nx + 1) - np.bincount(l + 1, density, nx + 1)
+@njit(cache=True, fastmath=False)
+def _in_box(q, u, inv, lo, hi):
+    """Whether each line visits a cube of the box ``[lo, hi)`` (3 floats each)."""
+    hit = np.zeros(q.shape[0], np.bool_)
+    for i in range(q.shape[0]):
+        if np.isfinite(q[i, 0]) and np.isfinite(q[i, 1]) and np.isfinite(q[i, 2]):
+            hit[i] = _clip(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0],
+                           inv[i, 1], inv[i, 2], lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])[0]
+    return hit
+
+
+def _slab_bounds(first, last, count, nx: int, n_slabs: int) -> Int:
+    """Slab edges along x that give the slabs about equal numbers of votes."""
+    density = count / (last - first + 1.0)  # a line's votes spread evenly over its x range
+    step = np.bincount(first, density, nx + 1) - np.bincount(last + 1, density, nx + 1)
     work = np.cumsum(np.cumsum(step[:nx]) + 1e-9)
     cuts = np.searchsorted(work, work[-1] * np.arange(1, n_slabs) / n_slabs) + 1
     return np.unique(np.concatenate([[0], np.clip(cuts, 1, nx), [nx]])).astype(np.int64)
@@ -260,49 +300,54 @@ def vote(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float 
     weights : (n,) float64, optional
         Vote of each line instead of 1; the result is then float64.
     mask : (n,) bool, optional
-        Lines that vote; the others are ignored (and not validated).
+        Lines that vote; the others are ignored and not validated.
 
     Returns
     -------
     votes : grid.shape int32, or float64 with ``weights``
-        ``votes[i, j, k]`` counts (sums the weights of) the lines through cube ``(i, j, k)``,
+        ``votes[i, j, k]`` counts the lines through cube ``(i, j, k)`` (sums their weights),
         each line at most once per cube.
 
     Raises
     ------
     ValueError
-        Bad shapes, a selected line with a non-finite value or a zero direction.
+        Bad shapes, or a voting line with a non-finite value or a zero direction.
     GridTooLargeError
         The dense array would not fit in memory.
 
     Notes
     -----
-    Exact up to cubes the line only touches (see the module notes), deterministic, and
-    identical for any number of threads. Parallel over slabs along axis 0 with no copy of
-    the grid per thread.
+    Exact but for cubes a line only touches (module notes); deterministic and identical for
+    any thread count, float sums included (each cube adds its lines in input order).
+    Parallel over slabs along axis 0; no copy of the grid per thread.
     """
-    p, d, index = _select(points, directions, mask)
+    q, u, inv, first, last, count, index = _prepare(points, directions, grid, mask)
     if weights is None:
         dtype = np.dtype(np.int32)
-        w = np.ones(len(p), dtype)
+        w = np.ones(len(q), dtype)
     else:
         dtype = np.dtype(np.float64)
         w = np.asarray(weights, dtype=dtype)
-        if w.shape != (np.shape(points)[0],):
-            raise ValueError(f"weights must have shape ({np.shape(points)[0]},), got {w.shape}")
+        if w.shape != (len(points),):
+            raise ValueError(f"weights must have shape ({len(points)},), got {w.shape}")
         w = w[index]
         if not np.isfinite(w).all():
             raise ValueError("weights of the voting lines must be finite")
     grid.check_memory(dtype.itemsize)
     out = np.zeros(grid.n_cells, dtype)
-    if len(p):
-        q, u, inv = _local_lines(p, d, grid)
+    if len(q):
         nx, ny, nz = grid.shape
-        first, last, count = _extents(q, u, inv, nx, ny, nz)
-        bounds = _slab_bounds(first, last, count, nx, SLABS_PER_THREAD * numba.get_num_threads())
-        with numba.parallel_chunksize(1):
+        with _threads_for(len(q)), numba.parallel_chunksize(1):
+            n_slabs = max(SLABS_PER_THREAD * numba.get_num_threads(), -(-out.nbytes // SLAB_BYTES))
+            bounds = _slab_bounds(first, last, count, nx, n_slabs)
             _vote_kernel(q, u, inv, w, first, last, count, bounds, ny, nz, out)
     return out.reshape(grid.shape)
+
+
+def count_traversed(points: Points, directions: Points, grid: VoxelGrid, *,
+                    mask: Bool | None = None) -> int:
+    """Number of (line, cube) visits, i.e. ``vote(...).sum()``, without the grid's memory."""
+    return int(_prepare(points, directions, grid, mask)[5].sum())
 
 
 def lines_through_cell(points: Points, directions: Points, grid: VoxelGrid, ijk, *,
@@ -319,7 +364,7 @@ def lines_through_cell(points: Points, directions: Points, grid: VoxelGrid, ijk,
     mask : (n,) bool, optional
         Only these lines are considered.
     pad : float
-        Grow the cube by this many cube edges on every side (0 = the cube itself).
+        Grow the cube by this many cube edges on every side (0: the cube itself).
 
     Returns
     -------
@@ -328,31 +373,20 @@ def lines_through_cell(points: Points, directions: Points, grid: VoxelGrid, ijk,
 
     Notes
     -----
-    A line is in the (grown) box when its part inside the closed box has positive length;
-    on an axis where the direction is 0, when ``i - pad <= p < i + 1 + pad``, as in
-    :func:`vote`. Agrees with :func:`vote` for ``pad=0`` up to cubes only touched.
+    The slab test of :func:`vote`'s own clipping, on the cube grown by ``pad``: with
+    ``pad=0`` a line is listed exactly when :func:`vote` counts it in the cube, touching
+    cases included. On an axis where its direction is 0 a line is in the box when
+    ``i - pad <= p < i + 1 + pad``.
     """
     c = np.asarray(ijk).reshape(-1)
     if c.shape != (3,) or not np.issubdtype(c.dtype, np.integer):
         raise ValueError(f"ijk must be 3 integers, got {ijk!r}")
     if np.any(c < 0) or np.any(c >= np.asarray(grid.shape)):
-        raise ValueError(f"cube {tuple(c)} is outside the grid of shape {grid.shape}")
+        raise ValueError(f"cube {tuple(int(v) for v in c)} is outside the grid of shape {grid.shape}")
     if not (np.isfinite(pad) and pad >= 0):
         raise ValueError(f"pad must be a finite number >= 0, got {pad!r}")
-    p, d, index = _select(points, directions, mask)
-    if not len(p):
-        return index
-    q, u, _ = _local_lines(p, d, grid)
-    lo = c - float(pad)
-    hi = c + 1.0 + float(pad)
-    moving = u != 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t0 = (lo - q) / u
-        t1 = (hi - q) / u
-    t_lo = np.where(moving, np.minimum(t0, t1), -np.inf).max(axis=1)
-    t_hi = np.where(moving, np.maximum(t0, t1), np.inf).min(axis=1)
-    still_in = np.where(moving, True, (q >= lo) & (q < hi)).all(axis=1)
-    return index[still_in & (t_lo < t_hi)]
+    q, u, inv, _, _, _, index = _prepare(points, directions, grid, mask, extents=False)
+    return index[_in_box(q, u, inv, c - float(pad), c + 1.0 + float(pad))]
 
 
 def line_point_distance(points: Points, directions: Points, q) -> Float:
@@ -361,7 +395,7 @@ def line_point_distance(points: Points, directions: Points, q) -> Float:
     Parameters
     ----------
     points, directions : (n, 3) float64
-        Directions need not be unit; zero directions raise ``ValueError``.
+        Directions need not be unit; a zero direction raises ``ValueError``.
     q : (3,) float64
 
     Returns
@@ -379,22 +413,12 @@ def line_point_distance(points: Points, directions: Points, q) -> Float:
     return np.linalg.norm(np.cross(q - p, d), axis=1) / norm
 
 
-def count_traversed(points: Points, directions: Points, grid: VoxelGrid, *,
-                    mask: Bool | None = None) -> int:
-    """Total number of (line, cube) visits: ``vote(...).sum()`` without the grid's memory."""
-    p, d, _ = _select(points, directions, mask)
-    if not len(p):
-        return 0
-    return int(_extents(*_local_lines(p, d, grid), *grid.shape)[2].sum())
-
-
 def warmup() -> None:
-    """Compile (or load from the on-disk cache) both kernel specialisations on a tiny grid."""
+    """Compile, or load from the on-disk cache, both vote specialisations (int32, float64)."""
     grid = VoxelGrid((0.0, 0.0, 0.0), 1.0, (2, 2, 2))
-    pts = np.array([[0.5, 0.5, 0.5]])
-    dirs = np.array([[1.0, 0.3, 0.2]])
+    pts, dirs = np.array([[0.5, 0.5, 0.5]]), np.array([[1.0, 0.3, 0.2]])
     vote(pts, dirs, grid)
     vote(pts, dirs, grid, weights=np.ones(1))
 
 
-__all__ = ["vote", "lines_through_cell", "line_point_distance", "count_traversed", "warmup"]
+__all__ = ["vote", "count_traversed", "lines_through_cell", "line_point_distance", "warmup"]

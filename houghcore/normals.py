@@ -44,6 +44,31 @@ class FaceFrames:
         return int((~self.valid).sum())
 
 
+def _corners(vertices: Points, faces: Faces):
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces)
+    return v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+
+
+def _cross(u, w):
+    """Row-wise cross product on column views (faster than ``np.cross`` on (m, 3) rows)."""
+    out = np.empty_like(u)
+    out[:, 0] = u[:, 1] * w[:, 2] - u[:, 2] * w[:, 1]
+    out[:, 1] = u[:, 2] * w[:, 0] - u[:, 0] * w[:, 2]
+    out[:, 2] = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]
+    return out
+
+
+def _paper_normals(a, b, c):
+    e0, e1, e2 = b - a, c - b, a - c
+    # O = a: (b - a) x (c - a); O = b: (c - b) x (a - b); O = c: (a - c) x (b - c)
+    n = _cross(e0, -e2)
+    n += _cross(e1, -e0)
+    n += _cross(e2, -e1)
+    n /= 3.0
+    return n, (e0, e1, e2)
+
+
 def paper_normals(vertices: Points, faces: Faces) -> Points:
     """Unnormalised face normals: the mean of the cross products taken from each corner.
 
@@ -52,30 +77,20 @@ def paper_normals(vertices: Points, faces: Faces) -> Points:
     (m, 3) float64
         Length equals twice the face area (up to rounding).
     """
-    v = np.asarray(vertices, dtype=np.float64)
-    tri = v[np.asarray(faces)]
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    # vertex taken as origin O: a, then b, then c (same orientation each time)
-    n = np.cross(b - a, c - a) + np.cross(c - b, a - b) + np.cross(a - c, b - c)
-    return n / 3.0
+    return _paper_normals(*_corners(vertices, faces))[0]
 
 
 def face_frames(vertices: Points, faces: Faces) -> FaceFrames:
     """Centroids, unit normals, areas and the voting mask of every face."""
-    v = np.asarray(vertices, dtype=np.float64)
-    f = np.asarray(faces)
-    tri = v[f]
-    centroids = tri.mean(axis=1)
-    n = paper_normals(v, f)
-    norm = np.linalg.norm(n, axis=1)
-    edges = np.stack([tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 1], tri[:, 0] - tri[:, 2]], axis=1)
-    longest2 = np.max(np.einsum("mij,mij->mi", edges, edges), axis=1)
+    a, b, c = _corners(vertices, faces)
+    centroids = (a + b + c) / 3.0
+    n, edges = _paper_normals(a, b, c)
+    norm = np.sqrt(np.einsum("ij,ij->i", n, n))
+    longest2 = np.maximum.reduce([np.einsum("ij,ij->i", e, e) for e in edges])
     valid = (norm > DEGENERATE * longest2) & np.isfinite(norm) & (longest2 > 0)
     unit = np.zeros_like(n)
-    unit[valid] = n[valid] / norm[valid, None]
-    for arr in (centroids, unit, norm):
-        arr.setflags(write=False)
+    np.divide(n, norm[:, None], out=unit, where=valid[:, None])
     areas = 0.5 * norm
-    areas.setflags(write=False)
-    valid.setflags(write=False)
+    for arr in (centroids, unit, areas, valid):
+        arr.setflags(write=False)
     return FaceFrames(centroids=centroids, normals=unit, areas=areas, valid=valid)

@@ -106,7 +106,7 @@ def restore_threads():
 
 def test_same_votes_for_any_threads_and_slabs(restore_threads, monkeypatch):
     grid = VoxelGrid((-1.0, 0.5, 2.0), 0.25, (37, 23, 16))
-    p, d = tricky_lines(grid, 3000, np.random.default_rng(7))
+    p, d = tricky_lines(grid, 6000, np.random.default_rng(7))  # above PARALLEL_MIN_LINES
     w = np.random.default_rng(8).uniform(0.1, 3.0, len(p))
     ref, ref_w = vote(p, d, grid), vote(p, d, grid, weights=w)
     numba.set_num_threads(1)
@@ -167,29 +167,25 @@ def test_translation_and_scaling_give_identical_votes():
 
 
 def test_lines_through_cell_agrees_with_vote():
+    for seed in (0, 3):  # grid planes, edges and vertices included: the same clipping
+        grid, rng = small_grid(seed)
+        p, d = tricky_lines(grid, 360, rng)
+        votes = per_line_votes(p, d, grid)
+        mask = rng.random(len(p)) < 0.5
+        for c, ijk in enumerate(np.ndindex(grid.shape)):
+            np.testing.assert_array_equal(lines_through_cell(p, d, grid, ijk),
+                                          np.flatnonzero(votes[:, c]), err_msg=f"cube {ijk}")
+            np.testing.assert_array_equal(lines_through_cell(p, d, grid, ijk, mask=mask),
+                                          np.flatnonzero(votes[:, c] & mask))
+    # a pad of 1 gives the lines through the 3 x 3 x 3 block (general position)
     grid, rng = small_grid(0)
-    p, d = tricky_lines(grid, 360, rng)
-    must, may = brute_force(p, d, grid)
-    ind = per_line_votes(p, d, grid) > 0
-    touching = may & ~must
-    for c, ijk in enumerate(np.ndindex(grid.shape)):
-        got = np.zeros(len(p), bool)
-        got[lines_through_cell(p, d, grid, ijk)] = True
-        differ = got != ind[:, c]
-        assert not (differ & ~touching[:, c]).any(), f"cube {ijk}"
-    # in general position they agree exactly; a mask and a pad select accordingly
     lo, hi = grid.bounds
     q = lo + (hi - lo) * rng.uniform(0, 1, (300, 3))
     e = rng.normal(size=(300, 3))
-    votes = per_line_votes(q, e, grid)
-    mask = rng.random(300) < 0.5
-    for c, ijk in enumerate(np.ndindex(grid.shape)):
-        np.testing.assert_array_equal(lines_through_cell(q, e, grid, ijk), np.flatnonzero(votes[:, c]))
-        np.testing.assert_array_equal(lines_through_cell(q, e, grid, ijk, mask=mask),
-                                      np.flatnonzero(votes[:, c] & mask))
-    ijk = (3, 2, 3)
-    near = np.flatnonzero(votes.reshape(300, *grid.shape)[:, 2:5, 1:4, 2:5].any(axis=(1, 2, 3)))
-    np.testing.assert_array_equal(lines_through_cell(q, e, grid, ijk, pad=1.0), near)
+    votes = per_line_votes(q, e, grid).reshape(300, *grid.shape)
+    near = np.flatnonzero(votes[:, 2:5, 1:4, 2:5].any(axis=(1, 2, 3)))
+    np.testing.assert_array_equal(lines_through_cell(q, e, grid, (3, 2, 3), pad=1.0), near)
+    assert len(lines_through_cell(q, e, grid, (3, 2, 3), pad=0.5)) < len(near)
 
 
 def test_line_point_distance():
@@ -237,6 +233,8 @@ def test_bad_inputs_raise():
         lines_through_cell(p, d, grid, (4, 0, 0))
     with pytest.raises(ValueError, match="pad"):
         lines_through_cell(p, d, grid, (0, 0, 0), pad=-1)
+    with pytest.raises(ValueError, match="too far from the grid"):
+        vote(p * 1e300, d, VoxelGrid((0.0, 0.0, 0.0), 1e-10, (4, 4, 4)))
     with pytest.raises(GridTooLargeError):
         vote(p, d, VoxelGrid((0.0, 0.0, 0.0), 1.0, (100_000, 100_000, 100_000)))
 
