@@ -20,7 +20,7 @@ run: install
 	$(PY) -m app $(ARGS)
 
 test: install
-	$(PY) -m pytest $(ARGS)
+	HOUGH_REQUIRE_GUI=1 $(PY) -m pytest $(ARGS)
 
 bench: install
 	$(PY) benchmarks/bench_vote.py

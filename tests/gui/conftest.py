@@ -108,3 +108,16 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if HERE in Path(item.path).resolve().parents:
             item.add_marker(mark)
+
+
+@pytest.fixture
+def mesh_file(tmp_path):
+    """Two spheres of different sizes beside a box, as an OBJ (the GUI tests' standard mesh)."""
+    from houghcore import synthetic as S
+    from houghcore.export import write_obj
+
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
+                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
+    path = tmp_path / "two_spheres.obj"
+    write_obj(path, sc.vertices, sc.faces, number_format="%.9g")
+    return path

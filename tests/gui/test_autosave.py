@@ -22,19 +22,8 @@ from app import autosave, jobs, recovery, session_lock
 from app import workspace as wsio
 from app.main_window import create_window
 from app.state import Substitution
-from houghcore import synthetic as S
-from houghcore.export import write_obj
 
 REPO = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture
-def mesh_file(tmp_path):
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
-                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
-    path = tmp_path / "two_spheres.obj"
-    write_obj(path, sc.vertices, sc.faces, number_format="%.9g")
-    return path
 
 
 @pytest.fixture

@@ -13,19 +13,8 @@ import pytest
 from PIL import Image
 
 from app.__main__ import main
-from houghcore import synthetic as S
-from houghcore.export import write_obj
 
 REPO = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture
-def mesh_file(tmp_path):
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
-                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
-    path = tmp_path / "two_spheres.obj"
-    write_obj(path, sc.vertices, sc.faces, number_format="%.9g")
-    return path
 
 
 def _run(*args, timeout=120):

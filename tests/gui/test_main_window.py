@@ -10,17 +10,6 @@ from qtpy.QtGui import QDropEvent
 from qtpy.QtCore import QSettings
 
 from app.main_window import BUSY_DELAY_MS, create_window
-from houghcore import synthetic as S
-from houghcore.export import write_obj
-
-
-@pytest.fixture
-def mesh_file(tmp_path):
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
-                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
-    path = tmp_path / "two_spheres.obj"
-    write_obj(path, sc.vertices, sc.faces, number_format="%.9g")
-    return path
 
 
 def _window(qtbot, tmp_path, *, synchronous=True):
@@ -85,8 +74,10 @@ def test_busy_indicator_after_delay_and_cancel(qtbot, tmp_path, mesh_file):
 
     w.controller.runner.submit("analysis", slow, label="Voting")
     assert w.state.busy == "Voting"
-    qtbot.wait(BUSY_DELAY_MS // 3)
-    assert not w.progress.isVisible()                      # short work shows nothing
+    # short work shows nothing: the indicator waits for a single-shot timer of BUSY_DELAY_MS
+    # (checked on the timer, not by sleeping, so a loaded machine cannot make this flaky)
+    assert not w.progress.isVisible()
+    assert w._busy_timer.isActive() and w._busy_timer.interval() == BUSY_DELAY_MS
     qtbot.waitUntil(lambda: w.cancel_button.isVisible(), timeout=2000)
     qtbot.mouseClick(w.cancel_button, Qt.MouseButton.LeftButton)
     qtbot.waitUntil(lambda: not w.progress.isVisible(), timeout=2000)
