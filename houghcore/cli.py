@@ -2,6 +2,11 @@
 
 User errors (missing or malformed file, bad option, a grid too big for memory) print one line
 on stderr naming the file and the problem and exit with code 2, never a traceback.
+
+``table`` and ``simplify`` over several meshes run one task per mesh on ``--jobs N`` worker
+processes (default: every core) or on a dask.distributed cluster (``--scheduler ADDRESS``),
+see :mod:`houghcore.batch`: results in input order, a bad file reported on one line and
+skipped, exit code 2 when any file failed.
 """
 from __future__ import annotations
 
@@ -55,6 +60,15 @@ def _detect_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--area-weighted", action="store_true", help="weight each face's vote by its area")
 
 
+def _batch_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--jobs", type=_positive_int, metavar="N",
+                   help="worker processes, one mesh each (default: every core when the inputs "
+                        "total 8 MiB or more, else 1: in this process)")
+    g.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the meshes on this dask.distributed scheduler (needs hough-simplify[dask])")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="houghcore", description="Sphere Hough transform of face-normal lines: "
                      "detect spheres in triangle meshes and replace their faces by the sphere.")
@@ -67,14 +81,20 @@ def build_parser() -> argparse.ArgumentParser:
     _detect_options(p)
     p.add_argument("--json", action="store_true")
     p = sub.add_parser("simplify", help="replace the spheres' faces and write the simplified OBJ")
-    p.add_argument("mesh")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.obj")
+    p.add_argument("meshes", nargs="+", metavar="MESH")
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="one MESH: the .obj to write; several: an existing directory, each result "
+                        "written as OUT/<stem>.simplified.obj")
     _detect_options(p)
-    p.add_argument("--preview", metavar="OUT.glb", help="also write a mesh with each sphere tessellated")
+    p.add_argument("--preview", metavar="OUT.glb|EXT",
+                   help="also write a mesh with each sphere tessellated: one MESH, its path; several, "
+                        "its format (glb, ply, obj, stl), written as OUT/<stem>.preview.EXT")
+    _batch_options(p)
     p.add_argument("--json", action="store_true")
     p = sub.add_parser("table", help="the paper's Table I over several meshes")
     p.add_argument("meshes", nargs="+", metavar="MESH")
     _detect_options(p)
+    _batch_options(p)
     p.add_argument("--format", choices=("md", "csv", "json"), default="md")
     p = sub.add_parser("accumulate", help="save the vote grid as .npy")
     p.add_argument("mesh")
@@ -158,14 +178,21 @@ def cmd_detect(args, out) -> int:
 
 
 def cmd_simplify(args, out) -> int:
+    if len(args.meshes) > 1 or args.scheduler:
+        return _simplify_batch(args, out)
+    return _simplify_one(args, args.meshes[0], out)
+
+
+def _simplify_one(args, path: str, out) -> int:
+    """One mesh, in this process, with the detection printed in full."""
     from .export import ensure_not_input, write_simplified
     from .pipeline import simplify, table_row
 
     for target in filter(None, (args.output, args.preview)):
-        ensure_not_input(target, args.mesh)  # before the detection runs; write_simplified checks again
-    mesh = _load(args.mesh)
+        ensure_not_input(target, path)  # before the detection runs; write_simplified checks again
+    mesh = _load(path)
     params = _params(args)
-    det = _detect(mesh, params, args.mesh)
+    det = _detect(mesh, params, path)
     simp = simplify(mesh, det.spheres)
     written = write_simplified(args.output, mesh, simp, parameters=params.as_dict(), preview=args.preview)
     side = written["sidecar"]
@@ -184,23 +211,65 @@ def cmd_simplify(args, out) -> int:
     return 0
 
 
-def cmd_table(args, out) -> int:
-    from .mesh import MeshError
+def _simplify_batch(args, out) -> int:
+    """Several meshes (or a cluster): one task each, a Table I (or one JSON object) at the end."""
+    from .batch import plan_outputs, run_simplify_task, table_row_from_dict
+    from .export import PREVIEW_FORMATS, ensure_not_input
     from .metrics import format_table
-    from .pipeline import simplify, table_row
 
-    rows, failed = [], 0
-    params = _params(args)
-    for path in args.meshes:
-        try:
-            mesh = _load(path)
-            det = _detect(mesh, params, path)
-            rows.append(table_row(mesh, simplify(mesh, det.spheres)))
-        except (MeshError, ValueError, OSError) as exc:
-            print(f"houghcore: {_message(exc, path)} (skipped)", file=sys.stderr)
-            failed += 1
-    out.write(format_table(rows, args.format))
+    if len(args.meshes) == 1:                 # --scheduler with one mesh: OUT is the .obj, as ever
+        plan = [(args.output, args.preview)]
+        for target in filter(None, plan[0]):
+            ensure_not_input(target, args.meshes[0])
+    else:
+        if not os.path.isdir(args.output):
+            raise ValueError(f"with several meshes -o must be an existing directory, got {args.output}")
+        ext = None
+        if args.preview:
+            ext = args.preview.lower().removeprefix(".")
+            if "." + ext not in PREVIEW_FORMATS:
+                raise ValueError("with several meshes --preview is a format, one of "
+                                 f"{', '.join(f[1:] for f in PREVIEW_FORMATS)}; got {args.preview!r}")
+        plan = plan_outputs(args.meshes, args.output, preview_ext=ext)
+    params = _params(args).as_dict()
+    items = [(path, os.fspath(obj), params, os.fspath(prev) if prev else None)
+             for path, (obj, prev) in zip(args.meshes, plan)]
+    results = _run_tasks(run_simplify_task, items, args, "simplify")
+    done = [r.value for r in results if r.ok]
+    failed = [r for r in results if not r.ok]
+    if args.json:
+        print(json.dumps({"results": done, "failed": [{"file": r.file, "error": r.error} for r in failed]}),
+              file=out)
+    else:
+        for d in done:
+            print(f"wrote {d['output']} and {d['sidecar']}" + (f" and {d['preview']}" if d["preview"] else ""),
+                  file=out)
+        out.write(format_table([table_row_from_dict(d["table"]) for d in done], "md"))
     return EXIT_USAGE if failed else 0
+
+
+def _run_tasks(fn, items, args, label: str) -> list:
+    """:func:`houghcore.batch.run_batch` with a files bar; each failed file reported on one line."""
+    from .batch import auto_jobs, run_batch
+    from .progress import Progress
+
+    jobs = args.jobs if args.jobs is not None else auto_jobs([it[0] for it in items])
+    with Progress(label, unit="files") as prog:
+        results = run_batch(fn, items, jobs=jobs, scheduler=args.scheduler, progress=prog)
+    for r in results:
+        if not r.ok:
+            print(f"houghcore: {r.error} (skipped)", file=sys.stderr)
+    return results
+
+
+def cmd_table(args, out) -> int:
+    from .batch import run_table_task
+    from .metrics import format_table
+
+    params = _params(args).as_dict()
+    results = _run_tasks(run_table_task, [(path, params) for path in args.meshes], args, "table")
+    out.write(format_table([r.value for r in results if r.ok], args.format))
+    return EXIT_USAGE if any(not r.ok for r in results) else 0
 
 
 def cmd_accumulate(args, out) -> int:
@@ -223,12 +292,9 @@ COMMANDS = {"stats": cmd_stats, "detect": cmd_detect, "simplify": cmd_simplify, 
 
 
 def _message(exc: BaseException, path: str | None) -> str:
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    if isinstance(exc, OSError) and exc.filename and exc.strerror:
-        text = f"{exc.filename}: {exc.strerror}"
-    if path and path not in text:
-        text = f"{path}: {text}"
-    return text
+    from .batch import error_message
+
+    return error_message(exc, path)
 
 
 def main(argv=None, out=None) -> int:
@@ -240,6 +306,8 @@ def main(argv=None, out=None) -> int:
         print(str(exc), file=sys.stderr)
         return EXIT_USAGE
     path = getattr(args, "mesh", None)
+    if args.command == "simplify" and len(args.meshes) == 1:
+        path = args.meshes[0]
     try:
         return _run(args, out, path)
     except BrokenPipeError:                       # `houghcore detect ... | head`
@@ -251,6 +319,7 @@ def main(argv=None, out=None) -> int:
 
 
 def _run(args, out, path) -> int:
+    from .batch import SchedulerError
     from .grid import GridTooLargeError
     from .mesh import MeshError
 
@@ -258,9 +327,7 @@ def _run(args, out, path) -> int:
         return COMMANDS[args.command](args, out)
     except BrokenPipeError:
         raise
-    except (MeshError, GridTooLargeError, ValueError, OSError, MemoryError) as exc:
-        if isinstance(exc, MemoryError):
-            exc = MemoryError("not enough memory for this grid (use a larger cube size)")
+    except (MeshError, GridTooLargeError, ValueError, OSError, MemoryError, SchedulerError) as exc:
         print(f"houghcore: {_message(exc, path)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
