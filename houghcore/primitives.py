@@ -1,11 +1,13 @@
 """Elementary primitives that replace mesh regions, and their compact text form.
 
 A primitive knows its parameters, the input faces it replaces, how it is written as one
-OBJ comment line (``#sphere cx cy cz r``) and how it is tessellated for a preview.
+OBJ comment line (``#sphere cx cy cz r``, ``#cylinder px py pz dx dy dz r h0 h1``,
+``#plane nx ny nz d [k x1 y1 z1 ...]``) and how it is tessellated for a preview.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Union
 
 import numpy as np
 
@@ -69,9 +71,11 @@ class Sphere:
         return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
 
 
-def parse_primitive_line(line: str) -> Sphere | None:
+def parse_primitive_line(line: str) -> Sphere | Cylinder | Plane | None:
     """Read a primitive back from its OBJ comment line; ``None`` when the line is not one."""
     parts = line.strip().split()
+    if parts and parts[0] in _PARSERS:
+        return _parse_other(parts)
     if not parts or parts[0] != "#sphere" or len(parts) != 5:
         return None
     try:
@@ -82,3 +86,264 @@ def parse_primitive_line(line: str) -> Sphere | None:
 
 
 Primitive = Sphere
+
+
+# --------------------------------------------------------------------------- cylinder
+def _frozen(a, shape, what: str) -> Float:
+    x = np.array(a, dtype=np.float64).reshape(shape)
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{what} must be finite, got {x}")
+    x.setflags(write=False)
+    return x
+
+
+def _frozen_faces(faces) -> Int:
+    f = np.unique(np.asarray(faces, dtype=np.int64).reshape(-1))
+    f.setflags(write=False)
+    return f
+
+
+def plane_basis(normal) -> tuple[Float, Float]:
+    """Two unit vectors ``u, v`` with ``(u, v, normal)`` right-handed and orthonormal.
+
+    Deterministic: ``u`` is ``normal x e`` normalised, for the coordinate axis ``e`` least
+    aligned with ``normal``.
+    """
+    n = np.asarray(normal, dtype=np.float64)
+    e = np.zeros(3)
+    e[int(np.argmin(np.abs(n)))] = 1.0
+    u = np.cross(n, e)
+    u /= np.linalg.norm(u)
+    return u, np.cross(n, u)
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A finite open cylinder (the lateral surface only, no caps) substituted for mesh faces.
+
+    Parameters
+    ----------
+    axis_point : (3,) float64
+        A point on the axis; heights are measured from it.
+    axis : (3,) float64
+        Axis direction; normalised on construction.
+    radius : float
+    h0, h1 : float
+        The surface spans ``axis_point + t * axis`` for ``h0 <= t <= h1`` (``h0 <= h1``).
+    faces : (k,) int64
+        Indices of the *input* faces the cylinder replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+
+    Notes
+    -----
+    The primitive is the full turn about the axis; a partial cylinder (a fillet) records its
+    angular span in ``info["arc"]`` only.
+    """
+
+    axis_point: Float
+    axis: Float
+    radius: float
+    h0: float
+    h1: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "cylinder"
+
+    def __post_init__(self) -> None:
+        p = _frozen(self.axis_point, 3, "a cylinder's axis point")
+        a = np.array(self.axis, dtype=np.float64).reshape(3)
+        na = float(np.linalg.norm(a))
+        if not (np.isfinite(na) and na > 0):
+            raise ValueError(f"a cylinder needs a non-zero finite axis, got {a}")
+        a = _frozen(a / na, 3, "a cylinder's axis")
+        r, h0, h1 = float(self.radius), float(self.h0), float(self.h1)
+        if not (np.isfinite(r) and r > 0):
+            raise ValueError(f"a cylinder needs a positive radius, got {self.radius}")
+        if not (np.isfinite(h0) and np.isfinite(h1) and h0 <= h1):
+            raise ValueError(f"a cylinder needs finite heights h0 <= h1, got {h0}, {h1}")
+        for name, value in (("axis_point", p), ("axis", a), ("radius", r), ("h0", h0), ("h1", h1),
+                            ("faces", _frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    @property
+    def height(self) -> float:
+        return self.h1 - self.h0
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#cylinder px py pz dx dy dz r h0 h1``."""
+        nums = " ".join(number_format % v for v in (*self.axis_point, *self.axis, self.radius, self.h0, self.h1))
+        return f"#cylinder {nums}"
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "axis_point": [float(v) for v in self.axis_point],
+             "axis": [float(v) for v in self.axis], "radius": self.radius, "h0": self.h0, "h1": self.h1}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, sections: int = 32) -> tuple[Float, Int]:
+        """Vertices and faces of the open lateral surface (``sections`` quads, two triangles each)."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        ring = self.radius * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
+        verts = np.concatenate([self.axis_point + self.h0 * self.axis + ring,
+                                self.axis_point + self.h1 * self.axis + ring])
+        i = np.arange(sections)
+        j = (i + 1) % sections
+        faces = np.concatenate([np.stack([i, j, sections + j], 1), np.stack([i, sections + j, sections + i], 1)])
+        return verts, faces.astype(np.int64)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the finite open surface (rims included, no caps)."""
+        p = np.asarray(points, dtype=np.float64) - self.axis_point
+        t = p @ self.axis
+        rho = np.linalg.norm(p - t[..., None] * self.axis, axis=-1)
+        dt = t - np.clip(t, self.h0, self.h1)
+        return np.hypot(dt, rho - self.radius)
+
+
+# --------------------------------------------------------------------------- plane
+@dataclass(frozen=True)
+class Plane:
+    """A planar patch substituted for mesh faces: ``normal . x = offset`` inside ``outline``.
+
+    Parameters
+    ----------
+    normal : (3,) float64
+        Normalised on construction; points to the side the replaced faces face.
+    offset : float
+        Signed distance of the plane from the origin along ``normal``.
+    outline : (k, 3) float64, optional
+        The patch boundary, a simple polygon in order (the detector stores the convex hull of
+        the replaced faces), projected onto the plane on construction. Empty (the default):
+        the infinite plane.
+    faces : (k,) int64
+        Indices of the *input* faces the plane replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+    """
+
+    normal: Float
+    offset: float
+    outline: Float = field(default_factory=lambda: np.zeros((0, 3)))
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "plane"
+
+    def __post_init__(self) -> None:
+        n = np.array(self.normal, dtype=np.float64).reshape(3)
+        nn = float(np.linalg.norm(n))
+        if not (np.isfinite(nn) and nn > 0):
+            raise ValueError(f"a plane needs a non-zero finite normal, got {n}")
+        n = n / nn
+        d = float(self.offset) / nn
+        if not np.isfinite(d):
+            raise ValueError(f"a plane needs a finite offset, got {self.offset}")
+        o = np.array(self.outline, dtype=np.float64).reshape(-1, 3)
+        if len(o) and (len(o) < 3 or not np.all(np.isfinite(o))):
+            raise ValueError(f"a plane outline needs at least 3 finite points, got {len(o)}")
+        o = o - (o @ n - d)[:, None] * n
+        n.setflags(write=False)
+        o.setflags(write=False)
+        for name, value in (("normal", n), ("offset", d), ("outline", o), ("faces", _frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    @property
+    def bounded(self) -> bool:
+        return len(self.outline) > 0
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#plane nx ny nz d`` then, when bounded, ``k x1 y1 z1 ... xk yk zk``."""
+        nums = " ".join(number_format % v for v in (*self.normal, self.offset))
+        if not self.bounded:
+            return f"#plane {nums}"
+        pts = " ".join(number_format % v for v in self.outline.reshape(-1))
+        return f"#plane {nums} {len(self.outline)} {pts}"
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "normal": [float(v) for v in self.normal], "offset": self.offset,
+             "outline": self.outline.tolist()}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, size: float = 1.0) -> tuple[Float, Int]:
+        """A fan of the outline (exact for the convex outlines the detector stores); an
+        unbounded plane gives a square of side ``size`` about the point nearest the origin."""
+        if self.bounded:
+            k = len(self.outline)
+            i = np.arange(1, k - 1)
+            return self.outline.copy(), np.stack([np.zeros(k - 2, np.int64), i, i + 1], 1).astype(np.int64)
+        u, v = plane_basis(self.normal)
+        c = self.offset * self.normal
+        h = 0.5 * size
+        verts = np.array([c + h * (sx * u + sy * v) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+        return verts, np.array([[0, 1, 2], [0, 2, 3]], np.int64)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the patch inside the outline (to the whole plane
+        when unbounded)."""
+        p = np.asarray(points, dtype=np.float64)
+        h = p @ self.normal - self.offset
+        if not self.bounded:
+            return np.abs(h)
+        u, v = plane_basis(self.normal)
+        flat = p.reshape(-1, 3)
+        q = np.stack([flat @ u, flat @ v], axis=-1)
+        poly = np.stack([self.outline @ u, self.outline @ v], axis=-1)
+        a, b = poly, np.roll(poly, -1, axis=0)
+        out = np.empty(len(q))
+        for s in range(0, len(q), 4096):                      # (points x edges) in chunks
+            x = q[s:s + 4096, None, :]
+            ab = b - a
+            t = np.clip(np.einsum("pej,ej->pe", x - a, ab) / np.maximum((ab * ab).sum(1), 1e-300), 0, 1)
+            edge = np.sqrt(((x - (a + t[..., None] * ab)) ** 2).sum(-1)).min(axis=1)
+            ya, yb = a[:, 1], b[:, 1]
+            cross = (ya > x[..., 1]) != (yb > x[..., 1])
+            xint = a[:, 0] + (x[..., 1] - ya) * (b[:, 0] - a[:, 0]) / np.where(yb == ya, 1.0, yb - ya)
+            inside = (np.sum(cross & (x[..., 0] < xint), axis=1) % 2) == 1
+            out[s:s + 4096] = np.where(inside, 0.0, edge)
+        return np.hypot(h.reshape(-1), out).reshape(h.shape)
+
+
+def _parse_cylinder(nums: list[float]) -> Cylinder | None:
+    if len(nums) != 9:
+        return None
+    return Cylinder(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7], nums[8])
+
+
+def _parse_plane(nums: list[float]) -> Plane | None:
+    if len(nums) == 4:
+        return Plane(np.array(nums[:3]), nums[3])
+    if len(nums) < 5 or nums[4] != int(nums[4]) or len(nums) != 5 + 3 * int(nums[4]):
+        return None
+    return Plane(np.array(nums[:3]), nums[3], np.array(nums[5:]).reshape(-1, 3))
+
+
+_PARSERS = {"#cylinder": _parse_cylinder, "#plane": _parse_plane}
+
+
+def _parse_other(parts: list[str]):
+    """``#cylinder`` and ``#plane`` lines (``#sphere`` is read by parse_primitive_line itself)."""
+    try:
+        return _PARSERS[parts[0]]([float(v) for v in parts[1:]])
+    except ValueError:
+        return None
+
+
+Primitive = Union[Sphere, Cylinder, Plane]

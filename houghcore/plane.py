@@ -1,0 +1,590 @@
+"""Planes by a Hough transform of face normals and offsets, and the direction sphere it uses.
+
+Steps, each kept visible in :class:`PlaneFit`:
+
+1. **Direction Hough**: every face votes, with its area, for the cell of the direction grid
+   nearest its normal (:func:`direction_grid`: a deterministic Fibonacci hemisphere; ``n``
+   and ``-n`` are one direction). The votes are smoothed on the sphere and the peaks taken
+   with angular non-maximum suppression (:func:`direction_peaks`).
+2. **Offset Hough**: for a peak direction ``n`` (refined to the area-weighted mean of the
+   normals near it), the faces whose normal is within ``band`` of ``+-n`` vote, with their
+   area, for their offset ``d = n . c`` in a 1-D histogram (:func:`offset_histogram`);
+   its peaks are planes.
+3. **Refit**: principal component analysis of the vertices of the faces near the offset peak
+   (:func:`fit_plane_points`), then alternating assignment and refit.
+4. **Assignment**: a face is on the plane when all its vertices are within a tolerance
+   (three robust standard deviations of the residuals, at least ``min_tolerance`` of the
+   scene's bounding-box diagonal) and its normal within an angle of the plane's normal, on
+   the side most faces face; each connected patch is its own plane
+   (:func:`assign_plane_faces`). Faces touching the patch whose centroid (rather than every
+   vertex) is within the tolerance then join it, so noise leaves no slivers behind. A patch
+   that a quadric height field fits much better than the plane (a sphere cap) is no plane
+   (:func:`plane_flatness`).
+5. **Outline**: the convex hull of the patch's vertices projected on the plane
+   (:func:`plane_outline`). A concave patch (an L-shaped face) gets its convex hull, so the
+   primitive's :meth:`~houghcore.primitives.Plane.distance` is exact only for convex patches.
+
+Notes
+-----
+All the work is done in local coordinates: the bounding box of the active faces is moved to
+the origin and scaled to unit diagonal, so defaults hold in any unit and far from the origin.
+The direction grid here is shared with the cylinder detector (:mod:`houghcore.cylinder`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from .normals import FaceFrames
+from .primitives import Plane, plane_basis
+from .sphere import MAD_TO_SIGMA, _compact, _patches, _used
+from .typed import Bool, Faces, Float, Int, Points
+
+GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
+
+
+# --------------------------------------------------------------------------- direction sphere
+@dataclass(frozen=True)
+class DirectionGrid:
+    """Unit directions covering the upper hemisphere (``z > 0``) evenly; ``-d`` is ``d``.
+
+    Parameters
+    ----------
+    directions : (N, 3) float64
+        Fibonacci points: ``z_i = 1 - (i + 0.5) / N`` (equal areas), azimuth ``i`` times the
+        golden angle.
+    spacing : float
+        Typical angle between neighbouring directions, radians (``sqrt(2 pi / N)``).
+    """
+
+    directions: Points
+    spacing: float
+
+    def __len__(self) -> int:
+        return len(self.directions)
+
+    def nearest(self, vectors: Points) -> Int:
+        """Index of the grid direction nearest each vector or its opposite (non-zero vectors).
+
+        A lookup table over the Lambert equal-area disk of the folded direction, cells of
+        about 0.3 degrees, filled once by a KD-tree: exact except within a table cell of a
+        boundary between two grid directions.
+        """
+        v = fold(np.asarray(vectors, dtype=np.float64).reshape(-1, 3))
+        v = v / np.linalg.norm(v, axis=1, keepdims=True)
+        k = 2 * LAMBERT_TABLE
+        xy = v[:, :2] * np.sqrt(2.0 / (1.0 + v[:, 2:3]))
+        ij = np.clip(((xy + np.sqrt(2.0)) * (k / (2 * np.sqrt(2.0)))).astype(np.int64), 0, k - 1)
+        return _lambert_table(len(self))[ij[:, 0], ij[:, 1]]
+
+
+@lru_cache(maxsize=8)
+def direction_grid(count: int = 4096) -> DirectionGrid:
+    """The deterministic hemisphere grid of ``count`` directions (cached, read-only)."""
+    if int(count) < 16:
+        raise ValueError(f"a direction grid needs at least 16 directions, got {count}")
+    n = int(count)
+    i = np.arange(n)
+    z = 1.0 - (i + 0.5) / n
+    rho = np.sqrt(1.0 - z * z)
+    phi = i * GOLDEN_ANGLE
+    d = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
+    d.setflags(write=False)
+    return DirectionGrid(d, float(np.sqrt(2 * np.pi / n)))
+
+
+#: Half the side of the nearest-direction lookup table.
+LAMBERT_TABLE = 256
+
+
+@lru_cache(maxsize=8)
+def _lambert_table(count: int) -> Int:
+    """Nearest grid direction at the centre of each cell of the Lambert disk's table."""
+    k = 2 * LAMBERT_TABLE
+    c = (np.arange(k) + 0.5) * (2 * np.sqrt(2.0) / k) - np.sqrt(2.0)
+    X, Y = np.meshgrid(c, c, indexing="ij")
+    r2 = np.minimum(X * X + Y * Y, 2.0)
+    s = np.sqrt(np.maximum(1.0 - r2 / 4.0, 0.0))
+    p = np.stack([X * s, Y * s, 1.0 - r2 / 2.0], axis=-1).reshape(-1, 3)
+    _, i = _tree(count).query(p)
+    table = (i % count).astype(np.int64).reshape(k, k)
+    table.setflags(write=False)
+    return table
+
+
+@lru_cache(maxsize=8)
+def _tree(count: int):
+    from scipy.spatial import cKDTree
+
+    d = direction_grid(count).directions
+    return cKDTree(np.concatenate([d, -d]))
+
+
+@lru_cache(maxsize=16)
+def _neighbourhood(count: int, radius: float, sigma: float | None):
+    """Sparse (N, N) matrix over pairs within ``radius`` radians: Gaussian weights of width
+    ``sigma``, or ones when ``sigma`` is None."""
+    from scipy.sparse import csr_matrix
+
+    d = direction_grid(count).directions
+    pairs = _tree(count).query_ball_point(d, 2 * np.sin(radius / 2))
+    rows = np.repeat(np.arange(count), [len(p) for p in pairs])
+    cols = np.concatenate([np.asarray(p, np.int64) for p in pairs]) % count
+    ang = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", d[rows], d[cols])), 0, 1))
+    w = np.ones(len(rows)) if sigma is None else np.exp(-0.5 * (ang / sigma) ** 2)
+    m = csr_matrix((w, (rows, cols)), shape=(count, count))
+    m.sum_duplicates()
+    return m
+
+
+def fold(vectors: Points) -> Points:
+    """Vectors turned into the upper hemisphere (``v`` or ``-v``, whichever has ``z >= 0``)."""
+    v = np.asarray(vectors, dtype=np.float64)
+    s = np.where(v[..., 2:3] < 0, -1.0, 1.0)
+    return v * s
+
+
+def smooth_directions(votes: Float, grid: DirectionGrid, *, sigma: float) -> Float:
+    """Votes convolved on the sphere with a Gaussian of ``sigma`` radians (3 sigma support)."""
+    return np.asarray(_neighbourhood(len(grid), 3.0 * sigma, sigma) @ np.asarray(votes, np.float64))
+
+
+@dataclass(frozen=True)
+class DirectionPeaks:
+    """Peaks on the direction sphere, most votes first (ties: lower grid index first)."""
+
+    indices: Int
+    directions: Points
+    votes: Float
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+
+def direction_peaks(votes: Float, grid: DirectionGrid, *, min_separation: float = 6.0,
+                    num_peaks: int | None = None, threshold: float | None = None) -> DirectionPeaks:
+    """Local maxima of ``votes`` on the sphere, at least ``min_separation`` degrees apart.
+
+    Parameters
+    ----------
+    votes : (N,) float64
+        One value per grid direction.
+    grid : DirectionGrid
+    min_separation : float
+        Degrees. A direction is a candidate when no direction within this angle has more votes;
+        accepted peaks suppress the candidates within it.
+    num_peaks : int, optional
+    threshold : float, optional
+        Minimum votes; default anything above zero.
+    """
+    v = np.asarray(votes, dtype=np.float64)
+    if v.shape != (len(grid),):
+        raise ValueError(f"votes of shape {v.shape} do not match a grid of {len(grid)} directions")
+    if not min_separation > 0:
+        raise ValueError(f"min_separation must be positive degrees, got {min_separation}")
+    sep = np.radians(min_separation)
+    nb = _neighbourhood(len(grid), sep, None)
+    local_max = np.full(len(v), -np.inf)
+    rows = np.repeat(np.arange(len(v)), np.diff(nb.indptr))
+    np.maximum.at(local_max, rows, v[nb.indices])
+    thr = 0.0 if threshold is None else float(threshold)
+    cand = np.flatnonzero((v >= local_max) & (v > thr))
+    cand = cand[np.lexsort((cand, -v[cand]))]
+    d = grid.directions
+    keep: list[int] = []
+    cos_sep = np.cos(sep)
+    for i in cand:
+        if keep and np.max(np.abs(d[keep] @ d[i])) > cos_sep:
+            continue
+        keep.append(int(i))
+        if num_peaks is not None and len(keep) >= num_peaks:
+            break
+    idx = np.asarray(keep, np.int64)
+    return DirectionPeaks(idx, d[idx], v[idx])
+
+
+def local_frame(vertices: Points, faces: Faces, alive: Bool) -> tuple[Float, float]:
+    """``(origin, scale)``: the centre and diagonal of the bounding box of the live faces'
+    vertices (all vertices when none is live); local coordinates are ``(x - origin) / scale``."""
+    used = _used(faces, np.flatnonzero(alive), len(vertices)) if alive.any() else np.arange(len(vertices))
+    p = vertices[used]
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    scale = float(np.linalg.norm(hi - lo))
+    return 0.5 * (lo + hi), (scale if scale > 0 else 1.0)
+
+
+def check_inputs(vertices, faces, frames: FaceFrames, active) -> tuple[Points, Faces, Bool]:
+    """Validate the public inputs of the detectors; return float vertices, int faces, alive mask."""
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces)
+    if v.ndim != 2 or v.shape[1] != 3 or not np.all(np.isfinite(v)):
+        raise ValueError(f"vertices must be a finite (n, 3) array, got shape {v.shape}")
+    if f.ndim != 2 or f.shape[1] != 3 or (len(f) and (f.min() < 0 or f.max() >= len(v))):
+        raise ValueError(f"faces must be an (m, 3) array of indices into {len(v)} vertices")
+    if len(frames.centroids) != len(f):
+        raise ValueError(f"frames describe {len(frames.centroids)} faces, the mesh has {len(f)}")
+    alive = np.ones(len(f), bool) if active is None else np.asarray(active, bool).copy()
+    if alive.shape != (len(f),):
+        raise ValueError(f"active must be a boolean mask of {len(f)} faces, got shape {alive.shape}")
+    return v, f.astype(np.int64, copy=False), alive
+
+
+def check_options(options) -> None:
+    """Options dataclasses: every field a finite number, positive (``min_*`` fields may be 0),
+    counts whole, ``min_angle <= max_angle``; ``ValueError`` naming the field otherwise."""
+    from dataclasses import fields
+
+    for f in fields(options):
+        value = getattr(options, f.name)
+        low_ok = f.name.startswith("min_") and f.type not in ("int", int)
+        if not (isinstance(value, (int, float)) and np.isfinite(value) and (value > 0 or (low_ok and value == 0))):
+            raise ValueError(f"{type(options).__name__}.{f.name} must be a finite positive number, got {value!r}")
+        if f.type in ("int", int) and value != int(value):
+            raise ValueError(f"{type(options).__name__}.{f.name} must be a whole number, got {value!r}")
+    if options.min_angle > options.max_angle:
+        raise ValueError(f"min_angle {options.min_angle} exceeds max_angle {options.max_angle}")
+
+
+def vertex_areas(faces: Faces, which: Int, areas: Float, n_vertices: int) -> tuple[Int, Float]:
+    """The vertices of the faces ``which`` (ascending) and a third of their faces' areas each:
+    fits then weigh the surface, not the vertex density (a dense cap beside a coarse wall)."""
+    w = np.bincount(faces[which].reshape(-1), weights=np.repeat(areas[which] / 3.0, 3), minlength=n_vertices)
+    used = _used(faces, which, n_vertices)
+    wu = w[used]
+    return used, (wu if wu.sum() > 0 else np.ones(len(used)))
+
+
+def weighted_median(x: Float, w: Float) -> float:
+    """The weighted median (lower) of ``x``."""
+    if len(x) == 0:
+        return 0.0
+    o = np.argsort(x, kind="stable")
+    c = np.cumsum(w[o])
+    return float(x[o][np.searchsorted(c, 0.5 * c[-1])])
+
+
+# --------------------------------------------------------------------------- plane steps
+@dataclass(frozen=True)
+class PlaneOptions:
+    """Tuning of the plane step; lengths are fractions of the scene's bounding-box diagonal.
+
+    Parameters
+    ----------
+    directions : int
+        Size of the direction grid.
+    smoothing : float
+        Gaussian width of the direction votes, in grid spacings.
+    peak_separation : float
+        Degrees between direction peaks.
+    direction_candidates : int
+        Direction peaks tried per round.
+    band : float
+        Degrees: faces within this angle of a peak direction vote for offsets.
+    offset_bin : float
+        Width of the offset histogram's bins.
+    min_faces : int
+        A plane must replace at least this many faces.
+    tolerance_sigmas, min_tolerance : float
+        Distance tolerance: this many robust standard deviations, at least ``min_tolerance``.
+    min_angle, max_angle : float
+        Degrees, bounds of the allowed angle between a face normal and the plane's normal.
+    iterations, max_rounds : int
+        Assignment / refit rounds per plane; voting rounds (faces taken are removed).
+    max_flatness : float
+        Gate: a quadric height field may fit the patch at most this much better than the plane
+        (:func:`plane_flatness`).
+    """
+
+    directions: int = 4096
+    smoothing: float = 1.0
+    peak_separation: float = 6.0
+    direction_candidates: int = 16
+    band: float = 15.0
+    offset_bin: float = 1e-3
+    min_faces: int = 8
+    tolerance_sigmas: float = 3.0
+    min_tolerance: float = 1e-4
+    min_angle: float = 3.0
+    max_angle: float = 20.0
+    iterations: int = 5
+    max_rounds: int = 16
+    max_flatness: float = 2.0
+
+    def __post_init__(self) -> None:
+        check_options(self)
+
+
+@dataclass(frozen=True)
+class OffsetHistogram:
+    """The 1-D offset Hough along one direction: bin centres (world units) and votes."""
+
+    direction: Float
+    centers: Float
+    votes: Float
+
+
+@dataclass(frozen=True)
+class PlaneFit:
+    """Everything the plane step found for one plane."""
+
+    plane: Plane
+    direction: Float               # the direction peak (refined), folded to z >= 0
+    direction_votes: Float = field(repr=False)   # (N,) smoothed votes on ``grid``
+    grid: DirectionGrid = field(repr=False)
+    offsets: OffsetHistogram = field(repr=False)
+    tolerance: float = 0.0         # world units
+    max_angle: float = 0.0         # degrees
+    rms: float = 0.0               # world units
+    area: float = 0.0
+
+    @property
+    def faces(self) -> Int:
+        return self.plane.faces
+
+
+def offset_histogram(offsets: Float, weights: Float, *, bin_size: float) -> tuple[Float, Float]:
+    """Weighted histogram of ``offsets`` with bins of ``bin_size``: ``(centres, votes)``."""
+    d = np.asarray(offsets, np.float64)
+    if len(d) == 0:
+        return np.zeros(0), np.zeros(0)
+    lo = np.floor(d.min() / bin_size) - 2
+    k = np.floor(d / bin_size - lo).astype(np.int64)
+    votes = np.bincount(k, weights=weights, minlength=int(k.max()) + 3)
+    return (lo + np.arange(len(votes)) + 0.5) * bin_size, votes
+
+
+def offset_peaks(votes: Float, *, min_separation: int = 3) -> Int:
+    """Indices of the local maxima of a smoothed 1-D histogram, most votes first."""
+    from scipy import ndimage
+
+    s = ndimage.gaussian_filter1d(np.asarray(votes, np.float64), 1.0, mode="constant")
+    mx = ndimage.maximum_filter1d(s, 2 * min_separation + 1, mode="constant")
+    cand = np.flatnonzero((s >= mx) & (s > 0))
+    cand = cand[np.lexsort((cand, -s[cand]))]
+    keep: list[int] = []
+    for i in cand:
+        if all(abs(int(i) - j) > min_separation for j in keep):
+            keep.append(int(i))
+    return np.asarray(keep, np.int64)
+
+
+def fit_plane_points(points: Points, *, weights: Float | None = None) -> tuple[Float, float, float]:
+    """Least-squares plane through points: ``(unit normal, offset, rms)`` with ``n . x = d``.
+
+    The normal is the smallest principal axis of the (weighted) centred points; its sign is
+    arbitrary.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) < 3:
+        raise ValueError(f"a plane fit needs at least 3 points, got {len(p)}")
+    w = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
+    if w.shape != (len(p),) or not np.all(w >= 0) or w.sum() <= 0:
+        raise ValueError(f"weights must be {len(p)} non-negative numbers, not all zero")
+    mid = np.average(p, axis=0, weights=w)
+    q = p - mid
+    _, vecs = np.linalg.eigh((q * w[:, None]).T @ q)
+    n = vecs[:, 0]
+    res = q @ n
+    return n, float(n @ mid), float(np.sqrt(np.average(res ** 2, weights=w)))
+
+
+def plane_flatness(points: Points, normal: Float, offset: float) -> float:
+    """RMS distance of points to the plane over their RMS distance to the best quadric height
+    field over it: about 1 on a (noisy) plane, large on a curved patch; 1 for fewer than
+    12 points (too few to tell)."""
+    if len(points) < 12:
+        return 1.0
+    u, v = plane_basis(normal)
+    x, y = points @ u, points @ v
+    x, y = x - x.mean(), y - y.mean()
+    s = max(float(np.sqrt(np.mean(x * x + y * y))), 1e-300)
+    x, y = x / s, y / s
+    h = points @ normal - offset
+    A = np.column_stack([x * x, x * y, y * y, x, y, np.ones_like(x)])
+    coef, *_ = np.linalg.lstsq(A, h, rcond=None)
+    rms_plane = float(np.sqrt(np.mean(h ** 2)))
+    rms_quad = float(np.sqrt(np.mean((h - A @ coef) ** 2)))
+    return rms_plane / max(rms_quad, 1e-12 * s)
+
+
+def plane_outline(points: Points, normal: Float, offset: float) -> Points:
+    """Convex hull of ``points`` projected on the plane, counter-clockwise about ``normal``,
+    without vertices on straight runs; empty when the points are collinear."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    u, v = plane_basis(normal)
+    q = np.stack([points @ u, points @ v], axis=1)
+    try:
+        hull = ConvexHull(q)
+    except (QhullError, ValueError):
+        return np.zeros((0, 3))
+    xy = q[hull.vertices]
+    # drop vertices on straight runs that rounding left in the hull (convex: all at once)
+    e_in, e_out = xy - np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0) - xy
+    turn = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+    keep = turn > 1e-9 * np.linalg.norm(e_in, axis=1) * np.linalg.norm(e_out, axis=1)
+    xy = xy[keep] if keep.sum() >= 3 else xy
+    return xy[:, :1] * u + xy[:, 1:] * v + offset * np.asarray(normal)
+
+
+def assign_plane_faces(vertex_residual: Float, faces: Faces, frames: FaceFrames, cosines: Float, *,
+                       tolerance: float, max_angle: float, allowed: Bool, min_faces: int = 1) -> list[Int]:
+    """Connected patches of faces on the plane, largest first.
+
+    A face is on it when all its vertices have ``|residual| <= tolerance`` and
+    ``cosines >= cos(max_angle)`` (the cosine of its normal with the oriented plane normal;
+    zero-area faces need only the distance test).
+    """
+    on = np.all(np.abs(vertex_residual[faces]) <= tolerance, axis=1) & allowed
+    on &= (cosines >= np.cos(np.radians(max_angle))) | ~frames.valid
+    idx = np.flatnonzero(on)
+    if len(idx) == 0:
+        return []
+    _, local = _compact(faces[idx], len(vertex_residual))
+    labels = _patches(local, int(local.max()) + 1)
+    sizes = np.bincount(labels)
+    order = np.lexsort((np.arange(len(sizes)), -sizes))
+    return [idx[labels == k] for k in order if sizes[k] >= min_faces]
+
+
+def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
+    """Alternate PCA refit and assignment from ``seed`` faces; follows the largest patch.
+
+    Returns ``(normal, offset, faces, tolerance, angle, rms)`` in local units, or None.
+    """
+    assigned = seed
+    tol = angle = 0.0
+    for it in range(opt.iterations):
+        used, vw = vertex_areas(faces, assigned, frames.areas, len(v))
+        if len(used) < 3:
+            return None
+        n_fit, d, _ = fit_plane_points(v[used], weights=vw)
+        ok = assigned[frames.valid[assigned]]
+        cos = frames.normals[ok] @ n_fit
+        w = frames.areas[ok]
+        if w.sum() > 0 and (w * np.sign(cos)).sum() < 0:
+            n_fit, d = -n_fit, -d                      # face the side the faces face
+            cos = -cos
+        if it == 0 and plane_flatness(v[used], n_fit, d) > opt.max_flatness:
+            return None                               # a curved seed (a ring of a sphere)
+        res = v @ n_fit - d
+        sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
+        tol = max(opt.tolerance_sigmas * sigma, min_tol)
+        ang = np.degrees(np.arccos(np.clip(cos, -1, 1)))
+        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
+        patches = assign_plane_faces(res, faces, frames, frames.normals @ n_fit, tolerance=tol,
+                                     max_angle=angle, allowed=alive, min_faces=opt.min_faces)
+        if not patches:
+            return None
+        # follow the patch holding most of the current faces
+        overlap = [np.isin(p, assigned, assume_unique=True).sum() for p in patches]
+        new = patches[int(np.argmax(overlap))]
+        if np.array_equal(new, assigned) or it == opt.iterations - 1:
+            assigned = new
+            break
+        assigned = new
+    # faces noise pushed out of the patch (one vertex beyond the tolerance): touching it, with
+    # the centroid within the tolerance and the normal within the angle
+    touch = np.zeros(len(v), bool)
+    touch[faces[assigned].reshape(-1)] = True
+    near = alive & np.any(touch[faces], axis=1) & (np.abs(frames.centroids @ n_fit - d) <= tol)
+    near &= frames.valid & (frames.normals @ n_fit >= np.cos(np.radians(angle)))
+    near[assigned] = True
+    assigned = np.flatnonzero(near)
+    used, vw = vertex_areas(faces, assigned, frames.areas, len(v))
+    n_fit, d, rms = fit_plane_points(v[used], weights=vw)
+    if (frames.areas[assigned] * np.sign(frames.normals[assigned] @ n_fit)).sum() < 0:
+        n_fit, d = -n_fit, -d
+    if plane_flatness(v[used], n_fit, d) > opt.max_flatness:
+        return None                                   # a curved patch (a sphere cap) is no plane
+    return n_fit, d, assigned, tol, angle, rms
+
+
+def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,
+                max_count: int | None = None, options: PlaneOptions | None = None) -> list[PlaneFit]:
+    """Planar patches of the mesh, found by the normal-direction and offset Hough transforms.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    frames : FaceFrames
+        Centroids, normals and areas of ``faces``.
+    active : (m,) bool, optional
+        Faces that may be taken (not replaced yet); default all.
+    max_count : int, optional
+        Stop after this many planes; default no limit.
+    options : PlaneOptions, optional
+
+    Returns
+    -------
+    list of PlaneFit
+        In the order found (biggest direction peaks first); no two share a face.
+    """
+    opt = options or PlaneOptions()
+    v, f, alive = check_inputs(vertices, faces, frames, active)
+    if max_count is not None and max_count < 1:
+        return []
+    origin, scale = local_frame(v, f, alive)
+    q = (v - origin) / scale
+    local = FaceFrames((frames.centroids - origin) / scale, frames.normals, frames.areas / scale ** 2, frames.valid)
+    grid = direction_grid(opt.directions)
+    fits: list[PlaneFit] = []
+    failed: list[tuple[Float, float]] = []            # (direction, offset) peaks that gave nothing
+    for _ in range(opt.max_rounds):
+        voting = np.flatnonzero(alive & local.valid)
+        if len(voting) < opt.min_faces:
+            break
+        raw = np.bincount(grid.nearest(local.normals[voting]), weights=local.areas[voting], minlength=len(grid))
+        votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
+        peaks = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.direction_candidates)
+        found = 0
+        for d0, peak_votes in zip(peaks.directions, peaks.votes):
+            n0 = _mean_direction(local, voting, d0, np.radians(2 * opt.peak_separation))
+            if n0 is None:
+                continue
+            cand = voting[np.abs(local.normals[voting] @ n0) >= np.cos(np.radians(opt.band))]
+            centers, hist = offset_histogram(local.centroids[cand] @ n0, local.areas[cand], bin_size=opt.offset_bin)
+            offsets = OffsetHistogram(n0, centers * scale + n0 @ origin, hist)
+            dc = local.centroids[cand] @ n0
+            for k in offset_peaks(hist):
+                cos_sep = np.cos(np.radians(opt.peak_separation))
+                if any(abs(n0 @ n1) > cos_sep and abs(centers[k] - d1) <= 3 * opt.offset_bin for n1, d1 in failed):
+                    continue                          # tried in an earlier round, nothing there
+                before = len(fits)
+                while True:                           # every patch of this offset, largest first
+                    seed = cand[(np.abs(dc - centers[k]) <= 3 * opt.offset_bin) & alive[cand]]
+                    if len(seed) < opt.min_faces:
+                        break
+                    got = _refine_plane(q, f, local, alive, seed, opt, opt.min_tolerance)
+                    if got is None:
+                        break
+                    n, d, assigned, tol, angle, rms = got
+                    outline = plane_outline(q[_used(f, assigned, len(q))], n, d)
+                    plane = Plane(n, d * scale + n @ origin, outline * scale + origin if len(outline) else outline,
+                                  assigned, info={"tolerance": tol * scale, "max_angle": angle, "rms": rms * scale,
+                                                  "direction_votes": float(peak_votes)})
+                    fits.append(PlaneFit(plane, n0, votes, grid, offsets, tol * scale, angle, rms * scale,
+                                         float(frames.areas[assigned].sum())))
+                    alive[assigned] = False
+                    found += 1
+                    if max_count is not None and len(fits) >= max_count:
+                        return fits
+                if len(fits) == before:
+                    failed.append((n0, float(centers[k])))
+        if not found:
+            break
+    return fits
+
+
+def _mean_direction(frames: FaceFrames, faces: Int, d0: Float, radius: float) -> Float | None:
+    """Area-weighted mean of the normals (or their opposites) within ``radius`` of ``+-d0``."""
+    near = faces[np.abs(frames.normals[faces] @ d0) >= np.cos(radius)]
+    if len(near) == 0:
+        return None
+    folded = frames.normals[near] * np.sign(frames.normals[near] @ d0)[:, None]
+    n = (folded * frames.areas[near, None]).sum(axis=0)
+    norm = np.linalg.norm(n)
+    return fold(n / norm) if norm > 0 else None
