@@ -1,4 +1,4 @@
-"""Planes by a Hough transform of face normals and offsets, and the direction sphere it uses.
+"""Planes by a Hough transform of face normals and offsets.
 
 Steps, each kept visible in :class:`PlaneFit`:
 
@@ -28,244 +28,36 @@ Notes
 -----
 All the work is done in local coordinates: the bounding box of the active faces is moved to
 the origin and scaled to unit diagonal, so defaults hold in any unit and far from the origin.
-The direction grid here is shared with the cylinder detector (:mod:`houghcore.cylinder`).
+The direction sphere (grid, lookup, smoothing, peaks) is :mod:`houghcore.directions`, shared
+with the cylinder detector; input validation and the local frame are
+:mod:`houghcore.detector_inputs`; vertex sets, patches and weights are :mod:`houghcore.assign`.
+All their public names are importable from here too.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
+from .assign import compact_faces, connected_patches, used_vertices, vertex_areas, weighted_median
+from .detector_inputs import check_inputs, check_options, local_frame
+from .directions import (GOLDEN_ANGLE, LAMBERT_TABLE, DirectionGrid, DirectionPeaks, direction_grid, direction_peaks,
+                         fold, smooth_directions)
 from .normals import FaceFrames
 from .primitives import Plane, plane_basis
-from .sphere import MAD_TO_SIGMA, _compact, _patches, _used
+from .sphere import MAD_TO_SIGMA
 from .typed import Bool, Faces, Float, Int, Points
 
-GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
+__all__ = [
+    # the plane step
+    "PlaneOptions", "OffsetHistogram", "PlaneFit", "offset_histogram", "offset_peaks", "fit_plane_points",
+    "plane_flatness", "plane_outline", "assign_plane_faces", "find_planes",
+    # re-exported from houghcore.directions, houghcore.detector_inputs and houghcore.assign
+    "GOLDEN_ANGLE", "LAMBERT_TABLE", "DirectionGrid", "DirectionPeaks", "direction_grid", "direction_peaks", "fold",
+    "smooth_directions", "check_inputs", "check_options", "local_frame", "vertex_areas", "weighted_median",
+]
 
 
-# --------------------------------------------------------------------------- direction sphere
-@dataclass(frozen=True)
-class DirectionGrid:
-    """Unit directions covering the upper hemisphere (``z > 0``) evenly; ``-d`` is ``d``.
-
-    Parameters
-    ----------
-    directions : (N, 3) float64
-        Fibonacci points: ``z_i = 1 - (i + 0.5) / N`` (equal areas), azimuth ``i`` times the
-        golden angle.
-    spacing : float
-        Typical angle between neighbouring directions, radians (``sqrt(2 pi / N)``).
-    """
-
-    directions: Points
-    spacing: float
-
-    def __len__(self) -> int:
-        return len(self.directions)
-
-    def nearest(self, vectors: Points) -> Int:
-        """Index of the grid direction nearest each vector or its opposite (non-zero vectors).
-
-        A lookup table over the Lambert equal-area disk of the folded direction, cells of
-        about 0.3 degrees, filled once by a KD-tree: exact except within a table cell of a
-        boundary between two grid directions.
-        """
-        v = fold(np.asarray(vectors, dtype=np.float64).reshape(-1, 3))
-        v = v / np.linalg.norm(v, axis=1, keepdims=True)
-        k = 2 * LAMBERT_TABLE
-        xy = v[:, :2] * np.sqrt(2.0 / (1.0 + v[:, 2:3]))
-        ij = np.clip(((xy + np.sqrt(2.0)) * (k / (2 * np.sqrt(2.0)))).astype(np.int64), 0, k - 1)
-        return _lambert_table(len(self))[ij[:, 0], ij[:, 1]]
-
-
-@lru_cache(maxsize=8)
-def direction_grid(count: int = 4096) -> DirectionGrid:
-    """The deterministic hemisphere grid of ``count`` directions (cached, read-only)."""
-    if int(count) < 16:
-        raise ValueError(f"a direction grid needs at least 16 directions, got {count}")
-    n = int(count)
-    i = np.arange(n)
-    z = 1.0 - (i + 0.5) / n
-    rho = np.sqrt(1.0 - z * z)
-    phi = i * GOLDEN_ANGLE
-    d = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
-    d.setflags(write=False)
-    return DirectionGrid(d, float(np.sqrt(2 * np.pi / n)))
-
-
-#: Half the side of the nearest-direction lookup table.
-LAMBERT_TABLE = 256
-
-
-@lru_cache(maxsize=8)
-def _lambert_table(count: int) -> Int:
-    """Nearest grid direction at the centre of each cell of the Lambert disk's table."""
-    k = 2 * LAMBERT_TABLE
-    c = (np.arange(k) + 0.5) * (2 * np.sqrt(2.0) / k) - np.sqrt(2.0)
-    X, Y = np.meshgrid(c, c, indexing="ij")
-    r2 = np.minimum(X * X + Y * Y, 2.0)
-    s = np.sqrt(np.maximum(1.0 - r2 / 4.0, 0.0))
-    p = np.stack([X * s, Y * s, 1.0 - r2 / 2.0], axis=-1).reshape(-1, 3)
-    _, i = _tree(count).query(p)
-    table = (i % count).astype(np.int64).reshape(k, k)
-    table.setflags(write=False)
-    return table
-
-
-@lru_cache(maxsize=8)
-def _tree(count: int):
-    from scipy.spatial import cKDTree
-
-    d = direction_grid(count).directions
-    return cKDTree(np.concatenate([d, -d]))
-
-
-@lru_cache(maxsize=16)
-def _neighbourhood(count: int, radius: float, sigma: float | None):
-    """Sparse (N, N) matrix over pairs within ``radius`` radians: Gaussian weights of width
-    ``sigma``, or ones when ``sigma`` is None."""
-    from scipy.sparse import csr_matrix
-
-    d = direction_grid(count).directions
-    pairs = _tree(count).query_ball_point(d, 2 * np.sin(radius / 2))
-    rows = np.repeat(np.arange(count), [len(p) for p in pairs])
-    cols = np.concatenate([np.asarray(p, np.int64) for p in pairs]) % count
-    ang = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", d[rows], d[cols])), 0, 1))
-    w = np.ones(len(rows)) if sigma is None else np.exp(-0.5 * (ang / sigma) ** 2)
-    m = csr_matrix((w, (rows, cols)), shape=(count, count))
-    m.sum_duplicates()
-    return m
-
-
-def fold(vectors: Points) -> Points:
-    """Vectors turned into the upper hemisphere (``v`` or ``-v``, whichever has ``z >= 0``)."""
-    v = np.asarray(vectors, dtype=np.float64)
-    s = np.where(v[..., 2:3] < 0, -1.0, 1.0)
-    return v * s
-
-
-def smooth_directions(votes: Float, grid: DirectionGrid, *, sigma: float) -> Float:
-    """Votes convolved on the sphere with a Gaussian of ``sigma`` radians (3 sigma support)."""
-    return np.asarray(_neighbourhood(len(grid), 3.0 * sigma, sigma) @ np.asarray(votes, np.float64))
-
-
-@dataclass(frozen=True)
-class DirectionPeaks:
-    """Peaks on the direction sphere, most votes first (ties: lower grid index first)."""
-
-    indices: Int
-    directions: Points
-    votes: Float
-
-    def __len__(self) -> int:
-        return len(self.indices)
-
-
-def direction_peaks(votes: Float, grid: DirectionGrid, *, min_separation: float = 6.0,
-                    num_peaks: int | None = None, threshold: float | None = None) -> DirectionPeaks:
-    """Local maxima of ``votes`` on the sphere, at least ``min_separation`` degrees apart.
-
-    Parameters
-    ----------
-    votes : (N,) float64
-        One value per grid direction.
-    grid : DirectionGrid
-    min_separation : float
-        Degrees. A direction is a candidate when no direction within this angle has more votes;
-        accepted peaks suppress the candidates within it.
-    num_peaks : int, optional
-    threshold : float, optional
-        Minimum votes; default anything above zero.
-    """
-    v = np.asarray(votes, dtype=np.float64)
-    if v.shape != (len(grid),):
-        raise ValueError(f"votes of shape {v.shape} do not match a grid of {len(grid)} directions")
-    if not min_separation > 0:
-        raise ValueError(f"min_separation must be positive degrees, got {min_separation}")
-    sep = np.radians(min_separation)
-    nb = _neighbourhood(len(grid), sep, None)
-    local_max = np.full(len(v), -np.inf)
-    rows = np.repeat(np.arange(len(v)), np.diff(nb.indptr))
-    np.maximum.at(local_max, rows, v[nb.indices])
-    thr = 0.0 if threshold is None else float(threshold)
-    cand = np.flatnonzero((v >= local_max) & (v > thr))
-    cand = cand[np.lexsort((cand, -v[cand]))]
-    d = grid.directions
-    keep: list[int] = []
-    cos_sep = np.cos(sep)
-    for i in cand:
-        if keep and np.max(np.abs(d[keep] @ d[i])) > cos_sep:
-            continue
-        keep.append(int(i))
-        if num_peaks is not None and len(keep) >= num_peaks:
-            break
-    idx = np.asarray(keep, np.int64)
-    return DirectionPeaks(idx, d[idx], v[idx])
-
-
-def local_frame(vertices: Points, faces: Faces, alive: Bool) -> tuple[Float, float]:
-    """``(origin, scale)``: the centre and diagonal of the bounding box of the live faces'
-    vertices (all vertices when none is live); local coordinates are ``(x - origin) / scale``."""
-    used = _used(faces, np.flatnonzero(alive), len(vertices)) if alive.any() else np.arange(len(vertices))
-    p = vertices[used]
-    lo, hi = p.min(axis=0), p.max(axis=0)
-    scale = float(np.linalg.norm(hi - lo))
-    return 0.5 * (lo + hi), (scale if scale > 0 else 1.0)
-
-
-def check_inputs(vertices, faces, frames: FaceFrames, active) -> tuple[Points, Faces, Bool]:
-    """Validate the public inputs of the detectors; return float vertices, int faces, alive mask."""
-    v = np.asarray(vertices, dtype=np.float64)
-    f = np.asarray(faces)
-    if v.ndim != 2 or v.shape[1] != 3 or not np.all(np.isfinite(v)):
-        raise ValueError(f"vertices must be a finite (n, 3) array, got shape {v.shape}")
-    if f.ndim != 2 or f.shape[1] != 3 or (len(f) and (f.min() < 0 or f.max() >= len(v))):
-        raise ValueError(f"faces must be an (m, 3) array of indices into {len(v)} vertices")
-    if len(frames.centroids) != len(f):
-        raise ValueError(f"frames describe {len(frames.centroids)} faces, the mesh has {len(f)}")
-    alive = np.ones(len(f), bool) if active is None else np.asarray(active, bool).copy()
-    if alive.shape != (len(f),):
-        raise ValueError(f"active must be a boolean mask of {len(f)} faces, got shape {alive.shape}")
-    return v, f.astype(np.int64, copy=False), alive
-
-
-def check_options(options) -> None:
-    """Options dataclasses: every field a finite number, positive (``min_*`` fields may be 0),
-    counts whole, ``min_angle <= max_angle``; ``ValueError`` naming the field otherwise."""
-    from dataclasses import fields
-
-    for f in fields(options):
-        value = getattr(options, f.name)
-        low_ok = f.name.startswith("min_") and f.type not in ("int", int)
-        if not (isinstance(value, (int, float)) and np.isfinite(value) and (value > 0 or (low_ok and value == 0))):
-            raise ValueError(f"{type(options).__name__}.{f.name} must be a finite positive number, got {value!r}")
-        if f.type in ("int", int) and value != int(value):
-            raise ValueError(f"{type(options).__name__}.{f.name} must be a whole number, got {value!r}")
-    if options.min_angle > options.max_angle:
-        raise ValueError(f"min_angle {options.min_angle} exceeds max_angle {options.max_angle}")
-
-
-def vertex_areas(faces: Faces, which: Int, areas: Float, n_vertices: int) -> tuple[Int, Float]:
-    """The vertices of the faces ``which`` (ascending) and a third of their faces' areas each:
-    fits then weigh the surface, not the vertex density (a dense cap beside a coarse wall)."""
-    w = np.bincount(faces[which].reshape(-1), weights=np.repeat(areas[which] / 3.0, 3), minlength=n_vertices)
-    used = _used(faces, which, n_vertices)
-    wu = w[used]
-    return used, (wu if wu.sum() > 0 else np.ones(len(used)))
-
-
-def weighted_median(x: Float, w: Float) -> float:
-    """The weighted median (lower) of ``x``."""
-    if len(x) == 0:
-        return 0.0
-    o = np.argsort(x, kind="stable")
-    c = np.cumsum(w[o])
-    return float(x[o][np.searchsorted(c, 0.5 * c[-1])])
-
-
-# --------------------------------------------------------------------------- plane steps
 @dataclass(frozen=True)
 class PlaneOptions:
     """Tuning of the plane step; lengths are fractions of the scene's bounding-box diagonal.
@@ -442,8 +234,8 @@ def assign_plane_faces(vertex_residual: Float, faces: Faces, frames: FaceFrames,
     idx = np.flatnonzero(on)
     if len(idx) == 0:
         return []
-    _, local = _compact(faces[idx], len(vertex_residual))
-    labels = _patches(local, int(local.max()) + 1)
+    _, local = compact_faces(faces[idx], len(vertex_residual))
+    labels = connected_patches(local, int(local.max()) + 1)
     sizes = np.bincount(labels)
     order = np.lexsort((np.arange(len(sizes)), -sizes))
     return [idx[labels == k] for k in order if sizes[k] >= min_faces]
@@ -562,7 +354,7 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
                     if got is None:
                         break
                     n, d, assigned, tol, angle, rms = got
-                    outline = plane_outline(q[_used(f, assigned, len(q))], n, d)
+                    outline = plane_outline(q[used_vertices(f, assigned, len(q))], n, d)
                     plane = Plane(n, d * scale + n @ origin, outline * scale + origin if len(outline) else outline,
                                   assigned, info={"tolerance": tol * scale, "max_angle": angle, "rms": rms * scale,
                                                   "direction_votes": float(peak_votes)})

@@ -1,0 +1,61 @@
+"""Face assignment helpers shared by the detectors: the vertices a set of faces uses, faces
+re-indexed into them, connected patches, the surface area each vertex stands for and the
+weighted median of residuals (the robust tolerance).
+
+Notes
+-----
+Faces are ``(m, 3)`` int64 indices into ``n_vertices`` vertices; face subsets (``which``)
+are index arrays into them. Two faces are connected when they share a vertex.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .typed import Faces, Float, Int
+
+
+def used_vertices(faces: Faces, which: Int, n_vertices: int) -> Int:
+    """Indices of the vertices the faces ``which`` use, ascending."""
+    mask = np.zeros(n_vertices, bool)
+    mask[faces[which].reshape(-1)] = True
+    return np.flatnonzero(mask)
+
+
+def compact_faces(faces: Faces, n_vertices: int) -> tuple[Int, Faces]:
+    """The vertices ``faces`` use (ascending) and the faces re-indexed into them."""
+    mask = np.zeros(n_vertices, bool)
+    mask[faces.reshape(-1)] = True
+    used = np.flatnonzero(mask)
+    remap = np.full(n_vertices, -1, np.int64)
+    remap[used] = np.arange(len(used))
+    return used, remap[faces]
+
+
+def connected_patches(faces: Faces, n_vertices: int) -> Int:
+    """Connected-component label of each face (faces sharing a vertex are connected)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(faces)
+    rows = np.repeat(np.arange(m), 3)
+    graph = coo_matrix((np.ones(3 * m), (rows, m + faces.reshape(-1))), shape=(m + n_vertices,) * 2)
+    _, labels = connected_components(graph, directed=False)
+    return labels[:m]
+
+
+def vertex_areas(faces: Faces, which: Int, areas: Float, n_vertices: int) -> tuple[Int, Float]:
+    """The vertices of the faces ``which`` (ascending) and a third of their faces' areas each:
+    fits then weigh the surface, not the vertex density (a dense cap beside a coarse wall)."""
+    w = np.bincount(faces[which].reshape(-1), weights=np.repeat(areas[which] / 3.0, 3), minlength=n_vertices)
+    used = used_vertices(faces, which, n_vertices)
+    wu = w[used]
+    return used, (wu if wu.sum() > 0 else np.ones(len(used)))
+
+
+def weighted_median(x: Float, w: Float) -> float:
+    """The weighted median (lower) of ``x``."""
+    if len(x) == 0:
+        return 0.0
+    o = np.argsort(x, kind="stable")
+    c = np.cumsum(w[o])
+    return float(x[o][np.searchsorted(c, 0.5 * c[-1])])
