@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .accumulator import line_point_distance
+from . import sphere_kernels as K
 from .grid import VoxelGrid
 from .normals import FaceFrames
 from .primitives import Sphere
@@ -119,9 +119,12 @@ def nearest_point_to_lines(points: Points, directions: Points, *, weights: Float
     w = np.ones(len(d)) if weights is None else np.asarray(weights, dtype=np.float64)
     if len(d) < 2 or w.sum() <= 0:
         return None
-    proj = np.eye(3)[None] - d[:, :, None] * d[:, None, :]
-    A = np.einsum("n,nij->ij", w, proj)
-    b = np.einsum("n,nij,nj->i", w, proj, p)
+    return _solve_lines(p, d, w)
+
+
+def _solve_lines(p: Points, d: Points, w: Float, origin=(0.0, 0.0, 0.0)) -> Float | None:
+    """The nearest point to the lines, relative to ``origin``; None if degenerate."""
+    A, b = K.line_system(p, d, origin, w)
     ev = np.linalg.eigvalsh(A)
     if ev[0] <= 1e-6 * max(ev[-1], 1e-300):
         return None                               # (nearly) parallel lines: no point
@@ -135,13 +138,19 @@ def robust_line_center(points: Points, directions: Points, start: Float, *, scal
     Lines farther than ``max(2.5 sigma, scale)`` from the current point get no weight
     (sigma from the median line distance), so clutter crossing the block stops pulling.
     """
+    p = np.asarray(points, dtype=np.float64)
+    d = np.asarray(directions, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3 or d.shape != p.shape:
+        raise ValueError(f"points and directions must both be (n, 3), got {p.shape}, {d.shape}")
     c = np.asarray(start, dtype=np.float64)
-    for _ in range(iterations):
-        dist = line_point_distance(points, directions, c)
+    for it in range(iterations):
+        dist = K.line_distances(p, d, c)
+        if it == 0 and not np.isfinite(dist).all() and np.any(np.linalg.norm(d, axis=1) == 0):
+            raise ValueError("a line has a zero direction")
         sigma = MAD_TO_SIGMA * np.median(dist) if len(dist) else 0.0
         w = (dist <= max(2.5 * sigma, scale)).astype(np.float64)
         # local coordinates about c keep precision far from the origin
-        x = nearest_point_to_lines(points - c, directions, weights=w)
+        x = None if len(d) < 2 or w.sum() <= 0 else _solve_lines(p, d, w, c)
         if x is None:
             break
         c = c + x
@@ -154,26 +163,39 @@ def robust_line_center(points: Points, directions: Points, start: Float, *, scal
 def radius_curve(centroids: Points, line_dist: Float, center: Float, *, cell_size: float,
                  hit_radius: float, active: Bool, samples: int = 256) -> RadiusCurve:
     """The paper's rule: the smallest r >= s where F_A(r) - F_B(r) is largest."""
-    d = np.linalg.norm(centroids[active] - center, axis=1)
-    hit = line_dist[active] <= hit_radius
-    order = np.argsort(d, kind="stable")
-    d, hit = d[order], hit[order]
-    score = np.cumsum(np.where(hit, 1, -1))
-    # evaluate only at the last face of each distinct distance, and from r = s on
-    last = np.ones(len(d), bool)
-    last[:-1] = d[1:] != d[:-1]
-    ok = last & (d >= cell_size)
-    if ok.any():
-        idx = np.flatnonzero(ok)
-        best = idx[np.argmax(score[idx])]
-        radius, best_score = float(d[best]), int(score[best])
+    active = np.asarray(active, bool)
+    d = K.distances(np.asarray(centroids)[active], center)
+    return _radius_curve(d, np.asarray(line_dist)[active] <= hit_radius, cell_size=cell_size,
+                         hit_radius=hit_radius, samples=samples)
+
+
+def _radius_curve(d: Float, hit: Bool, *, cell_size: float, hit_radius: float,
+                  samples: int = 256) -> RadiusCurve:
+    """:func:`radius_curve` from the faces' distances ``d`` to C and whether their line hits C.
+
+    Notes
+    -----
+    F_A(r) - F_B(r) only rises at the distance of a hit face, so its first maximum over the
+    face distances ``>= s`` is at the smallest of them or at a hit distance: two sorts (hit
+    and miss distances) and a binary search of those candidates give the arg-max exactly,
+    without ordering all faces together.
+    """
+    s = float(cell_size)
+    dh, dm = np.sort(d[hit]), np.sort(d[~hit])
+    hits_from_s = dh[np.searchsorted(dh, s, side="left"):]
+    misses_from_s = dm[np.searchsorted(dm, s, side="left"):]
+    if len(hits_from_s) or len(misses_from_s):
+        smallest = min(hits_from_s[:1].tolist() + misses_from_s[:1].tolist())
+        cand = hits_from_s if len(hits_from_s) and hits_from_s[0] == smallest else np.r_[smallest, hits_from_s]
+        score = (np.searchsorted(dh, cand, side="right") - np.searchsorted(dm, cand, side="right"))
+        best = int(np.argmax(score))
+        radius, best_score = float(cand[best]), int(score[best])
         if best_score <= 0:
-            radius = float(cell_size)
+            radius = s
     else:
-        radius, best_score = float(cell_size), 0
-    rmax = float(d[-1]) if len(d) else cell_size
-    radii = np.linspace(cell_size, max(rmax, cell_size), samples)
-    dh, dm = d[hit], d[~hit]
+        radius, best_score = s, 0
+    rmax = max(dh[-1:].tolist() + dm[-1:].tolist()) if len(d) else s
+    radii = np.linspace(s, max(rmax, s), samples)
     fa = np.searchsorted(dh, radii, side="right").astype(np.int64)
     fb = np.searchsorted(dm, radii, side="right").astype(np.int64)
     return RadiusCurve(radii, fa, fb, radius, float(hit_radius), best_score)
@@ -209,15 +231,8 @@ def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None
         r = float(init[1]) / unit
     fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
     for _ in range(iterations):
-        diff = q - c
-        dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-        dist[dist == 0] = 1e-300
-        res = dist - r
-        w = 1.0 / np.sqrt(1.0 + (res / fs) ** 2)          # soft-L1 IRLS weights
-        J = np.empty((len(q), 4))
-        J[:, :3] = -diff / dist[:, None]
-        J[:, 3] = -1.0
-        JW = J * w[:, None]
+        # residuals |q - c| - r, their Jacobian J and J weighted by the soft-L1 IRLS weights
+        J, JW, res = K.gauss_newton_terms(q, c, r, fs)
         step = np.linalg.lstsq(JW.T @ J, -(JW.T @ res), rcond=None)[0]
         c = c + step[:3]
         r = r + float(step[3])
@@ -232,10 +247,7 @@ def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None
 # --------------------------------------------------------------------------- assignment
 def radial_cosines(frames: FaceFrames, center: Float) -> Float:
     """Cosine between each face normal and the direction from ``center`` to its centroid."""
-    radial = frames.centroids - center
-    n = np.linalg.norm(radial, axis=1)
-    n[n == 0] = 1.0
-    return np.einsum("ij,ij->i", frames.normals, radial) / n
+    return K.radial_cosines(frames.centroids, frames.normals, center)
 
 
 def orientation(cosines: Float) -> int:
@@ -246,34 +258,25 @@ def orientation(cosines: Float) -> int:
     return 1 if out >= 0.8 else (-1 if out <= 0.2 else 0)
 
 
-def _patches(faces: Faces, n_vertices: int) -> Int:
-    """Connected-component label of each face (faces sharing a vertex are connected)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    m = len(faces)
-    rows = np.repeat(np.arange(m), 3)
-    graph = coo_matrix((np.ones(3 * m), (rows, m + faces.reshape(-1))), shape=(m + n_vertices,) * 2)
-    _, labels = connected_components(graph, directed=False)
-    return labels[:m]
-
-
 def assign_faces(vertex_residual: Float, faces: Faces, frames: FaceFrames, cosines: Float, *,
                  tolerance: float, max_angle: float, sign: int, allowed: Bool,
                  min_patch: float = 0.05) -> Int:
     """Faces on the sphere: vertices within ``tolerance``, normal within ``max_angle``."""
-    on = np.all(np.abs(vertex_residual[faces]) <= tolerance, axis=1) & allowed
-    cmin = np.cos(np.radians(max_angle))
-    aligned = (sign * cosines >= cmin) if sign else (np.abs(cosines) >= cmin)
-    on &= aligned | ~frames.valid
+    return _assign(vertex_residual, faces, frames.valid, cosines, tolerance=tolerance, max_angle=max_angle,
+                   sign=sign, allowed=allowed, min_patch=min_patch)
+
+
+def _assign(vertex_residual, faces, valid, cosines, *, tolerance, max_angle, sign, allowed, min_patch):
+    """:func:`assign_faces` given the faces' ``valid`` flags; a face whose patch (faces
+    sharing vertices) is smaller than ``min_patch`` times the largest is dropped."""
+    faces = np.asarray(faces)
+    allowed = np.broadcast_to(np.asarray(allowed, bool), (len(faces),))
+    on = K.on_sphere(vertex_residual, faces, valid, cosines, tolerance=tolerance,
+                     cmin=np.cos(np.radians(max_angle)), sign=sign, allowed=allowed)
     idx = np.flatnonzero(on)
     if len(idx) == 0 or min_patch <= 0:
         return idx
-    used, local = _compact(faces[idx], len(vertex_residual))
-    labels = _patches(local, len(used))
-    sizes = np.bincount(labels)
-    keep = sizes[labels] >= max(min_patch * sizes.max(), 1)
-    return idx[keep]
+    return idx[K.big_patches(faces, idx, len(vertex_residual), min_patch)]
 
 
 def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid: VoxelGrid,
@@ -302,10 +305,9 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
     cell = tuple(int(v) for v in cell)
     peak_center = grid.cell_center(cell)
 
-    # 1-2. candidates and the sub-cube centre
-    vidx = np.flatnonzero(voting)
-    dist0 = line_point_distance(frames.centroids[vidx], frames.normals[vidx], peak_center)
-    cand = vidx[dist0 <= opt.candidate_pad * s]
+    # 1-2. candidates and the sub-cube centre (line distances are inf for faces that do not vote)
+    dist0 = K.line_distances(frames.centroids, frames.normals, peak_center, voting)
+    cand = np.flatnonzero(dist0 <= opt.candidate_pad * s)
     if len(cand) < opt.min_faces:
         return None
     center = robust_line_center(frames.centroids[cand], frames.normals[cand], peak_center, scale=s)
@@ -313,12 +315,12 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
         center = peak_center                       # the lines do not meet near this cube
 
     # 3. the paper's radius rule about C
-    line_dist = np.full(m, np.inf)
-    line_dist[vidx] = line_point_distance(frames.centroids[vidx], frames.normals[vidx], center)
+    line_dist = K.line_distances(frames.centroids, frames.normals, center, voting)
+    dc = K.distances(frames.centroids, center)
+    dc_voting, line_dist_voting = dc[voting], line_dist[voting]
     hit_radius = 0.5 * np.sqrt(3.0) * s
     for _ in range(4):
-        curve = radius_curve(frames.centroids, line_dist, center, cell_size=s,
-                             hit_radius=hit_radius, active=voting)
+        curve = _radius_curve(dc_voting, line_dist_voting <= hit_radius, cell_size=s, hit_radius=hit_radius)
         if curve.best_score > 0:
             break
         hit_radius *= 2.0
@@ -326,7 +328,6 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
         return None
 
     # 4. refit, seeded by the F_A faces at the chosen radius
-    dc = np.linalg.norm(frames.centroids - center, axis=1)
     seed_faces = np.flatnonzero(voting & (line_dist <= curve.hit_radius) & (dc <= curve.radius))
     if len(seed_faces) < opt.min_faces:
         return None
@@ -373,27 +374,22 @@ def curvature_consistency(frames: FaceFrames, faces: Int, center: Float, radius:
     c = frames.centroids[idx]
     n = frames.normals[idx] * np.where(np.einsum("ij,ij->i", frames.normals[idx], c - center) < 0, -1.0, 1.0)[:, None]
     k = min(neighbours + 1, len(idx))
-    dist, j = cKDTree(c).query(c, k=k)
-    dn = np.linalg.norm(n[:, None, :] - n[j[:, 1:]], axis=2)
-    ratio = radius * dn / np.maximum(dist[:, 1:], 1e-300)
-    return float(np.median(ratio))
+    dist, j = cKDTree(c).query(c, k=k, workers=-1)   # each point alone: the same for any thread count
+    return float(np.median(K.neighbour_ratios(n, j, dist, radius)))
 
 
-def _compact(faces: Faces, n_vertices: int) -> tuple[Int, Faces]:
-    """The vertices ``faces`` use (ascending) and the faces re-indexed into them."""
-    mask = np.zeros(n_vertices, bool)
-    mask[faces.reshape(-1)] = True
-    used = np.flatnonzero(mask)
+def _compact(faces: Faces, n_vertices: int, index: Int | None = None) -> tuple[Int, Faces]:
+    """The vertices ``faces[index]`` use (ascending) and those faces re-indexed into them."""
+    used = K.used_vertices(faces, n_vertices, index)
     remap = np.full(n_vertices, -1, np.int64)
     remap[used] = np.arange(len(used))
-    return used, remap[faces]
+    return used, remap[faces if index is None else faces[index]]
 
 
 def _used(faces: Faces, which: Int, n_vertices: int) -> Int:
     """Indices of the vertices the faces ``which`` use, ascending."""
-    mask = np.zeros(n_vertices, bool)
-    mask[faces[which].reshape(-1)] = True
-    return np.flatnonzero(mask)
+    which = np.asarray(which)
+    return K.used_vertices(faces, n_vertices, np.flatnonzero(which) if which.dtype == bool else which)
 
 
 def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
@@ -413,14 +409,13 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         if region is None or np.linalg.norm(c - region_c) + r > region_r:
             # faces whose centroid can be on the sphere: within 2 r of its centre
             region_c, region_r = c.copy(), 2.0 * r
-            region = np.flatnonzero(alive & (np.linalg.norm(frames.centroids - c, axis=1) <= region_r))
-            rverts, local = _compact(faces[region], len(vertices))
+            region = np.flatnonzero(alive & (K.distances(frames.centroids, c) <= region_r))
+            rverts, local = _compact(faces, len(vertices), region)
             in_region = np.full(len(faces), -1, np.int64)
             in_region[region] = np.arange(len(region))
-            sub = FaceFrames(frames.centroids[region], frames.normals[region], frames.areas[region],
-                             frames.valid[region])
-        vres = np.linalg.norm(vertices[rverts] - c, axis=1) - r
-        cos = radial_cosines(sub, c)
+            valid = frames.valid[region]
+        vres = K.distances(vertices, c, rverts) - r
+        cos = K.radial_cosines(frames.centroids, frames.normals, c, region)
         pos = in_region[assigned]
         pos = pos[pos >= 0]
         if len(pos) < opt.min_faces:
@@ -428,13 +423,13 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         inl = _used(local, pos, len(rverts))
         sigma = MAD_TO_SIGMA * float(np.median(np.abs(vres[inl])))
         tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
-        vpos = pos[sub.valid[pos]]
+        vpos = pos[valid[pos]]
         sign = orientation(cos[vpos])
         ang = np.degrees(np.arccos(np.clip(sign * cos[vpos] if sign else np.abs(cos[vpos]), -1, 1)))
         angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) \
             if len(ang) else opt.max_angle
-        new = region[assign_faces(vres, local, sub, cos, tolerance=tol, max_angle=angle, sign=sign,
-                                  allowed=np.ones(len(region), bool), min_patch=opt.min_patch)]
+        new = region[_assign(vres, local, valid, cos, tolerance=tol, max_angle=angle, sign=sign,
+                             allowed=np.ones(len(region), bool), min_patch=opt.min_patch)]
         if len(new) < opt.min_faces:
             return None
         converged = len(new) == len(assigned) and np.array_equal(new, assigned)
