@@ -13,6 +13,9 @@ the counts and the dispatch by file extension.
 """
 from __future__ import annotations
 
+import os
+import re
+import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +27,18 @@ from .typed import Faces, Float, Points
 
 #: File extensions :func:`load_mesh` reads, mapped to their ``source_format``.
 FORMATS = {".obj": "obj", ".ply": "ply", ".stl": "stl", ".off": "off", ".glb": "glb", ".gltf": "gltf"}
+#: Largest coordinate magnitude accepted: squares, cross products and sums over millions of
+#: vertices stay finite in float64 (|x| near 1e154 already overflows a square).
+MAX_COORDINATE = 1e100
+_BOM = b"\xef\xbb\xbf"
+
+
+def _printable(path: str) -> str:
+    """``path`` with control and line-separator characters escaped (``\\n``), so a message
+    naming it stays one line; other characters (non-ASCII included) are kept."""
+    if path.isprintable():
+        return path
+    return "".join(repr(c)[1:-1] if unicodedata.category(c) in ("Cc", "Zl", "Zp") else c for c in path)
 
 
 class MeshError(ValueError):
@@ -39,9 +54,9 @@ class MeshError(ValueError):
     """
 
     def __init__(self, path, problem: str) -> None:
-        self.path = None if path is None else str(path)
+        self.path = None if path is None else os.fsdecode(path)
         self.problem = " ".join(str(problem).split())
-        super().__init__(f"{self.path or '<arrays>'}: {self.problem}")
+        super().__init__(f"{_printable(self.path) if self.path else '<arrays>'}: {self.problem}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,13 +155,38 @@ class MeshStats:
         return {"vertices": self.vertices, "edges": self.edges, "faces": self.faces, "bytes": self.bytes}
 
 
+def _real(values, name: str) -> np.ndarray:
+    """float64 copy of ``values``; complex, dates and times are refused (a cast would drop the
+    imaginary part or the unit), and a value too large for float64 becomes inf (reported later)."""
+    a = np.asarray(values)
+    if a.dtype.kind in "cmMV":
+        raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.array(a, dtype=np.float64)
+
+
+def _indices(values, name: str) -> np.ndarray:
+    """int64 copy of index array ``values``: integers, or floats holding whole numbers."""
+    a = np.asarray(values)
+    if not a.size:
+        return np.zeros(a.shape, np.int64)
+    if a.dtype.kind == "f":
+        with np.errstate(all="ignore"):
+            f = a.astype(np.float64)
+            whole = bool(np.isfinite(f).all() and np.abs(f).max() < 2**63 and np.array_equal(f, np.round(f)))
+        if not whole:
+            raise ValueError(f"{name} must be integers")
+    elif a.dtype.kind not in "iub":
+        raise ValueError(f"{name} must be integers")
+    if a.dtype.kind == "u" and a.max() > np.iinfo(np.int64).max:
+        raise ValueError(f"{name} must be integers in int64 range, got {a.max()}")
+    return np.array(a, dtype=np.int64)
+
+
 def _validated(vertices, faces, path) -> tuple[Points, Faces]:
     try:
-        v = np.array(vertices, dtype=np.float64)
-        f = np.asarray(faces)
-        if f.size and not (f.dtype.kind in "iub" or (f.dtype.kind == "f" and np.array_equal(f, np.round(f)))):
-            raise ValueError("face indices must be integers")
-        f = np.array(f, dtype=np.int64)
+        v = _real(vertices, "vertices")
+        f = _indices(faces, "face indices")
     except (TypeError, ValueError, OverflowError) as exc:
         raise MeshError(path, f"vertices and faces must be numeric arrays ({exc})") from exc
     if v.size == 0:
@@ -160,6 +200,10 @@ def _validated(vertices, faces, path) -> tuple[Points, Faces]:
     bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
     if len(bad):
         raise MeshError(path, f"vertex {bad[0]} has a non-finite coordinate {tuple(v[bad[0]].tolist())}")
+    bad = np.flatnonzero((np.abs(v) > MAX_COORDINATE).any(axis=1))
+    if len(bad):
+        raise MeshError(path, f"vertex {bad[0]} has a coordinate too large to compute with "
+                              f"{tuple(v[bad[0]].tolist())}; at most {MAX_COORDINATE:g} in magnitude")
     if len(f):
         out = (f < 0) | (f >= len(v))
         if out.any():
@@ -189,11 +233,12 @@ def _validated_corners(values, index, n_faces: int, *, name: str, widths=(3,), p
     if values is None or index is None:
         raise MeshError(path, f"{name} and face_{name} must be given together")
     try:
-        v = np.array(values, dtype=np.float64)
+        v = _real(values, name)
         i = np.asarray(index)
         if i.size and i.dtype.kind not in "iu":
             raise ValueError(f"face_{name} must be integers")
-        i = np.array(i, dtype=np.int64).reshape(-1, 3) if i.size == 0 else np.array(i, dtype=np.int64)
+        i = _indices(i, f"face_{name}")
+        i = i.reshape(-1, 3) if i.size == 0 else i
     except (TypeError, ValueError, OverflowError) as exc:
         raise MeshError(path, f"{name} and face_{name} must be numeric arrays ({exc})") from exc
     if v.size == 0:
@@ -277,35 +322,64 @@ def load_mesh(path) -> Mesh:
         The file is missing, unreadable, empty, of an unknown type, malformed or
         truncated, has no faces, non-finite coordinates or out-of-range indices.
     """
-    p = Path(path)
+    p, name = Path(path), os.fsdecode(path)  # errors name the path as given, not as normalised
     try:  # a folder on the way that may not be searched makes even exists() fail
         if not p.exists():
-            raise MeshError(p, "no such file")
+            raise MeshError(name, "no such file")
         if p.is_dir():
-            raise MeshError(p, "is a directory, not a mesh file")
+            raise MeshError(name, "is a directory, not a mesh file")
         fmt = FORMATS.get(p.suffix.lower())
         if fmt is None:
-            raise MeshError(p, f"unsupported file type {p.suffix or '(no extension)'!r}; expected one of "
-                               + ", ".join(FORMATS))
+            raise MeshError(name, f"unsupported file type {p.suffix or '(no extension)'!r}; expected one of "
+                                  + ", ".join(FORMATS))
+        if not p.is_file():  # reading a pipe waits for a writer; a device may never end
+            raise MeshError(name, "is not a regular file (a device, pipe or socket)")
         data = p.read_bytes()
     except PermissionError as exc:
-        raise MeshError(p, "cannot be read (permission denied)") from exc
+        raise MeshError(name, "cannot be read (permission denied)") from exc
     except OSError as exc:
-        raise MeshError(p, f"cannot be read ({exc.strerror or exc})") from exc
+        raise MeshError(name, f"cannot be read ({exc.strerror or exc})") from exc
     if not data or data.isspace():
-        raise MeshError(p, "the file is empty")
-    try:
-        fields = _READERS[fmt](data, p)
+        raise MeshError(name, "the file is empty")
+    size = len(data)
+    if data.startswith(_BOM) and (fmt != "stl" or data[3:].lstrip()[:5].lower() == b"solid"):
+        data = data[3:]  # a UTF-8 byte order mark before a text format (Windows editors)
+    try:  # overflow in a reader (a glTF transform chain) gives non-finite vertices, reported below
+        with np.errstate(over="ignore", invalid="ignore"):
+            fields = _READERS[fmt](data, p)
     except ParseError as exc:
-        raise MeshError(p, str(exc)) from exc
+        raise MeshError(name, str(exc) + _content_hint(data, fmt)) from exc
     except MemoryError as exc:
-        raise MeshError(p, f"too large to load into memory ({len(data):,} bytes)") from exc
+        raise MeshError(name, f"too large to load into memory ({size:,} bytes)") from exc
     except Exception as exc:  # a parser failure of any kind is a bad file, never a crash
         reason = str(exc).strip().splitlines()[0][:120] if str(exc).strip() else ""
-        raise MeshError(p, f"not a valid {fmt.upper()} file ({type(exc).__name__}: {reason})") from exc
+        raise MeshError(name, f"not a valid {fmt.upper()} file ({type(exc).__name__}: {reason})"
+                              + _content_hint(data, fmt)) from exc
     if not len(fields["faces"]):
-        raise MeshError(p, "the file has no faces (only points or lines)")
-    return Mesh(**fields, path=str(p), file_bytes=len(data), source_format=fmt)
+        raise MeshError(name, "the file has no faces (only points or lines)")
+    try:
+        return Mesh(**fields, path=str(p), file_bytes=size, source_format=fmt)
+    except MeshError as exc:
+        raise MeshError(name, exc.problem) from None
+
+
+#: What each format's content starts with (matched at the start of the first 4 KB).
+_SNIFF = [("glb", re.compile(rb"glTF")), ("ply", re.compile(rb"ply\r?\n")), ("off", re.compile(rb"\s*(ST)?C?N?OFF\s")),
+          ("stl", re.compile(rb"\s*solid\b[^\0]*?\bfacet\b", re.I)), ("gltf", re.compile(rb'\s*\{[^\0]*?"asset"')),
+          ("obj", re.compile(rb"(?:#[^\n]*\n|\s)*(?:[a-z_]+[ \t][^\n]*\n\s*)*v[ \t]+[-+.\d]"))]
+_NAMES = {"obj": "OBJ", "ply": "PLY", "off": "OFF", "stl": "STL", "glb": "GLB", "gltf": "glTF (JSON)"}
+
+
+def _content_hint(data: bytes, fmt: str) -> str:
+    """``"; the content looks like PLY: ..."`` when ``data`` evidently is another format than
+    ``fmt`` (a misnamed file), else ``""``."""
+    head = data[:4096]
+    like = next((kind for kind, rx in _SNIFF if rx.match(head)), None)
+    if like is None and len(data) >= 84 and len(data) == 84 + 50 * int.from_bytes(data[80:84], "little"):
+        like = "stl"                                 # the size a binary STL's header declares
+    if like is None or like == fmt or (fmt, like) == ("gltf", "glb"):   # the glTF reader reads GLB too
+        return ""
+    return f"; the content looks like {_NAMES[like]}: is the file extension wrong?"
 
 
 _READERS = {"obj": read_obj, **READERS}

@@ -32,6 +32,8 @@ _SPACE, _TAB, _NL, _SLASH = 32, 9, 10, 47
 _KINDS = {"v": (b"v", 3, 3, "3 coordinates"), "vt": (b"vt", 1, 3, "1 to 3 texture coordinates"),
           "vn": (b"vn", 3, 3, "3 normal components")}
 _ABSENT = np.iinfo(np.int64).min
+#: Indices this large are out of range of any file (and near what int64 holds).
+_BIG = 2**62
 
 
 def read_obj(data: bytes, path=None) -> dict:
@@ -232,7 +234,8 @@ def _face_corners(lines: _Lines, idx: np.ndarray):
             arr[slash] = _SPACE
             flat = _parse(arr, np.int64)
             fields = s + 1 - empty
-            if flat is not None and len(flat) == fields * len(starts):
+            if flat is not None and len(flat) == fields * len(starts) and not (
+                    (flat <= -_BIG) | (flat >= _BIG)).any():  # fromstring saturates what overflows int64
                 cols = flat.reshape(-1, fields)
                 v, t, n = cols[:, 0], (cols[:, 1] if s and not empty else None), (cols[:, -1] if s == 2 else None)
                 return counts, (v, t, n)
@@ -256,6 +259,9 @@ def _face_corners_by_line(lines: _Lines, idx: np.ndarray):
         except ValueError:
             text = lines.data[lines.starts[idx[i]]:lines.ends[idx[i]]].decode("latin-1")
             raise ParseError(f"line {idx[i] + 1}: face indices must be integers, got {text[:60]!r}") from None
+        big = next((v for c in cols for v in c[len(c) - len(r):] if v != _ABSENT and abs(v) >= _BIG), None)
+        if big is not None:
+            raise ParseError(f"line {idx[i] + 1}: face index {big} is out of range of any file")
     out = [np.array(c, np.int64) for c in cols]
     return counts, tuple(c if j == 0 or (c != _ABSENT).any() else None for j, c in enumerate(out))
 

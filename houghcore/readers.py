@@ -164,7 +164,9 @@ def read_off(data: bytes, path):
         nv, nf = int(head[0]), int(head[1])
     except (IndexError, ValueError):
         raise ParseError("not a valid OFF file (no vertex and face counts after 'OFF')") from None
-    if nv < 0 or nf < 0 or nv + nf > len(body):
+    if nv < 0 or nf < 0:
+        raise ParseError(f"not a valid OFF file (negative counts: {nv} vertices, {nf} faces)")
+    if nv + nf > len(body):
         raise ParseError(f"the file is truncated: the header declares {nv} vertices and {nf} faces "
                          f"but the file holds {len(body)} data lines")
     vrows = [r for _, r in body[:nv]]
@@ -355,6 +357,9 @@ def read_stl(data: bytes, path):
     if binary:
         r = stl.load_stl_binary(io.BytesIO(data))
         return _fields(np.asarray(r["vertices"], np.float64), np.asarray(r["faces"], np.int64), 0, "%.9g")
+    if not _CONTROL.search(data[:4096]) and data.lstrip()[:5].lower() != b"solid":
+        raise ParseError("not a valid STL file (text that does not start with 'solid', and not the size a "
+                         "binary STL header declares)")
     if b"\0" in data or data.lstrip()[:5].lower() != b"solid":
         if n >= 0:
             raise ParseError(f"the binary STL is truncated: its header declares {n} facets "
@@ -366,6 +371,8 @@ def read_stl(data: bytes, path):
     if not (n == n_end == data.count(b"endloop") == data.count(b"outer") and 3 * n == data.count(b"vertex")):
         raise ParseError("not a valid ASCII STL file (each facet needs 'outer loop', 3 vertices, 'endloop'; "
                          "truncated?)")
+    if not _ENDSOLID.search(data[-4096:]):
+        raise ParseError("the ASCII STL is truncated: it does not end with 'endsolid'")
     flat, _ = _records([s for s in (ln.lstrip() for ln in data.splitlines()) if s[:6] == b"vertex"], b"vertex")
     if flat is None:  # "vertex x y z" not one per line: the slow, general way
         flat = [t for r in re.findall(rb"\bvertex\s+(\S+)\s+(\S+)\s+(\S+)", data) for t in r]
@@ -376,19 +383,41 @@ def read_stl(data: bytes, path):
     return _fields(v, np.arange(len(v), dtype=np.int64).reshape(-1, 3), 0, detect_number_format(sample))
 
 
+_ENDSOLID = re.compile(rb"endsolid[^\r\n]*\s*\Z", re.I)
+_CONTROL = re.compile(rb"[\x00-\x08\x0e-\x1f\x7f]")   # bytes no text file has
+
 _GL_TYPES = {5120: "i1", 5121: "u1", 5122: "i2", 5123: "u2", 5125: "u4", 5126: "f4"}
 _GL_NORM = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
 _GL_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
 
 
+_GL_ITEM = {"nodes": "node", "meshes": "mesh", "accessors": "accessor", "bufferViews": "buffer view",
+            "buffers": "buffer", "scenes": "scene"}
+#: Most values an accessor without data (no ``bufferView``: all zeros) may declare.
+MAX_ZERO_ACCESSOR = 2**24
+
+
+def _ref(g, kind: str, i):
+    """``g[kind][i]``; an index that is not a whole number in range is a ParseError (a negative
+    one would silently count from the end)."""
+    items = g.get(kind, [])
+    if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(items):
+        raise ParseError(f"not a valid glTF file ({_GL_ITEM[kind]} {i!r} does not exist; there are {len(items)})")
+    return items[i]
+
+
 def _gltf_accessor(g, buffers, i):
-    a = g["accessors"][i]
+    a = _ref(g, "accessors", i)
     if "sparse" in a:
         raise ParseError("unsupported glTF feature: sparse accessor")
     dt, width, count = np.dtype("<" + _GL_TYPES[a["componentType"]]), _GL_WIDTH[a["type"]], int(a["count"])
+    if count < 0:
+        raise ParseError(f"not a valid glTF file (accessor {i} has a negative count {count})")
     if "bufferView" not in a:
+        if count > MAX_ZERO_ACCESSOR:
+            raise ParseError(f"not a valid glTF file (accessor {i} declares {count:,} values but has no data)")
         return np.zeros((count, width), dt)
-    bv = g["bufferViews"][a["bufferView"]]
+    bv = _ref(g, "bufferViews", a["bufferView"])
     buf = buffers(bv["buffer"])
     start = int(bv.get("byteOffset", 0)) + int(a.get("byteOffset", 0))
     stride = int(bv.get("byteStride") or dt.itemsize * width)
@@ -440,7 +469,7 @@ def read_gltf(data: bytes, path):
 
     def buffers(b):
         if b not in cache:
-            uri = g["buffers"][b].get("uri")
+            uri = _ref(g, "buffers", b).get("uri")
             if uri is None:
                 if chunk is None:
                     raise ParseError(f"buffer {b} has no data")
@@ -454,19 +483,20 @@ def read_gltf(data: bytes, path):
                 cache[b] = f.read_bytes()
         return cache[b]
 
-    nodes, meshes, vs, fs, nv = g.get("nodes", []), g.get("meshes", []), [], [], 0
+    nodes, vs, fs, nv = g.get("nodes", []), [], [], 0
     scenes = g.get("scenes") or [{"nodes": sorted(set(range(len(nodes))) - {
         c for nd in nodes for c in nd.get("children", [])})}]
-    stack, seen = [(i, np.eye(4)) for i in reversed(scenes[int(g.get("scene", 0))].get("nodes", []))], set()
+    stack, seen = [(i, np.eye(4)) for i in reversed(_ref(g | {"scenes": scenes}, "scenes", g.get("scene", 0))
+                                                    .get("nodes", []))], set()
     while stack:  # depth-first, children in file order
         i, parent = stack.pop()
+        node = _ref(g, "nodes", i)
         if i in seen:
             raise ParseError("not a valid glTF file (the node hierarchy is not a tree)")
         seen.add(i)
-        node = nodes[i]
         world = parent @ _node_matrix(node)
         stack.extend((c, world) for c in reversed(node.get("children", [])))
-        for prim in meshes[node["mesh"]]["primitives"] if "mesh" in node else []:
+        for prim in _ref(g, "meshes", node["mesh"])["primitives"] if "mesh" in node else []:
             mode = prim.get("mode", 4)
             if mode not in (4, 5, 6):
                 continue  # points and lines
