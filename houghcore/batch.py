@@ -96,19 +96,29 @@ def parameters_from_dict(d: dict):
     return Parameters(**kwargs)
 
 
-def run_table_task(path, params_dict: dict):
+def run_table_task(path, params_dict: dict, error: bool = False):
     """Table I row of one mesh file: load, detect, simplify, count (no file written).
+
+    With ``error``, the row also carries the model's and the decimation baseline's error
+    (:func:`houghcore.assessment.with_error`).
 
     Returns
     -------
     houghcore.metrics.TableRow
     """
+    from .greedy import find_primitives
     from .mesh import load_mesh
-    from .pipeline import detect, simplify, table_row
+    from .pipeline import simplify, table_row
 
     mesh = load_mesh(path)
-    det = detect(mesh, parameters_from_dict(params_dict))
-    return table_row(mesh, simplify(mesh, det.spheres))
+    prims, _, _ = find_primitives(mesh, parameters_from_dict(params_dict))
+    simp = simplify(mesh, prims)
+    row = table_row(mesh, simp)
+    if error:
+        from .assessment import with_error
+
+        row = with_error(mesh, simp, row)
+    return row
 
 
 def run_simplify_task(path, out, params_dict: dict, preview=None) -> dict:
@@ -121,13 +131,14 @@ def run_simplify_task(path, out, params_dict: dict, preview=None) -> dict:
         ``primitives`` (each without its face list) and ``table`` (``TableRow.as_dict()``).
     """
     from .export import write_simplified
+    from .greedy import find_primitives
     from .mesh import load_mesh
-    from .pipeline import detect, simplify, table_row
+    from .pipeline import simplify, table_row
 
     params = parameters_from_dict(params_dict)
     mesh = load_mesh(path)
-    det = detect(mesh, params)
-    simp = simplify(mesh, det.spheres)
+    prims, _, _ = find_primitives(mesh, params)
+    simp = simplify(mesh, prims)
     written = write_simplified(out, mesh, simp, parameters=params.as_dict(), preview=preview)
     return {"input": os.fspath(path), "output": written["obj"], "sidecar": written["sidecar"],
             "preview": written["preview"], "bytes": written["bytes"],
@@ -139,7 +150,8 @@ def table_row_from_dict(d: dict):
     """The :class:`~houghcore.metrics.TableRow` of ``TableRow.as_dict()``."""
     from .metrics import Counts, TableRow
 
-    return TableRow(d["model"], Counts(**d["before"]), Counts(**d["after"]), d["primitives"])
+    err = d.get("error_percent") or {}
+    return TableRow(d["model"], Counts(**d["before"]), Counts(**d["after"]), d["primitives"], **err)
 
 
 # -- output names ------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Command line: ``python -m houghcore {stats,detect,simplify,table,accumulate}``.
+"""Command line: ``python -m houghcore {stats,detect,simplify,table,report,accumulate}``.
 
 User errors (missing or malformed file, bad option, a grid too big for memory) print one line
 on stderr naming the file and the problem and exit with code 2, never a traceback.
@@ -47,6 +47,14 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _kinds(text: str) -> tuple:
+    kinds = tuple(k.strip() for k in text.split(",") if k.strip())
+    bad = [k for k in kinds if k not in ("sphere", "cylinder", "plane")]
+    if bad or not kinds:
+        raise argparse.ArgumentTypeError(f"expected some of sphere,cylinder,plane, got {text!r}")
+    return tuple(dict.fromkeys(kinds))
+
+
 def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None:
     g = p.add_mutually_exclusive_group(required=required)
     g.add_argument("--cell-size", type=_positive_float, metavar="S", help="cube edge s in mesh units")
@@ -58,6 +66,16 @@ def _detect_options(p: argparse.ArgumentParser) -> None:
     _grid_options(p)
     p.add_argument("--spheres", type=_positive_int, default=1, metavar="K", help="spheres to find (default 1)")
     p.add_argument("--area-weighted", action="store_true", help="weight each face's vote by its area")
+    p.add_argument("--kinds", type=_kinds, default=("sphere",), metavar="KIND,...",
+                   help="primitive kinds, some of sphere,cylinder,plane (default sphere); more than one "
+                        "kind, or --max-error, takes them greedily by bytes saved (houghcore.greedy)")
+    p.add_argument("--cylinders", type=_positive_int, default=0, metavar="K",
+                   help="at most K cylinders (implies the kind; default: as many as pay)")
+    p.add_argument("--planes", type=_positive_int, default=0, metavar="K",
+                   help="at most K planes (implies the kind; default: as many as pay)")
+    p.add_argument("--max-error", type=_positive_float, metavar="E",
+                   help="take a primitive only when its own Hausdorff error is at most E times the "
+                        "bounding-box diagonal (greedy loop)")
 
 
 def _batch_options(p: argparse.ArgumentParser) -> None:
@@ -96,6 +114,13 @@ def build_parser() -> argparse.ArgumentParser:
     _detect_options(p)
     _batch_options(p)
     p.add_argument("--format", choices=("md", "csv", "json"), default="md")
+    p.add_argument("--error", action="store_true",
+                   help="add Hausdorff and RMS error columns (%% of the diagonal) and quadric decimation's "
+                        "at equal bytes (off by default: seconds per mesh)")
+    p = sub.add_parser("report", help="Table I with error columns and the paper's figures, as DIR/report.md")
+    p.add_argument("meshes", nargs="+", metavar="MESH")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="directory to write (created)")
+    _detect_options(p)
     p = sub.add_parser("accumulate", help="save the vote grid as .npy")
     p.add_argument("mesh")
     _grid_options(p, required=True)
@@ -108,10 +133,16 @@ def build_parser() -> argparse.ArgumentParser:
 def _params(args):
     from .pipeline import Parameters
 
+    kinds = tuple(getattr(args, "kinds", ("sphere",)))
+    for kind, count in (("cylinder", getattr(args, "cylinders", 0)), ("plane", getattr(args, "planes", 0))):
+        if count and kind not in kinds:
+            kinds += (kind,)
     return Parameters(cell_size=getattr(args, "cell_size", None), resolution=getattr(args, "resolution", None),
                       spheres=getattr(args, "spheres", 1), area_weighted=getattr(args, "area_weighted", False),
                       origin=tuple(args.origin) if getattr(args, "origin", None) else None,
-                      shape=tuple(args.shape) if getattr(args, "shape", None) else None)
+                      shape=tuple(args.shape) if getattr(args, "shape", None) else None,
+                      kinds=kinds, cylinders=getattr(args, "cylinders", 0), planes=getattr(args, "planes", 0),
+                      max_error=getattr(args, "max_error", None))
 
 
 def _load(path: str):
@@ -120,24 +151,64 @@ def _load(path: str):
     return load_mesh(path)
 
 
-def _detect(mesh, params, label: str):
-    from .pipeline import detect
+class _Found:
+    """What a detection found: the paper's :class:`~houghcore.pipeline.Detection` (sphere only)
+    or the greedy loop's result, and the primitives either way."""
+
+    def __init__(self, mesh, params, primitives, det, greedy):
+        self.mesh, self.params, self.primitives, self.det, self.greedy = mesh, params, primitives, det, greedy
+
+
+def _detect(mesh, params, label: str) -> _Found:
+    from .greedy import find_primitives
     from .progress import Progress
 
-    with Progress(f"{label}: spheres") as prog:
-        return detect(mesh, params, progress=prog)
+    with Progress(f"{label}: primitives") as prog:
+        prims, det, greedy = find_primitives(mesh, params, progress=prog)
+    return _Found(mesh, params, prims, det, greedy)
 
 
 def _sphere_json(fit) -> dict:
     return fit.sphere.as_dict()
 
 
-def _detection_json(det) -> dict:
-    from .mesh import mesh_stats
+def _cylinder_json(c) -> dict:
+    d = c.as_dict()
+    d.update(axis_direction=d["axis"], height=c.height)
+    return d
 
-    return {"mesh": mesh_stats(det.mesh).as_dict(), "grid": det.grid.as_dict(),
-            "degenerate_faces": det.frames.n_degenerate, "triangulated_polygons": det.mesh.triangulated,
-            "spheres": [_sphere_json(f) for f in det.fits]}
+
+def _detection_json(found) -> dict:
+    from .mesh import mesh_stats
+    from .normals import face_frames
+    from .pipeline import make_grid
+
+    det, mesh = found.det, found.mesh
+    if det is not None:
+        d = {"mesh": mesh_stats(mesh).as_dict(), "grid": det.grid.as_dict(),
+             "degenerate_faces": det.frames.n_degenerate, "triangulated_polygons": mesh.triangulated,
+             "spheres": [_sphere_json(f) for f in det.fits]}
+    else:
+        d = {"mesh": mesh_stats(mesh).as_dict(), "grid": make_grid(mesh.bounds, found.params).as_dict(),
+             "degenerate_faces": face_frames(mesh.vertices, mesh.faces).n_degenerate,
+             "triangulated_polygons": mesh.triangulated,
+             "spheres": [p.as_dict() for p in found.primitives if p.kind == "sphere"]}
+    d["cylinders"] = [_cylinder_json(p) for p in found.primitives if p.kind == "cylinder"]
+    d["planes"] = [p.as_dict() for p in found.primitives if p.kind == "plane"]
+    if found.greedy is not None:
+        d["greedy"] = [s.as_dict() for s in found.greedy.steps]
+    return d
+
+
+def _print_primitives(found, out) -> None:
+    if found.det is not None:
+        _print_spheres(found.det, out)
+        return
+    if not found.primitives:
+        print("no primitive pays", file=out)
+    for n, (p, s) in enumerate(zip(found.primitives, found.greedy.steps), 1):
+        print(f"{n}: {p.obj_line('%.6g')}  faces {s.faces} saves {s.bytes_saved} B for {s.own_bytes} B, "
+              f"error {100 * s.error:.3f} % of the diagonal", file=out)
 
 
 def _print_spheres(det, out) -> None:
@@ -169,11 +240,11 @@ def cmd_stats(args, out) -> int:
 
 
 def cmd_detect(args, out) -> int:
-    det = _detect(_load(args.mesh), _params(args), args.mesh)
+    found = _detect(_load(args.mesh), _params(args), args.mesh)
     if args.json:
-        print(json.dumps(_detection_json(det)), file=out)
+        print(json.dumps(_detection_json(found)), file=out)
     else:
-        _print_spheres(det, out)
+        _print_primitives(found, out)
     return 0
 
 
@@ -193,7 +264,7 @@ def _simplify_one(args, path: str, out) -> int:
     mesh = _load(path)
     params = _params(args)
     det = _detect(mesh, params, path)
-    simp = simplify(mesh, det.spheres)
+    simp = simplify(mesh, det.primitives)
     written = write_simplified(args.output, mesh, simp, parameters=params.as_dict(), preview=args.preview)
     side = written["sidecar"]
     row = table_row(mesh, simp)
@@ -202,7 +273,7 @@ def _simplify_one(args, path: str, out) -> int:
         d.update(table=row.as_dict(), output=args.output, sidecar=side, preview=args.preview)
         print(json.dumps(d), file=out)
     else:
-        _print_spheres(det, out)
+        _print_primitives(det, out)
         b, a = row.before, row.after
         print(f"before: V {b.vertices:,} E {b.edges:,} F {b.faces:,} bytes {b.bytes:,}", file=out)
         print(f"after:  V {a.vertices:,} E {a.edges:,} F {a.faces:,} bytes {a.bytes:,} "
@@ -267,9 +338,18 @@ def cmd_table(args, out) -> int:
     from .metrics import format_table
 
     params = _params(args).as_dict()
-    results = _run_tasks(run_table_task, [(path, params) for path in args.meshes], args, "table")
+    items = [(path, params, True) if args.error else (path, params) for path in args.meshes]
+    results = _run_tasks(run_table_task, items, args, "table")
     out.write(format_table([r.value for r in results if r.ok], args.format))
     return EXIT_USAGE if any(not r.ok for r in results) else 0
+
+
+def cmd_report(args, out) -> int:
+    from .report import write_report
+
+    path = write_report(args.meshes, args.output, _params(args))
+    print(f"wrote {path}", file=out)
+    return 0
 
 
 def cmd_accumulate(args, out) -> int:
@@ -288,7 +368,7 @@ def cmd_accumulate(args, out) -> int:
 
 
 COMMANDS = {"stats": cmd_stats, "detect": cmd_detect, "simplify": cmd_simplify, "table": cmd_table,
-            "accumulate": cmd_accumulate}
+            "report": cmd_report, "accumulate": cmd_accumulate}
 
 
 def _message(exc: BaseException, path: str | None) -> str:

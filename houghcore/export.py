@@ -266,8 +266,9 @@ def _obj_style(mesh, part) -> dict:
             "file_normals": part.file_normals, "face_file_normals": part.face_file_normals}
 
 
-def read_obj_primitives(path) -> list[Sphere]:
-    """The primitives stored as ``#sphere ...`` comment lines in an OBJ, in file order.
+def read_obj_primitives(path) -> list:
+    """The primitives stored as ``#sphere``, ``#cylinder`` and ``#plane`` comment lines in an
+    OBJ (:func:`houghcore.primitives.parse_primitive_line`), in file order.
 
     Raises
     ------
@@ -275,7 +276,8 @@ def read_obj_primitives(path) -> list[Sphere]:
         The file cannot be read.
     """
     text = Path(path).read_bytes().decode("utf-8", errors="replace")
-    found = (parse_primitive_line(line) for line in text.splitlines() if line.lstrip().startswith("#sphere"))
+    found = (parse_primitive_line(line) for line in text.splitlines()
+             if line.lstrip().startswith(("#sphere", "#cylinder", "#plane")))
     return [p for p in found if p is not None]
 
 
@@ -347,7 +349,7 @@ def write_preview(path, vertices, faces, primitives, *, subdivisions: int = 3) -
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     vs, fs, cs, n = [v], [f], [np.tile(MESH_COLOR, (len(v), 1))], len(v)
     for p in primitives:
-        pv, pf = p.tessellate(subdivisions)
+        pv, pf = p.tessellate(subdivisions) if p.kind == "sphere" else p.tessellate()
         vs.append(pv)
         fs.append(pf + n)
         cs.append(np.tile(PRIMITIVE_COLOR, (len(pv), 1)))

@@ -4,6 +4,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -30,6 +31,13 @@ class TableRow:
     before: Counts
     after: Counts
     primitives: int
+    #: Optional error columns (``houghcore table --error``, ``houghcore report``): Hausdorff
+    #: and RMS of the simplified model and of quadric decimation at equal bytes, in % of
+    #: the bounding-box diagonal. None: not measured (the columns are then left out).
+    hausdorff_pct: float | None = None
+    rms_pct: float | None = None
+    baseline_hausdorff_pct: float | None = None
+    baseline_rms_pct: float | None = None
 
     def decrease(self, column: str) -> float:
         """Percentage decrease of a column (positive when the simplified model is smaller)."""
@@ -39,7 +47,21 @@ class TableRow:
     def as_dict(self) -> dict:
         return {"model": self.model, "before": self.before.as_dict(), "after": self.after.as_dict(),
                 "primitives": self.primitives,
-                "decrease_percent": {c: self.decrease(c) for c in COLUMNS}}
+                "decrease_percent": {c: self.decrease(c) for c in COLUMNS},
+                **({"error_percent": {k: getattr(self, k) for k in ERROR_FIELDS}} if self.has_error else {})}
+
+    @property
+    def has_error(self) -> bool:
+        return self.hausdorff_pct is not None
+
+
+#: The optional error fields of a row and their column headers.
+ERROR_FIELDS = ("hausdorff_pct", "rms_pct", "baseline_hausdorff_pct", "baseline_rms_pct")
+ERROR_HEADER = ("Hausdorff (% diag)", "RMS (% diag)", "Decimation Hausdorff (% diag)", "Decimation RMS (% diag)")
+
+
+def _errors(row: TableRow) -> list[float]:
+    return [math.nan if getattr(row, k) is None else float(getattr(row, k)) for k in ERROR_FIELDS]
 
 
 HEADER = ("Model", "Orig. #V", "Orig. #E", "Orig. #F", "Orig. size (OBJ)",
@@ -70,6 +92,7 @@ def _fmt(v: float, column: int, integral: bool) -> str:
 
 def format_table(rows: list[TableRow], fmt: str = "md") -> str:
     """Table I over ``rows`` as Markdown, CSV or JSON, with Average and Std. Dev. rows."""
+    extra = any(r.has_error for r in rows)
     if fmt == "json":
         out = {"rows": [r.as_dict() for r in rows]}
         if rows:
@@ -80,9 +103,10 @@ def format_table(rows: list[TableRow], fmt: str = "md") -> str:
     if fmt == "csv":
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(HEADER)
+        w.writerow(HEADER + (ERROR_HEADER if extra else ()))
         for r in rows:
-            w.writerow([r.model, *(_values(r)[:8]), f"{r.decrease('bytes'):.4f}"])
+            w.writerow([r.model, *(_values(r)[:8]), f"{r.decrease('bytes'):.4f}"]
+                       + ([f"{v:.4f}" for v in _errors(r)] if extra else []))
         if rows:
             mean, std = summary(rows)
             w.writerow(["Average", *(f"{v:.4f}" for v in mean)])
@@ -90,9 +114,12 @@ def format_table(rows: list[TableRow], fmt: str = "md") -> str:
         return buf.getvalue()
     if fmt != "md":
         raise ValueError(f"unknown table format {fmt!r} (md, csv or json)")
-    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    head = HEADER + (ERROR_HEADER if extra else ())
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        lines.append("| " + " | ".join([r.model] + [_fmt(v, i, True) for i, v in enumerate(_values(r))]) + " |")
+        errs = [f"{v:.3f} %" for v in _errors(r)] if extra else []
+        lines.append("| " + " | ".join([r.model] + [_fmt(v, i, True) for i, v in enumerate(_values(r))] + errs)
+                     + " |")
     if rows:
         mean, std = summary(rows)
         lines.append("| Average | " + " | ".join(_fmt(v, i, False) for i, v in enumerate(mean)) + " |")

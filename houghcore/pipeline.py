@@ -56,6 +56,12 @@ class Parameters:
     min_distance: int = 2
     area_weighted: bool = False
     sphere: SphereOptions = field(default_factory=SphereOptions)
+    # Beyond the paper (houghcore.greedy): primitive kinds, their caps (0: no cap) and an
+    # error bound as a fraction of the bounding-box diagonal. The defaults are the paper's way.
+    kinds: tuple = ("sphere",)
+    cylinders: int = 0
+    planes: int = 0
+    max_error: float | None = None
 
     def as_dict(self) -> dict:
         d = asdict(self)

@@ -8,6 +8,8 @@ from pathlib import Path
 import houghcore
 
 GUI = {"PySide6", "pyvista", "pyvistaqt", "vtk", "vtkmodules", "superqt", "qtpy", "app", "matplotlib"}
+#: matplotlib (Agg, imported inside functions) draws the report's figures, in report.py only.
+ALLOWED = {"report.py": {"matplotlib", "mpl_toolkits"}}
 
 
 def test_no_module_of_houghcore_imports_a_gui_package():
@@ -17,7 +19,8 @@ def test_no_module_of_houghcore_imports_a_gui_package():
         for node in ast.walk(ast.parse(path.read_text())):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
                 [node.module] if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 else [])
-            offenders += [f"{path.name}: {n}" for n in names if n.split(".")[0] in GUI]
+            offenders += [f"{path.name}: {n}" for n in names
+                          if n.split(".")[0] in GUI and n.split(".")[0] not in ALLOWED.get(path.name, ())]
     assert offenders == []
 
 
@@ -35,3 +38,11 @@ def test_help_imports_neither_numba_nor_scipy():
             "print(sorted(m for m in ('numba', 'scipy', 'trimesh') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_report_imports_matplotlib_only_inside_functions():
+    tree = ast.parse((Path(houghcore.__file__).parent / "report.py").read_text())
+    top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
+    names = [a.name for n in top if isinstance(n, ast.Import) for a in n.names] + [
+        n.module for n in top if isinstance(n, ast.ImportFrom) and n.module]
+    assert not [n for n in names if n.split(".")[0] in {"matplotlib", "mpl_toolkits"}]
