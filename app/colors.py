@@ -2,7 +2,8 @@
 
 One place to change the palette. Colours are hex strings (anything pyvista's ``Color`` takes
 is accepted by :meth:`app.scene_view.SceneView.set_layer_style`). A layer whose default
-``color`` is ``None`` is coloured through its colormap (``volume`` by votes, ``peaks`` by rank).
+``color`` is ``None`` is coloured through its colormap (``volume`` by votes, ``peaks`` by rank,
+``error`` by the distance to the simplified model).
 """
 from __future__ import annotations
 
@@ -28,6 +29,8 @@ HIGHLIGHT = "#d81b60"
 #: Colormaps: votes of the accumulator cubes; peak rank (rank 0, the most salient, is red).
 VOLUME_CMAP = "YlOrRd"
 PEAKS_CMAP = "coolwarm_r"
+#: Colormap of the distance from the original mesh to the simplified model (0 is dark).
+ERROR_CMAP = "inferno"
 
 #: Layer name -> default style. The order is the drawing/legend order of the layers.
 DEFAULT_STYLES: dict[str, LayerStyle] = {
@@ -39,11 +42,12 @@ DEFAULT_STYLES: dict[str, LayerStyle] = {
     "lines": LayerStyle(color="#7b1fa2"),
     "candidate": LayerStyle(color="#ff8c00", opacity=0.35),  # translucent orange
     "accepted": LayerStyle(color="#2ca02c"),                # opaque green, as in Fig. 4
+    "error": LayerStyle(color=None),                        # distance heat map, ERROR_CMAP
 }
 
 #: Display name of each layer (legend entries).
 LABELS: dict[str, str] = {
     "mesh": "mesh", "normals": "normals", "volume": "votes", "peak_cell": "peak cube",
     "peaks": "peaks", "lines": "voting lines", "candidate": "candidate sphere",
-    "accepted": "accepted spheres",
+    "accepted": "accepted spheres", "error": "distance to model",
 }

@@ -22,6 +22,7 @@ from . import workspace as wsio
 from .edits import EditCommands
 from .files import FileCommands
 from .history import History
+from .kinds import KindCommands
 from .state import TOP_PEAKS, AppState, MeshInfo, PeakRow
 
 LOW = -100          # connection priority of the controller's state handlers
@@ -51,7 +52,7 @@ def _row_with(row: PeakRow, fit) -> PeakRow:
     return replace(row, radius=float(fit.sphere.radius), faces=len(fit.faces), status="sphere")
 
 
-class Controller(EditCommands, FileCommands, QObject):
+class Controller(KindCommands, EditCommands, FileCommands, QObject):
     """Wires :class:`AppState` to houghcore and to a ``SceneView``."""
 
     def __init__(self, state: AppState, scene, *, synchronous: bool = False, debounce_ms: int = 150,
@@ -90,6 +91,7 @@ class Controller(EditCommands, FileCommands, QObject):
                          ("layers", self._on_layers), ("normals_length", self._on_normals),
                          ("volume_threshold", self._on_volume), ("show_scalar_bar", self._on_scalar_bar)):
             getattr(ev, name).connect(cb, priority=LOW)
+        self._init_kinds()                         # state.kind: cylinder / plane candidates
 
     # == opening ===========================================================================
     def open(self, path, *, restore: wsio.Workspace | None = None) -> None:
@@ -123,6 +125,7 @@ class Controller(EditCommands, FileCommands, QObject):
         self.loaded, self.analysis = loaded, None
         self._votes.clear()
         self._fits.clear()
+        self._clear_kinds()
         self.history.clear()
         mesh, st = loaded.mesh, self.state
         lo, hi = mesh.bounds
@@ -135,6 +138,7 @@ class Controller(EditCommands, FileCommands, QObject):
             st.mesh = MeshInfo(name, mesh.n_vertices, mesh.n_faces, mesh.diagonal, loaded.sha256)
             st.cell_size_range = (longest / 400.0, longest / 6.0)
             st.accepted, st.rejected, st.peaks, st.candidate, st.table = (), (), (), None, None
+            st.error_report = None
             st.peak_index, st.grid_shape, st.error = 0, (), ""
             st.cell_size = default
             if ws is not None:
@@ -146,6 +150,7 @@ class Controller(EditCommands, FileCommands, QObject):
         for layer in st.layers:
             self.scene.set_layer_style(layer, **_style_kwargs(layer, st.layers[layer]))
         self.scene.set_show_scalar_bar(st.show_scalar_bar)
+        self.scene.set_error_map(None, None, None)
         self._draw_substitutions()
         if ws is not None and ws.camera:
             self.scene.restore_camera(ws.camera)
@@ -213,6 +218,8 @@ class Controller(EditCommands, FileCommands, QObject):
         if self.loaded is None:
             return
         st = self.state
+        if st.kind != "sphere":
+            return self._request_primitives()
         try:
             grid = self.grid_for(st.cell_size)
         except ValueError as exc:
@@ -237,6 +244,8 @@ class Controller(EditCommands, FileCommands, QObject):
             self._votes.move_to_end(akey)
             while len(self._votes) > CACHE:
                 self._votes.popitem(last=False)
+            if st.kind != "sphere":                      # the kind changed meanwhile
+                return
             self.analysis = jobs.Analysis(grid, votes, peaks, akey, exclude, active, [jobs.PENDING] * len(peaks))
             self._good_cell_size = float(grid.cell_size)
             rows = [PeakRow(i + 1, tuple(int(v) for v in peaks.cells[i]), float(peaks.votes[i]),
@@ -265,6 +274,8 @@ class Controller(EditCommands, FileCommands, QObject):
             self.scene.render()
         else:
             _, i, fit = part
+            if st.kind != "sphere" or self.analysis is None or self.analysis.active_key != akey:
+                return
             self._store_fit(akey, i, fit)
             st.peaks = st.peaks[:i] + (_row_with(st.peaks[i], fit),) + st.peaks[i + 1:]
             if i == st.peak_index:
@@ -286,12 +297,14 @@ class Controller(EditCommands, FileCommands, QObject):
 
     # == the current peak ==================================================================
     def _on_peak_index(self, value, old=None) -> None:
-        if self._quiet or self.analysis is None:
+        if self._quiet or (self.analysis is None and self.state.kind == "sphere"):
             return
         self._draw_current_peak()
         self.scene.render()
 
     def current_fit(self):
+        if self.state.kind != "sphere":
+            return self.current_primitive_fit()
         a, i = self.analysis, self.state.peak_index
         if a is None or not (0 <= i < len(a.fits)) or not a.fitted(i):
             return None
@@ -301,6 +314,8 @@ class Controller(EditCommands, FileCommands, QObject):
         from houghcore.accumulator import lines_through_cell
 
         a, st = self.analysis, self.state
+        if st.kind != "sphere":
+            return self._draw_current_primitive()
         i = st.peak_index
         has_peak = a is not None and 0 <= i < len(a.peaks)
         fit = self.current_fit()

@@ -44,11 +44,12 @@ class CriterionPlot(QWidget, StateView):
         ax.clear()
         ax.set_xlabel("radius r")
         ax.set_ylabel("faces")
-        curve = None if fit is None else fit.curve
+        curve = getattr(fit, "curve", None)       # cylinders and planes have no radius curve
         self.shown = curve
         if curve is None:
             row = self.state.current_peak
-            why = "no peak" if row is None else ("fitting…" if row.status == "pending" else "no sphere at this peak")
+            why = ("no peak" if row is None else f"no radius criterion for a {row.kind}" if row.kind != "sphere"
+                   else ("fitting…" if row.status == "pending" else "no sphere at this peak"))
             ax.text(0.5, 0.5, why, ha="center", va="center", transform=ax.transAxes, color="0.4")
             ax.set_title("radius criterion")
         else:

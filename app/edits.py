@@ -7,7 +7,6 @@ spheres; the live Table I row is recomputed too. Mixed into :class:`app.controll
 """
 from __future__ import annotations
 
-import numpy as np
 
 from . import jobs
 from .history import Snapshot
@@ -16,17 +15,18 @@ from .state import Substitution
 
 class EditCommands:
     def accept(self) -> bool:
-        """Accept the current candidate sphere: its faces stop voting, votes are cast again."""
+        """Accept the current candidate (sphere, cylinder or plane): its faces stop voting,
+        votes are cast again."""
         if not self.analysis_is_current():
             self.state.error = self._not_current("accept")
             return False
         fit = self.current_fit()
         if fit is None:
-            self.state.error = "no sphere at this peak to accept"
+            self.state.error = f"no {self.state.kind} at this peak to accept"
             return False
-        sub = Substitution.from_fit(fit, self.analysis.grid.cell_size)
-        return self._edit(f"Accept sphere r={sub.radius:.4g}", accepted=self.state.accepted + (sub,),
-                          peak_index=0)
+        sub = Substitution.from_fit(fit, self.analysis.grid.cell_size if self.state.kind == "sphere" else 0.0)
+        what = f"sphere r={sub.radius:.4g}" if sub.kind == "sphere" else f"{sub.kind} ({len(sub.faces):,} faces)"
+        return self._edit(f"Accept {what}", accepted=self.state.accepted + (sub,), peak_index=0)
 
     def reject(self) -> bool:
         """Reject the current peak: it is excluded from the peak search at this cube size."""
@@ -40,7 +40,7 @@ class EditCommands:
             return False
         fit = self.current_fit()
         if fit is not None:
-            sub = Substitution.from_fit(fit, a.grid.cell_size)
+            sub = Substitution.from_fit(fit, a.grid.cell_size if st.kind == "sphere" else 0.0)
         else:
             sub = Substitution(row.center, 0.0, (), row.cell, float(a.grid.cell_size), row.votes)
         return self._edit(f"Reject peak {row.rank}", rejected=st.rejected + (sub,))
@@ -76,6 +76,8 @@ class EditCommands:
 
     def analysis_is_current(self) -> bool:
         """True when the analysis shown is the one of the current cube size and substitutions."""
+        if self.state.kind != "sphere":
+            return self.primitives_are_current()
         a = self.analysis
         return a is not None and (a.active_key, a.exclude) == self.analysis_key(self.state.cell_size)
 
@@ -120,13 +122,14 @@ class EditCommands:
 
     def _draw_substitutions(self) -> None:
         st = self.state
-        self.scene.set_accepted_spheres([(np.asarray(s.center), s.radius) for s in st.accepted])
+        self._draw_accepted()
         fit = self.current_fit()
         self.scene.set_face_state(hidden=st.removed_faces(), highlighted=fit.faces if fit is not None else None)
         self._draw_normals()
 
     def _request_table(self) -> None:
-        spheres = [s.sphere() for s in self.state.accepted]
-        self.runner.submit("table", jobs.table, self.loaded.mesh, spheres, label="Counting",
+        prims = [s.primitive() for s in self.state.accepted]
+        self.runner.submit("table", jobs.table, self.loaded.mesh, prims, label="Counting",
                            on_done=lambda row: setattr(self.state, "table", row), on_error=self._fail)
+        self._request_error()
 

@@ -21,7 +21,7 @@ class FileCommands:
         if self.loaded is None:
             raise ValueError("no mesh is open")
         params = replace(self.params, cell_size=float(self.state.cell_size), spheres=len(self.state.accepted))
-        spheres = [s.sphere() for s in self.state.accepted]
+        spheres = [s.primitive() for s in self.state.accepted]
         written = jobs.export_model(self.loaded.mesh, spheres, params, out, preview=preview)
         self.state.status = "Wrote " + ", ".join(os.path.basename(p) for p in written)
         return written

@@ -1,32 +1,37 @@
-"""The accumulator peaks: a spinner for the current peak, the peak list, Accept and Reject.
+"""The candidates: a kind selector, a spinner for the current row, the list, Accept and Reject.
 
-The list shows rank, votes, centre, and the radius and face count of each peak's sphere as
-the worker's fits arrive ("…" while pending, "no sphere" when the peak holds none, "fit
-failed" when the analysis stopped on an error).
+The kind selector assigns ``state.kind`` ("sphere", "cylinder", "plane"). For spheres the
+list shows rank, votes, centre, and the radius and face count of each peak's sphere as the
+worker's fits arrive ("…" while pending, "no sphere" when the peak holds none, "fit failed"
+when the analysis stopped on an error); for a cylinder or plane, its parameters (radius,
+height and axis; normal and offset) and face count. The last column names the kind.
 Choosing a row or a spinner value assigns ``state.peak_index``. Accept and Reject are
 requests (Qt signals) the main window routes to the controller's undoable edit commands.
 """
 from __future__ import annotations
 
 from qtpy.QtCore import Signal
-from qtpy.QtWidgets import (QAbstractItemView, QHBoxLayout, QHeaderView, QLabel, QPushButton, QSpinBox,
+from qtpy.QtWidgets import (QAbstractItemView, QComboBox, QHBoxLayout, QHeaderView, QLabel, QPushButton, QSpinBox,
                             QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget)
 from superqt.utils import signals_blocked
 
+from .state import KINDS
 from .viewbase import StateView
 
-COLUMNS = ("rank", "votes", "centre", "radius", "faces")
+COLUMNS = ("rank", "votes", "centre", "radius / parameters", "faces", "kind")
 
 
 def _cells(row) -> list[str]:
     centre = ", ".join(f"{v:.3g}" for v in row.center)
+    if row.kind != "sphere":
+        return [str(row.rank), "–", centre, row.summary, f"{row.faces:,}", row.kind]
     if row.status == "pending":
         radius = faces = "…"
     elif row.status in ("none", "failed"):
         radius, faces = ("no sphere" if row.status == "none" else "fit failed"), "–"
     else:
         radius, faces = f"{row.radius:.4g}", f"{row.faces:,}"
-    return [str(row.rank), f"{row.votes:,.0f}", centre, radius, faces]
+    return [str(row.rank), f"{row.votes:,.0f}", centre, radius, faces, row.kind]
 
 
 class PeaksPanel(QWidget, StateView):
@@ -36,6 +41,10 @@ class PeaksPanel(QWidget, StateView):
     def __init__(self, state, parent=None) -> None:
         super().__init__(parent)
         self.state = state
+        self.kind = QComboBox(self)
+        self.kind.setObjectName("kind")
+        self.kind.addItems(KINDS)
+        self.kind.setToolTip("primitive kind of the candidates")
         self.spin = QSpinBox(self)
         self.spin.setObjectName("peak_spin")
         self.spin.setPrefix("peak ")
@@ -56,6 +65,7 @@ class PeaksPanel(QWidget, StateView):
         self.reject_button.setObjectName("reject")
         self.reject_button.setToolTip("Skip this peak at this cube size")
         top = QHBoxLayout()
+        top.addWidget(self.kind)
         top.addWidget(self.spin)
         top.addWidget(self.count, 1)
         buttons = QHBoxLayout()
@@ -67,15 +77,20 @@ class PeaksPanel(QWidget, StateView):
         lay.addWidget(self.table, 1)
         lay.addLayout(buttons)
 
+        self.kind.currentTextChanged.connect(self._user_kind)
         self.spin.valueChanged.connect(self._user_spin)
         self.table.itemSelectionChanged.connect(self._user_row)
         self.accept_button.clicked.connect(self.acceptRequested)
         self.reject_button.clicked.connect(self.rejectRequested)
+        self.bind("kind", self._redraw_kind)
         self.bind("peaks", self._redraw_peaks)
         self.bind("peak_index", self._redraw_index)
         self.bind("candidate", self._redraw_buttons)
 
     # -- user -> state -------------------------------------------------------------------
+    def _user_kind(self, kind: str) -> None:
+        self.state.kind = kind
+
     def _user_spin(self, rank: int) -> None:
         if rank >= 1:
             self.state.peak_index = rank - 1
@@ -86,6 +101,11 @@ class PeaksPanel(QWidget, StateView):
             self.state.peak_index = rows[0].row()
 
     # -- state -> widgets ----------------------------------------------------------------
+    def _redraw_kind(self, kind: str) -> None:
+        with signals_blocked(self.kind):
+            self.kind.setCurrentText(kind)
+        self.spin.setPrefix("peak " if kind == "sphere" else f"{kind} ")
+
     def _redraw_peaks(self, peaks) -> None:
         with signals_blocked(self.table), signals_blocked(self.spin):
             if self.table.rowCount() != len(peaks):

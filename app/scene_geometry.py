@@ -111,6 +111,28 @@ def spheres(centers: np.ndarray, radii: np.ndarray, *, res: int = 32) -> pv.Poly
     return poly
 
 
+def surfaces(parts) -> pv.PolyData:
+    """Triangle meshes ``[(vertices (n, 3), faces (m, 3)), ...]`` merged into one flat-shaded PolyData."""
+    parts = [(points(v, "surface vertices"), np.asarray(f, np.int64).reshape(-1, 3)) for v, f in parts]
+    offsets = np.cumsum([0] + [len(v) for v, _ in parts])
+    pts = np.concatenate([v for v, _ in parts]) if parts else np.zeros((0, 3))
+    tris = np.concatenate([f + o for (_, f), o in zip(parts, offsets)]) if parts else np.zeros((0, 3), np.int64)
+    if tris.size and (tris.min() < 0 or tris.max() >= len(pts)):
+        raise ValueError("surface faces must index their own vertices")
+    return pv.PolyData.from_regular_faces(pts, tris)
+
+
+def merged(a: pv.PolyData | None, b: pv.PolyData | None) -> pv.PolyData | None:
+    """Two triangle PolyData as one (point normals dropped when only one has them)."""
+    if a is None or b is None:
+        return a if b is None else b
+    out = surfaces([(a.points, a.regular_faces), (b.points, b.regular_faces)])
+    na, nb = a.point_data.active_normals, b.point_data.active_normals
+    if na is not None and nb is not None:
+        out.point_data.active_normals = np.concatenate([na, nb])
+    return out
+
+
 def legend(entries) -> "vtkLegendBoxActor":
     """A legend box (upper left): a colour swatch and black text per ``[label, colour]``."""
     from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor

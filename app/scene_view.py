@@ -4,7 +4,8 @@ The controller calls these methods; the view never calls the controller or other
 computes nothing from ``houghcore``: it only turns arrays into display geometry.
 
 Layers (:data:`LAYERS`): "mesh", "normals", "volume", "peak_cell", "peaks", "lines",
-"candidate", "accepted". Each is at most ONE named actor (the renderer's actor name is the
+"candidate", "accepted", "error" (the original mesh coloured by its distance to the
+simplified model). Each is at most ONE named actor (the renderer's actor name is the
 layer name); new data replaces it or updates its dataset in place. The ``set_*`` methods never
 render: call :meth:`SceneView.render` once per state change (``auto_update=False``).
 Call it from the GUI thread only (VTK and Qt objects are not thread-safe).
@@ -29,7 +30,8 @@ from . import scene_geometry as geometry
 from .screenshot import write_image
 
 LAYERS = tuple(colors.DEFAULT_STYLES)
-COLORMAPPED = ("volume", "peaks")           # colour=None -> drawn through their colormap
+COLORMAPPED = ("volume", "peaks", "error")  # colour=None -> drawn through their colormap
+BARS = {"volume": "votes", "error": "distance"}   # layer -> title of its colour bar
 PRESETS = ("isometric", "+x", "-x", "+y", "-y", "+z", "-z")
 MAX_CUBES = 200_000                         # default cap of displayed accumulator cubes
 _VIEW = {"+x": ((1, 0, 0), (0, 0, 1)), "-x": ((-1, 0, 0), (0, 0, 1)),
@@ -223,17 +225,49 @@ class SceneView:
         actor = self._draw("candidate", sphere)
         actor.prop.culling = "back"          # clean single-layer translucency
 
-    def set_accepted_spheres(self, spheres: list) -> None:
-        """Accepted spheres, opaque and merged into ONE actor.
+    def set_candidate_surface(self, vertices, faces) -> None:
+        """The translucent candidate cylinder or plane patch, as a triangulated surface
+        (e.g. ``Cylinder.tessellate()``; ``vertices=None`` clears). Drawn from both sides."""
+        if vertices is None or faces is None or len(faces) == 0:
+            return self._clear("candidate")
+        self._draw("candidate", geometry.surfaces([(vertices, faces)]))
 
-        ``spheres`` holds ``(center, radius)`` pairs or objects with ``center``/``radius``.
+    def set_accepted_spheres(self, spheres: list, *, surfaces=()) -> None:
+        """Accepted primitives, opaque and merged into ONE actor.
+
+        ``spheres`` holds ``(center, radius)`` pairs or objects with ``center``/``radius``;
+        ``surfaces`` holds ``(vertices, faces)`` of the other accepted primitives (tessellated
+        cylinders, triangulated plane patches).
         """
-        if not spheres:
+        if not spheres and not surfaces:
             return self._clear("accepted")
-        pairs = [(s.center, s.radius) if hasattr(s, "center") else s for s in spheres]
-        centers = geometry.points([c for c, _ in pairs], "sphere centres")
-        radii = geometry.radii([r for _, r in pairs])
-        self._draw("accepted", geometry.spheres(centers, radii))
+        balls = None
+        if spheres:
+            pairs = [(s.center, s.radius) if hasattr(s, "center") else s for s in spheres]
+            centers = geometry.points([c for c, _ in pairs], "sphere centres")
+            balls = geometry.spheres(centers, geometry.radii([r for _, r in pairs]))
+        other = geometry.surfaces(list(surfaces)) if surfaces else None
+        self._draw("accepted", geometry.merged(balls, other))
+
+    def set_error_map(self, vertices, faces, distances, *, clim=None) -> None:
+        """The mesh ``(vertices, faces)`` coloured by the per-vertex ``distances`` (point data
+        "distance", colormap :data:`app.colors.ERROR_CMAP`, colour bar "distance").
+        ``distances=None`` clears. ``clim`` defaults to ``(0, max)``. Drawn with a polygon
+        offset towards the camera so it shows over the coincident mesh layer."""
+        if vertices is None or faces is None or distances is None:
+            self._clear("error")
+            return
+        poly = geometry.surfaces([(vertices, faces)])
+        d = np.asarray(distances, dtype=np.float64).ravel()
+        if d.shape != (poly.n_points,):
+            raise ValueError(f"distances must have one value per vertex ({poly.n_points}), got {d.shape}")
+        poly.point_data["distance"] = d
+        top = float(d.max()) if d.size else 0.0
+        lo, hi = clim if clim is not None else (0.0, top if top > 0 else 1.0)
+        actor = self._draw("error", poly, scalars="distance", cmap=colors.ERROR_CMAP, clim=(lo, hi))
+        actor.mapper.SetResolveCoincidentTopologyToPolygonOffset()
+        actor.mapper.SetRelativeCoincidentTopologyPolygonOffsetParameters(-2.0, -4.0)
+        self._sync_scalar_bar(rebuild=True)
 
     # -- style -------------------------------------------------------------------------
     def set_layer_style(self, layer: str, *, visible: bool | None = None, color=None,
@@ -257,7 +291,7 @@ class SceneView:
             style = dataclasses.replace(style, opacity=float(opacity))
         self._styles[layer] = style
         self._apply_style(layer)
-        if layer == "volume":
+        if layer in BARS:
             self._sync_scalar_bar()
 
     def layer_style(self, layer: str) -> colors.LayerStyle:
@@ -265,7 +299,7 @@ class SceneView:
         return self._style(layer)
 
     def set_show_scalar_bar(self, show: bool) -> None:
-        """Show the "votes" colour bar whenever the volume layer is shown."""
+        """Show the "votes" ("distance") colour bar whenever the volume (error) layer is shown."""
         self._show_bar = bool(show)
         self._sync_scalar_bar()
 
@@ -371,7 +405,7 @@ class SceneView:
 
     def _clear(self, layer: str) -> None:
         self._plotter.remove_actor(layer, reset_camera=False, render=False)
-        if layer == "volume":
+        if layer in BARS:
             self._sync_scalar_bar()
 
     def _draw(self, layer: str, data, **kwargs):
@@ -401,19 +435,22 @@ class SceneView:
             actor.prop.color = style.color
 
     def _sync_scalar_bar(self, *, rebuild: bool = False) -> None:
-        """The "votes" bar exists iff the volume is shown through its colormap and wanted;
-        ``rebuild`` ties it to a new volume actor."""
-        actor, style = self._actor("volume"), self._styles["volume"]
-        want = (self._show_bar and actor is not None and style.visible and style.color is None)
-        have = "votes" in self._plotter.scalar_bars
-        if have and (rebuild or not want):
-            self._plotter.remove_scalar_bar("votes", render=False)
-            have = False
-        if want and not have:
-            bar = self._plotter.add_scalar_bar("votes", mapper=actor.mapper, color=colors.TEXT,
-                                               vertical=True, position_x=0.86, position_y=0.1,
-                                               width=0.08, height=0.7, fmt="%.4g", render=False)
-            bar.SetVerticalTitleSeparation(8)
+        """The "votes" ("distance") bar exists iff the volume (error) layer is shown through
+        its colormap and wanted; ``rebuild`` ties the bars to new actors."""
+        for layer, title in BARS.items():
+            actor, style = self._actor(layer), self._styles[layer]
+            want = (self._show_bar and actor is not None and style.visible and style.color is None)
+            have = title in self._plotter.scalar_bars
+            if have and (rebuild or not want):
+                self._plotter.remove_scalar_bar(title, render=False)
+                have = False
+            if want and not have:
+                x = 0.86 if layer == "volume" else 0.02
+                bar = self._plotter.add_scalar_bar(title, mapper=actor.mapper, color=colors.TEXT,
+                                                   vertical=True, position_x=x, position_y=0.1,
+                                                   width=0.08, height=0.7 if layer == "volume" else 0.5,
+                                                   fmt="%.4g", render=False)
+                bar.SetVerticalTitleSeparation(8)
 
     def _legend_entries(self) -> list:
         """[label, colour] of every visible, non-empty layer (colormapped: a mid colour)."""
@@ -426,7 +463,7 @@ class SceneView:
                 continue
             color = style.color
             if color is None:
-                cmap = colors.VOLUME_CMAP if layer == "volume" else colors.PEAKS_CMAP
+                cmap = {"volume": colors.VOLUME_CMAP, "error": colors.ERROR_CMAP}.get(layer, colors.PEAKS_CMAP)
                 color = matplotlib.colormaps[cmap](0.15 if layer == "peaks" else 0.75)[:3]
             out.append([colors.LABELS[layer], color])
             if layer == "mesh" and self._mesh is not None and self._mesh.cell_data["state"].any():

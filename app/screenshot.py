@@ -22,7 +22,7 @@ RASTER_SUFFIXES = (".png",)
 _SETTERS = {"mesh": "set_mesh", "face_state": "set_face_state", "normals": "set_normals",
             "volume": "set_volume", "peak_cell": "set_peak_cell", "peaks": "set_peaks",
             "lines": "set_voting_lines", "candidate": "set_candidate_sphere",
-            "accepted": "set_accepted_spheres"}
+            "accepted": "set_accepted_spheres", "error": "set_error_map"}
 
 
 def check_target(path, protect=()) -> Path:

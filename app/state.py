@@ -23,14 +23,18 @@ from psygnal import evented
 from .colors import DEFAULT_STYLES, LayerStyle
 
 #: The 3-D view's layers, in drawing order (the same names as ``app.scene_view.LAYERS``).
-LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate", "accepted")
+LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate", "accepted", "error")
+
+#: Primitive kinds the candidate list can come from (the peaks panel's kind selector).
+KINDS = ("sphere", "cylinder", "plane")
 
 #: Peaks listed, and fitted in the worker, per analysis.
 TOP_PEAKS = 20
 
 
-#: Layers hidden until asked for: the normals, and the voting lines of the current peak.
-HIDDEN_BY_DEFAULT = ("normals", "lines")
+#: Layers hidden until asked for: the normals, the voting lines of the current peak and the
+#: heat map of the distance to the simplified model.
+HIDDEN_BY_DEFAULT = ("normals", "lines", "error")
 
 
 def default_layers() -> dict[str, LayerStyle]:
@@ -41,11 +45,15 @@ def default_layers() -> dict[str, LayerStyle]:
 
 @dataclass(frozen=True)
 class Substitution:
-    """One sphere accepted (or rejected) for the faces it replaces.
+    """One primitive accepted (or rejected) for the faces it replaces.
 
-    ``cell`` and ``cell_size`` name the accumulator peak it came from; a rejected peak is
-    excluded from the peak search again only on a grid of the same cube size.
-    ``info`` is the fit's provenance (as in the CLI's sidecar) and takes no part in equality.
+    ``kind`` is "sphere", "cylinder" or "plane". A sphere is ``center``/``radius``; ``cell``
+    and ``cell_size`` name the accumulator peak it came from (a rejected peak is excluded
+    from the peak search again only on a grid of the same cube size). A cylinder or plane
+    keeps its parameters in ``params`` (the primitive's ``as_dict`` without faces and
+    provenance); ``center`` is then a point of it for display, ``radius`` the cylinder's (0
+    for a plane), ``cell_size`` 0. ``info`` is the fit's provenance (as in the CLI's sidecar)
+    and takes no part in equality.
     """
 
     center: tuple[float, float, float]
@@ -55,12 +63,32 @@ class Substitution:
     cell_size: float
     votes: float = 0.0
     info: dict = field(default_factory=dict, compare=False, hash=False)
+    kind: str = "sphere"
+    params: dict = field(default_factory=dict, hash=False)
 
     @classmethod
     def from_fit(cls, fit, cell_size: float) -> "Substitution":
+        """From a ``SphereFit`` (peak of cube size ``cell_size``), ``CylinderFit`` or ``PlaneFit``."""
+        if hasattr(fit, "cylinder") or hasattr(fit, "plane"):
+            return cls.from_primitive(fit.cylinder if hasattr(fit, "cylinder") else fit.plane)
         s = fit.sphere
         return cls(tuple(float(v) for v in s.center), float(s.radius), tuple(int(v) for v in s.faces),
                    tuple(int(v) for v in fit.cell), float(cell_size), float(fit.votes), dict(s.info))
+
+    @classmethod
+    def from_primitive(cls, prim) -> "Substitution":
+        """From a :class:`houghcore.primitives.Cylinder` or ``Plane``."""
+        import numpy as np
+
+        params = {k: v for k, v in prim.as_dict(with_faces=False).items() if k in _PARAMS[prim.kind]}
+        if prim.kind == "cylinder":
+            mid = prim.axis_point + 0.5 * (prim.h0 + prim.h1) * prim.axis
+            center, radius = mid, float(prim.radius)
+        else:
+            center = prim.outline.mean(axis=0) if prim.bounded else prim.offset * prim.normal
+            radius = 0.0
+        return cls(tuple(float(v) for v in np.asarray(center)), radius, tuple(int(v) for v in prim.faces),
+                   (0, 0, 0), 0.0, float(len(prim.faces)), dict(prim.info), prim.kind, params)
 
     def sphere(self):
         """The :class:`houghcore.primitives.Sphere` (with its provenance) for export."""
@@ -70,24 +98,61 @@ class Substitution:
 
         return Sphere(np.asarray(self.center), self.radius, np.asarray(self.faces, np.int64), info=dict(self.info))
 
+    def primitive(self):
+        """The houghcore primitive of any kind (Sphere, Cylinder, Plane), with its faces."""
+        import numpy as np
+
+        from houghcore.primitives import Cylinder, Plane
+
+        if self.kind == "sphere":
+            return self.sphere()
+        faces, p = np.asarray(self.faces, np.int64), self.params
+        if self.kind == "cylinder":
+            return Cylinder(np.asarray(p["axis_point"], float), np.asarray(p["axis"], float), float(p["radius"]),
+                            float(p["h0"]), float(p["h1"]), faces, info=dict(self.info))
+        return Plane(np.asarray(p["normal"], float), float(p["offset"]),
+                     np.asarray(p.get("outline", []), float).reshape(-1, 3), faces, info=dict(self.info))
+
     def as_dict(self) -> dict:
-        return {"center": list(self.center), "radius": self.radius, "faces": list(self.faces),
-                "cell": list(self.cell), "cell_size": self.cell_size, "votes": self.votes, "info": self.info}
+        d = {"kind": self.kind, "center": list(self.center), "radius": self.radius, "faces": list(self.faces),
+             "cell": list(self.cell), "cell_size": self.cell_size, "votes": self.votes, "info": self.info}
+        if self.kind != "sphere":
+            d["params"] = self.params
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "Substitution":
+        """Inverse of :meth:`as_dict`; a record without "kind" (older workspaces) is a sphere."""
+        kind = str(d.get("kind", "sphere"))
+        if kind not in KINDS:
+            raise ValueError(f"unknown primitive kind {kind!r}; expected one of {KINDS}")
         center = tuple(float(v) for v in d["center"])
         cell = tuple(int(v) for v in d["cell"])
         if len(center) != 3 or len(cell) != 3:
             raise ValueError("a substitution needs a 3-number centre and a 3-integer cell")
-        return cls(center, float(d["radius"]), tuple(int(v) for v in d["faces"]), cell,
-                   float(d["cell_size"]), float(d.get("votes", 0.0)), dict(d.get("info", {})))
+        params = {}
+        if kind != "sphere":
+            raw = dict(d["params"])
+            missing = set(_PARAMS[kind]) - set(raw) - {"outline"}
+            if missing:
+                raise ValueError(f"a {kind} substitution needs {', '.join(sorted(missing))}")
+            params = {k: raw[k] for k in _PARAMS[kind] if k in raw}
+        sub = cls(center, float(d["radius"]), tuple(int(v) for v in d["faces"]), cell,
+                  float(d["cell_size"]), float(d.get("votes", 0.0)), dict(d.get("info", {})), kind, params)
+        if kind != "sphere":
+            sub.primitive()                 # validates the parameters (raises ValueError)
+        return sub
+
+
+#: The parameters a cylinder or plane substitution keeps (``Substitution.params``).
+_PARAMS = {"cylinder": ("axis_point", "axis", "radius", "h0", "h1"), "plane": ("normal", "offset", "outline")}
 
 
 @dataclass(frozen=True)
 class PeakRow:
     """One line of the peak list. ``status``: "pending" (not fitted yet), "sphere", "none",
-    "failed" (the analysis stopped on an error before fitting it)."""
+    "failed" (the analysis stopped on an error before fitting it); a cylinder or plane row has
+    status and ``kind`` "cylinder" or "plane" and its parameters in ``summary``."""
 
     rank: int                               # 1-based
     cell: tuple[int, int, int]
@@ -96,6 +161,8 @@ class PeakRow:
     radius: float | None = None
     faces: int | None = None
     status: str = "pending"
+    kind: str = "sphere"                    # a cylinder or plane row is always fitted
+    summary: str = ""                       # a cylinder's or plane's parameters, for the list
 
 
 @dataclass(frozen=True)
@@ -107,7 +174,7 @@ class MeshInfo:
     sha256: str = ""
 
 
-@evented(equality_operators={"candidate": operator.is_})
+@evented(equality_operators={"candidate": operator.is_, "error_report": operator.is_})
 @dataclass
 class AppState:
     # -- inputs --------------------------------------------------------------------------
@@ -119,6 +186,7 @@ class AppState:
     layers: dict = field(default_factory=default_layers)
     normals_length: float = 0.03            # fraction of the bounding-box diagonal
     volume_threshold: float = 0.25          # fraction of the largest vote
+    kind: str = "sphere"                    # primitive kind of the candidate list (KINDS)
     show_scalar_bar: bool = True
     # -- results (written by the controller only) ----------------------------------------
     mesh: MeshInfo | None = None
@@ -126,8 +194,9 @@ class AppState:
     grid_shape: tuple = ()
     peaks: tuple = ()                       # PeakRow
     max_votes: float = 0.0                  # largest vote of the accumulator shown
-    candidate: object = None                # houghcore.sphere.SphereFit of the current peak
+    candidate: object = None                # SphereFit (CylinderFit, PlaneFit) of the current row
     table: object = None                    # houghcore.metrics.TableRow (live Table I)
+    error_report: object = None             # houghcore.error.ErrorReport of the current result
     busy: str = ""                          # what is computing ("" when idle)
     status: str = ""
     error: str = ""

@@ -2,7 +2,9 @@
 
 Shows ``state.table`` (a ``houghcore.metrics.TableRow`` the controller computes with
 ``houghcore.pipeline.table_row`` on ``houghcore.pipeline.simplify``), and can copy it as
-the same Markdown the CLI's ``table`` command prints.
+the same Markdown the CLI's ``table`` command prints. Below it, the geometric error of the
+current result (``state.error_report``, ``houghcore.error.hausdorff``): the two-sided
+Hausdorff distance and the RMS distance, in % of the bounding-box diagonal.
 """
 from __future__ import annotations
 
@@ -30,14 +32,20 @@ class StatsPanel(QWidget, StateView):
         self.table.setFixedHeight(self.table.horizontalHeader().sizeHint().height()
                                   + self.table.verticalHeader().length() + 2 * self.table.frameWidth())
         self.primitives = QLabel(self)
+        self.error = QLabel(self)
+        self.error.setObjectName("geometric_error")
+        self.error.setToolTip("distance between the original and the simplified model "
+                              "(primitives as exact surfaces), % of the bounding-box diagonal")
         self.copy_button = QPushButton("Copy as Markdown", self)
         self.copy_button.clicked.connect(self._copy)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         lay.addWidget(self.table)
         lay.addWidget(self.primitives)
+        lay.addWidget(self.error)
         lay.addWidget(self.copy_button)
         self.bind("table", self._redraw)
+        self.bind("error_report", self._redraw_error)
 
     def value(self, column: str, which: str) -> str:
         """Displayed text of ``column`` ("faces", ...) in ``which`` ("before", "after", "% decrease")."""
@@ -58,6 +66,13 @@ class StatsPanel(QWidget, StateView):
                 self.table.setItem(r, c, item)
         self.primitives.setText("" if row is None else f"{row.model}: {row.primitives} sphere(s)")
         self.copy_button.setEnabled(row is not None)
+
+    def _redraw_error(self, report) -> None:
+        if report is None:
+            self.error.setText("Hausdorff –   RMS –")
+            return
+        rel = report.relative
+        self.error.setText(f"Hausdorff {100 * rel['hausdorff']:.3g} %   RMS {100 * rel['rms']:.3g} % of the diagonal")
 
     def _copy(self) -> None:
         from houghcore.metrics import format_table

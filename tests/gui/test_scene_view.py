@@ -250,11 +250,12 @@ def test_one_actor_per_layer_and_styles_persist(view, ico):
         view.set_peaks(c[:20], np.arange(20))
         view.set_candidate_sphere((0, 0, 0), 1.1)
         view.set_accepted_spheres([((0, 0, 0), 0.5), ((1, 1, 1), 0.2)])
+        view.set_error_map(v, f, np.linalg.norm(v, axis=1))
         view.render()
         names = set(view.plotter.renderer.actors)
-        assert set(LAYERS) <= names and len(names) <= len(LAYERS) + 1, names
+        assert set(LAYERS) <= names and len(names) <= len(LAYERS) + len(view.plotter.scalar_bars), names
         counts.append(len(names))
-    assert counts == [counts[0]] * 3 and set(view.plotter.scalar_bars.keys()) == {"votes"}
+    assert counts == [counts[0]] * 3 and set(view.plotter.scalar_bars.keys()) == {"votes", "distance"}
     assert view.layer_dataset("normals").n_cells == 10 * len(c)
     assert not view.plotter.renderer.actors["normals"].GetVisibility()
     acc = view.plotter.renderer.actors["accepted"]
