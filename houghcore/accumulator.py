@@ -57,8 +57,10 @@ def _threads_for(n_lines: int):
 def _prepare(points, directions, grid: VoxelGrid, mask, extents: bool = True):
     """Validate; the selected lines in grid units and their extents (:func:`_local_lines`),
     and their indices."""
-    p = np.ascontiguousarray(points, dtype=np.float64)
-    d = np.ascontiguousarray(directions, dtype=np.float64)
+    if not isinstance(grid, VoxelGrid):
+        raise ValueError(f"grid must be a VoxelGrid, got {type(grid).__name__}")
+    p = np.ascontiguousarray(_real_array(points, "points"), dtype=np.float64)
+    d = np.ascontiguousarray(_real_array(directions, "directions"), dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:
         raise ValueError(f"points must have shape (n, 3), got {p.shape}")
     if d.shape != p.shape:
@@ -83,6 +85,18 @@ def _prepare(points, directions, grid: VoxelGrid, mask, extents: bool = True):
             raise ValueError(f"{int(bad.sum())} line(s) have {problem}, "
                              f"first line {int(index[np.argmax(bad)])}")
     return q, u, inv, first, last, count, index
+
+
+def _real_array(values, name: str) -> np.ndarray:
+    """``values`` as an array of real numbers (bool, int or float), without casting: a
+    complex, string or object array raises rather than losing its meaning to float64."""
+    try:
+        a = np.asarray(values)
+    except ValueError:                              # ragged
+        raise ValueError(f"{name} must be an (n, 3) array of real numbers") from None
+    if a.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
+    return a
 
 
 @njit(parallel=True, cache=True, fastmath=False)
@@ -311,7 +325,8 @@ def vote(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float 
     Raises
     ------
     ValueError
-        Bad shapes, or a voting line with a non-finite value or a zero direction.
+        Bad shapes or types (e.g. complex points, a grid that is not a VoxelGrid), or a
+        voting line with a non-finite value or a zero direction.
     GridTooLargeError
         The dense array would not fit in memory.
 
@@ -327,7 +342,7 @@ def vote(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float 
         w = np.ones(len(q), dtype)
     else:
         dtype = np.dtype(np.float64)
-        w = np.asarray(weights, dtype=dtype)
+        w = np.asarray(_real_array(weights, "weights"), dtype=dtype)
         if w.shape != (len(points),):
             raise ValueError(f"weights must have shape ({len(points)},), got {w.shape}")
         w = w[index]
@@ -378,6 +393,8 @@ def lines_through_cell(points: Points, directions: Points, grid: VoxelGrid, ijk,
     cases included. On an axis where its direction is 0 a line is in the box when
     ``i - pad <= p < i + 1 + pad``.
     """
+    if not isinstance(grid, VoxelGrid):
+        raise ValueError(f"grid must be a VoxelGrid, got {type(grid).__name__}")
     c = np.asarray(ijk).reshape(-1)
     if c.shape != (3,) or not np.issubdtype(c.dtype, np.integer):
         raise ValueError(f"ijk must be 3 integers, got {ijk!r}")

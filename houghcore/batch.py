@@ -51,8 +51,10 @@ def error_message(exc: BaseException, path=None) -> str:
     text = " ".join(str(exc).split()) or type(exc).__name__
     if isinstance(exc, OSError) and exc.filename and exc.strerror:
         text = f"{exc.filename}: {exc.strerror}"
+    from .mesh import _printable             # a MeshError names the path with control characters escaped
+
     path = os.fspath(path) if isinstance(path, os.PathLike) else path
-    if path and isinstance(path, str) and path not in text:
+    if path and isinstance(path, str) and path not in text and _printable(path) not in text:
         text = f"{path}: {text}"
     return text
 

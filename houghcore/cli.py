@@ -377,8 +377,20 @@ def _message(exc: BaseException, path: str | None) -> str:
     return error_message(exc, path)
 
 
+def _escape_unencodable(stream) -> None:
+    """Let ``stream`` print what its encoding cannot hold backslash-escaped, as stderr does:
+    a path on a legacy console or with PYTHONIOENCODING=ascii must not fail a valid file."""
+    if getattr(stream, "errors", None) == "strict" and hasattr(stream, "reconfigure"):
+        try:
+            stream.reconfigure(errors="backslashreplace")
+        except (ValueError, OSError):     # io.UnsupportedOperation is both
+            pass
+
+
 def main(argv=None, out=None) -> int:
-    out = out or sys.stdout
+    if out is None:                               # the process's own stdout
+        out = sys.stdout
+        _escape_unencodable(out)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

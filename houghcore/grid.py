@@ -8,6 +8,7 @@ its centre is ``origin + s * (ijk + 0.5)``. Index order is ``[i, j, k]`` along x
 from __future__ import annotations
 
 import math
+import numbers
 import os
 from dataclasses import dataclass
 
@@ -17,6 +18,8 @@ from .typed import Float, Int
 
 #: Fraction of the currently available memory one dense grid may take.
 MEMORY_FRACTION = 0.5
+#: Most cubes along one axis: an index must fit in int64.
+MAX_CUBES = 2**63 - 1
 
 
 class GridTooLargeError(ValueError):
@@ -34,7 +37,12 @@ class VoxelGrid:
     cell_size : float
         Cube edge ``s`` in mesh units.
     shape : (3,) int
-        Number of cubes along x, y, z.
+        Number of cubes along x, y, z (integral floats are accepted).
+
+    Raises
+    ------
+    ValueError
+        An argument that is not of this form (naming it and the value given).
     """
 
     origin: tuple[float, float, float]
@@ -42,17 +50,19 @@ class VoxelGrid:
     shape: tuple[int, int, int]
 
     def __post_init__(self) -> None:
-        origin = tuple(float(v) for v in self.origin)
-        shape = tuple(int(v) for v in self.shape)
-        if len(origin) != 3 or not all(math.isfinite(v) for v in origin):
-            raise ValueError(f"grid origin must be 3 finite numbers, got {self.origin!r}")
-        if not (math.isfinite(self.cell_size) and self.cell_size > 0):
-            raise ValueError(f"cube size must be a positive finite number, got {self.cell_size!r}")
-        if len(shape) != 3 or min(shape) < 1:
-            raise ValueError(f"grid shape must be 3 positive integers, got {self.shape!r}")
+        origin = _items(self.origin, _real)
+        if origin is None or len(origin) != 3 or not all(math.isfinite(v) for v in origin):
+            raise ValueError(f"grid origin must be 3 finite numbers, got {_shown(self.origin)}")
+        cell = _real(self.cell_size)
+        if cell is None or not (math.isfinite(cell) and cell > 0):
+            raise ValueError(f"cube size must be a positive finite number, got {_shown(self.cell_size)}")
+        shape = _items(self.shape, _whole)
+        if shape is None or len(shape) != 3 or not all(1 <= v <= MAX_CUBES for v in shape):
+            raise ValueError(f"grid shape must be 3 positive integers (at most 2**63 - 1), "
+                             f"got {_shown(self.shape)}")
         object.__setattr__(self, "origin", origin)
         object.__setattr__(self, "shape", shape)
-        object.__setattr__(self, "cell_size", float(self.cell_size))
+        object.__setattr__(self, "cell_size", cell)
 
     # -- construction ---------------------------------------------------------------
     @classmethod
@@ -63,8 +73,8 @@ class VoxelGrid:
         ``ceil(extent / s)`` per axis (at least 1). Either can be given explicitly.
         """
         bounds = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
-        s = float(cell_size)
-        if not (math.isfinite(s) and s > 0):
+        s = _real(cell_size)
+        if s is None or not (math.isfinite(s) and s > 0):
             raise ValueError(f"cube size must be a positive finite number, got {cell_size!r}")
         lo = bounds[0] if origin is None else np.asarray(origin, dtype=np.float64).reshape(3)
         if shape is None:
@@ -72,24 +82,25 @@ class VoxelGrid:
             n = np.ceil(extent / s - 1e-9)
             if not np.all(np.isfinite(n)) or n.max() > 2**31:
                 raise GridTooLargeError(f"cube size {s:g} gives a grid too large to index")
-            shape = np.maximum(n.astype(np.int64), 1)
-        return cls(tuple(lo), s, tuple(int(v) for v in np.asarray(shape).reshape(3)))
+            shape = tuple(int(v) for v in np.maximum(n.astype(np.int64), 1))
+        return cls(tuple(lo), s, shape)           # an explicit shape is validated, not truncated
 
     @classmethod
     def from_resolution(cls, bounds: Float, resolution: int, *, origin=None) -> "VoxelGrid":
         """Grid with ``resolution`` cubes along the longest bounding-box edge."""
-        if int(resolution) != resolution or resolution < 1:
-            raise ValueError(f"resolution must be a positive integer, got {resolution!r}")
+        n = _whole(resolution)
+        if n is None or n < 1:
+            raise ValueError(f"resolution must be a positive integer, got {_shown(resolution)}")
         bounds = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
         longest = float(np.max(bounds[1] - bounds[0]))
         if not longest > 0:
             raise ValueError("the mesh has no extent: all vertices coincide")
-        return cls.from_cell_size(bounds, longest / int(resolution), origin=origin)
+        return cls.from_cell_size(bounds, longest / n, origin=origin)
 
     # -- geometry -------------------------------------------------------------------
     @property
     def n_cells(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64))
+        return math.prod(self.shape)           # a Python int: no int64 wrap-around
 
     @property
     def bounds(self) -> Float:
@@ -128,6 +139,48 @@ class VoxelGrid:
                 f"{need / 2**30:.1f} GiB, more than the {budget / 2**30:.1f} GiB available; "
                 f"about {fits} cubes along each axis fit (use a larger cube size)"
             )
+
+
+def _real(value) -> float | None:
+    """``value`` as a float when it is a real number (not a bool, str or complex), else None."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        return None
+    try:
+        return float(value)
+    except OverflowError:                     # an int beyond float range
+        return math.inf
+
+
+def _whole(value) -> int | None:
+    """``value`` as an int when it is an integer or an integral float, else None."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        return None
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    v = float(value)
+    return int(v) if math.isfinite(v) and v.is_integer() else None
+
+
+def _items(values, convert) -> tuple | None:
+    """``convert`` of each item of the sequence ``values``; None when it is not one or an
+    item does not convert."""
+    if isinstance(values, (str, bytes)):
+        return None
+    try:
+        items = tuple(convert(v) for v in values)
+    except TypeError:                         # not iterable
+        return None
+    return None if any(v is None for v in items) else items
+
+
+def _shown(value) -> str:
+    """``repr(value)`` on one line, shortened."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def available_memory() -> int:

@@ -158,7 +158,6 @@ class Case:
     detect_problem: str | None = None
     huge: bool = False                   # must fail fast without allocating
     gui: bool = False                    # also opened in the viewer (tests/gui/test_hostile_viewer.py)
-    cli_xfail: str = ""                  # a known CLI defect, reported to the CLI's owners
     skip: str = ""                       # why this platform cannot make the file
     endless: bool = False                # reading it would never end: only in a subprocess with a timeout
 
@@ -175,8 +174,6 @@ class Case:
 ICO_V, ICO_F = 162, 320
 EMPTY = "the file is empty"
 NONFINITE = "has a non-finite coordinate"
-NEWLINE_CLI = ("houghcore.batch.error_message prefixes the path again when the path is not verbatim in "
-               "the message (a MeshError escapes control characters to stay one line)")
 BOM = b"\xef\xbb\xbf"
 
 
@@ -308,7 +305,7 @@ def _cases() -> list[Case]:
         Case("non-ascii-path-valid", "mes hé/façade ☃.obj", ico, counts=(ICO_V, ICO_F)),
         Case("non-ascii-path-invalid", "mes hé/cassé ☃.ply", ply_binary()[:-9], "the file is truncated", gui=True),
         Case("dotted-path", "dots/empty.obj", b"", EMPTY, arg="{root}//dots/./empty.obj"),
-        Case("newline-in-name", "new\nline.obj", b"", EMPTY, cli_xfail=NEWLINE_CLI, gui=True,
+        Case("newline-in-name", "new\nline.obj", b"", EMPTY, gui=True,
              skip=os.name != "posix" and "no newline in Windows file names"),
         Case("directory", "folder.obj", kind="dir", problem="is a directory, not a mesh file", gui=True),
         Case("directory-no-extension", "folder", kind="dir", problem="is a directory, not a mesh file"),
@@ -604,8 +601,6 @@ def test_cli_exit_code_and_one_stderr_line(request, corpus, cli_results, case_id
             st = json.loads(r["out"])
             assert (st["vertices"], st["faces"]) == case.counts
         return
-    if case.cli_xfail:
-        request.applymarker(pytest.mark.xfail(reason=case.cli_xfail, strict=True))
     lines = r["err"].splitlines()
     assert r["code"] == 2 and len(lines) == 1 and r["err"].endswith("\n"), r["err"]
     assert lines[0].startswith(f"houghcore: {case.shown}: ") and refused in lines[0], lines[0]
@@ -656,13 +651,14 @@ def test_true_cli_subprocess_stats_of_a_non_ascii_path(corpus):
     assert r.stdout.decode() == f"{case.arg}: V {ICO_V}  E 480  F {ICO_F}  bytes {size:,}\n"
 
 
-@pytest.mark.xfail(reason="houghcore stats prints the path to stdout with errors='strict': on a stdout that "
-                          "cannot encode it (a legacy Windows console, PYTHONIOENCODING=ascii) a valid file "
-                          "exits 2", strict=True)
 def test_true_cli_stats_of_a_non_ascii_path_on_an_ascii_stdout(corpus):
+    """A stdout that cannot encode the path (a legacy Windows console, PYTHONIOENCODING=ascii)
+    gets it backslash-escaped, as stderr does; a valid file still exits 0."""
     case = _case(corpus, "non-ascii-path-valid")
     r = _cli("stats", case.arg, env={"PYTHONIOENCODING": "ascii"})
-    assert r.returncode == 0, r.stderr.decode()
+    assert (r.returncode, r.stderr) == (0, b""), r.stderr.decode()
+    shown = case.arg.encode("ascii", "backslashreplace")
+    assert r.stdout.startswith(shown + f": V {ICO_V}  E 480  F {ICO_F}".encode()), r.stdout
 
 
 @pytest.mark.skipif(sys.platform in ("win32", "darwin"), reason="file names that are not valid UTF-8")

@@ -8,7 +8,8 @@
   returns a valid mesh otherwise.
 - ``VoxelGrid``, ``vote`` and ``find_peaks`` raise ``ValueError`` naming the problem on
   invalid input and never raise on valid random small input (whose results keep their
-  invariants). Known gaps are listed as strict xfails, one per input, with the reason.
+  invariants); wrong types (None, str, complex, bool, object) too, never a TypeError or a
+  silent cast or truncation.
 """
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from houghcore.accumulator import count_traversed, vote
-from houghcore.grid import VoxelGrid
+from houghcore.grid import GridTooLargeError, VoxelGrid
 from houghcore.mesh import MeshError, from_arrays, load_mesh
 from houghcore.peaks import find_peaks
 
@@ -262,33 +263,36 @@ def test_voxel_grid_rejects_invalid_values_naming_them(data, what):
     assert _one_line(info.value)
 
 
-def _gap(reason):
-    return pytest.mark.xfail(reason=reason, strict=True)
-
-
 @pytest.mark.parametrize("origin, cell, shape, named", [
-    pytest.param((0, 0, 0), None, (2, 2, 2), "cube size", id="cell-None", marks=_gap("grid.py: math.isfinite(None) -> TypeError")),
-    pytest.param((0, 0, 0), "1", (2, 2, 2), "cube size", id="cell-str", marks=_gap("grid.py: a str cube size -> TypeError")),
-    pytest.param((0, 0, 0), 1j, (2, 2, 2), "cube size", id="cell-complex", marks=_gap("grid.py: a complex cube size -> TypeError")),
-    pytest.param(5, 1.0, (2, 2, 2), "origin", id="origin-scalar", marks=_gap("grid.py: a scalar origin -> TypeError (not iterable)")),
-    pytest.param(None, 1.0, (2, 2, 2), "origin", id="origin-None", marks=_gap("grid.py: origin None -> TypeError")),
-    pytest.param("abc", 1.0, (2, 2, 2), "origin",
-                 id="origin-str", marks=_gap("grid.py: a str origin -> 'could not convert string to float', origin not named")),
-    pytest.param((0, 0, 0), 1.0, (2.5, 2, 2), "shape", id="shape-2.5", marks=_gap("grid.py: int(2.5) silently makes shape 2")),
-    pytest.param((0, 0, 0), 1.0, (math.nan, 2, 2), "shape",
-                 id="shape-nan", marks=_gap("grid.py: int(nan) -> 'cannot convert float NaN to integer', shape not named")),
-    pytest.param((0, 0, 0), 1.0, (10 ** 20, 1, 1), "shape", id="shape-1e20", marks=_gap("grid.py: OverflowError from int64")),
-    pytest.param((0, 0, 0), 1.0, None, "shape", id="shape-None", marks=_gap("grid.py: shape None -> TypeError")),
+    pytest.param((0, 0, 0), None, (2, 2, 2), "cube size", id="cell-None"),
+    pytest.param((0, 0, 0), "1", (2, 2, 2), "cube size", id="cell-str"),
+    pytest.param((0, 0, 0), 1j, (2, 2, 2), "cube size", id="cell-complex"),
+    pytest.param(5, 1.0, (2, 2, 2), "origin", id="origin-scalar"),
+    pytest.param(None, 1.0, (2, 2, 2), "origin", id="origin-None"),
+    pytest.param("abc", 1.0, (2, 2, 2), "origin", id="origin-str"),
+    pytest.param((0, 0, 0), 1.0, (2.5, 2, 2), "shape", id="shape-2.5"),
+    pytest.param((0, 0, 0), 1.0, (math.nan, 2, 2), "shape", id="shape-nan"),
+    pytest.param((0, 0, 0), 1.0, (10 ** 20, 1, 1), "shape", id="shape-1e20"),
+    pytest.param((0, 0, 0), 1.0, None, "shape", id="shape-None"),
 ])
 def test_voxel_grid_rejects_wrong_types_naming_them(origin, cell, shape, named):
-    with pytest.raises(ValueError, match=named):
+    with pytest.raises(ValueError, match=named) as info:
         VoxelGrid(origin, cell, shape)
+    assert _one_line(info.value)
 
 
-@pytest.mark.xfail(reason="grid.py: n_cells = np.prod(shape, dtype=int64) wraps: (2**32, 2**32, 1) has 0 cells, "
-                          "so check_memory passes and the dense array fails to reshape", strict=True)
+def test_voxel_grid_accepts_numpy_and_integral_values():
+    g = VoxelGrid(np.array([0, 1, 2], np.int32), np.float32(0.5), np.array([2, 3, 4]))
+    assert (g.origin, g.cell_size, g.shape) == ((0.0, 1.0, 2.0), 0.5, (2, 3, 4))
+    assert all(type(v) is int for v in g.shape) and type(g.cell_size) is float
+    assert VoxelGrid([0.0, 0, 0], 1, (2.0, np.int64(3), 4)).shape == (2, 3, 4)
+
+
 def test_voxel_grid_counts_cells_without_overflow():
-    assert VoxelGrid((0, 0, 0), 1.0, (2 ** 32, 2 ** 32, 1)).n_cells == 2 ** 64
+    g = VoxelGrid((0, 0, 0), 1.0, (2 ** 32, 2 ** 32, 1))
+    assert g.n_cells == 2 ** 64
+    with pytest.raises(GridTooLargeError):
+        g.check_memory(4)
 
 
 # == vote =================================================================================
@@ -364,10 +368,10 @@ def _one_line_vote(**kw):
 
 
 @pytest.mark.parametrize("args, named", [
-    pytest.param(_one_line_vote(points=np.full((1, 3), 0.5) + 1j), "points",
-                 id="points-complex", marks=_gap("accumulator.py: complex points are cast to float (ComplexWarning), the imaginary "
-                            "part silently dropped")),
-    pytest.param(_one_line_vote(grid=None), "grid", id="grid-None", marks=_gap("accumulator.py: grid None -> AttributeError")),
+    pytest.param(_one_line_vote(points=np.full((1, 3), 0.5) + 1j), "points", id="points-complex"),
+    pytest.param(_one_line_vote(grid=None), "grid", id="grid-None"),
+    pytest.param(_one_line_vote(directions=np.array([[1.0, 0.2, 0.1]]) * 1j), "directions", id="directions-complex"),
+    pytest.param(_one_line_vote(points=np.full((1, 3), "0.5")), "points", id="points-str"),
 ])
 def test_vote_rejects_wrong_types_naming_them(args, named):
     with warnings.catch_warnings():
@@ -420,37 +424,37 @@ V4[1, 1, 1], V4[3, 0, 0] = 5, 3
 
 
 @pytest.mark.parametrize("votes, kwargs, named", [
-    pytest.param(V4, {"num_peaks": -1}, "num_peaks", id="num_peaks--1", marks=_gap("peaks.py: num_peaks=-1 returns a peak")),
-    pytest.param(V4, {"min_distance": 1.5}, "min_distance",
-                 id="min_distance-1.5", marks=_gap("peaks.py: min_distance=1.5 is used as 1 for the filter and 1.5 for suppression")),
-    pytest.param(V4, {"min_distance": math.nan}, "min_distance",
-                 id="min_distance-nan", marks=_gap("peaks.py: min_distance=nan -> 'cannot convert float NaN to integer'")),
-    pytest.param(V4, {"min_distance": "1"}, "min_distance", id="min_distance-str", marks=_gap("peaks.py: min_distance='1' -> TypeError")),
-    pytest.param(V4, {"threshold": math.nan}, "threshold", id="threshold-nan", marks=_gap("peaks.py: threshold=nan silently finds none")),
-    pytest.param(V4, {"threshold": "2"}, "threshold", id="threshold-str", marks=_gap("peaks.py: threshold='2' -> UFuncTypeError")),
-    pytest.param(V4, {"exclude": [[9, 9, 9]]}, "exclude", id="exclude-outside", marks=_gap("peaks.py: exclude outside -> IndexError")),
-    pytest.param(V4, {"exclude": [[-1, 0, 0]]}, "exclude",
-                 id="exclude-negative", marks=_gap("peaks.py: exclude (-1, 0, 0) silently excludes (3, 0, 0), a real peak")),
-    pytest.param(V4, {"exclude": [[1.5, 1, 1]]}, "exclude",
-                 id="exclude-float", marks=_gap("peaks.py: exclude (1.5, 1, 1) is truncated to (1, 1, 1)")),
-    pytest.param(V4, {"exclude": [[1, 2]]}, "exclude",
-                 id="exclude-shape", marks=_gap("peaks.py: exclude of shape (1, 2) -> 'cannot reshape array', exclude not named")),
-    pytest.param(V4 + 1j, {}, "votes", id="votes-complex", marks=_gap("peaks.py: complex votes -> TypeError from scipy")),
-    pytest.param(V4 > 0, {}, "votes", id="votes-bool", marks=_gap("peaks.py: bool votes -> TypeError from numpy")),
-    pytest.param(V4.astype(str), {}, "votes", id="votes-str", marks=_gap("peaks.py: str votes -> TypeError from scipy")),
-    pytest.param(V4.astype(object), {}, "votes", id="votes-object", marks=_gap("peaks.py: object votes -> RuntimeError from scipy")),
-    pytest.param(V4, {"grid": None}, "grid", id="grid-None", marks=_gap("peaks.py: grid None -> AttributeError")),
+    pytest.param(V4, {"num_peaks": -1}, "num_peaks", id="num_peaks--1"),
+    pytest.param(V4, {"min_distance": 1.5}, "min_distance", id="min_distance-1.5"),
+    pytest.param(V4, {"min_distance": math.nan}, "min_distance", id="min_distance-nan"),
+    pytest.param(V4, {"min_distance": "1"}, "min_distance", id="min_distance-str"),
+    pytest.param(V4, {"threshold": math.nan}, "threshold", id="threshold-nan"),
+    pytest.param(V4, {"threshold": "2"}, "threshold", id="threshold-str"),
+    pytest.param(V4, {"exclude": [[9, 9, 9]]}, "exclude", id="exclude-outside"),
+    pytest.param(V4, {"exclude": [[-1, 0, 0]]}, "exclude", id="exclude-negative"),
+    pytest.param(V4, {"exclude": [[1.5, 1, 1]]}, "exclude", id="exclude-float"),
+    pytest.param(V4, {"exclude": [[1, 2]]}, "exclude", id="exclude-shape"),
+    pytest.param(V4 + 1j, {}, "votes", id="votes-complex"),
+    pytest.param(V4 > 0, {}, "votes", id="votes-bool"),
+    pytest.param(V4.astype(str), {}, "votes", id="votes-str"),
+    pytest.param(V4.astype(object), {}, "votes", id="votes-object"),
+    pytest.param(V4, {"grid": None}, "grid", id="grid-None"),
 ])
 def test_find_peaks_rejects_wrong_input_naming_it(votes, kwargs, named):
+    kwargs = dict(kwargs)
     grid = kwargs.pop("grid", G4)
-    with pytest.raises(ValueError, match=named):
+    with pytest.raises(ValueError, match=named) as info:
         find_peaks(votes, grid, **kwargs)
+    assert _one_line(info.value)
 
 
-@pytest.mark.xfail(reason="peaks.py: num_peaks=0 returns 1 peak (the limit is checked after the first is kept)",
-                   strict=True)
-def test_find_peaks_with_num_peaks_0_finds_none_or_refuses():
-    try:
-        assert len(find_peaks(V4, G4, num_peaks=0)) == 0
-    except ValueError as exc:
-        assert "num_peaks" in str(exc)
+def test_find_peaks_with_num_peaks_0_finds_none():
+    assert len(find_peaks(V4, G4, num_peaks=0)) == 0
+    assert len(find_peaks(V4, G4, num_peaks=1)) == 1
+
+
+@pytest.mark.parametrize("exclude", [None, [], np.zeros((0, 3), np.int64), np.zeros((0, 3)),
+                                     np.array([[3, 0, 0]], np.int32), [3, 0, 0], [[3.0, 0.0, 0.0]]])
+def test_find_peaks_accepts_every_form_of_exclude(exclude):
+    cells = find_peaks(V4, G4, exclude=exclude).cells.tolist()
+    assert cells == ([[1, 1, 1], [3, 0, 0]] if exclude is None or not len(exclude) else [[1, 1, 1]])
