@@ -52,8 +52,12 @@ class SphereOptions:
         Bounds, in degrees, of the allowed angle between a face normal and the radial direction.
     min_patch : float
         Connected patches with fewer faces than this fraction of the largest patch are dropped.
-    iterations : int
-        Assignment / refit rounds.
+    iterations, max_iterations : int
+        Assignment / refit rounds: at least ``iterations`` (unless the faces stop changing),
+        and more, up to ``max_iterations``, while the assigned set still grows by more than
+        ``growth`` (a seed far off on a fine noisy scan takes a few rounds to open up).
+    growth : float
+        Relative growth of the assigned faces that asks for another round.
     min_curvature : float
         Least median of ``r |n_i - n_j| / |c_i - c_j|`` over neighbouring faces (1 on a
         sphere, 0 on a plane): flat clutter that happens to lie near a sphere is no sphere.
@@ -67,6 +71,8 @@ class SphereOptions:
     max_angle: float = 60.0
     min_patch: float = 0.05
     iterations: int = 4
+    max_iterations: int = 16
+    growth: float = 0.02
     min_curvature: float = 0.4
 
 
@@ -321,10 +327,10 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
     hit_radius = 0.5 * np.sqrt(3.0) * s
     for _ in range(4):
         curve = _radius_curve(dc_voting, line_dist_voting <= hit_radius, cell_size=s, hit_radius=hit_radius)
-        if curve.best_score > 0:
+        if curve.best_score >= opt.min_faces:       # noisy normals miss C: widen the hit radius
             break
         hit_radius *= 2.0
-    else:
+    if curve.best_score <= 0:
         return None
 
     # 4. refit, seeded by the F_A faces at the chosen radius
@@ -403,7 +409,8 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
     tol, angle, sign = 0.0, opt.max_angle, 0
     region = None
     seed_c, max_drift, max_r = limits
-    for it in range(opt.iterations):
+    last = max(opt.iterations, opt.max_iterations) - 1
+    for it in range(last + 1):
         if not (np.isfinite(r) and 0 < r <= max_r and np.linalg.norm(c - seed_c) <= max_drift):
             return None
         if region is None or np.linalg.norm(c - region_c) + r > region_r:
@@ -415,7 +422,12 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
             in_region[region] = np.arange(len(region))
             valid = frames.valid[region]
         vres = K.distances(vertices, c, rverts) - r
-        cos = K.radial_cosines(frames.centroids, frames.normals, c, region)
+        raw = K.radial_cosines(frames.centroids, frames.normals, c, region)
+        # the angle test sees normals averaged over each face's 1-ring: a fine noisy scan's
+        # face normals scatter by tens of degrees, their ring average by a few. As oriented
+        # in the file when that is consistent, else each turned away from c first.
+        signed, unsigned = K.ring_cosines(local, len(rverts), frames.centroids, frames.normals, frames.areas,
+                                          region, c, raw)
         pos = in_region[assigned]
         pos = pos[pos >= 0]
         if len(pos) < opt.min_faces:
@@ -424,7 +436,8 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         sigma = MAD_TO_SIGMA * float(np.median(np.abs(vres[inl])))
         tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
         vpos = pos[valid[pos]]
-        sign = orientation(cos[vpos])
+        sign = orientation(signed[vpos])
+        cos = signed if sign else unsigned
         ang = np.degrees(np.arccos(np.clip(sign * cos[vpos] if sign else np.abs(cos[vpos]), -1, 1)))
         angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) \
             if len(ang) else opt.max_angle
@@ -433,8 +446,9 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         if len(new) < opt.min_faces:
             return None
         converged = len(new) == len(assigned) and np.array_equal(new, assigned)
+        settled = it >= opt.iterations - 1 and len(new) <= (1.0 + opt.growth) * len(assigned)
         assigned = new
-        if converged or it == opt.iterations - 1:
+        if converged or settled or it == last:
             break                                   # (c, r) is the sphere these faces were assigned to
         try:
             c, r, _ = fit_sphere_points(vertices[_used(faces, assigned, len(vertices))], init=(c, r),

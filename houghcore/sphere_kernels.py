@@ -195,6 +195,55 @@ def radial_cosines(centroids: Points, normals: Points, q, index: Int | None = No
                                   _readonly(np.reshape(q, 3)), np.empty(n))
 
 
+@njit(cache=True, fastmath=False)
+def _ring_cosines_kernel(local, n_vertices, c, n, area, index, q, raw, signed, unsigned):
+    acc = np.zeros((n_vertices, 2, 3))              # [:, 0] as oriented, [:, 1] turned away from q
+    for k in range(local.shape[0]):
+        i = index[k]
+        w = area[i]
+        wu = w if raw[k] >= 0.0 else -w
+        for a in range(3):
+            v = local[k, a]
+            for x in range(3):
+                acc[v, 0, x] += w * n[i, x]
+                acc[v, 1, x] += wu * n[i, x]
+    for k in range(local.shape[0]):                 # the 1-ring sums of each face, against its radial direction
+        i = index[k]
+        r0, r1, r2 = c[i, 0] - q[0], c[i, 1] - q[1], c[i, 2] - q[2]
+        nr = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        for h in range(2):
+            s0 = acc[local[k, 0], h, 0] + acc[local[k, 1], h, 0] + acc[local[k, 2], h, 0]
+            s1 = acc[local[k, 0], h, 1] + acc[local[k, 1], h, 1] + acc[local[k, 2], h, 1]
+            s2 = acc[local[k, 0], h, 2] + acc[local[k, 1], h, 2] + acc[local[k, 2], h, 2]
+            ns = np.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+            if ns == 0.0 or nr == 0.0:
+                m = raw[k] if h == 0 else abs(raw[k])
+            else:
+                m = (s0 * r0 + s1 * r1 + s2 * r2) / (ns * nr)
+            if h == 0:
+                signed[k] = m
+            else:
+                unsigned[k] = m
+    return signed, unsigned
+
+
+def ring_cosines(local: Faces, n_vertices: int, centroids: Points, normals: Points, areas: Float,
+                 index: Int, q, raw: Float) -> tuple[Float, Float]:
+    """Radial cosines of the faces ``index`` with their normals averaged over the 1-ring.
+
+    Each face's area-weighted normal is added to its three vertices (``local``: the faces
+    re-indexed into ``n_vertices`` vertices); a face's averaged normal is the sum over its
+    vertices, i.e. over every face sharing one (weighted by how many they share). Returns
+    ``(signed, unsigned)``: the cosine with the face's radial direction of the average of the
+    normals as the file orients them, and of the normals first turned away from ``q`` (by
+    the sign of their ``raw`` radial cosine: for meshes whose faces are not consistently
+    oriented). Where a sum vanishes, ``raw`` (``|raw|``).
+    """
+    n = len(index)
+    return _ring_cosines_kernel(_readonly(local, np.int64), int(n_vertices), _readonly(centroids),
+                                _readonly(normals), _readonly(areas), _readonly(index, np.int64),
+                                _readonly(np.reshape(q, 3)), _readonly(raw), np.empty(n), np.empty(n))
+
 def on_sphere(vertex_residual: Float, faces: Faces, valid: Bool, cosines: Float, *, tolerance: float,
               cmin: float, sign: int, allowed: Bool) -> Bool:
     """``all(|res[faces]| <= tol, axis=1) & allowed & (aligned | ~valid)`` as in

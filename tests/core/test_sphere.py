@@ -199,3 +199,28 @@ def test_curvature_consistency_is_one_on_spheres_and_zero_on_planes():
     fr = face_frames(slab.vertices, slab.faces)
     top = np.flatnonzero(fr.normals[:, 2] > 0.9)
     assert curvature_consistency(fr, top, np.array([0.0, 0, -1]), 1.0) == 0.0
+
+
+def _median_normal_error(scene, part, center):
+    from houghcore.normals import face_frames
+
+    fr = face_frames(scene.vertices, scene.faces)
+    idx = scene.faces_of(part)
+    radial = fr.centroids[idx] - center
+    radial /= np.linalg.norm(radial, axis=1, keepdims=True)
+    return float(np.median(np.degrees(np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", fr.normals[idx], radial)), 0, 1)))))
+
+
+@pytest.mark.parametrize("noise, recall, min_error", [(0.09, 0.9, 15.0), (0.18, 0.8, 28.0)])
+def test_fine_scan_noise_scatters_face_normals_by_tens_of_degrees(noise, recall, min_error):
+    """A fine UV sphere (edge ~ pi/64 r) with vertex noise of ``noise`` edge lengths beside a
+    box, as a dense scan is: the face normals scatter by more than ``min_error`` degrees
+    (median), so their lines miss the centre by r sin(error), far beyond the cube. The hit
+    radius widens until the paper's rule has a real seed, and the face assignment compares
+    normals averaged over each face's 1-ring, so the sphere is still found exactly (the
+    vertices are unbiased) and holds most of its faces, and nothing else."""
+    center = (0.3, -0.2, 0.1)
+    scene = S.add_noise(S.combine(S.uv_sphere(center, 1.0, (64, 128)), S.box((2.5, 0, 0), (1.5, 1.5, 1.5), 4)),
+                        noise * np.pi / 64, rng=3)
+    assert _median_normal_error(scene, 0, center) > min_error
+    _check(scene, _detect(scene, 1), rel=0.01, recall=recall, precision=0.98)
