@@ -302,3 +302,32 @@ def weld(scene: Scene, *, tolerance: float | None = None) -> Scene:
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     return Scene(v[first[order]], rank[inverse.reshape(-1)][scene.faces], scene.labels, scene.parts)
+
+
+def terrain(n_faces: int, *, size=10.0, amplitude=0.4, rng=0) -> Part:
+    """A bumpy height field of about ``n_faces`` triangles over a ``size`` square (a
+    scan-like surface with no sphere in it: its normal lines cross nowhere in particular)."""
+    rng = np.random.default_rng(rng)
+    k = max(int(np.sqrt(n_faces / 2.0)), 1)
+    x = np.linspace(-size / 2, size / 2, k + 1)
+    gx, gy = np.meshgrid(x, x, indexing="ij")
+    waves = sum(rng.uniform(0.3, 1.0) * np.sin(rng.uniform(0.3, 1.5) * gx + rng.uniform(0, 6))
+                * np.cos(rng.uniform(0.3, 1.5) * gy + rng.uniform(0, 6)) for _ in range(4))
+    z = amplitude * waves / 4.0
+    verts = np.column_stack([gx.ravel(), gy.ravel(), z.ravel()])
+    return Part(verts, _grid_faces(k + 1, k + 1, closed=False), "terrain")
+
+
+def scan(n_faces: int, *, noise=2e-3, rng=0) -> Scene:
+    """A scan-sized benchmark scene of about ``n_faces`` triangles: a bumpy terrain holding
+    at least a third of them, a sphere of radius 1.5 (another third, as a finely subdivided UV
+    sphere with its thin pole triangles) and a box, with vertex noise of ``noise`` times
+    the sphere radius. Ground truth: the sphere at (0, 0, 2.5), radius 1.5."""
+    third = max(n_faces // 3, 8)
+    rows = max(int(np.sqrt(third / 8.0)), 4)                     # about 8 rows^2 faces
+    ball = uv_sphere((0.0, 0.0, 2.5), 1.5, (rows, 2 * rows))
+    block = box((3.0, 3.0, 1.0), (1.5, 1.5, 1.5), subdivisions=max(int(np.log(third / 12.0) / np.log(4.0)), 0))
+    ground = terrain(max(n_faces - len(ball.faces) - len(block.faces), 2), rng=rng)   # the rest
+    parts = [ground, ball, block]
+    scene = combine(*parts)
+    return add_noise(scene, noise * 1.5, rng=rng) if noise else scene
