@@ -40,8 +40,7 @@ class Sphere:
         if not (np.all(np.isfinite(c)) and np.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"a sphere needs a finite centre and a positive radius, got {c}, {self.radius}")
         c.setflags(write=False)
-        f = np.unique(np.asarray(self.faces, dtype=np.int64).reshape(-1))
-        f.setflags(write=False)
+        f = _frozen_faces(self.faces)
         object.__setattr__(self, "center", c)
         object.__setattr__(self, "radius", float(self.radius))
         object.__setattr__(self, "faces", f)
@@ -98,7 +97,13 @@ def _frozen(a, shape, what: str) -> Float:
 
 
 def _frozen_faces(faces) -> Int:
-    f = np.unique(np.asarray(faces, dtype=np.int64).reshape(-1))
+    """``faces`` as a read-only, ascending, duplicate-free int64 array (no copy or sort when it
+    already is one: face lists of a million come straight from ``np.flatnonzero``)."""
+    f = np.asarray(faces, dtype=np.int64).reshape(-1)
+    if len(f) > 1 and not bool(np.all(f[1:] > f[:-1])):
+        f = np.unique(f)
+    elif f.flags.writeable:
+        f = f.copy()
     f.setflags(write=False)
     return f
 

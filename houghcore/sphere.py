@@ -242,7 +242,7 @@ def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None
         step = np.linalg.lstsq(JW.T @ J, -(JW.T @ res), rcond=None)[0]
         c = c + step[:3]
         r = r + float(step[3])
-        if np.linalg.norm(step) < 1e-12 * max(r, 1.0):
+        if np.linalg.norm(step) < 1e-10 * max(r, 1.0):    # coordinates are scaled to about 1
             break
     r = abs(r)
     res = np.linalg.norm(q - c, axis=1) - r
@@ -363,9 +363,14 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
                      tolerance=tol, max_angle=angle, rms=rms, candidates=cand)
 
 
+#: Faces whose neighbours the curvature test looks at, at most (evenly spread over the sphere).
+CURVATURE_QUERIES = 20_000
+
+
 def curvature_consistency(frames: FaceFrames, faces: Int, center: Float, radius: float, *,
                           neighbours: int = 3) -> float:
-    """Median of ``r |n_i - n_j| / |c_i - c_j|`` over each face and its nearest faces.
+    """Median of ``r |n_i - n_j| / |c_i - c_j|`` over each face (up to
+    :data:`CURVATURE_QUERIES`, evenly spread) and its nearest faces.
 
     On a sphere of radius r the normals turn as fast as the centroids move, so the ratio is
     about 1 (more under noise); on planes it is 0. Neighbours are found by centroid
@@ -380,8 +385,9 @@ def curvature_consistency(frames: FaceFrames, faces: Int, center: Float, radius:
     c = frames.centroids[idx]
     n = frames.normals[idx] * np.where(np.einsum("ij,ij->i", frames.normals[idx], c - center) < 0, -1.0, 1.0)[:, None]
     k = min(neighbours + 1, len(idx))
-    dist, j = cKDTree(c).query(c, k=k, workers=-1)   # each point alone: the same for any thread count
-    return float(np.median(K.neighbour_ratios(n, j, dist, radius)))
+    rows = np.arange(0, len(idx), -(-len(idx) // CURVATURE_QUERIES))   # evenly spread: a median needs no more
+    dist, j = cKDTree(c).query(c[rows], k=k, workers=-1)   # each point alone: the same for any thread count
+    return float(np.median(K.neighbour_ratios(n, j.reshape(len(rows), k), dist.reshape(len(rows), k), radius, rows)))
 
 
 def _compact(faces: Faces, n_vertices: int, index: Int | None = None) -> tuple[Int, Faces]:

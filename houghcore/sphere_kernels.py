@@ -107,11 +107,12 @@ def _big_patches_kernel(faces, idx, n_vertices, min_patch):
 
 
 @njit(parallel=True, cache=True, fastmath=False)
-def _neighbour_ratios_kernel(n, j, dist, radius, out):
+def _neighbour_ratios_kernel(n, rows, j, dist, radius, out):
     for i in prange(j.shape[0]):
+        r = rows[i] if rows.shape[0] else np.int64(i)
         for k in range(1, j.shape[1]):
             m = j[i, k]
-            a0, a1, a2 = n[i, 0] - n[m, 0], n[i, 1] - n[m, 1], n[i, 2] - n[m, 2]
+            a0, a1, a2 = n[r, 0] - n[m, 0], n[r, 1] - n[m, 1], n[r, 2] - n[m, 2]
             out[i, k - 1] = radius * np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) / max(dist[i, k], 1e-300)
     return out
 
@@ -260,10 +261,11 @@ def big_patches(faces: Faces, idx: Int, n_vertices: int, min_patch: float) -> Bo
                                float(min_patch))
 
 
-def neighbour_ratios(normals: Points, j: Int, dist: Float, radius: float) -> Float:
-    """``radius * norm(n[:, None] - n[j[:, 1:]], axis=2) / maximum(dist[:, 1:], 1e-300)``."""
-    return _neighbour_ratios_kernel(_readonly(normals), _readonly(j, np.int64), _readonly(dist), float(radius),
-                                    np.empty((j.shape[0], j.shape[1] - 1)))
+def neighbour_ratios(normals: Points, j: Int, dist: Float, radius: float, rows: Int | None = None) -> Float:
+    """``radius * norm(n[rows][:, None] - n[j[:, 1:]], axis=2) / maximum(dist[:, 1:], 1e-300)``
+    (``rows`` None: all rows, in order)."""
+    return _neighbour_ratios_kernel(_readonly(normals), _index(rows), _readonly(j, np.int64), _readonly(dist),
+                                    float(radius), np.empty((j.shape[0], j.shape[1] - 1)))
 
 
 def line_system(points: Points, directions: Points, c, weights: Float) -> tuple[np.ndarray, Float]:
