@@ -13,6 +13,14 @@ import numpy as np
 
 #: At most this many normals (and voting lines) are drawn; larger sets are subsampled.
 MAX_LINES = 20_000
+#: Meshes up to this many faces get the current peak's sphere with the new votes (one
+#: frame); bigger ones show the votes first and the sphere when it is fitted.
+FIT_WITH_VOTES = 200_000
+
+
+def cell_of(peaks, i: int) -> tuple:
+    """The (i, j, k) of peak ``i`` as a tuple of ints (the controller's cache key)."""
+    return tuple(int(v) for v in peaks.cells[i])
 
 
 @dataclass(frozen=True)
@@ -76,7 +84,8 @@ def subsample(n: int, limit: int = MAX_LINES, *, rng=0) -> np.ndarray:
 
 def analyse(mesh, frames, grid, active, exclude, *, params, top: int, first: int = 0,
             votes=None, known: dict | None = None):
-    """Generator: ``("peaks", votes, peaks, {first: fit})``, then ``("fit", i, fit)`` per peak.
+    """Generator: ``("peaks", votes, peaks, {first: fit})``, then ``("fit", i, fit)`` per peak
+    (on meshes over :data:`FIT_WITH_VOTES` faces ``{}`` and the ``first`` fit comes next).
 
     The votes are cast by the active faces only (``houghcore.pipeline.accumulate``), the
     peaks found with the rejected cells excluded (``houghcore.peaks.find_peaks``) and each
@@ -96,18 +105,19 @@ def analyse(mesh, frames, grid, active, exclude, *, params, top: int, first: int
     n = len(peaks)
 
     def fit(i):
-        cell = tuple(int(v) for v in peaks.cells[i])
+        cell = cell_of(peaks, i)
         if cell in known:
             return known[cell]
         one = Peaks(peaks.cells[i:i + 1], peaks.votes[i:i + 1], peaks.centers[i:i + 1])
         return fit_peaks(mesh, frames, grid, votes, one, active=active, options=params.sphere)[0]
 
-    # the current peak's sphere comes with the votes, so the first frame shows both
+    # the current peak's sphere comes with the votes, so the first frame shows both; on a
+    # big mesh (a fit takes a good part of a second) the new votes are shown first
     first = min(max(first, 0), n - 1)             # clamped as the controller clamps peak_index
-    yield ("peaks", votes, peaks, {first: fit(first)} if first >= 0 else {})
-    for i in range(n):
-        if i != first:
-            yield ("fit", i, fit(i))
+    together = first >= 0 and (mesh.n_faces <= FIT_WITH_VOTES or cell_of(peaks, first) in known)
+    yield ("peaks", votes, peaks, {first: fit(first)} if together else {})
+    for i in ([first] if first >= 0 and not together else []) + [i for i in range(n) if i != first]:
+        yield ("fit", i, fit(i))
 
 
 def table(mesh, spheres):

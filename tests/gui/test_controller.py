@@ -281,3 +281,23 @@ def test_export_is_byte_identical_to_the_cli(qapp, tmp_path):
     with pytest.raises(ValueError, match="overwrite"):
         ctl.export(path)
     assert load_mesh(path).n_faces == 13150      # the input is untouched
+
+
+def test_big_meshes_show_new_votes_before_the_sphere_fit(qapp, monkeypatch):
+    """Over jobs.FIT_WITH_VOTES faces the votes come alone and the current peak's fit next;
+    the candidate sphere is drawn when that fit arrives."""
+    sc, mesh = _scene()
+    fr = face_frames(mesh.vertices, mesh.faces)
+    grid = make_grid(mesh.bounds, Parameters())
+    active = np.ones(mesh.n_faces, bool)
+    parts = list(jobs.analyse(mesh, fr, grid, active, (), params=Parameters(), top=3, first=1))
+    assert parts[0][0] == "peaks" and set(parts[0][3]) == {1} and [p[1] for p in parts[1:]] == [0, 2]
+    monkeypatch.setattr(jobs, "FIT_WITH_VOTES", mesh.n_faces - 1)
+    parts = list(jobs.analyse(mesh, fr, grid, active, (), params=Parameters(), top=3, first=1))
+    assert parts[0][0] == "peaks" and parts[0][3] == {}
+    assert [(p[0], p[1]) for p in parts[1:]] == [("fit", 1), ("fit", 0), ("fit", 2)]
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=True, top=3)
+    ctl.open_mesh(mesh)
+    assert state.candidate is not None and state.peaks[0].status != "pending"
+    assert any(c[0] == "set_candidate_sphere" and c.args[0] is not None for c in scene.method_calls)
