@@ -52,12 +52,9 @@ class SphereOptions:
         Bounds, in degrees, of the allowed angle between a face normal and the radial direction.
     min_patch : float
         Connected patches with fewer faces than this fraction of the largest patch are dropped.
-    iterations, max_iterations : int
-        Assignment / refit rounds: at least ``iterations`` (unless the faces stop changing),
-        and more, up to ``max_iterations``, while the assigned set still grows by more than
-        ``growth`` (a seed far off on a fine noisy scan takes a few rounds to open up).
-    growth : float
-        Relative growth of the assigned faces that asks for another round.
+    iterations : int
+        Assignment / refit rounds. (No more: each round's distance tolerance comes from the
+        last round's faces, so extra rounds let a sphere creep over a rounded body.)
     min_curvature : float
         Least median of ``r |n_i - n_j| / |c_i - c_j|`` over neighbouring faces (1 on a
         sphere, 0 on a plane): flat clutter that happens to lie near a sphere is no sphere.
@@ -71,8 +68,6 @@ class SphereOptions:
     max_angle: float = 60.0
     min_patch: float = 0.05
     iterations: int = 4
-    max_iterations: int = 16
-    growth: float = 0.02
     min_curvature: float = 0.4
 
 
@@ -415,8 +410,7 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
     tol, angle, sign = 0.0, opt.max_angle, 0
     region = None
     seed_c, max_drift, max_r = limits
-    last = max(opt.iterations, opt.max_iterations) - 1
-    for it in range(last + 1):
+    for it in range(opt.iterations):
         if not (np.isfinite(r) and 0 < r <= max_r and np.linalg.norm(c - seed_c) <= max_drift):
             return None
         if region is None or np.linalg.norm(c - region_c) + r > region_r:
@@ -452,9 +446,8 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         if len(new) < opt.min_faces:
             return None
         converged = len(new) == len(assigned) and np.array_equal(new, assigned)
-        settled = it >= opt.iterations - 1 and len(new) <= (1.0 + opt.growth) * len(assigned)
         assigned = new
-        if converged or settled or it == last:
+        if converged or it == opt.iterations - 1:
             break                                   # (c, r) is the sphere these faces were assigned to
         try:
             c, r, _ = fit_sphere_points(vertices[_used(faces, assigned, len(vertices))], init=(c, r),

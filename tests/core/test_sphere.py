@@ -224,3 +224,14 @@ def test_fine_scan_noise_scatters_face_normals_by_tens_of_degrees(noise, recall,
                         noise * np.pi / 64, rng=3)
     assert _median_normal_error(scene, 0, center) > min_error
     _check(scene, _detect(scene, 1), rel=0.01, recall=recall, precision=0.98)
+
+
+@pytest.mark.parametrize("axes", [(1.3, 0.9, 0.8), (1.0, 0.7, 0.7)])
+def test_a_head_on_a_rounded_body_does_not_creep_over_the_body(axes):
+    """A sphere overlapping a noisy ellipsoid (a head on a body, as on the cow or the
+    penguin): the body is round enough that a distance tolerance grown round after round
+    from the faces just taken would spread the sphere over it. The head is found, alone."""
+    body = S.icosphere((0, 0, 0), 1.0, 4)
+    scene = S.add_noise(S.combine(S.icosphere((1.55, 0, 0.2), 0.5, 4),
+                                  S.Part(body.vertices * np.asarray(axes), body.faces, "ellipsoid")), 0.005, rng=4)
+    _check(scene, _detect(scene, 1), rel=0.03, recall=0.9, precision=0.98)
