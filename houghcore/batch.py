@@ -148,6 +148,15 @@ def run_simplify_task(path, out, params_dict: dict, preview=None) -> dict:
             "table": table_row(mesh, simp).as_dict()}
 
 
+def run_report_task(path, params_dict: dict, out_dir, stem: str):
+    """One mesh of ``houghcore report``: its Table I row with error columns and its Markdown
+    section, its figures written as ``out_dir/<stem>.<figure>.png``
+    (:func:`houghcore.report.report_mesh`)."""
+    from .report import report_mesh
+
+    return report_mesh(path, out_dir, parameters_from_dict(params_dict), stem=stem)
+
+
 def table_row_from_dict(d: dict):
     """The :class:`~houghcore.metrics.TableRow` of ``TableRow.as_dict()``."""
     from .metrics import Counts, TableRow

@@ -121,6 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("meshes", nargs="+", metavar="MESH")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="directory to write (created)")
     _detect_options(p)
+    _batch_options(p)
     p = sub.add_parser("accumulate", help="save the vote grid as .npy")
     p.add_argument("mesh")
     _grid_options(p, required=True)
@@ -345,11 +346,25 @@ def cmd_table(args, out) -> int:
 
 
 def cmd_report(args, out) -> int:
-    from .report import write_report
+    from pathlib import Path
 
-    path = write_report(args.meshes, args.output, _params(args))
-    print(f"wrote {path}", file=out)
-    return 0
+    from .batch import plan_outputs, run_report_task
+    from .export import atomic_write_text
+    from .report import report_text
+
+    params = _params(args)
+    out_dir = Path(args.output)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{args.output}: cannot make the report directory ({exc.strerror or exc})") from None
+    stems = [obj.name[:-len(".simplified.obj")] for obj, _ in plan_outputs(args.meshes, out_dir)]
+    items = [(path, params.as_dict(), str(out_dir), stem) for path, stem in zip(args.meshes, stems)]
+    results = [r.value for r in _run_tasks(run_report_task, items, args, "report") if r.ok]
+    target = out_dir / "report.md"
+    atomic_write_text(target, report_text([row for row, _ in results], [sec for _, sec in results], params))
+    print(f"wrote {target} ({len(results)} of {len(items)} meshes)", file=out)
+    return EXIT_USAGE if len(results) < len(items) else 0
 
 
 def cmd_accumulate(args, out) -> int:

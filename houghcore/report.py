@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 #: Faces drawn per figure (a random, seeded subset beyond that).
-MAX_FACES = 4000
+MAX_FACES = 12_000
 #: Normals drawn in Fig. 2, accumulator cubes drawn at most in Fig. 3.
 MAX_NORMALS, MAX_CUBES = 300, 400
 FIGURES = ("normals", "accumulator", "spheres", "cylinders")
@@ -62,7 +62,7 @@ def _frame(ax, bounds):
     ax.set_xlim(c[0] - r, c[0] + r)
     ax.set_ylim(c[1] - r, c[1] + r)
     ax.set_zlim(c[2] - r, c[2] + r)
-    ax.set_box_aspect((1, 1, 1))
+    ax.set_box_aspect((1, 1, 1), zoom=1.45)          # the model fills the picture
     ax.view_init(elev=20, azim=-60)
 
 
@@ -136,51 +136,72 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
     return out
 
 
+CAPTIONS = {"normals": "Fig. 2: the mesh and some face normals",
+            "accumulator": "Fig. 3: accumulator cubes above half the largest vote",
+            "spheres": "Fig. 4: the sphere(s) on the model",
+            "cylinders": "Fig. 5: the model as cylinders"}
+
+
+def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None = None):
+    """One mesh of the report: its Table I row with the error columns, and its four figures
+    written (atomically) as ``out_dir/<stem>.<figure>.png``.
+
+    Returns
+    -------
+    (houghcore.metrics.TableRow, str)
+        The row and the mesh's Markdown section (figures and captions).
+    """
+    from .assessment import with_error
+    from .export import atomic_write_bytes
+    from .greedy import find_primitives
+    from .mesh import load_mesh
+    from .pipeline import Parameters, simplify, table_row
+
+    params = params or Parameters()
+    mesh = load_mesh(path)
+    prims, _, _ = find_primitives(mesh, params)
+    simp = simplify(mesh, prims)
+    row = with_error(mesh, simp, table_row(mesh, simp))
+    stem = stem or Path(path).stem
+    lines = [f"## {row.model}", ""]
+    for key, data in figures(mesh, primitives=prims, params=params, size=size).items():
+        name = f"{stem}.{key}.png"
+        atomic_write_bytes(Path(out_dir) / name, data)
+        lines += [f"![{CAPTIONS[key]}]({name})", "", f"*{CAPTIONS[key]}*", ""]
+    return row, "\n".join(lines)
+
+
+def report_text(rows, sections, params) -> str:
+    """report.md: the parameters, Table I over ``rows`` and the mesh sections."""
+    from .metrics import format_table
+
+    kinds = ", ".join(params.kinds)
+    bound = "none" if params.max_error is None else f"{100 * params.max_error:g} % of the diagonal"
+    return (f"# Hough simplification report\n\nKinds: {kinds}; max error: {bound}. "
+            "Error columns are in % of the bounding-box diagonal; decimation is quadric edge collapse "
+            "to the same OBJ bytes.\n\n" + format_table(list(rows), "md") + "\n" + "\n".join(sections))
+
+
 def write_report(paths, out_dir, params=None, *, size=(640, 480)) -> Path:
     """Write ``out_dir/report.md``: Table I of ``paths`` with error and decimation columns,
-    and per mesh the four figures as ``out_dir/<stem>.<figure>.png`` (written atomically).
+    and per mesh the four figures as ``out_dir/<stem>.<figure>.png`` (written atomically),
+    in this process (``houghcore report`` runs :func:`report_mesh` per file in a pool).
 
     Returns
     -------
     Path
         The report.
     """
-    from .assessment import with_error
-    from .export import atomic_write_bytes, atomic_write_text
-    from .greedy import find_primitives
-    from .mesh import load_mesh
-    from .metrics import format_table
-    from .pipeline import Parameters, simplify, table_row
+    from .export import atomic_write_text
+    from .pipeline import Parameters
 
     params = params or Parameters()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rows, sections = [], []
-    for path in paths:
-        mesh = load_mesh(path)
-        prims, _, _ = find_primitives(mesh, params)
-        simp = simplify(mesh, prims)
-        row = with_error(mesh, simp, table_row(mesh, simp))
-        rows.append(row)
-        stem = Path(path).stem
-        lines = [f"## {row.model}", ""]
-        captions = {"normals": "Fig. 2: the mesh and some face normals",
-                    "accumulator": "Fig. 3: accumulator cubes above half the largest vote",
-                    "spheres": "Fig. 4: the sphere(s) on the model",
-                    "cylinders": "Fig. 5: the model as cylinders"}
-        for key, data in figures(mesh, primitives=prims, params=params, size=size).items():
-            name = f"{stem}.{key}.png"
-            atomic_write_bytes(out / name, data)
-            lines += [f"![{captions[key]}]({name})", "", f"*{captions[key]}*", ""]
-        sections.append("\n".join(lines))
-    kinds = ", ".join(params.kinds)
-    text = (f"# Hough simplification report\n\nKinds: {kinds}; max error: "
-            f"{'none' if params.max_error is None else f'{100 * params.max_error:g} % of the diagonal'}. "
-            "Error columns are in % of the bounding-box diagonal; decimation is quadric edge collapse "
-            "to the same OBJ bytes.\n\n" + format_table(rows, "md") + "\n" + "\n".join(sections))
+    done = [report_mesh(path, out, params, size=size) for path in paths]
     target = out / "report.md"
-    atomic_write_text(target, text)
+    atomic_write_text(target, report_text([r for r, _ in done], [s for _, s in done], params))
     return target
 
 
-__all__ = ["FIGURES", "figures", "write_report"]
+__all__ = ["CAPTIONS", "FIGURES", "figures", "report_mesh", "report_text", "write_report"]
