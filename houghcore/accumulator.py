@@ -18,12 +18,12 @@ touches along an edge or at a corner may or may not be counted.
 """
 from __future__ import annotations
 
-from contextlib import contextmanager
 
 import numba
 import numpy as np
 from numba import njit, prange
 
+from .threads import threads_for
 from .grid import VoxelGrid
 from .typed import Bool, Float, Int, Points
 
@@ -41,16 +41,9 @@ SLAB_BYTES = 16 * 2**20
 PARALLEL_MIN_LINES = 4096
 
 
-@contextmanager
 def _threads_for(n_lines: int):
-    """All of numba's threads, or only the calling one for a small job."""
-    before = numba.get_num_threads()
-    if n_lines < PARALLEL_MIN_LINES:
-        numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(before)
+    """All of numba's threads, or only the calling one for a small job (:mod:`houghcore.threads`)."""
+    return threads_for(n_lines, PARALLEL_MIN_LINES)
 
 
 # -- preparation ---------------------------------------------------------------------------

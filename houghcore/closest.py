@@ -14,9 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from .threads import threads_for
 from .typed import Faces, Float, Int, Points
 
 _LEAF = 4               # triangles per leaf of the bounding-volume hierarchy
+PARALLEL_MIN_POINTS = 2000   # fewer query points run on the calling thread (houghcore.threads)
 
 
 # -- validation -------------------------------------------------------------------------------
@@ -123,7 +125,8 @@ def _closest(tri: _Triangles, points: Points) -> tuple[Float, Int]:
     """Exact distance and a closest face of every point."""
     if not len(points):
         return np.zeros(0), np.zeros(0, np.int64)
-    d2, row = _query(np.ascontiguousarray(points, dtype=np.float64), tri.params, *tri.nodes)
+    with threads_for(len(points), PARALLEL_MIN_POINTS):
+        d2, row = _query(np.ascontiguousarray(points, dtype=np.float64), tri.params, *tri.nodes)
     return np.sqrt(d2), tri.faces[row]
 
 

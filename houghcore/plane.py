@@ -341,9 +341,10 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
             centers, hist = offset_histogram(local.centroids[cand] @ n0, local.areas[cand], bin_size=opt.offset_bin)
             offsets = OffsetHistogram(n0, centers * scale + n0 @ origin, hist)
             dc = local.centroids[cand] @ n0
+            cos_sep = np.cos(np.radians(opt.peak_separation))
+            tried = [d1 for n1, d1 in failed if abs(n0 @ n1) > cos_sep]     # offsets failed along ~n0
             for k in offset_peaks(hist):
-                cos_sep = np.cos(np.radians(opt.peak_separation))
-                if any(abs(n0 @ n1) > cos_sep and abs(centers[k] - d1) <= 3 * opt.offset_bin for n1, d1 in failed):
+                if tried and np.min(np.abs(centers[k] - np.asarray(tried))) <= 3 * opt.offset_bin:
                     continue                          # tried in an earlier round, nothing there
                 before = len(fits)
                 while True:                           # every patch of this offset, largest first
@@ -366,6 +367,7 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
                         return fits
                 if len(fits) == before:
                     failed.append((n0, float(centers[k])))
+                    tried.append(float(centers[k]))
         if not found:
             break
     return fits

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .threads import threads_for
 from .typed import Bool, Faces, Float, Int, Points
 
 
@@ -179,21 +180,24 @@ def line_distances(points: Points, directions: Points, q, mask: Bool | None = No
     Rows with a zero direction give nan or inf (the caller validates them).
     """
     m = np.ones(len(points), np.bool_) if mask is None else _readonly(mask, np.bool_)
-    return _line_distances_kernel(_readonly(points), _readonly(directions), _readonly(np.reshape(q, 3)), m,
-                                  np.empty(len(points)))
+    with threads_for(len(points)):
+        return _line_distances_kernel(_readonly(points), _readonly(directions), _readonly(np.reshape(q, 3)), m,
+                                      np.empty(len(points)))
 
 
 def distances(points: Points, q, index: Int | None = None) -> Float:
     """``np.linalg.norm(points[index] - q, axis=1)`` (all points when ``index`` is None)."""
     n = len(points) if index is None else len(index)
-    return _distances_kernel(_readonly(points), _index(index), _readonly(np.reshape(q, 3)), np.empty(n))
+    with threads_for(n):
+        return _distances_kernel(_readonly(points), _index(index), _readonly(np.reshape(q, 3)), np.empty(n))
 
 
 def radial_cosines(centroids: Points, normals: Points, q, index: Int | None = None) -> Float:
     """:func:`houghcore.sphere.radial_cosines` of the faces ``index`` (all when None)."""
     n = len(centroids) if index is None else len(index)
-    return _radial_cosines_kernel(_readonly(centroids), _readonly(normals), _index(index),
-                                  _readonly(np.reshape(q, 3)), np.empty(n))
+    with threads_for(n):
+        return _radial_cosines_kernel(_readonly(centroids), _readonly(normals), _index(index),
+                                      _readonly(np.reshape(q, 3)), np.empty(n))
 
 
 @njit(cache=True, fastmath=False)
@@ -264,8 +268,9 @@ def big_patches(faces: Faces, idx: Int, n_vertices: int, min_patch: float) -> Bo
 def neighbour_ratios(normals: Points, j: Int, dist: Float, radius: float, rows: Int | None = None) -> Float:
     """``radius * norm(n[rows][:, None] - n[j[:, 1:]], axis=2) / maximum(dist[:, 1:], 1e-300)``
     (``rows`` None: all rows, in order)."""
-    return _neighbour_ratios_kernel(_readonly(normals), _index(rows), _readonly(j, np.int64), _readonly(dist),
-                                    float(radius), np.empty((j.shape[0], j.shape[1] - 1)))
+    with threads_for(j.size):
+        return _neighbour_ratios_kernel(_readonly(normals), _index(rows), _readonly(j, np.int64), _readonly(dist),
+                                        float(radius), np.empty((j.shape[0], j.shape[1] - 1)))
 
 
 def line_system(points: Points, directions: Points, c, weights: Float) -> tuple[np.ndarray, Float]:
@@ -281,7 +286,8 @@ def gauss_newton_terms(q: Points, c, r: float, fs: float) -> tuple[np.ndarray, n
     :func:`houghcore.sphere.fit_sphere_points` (distances summed as numpy's einsum does)."""
     n = len(q)
     J, JW, res = np.empty((n, 4)), np.empty((n, 4)), np.empty(n)
-    _gauss_newton_kernel(_readonly(q), _readonly(np.reshape(c, 3)), float(r), float(fs), J, JW, res)
+    with threads_for(n):
+        _gauss_newton_kernel(_readonly(q), _readonly(np.reshape(c, 3)), float(r), float(fs), J, JW, res)
     return J, JW, res
 
 

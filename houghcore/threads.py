@@ -1,0 +1,34 @@
+"""numba's thread pool, and when not to wake it.
+
+A parallel kernel on a small input costs more in waking and joining the pool than in work:
+with the OpenMP layer about 50 us when the cores are idle, and milliseconds when other
+processes hold them (a thread the region waits for is not running). A sphere fit on a
+3,000-point patch spent 3.8 ms a Gauss-Newton round on two busy cores, 86 us on one thread.
+Small jobs therefore run on the calling thread alone. ``numba.set_num_threads`` is
+per-thread, so this is safe from the viewer's worker thread.
+"""
+from __future__ import annotations
+
+from contextlib import contextmanager
+
+import numba
+
+#: Items below which a light per-item kernel (a few flops per item) runs on one thread.
+PARALLEL_MIN_ITEMS = 50_000
+
+
+@contextmanager
+def threads_for(n_items: int, minimum: int = PARALLEL_MIN_ITEMS):
+    """All of numba's threads for ``n_items >= minimum``, else only the calling one."""
+    before = numba.get_num_threads()
+    if n_items >= minimum or before == 1:
+        yield
+        return
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
+__all__ = ["PARALLEL_MIN_ITEMS", "threads_for"]
