@@ -56,7 +56,7 @@ from .circle_hough import (CircleVotes, RadiusHistogram, circle_hough, circle_pe
                            radius_histogram, robust_centre_2d)
 from .cylinder_fit import assign_cylinder_faces, cylinder_cosines, cylinder_residuals, fit_cylinder_points
 from .cylinder_gates import angular_span, cylinder_curvature, passes_gates, sphere_like
-from .detector_inputs import check_inputs, check_options, local_frame
+from .detector_inputs import check_options, local_inputs
 from .directions import DirectionGrid, DirectionPeaks, direction_grid, direction_peaks, fold, smooth_directions
 from .normals import FaceFrames
 from .primitives import Cylinder, plane_basis
@@ -284,12 +284,10 @@ def find_cylinders(vertices: Points, faces: Faces, frames: FaceFrames, *, active
         In the order found (strongest axis peaks first); no two share a face.
     """
     opt = options or CylinderOptions()
-    vv, ff, alive = check_inputs(vertices, faces, frames, active)
+    inp = local_inputs(vertices, faces, frames, active)
     if max_count is not None and max_count < 1:
         return []
-    origin, scale = local_frame(vv, ff, alive)
-    v = (vv - origin) / scale
-    loc = FaceFrames((frames.centroids - origin) / scale, frames.normals, frames.areas / scale ** 2, frames.valid)
+    v, ff, loc, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
     grid = direction_grid(opt.directions)
     fits: list[CylinderFit] = []
     failed: list[Float] = []                          # axis peaks that gave no cylinder

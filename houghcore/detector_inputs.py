@@ -9,6 +9,8 @@ detectors' defaults hold in any unit and far from the origin.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .assign import used_vertices
@@ -40,6 +42,28 @@ def check_inputs(vertices, faces, frames: FaceFrames, active) -> tuple[Points, F
     if alive.shape != (len(f),):
         raise ValueError(f"active must be a boolean mask of {len(f)} faces, got shape {alive.shape}")
     return v, f.astype(np.int64, copy=False), alive
+
+
+@dataclass(frozen=True)
+class LocalInputs:
+    """A detector's checked inputs in its local frame: ``vertices`` and ``frames`` in local
+    coordinates, int64 ``faces``, the ``alive`` mask (a copy the detector may clear) and
+    ``(origin, scale)`` to map results back (``x = local * scale + origin``)."""
+
+    vertices: Points
+    faces: Faces
+    frames: FaceFrames
+    alive: Bool
+    origin: Float
+    scale: float
+
+
+def local_inputs(vertices, faces, frames: FaceFrames, active) -> LocalInputs:
+    """:func:`check_inputs`, then everything in the :func:`local_frame` of the live faces."""
+    v, f, alive = check_inputs(vertices, faces, frames, active)
+    origin, scale = local_frame(v, f, alive)
+    local = FaceFrames((frames.centroids - origin) / scale, frames.normals, frames.areas / scale ** 2, frames.valid)
+    return LocalInputs((v - origin) / scale, f, local, alive, origin, scale)
 
 
 def check_options(options) -> None:

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assign import compact_faces, connected_patches, used_vertices, vertex_areas, weighted_median
-from .detector_inputs import check_inputs, check_options, local_frame
+from .detector_inputs import check_inputs, check_options, local_frame, local_inputs
 from .directions import (GOLDEN_ANGLE, LAMBERT_TABLE, DirectionGrid, DirectionPeaks, direction_grid, direction_peaks,
                          fold, smooth_directions)
 from .normals import FaceFrames
@@ -316,12 +316,10 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
         In the order found (biggest direction peaks first); no two share a face.
     """
     opt = options or PlaneOptions()
-    v, f, alive = check_inputs(vertices, faces, frames, active)
+    inp = local_inputs(vertices, faces, frames, active)
     if max_count is not None and max_count < 1:
         return []
-    origin, scale = local_frame(v, f, alive)
-    q = (v - origin) / scale
-    local = FaceFrames((frames.centroids - origin) / scale, frames.normals, frames.areas / scale ** 2, frames.valid)
+    q, f, local, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
     grid = direction_grid(opt.directions)
     fits: list[PlaneFit] = []
     failed: list[tuple[Float, float]] = []            # (direction, offset) peaks that gave nothing
