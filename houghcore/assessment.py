@@ -1,22 +1,42 @@
 """Table I with error columns: the simplified model's geometric error and the decimation
-baseline's at the same bytes, both in % of the bounding-box diagonal."""
+baseline's at the same bytes, both in % of the bounding-box diagonal.
+
+Notes
+-----
+*Equal bytes* means equal geometry bytes: decimation keeps no texture coordinates or file
+normals, so the baseline is given the size of the simplified model's ``v``, ``f`` and
+primitive lines alone (:func:`geometry_bytes`). On a mesh with ``vt``/``vn`` records (spot)
+the full after-size would hand decimation the texture's bytes for free: it would keep
+every face and show no error.
+"""
 from __future__ import annotations
 
 import math
 from dataclasses import replace
 
 
+def geometry_bytes(mesh, simplified) -> int:
+    """Bytes of the simplified OBJ without texture coordinates and file normals: its ``v``
+    and ``f`` lines and primitive lines, in the input's number format."""
+    from .export import obj_text
+
+    return len(obj_text(simplified.vertices, simplified.faces, primitives=simplified.primitives,
+                        number_format=mesh.number_format or "%.6f").encode("utf-8"))
+
+
 def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):
     """``row`` (a :class:`houghcore.metrics.TableRow`) with its error fields filled in.
 
     The model's error is :func:`houghcore.error.hausdorff` of ``simplified``; the baseline's
-    is :func:`houghcore.baseline.baseline_error` at ``row.after.bytes``.
+    is :func:`houghcore.baseline.baseline_error` at :func:`geometry_bytes` of ``simplified``
+    (``row.after.bytes`` when the mesh has no texture coordinates or file normals).
     """
     from .baseline import baseline_error
     from .error import hausdorff
 
     rel = hausdorff(mesh, simplified, samples=samples, rng=rng).relative
-    base = baseline_error(mesh, int(row.after.bytes), samples=samples, rng=rng)["error"]["relative"]
+    base = baseline_error(mesh, geometry_bytes(mesh, simplified), samples=samples, rng=rng)["error"]["relative"]
+
     def pct(v):
         return math.nan if v is None else 100.0 * float(v)
 
@@ -24,4 +44,4 @@ def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):
                    baseline_hausdorff_pct=pct(base["hausdorff"]), baseline_rms_pct=pct(base["rms"]))
 
 
-__all__ = ["with_error"]
+__all__ = ["geometry_bytes", "with_error"]
