@@ -11,12 +11,13 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from .accumulator import vote
-from .grid import VoxelGrid
+from .grid import GridTooLargeError, VoxelGrid
 from .mesh import Mesh, count_edges, mesh_stats
 from .metrics import Counts, TableRow
 from .normals import FaceFrames, face_frames
 from .peaks import Peaks, find_peaks
 from .primitives import Sphere
+from .sparse import SparseVotes, sparse_votes
 from .sphere import SphereFit, SphereOptions, fit_sphere_at_peak
 from .substitute import Simplified, substitute
 
@@ -86,6 +87,25 @@ def accumulate(frames: FaceFrames, grid: VoxelGrid, *, active=None, area_weighte
     return vote(frames.centroids, frames.normals, grid, weights=weights, mask=mask)
 
 
+def accumulate_sparse(frames: FaceFrames, grid: VoxelGrid, *, active=None,
+                      area_weighted: bool = False) -> SparseVotes:
+    """:func:`accumulate` for a grid too large to hold: block bounds to take peaks from
+    (:class:`houghcore.sparse.SparseVotes`, whose peaks equal the dense ones)."""
+    mask = frames.valid if active is None else (frames.valid & np.asarray(active, bool))
+    weights = frames.areas if area_weighted else None
+    return sparse_votes(frames.centroids, frames.normals, grid, weights=weights, mask=mask)
+
+
+def dense_fits(grid: VoxelGrid, area_weighted: bool = False) -> bool:
+    """Whether the dense vote array of ``grid`` fits the memory budget
+    (:meth:`VoxelGrid.check_memory`)."""
+    try:
+        grid.check_memory(8 if area_weighted else 4)
+    except GridTooLargeError:
+        return False
+    return True
+
+
 def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, pad: float = 0.0) -> np.ndarray:
     """The paper's face references of a cube: the voting faces whose normal line passes
     through cube ``cell`` (grown by ``pad`` cubes on every side)."""
@@ -110,14 +130,19 @@ def fit_peaks(mesh: Mesh, frames: FaceFrames, grid: VoxelGrid, votes: np.ndarray
 
 @dataclass(frozen=True)
 class Detection:
-    """The result of :func:`detect`: grid, first vote array, spheres in the order found."""
+    """The result of :func:`detect`: grid, first vote array, spheres in the order found.
+
+    ``votes`` is None when the grid did not fit in memory and the peaks came from sparse
+    accumulation (``sparse`` True, :mod:`houghcore.sparse`); the peaks are the same.
+    """
 
     mesh: Mesh
     params: Parameters
     grid: VoxelGrid
     frames: FaceFrames
-    votes: np.ndarray
+    votes: np.ndarray | None
     fits: list
+    sparse: bool = False
 
     @property
     def spheres(self) -> list[Sphere]:
@@ -132,11 +157,15 @@ def detect(mesh: Mesh, params: Parameters | None = None, *, frames: FaceFrames |
     taken, so K requested spheres are K distinct spheres. For each sphere the top
     ``peaks_per_sphere`` peaks are fitted and the sphere replacing most faces is kept; peaks
     that hold no sphere are excluded from later rounds.
+
+    A grid whose dense votes do not fit in memory (:func:`dense_fits`) is accumulated
+    sparsely (:func:`accumulate_sparse`): the same peaks, hence the same spheres, in bounded
+    memory; :class:`~houghcore.grid.GridTooLargeError` only when even that does not fit.
     """
     params = params or Parameters()
     frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
     grid = make_grid(mesh.bounds, params)
-    grid.check_memory(8 if params.area_weighted else 4)
+    sparse = not dense_fits(grid, params.area_weighted)
     active = np.ones(mesh.n_faces, bool)
     fits: list[SphereFit] = []
     first_votes = None
@@ -144,14 +173,21 @@ def detect(mesh: Mesh, params: Parameters | None = None, *, frames: FaceFrames |
     for k in range(params.spheres):
         if progress:
             progress(k, params.spheres)
-        votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
-        if first_votes is None:
-            first_votes = votes
+        if sparse:
+            votes = accumulate_sparse(frames, grid, active=active, area_weighted=params.area_weighted)
+        else:
+            votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
+            if first_votes is None:
+                first_votes = votes
         best = None
         for _ in range(4):                      # up to 4 batches of peaks if all fail
-            peaks = find_peaks(votes, grid, min_distance=params.min_distance,
-                               num_peaks=params.peaks_per_sphere,
-                               exclude=np.array(failed, np.int64).reshape(-1, 3))
+            excluded = np.array(failed, np.int64).reshape(-1, 3)
+            if sparse:
+                peaks = votes.find_peaks(min_distance=params.min_distance,
+                                         num_peaks=params.peaks_per_sphere, exclude=excluded)
+            else:
+                peaks = find_peaks(votes, grid, min_distance=params.min_distance,
+                                   num_peaks=params.peaks_per_sphere, exclude=excluded)
             if len(peaks) == 0:
                 break
             found: list[SphereFit] = []
@@ -172,9 +208,9 @@ def detect(mesh: Mesh, params: Parameters | None = None, *, frames: FaceFrames |
             break
         fits.append(best)
         active[best.faces] = False
-    if first_votes is None:
+    if first_votes is None and not sparse:
         first_votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
-    return Detection(mesh, params, grid, frames, first_votes, fits)
+    return Detection(mesh, params, grid, frames, first_votes, fits, sparse=sparse)
 
 
 def simplify(mesh: Mesh, primitives) -> Simplified:
