@@ -289,11 +289,15 @@ def count_edges(faces) -> int:
     Self-loops of degenerate faces (a corner repeated) are not edges.
     """
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    e = np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    e = e[e[:, 0] != e[:, 1]]
-    if not len(e):
+    a = f[:, [0, 1, 2]].reshape(-1)
+    b = f[:, [1, 2, 0]].reshape(-1)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keep = lo != hi
+    if not keep.any():
         return 0
-    return int(len(np.unique(e[:, 0] * (int(e[:, 1].max()) + 1) + e[:, 1])))
+    key = lo[keep] * (int(hi.max()) + 1) + hi[keep]
+    key.sort()                                 # a sort and a diff: numpy's hash unique is 10x slower here
+    return int(np.count_nonzero(key[1:] != key[:-1]) + 1)
 
 
 def mesh_stats(mesh: Mesh) -> MeshStats:
