@@ -272,7 +272,6 @@ def _open_interactive(args, window) -> None:
     if args.cell_size or args.peak:              # applied once the mesh is loaded
         window.controller.open(path, restore=Workspace(path, cell_size=args.cell_size,
                                                        peak_index=(args.peak or 1) - 1))
-        window.add_recent(path)
     else:
         window.open_path(path)
     if args.resolution or args.camera:

@@ -63,6 +63,7 @@ class MainWindow(QMainWindow, StateView):
 
         self.actions_ = install_actions(self)
         self.bind("mesh", self._redraw_title)
+        self.bind("mesh", self._remember)
         self.bind("status", lambda _: self._redraw_message())
         self.bind("error", lambda _: self._redraw_message())
         self.bind("busy", self._redraw_busy)
@@ -120,15 +121,22 @@ class MainWindow(QMainWindow, StateView):
         from .workspace import WorkspaceError
 
         path = os.fspath(path)
+        workspace = Path(path).suffix.lower() == WORKSPACE_SUFFIX
         try:
-            if Path(path).suffix.lower() == WORKSPACE_SUFFIX:
+            if workspace:
                 self.controller.load_workspace(path)
             else:
-                self.controller.open(path)
+                self.controller.open(path)      # a recent file once it has loaded (_remember)
         except (WorkspaceError, OSError, ValueError) as exc:
             self.state.error = str(exc)
             return
-        self.add_recent(path)
+        if workspace:
+            self.add_recent(path)
+
+    def _remember(self, mesh) -> None:
+        """A mesh file that loaded becomes a recent file (one that failed never does)."""
+        if mesh is not None and self.state.mesh_path:
+            self.add_recent(self.state.mesh_path)
 
     def recent_files(self) -> list[str]:
         value = self.settings.value("recent", [])

@@ -164,13 +164,13 @@ def test_bad_file_in_a_threaded_window(qtbot, tmp_path, corpus, case_id):
         w.controller.shutdown()
 
 
-@pytest.mark.xfail(reason="app.main_window.open_path adds the file to the recent files before the load "
-                          "succeeds, so a file that cannot be opened is offered again", strict=True)
 def test_a_file_that_failed_to_open_is_not_a_recent_file(qtbot, corpus, viewer):
-    cases, _ = corpus
+    cases, good = corpus
     case = _case(cases, "truncated-obj")
     viewer.open_path(case.arg)
+    qtbot.waitUntil(lambda: "corners" in viewer.state.error, timeout=20000)
     assert os.path.abspath(case.arg) not in viewer.recent_files()
+    assert os.path.abspath(good) in viewer.recent_files()          # the mesh that did load
 
 
 @pytest.mark.skipif(sys.platform in ("win32", "darwin"), reason="file names that are not valid UTF-8")
