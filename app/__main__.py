@@ -205,7 +205,10 @@ def main(argv=None) -> int:
         from qtpy.QtWidgets import QApplication
 
         app = QApplication.instance() or QApplication(sys.argv[:1])
+        from . import gc_guard
         from .main_window import create_window
+
+        gc_guard.install(app)                       # cyclic garbage is freed on this thread only
 
         window = create_window(synchronous=headless, autosave=not headless)
         if args.size:

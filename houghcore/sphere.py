@@ -381,7 +381,7 @@ def curvature_consistency(frames: FaceFrames, faces: Int, center: Float, radius:
     n = frames.normals[idx] * np.where(np.einsum("ij,ij->i", frames.normals[idx], c - center) < 0, -1.0, 1.0)[:, None]
     k = min(neighbours + 1, len(idx))
     rows = np.arange(0, len(idx), -(-len(idx) // CURVATURE_QUERIES))   # evenly spread: a median needs no more
-    dist, j = cKDTree(c).query(c[rows], k=k, workers=-1)   # each point alone: the same for any thread count
+    dist, j = cKDTree(c).query(c[rows], k=k)   # one thread: no Python threads started from the core
     return float(np.median(K.neighbour_ratios(n, j.reshape(len(rows), k), dist.reshape(len(rows), k), radius, rows)))
 
 

@@ -121,3 +121,14 @@ def mesh_file(tmp_path):
     path = tmp_path / "two_spheres.obj"
     write_obj(path, sc.vertices, sc.faces, number_format="%.9g")
     return path
+
+
+@pytest.fixture(autouse=True)
+def _collect_on_the_gui_thread():
+    """After each test, free its cyclic garbage (windows, timers, views) here, on the GUI
+    thread: left for the collector, it may run in a worker thread that allocates, where
+    freeing a Qt object aborts the process (app/gc_guard.py does this for the viewer)."""
+    yield
+    import gc
+
+    gc.collect()
