@@ -20,13 +20,16 @@ from dataclasses import dataclass, field, replace
 
 from psygnal import evented
 
+from houghcore.greedy import KINDS as GREEDY_KINDS
+
 from .colors import DEFAULT_STYLES, LayerStyle
 
 #: The 3-D view's layers, in drawing order (the same names as ``app.scene_view.LAYERS``).
 LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate", "accepted", "error")
 
-#: Primitive kinds the candidate list can come from (the peaks panel's kind selector).
-KINDS = ("sphere", "cylinder", "plane")
+#: Primitive kinds the candidate list can come from (the peaks panel's kind selector): the
+#: core's kinds, in its order.
+KINDS = GREEDY_KINDS
 
 #: Peaks listed, and fitted in the worker, per analysis.
 TOP_PEAKS = 20

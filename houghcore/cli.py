@@ -48,11 +48,12 @@ def _positive_int(text: str) -> int:
 
 
 def _kinds(text: str) -> tuple:
-    kinds = tuple(k.strip() for k in text.split(",") if k.strip())
-    bad = [k for k in kinds if k not in ("sphere", "cylinder", "plane")]
-    if bad or not kinds:
-        raise argparse.ArgumentTypeError(f"expected some of sphere,cylinder,plane, got {text!r}")
-    return tuple(dict.fromkeys(kinds))
+    from .greedy import check_kinds
+
+    try:
+        return tuple(dict.fromkeys(check_kinds(k.strip() for k in text.split(",") if k.strip())))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected some of sphere,cylinder,plane, got {text!r}") from None
 
 
 def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None:
