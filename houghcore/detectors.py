@@ -1,0 +1,131 @@
+"""The built-in detectors of the engine (:mod:`houghcore.engine`), registered once each.
+
+- **sphere**: the paper's Hough transform of face-normal lines. Votes are cast by the faces
+  still in the mesh at every scale of :func:`sphere_grids` (one cube size when the user
+  fixes ``cell_size`` or ``resolution``, as in the paper; else coarse to fine, so a head
+  of 30 % of the model and a hole of 2 % come out in one run); the top peaks of each scale
+  are fitted (:func:`houghcore.sphere.fit_sphere_at_peak`). Peaks that hold no sphere are
+  remembered and excluded from later rounds. After one of its spheres is accepted it votes
+  again without the faces taken.
+- **cylinder**: :func:`houghcore.cylinder.find_cylinders` (axis Hough on the direction sphere,
+  circle Hough across the axis) over the faces still in the mesh.
+- **plane**: :func:`houghcore.plane.find_planes` (direction and offset Hough).
+
+Each proposes primitives with their provenance in ``info``; the engine decides their
+regions under the budget, their bytes and their errors.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .engine import register
+
+#: Cubes along the longest bounding-box edge of the sphere scales, coarse to fine, when the
+#: user fixes neither the cube size nor the resolution.
+SPHERE_SCALES = (32, 64, 128)
+
+
+def sphere_grids(mesh, params) -> list:
+    """The accumulator grids of the sphere detector: the one the parameters fix, else one
+    per :data:`SPHERE_SCALES`."""
+    from dataclasses import replace
+
+    from .pipeline import make_grid
+
+    if params.cell_size is not None or params.resolution is not None:
+        return [make_grid(mesh.bounds, params)]
+    return [make_grid(mesh.bounds, replace(params, resolution=r)) for r in SPHERE_SCALES]
+
+
+def _same_sphere(point, sphere, cell_size: float) -> bool:
+    """Is a peak at ``point`` the centre of ``sphere`` seen again (within 3 cubes or r/10)?"""
+    return bool(np.linalg.norm(point - sphere.center) <= max(3 * cell_size, 0.1 * sphere.radius))
+
+
+class SphereDetector:
+    kind = "sphere"
+    refresh_on_accept = True
+
+    def propose(self, ctx, active) -> list:
+        from dataclasses import replace
+
+        from .pipeline import accumulate, accumulate_sparse, dense_fits
+        from .peaks import find_peaks
+
+        mesh, frames, params, mem = ctx.mesh, ctx.frames, ctx.params, ctx.memory[self.kind]
+        grids = mem.setdefault("grids", sphere_grids(mesh, params))
+        out = []
+        evidence = mem.setdefault("votes", {})
+        for gi, grid in enumerate(grids):
+            failed = mem.setdefault(("failed", gi), [])
+            excluded = np.array(failed, np.int64).reshape(-1, 3)
+            if dense_fits(grid, params.area_weighted):
+                votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
+                peaks = find_peaks(votes, grid, min_distance=params.min_distance,
+                                   num_peaks=params.peaks_per_sphere, exclude=excluded)
+            else:
+                votes = accumulate_sparse(frames, grid, active=active, area_weighted=params.area_weighted)
+                peaks = votes.find_peaks(min_distance=params.min_distance, num_peaks=params.peaks_per_sphere,
+                                         exclude=excluded)
+            evidence[gi] = (grid, votes, peaks)
+            found = []
+            for cell, v, centre in zip(peaks.cells, peaks.votes, peaks.centers):
+                if any(_same_sphere(centre, s, grid.cell_size) for s in found):
+                    continue                        # split votes of a sphere already fitted
+                fit = self._fit(mem, gi, grid, cell, v, ctx, active)
+                if fit is None:
+                    failed.append(tuple(int(x) for x in cell))
+                    continue
+                s = fit.sphere
+                found.append(s)
+                out.append(replace(s, info={**s.info, "cell_size": float(grid.cell_size), "scale": gi}))
+        return out
+
+
+    @staticmethod
+    def _fit(mem, gi, grid, cell, votes, ctx, active):
+        """The peak's sphere; a fit from an earlier round is reused while the peak has the same
+        votes and every face it read (the lines near the cube, the faces it took) is still in
+        the mesh, so it would come out the same."""
+        from .sphere import fit_sphere_at_peak
+
+        key = (gi, tuple(int(x) for x in cell))
+        cache = mem.setdefault("fits", {})
+        hit = cache.get(key)
+        if hit is not None and hit[0] == votes and active[hit[2]].all():
+            return hit[1]
+        m = ctx.mesh
+        fit = fit_sphere_at_peak(m.vertices, m.faces, ctx.frames, grid, cell, votes=votes, active=active,
+                                 options=ctx.params.sphere)
+        if fit is not None:
+            cache[key] = (votes, fit, np.union1d(fit.candidates, fit.faces))
+        return fit
+
+
+class CylinderDetector:
+    kind = "cylinder"
+    refresh_on_accept = False          # its rounds already take found faces out of the voting
+
+    def propose(self, ctx, active) -> list:
+        from .cylinder import find_cylinders
+
+        m = ctx.mesh
+        return [f.cylinder for f in find_cylinders(m.vertices, m.faces, ctx.frames, active=np.array(active))]
+
+
+class PlaneDetector:
+    kind = "plane"
+    refresh_on_accept = False          # its rounds already take found faces out of the voting
+
+    def propose(self, ctx, active) -> list:
+        from .plane import find_planes
+
+        m = ctx.mesh
+        return [f.plane for f in find_planes(m.vertices, m.faces, ctx.frames, active=np.array(active))]
+
+
+register(SphereDetector())
+register(CylinderDetector())
+register(PlaneDetector())
+
+__all__ = ["CylinderDetector", "PlaneDetector", "SPHERE_SCALES", "SphereDetector", "sphere_grids"]

@@ -1,0 +1,362 @@
+"""The one detection engine: every primitive kind behind one protocol, one loop over their
+candidates, driven by the user's error budget.
+
+Design
+------
+- **Detectors** (:class:`Detector`) are registered once per kind (:func:`register`; the
+  built-in sphere, cylinder and plane detectors live in :mod:`houghcore.detectors`). A
+  detector proposes primitives on the faces still in the mesh; it knows nothing of bytes or
+  budgets.
+- **Candidates** (:class:`Candidate`): each proposal's region is decided by the budget
+  (:func:`houghcore.regions.region`: trim, grow across edges, rebuild), then it carries its
+  own error (Hausdorff of its faces against its surface over the diagonal, as
+  ``table --error`` measures it), the exact bytes it saves on the written OBJ net of its own
+  line (:class:`houghcore.objsize.ObjSizer`) and its provenance (votes, cube, scale). Only
+  candidates within the budget that save bytes exist.
+- **State** (:class:`EngineState`, immutable): the faces still in the mesh, the primitives
+  taken, the pool of candidates. :meth:`EngineState.ranking` is the candidates best first
+  (bytes saved, then kind order, then first face); :meth:`EngineState.accept` takes one
+  and returns the next state: the taken faces stop voting, the accepted kind proposes
+  again on what is left, and candidates that shared faces with it are re-decided on the
+  faces left to them.
+- **The loop** (:func:`run`) accepts the first candidate of the ranking until none is left
+  or the caps are reached. The viewer steps the same states, so accepting its first
+  candidate again and again gives exactly the CLI's result; undo is the previous state.
+
+The paper's path is this loop with ``kinds=("sphere",)`` at one cube size.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .typed import Bool
+
+#: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).
+DEFAULT_MAX_ERROR = 0.005
+#: Most primitives one run takes.
+MAX_STEPS = 512
+#: Samples of a candidate's own Hausdorff error.
+ERROR_SAMPLES = 2000
+#: A candidate needs at least this many faces.
+MIN_FACES = 3
+#: Two candidates sharing more than this fraction of the smaller one's faces are one.
+OVERLAP = 0.5
+
+
+class Detector(Protocol):
+    """A primitive kind's detector.
+
+    ``kind`` names it; ``refresh_on_accept`` says whether it proposes again after one of its
+    own candidates is accepted (the faces taken stop voting). ``propose(context, active)``
+    returns primitives (with ``faces`` and a JSON-ready ``info`` holding the provenance) on
+    the ``active`` faces.
+    """
+
+    kind: str
+
+    def propose(self, context: "Context", active: Bool) -> list: ...
+
+
+_REGISTRY: dict = {}
+
+
+def register(detector):
+    """Register a detector for its kind (once; the last registration of a kind wins)."""
+    _REGISTRY[detector.kind] = detector
+    return detector
+
+
+def registered() -> dict:
+    """Kind -> detector, in registration order (the tie-break order of the ranking)."""
+    from . import detectors  # noqa: F401  (registers the built-in kinds)
+
+    return dict(_REGISTRY)
+
+
+def all_kinds() -> tuple:
+    return tuple(registered())
+
+
+def check_kinds(kinds) -> tuple:
+    """``kinds`` as a tuple of registered kinds; ``"all"`` means every kind the engine has."""
+    known = all_kinds()
+    if isinstance(kinds, str):
+        kinds = known if kinds == "all" else tuple(k.strip() for k in kinds.split(",") if k.strip())
+    kinds = tuple(dict.fromkeys(kinds))
+    bad = [k for k in kinds if k not in known]
+    if bad or not kinds:
+        raise ValueError(f"kinds must be some of {', '.join(known)} (or all), got {', '.join(map(str, kinds)) or 'none'}")
+    return kinds
+
+
+def budget_of(params) -> float:
+    """The error budget of ``params`` as a fraction of the diagonal (the default when unset)."""
+    e = DEFAULT_MAX_ERROR if params.max_error is None else float(params.max_error)
+    if not (e > 0 and np.isfinite(e)):
+        raise ValueError(f"max_error must be a positive fraction of the diagonal, got {params.max_error}")
+    return e
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A primitive the engine may take: its region decided by the budget, its own error,
+    the exact bytes it saves (net of its own line) and how it was found."""
+
+    primitive: object
+    error: float                   # own Hausdorff error / diagonal
+    bytes_saved: int               # exact, on the written OBJ, net of its own line
+    own_bytes: int
+    provenance: dict = field(default_factory=dict)
+
+    @property
+    def kind(self) -> str:
+        return self.primitive.kind
+
+    @property
+    def faces(self):
+        return self.primitive.faces
+
+    def as_dict(self) -> dict:
+        return {"kind": self.kind, "bytes_saved": self.bytes_saved, "own_bytes": self.own_bytes,
+                "relative_error": self.error, "faces": len(self.faces), **self.provenance}
+
+
+class Context:
+    """What every step of one run shares: the mesh, its frames, the parameters, the budget in
+    mesh units, the exact sizer, the face adjacency and each detector's memory (failed
+    peaks, evidence for the viewer)."""
+
+    def __init__(self, mesh, params, frames=None) -> None:
+        from .normals import face_frames
+        from .objsize import ObjSizer
+        from .regions import face_adjacency
+
+        self.mesh = mesh
+        self.params = params
+        self.kinds = check_kinds(params.kinds)
+        self.budget = budget_of(params)
+        self.diagonal = float(mesh.diagonal)
+        self.tolerance = self.budget * self.diagonal
+        self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
+        self.sizer = ObjSizer(mesh)
+        self.adjacency = face_adjacency(mesh.vertices, mesh.faces, tolerance=1e-9 * self.diagonal)
+        self.detectors = {k: registered()[k] for k in self.kinds}
+        self.memory: dict = {k: {} for k in self.kinds}
+        self.caps = {k: int(getattr(params, {"sphere": "spheres", "cylinder": "cylinders",
+                                              "plane": "planes"}.get(k, "_"), 0) or 0) or MAX_STEPS
+                     for k in self.kinds}
+
+    # ------------------------------------------------------------------ candidates
+    def decide(self, prim, active: Bool, removed: Bool, lines: int, size: int, provenance=None):
+        """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when
+        its region is empty, it saves no bytes or its error exceeds the budget."""
+        from .regions import region
+
+        m = self.mesh
+        prim = region(prim, m.vertices, m.faces, self.frames, self.adjacency, active, self.tolerance)
+        if prim is None or len(prim.faces) < MIN_FACES:
+            return None
+        gone = removed.copy()
+        gone[prim.faces] = True
+        own = self.sizer.primitive_bytes(prim)
+        net = size - self.sizer.size(gone, extra=lines + own)
+        if net <= 0:
+            return None
+        err = primitive_error(m, prim)
+        if not err <= self.budget:
+            return None
+        prov = dict(provenance if provenance is not None else prim.info)
+        return Candidate(prim, err, int(net), int(own), prov)
+
+    def rebyte(self, cand: Candidate, removed: Bool, lines: int, size: int):
+        """``cand`` with its bytes counted against a new state (None when it no longer pays)."""
+        gone = removed.copy()
+        gone[cand.faces] = True
+        net = size - self.sizer.size(gone, extra=lines + cand.own_bytes)
+        if net <= 0:
+            return None
+        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance)
+
+    def propose(self, kind: str, active: Bool, removed: Bool, lines: int, size: int) -> list:
+        """The candidates of one kind on the active faces: proposed, decided, the same surface
+        seen twice merged, overlapping ones reduced to the best."""
+        raw = self.detectors[kind].propose(self, active)
+        out = [c for c in (self.decide(p, active, removed, lines, size) for p in raw) if c is not None]
+        return self._dedupe(out, active, removed, lines, size)
+
+    def _dedupe(self, cands: list, active, removed, lines, size) -> list:
+        from .regions import merged, similar
+
+        cands = sorted(cands, key=_order_key)
+        kept: list = []
+        for c in cands:
+            for i, k in enumerate(kept):
+                if similar(k.primitive, c.primitive, self.tolerance):
+                    u = merged(k.primitive, c.primitive, self.mesh.vertices, self.mesh.faces)
+                    u = self.decide(u, active, removed, lines, size, k.provenance) if u is not None else None
+                    if u is not None and u.bytes_saved >= k.bytes_saved:
+                        kept[i] = u
+                    c = None
+                    break
+                inter = np.intersect1d(k.faces, c.faces, assume_unique=True).size
+                if inter > OVERLAP * min(len(k.faces), len(c.faces)):
+                    c = None
+                    break
+            if c is not None:
+                kept.append(c)
+        return sorted(kept, key=_order_key)
+
+
+def _order_key(c: Candidate):
+    order = list(_REGISTRY)
+    return (-c.bytes_saved, order.index(c.kind) if c.kind in order else len(order), int(c.faces[0]), len(c.faces))
+
+
+@dataclass(frozen=True)
+class EngineState:
+    """One step of a run: immutable, so the viewer's undo is the previous state."""
+
+    context: Context
+    active: np.ndarray
+    taken: tuple = ()
+    pool: dict = field(default_factory=dict)
+    size: int = 0
+
+    @property
+    def primitives(self) -> tuple:
+        return tuple(c.primitive for c in self.taken)
+
+    def count(self, kind: str) -> int:
+        return sum(c.kind == kind for c in self.taken)
+
+    def ranking(self) -> tuple:
+        """Every candidate the caps still allow, best first."""
+        ctx = self.context
+        if len(self.taken) >= MAX_STEPS:
+            return ()
+        out = [c for k in ctx.kinds if self.count(k) < ctx.caps[k] for c in self.pool.get(k, ())]
+        return tuple(sorted(out, key=_order_key))
+
+    @property
+    def line_bytes(self) -> int:
+        """Bytes of the taken primitives' lines."""
+        return sum(c.own_bytes for c in self.taken)
+
+    def accept(self, cand: Candidate) -> "EngineState":
+        """Take ``cand``: its faces leave the mesh (and stop voting), its kind proposes again,
+        and candidates that shared faces or vertices with it are decided again on what is left.
+
+        Its exact saving is counted first; a candidate that no longer pays (the numbering of
+        the vertices moved since it was ranked) leaves the pool and nothing is taken.
+        """
+        ctx = self.context
+        exact = ctx.rebyte(cand, ~self.active, self.line_bytes, self.size)
+        if exact is None:
+            pool = {k: tuple(c for c in v if c is not cand) for k, v in self.pool.items()}
+            return EngineState(ctx, self.active, self.taken, pool, self.size)
+        cand = exact
+        active = self.active.copy()
+        active[cand.faces] = False
+        active.setflags(write=False)
+        removed = ~active
+        taken = self.taken + (cand,)
+        lines = self.line_bytes + cand.own_bytes
+        size = ctx.sizer.size(removed, extra=lines)
+        touched = np.zeros(len(ctx.mesh.vertices), bool)
+        touched[np.asarray(ctx.mesh.faces)[cand.faces].reshape(-1)] = True
+        faces = np.asarray(ctx.mesh.faces)
+        pool = {}
+        for kind in ctx.kinds:
+            if kind == cand.kind and getattr(ctx.detectors[kind], "refresh_on_accept", True):
+                pool[kind] = tuple(ctx.propose(kind, active, removed, lines, size))
+                continue
+            again = []
+            for c in self.pool.get(kind, ()):
+                if c.primitive is cand.primitive:
+                    continue
+                if not active[c.faces].all():          # it lost faces: decide its region again
+                    d = ctx.decide(c.primitive, active, removed, lines, size, c.provenance)
+                elif touched[faces[c.faces].reshape(-1)].any():    # shares vertices: count again
+                    d = ctx.rebyte(c, removed, lines, size)
+                else:
+                    d = c                              # ranked on its bytes so far
+                if d is not None:
+                    again.append(d)
+            pool[kind] = tuple(ctx._dedupe(again, active, removed, lines, size))
+        return EngineState(ctx, active, taken, pool, size)
+
+
+def start(mesh, params=None, *, frames=None) -> EngineState:
+    """The first state of a run: nothing taken, every kind's candidates on the whole mesh."""
+    from .pipeline import Parameters
+
+    ctx = Context(mesh, params or Parameters(), frames)
+    active = np.ones(mesh.n_faces, bool)
+    active.setflags(write=False)
+    removed = ~active
+    size = ctx.sizer.size(removed)
+    pool = {k: tuple(ctx.propose(k, active, removed, 0, size)) for k in ctx.kinds}
+    return EngineState(ctx, active, (), pool, size)
+
+
+@dataclass(frozen=True)
+class EngineResult:
+    """What a run found: the primitives in the order taken, one :class:`Candidate` each,
+    the final state and the budget (fraction of the diagonal)."""
+
+    primitives: tuple
+    steps: tuple
+    state: EngineState
+    budget: float
+
+    @property
+    def grid(self):
+        """The sphere detector's finest grid (None without spheres)."""
+        ev = self.state.context.memory.get("sphere", {}).get("grids")
+        return ev[-1] if ev else None
+
+
+def run(mesh, params=None, *, frames=None, progress=None) -> EngineResult:
+    """The one loop: accept the best candidate until none is left (see the module notes)."""
+    state = start(mesh, params, frames=frames)
+    while True:
+        if progress:
+            progress(len(state.taken), MAX_STEPS)
+        ranking = state.ranking()
+        if not ranking:
+            break
+        state = state.accept(ranking[0])
+    return EngineResult(state.primitives, state.taken, state, state.context.budget)
+
+
+def primitive_error(mesh, prim) -> float:
+    """The primitive's own two-sided Hausdorff error (its faces against the patch of its
+    surface they stand for) over the diagonal.
+
+    The patch is the projection of the faces onto the surface (radial for spheres and
+    cylinders, orthogonal for planes, :mod:`houghcore.patches`), so every patch point lies
+    within the surface distance of the face point it comes from: the patch-to-faces side is
+    at most the faces-to-surface side, and the error is the largest surface distance over the
+    faces. That is sampled at the vertices, centroids, edge midpoints, each kind's feature
+    points and :data:`ERROR_SAMPLES` area-uniform points (fixed seed), as in
+    :func:`houghcore.error.hausdorff`.
+    """
+    from .patches import _areas, _draw, _kind
+
+    v = np.asarray(mesh.vertices, np.float64)
+    f = np.asarray(mesh.faces, np.int64)[np.asarray(prim.faces, np.int64)]
+    tri = v[f]
+    pts = [tri.reshape(-1, 3), tri.mean(axis=1), 0.5 * (tri + np.roll(tri, -1, axis=1)).reshape(-1, 3),
+           _kind(prim).features(prim, tri)]
+    areas = _areas(v, f)
+    if areas.sum() > 0:
+        pts.append(_draw(v, f, areas, ERROR_SAMPLES, np.random.default_rng(0))[0])
+    d = prim.distance(np.concatenate(pts))
+    return float(d.max() / mesh.diagonal) if len(d) else 0.0
+
+
+__all__ = ["Candidate", "Context", "DEFAULT_MAX_ERROR", "Detector", "EngineResult", "EngineState", "all_kinds",
+           "budget_of", "check_kinds", "primitive_error", "register", "registered", "run", "start"]

@@ -1,0 +1,102 @@
+"""The exact size of the simplified OBJ for any set of removed faces, without writing it.
+
+The engine ranks every candidate by the bytes it saves on the file
+:func:`houghcore.export.simplified_obj_text` would write. Building that text for each
+candidate costs a full OBJ write; this module counts the same bytes from line lengths:
+
+- a ``v``, ``vt`` or ``vn`` line keeps its length whatever is removed (its numbers do not
+  change), so it is measured once;
+- an ``f`` line's length depends on the 1-based indices after compaction (removing vertices
+  renumbers the rest), so it is counted from the digits of the new indices;
+- each primitive adds its comment line.
+
+:func:`ObjSizer.size` equals ``len(simplified_obj_text(mesh, simplify(mesh, primitives)))``
+exactly (a test checks it on meshes with and without ``vt``/``vn``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .typed import Bool, Int
+
+_POW10 = 10 ** np.arange(1, 19, dtype=np.int64)
+
+
+def _digits(x: Int) -> Int:
+    """Decimal digits of positive integers."""
+    return np.searchsorted(_POW10, x, side="right") + 1
+
+
+def _record_bytes(values, number_format: str, keyword: str) -> Int:
+    """Byte length (newline included) of each ``keyword x y ...`` line."""
+    if values is None or not len(values):
+        return np.zeros(0, np.int64)
+    from .export import _records
+
+    text = _records(keyword, np.asarray(values, np.float64), number_format).encode("utf-8")
+    lines = text.split(b"\n")[:-1]
+    return np.fromiter((len(s) + 1 for s in lines), np.int64, len(lines))
+
+
+def _compacted_index(index: Int, keep_rows: Bool, n: int) -> tuple[Int, Bool]:
+    """New 1-based indices of the corners of the kept faces and which rows stay used."""
+    sub = index[keep_rows]
+    used = np.zeros(n + 1, bool)
+    used[sub[sub >= 0]] = True
+    used = used[:n]
+    rank = np.cumsum(used) - 1
+    new = np.where(sub >= 0, rank[np.maximum(sub, 0)] + 1, 0)
+    return new, used
+
+
+class ObjSizer:
+    """Exact byte size of the simplified OBJ of ``mesh`` for a set of removed faces.
+
+    Parameters
+    ----------
+    mesh : houghcore.mesh.Mesh
+        Written in its own number formats, with its texture coordinates and file normals.
+    """
+
+    def __init__(self, mesh) -> None:
+        fmt = mesh.number_format or "%.6f"
+        self.number_format = fmt
+        self.faces = np.asarray(mesh.faces, np.int64)
+        self.n_vertices = len(mesh.vertices)
+        self.vbytes = _record_bytes(mesh.vertices, fmt, "v")
+        self.ft = None if mesh.face_texcoords is None else np.asarray(mesh.face_texcoords, np.int64)
+        self.fn = None if mesh.face_file_normals is None else np.asarray(mesh.face_file_normals, np.int64)
+        self.tbytes = (None if self.ft is None
+                       else _record_bytes(mesh.texcoords, mesh.texcoord_format or fmt, "vt"))
+        self.nbytes = (None if self.fn is None
+                       else _record_bytes(mesh.file_normals, mesh.normal_format or fmt, "vn"))
+
+    def primitive_bytes(self, primitive) -> int:
+        """Its comment line and newline."""
+        return len(primitive.obj_line(self.number_format).encode("utf-8")) + 1
+
+    def size(self, removed: Bool, primitives=(), *, extra: int = 0) -> int:
+        """Bytes of the simplified OBJ with the faces ``removed`` (a (m,) mask) replaced by
+        ``primitives``, plus ``extra`` bytes (primitive lines counted already); header lines
+        are not counted (the same on every candidate)."""
+        keep = ~np.asarray(removed, bool)
+        f = self.faces[keep]
+        nv, used_v = _compacted_index(self.faces, keep, self.n_vertices)
+        total = int(self.vbytes[used_v].sum())
+        corner = _digits(np.maximum(nv, 1))              # every corner has a vertex
+        has_t = np.zeros(f.shape, bool)
+        if self.ft is not None:
+            nt, used_t = _compacted_index(self.ft, keep, len(self.tbytes))
+            has_t = nt > 0
+            total += int(self.tbytes[used_t].sum())
+            corner = corner + np.where(has_t, 1 + _digits(np.maximum(nt, 1)), 0)
+        if self.fn is not None:
+            nn, used_n = _compacted_index(self.fn, keep, len(self.nbytes))
+            has_n = nn > 0
+            total += int(self.nbytes[used_n].sum())
+            corner = corner + np.where(has_n, 2 - has_t + _digits(np.maximum(nn, 1)), 0)
+        total += int(corner.sum()) + 5 * len(f)          # "f", three spaces, newline
+        return total + extra + sum(self.primitive_bytes(p) for p in primitives)
+
+
+__all__ = ["ObjSizer"]
