@@ -16,11 +16,13 @@ from dataclasses import replace
 
 
 def geometry_bytes(mesh, simplified) -> int:
-    """Bytes of the simplified OBJ without texture coordinates and file normals: its ``v``
-    and ``f`` lines and primitive lines, in the input's number format."""
-    from .export import obj_text
+    """Bytes of the simplified OBJ without texture coordinates, file normals and header
+    comments: its ``v`` and ``f`` lines (a soup's welded, as written) and primitive lines, in
+    the input's number format."""
+    from .export import obj_text, output_parts
 
-    return len(obj_text(simplified.vertices, simplified.faces, primitives=simplified.primitives,
+    part = output_parts(mesh, simplified)
+    return len(obj_text(part.vertices, part.faces, primitives=part.primitives,
                         number_format=mesh.number_format or "%.6f").encode("utf-8"))
 
 

@@ -162,7 +162,8 @@ def table_row_from_dict(d: dict):
     from .metrics import Counts, TableRow
 
     err = d.get("error_percent") or {}
-    return TableRow(d["model"], Counts(**d["before"]), Counts(**d["after"]), d["primitives"], **err)
+    return TableRow(d["model"], Counts(**d["before"]), Counts(**d["after"]), d["primitives"], **err,
+                    file_vertices=d.get("file_vertices"), file_bytes=d.get("file_bytes"))
 
 
 # -- output names ------------------------------------------------------------------------------

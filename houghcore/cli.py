@@ -277,7 +277,9 @@ def _simplify_one(args, path: str, out) -> int:
     else:
         _print_primitives(det, out)
         b, a = row.before, row.after
-        print(f"before: V {b.vertices:,} E {b.edges:,} F {b.faces:,} bytes {b.bytes:,}", file=out)
+        print(f"before: V {b.vertices:,} E {b.edges:,} F {b.faces:,} bytes {b.bytes:,}"
+              + (f" (file: V {row.file_vertices:,}, bytes {row.file_bytes:,})" if row.file_bytes is not None else ""),
+              file=out)
         print(f"after:  V {a.vertices:,} E {a.edges:,} F {a.faces:,} bytes {a.bytes:,} "
               f"({row.decrease('bytes'):.2f} % smaller)", file=out)
         print(f"wrote {args.output} and {side}" + (f" and {args.preview}" if args.preview else ""), file=out)

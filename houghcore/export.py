@@ -4,9 +4,9 @@ crash or an error never leaves a half-written or clobbered output.
 
 Notes
 -----
-The OBJ layout is ``# header`` lines, ``v x y z`` lines in the given printf number format,
-``vt`` and ``vn`` lines when the mesh has them, one ``#sphere cx cy cz r`` line per
-primitive, then ``f a b c`` lines (``f a/b/c ...`` with texture coordinates or normals) with
+The OBJ layout is ``# header`` lines (the input OBJ's own leading comments), ``v x y z``
+lines in the given printf number format, ``vt`` and ``vn`` lines when the mesh has them, one
+``#sphere cx cy cz r`` line per primitive, then ``f a b c`` lines (``f a/b/c ...`` with texture coordinates or normals) with
 1-based indices. The primitive lines are comments, so any OBJ reader loads the remaining
 mesh unchanged.
 """
@@ -17,6 +17,7 @@ import json
 import math
 import os
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -241,29 +242,61 @@ def write_obj(path, vertices, faces, *, primitives=(), number_format: str = "%.6
 
 
 def simplified_obj_text(mesh, simplified) -> str:
-    """The exact text :func:`write_simplified` writes: the kept mesh, its texture coordinates
-    and file normals, and the primitives, in the source mesh's number formats.
+    """The exact text :func:`write_simplified` writes: the input's header comment lines, the
+    kept mesh (:func:`output_parts`: a triangle soup welded), its texture coordinates and file
+    normals, and the primitives, in the source mesh's number formats.
 
     Parameters
     ----------
     mesh : houghcore.mesh.Mesh
-        The input mesh (its number formats are used).
+        The input mesh (its header lines and number formats are used).
     simplified : houghcore.substitute.Simplified
+        Of ``mesh`` (``houghcore.pipeline.simplify(mesh, ...)``).
     """
-    return obj_text(simplified.vertices, simplified.faces, primitives=simplified.primitives,
-                    **_obj_style(mesh, simplified))
+    part = output_parts(mesh, simplified)
+    return obj_text(part.vertices, part.faces, primitives=part.primitives, **_obj_style(mesh, part))
+
+
+def output_parts(mesh, simplified):
+    """The vertices and faces the simplified OBJ holds: ``simplified`` itself, or when ``mesh``
+    is a triangle soup (:attr:`houghcore.mesh.Mesh.is_soup`, every STL) the kept faces on the
+    mesh welded by position (:attr:`houghcore.mesh.Mesh.soup_weld`).
+
+    Welding changes only vertex indices: the faces, their order (``kept_faces``), their corner
+    attributes and the primitives (which name input faces) are those of ``simplified``. The
+    welded vertices keep the order of the welded input, so the parts of ``simplify(mesh, [])``
+    are the whole welded mesh and those of any substitution a sub-sequence of it;
+    ``kept_vertices`` then indexes the welded vertices.
+
+    Returns
+    -------
+    houghcore.substitute.Simplified
+    """
+    weld = getattr(mesh, "soup_weld", None)
+    if weld is None or not len(simplified.faces):
+        return simplified
+    index, welded = weld
+    kept = np.asarray(simplified.kept_vertices, np.int64)
+    if len(kept) and kept.max() >= len(index):
+        raise ValueError(f"the simplified model refers to vertex {int(kept.max())}, the mesh has {len(index)}")
+    ids = index[kept][np.asarray(simplified.faces, np.int64)]
+    used = np.unique(ids)
+    remap = np.full(len(welded), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    return replace(simplified, vertices=welded[used], faces=remap[ids], kept_vertices=used)
 
 
 def mesh_obj_text(mesh) -> str:
-    """``mesh`` itself as :func:`write_simplified` would write it (no primitives): Table I's
-    before-bytes for a mesh that has no file."""
+    """``mesh`` itself, every vertex as read (a soup not welded), in its number formats and
+    after its header lines, without primitives."""
     return obj_text(mesh.vertices, mesh.faces, **_obj_style(mesh, mesh))
 
 
 def _obj_style(mesh, part) -> dict:
     return {"number_format": mesh.number_format or "%.6f", "texcoord_format": mesh.texcoord_format,
             "normal_format": mesh.normal_format, "texcoords": part.texcoords, "face_texcoords": part.face_texcoords,
-            "file_normals": part.file_normals, "face_file_normals": part.face_file_normals}
+            "file_normals": part.file_normals, "face_file_normals": part.face_file_normals,
+            "header_lines": getattr(mesh, "header_lines", ())}
 
 
 def read_obj_primitives(path) -> list:
@@ -427,6 +460,6 @@ def write_simplified(out_obj, mesh, simplified, *, parameters: dict, preview=Non
 
 
 __all__ = ["PREVIEW_FORMATS", "atomic_write_bytes", "atomic_write_npy", "atomic_write_text",
-           "ensure_not_input", "mesh_obj_text", "obj_text", "read_obj_primitives", "sidecar_path",
+           "ensure_not_input", "mesh_obj_text", "obj_text", "output_parts", "read_obj_primitives", "sidecar_path",
            "sidecar_text", "simplified_obj_text", "write_obj", "write_preview", "write_sidecar",
            "write_simplified"]

@@ -3,7 +3,8 @@
 Vertex order, face order and counts are exactly those of the file: nothing is merged,
 reordered or removed (degenerate and duplicate faces stay; an STL gives 3 vertices per
 facet). Polygons with more than 3 corners become a fan ``(a, b, c), (a, c, d), ...`` whose
-triangles take the polygon's place in the face order.
+triangles take the polygon's place in the face order. Table I counts and writes a triangle
+soup welded by position (:attr:`Mesh.soup_weld`, :data:`WELD_TOLERANCE`).
 
 Notes
 -----
@@ -17,6 +18,7 @@ import os
 import re
 import unicodedata
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +32,13 @@ FORMATS = {".obj": "obj", ".ply": "ply", ".stl": "stl", ".off": "off", ".glb": "
 #: Largest coordinate magnitude accepted: squares, cross products and sums over millions of
 #: vertices stay finite in float64 (|x| near 1e154 already overflows a square).
 MAX_COORDINATE = 1e100
+#: Table I welds a triangle soup's vertices closer than this fraction of the bounding-box
+#: diagonal (:func:`weld_by_position`). CAD exporters write a shared corner as the same
+#: float32, except for noise around zero (1e-17, -0.0): the six STL parts in
+#: shared/models/cad have such noise up to 1.3e-15 of the diagonal and no two distinct corners
+#: closer than 1.2e-5 of it. Exact equality leaves angle_block and octagonal_pocket unwelded
+#: at those corners (398 V instead of 352).
+WELD_TOLERANCE = 1e-9
 _BOM = b"\xef\xbb\xbf"
 
 
@@ -89,6 +98,9 @@ class Mesh:
         0-based index into ``file_normals`` of each face corner, ``-1`` for none.
     texcoord_format, normal_format : str
         printf formats reproducing the source's ``vt`` and ``vn`` numbers.
+    header_lines : tuple of str
+        The comment lines at the top of an OBJ file (``#`` included), before its first
+        record; the simplified OBJ starts with them again.
 
     Notes
     -----
@@ -109,11 +121,13 @@ class Mesh:
     face_file_normals: Faces | None = None
     texcoord_format: str = "%.6f"
     normal_format: str = "%.6f"
+    header_lines: tuple = ()
 
     def __post_init__(self) -> None:
         v, f = _validated(self.vertices, self.faces, self.path)
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "faces", f)
+        object.__setattr__(self, "header_lines", tuple(str(h) for h in (self.header_lines or ())))
         for name, widths in (("texcoords", (1, 2, 3)), ("file_normals", (3,))):
             values, index = _validated_corners(getattr(self, name), getattr(self, "face_" + name), len(f),
                                                name=name, widths=widths, path=self.path)
@@ -140,6 +154,21 @@ class Mesh:
         """Length of the bounding-box diagonal."""
         lo, hi = self.bounds
         return float(np.linalg.norm(hi - lo))
+
+    @cached_property
+    def is_soup(self) -> bool:
+        """A triangle soup: faces, and no vertex used by two face corners (every STL)."""
+        return bool(len(self.faces)) and int(np.bincount(self.faces.ravel()).max()) == 1
+
+    @cached_property
+    def soup_weld(self) -> tuple[np.ndarray, Points] | None:
+        """``(index, vertices)`` of :func:`weld_by_position` when :attr:`is_soup`, else None.
+
+        Table I counts and writes a soup welded (the file's own V is reported beside it); an
+        indexed mesh is left as its author indexed it (a vertex split at a texture seam is a
+        real vertex of the OBJ). Computed once per mesh.
+        """
+        return weld_by_position(self.vertices, WELD_TOLERANCE * self.diagonal) if self.is_soup else None
 
 
 @dataclass(frozen=True)
@@ -258,7 +287,7 @@ def _validated_corners(values, index, n_faces: int, *, name: str, widths=(3,), p
 
 
 def from_arrays(vertices, faces, *, path=None, number_format: str = "%.9g", texcoords=None, face_texcoords=None,
-                file_normals=None, face_file_normals=None) -> Mesh:
+                file_normals=None, face_file_normals=None, header_lines=()) -> Mesh:
     """A validated :class:`Mesh` from arrays (copied; the inputs are not touched).
 
     Parameters
@@ -272,6 +301,8 @@ def from_arrays(vertices, faces, *, path=None, number_format: str = "%.9g", texc
         printf format for writing coordinates (texture coordinates and normals too).
     texcoords, face_texcoords, file_normals, face_file_normals : array_like, optional
         Corner attributes, in pairs (see :class:`Mesh`).
+    header_lines : sequence of str
+        Comment lines the simplified OBJ starts with.
 
     Raises
     ------
@@ -280,7 +311,8 @@ def from_arrays(vertices, faces, *, path=None, number_format: str = "%.9g", texc
     """
     return Mesh(vertices, faces, path=None if path is None else str(path), number_format=number_format,
                 texcoords=texcoords, face_texcoords=face_texcoords, file_normals=file_normals,
-                face_file_normals=face_file_normals, texcoord_format=number_format, normal_format=number_format)
+                face_file_normals=face_file_normals, texcoord_format=number_format, normal_format=number_format,
+                header_lines=tuple(header_lines))
 
 
 def count_edges(faces) -> int:
@@ -298,6 +330,51 @@ def count_edges(faces) -> int:
     key = lo[keep] * (int(hi.max()) + 1) + hi[keep]
     key.sort()                                 # a sort and a diff: numpy's hash unique is 10x slower here
     return int(np.count_nonzero(key[1:] != key[:-1]) + 1)
+
+
+def weld_by_position(vertices, tolerance: float = 0.0) -> tuple[np.ndarray, Points]:
+    """Merge coincident vertices: those at most ``tolerance`` apart (Euclidean), transitively.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    tolerance : float
+        0: exactly equal coordinates only (``-0.0`` equals ``0.0``).
+
+    Returns
+    -------
+    index : (n,) int64
+        The welded vertex of each input vertex; welded vertices are numbered in the order
+        of their first input vertex, so the result does not depend on anything but the order
+        of ``vertices``.
+    welded : (k, 3) float64
+        The position of each welded vertex: that of its first input vertex (a position the
+        file holds, not an average).
+    """
+    v = np.ascontiguousarray(np.asarray(vertices, np.float64).reshape(-1, 3) + 0.0)   # -0.0 -> 0.0
+    if not len(v):
+        return np.zeros(0, np.int64), v
+    _, first, inverse = np.unique(v.view(np.dtype((np.void, 24))).ravel(), return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    if tolerance > 0 and len(first) > 1:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(v[first]).query_pairs(tolerance, output_type="ndarray")
+        if len(pairs):
+            k = len(first)
+            graph = coo_matrix((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])), shape=(k, k))
+            _, label = connected_components(graph, directed=False)
+            group_first = np.full(label.max() + 1, len(v), np.int64)
+            np.minimum.at(group_first, label, first)
+            first, inverse = group_first, label[inverse]
+    order = np.argsort(first, kind="stable")
+    rank = np.empty(len(first), np.int64)
+    rank[order] = np.arange(len(first))
+    welded = v[first[order]]
+    welded.setflags(write=False)
+    return rank[inverse], welded
 
 
 def mesh_stats(mesh: Mesh) -> MeshStats:
@@ -389,5 +466,5 @@ def _content_hint(data: bytes, fmt: str) -> str:
 _READERS = {"obj": read_obj, **READERS}
 
 
-__all__ = ["FORMATS", "FORMAT_SAMPLE", "Mesh", "MeshError", "MeshStats", "count_edges", "detect_number_format",
-           "from_arrays", "load_mesh", "mesh_stats"]
+__all__ = ["FORMATS", "FORMAT_SAMPLE", "Mesh", "MeshError", "MeshStats", "WELD_TOLERANCE", "count_edges",
+           "detect_number_format", "from_arrays", "load_mesh", "mesh_stats", "weld_by_position"]

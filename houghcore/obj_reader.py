@@ -43,7 +43,8 @@ def read_obj(data: bytes, path=None) -> dict:
     -------
     dict
         ``vertices``, ``faces``, ``triangulated``, ``number_format``, ``texcoords``,
-        ``face_texcoords``, ``file_normals``, ``face_file_normals``, and ``texcoord_format``
+        ``face_texcoords``, ``file_normals``, ``face_file_normals``, ``header_lines`` (the
+        leading comment lines, ``#`` included, as text), and ``texcoord_format``
         (``normal_format``) when there are texture coordinates (normals).
 
     Raises
@@ -71,7 +72,7 @@ def read_obj(data: bytes, path=None) -> dict:
         k = int(np.argmax(counts < 3))
         raise ParseError(f"face {k} (line {rows['f'][k] + 1}) has {counts[k]} corners; a face needs at least 3")
     tri, split = fan_corners(counts)
-    out = {"triangulated": split, "number_format": formats["v"]}
+    out = {"triangulated": split, "number_format": formats["v"], "header_lines": _header(lines)}
     for kind, name, flat in zip(_KINDS, ("vertices", "texcoords", "file_normals"), corners):
         face_name = {"vertices": "faces"}.get(name, "face_" + name)
         idx = None
@@ -84,6 +85,21 @@ def read_obj(data: bytes, path=None) -> dict:
         else:
             out[name], out[face_name] = None, None
     return out
+
+
+_HASH = 35
+_PRIMITIVE_LINE = ("#sphere", "#cylinder", "#plane")
+
+
+def _header(lines: "_Lines") -> tuple:
+    """The comment lines before the first record (blank lines skipped), decoded as UTF-8."""
+    first = lines.byte(0)
+    lead = (first == _HASH) | (first == _NL)
+    end = int(np.argmin(lead)) if not lead.all() else len(lead)
+    idx = np.flatnonzero(first[:end] == _HASH)
+    text = (lines.data[s:e].decode("utf-8", errors="replace")
+            for s, e in zip(lines.starts[idx].tolist(), lines.ends[idx].tolist()))
+    return tuple(t for t in text if not t.startswith(_PRIMITIVE_LINE))
 
 
 def _normalised(data: bytes) -> bytes:

@@ -222,20 +222,27 @@ def simplify(mesh: Mesh, primitives) -> Simplified:
 
 
 def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) -> TableRow:
-    """Table I counts: the input file against the simplified OBJ, primitives included.
+    """Table I counts, like compared with like: the unchanged mesh against the simplified
+    model, both as the OBJ :func:`houghcore.export.write_simplified` writes.
 
-    The after-bytes are those of :func:`houghcore.export.simplified_obj_text`, the exact file
-    :func:`houghcore.export.write_simplified` writes; a mesh without a file counts its own
-    OBJ text as the before-bytes.
+    Before and after are counted on :func:`houghcore.export.output_parts` and sized by
+    :func:`houghcore.export.simplified_obj_text`, of ``simplify(mesh, [])`` (nothing
+    substituted) and of ``simplified``: the same writer, number formats and header lines, so
+    no substitution is exactly 0.00 % in every input format. A triangle soup (every STL) is
+    counted and written welded by position (:attr:`houghcore.mesh.Mesh.soup_weld`), and
+    vertices no face uses are not written. The input file as read (its vertex count, its size
+    in bytes) is reported beside, as ``file_vertices`` and ``file_bytes``.
     """
     import os
 
-    from .export import mesh_obj_text, simplified_obj_text
+    from .export import output_parts, simplified_obj_text
 
-    st = mesh_stats(mesh)
-    after_bytes = len(simplified_obj_text(mesh, simplified).encode("utf-8"))
-    before_bytes = st.bytes if st.bytes is not None else len(mesh_obj_text(mesh).encode("utf-8"))
-    before = Counts(st.vertices, st.edges, st.faces, int(before_bytes))
-    after = Counts(len(simplified.vertices), count_edges(simplified.faces), len(simplified.faces), after_bytes)
+    def counts(simp: Simplified) -> Counts:
+        part = output_parts(mesh, simp)
+        return Counts(len(part.vertices), count_edges(part.faces), len(part.faces),
+                      len(simplified_obj_text(mesh, simp).encode("utf-8")))
+
+    before, after = counts(simplify(mesh, ())), counts(simplified)
     label = name or (os.path.splitext(os.path.basename(mesh.path))[0] if mesh.path else "mesh")
-    return TableRow(label, before, after, len(simplified.primitives))
+    return TableRow(label, before, after, len(simplified.primitives), file_vertices=mesh.n_vertices,
+                    file_bytes=mesh.file_bytes)

@@ -178,6 +178,9 @@ def report_text(rows, sections, params) -> str:
     kinds = ", ".join(params.kinds)
     bound = "none" if params.max_error is None else f"{100 * params.max_error:g} % of the diagonal"
     return (f"# Hough simplification report\n\nKinds: {kinds}; max error: {bound}. "
+            "Orig. and New sizes are both the OBJ this tool writes (same writer, number formats and "
+            "header; a triangle soup counted and written welded by position); File #V and File size are "
+            "the input file as read. "
             "Error columns are in % of the bounding-box diagonal; decimation is quadric edge collapse "
             "to the same OBJ bytes.\n\n" + format_table(list(rows), "md") + "\n" + "\n".join(sections))
 
