@@ -108,12 +108,12 @@ def run_table_task(path, params_dict: dict, error: bool = False):
     -------
     houghcore.metrics.TableRow
     """
-    from .greedy import find_primitives
+    from .engine import run
     from .mesh import load_mesh
     from .pipeline import simplify, table_row
 
     mesh = load_mesh(path)
-    prims, _, _ = find_primitives(mesh, parameters_from_dict(params_dict))
+    prims = run(mesh, parameters_from_dict(params_dict)).primitives
     simp = simplify(mesh, prims)
     row = table_row(mesh, simp)
     if error:
@@ -133,13 +133,13 @@ def run_simplify_task(path, out, params_dict: dict, preview=None) -> dict:
         ``primitives`` (each without its face list) and ``table`` (``TableRow.as_dict()``).
     """
     from .export import write_simplified
-    from .greedy import find_primitives
+    from .engine import run
     from .mesh import load_mesh
     from .pipeline import simplify, table_row
 
     params = parameters_from_dict(params_dict)
     mesh = load_mesh(path)
-    prims, _, _ = find_primitives(mesh, params)
+    prims = run(mesh, params).primitives
     simp = simplify(mesh, prims)
     written = write_simplified(out, mesh, simp, parameters=params.as_dict(), preview=preview)
     return {"input": os.fspath(path), "output": written["obj"], "sidecar": written["sidecar"],

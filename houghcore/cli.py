@@ -48,12 +48,12 @@ def _positive_int(text: str) -> int:
 
 
 def _kinds(text: str) -> tuple:
-    from .greedy import check_kinds
+    from .engine import all_kinds, check_kinds
 
     try:
-        return tuple(dict.fromkeys(check_kinds(k.strip() for k in text.split(",") if k.strip())))
+        return check_kinds(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected some of sphere,cylinder,plane, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected some of {','.join(all_kinds())} or all, got {text!r}") from None
 
 
 def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None:
@@ -64,19 +64,22 @@ def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None
 
 
 def _detect_options(p: argparse.ArgumentParser) -> None:
+    from .engine import DEFAULT_MAX_ERROR
+
     _grid_options(p)
-    p.add_argument("--spheres", type=_positive_int, default=1, metavar="K", help="spheres to find (default 1)")
-    p.add_argument("--area-weighted", action="store_true", help="weight each face's vote by its area")
     p.add_argument("--kinds", type=_kinds, default=("sphere",), metavar="KIND,...",
-                   help="primitive kinds, some of sphere,cylinder,plane (default sphere); more than one "
-                        "kind, or --max-error, takes them greedily by bytes saved (houghcore.greedy)")
+                   help="primitive kinds, some of sphere,cylinder,plane, or all (default sphere, the paper's)")
+    p.add_argument("--max-error", type=_positive_float, metavar="E",
+                   help="error budget, a fraction of the bounding-box diagonal: no primitive whose own Hausdorff "
+                        "error exceeds it is taken, and each takes every connected face within it "
+                        f"(default {DEFAULT_MAX_ERROR:g}, i.e. {100 * DEFAULT_MAX_ERROR:g} %%)")
+    p.add_argument("--spheres", type=_positive_int, default=0, metavar="K",
+                   help="at most K spheres (default: as many as pay; the paper's Table I is 1)")
     p.add_argument("--cylinders", type=_positive_int, default=0, metavar="K",
                    help="at most K cylinders (implies the kind; default: as many as pay)")
     p.add_argument("--planes", type=_positive_int, default=0, metavar="K",
                    help="at most K planes (implies the kind; default: as many as pay)")
-    p.add_argument("--max-error", type=_positive_float, metavar="E",
-                   help="take a primitive only when its own Hausdorff error is at most E times the "
-                        "bounding-box diagonal (greedy loop)")
+    p.add_argument("--area-weighted", action="store_true", help="weight each face's vote by its area")
 
 
 def _batch_options(p: argparse.ArgumentParser) -> None:
@@ -89,8 +92,8 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="houghcore", description="Sphere Hough transform of face-normal lines: "
-                     "detect spheres in triangle meshes and replace their faces by the sphere.")
+    parser = _Parser(prog="houghcore", description="Hough transforms of face normals: detect spheres, cylinders "
+                     "and planes in triangle meshes within an error budget and replace their faces by them.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("stats", help="V, E, F and file bytes of a mesh")
     p.add_argument("mesh")
@@ -140,7 +143,7 @@ def _params(args):
         if count and kind not in kinds:
             kinds += (kind,)
     return Parameters(cell_size=getattr(args, "cell_size", None), resolution=getattr(args, "resolution", None),
-                      spheres=getattr(args, "spheres", 1), area_weighted=getattr(args, "area_weighted", False),
+                      spheres=getattr(args, "spheres", 0), area_weighted=getattr(args, "area_weighted", False),
                       origin=tuple(args.origin) if getattr(args, "origin", None) else None,
                       shape=tuple(args.shape) if getattr(args, "shape", None) else None,
                       kinds=kinds, cylinders=getattr(args, "cylinders", 0), planes=getattr(args, "planes", 0),
@@ -153,79 +156,56 @@ def _load(path: str):
     return load_mesh(path)
 
 
-class _Found:
-    """What a detection found: the paper's :class:`~houghcore.pipeline.Detection` (sphere only)
-    or the greedy loop's result, and the primitives either way."""
-
-    def __init__(self, mesh, params, primitives, det, greedy):
-        self.mesh, self.params, self.primitives, self.det, self.greedy = mesh, params, primitives, det, greedy
-
-
-def _detect(mesh, params, label: str) -> _Found:
-    from .greedy import find_primitives
+def _detect(mesh, params, label: str):
+    """:func:`houghcore.engine.run` with a progress bar."""
+    from .engine import run
     from .progress import Progress
 
     with Progress(f"{label}: primitives") as prog:
-        prims, det, greedy = find_primitives(mesh, params, progress=prog)
-    return _Found(mesh, params, prims, det, greedy)
+        return run(mesh, params, progress=prog)
 
 
-def _sphere_json(fit) -> dict:
-    return fit.sphere.as_dict()
-
-
-def _cylinder_json(c) -> dict:
-    d = c.as_dict()
-    d.update(axis_direction=d["axis"], height=c.height)
-    return d
-
-
-def _detection_json(found) -> dict:
+def _detection_json(mesh, result) -> dict:
     from .mesh import mesh_stats
-    from .normals import face_frames
-    from .pipeline import make_grid
 
-    det, mesh = found.det, found.mesh
-    if det is not None:
-        d = {"mesh": mesh_stats(mesh).as_dict(), "grid": det.grid.as_dict(),
-             "degenerate_faces": det.frames.n_degenerate, "triangulated_polygons": mesh.triangulated,
-             "spheres": [_sphere_json(f) for f in det.fits]}
-    else:
-        d = {"mesh": mesh_stats(mesh).as_dict(), "grid": make_grid(mesh.bounds, found.params).as_dict(),
-             "degenerate_faces": face_frames(mesh.vertices, mesh.faces).n_degenerate,
-             "triangulated_polygons": mesh.triangulated,
-             "spheres": [p.as_dict() for p in found.primitives if p.kind == "sphere"]}
-    d["cylinders"] = [_cylinder_json(p) for p in found.primitives if p.kind == "cylinder"]
-    d["planes"] = [p.as_dict() for p in found.primitives if p.kind == "plane"]
-    if found.greedy is not None:
-        d["greedy"] = [s.as_dict() for s in found.greedy.steps]
+    ctx = result.state.context
+    prims = result.primitives
+    d = {"mesh": mesh_stats(mesh).as_dict(), "budget": result.budget,
+         "budget_units": result.budget * float(mesh.diagonal), "kinds": list(ctx.kinds),
+         "grids": [g.as_dict() for g in ctx.memory.get("sphere", {}).get("grids", [])],
+         "degenerate_faces": ctx.frames.n_degenerate, "triangulated_polygons": mesh.triangulated}
+    if d["grids"]:
+        d["grid"] = d["grids"][-1] if len(d["grids"]) > 1 else d["grids"][0]
+    for kind in ctx.kinds:
+        d[kind + "s"] = [_primitive_json(p) for p in prims if p.kind == kind]
+    d["steps"] = [c.as_dict() for c in result.steps]
     return d
 
 
-def _print_primitives(found, out) -> None:
-    if found.det is not None:
-        _print_spheres(found.det, out)
-        return
-    if not found.primitives:
-        print("no primitive pays", file=out)
-    for n, (p, s) in enumerate(zip(found.primitives, found.greedy.steps), 1):
-        print(f"{n}: {p.obj_line('%.6g')}  faces {s.faces} saves {s.bytes_saved} B for {s.own_bytes} B, "
-              f"error {100 * s.error:.3f} % of the diagonal", file=out)
+def _primitive_json(p) -> dict:
+    d = p.as_dict()
+    if p.kind == "cylinder":
+        d.update(axis_direction=d["axis"], height=p.height)
+    return d
 
 
-def _print_spheres(det, out) -> None:
-    g = det.grid
-    print(f"grid: cube {g.cell_size:.6g}, shape {g.shape[0]}x{g.shape[1]}x{g.shape[2]}, "
-          f"origin ({', '.join(f'{v:.6g}' for v in g.origin)})", file=out)
-    if det.frames.n_degenerate:
-        print(f"zero-area faces left out of voting: {det.frames.n_degenerate}", file=out)
-    if not det.fits:
-        print("no sphere found", file=out)
-    for n, f in enumerate(det.fits, 1):
-        c = f.sphere.center
-        print(f"sphere {n}: centre ({c[0]:.6g}, {c[1]:.6g}, {c[2]:.6g}) radius {f.sphere.radius:.6g} "
-              f"faces {len(f.faces)} votes {f.votes:.0f} cell {list(f.cell)} "
-              f"(paper radius {f.curve.radius:.6g}, rms {f.rms:.3g})", file=out)
+def _print_primitives(mesh, result, out) -> None:
+    ctx = result.state.context
+    print(f"budget: {100 * result.budget:g} % of the diagonal ({result.budget * mesh.diagonal:.6g} units); "
+          f"kinds {','.join(ctx.kinds)}", file=out)
+    for g in ctx.memory.get("sphere", {}).get("grids", []):
+        print(f"grid: cube {g.cell_size:.6g}, shape {g.shape[0]}x{g.shape[1]}x{g.shape[2]}, "
+              f"origin ({', '.join(f'{v:.6g}' for v in g.origin)})", file=out)
+    if ctx.frames.n_degenerate:
+        print(f"zero-area faces left out of voting: {ctx.frames.n_degenerate}", file=out)
+    if not result.primitives:
+        print("no primitive found within the budget that pays", file=out)
+    for n, c in enumerate(result.steps, 1):
+        prov = c.provenance
+        extra = (f" votes {prov['votes']:.0f} cell {prov['cell']} cube {prov['cell_size']:.6g}"
+                 if c.kind == "sphere" and "cell" in prov else "")
+        print(f"{n}: {c.primitive.obj_line('%.6g')}  faces {len(c.faces)} saves {c.bytes_saved} B net "
+              f"({c.own_bytes} B line), error {100 * c.error:.3f} % of the diagonal{extra}", file=out)
 
 
 def cmd_stats(args, out) -> int:
@@ -242,11 +222,12 @@ def cmd_stats(args, out) -> int:
 
 
 def cmd_detect(args, out) -> int:
-    found = _detect(_load(args.mesh), _params(args), args.mesh)
+    mesh = _load(args.mesh)
+    result = _detect(mesh, _params(args), args.mesh)
     if args.json:
-        print(json.dumps(_detection_json(found)), file=out)
+        print(json.dumps(_detection_json(mesh, result)), file=out)
     else:
-        _print_primitives(found, out)
+        _print_primitives(mesh, result, out)
     return 0
 
 
@@ -265,17 +246,17 @@ def _simplify_one(args, path: str, out) -> int:
         ensure_not_input(target, path)  # before the detection runs; write_simplified checks again
     mesh = _load(path)
     params = _params(args)
-    det = _detect(mesh, params, path)
-    simp = simplify(mesh, det.primitives)
+    result = _detect(mesh, params, path)
+    simp = simplify(mesh, result.primitives)
     written = write_simplified(args.output, mesh, simp, parameters=params.as_dict(), preview=args.preview)
     side = written["sidecar"]
     row = table_row(mesh, simp)
     if args.json:
-        d = _detection_json(det)
+        d = _detection_json(mesh, result)
         d.update(table=row.as_dict(), output=args.output, sidecar=side, preview=args.preview)
         print(json.dumps(d), file=out)
     else:
-        _print_primitives(det, out)
+        _print_primitives(mesh, result, out)
         b, a = row.before, row.after
         print(f"before: V {b.vertices:,} E {b.edges:,} F {b.faces:,} bytes {b.bytes:,}"
               + (f" (file: V {row.file_vertices:,}, bytes {row.file_bytes:,})" if row.file_bytes is not None else ""),
@@ -345,6 +326,10 @@ def cmd_table(args, out) -> int:
     items = [(path, params, True) if args.error else (path, params) for path in args.meshes]
     results = _run_tasks(run_table_task, items, args, "table")
     out.write(format_table([r.value for r in results if r.ok], args.format))
+    if args.format == "md":
+        from .engine import budget_of
+
+        print(f"\nBudget: {100 * budget_of(_params(args)):g} % of the bounding-box diagonal per primitive.", file=out)
     return EXIT_USAGE if any(not r.ok for r in results) else 0
 
 

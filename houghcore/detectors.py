@@ -94,8 +94,7 @@ class SphereDetector:
         hit = cache.get(key)
         if hit is not None and hit[0] == votes and active[hit[2]].all():
             return hit[1]
-        m = ctx.mesh
-        fit = fit_sphere_at_peak(m.vertices, m.faces, ctx.frames, grid, cell, votes=votes, active=active,
+        fit = fit_sphere_at_peak(ctx.vertices, ctx.faces, ctx.frames, grid, cell, votes=votes, active=active,
                                  options=ctx.params.sphere)
         if fit is not None:
             cache[key] = (votes, fit, np.union1d(fit.candidates, fit.faces))
@@ -109,8 +108,7 @@ class CylinderDetector:
     def propose(self, ctx, active) -> list:
         from .cylinder import find_cylinders
 
-        m = ctx.mesh
-        return [f.cylinder for f in find_cylinders(m.vertices, m.faces, ctx.frames, active=np.array(active))]
+        return [f.cylinder for f in find_cylinders(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
 
 
 class PlaneDetector:
@@ -120,8 +118,7 @@ class PlaneDetector:
     def propose(self, ctx, active) -> list:
         from .plane import find_planes
 
-        m = ctx.mesh
-        return [f.plane for f in find_planes(m.vertices, m.faces, ctx.frames, active=np.array(active))]
+        return [f.plane for f in find_planes(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
 
 
 register(SphereDetector())

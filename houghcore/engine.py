@@ -131,7 +131,7 @@ class Context:
 
     def __init__(self, mesh, params, frames=None) -> None:
         from .normals import face_frames
-        from .objsize import ObjSizer
+        from .objsize import ObjSizer, working_parts
         from .regions import face_adjacency
 
         self.mesh = mesh
@@ -142,7 +142,8 @@ class Context:
         self.tolerance = self.budget * self.diagonal
         self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
         self.sizer = ObjSizer(mesh)
-        self.adjacency = face_adjacency(mesh.vertices, mesh.faces, tolerance=1e-9 * self.diagonal)
+        self.vertices, self.faces = working_parts(mesh)
+        self.adjacency = face_adjacency(self.vertices, self.faces)
         self.detectors = {k: registered()[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
         self.caps = {k: int(getattr(params, {"sphere": "spheres", "cylinder": "cylinders",
@@ -156,7 +157,7 @@ class Context:
         from .regions import region
 
         m = self.mesh
-        prim = region(prim, m.vertices, m.faces, self.frames, self.adjacency, active, self.tolerance)
+        prim = region(prim, self.vertices, self.faces, self.frames, self.adjacency, active, self.tolerance)
         if prim is None or len(prim.faces) < MIN_FACES:
             return None
         gone = removed.copy()
@@ -195,7 +196,7 @@ class Context:
         for c in cands:
             for i, k in enumerate(kept):
                 if similar(k.primitive, c.primitive, self.tolerance):
-                    u = merged(k.primitive, c.primitive, self.mesh.vertices, self.mesh.faces)
+                    u = merged(k.primitive, c.primitive, self.vertices, self.faces)
                     u = self.decide(u, active, removed, lines, size, k.provenance) if u is not None else None
                     if u is not None and u.bytes_saved >= k.bytes_saved:
                         kept[i] = u
@@ -265,9 +266,9 @@ class EngineState:
         taken = self.taken + (cand,)
         lines = self.line_bytes + cand.own_bytes
         size = ctx.sizer.size(removed, extra=lines)
-        touched = np.zeros(len(ctx.mesh.vertices), bool)
-        touched[np.asarray(ctx.mesh.faces)[cand.faces].reshape(-1)] = True
-        faces = np.asarray(ctx.mesh.faces)
+        faces = ctx.faces
+        touched = np.zeros(len(ctx.vertices), bool)
+        touched[faces[cand.faces].reshape(-1)] = True
         pool = {}
         for kind in ctx.kinds:
             if kind == cand.kind and getattr(ctx.detectors[kind], "refresh_on_accept", True):

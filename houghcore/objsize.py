@@ -49,21 +49,33 @@ def _compacted_index(index: Int, keep_rows: Bool, n: int) -> tuple[Int, Bool]:
     return new, used
 
 
+def working_parts(mesh):
+    """The vertices and faces the engine works on: the mesh's own, or a triangle soup welded
+    by position (:attr:`houghcore.mesh.Mesh.soup_weld`), as the simplified OBJ is written
+    (:func:`houghcore.export.output_parts`). Faces keep their order and count."""
+    weld = getattr(mesh, "soup_weld", None)
+    if weld is None:
+        return np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)
+    index, welded = weld
+    return np.asarray(welded, np.float64), np.asarray(index, np.int64)[np.asarray(mesh.faces, np.int64)]
+
+
 class ObjSizer:
     """Exact byte size of the simplified OBJ of ``mesh`` for a set of removed faces.
 
     Parameters
     ----------
     mesh : houghcore.mesh.Mesh
-        Written in its own number formats, with its texture coordinates and file normals.
+        Written in its own number formats, with its texture coordinates and file normals; a
+        triangle soup welded (:func:`working_parts`).
     """
 
     def __init__(self, mesh) -> None:
         fmt = mesh.number_format or "%.6f"
         self.number_format = fmt
-        self.faces = np.asarray(mesh.faces, np.int64)
-        self.n_vertices = len(mesh.vertices)
-        self.vbytes = _record_bytes(mesh.vertices, fmt, "v")
+        vertices, self.faces = working_parts(mesh)
+        self.n_vertices = len(vertices)
+        self.vbytes = _record_bytes(vertices, fmt, "v")
         self.ft = None if mesh.face_texcoords is None else np.asarray(mesh.face_texcoords, np.int64)
         self.fn = None if mesh.face_file_normals is None else np.asarray(mesh.face_file_normals, np.int64)
         self.tbytes = (None if self.ft is None
@@ -99,4 +111,4 @@ class ObjSizer:
         return total + extra + sum(self.primitive_bytes(p) for p in primitives)
 
 
-__all__ = ["ObjSizer"]
+__all__ = ["ObjSizer", "working_parts"]

@@ -1,8 +1,9 @@
-"""The one pipeline both the CLI and the viewer run: frames -> grid -> votes -> peaks ->
-spheres -> substitution -> Table I counts.
+"""The steps both the CLI and the viewer run around the engine: parameters, grid, votes,
+face references, substitution and Table I counts.
 
-Each step is a plain function so the viewer can run them one at a time (move the cube size,
-step through peaks, accept a sphere); :func:`detect` chains them for batch use.
+The detection itself, the one loop from votes to accepted primitives, is
+:func:`houghcore.engine.run` (and :func:`houghcore.engine.start` / ``accept`` step by
+step, as the viewer does); this module holds the plain steps it and the viewer share.
 """
 from __future__ import annotations
 
@@ -12,13 +13,11 @@ import numpy as np
 
 from .accumulator import vote
 from .grid import GridTooLargeError, VoxelGrid
-from .mesh import Mesh, count_edges, mesh_stats
+from .mesh import Mesh, count_edges
 from .metrics import Counts, TableRow
-from .normals import FaceFrames, face_frames
-from .peaks import Peaks, find_peaks
-from .primitives import Sphere
+from .normals import FaceFrames
 from .sparse import SparseVotes, sparse_votes
-from .sphere import SphereFit, SphereOptions, fit_sphere_at_peak
+from .sphere import SphereOptions
 from .substitute import Simplified, substitute
 
 #: Cubes along the longest bounding-box edge when neither cell size nor resolution is given.
@@ -38,35 +37,44 @@ class Parameters:
     origin, shape : optional
         Explicit grid origin (3,) and shape (3,); default the bounding-box minimum and
         ``ceil(extent / s)``.
-    spheres : int
-        How many spheres to find (fewer when the mesh has no more).
+    spheres, cylinders, planes : int
+        The most primitives of each kind to take; 0 (the default for every kind): as many as
+        pay within the budget. The paper's Table I is ``spheres=1``.
     peaks_per_sphere : int
-        Peaks tried for each sphere; the one whose sphere replaces most faces wins.
+        Peaks fitted per scale each time the spheres are voted.
     min_distance : int
         Non-maximum suppression radius in cubes.
     area_weighted : bool
         Votes weighted by face area instead of 1 per face.
+    kinds : tuple of str
+        Primitive kinds (:func:`houghcore.engine.all_kinds`); default the paper's spheres.
+    max_error : float, optional
+        The error budget, a fraction of the bounding-box diagonal: no primitive is taken
+        whose own Hausdorff error exceeds it, and a primitive takes every connected face
+        within it (:mod:`houghcore.regions`). None: :data:`houghcore.engine.DEFAULT_MAX_ERROR`.
     """
 
     cell_size: float | None = None
     resolution: int | None = None
     origin: tuple | None = None
     shape: tuple | None = None
-    spheres: int = 1
+    spheres: int = 0
     peaks_per_sphere: int = 6
     min_distance: int = 2
     area_weighted: bool = False
     sphere: SphereOptions = field(default_factory=SphereOptions)
-    # Beyond the paper (houghcore.greedy): primitive kinds, their caps (0: no cap) and an
-    # error bound as a fraction of the bounding-box diagonal. The defaults are the paper's way.
     kinds: tuple = ("sphere",)
     cylinders: int = 0
     planes: int = 0
     max_error: float | None = None
 
     def as_dict(self) -> dict:
+        """JSON-ready, with the budget in force (``max_error`` never None here)."""
+        from .engine import budget_of
+
         d = asdict(self)
         d["sphere"] = asdict(self.sphere)
+        d["max_error"] = budget_of(self)
         return d
 
 
@@ -113,104 +121,6 @@ def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, p
 
     mask = frames.valid if active is None else (frames.valid & np.asarray(active, bool))
     return lines_through_cell(frames.centroids, frames.normals, grid, cell, mask=mask, pad=pad)
-
-
-def _same_sphere(point, fit: SphereFit, grid: VoxelGrid) -> bool:
-    """Is a peak at ``point`` the centre of ``fit`` seen again (within 3 cubes or r/10)?"""
-    return bool(np.linalg.norm(point - fit.sphere.center) <= max(3 * grid.cell_size, 0.1 * fit.sphere.radius))
-
-
-def fit_peaks(mesh: Mesh, frames: FaceFrames, grid: VoxelGrid, votes: np.ndarray, peaks: Peaks, *,
-              active=None, options: SphereOptions | None = None) -> list[SphereFit | None]:
-    """The sphere of each peak (None where a peak holds no sphere)."""
-    return [fit_sphere_at_peak(mesh.vertices, mesh.faces, frames, grid, cell, votes=v, active=active,
-                               options=options)
-            for cell, v in zip(peaks.cells, peaks.votes)]
-
-
-@dataclass(frozen=True)
-class Detection:
-    """The result of :func:`detect`: grid, first vote array, spheres in the order found.
-
-    ``votes`` is None when the grid did not fit in memory and the peaks came from sparse
-    accumulation (``sparse`` True, :mod:`houghcore.sparse`); the peaks are the same.
-    """
-
-    mesh: Mesh
-    params: Parameters
-    grid: VoxelGrid
-    frames: FaceFrames
-    votes: np.ndarray | None
-    fits: list
-    sparse: bool = False
-
-    @property
-    def spheres(self) -> list[Sphere]:
-        return [f.sphere for f in self.fits]
-
-
-def detect(mesh: Mesh, params: Parameters | None = None, *, frames: FaceFrames | None = None,
-           progress=None) -> Detection:
-    """Find up to ``params.spheres`` distinct spheres.
-
-    After each sphere its faces stop voting, the votes are cast again and the next peak is
-    taken, so K requested spheres are K distinct spheres. For each sphere the top
-    ``peaks_per_sphere`` peaks are fitted and the sphere replacing most faces is kept; peaks
-    that hold no sphere are excluded from later rounds.
-
-    A grid whose dense votes do not fit in memory (:func:`dense_fits`) is accumulated
-    sparsely (:func:`accumulate_sparse`): the same peaks, hence the same spheres, in bounded
-    memory; :class:`~houghcore.grid.GridTooLargeError` only when even that does not fit.
-    """
-    params = params or Parameters()
-    frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
-    grid = make_grid(mesh.bounds, params)
-    sparse = not dense_fits(grid, params.area_weighted)
-    active = np.ones(mesh.n_faces, bool)
-    fits: list[SphereFit] = []
-    first_votes = None
-    failed: list = []
-    for k in range(params.spheres):
-        if progress:
-            progress(k, params.spheres)
-        if sparse:
-            votes = accumulate_sparse(frames, grid, active=active, area_weighted=params.area_weighted)
-        else:
-            votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
-            if first_votes is None:
-                first_votes = votes
-        best = None
-        for _ in range(4):                      # up to 4 batches of peaks if all fail
-            excluded = np.array(failed, np.int64).reshape(-1, 3)
-            if sparse:
-                peaks = votes.find_peaks(min_distance=params.min_distance,
-                                         num_peaks=params.peaks_per_sphere, exclude=excluded)
-            else:
-                peaks = find_peaks(votes, grid, min_distance=params.min_distance,
-                                   num_peaks=params.peaks_per_sphere, exclude=excluded)
-            if len(peaks) == 0:
-                break
-            found: list[SphereFit] = []
-            for cell, v, centre in zip(peaks.cells, peaks.votes, peaks.centers):
-                if any(_same_sphere(centre, f, grid) for f in found):
-                    continue                    # split votes of a sphere already fitted
-                fit = fit_sphere_at_peak(mesh.vertices, mesh.faces, frames, grid, cell, votes=v,
-                                         active=active, options=params.sphere)
-                if fit is None:
-                    failed.append(cell)
-                    continue
-                found.append(fit)
-                if best is None or len(fit.faces) > len(best.faces):
-                    best = fit
-            if best is not None:
-                break
-        if best is None:
-            break
-        fits.append(best)
-        active[best.faces] = False
-    if first_votes is None and not sparse:
-        first_votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
-    return Detection(mesh, params, grid, frames, first_votes, fits, sparse=sparse)
 
 
 def simplify(mesh: Mesh, primitives) -> Simplified:

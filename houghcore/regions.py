@@ -26,7 +26,7 @@ from typing import Callable
 
 import numpy as np
 
-from .typed import Bool, Faces, Float, Int, Points
+from .typed import Bool, Faces, Int, Points
 
 #: Degrees between a face normal and the surface normal for a face to join a region.
 MAX_ANGLE = 30.0

@@ -86,7 +86,7 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
     size : (width, height) pixels
     """
     from .normals import face_frames
-    from .pipeline import Parameters, accumulate, detect, make_grid
+    from .pipeline import Parameters, accumulate, make_grid
 
     params = params or Parameters()
     v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
@@ -116,7 +116,7 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
         ax.scatter(*centres.T, marker="s", s=30, c=w, cmap="inferno", vmin=0, vmax=1, depthshade=False)
     _frame(ax, mesh.bounds)
     out["accumulator"] = _png(fig)
-    spheres = [p for p in primitives if p.kind == "sphere"] or detect(mesh, params, frames=frames).spheres
+    spheres = [p for p in primitives if p.kind == "sphere"] or _spheres(mesh, params, frames)
     cylinders = [p for p in primitives if p.kind == "cylinder"]
     if not cylinders:
         from .cylinder import find_cylinders
@@ -136,6 +136,15 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
     return out
 
 
+def _spheres(mesh, params, frames) -> list:
+    """The spheres the engine takes on ``mesh`` (Fig. 4 when the primitives hold none)."""
+    from dataclasses import replace
+
+    from .engine import run
+
+    return list(run(mesh, replace(params, kinds=("sphere",)), frames=frames).primitives)
+
+
 CAPTIONS = {"normals": "Fig. 2: the mesh and some face normals",
             "accumulator": "Fig. 3: accumulator cubes above half the largest vote",
             "spheres": "Fig. 4: the sphere(s) on the model",
@@ -153,13 +162,13 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
     """
     from .assessment import with_error
     from .export import atomic_write_bytes
-    from .greedy import find_primitives
+    from .engine import run
     from .mesh import load_mesh
     from .pipeline import Parameters, simplify, table_row
 
     params = params or Parameters()
     mesh = load_mesh(path)
-    prims, _, _ = find_primitives(mesh, params)
+    prims = run(mesh, params).primitives
     simp = simplify(mesh, prims)
     row = with_error(mesh, simp, table_row(mesh, simp))
     stem = stem or Path(path).stem
@@ -175,9 +184,11 @@ def report_text(rows, sections, params) -> str:
     """report.md: the parameters, Table I over ``rows`` and the mesh sections."""
     from .metrics import format_table
 
+    from .engine import budget_of
+
     kinds = ", ".join(params.kinds)
-    bound = "none" if params.max_error is None else f"{100 * params.max_error:g} % of the diagonal"
-    return (f"# Hough simplification report\n\nKinds: {kinds}; max error: {bound}. "
+    bound = f"{100 * budget_of(params):g} % of the diagonal per primitive"
+    return (f"# Hough simplification report\n\nKinds: {kinds}; error budget: {bound}. "
             "Orig. and New sizes are both the OBJ this tool writes (same writer, number formats and "
             "header; a triangle soup counted and written welded by position); File #V and File size are "
             "the input file as read. "
