@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 
 from psygnal import evented
 
-from houghcore.greedy import KINDS as GREEDY_KINDS
+from houghcore.engine import all_kinds
 
 from .colors import DEFAULT_STYLES, LayerStyle
 
@@ -29,7 +29,7 @@ LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate
 
 #: Primitive kinds the candidate list can come from (the peaks panel's kind selector): the
 #: core's kinds, in its order.
-KINDS = GREEDY_KINDS
+KINDS = all_kinds()
 
 #: Peaks listed, and fitted in the worker, per analysis.
 TOP_PEAKS = 20
