@@ -176,7 +176,9 @@ def _detection_json(mesh, result) -> dict:
          "degenerate_faces": ctx.frames.n_degenerate, "triangulated_polygons": mesh.triangulated}
     if d["grids"]:
         d["grid"] = d["grids"][-1] if len(d["grids"]) > 1 else d["grids"][0]
-    for kind in ctx.kinds:
+    from .engine import all_kinds
+
+    for kind in all_kinds():                      # every kind's list, empty when not asked for
         d[kind + "s"] = [_primitive_json(p) for p in prims if p.kind == kind]
     d["steps"] = [c.as_dict() for c in result.steps]
     return d
@@ -200,12 +202,29 @@ def _print_primitives(mesh, result, out) -> None:
         print(f"zero-area faces left out of voting: {ctx.frames.n_degenerate}", file=out)
     if not result.primitives:
         print("no primitive found within the budget that pays", file=out)
-    for n, c in enumerate(result.steps, 1):
+    seen: dict = {}
+    for c in result.steps:
+        seen[c.kind] = seen.get(c.kind, 0) + 1
         prov = c.provenance
         extra = (f" votes {prov['votes']:.0f} cell {prov['cell']} cube {prov['cell_size']:.6g}"
                  if c.kind == "sphere" and "cell" in prov else "")
-        print(f"{n}: {c.primitive.obj_line('%.6g')}  faces {len(c.faces)} saves {c.bytes_saved} B net "
+        print(f"{c.kind} {seen[c.kind]}: {_describe(c.primitive)} faces {len(c.faces)} saves {c.bytes_saved} B net "
               f"({c.own_bytes} B line), error {100 * c.error:.3f} % of the diagonal{extra}", file=out)
+
+
+def _vec(x) -> str:
+    return "(" + ", ".join(f"{v:.6g}" for v in x) + ")"
+
+
+def _describe(p) -> str:
+    """A primitive's parameters in words (its exact line is in the written OBJ)."""
+    if p.kind == "sphere":
+        return f"centre {_vec(p.center)} radius {p.radius:.6g}"
+    if p.kind == "cylinder":
+        return f"axis {_vec(p.axis_point)} direction {_vec(p.axis)} radius {p.radius:.6g} height {p.height:.6g}"
+    if p.kind == "plane":
+        return f"normal {_vec(p.normal)} offset {p.offset:.6g} outline {len(p.outline)} points"
+    return p.obj_line("%.6g")
 
 
 def cmd_stats(args, out) -> int:

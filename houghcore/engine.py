@@ -42,6 +42,8 @@ MAX_STEPS = 512
 ERROR_SAMPLES = 2000
 #: A candidate needs at least this many faces.
 MIN_FACES = 3
+#: Tolerances (times the budget) the region is decided with until the error is within it.
+SHRINK = (1.0, 0.95, 0.8)
 #: Two candidates sharing more than this fraction of the smaller one's faces are one.
 OVERLAP = 0.5
 
@@ -157,18 +159,23 @@ class Context:
         from .regions import region
 
         m = self.mesh
-        prim = region(prim, self.vertices, self.faces, self.frames, self.adjacency, active, self.tolerance)
-        if prim is None or len(prim.faces) < MIN_FACES:
+        for shrink in SHRINK:                          # a sample between the test points may
+            got = region(prim, self.vertices, self.faces, self.frames, self.adjacency, active,
+                         shrink * self.tolerance)      # still exceed: test a little tighter
+            if got is None or len(got.faces) < MIN_FACES:
+                return None
+            gone = removed.copy()
+            gone[got.faces] = True
+            own = self.sizer.primitive_bytes(got)
+            net = size - self.sizer.size(gone, extra=lines + own)
+            if net <= 0:
+                return None
+            err = primitive_error(m, got)
+            if err <= self.budget:
+                break
+        else:
             return None
-        gone = removed.copy()
-        gone[prim.faces] = True
-        own = self.sizer.primitive_bytes(prim)
-        net = size - self.sizer.size(gone, extra=lines + own)
-        if net <= 0:
-            return None
-        err = primitive_error(m, prim)
-        if not err <= self.budget:
-            return None
+        prim = got
         prov = dict(provenance if provenance is not None else prim.info)
         return Candidate(prim, err, int(net), int(own), prov)
 

@@ -69,12 +69,12 @@ class Parameters:
     max_error: float | None = None
 
     def as_dict(self) -> dict:
-        """JSON-ready, with the budget in force (``max_error`` never None here)."""
+        """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal)."""
         from .engine import budget_of
 
         d = asdict(self)
         d["sphere"] = asdict(self.sphere)
-        d["max_error"] = budget_of(self)
+        d["budget"] = budget_of(self)
         return d
 
 

@@ -4,8 +4,8 @@ A detector proposes a primitive with the faces its own robust fit assigned. The 
 lets the error budget ``E`` (an absolute distance: a fraction of the bounding-box diagonal
 times the diagonal) decide the region:
 
-1. **Trim**: a proposed face stays only when its three vertices and its centroid lie within
-   ``E`` of the primitive's (unbounded) surface and the face is still in the mesh.
+1. **Trim**: a proposed face stays only when its corners, edge midpoints and inner points
+   lie within ``E`` of the primitive's (unbounded) surface and the face is still in the mesh.
 2. **Grow**: every face connected across edges to the region (vertices welded by position, so
    triangle soups connect) joins it when its vertices and centroid lie within ``E`` and its
    normal agrees with the surface normal there (within :data:`MAX_ANGLE`, on the side the
@@ -197,12 +197,21 @@ GEOMETRY: dict[str, Geometry] = {
 
 
 # --------------------------------------------------------------------------- the region
+#: Barycentric points of a face where the region tests the distance: the corners, the edge
+#: midpoints, the centroid and the midpoints of the centroid's spokes (a curved surface
+#: can bow away from a face between its corners: the chord's sagitta).
+_PATTERN = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [.5, .5, 0], [0, .5, .5], [.5, 0, .5], [1 / 3, 1 / 3, 1 / 3],
+                     [2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
+
+
 def _within(geom, prim, vertices, faces, frames, tol, candidates: Int) -> Bool:
-    """Which of ``candidates`` have all three vertices and the centroid within ``tol``."""
+    """Which of ``candidates`` lie within ``tol`` of the surface at every :data:`_PATTERN`
+    point."""
     if not len(candidates):
         return np.zeros(0, bool)
-    corner = geom.distance(prim, vertices[faces[candidates].reshape(-1)]).reshape(-1, 3)
-    return (corner.max(axis=1) <= tol) & (geom.distance(prim, frames.centroids[candidates]) <= tol)
+    tri = vertices[faces[candidates]]                      # (k, 3, 3)
+    pts = np.einsum("pc,kcx->kpx", _PATTERN, tri).reshape(-1, 3)
+    return geom.distance(prim, pts).reshape(len(candidates), -1).max(axis=1) <= tol
 
 
 def region(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, active: Bool, tol: float, *,

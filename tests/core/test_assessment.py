@@ -5,7 +5,8 @@ from houghcore import synthetic as syn
 from houghcore.assessment import geometry_bytes, with_error
 from houghcore.export import simplified_obj_text
 from houghcore.mesh import from_arrays
-from houghcore.pipeline import Parameters, detect, simplify, table_row
+from houghcore.engine import run
+from houghcore.pipeline import Parameters, simplify, table_row
 
 
 def _scene():
@@ -16,7 +17,7 @@ def _scene():
 def test_without_texture_the_target_is_the_after_size():
     v, f = _scene()
     mesh = from_arrays(v, f, number_format="%.6f")
-    simp = simplify(mesh, detect(mesh, Parameters()).spheres)
+    simp = simplify(mesh, run(mesh, Parameters()).primitives)
     assert geometry_bytes(mesh, simp) == len(simplified_obj_text(mesh, simp).encode()) == table_row(mesh, simp).after.bytes
 
 
@@ -25,7 +26,7 @@ def test_texture_coordinates_are_not_given_to_the_baseline():
     uv = np.random.default_rng(0).random((len(v), 2))
     plain = from_arrays(v, f, number_format="%.6f")
     textured = from_arrays(v, f, number_format="%.6f", texcoords=uv, face_texcoords=f)
-    spheres = detect(plain, Parameters()).spheres
+    spheres = run(plain, Parameters()).primitives
     sp, st = simplify(plain, spheres), simplify(textured, spheres)
     assert table_row(textured, st).after.bytes > table_row(plain, sp).after.bytes    # the vt lines
     assert geometry_bytes(textured, st) == geometry_bytes(plain, sp)

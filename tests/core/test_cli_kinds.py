@@ -25,10 +25,10 @@ def _run(*argv):
 
 
 def test_default_json_has_empty_cylinders_and_planes(scene):
-    code, text = _run("detect", scene, "--json", "--resolution", 32)
+    code, text = _run("detect", scene, "--json", "--resolution", 32, "--spheres", 1)
     d = json.loads(text)
     assert code == 0 and len(d["spheres"]) == 1 and d["cylinders"] == [] and d["planes"] == []
-    assert "greedy" not in d
+    assert "greedy" not in d and d["budget"] == pytest.approx(0.005)
 
 
 def test_kinds_give_every_kind_with_its_fields(scene, tmp_path):
@@ -42,7 +42,8 @@ def test_kinds_give_every_kind_with_its_fields(scene, tmp_path):
     assert c["radius"] == pytest.approx(0.6, rel=0.05) and c["height"] == pytest.approx(2.5, rel=0.1)
     assert {"normal", "offset", "outline", "faces"} <= set(p)
     assert abs(p["normal"][2]) == pytest.approx(1, abs=1e-3)
-    assert all(s["relative_error"] <= 0.01 and s["net_bytes"] > 0 for s in d["greedy"])
+    assert d["budget"] == 0.01
+    assert all(s["relative_error"] <= 0.01 and s["bytes_saved"] > 0 for s in d["steps"])
     kinds = {q.kind for q in read_obj_primitives(out)}
     assert kinds == {"sphere", "cylinder", "plane"}
     side = json.loads(sidecar_path(out).read_text())

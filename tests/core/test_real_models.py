@@ -6,7 +6,8 @@ import pytest
 
 from houghcore.cli import main
 from houghcore.mesh import load_mesh, mesh_stats
-from houghcore.pipeline import Parameters, detect, simplify, table_row
+from houghcore.engine import budget_of, run
+from houghcore.pipeline import Parameters, simplify, table_row
 
 
 def test_cow_counts_match_table_one(shared_models):
@@ -16,7 +17,7 @@ def test_cow_counts_match_table_one(shared_models):
 
 def test_exact_unit_sphere_is_found_whole(shared_models):
     mesh = load_mesh(shared_models / "sphere.obj")
-    (s,) = detect(mesh, Parameters()).spheres
+    (s,) = run(mesh, Parameters()).primitives
     assert np.linalg.norm(s.center) < 1e-4 and s.radius == pytest.approx(1.0, abs=1e-4)
     assert len(s.faces) == mesh.n_faces                      # every face replaced
     row = table_row(mesh, simplify(mesh, [s]))
@@ -26,14 +27,13 @@ def test_exact_unit_sphere_is_found_whole(shared_models):
 @pytest.mark.parametrize("name", ["cow", "spot", "penguin", "human_man"])
 def test_one_sphere_on_real_meshes_is_consistent(shared_models, name):
     mesh = load_mesh(shared_models / f"{name}.obj")
-    det = detect(mesh, Parameters())
-    assert len(det.spheres) == 1
-    s = det.spheres[0]
+    params = Parameters(spheres=1)
+    (s,) = run(mesh, params).primitives
     # the sphere's centre lies inside the mesh's bounding box and its faces lie on it
     lo, hi = mesh.bounds
     assert np.all(s.center > lo) and np.all(s.center < hi)
     d = np.abs(np.linalg.norm(mesh.vertices[mesh.faces[s.faces]] - s.center, axis=2) - s.radius)
-    assert d.max() <= s.info["tolerance"] * (1 + 1e-9)
+    assert d.max() <= budget_of(params) * mesh.diagonal * (1 + 1e-9)     # within the budget
     row = table_row(mesh, simplify(mesh, [s]))
     assert row.after.faces == mesh.n_faces - len(s.faces)
     assert 0 < row.decrease("bytes") < 100 and row.after.vertices < row.before.vertices

@@ -16,7 +16,8 @@ from houghcore.accumulator import vote
 from houghcore.grid import GridTooLargeError, VoxelGrid
 from houghcore.mesh import from_arrays
 from houghcore.peaks import find_peaks
-from houghcore.pipeline import Parameters, accumulate, detect, make_grid
+from houghcore.engine import run
+from houghcore.pipeline import Parameters, accumulate, make_grid
 from houghcore.sparse import SparsePeaks, find_peaks_sparse, sparse_votes
 
 REPO = Path(__file__).resolve().parents[2]
@@ -132,28 +133,36 @@ def _two_spheres():
 def test_detect_on_a_grid_forced_sparse_finds_the_dense_spheres(monkeypatch, area_weighted):
     sc, mesh = _two_spheres()
     params = Parameters(resolution=160, spheres=2, area_weighted=area_weighted)
-    dense = detect(mesh, params)
-    assert not dense.sparse and dense.votes is not None
+    dense = run(mesh, params)
+    assert isinstance(_evidence(dense), np.ndarray)
     need = make_grid(mesh.bounds, params).nbytes(8 if area_weighted else 4)
     monkeypatch.setattr(grid_mod, "memory_budget", lambda: need // 2)   # dense no longer fits
-    sparse = detect(mesh, params)
-    assert sparse.sparse and sparse.votes is None
-    assert len(sparse.fits) == len(dense.fits) >= (1 if area_weighted else 2)
-    for a, b in zip(dense.fits, sparse.fits):
-        assert a.cell == b.cell and a.votes == b.votes
-        np.testing.assert_array_equal(a.sphere.center, b.sphere.center)
-        assert a.sphere.radius == b.sphere.radius
+    sparse = run(mesh, params)
+    assert not isinstance(_evidence(sparse), np.ndarray)
+    assert len(sparse.steps) == len(dense.steps) >= (1 if area_weighted else 2)
+    for a, b in zip(dense.steps, sparse.steps):
+        assert a.provenance["cell"] == b.provenance["cell"] and a.provenance["votes"] == b.provenance["votes"]
+        np.testing.assert_array_equal(a.primitive.center, b.primitive.center)
+        assert a.primitive.radius == b.primitive.radius
         np.testing.assert_array_equal(a.faces, b.faces)
-    for f in sparse.fits:                        # each a true sphere
-        assert min(np.linalg.norm(np.subtract(p.center, f.sphere.center)) + abs(p.radius - f.sphere.radius)
+    for f in sparse.primitives:                  # each a true sphere
+        assert min(np.linalg.norm(np.subtract(p.center, f.center)) + abs(p.radius - f.radius)
                    for _, p in sc.spheres()) < 0.02
+
+
+def _evidence(result):
+    """The votes the sphere detector cast last at its (one) scale."""
+    return result.state.context.memory["sphere"]["votes"][0][1]
 
 
 def test_default_detect_stays_dense():
     _, mesh = _two_spheres()
-    det = detect(mesh, Parameters())
-    assert not det.sparse
-    np.testing.assert_array_equal(det.votes, accumulate(det.frames, det.grid))
+    params = Parameters(resolution=48)
+    res = run(mesh, params)
+    grid = make_grid(mesh.bounds, params)
+    assert res.grid == grid
+    ctx = res.state.context
+    np.testing.assert_array_equal(_evidence(res), accumulate(ctx.frames, grid, active=res.state.active))
 
 
 def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
@@ -168,12 +177,14 @@ def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
         import numpy as np
         import houghcore.grid as grid_mod
         from houghcore.mesh import from_arrays
-        from houghcore.pipeline import Parameters, detect
+        from houghcore.engine import run
+        from houghcore.pipeline import Parameters
         grid_mod.memory_budget = lambda: 2**30
         d = np.load({str(tmp_path / "mesh.npz")!r})
-        det = detect(from_arrays(d["vertices"], d["faces"]), Parameters(resolution=1024))
-        print(json.dumps(dict(shape=det.grid.shape, sparse=det.sparse,
-                              centres=[list(map(float, f.sphere.center)) for f in det.fits],
+        res = run(from_arrays(d["vertices"], d["faces"]), Parameters(resolution=1024))
+        votes = res.state.context.memory["sphere"]["votes"][0][1]
+        print(json.dumps(dict(shape=res.grid.shape, sparse=not isinstance(votes, np.ndarray),
+                              centres=[list(map(float, p.center)) for p in res.primitives],
                               maxrss=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)))
     """)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
@@ -183,5 +194,6 @@ def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
     dense_bytes = int(np.prod(r["shape"])) * 4
     assert dense_bytes > 2**31                      # the dense grid: more than 2 GiB
     assert r["maxrss"] < 2**30                      # the whole process, Python and numba included
-    assert len(r["centres"]) == 1
-    assert min(np.linalg.norm(np.subtract(r["centres"][0], p.center)) for _, p in sc.spheres()) < 0.01
+    assert len(r["centres"]) == len(sc.spheres()) == 3           # every sphere, none capped
+    for c in r["centres"]:
+        assert min(np.linalg.norm(np.subtract(c, p.center)) for _, p in sc.spheres()) < 0.01

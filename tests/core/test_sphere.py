@@ -1,24 +1,27 @@
 """Sphere detection with default parameters on synthetic meshes of every kind of difficulty.
 
 Each case recovers centre and radius within 1 % of r (3 % with noise) and the sphere's faces
-(recall >= 0.9, precision >= 0.98 on clean meshes) through the one pipeline (``detect``).
+(recall >= 0.9, precision >= 0.98 on clean meshes) through the one engine (``houghcore.engine.run``).
 """
 import numpy as np
 import pytest
 
 from houghcore import synthetic as S
 from houghcore.mesh import from_arrays
-from houghcore.pipeline import Parameters, detect
+from houghcore.engine import run
+from houghcore.pipeline import Parameters
 from houghcore.sphere import fit_sphere_points, nearest_point_to_lines, radius_curve
 
 
 def _detect(scene, k):
-    return detect(from_arrays(scene.vertices, scene.faces), Parameters(spheres=k))
+    """The paper's path: spheres at one cube size (resolution 48). The budget (5 % of the
+    diagonal) is wider than these scenes' noise, so it is the sphere step that is tested."""
+    return run(from_arrays(scene.vertices, scene.faces), Parameters(spheres=k, resolution=48, max_error=0.05))
 
 
 def _check(scene, det, *, rel=0.01, recall=0.9, precision=0.98):
     truths = scene.spheres()
-    found = det.spheres
+    found = list(det.primitives)
     assert len(found) >= len(truths), f"found {len(found)} spheres, expected {len(truths)}"
     for part, p in truths:
         s = min(found, key=lambda f: np.linalg.norm(f.center - p.center) + abs(f.radius - p.radius))
@@ -69,7 +72,7 @@ def test_several_sizes_touching_and_overlapping():
                       S.box((0, -2.5, 0), (2, 1, 1), 3))
     det = _detect(scene, 3)
     _check(scene, det)
-    faces = [set(s.faces.tolist()) for s in det.spheres]
+    faces = [set(s.faces.tolist()) for s in det.primitives]
     assert all(not (a & b) for i, a in enumerate(faces) for b in faces[i + 1:]), "spheres share faces"
 
 
@@ -77,13 +80,13 @@ def test_k_requested_spheres_are_distinct_and_stop_when_none_left():
     scene = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((4, 0, 0), 1.0, 3),
                       S.box((2, 3, 0), (2, 1, 1), 3))
     det = _detect(scene, 5)
-    centres = np.array([s.center for s in det.spheres])
-    assert len(det.spheres) >= 2
+    centres = np.array([s.center for s in det.primitives])
+    assert len(det.primitives) >= 2
     for a in range(len(centres)):
         for b in range(a + 1, len(centres)):
             assert np.linalg.norm(centres[a] - centres[b]) > 0.5
     # the two real spheres come first, each exactly once
-    first = sorted(det.spheres[:2], key=lambda s: s.center[0])
+    first = sorted(det.primitives[:2], key=lambda s: s.center[0])
     assert np.allclose(first[0].center, [0, 0, 0], atol=0.01) and np.allclose(first[1].center, [4, 0, 0], atol=0.01)
 
 
@@ -92,7 +95,7 @@ def test_invariance_under_similarity(seed):
     base = CLEAN["sphere-among-boxes"]()
     rot = S.random_rotation(seed)
     moved = S.transform(base, scale=3.7, rotation=rot, translation=(5, -2, 9))
-    a, b = _detect(base, 1).spheres[0], _detect(moved, 1).spheres[0]
+    a, b = _detect(base, 1).primitives[0], _detect(moved, 1).primitives[0]
     assert np.allclose(3.7 * rot @ a.center + [5, -2, 9], b.center, atol=1e-3 * 3.7 * a.radius)
     assert b.radius == pytest.approx(3.7 * a.radius, rel=1e-3)
     assert np.array_equal(a.faces, b.faces)
@@ -174,14 +177,14 @@ def test_planes_and_boxes_are_not_spheres():
     # only flat faces: no peak may become a sphere (a plane would fit as a huge sphere)
     scene = S.combine(S.box((0, 0, 0), (2, 1, 1), 4), S.box((3, 0, 0), (1, 3, 1), 4),
                       S.box((0, 3, 0), (4, 1, 2), 4))
-    assert _detect(scene, 3).spheres == []
+    assert _detect(scene, 3).primitives == ()
 
 
 def test_a_big_sphere_beside_fine_boxes_gives_only_the_sphere():
     scene = S.combine(S.icosphere((0, 0, 0), 1.0, 5), S.box((2.2, 0, 0), (1.5, 1.5, 1.5), 5))
     det = _detect(scene, 3)
     _check(scene, det)
-    assert len(det.spheres) == 1
+    assert len(det.primitives) == 1
 
 
 def test_curvature_consistency_is_one_on_spheres_and_zero_on_planes():

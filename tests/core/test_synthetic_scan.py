@@ -4,7 +4,8 @@ import pytest
 
 from houghcore import synthetic as S
 from houghcore.mesh import from_arrays
-from houghcore.pipeline import Parameters, detect
+from houghcore.engine import run
+from houghcore.pipeline import Parameters
 
 
 @pytest.mark.parametrize("n", [5_000, 60_000])
@@ -16,8 +17,10 @@ def test_scan_has_about_the_requested_faces(n):
 
 def test_the_scan_sphere_is_found_under_its_noise():
     scene = S.scan(60_000)
-    fit = detect(from_arrays(scene.vertices, scene.faces), Parameters(resolution=128)).fits[0]
-    assert np.linalg.norm(fit.sphere.center - (0, 0, 2.5)) <= 0.01 * 1.5
-    assert abs(fit.sphere.radius - 1.5) <= 0.01 * 1.5
+    mesh = from_arrays(scene.vertices, scene.faces)
+    # the budget (5 % of the diagonal) is wider than the scan's noise: the sphere step is tested
+    fit = run(mesh, Parameters(resolution=128, kinds=("sphere",), spheres=1, max_error=0.05)).primitives[0]
+    assert np.linalg.norm(fit.center - (0, 0, 2.5)) <= 0.01 * 1.5
+    assert abs(fit.radius - 1.5) <= 0.01 * 1.5
     truth = scene.faces_of(1)
     assert np.isin(fit.faces, truth).mean() >= 0.98 and np.isin(truth, fit.faces).mean() >= 0.9
