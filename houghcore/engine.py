@@ -196,24 +196,33 @@ class Context:
         return self._dedupe(out, active, removed, lines, size)
 
     def _dedupe(self, cands: list, active, removed, lines, size) -> list:
+        """Best first, each candidate kept unless it is the same surface as a kept one of its
+        kind (then the two are merged when the union pays more) or shares more than
+        :data:`OVERLAP` of its faces with a kept one."""
         from .regions import merged, similar
 
-        cands = sorted(cands, key=_order_key)
         kept: list = []
-        for c in cands:
+        owner = np.full(len(self.faces), -1, np.int64)       # face -> kept candidate
+        for c in sorted(cands, key=_order_key):
+            mine = owner[c.faces]
+            shared = np.bincount(mine[mine >= 0], minlength=len(kept)) if (mine >= 0).any() else None
+            drop = False
             for i, k in enumerate(kept):
-                if similar(k.primitive, c.primitive, self.tolerance):
+                if k.kind == c.kind and similar(k.primitive, c.primitive, self.tolerance):
                     u = merged(k.primitive, c.primitive, self.vertices, self.faces)
                     u = self.decide(u, active, removed, lines, size, k.provenance) if u is not None else None
                     if u is not None and u.bytes_saved >= k.bytes_saved:
+                        owner[k.faces[owner[k.faces] == i]] = -1
                         kept[i] = u
-                    c = None
+                        owner[u.faces[owner[u.faces] < 0]] = i
+                    drop = True
                     break
-                inter = np.intersect1d(k.faces, c.faces, assume_unique=True).size
-                if inter > OVERLAP * min(len(k.faces), len(c.faces)):
-                    c = None
+                if shared is not None and shared[i] > OVERLAP * min(len(k.faces), len(c.faces)):
+                    drop = True
                     break
-            if c is not None:
+            if not drop:
+                free = c.faces[owner[c.faces] < 0]
+                owner[free] = len(kept)
                 kept.append(c)
         return sorted(kept, key=_order_key)
 

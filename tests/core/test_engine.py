@@ -202,3 +202,42 @@ def test_write_obj_round_trip_of_an_engine_result(tmp_path):
 
     back = read_obj_primitives(tmp_path / "out.obj")
     assert n > 0 and [p.kind for p in back] == [p.kind for p in res.primitives]
+
+
+# -- the paper's Table I, reproduced at a stated budget -------------------------------------
+def _ellipsoid(center, axes, subdivisions=4):
+    p = S.icosphere((0, 0, 0), 1.0, subdivisions)
+    return S.Part(p.vertices * np.asarray(axes) + np.asarray(center), p.faces, "ellipsoid")
+
+
+def _cheburashka():
+    """A large round head (30 % of the model's height in radius) with two flat ears and a
+    smaller body, all noisy: the model on which the head was missed or split in two."""
+    return S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), _ellipsoid((1.15, 0, 0.75), (0.55, 0.2, 0.55)),
+                                 _ellipsoid((-1.15, 0, 0.75), (0.55, 0.2, 0.55)),
+                                 _ellipsoid((0, 0, -1.75), (0.75, 0.65, 0.9))), 0.004, rng=11)
+
+
+def _homer():
+    """A round head on a pear-shaped body with arms: the head is the one sphere."""
+    return S.add_noise(S.combine(S.icosphere((0, 0, 1.9), 0.55, 4), _ellipsoid((0, 0, 0), (0.9, 0.75, 1.35)),
+                                 _ellipsoid((1.05, 0, 0.3), (0.18, 0.18, 0.8), 3),
+                                 _ellipsoid((-1.05, 0, 0.3), (0.18, 0.18, 0.8), 3)), 0.003, rng=12)
+
+
+@pytest.mark.parametrize("make, radius", [(_cheburashka, 1.0), (_homer, 0.55)])
+def test_one_sphere_at_two_percent_is_the_head_whole(make, radius):
+    """``--spheres 1 --max-error 0.02``: the head comes out as one sphere, not missed and not
+    split into concentric shells, and every replaced face lies within the budget."""
+    sc = make()
+    mesh = _mesh(sc)
+    res = run(mesh, Parameters(spheres=1, max_error=0.02))
+    (s,) = res.primitives
+    head = sc.parts[0]
+    assert np.linalg.norm(s.center - np.asarray(head.center)) <= 0.02 * radius
+    assert s.radius == pytest.approx(radius, rel=0.02)
+    corners = mesh.vertices[mesh.faces[s.faces]].reshape(-1, 3)
+    assert np.abs(np.linalg.norm(corners - s.center, axis=1) - s.radius).max() <= 0.02 * mesh.diagonal
+    # nearly all the head (faces inside the ears and body are on the sphere too)
+    truth = sc.faces_of(0)
+    assert np.isin(truth, s.faces).mean() >= 0.8
