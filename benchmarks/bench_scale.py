@@ -4,15 +4,17 @@ Run ``python benchmarks/bench_scale.py`` (``--faces 100000 1000000 3000000`` by 
 For each size it writes :func:`houghcore.synthetic.scan` (a bumpy terrain, a noisy UV
 sphere of radius 1.5 at (0, 0, 2.5), a box) as a binary PLY, then:
 
-1. runs ``python -m houghcore detect MESH --resolution 128 --json`` as a fresh process
-   (Python start, imports and the cached JIT included) and prints its wall time and peak
+1. runs ``python -m houghcore detect MESH --json`` with the default settings (every sphere
+   scale, the default budget) and, beside it in the same run,
+   ``python -m houghcore accumulate MESH --resolution 128``, each as a fresh process
+   (Python start, imports and the cached JIT included), and prints their wall time and peak
    resident memory (``ru_maxrss`` of that child alone, from ``os.wait4``), the best of
-   ``--repeat`` runs, and whether it found the sphere;
+   ``--repeat`` runs, and whether detect found the sphere;
 2. times each stage in one warm process: load, normals, vote (res 128), peaks, sphere fit,
-   with the peak traced Python memory of the whole detection (``tracemalloc``).
+   and the whole engine run, with its peak traced Python memory (``tracemalloc``).
 
-Goal (issue 5): 1 M faces load + vote at resolution 128 + peaks + one sphere < 3 s on 2
-cores. The vote grid itself is 4 bytes a cube: 128^3 is 8 MiB.
+Goal (issue 8): a 1 M-face scan, ``detect`` with default settings, whole process, under 3 s
+on a quiet 2-core machine. The vote grid itself is 4 bytes a cube: 128^3 is 8 MiB.
 """
 from __future__ import annotations
 
@@ -64,24 +66,33 @@ def run_child(args: list[str]) -> tuple[float, int, str]:
 
 
 def whole_process(path: Path, resolution: int, repeat: int) -> None:
-    cmd = [sys.executable, "-m", "houghcore", "detect", str(path), "--resolution", str(resolution), "--json"]
+    cmd = [sys.executable, "-m", "houghcore", "detect", str(path), "--json"]
     runs = [run_child(cmd) for _ in range(repeat)]
     wall, rss, text = min(runs, key=lambda r: r[0])
     spheres = json.loads(text)["spheres"]
     found = "none"
     if spheres:
-        s = spheres[0]
+        s = min(spheres, key=lambda s: np.linalg.norm(np.array(s["center"]) - TRUTH_CENTER))
         err_c = np.linalg.norm(np.array(s["center"]) - TRUTH_CENTER) / TRUTH_RADIUS
-        found = f"r {s['radius']:.4f} (centre off {100 * err_c:.2f} % of r), {len(s['faces']):,} faces"
-    print(f"  whole process: {wall:6.2f} s (best of {repeat}: {', '.join(f'{r[0]:.2f}' for r in runs)}), "
-          f"peak RSS {rss / 2**20:7.1f} MiB; sphere {found}", flush=True)
+        found = (f"{len(spheres)} sphere(s); nearest r {s['radius']:.4f} (centre off {100 * err_c:.2f} % of r), "
+                 f"{len(s['faces']):,} faces")
+    print(f"  detect (defaults), whole process: {wall:6.2f} s (best of {repeat}: "
+          f"{', '.join(f'{r[0]:.2f}' for r in runs)}), peak RSS {rss / 2**20:7.1f} MiB; {found}", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        acc = [sys.executable, "-m", "houghcore", "accumulate", str(path), "--resolution", str(resolution),
+               "-o", str(Path(tmp) / "votes.npy")]
+        runs = [run_child(acc) for _ in range(repeat)]
+    wall, rss, _ = min(runs, key=lambda r: r[0])
+    print(f"  accumulate --resolution {resolution}, whole process: {wall:6.2f} s (best of {repeat}: "
+          f"{', '.join(f'{r[0]:.2f}' for r in runs)}), peak RSS {rss / 2**20:7.1f} MiB", flush=True)
 
 
 def stages(path: Path, resolution: int) -> None:
     from houghcore.mesh import load_mesh
     from houghcore.normals import face_frames
     from houghcore.peaks import find_peaks
-    from houghcore.pipeline import Parameters, accumulate, detect, make_grid
+    from houghcore.engine import run
+    from houghcore.pipeline import Parameters, accumulate, make_grid
     from houghcore.sphere import fit_sphere_at_peak
 
     params = Parameters(resolution=resolution)
@@ -102,11 +113,12 @@ def stages(path: Path, resolution: int) -> None:
     print("  stages (warm): " + ", ".join(f"{n} {b - a:.3f} s" for n, a, b in zip(names, t, t[1:])), flush=True)
     tracemalloc.start()
     t0 = time.perf_counter()
-    detect(mesh, params, frames=frames)
+    res = run(mesh, Parameters(), frames=frames)
     wall = time.perf_counter() - t0
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    print(f"  detect (warm, normals given): {wall:.3f} s without tracing; traced peak {peak / 2**20:.1f} MiB "
+    print(f"  engine run, defaults (warm, normals given, traced): {wall:.3f} s, {len(res.primitives)} "
+          f"primitive(s); traced peak {peak / 2**20:.1f} MiB "
           f"(mesh arrays {(mesh.vertices.nbytes + mesh.faces.nbytes) / 2**20:.1f} MiB)", flush=True)
 
 

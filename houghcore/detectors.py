@@ -49,7 +49,7 @@ class SphereDetector:
     def propose(self, ctx, active) -> list:
         from dataclasses import replace
 
-        from .pipeline import accumulate, accumulate_sparse, dense_fits
+        from .pipeline import accumulate_sparse, dense_fits
         from .peaks import find_peaks
 
         mesh, frames, params, mem = ctx.mesh, ctx.frames, ctx.params, ctx.memory[self.kind]
@@ -60,7 +60,7 @@ class SphereDetector:
             failed = mem.setdefault(("failed", gi), [])
             excluded = np.array(failed, np.int64).reshape(-1, 3)
             if dense_fits(grid, params.area_weighted):
-                votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
+                votes = self._votes(mem, gi, grid, ctx, active)
                 peaks = find_peaks(votes, grid, min_distance=params.min_distance,
                                    num_peaks=params.peaks_per_sphere, exclude=excluded)
             else:
@@ -81,6 +81,23 @@ class SphereDetector:
                 out.append(replace(s, info={**s.info, "cell_size": float(grid.cell_size), "scale": gi}))
         return out
 
+
+    @staticmethod
+    def _votes(mem, gi, grid, ctx, active):
+        """The votes of the ``active`` faces. Counts (not area weights) are updated from the
+        last round's by taking away the lines of the faces taken since: exact, and a round
+        after an acceptance costs the lines it removes, not the whole mesh."""
+        from .pipeline import accumulate
+
+        weighted = ctx.params.area_weighted
+        last = mem.setdefault("cast", {}).get(gi)
+        if last is not None and not weighted and not (active & ~last[0]).any():
+            gone = last[0] & ~active
+            votes = last[1] - accumulate(ctx.frames, grid, active=gone) if gone.any() else last[1]
+        else:
+            votes = accumulate(ctx.frames, grid, active=active, area_weighted=weighted)
+        mem["cast"][gi] = (np.array(active), votes)
+        return votes
 
     @staticmethod
     def _fit(mem, gi, grid, cell, votes, ctx, active):
