@@ -72,18 +72,11 @@ def circle_peaks(votes: Float, *, num_peaks: int, min_distance: int = 3, min_rat
     at least ``min_ratio`` of the highest."""
     from scipy import ndimage
 
+    from .peaks import rank_and_suppress
+
     s = ndimage.gaussian_filter(votes, 1.0, mode="constant")
-    mx = ndimage.maximum_filter(s, size=2 * min_distance + 1, mode="constant")
-    flat = np.flatnonzero((s >= mx) & (s > 0) & (s >= min_ratio * s.max()))
-    flat = flat[np.lexsort((flat, -s.reshape(-1)[flat]))]
-    cells: list[np.ndarray] = []
-    for f in flat:
-        ij = np.array(np.unravel_index(f, s.shape))
-        if all(np.max(np.abs(ij - c)) > min_distance for c in cells):
-            cells.append(ij)
-        if len(cells) >= num_peaks:
-            break
-    return np.asarray(cells, np.int64).reshape(-1, 2)
+    flat, _ = rank_and_suppress(s, min_distance=min_distance, num_peaks=num_peaks, threshold=min_ratio * s.max())
+    return np.stack(np.unravel_index(flat, s.shape), axis=1).astype(np.int64).reshape(-1, 2)
 
 
 def line_distances_2d(points: Float, directions: Float, c: Float) -> Float:

@@ -153,8 +153,15 @@ def direction_peaks(votes: Float, grid: DirectionGrid, *, min_separation: float 
         accepted peaks suppress the candidates within it.
     num_peaks : int, optional
     threshold : float, optional
-        Minimum votes; default anything above zero.
+        Peaks have more votes than this (and more than zero); default zero.
+
+    Notes
+    -----
+    Ranking and suppression are :func:`houghcore.peaks.rank_and_suppress`'s, with the
+    sphere's own neighbourhood and angular suppression.
     """
+    from .peaks import rank_and_suppress
+
     v = np.asarray(votes, dtype=np.float64)
     if v.shape != (len(grid),):
         raise ValueError(f"votes of shape {v.shape} do not match a grid of {len(grid)} directions")
@@ -165,17 +172,10 @@ def direction_peaks(votes: Float, grid: DirectionGrid, *, min_separation: float 
     local_max = np.full(len(v), -np.inf)
     rows = np.repeat(np.arange(len(v)), np.diff(nb.indptr))
     np.maximum.at(local_max, rows, v[nb.indices])
-    thr = 0.0 if threshold is None else float(threshold)
-    cand = np.flatnonzero((v >= local_max) & (v > thr))
-    cand = cand[np.lexsort((cand, -v[cand]))]
     d = grid.directions
-    keep: list[int] = []
     cos_sep = np.cos(sep)
-    for i in cand:
-        if keep and np.max(np.abs(d[keep] @ d[i])) > cos_sep:
-            continue
-        keep.append(int(i))
-        if num_peaks is not None and len(keep) >= num_peaks:
-            break
-    idx = np.asarray(keep, np.int64)
+    # votes above the threshold: the least float64 >= it is the one after it
+    thr = 0.0 if threshold is None else np.nextafter(float(threshold), np.inf)
+    idx, _ = rank_and_suppress(v, min_distance=None, num_peaks=num_peaks, threshold=thr, local_max=local_max,
+                               near=lambda kept, i: np.max(np.abs(d[kept] @ d[i])) > cos_sep)
     return DirectionPeaks(idx, d[idx], v[idx])

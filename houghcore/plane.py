@@ -148,18 +148,14 @@ def offset_histogram(offsets: Float, weights: Float, *, bin_size: float) -> tupl
 
 
 def offset_peaks(votes: Float, *, min_separation: int = 3) -> Int:
-    """Indices of the local maxima of a smoothed 1-D histogram, most votes first."""
+    """Indices of the local maxima of a smoothed 1-D histogram, most votes first, at least
+    ``min_separation`` bins apart (:func:`houghcore.peaks.rank_and_suppress`)."""
     from scipy import ndimage
 
+    from .peaks import rank_and_suppress
+
     s = ndimage.gaussian_filter1d(np.asarray(votes, np.float64), 1.0, mode="constant")
-    mx = ndimage.maximum_filter1d(s, 2 * min_separation + 1, mode="constant")
-    cand = np.flatnonzero((s >= mx) & (s > 0))
-    cand = cand[np.lexsort((cand, -s[cand]))]
-    keep: list[int] = []
-    for i in cand:
-        if all(abs(int(i) - j) > min_separation for j in keep):
-            keep.append(int(i))
-    return np.asarray(keep, np.int64)
+    return rank_and_suppress(s, min_distance=min_separation, threshold=0.0)[0].astype(np.int64)
 
 
 def fit_plane_points(points: Points, *, weights: Float | None = None) -> tuple[Float, float, float]:

@@ -42,7 +42,7 @@ from . import grid as _grid
 from . import sparse_kernels as K
 from .accumulator import _prepare, _slab_bounds, _threads_for
 from .grid import GridTooLargeError, VoxelGrid
-from .peaks import Peaks
+from .peaks import Peaks, check_peak_args, rank, suppress
 from .typed import Bool, Float, Int, Points
 
 #: Fine cubes along each edge of a block.
@@ -285,7 +285,10 @@ class SparseVotes:
         SparsePeaks
             Identical cells, votes and centres, in the same order.
         """
-        m, thr, k_max, ex = _check_peak_args(self.grid, min_distance, threshold, num_peaks, exclude)
+        args = check_peak_args(self.grid.shape, min_distance=min_distance, threshold=threshold,
+                               num_peaks=num_peaks, exclude=exclude)
+        m, thr, k_max = args.min_distance, args.threshold, args.num_peaks
+        ex = set(np.ravel_multi_index(tuple(args.exclude.T), self.grid.shape).tolist()) if len(args.exclude) else set()
         if k_max == 0:                                # as find_peaks: no peak asked, none given
             return SparsePeaks(np.zeros((0, 3), np.int64), np.zeros(0, np.float64), np.zeros((0, 3)),
                                nbytes=self.nbytes, blocks=0)
@@ -313,7 +316,7 @@ class SparseVotes:
             bound_next = self.bounds[eligible[done]] if done < len(eligible) else -np.inf
             flat, vals = _gather(found, eligible[:done], ex)
             head = vals > bound_next
-            keep = _suppress(np.stack(np.unravel_index(flat[head], shape), axis=1), m, k_max)
+            keep = suppress(np.stack(np.unravel_index(flat[head], shape), axis=1), m, k_max)
             if done >= len(eligible) or len(keep) >= k_max:
                 break
         cells = np.stack(np.unravel_index(flat[head][keep], shape), axis=1).astype(np.int64)
@@ -330,38 +333,8 @@ def _gather(found: dict, blocks: Int, ex: set):
     if ex and len(flat):
         keep = ~np.isin(flat, np.fromiter(ex, np.int64, len(ex)))
         flat, vals = flat[keep], vals[keep]
-    order = np.lexsort((flat, -vals))
+    order = rank(flat, vals)
     return flat[order], vals[order]
-
-
-def _suppress(cells: Int, m: int, k_max: int | None) -> Int:
-    """Greedy non-maximum suppression of ranked ``cells``, as in :func:`find_peaks`."""
-    return K.suppress(np.ascontiguousarray(cells, np.int64), int(m), -1 if k_max is None else int(k_max))
-
-
-def _check_peak_args(grid: VoxelGrid, min_distance, threshold, num_peaks, exclude):
-    """Validated ``(min_distance, threshold, num_peaks, excluded flat indices)``."""
-    if isinstance(min_distance, bool) or not isinstance(min_distance, (int, np.integer)) or min_distance < 1:
-        raise ValueError(f"min_distance must be an integer >= 1, got {min_distance!r}")
-    if threshold is None:
-        thr = 2
-    else:
-        if isinstance(threshold, bool) or not isinstance(threshold, (int, float, np.integer, np.floating)) \
-                or not math.isfinite(threshold):
-            raise ValueError(f"threshold must be a finite number, got {threshold!r}")
-        thr = threshold
-    if num_peaks is not None and (isinstance(num_peaks, bool) or not isinstance(num_peaks, (int, np.integer))
-                                  or num_peaks < 0):
-        raise ValueError(f"num_peaks must be None or an integer >= 0, got {num_peaks!r}")
-    ex: set = set()
-    if exclude is not None and len(exclude):
-        e = np.asarray(exclude, dtype=np.int64).reshape(-1, 3)
-        shape = np.asarray(grid.shape, np.int64)
-        if np.any(e < -shape) or np.any(e >= shape):
-            raise ValueError(f"exclude holds cubes outside the grid of shape {grid.shape}")
-        e = np.where(e < 0, e + shape, e)            # negative indices as numpy indexing reads them
-        ex = set(np.ravel_multi_index(tuple(e.T), grid.shape).tolist())
-    return int(min_distance), thr, (None if num_peaks is None else int(num_peaks)), ex
 
 
 def sparse_votes(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float | None = None,

@@ -18,8 +18,8 @@ in ascending line order and float sums add in input order, for any thread count.
 
 Then the peaks' side: :func:`pool_candidates` marks the local maxima of traced blocks with
 their halo (the rule of :func:`houghcore.peaks.find_peaks`: equal to the maximum of the
-``(2 min_distance + 1)^3`` cube, -inf outside the grid), and :func:`suppress` is
-``find_peaks``' greedy non-maximum suppression.
+``(2 min_distance + 1)^3`` cube, -inf outside the grid); the greedy non-maximum
+suppression is :func:`houghcore.peaks.suppress`, the one of ``find_peaks``.
 """
 from __future__ import annotations
 
@@ -225,30 +225,6 @@ def _mark_candidates(padded, halo, thr, marks):
                     marks[i - halo, j - halo, k - halo] = 1
                     n += 1
     return n
-
-
-@njit(cache=True, fastmath=False)
-def suppress(cells, min_distance, k_max):
-    """Greedy non-maximum suppression of ranked ``cells`` ((n, 3) int64), as in
-    :func:`houghcore.peaks.find_peaks`: a cell is kept unless a kept one is within
-    ``min_distance`` (Chebyshev); stop at ``k_max`` kept (< 0: no limit). Kept positions."""
-    keep = np.empty(len(cells), np.int64)
-    n_keep = 0
-    for n in range(len(cells)):
-        near = False
-        for j in range(n_keep):
-            c = keep[j]
-            if (abs(cells[c, 0] - cells[n, 0]) <= min_distance and abs(cells[c, 1] - cells[n, 1]) <= min_distance
-                    and abs(cells[c, 2] - cells[n, 2]) <= min_distance):
-                near = True
-                break
-        if near:
-            continue
-        keep[n_keep] = n
-        n_keep += 1
-        if k_max >= 0 and n_keep >= k_max:
-            break
-    return keep[:n_keep]
 
 
 @njit(parallel=True, cache=True, fastmath=False)
