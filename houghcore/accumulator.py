@@ -202,6 +202,32 @@ def _axis_start(p, d, inv, a, lo, hi, t_in, a_in, t_out, a_out, stride):
 
 
 @njit(cache=True, fastmath=False)
+def _step(idx, X, Y, Z):
+    """One step of the traversal (Amanatides-Woo, in the canonical order): cross the next
+    plane, ties x, then y, then z. ``X``, ``Y``, ``Z``: each axis' state, the last seven of
+    :func:`_axis_start` (anchor, reciprocal, next plane, its crossing time, plane step, index
+    jump, stop). Returns ``(more, idx, X, Y, Z)``: ``more`` False when that crossing leaves
+    the box (nothing moved), else the flat index of the next cube and the new state."""
+    px, vx, bx, tx, sx, jx, ex = X
+    py, vy, by, ty, sy, jy, ey = Y
+    pz, vz, bz, tz, sz, jz, ez = Z
+    if tx <= ty and tx <= tz:
+        if tx >= ex:
+            return False, idx, X, Y, Z
+        bx += sx
+        return True, idx + jx, (px, vx, bx, (bx - px) * vx, sx, jx, ex), Y, Z
+    if ty <= tz:
+        if ty >= ey:
+            return False, idx, X, Y, Z
+        by += sy
+        return True, idx + jy, X, (py, vy, by, (by - py) * vy, sy, jy, ey), Z
+    if tz >= ez:
+        return False, idx, X, Y, Z
+    bz += sz
+    return True, idx + jz, X, Y, (pz, vz, bz, (bz - pz) * vz, sz, jz, ez)
+
+
+@njit(cache=True, fastmath=False)
 def _extent(px, py, pz, dx, dy, dz, vx, vy, vz, nx, ny, nz):
     """First and last x index of the cubes the line visits in the grid, and how many cubes
     (0: none)."""
@@ -233,33 +259,15 @@ def _trace_slab(q, u, inv, w, first, last, count, x0, x1, ny, nz, out):
                                              inv[i, 0], inv[i, 1], inv[i, 2], x0, x1, 0, ny, 0, nz)
         if not ok:
             continue
-        ox, px, vx, bx, tx, sx, jx, ex = _axis_start(q[i, 0], u[i, 0], inv[i, 0], 0, x0, x1,
-                                                     t_in, a_in, t_out, a_out, ny * nz)
-        oy, py, vy, by, ty, sy, jy, ey = _axis_start(q[i, 1], u[i, 1], inv[i, 1], 1, 0, ny,
-                                                     t_in, a_in, t_out, a_out, nz)
-        oz, pz, vz, bz, tz, sz, jz, ez = _axis_start(q[i, 2], u[i, 2], inv[i, 2], 2, 0, nz,
-                                                     t_in, a_in, t_out, a_out, 1)
-        idx, wi = ox + oy + oz, w[i]
+        X = _axis_start(q[i, 0], u[i, 0], inv[i, 0], 0, x0, x1, t_in, a_in, t_out, a_out, ny * nz)
+        Y = _axis_start(q[i, 1], u[i, 1], inv[i, 1], 1, 0, ny, t_in, a_in, t_out, a_out, nz)
+        Z = _axis_start(q[i, 2], u[i, 2], inv[i, 2], 2, 0, nz, t_in, a_in, t_out, a_out, 1)
+        idx, wi, X, Y, Z = X[0] + Y[0] + Z[0], w[i], X[1:], Y[1:], Z[1:]
         for _ in range(max_steps):
             out[idx] += wi
-            if tx <= ty and tx <= tz:  # ties: x, then y, then z
-                if tx >= ex:
-                    break
-                idx += jx
-                bx += sx
-                tx = (bx - px) * vx
-            elif ty <= tz:
-                if ty >= ey:
-                    break
-                idx += jy
-                by += sy
-                ty = (by - py) * vy
-            else:
-                if tz >= ez:
-                    break
-                idx += jz
-                bz += sz
-                tz = (bz - pz) * vz
+            more, idx, X, Y, Z = _step(idx, X, Y, Z)
+            if not more:
+                break
 
 
 @njit(parallel=True, cache=True, fastmath=False)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .accumulator import HUGE, _axis_start, _clip
+from .accumulator import HUGE, _axis_start, _clip, _step
 
 
 @njit(cache=True, fastmath=False)
@@ -75,13 +75,10 @@ def _coarse_slab(q, u, inv, w, count, b, nx, ny, nz, X0, X1, cy, cz, mode, votes
                                              inv[i, 0], inv[i, 1], inv[i, 2], x0, x1, 0, ny, 0, nz)
         if not ok:
             continue
-        ox, px, vx, bx, tx, sx, jx, ex = _coarse_start(q[i, 0], u[i, 0], inv[i, 0], 0, X0, X1, b,
-                                                       t_in, a_in, t_out, a_out, cy * cz)
-        oy, py, vy, by, ty, sy, jy, ey = _coarse_start(q[i, 1], u[i, 1], inv[i, 1], 1, 0, cy, b,
-                                                       t_in, a_in, t_out, a_out, cz)
-        oz, pz, vz, bz, tz, sz, jz, ez = _coarse_start(q[i, 2], u[i, 2], inv[i, 2], 2, 0, cz, b,
-                                                       t_in, a_in, t_out, a_out, 1)
-        idx = ox + oy + oz
+        X = _coarse_start(q[i, 0], u[i, 0], inv[i, 0], 0, X0, X1, b, t_in, a_in, t_out, a_out, cy * cz)
+        Y = _coarse_start(q[i, 1], u[i, 1], inv[i, 1], 1, 0, cy, b, t_in, a_in, t_out, a_out, cz)
+        Z = _coarse_start(q[i, 2], u[i, 2], inv[i, 2], 2, 0, cz, b, t_in, a_in, t_out, a_out, 1)
+        idx, X, Y, Z = X[0] + Y[0] + Z[0], X[1:], Y[1:], Z[1:]
         for _ in range(max_steps):
             if mode == 0:
                 votes[idx] += w[i]
@@ -91,24 +88,9 @@ def _coarse_slab(q, u, inv, w, count, b, nx, ny, nz, X0, X1, cy, cz, mode, votes
                 if s >= 0:
                     lists[cursor[s]] = i
                     cursor[s] += 1
-            if tx <= ty and tx <= tz:
-                if tx >= ex:
-                    break
-                idx += jx
-                bx += sx
-                tx = (bx - px) * vx
-            elif ty <= tz:
-                if ty >= ey:
-                    break
-                idx += jy
-                by += sy
-                ty = (by - py) * vy
-            else:
-                if tz >= ez:
-                    break
-                idx += jz
-                bz += sz
-                tz = (bz - pz) * vz
+            more, idx, X, Y, Z = _step(idx, X, Y, Z)
+            if not more:
+                break
 
 
 @njit(parallel=True, cache=True, fastmath=False)
@@ -131,33 +113,15 @@ def _trace_box(q, u, inv, w, lines, lo, hi, out):
                                              lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])
         if not ok:
             continue
-        ox, px, vx, bx, tx, sx, jx, ex = _axis_start(q[i, 0], u[i, 0], inv[i, 0], 0, lo[0], hi[0],
-                                                     t_in, a_in, t_out, a_out, sy * sz)
-        oy, py, vy, by, ty, sy_, jy, ey = _axis_start(q[i, 1], u[i, 1], inv[i, 1], 1, lo[1], hi[1],
-                                                      t_in, a_in, t_out, a_out, sz)
-        oz, pz, vz, bz, tz, sz_, jz, ez = _axis_start(q[i, 2], u[i, 2], inv[i, 2], 2, lo[2], hi[2],
-                                                      t_in, a_in, t_out, a_out, 1)
-        idx, wi = ox + oy + oz - base, w[i]
+        X = _axis_start(q[i, 0], u[i, 0], inv[i, 0], 0, lo[0], hi[0], t_in, a_in, t_out, a_out, sy * sz)
+        Y = _axis_start(q[i, 1], u[i, 1], inv[i, 1], 1, lo[1], hi[1], t_in, a_in, t_out, a_out, sz)
+        Z = _axis_start(q[i, 2], u[i, 2], inv[i, 2], 2, lo[2], hi[2], t_in, a_in, t_out, a_out, 1)
+        idx, wi, X, Y, Z = X[0] + Y[0] + Z[0] - base, w[i], X[1:], Y[1:], Z[1:]
         for _ in range(max_steps):
             out[idx] += wi
-            if tx <= ty and tx <= tz:
-                if tx >= ex:
-                    break
-                idx += jx
-                bx += sx
-                tx = (bx - px) * vx
-            elif ty <= tz:
-                if ty >= ey:
-                    break
-                idx += jy
-                by += sy_
-                ty = (by - py) * vy
-            else:
-                if tz >= ez:
-                    break
-                idx += jz
-                bz += sz_
-                tz = (bz - pz) * vz
+            more, idx, X, Y, Z = _step(idx, X, Y, Z)
+            if not more:
+                break
 
 
 @njit(parallel=True, cache=True, fastmath=False)
