@@ -16,9 +16,10 @@ Design
 - **State** (:class:`EngineState`, immutable): the faces still in the mesh, the primitives
   taken, the pool of candidates. :meth:`EngineState.ranking` is the candidates best first
   (bytes saved, then kind order, then first face); :meth:`EngineState.accept` takes one
-  and returns the next state: the taken faces stop voting, the accepted kind proposes
-  again on what is left, and candidates that shared faces with it are re-decided on the
-  faces left to them.
+  and returns the next state: the taken faces stop voting, candidates that shared faces
+  with it are re-decided on the faces left to them, and a kind whose candidates ran out
+  proposes again on what is left (so a detector runs once per batch of its candidates,
+  not once per primitive).
 - **The loop** (:func:`run`) accepts the first candidate of the ranking until none is left
   or the caps are reached. The viewer steps the same states, so accepting its first
   candidate again and again gives exactly the CLI's result; undo is the previous state.
@@ -51,8 +52,7 @@ OVERLAP = 0.5
 class Detector(Protocol):
     """A primitive kind's detector.
 
-    ``kind`` names it; ``refresh_on_accept`` says whether it proposes again after one of its
-    own candidates is accepted (the faces taken stop voting). ``propose(context, active)``
+    ``kind`` names it. ``propose(context, active)``
     returns primitives (with ``faces`` and a JSON-ready ``info`` holding the provenance) on
     the ``active`` faces.
     """
@@ -263,8 +263,9 @@ class EngineState:
         return sum(c.own_bytes for c in self.taken)
 
     def accept(self, cand: Candidate) -> "EngineState":
-        """Take ``cand``: its faces leave the mesh (and stop voting), its kind proposes again,
-        and candidates that shared faces or vertices with it are decided again on what is left.
+        """Take ``cand``: its faces leave the mesh (and stop voting), candidates that shared
+        faces or vertices with it are decided again on what is left, and when its kind has no
+        candidate left that kind proposes again on the faces still in the mesh.
 
         Its exact saving is counted first; a candidate that no longer pays (the numbering of
         the vertices moved since it was ranked) leaves the pool and nothing is taken.
@@ -287,9 +288,6 @@ class EngineState:
         touched[faces[cand.faces].reshape(-1)] = True
         pool = {}
         for kind in ctx.kinds:
-            if kind == cand.kind and getattr(ctx.detectors[kind], "refresh_on_accept", True):
-                pool[kind] = tuple(ctx.propose(kind, active, removed, lines, size))
-                continue
             again = []
             for c in self.pool.get(kind, ()):
                 if c.primitive is cand.primitive:
@@ -303,6 +301,8 @@ class EngineState:
                 if d is not None:
                     again.append(d)
             pool[kind] = tuple(ctx._dedupe(again, active, removed, lines, size))
+        if not pool[cand.kind]:                        # its kind ran dry: vote again without
+            pool[cand.kind] = tuple(ctx.propose(cand.kind, active, removed, lines, size))  # the faces taken
         return EngineState(ctx, active, taken, pool, size)
 
 
