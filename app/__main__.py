@@ -63,13 +63,17 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from houghcore.engine import all_kinds
+
     p = _Parser(prog=PROG, description="Viewer/editor of the sphere Hough transform of face-normal lines.")
     p.add_argument("mesh", nargs="?", metavar="MESH", help="mesh to open (default: the built-in demo)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--cell-size", type=_positive_float, metavar="S", help="cube edge s in mesh units")
     g.add_argument("--resolution", type=_int_in(1), metavar="N", help="cubes along the longest bounding-box edge")
-    p.add_argument("--peak", type=_int_in(1), metavar="K", help="show peak K (1 = most votes)")
-    p.add_argument("--accept", action="store_true", help="accept the sphere of the current peak")
+    p.add_argument("--kind", choices=all_kinds(), help="primitive kind of the candidate list (default sphere)")
+    p.add_argument("--peak", type=_int_in(1), metavar="K",
+                   help="show candidate K of the engine's ranking (1 = saves the most bytes)")
+    p.add_argument("--accept", action="store_true", help="accept the current candidate")
     p.add_argument("--workspace", metavar="FILE", help="open a saved workspace (mesh, parameters, substitutions, camera)")
     p.add_argument("--camera", choices=("isometric", "+x", "-x", "+y", "-y", "+z", "-z"), help="camera preset")
     p.add_argument("--screenshot", metavar="FILE", help="write the 3-D view (.png, .svg, .pdf) and exit")
@@ -146,16 +150,19 @@ def _run_headless(args, window, cell_size) -> list[str]:
     if "sha256 mismatch" in st.error:            # reported, not fatal
         print(f"{PROG}: warning: {st.error}", file=sys.stderr)
         st.error = ""
+    if args.kind:
+        st.kind = args.kind
     if cell_size is not None:
         st.cell_size = cell_size
     if st.error:
         raise ValueError(st.error)
     if args.peak:
         if args.peak > len(st.peaks):
-            raise ValueError(f"--peak {args.peak}: there are {len(st.peaks)} peaks at s = {st.cell_size:.6g}")
+            where = "multi-scale" if ctl.fixed_cell is None else f"at s = {ctl.fixed_cell:.6g}"
+            raise ValueError(f"--peak {args.peak}: there are {len(st.peaks)} {st.kind} candidates {where}")
         st.peak_index = args.peak - 1
     if args.accept and not ctl.accept():
-        raise ValueError(f"peak {st.peak_index + 1} holds no sphere to accept")
+        raise ValueError(f"{st.kind} candidate {st.peak_index + 1} cannot be accepted ({st.error})")
     if args.camera:
         ctl.camera_preset(args.camera)
     written = []

@@ -1,11 +1,17 @@
 """The one controller: reacts to the state, runs houghcore off the GUI thread, drives the 3-D view.
 
 It builds no widgets. It listens to the state's input fields (cube size, current peak,
-substitutions, layer styles, ...), runs the analysis through :class:`app.workers.Runner`,
-writes the results back into the state (the panels redraw from there) and draws the 3-D
-view only through :class:`app.scene_view.SceneView`'s methods, with one ``render()`` per
-change. It owns the caches (votes per cube size and active faces, fits per peak cell) and
-the undo history. Its state handlers connect with a low priority, so the views have seen
+substitutions, layer styles, ...), runs the one detection engine (:mod:`houghcore.engine`)
+through :class:`app.workers.Runner`, writes the results back into the state (the panels
+redraw from there) and draws the 3-D view only through :class:`app.scene_view.SceneView`'s
+methods, with one ``render()`` per change.
+
+The candidate list of kind K is ``state.ranking()`` of the engine run with
+``Parameters(kinds=(K,), cell_size=<the user's s, or None: the engine's scales>)``; the
+engine state is the one reached from ``engine.start`` by ``state.accept`` of each accepted
+substitution in turn (one that is not a candidate of that run, e.g. of another kind, is
+imposed on it). States are cached per (kind, cube size, accepted substitutions), so undo,
+redo and switching the kind are a lookup. It owns that cache and the undo history. Its state handlers connect with a low priority, so the views have seen
 a value before the controller corrects it (a refused cube size snaps back everywhere).
 """
 from __future__ import annotations
@@ -23,10 +29,10 @@ from .edits import EditCommands
 from .files import FileCommands
 from .history import History
 from .kinds import KindCommands
-from .state import TOP_PEAKS, AppState, MeshInfo, PeakRow
+from .state import TOP_PEAKS, AppState, MeshInfo
 
 LOW = -100          # connection priority of the controller's state handlers
-CACHE = 8           # vote arrays kept (cube size x active faces)
+CACHE = 64          # engine states kept (kind x cube size x accepted substitutions)
 COLORMAPPED = ("volume", "peaks")   # layers drawn through a colormap when their colour is None
 DRAW_MS = 40        # display knobs (threshold, normals length, styles) coalesce for this long
 
@@ -43,13 +49,6 @@ def _style_kwargs(layer: str, style) -> dict:
     """``set_layer_style`` keywords; a colour of None means the layer's colormap."""
     color = style.color if style.color is not None else ("colormap" if layer in COLORMAPPED else None)
     return {"visible": style.visible, "color": color, "opacity": style.opacity}
-
-
-def _row_with(row: PeakRow, fit) -> PeakRow:
-    """The peak row once its fit is known."""
-    if fit is None:
-        return replace(row, status="none")
-    return replace(row, radius=float(fit.sphere.radius), faces=len(fit.faces), status="sphere")
 
 
 class Controller(KindCommands, EditCommands, FileCommands, QObject):
@@ -69,10 +68,11 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.runner.activity.connect(self._on_activity)
         self.history = History()
         self.loaded: jobs.Loaded | None = None
-        self.analysis: jobs.Analysis | None = None
-        self._votes: OrderedDict = OrderedDict()   # (cell_size, active_key) -> votes
-        self._fits: dict = {}                      # (cell_size, active_key, cell) -> SphereFit|None
-        self._good_cell_size = 0.0                 # cube size of the analysis shown
+        self._states: OrderedDict = OrderedDict()  # engine_key() -> (EngineState, sphere evidence)
+        self.view = None                           # (key, EngineState, evidence, candidates listed)
+        self.fixed_cell: float | None = None       # the user's cube size; None: the engine's scales
+        self._volume_shown = None                  # the votes array drawn as heat volume
+        self._good_cell_size = 0.0                 # cube size of the grid shown
         self._quiet = 0                            # > 0: input handlers ignore events
         self._restore: wsio.Workspace | None = None
         self._timer = QTimer(self)
@@ -112,7 +112,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._on_loaded(loaded)
 
     def _on_loaded(self, loaded: jobs.Loaded) -> None:
-        from houghcore.pipeline import make_grid
+        from houghcore.detectors import sphere_grids
 
         ws, self._restore = self._restore, None
         if ws is not None:
@@ -122,15 +122,15 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                 return self._fail(exc)
         self.runner.cancel("analysis")
         self.params = wsio.parameters(ws, self.base_params) if ws is not None else self.base_params
-        self.loaded, self.analysis = loaded, None
-        self._votes.clear()
-        self._fits.clear()
+        self.loaded, self.view, self._volume_shown = loaded, None, None
+        self._states.clear()
+        self.fixed_cell = None
         self._clear_kinds()
         self.history.clear()
         mesh, st = loaded.mesh, self.state
         lo, hi = mesh.bounds
         longest = float(np.max(hi - lo)) or 1.0
-        default = make_grid(mesh.bounds, replace(self.params, cell_size=None)).cell_size
+        default = sphere_grids(mesh, replace(self.params, cell_size=None, resolution=None))[-1].cell_size
         name = os.path.basename(mesh.path) if mesh.path else "mesh"
         self._quiet += 1
         try:
@@ -161,10 +161,13 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                         "substitutions may not fit it")
             note = " (sha256 mismatch)"
         st.status = f"Opened {name}: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces{note}"
-        self._set_cell_size(st.cell_size, immediate=True)
+        if self.fixed_cell is not None:
+            self._set_cell_size(self.fixed_cell, immediate=True)
+        else:
+            self._request_analysis()
         self._request_table()
 
-    # == cube size and the analysis ========================================================
+    # == cube size and the engine ==========================================================
     def grid_for(self, cell_size: float):
         """The accumulator grid of cube size ``cell_size`` (memory-checked), as the CLI makes it."""
         from houghcore.pipeline import make_grid
@@ -178,6 +181,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             self._set_cell_size(value)
 
     def _set_cell_size(self, value: float, *, immediate: bool = False) -> None:
+        """Fix the cube size (``Parameters(cell_size=s)``, the CLI's ``--cell-size``)."""
         if self.loaded is None:
             return
         try:
@@ -186,6 +190,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             self.state.error = f"cube size {value:.6g} refused: {message(exc)}"
             self._revert_cell_size()
             return
+        self.fixed_cell = float(grid.cell_size)
         self.state.grid_shape = tuple(grid.shape)
         if self.debounce and not immediate:
             self._timer.start()
@@ -200,14 +205,21 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                 self.state.cell_size = self._good_cell_size
             finally:
                 self._quiet -= 1
-            if self.analysis is not None:
-                self.state.grid_shape = tuple(self.analysis.grid.shape)
 
-    def analysis_key(self, cell_size: float):
-        """((cube size, removed faces), excluded cells): what an analysis depends on."""
-        st = self.state
-        exclude = tuple(sorted(s.cell for s in st.rejected if np.isclose(s.cell_size, cell_size, rtol=1e-9)))
-        return (float(cell_size), st.removed_faces().tobytes()), exclude
+    def engine_params(self, kind: str | None = None):
+        """The engine's parameters for the candidate list of ``kind``: that kind alone, the
+        cube size fixed by the user (None: the engine's multi-scale default), every cap open."""
+        return replace(self.params, kinds=(kind or self.state.kind,), cell_size=self.fixed_cell, resolution=None,
+                       spheres=0, cylinders=0, planes=0)
+
+    def engine_key(self, kind: str | None = None) -> tuple:
+        """(kind, fixed cube size or None, accepted substitutions): what an engine state depends on."""
+        return (kind or self.state.kind, self.fixed_cell, tuple(self.state.accepted))
+
+    def engine_state(self, key=None):
+        """The cached ``EngineState`` of ``key`` (default: the current one), or None."""
+        hit = self._states.get(key or self.engine_key())
+        return None if hit is None else hit[0]
 
     def active_mask(self) -> np.ndarray:
         active = np.ones(self.loaded.mesh.n_faces, bool)
@@ -215,124 +227,145 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         return active
 
     def _request_analysis(self) -> None:
+        """Show the engine state of the current key: from the cache, else computed in the worker
+        from the longest cached prefix of the accepted substitutions (``state.accept`` of each)."""
         if self.loaded is None:
             return
-        st = self.state
-        if st.kind != "sphere":
-            return self._request_primitives()
-        try:
-            grid = self.grid_for(st.cell_size)
-        except ValueError as exc:
-            return self._fail(exc)
-        akey, exclude = self.analysis_key(grid.cell_size)
-        active = self.active_mask()
-        known = {k[2]: f for k, f in self._fits.items() if k[:2] == akey}
-        votes = self._votes.get(akey)
-        label = "Voting" if votes is None else "Fitting spheres"
-        ctx = (grid, akey, exclude, active)
-        self.runner.submit("analysis", jobs.analyse, self.loaded.mesh, self.loaded.frames, grid, active,
-                           exclude, params=self.params, top=self.top, first=st.peak_index, votes=votes,
-                           known=known, label=label, on_yield=lambda part: self._on_part(ctx, part),
+        key = self.engine_key()
+        if key in self._states:
+            self.runner.cancel("analysis")
+            return self._show_engine(key)
+        kind, cell, acc = key
+        n = next((n for n in range(len(acc), -1, -1) if (kind, cell, acc[:n]) in self._states), None)
+        base = None if n is None else self._states[(kind, cell, acc[:n])][0]
+        n = n or 0
+        label = (f"Finding {kind}s" if base is None else f"Accepting ({kind}s)")
+        self.runner.submit("analysis", jobs.engine_states, self.loaded.mesh, self.loaded.frames,
+                           self.engine_params(kind), base, acc[n:], label=label,
+                           on_done=lambda out: self._on_states(key, n, base is None, out),
                            on_error=self._on_analysis_error)
 
-    def _on_part(self, ctx, part) -> None:
-        grid, akey, exclude, active = ctx
-        st = self.state
-        if part[0] == "peaks":
-            _, votes, peaks, first = part
-            self._votes[akey] = votes
-            self._votes.move_to_end(akey)
-            while len(self._votes) > CACHE:
-                self._votes.popitem(last=False)
-            if st.kind != "sphere":                      # the kind changed meanwhile
-                return
-            self.analysis = jobs.Analysis(grid, votes, peaks, akey, exclude, active, [jobs.PENDING] * len(peaks))
-            self._good_cell_size = float(grid.cell_size)
-            rows = [PeakRow(i + 1, tuple(int(v) for v in peaks.cells[i]), float(peaks.votes[i]),
-                            tuple(float(v) for v in peaks.centers[i])) for i in range(len(peaks))]
-            for i, fit in first.items():
-                self._store_fit(akey, i, fit)
-                rows[i] = _row_with(rows[i], fit)
-            rows = tuple(rows)
-            self._quiet += 1
-            try:
-                if st.cell_size == grid.cell_size:      # else a newer size is pending
-                    st.grid_shape = tuple(grid.shape)
-                st.peaks = rows
-                st.max_votes = float(votes.max()) if votes.size else 0.0
-                st.peak_index = min(st.peak_index, max(len(rows) - 1, 0))
-                st.candidate = None
-            finally:
-                self._quiet -= 1
-            shape = "x".join(map(str, grid.shape))
-            st.status = f"s = {grid.cell_size:.4g} ({shape}): {len(peaks)} peaks, max {int(votes.max())} votes"
-            if st.error.startswith(("cube size", "analysis failed")):
-                st.error = ""
-            self._draw_volume()
-            self.scene.set_peaks(peaks.centers if len(peaks) else None, np.arange(len(peaks)) if len(peaks) else None)
-            self._draw_current_peak()
-            self.scene.render()
-        else:
-            _, i, fit = part
-            if st.kind != "sphere" or self.analysis is None or self.analysis.active_key != akey:
-                return
-            self._store_fit(akey, i, fit)
-            st.peaks = st.peaks[:i] + (_row_with(st.peaks[i], fit),) + st.peaks[i + 1:]
-            if i == st.peak_index:
-                self._draw_current_peak()
-                self.scene.render()
+    def _on_states(self, key, n: int, fresh: bool, out) -> None:
+        kind, cell, acc = key
+        keys = [(kind, cell, acc[:i]) for i in range(0 if fresh else n + 1, len(acc) + 1)]
+        for k, v in zip(keys, out):
+            self._states[k] = v
+            self._states.move_to_end(k)
+        while len(self._states) > CACHE:
+            self._states.popitem(last=False)
+        if key == self.engine_key():
+            self._show_engine(key)
 
-    def _store_fit(self, akey, i: int, fit) -> None:
-        a = self.analysis
-        self._fits[(*akey, tuple(int(v) for v in a.peaks.cells[i]))] = fit
-        a.fits[i] = fit
+    def _show_engine(self, key) -> None:
+        """List the ranking of the engine state of ``key`` (rejected candidates left out)."""
+        from .kinds import row_of
+
+        st = self.state
+        state, evidence = self._states[key]
+        rejected = st.rejected
+        cands = tuple(c for c in state.ranking() if not any(jobs.same(r, c) for r in rejected))[:self.top]
+        self.view = (key, state, evidence, cands)
+        self._quiet += 1
+        try:
+            st.peaks = tuple(row_of(i + 1, c) for i, c in enumerate(cands))
+            st.peak_index = min(st.peak_index, max(len(cands) - 1, 0))
+            st.candidate = None
+        finally:
+            self._quiet -= 1
+        scale = "multi-scale" if key[1] is None else f"s = {key[1]:.4g}"
+        st.status = (f"{len(cands)} {key[0]} candidate(s), {scale}, budget {100 * state.context.budget:g} % "
+                     f"of the diagonal, {len(state.taken)} taken")
+        if st.error.startswith(("cube size", "analysis failed")):
+            st.error = ""
+        spheres = [c for c in cands if c.kind == "sphere"]
+        self.scene.set_peaks(np.array([c.primitive.center for c in spheres]) if spheres else None,
+                             np.arange(len(spheres)) if spheres else None)
+        self._draw_current_peak()
+        self.scene.render()
 
     def _on_analysis_error(self, exc) -> None:
-        """Keep what is shown; peaks still waiting for their fit are marked failed."""
-        st = self.state
-        st.error = f"analysis failed: {message(exc)}"
-        if any(r.status == "pending" for r in st.peaks):
-            st.peaks = tuple(replace(r, status="failed") if r.status == "pending" else r for r in st.peaks)
+        """Keep what is shown."""
+        self.state.error = f"analysis failed: {message(exc)}"
         self._revert_cell_size()
 
-    # == the current peak ==================================================================
+    # == the current candidate ===============================================================
     def _on_peak_index(self, value, old=None) -> None:
-        if self._quiet or (self.analysis is None and self.state.kind == "sphere"):
+        if self._quiet or self.view is None:
             return
         self._draw_current_peak()
         self.scene.render()
 
     def current_fit(self):
-        if self.state.kind != "sphere":
-            return self.current_primitive_fit()
-        a, i = self.analysis, self.state.peak_index
-        if a is None or not (0 <= i < len(a.fits)) or not a.fitted(i):
+        """The engine ``Candidate`` of the current row (None when none is shown)."""
+        v, i = self.view, self.state.peak_index
+        if v is None or v[0] != self.engine_key() or not 0 <= i < len(v[3]):
             return None
-        return a.fits[i]
+        return v[3][i]
+
+    def shown_grid(self):
+        """``(grid, votes)`` of the sphere evidence shown: the current candidate's scale, else the
+        finest grid; (None, None) without sphere votes."""
+        if self.view is None or not self.view[2]:
+            return None, None
+        ev = self.view[2]
+        cand = self.current_fit()
+        gi = max(ev)
+        if cand is not None and cand.kind == "sphere":
+            cs = cand.provenance.get("cell_size")
+            gi = next((g for g in ev if np.isclose(ev[g][0].cell_size, cs, rtol=1e-9)), gi)
+        grid, votes, _ = ev[gi]
+        return grid, votes
 
     def _draw_current_peak(self) -> None:
         from houghcore.accumulator import lines_through_cell
 
-        a, st = self.analysis, self.state
-        if st.kind != "sphere":
-            return self._draw_current_primitive()
-        i = st.peak_index
-        has_peak = a is not None and 0 <= i < len(a.peaks)
-        fit = self.current_fit()
-        st.candidate = fit
-        self.scene.set_peak_cell(a.grid if has_peak else None, tuple(a.peaks.cells[i]) if has_peak else None)
-        if fit is not None:
-            self.scene.set_candidate_sphere(fit.sphere.center, fit.sphere.radius)
+        from .kinds import surface
+
+        st = self.state
+        cand = self.current_fit()
+        st.candidate = cand
+        grid, votes = self.shown_grid()
+        self._show_grid(grid, votes)
+        sphere = cand is not None and cand.kind == "sphere"
+        cell = tuple(int(v) for v in cand.provenance.get("cell", ())) if sphere else ()
+        has_cell = sphere and grid is not None and len(cell) == 3
+        self.scene.set_peak_cell(grid if has_cell else None, cell if has_cell else None)
+        if sphere:
+            self.scene.set_candidate_sphere(cand.primitive.center, cand.primitive.radius)
+        elif cand is not None:
+            self.scene.set_candidate_surface(*surface(cand.primitive))
         else:
             self.scene.set_candidate_sphere(None, None)
-        self.scene.set_face_state(hidden=st.removed_faces(), highlighted=fit.faces if fit is not None else None)
-        if has_peak and st.layers["lines"].visible:
+        self.scene.set_face_state(hidden=st.removed_faces(), highlighted=cand.faces if cand is not None else None)
+        if has_cell and st.layers["lines"].visible:
             fr = self.loaded.frames
-            idx = lines_through_cell(fr.centroids, fr.normals, a.grid, a.peaks.cells[i], mask=a.active & fr.valid)
+            active = np.asarray(self.view[1].active)
+            idx = lines_through_cell(fr.centroids, fr.normals, grid, cell, mask=active & fr.valid)
             idx = idx[jobs.subsample(len(idx))]
             self.scene.set_voting_lines(fr.centroids[idx], fr.normals[idx], length=self.loaded.mesh.diagonal)
         else:
             self.scene.set_voting_lines(None, None, length=0.0)
+
+    def _show_grid(self, grid, votes) -> None:
+        """The heat volume, grid shape and (quietly, unless fixed) the cube size of the grid shown."""
+        st = self.state
+        if grid is None:
+            if self._volume_shown is not None:
+                self._volume_shown = None
+                self.scene.set_volume(None, None, threshold=0.0)
+            return
+        self._good_cell_size = float(grid.cell_size)
+        self._quiet += 1
+        try:
+            if self.fixed_cell is None or np.isclose(st.cell_size, grid.cell_size, rtol=1e-9):
+                st.cell_size = float(grid.cell_size)
+                st.grid_shape = tuple(grid.shape)
+            st.max_votes = float(votes.max()) if isinstance(votes, np.ndarray) and votes.size else 0.0
+        finally:
+            self._quiet -= 1
+        if self._volume_shown is not votes:
+            self._volume_shown = votes
+            self._draw_volume()
 
     # == display settings (coalesced: a dragged slider redraws at most every DRAW_MS) ==========
     def _later(self, key: str, fn) -> None:
@@ -364,7 +397,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if self.loaded is not None and s.visible:
             if name == "normals":
                 self._draw_normals()
-            elif name == "lines" and self.analysis is not None:
+            elif name == "lines" and self.view is not None:
                 self._draw_current_peak()
 
     def _draw_normals(self) -> None:
@@ -380,11 +413,11 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._later("normals", self._draw_normals)
 
     def _draw_volume(self) -> None:
-        a = self.analysis
-        if a is None:
+        grid, votes = self.shown_grid()
+        if grid is None or not isinstance(votes, np.ndarray):      # a sparse grid is not drawn
             return self.scene.set_volume(None, None, threshold=0.0)
-        top = float(a.votes.max()) if a.votes.size else 0.0
-        self.scene.set_volume(a.votes, a.grid, threshold=self.state.volume_threshold * top)
+        top = float(votes.max()) if votes.size else 0.0
+        self.scene.set_volume(votes, grid, threshold=self.state.volume_threshold * top)
 
     def _on_volume(self, value=None, old=None) -> None:
         self._later("volume", self._draw_volume)

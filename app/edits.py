@@ -1,9 +1,10 @@
 """The controller's undoable edit commands: accept, reject, remove, clear, undo, redo.
 
 Each edit replaces ``state.accepted`` / ``state.rejected`` with new tuples and is recorded
-in :class:`app.history.History`. After an edit the accepted faces stop voting: the votes
-are cast again and the peaks recomputed, as ``houghcore.pipeline.detect`` does between
-spheres; the live Table I row is recomputed too. Mixed into :class:`app.controller.Controller`.
+in :class:`app.history.History`. After an edit the controller shows the engine state of the
+new substitutions: an accept is ``EngineState.accept`` of the candidate (the step
+``houghcore.engine.run`` takes), an undo the previous state (cached); the live Table I row
+is recomputed too. Mixed into :class:`app.controller.Controller`.
 """
 from __future__ import annotations
 
@@ -15,35 +16,32 @@ from .state import Substitution
 
 class EditCommands:
     def accept(self) -> bool:
-        """Accept the current candidate (sphere, cylinder or plane): its faces stop voting,
-        votes are cast again."""
+        """Accept the current candidate (any kind): recorded as a substitution; the worker steps
+        the engine (``EngineState.accept`` of that candidate) and lists the next ranking."""
         if not self.analysis_is_current():
             self.state.error = self._not_current("accept")
             return False
-        fit = self.current_fit()
-        if fit is None:
-            self.state.error = f"no {self.state.kind} at this peak to accept"
+        cand = self.current_fit()
+        if cand is None:
+            self.state.error = f"no {self.state.kind} candidate to accept"
             return False
-        sub = Substitution.from_fit(fit, self.analysis.grid.cell_size if self.state.kind == "sphere" else 0.0)
+        sub = Substitution.from_candidate(cand)
         what = f"sphere r={sub.radius:.4g}" if sub.kind == "sphere" else f"{sub.kind} ({len(sub.faces):,} faces)"
         return self._edit(f"Accept {what}", accepted=self.state.accepted + (sub,), peak_index=0)
 
     def reject(self) -> bool:
-        """Reject the current peak: it is excluded from the peak search at this cube size."""
-        a, st = self.analysis, self.state
-        row = st.current_peak
+        """Reject the current candidate: it is left out of the lists from now on (the engine's
+        states do not change)."""
+        st = self.state
         if not self.analysis_is_current():
             self.state.error = self._not_current("reject")
             return False
-        if row is None:
-            self.state.error = "no peak to reject"
+        cand = self.current_fit()
+        if cand is None:
+            self.state.error = "no candidate to reject"
             return False
-        fit = self.current_fit()
-        if fit is not None:
-            sub = Substitution.from_fit(fit, a.grid.cell_size if st.kind == "sphere" else 0.0)
-        else:
-            sub = Substitution(row.center, 0.0, (), row.cell, float(a.grid.cell_size), row.votes)
-        return self._edit(f"Reject peak {row.rank}", rejected=st.rejected + (sub,))
+        sub = Substitution.from_candidate(cand)
+        return self._edit(f"Reject {st.kind} {st.peak_index + 1}", rejected=st.rejected + (sub,))
 
     def remove(self, kind: str, index: int) -> bool:
         """Remove accepted (``kind="accepted"``) or rejected substitution ``index``."""
@@ -70,16 +68,14 @@ class EditCommands:
 
     def _not_current(self, verb: str) -> str:
         if self.runner.running("analysis") or self.runner.running("load") or self._timer.isActive():
-            return f"the votes are being recomputed; {verb} again when they are shown"
+            return f"the candidates are being recomputed; {verb} again when they are shown"
         return (f"the peaks shown are out of date (the last analysis failed); change the cube size "
                 f"or undo, then {verb} again")
 
     def analysis_is_current(self) -> bool:
-        """True when the analysis shown is the one of the current cube size and substitutions."""
-        if self.state.kind != "sphere":
-            return self.primitives_are_current()
-        a = self.analysis
-        return a is not None and (a.active_key, a.exclude) == self.analysis_key(self.state.cell_size)
+        """True when the list shown is the engine state of the current kind, cube size and
+        substitutions."""
+        return self.view is not None and self.view[0] == self.engine_key()
 
     def _edit(self, label: str, *, accepted=None, rejected=None, peak_index=None) -> bool:
         if self.loaded is None:

@@ -20,11 +20,18 @@ class FileCommands:
         """Write the simplified model exactly as ``houghcore simplify`` does."""
         if self.loaded is None:
             raise ValueError("no mesh is open")
-        params = replace(self.params, cell_size=float(self.state.cell_size), spheres=len(self.state.accepted))
-        spheres = [s.primitive() for s in self.state.accepted]
-        written = jobs.export_model(self.loaded.mesh, spheres, params, out, preview=preview)
+        written = jobs.export_model(self.loaded.mesh, self.accepted_primitives(), self.engine_params(), out,
+                                    preview=preview)
         self.state.status = "Wrote " + ", ".join(os.path.basename(p) for p in written)
         return written
+
+    def accepted_primitives(self) -> list:
+        """The primitives taken: the engine state's (the very objects the engine accepted) when
+        it is computed, else rebuilt from the substitutions."""
+        state = self.engine_state()
+        if state is not None and len(state.primitives) == len(self.state.accepted):
+            return list(state.primitives)
+        return [s.primitive() for s in self.state.accepted]
 
     def save_table(self, path) -> None:
         """Table I of the current result as Markdown, CSV or JSON (by extension), as the CLI prints it."""
@@ -44,9 +51,9 @@ class FileCommands:
 
     def workspace(self) -> wsio.Workspace:
         st = self.state
-        params = replace(self.params, cell_size=st.cell_size).as_dict()
+        params = replace(self.params, cell_size=self.fixed_cell).as_dict()
         return wsio.Workspace(
-            mesh_path=self.loaded.mesh.path or "", sha256=self.loaded.sha256, cell_size=float(st.cell_size),
+            mesh_path=self.loaded.mesh.path or "", sha256=self.loaded.sha256, cell_size=self.fixed_cell,
             parameters=params, accepted=st.accepted, rejected=st.rejected, peak_index=st.peak_index,
             layers=dict(st.layers), normals_length=st.normals_length, volume_threshold=st.volume_threshold,
             show_scalar_bar=st.show_scalar_bar, camera=self.scene.camera_state())
@@ -88,8 +95,8 @@ class FileCommands:
 
     def _apply_workspace_fields(self, ws: wsio.Workspace) -> None:
         st = self.state
-        if ws.cell_size:
-            st.cell_size = float(ws.cell_size)
+        if ws.cell_size:                     # a fixed cube size (None: the engine's scales)
+            st.cell_size = self.fixed_cell = float(ws.cell_size)
         st.accepted, st.rejected = tuple(ws.accepted), tuple(ws.rejected)
         st.peak_index = max(int(ws.peak_index), 0)
         if ws.layers:

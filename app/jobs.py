@@ -1,26 +1,19 @@
 """The work the controller runs off the GUI thread: thin calls into :mod:`houghcore`.
 
-Nothing here re-implements a step of the method; each function chains the same
-``houghcore.pipeline`` functions the CLI uses and returns plain results. No Qt here, so
+Nothing here re-implements a step of the method: the candidates are the states of
+``houghcore.engine`` (the CLI's ``engine.run`` steps them too) and the rest calls the same
+``houghcore.pipeline`` / ``houghcore.export`` functions the CLI uses. No Qt here, so
 these run in a worker thread (or inline in tests) and can be tested on their own.
 """
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 #: At most this many normals (and voting lines) are drawn; larger sets are subsampled.
 MAX_LINES = 20_000
-#: Meshes up to this many faces get the current peak's sphere with the new votes (one
-#: frame); bigger ones show the votes first and the sphere when it is fitted.
-FIT_WITH_VOTES = 200_000
-
-
-def cell_of(peaks, i: int) -> tuple:
-    """The (i, j, k) of peak ``i`` as a tuple of ints (the controller's cache key)."""
-    return tuple(int(v) for v in peaks.cells[i])
 
 
 @dataclass(frozen=True)
@@ -30,26 +23,6 @@ class Loaded:
     mesh: object                  # houghcore.mesh.Mesh
     frames: object                # houghcore.normals.FaceFrames
     sha256: str = ""
-
-
-@dataclass
-class Analysis:
-    """Votes, peaks and (filled as they arrive) the sphere fit of each listed peak."""
-
-    grid: object                  # houghcore.grid.VoxelGrid
-    votes: np.ndarray
-    peaks: object                 # houghcore.peaks.Peaks
-    active_key: tuple             # (cube size, removed faces as bytes)
-    exclude: tuple                # rejected cells excluded from the peak search
-    active: np.ndarray
-    fits: list = field(default_factory=list)   # SphereFit | None per peak, PENDING until fitted
-
-    def fitted(self, i: int) -> bool:
-        return self.fits[i] is not PENDING
-
-
-#: Placeholder of a peak whose fit has not arrived yet.
-PENDING = object()
 
 
 def file_sha256(path) -> str:
@@ -82,42 +55,49 @@ def subsample(n: int, limit: int = MAX_LINES, *, rng=0) -> np.ndarray:
     return np.sort(np.random.default_rng(rng).choice(n, limit, replace=False))
 
 
-def analyse(mesh, frames, grid, active, exclude, *, params, top: int, first: int = 0,
-            votes=None, known: dict | None = None):
-    """Generator: ``("peaks", votes, peaks, {first: fit})``, then ``("fit", i, fit)`` per peak
-    (on meshes over :data:`FIT_WITH_VOTES` faces ``{}`` and the ``first`` fit comes next).
+def same(sub, cand) -> bool:
+    """Is the accepted/rejected substitution ``sub`` the engine candidate ``cand`` (same kind, same faces)?"""
+    return sub.kind == cand.kind and tuple(sub.faces) == tuple(int(v) for v in cand.faces)
 
-    The votes are cast by the active faces only (``houghcore.pipeline.accumulate``), the
-    peaks found with the rejected cells excluded (``houghcore.peaks.find_peaks``) and each
-    peak fitted with ``houghcore.pipeline.fit_peaks``: the current peak ``first`` first,
-    then the others in rank order. ``votes`` and the fits in ``known`` (cell -> fit) are
-    reused from the controller's caches.
-    """
-    from houghcore.peaks import Peaks, find_peaks
-    from houghcore.pipeline import accumulate, fit_peaks
 
-    if votes is None:
-        grid.check_memory(8 if params.area_weighted else 4)
-        votes = accumulate(frames, grid, active=active, area_weighted=params.area_weighted)
-    peaks = find_peaks(votes, grid, min_distance=params.min_distance, num_peaks=top,
-                       exclude=np.asarray(exclude, np.int64).reshape(-1, 3))
-    known = known or {}
-    n = len(peaks)
+def impose(state, prim):
+    """``state`` with ``prim`` taken although it is none of its candidates (a substitution of
+    another kind, or one restored from a workspace): :meth:`EngineState.accept` of a
+    candidate made of it (its own line bytes counted by the engine's sizer)."""
+    from houghcore.engine import Candidate
 
-    def fit(i):
-        cell = cell_of(peaks, i)
-        if cell in known:
-            return known[cell]
-        one = Peaks(peaks.cells[i:i + 1], peaks.votes[i:i + 1], peaks.centers[i:i + 1])
-        return fit_peaks(mesh, frames, grid, votes, one, active=active, options=params.sphere)[0]
+    own = state.context.sizer.primitive_bytes(prim)
+    return state.accept(Candidate(prim, 0.0, 0, int(own), dict(getattr(prim, "info", {}) or {})))
 
-    # the current peak's sphere comes with the votes, so the first frame shows both; on a
-    # big mesh (a fit takes a good part of a second) the new votes are shown first
-    first = min(max(first, 0), n - 1)             # clamped as the controller clamps peak_index
-    together = first >= 0 and (mesh.n_faces <= FIT_WITH_VOTES or cell_of(peaks, first) in known)
-    yield ("peaks", votes, peaks, {first: fit(first)} if together else {})
-    for i in ([first] if first >= 0 and not together else []) + [i for i in range(n) if i != first]:
-        yield ("fit", i, fit(i))
+
+def engine_states(mesh, frames, params, base, subs):
+    """The engine states after taking each of ``subs`` in turn, from ``base`` (an
+    ``EngineState``, or None: ``houghcore.engine.start``). A substitution that is one of the
+    state's candidates is accepted as that candidate (``state.accept``, the CLI's step);
+    any other is imposed (:func:`impose`). Returns ``[(state, evidence), ...]``: the state
+    before the first substitution when ``base`` is None, then one per substitution;
+    ``evidence`` is the sphere detector's votes per scale as they were then (its memory is
+    the latest evidence of the run, so it is copied with each state)."""
+    from houghcore.engine import start
+
+    out = []
+    state = base
+    if state is None:
+        state = start(mesh, params, frames=frames)
+        out.append((state, evidence_of(state)))
+    for sub in subs:
+        cand = next((c for c in state.pool.get(sub.kind, ()) if same(sub, c)), None)
+        nxt = state.accept(cand) if cand is not None else None
+        if nxt is None or len(nxt.taken) == len(state.taken):
+            nxt = impose(state, sub.primitive())
+        state = nxt
+        out.append((state, evidence_of(state)))
+    return out
+
+
+def evidence_of(state) -> dict:
+    """``{scale index: (grid, votes, peaks)}`` of the sphere detector now (empty without spheres)."""
+    return dict(state.context.memory.get("sphere", {}).get("votes", {}))
 
 
 def table(mesh, spheres):
@@ -127,7 +107,7 @@ def table(mesh, spheres):
     return table_row(mesh, simplify(mesh, list(spheres)))
 
 
-def export_model(mesh, spheres, params, out, *, preview=None) -> list[str]:
+def export_model(mesh, primitives, params, out, *, preview=None) -> list[str]:
     """Write the simplified OBJ, its primitives sidecar and optionally a preview, as the CLI.
 
     The very function ``houghcore.cli.cmd_simplify`` calls; refuses to overwrite the input
@@ -136,5 +116,5 @@ def export_model(mesh, spheres, params, out, *, preview=None) -> list[str]:
     from houghcore.export import write_simplified
     from houghcore.pipeline import simplify
 
-    w = write_simplified(out, mesh, simplify(mesh, list(spheres)), parameters=params.as_dict(), preview=preview)
+    w = write_simplified(out, mesh, simplify(mesh, list(primitives)), parameters=params.as_dict(), preview=preview)
     return [str(w["obj"]), str(w["sidecar"])] + ([str(w["preview"])] if w["preview"] else [])

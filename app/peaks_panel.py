@@ -1,10 +1,8 @@
 """The candidates: a kind selector, a spinner for the current row, the list, Accept and Reject.
 
-The kind selector assigns ``state.kind`` ("sphere", "cylinder", "plane"). For spheres the
-list shows rank, votes, centre, and the radius and face count of each peak's sphere as the
-worker's fits arrive ("…" while pending, "no sphere" when the peak holds none, "fit failed"
-when the analysis stopped on an error); for a cylinder or plane, its parameters (radius,
-height and axis; normal and offset) and face count. The last column names the kind.
+The kind selector assigns ``state.kind`` ("sphere", "cylinder", "plane"). The rows are the
+engine's ranking for that kind (best first): kind, faces, own error (% of the diagonal),
+exact bytes saved, for spheres the votes and cube size of the peak, and the parameters.
 Choosing a row or a spinner value assigns ``state.peak_index``. Accept and Reject are
 requests (Qt signals) the main window routes to the controller's undoable edit commands.
 """
@@ -18,20 +16,15 @@ from superqt.utils import signals_blocked
 from .state import KINDS
 from .viewbase import StateView
 
-COLUMNS = ("rank", "votes", "centre", "radius / parameters", "faces", "kind")
+COLUMNS = ("rank", "kind", "faces", "error %", "bytes saved", "votes / cube", "parameters")
 
 
 def _cells(row) -> list[str]:
-    centre = ", ".join(f"{v:.3g}" for v in row.center)
-    if row.kind != "sphere":
-        return [str(row.rank), "–", centre, row.summary, f"{row.faces:,}", row.kind]
-    if row.status == "pending":
-        radius = faces = "…"
-    elif row.status in ("none", "failed"):
-        radius, faces = ("no sphere" if row.status == "none" else "fit failed"), "–"
-    else:
-        radius, faces = f"{row.radius:.4g}", f"{row.faces:,}"
-    return [str(row.rank), f"{row.votes:,.0f}", centre, radius, faces, row.kind]
+    err = "–" if row.error is None else f"{100 * row.error:.3g}"
+    saved = "–" if row.bytes_saved is None else f"{row.bytes_saved:,}"
+    faces = "–" if row.faces is None else f"{row.faces:,}"
+    votes = (f"{row.votes:,.0f}" + (f" / s={row.cell_size:.4g}" if row.cell_size else "")) if row.kind == "sphere" else "–"
+    return [str(row.rank), row.kind, faces, err, saved, votes, row.summary]
 
 
 class PeaksPanel(QWidget, StateView):
@@ -60,10 +53,10 @@ class PeaksPanel(QWidget, StateView):
         self.table.horizontalHeader().setStretchLastSection(True)
         self.accept_button = QPushButton("Accept (A)", self)
         self.accept_button.setObjectName("accept")
-        self.accept_button.setToolTip("Replace the candidate's faces by its sphere")
+        self.accept_button.setToolTip("Replace the candidate's faces by its primitive")
         self.reject_button = QPushButton("Reject (R)", self)
         self.reject_button.setObjectName("reject")
-        self.reject_button.setToolTip("Skip this peak at this cube size")
+        self.reject_button.setToolTip("Hide this candidate from the list")
         top = QHBoxLayout()
         top.addWidget(self.kind)
         top.addWidget(self.spin)

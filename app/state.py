@@ -31,8 +31,8 @@ LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate
 #: core's kinds, in its order.
 KINDS = all_kinds()
 
-#: Peaks listed, and fitted in the worker, per analysis.
-TOP_PEAKS = 20
+#: Rows listed at most (the engine's ranking, best first, is cut here for display only).
+TOP_PEAKS = 200
 
 
 #: Layers hidden until asked for: the normals, the voting lines of the current peak and the
@@ -77,6 +77,17 @@ class Substitution:
         s = fit.sphere
         return cls(tuple(float(v) for v in s.center), float(s.radius), tuple(int(v) for v in s.faces),
                    tuple(int(v) for v in fit.cell), float(cell_size), float(fit.votes), dict(s.info))
+
+    @classmethod
+    def from_candidate(cls, cand) -> "Substitution":
+        """From a :class:`houghcore.engine.Candidate` (its primitive and provenance)."""
+        prim = cand.primitive
+        if prim.kind != "sphere":
+            return cls.from_primitive(prim)
+        prov = cand.provenance
+        cell = tuple(int(v) for v in prov.get("cell", (0, 0, 0)))
+        return cls(tuple(float(v) for v in prim.center), float(prim.radius), tuple(int(v) for v in prim.faces),
+                   cell, float(prov.get("cell_size", 0.0)), float(prov.get("votes", 0.0)), dict(prim.info))
 
     @classmethod
     def from_primitive(cls, prim) -> "Substitution":
@@ -166,6 +177,9 @@ class PeakRow:
     status: str = "pending"
     kind: str = "sphere"                    # a cylinder or plane row is always fitted
     summary: str = ""                       # a cylinder's or plane's parameters, for the list
+    error: float | None = None              # the candidate's own error / diagonal (engine)
+    bytes_saved: int | None = None          # exact bytes it saves on the written OBJ (engine)
+    cell_size: float | None = None          # a sphere's cube size (its scale)
 
 
 @dataclass(frozen=True)
@@ -197,7 +211,7 @@ class AppState:
     grid_shape: tuple = ()
     peaks: tuple = ()                       # PeakRow
     max_votes: float = 0.0                  # largest vote of the accumulator shown
-    candidate: object = None                # SphereFit (CylinderFit, PlaneFit) of the current row
+    candidate: object = None                # houghcore.engine.Candidate of the current row
     table: object = None                    # houghcore.metrics.TableRow (live Table I)
     error_report: object = None             # houghcore.error.ErrorReport of the current result
     busy: str = ""                          # what is computing ("" when idle)
