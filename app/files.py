@@ -20,10 +20,21 @@ class FileCommands:
         """Write the simplified model exactly as ``houghcore simplify`` does."""
         if self.loaded is None:
             raise ValueError("no mesh is open")
-        written = jobs.export_model(self.loaded.mesh, self.accepted_primitives(), self.engine_params(), out,
-                                    preview=preview)
+        prims = self.accepted_primitives()
+        written = jobs.export_model(self.loaded.mesh, prims, self.export_params(prims), out, preview=preview)
         self.state.status = "Wrote " + ", ".join(os.path.basename(p) for p in written)
         return written
+
+    def export_params(self, prims):
+        """The parameters recorded with an export, as the CLI records them for the same result:
+        the kinds taken (else the kind shown) with a cap of as many of each as were taken
+        (``houghcore simplify --kinds K --Ks N``)."""
+        from houghcore.engine import all_kinds
+
+        kinds = tuple(k for k in all_kinds() if any(p.kind == k for p in prims)) or (self.state.kind,)
+        n = {k: sum(p.kind == k for p in prims) for k in all_kinds()}
+        return replace(self.engine_params(), kinds=kinds, spheres=n.get("sphere", 0),
+                       cylinders=n.get("cylinder", 0), planes=n.get("plane", 0))
 
     def accepted_primitives(self) -> list:
         """The primitives taken: the engine state's (the very objects the engine accepted) when

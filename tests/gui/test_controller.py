@@ -51,29 +51,40 @@ def _last(scene, name):
     return calls[-1]
 
 
-def test_open_draws_mesh_votes_and_peaks_from_the_pipeline(setup):
+def _engine(mesh, **kw):
+    from houghcore.engine import start
+
+    return start(mesh, Parameters(kinds=("sphere",), **kw))
+
+
+def test_open_draws_mesh_votes_and_peaks_from_the_engine(setup):
+    """The list is the engine's ranking (multi-scale by default, as the CLI), the heat volume
+    the votes of the current candidate's scale."""
     sc, mesh, state, scene, ctl = setup
     args = _last(scene, "set_mesh").args
     np.testing.assert_array_equal(args[0], mesh.vertices)
     np.testing.assert_array_equal(args[1], mesh.faces)
-    grid = make_grid(mesh.bounds, Parameters(cell_size=state.cell_size))
+    eng = _engine(mesh)
+    ranking = eng.ranking()
+    assert [r.faces for r in state.peaks] == [len(c.faces) for c in ranking]
+    assert [r.bytes_saved for r in state.peaks] == [c.bytes_saved for c in ranking]
+    first = ranking[0]
+    grid = next(g for g in eng.context.memory["sphere"]["grids"] if g.cell_size == first.provenance["cell_size"])
     votes = accumulate(face_frames(mesh.vertices, mesh.faces), grid)
     call = _last(scene, "set_volume")
     np.testing.assert_array_equal(call.args[0], votes)
     assert call.args[1] == grid
     assert call.kwargs["threshold"] == pytest.approx(state.volume_threshold * votes.max())
-    peaks = find_peaks(votes, grid, min_distance=2, num_peaks=20)
-    np.testing.assert_allclose(_last(scene, "set_peaks").args[0], peaks.centers)
-    assert [r.cell for r in state.peaks] == [tuple(c) for c in peaks.cells]
-    assert state.grid_shape == grid.shape
-    # the top peak is the big sphere, fitted, drawn as the candidate, its faces highlighted
-    fit = state.candidate
-    assert fit is not None and abs(fit.sphere.radius - 1.0) < 0.01
+    assert state.grid_shape == grid.shape and state.cell_size == grid.cell_size
+    # the top candidate is the big sphere, drawn as the candidate, its faces highlighted
+    cand = state.candidate
+    assert cand is not None and abs(cand.primitive.radius - 1.0) < 0.01
     c = _last(scene, "set_candidate_sphere").args
-    np.testing.assert_allclose(c[0], fit.sphere.center)
-    assert c[1] == fit.sphere.radius
-    np.testing.assert_array_equal(_last(scene, "set_face_state").kwargs["highlighted"], fit.faces)
-    assert state.peaks[0].status == "sphere" and state.peaks[0].faces == len(fit.faces)
+    np.testing.assert_allclose(c[0], cand.primitive.center)
+    assert c[1] == cand.primitive.radius
+    np.testing.assert_array_equal(_last(scene, "set_face_state").kwargs["highlighted"], cand.faces)
+    assert state.peaks[0].status == "sphere" and state.peaks[0].faces == len(cand.faces)
+    assert state.peaks[0].votes == first.provenance["votes"]
     assert scene.method_calls[-1][0] == "render"
 
 
@@ -83,30 +94,31 @@ def test_choosing_a_peak_updates_cell_candidate_and_plot_data(setup):
     scene.reset_mock()
     state.peak_index = i
     assert _last(scene, "set_peak_cell").args[1] == state.peaks[i].cell
-    assert state.candidate is ctl.analysis.fits[i]
+    assert state.candidate is ctl.view[3][i]
     assert _last(scene, "set_candidate_sphere").args[1] == pytest.approx(0.6, rel=0.01)
     names = [c[0] for c in scene.method_calls]
     assert names.count("render") == 1 and names[-1] == "render"
-    assert "set_volume" not in names                  # no re-vote for a peak change
 
 
 def test_accept_stops_the_faces_voting_and_updates_table(setup):
     sc, mesh, state, scene, ctl = setup
-    fit = state.candidate
+    cand = state.candidate
     assert ctl.accept()
-    assert len(state.accepted) == 1 and state.accepted[0].faces == tuple(fit.faces)
+    assert len(state.accepted) == 1 and state.accepted[0].faces == tuple(int(f) for f in cand.faces)
     active = np.ones(mesh.n_faces, bool)
-    active[fit.faces] = False
-    grid = make_grid(mesh.bounds, Parameters(cell_size=state.cell_size))
+    active[cand.faces] = False
+    grid, _ = ctl.shown_grid()
     expected = accumulate(face_frames(mesh.vertices, mesh.faces), grid, active=active)
     np.testing.assert_array_equal(_last(scene, "set_volume").args[0], expected)
-    np.testing.assert_array_equal(_last(scene, "set_face_state").kwargs["hidden"], np.sort(fit.faces))
+    np.testing.assert_array_equal(_last(scene, "set_face_state").kwargs["hidden"], np.sort(cand.faces))
     (center, radius), = _last(scene, "set_accepted_spheres").args[0]
-    np.testing.assert_allclose(center, fit.sphere.center)
-    assert state.table.after.faces == mesh.n_faces - len(fit.faces)
+    np.testing.assert_allclose(center, cand.primitive.center)
+    assert state.table.after.faces == mesh.n_faces - len(cand.faces)
     assert state.table.primitives == 1
-    assert abs(state.candidate.sphere.radius - 0.6) < 0.01   # next peak: the small sphere
+    assert abs(state.candidate.primitive.radius - 0.6) < 0.01   # next: the small sphere
     assert state.peak_index == 0 and state.can_undo and not state.can_redo
+    eng = _engine(mesh)
+    assert ctl.engine_state().primitives[0].as_dict() == eng.accept(eng.ranking()[0]).primitives[0].as_dict()
 
 
 def test_table_one_is_saved_as_the_cli_formats_it(setup, tmp_path):
@@ -174,7 +186,7 @@ def test_analysis_error_keeps_the_last_good_result(setup, monkeypatch):
         raise RuntimeError("kernel exploded")
         yield
 
-    monkeypatch.setattr(jobs, "analyse", boom)
+    monkeypatch.setattr(jobs, "engine_states", boom)
     state.cell_size = good * 1.5
     assert "kernel exploded" in state.error
     assert state.peaks == peaks and state.cell_size == good
@@ -184,7 +196,7 @@ def test_voting_lines_are_the_lines_through_the_peak_cube(setup):
     sc, mesh, state, scene, ctl = setup
     state.set_layer("lines", visible=True)
     fr = face_frames(mesh.vertices, mesh.faces)
-    idx = lines_through_cell(fr.centroids, fr.normals, ctl.analysis.grid, state.peaks[0].cell, mask=fr.valid)
+    idx = lines_through_cell(fr.centroids, fr.normals, ctl.shown_grid()[0], state.peaks[0].cell, mask=fr.valid)
     call = _last(scene, "set_voting_lines")
     np.testing.assert_allclose(call.args[0], fr.centroids[idx])
     assert call.kwargs["length"] == pytest.approx(mesh.diagonal)
@@ -267,12 +279,12 @@ def test_export_is_byte_identical_to_the_cli(qapp, tmp_path):
     state, scene = AppState(), MagicMock(spec=SceneView)
     ctl = Controller(state, scene, synchronous=True)
     ctl.show_loaded(jobs.load(path))
-    ctl.accept()                                 # the head: the sphere detect() keeps first
+    ctl.accept()                                 # the engine's first sphere
     out = tmp_path / "viewer.obj"
     ctl.export(out)
     cli = tmp_path / "cli.obj"
     r = subprocess.run([sys.executable, "-m", "houghcore", "simplify", path, "-o", str(cli),
-                        "--cell-size", repr(state.cell_size)], capture_output=True, text=True)
+                        "--spheres", "1"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert out.read_bytes() == cli.read_bytes()
     side_v = json.loads((tmp_path / "viewer.primitives.json").read_text())
@@ -283,21 +295,15 @@ def test_export_is_byte_identical_to_the_cli(qapp, tmp_path):
     assert load_mesh(path).n_faces == 13150      # the input is untouched
 
 
-def test_big_meshes_show_new_votes_before_the_sphere_fit(qapp, monkeypatch):
-    """Over jobs.FIT_WITH_VOTES faces the votes come alone and the current peak's fit next;
-    the candidate sphere is drawn when that fit arrives."""
-    sc, mesh = _scene()
-    fr = face_frames(mesh.vertices, mesh.faces)
-    grid = make_grid(mesh.bounds, Parameters())
-    active = np.ones(mesh.n_faces, bool)
-    parts = list(jobs.analyse(mesh, fr, grid, active, (), params=Parameters(), top=3, first=1))
-    assert parts[0][0] == "peaks" and set(parts[0][3]) == {1} and [p[1] for p in parts[1:]] == [0, 2]
-    monkeypatch.setattr(jobs, "FIT_WITH_VOTES", mesh.n_faces - 1)
-    parts = list(jobs.analyse(mesh, fr, grid, active, (), params=Parameters(), top=3, first=1))
-    assert parts[0][0] == "peaks" and parts[0][3] == {}
-    assert [(p[0], p[1]) for p in parts[1:]] == [("fit", 1), ("fit", 0), ("fit", 2)]
-    state, scene = AppState(), MagicMock(spec=SceneView)
-    ctl = Controller(state, scene, synchronous=True, top=3)
-    ctl.open_mesh(mesh)
-    assert state.candidate is not None and state.peaks[0].status != "pending"
-    assert any(c[0] == "set_candidate_sphere" and c.args[0] is not None for c in scene.method_calls)
+def test_switching_the_kind_back_is_a_cache_lookup(setup, monkeypatch):
+    """Engine states are cached per (kind, cube size, accepted): no job runs on a switch back."""
+    sc, mesh, state, scene, ctl = setup
+    rows = state.peaks
+    state.kind = "plane"
+    assert state.peaks and all(r.kind == "plane" for r in state.peaks)
+    calls = []
+    monkeypatch.setattr(jobs, "engine_states", lambda *a, **k: calls.append(a))
+    state.kind = "sphere"
+    assert state.peaks == rows and not calls
+    state.kind = "plane"
+    assert state.peaks and not calls

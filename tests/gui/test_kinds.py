@@ -56,7 +56,7 @@ def test_cylinder_is_listed_accepted_hiding_its_faces_and_undone(setup):
     row = st.current_peak
     assert row.kind == "cylinder" and abs(row.radius - 0.5) < 0.01 and row.summary.startswith("r=0.5")
     cand = scene.layer_dataset("candidate")
-    assert cand is not None and cand.n_cells == len(surface(st.candidate.cylinder)[1])
+    assert cand is not None and cand.n_cells == len(surface(st.candidate.primitive)[1])
     assert ctl.accept()
     wall = sc.faces_of(WALL)
     sub = st.accepted[-1]
@@ -65,7 +65,7 @@ def test_cylinder_is_listed_accepted_hiding_its_faces_and_undone(setup):
     shown = scene.shown_faces()
     assert len(shown) == mesh.n_faces - len(wall) and not np.isin(wall, shown).any()
     assert scene.layer_dataset("accepted").n_cells == len(surface(sub.primitive())[1])
-    assert all(len(np.intersect1d(f.faces, wall)) == 0 for f in ctl.prim_analysis[1])   # listed again without it
+    assert all(len(np.intersect1d(f.faces, wall)) == 0 for f in ctl.view[3])   # listed again without it
     assert ctl.undo()
     assert st.accepted == () and len(scene.shown_faces()) == mesh.n_faces
     assert scene.layer_dataset("accepted") is None
@@ -82,7 +82,7 @@ def test_reject_leaves_the_cylinder_out_and_sphere_kind_still_works(setup):
     st.kind = "sphere"
     assert st.peaks and all(r.kind == "sphere" for r in st.peaks)
     fit = ctl.current_fit()
-    assert fit is not None and abs(fit.sphere.radius - 1.0) < 0.05
+    assert fit is not None and abs(fit.primitive.radius - 1.0) < 0.05
     assert ctl.accept() and st.accepted[-1].kind == "sphere"
 
 
