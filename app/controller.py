@@ -302,6 +302,16 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             return None
         return v[3][i]
 
+    def curve_of(self, cand):
+        """The radius criterion of a sphere candidate: the curve of the sphere detector's fit at
+        its peak (kept in the detector's memory), or None."""
+        if cand is None or cand.kind != "sphere" or self.view is None:
+            return None
+        prov = cand.provenance
+        fits = self.view[1].context.memory.get("sphere", {}).get("fits", {})
+        hit = fits.get((prov.get("scale"), tuple(int(v) for v in prov.get("cell", ()))))
+        return getattr(hit[1], "curve", None) if hit is not None else None
+
     def shown_grid(self):
         """``(grid, votes)`` of the sphere evidence shown: the current candidate's scale, else the
         finest grid; (None, None) without sphere votes."""
@@ -323,6 +333,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
 
         st = self.state
         cand = self.current_fit()
+        st.curve = self.curve_of(cand)
         st.candidate = cand
         grid, votes = self.shown_grid()
         self._show_grid(grid, votes)

@@ -1,6 +1,6 @@
 """The paper's radius criterion of the current peak: F_A, F_B and F_A − F_B against r.
 
-Draws ``state.candidate.curve`` (a ``houghcore.sphere.RadiusCurve``) on a matplotlib QtAgg
+Draws ``state.curve`` (the ``houghcore.sphere.RadiusCurve`` of the current sphere candidate) on a matplotlib QtAgg
 canvas, with the chosen radius marked. The figure is saved as PNG/SVG/PDF by
 :meth:`CriterionPlot.save` (``Figure.savefig``, atomically).
 """
@@ -44,7 +44,7 @@ class CriterionPlot(QWidget, StateView):
         ax.clear()
         ax.set_xlabel("radius r")
         ax.set_ylabel("faces")
-        curve = getattr(fit, "curve", None)       # cylinders and planes have no radius curve
+        curve = self.state.curve if fit is not None else None   # cylinders and planes have none
         self.shown = curve
         if curve is None:
             row = self.state.current_peak
@@ -63,7 +63,7 @@ class CriterionPlot(QWidget, StateView):
             ax.axhline(0, color="0.8", lw=0.8)
             ax.legend(fontsize=7, loc="best", frameon=False)
             rank = self.state.peak_index + 1
-            ax.set_title(f"peak {rank}: refitted sphere r = {fit.sphere.radius:.4g}, {len(fit.faces):,} faces",
+            ax.set_title(f"peak {rank}: sphere r = {fit.primitive.radius:.4g}, {len(fit.faces):,} faces",
                          fontsize=9)
         self.canvas.draw_idle()
 

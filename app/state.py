@@ -191,7 +191,7 @@ class MeshInfo:
     sha256: str = ""
 
 
-@evented(equality_operators={"candidate": operator.is_, "error_report": operator.is_})
+@evented(equality_operators={"candidate": operator.is_, "curve": operator.is_, "error_report": operator.is_})
 @dataclass
 class AppState:
     # -- inputs --------------------------------------------------------------------------
@@ -212,6 +212,7 @@ class AppState:
     peaks: tuple = ()                       # PeakRow
     max_votes: float = 0.0                  # largest vote of the accumulator shown
     candidate: object = None                # houghcore.engine.Candidate of the current row
+    curve: object = None                    # its RadiusCurve (a sphere's, from the detector's fit)
     table: object = None                    # houghcore.metrics.TableRow (live Table I)
     error_report: object = None             # houghcore.error.ErrorReport of the current result
     busy: str = ""                          # what is computing ("" when idle)

@@ -56,7 +56,7 @@ def test_choosing_a_peak_updates_candidate_layer_and_plot(qtbot, tmp_path, mesh_
     b = np.asarray(w.scene.layer_dataset("candidate").bounds).reshape(3, 2)
     np.testing.assert_allclose(b.mean(axis=1), fit.primitive.center, atol=1e-3)
     np.testing.assert_allclose(b[:, 1] - b[:, 0], 2 * fit.primitive.radius, rtol=0.02)
-    assert w.plot.shown is fit.curve
+    assert w.plot.shown is st.curve is not None
     assert "r = 0.6" in w.plot.ax.get_title()
     assert w.actions_["accept"].isEnabled()
 

@@ -64,7 +64,9 @@ def test_round_trip_restores_result_and_view(qtbot, tmp_path, mesh_file):
     assert sb.error == ""
     assert sb.cell_size == sa.cell_size and sb.grid_shape == sa.grid_shape
     assert sb.accepted == sa.accepted and sb.rejected == sa.rejected
-    assert sb.peaks == sa.peaks and sb.peak_index == 1
+    # the engine lists only candidates that pay: after one accepted and one rejected there may
+    # be fewer than two rows, and the restored current row is clamped to the list
+    assert sb.peaks == sa.peaks and sb.peak_index == min(1, max(len(sb.peaks) - 1, 0))
     assert (sb.candidate is None) == (sa.candidate is None)
     if sa.candidate is not None:
         np.testing.assert_array_equal(sb.candidate.faces, sa.candidate.faces)
