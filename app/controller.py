@@ -29,7 +29,7 @@ from .edits import EditCommands
 from .files import FileCommands
 from .history import History
 from .kinds import KindCommands
-from .state import TOP_PEAKS, AppState, MeshInfo
+from .state import KINDS, TOP_PEAKS, AppState, MeshInfo
 
 LOW = -100          # connection priority of the controller's state handlers
 CACHE = 64          # engine states kept (kind x cube size x accepted substitutions)
@@ -72,6 +72,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.view = None                           # (key, EngineState, evidence, candidates listed)
         self.fixed_cell: float | None = None       # the user's cube size; None: the engine's scales
         self._volume_shown = None                  # the votes array drawn as heat volume
+        self._prefetching = None                   # the engine key a "prefetch" job computes
         self._good_cell_size = 0.0                 # cube size of the grid shown
         self._quiet = 0                            # > 0: input handlers ignore events
         self._restore: wsio.Workspace | None = None
@@ -121,6 +122,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             except wsio.WorkspaceError as exc:
                 return self._fail(exc)
         self.runner.cancel("analysis")
+        self.runner.cancel("prefetch")
+        self._prefetching = None
         self.params = wsio.parameters(ws, self.base_params) if ws is not None else self.base_params
         self.loaded, self.view, self._volume_shown = loaded, None, None
         self._states.clear()
@@ -235,15 +238,32 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if key in self._states:
             self.runner.cancel("analysis")
             return self._show_engine(key)
+        if self._prefetching == key and self.runner.running("prefetch"):
+            return                              # being computed in the background: shown when done
+        self._submit_states("analysis", key)
+
+    def _submit_states(self, job: str, key) -> None:
         kind, cell, acc = key
         n = next((n for n in range(len(acc), -1, -1) if (kind, cell, acc[:n]) in self._states), None)
         base = None if n is None else self._states[(kind, cell, acc[:n])][0]
         n = n or 0
         label = (f"Finding {kind}s" if base is None else f"Accepting ({kind}s)")
-        self.runner.submit("analysis", jobs.engine_states, self.loaded.mesh, self.loaded.frames,
+        if job == "prefetch":
+            self._prefetching = key
+        self.runner.submit(job, jobs.engine_states, self.loaded.mesh, self.loaded.frames,
                            self.engine_params(kind), base, acc[n:], label=label,
                            on_done=lambda out: self._on_states(key, n, base is None, out),
-                           on_error=self._on_analysis_error)
+                           on_error=self._on_analysis_error if job == "analysis" else self._fail)
+
+    def _prefetch(self) -> None:
+        """Off the GUI thread and only when idle: the other kinds' engine states of the same cube
+        size and substitutions, one job each, so switching the kind is a cache lookup."""
+        if self.runner.synchronous or self.loaded is None or self.runner.running("analysis") \
+                or self.runner.running("prefetch"):
+            return
+        missing = [k for k in KINDS if self.engine_key(k) not in self._states]
+        if missing:
+            self._submit_states("prefetch", self.engine_key(missing[0]))
 
     def _on_states(self, key, n: int, fresh: bool, out) -> None:
         kind, cell, acc = key
@@ -253,8 +273,12 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             self._states.move_to_end(k)
         while len(self._states) > CACHE:
             self._states.popitem(last=False)
+        if self._prefetching == key:
+            self._prefetching = None
         if key == self.engine_key():
             self._show_engine(key)
+        elif not self.runner.synchronous:
+            QTimer.singleShot(0, self._prefetch)
 
     def _show_engine(self, key) -> None:
         """List the ranking of the engine state of ``key`` (rejected candidates left out)."""
@@ -282,6 +306,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                              np.arange(len(spheres)) if spheres else None)
         self._draw_current_peak()
         self.scene.render()
+        if not self.runner.synchronous:        # once this job has finished
+            QTimer.singleShot(0, self._prefetch)
 
     def _on_analysis_error(self, exc) -> None:
         """Keep what is shown."""
