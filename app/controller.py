@@ -310,8 +310,10 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             QTimer.singleShot(0, self._prefetch)
 
     def _on_analysis_error(self, exc) -> None:
-        """Keep what is shown."""
+        """Keep what is shown (and its cube size: fixed, or the engine's scales)."""
         self.state.error = f"analysis failed: {message(exc)}"
+        if self.view is not None:
+            self.fixed_cell = self.view[0][1]
         self._revert_cell_size()
 
     # == the current candidate ===============================================================

@@ -64,7 +64,7 @@ def test_choosing_a_peak_updates_candidate_layer_and_plot(qtbot, tmp_path, mesh_
 def test_busy_indicator_after_delay_and_cancel(qtbot, tmp_path, mesh_file):
     w = _window(qtbot, tmp_path, synchronous=False)
     w.open_path(mesh_file)
-    qtbot.waitUntil(lambda: bool(w.state.peaks) and w.state.peaks[-1].status != "pending", timeout=15000)
+    qtbot.waitUntil(lambda: bool(w.state.peaks) and not w.state.busy, timeout=15000)   # prefetches too
     peaks, good = w.state.peaks, w.state.cell_size
 
     def slow():

@@ -79,9 +79,13 @@ def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkey
     assert st.accepted == accepted and st.peaks == peaks and st.error == ""
 
 
-def test_a_failing_fit_marks_the_unfitted_peaks_and_keeps_the_edits(qtbot, window, monkeypatch):
+def test_a_failing_fit_keeps_the_list_and_the_edits(qtbot, window, monkeypatch):
+    """The engine's sphere detector fits each peak (houghcore.sphere.fit_sphere_at_peak); a
+    fit that raises fails the whole engine step: the list shown and the edits stay."""
+    import houghcore.sphere as sphere
+
     w, st = window, window.state
-    real, calls = pipeline.fit_peaks, []
+    real, calls = sphere.fit_sphere_at_peak, []
 
     def second_fit_fails(*args, **kwargs):
         calls.append(1)
@@ -89,19 +93,17 @@ def test_a_failing_fit_marks_the_unfitted_peaks_and_keeps_the_edits(qtbot, windo
             raise RuntimeError("fit diverged")
         return real(*args, **kwargs)
 
-    accepted = st.accepted
-    monkeypatch.setattr(pipeline, "fit_peaks", second_fit_fails)
+    accepted, peaks, cell = st.accepted, st.peaks, st.cell_size
+    monkeypatch.setattr(sphere, "fit_sphere_at_peak", second_fit_fails)
     st.cell_size = st.cell_size * 0.85
     qtbot.waitUntil(lambda: "fit diverged" in st.error and not st.busy, timeout=20000)
-    assert st.accepted == accepted
-    statuses = [r.status for r in st.peaks]
-    assert statuses[0] in ("sphere", "none") and set(statuses[1:]) == {"failed"}
-    assert w.peaks.table.item(1, 3).text() == "fit failed"
+    assert st.accepted == accepted and st.peaks == peaks and st.cell_size == cell
+    assert w.controller.analysis_is_current()
     monkeypatch.undo()
     st.peak_index = 0
     st.cell_size = st.cell_size * 0.9
-    qtbot.waitUntil(lambda: _ready(w), timeout=20000)
-    assert "failed" not in {r.status for r in st.peaks} and st.error == ""
+    qtbot.waitUntil(lambda: _ready(w) and st.error == "", timeout=20000)
+    assert st.accepted == accepted
 
 
 def test_a_failing_table_keeps_the_last_table(qtbot, window, monkeypatch):
