@@ -140,7 +140,7 @@ def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, 
     assert recovery.recover(w, policy="yes")
     st = w.state
     assert st.mesh_path == str(mesh_file) and st.error == ""
-    assert st.accepted == accepted and st.cell_size == doc["parameters"]["cell_size"]
+    assert st.accepted == accepted and w.controller.fixed_cell == doc["parameters"]["cell_size"]   # None: scales
     n_faces = st.mesh.n_faces - len(accepted[0].faces)
     assert len(w.scene.shown_faces()) == n_faces
     assert st.table == jobs.table(w.controller.loaded.mesh, [s.sphere() for s in accepted])

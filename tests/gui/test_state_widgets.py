@@ -30,7 +30,8 @@ def _count(signal):
 
 
 def _rows(n=4):
-    return tuple(PeakRow(i + 1, (i, 0, 0), 100.0 - i, (float(i), 0.0, 0.0), 0.5 + i, 10 * (i + 1), "sphere")
+    return tuple(PeakRow(i + 1, (i, 0, 0), 100.0 - i, (float(i), 0.0, 0.0), 0.5 + i, 10 * (i + 1), "sphere",
+                         summary=f"r={0.5 + i:.4g}", error=0.001, bytes_saved=1000 - i, cell_size=0.1)
                  for i in range(n))
 
 
@@ -84,7 +85,9 @@ def test_peak_list_and_spinner_both_ways(qtbot):
     qtbot.addWidget(panel)
     state.peaks = _rows(4)
     assert panel.table.rowCount() == 4
-    assert panel.table.item(1, 3).text() == "1.5" and panel.table.item(1, 4).text() == "20"
+    # the engine's columns: kind, faces, error %, bytes saved, votes / cube, parameters
+    assert [panel.table.item(1, c).text() for c in range(1, 7)] == ["sphere", "20", "0.1", "999", "99 / s=0.1",
+                                                                    "r=1.5"]
     events = _count(state.events.peak_index)
     panel.table.selectRow(2)                                    # user picks a row
     assert state.peak_index == 2 and panel.spin.value() == 3
@@ -155,14 +158,19 @@ def test_stats_panel_shows_table_one(qtbot):
 
 
 def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
-    from houghcore.pipeline import Parameters, detect
+    from houghcore.engine import start
+    from houghcore.pipeline import Parameters
 
     sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2))
-    fit = detect(from_arrays(sc.vertices, sc.faces), Parameters()).fits[0]
+    eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
+    cand = eng.ranking()[0]
+    prov = cand.provenance                       # the sphere detector's fit at the candidate's peak
+    fit = eng.context.memory["sphere"]["fits"][(prov["scale"], tuple(prov["cell"]))][1]
     state = AppState()
     plot = CriterionPlot(state)
     qtbot.addWidget(plot)
-    state.candidate = fit
+    state.curve = fit.curve
+    state.candidate = cand
     assert plot.shown is fit.curve
     lines = {ln.get_label(): ln for ln in plot.ax.get_lines()}
     np.testing.assert_array_equal(lines["$F_A - F_B$"].get_ydata(), fit.curve.fa - fit.curve.fb)
