@@ -70,15 +70,6 @@ class Substitution:
     params: dict = field(default_factory=dict, hash=False)
 
     @classmethod
-    def from_fit(cls, fit, cell_size: float) -> "Substitution":
-        """From a ``SphereFit`` (peak of cube size ``cell_size``), ``CylinderFit`` or ``PlaneFit``."""
-        if hasattr(fit, "cylinder") or hasattr(fit, "plane"):
-            return cls.from_primitive(fit.cylinder if hasattr(fit, "cylinder") else fit.plane)
-        s = fit.sphere
-        return cls(tuple(float(v) for v in s.center), float(s.radius), tuple(int(v) for v in s.faces),
-                   tuple(int(v) for v in fit.cell), float(cell_size), float(fit.votes), dict(s.info))
-
-    @classmethod
     def from_candidate(cls, cand) -> "Substitution":
         """From a :class:`houghcore.engine.Candidate` (its primitive and provenance)."""
         prim = cand.primitive
