@@ -54,9 +54,9 @@ def test_choosing_a_peak_updates_candidate_layer_and_plot(qtbot, tmp_path, mesh_
     assert st.peak_index == i
     fit = st.candidate
     b = np.asarray(w.scene.layer_dataset("candidate").bounds).reshape(3, 2)
-    np.testing.assert_allclose(b.mean(axis=1), fit.sphere.center, atol=1e-3)
-    np.testing.assert_allclose(b[:, 1] - b[:, 0], 2 * fit.sphere.radius, rtol=0.02)
-    assert w.plot.shown is fit.curve
+    np.testing.assert_allclose(b.mean(axis=1), fit.primitive.center, atol=1e-3)
+    np.testing.assert_allclose(b[:, 1] - b[:, 0], 2 * fit.primitive.radius, rtol=0.02)
+    assert w.plot.shown is st.curve is not None
     assert "r = 0.6" in w.plot.ax.get_title()
     assert w.actions_["accept"].isEnabled()
 
@@ -64,7 +64,7 @@ def test_choosing_a_peak_updates_candidate_layer_and_plot(qtbot, tmp_path, mesh_
 def test_busy_indicator_after_delay_and_cancel(qtbot, tmp_path, mesh_file):
     w = _window(qtbot, tmp_path, synchronous=False)
     w.open_path(mesh_file)
-    qtbot.waitUntil(lambda: bool(w.state.peaks) and w.state.peaks[-1].status != "pending", timeout=15000)
+    qtbot.waitUntil(lambda: bool(w.state.peaks) and not w.state.busy, timeout=15000)   # prefetches too
     peaks, good = w.state.peaks, w.state.cell_size
 
     def slow():
