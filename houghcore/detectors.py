@@ -48,24 +48,17 @@ class SphereDetector:
     def propose(self, ctx, active) -> list:
         from dataclasses import replace
 
-        from .pipeline import accumulate_sparse, dense_fits
-        from .peaks import find_peaks
-
-        mesh, frames, params, mem = ctx.mesh, ctx.frames, ctx.params, ctx.memory[self.kind]
+        mesh, params, mem = ctx.mesh, ctx.params, ctx.memory[self.kind]
         grids = mem.setdefault("grids", sphere_grids(mesh, params))
         out = []
         evidence = mem.setdefault("votes", {})
         for gi, grid in enumerate(grids):
             failed = mem.setdefault(("failed", gi), [])
             excluded = np.array(failed, np.int64).reshape(-1, 3)
-            if dense_fits(grid, params.area_weighted):
-                votes = self._votes(mem, gi, grid, ctx, active)
-                peaks = find_peaks(votes, grid, min_distance=params.min_distance,
-                                   num_peaks=params.peaks_per_sphere, exclude=excluded)
-            else:
-                votes = accumulate_sparse(frames, grid, active=active, area_weighted=params.area_weighted)
-                peaks = votes.find_peaks(min_distance=params.min_distance, num_peaks=params.peaks_per_sphere,
-                                         exclude=excluded)
+            votes = self._votes(mem, gi, grid, ctx, active)
+            peaks = votes.find_peaks(min_distance=params.min_distance, num_peaks=params.peaks_per_sphere,
+                                     exclude=excluded)
+            votes = votes.data                      # the dense array, or the sparse votes
             evidence[gi] = (grid, votes, peaks)
             found = []
             for cell, v, centre in zip(peaks.cells, peaks.votes, peaks.centers):
@@ -83,18 +76,20 @@ class SphereDetector:
 
     @staticmethod
     def _votes(mem, gi, grid, ctx, active):
-        """The votes of the ``active`` faces. Counts (not area weights) are updated from the
-        last round's by taking away the lines of the faces taken since: exact, and a round
-        after an acceptance costs the lines it removes, not the whole mesh."""
-        from .pipeline import accumulate
+        """The :class:`~houghcore.votes.Votes` of the ``active`` faces (sparse when the dense
+        grid does not fit). Dense counts (not area weights) are updated from the last
+        round's by taking away the lines of the faces taken since: exact, and a round after
+        an acceptance costs the lines it removes, not the whole mesh."""
+        from .votes import Votes, cast_votes
 
         weighted = ctx.params.area_weighted
         last = mem.setdefault("cast", {}).get(gi)
-        if last is not None and not weighted and not (active & ~last[0]).any():
+        if last is not None and not weighted and not last[1].is_sparse and not (active & ~last[0]).any():
             gone = last[0] & ~active
-            votes = last[1] - accumulate(ctx.frames, grid, active=gone) if gone.any() else last[1]
+            votes = (Votes(grid, last[1].data - cast_votes(ctx.frames, grid, active=gone, sparse=False).data)
+                     if gone.any() else last[1])
         else:
-            votes = accumulate(ctx.frames, grid, active=active, area_weighted=weighted)
+            votes = cast_votes(ctx.frames, grid, active=active, area_weighted=weighted)
         mem["cast"][gi] = (np.array(active), votes)
         return votes
 

@@ -197,7 +197,7 @@ class Context:
 
     def _dedupe(self, cands: list, active, removed, lines, size) -> list:
         """Best first, each candidate kept unless it is the same surface as a kept one of its
-        kind (then the two are merged when the union pays more) or shares more than
+        kind and the two merged (refitted on the union) pay more, or it shares more than
         :data:`OVERLAP` of its faces with a kept one."""
         from .regions import merged, similar
 
@@ -215,8 +215,8 @@ class Context:
                         owner[k.faces[owner[k.faces] == i]] = -1
                         kept[i] = u
                         owner[u.faces[owner[u.faces] < 0]] = i
-                    drop = True
-                    break
+                        drop = True
+                        break
                 if shared is not None and shared[i] > OVERLAP * min(len(k.faces), len(c.faces)):
                     drop = True
                     break

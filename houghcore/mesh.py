@@ -142,12 +142,14 @@ class Mesh:
     def n_faces(self) -> int:
         return len(self.faces)
 
-    @property
+    @cached_property
     def bounds(self) -> Float:
-        """(2, 3) float64: min and max corner of the bounding box (zeros when empty)."""
-        if not len(self.vertices):
-            return np.zeros((2, 3))
-        return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+        """(2, 3) float64, read-only: min and max corner of the bounding box (zeros when
+        empty). Computed once per mesh (the arrays of a Mesh are not changed in place)."""
+        b = np.zeros((2, 3)) if not len(self.vertices) else np.stack([self.vertices.min(axis=0),
+                                                                      self.vertices.max(axis=0)])
+        b.setflags(write=False)
+        return b
 
     @property
     def diagonal(self) -> float:
