@@ -29,12 +29,15 @@ def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):
 
     The model's error is :func:`houghcore.error.hausdorff` of ``simplified``; the baseline's
     is :func:`houghcore.baseline.baseline_error` at :func:`geometry_bytes` of ``simplified``
-    (``row.after.bytes`` when the mesh has no texture coordinates or file normals).
+    (``row.after.bytes`` when the mesh has no texture coordinates or file normals). Without
+    ``samples`` both Hausdorff distances are measured to convergence
+    (:func:`houghcore.error.converged_hausdorff`, :func:`houghcore.error.converged_compare`).
     """
     from .baseline import baseline_error
-    from .error import hausdorff
+    from .error import converged_hausdorff, hausdorff
 
-    rel = hausdorff(mesh, simplified, samples=samples, rng=rng).relative
+    rel = (converged_hausdorff(mesh, simplified, rng=rng) if samples is None
+           else hausdorff(mesh, simplified, samples=samples, rng=rng)).relative
     base = baseline_error(mesh, geometry_bytes(mesh, simplified), samples=samples, rng=rng)["error"]["relative"]
 
     def pct(v):

@@ -139,6 +139,13 @@ def baseline_error(mesh, target_bytes: int, *, samples: int | None = None, rng=0
     """Decimate ``mesh`` to ``target_bytes`` (:func:`decimate_to_bytes`) and measure it as
     :func:`houghcore.error.hausdorff` measures a simplified model.
 
+    Parameters
+    ----------
+    samples : int, optional
+        Samples per direction; default: the Hausdorff distance measured to convergence
+        (:func:`houghcore.error.converged_compare`; default sampling alone underestimates a
+        decimation's by up to 17 %).
+
     Returns
     -------
     dict
@@ -146,11 +153,12 @@ def baseline_error(mesh, target_bytes: int, *, samples: int | None = None, rng=0
         ``edges``, ``faces`` of the decimated mesh and ``error``, the
         :meth:`houghcore.error.ErrorReport.as_dict` of :func:`houghcore.error.compare_meshes`.
     """
-    from .error import compare_meshes
+    from .error import compare_meshes, converged_compare
     from .mesh import count_edges
 
     d = decimate_to_bytes(mesh, target_bytes, number_format=number_format)
-    report = compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng)
+    report = (converged_compare(mesh, d.vertices, d.faces, rng=rng) if samples is None
+              else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng))
     return {"bytes": d.bytes, "target_bytes": d.target_bytes, "fits": d.fits, "decimated": d.decimated,
             "vertices": len(d.vertices), "edges": count_edges(d.faces), "faces": len(d.faces),
             "error": report.as_dict()}

@@ -32,7 +32,7 @@ names of both that were public here are still importable from it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -346,34 +346,212 @@ def _check_simplified(v: Points, f: Faces, s) -> np.ndarray:
     return kept
 
 
-def compare_meshes(original, vertices, faces, *, samples: int | None = None, rng=0) -> ErrorReport:
+def compare_meshes(original, vertices, faces, *, primitives=(), samples: int | None = None, rng=0) -> ErrorReport:
     """Two-sided error between a mesh and another triangle mesh standing for it (a decimation),
-    reported as for a simplified model without primitives.
+    optionally with primitives standing for some of the original's faces (a hybrid model:
+    primitives plus a decimation of the rest), reported as for a simplified model.
 
     Parameters
     ----------
     original : houghcore.mesh.Mesh
     vertices : (v, 3) float
     faces : (m, 3) int
-        The other mesh, with some area.
+        The other mesh; it may be empty only when there are primitives.
+    primitives : sequence of SurfacePrimitive
+        Each with ``faces``, indices into ``original.faces``; its patch (the projection of
+        those faces onto its surface, as in :func:`hausdorff`) is part of the model.
     samples, rng
         As in :func:`hausdorff`; default samples from the original's face count.
+
+    Notes
+    -----
+    Unlike :func:`hausdorff`, no face is known to be shared by both surfaces, so the whole
+    original is sampled; the model's samples are split between its mesh and the patches by
+    area. Without primitives the draws are exactly those of the mesh-to-mesh comparison.
     """
+    return _compare(original, _pieces(original, vertices, faces, primitives), samples, rng)
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """A source surface of one direction: triangles ``v[f]`` (their areas and normals),
+    ``project(points, normals) -> (images, area scaling)`` onto the model side (the identity,
+    or a primitive's projection: NaN where undefined) and ``distance(images)`` to the other
+    surface; ``extra`` source points (vertices, feature points) count for the maximum only."""
+
+    v: Points
+    f: Faces
+    areas: Float
+    normals: Points
+    project: object
+    distance: object
+    extra: Points
+
+    def position(self, q: Points) -> Points:
+        return self.project(q, np.zeros_like(q))[0]
+
+
+def _identity(q, nq):
+    return q, np.ones(len(q))
+
+
+def _pieces(original, vertices, faces, primitives, kept=None):
+    """The sources of both directions; with the ``kept`` mask of a simplified model the kept
+    faces (zero error both ways) are left out."""
     v0, f0 = _mesh(original.vertices, original.faces)
-    v1, f1 = _mesh(vertices, faces)
-    if not (len(f0) and len(f1)):
+    v1, f1 = _mesh(vertices, faces) if np.size(faces) else (np.zeros((0, 3)), np.zeros((0, 3), np.int64))
+    prims = tuple(primitives)
+    if not (len(f0) and (len(f1) or prims)):
         raise ValueError("both meshes need faces")
-    n, seed, gen = _n_samples(samples, len(f0)), _seed(rng), np.random.default_rng(rng)
+    for p in prims:
+        idx = np.asarray(p.faces, np.int64)
+        if idx.size and (idx.min() < 0 or idx.max() >= len(f0)):
+            raise ValueError(f"a {p.kind} refers to face {int(idx.max())}, the mesh has {len(f0)}")
+    other = _triangles(v1, f1) if len(f1) else None
+    whole = _triangles(v0, f0)
+    feats = [_kind(p).features(p, v0[f0[np.asarray(p.faces, np.int64)]]) for p in prims]
+    src = f0 if kept is None else f0[~kept]
+    forward = [_Piece(v0, src, _areas(v0, src), _normals(v0, src), _identity, lambda q: _to_model(q, other, prims),
+                      np.concatenate([v0[np.unique(src)], *feats]))] if len(src) else []
+    backward = []
+    if len(f1) and kept is None:
+        backward.append(_Piece(v1, f1, _areas(v1, f1), _normals(v1, f1), _identity, lambda q: _closest(whole, q)[0],
+                               v1[np.unique(f1)]))
+    for prim, extra in zip(prims, feats):
+        idx = np.asarray(prim.faces, np.int64)
+        if not idx.size:
+            continue
+
+        def project(q, nq, prim=prim):
+            return _kind(prim).project(prim, q, nq)
+        backward.append(_Piece(v0, f0[idx], _areas(v0, f0[idx]), _normals(v0, f0[idx]), project,
+                               lambda q: _closest(whole, q)[0],
+                               np.concatenate([v0[np.unique(f0[idx])], extra])))
+    return forward, backward
+
+
+def _distance(piece, q, nq=None) -> tuple[Float, Float]:
+    """Distances of source points' images (NaN where there is none) and the area scaling."""
+    p, jac = piece.project(q, np.zeros_like(q) if nq is None else nq)
+    ok = np.isfinite(p).all(axis=1)
+    d = np.full(len(q), np.nan)
+    d[ok] = piece.distance(p[ok])
+    return d, jac
+
+
+def _side(pieces, n: int, gen) -> SidedError:
+    """One direction sampled uniformly by area (``n`` samples split over the pieces by area)."""
+    counts = [n] if len(pieces) == 1 else _allocate([p.areas.sum() for p in pieces], n)
+    parts = []
+    for piece, count in zip(pieces, counts):
+        if not count or not piece.areas.sum() > 0:
+            continue
+        q, idx = _draw(piece.v, piece.f, piece.areas, count, gen)
+        d, jac = _distance(piece, q, piece.normals[idx])
+        dx, _ = _distance(piece, piece.extra)
+        w = np.full(count, piece.areas.sum() / count) * jac
+        ok, okx = np.isfinite(d), np.isfinite(dx)
+        parts.append((np.concatenate([d[ok], dx[okx]]), np.concatenate([w[ok], np.zeros(int(okx.sum()))]), count))
+    return _pooled(parts, 0.0)
+
+
+def _compare(original, pieces, samples, rng) -> ErrorReport:
+    n, seed, gen = _n_samples(samples, len(original.faces)), _seed(rng), np.random.default_rng(rng)
+    return ErrorReport(_side(pieces[0], n, gen), _side(pieces[1], n, gen), float(original.diagonal), n, seed, "faces")
+
+
+#: :func:`converged_compare`: the certified gap of the Hausdorff distance, relative ...
+CONVERGED_RTOL = 0.01
+#: ... and absolute, in diagonals (a model equal to the original, whose Hausdorff is 0).
+CONVERGED_ATOL = 1e-6
+#: Most distance evaluations of the refinement per direction.
+CONVERGED_MAX_SAMPLES = 2_000_000
+
+
+def _peak(piece, lower: float, rtol: float, atol: float, budget: int) -> tuple[float, float, int]:
+    """``(lower, upper, evaluations)``: bounds of the largest distance over a piece, by
+    branch and bound on its triangles (midpoint subdivision)."""
+    dx = _distance(piece, piece.extra)[0]
+    if np.isfinite(dx).any():
+        lower = max(lower, float(np.nanmax(dx)))
+    live, used, upper = piece.v[piece.f], len(dx), -math.inf
+    while len(live):
+        c = live.mean(axis=1)
+        d = _distance(piece, c)[0]
+        corners = piece.position(live.reshape(-1, 3)).reshape(-1, 3, 3)
+        radius = np.linalg.norm(corners - piece.position(c)[:, None], axis=2).max(axis=1)
+        ok = np.isfinite(d) & np.isfinite(radius)
+        used += len(c)
+        if ok.any():
+            lower = max(lower, float(d[ok].max()))
+        bound = d + radius                                   # distance is 1-Lipschitz on the model side
+        split = ok & (bound > max(lower * (1 + rtol), lower + atol))
+        if (ok & ~split).any():
+            upper = max(upper, float(bound[ok & ~split].max()))
+        live = live[split]
+        if used + 4 * len(live) > budget:
+            if len(live):
+                upper = max(upper, float(bound[split].max()))
+            break
+        m = (live + np.roll(live, -1, axis=1)) / 2           # midpoints of edges 01, 12, 20
+        live = np.concatenate([np.stack([live[:, 0], m[:, 0], m[:, 2]], 1), np.stack([m[:, 0], live[:, 1], m[:, 1]], 1),
+                               np.stack([m[:, 2], m[:, 1], live[:, 2]], 1), m])
+    return lower, max(lower, upper), used
+
+
+def _converged(report: ErrorReport, pieces, rtol: float, atol: float, budget: int) -> ErrorReport:
+    if not (rtol > 0 and atol >= 0):
+        raise ValueError(f"rtol must be positive and atol not negative, got {rtol!r}, {atol!r}")
+    budget = _count(budget)
     sides = []
-    for (va, fa), (vb, fb) in (((v0, f0), (v1, f1)), ((v1, f1), (v0, f0))):
-        areas = _areas(va, fa)
-        q, _ = _draw(va, fa, areas, n, gen)
-        qx = np.concatenate([q, va[np.unique(fa)]])
-        w = np.concatenate([np.full(n, areas.sum() / n), np.zeros(len(qx) - n)])
-        sides.append(_sided(_closest(_triangles(vb, fb), qx)[0], w, n))
-    return ErrorReport(sides[0], sides[1], float(original.diagonal), n, seed, "faces")
+    for side, group in zip((report.original_to_model, report.model_to_original), pieces):
+        lower = side.max if math.isfinite(side.max) else -math.inf
+        for piece in group:
+            lower = _peak(piece, lower, rtol, atol * report.diagonal, budget)[0]
+        sides.append(replace(side, max=lower) if math.isfinite(lower) else side)
+    return replace(report, original_to_model=sides[0], model_to_original=sides[1])
 
 
-__all__ = ["ErrorReport", "PrimitiveError", "SidedError", "SurfacePrimitive", "closest_points_on_triangles",
-           "compare_meshes", "default_samples", "hausdorff", "model_distance", "point_to_mesh_distance",
+def converged_compare(original, vertices, faces, *, primitives=(), rng=0, rtol: float = CONVERGED_RTOL,
+                      atol: float = CONVERGED_ATOL, max_samples: int = CONVERGED_MAX_SAMPLES) -> ErrorReport:
+    """:func:`compare_meshes` with its Hausdorff distance measured to convergence.
+
+    The means and RMS are those of :func:`compare_meshes` at its default samples; each
+    one-sided maximum is refined by branch and bound over the source triangles: a triangle
+    whose image has centroid distance ``d`` and radius ``R`` cannot hold a distance above
+    ``d + R`` (distance to a surface is 1-Lipschitz), so it is split in four while that bound
+    exceeds the largest distance found so far by more than ``rtol`` of it (or ``atol``
+    diagonals). Every evaluated distance is exact, so the result is a lower bound of the true
+    Hausdorff distance and, unless ``max_samples`` evaluations per source run out, within
+    ``rtol`` of it (for a primitive's patch the radius is that of its projected corners, close
+    to the bound for triangles small against the primitive's curvature).
+
+    Parameters
+    ----------
+    original, vertices, faces, primitives, rng
+        As in :func:`compare_meshes`.
+    rtol, atol : float
+        Relative and absolute (in diagonals) gap at which a triangle stops being split.
+    max_samples : int
+        Most distance evaluations per source surface.
+    """
+    pieces = _pieces(original, vertices, faces, primitives)
+    return _converged(_compare(original, pieces, None, rng), pieces, rtol, atol, max_samples)
+
+
+def converged_hausdorff(original, simplified, *, rng=0, rtol: float = CONVERGED_RTOL, atol: float = CONVERGED_ATOL,
+                        max_samples: int = CONVERGED_MAX_SAMPLES) -> ErrorReport:
+    """:func:`hausdorff` (``region="faces"``) with its Hausdorff distance measured to
+    convergence as in :func:`converged_compare`; the kept faces, at distance 0 both ways,
+    are not refined."""
+    report = hausdorff(original, simplified, rng=rng)
+    kept = _check_simplified(*_mesh(original.vertices, original.faces), simplified)
+    pieces = _pieces(original, simplified.vertices, simplified.faces, simplified.primitives, kept=kept) \
+        if len(simplified.faces) or len(simplified.primitives) else ([], [])
+    return _converged(report, pieces, rtol, atol, max_samples)
+
+
+__all__ = ["CONVERGED_MAX_SAMPLES", "CONVERGED_RTOL", "ErrorReport", "PrimitiveError", "SidedError",
+           "SurfacePrimitive", "closest_points_on_triangles", "compare_meshes", "converged_compare",
+           "converged_hausdorff", "default_samples", "hausdorff", "model_distance", "point_to_mesh_distance",
            "sample_primitive", "surface_samples", "warmup"]
