@@ -1,4 +1,4 @@
-"""Command line: ``python -m houghcore {stats,detect,simplify,table,report,accumulate}``.
+"""Command line: ``python -m houghcore {stats,detect,simplify,table,report,curve,accumulate}``.
 
 User errors (missing or malformed file, bad option, a grid too big for memory) print one line
 on stderr naming the file and the problem and exit with code 2, never a traceback.
@@ -54,6 +54,16 @@ def _kinds(text: str) -> tuple:
         return tuple(dict.fromkeys(check_kinds(k.strip() for k in text.split(",") if k.strip())))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected some of sphere,cylinder,plane, got {text!r}") from None
+
+
+def _budgets(text: str) -> tuple:
+    try:
+        values = tuple(float(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not values or not all(0 < v <= 1 for v in values):
+        raise argparse.ArgumentTypeError(f"expected fractions of the diagonal in (0, 1], got {text!r}")
+    return tuple(dict.fromkeys(values))
 
 
 def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None:
@@ -123,6 +133,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="directory to write (created)")
     _detect_options(p)
     _batch_options(p)
+    p = sub.add_parser("curve", help="bytes against Hausdorff error of primitives, decimation and both, "
+                       "as DIR/<stem>.curve.{csv,png,pdf}")
+    p.add_argument("meshes", nargs="+", metavar="MESH")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="directory to write (created)")
+    p.add_argument("--budgets", type=_budgets, default=None, metavar="E,...",
+                   help="error budgets, fractions of the bounding-box diagonal "
+                        "(default 0.001,0.002,0.005,0.01,0.02,0.05)")
+    p.add_argument("--kinds", type=_kinds, default=("sphere", "cylinder", "plane"), metavar="KIND,...",
+                   help="primitive kinds, some of sphere,cylinder,plane (default all)")
     p = sub.add_parser("accumulate", help="save the vote grid as .npy")
     p.add_argument("mesh")
     _grid_options(p, required=True)
@@ -368,6 +387,32 @@ def cmd_report(args, out) -> int:
     return EXIT_USAGE if len(results) < len(items) else 0
 
 
+def cmd_curve(args, out) -> int:
+    from pathlib import Path
+
+    from .batch import plan_outputs
+    from .curve import DEFAULT_BUDGETS, write_curve
+    from .grid import GridTooLargeError
+
+    out_dir = Path(args.output)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{args.output}: cannot make the output directory ({exc.strerror or exc})") from None
+    stems = [obj.name[:-len(".simplified.obj")] for obj, _ in plan_outputs(args.meshes, out_dir)]
+    failed = 0
+    for path, stem in zip(args.meshes, stems):
+        try:
+            points, files = write_curve(path, out_dir, args.budgets or DEFAULT_BUDGETS, kinds=args.kinds, stem=stem)
+        except (ValueError, OSError, MemoryError, GridTooLargeError) as exc:
+            failed += 1
+            print(f"houghcore: {_message(exc, path)}" + (" (skipped)" if len(args.meshes) > 1 else ""),
+                  file=sys.stderr)
+            continue
+        print(f"wrote {', '.join(map(str, files))} ({len(points)} models)", file=out)
+    return EXIT_USAGE if failed else 0
+
+
 def cmd_accumulate(args, out) -> int:
     from .export import atomic_write_npy
     from .normals import face_frames
@@ -384,7 +429,7 @@ def cmd_accumulate(args, out) -> int:
 
 
 COMMANDS = {"stats": cmd_stats, "detect": cmd_detect, "simplify": cmd_simplify, "table": cmd_table,
-            "report": cmd_report, "accumulate": cmd_accumulate}
+            "report": cmd_report, "curve": cmd_curve, "accumulate": cmd_accumulate}
 
 
 def _message(exc: BaseException, path: str | None) -> str:
