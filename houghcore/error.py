@@ -24,6 +24,13 @@ tends to it as samples grow. Kept faces belong to both surfaces, so their distan
 directions: they enter the means through their area, and every sample goes where the error
 is (the replaced faces and the patches), stratified per primitive.
 
+*Converged.* Sampled maxima tend to the Hausdorff distance slowly: a decimation's largest
+error sits in narrow spots that even millions of uniform samples can miss by several %.
+:func:`converged_compare` and :func:`converged_hausdorff` keep the sampled means and refine
+each maximum by branch and bound over the source triangles (a triangle's distances cannot
+exceed its centroid's plus its radius), until no triangle can beat the best distance found
+by more than :data:`CONVERGED_RTOL`.
+
 *Where things live.* The exact distance to a triangle mesh is :mod:`houghcore.closest`; the
 patch of each primitive kind (projection, whole-surface samples, feature points, and how to
 add a kind) is :mod:`houghcore.patches`; this module samples, measures and reports. The
@@ -464,8 +471,9 @@ def _compare(original, pieces, samples, rng) -> ErrorReport:
 CONVERGED_RTOL = 0.01
 #: ... and absolute, in diagonals (a model equal to the original, whose Hausdorff is 0).
 CONVERGED_ATOL = 1e-6
-#: Most distance evaluations of the refinement per direction.
-CONVERGED_MAX_SAMPLES = 2_000_000
+#: Most distance evaluations of the refinement per source surface (the original, the other mesh,
+#: each primitive's patch); past it the result is still a lower bound, just not certified.
+CONVERGED_MAX_SAMPLES = 1_000_000
 
 
 def _peak(piece, lower: float, rtol: float, atol: float, budget: int) -> tuple[float, float, int]:
