@@ -183,8 +183,7 @@ def curve(mesh, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, decimation=DECI
         No faces, or a budget or fraction out of range.
     """
     from .baseline import _merged
-    from .error import converged_compare, converged_hausdorff
-    from .pipeline import simplify
+    from .error import converged_compare
 
     budgets, decimation, rest = (tuple(float(x) for x in seq) for seq in (budgets, decimation, rest))
     for name, seq in (("budget", budgets), ("decimation fraction", decimation), ("rest fraction", rest)):
@@ -201,7 +200,7 @@ def curve(mesh, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, decimation=DECI
         prims = _primitives_at(mesh, budget, kinds)
         key = tuple((p.kind, tuple(np.asarray(p.faces).tolist())) for p in prims)
         if key not in seen:                      # the same model as at an earlier budget: measured once
-            seen[key] = _measure(mesh, prims, rest, rng, simplify, converged_hausdorff, converged_compare, _merged)
+            seen[key] = _measure(mesh, prims, rest, rng)
         points += [replace(p, budget=budget) for p in seen[key]]
         if progress:
             progress(k + 1, len(budgets))
@@ -209,7 +208,12 @@ def curve(mesh, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, decimation=DECI
     return mark_frontier(points)
 
 
-def _measure(mesh, prims, rest, rng, simplify, converged_hausdorff, converged_compare, merged) -> list:
+def _measure(mesh, prims, rest, rng) -> list:
+    """The primitives model of ``prims`` and its hybrids, the rest decimated to each fraction."""
+    from .baseline import _merged
+    from .error import converged_compare, converged_hausdorff
+    from .pipeline import simplify
+
     simp = simplify(mesh, prims)
     report = converged_hausdorff(mesh, simp, rng=rng)
     out = [_point("primitives", None, mesh, report, simp.vertices, simp.faces, prims, None)]
@@ -218,7 +222,7 @@ def _measure(mesh, prims, rest, rng, simplify, converged_hausdorff, converged_co
     out.append(replace(out[0], model="hybrid", fraction=1.0))        # the rest not decimated
     if not len(simp.faces):
         return out
-    rv, rf = merged(simp.vertices, simp.faces)
+    rv, rf = _merged(simp.vertices, simp.faces)
     for frac in sorted(set(rest) - {1.0}, reverse=True):
         count = round(frac * len(rf))
         if count < MIN_FACES:

@@ -5,11 +5,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import houghcore
 
 GUI = {"PySide6", "pyvista", "pyvistaqt", "vtk", "vtkmodules", "superqt", "qtpy", "app", "matplotlib"}
-#: matplotlib (Agg, imported inside functions) draws the report's figures, in report.py only.
-ALLOWED = {"report.py": {"matplotlib", "mpl_toolkits"}}
+#: matplotlib (Agg, imported inside functions) draws the report's figures and the rate-distortion
+#: curve, in report.py and curve.py only.
+ALLOWED = {"report.py": {"matplotlib", "mpl_toolkits"}, "curve.py": {"matplotlib"}}
 
 
 def test_no_module_of_houghcore_imports_a_gui_package():
@@ -40,8 +43,9 @@ def test_help_imports_neither_numba_nor_scipy():
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
 
 
-def test_report_imports_matplotlib_only_inside_functions():
-    tree = ast.parse((Path(houghcore.__file__).parent / "report.py").read_text())
+@pytest.mark.parametrize("module", sorted(ALLOWED))
+def test_report_imports_matplotlib_only_inside_functions(module):
+    tree = ast.parse((Path(houghcore.__file__).parent / module).read_text())
     top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
     names = [a.name for n in top if isinstance(n, ast.Import) for a in n.names] + [
         n.module for n in top if isinstance(n, ast.ImportFrom) and n.module]
