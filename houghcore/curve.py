@@ -83,11 +83,10 @@ class CurvePoint:
 
 def _primitives_at(mesh, budget: float, kinds) -> tuple:
     """The primitives found at an error budget: the one call of the detection engine."""
-    from houghcore.greedy import find_primitives
-    from houghcore.pipeline import Parameters
+    from .engine import run
+    from .pipeline import Parameters
 
-    prims, _, _ = find_primitives(mesh, Parameters(kinds=tuple(kinds), spheres=8, max_error=budget))
-    return tuple(prims)
+    return tuple(run(mesh, Parameters(kinds=tuple(kinds), max_error=budget)).primitives)
 
 
 def _bytes(mesh, vertices, faces, primitives=()) -> int:

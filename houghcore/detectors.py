@@ -5,8 +5,8 @@
   fixes ``cell_size`` or ``resolution``, as in the paper; else coarse to fine, so a head
   of 30 % of the model and a hole of 2 % come out in one run); the top peaks of each scale
   are fitted (:func:`houghcore.sphere.fit_sphere_at_peak`). Peaks that hold no sphere are
-  remembered and excluded from later rounds; when the engine asks again (its spheres ran
-  out), the votes are those of the faces still in the mesh.
+  remembered and excluded from later rounds. After each accepted sphere it votes again
+  without the faces taken (the votes updated, the fits of unchanged peaks reused).
 - **cylinder**: :func:`houghcore.cylinder.find_cylinders` (axis Hough on the direction sphere,
   circle Hough across the axis) over the faces still in the mesh.
 - **plane**: :func:`houghcore.plane.find_planes` (direction and offset Hough).
@@ -44,6 +44,7 @@ def _same_sphere(point, sphere, cell_size: float) -> bool:
 
 class SphereDetector:
     kind = "sphere"
+    refresh_on_accept = True           # cheap: votes updated, unchanged peaks' fits reused
 
     def propose(self, ctx, active) -> list:
         from dataclasses import replace

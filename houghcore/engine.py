@@ -17,9 +17,11 @@ Design
   taken, the pool of candidates. :meth:`EngineState.ranking` is the candidates best first
   (bytes saved, then kind order, then first face); :meth:`EngineState.accept` takes one
   and returns the next state: the taken faces stop voting, candidates that shared faces
-  with it are re-decided on the faces left to them, and a kind whose candidates ran out
-  proposes again on what is left (so a detector runs once per batch of its candidates,
-  not once per primitive).
+  with it are re-decided on the faces left to them, and the accepted kind proposes again on
+  what is left: after each of its primitives when its detector says ``refresh_on_accept``
+  (spheres: the paper's K spheres, each voted without the faces taken before), else when
+  its candidates ran out (cylinders and planes, whose detectors already take each find out
+  of the voting before the next).
 - **The loop** (:func:`run`) accepts the first candidate of the ranking until none is left
   or the caps are reached. The viewer steps the same states, so accepting its first
   candidate again and again gives exactly the CLI's result; undo is the previous state.
@@ -52,7 +54,8 @@ OVERLAP = 0.5
 class Detector(Protocol):
     """A primitive kind's detector.
 
-    ``kind`` names it. ``propose(context, active)``
+    ``kind`` names it; ``refresh_on_accept`` (default False) asks for a new proposal after
+    each of its candidates is accepted, not only when they run out. ``propose(context, active)``
     returns primitives (with ``faces`` and a JSON-ready ``info`` holding the provenance) on
     the ``active`` faces.
     """
@@ -264,8 +267,8 @@ class EngineState:
 
     def accept(self, cand: Candidate) -> "EngineState":
         """Take ``cand``: its faces leave the mesh (and stop voting), candidates that shared
-        faces or vertices with it are decided again on what is left, and when its kind has no
-        candidate left that kind proposes again on the faces still in the mesh.
+        faces or vertices with it are decided again on what is left, and its kind proposes
+        again on the faces still in the mesh (see the module notes for when).
 
         Its exact saving is counted first; a candidate that no longer pays (the numbering of
         the vertices moved since it was ranked) leaves the pool and nothing is taken.
@@ -301,8 +304,9 @@ class EngineState:
                 if d is not None:
                     again.append(d)
             pool[kind] = tuple(ctx._dedupe(again, active, removed, lines, size))
-        if not pool[cand.kind]:                        # its kind ran dry: vote again without
-            pool[cand.kind] = tuple(ctx.propose(cand.kind, active, removed, lines, size))  # the faces taken
+        kind = cand.kind
+        if kind in pool and (getattr(ctx.detectors[kind], "refresh_on_accept", False) or not pool[kind]):
+            pool[kind] = tuple(ctx.propose(kind, active, removed, lines, size))  # the faces taken stop voting
         return EngineState(ctx, active, taken, pool, size)
 
 

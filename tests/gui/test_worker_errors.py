@@ -6,6 +6,7 @@ function the jobs call is monkeypatched to raise, then restored to show the next
 from __future__ import annotations
 
 import houghcore.pipeline as pipeline
+import houghcore.votes as votes
 import pytest
 from qtpy.QtCore import QSettings
 
@@ -48,7 +49,7 @@ def _raise(text):
 def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window, monkeypatch):
     w, st = window, window.state
     before = _session(w)
-    monkeypatch.setattr(pipeline, "accumulate", _raise("voting kernel crashed"))
+    monkeypatch.setattr(votes, "cast_votes", _raise("voting kernel crashed"))
     st.cell_size = st.cell_size * 0.9
     qtbot.waitUntil(lambda: "voting kernel crashed" in st.error and not st.busy, timeout=10000)
     assert "analysis failed: voting kernel crashed" in w.message.text()
@@ -65,7 +66,7 @@ def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window
 def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkeypatch):
     w, st = window, window.state
     mesh, accepted, _, peaks, cell, _, shown = _session(w)
-    monkeypatch.setattr(pipeline, "accumulate", _raise("out of voting"))
+    monkeypatch.setattr(votes, "cast_votes", _raise("out of voting"))
     assert w.controller.accept()                     # the edit itself is the user's work: kept
     qtbot.waitUntil(lambda: "out of voting" in st.error and not st.busy, timeout=10000)
     assert len(st.accepted) == len(accepted) + 1 and st.accepted[:-1] == accepted
