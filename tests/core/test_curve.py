@@ -14,7 +14,7 @@ from houghcore.error import CONVERGED_RTOL
 from houghcore.export import write_obj
 from houghcore.mesh import from_arrays
 
-BUDGET = 0.005
+BUDGET = 0.002
 
 
 def _blob(center, subdivisions, rng=0):
