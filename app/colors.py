@@ -3,7 +3,7 @@
 One place to change the palette. Colours are hex strings (anything pyvista's ``Color`` takes
 is accepted by :meth:`app.scene_view.SceneView.set_layer_style`). A layer whose default
 ``color`` is ``None`` is coloured through its colormap (``volume`` by votes, ``peaks`` by rank,
-``error`` by the distance to the simplified model).
+``error`` by the distance to the simplified model, ``accepted`` by primitive kind).
 """
 from __future__ import annotations
 
@@ -26,6 +26,31 @@ TEXT = "#000000"
 #: Colour of the candidate sphere's faces in the mesh layer.
 HIGHLIGHT = "#d81b60"
 
+#: ONE colour per primitive kind: accepted primitives in the 3-D view, their legend entries,
+#: the lists' swatches. ``KIND_RGB`` is the same palette as 0..255 integers, for reuse by
+#: non-Qt code (e.g. ``houghcore.report``) without importing pyvista.
+KINDS = ("sphere", "cylinder", "plane")
+KIND_COLORS: dict[str, str] = {"sphere": "#2ca02c",      # green, as in the paper's Fig. 4
+                               "cylinder": "#1f5fbf",    # strong blue (darker than the mesh)
+                               "plane": "#c08a00"}       # ochre
+KIND_RGB: dict[str, tuple[int, int, int]] = {
+    k: (int(h[1:3], 16), int(h[3:5], 16), int(h[5:7], 16)) for k, h in KIND_COLORS.items()}
+
+_PLURAL = {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes"}
+
+
+def kind_name(kind: str, n: int = 1) -> str:
+    """``"sphere"`` / ``"spheres"`` (any other ``n`` than 1 is plural)."""
+    return kind if n == 1 else _PLURAL.get(kind, kind + "s")
+
+
+def count_kinds(kinds) -> str:
+    """``"2 spheres, 1 cylinder"`` (in :data:`KINDS` order; ``"no primitives"`` when empty)."""
+    kinds = list(kinds)
+    parts = [f"{kinds.count(k)} {kind_name(k, kinds.count(k))}" for k in KINDS if k in kinds]
+    return ", ".join(parts) or "no primitives"
+
+
 #: Colormaps: votes of the accumulator cubes; peak rank (rank 0, the most salient, is red).
 VOLUME_CMAP = "YlOrRd"
 PEAKS_CMAP = "coolwarm_r"
@@ -41,13 +66,18 @@ DEFAULT_STYLES: dict[str, LayerStyle] = {
     "peaks": LayerStyle(color=None),                        # by rank, PEAKS_CMAP
     "lines": LayerStyle(color="#7b1fa2"),
     "candidate": LayerStyle(color="#ff8c00", opacity=0.35),  # translucent orange
-    "accepted": LayerStyle(color="#2ca02c"),                # opaque green, as in Fig. 4
+    "accepted": LayerStyle(color=None),                     # opaque, by kind (KIND_COLORS)
     "error": LayerStyle(color=None),                        # distance heat map, ERROR_CMAP
 }
 
-#: Display name of each layer (legend entries).
+#: Display name of each layer (legend entries; the candidate's is :func:`layer_label`).
 LABELS: dict[str, str] = {
     "mesh": "mesh", "normals": "normals", "volume": "votes", "peak_cell": "peak cube",
-    "peaks": "peaks", "lines": "voting lines", "candidate": "candidate sphere",
-    "accepted": "accepted spheres", "error": "distance to model",
+    "peaks": "peaks", "lines": "voting lines", "candidate": "candidate",
+    "accepted": "accepted primitives", "error": "distance to model",
 }
+
+
+def layer_label(layer: str, kind: str = "sphere") -> str:
+    """Display name of ``layer`` when the candidates are of ``kind`` ("candidate cylinder")."""
+    return f"candidate {kind}" if layer == "candidate" else LABELS.get(layer, layer)

@@ -90,14 +90,84 @@ def cap_threshold(votes: np.ndarray, threshold: float, cap: int) -> tuple[float,
     return thr, votes >= thr, True
 
 
-def cubes(votes: np.ndarray, mask: np.ndarray, origin, size: float) -> pv.PolyData:
-    """The selected cubes as quads (6 per cube, corners not shared), cell data "votes"."""
+def cubes(votes: np.ndarray, mask: np.ndarray, origin, size: float, *, shrink: float = 1.0) -> pv.PolyData:
+    """The selected cubes as quads (6 per cube, corners not shared), cell data "votes";
+    ``shrink`` < 1 draws each as a smaller box about its centre (glyphs)."""
     ijk = np.argwhere(mask)
-    pts = np.asarray(origin) + size * (ijk[:, None, :] + _VOXEL[None])
+    unit = 0.5 + float(shrink) * (_VOXEL - 0.5)
+    pts = np.asarray(origin) + size * (ijk[:, None, :] + unit[None])
     quads = np.arange(len(ijk))[:, None, None] * 8 + _VOXEL_QUADS[None]
     poly = pv.PolyData.from_regular_faces(pts.reshape(-1, 3).astype(np.float32), quads.reshape(-1, 4))
     poly.cell_data["votes"] = np.repeat(votes[mask].astype(np.float32), 6)
     return poly
+
+
+def slice_mask(votes: np.ndarray, cell) -> np.ndarray:
+    """The non-empty cubes of the three axis slices through ``cell`` = (i, j, k)."""
+    mask = np.zeros(votes.shape, bool)
+    i, j, k = (int(np.clip(c, 0, n - 1)) for c, n in zip(cell, votes.shape))
+    mask[i, :, :] = mask[:, j, :] = mask[:, :, k] = True
+    return mask & (votes > 0)
+
+
+def integer_range(lo: float, hi: float) -> tuple[float, float]:
+    """The vote range widened to integers, never empty."""
+    lo, hi = float(np.floor(lo)), float(np.ceil(hi))
+    return lo, hi if hi > lo else lo + 1.0
+
+
+def integer_ticks(lo: float, hi: float, n: int = 6) -> list[float]:
+    """At most ``n`` round, integer ticks within [lo, hi], both ends included."""
+    from matplotlib.ticker import MaxNLocator
+
+    inner = [float(t) for t in MaxNLocator(nbins=n - 1, integer=True).tick_values(lo, hi) if lo < t < hi]
+    step = (hi - lo) / (n - 1)
+    inner = [t for t in inner if t - lo >= 0.4 * step and hi - t >= 0.4 * step]   # labels never collide
+    return [float(lo)] + inner + [float(hi)]
+
+
+def nice_ticks(lo: float, hi: float, n: int = 6) -> list[float]:
+    """Round ticks within [lo, hi] (both ends included)."""
+    from matplotlib.ticker import MaxNLocator
+
+    step = (hi - lo) / (n - 1) if hi > lo else 1.0
+    inner = [float(t) for t in MaxNLocator(nbins=n - 1).tick_values(lo, hi)
+             if lo + 0.4 * step <= t <= hi - 0.4 * step]
+    return [float(lo)] + inner + [float(hi)]
+
+
+def vote_lut(cmap: str, clim, *, alpha=None, n: int = 256) -> pv.LookupTable:
+    """The ONE lookup table of the votes (3-D layer and colour bar); ``alpha=(a0, a1)``
+    makes the opacity rise linearly with the votes."""
+    lut = pv.LookupTable(cmap=cmap, n_values=n)
+    lut.scalar_range = tuple(float(v) for v in clim)
+    if alpha is not None:
+        vals = np.array(lut.values)
+        vals[:, 3] = np.round(255 * np.linspace(alpha[0], alpha[1], n)).astype(np.uint8)
+        lut.values = vals
+    return lut
+
+
+def set_bar_ticks(bar, ticks) -> None:
+    """Custom tick labels of a ``vtkScalarBarActor``."""
+    from vtkmodules.vtkCommonCore import vtkDoubleArray
+
+    arr = vtkDoubleArray()
+    for t in ticks:
+        arr.InsertNextValue(float(t))
+    bar.SetUseCustomLabels(True)
+    bar.SetCustomLabels(arr)
+    bar.SetNumberOfLabels(len(ticks))
+
+
+def swatch(color, size: int = 16) -> pv.ImageData:
+    """A legend icon: one colour, or a left-to-right gradient of a list of colours."""
+    icon = pv.ImageData(dimensions=(size, size, 1))
+    cols = color if isinstance(color, list) else [color]
+    rgb = np.array([pv.Color(c).int_rgb for c in cols], np.uint8)
+    idx = np.minimum((np.arange(size) * len(rgb)) // size, len(rgb) - 1)
+    icon.point_data["rgb"] = np.tile(rgb[idx], (size, 1))
+    return icon
 
 
 def spheres(centers: np.ndarray, radii: np.ndarray, *, res: int = 32) -> pv.PolyData:
@@ -134,20 +204,15 @@ def merged(a: pv.PolyData | None, b: pv.PolyData | None) -> pv.PolyData | None:
 
 
 def legend(entries) -> "vtkLegendBoxActor":
-    """A legend box (upper left): a colour swatch and black text per ``[label, colour]``."""
+    """A legend (transparent, no box): a swatch and black text per ``[label, colour]``;
+    a list of colours is drawn as a gradient (colormapped layers, peak ranks)."""
     from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
 
     box = vtkLegendBoxActor()
     box.SetNumberOfEntries(len(entries))
     for i, (text, color) in enumerate(entries):
-        icon = pv.ImageData(dimensions=(16, 16, 1))
-        icon.point_data["rgb"] = np.tile(np.array(pv.Color(color).int_rgb, np.uint8), (256, 1))
-        box.SetEntry(i, icon, text, pv.Color(colors.TEXT).float_rgb)
+        box.SetEntry(i, swatch(color), text, pv.Color(colors.TEXT).float_rgb)
     box.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
-    height = min(0.06 * len(entries), 0.9)
-    box.SetPosition(0.02, 0.98 - height)
-    box.SetPosition2(0.3, height)
-    box.SetUseBackground(True)
-    box.SetBackgroundColor(pv.Color(colors.BACKGROUND).float_rgb)
-    box.SetBorder(True)
+    box.SetUseBackground(False)
+    box.SetBorder(False)
     return box

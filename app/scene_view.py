@@ -30,10 +30,14 @@ from . import scene_geometry as geometry
 from .screenshot import write_image
 
 LAYERS = tuple(colors.DEFAULT_STYLES)
-COLORMAPPED = ("volume", "peaks", "error")  # colour=None -> drawn through their colormap
+COLORMAPPED = ("volume", "peaks", "error", "accepted")  # colour=None -> colormap (accepted: by kind)
 BARS = {"volume": "votes", "error": "distance"}   # layer -> title of its colour bar
 PRESETS = ("isometric", "+x", "-x", "+y", "-y", "+z", "-z")
 MAX_CUBES = 200_000                         # default cap of displayed accumulator cubes
+VOLUME_MODES = ("cubes", "glyphs", "mip", "slices")   # how the heat volume is drawn (set_volume)
+MARGIN = 0.2                                # window fraction kept on the right for bars + legend
+SEE_THROUGH = 0.3                           # mesh opacity while an inner volume mode is shown
+ALPHA_RANGE = (0.06, 0.9)                   # "cubes": opacity of the fewest .. most votes
 _VIEW = {"+x": ((1, 0, 0), (0, 0, 1)), "-x": ((-1, 0, 0), (0, 0, 1)),
          "+y": ((0, 1, 0), (0, 0, 1)), "-y": ((0, -1, 0), (0, 0, 1)),
          "+z": ((0, 0, 1), (0, 1, 0)), "-z": ((0, 0, -1), (0, 1, 0))}
@@ -75,12 +79,25 @@ class SceneView:
             if window_size is not None:
                 self._widget.resize(*window_size)
         self._plotter.set_background(colors.BACKGROUND)
+        from vtkmodules.vtkRenderingCore import vtkRenderer
+
+        self._margin = vtkRenderer()             # colour bars and legend: never over the model
+        self._margin.SetViewport(1.0 - MARGIN, 0.0, 1.0, 1.0)
+        self._margin.SetBackground(pv.Color(colors.BACKGROUND).float_rgb)
+        self._margin.InteractiveOff()
+        self._margin.DrawOff()
+        self._plotter.render_window.AddRenderer(self._margin)
+        self._legend = None                      # the legend actor while shown
         self._styles = dict(colors.DEFAULT_STYLES)
         self._show_bar = True
+        self._volume_mode = "cubes"
+        self._candidate_kind = "sphere"
+        self._accepted_kinds: tuple = ()         # kinds present in the accepted layer
         self._mesh: pv.PolyData | None = None      # mapper input of the "mesh" actor
         self._faces = np.zeros((0, 3), np.int64)   # all faces of the current mesh
         self._shown_faces = np.zeros(0, np.int64)  # input index of each displayed cell
         self._closed = False
+        self._volume_ticks: list = []
 
     @property
     def widget(self):
@@ -154,18 +171,26 @@ class SceneView:
         self._draw("normals", geometry.segments(c, c + float(length) * nrm), line_width=1)
 
     def set_volume(self, votes: np.ndarray | None, grid, *, threshold: float,
-                   max_cubes: int = MAX_CUBES) -> VolumeInfo | None:
-        """Accumulator cubes with ``votes >= threshold`` as a translucent heat volume.
+                   max_cubes: int = MAX_CUBES, mode: str | None = None, cell=None) -> VolumeInfo | None:
+        """The accumulator's votes, drawn as ``mode`` (:data:`VOLUME_MODES`, default the last one):
 
-        At most ``max_cubes`` cubes are drawn: beyond that the threshold is raised to the
-        smallest value that keeps the count within the cap. Returns what is drawn (``None``
-        when cleared). The scalar bar is titled "votes".
+        * "cubes": cubes with ``votes >= threshold`` as a translucent heat volume whose
+          opacity rises with the votes;
+        * "glyphs": the same cubes as small opaque boxes with dark edges (the paper's Fig. 3);
+        * "mip": a maximum-intensity projection of the whole grid (volume rendering);
+        * "slices": the three axis slices through ``cell`` (the current peak; default the
+          largest vote).
 
-        The layer's dataset is a PolyData of 6 quads per cube (corners not shared, so inner
-        cubes show through the translucent outer ones) with cell data "votes": built with
-        numpy from the selected cubes only, and cheaper to draw than an UnstructuredGrid of
-        voxels, which VTK would first run through a geometry filter.
+        Empty cubes (0 votes) are never drawn. At most ``max_cubes`` cubes are drawn: beyond
+        that the threshold is raised to the smallest value that keeps the count within the
+        cap. Colours are looked up, unlit, in ONE lookup table that the "votes" colour bar
+        shares, with integer ticks. Returns what is drawn (``None`` when cleared).
         """
+        if mode is not None:
+            if mode not in VOLUME_MODES:
+                raise ValueError(f"volume mode must be one of {VOLUME_MODES}, got {mode!r}")
+            self._volume_mode = mode
+        mode = self._volume_mode
         if votes is None or grid is None:
             self._clear("volume")
             return None
@@ -174,17 +199,50 @@ class SceneView:
             raise ValueError(f"votes must have the grid's shape {tuple(grid.shape)}, got {votes.shape}")
         if int(max_cubes) < 1:
             raise ValueError(f"max_cubes must be >= 1, got {max_cubes}")
-        thr, mask, capped = geometry.cap_threshold(votes, float(threshold), int(max_cubes))
+        positive = votes[votes > 0]
+        if positive.size == 0:
+            self._clear("volume")
+            return VolumeInfo(float(threshold), 0, False)
+        floor = float(positive.min())
+        thr, mask, capped = geometry.cap_threshold(votes, max(float(threshold), floor), int(max_cubes))
+        mask &= votes > 0
+        if mode == "slices":
+            peak = np.unravel_index(int(np.argmax(votes)), votes.shape) if cell is None else tuple(cell)
+            mask = geometry.slice_mask(votes, peak)
+            thr, capped = floor, False
+        elif mode == "mip":
+            thr, capped, mask = floor, False, votes > 0
         n = int(np.count_nonzero(mask))
         if n == 0:
             self._clear("volume")
             return VolumeInfo(thr, 0, capped)
-        poly = geometry.cubes(votes, mask, grid.origin, float(grid.cell_size))
         top = float(votes[mask].max())
-        self._draw("volume", poly, scalars="votes", cmap=colors.VOLUME_CMAP,
-                   clim=(thr, top if top > thr else thr + 1.0))
+        lo, hi = geometry.integer_range(thr, top)
+        lut = geometry.vote_lut(colors.VOLUME_CMAP, (lo, hi), alpha=ALPHA_RANGE if mode == "cubes" else None)
+        origin, size = grid.origin, float(grid.cell_size)
+        if mode == "mip":
+            image = pv.ImageData(dimensions=np.array(votes.shape) + 1, origin=origin, spacing=(size,) * 3)
+            image.cell_data["votes"] = np.where(votes > 0, votes, 0).astype(np.float32).ravel(order="F")
+            image = image.cell_data_to_point_data()
+            self._plotter.remove_actor("volume", reset_camera=False, render=False)
+            actor = self._plotter.add_volume(image, scalars="votes", name="volume", cmap=colors.VOLUME_CMAP,
+                                             clim=(lo, hi), blending="maximum", show_scalar_bar=False,
+                                             opacity=[0.0] + [1.0] * 9, reset_camera=False, render=False)
+            actor.mapper.lookup_table = lut
+            actor.SetVisibility(self._styles["volume"].visible)
+        else:
+            shrink = 0.6 if mode == "glyphs" else 1.0
+            poly = geometry.cubes(votes, mask, origin, size, shrink=shrink)
+            actor = self._draw("volume", poly, scalars="votes", cmap=lut, clim=(lo, hi), lighting=False,
+                               show_edges=mode == "glyphs", edge_color="#303030", line_width=1)
+        self._volume_ticks = geometry.integer_ticks(lo, hi)
         self._sync_scalar_bar(rebuild=True)
+        self._apply_style("mesh")
         return VolumeInfo(thr, n, capped)
+
+    def volume_mode(self) -> str:
+        """The mode the heat volume is drawn in (:data:`VOLUME_MODES`)."""
+        return self._volume_mode
 
     def set_peak_cell(self, grid, cell) -> None:
         """Outline the cube ``cell`` = (i, j, k) of ``grid`` (None clears)."""
@@ -222,32 +280,48 @@ class SceneView:
             return self._clear("candidate")
         center, radius = geometry.points([center], "center")[0], geometry.radii([radius])[0]
         sphere = pv.Sphere(radius=radius, center=center, theta_resolution=48, phi_resolution=24)
+        self._candidate_kind = "sphere"
         actor = self._draw("candidate", sphere)
         actor.prop.culling = "back"          # clean single-layer translucency
+        _in_front(actor)                     # no z-fighting with the faces it replaces
 
-    def set_candidate_surface(self, vertices, faces) -> None:
+    def set_candidate_surface(self, vertices, faces, *, kind: str = "cylinder") -> None:
         """The translucent candidate cylinder or plane patch, as a triangulated surface
-        (e.g. ``Cylinder.tessellate()``; ``vertices=None`` clears). Drawn from both sides."""
+        (e.g. ``Cylinder.tessellate()``; ``vertices=None`` clears). Drawn from both sides,
+        with a polygon offset towards the camera (no z-fighting with the replaced faces)."""
         if vertices is None or faces is None or len(faces) == 0:
             return self._clear("candidate")
-        self._draw("candidate", geometry.surfaces([(vertices, faces)]))
+        self._candidate_kind = str(kind)
+        _in_front(self._draw("candidate", geometry.surfaces([(vertices, faces)])))
 
-    def set_accepted_spheres(self, spheres: list, *, surfaces=()) -> None:
-        """Accepted primitives, opaque and merged into ONE actor.
+    def set_accepted_spheres(self, spheres: list, *, surfaces=(), surface_kinds=None) -> None:
+        """Accepted primitives, opaque and merged into ONE actor, each in its kind's colour
+        (:data:`app.colors.KIND_COLORS`, cell data "rgb") unless the layer has a colour.
 
         ``spheres`` holds ``(center, radius)`` pairs or objects with ``center``/``radius``;
         ``surfaces`` holds ``(vertices, faces)`` of the other accepted primitives (tessellated
-        cylinders, triangulated plane patches).
+        cylinders, triangulated plane patches) and ``surface_kinds`` their kinds ("cylinder"
+        or "plane"; default all "cylinder").
         """
         if not spheres and not surfaces:
+            self._accepted_kinds = ()
             return self._clear("accepted")
+        kinds = list(surface_kinds) if surface_kinds is not None else ["cylinder"] * len(surfaces)
+        if len(kinds) != len(surfaces):
+            raise ValueError(f"surface_kinds must name the kind of each of the {len(surfaces)} surfaces")
         balls = None
         if spheres:
             pairs = [(s.center, s.radius) if hasattr(s, "center") else s for s in spheres]
             centers = geometry.points([c for c, _ in pairs], "sphere centres")
             balls = geometry.spheres(centers, geometry.radii([r for _, r in pairs]))
         other = geometry.surfaces(list(surfaces)) if surfaces else None
-        self._draw("accepted", geometry.merged(balls, other))
+        poly = geometry.merged(balls, other)
+        per_cell = (["sphere"] * (balls.n_cells if balls is not None else 0)
+                    + [k for (_, f), k in zip(surfaces, kinds) for _ in range(len(np.asarray(f).reshape(-1, 3)))])
+        rgb = np.array([colors.KIND_RGB.get(k, colors.KIND_RGB["cylinder"]) for k in per_cell], np.uint8)
+        poly.cell_data["rgb"] = rgb.reshape(-1, 3)
+        self._accepted_kinds = tuple(k for k in colors.KINDS if k in per_cell)
+        self._draw("accepted", poly, scalars="rgb", rgb=True)
 
     def set_error_map(self, vertices, faces, distances, *, clim=None) -> None:
         """The mesh ``(vertices, faces)`` coloured by the per-vertex ``distances`` (point data
@@ -291,6 +365,8 @@ class SceneView:
             style = dataclasses.replace(style, opacity=float(opacity))
         self._styles[layer] = style
         self._apply_style(layer)
+        if layer == "volume":
+            self._apply_style("mesh")        # see-through while the volume is shown
         if layer in BARS:
             self._sync_scalar_bar()
 
@@ -346,45 +422,63 @@ class SceneView:
 
     def screenshot(self, path, *, scale: int = 1, transparent: bool = False,
                    scalar_bar: bool = True, legend: bool = False, protect=()) -> np.ndarray:
-        """Write the view to ``path`` and return the image, (h*scale, w*scale, 3 or 4) uint8.
+        """Write the view to ``path`` and return the 3-D image, (h*scale, w*scale, 3 or 4) uint8.
 
         ``.png`` is the window at ``scale`` x (1..4), RGBA with a transparent background when
-        ``transparent``. ``.svg``/``.pdf``/``.eps``/``.ps`` go through ``save_graphic`` at
-        window size (``scale``/``transparent`` do not apply): text is vector, the 3-D scene
-        is embedded as one raster image (GL2PS cannot write VTK's 3-D props as vectors).
-        ``scalar_bar=False`` leaves the colour bar out; ``legend=True`` adds a legend of the
-        visible layers. The file is written atomically and never over a ``protect`` path.
-        ``path=None`` only returns the image.
+        ``transparent``. ``.svg``/``.pdf``/``.eps``/``.ps`` hold the 3-D scene as ONE image at
+        ``scale`` x the window (72 ppi per window pixel: ``scale=2`` is 144 ppi) under vector
+        overlays drawn by matplotlib (:mod:`app.vector_export`: colour bars, ticks, legend,
+        text in embedded TrueType fonts). ``scalar_bar=False`` leaves the colour bars out;
+        ``legend=True`` adds a legend of the visible layers. Bars and legend sit in the right
+        margin, never over the model. The file is written atomically and never over a
+        ``protect`` path. ``path=None`` only returns the image.
         """
+        from pathlib import Path
+
+        from .screenshot import VECTOR_SUFFIXES, atomic_path
+
         if isinstance(scale, bool) or int(scale) != scale or not 1 <= scale <= 4:
             raise ValueError(f"scale must be an integer 1..4, got {scale!r}")
+        vector = path is not None and Path(path).suffix.lower() in VECTOR_SUFFIXES
         bars = [b for b in self._plotter.scalar_bars.values() if b.GetVisibility()]
+        bar_info = self.bars() if scalar_bar else []
         for bar in bars if not scalar_bar else ():
             bar.SetVisibility(False)
         entries = self._legend_entries() if legend else []
-        legend = bool(entries)
-        if legend:
-            self._plotter.renderer.add_actor(geometry.legend(entries), name="legend",
-                                             reset_camera=False, pickable=False, render=False)
-        changed = legend or (bars and not scalar_bar)
-        sized = [a.prop for a in self._plotter.renderer.actors.values() if hasattr(a, "prop")]
+        if entries:
+            self._legend = geometry.legend(entries)
+            self._margin.AddViewProp(self._legend)
+            self._legend.GetPositionCoordinate().SetViewport(self._margin)
+        self._layout_overlays()
+        if vector:                               # overlays as vectors: the margin stays blank
+            for a in bars + [self._legend] if self._legend is not None else bars:
+                a.SetVisibility(False)
+        sized = [a.prop for a in self._plotter.renderer.actors.values() if hasattr(a, "prop")
+                 and hasattr(a.prop, "point_size")]
         for prop in sized:                   # pixel sizes would shrink in a scaled image
             prop.point_size, prop.line_width = prop.point_size * scale, prop.line_width * scale
+        viewport = self.model_viewport()
         try:
             self._plotter.render()
             img = self._plotter.screenshot(None, transparent_background=bool(transparent),
                                            scale=int(scale))
-            if path is not None:
+            if vector:
+                from . import vector_export
+
+                with atomic_path(path, protect) as tmp:
+                    vector_export.compose(tmp, img, scale=int(scale), viewport=viewport, bars=bar_info, legend=entries)
+            elif path is not None:
                 write_image(self._plotter, img, path, protect=protect)
         finally:
             for prop in sized:
                 prop.point_size, prop.line_width = prop.point_size / scale, prop.line_width / scale
             for bar in bars:
                 bar.SetVisibility(True)
-            if legend:
-                self._plotter.remove_actor("legend", reset_camera=False, render=False)
-            if changed:
-                self._plotter.render()       # the window shows the scene again
+            if self._legend is not None:
+                self._margin.RemoveViewProp(self._legend)
+                self._legend = None
+            self._layout_overlays()
+            self._plotter.render()           # the window shows the scene again
         return np.asarray(img)
 
     def close(self) -> None:
@@ -405,6 +499,8 @@ class SceneView:
 
     def _clear(self, layer: str) -> None:
         self._plotter.remove_actor(layer, reset_camera=False, render=False)
+        if layer == "volume":
+            self._apply_style("mesh")
         if layer in BARS:
             self._sync_scalar_bar()
 
@@ -423,8 +519,11 @@ class SceneView:
         if actor is None:
             return
         actor.SetVisibility(style.visible)
+        if isinstance(actor, pv.Volume):     # "mip": colours and opacity come from the LUT
+            return
         actor.prop.opacity = style.opacity
         if layer == "mesh":
+            actor.prop.opacity = self.mesh_opacity()
             rgba = [list(pv.Color(c, opacity=1.0).int_rgba) for c in (style.color, colors.HIGHLIGHT)]
             actor.mapper.lookup_table.values = np.array(rgba, dtype=np.uint8)
         elif layer in COLORMAPPED:
@@ -434,26 +533,100 @@ class SceneView:
         else:
             actor.prop.color = style.color
 
+    def volume_shown(self) -> bool:
+        """Whether the heat volume is drawn and visible (it lies inside the mesh)."""
+        return self._actor("volume") is not None and self._styles["volume"].visible
+
+    def mesh_opacity(self) -> float:
+        """The mesh's drawn opacity: its style's, lowered to :data:`SEE_THROUGH` while the
+        heat volume (inside the mesh) is shown, so the volume is never hidden."""
+        op = self._styles["mesh"].opacity
+        return min(op, SEE_THROUGH) if self.volume_shown() else op
+
+    def overlay_boxes(self) -> list:
+        """``(name, (x0, y0, x1, y1))`` in window pixels (origin bottom left) of every shown
+        overlay: colour bars and legend. They all lie in the right margin."""
+        w, h = self._plotter.render_window.GetSize()
+        out = []
+        for name, bar in self._plotter.scalar_bars.items():
+            if bar.GetVisibility():
+                out.append((name, _box(bar, self._margin, w, h)))
+        if self._legend is not None:
+            out.append(("legend", _box(self._legend, self._margin, w, h)))
+        return out
+
+    def model_viewport(self) -> tuple:
+        """The (x0, y0, x1, y1) viewport fractions the 3-D scene is drawn in."""
+        return tuple(self._plotter.renderer.GetViewport())
+
+    def _layout_overlays(self) -> None:
+        """Stack the legend and the bars in the right margin; the scene gets the rest."""
+        items = ([("legend", self._legend)] if self._legend is not None else []) + [
+            (n, b) for n, b in self._plotter.scalar_bars.items() if b.GetVisibility()]
+        on = bool(items)
+        self._margin.SetDraw(on)
+        self._plotter.renderer.SetViewport(0.0, 0.0, 1.0 - MARGIN if on else 1.0, 1.0)
+        if not on:
+            return
+        top = 0.97
+        if self._legend is not None:
+            n = self._legend.GetNumberOfEntries()
+            height = min(0.055 * n + 0.02, 0.5)
+            self._legend.SetPosition(0.04, top - height)
+            self._legend.SetPosition2(0.94, height)
+            top -= height + 0.04
+        bars = [b for n, b in items if n != "legend"]
+        if not bars:
+            return
+        share = (top - 0.03) / len(bars)
+        for k, bar in enumerate(bars):
+            y1 = top - k * share
+            bar.SetPosition(0.08, y1 - share + 0.03)
+            bar.SetPosition2(0.5, share - 0.12)  # the title sits above the bar, clear of the top tick
+
     def _sync_scalar_bar(self, *, rebuild: bool = False) -> None:
         """The "votes" ("distance") bar exists iff the volume (error) layer is shown through
-        its colormap and wanted; ``rebuild`` ties the bars to new actors."""
+        its colormap and wanted; ``rebuild`` ties the bars to new actors. Bars live in the
+        right margin (a renderer of their own), the model is fitted into the rest."""
+        live = [b for b in self._plotter.scalar_bars.values()]
+        props = self._margin.GetViewProps()
+        for stale in [props.GetItemAsObject(i) for i in range(props.GetNumberOfItems())]:
+            if stale is not self._legend and not any(stale is b for b in live):
+                self._margin.RemoveViewProp(stale)   # pyvista dropped it with its old actor
         for layer, title in BARS.items():
             actor, style = self._actor(layer), self._styles[layer]
             want = (self._show_bar and actor is not None and style.visible and style.color is None)
             have = title in self._plotter.scalar_bars
             if have and (rebuild or not want):
+                self._margin.RemoveViewProp(self._plotter.scalar_bars[title])
                 self._plotter.remove_scalar_bar(title, render=False)
                 have = False
             if want and not have:
-                x = 0.86 if layer == "volume" else 0.02
                 bar = self._plotter.add_scalar_bar(title, mapper=actor.mapper, color=colors.TEXT,
-                                                   vertical=True, position_x=x, position_y=0.1,
-                                                   width=0.08, height=0.7 if layer == "volume" else 0.5,
-                                                   fmt="%.4g", render=False)
-                bar.SetVerticalTitleSeparation(8)
+                                                   vertical=True, fmt="%.0f" if layer == "volume" else "%.3g",
+                                                   render=False)
+                self._plotter.renderer.remove_actor(bar, reset_camera=False, render=False)
+                self._margin.AddViewProp(bar)
+                bar.GetPositionCoordinate().SetViewport(self._margin)
+                bar.SetVerticalTitleSeparation(6)
+                bar.SetTextPad(3)
+                bar.UnconstrainedFontSizeOn()
+                bar.GetTitleTextProperty().SetFontSize(14)
+                bar.GetLabelTextProperty().SetFontSize(12)
+                bar.SetTitleRatio(0.5)
+                ticks = self._volume_ticks if layer == "volume" else geometry.nice_ticks(*actor.mapper.scalar_range)
+                geometry.set_bar_ticks(bar, ticks)
+        self._layout_overlays()
+
+    def bar_ticks(self, title: str) -> list:
+        """Tick values of the colour bar ``title`` ("votes": integers)."""
+        bar = self._plotter.scalar_bars[title]
+        arr = bar.GetCustomLabels()
+        return [arr.GetValue(i) for i in range(arr.GetNumberOfTuples())] if arr is not None else []
 
     def _legend_entries(self) -> list:
-        """[label, colour] of every visible, non-empty layer (colormapped: a mid colour)."""
+        """[label, colour or list of colours] of every visible, non-empty layer: colormapped
+        layers show the colours drawn (peaks: rank 0..n; accepted: one entry per kind)."""
         import matplotlib
 
         out = []
@@ -462,10 +635,48 @@ class SceneView:
             if actor is None or not style.visible:
                 continue
             color = style.color
+            label = colors.layer_label(layer, self._candidate_kind)
+            if layer == "accepted" and color is None:
+                out += [[f"accepted {colors.kind_name(k, 2)}", colors.KIND_COLORS[k]] for k in self._accepted_kinds]
+                continue
             if color is None:
-                cmap = {"volume": colors.VOLUME_CMAP, "error": colors.ERROR_CMAP}.get(layer, colors.PEAKS_CMAP)
-                color = matplotlib.colormaps[cmap](0.15 if layer == "peaks" else 0.75)[:3]
-            out.append([colors.LABELS[layer], color])
+                if layer == "peaks":
+                    lut, rng = actor.mapper.lookup_table, actor.mapper.scalar_range
+                    color = [lut.map_value(v)[:3] for v in np.linspace(rng[0], rng[1], 5)]
+                    color = [tuple(c / 255.0 for c in rgb) if max(rgb) > 1 else rgb for rgb in color]
+                    label = "peaks (rank 1 → n)"
+                else:
+                    cmap = {"volume": colors.VOLUME_CMAP, "error": colors.ERROR_CMAP}[layer]
+                    color = [matplotlib.colormaps[cmap](t)[:3] for t in np.linspace(0, 1, 5)]
+            out.append([label, color])
             if layer == "mesh" and self._mesh is not None and self._mesh.cell_data["state"].any():
                 out.append(["highlighted faces", colors.HIGHLIGHT])
         return out
+
+    def legend_entries(self) -> list:
+        """The legend's entries (see :meth:`_legend_entries`), for vector exports."""
+        return self._legend_entries()
+
+    def bars(self) -> list:
+        """``[(title, lookup table, (lo, hi), ticks)]`` of the shown colour bars."""
+        out = []
+        for title, bar in self._plotter.scalar_bars.items():
+            if bar.GetVisibility():
+                lut = bar.GetLookupTable()
+                out.append((title, pv.LookupTable(lut) if not isinstance(lut, pv.LookupTable) else lut,
+                            tuple(lut.GetRange()), self.bar_ticks(title)))
+        return out
+
+
+def _in_front(actor) -> None:
+    """Resolve coincident topology: draw the actor slightly towards the camera."""
+    actor.mapper.SetResolveCoincidentTopologyToPolygonOffset()
+    actor.mapper.SetRelativeCoincidentTopologyPolygonOffsetParameters(-1.0, -2.0)
+
+
+def _box(actor2d, renderer, w: int, h: int) -> tuple:
+    """Window-pixel box of a 2-D actor placed in ``renderer``'s normalized viewport."""
+    vx0, vy0, vx1, vy1 = renderer.GetViewport()
+    (px, py), (sx, sy) = actor2d.GetPosition(), actor2d.GetPosition2()
+    x0, y0 = (vx0 + px * (vx1 - vx0)) * w, (vy0 + py * (vy1 - vy0)) * h
+    return (x0, y0, x0 + sx * (vx1 - vx0) * w, y0 + sy * (vy1 - vy0) * h)
