@@ -62,6 +62,41 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _opacity(text: str) -> tuple[str, float]:
+    from .state import LAYERS
+
+    name, sep, value = text.partition("=")
+    if not sep or name not in LAYERS:
+        raise argparse.ArgumentTypeError(f"expected LAYER=VALUE with LAYER one of {', '.join(LAYERS)}, got {text!r}")
+    try:
+        v = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an opacity 0..1, got {value!r}") from None
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected an opacity 0..1, got {value!r}")
+    return name, v
+
+
+def _layers(text: str) -> tuple[str, ...]:
+    from .state import LAYERS
+
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    bad = [n for n in names if n not in LAYERS]
+    if bad:
+        raise argparse.ArgumentTypeError(f"unknown layer(s) {', '.join(bad)}; layers are {', '.join(LAYERS)}")
+    return names
+
+
+def _fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number 0..1, got {text!r}") from None
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a fraction of the largest vote, 0..1, got {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     from houghcore.engine import all_kinds
 
@@ -79,7 +114,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshot", metavar="FILE", help="write the 3-D view (.png, .svg, .pdf) and exit")
     p.add_argument("--scale", type=_int_in(1, 4), default=1, metavar="N", help="screenshot scale 1..4")
     p.add_argument("--transparent", action="store_true", help="transparent screenshot background")
-    p.add_argument("--no-scalar-bar", action="store_true", help="leave the vote colour bar out of the screenshot")
+    p.add_argument("--no-scalar-bar", "--no-colorbar", dest="no_scalar_bar", action="store_true",
+                   help="leave the colour bars out of the screenshot")
+    p.add_argument("--layers", type=_layers, metavar="L1,L2,...",
+                   help="the layers shown (all others hidden), e.g. mesh,normals")
+    p.add_argument("--opacity", type=_opacity, action="append", default=[], metavar="LAYER=VALUE",
+                   help="opacity 0..1 of a layer (repeatable)")
+    p.add_argument("--threshold", type=_fraction, metavar="F",
+                   help="heat volume: show cubes with at least F x the largest vote")
+    p.add_argument("--volume-mode", choices=("cubes", "glyphs", "mip", "slices"),
+                   help="how the heat volume is drawn")
     p.add_argument("--legend", action="store_true", help="add a legend of the visible layers to the screenshot")
     p.add_argument("--size", type=_size, metavar="WxH", help="size of the 3-D view in pixels")
     p.add_argument("--grab-window", metavar="FILE", help="write the whole window, panels included (.png), and exit")
@@ -99,7 +143,11 @@ def _headless(args) -> bool:
 
 def _check(args) -> None:
     if (args.scale != 1 or args.transparent or args.no_scalar_bar or args.legend) and not args.screenshot:
-        raise UsageError(f"{PROG}: --scale, --transparent, --no-scalar-bar and --legend need --screenshot")
+        raise UsageError(f"{PROG}: --scale, --transparent, --no-colorbar and --legend need --screenshot")
+    figure = (args.layers is not None or args.opacity or args.threshold is not None or args.volume_mode)
+    if figure and not _headless(args):
+        raise UsageError(f"{PROG}: --layers, --opacity, --threshold and --volume-mode apply in figure mode "
+                         "(with --screenshot, --grab-window or --save-workspace)")
     if args.accept and not _headless(args):
         raise UsageError(f"{PROG}: --accept needs an output option (--screenshot, --grab-window, ...)")
     if args.grab_window and not args.grab_window.lower().endswith(".png"):
@@ -150,8 +198,9 @@ def _run_headless(args, window, cell_size) -> list[str]:
     if "sha256 mismatch" in st.error:            # reported, not fatal
         print(f"{PROG}: warning: {st.error}", file=sys.stderr)
         st.error = ""
-    if args.kind:
-        st.kind = args.kind
+    ws_kind = getattr(args, "_ws", None) and args._ws.kind
+    if args.kind or ws_kind:
+        st.kind = args.kind or ws_kind
     if cell_size is not None:
         st.cell_size = cell_size
     if st.error:
@@ -163,8 +212,16 @@ def _run_headless(args, window, cell_size) -> list[str]:
         st.peak_index = args.peak - 1
     if args.accept and not ctl.accept():
         raise ValueError(f"{st.kind} candidate {st.peak_index + 1} cannot be accepted ({st.error})")
+    _apply_figure_settings(args, st)
     if args.camera:
         ctl.camera_preset(args.camera)
+    fig = dict(getattr(args, "_ws", None).figure) if getattr(args, "_ws", None) is not None else {}
+    scale = args.scale if args.scale != 1 else int(fig.get("scale", 1))
+    legend = args.legend or bool(fig.get("legend", False))
+    colorbar = not args.no_scalar_bar and bool(fig.get("colorbar", True))
+    transparent = args.transparent or bool(fig.get("transparent", False))
+    ctl.figure = {"size": list(window.scene.widget.size().toTuple()), "scale": scale, "legend": legend,
+                  "colorbar": colorbar, "transparent": transparent}
     written = []
     if args.export:
         written += ctl.export(args.export)
@@ -176,13 +233,30 @@ def _run_headless(args, window, cell_size) -> list[str]:
     ctl.scene.render()
     QApplication.processEvents()
     if args.screenshot:
-        ctl.screenshot(args.screenshot, scale=args.scale, transparent=args.transparent,
-                       scalar_bar=not args.no_scalar_bar, legend=args.legend)
+        ctl.screenshot(args.screenshot, scale=scale, transparent=transparent,
+                       scalar_bar=colorbar, legend=legend)
         written.append(args.screenshot)
     if args.grab_window:
         ctl.grab_window(window, args.grab_window)
         written.append(args.grab_window)
     return written
+
+
+def _apply_figure_settings(args, st) -> None:
+    """--layers, --opacity, --threshold, --volume-mode: assigned to the state (and so saved
+    in the workspace, from which the figure is rebuilt alone)."""
+    from dataclasses import replace
+
+    layers = dict(st.layers)
+    if args.layers is not None:
+        layers = {n: replace(s, visible=n in args.layers) for n, s in layers.items()}
+    for name, value in args.opacity:
+        layers[name] = replace(layers[name], opacity=value)
+    st.layers = layers
+    if args.threshold is not None:
+        st.volume_threshold = args.threshold
+    if args.volume_mode:
+        st.volume_mode = args.volume_mode
 
 
 def main(argv=None) -> int:
@@ -205,6 +279,9 @@ def main(argv=None) -> int:
     try:
         if headless:
             loaded, ws, cell = _prepare(args)
+            args._ws = ws
+            if ws is not None and not args.size and ws.figure.get("size"):
+                args.size = tuple(int(v) for v in ws.figure["size"])
         else:
             loaded = ws = cell = None
             if args.mesh and not os.path.isfile(args.mesh):

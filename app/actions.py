@@ -73,8 +73,8 @@ def install_actions(window) -> dict[str, QAction]:
     add(m, "undo", "&Undo", ctl.undo, "Ctrl+Z")
     add(m, "redo", "&Redo", ctl.redo, ["Ctrl+Shift+Z", "Ctrl+Y"])
     m.addSeparator()
-    add(m, "accept", "&Accept candidate sphere", ctl.accept, "A")
-    add(m, "reject", "Re&ject peak", ctl.reject, "R")
+    add(m, "accept", "&Accept candidate sphere", ctl.accept, "A")       # texts follow state.kind
+    add(m, "reject", "Re&ject candidate sphere", ctl.reject, "R")
     add(m, "next_peak", "&Next peak", lambda: _step(st, +1), ["N", "PgDown"])
     add(m, "previous_peak", "&Previous peak", lambda: _step(st, -1), ["P", "PgUp"])
     add(m, "clear", "&Clear substitutions", ctl.clear)
@@ -105,6 +105,13 @@ def install_actions(window) -> dict[str, QAction]:
         bar_action.setChecked(bool(on))
         bar_action.blockSignals(False)
 
+    def redraw_kind(kind):
+        acts["accept"].setText(f"&Accept candidate {kind}")
+        acts["reject"].setText(f"Re&ject candidate {kind}")
+        acts["next_peak"].setText(f"&Next {kind} candidate")
+        acts["previous_peak"].setText(f"&Previous {kind} candidate")
+
+    window.bind("kind", redraw_kind)
     for field in ("can_undo", "can_redo", "candidate", "peaks", "peak_index", "mesh"):
         window.bind(field, redraw_edit, now=False)
     window.bind("show_scalar_bar", redraw_bar)

@@ -33,7 +33,7 @@ from .state import KINDS, TOP_PEAKS, AppState, MeshInfo
 
 LOW = -100          # connection priority of the controller's state handlers
 CACHE = 64          # engine states kept (kind x cube size x accepted substitutions)
-COLORMAPPED = ("volume", "peaks")   # layers drawn through a colormap when their colour is None
+COLORMAPPED = ("volume", "peaks", "error", "accepted")   # drawn through a colormap (or by kind) when colour is None
 DRAW_MS = 40        # display knobs (threshold, normals length, styles) coalesce for this long
 
 
@@ -90,7 +90,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         for name, cb in (("cell_size", self._on_cell_size), ("peak_index", self._on_peak_index),
                          ("accepted", self._on_substitutions), ("rejected", self._on_substitutions),
                          ("layers", self._on_layers), ("normals_length", self._on_normals),
-                         ("volume_threshold", self._on_volume), ("show_scalar_bar", self._on_scalar_bar)):
+                         ("volume_threshold", self._on_volume), ("volume_mode", self._on_volume),
+                         ("show_scalar_bar", self._on_scalar_bar)):
             getattr(ev, name).connect(cb, priority=LOW)
         self._init_kinds()                         # state.kind: cylinder / plane candidates
 
@@ -372,7 +373,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if sphere:
             self.scene.set_candidate_sphere(cand.primitive.center, cand.primitive.radius)
         elif cand is not None:
-            self.scene.set_candidate_surface(*surface(cand.primitive))
+            self.scene.set_candidate_surface(*surface(cand.primitive), kind=cand.kind)
         else:
             self.scene.set_candidate_sphere(None, None)
         self.scene.set_face_state(hidden=st.removed_faces(), highlighted=cand.faces if cand is not None else None)
@@ -456,7 +457,10 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if grid is None or not isinstance(votes, np.ndarray):      # a sparse grid is not drawn
             return self.scene.set_volume(None, None, threshold=0.0)
         top = float(votes.max()) if votes.size else 0.0
-        self.scene.set_volume(votes, grid, threshold=self.state.volume_threshold * top)
+        cand = self.current_fit()
+        cell = cand.provenance.get("cell") if cand is not None and cand.kind == "sphere" else None
+        self.scene.set_volume(votes, grid, threshold=self.state.volume_threshold * top,
+                              mode=self.state.volume_mode, cell=cell)
 
     def _on_volume(self, value=None, old=None) -> None:
         self._later("volume", self._draw_volume)

@@ -2,7 +2,7 @@
 
 Draws ``state.curve`` (the ``houghcore.sphere.RadiusCurve`` of the current sphere candidate) on a matplotlib QtAgg
 canvas, with the chosen radius marked. The figure is saved as PNG/SVG/PDF by
-:meth:`CriterionPlot.save` (``Figure.savefig``, atomically).
+:meth:`CriterionPlot.save` (``Figure.savefig``, atomically, fonts embedded as in :mod:`app.vector_export`).
 """
 from __future__ import annotations
 
@@ -75,5 +75,8 @@ class CriterionPlot(QWidget, StateView):
         """
         from .screenshot import atomic_path
 
-        with atomic_path(path, protect) as tmp:
+        from .vector_export import rc
+
+        with atomic_path(path, protect) as tmp, rc():     # TrueType fonts embedded, text as text
             self.figure.savefig(tmp, dpi=dpi, transparent=transparent, format=tmp.suffix[1:].lower())
+        self.canvas.draw_idle()                            # the on-screen canvas keeps redrawing

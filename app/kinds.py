@@ -101,7 +101,8 @@ class KindCommands:
     def _draw_accepted(self) -> None:
         acc = self.state.accepted
         self.scene.set_accepted_spheres([(np.asarray(s.center), s.radius) for s in acc if s.kind == "sphere"],
-                                        surfaces=[surface(s.primitive()) for s in acc if s.kind != "sphere"])
+                                        surfaces=[surface(s.primitive()) for s in acc if s.kind != "sphere"],
+                                        surface_kinds=[s.kind for s in acc if s.kind != "sphere"])
 
     def _request_error(self) -> None:
         prims = [s.primitive() for s in self.state.accepted]

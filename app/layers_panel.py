@@ -9,11 +9,12 @@ from __future__ import annotations
 
 from qtpy.QtCore import Qt
 from qtpy.QtGui import QColor
-from qtpy.QtWidgets import (QCheckBox, QColorDialog, QFormLayout, QGridLayout, QGroupBox, QLabel, QSlider,
+from qtpy.QtWidgets import (QCheckBox, QColorDialog, QComboBox, QFormLayout, QGridLayout, QGroupBox, QLabel, QSlider,
                             QToolButton, QVBoxLayout, QWidget)
 from superqt.utils import signals_blocked
 
-from .colors import LABELS
+from .colors import KIND_COLORS, LABELS, layer_label
+from .state import VOLUME_MODES
 from .viewbase import StateView
 
 NORMALS_MAX = 0.15        # longest normals: 15 % of the diagonal
@@ -58,11 +59,17 @@ class LayersPanel(QWidget, StateView):
         self.threshold.setObjectName("volume_threshold")
         self.threshold.setToolTip("show cubes with at least this fraction of the largest vote")
         self.threshold_label = QLabel(knobs)
+        self.volume_mode = QComboBox(knobs)
+        self.volume_mode.setObjectName("volume_mode")
+        self.volume_mode.addItems(VOLUME_MODES)
+        self.volume_mode.setToolTip("cubes: translucent heat volume; glyphs: cubes above the threshold; "
+                                    "mip: maximum-intensity projection; slices: axis slices through the peak")
         self.scalar_bar = QCheckBox("vote colour bar", knobs)
         self.scalar_bar.setObjectName("scalar_bar")
         form.addRow("normals length", self.normals_length)
         form.addRow("vote threshold", self.threshold)
         form.addRow("", self.threshold_label)
+        form.addRow("volume mode", self.volume_mode)
         form.addRow(self.scalar_bar)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
@@ -73,11 +80,14 @@ class LayersPanel(QWidget, StateView):
         self.normals_length.valueChanged.connect(
             lambda v: setattr(self.state, "normals_length", v / 1000.0 * NORMALS_MAX))
         self.threshold.valueChanged.connect(lambda v: setattr(self.state, "volume_threshold", v / 100.0))
+        self.volume_mode.currentTextChanged.connect(lambda t: setattr(self.state, "volume_mode", t))
         self.scalar_bar.toggled.connect(lambda on: setattr(self.state, "show_scalar_bar", bool(on)))
         self.bind("layers", self._redraw_layers)
         self.bind("normals_length", self._redraw_normals)
         self.bind("volume_threshold", self._redraw_threshold)
         self.bind("show_scalar_bar", self._redraw_scalar_bar)
+        self.bind("volume_mode", self._redraw_volume_mode)
+        self.bind("kind", self._redraw_kind)
         self.bind("max_votes", lambda _: self._redraw_threshold(self.state.volume_threshold), now=False)
 
     # -- user -> state -------------------------------------------------------------------
@@ -103,7 +113,8 @@ class LayersPanel(QWidget, StateView):
             else:
                 btn.setStyleSheet("")
                 btn.setText("▦")
-                btn.setToolTip("coloured by its colormap")
+                btn.setToolTip("coloured by kind: " + ", ".join(f"{k} {c}" for k, c in KIND_COLORS.items())
+                               if name == "accepted" else "coloured by its colormap")
                 btn.setEnabled(False)
 
     def _redraw_normals(self, value: float) -> None:
@@ -115,6 +126,14 @@ class LayersPanel(QWidget, StateView):
             self.threshold.setValue(int(round(value * 100)))
         top = self.state.max_votes
         self.threshold_label.setText(f"≥ {value * top:,.0f} votes" if top else f"≥ {value:.0%} of the largest vote")
+
+    def _redraw_volume_mode(self, mode: str) -> None:
+        with signals_blocked(self.volume_mode):
+            self.volume_mode.setCurrentText(mode)
+
+    def _redraw_kind(self, kind: str) -> None:
+        if "candidate" in self.visible:
+            self.visible["candidate"].setText(layer_label("candidate", kind))
 
     def _redraw_scalar_bar(self, on: bool) -> None:
         with signals_blocked(self.scalar_bar):

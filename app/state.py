@@ -31,6 +31,9 @@ LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate
 #: core's kinds, in its order.
 KINDS = all_kinds()
 
+#: How the heat volume can be drawn (the layers panel's selector; app.scene_view.VOLUME_MODES).
+VOLUME_MODES = ("cubes", "glyphs", "mip", "slices")
+
 #: Rows listed at most (the engine's ranking, best first, is cut here for display only).
 TOP_PEAKS = 200
 
@@ -196,6 +199,7 @@ class AppState:
     volume_threshold: float = 0.25          # fraction of the largest vote
     kind: str = "sphere"                    # primitive kind of the candidate list (KINDS)
     show_scalar_bar: bool = True
+    volume_mode: str = "cubes"              # how the votes are drawn (VOLUME_MODES)
     # -- results (written by the controller only) ----------------------------------------
     mesh: MeshInfo | None = None
     cell_size_range: tuple = (0.001, 1.0)   # slider bounds for this mesh

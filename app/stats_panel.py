@@ -64,8 +64,17 @@ class StatsPanel(QWidget, StateView):
                 item = QTableWidgetItem(text)
                 item.setTextAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
                 self.table.setItem(r, c, item)
-        self.primitives.setText("" if row is None else f"{row.model}: {row.primitives} sphere(s)")
+        self.primitives.setText("" if row is None else f"{row.model}: {self._kinds(row)}")
         self.copy_button.setEnabled(row is not None)
+
+    def _kinds(self, row) -> str:
+        """"2 spheres, 1 cylinder" from the accepted substitutions (the table's count if none)."""
+        from .colors import count_kinds
+
+        kinds = [s.kind for s in self.state.accepted]
+        if len(kinds) != row.primitives:     # the table is of another result: its count only
+            return f"{row.primitives} primitive" + ("" if row.primitives == 1 else "s")
+        return count_kinds(kinds)
 
     def _redraw_error(self, report) -> None:
         if report is None:

@@ -1,4 +1,4 @@
-"""The substitutions made so far: accepted spheres and rejected peaks, each removable.
+"""The substitutions made so far: accepted primitives and rejected candidates, each removable.
 
 Shows ``state.accepted`` and ``state.rejected``. Removing an item is a request (a Qt signal
 carrying the list and the index) that the main window routes to the controller's undoable
@@ -7,20 +7,35 @@ carrying the list and the index) that the main window routes to the controller's
 from __future__ import annotations
 
 from qtpy.QtCore import Qt, Signal
-from qtpy.QtGui import QKeySequence, QShortcut
+from qtpy.QtGui import QColor, QKeySequence, QShortcut
 from qtpy.QtWidgets import QLabel, QListWidget, QListWidgetItem, QPushButton, QVBoxLayout, QWidget
 from superqt.utils import signals_blocked
 
+from .colors import KIND_COLORS
 from .viewbase import StateView
 
 
 def describe(sub, *, rejected: bool = False) -> str:
     tiny = 1e-9 * max(1.0, abs(sub.radius), *(abs(v) for v in sub.center))
     c = ", ".join(f"{(0.0 if abs(v) < tiny else v):.4g}" for v in sub.center)
-    where = f"peak {tuple(sub.cell)} at s={sub.cell_size:.3g}"
-    if rejected and not sub.faces:
-        return f"peak at ({c}), {sub.votes:,.0f} votes — {where}"
-    return f"sphere r={sub.radius:.4g} at ({c}), {len(sub.faces):,} faces — {where}"
+    if sub.kind == "sphere":
+        where = f"peak {tuple(sub.cell)} at s={sub.cell_size:.3g}"
+        if rejected and not sub.faces:
+            return f"peak at ({c}), {sub.votes:,.0f} votes — {where}"
+        return f"sphere r={sub.radius:.4g} at ({c}), {len(sub.faces):,} faces — {where}"
+    p = sub.params
+    if sub.kind == "cylinder":
+        axis = ", ".join(f"{float(v):.2f}" for v in p.get("axis", ()))
+        h = float(p.get("h1", 0.0)) - float(p.get("h0", 0.0))
+        return f"cylinder r={sub.radius:.4g} h={h:.4g} axis ({axis}) at ({c}), {len(sub.faces):,} faces"
+    n = ", ".join(f"{float(v):.2f}" for v in p.get("normal", ()))
+    return f"plane n=({n}) d={float(p.get('offset', 0.0)):.4g} at ({c}), {len(sub.faces):,} faces"
+
+
+def tooltip(sub) -> str:
+    """The list item's tooltip: kind, faces and (spheres) votes."""
+    votes = f"; votes {sub.votes:,.0f}" if sub.kind == "sphere" else ""
+    return f"{sub.kind}: {len(sub.faces):,} faces{votes}"
 
 
 class SubstitutionsPanel(QWidget, StateView):
@@ -75,7 +90,8 @@ class SubstitutionsPanel(QWidget, StateView):
             lst.clear()
             for n, sub in enumerate(subs, 1):
                 item = QListWidgetItem(f"{n}. " + describe(sub, rejected=kind == "rejected"))
-                item.setToolTip(f"faces: {len(sub.faces):,}; votes {sub.votes:,.0f}")
+                item.setToolTip(tooltip(sub))
+                item.setForeground(QColor(KIND_COLORS.get(sub.kind, "#000000")))
                 lst.addItem(item)
         self.titles[kind].setText(f"{kind.capitalize()} ({len(subs)})")
         self._redraw_button()

@@ -38,6 +38,9 @@ class Workspace:
     volume_threshold: float | None = None
     show_scalar_bar: bool | None = None
     camera: dict | None = None
+    volume_mode: str | None = None          # figure settings: a figure is rebuilt from this file alone
+    kind: str | None = None
+    figure: dict = field(default_factory=dict)   # size [w, h], scale, legend, ... of figure mode
 
 
 def _jsonable(x):
@@ -72,6 +75,9 @@ def to_dict(ws: Workspace, *, base: str | os.PathLike | None = None) -> dict:
             "normals_length": ws.normals_length,
             "volume_threshold": ws.volume_threshold,
             "show_scalar_bar": ws.show_scalar_bar,
+            "volume_mode": ws.volume_mode,
+            "kind": ws.kind,
+            "figure": _jsonable(ws.figure),
         },
         "camera": _jsonable(ws.camera) if ws.camera is not None else None,
     }
@@ -108,11 +114,22 @@ def from_dict(d: dict, *, base: str | os.PathLike | None = None) -> Workspace:
             volume_threshold=view.get("volume_threshold"),
             show_scalar_bar=view.get("show_scalar_bar"),
             camera=d.get("camera"),
+            volume_mode=_volume_mode(view.get("volume_mode")),
+            kind=view.get("kind"),
+            figure=dict(view.get("figure") or {}),
         )
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, WorkspaceError):
             raise
         raise WorkspaceError(f"malformed workspace ({type(exc).__name__}: {exc})") from None
+
+
+def _volume_mode(mode):
+    from .state import VOLUME_MODES
+
+    if mode is not None and mode not in VOLUME_MODES:
+        raise ValueError(f"volume_mode must be one of {VOLUME_MODES}, got {mode!r}")
+    return mode
 
 
 def save(path, ws: Workspace) -> None:
