@@ -61,7 +61,7 @@ ERROR_CMAP = "inferno"
 DEFAULT_STYLES: dict[str, LayerStyle] = {
     "mesh": LayerStyle(color="#a7c7e7"),                    # light blue, as in the paper
     "normals": LayerStyle(color="#3c3c3c"),
-    "volume": LayerStyle(color=None, opacity=0.35),         # heat volume, VOLUME_CMAP
+    "volume": LayerStyle(color=None),                       # heat volume: its LUT sets the opacity
     "peak_cell": LayerStyle(color="#000000"),
     "peaks": LayerStyle(color=None),                        # by rank, PEAKS_CMAP
     "lines": LayerStyle(color="#7b1fa2"),

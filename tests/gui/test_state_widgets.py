@@ -154,7 +154,7 @@ def test_stats_panel_shows_table_one(qtbot):
     assert panel.value("faces", "before") == "5,804"
     assert panel.value("faces", "after") == "5,000"
     assert panel.value("bytes", "% decrease") == "16.75 %"
-    assert "2 sphere(s)" in panel.primitives.text()
+    assert panel.primitives.text() == "cow: 2 primitives"       # no accepted list: the count, no wrong kind
 
 
 def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
