@@ -247,13 +247,13 @@ def test_candidate_is_offset_towards_the_camera(view, ico):
     m.GetRelativeCoincidentTopologyPolygonOffsetParameters(factor, units)
     assert float(factor) < 0 and float(units) < 0
     view.set_camera_preset("+z")
-    view.render()
-    img = view.screenshot(None).astype(int)[..., :3]
-    c = img[H // 2 - 40:H // 2 + 40, W * 2 // 5 - 40:W * 2 // 5 + 40].reshape(-1, 3)
-    # every pixel over the highlighted sphere shows the candidate blended over it: no speckle
-    # of unblended highlight colour (z-fighting) remains
-    pure = np.abs(c - np.array(pv.Color(colors.HIGHLIGHT).int_rgb)).sum(1) < 40
-    assert pure.mean() < 0.01
+    shots = []
+    for r in (1.0, 1.03):        # coincident with the faces, then clearly in front of them
+        view.set_candidate_sphere((0, 0, 0), r)
+        view.render()
+        shots.append(view.screenshot(None).astype(int)[..., :3][H // 2 - 80:H // 2 + 80, W // 2 - 120:W // 2 + 40])
+    patchy = (np.abs(shots[0] - shots[1]).sum(-1) > 30).mean()
+    assert patchy < 0.08, patchy     # without the offset ~21 % of the pixels z-fight
 
 
 # -- 5. vector export ---------------------------------------------------------------------------
