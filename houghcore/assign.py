@@ -33,14 +33,9 @@ def compact_faces(faces: Faces, n_vertices: int) -> tuple[Int, Faces]:
 
 def connected_patches(faces: Faces, n_vertices: int) -> Int:
     """Connected-component label of each face (faces sharing a vertex are connected)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    from .cylinder_kernels import patch_labels
 
-    m = len(faces)
-    rows = np.repeat(np.arange(m), 3)
-    graph = coo_matrix((np.ones(3 * m), (rows, m + faces.reshape(-1))), shape=(m + n_vertices,) * 2)
-    _, labels = connected_components(graph, directed=False)
-    return labels[:m]
+    return patch_labels(faces, n_vertices)     # numba union-find, labelled as scipy's connected_components
 
 
 def vertex_areas(faces: Faces, which: Int, areas: Float, n_vertices: int) -> tuple[Int, Float]:

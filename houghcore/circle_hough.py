@@ -54,16 +54,11 @@ def circle_hough(points: Float, directions: Float, weights: Float, *, origin: Fl
                  shape: tuple[int, int]) -> Float:
     """2-D accumulator of lines ``p_i + t d_i``: each line adds ``w_i`` to every cell it passes
     (sampled every 0.8 cell), both ways from ``p_i``. ``points``, ``directions``: (k, 2)."""
-    votes = np.zeros(shape[0] * shape[1])
+    from .cylinder_kernels import circle_votes
+
     reach = cell * float(np.hypot(*shape))
     t = np.arange(-reach, reach + 0.4 * cell, 0.8 * cell)
-    for s in range(0, len(points), 1024):
-        p, d, w = points[s:s + 1024], directions[s:s + 1024], weights[s:s + 1024]
-        ij = np.floor((p[:, None, :] + t[None, :, None] * d[:, None, :] - origin) / cell).astype(np.int64)
-        inside = (ij[..., 0] >= 0) & (ij[..., 0] < shape[0]) & (ij[..., 1] >= 0) & (ij[..., 1] < shape[1])
-        flat = ij[..., 0] * shape[1] + ij[..., 1]
-        votes += np.bincount(flat[inside], weights=np.broadcast_to(w[:, None], inside.shape)[inside],
-                             minlength=len(votes))
+    votes = circle_votes(points, directions, weights, t, origin, cell, shape)   # numba, numpy's order
     return votes.reshape(shape)
 
 

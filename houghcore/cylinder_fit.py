@@ -60,30 +60,9 @@ def fit_cylinder_points(points: Points, *, init: tuple[Float, Float, float], wei
     a = np.asarray(init[1], np.float64) / np.linalg.norm(init[1])
     r = float(init[2]) / unit
     fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
-    ones = np.ones(len(q))
-    for _ in range(iterations):
-        x0 = x0 - (x0 @ a) * a
-        u, v = _basis(a)
-        d = q - x0
-        h = d @ a
-        radial = d - h[:, None] * a
-        rho = np.linalg.norm(radial, axis=1)
-        rho[rho == 0] = 1e-300
-        res = rho - r
-        ru, rv = (radial @ u) / rho, (radial @ v) / rho
-        J = np.stack([ru, rv, h * ru, h * rv, ones], axis=1)       # minus the Jacobian
-        w = pw / np.sqrt(1.0 + (res / fs) ** 2)
-        JW = J * w[:, None]
-        try:
-            step = np.linalg.solve(JW.T @ J, JW.T @ res)
-        except np.linalg.LinAlgError:
-            step = np.linalg.lstsq(JW.T @ J, JW.T @ res, rcond=None)[0]
-        x0 = x0 + step[0] * u + step[1] * v
-        a = a + step[2] * u + step[3] * v
-        a /= np.linalg.norm(a)
-        r += float(step[4])
-        if np.abs(step).max() < 1e-9 * max(abs(r), 1.0):
-            break
+    from .cylinder_kernels import cylinder_gauss_newton
+
+    x0, a, r = cylinder_gauss_newton(q, pw, x0, a, r, fs, iterations)     # numba: the rounds in one call
     x0 = x0 - (x0 @ a) * a
     r = abs(r)
     rms = float(np.sqrt(np.average(cylinder_residuals(q, x0, a, r) ** 2, weights=pw))) * unit

@@ -304,3 +304,76 @@ def test_cylinder_primitive_text_distance_and_tessellation():
     assert parse_primitive_line("#cylinder 1 2 3") is None
     with pytest.raises(ValueError):
         Cylinder(C0, AXIS, 0.5, 1.0, -1.0)
+
+
+# --------------------------------------------------------------------------- compiled kernels
+def _circle_hough_numpy(points, directions, weights, *, origin, cell, shape):
+    """The numpy accumulator the kernel replaced (chunks of 1024 lines, one bincount each)."""
+    votes = np.zeros(shape[0] * shape[1])
+    reach = cell * float(np.hypot(*shape))
+    t = np.arange(-reach, reach + 0.4 * cell, 0.8 * cell)
+    for s in range(0, len(points), 1024):
+        p, d, w = points[s:s + 1024], directions[s:s + 1024], weights[s:s + 1024]
+        ij = np.floor((p[:, None, :] + t[None, :, None] * d[:, None, :] - origin) / cell).astype(np.int64)
+        inside = (ij[..., 0] >= 0) & (ij[..., 0] < shape[0]) & (ij[..., 1] >= 0) & (ij[..., 1] < shape[1])
+        flat = ij[..., 0] * shape[1] + ij[..., 1]
+        votes += np.bincount(flat[inside], weights=np.broadcast_to(w[:, None], inside.shape)[inside],
+                             minlength=len(votes))
+    return votes.reshape(shape)
+
+
+def test_circle_hough_kernel_equals_numpy_bit_for_bit():
+    from houghcore.cylinder import circle_hough
+
+    rng = np.random.default_rng(3)
+    p = rng.normal(size=(2500, 2))
+    d = rng.normal(size=(2500, 2))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    w = rng.random(2500)
+    kw = dict(origin=np.array([-3.0, -2.5]), cell=0.05, shape=(120, 100))
+    np.testing.assert_array_equal(circle_hough(p, d, w, **kw), _circle_hough_numpy(p, d, w, **kw))
+
+
+def _fit_cylinder_numpy(q, pw, x0, a, r, fs, iterations):
+    """The numpy Gauss-Newton rounds the kernel replaced."""
+    from houghcore.cylinder_fit import _basis
+
+    ones = np.ones(len(q))
+    for _ in range(iterations):
+        x0 = x0 - (x0 @ a) * a
+        u, v = _basis(a)
+        d = q - x0
+        h = d @ a
+        radial = d - h[:, None] * a
+        rho = np.linalg.norm(radial, axis=1)
+        rho[rho == 0] = 1e-300
+        res = rho - r
+        ru, rv = (radial @ u) / rho, (radial @ v) / rho
+        J = np.stack([ru, rv, h * ru, h * rv, ones], axis=1)
+        JW = J * (pw / np.sqrt(1.0 + (res / fs) ** 2))[:, None]
+        step = np.linalg.solve(JW.T @ J, JW.T @ res)
+        x0 = x0 + step[0] * u + step[1] * v
+        a = a + step[2] * u + step[3] * v
+        a /= np.linalg.norm(a)
+        r += float(step[4])
+        if np.abs(step).max() < 1e-9 * max(abs(r), 1.0):
+            break
+    return x0, a, r
+
+
+@pytest.mark.parametrize("iterations", [1, 3, 50])
+def test_cylinder_gauss_newton_kernel_equals_numpy(iterations):
+    from houghcore.cylinder_kernels import cylinder_gauss_newton
+
+    rng = np.random.default_rng(5)
+    a = _unit([0.3, -0.2, 1.0])
+    u, v = np.linalg.svd(a[None])[2][1:]
+    phi, h = rng.uniform(0, 2.0, 400), rng.uniform(-1, 1, 400)
+    q = (0.7 + 0.01 * rng.normal(size=400))[:, None] * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
+    q += h[:, None] * a + rng.normal(scale=0.02, size=(400, 3)) * (rng.random(400) < 0.1)[:, None]
+    pw = rng.random(400) + 0.5
+    init = (np.array([0.05, -0.03, 0.02]), _unit(a + [0.05, 0.0, -0.03]), 0.6)
+    got = cylinder_gauss_newton(q, pw, *init, 0.007, iterations)
+    want = _fit_cylinder_numpy(q, pw, *init, 0.007, iterations)
+    for g, w in zip(got, want):
+        np.testing.assert_allclose(g, w, rtol=1e-11, atol=1e-13)

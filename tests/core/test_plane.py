@@ -197,3 +197,19 @@ def test_plane_primitive_text_distance_and_tessellation():
     assert parse_primitive_line("#plane 0 0 1 0 3 1 1 1") is None                # truncated
     with pytest.raises(ValueError):
         Plane([0, 0, 0], 1.0)
+
+
+def test_connected_patches_label_as_scipy():
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from houghcore.assign import connected_patches
+
+    rng = np.random.default_rng(2)
+    faces = 9 * rng.integers(0, 100, size=(600, 1)) + rng.integers(0, 9, size=(600, 3))   # ~100 blocks
+    m, n = len(faces), 900
+    graph = coo_matrix((np.ones(3 * m), (np.repeat(np.arange(m), 3), m + faces.reshape(-1))), shape=(m + n,) * 2)
+    want = connected_components(graph, directed=False)[1][:m]
+    got = connected_patches(faces, n)
+    np.testing.assert_array_equal(got, want)
+    assert len(np.unique(got)) > 10                   # several patches, numbered by first face

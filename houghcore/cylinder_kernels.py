@@ -1,0 +1,189 @@
+"""Compiled kernels of the cylinder and plane steps (:mod:`houghcore.cylinder`,
+:mod:`houghcore.plane`), each replacing a numpy loop that was all interpreter overhead.
+
+- :func:`circle_votes`: the circle Hough accumulator (:func:`houghcore.circle_hough.circle_hough`);
+  the same operations in the same order as the numpy version, so the votes are equal bit for
+  bit.
+- :func:`cylinder_gauss_newton`: the soft-L1 Gauss-Newton rounds of
+  :func:`houghcore.cylinder_fit.fit_cylinder_points` in one call. The 5 x 5 normal equations
+  are summed point by point instead of by BLAS, so results agree with the numpy rounds to
+  rounding (about 1e-15 relative), not bit for bit.
+- :func:`patch_labels`: connected components of faces sharing a vertex, labelled in the order
+  of each component's first face, as :func:`scipy.sparse.csgraph.connected_components` labels
+  the face-vertex graph (:func:`houghcore.assign.connected_patches`).
+
+Notes
+-----
+Inputs are small (a band of faces, a seed's vertices): the kernels run on the calling thread.
+``fastmath=False`` keeps LLVM from fusing or reordering the floating-point operations.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .typed import Faces, Float, Int
+
+
+@njit(cache=True, fastmath=False)
+def _circle_votes_kernel(p, d, w, t, origin, cell, n0, n1, chunk):
+    votes = np.zeros(n0 * n1)
+    part = np.zeros(n0 * n1)
+    for s in range(0, p.shape[0], chunk):          # numpy: one bincount per chunk, added in order
+        part[:] = 0.0
+        for i in range(s, min(s + chunk, p.shape[0])):
+            for k in range(t.shape[0]):
+                x0 = math.floor(((p[i, 0] + t[k] * d[i, 0]) - origin[0]) / cell)
+                x1 = math.floor(((p[i, 1] + t[k] * d[i, 1]) - origin[1]) / cell)
+                if 0 <= x0 < n0 and 0 <= x1 < n1:
+                    part[int(x0) * n1 + int(x1)] += w[i]
+        votes += part
+    return votes
+
+
+def circle_votes(points: Float, directions: Float, weights: Float, t: Float, origin: Float, cell: float,
+                 shape: tuple[int, int], chunk: int = 1024) -> Float:
+    """Flat accumulator of :func:`~houghcore.circle_hough.circle_hough`: each line ``p + t d``
+    adds its weight to the cell of every sample ``t``, in chunks of ``chunk`` lines."""
+    c = np.ascontiguousarray
+    return _circle_votes_kernel(c(points, np.float64), c(directions, np.float64), c(weights, np.float64),
+                                c(t, np.float64), c(origin, np.float64), float(cell), int(shape[0]),
+                                int(shape[1]), int(chunk))
+
+
+@njit(cache=True, fastmath=False)
+def _solve5(A, b):
+    """Gaussian elimination with partial pivoting; ``ok`` False on an exactly zero pivot."""
+    n = 5
+    M = A.copy()
+    x = b.copy()
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > abs(M[p, k]):
+                p = i
+        if M[p, k] == 0.0 or not np.isfinite(M[p, k]):
+            return x, False
+        if p != k:
+            for j in range(n):
+                M[k, j], M[p, j] = M[p, j], M[k, j]
+            x[k], x[p] = x[p], x[k]
+        for i in range(k + 1, n):
+            f = M[i, k] / M[k, k]
+            for j in range(k, n):
+                M[i, j] -= f * M[k, j]
+            x[i] -= f * x[k]
+    for k in range(n - 1, -1, -1):
+        s = x[k]
+        for j in range(k + 1, n):
+            s -= M[k, j] * x[j]
+        x[k] = s / M[k, k]
+    return x, True
+
+
+@njit(cache=True, fastmath=False)
+def _cylinder_gn_kernel(q, pw, x0, a, r, fs, iterations):
+    x0 = x0.copy()
+    a = a.copy()
+    n = q.shape[0]
+    J = np.empty(5)
+    for _ in range(iterations):
+        xa = x0[0] * a[0] + x0[1] * a[1] + x0[2] * a[2]
+        x0 = x0 - xa * a
+        if abs(a[0]) < 0.6:                                # houghcore.cylinder_fit._basis
+            e0, e1, e2 = 1.0, 0.0, 0.0
+        else:
+            e0, e1, e2 = 0.0, 1.0, 0.0
+        ea = e0 * a[0] + e1 * a[1] + e2 * a[2]
+        u0, u1, u2 = e0 - ea * a[0], e1 - ea * a[1], e2 - ea * a[2]
+        un = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        u0, u1, u2 = u0 / un, u1 / un, u2 / un
+        v0 = a[1] * u2 - a[2] * u1
+        v1 = a[2] * u0 - a[0] * u2
+        v2 = a[0] * u1 - a[1] * u0
+        A = np.zeros((5, 5))
+        b = np.zeros(5)
+        for i in range(n):
+            d0, d1, d2 = q[i, 0] - x0[0], q[i, 1] - x0[1], q[i, 2] - x0[2]
+            h = d0 * a[0] + d1 * a[1] + d2 * a[2]
+            r0, r1, r2 = d0 - h * a[0], d1 - h * a[1], d2 - h * a[2]
+            rho = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+            if rho == 0.0:
+                rho = 1e-300
+            res = rho - r
+            ru = (r0 * u0 + r1 * u1 + r2 * u2) / rho
+            rv = (r0 * v0 + r1 * v1 + r2 * v2) / rho
+            t = res / fs
+            w = pw[i] / math.sqrt(1.0 + t * t)
+            J[0], J[1], J[2], J[3], J[4] = ru, rv, h * ru, h * rv, 1.0
+            for j in range(5):
+                wj = J[j] * w
+                b[j] += wj * res
+                for k in range(j, 5):
+                    A[j, k] += wj * J[k]
+        for j in range(5):
+            for k in range(j):
+                A[j, k] = A[k, j]
+        step, ok = _solve5(A, b)
+        if not ok:
+            step = np.linalg.lstsq(A, b, rcond=5 * 2.220446049250313e-16)[0]
+        x0 = x0 + step[0] * np.array([u0, u1, u2]) + step[1] * np.array([v0, v1, v2])
+        a = a + step[2] * np.array([u0, u1, u2]) + step[3] * np.array([v0, v1, v2])
+        a = a / math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+        r += step[4]
+        if np.abs(step).max() < 1e-9 * max(abs(r), 1.0):
+            break
+    return x0, a, r
+
+
+def cylinder_gauss_newton(q: Float, weights: Float, x0: Float, axis: Float, r: float, f_scale: float,
+                          iterations: int) -> tuple[Float, Float, float]:
+    """The Gauss-Newton rounds of :func:`~houghcore.cylinder_fit.fit_cylinder_points` on
+    centred, scaled points ``q``: ``(x0, axis, r)`` before the final projection of ``x0``."""
+    c = np.ascontiguousarray
+    return _cylinder_gn_kernel(c(q, np.float64), c(weights, np.float64), c(x0, np.float64), c(axis, np.float64),
+                               float(r), float(f_scale), int(iterations))
+
+
+@njit(cache=True)
+def _find(parent, v):
+    r = v
+    while parent[r] != r:
+        r = parent[r]
+    while parent[v] != r:
+        parent[v], v = r, parent[v]
+    return r
+
+
+@njit(cache=True)
+def _patch_labels_kernel(faces, n_vertices):
+    parent = np.arange(n_vertices)
+    for f in range(faces.shape[0]):
+        a = _find(parent, faces[f, 0])
+        for k in (1, 2):
+            b = _find(parent, faces[f, k])
+            if a != b:
+                if b < a:
+                    a, b = b, a
+                parent[b] = a
+    label_of_root = np.full(n_vertices, -1, np.int64)
+    labels = np.empty(faces.shape[0], np.int64)
+    count = 0
+    for f in range(faces.shape[0]):
+        root = _find(parent, faces[f, 0])
+        if label_of_root[root] < 0:
+            label_of_root[root] = count
+            count += 1
+        labels[f] = label_of_root[root]
+    return labels
+
+
+def patch_labels(faces: Faces, n_vertices: int) -> Int:
+    """Connected-component label of each face (faces sharing a vertex are connected),
+    numbered in the order of each component's first face."""
+    return _patch_labels_kernel(np.ascontiguousarray(faces, np.int64), int(n_vertices))
+
+
+__all__ = ["circle_votes", "cylinder_gauss_newton", "patch_labels"]
