@@ -33,7 +33,7 @@ def compact_faces(faces: Faces, n_vertices: int) -> tuple[Int, Faces]:
 
 def connected_patches(faces: Faces, n_vertices: int) -> Int:
     """Connected-component label of each face (faces sharing a vertex are connected)."""
-    from .cylinder_kernels import patch_labels
+    from .detector_kernels import patch_labels
 
     return patch_labels(faces, n_vertices)     # numba union-find, labelled as scipy's connected_components
 

@@ -54,7 +54,7 @@ def circle_hough(points: Float, directions: Float, weights: Float, *, origin: Fl
                  shape: tuple[int, int]) -> Float:
     """2-D accumulator of lines ``p_i + t d_i``: each line adds ``w_i`` to every cell it passes
     (sampled every 0.8 cell), both ways from ``p_i``. ``points``, ``directions``: (k, 2)."""
-    from .cylinder_kernels import circle_votes
+    from .detector_kernels import circle_votes
 
     reach = cell * float(np.hypot(*shape))
     t = np.arange(-reach, reach + 0.4 * cell, 0.8 * cell)

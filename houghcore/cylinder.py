@@ -57,6 +57,7 @@ from .circle_hough import (CircleVotes, RadiusHistogram, circle_hough, circle_pe
 from .cylinder_fit import assign_cylinder_faces, cylinder_cosines, cylinder_residuals, fit_cylinder_points
 from .cylinder_gates import angular_span, cylinder_curvature, passes_gates, sphere_like
 from .detector_inputs import check_options, local_inputs
+from .detector_kernels import cylinder_terms
 from .directions import DirectionGrid, DirectionPeaks, direction_grid, direction_peaks, fold, smooth_directions
 from .normals import FaceFrames
 from .primitives import Cylinder, plane_basis
@@ -169,8 +170,7 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     for it in range(opt.iterations):
         if not (np.all(np.isfinite(x0)) and np.isfinite(r) and 0 < r <= max_r):
             return None
-        res = cylinder_residuals(v, x0, a, r)
-        cos = cylinder_cosines(frames, x0, a)
+        res, cos = cylinder_terms(v, frames.centroids, frames.normals, x0, a, r)    # numba, one pass
         used, vw = vertex_areas(f, assigned, frames.areas, len(v))
         sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
         tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)

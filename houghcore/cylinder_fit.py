@@ -60,7 +60,7 @@ def fit_cylinder_points(points: Points, *, init: tuple[Float, Float, float], wei
     a = np.asarray(init[1], np.float64) / np.linalg.norm(init[1])
     r = float(init[2]) / unit
     fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
-    from .cylinder_kernels import cylinder_gauss_newton
+    from .detector_kernels import cylinder_gauss_newton
 
     x0, a, r = cylinder_gauss_newton(q, pw, x0, a, r, fs, iterations)     # numba: the rounds in one call
     x0 = x0 - (x0 @ a) * a

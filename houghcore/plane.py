@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assign import compact_faces, connected_patches, used_vertices, vertex_areas, weighted_median
+from .detector_kernels import follow_patch
 from .detector_inputs import check_inputs, check_options, local_frame, local_inputs
 from .directions import (GOLDEN_ANGLE, LAMBERT_TABLE, DirectionGrid, DirectionPeaks, direction_grid, direction_peaks,
                          fold, smooth_directions)
@@ -266,13 +267,13 @@ def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
         tol = max(opt.tolerance_sigmas * sigma, min_tol)
         ang = np.degrees(np.arccos(np.clip(cos, -1, 1)))
         angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
-        patches = assign_plane_faces(res, faces, frames, frames.normals @ n_fit, tolerance=tol,
-                                     max_angle=angle, allowed=alive, min_faces=opt.min_faces)
-        if not patches:
+        # assign_plane_faces, following the patch holding most of the current faces (numba)
+        current = np.zeros(len(faces), bool)
+        current[assigned] = True
+        new = follow_patch(res, faces, frames.valid, frames.normals @ n_fit, tolerance=tol,
+                           cmin=np.cos(np.radians(angle)), allowed=alive, current=current, min_faces=opt.min_faces)
+        if len(new) == 0:
             return None
-        # follow the patch holding most of the current faces
-        overlap = [np.isin(p, assigned, assume_unique=True).sum() for p in patches]
-        new = patches[int(np.argmax(overlap))]
         if np.array_equal(new, assigned) or it == opt.iterations - 1:
             assigned = new
             break
@@ -322,7 +323,7 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
     q, f, local, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
     grid = direction_grid(opt.directions)
     fits: list[PlaneFit] = []
-    failed: list[tuple[Float, float]] = []            # (direction, offset) peaks that gave nothing
+    failed: list[tuple[Float, list[float]]] = []      # (direction, its offset peaks that gave nothing)
     for _ in range(opt.max_rounds):
         voting = np.flatnonzero(alive & local.valid)
         if len(voting) < opt.min_faces:
@@ -340,9 +341,13 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
             offsets = OffsetHistogram(n0, centers * scale + n0 @ origin, hist)
             dc = local.centroids[cand] @ n0
             cos_sep = np.cos(np.radians(opt.peak_separation))
-            tried = [d1 for n1, d1 in failed if abs(n0 @ n1) > cos_sep]     # offsets failed along ~n0
+            prior = [d1 for n1, d1 in failed if d1 and abs(n0 @ n1) > cos_sep]     # offsets failed along ~n0
+            tried = np.concatenate(prior) if prior else np.zeros(0)
+            mine: list[float] = []                    # and those failing along n0 now
+            failed.append((n0, mine))
             for k in offset_peaks(hist):
-                if tried and np.min(np.abs(centers[k] - np.asarray(tried))) <= 3 * opt.offset_bin:
+                if ((len(tried) and np.min(np.abs(centers[k] - tried)) <= 3 * opt.offset_bin)
+                        or (mine and np.min(np.abs(centers[k] - np.asarray(mine))) <= 3 * opt.offset_bin)):
                     continue                          # tried in an earlier round, nothing there
                 before = len(fits)
                 while True:                           # every patch of this offset, largest first
@@ -364,8 +369,7 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
                     if max_count is not None and len(fits) >= max_count:
                         return fits
                 if len(fits) == before:
-                    failed.append((n0, float(centers[k])))
-                    tried.append(float(centers[k]))
+                    mine.append(float(centers[k]))
         if not found:
             break
     return fits

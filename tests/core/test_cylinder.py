@@ -363,7 +363,7 @@ def _fit_cylinder_numpy(q, pw, x0, a, r, fs, iterations):
 
 @pytest.mark.parametrize("iterations", [1, 3, 50])
 def test_cylinder_gauss_newton_kernel_equals_numpy(iterations):
-    from houghcore.cylinder_kernels import cylinder_gauss_newton
+    from houghcore.detector_kernels import cylinder_gauss_newton
 
     rng = np.random.default_rng(5)
     a = _unit([0.3, -0.2, 1.0])
@@ -377,3 +377,15 @@ def test_cylinder_gauss_newton_kernel_equals_numpy(iterations):
     want = _fit_cylinder_numpy(q, pw, *init, 0.007, iterations)
     for g, w in zip(got, want):
         np.testing.assert_allclose(g, w, rtol=1e-11, atol=1e-13)
+
+
+def test_cylinder_terms_kernel_equals_numpy():
+    from houghcore.cylinder_fit import cylinder_cosines, cylinder_residuals
+    from houghcore.detector_kernels import cylinder_terms
+
+    scene = S.add_noise(S.combine(S.open_cylinder(C0, 0.4, 1.0, 48, 12, AXIS)), 0.01, rng=2)
+    fr = face_frames(scene.vertices, scene.faces)
+    x0, a = C0 + [0.01, -0.02, 0.0], _unit(AXIS + [0.02, 0, 0])
+    res, cos = cylinder_terms(scene.vertices, fr.centroids, fr.normals, x0, a, 0.41)
+    np.testing.assert_allclose(res, cylinder_residuals(scene.vertices, x0, a, 0.41), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(cos, cylinder_cosines(fr, x0, a), rtol=1e-12, atol=1e-15)

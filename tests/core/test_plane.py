@@ -213,3 +213,28 @@ def test_connected_patches_label_as_scipy():
     got = connected_patches(faces, n)
     np.testing.assert_array_equal(got, want)
     assert len(np.unique(got)) > 10                   # several patches, numbered by first face
+
+
+def test_follow_patch_kernel_equals_assign_plane_faces():
+    from houghcore.detector_kernels import follow_patch
+    from houghcore.plane import assign_plane_faces
+
+    rng = np.random.default_rng(4)
+    scene = S.add_noise(S.combine(S.box((0, 0, 0), (2, 2, 1), 6), S.box((3, 0, 0), (2, 2, 1), 6)), 0.002, rng=1)
+    fr = face_frames(scene.vertices, scene.faces)
+    n = np.array([0.0, 0.0, 1.0])
+    res, cos = scene.vertices @ n - 0.5, fr.normals @ n
+    allowed = rng.random(len(scene.faces)) < 0.9
+    patches = assign_plane_faces(res, scene.faces, fr, cos, tolerance=0.006, max_angle=5.0, allowed=allowed,
+                                 min_faces=8)
+    assert len(patches) >= 2
+    for current in (patches[1][:5], np.concatenate([patches[0][:3], patches[1][:3]]), np.zeros(0, np.int64)):
+        mask = np.zeros(len(scene.faces), bool)
+        mask[current] = True
+        overlap = [np.isin(p, current).sum() for p in patches]
+        got = follow_patch(res, scene.faces, fr.valid, cos, tolerance=0.006, cmin=np.cos(np.radians(5.0)),
+                           allowed=allowed, current=mask, min_faces=8)
+        np.testing.assert_array_equal(got, patches[int(np.argmax(overlap))])
+    none = follow_patch(res, scene.faces, fr.valid, cos, tolerance=0.006, cmin=np.cos(np.radians(5.0)),
+                        allowed=allowed, current=mask, min_faces=10 ** 6)
+    assert len(none) == 0

@@ -11,6 +11,12 @@
 - :func:`patch_labels`: connected components of faces sharing a vertex, labelled in the order
   of each component's first face, as :func:`scipy.sparse.csgraph.connected_components` labels
   the face-vertex graph (:func:`houghcore.assign.connected_patches`).
+- :func:`follow_patch`: one assignment of the plane refit (:func:`houghcore.plane._refine_plane`):
+  the faces on the plane, their patches and the one holding most of the current faces, with
+  :func:`houghcore.plane.assign_plane_faces`' tests and order (exact: only comparisons and counts).
+- :func:`cylinder_terms`: the vertices' signed distances to a cylinder and the faces' radial
+  cosines (:func:`houghcore.cylinder_fit.cylinder_residuals`,
+  :func:`~houghcore.cylinder_fit.cylinder_cosines`) in one pass, equal to rounding.
 
 Notes
 -----
@@ -186,4 +192,94 @@ def patch_labels(faces: Faces, n_vertices: int) -> Int:
     return _patch_labels_kernel(np.ascontiguousarray(faces, np.int64), int(n_vertices))
 
 
-__all__ = ["circle_votes", "cylinder_gauss_newton", "patch_labels"]
+@njit(cache=True)
+def _follow_patch_kernel(res, faces, valid, cos, tol, cmin, allowed, current, min_faces):
+    n_vertices = res.shape[0]
+    on = np.zeros(faces.shape[0], np.bool_)
+    count = 0
+    for i in range(faces.shape[0]):
+        if not allowed[i]:
+            continue
+        if not (abs(res[faces[i, 0]]) <= tol and abs(res[faces[i, 1]]) <= tol and abs(res[faces[i, 2]]) <= tol):
+            continue
+        if valid[i] and not cos[i] >= cmin:
+            continue
+        on[i] = True
+        count += 1
+    idx = np.flatnonzero(on)
+    if count == 0:
+        return idx
+    parent = np.arange(n_vertices)
+    for f in idx:
+        a = _find(parent, faces[f, 0])
+        for k in (1, 2):
+            b = _find(parent, faces[f, k])
+            if a != b:
+                if b < a:
+                    a, b = b, a
+                parent[b] = a
+    label_of_root = np.full(n_vertices, -1, np.int64)
+    labels = np.empty(count, np.int64)
+    n_labels = 0
+    for j in range(count):
+        root = _find(parent, faces[idx[j], 0])
+        if label_of_root[root] < 0:
+            label_of_root[root] = n_labels
+            n_labels += 1
+        labels[j] = label_of_root[root]
+    size = np.zeros(n_labels, np.int64)
+    overlap = np.zeros(n_labels, np.int64)
+    for j in range(count):
+        size[labels[j]] += 1
+        if current[idx[j]]:
+            overlap[labels[j]] += 1
+    best = -1                              # most overlap, then largest, then first labelled
+    for k in range(n_labels):
+        if size[k] < min_faces:
+            continue
+        if best < 0 or overlap[k] > overlap[best] or (overlap[k] == overlap[best] and size[k] > size[best]):
+            best = k
+    if best < 0:
+        return idx[:0]
+    return idx[labels == best]
+
+
+def follow_patch(vertex_residual: Float, faces: Faces, valid, cosines: Float, *, tolerance: float, cmin: float,
+                 allowed, current, min_faces: int) -> Int:
+    """The patch of :func:`houghcore.plane.assign_plane_faces` (same tests, ``cmin`` the cosine
+    of the angle) holding most faces of the mask ``current``, ties to the earlier patch in its
+    order (largest first); empty when no patch has ``min_faces``."""
+    c = np.ascontiguousarray
+    return _follow_patch_kernel(c(vertex_residual, np.float64), c(faces, np.int64), c(valid, np.bool_),
+                                c(cosines, np.float64), float(tolerance), float(cmin), c(allowed, np.bool_),
+                                c(current, np.bool_), int(min_faces))
+
+
+@njit(cache=True, fastmath=False)
+def _cylinder_terms_kernel(v, c, n, x0, a, r, res, cos):
+    for i in range(v.shape[0]):
+        p0, p1, p2 = v[i, 0] - x0[0], v[i, 1] - x0[1], v[i, 2] - x0[2]
+        h = p0 * a[0] + p1 * a[1] + p2 * a[2]
+        q0, q1, q2 = p0 - h * a[0], p1 - h * a[1], p2 - h * a[2]
+        res[i] = math.sqrt((q0 * q0 + q1 * q1) + q2 * q2) - r
+    for i in range(c.shape[0]):
+        p0, p1, p2 = c[i, 0] - x0[0], c[i, 1] - x0[1], c[i, 2] - x0[2]
+        h = p0 * a[0] + p1 * a[1] + p2 * a[2]
+        q0, q1, q2 = p0 - h * a[0], p1 - h * a[1], p2 - h * a[2]
+        length = math.sqrt((q0 * q0 + q1 * q1) + q2 * q2)
+        if length == 0.0:
+            length = 1.0
+        cos[i] = ((n[i, 0] * q0 + n[i, 2] * q2) + n[i, 1] * q1) / length
+    return res, cos
+
+
+def cylinder_terms(vertices: Float, centroids: Float, normals: Float, axis_point: Float, axis: Float,
+                   radius: float) -> tuple[Float, Float]:
+    """``(cylinder_residuals(vertices, ...), cylinder_cosines(frames, ...))`` in one call."""
+    c = np.ascontiguousarray
+    return _cylinder_terms_kernel(c(vertices, np.float64), c(centroids, np.float64), c(normals, np.float64),
+                                  c(axis_point, np.float64), c(axis, np.float64), float(radius),
+                                  np.empty(len(vertices)), np.empty(len(centroids)))
+
+
+__all__ = ["circle_votes", "cylinder_gauss_newton", "cylinder_terms", "follow_patch", "patch_labels"]
