@@ -3,7 +3,8 @@
 Run ``python benchmarks/bench_detectors.py`` (``--repeat N``: best of N, default 3). For each
 shared organic mesh (``/work/shared/models/*.obj``, or ``$HOUGH_SHARED_MODELS``) and each CAD
 part (``cad/*.STL``), welded and framed as the engine does, prints the best wall time and
-the count of each detector called as the engine calls it (all faces active, no max_count).
+the count of each detector called as the engine calls it (all faces active, no max_count),
+with the best CPU time of the process beside each wall time (steadier on a shared machine).
 Skips cleanly when the models are absent. Numba kernels are compiled (or loaded from the
 cache) by a warm-up run on a small mesh first, so that is not counted.
 
@@ -56,12 +57,12 @@ def run(v, f, frames, repeat: int):
 
     out = {}
     for name, fn in (("cylinders", find_cylinders), ("planes", find_planes)):
-        best, fits = np.inf, None
+        best, cpu, fits = np.inf, np.inf, None
         for _ in range(repeat):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             fits = fn(v, f, frames)
-            best = min(best, time.perf_counter() - t)
-        out[name] = (best, fits)
+            best, cpu = min(best, time.perf_counter() - t), min(cpu, time.process_time() - c)
+        out[name] = (best, fits, cpu)
     return out
 
 
@@ -88,12 +89,13 @@ def main(argv=None) -> int:
     warm = prepare(min(paths, key=lambda p: p.stat().st_size))
     run(*warm, repeat=1)                              # numba compile / cache load, imports
     dump = {}
-    print(f"{'mesh':24s} {'faces':>7s} {'cyl s':>7s} {'#cyl':>5s} {'plane s':>8s} {'#pl':>4s}")
+    print(f"{'mesh':24s} {'faces':>7s} {'cyl s':>7s} {'cpu':>6s} {'#cyl':>5s} {'plane s':>8s} {'cpu':>6s} {'#pl':>4s}")
     for p in paths:
         v, f, frames = prepare(p)
         res = run(v, f, frames, args.repeat)
-        (tc, cyl), (tp, pl) = res["cylinders"], res["planes"]
-        print(f"{p.name:24s} {len(f):7d} {tc:7.3f} {len(cyl):5d} {tp:8.3f} {len(pl):4d}", flush=True)
+        (tc, cyl, cc), (tp, pl, cp) = res["cylinders"], res["planes"]
+        print(f"{p.name:24s} {len(f):7d} {tc:7.3f} {cc:6.3f} {len(cyl):5d} {tp:8.3f} {cp:6.3f} {len(pl):4d}",
+              flush=True)
         dump[p.name] = describe(res)
     if args.dump:
         args.dump.write_text(json.dumps(dump, indent=1))

@@ -167,11 +167,11 @@ class CylinderFit:
 def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     """Alternate assignment and refit (local units); ``None`` when the fit leaves the scene."""
     assigned, tol, angle, sign = seed, 0.0, opt.max_angle, 0
+    used, vw = vertex_areas(f, assigned, frames.areas, len(v))     # of ``assigned``, kept up to date
     for it in range(opt.iterations):
         if not (np.all(np.isfinite(x0)) and np.isfinite(r) and 0 < r <= max_r):
             return None
         res, cos = cylinder_terms(v, frames.centroids, frames.normals, x0, a, r)    # numba, one pass
-        used, vw = vertex_areas(f, assigned, frames.areas, len(v))
         sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
         tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
         if tol > opt.max_tolerance * r:
@@ -189,7 +189,7 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
         if converged or it == opt.iterations - 1:
             break
         try:
-            used, vw = vertex_areas(f, assigned, frames.areas, len(v))
+            used, vw = vertex_areas(f, assigned, frames.areas, len(v))      # also the next round's
             x0, a, r, _ = fit_cylinder_points(v[used], init=(x0, a, r), weights=vw, f_scale=max(tol, 1e-12))
         except ValueError:
             return None

@@ -62,10 +62,9 @@ def fit_cylinder_points(points: Points, *, init: tuple[Float, Float, float], wei
     fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
     from .detector_kernels import cylinder_gauss_newton
 
-    x0, a, r = cylinder_gauss_newton(q, pw, x0, a, r, fs, iterations)     # numba: the rounds in one call
-    x0 = x0 - (x0 @ a) * a
-    r = abs(r)
-    rms = float(np.sqrt(np.average(cylinder_residuals(q, x0, a, r) ** 2, weights=pw))) * unit
+    # numba: the rounds, the final foot of x0 and the weighted rms in one call
+    x0, a, r, rms = cylinder_gauss_newton(q, pw, x0, a, r, fs, iterations)
+    rms *= unit
     return x0 * unit + mid, a, r * unit, rms
 
 

@@ -141,13 +141,25 @@ def _cylinder_gn_kernel(q, pw, x0, a, r, fs, iterations):
         r += step[4]
         if np.abs(step).max() < 1e-9 * max(abs(r), 1.0):
             break
-    return x0, a, r
+    xa = x0[0] * a[0] + x0[1] * a[1] + x0[2] * a[2]
+    x0 = x0 - xa * a
+    r = abs(r)
+    num = 0.0
+    den = 0.0
+    for i in range(n):
+        d0, d1, d2 = q[i, 0] - x0[0], q[i, 1] - x0[1], q[i, 2] - x0[2]
+        h = d0 * a[0] + d1 * a[1] + d2 * a[2]
+        r0, r1, r2 = d0 - h * a[0], d1 - h * a[1], d2 - h * a[2]
+        res = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) - r
+        num += pw[i] * res * res
+        den += pw[i]
+    return x0, a, r, math.sqrt(num / den)
 
 
 def cylinder_gauss_newton(q: Float, weights: Float, x0: Float, axis: Float, r: float, f_scale: float,
                           iterations: int) -> tuple[Float, Float, float]:
     """The Gauss-Newton rounds of :func:`~houghcore.cylinder_fit.fit_cylinder_points` on
-    centred, scaled points ``q``: ``(x0, axis, r)`` before the final projection of ``x0``."""
+    centred, scaled points ``q``: ``(x0 at the foot of the origin, axis, |r|, weighted rms)``."""
     c = np.ascontiguousarray
     return _cylinder_gn_kernel(c(q, np.float64), c(weights, np.float64), c(x0, np.float64), c(axis, np.float64),
                                float(r), float(f_scale), int(iterations))

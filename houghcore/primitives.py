@@ -117,9 +117,17 @@ def plane_basis(normal) -> tuple[Float, Float]:
     n = np.asarray(normal, dtype=np.float64)
     e = np.zeros(3)
     e[int(np.argmin(np.abs(n)))] = 1.0
-    u = np.cross(n, e)
+    u = _cross(n, e)
     u /= np.linalg.norm(u)
-    return u, np.cross(n, u)
+    return u, _cross(n, u)
+
+
+def _cross(a, b):
+    """``np.cross`` of two 3-vectors (the same products and differences, without its
+    broadcasting machinery: plane_basis runs in the detectors' inner loops)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 @dataclass(frozen=True)

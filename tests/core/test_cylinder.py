@@ -358,7 +358,10 @@ def _fit_cylinder_numpy(q, pw, x0, a, r, fs, iterations):
         r += float(step[4])
         if np.abs(step).max() < 1e-9 * max(abs(r), 1.0):
             break
-    return x0, a, r
+    from houghcore.cylinder_fit import cylinder_residuals
+
+    x0, r = x0 - (x0 @ a) * a, abs(r)
+    return x0, a, r, float(np.sqrt(np.average(cylinder_residuals(q, x0, a, r) ** 2, weights=pw)))
 
 
 @pytest.mark.parametrize("iterations", [1, 3, 50])
