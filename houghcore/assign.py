@@ -54,3 +54,19 @@ def weighted_median(x: Float, w: Float) -> float:
     o = np.argsort(x, kind="stable")
     c = np.cumsum(w[o])
     return float(x[o][np.searchsorted(c, 0.5 * c[-1])])
+
+
+def quantile(x: Float, q: float) -> float:
+    """``np.quantile(x, q)`` (linear method) of a non-empty 1-D array without NaNs, bit for
+    bit: the two order statistics by one partition and numpy's ``_lerp``, without its
+    machinery (the refit loops call it every round)."""
+    n = len(x)
+    vi = (n - 1) * q
+    lo = int(np.floor(vi))
+    hi = min(lo + 1, n - 1)
+    part = np.partition(x, (lo, hi)) if hi > lo else np.partition(x, lo)
+    a, b = float(part[lo]), float(part[hi])
+    g = vi - lo
+    diff = b - a
+    return b - diff * (1 - g) if g >= 0.5 else a + diff * g
+

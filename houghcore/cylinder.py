@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .assign import vertex_areas, weighted_median
+from .assign import quantile, vertex_areas, weighted_median
 from .axis_hough import AxisVotes, direction_hough, refine_axis
 from .circle_hough import (CircleVotes, RadiusHistogram, circle_hough, circle_peaks, line_distances_2d,
                            radius_histogram, robust_centre_2d)
@@ -179,7 +179,7 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
         ok = assigned[frames.valid[assigned]]
         sign = orientation(cos[ok])
         ang = np.degrees(np.arccos(np.clip(sign * cos[ok] if sign else np.abs(cos[ok]), -1, 1)))
-        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
+        angle = float(np.clip(1.5 * quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
         new = assign_faces(res, f, frames, cos, tolerance=tol, max_angle=angle, sign=sign, allowed=alive,
                            min_patch=opt.min_patch)
         if len(new) < opt.min_faces:

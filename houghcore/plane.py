@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .assign import compact_faces, connected_patches, used_vertices, vertex_areas, weighted_median
+from .assign import compact_faces, connected_patches, quantile, used_vertices, vertex_areas, weighted_median
 from .detector_kernels import follow_patch
 from .detector_inputs import check_inputs, check_options, local_frame, local_inputs
 from .directions import (GOLDEN_ANGLE, LAMBERT_TABLE, DirectionGrid, DirectionPeaks, direction_grid, direction_peaks,
@@ -175,12 +175,13 @@ def fit_plane_points(points: Points, *, weights: Float | None = None) -> tuple[F
     w = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
     if w.shape != (len(p),) or not np.all(w >= 0) or w.sum() <= 0:
         raise ValueError(f"weights must be {len(p)} non-negative numbers, not all zero")
-    mid = np.average(p, axis=0, weights=w)
+    wc = w[:, None]
+    mid = (p * wc).sum(axis=0) / wc.sum(axis=0)       # np.average's own sums, without its checks
     q = p - mid
-    _, vecs = np.linalg.eigh((q * w[:, None]).T @ q)
+    _, vecs = np.linalg.eigh((q * wc).T @ q)
     n = vecs[:, 0]
     res = q @ n
-    return n, float(n @ mid), float(np.sqrt(np.average(res ** 2, weights=w)))
+    return n, float(n @ mid), float(np.sqrt(np.multiply(res ** 2, w).sum() / w.sum()))
 
 
 def plane_flatness(points: Points, normal: Float, offset: float) -> float:
@@ -266,7 +267,7 @@ def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
         sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
         tol = max(opt.tolerance_sigmas * sigma, min_tol)
         ang = np.degrees(np.arccos(np.clip(cos, -1, 1)))
-        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
+        angle = float(np.clip(1.5 * quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
         # assign_plane_faces, following the patch holding most of the current faces (numba)
         current = np.zeros(len(faces), bool)
         current[assigned] = True

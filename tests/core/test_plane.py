@@ -238,3 +238,13 @@ def test_follow_patch_kernel_equals_assign_plane_faces():
     none = follow_patch(res, scene.faces, fr.valid, cos, tolerance=0.006, cmin=np.cos(np.radians(5.0)),
                         allowed=allowed, current=mask, min_faces=10 ** 6)
     assert len(none) == 0
+
+
+def test_quantile_equals_numpy_bit_for_bit():
+    from houghcore.assign import quantile
+
+    rng = np.random.default_rng(6)
+    for n in list(range(1, 12)) + [97, 1000]:
+        for x in (rng.random(n) * 90, np.round(rng.random(n) * 9, 0)):
+            for q in (0.0, 0.1, 0.5, 0.9, 1.0):
+                assert quantile(x, q) == float(np.quantile(x, q))
