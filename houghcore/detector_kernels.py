@@ -14,6 +14,8 @@
 - :func:`follow_patch`: one assignment of the plane refit (:func:`houghcore.plane._refine_plane`):
   the faces on the plane, their patches and the one holding most of the current faces, with
   :func:`houghcore.plane.assign_plane_faces`' tests and order (exact: only comparisons and counts).
+- :func:`touching_faces`: the plane patch grown by the faces touching it whose centroid and
+  normal pass (the end of :func:`houghcore.plane._refine_plane`; exact).
 - :func:`cylinder_terms`: the vertices' signed distances to a cylinder and the faces' radial
   cosines (:func:`houghcore.cylinder_fit.cylinder_residuals`,
   :func:`~houghcore.cylinder_fit.cylinder_cosines`) in one pass, equal to rounding.
@@ -40,7 +42,18 @@ def _circle_votes_kernel(p, d, w, t, origin, cell, n0, n1, chunk):
     for s in range(0, p.shape[0], chunk):          # numpy: one bincount per chunk, added in order
         part[:] = 0.0
         for i in range(s, min(s + chunk, p.shape[0])):
-            for k in range(t.shape[0]):
+            # samples outside the box (by more than a cell along the line) cast nothing: skip
+            # them; the ones kept are tested exactly as before, in the same order
+            t_lo, t_hi = t[0], t[t.shape[0] - 1]
+            for j, n_j in ((0, n0), (1, n1)):
+                if d[i, j] != 0.0:
+                    ta = (origin[j] - p[i, j]) / d[i, j]
+                    tb = (origin[j] + n_j * cell - p[i, j]) / d[i, j]
+                    t_lo, t_hi = max(t_lo, min(ta, tb)), min(t_hi, max(ta, tb))
+            step = t[1] - t[0] if t.shape[0] > 1 else 1.0
+            k_lo = max(int(math.floor((t_lo - cell - t[0]) / step)), 0)
+            k_hi = min(int(math.ceil((t_hi + cell - t[0]) / step)) + 1, t.shape[0])
+            for k in range(k_lo, k_hi):
                 x0 = math.floor(((p[i, 0] + t[k] * d[i, 0]) - origin[0]) / cell)
                 x1 = math.floor(((p[i, 1] + t[k] * d[i, 1]) - origin[1]) / cell)
                 if 0 <= x0 < n0 and 0 <= x1 < n1:
@@ -267,6 +280,30 @@ def follow_patch(vertex_residual: Float, faces: Faces, valid, cosines: Float, *,
                                 c(current, np.bool_), int(min_faces))
 
 
+@njit(cache=True)
+def _touching_faces_kernel(faces, assigned, n_vertices, alive, valid, dist, cos, tol, cmin):
+    touch = np.zeros(n_vertices, np.bool_)
+    for f in assigned:
+        touch[faces[f, 0]] = touch[faces[f, 1]] = touch[faces[f, 2]] = True
+    near = np.zeros(faces.shape[0], np.bool_)
+    for i in range(faces.shape[0]):
+        near[i] = (alive[i] and (touch[faces[i, 0]] or touch[faces[i, 1]] or touch[faces[i, 2]])
+                   and dist[i] <= tol and valid[i] and cos[i] >= cmin)
+    for f in assigned:
+        near[f] = True
+    return np.flatnonzero(near)
+
+
+def touching_faces(faces: Faces, assigned: Int, n_vertices: int, alive, valid, centroid_distance: Float,
+                   cosines: Float, *, tolerance: float, cmin: float) -> Int:
+    """``assigned`` and the faces sharing a vertex with it that are ``alive`` and ``valid``,
+    with ``centroid_distance <= tolerance`` and ``cosines >= cmin``, ascending."""
+    c = np.ascontiguousarray
+    return _touching_faces_kernel(c(faces, np.int64), c(assigned, np.int64), int(n_vertices), c(alive, np.bool_),
+                                  c(valid, np.bool_), c(centroid_distance, np.float64), c(cosines, np.float64),
+                                  float(tolerance), float(cmin))
+
+
 @njit(cache=True, fastmath=False)
 def _cylinder_terms_kernel(v, c, n, x0, a, r, res, cos):
     for i in range(v.shape[0]):
@@ -294,4 +331,4 @@ def cylinder_terms(vertices: Float, centroids: Float, normals: Float, axis_point
                                   np.empty(len(vertices)), np.empty(len(centroids)))
 
 
-__all__ = ["circle_votes", "cylinder_gauss_newton", "cylinder_terms", "follow_patch", "patch_labels"]
+__all__ = ["circle_votes", "cylinder_gauss_newton", "cylinder_terms", "follow_patch", "patch_labels", "touching_faces"]

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assign import compact_faces, connected_patches, quantile, used_vertices, vertex_areas, weighted_median
-from .detector_kernels import follow_patch
+from .detector_kernels import follow_patch, touching_faces
 from .detector_inputs import check_inputs, check_options, local_frame, local_inputs
 from .directions import (GOLDEN_ANGLE, LAMBERT_TABLE, DirectionGrid, DirectionPeaks, direction_grid, direction_peaks,
                          fold, smooth_directions)
@@ -271,8 +271,9 @@ def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
         # assign_plane_faces, following the patch holding most of the current faces (numba)
         current = np.zeros(len(faces), bool)
         current[assigned] = True
-        new = follow_patch(res, faces, frames.valid, frames.normals @ n_fit, tolerance=tol,
-                           cmin=np.cos(np.radians(angle)), allowed=alive, current=current, min_faces=opt.min_faces)
+        cos_all = frames.normals @ n_fit
+        new = follow_patch(res, faces, frames.valid, cos_all, tolerance=tol, cmin=np.cos(np.radians(angle)),
+                           allowed=alive, current=current, min_faces=opt.min_faces)
         if len(new) == 0:
             return None
         if np.array_equal(new, assigned) or it == opt.iterations - 1:
@@ -281,12 +282,9 @@ def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
         assigned = new
     # faces noise pushed out of the patch (one vertex beyond the tolerance): touching it, with
     # the centroid within the tolerance and the normal within the angle
-    touch = np.zeros(len(v), bool)
-    touch[faces[assigned].reshape(-1)] = True
-    near = alive & np.any(touch[faces], axis=1) & (np.abs(frames.centroids @ n_fit - d) <= tol)
-    near &= frames.valid & (frames.normals @ n_fit >= np.cos(np.radians(angle)))
-    near[assigned] = True
-    assigned = np.flatnonzero(near)
+    # (n_fit, d, tol, angle and cos_all are the last round's; numba, exact)
+    assigned = touching_faces(faces, assigned, len(v), alive, frames.valid, np.abs(frames.centroids @ n_fit - d),
+                              cos_all, tolerance=tol, cmin=np.cos(np.radians(angle)))
     used, vw = vertex_areas(faces, assigned, frames.areas, len(v))
     n_fit, d, rms = fit_plane_points(v[used], weights=vw)
     if (frames.areas[assigned] * np.sign(frames.normals[assigned] @ n_fit)).sum() < 0:

@@ -330,7 +330,11 @@ def test_circle_hough_kernel_equals_numpy_bit_for_bit():
     d = rng.normal(size=(2500, 2))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     w = rng.random(2500)
+    p[:200] *= 4                                      # some outside the box, some lines missing it
+    d[200:210] = [[1.0, 0.0], [0.0, -1.0]] * 5          # axis-parallel lines
     kw = dict(origin=np.array([-3.0, -2.5]), cell=0.05, shape=(120, 100))
+    np.testing.assert_array_equal(circle_hough(p, d, w, **kw), _circle_hough_numpy(p, d, w, **kw))
+    kw = dict(origin=np.array([-1.0, -0.5]), cell=0.013, shape=(97, 131))
     np.testing.assert_array_equal(circle_hough(p, d, w, **kw), _circle_hough_numpy(p, d, w, **kw))
 
 
