@@ -50,13 +50,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .assign import vertex_areas, weighted_median
+from .assign import quantile, vertex_areas, weighted_median
 from .axis_hough import AxisVotes, direction_hough, refine_axis
 from .circle_hough import (CircleVotes, RadiusHistogram, circle_hough, circle_peaks, line_distances_2d,
                            radius_histogram, robust_centre_2d)
 from .cylinder_fit import assign_cylinder_faces, cylinder_cosines, cylinder_residuals, fit_cylinder_points
 from .cylinder_gates import angular_span, cylinder_curvature, passes_gates, sphere_like
 from .detector_inputs import check_options, local_inputs
+from .detector_kernels import cylinder_terms
 from .directions import DirectionGrid, DirectionPeaks, direction_grid, direction_peaks, fold, smooth_directions
 from .normals import FaceFrames
 from .primitives import Cylinder, plane_basis
@@ -166,12 +167,11 @@ class CylinderFit:
 def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     """Alternate assignment and refit (local units); ``None`` when the fit leaves the scene."""
     assigned, tol, angle, sign = seed, 0.0, opt.max_angle, 0
+    used, vw = vertex_areas(f, assigned, frames.areas, len(v))     # of ``assigned``, kept up to date
     for it in range(opt.iterations):
         if not (np.all(np.isfinite(x0)) and np.isfinite(r) and 0 < r <= max_r):
             return None
-        res = cylinder_residuals(v, x0, a, r)
-        cos = cylinder_cosines(frames, x0, a)
-        used, vw = vertex_areas(f, assigned, frames.areas, len(v))
+        res, cos = cylinder_terms(v, frames.centroids, frames.normals, x0, a, r)    # numba, one pass
         sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
         tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
         if tol > opt.max_tolerance * r:
@@ -179,7 +179,7 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
         ok = assigned[frames.valid[assigned]]
         sign = orientation(cos[ok])
         ang = np.degrees(np.arccos(np.clip(sign * cos[ok] if sign else np.abs(cos[ok]), -1, 1)))
-        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
+        angle = float(np.clip(1.5 * quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
         new = assign_faces(res, f, frames, cos, tolerance=tol, max_angle=angle, sign=sign, allowed=alive,
                            min_patch=opt.min_patch)
         if len(new) < opt.min_faces:
@@ -189,7 +189,7 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
         if converged or it == opt.iterations - 1:
             break
         try:
-            used, vw = vertex_areas(f, assigned, frames.areas, len(v))
+            used, vw = vertex_areas(f, assigned, frames.areas, len(v))      # also the next round's
             x0, a, r, _ = fit_cylinder_points(v[used], init=(x0, a, r), weights=vw, f_scale=max(tol, 1e-12))
         except ValueError:
             return None
