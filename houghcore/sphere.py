@@ -231,14 +231,9 @@ def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None
         c = (np.asarray(init[0], dtype=np.float64) - mid) / unit
         r = float(init[1]) / unit
     fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
-    for _ in range(iterations):
-        # residuals |q - c| - r, their Jacobian J and J weighted by the soft-L1 IRLS weights
-        J, JW, res = K.gauss_newton_terms(q, c, r, fs)
-        step = np.linalg.lstsq(JW.T @ J, -(JW.T @ res), rcond=None)[0]
-        c = c + step[:3]
-        r = r + float(step[3])
-        if np.linalg.norm(step) < 1e-10 * max(r, 1.0):    # coordinates are scaled to about 1
-            break
+    # soft-L1 IRLS Gauss-Newton on |q - c| - r until a step is below 1e-10 (coordinates are
+    # scaled to about 1), all rounds in one compiled call
+    c, r = K.sphere_fit(q, c, r, fs, iterations)
     r = abs(r)
     res = np.linalg.norm(q - c, axis=1) - r
     rms = float(np.sqrt(np.mean(res ** 2))) * unit

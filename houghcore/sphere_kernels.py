@@ -150,6 +150,40 @@ def _gauss_newton_kernel(q, c, r, fs, J, JW, res):
             JW[i, k] = J[i, k] * w
 
 
+@njit(cache=True, fastmath=False)
+def _sphere_fit_kernel(q, c0, r0, fs, iterations):
+    """Every soft-L1 Gauss-Newton round of :func:`houghcore.sphere.fit_sphere_points` in one
+    call: the 4 x 4 normal equations summed point by point, solved by least squares."""
+    c = c0.copy()
+    r = r0
+    for _ in range(iterations):
+        A = np.zeros((4, 4))
+        b = np.zeros(4)
+        g = np.empty(4)
+        for i in range(q.shape[0]):
+            a0, a1, a2 = q[i, 0] - c[0], q[i, 1] - c[1], q[i, 2] - c[2]
+            dist = np.sqrt(a0 * a0 + a2 * a2 + a1 * a1)
+            if dist == 0.0:
+                dist = 1e-300
+            res = dist - r
+            t = res / fs
+            w = 1.0 / np.sqrt(1.0 + t * t)
+            g[0], g[1], g[2], g[3] = -a0 / dist, -a1 / dist, -a2 / dist, -1.0
+            for k in range(4):
+                gw = g[k] * w
+                b[k] -= gw * res
+                for m in range(4):
+                    A[k, m] += gw * g[m]
+        step = np.linalg.lstsq(A, b)[0]
+        c[0] += step[0]
+        c[1] += step[1]
+        c[2] += step[2]
+        r += step[3]
+        if np.sqrt(step[0] ** 2 + step[1] ** 2 + step[2] ** 2 + step[3] ** 2) < 1e-10 * max(r, 1.0):
+            break
+    return c, r
+
+
 @njit(cache=True)
 def _vertex_mask_kernel(faces, index, n_vertices):
     mask = np.zeros(n_vertices, np.bool_)
@@ -289,6 +323,14 @@ def gauss_newton_terms(q: Points, c, r: float, fs: float) -> tuple[np.ndarray, n
     with threads_for(n):
         _gauss_newton_kernel(_readonly(q), _readonly(np.reshape(c, 3)), float(r), float(fs), J, JW, res)
     return J, JW, res
+
+
+def sphere_fit(q: Points, c, r: float, fs: float, iterations: int) -> tuple[np.ndarray, float]:
+    """Centre and radius after the Gauss-Newton rounds of
+    :func:`houghcore.sphere.fit_sphere_points` (scaled coordinates ``q``, start ``c, r``)."""
+    c, r = _sphere_fit_kernel(_readonly(q), np.array(np.reshape(c, 3), np.float64), float(r), float(fs),
+                              int(iterations))
+    return c, float(r)
 
 
 def used_vertices(faces: Faces, n_vertices: int, index: Int | None = None) -> Int:
