@@ -94,6 +94,7 @@ class SceneView:
         self._candidate_kind = "sphere"
         self._accepted_kinds: tuple = ()         # kinds present in the accepted layer
         self._mesh: pv.PolyData | None = None      # mapper input of the "mesh" actor
+        self._inputs: dict = {}                    # layer -> the dataset its actor draws (see _keep)
         self._faces = np.zeros((0, 3), np.int64)   # all faces of the current mesh
         self._shown_faces = np.zeros(0, np.int64)  # input index of each displayed cell
         self._closed = False
@@ -135,6 +136,7 @@ class SceneView:
         self._set_face_arrays(self._faces, np.zeros(len(f), np.uint8), np.arange(len(f)))
         actor = self._plotter.add_mesh(self._mesh, name="mesh", scalars="state", cmap=lut,
                                        show_scalar_bar=False, reset_camera=False, render=False)
+        self._keep("mesh", self._mesh)
         actor.mapper.SetColorModeToMapScalars()
         actor.prop.interpolation = "phong"
         actor.prop.specular = 0.2
@@ -228,6 +230,7 @@ class SceneView:
             actor = self._plotter.add_volume(image, scalars="votes", name="volume", cmap=colors.VOLUME_CMAP,
                                              clim=(lo, hi), blending="maximum", show_scalar_bar=False,
                                              opacity=[0.0] + [1.0] * 9, reset_camera=False, render=False)
+            self._keep("volume", image)
             actor.mapper.lookup_table = lut
             actor.SetVisibility(self._styles["volume"].visible)
         else:
@@ -486,6 +489,7 @@ class SceneView:
         if not self._closed:
             self._closed = True
             self._plotter.close()
+            self._inputs.clear()
 
     # -- internals ---------------------------------------------------------------------
     def _style(self, layer: str) -> colors.LayerStyle:
@@ -497,8 +501,20 @@ class SceneView:
         self._style(layer)                    # validates the name
         return self._plotter.renderer.actors.get(layer)
 
+    def _keep(self, layer: str, data) -> None:
+        """Hold the layer's dataset for as long as its actor is shown.
+
+        A pyvista mapper refers to its dataset by a WEAK reference (``mapper.dataset``); with
+        scalars (e.g. the accepted layer's "rgb") an ``ActiveScalarsAlgorithm`` sits between
+        them and only its input keeps the C++ data alive. Once the last Python reference to the
+        dataset goes (the plotter's ``mesh`` moves on at the next ``add_mesh``),
+        ``mapper.dataset`` falls back to the algorithm's not yet executed, empty output.
+        """
+        self._inputs[layer] = data
+
     def _clear(self, layer: str) -> None:
         self._plotter.remove_actor(layer, reset_camera=False, render=False)
+        self._inputs.pop(layer, None)
         if layer == "volume":
             self._apply_style("mesh")
         if layer in BARS:
@@ -509,6 +525,7 @@ class SceneView:
         kwargs.setdefault("smooth_shading", False)
         actor = self._plotter.add_mesh(data, name=layer, show_scalar_bar=False,
                                        reset_camera=False, render=False, **kwargs)
+        self._keep(layer, actor.mapper.dataset)   # add_mesh may have wrapped or converted ``data``
         if data.point_data.active_normals is not None and layer not in ("normals", "lines"):
             actor.prop.interpolation = "phong"
         self._apply_style(layer)
