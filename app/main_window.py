@@ -10,8 +10,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from qtpy.QtCore import QSettings, Qt, QTimer
-from qtpy.QtWidgets import QDockWidget, QLabel, QMainWindow, QProgressBar, QToolButton, QWidget
+from qtpy.QtCore import QEvent, QObject, QSettings, Qt, QTimer
+from qtpy.QtWidgets import (QAbstractSpinBox, QComboBox, QDockWidget, QLabel, QMainWindow, QProgressBar,
+                            QToolButton, QWidget)
 
 from .criterion_plot import CriterionPlot
 from .layers_panel import LayersPanel
@@ -23,6 +24,33 @@ from .viewbase import StateView
 
 BUSY_DELAY_MS = 300
 WORKSPACE_SUFFIX = ".json"
+
+
+class LetterShortcuts(QObject):
+    """Event filter that lets the window's one-letter shortcuts (A, R, N, P) through while a
+    spin box or a list-only combo box has the focus.
+
+    Such a widget claims every printable key for itself (``ShortcutOverride`` accepted), so
+    the shortcut never fires; letters are no input there anyway. Digits, the decimal point,
+    arrows and everything with a modifier still reach the widget.
+    """
+
+    def __init__(self, keys, parent=None) -> None:
+        super().__init__(parent)
+        self.keys = frozenset(int(k) for k in keys)
+
+    def eventFilter(self, obj, event) -> bool:
+        if event.type() == QEvent.Type.ShortcutOverride and event.key() in self.keys \
+                and not (event.modifiers() & ~Qt.KeyboardModifier.KeypadModifier):
+            event.ignore()                      # not overridden: the shortcut map takes it
+            return True
+        return False
+
+    def install(self, widget) -> None:
+        widget.installEventFilter(self)
+        edit = widget.lineEdit() if hasattr(widget, "lineEdit") else None
+        if edit is not None:
+            edit.installEventFilter(self)
 
 
 class MainWindow(QMainWindow, StateView):
@@ -62,12 +90,25 @@ class MainWindow(QMainWindow, StateView):
         from .actions import install_actions
 
         self.actions_ = install_actions(self)
+        self._install_letter_shortcuts()
         self.bind("mesh", self._redraw_title)
         self.bind("mesh", self._remember)
         self.bind("status", lambda _: self._redraw_message())
         self.bind("error", lambda _: self._redraw_message())
         self.bind("busy", self._redraw_busy)
         self.resize(1400, 900)
+
+    def _install_letter_shortcuts(self) -> None:
+        keys = set()
+        for action in self.actions_.values():
+            for seq in action.shortcuts():
+                if seq.count() == 1 and not (seq[0].keyboardModifiers() & ~Qt.KeyboardModifier.KeypadModifier) \
+                        and Qt.Key.Key_A <= seq[0].key() <= Qt.Key.Key_Z:
+                    keys.add(seq[0].key())
+        self._letters = LetterShortcuts(keys, self)
+        for w in self.findChildren(QAbstractSpinBox) + self.findChildren(QComboBox):
+            if not (isinstance(w, QComboBox) and w.isEditable()):
+                self._letters.install(w)
 
     # -- status bar ----------------------------------------------------------------------
     def _build_status_bar(self) -> None:
