@@ -172,7 +172,7 @@ def _save_plot(window) -> None:
                                           PLOT_FILTER)
     if path:
         window.plot.save(path, protect=[window.state.mesh_path] if window.state.mesh_path else ())
-        window.state.status = f"Wrote {os.path.basename(path)}"
+        window.controller.report(f"Wrote {os.path.basename(path)}")
 
 
 def _save_table(window) -> None:
@@ -187,4 +187,3 @@ def _grab(window) -> None:
                                           "PNG image (*.png)")
     if path:
         window.controller.grab_window(window, path)
-        window.state.status = f"Wrote {os.path.basename(path)}"

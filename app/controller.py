@@ -483,7 +483,13 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if "analysis" in kinds or self.state.cell_size != self._good_cell_size:
             self._revert_cell_size()
         if kinds:
-            self.state.status = "Cancelled; showing the previous result"
+            self.report("Cancelled; showing the previous result")
+
+    def report(self, text: str) -> None:
+        """A command succeeded: its message in the status bar, and any earlier error, now
+        stale, cleared (it would still be shown, and grabbed into a window image)."""
+        self.state.error = ""
+        self.state.status = text
 
     def _fail(self, exc) -> None:
         self.state.error = message(exc)

@@ -22,7 +22,7 @@ class FileCommands:
             raise ValueError("no mesh is open")
         prims = self.accepted_primitives()
         written = jobs.export_model(self.loaded.mesh, prims, self.export_params(prims), out, preview=preview)
-        self.state.status = "Wrote " + ", ".join(os.path.basename(p) for p in written)
+        self.report("Wrote " + ", ".join(os.path.basename(p) for p in written))
         return written
 
     def export_params(self, prims):
@@ -58,7 +58,7 @@ class FileCommands:
         if self.loaded is not None and self.loaded.mesh.path:
             ensure_not_input(path, self.loaded.mesh.path)
         atomic_write_text(path, format_table([self.state.table], fmt))
-        self.state.status = f"Wrote {os.path.basename(os.fspath(path))}"
+        self.report(f"Wrote {os.path.basename(os.fspath(path))}")
 
     def workspace(self) -> wsio.Workspace:
         st = self.state
@@ -77,7 +77,7 @@ class FileCommands:
 
         ensure_not_input(path, self.loaded.mesh.path)
         wsio.save(path, self.workspace())
-        self.state.status = f"Saved workspace {os.path.basename(path)}"
+        self.report(f"Saved workspace {os.path.basename(path)}")
 
     def load_workspace(self, path) -> None:
         """Open the workspace's mesh and restore its parameters, substitutions and camera."""
@@ -94,7 +94,7 @@ class FileCommands:
         protect = [self.loaded.mesh.path] if self.loaded is not None and self.loaded.mesh.path else []
         img = self.scene.screenshot(os.fspath(path), scale=int(scale), transparent=bool(transparent),
                                     scalar_bar=bool(scalar_bar), legend=bool(legend), protect=protect)
-        self.state.status = f"Wrote {os.path.basename(os.fspath(path))}"
+        self.report(f"Wrote {os.path.basename(os.fspath(path))}")
         return img
 
     def grab_window(self, window, path):
@@ -103,7 +103,9 @@ class FileCommands:
 
         protect = [self.loaded.mesh.path] if self.loaded is not None and self.loaded.mesh.path else []
         self.scene.render()
-        return grab_window(window, os.fspath(path), protect=protect)
+        out = grab_window(window, os.fspath(path), protect=protect)
+        self.report(f"Wrote {os.path.basename(os.fspath(path))}")
+        return out
 
     def _apply_workspace_fields(self, ws: wsio.Workspace) -> None:
         st = self.state

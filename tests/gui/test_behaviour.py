@@ -74,3 +74,43 @@ def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, tmp_path
     _focus(qtbot, w, combo)
     qtbot.keyClick(combo, Qt.Key.Key_A)
     assert len(st.accepted) == 1 and st.kind == "sphere"
+
+
+# -- 2. stale errors ----------------------------------------------------------------------
+def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtbot, tmp_path, mesh_file,
+                                                                              monkeypatch):
+    import app.actions as actions
+    import app.screenshot as screenshot
+    from app.dialogs import ExportDialog, ExportOptions
+
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    out = tmp_path / "out"
+    out.mkdir()
+    answer = {}
+    monkeypatch.setattr(actions.QFileDialog, "getSaveFileName", lambda *a, **k: (answer["path"], ""))
+    answer["path"] = str(out / "table.txt")                   # not a Table I format: an error
+    w.actions_["save_table"].trigger()
+    assert "Table I is written as" in w.state.error and "c62828" in w.message.styleSheet()
+    monkeypatch.setattr(ExportDialog, "ask", classmethod(lambda cls, *a, **k: ExportOptions(str(out / "m.obj"))))
+    w.actions_["export"].trigger()                          # a success
+    assert w.state.error == "" and w.message.text().startswith("Wrote m.obj")
+    assert "c62828" not in w.message.styleSheet()
+    seen = []
+    real = screenshot.grab_window
+
+    def spy(widget, path, **kw):
+        seen.append((w.message.text(), w.message.styleSheet()))
+        return real(widget, path, **kw)
+
+    monkeypatch.setattr(screenshot, "grab_window", spy)
+    w.state.error = "stale failure"
+    w.actions_["save_table"].setEnabled(True)
+    answer["path"] = str(out / "t.md")
+    w.actions_["save_table"].trigger()                      # a success again
+    assert w.state.error == "" and w.message.text() == "Wrote t.md"
+    answer["path"] = str(out / "window.png")
+    w.actions_["grab"].trigger()
+    assert (out / "window.png").is_file()
+    assert seen and "stale failure" not in seen[0][0] and "c62828" not in seen[0][1]
+    assert w.message.text() == "Wrote window.png"
