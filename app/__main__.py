@@ -318,7 +318,9 @@ def main(argv=None) -> int:
             restoring = False
         if not restoring:
             _open_interactive(args, window)
-        return app.exec()
+        code = app.exec()
+        _exit_now_if_abandoned(code)
+        return code
     except (MeshError, WorkspaceError, GridTooLargeError, ValueError, OSError) as exc:
         print(f"{PROG}: {' '.join(str(exc).split()) or type(exc).__name__}", file=sys.stderr)
         return EXIT_USAGE
@@ -328,6 +330,17 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+
+
+def _exit_now_if_abandoned(code: int) -> None:
+    """Closing during a vote abandoned it (:meth:`app.workers.Runner.abandon`): the session is
+    already cleaned up, so end the process now instead of waiting for the vote to finish."""
+    from .workers import abandoned_running
+
+    if abandoned_running():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
 
 
 def _autosave_on_crash(window) -> None:

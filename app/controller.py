@@ -494,6 +494,12 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
     def _fail(self, exc) -> None:
         self.state.error = message(exc)
 
-    def shutdown(self) -> None:
+    def shutdown(self, *, wait: bool = True) -> None:
+        """Stop the work; ``wait=False`` (closing the window) waits for nothing: a running
+        vote is abandoned (:meth:`app.workers.Runner.abandon`)."""
         self._timer.stop()
-        self.runner.shutdown()
+        self._draw_timer.stop()
+        if wait:
+            self.runner.shutdown()
+        else:
+            self.runner.abandon()

@@ -202,8 +202,9 @@ class MainWindow(QMainWindow, StateView):
             event.acceptProposedAction()
 
     def closeEvent(self, event) -> None:
-        """A clean exit: stop the work, remove this session's autosave, release the view."""
-        self.controller.shutdown()
+        """A clean exit: cancel the work (a running vote is abandoned, not waited for),
+        remove this session's autosave, release the view."""
+        self.controller.shutdown(wait=False)
         try:
             if self.autosaver is not None:
                 self.autosaver.close()

@@ -20,6 +20,16 @@ from typing import Callable
 
 from qtpy.QtCore import QObject, QThreadPool, Signal, Slot
 
+#: Jobs (their workers and thread pools) left running by :meth:`Runner.abandon`: kept alive
+#: here so no Qt object they emit from is deleted under them; see :func:`abandoned_running`.
+_ABANDONED: list = []
+
+
+def abandoned_running() -> bool:
+    """Whether a job left behind by :meth:`Runner.abandon` still computes (then the process
+    should end with ``os._exit``: a thread pool's destructor would wait for it)."""
+    return any(pool.activeThreadCount() > 0 for pool in _ABANDONED if isinstance(pool, QThreadPool))
+
 
 def _as_generator(fn):
     if inspect.isgeneratorfunction(fn):
@@ -105,6 +115,7 @@ class Runner(QObject):
         self._pool = QThreadPool(self)
         self._pool.setMaxThreadCount(1)
         self._last_activity = ""
+        self._abandoned = False
 
     # -- public ---------------------------------------------------------------------------
     def submit(self, kind: str, fn, *args, label: str = "", on_yield=None, on_done=None,
@@ -186,6 +197,31 @@ class Runner(QObject):
         self.cancel()
         self._pool.waitForDone(timeout_ms)
 
+    def abandon(self) -> None:
+        """Stop at once, waiting for nothing (the window closes): every job is cancelled and
+        cut off from its callbacks; one still computing (a vote cannot be interrupted
+        between its yields) finishes unseen in a thread pool that no longer belongs to this
+        runner, so deleting the runner does not wait for it either."""
+        self.cancel()
+        self._abandoned = True
+        busy = [j for j in self._running.values() if j.worker is not None]
+        for job in busy:
+            relay = self._relays.get(id(job))
+            for name in ("yielded", "returned", "errored", "finished"):
+                try:
+                    getattr(job.worker, name).disconnect(getattr(relay, name))
+                except (RuntimeError, TypeError, AttributeError):
+                    pass
+            _ABANDONED.append((job.worker, relay))
+        self._running.clear()
+        self._relays.clear()
+        if busy or self._pool.activeThreadCount():
+            self._pool.setParent(None)
+            _ABANDONED.append(self._pool)
+            self._pool = QThreadPool()
+            self._pool.setMaxThreadCount(1)
+        self._emit_activity()
+
     # -- delivery -------------------------------------------------------------------------
     def _run_inline(self, job: Job, genfn, args, kwargs) -> None:
         self._running[id(job)] = job
@@ -214,7 +250,7 @@ class Runner(QObject):
         catches it; from a worker, the job is made stale (its later results are dropped)
         and ``on_error`` gets the exception instead of Qt printing it and moving on.
         """
-        if not self.is_current(job):
+        if self._abandoned or not self.is_current(job):
             return
         cb = {"yield": job.on_yield, "done": job.on_done, "error": job.on_error}[what]
         if cb is None:

@@ -114,3 +114,86 @@ def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtb
     assert (out / "window.png").is_file()
     assert seen and "stale failure" not in seen[0][0] and "c62828" not in seen[0][1]
     assert w.message.text() == "Wrote window.png"
+
+
+# -- 4. closing during a vote -------------------------------------------------------------
+def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, tmp_path, mesh_file, monkeypatch, capfd):
+    from app import jobs, workers
+
+    started, release = threading.Event(), threading.Event()
+
+    def slow(*args, **kwargs):                             # a vote: no yield to stop at
+        started.set()
+        release.wait(30)
+        return []
+
+    monkeypatch.setattr(jobs, "engine_states", slow)
+    w = _window(qtbot, tmp_path, synchronous=False)
+    w.open_path(mesh_file)
+    qtbot.waitUntil(started.is_set, timeout=20000)
+    assert w.state.busy.startswith("Finding")
+    t0 = time.perf_counter()
+    w.close()
+    took = time.perf_counter() - t0
+    assert took < 1.0, f"closeEvent took {took:.2f} s"
+    assert not w.isVisible() and w.state.busy == ""
+    assert workers.abandoned_running()
+    release.set()                                          # the vote ends, unseen
+    qtbot.waitUntil(lambda: not workers.abandoned_running(), timeout=10000)
+    qtbot.wait(100)                                        # its late signals are delivered (to no one)
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Signal source has been deleted" not in err, err
+
+
+_QUIT_SCRIPT = textwrap.dedent("""
+    import sys, threading, time
+    from app import jobs
+    import app.main_window as mw
+
+    def slow(*args, **kwargs):          # a vote that takes a minute, with no yield
+        time.sleep(60)
+        return []
+
+    jobs.engine_states = slow
+    real = mw.MainWindow.closeEvent
+
+    def timed(self, event):
+        t0 = time.perf_counter()
+        real(self, event)
+        print(f"close took {time.perf_counter() - t0:.3f}", flush=True)
+
+    mw.MainWindow.closeEvent = timed
+    from qtpy.QtCore import QTimer
+    from qtpy.QtWidgets import QApplication
+
+    def poll():
+        w = next((w for w in QApplication.topLevelWidgets() if isinstance(w, mw.MainWindow)), None)
+        if w is not None and w.state.busy.startswith("Finding"):
+            print("voting", flush=True)
+            QTimer.singleShot(200, w.close)
+        else:
+            QTimer.singleShot(50, poll)
+
+    QTimer.singleShot(0, poll)
+    from app.__main__ import main
+    sys.exit(main([sys.argv[1], "--no-restore"]))
+""")
+
+
+def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {**os.environ, "QT_QPA_PLATFORM": "xcb", "HOME": str(home), "XDG_CONFIG_HOME": str(home / ".config"),
+           "XDG_DATA_HOME": str(home / ".local"), "HOUGH_SIMPLIFY_AUTOSAVE_DIR": str(tmp_path / "autosave"),
+           "PYTHONPATH": str(REPO)}
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", _QUIT_SCRIPT, str(mesh_file)], cwd=REPO, env=env,
+                       capture_output=True, text=True, timeout=120)
+    took = time.perf_counter() - t0
+    assert r.returncode == 0, r.stderr
+    assert "voting" in r.stdout
+    close = float(r.stdout.split("close took ")[1].split()[0])
+    assert close < 1.0
+    assert took < 45, f"the process lingered ({took:.1f} s; the vote takes 60 s)"
+    assert "Traceback" not in r.stderr and "Signal source" not in r.stderr, r.stderr
+    assert not list((tmp_path / "autosave").glob("session-*.json"))       # a clean exit
