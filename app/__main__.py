@@ -294,7 +294,7 @@ def main(argv=None) -> int:
 
         gc_guard.install(app)                       # cyclic garbage is freed on this thread only
 
-        window = create_window(synchronous=headless, autosave=not headless)
+        window = create_window(synchronous=headless, autosave=not headless, confirm_unsaved=not headless)
         if args.size:
             window.scene.widget.setFixedSize(*args.size)
             window.adjustSize()

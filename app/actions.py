@@ -146,12 +146,21 @@ def _fill_recent(window, menu) -> None:
         menu.addAction("(none)").setEnabled(False)
 
 
-def _save_workspace(window) -> None:
+def _save_workspace(window) -> bool:
+    """Ask for a workspace file and save it; False when the user cancelled."""
     path, _ = QFileDialog.getSaveFileName(window, "Save workspace", _stem(window) + ".workspace.json",
                                           WORKSPACE_FILTER)
     if path:
         window.controller.save_workspace(path)
         window.add_recent(path)
+    return bool(path)
+
+
+def save_before_discarding(window) -> bool:
+    """The unsaved-edits prompt's Save: a workspace; False when cancelled or failed (shown)."""
+    ok = []
+    _guard(window, lambda: ok.append(_save_workspace(window)))()
+    return bool(ok and ok[0])
 
 
 def _export(window) -> None:

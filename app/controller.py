@@ -76,6 +76,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._good_cell_size = 0.0                 # cube size of the grid shown
         self._quiet = 0                            # > 0: input handlers ignore events
         self._restore: wsio.Workspace | None = None
+        self._clean_accepted: tuple = ()           # the accepted substitutions last opened or saved
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.setInterval(int(debounce_ms))
@@ -150,6 +151,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             st.can_undo = st.can_redo = False
         finally:
             self._quiet -= 1
+        self.mark_saved()
         self.scene.set_mesh(mesh.vertices, mesh.faces)
         for layer in st.layers:
             self.scene.set_layer_style(layer, **_style_kwargs(layer, st.layers[layer]))
@@ -484,6 +486,15 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             self._revert_cell_size()
         if kinds:
             self.report("Cancelled; showing the previous result")
+
+    def mark_saved(self) -> None:
+        """The accepted substitutions are in the user's file now (opened, exported, saved)."""
+        self._clean_accepted = tuple(self.state.accepted)
+
+    def unsaved_edits(self) -> bool:
+        """Accepted substitutions neither exported nor saved in a workspace since the open
+        (the autosave does not count: it is not the user's file)."""
+        return self.loaded is not None and tuple(self.state.accepted) != self._clean_accepted
 
     def report(self, text: str) -> None:
         """A command succeeded: its message in the status bar, and any earlier error, now

@@ -22,6 +22,7 @@ class FileCommands:
             raise ValueError("no mesh is open")
         prims = self.accepted_primitives()
         written = jobs.export_model(self.loaded.mesh, prims, self.export_params(prims), out, preview=preview)
+        self.mark_saved()
         self.report("Wrote " + ", ".join(os.path.basename(p) for p in written))
         return written
 
@@ -77,6 +78,7 @@ class FileCommands:
 
         ensure_not_input(path, self.loaded.mesh.path)
         wsio.save(path, self.workspace())
+        self.mark_saved()
         self.report(f"Saved workspace {os.path.basename(path)}")
 
     def load_workspace(self, path) -> None:

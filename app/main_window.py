@@ -11,8 +11,8 @@ import os
 from pathlib import Path
 
 from qtpy.QtCore import QEvent, QObject, QSettings, Qt, QTimer
-from qtpy.QtWidgets import (QAbstractSpinBox, QComboBox, QDockWidget, QLabel, QMainWindow, QProgressBar,
-                            QToolButton, QWidget)
+from qtpy.QtWidgets import (QAbstractSpinBox, QComboBox, QDockWidget, QLabel, QMainWindow, QMessageBox,
+                            QProgressBar, QToolButton, QWidget)
 
 from .criterion_plot import CriterionPlot
 from .layers_panel import LayersPanel
@@ -58,6 +58,7 @@ class MainWindow(QMainWindow, StateView):
         super().__init__(parent)
         self.state, self.controller, self.scene = state, controller, scene
         self.autosaver = None                       # app.autosave.Autosaver, set by create_window
+        self.confirm_unsaved = False                # ask before Open / Quit drop unsaved edits
         self.settings = settings if settings is not None else QSettings("hough-simplify", "viewer")
         self.setObjectName("main_window")
         self.setAcceptDrops(True)
@@ -162,6 +163,8 @@ class MainWindow(QMainWindow, StateView):
         from .workspace import WorkspaceError
 
         path = os.fspath(path)
+        if not self.may_discard(f"opening {os.path.basename(path)}"):
+            return
         workspace = Path(path).suffix.lower() == WORKSPACE_SUFFIX
         try:
             if workspace:
@@ -173,6 +176,33 @@ class MainWindow(QMainWindow, StateView):
             return
         if workspace:
             self.add_recent(path)
+
+    # -- unsaved edits -------------------------------------------------------------------
+    def may_discard(self, doing: str) -> bool:
+        """True when the session may be replaced: nothing unsaved, prompts off
+        (``confirm_unsaved``: tests, figure mode), or the user chose Discard, or Save and saved."""
+        if not self.confirm_unsaved or not self.controller.unsaved_edits():
+            return True
+        answer = self.ask_unsaved(doing)
+        if answer == "save":
+            from .actions import save_before_discarding
+
+            return save_before_discarding(self)
+        return answer == "discard"
+
+    def ask_unsaved(self, doing: str) -> str:
+        """The Save / Discard / Cancel question; "save", "discard" or "cancel"."""
+        B = QMessageBox.StandardButton
+        n = len(self.state.accepted)
+        box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved substitutions",
+                          f"{n} accepted substitution{'s' if n != 1 else ''} "
+                          "not exported or saved in a workspace.", B.Save | B.Discard | B.Cancel, self)
+        box.setObjectName("unsaved_dialog")
+        box.setInformativeText(f"Save a workspace before {doing}?")
+        box.setDefaultButton(B.Save)
+        box.setEscapeButton(B.Cancel)
+        answer = box.exec()
+        return {B.Save: "save", B.Discard: "discard"}.get(B(answer), "cancel")
 
     def _remember(self, mesh) -> None:
         """A mesh file that loaded becomes a recent file (one that failed never does)."""
@@ -203,7 +233,10 @@ class MainWindow(QMainWindow, StateView):
 
     def closeEvent(self, event) -> None:
         """A clean exit: cancel the work (a running vote is abandoned, not waited for),
-        remove this session's autosave, release the view."""
+        remove this session's autosave, release the view. Unsaved edits: asked first."""
+        if not self.may_discard("quitting"):
+            event.ignore()
+            return
         self.controller.shutdown(wait=False)
         try:
             if self.autosaver is not None:
@@ -214,12 +247,15 @@ class MainWindow(QMainWindow, StateView):
 
 
 def create_window(*, synchronous: bool = False, settings: QSettings | None = None, scene=None,
-                  debounce_ms: int = 150, autosave=False, autosave_ms: int | None = None):
+                  debounce_ms: int = 150, autosave=False, autosave_ms: int | None = None,
+                  confirm_unsaved: bool = False):
     """Build state, 3-D view, controller and window; returns the window.
 
     ``scene`` replaces the real :class:`app.scene_view.SceneView` (e.g. a mock in tests).
     ``autosave``: False (none), True (into :func:`app.autosave.autosave_dir`) or a folder;
     the session is then autosaved ``autosave_ms`` after a change (see :mod:`app.autosave`).
+    ``confirm_unsaved``: Open and Quit ask before dropping unsaved edits (the interactive
+    viewer; off for tests and figure mode).
     """
     from .controller import Controller
     from .state import AppState
@@ -232,6 +268,7 @@ def create_window(*, synchronous: bool = False, settings: QSettings | None = Non
     controller = Controller(state, scene, synchronous=synchronous, debounce_ms=debounce_ms)
     window = MainWindow(state, controller, scene, settings=settings)
     controller.setParent(window)
+    window.confirm_unsaved = bool(confirm_unsaved)
     if autosave is not False and autosave is not None:
         from .autosave import DELAY_MS, Autosaver
 

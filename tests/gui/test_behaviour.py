@@ -197,3 +197,64 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
     assert took < 45, f"the process lingered ({took:.1f} s; the vote takes 60 s)"
     assert "Traceback" not in r.stderr and "Signal source" not in r.stderr, r.stderr
     assert not list((tmp_path / "autosave").glob("session-*.json"))       # a clean exit
+
+
+# -- 3. unsaved edits ---------------------------------------------------------------------
+def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path, mesh_file, monkeypatch):
+    import app.actions as actions
+    from qtpy.QtCore import QTimer
+    from qtpy.QtWidgets import QApplication, QMessageBox
+
+    w = _window(qtbot, tmp_path, confirm_unsaved=True)
+    w.open_path(mesh_file)
+    assert not w.controller.unsaved_edits()
+    w.controller.accept()
+    assert w.controller.unsaved_edits()
+    other = tmp_path / "other.obj"
+    other.write_bytes(Path(mesh_file).read_bytes())
+    seen = []
+
+    def click_cancel():                                     # the real QMessageBox, answered Cancel
+        box = QApplication.activeModalWidget()
+        seen.append(box.objectName() if box is not None else None)
+        if box is not None:
+            box.button(QMessageBox.StandardButton.Cancel).click()
+
+    QTimer.singleShot(200, click_cancel)
+    w.open_path(other)
+    assert seen == ["unsaved_dialog"]
+    assert w.state.mesh_path == str(mesh_file) and len(w.state.accepted) == 1
+    answers = []
+    monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: answers.append(doing) or "cancel")
+    w.close()
+    assert w.isVisible() and answers == ["quitting"]         # Cancel keeps the window
+    monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: "save")
+    ws = tmp_path / "saved.workspace.json"
+    monkeypatch.setattr(actions.QFileDialog, "getSaveFileName", lambda *a, **k: (str(ws), ""))
+    w.open_path(other)                                      # Save: a workspace, then the open
+    assert ws.is_file() and w.state.mesh_path == str(other) and w.state.accepted == ()
+    w.controller.accept()
+    monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: "discard")
+    w.close()
+    assert not w.isVisible()
+
+
+def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mesh_file, monkeypatch):
+    from app.dialogs import ExportDialog, ExportOptions
+
+    asked = []
+    w = _window(qtbot, tmp_path, confirm_unsaved=True)
+    monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: asked.append(doing) or "cancel")
+    w.open_path(mesh_file)
+    w.controller.accept()
+    monkeypatch.setattr(ExportDialog, "ask", classmethod(lambda cls, *a, **k: ExportOptions(str(tmp_path / "m.obj"))))
+    w.actions_["export"].trigger()                          # exported: nothing unsaved
+    assert not w.controller.unsaved_edits()
+    w.controller.accept()
+    w.controller.undo()                                     # back to what was exported
+    w.open_path(mesh_file)
+    assert asked == []
+    w.controller.accept()
+    w.confirm_unsaved = False                               # tests and figure mode
+    w.close()
+    assert asked == [] and not w.isVisible()
