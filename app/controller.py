@@ -77,6 +77,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._quiet = 0                            # > 0: input handlers ignore events
         self._restore: wsio.Workspace | None = None
         self._clean_accepted: tuple = ()           # the accepted substitutions last opened or saved
+        self._note = ""                            # said with the next analysis status (a clamp)
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.setInterval(int(debounce_ms))
@@ -193,7 +194,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         try:
             grid = self.grid_for(value)
         except ValueError as exc:              # GridTooLargeError is a ValueError
-            self.state.error = f"cube size {value:.6g} refused: {message(exc)}"
+            note, self._note = self._note, ""
+            self.state.error = (f"{note}; " if note else "") + f"cube size {value:.6g} refused: {message(exc)}"
             self._revert_cell_size()
             return
         self.fixed_cell = float(grid.cell_size)
@@ -300,7 +302,9 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         finally:
             self._quiet -= 1
         scale = "multi-scale" if key[1] is None else f"s = {key[1]:.4g}"
-        st.status = (f"{len(cands)} {key[0]} candidate(s), {scale}, budget {100 * state.context.budget:g} % "
+        note, self._note = self._note, ""
+        st.status = ((f"{note}; " if note else "")
+                     + f"{len(cands)} {key[0]} candidate(s), {scale}, budget {100 * state.context.budget:g} % "
                      f"of the diagonal, {len(state.taken)} taken")
         if st.error.startswith(("cube size", "analysis failed")):
             st.error = ""
@@ -486,6 +490,12 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             self._revert_cell_size()
         if kinds:
             self.report("Cancelled; showing the previous result")
+
+    def note_clamped(self, typed: float, used: float) -> None:
+        """A typed cube size out of range was clamped: say so now and with the next result."""
+        bound = "smallest" if used > typed else "largest"
+        self._note = f"s = {typed:.6g} is beyond the {bound} cube size; clamped to {used:.6g}"
+        self.report(self._note)
 
     def mark_saved(self) -> None:
         """The accepted substitutions are in the user's file now (opened, exported, saved)."""

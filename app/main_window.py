@@ -84,6 +84,7 @@ class MainWindow(QMainWindow, StateView):
             dock.setWidget(panel)
             self.addDockWidget(area, dock)
             self.docks[name] = dock
+        self.params.clamped.connect(controller.note_clamped)
         self.peaks.acceptRequested.connect(controller.accept)
         self.peaks.rejectRequested.connect(controller.reject)
         self.substitutions.removeRequested.connect(controller.remove)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from qtpy.QtCore import Qt
+from qtpy.QtCore import Qt, Signal
 from qtpy.QtWidgets import QDoubleSpinBox, QFormLayout, QHBoxLayout, QLabel, QSlider, QWidget
 from superqt.utils import signals_blocked
 
@@ -38,14 +38,50 @@ class CellSizeSlider(QSlider):
         return int(round(min(max(t, 0.0), 1.0) * STEPS))
 
 
+class CellSizeBox(QDoubleSpinBox):
+    """The typed cube size: a value out of range is clamped to the nearest bound (never
+    silently reverted) and ``clamped(typed, used)`` says so."""
+
+    clamped = Signal(float, float)
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.setCorrectionMode(QDoubleSpinBox.CorrectionMode.CorrectToNearestValue)
+
+    def _typed(self, text: str):
+        body = text.strip()
+        for affix in (self.prefix(), self.suffix()):
+            body = body.replace(affix, "") if affix else body
+        value, ok = self.locale().toDouble(body.strip())
+        if not ok:
+            try:
+                value, ok = float(body), True
+            except ValueError:
+                return None
+        return value if ok and math.isfinite(value) else None
+
+    def fixup(self, text: str) -> str:
+        value = self._typed(text)
+        if value is not None and not self.minimum() <= value <= self.maximum():
+            used = min(max(value, self.minimum()), self.maximum())
+            self.clamped.emit(float(value), float(used))
+            return self.textFromValue(used)
+        return super().fixup(text) if hasattr(super(), "fixup") else text
+
+
 class ParamsPanel(QWidget, StateView):
+    """``clamped(typed, used)``: a typed cube size was out of the box's range (for the status bar)."""
+
+    clamped = Signal(float, float)
+
     def __init__(self, state, parent=None) -> None:
         super().__init__(parent)
         self.state = state
         self.slider = CellSizeSlider(self)
         self.slider.setObjectName("cell_size_slider")
         self.slider.setToolTip("Edge s of the accumulator cubes (log scale)")
-        self.box = QDoubleSpinBox(self)
+        self.box = CellSizeBox(self)
+        self.box.clamped.connect(self.clamped)
         self.box.setObjectName("cell_size_box")
         self.box.setDecimals(5)
         self.box.setKeyboardTracking(False)      # assign on Return / focus-out / arrows

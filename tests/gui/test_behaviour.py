@@ -258,3 +258,31 @@ def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mes
     w.confirm_unsaved = False                               # tests and figure mode
     w.close()
     assert asked == [] and not w.isVisible()
+
+
+# -- 7. a clamped cube size ---------------------------------------------------------------
+def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st, box = w.state, w.params.box
+    lo = box.minimum()
+    _focus(qtbot, w, box)
+    box.lineEdit().selectAll()
+    typed = lo / 4
+    qtbot.keyClicks(box, box.textFromValue(typed))
+    qtbot.keyClick(box, Qt.Key.Key_Return)
+    shown = w.message.text()
+    assert f"s = {float(box.textFromValue(typed)):.6g} is beyond the smallest cube size; clamped to {lo:.6g}" in shown
+    # the smallest size of the box makes a grid too large for memory here: then refused too, and said so
+    if "refused" in shown:
+        assert st.error == shown and st.cell_size == pytest.approx(box.value(), rel=1e-4) and st.cell_size > lo
+    else:
+        assert st.cell_size == pytest.approx(lo)
+    # a cube size that fits: clamped and used
+    w.params._redraw_range((0.05, 0.5))
+    lo = box.minimum()
+    box.lineEdit().selectAll()
+    qtbot.keyClicks(box, box.textFromValue(lo / 2))
+    qtbot.keyClick(box, Qt.Key.Key_Return)
+    assert box.value() == pytest.approx(lo) and st.cell_size == pytest.approx(lo)
+    assert st.error == "" and "clamped to" in w.message.text()
