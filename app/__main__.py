@@ -111,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--accept", action="store_true", help="accept the current candidate")
     p.add_argument("--workspace", metavar="FILE", help="open a saved workspace (mesh, parameters, substitutions, camera)")
     p.add_argument("--camera", choices=("isometric", "+x", "-x", "+y", "-y", "+z", "-z"), help="camera preset")
+    p.add_argument("--up", choices=("z", "y"), help="the mesh axis shown upwards (default z; y for Y-up meshes)")
     p.add_argument("--screenshot", metavar="FILE", help="write the 3-D view (.png, .svg, .pdf) and exit")
     p.add_argument("--scale", type=_int_in(1, 4), default=1, metavar="N", help="screenshot scale 1..4")
     p.add_argument("--transparent", action="store_true", help="transparent screenshot background")
@@ -213,6 +214,8 @@ def _run_headless(args, window, cell_size) -> list[str]:
     if args.accept and not ctl.accept():
         raise ValueError(f"{st.kind} candidate {st.peak_index + 1} cannot be accepted ({st.error})")
     _apply_figure_settings(args, st)
+    if args.up:
+        st.up_axis = args.up
     if args.camera:
         ctl.camera_preset(args.camera)
     fig = dict(getattr(args, "_ws", None).figure) if getattr(args, "_ws", None) is not None else {}

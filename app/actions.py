@@ -85,6 +85,18 @@ def install_actions(window) -> dict[str, QAction]:
     cam = m.addMenu("&Camera")
     for n, (text, name) in enumerate(CAMERA_PRESETS):
         add(cam, f"camera_{name}", text, lambda _=False, p=name: ctl.camera_preset(p), f"Ctrl+{n}")
+    upm = m.addMenu("&Up axis")
+    for axis in ("z", "y"):
+        add(upm, f"up_{axis}", f"{axis.upper()} up", lambda on, a=axis: on and setattr(st, "up_axis", a),
+            checkable=True)
+
+    def redraw_up(axis):
+        for a in ("z", "y"):
+            acts[f"up_{a}"].blockSignals(True)
+            acts[f"up_{a}"].setChecked(a == axis)
+            acts[f"up_{a}"].blockSignals(False)
+
+    window.bind("up_axis", redraw_up)
     bar_action = add(m, "scalar_bar", "Vote colour &bar", lambda on: setattr(st, "show_scalar_bar", bool(on)),
                      checkable=True)
     m.addSeparator()

@@ -32,7 +32,7 @@ PATTERN = "session-*.json"
 KEY = "autosave"
 #: State fields whose change is worth an autosave (everything a workspace holds, but the camera).
 WATCHED = ("mesh", "cell_size", "peak_index", "accepted", "rejected", "layers", "normals_length",
-           "volume_threshold", "show_scalar_bar")
+           "volume_threshold", "show_scalar_bar", "up_axis")
 
 
 def autosave_dir() -> Path:

@@ -93,7 +93,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                          ("accepted", self._on_substitutions), ("rejected", self._on_substitutions),
                          ("layers", self._on_layers), ("normals_length", self._on_normals),
                          ("volume_threshold", self._on_volume), ("volume_mode", self._on_volume),
-                         ("show_scalar_bar", self._on_scalar_bar)):
+                         ("show_scalar_bar", self._on_scalar_bar), ("up_axis", self._on_up_axis)):
             getattr(ev, name).connect(cb, priority=LOW)
         self._init_kinds()                         # state.kind: cylinder / plane candidates
 
@@ -153,7 +153,9 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         finally:
             self._quiet -= 1
         self.mark_saved()
-        self.scene.set_mesh(mesh.vertices, mesh.faces)
+        self._clear_layers()
+        self.scene.set_up_axis(st.up_axis)
+        self.scene.set_mesh(mesh.vertices, mesh.faces)      # fits the camera to this mesh
         for layer in st.layers:
             self.scene.set_layer_style(layer, **_style_kwargs(layer, st.layers[layer]))
         self.scene.set_show_scalar_bar(st.show_scalar_bar)
@@ -473,6 +475,24 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
 
     def _on_scalar_bar(self, value, old=None) -> None:
         self._later("scalar_bar", lambda: self.scene.set_show_scalar_bar(bool(self.state.show_scalar_bar)))
+
+    def _clear_layers(self) -> None:
+        """Drop the previous mesh's layers (their bounds would enlarge the new camera fit)."""
+        sc = self.scene
+        sc.set_volume(None, None, threshold=0.0)
+        sc.set_peaks(None, None)
+        sc.set_peak_cell(None, None)
+        sc.set_candidate_sphere(None, None)
+        sc.set_voting_lines(None, None, length=0.0)
+        sc.set_normals(None, None, length=0.0)
+        sc.set_accepted_spheres([])
+
+    def _on_up_axis(self, value, old=None) -> None:
+        if self._quiet:
+            return
+        self.scene.set_up_axis(value)
+        self.scene.fit_camera()
+        self.scene.render()
 
     def camera_preset(self, name: str) -> None:
         self.scene.set_camera_preset(name)

@@ -69,7 +69,7 @@ class FileCommands:
             parameters=params, accepted=st.accepted, rejected=st.rejected, peak_index=st.peak_index,
             layers=dict(st.layers), normals_length=st.normals_length, volume_threshold=st.volume_threshold,
             show_scalar_bar=st.show_scalar_bar, camera=self.scene.camera_state(), volume_mode=st.volume_mode,
-            kind=st.kind, figure=dict(getattr(self, "figure", {}) or {}))
+            kind=st.kind, figure=dict(getattr(self, "figure", {}) or {}), up_axis=st.up_axis)
 
     def save_workspace(self, path) -> None:
         if self.loaded is None or not self.loaded.mesh.path:
@@ -117,7 +117,7 @@ class FileCommands:
         st.peak_index = max(int(ws.peak_index), 0)
         if ws.layers:
             st.layers = {**st.layers, **{k: v for k, v in ws.layers.items() if k in st.layers}}
-        for name in ("normals_length", "volume_threshold", "show_scalar_bar", "volume_mode"):
+        for name in ("normals_length", "volume_threshold", "show_scalar_bar", "volume_mode", "up_axis"):
             if getattr(ws, name) is not None:
                 setattr(st, name, type(getattr(st, name))(getattr(ws, name)))
 

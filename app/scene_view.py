@@ -38,6 +38,11 @@ VOLUME_MODES = ("cubes", "glyphs", "mip", "slices")   # how the heat volume is d
 MARGIN = 0.2                                # window fraction kept on the right for bars + legend
 SEE_THROUGH = 0.3                           # mesh opacity while an inner volume mode is shown
 ALPHA_RANGE = (0.06, 0.9)                   # "cubes": opacity of the fewest .. most votes
+UP_AXES = ("z", "y")
+_ISO = {"z": ((1, 1, 1), (0, 0, 1)), "y": ((1, 1, 1), (0, 1, 0))}
+_VIEW_Y = {"+x": ((1, 0, 0), (0, 1, 0)), "-x": ((-1, 0, 0), (0, 1, 0)),
+           "+z": ((0, 0, 1), (0, 1, 0)), "-z": ((0, 0, -1), (0, 1, 0)),
+           "+y": ((0, 1, 0), (0, 0, -1)), "-y": ((0, -1, 0), (0, 0, 1))}
 _VIEW = {"+x": ((1, 0, 0), (0, 0, 1)), "-x": ((-1, 0, 0), (0, 0, 1)),
          "+y": ((0, 1, 0), (0, 0, 1)), "-y": ((0, -1, 0), (0, 0, 1)),
          "+z": ((0, 0, 1), (0, 1, 0)), "-z": ((0, 0, -1), (0, 1, 0))}
@@ -97,6 +102,7 @@ class SceneView:
         self._faces = np.zeros((0, 3), np.int64)   # all faces of the current mesh
         self._shown_faces = np.zeros(0, np.int64)  # input index of each displayed cell
         self._closed = False
+        self._up = "z"                           # the mesh axis shown upwards (UP_AXES)
         self._volume_ticks: list = []
 
     @property
@@ -139,7 +145,31 @@ class SceneView:
         actor.prop.interpolation = "phong"
         actor.prop.specular = 0.2
         self._apply_style("mesh")
-        self._plotter.renderer.reset_camera(render=False)
+        self.fit_camera()
+
+    def set_up_axis(self, axis: str) -> None:
+        """Which mesh axis points up on screen: "z" (default) or "y" (Y-up meshes); used by
+        :meth:`fit_camera` and the camera presets from now on (the camera is not moved)."""
+        if axis not in UP_AXES:
+            raise ValueError(f"up axis must be one of {UP_AXES}, got {axis!r}")
+        self._up = axis
+
+    def up_axis(self) -> str:
+        return self._up
+
+    def fit_camera(self) -> None:
+        """The isometric view of the up axis, fitted to the mesh alone (never to the layers of
+        a previous mesh, nor keeping its zoom)."""
+        if self._mesh is None:
+            return self.set_camera_preset("isometric")
+        bounds = self._mesh.bounds
+        center = np.array([(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, (bounds[4] + bounds[5]) / 2])
+        cam = self._plotter.renderer.camera
+        direction, up = _ISO[self._up]
+        cam.focal_point = tuple(center)
+        cam.position = tuple(center + np.asarray(direction, float))
+        cam.up = up
+        self._plotter.renderer.ResetCamera(*bounds)
 
     def set_face_state(self, *, hidden: np.ndarray | None = None,
                        highlighted: np.ndarray | None = None) -> None:
@@ -384,10 +414,10 @@ class SceneView:
         """View from ``name`` in :data:`PRESETS` (see the module Notes), fitted to the scene."""
         if name not in PRESETS:
             raise ValueError(f"camera preset must be one of {PRESETS}, got {name!r}")
-        if name == "isometric":
+        if name == "isometric" and self._up == "z":
             self._plotter.view_isometric(render=False)
             return
-        axis, up = _VIEW[name]
+        axis, up = _ISO[self._up] if name == "isometric" else (_VIEW if self._up == "z" else _VIEW_Y)[name]
         cam = self._plotter.renderer.camera
         focal = np.asarray(cam.focal_point)
         cam.position = tuple(focal + np.asarray(axis, dtype=np.float64))

@@ -34,6 +34,9 @@ KINDS = all_kinds()
 #: How the heat volume can be drawn (the layers panel's selector; app.scene_view.VOLUME_MODES).
 VOLUME_MODES = ("cubes", "glyphs", "mip", "slices")
 
+#: The mesh axis the camera keeps upwards (the View menu's "Up axis", figure mode's --up).
+UP_AXES = ("z", "y")
+
 #: Rows listed at most (the engine's ranking, best first, is cut here for display only).
 TOP_PEAKS = 200
 
@@ -200,6 +203,7 @@ class AppState:
     kind: str = "sphere"                    # primitive kind of the candidate list (KINDS)
     show_scalar_bar: bool = True
     volume_mode: str = "cubes"              # how the votes are drawn (VOLUME_MODES)
+    up_axis: str = "z"                      # the mesh axis shown upwards: "z" or "y" (UP_AXES)
     # -- results (written by the controller only) ----------------------------------------
     mesh: MeshInfo | None = None
     cell_size_range: tuple = (0.001, 1.0)   # slider bounds for this mesh

@@ -41,6 +41,7 @@ class Workspace:
     volume_mode: str | None = None          # figure settings: a figure is rebuilt from this file alone
     kind: str | None = None
     figure: dict = field(default_factory=dict)   # size [w, h], scale, legend, ... of figure mode
+    up_axis: str | None = None              # "z" or "y": the mesh axis shown upwards
 
 
 def _jsonable(x):
@@ -78,6 +79,7 @@ def to_dict(ws: Workspace, *, base: str | os.PathLike | None = None) -> dict:
             "volume_mode": ws.volume_mode,
             "kind": ws.kind,
             "figure": _jsonable(ws.figure),
+            "up_axis": ws.up_axis,
         },
         "camera": _jsonable(ws.camera) if ws.camera is not None else None,
     }
@@ -117,11 +119,20 @@ def from_dict(d: dict, *, base: str | os.PathLike | None = None) -> Workspace:
             volume_mode=_volume_mode(view.get("volume_mode")),
             kind=view.get("kind"),
             figure=dict(view.get("figure") or {}),
+            up_axis=_up_axis(view.get("up_axis")),
         )
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, WorkspaceError):
             raise
         raise WorkspaceError(f"malformed workspace ({type(exc).__name__}: {exc})") from None
+
+
+def _up_axis(axis):
+    from .state import UP_AXES
+
+    if axis is not None and axis not in UP_AXES:
+        raise ValueError(f"up_axis must be one of {UP_AXES}, got {axis!r}")
+    return axis
 
 
 def _volume_mode(mode):

@@ -286,3 +286,52 @@ def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_p
     qtbot.keyClick(box, Qt.Key.Key_Return)
     assert box.value() == pytest.approx(lo) and st.cell_size == pytest.approx(lo)
     assert st.error == "" and "clamped to" in w.message.text()
+
+
+# -- 5. camera -----------------------------------------------------------------------------
+def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp_path, mesh_file):
+    from houghcore import synthetic as S
+    from houghcore.export import write_obj
+
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    cam = w.scene.plotter.renderer.camera
+    cam.zoom(4.0)
+    cam.azimuth = 70                                         # the user moved the camera
+    small = S.icosphere((50.0, -20.0, 10.0), 0.01, 2)
+    path = tmp_path / "small.obj"
+    write_obj(path, small.vertices, small.faces, number_format="%.9g")
+    w.open_path(path)
+    np.testing.assert_allclose(cam.focal_point, (50.0, -20.0, 10.0), atol=1e-3)
+    dist = np.linalg.norm(np.subtract(cam.position, cam.focal_point))
+    assert dist < 0.2, dist                                  # fitted to a 0.02-wide mesh
+    d = np.subtract(cam.position, cam.focal_point) / dist
+    np.testing.assert_allclose(d, np.ones(3) / np.sqrt(3), atol=1e-6)   # the default view again
+    np.testing.assert_allclose(cam.up, (0, 0, 1), atol=1e-6)
+    w.actions_["up_y"].trigger()                             # View > Up axis > Y up
+    assert w.state.up_axis == "y" and w.actions_["up_y"].isChecked() and not w.actions_["up_z"].isChecked()
+    np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
+    w.controller.camera_preset("+x")
+    np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
+    ws = tmp_path / "ws.json"
+    w.controller.save_workspace(ws)
+    import json
+
+    assert json.loads(ws.read_text())["view"]["up_axis"] == "y"
+    w2 = _window(qtbot, tmp_path / "second" if (tmp_path / "second").mkdir() is None else tmp_path)
+    w2.open_path(ws)
+    assert w2.state.up_axis == "y" and w2.actions_["up_y"].isChecked()
+
+
+def test_figure_mode_up_flag(tmp_path, mesh_file):
+    import json
+
+    ws = tmp_path / "ws.json"
+    env = {**os.environ, "QT_QPA_PLATFORM": "xcb"}
+    r = subprocess.run([sys.executable, "-m", "app", str(mesh_file), "--up", "y", "--camera", "isometric",
+                        "--save-workspace", str(ws), "--size", "200x160"], cwd=REPO, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(ws.read_text())
+    assert doc["view"]["up_axis"] == "y"
+    np.testing.assert_allclose(doc["camera"]["view_up"], (0, 1, 0), atol=1e-6)
