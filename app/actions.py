@@ -30,9 +30,27 @@ def _guard(window, fn):
     return run
 
 
+def out_dir(window) -> str:
+    """Where output dialogs start: the last folder written to (QSettings "dirs/export"), else
+    the user's documents, else home; never the input mesh's folder by default."""
+    last = window.settings.value("dirs/export", "")
+    if last and os.path.isdir(str(last)):
+        return str(last)
+    from qtpy.QtCore import QStandardPaths
+
+    docs = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.DocumentsLocation)
+    return docs if docs and os.path.isdir(docs) else os.path.expanduser("~")
+
+
+def remember_dir(window, path) -> None:
+    if path:
+        window.settings.setValue("dirs/export", os.path.dirname(os.path.abspath(os.fspath(path))))
+
+
 def _stem(window) -> str:
+    """The default output path without suffix: the mesh's name in :func:`out_dir`."""
     path = window.state.mesh_path
-    return str(Path(path).with_suffix("")) if path else os.path.join(os.getcwd(), "mesh")
+    return os.path.join(out_dir(window), Path(path).stem if path else "mesh")
 
 
 def install_actions(window) -> dict[str, QAction]:
@@ -143,8 +161,11 @@ def _demo() -> str:
 
 
 def _open_dialog(window) -> None:
-    path, _ = QFileDialog.getOpenFileName(window, "Open mesh or workspace", "", MESH_FILTER)
+    start = str(window.settings.value("dirs/open", "") or "")
+    path, _ = QFileDialog.getOpenFileName(window, "Open mesh or workspace", start if os.path.isdir(start) else "",
+                                          MESH_FILTER)
     if path:
+        window.settings.setValue("dirs/open", os.path.dirname(os.path.abspath(path)))
         window.open_path(path)
 
 
@@ -165,6 +186,7 @@ def _save_workspace(window) -> bool:
     if path:
         window.controller.save_workspace(path)
         window.add_recent(path)
+        remember_dir(window, path)
     return bool(path)
 
 
@@ -176,16 +198,18 @@ def save_before_discarding(window) -> bool:
 
 
 def _export(window) -> None:
-    opts = ExportDialog.ask(_stem(window) + ".simplified.obj", window)
+    opts = ExportDialog.ask(_stem(window) + ".simplified.obj", window, settings=window.settings)
     if opts:
         window.controller.export(opts.path, preview=opts.preview)
+        remember_dir(window, opts.path)
 
 
 def _screenshot(window) -> None:
-    opts = ScreenshotDialog.ask(_stem(window) + ".png", window)
+    opts = ScreenshotDialog.ask(_stem(window) + ".png", window, settings=window.settings)
     if opts:
         window.controller.screenshot(opts.path, scale=opts.scale, transparent=opts.transparent,
                                      scalar_bar=opts.scalar_bar, legend=opts.legend)
+        remember_dir(window, opts.path)
 
 
 def _save_plot(window) -> None:
@@ -194,6 +218,7 @@ def _save_plot(window) -> None:
     if path:
         window.plot.save(path, protect=[window.state.mesh_path] if window.state.mesh_path else ())
         window.controller.report(f"Wrote {os.path.basename(path)}")
+        remember_dir(window, path)
 
 
 def _save_table(window) -> None:
@@ -201,6 +226,7 @@ def _save_table(window) -> None:
                                           "Markdown (*.md);;CSV (*.csv);;JSON (*.json)")
     if path:
         window.controller.save_table(path)
+        remember_dir(window, path)
 
 
 def _grab(window) -> None:
@@ -208,3 +234,4 @@ def _grab(window) -> None:
                                           "PNG image (*.png)")
     if path:
         window.controller.grab_window(window, path)
+        remember_dir(window, path)

@@ -78,10 +78,22 @@ class ScreenshotDialog(QDialog):
                                  self.transparent.isChecked(), self.scalar_bar.isChecked(),
                                  self.legend.isChecked())
 
+    def restore(self, settings) -> None:
+        """The options chosen last time (QSettings "screenshot/*")."""
+        self.scale.setCurrentIndex(min(max(_int(settings.value("screenshot/scale", 1)) - 1, 0), 3))
+        self.transparent.setChecked(_bool(settings.value("screenshot/transparent", False)))
+        self.scalar_bar.setChecked(_bool(settings.value("screenshot/scalar_bar", True)))
+        self.legend.setChecked(_bool(settings.value("screenshot/legend", False)))
+
+    def remember(self, settings) -> None:
+        o = self.options()
+        for key in ("scale", "transparent", "scalar_bar", "legend"):
+            settings.setValue(f"screenshot/{key}", getattr(o, key))
+
     @classmethod
-    def ask(cls, default_path: str, parent=None) -> ScreenshotOptions | None:
+    def ask(cls, default_path: str, parent=None, *, settings=None) -> ScreenshotOptions | None:
         dlg = cls(default_path, parent)
-        return dlg.options() if dlg.exec() == QDialog.DialogCode.Accepted and dlg.options().path else None
+        return _ask(dlg, settings)
 
 
 class ExportDialog(QDialog):
@@ -103,7 +115,35 @@ class ExportDialog(QDialog):
         preview = str(Path(path).with_suffix(".preview.glb")) if self.preview.isChecked() and path else None
         return ExportOptions(path, preview)
 
+    def restore(self, settings) -> None:
+        self.preview.setChecked(_bool(settings.value("export/preview", False)))
+
+    def remember(self, settings) -> None:
+        settings.setValue("export/preview", self.preview.isChecked())
+
     @classmethod
-    def ask(cls, default_path: str, parent=None) -> ExportOptions | None:
+    def ask(cls, default_path: str, parent=None, *, settings=None) -> ExportOptions | None:
         dlg = cls(default_path, parent)
-        return dlg.options() if dlg.exec() == QDialog.DialogCode.Accepted and dlg.options().path else None
+        return _ask(dlg, settings)
+
+
+def _ask(dlg, settings):
+    """Run an options dialog: the last options first, remembered when accepted."""
+    if settings is not None:
+        dlg.restore(settings)
+    if dlg.exec() != QDialog.DialogCode.Accepted or not dlg.options().path:
+        return None
+    if settings is not None:
+        dlg.remember(settings)
+    return dlg.options()
+
+
+def _bool(v) -> bool:
+    return v if isinstance(v, bool) else str(v).lower() in ("1", "true", "yes")
+
+
+def _int(v) -> int:
+    try:
+        return int(v)
+    except (TypeError, ValueError):
+        return 1

@@ -335,3 +335,40 @@ def test_figure_mode_up_flag(tmp_path, mesh_file):
     doc = json.loads(ws.read_text())
     assert doc["view"]["up_axis"] == "y"
     np.testing.assert_allclose(doc["camera"]["view_up"], (0, 1, 0), atol=1e-6)
+
+
+# -- 6. dialogs remember ------------------------------------------------------------------
+def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(qtbot, tmp_path, mesh_file,
+                                                                             monkeypatch):
+    import app.actions as actions
+    from app.dialogs import ScreenshotDialog
+    from qtpy.QtWidgets import QDialog
+
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    mesh_dir = str(Path(mesh_file).parent)
+    asked = []
+    out = tmp_path / "figures"
+    out.mkdir()
+    monkeypatch.setattr(actions.QFileDialog, "getSaveFileName",
+                        lambda parent, title, default, *a: asked.append(default) or (str(out / "t.md"), ""))
+    w.actions_["save_table"].trigger()
+    assert os.path.dirname(asked[0]) != mesh_dir            # documents or home, not beside the input
+    assert os.path.basename(asked[0]) == "two_spheres.table.md"
+    w.actions_["save_table"].trigger()
+    assert os.path.dirname(asked[1]) == str(out)           # the last export folder
+    shown = []
+
+    def run(dlg):
+        shown.append((dlg.path.edit.text(), dlg.transparent.isChecked(), dlg.scale.currentIndex()))
+        dlg.transparent.setChecked(True)
+        dlg.scale.setCurrentIndex(1)
+        dlg.path.edit.setText(str(out / "view.png"))
+        return QDialog.DialogCode.Accepted
+
+    monkeypatch.setattr(ScreenshotDialog, "exec", run)
+    w.actions_["screenshot"].trigger()
+    w.actions_["screenshot"].trigger()
+    assert shown[0] == (str(out / "two_spheres.png"), False, 0)
+    assert shown[1][1:] == (True, 1)                       # the options of last time
+    assert (out / "view.png").is_file()
