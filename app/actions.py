@@ -30,9 +30,27 @@ def _guard(window, fn):
     return run
 
 
+def out_dir(window) -> str:
+    """Where output dialogs start: the last folder written to (QSettings "dirs/export"), else
+    the user's documents, else home; never the input mesh's folder by default."""
+    last = window.settings.value("dirs/export", "")
+    if last and os.path.isdir(str(last)):
+        return str(last)
+    from qtpy.QtCore import QStandardPaths
+
+    docs = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.DocumentsLocation)
+    return docs if docs and os.path.isdir(docs) else os.path.expanduser("~")
+
+
+def remember_dir(window, path) -> None:
+    if path:
+        window.settings.setValue("dirs/export", os.path.dirname(os.path.abspath(os.fspath(path))))
+
+
 def _stem(window) -> str:
+    """The default output path without suffix: the mesh's name in :func:`out_dir`."""
     path = window.state.mesh_path
-    return str(Path(path).with_suffix("")) if path else os.path.join(os.getcwd(), "mesh")
+    return os.path.join(out_dir(window), Path(path).stem if path else "mesh")
 
 
 def install_actions(window) -> dict[str, QAction]:
@@ -85,6 +103,18 @@ def install_actions(window) -> dict[str, QAction]:
     cam = m.addMenu("&Camera")
     for n, (text, name) in enumerate(CAMERA_PRESETS):
         add(cam, f"camera_{name}", text, lambda _=False, p=name: ctl.camera_preset(p), f"Ctrl+{n}")
+    upm = m.addMenu("&Up axis")
+    for axis in ("z", "y"):
+        add(upm, f"up_{axis}", f"{axis.upper()} up", lambda on, a=axis: on and setattr(st, "up_axis", a),
+            checkable=True)
+
+    def redraw_up(axis):
+        for a in ("z", "y"):
+            acts[f"up_{a}"].blockSignals(True)
+            acts[f"up_{a}"].setChecked(a == axis)
+            acts[f"up_{a}"].blockSignals(False)
+
+    window.bind("up_axis", redraw_up)
     bar_action = add(m, "scalar_bar", "Vote colour &bar", lambda on: setattr(st, "show_scalar_bar", bool(on)),
                      checkable=True)
     m.addSeparator()
@@ -131,8 +161,11 @@ def _demo() -> str:
 
 
 def _open_dialog(window) -> None:
-    path, _ = QFileDialog.getOpenFileName(window, "Open mesh or workspace", "", MESH_FILTER)
+    start = str(window.settings.value("dirs/open", "") or "")
+    path, _ = QFileDialog.getOpenFileName(window, "Open mesh or workspace", start if os.path.isdir(start) else "",
+                                          MESH_FILTER)
     if path:
+        window.settings.setValue("dirs/open", os.path.dirname(os.path.abspath(path)))
         window.open_path(path)
 
 
@@ -146,25 +179,37 @@ def _fill_recent(window, menu) -> None:
         menu.addAction("(none)").setEnabled(False)
 
 
-def _save_workspace(window) -> None:
+def _save_workspace(window) -> bool:
+    """Ask for a workspace file and save it; False when the user cancelled."""
     path, _ = QFileDialog.getSaveFileName(window, "Save workspace", _stem(window) + ".workspace.json",
                                           WORKSPACE_FILTER)
     if path:
         window.controller.save_workspace(path)
         window.add_recent(path)
+        remember_dir(window, path)
+    return bool(path)
+
+
+def save_before_discarding(window) -> bool:
+    """The unsaved-edits prompt's Save: a workspace; False when cancelled or failed (shown)."""
+    ok = []
+    _guard(window, lambda: ok.append(_save_workspace(window)))()
+    return bool(ok and ok[0])
 
 
 def _export(window) -> None:
-    opts = ExportDialog.ask(_stem(window) + ".simplified.obj", window)
+    opts = ExportDialog.ask(_stem(window) + ".simplified.obj", window, settings=window.settings)
     if opts:
         window.controller.export(opts.path, preview=opts.preview)
+        remember_dir(window, opts.path)
 
 
 def _screenshot(window) -> None:
-    opts = ScreenshotDialog.ask(_stem(window) + ".png", window)
+    opts = ScreenshotDialog.ask(_stem(window) + ".png", window, settings=window.settings)
     if opts:
         window.controller.screenshot(opts.path, scale=opts.scale, transparent=opts.transparent,
                                      scalar_bar=opts.scalar_bar, legend=opts.legend)
+        remember_dir(window, opts.path)
 
 
 def _save_plot(window) -> None:
@@ -172,7 +217,8 @@ def _save_plot(window) -> None:
                                           PLOT_FILTER)
     if path:
         window.plot.save(path, protect=[window.state.mesh_path] if window.state.mesh_path else ())
-        window.state.status = f"Wrote {os.path.basename(path)}"
+        window.controller.report(f"Wrote {os.path.basename(path)}")
+        remember_dir(window, path)
 
 
 def _save_table(window) -> None:
@@ -180,6 +226,7 @@ def _save_table(window) -> None:
                                           "Markdown (*.md);;CSV (*.csv);;JSON (*.json)")
     if path:
         window.controller.save_table(path)
+        remember_dir(window, path)
 
 
 def _grab(window) -> None:
@@ -187,4 +234,4 @@ def _grab(window) -> None:
                                           "PNG image (*.png)")
     if path:
         window.controller.grab_window(window, path)
-        window.state.status = f"Wrote {os.path.basename(path)}"
+        remember_dir(window, path)

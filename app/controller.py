@@ -76,6 +76,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._good_cell_size = 0.0                 # cube size of the grid shown
         self._quiet = 0                            # > 0: input handlers ignore events
         self._restore: wsio.Workspace | None = None
+        self._clean_accepted: tuple = ()           # the accepted substitutions last opened or saved
+        self._note = ""                            # said with the next analysis status (a clamp)
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.setInterval(int(debounce_ms))
@@ -91,7 +93,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                          ("accepted", self._on_substitutions), ("rejected", self._on_substitutions),
                          ("layers", self._on_layers), ("normals_length", self._on_normals),
                          ("volume_threshold", self._on_volume), ("volume_mode", self._on_volume),
-                         ("show_scalar_bar", self._on_scalar_bar)):
+                         ("show_scalar_bar", self._on_scalar_bar), ("up_axis", self._on_up_axis)):
             getattr(ev, name).connect(cb, priority=LOW)
         self._init_kinds()                         # state.kind: cylinder / plane candidates
 
@@ -150,7 +152,10 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             st.can_undo = st.can_redo = False
         finally:
             self._quiet -= 1
-        self.scene.set_mesh(mesh.vertices, mesh.faces)
+        self.mark_saved()
+        self._clear_layers()
+        self.scene.set_up_axis(st.up_axis)
+        self.scene.set_mesh(mesh.vertices, mesh.faces)      # fits the camera to this mesh
         for layer in st.layers:
             self.scene.set_layer_style(layer, **_style_kwargs(layer, st.layers[layer]))
         self.scene.set_show_scalar_bar(st.show_scalar_bar)
@@ -191,7 +196,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         try:
             grid = self.grid_for(value)
         except ValueError as exc:              # GridTooLargeError is a ValueError
-            self.state.error = f"cube size {value:.6g} refused: {message(exc)}"
+            note, self._note = self._note, ""
+            self.state.error = (f"{note}; " if note else "") + f"cube size {value:.6g} refused: {message(exc)}"
             self._revert_cell_size()
             return
         self.fixed_cell = float(grid.cell_size)
@@ -298,7 +304,9 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         finally:
             self._quiet -= 1
         scale = "multi-scale" if key[1] is None else f"s = {key[1]:.4g}"
-        st.status = (f"{len(cands)} {key[0]} candidate(s), {scale}, budget {100 * state.context.budget:g} % "
+        note, self._note = self._note, ""
+        st.status = ((f"{note}; " if note else "")
+                     + f"{len(cands)} {key[0]} candidate(s), {scale}, budget {100 * state.context.budget:g} % "
                      f"of the diagonal, {len(state.taken)} taken")
         if st.error.startswith(("cube size", "analysis failed")):
             st.error = ""
@@ -468,6 +476,24 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
     def _on_scalar_bar(self, value, old=None) -> None:
         self._later("scalar_bar", lambda: self.scene.set_show_scalar_bar(bool(self.state.show_scalar_bar)))
 
+    def _clear_layers(self) -> None:
+        """Drop the previous mesh's layers (their bounds would enlarge the new camera fit)."""
+        sc = self.scene
+        sc.set_volume(None, None, threshold=0.0)
+        sc.set_peaks(None, None)
+        sc.set_peak_cell(None, None)
+        sc.set_candidate_sphere(None, None)
+        sc.set_voting_lines(None, None, length=0.0)
+        sc.set_normals(None, None, length=0.0)
+        sc.set_accepted_spheres([])
+
+    def _on_up_axis(self, value, old=None) -> None:
+        if self._quiet:
+            return
+        self.scene.set_up_axis(value)
+        self.scene.fit_camera()
+        self.scene.render()
+
     def camera_preset(self, name: str) -> None:
         self.scene.set_camera_preset(name)
         self.scene.render()
@@ -483,11 +509,38 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if "analysis" in kinds or self.state.cell_size != self._good_cell_size:
             self._revert_cell_size()
         if kinds:
-            self.state.status = "Cancelled; showing the previous result"
+            self.report("Cancelled; showing the previous result")
+
+    def note_clamped(self, typed: float, used: float) -> None:
+        """A typed cube size out of range was clamped: say so now and with the next result."""
+        bound = "smallest" if used > typed else "largest"
+        self._note = f"s = {typed:.6g} is beyond the {bound} cube size; clamped to {used:.6g}"
+        self.report(self._note)
+
+    def mark_saved(self) -> None:
+        """The accepted substitutions are in the user's file now (opened, exported, saved)."""
+        self._clean_accepted = tuple(self.state.accepted)
+
+    def unsaved_edits(self) -> bool:
+        """Accepted substitutions neither exported nor saved in a workspace since the open
+        (the autosave does not count: it is not the user's file)."""
+        return self.loaded is not None and tuple(self.state.accepted) != self._clean_accepted
+
+    def report(self, text: str) -> None:
+        """A command succeeded: its message in the status bar, and any earlier error, now
+        stale, cleared (it would still be shown, and grabbed into a window image)."""
+        self.state.error = ""
+        self.state.status = text
 
     def _fail(self, exc) -> None:
         self.state.error = message(exc)
 
-    def shutdown(self) -> None:
+    def shutdown(self, *, wait: bool = True) -> None:
+        """Stop the work; ``wait=False`` (closing the window) waits for nothing: a running
+        vote is abandoned (:meth:`app.workers.Runner.abandon`)."""
         self._timer.stop()
-        self.runner.shutdown()
+        self._draw_timer.stop()
+        if wait:
+            self.runner.shutdown()
+        else:
+            self.runner.abandon()

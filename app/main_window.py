@@ -10,8 +10,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from qtpy.QtCore import QSettings, Qt, QTimer
-from qtpy.QtWidgets import QDockWidget, QLabel, QMainWindow, QProgressBar, QToolButton, QWidget
+from qtpy.QtCore import QEvent, QObject, QSettings, Qt, QTimer
+from qtpy.QtWidgets import (QAbstractSpinBox, QComboBox, QDockWidget, QLabel, QMainWindow, QMessageBox,
+                            QProgressBar, QToolButton, QWidget)
 
 from .criterion_plot import CriterionPlot
 from .layers_panel import LayersPanel
@@ -25,11 +26,39 @@ BUSY_DELAY_MS = 300
 WORKSPACE_SUFFIX = ".json"
 
 
+class LetterShortcuts(QObject):
+    """Event filter that lets the window's one-letter shortcuts (A, R, N, P) through while a
+    spin box or a list-only combo box has the focus.
+
+    Such a widget claims every printable key for itself (``ShortcutOverride`` accepted), so
+    the shortcut never fires; letters are no input there anyway. Digits, the decimal point,
+    arrows and everything with a modifier still reach the widget.
+    """
+
+    def __init__(self, keys, parent=None) -> None:
+        super().__init__(parent)
+        self.keys = frozenset(int(k) for k in keys)
+
+    def eventFilter(self, obj, event) -> bool:
+        if event.type() == QEvent.Type.ShortcutOverride and event.key() in self.keys \
+                and not (event.modifiers() & ~Qt.KeyboardModifier.KeypadModifier):
+            event.ignore()                      # not overridden: the shortcut map takes it
+            return True
+        return False
+
+    def install(self, widget) -> None:
+        widget.installEventFilter(self)
+        edit = widget.lineEdit() if hasattr(widget, "lineEdit") else None
+        if edit is not None:
+            edit.installEventFilter(self)
+
+
 class MainWindow(QMainWindow, StateView):
     def __init__(self, state, controller, scene, *, settings: QSettings | None = None, parent=None) -> None:
         super().__init__(parent)
         self.state, self.controller, self.scene = state, controller, scene
         self.autosaver = None                       # app.autosave.Autosaver, set by create_window
+        self.confirm_unsaved = False                # ask before Open / Quit drop unsaved edits
         self.settings = settings if settings is not None else QSettings("hough-simplify", "viewer")
         self.setObjectName("main_window")
         self.setAcceptDrops(True)
@@ -55,6 +84,7 @@ class MainWindow(QMainWindow, StateView):
             dock.setWidget(panel)
             self.addDockWidget(area, dock)
             self.docks[name] = dock
+        self.params.clamped.connect(controller.note_clamped)
         self.peaks.acceptRequested.connect(controller.accept)
         self.peaks.rejectRequested.connect(controller.reject)
         self.substitutions.removeRequested.connect(controller.remove)
@@ -62,12 +92,25 @@ class MainWindow(QMainWindow, StateView):
         from .actions import install_actions
 
         self.actions_ = install_actions(self)
+        self._install_letter_shortcuts()
         self.bind("mesh", self._redraw_title)
         self.bind("mesh", self._remember)
         self.bind("status", lambda _: self._redraw_message())
         self.bind("error", lambda _: self._redraw_message())
         self.bind("busy", self._redraw_busy)
         self.resize(1400, 900)
+
+    def _install_letter_shortcuts(self) -> None:
+        keys = set()
+        for action in self.actions_.values():
+            for seq in action.shortcuts():
+                if seq.count() == 1 and not (seq[0].keyboardModifiers() & ~Qt.KeyboardModifier.KeypadModifier) \
+                        and Qt.Key.Key_A <= seq[0].key() <= Qt.Key.Key_Z:
+                    keys.add(seq[0].key())
+        self._letters = LetterShortcuts(keys, self)
+        for w in self.findChildren(QAbstractSpinBox) + self.findChildren(QComboBox):
+            if not (isinstance(w, QComboBox) and w.isEditable()):
+                self._letters.install(w)
 
     # -- status bar ----------------------------------------------------------------------
     def _build_status_bar(self) -> None:
@@ -121,6 +164,8 @@ class MainWindow(QMainWindow, StateView):
         from .workspace import WorkspaceError
 
         path = os.fspath(path)
+        if not self.may_discard(f"opening {os.path.basename(path)}"):
+            return
         workspace = Path(path).suffix.lower() == WORKSPACE_SUFFIX
         try:
             if workspace:
@@ -132,6 +177,33 @@ class MainWindow(QMainWindow, StateView):
             return
         if workspace:
             self.add_recent(path)
+
+    # -- unsaved edits -------------------------------------------------------------------
+    def may_discard(self, doing: str) -> bool:
+        """True when the session may be replaced: nothing unsaved, prompts off
+        (``confirm_unsaved``: tests, figure mode), or the user chose Discard, or Save and saved."""
+        if not self.confirm_unsaved or not self.controller.unsaved_edits():
+            return True
+        answer = self.ask_unsaved(doing)
+        if answer == "save":
+            from .actions import save_before_discarding
+
+            return save_before_discarding(self)
+        return answer == "discard"
+
+    def ask_unsaved(self, doing: str) -> str:
+        """The Save / Discard / Cancel question; "save", "discard" or "cancel"."""
+        B = QMessageBox.StandardButton
+        n = len(self.state.accepted)
+        box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved substitutions",
+                          f"{n} accepted substitution{'s' if n != 1 else ''} "
+                          "not exported or saved in a workspace.", B.Save | B.Discard | B.Cancel, self)
+        box.setObjectName("unsaved_dialog")
+        box.setInformativeText(f"Save a workspace before {doing}?")
+        box.setDefaultButton(B.Save)
+        box.setEscapeButton(B.Cancel)
+        answer = box.exec()
+        return {B.Save: "save", B.Discard: "discard"}.get(B(answer), "cancel")
 
     def _remember(self, mesh) -> None:
         """A mesh file that loaded becomes a recent file (one that failed never does)."""
@@ -161,8 +233,12 @@ class MainWindow(QMainWindow, StateView):
             event.acceptProposedAction()
 
     def closeEvent(self, event) -> None:
-        """A clean exit: stop the work, remove this session's autosave, release the view."""
-        self.controller.shutdown()
+        """A clean exit: cancel the work (a running vote is abandoned, not waited for),
+        remove this session's autosave, release the view. Unsaved edits: asked first."""
+        if not self.may_discard("quitting"):
+            event.ignore()
+            return
+        self.controller.shutdown(wait=False)
         try:
             if self.autosaver is not None:
                 self.autosaver.close()
@@ -172,12 +248,15 @@ class MainWindow(QMainWindow, StateView):
 
 
 def create_window(*, synchronous: bool = False, settings: QSettings | None = None, scene=None,
-                  debounce_ms: int = 150, autosave=False, autosave_ms: int | None = None):
+                  debounce_ms: int = 150, autosave=False, autosave_ms: int | None = None,
+                  confirm_unsaved: bool = False):
     """Build state, 3-D view, controller and window; returns the window.
 
     ``scene`` replaces the real :class:`app.scene_view.SceneView` (e.g. a mock in tests).
     ``autosave``: False (none), True (into :func:`app.autosave.autosave_dir`) or a folder;
     the session is then autosaved ``autosave_ms`` after a change (see :mod:`app.autosave`).
+    ``confirm_unsaved``: Open and Quit ask before dropping unsaved edits (the interactive
+    viewer; off for tests and figure mode).
     """
     from .controller import Controller
     from .state import AppState
@@ -190,6 +269,7 @@ def create_window(*, synchronous: bool = False, settings: QSettings | None = Non
     controller = Controller(state, scene, synchronous=synchronous, debounce_ms=debounce_ms)
     window = MainWindow(state, controller, scene, settings=settings)
     controller.setParent(window)
+    window.confirm_unsaved = bool(confirm_unsaved)
     if autosave is not False and autosave is not None:
         from .autosave import DELAY_MS, Autosaver
 
