@@ -10,6 +10,10 @@
 - **cylinder**: :func:`houghcore.cylinder.find_cylinders` (axis Hough on the direction sphere,
   circle Hough across the axis) over the faces still in the mesh.
 - **plane**: :func:`houghcore.plane.find_planes` (direction and offset Hough).
+- **cone**: :func:`houghcore.cone.find_cones` (axis Hough of normal triples on the direction
+  sphere, apex Hough of the normal lines, robust refit).
+- **torus**: :func:`houghcore.torus.find_tori` (tube-radius Hough of the principal curvatures,
+  axis Hough of the parallel directions, circle-of-centres Hough of the focal points, refit).
 
 Each proposes primitives with their provenance in ``info``; the engine decides their
 regions under the budget, their bytes and their errors.
@@ -130,8 +134,29 @@ class PlaneDetector:
         return [f.plane for f in find_planes(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
 
 
+class ConeDetector:
+    kind = "cone"
+
+    def propose(self, ctx, active) -> list:
+        from .cone import find_cones
+
+        return [f.cone for f in find_cones(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
+
+
+class TorusDetector:
+    kind = "torus"
+
+    def propose(self, ctx, active) -> list:
+        from .torus import find_tori
+
+        return [f.torus for f in find_tori(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
+
+
 register(SphereDetector())
 register(CylinderDetector())
 register(PlaneDetector())
+register(ConeDetector())
+register(TorusDetector())
 
-__all__ = ["CylinderDetector", "PlaneDetector", "SPHERE_SCALES", "SphereDetector", "sphere_grids"]
+__all__ = ["ConeDetector", "CylinderDetector", "PlaneDetector", "SPHERE_SCALES", "SphereDetector", "TorusDetector",
+           "sphere_grids"]

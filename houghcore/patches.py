@@ -1,10 +1,11 @@
 """The patch of a primitive: the part of its exact surface that stands for the faces it
-replaces, per primitive kind (sphere, cylinder, plane), and area-uniform sampling of triangles.
+replaces, per primitive kind (sphere, cylinder, plane, cone, torus), and area-uniform sampling of triangles.
 
 Notes
 -----
 A patch is the projection of the replaced faces onto the primitive's surface (a sphere:
-radially from the centre; a cylinder: radially from the axis; a plane: orthogonally), so it
+radially from the centre; a cylinder: radially from the axis; a plane: orthogonally; a cone:
+orthogonally onto the generator; a torus: from the circle of centres), so it
 covers exactly the replaced region; ``region="full"`` takes the whole surface instead. Each
 kind gives the projection of face points with its area scaling (so weighted samples of the
 patch have the patch's exact means), uniform samples of its whole surface, and the points of
@@ -166,9 +167,100 @@ def _no_features(prim, t: Float) -> Points:
     return np.zeros((0, 3))
 
 
+def _project_cone(prim, q: Points, normals: Points) -> tuple[Points, Float]:
+    """Orthogonal projection onto the generator in the point's axial half-plane and its area
+    scaling ``rho_foot / rho |n . n_cone|`` (the circle through the point shrinks to the
+    foot's; along the generator lengths are kept); none beyond ``t0..t1`` or on the axis."""
+    rel = q - prim.apex
+    t = rel @ prim.axis
+    radial = rel - t[:, None] * prim.axis
+    rho = np.linalg.norm(radial, axis=1)
+    c, s = math.cos(prim.half_angle), math.sin(prim.half_angle)
+    along = t * c + rho * s
+    h = along * c
+    ok = (rho > 0) & (h >= prim.t0) & (h <= prim.t1) & (along > 0)
+    p = np.full_like(q, np.nan)
+    unit = radial[ok] / rho[ok, None]
+    p[ok] = prim.apex + h[ok, None] * prim.axis + (along[ok] * s)[:, None] * unit
+    n_cone = c * unit - s * prim.axis
+    jac = np.zeros(len(q))
+    jac[ok] = along[ok] * s / rho[ok] * np.abs(np.einsum("ij,ij->i", normals[ok], n_cone))
+    return p, jac
+
+
+def _full_cone(prim, n: int, rng) -> tuple[Points, Float]:
+    """Area-uniform on the frustum: slant distance with density proportional to it."""
+    c, s = math.cos(prim.half_angle), math.sin(prim.half_angle)
+    s0, s1 = prim.t0 / c, prim.t1 / c
+    slant = np.sqrt(s0 ** 2 + rng.random(n) * (s1 ** 2 - s0 ** 2))
+    phi = 2 * math.pi * rng.random(n)
+    e = np.eye(3)[np.argmin(np.abs(prim.axis))]
+    u = np.cross(prim.axis, e)
+    u /= np.linalg.norm(u)
+    ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * np.cross(prim.axis, u)
+    area = math.pi * s * (s1 ** 2 - s0 ** 2)
+    return prim.apex + (slant * c)[:, None] * prim.axis + (slant * s)[:, None] * ring, np.full(n, area / n)
+
+
+def _project_torus(prim, q: Points, normals: Points) -> tuple[Points, Float]:
+    """Projection from the circle of centres (the nearest surface point) and its area scaling
+    ``r^2 (R + r cos v) / (d^2 rho) |n . n_torus|`` with ``d`` the distance to the circle and
+    ``rho`` to the axis; none on the circle or the axis."""
+    rel = q - prim.center
+    t = rel @ prim.axis
+    radial = rel - t[:, None] * prim.axis
+    rho = np.linalg.norm(radial, axis=1)
+    unit = radial / np.maximum(rho, 1e-300)[:, None]
+    spine = prim.center + prim.major_radius * unit
+    off = q - spine
+    d = np.linalg.norm(off, axis=1)
+    ok = (rho > 0) & (d > 0)
+    p = np.full_like(q, np.nan)
+    dirn = off[ok] / d[ok, None]
+    p[ok] = spine[ok] + prim.minor_radius * dirn
+    rho_p = np.linalg.norm(p[ok] - prim.center - ((p[ok] - prim.center) @ prim.axis)[:, None] * prim.axis, axis=1)
+    jac = np.zeros(len(q))
+    jac[ok] = (prim.minor_radius / d[ok]) * (rho_p / rho[ok]) * np.abs(np.einsum("ij,ij->i", normals[ok], dirn))
+    return p, jac
+
+
+def _full_torus(prim, n: int, rng) -> tuple[Points, Float]:
+    """Area-uniform on the torus: the tube angle ``v`` by rejection on ``R + r cos v``."""
+    big, small = prim.major_radius, prim.minor_radius
+    out = np.zeros(0)
+    while len(out) < n:
+        v = 2 * math.pi * rng.random(2 * n)
+        keep = rng.random(2 * n) * (big + small) <= big + small * np.cos(v)
+        out = np.concatenate([out, v[keep]])
+    v = out[:n]
+    phi = 2 * math.pi * rng.random(n)
+    e = np.eye(3)[np.argmin(np.abs(prim.axis))]
+    u = np.cross(prim.axis, e)
+    u /= np.linalg.norm(u)
+    ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * np.cross(prim.axis, u)
+    pts = prim.center + (big + small * np.cos(v))[:, None] * ring + (small * np.sin(v))[:, None] * prim.axis
+    return pts, np.full(n, 4 * math.pi ** 2 * big * small / n)
+
+
+#: Barycentric grid (step 1/8) searched for a face's farthest point from a curved surface.
+_BARY = np.array([(i / 8, j / 8, 1 - (i + j) / 8) for i in range(9) for j in range(9 - i)])
+
+
+def _farthest_feet(prim, t: Float) -> Points:
+    """The point of each triangle farthest from the surface on a barycentric grid of step 1/8
+    (a cone's or torus's distance can peak inside a face, where it bows away from the chord)."""
+    if not len(t):
+        return np.zeros((0, 3))
+    pts = np.einsum("pc,kcx->kpx", _BARY, t)
+    d = prim.distance(pts.reshape(-1, 3)).reshape(len(t), -1)
+    return pts[np.arange(len(t)), d.argmax(axis=1)]
+
+
 _KINDS = {"sphere": _Kind(_project_sphere, _full_sphere, _sphere_feet),
           "cylinder": _Kind(_project_cylinder, _full_cylinder, _cylinder_feet),
-          "plane": _Kind(_project_plane, _full_plane, _no_features)}
+          "plane": _Kind(_project_plane, _full_plane, _no_features),
+          "cone": _Kind(_project_cone, _full_cone, _farthest_feet),
+          "torus": _Kind(_project_torus, _full_torus, _farthest_feet)}
 
 
 def _kind(prim) -> _Kind:

@@ -2,7 +2,8 @@
 
 A primitive knows its parameters, the input faces it replaces, how it is written as one
 OBJ comment line (``#sphere cx cy cz r``, ``#cylinder px py pz dx dy dz r h0 h1``,
-``#plane nx ny nz d [k x1 y1 z1 ...]``) and how it is tessellated for a preview.
+``#plane nx ny nz d [k x1 y1 z1 ...]``, ``#cone ax ay az dx dy dz half_angle t0 t1``,
+``#torus cx cy cz dx dy dz R r``) and how it is tessellated for a preview.
 """
 from __future__ import annotations
 
@@ -70,7 +71,7 @@ class Sphere:
         return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
 
 
-def parse_primitive_line(line: str) -> Sphere | Cylinder | Plane | None:
+def parse_primitive_line(line: str) -> Sphere | Cylinder | Plane | Cone | Torus | None:
     """Read a primitive back from its OBJ comment line; ``None`` when the line is not one."""
     parts = line.strip().split()
     if parts and parts[0] in _PARSERS:
@@ -340,15 +341,215 @@ def _parse_plane(nums: list[float]) -> Plane | None:
     return Plane(np.array(nums[:3]), nums[3], np.array(nums[5:]).reshape(-1, 3))
 
 
-_PARSERS = {"#cylinder": _parse_cylinder, "#plane": _parse_plane}
+# --------------------------------------------------------------------------- cone, torus
+def _unit_axis(a, what: str) -> Float:
+    a = np.array(a, dtype=np.float64).reshape(3)
+    na = float(np.linalg.norm(a))
+    if not (np.isfinite(na) and na > 0):
+        raise ValueError(f"{what} needs a non-zero finite axis, got {a}")
+    return _frozen(a / na, 3, what + "'s axis")
+
+
+def _axial(points, origin: Float, axis: Float) -> tuple[Float, Float]:
+    """Height along ``axis`` from ``origin`` and distance from the axis of each point."""
+    p = np.asarray(points, dtype=np.float64) - origin
+    t = p @ axis
+    return t, np.linalg.norm(p - t[..., None] * axis, axis=-1)
+
+
+def _ring_mesh(rings: Float, sections: int, closed_rows: bool = False) -> Int:
+    """Faces between consecutive rows of ``sections`` vertices (``rings`` rows; the last row
+    joins the first when ``closed_rows``)."""
+    n = len(rings)
+    i = np.arange(n if closed_rows else n - 1)[:, None]
+    j = np.arange(sections)[None, :]
+    a, b = i * sections + j, i * sections + (j + 1) % sections
+    c, d = ((i + 1) % n) * sections + (j + 1) % sections, ((i + 1) % n) * sections + j
+    return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class Cone:
+    """A finite open circular cone (the lateral surface of a frustum) substituted for mesh faces.
+
+    Parameters
+    ----------
+    apex : (3,) float64
+    axis : (3,) float64
+        Normalised on construction; points from the apex into the nappe the surface is on.
+    half_angle : float
+        Radians, ``0 < half_angle < pi / 2``: the angle between the axis and a generator.
+    t0, t1 : float
+        The surface spans heights ``0 <= t0 <= t <= t1`` along the axis from the apex (radius
+        ``t tan(half_angle)`` at height ``t``).
+    faces : (k,) int64
+        Indices of the *input* faces the cone replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+    """
+
+    apex: Float
+    axis: Float
+    half_angle: float
+    t0: float
+    t1: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "cone"
+
+    def __post_init__(self) -> None:
+        p = _frozen(self.apex, 3, "a cone's apex")
+        a = _unit_axis(self.axis, "a cone")
+        alpha, t0, t1 = float(self.half_angle), float(self.t0), float(self.t1)
+        if not (np.isfinite(alpha) and 0 < alpha < np.pi / 2):
+            raise ValueError(f"a cone needs a half-angle in (0, pi/2) radians, got {self.half_angle}")
+        if not (np.isfinite(t0) and np.isfinite(t1) and 0 <= t0 <= t1):
+            raise ValueError(f"a cone needs finite heights 0 <= t0 <= t1, got {t0}, {t1}")
+        for name, value in (("apex", p), ("axis", a), ("half_angle", alpha), ("t0", t0), ("t1", t1),
+                            ("faces", _frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    def radius_at(self, t) -> Float:
+        """Radius of the cone at height ``t`` from the apex."""
+        return np.asarray(t, np.float64) * np.tan(self.half_angle)
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#cone ax ay az dx dy dz half_angle t0 t1``."""
+        nums = " ".join(number_format % v for v in (*self.apex, *self.axis, self.half_angle, self.t0, self.t1))
+        return f"#cone {nums}"
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "apex": [float(v) for v in self.apex],
+             "axis_direction": [float(v) for v in self.axis], "half_angle": self.half_angle,
+             "t0": self.t0, "t1": self.t1}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, sections: int = 32, rings: int = 4) -> tuple[Float, Int]:
+        """Vertices and faces of the open lateral surface between ``t0`` and ``t1``."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+        ts = np.linspace(self.t0, self.t1, rings + 1)
+        verts = np.concatenate([self.apex + t * self.axis + self.radius_at(t) * e for t in ts])
+        return verts, _ring_mesh(ts, sections)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the finite open surface (rims included)."""
+        t, rho = _axial(points, self.apex, self.axis)
+        c, s = np.cos(self.half_angle), np.sin(self.half_angle)
+        along = np.clip(t * c + rho * s, self.t0 / c, self.t1 / c)     # slant distance of the foot
+        return np.hypot(t - along * c, rho - along * s)
+
+
+@dataclass(frozen=True)
+class Torus:
+    """A full torus substituted for mesh faces: the points at ``minor_radius`` from the circle
+    of radius ``major_radius`` about the axis through ``center``.
+
+    Parameters
+    ----------
+    center : (3,) float64
+    axis : (3,) float64
+        Normalised on construction.
+    major_radius, minor_radius : float
+        ``R > 0`` (the circle of centres), ``r > 0`` (the tube).
+    faces : (k,) int64
+        Indices of the *input* faces the torus replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+
+    Notes
+    -----
+    The primitive is the whole torus; a partial one (a fillet, a groove) records the faces it
+    replaces only.
+    """
+
+    center: Float
+    axis: Float
+    major_radius: float
+    minor_radius: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "torus"
+
+    def __post_init__(self) -> None:
+        c = _frozen(self.center, 3, "a torus's centre")
+        a = _unit_axis(self.axis, "a torus")
+        big, small = float(self.major_radius), float(self.minor_radius)
+        if not (np.isfinite(big) and big > 0 and np.isfinite(small) and small > 0):
+            raise ValueError(f"a torus needs positive radii, got {self.major_radius}, {self.minor_radius}")
+        for name, value in (("center", c), ("axis", a), ("major_radius", big), ("minor_radius", small),
+                            ("faces", _frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#torus cx cy cz dx dy dz R r``."""
+        nums = " ".join(number_format % v for v in (*self.center, *self.axis, self.major_radius, self.minor_radius))
+        return f"#torus {nums}"
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "center": [float(v) for v in self.center],
+             "axis_direction": [float(v) for v in self.axis], "major_radius": self.major_radius,
+             "minor_radius": self.minor_radius}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, sections: int = 48, tube: int = 16) -> tuple[Float, Int]:
+        """Vertices and faces of the closed surface (``sections`` around the axis, ``tube``
+        around the tube)."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+        psi = 2 * np.pi * np.arange(tube) / tube
+        verts = np.concatenate([self.center + (self.major_radius + self.minor_radius * np.cos(q)) * e
+                                + self.minor_radius * np.sin(q) * self.axis for q in psi])
+        return verts, _ring_mesh(psi, sections, closed_rows=True)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the surface."""
+        t, rho = _axial(points, self.center, self.axis)
+        return np.abs(np.hypot(rho - self.major_radius, t) - self.minor_radius)
+
+
+def _parse_cone(nums: list[float]) -> Cone | None:
+    if len(nums) != 9:
+        return None
+    return Cone(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7], nums[8])
+
+
+def _parse_torus(nums: list[float]) -> Torus | None:
+    if len(nums) != 8:
+        return None
+    return Torus(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7])
+
+
+_PARSERS = {"#cylinder": _parse_cylinder, "#plane": _parse_plane, "#cone": _parse_cone, "#torus": _parse_torus}
 
 
 def _parse_other(parts: list[str]):
-    """``#cylinder`` and ``#plane`` lines (``#sphere`` is read by parse_primitive_line itself)."""
+    """``#cylinder``, ``#plane``, ``#cone`` and ``#torus`` lines (``#sphere`` is read by
+    parse_primitive_line itself); a line whose numbers make no valid primitive is None."""
     try:
         return _PARSERS[parts[0]]([float(v) for v in parts[1:]])
     except ValueError:
         return None
 
 
-Primitive = Union[Sphere, Cylinder, Plane]
+Primitive = Union[Sphere, Cylinder, Plane, Cone, Torus]

@@ -187,12 +187,91 @@ def _plane_similar(a, b, tol) -> bool:
     return bool(a.normal @ b.normal >= np.cos(np.radians(2.0)) and abs(a.offset - b.offset) <= 2 * tol)
 
 
+def _cone_coords(p, x):
+    """Height along the axis from the apex, distance from the axis, and unit radial vectors."""
+    d = x - p.apex
+    t = d @ p.axis
+    radial = d - t[:, None] * p.axis
+    return t, np.linalg.norm(radial, axis=1), _unit(radial)
+
+
+def _cone_distance(p, x):
+    """Distance to the whole nappe (the generator half-lines from the apex)."""
+    t, rho, _ = _cone_coords(p, x)
+    c, s = np.cos(p.half_angle), np.sin(p.half_angle)
+    along = t * c + rho * s
+    return np.where(along >= 0, np.abs(rho * c - t * s), np.hypot(t, rho))
+
+
+def _cone_normal(p, x):
+    _, _, r = _cone_coords(p, x)
+    return _unit(np.cos(p.half_angle) * r - np.sin(p.half_angle) * p.axis)
+
+
+def _cone_rebuild(p, which, vertices, faces):
+    t, rho, _ = _cone_coords(p, _points(vertices, faces, which))
+    c, s = np.cos(p.half_angle), np.sin(p.half_angle)
+    h = np.maximum(t * c + rho * s, 0.0) * c                  # heights of the feet on the generators
+    return replace(p, t0=float(h.min()), t1=float(h.max()), faces=which)
+
+
+def _cone_refit(p, which, vertices, faces):
+    from .cone import fit_cone_points
+
+    try:
+        apex, a, alpha, _ = fit_cone_points(_points(vertices, faces, which), init=(p.apex, p.axis, p.half_angle))
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    if not (np.all(np.isfinite(apex)) and 0 < alpha < np.pi / 2):
+        return None
+    return _cone_rebuild(replace(p, apex=apex, axis=a, half_angle=alpha), which, vertices, faces)
+
+
+def _cone_similar(a, b, tol) -> bool:
+    if a.axis @ b.axis < np.cos(np.radians(3.0)) or abs(a.half_angle - b.half_angle) > np.radians(2.0):
+        return False
+    size = min(a.t1, b.t1) * np.tan(min(a.half_angle, b.half_angle))
+    return bool(np.linalg.norm(a.apex - b.apex) <= max(4 * tol, 0.1 * size))
+
+
+def _torus_normal(p, x):
+    d = x - p.center
+    t = d @ p.axis
+    spine = p.center + p.major_radius * _unit(d - t[:, None] * p.axis)
+    return _unit(x - spine)
+
+
+def _torus_refit(p, which, vertices, faces):
+    from .torus import fit_torus_points
+
+    try:
+        c, a, big, small, _ = fit_torus_points(_points(vertices, faces, which),
+                                               init=(p.center, p.axis, p.major_radius, p.minor_radius))
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    if not (np.all(np.isfinite(c)) and big > 0 and small > 0):
+        return None
+    return replace(p, center=c, axis=a, major_radius=big, minor_radius=small, faces=which)
+
+
+def _torus_similar(a, b, tol) -> bool:
+    if abs(a.axis @ b.axis) < np.cos(np.radians(3.0)):
+        return False
+    small = min(a.minor_radius, b.minor_radius)
+    lim = max(4 * tol, 0.1 * small)
+    return bool(np.linalg.norm(a.center - b.center) <= lim and abs(a.major_radius - b.major_radius) <= lim
+                and abs(a.minor_radius - b.minor_radius) <= lim)
+
+
 GEOMETRY: dict[str, Geometry] = {
     "sphere": Geometry(lambda p, x: np.abs(np.linalg.norm(x - p.center, axis=1) - p.radius),
                        lambda p, x: _unit(x - p.center),
                        lambda p, which, v, f: replace(p, faces=which), _sphere_refit, _sphere_similar),
     "cylinder": Geometry(_cyl_distance, _cyl_normal, _cyl_rebuild, _cyl_refit, _cyl_similar),
     "plane": Geometry(_plane_distance, _plane_normal, _plane_rebuild, _plane_refit, _plane_similar),
+    "cone": Geometry(_cone_distance, _cone_normal, _cone_rebuild, _cone_refit, _cone_similar),
+    "torus": Geometry(lambda p, x: p.distance(x), _torus_normal, lambda p, which, v, f: replace(p, faces=which),
+                      _torus_refit, _torus_similar),
 }
 
 

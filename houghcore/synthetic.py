@@ -1,4 +1,5 @@
-"""Synthetic meshes with known ground truth: spheres, partial spheres, boxes, cylinders.
+"""Synthetic meshes with known ground truth: spheres, partial spheres, boxes, cylinders, cones,
+tori.
 
 Used by the tests (every kind of difficulty the method meets), the benchmarks and the
 built-in demo. Each builder returns a :class:`Part`; :func:`combine` concatenates parts and
@@ -331,3 +332,59 @@ def scan(n_faces: int, *, noise=2e-3, rng=0) -> Scene:
     parts = [ground, ball, block]
     scene = combine(*parts)
     return add_noise(scene, noise * 1.5, rng=rng) if noise else scene
+
+
+# --------------------------------------------------------------------------- cones, tori
+def cone(apex=(0, 0, 0), half_angle=30.0, t0=0.5, t1=2.0, sections=48, rings=8, axis=(0, 0, 1), *,
+         inward: bool = False) -> Part:
+    """The lateral surface of a frustum of the cone with ``apex``, ``axis`` (into the nappe)
+    and ``half_angle`` degrees, between heights ``t0`` and ``t1`` from the apex; outward
+    normals unless ``inward`` (a countersink). ``center`` is the apex, ``radius`` the
+    half-angle in radians."""
+    a, u, v = _frame(axis)
+    c = np.asarray(apex, float)
+    k = np.tan(np.radians(half_angle))
+    phi = 2 * np.pi * np.arange(sections) / sections
+    verts = np.concatenate([_ring(c, a, u, v, k * h, h, phi) for h in np.linspace(t0, t1, rings + 1)])
+    return Part(verts, _grid_faces(rings + 1, sections, flip=inward), "cone", tuple(map(float, c)),
+                float(np.radians(half_angle)))
+
+
+def torus(center=(0, 0, 0), major_radius=1.0, minor_radius=0.3, sections=64, tube=24, axis=(0, 0, 1), *,
+          tube_range=(0.0, 360.0), inward: bool = False) -> Part:
+    """A torus about ``axis`` (``sections`` around it, ``tube`` around the tube); with
+    ``tube_range`` (degrees from the outer equator towards ``+axis``) a band of it, e.g. a
+    fillet; outward normals unless ``inward`` (a groove). ``radius`` is the major radius."""
+    a, u, v = _frame(axis)
+    c = np.asarray(center, float)
+    phi = 2 * np.pi * np.arange(sections) / sections
+    e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+    lo, hi = np.radians(tube_range[0]), np.radians(tube_range[1])
+    full = np.isclose(hi - lo, 2 * np.pi)
+    psi = lo + (hi - lo) * np.arange(tube + (0 if full else 1)) / tube
+    verts = np.concatenate([c + (major_radius + minor_radius * np.cos(q)) * e + minor_radius * np.sin(q) * a
+                            for q in psi])
+    faces = _grid_faces(len(psi), sections, flip=inward)
+    if full:
+        n = len(psi) * sections
+        last = np.arange(sections)
+        top = (len(psi) - 1) * sections
+        extra = np.concatenate([np.stack([top + last, top + (last + 1) % sections, (last + 1) % sections], 1),
+                                np.stack([top + last, (last + 1) % sections, last], 1)])
+        faces = np.concatenate([faces, extra[:, ::-1] if inward else extra]) % n
+    return Part(verts, faces.astype(np.int64), "torus", tuple(map(float, c)), float(major_radius))
+
+
+def chamfered_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, chamfer=0.1, sections=48, rings=8,
+                       axis=(0, 0, 1)):
+    """``(wall, chamfer cone, top cap, bottom cap)``: a cylinder whose top edge is chamfered at
+    45 degrees by ``chamfer`` (weld to close it); the cone's apex is on the axis above."""
+    a, _, _ = _frame(axis)
+    c = np.asarray(center, float)
+    wall = open_cylinder(c - a * chamfer / 2, radius, height - chamfer, sections, rings, a)
+    top_z = height / 2
+    apex = c + a * (top_z - chamfer + radius)            # 45 degrees: apex at radius above the ring
+    ring = cone(apex, 45.0, radius - chamfer, radius, sections, 2, -a)
+    top = disk(c + a * top_z, radius - chamfer, sections, 3, a)
+    bottom = disk(c - a * top_z, radius, sections, 3, -a)
+    return wall, ring, top, bottom

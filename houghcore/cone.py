@@ -1,0 +1,463 @@
+"""Cones by two Hough transforms of the face normals: the axis direction on the direction
+sphere, then the apex from the normal lines; a robust refit of the vertices closes it.
+
+Steps, each kept visible in :class:`ConeFit`:
+
+1. **Axis Hough** (:func:`cone_axis_hough`): a cone's normals make the constant angle
+   ``90 deg - half_angle`` with its axis, so they lie on a small circle of the direction
+   sphere (a cylinder's great circle is the special case). Three normals on a circle span its
+   plane, whose normal is the axis: a triple votes for ``(n_j - n_i) x (n_k - n_i)``, weighed
+   by the squared area of the triangle of normals times the faces' areas (coplanar faces, a
+   plane, cast no vote). Triples are drawn inside cubes of several sizes, so each face meets
+   partners at every scale; votes land on the shared direction grid
+   (:mod:`houghcore.directions`), are smoothed and their peaks tried.
+2. **Circle of normals**: about an axis peak, a histogram of ``n . a`` over the faces gives
+   the circles' heights ``c = +-sin(half_angle)`` (cylinders at 0 and planes at +-1 are left
+   out); the faces of a circle refine the axis to the normal of the plane of their normals
+   (smallest eigenvector of their covariance) and ``c`` to its offset (:func:`refine_cone_axis`).
+3. **Apex Hough**: every normal line of a cone meets the axis. Across the axis the projected
+   lines pass through its trace: the 2-D line Hough of :mod:`houghcore.circle_hough` finds
+   it. Along the axis, each face votes for the apex height ``t - s rho / tan(half_angle)``
+   (its height ``t`` and distance ``rho`` from the axis; ``s`` the side the cone opens to,
+   read from the face's normal) in a 1-D histogram.
+4. **Refit** (:func:`fit_cone_points`): robust least squares (soft-L1) of the distance
+   ``rho cos(alpha) - t sin(alpha)`` to the generators over apex, axis and half-angle.
+5. **Assignment and gates**: faces within three robust sigmas of the cone and their normal
+   within :attr:`ConeOptions.max_normal` of its normal, in connected patches; they must turn
+   about the axis (centroids and normals alike span ``min_arc``), stay within
+   ``max_tolerance`` of the radius, reach along the generators, and no sphere may explain
+   them as well.
+
+Notes
+-----
+The work is in the detector's local frame (:mod:`houghcore.detector_inputs`); results are in
+world coordinates. A cone found twice (two peaks, two seeds) is merged by the engine.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .assign import vertex_areas, weighted_median
+from .circle_hough import circle_hough, circle_peaks, line_distances_2d, radius_histogram, robust_centre_2d
+from .cylinder_gates import angular_span
+from .detector_inputs import check_options, local_inputs
+from .directions import direction_grid, direction_peaks, fold, smooth_directions
+from .normals import FaceFrames
+from .primitives import Cone, plane_basis
+from .sphere import MAD_TO_SIGMA, assign_faces, fit_sphere_points
+from .typed import Bool, Faces, Float, Int, Points
+
+__all__ = ["ConeFit", "ConeOptions", "cone_axis_hough", "cone_residuals", "find_cones", "fit_cone_points",
+           "refine_cone_axis"]
+
+
+@dataclass(frozen=True)
+class ConeOptions:
+    """Tuning of the cone step.
+
+    Parameters
+    ----------
+    directions, smoothing, peak_separation : int, float, float
+        Direction grid size, Gaussian width of its votes (grid spacings), degrees between peaks.
+    levels, passes : int
+        Triple scales (cubes of 1/2 .. 1/2**levels of the diagonal) and passes per scale.
+    axis_candidates : int
+        Axis peaks tried per round.
+    min_angle, max_angle : float
+        Degrees: the half-angles a cone may have (nearer 0 it is a cylinder, nearer 90 a plane).
+    band : float
+        Degrees: faces whose normal is within this of the circle of normals are on it.
+    resolution, max_lines : int
+        Cells of the 2-D line Hough along its longer side; lines voting in it.
+    min_faces : int
+    tolerance_sigmas, min_tolerance, max_tolerance : float
+        Distance tolerance: robust sigmas, at least ``min_tolerance`` and at most
+        ``max_tolerance`` times the mean radius of the faces.
+    max_normal : float
+        Degrees between a face normal and the cone's.
+    min_patch : float
+        Connected patches smaller than this fraction of the largest are dropped.
+    min_arc, min_slant : float
+        Gates: degrees of turn about the axis; length along the generators over the mean radius.
+    max_rounds : int
+        Voting rounds (faces taken leave between rounds).
+    """
+
+    directions: int = 4096
+    smoothing: float = 1.0
+    peak_separation: float = 6.0
+    levels: int = 5
+    passes: int = 2
+    axis_candidates: int = 6
+    min_angle: float = 8.0
+    max_angle: float = 80.0
+    band: float = 3.0
+    resolution: int = 96
+    max_lines: int = 2000
+    min_faces: int = 12
+    tolerance_sigmas: float = 3.0
+    min_tolerance: float = 2e-3
+    max_tolerance: float = 0.05
+    max_normal: float = 25.0
+    min_patch: float = 0.05
+    min_arc: float = 60.0
+    min_slant: float = 0.1
+    max_rounds: int = 3
+
+    def __post_init__(self) -> None:
+        check_options(self)
+
+
+@dataclass(frozen=True)
+class ConeFit:
+    """What the cone step found for one cone: the primitive and its evidence."""
+
+    cone: Cone
+    seed_axis: Float
+    seed_half_angle: float
+    seed_apex: Float
+    tolerance: float               # world units
+    rms: float                     # world units
+    arc: float                     # degrees of turn covered
+
+    @property
+    def faces(self) -> Int:
+        return self.cone.faces
+
+
+# --------------------------------------------------------------------------- axis Hough
+def cone_axis_hough(centroids: Points, normals: Points, weights: Float, grid, *, levels: int = 5,
+                    passes: int = 2, rng=0) -> Float:
+    """Votes of face triples for the normal of the plane of their normals (not smoothed).
+
+    Parameters
+    ----------
+    centroids : (m, 3) float64
+        Local units: triples are drawn within cubes of edge ``2**-l``, ``l = 1..levels``.
+    normals : (m, 3) float64
+    weights : (m,) float64
+        Face areas.
+    grid : houghcore.directions.DirectionGrid
+    rng : seed
+
+    Returns
+    -------
+    (N,) float64
+        ``sum (w_i w_j w_k)^(1/3) |(n_j - n_i) x (n_k - n_i)|^2`` per nearest grid direction.
+    """
+    rng = np.random.default_rng(rng)
+    m = len(normals)
+    votes = np.zeros(len(grid))
+    if m < 3:
+        return votes
+    c = centroids - centroids.min(axis=0)
+    for level in range(1, levels + 1):
+        h = 2.0 ** -level
+        cube = np.floor((c + rng.uniform(0, h, 3)) / h).astype(np.int64)
+        key = (cube[:, 0] * (2 ** 21) + cube[:, 1]) * (2 ** 21) + cube[:, 2]
+        for _ in range(passes):
+            order = np.lexsort((rng.permutation(m), key))
+            i, j, k = order[:-2], order[1:-1], order[2:]
+            same = key[i] == key[k]
+            i, j, k = i[same], j[same], k[same]
+            x = np.cross(normals[j] - normals[i], normals[k] - normals[i])
+            s2 = np.einsum("ij,ij->i", x, x)
+            ok = s2 > 1e-10
+            w = np.cbrt(weights[i[ok]] * weights[j[ok]] * weights[k[ok]]) * s2[ok]
+            votes += np.bincount(grid.nearest(x[ok]), weights=w, minlength=len(grid))
+    return votes
+
+
+def refine_cone_axis(normals: Points, weights: Float, axis: Float, height: float, *, band: float,
+                     iterations: int = 4) -> tuple[Float, float]:
+    """The axis and circle height ``c`` of the normals within ``band`` degrees of the circle
+    ``n . axis = height``: the normal and offset of the plane of their normals."""
+    a, h = np.asarray(axis, np.float64), float(height)
+    for _ in range(iterations):
+        ang = np.abs(np.arcsin(np.clip(normals @ a, -1, 1)) - np.arcsin(np.clip(h, -1, 1)))
+        inl = ang < np.radians(band)
+        if inl.sum() < 3:
+            break
+        w = weights[inl]
+        mean = (normals[inl] * w[:, None]).sum(0) / w.sum()
+        d = normals[inl] - mean
+        _, vecs = np.linalg.eigh((d * w[:, None]).T @ d)
+        new = vecs[:, 0] if vecs[:, 0] @ a >= 0 else -vecs[:, 0]
+        a, h = new, float(mean @ new)
+    return a, h
+
+
+def _height_peaks(k: Float, w: Float, lo: float, hi: float, bins: int = 180, num: int = 3) -> Float:
+    """Peaks of the area-weighted histogram of ``n . a`` within ``lo <= |n . a| <= hi``."""
+    from scipy import ndimage
+
+    sel = (np.abs(k) >= lo) & (np.abs(k) <= hi)
+    if not sel.any():
+        return np.zeros(0)
+    votes, edges = np.histogram(k[sel], bins=bins, range=(-1, 1), weights=w[sel])
+    s = ndimage.gaussian_filter1d(votes, 1.0, mode="constant")
+    peaks = np.flatnonzero((s >= ndimage.maximum_filter1d(s, 5, mode="constant")) & (s > 0.1 * s.max()))
+    peaks = peaks[np.argsort(-s[peaks], kind="stable")][:num]
+    return 0.5 * (edges[peaks] + edges[peaks + 1])
+
+
+# --------------------------------------------------------------------------- refit
+def cone_residuals(points: Points, apex: Float, axis: Float, half_angle: float) -> Float:
+    """Signed distance to the double cone's generator lines (positive outside)."""
+    p = points - apex
+    t = p @ axis
+    rho = np.linalg.norm(p - t[:, None] * axis, axis=1)
+    return rho * np.cos(half_angle) - np.abs(t) * np.sin(half_angle)
+
+
+def fit_cone_points(points: Points, *, init: tuple[Float, Float, float], weights: Float | None = None,
+                    f_scale: float | None = None, max_points: int = 50_000) -> tuple[Float, Float, float, float]:
+    """Geometric least-squares cone through points: ``(apex, axis, half_angle, rms)``.
+
+    Robust (soft-L1 of scale ``f_scale``, default 1 % of the points' spread) least squares of
+    :func:`cone_residuals` from ``init = (apex, axis, half_angle)`` over the apex (3), the
+    axis tilt (2) and the half-angle (1), in centred and scaled coordinates; ``weights``
+    multiply the residuals' squares (the area each point stands for).
+    """
+    from scipy.optimize import least_squares
+
+    p = np.asarray(points, np.float64)
+    if len(p) < 6:
+        raise ValueError(f"a cone fit needs at least 6 points, got {len(p)}")
+    pw = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
+    if len(p) > max_points:
+        stride = int(np.ceil(len(p) / max_points))
+        p, pw = p[::stride], pw[::stride]
+    mid = p.mean(axis=0)
+    unit = float(np.sqrt(((p - mid) ** 2).sum(axis=1).mean())) or 1.0
+    q = (p - mid) / unit
+    sw = np.sqrt(pw / pw.mean())
+    a0 = np.asarray(init[1], np.float64) / np.linalg.norm(init[1])
+    u, v = plane_basis(a0)
+
+    def unpack(x):
+        a = a0 + x[3] * u + x[4] * v
+        return x[:3], a / np.linalg.norm(a), x[5]
+
+    def fun(x):
+        apex, a, alpha = unpack(x)
+        return sw * cone_residuals(q, apex, a, alpha)
+
+    x0 = np.concatenate([(np.asarray(init[0], np.float64) - mid) / unit, [0.0, 0.0, float(init[2])]])
+    fs = 1e-2 if f_scale is None else max(f_scale / unit, 1e-9)
+    res = least_squares(fun, x0, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=60)
+    apex, a, alpha = unpack(res.x)
+    if alpha < 0:
+        alpha = -alpha
+    t = (q - apex) @ a
+    if np.average(t, weights=pw) < 0:                  # the axis points into the nappe of the points
+        a = -a
+    rms = float(np.sqrt(np.average(cone_residuals(q, apex, a, alpha) ** 2, weights=pw))) * unit
+    return apex * unit + mid, a, float(alpha), rms
+
+
+# --------------------------------------------------------------------------- rounds
+def _cone_cosines(frames: FaceFrames, apex: Float, axis: Float, alpha: float) -> Float:
+    """Cosine between each face normal and the outward cone normal at its centroid."""
+    p = frames.centroids - apex
+    t = p @ axis
+    radial = p - t[:, None] * axis
+    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
+    return np.einsum("ij,ij->i", frames.normals, np.cos(alpha) * radial - np.sin(alpha) * axis)
+
+
+def _normal_arc(normals: Points, axis: Float) -> float:
+    """Degrees of turn about the axis the normals cover."""
+    u, v = plane_basis(axis)
+    phi = np.sort(np.arctan2(normals @ v, normals @ u))
+    if len(phi) < 2:
+        return 0.0
+    return float(np.degrees(2 * np.pi - np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi])).max()))
+
+
+def _assign(v, ff, loc, alive, apex, a, alpha, opt):
+    """Tolerance and faces of the cone (local units), alternating with the refit."""
+    assigned = None
+    tol = 0.0
+    for it in range(4):
+        res = cone_residuals(v, apex, a, alpha)
+        cos = _cone_cosines(loc, apex, a, alpha)
+        if assigned is None:
+            near = np.flatnonzero(alive & loc.valid & (np.abs(cos) >= np.cos(np.radians(opt.max_normal))))
+            sel = near[np.abs(res[ff[near]]).max(axis=1) <= 0.02]
+            if len(sel) < opt.min_faces:
+                return None
+            assigned = sel
+        used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
+        t = (v[used] - apex) @ a
+        size = float(np.average(t, weights=vw)) * np.tan(alpha)
+        if not size > 0:
+            return None
+        sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
+        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * size)
+        if tol > opt.max_tolerance * size:
+            return None                               # the faces are no cone
+        sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
+        new = assign_faces(res, ff, loc, cos, tolerance=tol, max_angle=opt.max_normal, sign=sign, allowed=alive,
+                           min_patch=opt.min_patch)
+        if len(new) < opt.min_faces:
+            return None
+        done = np.array_equal(new, assigned)
+        assigned = new
+        if done or it == 3:
+            break
+        used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
+        apex, a, alpha, _ = fit_cone_points(v[used], init=(apex, a, alpha), weights=vw, f_scale=max(tol, 1e-9))
+        if not np.radians(opt.min_angle) <= alpha <= np.radians(opt.max_angle):
+            return None
+    return apex, a, alpha, assigned, tol, size
+
+
+def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
+    """``(t0, t1, rms, arc)`` when the faces pass every gate, else None."""
+    used = np.unique(ff[assigned].reshape(-1))
+    c, s = np.cos(alpha), np.sin(alpha)
+    p = v[used] - apex
+    t = p @ a
+    rho = np.linalg.norm(p - t[:, None] * a, axis=1)
+    h = np.maximum(t * c + rho * s, 0) * c
+    t0, t1 = float(h.min()), float(h.max())
+    if (t1 - t0) / c < opt.min_slant * size or tol > opt.max_tolerance * size:
+        return None
+    arc = angular_span(loc, assigned, apex, a)
+    ok = assigned[loc.valid[assigned]]
+    if arc < opt.min_arc or _normal_arc(loc.normals[ok], a) < opt.min_arc:
+        return None
+    rms = float(np.sqrt(np.mean(cone_residuals(v[used], apex, a, alpha) ** 2)))
+    try:
+        _, _, sphere_rms = fit_sphere_points(np.concatenate([v[used], loc.centroids[assigned]]))
+    except ValueError:
+        sphere_rms = np.inf
+    if sphere_rms <= 1.25 * rms:
+        return None                                   # a sphere's zone: the sphere step's
+    return t0, t1, rms, arc
+
+
+def _apex_seeds(loc, alive, live, a, h, opt):
+    """Seeds about the circle ``n . a = h``: ``(apex, axis opening to the nappe, half-angle,
+    seed faces)`` from the line Hough across the axis and the apex histogram along it."""
+    ang = np.abs(np.arcsin(np.clip(loc.normals[live] @ a, -1, 1)) - np.arcsin(np.clip(h, -1, 1)))
+    band = live[ang < np.radians(opt.band)]
+    if len(band) < opt.min_faces:
+        return
+    alpha = float(np.arcsin(min(abs(h), 1.0)))
+    u, w_ = plane_basis(a)
+    p2 = np.stack([loc.centroids[band] @ u, loc.centroids[band] @ w_], 1)
+    d2 = np.stack([loc.normals[band] @ u, loc.normals[band] @ w_], 1)
+    d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
+    wts = loc.areas[band]
+    lo, hi = p2.min(axis=0), p2.max(axis=0)
+    ext = float(max(hi - lo)) or 1.0
+    lo, hi = lo - 0.5 * ext, hi + 0.5 * ext
+    cell = float(max(hi - lo)) / opt.resolution
+    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    step = int(np.ceil(len(band) / opt.max_lines))
+    acc = circle_hough(p2[::step], d2[::step], wts[::step], origin=lo, cell=cell, shape=shape)
+    for c2 in lo + cell * (circle_peaks(acc, num_peaks=2) + 0.5):
+        near = line_distances_2d(p2, d2, c2) <= 4 * cell
+        if near.sum() < opt.min_faces:
+            continue
+        c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
+        hit = line_distances_2d(p2, d2, c3) <= 2.5 * cell
+        x0 = c3[0] * u + c3[1] * w_
+        rel = loc.centroids[band] - x0
+        t = rel @ a
+        radial = rel - t[:, None] * a
+        rho = np.linalg.norm(radial, axis=1)
+        outward = np.einsum("ij,ij->i", loc.normals[band], radial) >= 0
+        opens = -np.sign(loc.normals[band] @ a) * np.where(outward, 1.0, -1.0)   # +1: opens along +a
+        apex_t = t - opens * rho / np.tan(alpha)
+        base = float(apex_t[hit].min()) if hit.any() else 0.0
+        centres, _, peaks = radius_histogram(apex_t[hit] - base, wts[hit], bin_size=cell)
+        for k in peaks[:2]:
+            top = centres[k] + base
+            seed_mask = hit & (np.abs(apex_t - top) <= 2 * cell)
+            seed = band[seed_mask]
+            seed = seed[alive[seed]]
+            if len(seed) < opt.min_faces:
+                continue
+            side = 1.0 if opens[seed_mask].mean() >= 0 else -1.0
+            yield x0 + top * a, side * a, alpha, seed
+
+
+def _about_axis(v, ff, loc, alive, a0, opt):
+    """Cones about axis peak ``a0`` (local units), taking faces from ``alive`` as found."""
+    live = np.flatnonzero(alive & loc.valid)
+    lo, hi = np.sin(np.radians(opt.min_angle)), np.sin(np.radians(opt.max_angle))
+    for h0 in _height_peaks(loc.normals[live] @ a0, loc.areas[live], lo, hi):
+        a, h = refine_cone_axis(loc.normals[live], loc.areas[live], a0, h0, band=opt.band)
+        if not lo <= abs(h) <= hi:
+            continue
+        for apex, axis, alpha, seed in _apex_seeds(loc, alive, live, a, h, opt):
+            used, vw = vertex_areas(ff, seed, loc.areas, len(v))
+            try:
+                ap1, a1, al1, _ = fit_cone_points(v[used], init=(apex, axis, alpha), weights=vw)
+                got = _assign(v, ff, loc, alive, ap1, a1, al1, opt)
+            except (ValueError, np.linalg.LinAlgError):
+                continue
+            if got is None:
+                continue
+            ap1, a1, al1, assigned, tol, size = got
+            gates = _gates(v, ff, loc, assigned, ap1, a1, al1, tol, size, opt)
+            if gates is not None:
+                alive[assigned] = False
+                yield ap1, a1, al1, assigned, tol, gates, (axis, alpha, apex)
+
+
+def find_cones(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,
+               options: ConeOptions | None = None) -> list[ConeFit]:
+    """Cones of the mesh by the axis and apex Hough transforms (see the module notes).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    frames : FaceFrames
+        Centroids, normals and areas of ``faces``.
+    active : (m,) bool, optional
+        Faces that may be taken; default all.
+    options : ConeOptions, optional
+
+    Returns
+    -------
+    list of ConeFit
+        In the order found (strongest axis peaks first); no two share a face.
+    """
+    opt = options or ConeOptions()
+    inp = local_inputs(vertices, faces, frames, active)
+    v, ff, loc, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
+    grid = direction_grid(opt.directions)
+    fits: list[ConeFit] = []
+    failed: list[Float] = []
+    for _ in range(opt.max_rounds):
+        voting = np.flatnonzero(alive & loc.valid)
+        if len(voting) < opt.min_faces:
+            break
+        raw = cone_axis_hough(loc.centroids[voting], loc.normals[voting], loc.areas[voting], grid,
+                              levels=opt.levels, passes=opt.passes)
+        votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
+        peaks = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.axis_candidates)
+        found = 0
+        for a0, nv in zip(peaks.directions, peaks.votes):
+            if any(abs(a0 @ b) > np.cos(np.radians(opt.peak_separation)) for b in failed):
+                continue
+            before = len(fits)
+            for ap, a, alpha, assigned, tol, (t0, t1, rms, arc), seed in _about_axis(v, ff, loc, alive, a0, opt):
+                info = {"tolerance": float(tol * scale), "rms": float(rms * scale), "arc": float(arc), "axis_votes": float(nv),
+                        "seed_half_angle": float(seed[1])}
+                cone = Cone(ap * scale + origin, a, alpha, t0 * scale, t1 * scale, assigned, info=info)
+                fits.append(ConeFit(cone, fold(seed[0]), float(seed[1]), seed[2] * scale + origin, tol * scale,
+                                    rms * scale, arc))
+                found += 1
+            if len(fits) == before:
+                failed.append(a0)
+        if not found:
+            break
+    return fits
