@@ -26,7 +26,7 @@ Steps, each kept visible in :class:`ConeFit`:
    within :attr:`ConeOptions.max_normal` of its normal, in connected patches; they must turn
    about the axis (centroids and normals alike span ``min_arc``), stay within
    ``max_tolerance`` of the radius, reach along the generators, and no sphere may explain
-   them as well.
+   them as well; they cover at least ``min_coverage`` of the frustum they claim.
 
 Notes
 -----
@@ -79,8 +79,9 @@ class ConeOptions:
         Degrees between a face normal and the cone's.
     min_patch : float
         Connected patches smaller than this fraction of the largest are dropped.
-    min_arc, min_slant : float
-        Gates: degrees of turn about the axis; length along the generators over the mean radius.
+    min_arc, min_slant, min_coverage : float
+        Gates: degrees of turn about the axis; length along the generators over the mean radius;
+        the assigned area over the area of the frustum (within the arc) the primitive claims.
     max_rounds : int
         Voting rounds (faces taken leave between rounds).
     """
@@ -90,12 +91,12 @@ class ConeOptions:
     peak_separation: float = 6.0
     levels: int = 5
     passes: int = 2
-    axis_candidates: int = 6
+    axis_candidates: int = 4
     min_angle: float = 8.0
     max_angle: float = 80.0
     band: float = 3.0
     resolution: int = 96
-    max_lines: int = 2000
+    max_lines: int = 1000
     min_faces: int = 12
     tolerance_sigmas: float = 3.0
     min_tolerance: float = 2e-3
@@ -104,6 +105,7 @@ class ConeOptions:
     min_patch: float = 0.05
     min_arc: float = 60.0
     min_slant: float = 0.1
+    min_coverage: float = 0.5
     max_rounds: int = 3
 
     def __post_init__(self) -> None:
@@ -213,7 +215,7 @@ def cone_residuals(points: Points, apex: Float, axis: Float, half_angle: float) 
 
 
 def fit_cone_points(points: Points, *, init: tuple[Float, Float, float], weights: Float | None = None,
-                    f_scale: float | None = None, max_points: int = 50_000) -> tuple[Float, Float, float, float]:
+                    f_scale: float | None = None, max_points: int = 20_000) -> tuple[Float, Float, float, float]:
     """Geometric least-squares cone through points: ``(apex, axis, half_angle, rms)``.
 
     Robust (soft-L1 of scale ``f_scale``, default 1 % of the points' spread) least squares of
@@ -245,9 +247,26 @@ def fit_cone_points(points: Points, *, init: tuple[Float, Float, float], weights
         apex, a, alpha = unpack(x)
         return sw * cone_residuals(q, apex, a, alpha)
 
+    def jac(x):
+        apex, a, alpha = unpack(x)
+        norm = np.linalg.norm(a0 + x[3] * u + x[4] * v)
+        d = q - apex
+        t = d @ a
+        radial = d - t[:, None] * a
+        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-300)
+        rh = radial / rho[:, None]
+        c, s, sg = np.cos(alpha), np.sin(alpha), np.sign(t)
+        J = np.empty((len(q), 6))
+        J[:, :3] = -(c * rh - (sg * s)[:, None] * a)
+        for col, e in ((3, u), (4, v)):
+            de = (e - (e @ a) * a) / norm
+            J[:, col] = c * (-t * (rh @ de)) - sg * s * (d @ de)
+        J[:, 5] = -rho * s - np.abs(t) * c
+        return J * sw[:, None]
+
     x0 = np.concatenate([(np.asarray(init[0], np.float64) - mid) / unit, [0.0, 0.0, float(init[2])]])
     fs = 1e-2 if f_scale is None else max(f_scale / unit, 1e-9)
-    res = least_squares(fun, x0, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=60)
+    res = least_squares(fun, x0, jac=jac, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=50)
     apex, a, alpha = unpack(res.x)
     if alpha < 0:
         alpha = -alpha
@@ -309,7 +328,8 @@ def _assign(v, ff, loc, alive, apex, a, alpha, opt):
         if done or it == 3:
             break
         used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
-        apex, a, alpha, _ = fit_cone_points(v[used], init=(apex, a, alpha), weights=vw, f_scale=max(tol, 1e-9))
+        apex, a, alpha, _ = fit_cone_points(v[used], init=(apex, a, alpha), weights=vw, f_scale=max(tol, 1e-9),
+                                          max_points=5000)
         if not np.radians(opt.min_angle) <= alpha <= np.radians(opt.max_angle):
             return None
     return apex, a, alpha, assigned, tol, size
@@ -330,6 +350,9 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
     ok = assigned[loc.valid[assigned]]
     if arc < opt.min_arc or _normal_arc(loc.normals[ok], a) < opt.min_arc:
         return None
+    claimed = np.radians(arc) / 2 * s * ((t1 / c) ** 2 - (t0 / c) ** 2)      # arc of the frustum's area
+    if loc.areas[assigned].sum() < opt.min_coverage * claimed:
+        return None                                   # patches far apart are no cone between them
     rms = float(np.sqrt(np.mean(cone_residuals(v[used], apex, a, alpha) ** 2)))
     try:
         _, _, sphere_rms = fit_sphere_points(np.concatenate([v[used], loc.centroids[assigned]]))
@@ -396,9 +419,15 @@ def _about_axis(v, ff, loc, alive, a0, opt):
         if not lo <= abs(h) <= hi:
             continue
         for apex, axis, alpha, seed in _apex_seeds(loc, alive, live, a, h, opt):
+            if (_normal_arc(loc.normals[seed], axis) < opt.min_arc or angular_span(loc, seed, apex, axis) < opt.min_arc):
+                continue                              # no turn about the axis: a plane, an edge
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
+            t = (v[used] - apex) @ axis
+            size = float(np.average(np.abs(t), weights=vw)) * np.tan(alpha)
+            if np.median(np.abs(cone_residuals(v[used], apex, axis, alpha))) > 2 * opt.max_tolerance * size:
+                continue                              # the seed's vertices are not on its cone
             try:
-                ap1, a1, al1, _ = fit_cone_points(v[used], init=(apex, axis, alpha), weights=vw)
+                ap1, a1, al1, _ = fit_cone_points(v[used], init=(apex, axis, alpha), weights=vw, max_points=2000)
                 got = _assign(v, ff, loc, alive, ap1, a1, al1, opt)
             except (ValueError, np.linalg.LinAlgError):
                 continue
