@@ -353,12 +353,14 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
     claimed = np.radians(arc) / 2 * s * ((t1 / c) ** 2 - (t0 / c) ** 2)      # arc of the frustum's area
     if loc.areas[assigned].sum() < opt.min_coverage * claimed:
         return None                                   # patches far apart are no cone between them
+    pts = np.concatenate([v[used], loc.centroids[assigned]])     # centroids: faceted bands fit many surfaces
     rms = float(np.sqrt(np.mean(cone_residuals(v[used], apex, a, alpha) ** 2)))
+    both = float(np.sqrt(np.mean(cone_residuals(pts, apex, a, alpha) ** 2)))
     try:
-        _, _, sphere_rms = fit_sphere_points(np.concatenate([v[used], loc.centroids[assigned]]))
+        _, _, sphere_rms = fit_sphere_points(pts)
     except ValueError:
         sphere_rms = np.inf
-    if sphere_rms <= 1.25 * rms:
+    if sphere_rms <= 1.25 * both:
         return None                                   # a sphere's zone: the sphere step's
     return t0, t1, rms, arc
 

@@ -25,7 +25,8 @@ point of the meridian curvature) and so meets the axis. Steps, each visible in
 5. **Refit** (:func:`fit_torus_points`): robust least squares of
    ``|(rho - R, z)| - r`` over centre, axis and both radii; then the faces within three
    robust sigmas whose normal agrees, in connected patches, and the gates (turn about the
-   axis, ``R >= min_major * r``, no sphere as good).
+   axis and about the tube, ``R >= min_major * r``, coverage of the patch claimed, no sphere
+   as good).
 
 Notes
 -----
@@ -78,8 +79,9 @@ class TorusOptions:
         ``max_tolerance`` times the tube radius.
     max_normal, min_patch : float
         Degrees between a face normal and the torus's; smallest patch kept (fraction).
-    min_arc, min_major : float
-        Gates: degrees of turn about the axis; ``R / r``.
+    min_arc, min_tube, min_major, min_coverage : float
+        Gates: degrees of turn about the axis and of the normals about the tube; ``R / r``;
+        the assigned area over the area of the torus patch (both spans) the primitive claims.
     max_rounds : int
     """
 
@@ -104,7 +106,9 @@ class TorusOptions:
     max_normal: float = 25.0
     min_patch: float = 0.05
     min_arc: float = 45.0
+    min_tube: float = 15.0
     min_major: float = 0.2
+    min_coverage: float = 0.5
     max_rounds: int = 3
 
     def __post_init__(self) -> None:
@@ -184,7 +188,7 @@ def torus_residuals(points: Points, center: Float, axis: Float, major: float, mi
 
 
 def fit_torus_points(points: Points, *, init: tuple, weights: Float | None = None, f_scale: float | None = None,
-                     max_points: int = 50_000) -> tuple[Float, Float, float, float, float]:
+                     max_points: int = 20_000) -> tuple[Float, Float, float, float, float]:
     """Geometric least-squares torus through points: ``(center, axis, R, r, rms)``.
 
     Robust (soft-L1 of scale ``f_scale``, default 1 % of the points' spread) least squares of
@@ -215,9 +219,28 @@ def fit_torus_points(points: Points, *, init: tuple, weights: Float | None = Non
     def fun(x):
         return sw * torus_residuals(q, *unpack(x))
 
+    def jac(x):
+        c, a, big, _ = unpack(x)
+        norm = np.linalg.norm(a0 + x[3] * u + x[4] * v)
+        d = q - c
+        t = d @ a
+        radial = d - t[:, None] * a
+        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-300)
+        rh = radial / rho[:, None]
+        dist = np.maximum(np.hypot(rho - big, t), 1e-300)
+        g0, g1 = (rho - big) / dist, t / dist
+        J = np.empty((len(q), 7))
+        J[:, :3] = -(g0[:, None] * rh + g1[:, None] * a)
+        for col, e in ((3, u), (4, v)):
+            de = (e - (e @ a) * a) / norm
+            J[:, col] = g0 * (-t * (rh @ de)) + g1 * (d @ de)
+        J[:, 5] = -g0
+        J[:, 6] = -1.0
+        return J * sw[:, None]
+
     x0 = np.concatenate([(np.asarray(init[0], np.float64) - mid) / unit, [0.0, 0.0, init[2] / unit, init[3] / unit]])
     fs = 1e-2 if f_scale is None else max(f_scale / unit, 1e-9)
-    res = least_squares(fun, x0, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=60)
+    res = least_squares(fun, x0, jac=jac, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=50)
     c, a, big, small = unpack(res.x)
     small = abs(small)
     rms = float(np.sqrt(np.average(torus_residuals(q, c, a, big, small) ** 2, weights=pw))) * unit
@@ -265,6 +288,14 @@ def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
     return c, a, big, small, assigned, tol
 
 
+def _span(angles: Float) -> float:
+    """Radians of the circle the angles cover (2 pi minus the largest gap)."""
+    phi = np.sort(angles)
+    if len(phi) < 2:
+        return 0.0
+    return float(2 * np.pi - np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi])).max())
+
+
 def _gates(v, ff, loc, assigned, c, a, big, small, tol, opt):
     """``(rms, arc)`` when the faces pass every gate, else None."""
     used = np.unique(ff[assigned].reshape(-1))
@@ -273,12 +304,26 @@ def _gates(v, ff, loc, assigned, c, a, big, small, tol, opt):
     arc = angular_span(loc, assigned, c, a)
     if arc < opt.min_arc:
         return None
+    ok = assigned[loc.valid[assigned]]
+    p = loc.centroids[ok] - c
+    t = p @ a
+    radial = p - t[:, None] * a
+    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
+    tube = _span(np.arctan2(loc.normals[ok] @ a, np.einsum("ij,ij->i", loc.normals[ok], radial)))
+    if np.degrees(tube) < opt.min_tube:
+        return None                                   # the normals do not turn about the tube: a ring
+    # the area of the patch the spans claim, at most (the tube span centred on the outer equator)
+    claimed = np.radians(arc) * small * (big * tube + 2 * small * np.sin(min(tube, 2 * np.pi) / 2))
+    if loc.areas[assigned].sum() < opt.min_coverage * claimed:
+        return None                                   # patches far apart are no torus between them
+    pts = np.concatenate([v[used], loc.centroids[assigned]])     # centroids: faceted bands fit many surfaces
     rms = float(np.sqrt(np.mean(torus_residuals(v[used], c, a, big, small) ** 2)))
+    both = float(np.sqrt(np.mean(torus_residuals(pts, c, a, big, small) ** 2)))
     try:
-        _, _, sphere_rms = fit_sphere_points(np.concatenate([v[used], loc.centroids[assigned]]))
+        _, _, sphere_rms = fit_sphere_points(pts)
     except ValueError:
         sphere_rms = np.inf
-    if sphere_rms <= 1.25 * rms:
+    if sphere_rms <= 1.25 * both:
         return None                                   # a sphere: the sphere step's
     return rms, arc
 
