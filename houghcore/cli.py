@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 
@@ -68,7 +69,7 @@ def _detect_options(p: argparse.ArgumentParser) -> None:
 
     _grid_options(p)
     p.add_argument("--kinds", type=_kinds, default=("sphere",), metavar="KIND,...",
-                   help="primitive kinds, some of sphere,cylinder,plane, or all (default sphere, the paper's)")
+                   help="primitive kinds, some of sphere,cylinder,plane,cone,torus, or all (default sphere, the paper's)")
     p.add_argument("--max-error", type=_positive_float, metavar="E",
                    help="error budget, a fraction of the bounding-box diagonal: no primitive whose own Hausdorff "
                         "error exceeds it is taken, and each takes every connected face within it "
@@ -179,9 +180,13 @@ def _detection_json(mesh, result) -> dict:
     from .engine import all_kinds
 
     for kind in all_kinds():                      # every kind's list, empty when not asked for
-        d[kind + "s"] = [_primitive_json(p) for p in prims if p.kind == kind]
+        d[PLURALS.get(kind, kind + "s")] = [_primitive_json(p) for p in prims if p.kind == kind]
     d["steps"] = [c.as_dict() for c in result.steps]
     return d
+
+
+#: The JSON list of each kind whose plural is not ``kind + "s"``.
+PLURALS = {"torus": "tori"}
 
 
 def _primitive_json(p) -> dict:
@@ -224,6 +229,12 @@ def _describe(p) -> str:
         return f"axis {_vec(p.axis_point)} direction {_vec(p.axis)} radius {p.radius:.6g} height {p.height:.6g}"
     if p.kind == "plane":
         return f"normal {_vec(p.normal)} offset {p.offset:.6g} outline {len(p.outline)} points"
+    if p.kind == "cone":
+        return (f"apex {_vec(p.apex)} direction {_vec(p.axis)} half-angle {math.degrees(p.half_angle):.6g} deg "
+                f"heights {p.t0:.6g}..{p.t1:.6g}")
+    if p.kind == "torus":
+        return (f"centre {_vec(p.center)} direction {_vec(p.axis)} radii R {p.major_radius:.6g} "
+                f"r {p.minor_radius:.6g}")
     return p.obj_line("%.6g")
 
 

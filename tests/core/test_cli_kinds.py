@@ -58,8 +58,15 @@ def test_counts_cap_and_imply_their_kind(scene):
 
 
 def test_bad_kind_is_a_usage_error(scene, capsys):
-    code, _ = _run("detect", scene, "--kinds", "sphere,cone")
-    assert code == 2 and "sphere,cylinder,plane" in capsys.readouterr().err
+    code, _ = _run("detect", scene, "--kinds", "sphere,cone-ish")
+    assert code == 2 and "sphere,cylinder,plane,cone,torus" in capsys.readouterr().err
+
+
+def test_all_kinds_list_cones_and_tori(scene):
+    code, text = _run("detect", scene, "--json", "--resolution", 32, "--kinds", "all")
+    d = json.loads(text)
+    assert code == 0 and d["kinds"] == ["sphere", "cylinder", "plane", "cone", "torus"]
+    assert d["cones"] == [] and d["tori"] == []
 
 
 def test_table_error_columns(scene):
