@@ -388,3 +388,16 @@ def chamfered_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, chamfer=0.1, se
     top = disk(c + a * top_z, radius - chamfer, sections, 3, a)
     bottom = disk(c - a * top_z, radius, sections, 3, -a)
     return wall, ring, top, bottom
+
+
+def filleted_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, fillet=0.15, sections=48, rings=8, tube=6,
+                      axis=(0, 0, 1)):
+    """``(wall, fillet torus band, top cap, bottom cap)``: a cylinder whose top edge is rounded
+    by a quarter torus of tube radius ``fillet`` (``R = radius - fillet``; weld to close it)."""
+    a, _, _ = _frame(axis)
+    c = np.asarray(center, float)
+    wall = open_cylinder(c - a * fillet / 2, radius, height - fillet, sections, rings, a)
+    band = torus(c + a * (height / 2 - fillet), radius - fillet, fillet, sections, tube, a, tube_range=(0.0, 90.0))
+    top = disk(c + a * height / 2, radius - fillet, sections, 3, a)
+    bottom = disk(c - a * height / 2, radius, sections, 3, -a)
+    return wall, band, top, bottom

@@ -174,3 +174,19 @@ def test_options_are_checked():
         TorusOptions(neighbours=0)
     with pytest.raises(ValueError):
         TorusOptions(min_major=-1.0)
+
+
+def test_the_engine_takes_a_fillet_as_a_torus():
+    """A cylinder whose top edge is rounded: wall, quarter-torus fillet, two caps. The fillet's
+    first ring (15 degrees off the wall) lies within the budget of the cylinder, which pays
+    more and takes it; the torus takes the rest of the fillet."""
+    scene = S.weld(S.combine(*S.filleted_cylinder((0, 0, 0), 0.5, 2.0, 0.15, 48, 8, 6, AXIS)))
+    result = run(from_arrays(scene.vertices, scene.faces), Parameters(kinds=all_kinds()))
+    assert sorted(p.kind for p in result.primitives) == ["cylinder", "plane", "plane", "torus"]
+    t = next(p for p in result.primitives if p.kind == "torus")
+    cyl = next(p for p in result.primitives if p.kind == "cylinder")
+    fillet = set(scene.faces_of(1).tolist())
+    assert set(t.faces.tolist()) <= fillet and len(t.faces) >= 0.8 * len(fillet)
+    assert fillet <= set(t.faces.tolist()) | set(cyl.faces.tolist())
+    errs = _errors(t, AXIS * (1.0 - 0.15), AXIS, 0.5 - 0.15, 0.15)
+    assert max(errs) < 1e-4, errs
