@@ -1,7 +1,9 @@
 """Cones by two Hough transforms of the face normals: the axis direction on the direction
 sphere, then the apex from the normal lines; a robust refit of the vertices closes it.
 
-Steps, each kept visible in :class:`ConeFit`:
+The axis Hough lives in :mod:`houghcore.cone_axis`, the surface and its refit in
+:mod:`houghcore.cone_fit` (their public names are importable from here); this module holds
+the options, the apex Hough, the gates and the rounds (:func:`find_cones`). Steps:
 
 1. **Axis Hough** (:func:`cone_axis_hough`): a cone's normals make the constant angle
    ``90 deg - half_angle`` with its axis, so they lie on a small circle of the direction
@@ -41,6 +43,8 @@ import numpy as np
 
 from .assign import vertex_areas, weighted_median
 from .circle_hough import circle_hough, circle_peaks, line_distances_2d, radius_histogram, robust_centre_2d
+from .cone_axis import circle_heights, cone_axis_hough, refine_cone_axis
+from .cone_fit import cone_cosines, cone_residuals, fit_cone_points
 from .cylinder_gates import angular_span
 from .detector_inputs import check_options, local_inputs
 from .directions import direction_grid, direction_peaks, fold, smooth_directions
@@ -129,164 +133,6 @@ class ConeFit:
         return self.cone.faces
 
 
-# --------------------------------------------------------------------------- axis Hough
-def cone_axis_hough(centroids: Points, normals: Points, weights: Float, grid, *, levels: int = 5,
-                    passes: int = 2, rng=0) -> Float:
-    """Votes of face triples for the normal of the plane of their normals (not smoothed).
-
-    Parameters
-    ----------
-    centroids : (m, 3) float64
-        Local units: triples are drawn within cubes of edge ``2**-l``, ``l = 1..levels``.
-    normals : (m, 3) float64
-    weights : (m,) float64
-        Face areas.
-    grid : houghcore.directions.DirectionGrid
-    rng : seed
-
-    Returns
-    -------
-    (N,) float64
-        ``sum (w_i w_j w_k)^(1/3) |(n_j - n_i) x (n_k - n_i)|^2`` per nearest grid direction.
-    """
-    rng = np.random.default_rng(rng)
-    m = len(normals)
-    votes = np.zeros(len(grid))
-    if m < 3:
-        return votes
-    c = centroids - centroids.min(axis=0)
-    for level in range(1, levels + 1):
-        h = 2.0 ** -level
-        cube = np.floor((c + rng.uniform(0, h, 3)) / h).astype(np.int64)
-        key = (cube[:, 0] * (2 ** 21) + cube[:, 1]) * (2 ** 21) + cube[:, 2]
-        for _ in range(passes):
-            order = np.lexsort((rng.permutation(m), key))
-            i, j, k = order[:-2], order[1:-1], order[2:]
-            same = key[i] == key[k]
-            i, j, k = i[same], j[same], k[same]
-            x = np.cross(normals[j] - normals[i], normals[k] - normals[i])
-            s2 = np.einsum("ij,ij->i", x, x)
-            ok = s2 > 1e-10
-            w = np.cbrt(weights[i[ok]] * weights[j[ok]] * weights[k[ok]]) * s2[ok]
-            votes += np.bincount(grid.nearest(x[ok]), weights=w, minlength=len(grid))
-    return votes
-
-
-def refine_cone_axis(normals: Points, weights: Float, axis: Float, height: float, *, band: float,
-                     iterations: int = 4) -> tuple[Float, float]:
-    """The axis and circle height ``c`` of the normals within ``band`` degrees of the circle
-    ``n . axis = height``: the normal and offset of the plane of their normals."""
-    a, h = np.asarray(axis, np.float64), float(height)
-    for _ in range(iterations):
-        ang = np.abs(np.arcsin(np.clip(normals @ a, -1, 1)) - np.arcsin(np.clip(h, -1, 1)))
-        inl = ang < np.radians(band)
-        if inl.sum() < 3:
-            break
-        w = weights[inl]
-        mean = (normals[inl] * w[:, None]).sum(0) / w.sum()
-        d = normals[inl] - mean
-        _, vecs = np.linalg.eigh((d * w[:, None]).T @ d)
-        new = vecs[:, 0] if vecs[:, 0] @ a >= 0 else -vecs[:, 0]
-        a, h = new, float(mean @ new)
-    return a, h
-
-
-def _height_peaks(k: Float, w: Float, lo: float, hi: float, bins: int = 180, num: int = 3) -> Float:
-    """Peaks of the area-weighted histogram of ``n . a`` within ``lo <= |n . a| <= hi``."""
-    from scipy import ndimage
-
-    sel = (np.abs(k) >= lo) & (np.abs(k) <= hi)
-    if not sel.any():
-        return np.zeros(0)
-    votes, edges = np.histogram(k[sel], bins=bins, range=(-1, 1), weights=w[sel])
-    s = ndimage.gaussian_filter1d(votes, 1.0, mode="constant")
-    peaks = np.flatnonzero((s >= ndimage.maximum_filter1d(s, 5, mode="constant")) & (s > 0.1 * s.max()))
-    peaks = peaks[np.argsort(-s[peaks], kind="stable")][:num]
-    return 0.5 * (edges[peaks] + edges[peaks + 1])
-
-
-# --------------------------------------------------------------------------- refit
-def cone_residuals(points: Points, apex: Float, axis: Float, half_angle: float) -> Float:
-    """Signed distance to the double cone's generator lines (positive outside)."""
-    p = points - apex
-    t = p @ axis
-    rho = np.linalg.norm(p - t[:, None] * axis, axis=1)
-    return rho * np.cos(half_angle) - np.abs(t) * np.sin(half_angle)
-
-
-def fit_cone_points(points: Points, *, init: tuple[Float, Float, float], weights: Float | None = None,
-                    f_scale: float | None = None, max_points: int = 20_000) -> tuple[Float, Float, float, float]:
-    """Geometric least-squares cone through points: ``(apex, axis, half_angle, rms)``.
-
-    Robust (soft-L1 of scale ``f_scale``, default 1 % of the points' spread) least squares of
-    :func:`cone_residuals` from ``init = (apex, axis, half_angle)`` over the apex (3), the
-    axis tilt (2) and the half-angle (1), in centred and scaled coordinates; ``weights``
-    multiply the residuals' squares (the area each point stands for).
-    """
-    from scipy.optimize import least_squares
-
-    p = np.asarray(points, np.float64)
-    if len(p) < 6:
-        raise ValueError(f"a cone fit needs at least 6 points, got {len(p)}")
-    pw = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
-    if len(p) > max_points:
-        stride = int(np.ceil(len(p) / max_points))
-        p, pw = p[::stride], pw[::stride]
-    mid = p.mean(axis=0)
-    unit = float(np.sqrt(((p - mid) ** 2).sum(axis=1).mean())) or 1.0
-    q = (p - mid) / unit
-    sw = np.sqrt(pw / pw.mean())
-    a0 = np.asarray(init[1], np.float64) / np.linalg.norm(init[1])
-    u, v = plane_basis(a0)
-
-    def unpack(x):
-        a = a0 + x[3] * u + x[4] * v
-        return x[:3], a / np.linalg.norm(a), x[5]
-
-    def fun(x):
-        apex, a, alpha = unpack(x)
-        return sw * cone_residuals(q, apex, a, alpha)
-
-    def jac(x):
-        apex, a, alpha = unpack(x)
-        norm = np.linalg.norm(a0 + x[3] * u + x[4] * v)
-        d = q - apex
-        t = d @ a
-        radial = d - t[:, None] * a
-        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-300)
-        rh = radial / rho[:, None]
-        c, s, sg = np.cos(alpha), np.sin(alpha), np.sign(t)
-        J = np.empty((len(q), 6))
-        J[:, :3] = -(c * rh - (sg * s)[:, None] * a)
-        for col, e in ((3, u), (4, v)):
-            de = (e - (e @ a) * a) / norm
-            J[:, col] = c * (-t * (rh @ de)) - sg * s * (d @ de)
-        J[:, 5] = -rho * s - np.abs(t) * c
-        return J * sw[:, None]
-
-    x0 = np.concatenate([(np.asarray(init[0], np.float64) - mid) / unit, [0.0, 0.0, float(init[2])]])
-    fs = 1e-2 if f_scale is None else max(f_scale / unit, 1e-9)
-    res = least_squares(fun, x0, jac=jac, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=50)
-    apex, a, alpha = unpack(res.x)
-    if alpha < 0:
-        alpha = -alpha
-    t = (q - apex) @ a
-    if np.average(t, weights=pw) < 0:                  # the axis points into the nappe of the points
-        a = -a
-    rms = float(np.sqrt(np.average(cone_residuals(q, apex, a, alpha) ** 2, weights=pw))) * unit
-    return apex * unit + mid, a, float(alpha), rms
-
-
-# --------------------------------------------------------------------------- rounds
-def _cone_cosines(frames: FaceFrames, apex: Float, axis: Float, alpha: float) -> Float:
-    """Cosine between each face normal and the outward cone normal at its centroid."""
-    p = frames.centroids - apex
-    t = p @ axis
-    radial = p - t[:, None] * axis
-    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    return np.einsum("ij,ij->i", frames.normals, np.cos(alpha) * radial - np.sin(alpha) * axis)
-
-
 def _normal_arc(normals: Points, axis: Float) -> float:
     """Degrees of turn about the axis the normals cover."""
     u, v = plane_basis(axis)
@@ -302,7 +148,7 @@ def _assign(v, ff, loc, alive, apex, a, alpha, opt):
     tol = 0.0
     for it in range(4):
         res = cone_residuals(v, apex, a, alpha)
-        cos = _cone_cosines(loc, apex, a, alpha)
+        cos = cone_cosines(loc, apex, a, alpha)
         if assigned is None:
             near = np.flatnonzero(alive & loc.valid & (np.abs(cos) >= np.cos(np.radians(opt.max_normal))))
             sel = near[np.abs(res[ff[near]]).max(axis=1) <= 0.02]
@@ -416,7 +262,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     """Cones about axis peak ``a0`` (local units), taking faces from ``alive`` as found."""
     live = np.flatnonzero(alive & loc.valid)
     lo, hi = np.sin(np.radians(opt.min_angle)), np.sin(np.radians(opt.max_angle))
-    for h0 in _height_peaks(loc.normals[live] @ a0, loc.areas[live], lo, hi):
+    for h0 in circle_heights(loc.normals[live] @ a0, loc.areas[live], lo, hi):
         a, h = refine_cone_axis(loc.normals[live], loc.areas[live], a0, h0, band=opt.band)
         if not lo <= abs(h) <= hi:
             continue

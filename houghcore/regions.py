@@ -216,7 +216,7 @@ def _cone_rebuild(p, which, vertices, faces):
 
 
 def _cone_refit(p, which, vertices, faces):
-    from .cone import fit_cone_points
+    from .cone_fit import fit_cone_points
 
     try:
         apex, a, alpha, _ = fit_cone_points(_points(vertices, faces, which), init=(p.apex, p.axis, p.half_angle))
@@ -242,7 +242,7 @@ def _torus_normal(p, x):
 
 
 def _torus_refit(p, which, vertices, faces):
-    from .torus import fit_torus_points
+    from .torus_fit import fit_torus_points
 
     try:
         c, a, big, small, _ = fit_torus_points(_points(vertices, faces, which),

@@ -4,8 +4,10 @@ a robust refit of the vertices closes it.
 
 A torus is a circle of radius ``r`` (the tube) swept about an axis at distance ``R``. Its
 normal line at a point passes through the circle of centres (at distance ``r``: the focal
-point of the meridian curvature) and so meets the axis. Steps, each visible in
-:class:`TorusFit`:
+point of the meridian curvature) and so meets the axis. The curvatures live in
+:mod:`houghcore.curvature`, the surface and its refit in :mod:`houghcore.torus_fit` (their
+public names are importable from here); this module holds the options, the Hough steps, the
+gates and the rounds (:func:`find_tori`). Steps:
 
 1. **Principal curvatures** (:func:`principal_curvatures`): per face, the shape operator
    ``dn = S dp`` fitted over its nearest faces gives the two principal curvatures and
@@ -42,12 +44,14 @@ import numpy as np
 from .assign import vertex_areas, weighted_median
 from .axis_hough import direction_hough
 from .circle_hough import circle_hough, circle_peaks, line_distances_2d, robust_centre_2d
+from .curvature import principal_curvatures
 from .cylinder_gates import angular_span
 from .detector_inputs import check_options, local_inputs
 from .directions import direction_grid, direction_peaks, smooth_directions
 from .normals import FaceFrames
 from .primitives import Torus, plane_basis
 from .sphere import MAD_TO_SIGMA, assign_faces, fit_sphere_points
+from .torus_fit import fit_torus_points, torus_cosines, torus_residuals
 from .typed import Bool, Faces, Float, Int, Points
 
 __all__ = ["TorusFit", "TorusOptions", "find_tori", "fit_torus_points", "principal_curvatures", "torus_residuals"]
@@ -132,134 +136,6 @@ class TorusFit:
         return self.torus.faces
 
 
-# --------------------------------------------------------------------------- curvature
-def principal_curvatures(centroids: Points, normals: Points, *, neighbours: int = 8,
-                         max_angle: float = 40.0) -> tuple[Float, Points]:
-    """Principal curvatures ``(m, 2)`` and directions ``(m, 2, 3)`` of each face.
-
-    The shape operator ``dn = S dp`` (``S`` symmetric on the tangent plane) is fitted by least
-    squares over the face's ``neighbours`` nearest centroids whose normals turn less than
-    ``max_angle`` degrees; with the outward normals of a sphere of radius ``R`` both
-    curvatures are ``1 / R`` (the focal point ``p - n / kappa`` is its centre). Faces with
-    too few neighbours get curvatures 0.
-    """
-    from scipy.spatial import cKDTree
-
-    m = len(centroids)
-    kap = np.zeros((m, 2))
-    dirs = np.zeros((m, 2, 3))
-    if m < 4:
-        return kap, dirs
-    k = min(neighbours + 1, m)
-    _, j = cKDTree(centroids).query(centroids, k=k)
-    j = j[:, 1:]
-    e = np.where(np.abs(normals[:, :1]) < 0.6, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
-    u = e - np.einsum("ij,ij->i", e, normals)[:, None] * normals
-    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-300)
-    w = np.cross(normals, u)
-    dp = centroids[j] - centroids[:, None]
-    dn = normals[j] - normals[:, None]
-    ok = (np.einsum("ikx,ix->ik", normals[j], normals) >= np.cos(np.radians(max_angle))).astype(np.float64)
-    pu, pw = np.einsum("ikx,ix->ik", dp, u) * ok, np.einsum("ikx,ix->ik", dp, w) * ok
-    nu, nw = np.einsum("ikx,ix->ik", dn, u) * ok, np.einsum("ikx,ix->ik", dn, w) * ok
-    suu, sww, suw = (pu * pu).sum(1), (pw * pw).sum(1), (pu * pw).sum(1)
-    A = np.zeros((m, 3, 3))
-    A[:, 0, 0], A[:, 0, 1], A[:, 1, 0] = suu, suw, suw
-    A[:, 1, 1], A[:, 1, 2], A[:, 2, 1], A[:, 2, 2] = suu + sww, suw, suw, sww
-    b = np.stack([(pu * nu).sum(1), (pw * nu).sum(1) + (pu * nw).sum(1), (pw * nw).sum(1)], 1)
-    good = (ok.sum(1) >= 3) & (np.linalg.det(A) > 1e-30 * np.maximum(suu + sww, 1e-300) ** 3)
-    if not good.any():
-        return kap, dirs
-    s = np.linalg.solve(A[good], b[good][..., None])[..., 0]
-    S = np.stack([np.stack([s[:, 0], s[:, 1]], 1), np.stack([s[:, 1], s[:, 2]], 1)], 1)
-    vals, vecs = np.linalg.eigh(S)                          # (g, 2), (g, 2, 2) columns
-    kap[good] = vals
-    dirs[good] = np.einsum("gab,gx->gbx", vecs[:, :1, :], u[good]) + np.einsum("gab,gx->gbx", vecs[:, 1:, :], w[good])
-    return kap, dirs
-
-
-# --------------------------------------------------------------------------- refit
-def torus_residuals(points: Points, center: Float, axis: Float, major: float, minor: float) -> Float:
-    """Signed distance to the torus (positive outside the tube)."""
-    p = points - center
-    t = p @ axis
-    rho = np.linalg.norm(p - t[:, None] * axis, axis=1)
-    return np.hypot(rho - major, t) - minor
-
-
-def fit_torus_points(points: Points, *, init: tuple, weights: Float | None = None, f_scale: float | None = None,
-                     max_points: int = 20_000) -> tuple[Float, Float, float, float, float]:
-    """Geometric least-squares torus through points: ``(center, axis, R, r, rms)``.
-
-    Robust (soft-L1 of scale ``f_scale``, default 1 % of the points' spread) least squares of
-    :func:`torus_residuals` from ``init = (center, axis, R, r)`` over the centre (3), the axis
-    tilt (2) and both radii, in centred and scaled coordinates; ``weights`` multiply the
-    residuals' squares.
-    """
-    from scipy.optimize import least_squares
-
-    p = np.asarray(points, np.float64)
-    if len(p) < 7:
-        raise ValueError(f"a torus fit needs at least 7 points, got {len(p)}")
-    pw = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
-    if len(p) > max_points:
-        stride = int(np.ceil(len(p) / max_points))
-        p, pw = p[::stride], pw[::stride]
-    mid = p.mean(axis=0)
-    unit = float(np.sqrt(((p - mid) ** 2).sum(axis=1).mean())) or 1.0
-    q = (p - mid) / unit
-    sw = np.sqrt(pw / pw.mean())
-    a0 = np.asarray(init[1], np.float64) / np.linalg.norm(init[1])
-    u, v = plane_basis(a0)
-
-    def unpack(x):
-        a = a0 + x[3] * u + x[4] * v
-        return x[:3], a / np.linalg.norm(a), x[5], x[6]
-
-    def fun(x):
-        return sw * torus_residuals(q, *unpack(x))
-
-    def jac(x):
-        c, a, big, _ = unpack(x)
-        norm = np.linalg.norm(a0 + x[3] * u + x[4] * v)
-        d = q - c
-        t = d @ a
-        radial = d - t[:, None] * a
-        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-300)
-        rh = radial / rho[:, None]
-        dist = np.maximum(np.hypot(rho - big, t), 1e-300)
-        g0, g1 = (rho - big) / dist, t / dist
-        J = np.empty((len(q), 7))
-        J[:, :3] = -(g0[:, None] * rh + g1[:, None] * a)
-        for col, e in ((3, u), (4, v)):
-            de = (e - (e @ a) * a) / norm
-            J[:, col] = g0 * (-t * (rh @ de)) + g1 * (d @ de)
-        J[:, 5] = -g0
-        J[:, 6] = -1.0
-        return J * sw[:, None]
-
-    x0 = np.concatenate([(np.asarray(init[0], np.float64) - mid) / unit, [0.0, 0.0, init[2] / unit, init[3] / unit]])
-    fs = 1e-2 if f_scale is None else max(f_scale / unit, 1e-9)
-    res = least_squares(fun, x0, jac=jac, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=50)
-    c, a, big, small = unpack(res.x)
-    small = abs(small)
-    rms = float(np.sqrt(np.average(torus_residuals(q, c, a, big, small) ** 2, weights=pw))) * unit
-    from .directions import fold
-
-    return c * unit + mid, fold(a), float(big * unit), float(small * unit), rms
-
-
-# --------------------------------------------------------------------------- rounds
-def _torus_cosines(frames: FaceFrames, c: Float, a: Float, big: float) -> Float:
-    p = frames.centroids - c
-    t = p @ a
-    radial = p - t[:, None] * a
-    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    off = frames.centroids - (c + big * radial)
-    off /= np.maximum(np.linalg.norm(off, axis=1, keepdims=True), 1e-300)
-    return np.einsum("ij,ij->i", frames.normals, off)
-
-
 def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
     """Alternate refit and assignment (local units); None when the faces are no torus."""
     assigned = seed
@@ -275,7 +151,7 @@ def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
         tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * small)
         if tol > opt.max_tolerance * small:
             return None                               # the faces are no torus of this tube
-        cos = _torus_cosines(loc, c, a, big)
+        cos = torus_cosines(loc, c, a, big)
         sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
         new = assign_faces(res, ff, loc, cos, tolerance=tol, max_angle=opt.max_normal, sign=sign, allowed=alive,
                            min_patch=opt.min_patch)
