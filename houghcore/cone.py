@@ -13,7 +13,9 @@ the options, the apex Hough, the gates and the rounds (:func:`find_cones`). Step
    plane, cast no vote). Triples are drawn inside cubes of several sizes, so each face meets
    partners at every scale; votes land on the shared direction grid
    (:mod:`houghcore.directions`), are smoothed and their peaks tried.
-2. **Circle of normals**: about an axis peak, a histogram of ``n . a`` over the faces gives
+2. **Circle of normals**: about an axis peak, the faces are first split by where their normal
+   lines cross the plane across it (coaxial surfaces apart in space, step 3's line Hough);
+   for each place a histogram of ``n . a`` over its faces gives
    the circles' heights ``c = +-sin(half_angle)`` (cylinders at 0 and planes at +-1 are left
    out); the faces of a circle refine the axis to the normal of the plane of their normals
    (smallest eigenvector of their covariance) and ``c`` to its offset (:func:`refine_cone_axis`).
@@ -67,8 +69,8 @@ class ConeOptions:
         Direction grid size, Gaussian width of its votes (grid spacings), degrees between peaks.
     levels, passes : int
         Triple scales (cubes of 1/2 .. 1/2**levels of the diagonal) and passes per scale.
-    axis_candidates : int
-        Axis peaks tried per round.
+    axis_candidates, axis_places : int
+        Axis peaks tried per round; places (2-D line-Hough peaks across the axis) per peak.
     min_angle, max_angle : float
         Degrees: the half-angles a cone may have (nearer 0 it is a cylinder, nearer 90 a plane).
     band : float
@@ -96,6 +98,7 @@ class ConeOptions:
     levels: int = 5
     passes: int = 2
     axis_candidates: int = 4
+    axis_places: int = 3
     min_angle: float = 8.0
     max_angle: float = 80.0
     band: float = 3.0
@@ -211,6 +214,32 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
     return t0, t1, rms, arc
 
 
+def _traces(loc, faces: Int, a: Float, opt, num: int = 2, *, min_ratio: float = 0.1, weight: float = 1.0):
+    """Where the axis (direction ``a``) crosses the plane across it: the normal lines of
+    ``faces`` projected on that plane meet there (2-D line Hough, lines weighing
+    ``area ** weight``, peaks of at least ``min_ratio`` of the highest refined to the lines'
+    least-squares point). Yields ``(point on the axis, mask of the faces whose lines pass
+    it, cell)``."""
+    u, w_ = plane_basis(a)
+    p2 = np.stack([loc.centroids[faces] @ u, loc.centroids[faces] @ w_], 1)
+    d2 = np.stack([loc.normals[faces] @ u, loc.normals[faces] @ w_], 1)
+    d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
+    wts = loc.areas[faces] ** weight
+    lo, hi = p2.min(axis=0), p2.max(axis=0)
+    ext = float(max(hi - lo)) or 1.0
+    lo, hi = lo - 0.5 * ext, hi + 0.5 * ext
+    cell = float(max(hi - lo)) / opt.resolution
+    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    step = int(np.ceil(len(faces) / opt.max_lines))
+    acc = circle_hough(p2[::step], d2[::step], wts[::step], origin=lo, cell=cell, shape=shape)
+    for c2 in lo + cell * (circle_peaks(acc, num_peaks=num, min_ratio=min_ratio) + 0.5):
+        near = line_distances_2d(p2, d2, c2) <= 4 * cell
+        if near.sum() < opt.min_faces:
+            continue
+        c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
+        yield c3[0] * u + c3[1] * w_, line_distances_2d(p2, d2, c3) <= 2.5 * cell, cell
+
+
 def _apex_seeds(loc, alive, live, a, h, opt):
     """Seeds about the circle ``n . a = h``: ``(apex, axis opening to the nappe, half-angle,
     seed faces)`` from the line Hough across the axis and the apex histogram along it."""
@@ -219,25 +248,8 @@ def _apex_seeds(loc, alive, live, a, h, opt):
     if len(band) < opt.min_faces:
         return
     alpha = float(np.arcsin(min(abs(h), 1.0)))
-    u, w_ = plane_basis(a)
-    p2 = np.stack([loc.centroids[band] @ u, loc.centroids[band] @ w_], 1)
-    d2 = np.stack([loc.normals[band] @ u, loc.normals[band] @ w_], 1)
-    d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
     wts = loc.areas[band]
-    lo, hi = p2.min(axis=0), p2.max(axis=0)
-    ext = float(max(hi - lo)) or 1.0
-    lo, hi = lo - 0.5 * ext, hi + 0.5 * ext
-    cell = float(max(hi - lo)) / opt.resolution
-    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
-    step = int(np.ceil(len(band) / opt.max_lines))
-    acc = circle_hough(p2[::step], d2[::step], wts[::step], origin=lo, cell=cell, shape=shape)
-    for c2 in lo + cell * (circle_peaks(acc, num_peaks=2) + 0.5):
-        near = line_distances_2d(p2, d2, c2) <= 4 * cell
-        if near.sum() < opt.min_faces:
-            continue
-        c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
-        hit = line_distances_2d(p2, d2, c3) <= 2.5 * cell
-        x0 = c3[0] * u + c3[1] * w_
+    for x0, hit, cell in _traces(loc, band, a, opt):
         rel = loc.centroids[band] - x0
         t = rel @ a
         radial = rel - t[:, None] * a
@@ -258,15 +270,27 @@ def _apex_seeds(loc, alive, live, a, h, opt):
             yield x0 + top * a, side * a, alpha, seed
 
 
-def _about_axis(v, ff, loc, alive, a0, opt):
-    """Cones about axis peak ``a0`` (local units), taking faces from ``alive`` as found."""
+def _circles(loc, alive, a0, opt):
+    """The circles of normals about axis peak ``a0``, per place the axis may be (coaxial
+    surfaces apart in space are read apart): ``(faces about that place, axis, height)``."""
     live = np.flatnonzero(alive & loc.valid)
     lo, hi = np.sin(np.radians(opt.min_angle)), np.sin(np.radians(opt.max_angle))
-    for h0 in circle_heights(loc.normals[live] @ a0, loc.areas[live], lo, hi):
-        a, h = refine_cone_axis(loc.normals[live], loc.areas[live], a0, h0, band=opt.band)
-        if not lo <= abs(h) <= hi:
-            continue
-        for apex, axis, alpha, seed in _apex_seeds(loc, alive, live, a, h, opt):
+    k = np.abs(loc.normals[live] @ a0)
+    sel = live[(k >= lo) & (k <= hi)]
+    if len(sel) < opt.min_faces:
+        return
+    for _, hit, _ in _traces(loc, sel, a0, opt, num=opt.axis_places, min_ratio=0.03, weight=0.5):  # small beside big
+        here = sel[hit]
+        for h0 in circle_heights(loc.normals[here] @ a0, loc.areas[here], lo, hi):
+            a, h = refine_cone_axis(loc.normals[here], loc.areas[here], a0, h0, band=opt.band)
+            if lo <= abs(h) <= hi:
+                yield here, a, h
+
+
+def _about_axis(v, ff, loc, alive, a0, opt):
+    """Cones about axis peak ``a0`` (local units), taking faces from ``alive`` as found."""
+    for here, a, h in _circles(loc, alive, a0, opt):
+        for apex, axis, alpha, seed in _apex_seeds(loc, alive, here[alive[here]], a, h, opt):
             if (_normal_arc(loc.normals[seed], axis) < opt.min_arc or angular_span(loc, seed, apex, axis) < opt.min_arc):
                 continue                              # no turn about the axis: a plane, an edge
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .primitives import Sphere, parse_primitive_line
+from .primitives import PRIMITIVE_TAGS, Sphere, parse_primitive_line
 
 #: Preview formats :func:`write_preview` writes (trimesh picks the writer by extension).
 PREVIEW_FORMATS = (".glb", ".ply", ".obj", ".stl")
@@ -300,8 +300,8 @@ def _obj_style(mesh, part) -> dict:
 
 
 def read_obj_primitives(path) -> list:
-    """The primitives stored as ``#sphere``, ``#cylinder`` and ``#plane`` comment lines in an
-    OBJ (:func:`houghcore.primitives.parse_primitive_line`), in file order.
+    """The primitives stored as ``#sphere``, ``#cylinder``, ``#plane``, ``#cone`` and ``#torus``
+    comment lines in an OBJ (:func:`houghcore.primitives.parse_primitive_line`), in file order.
 
     Raises
     ------
@@ -310,7 +310,7 @@ def read_obj_primitives(path) -> list:
     """
     text = Path(path).read_bytes().decode("utf-8", errors="replace")
     found = (parse_primitive_line(line) for line in text.splitlines()
-             if line.lstrip().startswith(("#sphere", "#cylinder", "#plane")))
+             if line.lstrip().startswith(PRIMITIVE_TAGS))
     return [p for p in found if p is not None]
 
 

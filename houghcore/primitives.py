@@ -541,6 +541,8 @@ def _parse_torus(nums: list[float]) -> Torus | None:
 
 
 _PARSERS = {"#cylinder": _parse_cylinder, "#plane": _parse_plane, "#cone": _parse_cone, "#torus": _parse_torus}
+#: The comment tags of every primitive line :func:`parse_primitive_line` reads.
+PRIMITIVE_TAGS = ("#sphere", *_PARSERS)
 
 
 def _parse_other(parts: list[str]):

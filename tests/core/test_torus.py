@@ -190,3 +190,25 @@ def test_the_engine_takes_a_fillet_as_a_torus():
     assert fillet <= set(t.faces.tolist()) | set(cyl.faces.tolist())
     errs = _errors(t, AXIS * (1.0 - 0.15), AXIS, 0.5 - 0.15, 0.15)
     assert max(errs) < 1e-4, errs
+
+
+def test_an_o_ring_beside_a_chamfered_part_round_trips_through_the_obj(tmp_path):
+    """Coaxial in direction but apart in space: the small chamfer is read apart from the big
+    torus; every primitive line is read back from the written OBJ."""
+    from houghcore.export import read_obj_primitives, write_obj
+    from houghcore.pipeline import simplify
+
+    scene = S.weld(S.combine(S.torus((0, 0, 0), 1.0, 0.3, 64, 24, AXIS),
+                             *S.chamfered_cylinder((3, 0, 0), 0.5, 2.0, 0.1, 48, 8, AXIS)))
+    mesh = from_arrays(scene.vertices, scene.faces)
+    result = run(mesh, Parameters(kinds=all_kinds()))
+    assert sorted(p.kind for p in result.primitives) == ["cone", "cylinder", "plane", "plane", "torus"]
+    for kind, label in (("torus", 0), ("cone", 2)):
+        p = next(q for q in result.primitives if q.kind == kind)
+        assert set(scene.labels[p.faces].tolist()) == {label} and len(p.faces) == len(scene.faces_of(label))
+    simp = simplify(mesh, result.primitives)
+    write_obj(tmp_path / "out.obj", simp.vertices, simp.faces, primitives=simp.primitives)
+    back = read_obj_primitives(tmp_path / "out.obj")
+    assert [p.kind for p in back] == [p.kind for p in result.primitives]
+    t = next(p for p in back if p.kind == "torus")
+    assert (t.major_radius, t.minor_radius) == pytest.approx((1.0, 0.3), abs=1e-6)
