@@ -296,7 +296,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
             t = (v[used] - apex) @ axis
             size = float(np.average(np.abs(t), weights=vw)) * np.tan(alpha)
-            if np.median(np.abs(cone_residuals(v[used], apex, axis, alpha))) > 2 * opt.max_tolerance * size:
+            if np.median(np.abs(cone_residuals(v[used], apex, axis, alpha))) > opt.max_tolerance * size:
                 continue                              # the seed's vertices are not on its cone
             try:
                 ap1, a1, al1, _ = fit_cone_points(v[used], init=(apex, axis, alpha), weights=vw, max_points=2000)

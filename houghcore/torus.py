@@ -316,6 +316,9 @@ def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Boo
             axes = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.axis_candidates)
             for a0 in axes.directions:
                 for c0, big0, seed in _circle_seeds(loc, alive, cand, q, a0, opt):
+                    used = np.unique(ff[seed].reshape(-1))
+                    if np.median(np.abs(torus_residuals(v[used], c0, a0, big0, r0))) > 2 * opt.max_tolerance * r0:
+                        continue                      # the seed's vertices are not on its torus
                     try:
                         got = _refine(v, ff, loc, alive, seed, c0, a0, big0, r0, opt)
                     except (ValueError, np.linalg.LinAlgError):
