@@ -29,14 +29,16 @@ HIGHLIGHT = "#d81b60"
 #: ONE colour per primitive kind: accepted primitives in the 3-D view, their legend entries,
 #: the lists' swatches. ``KIND_RGB`` is the same palette as 0..255 integers, for reuse by
 #: non-Qt code (e.g. ``houghcore.report``) without importing pyvista.
-KINDS = ("sphere", "cylinder", "plane")
+KINDS = ("sphere", "cylinder", "plane", "cone", "torus")
 KIND_COLORS: dict[str, str] = {"sphere": "#2ca02c",      # green, as in the paper's Fig. 4
                                "cylinder": "#1f5fbf",    # strong blue (darker than the mesh)
-                               "plane": "#c08a00"}       # ochre
+                               "plane": "#c08a00",       # ochre
+                               "cone": "#8e3fbf",        # purple
+                               "torus": "#138f8f"}       # teal
 KIND_RGB: dict[str, tuple[int, int, int]] = {
     k: (int(h[1:3], 16), int(h[3:5], 16), int(h[5:7], 16)) for k, h in KIND_COLORS.items()}
 
-_PLURAL = {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes"}
+_PLURAL = {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes", "cone": "cones", "torus": "tori"}
 
 
 def kind_name(kind: str, n: int = 1) -> str:

@@ -56,7 +56,7 @@ def default_layers() -> dict[str, LayerStyle]:
 class Substitution:
     """One primitive accepted (or rejected) for the faces it replaces.
 
-    ``kind`` is "sphere", "cylinder" or "plane". A sphere is ``center``/``radius``; ``cell``
+    ``kind`` is one of the engine's kinds (:data:`KINDS`). A sphere is ``center``/``radius``; ``cell``
     and ``cell_size`` name the accumulator peak it came from (a rejected peak is excluded
     from the peak search again only on a grid of the same cube size). A cylinder or plane
     keeps its parameters in ``params`` (the primitive's ``as_dict`` without faces and
@@ -91,13 +91,14 @@ class Substitution:
         """From a :class:`houghcore.primitives.Cylinder` or ``Plane``."""
         import numpy as np
 
-        params = {k: v for k, v in prim.as_dict(with_faces=False).items() if k in _PARAMS[prim.kind]}
-        if prim.kind == "cylinder":
-            mid = prim.axis_point + 0.5 * (prim.h0 + prim.h1) * prim.axis
-            center, radius = mid, float(prim.radius)
-        else:
-            center = prim.outline.mean(axis=0) if prim.bounded else prim.offset * prim.normal
-            radius = 0.0
+        from .kinds import center_of
+
+        if prim.kind in _PARAMS:
+            params = {k: v for k, v in prim.as_dict(with_faces=False).items() if k in _PARAMS[prim.kind]}
+        else:                                   # any other kind: its exact OBJ line
+            params = {"line": prim.obj_line("%.17g")}
+        center = center_of(prim)
+        radius = float(prim.radius) if prim.kind == "cylinder" else 0.0
         return cls(tuple(float(v) for v in np.asarray(center)), radius, tuple(int(v) for v in prim.faces),
                    (0, 0, 0), 0.0, float(len(prim.faces)), dict(prim.info), prim.kind, params)
 
@@ -118,6 +119,15 @@ class Substitution:
         if self.kind == "sphere":
             return self.sphere()
         faces, p = np.asarray(self.faces, np.int64), self.params
+        if "line" in p:                         # a kind kept as its OBJ line (cone, torus, ...)
+            from dataclasses import replace
+
+            from houghcore.primitives import parse_primitive_line
+
+            prim = parse_primitive_line(str(p["line"]))
+            if prim is None or prim.kind != self.kind:
+                raise ValueError(f"not a {self.kind} line: {str(p['line'])[:60]!r}")
+            return replace(prim, faces=faces, info=dict(self.info))
         if self.kind == "cylinder":
             return Cylinder(np.asarray(p["axis_point"], float), np.asarray(p["axis"], float), float(p["radius"]),
                             float(p["h0"]), float(p["h1"]), faces, info=dict(self.info))
@@ -144,10 +154,11 @@ class Substitution:
         params = {}
         if kind != "sphere":
             raw = dict(d["params"])
-            missing = set(_PARAMS[kind]) - set(raw) - {"outline"}
+            need = _PARAMS.get(kind, ("line",))
+            missing = set(need) - set(raw) - {"outline"}
             if missing:
                 raise ValueError(f"a {kind} substitution needs {', '.join(sorted(missing))}")
-            params = {k: raw[k] for k in _PARAMS[kind] if k in raw}
+            params = {k: raw[k] for k in need if k in raw}
         sub = cls(center, float(d["radius"]), tuple(int(v) for v in d["faces"]), cell,
                   float(d["cell_size"]), float(d.get("votes", 0.0)), dict(d.get("info", {})), kind, params)
         if kind != "sphere":
@@ -155,7 +166,8 @@ class Substitution:
         return sub
 
 
-#: The parameters a cylinder or plane substitution keeps (``Substitution.params``).
+#: The parameters a cylinder or plane substitution keeps (``Substitution.params``); any
+#: other kind keeps its exact OBJ line as ``{"line": ...}``.
 _PARAMS = {"cylinder": ("axis_point", "axis", "radius", "h0", "h1"), "plane": ("normal", "offset", "outline")}
 
 

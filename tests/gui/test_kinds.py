@@ -171,3 +171,28 @@ def test_candidate_cylinder_is_drawn(qapp):
         assert after[row, col, 0] > after[row, col, 2]   # orange-ish over white
     finally:
         view.close()
+
+
+@pytest.mark.parametrize("make", ["cone", "torus"])
+def test_new_kinds_are_named_drawn_and_round_trip_as_substitutions(make):
+    """A cone or a torus (the engine's newer kinds) has a row summary, a centre, a surface to
+    draw and a colour, and survives a workspace record (kept as its exact OBJ line)."""
+    from app import colors
+    from app.kinds import center_of, summary, surface
+    from app.state import Substitution
+    from houghcore.primitives import Cone, Torus
+
+    if make == "cone":
+        prim = Cone((0, 0, 0), (0, 0, 1), np.radians(30), 0.5, 2.0, np.arange(7))
+        assert summary(prim).startswith("half-angle 30")
+        assert np.allclose(center_of(prim), (0, 0, 1.25))
+    else:
+        prim = Torus((1, 2, 3), (0, 0, 1), 2.0, 0.5, np.arange(7))
+        assert summary(prim) == "R=2 r=0.5" and np.allclose(center_of(prim), (1, 2, 3))
+    v, f = surface(prim)
+    assert len(f) > 0 and np.isfinite(v).all()
+    assert make in colors.KIND_COLORS and colors.kind_name(make, 2) in ("cones", "tori")
+    sub = Substitution.from_primitive(prim)
+    back = Substitution.from_dict(sub.as_dict()).primitive()
+    assert back.kind == make and back.obj_line("%.9g") == prim.obj_line("%.9g")
+    assert np.array_equal(back.faces, prim.faces)
