@@ -124,7 +124,7 @@ def test_cli_writes_csv_png_and_pdf_and_reads_back(small_obj, tmp_path, capsys):
 @pytest.mark.parametrize("argv", [["curve", "{missing}", "-o", "{out}"],
                                   ["curve", "{obj}", "-o", "{out}", "--budgets", "0.01,2"],
                                   ["curve", "{obj}", "-o", "{out}", "--budgets", "x"],
-                                  ["curve", "{obj}", "-o", "{out}", "--kinds", "torus"]])
+                                  ["curve", "{obj}", "-o", "{out}", "--kinds", "donut"]])
 def test_bad_input_is_one_line_and_exit_2(argv, small_obj, tmp_path, capsys):
     subs = {"missing": str(tmp_path / "nope.obj"), "out": str(tmp_path / "o"), "obj": str(small_obj)}
     assert main([a.format(**subs) for a in argv]) == 2

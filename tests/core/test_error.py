@@ -348,11 +348,11 @@ def test_bad_input_raises_value_error_naming_it():
     with pytest.raises(ValueError, match="zero area"):
         surface_samples(np.zeros((3, 3)), [[0, 1, 2]], 10)
 
-    class Cone(Sphere):
-        kind = "cone"
+    class Wedge(Sphere):
+        kind = "wedge"                      # a kind without an error model
 
-    with pytest.raises(ValueError, match="cone"):
-        hausdorff(mesh, simplify(mesh, [Cone((0, 0, 0), 1.0, faces=[0])]))
+    with pytest.raises(ValueError, match="wedge"):
+        hausdorff(mesh, simplify(mesh, [Wedge((0, 0, 0), 1.0, faces=[0])]))
 
 
 def test_primitive_without_faces_has_no_patch():

@@ -70,8 +70,10 @@ def _plane():
 
 # -- 1. kinds ---------------------------------------------------------------------------------
 def test_kind_colours_defined_once_and_exported_as_rgb():
-    assert set(colors.KIND_COLORS) == {"sphere", "cylinder", "plane"}
-    assert len(set(colors.KIND_COLORS.values())) == 3
+    from houghcore.engine import all_kinds
+
+    assert set(colors.KIND_COLORS) == set(all_kinds())               # one colour per kind the engine has
+    assert len(set(colors.KIND_COLORS.values())) == len(colors.KIND_COLORS)
     for k, hexc in colors.KIND_COLORS.items():
         assert colors.KIND_RGB[k] == pv.Color(hexc).int_rgb
     assert colors.count_kinds(["sphere", "cylinder", "sphere"]) == "2 spheres, 1 cylinder"
@@ -110,7 +112,7 @@ def test_accepted_kinds_drawn_in_their_colours_and_legend(view):
                               surface_kinds=["cylinder", "plane"])
     ds = view.layer_dataset("accepted")
     rgb = {tuple(c) for c in np.asarray(ds.cell_data["rgb"])}
-    assert rgb == {colors.KIND_RGB[k] for k in colors.KINDS}
+    assert rgb == {colors.KIND_RGB[k] for k in ("sphere", "cylinder", "plane")}
     labels = [e[0] for e in view.legend_entries()]
     assert {"accepted spheres", "accepted cylinders", "accepted planes"} <= set(labels)
     assert "accepted spheres" not in [lab for lab in labels if "cylinder" in lab]
