@@ -16,17 +16,17 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-COW = Path("/work/shared/models/cow.obj")
+COW = REPO.parent / "shared" / "models" / "cow.obj"
 SIZE = "640x400"
 
 #: name -> figure-mode flags (the mesh is the cow)
 FIGURES = {
-    "fig2_normals": ["--layers", "mesh,normals", "--camera", "+y"],
+    "fig2_normals": ["--layers", "mesh,normals", "--camera", "+z"],
     "fig3_accumulator": ["--layers", "mesh,volume,peak_cell", "--volume-mode", "glyphs", "--threshold", "0.3",
-                         "--opacity", "mesh=0.25", "--camera", "+y"],
-    "fig4_sphere": ["--kind", "sphere", "--peak", "1", "--accept", "--layers", "mesh,accepted", "--camera", "+y"],
+                         "--opacity", "mesh=0.25", "--camera", "+z"],
+    "fig4_sphere": ["--kind", "sphere", "--peak", "1", "--accept", "--layers", "mesh,accepted", "--camera", "+z"],
     "fig5_cylinders": ["--kind", "cylinder", "--peak", "1", "--accept", "--layers", "mesh,accepted,candidate",
-                       "--camera", "+y"],
+                       "--camera", "+z"],
 }
 
 
