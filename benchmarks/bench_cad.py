@@ -1,0 +1,134 @@
+"""Coverage on machined parts: the engine beside CGAL's Efficient RANSAC.
+
+Run ``python benchmarks/bench_cad.py`` (``--models DIR``, default ``../shared/models/cad``;
+``--budget`` default 0.001, a fraction of the bounding-box diagonal). On each part in the
+folder (it skips cleanly when the folder is absent) it prints two rows:
+
+- **ours**: ``houghcore.engine.run(mesh, Parameters(kinds=all_kinds(), max_error=budget))``;
+  the share of faces replaced by primitives, the primitives by kind, the bytes of the
+  simplified OBJ against the welded input written as OBJ (:func:`houghcore.pipeline.table_row`),
+  the Hausdorff error of the model (:func:`houghcore.error.hausdorff`, % of the diagonal) and
+  the time of the run (warm: the JIT is compiled on a first part before timing).
+- **CGAL**: Efficient RANSAC (Schnabel et al.) through the ``cgal`` Python bindings (the
+  optional extra ``bench``), every kind it has (plane, sphere, cylinder, cone, torus), at
+  ``epsilon = budget * diagonal``, on the face centroids with their normals plus
+  ``--samples`` area-uniform points with the normals of their faces. Shown: the shapes by
+  kind, the share of faces whose centroid is an inlier of some shape and the time. It only
+  labels points, so it writes no model: no bytes and no Hausdorff error. Without the
+  bindings the row says so.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+try:
+    import houghcore  # noqa: F401
+except ImportError:  # run from a checkout without ``pip install -e .``
+    sys.path.insert(0, str(REPO))
+
+KINDS = ("plane", "cylinder", "sphere", "cone", "torus")
+SUFFIXES = (".stl", ".obj", ".ply", ".off")
+
+
+def _kinds(count: Counter) -> str:
+    return " ".join(f"{k} {count[k]}" for k in KINDS if count.get(k)) or "none"
+
+
+def ours(mesh, budget: float) -> tuple:
+    from houghcore.engine import all_kinds, run
+    from houghcore.error import hausdorff
+    from houghcore.pipeline import Parameters, simplify, table_row
+
+    t0 = time.perf_counter()
+    res = run(mesh, Parameters(kinds=all_kinds(), max_error=budget))
+    took = time.perf_counter() - t0
+    simp = simplify(mesh, res.primitives)
+    row = table_row(mesh, simp)
+    err = hausdorff(mesh, simp, rng=0).relative["hausdorff"]
+    replaced = len(np.unique(np.concatenate([np.asarray(p.faces) for p in res.primitives]))) if res.primitives else 0
+    count = Counter(p.kind for p in res.primitives)
+    return (f"{100 * replaced / mesh.n_faces:.1f} %", _kinds(count),
+            f"{row.before.bytes:,} → {row.after.bytes:,} ({row.decrease('bytes'):.1f} %)",
+            f"{100 * err:.3f} %", f"{took:.2f} s")
+
+
+def _samples(mesh, n: int, seed: int = 0):
+    """Face centroids with their normals, then ``n`` area-uniform points with their faces' normals."""
+    from houghcore.normals import face_frames
+
+    v, f = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)
+    fr = face_frames(v, f)
+    ok = fr.valid
+    tri = v[f]
+    p = fr.areas / fr.areas.sum()
+    rng = np.random.default_rng(seed)
+    fi = rng.choice(len(f), size=n, p=p)
+    a, b = rng.random((2, n))
+    flip = a + b > 1
+    a[flip], b[flip] = 1 - a[flip], 1 - b[flip]
+    q = tri[fi, 0] + a[:, None] * (tri[fi, 1] - tri[fi, 0]) + b[:, None] * (tri[fi, 2] - tri[fi, 0])
+    pts = np.concatenate([fr.centroids[ok], q])
+    nrm = np.concatenate([fr.normals[ok], fr.normals[fi]])
+    return pts, nrm, np.flatnonzero(ok)
+
+
+def cgal(mesh, budget: float, samples: int) -> tuple:
+    try:
+        from CGAL.CGAL_Kernel import Point_3, Vector_3
+        from CGAL.CGAL_Point_set_3 import Point_set_3
+        from CGAL.CGAL_Shape_detection import efficient_RANSAC
+    except ImportError:
+        return ("-", "cgal bindings not installed (pip install .[bench])", "-", "-", "-")
+    pts, nrm, faces = _samples(mesh, samples)
+    ps = Point_set_3()
+    ps.add_normal_map()
+    for p, n in zip(pts.tolist(), nrm.tolist()):
+        ps.insert(Point_3(*p), Vector_3(*n))
+    label = ps.add_int_map("shape")
+    eps = budget * float(mesh.diagonal)
+    t0 = time.perf_counter()
+    shapes = efficient_RANSAC(ps, label, min_points=max(20, len(pts) // 1000), epsilon=eps,
+                              cluster_epsilon=10 * eps, normal_threshold=0.9, probability=0.01, planes=True,
+                              cones=True, cylinders=True, spheres=True, tori=True)
+    took = time.perf_counter() - t0
+    lab = np.array([label.get(i) for i in ps.indices()])
+    inlier = lab[:len(faces)] >= 0
+    count = Counter(s.split()[1] for s in shapes)
+    return (f"{100 * inlier.sum() / mesh.n_faces:.1f} %", _kinds(count), "-", "-", f"{took:.2f} s")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--models", type=Path, default=REPO.parent / "shared" / "models" / "cad")
+    ap.add_argument("--budget", type=float, default=0.001)
+    ap.add_argument("--samples", type=int, default=20000)
+    ap.add_argument("--only", nargs="*", help="part names (file stems) to run")
+    args = ap.parse_args()
+    paths = sorted(p for p in args.models.glob("*") if p.suffix.lower() in SUFFIXES) if args.models.is_dir() else []
+    if args.only:
+        paths = [p for p in paths if p.stem in args.only]
+    if not paths:
+        print(f"no CAD parts at {args.models}: nothing to measure")
+        return
+    from houghcore.mesh import load_mesh
+
+    meshes = [(p, load_mesh(p)) for p in paths]
+    ours(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget)   # compile the JIT
+    print(f"Budget {100 * args.budget:g} % of the diagonal\n")
+    print("| part | F | method | faces replaced | primitives | OBJ bytes (welded → simplified) | Hausdorff (% diag) "
+          "| time |\n|---|---|---|---|---|---|---|---|")
+    for p, mesh in meshes:
+        for name, fn in (("ours", lambda: ours(mesh, args.budget)),
+                         ("CGAL RANSAC", lambda: cgal(mesh, args.budget, args.samples))):
+            print(f"| {p.stem} | {mesh.n_faces:,} | {name} | " + " | ".join(fn()) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
