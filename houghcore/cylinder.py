@@ -55,7 +55,7 @@ from .axis_hough import AxisVotes, direction_hough, refine_axis
 from .circle_hough import (CircleVotes, RadiusHistogram, circle_hough, circle_peaks, line_distances_2d,
                            radius_histogram, robust_centre_2d)
 from .cylinder_fit import assign_cylinder_faces, cylinder_cosines, cylinder_residuals, fit_cylinder_points
-from .cylinder_gates import angular_span, cylinder_curvature, passes_gates, sphere_like
+from .cylinder_gates import angular_span, axial_bend, cylinder_curvature, passes_gates, sphere_like
 from .detector_inputs import check_options, local_inputs
 from .detector_kernels import cylinder_terms
 from .directions import DirectionGrid, DirectionPeaks, direction_grid, direction_peaks, fold, smooth_directions
@@ -71,7 +71,7 @@ __all__ = [
     "CircleVotes", "RadiusHistogram", "circle_hough", "circle_peaks", "line_distances_2d", "radius_histogram",
     "robust_centre_2d",
     "cylinder_residuals", "fit_cylinder_points", "cylinder_cosines", "assign_cylinder_faces",
-    "angular_span", "cylinder_curvature", "sphere_like", "passes_gates",
+    "angular_span", "axial_bend", "cylinder_curvature", "sphere_like", "passes_gates",
     # importable from here before the split
     "DirectionGrid", "DirectionPeaks", "fit_sphere_points",
 ]
@@ -92,8 +92,16 @@ class CylinderOptions:
     band : float
         Degrees: faces whose normal is within this of perpendicular to the axis are around it.
     resolution, max_centres, max_lines : int
-        Circle accumulator cells along its longer side; circle peaks tried per axis; lines
-        voting in it (a regular subset of the band's faces beyond that).
+        Circle accumulator cells along its longer side (at least; finer when the smallest
+        radius needs it); circle peaks in a row that hold no cylinder before an axis is left;
+        lines voting in it (a regular subset of the band's faces beyond that).
+    min_radius_ratio, max_radius_ratio, cells_per_radius, max_cells : float, float, float, int
+        Radii looked for, as fractions of the part's extent across the axis: the accumulator
+        reaches ``max_radius_ratio`` of it beyond the band, and its cells are fine enough that
+        ``min_radius_ratio`` of it spans ``cells_per_radius`` cells (at most ``max_cells``
+        along a side).
+    min_ratio : float
+        Circle peaks below this fraction of the band's first peak are not tried.
     min_faces : int
         A cylinder must replace at least this many faces.
     tolerance_sigmas, min_tolerance : float
@@ -107,6 +115,10 @@ class CylinderOptions:
     min_arc, min_height, min_curvature, max_radius : float
         Gates: angular span (degrees), length / r, the curvature ratio (1 on a cylinder, 0 on a
         plane), radius / scene diagonal.
+    full_arc, max_bend : float
+        Gates of partial cylinders (arcs from ``min_arc`` up to ``full_arc`` degrees): the rate
+        at which their normals turn along the axis, times r, at most ``max_bend``
+        (:func:`~houghcore.cylinder_gates.axial_bend`; spheres' bands fail).
     max_tolerance, min_coverage : float
         Gates: the distance tolerance / r (noise up to about a third of it is accepted), and the
         assigned area over the area ``arc * r * (h1 - h0)`` the primitive claims.
@@ -120,6 +132,11 @@ class CylinderOptions:
     axis_candidates: int = 12
     band: float = 10.0
     resolution: int = 128
+    min_radius_ratio: float = 0.01
+    max_radius_ratio: float = 0.5
+    cells_per_radius: float = 2.5
+    max_cells: int = 1024
+    min_ratio: float = 0.05
     max_centres: int = 4
     max_lines: int = 3000
     min_faces: int = 12
@@ -130,7 +147,9 @@ class CylinderOptions:
     min_patch: float = 0.05
     iterations: int = 6
     max_rounds: int = 8
-    min_arc: float = 60.0
+    min_arc: float = 30.0
+    full_arc: float = 60.0
+    max_bend: float = 0.15
     min_height: float = 0.1
     min_curvature: float = 0.4
     max_radius: float = 1.0
@@ -218,11 +237,39 @@ def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt):
             yield x0, float(centers[k]), seed, RadiusHistogram(centers, votes)
 
 
+def _circle_grid(loc, live, band_p2, u, w_, opt):
+    """``(lo, cell, shape)`` of the circle accumulator of a band: its centroids' box across the
+    axis padded by ``max_radius_ratio`` of the part's extent (centres of partial cylinders lie
+    outside), with cells fine enough that the smallest radius the step looks for
+    (``min_radius_ratio`` of the part's extent) spans ``cells_per_radius`` of them."""
+    part = np.stack([loc.centroids[live] @ u, loc.centroids[live] @ w_], 1)
+    part_ext = float(max(np.ptp(part, axis=0))) or 1.0
+    lo, hi = band_p2.min(axis=0), band_p2.max(axis=0)
+    ext = float(max(hi - lo)) or 1.0
+    pad = max(0.5 * ext, opt.max_radius_ratio * part_ext)
+    lo, hi = lo - pad, hi + pad
+    span = float(max(hi - lo))
+    cell = min(span / opt.resolution, opt.min_radius_ratio * part_ext / opt.cells_per_radius)
+    cell = max(cell, span / opt.max_cells)
+    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    return lo, cell, shape
+
+
 def _about_axis(v, ff, loc, alive, a0, opt):
     """Cylinders about axis peak ``a0`` (local units), taking faces from ``alive`` as found.
 
+    Two passes over the band's circle Hough. First the coarse one (``resolution`` cells along
+    the band's padded box, lines weighted by area): its ``max_centres`` best peaks are tried.
+    Then every circle centre left comes out of a fine one (:func:`_circle_grid`, a vote per
+    line): its best peak is tried (radii, fit, refit, gates); a cylinder found takes its
+    faces out of the band and their lines out of the accumulator, a peak that holds none is
+    masked; then the next best, until no peak is left above ``min_ratio`` of the first,
+    ``max_centres`` peaks in a row held nothing, or the band's faces are used up.
+
     Yields ``(cylinder parameters, seed, circle evidence)`` per accepted cylinder.
     """
+    from scipy import ndimage
+
     live = np.flatnonzero(alive & loc.valid)
     a = refine_axis(loc.normals[live], loc.areas[live], a0, band=opt.band)
     band = live[np.abs(loc.normals[live] @ a) < np.sin(np.radians(opt.band))]
@@ -233,16 +280,11 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     d2 = np.stack([loc.normals[band] @ u, loc.normals[band] @ w_], 1)
     d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
     w2 = loc.areas[band]
-    lo, hi = p2.min(axis=0), p2.max(axis=0)
-    ext = float(max(hi - lo)) or 1.0
-    lo, hi = lo - 0.5 * ext, hi + 0.5 * ext          # centres of partial cylinders lie outside
-    cell = float(max(hi - lo)) / opt.resolution
-    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
     step = int(np.ceil(len(band) / opt.max_lines))    # enough lines to find the centres
-    acc = circle_hough(p2[::step], d2[::step], w2[::step], origin=lo, cell=cell, shape=shape)
-    centres = lo + cell * (circle_peaks(acc, num_peaks=opt.max_centres) + 0.5)
-    circle = (a, u, w_, lo, cell, acc, centres)
-    for c2 in centres:
+    voting = np.zeros(len(band), bool)
+    voting[::step] = True
+
+    def centre(c2, cell):
         for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt):
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
             try:
@@ -259,7 +301,70 @@ def _about_axis(v, ff, loc, alive, a0, opt):
             gates = passes_gates(v, ff, loc, assigned, x1, a1, r1, tol, opt)
             if gates is not None:
                 alive[assigned] = False
-                yield (x1, a1, r1, assigned, tol, angle, sign, *gates), (a, x0, r0), circle, radii
+                yield (x1, a1, r1, assigned, tol, angle, sign, *gates), (a, x0, r0), radii
+
+    # the coarse pass: area-weighted votes, the best few peaks
+    lo, hi = p2.min(axis=0), p2.max(axis=0)
+    ext = float(max(hi - lo)) or 1.0
+    lo, hi = lo - 0.5 * ext, hi + 0.5 * ext          # centres of partial cylinders lie outside
+    cell = float(max(hi - lo)) / opt.resolution
+    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    acc = circle_hough(p2[voting], d2[voting], w2[voting], origin=lo, cell=cell, shape=shape)
+    centres = lo + cell * (circle_peaks(acc, num_peaks=opt.max_centres) + 0.5)
+    circle = (a, u, w_, lo, cell, acc, centres)
+    for c2 in centres:
+        for params, seed, radii in centre(c2, cell):
+            yield params, seed, circle, radii
+    if alive[band].sum() < opt.min_faces:
+        return
+
+    # the fine pass: a vote per line, every centre in turn
+    voting &= alive[band]
+    if not voting.any():
+        return
+    lo, cell, shape = _circle_grid(loc, live, p2, u, w_, opt)
+    ones = np.ones(len(band))
+
+    def votes(sel):
+        return circle_hough(p2[sel], d2[sel], ones[sel], origin=lo, cell=cell, shape=shape)
+
+    acc = votes(voting)
+    blocked = np.zeros(shape, bool)
+    yy, xx = np.ogrid[-3:4, -3:4]
+    disk = yy ** 2 + xx ** 2 <= 9
+    tried: list = []
+    first, misses = None, 0
+    for _ in range(len(band) // opt.min_faces + opt.max_centres):
+        sm = ndimage.gaussian_filter(acc, 1.0, mode="constant")
+        sm[blocked] = 0.0
+        k = int(np.argmax(sm))
+        top = float(sm.flat[k])
+        first = top if first is None else first
+        if not top > opt.min_ratio * first:
+            break
+        ij = np.array(np.unravel_index(k, shape))
+        c2 = lo + cell * (ij + 0.5)
+        tried.append(c2)
+        circle = (a, u, w_, lo, cell, acc, np.array(tried))
+        hit = False
+        for params, seed, radii in centre(c2, cell):
+            hit = True
+            yield params, seed, circle, radii
+        gone = voting & ~alive[band]
+        if gone.any():                                # the faces taken stop voting
+            acc = acc - votes(gone)
+            voting &= ~gone
+        if hit:
+            misses = 0
+        else:                                         # nothing there: mask the peak
+            misses += 1
+            if misses >= opt.max_centres:
+                break
+            i0, j0 = ij - 3
+            sl = (slice(max(i0, 0), i0 + 7), slice(max(j0, 0), j0 + 7))
+            blocked[sl] |= disk[max(-i0, 0):, max(-j0, 0):][:blocked[sl].shape[0], :blocked[sl].shape[1]]
+        if not voting.any() or alive[band].sum() < opt.min_faces:
+            break
 
 
 def find_cylinders(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,

@@ -5,7 +5,8 @@ The faces turn about the axis (angular span >= ``min_arc``, :func:`angular_span`
 normals turn at the rate ``1 / r`` with position across the axis (:func:`cylinder_curvature`:
 planes fail); they cover at least ``min_coverage`` of the surface ``arc * r * (h1 - h0)`` the
 primitive claims (two rings far apart are no cylinder between them); they are at least
-``min_height * r`` long; the tolerance stays below ``max_tolerance * r``; and no sphere
+``min_height * r`` long; one of less than ``full_arc`` (a fillet, a partial wall) has normals
+that do not turn along the axis (:func:`axial_bend`: a band of a sphere fails); the tolerance stays below ``max_tolerance * r``; and no sphere
 explains them as well (:func:`sphere_like`: spheres are the sphere step's).
 :func:`passes_gates` applies them all with a :class:`~houghcore.cylinder.CylinderOptions`.
 
@@ -63,6 +64,21 @@ def cylinder_curvature(frames: FaceFrames, faces: Int, axis_point: Float, axis: 
 
 
 
+def axial_bend(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, radius: float) -> float:
+    """``r`` times the area-weighted least-squares rate at which the normals' component along
+    the axis changes with height: 0 on a cylinder (and a cone), about 1 on a band of a sphere
+    of radius about ``r``."""
+    idx = np.asarray(faces)[frames.valid[faces]]
+    if len(idx) < 3:
+        return 0.0
+    w = frames.areas[idx]
+    h = (frames.centroids[idx] - axis_point) @ axis
+    y = frames.normals[idx] @ axis
+    hm, ym = np.average(h, weights=w), np.average(y, weights=w)
+    var = float(np.sum(w * (h - hm) ** 2))
+    return float(abs(radius * np.sum(w * (h - hm) * (y - ym)) / var)) if var > 0 else 0.0
+
+
 def sphere_like(points, loc, assigned, x0, a, r) -> bool:
     """Does a sphere explain the faces as well: vertices and centroids about as close and
     normals about as radial (a quarter more misfit allowed: it has one parameter fewer)?
@@ -95,6 +111,8 @@ def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt):
     arc = angular_span(loc, assigned, x0, a)
     if arc < opt.min_arc or loc.areas[assigned].sum() < opt.min_coverage * np.radians(arc) * r * (h1 - h0):
         return None
+    if arc < opt.full_arc and axial_bend(loc, assigned, x0, a, r) > opt.max_bend:
+        return None                                   # a partial one must be straight along its axis
     kappa = cylinder_curvature(loc, assigned, x0, a, r)
     if kappa < opt.min_curvature or sphere_like(v[used], loc, assigned, x0, a, r):
         return None

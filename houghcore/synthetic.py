@@ -401,3 +401,52 @@ def filleted_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, fillet=0.15, sec
     top = disk(c + a * height / 2, radius - fillet, sections, 3, a)
     bottom = disk(c - a * height / 2, radius, sections, 3, -a)
     return wall, band, top, bottom
+
+
+def arc_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, arc=(0.0, 90.0), sections=12, rings=4, axis=(0, 0, 1),
+                 *, inward: bool = False) -> Part:
+    """A partial lateral surface (a fillet along a straight edge): the angles ``arc`` (degrees,
+    about ``axis`` from the frame's first direction) of a cylinder, ``sections`` quads round."""
+    a, u, v = _frame(axis)
+    c = np.asarray(center, float)
+    phi = np.radians(np.linspace(arc[0], arc[1], sections + 1))
+    verts = np.concatenate([_ring(c, a, u, v, radius, h, phi)
+                            for h in np.linspace(-height / 2, height / 2, rings + 1)])
+    return Part(verts, _grid_faces(rings + 1, sections + 1, closed=False, flip=inward), "cylinder",
+                tuple(map(float, c)), float(radius))
+
+
+def plate_with_holes(holes, size=(2.0, 1.5), thickness=0.1, sections=32, divisions=(16, 12)):
+    """A machined plate across ``z``: top and bottom sheets, four side walls and one bore
+    (:func:`open_cylinder`, facing inward) per ``(x, y, r)`` of ``holes``, all sharing the axis
+    ``z``. The sheets are not cut (their normals are along the axis, off every bore's band)."""
+    w, d = size
+    t = thickness
+    walls = [plane_sheet((0, 0, t / 2), size, divisions, (0, 0, 1)),
+             plane_sheet((0, 0, -t / 2), size, divisions, (0, 0, -1))]
+    for sign in (-1, 1):
+        walls.append(plane_sheet((sign * w / 2, 0, 0), (d, t), (divisions[1], 1), (sign, 0, 0)))
+        walls.append(plane_sheet((0, sign * d / 2, 0), (w, t), (divisions[0], 1), (0, sign, 0)))
+    bores = [open_cylinder((x, y, 0), r, t, sections, 2, (0, 0, 1), inward=True) for x, y, r in holes]
+    return tuple(walls + bores)
+
+
+def filleted_block(extents=(1.0, 0.8, 0.5), fillet=0.1, sections=8, rings=4):
+    """A block whose four edges along ``z`` are rounded by quarter cylinders of radius
+    ``fillet`` (:func:`arc_cylinder`): four flat side walls, four fillets, top and bottom
+    sheets (rectangles; their normals are along the fillets' axis)."""
+    ex, ey, ez = extents
+    fx, fy = ex / 2 - fillet, ey / 2 - fillet
+    parts = [plane_sheet((0, 0, ez / 2), (ex, ey), (8, 8), (0, 0, 1)),
+             plane_sheet((0, 0, -ez / 2), (ex, ey), (8, 8), (0, 0, -1))]
+    for sign in (-1, 1):
+        parts.append(plane_sheet((sign * ex / 2, 0, 0), (2 * fy, ez), (6, rings), (sign, 0, 0)))
+        parts.append(plane_sheet((0, sign * ey / 2, 0), (2 * fx, ez), (6, rings), (0, sign, 0)))
+    a, u, v = _frame((0, 0, 1))
+    for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+        corner = np.array([sx * fx, sy * fy, 0.0])
+        start = float(np.degrees(np.arctan2(np.array([sx, 0, 0]) @ v, np.array([sx, 0, 0]) @ u)))
+        turn = 90.0 if sx * sy > 0 else -90.0
+        lo, hi = sorted((start, start + turn))
+        parts.append(arc_cylinder(corner, fillet, ez, (lo, hi), sections, rings, (0, 0, 1)))
+    return tuple(parts)

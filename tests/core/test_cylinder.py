@@ -396,3 +396,54 @@ def test_cylinder_terms_kernel_equals_numpy():
     res, cos = cylinder_terms(scene.vertices, fr.centroids, fr.normals, x0, a, 0.41)
     np.testing.assert_allclose(res, cylinder_residuals(scene.vertices, x0, a, 0.41), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(cos, cylinder_cosines(fr, x0, a), rtol=1e-12, atol=1e-15)
+
+
+# ---------------------------------------------------------------- parts: every radius in one run
+def _radius_tolerance(r, sections):
+    """A fit of a bore tessellated with ``sections`` sides lies between its inscribed and
+    circumscribed circles: within ``1 - cos(pi / sections)`` of r, with a margin."""
+    return 1.5 * (1 - np.cos(np.pi / sections)) * r + 1e-3 * r
+
+
+def _bores(fits, truths, sections):
+    """Each truth ``(x, y, r)`` (axis z) has exactly one fit about it with its radius."""
+    for x, y, r in truths:
+        near = [f for f in fits if abs(abs(f.cylinder.axis[2]) - 1) < 1e-3
+                and np.hypot(*(f.cylinder.axis_point[:2] - (x, y))) < 0.05 * r]
+        assert len(near) == 1, (x, y, r, len(near))
+        assert abs(near[0].cylinder.radius - r) <= _radius_tolerance(r, sections), (x, y, r, near[0].cylinder.radius)
+
+
+def test_plate_with_twelve_holes_of_four_radii_all_come_out():
+    """Twelve bores of four radii (1.5 % to 6 % of the plate's width) share the axis z with
+    the plate's four side walls: after the one axis peak every circle centre comes out."""
+    holes = [(-0.75 + 0.5 * i, -0.45 + 0.45 * j, r)
+             for j in range(3) for i, r in enumerate([0.03, 0.05, 0.08, 0.12])]
+    scene = S.weld(S.combine(*S.plate_with_holes(holes, sections=32)))
+    fits = _find(scene)
+    _bores(fits, holes, 32)
+    assert sum(f.cylinder.radius < 0.2 for f in fits) == len(holes)
+
+
+def test_block_fillets_quarter_cylinders_come_out():
+    """Four quarter-cylinder fillets along a block's straight edges (arcs of 90 degrees, 8
+    facets each) are partial cylinders the gates accept."""
+    scene = S.weld(S.combine(*S.filleted_block((1.0, 0.8, 0.5), fillet=0.1, sections=8)))
+    fits = _find(scene)
+    corners = [(sx * 0.4, sy * 0.3, 0.1) for sx in (-1, 1) for sy in (-1, 1)]
+    _bores(fits, corners, 32)              # 8 facets per quarter: 32 per turn
+    assert len(fits) == 4
+
+
+def test_sphere_band_is_no_partial_cylinder():
+    """A band of a sphere about its equator turns along the axis: the partial-arc gate
+    (:func:`houghcore.cylinder_gates.axial_bend`) tells it from a fillet."""
+    from houghcore.cylinder_gates import axial_bend
+
+    sph = S.uv_sphere(radius=0.5, count=(24, 48))
+    fr = face_frames(sph.vertices, sph.faces)
+    band = np.flatnonzero((np.abs(fr.centroids[:, 2]) < 0.15) & (fr.centroids[:, 0] > 0.3))
+    assert axial_bend(fr, band, np.zeros(3), np.array([0, 0, 1.0]), 0.5) > 0.5
+    wall = S.arc_cylinder(radius=0.5, height=0.3, arc=(-30, 30))
+    fw = face_frames(wall.vertices, wall.faces)
+    assert axial_bend(fw, np.arange(len(wall.faces)), np.zeros(3), np.array([0, 0, 1.0]), 0.5) < 1e-6
