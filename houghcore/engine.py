@@ -115,6 +115,7 @@ class Candidate:
     bytes_saved: int               # exact, on the written OBJ, net of its own line
     own_bytes: int
     provenance: dict = field(default_factory=dict)
+    loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # its loop tokens
 
     @property
     def kind(self) -> str:
@@ -156,9 +157,12 @@ class Context:
                      for k in self.kinds}
 
     # ------------------------------------------------------------------ candidates
-    def decide(self, prim, active: Bool, removed: Bool, lines: int, size: int, provenance=None):
+    def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
         """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when
-        its region is empty, it saves no bytes or its error exceeds the budget."""
+        its region is empty, it saves no bytes or its error exceeds the budget.
+
+        ``lines`` is the :class:`houghcore.objsize.Written` of the primitives taken (their
+        lines and ``#loop`` records)."""
         from .regions import region
 
         m = self.mesh
@@ -170,7 +174,8 @@ class Context:
             gone = removed.copy()
             gone[got.faces] = True
             own = self.sizer.primitive_bytes(got)
-            net = size - self.sizer.size(gone, extra=lines + own)
+            ids = self.sizer.loop_vertices(got)
+            net = size - self.sizer.size(gone, written=lines.plus(own, ids))
             if net <= 0:
                 return None
             err = primitive_error(m, got)
@@ -180,18 +185,18 @@ class Context:
             return None
         prim = got
         prov = dict(provenance if provenance is not None else prim.info)
-        return Candidate(prim, err, int(net), int(own), prov)
+        return Candidate(prim, err, int(net), int(own), prov, ids)
 
-    def rebyte(self, cand: Candidate, removed: Bool, lines: int, size: int):
+    def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays)."""
         gone = removed.copy()
         gone[cand.faces] = True
-        net = size - self.sizer.size(gone, extra=lines + cand.own_bytes)
+        net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, cand.loop_vertices))
         if net <= 0:
             return None
-        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance)
+        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, cand.loop_vertices)
 
-    def propose(self, kind: str, active: Bool, removed: Bool, lines: int, size: int) -> list:
+    def propose(self, kind: str, active: Bool, removed: Bool, lines, size: int) -> list:
         """The candidates of one kind on the active faces: proposed, decided, the same surface
         seen twice merged, overlapping ones reduced to the best."""
         raw = self.detectors[kind].propose(self, active)
@@ -262,8 +267,18 @@ class EngineState:
 
     @property
     def line_bytes(self) -> int:
-        """Bytes of the taken primitives' lines."""
+        """Bytes of the taken primitives' lines (and loop frames)."""
         return sum(c.own_bytes for c in self.taken)
+
+    @property
+    def written(self):
+        """The :class:`houghcore.objsize.Written` of the taken primitives."""
+        from .objsize import Written
+
+        w = Written()
+        for c in self.taken:
+            w = w.plus(c.own_bytes, c.loop_vertices)
+        return w
 
     def accept(self, cand: Candidate) -> "EngineState":
         """Take ``cand``: its faces leave the mesh (and stop voting), candidates that shared
@@ -274,7 +289,7 @@ class EngineState:
         the vertices moved since it was ranked) leaves the pool and nothing is taken.
         """
         ctx = self.context
-        exact = ctx.rebyte(cand, ~self.active, self.line_bytes, self.size)
+        exact = ctx.rebyte(cand, ~self.active, self.written, self.size)
         if exact is None:
             pool = {k: tuple(c for c in v if c is not cand) for k, v in self.pool.items()}
             return EngineState(ctx, self.active, self.taken, pool, self.size)
@@ -284,8 +299,8 @@ class EngineState:
         active.setflags(write=False)
         removed = ~active
         taken = self.taken + (cand,)
-        lines = self.line_bytes + cand.own_bytes
-        size = ctx.sizer.size(removed, extra=lines)
+        lines = self.written.plus(cand.own_bytes, cand.loop_vertices)
+        size = ctx.sizer.size(removed, written=lines)
         faces = ctx.faces
         touched = np.zeros(len(ctx.vertices), bool)
         touched[faces[cand.faces].reshape(-1)] = True
@@ -312,6 +327,7 @@ class EngineState:
 
 def start(mesh, params=None, *, frames=None) -> EngineState:
     """The first state of a run: nothing taken, every kind's candidates on the whole mesh."""
+    from .objsize import Written
     from .pipeline import Parameters
 
     ctx = Context(mesh, params or Parameters(), frames)
@@ -319,7 +335,7 @@ def start(mesh, params=None, *, frames=None) -> EngineState:
     active.setflags(write=False)
     removed = ~active
     size = ctx.sizer.size(removed)
-    pool = {k: tuple(ctx.propose(k, active, removed, 0, size)) for k in ctx.kinds}
+    pool = {k: tuple(ctx.propose(k, active, removed, Written(), size)) for k in ctx.kinds}
     return EngineState(ctx, active, (), pool, size)
 
 

@@ -9,6 +9,11 @@ lines in the given printf number format, ``vt`` and ``vn`` lines when the mesh h
 ``#sphere cx cy cz r`` line per primitive, then ``f a b c`` lines (``f a/b/c ...`` with texture coordinates or normals) with
 1-based indices. The primitive lines are comments, so any OBJ reader loads the remaining
 mesh unchanged.
+
+The simplified OBJ (:func:`simplified_obj_text`) is self-contained: after each primitive's
+line come its boundary loops as ``#loop n t1 ... tn`` records (:mod:`houghcore.loops`; a
+plane's line then carries no outline), and a file with primitives ends with ``#end``, so
+``houghcore decode`` rebuilds the whole model from it alone (:mod:`houghcore.decode`).
 """
 from __future__ import annotations
 
@@ -110,7 +115,7 @@ def _check_number_format(number_format: str) -> None:
 
 def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=(), texcoords=None,
              face_texcoords=None, file_normals=None, face_file_normals=None, texcoord_format: str | None = None,
-             normal_format: str | None = None) -> str:
+             normal_format: str | None = None, primitive_text: str | None = None, trailer: str = "") -> str:
     """The OBJ text of a triangle mesh plus primitive comment lines.
 
     Parameters
@@ -132,6 +137,10 @@ def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", hea
         ``vn`` lines and their corner indices (``f a//c ...`` or ``f a/b/c ...``).
     texcoord_format, normal_format : str, optional
         printf formats of the ``vt`` and ``vn`` numbers; default ``number_format``.
+    primitive_text : str, optional
+        Written in place of the primitives' lines (the simplified OBJ's lines and loops).
+    trailer : str
+        Written after the ``f`` lines.
 
     Returns
     -------
@@ -164,10 +173,11 @@ def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", hea
     vt, ft = _corner_attribute("texcoords", texcoords, face_texcoords, f, (1, 2, 3))
     vn, fn = _corner_attribute("file_normals", file_normals, face_file_normals, f, (3,))
     head = [h if h.startswith("#") else "# " + h for h in (" ".join(str(x).splitlines()) for x in header_lines)]
-    prims = [p.obj_line(number_format) for p in primitives]
+    prims = ("".join(p.obj_line(number_format) + "\n" for p in primitives) if primitive_text is None
+             else primitive_text)
     return ("".join(line + "\n" for line in head) + _records("v", v, number_format)
             + _records("vt", vt, texcoord_format) + _records("vn", vn, normal_format)
-            + "".join(p + "\n" for p in prims) + _face_lines(f, ft, fn))
+            + prims + _face_lines(f, ft, fn) + trailer)
 
 
 def _corner_attribute(name, values, index, faces, widths):
@@ -253,8 +263,22 @@ def simplified_obj_text(mesh, simplified) -> str:
     simplified : houghcore.substitute.Simplified
         Of ``mesh`` (``houghcore.pipeline.simplify(mesh, ...)``).
     """
+    from .loops import END_RECORD, loop_records, primitive_line, primitive_loops
+    from .objsize import working_parts
+
     part = output_parts(mesh, simplified)
-    return obj_text(part.vertices, part.faces, primitives=part.primitives, **_obj_style(mesh, part))
+    style = _obj_style(mesh, part)
+    if not part.primitives:
+        return obj_text(part.vertices, part.faces, **style)
+    wv, wf = working_parts(mesh)
+    kept = np.asarray(part.kept_vertices if len(part.faces) else np.zeros(0), np.int64)
+    loops = [primitive_loops(p, wv, wf) for p in part.primitives]
+    ids = np.concatenate([kept] + [lp for pl in loops for lp in pl])
+    written = np.unique(ids)                          # a loop's vertices stay v lines
+    faces = np.searchsorted(written, kept)[np.asarray(part.faces, np.int64)] if len(part.faces) else part.faces
+    fmt = style["number_format"]
+    block = "".join(primitive_line(p, fmt) + "\n" + loop_records(pl, written) for p, pl in zip(part.primitives, loops))
+    return obj_text(wv[written], faces, primitive_text=block, trailer=END_RECORD, **style)
 
 
 def output_parts(mesh, simplified):

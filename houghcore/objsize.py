@@ -8,7 +8,10 @@ candidate costs a full OBJ write; this module counts the same bytes from line le
   change), so it is measured once;
 - an ``f`` line's length depends on the 1-based indices after compaction (removing vertices
   renumbers the rest), so it is counted from the digits of the new indices;
-- each primitive adds its comment line.
+- each primitive adds its comment line and its ``#loop`` records (:mod:`houghcore.loops`):
+  their frame is the primitive's own, each token is the digits of a vertex's new index; a
+  loop's vertices stay ``v`` lines even when no kept face uses them (they count as used in
+  the compaction); a file with primitives ends with ``#end``.
 
 :func:`ObjSizer.size` equals ``len(simplified_obj_text(mesh, simplify(mesh, primitives)))``
 exactly (a test checks it on meshes with and without ``vt``/``vn``).
@@ -17,6 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from dataclasses import dataclass, field
+
+from .loops import END_RECORD, loop_frame_bytes, primitive_line, primitive_loops
 from .typed import Bool, Int
 
 _POW10 = 10 ** np.arange(1, 19, dtype=np.int64)
@@ -60,6 +66,25 @@ def working_parts(mesh):
     return np.asarray(welded, np.float64), np.asarray(index, np.int64)[np.asarray(mesh.faces, np.int64)]
 
 
+@dataclass(frozen=True)
+class Written:
+    """What the primitives taken so far add to the file: the bytes of their lines and loop
+    frames, the working vertices of their loop tokens (in order) and how many there are."""
+
+    bytes: int = 0
+    loop_vertices: Int = field(default_factory=lambda: np.zeros(0, np.int64))
+    count: int = 0
+
+    def plus(self, own: int, loop_vertices) -> "Written":
+        """With one more primitive of ``own`` bytes and these loop tokens."""
+        ids = np.concatenate([self.loop_vertices, np.asarray(loop_vertices, np.int64)])
+        return Written(self.bytes + int(own), ids, self.count + 1)
+
+
+#: Primitives whose loops a sizer remembers (candidates are sized again and again).
+_CACHE = 4096
+
+
 class ObjSizer:
     """Exact byte size of the simplified OBJ of ``mesh`` for a set of removed faces.
 
@@ -74,7 +99,9 @@ class ObjSizer:
         fmt = mesh.number_format or "%.6f"
         self.number_format = fmt
         vertices, self.faces = working_parts(mesh)
+        self.vertices = vertices
         self.n_vertices = len(vertices)
+        self._loops: dict = {}
         self.vbytes = _record_bytes(vertices, fmt, "v")
         self.ft = None if mesh.face_texcoords is None else np.asarray(mesh.face_texcoords, np.int64)
         self.fn = None if mesh.face_file_normals is None else np.asarray(mesh.face_file_normals, np.int64)
@@ -83,19 +110,47 @@ class ObjSizer:
         self.nbytes = (None if self.fn is None
                        else _record_bytes(mesh.file_normals, mesh.normal_format or fmt, "vn"))
 
-    def primitive_bytes(self, primitive) -> int:
-        """Its comment line and newline."""
-        return len(primitive.obj_line(self.number_format).encode("utf-8")) + 1
+    def loops(self, primitive) -> list:
+        """The primitive's boundary loops on the working vertices (:func:`houghcore.loops.primitive_loops`)."""
+        hit = self._loops.get(id(primitive))
+        if hit is not None and hit[0] is primitive:
+            return hit[1]
+        if len(self._loops) >= _CACHE:
+            self._loops.clear()
+        loops = primitive_loops(primitive, self.vertices, self.faces)
+        self._loops[id(primitive)] = (primitive, loops)
+        return loops
 
-    def size(self, removed: Bool, primitives=(), *, extra: int = 0) -> int:
+    def loop_vertices(self, primitive) -> Int:
+        """The working vertices of the primitive's loop tokens, in file order."""
+        loops = self.loops(primitive)
+        return np.concatenate(loops) if loops else np.zeros(0, np.int64)
+
+    def primitive_bytes(self, primitive) -> int:
+        """Its comment line and newline and the frames of its ``#loop`` records (their
+        tokens depend on what else is removed: :meth:`size` counts them)."""
+        return (len(primitive_line(primitive, self.number_format).encode("utf-8")) + 1
+                + loop_frame_bytes(self.loops(primitive)))
+
+    def size(self, removed: Bool, primitives=(), *, extra: int = 0, written: Written | None = None) -> int:
         """Bytes of the simplified OBJ with the faces ``removed`` (a (m,) mask) replaced by
-        ``primitives``, plus ``extra`` bytes (primitive lines counted already); header lines
-        are not counted (the same on every candidate)."""
+        ``primitives`` and the primitives ``written`` (counted already: their lines and loop
+        frames; their loop tokens are counted here), plus ``extra`` bytes; header lines are
+        not counted (the same on every candidate)."""
         keep = ~np.asarray(removed, bool)
         f = self.faces[keep]
-        nv, used_v = _compacted_index(self.faces, keep, self.n_vertices)
-        total = int(self.vbytes[used_v].sum())
-        corner = _digits(np.maximum(nv, 1))              # every corner has a vertex
+        used_v = np.zeros(self.n_vertices, bool)
+        used_v[f.reshape(-1)] = True
+        ids = [written.loop_vertices] if written is not None else []
+        ids += [self.loop_vertices(p) for p in primitives]
+        ids = np.concatenate(ids) if ids else np.zeros(0, np.int64)
+        total = 0
+        if primitives or (written is not None and written.count):
+            total += len(END_RECORD) + (written.bytes if written is not None else 0)
+            used_v[ids] = True                           # a loop's vertices stay v lines
+        rank = np.cumsum(used_v)
+        total += int(self.vbytes[used_v].sum()) + int(_digits(np.maximum(rank[ids], 1)).sum())
+        corner = _digits(np.maximum(rank[f], 1))         # every corner has a vertex
         has_t = np.zeros(f.shape, bool)
         if self.ft is not None:
             nt, used_t = _compacted_index(self.ft, keep, len(self.tbytes))
@@ -111,4 +166,4 @@ class ObjSizer:
         return total + extra + sum(self.primitive_bytes(p) for p in primitives)
 
 
-__all__ = ["ObjSizer", "working_parts"]
+__all__ = ["ObjSizer", "Written", "working_parts"]
