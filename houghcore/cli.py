@@ -1,4 +1,4 @@
-"""Command line: ``python -m houghcore {stats,detect,simplify,table,report,curve,accumulate}``.
+"""Command line: ``python -m houghcore {stats,detect,simplify,decode,table,report,curve,accumulate}``.
 
 User errors (missing or malformed file, bad option, a grid too big for memory) print one line
 on stderr naming the file and the problem and exit with code 2, never a traceback.
@@ -123,6 +123,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write a mesh with each sphere tessellated: one MESH, its path; several, "
                         "its format (glb, ply, obj, stl), written as OUT/<stem>.preview.EXT")
     _batch_options(p)
+    p.add_argument("--json", action="store_true")
+    p = sub.add_parser("decode", help="rebuild a triangle mesh from a simplified OBJ alone: the kept faces and "
+                       "each primitive tessellated inside its loops, welded along them")
+    p.add_argument("mesh", metavar="SIMPLIFIED.obj")
+    p.add_argument("-o", "--output", required=True, metavar="REBUILT.(ply|obj|stl|glb)")
+    p.add_argument("--segments", type=_positive_int, default=None, metavar="N",
+                   help="edges per full turn of a primitive's smallest radius of curvature (default 48)")
     p.add_argument("--json", action="store_true")
     p = sub.add_parser("table", help="the paper's Table I over several meshes")
     p.add_argument("meshes", nargs="+", metavar="MESH")
@@ -445,7 +452,19 @@ def cmd_accumulate(args, out) -> int:
     return 0
 
 
-COMMANDS = {"stats": cmd_stats, "detect": cmd_detect, "simplify": cmd_simplify, "table": cmd_table,
+def cmd_decode(args, out) -> int:
+    from .decode import DEFAULT_SEGMENTS, decode
+
+    got = decode(args.mesh, args.output, segments=args.segments or DEFAULT_SEGMENTS)
+    if args.json:
+        print(json.dumps(got), file=out)
+    else:
+        print(f"wrote {got['output']}: V {got['vertices']:,} F {got['faces']:,} from {got['primitives']} primitives, "
+              + ("watertight" if got["watertight"] else "not watertight"), file=out)
+    return 0
+
+
+COMMANDS = {"stats": cmd_stats, "detect": cmd_detect, "simplify": cmd_simplify, "decode": cmd_decode, "table": cmd_table,
             "report": cmd_report, "curve": cmd_curve, "accumulate": cmd_accumulate}
 
 
