@@ -10,9 +10,12 @@ orientation of the primitive's outside and maps the region to a bounded domain:
 - sphere: the stereographic projection from a pole outside the region;
 - torus: ``exp(sigma(psi)) (cos phi, sin phi)``, the tube angle ``psi`` cut where no loop is.
 
-The loops' vertices are kept exactly (the same coordinates as in the file), the loops'
-edges are never split (shapely's constrained Delaunay triangulation adds no point; the
-bisection splits interior edges only), so the patch meets its neighbours edge to edge. The
+The loops' vertices are kept exactly (the same coordinates as in the file) and the loops'
+edges are never split, so the patch meets its neighbours edge to edge: on curved kinds the
+chart's Delaunay triangulation of the loop vertices and of surface points about
+``2 pi r / segments`` apart inside them is used when every loop edge is one of its edges
+(points in a missing edge's way are dropped, a few times), else shapely's constrained
+Delaunay triangulation of the loops (it adds no point) refined by bisecting interior edges. The
 region is the inside of the loops by the even-odd rule; for the sphere and the torus, whose
 charts could hold either side, it is the side on the loops' left (their orientation,
 :mod:`houghcore.loops`).
@@ -282,8 +285,94 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
             boundary.add((min(a, b), max(a, b)))
     target = 2 * math.pi * _scale(p, loops) / segments
     if math.isfinite(target):
-        W, P, F = _refine(W, P, F, boundary, target, ch.inverse)
+        got = _delaunay(p, geom, W, P, boundary, target, ch)
+        if got is not None:
+            W, P, F = got
+        W, P, F = _refine(W, P, F, boundary, 2 * target if got is not None else target, ch.inverse)
     return P, F
+
+
+def _surface_points(p, loops, target: float) -> Points:
+    """Points on the primitive about ``target`` apart, over the part of it the loops span."""
+    def rings(radii, heights, origin, axis):
+        u, v = plane_basis(axis)
+        out = []
+        for rad, h in zip(radii, heights):
+            k = max(3, math.ceil(2 * math.pi * rad / target))
+            phi = 2 * np.pi * (np.arange(k) + 0.5 * (len(out) % 2)) / k
+            out.append(origin + h * axis + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))
+        return np.concatenate(out) if out else np.zeros((0, 3))
+
+    if p.kind == "sphere":
+        sub = int(min(7, max(1, math.ceil(math.log2(1.05 * p.radius / target)))))
+        return p.tessellate(sub)[0]
+    if p.kind == "cylinder":
+        h = np.concatenate([(lp - p.axis_point) @ p.axis for lp in loops])
+        hs = np.arange(h.min() + 0.5 * target, h.max(), target)
+        return rings(np.full(len(hs), p.radius), hs, p.axis_point, p.axis)
+    if p.kind == "cone":
+        t = np.concatenate([(lp - p.apex) @ p.axis for lp in loops])
+        ts = np.arange(0.5 * target, t.max(), target * math.cos(p.half_angle))
+        return rings(ts * math.tan(p.half_angle), ts, p.apex, p.axis)
+    if p.kind == "torus":
+        k = max(3, math.ceil(2 * math.pi * p.minor_radius / target))
+        psi = 2 * np.pi * np.arange(k) / k
+        u, v = plane_basis(p.axis)
+        out = []
+        for q in psi:
+            rad = p.major_radius + p.minor_radius * math.cos(q)
+            n = max(3, math.ceil(2 * math.pi * rad / target))
+            phi = 2 * np.pi * np.arange(n) / n
+            out.append(p.center + p.minor_radius * math.sin(q) * p.axis
+                       + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))
+        return np.concatenate(out)
+    return np.zeros((0, 3))
+
+
+def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4):
+    """Delaunay of the loop vertices and surface points ``target`` apart inside them, in the
+    chart, when every loop edge is one of its edges (points in the way are dropped); None
+    when that fails."""
+    import shapely
+    from scipy.spatial import Delaunay, cKDTree
+
+    S = _surface_points(p, [P], target)
+    if not len(S) or geom.is_empty:
+        return None
+    a = np.array([e[0] for e in boundary])
+    b = np.array([e[1] for e in boundary])
+    t = np.linspace(0, 1, 9)[:, None, None]
+    near = cKDTree((P[a][None] * (1 - t) + P[b][None] * t).reshape(-1, 3))
+    S = S[near.query(S)[0] > 0.5 * target]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        Ws = ch.forward(S)                                  # a sphere's pole goes to infinity
+    fine = np.isfinite(Ws).all(axis=1)
+    S, Ws = S[fine], Ws[fine]
+    inside = shapely.contains_xy(geom, Ws[:, 0], Ws[:, 1])
+    S, Ws = S[inside], Ws[inside]
+    keep = np.ones(len(S), bool)
+    for _ in range(tries):
+        allw = np.concatenate([W, Ws[keep]])
+        try:
+            tri = Delaunay(allw).simplices
+        except Exception:
+            return None
+        e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+        have = set(map(tuple, e.tolist()))
+        missing = [(i, j) for i, j in boundary if (i, j) not in have]
+        if not missing:
+            cen = allw[tri].mean(axis=1)
+            tri = tri[shapely.contains_xy(geom, cen[:, 0], cen[:, 1])]
+            return allw, np.concatenate([P, S[keep]]), _ccw(allw, tri.astype(np.int64))
+        i, j = np.array(missing).T
+        c, r = 0.5 * (W[i] + W[j]), 0.5 * np.linalg.norm(W[i] - W[j], axis=1)
+        rows = np.flatnonzero(keep)
+        d = np.linalg.norm(Ws[rows][:, None, :] - c[None], axis=2) if len(rows) else np.zeros((0, len(c)))
+        drop = (d < 1.05 * r[None]).any(axis=1)
+        if not drop.any():
+            return None
+        keep[rows[drop]] = False
+    return None
 
 
 def _ccw(W, F) -> Faces:

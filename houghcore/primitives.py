@@ -237,8 +237,10 @@ class Plane:
         Signed distance of the plane from the origin along ``normal``.
     outline : (k, 3) float64, optional
         The patch boundary, a simple polygon in order (the detector stores the convex hull of
-        the replaced faces), projected onto the plane on construction. Empty (the default):
-        the infinite plane.
+        the replaced faces; a plane read back by :func:`houghcore.decode.read_simplified` has
+        its outer boundary loop, the holes being its other loops), projected onto the plane on
+        construction. Empty (the default): the infinite plane. The simplified OBJ writes a
+        plane without it, bounded by its ``#loop`` records (:mod:`houghcore.loops`).
     faces : (k,) int64
         Indices of the *input* faces the plane replaces, ascending.
     info : dict
