@@ -45,6 +45,10 @@ CASES = {
                             ("sphere",)),
     "sphere_cap": (lambda: S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, 0.3)), ("sphere",)),
     "open_cylinder": (lambda: S.combine(S.open_cylinder()), ("cylinder",)),
+    "filleted_cylinder": (lambda: S.weld(S.combine(*S.filleted_cylinder())), all_kinds()),     # a torus band
+    "chamfered_cylinder": (lambda: S.weld(S.combine(*S.chamfered_cylinder())), all_kinds()),   # a cone frustum
+    "tube": (lambda: S.weld(S.combine(*S.tube())), all_kinds()),                  # an inward-facing wall
+    "capsule": (lambda: S.weld(S.combine(*S.capsule())), all_kinds()),            # two hemispheres
 }
 
 
@@ -78,6 +82,8 @@ def test_round_trip_of_every_kind(name, tmp_path):
     area, hd = _figures(mesh, v, f)
     assert area < AREA and hd < HAUSDORFF, (name, area, hd)
     assert _watertight(v, f) == _watertight(mesh.vertices, mesh.faces)
+    if _watertight(v, f):
+        assert trimesh.Trimesh(v, f, process=False).is_winding_consistent
     removed = np.zeros(mesh.n_faces, bool)
     for p in res.primitives:
         removed[p.faces] = True
@@ -192,6 +198,22 @@ def test_damaged_files_are_one_line_exit_2_no_output(tmp_path, capsys):
         assert len(err.strip().splitlines()) == 1 and str(src) in err and "Traceback" not in err, (name, err)
         assert not out.exists(), name
         assert not list(tmp_path.glob(f".{name}.ply.*")), name
+
+
+def test_decode_exit_path_in_a_real_process(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    src = tmp_path / "cut.obj"
+    text = _good_text(tmp_path).encode()
+    src.write_bytes(text[:len(text) // 2])
+    repo = Path(__file__).resolve().parents[2]
+    got = subprocess.run([sys.executable, "-m", "houghcore", "decode", str(src), "-o", str(tmp_path / "x.ply")],
+                         capture_output=True, text=True, timeout=120, cwd=repo,
+                         env={**__import__("os").environ, "PYTHONPATH": str(repo)})
+    assert got.returncode == 2 and len(got.stderr.strip().splitlines()) == 1 and str(src) in got.stderr
+    assert not (tmp_path / "x.ply").exists()
 
 
 def test_decode_refuses_a_bad_format_and_its_own_input(tmp_path, capsys):
