@@ -191,10 +191,11 @@ class Context:
         """``cand`` with its bytes counted against a new state (None when it no longer pays)."""
         gone = removed.copy()
         gone[cand.faces] = True
-        net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, cand.loop_vertices))
+        ids = self.sizer.loop_vertices(cand.primitive)     # also for a candidate made outside (the viewer's)
+        net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, ids))
         if net <= 0:
             return None
-        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, cand.loop_vertices)
+        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, ids)
 
     def propose(self, kind: str, active: Bool, removed: Bool, lines, size: int) -> list:
         """The candidates of one kind on the active faces: proposed, decided, the same surface
