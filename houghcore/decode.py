@@ -167,6 +167,9 @@ def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Poin
         owner.append(np.full(len(pf), i))
         n += len(pv)
     v = np.concatenate(vs)
+    if not np.isfinite(v).all():
+        raise ValueError("a primitive's tessellation left its chart (loops too far from it, or a part too long "
+                         "for its radius)")
     f = np.concatenate(fs).astype(np.int64)
     owner = np.concatenate(owner)
     v, inv = np.unique(v, axis=0, return_inverse=True)
@@ -241,11 +244,14 @@ def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
     if Path(out).suffix.lower() not in DECODE_FORMATS:
         raise ValueError(f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, "
                          f"got {Path(out).name!r}")
+    import shapely.errors
+
     enc = read_simplified(path)
     try:
-        v, f = rebuild(enc, segments=segments)
-    except ValueError as exc:
-        raise MeshError(path, str(exc)) from None
+        with np.errstate(all="ignore"):                  # a damaged loop's overflow is the error below
+            v, f = rebuild(enc, segments=segments)
+    except (ValueError, ArithmeticError, RuntimeError, shapely.errors.ShapelyError) as exc:   # RuntimeError: Qhull
+        raise MeshError(path, f"cannot rebuild the primitives: {exc}") from None
     n = write_decoded(out, v, f)
     tight = bool(trimesh.Trimesh(v, f, process=False).is_watertight)
     return {"output": str(out), "vertices": len(v), "faces": len(f), "primitives": len(enc.primitives),

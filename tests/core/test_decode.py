@@ -181,11 +181,14 @@ def _damaged(text: str) -> dict:
         "nan_vertex": text.replace("v ", "v nan ", 1).encode(),
         "cut_in_half": text.encode()[:len(text) // 2],
         "cut_before_end": text.replace("#end\n", "").encode(),
+        "huge_loop": at(loop, "#loop 3 1e308,1e308,1e308 -1e308,0,0 0,1e308,0\n"),
+        "degenerate_loop": at(loop, "#loop 3 1 1 1\n"),
         "binary_garbage": np.random.default_rng(0).integers(0, 256, 4096, dtype=np.uint8).tobytes(),
         "empty": b"",
     }
 
 
+@pytest.mark.filterwarnings("error")
 def test_damaged_files_are_one_line_exit_2_no_output(tmp_path, capsys):
     cases = _damaged(_good_text(tmp_path))
     for name, data in cases.items():
@@ -205,9 +208,10 @@ def test_decode_exit_path_in_a_real_process(tmp_path):
     import sys
     from pathlib import Path
 
-    src = tmp_path / "cut.obj"
-    text = _good_text(tmp_path).encode()
-    src.write_bytes(text[:len(text) // 2])
+    src = tmp_path / "huge.obj"
+    text = _good_text(tmp_path)
+    loop = text.index("#loop")
+    src.write_text(text[:loop] + "#loop 3 1e308,1e308,1e308 -1e308,0,0 0,1e308,0\n" + text[loop:])
     repo = Path(__file__).resolve().parents[2]
     got = subprocess.run([sys.executable, "-m", "houghcore", "decode", str(src), "-o", str(tmp_path / "x.ply")],
                          capture_output=True, text=True, timeout=120, cwd=repo,
