@@ -30,6 +30,9 @@ from .loops import outward
 from .primitives import plane_basis
 from .typed import Faces, Points
 
+#: Widest range of log-radius a cylinder's chart spans (beyond it the chart is stretched
+#: along the axis, no longer conformal: the radii would span more than double precision holds).
+CHART_SPAN = 6.0
 #: Most bisection passes (each halves the longest interior edges).
 MAX_PASSES = 12
 
@@ -72,8 +75,10 @@ def _plane_chart(p, probe) -> Chart:
 
 
 def _cylinder_chart(p, probe, loops) -> Chart:
-    r, a, o = p.radius, p.axis, p.axis_point
-    hm = float(np.mean(np.concatenate([(lp - o) @ a for lp in loops])))
+    a, o = p.axis, p.axis_point
+    h = np.concatenate([(lp - o) @ a for lp in loops])
+    hm = 0.5 * float(h.min() + h.max())
+    r = p.radius * max(1.0, float(h.max() - h.min()) / (p.radius * CHART_SPAN))   # a long part: not conformal
 
     def fwd(x):
         ang, h, _, _ = _axial(x, o, a)
@@ -84,16 +89,17 @@ def _cylinder_chart(p, probe, loops) -> Chart:
         u, v = plane_basis(a)
         ang = np.arctan2(w[:, 1], w[:, 0])
         h = hm - r * np.log(np.maximum(np.hypot(w[:, 0], w[:, 1]), 1e-300))
-        return o + h[:, None] * a + r * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v)
+        return o + h[:, None] * a + p.radius * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v)
 
     return Chart(p, fwd, inv, probe)
 
 
 def _cone_chart(p, probe, loops) -> Chart:
     s_al, c_al, a, o = math.sin(p.half_angle), math.cos(p.half_angle), p.axis, p.apex
-    sref = float(np.mean(np.concatenate([(lp - o) @ a for lp in loops]))) / c_al if loops else 1.0
-    sref = sref if sref > 0 else 1.0
-    k = 1.0 / s_al
+    s = np.concatenate([(lp - o) @ a for lp in loops]) / c_al
+    sref = float(np.sqrt(max(s.min(), 1e-12 * s.max()) * s.max())) if s.max() > 0 else 1.0
+    span = math.log(max(s.max(), 1e-300) / max(s.min(), 1e-12 * s.max(), 1e-300))
+    k = min(1.0 / s_al, CHART_SPAN / span) if span > 0 else 1.0 / s_al   # a slender cone: not conformal
 
     def fwd(x):
         ang, t, _, _ = _axial(x, o, a)
