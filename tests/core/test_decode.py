@@ -248,3 +248,24 @@ def test_round_trip_of_shared_cad_parts(name, shared_models, tmp_path):
     for p in res.primitives:
         removed[p.faces] = True
     assert ObjSizer(mesh).size(removed, res.primitives) == written["bytes"]
+
+
+# -- the charts ------------------------------------------------------------------------------
+@pytest.mark.parametrize("radius, height", [(0.5, 2.0), (0.05, 4.0)])
+def test_a_cylinder_patch_keeps_its_loops_and_lies_on_it(radius, height):
+    from houghcore.charts import patch
+    from houghcore.primitives import Cylinder
+
+    cyl = Cylinder((0, 0, 0), (0, 0, 1), radius, -height / 2, height / 2)
+    phi = 2 * np.pi * np.arange(32) / 32
+    ring = np.stack([radius * np.cos(phi), radius * np.sin(phi), np.zeros(32)], 1)
+    bottom, top = ring + (0, 0, -height / 2), (ring + (0, 0, height / 2))[::-1]
+    v, f = patch(cyl, [bottom, top], 32)
+    assert np.array_equal(v[:32], bottom) and np.array_equal(v[32:64], top)     # the loops, exactly
+    assert cyl.distance(v).max() < 1e-9 * height
+    tm = trimesh.Trimesh(v, f, process=False)
+    assert abs(tm.area / (2 * np.pi * radius * height) - 1) < 0.01
+    target = 2 * np.pi * radius / 32
+    assert len(f) < 4 * tm.area / (0.433 * target ** 2)                        # about the density asked
+    edges = {tuple(sorted(e)) for e in tm.edges_unique.tolist()}
+    assert all((i, (i + 1) % 32) in edges or ((i + 1) % 32, i) in edges for i in range(32))
