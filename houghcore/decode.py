@@ -4,7 +4,7 @@ The file (:func:`houghcore.export.simplified_obj_text`) holds the kept faces, ea
 primitive's line and its boundary loops (``#loop`` records, :mod:`houghcore.loops`), and
 ends with ``#end``. :func:`read_simplified` reads it strictly (any damage is a
 :class:`houghcore.mesh.MeshError` naming the file, the line and the problem);
-:func:`rebuild` tessellates each primitive inside its loops (:mod:`houghcore.charts`) and
+:func:`rebuild` tessellates each primitive inside its loops (:mod:`houghcore.trimmed`) and
 welds everything by exact position, so the loops' vertices (written once, as ``v`` lines or
 as the same coordinates in every loop that has them) join the pieces edge to edge: the
 result is watertight wherever the input was.
@@ -156,7 +156,7 @@ def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Poin
     ValueError
         A primitive's loops cannot be triangulated (they cross, or a torus's wrap round the tube).
     """
-    from .charts import patch
+    from .trimmed import patch
 
     vs, fs, owner = [encoded.vertices], [encoded.faces], [np.full(len(encoded.faces), -1)]
     n = len(encoded.vertices)
