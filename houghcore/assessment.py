@@ -17,13 +17,11 @@ from dataclasses import replace
 
 def geometry_bytes(mesh, simplified) -> int:
     """Bytes of the simplified OBJ without texture coordinates, file normals and header
-    comments: its ``v`` and ``f`` lines (a soup's welded, as written) and primitive lines, in
-    the input's number format."""
-    from .export import obj_text, output_parts
+    comments: its ``v`` and ``f`` lines (a soup's welded, as written) and primitive lines
+    with their loops, in the input's number format."""
+    from .export import simplified_obj_text
 
-    part = output_parts(mesh, simplified)
-    return len(obj_text(part.vertices, part.faces, primitives=part.primitives,
-                        number_format=mesh.number_format or "%.6f").encode("utf-8"))
+    return len(simplified_obj_text(mesh, simplified, geometry_only=True).encode("utf-8"))
 
 
 def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):

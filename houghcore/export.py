@@ -251,7 +251,7 @@ def write_obj(path, vertices, faces, *, primitives=(), number_format: str = "%.6
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def simplified_obj_text(mesh, simplified) -> str:
+def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str:
     """The exact text :func:`write_simplified` writes: the input's header comment lines, the
     kept mesh (:func:`output_parts`: a triangle soup welded), its texture coordinates and file
     normals, and the primitives, in the source mesh's number formats.
@@ -262,12 +262,17 @@ def simplified_obj_text(mesh, simplified) -> str:
         The input mesh (its header lines and number formats are used).
     simplified : houghcore.substitute.Simplified
         Of ``mesh`` (``houghcore.pipeline.simplify(mesh, ...)``).
+    geometry_only : bool
+        Without the texture coordinates, file normals and header lines (the geometry the
+        decimation baseline is measured at, :func:`houghcore.assessment.geometry_bytes`).
     """
     from .loops import END_RECORD, loop_records, primitive_line, primitive_loops
     from .objsize import working_parts
 
     part = output_parts(mesh, simplified)
     style = _obj_style(mesh, part)
+    if geometry_only:
+        style = {"number_format": style["number_format"]}
     if not part.primitives:
         return obj_text(part.vertices, part.faces, **style)
     wv, wf = working_parts(mesh)
