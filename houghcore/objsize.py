@@ -82,7 +82,7 @@ class Written:
 
 
 #: Primitives whose loops a sizer remembers (candidates are sized again and again).
-_CACHE = 4096
+_CACHE = 256
 
 
 class ObjSizer:
