@@ -9,7 +9,7 @@ It prints, on each shared mesh (it skips cleanly when the folder is absent):
 2. **every kind** (``--kinds sphere,cylinder,plane``) at the default budget: primitives by
    kind, faces replaced, the decrease, and the time of ``houghcore simplify`` as a fresh
    process (Python start, imports and the cached JIT included, best of ``--repeat``) and of
-   the warm engine run alone.
+   the warm engine run alone, wall and CPU (user + system: less sensitive to a busy machine).
 """
 from __future__ import annotations
 
@@ -56,22 +56,27 @@ def every_kind(path: Path, repeat: int) -> str:
     from houghcore.pipeline import Parameters, simplify, table_row
 
     kinds = "sphere,cylinder,plane"
-    walls = []
+    import resource
+
+    walls, cpus = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
             subprocess.run([sys.executable, "-m", "houghcore", "simplify", str(path), "--kinds", kinds, "-o",
                             str(Path(tmp) / "out.obj")], check=True, capture_output=True)
+            c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
             walls.append(time.perf_counter() - t0)
+            cpus.append(c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime)
     mesh = load_mesh(path)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = run(mesh, Parameters(kinds=tuple(kinds.split(","))))
-    warm = time.perf_counter() - t0
+    warm, warm_cpu = time.perf_counter() - t0, time.process_time() - c0
     row = table_row(mesh, simplify(mesh, res.primitives))
     count = Counter(p.kind for p in res.primitives)
     replaced = sum(len(p.faces) for p in res.primitives)
     return (f"| {path.stem} | {count['sphere']} / {count['cylinder']} / {count['plane']} | "
-            f"{replaced:,} of {mesh.n_faces:,} | {row.decrease('bytes'):.2f} % | {min(walls):.2f} s | {warm:.2f} s |")
+            f"{replaced:,} of {mesh.n_faces:,} | {row.decrease('bytes'):.2f} % | {min(walls):.2f} s "
+            f"(CPU {min(cpus):.2f} s) | {warm:.2f} s (CPU {warm_cpu:.2f} s) |")
 
 
 def main() -> None:
