@@ -96,11 +96,9 @@ def _stat(times) -> str:
 
 def _frame_of(app, clock, win, t, target, timeout=120.0) -> float | None:
     """Seconds from ``t`` to the end of the first render showing the volume of cube size ``target``
-    with the full (not level-of-detail) mesh."""
-    scene = win.scene
-    full = (lambda: not scene.lod_shown()) if hasattr(scene, "lod_shown") else (lambda: True)
+    (on a large mesh, maybe over its level-of-detail copy: see ``full`` in :func:`bench`)."""
     ok = wait(app, lambda: clock.frame_size is not None and abs(clock.frame_size - target) <= 1e-9 * target
-              and clock.frame_time > t and full(), timeout)
+              and clock.frame_time > t, timeout)
     return clock.frame_time - t if ok else None
 
 
@@ -125,7 +123,7 @@ def bench(app, path: Path, moves: int) -> dict:
     # -- s step on slider release (a short drag, then release; debounce included) ----------
     lo, hi = state.cell_size_range
     base = state.cell_size
-    rel = []
+    rel, full = [], []                 # full: until the full mesh is drawn again (idle)
     for f in (0.8, 1.25, 0.65, 1.5, 0.9, 1.1)[:moves]:
         s = min(max(base * f, lo), hi)
         idle(app, win)
@@ -141,7 +139,13 @@ def bench(app, path: Path, moves: int) -> dict:
         dt = _frame_of(app, clock, win, t, target)
         if dt is not None:
             rel.append(dt)
-    res["release"] = rel
+            scene = win.scene
+            if hasattr(scene, "lod_shown") and scene.lod_shown():
+                if wait(app, lambda: not scene.lod_shown(), 60):
+                    full.append(clock.frame_time - t)
+            else:
+                full.append(dt)
+    res["release"], res["full"] = rel, full
 
     # -- s step from the keyboard (slider focused, Right / Left: 5 of 1000 positions) -------
     key = []
@@ -195,7 +199,7 @@ def bench(app, path: Path, moves: int) -> dict:
             acc.append(clock.frame_time - t)
     res["accept"] = acc
     print(f"{path.name}: {res['faces']:,} faces; open {res['open']:.2f} s; s release {_stat(rel)}; "
-          f"s key {_stat(key)}; peak {_stat(peak)}; accept {_stat(acc)}", flush=True)
+          f"s key {_stat(key)}; full mesh after release {_stat(full)}; peak {_stat(peak)}; accept {_stat(acc)}", flush=True)
     ctl.shutdown()
     win.close()
     app.processEvents()
@@ -243,11 +247,11 @@ def main() -> None:
                     meshes.append(p)
             rows = [(Path(p).name, bench(app, Path(p), args.moves)) for p in meshes]
         print(f"\nstart-up to first frame: {startup:.2f} s\n")
-        print("| mesh | faces | open | s step (key) | s step (release) | peak step | accept |")
-        print("|---|---|---|---|---|---|---|")
+        print("| mesh | faces | open | s step (key) | s step (release) | full mesh again | peak step | accept |")
+        print("|---|---|---|---|---|---|---|---|")
         for name, r in rows:
             if r:
-                print(f"| {name} | {r['faces']:,} | {r['open']:.2f} | {_stat(r['key'])} | {_stat(r['release'])} "
+                print(f"| {name} | {r['faces']:,} | {r['open']:.2f} | {_stat(r['key'])} | {_stat(r['release'])} | {_stat(r['full'])} "
                       f"| {_stat(r['peak'])} | {_stat(r['accept'])} |")
     finally:
         if xvfb is not None:
