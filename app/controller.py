@@ -39,6 +39,8 @@ DEBOUNCE_MS = 60    # cube-size changes coalesce for this long (key repeat, slid
 LOD_FACES = 200_000  # meshes with more faces get a level-of-detail copy, drawn while interacting
 LOD_TARGET = 100_000  # faces of that copy
 IDLE_MS = 400       # the full mesh is drawn again after this long without input or work
+DRAG_MS = 250       # while the slider is held, a position is voted once it rests this long
+PREFETCH_MS = 600   # the other kinds' states are computed after this long without input
 
 
 def message(exc: BaseException) -> str:
@@ -97,6 +99,11 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._lod_timer.setSingleShot(True)
         self._lod_timer.setInterval(IDLE_MS)
         self._lod_timer.timeout.connect(self._settle)
+        self._prefetch_timer = QTimer(self)         # background work waits for a quiet moment
+        self._prefetch_timer.setSingleShot(True)
+        self._prefetch_timer.setInterval(PREFETCH_MS)
+        self._prefetch_timer.timeout.connect(self._prefetch)
+        self._debounce_ms = int(debounce_ms)
         ev = state.events
         for name, cb in (("cell_size", self._on_cell_size), ("peak_index", self._on_peak_index),
                          ("accepted", self._on_substitutions), ("rejected", self._on_substitutions),
@@ -247,6 +254,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.state.grid_shape = tuple(grid.shape)
         if self.debounce and not immediate:
             self._interact()
+            self._timer.setInterval(max(DRAG_MS, self._debounce_ms) if self.state.dragging else self._debounce_ms)
             self._timer.start()
         else:
             self._timer.stop()
@@ -312,6 +320,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if self.runner.synchronous or self.loaded is None or self.runner.running("analysis") \
                 or self.runner.running("prefetch"):
             return
+        if self.state.dragging or self._timer.isActive():   # input under way: later
+            return self._prefetch_timer.start()
         missing = [k for k in KINDS if self.engine_key(k) not in self._states]
         if missing:
             self._submit_states("prefetch", self.engine_key(missing[0]))
@@ -329,7 +339,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if key == self.engine_key():
             self._show_engine(key)
         elif not self.runner.synchronous:
-            QTimer.singleShot(0, self._prefetch)
+            QTimer.singleShot(0, self._prefetch)    # the next kind (waits itself if input is under way)
 
     def _show_engine(self, key) -> None:
         """List the ranking of the engine state of ``key`` (rejected candidates left out)."""
@@ -360,7 +370,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._draw_current_peak()
         self.scene.render()
         if not self.runner.synchronous:        # once this job has finished
-            QTimer.singleShot(0, self._prefetch)
+            self._prefetch_timer.start()
 
     def _on_analysis_error(self, exc) -> None:
         """Keep what is shown (and its cube size: fixed, or the engine's scales)."""
@@ -584,6 +594,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         vote is abandoned (:meth:`app.workers.Runner.abandon`)."""
         self._timer.stop()
         self._draw_timer.stop()
+        self._lod_timer.stop()
+        self._prefetch_timer.stop()
         if wait:
             self.runner.shutdown()
         else:

@@ -81,7 +81,7 @@ def wait(app, until, timeout=120.0) -> bool:
 def idle(app, win, settle=0.05) -> None:
     """No job running and no timer about to start one (prefetches finish first)."""
     c = win.controller
-    timers = [getattr(c, n) for n in ("_timer", "_draw_timer", "_lod_timer") if hasattr(c, n)]
+    timers = [getattr(c, n) for n in ("_timer", "_draw_timer", "_lod_timer", "_prefetch_timer") if hasattr(c, n)]
     wait(app, lambda: not win.state.busy and not any(tm.isActive() for tm in timers), timeout=120)
     t = time.perf_counter() + settle
     wait(app, lambda: time.perf_counter() > t and not win.state.busy, timeout=120)
