@@ -252,7 +252,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             return
         self.fixed_cell = float(grid.cell_size)
         self.state.grid_shape = tuple(grid.shape)
-        if self.debounce and not immediate and self.engine_key() not in self._states:
+        if self.debounce and not immediate:
             self._interact()
             self._timer.setInterval(max(DRAG_MS, self._debounce_ms) if self.state.dragging else self._debounce_ms)
             self._timer.start()
@@ -318,35 +318,13 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         """Off the GUI thread and only when idle: the other kinds' engine states of the same cube
         size and substitutions, one job each, so switching the kind is a cache lookup."""
         if self.runner.synchronous or self.loaded is None or self.runner.running("analysis") \
-                or (self._prefetching is not None and self.runner.running("prefetch")):
-            return                              # (a prefetch whose result is in is done, finished or not)
+                or self.runner.running("prefetch"):
+            return
         if self.state.dragging or self._timer.isActive():   # input under way: later
             return self._prefetch_timer.start()
-        todo = [k for k in self._likely_next() + [self.engine_key(k) for k in KINDS] if k not in self._states]
-        if todo:
-            self._submit_states("prefetch", todo[0])
-
-    def _likely_next(self) -> list:
-        """Engine keys the next input probably asks for, computed ahead when the mesh is small
-        (a speculative job delays a real one by at most its own short run): a keyboard step
-        of the slider either way, and the accept of the current candidate."""
-        if self.loaded is None or self.loaded.mesh.n_faces > self.lod_faces:
-            return []
-        from .params_panel import slider_neighbours
-        from .state import Substitution
-
-        kind, cell, acc = self.engine_key()
-        keys = []
-        if cell is not None:
-            for v in slider_neighbours(self.state.cell_size, *self.state.cell_size_range):
-                try:
-                    keys.append((kind, float(self.grid_for(v).cell_size), acc))
-                except ValueError:
-                    pass
-        cand = self.current_fit()
-        if cand is not None:
-            keys.append((kind, cell, acc + (Substitution.from_candidate(cand),)))
-        return keys
+        missing = [k for k in KINDS if self.engine_key(k) not in self._states]
+        if missing:
+            self._submit_states("prefetch", self.engine_key(missing[0]))
 
     def _on_states(self, key, n: int, fresh: bool, out) -> None:
         kind, cell, acc = key

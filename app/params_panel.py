@@ -38,15 +38,6 @@ class CellSizeSlider(QSlider):
         return int(round(min(max(t, 0.0), 1.0) * STEPS))
 
 
-def slider_neighbours(value: float, lo: float, hi: float, step: int = 5) -> list:
-    """The cube sizes one keyboard step (``step`` positions) above and below ``value`` on a
-    :class:`CellSizeSlider` over ``[lo, hi]`` (the controller computes them ahead of time)."""
-    s = CellSizeSlider()
-    s.lo, s.hi = lo, hi
-    pos = s.to_pos(value)
-    return [s.to_value(p) for p in (pos + step, pos - step) if 0 <= p <= STEPS]
-
-
 class CellSizeBox(QDoubleSpinBox):
     """The typed cube size: a value out of range is clamped to the nearest bound (never
     silently reverted) and ``clamped(typed, used)`` says so."""

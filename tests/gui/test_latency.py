@@ -177,36 +177,3 @@ def test_lod_is_drawn_instead_of_the_mesh_and_back(view):
     assert view.show_lod(False) and not view.lod_shown()
     actors = view.plotter.renderer.actors
     assert actors["mesh"].GetVisibility() and not actors["mesh_lod"].GetVisibility()
-
-
-def test_idle_prefetch_makes_a_keyboard_s_step_and_an_accept_cache_lookups(qtbot, monkeypatch):
-    import app.controller as C
-    from app.params_panel import slider_neighbours
-
-    monkeypatch.setattr(C, "PREFETCH_MS", 10)
-    calls = []
-    real = jobs.engine_states
-    monkeypatch.setattr(jobs, "engine_states", lambda *a, **k: (calls.append(a[3]), real(*a, **k))[1])
-    state, scene = AppState(), MagicMock(spec=SceneView)
-    ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
-    ctl.open_mesh(_mesh())
-    assert ctl.runner.wait(30000) and state.peaks
-    state.cell_size = 0.15
-    up = slider_neighbours(state.cell_size, *state.cell_size_range)[0]
-    want = ("sphere", float(ctl.grid_for(up).cell_size), ())
-    def ready():
-        nxt = ctl._likely_next()
-        return ctl.analysis_is_current() and want in nxt and len(nxt) == 3 and all(k in ctl._states for k in nxt)
-
-    qtbot.waitUntil(ready, timeout=60000)
-    cand = state.candidate
-    n = len(calls)
-    assert ctl.accept()                       # the accept was computed ahead: shown at once
-    assert ctl.analysis_is_current() and len(calls) == n
-    assert ctl.undo() and ctl.analysis_is_current()
-    assert np.array_equal(state.candidate.faces, cand.faces)
-    scene.reset_mock()
-    state.cell_size = up                      # one keyboard step: no debounce, no vote
-    assert not ctl._timer.isActive() and ctl.analysis_is_current() and len(calls) == n
-    assert [c[0] for c in scene.method_calls].count("render") == 1
-    ctl.shutdown()
