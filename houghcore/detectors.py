@@ -94,6 +94,9 @@ class SphereDetector:
             votes = (Votes(grid, last[1].data - cast_votes(ctx.frames, grid, active=gone, sparse=False).data)
                      if gone.any() else last[1])
         else:
+            last = mem["cast"].pop(gi, None)        # let the last votes go before casting anew
+            del last
+            mem.get("votes", {}).pop(gi, None)      # (sparse votes of a huge grid are large)
             votes = cast_votes(ctx.frames, grid, active=active, area_weighted=weighted)
         mem["cast"][gi] = (np.array(active), votes)
         return votes
