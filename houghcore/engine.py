@@ -321,7 +321,9 @@ class EngineState:
                     again.append(d)
             pool[kind] = tuple(ctx._dedupe(again, active, removed, lines, size))
         kind = cand.kind
-        if kind in pool and (getattr(ctx.detectors[kind], "refresh_on_accept", False) or not pool[kind]):
+        capped = sum(c.kind == kind for c in taken) >= ctx.caps.get(kind, MAX_STEPS)
+        if kind in pool and not capped and (getattr(ctx.detectors[kind], "refresh_on_accept", False)
+                                            or not pool[kind]):
             pool[kind] = tuple(ctx.propose(kind, active, removed, lines, size))  # the faces taken stop voting
         return EngineState(ctx, active, taken, pool, size)
 
