@@ -183,7 +183,10 @@ def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
         grid_mod.memory_budget = lambda: 2**30
         d = np.load({str(tmp_path / "mesh.npz")!r})
         mesh = from_arrays(d["vertices"], d["faces"])
-        base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024   # Python, numba, scipy, the mesh
+        from houghcore import synthetic
+        tiny = synthetic.icosphere((0, 0, 0), 1.0, 1)                      # compiles every kernel first
+        run(from_arrays(tiny.vertices, tiny.faces), Parameters(resolution=1024, spheres=1))
+        base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024   # Python, compiled numba, the mesh
         res = run(mesh, Parameters(resolution=1024, spheres=1))
         votes = res.state.context.memory["sphere"]["votes"][0][1]
         print(json.dumps(dict(shape=res.grid.shape, sparse=not isinstance(votes, np.ndarray),
