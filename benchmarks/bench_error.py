@@ -35,7 +35,8 @@ from houghcore.baseline import baseline_error  # noqa: E402
 from houghcore.error import hausdorff, point_to_mesh_distance, surface_samples  # noqa: E402
 from houghcore.export import obj_text  # noqa: E402
 from houghcore.mesh import load_mesh  # noqa: E402
-from houghcore.pipeline import Parameters, detect, simplify  # noqa: E402
+from houghcore.engine import run  # noqa: E402
+from houghcore.pipeline import Parameters, simplify  # noqa: E402
 
 MODELS = REPO.parent / "shared" / "models"
 
@@ -69,13 +70,13 @@ def bench_distance(rows):
 def bench_models(rows):
     for path in sorted(MODELS.glob("*.obj")):
         mesh = load_mesh(path)
-        det = detect(mesh, Parameters(spheres=1))
-        simp = simplify(mesh, det.spheres)
+        spheres = run(mesh, Parameters(spheres=1)).primitives
+        simp = simplify(mesh, spheres)
         t, rep = best_of(lambda: hausdorff(mesh, simp))
         target = len(obj_text(simp.vertices, simp.faces, primitives=simp.primitives,
                               number_format=mesh.number_format).encode())
         tb, base = best_of(lambda: baseline_error(mesh, target), repeats=1)
-        row = {"model": path.stem, "faces": mesh.n_faces, "replaced": int(sum(len(s.faces) for s in det.spheres)),
+        row = {"model": path.stem, "faces": mesh.n_faces, "replaced": int(sum(len(s.faces) for s in spheres)),
                "bytes": target, "hausdorff_seconds": round(t, 3), "n_samples": rep.n_samples,
                "spheres": rep.as_dict(), "decimation": base, "decimation_seconds": round(tb, 3)}
         rows.append(row)

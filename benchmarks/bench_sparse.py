@@ -1,4 +1,4 @@
-"""Dense against sparse accumulation in :func:`houghcore.pipeline.detect`: time and peak memory.
+"""Dense against sparse accumulation in :func:`houghcore.engine.run`: time and peak memory.
 
 Run ``python benchmarks/bench_sparse.py``. Builds a mesh of noisy icospheres in a cube (about 1 M
 faces by default, :mod:`houghcore.synthetic`), then runs each case in a fresh Python process and
@@ -47,14 +47,17 @@ if case["path"] == "sparse":
     budget = case["budget"]
     if budget:
         grid_mod.memory_budget = lambda: budget                  # the sparse guard's budget
-    pipeline.dense_fits = lambda grid, area_weighted=False: False
+    import houghcore.votes as votes_mod
+    votes_mod.dense_fits = lambda grid, area_weighted=False, **kw: False
 out = {{}}
 if case["path"] != "baseline":
-    pipeline.detect(tiny, pipeline.Parameters(resolution=64))
+    from houghcore.engine import run
+    run(tiny, pipeline.Parameters(resolution=64))
     t = time.perf_counter()
-    det = pipeline.detect(mesh, pipeline.Parameters(resolution=case["res"], spheres=case["spheres"]), frames=frames)
-    out = dict(seconds=time.perf_counter() - t, sparse=det.sparse, shape=list(det.grid.shape),
-               spheres=[[*map(float, f.sphere.center), float(f.sphere.radius), len(f.faces)] for f in det.fits])
+    res = run(mesh, pipeline.Parameters(resolution=case["res"], spheres=case["spheres"]), frames=frames)
+    votes = res.state.context.memory["sphere"]["votes"][0][1]
+    out = dict(seconds=time.perf_counter() - t, sparse=not isinstance(votes, np.ndarray), shape=list(res.grid.shape),
+               spheres=[[*map(float, p.center), float(p.radius), len(p.faces)] for p in res.primitives])
 out["maxrss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print(json.dumps(out))
 """

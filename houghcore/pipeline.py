@@ -12,11 +12,10 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from .accumulator import vote
-from .grid import GridTooLargeError, VoxelGrid
+from .grid import VoxelGrid
 from .mesh import Mesh, count_edges
 from .metrics import Counts, TableRow
 from .normals import FaceFrames
-from .sparse import SparseVotes, sparse_votes
 from .sphere import SphereOptions
 from .substitute import Simplified, substitute
 
@@ -93,25 +92,6 @@ def accumulate(frames: FaceFrames, grid: VoxelGrid, *, active=None, area_weighte
     mask = frames.valid if active is None else (frames.valid & np.asarray(active, bool))
     weights = frames.areas if area_weighted else None
     return vote(frames.centroids, frames.normals, grid, weights=weights, mask=mask)
-
-
-def accumulate_sparse(frames: FaceFrames, grid: VoxelGrid, *, active=None,
-                      area_weighted: bool = False) -> SparseVotes:
-    """:func:`accumulate` for a grid too large to hold: block bounds to take peaks from
-    (:class:`houghcore.sparse.SparseVotes`, whose peaks equal the dense ones)."""
-    mask = frames.valid if active is None else (frames.valid & np.asarray(active, bool))
-    weights = frames.areas if area_weighted else None
-    return sparse_votes(frames.centroids, frames.normals, grid, weights=weights, mask=mask)
-
-
-def dense_fits(grid: VoxelGrid, area_weighted: bool = False) -> bool:
-    """Whether the dense vote array of ``grid`` fits the memory budget
-    (:meth:`VoxelGrid.check_memory`)."""
-    try:
-        grid.check_memory(8 if area_weighted else 4)
-    except GridTooLargeError:
-        return False
-    return True
 
 
 def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, pad: float = 0.0) -> np.ndarray:
