@@ -73,6 +73,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.fixed_cell: float | None = None       # the user's cube size; None: the engine's scales
         self._volume_shown = None                  # the votes array drawn as heat volume
         self._prefetching = None                   # the engine key a "prefetch" job computes
+        self._prefetch_failed: set = set()         # keys whose prefetch raised: not retried
         self._good_cell_size = 0.0                 # cube size of the grid shown
         self._quiet = 0                            # > 0: input handlers ignore events
         self._restore: wsio.Workspace | None = None
@@ -127,6 +128,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.runner.cancel("analysis")
         self.runner.cancel("prefetch")
         self._prefetching = None
+        self._prefetch_failed = set()
         self.params = wsio.parameters(ws, self.base_params) if ws is not None else self.base_params
         self.loaded, self.view, self._volume_shown = loaded, None, None
         self._states.clear()
@@ -260,7 +262,17 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.runner.submit(job, jobs.engine_states, self.loaded.mesh, self.loaded.frames,
                            self.engine_params(kind), base, acc[n:], label=label,
                            on_done=lambda out: self._on_states(key, n, base is None, out),
-                           on_error=self._on_analysis_error if job == "analysis" else self._fail)
+                           on_error=self._on_analysis_error if job == "analysis" else
+                           (lambda exc: self._on_prefetch_error(key, exc)))
+
+    def _on_prefetch_error(self, key, exc) -> None:
+        """A background state the user never asked for failed: say nothing (the error of the
+        user's own action stays in the status bar) and do not try that key again; asking for
+        it (switching to its kind) runs it as an analysis, which reports its own error."""
+        self._prefetch_failed.add(key)
+        if self._prefetching == key:
+            self._prefetching = None
+        QTimer.singleShot(0, self._prefetch)      # the next kind, if any
 
     def _prefetch(self) -> None:
         """Off the GUI thread and only when idle: the other kinds' engine states of the same cube
@@ -268,7 +280,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if self.runner.synchronous or self.loaded is None or self.runner.running("analysis") \
                 or self.runner.running("prefetch"):
             return
-        missing = [k for k in KINDS if self.engine_key(k) not in self._states]
+        missing = [k for k in KINDS if self.engine_key(k) not in self._states
+                   and self.engine_key(k) not in self._prefetch_failed]
         if missing:
             self._submit_states("prefetch", self.engine_key(missing[0]))
 

@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
-from qtpy.QtCore import QObject, QThreadPool, Signal, Slot
+from qtpy.QtCore import QObject, QThreadPool, QTimer, Signal, Slot
 
 #: Jobs (their workers and thread pools) left running by :meth:`Runner.abandon`: kept alive
 #: here so no Qt object they emit from is deleted under them; see :func:`abandoned_running`.
@@ -116,6 +116,7 @@ class Runner(QObject):
         self._pool.setMaxThreadCount(1)
         self._last_activity = ""
         self._abandoned = False
+        self._finished: list = []                 # (worker, relay) of finished jobs, see _bury
 
     # -- public ---------------------------------------------------------------------------
     def submit(self, kind: str, fn, *args, label: str = "", on_yield=None, on_done=None,
@@ -142,6 +143,7 @@ class Runner(QObject):
                 return _Failure(exc)
 
         worker = create_worker(guarded, *args, _start_thread=False, **kwargs)
+        worker.setAutoDelete(False)             # released in the GUI thread: see _bury
         relay = _Relay(self, job)
         worker.yielded.connect(relay.yielded)
         worker.returned.connect(relay.returned)
@@ -273,8 +275,25 @@ class Runner(QObject):
 
     def _finish(self, job: Job) -> None:
         self._running.pop(id(job), None)
-        self._relays.pop(id(job), None)
+        relay = self._relays.pop(id(job), None)
+        if job.worker is not None:
+            self._finished.append((job.worker, relay))
+            job.worker = None
+            QTimer.singleShot(0, self._bury)
         self._emit_activity()
+
+    def _bury(self) -> None:
+        """Let go of finished jobs' workers and relays, in the GUI thread, once the pool
+        is idle. Neither may be deleted elsewhere: the pool thread deleting a worker (and its
+        signal object) after its last ``finished`` while the GUI thread deletes the relay
+        inside that signal's slot crashes PySide (two connected QObjects destroyed at once
+        in two threads). Nor in the slot itself: the relay would die under its own call."""
+        if not self._finished:
+            return
+        if self._pool.activeThreadCount() > 0:   # a worker may still be returning from run()
+            QTimer.singleShot(50, self._bury)
+            return
+        self._finished.clear()
 
     def _emit_activity(self) -> None:
         text = ", ".join(dict.fromkeys(self.current_labels()))

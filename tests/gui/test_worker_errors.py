@@ -11,6 +11,7 @@ import pytest
 from qtpy.QtCore import QSettings
 
 from app.main_window import create_window
+from app.state import KINDS
 from app.workers import Runner
 
 
@@ -78,6 +79,36 @@ def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkey
     assert w.controller.undo()                       # a good action: undo re-votes
     qtbot.waitUntil(lambda: _ready(w), timeout=20000)
     assert st.accepted == accepted and st.peaks == peaks and st.error == ""
+
+
+def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, window, monkeypatch):
+    """The other kinds' states are computed in the background after each result; the user
+    asked for none of them, so a failure there neither shows nor overwrites the status, and
+    the same state is not tried again in a loop. Asking for that kind reports the error."""
+    import app.jobs as jobs
+
+    w, st = window, window.state
+    real, tried, shown = jobs.engine_states, [], st.kind
+
+    def only_the_shown_kind(mesh, frames, params, base, subs):
+        if params.kinds != (shown,):
+            tried.append(params.kinds)
+            raise RuntimeError("background boom")
+        return real(mesh, frames, params, base, subs)
+
+    monkeypatch.setattr(jobs, "engine_states", only_the_shown_kind)
+    st.cell_size = st.cell_size * 0.9                 # a new key: shown, then the others prefetched
+    others = len(KINDS) - 1
+    qtbot.waitUntil(lambda: _ready(w) and len(tried) >= others and not w.controller.runner.running("prefetch"),
+                    timeout=20000)
+    assert st.error == "" and "candidate(s)" in w.message.text()
+    assert sorted(k for (k,) in tried) == sorted(k for k in KINDS if k != st.kind)
+    qtbot.wait(200)
+    assert len(tried) == others                       # none tried twice
+    assert shown != "plane"
+    st.kind = "plane"                                 # asked for: it is the user's analysis now
+    qtbot.waitUntil(lambda: "background boom" in st.error and not st.busy, timeout=10000)
+    assert "analysis failed: background boom" in w.message.text()
 
 
 def test_a_failing_fit_keeps_the_list_and_the_edits(qtbot, window, monkeypatch):
