@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .assign import quantile, vertex_areas, weighted_median
+from .assign import connected_patches, quantile, vertex_areas, weighted_median
 from .axis_hough import AxisVotes, direction_hough, refine_axis
 from .circle_hough import (CircleVotes, RadiusHistogram, circle_hough, circle_peaks, line_distances_2d,
                            radius_histogram, robust_centre_2d)
@@ -91,10 +91,12 @@ class CylinderOptions:
         Axis peaks tried per round.
     band : float
         Degrees: faces whose normal is within this of perpendicular to the axis are around it.
-    resolution, max_centres, max_lines : int
+    resolution, max_centres, max_empty, max_lines : int
         Circle accumulator cells along its longer side (at least; finer when the smallest
-        radius needs it); circle peaks in a row that hold no cylinder before an axis is left;
-        lines voting in it (a regular subset of the band's faces beyond that).
+        radius needs it); circle peaks in a row that were fitted and hold no cylinder before
+        an axis is left; peaks in a row that cannot hold one (too few lines, or lines of too
+        few directions, :func:`_may_hold`) before an axis is left; lines voting in it (a
+        regular subset of the band's faces beyond that).
     min_radius_ratio, max_radius_ratio, cells_per_radius, max_cells : float, float, float, int
         Radii looked for, as fractions of the part's extent across the axis: the accumulator
         reaches ``max_radius_ratio`` of it beyond the band, and its cells are fine enough that
@@ -115,10 +117,12 @@ class CylinderOptions:
     min_arc, min_height, min_curvature, max_radius : float
         Gates: angular span (degrees), length / r, the curvature ratio (1 on a cylinder, 0 on a
         plane), radius / scene diagonal.
-    full_arc, max_bend : float
-        Gates of partial cylinders (arcs from ``min_arc`` up to ``full_arc`` degrees): the rate
-        at which their normals turn along the axis, times r, at most ``max_bend``
-        (:func:`~houghcore.cylinder_gates.axial_bend`; spheres' bands fail).
+    max_bend : float
+        Gate: the rate at which the normals turn along the axis, times r, at most this
+        (:func:`~houghcore.cylinder_gates.axial_bend`; spheres' bands fail, whatever their arc).
+    max_tilt : float
+        Gate: degrees by which the faces' normals may lean along the axis on average
+        (:func:`~houghcore.cylinder_gates.axial_tilt`; a cone's band or a sphere's ring fails).
     max_tolerance, min_coverage : float
         Gates: the distance tolerance / r (noise up to about a third of it is accepted), and the
         assigned area over the area ``arc * r * (h1 - h0)`` the primitive claims.
@@ -137,9 +141,10 @@ class CylinderOptions:
     cells_per_radius: float = 2.5
     max_cells: int = 1024
     min_ratio: float = 0.05
-    max_centres: int = 4
+    max_centres: int = 8
+    max_empty: int = 64
     max_lines: int = 3000
-    min_faces: int = 12
+    min_faces: int = 6
     tolerance_sigmas: float = 3.0
     min_tolerance: float = 2e-3
     min_angle: float = 15.0
@@ -148,8 +153,8 @@ class CylinderOptions:
     iterations: int = 6
     max_rounds: int = 8
     min_arc: float = 30.0
-    full_arc: float = 60.0
     max_bend: float = 0.15
+    max_tilt: float = 2.0
     min_height: float = 0.1
     min_curvature: float = 0.4
     max_radius: float = 1.0
@@ -215,7 +220,7 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     return x0, a, r, assigned, tol, angle, sign
 
 
-def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt):
+def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, nv):
     """Seeds about one circle-Hough peak ``c2``: yields ``(x0, r0, seed faces, radii)``.
 
     The peak is refined to the least-squares point of the lines through it; the distances to
@@ -232,9 +237,38 @@ def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt):
     for k in peaks[:3]:
         seed = band[hit & (np.abs(rho - centers[k]) <= 2.0 * bin_size)]
         seed = seed[alive[seed]]
-        if len(seed) >= opt.min_faces:
-            x0 = c3[0] * u + c3[1] * w_ + float(np.median(loc.centroids[seed] @ a)) * a
-            yield x0, float(centers[k]), seed, RadiusHistogram(centers, votes)
+        if len(seed) < opt.min_faces:
+            continue
+        # lines of faces far apart meet at one centre too (a grid of pockets, holes in a row,
+        # the two ends of a bore): each connected patch of the seed is a seed of its own
+        label = connected_patches(ff[seed], nv)
+        sizes = np.bincount(label)
+        for p in np.argsort(-sizes, kind="stable")[:2]:
+            if sizes[p] < opt.min_faces:
+                break
+            part = seed[label == p]
+            if not _turns(loc.normals[part] @ u, loc.normals[part] @ w_, opt):
+                continue                              # a flat patch: its lines only cross here
+            x0 = c3[0] * u + c3[1] * w_ + float(np.median(loc.centroids[part] @ a)) * a
+            yield x0, float(centers[k]), part, RadiusHistogram(centers, votes)
+
+
+def _turns(du, dv, opt) -> bool:
+    """Whether 2-D directions ``(du, dv)`` turn by at least ``min_arc`` in three directions
+    or more (a cylinder's normals do; the lines of two flat walls meet in two)."""
+    phi = np.sort(np.arctan2(dv, du))
+    if len(phi) < 3:
+        return False
+    gaps = np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi]))
+    return (float(np.degrees(2 * np.pi - gaps.max())) >= opt.min_arc
+            and int((gaps > np.radians(0.5)).sum()) >= 3)
+
+
+def _may_hold(p2, d2, alive, c2, cell, opt) -> bool:
+    """Whether a circle peak can seed a cylinder at all, before any fit: at least
+    ``min_faces`` live lines pass within 2.5 cells of it, and they turn (:func:`_turns`)."""
+    near = alive & (line_distances_2d(p2, d2, c2) <= 2.5 * cell)
+    return near.sum() >= opt.min_faces and _turns(d2[near, 0], d2[near, 1], opt)
 
 
 def _circle_grid(loc, live, band_p2, u, w_, opt):
@@ -284,8 +318,11 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     voting = np.zeros(len(band), bool)
     voting[::step] = True
 
+    fitted = [False]                                  # whether the last peak got to a fit
+
     def centre(c2, cell):
-        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt):
+        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, len(v)):
+            fitted[0] = True
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
             try:
                 x1, a1, r1, rms0 = fit_cylinder_points(v[used], init=(x0, a, r0), weights=vw, f_scale=0.05 * r0,
@@ -298,6 +335,8 @@ def _about_axis(v, ff, loc, alive, a0, opt):
             if got is None:
                 continue
             x1, a1, r1, assigned, tol, angle, sign = got
+            if abs(float(a1 @ a)) < np.cos(np.radians(opt.peak_separation)):
+                continue                              # drifted off this axis peak: not about it
             gates = passes_gates(v, ff, loc, assigned, x1, a1, r1, tol, opt)
             if gates is not None:
                 alive[assigned] = False
@@ -329,36 +368,40 @@ def _about_axis(v, ff, loc, alive, a0, opt):
         return circle_hough(p2[sel], d2[sel], ones[sel], origin=lo, cell=cell, shape=shape)
 
     acc = votes(voting)
+    sm = ndimage.gaussian_filter(acc, 1.0, mode="constant")   # linear: kept up to date below
     blocked = np.zeros(shape, bool)
     yy, xx = np.ogrid[-3:4, -3:4]
     disk = yy ** 2 + xx ** 2 <= 9
     tried: list = []
-    first, misses = None, 0
-    for _ in range(len(band) // opt.min_faces + opt.max_centres):
-        sm = ndimage.gaussian_filter(acc, 1.0, mode="constant")
-        sm[blocked] = 0.0
-        k = int(np.argmax(sm))
+    first, misses, empty = None, 0, 0
+    for _ in range(len(band) // opt.min_faces + opt.max_centres + opt.max_empty):
+        k = int(np.argmax(np.where(blocked, 0.0, sm)))
         top = float(sm.flat[k])
         first = top if first is None else first
         if not top > opt.min_ratio * first:
             break
         ij = np.array(np.unravel_index(k, shape))
         c2 = lo + cell * (ij + 0.5)
-        tried.append(c2)
-        circle = (a, u, w_, lo, cell, acc, np.array(tried))
-        hit = False
-        for params, seed, radii in centre(c2, cell):
-            hit = True
-            yield params, seed, circle, radii
-        gone = voting & ~alive[band]
-        if gone.any():                                # the faces taken stop voting
-            acc = acc - votes(gone)
-            voting &= ~gone
+        hit, fitted[0] = False, False
+        if _may_hold(p2, d2, alive[band], c2, cell, opt):
+            tried.append(c2)
+            circle = (a, u, w_, lo, cell, acc, np.array(tried))
+            for params, seed, radii in centre(c2, cell):
+                hit = True
+                yield params, seed, circle, radii
+            gone = voting & ~alive[band]
+            if gone.any():                            # the faces taken stop voting
+                acc = acc - votes(gone)
+                sm = sm - ndimage.gaussian_filter(votes(gone), 1.0, mode="constant")
+                voting &= ~gone
         if hit:
-            misses = 0
-        else:                                         # nothing there: mask the peak
+            misses = empty = 0
+        elif fitted[0]:
             misses += 1
-            if misses >= opt.max_centres:
+        else:                                         # too few lines, of one direction, or flat
+            empty += 1
+        if not hit:                                   # nothing there: mask the peak
+            if misses >= opt.max_centres or empty >= opt.max_empty:
                 break
             i0, j0 = ij - 3
             sl = (slice(max(i0, 0), i0 + 7), slice(max(j0, 0), j0 + 7))

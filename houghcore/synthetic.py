@@ -431,6 +431,60 @@ def plate_with_holes(holes, size=(2.0, 1.5), thickness=0.1, sections=32, divisio
     return tuple(walls + bores)
 
 
+def countersunk_plate(holes, thickness=0.1, sections=32, angle=45.0, divisions=(16, 12)):
+    """:func:`plate_with_holes` with a countersink on each bore: a one-ring frustum of the
+    cone of half-angle ``angle`` (degrees) widening from the bore's radius ``r`` to ``2 r``
+    up to the top sheet, facing into the hole (:func:`cone`, ``inward``); the sheets of
+    ``divisions`` quads as there. Returns ``(parts, cones)`` with ``cones`` the ``(apex,
+    half-angle in radians)`` of each."""
+    t = thickness
+    parts, cones = list(plate_with_holes(holes, thickness=t, sections=sections, divisions=divisions)), []
+    k = np.tan(np.radians(angle))
+    for x, y, r in holes:
+        apex = (x, y, t / 2 - 2 * r / k)
+        parts.append(cone(apex=apex, half_angle=angle, t0=r / k, t1=2 * r / k, sections=sections, rings=1,
+                          inward=True))
+        cones.append((np.array(apex, float), float(np.radians(angle))))
+    return tuple(parts), cones
+
+
+def pocket_grid(shape=(3, 3), pitch=0.8, size=(0.6, 0.5), depth=0.1, fillet=0.08, sections=6):
+    """A plate with ``shape`` rounded-rectangle pockets milled ``depth`` deep, ``pitch``
+    apart: per pocket a floor, four flat walls one quad high (two triangles each) and four
+    corner fillets of radius ``fillet`` (quarter cylinders of ``sections`` facets, one quad
+    high), all facing into the pocket; the plate's top and bottom sheets are not cut.
+
+    Every fillet shares the axis ``z`` with the others and with the walls' band, and the
+    pockets stand in rows, so many fillets' normal lines meet the same points across the
+    axis: the case of a milled part. Returns ``(parts, fillets)`` with ``fillets`` the
+    ``(corner point, radius)`` of each quarter cylinder."""
+    nx, ny = shape
+    hx, hy = size[0] / 2, size[1] / 2
+    r = fillet
+    parts, fillets = [], []
+    width, height = nx * pitch, ny * pitch
+    parts.append(plane_sheet((0, 0, 0), (width, height), (2 * nx, 2 * ny), (0, 0, 1)))
+    parts.append(plane_sheet((0, 0, -3 * depth), (width, height), (2 * nx, 2 * ny), (0, 0, -1)))
+    a, u, v = _frame((0, 0, 1))
+    for i in range(nx):
+        for j in range(ny):
+            cx, cy = (i - (nx - 1) / 2) * pitch, (j - (ny - 1) / 2) * pitch
+            parts.append(plane_sheet((cx, cy, -depth), size, (2, 2), (0, 0, 1)))
+            for sign in (-1, 1):
+                parts.append(plane_sheet((cx + sign * hx, cy, -depth / 2), (2 * (hy - r), depth), (1, 1),
+                                         (-sign, 0, 0)))
+                parts.append(plane_sheet((cx, cy + sign * hy, -depth / 2), (2 * (hx - r), depth), (1, 1),
+                                         (0, -sign, 0)))
+            for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+                corner = np.array([cx + sx * (hx - r), cy + sy * (hy - r), -depth / 2])
+                start = float(np.degrees(np.arctan2(np.array([sx, 0, 0]) @ v, np.array([sx, 0, 0]) @ u)))
+                turn = 90.0 if sx * sy > 0 else -90.0
+                lo, hi = sorted((start, start + turn))
+                parts.append(arc_cylinder(corner, r, depth, (lo, hi), sections, 1, (0, 0, 1), inward=True))
+                fillets.append((corner, r))
+    return tuple(parts), fillets
+
+
 def filleted_block(extents=(1.0, 0.8, 0.5), fillet=0.1, sections=8, rings=4):
     """A block whose four edges along ``z`` are rounded by quarter cylinders of radius
     ``fillet`` (:func:`arc_cylinder`): four flat side walls, four fillets, top and bottom
