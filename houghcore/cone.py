@@ -262,6 +262,9 @@ def _apex_seeds(loc, alive, live, a, h, opt):
         for k in peaks[:2]:
             top = centres[k] + base
             seed_mask = hit & (np.abs(apex_t - top) <= 2 * cell)
+            if not seed_mask.any():
+                continue
+            top = weighted_median(apex_t[seed_mask], wts[seed_mask])   # the peak, finer than its bin
             seed = band[seed_mask]
             seed = seed[alive[seed]]
             if len(seed) < opt.min_faces:
@@ -294,13 +297,13 @@ def _about_axis(v, ff, loc, alive, a0, opt):
             if (_normal_arc(loc.normals[seed], axis) < opt.min_arc or angular_span(loc, seed, apex, axis) < opt.min_arc):
                 continue                              # no turn about the axis: a plane, an edge
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
-            t = (v[used] - apex) @ axis
-            size = float(np.average(np.abs(t), weights=vw)) * np.tan(alpha)
-            if np.median(np.abs(cone_residuals(v[used], apex, axis, alpha))) > opt.max_tolerance * size:
-                continue                              # the seed's vertices are not on its cone
             try:
                 ap1, a1, al1, _ = fit_cone_points(v[used], init=(apex, axis, alpha), weights=vw, max_points=2000)
-                got = _assign(v, ff, loc, alive, ap1, a1, al1, opt)
+                t = (v[used] - ap1) @ a1
+                size = float(np.average(np.abs(t), weights=vw)) * np.tan(al1)
+                if not size > 0 or np.median(np.abs(cone_residuals(v[used], ap1, a1, al1))) > opt.max_tolerance * size:
+                    continue                          # the seed's vertices are on no cone (the apex
+                got = _assign(v, ff, loc, alive, ap1, a1, al1, opt)     # seed is a bin: the fit first)
             except (ValueError, np.linalg.LinAlgError):
                 continue
             if got is None:

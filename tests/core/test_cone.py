@@ -122,6 +122,25 @@ def test_the_engine_takes_a_chamfer_as_a_cone():
     assert np.degrees(cone.half_angle) == pytest.approx(45.0, abs=1e-6)
 
 
+def test_every_countersink_of_a_plate_is_a_cone():
+    """Eight countersinks (one ring of 32 facets each, 45 degrees) on the bores of a plate,
+    all about axes along z: the plate's planes drown their votes until they are taken, and
+    the apex histogram's bin is coarser than a countersink is tall. Each comes out as its
+    own cone, whole, with its apex and angle; the bores are cylinders, the sheets planes."""
+    holes = [(-0.6 + 0.4 * i, -0.3 + 0.6 * j, 0.06) for j in range(2) for i in range(4)]
+    parts, truths = S.countersunk_plate(holes)
+    scene = S.weld(S.combine(*parts))
+    result = run(from_arrays(scene.vertices, scene.faces, number_format="%.9g"),
+                 Parameters(kinds=("plane", "cylinder", "cone"), max_error=0.001))
+    cones = [p for p in result.primitives if p.kind == "cone"]
+    assert sorted(p.kind for p in result.primitives).count("cylinder") == len(holes)
+    assert len(cones) == len(truths)
+    for apex, alpha in truths:
+        near = [c for c in cones if np.linalg.norm(c.apex - apex) < 1e-3 * 0.06]
+        assert len(near) == 1, apex
+        assert near[0].half_angle == pytest.approx(alpha, abs=1e-6) and len(near[0].faces) == 64
+
+
 def test_the_obj_line_round_trips_and_the_dict_has_the_parameters():
     cone = Cone(APEX, -AXIS * 2, np.radians(25.0), 0.25, 1.5, [3, 1, 2], info={"votes": 1.0})
     assert np.allclose(cone.axis, -AXIS)
