@@ -84,6 +84,10 @@ def _detect_options(p: argparse.ArgumentParser) -> None:
                    help="error budget, a fraction of the bounding-box diagonal: no primitive whose own Hausdorff "
                         "error exceeds it is taken, and each takes every connected face within it "
                         f"(default {DEFAULT_MAX_ERROR:g}, i.e. {100 * DEFAULT_MAX_ERROR:g} %%)")
+    p.add_argument("--objective", choices=("bytes", "coverage"), default="bytes",
+                   help="bytes (default, the paper's): each primitive must make the file smaller, the largest "
+                        "saving first; coverage: every primitive within the budget, the most faces first "
+                        "(shape detection, as RANSAC)")
     p.add_argument("--spheres", type=_positive_int, default=0, metavar="K",
                    help="at most K spheres (default: as many as pay; the paper's Table I is 1)")
     p.add_argument("--cylinders", type=_positive_int, default=0, metavar="K",
@@ -174,7 +178,7 @@ def _params(args):
                       origin=tuple(args.origin) if getattr(args, "origin", None) else None,
                       shape=tuple(args.shape) if getattr(args, "shape", None) else None,
                       kinds=kinds, cylinders=getattr(args, "cylinders", 0), planes=getattr(args, "planes", 0),
-                      max_error=getattr(args, "max_error", None))
+                      max_error=getattr(args, "max_error", None), objective=getattr(args, "objective", "bytes"))
 
 
 def _load(path: str):
@@ -225,7 +229,7 @@ def _primitive_json(p) -> dict:
 def _print_primitives(mesh, result, out) -> None:
     ctx = result.state.context
     print(f"budget: {100 * result.budget:g} % of the diagonal ({result.budget * mesh.diagonal:.6g} units); "
-          f"kinds {','.join(ctx.kinds)}", file=out)
+          f"kinds {','.join(ctx.kinds)}; objective {ctx.objective}", file=out)
     for g in ctx.memory.get("sphere", {}).get("grids", []):
         print(f"grid: cube {g.cell_size:.6g}, shape {g.shape[0]}x{g.shape[1]}x{g.shape[2]}, "
               f"origin ({', '.join(f'{v:.6g}' for v in g.origin)})", file=out)

@@ -130,12 +130,23 @@ class CylinderDetector:
 
 
 class PlaneDetector:
+    """The planes of the direction and offset Hough (:func:`houghcore.plane.find_planes`);
+    last, with the objective ``coverage``, the flat patches every kind left, however small
+    (:meth:`rest`)."""
+
     kind = "plane"
 
     def propose(self, ctx, active) -> list:
         from .plane import find_planes
 
         return [f.plane for f in find_planes(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
+
+    def rest(self, ctx, active) -> list:
+        """The flat patches of the faces no detector's Hough took (:func:`houghcore.plane.flat_patches`):
+        a pocket's short walls, two triangles each."""
+        from .plane import flat_patches
+
+        return flat_patches(ctx.frames, ctx.adjacency, np.array(active), min_faces=ctx.min_faces)
 
 
 class ConeDetector:

@@ -12,7 +12,9 @@ Design
   own error (Hausdorff of its faces against its surface over the diagonal, as
   ``table --error`` measures it), the exact bytes it saves on the written OBJ net of its own
   line (:class:`houghcore.objsize.ObjSizer`) and its provenance (votes, cube, scale). Only
-  candidates within the budget that save bytes exist.
+  candidates within the budget exist, and (objective ``bytes``, the default) only those
+  that save bytes; the objective ``coverage`` keeps every one and ranks the most faces
+  first (:data:`OBJECTIVES`).
 - **State** (:class:`EngineState`, immutable): the faces still in the mesh, the primitives
   taken, the pool of candidates. :meth:`EngineState.ranking` is the candidates best first
   (bytes saved, then kind order, then first face); :meth:`EngineState.accept` takes one
@@ -21,7 +23,11 @@ Design
   what is left: after each of its primitives when its detector says ``refresh_on_accept``
   (spheres: the paper's K spheres, each voted without the faces taken before), else when
   its candidates ran out (cylinders and planes, whose detectors already take each find out
-  of the voting before the next).
+  of the voting before the next). When no kind has a candidate left, every kind that last
+  proposed on more faces than are left proposes again: on a machined part the chamfers'
+  votes are lost among the planes' until the planes are taken. With the objective
+  ``coverage``, when that finds nothing either, a detector's optional ``rest(context,
+  active)`` proposes what no Hough transform found (the plane detector: every flat patch).
 - **The loop** (:func:`run`) accepts the first candidate of the ranking until none is left
   or the caps are reached. The viewer steps the same states, so accepting its first
   candidate again and again gives exactly the CLI's result; undo is the previous state.
@@ -45,6 +51,8 @@ MAX_STEPS = 512
 ERROR_SAMPLES = 2000
 #: A candidate needs at least this many faces.
 MIN_FACES = 3
+#: The smallest region of the objective ``coverage``: a wall of two triangles is a plane too.
+MIN_FACES_COVERAGE = 2
 #: Tolerances (times the budget) the region is decided with until the error is within it.
 SHRINK = (1.0, 0.95, 0.8)
 #: Two candidates sharing more than this fraction of the smaller one's faces are one.
@@ -57,7 +65,8 @@ class Detector(Protocol):
     ``kind`` names it; ``refresh_on_accept`` (default False) asks for a new proposal after
     each of its candidates is accepted, not only when they run out. ``propose(context, active)``
     returns primitives (with ``faces`` and a JSON-ready ``info`` holding the provenance) on
-    the ``active`` faces.
+    the ``active`` faces. An optional ``rest(context, active)`` proposes, with the objective
+    ``coverage``, what is left when no kind's ``propose`` finds anything more.
     """
 
     kind: str
@@ -95,6 +104,21 @@ def check_kinds(kinds) -> tuple:
     if bad or not kinds:
         raise ValueError(f"kinds must be some of {', '.join(known)} (or all), got {', '.join(map(str, kinds)) or 'none'}")
     return kinds
+
+
+#: What the run maximises. ``bytes`` (the paper's simplification): a candidate must make the
+#: written file smaller, best saving first. ``coverage`` (shape detection, as a RANSAC
+#: detector): every candidate within the budget is taken, the most faces first, even one that
+#: costs a few bytes more than its triangles (a small fillet whose every vertex a neighbour's
+#: loop keeps); the bytes are still counted and reported.
+OBJECTIVES = ("bytes", "coverage")
+
+
+def objective_of(params) -> str:
+    obj = getattr(params, "objective", "bytes")
+    if obj not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {obj!r}")
+    return obj
 
 
 def budget_of(params) -> float:
@@ -152,6 +176,8 @@ class Context:
         self.adjacency = face_adjacency(self.vertices, self.faces)
         self.detectors = {k: registered()[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
+        self.objective = objective_of(params)
+        self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         self.caps = {k: int(getattr(params, {"sphere": "spheres", "cylinder": "cylinders",
                                               "plane": "planes"}.get(k, "_"), 0) or 0) or MAX_STEPS
                      for k in self.kinds}
@@ -159,7 +185,8 @@ class Context:
     # ------------------------------------------------------------------ candidates
     def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
         """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when
-        its region is empty, it saves no bytes or its error exceeds the budget.
+        its region is empty, its error exceeds the budget or (objective ``bytes``) it saves no
+        bytes.
 
         ``lines`` is the :class:`houghcore.objsize.Written` of the primitives taken (their
         lines and ``#loop`` records)."""
@@ -169,14 +196,14 @@ class Context:
         for shrink in SHRINK:                          # a sample between the test points may
             got = region(prim, self.vertices, self.faces, self.frames, self.adjacency, active,
                          shrink * self.tolerance)      # still exceed: test a little tighter
-            if got is None or len(got.faces) < MIN_FACES:
+            if got is None or len(got.faces) < self.min_faces:
                 return None
             gone = removed.copy()
             gone[got.faces] = True
             own = self.sizer.primitive_bytes(got)
             ids = self.sizer.loop_vertices(got)
             net = size - self.sizer.size(gone, written=lines.plus(own, ids))
-            if net <= 0:
+            if net <= 0 and self.objective == "bytes":
                 return None
             err = primitive_error(m, got)
             if err <= self.budget:
@@ -188,19 +215,24 @@ class Context:
         return Candidate(prim, err, int(net), int(own), prov, ids)
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
-        """``cand`` with its bytes counted against a new state (None when it no longer pays)."""
+        """``cand`` with its bytes counted against a new state (None when it no longer pays,
+        objective ``bytes``)."""
         gone = removed.copy()
         gone[cand.faces] = True
         ids = self.sizer.loop_vertices(cand.primitive)     # also for a candidate made outside (the viewer's)
         net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, ids))
-        if net <= 0:
+        if net <= 0 and self.objective == "bytes":
             return None
         return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, ids)
 
     def propose(self, kind: str, active: Bool, removed: Bool, lines, size: int) -> list:
         """The candidates of one kind on the active faces: proposed, decided, the same surface
         seen twice merged, overlapping ones reduced to the best."""
-        raw = self.detectors[kind].propose(self, active)
+        return self.candidates(kind, self.detectors[kind].propose(self, active), active, removed, lines, size)
+
+    def candidates(self, kind: str, raw, active: Bool, removed: Bool, lines, size: int) -> list:
+        """``raw`` primitives of ``kind`` decided (:meth:`decide`), the same surface seen twice
+        merged, overlapping ones reduced to the best."""
         out = [c for c in (self.decide(p, active, removed, lines, size) for p in raw) if c is not None]
         return self._dedupe(out, active, removed, lines, size)
 
@@ -212,7 +244,7 @@ class Context:
 
         kept: list = []
         owner = np.full(len(self.faces), -1, np.int64)       # face -> kept candidate
-        for c in sorted(cands, key=_order_key):
+        for c in sorted(cands, key=self.order_key):
             mine = owner[c.faces]
             shared = np.bincount(mine[mine >= 0], minlength=len(kept)) if (mine >= 0).any() else None
             drop = False
@@ -220,7 +252,7 @@ class Context:
                 if k.kind == c.kind and similar(k.primitive, c.primitive, self.tolerance):
                     u = merged(k.primitive, c.primitive, self.vertices, self.faces)
                     u = self.decide(u, active, removed, lines, size, k.provenance) if u is not None else None
-                    if u is not None and u.bytes_saved >= k.bytes_saved:
+                    if u is not None and self.order_key(u)[:1] <= self.order_key(k)[:1]:
                         owner[k.faces[owner[k.faces] == i]] = -1
                         kept[i] = u
                         owner[u.faces[owner[u.faces] < 0]] = i
@@ -233,12 +265,16 @@ class Context:
                 free = c.faces[owner[c.faces] < 0]
                 owner[free] = len(kept)
                 kept.append(c)
-        return sorted(kept, key=_order_key)
+        return sorted(kept, key=self.order_key)
 
 
-def _order_key(c: Candidate):
-    order = list(_REGISTRY)
-    return (-c.bytes_saved, order.index(c.kind) if c.kind in order else len(order), int(c.faces[0]), len(c.faces))
+    def order_key(self, c: Candidate) -> tuple:
+        """The ranking: the largest saving first (objective ``bytes``) or the most faces
+        first (``coverage``); then the kinds' registration order, the first face, the count."""
+        order = list(_REGISTRY)
+        first = -c.bytes_saved if self.objective == "bytes" else -len(c.faces)
+        return (first, order.index(c.kind) if c.kind in order else len(order), -c.bytes_saved, int(c.faces[0]),
+                len(c.faces))
 
 
 @dataclass(frozen=True)
@@ -250,6 +286,7 @@ class EngineState:
     taken: tuple = ()
     pool: dict = field(default_factory=dict)
     size: int = 0
+    seen: dict = field(default_factory=dict)      # kind -> faces in the mesh when it last proposed
 
     @property
     def primitives(self) -> tuple:
@@ -264,7 +301,7 @@ class EngineState:
         if len(self.taken) >= MAX_STEPS:
             return ()
         out = [c for k in ctx.kinds if self.count(k) < ctx.caps[k] for c in self.pool.get(k, ())]
-        return tuple(sorted(out, key=_order_key))
+        return tuple(sorted(out, key=ctx.order_key))
 
     @property
     def line_bytes(self) -> int:
@@ -293,7 +330,7 @@ class EngineState:
         exact = ctx.rebyte(cand, ~self.active, self.written, self.size)
         if exact is None:
             pool = {k: tuple(c for c in v if c is not cand) for k, v in self.pool.items()}
-            return EngineState(ctx, self.active, self.taken, pool, self.size)
+            return EngineState(ctx, self.active, self.taken, pool, self.size, self.seen)
         cand = exact
         active = self.active.copy()
         active[cand.faces] = False
@@ -320,12 +357,32 @@ class EngineState:
                 if d is not None:
                     again.append(d)
             pool[kind] = tuple(ctx._dedupe(again, active, removed, lines, size))
+        left = int(active.sum())
+        seen = dict(self.seen)
+
+        def open_(k) -> bool:
+            return sum(c.kind == k for c in taken) < ctx.caps.get(k, MAX_STEPS)
+
+        def again(k) -> None:
+            pool[k] = tuple(ctx.propose(k, active, removed, lines, size))      # the faces taken stop voting
+            seen[k] = left
+
         kind = cand.kind
-        capped = sum(c.kind == kind for c in taken) >= ctx.caps.get(kind, MAX_STEPS)
-        if kind in pool and not capped and (getattr(ctx.detectors[kind], "refresh_on_accept", False)
-                                            or not pool[kind]):
-            pool[kind] = tuple(ctx.propose(kind, active, removed, lines, size))  # the faces taken stop voting
-        return EngineState(ctx, active, taken, pool, size)
+        if kind in pool and open_(kind) and (getattr(ctx.detectors[kind], "refresh_on_accept", False)
+                                             or not pool[kind]):
+            again(kind)
+        if not any(pool.get(k) for k in ctx.kinds if open_(k)):
+            # nothing left to take: every kind that last looked at more faces looks again (a
+            # part's chamfers are lost among its planes' votes until the planes are taken)
+            for k in ctx.kinds:
+                if open_(k) and seen.get(k, 0) > left:
+                    again(k)
+        if ctx.objective == "coverage" and not any(pool.get(k) for k in ctx.kinds if open_(k)):
+            for k in ctx.kinds:                        # then what no Hough found (a detector's ``rest``)
+                rest = getattr(ctx.detectors[k], "rest", None)
+                if open_(k) and rest is not None:
+                    pool[k] = tuple(ctx.candidates(k, rest(ctx, active), active, removed, lines, size))
+        return EngineState(ctx, active, taken, pool, size, seen)
 
 
 def start(mesh, params=None, *, frames=None) -> EngineState:
@@ -339,7 +396,7 @@ def start(mesh, params=None, *, frames=None) -> EngineState:
     removed = ~active
     size = ctx.sizer.size(removed)
     pool = {k: tuple(ctx.propose(k, active, removed, Written(), size)) for k in ctx.kinds}
-    return EngineState(ctx, active, (), pool, size)
+    return EngineState(ctx, active, (), pool, size, {k: mesh.n_faces for k in ctx.kinds})
 
 
 @dataclass(frozen=True)
@@ -398,5 +455,5 @@ def primitive_error(mesh, prim) -> float:
     return float(d.max() / mesh.diagonal) if len(d) else 0.0
 
 
-__all__ = ["Candidate", "Context", "DEFAULT_MAX_ERROR", "Detector", "EngineResult", "EngineState", "all_kinds",
-           "budget_of", "check_kinds", "primitive_error", "register", "registered", "run", "start"]
+__all__ = ["Candidate", "Context", "DEFAULT_MAX_ERROR", "Detector", "EngineResult", "EngineState", "OBJECTIVES",
+           "all_kinds", "budget_of", "objective_of", "check_kinds", "primitive_error", "register", "registered", "run", "start"]

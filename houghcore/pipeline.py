@@ -51,6 +51,10 @@ class Parameters:
         The error budget, a fraction of the bounding-box diagonal: no primitive is taken
         whose own Hausdorff error exceeds it, and a primitive takes every connected face
         within it (:mod:`houghcore.regions`). None: :data:`houghcore.engine.DEFAULT_MAX_ERROR`.
+    objective : str
+        ``"bytes"`` (default, the paper's): a primitive must make the file smaller, the
+        largest saving first; ``"coverage"``: every primitive within the budget, the most
+        faces first (:data:`houghcore.engine.OBJECTIVES`).
     """
 
     cell_size: float | None = None
@@ -66,6 +70,7 @@ class Parameters:
     cylinders: int = 0
     planes: int = 0
     max_error: float | None = None
+    objective: str = "bytes"
 
     def as_dict(self) -> dict:
         """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal)."""

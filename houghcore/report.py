@@ -188,7 +188,8 @@ def report_text(rows, sections, params) -> str:
 
     kinds = ", ".join(params.kinds)
     bound = f"{100 * budget_of(params):g} % of the diagonal per primitive"
-    return (f"# Hough simplification report\n\nKinds: {kinds}; error budget: {bound}. "
+    return (f"# Hough simplification report\n\nKinds: {kinds}; error budget: {bound}; "
+            f"objective: {getattr(params, 'objective', 'bytes')}. "
             "Orig. and New sizes are both the OBJ this tool writes (same writer, number formats and "
             "header; a triangle soup counted and written welded by position); File #V and File size are "
             "the input file as read. "

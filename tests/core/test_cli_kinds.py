@@ -75,3 +75,13 @@ def test_table_error_columns(scene):
     assert code == 0 and set(row["error_percent"]) == {"hausdorff_pct", "rms_pct", "baseline_hausdorff_pct",
                                                        "baseline_rms_pct"}
     assert 0 <= row["error_percent"]["rms_pct"] <= row["error_percent"]["hausdorff_pct"]
+
+
+def test_objective_is_a_flag_printed_and_recorded(scene, tmp_path, capsys):
+    out = tmp_path / "c.obj"
+    code, text = _run("simplify", scene, "-o", out, "--kinds", "all", "--objective", "coverage")
+    assert code == 0 and "objective coverage" in text
+    side = json.loads(sidecar_path(out).read_text())
+    assert side["parameters"]["objective"] == "coverage"
+    code, _ = _run("simplify", scene, "-o", tmp_path / "d.obj", "--objective", "area")
+    assert code == 2 and "--objective" in capsys.readouterr().err

@@ -126,6 +126,63 @@ def test_run_is_accepting_the_first_candidate_again_and_again():
     assert kinds.count("sphere") == 2 and "cylinder" in kinds and "plane" in kinds
 
 
+def _pockets():
+    parts, fillets = S.pocket_grid((2, 2), fillet=0.08, sections=6)
+    return _mesh(S.weld(S.combine(*parts))), fillets
+
+
+def test_objective_bytes_takes_only_what_pays_and_coverage_takes_every_surface():
+    """A milled plate's short walls (two triangles) and fillets (twelve) cost about what
+    their triangles cost: with the objective ``bytes`` each primitive taken saves bytes;
+    with ``coverage`` every face is replaced, every fillet is a cylinder, every primitive
+    within the budget, the most faces first, and the file still rebuilds (decode)."""
+    mesh, fillets = _pockets()
+    budget = 0.001
+    by_bytes = run(mesh, Parameters(kinds=all_kinds(), max_error=budget))
+    assert all(c.bytes_saved > 0 for c in by_bytes.steps)
+    cover = run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective="coverage"))
+    replaced = np.zeros(mesh.n_faces, bool)
+    for p in cover.primitives:
+        assert not replaced[p.faces].any()
+        replaced[p.faces] = True
+    assert replaced.all()
+    assert all(c.error <= budget for c in cover.steps)
+    assert sum(p.kind == "cylinder" for p in cover.primitives) == len(fillets)
+    assert sum(len(p.faces) for p in by_bytes.primitives) < mesh.n_faces
+
+
+def test_coverage_ranks_the_most_faces_first():
+    mesh, _ = _pockets()
+    state = start(mesh, Parameters(kinds=all_kinds(), max_error=0.001, objective="coverage"))
+    sizes = [len(c.faces) for c in state.ranking()]
+    assert sizes and sizes == sorted(sizes, reverse=True)
+    with pytest.raises(ValueError, match="objective"):
+        start(mesh, Parameters(objective="area"))
+
+
+def test_a_kind_that_found_nothing_looks_again_once_the_others_are_done(monkeypatch):
+    """A kind whose votes are drowned at the start (here: a cone detector that sees nothing
+    while the whole plate is there, as the plate's planes drown a real part's chamfers)
+    proposes again when no kind has a candidate left, on the faces left: every countersink
+    comes out. Without that rule the cones, never accepted, would never be looked for again."""
+    from houghcore.detectors import ConeDetector
+
+    real = ConeDetector.propose
+    calls = []
+
+    def drowned(self, ctx, active):
+        calls.append(int(np.count_nonzero(active)))
+        return [] if np.all(active) else real(self, ctx, active)
+
+    monkeypatch.setattr(ConeDetector, "propose", drowned)
+    holes = [(-0.6 + 0.4 * i, -0.3 + 0.6 * j, 0.06) for j in range(2) for i in range(4)]
+    parts, cones = S.countersunk_plate(holes)
+    mesh = _mesh(S.weld(S.combine(*parts)))
+    result = run(mesh, Parameters(kinds=("plane", "cylinder", "cone"), max_error=0.001))
+    assert sum(p.kind == "cone" for p in result.primitives) == len(cones)
+    assert calls[0] == mesh.n_faces and len(calls) >= 2 and calls[1] < mesh.n_faces
+
+
 def test_spheres_are_uncapped_by_default_and_capped_on_request():
     snowman = _mesh(S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((0, 0, 1.6), 0.7, 3),
                               S.icosphere((0, 0, 2.7), 0.45, 3)))
