@@ -3,9 +3,10 @@ simplified model.
 
 The candidates of every kind are the engine's (:mod:`houghcore.engine`, see
 :mod:`app.controller`); the selected kind ``state.kind`` picks the engine run whose
-ranking is listed. After every edit the job "error" measures the current result:
-``houghcore.error.model_distance`` of the ORIGINAL vertices to the simplified model (the
-"error" layer) and ``houghcore.error.hausdorff`` (the Table I panel's Hausdorff and RMS).
+ranking is listed. After every edit the job "error" measures the current result as a
+reader of the written file gets it (the simplified OBJ decoded): the distance of the
+ORIGINAL vertices to it (the "error" layer) and ``houghcore.error.compare_meshes`` (the
+Table I panel's Hausdorff and RMS), the figures ``table --error`` prints.
 
 The job function has no Qt; :class:`KindCommands` is mixed into
 :class:`app.controller.Controller`.
@@ -19,12 +20,16 @@ from .state import PeakRow
 
 # -- jobs (worker thread, no Qt) -----------------------------------------------------------
 def error_map(mesh, primitives):
-    """``(distances (n_vertices,), ErrorReport)`` of the mesh with ``primitives`` substituted."""
-    from houghcore.error import hausdorff, model_distance
+    """``(distances (n_vertices,), ErrorReport)`` of the mesh with ``primitives`` substituted,
+    measured on what a reader of the written file gets, as ``table --error`` measures it:
+    the simplified OBJ rebuilt from its lines and loops (``houghcore.decode.decoded_model``)."""
+    from houghcore.closest import point_to_mesh_distance
+    from houghcore.decode import decoded_model
+    from houghcore.error import compare_meshes
     from houghcore.pipeline import simplify
 
-    simplified = simplify(mesh, list(primitives))
-    return model_distance(mesh.vertices, simplified), hausdorff(mesh, simplified)
+    dv, df = decoded_model(mesh, simplify(mesh, list(primitives)))
+    return point_to_mesh_distance(mesh.vertices, dv, df), compare_meshes(mesh, dv, df)
 
 
 # -- display helpers --------------------------------------------------------------------------

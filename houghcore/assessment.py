@@ -27,17 +27,21 @@ def geometry_bytes(mesh, simplified) -> int:
 def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):
     """``row`` (a :class:`houghcore.metrics.TableRow`) with its error fields filled in.
 
-    The model's error is :func:`houghcore.error.hausdorff` of ``simplified``; the baseline's
-    is :func:`houghcore.baseline.baseline_error` at :func:`geometry_bytes` of ``simplified``
+    The model's error is that of what a reader of the written file gets: the simplified
+    OBJ rebuilt from its primitive lines and loops (:func:`houghcore.decode.decoded_model`)
+    against ``mesh`` (:func:`houghcore.error.compare_meshes`); the baseline's is
+    :func:`houghcore.baseline.baseline_error` at :func:`geometry_bytes` of ``simplified``
     (``row.after.bytes`` when the mesh has no texture coordinates or file normals). Without
     ``samples`` both Hausdorff distances are measured to convergence
-    (:func:`houghcore.error.converged_hausdorff`, :func:`houghcore.error.converged_compare`).
+    (:func:`houghcore.error.converged_compare`).
     """
     from .baseline import baseline_error
-    from .error import converged_hausdorff, hausdorff
+    from .decode import decoded_model
+    from .error import compare_meshes, converged_compare
 
-    rel = (converged_hausdorff(mesh, simplified, rng=rng) if samples is None
-           else hausdorff(mesh, simplified, samples=samples, rng=rng)).relative
+    dv, df = decoded_model(mesh, simplified)
+    rel = (converged_compare(mesh, dv, df, rng=rng) if samples is None
+           else compare_meshes(mesh, dv, df, samples=samples, rng=rng)).relative
     base = baseline_error(mesh, geometry_bytes(mesh, simplified), samples=samples, rng=rng)["error"]["relative"]
 
     def pct(v):

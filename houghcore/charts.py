@@ -172,12 +172,30 @@ def chart(p, loops) -> Chart:
     if k == "cone":
         return _cone_chart(p, probe, loops)
     if k == "sphere":
-        m = np.concatenate(loops).mean(axis=0) - p.center
-        n = m / np.linalg.norm(m) if np.linalg.norm(m) > 1e-9 * p.radius else outward(p, probe[None])[0] / p.radius
-        for cand in (n, -n):
-            ch = _sphere_chart(p, probe, cand)
-            if sum(signed_area(ch.forward(lp)) for lp in loops) > 0:
-                return ch
+        # stereographic from the pole -n: the pole must lie off the region (then the loops,
+        # region on their left, enclose a positive area) and as far from every loop as can
+        # be. Candidates: the loops' mean direction (a cap), the flattest direction of their
+        # points (a band about the equator, the wall of a hole through a plate), and each
+        # loop's own direction (a sphere with holes: the pole in one of them), either sign.
+        pts = np.concatenate(loops) - p.center
+        unit = pts / np.maximum(np.linalg.norm(pts, axis=1, keepdims=True), 1e-300)
+        dirs = [pts.mean(axis=0), np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)[2][-1],
+                outward(p, probe[None])[0]] + [(lp - p.center).mean(axis=0) for lp in loops]
+        best, clearance = None, -np.inf
+        for d in dirs:
+            if not np.linalg.norm(d) > 1e-9 * p.radius:
+                continue
+            for cand in (d / np.linalg.norm(d), -d / np.linalg.norm(d)):
+                with np.errstate(divide="ignore", invalid="ignore"):   # a loop point at the pole
+                    ch = _sphere_chart(p, probe, cand)
+                    area = sum(signed_area(ch.forward(lp)) for lp in loops)
+                if not (np.isfinite(area) and area > 0):
+                    continue
+                gap = float(np.min(1 + unit @ cand))       # 0 where a loop point is at the pole
+                if gap > clearance:
+                    best, clearance = ch, gap
+        if best is not None:
+            return best
         raise ValueError("a sphere's loops bound no region on it")
     if k == "torus":
         probe_ch = _torus_chart(p, probe, 0.0)

@@ -68,7 +68,11 @@ def read_simplified(path) -> Encoded:
     OSError
         The file cannot be read.
     """
-    data = Path(path).read_bytes()
+    return parse_simplified(Path(path).read_bytes(), path)
+
+
+def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
+    """:func:`read_simplified` of the bytes ``data`` (``path`` names them in errors)."""
     if b"\0" in data:
         raise MeshError(path, "binary data, not a simplified OBJ")
     try:
@@ -228,6 +232,14 @@ def write_decoded(path, vertices, faces) -> int:
     return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
 
 
+def decoded_model(mesh, simplified, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Points, Faces]:
+    """What a reader of the simplified OBJ gets: the exact text :func:`houghcore.export.write_simplified`
+    writes for ``simplified`` (of ``mesh``), parsed and rebuilt (:func:`rebuild`)."""
+    from .export import simplified_obj_text
+
+    return rebuild(parse_simplified(simplified_obj_text(mesh, simplified).encode("utf-8")), segments=segments)
+
+
 def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
     """Read ``path``, rebuild it and write ``out``; nothing is written on any error.
 
@@ -258,4 +270,5 @@ def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
             "watertight": tight, "bytes": n}
 
 
-__all__ = ["DECODE_FORMATS", "DEFAULT_SEGMENTS", "Encoded", "decode", "read_simplified", "rebuild", "write_decoded"]
+__all__ = ["DECODE_FORMATS", "DEFAULT_SEGMENTS", "Encoded", "decode", "decoded_model", "parse_simplified",
+           "read_simplified", "rebuild", "write_decoded"]

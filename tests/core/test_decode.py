@@ -34,6 +34,14 @@ def _sheet_with_holes():
     return S.Part(p.vertices, p.faces[~hole], "plane")
 
 
+def _sphere_band():
+    """The zone |z| < 0.4 of a UV sphere: a sphere's region bounded by two loops whose mean
+    is the centre (the wall of a hole through a plate, within a budget, is one)."""
+    p = S.uv_sphere((0, 0, 0), 1.0, (24, 48))
+    z = p.vertices[p.faces].mean(axis=1)[:, 2]
+    return S.Part(p.vertices, p.faces[np.abs(z) < 0.4], "sphere")
+
+
 CASES = {
     "icosphere": (lambda: S.combine(S.icosphere((0, 0, 0), 1.0, 3)), ("sphere",)),
     "closed_cylinder": (lambda: S.weld(S.combine(*S.closed_cylinder())), ("cylinder", "plane")),
@@ -49,6 +57,7 @@ CASES = {
     "chamfered_cylinder": (lambda: S.weld(S.combine(*S.chamfered_cylinder())), all_kinds()),   # a cone frustum
     "tube": (lambda: S.weld(S.combine(*S.tube())), all_kinds()),                  # an inward-facing wall
     "capsule": (lambda: S.weld(S.combine(*S.capsule())), all_kinds()),            # two hemispheres
+    "sphere_band": (lambda: S.combine(_sphere_band()), ("sphere",)),              # two loops about the centre
 }
 
 
@@ -227,6 +236,20 @@ def test_decode_refuses_a_bad_format_and_its_own_input(tmp_path, capsys):
     assert main(["decode", str(tmp_path / "missing.obj"), "-o", str(tmp_path / "x.ply")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 3
     assert not (tmp_path / "x.xyz").exists() and not (tmp_path / "x.ply").exists()
+
+
+def test_a_milled_plate_under_coverage_is_replaced_whole_and_rebuilds(tmp_path):
+    """Every wall, fillet and floor of a grid of pockets a primitive (objective coverage):
+    the decoded file stands for the plate as closely as the kept triangles would."""
+    parts, _ = S.pocket_grid((2, 2))
+    sc = S.weld(S.combine(*parts))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
+    res, simp, written, v, f = _round_trip(mesh, all_kinds(), tmp_path, max_error=0.001, objective="coverage")
+    assert len(simp.faces) == 0
+    area, hd = _figures(mesh, v, f)
+    assert area < AREA and hd < HAUSDORFF, (area, hd)
+    removed = np.ones(mesh.n_faces, bool)
+    assert ObjSizer(mesh).size(removed, res.primitives) == written["bytes"] == res.state.size
 
 
 # -- real CAD parts --------------------------------------------------------------------------

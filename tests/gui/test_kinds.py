@@ -14,7 +14,6 @@ from app.kinds import surface
 from app.scene_view import SceneView
 from app.state import AppState, Substitution
 from houghcore import synthetic as S
-from houghcore.error import model_distance
 from houghcore.mesh import from_arrays
 from houghcore.pipeline import simplify
 
@@ -86,22 +85,28 @@ def test_reject_leaves_the_cylinder_out_and_sphere_kind_still_works(setup):
     assert ctl.accept() and st.accepted[-1].kind == "sphere"
 
 
-def test_error_layer_is_model_distance_and_zero_far_from_substitutions(setup):
+def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_substitutions(setup):
+    """The error layer is what ``table --error`` measures: the distance of the original
+    vertices to the simplified OBJ as a reader rebuilds it (``decoded_model``). Far from a
+    substitution it is zero up to the written coordinates' precision (9 significant digits)."""
+    from houghcore.closest import point_to_mesh_distance
+    from houghcore.decode import decoded_model
+
     sc, mesh, st, scene, ctl = setup
+    digits = 1e-8 * float(np.abs(mesh.vertices).max())          # what %.9g keeps of a coordinate
     d0 = scene.layer_dataset("error")["distance"]
-    assert np.allclose(d0, 0.0, atol=1e-12)                   # nothing substituted yet
+    assert np.allclose(d0, 0.0, atol=digits)                   # nothing substituted yet
     st.kind = "cylinder"
     _choose_wall(sc, st)
     assert ctl.accept()
     st.set_layer("error", visible=True)
     d = np.asarray(scene.layer_dataset("error")["distance"])
-    expected = model_distance(mesh.vertices, simplify(mesh, [s.primitive() for s in st.accepted]))
+    expected = point_to_mesh_distance(mesh.vertices, *decoded_model(mesh, simplify(mesh, [s.primitive() for s in st.accepted])))
     assert d.shape == (mesh.n_vertices,)
-    for i in (0, len(d) // 3, len(d) // 2, len(d) - 1):
-        assert d[i] == pytest.approx(expected[i], abs=1e-12)
     assert np.allclose(d, expected, atol=1e-12)
+    assert d.max() > 100 * digits                              # the cylinder is a tessellation of its own
     far = np.unique(mesh.faces[sc.faces_of(SPHERE)])           # the sphere, far from the cylinder
-    assert np.all(d[far] <= 1e-12)
+    assert np.all(d[far] <= digits)
     assert "distance" in scene.plotter.scalar_bars
     rep = st.error_report
     assert rep is not None and np.isfinite(rep.hausdorff) and rep.relative["hausdorff"] < 0.01
@@ -111,7 +116,7 @@ def test_error_layer_is_model_distance_and_zero_far_from_substitutions(setup):
     panel = StatsPanel(st)
     assert panel.error.text().startswith("Hausdorff ") and "RMS" in panel.error.text()
     assert ctl.undo()
-    assert np.allclose(scene.layer_dataset("error")["distance"], 0.0, atol=1e-12)
+    assert np.allclose(scene.layer_dataset("error")["distance"], 0.0, atol=digits)
     panel.deleteLater()
 
 
