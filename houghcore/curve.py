@@ -14,12 +14,14 @@ family also holds the decimation models (rows with ``primitives`` 0): its fronti
 lower envelope of both, never above decimation's.
 
 *Measured, never estimated.* Every row is a model that was built: its ``bytes`` are the
-``v``/``f`` and primitive lines of its OBJ text in the mesh's number format (geometry bytes,
-:func:`houghcore.assessment.geometry_bytes`; texture coordinates and file normals are left
-out of every model alike), its error the two-sided Hausdorff distance of the whole model
-against the original mesh measured to convergence
-(:func:`houghcore.error.converged_hausdorff`, :func:`houghcore.error.converged_compare`),
-with its RMS, in % of the bounding-box diagonal. ``frontier`` marks the rows no other row
+``v``/``f`` and primitive lines of its OBJ text with the primitives' ``#loop`` records and
+``#end``, in the mesh's number format (geometry bytes,
+:func:`houghcore.assessment.geometry_bytes`, :func:`hybrid_text`; texture coordinates and
+file normals are left out of every model alike), its error the two-sided Hausdorff distance
+of the whole model against the original mesh measured to convergence
+(:func:`houghcore.error.converged_compare`; for the primitives model, of the file decoded, as
+a reader gets it and as ``table --error`` measures it), with its RMS, in % of the
+bounding-box diagonal. ``frontier`` marks the rows no other row
 of the same model beats in both bytes and error.
 """
 from __future__ import annotations
@@ -89,13 +91,6 @@ def _primitives_at(mesh, budget: float, kinds) -> tuple:
     return tuple(run(mesh, Parameters(kinds=tuple(kinds), max_error=budget)).primitives)
 
 
-def _bytes(mesh, vertices, faces, primitives=()) -> int:
-    from .export import obj_text
-
-    return len(obj_text(vertices, faces, primitives=primitives,
-                        number_format=mesh.number_format or "%.6f").encode("utf-8"))
-
-
 def _decimate(vertices, faces, count: int):
     """Quadric decimation of a whole (merged) mesh to about ``count`` faces."""
     import fast_simplification
@@ -126,10 +121,43 @@ def decimate_locked(vertices, faces, count: int, *, aggressiveness: float = 7.0)
     return np.asarray(v, np.float64)[used], f.reshape(-1, 3)
 
 
+def hybrid_text(mesh, primitives, vertices, faces) -> str:
+    """The simplified OBJ of ``primitives`` beside the triangles ``vertices, faces`` (the rest
+    of ``mesh`` decimated with its border locked, :func:`decimate_locked`), as
+    :func:`houghcore.export.simplified_obj_text` writes one: each primitive's line and its
+    ``#loop`` records, the loops' vertices found among ``vertices`` by position (a locked
+    border keeps them) or written as ``v`` lines of their own, then ``#end``."""
+    from scipy.spatial import cKDTree
+
+    from .export import obj_text
+    from .loops import END_RECORD, loop_records, primitive_line, primitive_loops
+    from .objsize import working_parts
+
+    fmt = mesh.number_format or "%.6f"
+    if not primitives:
+        return obj_text(vertices, faces, number_format=fmt)
+    wv, wf = working_parts(mesh)
+    loops = [primitive_loops(p, wv, wf) for p in primitives]
+    ids = np.unique(np.concatenate([lp for pl in loops for lp in pl] or [np.zeros(0, np.int64)]))
+    v = np.asarray(vertices, np.float64).reshape(-1, 3)
+    where = np.full(len(wv), -1, np.int64)
+    if len(ids):
+        if len(v):
+            dist, near = cKDTree(v).query(wv[ids])
+            found = dist <= 1e-12 * max(float(mesh.diagonal), 1.0)
+            where[ids[found]] = near[found]
+        lost = ids[where[ids] < 0]
+        where[lost] = len(v) + np.arange(len(lost))
+        v = np.concatenate([v, wv[lost]])
+    block = "".join(primitive_line(p, fmt) + "\n" + loop_records([where[lp] for lp in pl], np.arange(len(v)))
+                    for p, pl in zip(primitives, loops))
+    return obj_text(v, faces, primitive_text=block, trailer=END_RECORD, number_format=fmt)
+
+
 def _point(model, budget, mesh, report, v, f, prims, fraction) -> CurvePoint:
     rel = report.relative
-    return CurvePoint(model, budget, _bytes(mesh, v, f, prims), float(rel["hausdorff"]), float(rel["rms"]),
-                      len(f), len(prims), fraction)
+    size = len(hybrid_text(mesh, prims, v, f).encode("utf-8"))
+    return CurvePoint(model, budget, size, float(rel["hausdorff"]), float(rel["rms"]), len(f), len(prims), fraction)
 
 
 def mark_frontier(points) -> list[CurvePoint]:
@@ -210,12 +238,19 @@ def curve(mesh, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, decimation=DECI
 def _measure(mesh, prims, rest, rng) -> list:
     """The primitives model of ``prims`` and its hybrids, the rest decimated to each fraction."""
     from .baseline import _merged
-    from .error import converged_compare, converged_hausdorff
+    from .decode import decoded_model
+    from .error import converged_compare
+    from .export import output_parts, simplified_obj_text
     from .pipeline import simplify
 
     simp = simplify(mesh, prims)
-    report = converged_hausdorff(mesh, simp, rng=rng)
-    out = [_point("primitives", None, mesh, report, simp.vertices, simp.faces, prims, None)]
+    dv, df = decoded_model(mesh, simp)                # what a reader of the file gets
+    report = converged_compare(mesh, dv, df, rng=rng)
+    part = output_parts(mesh, simp)
+    size = len(simplified_obj_text(mesh, simp, geometry_only=True).encode("utf-8"))
+    rel = report.relative
+    out = [CurvePoint("primitives", None, size, float(rel["hausdorff"]), float(rel["rms"]), len(part.faces),
+                      len(prims), None)]
     if not prims:
         return out
     out.append(replace(out[0], model="hybrid", fraction=1.0))        # the rest not decimated
@@ -310,4 +345,4 @@ def write_curve(path, out_dir, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, 
 
 __all__ = ["COLUMNS", "CurvePoint", "DECIMATION_FRACTIONS", "DEFAULT_BUDGETS", "DEFAULT_KINDS", "MODELS",
            "REST_FRACTIONS", "bytes_at", "curve", "curve_csv", "curve_figure", "decimate_locked", "error_at",
-           "mark_frontier", "write_curve"]
+           "hybrid_text", "mark_frontier", "write_curve"]

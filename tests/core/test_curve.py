@@ -130,3 +130,29 @@ def test_bad_input_is_one_line_and_exit_2(argv, small_obj, tmp_path, capsys):
     assert main([a.format(**subs) for a in argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.strip() and "Traceback" not in err
+
+
+def test_the_primitives_row_is_the_written_file_and_a_hybrid_file_decodes(swept):
+    """The primitives row's bytes are those of the file ``simplify`` writes (geometry only,
+    ``#loop`` records and ``#end`` counted); a hybrid's text keeps the loops on the locked
+    border, and ``houghcore decode`` rebuilds it with the same primitives."""
+    from houghcore.assessment import geometry_bytes
+    from houghcore.baseline import _merged
+    from houghcore.curve import hybrid_text
+    from houghcore.decode import parse_simplified, rebuild
+    from houghcore.engine import run
+    from houghcore.pipeline import Parameters, simplify
+
+    mesh, scene, points = swept
+    prims = run(mesh, Parameters(kinds=("sphere",), max_error=BUDGET)).primitives
+    simp = simplify(mesh, prims)
+    row = next(p for p in points if p.model == "primitives")
+    assert row.bytes == geometry_bytes(mesh, simp)
+    rv, rf = _merged(simp.vertices, simp.faces)
+    dv, df = decimate_locked(rv, rf, len(rf) // 4)
+    text = hybrid_text(mesh, prims, dv, df)
+    assert "#loop" in text and text.endswith("#end\n")
+    enc = parse_simplified(text.encode("utf-8"))
+    assert [p.kind for p in enc.primitives] == [p.kind for p in prims] and len(enc.faces) == len(df)
+    v, f = rebuild(enc)
+    assert len(f) > len(df)
