@@ -4,11 +4,14 @@ Run ``python benchmarks/bench_cad.py`` (``--models DIR``, default ``../shared/mo
 ``--budget`` default 0.001, a fraction of the bounding-box diagonal). On each part in the
 folder (it skips cleanly when the folder is absent) it prints two rows:
 
-- **ours**: ``houghcore.engine.run(mesh, Parameters(kinds=all_kinds(), max_error=budget))``;
+- **ours** (two rows, the objectives ``bytes`` and ``coverage``):
+  ``houghcore.engine.run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective=...))``;
   the share of faces replaced by primitives, the primitives by kind, the bytes of the
   simplified OBJ against the welded input written as OBJ (:func:`houghcore.pipeline.table_row`),
-  the Hausdorff error of the model (:func:`houghcore.error.hausdorff`, % of the diagonal) and
-  the time of the run (warm: the JIT is compiled on a first part before timing).
+  the decoded model (the simplified OBJ written, read back and rebuilt by
+  :mod:`houghcore.decode`, what a reader of the file gets) against the input: its
+  Hausdorff distance (:func:`houghcore.error.compare_meshes`, % of the diagonal) and its
+  area change; and the time of the run (warm: the JIT is compiled on a first part first).
 - **CGAL**: Efficient RANSAC (Schnabel et al.) through the ``cgal`` Python bindings (the
   optional extra ``bench``), every kind it has (plane, sphere, cylinder, cone, torus), at
   ``epsilon = budget * diagonal``, on the face centroids with their normals plus
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from collections import Counter
 from pathlib import Path
@@ -41,22 +45,34 @@ def _kinds(count: Counter) -> str:
     return " ".join(f"{k} {count[k]}" for k in KINDS if count.get(k)) or "none"
 
 
-def ours(mesh, budget: float) -> tuple:
+def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
+    from houghcore.decode import read_simplified, rebuild
     from houghcore.engine import all_kinds, run
-    from houghcore.error import hausdorff
+    from houghcore.error import compare_meshes
+    from houghcore.export import simplified_obj_text
     from houghcore.pipeline import Parameters, simplify, table_row
 
     t0 = time.perf_counter()
-    res = run(mesh, Parameters(kinds=all_kinds(), max_error=budget))
+    res = run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective=objective))
     took = time.perf_counter() - t0
     simp = simplify(mesh, res.primitives)
     row = table_row(mesh, simp)
-    err = hausdorff(mesh, simp, rng=0).relative["hausdorff"]
+    with tempfile.TemporaryDirectory() as tmp:       # the file a reader gets, decoded
+        path = Path(tmp) / "part.obj"
+        path.write_text(simplified_obj_text(mesh, simp), encoding="utf-8")
+        dv, df = rebuild(read_simplified(path))
+    err = compare_meshes(mesh, dv, df, rng=0).relative["hausdorff"]
+    area = _area(dv, df) / _area(np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)) - 1
     replaced = len(np.unique(np.concatenate([np.asarray(p.faces) for p in res.primitives]))) if res.primitives else 0
     count = Counter(p.kind for p in res.primitives)
     return (f"{100 * replaced / mesh.n_faces:.1f} %", _kinds(count),
             f"{row.before.bytes:,} → {row.after.bytes:,} ({row.decrease('bytes'):.1f} %)",
-            f"{100 * err:.3f} %", f"{took:.2f} s")
+            f"{100 * err:.3f} %, area {100 * area:+.2f} %", f"{took:.2f} s")
+
+
+def _area(v, f) -> float:
+    t = v[f]
+    return float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
 
 
 def _samples(mesh, n: int, seed: int = 0):
@@ -122,10 +138,12 @@ def main() -> None:
     meshes = [(p, load_mesh(p)) for p in paths]
     ours(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget)   # compile the JIT
     print(f"Budget {100 * args.budget:g} % of the diagonal\n")
-    print("| part | F | method | faces replaced | primitives | OBJ bytes (welded → simplified) | Hausdorff (% diag) "
+    print("| part | F | method | faces replaced | primitives | OBJ bytes (welded → simplified) "
+          "| decoded: Hausdorff (% diag), area "
           "| time |\n|---|---|---|---|---|---|---|---|")
     for p, mesh in meshes:
-        for name, fn in (("ours", lambda: ours(mesh, args.budget)),
+        for name, fn in (("ours, bytes", lambda: ours(mesh, args.budget)),
+                         ("ours, coverage", lambda: ours(mesh, args.budget, "coverage")),
                          ("CGAL RANSAC", lambda: cgal(mesh, args.budget, args.samples))):
             print(f"| {p.stem} | {mesh.n_faces:,} | {name} | " + " | ".join(fn()) + " |", flush=True)
 
