@@ -74,6 +74,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._volume_shown = None                  # the votes array drawn as heat volume
         self._prefetching = None                   # the engine key a "prefetch" job computes
         self._prefetch_failed: set = set()         # keys whose prefetch raised: not retried
+        self._shut = False
         self._good_cell_size = 0.0                 # cube size of the grid shown
         self._quiet = 0                            # > 0: input handlers ignore events
         self._restore: wsio.Workspace | None = None
@@ -263,7 +264,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                            self.engine_params(kind), base, acc[n:], label=label,
                            on_done=lambda out: self._on_states(key, n, base is None, out),
                            on_error=self._on_analysis_error if job == "analysis" else
-                           (lambda exc: self._on_prefetch_error(key, exc)))
+                           (lambda exc: self._on_prefetch_error(key, exc)),
+                           on_finished=self._prefetch)          # the next kind, once this one is done
 
     def _on_prefetch_error(self, key, exc) -> None:
         """A background state the user never asked for failed: say nothing (the error of the
@@ -272,14 +274,13 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._prefetch_failed.add(key)
         if self._prefetching == key:
             self._prefetching = None
-        QTimer.singleShot(0, self._prefetch)      # the next kind, if any
 
     def _prefetch(self) -> None:
         """Off the GUI thread and only when idle: the other kinds' engine states of the same cube
         size and substitutions, one job each, so switching the kind is a cache lookup."""
-        if self.runner.synchronous or self.loaded is None or self.runner.running("analysis") \
-                or self.runner.running("prefetch"):
-            return
+        if self.runner.synchronous or self.loaded is None or self._shut or self.runner.running("analysis") \
+                or self.runner.running("prefetch") or self.engine_key() not in self._states:
+            return                                # (nothing shown for this key: nothing to go with)
         missing = [k for k in KINDS if self.engine_key(k) not in self._states
                    and self.engine_key(k) not in self._prefetch_failed]
         if missing:
@@ -297,8 +298,6 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             self._prefetching = None
         if key == self.engine_key():
             self._show_engine(key)
-        elif not self.runner.synchronous:
-            QTimer.singleShot(0, self._prefetch)
 
     def _show_engine(self, key) -> None:
         """List the ranking of the engine state of ``key`` (rejected candidates left out)."""
@@ -328,8 +327,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                              np.arange(len(spheres)) if spheres else None)
         self._draw_current_peak()
         self.scene.render()
-        if not self.runner.synchronous:        # once this job has finished
-            QTimer.singleShot(0, self._prefetch)
+        if not self.runner.synchronous and not self.runner.running("analysis"):
+            QTimer.singleShot(0, self._prefetch)    # shown from the cache: no job to finish first
 
     def _on_analysis_error(self, exc) -> None:
         """Keep what is shown (and its cube size: fixed, or the engine's scales)."""
@@ -553,6 +552,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         vote is abandoned (:meth:`app.workers.Runner.abandon`)."""
         self._timer.stop()
         self._draw_timer.stop()
+        self._shut = True                          # no background job starts after this
         if wait:
             self.runner.shutdown()
         else:

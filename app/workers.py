@@ -51,6 +51,7 @@ class Job:
     on_yield: Callable | None = None
     on_done: Callable | None = None
     on_error: Callable | None = None
+    on_finished: Callable | None = None     # after it left the running set (stale or not)
     started: float = field(default_factory=time.perf_counter)
     worker: object = None
 
@@ -120,14 +121,18 @@ class Runner(QObject):
 
     # -- public ---------------------------------------------------------------------------
     def submit(self, kind: str, fn, *args, label: str = "", on_yield=None, on_done=None,
-               on_error=None, **kwargs) -> Job:
-        """Start ``fn(*args, **kwargs)``; earlier jobs of ``kind`` become stale."""
+               on_error=None, on_finished=None, **kwargs) -> Job:
+        """Start ``fn(*args, **kwargs)``; earlier jobs of ``kind`` become stale.
+
+        ``on_finished()`` is called once the job has left the running set, after its result
+        or error was delivered (when :meth:`running` no longer counts it): the place to
+        start the next job of a chain."""
         gen = self._generation.get(kind, 0) + 1
         self._generation[kind] = gen
         for old in list(self._running.values()):
             if old.kind == kind and old.worker is not None:
                 old.worker.quit()
-        job = Job(kind, gen, label or kind, on_yield, on_done, on_error)
+        job = Job(kind, gen, label or kind, on_yield, on_done, on_error, on_finished)
         genfn = _as_generator(fn)
         if self.synchronous:
             self._run_inline(job, genfn, args, kwargs)
@@ -281,6 +286,8 @@ class Runner(QObject):
             job.worker = None
             QTimer.singleShot(0, self._bury)
         self._emit_activity()
+        if job.on_finished is not None and not self._abandoned:
+            job.on_finished()
 
     def _bury(self) -> None:
         """Let go of finished jobs' workers and relays, in the GUI thread, once the pool

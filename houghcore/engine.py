@@ -442,6 +442,7 @@ def primitive_error(mesh, prim) -> float:
     :func:`houghcore.error.hausdorff`.
     """
     from .patches import _areas, _draw, _kind
+    from .regions import GEOMETRY
 
     v = np.asarray(mesh.vertices, np.float64)
     f = np.asarray(mesh.faces, np.int64)[np.asarray(prim.faces, np.int64)]
@@ -451,8 +452,8 @@ def primitive_error(mesh, prim) -> float:
     areas = _areas(v, f)
     if areas.sum() > 0:
         pts.append(_draw(v, f, areas, ERROR_SAMPLES, np.random.default_rng(0))[0])
-    d = prim.distance(np.concatenate(pts))
-    return float(d.max() / mesh.diagonal) if len(d) else 0.0
+    d = GEOMETRY[prim.kind].distance(prim, np.concatenate(pts))   # to the surface: the patch is
+    return float(d.max() / mesh.diagonal) if len(d) else 0.0       # the faces' projection on it
 
 
 __all__ = ["Candidate", "Context", "DEFAULT_MAX_ERROR", "Detector", "EngineResult", "EngineState", "OBJECTIVES",
