@@ -125,8 +125,10 @@ def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) ->
     substituted) and of ``simplified``: the same writer, number formats and header lines, so
     no substitution is exactly 0.00 % in every input format. A triangle soup (every STL) is
     counted and written welded by position (:attr:`houghcore.mesh.Mesh.soup_weld`), and
-    vertices no face uses are not written. The input file as read (its vertex count, its size
-    in bytes) is reported beside, as ``file_vertices`` and ``file_bytes``.
+    vertices no face uses are not written. #V counts the ``v`` records written: the kept
+    faces' vertices and those only the primitives' ``#loop`` records use. The input file as
+    read (its vertex count, its size in bytes) is reported beside, as ``file_vertices`` and
+    ``file_bytes``.
     """
     import os
 
@@ -134,8 +136,9 @@ def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) ->
 
     def counts(simp: Simplified) -> Counts:
         part = output_parts(mesh, simp)
-        return Counts(len(part.vertices), count_edges(part.faces), len(part.faces),
-                      len(simplified_obj_text(mesh, simp).encode("utf-8")))
+        text = simplified_obj_text(mesh, simp)
+        written = text.count("\nv ") + text.startswith("v ")     # the kept vertices and the loops' own
+        return Counts(written, count_edges(part.faces), len(part.faces), len(text.encode("utf-8")))
 
     before, after = counts(simplify(mesh, ())), counts(simplified)
     label = name or (os.path.splitext(os.path.basename(mesh.path))[0] if mesh.path else "mesh")

@@ -101,10 +101,16 @@ def test_round_trip_of_every_kind(name, tmp_path):
 
 
 def test_a_part_replaced_whole_decodes_watertight(tmp_path):
+    from houghcore.pipeline import table_row
+
     sc = S.weld(S.combine(*S.closed_cylinder()))
     mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
     res, simp, _, v, f = _round_trip(mesh, ("cylinder", "plane"), tmp_path)
     assert len(simp.faces) == 0 and sorted(p.kind for p in res.primitives) == ["cylinder", "plane", "plane"]
+    lines = (tmp_path / "out.obj").read_text().splitlines()
+    row = table_row(mesh, simp)                               # Table I's #V is the v records written:
+    assert row.after.vertices == sum(ln.startswith("v ") for ln in lines) > 0      # the loops' own
+    assert row.after.faces == 0 and row.after.bytes == (tmp_path / "out.obj").stat().st_size
     tm = trimesh.Trimesh(v, f, process=False)
     assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0
 
