@@ -220,28 +220,31 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     return x0, a, r, assigned, tol, angle, sign
 
 
-def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, nv):
+def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff):
     """Seeds about one circle-Hough peak ``c2``: yields ``(x0, r0, seed faces, radii)``.
 
     The peak is refined to the least-squares point of the lines through it; the distances to
     it of those lines' faces vote in a radius histogram, whose peaks (coaxial walls) seed.
     """
-    near = line_distances_2d(p2, d2, c2) <= 4 * cell
-    if near.sum() < 2:
+    near = np.flatnonzero(line_distances_2d(p2, d2, c2) <= 4 * cell)
+    if len(near) < 2:
         return
     c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
-    hit = line_distances_2d(p2, d2, c3) <= 2.5 * cell
-    rho = np.linalg.norm(p2 - c3[:2], axis=1)
+    if np.linalg.norm(c3 - c2) > 1.5 * cell:          # moved off: the lines near it are others
+        near = np.arange(len(p2))
+    hit = near[line_distances_2d(p2[near], d2[near], c3) <= 2.5 * cell]
+    rho = np.linalg.norm(p2[hit] - c3[:2], axis=1)
     bin_size = 0.25 * cell                            # distances are precise: coaxial walls stay apart
-    centers, votes, peaks = radius_histogram(rho[hit], w2[hit], bin_size=bin_size)
+    centers, votes, peaks = radius_histogram(rho, w2[hit], bin_size=bin_size)
     for k in peaks[:3]:
-        seed = band[hit & (np.abs(rho - centers[k]) <= 2.0 * bin_size)]
+        seed = band[hit[np.abs(rho - centers[k]) <= 2.0 * bin_size]]
         seed = seed[alive[seed]]
         if len(seed) < opt.min_faces:
             continue
         # lines of faces far apart meet at one centre too (a grid of pockets, holes in a row,
         # the two ends of a bore): each connected patch of the seed is a seed of its own
-        label = connected_patches(ff[seed], nv)
+        used, inv = np.unique(ff[seed].reshape(-1), return_inverse=True)
+        label = connected_patches(inv.reshape(-1, 3), len(used))
         sizes = np.bincount(label)
         for p in np.argsort(-sizes, kind="stable")[:2]:
             if sizes[p] < opt.min_faces:
@@ -321,7 +324,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     fitted = [False]                                  # whether the last peak got to a fit
 
     def centre(c2, cell):
-        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, len(v)):
+        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff):
             fitted[0] = True
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
             try:

@@ -177,6 +177,7 @@ class Context:
         self.detectors = {k: registered()[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
         self.objective = objective_of(params)
+        self._same: dict = {}                     # (id, id) -> (a, b, similar): see _similar
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         self.caps = {k: int(getattr(params, {"sphere": "spheres", "cylinder": "cylinders",
                                               "plane": "planes"}.get(k, "_"), 0) or 0) or MAX_STEPS
@@ -240,7 +241,7 @@ class Context:
         """Best first, each candidate kept unless it is the same surface as a kept one of its
         kind and the two merged (refitted on the union) pay more, or it shares more than
         :data:`OVERLAP` of its faces with a kept one."""
-        from .regions import merged, similar
+        from .regions import merged
 
         kept: list = []
         owner = np.full(len(self.faces), -1, np.int64)       # face -> kept candidate
@@ -249,7 +250,7 @@ class Context:
             shared = np.bincount(mine[mine >= 0], minlength=len(kept)) if (mine >= 0).any() else None
             drop = False
             for i, k in enumerate(kept):
-                if k.kind == c.kind and similar(k.primitive, c.primitive, self.tolerance):
+                if k.kind == c.kind and self._similar(k.primitive, c.primitive):
                     u = merged(k.primitive, c.primitive, self.vertices, self.faces)
                     u = self.decide(u, active, removed, lines, size, k.provenance) if u is not None else None
                     if u is not None and self.order_key(u)[:1] <= self.order_key(k)[:1]:
@@ -267,6 +268,17 @@ class Context:
                 kept.append(c)
         return sorted(kept, key=self.order_key)
 
+
+    def _similar(self, a, b) -> bool:
+        """:func:`houghcore.regions.similar` within the budget, remembered per pair of
+        primitives (the same candidates meet again in every step's de-duplication)."""
+        from .regions import similar
+
+        key = (id(a), id(b))
+        hit = self._same.get(key)
+        if hit is None or hit[0] is not a or hit[1] is not b:
+            hit = self._same[key] = (a, b, similar(a, b, self.tolerance))
+        return hit[2]
 
     def order_key(self, c: Candidate) -> tuple:
         """The ranking: the largest saving first (objective ``bytes``) or the most faces
