@@ -35,6 +35,12 @@ LOW = -100          # connection priority of the controller's state handlers
 CACHE = 64          # engine states kept (kind x cube size x accepted substitutions)
 COLORMAPPED = ("volume", "peaks", "error", "accepted")   # drawn through a colormap (or by kind) when colour is None
 DRAW_MS = 40        # display knobs (threshold, normals length, styles) coalesce for this long
+DEBOUNCE_MS = 60    # cube-size changes coalesce for this long (key repeat, slider moves); a release is at once
+LOD_FACES = 200_000  # meshes with more faces get a level-of-detail copy, drawn while interacting
+LOD_TARGET = 100_000  # faces of that copy
+IDLE_MS = 400       # the full mesh is drawn again after this long without input or work
+DRAG_MS = 250       # while the slider is held, a position is voted once it rests this long
+PREFETCH_MS = 600   # the other kinds' states are computed after this long without input
 
 
 def message(exc: BaseException) -> str:
@@ -54,7 +60,7 @@ def _style_kwargs(layer: str, style) -> dict:
 class Controller(KindCommands, EditCommands, FileCommands, QObject):
     """Wires :class:`AppState` to houghcore and to a ``SceneView``."""
 
-    def __init__(self, state: AppState, scene, *, synchronous: bool = False, debounce_ms: int = 150,
+    def __init__(self, state: AppState, scene, *, synchronous: bool = False, debounce_ms: int = DEBOUNCE_MS,
                  params=None, top: int = TOP_PEAKS, parent=None) -> None:
         super().__init__(parent)
         from houghcore.pipeline import Parameters
@@ -90,12 +96,23 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._draw_timer.setSingleShot(True)
         self._draw_timer.setInterval(DRAW_MS)
         self._draw_timer.timeout.connect(self._flush_draws)
+        self.lod_faces, self.lod_target = LOD_FACES, LOD_TARGET
+        self._lod_timer = QTimer(self)              # back to the full mesh once idle
+        self._lod_timer.setSingleShot(True)
+        self._lod_timer.setInterval(IDLE_MS)
+        self._lod_timer.timeout.connect(self._settle)
+        self._prefetch_timer = QTimer(self)         # background work waits for a quiet moment
+        self._prefetch_timer.setSingleShot(True)
+        self._prefetch_timer.setInterval(PREFETCH_MS)
+        self._prefetch_timer.timeout.connect(self._prefetch)
+        self._debounce_ms = int(debounce_ms)
         ev = state.events
         for name, cb in (("cell_size", self._on_cell_size), ("peak_index", self._on_peak_index),
                          ("accepted", self._on_substitutions), ("rejected", self._on_substitutions),
                          ("layers", self._on_layers), ("normals_length", self._on_normals),
                          ("volume_threshold", self._on_volume), ("volume_mode", self._on_volume),
-                         ("show_scalar_bar", self._on_scalar_bar), ("up_axis", self._on_up_axis)):
+                         ("show_scalar_bar", self._on_scalar_bar), ("up_axis", self._on_up_axis),
+                         ("dragging", self._on_dragging)):
             getattr(ev, name).connect(cb, priority=LOW)
         self._init_kinds()                         # state.kind: cylinder / plane candidates
 
@@ -158,6 +175,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.mark_saved()
         self._clear_layers()
         self.scene.set_up_axis(st.up_axis)
+        self._lod_timer.stop()
         self.scene.set_mesh(mesh.vertices, mesh.faces)      # fits the camera to this mesh
         for layer in st.layers:
             self.scene.set_layer_style(layer, **_style_kwargs(layer, st.layers[layer]))
@@ -178,6 +196,38 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         else:
             self._request_analysis()
         self._request_table()
+        if mesh.n_faces > self.lod_faces:
+            self.runner.submit("lod", jobs.lod_mesh, mesh.vertices, mesh.faces, self.lod_target,
+                               label="Simplifying the display copy",
+                               on_done=lambda vf, m=mesh: self._on_lod(m, vf), on_error=self._fail)
+
+    # == level of detail: a reduced copy of a large mesh drawn while the user interacts ======
+    def _on_lod(self, mesh, vf) -> None:
+        if self.loaded is not None and self.loaded.mesh is mesh:
+            self.scene.set_lod_mesh(*vf)
+
+    def _interact(self) -> None:
+        """Input that will change the frame: draw the level-of-detail copy until idle."""
+        if self.scene.show_lod(True):
+            self.scene.render()
+        self._lod_timer.start()
+
+    def _settle(self) -> None:
+        """Idle: the full mesh again (after the input and the work it started are done)."""
+        if self.state.dragging or self._timer.isActive() or self.runner.running("analysis"):
+            self._lod_timer.start()
+        elif self.scene.show_lod(False):
+            self.scene.render()
+
+    def _on_dragging(self, value, old=None) -> None:
+        if self._quiet or self.loaded is None:
+            return
+        if value:
+            return self._interact()
+        if self._timer.isActive():            # released: the last position at once
+            self._timer.stop()
+            self._request_analysis()
+        self._lod_timer.start()
 
     # == cube size and the engine ==========================================================
     def grid_for(self, cell_size: float):
@@ -206,6 +256,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.fixed_cell = float(grid.cell_size)
         self.state.grid_shape = tuple(grid.shape)
         if self.debounce and not immediate:
+            self._interact()
+            self._timer.setInterval(max(DRAG_MS, self._debounce_ms) if self.state.dragging else self._debounce_ms)
             self._timer.start()
         else:
             self._timer.stop()
@@ -281,6 +333,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if self.runner.synchronous or self.loaded is None or self._shut or self.runner.running("analysis") \
                 or self.runner.running("prefetch") or self.engine_key() not in self._states:
             return                                # (nothing shown for this key: nothing to go with)
+        if self.state.dragging or self._timer.isActive():   # input under way: later
+            return self._prefetch_timer.start()
         missing = [k for k in KINDS if self.engine_key(k) not in self._states
                    and self.engine_key(k) not in self._prefetch_failed]
         if missing:
@@ -328,7 +382,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._draw_current_peak()
         self.scene.render()
         if not self.runner.synchronous and not self.runner.running("analysis"):
-            QTimer.singleShot(0, self._prefetch)    # shown from the cache: no job to finish first
+            self._prefetch_timer.start()          # shown from the cache: no job to finish first
 
     def _on_analysis_error(self, exc) -> None:
         """Keep what is shown (and its cube size: fixed, or the engine's scales)."""
@@ -553,6 +607,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._timer.stop()
         self._draw_timer.stop()
         self._shut = True                          # no background job starts after this
+        self._lod_timer.stop()
+        self._prefetch_timer.stop()
         if wait:
             self.runner.shutdown()
         else:

@@ -48,6 +48,26 @@ def prepare(mesh, *, sha256: str = "") -> Loaded:
     return Loaded(mesh, face_frames(mesh.vertices, mesh.faces), sha256)
 
 
+def lod_mesh(vertices, faces, target: int):
+    """A level-of-detail copy of the mesh with about ``target`` faces, for drawing while the
+    user interacts: decimated by ``fast_simplification`` (quadric edge collapse), or, without
+    it, a subsample of the faces. ``(vertices, faces)``; never used for votes."""
+    v = np.asarray(vertices, np.float64)
+    f = np.asarray(faces, np.int64)
+    if len(f) <= target:
+        return v, f
+    try:
+        import fast_simplification
+
+        pv_, pf = fast_simplification.simplify(v.astype(np.float32), f.astype(np.int32),
+                                               target_reduction=1.0 - target / len(f))
+        if len(pf):
+            return np.asarray(pv_, np.float64), np.asarray(pf, np.int64)
+    except ImportError:
+        pass
+    return v, f[subsample(len(f), target)]
+
+
 def subsample(n: int, limit: int = MAX_LINES, *, rng=0) -> np.ndarray:
     """Sorted indices of at most ``limit`` of ``n`` items (all of them when n <= limit)."""
     if n <= limit:

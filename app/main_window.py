@@ -248,7 +248,7 @@ class MainWindow(QMainWindow, StateView):
 
 
 def create_window(*, synchronous: bool = False, settings: QSettings | None = None, scene=None,
-                  debounce_ms: int = 150, autosave=False, autosave_ms: int | None = None,
+                  debounce_ms: int | None = None, autosave=False, autosave_ms: int | None = None,
                   confirm_unsaved: bool = False):
     """Build state, 3-D view, controller and window; returns the window.
 
@@ -266,7 +266,8 @@ def create_window(*, synchronous: bool = False, settings: QSettings | None = Non
         from .scene_view import SceneView
 
         scene = SceneView()
-    controller = Controller(state, scene, synchronous=synchronous, debounce_ms=debounce_ms)
+    controller = Controller(state, scene, synchronous=synchronous,
+                            **({} if debounce_ms is None else {"debounce_ms": debounce_ms}))
     window = MainWindow(state, controller, scene, settings=settings)
     controller.setParent(window)
     window.confirm_unsaved = bool(confirm_unsaved)

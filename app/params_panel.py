@@ -96,6 +96,8 @@ class ParamsPanel(QWidget, StateView):
         form.addRow("grid", self.shape_label)
 
         self.slider.valueChanged.connect(self._user_slider)
+        self.slider.sliderPressed.connect(lambda: setattr(self.state, "dragging", True))
+        self.slider.sliderReleased.connect(lambda: setattr(self.state, "dragging", False))
         self.box.valueChanged.connect(self._user_box)
         self.bind("cell_size_range", self._redraw_range)
         self.bind("cell_size", self._redraw_value)

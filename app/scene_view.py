@@ -102,7 +102,11 @@ class SceneView:
         self._inputs: dict = {}                    # layer -> the dataset its actor draws (see _keep)
         self._faces = np.zeros((0, 3), np.int64)   # all faces of the current mesh
         self._shown_faces = np.zeros(0, np.int64)  # input index of each displayed cell
+        self._drawn: dict = {}                     # layer -> keywords its actor was drawn with
+        self._lod: pv.PolyData | None = None       # level-of-detail copy of the mesh (interaction)
+        self._lod_on = False                       # the LOD copy is drawn instead of the mesh
         self._closed = False
+        self._in_place = False                     # the last _place updated a dataset in place
         self._up = "z"                           # the mesh axis shown upwards (UP_AXES)
         self._volume_ticks: list = []
 
@@ -134,6 +138,7 @@ class SceneView:
             raise ValueError(f"faces must be an (m, 3) integer array, got {f.shape} {f.dtype}")
         if f.size and (f.min() < 0 or f.max() >= len(v)):
             raise ValueError(f"face indices must lie in [0, {len(v)})")
+        self.set_lod_mesh(None, None)
         self._mesh = geometry.shaded(v, f.astype(np.int64, copy=False))
         self._faces = np.array(self._mesh.regular_faces, dtype=np.int64)  # ``faces``' order
         lut = pv.LookupTable()
@@ -173,6 +178,37 @@ class SceneView:
         cam.up = up
         self._plotter.renderer.ResetCamera(*bounds)
 
+    # -- level of detail ---------------------------------------------------------------
+    def set_lod_mesh(self, vertices, faces) -> None:
+        """A reduced copy of the mesh (e.g. decimated; ``None`` drops it), drawn in the mesh's
+        colour instead of the mesh while :meth:`show_lod` is on. The votes never use it."""
+        self._plotter.remove_actor("mesh_lod", reset_camera=False, render=False)
+        self._lod, self._lod_on = None, False
+        if vertices is None or faces is None or len(faces) == 0:
+            if self._actor("mesh") is not None:
+                self._apply_style("mesh")
+            return
+        self._lod = geometry.shaded(geometry.points(vertices, "vertices"), np.asarray(faces, np.int64))
+        actor = self._plotter.add_mesh(self._lod, name="mesh_lod", show_scalar_bar=False, reset_camera=False,
+                                       render=False, smooth_shading=False)
+        actor.prop.interpolation = "phong"
+        actor.prop.specular = 0.2
+        actor.SetVisibility(False)
+
+    def show_lod(self, on: bool) -> bool:
+        """Draw the level-of-detail copy (True) or the full mesh (False); True when that
+        changed what is drawn (then render). Without a LOD copy the full mesh is always drawn."""
+        on = bool(on) and self._lod is not None
+        if on == self._lod_on:
+            return False
+        self._lod_on = on
+        self._apply_style("mesh")
+        return True
+
+    def lod_shown(self) -> bool:
+        """Whether the level-of-detail copy is drawn instead of the mesh."""
+        return self._lod_on
+
     def set_face_state(self, *, hidden: np.ndarray | None = None,
                        highlighted: np.ndarray | None = None) -> None:
         """Hide faces and highlight others (each a bool mask over faces, indices, or None).
@@ -186,6 +222,13 @@ class SceneView:
         hide, light = geometry.face_mask(hidden, n, "hidden"), geometry.face_mask(highlighted, n, "highlighted")
         keep = np.arange(n) if hide is None else np.flatnonzero(~hide)
         state = np.zeros(len(keep), np.uint8) if light is None else light[keep].astype(np.uint8)
+        if np.array_equal(keep, self._shown_faces):   # same faces: only the highlight changes
+            old = self._mesh.cell_data["state"]
+            if not np.array_equal(old, state):
+                old[:] = state
+                self._mesh.cell_data["state"].VTKObject.Modified()
+                self._mesh.Modified()
+            return
         faces = self._faces if len(keep) == n else self._faces[keep]
         self._set_face_arrays(faces, state, keep)
 
@@ -200,7 +243,7 @@ class SceneView:
         if centroids is None or normals is None or len(centroids) == 0:
             return self._clear("normals")
         c, nrm = geometry.points(centroids, "centroids"), geometry.points(normals, "normals")
-        self._draw("normals", geometry.segments(c, c + float(length) * nrm), line_width=1)
+        self._place("normals", geometry.segments(c, c + float(length) * nrm), line_width=1)
 
     def set_volume(self, votes: np.ndarray | None, grid, *, threshold: float,
                    max_cubes: int = MAX_CUBES, mode: str | None = None, cell=None) -> VolumeInfo | None:
@@ -266,10 +309,16 @@ class SceneView:
         else:
             shrink = 0.6 if mode == "glyphs" else 1.0
             poly = geometry.cubes(votes, mask, origin, size, shrink=shrink)
-            actor = self._draw("volume", poly, scalars="votes", cmap=lut, clim=(lo, hi), lighting=False,
-                               show_edges=mode == "glyphs", edge_color="#303030", line_width=1)
+            actor = self._place("volume", poly, scalars="votes", cmap=lut, clim=(lo, hi), lighting=False,
+                                show_edges=mode == "glyphs", edge_color="#303030", line_width=1)
         self._volume_ticks = geometry.integer_ticks(lo, hi)
-        self._sync_scalar_bar(rebuild=True)
+        bars = self._plotter.scalar_bars
+        bar = bars[BARS["volume"]] if BARS["volume"] in bars else None
+        if mode != "mip" and self._in_place and bar is not None:   # same actor: retie the bar
+            bar.SetLookupTable(actor.mapper.lookup_table)
+            geometry.set_bar_ticks(bar, self._volume_ticks)
+        else:
+            self._sync_scalar_bar(rebuild=True)
         self._apply_style("mesh")
         return VolumeInfo(thr, n, capped)
 
@@ -284,7 +333,7 @@ class SceneView:
         lo = np.asarray(grid.origin, dtype=np.float64) + grid.cell_size * np.asarray(cell, dtype=np.float64)
         hi = lo + grid.cell_size
         box = pv.Box(bounds=(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]))
-        self._draw("peak_cell", box, style="wireframe", line_width=3, lighting=False)
+        self._place("peak_cell", box, style="wireframe", line_width=3, lighting=False)
 
     def set_peaks(self, centers: np.ndarray | None, ranks: np.ndarray | None) -> None:
         """Peaks as ONE point set coloured by rank (0 = most salient; default 0..n-1)."""
@@ -296,16 +345,16 @@ class SceneView:
             raise ValueError(f"ranks must have shape ({len(pts)},), got {rank.shape}")
         cloud = pv.PolyData(pts)
         cloud.point_data["rank"] = rank
-        self._draw("peaks", cloud, scalars="rank", cmap=colors.PEAKS_CMAP,
-                   clim=(0.0, max(float(rank.max()), 1.0)), point_size=14,
-                   render_points_as_spheres=True)
+        self._place("peaks", cloud, scalars="rank", cmap=colors.PEAKS_CMAP,
+                    clim=(0.0, max(float(rank.max()), 1.0)), point_size=14,
+                    render_points_as_spheres=True)
 
     def set_voting_lines(self, points: np.ndarray | None, directions: np.ndarray | None, *, length: float) -> None:
         """The voting lines of the current peak: segments ``point -/+ direction * length``."""
         if points is None or directions is None or len(points) == 0:
             return self._clear("lines")
         p, d = geometry.points(points, "points"), float(length) * geometry.points(directions, "directions")
-        self._draw("lines", geometry.segments(p - d, p + d), line_width=1)
+        self._place("lines", geometry.segments(p - d, p + d), line_width=1)
 
     def set_candidate_sphere(self, center, radius) -> None:
         """The translucent candidate sphere (``center=None`` or ``radius=None`` clears)."""
@@ -314,8 +363,7 @@ class SceneView:
         center, radius = geometry.points([center], "center")[0], geometry.radii([radius])[0]
         sphere = pv.Sphere(radius=radius, center=center, theta_resolution=48, phi_resolution=24)
         self._candidate_kind = "sphere"
-        actor = self._draw("candidate", sphere)
-        actor.prop.culling = "back"          # clean single-layer translucency
+        actor = self._place("candidate", sphere, culling="back")   # clean single-layer translucency
         _in_front(actor)                     # no z-fighting with the faces it replaces
 
     def set_candidate_surface(self, vertices, faces, *, kind: str = "cylinder") -> None:
@@ -325,7 +373,7 @@ class SceneView:
         if vertices is None or faces is None or len(faces) == 0:
             return self._clear("candidate")
         self._candidate_kind = str(kind)
-        _in_front(self._draw("candidate", geometry.surfaces([(vertices, faces)])))
+        _in_front(self._place("candidate", geometry.surfaces([(vertices, faces)]), culling=None))
 
     def set_accepted_spheres(self, spheres: list, *, surfaces=(), surface_kinds=None) -> None:
         """Accepted primitives, opaque and merged into ONE actor, each in its kind's colour
@@ -545,6 +593,7 @@ class SceneView:
     def _clear(self, layer: str) -> None:
         self._plotter.remove_actor(layer, reset_camera=False, render=False)
         self._inputs.pop(layer, None)
+        self._drawn.pop(layer, None)
         if layer == "volume":
             self._apply_style("mesh")
         if layer in BARS:
@@ -561,7 +610,39 @@ class SceneView:
         self._apply_style(layer)
         return actor
 
+    def _place(self, layer: str, data, **kwargs):
+        """:meth:`_draw`, or, when the layer's actor was drawn with the same keywords (a new
+        ``clim`` and lookup-table ``cmap`` aside), ``data`` copied into its dataset in place:
+        no actor re-added (``self._in_place`` says which). ``culling`` is the actor's face culling."""
+        culling = kwargs.pop("culling", None)
+        sig = sorted((k, v) for k, v in kwargs.items()
+                     if k != "clim" and not (k == "cmap" and isinstance(v, pv.LookupTable)))
+        sig.append(("culling", culling))
+        actor, kept, prev = self._actor(layer), self._inputs.get(layer), self._drawn.get(layer)
+        self._in_place = (actor is not None and kept is not None and prev is not None and prev[0] is actor
+                          and prev[1] == sig and type(kept) is type(data))
+        if self._in_place:
+            kept.copy_from(data, deep=False)
+            cmap = kwargs.get("cmap")
+            if isinstance(cmap, pv.LookupTable):
+                actor.mapper.lookup_table = cmap
+            if "clim" in kwargs:
+                actor.mapper.scalar_range = kwargs["clim"]
+            return actor
+        actor = self._draw(layer, data, **kwargs)
+        if culling is not None:
+            actor.prop.culling = culling
+        self._drawn[layer] = (actor, sig)
+        return actor
+
     def _apply_style(self, layer: str) -> None:
+        if layer == "mesh" and self._lod is not None:
+            lod = self._plotter.renderer.actors.get("mesh_lod")
+            style = self._styles["mesh"]
+            if lod is not None:
+                lod.SetVisibility(style.visible and self._lod_on)
+                lod.prop.opacity = self.mesh_opacity()
+                lod.prop.color = style.color
         actor, style = self._actor(layer), self._styles[layer]
         if actor is None:
             return
@@ -570,6 +651,7 @@ class SceneView:
             return
         actor.prop.opacity = style.opacity
         if layer == "mesh":
+            actor.SetVisibility(style.visible and not self._lod_on)
             actor.prop.opacity = self.mesh_opacity()
             rgba = [list(pv.Color(c, opacity=1.0).int_rgba) for c in (style.color, colors.HIGHLIGHT)]
             actor.mapper.lookup_table.values = np.array(rgba, dtype=np.uint8)

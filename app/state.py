@@ -216,6 +216,7 @@ class AppState:
     show_scalar_bar: bool = True
     volume_mode: str = "cubes"              # how the votes are drawn (VOLUME_MODES)
     up_axis: str = "z"                      # the mesh axis shown upwards: "z" or "y" (UP_AXES)
+    dragging: bool = False                  # the cube-size slider is held down (a drag)
     # -- results (written by the controller only) ----------------------------------------
     mesh: MeshInfo | None = None
     cell_size_range: tuple = (0.001, 1.0)   # slider bounds for this mesh

@@ -53,6 +53,7 @@ class FrameClock:
         self.volume_size = None
         self.frame_size = None          # cube size of the volume in the last finished render
         self.frame_time = 0.0
+        self.renders = 0
         set_volume, render = scene.set_volume, scene.render
 
         def _set_volume(votes, grid, **kw):
@@ -61,6 +62,7 @@ class FrameClock:
 
         def _render():
             render()
+            self.renders += 1
             self.frame_size, self.frame_time = self.volume_size, time.perf_counter()
 
         scene.set_volume, scene.render = _set_volume, _render
@@ -76,48 +78,139 @@ def wait(app, until, timeout=120.0) -> bool:
     return False
 
 
-def bench(app, path: Path, moves: int) -> None:
+def idle(app, win, settle=0.05) -> None:
+    """No job running and no timer about to start one (prefetches finish first)."""
+    c = win.controller
+    timers = [getattr(c, n) for n in ("_timer", "_draw_timer", "_lod_timer", "_prefetch_timer") if hasattr(c, n)]
+    wait(app, lambda: not win.state.busy and not any(tm.isActive() for tm in timers), timeout=120)
+    t = time.perf_counter() + settle
+    wait(app, lambda: time.perf_counter() > t and not win.state.busy, timeout=120)
+
+
+def _stat(times) -> str:
+    if not times:
+        return "-"
+    ts = sorted(times)
+    return f"{ts[len(ts) // 2]:.3f} (worst {ts[-1]:.3f})"
+
+
+def _frame_of(app, clock, win, t, target, timeout=120.0) -> float | None:
+    """Seconds from ``t`` to the end of the first render showing the volume of cube size ``target``
+    (on a large mesh, maybe over its level-of-detail copy: see ``full`` in :func:`bench`)."""
+    ok = wait(app, lambda: clock.frame_size is not None and abs(clock.frame_size - target) <= 1e-9 * target
+              and clock.frame_time > t, timeout)
+    return clock.frame_time - t if ok else None
+
+
+def bench(app, path: Path, moves: int) -> dict:
+    from PySide6.QtCore import Qt
+    from PySide6.QtTest import QTest
+
     from app.main_window import create_window
 
     win = create_window()
     clock = FrameClock(win.scene)
     win.show()
-    state = win.state
+    state, ctl = win.state, win.controller
     t0 = time.perf_counter()
-    win.controller.open(path)
+    ctl.open(path)
     if not wait(app, lambda: clock.frame_size is not None and state.peaks):
         print(f"{path.name}: no first frame within 120 s ({state.error})")
-        return
-    first = clock.frame_time - t0
-    mesh = state.mesh
+        return {}
+    res = {"open": clock.frame_time - t0, "faces": state.mesh.n_faces}
+    slider = win.params.slider
+
+    # -- s step on slider release (a short drag, then release; debounce included) ----------
     lo, hi = state.cell_size_range
-    sizes = [state.cell_size * f for f in (0.8, 1.25, 0.65, 1.5, 0.9, 1.1)][:moves]
-    times = []
-    for s in sizes:
-        s = min(max(s, lo), hi)
-        wait(app, lambda: not state.busy, timeout=60)
+    base = state.cell_size
+    rel, full = [], []                 # full: until the full mesh is drawn again (idle)
+    for f in (0.8, 1.25, 0.65, 1.5, 0.9, 1.1)[:moves]:
+        s = min(max(base * f, lo), hi)
+        idle(app, win)
+        p0, p1 = slider.value(), slider.to_pos(s)
+        slider.setSliderDown(True)
+        for k in range(1, 5):                      # a drag: a few positions on the way
+            slider.setValue(int(round(p0 + (p1 - p0) * k / 4)))
+            app.processEvents()
+            time.sleep(0.03)
         t = time.perf_counter()
-        state.cell_size = s
-        target = float(win.controller.grid_for(s).cell_size)
-        if not wait(app, lambda: clock.frame_size is not None and abs(clock.frame_size - target) <= 1e-12 * target
-                    and clock.frame_time > t):
-            print(f"  s = {s:.4g}: no frame within 120 s ({state.error})")
-            continue
-        times.append((clock.frame_time - t, "x".join(map(str, state.grid_shape))))
-    print(f"{path.name}: {mesh.n_faces:,} faces; open to first frame {first:.2f} s; slider release to "
-          f"redrawn frame: " + ", ".join(f"{dt:.3f} s ({shape})" for dt, shape in times), flush=True)
-    if times:
-        print(f"  median {sorted(t for t, _ in times)[len(times) // 2]:.3f} s, worst {max(t for t, _ in times):.3f} s")
-    win.controller.shutdown()
+        slider.setSliderDown(False)                # release
+        target = float(ctl.grid_for(state.cell_size).cell_size)
+        dt = _frame_of(app, clock, win, t, target)
+        if dt is not None:
+            rel.append(dt)
+            scene = win.scene
+            if hasattr(scene, "lod_shown") and scene.lod_shown():
+                if wait(app, lambda: not scene.lod_shown(), 60):
+                    full.append(clock.frame_time - t)
+            else:
+                full.append(dt)
+    res["release"], res["full"] = rel, full
+
+    # -- s step from the keyboard (slider focused, Right / Left: 5 of 1000 positions) -------
+    key = []
+    slider.setFocus()
+    for k in range(moves):
+        idle(app, win)
+        t = time.perf_counter()
+        QTest.keyClick(slider, Qt.Key.Key_Right if k % 2 == 0 else Qt.Key.Key_Left)
+        target = float(ctl.grid_for(state.cell_size).cell_size)
+        dt = _frame_of(app, clock, win, t, target)
+        if dt is not None:
+            key.append(dt)
+    res["key"] = key
+
+    # -- peak step (next candidate) --------------------------------------------------------
+    peak = []
+    idle(app, win)
+    for k in range(moves):
+        idle(app, win, settle=0.02)
+        n = len(state.peaks)
+        if n < 2:
+            break
+        r = clock.renders
+        t = time.perf_counter()
+        state.peak_index = (state.peak_index + 1) % min(n, 4)
+        if wait(app, lambda: clock.renders > r and clock.frame_time > t, 30):
+            peak.append(clock.frame_time - t)
+    res["peak"] = peak
+
+    # -- accept (the next ranking on screen) ------------------------------------------------
+    acc = []
+    for k in range(max(1, moves // 2)):
+        idle(app, win)
+        if not state.peaks:
+            break
+        n0 = len(state.accepted)
+        t = time.perf_counter()
+        if not ctl.accept():
+            break
+        shown = {}
+        orig = ctl._show_engine
+
+        def spy(key, _o=orig):
+            _o(key)
+            shown["t"] = time.perf_counter()
+        ctl._show_engine = spy
+        ok = wait(app, lambda: len(state.accepted) > n0 and ctl.analysis_is_current()
+                  and "t" in shown and clock.frame_time >= shown["t"] - 1e-3, 120)
+        ctl._show_engine = orig
+        if ok:
+            acc.append(clock.frame_time - t)
+    res["accept"] = acc
+    print(f"{path.name}: {res['faces']:,} faces; open {res['open']:.2f} s; s release {_stat(rel)}; "
+          f"s key {_stat(key)}; full mesh after release {_stat(full)}; peak {_stat(peak)}; accept {_stat(acc)}", flush=True)
+    ctl.shutdown()
     win.close()
     app.processEvents()
+    return res
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("meshes", nargs="*", type=Path)
     ap.add_argument("--moves", type=int, default=5)
-    ap.add_argument("--faces", type=int, nargs="*", default=[500_000, 1_000_000])
+    ap.add_argument("--faces", type=int, nargs="*", default=[1_000_000])
     args = ap.parse_args()
     xvfb = ensure_display()
     try:
@@ -134,8 +227,9 @@ def main() -> None:
 
         win.controller.open(demo.demo_path())
         wait(app, lambda: clock.frame_size is not None and win.state.peaks)
+        startup = clock.frame_time - t0
         print(f"start-up to the first frame of the demo (in-process, imports included): "
-              f"{clock.frame_time - t0:.2f} s", flush=True)
+              f"{startup:.2f} s", flush=True)
         win.controller.shutdown()
         win.close()
         meshes = list(args.meshes)
@@ -151,8 +245,14 @@ def main() -> None:
                     p = Path(tmp) / f"scan_{n}.ply"
                     trimesh.Trimesh(sc.vertices, sc.faces, process=False).export(p, file_type="ply", encoding="binary")
                     meshes.append(p)
-            for path in meshes:
-                bench(app, Path(path), args.moves)
+            rows = [(Path(p).name, bench(app, Path(p), args.moves)) for p in meshes]
+        print(f"\nstart-up to first frame: {startup:.2f} s\n")
+        print("| mesh | faces | open | s step (key) | s step (release) | full mesh again | peak step | accept |")
+        print("|---|---|---|---|---|---|---|---|")
+        for name, r in rows:
+            if r:
+                print(f"| {name} | {r['faces']:,} | {r['open']:.2f} | {_stat(r['key'])} | {_stat(r['release'])} | {_stat(r['full'])} "
+                      f"| {_stat(r['peak'])} | {_stat(r['accept'])} |")
     finally:
         if xvfb is not None:
             xvfb.terminate()
