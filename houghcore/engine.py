@@ -23,9 +23,9 @@ Design
   what is left: after each of its primitives when its detector says ``refresh_on_accept``
   (spheres: the paper's K spheres, each voted without the faces taken before), else when
   its candidates ran out (cylinders and planes, whose detectors already take each find out
-  of the voting before the next). When no kind has a candidate left, every kind that last
-  proposed on more faces than are left proposes again: on a machined part the chamfers'
-  votes are lost among the planes' until the planes are taken. With the objective
+  of the voting before the next). When no kind has a candidate left, every kind whose last
+  proposal saw a quarter more faces than are left (:data:`LOOK_AGAIN`) proposes again: on a
+  machined part the chamfers' votes are lost among the planes' until the planes are taken. With the objective
   ``coverage``, when that finds nothing either, a detector's optional ``rest(context,
   active)`` proposes what no Hough transform found (the plane detector: every flat patch).
 - **The loop** (:func:`run`) accepts the first candidate of the ranking until none is left
@@ -51,6 +51,9 @@ MAX_STEPS = 512
 ERROR_SAMPLES = 2000
 #: A candidate needs at least this many faces.
 MIN_FACES = 3
+#: A kind with no candidate left looks again once this fraction of the faces it last looked
+#: at has been taken by the others (see :meth:`EngineState.accept`).
+LOOK_AGAIN = 0.25
 #: The smallest region of the objective ``coverage``: a wall of two triangles is a plane too.
 MIN_FACES_COVERAGE = 2
 #: Tolerances (times the budget) the region is decided with until the error is within it.
@@ -387,7 +390,7 @@ class EngineState:
             # nothing left to take: every kind that last looked at more faces looks again (a
             # part's chamfers are lost among its planes' votes until the planes are taken)
             for k in ctx.kinds:
-                if open_(k) and seen.get(k, 0) > left:
+                if open_(k) and left <= (1 - LOOK_AGAIN) * seen.get(k, 0):
                     again(k)
         if ctx.objective == "coverage" and not any(pool.get(k) for k in ctx.kinds if open_(k)):
             for k in ctx.kinds:                        # then what no Hough found (a detector's ``rest``)
