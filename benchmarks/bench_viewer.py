@@ -49,11 +49,12 @@ def ensure_display() -> subprocess.Popen | None:
 class FrameClock:
     """Wraps the scene's ``set_volume`` and ``render`` to see when a new volume is on screen."""
 
-    def __init__(self, scene) -> None:
+    def __init__(self, scene, shown=None) -> None:
         self.volume_size = None
         self.frame_size = None          # cube size of the volume in the last finished render
         self.frame_time = 0.0
         self.renders = 0
+        self.first_time = None          # the first finished render once ``shown()`` (a mesh is on screen)
         set_volume, render = scene.set_volume, scene.render
 
         def _set_volume(votes, grid, **kw):
@@ -64,6 +65,8 @@ class FrameClock:
             render()
             self.renders += 1
             self.frame_size, self.frame_time = self.volume_size, time.perf_counter()
+            if self.first_time is None and shown is not None and shown():
+                self.first_time = self.frame_time
 
         scene.set_volume, scene.render = _set_volume, _render
 
@@ -221,15 +224,16 @@ def main() -> None:
         from app.main_window import create_window
 
         win = create_window()               # start-up: imports, window, demo, first frame
-        clock = FrameClock(win.scene)
+        clock = FrameClock(win.scene, shown=lambda: win.controller.loaded is not None)
         win.show()
         from app import demo
 
         win.controller.open(demo.demo_path())
         wait(app, lambda: clock.frame_size is not None and win.state.peaks)
         startup = clock.frame_time - t0
-        print(f"start-up to the first frame of the demo (in-process, imports included): "
-              f"{startup:.2f} s", flush=True)
+        first = clock.first_time - t0 if clock.first_time is not None else float("nan")
+        print(f"start-up (in-process, imports included): the demo mesh on screen "
+              f"{first:.2f} s, with its candidates and volume {startup:.2f} s", flush=True)
         win.controller.shutdown()
         win.close()
         meshes = list(args.meshes)
@@ -246,7 +250,7 @@ def main() -> None:
                     trimesh.Trimesh(sc.vertices, sc.faces, process=False).export(p, file_type="ply", encoding="binary")
                     meshes.append(p)
             rows = [(Path(p).name, bench(app, Path(p), args.moves)) for p in meshes]
-        print(f"\nstart-up to first frame: {startup:.2f} s\n")
+        print(f"\nstart-up: the mesh on screen {first:.2f} s, its candidates {startup:.2f} s\n")
         print("| mesh | faces | open | s step (key) | s step (release) | full mesh again | peak step | accept |")
         print("|---|---|---|---|---|---|---|---|")
         for name, r in rows:
