@@ -98,7 +98,7 @@ def _fraction(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from houghcore.engine import all_kinds
+    from houghcore.engine import OBJECTIVES, all_kinds
 
     p = _Parser(prog=PROG, description="Viewer/editor of the sphere Hough transform of face-normal lines.")
     p.add_argument("mesh", nargs="?", metavar="MESH", help="mesh to open (default: the built-in demo)")
@@ -106,6 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--cell-size", type=_positive_float, metavar="S", help="cube edge s in mesh units")
     g.add_argument("--resolution", type=_int_in(1), metavar="N", help="cubes along the longest bounding-box edge")
     p.add_argument("--kind", choices=all_kinds(), help="primitive kind of the candidate list (default sphere)")
+    p.add_argument("--max-error", type=_positive_float, metavar="E",
+                   help="error budget, a fraction of the bounding-box diagonal (default 0.005), as houghcore's")
+    p.add_argument("--objective", choices=OBJECTIVES, help="bytes (default) or coverage, as houghcore's")
     p.add_argument("--peak", type=_int_in(1), metavar="K",
                    help="show candidate K of the engine's ranking (1 = saves the most bytes)")
     p.add_argument("--accept", action="store_true", help="accept the current candidate")
@@ -191,6 +194,16 @@ def _prepare(args):
         grid.check_memory(4)                     # GridTooLargeError -> exit 2
         cell = grid.cell_size
     return loaded, ws, cell
+
+
+def _engine_options(args, controller) -> None:
+    """``--max-error`` and ``--objective`` into the parameters every engine run of the window
+    starts from (a workspace's own, when one is opened, take precedence)."""
+    from dataclasses import replace
+
+    kw = {k: v for k, v in (("max_error", args.max_error), ("objective", args.objective)) if v is not None}
+    if kw:
+        controller.base_params = controller.params = replace(controller.base_params, **kw)
 
 
 def _run_headless(args, window, cell_size) -> list[str]:
@@ -298,6 +311,7 @@ def main(argv=None) -> int:
         gc_guard.install(app)                       # cyclic garbage is freed on this thread only
 
         window = create_window(synchronous=headless, autosave=not headless, confirm_unsaved=not headless)
+        _engine_options(args, window.controller)
         if args.size:
             window.scene.widget.setFixedSize(*args.size)
             window.adjustSize()

@@ -84,3 +84,26 @@ def test_accepting_the_first_candidate_again_and_again_is_engine_run(kind, qapp)
     finally:
         w.close()
         w.deleteLater()
+
+
+def test_the_viewer_takes_the_budget_and_the_objective_of_the_cli(tmp_path):
+    """``--max-error`` and ``--objective`` reach the viewer's engine: its first fillet of a
+    milled plate is the CLI's at the same budget and objective, and its sidecar records both."""
+    import json
+
+    parts, _ = S.pocket_grid((2, 2))
+    sc = S.weld(S.combine(*parts))
+    mesh = tmp_path / "pockets.obj"
+    write_obj(mesh, sc.vertices, sc.faces)
+    a, b = tmp_path / "A.obj", tmp_path / "B.obj"
+    opts = ("--max-error", "0.001", "--objective", "coverage")
+    r = _run("-m", "app", mesh, "--kind", "cylinder", *opts, "--peak", "1", "--accept", "--export", a)
+    assert r.returncode == 0, r.stderr
+    r = _run("-m", "houghcore", "simplify", mesh, "--kinds", "cylinder", "--cylinders", "1", *opts, "-o", b)
+    assert r.returncode == 0, r.stderr
+    la, lb = _primitive_lines(a), _primitive_lines(b)
+    assert len(lb) == 1 and lb[0].startswith("#cylinder") and la == lb
+    params = json.loads(a.with_suffix(".primitives.json").read_text())["parameters"]
+    assert params["objective"] == "coverage" and params["max_error"] == 0.001
+    r = _run("-m", "app", mesh, "--objective", "area", "--export", a)
+    assert r.returncode == 2 and "--objective" in r.stderr
