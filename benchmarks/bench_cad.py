@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import time
 from collections import Counter
 from pathlib import Path
@@ -46,10 +45,11 @@ def _kinds(count: Counter) -> str:
 
 
 def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
-    from houghcore.decode import read_simplified, rebuild
+    import trimesh
+
+    from houghcore.decode import decoded_model
     from houghcore.engine import all_kinds, run
     from houghcore.error import compare_meshes
-    from houghcore.export import simplified_obj_text
     from houghcore.pipeline import Parameters, simplify, table_row
 
     t0 = time.perf_counter()
@@ -57,22 +57,14 @@ def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
     took = time.perf_counter() - t0
     simp = simplify(mesh, res.primitives)
     row = table_row(mesh, simp)
-    with tempfile.TemporaryDirectory() as tmp:       # the file a reader gets, decoded
-        path = Path(tmp) / "part.obj"
-        path.write_text(simplified_obj_text(mesh, simp), encoding="utf-8")
-        dv, df = rebuild(read_simplified(path))
+    dv, df = decoded_model(mesh, simp)                # the file a reader gets, decoded
     err = compare_meshes(mesh, dv, df, rng=0).relative["hausdorff"]
-    area = _area(dv, df) / _area(np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)) - 1
+    area = trimesh.Trimesh(dv, df, process=False).area / trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).area - 1
     replaced = len(np.unique(np.concatenate([np.asarray(p.faces) for p in res.primitives]))) if res.primitives else 0
     count = Counter(p.kind for p in res.primitives)
     return (f"{100 * replaced / mesh.n_faces:.1f} %", _kinds(count),
             f"{row.before.bytes:,} → {row.after.bytes:,} ({row.decrease('bytes'):.1f} %)",
             f"{100 * err:.3f} %, area {100 * area:+.2f} %", f"{took:.2f} s")
-
-
-def _area(v, f) -> float:
-    t = v[f]
-    return float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
 
 
 def _samples(mesh, n: int, seed: int = 0):

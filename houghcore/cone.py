@@ -297,13 +297,13 @@ def _about_axis(v, ff, loc, alive, a0, opt):
             if (_normal_arc(loc.normals[seed], axis) < opt.min_arc or angular_span(loc, seed, apex, axis) < opt.min_arc):
                 continue                              # no turn about the axis: a plane, an edge
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
-            try:
+            try:                                      # fitted first: the seed's apex is only a bin
                 ap1, a1, al1, _ = fit_cone_points(v[used], init=(apex, axis, alpha), weights=vw, max_points=2000)
                 t = (v[used] - ap1) @ a1
                 size = float(np.average(np.abs(t), weights=vw)) * np.tan(al1)
                 if not size > 0 or np.median(np.abs(cone_residuals(v[used], ap1, a1, al1))) > opt.max_tolerance * size:
-                    continue                          # the seed's vertices are on no cone (the apex
-                got = _assign(v, ff, loc, alive, ap1, a1, al1, opt)     # seed is a bin: the fit first)
+                    continue                          # the seed's vertices are on no cone
+                got = _assign(v, ff, loc, alive, ap1, a1, al1, opt)
             except (ValueError, np.linalg.LinAlgError):
                 continue
             if got is None:

@@ -240,17 +240,16 @@ def _measure(mesh, prims, rest, rng) -> list:
     from .baseline import _merged
     from .decode import decoded_model
     from .error import converged_compare
-    from .export import output_parts, simplified_obj_text
+    from .assessment import geometry_bytes
+    from .export import output_parts
     from .pipeline import simplify
 
     simp = simplify(mesh, prims)
     dv, df = decoded_model(mesh, simp)                # what a reader of the file gets
     report = converged_compare(mesh, dv, df, rng=rng)
-    part = output_parts(mesh, simp)
-    size = len(simplified_obj_text(mesh, simp, geometry_only=True).encode("utf-8"))
     rel = report.relative
-    out = [CurvePoint("primitives", None, size, float(rel["hausdorff"]), float(rel["rms"]), len(part.faces),
-                      len(prims), None)]
+    out = [CurvePoint("primitives", None, geometry_bytes(mesh, simp), float(rel["hausdorff"]), float(rel["rms"]),
+                      len(output_parts(mesh, simp).faces), len(prims), None)]
     if not prims:
         return out
     out.append(replace(out[0], model="hybrid", fraction=1.0))        # the rest not decimated

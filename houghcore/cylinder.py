@@ -120,9 +120,6 @@ class CylinderOptions:
     max_bend : float
         Gate: the rate at which the normals turn along the axis, times r, at most this
         (:func:`~houghcore.cylinder_gates.axial_bend`; spheres' bands fail, whatever their arc).
-    max_tilt : float
-        Gate: degrees by which the faces' normals may lean along the axis on average
-        (:func:`~houghcore.cylinder_gates.axial_tilt`; a cone's band or a sphere's ring fails).
     max_tolerance, min_coverage : float
         Gates: the distance tolerance / r (noise up to about a third of it is accepted), and the
         assigned area over the area ``arc * r * (h1 - h0)`` the primitive claims.
@@ -154,7 +151,6 @@ class CylinderOptions:
     max_rounds: int = 8
     min_arc: float = 30.0
     max_bend: float = 0.15
-    max_tilt: float = 2.0
     min_height: float = 0.1
     min_curvature: float = 0.4
     max_radius: float = 1.0

@@ -5,10 +5,9 @@ The faces turn about the axis (angular span >= ``min_arc``, :func:`angular_span`
 normals turn at the rate ``1 / r`` with position across the axis (:func:`cylinder_curvature`:
 planes fail); they cover at least ``min_coverage`` of the surface ``arc * r * (h1 - h0)`` the
 primitive claims (two rings far apart are no cylinder between them); they are at least
-``min_height * r`` long; their normals neither turn along the axis (:func:`axial_bend`: a
-band of a sphere fails) nor lean along it on average (:func:`axial_tilt`: a cone's band
-fails); the tolerance stays below ``max_tolerance * r``; and no sphere explains them as
-well (:func:`sphere_like`: spheres are the sphere step's).
+``min_height * r`` long; their normals do not turn along the axis (:func:`axial_bend`: a
+band of a sphere fails); the tolerance stays below ``max_tolerance * r``; and no sphere
+explains them as well (:func:`sphere_like`: spheres are the sphere step's).
 :func:`passes_gates` applies them all with a :class:`~houghcore.cylinder.CylinderOptions`.
 
 Notes
@@ -102,21 +101,6 @@ def sphere_like(points, loc, assigned, x0, a, r) -> bool:
     return bool(off_sph <= 1.25 * off_cyl + 1e-12)
 
 
-def axial_tilt(loc, faces, x0, a) -> float:
-    """``|area-weighted mean of n . a|`` with the normals oriented outward from the axis: 0 on
-    a cylinder, however noisy (the noise averages out), ``sin`` of the tilt on a cone or on a
-    ring of a sphere, whose normals all lean one way along the axis."""
-    idx = np.asarray(faces)[loc.valid[faces]]
-    if not len(idx):
-        return 0.0
-    n, w = loc.normals[idx], loc.areas[idx]
-    radial = loc.centroids[idx] - x0
-    radial -= np.outer(radial @ a, a)
-    out = np.sign(np.einsum("ij,ij->i", n, radial))
-    out[out == 0] = 1.0
-    return float(abs(np.sum(w * out * (n @ a))) / max(w.sum(), 1e-300))
-
-
 def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt):
     """``(h0, h1, rms, arc, curvature)`` in local units when the faces pass every gate, else None."""
     used = used_vertices(ff, assigned, len(v))
@@ -129,8 +113,6 @@ def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt):
         return None
     if axial_bend(loc, assigned, x0, a, r) > opt.max_bend:
         return None                                   # straight along its axis (a sphere's band bends)
-    if axial_tilt(loc, assigned, x0, a) > np.sin(np.radians(opt.max_tilt)):
-        return None                                   # a cone's band, or a sphere's next to its equator
     kappa = cylinder_curvature(loc, assigned, x0, a, r)
     if kappa < opt.min_curvature or sphere_like(v[used], loc, assigned, x0, a, r):
         return None

@@ -25,9 +25,10 @@ Design
   its candidates ran out (cylinders and planes, whose detectors already take each find out
   of the voting before the next). When no kind has a candidate left, every kind whose last
   proposal saw a quarter more faces than are left (:data:`LOOK_AGAIN`) proposes again: on a
-  machined part the chamfers' votes are lost among the planes' until the planes are taken. With the objective
-  ``coverage``, when that finds nothing either, a detector's optional ``rest(context,
-  active)`` proposes what no Hough transform found (the plane detector: every flat patch).
+  machined part the chamfers' votes are lost among the planes' until the planes are taken.
+  With the objective ``coverage``, when that finds nothing either, a detector's optional
+  ``rest(context, active)`` proposes what no Hough transform found (the plane detector:
+  every flat patch).
 - **The loop** (:func:`run`) accepts the first candidate of the ranking until none is left
   or the caps are reached. The viewer steps the same states, so accepting its first
   candidate again and again gives exactly the CLI's result; undo is the previous state.
@@ -118,6 +119,7 @@ OBJECTIVES = ("bytes", "coverage")
 
 
 def objective_of(params) -> str:
+    """The objective of ``params`` (``bytes`` when it has none), checked."""
     obj = getattr(params, "objective", "bytes")
     if obj not in OBJECTIVES:
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {obj!r}")
@@ -270,7 +272,6 @@ class Context:
                 owner[free] = len(kept)
                 kept.append(c)
         return sorted(kept, key=self.order_key)
-
 
     def _similar(self, a, b) -> bool:
         """:func:`houghcore.regions.similar` within the budget, remembered per pair of
@@ -472,4 +473,5 @@ def primitive_error(mesh, prim) -> float:
 
 
 __all__ = ["Candidate", "Context", "DEFAULT_MAX_ERROR", "Detector", "EngineResult", "EngineState", "OBJECTIVES",
-           "all_kinds", "budget_of", "objective_of", "check_kinds", "primitive_error", "register", "registered", "run", "start"]
+           "all_kinds", "budget_of", "check_kinds", "objective_of", "primitive_error", "register", "registered",
+           "run", "start"]

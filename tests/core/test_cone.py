@@ -122,23 +122,36 @@ def test_the_engine_takes_a_chamfer_as_a_cone():
     assert np.degrees(cone.half_angle) == pytest.approx(45.0, abs=1e-6)
 
 
-def test_every_countersink_of_a_plate_is_a_cone():
+@pytest.mark.parametrize("radius", [0.06, 0.015])
+def test_every_countersink_of_a_plate_is_a_cone(radius):
     """Eight countersinks (one ring of 32 facets each, 45 degrees) on the bores of a plate,
-    all about axes along z: the plate's planes drown their votes until they are taken, and
-    the apex histogram's bin is coarser than a countersink is tall. Each comes out as its
-    own cone, whole, with its apex and angle; the bores are cylinders, the sheets planes."""
-    holes = [(-0.6 + 0.4 * i, -0.3 + 0.6 * j, 0.06) for j in range(2) for i in range(4)]
+    all about axes along z, the apex histogram's bin coarser than a countersink is tall
+    (the smaller, the coarser). The cone step alone, on the countersinks' faces, finds
+    every one; the engine on the whole plate takes each whole, with its apex and angle, the
+    bores as cylinders."""
+    holes = [(-0.6 + 0.4 * i, -0.3 + 0.6 * j, radius) for j in range(2) for i in range(4)]
     parts, truths = S.countersunk_plate(holes)
     scene = S.weld(S.combine(*parts))
+    sinks = np.isin(scene.labels, [i for i, p in enumerate(scene.parts) if p.kind == "cone"])
+    assert len(find_cones(scene.vertices, scene.faces, face_frames(scene.vertices, scene.faces),
+                          active=sinks)) == len(truths)
     result = run(from_arrays(scene.vertices, scene.faces, number_format="%.9g"),
                  Parameters(kinds=("plane", "cylinder", "cone"), max_error=0.001))
     cones = [p for p in result.primitives if p.kind == "cone"]
     assert sorted(p.kind for p in result.primitives).count("cylinder") == len(holes)
     assert len(cones) == len(truths)
     for apex, alpha in truths:
-        near = [c for c in cones if np.linalg.norm(c.apex - apex) < 1e-3 * 0.06]
+        near = [c for c in cones if np.linalg.norm(c.apex - apex) < 1e-3 * radius]
         assert len(near) == 1, apex
         assert near[0].half_angle == pytest.approx(alpha, abs=1e-6) and len(near[0].faces) == 64
+
+
+def test_a_narrow_taper_is_one_cone():
+    """A taper of 9 degrees: its normals lie inside the cylinder band (10 degrees), and
+    strips of it fit cylinders about tilted axes; the engine takes it whole, as one cone."""
+    taper = S.weld(S.combine(S.cone(half_angle=9.0, t0=4.0, t1=6.0, sections=48, rings=4)))
+    result = run(from_arrays(taper.vertices, taper.faces), Parameters(kinds=all_kinds()))
+    assert [p.kind for p in result.primitives] == ["cone"] and len(result.primitives[0].faces) == len(taper.faces)
 
 
 def test_the_obj_line_round_trips_and_the_dict_has_the_parameters():

@@ -448,27 +448,6 @@ def test_every_fillet_of_a_grid_of_pockets_comes_out():
     assert all(len(f.cylinder.faces) == 12 for f in fits)
 
 
-def test_a_cone_band_is_no_cylinder():
-    """A cone's normals all lean one way along its axis
-    (:func:`houghcore.cylinder_gates.axial_tilt`), however narrow: a taper of 9 degrees,
-    whose normals are inside the cylinder band (10 degrees), is the cone step's (the engine
-    takes it whole, as one cone); a cylinder's normals do not lean, even noisy ones."""
-    from houghcore.cylinder_gates import axial_tilt
-    from houghcore.engine import all_kinds, run
-    from houghcore.mesh import from_arrays
-    from houghcore.pipeline import Parameters
-
-    steep = S.cone(half_angle=9.0, t0=4.0, t1=6.0, sections=48, rings=4)
-    fr = face_frames(steep.vertices, steep.faces)
-    assert axial_tilt(fr, np.arange(len(steep.faces)), np.zeros(3), np.array([0, 0, 1.0])) > np.sin(np.radians(8.9))
-    scene = S.weld(S.combine(steep))
-    result = run(from_arrays(scene.vertices, scene.faces), Parameters(kinds=all_kinds()))
-    assert [p.kind for p in result.primitives] == ["cone"] and len(result.primitives[0].faces) == len(scene.faces)
-    wall = S.add_noise(S.combine(S.open_cylinder(radius=0.5, height=0.5)), 0.005, rng=1)
-    fw = face_frames(wall.vertices, wall.faces)
-    assert axial_tilt(fw, np.arange(len(wall.faces)), np.zeros(3), np.array([0, 0, 1.0])) < np.sin(np.radians(0.5))
-
-
 def test_sphere_band_is_no_partial_cylinder():
     """A band of a sphere about its equator turns along the axis: the partial-arc gate
     (:func:`houghcore.cylinder_gates.axial_bend`) tells it from a fillet."""
