@@ -98,7 +98,7 @@ def _fraction(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from houghcore.engine import OBJECTIVES, all_kinds
+    from houghcore.detectors.engine import OBJECTIVES, all_kinds
 
     p = _Parser(prog=PROG, description="Viewer/editor of the sphere Hough transform of face-normal lines.")
     p.add_argument("mesh", nargs="?", metavar="MESH", help="mesh to open (default: the built-in demo)")
@@ -166,7 +166,7 @@ def _prepare(args):
 
     Returns (Loaded, Workspace or None, cube size or None); raises the one-line errors.
     """
-    from houghcore.export import ensure_not_input
+    from houghcore.io.export import ensure_not_input
     from houghcore.pipeline import Parameters, make_grid
 
     from . import jobs
@@ -282,8 +282,8 @@ def main(argv=None) -> int:
     except UsageError as exc:
         print(str(exc), file=sys.stderr)
         return EXIT_USAGE
-    from houghcore.grid import GridTooLargeError
-    from houghcore.mesh import MeshError
+    from houghcore.vote.grid import GridTooLargeError
+    from houghcore.io.load import MeshError
 
     from .workspace import WorkspaceError
 

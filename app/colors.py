@@ -28,7 +28,7 @@ HIGHLIGHT = "#d81b60"
 
 #: ONE colour per primitive kind: accepted primitives in the 3-D view, their legend entries,
 #: the lists' swatches. ``KIND_RGB`` is the same palette as 0..255 integers, for reuse by
-#: non-Qt code (e.g. ``houghcore.report``) without importing pyvista.
+#: non-Qt code (e.g. ``houghcore.assess.report``) without importing pyvista.
 KINDS = ("sphere", "cylinder", "plane", "cone", "torus")
 KIND_COLORS: dict[str, str] = {"sphere": "#2ca02c",      # green, as in the paper's Fig. 4
                                "cylinder": "#1f5fbf",    # strong blue (darker than the mesh)

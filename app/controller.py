@@ -1,7 +1,7 @@
 """The one controller: reacts to the state, runs houghcore off the GUI thread, drives the 3-D view.
 
 It builds no widgets. It listens to the state's input fields (cube size, current peak,
-substitutions, layer styles, ...), runs the one detection engine (:mod:`houghcore.engine`)
+substitutions, layer styles, ...), runs the one detection engine (:mod:`houghcore.detectors.engine`)
 through :class:`app.workers.Runner`, writes the results back into the state (the panels
 redraw from there) and draws the 3-D view only through :class:`app.scene_view.SceneView`'s
 methods, with one ``render()`` per change.
@@ -124,7 +124,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
                            on_done=self._on_loaded, on_error=self._fail)
 
     def open_mesh(self, mesh, *, sha256: str = "") -> None:
-        """Show an in-memory :class:`houghcore.mesh.Mesh` (tests, synthetic meshes)."""
+        """Show an in-memory :class:`houghcore.io.load.Mesh` (tests, synthetic meshes)."""
         self._restore = None
         self.runner.submit("load", jobs.prepare, mesh, sha256=sha256, label="Preparing mesh",
                            on_done=self._on_loaded, on_error=self._fail)
@@ -135,7 +135,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._on_loaded(loaded)
 
     def _on_loaded(self, loaded: jobs.Loaded) -> None:
-        from houghcore.detectors import sphere_grids
+        from houghcore.detectors.registry import sphere_grids
 
         ws, self._restore = self._restore, None
         if ws is not None:
@@ -430,7 +430,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         return grid, votes
 
     def _draw_current_peak(self) -> None:
-        from houghcore.accumulator import lines_through_cell
+        from houghcore.vote.dense import lines_through_cell
 
         from .kinds import surface
 

@@ -1,6 +1,6 @@
 """The paper's radius criterion of the current peak: F_A, F_B and F_A − F_B against r.
 
-Draws ``state.curve`` (the ``houghcore.sphere.RadiusCurve`` of the current sphere candidate) on a matplotlib QtAgg
+Draws ``state.curve`` (the ``houghcore.detectors.sphere.RadiusCurve`` of the current sphere candidate) on a matplotlib QtAgg
 canvas, with the chosen radius marked. The figure is saved as PNG/SVG/PDF by
 :meth:`CriterionPlot.save` (``Figure.savefig``, atomically, fonts embedded as in :mod:`app.vector_export`).
 """

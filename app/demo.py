@@ -1,7 +1,7 @@
 """The built-in demo mesh: ``resources/demo.obj``, the toy figure of ``houghcore.synthetic``.
 
 The file is generated from :func:`houghcore.synthetic.demo_figure` with
-:func:`houghcore.export.write_obj` when it is missing (``python resources/make_demo.py``
+:func:`houghcore.io.export.write_obj` when it is missing (``python resources/make_demo.py``
 regenerates it), so the demo opens like any mesh file: by path, with a sha256.
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ NUMBER_FORMAT = "%.6f"
 
 def make_demo(path=DEMO) -> Path:
     """Write the demo figure to ``path`` (atomically) and return the path."""
-    from houghcore.export import write_obj
+    from houghcore.io.export import write_obj
     from houghcore.synthetic import demo_figure
 
     scene = demo_figure()

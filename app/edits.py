@@ -3,7 +3,7 @@
 Each edit replaces ``state.accepted`` / ``state.rejected`` with new tuples and is recorded
 in :class:`app.history.History`. After an edit the controller shows the engine state of the
 new substitutions: an accept is ``EngineState.accept`` of the candidate (the step
-``houghcore.engine.run`` takes), an undo the previous state (cached); the live Table I row
+``houghcore.detectors.engine.run`` takes), an undo the previous state (cached); the live Table I row
 is recomputed too. Mixed into :class:`app.controller.Controller`.
 """
 from __future__ import annotations

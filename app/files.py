@@ -1,6 +1,6 @@
 """The controller's file commands: export the simplified model, workspaces, screenshots.
 
-Export calls the same ``houghcore.export`` functions as ``houghcore simplify`` (see
+Export calls the same ``houghcore.io.export`` functions as ``houghcore simplify`` (see
 :func:`app.jobs.export_model`). Every file is written atomically (temporary file, then
 rename) and none ever replaces the input mesh. Mixed into
 :class:`app.controller.Controller`.
@@ -30,7 +30,7 @@ class FileCommands:
         """The parameters recorded with an export, as the CLI records them for the same result:
         the kinds taken (else the kind shown) with a cap of as many of each as were taken
         (``houghcore simplify --kinds K --Ks N``)."""
-        from houghcore.engine import all_kinds
+        from houghcore.detectors.engine import all_kinds
 
         kinds = tuple(k for k in all_kinds() if any(p.kind == k for p in prims)) or (self.state.kind,)
         n = {k: sum(p.kind == k for p in prims) for k in all_kinds()}
@@ -47,8 +47,8 @@ class FileCommands:
 
     def save_table(self, path) -> None:
         """Table I of the current result as Markdown, CSV or JSON (by extension), as the CLI prints it."""
-        from houghcore.export import atomic_write_text, ensure_not_input
-        from houghcore.metrics import format_table
+        from houghcore.io.export import atomic_write_text, ensure_not_input
+        from houghcore.assess.metrics import format_table
 
         if self.state.table is None:
             raise ValueError("no Table I yet: open a mesh first")
@@ -74,7 +74,7 @@ class FileCommands:
     def save_workspace(self, path) -> None:
         if self.loaded is None or not self.loaded.mesh.path:
             raise ValueError("a workspace needs a mesh opened from a file")
-        from houghcore.export import ensure_not_input
+        from houghcore.io.export import ensure_not_input
 
         ensure_not_input(path, self.loaded.mesh.path)
         wsio.save(path, self.workspace())

@@ -1,8 +1,8 @@
 """The work the controller runs off the GUI thread: thin calls into :mod:`houghcore`.
 
 Nothing here re-implements a step of the method: the candidates are the states of
-``houghcore.engine`` (the CLI's ``engine.run`` steps them too) and the rest calls the same
-``houghcore.pipeline`` / ``houghcore.export`` functions the CLI uses. No Qt here, so
+``houghcore.detectors.engine`` (the CLI's ``engine.run`` steps them too) and the rest calls the same
+``houghcore.pipeline`` / ``houghcore.io.export`` functions the CLI uses. No Qt here, so
 these run in a worker thread (or inline in tests) and can be tested on their own.
 """
 from __future__ import annotations
@@ -20,8 +20,8 @@ MAX_LINES = 20_000
 class Loaded:
     """A mesh ready for analysis: the mesh, its face frames and the file's sha256."""
 
-    mesh: object                  # houghcore.mesh.Mesh
-    frames: object                # houghcore.normals.FaceFrames
+    mesh: object                  # houghcore.io.load.Mesh
+    frames: object                # houghcore.vote.normals.FaceFrames
     sha256: str = ""
 
 
@@ -35,7 +35,7 @@ def file_sha256(path) -> str:
 
 def load(path) -> Loaded:
     """Read and validate a mesh file, compute its face frames, warm the voting kernel up."""
-    from houghcore.mesh import load_mesh
+    from houghcore.io.load import load_mesh
 
     mesh = load_mesh(path)
     return prepare(mesh, sha256=file_sha256(path))
@@ -43,7 +43,7 @@ def load(path) -> Loaded:
 
 def prepare(mesh, *, sha256: str = "") -> Loaded:
     """Face frames of an in-memory mesh (the first vote then compiles or loads the kernel)."""
-    from houghcore.normals import face_frames
+    from houghcore.vote.normals import face_frames
 
     return Loaded(mesh, face_frames(mesh.vertices, mesh.faces), sha256)
 
@@ -84,7 +84,7 @@ def impose(state, prim):
     """``state`` with ``prim`` taken although it is none of its candidates (a substitution of
     another kind, or one restored from a workspace): :meth:`EngineState.accept` of a
     candidate made of it (its own line bytes counted by the engine's sizer)."""
-    from houghcore.engine import Candidate
+    from houghcore.detectors.engine import Candidate
 
     own = state.context.sizer.primitive_bytes(prim)
     return state.accept(Candidate(prim, 0.0, 0, int(own), dict(getattr(prim, "info", {}) or {})))
@@ -92,13 +92,13 @@ def impose(state, prim):
 
 def engine_states(mesh, frames, params, base, subs):
     """The engine states after taking each of ``subs`` in turn, from ``base`` (an
-    ``EngineState``, or None: ``houghcore.engine.start``). A substitution that is one of the
+    ``EngineState``, or None: ``houghcore.detectors.engine.start``). A substitution that is one of the
     state's candidates is accepted as that candidate (``state.accept``, the CLI's step);
     any other is imposed (:func:`impose`). Returns ``[(state, evidence), ...]``: the state
     before the first substitution when ``base`` is None, then one per substitution;
     ``evidence`` is the sphere detector's votes per scale as they were then (its memory is
     the latest evidence of the run, so it is copied with each state)."""
-    from houghcore.engine import start
+    from houghcore.detectors.engine import start
 
     out = []
     state = base
@@ -130,10 +130,10 @@ def table(mesh, spheres):
 def export_model(mesh, primitives, params, out, *, preview=None) -> list[str]:
     """Write the simplified OBJ, its primitives sidecar and optionally a preview, as the CLI.
 
-    The very function ``houghcore.cli.cmd_simplify`` calls; refuses to overwrite the input
+    The very function ``houghcore.cli.main.cmd_simplify`` calls; refuses to overwrite the input
     mesh. Returns the paths written.
     """
-    from houghcore.export import write_simplified
+    from houghcore.io.export import write_simplified
     from houghcore.pipeline import simplify
 
     w = write_simplified(out, mesh, simplify(mesh, list(primitives)), parameters=params.as_dict(), preview=preview)

@@ -1,11 +1,11 @@
 """Rows of the candidate list, candidate surfaces, and the heat map of the distance to the
 simplified model.
 
-The candidates of every kind are the engine's (:mod:`houghcore.engine`, see
+The candidates of every kind are the engine's (:mod:`houghcore.detectors.engine`, see
 :mod:`app.controller`); the selected kind ``state.kind`` picks the engine run whose
 ranking is listed. After every edit the job "error" measures the current result as a
 reader of the written file gets it (the simplified OBJ decoded): the distance of the
-ORIGINAL vertices to it (the "error" layer) and ``houghcore.error.compare_meshes`` (the
+ORIGINAL vertices to it (the "error" layer) and ``houghcore.assess.error.compare_meshes`` (the
 Table I panel's Hausdorff and RMS), the figures ``table --error`` prints.
 
 The job function has no Qt; :class:`KindCommands` is mixed into
@@ -22,10 +22,10 @@ from .state import PeakRow
 def error_map(mesh, primitives):
     """``(distances (n_vertices,), ErrorReport)`` of the mesh with ``primitives`` substituted,
     measured on what a reader of the written file gets, as ``table --error`` measures it:
-    the simplified OBJ rebuilt from its lines and loops (``houghcore.decode.decoded_model``)."""
+    the simplified OBJ rebuilt from its lines and loops (``houghcore.model.decode.decoded_model``)."""
     from houghcore.closest import point_to_mesh_distance
-    from houghcore.decode import decoded_model
-    from houghcore.error import compare_meshes
+    from houghcore.model.decode import decoded_model
+    from houghcore.assess.error import compare_meshes
     from houghcore.pipeline import simplify
 
     dv, df = decoded_model(mesh, simplify(mesh, list(primitives)))

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 
 from psygnal import evented
 
-from houghcore.engine import all_kinds
+from houghcore.detectors.engine import all_kinds
 
 from .colors import DEFAULT_STYLES, LayerStyle
 
@@ -77,7 +77,7 @@ class Substitution:
 
     @classmethod
     def from_candidate(cls, cand) -> "Substitution":
-        """From a :class:`houghcore.engine.Candidate` (its primitive and provenance)."""
+        """From a :class:`houghcore.detectors.engine.Candidate` (its primitive and provenance)."""
         prim = cand.primitive
         if prim.kind != "sphere":
             return cls.from_primitive(prim)
@@ -88,7 +88,7 @@ class Substitution:
 
     @classmethod
     def from_primitive(cls, prim) -> "Substitution":
-        """From a :class:`houghcore.primitives.Cylinder` or ``Plane``."""
+        """From a :class:`houghcore.model.primitives.Cylinder` or ``Plane``."""
         import numpy as np
 
         from .kinds import center_of
@@ -103,10 +103,10 @@ class Substitution:
                    (0, 0, 0), 0.0, float(len(prim.faces)), dict(prim.info), prim.kind, params)
 
     def sphere(self):
-        """The :class:`houghcore.primitives.Sphere` (with its provenance) for export."""
+        """The :class:`houghcore.model.primitives.Sphere` (with its provenance) for export."""
         import numpy as np
 
-        from houghcore.primitives import Sphere
+        from houghcore.model.primitives import Sphere
 
         return Sphere(np.asarray(self.center), self.radius, np.asarray(self.faces, np.int64), info=dict(self.info))
 
@@ -114,7 +114,7 @@ class Substitution:
         """The houghcore primitive of any kind (Sphere, Cylinder, Plane), with its faces."""
         import numpy as np
 
-        from houghcore.primitives import Cylinder, Plane
+        from houghcore.model.primitives import Cylinder, Plane
 
         if self.kind == "sphere":
             return self.sphere()
@@ -122,7 +122,7 @@ class Substitution:
         if "line" in p:                         # a kind kept as its OBJ line (cone, torus, ...)
             from dataclasses import replace
 
-            from houghcore.primitives import parse_primitive_line
+            from houghcore.model.primitives import parse_primitive_line
 
             prim = parse_primitive_line(str(p["line"]))
             if prim is None or prim.kind != self.kind:
@@ -223,10 +223,10 @@ class AppState:
     grid_shape: tuple = ()
     peaks: tuple = ()                       # PeakRow
     max_votes: float = 0.0                  # largest vote of the accumulator shown
-    candidate: object = None                # houghcore.engine.Candidate of the current row
+    candidate: object = None                # houghcore.detectors.engine.Candidate of the current row
     curve: object = None                    # its RadiusCurve (a sphere's, from the detector's fit)
-    table: object = None                    # houghcore.metrics.TableRow (live Table I)
-    error_report: object = None             # houghcore.error.ErrorReport of the current result
+    table: object = None                    # houghcore.assess.metrics.TableRow (live Table I)
+    error_report: object = None             # houghcore.assess.error.ErrorReport of the current result
     busy: str = ""                          # what is computing ("" when idle)
     status: str = ""
     error: str = ""

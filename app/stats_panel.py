@@ -1,9 +1,9 @@
 """Table I live: V, E, F and OBJ bytes before and after the substitutions, and % decrease.
 
-Shows ``state.table`` (a ``houghcore.metrics.TableRow`` the controller computes with
+Shows ``state.table`` (a ``houghcore.assess.metrics.TableRow`` the controller computes with
 ``houghcore.pipeline.table_row`` on ``houghcore.pipeline.simplify``), and can copy it as
 the same Markdown the CLI's ``table`` command prints. Below it, the geometric error of the
-current result (``state.error_report``, ``houghcore.error.hausdorff``): the two-sided
+current result (``state.error_report``, ``houghcore.assess.error.hausdorff``): the two-sided
 Hausdorff distance and the RMS distance, in % of the bounding-box diagonal.
 """
 from __future__ import annotations
@@ -84,7 +84,7 @@ class StatsPanel(QWidget, StateView):
         self.error.setText(f"Hausdorff {100 * rel['hausdorff']:.3g} %   RMS {100 * rel['rms']:.3g} % of the diagonal")
 
     def _copy(self) -> None:
-        from houghcore.metrics import format_table
+        from houghcore.assess.metrics import format_table
 
         if self.state.table is not None:
             QApplication.clipboard().setText(format_table([self.state.table], "md"))

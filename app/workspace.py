@@ -144,8 +144,8 @@ def _volume_mode(mode):
 
 
 def save(path, ws: Workspace) -> None:
-    """Write atomically (``houghcore.export.atomic_write_text``)."""
-    from houghcore.export import atomic_write_text
+    """Write atomically (``houghcore.io.export.atomic_write_text``)."""
+    from houghcore.io.export import atomic_write_text
 
     base = Path(path).resolve().parent
     atomic_write_text(path, json.dumps(to_dict(ws, base=base), indent=1) + "\n")
@@ -181,7 +181,7 @@ def parameters(ws: Workspace, base):
 
     The grid is always made from the cube size alone, as the viewer makes it.
     """
-    from houghcore.sphere import SphereOptions
+    from houghcore.detectors.sphere import SphereOptions
 
     p = dict(ws.parameters)
     known = {f for f in base.__dataclass_fields__} - {"cell_size", "resolution", "origin", "shape", "sphere"}

@@ -5,12 +5,12 @@ Run ``python benchmarks/bench_cad.py`` (``--models DIR``, default ``../shared/mo
 folder (it skips cleanly when the folder is absent) it prints two rows:
 
 - **ours** (two rows, the objectives ``bytes`` and ``coverage``):
-  ``houghcore.engine.run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective=...))``;
+  ``houghcore.detectors.engine.run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective=...))``;
   the share of faces replaced by primitives, the primitives by kind, the bytes of the
   simplified OBJ against the welded input written as OBJ (:func:`houghcore.pipeline.table_row`),
   the decoded model (the simplified OBJ written, read back and rebuilt by
-  :mod:`houghcore.decode`, what a reader of the file gets) against the input: its
-  Hausdorff distance (:func:`houghcore.error.compare_meshes`, % of the diagonal) and its
+  :mod:`houghcore.model.decode`, what a reader of the file gets) against the input: its
+  Hausdorff distance (:func:`houghcore.assess.error.compare_meshes`, % of the diagonal) and its
   area change; and the time of the run (warm: the JIT is compiled on a first part first).
 - **CGAL**: Efficient RANSAC (Schnabel et al.) through the ``cgal`` Python bindings (the
   optional extra ``bench``), every kind it has (plane, sphere, cylinder, cone, torus), at
@@ -47,9 +47,9 @@ def _kinds(count: Counter) -> str:
 def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
     import trimesh
 
-    from houghcore.decode import decoded_model
-    from houghcore.engine import all_kinds, run
-    from houghcore.error import compare_meshes
+    from houghcore.model.decode import decoded_model
+    from houghcore.detectors.engine import all_kinds, run
+    from houghcore.assess.error import compare_meshes
     from houghcore.pipeline import Parameters, simplify, table_row
 
     t0 = time.perf_counter()
@@ -69,7 +69,7 @@ def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
 
 def _samples(mesh, n: int, seed: int = 0):
     """Face centroids with their normals, then ``n`` area-uniform points with their faces' normals."""
-    from houghcore.normals import face_frames
+    from houghcore.vote.normals import face_frames
 
     v, f = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)
     fr = face_frames(v, f)
@@ -125,7 +125,7 @@ def main() -> None:
     if not paths:
         print(f"no CAD parts at {args.models}: nothing to measure")
         return
-    from houghcore.mesh import load_mesh
+    from houghcore.io.load import load_mesh
 
     meshes = [(p, load_mesh(p)) for p in paths]
     ours(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget)   # compile the JIT

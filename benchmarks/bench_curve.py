@@ -1,6 +1,6 @@
 """Rate against distortion on the shared meshes: bytes of each model at a few error levels.
 
-Runs :func:`houghcore.curve.curve` (default budgets and sweeps, converged Hausdorff) on
+Runs :func:`houghcore.assess.curve.curve` (default budgets and sweeps, converged Hausdorff) on
 cow, spot, penguin, human_man and sphere from ``../shared/models`` and prints, per mesh and
 error level, the fewest geometry bytes each model needs to stay within it, and where the
 hybrid beats decimation. With ``-o DIR`` the CSV, PNG and PDF of each mesh are written too.
@@ -17,9 +17,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from houghcore.curve import bytes_at, curve, curve_csv, curve_figure  # noqa: E402
-from houghcore.error import warmup  # noqa: E402
-from houghcore.mesh import load_mesh  # noqa: E402
+from houghcore.assess.curve import bytes_at, curve, curve_csv, curve_figure  # noqa: E402
+from houghcore.assess.error import warmup  # noqa: E402
+from houghcore.io.load import load_mesh  # noqa: E402
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "shared" / "models"
 MESHES = ("cow", "spot", "penguin", "human_man", "sphere")

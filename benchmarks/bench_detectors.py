@@ -1,4 +1,4 @@
-"""Time and count of :func:`houghcore.cylinder.find_cylinders` and :func:`houghcore.plane.find_planes`.
+"""Time and count of :func:`houghcore.detectors.cylinder.detector.find_cylinders` and :func:`houghcore.detectors.plane.find_planes`.
 
 Run ``python benchmarks/bench_detectors.py`` (``--repeat N``: best of N, default 3). For each
 shared organic mesh (``/work/shared/models/*.obj``, or ``$HOUGH_SHARED_MODELS``) and each CAD
@@ -39,9 +39,9 @@ def meshes() -> list[Path]:
 
 
 def prepare(path: Path):
-    from houghcore.mesh import load_mesh
-    from houghcore.normals import face_frames
-    from houghcore.objsize import working_parts
+    from houghcore.io.load import load_mesh
+    from houghcore.vote.normals import face_frames
+    from houghcore.io.objsize import working_parts
 
     v, f = working_parts(load_mesh(path))
     return v, f, face_frames(v, f)
@@ -52,8 +52,8 @@ def _hash(faces) -> str:
 
 
 def run(v, f, frames, repeat: int):
-    from houghcore.cylinder import find_cylinders
-    from houghcore.plane import find_planes
+    from houghcore.detectors.cylinder.detector import find_cylinders
+    from houghcore.detectors.plane import find_planes
 
     out = {}
     for name, fn in (("cylinders", find_cylinders), ("planes", find_planes)):

@@ -32,8 +32,8 @@ MODELS = ("cow", "spot", "penguin", "human_man", "sphere")
 
 
 def table_one(path: Path, budget: float | None) -> str:
-    from houghcore.engine import run
-    from houghcore.mesh import load_mesh
+    from houghcore.detectors.engine import run
+    from houghcore.io.load import load_mesh
     from houghcore.pipeline import Parameters, simplify, table_row
 
     mesh = load_mesh(path)
@@ -51,8 +51,8 @@ def table_one(path: Path, budget: float | None) -> str:
 def every_kind(path: Path, repeat: int) -> str:
     from collections import Counter
 
-    from houghcore.engine import run
-    from houghcore.mesh import load_mesh
+    from houghcore.detectors.engine import run
+    from houghcore.io.load import load_mesh
     from houghcore.pipeline import Parameters, simplify, table_row
 
     kinds = "sphere,cylinder,plane"

@@ -7,7 +7,7 @@ Run ``python benchmarks/bench_error.py [--json]``. Prints
    cached JIT);
 2. ``hausdorff`` with default samples on each model in ../shared/models with one detected
    sphere (seconds, best of 3), its error, and quadric decimation to the same OBJ bytes with
-   its error (``houghcore.baseline.baseline_error``). The bytes compared are geometry only
+   its error (``houghcore.assess.baseline.baseline_error``). The bytes compared are geometry only
    (``v``, primitive and ``f`` lines): decimation keeps no texture coordinates, so a model
    with ``vt`` lines (spot) would otherwise give the decimation its whole ``vt`` budget.
 
@@ -31,11 +31,12 @@ except ImportError:  # run from a checkout without ``pip install -e .``
 
 import trimesh  # noqa: E402
 
-from houghcore.baseline import baseline_error  # noqa: E402
-from houghcore.error import hausdorff, point_to_mesh_distance, surface_samples  # noqa: E402
-from houghcore.export import obj_text  # noqa: E402
-from houghcore.mesh import load_mesh  # noqa: E402
-from houghcore.engine import run  # noqa: E402
+from houghcore.assess.baseline import baseline_error  # noqa: E402
+from houghcore.assess.error import hausdorff, surface_samples  # noqa: E402
+from houghcore.closest import point_to_mesh_distance
+from houghcore.io.export import obj_text  # noqa: E402
+from houghcore.io.load import load_mesh  # noqa: E402
+from houghcore.detectors.engine import run  # noqa: E402
 from houghcore.pipeline import Parameters, simplify  # noqa: E402
 
 MODELS = REPO.parent / "shared" / "models"

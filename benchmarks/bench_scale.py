@@ -36,7 +36,7 @@ try:
 except ImportError:  # run from a checkout without ``pip install -e .``
     sys.path.insert(0, str(REPO))
 
-from houghcore import synthetic  # noqa: E402
+from houghcore import synthetic as synthetic  # noqa: E402
 
 TRUTH_CENTER, TRUTH_RADIUS = np.array([0.0, 0.0, 2.5]), 1.5
 
@@ -88,12 +88,12 @@ def whole_process(path: Path, resolution: int, repeat: int) -> None:
 
 
 def stages(path: Path, resolution: int) -> None:
-    from houghcore.mesh import load_mesh
-    from houghcore.normals import face_frames
-    from houghcore.peaks import find_peaks
-    from houghcore.engine import run
+    from houghcore.io.load import load_mesh
+    from houghcore.vote.normals import face_frames
+    from houghcore.vote.peaks import find_peaks
+    from houghcore.detectors.engine import run
     from houghcore.pipeline import Parameters, accumulate, make_grid
-    from houghcore.sphere import fit_sphere_at_peak
+    from houghcore.detectors.sphere import fit_sphere_at_peak
 
     params = Parameters(resolution=resolution)
     t = [time.perf_counter()]

@@ -1,4 +1,4 @@
-"""Dense against sparse accumulation in :func:`houghcore.engine.run`: time and peak memory.
+"""Dense against sparse accumulation in :func:`houghcore.detectors.engine.run`: time and peak memory.
 
 Run ``python benchmarks/bench_sparse.py``. Builds a mesh of noisy icospheres in a cube (about 1 M
 faces by default, :mod:`houghcore.synthetic`), then runs each case in a fresh Python process and
@@ -27,16 +27,16 @@ try:
 except ImportError:  # run from a checkout without ``pip install -e .``
     sys.path.insert(0, str(REPO))
 
-from houghcore import synthetic  # noqa: E402
+from houghcore import synthetic as synthetic  # noqa: E402
 
 CHILD = r"""
 import json, resource, sys, time
 sys.path.insert(0, {repo!r})
 import numpy as np
-import houghcore.grid as grid_mod
+import houghcore.vote.grid as grid_mod
 from houghcore import pipeline
-from houghcore.mesh import from_arrays
-from houghcore.normals import face_frames
+from houghcore.io.load import from_arrays
+from houghcore.vote.normals import face_frames
 
 case = json.loads(sys.argv[1])
 d = np.load(case["mesh"])
@@ -47,11 +47,11 @@ if case["path"] == "sparse":
     budget = case["budget"]
     if budget:
         grid_mod.memory_budget = lambda: budget                  # the sparse guard's budget
-    import houghcore.votes as votes_mod
+    import houghcore.vote.votes as votes_mod
     votes_mod.dense_fits = lambda grid, area_weighted=False, **kw: False
 out = {{}}
 if case["path"] != "baseline":
-    from houghcore.engine import run
+    from houghcore.detectors.engine import run
     run(tiny, pipeline.Parameters(resolution=64))
     t = time.perf_counter()
     res = run(mesh, pipeline.Parameters(resolution=case["res"], spheres=case["spheres"]), frames=frames)
@@ -89,7 +89,7 @@ def main(argv=None) -> None:
     ap.add_argument("--noise", type=float, default=0.002)
     ap.add_argument("--spheres", type=int, default=1, help="spheres detect looks for")
     ap.add_argument("--budget-mib", type=int, default=0,
-                    help="memory budget of the sparse cases (0: houghcore.grid.memory_budget())")
+                    help="memory budget of the sparse cases (0: houghcore.vote.grid.memory_budget())")
     args = ap.parse_args(argv)
     sc = scene(args.counts, args.subdivisions, args.noise)
     with tempfile.TemporaryDirectory() as tmp:

@@ -242,7 +242,7 @@ def main() -> None:
                 meshes = [demo.demo_path()] + ([COW] if COW.is_file() else [])
                 import trimesh
 
-                from houghcore import synthetic
+                from houghcore import synthetic as synthetic
 
                 for n in args.faces:
                     sc = synthetic.scan(n)

@@ -30,14 +30,14 @@ except ImportError:  # run from a checkout without ``pip install -e .``
 import numba  # noqa: E402
 import trimesh  # noqa: E402
 
-from houghcore.accumulator import vote, warmup  # noqa: E402
-from houghcore.grid import VoxelGrid  # noqa: E402
+from houghcore.vote.dense import vote, warmup  # noqa: E402
+from houghcore.vote.grid import VoxelGrid  # noqa: E402
 
 
 def lines_of(vertices, faces):
-    """Face centroids and normals, with houghcore.normals when it exists."""
+    """Face centroids and normals, with houghcore.vote.normals when it exists."""
     try:
-        from houghcore.normals import face_frames
+        from houghcore.vote.normals import face_frames
     except ImportError:
         tri = vertices[faces]
         n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
@@ -65,18 +65,18 @@ PROCESS = r"""
 import json, sys, time
 t0 = time.perf_counter()
 import numpy as np
-from houghcore.accumulator import vote
-from houghcore.grid import VoxelGrid
+from houghcore.vote.dense import vote
+from houghcore.vote.grid import VoxelGrid
 t1 = time.perf_counter()
 try:
-    from houghcore.mesh import load_mesh
+    from houghcore.io.load import load_mesh
     m = load_mesh(sys.argv[1]); v, f = m.vertices, m.faces
 except ImportError:
     import trimesh
     m = trimesh.load(sys.argv[1], process=False); v, f = np.asarray(m.vertices), np.asarray(m.faces)
 t2 = time.perf_counter()
 try:
-    from houghcore.normals import face_frames
+    from houghcore.vote.normals import face_frames
     fr = face_frames(v, f); c, n, ok = fr.centroids, fr.normals, fr.valid
 except ImportError:
     tri = v[f]; c = tri.mean(axis=1); n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])

@@ -4,8 +4,8 @@ Owns the nearest-triangle search: each triangle in a local orthonormal frame, a 
 hierarchy over the centroids and its depth-first, box-pruned query (numba kernels, compiled
 once and cached on disk), behind :func:`point_to_mesh_distance`; the closest point of each
 of a batch of triangles to a point (:func:`closest_points_on_triangles`); and the validation
-of point and mesh arrays at the public boundary, which :mod:`houghcore.patches` and
-:mod:`houghcore.error` share.
+of point and mesh arrays at the public boundary, which :mod:`houghcore.model.patches` and
+:mod:`houghcore.assess.error` share.
 """
 from __future__ import annotations
 
@@ -14,15 +14,15 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .threads import threads_for
-from .typed import Faces, Float, Int, Points
+from houghcore._threads import threads_for
+from houghcore.typed import Faces, Float, Int, Points
 
 _LEAF = 4               # triangles per leaf of the bounding-volume hierarchy
-PARALLEL_MIN_POINTS = 2000   # fewer query points run on the calling thread (houghcore.threads)
+PARALLEL_MIN_POINTS = 2000   # fewer query points run on the calling thread (houghcore._threads)
 
 
 # -- validation -------------------------------------------------------------------------------
-def _points(points) -> Points:
+def as_points(points) -> Points:
     p = np.asarray(points, dtype=np.float64)
     if p.size == 0:
         return p.reshape(0, 3)
@@ -31,8 +31,8 @@ def _points(points) -> Points:
     return p
 
 
-def _mesh(vertices, faces) -> tuple[Points, Faces]:
-    v = _points(vertices)
+def as_mesh(vertices, faces) -> tuple[Points, Faces]:
+    v = as_points(vertices)
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3) if np.size(faces) == 0 else np.asarray(faces, np.int64)
     if f.ndim != 2 or f.shape[1] != 3:
         raise ValueError(f"faces must have shape (m, 3), got {f.shape}")
@@ -76,7 +76,7 @@ def closest_points_on_triangles(triangles, point) -> Points:
 
 # -- exact point-to-triangle-mesh distance ----------------------------------------------------------
 @dataclass(frozen=True, eq=False)
-class _Triangles:
+class Triangles:
     """Triangles in local frames, in the leaf order of a bounding-volume hierarchy.
 
     ``params`` rows: origin a (3), u (3), w (3), n (3), bx, cx, cy, 1/|ab|^2, 1/|bc|^2, 1/|ca|^2;
@@ -93,7 +93,7 @@ class _Triangles:
 
 
 def _frames(t: Float) -> Float:
-    """``_Triangles.params`` of triangles ``t`` (m, 3, 3)."""
+    """``Triangles.params`` of triangles ``t`` (m, 3, 3)."""
     edge = np.linalg.norm(t[:, [1, 2, 0]] - t, axis=2)          # |ab|, |bc|, |ca|
     t = np.take_along_axis(t, ((np.argmax(edge, axis=1)[:, None] + np.arange(3)) % 3)[:, :, None], axis=1)
     a, ab, ac = t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]   # ab is now the longest edge
@@ -112,16 +112,16 @@ def _frames(t: Float) -> Float:
     return np.column_stack([a, u, w, np.cross(u, w), lab, cx, cy, *inv])
 
 
-def _triangles(v: Points, f: Faces) -> _Triangles:
+def build_triangles(v: Points, f: Faces) -> Triangles:
     t = v[f]
     order, *nodes = _build(np.ascontiguousarray(t.mean(axis=1)), _LEAF)
     rows = t[order]
     lo, hi, left = nodes[0], nodes[1], nodes[2]
     bmin, bmax = _boxes(rows.min(axis=1), rows.max(axis=1), lo, hi, left, nodes[3])
-    return _Triangles(np.ascontiguousarray(_frames(rows)), order, (lo, hi, left, nodes[3], bmin, bmax))
+    return Triangles(np.ascontiguousarray(_frames(rows)), order, (lo, hi, left, nodes[3], bmin, bmax))
 
 
-def _closest(tri: _Triangles, points: Points) -> tuple[Float, Int]:
+def nearest_faces(tri: Triangles, points: Points) -> tuple[Float, Int]:
     """Exact distance and a closest face of every point."""
     if not len(points):
         return np.zeros(0), np.zeros(0, np.int64)
@@ -266,11 +266,11 @@ def point_to_mesh_distance(points, vertices, faces, *, return_faces: bool = Fals
     triangle within about ``sqrt(2 D h)`` of its foot to look at, ``h`` the triangle size).
     Points run in parallel (numba threads); the result does not depend on the thread count.
     """
-    p = _points(points)
-    v, f = _mesh(vertices, faces)
+    p = as_points(points)
+    v, f = as_mesh(vertices, faces)
     if not len(f):
         raise ValueError("the mesh has no faces")
-    d, face = _closest(_triangles(v, f), p)
+    d, face = nearest_faces(build_triangles(v, f), p)
     return (d, face) if return_faces else d
 
 

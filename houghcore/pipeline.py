@@ -2,7 +2,7 @@
 face references, substitution and Table I counts.
 
 The detection itself, the one loop from votes to accepted primitives, is
-:func:`houghcore.engine.run` (and :func:`houghcore.engine.start` / ``accept`` step by
+:func:`houghcore.detectors.engine.run` (and :func:`houghcore.detectors.engine.start` / ``accept`` step by
 step, as the viewer does); this module holds the plain steps it and the viewer share.
 """
 from __future__ import annotations
@@ -11,13 +11,13 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from .accumulator import vote
-from .grid import VoxelGrid
-from .mesh import Mesh, count_edges
-from .metrics import Counts, TableRow
-from .normals import FaceFrames
-from .sphere import SphereOptions
-from .substitute import Simplified, substitute
+from houghcore.vote.dense import vote
+from houghcore.vote.grid import VoxelGrid
+from houghcore.io.load import Mesh, count_edges
+from houghcore.assess.metrics import Counts, TableRow
+from houghcore.vote.normals import FaceFrames
+from houghcore.detectors.sphere import SphereOptions
+from houghcore.model.substitute import Simplified, substitute
 
 #: Cubes along the longest bounding-box edge when neither cell size nor resolution is given.
 DEFAULT_RESOLUTION = 48
@@ -46,15 +46,15 @@ class Parameters:
     area_weighted : bool
         Votes weighted by face area instead of 1 per face.
     kinds : tuple of str
-        Primitive kinds (:func:`houghcore.engine.all_kinds`); default the paper's spheres.
+        Primitive kinds (:func:`houghcore.detectors.engine.all_kinds`); default the paper's spheres.
     max_error : float, optional
         The error budget, a fraction of the bounding-box diagonal: no primitive is taken
         whose own Hausdorff error exceeds it, and a primitive takes every connected face
-        within it (:mod:`houghcore.regions`). None: :data:`houghcore.engine.DEFAULT_MAX_ERROR`.
+        within it (:mod:`houghcore.detectors.regions`). None: :data:`houghcore.detectors.engine.DEFAULT_MAX_ERROR`.
     objective : str
         ``"bytes"`` (default, the paper's): a primitive must make the file smaller, the
         largest saving first; ``"coverage"``: every primitive within the budget, the most
-        faces first (:data:`houghcore.engine.OBJECTIVES`).
+        faces first (:data:`houghcore.detectors.engine.OBJECTIVES`).
     """
 
     cell_size: float | None = None
@@ -74,7 +74,7 @@ class Parameters:
 
     def as_dict(self) -> dict:
         """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal)."""
-        from .engine import budget_of
+        from houghcore.detectors.engine import budget_of
 
         d = asdict(self)
         d["sphere"] = asdict(self.sphere)
@@ -102,7 +102,7 @@ def accumulate(frames: FaceFrames, grid: VoxelGrid, *, active=None, area_weighte
 def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, pad: float = 0.0) -> np.ndarray:
     """The paper's face references of a cube: the voting faces whose normal line passes
     through cube ``cell`` (grown by ``pad`` cubes on every side)."""
-    from .accumulator import lines_through_cell
+    from houghcore.vote.dense import lines_through_cell
 
     mask = frames.valid if active is None else (frames.valid & np.asarray(active, bool))
     return lines_through_cell(frames.centroids, frames.normals, grid, cell, mask=mask, pad=pad)
@@ -110,7 +110,7 @@ def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, p
 
 def simplify(mesh: Mesh, primitives) -> Simplified:
     """The mesh with the primitives' faces removed, its texture coordinates and file normals
-    carried along (see :func:`houghcore.substitute.substitute`)."""
+    carried along (see :func:`houghcore.model.substitute.substitute`)."""
     return substitute(mesh.vertices, mesh.faces, primitives, texcoords=mesh.texcoords,
                       face_texcoords=mesh.face_texcoords, file_normals=mesh.file_normals,
                       face_file_normals=mesh.face_file_normals)
@@ -118,13 +118,13 @@ def simplify(mesh: Mesh, primitives) -> Simplified:
 
 def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) -> TableRow:
     """Table I counts, like compared with like: the unchanged mesh against the simplified
-    model, both as the OBJ :func:`houghcore.export.write_simplified` writes.
+    model, both as the OBJ :func:`houghcore.io.export.write_simplified` writes.
 
-    Before and after are counted on :func:`houghcore.export.output_parts` and sized by
-    :func:`houghcore.export.simplified_obj_text`, of ``simplify(mesh, [])`` (nothing
+    Before and after are counted on :func:`houghcore.io.export.output_parts` and sized by
+    :func:`houghcore.io.export.simplified_obj_text`, of ``simplify(mesh, [])`` (nothing
     substituted) and of ``simplified``: the same writer, number formats and header lines, so
     no substitution is exactly 0.00 % in every input format. A triangle soup (every STL) is
-    counted and written welded by position (:attr:`houghcore.mesh.Mesh.soup_weld`), and
+    counted and written welded by position (:attr:`houghcore.io.load.Mesh.soup_weld`), and
     vertices no face uses are not written. #V counts the ``v`` records written: the kept
     faces' vertices and those only the primitives' ``#loop`` records use. The input file as
     read (its vertex count, its size in bytes) is reported beside, as ``file_vertices`` and
@@ -132,7 +132,7 @@ def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) ->
     """
     import os
 
-    from .export import output_parts, simplified_obj_text
+    from houghcore.io.export import output_parts, simplified_obj_text
 
     def counts(simp: Simplified) -> Counts:
         part = output_parts(mesh, simp)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .typed import Faces, Int, Points
+from houghcore.typed import Faces, Int, Points
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Shared fixtures; GUI tests get Xvfb from tests/gui/conftest.py."""
+"""Shared fixtures; GUI tests get Xvfb from tests/app/conftest.py."""
 from __future__ import annotations
 
 from pathlib import Path

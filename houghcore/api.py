@@ -1,0 +1,287 @@
+"""The public API: load a mesh, detect primitives, simplify, write, rebuild, count.
+
+The functions a notebook needs, each a thin, documented door onto the one pipeline the
+command line and the viewer run (:mod:`houghcore.pipeline`, :mod:`houghcore.detectors.engine`).
+``import houghcore as hc`` loads this module only when one of its names is first used.
+
+Examples
+--------
+>>> import houghcore as hc
+>>> from houghcore import synthetic
+>>> can = synthetic.weld(synthetic.combine(*synthetic.closed_cylinder(radius=0.5, height=2.0)))
+>>> mesh = hc.from_arrays(can.vertices, can.faces)
+>>> result = hc.detect(mesh, kinds="all", max_error=1e-3, objective="coverage")
+>>> sorted({p.kind for p in result.primitives})
+['cylinder', 'plane']
+>>> model = hc.simplify(mesh, result)
+>>> len(model.faces) < mesh.n_faces
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from houghcore.detectors.engine import EngineResult, run
+from houghcore.io.load import Mesh
+from houghcore.model.substitute import Simplified
+from houghcore.pipeline import Parameters
+
+__all__ = ["Model", "load_mesh", "from_arrays", "detect", "simplify", "write_simplified", "rebuild", "table"]
+
+
+@dataclass(frozen=True)
+class Model:
+    """A simplified model: the mesh it comes from, what is kept of it, and the primitives.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        The input mesh.
+    simplified : Simplified
+        The kept faces and vertices (input order) and the primitives that replace the rest.
+    parameters : Parameters
+        What decided the detection; written to the provenance sidecar.
+    """
+
+    mesh: Mesh
+    simplified: Simplified
+    parameters: Parameters
+
+    @property
+    def primitives(self) -> tuple:
+        """The primitives, in the order the engine took them."""
+        return self.simplified.primitives
+
+    @property
+    def vertices(self):
+        """The kept vertices, ``(n', 3)``."""
+        return self.simplified.vertices
+
+    @property
+    def faces(self):
+        """The kept faces, ``(m', 3)``, indexing :attr:`vertices`."""
+        return self.simplified.faces
+
+
+def load_mesh(path) -> Mesh:
+    """Read a triangle mesh (OBJ, PLY, OFF, STL, glTF/GLB), validated, in file order.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    Mesh
+
+    Raises
+    ------
+    houghcore.io.load.MeshError
+        One line naming the file and the problem (unreadable, malformed, empty...).
+
+    Examples
+    --------
+    >>> import houghcore as hc
+    >>> hc.load_mesh("no/such/file.obj")
+    Traceback (most recent call last):
+    ...
+    houghcore.io.load.MeshError: no/such/file.obj: no such file
+    """
+    from houghcore.io.load import load_mesh as load
+
+    return load(path)
+
+
+def from_arrays(vertices, faces, **options) -> Mesh:
+    """A validated mesh from arrays; ``options`` as :func:`houghcore.io.load.from_arrays`.
+
+    Parameters
+    ----------
+    vertices : (n, 3) array_like of float
+    faces : (m, 3) array_like of int
+        0-based vertex indices.
+
+    Returns
+    -------
+    Mesh
+
+    Examples
+    --------
+    >>> import houghcore as hc
+    >>> mesh = hc.from_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    >>> mesh.n_vertices, mesh.n_faces
+    (3, 1)
+    """
+    from houghcore.io.load import from_arrays as arrays
+
+    return arrays(vertices, faces, **options)
+
+
+def detect(mesh: Mesh, kinds="sphere", *, max_error: float | None = None, objective: str = "bytes",
+           **parameters) -> EngineResult:
+    """Find primitives: the detection engine over every kind asked for, within an error budget.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    kinds : str or sequence of str
+        ``"sphere"`` (the paper's), a comma list or sequence of kinds, or ``"all"``
+        (:func:`houghcore.detectors.engine.all_kinds`).
+    max_error : float, optional
+        The error budget as a fraction of the bounding-box diagonal (default
+        :data:`houghcore.detectors.engine.DEFAULT_MAX_ERROR`).
+    objective : {"bytes", "coverage"}
+        ``"bytes"``: every primitive makes the file smaller; ``"coverage"``: every primitive
+        within the budget, the most faces first.
+    **parameters
+        Any other field of :class:`houghcore.pipeline.Parameters` (``cell_size``,
+        ``resolution``, ``spheres``, ``cylinders``, ``planes``...).
+
+    Returns
+    -------
+    EngineResult
+        ``result.primitives`` lists what was found, in the order taken; ``result.steps``
+        their candidates (votes, faces, bytes saved, error).
+
+    Examples
+    --------
+    >>> import houghcore as hc
+    >>> from houghcore import synthetic
+    >>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
+    >>> result = hc.detect(hc.from_arrays(ball.vertices, ball.faces))
+    >>> [(p.kind, round(p.radius, 2)) for p in result.primitives]
+    [('sphere', 2.0)]
+    """
+    from houghcore.detectors.engine import check_kinds
+
+    params = Parameters(kinds=check_kinds(kinds), max_error=max_error, objective=objective, **parameters)
+    return run(mesh, params)
+
+
+def simplify(mesh: Mesh, result: EngineResult | tuple | list) -> Model:
+    """The mesh with the found primitives' faces removed and the primitives kept.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    result : EngineResult or sequence of primitives
+        What :func:`detect` returned, or primitives chosen by hand.
+
+    Returns
+    -------
+    Model
+
+    Examples
+    --------
+    >>> import houghcore as hc
+    >>> from houghcore import synthetic
+    >>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
+    >>> mesh = hc.from_arrays(ball.vertices, ball.faces)
+    >>> model = hc.simplify(mesh, hc.detect(mesh))
+    >>> len(model.faces), len(model.primitives)
+    (0, 1)
+    """
+    from houghcore.pipeline import simplify as substitute
+
+    if isinstance(result, EngineResult):
+        prims, params = result.primitives, result.state.context.params
+    else:
+        prims, params = tuple(result), Parameters()
+    return Model(mesh, substitute(mesh, prims), params)
+
+
+def write_simplified(model: Model, path, *, preview=None) -> dict:
+    """Write the simplified OBJ (kept faces, one line per primitive and its boundary loops) and
+    its JSON provenance sidecar, atomically; never over the input.
+
+    Parameters
+    ----------
+    model : Model
+    path : str or os.PathLike
+        The OBJ to write; the sidecar goes beside it (``OUT.primitives.json``).
+    preview : str or os.PathLike, optional
+        Also write the rebuilt model (the primitives tessellated in their loops) there.
+
+    Returns
+    -------
+    dict
+        The paths written and their sizes in bytes.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, houghcore as hc
+    >>> from houghcore import synthetic
+    >>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
+    >>> mesh = hc.from_arrays(ball.vertices, ball.faces)
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "ball.simplified.obj"
+    >>> written = hc.write_simplified(hc.simplify(mesh, hc.detect(mesh)), out)
+    >>> out.read_text().count("#sphere")
+    1
+    """
+    from houghcore.io.export import write_simplified as write
+
+    return write(str(path), model.mesh, model.simplified, parameters=model.parameters.as_dict(),
+                 preview=None if preview is None else str(preview))
+
+
+def rebuild(path, *, segments: int | None = None) -> Mesh:
+    """The whole triangle mesh a simplified OBJ stands for, from that file alone.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A file :func:`write_simplified` wrote.
+    segments : int, optional
+        Tessellation density of the primitives (segments per full turn).
+
+    Returns
+    -------
+    Mesh
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, houghcore as hc
+    >>> from houghcore import synthetic
+    >>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
+    >>> mesh = hc.from_arrays(ball.vertices, ball.faces)
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "ball.simplified.obj"
+    >>> _ = hc.write_simplified(hc.simplify(mesh, hc.detect(mesh)), out)
+    >>> hc.rebuild(out).n_faces > 0
+    True
+    """
+    from houghcore.io.load import from_arrays as arrays
+    from houghcore.model.decode import DEFAULT_SEGMENTS, read_simplified
+    from houghcore.model.decode import rebuild as tessellate
+
+    v, f = tessellate(read_simplified(path), segments=DEFAULT_SEGMENTS if segments is None else segments)
+    return arrays(v, f, path=str(Path(path)))
+
+
+def table(model: Model, *, name: str | None = None):
+    """The paper's Table I row: #V, #E, #F and bytes before and after, like with like.
+
+    Parameters
+    ----------
+    model : Model
+    name : str, optional
+        Row label (default: the mesh file's stem).
+
+    Returns
+    -------
+    houghcore.assess.metrics.TableRow
+
+    Examples
+    --------
+    >>> import houghcore as hc
+    >>> from houghcore import synthetic
+    >>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
+    >>> mesh = hc.from_arrays(ball.vertices, ball.faces)
+    >>> row = hc.table(hc.simplify(mesh, hc.detect(mesh)))
+    >>> row.before.faces, row.after.faces
+    (1280, 0)
+    """
+    from houghcore.pipeline import table_row
+
+    return table_row(model.mesh, model.simplified, name=name)

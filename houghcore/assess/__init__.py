@@ -1,0 +1,2 @@
+"""Assessment: the paper's Table I, geometric error, the decimation baseline, rate against
+distortion, and the report."""

@@ -1,0 +1,167 @@
+"""The baseline a user would pick instead of primitives: quadric edge-collapse decimation
+(``fast-simplification``) to the same number of OBJ bytes, and its geometric error.
+
+Notes
+-----
+Bytes are those of :func:`houghcore.io.export.obj_text` of the decimated mesh in the mesh's
+number format: ``v`` and ``f`` lines only (decimation keeps no texture coordinates or file
+normals, and there are no primitives). Before decimating, vertices at exactly the same
+position are merged (quadric decimation collapses edges, so an STL-style mesh of unshared
+corners could not be decimated at all); the decimated mesh then has no unused vertices.
+``fast-simplification`` keeps one mesh in process-global state: do not call it from two
+threads at once.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houghcore.typed import Faces, Points
+
+
+@dataclass(frozen=True)
+class Decimation:
+    """A decimated mesh and its OBJ size; unpacks as ``vertices, faces, bytes``.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    bytes : int
+        Size of its OBJ text (UTF-8).
+    target_bytes : int
+    fits : bool
+        ``bytes <= target_bytes``; False when even the smallest decimation is larger (then
+        this is that smallest mesh).
+    decimated : bool
+        False when the mesh already fits and is returned unchanged.
+    """
+
+    vertices: Points
+    faces: Faces
+    bytes: int
+    target_bytes: int
+    fits: bool
+    decimated: bool
+
+    def __iter__(self):
+        return iter((self.vertices, self.faces, self.bytes))
+
+
+def _obj_bytes(vertices, faces, number_format: str) -> int:
+    from houghcore.io.export import obj_text
+
+    return len(obj_text(vertices, faces, number_format=number_format).encode("utf-8"))
+
+
+def merged_vertices(vertices, faces) -> tuple[Points, Faces]:
+    """Vertices at identical positions merged into the first, unused ones dropped (input order)."""
+    v = np.asarray(vertices, np.float64)
+    f = np.asarray(faces, np.int64)
+    _, first, inverse = np.unique(v, axis=0, return_index=True, return_inverse=True)
+    f = first[inverse.reshape(-1)][f]                 # each corner -> first vertex at its position
+    used, f = np.unique(f, return_inverse=True)
+    return v[used], f.reshape(-1, 3)
+
+
+def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = None) -> Decimation:
+    """The largest quadric decimation of ``mesh`` whose OBJ text is at most ``target_bytes``.
+
+    Parameters
+    ----------
+    mesh : houghcore.io.load.Mesh
+    target_bytes : int
+        Positive.
+    number_format : str, optional
+        printf format of the coordinates; default ``mesh.number_format``.
+
+    Returns
+    -------
+    Decimation
+        The mesh unchanged (``decimated=False``) when its own OBJ text already fits; else the
+        decimation with the most bytes that fit, found by bisection on the target face count
+        (OBJ bytes are nearly linear in V and F); when nothing fits, the smallest non-empty
+        decimation with ``fits=False``.
+
+    Raises
+    ------
+    ValueError
+        ``target_bytes`` is not a positive integer, or the mesh has no faces.
+
+    Notes
+    -----
+    Deterministic: the decimation has no randomness, and the bisection visits the same
+    counts for the same input.
+    """
+    import fast_simplification
+
+    if isinstance(target_bytes, bool) or not isinstance(target_bytes, (int, np.integer)) or target_bytes < 1:
+        raise ValueError(f"target_bytes must be a positive integer, got {target_bytes!r}")
+    if not mesh.n_faces:
+        raise ValueError("the mesh has no faces to decimate")
+    target = int(target_bytes)
+    fmt = number_format or mesh.number_format or "%.6f"
+    own = _obj_bytes(mesh.vertices, mesh.faces, fmt)
+    if own <= target:
+        return Decimation(np.array(mesh.vertices), np.array(mesh.faces), own, target, True, False)
+    v0, f0 = merged_vertices(mesh.vertices, mesh.faces)
+    cache: dict[int, tuple] = {}
+
+    def at(count: int):
+        if count not in cache:
+            v, f = fast_simplification.simplify(v0, f0, target_count=count)
+            v, f = np.asarray(v, np.float64), np.asarray(f, np.int64).reshape(-1, 3)
+            cache[count] = (v, f, _obj_bytes(v, f, fmt) if len(f) else 0)
+        return cache[count]
+
+    if at(len(f0))[2] <= target:                     # merging alone was enough
+        v, f, b = at(len(f0))
+        return Decimation(v, f, b, target, True, True)
+    lo = 4                                           # the smallest non-empty decimation
+    while not len(at(min(lo, len(f0)))[1]) and lo < len(f0):
+        lo *= 2
+    lo = min(lo, len(f0))
+    if at(lo)[2] > target:
+        v, f, b = at(lo)
+        return Decimation(v, f, b, target, False, True)
+    hi = len(f0)                                     # at(lo) fits, at(hi) does not
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if 0 < at(mid)[2] <= target else (lo, mid)
+    best = max((c for c, (_, f, b) in cache.items() if len(f) and b <= target), key=lambda c: cache[c][2])
+    v, f, b = cache[best]
+    return Decimation(v, f, b, target, True, True)
+
+
+def baseline_error(mesh, target_bytes: int, *, samples: int | None = None, rng=0,
+                   number_format: str | None = None) -> dict:
+    """Decimate ``mesh`` to ``target_bytes`` (:func:`decimate_to_bytes`) and measure it as
+    :func:`houghcore.assess.error.hausdorff` measures a simplified model.
+
+    Parameters
+    ----------
+    samples : int, optional
+        Samples per direction; default: the Hausdorff distance measured to convergence
+        (:func:`houghcore.assess.error.converged_compare`; default sampling alone underestimates a
+        decimation's by up to 17 %).
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``bytes``, ``target_bytes``, ``fits``, ``decimated``, ``vertices``,
+        ``edges``, ``faces`` of the decimated mesh and ``error``, the
+        :meth:`houghcore.assess.error.ErrorReport.as_dict` of :func:`houghcore.assess.error.compare_meshes`.
+    """
+    from houghcore.assess.error import compare_meshes, converged_compare
+    from houghcore.io.load import count_edges
+
+    d = decimate_to_bytes(mesh, target_bytes, number_format=number_format)
+    report = (converged_compare(mesh, d.vertices, d.faces, rng=rng) if samples is None
+              else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng))
+    return {"bytes": d.bytes, "target_bytes": d.target_bytes, "fits": d.fits, "decimated": d.decimated,
+            "vertices": len(d.vertices), "edges": count_edges(d.faces), "faces": len(d.faces),
+            "error": report.as_dict()}
+
+
+__all__ = ["Decimation", "baseline_error", "decimate_to_bytes"]

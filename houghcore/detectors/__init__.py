@@ -1,0 +1,1 @@
+"""The detection engine and its detectors: sphere, plane, cylinder, cone and torus."""

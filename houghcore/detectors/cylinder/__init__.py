@@ -1,0 +1,1 @@
+"""Cylinders: the axis Hough, the circle Hough across the axis, the refit and the gates."""

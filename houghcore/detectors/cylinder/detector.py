@@ -1,0 +1,468 @@
+"""Cylinders by two Hough transforms: the axis direction on the normals' Gaussian sphere, then
+the axis position as a circle centre across the axis. This module ties the steps together:
+the options, the result and the voting rounds (:func:`find_cylinders`); each step lives in
+its own module.
+
+Steps, each kept visible in :class:`CylinderFit`:
+
+1. **Axis Hough** (:mod:`houghcore.detectors.cylinder.axis`): a cylinder's normals lie on the great
+   circle whose pole is its axis, so the great circles of any two of its normals meet at the
+   axis: the pair votes for ``n_i x n_j``. Pairs are drawn inside cubes of six sizes (half
+   the scene down to 1/64), so each face meets partners at every scale; a pair's vote weighs
+   ``sqrt(A_i A_j) |n_i x n_j|^2`` (the inverse variance of its direction under normal
+   noise). Coplanar faces therefore cast no vote: planes leave no great-circle ridges to
+   hide cylinders (they would if every normal voted for its whole band ``|a . n| < eps``).
+   Votes land on the direction grid shared with the plane step
+   (:mod:`houghcore.detectors.directions`), are smoothed, and the peaks (angular non-maximum
+   suppression) are refined to the smallest eigenvector of ``sum w n n^T`` over the faces in
+   the band (:func:`~houghcore.detectors.cylinder.axis.refine_axis`).
+2. **Circle Hough** (:mod:`houghcore.detectors.cylinder.circle`): the band's faces are projected on the
+   plane across the axis; there their normal lines pass through the circle centre, so each
+   line votes along its length in a 2-D accumulator. Peaks are refined to the least-squares
+   point of the lines through them (:func:`~houghcore.detectors.cylinder.circle.robust_centre_2d`), and a
+   1-D histogram of the distances of those lines' faces to the centre gives the radii
+   (several for coaxial walls, :func:`~houghcore.detectors.cylinder.circle.radius_histogram`); the
+   histogram's peak stands in for the paper's F_A - F_B rule.
+3. **Refit** (:func:`~houghcore.detectors.cylinder.fit.fit_cylinder_points`): robust Gauss-Newton
+   (soft-L1 IRLS) of ``|(p - x0) x a| - r`` over the seed faces' vertices, each weighted by
+   the area it stands for (:func:`~houghcore.detectors._assign.vertex_areas`), alternating with the
+   assignment.
+4. **Assignment** (:func:`~houghcore.detectors.cylinder.fit.assign_cylinder_faces`): vertices within
+   three robust sigmas of the surface (area-weighted, at least ``min_tolerance * r``), normal
+   within an angle of the radial direction on the side most faces face, connected patches
+   (as for spheres). The extent ``h0..h1`` is that of the assigned vertices along the axis.
+5. **Gates** (:mod:`houghcore.detectors.cylinder.gates`): the tolerance stays below
+   ``max_tolerance * r``; the faces turn about the axis (angular span >= ``min_arc``;
+   normals turning at the rate ``1 / r`` with position across the axis,
+   :func:`~houghcore.detectors.cylinder.gates.cylinder_curvature`: planes fail); they cover at least
+   ``min_coverage`` of the surface the primitive claims (two rings far apart are no cylinder
+   between them); they are at least ``min_height * r`` long; and no sphere explains them as
+   well (spheres are the sphere step's).
+
+Notes
+-----
+All the work is in local coordinates (bounding box of the active faces at the origin, unit
+diagonal, :mod:`houghcore.detectors._inputs`); results are in world coordinates.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from houghcore.detectors._assign import connected_patches, quantile, vertex_areas, weighted_median
+from houghcore.detectors.cylinder.axis import AxisVotes, direction_hough, refine_axis
+from houghcore.detectors.cylinder.circle import CircleVotes, RadiusHistogram, circle_hough, circle_peaks, line_distances_2d, radius_histogram, robust_centre_2d
+from houghcore.detectors.cylinder.fit import fit_cylinder_points
+from houghcore.detectors.cylinder.gates import passes_gates
+from houghcore.detectors._inputs import check_options, local_inputs
+from houghcore.detectors._kernels import cylinder_terms
+from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
+from houghcore.vote.normals import FaceFrames
+from houghcore.model.primitives import Cylinder, plane_basis
+from houghcore.detectors.sphere import MAD_TO_SIGMA, assign_faces, orientation
+from houghcore.typed import Bool, Faces, Float, Int, Points
+
+__all__ = ["CylinderOptions", "CylinderFit", "find_cylinders"]
+
+
+@dataclass(frozen=True)
+class CylinderOptions:
+    """Tuning of the cylinder step; the defaults hold for every mesh the tests build.
+
+    Parameters
+    ----------
+    directions, smoothing, peak_separation : int, float, float
+        Direction grid size, Gaussian width of its votes (grid spacings), degrees between peaks.
+    levels, pairs : int
+        Pair scales (cubes of 1/2 .. 1/2**levels of the diagonal) and pairing passes per scale.
+    axis_candidates : int
+        Axis peaks tried per round.
+    band : float
+        Degrees: faces whose normal is within this of perpendicular to the axis are around it.
+    resolution, max_centres, max_empty, max_lines : int
+        Circle accumulator cells along its longer side (at least; finer when the smallest
+        radius needs it); circle peaks in a row that were fitted and hold no cylinder before
+        an axis is left; peaks in a row that cannot hold one (too few lines, or lines of too
+        few directions, :func:`_may_hold`) before an axis is left; lines voting in it (a
+        regular subset of the band's faces beyond that).
+    min_radius_ratio, max_radius_ratio, cells_per_radius, max_cells : float, float, float, int
+        Radii looked for, as fractions of the part's extent across the axis: the accumulator
+        reaches ``max_radius_ratio`` of it beyond the band, and its cells are fine enough that
+        ``min_radius_ratio`` of it spans ``cells_per_radius`` cells (at most ``max_cells``
+        along a side).
+    min_ratio : float
+        Circle peaks below this fraction of the band's first peak are not tried.
+    min_faces : int
+        A cylinder must replace at least this many faces.
+    tolerance_sigmas, min_tolerance : float
+        Distance tolerance: robust sigmas, at least ``min_tolerance * r``.
+    min_angle, max_angle : float
+        Degrees, bounds of the allowed angle between a face normal and the radial direction.
+    min_patch : float
+        Connected patches smaller than this fraction of the largest are dropped.
+    iterations, max_rounds : int
+        Assignment / refit rounds; voting rounds (faces taken are removed between rounds).
+    min_arc, min_height, min_curvature, max_radius : float
+        Gates: angular span (degrees), length / r, the curvature ratio (1 on a cylinder, 0 on a
+        plane), radius / scene diagonal.
+    max_bend : float
+        Gate: the rate at which the normals turn along the axis, times r, at most this
+        (:func:`~houghcore.detectors.cylinder.gates.axial_bend`; spheres' bands fail, whatever their arc).
+    max_tolerance, min_coverage : float
+        Gates: the distance tolerance / r (noise up to about a third of it is accepted), and the
+        assigned area over the area ``arc * r * (h1 - h0)`` the primitive claims.
+    """
+
+    directions: int = 4096
+    smoothing: float = 1.0
+    peak_separation: float = 6.0
+    levels: int = 6
+    pairs: int = 2
+    axis_candidates: int = 12
+    band: float = 10.0
+    resolution: int = 128
+    min_radius_ratio: float = 0.01
+    max_radius_ratio: float = 0.5
+    cells_per_radius: float = 2.5
+    max_cells: int = 1024
+    min_ratio: float = 0.05
+    max_centres: int = 8
+    max_empty: int = 64
+    max_lines: int = 3000
+    min_faces: int = 6
+    tolerance_sigmas: float = 3.0
+    min_tolerance: float = 2e-3
+    min_angle: float = 15.0
+    max_angle: float = 45.0
+    min_patch: float = 0.05
+    iterations: int = 6
+    max_rounds: int = 8
+    min_arc: float = 30.0
+    max_bend: float = 0.15
+    min_height: float = 0.1
+    min_curvature: float = 0.4
+    max_radius: float = 1.0
+    max_tolerance: float = 0.08
+    min_coverage: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_options(self)
+
+
+@dataclass(frozen=True)
+class CylinderFit:
+    """Everything the cylinder step found for one cylinder."""
+
+    cylinder: Cylinder
+    axis_votes: AxisVotes = field(repr=False)
+    circle: CircleVotes = field(repr=False)
+    radii: RadiusHistogram = field(repr=False)
+    seed_axis: Float
+    seed_point: Float
+    seed_radius: float
+    tolerance: float               # world units
+    max_angle: float               # degrees
+    rms: float                     # world units
+    arc: float                     # degrees of turn covered
+    curvature: float
+
+    @property
+    def faces(self) -> Int:
+        return self.cylinder.faces
+
+
+# --------------------------------------------------------------------------- rounds
+def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
+    """Alternate assignment and refit (local units); ``None`` when the fit leaves the scene."""
+    assigned, tol, angle, sign = seed, 0.0, opt.max_angle, 0
+    used, vw = vertex_areas(f, assigned, frames.areas, len(v))     # of ``assigned``, kept up to date
+    for it in range(opt.iterations):
+        if not (np.all(np.isfinite(x0)) and np.isfinite(r) and 0 < r <= max_r):
+            return None
+        res, cos = cylinder_terms(v, frames.centroids, frames.normals, x0, a, r)    # numba, one pass
+        sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
+        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
+        if tol > opt.max_tolerance * r:
+            return None                               # the faces are no cylinder of this radius
+        ok = assigned[frames.valid[assigned]]
+        sign = orientation(cos[ok])
+        ang = np.degrees(np.arccos(np.clip(sign * cos[ok] if sign else np.abs(cos[ok]), -1, 1)))
+        angle = float(np.clip(1.5 * quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
+        new = assign_faces(res, f, frames, cos, tolerance=tol, max_angle=angle, sign=sign, allowed=alive,
+                           min_patch=opt.min_patch)
+        if len(new) < opt.min_faces:
+            return None
+        converged = np.array_equal(new, assigned)
+        assigned = new
+        if converged or it == opt.iterations - 1:
+            break
+        try:
+            used, vw = vertex_areas(f, assigned, frames.areas, len(v))      # also the next round's
+            x0, a, r, _ = fit_cylinder_points(v[used], init=(x0, a, r), weights=vw, f_scale=max(tol, 1e-12))
+        except ValueError:
+            return None
+    return x0, a, r, assigned, tol, angle, sign
+
+
+def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff):
+    """Seeds about one circle-Hough peak ``c2``: yields ``(x0, r0, seed faces, radii)``.
+
+    The peak is refined to the least-squares point of the lines through it; the distances to
+    it of those lines' faces vote in a radius histogram, whose peaks (coaxial walls) seed.
+    """
+    near = np.flatnonzero(line_distances_2d(p2, d2, c2) <= 4 * cell)
+    if len(near) < 2:
+        return
+    c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
+    if np.linalg.norm(c3 - c2) > 1.5 * cell:          # moved off: the lines near it are others
+        near = np.arange(len(p2))
+    hit = near[line_distances_2d(p2[near], d2[near], c3) <= 2.5 * cell]
+    rho = np.linalg.norm(p2[hit] - c3[:2], axis=1)
+    bin_size = 0.25 * cell                            # distances are precise: coaxial walls stay apart
+    centers, votes, peaks = radius_histogram(rho, w2[hit], bin_size=bin_size)
+    for k in peaks[:3]:
+        seed = band[hit[np.abs(rho - centers[k]) <= 2.0 * bin_size]]
+        seed = seed[alive[seed]]
+        if len(seed) < opt.min_faces:
+            continue
+        # lines of faces far apart meet at one centre too (a grid of pockets, holes in a row,
+        # the two ends of a bore): each connected patch of the seed is a seed of its own
+        used, inv = np.unique(ff[seed].reshape(-1), return_inverse=True)
+        label = connected_patches(inv.reshape(-1, 3), len(used))
+        sizes = np.bincount(label)
+        for p in np.argsort(-sizes, kind="stable")[:2]:
+            if sizes[p] < opt.min_faces:
+                break
+            part = seed[label == p]
+            if not _turns(loc.normals[part] @ u, loc.normals[part] @ w_, opt):
+                continue                              # a flat patch: its lines only cross here
+            x0 = c3[0] * u + c3[1] * w_ + float(np.median(loc.centroids[part] @ a)) * a
+            yield x0, float(centers[k]), part, RadiusHistogram(centers, votes)
+
+
+def _turns(du, dv, opt) -> bool:
+    """Whether 2-D directions ``(du, dv)`` turn by at least ``min_arc`` in three directions
+    or more (a cylinder's normals do; the lines of two flat walls meet in two)."""
+    phi = np.sort(np.arctan2(dv, du))
+    if len(phi) < 3:
+        return False
+    gaps = np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi]))
+    return (float(np.degrees(2 * np.pi - gaps.max())) >= opt.min_arc
+            and int((gaps > np.radians(0.5)).sum()) >= 3)
+
+
+def _may_hold(p2, d2, alive, c2, cell, opt) -> bool:
+    """Whether a circle peak can seed a cylinder at all, before any fit: at least
+    ``min_faces`` live lines pass within 2.5 cells of it, and they turn (:func:`_turns`)."""
+    near = alive & (line_distances_2d(p2, d2, c2) <= 2.5 * cell)
+    return near.sum() >= opt.min_faces and _turns(d2[near, 0], d2[near, 1], opt)
+
+
+def _circle_grid(loc, live, band_p2, u, w_, opt):
+    """``(lo, cell, shape)`` of the circle accumulator of a band: its centroids' box across the
+    axis padded by ``max_radius_ratio`` of the part's extent (centres of partial cylinders lie
+    outside), with cells fine enough that the smallest radius the step looks for
+    (``min_radius_ratio`` of the part's extent) spans ``cells_per_radius`` of them."""
+    part = np.stack([loc.centroids[live] @ u, loc.centroids[live] @ w_], 1)
+    part_ext = float(max(np.ptp(part, axis=0))) or 1.0
+    lo, hi = band_p2.min(axis=0), band_p2.max(axis=0)
+    ext = float(max(hi - lo)) or 1.0
+    pad = max(0.5 * ext, opt.max_radius_ratio * part_ext)
+    lo, hi = lo - pad, hi + pad
+    span = float(max(hi - lo))
+    cell = min(span / opt.resolution, opt.min_radius_ratio * part_ext / opt.cells_per_radius)
+    cell = max(cell, span / opt.max_cells)
+    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    return lo, cell, shape
+
+
+def _about_axis(v, ff, loc, alive, a0, opt):
+    """Cylinders about axis peak ``a0`` (local units), taking faces from ``alive`` as found.
+
+    Two passes over the band's circle Hough. First the coarse one (``resolution`` cells along
+    the band's padded box, lines weighted by area): its ``max_centres`` best peaks are tried.
+    Then every circle centre left comes out of a fine one (:func:`_circle_grid`, a vote per
+    line): its best peak is tried (radii, fit, refit, gates); a cylinder found takes its
+    faces out of the band and their lines out of the accumulator, a peak that holds none is
+    masked; then the next best, until no peak is left above ``min_ratio`` of the first,
+    ``max_centres`` peaks in a row held nothing, or the band's faces are used up.
+
+    Yields ``(cylinder parameters, seed, circle evidence)`` per accepted cylinder.
+    """
+    from scipy import ndimage
+
+    live = np.flatnonzero(alive & loc.valid)
+    a = refine_axis(loc.normals[live], loc.areas[live], a0, band=opt.band)
+    band = live[np.abs(loc.normals[live] @ a) < np.sin(np.radians(opt.band))]
+    if len(band) < opt.min_faces:
+        return
+    u, w_ = plane_basis(a)
+    p2 = np.stack([loc.centroids[band] @ u, loc.centroids[band] @ w_], 1)
+    d2 = np.stack([loc.normals[band] @ u, loc.normals[band] @ w_], 1)
+    d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
+    w2 = loc.areas[band]
+    step = int(np.ceil(len(band) / opt.max_lines))    # enough lines to find the centres
+    voting = np.zeros(len(band), bool)
+    voting[::step] = True
+
+    fitted = [False]                                  # whether the last peak got to a fit
+
+    def centre(c2, cell):
+        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff):
+            fitted[0] = True
+            used, vw = vertex_areas(ff, seed, loc.areas, len(v))
+            try:
+                x1, a1, r1, rms0 = fit_cylinder_points(v[used], init=(x0, a, r0), weights=vw, f_scale=0.05 * r0,
+                                                       iterations=15)
+            except ValueError:
+                continue
+            if not 0 < r1 <= opt.max_radius or rms0 > opt.max_tolerance * r1:
+                continue                              # the seed is no cylinder: do not refine it
+            got = _refine(v, ff, loc, alive, seed, x1, a1, r1, opt, opt.max_radius)
+            if got is None:
+                continue
+            x1, a1, r1, assigned, tol, angle, sign = got
+            if abs(float(a1 @ a)) < np.cos(np.radians(opt.peak_separation)):
+                continue                              # drifted off this axis peak: not about it
+            gates = passes_gates(v, ff, loc, assigned, x1, a1, r1, tol, opt)
+            if gates is not None:
+                alive[assigned] = False
+                yield (x1, a1, r1, assigned, tol, angle, sign, *gates), (a, x0, r0), radii
+
+    # the coarse pass: area-weighted votes, the best few peaks
+    lo, hi = p2.min(axis=0), p2.max(axis=0)
+    ext = float(max(hi - lo)) or 1.0
+    lo, hi = lo - 0.5 * ext, hi + 0.5 * ext          # centres of partial cylinders lie outside
+    cell = float(max(hi - lo)) / opt.resolution
+    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    acc = circle_hough(p2[voting], d2[voting], w2[voting], origin=lo, cell=cell, shape=shape)
+    centres = lo + cell * (circle_peaks(acc, num_peaks=opt.max_centres) + 0.5)
+    circle = (a, u, w_, lo, cell, acc, centres)
+    for c2 in centres:
+        for params, seed, radii in centre(c2, cell):
+            yield params, seed, circle, radii
+    if alive[band].sum() < opt.min_faces:
+        return
+
+    # the fine pass: a vote per line, every centre in turn
+    voting &= alive[band]
+    if not voting.any():
+        return
+    lo, cell, shape = _circle_grid(loc, live, p2, u, w_, opt)
+    ones = np.ones(len(band))
+
+    def votes(sel):
+        return circle_hough(p2[sel], d2[sel], ones[sel], origin=lo, cell=cell, shape=shape)
+
+    acc = votes(voting)
+    sm = ndimage.gaussian_filter(acc, 1.0, mode="constant")   # linear: kept up to date below
+    blocked = np.zeros(shape, bool)
+    yy, xx = np.ogrid[-3:4, -3:4]
+    disk = yy ** 2 + xx ** 2 <= 9
+    tried: list = []
+    first, misses, empty = None, 0, 0
+    for _ in range(len(band) // opt.min_faces + opt.max_centres + opt.max_empty):
+        k = int(np.argmax(np.where(blocked, 0.0, sm)))
+        top = float(sm.flat[k])
+        first = top if first is None else first
+        if not top > opt.min_ratio * first:
+            break
+        ij = np.array(np.unravel_index(k, shape))
+        c2 = lo + cell * (ij + 0.5)
+        hit, fitted[0] = False, False
+        if _may_hold(p2, d2, alive[band], c2, cell, opt):
+            tried.append(c2)
+            circle = (a, u, w_, lo, cell, acc, np.array(tried))
+            for params, seed, radii in centre(c2, cell):
+                hit = True
+                yield params, seed, circle, radii
+            gone = voting & ~alive[band]
+            if gone.any():                            # the faces taken stop voting
+                acc = acc - votes(gone)
+                sm = sm - ndimage.gaussian_filter(votes(gone), 1.0, mode="constant")
+                voting &= ~gone
+        if hit:
+            misses = empty = 0
+        elif fitted[0]:
+            misses += 1
+        else:                                         # too few lines, of one direction, or flat
+            empty += 1
+        if not hit:                                   # nothing there: mask the peak
+            if misses >= opt.max_centres or empty >= opt.max_empty:
+                break
+            i0, j0 = ij - 3
+            sl = (slice(max(i0, 0), i0 + 7), slice(max(j0, 0), j0 + 7))
+            blocked[sl] |= disk[max(-i0, 0):, max(-j0, 0):][:blocked[sl].shape[0], :blocked[sl].shape[1]]
+        if not voting.any() or alive[band].sum() < opt.min_faces:
+            break
+
+
+def find_cylinders(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,
+                   max_count: int | None = None, options: CylinderOptions | None = None) -> list[CylinderFit]:
+    """Cylinders of the mesh by the axis and circle Hough transforms (see the module notes).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    frames : FaceFrames
+        Centroids, normals and areas of ``faces``.
+    active : (m,) bool, optional
+        Faces that may be taken; default all.
+    max_count : int, optional
+        Stop after this many cylinders.
+    options : CylinderOptions, optional
+
+    Returns
+    -------
+    list of CylinderFit
+        In the order found (strongest axis peaks first); no two share a face.
+    """
+    opt = options or CylinderOptions()
+    inp = local_inputs(vertices, faces, frames, active)
+    if max_count is not None and max_count < 1:
+        return []
+    v, ff, loc, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
+    grid = direction_grid(opt.directions)
+    fits: list[CylinderFit] = []
+    failed: list[Float] = []                          # axis peaks that gave no cylinder
+    for _ in range(opt.max_rounds):
+        voting = np.flatnonzero(alive & loc.valid)
+        if len(voting) < opt.min_faces:
+            break
+        raw = direction_hough(loc.centroids[voting], loc.normals[voting], loc.areas[voting], grid,
+                              levels=opt.levels, pairs=opt.pairs)
+        votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
+        peaks = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.axis_candidates)
+        evidence = AxisVotes(grid, votes, peaks)
+        found = 0
+        for a0 in peaks.directions:
+            if any(abs(a0 @ b) > np.cos(np.radians(opt.peak_separation)) for b in failed):
+                continue                              # tried in an earlier round, nothing there
+            before = len(fits)
+            for params, seed, circle, radii in _about_axis(v, ff, loc, alive, a0, opt):
+                fits.append(_world_fit(params, seed, circle, radii, evidence, origin, scale))
+                found += 1
+                if max_count is not None and len(fits) >= max_count:
+                    return fits
+            if len(fits) == before:
+                failed.append(a0)
+        if not found:
+            break
+    return fits
+
+
+def _world_fit(params, seed, circle, radii, evidence, origin, scale) -> CylinderFit:
+    """A :class:`CylinderFit` in world units from the local-unit results."""
+    x0, a, r, assigned, tol, angle, sign, h0, h1, rms, arc, kappa = params
+    mid = x0 + 0.5 * (h0 + h1) * a                    # heights symmetric about the axis point
+    half = 0.5 * (h1 - h0) * scale
+    info = {"tolerance": tol * scale, "max_angle": angle, "rms": rms * scale, "orientation": sign,
+            "arc": arc, "curvature": kappa, "seed_radius": seed[2] * scale}
+    cyl = Cylinder(mid * scale + origin, fold(a), r * scale, -half, half, assigned, info=info)
+    ca, u, w_, lo, cell, acc, centres = circle
+    shift = np.array([origin @ u, origin @ w_])
+    evidence_2d = CircleVotes(ca, u, w_, lo * scale + shift, cell * scale, acc, centres * scale + shift)
+    return CylinderFit(cyl, evidence, evidence_2d, RadiusHistogram(radii.centers * scale, radii.votes),
+                       seed[0], seed[1] * scale + origin, seed[2] * scale, tol * scale, angle, rms * scale, arc, kappa)

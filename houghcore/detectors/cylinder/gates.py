@@ -1,0 +1,120 @@
+"""The gates a fitted cylinder must pass: angular span about the axis, the curvature of its
+normal field, length, tolerance, coverage of the surface it claims, and no sphere as good.
+
+The faces turn about the axis (angular span >= ``min_arc``, :func:`angular_span`); their
+normals turn at the rate ``1 / r`` with position across the axis (:func:`cylinder_curvature`:
+planes fail); they cover at least ``min_coverage`` of the surface ``arc * r * (h1 - h0)`` the
+primitive claims (two rings far apart are no cylinder between them); they are at least
+``min_height * r`` long; their normals do not turn along the axis (:func:`axial_bend`: a
+band of a sphere fails); the tolerance stays below ``max_tolerance * r``; and no sphere
+explains them as well (:func:`sphere_like`: spheres are the sphere step's).
+:func:`passes_gates` applies them all with a :class:`~houghcore.detectors.cylinder.detector.CylinderOptions`.
+
+Notes
+-----
+Inputs are in the detector's local units (:mod:`houghcore.detectors._inputs`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from houghcore.detectors._assign import used_vertices
+from houghcore.detectors.cylinder.fit import cylinder_cosines, cylinder_residuals
+from houghcore.vote.normals import FaceFrames
+from houghcore.model.primitives import plane_basis
+from houghcore.detectors.sphere import fit_sphere_points
+from houghcore.typed import Float, Int
+
+
+def angular_span(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float) -> float:
+    """Degrees of turn about the axis the faces' centroids cover (360 minus the largest gap)."""
+    u, v = plane_basis(axis)
+    p = frames.centroids[faces] - axis_point
+    phi = np.sort(np.arctan2(p @ v, p @ u))
+    if len(phi) < 2:
+        return 0.0
+    gaps = np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi]))
+    return float(np.degrees(2 * np.pi - gaps.max()))
+
+
+def cylinder_curvature(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, radius: float, *,
+                       neighbours: int = 6) -> float:
+    """``r`` times the least-squares rate at which normals turn with position across the axis.
+
+    Over each face and its nearest faces (by centroid), ``|r sum dn_perp . dc_perp| /
+    sum |dc_perp|^2`` with ``perp`` the components across the axis. On a cylinder the
+    normal field is ``+-(c - axis) / r``, so ``dn_perp = +-dc_perp / r`` and the ratio is 1
+    (faceted or not); on a plane it is 0. Normal noise, uncorrelated with the offsets, averages
+    out instead of adding up.
+    """
+    from scipy.spatial import cKDTree
+
+    idx = np.asarray(faces)[frames.valid[faces]]
+    if len(idx) < 2:
+        return 0.0
+    c = frames.centroids[idx]
+    n = frames.normals[idx]
+    k = min(neighbours + 1, len(idx))
+    _, j = cKDTree(c).query(c, k=k)
+    dc = c[j[:, 1:]] - c[:, None]
+    dn = n[j[:, 1:]] - n[:, None]
+    dc -= (dc @ axis)[..., None] * axis
+    dn -= (dn @ axis)[..., None] * axis
+    return float(abs(radius * np.einsum("ijk,ijk->", dn, dc)) / max(np.einsum("ijk,ijk->", dc, dc), 1e-300))
+
+
+
+def axial_bend(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, radius: float) -> float:
+    """``r`` times the area-weighted least-squares rate at which the normals' component along
+    the axis changes with height: 0 on a cylinder (and a cone), about 1 on a band of a sphere
+    of radius about ``r``."""
+    idx = np.asarray(faces)[frames.valid[faces]]
+    if len(idx) < 3:
+        return 0.0
+    w = frames.areas[idx]
+    h = (frames.centroids[idx] - axis_point) @ axis
+    y = frames.normals[idx] @ axis
+    hm, ym = np.average(h, weights=w), np.average(y, weights=w)
+    var = float(np.sum(w * (h - hm) ** 2))
+    return float(abs(radius * np.sum(w * (h - hm) * (y - ym)) / var)) if var > 0 else 0.0
+
+
+def sphere_like(points, loc, assigned, x0, a, r) -> bool:
+    """Does a sphere explain the faces as well: vertices and centroids about as close and
+    normals about as radial (a quarter more misfit allowed: it has one parameter fewer)?
+
+    Centroids join the vertices because the two rims of a one-ring cylinder lie on a sphere.
+    """
+    pts = np.concatenate([points, loc.centroids[assigned]])
+    try:
+        c, _, sphere_rms = fit_sphere_points(pts)
+    except ValueError:
+        return False
+    cyl_rms = float(np.sqrt(np.mean(cylinder_residuals(pts, x0, a, r) ** 2)))
+    if sphere_rms > 1.25 * cyl_rms:
+        return False
+    ok = assigned[loc.valid[assigned]]
+    d = loc.centroids[ok] - c
+    cos_sph = np.einsum("ij,ij->i", loc.normals[ok], d) / np.maximum(np.linalg.norm(d, axis=1), 1e-300)
+    off_sph = np.mean(1 - np.abs(cos_sph))
+    off_cyl = np.mean(1 - np.abs(cylinder_cosines(loc, x0, a, ok)))
+    return bool(off_sph <= 1.25 * off_cyl + 1e-12)
+
+
+def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt):
+    """``(h0, h1, rms, arc, curvature)`` in local units when the faces pass every gate, else None."""
+    used = used_vertices(ff, assigned, len(v))
+    h = (v[used] - x0) @ a
+    h0, h1 = float(h.min()), float(h.max())
+    if h1 - h0 < opt.min_height * r or tol > opt.max_tolerance * r:
+        return None
+    arc = angular_span(loc, assigned, x0, a)
+    if arc < opt.min_arc or loc.areas[assigned].sum() < opt.min_coverage * np.radians(arc) * r * (h1 - h0):
+        return None
+    if axial_bend(loc, assigned, x0, a, r) > opt.max_bend:
+        return None                                   # straight along its axis (a sphere's band bends)
+    kappa = cylinder_curvature(loc, assigned, x0, a, r)
+    if kappa < opt.min_curvature or sphere_like(v[used], loc, assigned, x0, a, r):
+        return None
+    rms = float(np.sqrt(np.mean(cylinder_residuals(v[used], x0, a, r) ** 2)))
+    return h0, h1, rms, arc, kappa

@@ -1,0 +1,477 @@
+"""The one detection engine: every primitive kind behind one protocol, one loop over their
+candidates, driven by the user's error budget.
+
+Design
+------
+- **Detectors** (:class:`Detector`) are registered once per kind (:func:`register`; the
+  built-in sphere, cylinder and plane detectors live in :mod:`houghcore.detectors.registry`). A
+  detector proposes primitives on the faces still in the mesh; it knows nothing of bytes or
+  budgets.
+- **Candidates** (:class:`Candidate`): each proposal's region is decided by the budget
+  (:func:`houghcore.detectors.regions.region`: trim, grow across edges, rebuild), then it carries its
+  own error (Hausdorff of its faces against its surface over the diagonal, as
+  ``table --error`` measures it), the exact bytes it saves on the written OBJ net of its own
+  line (:class:`houghcore.io.objsize.ObjSizer`) and its provenance (votes, cube, scale). Only
+  candidates within the budget exist, and (objective ``bytes``, the default) only those
+  that save bytes; the objective ``coverage`` keeps every one and ranks the most faces
+  first (:data:`OBJECTIVES`).
+- **State** (:class:`EngineState`, immutable): the faces still in the mesh, the primitives
+  taken, the pool of candidates. :meth:`EngineState.ranking` is the candidates best first
+  (bytes saved, then kind order, then first face); :meth:`EngineState.accept` takes one
+  and returns the next state: the taken faces stop voting, candidates that shared faces
+  with it are re-decided on the faces left to them, and the accepted kind proposes again on
+  what is left: after each of its primitives when its detector says ``refresh_on_accept``
+  (spheres: the paper's K spheres, each voted without the faces taken before), else when
+  its candidates ran out (cylinders and planes, whose detectors already take each find out
+  of the voting before the next). When no kind has a candidate left, every kind whose last
+  proposal saw a quarter more faces than are left (:data:`LOOK_AGAIN`) proposes again: on a
+  machined part the chamfers' votes are lost among the planes' until the planes are taken.
+  With the objective ``coverage``, when that finds nothing either, a detector's optional
+  ``rest(context, active)`` proposes what no Hough transform found (the plane detector:
+  every flat patch).
+- **The loop** (:func:`run`) accepts the first candidate of the ranking until none is left
+  or the caps are reached. The viewer steps the same states, so accepting its first
+  candidate again and again gives exactly the CLI's result; undo is the previous state.
+
+The paper's path is this loop with ``kinds=("sphere",)`` at one cube size.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from houghcore.typed import Bool
+
+#: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).
+DEFAULT_MAX_ERROR = 0.005
+#: Most primitives one run takes.
+MAX_STEPS = 512
+#: Samples of a candidate's own Hausdorff error.
+ERROR_SAMPLES = 2000
+#: A candidate needs at least this many faces.
+MIN_FACES = 3
+#: A kind with no candidate left looks again once this fraction of the faces it last looked
+#: at has been taken by the others (see :meth:`EngineState.accept`).
+LOOK_AGAIN = 0.25
+#: The smallest region of the objective ``coverage``: a wall of two triangles is a plane too.
+MIN_FACES_COVERAGE = 2
+#: Tolerances (times the budget) the region is decided with until the error is within it.
+SHRINK = (1.0, 0.95, 0.8)
+#: Two candidates sharing more than this fraction of the smaller one's faces are one.
+OVERLAP = 0.5
+
+
+class Detector(Protocol):
+    """A primitive kind's detector.
+
+    ``kind`` names it; ``refresh_on_accept`` (default False) asks for a new proposal after
+    each of its candidates is accepted, not only when they run out. ``propose(context, active)``
+    returns primitives (with ``faces`` and a JSON-ready ``info`` holding the provenance) on
+    the ``active`` faces. An optional ``rest(context, active)`` proposes, with the objective
+    ``coverage``, what is left when no kind's ``propose`` finds anything more.
+    """
+
+    kind: str
+
+    def propose(self, context: "Context", active: Bool) -> list: ...
+
+
+_REGISTRY: dict = {}
+
+
+def register(detector):
+    """Register a detector for its kind (once; the last registration of a kind wins)."""
+    _REGISTRY[detector.kind] = detector
+    return detector
+
+
+def registered() -> dict:
+    """Kind -> detector, in registration order (the tie-break order of the ranking)."""
+    from houghcore.detectors import registry as detectors  # noqa: F401  (registers the built-in kinds)
+
+    return dict(_REGISTRY)
+
+
+def all_kinds() -> tuple:
+    return tuple(registered())
+
+
+def check_kinds(kinds) -> tuple:
+    """``kinds`` as a tuple of registered kinds; ``"all"`` means every kind the engine has."""
+    known = all_kinds()
+    if isinstance(kinds, str):
+        kinds = known if kinds == "all" else tuple(k.strip() for k in kinds.split(",") if k.strip())
+    kinds = tuple(dict.fromkeys(kinds))
+    bad = [k for k in kinds if k not in known]
+    if bad or not kinds:
+        raise ValueError(f"kinds must be some of {', '.join(known)} (or all), got {', '.join(map(str, kinds)) or 'none'}")
+    return kinds
+
+
+#: What the run maximises. ``bytes`` (the paper's simplification): a candidate must make the
+#: written file smaller, best saving first. ``coverage`` (shape detection, as a RANSAC
+#: detector): every candidate within the budget is taken, the most faces first, even one that
+#: costs a few bytes more than its triangles (a small fillet whose every vertex a neighbour's
+#: loop keeps); the bytes are still counted and reported.
+OBJECTIVES = ("bytes", "coverage")
+
+
+def objective_of(params) -> str:
+    """The objective of ``params`` (``bytes`` when it has none), checked."""
+    obj = getattr(params, "objective", "bytes")
+    if obj not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {obj!r}")
+    return obj
+
+
+def budget_of(params) -> float:
+    """The error budget of ``params`` as a fraction of the diagonal (the default when unset)."""
+    e = DEFAULT_MAX_ERROR if params.max_error is None else float(params.max_error)
+    if not (e > 0 and np.isfinite(e)):
+        raise ValueError(f"max_error must be a positive fraction of the diagonal, got {params.max_error}")
+    return e
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A primitive the engine may take: its region decided by the budget, its own error,
+    the exact bytes it saves (net of its own line) and how it was found."""
+
+    primitive: object
+    error: float                   # own Hausdorff error / diagonal
+    bytes_saved: int               # exact, on the written OBJ, net of its own line
+    own_bytes: int
+    provenance: dict = field(default_factory=dict)
+    loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # its loop tokens
+
+    @property
+    def kind(self) -> str:
+        return self.primitive.kind
+
+    @property
+    def faces(self):
+        return self.primitive.faces
+
+    def as_dict(self) -> dict:
+        return {"kind": self.kind, "bytes_saved": self.bytes_saved, "own_bytes": self.own_bytes,
+                "relative_error": self.error, "faces": len(self.faces), **self.provenance}
+
+
+class Context:
+    """What every step of one run shares: the mesh, its frames, the parameters, the budget in
+    mesh units, the exact sizer, the face adjacency and each detector's memory (failed
+    peaks, evidence for the viewer)."""
+
+    def __init__(self, mesh, params, frames=None) -> None:
+        from houghcore.vote.normals import face_frames
+        from houghcore.io.objsize import ObjSizer, working_parts
+        from houghcore.detectors.regions import face_adjacency
+
+        self.mesh = mesh
+        self.params = params
+        self.kinds = check_kinds(params.kinds)
+        self.budget = budget_of(params)
+        self.diagonal = float(mesh.diagonal)
+        self.tolerance = self.budget * self.diagonal
+        self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
+        self.sizer = ObjSizer(mesh)
+        self.vertices, self.faces = working_parts(mesh)
+        self.adjacency = face_adjacency(self.vertices, self.faces)
+        self.detectors = {k: registered()[k] for k in self.kinds}
+        self.memory: dict = {k: {} for k in self.kinds}
+        self.objective = objective_of(params)
+        self._same: dict = {}                     # (id, id) -> (a, b, similar): see _similar
+        self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
+        self.caps = {k: int(getattr(params, {"sphere": "spheres", "cylinder": "cylinders",
+                                              "plane": "planes"}.get(k, "_"), 0) or 0) or MAX_STEPS
+                     for k in self.kinds}
+
+    # ------------------------------------------------------------------ candidates
+    def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
+        """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when
+        its region is empty, its error exceeds the budget or (objective ``bytes``) it saves no
+        bytes.
+
+        ``lines`` is the :class:`houghcore.io.objsize.Written` of the primitives taken (their
+        lines and ``#loop`` records)."""
+        from houghcore.detectors.regions import region
+
+        m = self.mesh
+        for shrink in SHRINK:                          # a sample between the test points may
+            got = region(prim, self.vertices, self.faces, self.frames, self.adjacency, active,
+                         shrink * self.tolerance)      # still exceed: test a little tighter
+            if got is None or len(got.faces) < self.min_faces:
+                return None
+            gone = removed.copy()
+            gone[got.faces] = True
+            own = self.sizer.primitive_bytes(got)
+            ids = self.sizer.loop_vertices(got)
+            net = size - self.sizer.size(gone, written=lines.plus(own, ids))
+            if net <= 0 and self.objective == "bytes":
+                return None
+            err = primitive_error(m, got)
+            if err <= self.budget:
+                break
+        else:
+            return None
+        prim = got
+        prov = dict(provenance if provenance is not None else prim.info)
+        return Candidate(prim, err, int(net), int(own), prov, ids)
+
+    def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
+        """``cand`` with its bytes counted against a new state (None when it no longer pays,
+        objective ``bytes``)."""
+        gone = removed.copy()
+        gone[cand.faces] = True
+        ids = self.sizer.loop_vertices(cand.primitive)     # also for a candidate made outside (the viewer's)
+        net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, ids))
+        if net <= 0 and self.objective == "bytes":
+            return None
+        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, ids)
+
+    def propose(self, kind: str, active: Bool, removed: Bool, lines, size: int) -> list:
+        """The candidates of one kind on the active faces: proposed, decided, the same surface
+        seen twice merged, overlapping ones reduced to the best."""
+        return self.candidates(kind, self.detectors[kind].propose(self, active), active, removed, lines, size)
+
+    def candidates(self, kind: str, raw, active: Bool, removed: Bool, lines, size: int) -> list:
+        """``raw`` primitives of ``kind`` decided (:meth:`decide`), the same surface seen twice
+        merged, overlapping ones reduced to the best."""
+        out = [c for c in (self.decide(p, active, removed, lines, size) for p in raw) if c is not None]
+        return self._dedupe(out, active, removed, lines, size)
+
+    def _dedupe(self, cands: list, active, removed, lines, size) -> list:
+        """Best first, each candidate kept unless it is the same surface as a kept one of its
+        kind and the two merged (refitted on the union) pay more, or it shares more than
+        :data:`OVERLAP` of its faces with a kept one."""
+        from houghcore.detectors.regions import merged
+
+        kept: list = []
+        owner = np.full(len(self.faces), -1, np.int64)       # face -> kept candidate
+        for c in sorted(cands, key=self.order_key):
+            mine = owner[c.faces]
+            shared = np.bincount(mine[mine >= 0], minlength=len(kept)) if (mine >= 0).any() else None
+            drop = False
+            for i, k in enumerate(kept):
+                if k.kind == c.kind and self._similar(k.primitive, c.primitive):
+                    u = merged(k.primitive, c.primitive, self.vertices, self.faces)
+                    u = self.decide(u, active, removed, lines, size, k.provenance) if u is not None else None
+                    if u is not None and self.order_key(u)[:1] <= self.order_key(k)[:1]:
+                        owner[k.faces[owner[k.faces] == i]] = -1
+                        kept[i] = u
+                        owner[u.faces[owner[u.faces] < 0]] = i
+                        drop = True
+                        break
+                if shared is not None and shared[i] > OVERLAP * min(len(k.faces), len(c.faces)):
+                    drop = True
+                    break
+            if not drop:
+                free = c.faces[owner[c.faces] < 0]
+                owner[free] = len(kept)
+                kept.append(c)
+        return sorted(kept, key=self.order_key)
+
+    def _similar(self, a, b) -> bool:
+        """:func:`houghcore.detectors.regions.similar` within the budget, remembered per pair of
+        primitives (the same candidates meet again in every step's de-duplication)."""
+        from houghcore.detectors.regions import similar
+
+        key = (id(a), id(b))
+        hit = self._same.get(key)
+        if hit is None or hit[0] is not a or hit[1] is not b:
+            hit = self._same[key] = (a, b, similar(a, b, self.tolerance))
+        return hit[2]
+
+    def order_key(self, c: Candidate) -> tuple:
+        """The ranking: the largest saving first (objective ``bytes``) or the most faces
+        first (``coverage``); then the kinds' registration order, the first face, the count."""
+        order = list(_REGISTRY)
+        first = -c.bytes_saved if self.objective == "bytes" else -len(c.faces)
+        return (first, order.index(c.kind) if c.kind in order else len(order), -c.bytes_saved, int(c.faces[0]),
+                len(c.faces))
+
+
+@dataclass(frozen=True)
+class EngineState:
+    """One step of a run: immutable, so the viewer's undo is the previous state."""
+
+    context: Context
+    active: np.ndarray
+    taken: tuple = ()
+    pool: dict = field(default_factory=dict)
+    size: int = 0
+    seen: dict = field(default_factory=dict)      # kind -> faces in the mesh when it last proposed
+
+    @property
+    def primitives(self) -> tuple:
+        return tuple(c.primitive for c in self.taken)
+
+    def count(self, kind: str) -> int:
+        return sum(c.kind == kind for c in self.taken)
+
+    def ranking(self) -> tuple:
+        """Every candidate the caps still allow, best first."""
+        ctx = self.context
+        if len(self.taken) >= MAX_STEPS:
+            return ()
+        out = [c for k in ctx.kinds if self.count(k) < ctx.caps[k] for c in self.pool.get(k, ())]
+        return tuple(sorted(out, key=ctx.order_key))
+
+    @property
+    def line_bytes(self) -> int:
+        """Bytes of the taken primitives' lines (and loop frames)."""
+        return sum(c.own_bytes for c in self.taken)
+
+    @property
+    def written(self):
+        """The :class:`houghcore.io.objsize.Written` of the taken primitives."""
+        from houghcore.io.objsize import Written
+
+        w = Written()
+        for c in self.taken:
+            w = w.plus(c.own_bytes, c.loop_vertices)
+        return w
+
+    def accept(self, cand: Candidate) -> "EngineState":
+        """Take ``cand``: its faces leave the mesh (and stop voting), candidates that shared
+        faces or vertices with it are decided again on what is left, and its kind proposes
+        again on the faces still in the mesh (see the module notes for when).
+
+        Its exact saving is counted first; a candidate that no longer pays (the numbering of
+        the vertices moved since it was ranked) leaves the pool and nothing is taken.
+        """
+        ctx = self.context
+        exact = ctx.rebyte(cand, ~self.active, self.written, self.size)
+        if exact is None:
+            pool = {k: tuple(c for c in v if c is not cand) for k, v in self.pool.items()}
+            return EngineState(ctx, self.active, self.taken, pool, self.size, self.seen)
+        cand = exact
+        active = self.active.copy()
+        active[cand.faces] = False
+        active.setflags(write=False)
+        removed = ~active
+        taken = self.taken + (cand,)
+        lines = self.written.plus(cand.own_bytes, cand.loop_vertices)
+        size = ctx.sizer.size(removed, written=lines)
+        faces = ctx.faces
+        touched = np.zeros(len(ctx.vertices), bool)
+        touched[faces[cand.faces].reshape(-1)] = True
+        pool = {}
+        for kind in ctx.kinds:
+            again = []
+            for c in self.pool.get(kind, ()):
+                if c.primitive is cand.primitive:
+                    continue
+                if not active[c.faces].all():          # it lost faces: decide its region again
+                    d = ctx.decide(c.primitive, active, removed, lines, size, c.provenance)
+                elif touched[faces[c.faces].reshape(-1)].any():    # shares vertices: count again
+                    d = ctx.rebyte(c, removed, lines, size)
+                else:
+                    d = c                              # ranked on its bytes so far
+                if d is not None:
+                    again.append(d)
+            pool[kind] = tuple(ctx._dedupe(again, active, removed, lines, size))
+        left = int(active.sum())
+        seen = dict(self.seen)
+
+        def open_(k) -> bool:
+            return sum(c.kind == k for c in taken) < ctx.caps.get(k, MAX_STEPS)
+
+        def again(k) -> None:
+            pool[k] = tuple(ctx.propose(k, active, removed, lines, size))      # the faces taken stop voting
+            seen[k] = left
+
+        kind = cand.kind
+        if kind in pool and open_(kind) and (getattr(ctx.detectors[kind], "refresh_on_accept", False)
+                                             or not pool[kind]):
+            again(kind)
+        if not any(pool.get(k) for k in ctx.kinds if open_(k)):
+            # nothing left to take: every kind that last looked at more faces looks again (a
+            # part's chamfers are lost among its planes' votes until the planes are taken)
+            for k in ctx.kinds:
+                if open_(k) and left <= (1 - LOOK_AGAIN) * seen.get(k, 0):
+                    again(k)
+        if ctx.objective == "coverage" and not any(pool.get(k) for k in ctx.kinds if open_(k)):
+            for k in ctx.kinds:                        # then what no Hough found (a detector's ``rest``)
+                rest = getattr(ctx.detectors[k], "rest", None)
+                if open_(k) and rest is not None:
+                    pool[k] = tuple(ctx.candidates(k, rest(ctx, active), active, removed, lines, size))
+        return EngineState(ctx, active, taken, pool, size, seen)
+
+
+def start(mesh, params=None, *, frames=None) -> EngineState:
+    """The first state of a run: nothing taken, every kind's candidates on the whole mesh."""
+    from houghcore.io.objsize import Written
+    from houghcore.pipeline import Parameters
+
+    ctx = Context(mesh, params or Parameters(), frames)
+    active = np.ones(mesh.n_faces, bool)
+    active.setflags(write=False)
+    removed = ~active
+    size = ctx.sizer.size(removed)
+    pool = {k: tuple(ctx.propose(k, active, removed, Written(), size)) for k in ctx.kinds}
+    return EngineState(ctx, active, (), pool, size, {k: mesh.n_faces for k in ctx.kinds})
+
+
+@dataclass(frozen=True)
+class EngineResult:
+    """What a run found: the primitives in the order taken, one :class:`Candidate` each,
+    the final state and the budget (fraction of the diagonal)."""
+
+    primitives: tuple
+    steps: tuple
+    state: EngineState
+    budget: float
+
+    @property
+    def grid(self):
+        """The sphere detector's finest grid (None without spheres)."""
+        ev = self.state.context.memory.get("sphere", {}).get("grids")
+        return ev[-1] if ev else None
+
+
+def run(mesh, params=None, *, frames=None, progress=None) -> EngineResult:
+    """The one loop: accept the best candidate until none is left (see the module notes)."""
+    state = start(mesh, params, frames=frames)
+    while True:
+        if progress:
+            progress(len(state.taken), MAX_STEPS)
+        ranking = state.ranking()
+        if not ranking:
+            break
+        state = state.accept(ranking[0])
+    return EngineResult(state.primitives, state.taken, state, state.context.budget)
+
+
+def primitive_error(mesh, prim) -> float:
+    """The primitive's own two-sided Hausdorff error (its faces against the patch of its
+    surface they stand for) over the diagonal.
+
+    The patch is the projection of the faces onto the surface (radial for spheres and
+    cylinders, orthogonal for planes, :mod:`houghcore.model.patches`), so every patch point lies
+    within the surface distance of the face point it comes from: the patch-to-faces side is
+    at most the faces-to-surface side, and the error is the largest surface distance over the
+    faces. That is sampled at the vertices, centroids, edge midpoints, each kind's feature
+    points and :data:`ERROR_SAMPLES` area-uniform points (fixed seed), as in
+    :func:`houghcore.assess.error.hausdorff`.
+    """
+    from houghcore.model.patches import face_areas, draw_samples, surface_kind
+    from houghcore.detectors.regions import GEOMETRY
+
+    v = np.asarray(mesh.vertices, np.float64)
+    f = np.asarray(mesh.faces, np.int64)[np.asarray(prim.faces, np.int64)]
+    tri = v[f]
+    pts = [tri.reshape(-1, 3), tri.mean(axis=1), 0.5 * (tri + np.roll(tri, -1, axis=1)).reshape(-1, 3),
+           surface_kind(prim).features(prim, tri)]
+    areas = face_areas(v, f)
+    if areas.sum() > 0:
+        pts.append(draw_samples(v, f, areas, ERROR_SAMPLES, np.random.default_rng(0))[0])
+    d = GEOMETRY[prim.kind].distance(prim, np.concatenate(pts))   # to the surface: the patch is
+    return float(d.max() / mesh.diagonal) if len(d) else 0.0       # the faces' projection on it
+
+
+__all__ = ["Candidate", "Context", "DEFAULT_MAX_ERROR", "Detector", "EngineResult", "EngineState", "OBJECTIVES",
+           "all_kinds", "budget_of", "check_kinds", "objective_of", "primitive_error", "register", "registered",
+           "run", "start"]

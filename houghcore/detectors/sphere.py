@@ -1,0 +1,452 @@
+"""A sphere for an accumulator peak: sub-cube centre, the paper's radius rule, refit, faces.
+
+Steps, each kept visible in :class:`SphereFit`:
+
+1. **Candidates**: the faces whose normal lines pass within ``candidate_pad`` cubes of the
+   peak cube's centre (votes split across neighbouring cubes are gathered again).
+2. **Sub-cube centre**: the least-squares point nearest the candidate lines, reweighted so
+   that lines far from it stop pulling (:func:`nearest_point_to_lines`).
+3. **The paper's radius rule**: grow a sphere about that centre C from radius ``s``; F_A(r)
+   counts the inside faces (centroid within r) whose normal line hits C (passes within the
+   cube's circumradius of it), F_B(r) those whose line misses; the radius is the smallest r
+   where F_A - F_B is largest (:func:`radius_curve`). When noise leaves F_A - F_B <= 0
+   everywhere, the hit ball is doubled (up to 8 times the cube) and the rule applied again.
+4. **Refit**: a robust geometric least-squares sphere through the vertices of the F_A faces,
+   then alternating assignment and refit (:func:`fit_sphere_points`).
+5. **Assignment**: a face belongs to the sphere when all its vertices lie within a tolerance
+   of the surface (three robust standard deviations of the inliers' residuals, at least
+   ``min_tolerance * r``) and its normal is within an angle of the radial direction with the
+   sphere's orientation (zero-area faces need only the vertex test); connected patches that
+   are tiny beside the largest one are dropped (:func:`assign_faces`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from houghcore.detectors import _sphere_kernels as K
+from houghcore.vote.grid import VoxelGrid
+from houghcore.vote.normals import FaceFrames
+from houghcore.model.primitives import Sphere
+from houghcore.typed import Bool, Faces, Float, Int, Points
+
+MAD_TO_SIGMA = 1.4826
+
+
+@dataclass(frozen=True)
+class SphereOptions:
+    """Tuning of the sphere step; the defaults hold for every kind of mesh the tests build.
+
+    Parameters
+    ----------
+    candidate_pad : float
+        Lines within this many cubes of the peak cube's centre are candidates.
+    min_faces : int
+        A sphere must replace at least this many faces.
+    tolerance_sigmas : float
+        Vertices within this many robust standard deviations of the surface are on it.
+    min_tolerance : float
+        The distance tolerance is at least this fraction of the radius.
+    min_angle, max_angle : float
+        Bounds, in degrees, of the allowed angle between a face normal and the radial direction.
+    min_patch : float
+        Connected patches with fewer faces than this fraction of the largest patch are dropped.
+    iterations : int
+        Assignment / refit rounds. (No more: each round's distance tolerance comes from the
+        last round's faces, so extra rounds let a sphere creep over a rounded body.)
+    min_curvature : float
+        Least median of ``r |n_i - n_j| / |c_i - c_j|`` over neighbouring faces (1 on a
+        sphere, 0 on a plane): flat clutter that happens to lie near a sphere is no sphere.
+    """
+
+    candidate_pad: float = 2.0
+    min_faces: int = 8
+    tolerance_sigmas: float = 3.0
+    min_tolerance: float = 2e-3
+    min_angle: float = 20.0
+    max_angle: float = 60.0
+    min_patch: float = 0.05
+    iterations: int = 4
+    min_curvature: float = 0.4
+
+
+@dataclass(frozen=True)
+class RadiusCurve:
+    """The paper's radius criterion about a centre: F_A(r), F_B(r) sampled for plotting.
+
+    ``radius`` is the exact arg-max over all face distances, not over the samples.
+    """
+
+    radii: Float
+    fa: Int
+    fb: Int
+    radius: float
+    hit_radius: float
+    best_score: int
+
+    @property
+    def score(self) -> Int:
+        return self.fa - self.fb
+
+
+@dataclass(frozen=True)
+class SphereFit:
+    """Everything the sphere step found for one peak."""
+
+    sphere: Sphere
+    cell: tuple[int, int, int]
+    votes: float
+    seed_center: Float            # the sub-cube centre (least-squares point of the lines)
+    curve: RadiusCurve
+    tolerance: float              # distance tolerance used for the assignment
+    max_angle: float              # degrees
+    rms: float                    # RMS distance of the assigned vertices to the sphere
+    candidates: Int = field(repr=False, default_factory=lambda: np.zeros(0, np.int64))
+
+    @property
+    def faces(self) -> Int:
+        return self.sphere.faces
+
+
+# --------------------------------------------------------------------------- centre
+def nearest_point_to_lines(points: Points, directions: Points, *, weights: Float | None = None) -> Float | None:
+    """Least-squares point nearest the lines ``p_i + t d_i`` (unit ``d_i``); None if degenerate.
+
+    Solves ``sum w_i (I - d_i d_i^T) x = sum w_i (I - d_i d_i^T) p_i``.
+    """
+    d = np.asarray(directions, dtype=np.float64)
+    p = np.asarray(points, dtype=np.float64)
+    w = np.ones(len(d)) if weights is None else np.asarray(weights, dtype=np.float64)
+    if len(d) < 2 or w.sum() <= 0:
+        return None
+    return _solve_lines(p, d, w)
+
+
+def _solve_lines(p: Points, d: Points, w: Float, origin=(0.0, 0.0, 0.0)) -> Float | None:
+    """The nearest point to the lines, relative to ``origin``; None if degenerate."""
+    A, b = K.line_system(p, d, origin, w)
+    ev = np.linalg.eigvalsh(A)
+    if ev[0] <= 1e-6 * max(ev[-1], 1e-300):
+        return None                               # (nearly) parallel lines: no point
+    return np.linalg.solve(A, b)
+
+
+def robust_line_center(points: Points, directions: Points, start: Float, *, scale: float,
+                       iterations: int = 8) -> Float:
+    """Reweighted least-squares point of the lines, starting near ``start``.
+
+    Lines farther than ``max(2.5 sigma, scale)`` from the current point get no weight
+    (sigma from the median line distance), so clutter crossing the block stops pulling.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    d = np.asarray(directions, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3 or d.shape != p.shape:
+        raise ValueError(f"points and directions must both be (n, 3), got {p.shape}, {d.shape}")
+    c = np.asarray(start, dtype=np.float64)
+    for it in range(iterations):
+        dist = K.line_distances(p, d, c)
+        if it == 0 and not np.isfinite(dist).all() and np.any(np.linalg.norm(d, axis=1) == 0):
+            raise ValueError("a line has a zero direction")
+        sigma = MAD_TO_SIGMA * np.median(dist) if len(dist) else 0.0
+        w = (dist <= max(2.5 * sigma, scale)).astype(np.float64)
+        # local coordinates about c keep precision far from the origin
+        x = None if len(d) < 2 or w.sum() <= 0 else _solve_lines(p, d, w, c)
+        if x is None:
+            break
+        c = c + x
+        if np.linalg.norm(x) < 1e-9 * scale:
+            break
+    return c
+
+
+# --------------------------------------------------------------------------- radius
+def radius_curve(centroids: Points, line_dist: Float, center: Float, *, cell_size: float,
+                 hit_radius: float, active: Bool, samples: int = 256) -> RadiusCurve:
+    """The paper's rule: the smallest r >= s where F_A(r) - F_B(r) is largest."""
+    active = np.asarray(active, bool)
+    d = K.distances(np.asarray(centroids)[active], center)
+    return _radius_curve(d, np.asarray(line_dist)[active] <= hit_radius, cell_size=cell_size,
+                         hit_radius=hit_radius, samples=samples)
+
+
+def _radius_curve(d: Float, hit: Bool, *, cell_size: float, hit_radius: float,
+                  samples: int = 256) -> RadiusCurve:
+    """:func:`radius_curve` from the faces' distances ``d`` to C and whether their line hits C.
+
+    Notes
+    -----
+    F_A(r) - F_B(r) only rises at the distance of a hit face, so its first maximum over the
+    face distances ``>= s`` is at the smallest of them or at a hit distance: two sorts (hit
+    and miss distances) and a binary search of those candidates give the arg-max exactly,
+    without ordering all faces together.
+    """
+    s = float(cell_size)
+    dh, dm = np.sort(d[hit]), np.sort(d[~hit])
+    hits_from_s = dh[np.searchsorted(dh, s, side="left"):]
+    misses_from_s = dm[np.searchsorted(dm, s, side="left"):]
+    if len(hits_from_s) or len(misses_from_s):
+        smallest = min(hits_from_s[:1].tolist() + misses_from_s[:1].tolist())
+        cand = hits_from_s if len(hits_from_s) and hits_from_s[0] == smallest else np.r_[smallest, hits_from_s]
+        score = (np.searchsorted(dh, cand, side="right") - np.searchsorted(dm, cand, side="right"))
+        best = int(np.argmax(score))
+        radius, best_score = float(cand[best]), int(score[best])
+        if best_score <= 0:
+            radius = s
+    else:
+        radius, best_score = s, 0
+    rmax = max(dh[-1:].tolist() + dm[-1:].tolist()) if len(d) else s
+    radii = np.linspace(s, max(rmax, s), samples)
+    fa = np.searchsorted(dh, radii, side="right").astype(np.int64)
+    fb = np.searchsorted(dm, radii, side="right").astype(np.int64)
+    return RadiusCurve(radii, fa, fb, radius, float(hit_radius), best_score)
+
+
+# --------------------------------------------------------------------------- refit
+def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None,
+                      f_scale: float | None = None, max_points: int = 200_000,
+                      iterations: int = 50) -> tuple[Float, float, float]:
+    """Geometric least-squares sphere through points: ``(center, radius, rms)``.
+
+    An algebraic (Kasa) fit, or ``init``, seeds a robust Gauss-Newton refinement of the
+    distances ``|p - c| - r`` (iteratively reweighted with the soft-L1 loss of scale
+    ``f_scale``). Coordinates are centred and scaled first, so the fit is the same in any unit
+    and far from the origin. More than ``max_points`` points are thinned by a fixed stride.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) < 4:
+        raise ValueError(f"a sphere fit needs at least 4 points, got {len(p)}")
+    if len(p) > max_points:
+        p = p[:: int(np.ceil(len(p) / max_points))]
+    mid = p.mean(axis=0)
+    q = p - mid
+    unit = float(np.sqrt((q * q).sum(axis=1).mean())) or 1.0
+    q /= unit
+    if init is None:
+        A = np.column_stack([2 * q, np.ones(len(q))])
+        sol, *_ = np.linalg.lstsq(A, (q * q).sum(axis=1), rcond=None)
+        c = sol[:3]
+        r = float(np.sqrt(max(sol[3] + c @ c, 1e-12)))
+    else:
+        c = (np.asarray(init[0], dtype=np.float64) - mid) / unit
+        r = float(init[1]) / unit
+    fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
+    # soft-L1 IRLS Gauss-Newton on |q - c| - r until a step is below 1e-10 (coordinates are
+    # scaled to about 1), all rounds in one compiled call
+    c, r = K.sphere_fit(q, c, r, fs, iterations)
+    r = abs(r)
+    res = np.linalg.norm(q - c, axis=1) - r
+    rms = float(np.sqrt(np.mean(res ** 2))) * unit
+    return c * unit + mid, r * unit, rms
+
+
+# --------------------------------------------------------------------------- assignment
+def radial_cosines(frames: FaceFrames, center: Float) -> Float:
+    """Cosine between each face normal and the direction from ``center`` to its centroid."""
+    return K.radial_cosines(frames.centroids, frames.normals, center)
+
+
+def orientation(cosines: Float) -> int:
+    """+1 when the faces point outwards, -1 inwards, 0 when mixed (then |cos| is used)."""
+    if len(cosines) == 0:
+        return 0
+    out = float(np.mean(cosines > 0))
+    return 1 if out >= 0.8 else (-1 if out <= 0.2 else 0)
+
+
+def assign_faces(vertex_residual: Float, faces: Faces, frames: FaceFrames, cosines: Float, *,
+                 tolerance: float, max_angle: float, sign: int, allowed: Bool,
+                 min_patch: float = 0.05) -> Int:
+    """Faces on the sphere: vertices within ``tolerance``, normal within ``max_angle``."""
+    return _assign(vertex_residual, faces, frames.valid, cosines, tolerance=tolerance, max_angle=max_angle,
+                   sign=sign, allowed=allowed, min_patch=min_patch)
+
+
+def _assign(vertex_residual, faces, valid, cosines, *, tolerance, max_angle, sign, allowed, min_patch):
+    """:func:`assign_faces` given the faces' ``valid`` flags; a face whose patch (faces
+    sharing vertices) is smaller than ``min_patch`` times the largest is dropped."""
+    faces = np.asarray(faces)
+    allowed = np.broadcast_to(np.asarray(allowed, bool), (len(faces),))
+    on = K.on_sphere(vertex_residual, faces, valid, cosines, tolerance=tolerance,
+                     cmin=np.cos(np.radians(max_angle)), sign=sign, allowed=allowed)
+    idx = np.flatnonzero(on)
+    if len(idx) == 0 or min_patch <= 0:
+        return idx
+    return idx[K.big_patches(faces, idx, len(vertex_residual), min_patch)]
+
+
+def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid: VoxelGrid,
+                       cell, *, votes: float = 0.0, active: Bool | None = None,
+                       options: SphereOptions | None = None) -> SphereFit | None:
+    """The sphere of the peak cube ``cell``, or None when no sphere of enough faces is there.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    frames : FaceFrames
+        Centroids and normals of ``faces``.
+    grid : VoxelGrid
+    cell : (3,) int
+    votes : float
+        The peak's votes (kept for the record).
+    active : (m,) bool, optional
+        Faces still in the mesh (not yet replaced); default all.
+    """
+    opt = options or SphereOptions()
+    s = grid.cell_size
+    m = len(faces)
+    alive = np.ones(m, bool) if active is None else np.asarray(active, bool)
+    voting = alive & frames.valid
+    cell = tuple(int(v) for v in cell)
+    peak_center = grid.cell_center(cell)
+
+    # 1-2. candidates and the sub-cube centre (line distances are inf for faces that do not vote)
+    dist0 = K.line_distances(frames.centroids, frames.normals, peak_center, voting)
+    cand = np.flatnonzero(dist0 <= opt.candidate_pad * s)
+    if len(cand) < opt.min_faces:
+        return None
+    center = robust_line_center(frames.centroids[cand], frames.normals[cand], peak_center, scale=s)
+    if np.linalg.norm(center - peak_center) > 2 * opt.candidate_pad * s:
+        center = peak_center                       # the lines do not meet near this cube
+
+    # 3. the paper's radius rule about C
+    line_dist = K.line_distances(frames.centroids, frames.normals, center, voting)
+    dc = K.distances(frames.centroids, center)
+    dc_voting, line_dist_voting = dc[voting], line_dist[voting]
+    hit_radius = 0.5 * np.sqrt(3.0) * s
+    for _ in range(4):
+        curve = _radius_curve(dc_voting, line_dist_voting <= hit_radius, cell_size=s, hit_radius=hit_radius)
+        if curve.best_score >= opt.min_faces:       # noisy normals miss C: widen the hit radius
+            break
+        hit_radius *= 2.0
+    if curve.best_score <= 0:
+        return None
+
+    # 4. refit, seeded by the F_A faces at the chosen radius
+    seed_faces = np.flatnonzero(voting & (line_dist <= curve.hit_radius) & (dc <= curve.radius))
+    if len(seed_faces) < opt.min_faces:
+        return None
+    pts = vertices[_used(faces, seed_faces, len(vertices))]
+    r_seed = float(np.median(np.linalg.norm(pts - center, axis=1)))
+    try:
+        c, r, _ = fit_sphere_points(pts, init=(center, r_seed), f_scale=0.05 * r_seed)
+    except ValueError:
+        return None
+    # the sphere must stay where the lines meet, and no larger than the grid
+    limits = (center, max(2 * opt.candidate_pad * s, 0.5 * r_seed), float(np.linalg.norm(grid.bounds[1] - grid.bounds[0])))
+    fit = _refine(vertices, faces, frames, alive, seed_faces, c, r, opt, limits)
+    if fit is None:
+        return None
+    c, r, assigned, tol, angle, sign = fit
+    kappa = curvature_consistency(frames, assigned, c, r)
+    if kappa < opt.min_curvature:
+        return None
+    vres = np.linalg.norm(vertices[_used(faces, assigned, len(vertices))] - c, axis=1) - r
+    rms = float(np.sqrt(np.mean(vres ** 2)))
+    sphere = Sphere(c, r, assigned, info={
+        "votes": float(votes), "cell": list(cell),
+        "paper_radius": curve.radius, "seed_center": [float(v) for v in center],
+        "tolerance": tol, "max_angle": angle, "rms": rms, "orientation": sign, "curvature": kappa,
+    })
+    return SphereFit(sphere=sphere, cell=cell, votes=float(votes), seed_center=center, curve=curve,
+                     tolerance=tol, max_angle=angle, rms=rms, candidates=cand)
+
+
+#: Faces whose neighbours the curvature test looks at, at most (evenly spread over the sphere).
+CURVATURE_QUERIES = 20_000
+
+
+def curvature_consistency(frames: FaceFrames, faces: Int, center: Float, radius: float, *,
+                          neighbours: int = 3) -> float:
+    """Median of ``r |n_i - n_j| / |c_i - c_j|`` over each face (up to
+    :data:`CURVATURE_QUERIES`, evenly spread) and its nearest faces.
+
+    On a sphere of radius r the normals turn as fast as the centroids move, so the ratio is
+    about 1 (more under noise); on planes it is 0. Neighbours are found by centroid
+    (a KD-tree), so unwelded meshes work too. Normals are first turned to face away from
+    ``center``, so orientation does not matter.
+    """
+    from scipy.spatial import cKDTree
+
+    idx = np.asarray(faces)[frames.valid[faces]]
+    if len(idx) < 2:
+        return 0.0
+    c = frames.centroids[idx]
+    n = frames.normals[idx] * np.where(np.einsum("ij,ij->i", frames.normals[idx], c - center) < 0, -1.0, 1.0)[:, None]
+    k = min(neighbours + 1, len(idx))
+    rows = np.arange(0, len(idx), -(-len(idx) // CURVATURE_QUERIES))   # evenly spread: a median needs no more
+    dist, j = cKDTree(c).query(c[rows], k=k)   # one thread: no Python threads started from the core
+    return float(np.median(K.neighbour_ratios(n, j.reshape(len(rows), k), dist.reshape(len(rows), k), radius, rows)))
+
+
+def _compact(faces: Faces, n_vertices: int, index: Int | None = None) -> tuple[Int, Faces]:
+    """The vertices ``faces[index]`` use (ascending) and those faces re-indexed into them."""
+    used = K.used_vertices(faces, n_vertices, index)
+    remap = np.full(n_vertices, -1, np.int64)
+    remap[used] = np.arange(len(used))
+    return used, remap[faces if index is None else faces[index]]
+
+
+def _used(faces: Faces, which: Int, n_vertices: int) -> Int:
+    """Indices of the vertices the faces ``which`` use, ascending."""
+    which = np.asarray(which)
+    return K.used_vertices(faces, n_vertices, np.flatnonzero(which) if which.dtype == bool else which)
+
+
+def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
+    """Alternate assignment and refit; faces are looked at only near the sphere.
+
+    ``limits = (seed centre, max drift, max radius)``: a fit whose centre leaves the place
+    where the normal lines meet, or that grows larger than the grid (a plane seen as a huge
+    sphere), is no sphere of this peak. Returns ``(center, radius, faces, tolerance,
+    max_angle, orientation)`` or None.
+    """
+    tol, angle, sign = 0.0, opt.max_angle, 0
+    region = None
+    seed_c, max_drift, max_r = limits
+    for it in range(opt.iterations):
+        if not (np.isfinite(r) and 0 < r <= max_r and np.linalg.norm(c - seed_c) <= max_drift):
+            return None
+        if region is None or np.linalg.norm(c - region_c) + r > region_r:
+            # faces whose centroid can be on the sphere: within 2 r of its centre
+            region_c, region_r = c.copy(), 2.0 * r
+            region = np.flatnonzero(alive & (K.distances(frames.centroids, c) <= region_r))
+            rverts, local = _compact(faces, len(vertices), region)
+            in_region = np.full(len(faces), -1, np.int64)
+            in_region[region] = np.arange(len(region))
+            valid = frames.valid[region]
+        vres = K.distances(vertices, c, rverts) - r
+        raw = K.radial_cosines(frames.centroids, frames.normals, c, region)
+        # the angle test sees normals averaged over each face's 1-ring: a fine noisy scan's
+        # face normals scatter by tens of degrees, their ring average by a few. As oriented
+        # in the file when that is consistent, else each turned away from c first.
+        signed, unsigned = K.ring_cosines(local, len(rverts), frames.centroids, frames.normals, frames.areas,
+                                          region, c, raw)
+        pos = in_region[assigned]
+        pos = pos[pos >= 0]
+        if len(pos) < opt.min_faces:
+            return None
+        inl = _used(local, pos, len(rverts))
+        sigma = MAD_TO_SIGMA * float(np.median(np.abs(vres[inl])))
+        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
+        vpos = pos[valid[pos]]
+        sign = orientation(signed[vpos])
+        cos = signed if sign else unsigned
+        ang = np.degrees(np.arccos(np.clip(sign * cos[vpos] if sign else np.abs(cos[vpos]), -1, 1)))
+        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) \
+            if len(ang) else opt.max_angle
+        new = region[_assign(vres, local, valid, cos, tolerance=tol, max_angle=angle, sign=sign,
+                             allowed=np.ones(len(region), bool), min_patch=opt.min_patch)]
+        if len(new) < opt.min_faces:
+            return None
+        converged = len(new) == len(assigned) and np.array_equal(new, assigned)
+        assigned = new
+        if converged or it == opt.iterations - 1:
+            break                                   # (c, r) is the sphere these faces were assigned to
+        try:
+            c, r, _ = fit_sphere_points(vertices[_used(faces, assigned, len(vertices))], init=(c, r),
+                                        f_scale=max(tol, 1e-12))
+        except ValueError:
+            return None
+    return c, r, assigned, tol, angle, sign

@@ -1,0 +1,1 @@
+"""Tori: the tube radius from the principal curvatures, the centre circle, the refit."""

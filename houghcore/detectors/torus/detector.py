@@ -1,0 +1,346 @@
+"""Tori by Hough transforms of the normal lines: the tube radius from the principal
+curvatures, the axis on the direction sphere, the circle of centres in the axial half-plane;
+a robust refit of the vertices closes it.
+
+A torus is a circle of radius ``r`` (the tube) swept about an axis at distance ``R``. Its
+normal line at a point passes through the circle of centres (at distance ``r``: the focal
+point of the meridian curvature) and so meets the axis. The curvatures live in
+:mod:`houghcore.detectors._curvature`, the surface and its refit in :mod:`houghcore.detectors.torus.fit` (their
+public names are importable from here); this module holds the options, the Hough steps, the
+gates and the rounds (:func:`find_tori`). Steps:
+
+1. **Principal curvatures** (:func:`principal_curvatures`): per face, the shape operator
+   ``dn = S dp`` fitted over its nearest faces gives the two principal curvatures and
+   directions. Umbilic faces (spheres, planes) are left out.
+2. **Tube-radius Hough**: a histogram of the principal radii ``1 / |kappa|`` (log scale,
+   area-weighted) peaks at the tube radius ``r`` (every face of a torus has it). The faces
+   holding a radius of a peak give their focal points ``q = p - n / kappa`` (on the circle
+   of centres) and their other principal direction ``f`` (along the parallel circle).
+3. **Axis Hough**: the parallel directions of a torus are all perpendicular to its axis, so
+   pairs of faces vote for ``f_i x f_j`` on the direction sphere
+   (:func:`houghcore.detectors.cylinder.axis.direction_hough`, as the cylinder step does with normals; the
+   parallel directions of a cylinder are one direction and cast no vote).
+4. **Circle of centres**: across the axis the projected normal lines pass through its trace
+   (the 2-D line Hough of :mod:`houghcore.detectors.cylinder.circle`); in the axial half-plane the focal
+   points ``(rho, z)`` vote in a 2-D histogram whose peak is ``(R, z_centre)``. Spheres,
+   cylinders and cones have their focal points on the axis (``R = 0``) and fail here.
+5. **Refit** (:func:`fit_torus_points`): robust least squares of
+   ``|(rho - R, z)| - r`` over centre, axis and both radii; then the faces within three
+   robust sigmas whose normal agrees, in connected patches, and the gates (turn about the
+   axis and about the tube, ``R >= min_major * r``, coverage of the patch claimed, no sphere
+   as good).
+
+Notes
+-----
+The work is in the detector's local frame (:mod:`houghcore.detectors._inputs`); results are in
+world coordinates.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houghcore.detectors._assign import vertex_areas, weighted_median
+from houghcore.detectors.cylinder.axis import direction_hough
+from houghcore.detectors.cylinder.circle import circle_hough, circle_peaks, line_distances_2d, robust_centre_2d
+from houghcore.detectors._curvature import principal_curvatures
+from houghcore.detectors.cylinder.gates import angular_span
+from houghcore.detectors._inputs import check_options, local_inputs
+from houghcore.detectors.directions import direction_grid, direction_peaks, smooth_directions
+from houghcore.vote.normals import FaceFrames
+from houghcore.model.primitives import Torus, plane_basis
+from houghcore.detectors.sphere import MAD_TO_SIGMA, assign_faces, fit_sphere_points
+from houghcore.detectors.torus.fit import fit_torus_points, torus_cosines, torus_residuals
+from houghcore.typed import Bool, Faces, Float, Int, Points
+
+__all__ = ["TorusFit", "TorusOptions", "find_tori", "fit_torus_points", "principal_curvatures", "torus_residuals"]
+
+
+@dataclass(frozen=True)
+class TorusOptions:
+    """Tuning of the torus step.
+
+    Parameters
+    ----------
+    neighbours : int
+        Faces (nearest centroids) the shape operator of a face is fitted over.
+    min_angle, max_angle : float
+        Degrees: neighbours whose normal turns more than ``max_angle`` from the face's are left
+        out of its shape operator; ``min_angle`` is unused (kept for the options' checks).
+    min_anisotropy : float
+        Faces whose principal curvatures differ by less than this fraction of the larger are
+        umbilic (spheres, planes) and left out.
+    radius_bin, num_radii : float, int
+        Width of the tube-radius histogram's bins (natural log) and peaks tried.
+    directions, smoothing, peak_separation, levels, pairs, axis_candidates
+        The axis Hough (as :class:`houghcore.detectors.cylinder.detector.CylinderOptions`).
+    resolution, max_lines : int
+        Cells of the 2-D Hough across the axis along its longer side; lines voting in it.
+    min_faces : int
+    tolerance_sigmas, min_tolerance, max_tolerance : float
+        Distance tolerance: robust sigmas, at least ``min_tolerance`` and at most
+        ``max_tolerance`` times the tube radius.
+    max_normal, min_patch : float
+        Degrees between a face normal and the torus's; smallest patch kept (fraction).
+    min_arc, min_tube, min_major, min_coverage : float
+        Gates: degrees of turn about the axis and of the normals about the tube; ``R / r``;
+        the assigned area over the area of the torus patch (both spans) the primitive claims.
+    max_rounds : int
+    """
+
+    neighbours: int = 8
+    min_angle: float = 0.0
+    max_angle: float = 40.0
+    min_anisotropy: float = 0.3
+    radius_bin: float = 0.06
+    num_radii: int = 3
+    directions: int = 4096
+    smoothing: float = 1.0
+    peak_separation: float = 6.0
+    levels: int = 5
+    pairs: int = 2
+    axis_candidates: int = 3
+    resolution: int = 96
+    max_lines: int = 2000
+    min_faces: int = 16
+    tolerance_sigmas: float = 3.0
+    min_tolerance: float = 5e-3
+    max_tolerance: float = 0.06
+    max_normal: float = 25.0
+    min_patch: float = 0.05
+    min_arc: float = 45.0
+    min_tube: float = 15.0
+    min_major: float = 0.2
+    min_coverage: float = 0.5
+    max_rounds: int = 3
+
+    def __post_init__(self) -> None:
+        check_options(self)
+
+
+@dataclass(frozen=True)
+class TorusFit:
+    """What the torus step found for one torus."""
+
+    torus: Torus
+    seed_axis: Float
+    seed_center: Float
+    seed_radii: tuple
+    tolerance: float               # world units
+    rms: float                     # world units
+    arc: float                     # degrees of turn covered
+
+    @property
+    def faces(self) -> Int:
+        return self.torus.faces
+
+
+def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
+    """Alternate refit and assignment (local units); None when the faces are no torus."""
+    assigned = seed
+    tol = 0.0
+    for it in range(5):
+        used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
+        c, a, big, small, _ = fit_torus_points(v[used], init=(c, a, big, small), weights=vw,
+                                               f_scale=max(tol, 0.01 * small))
+        if not (np.all(np.isfinite(c)) and 0 < small and big >= opt.min_major * small and big < 2.0):
+            return None
+        res = torus_residuals(v, c, a, big, small)
+        sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
+        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * small)
+        if tol > opt.max_tolerance * small:
+            return None                               # the faces are no torus of this tube
+        cos = torus_cosines(loc, c, a, big)
+        sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
+        new = assign_faces(res, ff, loc, cos, tolerance=tol, max_angle=opt.max_normal, sign=sign, allowed=alive,
+                           min_patch=opt.min_patch)
+        if len(new) < opt.min_faces:
+            return None
+        done = np.array_equal(new, assigned)
+        assigned = new
+        if done:
+            break
+    return c, a, big, small, assigned, tol
+
+
+def _span(angles: Float) -> float:
+    """Radians of the circle the angles cover (2 pi minus the largest gap)."""
+    phi = np.sort(angles)
+    if len(phi) < 2:
+        return 0.0
+    return float(2 * np.pi - np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi])).max())
+
+
+def _gates(v, ff, loc, assigned, c, a, big, small, tol, opt):
+    """``(rms, arc)`` when the faces pass every gate, else None."""
+    used = np.unique(ff[assigned].reshape(-1))
+    if tol > opt.max_tolerance * small or big < opt.min_major * small:
+        return None
+    arc = angular_span(loc, assigned, c, a)
+    if arc < opt.min_arc:
+        return None
+    ok = assigned[loc.valid[assigned]]
+    p = loc.centroids[ok] - c
+    t = p @ a
+    radial = p - t[:, None] * a
+    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
+    tube = _span(np.arctan2(loc.normals[ok] @ a, np.einsum("ij,ij->i", loc.normals[ok], radial)))
+    if np.degrees(tube) < opt.min_tube:
+        return None                                   # the normals do not turn about the tube: a ring
+    # the area of the patch the spans claim, at most (the tube span centred on the outer equator)
+    claimed = np.radians(arc) * small * (big * tube + 2 * small * np.sin(min(tube, 2 * np.pi) / 2))
+    if loc.areas[assigned].sum() < opt.min_coverage * claimed:
+        return None                                   # patches far apart are no torus between them
+    pts = np.concatenate([v[used], loc.centroids[assigned]])     # centroids: faceted bands fit many surfaces
+    rms = float(np.sqrt(np.mean(torus_residuals(v[used], c, a, big, small) ** 2)))
+    both = float(np.sqrt(np.mean(torus_residuals(pts, c, a, big, small) ** 2)))
+    try:
+        _, _, sphere_rms = fit_sphere_points(pts)
+    except ValueError:
+        sphere_rms = np.inf
+    if sphere_rms <= 1.25 * both:
+        return None                                   # a sphere: the sphere step's
+    return rms, arc
+
+
+def _circle_seeds(loc, alive, cand, q, a, opt):
+    """Seeds ``(centre, R, seed faces)`` about axis ``a``: the axis trace by the line Hough of
+    the projected normals, then the peak of the focal points in the axial half-plane."""
+    u, w_ = plane_basis(a)
+    p2 = np.stack([loc.centroids[cand] @ u, loc.centroids[cand] @ w_], 1)
+    d2 = np.stack([loc.normals[cand] @ u, loc.normals[cand] @ w_], 1)
+    lens = np.linalg.norm(d2, axis=1)
+    keep = lens > 0.2                                 # near the top and bottom the lines lose their way
+    p2, d2, wts = p2[keep], d2[keep] / lens[keep, None], loc.areas[cand][keep] * lens[keep]
+    if len(p2) < opt.min_faces:
+        return
+    lo, hi = p2.min(axis=0), p2.max(axis=0)
+    ext = float(max(hi - lo)) or 1.0
+    lo, hi = lo - 0.25 * ext, hi + 0.25 * ext
+    cell = float(max(hi - lo)) / opt.resolution
+    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    step = int(np.ceil(len(p2) / opt.max_lines))
+    acc = circle_hough(p2[::step], d2[::step], wts[::step], origin=lo, cell=cell, shape=shape)
+    for c2 in lo + cell * (circle_peaks(acc, num_peaks=2) + 0.5):
+        near = line_distances_2d(p2, d2, c2) <= 4 * cell
+        if near.sum() < opt.min_faces:
+            continue
+        c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
+        x0 = c3[0] * u + c3[1] * w_
+        rel = q - x0
+        z = rel @ a
+        rho = np.linalg.norm(rel - z[:, None] * a, axis=1)
+        zlo = float(z.min())
+        ij = np.floor(np.stack([rho, z - zlo], 1) / cell).astype(np.int64)
+        shape2 = tuple(int(x) + 1 for x in ij.max(axis=0))
+        if shape2[0] * shape2[1] > 4_000_000:
+            continue
+        from scipy import ndimage
+
+        hist = np.bincount(ij[:, 0] * shape2[1] + ij[:, 1], weights=loc.areas[cand],
+                           minlength=shape2[0] * shape2[1]).reshape(shape2)
+        hist = ndimage.gaussian_filter(hist, 1.0, mode="constant")
+        i, k = np.unravel_index(int(np.argmax(hist)), shape2)
+        big, zc = (i + 0.5) * cell, (k + 0.5) * cell + zlo
+        seed = cand[np.hypot(rho - big, z - zc) <= 3 * cell]
+        seed = seed[alive[seed]]
+        if len(seed) >= opt.min_faces and big > 2 * cell:
+            yield x0 + zc * a, big, seed
+
+
+def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,
+              options: TorusOptions | None = None) -> list[TorusFit]:
+    """Tori of the mesh by the tube-radius, axis and circle Hough transforms (module notes).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    frames : FaceFrames
+    active : (m,) bool, optional
+        Faces that may be taken; default all.
+    options : TorusOptions, optional
+
+    Returns
+    -------
+    list of TorusFit
+        In the order found; no two share a face.
+    """
+    opt = options or TorusOptions()
+    inp = local_inputs(vertices, faces, frames, active)
+    v, ff, loc, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
+    grid = direction_grid(opt.directions)
+    fits: list[TorusFit] = []
+    failed: set = set()
+    for _ in range(opt.max_rounds):
+        live = np.flatnonzero(alive & loc.valid)
+        if len(live) < opt.min_faces:
+            break
+        kap, dirs = principal_curvatures(loc.centroids[live], loc.normals[live], neighbours=opt.neighbours,
+                                         max_angle=opt.max_angle)
+        big_k = np.abs(kap).max(axis=1)
+        aniso = np.abs(kap[:, 1] - kap[:, 0]) >= opt.min_anisotropy * np.maximum(big_k, 1e-300)
+        curved = np.abs(kap) > 1.0                    # radius below the diagonal
+        use = aniso[:, None] & curved
+        if use.sum() < opt.min_faces:
+            break
+        logr = -np.log(np.abs(kap[use]))
+        w = np.broadcast_to(loc.areas[live][:, None], kap.shape)[use]
+        lo = float(logr.min())
+        bins = np.floor((logr - lo) / opt.radius_bin).astype(np.int64)
+        from scipy import ndimage
+
+        hist = ndimage.gaussian_filter1d(np.bincount(bins, weights=w), 1.0, mode="constant")
+        peaks = np.flatnonzero((hist >= ndimage.maximum_filter1d(hist, 5, mode="constant")) & (hist > 0.05 * hist.max()))
+        peaks = peaks[np.argsort(-hist[peaks], kind="stable")][:opt.num_radii]
+        found = 0
+        for pk in peaks:
+            r0 = float(np.exp(lo + (pk + 0.5) * opt.radius_bin))
+            if round(np.log(r0) / opt.radius_bin) in failed:
+                continue
+            before = len(fits)
+            match = use & (np.abs(-np.log(np.maximum(np.abs(kap), 1e-300)) - np.log(r0)) <= 1.5 * opt.radius_bin)
+            rows, which = np.nonzero(match)
+            order = np.unique(rows, return_index=True)[1]
+            rows, which = rows[order], which[order]
+            cand = live[rows]
+            cand_ok = alive[cand]
+            rows, which, cand = rows[cand_ok], which[cand_ok], cand[cand_ok]
+            if len(cand) < opt.min_faces:
+                continue
+            q = loc.centroids[cand] - loc.normals[cand] / kap[rows, which][:, None]
+            f = dirs[rows, 1 - which]
+            raw = direction_hough(loc.centroids[cand], f, loc.areas[cand], grid, levels=opt.levels, pairs=opt.pairs)
+            votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
+            axes = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.axis_candidates)
+            for a0 in axes.directions:
+                for c0, big0, seed in _circle_seeds(loc, alive, cand, q, a0, opt):
+                    used = np.unique(ff[seed].reshape(-1))
+                    if np.median(np.abs(torus_residuals(v[used], c0, a0, big0, r0))) > 2 * opt.max_tolerance * r0:
+                        continue                      # the seed's vertices are not on its torus
+                    try:
+                        got = _refine(v, ff, loc, alive, seed, c0, a0, big0, r0, opt)
+                    except (ValueError, np.linalg.LinAlgError):
+                        continue
+                    if got is None:
+                        continue
+                    c, a, big, small, assigned, tol = got
+                    gates = _gates(v, ff, loc, assigned, c, a, big, small, tol, opt)
+                    if gates is None:
+                        continue
+                    alive[assigned] = False
+                    info = {"tolerance": float(tol * scale), "rms": float(gates[0] * scale), "arc": float(gates[1]),
+                            "seed_minor_radius": float(r0 * scale), "seed_major_radius": float(big0 * scale)}
+                    tor = Torus(c * scale + origin, a, big * scale, small * scale, assigned, info=info)
+                    fits.append(TorusFit(tor, a0, c0 * scale + origin, (big0 * scale, r0 * scale), tol * scale,
+                                         gates[0] * scale, gates[1]))
+                    found += 1
+                    break
+                if len(fits) > before:
+                    break
+            if len(fits) == before:
+                failed.add(round(np.log(r0) / opt.radius_bin))
+        if not found:
+            break
+    return fits

@@ -1,0 +1,494 @@
+"""Write results: the simplified OBJ with one comment line per primitive, the JSON provenance
+sidecar, a tessellated preview. Every write is atomic (temporary file, fsync, rename), so a
+crash or an error never leaves a half-written or clobbered output.
+
+Notes
+-----
+The OBJ layout is ``# header`` lines (the input OBJ's own leading comments), ``v x y z``
+lines in the given printf number format, ``vt`` and ``vn`` lines when the mesh has them, one
+``#sphere cx cy cz r`` line per primitive, then ``f a b c`` lines (``f a/b/c ...`` with texture coordinates or normals) with
+1-based indices. The primitive lines are comments, so any OBJ reader loads the remaining
+mesh unchanged.
+
+The simplified OBJ (:func:`simplified_obj_text`) is self-contained: after each primitive's
+line come its boundary loops as ``#loop n t1 ... tn`` records (:mod:`houghcore.model.loops`; a
+plane's line then carries no outline), and a file with primitives ends with ``#end``, so
+``houghcore decode`` rebuilds the whole model from it alone (:mod:`houghcore.model.decode`).
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from houghcore.model.primitives import PRIMITIVE_TAGS, parse_primitive_line
+
+#: Preview formats :func:`write_preview` writes (trimesh picks the writer by extension).
+PREVIEW_FORMATS = (".glb", ".ply", ".obj", ".stl")
+#: Preview colours, RGBA: the kept mesh and the tessellated primitives.
+MESH_COLOR = (190, 190, 190, 255)
+PRIMITIVE_COLOR = (230, 120, 40, 255)
+
+_UMASK = None
+
+
+def _new_file_mode() -> int:
+    global _UMASK
+    if _UMASK is None:  # read once; os.umask can only be read by setting it
+        _UMASK = os.umask(0o022)
+        os.umask(_UMASK)
+    return 0o666 & ~_UMASK
+
+
+def atomic_write_bytes(path, data: bytes) -> int:
+    """Write ``data`` to ``path`` atomically; return the number of bytes written.
+
+    The bytes go to a temporary file in the same directory, are fsynced, and the file is
+    renamed over ``path`` (``os.replace``). On any error the temporary file is removed and
+    an existing ``path`` is left untouched. A replaced file keeps its permission bits.
+
+    Raises
+    ------
+    FileNotFoundError
+        The parent directory does not exist.
+    IsADirectoryError
+        ``path`` is a directory.
+    """
+    path = Path(path)
+    parent = path.parent
+    if not parent.is_dir():
+        raise FileNotFoundError(f"cannot write {path}: the directory {parent} does not exist")
+    if path.is_dir():
+        raise IsADirectoryError(f"cannot write {path}: it is a directory")
+    mode = path.stat().st_mode & 0o7777 if path.exists() else _new_file_mode()
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    try:  # make the rename itself durable; not possible everywhere
+        dfd = os.open(parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except OSError:
+        pass
+    return len(data)
+
+
+def atomic_write_text(path, text: str, *, encoding: str = "utf-8") -> int:
+    """:func:`atomic_write_bytes` of ``text`` encoded (newlines are written as given)."""
+    return atomic_write_bytes(path, text.encode(encoding))
+
+
+def atomic_write_npy(path, array) -> int:
+    """Save ``array`` in ``.npy`` format to exactly ``path``, atomically."""
+    buf = io.BytesIO()
+    np.save(buf, np.asarray(array), allow_pickle=False)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def _check_number_format(number_format: str) -> None:
+    try:
+        ok = isinstance(number_format % 1.5, str) and "\n" not in number_format % 1.5
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"number_format must be a printf format for one number, e.g. '%.6f', got {number_format!r}")
+
+
+def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=(), texcoords=None,
+             face_texcoords=None, file_normals=None, face_file_normals=None, texcoord_format: str | None = None,
+             normal_format: str | None = None, primitive_text: str | None = None, trailer: str = "") -> str:
+    """The OBJ text of a triangle mesh plus primitive comment lines.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    faces : (m, 3) int
+        0-based indices into ``vertices``; written 1-based.
+    primitives : sequence of Sphere
+        Each written as its ``obj_line(number_format)`` comment, between the ``v`` (``vt``,
+        ``vn``) and ``f`` lines.
+    number_format : str
+        printf format of one coordinate, e.g. the source's (``Mesh.number_format``).
+    header_lines : sequence of str
+        Comment lines at the top (``"# "`` is prepended unless a line starts with ``#``).
+    texcoords, face_texcoords : (t, k) float and (m, 3) int, optional
+        ``vt`` lines (k = 1, 2 or 3 numbers) and each corner's 0-based index into them, ``-1``
+        for a corner without one; faces are then written ``f a/b c/d e/f``.
+    file_normals, face_file_normals : (q, 3) float and (m, 3) int, optional
+        ``vn`` lines and their corner indices (``f a//c ...`` or ``f a/b/c ...``).
+    texcoord_format, normal_format : str, optional
+        printf formats of the ``vt`` and ``vn`` numbers; default ``number_format``.
+    primitive_text : str, optional
+        Written in place of the primitives' lines (the simplified OBJ's lines and loops).
+    trailer : str
+        Written after the ``f`` lines.
+
+    Returns
+    -------
+    str
+        Ends with a newline; vectorised, about a second per million faces.
+
+    Raises
+    ------
+    ValueError
+        Bad shapes, non-finite coordinates, indices out of range, or a bad number format.
+
+    Notes
+    -----
+    Texture coordinates and file normals are written as given, NaN included.
+    """
+    v = np.asarray(vertices, dtype=np.float64) if np.size(vertices) else np.zeros((0, 3))
+    f = np.asarray(faces, dtype=np.int64) if np.size(faces) else np.zeros((0, 3), np.int64)
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise ValueError(f"vertices must have shape (n, 3), got {v.shape}")
+    if f.ndim != 2 or f.shape[1] != 3:
+        raise ValueError(f"faces must have shape (m, 3), got {f.shape}")
+    if not np.isfinite(v).all():
+        raise ValueError(f"vertex {int(np.flatnonzero(~np.isfinite(v).all(axis=1))[0])} has a non-finite coordinate")
+    if len(f) and (f.min() < 0 or f.max() >= len(v)):
+        raise ValueError(f"face indices must lie in 0..{len(v) - 1}, got {f.min()}..{f.max()}")
+    texcoord_format = texcoord_format or number_format
+    normal_format = normal_format or number_format
+    for fmt in (number_format, texcoord_format, normal_format):
+        _check_number_format(fmt)
+    vt, ft = _corner_attribute("texcoords", texcoords, face_texcoords, f, (1, 2, 3))
+    vn, fn = _corner_attribute("file_normals", file_normals, face_file_normals, f, (3,))
+    head = [h if h.startswith("#") else "# " + h for h in (" ".join(str(x).splitlines()) for x in header_lines)]
+    prims = ("".join(p.obj_line(number_format) + "\n" for p in primitives) if primitive_text is None
+             else primitive_text)
+    return ("".join(line + "\n" for line in head) + number_records("v", v, number_format)
+            + number_records("vt", vt, texcoord_format) + number_records("vn", vn, normal_format)
+            + prims + _face_lines(f, ft, fn) + trailer)
+
+
+def _corner_attribute(name, values, index, faces, widths):
+    if values is None and index is None:
+        return None, None
+    if values is None or index is None:
+        raise ValueError(f"{name} and face_{name} must be given together")
+    values = np.asarray(values, dtype=np.float64)
+    index = np.asarray(index, dtype=np.int64).reshape(-1, 3) if np.size(index) == 0 else np.asarray(index, np.int64)
+    values = values.reshape(0, widths[-1]) if values.size == 0 and values.ndim != 2 else values
+    if values.ndim != 2 or values.shape[1] not in widths:
+        raise ValueError(f"{name} must have shape (t, {' or '.join(map(str, widths))}), got {values.shape}")
+    if index.shape != faces.shape:
+        raise ValueError(f"face_{name} must have the shape of faces {faces.shape}, got {index.shape}")
+    if index.size and (index.min() < -1 or index.max() >= len(values)):
+        raise ValueError(f"face_{name} must lie in -1..{len(values) - 1}, got {index.min()}..{index.max()}")
+    return values, index
+
+
+def number_records(keyword: str, values, number_format: str) -> str:
+    """``keyword x y ...`` lines of the rows of ``values`` (None: no lines)."""
+    if values is None or not len(values):
+        return ""
+    line = keyword + (" " + number_format) * values.shape[1] + "\n"
+    return (line * len(values)) % tuple(values.ravel().tolist())
+
+
+_CORNER = {0: "%d", 1: "%d/%d", 2: "%d//%d", 3: "%d/%d/%d"}
+
+
+def _face_lines(f, ft, fn) -> str:
+    """``f`` lines; each corner ``v``, ``v/vt``, ``v//vn`` or ``v/vt/vn`` as it has them."""
+    if not len(f):
+        return ""
+    if ft is None and fn is None:
+        return ("f %d %d %d\n" * len(f)) % tuple((f + 1).ravel().tolist())
+    zeros = np.zeros(f.shape, np.int64)
+    has_t = ft >= 0 if ft is not None else zeros.astype(bool)
+    has_n = fn >= 0 if fn is not None else zeros.astype(bool)
+    shape = has_t * 1 + has_n * 2                     # per corner: which of vt, vn it has
+    combo = shape @ np.array([16, 4, 1])              # per face
+    kinds = np.unique(combo)
+    lines = np.empty(len(f), object) if len(kinds) > 1 else None
+    for kind in kinds:
+        rows = np.flatnonzero(combo == kind) if lines is not None else slice(None)
+        corner = [int(kind) >> s & 3 for s in (4, 2, 0)]
+        cols = []
+        for c, k in enumerate(corner):
+            cols.append(f[rows, c] + 1)
+            if k & 1:
+                cols.append(ft[rows, c] + 1)
+            if k & 2:
+                cols.append(fn[rows, c] + 1)
+        fmt = "f " + " ".join(_CORNER[k] for k in corner) + "\n"
+        n = len(cols[0])
+        text = (fmt * n) % tuple(np.stack(cols, axis=1).ravel().tolist())
+        if lines is None:
+            return text
+        lines[rows] = text.split("\n")[:-1]
+    return "\n".join(lines.tolist()) + "\n"
+
+
+def write_obj(path, vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=(),
+              **corners) -> int:
+    """Write :func:`obj_text` to ``path`` atomically; return the file size in bytes.
+
+    ``corners`` are :func:`obj_text`'s texture-coordinate and normal keywords.
+    """
+    text = obj_text(vertices, faces, primitives=primitives, number_format=number_format, header_lines=header_lines,
+                    **corners)
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str:
+    """The exact text :func:`write_simplified` writes: the input's header comment lines, the
+    kept mesh (:func:`output_parts`: a triangle soup welded), its texture coordinates and file
+    normals, and the primitives, in the source mesh's number formats.
+
+    Parameters
+    ----------
+    mesh : houghcore.io.load.Mesh
+        The input mesh (its header lines and number formats are used).
+    simplified : houghcore.model.substitute.Simplified
+        Of ``mesh`` (``houghcore.pipeline.simplify(mesh, ...)``).
+    geometry_only : bool
+        Without the texture coordinates, file normals and header lines (the geometry the
+        decimation baseline is measured at, :func:`houghcore.assess.assessment.geometry_bytes`).
+    """
+    from houghcore.model.loops import END_RECORD, loop_records, primitive_line, primitive_loops
+    from houghcore.io.objsize import working_parts
+
+    part = output_parts(mesh, simplified)
+    style = _obj_style(mesh, part)
+    if geometry_only:
+        style = {"number_format": style["number_format"]}
+    if not part.primitives:
+        return obj_text(part.vertices, part.faces, **style)
+    wv, wf = working_parts(mesh)
+    kept = np.asarray(part.kept_vertices if len(part.faces) else np.zeros(0), np.int64)
+    loops = [primitive_loops(p, wv, wf) for p in part.primitives]
+    ids = np.concatenate([kept] + [lp for pl in loops for lp in pl])
+    written = np.unique(ids)                          # a loop's vertices stay v lines
+    faces = np.searchsorted(written, kept)[np.asarray(part.faces, np.int64)] if len(part.faces) else part.faces
+    fmt = style["number_format"]
+    block = "".join(primitive_line(p, fmt) + "\n" + loop_records(pl, written) for p, pl in zip(part.primitives, loops))
+    return obj_text(wv[written], faces, primitive_text=block, trailer=END_RECORD, **style)
+
+
+def output_parts(mesh, simplified):
+    """The vertices and faces the simplified OBJ holds: ``simplified`` itself, or when ``mesh``
+    is a triangle soup (:attr:`houghcore.io.load.Mesh.is_soup`, every STL) the kept faces on the
+    mesh welded by position (:attr:`houghcore.io.load.Mesh.soup_weld`).
+
+    Welding changes only vertex indices: the faces, their order (``kept_faces``), their corner
+    attributes and the primitives (which name input faces) are those of ``simplified``. The
+    welded vertices keep the order of the welded input, so the parts of ``simplify(mesh, [])``
+    are the whole welded mesh and those of any substitution a sub-sequence of it;
+    ``kept_vertices`` then indexes the welded vertices.
+
+    Returns
+    -------
+    houghcore.model.substitute.Simplified
+    """
+    weld = getattr(mesh, "soup_weld", None)
+    if weld is None or not len(simplified.faces):
+        return simplified
+    index, welded = weld
+    kept = np.asarray(simplified.kept_vertices, np.int64)
+    if len(kept) and kept.max() >= len(index):
+        raise ValueError(f"the simplified model refers to vertex {int(kept.max())}, the mesh has {len(index)}")
+    ids = index[kept][np.asarray(simplified.faces, np.int64)]
+    used = np.unique(ids)
+    remap = np.full(len(welded), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    return replace(simplified, vertices=welded[used], faces=remap[ids], kept_vertices=used)
+
+
+def mesh_obj_text(mesh) -> str:
+    """``mesh`` itself, every vertex as read (a soup not welded), in its number formats and
+    after its header lines, without primitives."""
+    return obj_text(mesh.vertices, mesh.faces, **_obj_style(mesh, mesh))
+
+
+def _obj_style(mesh, part) -> dict:
+    return {"number_format": mesh.number_format or "%.6f", "texcoord_format": mesh.texcoord_format,
+            "normal_format": mesh.normal_format, "texcoords": part.texcoords, "face_texcoords": part.face_texcoords,
+            "file_normals": part.file_normals, "face_file_normals": part.face_file_normals,
+            "header_lines": getattr(mesh, "header_lines", ())}
+
+
+def read_obj_primitives(path) -> list:
+    """The primitives stored as ``#sphere``, ``#cylinder``, ``#plane``, ``#cone`` and ``#torus``
+    comment lines in an OBJ (:func:`houghcore.model.primitives.parse_primitive_line`), in file order.
+
+    Raises
+    ------
+    OSError
+        The file cannot be read.
+    """
+    text = Path(path).read_bytes().decode("utf-8", errors="replace")
+    found = (parse_primitive_line(line) for line in text.splitlines()
+             if line.lstrip().startswith(PRIMITIVE_TAGS))
+    return [p for p in found if p is not None]
+
+
+def sidecar_path(obj_path) -> Path:
+    """``OUT.obj`` -> ``OUT.primitives.json`` (the sidecar beside the simplified OBJ)."""
+    p = Path(obj_path)
+    return p.with_name((p.stem if p.suffix else p.name) + ".primitives.json")
+
+
+def _jsonable(x):
+    """Plain JSON values: numpy scalars and arrays unwrapped, paths as strings, NaN/inf -> None."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [_jsonable(v) for v in (x.tolist() if isinstance(x, np.ndarray) else x)]
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if x is None or isinstance(x, (bool, int, str)):
+        return x
+    if isinstance(x, os.PathLike):
+        return os.fspath(x)
+    raise TypeError(f"cannot write a {type(x).__name__} to the sidecar JSON: {x!r}")
+
+
+def sidecar_text(*, source, parameters: dict, primitives) -> str:
+    """The sidecar JSON text: source, parameters (indented), one primitive per line."""
+    params = json.dumps(_jsonable(dict(parameters)), indent=2, allow_nan=False).replace("\n", "\n  ")
+    prims = ",\n".join("    " + json.dumps(_jsonable(p.as_dict()), allow_nan=False) for p in primitives)
+    return (f'{{\n  "source": {json.dumps(_jsonable(source))},\n  "parameters": {params},\n'
+            f'  "primitives": [' + (f"\n{prims}\n  " if prims else "") + "]\n}\n")
+
+
+def write_sidecar(path, *, source, parameters: dict, primitives) -> None:
+    """Write the provenance JSON ``{"source", "parameters", "primitives"}`` atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Usually ``sidecar_path(out_obj)``.
+    source : str or os.PathLike
+        The input mesh.
+    parameters : dict
+        The detection parameters; numpy values become plain numbers.
+    primitives : sequence of Sphere
+        Written with ``as_dict()`` (centre, radius, replaced input faces, provenance).
+
+    Notes
+    -----
+    Non-finite floats (JSON has none) are written as ``null``.
+    """
+    atomic_write_text(path, sidecar_text(source=source, parameters=parameters, primitives=primitives))
+
+
+def write_preview(path, vertices, faces, primitives, *, subdivisions: int = 3) -> int:
+    """Write the kept mesh plus every primitive tessellated, as one coloured mesh.
+
+    The format follows the extension (one of :data:`PREVIEW_FORMATS`); vertices are grey,
+    primitives orange (colours are dropped by STL). The faces are the kept faces followed
+    by each primitive's icosphere, in order. Returns the number of bytes written.
+    """
+    import trimesh
+
+    ext = Path(path).suffix.lower()
+    if ext not in PREVIEW_FORMATS:
+        raise ValueError(f"preview format must be one of {', '.join(PREVIEW_FORMATS)}, got {ext or 'no extension'!r}")
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    vs, fs, cs, n = [v], [f], [np.tile(MESH_COLOR, (len(v), 1))], len(v)
+    for p in primitives:
+        pv, pf = p.tessellate(subdivisions) if p.kind == "sphere" else p.tessellate()
+        vs.append(pv)
+        fs.append(pf + n)
+        cs.append(np.tile(PRIMITIVE_COLOR, (len(pv), 1)))
+        n += len(pv)
+    if not sum(len(x) for x in fs):
+        raise ValueError("nothing to preview: no faces and no primitives")
+    mesh = trimesh.Trimesh(np.concatenate(vs), np.concatenate(fs),
+                           vertex_colors=np.concatenate(cs).astype(np.uint8), process=False)
+    data = mesh.export(file_type=ext[1:])
+    return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
+
+
+def ensure_not_input(out_path, input_path) -> None:
+    """Raise ``ValueError`` if writing ``out_path`` would overwrite the input mesh.
+
+    Both existing: ``os.path.samefile`` (catches symlinks and hard links); otherwise the
+    resolved paths are compared.
+    """
+    try:
+        same = os.path.samefile(out_path, input_path)
+    except OSError:
+        same = Path(out_path).resolve() == Path(input_path).resolve()
+    if same:
+        raise ValueError(f"refusing to overwrite the input mesh {input_path}")
+
+
+def write_simplified(out_obj, mesh, simplified, *, parameters: dict, preview=None) -> dict:
+    """Write the simplified model: the OBJ, its provenance sidecar and optionally a preview.
+
+    The one export of the simplified model; ``houghcore simplify`` and the viewer both call it.
+
+    Parameters
+    ----------
+    out_obj : str or os.PathLike
+        The OBJ to write (:func:`simplified_obj_text`); the sidecar goes to
+        :func:`sidecar_path` of it.
+    mesh : houghcore.io.load.Mesh
+        The input mesh: its path is never overwritten, its number formats are used.
+    simplified : houghcore.model.substitute.Simplified
+    parameters : dict
+        The detection parameters, recorded in the sidecar.
+    preview : str or os.PathLike, optional
+        Also write the kept mesh with each primitive tessellated (:func:`write_preview`).
+
+    Returns
+    -------
+    dict
+        ``{"obj": path, "sidecar": path, "preview": path or None, "bytes": size of the OBJ}``.
+
+    Raises
+    ------
+    ValueError
+        A target is the input mesh, two targets are the same file, or the preview format is
+        not one of :data:`PREVIEW_FORMATS`. Nothing is written then.
+    FileNotFoundError
+        A target's directory does not exist (checked before anything is written).
+    """
+    side = sidecar_path(out_obj)
+    targets = [Path(out_obj), side] + ([Path(preview)] if preview else [])
+    for t in targets:
+        if mesh.path:
+            ensure_not_input(t, mesh.path)
+        if not t.parent.is_dir():
+            raise FileNotFoundError(f"cannot write {t}: the directory {t.parent} does not exist")
+    if len({t.resolve() for t in targets}) < len(targets):
+        raise ValueError(f"the outputs {', '.join(map(str, targets))} must be different files")
+    if preview and Path(preview).suffix.lower() not in PREVIEW_FORMATS:
+        raise ValueError(f"preview format must be one of {', '.join(PREVIEW_FORMATS)}, got {Path(preview).name!r}")
+    n = atomic_write_bytes(out_obj, simplified_obj_text(mesh, simplified).encode("utf-8"))
+    write_sidecar(side, source=os.path.abspath(mesh.path) if mesh.path else None, parameters=parameters,
+                  primitives=simplified.primitives)
+    if preview:
+        write_preview(preview, simplified.vertices, simplified.faces, simplified.primitives)
+    return {"obj": str(out_obj), "sidecar": str(side), "preview": str(preview) if preview else None, "bytes": n}
+
+
+__all__ = ["PREVIEW_FORMATS", "atomic_write_bytes", "atomic_write_npy", "atomic_write_text",
+           "ensure_not_input", "mesh_obj_text", "obj_text", "output_parts", "read_obj_primitives", "sidecar_path",
+           "sidecar_text", "simplified_obj_text", "write_obj", "write_preview", "write_sidecar",
+           "write_simplified"]

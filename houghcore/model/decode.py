@@ -1,0 +1,274 @@
+"""Read a simplified OBJ back and rebuild the whole triangle mesh from it alone.
+
+The file (:func:`houghcore.io.export.simplified_obj_text`) holds the kept faces, each
+primitive's line and its boundary loops (``#loop`` records, :mod:`houghcore.model.loops`), and
+ends with ``#end``. :func:`read_simplified` reads it strictly (any damage is a
+:class:`houghcore.io.load.MeshError` naming the file, the line and the problem);
+:func:`rebuild` tessellates each primitive inside its loops (:mod:`houghcore.model.trimmed`) and
+welds everything by exact position, so the loops' vertices (written once, as ``v`` lines or
+as the same coordinates in every loop that has them) join the pieces edge to edge: the
+result is watertight wherever the input was.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from houghcore.io.load import MeshError
+from houghcore.model.primitives import PRIMITIVE_TAGS, parse_primitive_line
+from houghcore.typed import Faces, Points
+
+#: Default segments per full turn of the smallest radius of curvature.
+DEFAULT_SEGMENTS = 48
+#: Formats :func:`write_decoded` writes (trimesh picks the writer by extension).
+DECODE_FORMATS = (".ply", ".obj", ".stl", ".glb")
+_IGNORED = {"vt", "vn", "vp", "o", "g", "s", "usemtl", "mtllib", "l"}
+
+
+@dataclass(frozen=True)
+class Encoded:
+    """A simplified OBJ as read: the kept mesh and each primitive with its loops.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+        The kept faces (polygons fanned), 0-based.
+    primitives : tuple
+        The primitives, in file order (a plane's ``outline`` is its first loop).
+    loops : tuple of tuple of (k, 3) float64
+        Each primitive's loops, as coordinates.
+    """
+
+    vertices: Points
+    faces: Faces
+    primitives: tuple
+    loops: tuple
+
+
+def _float(tok: str) -> float:
+    x = float(tok)
+    if not math.isfinite(x):
+        raise ValueError(f"non-finite number {tok}")
+    return x
+
+
+def read_simplified(path) -> Encoded:
+    """Read a simplified OBJ strictly.
+
+    Raises
+    ------
+    houghcore.io.load.MeshError
+        Binary data, a bad or unknown record, a primitive with invalid parameters, a loop
+        before any primitive or pointing past the vertices, a file cut short (primitives and
+        no ``#end``), data after ``#end``, or nothing to decode.
+    OSError
+        The file cannot be read.
+    """
+    return parse_simplified(Path(path).read_bytes(), path)
+
+
+def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
+    """:func:`read_simplified` of the bytes ``data`` (``path`` names them in errors)."""
+    if b"\0" in data:
+        raise MeshError(path, "binary data, not a simplified OBJ")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MeshError(path, f"not UTF-8 text at byte {exc.start}: binary data, not a simplified OBJ") from None
+    verts, faces, prims, loops, refs = [], [], [], [], []
+    ended = False
+    for no, raw in enumerate(text.splitlines(), 1):
+        line = raw.strip()
+        if not line:
+            continue
+        if ended:
+            raise MeshError(path, f"line {no}: data after #end")
+        parts = line.split()
+        tag = parts[0]
+        try:
+            if tag == "v":
+                if len(parts) < 4:
+                    raise ValueError("a vertex needs 3 coordinates")
+                verts.append([_float(t) for t in parts[1:4]])
+            elif tag == "f":
+                idx = [int(t.split("/")[0]) for t in parts[1:]]
+                if len(idx) < 3:
+                    raise ValueError("a face needs 3 vertices")
+                idx = [i - 1 if i > 0 else len(verts) + i for i in idx]
+                if min(idx) < 0 or max(idx) >= len(verts):
+                    raise ValueError(f"a face refers to a vertex past the {len(verts)} before it")
+                faces.extend([idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1))
+            elif tag in _IGNORED:
+                continue
+            elif tag in PRIMITIVE_TAGS:
+                p = parse_primitive_line(line)
+                if p is None:
+                    raise ValueError(f"invalid {tag} record (wrong count, or non-finite or out-of-range parameters)")
+                prims.append(p)
+                loops.append([])
+            elif tag == "#loop":
+                if not prims:
+                    raise ValueError("a #loop before any primitive")
+                n = int(parts[1]) if len(parts) > 1 else -1
+                if n < 3 or len(parts) != n + 2:
+                    raise ValueError(f"a #loop record needs a count of at least 3 and that many vertices, "
+                                     f"got {len(parts) - 2} for {parts[1] if len(parts) > 1 else 'none'}")
+                pts = []
+                for t in parts[2:]:
+                    if "," in t:
+                        xyz = [_float(c) for c in t.split(",")]
+                        if len(xyz) != 3:
+                            raise ValueError(f"a loop vertex {t} needs 3 coordinates")
+                        pts.append(xyz)
+                    else:
+                        i = int(t)
+                        if not 1 <= i <= len(verts):
+                            raise ValueError(f"a #loop refers to vertex {i}, the file has {len(verts)} before it")
+                        pts.append(i - 1)
+                loops[-1].append(pts)
+                refs.append(no)
+            elif tag == "#end":
+                ended = True
+            elif tag.startswith("#") and tag != "#" and verts:
+                raise ValueError(f"unknown record {tag[:40]}")
+            elif not tag.startswith("#"):
+                raise ValueError(f"unknown record {tag[:40]}")
+        except ValueError as exc:
+            raise MeshError(path, f"line {no}: {exc}") from None
+    if prims and not ended:
+        raise MeshError(path, "cut short: the primitives' file has no #end record")
+    if not faces and not prims:
+        raise MeshError(path, "nothing to decode: no faces and no primitives")
+    v = np.array(verts, np.float64).reshape(-1, 3)
+    coords = tuple(tuple(np.array([v[t] if isinstance(t, int) else t for t in lp], np.float64) for lp in pl)
+                   for pl in loops)
+    prims = tuple(replace(p, outline=c[0]) if p.kind == "plane" and c else p for p, c in zip(prims, coords))
+    return Encoded(v, np.array(faces, np.int64).reshape(-1, 3), prims, coords)
+
+
+def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Points, Faces]:
+    """The whole triangle mesh: the kept faces and every primitive tessellated inside its
+    loops at ``segments`` per turn, welded by exact position, faces oriented with their
+    neighbours (:func:`_orient`).
+
+    Raises
+    ------
+    ValueError
+        A primitive's loops cannot be triangulated (they cross, or a torus's wrap round the tube).
+    """
+    from houghcore.model.trimmed import patch
+
+    vs, fs, owner = [encoded.vertices], [encoded.faces], [np.full(len(encoded.faces), -1)]
+    n = len(encoded.vertices)
+    for i, (p, lps) in enumerate(zip(encoded.primitives, encoded.loops)):
+        pv, pf = patch(p, list(lps), segments)
+        vs.append(pv)
+        fs.append(pf + n)
+        owner.append(np.full(len(pf), i))
+        n += len(pv)
+    v = np.concatenate(vs)
+    if not np.isfinite(v).all():
+        raise ValueError("a primitive's tessellation left its chart (loops too far from it, or a part too long "
+                         "for its radius)")
+    f = np.concatenate(fs).astype(np.int64)
+    owner = np.concatenate(owner)
+    v, inv = np.unique(v, axis=0, return_inverse=True)
+    f = inv.reshape(-1)[f]
+    good = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
+    f, owner = f[good], owner[good]
+    f = _orient(f, owner, [p.kind == "plane" for p in encoded.primitives])
+    used = np.unique(f)
+    remap = np.full(len(v), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    return v[used], remap[f]
+
+
+def _orient(f, owner, anchored) -> Faces:
+    """Flip whole primitive patches so that each agrees with its neighbours across shared
+    edges (opposite directed edges), starting from the kept faces and the planes (whose
+    normal is the side their faces faced); a patch with neither keeps its outward side."""
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    own = np.tile(owner, 3)
+    key = np.sort(e, axis=1)
+    forward = e[:, 0] < e[:, 1]
+    order = np.lexsort((key[:, 1], key[:, 0]))
+    k, o, d = key[order], own[order], forward[order]
+    same = (k[1:] == k[:-1]).all(axis=1) & (o[1:] != o[:-1])
+    links: dict = {}
+    for a, b, par in zip(o[:-1][same].tolist(), o[1:][same].tolist(), (d[:-1][same] == d[1:][same]).tolist()):
+        links.setdefault(a, []).append((b, par))
+        links.setdefault(b, []).append((a, par))
+    flip = {-1: False}
+    flip.update({i: False for i, anchor in enumerate(anchored) if anchor})
+    todo = list(flip)
+    while todo:
+        a = todo.pop()
+        for b, par in links.get(a, ()):
+            if b not in flip:
+                flip[b] = flip[a] ^ par
+                todo.append(b)
+    flips = np.array([flip.get(i, False) for i in range(len(anchored))], bool)
+    rows = (owner >= 0) & flips[np.maximum(owner, 0)] if len(anchored) else np.zeros(len(f), bool)
+    f = f.copy()
+    f[rows] = f[rows][:, ::-1]
+    return f
+
+
+def write_decoded(path, vertices, faces) -> int:
+    """Write the rebuilt mesh atomically in the format of ``path``'s extension; return its bytes."""
+    import trimesh
+
+    from houghcore.io.export import atomic_write_bytes
+
+    ext = Path(path).suffix.lower()
+    if ext not in DECODE_FORMATS:
+        raise ValueError(f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, "
+                         f"got {ext or 'no extension'!r}")
+    data = trimesh.Trimesh(vertices, faces, process=False).export(file_type=ext[1:])
+    return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
+
+
+def decoded_model(mesh, simplified, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Points, Faces]:
+    """What a reader of the simplified OBJ gets: the exact text :func:`houghcore.io.export.write_simplified`
+    writes for ``simplified`` (of ``mesh``), parsed and rebuilt (:func:`rebuild`)."""
+    from houghcore.io.export import simplified_obj_text
+
+    return rebuild(parse_simplified(simplified_obj_text(mesh, simplified).encode("utf-8")), segments=segments)
+
+
+def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
+    """Read ``path``, rebuild it and write ``out``; nothing is written on any error.
+
+    Returns
+    -------
+    dict
+        ``{"output", "vertices", "faces", "primitives", "watertight", "bytes"}``.
+    """
+    import trimesh
+
+    from houghcore.io.export import ensure_not_input
+
+    ensure_not_input(out, path)
+    if Path(out).suffix.lower() not in DECODE_FORMATS:
+        raise ValueError(f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, "
+                         f"got {Path(out).name!r}")
+    import shapely.errors
+
+    enc = read_simplified(path)
+    try:
+        with np.errstate(all="ignore"):                  # a damaged loop's overflow is the error below
+            v, f = rebuild(enc, segments=segments)
+    except (ValueError, ArithmeticError, RuntimeError, shapely.errors.ShapelyError) as exc:   # RuntimeError: Qhull
+        raise MeshError(path, f"cannot rebuild the primitives: {exc}") from None
+    n = write_decoded(out, v, f)
+    tight = bool(trimesh.Trimesh(v, f, process=False).is_watertight)
+    return {"output": str(out), "vertices": len(v), "faces": len(f), "primitives": len(enc.primitives),
+            "watertight": tight, "bytes": n}
+
+
+__all__ = ["DECODE_FORMATS", "DEFAULT_SEGMENTS", "Encoded", "decode", "decoded_model", "parse_simplified",
+           "read_simplified", "rebuild", "write_decoded"]

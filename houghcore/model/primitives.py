@@ -1,0 +1,567 @@
+"""Elementary primitives that replace mesh regions, and their compact text form.
+
+A primitive knows its parameters, the input faces it replaces, how it is written as one
+OBJ comment line (``#sphere cx cy cz r``, ``#cylinder px py pz dx dy dz r h0 h1``,
+``#plane nx ny nz d [k x1 y1 z1 ...]``, ``#cone ax ay az dx dy dz half_angle t0 t1``,
+``#torus cx cy cz dx dy dz R r``) and how it is tessellated for a preview.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Union
+
+import numpy as np
+
+from houghcore.typed import Float, Int
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A sphere substituted for mesh faces.
+
+    Parameters
+    ----------
+    center : (3,) float64
+    radius : float
+    faces : (k,) int64
+        Indices of the *input* faces the sphere replaces, ascending.
+    info : dict
+        Detection provenance (votes, cell, paper radius, fit residuals, ...); JSON-ready.
+    """
+
+    center: Float
+    radius: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "sphere"
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.center, dtype=np.float64).reshape(3)
+        if not (np.all(np.isfinite(c)) and np.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"a sphere needs a finite centre and a positive radius, got {c}, {self.radius}")
+        c.setflags(write=False)
+        f = _frozen_faces(self.faces)
+        object.__setattr__(self, "center", c)
+        object.__setattr__(self, "radius", float(self.radius))
+        object.__setattr__(self, "faces", f)
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """The primitive as one OBJ comment line, e.g. ``#sphere 0.1 0.2 0.3 1.5``."""
+        nums = " ".join(number_format % v for v in (*self.center, self.radius))
+        return f"#sphere {nums}"
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "center": [float(v) for v in self.center], "radius": self.radius}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, subdivisions: int = 3) -> tuple[Float, Int]:
+        """Vertices and faces of an icosphere approximating the sphere."""
+        import trimesh
+
+        ico = trimesh.creation.icosphere(subdivisions=subdivisions, radius=self.radius)
+        return np.asarray(ico.vertices) + self.center, np.asarray(ico.faces, dtype=np.int64)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the sphere surface."""
+        p = np.asarray(points, dtype=np.float64)
+        return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
+
+
+def parse_primitive_line(line: str) -> Sphere | Cylinder | Plane | Cone | Torus | None:
+    """Read a primitive back from its OBJ comment line; ``None`` when the line is not one."""
+    parts = line.strip().split()
+    if parts and parts[0] in _PARSERS:
+        return _parse_other(parts)
+    if not parts or parts[0] != "#sphere" or len(parts) != 5:
+        return None
+    try:
+        cx, cy, cz, r = (float(v) for v in parts[1:])
+        return Sphere(np.array([cx, cy, cz]), r)
+    except ValueError:
+        return None
+
+
+Primitive = Sphere
+
+
+# --------------------------------------------------------------------------- cylinder
+def _frozen(a, shape, what: str) -> Float:
+    x = np.array(a, dtype=np.float64).reshape(shape)
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{what} must be finite, got {x}")
+    x.setflags(write=False)
+    return x
+
+
+def _frozen_faces(faces) -> Int:
+    """``faces`` as a read-only, ascending, duplicate-free int64 array (no copy or sort when it
+    already is one: face lists of a million come straight from ``np.flatnonzero``)."""
+    f = np.asarray(faces, dtype=np.int64).reshape(-1)
+    if len(f) > 1 and not bool(np.all(f[1:] > f[:-1])):
+        f = np.unique(f)
+    elif f.flags.writeable:
+        f = f.copy()
+    f.setflags(write=False)
+    return f
+
+
+def plane_basis(normal) -> tuple[Float, Float]:
+    """Two unit vectors ``u, v`` with ``(u, v, normal)`` right-handed and orthonormal.
+
+    Deterministic: ``u`` is ``normal x e`` normalised, for the coordinate axis ``e`` least
+    aligned with ``normal``.
+    """
+    n = np.asarray(normal, dtype=np.float64)
+    e = np.zeros(3)
+    e[int(np.argmin(np.abs(n)))] = 1.0
+    u = _cross(n, e)
+    u /= np.linalg.norm(u)
+    return u, _cross(n, u)
+
+
+def _cross(a, b):
+    """``np.cross`` of two 3-vectors (the same products and differences, without its
+    broadcasting machinery: plane_basis runs in the detectors' inner loops)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A finite open cylinder (the lateral surface only, no caps) substituted for mesh faces.
+
+    Parameters
+    ----------
+    axis_point : (3,) float64
+        A point on the axis; heights are measured from it.
+    axis : (3,) float64
+        Axis direction; normalised on construction.
+    radius : float
+    h0, h1 : float
+        The surface spans ``axis_point + t * axis`` for ``h0 <= t <= h1`` (``h0 <= h1``).
+    faces : (k,) int64
+        Indices of the *input* faces the cylinder replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+
+    Notes
+    -----
+    The primitive is the full turn about the axis; a partial cylinder (a fillet) records its
+    angular span in ``info["arc"]`` only.
+    """
+
+    axis_point: Float
+    axis: Float
+    radius: float
+    h0: float
+    h1: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "cylinder"
+
+    def __post_init__(self) -> None:
+        p = _frozen(self.axis_point, 3, "a cylinder's axis point")
+        a = np.array(self.axis, dtype=np.float64).reshape(3)
+        na = float(np.linalg.norm(a))
+        if not (np.isfinite(na) and na > 0):
+            raise ValueError(f"a cylinder needs a non-zero finite axis, got {a}")
+        a = _frozen(a / na, 3, "a cylinder's axis")
+        r, h0, h1 = float(self.radius), float(self.h0), float(self.h1)
+        if not (np.isfinite(r) and r > 0):
+            raise ValueError(f"a cylinder needs a positive radius, got {self.radius}")
+        if not (np.isfinite(h0) and np.isfinite(h1) and h0 <= h1):
+            raise ValueError(f"a cylinder needs finite heights h0 <= h1, got {h0}, {h1}")
+        for name, value in (("axis_point", p), ("axis", a), ("radius", r), ("h0", h0), ("h1", h1),
+                            ("faces", _frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    @property
+    def height(self) -> float:
+        return self.h1 - self.h0
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#cylinder px py pz dx dy dz r h0 h1``."""
+        nums = " ".join(number_format % v for v in (*self.axis_point, *self.axis, self.radius, self.h0, self.h1))
+        return f"#cylinder {nums}"
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "axis_point": [float(v) for v in self.axis_point],
+             "axis": [float(v) for v in self.axis], "radius": self.radius, "h0": self.h0, "h1": self.h1}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, sections: int = 32) -> tuple[Float, Int]:
+        """Vertices and faces of the open lateral surface (``sections`` quads, two triangles each)."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        ring = self.radius * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
+        verts = np.concatenate([self.axis_point + self.h0 * self.axis + ring,
+                                self.axis_point + self.h1 * self.axis + ring])
+        i = np.arange(sections)
+        j = (i + 1) % sections
+        faces = np.concatenate([np.stack([i, j, sections + j], 1), np.stack([i, sections + j, sections + i], 1)])
+        return verts, faces.astype(np.int64)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the finite open surface (rims included, no caps)."""
+        p = np.asarray(points, dtype=np.float64) - self.axis_point
+        t = p @ self.axis
+        rho = np.linalg.norm(p - t[..., None] * self.axis, axis=-1)
+        dt = t - np.clip(t, self.h0, self.h1)
+        return np.hypot(dt, rho - self.radius)
+
+
+# --------------------------------------------------------------------------- plane
+@dataclass(frozen=True)
+class Plane:
+    """A planar patch substituted for mesh faces: ``normal . x = offset`` inside ``outline``.
+
+    Parameters
+    ----------
+    normal : (3,) float64
+        Normalised on construction; points to the side the replaced faces face.
+    offset : float
+        Signed distance of the plane from the origin along ``normal``.
+    outline : (k, 3) float64, optional
+        The patch boundary, a simple polygon in order (the detector stores the convex hull of
+        the replaced faces; a plane read back by :func:`houghcore.model.decode.read_simplified` has
+        its outer boundary loop, the holes being its other loops), projected onto the plane on
+        construction. Empty (the default): the infinite plane. The simplified OBJ writes a
+        plane without it, bounded by its ``#loop`` records (:mod:`houghcore.model.loops`).
+    faces : (k,) int64
+        Indices of the *input* faces the plane replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+    """
+
+    normal: Float
+    offset: float
+    outline: Float = field(default_factory=lambda: np.zeros((0, 3)))
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "plane"
+
+    def __post_init__(self) -> None:
+        n = np.array(self.normal, dtype=np.float64).reshape(3)
+        nn = float(np.linalg.norm(n))
+        if not (np.isfinite(nn) and nn > 0):
+            raise ValueError(f"a plane needs a non-zero finite normal, got {n}")
+        n = n / nn
+        d = float(self.offset) / nn
+        if not np.isfinite(d):
+            raise ValueError(f"a plane needs a finite offset, got {self.offset}")
+        o = np.array(self.outline, dtype=np.float64).reshape(-1, 3)
+        if len(o) and (len(o) < 3 or not np.all(np.isfinite(o))):
+            raise ValueError(f"a plane outline needs at least 3 finite points, got {len(o)}")
+        o = o - (o @ n - d)[:, None] * n
+        n.setflags(write=False)
+        o.setflags(write=False)
+        for name, value in (("normal", n), ("offset", d), ("outline", o), ("faces", _frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    @property
+    def bounded(self) -> bool:
+        return len(self.outline) > 0
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#plane nx ny nz d`` then, when bounded, ``k x1 y1 z1 ... xk yk zk``."""
+        nums = " ".join(number_format % v for v in (*self.normal, self.offset))
+        if not self.bounded:
+            return f"#plane {nums}"
+        pts = " ".join(number_format % v for v in self.outline.reshape(-1))
+        return f"#plane {nums} {len(self.outline)} {pts}"
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "normal": [float(v) for v in self.normal], "offset": self.offset,
+             "outline": self.outline.tolist()}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, size: float = 1.0) -> tuple[Float, Int]:
+        """A fan of the outline (exact for the convex outlines the detector stores); an
+        unbounded plane gives a square of side ``size`` about the point nearest the origin."""
+        if self.bounded:
+            k = len(self.outline)
+            i = np.arange(1, k - 1)
+            return self.outline.copy(), np.stack([np.zeros(k - 2, np.int64), i, i + 1], 1).astype(np.int64)
+        u, v = plane_basis(self.normal)
+        c = self.offset * self.normal
+        h = 0.5 * size
+        verts = np.array([c + h * (sx * u + sy * v) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+        return verts, np.array([[0, 1, 2], [0, 2, 3]], np.int64)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the patch inside the outline (to the whole plane
+        when unbounded)."""
+        p = np.asarray(points, dtype=np.float64)
+        h = p @ self.normal - self.offset
+        if not self.bounded:
+            return np.abs(h)
+        u, v = plane_basis(self.normal)
+        flat = p.reshape(-1, 3)
+        q = np.stack([flat @ u, flat @ v], axis=-1)
+        poly = np.stack([self.outline @ u, self.outline @ v], axis=-1)
+        a, b = poly, np.roll(poly, -1, axis=0)
+        out = np.empty(len(q))
+        for s in range(0, len(q), 4096):                      # (points x edges) in chunks
+            x = q[s:s + 4096, None, :]
+            ab = b - a
+            t = np.clip(np.einsum("pej,ej->pe", x - a, ab) / np.maximum((ab * ab).sum(1), 1e-300), 0, 1)
+            edge = np.sqrt(((x - (a + t[..., None] * ab)) ** 2).sum(-1)).min(axis=1)
+            ya, yb = a[:, 1], b[:, 1]
+            cross = (ya > x[..., 1]) != (yb > x[..., 1])
+            xint = a[:, 0] + (x[..., 1] - ya) * (b[:, 0] - a[:, 0]) / np.where(yb == ya, 1.0, yb - ya)
+            inside = (np.sum(cross & (x[..., 0] < xint), axis=1) % 2) == 1
+            out[s:s + 4096] = np.where(inside, 0.0, edge)
+        return np.hypot(h.reshape(-1), out).reshape(h.shape)
+
+
+def _parse_cylinder(nums: list[float]) -> Cylinder | None:
+    if len(nums) != 9:
+        return None
+    return Cylinder(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7], nums[8])
+
+
+def _parse_plane(nums: list[float]) -> Plane | None:
+    if len(nums) == 4:
+        return Plane(np.array(nums[:3]), nums[3])
+    if len(nums) < 5 or nums[4] != int(nums[4]) or len(nums) != 5 + 3 * int(nums[4]):
+        return None
+    return Plane(np.array(nums[:3]), nums[3], np.array(nums[5:]).reshape(-1, 3))
+
+
+# --------------------------------------------------------------------------- cone, torus
+def _unit_axis(a, what: str) -> Float:
+    a = np.array(a, dtype=np.float64).reshape(3)
+    na = float(np.linalg.norm(a))
+    if not (np.isfinite(na) and na > 0):
+        raise ValueError(f"{what} needs a non-zero finite axis, got {a}")
+    return _frozen(a / na, 3, what + "'s axis")
+
+
+def _axial(points, origin: Float, axis: Float) -> tuple[Float, Float]:
+    """Height along ``axis`` from ``origin`` and distance from the axis of each point."""
+    p = np.asarray(points, dtype=np.float64) - origin
+    t = p @ axis
+    return t, np.linalg.norm(p - t[..., None] * axis, axis=-1)
+
+
+def _ring_mesh(rings: Float, sections: int, closed_rows: bool = False) -> Int:
+    """Faces between consecutive rows of ``sections`` vertices (``rings`` rows; the last row
+    joins the first when ``closed_rows``)."""
+    n = len(rings)
+    i = np.arange(n if closed_rows else n - 1)[:, None]
+    j = np.arange(sections)[None, :]
+    a, b = i * sections + j, i * sections + (j + 1) % sections
+    c, d = ((i + 1) % n) * sections + (j + 1) % sections, ((i + 1) % n) * sections + j
+    return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class Cone:
+    """A finite open circular cone (the lateral surface of a frustum) substituted for mesh faces.
+
+    Parameters
+    ----------
+    apex : (3,) float64
+    axis : (3,) float64
+        Normalised on construction; points from the apex into the nappe the surface is on.
+    half_angle : float
+        Radians, ``0 < half_angle < pi / 2``: the angle between the axis and a generator.
+    t0, t1 : float
+        The surface spans heights ``0 <= t0 <= t <= t1`` along the axis from the apex (radius
+        ``t tan(half_angle)`` at height ``t``).
+    faces : (k,) int64
+        Indices of the *input* faces the cone replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+    """
+
+    apex: Float
+    axis: Float
+    half_angle: float
+    t0: float
+    t1: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "cone"
+
+    def __post_init__(self) -> None:
+        p = _frozen(self.apex, 3, "a cone's apex")
+        a = _unit_axis(self.axis, "a cone")
+        alpha, t0, t1 = float(self.half_angle), float(self.t0), float(self.t1)
+        if not (np.isfinite(alpha) and 0 < alpha < np.pi / 2):
+            raise ValueError(f"a cone needs a half-angle in (0, pi/2) radians, got {self.half_angle}")
+        if not (np.isfinite(t0) and np.isfinite(t1) and 0 <= t0 <= t1):
+            raise ValueError(f"a cone needs finite heights 0 <= t0 <= t1, got {t0}, {t1}")
+        for name, value in (("apex", p), ("axis", a), ("half_angle", alpha), ("t0", t0), ("t1", t1),
+                            ("faces", _frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    def radius_at(self, t) -> Float:
+        """Radius of the cone at height ``t`` from the apex."""
+        return np.asarray(t, np.float64) * np.tan(self.half_angle)
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#cone ax ay az dx dy dz half_angle t0 t1``."""
+        nums = " ".join(number_format % v for v in (*self.apex, *self.axis, self.half_angle, self.t0, self.t1))
+        return f"#cone {nums}"
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "apex": [float(v) for v in self.apex],
+             "axis_direction": [float(v) for v in self.axis], "half_angle": self.half_angle,
+             "t0": self.t0, "t1": self.t1}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, sections: int = 32, rings: int = 4) -> tuple[Float, Int]:
+        """Vertices and faces of the open lateral surface between ``t0`` and ``t1``."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+        ts = np.linspace(self.t0, self.t1, rings + 1)
+        verts = np.concatenate([self.apex + t * self.axis + self.radius_at(t) * e for t in ts])
+        return verts, _ring_mesh(ts, sections)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the finite open surface (rims included)."""
+        t, rho = _axial(points, self.apex, self.axis)
+        c, s = np.cos(self.half_angle), np.sin(self.half_angle)
+        along = np.clip(t * c + rho * s, self.t0 / c, self.t1 / c)     # slant distance of the foot
+        return np.hypot(t - along * c, rho - along * s)
+
+
+@dataclass(frozen=True)
+class Torus:
+    """A full torus substituted for mesh faces: the points at ``minor_radius`` from the circle
+    of radius ``major_radius`` about the axis through ``center``.
+
+    Parameters
+    ----------
+    center : (3,) float64
+    axis : (3,) float64
+        Normalised on construction.
+    major_radius, minor_radius : float
+        ``R > 0`` (the circle of centres), ``r > 0`` (the tube).
+    faces : (k,) int64
+        Indices of the *input* faces the torus replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+
+    Notes
+    -----
+    The primitive is the whole torus; a partial one (a fillet, a groove) records the faces it
+    replaces only.
+    """
+
+    center: Float
+    axis: Float
+    major_radius: float
+    minor_radius: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "torus"
+
+    def __post_init__(self) -> None:
+        c = _frozen(self.center, 3, "a torus's centre")
+        a = _unit_axis(self.axis, "a torus")
+        big, small = float(self.major_radius), float(self.minor_radius)
+        if not (np.isfinite(big) and big > 0 and np.isfinite(small) and small > 0):
+            raise ValueError(f"a torus needs positive radii, got {self.major_radius}, {self.minor_radius}")
+        for name, value in (("center", c), ("axis", a), ("major_radius", big), ("minor_radius", small),
+                            ("faces", _frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#torus cx cy cz dx dy dz R r``."""
+        nums = " ".join(number_format % v for v in (*self.center, *self.axis, self.major_radius, self.minor_radius))
+        return f"#torus {nums}"
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, "center": [float(v) for v in self.center],
+             "axis_direction": [float(v) for v in self.axis], "major_radius": self.major_radius,
+             "minor_radius": self.minor_radius}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+    def tessellate(self, sections: int = 48, tube: int = 16) -> tuple[Float, Int]:
+        """Vertices and faces of the closed surface (``sections`` around the axis, ``tube``
+        around the tube)."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+        psi = 2 * np.pi * np.arange(tube) / tube
+        verts = np.concatenate([self.center + (self.major_radius + self.minor_radius * np.cos(q)) * e
+                                + self.minor_radius * np.sin(q) * self.axis for q in psi])
+        return verts, _ring_mesh(psi, sections, closed_rows=True)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the surface."""
+        t, rho = _axial(points, self.center, self.axis)
+        return np.abs(np.hypot(rho - self.major_radius, t) - self.minor_radius)
+
+
+def _parse_cone(nums: list[float]) -> Cone | None:
+    if len(nums) != 9:
+        return None
+    return Cone(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7], nums[8])
+
+
+def _parse_torus(nums: list[float]) -> Torus | None:
+    if len(nums) != 8:
+        return None
+    return Torus(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7])
+
+
+_PARSERS = {"#cylinder": _parse_cylinder, "#plane": _parse_plane, "#cone": _parse_cone, "#torus": _parse_torus}
+#: The comment tags of every primitive line :func:`parse_primitive_line` reads.
+PRIMITIVE_TAGS = ("#sphere", *_PARSERS)
+
+
+def _parse_other(parts: list[str]):
+    """``#cylinder``, ``#plane``, ``#cone`` and ``#torus`` lines (``#sphere`` is read by
+    parse_primitive_line itself); a line whose numbers make no valid primitive is None."""
+    try:
+        return _PARSERS[parts[0]]([float(v) for v in parts[1:]])
+    except ValueError:
+        return None
+
+
+Primitive = Union[Sphere, Cylinder, Plane, Cone, Torus]

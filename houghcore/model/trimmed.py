@@ -1,0 +1,244 @@
+"""Tessellate a primitive inside its boundary loops: the loops in its chart
+(:mod:`houghcore.model.charts`), triangulated there, lifted back.
+
+The loops' vertices are kept exactly (the same coordinates as in the file) and the loops'
+edges are never split, so the patch meets its neighbours edge to edge: on curved kinds the
+chart's Delaunay triangulation of the loop vertices and of surface points about
+``2 pi r / segments`` apart inside them is used when every loop edge is one of its edges
+(points in a missing edge's way are dropped, a few times), else shapely's constrained
+Delaunay triangulation of the loops (it adds no point) refined by bisecting interior edges;
+a plane is the constrained triangulation alone. The region is the inside of the loops by the
+even-odd rule.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from houghcore.model.charts import chart, curvature_radius
+from houghcore.model.primitives import plane_basis
+from houghcore.typed import Faces, Points
+
+#: Most bisection passes (each halves the longest interior edges).
+MAX_PASSES = 12
+
+
+def _whole(p, segments: int) -> tuple[Points, Faces]:
+    """A primitive without loops: its whole surface (a plane's outline when it has one)."""
+    step = 2 * math.pi / segments
+    if p.kind == "sphere":
+        return p.tessellate(int(min(7, max(1, math.ceil(math.log2(1.05 / step))))))
+    if p.kind == "torus":
+        return p.tessellate(max(8, math.ceil(segments * (p.major_radius + p.minor_radius) / p.minor_radius)), segments)
+    if p.kind == "plane":
+        if not p.bounded:
+            return np.zeros((0, 3)), np.zeros((0, 3), np.int64)
+        return patch(p, [p.outline], segments)
+    if p.kind == "cone":
+        return p.tessellate(segments, max(1, math.ceil((p.t1 - p.t0) / (step * max(p.radius_at(p.t1), 1e-12)))))
+    return p.tessellate(segments)
+
+
+def patch(p, loops, segments: int) -> tuple[Points, Faces]:
+    """The primitive ``p`` tessellated inside ``loops`` ((k, 3) coordinates each).
+
+    The first vertices are the loops' distinct vertices, exactly; faces face the
+    primitive's outside. ``segments``: edges per full turn of the smallest radius of
+    curvature (the longest interior edge is about ``2 pi r / segments``).
+
+    Raises
+    ------
+    ValueError
+        The loops cross or bound nothing.
+    """
+    import shapely
+
+    loops = [np.asarray(lp, np.float64) for lp in loops if len(lp) >= 3]
+    if not loops:
+        return _whole(p, segments)
+    ch = chart(p, loops)
+    pts3, index = [], {}
+    rings = []
+    for lp in loops:
+        w = ch.forward(lp)
+        ids = []
+        for q, wq in zip(lp, w):
+            key = tuple(q.tolist())
+            if key not in index:
+                index[key] = len(pts3)
+                pts3.append(q)
+            ids.append(index[key])
+        rings.append((w, ids))
+    P = np.array(pts3)
+    W = np.zeros((len(P), 2))
+    for w, ids in rings:
+        W[ids] = w
+    lookup = {tuple(W[i].tolist()): i for i in range(len(W))}
+    geom = shapely.MultiPolygon()
+    for w, _ in rings:
+        ring = shapely.Polygon(w)
+        if not ring.is_valid:
+            ring = shapely.make_valid(ring)
+        geom = geom.symmetric_difference(ring)
+    tris = []
+    for g in getattr(geom, "geoms", [geom]):
+        if g.geom_type != "Polygon" or g.is_empty:
+            continue
+        for t in shapely.constrained_delaunay_triangles(g).geoms:
+            c = np.asarray(t.exterior.coords)[:3]
+            ids = [lookup.get(tuple(x.tolist())) for x in c]
+            if None in ids:
+                raise ValueError(f"a {p.kind}'s loops cross each other")
+            tris.append(ids)
+    if not tris:
+        raise ValueError(f"a {p.kind}'s loops bound no region")
+    F = np.array(tris, np.int64)
+    F = _ccw(W, F)
+    boundary = set()
+    for _, ids in rings:
+        for a, b in zip(ids, ids[1:] + ids[:1]):
+            boundary.add((min(a, b), max(a, b)))
+    target = 2 * math.pi * curvature_radius(p, loops) / segments
+    if math.isfinite(target):
+        got = _delaunay(p, geom, W, P, boundary, target, ch)
+        if got is not None:
+            W, P, F = got
+        W, P, F = _refine(W, P, F, boundary, 2 * target if got is not None else target, ch.inverse)
+    return P, F
+
+
+def _surface_points(p, loops, target: float) -> Points:
+    """Points on the primitive about ``target`` apart, over the part of it the loops span."""
+    def rings(radii, heights, origin, axis):
+        u, v = plane_basis(axis)
+        out = []
+        for rad, h in zip(radii, heights):
+            k = max(3, math.ceil(2 * math.pi * rad / target))
+            phi = 2 * np.pi * (np.arange(k) + 0.5 * (len(out) % 2)) / k
+            out.append(origin + h * axis + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))
+        return np.concatenate(out) if out else np.zeros((0, 3))
+
+    if p.kind == "sphere":
+        sub = int(min(7, max(1, math.ceil(math.log2(1.05 * p.radius / target)))))
+        return p.tessellate(sub)[0]
+    if p.kind == "cylinder":
+        h = np.concatenate([(lp - p.axis_point) @ p.axis for lp in loops])
+        hs = np.arange(h.min() + 0.5 * target, h.max(), target)
+        return rings(np.full(len(hs), p.radius), hs, p.axis_point, p.axis)
+    if p.kind == "cone":
+        t = np.concatenate([(lp - p.apex) @ p.axis for lp in loops])
+        ts = np.arange(0.5 * target, t.max(), target * math.cos(p.half_angle))
+        return rings(ts * math.tan(p.half_angle), ts, p.apex, p.axis)
+    if p.kind == "torus":
+        k = max(3, math.ceil(2 * math.pi * p.minor_radius / target))
+        psi = 2 * np.pi * np.arange(k) / k
+        u, v = plane_basis(p.axis)
+        out = []
+        for q in psi:
+            rad = p.major_radius + p.minor_radius * math.cos(q)
+            n = max(3, math.ceil(2 * math.pi * rad / target))
+            phi = 2 * np.pi * np.arange(n) / n
+            out.append(p.center + p.minor_radius * math.sin(q) * p.axis
+                       + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))
+        return np.concatenate(out)
+    return np.zeros((0, 3))
+
+
+def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4):
+    """Delaunay of the loop vertices and surface points ``target`` apart inside them, in the
+    chart, when every loop edge is one of its edges (points in the way are dropped); None
+    when that fails."""
+    import shapely
+    from scipy.spatial import Delaunay, cKDTree
+
+    S = _surface_points(p, [P], target)
+    if not len(S) or geom.is_empty:
+        return None
+    a = np.array([e[0] for e in boundary])
+    b = np.array([e[1] for e in boundary])
+    t = np.linspace(0, 1, 9)[:, None, None]
+    near = cKDTree((P[a][None] * (1 - t) + P[b][None] * t).reshape(-1, 3))
+    S = S[near.query(S)[0] > 0.5 * target]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        Ws = ch.forward(S)                                  # a sphere's pole goes to infinity
+    fine = np.isfinite(Ws).all(axis=1)
+    S, Ws = S[fine], Ws[fine]
+    inside = shapely.contains_xy(geom, Ws[:, 0], Ws[:, 1])
+    S, Ws = S[inside], Ws[inside]
+    keep = np.ones(len(S), bool)
+    for _ in range(tries):
+        allw = np.concatenate([W, Ws[keep]])
+        try:
+            tri = Delaunay(allw).simplices
+        except Exception:
+            return None
+        e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+        have = set(map(tuple, e.tolist()))
+        missing = [(i, j) for i, j in boundary if (i, j) not in have]
+        if not missing:
+            cen = allw[tri].mean(axis=1)
+            tri = tri[shapely.contains_xy(geom, cen[:, 0], cen[:, 1])]
+            return allw, np.concatenate([P, S[keep]]), _ccw(allw, tri.astype(np.int64))
+        i, j = np.array(missing).T
+        c, r = 0.5 * (W[i] + W[j]), 0.5 * np.linalg.norm(W[i] - W[j], axis=1)
+        rows = np.flatnonzero(keep)
+        d = np.linalg.norm(Ws[rows][:, None, :] - c[None], axis=2) if len(rows) else np.zeros((0, len(c)))
+        drop = (d < 1.05 * r[None]).any(axis=1)
+        if not drop.any():
+            return None
+        keep[rows[drop]] = False
+    return None
+
+
+def _ccw(W, F) -> Faces:
+    a, b, c = W[F[:, 0]], W[F[:, 1]], W[F[:, 2]]
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    F = F.copy()
+    F[cross < 0] = F[cross < 0][:, ::-1]
+    return F
+
+
+def _refine(W, P, F, boundary: set, target: float, lift):
+    """Bisect every interior edge longer than ``target`` (3-D chord), red-green, until none is."""
+    for _ in range(MAX_PASSES):
+        e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+        key = np.sort(e, axis=1)
+        uniq, inv = np.unique(key, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        length = np.linalg.norm(P[uniq[:, 0]] - P[uniq[:, 1]], axis=1)
+        fixed = np.array([(int(a), int(b)) in boundary for a, b in uniq], bool)
+        split = (length > target) & ~fixed
+        if not split.any():
+            break
+        mid = np.full(len(uniq), -1, np.int64)
+        mid[split] = len(P) + np.arange(int(split.sum()))
+        wm = 0.5 * (W[uniq[split, 0]] + W[uniq[split, 1]])
+        W = np.concatenate([W, wm])
+        P = np.concatenate([P, lift(wm)])
+        m = mid[inv].reshape(3, -1).T                     # midpoint of edges (01, 12, 20) or -1
+        F = _split(F, m)
+    return W, P, F
+
+
+def _split(F, m) -> Faces:
+    """Red-green split of each triangle by its edge midpoints ``m`` (-1: edge not split)."""
+    out = []
+    s = (m >= 0).sum(1)
+    out.append(F[s == 0])
+    for r in range(3):                                    # rotate so the pattern is canonical
+        Fr, mr = np.roll(F, -r, axis=1), np.roll(m, -r, axis=1)
+        a, b, c = Fr[:, 0], Fr[:, 1], Fr[:, 2]
+        m0, m1, m2 = mr[:, 0], mr[:, 1], mr[:, 2]
+        one = (s == 1) & (m0 >= 0)
+        out += [np.stack([a, m0, c], 1)[one], np.stack([m0, b, c], 1)[one]]
+        two = (s == 2) & (m2 < 0)
+        out += [np.stack([m0, b, m1], 1)[two], np.stack([a, m0, m1], 1)[two], np.stack([a, m1, c], 1)[two]]
+    a, b, c = F[:, 0], F[:, 1], F[:, 2]
+    m0, m1, m2 = m[:, 0], m[:, 1], m[:, 2]
+    three = s == 3
+    out += [np.stack(x, 1)[three] for x in ((a, m0, m2), (m0, b, m1), (m2, m1, c), (m0, m1, m2))]
+    return np.concatenate(out).astype(np.int64)
+
+
+__all__ = ["MAX_PASSES", "patch"]

@@ -1,0 +1,300 @@
+"""The one engine: exact bytes, the error budget, the loop, scales and duplicates."""
+import numpy as np
+import pytest
+
+from houghcore import synthetic as S
+from houghcore.detectors.engine import all_kinds, budget_of, check_kinds, run, start
+from houghcore.io.export import simplified_obj_text, write_obj
+from houghcore.io.load import from_arrays, load_mesh
+from houghcore.io.objsize import ObjSizer
+from houghcore.pipeline import Parameters, simplify
+from houghcore.model.primitives import Sphere
+
+
+def _mesh(scene, **kw):
+    return from_arrays(scene.vertices, scene.faces, **kw)
+
+
+def _surface_distance(p, x):
+    from houghcore.detectors.regions import GEOMETRY
+
+    return GEOMETRY[p.kind].distance(p, x)
+
+
+# -- exact bytes ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("corners", ["plain", "vt", "vn", "vt+vn"])
+def test_sizer_equals_the_written_file(corners):
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((3, 0, 0), (1, 1, 1), 2))
+    v, f = sc.vertices, sc.faces
+    rng = np.random.default_rng(0)
+    kw = {}
+    if "vt" in corners:
+        kw.update(texcoords=rng.random((len(v), 2)), face_texcoords=np.where(rng.random(f.shape) < 0.1, -1, f))
+    if "vn" in corners:
+        kw.update(file_normals=rng.normal(size=(len(v), 3)), face_file_normals=f)
+    mesh = from_arrays(v, f, number_format="%.6f", **kw)
+    sizer = ObjSizer(mesh)
+    for k in (0, 1, 17, 300, len(f)):
+        faces = np.sort(rng.choice(len(f), k, replace=False))
+        prims = [Sphere((0, 0, 0), 1.0, faces)] if k else []
+        removed = np.zeros(len(f), bool)
+        removed[faces] = True
+        assert sizer.size(removed, prims) == len(simplified_obj_text(mesh, simplify(mesh, prims)).encode())
+
+
+def test_sizer_of_a_soup_counts_the_welded_file(tmp_path):
+    sc = S.combine(S.box((0, 0, 0), (1, 1, 1), 3), S.icosphere((2, 0, 0), 0.5, 2))
+    soup_v = sc.vertices[sc.faces.reshape(-1)]
+    path = tmp_path / "soup.stl"
+    import trimesh
+
+    trimesh.Trimesh(soup_v, np.arange(len(soup_v)).reshape(-1, 3), process=False).export(path)
+    mesh = load_mesh(path)
+    assert mesh.is_soup
+    sizer = ObjSizer(mesh)
+    faces = np.arange(0, mesh.n_faces, 3)
+    removed = np.zeros(mesh.n_faces, bool)
+    removed[faces] = True
+    prims = [Sphere((2, 0, 0), 0.5, faces)]
+    assert sizer.size(removed, prims) == len(simplified_obj_text(mesh, simplify(mesh, prims)).encode())
+
+
+# -- the budget ----------------------------------------------------------------------------------
+def _noisy_sphere_scene(sigma):
+    return S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), S.box((2.5, 0, 0), (1.5, 1.5, 1.5), 3)),
+                       sigma, rng=7)
+
+
+@pytest.mark.parametrize("budget", [0.003, 0.01, 0.03])
+def test_no_primitive_exceeds_the_budget_and_every_replaced_face_lies_within_it(budget):
+    mesh = _mesh(_noisy_sphere_scene(0.01))
+    res = run(mesh, Parameters(kinds=("sphere", "cylinder", "plane"), max_error=budget))
+    tol = budget * mesh.diagonal
+    assert res.budget == budget
+    for c in res.steps:
+        assert c.error <= budget
+        corners = mesh.vertices[mesh.faces[c.faces]].reshape(-1, 3)
+        assert _surface_distance(c.primitive, corners).max() <= tol * (1 + 1e-9)
+
+
+def test_the_budget_drives_the_assignment():
+    """A noisy sphere (sigma = 2 % of r, about 0.4 % of the diagonal): a wider budget takes
+    more of its faces, up to all of them at five sigma."""
+    sc = _noisy_sphere_scene(0.02)
+    mesh = _mesh(sc)
+    truth = sc.faces_of(0)
+    taken = []
+    for budget in (0.004, 0.008, 0.02):
+        res = run(mesh, Parameters(spheres=1, max_error=budget))
+        (s,) = res.primitives
+        taken.append(np.isin(truth, s.faces).mean())
+        assert np.isin(s.faces, truth).all()                      # never the box
+    assert taken[0] < taken[1] < taken[2]
+    assert taken[2] >= 0.99
+
+
+def test_default_budget_is_used_and_reported():
+    assert budget_of(Parameters()) == pytest.approx(0.005)
+    assert Parameters().as_dict()["budget"] == pytest.approx(0.005)
+    with pytest.raises(ValueError, match="max_error"):
+        budget_of(Parameters(max_error=-1.0))
+
+
+# -- the loop ------------------------------------------------------------------------------------
+def _mixed():
+    return _mesh(S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((0, 0, 1.8), 0.7, 3),
+                           *S.closed_cylinder((3, 0, 0), 0.5, 2.0), S.box((0, 3, 0), (2, 1, 1), 2)))
+
+
+def test_run_is_accepting_the_first_candidate_again_and_again():
+    mesh = _mixed()
+    params = Parameters(kinds=all_kinds())
+    res = run(mesh, params)
+    state = start(mesh, params)
+    taken = []
+    while state.ranking():
+        before = state.active.copy()
+        ranking = state.ranking()
+        assert [c.bytes_saved for c in ranking] == sorted((c.bytes_saved for c in ranking), reverse=True)
+        nxt = state.accept(ranking[0])
+        np.testing.assert_array_equal(state.active, before)           # states are immutable
+        state = nxt
+        taken = state.primitives
+    assert [p.obj_line() for p in taken] == [p.obj_line() for p in res.primitives]
+    assert len(res.primitives) >= 4
+    kinds = [p.kind for p in res.primitives]
+    assert kinds.count("sphere") == 2 and "cylinder" in kinds and "plane" in kinds
+
+
+def _pockets():
+    parts, fillets = S.pocket_grid((2, 2), fillet=0.08, sections=6)
+    return _mesh(S.weld(S.combine(*parts))), fillets
+
+
+def test_objective_bytes_takes_only_what_pays_and_coverage_takes_every_surface():
+    """A milled plate's short walls (two triangles) and fillets (twelve) cost about what
+    their triangles cost: with the objective ``bytes`` each primitive taken saves bytes;
+    with ``coverage`` every face is replaced, every fillet is a cylinder, every primitive
+    within the budget, the most faces first, and the file still rebuilds (decode)."""
+    mesh, fillets = _pockets()
+    budget = 0.001
+    by_bytes = run(mesh, Parameters(kinds=all_kinds(), max_error=budget))
+    assert all(c.bytes_saved > 0 for c in by_bytes.steps)
+    cover = run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective="coverage"))
+    replaced = np.zeros(mesh.n_faces, bool)
+    for p in cover.primitives:
+        assert not replaced[p.faces].any()
+        replaced[p.faces] = True
+    assert replaced.all()
+    assert all(c.error <= budget for c in cover.steps)
+    assert sum(p.kind == "cylinder" for p in cover.primitives) == len(fillets)
+    assert sum(len(p.faces) for p in by_bytes.primitives) < mesh.n_faces
+
+
+def test_coverage_ranks_the_most_faces_first():
+    mesh, _ = _pockets()
+    state = start(mesh, Parameters(kinds=all_kinds(), max_error=0.001, objective="coverage"))
+    sizes = [len(c.faces) for c in state.ranking()]
+    assert sizes and sizes == sorted(sizes, reverse=True)
+    with pytest.raises(ValueError, match="objective"):
+        start(mesh, Parameters(objective="area"))
+
+
+def test_a_kind_that_found_nothing_looks_again_once_the_others_are_done(monkeypatch):
+    """A kind whose votes are drowned at the start (here: a cone detector that sees nothing
+    while the whole plate is there, as the plate's planes drown a real part's chamfers)
+    proposes again when no kind has a candidate left, on the faces left: every countersink
+    comes out. Without that rule the cones, never accepted, would never be looked for again."""
+    from houghcore.detectors.registry import ConeDetector
+
+    real = ConeDetector.propose
+    calls = []
+
+    def drowned(self, ctx, active):
+        calls.append(int(np.count_nonzero(active)))
+        return [] if np.all(active) else real(self, ctx, active)
+
+    monkeypatch.setattr(ConeDetector, "propose", drowned)
+    holes = [(-0.6 + 0.4 * i, -0.3 + 0.6 * j, 0.06) for j in range(2) for i in range(4)]
+    parts, cones = S.countersunk_plate(holes)
+    mesh = _mesh(S.weld(S.combine(*parts)))
+    result = run(mesh, Parameters(kinds=("plane", "cylinder", "cone"), max_error=0.001))
+    assert sum(p.kind == "cone" for p in result.primitives) == len(cones)
+    assert calls[0] == mesh.n_faces and len(calls) >= 2 and calls[1] < mesh.n_faces
+
+
+def test_spheres_are_uncapped_by_default_and_capped_on_request():
+    snowman = _mesh(S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((0, 0, 1.6), 0.7, 3),
+                              S.icosphere((0, 0, 2.7), 0.45, 3)))
+    assert len(run(snowman, Parameters()).primitives) == 3
+    assert len(run(snowman, Parameters(spheres=1)).primitives) == 1
+
+
+def test_kinds_all_is_every_registered_kind():
+    assert check_kinds("all") == all_kinds()
+    assert {"sphere", "cylinder", "plane"} <= set(all_kinds())
+    with pytest.raises(ValueError, match="kinds must be some of"):
+        check_kinds("sphere,cone-ish")
+
+
+# -- every scale, and one primitive seen twice is one ------------------------------------------
+def test_a_big_and_a_small_sphere_come_out_of_one_run():
+    """A head of 30 % of the scene's extent and a sphere of 2 % (radius) beside it."""
+    extent = 10.0
+    sc = S.combine(S.icosphere((0, 0, 0), 0.3 * extent / 2, 4), S.icosphere((4.8, 0, 0), 0.02 * extent, 3),
+                   S.box((-2.0, -4.5, 0), (6.0, 1.0, 1.0), 3), S.box((0, 0, -4.5), (1.0, 1.0, 1.0), 2))
+    mesh = _mesh(sc)
+    assert max(np.ptp(mesh.vertices, axis=0)) == pytest.approx(extent, rel=0.05)
+    spheres = [p for p in run(mesh, Parameters()).primitives if p.kind == "sphere"]
+    radii = sorted(s.radius for s in spheres)
+    assert len(spheres) == 2
+    assert radii[0] == pytest.approx(0.02 * extent, rel=0.02) and radii[1] == pytest.approx(1.5, rel=0.02)
+
+
+def test_a_sphere_seen_at_every_scale_is_one_primitive():
+    mesh = _mesh(S.combine(S.icosphere((0, 0, 0), 1.0, 4), S.box((2.5, 0, 0), (1.5, 1.5, 1.5), 3)))
+    res = run(mesh, Parameters())
+    spheres = [p for p in res.primitives if p.kind == "sphere"]
+    assert len(spheres) == 1
+    assert len(spheres[0].faces) == 20 * 4 ** 4                   # all its faces
+
+
+def test_a_cylinder_split_at_a_seam_is_one_cylinder():
+    """Two half-tubes of one cylinder, their seam vertices not shared: one primitive."""
+    whole = S.open_cylinder((0, 0, 0), 0.5, 2.0, sections=48, rings=8)
+    v, f = whole.vertices, whole.faces
+    x = v[f].mean(axis=1)[:, 0]
+    halves = [S.Part(*S._compact(v, f[x >= 0]), "cylinder"), S.Part(*S._compact(v, f[x < 0]), "cylinder")]
+    mesh = _mesh(S.combine(*halves, S.box((3, 0, 0), (1, 1, 1), 2)))
+    cyl = [p for p in run(mesh, Parameters(kinds=("cylinder",))).primitives]
+    assert len(cyl) == 1
+    assert cyl[0].radius == pytest.approx(0.5, rel=1e-3)
+    assert len(cyl[0].faces) == len(f)
+
+
+def test_the_paper_path_at_a_fixed_cube_size_votes_once():
+    mesh = _mixed()
+    res = run(mesh, Parameters(cell_size=0.1, spheres=1))
+    grids = res.state.context.memory["sphere"]["grids"]
+    assert len(grids) == 1 and grids[0].cell_size == pytest.approx(0.1)
+    assert res.steps[0].provenance["cell_size"] == pytest.approx(0.1)
+
+
+def test_shared_soup_cylinder_is_replaced_whole(shared_models):
+    mesh = load_mesh(shared_models / "cad" / "cylinder.stl")
+    res = run(mesh, Parameters(kinds=all_kinds(), max_error=0.001))
+    replaced = np.zeros(mesh.n_faces, bool)
+    for p in res.primitives:
+        replaced[p.faces] = True
+    assert replaced.all()
+    assert sorted(p.kind for p in res.primitives) == ["cylinder", "plane", "plane"]
+
+
+def test_write_obj_round_trip_of_an_engine_result(tmp_path):
+    mesh = _mixed()
+    res = run(mesh, Parameters(kinds=all_kinds()))
+    simp = simplify(mesh, res.primitives)
+    n = write_obj(tmp_path / "out.obj", simp.vertices, simp.faces, primitives=simp.primitives)
+    from houghcore.io.export import read_obj_primitives
+
+    back = read_obj_primitives(tmp_path / "out.obj")
+    assert n > 0 and [p.kind for p in back] == [p.kind for p in res.primitives]
+
+
+# -- the paper's Table I, reproduced at a stated budget -------------------------------------
+def _ellipsoid(center, axes, subdivisions=4):
+    p = S.icosphere((0, 0, 0), 1.0, subdivisions)
+    return S.Part(p.vertices * np.asarray(axes) + np.asarray(center), p.faces, "ellipsoid")
+
+
+def _cheburashka():
+    """A large round head (30 % of the model's height in radius) with two flat ears and a
+    smaller body, all noisy: the model on which the head was missed or split in two."""
+    return S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), _ellipsoid((1.15, 0, 0.75), (0.55, 0.2, 0.55)),
+                                 _ellipsoid((-1.15, 0, 0.75), (0.55, 0.2, 0.55)),
+                                 _ellipsoid((0, 0, -1.75), (0.75, 0.65, 0.9))), 0.004, rng=11)
+
+
+def _homer():
+    """A round head on a pear-shaped body with arms: the head is the one sphere."""
+    return S.add_noise(S.combine(S.icosphere((0, 0, 1.9), 0.55, 4), _ellipsoid((0, 0, 0), (0.9, 0.75, 1.35)),
+                                 _ellipsoid((1.05, 0, 0.3), (0.18, 0.18, 0.8), 3),
+                                 _ellipsoid((-1.05, 0, 0.3), (0.18, 0.18, 0.8), 3)), 0.003, rng=12)
+
+
+@pytest.mark.parametrize("make, radius", [(_cheburashka, 1.0), (_homer, 0.55)])
+def test_one_sphere_at_two_percent_is_the_head_whole(make, radius):
+    """``--spheres 1 --max-error 0.02``: the head comes out as one sphere, not missed and not
+    split into concentric shells, and every replaced face lies within the budget."""
+    sc = make()
+    mesh = _mesh(sc)
+    res = run(mesh, Parameters(spheres=1, max_error=0.02))
+    (s,) = res.primitives
+    head = sc.parts[0]
+    assert np.linalg.norm(s.center - np.asarray(head.center)) <= 0.02 * radius
+    assert s.radius == pytest.approx(radius, rel=0.02)
+    corners = mesh.vertices[mesh.faces[s.faces]].reshape(-1, 3)
+    assert np.abs(np.linalg.norm(corners - s.center, axis=1) - s.radius).max() <= 0.02 * mesh.diagonal
+    # nearly all the head (faces inside the ears and body are on the sphere too)
+    truth = sc.faces_of(0)
+    assert np.isin(truth, s.faces).mean() >= 0.8

@@ -1,0 +1,300 @@
+"""The self-contained simplified OBJ and ``houghcore decode``: simplify, write, decode, and
+the rebuilt mesh stands for the original (area within 1 %, Hausdorff within 0.2 % of the
+diagonal), watertight wherever the input was; the engine's byte count of the file with its
+loops is exact; damaged files are one line, exit 2, no output."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from houghcore import synthetic as S
+from houghcore.cli.main import main
+from houghcore.model.decode import read_simplified, rebuild
+from houghcore.detectors.engine import all_kinds, run
+from houghcore.assess.error import compare_meshes
+from houghcore.io.export import simplified_obj_text, write_simplified
+from houghcore.model.loops import boundary_loops
+from houghcore.io.load import from_arrays, load_mesh
+from houghcore.io.objsize import ObjSizer
+from houghcore.pipeline import Parameters, simplify
+
+AREA = 0.01
+HAUSDORFF = 0.002
+
+
+def _sheet_with_holes():
+    """A plate of 12 x 8 quads with three square holes (one quad each, two of 2 x 2)."""
+    p = S.plane_sheet((0, 0, 0), (3.0, 2.0), (12, 8))
+    cols = 12
+    quad = np.arange(len(p.faces)) % (len(p.faces) // 2)    # first triangles, then second ones
+    qx, qy = quad % cols, quad // cols
+    hole = ((qx == 2) & (qy == 2)) | ((qx >= 5) & (qx <= 6) & (qy >= 3) & (qy <= 4)) | \
+           ((qx >= 9) & (qx <= 10) & (qy >= 1) & (qy <= 2))
+    return S.Part(p.vertices, p.faces[~hole], "plane")
+
+
+def _sphere_band():
+    """The zone |z| < 0.4 of a UV sphere: a sphere's region bounded by two loops whose mean
+    is the centre (the wall of a hole through a plate, within a budget, is one)."""
+    p = S.uv_sphere((0, 0, 0), 1.0, (24, 48))
+    z = p.vertices[p.faces].mean(axis=1)[:, 2]
+    return S.Part(p.vertices, p.faces[np.abs(z) < 0.4], "sphere")
+
+
+CASES = {
+    "icosphere": (lambda: S.combine(S.icosphere((0, 0, 0), 1.0, 3)), ("sphere",)),
+    "closed_cylinder": (lambda: S.weld(S.combine(*S.closed_cylinder())), ("cylinder", "plane")),
+    "box": (lambda: S.combine(S.box((0, 0, 0), (1, 1, 1), 2)), ("plane",)),
+    "cone": (lambda: S.combine(S.cone()), ("cone",)),
+    "torus": (lambda: S.combine(S.torus()), ("torus",)),
+    "plane_sheet_holes": (lambda: S.combine(_sheet_with_holes()), ("plane",)),
+    "sphere_and_kept_box": (lambda: S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((3, 0, 0), (1, 1, 1), 2)),
+                            ("sphere",)),
+    "sphere_cap": (lambda: S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, 0.3)), ("sphere",)),
+    "open_cylinder": (lambda: S.combine(S.open_cylinder()), ("cylinder",)),
+    "filleted_cylinder": (lambda: S.weld(S.combine(*S.filleted_cylinder())), all_kinds()),     # a torus band
+    "chamfered_cylinder": (lambda: S.weld(S.combine(*S.chamfered_cylinder())), all_kinds()),   # a cone frustum
+    "tube": (lambda: S.weld(S.combine(*S.tube())), all_kinds()),                  # an inward-facing wall
+    "capsule": (lambda: S.weld(S.combine(*S.capsule())), all_kinds()),            # two hemispheres
+    "sphere_band": (lambda: S.combine(_sphere_band()), ("sphere",)),              # two loops about the centre
+}
+
+
+def _round_trip(mesh, kinds, tmp_path, **params):
+    res = run(mesh, Parameters(kinds=kinds, **params))
+    simp = simplify(mesh, res.primitives)
+    out = tmp_path / "out.obj"
+    written = write_simplified(out, mesh, simp, parameters={})
+    v, f = rebuild(read_simplified(out))
+    return res, simp, written, v, f
+
+
+def _figures(mesh, v, f):
+    a0 = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).area
+    a1 = trimesh.Trimesh(v, f, process=False).area
+    rep = compare_meshes(mesh, v, f)
+    return abs(a1 / a0 - 1), rep.hausdorff / mesh.diagonal
+
+
+def _watertight(v, f) -> bool:
+    return bool(trimesh.Trimesh(v, f, process=False).is_watertight)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_round_trip_of_every_kind(name, tmp_path):
+    scene, kinds = CASES[name]
+    sc = scene()
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
+    res, simp, written, v, f = _round_trip(mesh, kinds, tmp_path)
+    assert res.primitives and {p.kind for p in res.primitives} <= set(kinds)
+    area, hd = _figures(mesh, v, f)
+    assert area < AREA and hd < HAUSDORFF, (name, area, hd)
+    assert _watertight(v, f) == _watertight(mesh.vertices, mesh.faces)
+    if _watertight(v, f):
+        assert trimesh.Trimesh(v, f, process=False).is_winding_consistent
+    removed = np.zeros(mesh.n_faces, bool)
+    for p in res.primitives:
+        removed[p.faces] = True
+    size = written["bytes"]                                  # the engine's count is the file's
+    assert ObjSizer(mesh).size(removed, res.primitives) == size == res.state.size
+
+
+def test_a_part_replaced_whole_decodes_watertight(tmp_path):
+    from houghcore.pipeline import table_row
+
+    sc = S.weld(S.combine(*S.closed_cylinder()))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
+    res, simp, _, v, f = _round_trip(mesh, ("cylinder", "plane"), tmp_path)
+    assert len(simp.faces) == 0 and sorted(p.kind for p in res.primitives) == ["cylinder", "plane", "plane"]
+    lines = (tmp_path / "out.obj").read_text().splitlines()
+    row = table_row(mesh, simp)                               # Table I's #V is the v records written:
+    assert row.after.vertices == sum(ln.startswith("v ") for ln in lines) > 0      # the loops' own
+    assert row.after.faces == 0 and row.after.bytes == (tmp_path / "out.obj").stat().st_size
+    tm = trimesh.Trimesh(v, f, process=False)
+    assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0
+
+
+def test_a_plate_with_holes_is_one_plane_with_its_loops(tmp_path):
+    sc = S.combine(_sheet_with_holes())
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
+    res, _, written, v, f = _round_trip(mesh, ("plane",), tmp_path)
+    assert [p.kind for p in res.primitives] == ["plane"]
+    enc = read_simplified(written["obj"])
+    assert len(enc.loops[0]) == 4                            # the outline and three holes
+    assert len(enc.primitives[0].outline) == 2 * (12 + 8)   # Plane.outline: the outer loop
+    text = open(written["obj"]).read()
+    plane = [s for s in text.splitlines() if s.startswith("#plane")]
+    assert text.endswith("#end\n") and len(plane) == 1 and len(plane[0].split()) == 5   # no hull
+
+
+def test_loops_are_closed_and_consistently_oriented():
+    sc = S.combine(_sheet_with_holes())
+    loops = boundary_loops(sc.faces, np.arange(len(sc.faces)))
+    e = np.concatenate([sc.faces[:, [0, 1]], sc.faces[:, [1, 2]], sc.faces[:, [2, 0]]])
+    directed = {tuple(x) for x in e.tolist()}
+    assert len(loops) == 4
+    for lp in loops:                                         # each loop edge runs as its face's
+        assert all((int(a), int(b)) in directed for a, b in zip(lp, np.roll(lp, -1)))
+
+
+def test_a_reader_that_ignores_comments_sees_a_valid_obj(tmp_path):
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((3, 0, 0), (1, 1, 1), 2))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
+    res, simp, written, _, _ = _round_trip(mesh, ("sphere",), tmp_path)
+    back = load_mesh(written["obj"])
+    assert back.n_faces == len(simp.faces)
+    assert all(line.startswith(("v ", "f ", "#")) for line in open(written["obj"]))
+
+
+@pytest.mark.parametrize("ext", ["ply", "obj", "stl", "glb"])
+def test_cli_decode_writes_every_format(ext, tmp_path, capsys):
+    sc = S.weld(S.combine(*S.closed_cylinder()))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
+    _round_trip(mesh, ("cylinder", "plane"), tmp_path)
+    out = tmp_path / f"rebuilt.{ext}"
+    assert main(["decode", str(tmp_path / "out.obj"), "-o", str(out), "--segments", "24"]) == 0
+    assert "watertight" in capsys.readouterr().out
+    tm = trimesh.load(out, force="mesh", process=True)
+    assert tm.is_watertight
+
+
+def test_density_follows_segments(tmp_path):
+    sc = S.weld(S.combine(*S.closed_cylinder()))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
+    _round_trip(mesh, ("cylinder", "plane"), tmp_path)
+    enc = read_simplified(tmp_path / "out.obj")
+    coarse, fine = (len(rebuild(enc, segments=n)[1]) for n in (16, 64))
+    assert fine > 2 * coarse
+
+
+# -- damaged files -------------------------------------------------------------------------
+def _good_text(tmp_path) -> str:
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2), S.box((3, 0, 0), (1, 1, 1), 1))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.6f")
+    res = run(mesh, Parameters(kinds=("sphere", "plane")))
+    return simplified_obj_text(mesh, simplify(mesh, res.primitives))
+
+
+def _damaged(text: str) -> dict:
+    lines = text.splitlines(keepends=True)
+    prim = next(i for i, s in enumerate(lines) if s.startswith(("#sphere", "#plane")))
+    loop = next(i for i, s in enumerate(lines) if s.startswith("#loop"))
+
+    def at(i, new):
+        return "".join(lines[:i] + [new] + lines[i + 1:]).encode()
+
+    return {
+        "nan_parameter": at(prim, "#sphere 0 0 0 nan\n"),
+        "negative_radius": at(prim, "#sphere 0 0 0 -1\n"),
+        "negative_cylinder": at(prim, "#cylinder 0 0 0 0 0 1 -0.5 0 1\n"),
+        "truncated_record": at(prim, "#cylinder 0 0 0 0 0\n"),
+        "unknown_record": at(prim, "#blob 1 2 3\n"),
+        "loop_past_vertices": at(loop, "#loop 3 1 2 999999\n"),
+        "loop_count_mismatch": at(loop, "#loop 5 1 2 3\n"),
+        "loop_first": ("#loop 3 1 2 3\n" + text).encode(),
+        "nan_vertex": text.replace("v ", "v nan ", 1).encode(),
+        "cut_in_half": text.encode()[:len(text) // 2],
+        "cut_before_end": text.replace("#end\n", "").encode(),
+        "huge_loop": at(loop, "#loop 3 1e308,1e308,1e308 -1e308,0,0 0,1e308,0\n"),
+        "degenerate_loop": at(loop, "#loop 3 1 1 1\n"),
+        "binary_garbage": np.random.default_rng(0).integers(0, 256, 4096, dtype=np.uint8).tobytes(),
+        "empty": b"",
+    }
+
+
+@pytest.mark.filterwarnings("error")
+def test_damaged_files_are_one_line_exit_2_no_output(tmp_path, capsys):
+    cases = _damaged(_good_text(tmp_path))
+    for name, data in cases.items():
+        src = tmp_path / f"{name}.obj"
+        src.write_bytes(data)
+        out = tmp_path / f"{name}.ply"
+        rc = main(["decode", str(src), "-o", str(out)])
+        err = capsys.readouterr().err
+        assert rc == 2, name
+        assert len(err.strip().splitlines()) == 1 and str(src) in err and "Traceback" not in err, (name, err)
+        assert not out.exists(), name
+        assert not list(tmp_path.glob(f".{name}.ply.*")), name
+
+
+def test_decode_exit_path_in_a_real_process(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    src = tmp_path / "huge.obj"
+    text = _good_text(tmp_path)
+    loop = text.index("#loop")
+    src.write_text(text[:loop] + "#loop 3 1e308,1e308,1e308 -1e308,0,0 0,1e308,0\n" + text[loop:])
+    repo = Path(__file__).resolve().parents[2]
+    got = subprocess.run([sys.executable, "-m", "houghcore", "decode", str(src), "-o", str(tmp_path / "x.ply")],
+                         capture_output=True, text=True, timeout=120, cwd=repo,
+                         env={**__import__("os").environ, "PYTHONPATH": str(repo)})
+    assert got.returncode == 2 and len(got.stderr.strip().splitlines()) == 1 and str(src) in got.stderr
+    assert not (tmp_path / "x.ply").exists()
+
+
+def test_decode_refuses_a_bad_format_and_its_own_input(tmp_path, capsys):
+    (tmp_path / "in.obj").write_text(_good_text(tmp_path))
+    assert main(["decode", str(tmp_path / "in.obj"), "-o", str(tmp_path / "x.xyz")]) == 2
+    assert main(["decode", str(tmp_path / "in.obj"), "-o", str(tmp_path / "in.obj")]) == 2
+    assert main(["decode", str(tmp_path / "missing.obj"), "-o", str(tmp_path / "x.ply")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 3
+    assert not (tmp_path / "x.xyz").exists() and not (tmp_path / "x.ply").exists()
+
+
+def test_a_milled_plate_under_coverage_is_replaced_whole_and_rebuilds(tmp_path):
+    """Every wall, fillet and floor of a grid of pockets a primitive (objective coverage):
+    the decoded file stands for the plate as closely as the kept triangles would."""
+    parts, _ = S.pocket_grid((2, 2))
+    sc = S.weld(S.combine(*parts))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.9g")
+    res, simp, written, v, f = _round_trip(mesh, all_kinds(), tmp_path, max_error=0.001, objective="coverage")
+    assert len(simp.faces) == 0
+    area, hd = _figures(mesh, v, f)
+    assert area < AREA and hd < HAUSDORFF, (area, hd)
+    removed = np.ones(mesh.n_faces, bool)
+    assert ObjSizer(mesh).size(removed, res.primitives) == written["bytes"] == res.state.size
+
+
+# -- real CAD parts --------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["cylinder.stl", "plate_holes.STL"])
+def test_round_trip_of_shared_cad_parts(name, shared_models, tmp_path):
+    path = shared_models / "cad" / name
+    if not path.is_file():
+        pytest.skip(f"{path} not available")
+    mesh = load_mesh(path)
+    res, simp, written, v, f = _round_trip(mesh, all_kinds(), tmp_path, max_error=0.001)
+    assert res.primitives
+    area, hd = _figures(mesh, v, f)
+    assert area < AREA and hd < HAUSDORFF, (name, area, hd)
+    from houghcore.io.objsize import working_parts
+
+    wv, wf = working_parts(mesh)
+    assert _watertight(v, f) == _watertight(wv, wf)
+    removed = np.zeros(mesh.n_faces, bool)
+    for p in res.primitives:
+        removed[p.faces] = True
+    assert ObjSizer(mesh).size(removed, res.primitives) == written["bytes"]
+
+
+# -- the charts ------------------------------------------------------------------------------
+@pytest.mark.parametrize("radius, height", [(0.5, 2.0), (0.05, 4.0)])
+def test_a_cylinder_patch_keeps_its_loops_and_lies_on_it(radius, height):
+    from houghcore.model.trimmed import patch
+    from houghcore.model.primitives import Cylinder
+
+    cyl = Cylinder((0, 0, 0), (0, 0, 1), radius, -height / 2, height / 2)
+    phi = 2 * np.pi * np.arange(32) / 32
+    ring = np.stack([radius * np.cos(phi), radius * np.sin(phi), np.zeros(32)], 1)
+    bottom, top = ring + (0, 0, -height / 2), (ring + (0, 0, height / 2))[::-1]
+    v, f = patch(cyl, [bottom, top], 32)
+    assert np.array_equal(v[:32], bottom) and np.array_equal(v[32:64], top)     # the loops, exactly
+    assert cyl.distance(v).max() < 1e-9 * height
+    tm = trimesh.Trimesh(v, f, process=False)
+    assert abs(tm.area / (2 * np.pi * radius * height) - 1) < 0.01
+    target = 2 * np.pi * radius / 32
+    assert len(f) < 4 * tm.area / (0.433 * target ** 2)                        # about the density asked
+    edges = {tuple(sorted(e)) for e in tm.edges_unique.tolist()}
+    assert all((i, (i + 1) % 32) in edges or ((i + 1) % 32, i) in edges for i in range(32))
