@@ -1,11 +1,11 @@
 # Two commands on a fresh machine: `make run` (set up, open the viewer on the demo) and
-# `make test` (set up, run the whole suite; the suite starts Xvfb itself when there is no display).
+# `make test` (set up, lint, run the whole suite; the suite starts Xvfb itself when there is no display).
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 PYTHON ?= python3
 
-.PHONY: install run test bench demo clean
+.PHONY: install run test lint format bench demo clean
 
 install: $(STAMP)
 	@bash scripts/apt-deps.sh
@@ -13,14 +13,24 @@ install: $(STAMP)
 $(STAMP): pyproject.toml constraints.txt
 	@bash scripts/apt-deps.sh
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --disable-pip-version-check -c constraints.txt -e ".[test]"
+	$(PY) -m pip install -q --disable-pip-version-check -c constraints.txt -e ".[gui,plot,lint,test]"
 	@touch $(STAMP)
 
 run: install
 	$(PY) -m app $(ARGS)
 
-test: install
+test: lint
 	HOUGH_REQUIRE_GUI=1 $(PY) -m pytest $(ARGS)
+
+# ruff (lint and format, configured in pyproject.toml) and mypy on houghcore
+lint: install
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
+
+format: install
+	$(VENV)/bin/ruff check --fix .
+	$(VENV)/bin/ruff format .
 
 bench: install
 	$(PY) benchmarks/bench_vote.py

@@ -282,12 +282,12 @@ def main(argv=None) -> int:
     except UsageError as exc:
         print(str(exc), file=sys.stderr)
         return EXIT_USAGE
+    from qtpy.QtCore import QCoreApplication
+
+    from houghcore.io.errors import MeshError
     from houghcore.vote.grid import GridTooLargeError
-    from houghcore.io.load import MeshError
 
     from .workspace import WorkspaceError
-
-    from qtpy.QtCore import QCoreApplication
 
     QCoreApplication.setOrganizationName(PROG)   # before any QApplication: the autosave folder
     QCoreApplication.setApplicationName(PROG)    # (QStandardPaths.AppDataLocation) depends on them

@@ -12,7 +12,7 @@ from pathlib import Path
 from qtpy.QtGui import QAction, QKeySequence
 from qtpy.QtWidgets import QFileDialog
 
-from .dialogs import (MESH_FILTER, PLOT_FILTER, WORKSPACE_FILTER, ExportDialog, ScreenshotDialog)
+from .dialogs import MESH_FILTER, PLOT_FILTER, WORKSPACE_FILTER, ExportDialog, ScreenshotDialog
 
 CAMERA_PRESETS = (("Isometric", "isometric"), ("From +X", "+x"), ("From −X", "-x"), ("From +Y", "+y"),
                   ("From −Y", "-y"), ("From +Z (top)", "+z"), ("From −Z (bottom)", "-z"))

@@ -4,7 +4,7 @@ An autosave is a workspace file (:func:`app.workspace.to_dict`: mesh path and sh
 parameters, accepted and rejected substitutions, view, camera) with one more key,
 ``"autosave"``, holding the owner's lock (:mod:`app.session_lock`) and the time it was
 written. Each session writes its own ``session-<pid>-<id>.json`` in :func:`autosave_dir`,
-atomically (``houghcore.io.export.atomic_write_text``: temporary file, fsync, rename), from a
+atomically (``houghcore.io.atomic.atomic_write_text``: temporary file, fsync, rename), from a
 private writer thread, at most once per ``delay_ms`` while changes keep coming. A clean
 exit (:meth:`Autosaver.close`) removes it; a killed viewer leaves it for
 :mod:`app.recovery` to offer at the next start.
@@ -184,7 +184,7 @@ class Autosaver(QObject):
         return self.path
 
     def _write(self, ws: wsio.Workspace, old: tuple) -> None:
-        from houghcore.io.export import atomic_write_text
+        from houghcore.io.atomic import atomic_write_text
 
         self.directory.mkdir(mode=0o700, parents=True, exist_ok=True)
         atomic_write_text(self.path, dumps(ws, self.lock))

@@ -74,7 +74,6 @@ class CriterionPlot(QWidget, StateView):
         ``protect`` path such as the input mesh (:func:`app.screenshot.atomic_path`).
         """
         from .screenshot import atomic_path
-
         from .vector_export import rc
 
         with atomic_path(path, protect) as tmp, rc():     # TrueType fonts embedded, text as text

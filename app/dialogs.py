@@ -8,8 +8,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from qtpy.QtWidgets import (QCheckBox, QComboBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout,
-                            QHBoxLayout, QLineEdit, QPushButton, QWidget)
+from qtpy.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDialog,
+    QDialogButtonBox,
+    QFileDialog,
+    QFormLayout,
+    QHBoxLayout,
+    QLineEdit,
+    QPushButton,
+    QWidget,
+)
 
 MESH_FILTER = "Meshes (*.obj *.ply *.stl *.off *.glb *.gltf);;Workspaces (*.json);;All files (*)"
 IMAGE_FILTER = "PNG image (*.png);;SVG (*.svg);;PDF (*.pdf)"

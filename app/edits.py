@@ -8,7 +8,6 @@ is recomputed too. Mixed into :class:`app.controller.Controller`.
 """
 from __future__ import annotations
 
-
 from . import jobs
 from .history import Snapshot
 from .state import Substitution

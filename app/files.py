@@ -11,7 +11,6 @@ import os
 from dataclasses import replace
 
 from . import jobs
-
 from . import workspace as wsio
 
 
@@ -47,8 +46,9 @@ class FileCommands:
 
     def save_table(self, path) -> None:
         """Table I of the current result as Markdown, CSV or JSON (by extension), as the CLI prints it."""
-        from houghcore.io.export import atomic_write_text, ensure_not_input
         from houghcore.assess.metrics import format_table
+        from houghcore.io.atomic import atomic_write_text
+        from houghcore.io.export import ensure_not_input
 
         if self.state.table is None:
             raise ValueError("no Table I yet: open a mesh first")

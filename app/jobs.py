@@ -130,7 +130,7 @@ def table(mesh, spheres):
 def export_model(mesh, primitives, params, out, *, preview=None) -> list[str]:
     """Write the simplified OBJ, its primitives sidecar and optionally a preview, as the CLI.
 
-    The very function ``houghcore.cli.main.cmd_simplify`` calls; refuses to overwrite the input
+    The very function ``houghcore.cli.commands.cmd_simplify`` calls; refuses to overwrite the input
     mesh. Returns the paths written.
     """
     from houghcore.io.export import write_simplified

@@ -23,9 +23,9 @@ def error_map(mesh, primitives):
     """``(distances (n_vertices,), ErrorReport)`` of the mesh with ``primitives`` substituted,
     measured on what a reader of the written file gets, as ``table --error`` measures it:
     the simplified OBJ rebuilt from its lines and loops (``houghcore.model.decode.decoded_model``)."""
+    from houghcore.assess.error import compare_meshes
     from houghcore.closest import point_to_mesh_distance
     from houghcore.model.decode import decoded_model
-    from houghcore.assess.error import compare_meshes
     from houghcore.pipeline import simplify
 
     dv, df = decoded_model(mesh, simplify(mesh, list(primitives)))

@@ -11,8 +11,17 @@ import os
 from pathlib import Path
 
 from qtpy.QtCore import QEvent, QObject, QSettings, Qt, QTimer
-from qtpy.QtWidgets import (QAbstractSpinBox, QComboBox, QDockWidget, QLabel, QMainWindow, QMessageBox,
-                            QProgressBar, QToolButton, QWidget)
+from qtpy.QtWidgets import (
+    QAbstractSpinBox,
+    QComboBox,
+    QDockWidget,
+    QLabel,
+    QMainWindow,
+    QMessageBox,
+    QProgressBar,
+    QToolButton,
+    QWidget,
+)
 
 from .criterion_plot import CriterionPlot
 from .layers_panel import LayersPanel

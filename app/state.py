@@ -122,7 +122,7 @@ class Substitution:
         if "line" in p:                         # a kind kept as its OBJ line (cone, torus, ...)
             from dataclasses import replace
 
-            from houghcore.model.primitives import parse_primitive_line
+            from houghcore.model.text import parse_primitive_line
 
             prim = parse_primitive_line(str(p["line"]))
             if prim is None or prim.kind != self.kind:

@@ -144,8 +144,8 @@ def _volume_mode(mode):
 
 
 def save(path, ws: Workspace) -> None:
-    """Write atomically (``houghcore.io.export.atomic_write_text``)."""
-    from houghcore.io.export import atomic_write_text
+    """Write atomically (``houghcore.io.atomic.atomic_write_text``)."""
+    from houghcore.io.atomic import atomic_write_text
 
     base = Path(path).resolve().parent
     atomic_write_text(path, json.dumps(to_dict(ws, base=base), indent=1) + "\n")

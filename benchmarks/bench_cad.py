@@ -47,9 +47,9 @@ def _kinds(count: Counter) -> str:
 def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
     import trimesh
 
-    from houghcore.model.decode import decoded_model
-    from houghcore.detectors.engine import all_kinds, run
     from houghcore.assess.error import compare_meshes
+    from houghcore.detectors.engine import all_kinds, run
+    from houghcore.model.decode import decoded_model
     from houghcore.pipeline import Parameters, simplify, table_row
 
     t0 = time.perf_counter()

@@ -18,8 +18,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from houghcore.assess.curve import bytes_at, curve, curve_csv, curve_figure  # noqa: E402
-from houghcore.assess.error import warmup  # noqa: E402
-from houghcore.io.load import load_mesh  # noqa: E402
+from houghcore.assess.error import warmup
+from houghcore.io.load import load_mesh
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "shared" / "models"
 MESHES = ("cow", "spot", "penguin", "human_man", "sphere")

@@ -40,8 +40,8 @@ def meshes() -> list[Path]:
 
 def prepare(path: Path):
     from houghcore.io.load import load_mesh
-    from houghcore.vote.normals import face_frames
     from houghcore.io.objsize import working_parts
+    from houghcore.vote.normals import face_frames
 
     v, f = working_parts(load_mesh(path))
     return v, f, face_frames(v, f)

@@ -88,12 +88,12 @@ def whole_process(path: Path, resolution: int, repeat: int) -> None:
 
 
 def stages(path: Path, resolution: int) -> None:
+    from houghcore.detectors.engine import run
+    from houghcore.detectors.sphere import fit_sphere_at_peak
     from houghcore.io.load import load_mesh
+    from houghcore.pipeline import Parameters, accumulate, make_grid
     from houghcore.vote.normals import face_frames
     from houghcore.vote.peaks import find_peaks
-    from houghcore.detectors.engine import run
-    from houghcore.pipeline import Parameters, accumulate, make_grid
-    from houghcore.detectors.sphere import fit_sphere_at_peak
 
     params = Parameters(resolution=resolution)
     t = [time.perf_counter()]

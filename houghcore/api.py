@@ -78,7 +78,7 @@ def load_mesh(path) -> Mesh:
 
     Raises
     ------
-    houghcore.io.load.MeshError
+    houghcore.io.errors.MeshError
         One line naming the file and the problem (unreadable, malformed, empty...).
 
     Examples
@@ -87,7 +87,7 @@ def load_mesh(path) -> Mesh:
     >>> hc.load_mesh("no/such/file.obj")
     Traceback (most recent call last):
     ...
-    houghcore.io.load.MeshError: no/such/file.obj: no such file
+    houghcore.io.errors.MeshError: no/such/file.obj: no such file
     """
     from houghcore.io.load import load_mesh as load
 

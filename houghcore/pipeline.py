@@ -11,13 +11,13 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
+from houghcore.assess.metrics import Counts, TableRow
+from houghcore.detectors.sphere import SphereOptions
+from houghcore.io.load import Mesh, count_edges
+from houghcore.model.substitute import Simplified, substitute
 from houghcore.vote.dense import vote
 from houghcore.vote.grid import VoxelGrid
-from houghcore.io.load import Mesh, count_edges
-from houghcore.assess.metrics import Counts, TableRow
 from houghcore.vote.normals import FaceFrames
-from houghcore.detectors.sphere import SphereOptions
-from houghcore.model.substitute import Simplified, substitute
 
 #: Cubes along the longest bounding-box edge when neither cell size nor resolution is given.
 DEFAULT_RESOLUTION = 48

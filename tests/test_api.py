@@ -5,12 +5,12 @@ import doctest
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 import trimesh
 
 import houghcore
 from houghcore import api, synthetic
+from houghcore.closest import point_to_mesh_distance
 
 
 def _can_stl(path):
@@ -36,9 +36,8 @@ def test_the_readme_snippet_runs_as_written(tmp_path, monkeypatch):
     assert (tmp_path / "part.simplified.primitives.json").is_file()
     # the file alone rebuilds the can: within the budget of every input vertex
     rebuilt = hc.rebuild("part.simplified.obj")
-    d = trimesh.proximity.ProximityQuery(trimesh.Trimesh(rebuilt.vertices, rebuilt.faces)).signed_distance(
-        mesh.vertices)
-    assert np.abs(d).max() <= 1e-3 * mesh.diagonal
+    d = point_to_mesh_distance(mesh.vertices, rebuilt.vertices, rebuilt.faces)
+    assert d.max() <= 1e-3 * mesh.diagonal
 
 
 def test_table_counts_the_model_as_the_cli_does(tmp_path):
@@ -69,7 +68,7 @@ def test_an_unknown_name_is_an_attribute_error():
         houghcore.detekt  # noqa: B018
 
 
-@pytest.mark.parametrize("module", [houghcore, api], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [houghcore, api, synthetic], ids=lambda m: m.__name__)
 def test_the_docstring_examples_hold(module):
     failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert attempted > 0 and failed == 0

@@ -12,7 +12,7 @@ import houghcore
 GUI = {"PySide6", "pyvista", "pyvistaqt", "vtk", "vtkmodules", "superqt", "qtpy", "app", "matplotlib"}
 #: matplotlib (Agg, imported inside functions) draws the report's figures and the rate-distortion
 #: curve, in report.py and curve.py only.
-ALLOWED = {"assess/report.py": {"matplotlib", "mpl_toolkits"}, "assess/curve.py": {"matplotlib"}}
+ALLOWED = {"assess/_figures.py": {"matplotlib"}, "assess/report.py": {"mpl_toolkits"}}
 ROOT = Path(houghcore.__file__).parent
 
 

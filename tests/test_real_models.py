@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from houghcore.cli.main import main
-from houghcore.io.load import load_mesh, mesh_stats
 from houghcore.detectors.engine import budget_of, run
+from houghcore.io.load import load_mesh, mesh_stats
 from houghcore.pipeline import Parameters, simplify, table_row
 
 

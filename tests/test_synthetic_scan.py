@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
-from houghcore.io.load import from_arrays
 from houghcore.detectors.engine import run
+from houghcore.io.load import from_arrays
 from houghcore.pipeline import Parameters
 
 

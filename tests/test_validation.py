@@ -26,9 +26,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from houghcore.io.errors import MeshError
+from houghcore.io.load import from_arrays, load_mesh
 from houghcore.vote.dense import count_traversed, vote
 from houghcore.vote.grid import GridTooLargeError, VoxelGrid
-from houghcore.io.load import MeshError, from_arrays, load_mesh
 from houghcore.vote.peaks import find_peaks
 
 #: Examples per property; ``HOUGH_FUZZ_EXAMPLES=2000 pytest tests/test_validation.py`` digs deeper.

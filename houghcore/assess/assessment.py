@@ -33,11 +33,12 @@ def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):
     :func:`houghcore.assess.baseline.baseline_error` at :func:`geometry_bytes` of ``simplified``
     (``row.after.bytes`` when the mesh has no texture coordinates or file normals). Without
     ``samples`` both Hausdorff distances are measured to convergence
-    (:func:`houghcore.assess.error.converged_compare`).
+    (:func:`houghcore.assess.converged.converged_compare`).
     """
     from houghcore.assess.baseline import baseline_error
+    from houghcore.assess.converged import converged_compare
+    from houghcore.assess.error import compare_meshes
     from houghcore.model.decode import decoded_model
-    from houghcore.assess.error import compare_meshes, converged_compare
 
     dv, df = decoded_model(mesh, simplified)
     rel = (converged_compare(mesh, dv, df, rng=rng) if samples is None

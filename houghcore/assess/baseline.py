@@ -143,7 +143,7 @@ def baseline_error(mesh, target_bytes: int, *, samples: int | None = None, rng=0
     ----------
     samples : int, optional
         Samples per direction; default: the Hausdorff distance measured to convergence
-        (:func:`houghcore.assess.error.converged_compare`; default sampling alone underestimates a
+        (:func:`houghcore.assess.converged.converged_compare`; default sampling alone underestimates a
         decimation's by up to 17 %).
 
     Returns
@@ -153,7 +153,8 @@ def baseline_error(mesh, target_bytes: int, *, samples: int | None = None, rng=0
         ``edges``, ``faces`` of the decimated mesh and ``error``, the
         :meth:`houghcore.assess.error.ErrorReport.as_dict` of :func:`houghcore.assess.error.compare_meshes`.
     """
-    from houghcore.assess.error import compare_meshes, converged_compare
+    from houghcore.assess.converged import converged_compare
+    from houghcore.assess.error import compare_meshes
     from houghcore.io.load import count_edges
 
     d = decimate_to_bytes(mesh, target_bytes, number_format=number_format)

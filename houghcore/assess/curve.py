@@ -19,7 +19,7 @@ lower envelope of both, never above decimation's.
 :func:`houghcore.assess.assessment.geometry_bytes`, :func:`hybrid_text`; texture coordinates and
 file normals are left out of every model alike), its error the two-sided Hausdorff distance
 of the whole model against the original mesh measured to convergence
-(:func:`houghcore.assess.error.converged_compare`; for the primitives model, of the file decoded, as
+(:func:`houghcore.assess.converged.converged_compare`; for the primitives model, of the file decoded, as
 a reader gets it and as ``table --error`` measures it), with its RMS, in % of the
 bounding-box diagonal. ``frontier`` marks the rows no other row
 of the same model beats in both bytes and error.
@@ -130,8 +130,8 @@ def hybrid_text(mesh, primitives, vertices, faces) -> str:
     from scipy.spatial import cKDTree
 
     from houghcore.io.export import obj_text
-    from houghcore.model.loops import END_RECORD, loop_records, primitive_line, primitive_loops
     from houghcore.io.objsize import working_parts
+    from houghcore.model.loops import END_RECORD, loop_records, primitive_line, primitive_loops
 
     fmt = mesh.number_format or "%.6f"
     if not primitives:
@@ -210,7 +210,7 @@ def curve(mesh, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, decimation=DECI
         No faces, or a budget or fraction out of range.
     """
     from houghcore.assess.baseline import merged_vertices
-    from houghcore.assess.error import converged_compare
+    from houghcore.assess.converged import converged_compare
 
     budgets, decimation, rest = (tuple(float(x) for x in seq) for seq in (budgets, decimation, rest))
     for name, seq in (("budget", budgets), ("decimation fraction", decimation), ("rest fraction", rest)):
@@ -237,11 +237,11 @@ def curve(mesh, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, decimation=DECI
 
 def _measure(mesh, prims, rest, rng) -> list:
     """The primitives model of ``prims`` and its hybrids, the rest decimated to each fraction."""
-    from houghcore.assess.baseline import merged_vertices
-    from houghcore.model.decode import decoded_model
-    from houghcore.assess.error import converged_compare
     from houghcore.assess.assessment import geometry_bytes
+    from houghcore.assess.baseline import merged_vertices
+    from houghcore.assess.converged import converged_compare
     from houghcore.io.export import output_parts
+    from houghcore.model.decode import decoded_model
     from houghcore.pipeline import simplify
 
     simp = simplify(mesh, prims)
@@ -283,11 +283,9 @@ def curve_csv(points) -> str:
 def curve_figure(points, title: str = "") -> tuple[bytes, bytes]:
     """Bytes against Hausdorff error, log-log: every model's points and its frontier; PNG and
     PDF bytes (matplotlib's Agg canvas, imported here only)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from houghcore.assess._figures import agg_figure
 
-    fig = Figure(figsize=(6.4, 4.8), dpi=100)
-    FigureCanvasAgg(fig)
+    fig = agg_figure(6.4, 4.8)
     ax = fig.add_subplot(1, 1, 1)
     style = {"decimation": ("tab:blue", "o"), "primitives": ("tab:orange", "s"), "hybrid": ("tab:green", "^")}
     for model in ("decimation", "primitives", "hybrid"):
@@ -327,7 +325,7 @@ def write_curve(path, out_dir, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, 
     """
     from pathlib import Path
 
-    from houghcore.io.export import atomic_write_bytes, atomic_write_text
+    from houghcore.io.atomic import atomic_write_bytes, atomic_write_text
     from houghcore.io.load import load_mesh
 
     mesh = load_mesh(path)

@@ -26,7 +26,7 @@ is (the replaced faces and the patches), stratified per primitive.
 
 *Converged.* Sampled maxima tend to the Hausdorff distance slowly: a decimation's largest
 error sits in narrow spots that even millions of uniform samples can miss by several %.
-:func:`converged_compare` and :func:`converged_hausdorff` keep the sampled means and refine
+:mod:`houghcore.assess.converged` keeps the sampled means and refine
 each maximum by branch and bound over the source triangles (a triangle's distances cannot
 exceed its centroid's plus its radius), until no triangle can beat the best distance found
 by more than :data:`CONVERGED_RTOL`.
@@ -38,18 +38,19 @@ add a kind) is :mod:`houghcore.model.patches`; this module samples, measures and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.closest import nearest_faces, as_mesh, as_points, build_triangles, Triangles, point_to_mesh_distance
-from houghcore.model.patches import REGIONS, face_areas, sample_count, draw_samples, surface_kind, unit_normals
-from houghcore.typed import Faces, Float, Int, Points
-
-#: Default samples per direction: ``clip(SAMPLES_PER_FACE * faces, MIN_SAMPLES, MAX_SAMPLES)``.
-MIN_SAMPLES, MAX_SAMPLES, SAMPLES_PER_FACE = 20_000, 500_000, 4
-#: Fewest samples a primitive's stratum gets (when the total allows).
-MIN_PRIMITIVE_SAMPLES = 1_000
+from houghcore.assess.sampling import (
+    MIN_PRIMITIVE_SAMPLES,
+    allocate_samples,
+    sample_rng,
+    samples_for,
+)
+from houghcore.closest import Triangles, as_mesh, as_points, build_triangles, nearest_faces, point_to_mesh_distance
+from houghcore.model.patches import REGIONS, draw_samples, face_areas, surface_kind, unit_normals
+from houghcore.typed import Faces, Float, Points
 
 
 @dataclass(frozen=True)
@@ -166,39 +167,6 @@ def _num(x: float):
     return float(x) if math.isfinite(x) else None
 
 
-# -- sampling ---------------------------------------------------------------------------------
-def default_samples(n_faces: int) -> int:
-    """Samples per direction for a mesh of ``n_faces`` faces."""
-    return int(min(MAX_SAMPLES, max(MIN_SAMPLES, SAMPLES_PER_FACE * int(n_faces))))
-
-
-def surface_samples(vertices, faces, n: int, rng=None) -> tuple[Points, Int]:
-    """Area-weighted uniform random points on a triangle mesh.
-
-    Parameters
-    ----------
-    vertices : (v, 3) float
-    faces : (m, 3) int
-    n : int
-        Number of points.
-    rng : None, int or numpy.random.Generator
-        Seed (``numpy.random.default_rng(rng)``); the same seed gives the same points.
-
-    Returns
-    -------
-    points : (n, 3) float64
-    face_index : (n,) int64
-        The face each point lies on (zero-area faces are never chosen).
-
-    Raises
-    ------
-    ValueError
-        Bad shapes, ``n < 1``, or a surface of zero area.
-    """
-    v, f = as_mesh(vertices, faces)
-    return draw_samples(v, f, face_areas(v, f), sample_count(n), np.random.default_rng(rng))
-
-
 def warmup() -> None:
     """Compile, or load from numba's on-disk cache, the distance kernels (about 8 s the very
     first time, well under a second from the cache)."""
@@ -235,24 +203,6 @@ def _sided(d: Float, w: Float, n_samples: int, zero_area: float = 0.0) -> SidedE
     return SidedError(big, float(w @ d) / total, math.sqrt(float(w @ (d * d)) / total), total, n_samples)
 
 
-def _allocate(areas, n: int) -> list[int]:
-    """Stratified sample counts: by area, at least ``MIN_PRIMITIVE_SAMPLES`` (0 for no area)."""
-    areas = np.asarray(areas, float)
-    total = areas.sum()
-    if not total > 0:
-        return [0] * len(areas)
-    floor = min(MIN_PRIMITIVE_SAMPLES, n)
-    return [int(max(floor, round(n * a / total))) if a > 0 else 0 for a in areas]
-
-
-def _seed(rng):
-    return int(rng) if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) else None
-
-
-def _n_samples(samples, n_faces: int) -> int:
-    return default_samples(n_faces) if samples is None else sample_count(samples)
-
-
 def hausdorff(original, simplified, *, samples: int | None = None, rng=0, region: str = "faces") -> ErrorReport:
     """Two-sided error between an input mesh and its simplified model.
 
@@ -286,8 +236,8 @@ def hausdorff(original, simplified, *, samples: int | None = None, rng=0, region
     v, f = as_mesh(original.vertices, original.faces)
     if not len(f):
         raise ValueError("the original mesh has no faces")
-    kept = _check_simplified(v, f, simplified)
-    n, seed, gen = _n_samples(samples, len(f)), _seed(rng), np.random.default_rng(rng)
+    kept = check_simplified(v, f, simplified)
+    n, seed, gen = samples_for(samples, len(f)), sample_rng(rng), np.random.default_rng(rng)
     prims = tuple(simplified.primitives)
     mult = np.zeros(len(f), np.int64)
     for prim in prims:
@@ -295,7 +245,7 @@ def hausdorff(original, simplified, *, samples: int | None = None, rng=0, region
     areas, normals = face_areas(v, f), unit_normals(v, f)
     orphan = np.flatnonzero(~kept & (mult == 0))
     strata = [np.asarray(p.faces, np.int64) for p in prims] + [orphan]
-    counts = _allocate([areas[s].sum() for s in strata], n)
+    counts = allocate_samples([areas[s].sum() for s in strata], n)
     kept_tri = build_triangles(v, f[kept]) if kept.any() else None
     whole = build_triangles(v, f)
     fwd, bwd, per = [], [], []
@@ -334,7 +284,7 @@ def _pooled(parts, zero_area: float) -> SidedError:
     return _sided(d, w, sum(p[2] for p in parts), zero_area)
 
 
-def _check_simplified(v: Points, f: Faces, s) -> np.ndarray:
+def check_simplified(v: Points, f: Faces, s) -> np.ndarray:
     """The kept-face mask, after checking that ``s`` keeps faces of this very mesh."""
     kf, kv = np.asarray(s.kept_faces, np.int64), np.asarray(s.kept_vertices, np.int64)
     sv, sf = as_mesh(s.vertices, s.faces)
@@ -374,7 +324,7 @@ def compare_meshes(original, vertices, faces, *, primitives=(), samples: int | N
     original is sampled; the model's samples are split between its mesh and the patches by
     area. Without primitives the draws are exactly those of the mesh-to-mesh comparison.
     """
-    return _compare(original, _pieces(original, vertices, faces, primitives), samples, rng)
+    return compare_pieces(original, model_pieces(original, vertices, faces, primitives), samples, rng)
 
 
 @dataclass(frozen=True)
@@ -400,7 +350,7 @@ def _identity(q, nq):
     return q, np.ones(len(q))
 
 
-def _pieces(original, vertices, faces, primitives, kept=None):
+def model_pieces(original, vertices, faces, primitives, kept=None):
     """The sources of both directions; with the ``kept`` mask of a simplified model the kept
     faces (zero error both ways) are left out."""
     v0, f0 = as_mesh(original.vertices, original.faces)
@@ -435,7 +385,7 @@ def _pieces(original, vertices, faces, primitives, kept=None):
     return forward, backward
 
 
-def _distance(piece, q, nq=None) -> tuple[Float, Float]:
+def piece_distance(piece, q, nq=None) -> tuple[Float, Float]:
     """Distances of source points' images (NaN where there is none) and the area scaling."""
     p, jac = piece.project(q, np.zeros_like(q) if nq is None else nq)
     ok = np.isfinite(p).all(axis=1)
@@ -446,118 +396,24 @@ def _distance(piece, q, nq=None) -> tuple[Float, Float]:
 
 def _side(pieces, n: int, gen) -> SidedError:
     """One direction sampled uniformly by area (``n`` samples split over the pieces by area)."""
-    counts = [n] if len(pieces) == 1 else _allocate([p.areas.sum() for p in pieces], n)
+    counts = [n] if len(pieces) == 1 else allocate_samples([p.areas.sum() for p in pieces], n)
     parts = []
     for piece, count in zip(pieces, counts):
         if not count or not piece.areas.sum() > 0:
             continue
         q, idx = draw_samples(piece.v, piece.f, piece.areas, count, gen)
-        d, jac = _distance(piece, q, piece.normals[idx])
-        dx, _ = _distance(piece, piece.extra)
+        d, jac = piece_distance(piece, q, piece.normals[idx])
+        dx, _ = piece_distance(piece, piece.extra)
         w = np.full(count, piece.areas.sum() / count) * jac
         ok, okx = np.isfinite(d), np.isfinite(dx)
         parts.append((np.concatenate([d[ok], dx[okx]]), np.concatenate([w[ok], np.zeros(int(okx.sum()))]), count))
     return _pooled(parts, 0.0)
 
 
-def _compare(original, pieces, samples, rng) -> ErrorReport:
-    n, seed, gen = _n_samples(samples, len(original.faces)), _seed(rng), np.random.default_rng(rng)
+def compare_pieces(original, pieces, samples, rng) -> ErrorReport:
+    n, seed, gen = samples_for(samples, len(original.faces)), sample_rng(rng), np.random.default_rng(rng)
     return ErrorReport(_side(pieces[0], n, gen), _side(pieces[1], n, gen), float(original.diagonal), n, seed, "faces")
 
 
-#: :func:`converged_compare`: the certified gap of the Hausdorff distance, relative ...
-CONVERGED_RTOL = 0.01
-#: ... and absolute, in diagonals (a model equal to the original, whose Hausdorff is 0).
-CONVERGED_ATOL = 1e-6
-#: Most distance evaluations of the refinement per source surface (the original, the other mesh,
-#: each primitive's patch); past it the result is still a lower bound, just not certified.
-CONVERGED_MAX_SAMPLES = 1_000_000
-
-
-def _peak(piece, lower: float, rtol: float, atol: float, budget: int) -> tuple[float, float, int]:
-    """``(lower, upper, evaluations)``: bounds of the largest distance over a piece, by
-    branch and bound on its triangles (midpoint subdivision)."""
-    dx = _distance(piece, piece.extra)[0]
-    if np.isfinite(dx).any():
-        lower = max(lower, float(np.nanmax(dx)))
-    live, used, upper = piece.v[piece.f], len(dx), -math.inf
-    while len(live):
-        c = live.mean(axis=1)
-        d = _distance(piece, c)[0]
-        corners = piece.position(live.reshape(-1, 3)).reshape(-1, 3, 3)
-        radius = np.linalg.norm(corners - piece.position(c)[:, None], axis=2).max(axis=1)
-        ok = np.isfinite(d) & np.isfinite(radius)
-        used += len(c)
-        if ok.any():
-            lower = max(lower, float(d[ok].max()))
-        bound = d + radius                                   # distance is 1-Lipschitz on the model side
-        split = ok & (bound > max(lower * (1 + rtol), lower + atol))
-        if (ok & ~split).any():
-            upper = max(upper, float(bound[ok & ~split].max()))
-        live = live[split]
-        if used + 4 * len(live) > budget:
-            if len(live):
-                upper = max(upper, float(bound[split].max()))
-            break
-        m = (live + np.roll(live, -1, axis=1)) / 2           # midpoints of edges 01, 12, 20
-        live = np.concatenate([np.stack([live[:, 0], m[:, 0], m[:, 2]], 1), np.stack([m[:, 0], live[:, 1], m[:, 1]], 1),
-                               np.stack([m[:, 2], m[:, 1], live[:, 2]], 1), m])
-    return lower, max(lower, upper), used
-
-
-def _converged(report: ErrorReport, pieces, rtol: float, atol: float, budget: int) -> ErrorReport:
-    if not (rtol > 0 and atol >= 0):
-        raise ValueError(f"rtol must be positive and atol not negative, got {rtol!r}, {atol!r}")
-    budget = sample_count(budget)
-    sides = []
-    for side, group in zip((report.original_to_model, report.model_to_original), pieces):
-        lower = side.max if math.isfinite(side.max) else -math.inf
-        for piece in group:
-            lower = _peak(piece, lower, rtol, atol * report.diagonal, budget)[0]
-        sides.append(replace(side, max=lower) if math.isfinite(lower) else side)
-    return replace(report, original_to_model=sides[0], model_to_original=sides[1])
-
-
-def converged_compare(original, vertices, faces, *, primitives=(), rng=0, rtol: float = CONVERGED_RTOL,
-                      atol: float = CONVERGED_ATOL, max_samples: int = CONVERGED_MAX_SAMPLES) -> ErrorReport:
-    """:func:`compare_meshes` with its Hausdorff distance measured to convergence.
-
-    The means and RMS are those of :func:`compare_meshes` at its default samples; each
-    one-sided maximum is refined by branch and bound over the source triangles: a triangle
-    whose image has centroid distance ``d`` and radius ``R`` cannot hold a distance above
-    ``d + R`` (distance to a surface is 1-Lipschitz), so it is split in four while that bound
-    exceeds the largest distance found so far by more than ``rtol`` of it (or ``atol``
-    diagonals). Every evaluated distance is exact, so the result is a lower bound of the true
-    Hausdorff distance and, unless ``max_samples`` evaluations per source run out, within
-    ``rtol`` of it (for a primitive's patch the radius is that of its projected corners, close
-    to the bound for triangles small against the primitive's curvature).
-
-    Parameters
-    ----------
-    original, vertices, faces, primitives, rng
-        As in :func:`compare_meshes`.
-    rtol, atol : float
-        Relative and absolute (in diagonals) gap at which a triangle stops being split.
-    max_samples : int
-        Most distance evaluations per source surface.
-    """
-    pieces = _pieces(original, vertices, faces, primitives)
-    return _converged(_compare(original, pieces, None, rng), pieces, rtol, atol, max_samples)
-
-
-def converged_hausdorff(original, simplified, *, rng=0, rtol: float = CONVERGED_RTOL, atol: float = CONVERGED_ATOL,
-                        max_samples: int = CONVERGED_MAX_SAMPLES) -> ErrorReport:
-    """:func:`hausdorff` (``region="faces"``) with its Hausdorff distance measured to
-    convergence as in :func:`converged_compare`; the kept faces, at distance 0 both ways,
-    are not refined."""
-    report = hausdorff(original, simplified, rng=rng)
-    kept = _check_simplified(*as_mesh(original.vertices, original.faces), simplified)
-    pieces = _pieces(original, simplified.vertices, simplified.faces, simplified.primitives, kept=kept) \
-        if len(simplified.faces) or len(simplified.primitives) else ([], [])
-    return _converged(report, pieces, rtol, atol, max_samples)
-
-
-__all__ = ["CONVERGED_MAX_SAMPLES", "CONVERGED_RTOL", "ErrorReport", "PrimitiveError", "SidedError",
-           "compare_meshes", "converged_compare",
-           "converged_hausdorff", "default_samples", "hausdorff", "model_distance",
-           "surface_samples", "warmup"]
+__all__ = ["ErrorReport", "PrimitiveError", "SidedError", "compare_meshes", "hausdorff",
+           "model_distance", "warmup"]

@@ -128,7 +128,7 @@ def format_table(rows: list[TableRow], fmt: str = "md") -> str:
     """Table I over ``rows`` as Markdown, CSV or JSON, with Average and Std. Dev. rows."""
     extra = any(r.has_error for r in rows)
     if fmt == "json":
-        out = {"rows": [r.as_dict() for r in rows]}
+        out: dict[str, object] = {"rows": [r.as_dict() for r in rows]}
         if rows:
             mean, std = summary(rows)
             out["average"] = dict(zip(HEADER[1:], map(_json, mean)))

@@ -22,12 +22,10 @@ MESH_RGBA, PRIM_RGBA = (0.72, 0.72, 0.75, 1.0), (0.9, 0.47, 0.16, 0.9)
 
 
 def _canvas(size):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from houghcore.assess._figures import agg_figure
 
     dpi = 100
-    fig = Figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
-    FigureCanvasAgg(fig)
+    fig = agg_figure(size[0] / dpi, size[1] / dpi, dpi)
     ax = fig.add_axes([0, 0, 1, 1], projection="3d")
     ax.set_axis_off()
     return fig, ax
@@ -84,8 +82,8 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
         The grid of Fig. 3 (and the spheres of Fig. 4 when ``primitives`` has none).
     size : (width, height) pixels
     """
-    from houghcore.vote.normals import face_frames
     from houghcore.pipeline import Parameters, accumulate, make_grid
+    from houghcore.vote.normals import face_frames
 
     params = params or Parameters()
     v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
@@ -160,8 +158,8 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
         The row and the mesh's Markdown section (figures and captions).
     """
     from houghcore.assess.assessment import with_error
-    from houghcore.io.export import atomic_write_bytes
     from houghcore.detectors.engine import run
+    from houghcore.io.atomic import atomic_write_bytes
     from houghcore.io.load import load_mesh
     from houghcore.pipeline import Parameters, simplify, table_row
 
@@ -182,7 +180,6 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
 def report_text(rows, sections, params) -> str:
     """report.md: the parameters, Table I over ``rows`` and the mesh sections."""
     from houghcore.assess.metrics import format_table
-
     from houghcore.detectors.engine import budget_of
 
     kinds = ", ".join(params.kinds)
@@ -206,7 +203,7 @@ def write_report(paths, out_dir, params=None, *, size=(640, 480)) -> Path:
     Path
         The report.
     """
-    from houghcore.io.export import atomic_write_text
+    from houghcore.io.atomic import atomic_write_text
     from houghcore.pipeline import Parameters
 
     params = params or Parameters()

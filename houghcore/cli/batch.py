@@ -51,7 +51,7 @@ def error_message(exc: BaseException, path=None) -> str:
     text = " ".join(str(exc).split()) or type(exc).__name__
     if isinstance(exc, OSError) and exc.filename and exc.strerror:
         text = f"{exc.filename}: {exc.strerror}"
-    from houghcore.io.load import printable  # a MeshError names the path with control characters escaped
+    from houghcore.io.errors import printable
 
     path = os.fspath(path) if isinstance(path, os.PathLike) else path
     if path and isinstance(path, str) and path not in text and printable(path) not in text:
@@ -90,7 +90,7 @@ def parameters_from_dict(d: dict):
             continue
         v = d[f.name]
         default = f.default_factory() if callable(f.default_factory) else f.default
-        if isinstance(v, dict) and is_dataclass(default):
+        if isinstance(v, dict) and is_dataclass(default) and not isinstance(default, type):
             v = type(default)(**v)
         elif isinstance(v, list):
             v = tuple(v)
@@ -132,8 +132,8 @@ def run_simplify_task(path, out, params_dict: dict, preview=None) -> dict:
         JSON values only: ``input``, ``output``, ``sidecar``, ``preview``, ``bytes``,
         ``primitives`` (each without its face list) and ``table`` (``TableRow.as_dict()``).
     """
-    from houghcore.io.export import write_simplified
     from houghcore.detectors.engine import run
+    from houghcore.io.export import write_simplified
     from houghcore.io.load import load_mesh
     from houghcore.pipeline import simplify, table_row
 
@@ -173,7 +173,7 @@ def plan_outputs(inputs: Sequence, out_dir, *, preview_ext: str | None = None) -
     Inputs sharing a stem get ``<stem>_2``, ``<stem>_3``, ...: no output (OBJ, sidecar or
     preview) is another's or an input file. Names depend on the input order only.
     """
-    from houghcore.io.export import sidecar_path
+    from houghcore.io.sidecar import sidecar_path
 
     inputs = [Path(p) for p in inputs]
     resolved = {p.resolve() for p in inputs}
@@ -298,7 +298,8 @@ def _init_worker(numba_threads: int | None) -> None:
     if numba_threads:
         import numba
 
-        numba.set_num_threads(max(1, min(numba_threads, numba.config.NUMBA_NUM_THREADS)))
+        # numba.config sets its options from the environment at run time (globals()), unseen by mypy
+        numba.set_num_threads(max(1, min(numba_threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
 
 
 def _pool(workers: int, numba_threads: int | None):
@@ -405,7 +406,8 @@ def _dask_task(fn, args) -> tuple[bool, Any]:
         share = max(1, default_jobs() // max(1, get_worker().state.nthreads))
         import numba
 
-        numba.set_num_threads(max(1, min(share, numba.config.NUMBA_NUM_THREADS)))
+        # numba.config sets its options from the environment at run time (globals()), unseen by mypy
+        numba.set_num_threads(max(1, min(share, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     except Exception:  # noqa: BLE001 - thread tuning is best effort, never a task failure
         pass
     return _guarded(fn, args)

@@ -41,7 +41,8 @@ def connected_patches(faces: Faces, n_vertices: int) -> Int:
 def vertex_areas(faces: Faces, which: Int, areas: Float, n_vertices: int) -> tuple[Int, Float]:
     """The vertices of the faces ``which`` (ascending) and a third of their faces' areas each:
     fits then weigh the surface, not the vertex density (a dense cap beside a coarse wall)."""
-    w = np.bincount(faces[which].reshape(-1), weights=np.repeat(areas[which] / 3.0, 3), minlength=n_vertices)
+    w = np.asarray(np.bincount(faces[which].reshape(-1), weights=np.repeat(areas[which] / 3.0, 3),
+                               minlength=n_vertices), np.float64)          # weighted: float64 already
     used = used_vertices(faces, which, n_vertices)
     wu = w[used]
     return used, (wu if wu.sum() > 0 else np.ones(len(used)))

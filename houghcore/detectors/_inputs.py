@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from houghcore.detectors._assign import used_vertices
-from houghcore.vote.normals import FaceFrames
 from houghcore.typed import Bool, Faces, Float, Points
+from houghcore.vote.normals import FaceFrames
 
 
 def local_frame(vertices: Points, faces: Faces, alive: Bool) -> tuple[Float, float]:

@@ -42,7 +42,7 @@ from typing import Protocol
 
 import numpy as np
 
-from houghcore.typed import Bool
+from houghcore.typed import Bool, Int
 
 #: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).
 DEFAULT_MAX_ERROR = 0.005
@@ -134,12 +134,22 @@ def budget_of(params) -> float:
     return e
 
 
+class Shape(Protocol):
+    """What the engine reads of a primitive: its kind and the input faces it replaces."""
+
+    @property
+    def kind(self) -> str: ...
+
+    @property
+    def faces(self) -> Int: ...
+
+
 @dataclass(frozen=True)
 class Candidate:
     """A primitive the engine may take: its region decided by the budget, its own error,
     the exact bytes it saves (net of its own line) and how it was found."""
 
-    primitive: object
+    primitive: Shape
     error: float                   # own Hausdorff error / diagonal
     bytes_saved: int               # exact, on the written OBJ, net of its own line
     own_bytes: int
@@ -165,9 +175,9 @@ class Context:
     peaks, evidence for the viewer)."""
 
     def __init__(self, mesh, params, frames=None) -> None:
-        from houghcore.vote.normals import face_frames
-        from houghcore.io.objsize import ObjSizer, working_parts
         from houghcore.detectors.regions import face_adjacency
+        from houghcore.io.objsize import ObjSizer, working_parts
+        from houghcore.vote.normals import face_frames
 
         self.mesh = mesh
         self.params = params
@@ -360,7 +370,7 @@ class EngineState:
         touched[faces[cand.faces].reshape(-1)] = True
         pool = {}
         for kind in ctx.kinds:
-            again = []
+            redecided = []
             for c in self.pool.get(kind, ()):
                 if c.primitive is cand.primitive:
                     continue
@@ -371,8 +381,8 @@ class EngineState:
                 else:
                     d = c                              # ranked on its bytes so far
                 if d is not None:
-                    again.append(d)
-            pool[kind] = tuple(ctx._dedupe(again, active, removed, lines, size))
+                    redecided.append(d)
+            pool[kind] = tuple(ctx._dedupe(redecided, active, removed, lines, size))
         left = int(active.sum())
         seen = dict(self.seen)
 
@@ -457,8 +467,8 @@ def primitive_error(mesh, prim) -> float:
     points and :data:`ERROR_SAMPLES` area-uniform points (fixed seed), as in
     :func:`houghcore.assess.error.hausdorff`.
     """
-    from houghcore.model.patches import face_areas, draw_samples, surface_kind
     from houghcore.detectors.regions import GEOMETRY
+    from houghcore.model.patches import draw_samples, face_areas, surface_kind
 
     v = np.asarray(mesh.vertices, np.float64)
     f = np.asarray(mesh.faces, np.int64)[np.asarray(prim.faces, np.int64)]

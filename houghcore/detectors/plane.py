@@ -38,14 +38,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors._assign import compact_faces, connected_patches, quantile, used_vertices, vertex_areas, weighted_median
-from houghcore.detectors._kernels import follow_patch, touching_faces
+from houghcore.detectors._assign import (
+    compact_faces,
+    connected_patches,
+    quantile,
+    used_vertices,
+    vertex_areas,
+    weighted_median,
+)
 from houghcore.detectors._inputs import check_options, local_inputs
+from houghcore.detectors._kernels import follow_patch, touching_faces
 from houghcore.detectors.directions import DirectionGrid, direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.vote.normals import FaceFrames
-from houghcore.model.primitives import Plane, plane_basis
 from houghcore.detectors.sphere import MAD_TO_SIGMA
+from houghcore.model.frames import plane_basis
+from houghcore.model.primitives import Plane
 from houghcore.typed import Bool, Faces, Float, Int, Points
+from houghcore.vote.normals import FaceFrames
 
 __all__ = [
     "PlaneOptions", "OffsetHistogram", "PlaneFit", "offset_histogram", "offset_peaks", "fit_plane_points",
@@ -138,7 +146,7 @@ def offset_histogram(offsets: Float, weights: Float, *, bin_size: float) -> tupl
         return np.zeros(0), np.zeros(0)
     lo = np.floor(d.min() / bin_size) - 2
     k = np.floor(d / bin_size - lo).astype(np.int64)
-    votes = np.bincount(k, weights=weights, minlength=int(k.max()) + 3)
+    votes = np.asarray(np.bincount(k, weights=weights, minlength=int(k.max()) + 3), np.float64)   # weighted: float64
     return (lo + np.arange(len(votes)) + 0.5) * bin_size, votes
 
 
@@ -317,7 +325,8 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
         voting = np.flatnonzero(alive & local.valid)
         if len(voting) < opt.min_faces:
             break
-        raw = np.bincount(grid.nearest(local.normals[voting]), weights=local.areas[voting], minlength=len(grid))
+        raw = np.asarray(np.bincount(grid.nearest(local.normals[voting]), weights=local.areas[voting],
+                                     minlength=len(grid)), np.float64)       # weighted: float64 already
         votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
         peaks = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.direction_candidates)
         found = 0

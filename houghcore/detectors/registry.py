@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from houghcore.detectors.engine import register
+from houghcore.model.primitives import Sphere
 
 #: Cubes along the longest bounding-box edge of the sphere scales, coarse to fine, when the
 #: user fixes neither the cube size nor the resolution.
@@ -65,7 +66,7 @@ class SphereDetector:
                                      exclude=excluded)
             votes = votes.data                      # the dense array, or the sparse votes
             evidence[gi] = (grid, votes, peaks)
-            found = []
+            found: list[Sphere] = []
             for cell, v, centre in zip(peaks.cells, peaks.votes, peaks.centers):
                 if any(_same_sphere(centre, s, grid.cell_size) for s in found):
                     continue                        # split votes of a sphere already fitted

@@ -26,10 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houghcore.detectors import _sphere_kernels as K
-from houghcore.vote.grid import VoxelGrid
-from houghcore.vote.normals import FaceFrames
 from houghcore.model.primitives import Sphere
 from houghcore.typed import Bool, Faces, Float, Int, Points
+from houghcore.vote.grid import VoxelGrid
+from houghcore.vote.normals import FaceFrames
 
 MAD_TO_SIGMA = 1.4826
 

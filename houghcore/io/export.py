@@ -6,7 +6,8 @@ Notes
 -----
 The OBJ layout is ``# header`` lines (the input OBJ's own leading comments), ``v x y z``
 lines in the given printf number format, ``vt`` and ``vn`` lines when the mesh has them, one
-``#sphere cx cy cz r`` line per primitive, then ``f a b c`` lines (``f a/b/c ...`` with texture coordinates or normals) with
+``#sphere cx cy cz r`` line per primitive, then ``f a b c`` lines (``f a/b/c ...`` with texture
+coordinates or normals) with
 1-based indices. The primitive lines are comments, so any OBJ reader loads the remaining
 mesh unchanged.
 
@@ -17,91 +18,25 @@ plane's line then carries no outline), and a file with primitives ends with ``#e
 """
 from __future__ import annotations
 
-import io
-import json
-import math
 import os
-import tempfile
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from houghcore.model.primitives import PRIMITIVE_TAGS, parse_primitive_line
+from houghcore.io.atomic import atomic_write_bytes
+from houghcore.io.sidecar import sidecar_path, write_sidecar
+from houghcore.model.text import PRIMITIVE_TAGS, parse_primitive_line
 
 #: Preview formats :func:`write_preview` writes (trimesh picks the writer by extension).
 PREVIEW_FORMATS = (".glb", ".ply", ".obj", ".stl")
+
+
 #: Preview colours, RGBA: the kept mesh and the tessellated primitives.
 MESH_COLOR = (190, 190, 190, 255)
+
+
 PRIMITIVE_COLOR = (230, 120, 40, 255)
-
-_UMASK = None
-
-
-def _new_file_mode() -> int:
-    global _UMASK
-    if _UMASK is None:  # read once; os.umask can only be read by setting it
-        _UMASK = os.umask(0o022)
-        os.umask(_UMASK)
-    return 0o666 & ~_UMASK
-
-
-def atomic_write_bytes(path, data: bytes) -> int:
-    """Write ``data`` to ``path`` atomically; return the number of bytes written.
-
-    The bytes go to a temporary file in the same directory, are fsynced, and the file is
-    renamed over ``path`` (``os.replace``). On any error the temporary file is removed and
-    an existing ``path`` is left untouched. A replaced file keeps its permission bits.
-
-    Raises
-    ------
-    FileNotFoundError
-        The parent directory does not exist.
-    IsADirectoryError
-        ``path`` is a directory.
-    """
-    path = Path(path)
-    parent = path.parent
-    if not parent.is_dir():
-        raise FileNotFoundError(f"cannot write {path}: the directory {parent} does not exist")
-    if path.is_dir():
-        raise IsADirectoryError(f"cannot write {path}: it is a directory")
-    mode = path.stat().st_mode & 0o7777 if path.exists() else _new_file_mode()
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:  # make the rename itself durable; not possible everywhere
-        dfd = os.open(parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
-    return len(data)
-
-
-def atomic_write_text(path, text: str, *, encoding: str = "utf-8") -> int:
-    """:func:`atomic_write_bytes` of ``text`` encoded (newlines are written as given)."""
-    return atomic_write_bytes(path, text.encode(encoding))
-
-
-def atomic_write_npy(path, array) -> int:
-    """Save ``array`` in ``.npy`` format to exactly ``path``, atomically."""
-    buf = io.BytesIO()
-    np.save(buf, np.asarray(array), allow_pickle=False)
-    return atomic_write_bytes(path, buf.getvalue())
 
 
 def _check_number_format(number_format: str) -> None:
@@ -266,8 +201,8 @@ def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str
         Without the texture coordinates, file normals and header lines (the geometry the
         decimation baseline is measured at, :func:`houghcore.assess.assessment.geometry_bytes`).
     """
-    from houghcore.model.loops import END_RECORD, loop_records, primitive_line, primitive_loops
     from houghcore.io.objsize import working_parts
+    from houghcore.model.loops import END_RECORD, loop_records, primitive_line, primitive_loops
 
     part = output_parts(mesh, simplified)
     style = _obj_style(mesh, part)
@@ -330,7 +265,7 @@ def _obj_style(mesh, part) -> dict:
 
 def read_obj_primitives(path) -> list:
     """The primitives stored as ``#sphere``, ``#cylinder``, ``#plane``, ``#cone`` and ``#torus``
-    comment lines in an OBJ (:func:`houghcore.model.primitives.parse_primitive_line`), in file order.
+    comment lines in an OBJ (:func:`houghcore.model.text.parse_primitive_line`), in file order.
 
     Raises
     ------
@@ -341,58 +276,6 @@ def read_obj_primitives(path) -> list:
     found = (parse_primitive_line(line) for line in text.splitlines()
              if line.lstrip().startswith(PRIMITIVE_TAGS))
     return [p for p in found if p is not None]
-
-
-def sidecar_path(obj_path) -> Path:
-    """``OUT.obj`` -> ``OUT.primitives.json`` (the sidecar beside the simplified OBJ)."""
-    p = Path(obj_path)
-    return p.with_name((p.stem if p.suffix else p.name) + ".primitives.json")
-
-
-def _jsonable(x):
-    """Plain JSON values: numpy scalars and arrays unwrapped, paths as strings, NaN/inf -> None."""
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return [_jsonable(v) for v in (x.tolist() if isinstance(x, np.ndarray) else x)]
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if x is None or isinstance(x, (bool, int, str)):
-        return x
-    if isinstance(x, os.PathLike):
-        return os.fspath(x)
-    raise TypeError(f"cannot write a {type(x).__name__} to the sidecar JSON: {x!r}")
-
-
-def sidecar_text(*, source, parameters: dict, primitives) -> str:
-    """The sidecar JSON text: source, parameters (indented), one primitive per line."""
-    params = json.dumps(_jsonable(dict(parameters)), indent=2, allow_nan=False).replace("\n", "\n  ")
-    prims = ",\n".join("    " + json.dumps(_jsonable(p.as_dict()), allow_nan=False) for p in primitives)
-    return (f'{{\n  "source": {json.dumps(_jsonable(source))},\n  "parameters": {params},\n'
-            f'  "primitives": [' + (f"\n{prims}\n  " if prims else "") + "]\n}\n")
-
-
-def write_sidecar(path, *, source, parameters: dict, primitives) -> None:
-    """Write the provenance JSON ``{"source", "parameters", "primitives"}`` atomically.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        Usually ``sidecar_path(out_obj)``.
-    source : str or os.PathLike
-        The input mesh.
-    parameters : dict
-        The detection parameters; numpy values become plain numbers.
-    primitives : sequence of Sphere
-        Written with ``as_dict()`` (centre, radius, replaced input faces, provenance).
-
-    Notes
-    -----
-    Non-finite floats (JSON has none) are written as ``null``.
-    """
-    atomic_write_text(path, sidecar_text(source=source, parameters=parameters, primitives=primitives))
 
 
 def write_preview(path, vertices, faces, primitives, *, subdivisions: int = 3) -> int:
@@ -488,7 +371,5 @@ def write_simplified(out_obj, mesh, simplified, *, parameters: dict, preview=Non
     return {"obj": str(out_obj), "sidecar": str(side), "preview": str(preview) if preview else None, "bytes": n}
 
 
-__all__ = ["PREVIEW_FORMATS", "atomic_write_bytes", "atomic_write_npy", "atomic_write_text",
-           "ensure_not_input", "mesh_obj_text", "obj_text", "output_parts", "read_obj_primitives", "sidecar_path",
-           "sidecar_text", "simplified_obj_text", "write_obj", "write_preview", "write_sidecar",
-           "write_simplified"]
+__all__ = ["PREVIEW_FORMATS", "ensure_not_input", "mesh_obj_text", "obj_text", "output_parts", "read_obj_primitives",
+           "simplified_obj_text", "write_obj", "write_preview", "write_simplified"]

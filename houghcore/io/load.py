@@ -16,22 +16,23 @@ from __future__ import annotations
 
 import os
 import re
-import unicodedata
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
+from houghcore.io._parse import FORMAT_SAMPLE, ParseError, detect_number_format
+from houghcore.io._validate import validated_arrays, validated_corners
+from houghcore.io.errors import MeshError
 from houghcore.io.obj import read_obj
-from houghcore.io.readers import FORMAT_SAMPLE, READERS, ParseError, detect_number_format
+from houghcore.io.readers import READERS
 from houghcore.typed import Faces, Float, Points
 
 #: File extensions :func:`load_mesh` reads, mapped to their ``source_format``.
 FORMATS = {".obj": "obj", ".ply": "ply", ".stl": "stl", ".off": "off", ".glb": "glb", ".gltf": "gltf"}
-#: Largest coordinate magnitude accepted: squares, cross products and sums over millions of
-#: vertices stay finite in float64 (|x| near 1e154 already overflows a square).
-MAX_COORDINATE = 1e100
+
+
 #: Table I welds a triangle soup's vertices closer than this fraction of the bounding-box
 #: diagonal (:func:`weld_by_position`). CAD exporters write a shared corner as the same
 #: float32, except for noise around zero (1e-17, -0.0): the six STL parts in
@@ -39,33 +40,9 @@ MAX_COORDINATE = 1e100
 #: closer than 1.2e-5 of it. Exact equality leaves angle_block and octagonal_pocket unwelded
 #: at those corners (398 V instead of 352).
 WELD_TOLERANCE = 1e-9
+
+
 _BOM = b"\xef\xbb\xbf"
-
-
-def printable(path: str) -> str:
-    """``path`` with control and line-separator characters escaped (``\\n``), so a message
-    naming it stays one line; other characters (non-ASCII included) are kept."""
-    if path.isprintable():
-        return path
-    return "".join(repr(c)[1:-1] if unicodedata.category(c) in ("Cc", "Zl", "Zp") else c for c in path)
-
-
-class MeshError(ValueError):
-    """Bad input mesh; ``str()`` is one line: ``'<path>: <problem>'``.
-
-    Parameters
-    ----------
-    path : str or os.PathLike or None
-        The offending file (``None`` for in-memory arrays).
-    problem : str
-        What is wrong, one line. Face and vertex numbers in it are 0-based unless a file
-        line number is given.
-    """
-
-    def __init__(self, path, problem: str) -> None:
-        self.path = None if path is None else os.fsdecode(path)
-        self.problem = " ".join(str(problem).split())
-        super().__init__(f"{printable(self.path) if self.path else '<arrays>'}: {self.problem}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,12 +101,12 @@ class Mesh:
     header_lines: tuple = ()
 
     def __post_init__(self) -> None:
-        v, f = _validated(self.vertices, self.faces, self.path)
+        v, f = validated_arrays(self.vertices, self.faces, self.path)
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "faces", f)
         object.__setattr__(self, "header_lines", tuple(str(h) for h in (self.header_lines or ())))
         for name, widths in (("texcoords", (1, 2, 3)), ("file_normals", (3,))):
-            values, index = _validated_corners(getattr(self, name), getattr(self, "face_" + name), len(f),
+            values, index = validated_corners(getattr(self, name), getattr(self, "face_" + name), len(f),
                                                name=name, widths=widths, path=self.path)
             object.__setattr__(self, name, values)
             object.__setattr__(self, "face_" + name, index)
@@ -184,108 +161,6 @@ class MeshStats:
 
     def as_dict(self) -> dict:
         return {"vertices": self.vertices, "edges": self.edges, "faces": self.faces, "bytes": self.bytes}
-
-
-def _real(values, name: str) -> np.ndarray:
-    """float64 copy of ``values``; complex, dates and times are refused (a cast would drop the
-    imaginary part or the unit), and a value too large for float64 becomes inf (reported later)."""
-    a = np.asarray(values)
-    if a.dtype.kind in "cmMV":
-        raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
-    with np.errstate(over="ignore", invalid="ignore"):
-        return np.array(a, dtype=np.float64)
-
-
-def _indices(values, name: str) -> np.ndarray:
-    """int64 copy of index array ``values``: integers, or floats holding whole numbers."""
-    a = np.asarray(values)
-    if not a.size:
-        return np.zeros(a.shape, np.int64)
-    if a.dtype.kind == "f":
-        with np.errstate(all="ignore"):
-            f = a.astype(np.float64)
-            whole = bool(np.isfinite(f).all() and np.abs(f).max() < 2**63 and np.array_equal(f, np.round(f)))
-        if not whole:
-            raise ValueError(f"{name} must be integers")
-    elif a.dtype.kind not in "iub":
-        raise ValueError(f"{name} must be integers")
-    if a.dtype.kind == "u" and a.max() > np.iinfo(np.int64).max:
-        raise ValueError(f"{name} must be integers in int64 range, got {a.max()}")
-    return np.array(a, dtype=np.int64)
-
-
-def _validated(vertices, faces, path) -> tuple[Points, Faces]:
-    try:
-        v = _real(vertices, "vertices")
-        f = _indices(faces, "face indices")
-    except (TypeError, ValueError, OverflowError) as exc:
-        raise MeshError(path, f"vertices and faces must be numeric arrays ({exc})") from exc
-    if v.size == 0:
-        v = v.reshape(0, 3)
-    if f.size == 0:
-        f = f.reshape(0, 3)
-    if v.ndim != 2 or v.shape[1] != 3:
-        raise MeshError(path, f"vertices must have shape (n, 3), got {v.shape}")
-    if f.ndim != 2 or f.shape[1] != 3:
-        raise MeshError(path, f"faces must have shape (m, 3), got {f.shape}")
-    bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
-    if len(bad):
-        raise MeshError(path, f"vertex {bad[0]} has a non-finite coordinate {tuple(v[bad[0]].tolist())}")
-    bad = np.flatnonzero((np.abs(v) > MAX_COORDINATE).any(axis=1))
-    if len(bad):
-        raise MeshError(path, f"vertex {bad[0]} has a coordinate too large to compute with "
-                              f"{tuple(v[bad[0]].tolist())}; at most {MAX_COORDINATE:g} in magnitude")
-    if len(f):
-        out = (f < 0) | (f >= len(v))
-        if out.any():
-            k = int(np.flatnonzero(out.any(axis=1))[0])
-            raise MeshError(path, f"face {k} refers to vertex {f[k][out[k]][0]}, but there are "
-                                  f"{len(v)} vertices (0-based indices)")
-    v.setflags(write=False)
-    f.setflags(write=False)
-    return v, f
-
-
-def _validated_corners(values, index, n_faces: int, *, name: str, widths=(3,), path=None):
-    """Read-only float64 ``values`` (t, k) and int64 per-corner ``index`` (n_faces, 3), or (None, None).
-
-    ``index`` holds 0-based rows of ``values`` or ``-1`` (no value at that corner); ``name``
-    (e.g. ``"texcoords"``) is used in the messages; ``k`` must be one of ``widths``. The values
-    are carried, never computed with, so NaN and infinity (some exporters write ``vn nan nan
-    nan`` for degenerate faces) are kept as they are.
-
-    Raises
-    ------
-    MeshError
-        Only one of the pair given, wrong shapes, indices out of range.
-    """
-    if values is None and index is None:
-        return None, None
-    if values is None or index is None:
-        raise MeshError(path, f"{name} and face_{name} must be given together")
-    try:
-        v = _real(values, name)
-        i = np.asarray(index)
-        if i.size and i.dtype.kind not in "iu":
-            raise ValueError(f"face_{name} must be integers")
-        i = _indices(i, f"face_{name}")
-        i = i.reshape(-1, 3) if i.size == 0 else i
-    except (TypeError, ValueError, OverflowError) as exc:
-        raise MeshError(path, f"{name} and face_{name} must be numeric arrays ({exc})") from exc
-    if v.size == 0:
-        v = v.reshape(0, v.shape[-1] if v.ndim == 2 else widths[-1])
-    if v.ndim != 2 or v.shape[1] not in widths:
-        raise MeshError(path, f"{name} must have shape (t, {' or '.join(map(str, widths))}), got {v.shape}")
-    if i.shape != (n_faces, 3):
-        raise MeshError(path, f"face_{name} must have shape ({n_faces}, 3) like faces, got {i.shape}")
-    out = (i < -1) | (i >= len(v))
-    if out.any():
-        k = int(np.flatnonzero(out.any(axis=1))[0])
-        raise MeshError(path, f"face {k} refers to {name} row {i[k][out[k]][0]}, but there are {len(v)} "
-                              "(0-based indices, -1 for none)")
-    v.setflags(write=False)
-    i.setflags(write=False)
-    return v, i
 
 
 def from_arrays(vertices, faces, *, path=None, number_format: str = "%.9g", texcoords=None, face_texcoords=None,
@@ -450,6 +325,8 @@ def load_mesh(path) -> Mesh:
 _SNIFF = [("glb", re.compile(rb"glTF")), ("ply", re.compile(rb"ply\r?\n")), ("off", re.compile(rb"\s*(ST)?C?N?OFF\s")),
           ("stl", re.compile(rb"\s*solid\b[^\0]*?\bfacet\b", re.I)), ("gltf", re.compile(rb'\s*\{[^\0]*?"asset"')),
           ("obj", re.compile(rb"(?:#[^\n]*\n|\s)*(?:[a-z_]+[ \t][^\n]*\n\s*)*v[ \t]+[-+.\d]"))]
+
+
 _NAMES = {"obj": "OBJ", "ply": "PLY", "off": "OFF", "stl": "STL", "glb": "GLB", "gltf": "glTF (JSON)"}
 
 

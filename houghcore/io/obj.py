@@ -25,7 +25,7 @@ import warnings
 
 import numpy as np
 
-from houghcore.io.readers import FORMAT_SAMPLE, ParseError, detect_number_format, fan_corners
+from houghcore.io._parse import FORMAT_SAMPLE, ParseError, detect_number_format, fan_corners
 
 _SPACE, _TAB, _NL, _SLASH = 32, 9, 10, 47
 #: Per-record-kind keyword, and how many numbers each record needs and keeps.
@@ -120,7 +120,7 @@ class _Lines:
         self.buf = np.frombuffer(data, np.uint8)
         self.ends = np.flatnonzero(self.buf == _NL)
         self.starts = np.concatenate([[0], self.ends[:-1] + 1])
-        self._byte = {}
+        self._byte: dict[int, np.ndarray] = {}
 
     def byte(self, k: int) -> np.ndarray:
         """Byte ``k`` of every line; past a line's ``\\n`` it is from the next line, so look
@@ -179,7 +179,8 @@ def _parse(arr: np.ndarray, dtype):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", DeprecationWarning)
-            return np.fromstring(arr, dtype=dtype, sep=" ")
+            # numpy's stubs take only str or bytes; the uint8 array's buffer is what is parsed
+            return np.fromstring(arr, dtype=dtype, sep=" ")  # type: ignore[call-overload]
     except (ValueError, DeprecationWarning):
         return None
 
@@ -241,11 +242,13 @@ def _face_corners(lines: _Lines, idx: np.ndarray):
     s = len(slash) // max(len(starts), 1)
     if s * len(starts) == len(slash) and s <= 2:
         # slashes s at a time, each group inside its token, neither first nor last in it
-        by = slash.reshape(-1, s) if s else None
-        ok = s == 0 or bool(((by[:, 0] > starts) & (by[:, -1] < np.append(starts[1:], len(arr)))
-                             & (arr[by[:, -1] + 1] > _SPACE)).all())
-        empty = s == 2 and ok and by[0, 1] == by[0, 0] + 1       # v//vn
-        ok = ok and (s < 2 or bool(((by[:, 1] == by[:, 0] + 1) == empty).all()))
+        ok, empty = True, False
+        if s:
+            by = slash.reshape(-1, s)
+            ok = bool(((by[:, 0] > starts) & (by[:, -1] < np.append(starts[1:], len(arr)))
+                       & (arr[by[:, -1] + 1] > _SPACE)).all())
+            empty = s == 2 and ok and bool(by[0, 1] == by[0, 0] + 1)       # v//vn
+            ok = ok and (s < 2 or bool(((by[:, 1] == by[:, 0] + 1) == empty).all()))
         if ok:
             arr[slash] = _SPACE
             flat = _parse(arr, np.int64)
@@ -262,7 +265,7 @@ def _face_corners_by_line(lines: _Lines, idx: np.ndarray):
     """:func:`_face_corners` one corner at a time; mixed corner shapes, named errors."""
     rows = lines.tokens(idx)
     counts = np.array([len(r) for r in rows], np.int64)
-    cols = [[], [], []]
+    cols: list[list[int]] = [[], [], []]
     for i, r in enumerate(rows):
         try:
             for tok in r:

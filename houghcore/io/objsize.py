@@ -18,9 +18,9 @@ exactly (a test checks it on meshes with and without ``vt``/``vn``).
 """
 from __future__ import annotations
 
-import numpy as np
-
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from houghcore.model.loops import END_RECORD, loop_frame_bytes, primitive_line, primitive_loops
 from houghcore.typed import Bool, Int
@@ -141,9 +141,9 @@ class ObjSizer:
         f = self.faces[keep]
         used_v = np.zeros(self.n_vertices, bool)
         used_v[f.reshape(-1)] = True
-        ids = [written.loop_vertices] if written is not None else []
-        ids += [self.loop_vertices(p) for p in primitives]
-        ids = np.concatenate(ids) if ids else np.zeros(0, np.int64)
+        tokens = [written.loop_vertices] if written is not None else []
+        tokens += [self.loop_vertices(p) for p in primitives]
+        ids = np.concatenate(tokens) if tokens else np.zeros(0, np.int64)
         total = 0
         if primitives or (written is not None and written.count):
             total += len(END_RECORD) + (written.bytes if written is not None else 0)
@@ -153,11 +153,13 @@ class ObjSizer:
         corner = _digits(np.maximum(rank[f], 1))         # every corner has a vertex
         has_t = np.zeros(f.shape, bool)
         if self.ft is not None:
+            assert self.tbytes is not None                   # set with ft
             nt, used_t = _compacted_index(self.ft, keep, len(self.tbytes))
             has_t = nt > 0
             total += int(self.tbytes[used_t].sum())
             corner = corner + np.where(has_t, 1 + _digits(np.maximum(nt, 1)), 0)
         if self.fn is not None:
+            assert self.nbytes is not None                   # set with fn
             nn, used_n = _compacted_index(self.fn, keep, len(self.nbytes))
             has_n = nn > 0
             total += int(self.nbytes[used_n].sum())

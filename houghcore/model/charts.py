@@ -17,11 +17,12 @@ the one on the loops' left (their orientation, :mod:`houghcore.model.loops`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
+from houghcore.model.frames import plane_basis
 from houghcore.model.loops import outward
-from houghcore.model.primitives import plane_basis
 from houghcore.typed import Points
 
 #: Widest range of log-radius a cylinder's chart spans (beyond it the chart is stretched
@@ -32,6 +33,9 @@ CHART_SPAN = 6.0
 class Chart:
     """``forward(points) -> (n, 2)`` and ``inverse(w) -> (n, 3)`` of one primitive, made
     orientation-preserving for its outside on construction."""
+
+    #: A torus chart's ``angles(points) -> (phi, psi)`` (set by :func:`_torus_chart` only).
+    angles: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
     def __init__(self, prim, forward, inverse, probe) -> None:
         self.forward_raw, self.inverse_raw, self.sign = forward, inverse, 1.0

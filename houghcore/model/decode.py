@@ -3,7 +3,7 @@
 The file (:func:`houghcore.io.export.simplified_obj_text`) holds the kept faces, each
 primitive's line and its boundary loops (``#loop`` records, :mod:`houghcore.model.loops`), and
 ends with ``#end``. :func:`read_simplified` reads it strictly (any damage is a
-:class:`houghcore.io.load.MeshError` naming the file, the line and the problem);
+:class:`houghcore.io.errors.MeshError` naming the file, the line and the problem);
 :func:`rebuild` tessellates each primitive inside its loops (:mod:`houghcore.model.trimmed`) and
 welds everything by exact position, so the loops' vertices (written once, as ``v`` lines or
 as the same coordinates in every loop that has them) join the pieces edge to edge: the
@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from houghcore.io.load import MeshError
-from houghcore.model.primitives import PRIMITIVE_TAGS, parse_primitive_line
+from houghcore.io.errors import MeshError
+from houghcore.model.primitives import Plane
+from houghcore.model.text import PRIMITIVE_TAGS, parse_primitive_line
 from houghcore.typed import Faces, Points
 
 #: Default segments per full turn of the smallest radius of curvature.
@@ -61,7 +62,7 @@ def read_simplified(path) -> Encoded:
 
     Raises
     ------
-    houghcore.io.load.MeshError
+    houghcore.io.errors.MeshError
         Binary data, a bad or unknown record, a primitive with invalid parameters, a loop
         before any primitive or pointing past the vertices, a file cut short (primitives and
         no ``#end``), data after ``#end``, or nothing to decode.
@@ -79,7 +80,11 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise MeshError(path, f"not UTF-8 text at byte {exc.start}: binary data, not a simplified OBJ") from None
-    verts, faces, prims, loops, refs = [], [], [], [], []
+    verts: list[list[float]] = []
+    faces: list[list[int]] = []
+    prims = []
+    loops: list[list[list[list[float] | int]]] = []             # per primitive, per loop: xyz or a vertex index
+    refs: list[int] = []
     ended = False
     for no, raw in enumerate(text.splitlines(), 1):
         line = raw.strip()
@@ -117,7 +122,7 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
                 if n < 3 or len(parts) != n + 2:
                     raise ValueError(f"a #loop record needs a count of at least 3 and that many vertices, "
                                      f"got {len(parts) - 2} for {parts[1] if len(parts) > 1 else 'none'}")
-                pts = []
+                pts: list[list[float] | int] = []
                 for t in parts[2:]:
                     if "," in t:
                         xyz = [_float(c) for c in t.split(",")]
@@ -146,8 +151,8 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
     v = np.array(verts, np.float64).reshape(-1, 3)
     coords = tuple(tuple(np.array([v[t] if isinstance(t, int) else t for t in lp], np.float64) for lp in pl)
                    for pl in loops)
-    prims = tuple(replace(p, outline=c[0]) if p.kind == "plane" and c else p for p, c in zip(prims, coords))
-    return Encoded(v, np.array(faces, np.int64).reshape(-1, 3), prims, coords)
+    kept = tuple(replace(p, outline=c[0]) if isinstance(p, Plane) and c else p for p, c in zip(prims, coords))
+    return Encoded(v, np.array(faces, np.int64).reshape(-1, 3), kept, coords)
 
 
 def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Points, Faces]:
@@ -162,20 +167,20 @@ def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Poin
     """
     from houghcore.model.trimmed import patch
 
-    vs, fs, owner = [encoded.vertices], [encoded.faces], [np.full(len(encoded.faces), -1)]
+    vs, fs, owners = [encoded.vertices], [encoded.faces], [np.full(len(encoded.faces), -1)]
     n = len(encoded.vertices)
     for i, (p, lps) in enumerate(zip(encoded.primitives, encoded.loops)):
         pv, pf = patch(p, list(lps), segments)
         vs.append(pv)
         fs.append(pf + n)
-        owner.append(np.full(len(pf), i))
+        owners.append(np.full(len(pf), i))
         n += len(pv)
     v = np.concatenate(vs)
     if not np.isfinite(v).all():
         raise ValueError("a primitive's tessellation left its chart (loops too far from it, or a part too long "
                          "for its radius)")
     f = np.concatenate(fs).astype(np.int64)
-    owner = np.concatenate(owner)
+    owner = np.concatenate(owners)
     v, inv = np.unique(v, axis=0, return_inverse=True)
     f = inv.reshape(-1)[f]
     good = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
@@ -222,13 +227,14 @@ def write_decoded(path, vertices, faces) -> int:
     """Write the rebuilt mesh atomically in the format of ``path``'s extension; return its bytes."""
     import trimesh
 
-    from houghcore.io.export import atomic_write_bytes
+    from houghcore.io.atomic import atomic_write_bytes
 
     ext = Path(path).suffix.lower()
     if ext not in DECODE_FORMATS:
         raise ValueError(f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, "
                          f"got {ext or 'no extension'!r}")
     data = trimesh.Trimesh(vertices, faces, process=False).export(file_type=ext[1:])
+    assert not isinstance(data, dict)                    # only file_type="dict" exports a dict
     return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
 
 

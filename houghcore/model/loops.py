@@ -50,7 +50,7 @@ def boundary_loops(faces, region) -> list:
         return []
     order = np.lexsort((b[:, 1], b[:, 0]))
     b = b[order]
-    starts = {}
+    starts: dict[int, list[int]] = {}
     for i, a in enumerate(b[:, 0].tolist()):
         starts.setdefault(a, []).append(i)
     used = np.zeros(len(b), bool)

@@ -1,9 +1,10 @@
-"""Elementary primitives that replace mesh regions, and their compact text form.
+"""Elementary primitives that replace mesh regions: sphere, cylinder, plane, cone and torus.
 
 A primitive knows its parameters, the input faces it replaces, how it is written as one
 OBJ comment line (``#sphere cx cy cz r``, ``#cylinder px py pz dx dy dz r h0 h1``,
 ``#plane nx ny nz d [k x1 y1 z1 ...]``, ``#cone ax ay az dx dy dz half_angle t0 t1``,
-``#torus cx cy cz dx dy dz R r``) and how it is tessellated for a preview.
+``#torus cx cy cz dx dy dz R r``; read back by :mod:`houghcore.model.text`) and how it is
+tessellated for a preview.
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from typing import Union
 
 import numpy as np
 
+from houghcore.model.frames import axial, frozen, frozen_faces, plane_basis, ring_mesh, unit_axis
 from houghcore.typed import Float, Int
 
 
@@ -41,7 +43,7 @@ class Sphere:
         if not (np.all(np.isfinite(c)) and np.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"a sphere needs a finite centre and a positive radius, got {c}, {self.radius}")
         c.setflags(write=False)
-        f = _frozen_faces(self.faces)
+        f = frozen_faces(self.faces)
         object.__setattr__(self, "center", c)
         object.__setattr__(self, "radius", float(self.radius))
         object.__setattr__(self, "faces", f)
@@ -71,64 +73,7 @@ class Sphere:
         return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
 
 
-def parse_primitive_line(line: str) -> Sphere | Cylinder | Plane | Cone | Torus | None:
-    """Read a primitive back from its OBJ comment line; ``None`` when the line is not one."""
-    parts = line.strip().split()
-    if parts and parts[0] in _PARSERS:
-        return _parse_other(parts)
-    if not parts or parts[0] != "#sphere" or len(parts) != 5:
-        return None
-    try:
-        cx, cy, cz, r = (float(v) for v in parts[1:])
-        return Sphere(np.array([cx, cy, cz]), r)
-    except ValueError:
-        return None
-
-
 Primitive = Sphere
-
-
-# --------------------------------------------------------------------------- cylinder
-def _frozen(a, shape, what: str) -> Float:
-    x = np.array(a, dtype=np.float64).reshape(shape)
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"{what} must be finite, got {x}")
-    x.setflags(write=False)
-    return x
-
-
-def _frozen_faces(faces) -> Int:
-    """``faces`` as a read-only, ascending, duplicate-free int64 array (no copy or sort when it
-    already is one: face lists of a million come straight from ``np.flatnonzero``)."""
-    f = np.asarray(faces, dtype=np.int64).reshape(-1)
-    if len(f) > 1 and not bool(np.all(f[1:] > f[:-1])):
-        f = np.unique(f)
-    elif f.flags.writeable:
-        f = f.copy()
-    f.setflags(write=False)
-    return f
-
-
-def plane_basis(normal) -> tuple[Float, Float]:
-    """Two unit vectors ``u, v`` with ``(u, v, normal)`` right-handed and orthonormal.
-
-    Deterministic: ``u`` is ``normal x e`` normalised, for the coordinate axis ``e`` least
-    aligned with ``normal``.
-    """
-    n = np.asarray(normal, dtype=np.float64)
-    e = np.zeros(3)
-    e[int(np.argmin(np.abs(n)))] = 1.0
-    u = _cross(n, e)
-    u /= np.linalg.norm(u)
-    return u, _cross(n, u)
-
-
-def _cross(a, b):
-    """``np.cross`` of two 3-vectors (the same products and differences, without its
-    broadcasting machinery: plane_basis runs in the detectors' inner loops)."""
-    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
-    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 @dataclass(frozen=True)
@@ -166,19 +111,19 @@ class Cylinder:
     kind = "cylinder"
 
     def __post_init__(self) -> None:
-        p = _frozen(self.axis_point, 3, "a cylinder's axis point")
+        p = frozen(self.axis_point, 3, "a cylinder's axis point")
         a = np.array(self.axis, dtype=np.float64).reshape(3)
         na = float(np.linalg.norm(a))
         if not (np.isfinite(na) and na > 0):
             raise ValueError(f"a cylinder needs a non-zero finite axis, got {a}")
-        a = _frozen(a / na, 3, "a cylinder's axis")
+        a = frozen(a / na, 3, "a cylinder's axis")
         r, h0, h1 = float(self.radius), float(self.h0), float(self.h1)
         if not (np.isfinite(r) and r > 0):
             raise ValueError(f"a cylinder needs a positive radius, got {self.radius}")
         if not (np.isfinite(h0) and np.isfinite(h1) and h0 <= h1):
             raise ValueError(f"a cylinder needs finite heights h0 <= h1, got {h0}, {h1}")
         for name, value in (("axis_point", p), ("axis", a), ("radius", r), ("h0", h0), ("h1", h1),
-                            ("faces", _frozen_faces(self.faces))):
+                            ("faces", frozen_faces(self.faces))):
             object.__setattr__(self, name, value)
 
     @property
@@ -270,7 +215,7 @@ class Plane:
         o = o - (o @ n - d)[:, None] * n
         n.setflags(write=False)
         o.setflags(write=False)
-        for name, value in (("normal", n), ("offset", d), ("outline", o), ("faces", _frozen_faces(self.faces))):
+        for name, value in (("normal", n), ("offset", d), ("outline", o), ("faces", frozen_faces(self.faces))):
             object.__setattr__(self, name, value)
 
     @property
@@ -337,47 +282,6 @@ class Plane:
         return np.hypot(h.reshape(-1), out).reshape(h.shape)
 
 
-def _parse_cylinder(nums: list[float]) -> Cylinder | None:
-    if len(nums) != 9:
-        return None
-    return Cylinder(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7], nums[8])
-
-
-def _parse_plane(nums: list[float]) -> Plane | None:
-    if len(nums) == 4:
-        return Plane(np.array(nums[:3]), nums[3])
-    if len(nums) < 5 or nums[4] != int(nums[4]) or len(nums) != 5 + 3 * int(nums[4]):
-        return None
-    return Plane(np.array(nums[:3]), nums[3], np.array(nums[5:]).reshape(-1, 3))
-
-
-# --------------------------------------------------------------------------- cone, torus
-def _unit_axis(a, what: str) -> Float:
-    a = np.array(a, dtype=np.float64).reshape(3)
-    na = float(np.linalg.norm(a))
-    if not (np.isfinite(na) and na > 0):
-        raise ValueError(f"{what} needs a non-zero finite axis, got {a}")
-    return _frozen(a / na, 3, what + "'s axis")
-
-
-def _axial(points, origin: Float, axis: Float) -> tuple[Float, Float]:
-    """Height along ``axis`` from ``origin`` and distance from the axis of each point."""
-    p = np.asarray(points, dtype=np.float64) - origin
-    t = p @ axis
-    return t, np.linalg.norm(p - t[..., None] * axis, axis=-1)
-
-
-def _ring_mesh(rings: Float, sections: int, closed_rows: bool = False) -> Int:
-    """Faces between consecutive rows of ``sections`` vertices (``rings`` rows; the last row
-    joins the first when ``closed_rows``)."""
-    n = len(rings)
-    i = np.arange(n if closed_rows else n - 1)[:, None]
-    j = np.arange(sections)[None, :]
-    a, b = i * sections + j, i * sections + (j + 1) % sections
-    c, d = ((i + 1) % n) * sections + (j + 1) % sections, ((i + 1) % n) * sections + j
-    return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]).astype(np.int64)
-
-
 @dataclass(frozen=True)
 class Cone:
     """A finite open circular cone (the lateral surface of a frustum) substituted for mesh faces.
@@ -409,15 +313,15 @@ class Cone:
     kind = "cone"
 
     def __post_init__(self) -> None:
-        p = _frozen(self.apex, 3, "a cone's apex")
-        a = _unit_axis(self.axis, "a cone")
+        p = frozen(self.apex, 3, "a cone's apex")
+        a = unit_axis(self.axis, "a cone")
         alpha, t0, t1 = float(self.half_angle), float(self.t0), float(self.t1)
         if not (np.isfinite(alpha) and 0 < alpha < np.pi / 2):
             raise ValueError(f"a cone needs a half-angle in (0, pi/2) radians, got {self.half_angle}")
         if not (np.isfinite(t0) and np.isfinite(t1) and 0 <= t0 <= t1):
             raise ValueError(f"a cone needs finite heights 0 <= t0 <= t1, got {t0}, {t1}")
         for name, value in (("apex", p), ("axis", a), ("half_angle", alpha), ("t0", t0), ("t1", t1),
-                            ("faces", _frozen_faces(self.faces))):
+                            ("faces", frozen_faces(self.faces))):
             object.__setattr__(self, name, value)
 
     def radius_at(self, t) -> Float:
@@ -450,11 +354,11 @@ class Cone:
         e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
         ts = np.linspace(self.t0, self.t1, rings + 1)
         verts = np.concatenate([self.apex + t * self.axis + self.radius_at(t) * e for t in ts])
-        return verts, _ring_mesh(ts, sections)
+        return verts, ring_mesh(ts, sections)
 
     def distance(self, points) -> Float:
         """Unsigned distance from points to the finite open surface (rims included)."""
-        t, rho = _axial(points, self.apex, self.axis)
+        t, rho = axial(points, self.apex, self.axis)
         c, s = np.cos(self.half_angle), np.sin(self.half_angle)
         along = np.clip(t * c + rho * s, self.t0 / c, self.t1 / c)     # slant distance of the foot
         return np.hypot(t - along * c, rho - along * s)
@@ -493,13 +397,13 @@ class Torus:
     kind = "torus"
 
     def __post_init__(self) -> None:
-        c = _frozen(self.center, 3, "a torus's centre")
-        a = _unit_axis(self.axis, "a torus")
+        c = frozen(self.center, 3, "a torus's centre")
+        a = unit_axis(self.axis, "a torus")
         big, small = float(self.major_radius), float(self.minor_radius)
         if not (np.isfinite(big) and big > 0 and np.isfinite(small) and small > 0):
             raise ValueError(f"a torus needs positive radii, got {self.major_radius}, {self.minor_radius}")
         for name, value in (("center", c), ("axis", a), ("major_radius", big), ("minor_radius", small),
-                            ("faces", _frozen_faces(self.faces))):
+                            ("faces", frozen_faces(self.faces))):
             object.__setattr__(self, name, value)
 
     def obj_line(self, number_format: str = "%.6f") -> str:
@@ -530,38 +434,12 @@ class Torus:
         psi = 2 * np.pi * np.arange(tube) / tube
         verts = np.concatenate([self.center + (self.major_radius + self.minor_radius * np.cos(q)) * e
                                 + self.minor_radius * np.sin(q) * self.axis for q in psi])
-        return verts, _ring_mesh(psi, sections, closed_rows=True)
+        return verts, ring_mesh(psi, sections, closed_rows=True)
 
     def distance(self, points) -> Float:
         """Unsigned distance from points to the surface."""
-        t, rho = _axial(points, self.center, self.axis)
+        t, rho = axial(points, self.center, self.axis)
         return np.abs(np.hypot(rho - self.major_radius, t) - self.minor_radius)
-
-
-def _parse_cone(nums: list[float]) -> Cone | None:
-    if len(nums) != 9:
-        return None
-    return Cone(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7], nums[8])
-
-
-def _parse_torus(nums: list[float]) -> Torus | None:
-    if len(nums) != 8:
-        return None
-    return Torus(np.array(nums[0:3]), np.array(nums[3:6]), nums[6], nums[7])
-
-
-_PARSERS = {"#cylinder": _parse_cylinder, "#plane": _parse_plane, "#cone": _parse_cone, "#torus": _parse_torus}
-#: The comment tags of every primitive line :func:`parse_primitive_line` reads.
-PRIMITIVE_TAGS = ("#sphere", *_PARSERS)
-
-
-def _parse_other(parts: list[str]):
-    """``#cylinder``, ``#plane``, ``#cone`` and ``#torus`` lines (``#sphere`` is read by
-    parse_primitive_line itself); a line whose numbers make no valid primitive is None."""
-    try:
-        return _PARSERS[parts[0]]([float(v) for v in parts[1:]])
-    except ValueError:
-        return None
 
 
 Primitive = Union[Sphere, Cylinder, Plane, Cone, Torus]

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from houghcore.model.charts import chart, curvature_radius
-from houghcore.model.primitives import plane_basis
+from houghcore.model.frames import plane_basis
 from houghcore.typed import Faces, Points
 
 #: Most bisection passes (each halves the longest interior edges).
@@ -58,7 +58,8 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
     if not loops:
         return _whole(p, segments)
     ch = chart(p, loops)
-    pts3, index = [], {}
+    pts3: list[np.ndarray] = []
+    index: dict[tuple[float, ...], int] = {}
     rings = []
     for lp in loops:
         w = ch.forward(lp)
@@ -87,10 +88,10 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
             continue
         for t in shapely.constrained_delaunay_triangles(g).geoms:
             c = np.asarray(t.exterior.coords)[:3]
-            ids = [lookup.get(tuple(x.tolist())) for x in c]
-            if None in ids:
+            tri = [lookup.get(tuple(x.tolist())) for x in c]
+            if None in tri:
                 raise ValueError(f"a {p.kind}'s loops cross each other")
-            tris.append(ids)
+            tris.append(tri)
     if not tris:
         raise ValueError(f"a {p.kind}'s loops bound no region")
     F = np.array(tris, np.int64)

@@ -18,14 +18,13 @@ touches along an edge or at a corner may or may not be counted.
 """
 from __future__ import annotations
 
-
 import numba
 import numpy as np
 from numba import njit, prange
 
 from houghcore._threads import threads_for
-from houghcore.vote.grid import VoxelGrid
 from houghcore.typed import Bool, Float, Int, Points
+from houghcore.vote.grid import VoxelGrid
 
 #: Direction components below this (the largest being 1) count as 0: the line moves less
 #: than 1e-190 cubes along that axis across any grid.
@@ -339,7 +338,7 @@ def vote(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float 
     """
     q, u, inv, first, last, count, index = prepare_lines(points, directions, grid, mask)
     if weights is None:
-        dtype = np.dtype(np.int32)
+        dtype: np.dtype = np.dtype(np.int32)
         w = np.ones(len(q), dtype)
     else:
         dtype = np.dtype(np.float64)

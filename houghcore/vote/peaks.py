@@ -30,8 +30,8 @@ from typing import Callable
 import numpy as np
 from numba import njit
 
-from houghcore.vote.grid import VoxelGrid, real_number, shown_value, whole_number
 from houghcore.typed import Float, Int
+from houghcore.vote.grid import VoxelGrid, real_number, shown_value, whole_number
 
 #: Minimum votes of a peak of :func:`find_peaks` when no threshold is given.
 DEFAULT_THRESHOLD = 2.0

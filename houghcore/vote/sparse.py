@@ -38,12 +38,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from houghcore.vote import grid as _grid
+from houghcore.typed import Bool, Float, Int, Points
 from houghcore.vote import _sparse_kernels as K
+from houghcore.vote import grid as _grid
 from houghcore.vote.dense import prepare_lines, slab_bounds, threads_for_lines
 from houghcore.vote.grid import GridTooLargeError, VoxelGrid
 from houghcore.vote.peaks import Peaks, check_peak_args, rank, suppress
-from houghcore.typed import Bool, Float, Int, Points
 
 #: Fine cubes along each edge of a block.
 DEFAULT_BLOCK = 8
@@ -126,7 +126,7 @@ class SparseVotes:
             raise _too_large(grid, f"{n:,} lines and {n_coarse:,} blocks of {b}^3 cubes", fixed, self.budget)
         q, u, inv, first, last, count, index = prepare_lines(points, directions, grid, mask)
         if weights is None:
-            self.dtype = np.dtype(np.int32)
+            self.dtype: np.dtype = np.dtype(np.int32)
             w = w_bound = np.ones(len(q), self.dtype)
             cvotes = np.zeros(n_coarse, np.int64)
         else:
@@ -317,7 +317,7 @@ class SparseVotes:
             flat, vals = _gather(found, eligible[:done], ex)
             head = vals > bound_next
             keep = suppress(np.stack(np.unravel_index(flat[head], shape), axis=1), m, k_max)
-            if done >= len(eligible) or len(keep) >= k_max:
+            if done >= len(eligible) or (k_max is not None and len(keep) >= k_max):   # k_max None: done is all
                 break
         cells = np.stack(np.unravel_index(flat[head][keep], shape), axis=1).astype(np.int64)
         return SparsePeaks(cells=cells, votes=vals[head][keep].astype(np.float64),

@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from houghcore.typed import Int
 from houghcore.vote.dense import vote
 from houghcore.vote.grid import GridTooLargeError, VoxelGrid
 from houghcore.vote.normals import FaceFrames
 from houghcore.vote.peaks import Peaks, find_peaks
 from houghcore.vote.sparse import SparseVotes, sparse_votes
-from houghcore.typed import Int
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,12 +61,12 @@ class Votes:
     @property
     def dense(self) -> np.ndarray | None:
         """The ``grid.shape`` vote array, or None for sparse votes."""
-        return None if self.is_sparse else self.data
+        return None if isinstance(self.data, SparseVotes) else self.data
 
     @property
     def sparse(self) -> SparseVotes | None:
         """The sparse votes, or None for dense ones."""
-        return self.data if self.is_sparse else None
+        return self.data if isinstance(self.data, SparseVotes) else None
 
     @property
     def dtype(self) -> np.dtype:
@@ -93,17 +93,18 @@ class Votes:
         ValueError
             A bad argument, in one line naming it.
         """
-        kw = dict(min_distance=min_distance, num_peaks=num_peaks, threshold=threshold, exclude=exclude)
-        if self.is_sparse:
-            return self.data.find_peaks(**kw)
-        return find_peaks(self.data, self.grid, **kw)
+        if isinstance(self.data, SparseVotes):
+            return self.data.find_peaks(min_distance=min_distance, num_peaks=num_peaks, threshold=threshold,
+                                        exclude=exclude)
+        return find_peaks(self.data, self.grid, min_distance=min_distance, num_peaks=num_peaks,
+                          threshold=threshold, exclude=exclude)
 
     def max(self) -> float:
         """The most votes in a cube; 0.0 when no cube holds a positive vote.
 
         Sparse votes trace only the blocks that can hold the top cube (the first peak).
         """
-        if not self.is_sparse:
+        if not isinstance(self.data, SparseVotes):
             return max(float(self.data.max()), 0.0)
         top = self.data.find_peaks(min_distance=1, num_peaks=1, threshold=-np.finfo(np.float64).max)
         return float(top.votes[0]) if len(top) else 0.0

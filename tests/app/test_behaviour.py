@@ -201,9 +201,10 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
 
 # -- 3. unsaved edits ---------------------------------------------------------------------
 def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path, mesh_file, monkeypatch):
-    import app.actions as actions
     from qtpy.QtCore import QTimer
     from qtpy.QtWidgets import QApplication, QMessageBox
+
+    import app.actions as actions
 
     w = _window(qtbot, tmp_path, confirm_unsaved=True)
     w.open_path(mesh_file)
@@ -340,9 +341,10 @@ def test_figure_mode_up_flag(tmp_path, mesh_file):
 # -- 6. dialogs remember ------------------------------------------------------------------
 def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(qtbot, tmp_path, mesh_file,
                                                                              monkeypatch):
+    from qtpy.QtWidgets import QDialog
+
     import app.actions as actions
     from app.dialogs import ScreenshotDialog
-    from qtpy.QtWidgets import QDialog
 
     w = _window(qtbot, tmp_path)
     w.open_path(mesh_file)

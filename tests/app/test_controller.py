@@ -20,10 +20,10 @@ from app.scene_view import SceneView
 from app.state import AppState
 from app.workers import Runner
 from houghcore import synthetic as S
-from houghcore.vote.dense import lines_through_cell
 from houghcore.io.load import from_arrays, load_mesh
-from houghcore.vote.normals import face_frames
 from houghcore.pipeline import Parameters, accumulate, make_grid
+from houghcore.vote.dense import lines_through_cell
+from houghcore.vote.normals import face_frames
 
 
 def _scene():

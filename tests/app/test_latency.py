@@ -7,8 +7,8 @@ from __future__ import annotations
 from unittest.mock import MagicMock
 
 import numpy as np
-import pyvista as pv
 import pytest
+import pyvista as pv
 
 from app import jobs
 from app.controller import Controller

@@ -4,9 +4,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from qtpy.QtCore import QMimeData, QPointF, Qt, QUrl
+from qtpy.QtCore import QMimeData, QPointF, QSettings, Qt, QUrl
 from qtpy.QtGui import QDropEvent
-from qtpy.QtCore import QSettings
 
 from app.main_window import BUSY_DELAY_MS, create_window
 

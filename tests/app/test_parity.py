@@ -57,10 +57,9 @@ def test_viewer_accept_first_equals_cli_first(kind, tmp_path):
 
 @pytest.mark.parametrize("kind", ["sphere", "plane"])
 def test_accepting_the_first_candidate_again_and_again_is_engine_run(kind, qapp):
+    from app.main_window import create_window
     from houghcore.detectors.engine import run
     from houghcore.io.load import Mesh
-
-    from app.main_window import create_window
 
     sc = _mesh(kind)
     mesh = Mesh(sc.vertices, sc.faces)

@@ -19,8 +19,8 @@ from app.state import AppState, PeakRow, Substitution
 from app.stats_panel import StatsPanel
 from app.substitutions_panel import SubstitutionsPanel
 from houghcore import synthetic as S
-from houghcore.io.load import from_arrays
 from houghcore.assess.metrics import Counts, TableRow
+from houghcore.io.load import from_arrays
 
 
 def _count(signal):

@@ -5,11 +5,11 @@ function the jobs call is monkeypatched to raise, then restored to show the next
 """
 from __future__ import annotations
 
-import houghcore.pipeline as pipeline
-import houghcore.vote.votes as votes
 import pytest
 from qtpy.QtCore import QSettings
 
+import houghcore.pipeline as pipeline
+import houghcore.vote.votes as votes
 from app.main_window import create_window
 from app.state import KINDS
 from app.workers import Runner

@@ -3,9 +3,9 @@ import numpy as np
 
 from houghcore import synthetic as syn
 from houghcore.assess.assessment import geometry_bytes, with_error
+from houghcore.detectors.engine import run
 from houghcore.io.export import simplified_obj_text
 from houghcore.io.load import from_arrays
-from houghcore.detectors.engine import run
 from houghcore.pipeline import Parameters, simplify, table_row
 
 

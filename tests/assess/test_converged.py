@@ -1,14 +1,15 @@
-"""Hausdorff distance to convergence (houghcore.assess.error.converged_compare / converged_hausdorff):
+"""Hausdorff distance to convergence (houghcore.assess.converged.converged_compare / converged_hausdorff):
 against brute-force dense sampling and MeshLab's."""
 import numpy as np
 import pytest
 
 from houghcore import synthetic as S
 from houghcore.assess.baseline import merged_vertices
-from houghcore.assess.error import compare_meshes, converged_compare, converged_hausdorff, hausdorff
+from houghcore.assess.converged import converged_compare, converged_hausdorff
+from houghcore.assess.error import compare_meshes, hausdorff
 from houghcore.io.load import from_arrays
-from houghcore.pipeline import simplify
 from houghcore.model.primitives import Sphere
+from houghcore.pipeline import simplify
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,18 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
+from houghcore.assess.converged import CONVERGED_RTOL
+from houghcore.assess.curve import (
+    COLUMNS,
+    REST_FRACTIONS,
+    bytes_at,
+    curve,
+    curve_csv,
+    decimate_locked,
+    error_at,
+    mark_frontier,
+)
 from houghcore.cli.main import main
-from houghcore.assess.curve import COLUMNS, REST_FRACTIONS, bytes_at, curve, curve_csv, decimate_locked, error_at, mark_frontier
-from houghcore.assess.error import CONVERGED_RTOL
 from houghcore.io.export import write_obj
 from houghcore.io.load import from_arrays
 
@@ -138,8 +147,8 @@ def test_the_primitives_row_is_the_written_file_and_a_hybrid_file_decodes(swept)
     from houghcore.assess.assessment import geometry_bytes
     from houghcore.assess.baseline import merged_vertices
     from houghcore.assess.curve import hybrid_text
-    from houghcore.model.decode import parse_simplified, rebuild
     from houghcore.detectors.engine import run
+    from houghcore.model.decode import parse_simplified, rebuild
     from houghcore.pipeline import Parameters, simplify
 
     mesh, scene, points = swept

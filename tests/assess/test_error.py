@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
+from houghcore.assess.error import compare_meshes, hausdorff, model_distance
+from houghcore.assess.sampling import surface_samples
 from houghcore.closest import closest_points_on_triangles, point_to_mesh_distance
-from houghcore.assess.error import compare_meshes, hausdorff, model_distance, surface_samples
-from houghcore.model.patches import sample_primitive
 from houghcore.io.load import from_arrays
-from houghcore.pipeline import simplify
+from houghcore.model.patches import sample_primitive
 from houghcore.model.primitives import Cylinder, Plane, Sphere
+from houghcore.pipeline import simplify
 
 
 # -- an independent reference: plane projection if inside, else the nearest edge -----------------

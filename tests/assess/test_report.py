@@ -1,9 +1,9 @@
 """houghcore report: report.md with the table and the four figures as real PNGs."""
 
 from houghcore import synthetic as syn
+from houghcore.assess.report import FIGURES, write_report
 from houghcore.io.export import write_obj
 from houghcore.pipeline import Parameters
-from houghcore.assess.report import FIGURES, write_report
 
 
 def test_report_writes_markdown_and_images(tmp_path):

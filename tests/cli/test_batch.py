@@ -168,8 +168,8 @@ def test_run_batch_in_process_reports_progress_per_file():
 
 
 def test_parameters_survive_a_json_round_trip():
-    from houghcore.pipeline import Parameters
     from houghcore.detectors.sphere import SphereOptions
+    from houghcore.pipeline import Parameters
 
     p = Parameters(cell_size=0.1, origin=(0.0, -1.0, 2.0), shape=(4, 5, 6), spheres=3, area_weighted=True,
                    sphere=SphereOptions(min_faces=12))

@@ -6,7 +6,8 @@ import pytest
 
 from houghcore import synthetic as syn
 from houghcore.cli.main import main
-from houghcore.io.export import read_obj_primitives, sidecar_path, write_obj
+from houghcore.io.export import read_obj_primitives, write_obj
+from houghcore.io.sidecar import sidecar_path
 
 
 @pytest.fixture(scope="module")

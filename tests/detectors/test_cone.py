@@ -13,10 +13,11 @@ from houghcore.detectors.cone.detector import ConeOptions, find_cones
 from houghcore.detectors.cone.fit import fit_cone_points
 from houghcore.detectors.engine import all_kinds, run
 from houghcore.io.load import from_arrays
-from houghcore.vote.normals import face_frames
 from houghcore.model.patches import sample_primitive
+from houghcore.model.primitives import Cone
+from houghcore.model.text import parse_primitive_line
 from houghcore.pipeline import Parameters
-from houghcore.model.primitives import Cone, parse_primitive_line
+from houghcore.vote.normals import face_frames
 
 AXIS = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
 APEX = np.array([0.1, 0.2, 0.3])

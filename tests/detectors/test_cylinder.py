@@ -8,14 +8,15 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
+from houghcore.detectors.cylinder.axis import direction_hough
+from houghcore.detectors.cylinder.circle import robust_centre_2d
 from houghcore.detectors.cylinder.detector import CylinderOptions, find_cylinders
 from houghcore.detectors.cylinder.fit import assign_cylinder_faces, fit_cylinder_points
 from houghcore.detectors.cylinder.gates import cylinder_curvature
-from houghcore.detectors.cylinder.axis import direction_hough
-from houghcore.detectors.cylinder.circle import robust_centre_2d
-from houghcore.vote.normals import face_frames
 from houghcore.detectors.directions import direction_grid, direction_peaks, smooth_directions
-from houghcore.model.primitives import Cylinder, parse_primitive_line
+from houghcore.model.primitives import Cylinder
+from houghcore.model.text import parse_primitive_line
+from houghcore.vote.normals import face_frames
 
 AXIS = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
 C0 = np.array([0.1, 0.2, 0.3])
@@ -390,8 +391,8 @@ def test_cylinder_gauss_newton_kernel_equals_numpy(iterations):
 
 
 def test_cylinder_terms_kernel_equals_numpy():
-    from houghcore.detectors.cylinder.fit import cylinder_cosines, cylinder_residuals
     from houghcore.detectors._kernels import cylinder_terms
+    from houghcore.detectors.cylinder.fit import cylinder_cosines, cylinder_residuals
 
     scene = S.add_noise(S.combine(S.open_cylinder(C0, 0.4, 1.0, 48, 12, AXIS)), 0.01, rng=2)
     fr = face_frames(scene.vertices, scene.faces)

@@ -7,8 +7,8 @@ from houghcore.detectors.engine import all_kinds, budget_of, check_kinds, run, s
 from houghcore.io.export import simplified_obj_text, write_obj
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objsize import ObjSizer
-from houghcore.pipeline import Parameters, simplify
 from houghcore.model.primitives import Sphere
+from houghcore.pipeline import Parameters, simplify
 
 
 def _mesh(scene, **kw):
@@ -224,7 +224,7 @@ def test_a_cylinder_split_at_a_seam_is_one_cylinder():
     whole = S.open_cylinder((0, 0, 0), 0.5, 2.0, sections=48, rings=8)
     v, f = whole.vertices, whole.faces
     x = v[f].mean(axis=1)[:, 0]
-    halves = [S.Part(*S._compact(v, f[x >= 0]), "cylinder"), S.Part(*S._compact(v, f[x < 0]), "cylinder")]
+    halves = [S.Part(*S.compact(v, f[x >= 0]), "cylinder"), S.Part(*S.compact(v, f[x < 0]), "cylinder")]
     mesh = _mesh(S.combine(*halves, S.box((3, 0, 0), (1, 1, 1), 2)))
     cyl = [p for p in run(mesh, Parameters(kinds=("cylinder",))).primitives]
     assert len(cyl) == 1

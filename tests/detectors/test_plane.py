@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
-from houghcore.vote.normals import face_frames
-from houghcore.detectors.plane import PlaneOptions, find_planes, fit_plane_points, plane_flatness, plane_outline
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold
-from houghcore.model.primitives import Plane, parse_primitive_line
+from houghcore.detectors.plane import PlaneOptions, find_planes, fit_plane_points, plane_flatness, plane_outline
+from houghcore.model.primitives import Plane
+from houghcore.model.text import parse_primitive_line
+from houghcore.vote.normals import face_frames
 
 
 def _find(scene, **kw):

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
-from houghcore.io.load import from_arrays
 from houghcore.detectors.engine import run
-from houghcore.pipeline import Parameters
 from houghcore.detectors.sphere import fit_sphere_points, nearest_point_to_lines, radius_curve
+from houghcore.io.load import from_arrays
+from houghcore.pipeline import Parameters
 
 
 def _detect(scene, k):
@@ -188,8 +188,8 @@ def test_a_big_sphere_beside_fine_boxes_gives_only_the_sphere():
 
 
 def test_curvature_consistency_is_one_on_spheres_and_zero_on_planes():
-    from houghcore.vote.normals import face_frames
     from houghcore.detectors.sphere import curvature_consistency
+    from houghcore.vote.normals import face_frames
 
     ball = S.icosphere((1, 2, 3), 2.0, 4)
     fr = face_frames(ball.vertices, ball.faces)

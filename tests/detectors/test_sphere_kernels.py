@@ -4,8 +4,8 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from houghcore.detectors import _sphere_kernels as K
 from houghcore import synthetic as S
+from houghcore.detectors import _sphere_kernels as K
 from houghcore.vote.dense import line_point_distance
 from houghcore.vote.normals import face_frames
 

@@ -9,15 +9,16 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
+from houghcore.detectors._curvature import principal_curvatures
 from houghcore.detectors.engine import all_kinds, run
-from houghcore.io.load import from_arrays, load_mesh
-from houghcore.vote.normals import face_frames
-from houghcore.model.patches import sample_primitive
-from houghcore.pipeline import Parameters
-from houghcore.model.primitives import Torus, parse_primitive_line
 from houghcore.detectors.torus.detector import TorusOptions, find_tori
 from houghcore.detectors.torus.fit import fit_torus_points
-from houghcore.detectors._curvature import principal_curvatures
+from houghcore.io.load import from_arrays, load_mesh
+from houghcore.model.patches import sample_primitive
+from houghcore.model.primitives import Torus
+from houghcore.model.text import parse_primitive_line
+from houghcore.pipeline import Parameters
+from houghcore.vote.normals import face_frames
 
 AXIS = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
 C0 = np.array([0.1, 0.2, 0.3])

@@ -8,10 +8,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from houghcore.io.export import PREVIEW_FORMATS, atomic_write_bytes, atomic_write_npy, atomic_write_text, ensure_not_input, mesh_obj_text, obj_text, read_obj_primitives, sidecar_path, simplified_obj_text, write_obj, write_preview, write_sidecar, write_simplified
+from houghcore.io.atomic import atomic_write_bytes, atomic_write_npy, atomic_write_text
+from houghcore.io.export import (
+    PREVIEW_FORMATS,
+    ensure_not_input,
+    mesh_obj_text,
+    obj_text,
+    read_obj_primitives,
+    simplified_obj_text,
+    write_obj,
+    write_preview,
+    write_simplified,
+)
 from houghcore.io.load import from_arrays, load_mesh
-from houghcore.pipeline import simplify, table_row
+from houghcore.io.sidecar import sidecar_path, write_sidecar
 from houghcore.model.primitives import Sphere
+from houghcore.pipeline import simplify, table_row
 
 MODELS = Path(__file__).resolve().parents[2].parent / "shared" / "models"
 

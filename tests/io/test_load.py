@@ -12,8 +12,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from houghcore.io.load import Mesh, MeshError, count_edges, from_arrays, load_mesh, mesh_stats
-from houghcore.io.readers import detect_number_format
+from houghcore.io._parse import detect_number_format
+from houghcore.io.errors import MeshError
+from houghcore.io.load import Mesh, count_edges, from_arrays, load_mesh, mesh_stats
 
 MODELS = Path(__file__).resolve().parents[2].parent / "shared" / "models"
 
@@ -248,7 +249,7 @@ def _read_both_ways(text: str):
     from unittest import mock
 
     from houghcore.io import obj as obj_reader
-    from houghcore.io.readers import ParseError
+    from houghcore.io._parse import ParseError
 
     def attempt():
         try:

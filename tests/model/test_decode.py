@@ -9,14 +9,14 @@ import pytest
 import trimesh
 
 from houghcore import synthetic as S
-from houghcore.cli.main import main
-from houghcore.model.decode import read_simplified, rebuild
-from houghcore.detectors.engine import all_kinds, run
 from houghcore.assess.error import compare_meshes
+from houghcore.cli.main import main
+from houghcore.detectors.engine import all_kinds, run
 from houghcore.io.export import simplified_obj_text, write_simplified
-from houghcore.model.loops import boundary_loops
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objsize import ObjSizer
+from houghcore.model.decode import read_simplified, rebuild
+from houghcore.model.loops import boundary_loops
 from houghcore.pipeline import Parameters, simplify
 
 AREA = 0.01
@@ -282,8 +282,8 @@ def test_round_trip_of_shared_cad_parts(name, shared_models, tmp_path):
 # -- the charts ------------------------------------------------------------------------------
 @pytest.mark.parametrize("radius, height", [(0.5, 2.0), (0.05, 4.0)])
 def test_a_cylinder_patch_keeps_its_loops_and_lies_on_it(radius, height):
-    from houghcore.model.trimmed import patch
     from houghcore.model.primitives import Cylinder
+    from houghcore.model.trimmed import patch
 
     cyl = Cylinder((0, 0, 0), (0, 0, 1), radius, -height / 2, height / 2)
     phi = 2 * np.pi * np.arange(32) / 32

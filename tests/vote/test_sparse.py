@@ -12,12 +12,12 @@ import pytest
 
 import houghcore.vote.grid as grid_mod
 from houghcore import synthetic as synthetic
+from houghcore.detectors.engine import run
+from houghcore.io.load import from_arrays
+from houghcore.pipeline import Parameters, accumulate, make_grid
 from houghcore.vote.dense import vote
 from houghcore.vote.grid import GridTooLargeError, VoxelGrid
-from houghcore.io.load import from_arrays
 from houghcore.vote.peaks import find_peaks
-from houghcore.detectors.engine import run
-from houghcore.pipeline import Parameters, accumulate, make_grid
 from houghcore.vote.sparse import SparsePeaks, find_peaks_sparse, sparse_votes
 
 REPO = Path(__file__).resolve().parents[2]

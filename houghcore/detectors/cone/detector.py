@@ -44,16 +44,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from houghcore.detectors._assign import vertex_areas, weighted_median
-from houghcore.detectors.cylinder.circle import circle_hough, circle_peaks, line_distances_2d, radius_histogram, robust_centre_2d
+from houghcore.detectors._inputs import check_options, local_inputs
 from houghcore.detectors.cone.axis import circle_heights, cone_axis_hough, refine_cone_axis
 from houghcore.detectors.cone.fit import cone_cosines, cone_residuals, fit_cone_points
+from houghcore.detectors.cylinder.circle import (
+    circle_hough,
+    circle_peaks,
+    line_distances_2d,
+    radius_histogram,
+    robust_centre_2d,
+)
 from houghcore.detectors.cylinder.gates import angular_span
-from houghcore.detectors._inputs import check_options, local_inputs
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.vote.normals import FaceFrames
-from houghcore.model.primitives import Cone, plane_basis
 from houghcore.detectors.sphere import MAD_TO_SIGMA, assign_faces, fit_sphere_points
+from houghcore.model.frames import plane_basis
+from houghcore.model.primitives import Cone
 from houghcore.typed import Bool, Faces, Float, Int, Points
+from houghcore.vote.normals import FaceFrames
 
 __all__ = ["ConeFit", "ConeOptions", "cone_axis_hough", "cone_residuals", "find_cones", "fit_cone_points",
            "refine_cone_axis"]
@@ -229,7 +236,8 @@ def _traces(loc, faces: Int, a: Float, opt, num: int = 2, *, min_ratio: float = 
     ext = float(max(hi - lo)) or 1.0
     lo, hi = lo - 0.5 * ext, hi + 0.5 * ext
     cell = float(max(hi - lo)) / opt.resolution
-    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    nx, ny = (int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    shape = (nx, ny)
     step = int(np.ceil(len(faces) / opt.max_lines))
     acc = circle_hough(p2[::step], d2[::step], wts[::step], origin=lo, cell=cell, shape=shape)
     for c2 in lo + cell * (circle_peaks(acc, num_peaks=num, min_ratio=min_ratio) + 0.5):

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from houghcore.vote.normals import FaceFrames
-from houghcore.model.primitives import plane_basis
+from houghcore.model.frames import plane_basis
 from houghcore.typed import Float, Points
+from houghcore.vote.normals import FaceFrames
 
 __all__ = ["cone_cosines", "cone_residuals", "fit_cone_points"]
 

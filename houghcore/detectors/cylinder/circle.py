@@ -107,8 +107,9 @@ def radius_histogram(distances: Float, weights: Float, *, bin_size: float) -> tu
     from scipy import ndimage
 
     k = np.floor(distances / bin_size).astype(np.int64)
-    votes = np.bincount(k, weights=weights, minlength=int(k.max()) + 2) if len(k) else np.zeros(1)
+    votes = (np.asarray(np.bincount(k, weights=weights, minlength=int(k.max()) + 2), np.float64)  # weighted: float64
+             if len(k) else np.zeros(1))
     s = ndimage.gaussian_filter1d(votes, 1.0, mode="constant")
     mx = ndimage.maximum_filter1d(s, 5, mode="constant")
     peaks = np.flatnonzero((s >= mx) & (s > 0))
-    return (np.arange(len(votes)) + 0.5) * bin_size, votes, peaks[np.lexsort((peaks, -s[peaks]))]
+    return (np.arange(len(votes), dtype=np.float64) + 0.5) * bin_size, votes, peaks[np.lexsort((peaks, -s[peaks]))]

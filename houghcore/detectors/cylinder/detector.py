@@ -51,17 +51,26 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houghcore.detectors._assign import connected_patches, quantile, vertex_areas, weighted_median
-from houghcore.detectors.cylinder.axis import AxisVotes, direction_hough, refine_axis
-from houghcore.detectors.cylinder.circle import CircleVotes, RadiusHistogram, circle_hough, circle_peaks, line_distances_2d, radius_histogram, robust_centre_2d
-from houghcore.detectors.cylinder.fit import fit_cylinder_points
-from houghcore.detectors.cylinder.gates import passes_gates
 from houghcore.detectors._inputs import check_options, local_inputs
 from houghcore.detectors._kernels import cylinder_terms
+from houghcore.detectors.cylinder.axis import AxisVotes, direction_hough, refine_axis
+from houghcore.detectors.cylinder.circle import (
+    CircleVotes,
+    RadiusHistogram,
+    circle_hough,
+    circle_peaks,
+    line_distances_2d,
+    radius_histogram,
+    robust_centre_2d,
+)
+from houghcore.detectors.cylinder.fit import fit_cylinder_points
+from houghcore.detectors.cylinder.gates import passes_gates
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.vote.normals import FaceFrames
-from houghcore.model.primitives import Cylinder, plane_basis
 from houghcore.detectors.sphere import MAD_TO_SIGMA, assign_faces, orientation
+from houghcore.model.frames import plane_basis
+from houghcore.model.primitives import Cylinder
 from houghcore.typed import Bool, Faces, Float, Int, Points
+from houghcore.vote.normals import FaceFrames
 
 __all__ = ["CylinderOptions", "CylinderFit", "find_cylinders"]
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from houghcore.vote.normals import FaceFrames
 from houghcore.detectors.sphere import assign_faces
 from houghcore.typed import Bool, Faces, Float, Int, Points
+from houghcore.vote.normals import FaceFrames
 
 
 def basis_across(a: Float) -> tuple[Float, Float]:
@@ -63,7 +63,8 @@ def fit_cylinder_points(points: Points, *, init: tuple[Float, Float, float], wei
     from houghcore.detectors._kernels import cylinder_gauss_newton
 
     # numba: the rounds, the final foot of x0 and the weighted rms in one call
-    x0, a, r, rms = cylinder_gauss_newton(q, pw, x0, a, r, fs, iterations)
+    # (ignore: _kernels.cylinder_gauss_newton is annotated with 3 of the 4 values it returns; drop with that fix)
+    x0, a, r, rms = cylinder_gauss_newton(q, pw, x0, a, r, fs, iterations)  # type: ignore[misc]
     rms *= unit
     return x0 * unit + mid, a, r * unit, rms
 

@@ -20,10 +20,10 @@ import numpy as np
 
 from houghcore.detectors._assign import used_vertices
 from houghcore.detectors.cylinder.fit import cylinder_cosines, cylinder_residuals
-from houghcore.vote.normals import FaceFrames
-from houghcore.model.primitives import plane_basis
 from houghcore.detectors.sphere import fit_sphere_points
+from houghcore.model.frames import plane_basis
 from houghcore.typed import Float, Int
+from houghcore.vote.normals import FaceFrames
 
 
 def angular_span(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float) -> float:

@@ -42,17 +42,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from houghcore.detectors._assign import vertex_areas, weighted_median
+from houghcore.detectors._curvature import principal_curvatures
+from houghcore.detectors._inputs import check_options, local_inputs
 from houghcore.detectors.cylinder.axis import direction_hough
 from houghcore.detectors.cylinder.circle import circle_hough, circle_peaks, line_distances_2d, robust_centre_2d
-from houghcore.detectors._curvature import principal_curvatures
 from houghcore.detectors.cylinder.gates import angular_span
-from houghcore.detectors._inputs import check_options, local_inputs
 from houghcore.detectors.directions import direction_grid, direction_peaks, smooth_directions
-from houghcore.vote.normals import FaceFrames
-from houghcore.model.primitives import Torus, plane_basis
 from houghcore.detectors.sphere import MAD_TO_SIGMA, assign_faces, fit_sphere_points
 from houghcore.detectors.torus.fit import fit_torus_points, torus_cosines, torus_residuals
+from houghcore.model.frames import plane_basis
+from houghcore.model.primitives import Torus
 from houghcore.typed import Bool, Faces, Float, Int, Points
+from houghcore.vote.normals import FaceFrames
 
 __all__ = ["TorusFit", "TorusOptions", "find_tori", "fit_torus_points", "principal_curvatures", "torus_residuals"]
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from houghcore.detectors.directions import fold
-from houghcore.vote.normals import FaceFrames
-from houghcore.model.primitives import plane_basis
+from houghcore.model.frames import plane_basis
 from houghcore.typed import Float, Points
+from houghcore.vote.normals import FaceFrames
 
 __all__ = ["fit_torus_points", "torus_cosines", "torus_residuals"]
 
