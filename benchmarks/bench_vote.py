@@ -30,7 +30,7 @@ except ImportError:  # run from a checkout without ``pip install -e .``
 import numba  # noqa: E402
 import trimesh  # noqa: E402
 
-from houghcore.vote.dense import vote, warmup  # noqa: E402
+from houghcore.vote.dense import vote, warmup
 from houghcore.vote.grid import VoxelGrid  # noqa: E402
 
 

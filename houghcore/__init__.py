@@ -11,12 +11,10 @@ The public API (:mod:`houghcore.api`) is loaded lazily, on first use of one of i
 Examples
 --------
 >>> import houghcore as hc
->>> from houghcore import synthetic
->>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
->>> mesh = hc.from_arrays(ball.vertices, ball.faces)
->>> result = hc.detect(mesh, kinds="sphere,plane", max_error=0.01)
->>> [p.kind for p in result.primitives]
-['sphere']
+>>> from houghcore.synthetic import box
+>>> cube = box(extents=(2, 2, 2), subdivisions=3)
+>>> [p.kind for p in hc.detect(hc.from_arrays(cube.vertices, cube.faces), kinds="plane").primitives]
+['plane', 'plane', 'plane', 'plane', 'plane', 'plane']
 """
 
 __version__ = "0.1.0"

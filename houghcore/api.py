@@ -1,7 +1,8 @@
 """The public API: load a mesh, detect primitives, simplify, write, rebuild, count.
 
 The functions a notebook needs, each a thin, documented door onto the one pipeline the
-command line and the viewer run (:mod:`houghcore.pipeline`, :mod:`houghcore.detectors.engine`).
+command line and the viewer run; :func:`load_mesh` and :func:`from_arrays` are those of
+:mod:`houghcore.io.load` (:mod:`houghcore.pipeline`, :mod:`houghcore.detectors.engine`).
 ``import houghcore as hc`` loads this module only when one of its names is first used.
 
 Examples
@@ -24,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from houghcore.detectors.engine import EngineResult, run
-from houghcore.io.load import Mesh
+from houghcore.io.load import Mesh, from_arrays, load_mesh
 from houghcore.model.substitute import Simplified
 from houghcore.pipeline import Parameters
 
@@ -63,60 +64,6 @@ class Model:
     def faces(self):
         """The kept faces, ``(m', 3)``, indexing :attr:`vertices`."""
         return self.simplified.faces
-
-
-def load_mesh(path) -> Mesh:
-    """Read a triangle mesh (OBJ, PLY, OFF, STL, glTF/GLB), validated, in file order.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-
-    Returns
-    -------
-    Mesh
-
-    Raises
-    ------
-    houghcore.io.errors.MeshError
-        One line naming the file and the problem (unreadable, malformed, empty...).
-
-    Examples
-    --------
-    >>> import houghcore as hc
-    >>> hc.load_mesh("no/such/file.obj")
-    Traceback (most recent call last):
-    ...
-    houghcore.io.errors.MeshError: no/such/file.obj: no such file
-    """
-    from houghcore.io.load import load_mesh as load
-
-    return load(path)
-
-
-def from_arrays(vertices, faces, **options) -> Mesh:
-    """A validated mesh from arrays; ``options`` as :func:`houghcore.io.load.from_arrays`.
-
-    Parameters
-    ----------
-    vertices : (n, 3) array_like of float
-    faces : (m, 3) array_like of int
-        0-based vertex indices.
-
-    Returns
-    -------
-    Mesh
-
-    Examples
-    --------
-    >>> import houghcore as hc
-    >>> mesh = hc.from_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
-    >>> mesh.n_vertices, mesh.n_faces
-    (3, 1)
-    """
-    from houghcore.io.load import from_arrays as arrays
-
-    return arrays(vertices, faces, **options)
 
 
 def detect(mesh: Mesh, kinds="sphere", *, max_error: float | None = None, objective: str = "bytes",
@@ -177,11 +124,11 @@ def simplify(mesh: Mesh, result: EngineResult | tuple | list) -> Model:
     --------
     >>> import houghcore as hc
     >>> from houghcore import synthetic
-    >>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
-    >>> mesh = hc.from_arrays(ball.vertices, ball.faces)
-    >>> model = hc.simplify(mesh, hc.detect(mesh))
-    >>> len(model.faces), len(model.primitives)
-    (0, 1)
+    >>> scene = synthetic.combine(synthetic.icosphere(radius=1.0, subdivisions=3), synthetic.box(center=(3, 0, 0)))
+    >>> mesh = hc.from_arrays(scene.vertices, scene.faces)
+    >>> model = hc.simplify(mesh, hc.detect(mesh, spheres=1))
+    >>> len(model.faces) == len(scene.faces_of(1)), [p.kind for p in model.primitives]
+    (True, ['sphere'])
     """
     from houghcore.pipeline import simplify as substitute
 
@@ -243,13 +190,12 @@ def rebuild(path, *, segments: int | None = None) -> Mesh:
     Examples
     --------
     >>> import tempfile, pathlib, houghcore as hc
-    >>> from houghcore import synthetic
-    >>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
-    >>> mesh = hc.from_arrays(ball.vertices, ball.faces)
-    >>> out = pathlib.Path(tempfile.mkdtemp()) / "ball.simplified.obj"
-    >>> _ = hc.write_simplified(hc.simplify(mesh, hc.detect(mesh)), out)
-    >>> hc.rebuild(out).n_faces > 0
-    True
+    >>> corners = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]]
+    >>> tetra = hc.from_arrays(corners, [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "tetra.simplified.obj"
+    >>> _ = hc.write_simplified(hc.simplify(tetra, []), path)     # nothing replaced: the mesh comes back
+    >>> hc.rebuild(path).n_faces
+    4
     """
     from houghcore.io.load import from_arrays as arrays
     from houghcore.model.decode import DEFAULT_SEGMENTS, read_simplified
@@ -276,11 +222,10 @@ def table(model: Model, *, name: str | None = None):
     --------
     >>> import houghcore as hc
     >>> from houghcore import synthetic
-    >>> ball = synthetic.icosphere(radius=2.0, subdivisions=3)
-    >>> mesh = hc.from_arrays(ball.vertices, ball.faces)
-    >>> row = hc.table(hc.simplify(mesh, hc.detect(mesh)))
+    >>> dome = synthetic.uv_sphere(radius=0.5)
+    >>> row = hc.table(hc.simplify(mesh := hc.from_arrays(dome.vertices, dome.faces), hc.detect(mesh)))
     >>> row.before.faces, row.after.faces
-    (1280, 0)
+    (4224, 0)
     """
     from houghcore.pipeline import table_row
 

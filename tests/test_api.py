@@ -11,6 +11,7 @@ import trimesh
 import houghcore
 from houghcore import api, synthetic
 from houghcore.closest import point_to_mesh_distance
+from houghcore.io import load
 
 
 def _can_stl(path):
@@ -68,7 +69,7 @@ def test_an_unknown_name_is_an_attribute_error():
         houghcore.detekt  # noqa: B018
 
 
-@pytest.mark.parametrize("module", [houghcore, api, synthetic], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [houghcore, api, load, synthetic], ids=lambda m: m.__name__)
 def test_the_docstring_examples_hold(module):
     failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert attempted > 0 and failed == 0

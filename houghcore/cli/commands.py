@@ -238,20 +238,28 @@ def cmd_table(args, out) -> int:
     return EXIT_USAGE if any(not r.ok for r in results) else 0
 
 
-def cmd_report(args, out) -> int:
+def _output_stems(args, what: str):
+    """The output directory (made) and one file stem per input mesh, unique across the inputs."""
     from pathlib import Path
 
-    from houghcore.assess.report import report_text
-    from houghcore.cli.batch import plan_outputs, run_report_task
-    from houghcore.io.atomic import atomic_write_text
+    from houghcore.cli.batch import plan_outputs
 
-    params = _params(args)
     out_dir = Path(args.output)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"{args.output}: cannot make the report directory ({exc.strerror or exc})") from None
-    stems = [obj.name[:-len(".simplified.obj")] for obj, _ in plan_outputs(args.meshes, out_dir)]
+        raise ValueError(f"{args.output}: cannot make the {what} directory ({exc.strerror or exc})") from None
+    return out_dir, [obj.name[: -len(".simplified.obj")] for obj, _ in plan_outputs(args.meshes, out_dir)]
+
+
+def cmd_report(args, out) -> int:
+
+    from houghcore.assess.report import report_text
+    from houghcore.cli.batch import run_report_task
+    from houghcore.io.atomic import atomic_write_text
+
+    params = _params(args)
+    out_dir, stems = _output_stems(args, "report")
     items = [(path, params.as_dict(), str(out_dir), stem) for path, stem in zip(args.meshes, stems)]
     results = [r.value for r in _run_tasks(run_report_task, items, args, "report") if r.ok]
     target = out_dir / "report.md"
@@ -261,18 +269,11 @@ def cmd_report(args, out) -> int:
 
 
 def cmd_curve(args, out) -> int:
-    from pathlib import Path
 
     from houghcore.assess.curve import DEFAULT_BUDGETS, write_curve
-    from houghcore.cli.batch import plan_outputs
     from houghcore.vote.grid import GridTooLargeError
 
-    out_dir = Path(args.output)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"{args.output}: cannot make the output directory ({exc.strerror or exc})") from None
-    stems = [obj.name[:-len(".simplified.obj")] for obj, _ in plan_outputs(args.meshes, out_dir)]
+    out_dir, stems = _output_stems(args, "output")
     failed = 0
     for path, stem in zip(args.meshes, stems):
         try:

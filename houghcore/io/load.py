@@ -185,6 +185,13 @@ def from_arrays(vertices, faces, *, path=None, number_format: str = "%.9g", texc
     ------
     MeshError
         Wrong shapes, non-finite coordinates, or face indices out of range.
+
+    Examples
+    --------
+    >>> import houghcore as hc
+    >>> mesh = hc.from_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    >>> mesh.n_vertices, mesh.n_faces
+    (3, 1)
     """
     return Mesh(vertices, faces, path=None if path is None else str(path), number_format=number_format,
                 texcoords=texcoords, face_texcoords=face_texcoords, file_normals=file_normals,
@@ -279,6 +286,14 @@ def load_mesh(path) -> Mesh:
     MeshError
         The file is missing, unreadable, empty, of an unknown type, malformed or
         truncated, has no faces, non-finite coordinates or out-of-range indices.
+
+    Examples
+    --------
+    >>> import houghcore as hc
+    >>> hc.load_mesh("no/such/part.stl")
+    Traceback (most recent call last):
+    ...
+    houghcore.io.errors.MeshError: no/such/part.stl: no such file
     """
     p, name = Path(path), os.fsdecode(path)  # errors name the path as given, not as normalised
     try:  # a folder on the way that may not be searched makes even exists() fail

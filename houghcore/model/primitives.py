@@ -17,8 +17,41 @@ from houghcore.model.frames import axial, frozen, frozen_faces, plane_basis, rin
 from houghcore.typed import Float, Int
 
 
+def _vector(x) -> list[float]:
+    return [float(v) for v in x]
+
+
+class _Record:
+    """What every primitive shares: its OBJ comment line (``#kind`` then :meth:`numbers`), its size
+    in the output, and its JSON (``kind``, :meth:`fields`, the faces, the provenance)."""
+
+    kind = ""
+
+    def numbers(self) -> tuple:
+        raise NotImplementedError
+
+    def fields(self) -> dict:
+        raise NotImplementedError
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """The primitive as one OBJ comment line, e.g. ``#sphere 0.1 0.2 0.3 1.5``."""
+        return f"#{self.kind} " + " ".join(number_format % v for v in self.numbers())
+
+    @property
+    def bytes(self) -> int:
+        """Size of the primitive in the output: the length of its OBJ line (default format)."""
+        return len(self.obj_line())
+
+    def as_dict(self, *, with_faces: bool = True) -> dict:
+        d = {"kind": self.kind, **self.fields()}
+        if with_faces:
+            d["faces"] = [int(v) for v in self.faces]
+        d.update(self.info)
+        return d
+
+
 @dataclass(frozen=True)
-class Sphere:
+class Sphere(_Record):
     """A sphere substituted for mesh faces.
 
     Parameters
@@ -48,17 +81,12 @@ class Sphere:
         object.__setattr__(self, "radius", float(self.radius))
         object.__setattr__(self, "faces", f)
 
-    def obj_line(self, number_format: str = "%.6f") -> str:
-        """The primitive as one OBJ comment line, e.g. ``#sphere 0.1 0.2 0.3 1.5``."""
-        nums = " ".join(number_format % v for v in (*self.center, self.radius))
-        return f"#sphere {nums}"
+    def numbers(self) -> tuple:
+        """``#sphere cx cy cz r``."""
+        return (*self.center, self.radius)
 
-    def as_dict(self, *, with_faces: bool = True) -> dict:
-        d = {"kind": self.kind, "center": [float(v) for v in self.center], "radius": self.radius}
-        if with_faces:
-            d["faces"] = [int(v) for v in self.faces]
-        d.update(self.info)
-        return d
+    def fields(self) -> dict:
+        return {"center": _vector(self.center), "radius": self.radius}
 
     def tessellate(self, subdivisions: int = 3) -> tuple[Float, Int]:
         """Vertices and faces of an icosphere approximating the sphere."""
@@ -77,7 +105,7 @@ Primitive = Sphere
 
 
 @dataclass(frozen=True)
-class Cylinder:
+class Cylinder(_Record):
     """A finite open cylinder (the lateral surface only, no caps) substituted for mesh faces.
 
     Parameters
@@ -130,23 +158,13 @@ class Cylinder:
     def height(self) -> float:
         return self.h1 - self.h0
 
-    def obj_line(self, number_format: str = "%.6f") -> str:
-        """One OBJ comment line: ``#cylinder px py pz dx dy dz r h0 h1``."""
-        nums = " ".join(number_format % v for v in (*self.axis_point, *self.axis, self.radius, self.h0, self.h1))
-        return f"#cylinder {nums}"
+    def numbers(self) -> tuple:
+        """``#cylinder px py pz dx dy dz r h0 h1``."""
+        return (*self.axis_point, *self.axis, self.radius, self.h0, self.h1)
 
-    @property
-    def bytes(self) -> int:
-        """Size of the primitive in the output: the length of its OBJ line (default format)."""
-        return len(self.obj_line())
-
-    def as_dict(self, *, with_faces: bool = True) -> dict:
-        d = {"kind": self.kind, "axis_point": [float(v) for v in self.axis_point],
-             "axis": [float(v) for v in self.axis], "radius": self.radius, "h0": self.h0, "h1": self.h1}
-        if with_faces:
-            d["faces"] = [int(v) for v in self.faces]
-        d.update(self.info)
-        return d
+    def fields(self) -> dict:
+        return {"axis_point": _vector(self.axis_point), "axis": _vector(self.axis), "radius": self.radius,
+                "h0": self.h0, "h1": self.h1}
 
     def tessellate(self, sections: int = 32) -> tuple[Float, Int]:
         """Vertices and faces of the open lateral surface (``sections`` quads, two triangles each)."""
@@ -171,7 +189,7 @@ class Cylinder:
 
 # --------------------------------------------------------------------------- plane
 @dataclass(frozen=True)
-class Plane:
+class Plane(_Record):
     """A planar patch substituted for mesh faces: ``normal . x = offset`` inside ``outline``.
 
     Parameters
@@ -222,26 +240,20 @@ class Plane:
     def bounded(self) -> bool:
         return len(self.outline) > 0
 
+    def numbers(self) -> tuple:
+        """``#plane nx ny nz d``."""
+        return (*self.normal, self.offset)
+
     def obj_line(self, number_format: str = "%.6f") -> str:
         """One OBJ comment line: ``#plane nx ny nz d`` then, when bounded, ``k x1 y1 z1 ... xk yk zk``."""
-        nums = " ".join(number_format % v for v in (*self.normal, self.offset))
+        line = super().obj_line(number_format)
         if not self.bounded:
-            return f"#plane {nums}"
+            return line
         pts = " ".join(number_format % v for v in self.outline.reshape(-1))
-        return f"#plane {nums} {len(self.outline)} {pts}"
+        return f"{line} {len(self.outline)} {pts}"
 
-    @property
-    def bytes(self) -> int:
-        """Size of the primitive in the output: the length of its OBJ line (default format)."""
-        return len(self.obj_line())
-
-    def as_dict(self, *, with_faces: bool = True) -> dict:
-        d = {"kind": self.kind, "normal": [float(v) for v in self.normal], "offset": self.offset,
-             "outline": self.outline.tolist()}
-        if with_faces:
-            d["faces"] = [int(v) for v in self.faces]
-        d.update(self.info)
-        return d
+    def fields(self) -> dict:
+        return {"normal": _vector(self.normal), "offset": self.offset, "outline": self.outline.tolist()}
 
     def tessellate(self, size: float = 1.0) -> tuple[Float, Int]:
         """A fan of the outline (exact for the convex outlines the detector stores); an
@@ -283,7 +295,7 @@ class Plane:
 
 
 @dataclass(frozen=True)
-class Cone:
+class Cone(_Record):
     """A finite open circular cone (the lateral surface of a frustum) substituted for mesh faces.
 
     Parameters
@@ -328,24 +340,13 @@ class Cone:
         """Radius of the cone at height ``t`` from the apex."""
         return np.asarray(t, np.float64) * np.tan(self.half_angle)
 
-    def obj_line(self, number_format: str = "%.6f") -> str:
-        """One OBJ comment line: ``#cone ax ay az dx dy dz half_angle t0 t1``."""
-        nums = " ".join(number_format % v for v in (*self.apex, *self.axis, self.half_angle, self.t0, self.t1))
-        return f"#cone {nums}"
+    def numbers(self) -> tuple:
+        """``#cone ax ay az dx dy dz half_angle t0 t1``."""
+        return (*self.apex, *self.axis, self.half_angle, self.t0, self.t1)
 
-    @property
-    def bytes(self) -> int:
-        """Size of the primitive in the output: the length of its OBJ line (default format)."""
-        return len(self.obj_line())
-
-    def as_dict(self, *, with_faces: bool = True) -> dict:
-        d = {"kind": self.kind, "apex": [float(v) for v in self.apex],
-             "axis_direction": [float(v) for v in self.axis], "half_angle": self.half_angle,
-             "t0": self.t0, "t1": self.t1}
-        if with_faces:
-            d["faces"] = [int(v) for v in self.faces]
-        d.update(self.info)
-        return d
+    def fields(self) -> dict:
+        return {"apex": _vector(self.apex), "axis_direction": _vector(self.axis), "half_angle": self.half_angle,
+                "t0": self.t0, "t1": self.t1}
 
     def tessellate(self, sections: int = 32, rings: int = 4) -> tuple[Float, Int]:
         """Vertices and faces of the open lateral surface between ``t0`` and ``t1``."""
@@ -365,7 +366,7 @@ class Cone:
 
 
 @dataclass(frozen=True)
-class Torus:
+class Torus(_Record):
     """A full torus substituted for mesh faces: the points at ``minor_radius`` from the circle
     of radius ``major_radius`` about the axis through ``center``.
 
@@ -406,24 +407,13 @@ class Torus:
                             ("faces", frozen_faces(self.faces))):
             object.__setattr__(self, name, value)
 
-    def obj_line(self, number_format: str = "%.6f") -> str:
-        """One OBJ comment line: ``#torus cx cy cz dx dy dz R r``."""
-        nums = " ".join(number_format % v for v in (*self.center, *self.axis, self.major_radius, self.minor_radius))
-        return f"#torus {nums}"
+    def numbers(self) -> tuple:
+        """``#torus cx cy cz dx dy dz R r``."""
+        return (*self.center, *self.axis, self.major_radius, self.minor_radius)
 
-    @property
-    def bytes(self) -> int:
-        """Size of the primitive in the output: the length of its OBJ line (default format)."""
-        return len(self.obj_line())
-
-    def as_dict(self, *, with_faces: bool = True) -> dict:
-        d = {"kind": self.kind, "center": [float(v) for v in self.center],
-             "axis_direction": [float(v) for v in self.axis], "major_radius": self.major_radius,
-             "minor_radius": self.minor_radius}
-        if with_faces:
-            d["faces"] = [int(v) for v in self.faces]
-        d.update(self.info)
-        return d
+    def fields(self) -> dict:
+        return {"center": _vector(self.center), "axis_direction": _vector(self.axis),
+                "major_radius": self.major_radius, "minor_radius": self.minor_radius}
 
     def tessellate(self, sections: int = 48, tube: int = 16) -> tuple[Float, Int]:
         """Vertices and faces of the closed surface (``sections`` around the axis, ``tube``

@@ -26,12 +26,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from houghcore.vote.dense import HUGE, axis_start, clip_box, dda_step
+from houghcore.vote._traversal import HUGE, clip_box, dda_step, trace_line
 
 
 @njit(cache=True, fastmath=False)
 def _coarse_after(p, d, inv, axis, lo, hi, b, t_ev, rank):
-    """Like ``accumulator._cell_after`` for coarse cubes ``[lo, hi)`` of ``b`` fine cubes:
+    """Like :func:`houghcore.vote._traversal.cell_after`, for coarse cubes ``[lo, hi)`` of ``b`` fine
+    cubes:
     the coarse cube after the last coarse-plane crossing before the event ``(t_ev, rank)``."""
     sgn, off = (1, 0.0) if d > 0.0 else (-1, 1.0)    # coarse cube C is entered through (C + off) b
     first, last = (lo, hi - 1) if d > 0.0 else (hi - 1, lo)
@@ -108,20 +109,8 @@ def _trace_box(q, u, inv, w, lines, lo, hi, out):
     base = lo[0] * sy * sz + lo[1] * sz + lo[2]
     max_steps = (hi[0] - lo[0]) + sy + sz + 3
     for i in lines:
-        ok, t_in, a_in, t_out, a_out = clip_box(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2],
-                                             inv[i, 0], inv[i, 1], inv[i, 2],
-                                             lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])
-        if not ok:
-            continue
-        X = axis_start(q[i, 0], u[i, 0], inv[i, 0], 0, lo[0], hi[0], t_in, a_in, t_out, a_out, sy * sz)
-        Y = axis_start(q[i, 1], u[i, 1], inv[i, 1], 1, lo[1], hi[1], t_in, a_in, t_out, a_out, sz)
-        Z = axis_start(q[i, 2], u[i, 2], inv[i, 2], 2, lo[2], hi[2], t_in, a_in, t_out, a_out, 1)
-        idx, wi, X, Y, Z = X[0] + Y[0] + Z[0] - base, w[i], X[1:], Y[1:], Z[1:]
-        for _ in range(max_steps):
-            out[idx] += wi
-            more, idx, X, Y, Z = dda_step(idx, X, Y, Z)
-            if not more:
-                break
+        trace_line(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0], inv[i, 1], inv[i, 2], w[i],
+                   lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], sy * sz, sz, base, max_steps, out)
 
 
 @njit(parallel=True, cache=True, fastmath=False)
@@ -134,42 +123,31 @@ def trace_blocks(q, u, inv, w, lists, begins, ends, los, his, out, offsets):
 
 
 @njit(cache=True, fastmath=False)
-def _window_max(a, halo):
-    """Maximum over the ``(2 halo + 1)^3`` cube about each cell of ``a``, cells outside
-    ignored (the caller pads with -inf): exact, one axis at a time."""
-    nx, ny, nz = a.shape
-    out = a.copy()
-    line = np.empty(max(nx, ny, nz))
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                line[k] = out[i, j, k]
-            for k in range(nz):
+def _max_along_last(a, halo):
+    """In place: each cell of the 3-D ``a`` (any layout) the maximum over ``halo`` cells either
+    side along the last axis, cells outside ignored."""
+    n0, n1, n = a.shape
+    line = np.empty(n)
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n):
+                line[k] = a[i, j, k]
+            for k in range(n):
                 m = -np.inf
-                for kk in range(max(0, k - halo), min(nz, k + halo + 1)):
+                for kk in range(max(0, k - halo), min(n, k + halo + 1)):
                     if line[kk] > m:
                         m = line[kk]
-                out[i, j, k] = m
-    for i in range(nx):
-        for k in range(nz):
-            for j in range(ny):
-                line[j] = out[i, j, k]
-            for j in range(ny):
-                m = -np.inf
-                for jj in range(max(0, j - halo), min(ny, j + halo + 1)):
-                    if line[jj] > m:
-                        m = line[jj]
-                out[i, j, k] = m
-    for j in range(ny):
-        for k in range(nz):
-            for i in range(nx):
-                line[i] = out[i, j, k]
-            for i in range(nx):
-                m = -np.inf
-                for ii in range(max(0, i - halo), min(nx, i + halo + 1)):
-                    if line[ii] > m:
-                        m = line[ii]
-                out[i, j, k] = m
+                a[i, j, k] = m
+
+
+@njit(cache=True, fastmath=False)
+def _window_max(a, halo):
+    """Maximum over the ``(2 halo + 1)^3`` cube about each cell of ``a``, cells outside
+    ignored (the caller pads with -inf): exact, one axis at a time (z, y, then x)."""
+    out = a.copy()
+    _max_along_last(out, halo)
+    _max_along_last(out.transpose(0, 2, 1), halo)
+    _max_along_last(out.transpose(1, 2, 0), halo)
     return out
 
 

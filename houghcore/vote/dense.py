@@ -24,18 +24,23 @@ from numba import njit, prange
 
 from houghcore._threads import threads_for
 from houghcore.typed import Bool, Float, Int, Points
+from houghcore.vote._traversal import cell_after, clip_box, trace_line
 from houghcore.vote.grid import VoxelGrid
 
 #: Direction components below this (the largest being 1) count as 0: the line moves less
 #: than 1e-190 cubes along that axis across any grid.
 TINY_COMPONENT = 1e-200
-#: Crossing time of an axis a line never crosses.
-HUGE = 1e300
+
+
 #: Slabs per thread. A (line, slab) pair costs a setup worth about 10 votes, so slabs are
 #: few and cut where they balance the votes (:func:`slab_bounds`).
 SLABS_PER_THREAD = 1
+
+
 #: ... but no slab much larger than this many bytes, for the cache (256^3 int32: 4 slabs).
 SLAB_BYTES = 16 * 2**20
+
+
 #: Fewer lines than this run on the calling thread: waking the pool costs more.
 PARALLEL_MIN_LINES = 4096
 
@@ -139,93 +144,6 @@ def _local_lines(p, d, index, origin, cell, shape, extents):
     return q, u, inv, status, first, last, count
 
 
-# -- kernel (index space) ------------------------------------------------------------------
-@njit(cache=True, fastmath=False)
-def _cell_after(p, d, inv, axis, lo, hi, t_ev, rank):
-    """The cube in ``[lo, hi)`` along ``axis`` after the last crossing that comes before the
-    event ``(t_ev, rank)``: ``t < t_ev``, or ``t == t_ev`` and ``axis < rank``. ``d != 0``."""
-    sgn, off = (1, 0.0) if d > 0.0 else (-1, 1.0)  # cube c is entered through plane c + off
-    first, last = (lo, hi - 1) if d > 0.0 else (hi - 1, lo)
-    c = int(min(max(np.floor(p + d * t_ev), lo), hi - 1))  # a guess, then the exact test
-    while c != first:
-        t = (c + off - p) * inv
-        if t < t_ev or (t == t_ev and axis < rank):
-            break
-        c -= sgn
-    while c != last:
-        t = (c + sgn + off - p) * inv
-        if not (t < t_ev or (t == t_ev and axis < rank)):
-            break
-        c += sgn
-    return c
-
-
-@njit(cache=True, fastmath=False)
-def _clip_axis(p, d, inv, a, lo, hi, t_in, a_in, t_out, a_out):
-    """Fold axis ``a``'s slab ``[lo, hi]`` into the entry and exit events of the line (all
-    scalars: no array traffic in the hot path); ``a_in`` = -2 marks a miss."""
-    if d == 0.0:  # for integer bounds: lo <= floor(p) < hi
-        return (t_in, a_in, t_out, a_out) if lo <= p < hi else (t_in, -2, t_out, a_out)
-    e0, e1 = (lo - p) * inv, (hi - p) * inv
-    if d < 0.0:
-        e0, e1 = e1, e0
-    if a_in != -2 and (e0 > t_in or (e0 == t_in and a > a_in)):
-        t_in, a_in = e0, a
-    if e1 < t_out or (e1 == t_out and a < a_out):
-        t_out, a_out = e1, a
-    return t_in, a_in, t_out, a_out
-
-
-@njit(cache=True, fastmath=False)
-def clip_box(px, py, pz, dx, dy, dz, vx, vy, vz, x0, x1, y0, y1, z0, z1):
-    """``(ok, t_in, a_in, t_out, a_out)``: entry and exit events of the line and the box
-    ``[x0, x1) x [y0, y1) x [z0, z1)``; ``ok``: the line visits a cube of the box."""
-    t_in, a_in, t_out, a_out = _clip_axis(px, dx, vx, 0, x0, x1, -np.inf, -1, np.inf, 3)
-    t_in, a_in, t_out, a_out = _clip_axis(py, dy, vy, 1, y0, y1, t_in, a_in, t_out, a_out)
-    t_in, a_in, t_out, a_out = _clip_axis(pz, dz, vz, 2, z0, z1, t_in, a_in, t_out, a_out)
-    ok = a_in != -2 and (t_in < t_out or (t_in == t_out and a_in < a_out))
-    return ok, t_in, a_in, t_out, a_out
-
-
-@njit(cache=True, fastmath=False)
-def axis_start(p, d, inv, a, lo, hi, t_in, a_in, t_out, a_out, stride):
-    """DDA state on one axis: flat-index offset of the first cube, anchor, reciprocal, next
-    plane, its crossing time, plane step, index jump, and the time from which a crossing
-    leaves the box (an axis never crossed gets anchor -HUGE, reciprocal 1: time HUGE)."""
-    if d == 0.0:
-        return int(np.floor(p)) * stride, -HUGE, 1.0, 0.0, HUGE, 0.0, 0, HUGE
-    c = _cell_after(p, d, inv, a, lo, hi, t_in, a_in + 1)
-    plane, sign, jump = (c + 1.0, 1.0, stride) if d > 0.0 else (float(c), -1.0, -stride)
-    stop = t_out if a >= a_out else np.nextafter(t_out, np.inf)  # exit event (t_out, a_out)
-    return c * stride, p, inv, plane, (plane - p) * inv, sign, jump, stop
-
-
-@njit(cache=True, fastmath=False)
-def dda_step(idx, X, Y, Z):
-    """One step of the traversal (Amanatides-Woo, in the canonical order): cross the next
-    plane, ties x, then y, then z. ``X``, ``Y``, ``Z``: each axis' state, the last seven of
-    :func:`axis_start` (anchor, reciprocal, next plane, its crossing time, plane step, index
-    jump, stop). Returns ``(more, idx, X, Y, Z)``: ``more`` False when that crossing leaves
-    the box (nothing moved), else the flat index of the next cube and the new state."""
-    px, vx, bx, tx, sx, jx, ex = X
-    py, vy, by, ty, sy, jy, ey = Y
-    pz, vz, bz, tz, sz, jz, ez = Z
-    if tx <= ty and tx <= tz:
-        if tx >= ex:
-            return False, idx, X, Y, Z
-        bx += sx
-        return True, idx + jx, (px, vx, bx, (bx - px) * vx, sx, jx, ex), Y, Z
-    if ty <= tz:
-        if ty >= ey:
-            return False, idx, X, Y, Z
-        by += sy
-        return True, idx + jy, X, (py, vy, by, (by - py) * vy, sy, jy, ey), Z
-    if tz >= ez:
-        return False, idx, X, Y, Z
-    bz += sz
-    return True, idx + jz, X, Y, (pz, vz, bz, (bz - pz) * vz, sz, jz, ez)
-
-
 @njit(cache=True, fastmath=False)
 def _extent(px, py, pz, dx, dy, dz, vx, vy, vz, nx, ny, nz):
     """First and last x index of the cubes the line visits in the grid, and how many cubes
@@ -237,8 +155,8 @@ def _extent(px, py, pz, dx, dy, dz, vx, vy, vz, nx, ny, nz):
     for a, p, d, v, n in ((0, px, dx, vx, nx), (1, py, dy, vy, ny), (2, pz, dz, vz, nz)):
         c0 = c1 = int(np.floor(p))
         if d != 0.0:
-            c0 = _cell_after(p, d, v, a, 0, n, t_in, a_in + 1)
-            c1 = _cell_after(p, d, v, a, 0, n, t_out, a_out)
+            c0 = cell_after(p, d, v, a, 0, n, t_in, a_in + 1)
+            c1 = cell_after(p, d, v, a, 0, n, t_out, a_out)
         cubes += abs(c1 - c0)
         if a == 0:
             first, last = min(c0, c1), max(c0, c1)
@@ -254,19 +172,8 @@ def _trace_slab(q, u, inv, w, first, last, count, x0, x1, ny, nz, out):
         # a cube of slack either side: the slab's own clipping has the final word
         if count[i] == 0 or last[i] + 1 < x0 or first[i] - 1 >= x1:
             continue
-        ok, t_in, a_in, t_out, a_out = clip_box(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2],
-                                             inv[i, 0], inv[i, 1], inv[i, 2], x0, x1, 0, ny, 0, nz)
-        if not ok:
-            continue
-        X = axis_start(q[i, 0], u[i, 0], inv[i, 0], 0, x0, x1, t_in, a_in, t_out, a_out, ny * nz)
-        Y = axis_start(q[i, 1], u[i, 1], inv[i, 1], 1, 0, ny, t_in, a_in, t_out, a_out, nz)
-        Z = axis_start(q[i, 2], u[i, 2], inv[i, 2], 2, 0, nz, t_in, a_in, t_out, a_out, 1)
-        idx, wi, X, Y, Z = X[0] + Y[0] + Z[0], w[i], X[1:], Y[1:], Z[1:]
-        for _ in range(max_steps):
-            out[idx] += wi
-            more, idx, X, Y, Z = dda_step(idx, X, Y, Z)
-            if not more:
-                break
+        trace_line(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0], inv[i, 1], inv[i, 2], w[i],
+                   x0, x1, 0, ny, 0, nz, ny * nz, nz, 0, max_steps, out)
 
 
 @njit(parallel=True, cache=True, fastmath=False)
