@@ -104,6 +104,12 @@ class FileCommands:
         from .screenshot import grab_window
 
         protect = [self.loaded.mesh.path] if self.loaded is not None and self.loaded.mesh.path else []
+        plot = getattr(window, "plot", None)
+        if plot is not None and hasattr(plot, "materialized") and not plot.materialized():
+            from qtpy.QtWidgets import QApplication
+
+            plot.materialize()                # the criterion plot as it looks, not its placeholder
+            QApplication.processEvents()      # laid out and drawn before the grab
         self.scene.render()
         out = grab_window(window, os.fspath(path), protect=protect)
         self.report(f"Wrote {os.path.basename(os.fspath(path))}")

@@ -14,7 +14,7 @@ from qtpy.QtCore import QEvent, QObject, QSettings, Qt, QTimer
 from qtpy.QtWidgets import (QAbstractSpinBox, QComboBox, QDockWidget, QLabel, QMainWindow, QMessageBox,
                             QProgressBar, QToolButton, QWidget)
 
-from .criterion_plot import CriterionPlot
+from .criterion_plot import CriterionPlot   # light: matplotlib comes with the first candidates
 from .layers_panel import LayersPanel
 from .params_panel import ParamsPanel
 from .peaks_panel import PeaksPanel

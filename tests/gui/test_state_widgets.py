@@ -182,3 +182,39 @@ def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
     assert (tmp_path / "criterion.pdf").read_bytes()[:5] == b"%PDF-"
     state.candidate = None
     assert plot.shown is None and not plot.ax.get_lines()
+
+
+def test_criterion_plot_makes_its_canvas_with_the_first_candidates(qtbot, tmp_path):
+    """No matplotlib figure before there is something to plot; then it draws and exports."""
+    from app.state import PeakRow
+    from houghcore.engine import start
+    from houghcore.pipeline import Parameters
+
+    state = AppState()
+    plot = CriterionPlot(state)
+    qtbot.addWidget(plot)
+    plot.show()
+    assert not plot.materialized() and plot.placeholder_text() == "no peak"
+    state.peaks = (PeakRow(1, (0, 0, 0), 5.0, (0.0, 0.0, 0.0), kind="cylinder", status="cylinder"),)
+    assert plot.materialized() and plot.placeholder_text() == ""
+    assert "radius criterion" in plot.ax.get_title()
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2))
+    eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
+    cand = eng.ranking()[0]
+    prov = cand.provenance
+    fit = eng.context.memory["sphere"]["fits"][(prov["scale"], tuple(prov["cell"]))][1]
+    state.curve = fit.curve
+    state.candidate = cand
+    assert plot.shown is fit.curve and len(plot.ax.get_lines()) >= 3
+    plot.save(tmp_path / "criterion.png")
+    assert (tmp_path / "criterion.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_criterion_plot_saved_before_any_candidate(qtbot, tmp_path):
+    state = AppState()
+    plot = CriterionPlot(state)
+    qtbot.addWidget(plot)
+    assert not plot.materialized()
+    plot.save(tmp_path / "empty.svg")                      # made on demand, the empty plot
+    assert plot.materialized() and (tmp_path / "empty.svg").read_text().lstrip().startswith("<?xml")
+    assert plot.ax.texts and plot.ax.texts[0].get_text() == "no peak"
