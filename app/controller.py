@@ -63,13 +63,11 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
     def __init__(self, state: AppState, scene, *, synchronous: bool = False, debounce_ms: int = DEBOUNCE_MS,
                  params=None, top: int = TOP_PEAKS, parent=None) -> None:
         super().__init__(parent)
-        from houghcore.pipeline import Parameters
-
         from .workers import Runner
 
         self.state, self.scene, self.top = state, scene, int(top)
-        self.base_params = params or Parameters()
-        self.params = self.base_params
+        self._base_params = params                 # None: Parameters(), made when first read
+        self._params = None                        # None: the base parameters
         self.runner = Runner(synchronous=synchronous, parent=self)
         self.runner.activity.connect(self._on_activity)
         self.history = History()
@@ -116,6 +114,29 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             getattr(ev, name).connect(cb, priority=LOW)
         self._init_kinds()                         # state.kind: cylinder / plane candidates
 
+    # houghcore.pipeline (numba with it) is imported once the first frame is drawn, not before
+    @property
+    def base_params(self):
+        """The parameters every engine run starts from (``Parameters()`` unless given)."""
+        if self._base_params is None:
+            from houghcore.pipeline import Parameters
+
+            self._base_params = Parameters()
+        return self._base_params
+
+    @base_params.setter
+    def base_params(self, value) -> None:
+        self._base_params = value
+
+    @property
+    def params(self):
+        """The parameters of the mesh shown: a workspace's, else :attr:`base_params`."""
+        return self._params if self._params is not None else self.base_params
+
+    @params.setter
+    def params(self, value) -> None:
+        self._params = value
+
     # == opening ===========================================================================
     def open(self, path, *, restore: wsio.Workspace | None = None) -> None:
         """Load a mesh file in the worker; ``restore`` a workspace once it is loaded."""
@@ -135,8 +156,6 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._on_loaded(loaded)
 
     def _on_loaded(self, loaded: jobs.Loaded) -> None:
-        from houghcore.detectors import sphere_grids
-
         ws, self._restore = self._restore, None
         if ws is not None:
             try:
@@ -147,7 +166,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self.runner.cancel("prefetch")
         self._prefetching = None
         self._prefetch_failed = set()
-        self.params = wsio.parameters(ws, self.base_params) if ws is not None else self.base_params
+        self.params = wsio.parameters(ws, self.base_params) if ws is not None else None   # None: the base
         self.loaded, self.view, self._volume_shown = loaded, None, None
         self._states.clear()
         self.fixed_cell = None
@@ -156,7 +175,6 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         mesh, st = loaded.mesh, self.state
         lo, hi = mesh.bounds
         longest = float(np.max(hi - lo)) or 1.0
-        default = sphere_grids(mesh, replace(self.params, cell_size=None, resolution=None))[-1].cell_size
         name = os.path.basename(mesh.path) if mesh.path else "mesh"
         self._quiet += 1
         try:
@@ -166,7 +184,6 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             st.accepted, st.rejected, st.peaks, st.candidate, st.table = (), (), (), None, None
             st.error_report = None
             st.peak_index, st.grid_shape, st.error = 0, (), ""
-            st.cell_size = default
             if ws is not None:
                 self._apply_workspace_fields(ws)
             st.can_undo = st.can_redo = False
@@ -184,7 +201,16 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._draw_substitutions()
         if ws is not None and ws.camera:
             self.scene.restore_camera(ws.camera)
-        self.scene.render()
+        self.scene.render()                      # the first frame: the mesh alone, at once
+        if self.fixed_cell is None:              # the engine's default scale (a workspace may fix s)
+            from houghcore.detectors import sphere_grids
+
+            grids = sphere_grids(mesh, replace(self.params, cell_size=None, resolution=None))
+            self._quiet += 1
+            try:
+                st.cell_size = grids[-1].cell_size
+            finally:
+                self._quiet -= 1
         note = ""
         if ws is not None and ws.sha256 and loaded.sha256 and ws.sha256 != loaded.sha256:
             st.error = (f"{name} has changed since the workspace was saved (sha256 mismatch); "

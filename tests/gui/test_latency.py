@@ -177,3 +177,19 @@ def test_lod_is_drawn_instead_of_the_mesh_and_back(view):
     assert view.show_lod(False) and not view.lod_shown()
     actors = view.plotter.renderer.actors
     assert actors["mesh"].GetVisibility() and not actors["mesh_lod"].GetVisibility()
+
+
+# -- the first frame and large meshes --------------------------------------------------------
+def test_the_first_frame_is_drawn_before_the_engine_grid_is_made(qapp):
+    """Opening renders the mesh first; the default cube size (houghcore.pipeline, numba) comes after."""
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    at_render = []
+    scene.render.side_effect = lambda: at_render.append(state.cell_size)
+    ctl = Controller(state, scene, synchronous=True)
+    assert ctl._base_params is None                        # no Parameters() (nor its imports) yet
+    ctl.open_mesh(_mesh())
+    assert at_render[0] == 0.0                             # the mesh alone: no grid chosen yet
+    assert state.cell_size > 0 and state.peaks
+    assert ctl.base_params is ctl.params                   # made once, when first needed
+    ctl.shutdown()
+
