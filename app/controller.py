@@ -38,6 +38,8 @@ DRAW_MS = 40        # display knobs (threshold, normals length, styles) coalesce
 DEBOUNCE_MS = 60    # cube-size changes coalesce for this long (key repeat, slider moves); a release is at once
 LOD_FACES = 200_000  # meshes with more faces get a level-of-detail copy, drawn while interacting
 LOD_TARGET = 100_000  # faces of that copy
+PREVIEW_FACES = 200_000  # meshes with more faces show a new cube size's votes before its candidates
+PREFETCH_FACES = 200_000  # meshes with more faces compute the other kinds only when asked
 IDLE_MS = 400       # the full mesh is drawn again after this long without input or work
 DRAG_MS = 250       # while the slider is held, a position is voted once it rests this long
 PREFETCH_MS = 600   # the other kinds' states are computed after this long without input
@@ -95,6 +97,7 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         self._draw_timer.setInterval(DRAW_MS)
         self._draw_timer.timeout.connect(self._flush_draws)
         self.lod_faces, self.lod_target = LOD_FACES, LOD_TARGET
+        self.preview_faces, self.prefetch_faces = PREVIEW_FACES, PREFETCH_FACES
         self._lod_timer = QTimer(self)              # back to the full mesh once idle
         self._lod_timer.setSingleShot(True)
         self._lod_timer.setInterval(IDLE_MS)
@@ -338,8 +341,12 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         label = (f"Finding {kind}s" if base is None else f"Accepting ({kind}s)")
         if job == "prefetch":
             self._prefetching = key
-        self.runner.submit(job, jobs.engine_states, self.loaded.mesh, self.loaded.frames,
-                           self.engine_params(kind), base, acc[n:], label=label,
+        # a large mesh at a fixed cube size: its exact votes are shown before the engine's fits
+        early = (job == "analysis" and base is None and cell is not None and kind == "sphere"
+                 and self.loaded.mesh.n_faces > self.preview_faces)
+        self.runner.submit(job, jobs.votes_then_states if early else jobs.engine_states, self.loaded.mesh,
+                           self.loaded.frames, self.engine_params(kind), base, acc[n:], label=label,
+                           on_yield=(lambda gv: self._on_votes(key, *gv)) if early else None,
                            on_done=lambda out: self._on_states(key, n, base is None, out),
                            on_error=self._on_analysis_error if job == "analysis" else
                            (lambda exc: self._on_prefetch_error(key, exc)),
@@ -359,6 +366,8 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
         if self.runner.synchronous or self.loaded is None or self._shut or self.runner.running("analysis") \
                 or self.runner.running("prefetch") or self.engine_key() not in self._states:
             return                                # (nothing shown for this key: nothing to go with)
+        if self.loaded.mesh.n_faces > self.prefetch_faces:
+            return                                # minutes of work that a new cube size would queue behind
         if self.state.dragging or self._timer.isActive():   # input under way: later
             return self._prefetch_timer.start()
         missing = [k for k in KINDS if self.engine_key(k) not in self._states
@@ -378,6 +387,26 @@ class Controller(KindCommands, EditCommands, FileCommands, QObject):
             self._prefetching = None
         if key == self.engine_key():
             self._show_engine(key)
+
+    def _on_votes(self, key, grid, votes) -> None:
+        """The exact votes of a new cube size, before its candidates: the heat volume of the new
+        grid at once (the peak cube and voting lines of the previous grid go; the candidates
+        follow with the engine's state, :meth:`_on_states`)."""
+        if key != self.engine_key() or self.loaded is None:
+            return
+        st = self.state
+        top = float(votes.max()) if votes.size else 0.0
+        self._quiet += 1
+        try:
+            st.max_votes = top
+        finally:
+            self._quiet -= 1
+        self._volume_shown = votes
+        self.scene.set_peak_cell(None, None)
+        self.scene.set_voting_lines(None, None, length=0.0)
+        self.scene.set_volume(votes, grid, threshold=st.volume_threshold * top, mode=st.volume_mode)
+        st.status = f"s = {float(grid.cell_size):.4g}: votes shown; finding {key[0]}s…"
+        self.scene.render()
 
     def _show_engine(self, key) -> None:
         """List the ranking of the engine state of ``key`` (rejected candidates left out)."""

@@ -115,6 +115,25 @@ def engine_states(mesh, frames, params, base, subs):
     return out
 
 
+def votes_then_states(mesh, frames, params, base, subs):
+    """:func:`engine_states`, first yielding ``(grid, votes)``: the sphere detector's exact
+    accumulator at the fixed cube size of ``params`` (the same grid and the same
+    ``cast_votes`` call as the detector's first round), so the view can show the new votes
+    while the engine fits, ranks and sizes the candidates (seconds on a million faces). The
+    yield is also where a job made stale by a newer cube size stops. Nothing is yielded when
+    there is no single fixed dense grid or ``base`` is given (votes of a later round)."""
+    from houghcore.detectors import sphere_grids
+    from houghcore.votes import cast_votes
+
+    grids = sphere_grids(mesh, params) if base is None and "sphere" in params.kinds \
+        and params.cell_size is not None else []
+    if len(grids) == 1:
+        votes = cast_votes(frames, grids[0], area_weighted=params.area_weighted)
+        if not votes.is_sparse:
+            yield grids[0], votes.data
+    return engine_states(mesh, frames, params, base, subs)
+
+
 def evidence_of(state) -> dict:
     """``{scale index: (grid, votes, peaks)}`` of the sphere detector now (empty without spheres)."""
     return dict(state.context.memory.get("sphere", {}).get("votes", {}))

@@ -193,3 +193,42 @@ def test_the_first_frame_is_drawn_before_the_engine_grid_is_made(qapp):
     assert ctl.base_params is ctl.params                   # made once, when first needed
     ctl.shutdown()
 
+
+def test_large_meshes_show_the_exact_votes_of_a_new_cube_size_before_the_candidates(sync):
+    state, scene, ctl, calls = sync
+    ctl.preview_faces = 100                                 # the test mesh counts as large
+    order = []
+    real_show = ctl._show_engine
+    ctl._show_engine = lambda key: (order.append("candidates"), real_show(key))[1]
+    scene.reset_mock()
+    scene.set_volume.side_effect = lambda votes, grid, **kw: order.append(("votes", np.array(votes), grid))
+    state.cell_size = state.cell_size_range[0] * 8
+    first = order[0]
+    assert first[0] == "votes" and order.index("candidates") > 0
+    # the votes drawn early are the engine's accumulator at that cube size, exactly
+    grid, votes = ctl.shown_grid()
+    assert first[2].cell_size == pytest.approx(grid.cell_size) and first[2].shape == grid.shape
+    np.testing.assert_array_equal(first[1], votes)
+    assert first[2].cell_size == pytest.approx(ctl.grid_for(state.cell_size).cell_size)
+
+
+def test_small_meshes_vote_once_per_cube_size(sync, monkeypatch):
+    state, scene, ctl, calls = sync
+    used = []
+    monkeypatch.setattr(jobs, "votes_then_states", lambda *a: used.append(a))
+    state.cell_size = state.cell_size_range[0] * 8
+    assert used == [] and state.peaks
+
+
+def test_large_meshes_compute_the_other_kinds_only_when_asked(qtbot):
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
+    ctl.prefetch_faces = 100                                # the test mesh counts as large
+    ctl.open_mesh(_mesh())
+    assert ctl.runner.wait(30000) and state.peaks
+    ctl._prefetch()                                         # idle: nothing is started
+    assert not ctl.runner.running("prefetch")
+    ctl.prefetch_faces = 10 ** 9
+    ctl._prefetch()
+    assert ctl.runner.running("prefetch")
+    ctl.shutdown()
