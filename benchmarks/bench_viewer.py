@@ -10,7 +10,11 @@ accumulator volume and peaks; then, for each of ``--moves`` cube sizes, the seco
 moment the slider's value is set (a release: the 150 ms debounce included, as a user feels
 it) to the end of the render that shows the new volume. Goal (issue 5): under 1 s on 1 M
 faces. The votes are always exact; what the view reduces is what it draws (at most
-``app.jobs.MAX_LINES`` normals, ``app.scene_view.MAX_CUBES`` cubes).
+``app.jobs.MAX_LINES`` normals, ``app.scene_view.MAX_CUBES`` cubes, a decimated copy of a
+mesh over 200 k faces while interacting). On such a mesh the new volume is drawn as soon as
+its votes are cast, before the engine has its candidates: "full mesh again" is then the time
+to the candidates and the full mesh on screen (idle). ``--startup MESH`` measures the start-up
+on MESH instead of the demo.
 """
 from __future__ import annotations
 
@@ -214,6 +218,8 @@ def main() -> None:
     ap.add_argument("meshes", nargs="*", type=Path)
     ap.add_argument("--moves", type=int, default=5)
     ap.add_argument("--faces", type=int, nargs="*", default=[1_000_000])
+    ap.add_argument("--startup", type=Path, default=None,
+                    help="the mesh opened for the start-up figure (default: the demo)")
     args = ap.parse_args()
     xvfb = ensure_display()
     try:
@@ -228,11 +234,12 @@ def main() -> None:
         win.show()
         from app import demo
 
-        win.controller.open(demo.demo_path())
+        first_mesh = args.startup or demo.demo_path()
+        win.controller.open(first_mesh)
         wait(app, lambda: clock.frame_size is not None and win.state.peaks)
         startup = clock.frame_time - t0
         first = clock.first_time - t0 if clock.first_time is not None else float("nan")
-        print(f"start-up (in-process, imports included): the demo mesh on screen "
+        print(f"start-up (in-process, imports included): {Path(first_mesh).name} on screen "
               f"{first:.2f} s, with its candidates and volume {startup:.2f} s", flush=True)
         win.controller.shutdown()
         win.close()
