@@ -23,7 +23,7 @@ from qtpy.QtWidgets import (
     QWidget,
 )
 
-from .criterion_plot import CriterionPlot
+from .criterion_plot import CriterionPlot   # light: matplotlib comes with the first candidates
 from .layers_panel import LayersPanel
 from .params_panel import ParamsPanel
 from .peaks_panel import PeaksPanel
