@@ -6,8 +6,8 @@ is built, everything is computed synchronously, the files are written and the pr
 exits 0 with no interaction. Bad input (a missing or malformed mesh or workspace, a bad
 option, a grid too large, a peak that does not exist) prints ONE line on stderr and exits 2.
 
-The interactive viewer autosaves its session (:mod:`app.autosave`) and at start offers to
-restore one left by a viewer that was killed (:mod:`app.recovery`; ``--restore`` /
+The interactive viewer autosaves its session (:mod:`app.model.autosave`) and at start offers to
+restore one left by a viewer that was killed (:mod:`app.model.recovery`; ``--restore`` /
 ``--no-restore`` decide without asking). Figure mode never asks and never deletes an
 autosave; with ``--restore`` it renders the newest one.
 """
@@ -63,7 +63,7 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _opacity(text: str) -> tuple[str, float]:
-    from .state import LAYERS
+    from app.model.state import LAYERS
 
     name, sep, value = text.partition("=")
     if not sep or name not in LAYERS:
@@ -78,7 +78,7 @@ def _opacity(text: str) -> tuple[str, float]:
 
 
 def _layers(text: str) -> tuple[str, ...]:
-    from .state import LAYERS
+    from app.model.state import LAYERS
 
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     bad = [n for n in names if n not in LAYERS]
@@ -166,16 +166,15 @@ def _prepare(args):
 
     Returns (Loaded, Workspace or None, cube size or None); raises the one-line errors.
     """
+    from app.controllers import jobs
+    from app.demo import demo_path
+    from app.model import workspace as wsio
     from houghcore.io.export import ensure_not_input
     from houghcore.pipeline import Parameters, make_grid
 
-    from . import jobs
-    from . import workspace as wsio
-    from .demo import demo_path
-
     ws = wsio.load(args.workspace) if args.workspace else None
     if args.restore:
-        from .recovery import restorable
+        from app.model.recovery import restorable
 
         found = restorable()
         if found is None:
@@ -284,10 +283,9 @@ def main(argv=None) -> int:
         return EXIT_USAGE
     from qtpy.QtCore import QCoreApplication
 
+    from app.model.workspace import WorkspaceError
     from houghcore.io.errors import MeshError
     from houghcore.vote.grid import GridTooLargeError
-
-    from .workspace import WorkspaceError
 
     QCoreApplication.setOrganizationName(PROG)   # before any QApplication: the autosave folder
     QCoreApplication.setApplicationName(PROG)    # (QStandardPaths.AppDataLocation) depends on them
@@ -305,8 +303,8 @@ def main(argv=None) -> int:
         from qtpy.QtWidgets import QApplication
 
         app = QApplication.instance() or QApplication(sys.argv[:1])
-        from . import gc_guard
-        from .main_window import create_window
+        from app.views import gc_guard
+        from app.views.main_window import create_window
 
         gc_guard.install(app)                       # cyclic garbage is freed on this thread only
 
@@ -326,7 +324,7 @@ def main(argv=None) -> int:
             print("wrote " + ", ".join(written))
             return 0
         _autosave_on_crash(window)
-        from .recovery import policy_from, recover
+        from app.model.recovery import policy_from, recover
 
         try:
             restoring = recover(window, policy=policy_from(args.restore))
@@ -350,9 +348,9 @@ def main(argv=None) -> int:
 
 
 def _exit_now_if_abandoned(code: int) -> None:
-    """Closing during a vote abandoned it (:meth:`app.workers.Runner.abandon`): the session is
+    """Closing during a vote abandoned it (:meth:`app.controllers.workers.Runner.abandon`): the session is
     already cleaned up, so end the process now instead of waiting for the vote to finish."""
-    from .workers import abandoned_running
+    from app.controllers.workers import abandoned_running
 
     if abandoned_running():
         sys.stdout.flush()
@@ -379,8 +377,8 @@ def _autosave_on_crash(window) -> None:
 
 
 def _open_interactive(args, window) -> None:
-    from .demo import demo_path
-    from .workspace import Workspace
+    from app.demo import demo_path
+    from app.model.workspace import Workspace
 
     if args.workspace:
         window.open_path(args.workspace)

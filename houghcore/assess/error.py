@@ -38,6 +38,7 @@ add a kind) is :mod:`houghcore.model.patches`; this module samples, measures and
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -338,8 +339,8 @@ class _Piece:
     f: Faces
     areas: Float
     normals: Points
-    project: object
-    distance: object
+    project: Callable
+    distance: Callable
     extra: Points
 
     def position(self, q: Points) -> Points:

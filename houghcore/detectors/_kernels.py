@@ -170,7 +170,7 @@ def _cylinder_gn_kernel(q, pw, x0, a, r, fs, iterations):
 
 
 def cylinder_gauss_newton(q: Float, weights: Float, x0: Float, axis: Float, r: float, f_scale: float,
-                          iterations: int) -> tuple[Float, Float, float]:
+                          iterations: int) -> tuple[Float, Float, float, float]:
     """The Gauss-Newton rounds of :func:`~houghcore.detectors.cylinder.fit.fit_cylinder_points` on
     centred, scaled points ``q``: ``(x0 at the foot of the origin, axis, |r|, weighted rms)``."""
     c = np.ascontiguousarray

@@ -31,8 +31,9 @@ def detect_number_format(tokens) -> str:
     toks = list(tokens)[:FORMAT_SAMPLE]
     if not toks:
         return "%.9g"
-    m = [_FIXED.fullmatch(t) for t in toks]
-    if all(m) and len({len(x.group(1)) for x in m}) == 1:
+    found = [_FIXED.fullmatch(t) for t in toks]
+    m = [x for x in found if x is not None]
+    if len(m) == len(found) and len({len(x.group(1)) for x in m}) == 1:
         return f"%.{len(m[0].group(1))}f"
     try:
         vals = [float(t) for t in toks]
@@ -115,9 +116,9 @@ def float_rows(rows, what: str, first_line=None, flat=None):
     raise AssertionError("unreachable")
 
 
-def token_records(lines, key: str):
+def token_records(lines, key: str | bytes):
     """Tokens after ``key`` of each line: (flat tokens when every line has 3, else None; rows())."""
-    toks = (b" " if isinstance(key, bytes) else " ").join(lines).split()
+    toks: list = (b" " if isinstance(key, bytes) else " ").join(lines).split()
     rows = (lambda: [s.split()[1:] for s in lines])
     if len(toks) == 4 * len(lines) and toks[::4].count(key) == len(lines):
         del toks[::4]

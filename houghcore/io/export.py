@@ -172,6 +172,7 @@ def _face_lines(f, ft, fn) -> str:
         if lines is None:
             return text
         lines[rows] = text.split("\n")[:-1]
+    assert lines is not None  # several corner shapes (with one, the loop returned its text)
     return "\n".join(lines.tolist()) + "\n"
 
 
@@ -304,6 +305,7 @@ def write_preview(path, vertices, faces, primitives, *, subdivisions: int = 3) -
     mesh = trimesh.Trimesh(np.concatenate(vs), np.concatenate(fs),
                            vertex_colors=np.concatenate(cs).astype(np.uint8), process=False)
     data = mesh.export(file_type=ext[1:])
+    assert not isinstance(data, dict)  # one file, not a multi-file export (.obj with a material)
     return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
 
 

@@ -16,7 +16,8 @@ def _ply_header(data: bytes):
     end = re.search(rb"end_header[ \t]*\r?\n", data[:65536])
     if not data.startswith(b"ply") or end is None:
         raise ParseError("not a valid PLY file (no 'ply' ... 'end_header' header)")
-    fmt, elements = None, []  # [(name, count, [(property, type, list count type or None)])]
+    fmt = None
+    elements: list = []  # [(name, count, [(property, type, list count type or None)])]
     for line in data[:end.start()].decode("latin-1").splitlines()[1:]:
         t = line.split()
         if not t or t[0] in ("comment", "obj_info"):

@@ -9,7 +9,6 @@ tessellated for a preview.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
 
 import numpy as np
 
@@ -26,6 +25,8 @@ class _Record:
     in the output, and its JSON (``kind``, :meth:`fields`, the faces, the provenance)."""
 
     kind = ""
+    faces: Int
+    info: dict
 
     def numbers(self) -> tuple:
         raise NotImplementedError
@@ -100,8 +101,6 @@ class Sphere(_Record):
         p = np.asarray(points, dtype=np.float64)
         return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
 
-
-Primitive = Sphere
 
 
 @dataclass(frozen=True)
@@ -432,4 +431,4 @@ class Torus(_Record):
         return np.abs(np.hypot(rho - self.major_radius, t) - self.minor_radius)
 
 
-Primitive = Union[Sphere, Cylinder, Plane, Cone, Torus]
+Primitive = Sphere | Cylinder | Plane | Cone | Torus

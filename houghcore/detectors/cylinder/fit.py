@@ -64,7 +64,7 @@ def fit_cylinder_points(points: Points, *, init: tuple[Float, Float, float], wei
 
     # numba: the rounds, the final foot of x0 and the weighted rms in one call
     # (ignore: _kernels.cylinder_gauss_newton is annotated with 3 of the 4 values it returns; drop with that fix)
-    x0, a, r, rms = cylinder_gauss_newton(q, pw, x0, a, r, fs, iterations)  # type: ignore[misc]
+    x0, a, r, rms = cylinder_gauss_newton(q, pw, x0, a, r, fs, iterations)
     rms *= unit
     return x0 * unit + mid, a, r * unit, rms
 

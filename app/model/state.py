@@ -1,0 +1,252 @@
+"""The viewer's single source of truth: one psygnal-evented dataclass and its small records.
+
+Every field emits ``state.events.<field>(new, old)`` when assigned a different value.
+Two kinds of fields live here:
+
+* **inputs** the user changes through a view (cell size, current peak, layer styles,
+  normals length, volume threshold) or through the controller's edit commands (accepted
+  and rejected substitutions, so every edit goes through the undo history);
+* **results** only the controller writes (grid shape, peak rows, candidate fit, Table I
+  row, busy/status/error text). Views read them and redraw; they never write them.
+
+Records are frozen and hold plain Python values (tuples, floats), so equality is cheap and
+exact and no event fires for an unchanged value. The candidate ``SphereFit`` is compared by
+identity (it holds numpy arrays).
+"""
+from __future__ import annotations
+
+import operator
+from dataclasses import dataclass, field, replace
+
+from psygnal import evented
+
+from app.views.scene.colors import DEFAULT_STYLES, LayerStyle
+from houghcore.detectors.engine import all_kinds
+
+#: The 3-D view's layers, in drawing order (the same names as ``app.views.scene.view.LAYERS``).
+LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate", "accepted", "error")
+
+#: Primitive kinds the candidate list can come from (the peaks panel's kind selector): the
+#: core's kinds, in its order.
+KINDS = all_kinds()
+
+#: How the heat volume can be drawn (the layers panel's selector; app.views.scene.view.VOLUME_MODES).
+VOLUME_MODES = ("cubes", "glyphs", "mip", "slices")
+
+#: The mesh axis the camera keeps upwards (the View menu's "Up axis", figure mode's --up).
+UP_AXES = ("z", "y")
+
+#: Rows listed at most (the engine's ranking, best first, is cut here for display only).
+TOP_PEAKS = 200
+
+
+#: Layers hidden until asked for: the normals, the voting lines of the current peak and the
+#: heat map of the distance to the simplified model.
+HIDDEN_BY_DEFAULT = ("normals", "lines", "error")
+
+
+def default_layers() -> dict[str, LayerStyle]:
+    """The palette of :mod:`app.views.scene.colors`, with the on-request layers hidden."""
+    return {name: replace(style, visible=name not in HIDDEN_BY_DEFAULT)
+            for name, style in DEFAULT_STYLES.items()}
+
+
+@dataclass(frozen=True)
+class Substitution:
+    """One primitive accepted (or rejected) for the faces it replaces.
+
+    ``kind`` is one of the engine's kinds (:data:`KINDS`). A sphere is ``center``/``radius``; ``cell``
+    and ``cell_size`` name the accumulator peak it came from (a rejected peak is excluded
+    from the peak search again only on a grid of the same cube size). A cylinder or plane
+    keeps its parameters in ``params`` (the primitive's ``as_dict`` without faces and
+    provenance); ``center`` is then a point of it for display, ``radius`` the cylinder's (0
+    for a plane), ``cell_size`` 0. ``info`` is the fit's provenance (as in the CLI's sidecar)
+    and takes no part in equality.
+    """
+
+    center: tuple[float, float, float]
+    radius: float
+    faces: tuple[int, ...]
+    cell: tuple[int, int, int]
+    cell_size: float
+    votes: float = 0.0
+    info: dict = field(default_factory=dict, compare=False, hash=False)
+    kind: str = "sphere"
+    params: dict = field(default_factory=dict, hash=False)
+
+    @classmethod
+    def from_candidate(cls, cand) -> "Substitution":
+        """From a :class:`houghcore.detectors.engine.Candidate` (its primitive and provenance)."""
+        prim = cand.primitive
+        if prim.kind != "sphere":
+            return cls.from_primitive(prim)
+        prov = cand.provenance
+        cell = tuple(int(v) for v in prov.get("cell", (0, 0, 0)))
+        return cls(tuple(float(v) for v in prim.center), float(prim.radius), tuple(int(v) for v in prim.faces),
+                   cell, float(prov.get("cell_size", 0.0)), float(prov.get("votes", 0.0)), dict(prim.info))
+
+    @classmethod
+    def from_primitive(cls, prim) -> "Substitution":
+        """From a :class:`houghcore.model.primitives.Cylinder` or ``Plane``."""
+        import numpy as np
+
+        from app.controllers.kinds import center_of
+
+        if prim.kind in _PARAMS:
+            params = {k: v for k, v in prim.as_dict(with_faces=False).items() if k in _PARAMS[prim.kind]}
+        else:                                   # any other kind: its exact OBJ line
+            params = {"line": prim.obj_line("%.17g")}
+        center = center_of(prim)
+        radius = float(prim.radius) if prim.kind == "cylinder" else 0.0
+        return cls(tuple(float(v) for v in np.asarray(center)), radius, tuple(int(v) for v in prim.faces),
+                   (0, 0, 0), 0.0, float(len(prim.faces)), dict(prim.info), prim.kind, params)
+
+    def sphere(self):
+        """The :class:`houghcore.model.primitives.Sphere` (with its provenance) for export."""
+        import numpy as np
+
+        from houghcore.model.primitives import Sphere
+
+        return Sphere(np.asarray(self.center), self.radius, np.asarray(self.faces, np.int64), info=dict(self.info))
+
+    def primitive(self):
+        """The houghcore primitive of any kind (Sphere, Cylinder, Plane), with its faces."""
+        import numpy as np
+
+        from houghcore.model.primitives import Cylinder, Plane
+
+        if self.kind == "sphere":
+            return self.sphere()
+        faces, p = np.asarray(self.faces, np.int64), self.params
+        if "line" in p:                         # a kind kept as its OBJ line (cone, torus, ...)
+            from dataclasses import replace
+
+            from houghcore.model.text import parse_primitive_line
+
+            prim = parse_primitive_line(str(p["line"]))
+            if prim is None or prim.kind != self.kind:
+                raise ValueError(f"not a {self.kind} line: {str(p['line'])[:60]!r}")
+            return replace(prim, faces=faces, info=dict(self.info))
+        if self.kind == "cylinder":
+            return Cylinder(np.asarray(p["axis_point"], float), np.asarray(p["axis"], float), float(p["radius"]),
+                            float(p["h0"]), float(p["h1"]), faces, info=dict(self.info))
+        return Plane(np.asarray(p["normal"], float), float(p["offset"]),
+                     np.asarray(p.get("outline", []), float).reshape(-1, 3), faces, info=dict(self.info))
+
+    def as_dict(self) -> dict:
+        d = {"kind": self.kind, "center": list(self.center), "radius": self.radius, "faces": list(self.faces),
+             "cell": list(self.cell), "cell_size": self.cell_size, "votes": self.votes, "info": self.info}
+        if self.kind != "sphere":
+            d["params"] = self.params
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Substitution":
+        """Inverse of :meth:`as_dict`; a record without "kind" (older workspaces) is a sphere."""
+        kind = str(d.get("kind", "sphere"))
+        if kind not in KINDS:
+            raise ValueError(f"unknown primitive kind {kind!r}; expected one of {KINDS}")
+        center = tuple(float(v) for v in d["center"])
+        cell = tuple(int(v) for v in d["cell"])
+        if len(center) != 3 or len(cell) != 3:
+            raise ValueError("a substitution needs a 3-number centre and a 3-integer cell")
+        params = {}
+        if kind != "sphere":
+            raw = dict(d["params"])
+            need = _PARAMS.get(kind, ("line",))
+            missing = set(need) - set(raw) - {"outline"}
+            if missing:
+                raise ValueError(f"a {kind} substitution needs {', '.join(sorted(missing))}")
+            params = {k: raw[k] for k in need if k in raw}
+        sub = cls(center, float(d["radius"]), tuple(int(v) for v in d["faces"]), cell,
+                  float(d["cell_size"]), float(d.get("votes", 0.0)), dict(d.get("info", {})), kind, params)
+        if kind != "sphere":
+            sub.primitive()                 # validates the parameters (raises ValueError)
+        return sub
+
+
+#: The parameters a cylinder or plane substitution keeps (``Substitution.params``); any
+#: other kind keeps its exact OBJ line as ``{"line": ...}``.
+_PARAMS = {"cylinder": ("axis_point", "axis", "radius", "h0", "h1"), "plane": ("normal", "offset", "outline")}
+
+
+@dataclass(frozen=True)
+class PeakRow:
+    """One line of the peak list. ``status``: "pending" (not fitted yet), "sphere", "none",
+    "failed" (the analysis stopped on an error before fitting it); a cylinder or plane row has
+    status and ``kind`` "cylinder" or "plane" and its parameters in ``summary``."""
+
+    rank: int                               # 1-based
+    cell: tuple[int, int, int]
+    votes: float
+    center: tuple[float, float, float]
+    radius: float | None = None
+    faces: int | None = None
+    status: str = "pending"
+    kind: str = "sphere"                    # a cylinder or plane row is always fitted
+    summary: str = ""                       # a cylinder's or plane's parameters, for the list
+    error: float | None = None              # the candidate's own error / diagonal (engine)
+    bytes_saved: int | None = None          # exact bytes it saves on the written OBJ (engine)
+    cell_size: float | None = None          # a sphere's cube size (its scale)
+
+
+@dataclass(frozen=True)
+class MeshInfo:
+    name: str
+    n_vertices: int
+    n_faces: int
+    diagonal: float
+    sha256: str = ""
+
+
+@evented(equality_operators={"candidate": operator.is_, "curve": operator.is_, "error_report": operator.is_})
+@dataclass
+class AppState:
+    # -- inputs --------------------------------------------------------------------------
+    mesh_path: str = ""
+    cell_size: float = 0.0                  # cube edge s, mesh units
+    peak_index: int = 0                     # 0-based index into ``peaks``
+    accepted: tuple = ()                    # Substitution, in acceptance order
+    rejected: tuple = ()
+    layers: dict = field(default_factory=default_layers)
+    normals_length: float = 0.03            # fraction of the bounding-box diagonal
+    volume_threshold: float = 0.25          # fraction of the largest vote
+    kind: str = "sphere"                    # primitive kind of the candidate list (KINDS)
+    show_scalar_bar: bool = True
+    volume_mode: str = "cubes"              # how the votes are drawn (VOLUME_MODES)
+    up_axis: str = "z"                      # the mesh axis shown upwards: "z" or "y" (UP_AXES)
+    dragging: bool = False                  # the cube-size slider is held down (a drag)
+    # -- results (written by the controller only) ----------------------------------------
+    mesh: MeshInfo | None = None
+    cell_size_range: tuple = (0.001, 1.0)   # slider bounds for this mesh
+    grid_shape: tuple = ()
+    peaks: tuple = ()                       # PeakRow
+    max_votes: float = 0.0                  # largest vote of the accumulator shown
+    candidate: object = None                # houghcore.detectors.engine.Candidate of the current row
+    curve: object = None                    # its RadiusCurve (a sphere's, from the detector's fit)
+    table: object = None                    # houghcore.assess.metrics.TableRow (live Table I)
+    error_report: object = None             # houghcore.assess.error.ErrorReport of the current result
+    busy: str = ""                          # what is computing ("" when idle)
+    status: str = ""
+    error: str = ""
+    can_undo: bool = False
+    can_redo: bool = False
+
+    # -- small helpers views use to assign ------------------------------------------------
+    def set_layer(self, name: str, **changes) -> None:
+        """Replace one layer's style (``visible=``, ``color=``, ``opacity=``)."""
+        if name not in self.layers:
+            raise KeyError(f"unknown layer {name!r}; layers are {', '.join(LAYERS)}")
+        self.layers = {**self.layers, name: replace(self.layers[name], **changes)}
+
+    @property
+    def current_peak(self) -> PeakRow | None:
+        return self.peaks[self.peak_index] if 0 <= self.peak_index < len(self.peaks) else None
+
+    def removed_faces(self):
+        """Sorted face indices the accepted spheres replace."""
+        import numpy as np
+
+        if not self.accepted:
+            return np.zeros(0, np.int64)
+        return np.unique(np.concatenate([np.asarray(s.faces, np.int64) for s in self.accepted]))

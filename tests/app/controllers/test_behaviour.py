@@ -1,0 +1,373 @@
+"""The viewer never misleads: defects a user reported, one test (or two) each.
+
+Shortcuts whatever has focus, stale errors cleared, unsaved edits asked about, a prompt
+close during a vote, the camera fitted to each mesh and its up axis, dialogs that remember,
+and a clamped cube size that says so.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from qtpy.QtCore import QSettings, Qt
+
+from app.views.main_window import create_window
+
+REPO = Path(__file__).resolve().parents[3]
+
+
+def _window(qtbot, tmp_path, *, synchronous=True, **kw):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = create_window(synchronous=synchronous, settings=settings, **kw)
+    qtbot.addWidget(w)
+    w.resize(1100, 750)
+    w.show()
+    qtbot.waitExposed(w)
+    return w
+
+
+def _focus(qtbot, w, widget):
+    w.activateWindow()
+    qtbot.waitUntil(lambda: w.isActiveWindow(), timeout=2000)
+    widget.setFocus()
+    qtbot.waitUntil(lambda: widget.hasFocus(), timeout=2000)
+
+
+# -- 1. shortcuts ------------------------------------------------------------------------
+def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st, box = w.state, w.params.box
+    _focus(qtbot, w, box)
+    qtbot.keyClick(box, Qt.Key.Key_N)
+    assert st.peak_index == 1
+    qtbot.keyClick(box, Qt.Key.Key_P)
+    assert st.peak_index == 0
+    qtbot.keyClick(box, Qt.Key.Key_A)
+    assert len(st.accepted) == 1
+    qtbot.keyClick(box, Qt.Key.Key_R)
+    assert len(st.rejected) == 1
+    assert box.hasFocus()
+    box.lineEdit().selectAll()                              # digits still go into the box
+    qtbot.keyClicks(box, "0.25")
+    assert box.lineEdit().text() == "0.25"
+
+
+def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st, combo = w.state, w.peaks.kind
+    _focus(qtbot, w, combo)
+    qtbot.keyClick(combo, Qt.Key.Key_N)
+    assert st.peak_index == 1 and st.kind == "sphere"
+    spin = w.peaks.spin                                     # the current-row spinner too
+    _focus(qtbot, w, spin)
+    qtbot.keyClick(spin, Qt.Key.Key_P)
+    assert st.peak_index == 0
+    _focus(qtbot, w, combo)
+    qtbot.keyClick(combo, Qt.Key.Key_A)
+    assert len(st.accepted) == 1 and st.kind == "sphere"
+
+
+# -- 2. stale errors ----------------------------------------------------------------------
+def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtbot, tmp_path, mesh_file,
+                                                                              monkeypatch):
+    import app.views.actions as actions
+    import app.views.scene.screenshot as screenshot
+    from app.views.dialogs import ExportDialog, ExportOptions
+
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    out = tmp_path / "out"
+    out.mkdir()
+    answer = {}
+    monkeypatch.setattr(actions.QFileDialog, "getSaveFileName", lambda *a, **k: (answer["path"], ""))
+    answer["path"] = str(out / "table.txt")                   # not a Table I format: an error
+    w.actions_["save_table"].trigger()
+    assert "Table I is written as" in w.state.error and "c62828" in w.message.styleSheet()
+    monkeypatch.setattr(ExportDialog, "ask", classmethod(lambda cls, *a, **k: ExportOptions(str(out / "m.obj"))))
+    w.actions_["export"].trigger()                          # a success
+    assert w.state.error == "" and w.message.text().startswith("Wrote m.obj")
+    assert "c62828" not in w.message.styleSheet()
+    seen = []
+    real = screenshot.grab_window
+
+    def spy(widget, path, **kw):
+        seen.append((w.message.text(), w.message.styleSheet()))
+        return real(widget, path, **kw)
+
+    monkeypatch.setattr(screenshot, "grab_window", spy)
+    w.state.error = "stale failure"
+    w.actions_["save_table"].setEnabled(True)
+    answer["path"] = str(out / "t.md")
+    w.actions_["save_table"].trigger()                      # a success again
+    assert w.state.error == "" and w.message.text() == "Wrote t.md"
+    answer["path"] = str(out / "window.png")
+    w.actions_["grab"].trigger()
+    assert (out / "window.png").is_file()
+    assert seen and "stale failure" not in seen[0][0] and "c62828" not in seen[0][1]
+    assert w.message.text() == "Wrote window.png"
+
+
+# -- 4. closing during a vote -------------------------------------------------------------
+def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, tmp_path, mesh_file, monkeypatch, capfd):
+    from app.controllers import jobs, workers
+    started, release = threading.Event(), threading.Event()
+
+    def slow(*args, **kwargs):                             # a vote: no yield to stop at
+        started.set()
+        release.wait(30)
+        return []
+
+    monkeypatch.setattr(jobs, "engine_states", slow)
+    w = _window(qtbot, tmp_path, synchronous=False)
+    w.open_path(mesh_file)
+    qtbot.waitUntil(started.is_set, timeout=20000)
+    assert w.state.busy.startswith("Finding")
+    t0 = time.perf_counter()
+    w.close()
+    took = time.perf_counter() - t0
+    assert took < 1.0, f"closeEvent took {took:.2f} s"
+    assert not w.isVisible() and w.state.busy == ""
+    assert workers.abandoned_running()
+    release.set()                                          # the vote ends, unseen
+    qtbot.waitUntil(lambda: not workers.abandoned_running(), timeout=10000)
+    qtbot.wait(100)                                        # its late signals are delivered (to no one)
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Signal source has been deleted" not in err, err
+
+
+_QUIT_SCRIPT = textwrap.dedent("""
+    import sys, threading, time
+    from app.controllers import jobs
+    import app.views.main_window as mw
+    def slow(*args, **kwargs):          # a vote that takes a minute, with no yield
+        time.sleep(60)
+        return []
+
+    jobs.engine_states = slow
+    real = mw.MainWindow.closeEvent
+
+    def timed(self, event):
+        t0 = time.perf_counter()
+        real(self, event)
+        print(f"close took {time.perf_counter() - t0:.3f}", flush=True)
+
+    mw.MainWindow.closeEvent = timed
+    from qtpy.QtCore import QTimer
+    from qtpy.QtWidgets import QApplication
+
+    def poll():
+        w = next((w for w in QApplication.topLevelWidgets() if isinstance(w, mw.MainWindow)), None)
+        if w is not None and w.state.busy.startswith("Finding"):
+            print("voting", flush=True)
+            QTimer.singleShot(200, w.close)
+        else:
+            QTimer.singleShot(50, poll)
+
+    QTimer.singleShot(0, poll)
+    from app.__main__ import main
+    sys.exit(main([sys.argv[1], "--no-restore"]))
+""")
+
+
+def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {**os.environ, "QT_QPA_PLATFORM": "xcb", "HOME": str(home), "XDG_CONFIG_HOME": str(home / ".config"),
+           "XDG_DATA_HOME": str(home / ".local"), "HOUGH_SIMPLIFY_AUTOSAVE_DIR": str(tmp_path / "autosave"),
+           "PYTHONPATH": str(REPO)}
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", _QUIT_SCRIPT, str(mesh_file)], cwd=REPO, env=env,
+                       capture_output=True, text=True, timeout=120)
+    took = time.perf_counter() - t0
+    assert r.returncode == 0, r.stderr
+    assert "voting" in r.stdout
+    close = float(r.stdout.split("close took ")[1].split()[0])
+    assert close < 1.0
+    assert took < 45, f"the process lingered ({took:.1f} s; the vote takes 60 s)"
+    assert "Traceback" not in r.stderr and "Signal source" not in r.stderr, r.stderr
+    assert not list((tmp_path / "autosave").glob("session-*.json"))       # a clean exit
+
+
+# -- 3. unsaved edits ---------------------------------------------------------------------
+def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path, mesh_file, monkeypatch):
+    from qtpy.QtCore import QTimer
+    from qtpy.QtWidgets import QApplication, QMessageBox
+
+    import app.views.actions as actions
+    w = _window(qtbot, tmp_path, confirm_unsaved=True)
+    w.open_path(mesh_file)
+    assert not w.controller.unsaved_edits()
+    w.controller.accept()
+    assert w.controller.unsaved_edits()
+    other = tmp_path / "other.obj"
+    other.write_bytes(Path(mesh_file).read_bytes())
+    seen = []
+
+    def click_cancel():                                     # the real QMessageBox, answered Cancel
+        box = QApplication.activeModalWidget()
+        seen.append(box.objectName() if box is not None else None)
+        if box is not None:
+            box.button(QMessageBox.StandardButton.Cancel).click()
+
+    QTimer.singleShot(200, click_cancel)
+    w.open_path(other)
+    assert seen == ["unsaved_dialog"]
+    assert w.state.mesh_path == str(mesh_file) and len(w.state.accepted) == 1
+    answers = []
+    monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: answers.append(doing) or "cancel")
+    w.close()
+    assert w.isVisible() and answers == ["quitting"]         # Cancel keeps the window
+    monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: "save")
+    ws = tmp_path / "saved.workspace.json"
+    monkeypatch.setattr(actions.QFileDialog, "getSaveFileName", lambda *a, **k: (str(ws), ""))
+    w.open_path(other)                                      # Save: a workspace, then the open
+    assert ws.is_file() and w.state.mesh_path == str(other) and w.state.accepted == ()
+    w.controller.accept()
+    monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: "discard")
+    w.close()
+    assert not w.isVisible()
+
+
+def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mesh_file, monkeypatch):
+    from app.views.dialogs import ExportDialog, ExportOptions
+
+    asked = []
+    w = _window(qtbot, tmp_path, confirm_unsaved=True)
+    monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: asked.append(doing) or "cancel")
+    w.open_path(mesh_file)
+    w.controller.accept()
+    monkeypatch.setattr(ExportDialog, "ask", classmethod(lambda cls, *a, **k: ExportOptions(str(tmp_path / "m.obj"))))
+    w.actions_["export"].trigger()                          # exported: nothing unsaved
+    assert not w.controller.unsaved_edits()
+    w.controller.accept()
+    w.controller.undo()                                     # back to what was exported
+    w.open_path(mesh_file)
+    assert asked == []
+    w.controller.accept()
+    w.confirm_unsaved = False                               # tests and figure mode
+    w.close()
+    assert asked == [] and not w.isVisible()
+
+
+# -- 7. a clamped cube size ---------------------------------------------------------------
+def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st, box = w.state, w.params.box
+    lo = box.minimum()
+    _focus(qtbot, w, box)
+    box.lineEdit().selectAll()
+    typed = lo / 4
+    qtbot.keyClicks(box, box.textFromValue(typed))
+    qtbot.keyClick(box, Qt.Key.Key_Return)
+    shown = w.message.text()
+    assert f"s = {float(box.textFromValue(typed)):.6g} is beyond the smallest cube size; clamped to {lo:.6g}" in shown
+    # the smallest size of the box makes a grid too large for memory here: then refused too, and said so
+    if "refused" in shown:
+        assert st.error == shown and st.cell_size == pytest.approx(box.value(), rel=1e-4) and st.cell_size > lo
+    else:
+        assert st.cell_size == pytest.approx(lo)
+    # a cube size that fits: clamped and used
+    w.params._redraw_range((0.05, 0.5))
+    lo = box.minimum()
+    box.lineEdit().selectAll()
+    qtbot.keyClicks(box, box.textFromValue(lo / 2))
+    qtbot.keyClick(box, Qt.Key.Key_Return)
+    assert box.value() == pytest.approx(lo) and st.cell_size == pytest.approx(lo)
+    assert st.error == "" and "clamped to" in w.message.text()
+
+
+# -- 5. camera -----------------------------------------------------------------------------
+def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp_path, mesh_file):
+    from houghcore import synthetic as S
+    from houghcore.io.export import write_obj
+
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    cam = w.scene.plotter.renderer.camera
+    cam.zoom(4.0)
+    cam.azimuth = 70                                         # the user moved the camera
+    small = S.icosphere((50.0, -20.0, 10.0), 0.01, 2)
+    path = tmp_path / "small.obj"
+    write_obj(path, small.vertices, small.faces, number_format="%.9g")
+    w.open_path(path)
+    np.testing.assert_allclose(cam.focal_point, (50.0, -20.0, 10.0), atol=1e-3)
+    dist = np.linalg.norm(np.subtract(cam.position, cam.focal_point))
+    assert dist < 0.2, dist                                  # fitted to a 0.02-wide mesh
+    d = np.subtract(cam.position, cam.focal_point) / dist
+    np.testing.assert_allclose(d, np.ones(3) / np.sqrt(3), atol=1e-6)   # the default view again
+    np.testing.assert_allclose(cam.up, (0, 0, 1), atol=1e-6)
+    w.actions_["up_y"].trigger()                             # View > Up axis > Y up
+    assert w.state.up_axis == "y" and w.actions_["up_y"].isChecked() and not w.actions_["up_z"].isChecked()
+    np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
+    w.controller.camera_preset("+x")
+    np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
+    ws = tmp_path / "ws.json"
+    w.controller.save_workspace(ws)
+    import json
+
+    assert json.loads(ws.read_text())["view"]["up_axis"] == "y"
+    w2 = _window(qtbot, tmp_path / "second" if (tmp_path / "second").mkdir() is None else tmp_path)
+    w2.open_path(ws)
+    assert w2.state.up_axis == "y" and w2.actions_["up_y"].isChecked()
+
+
+def test_figure_mode_up_flag(tmp_path, mesh_file):
+    import json
+
+    ws = tmp_path / "ws.json"
+    env = {**os.environ, "QT_QPA_PLATFORM": "xcb"}
+    r = subprocess.run([sys.executable, "-m", "app", str(mesh_file), "--up", "y", "--camera", "isometric",
+                        "--save-workspace", str(ws), "--size", "200x160"], cwd=REPO, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(ws.read_text())
+    assert doc["view"]["up_axis"] == "y"
+    np.testing.assert_allclose(doc["camera"]["view_up"], (0, 1, 0), atol=1e-6)
+
+
+# -- 6. dialogs remember ------------------------------------------------------------------
+def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(qtbot, tmp_path, mesh_file,
+                                                                             monkeypatch):
+    from qtpy.QtWidgets import QDialog
+
+    import app.views.actions as actions
+    from app.views.dialogs import ScreenshotDialog
+
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    mesh_dir = str(Path(mesh_file).parent)
+    asked = []
+    out = tmp_path / "figures"
+    out.mkdir()
+    monkeypatch.setattr(actions.QFileDialog, "getSaveFileName",
+                        lambda parent, title, default, *a: asked.append(default) or (str(out / "t.md"), ""))
+    w.actions_["save_table"].trigger()
+    assert os.path.dirname(asked[0]) != mesh_dir            # documents or home, not beside the input
+    assert os.path.basename(asked[0]) == "two_spheres.table.md"
+    w.actions_["save_table"].trigger()
+    assert os.path.dirname(asked[1]) == str(out)           # the last export folder
+    shown = []
+
+    def run(dlg):
+        shown.append((dlg.path.edit.text(), dlg.transparent.isChecked(), dlg.scale.currentIndex()))
+        dlg.transparent.setChecked(True)
+        dlg.scale.setCurrentIndex(1)
+        dlg.path.edit.setText(str(out / "view.png"))
+        return QDialog.DialogCode.Accepted
+
+    monkeypatch.setattr(ScreenshotDialog, "exec", run)
+    w.actions_["screenshot"].trigger()
+    w.actions_["screenshot"].trigger()
+    assert shown[0] == (str(out / "two_spheres.png"), False, 0)
+    assert shown[1][1:] == (True, 1)                       # the options of last time
+    assert (out / "view.png").is_file()

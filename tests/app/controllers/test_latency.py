@@ -1,0 +1,233 @@
+"""The mechanisms that keep the viewer fast (no timings here; benchmarks/bench_viewer.py times them):
+a peak step does no engine work and renders once; an s step at a cached cube size is a cache
+lookup; layers update their datasets in place rather than re-adding actors; a large mesh is
+drawn as its level-of-detail copy while the user interacts and in full once idle."""
+from __future__ import annotations
+
+from unittest.mock import MagicMock
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+from app.controllers import jobs
+from app.controllers.controller import Controller
+from app.model.state import AppState
+from app.views.scene.view import SceneView
+from houghcore import synthetic as S
+from houghcore.io.load import from_arrays
+
+
+def _mesh():
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
+                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
+    return from_arrays(sc.vertices, sc.faces)
+
+
+@pytest.fixture
+def sync(qapp, monkeypatch):
+    """A synchronous controller over a mock view; ``calls`` counts the engine runs."""
+    calls = []
+    real = jobs.engine_states
+
+    def counted(*a, **k):
+        calls.append(a[3])                    # the base state (None: a fresh engine start)
+        return real(*a, **k)
+
+    monkeypatch.setattr(jobs, "engine_states", counted)
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=True)
+    ctl.open_mesh(_mesh())
+    yield state, scene, ctl, calls
+    ctl.shutdown()
+
+
+def test_peak_step_does_no_engine_work_and_one_render(sync):
+    state, scene, ctl, calls = sync
+    state.cell_size = 0.15                    # one grid for every candidate
+    assert len(state.peaks) >= 2
+    submitted = []
+    ctl.runner.submit = lambda *a, **k: submitted.append(a[0])
+    scene.reset_mock()
+    n = len(calls)
+    state.peak_index = 1
+    assert submitted == [] and len(calls) == n
+    assert [c[0] for c in scene.method_calls].count("render") == 1
+    assert not any(c[0] in ("set_mesh", "set_volume") for c in scene.method_calls)  # same grid: no volume rebuild
+
+
+def test_s_step_at_a_cached_cube_size_reuses_the_cache(sync):
+    state, scene, ctl, calls = sync
+    lo, hi = state.cell_size_range
+    a, b = lo * 3, lo * 4
+    state.cell_size = a
+    state.cell_size = b
+    n = len(calls)
+    scene.reset_mock()
+    state.cell_size = a                       # back: a lookup
+    assert len(calls) == n
+    grids = [c.args[1] for c in scene.method_calls if c[0] == "set_volume"]
+    assert [g.cell_size for g in grids] == [pytest.approx(ctl.grid_for(a).cell_size)]
+    assert [c[0] for c in scene.method_calls].count("render") == 1
+
+
+def test_lod_copy_is_made_for_large_meshes_shown_while_interacting_and_dropped_when_idle(qtbot, monkeypatch):
+    import app.controllers.controller as C
+    monkeypatch.setattr(C, "IDLE_MS", 50)
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    shown = []
+    scene.show_lod.side_effect = lambda on: (shown.append(bool(on)), True)[1]
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
+    ctl.lod_faces, ctl.lod_target = 100, 500   # the test mesh counts as large
+    mesh = _mesh()
+    ctl.open_mesh(mesh)
+    assert ctl.runner.wait(30000) and state.peaks
+    lod = [c for c in scene.method_calls if c[0] == "set_lod_mesh"]
+    assert len(lod) == 1 and 0 < len(lod[0].args[1]) < mesh.n_faces
+    state.dragging = True                      # slider pressed: the LOD copy at once
+    assert shown == [True]
+    state.cell_size = state.cell_size_range[0] * 5
+    state.dragging = False                     # released: the vote starts without the debounce
+    assert not ctl._timer.isActive() and ctl.runner.running("analysis")
+    qtbot.waitUntil(lambda: shown[-1] is False, timeout=30000)     # idle: the full mesh again
+    vols = [c for c in scene.method_calls if c[0] == "set_volume"]
+    assert vols[-1].args[1].cell_size == pytest.approx(ctl.grid_for(state.cell_size).cell_size)
+    # the votes come from the full mesh, never from the copy
+    assert ctl.engine_state().context.mesh is mesh
+    ctl.shutdown()
+
+
+def test_small_meshes_get_no_lod_copy(sync):
+    state, scene, ctl, calls = sync
+    assert not any(c[0] == "set_lod_mesh" and c.args[0] is not None for c in scene.method_calls)
+
+
+def test_lod_mesh_is_a_decimated_copy():
+    sc = S.icosphere((0, 0, 0), 1.0, 5)
+    v, f = jobs.lod_mesh(sc.vertices, sc.faces, 2000)
+    assert 0 < len(f) <= 2200 and f.max() < len(v)
+
+
+# -- the real view -------------------------------------------------------------------------
+@pytest.fixture
+def view(qtbot):
+    v = SceneView(window_size=(320, 240))
+    v.widget.show()
+    qtbot.waitExposed(v.widget)
+    ico = pv.Icosphere(radius=1.0, nsub=3)
+    v.set_mesh(np.asarray(ico.points), np.asarray(ico.regular_faces))
+    yield v
+    v.close()
+
+
+def test_layers_update_in_place_without_re_adding_actors(view):
+    class Grid:
+        origin, cell_size, shape = (0.0, 0.0, 0.0), 0.1, (10, 10, 10)
+
+    view.set_peak_cell(Grid, (1, 1, 1))
+    view.set_candidate_sphere((0, 0, 0), 0.5)
+    view.set_voting_lines(np.zeros((3, 3)), np.eye(3), length=1.0)
+    view.set_peaks(np.eye(3), None)
+    votes = np.zeros(Grid.shape, np.float32)
+    votes[2:4, 2:4, 2:4] = 3.0
+    view.set_volume(votes, Grid, threshold=1.0)
+    actors = view.plotter.renderer.actors
+    before = {k: actors[k] for k in ("peak_cell", "candidate", "lines", "peaks", "volume")}
+    view.render()
+    view.set_peak_cell(Grid, (2, 3, 4))
+    view.set_candidate_sphere((1, 0, 0), 0.25)
+    view.set_voting_lines(np.ones((5, 3)), np.eye(3)[[0, 1, 2, 0, 1]], length=1.0)
+    view.set_peaks(np.eye(3)[:2] * 2, None)
+    votes[5:8, 5:8, 5:8] = 7.0
+    view.set_volume(votes, Grid, threshold=1.0)
+    view.render()
+    actors = view.plotter.renderer.actors
+    for k, a in before.items():
+        assert actors[k] is a, k
+    assert view.layer_dataset("peak_cell").bounds[0] == pytest.approx(0.2)
+    assert view.layer_dataset("candidate").bounds[1] == pytest.approx(1.25, abs=1e-3)
+    assert view.layer_dataset("lines").n_cells == 5
+    assert view.layer_dataset("peaks").n_points == 2
+    assert view.layer_dataset("volume").n_cells == 6 * (8 + 27)
+    assert actors["volume"].mapper.scalar_range[1] == pytest.approx(7.0)
+    assert view.bar_ticks("votes")[-1] == pytest.approx(7.0)
+
+
+def test_highlight_change_keeps_the_mesh_faces(view):
+    mesh = view.layer_dataset("mesh")
+    polys = mesh.GetPolys()
+    view.set_face_state(highlighted=np.array([0, 5]))
+    assert mesh.GetPolys() is polys                       # the triangles were not rebuilt
+    assert np.flatnonzero(mesh.cell_data["state"]).tolist() == [0, 5]
+    view.set_face_state(hidden=np.array([1]), highlighted=np.array([0]))
+    assert mesh.n_cells == len(view.shown_faces()) == 1279
+    assert mesh.cell_data["state"].sum() == 1
+
+
+def test_lod_is_drawn_instead_of_the_mesh_and_back(view):
+    assert not view.show_lod(True)                        # no copy: always the full mesh
+    ico = pv.Icosphere(radius=1.0, nsub=1)
+    view.set_lod_mesh(np.asarray(ico.points), np.asarray(ico.regular_faces))
+    assert view.show_lod(True) and view.lod_shown()
+    actors = view.plotter.renderer.actors
+    assert actors["mesh_lod"].GetVisibility() and not actors["mesh"].GetVisibility()
+    view.render()
+    assert not view.show_lod(True)                        # no change: nothing to render
+    assert view.show_lod(False) and not view.lod_shown()
+    actors = view.plotter.renderer.actors
+    assert actors["mesh"].GetVisibility() and not actors["mesh_lod"].GetVisibility()
+
+
+# -- the first frame and large meshes --------------------------------------------------------
+def test_the_first_frame_is_drawn_before_the_engine_grid_is_made(qapp):
+    """Opening renders the mesh first; the default cube size (houghcore.pipeline, numba) comes after."""
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    at_render = []
+    scene.render.side_effect = lambda: at_render.append(state.cell_size)
+    ctl = Controller(state, scene, synchronous=True)
+    assert ctl._base_params is None                        # no Parameters() (nor its imports) yet
+    ctl.open_mesh(_mesh())
+    assert at_render[0] == 0.0                             # the mesh alone: no grid chosen yet
+    assert state.cell_size > 0 and state.peaks
+    assert ctl.base_params is ctl.params                   # made once, when first needed
+    ctl.shutdown()
+
+
+def test_large_meshes_show_the_exact_votes_of_a_new_cube_size_before_the_candidates(sync):
+    state, scene, ctl, calls = sync
+    ctl.preview_faces = 100                                 # the test mesh counts as large
+    order = []
+    real_show = ctl._show_engine
+    ctl._show_engine = lambda key: (order.append("candidates"), real_show(key))[1]
+    scene.reset_mock()
+    scene.set_volume.side_effect = lambda votes, grid, **kw: order.append(("votes", np.array(votes), grid))
+    state.cell_size = state.cell_size_range[0] * 8
+    first = order[0]
+    assert first[0] == "votes" and order.index("candidates") > 0
+    # the votes drawn early are the engine's accumulator at that cube size, exactly
+    grid, votes = ctl.shown_grid()
+    assert first[2].cell_size == pytest.approx(grid.cell_size) and first[2].shape == grid.shape
+    np.testing.assert_array_equal(first[1], votes)
+    assert first[2].cell_size == pytest.approx(ctl.grid_for(state.cell_size).cell_size)
+
+
+def test_small_meshes_vote_once_per_cube_size(sync, monkeypatch):
+    state, scene, ctl, calls = sync
+    used = []
+    monkeypatch.setattr(jobs, "votes_then_states", lambda *a: used.append(a))
+    state.cell_size = state.cell_size_range[0] * 8
+    assert used == [] and state.peaks
+
+
+def test_large_meshes_compute_the_other_kinds_only_when_asked(qtbot):
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
+    ctl.prefetch_faces = 100                                # the test mesh counts as large
+    ctl.open_mesh(_mesh())
+    assert ctl.runner.wait(30000) and state.peaks
+    ctl._prefetch()                                         # idle: nothing is started
+    assert not ctl.runner.running("prefetch")
+    ctl.prefetch_faces = 10 ** 9
+    ctl._prefetch()
+    assert ctl.runner.running("prefetch")
+    ctl.shutdown()

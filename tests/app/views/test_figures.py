@@ -1,0 +1,337 @@
+"""Figures a journal accepts, and a viewer that never misleads: kind names and colours, the
+heat volume, overlays beside (never over) the model, no z-fighting, real vector exports,
+figure-mode flags saved in the workspace."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+from app.model.state import AppState, Substitution
+from app.views.scene import colors
+from app.views.scene.view import SceneView
+
+COW = Path("/work/shared/models/cow.obj")
+REPO = Path(__file__).resolve().parents[3]
+W, H = 480, 320
+
+
+@dataclass(frozen=True)
+class Grid:
+    origin: tuple
+    cell_size: float
+    shape: tuple
+
+
+@pytest.fixture
+def view(qtbot):
+    v = SceneView(window_size=(W, H))
+    v.widget.show()
+    qtbot.waitExposed(v.widget)
+    yield v
+    v.close()
+
+
+@pytest.fixture(scope="module")
+def ico():
+    s = pv.Icosphere(radius=1.0, nsub=3)
+    return np.asarray(s.points, dtype=float), np.asarray(s.regular_faces)
+
+
+def _votes():
+    g = Grid((-1.0, -1.0, -1.0), 0.2, (10, 10, 10))
+    x = np.indices(g.shape).transpose(1, 2, 3, 0) - 4.5
+    votes = np.round(200 * np.exp(-(x ** 2).sum(-1) / 6))
+    votes[0] = 0                                         # a slab of empty cubes
+    return g, votes
+
+
+def _cylinder():
+    from houghcore.model.primitives import Cylinder
+
+    return Cylinder(np.zeros(3), np.array([0.0, 0.0, 1.0]), 1.397, 0.0, 2.0, np.arange(10))
+
+
+def _plane():
+    from houghcore.model.primitives import Plane
+
+    outline = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    return Plane(np.array([0.0, 0.0, 1.0]), 0.0, outline, np.arange(4))
+
+
+# -- 1. kinds ---------------------------------------------------------------------------------
+def test_kind_colours_defined_once_and_exported_as_rgb():
+    from houghcore.detectors.engine import all_kinds
+
+    assert set(colors.KIND_COLORS) == set(all_kinds())               # one colour per kind the engine has
+    assert len(set(colors.KIND_COLORS.values())) == len(colors.KIND_COLORS)
+    for k, hexc in colors.KIND_COLORS.items():
+        assert colors.KIND_RGB[k] == pv.Color(hexc).int_rgb
+    assert colors.count_kinds(["sphere", "cylinder", "sphere"]) == "2 spheres, 1 cylinder"
+
+
+def test_lists_summary_and_layers_name_each_kind(qtbot):
+    from app.views.layers_panel import LayersPanel
+    from app.views.stats_panel import StatsPanel
+    from app.views.substitutions_panel import SubstitutionsPanel
+    from houghcore.assess.metrics import Counts, TableRow
+
+    state = AppState()
+    subs = SubstitutionsPanel(state)
+    stats = StatsPanel(state)
+    layers = LayersPanel(state)
+    for w in (subs, stats, layers):
+        qtbot.addWidget(w)
+    state.accepted = (Substitution.from_primitive(_cylinder()), Substitution.from_primitive(_plane()))
+    items = [subs.lists["accepted"].item(i) for i in range(2)]
+    assert items[0].text().startswith("1. cylinder r=1.397 h=2")
+    assert items[1].text().startswith("2. plane n=(0.00, 0.00, 1.00)")
+    assert not any("sphere" in i.text() for i in items)
+    assert items[0].toolTip().startswith("cylinder:") and items[1].toolTip().startswith("plane:")
+    assert items[0].foreground().color().name() == colors.KIND_COLORS["cylinder"]
+    state.table = TableRow("cow", Counts(10, 20, 10, 100), Counts(5, 10, 5, 50), 2)
+    assert stats.primitives.text() == "cow: 1 cylinder, 1 plane"
+    state.kind = "plane"
+    assert layers.visible["candidate"].text() == "candidate plane"
+    assert layers.visible["accepted"].text() == "accepted primitives"
+    assert "cylinder" in layers.color["accepted"].toolTip()
+
+
+def test_accepted_kinds_drawn_in_their_colours_and_legend(view):
+    cyl, pl = _cylinder(), _plane()
+    view.set_accepted_spheres([((3.0, 0.0, 0.0), 0.5)], surfaces=[cyl.tessellate(24), pl.tessellate()],
+                              surface_kinds=["cylinder", "plane"])
+    ds = view.layer_dataset("accepted")
+    rgb = {tuple(c) for c in np.asarray(ds.cell_data["rgb"])}
+    assert rgb == {colors.KIND_RGB[k] for k in ("sphere", "cylinder", "plane")}
+    labels = [e[0] for e in view.legend_entries()]
+    assert {"accepted spheres", "accepted cylinders", "accepted planes"} <= set(labels)
+    assert "accepted spheres" not in [lab for lab in labels if "cylinder" in lab]
+
+
+# -- 2. heat volume -----------------------------------------------------------------------------
+def test_volume_shares_the_bar_lut_opacity_rises_ticks_are_integers(view, ico):
+    view.set_mesh(*ico)
+    g, votes = _votes()
+    info = view.set_volume(votes, g, threshold=0.0, mode="cubes")
+    assert info.n_cubes == int((votes > 0).sum())         # empty cubes are never drawn
+    assert float(view.layer_dataset("volume").cell_data["votes"].min()) > 0
+    actor = view.plotter.renderer.actors["volume"]
+    bar = view.plotter.scalar_bars["votes"]
+    assert bar.GetLookupTable() is actor.mapper.lookup_table  # the same colours as the bar
+    alpha = np.asarray(actor.mapper.lookup_table.values)[:, 3]
+    assert alpha[0] < alpha[-1] and np.all(np.diff(alpha.astype(int)) >= 0)
+    assert not actor.prop.lighting                            # unlit: exactly the LUT colours
+    ticks = view.bar_ticks("votes")
+    assert ticks and all(float(t).is_integer() for t in ticks)
+    assert view.plotter.renderer.actors["mesh"].prop.opacity <= 0.35  # see-through over the volume
+    view.set_layer_style("volume", visible=False)
+    assert view.plotter.renderer.actors["mesh"].prop.opacity == 1.0
+
+
+def test_volume_colour_in_the_render_is_on_the_bar(view):
+    g, votes = _votes()
+    view.set_volume(votes, g, threshold=0.9 * votes.max(), mode="glyphs")
+    view.set_camera_preset("+z")
+    view.render()
+    img = view.screenshot(None).astype(int)[..., :3]
+    lut = view.plotter.scalar_bars["votes"].GetLookupTable()
+    table = np.array([lut.map_value(v)[:3] for v in np.linspace(*lut.GetRange(), 64)], float)
+    table = table * (255 if table.max() <= 1 else 1)
+    x0 = int((1 - 0.2) * img.shape[1])
+    px = img[:, :x0].reshape(-1, 3)
+    px = px[np.abs(px - 255).sum(1) > 60]                     # not background
+    px = px[px.sum(1) > 150]                                  # not the dark glyph edges
+    d = np.min(np.abs(px[:, None, :] - table[None]).sum(-1), axis=1)
+    assert len(px) > 50 and np.median(d) < 12                 # the colours drawn are on the bar
+
+
+@pytest.mark.parametrize("mode", ["glyphs", "mip", "slices"])
+def test_other_volume_modes(view, mode):
+    g, votes = _votes()
+    info = view.set_volume(votes, g, threshold=0.5 * votes.max(), mode=mode, cell=(5, 5, 5))
+    actor = view.plotter.renderer.actors["volume"]
+    assert view.volume_mode() == mode and info.n_cubes > 0
+    if mode == "mip":
+        assert isinstance(actor, pv.Volume) and actor.mapper.blend_mode == "maximum"
+    elif mode == "slices":
+        assert info.n_cubes == int((np.isin(np.arange(10), [5])[:, None, None] | np.isin(np.arange(10), [5])[None, :, None]
+                                    | np.isin(np.arange(10), [5])[None, None, :]).__and__(votes > 0).sum())
+    else:
+        assert info.n_cubes == int((votes >= 0.5 * votes.max()).sum())
+        assert actor.prop.show_edges
+    view.render()
+
+
+def test_volume_mode_selector_assigns_state(qtbot):
+    from app.views.layers_panel import LayersPanel
+
+    state = AppState()
+    panel = LayersPanel(state)
+    qtbot.addWidget(panel)
+    panel.volume_mode.setCurrentText("mip")
+    assert state.volume_mode == "mip"
+    state.volume_mode = "slices"
+    assert panel.volume_mode.currentText() == "slices"
+
+
+# -- 3. overlays --------------------------------------------------------------------------------
+def _cow():
+    m = pv.read(str(COW)).triangulate()
+    return np.asarray(m.points, float), np.asarray(m.regular_faces, np.int64)
+
+
+@pytest.mark.skipif(not COW.exists(), reason="needs the cow")
+def test_no_overlay_covers_the_cow_in_side_view(view):
+    v, f = _cow()
+    view.set_mesh(v, f)
+    lo, hi = v.min(0), v.max(0)
+    g = Grid(tuple(lo), float((hi - lo).max() / 12), tuple(int(n) for n in np.ceil((hi - lo) / ((hi - lo).max() / 12))))
+    rng = np.random.default_rng(0)
+    view.set_volume(rng.integers(0, 50, g.shape).astype(float), g, threshold=10)
+    view.set_error_map(v, f, np.linalg.norm(v - v.mean(0), axis=1))
+    view.set_layer_style("error", visible=True)
+    view.set_peaks(v[:5], None)
+    for preset in ("+y", "-y", "+x"):
+        view.set_camera_preset(preset)
+        view.render()
+        boxes = dict(view.overlay_boxes())
+        assert {"votes", "distance"} <= set(boxes)
+        # the model alone (overlays hidden, the same layout)
+        bars = list(view.plotter.scalar_bars.values())
+        for b in bars:
+            b.SetVisibility(False)
+        view.plotter.render()
+        img = np.asarray(view.plotter.screenshot(None))[..., :3].astype(int)
+        for b in bars:
+            b.SetVisibility(True)
+        ys, xs = np.nonzero(np.abs(img - 255).sum(-1) > 30)
+        h = img.shape[0]
+        model = (xs.min(), h - 1 - ys.max(), xs.max(), h - 1 - ys.min())   # bottom-left origin
+        for name, (x0, y0, x1, y1) in boxes.items():
+            apart = model[2] < x0 or x1 < model[0] or model[3] < y0 or y1 < model[1]
+            assert apart, (preset, name, model, (x0, y0, x1, y1))
+        assert boxes["votes"][1] > boxes["distance"][3]           # bars stacked, not overlapping
+
+
+def test_legend_is_transparent_and_peaks_swatch_is_the_rank_colours(view):
+    view.set_peaks(np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0]], float), None)
+    entries = dict(view.legend_entries())
+    swatch = entries["peaks (rank 1 → n)"]
+    lut = view.plotter.renderer.actors["peaks"].mapper.lookup_table
+    first = np.array(lut.map_value(0.0)[:3], float)
+    first = first / 255 if first.max() > 1 else first
+    assert np.allclose(swatch[0], first, atol=0.02)            # rank 1's colour first
+    from app.views.scene.geometry import legend
+
+    box = legend(list(entries.items()))
+    assert not box.GetUseBackground() and not box.GetBorder()
+
+
+# -- 4. z-fighting ------------------------------------------------------------------------------
+def test_candidate_is_offset_towards_the_camera(view, ico):
+    view.set_mesh(*ico)
+    view.set_face_state(highlighted=np.arange(len(ico[1])))
+    view.set_candidate_sphere((0, 0, 0), 1.0)
+    m = view.plotter.renderer.actors["candidate"].mapper
+    import vtk
+
+    factor, units = vtk.reference(0.0), vtk.reference(0.0)
+    m.GetRelativeCoincidentTopologyPolygonOffsetParameters(factor, units)
+    assert float(factor) < 0 and float(units) < 0
+    view.set_camera_preset("+z")
+    shots = []
+    for r in (1.0, 1.03):        # coincident with the faces, then clearly in front of them
+        view.set_candidate_sphere((0, 0, 0), r)
+        view.render()
+        shots.append(view.screenshot(None).astype(int)[..., :3][H // 2 - 80:H // 2 + 80, W // 2 - 120:W // 2 + 40])
+    patchy = (np.abs(shots[0] - shots[1]).sum(-1) > 30).mean()
+    assert patchy < 0.08, patchy     # without the offset ~21 % of the pixels z-fight
+
+
+# -- 5. vector export ---------------------------------------------------------------------------
+needs_poppler = pytest.mark.skipif(shutil.which("pdffonts") is None, reason="poppler-utils")
+
+
+def _pdffonts(path) -> list[list[str]]:
+    out = subprocess.run(["pdffonts", str(path)], capture_output=True, text=True, check=True).stdout
+    return [ln.split() for ln in out.splitlines()[2:] if ln.strip()]
+
+
+def _pdfimages(path) -> list[list[str]]:
+    out = subprocess.run(["pdfimages", "-list", str(path)], capture_output=True, text=True, check=True).stdout
+    return [ln.split() for ln in out.splitlines()[2:] if ln.strip()]
+
+
+@needs_poppler
+@pytest.mark.skipif(not COW.exists(), reason="needs the cow")
+def test_pdf_svg_are_vector_with_embedded_fonts_image_at_scale_fast(view, tmp_path):
+    v, f = _cow()
+    view.set_mesh(v, f)
+    view.set_error_map(v, f, np.linalg.norm(v - v.mean(0), axis=1))
+    view.set_camera_preset("+y")
+    view.render()
+    t = time.perf_counter()
+    view.screenshot(tmp_path / "cow.pdf", scale=2, legend=True)
+    pdf_s = time.perf_counter() - t
+    t = time.perf_counter()
+    view.screenshot(tmp_path / "cow.svg", scale=2, legend=True)
+    svg_s = time.perf_counter() - t
+    assert pdf_s < 2.0 and svg_s < 2.0, (pdf_s, svg_s)
+    fonts = _pdffonts(tmp_path / "cow.pdf")
+    assert fonts and all(row[-5] == "yes" for row in fonts), fonts       # emb = yes
+    assert all("Type 1" not in " ".join(row) for row in fonts)
+    images = _pdfimages(tmp_path / "cow.pdf")
+    assert len(images) == 1, images                                      # the 3-D render only
+    width, height, xppi = int(images[0][3]), int(images[0][4]), int(images[0][12])
+    assert (width, height) == (2 * W, 2 * H) and xppi >= 144
+    svg = (tmp_path / "cow.svg").read_text()
+    assert svg.count("<image") == 1 and "<text" in svg and "distance" in svg
+
+
+@needs_poppler
+def test_criterion_plot_pdf_embeds_fonts_and_keeps_redrawing(qtbot, tmp_path):
+    from app.views.criterion_plot import CriterionPlot
+
+    state = AppState()
+    plot = CriterionPlot(state)
+    qtbot.addWidget(plot)
+    plot.save(tmp_path / "criterion.pdf")
+    fonts = _pdffonts(tmp_path / "criterion.pdf")
+    assert fonts and all(row[-5] == "yes" for row in fonts), fonts
+    assert plot.figure.canvas is plot.canvas
+    plot.canvas.draw()
+    before = bytes(plot.canvas.buffer_rgba())
+    plot.ax.plot([0, 1], [0, 1])
+    plot.canvas.draw()
+    assert bytes(plot.canvas.buffer_rgba()) != before
+
+
+# -- 6. figure flags and the workspace ----------------------------------------------------------
+def test_figure_flags_parse_and_apply_to_the_state():
+    from app.__main__ import _apply_figure_settings, build_parser
+
+    args = build_parser().parse_args(["m.obj", "--layers", "mesh,volume", "--opacity", "mesh=0.4",
+                                      "--threshold", "0.3", "--volume-mode", "glyphs", "--no-colorbar",
+                                      "--camera", "+x", "--size", "400x300", "--screenshot", "x.png"])
+    st = AppState()
+    _apply_figure_settings(args, st)
+    assert [n for n, s in st.layers.items() if s.visible] == ["mesh", "volume"]
+    assert st.layers["mesh"].opacity == 0.4 and st.volume_threshold == 0.3 and st.volume_mode == "glyphs"
+    assert args.no_scalar_bar and args.size == (400, 300)
+
+
+def test_workspace_keeps_the_figure_settings(tmp_path):
+    from app.model import workspace as wsio
+    ws = wsio.Workspace("m.obj", volume_mode="mip", kind="cylinder",
+                        figure={"size": [400, 300], "scale": 2, "legend": True, "colorbar": False})
+    wsio.save(tmp_path / "w.json", ws)
+    back = wsio.load(tmp_path / "w.json")
+    assert back.volume_mode == "mip" and back.kind == "cylinder"
+    assert back.figure == {"size": [400, 300], "scale": 2, "legend": True, "colorbar": False}

@@ -1,0 +1,107 @@
+"""The whole window with the real 3-D view on Xvfb: shortcuts, peaks, busy indicator, drops."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from qtpy.QtCore import QMimeData, QPointF, QSettings, Qt, QUrl
+from qtpy.QtGui import QDropEvent
+
+from app.views.main_window import BUSY_DELAY_MS, create_window
+
+
+def _window(qtbot, tmp_path, *, synchronous=True):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = create_window(synchronous=synchronous, settings=settings)
+    qtbot.addWidget(w)
+    w.resize(1100, 750)
+    w.show()
+    qtbot.waitExposed(w)
+    return w
+
+
+def test_shortcuts_accept_undo_redo_change_the_shown_faces(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st, scene = w.state, w.scene
+    n0 = len(scene.shown_faces())
+    assert n0 == st.mesh.n_faces == 1280 + 320 + 6 * 16 * 2
+    w.activateWindow()
+    qtbot.waitUntil(lambda: w.isActiveWindow(), timeout=2000)
+    faces = len(st.candidate.faces)
+    qtbot.keyClick(w, Qt.Key.Key_A)
+    assert len(st.accepted) == 1
+    assert len(scene.shown_faces()) == n0 - faces
+    assert w.substitutions.lists["accepted"].count() == 1
+    assert w.stats.value("faces", "after") == f"{n0 - faces:,}"
+    qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert st.accepted == () and len(scene.shown_faces()) == n0
+    assert w.substitutions.lists["accepted"].count() == 0
+    qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier)
+    assert len(st.accepted) == 1 and len(scene.shown_faces()) == n0 - faces
+    qtbot.keyClick(w, Qt.Key.Key_R)                          # reject the next peak
+    assert len(st.rejected) == 1 and w.substitutions.lists["rejected"].count() == 1
+
+
+def test_choosing_a_peak_updates_candidate_layer_and_plot(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st = w.state
+    i = next(k for k, r in enumerate(st.peaks) if r.status == "sphere" and abs(r.radius - 0.6) < 0.01)
+    w.peaks.table.selectRow(i)
+    assert st.peak_index == i
+    fit = st.candidate
+    b = np.asarray(w.scene.layer_dataset("candidate").bounds).reshape(3, 2)
+    np.testing.assert_allclose(b.mean(axis=1), fit.primitive.center, atol=1e-3)
+    np.testing.assert_allclose(b[:, 1] - b[:, 0], 2 * fit.primitive.radius, rtol=0.02)
+    assert w.plot.shown is st.curve is not None
+    assert "r = 0.6" in w.plot.ax.get_title()
+    assert w.actions_["accept"].isEnabled()
+
+
+def test_busy_indicator_after_delay_and_cancel(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path, synchronous=False)
+    w.open_path(mesh_file)
+    qtbot.waitUntil(lambda: bool(w.state.peaks) and not w.state.busy, timeout=15000)   # prefetches too
+    peaks, good = w.state.peaks, w.state.cell_size
+
+    def slow():
+        for _ in range(200):
+            time.sleep(0.02)
+            yield ("progress",)
+
+    w.controller.runner.submit("analysis", slow, label="Voting")
+    assert w.state.busy == "Voting"
+    # short work shows nothing: the indicator waits for a single-shot timer of BUSY_DELAY_MS
+    # (checked on the timer, not by sleeping, so a loaded machine cannot make this flaky)
+    assert not w.progress.isVisible()
+    assert w._busy_timer.isActive() and w._busy_timer.interval() == BUSY_DELAY_MS
+    qtbot.waitUntil(lambda: w.cancel_button.isVisible(), timeout=2000)
+    qtbot.mouseClick(w.cancel_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: not w.progress.isVisible(), timeout=2000)
+    assert w.state.busy == "" and w.state.peaks == peaks and w.state.cell_size == good
+    w.state.error = "something failed"
+    assert w.message.text() == "something failed" and "c62828" in w.message.styleSheet()
+    w.controller.shutdown()
+
+
+def test_drop_opens_the_file_and_remembers_it(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(mesh_file))])
+    event = QDropEvent(QPointF(10, 10), Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton,
+                       Qt.KeyboardModifier.NoModifier)
+    w.dropEvent(event)
+    assert w.state.mesh.name == "two_spheres.obj"
+    assert w.windowTitle().endswith("two_spheres.obj")
+    assert w.recent_files()[0] == str(mesh_file)
+
+
+def test_bad_file_shows_an_error_and_keeps_the_mesh(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nf 1 2 3\n")
+    w.open_path(bad)
+    assert "bad.obj" in w.state.error and w.state.mesh.name == "two_spheres.obj"
+    assert w.state.peaks
