@@ -6,6 +6,12 @@ processes hold them (a thread the region waits for is not running). A sphere fit
 3,000-point patch spent 3.8 ms a Gauss-Newton round on two busy cores, 86 us on one thread.
 Small jobs therefore run on the calling thread alone. ``numba.set_num_threads`` is
 per-thread, so this is safe from the viewer's worker thread.
+
+A light kernel (a few flops per item) on 100 k items takes about 0.8 ms of CPU on one thread;
+on two busy cores the OpenMP pool took 19 ms of wall and 4.7 ms of CPU for it (its threads
+spin while they wait for each other), and a 100 k-face part makes thousands of such passes.
+The pool is woken for a light kernel from half a million items on, where its saving on idle
+cores outweighs that risk.
 """
 from __future__ import annotations
 
@@ -14,7 +20,7 @@ from contextlib import contextmanager
 import numba
 
 #: Items below which a light per-item kernel (a few flops per item) runs on one thread.
-PARALLEL_MIN_ITEMS = 50_000
+PARALLEL_MIN_ITEMS = 500_000
 
 
 @contextmanager
