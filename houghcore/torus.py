@@ -136,6 +136,12 @@ class TorusFit:
         return self.torus.faces
 
 
+#: Vertices (an even stride) each refit of the detection rounds uses, at most: seven
+#: parameters are settled by a few thousand points, and scipy's trust region factors the
+#: whole Jacobian (an SVD) at every evaluation; the cone step does the same.
+FIT_POINTS = 5000
+
+
 def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
     """Alternate refit and assignment (local units); None when the faces are no torus."""
     assigned = seed
@@ -143,7 +149,7 @@ def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
     for it in range(5):
         used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
         c, a, big, small, _ = fit_torus_points(v[used], init=(c, a, big, small), weights=vw,
-                                               f_scale=max(tol, 0.01 * small))
+                                               f_scale=max(tol, 0.01 * small), max_points=FIT_POINTS)
         if not (np.all(np.isfinite(c)) and 0 < small and big >= opt.min_major * small and big < 2.0):
             return None
         res = torus_residuals(v, c, a, big, small)
