@@ -79,6 +79,65 @@ def line_distances_2d(points: Float, directions: Float, c: Float) -> Float:
     return np.abs((points[:, 0] - c[0]) * directions[:, 1] - (points[:, 1] - c[1]) * directions[:, 0])
 
 
+class LineIndex:
+    """The 2-D lines ``p_i + t d_i`` (unit ``d_i``) indexed for "which pass within ``radius``
+    of ``c``": :meth:`near` is ``np.flatnonzero(line_distances_2d(points, directions, c) <=
+    radius)``, exactly (the same distances, computed on a superset found first), at a cost
+    of the lines near ``c`` rather than of all of them.
+
+    Each line is ``n . (x - o) = rho`` with ``n = (d_1, -d_0)`` turned into ``[0, pi]`` (``o``
+    the lines' mean point); lines are sorted by the bin of ``n``'s angle (``bins`` of width
+    ``w``), then by ``rho``. A line of bin ``b`` within ``radius`` of ``c`` has ``|rho -
+    n_b . (c - o)| <= radius + |c - o| w / 2`` (``n_b`` at the bin's middle angle; ``n`` turns
+    by at most ``w / 2`` from it and ``n . q`` moves by at most ``|q|`` per radian), a range
+    of the sorted ``rho`` found by one search per bin.
+    """
+
+    def __init__(self, points: Float, directions: Float, bins: int = 256) -> None:
+        self.points = np.asarray(points, np.float64)
+        self.directions = np.asarray(directions, np.float64)
+        k = len(self.points)
+        self.origin = self.points.mean(axis=0) if k else np.zeros(2)
+        nx, ny = self.directions[:, 1].copy(), -self.directions[:, 0]
+        theta = np.arctan2(ny, nx)
+        flip = theta < 0
+        theta = np.where(flip, theta + np.pi, theta)
+        sign = np.where(flip, -1.0, 1.0)
+        q = self.points - self.origin
+        rho = sign * (nx * q[:, 0] + ny * q[:, 1])
+        self.width = np.pi / bins
+        b = np.minimum(np.floor(theta / self.width).astype(np.int64), bins - 1)
+        self.order = np.lexsort((rho, b))
+        span = float(np.abs(rho).max()) if k else 0.0
+        self.stride = 2.0 * span + 4.0 + 1.0                 # keys of two bins never overlap
+        self.key = b[self.order] * self.stride + rho[self.order]
+        mid = (np.arange(bins) + 0.5) * self.width
+        self.mid = np.stack([np.cos(mid), np.sin(mid)], 1)
+        self.base = np.arange(bins) * self.stride
+        self.span = span
+
+    def near(self, c: Float, radius: float) -> Int:
+        """Ascending indices of the lines within ``radius`` of ``c`` (as ``line_distances_2d``)."""
+        if not len(self.points):
+            return np.zeros(0, np.int64)
+        q = np.asarray(c, np.float64)[:2] - self.origin
+        slack = radius + float(np.hypot(*q)) * 0.5 * self.width
+        slack = slack * (1 + 1e-9) + 1e-12 * (1.0 + self.span + float(np.hypot(*q)))
+        if slack >= 0.5 * self.stride - 1.0:                 # a huge radius: every line
+            cand = np.arange(len(self.points))
+        else:
+            val = self.mid @ q
+            lo = np.searchsorted(self.key, self.base + (val - slack), side="left")
+            hi = np.searchsorted(self.key, self.base + (val + slack), side="right")
+            n = hi - lo
+            total = int(n.sum())
+            if total == 0:
+                return np.zeros(0, np.int64)
+            start = np.repeat(lo - np.concatenate([[0], np.cumsum(n)[:-1]]), n)
+            cand = np.sort(self.order[start + np.arange(total)])
+        return cand[line_distances_2d(self.points[cand], self.directions[cand], c) <= radius]
+
+
 def robust_centre_2d(points: Float, directions: Float, start: Float, *, scale: float,
                      iterations: int = 8) -> Float:
     """Reweighted least-squares point of 2-D lines (unit ``directions``), from ``start``.

@@ -52,7 +52,7 @@ import numpy as np
 
 from .assign import connected_patches, quantile, vertex_areas, weighted_median
 from .axis_hough import AxisVotes, direction_hough, refine_axis
-from .circle_hough import (CircleVotes, RadiusHistogram, circle_hough, circle_peaks, line_distances_2d,
+from .circle_hough import (CircleVotes, LineIndex, RadiusHistogram, circle_hough, circle_peaks, line_distances_2d,
                            radius_histogram, robust_centre_2d)
 from .cylinder_fit import assign_cylinder_faces, cylinder_cosines, cylinder_residuals, fit_cylinder_points
 from .cylinder_gates import angular_span, axial_bend, cylinder_curvature, passes_gates, sphere_like
@@ -216,19 +216,23 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     return x0, a, r, assigned, tol, angle, sign
 
 
-def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff):
+def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index=None):
     """Seeds about one circle-Hough peak ``c2``: yields ``(x0, r0, seed faces, radii)``.
 
     The peak is refined to the least-squares point of the lines through it; the distances to
     it of those lines' faces vote in a radius histogram, whose peaks (coaxial walls) seed.
+    ``index``, the :class:`~houghcore.circle_hough.LineIndex` of ``(p2, d2)``, finds the
+    lines near a point without measuring every line (the same lines).
     """
-    near = np.flatnonzero(line_distances_2d(p2, d2, c2) <= 4 * cell)
+    index = LineIndex(p2, d2) if index is None else index
+    near = index.near(c2, 4 * cell)
     if len(near) < 2:
         return
     c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
     if np.linalg.norm(c3 - c2) > 1.5 * cell:          # moved off: the lines near it are others
-        near = np.arange(len(p2))
-    hit = near[line_distances_2d(p2[near], d2[near], c3) <= 2.5 * cell]
+        hit = index.near(c3, 2.5 * cell)
+    else:
+        hit = near[line_distances_2d(p2[near], d2[near], c3) <= 2.5 * cell]
     rho = np.linalg.norm(p2[hit] - c3[:2], axis=1)
     bin_size = 0.25 * cell                            # distances are precise: coaxial walls stay apart
     centers, votes, peaks = radius_histogram(rho, w2[hit], bin_size=bin_size)
@@ -263,11 +267,13 @@ def _turns(du, dv, opt) -> bool:
             and int((gaps > np.radians(0.5)).sum()) >= 3)
 
 
-def _may_hold(p2, d2, alive, c2, cell, opt) -> bool:
+def _may_hold(p2, d2, alive, c2, cell, opt, index=None) -> bool:
     """Whether a circle peak can seed a cylinder at all, before any fit: at least
-    ``min_faces`` live lines pass within 2.5 cells of it, and they turn (:func:`_turns`)."""
-    near = alive & (line_distances_2d(p2, d2, c2) <= 2.5 * cell)
-    return near.sum() >= opt.min_faces and _turns(d2[near, 0], d2[near, 1], opt)
+    ``min_faces`` live lines pass within 2.5 cells of it, and they turn (:func:`_turns`).
+    ``index`` as in :func:`_radius_seeds`."""
+    near = (LineIndex(p2, d2) if index is None else index).near(c2, 2.5 * cell)
+    near = near[alive[near]]
+    return len(near) >= opt.min_faces and _turns(d2[near, 0], d2[near, 1], opt)
 
 
 def _circle_grid(loc, live, band_p2, u, w_, opt):
@@ -313,6 +319,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     d2 = np.stack([loc.normals[band] @ u, loc.normals[band] @ w_], 1)
     d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
     w2 = loc.areas[band]
+    index = LineIndex(p2, d2)                         # the lines near a peak, without all of them
     step = int(np.ceil(len(band) / opt.max_lines))    # enough lines to find the centres
     voting = np.zeros(len(band), bool)
     voting[::step] = True
@@ -320,7 +327,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     fitted = [False]                                  # whether the last peak got to a fit
 
     def centre(c2, cell):
-        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff):
+        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index):
             fitted[0] = True
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
             try:
@@ -373,8 +380,10 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     disk = yy ** 2 + xx ** 2 <= 9
     tried: list = []
     first, misses, empty = None, 0, 0
+    masked = np.where(blocked, 0.0, sm)               # the votes of the peaks not yet masked
+    alive_band = alive[band]                          # changes only when a cylinder takes faces
     for _ in range(len(band) // opt.min_faces + opt.max_centres + opt.max_empty):
-        k = int(np.argmax(np.where(blocked, 0.0, sm)))
+        k = int(np.argmax(masked))
         top = float(sm.flat[k])
         first = top if first is None else first
         if not top > opt.min_ratio * first:
@@ -382,16 +391,19 @@ def _about_axis(v, ff, loc, alive, a0, opt):
         ij = np.array(np.unravel_index(k, shape))
         c2 = lo + cell * (ij + 0.5)
         hit, fitted[0] = False, False
-        if _may_hold(p2, d2, alive[band], c2, cell, opt):
+        if _may_hold(p2, d2, alive_band, c2, cell, opt, index):
             tried.append(c2)
             circle = (a, u, w_, lo, cell, acc, np.array(tried))
             for params, seed, radii in centre(c2, cell):
                 hit = True
                 yield params, seed, circle, radii
-            gone = voting & ~alive[band]
+            if hit:
+                alive_band = alive[band]
+            gone = voting & ~alive_band
             if gone.any():                            # the faces taken stop voting
                 acc = acc - votes(gone)
                 sm = sm - ndimage.gaussian_filter(votes(gone), 1.0, mode="constant")
+                masked = np.where(blocked, 0.0, sm)
                 voting &= ~gone
         if hit:
             misses = empty = 0
@@ -405,7 +417,8 @@ def _about_axis(v, ff, loc, alive, a0, opt):
             i0, j0 = ij - 3
             sl = (slice(max(i0, 0), i0 + 7), slice(max(j0, 0), j0 + 7))
             blocked[sl] |= disk[max(-i0, 0):, max(-j0, 0):][:blocked[sl].shape[0], :blocked[sl].shape[1]]
-        if not voting.any() or alive[band].sum() < opt.min_faces:
+            masked[sl][blocked[sl]] = 0.0
+        if not voting.any() or alive_band.sum() < opt.min_faces:
             break
 
 

@@ -460,3 +460,24 @@ def test_sphere_band_is_no_partial_cylinder():
     wall = S.arc_cylinder(radius=0.5, height=0.3, arc=(-30, 30))
     fw = face_frames(wall.vertices, wall.faces)
     assert axial_bend(fw, np.arange(len(wall.faces)), np.zeros(3), np.array([0, 0, 1.0]), 0.5) < 1e-6
+
+
+def test_line_index_finds_exactly_the_lines_near_a_point():
+    """LineIndex.near is np.flatnonzero(line_distances_2d(...) <= radius), exactly: random
+    lines, lines of a few directions only (axis-parallel walls), points far and near, radii
+    from zero to wider than the scene."""
+    from houghcore.circle_hough import LineIndex, line_distances_2d
+
+    rng = np.random.default_rng(7)
+    for trial in range(60):
+        k = int(rng.integers(0, 2000))
+        p = rng.normal(size=(k, 2)) * rng.uniform(0.01, 3.0)
+        d = rng.normal(size=(k, 2))
+        if trial % 3 == 0 and k:
+            d[: k // 2] = [[1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]][trial % 3]
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+        index = LineIndex(p, d)
+        for c, r in [(rng.normal(size=2) * rng.uniform(0, 5), rng.uniform(0, 0.3)) for _ in range(10)] + \
+                    [(p[0] if k else np.zeros(2), 0.0), (np.zeros(2), 50.0)]:
+            want = np.flatnonzero(line_distances_2d(p, d, c) <= r)
+            assert np.array_equal(index.near(c, r), want)
