@@ -120,13 +120,47 @@ class SphereDetector:
         return fit
 
 
+#: A finder runs on the sub-mesh of the faces still in the mesh when they are fewer than this
+#: fraction of it (:func:`on_active`).
+COMPACT = 0.75
+
+
+def on_active(find, ctx, active) -> list:
+    """The primitives ``find(vertices, faces, frames, active=...)`` returns, run on the
+    sub-mesh of the ``active`` faces (their vertices, ascending, and their frames) when they
+    are fewer than :data:`COMPACT` of the mesh, their faces numbered in the mesh again.
+
+    The finders read only the active faces (they vote, are fitted and assigned; the local
+    frame is their bounding box), in ascending order: on the sub-mesh they see the same
+    numbers in the same order and find the same primitives, without the passes over the
+    whole mesh each fit and assignment makes (a part's last few hundred faces cost as much
+    as its first hundred thousand).
+    """
+    from .assign import compact_faces
+    from .normals import FaceFrames
+    from .primitives import _frozen_faces
+
+    active = np.array(active, bool)
+    k = int(active.sum())
+    if k == 0 or k >= COMPACT * len(active):
+        return find(ctx.vertices, ctx.faces, ctx.frames, active=active)
+    idx = np.flatnonzero(active)
+    used, ff = compact_faces(ctx.faces[idx], len(ctx.vertices))
+    fr = ctx.frames
+    sub = FaceFrames(fr.centroids[idx], fr.normals[idx], fr.areas[idx], fr.valid[idx])
+    out = find(ctx.vertices[used], ff, sub, active=np.ones(len(idx), bool))
+    for prim in out:
+        object.__setattr__(prim, "faces", _frozen_faces(idx[np.asarray(prim.faces, np.int64)]))
+    return out
+
+
 class CylinderDetector:
     kind = "cylinder"
 
     def propose(self, ctx, active) -> list:
         from .cylinder import find_cylinders
 
-        return [f.cylinder for f in find_cylinders(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
+        return on_active(lambda *a, **k: [f.cylinder for f in find_cylinders(*a, **k)], ctx, active)
 
 
 class PlaneDetector:
@@ -139,7 +173,7 @@ class PlaneDetector:
     def propose(self, ctx, active) -> list:
         from .plane import find_planes
 
-        return [f.plane for f in find_planes(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
+        return on_active(lambda *a, **k: [f.plane for f in find_planes(*a, **k)], ctx, active)
 
     def rest(self, ctx, active) -> list:
         """The flat patches of the faces no detector's Hough took (:func:`houghcore.plane.flat_patches`):
@@ -155,7 +189,7 @@ class ConeDetector:
     def propose(self, ctx, active) -> list:
         from .cone import find_cones
 
-        return [f.cone for f in find_cones(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
+        return on_active(lambda *a, **k: [f.cone for f in find_cones(*a, **k)], ctx, active)
 
 
 class TorusDetector:
@@ -164,7 +198,7 @@ class TorusDetector:
     def propose(self, ctx, active) -> list:
         from .torus import find_tori
 
-        return [f.torus for f in find_tori(ctx.vertices, ctx.faces, ctx.frames, active=np.array(active))]
+        return on_active(lambda *a, **k: [f.torus for f in find_tori(*a, **k)], ctx, active)
 
 
 register(SphereDetector())
@@ -173,5 +207,5 @@ register(PlaneDetector())
 register(ConeDetector())
 register(TorusDetector())
 
-__all__ = ["ConeDetector", "CylinderDetector", "PlaneDetector", "SPHERE_SCALES", "SphereDetector", "TorusDetector",
-           "sphere_grids"]
+__all__ = ["COMPACT", "ConeDetector", "CylinderDetector", "PlaneDetector", "SPHERE_SCALES", "SphereDetector", "TorusDetector",
+           "on_active", "sphere_grids"]

@@ -298,3 +298,37 @@ def test_one_sphere_at_two_percent_is_the_head_whole(make, radius):
     # nearly all the head (faces inside the ears and body are on the sphere too)
     truth = sc.faces_of(0)
     assert np.isin(truth, s.faces).mean() >= 0.8
+
+
+@pytest.mark.parametrize("kind", ["cylinder", "plane", "cone", "torus"])
+def test_a_detector_on_the_sub_mesh_of_the_active_faces_finds_what_it_finds_on_the_mesh(kind):
+    """on_active runs the finders on the active faces alone when they are few: the same
+    primitives, the same numbers, their faces numbered in the whole mesh."""
+    from houghcore import detectors as D
+    from houghcore.cone import find_cones
+    from houghcore.cylinder import find_cylinders
+    from houghcore.engine import Context
+    from houghcore.plane import find_planes
+    from houghcore.torus import find_tori
+
+    sc = S.combine(S.box((-3, 0, 0), (1, 1, 1), 3), *S.closed_cylinder((0, 0, 0), 0.5, 2.0, 48, 8),
+                   S.cone((3, 0, 0), 30.0, 0.5, 2.0, 48, 8),
+                   S.torus((0, 4, 0), 1.0, 0.3, 48, 16), S.box((4, 4, 0), (1, 1, 1), 3))
+    mesh = _mesh(sc)
+    ctx = Context(mesh, Parameters(kinds=(kind,), max_error=0.002))
+    active = np.ones(mesh.n_faces, bool)
+    active[sc.labels == 0] = False                   # the first box's faces are taken
+    active[::7] = False                               # and a few of every part's
+    find = {"cylinder": find_cylinders, "plane": find_planes, "cone": find_cones, "torus": find_tori}[kind]
+    attr = {"cylinder": "cylinder", "plane": "plane", "cone": "cone", "torus": "torus"}[kind]
+
+    def run_(*a, **k):
+        return [getattr(f, attr) for f in find(*a, **k)]
+
+    whole = run_(ctx.vertices, ctx.faces, ctx.frames, active=active)
+    sub = D.on_active(run_, ctx, active)
+    assert active.sum() < D.COMPACT * len(active) and len(whole) > 0
+    assert len(sub) == len(whole)
+    for a, b in zip(whole, sub):
+        assert a.obj_line("%.17g") == b.obj_line("%.17g")
+        assert np.array_equal(a.faces, b.faces) and active[b.faces].all()
