@@ -145,20 +145,11 @@ def robust_centre_2d(points: Float, directions: Float, start: Float, *, scale: f
     Each round solves ``sum w_i n_i n_i^T x = sum w_i n_i n_i^T p_i`` (``n_i`` normal to line
     ``i``) about the current point; lines farther than ``max(2.5 sigma, scale)`` get no weight
     (sigma from the median distance), as :func:`houghcore.sphere.robust_line_center` in 3-D.
+    Compiled (:func:`houghcore.detector_kernels.robust_centre`): it runs at every circle peak.
     """
-    c = np.asarray(start, np.float64)
-    n = np.stack([-directions[:, 1], directions[:, 0]], axis=1)
-    for _ in range(iterations):
-        dist = line_distances_2d(points, directions, c)
-        w = (dist <= max(2.5 * MAD_TO_SIGMA * float(np.median(dist)), scale)).astype(np.float64)
-        A = (n * w[:, None]).T @ n
-        if w.sum() < 2 or np.linalg.eigvalsh(A)[0] <= 1e-9 * np.trace(A):
-            break                                     # (nearly) parallel lines: no point
-        x = np.linalg.solve(A, (n * (w * np.einsum("ij,ij->i", n, points - c))[:, None]).sum(axis=0))
-        c = c + x
-        if np.linalg.norm(x) < 1e-9 * scale:
-            break
-    return c
+    from .detector_kernels import robust_centre
+
+    return robust_centre(points, directions, start, scale, iterations, 2.5 * MAD_TO_SIGMA)   # numba, one call
 
 
 def radius_histogram(distances: Float, weights: Float, *, bin_size: float) -> tuple[Float, Float, Int]:

@@ -19,6 +19,10 @@
 - :func:`cylinder_terms`: the vertices' signed distances to a cylinder and the faces' radial
   cosines (:func:`houghcore.cylinder_fit.cylinder_residuals`,
   :func:`~houghcore.cylinder_fit.cylinder_cosines`) in one pass, equal to rounding.
+- :func:`robust_centre`: the reweighted least-squares point of 2-D lines
+  (:func:`houghcore.circle_hough.robust_centre_2d`, called at every circle peak); the 2 x 2
+  normal equations are summed line by line and solved in closed form, so the point agrees
+  with the numpy rounds to rounding, not bit for bit.
 
 Notes
 -----
@@ -332,3 +336,56 @@ def cylinder_terms(vertices: Float, centroids: Float, normals: Float, axis_point
 
 
 __all__ = ["circle_votes", "cylinder_gauss_newton", "cylinder_terms", "follow_patch", "patch_labels", "touching_faces"]
+
+
+@njit(cache=True, fastmath=False)
+def _robust_centre_kernel(p, d, start, scale, iterations, k_sigma):
+    k = p.shape[0]
+    c0, c1 = start[0], start[1]
+    out = np.empty(2)
+    if k == 0:
+        out[0], out[1] = c0, c1
+        return out
+    dist = np.empty(k)
+    for _ in range(iterations):
+        for i in range(k):
+            dist[i] = abs((p[i, 0] - c0) * d[i, 1] - (p[i, 1] - c1) * d[i, 0])
+        thr = max(k_sigma * np.median(dist), scale)
+        a00 = 0.0
+        a01 = 0.0
+        a11 = 0.0
+        b0 = 0.0
+        b1 = 0.0
+        ws = 0
+        for i in range(k):
+            if dist[i] <= thr:
+                n0, n1 = -d[i, 1], d[i, 0]
+                a00 += n0 * n0
+                a01 += n0 * n1
+                a11 += n1 * n1
+                s = n0 * (p[i, 0] - c0) + n1 * (p[i, 1] - c1)
+                b0 += n0 * s
+                b1 += n1 * s
+                ws += 1
+        tr = a00 + a11
+        lam = 0.5 * tr - math.sqrt(0.25 * (a00 - a11) ** 2 + a01 * a01)
+        if ws < 2 or lam <= 1e-9 * tr:
+            break                                     # (nearly) parallel lines: no point
+        det = a00 * a11 - a01 * a01
+        x0 = (a11 * b0 - a01 * b1) / det
+        x1 = (a00 * b1 - a01 * b0) / det
+        c0 += x0
+        c1 += x1
+        if math.sqrt(x0 * x0 + x1 * x1) < 1e-9 * scale:
+            break
+    out[0], out[1] = c0, c1
+    return out
+
+
+def robust_centre(points: Float, directions: Float, start: Float, scale: float, iterations: int,
+                  k_sigma: float) -> Float:
+    """The reweighted least-squares point of :func:`houghcore.circle_hough.robust_centre_2d`
+    (lines farther than ``max(k_sigma * median distance, scale)`` get no weight)."""
+    return _robust_centre_kernel(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(directions, np.float64),
+                                 np.ascontiguousarray(np.reshape(start, 2), np.float64), float(scale), int(iterations),
+                                 float(k_sigma))

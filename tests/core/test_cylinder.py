@@ -481,3 +481,36 @@ def test_line_index_finds_exactly_the_lines_near_a_point():
                     [(p[0] if k else np.zeros(2), 0.0), (np.zeros(2), 50.0)]:
             want = np.flatnonzero(line_distances_2d(p, d, c) <= r)
             assert np.array_equal(index.near(c, r), want)
+
+
+def test_robust_centre_2d_is_the_numpy_reweighted_least_squares_point():
+    """The compiled rounds agree with the numpy rounds they replaced, to rounding."""
+    from houghcore.circle_hough import line_distances_2d
+    from houghcore.sphere import MAD_TO_SIGMA
+
+    def numpy_rounds(points, directions, start, scale, iterations=8):
+        c = np.asarray(start, np.float64)
+        n = np.stack([-directions[:, 1], directions[:, 0]], axis=1)
+        for _ in range(iterations):
+            dist = line_distances_2d(points, directions, c)
+            w = (dist <= max(2.5 * MAD_TO_SIGMA * float(np.median(dist)), scale)).astype(np.float64)
+            A = (n * w[:, None]).T @ n
+            if w.sum() < 2 or np.linalg.eigvalsh(A)[0] <= 1e-9 * np.trace(A):
+                break
+            x = np.linalg.solve(A, (n * (w * np.einsum("ij,ij->i", n, points - c))[:, None]).sum(axis=0))
+            c = c + x
+            if np.linalg.norm(x) < 1e-9 * scale:
+                break
+        return c
+
+    rng = np.random.default_rng(3)
+    for trial in range(300):
+        k = int(rng.integers(2, 300))
+        centre = rng.normal(size=2)
+        phi = rng.uniform(0, 2 * np.pi, k)
+        d = np.stack([np.cos(phi), np.sin(phi)], 1)
+        if trial % 10 == 0:
+            d[:] = d[0]                               # parallel lines: no point, the start comes back
+        p = centre + d * rng.uniform(-1, 1, (k, 1)) + rng.normal(size=(k, 2)) * 0.02 * (rng.random((k, 1)) < 0.3)
+        want = numpy_rounds(p, d, centre + 0.01, 0.02)
+        assert np.allclose(robust_centre_2d(p, d, centre + 0.01, scale=0.02), want, rtol=0, atol=1e-12)
