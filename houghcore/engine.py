@@ -42,6 +42,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .threads import with_one_blas_thread
 from .typed import Bool
 
 #: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).
@@ -334,6 +335,7 @@ class EngineState:
             w = w.plus(c.own_bytes, c.loop_vertices)
         return w
 
+    @with_one_blas_thread
     def accept(self, cand: Candidate) -> "EngineState":
         """Take ``cand``: its faces leave the mesh (and stop voting), candidates that shared
         faces or vertices with it are decided again on what is left, and its kind proposes
@@ -401,6 +403,7 @@ class EngineState:
         return EngineState(ctx, active, taken, pool, size, seen)
 
 
+@with_one_blas_thread
 def start(mesh, params=None, *, frames=None) -> EngineState:
     """The first state of a run: nothing taken, every kind's candidates on the whole mesh."""
     from .objsize import Written

@@ -332,3 +332,26 @@ def test_a_detector_on_the_sub_mesh_of_the_active_faces_finds_what_it_finds_on_t
     for a, b in zip(whole, sub):
         assert a.obj_line("%.17g") == b.obj_line("%.17g")
         assert np.array_equal(a.faces, b.faces) and active[b.faces].all()
+
+
+def test_the_engine_runs_openblas_on_one_thread_and_restores_it():
+    """one_blas_thread: OpenBLAS's thread-local count is 1 inside (start and accept run in
+    it) and what it was after."""
+    from houghcore import threads
+
+    with threads.one_blas_thread():
+        pass
+    setters = threads._blas_setters()
+
+    def read():
+        now = [fn(1) for fn in setters]              # set returns the count it replaces
+        for fn, n in zip(setters, now):
+            fn(n)
+        return now
+
+    before = read()
+    with threads.one_blas_thread():
+        inside = read()
+    assert all(n == 1 for n in inside)
+    assert read() == before
+    assert start.__wrapped__ is not None          # start (and EngineState.accept) run inside it
