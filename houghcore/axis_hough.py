@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .directions import DirectionGrid, DirectionPeaks, fold
+from .normals import _cross
 from .typed import Float, Points
 
 
@@ -69,7 +70,7 @@ def direction_hough(centroids: Points, normals: Points, weights: Float, grid: Di
             a, b = order[:-1], order[1:]
             same = key[a] == key[b]
             a, b = a[same], b[same]
-            x = np.cross(normals[a], normals[b])
+            x = _cross(normals[a], normals[b])        # np.cross's products, without its overhead
             s2 = np.einsum("ij,ij->i", x, x)
             ok = s2 > 1e-12
             w = np.sqrt(weights[a[ok]] * weights[b[ok]]) * s2[ok]

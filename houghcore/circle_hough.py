@@ -94,8 +94,8 @@ class LineIndex:
     """
 
     def __init__(self, points: Float, directions: Float, bins: int = 256) -> None:
-        self.points = np.asarray(points, np.float64)
-        self.directions = np.asarray(directions, np.float64)
+        self.points = np.ascontiguousarray(points, np.float64)
+        self.directions = np.ascontiguousarray(directions, np.float64)
         k = len(self.points)
         self.origin = self.points.mean(axis=0) if k else np.zeros(2)
         nx, ny = self.directions[:, 1].copy(), -self.directions[:, 0]
@@ -125,16 +125,11 @@ class LineIndex:
         slack = slack * (1 + 1e-9) + 1e-12 * (1.0 + self.span + float(np.hypot(*q)))
         if slack >= 0.5 * self.stride - 1.0:                 # a huge radius: every line
             cand = np.arange(len(self.points))
-        else:
-            val = self.mid @ q
-            lo = np.searchsorted(self.key, self.base + (val - slack), side="left")
-            hi = np.searchsorted(self.key, self.base + (val + slack), side="right")
-            n = hi - lo
-            total = int(n.sum())
-            if total == 0:
-                return np.zeros(0, np.int64)
-            start = np.repeat(lo - np.concatenate([[0], np.cumsum(n)[:-1]]), n)
-            cand = np.sort(self.order[start + np.arange(total)])
+        else:                                             # numba: the ranges, sorted, then measured
+            from .detector_kernels import near_lines
+
+            return near_lines(self.key, self.order, self.base, self.mid, q, slack, self.points, self.directions,
+                              np.asarray(c, np.float64)[:2], float(radius))
         return cand[line_distances_2d(self.points[cand], self.directions[cand], c) <= radius]
 
 

@@ -216,14 +216,16 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     return x0, a, r, assigned, tol, angle, sign
 
 
-def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index=None):
+def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index=None, n_vertices=None):
     """Seeds about one circle-Hough peak ``c2``: yields ``(x0, r0, seed faces, radii)``.
 
     The peak is refined to the least-squares point of the lines through it; the distances to
     it of those lines' faces vote in a radius histogram, whose peaks (coaxial walls) seed.
     ``index``, the :class:`~houghcore.circle_hough.LineIndex` of ``(p2, d2)``, finds the
-    lines near a point without measuring every line (the same lines).
+    lines near a point without measuring every line (the same lines); ``n_vertices`` is the
+    mesh's (default: the faces' largest vertex index + 1).
     """
+    n_vertices = int(ff.max()) + 1 if n_vertices is None else n_vertices
     index = LineIndex(p2, d2) if index is None else index
     near = index.near(c2, 4 * cell)
     if len(near) < 2:
@@ -243,8 +245,7 @@ def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, ind
             continue
         # lines of faces far apart meet at one centre too (a grid of pockets, holes in a row,
         # the two ends of a bore): each connected patch of the seed is a seed of its own
-        used, inv = np.unique(ff[seed].reshape(-1), return_inverse=True)
-        label = connected_patches(inv.reshape(-1, 3), len(used))
+        label = connected_patches(ff[seed], n_vertices)   # labelled in the faces' order: as on their own vertices
         sizes = np.bincount(label)
         for p in np.argsort(-sizes, kind="stable")[:2]:
             if sizes[p] < opt.min_faces:
@@ -327,7 +328,8 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     fitted = [False]                                  # whether the last peak got to a fit
 
     def centre(c2, cell):
-        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index):
+        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index,
+                                                 len(v)):
             fitted[0] = True
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
             try:

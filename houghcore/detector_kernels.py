@@ -19,6 +19,9 @@
 - :func:`cylinder_terms`: the vertices' signed distances to a cylinder and the faces' radial
   cosines (:func:`houghcore.cylinder_fit.cylinder_residuals`,
   :func:`~houghcore.cylinder_fit.cylinder_cosines`) in one pass, equal to rounding.
+- :func:`near_lines`: the lines of a :class:`houghcore.circle_hough.LineIndex` near a point:
+  its candidate ranges gathered and sorted, then ``line_distances_2d``'s test (the same
+  operations, so the same lines).
 - :func:`robust_centre`: the reweighted least-squares point of 2-D lines
   (:func:`houghcore.circle_hough.robust_centre_2d`, called at every circle peak); the 2 x 2
   normal equations are summed line by line and solved in closed form, so the point agrees
@@ -389,3 +392,40 @@ def robust_centre(points: Float, directions: Float, start: Float, scale: float, 
     return _robust_centre_kernel(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(directions, np.float64),
                                  np.ascontiguousarray(np.reshape(start, 2), np.float64), float(scale), int(iterations),
                                  float(k_sigma))
+
+
+@njit(cache=True, fastmath=False)
+def _near_lines_kernel(key, order, base, mid, q0, q1, slack, p, d, c0, c1, radius):
+    bins = base.shape[0]
+    lo = np.empty(bins, np.int64)
+    hi = np.empty(bins, np.int64)
+    total = 0
+    for b in range(bins):
+        val = mid[b, 0] * q0 + mid[b, 1] * q1
+        lo[b] = np.searchsorted(key, base[b] + (val - slack), side="left")
+        hi[b] = np.searchsorted(key, base[b] + (val + slack), side="right")
+        if hi[b] > lo[b]:
+            total += hi[b] - lo[b]
+    cand = np.empty(total, np.int64)
+    k = 0
+    for b in range(bins):
+        for j in range(lo[b], hi[b]):
+            cand[k] = order[j]
+            k += 1
+    cand.sort()
+    out = np.empty(total, np.int64)
+    n = 0
+    for j in range(total):
+        i = cand[j]
+        if abs((p[i, 0] - c0) * d[i, 1] - (p[i, 1] - c1) * d[i, 0]) <= radius:
+            out[n] = i
+            n += 1
+    return out[:n].copy()
+
+
+def near_lines(key, order, base, mid, q, slack, points, directions, c, radius) -> Int:
+    """Ascending indices of the lines within ``radius`` of ``c`` among the candidate ranges of
+    :class:`houghcore.circle_hough.LineIndex` (its sorted ``key``, ``order``, bin ``base``
+    and middle normals ``mid``; ``q = c - origin``, ``slack`` its bound)."""
+    return _near_lines_kernel(key, order, base, mid, float(q[0]), float(q[1]), float(slack), points, directions,
+                              float(c[0]), float(c[1]), float(radius))
