@@ -19,6 +19,7 @@ exactly (a test checks it on meshes with and without ``vt``/``vn``).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from dataclasses import dataclass, field
 
@@ -53,6 +54,50 @@ def _compacted_index(index: Int, keep_rows: Bool, n: int) -> tuple[Int, Bool]:
     rank = np.cumsum(used) - 1
     new = np.where(sub >= 0, rank[np.maximum(sub, 0)] + 1, 0)
     return new, used
+
+
+@njit(cache=True)
+def _size_kernel(faces, keep, ids, mark_ids, vbytes, pow10):
+    n = vbytes.shape[0]
+    used = np.zeros(n, np.bool_)
+    kept = 0
+    for i in range(faces.shape[0]):
+        if keep[i]:
+            kept += 1
+            for k in range(3):
+                used[faces[i, k]] = True
+    if mark_ids:
+        for j in range(ids.shape[0]):
+            used[ids[j]] = True
+    rank = np.empty(n, np.int64)
+    r = 0
+    total = 0
+    for v in range(n):
+        if used[v]:
+            r += 1
+            total += vbytes[v]
+        rank[v] = r
+    for j in range(ids.shape[0]):
+        x = max(rank[ids[j]], 1)
+        d = 1
+        while d <= pow10.shape[0] and x >= pow10[d - 1]:
+            d += 1
+        total += d
+    for i in range(faces.shape[0]):
+        if keep[i]:
+            for k in range(3):
+                x = max(rank[faces[i, k]], 1)
+                d = 1
+                while d <= pow10.shape[0] and x >= pow10[d - 1]:
+                    d += 1
+                total += d
+    return total + 5 * kept
+
+
+def _size_plain(faces, keep, ids, mark_ids: bool, vbytes) -> int:
+    """:meth:`ObjSizer.size`'s count of the v and f lines and loop tokens of a mesh without
+    ``vt``/``vn``, in one compiled pass (integer counts: exactly the numpy expressions')."""
+    return int(_size_kernel(faces, keep, ids, bool(mark_ids), vbytes, _POW10))
 
 
 def working_parts(mesh):
@@ -138,6 +183,16 @@ class ObjSizer:
         frames; their loop tokens are counted here), plus ``extra`` bytes; header lines are
         not counted (the same on every candidate)."""
         keep = ~np.asarray(removed, bool)
+        if self.ft is None and self.fn is None:       # one compiled pass (a CAD part, an STL)
+            ids = [written.loop_vertices] if written is not None else []
+            ids += [self.loop_vertices(p) for p in primitives]
+            ids = np.ascontiguousarray(np.concatenate(ids) if ids else np.zeros(0, np.int64), np.int64)
+            total = 0
+            mark = bool(primitives or (written is not None and written.count))
+            if mark:
+                total += len(END_RECORD) + (written.bytes if written is not None else 0)
+            total += _size_plain(self.faces, keep, ids, mark, self.vbytes)
+            return total + extra + sum(self.primitive_bytes(p) for p in primitives)
         f = self.faces[keep]
         used_v = np.zeros(self.n_vertices, bool)
         used_v[f.reshape(-1)] = True
