@@ -42,7 +42,7 @@ from typing import Protocol
 
 import numpy as np
 
-from .threads import with_one_blas_thread
+from .blas import with_one_blas_thread
 from .typed import Bool
 
 #: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).

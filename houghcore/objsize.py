@@ -19,7 +19,6 @@ exactly (a test checks it on meshes with and without ``vt``/``vn``).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from dataclasses import dataclass, field
 
@@ -56,8 +55,7 @@ def _compacted_index(index: Int, keep_rows: Bool, n: int) -> tuple[Int, Bool]:
     return new, used
 
 
-@njit(cache=True)
-def _size_kernel(faces, keep, ids, mark_ids, vbytes, pow10):
+def _size_kernel_py(faces, keep, ids, mark_ids, vbytes, pow10):
     n = vbytes.shape[0]
     used = np.zeros(n, np.bool_)
     kept = 0
@@ -94,10 +92,18 @@ def _size_kernel(faces, keep, ids, mark_ids, vbytes, pow10):
     return total + 5 * kept
 
 
+_KERNELS: dict = {}
+
+
 def _size_plain(faces, keep, ids, mark_ids: bool, vbytes) -> int:
     """:meth:`ObjSizer.size`'s count of the v and f lines and loop tokens of a mesh without
     ``vt``/``vn``, in one compiled pass (integer counts: exactly the numpy expressions')."""
-    return int(_size_kernel(faces, keep, ids, bool(mark_ids), vbytes, _POW10))
+    kernel = _KERNELS.get("size")
+    if kernel is None:                                # compiled on first use: numba is not
+        from numba import njit                        # imported with the module (houghcore --help)
+
+        kernel = _KERNELS["size"] = njit(cache=True)(_size_kernel_py)
+    return int(kernel(faces, keep, ids, bool(mark_ids), vbytes, _POW10))
 
 
 def working_parts(mesh):

@@ -337,7 +337,7 @@ def test_a_detector_on_the_sub_mesh_of_the_active_faces_finds_what_it_finds_on_t
 def test_the_engine_runs_openblas_on_one_thread_and_restores_it():
     """one_blas_thread: OpenBLAS's thread-local count is 1 inside (start and accept run in
     it) and what it was after."""
-    from houghcore import threads
+    from houghcore import blas as threads
 
     with threads.one_blas_thread():
         pass
