@@ -26,11 +26,10 @@ class Decimation:
 
     Parameters
     ----------
-    vertices : (n, 3) float64
-    faces : (m, 3) int64
-    bytes : int
-        Size of its OBJ text (UTF-8).
-    target_bytes : int
+    vertices, faces : (n, 3) float64, (m, 3) int64
+        The decimated mesh.
+    bytes, target_bytes : int
+        Size of its OBJ text (UTF-8), and the size it was asked to fit.
     fits : bool
         ``bytes <= target_bytes``; False when even the smallest decimation is larger (then
         this is that smallest mesh).

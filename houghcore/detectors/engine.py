@@ -43,6 +43,7 @@ from typing import Protocol
 import numpy as np
 
 from houghcore.typed import Bool, Int
+from houghcore._blas import with_one_blas_thread
 
 #: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).
 DEFAULT_MAX_ERROR = 0.005
@@ -344,6 +345,7 @@ class EngineState:
             w = w.plus(c.own_bytes, c.loop_vertices)
         return w
 
+    @with_one_blas_thread
     def accept(self, cand: Candidate) -> "EngineState":
         """Take ``cand``: its faces leave the mesh (and stop voting), candidates that shared
         faces or vertices with it are decided again on what is left, and its kind proposes
@@ -411,6 +413,7 @@ class EngineState:
         return EngineState(ctx, active, taken, pool, size, seen)
 
 
+@with_one_blas_thread
 def start(mesh, params=None, *, frames=None) -> EngineState:
     """The first state of a run: nothing taken, every kind's candidates on the whole mesh."""
     from houghcore.io.objsize import Written

@@ -36,6 +36,7 @@ class Encoded:
     Parameters
     ----------
     vertices : (n, 3) float64
+        Every ``v`` record: the kept faces' vertices and those the loops use.
     faces : (m, 3) int64
         The kept faces (polygons fanned), 0-based.
     primitives : tuple

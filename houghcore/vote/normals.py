@@ -27,9 +27,11 @@ class FaceFrames:
     Parameters
     ----------
     centroids : (m, 3) float64
+        Where each face's normal line passes.
     normals : (m, 3) float64
         Unit normals; rows of zero-area faces are zero.
     areas : (m,) float64
+        Triangle areas (the votes' weights when area-weighted).
     valid : (m,) bool
         False for zero-area faces, which never vote.
     """
@@ -50,7 +52,7 @@ def _corners(vertices: Points, faces: Faces):
     return v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
 
 
-def _cross(u, w):
+def cross_rows(u, w):
     """Row-wise cross product on column views (faster than ``np.cross`` on (m, 3) rows)."""
     out = np.empty_like(u)
     out[:, 0] = u[:, 1] * w[:, 2] - u[:, 2] * w[:, 1]
@@ -62,9 +64,9 @@ def _cross(u, w):
 def _paper_normals(a, b, c):
     e0, e1, e2 = b - a, c - b, a - c
     # O = a: (b - a) x (c - a); O = b: (c - b) x (a - b); O = c: (a - c) x (b - c)
-    n = _cross(e0, -e2)
-    n += _cross(e1, -e0)
-    n += _cross(e2, -e1)
+    n = cross_rows(e0, -e2)
+    n += cross_rows(e1, -e0)
+    n += cross_rows(e2, -e1)
     n /= 3.0
     return n, (e0, e1, e2)
 

@@ -464,3 +464,57 @@ def test_sphere_band_is_no_partial_cylinder():
     wall = S.arc_cylinder(radius=0.5, height=0.3, arc=(-30, 30))
     fw = face_frames(wall.vertices, wall.faces)
     assert axial_bend(fw, np.arange(len(wall.faces)), np.zeros(3), np.array([0, 0, 1.0]), 0.5) < 1e-6
+
+
+def test_line_index_finds_exactly_the_lines_near_a_point():
+    """LineIndex.near is np.flatnonzero(line_distances_2d(...) <= radius), exactly: random
+    lines, lines of a few directions only (axis-parallel walls), points far and near, radii
+    from zero to wider than the scene."""
+    from houghcore.detectors.cylinder.circle import LineIndex, line_distances_2d
+
+    rng = np.random.default_rng(7)
+    for trial in range(60):
+        k = int(rng.integers(0, 2000))
+        p = rng.normal(size=(k, 2)) * rng.uniform(0.01, 3.0)
+        d = rng.normal(size=(k, 2))
+        if trial % 3 == 0 and k:
+            d[: k // 2] = [[1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]][trial % 3]
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+        index = LineIndex(p, d)
+        for c, r in [(rng.normal(size=2) * rng.uniform(0, 5), rng.uniform(0, 0.3)) for _ in range(10)] + \
+                    [(p[0] if k else np.zeros(2), 0.0), (np.zeros(2), 50.0)]:
+            want = np.flatnonzero(line_distances_2d(p, d, c) <= r)
+            assert np.array_equal(index.near(c, r), want)
+
+
+def test_robust_centre_2d_is_the_numpy_reweighted_least_squares_point():
+    """The compiled rounds agree with the numpy rounds they replaced, to rounding."""
+    from houghcore.detectors.cylinder.circle import line_distances_2d
+    from houghcore.detectors.sphere import MAD_TO_SIGMA
+
+    def numpy_rounds(points, directions, start, scale, iterations=8):
+        c = np.asarray(start, np.float64)
+        n = np.stack([-directions[:, 1], directions[:, 0]], axis=1)
+        for _ in range(iterations):
+            dist = line_distances_2d(points, directions, c)
+            w = (dist <= max(2.5 * MAD_TO_SIGMA * float(np.median(dist)), scale)).astype(np.float64)
+            A = (n * w[:, None]).T @ n
+            if w.sum() < 2 or np.linalg.eigvalsh(A)[0] <= 1e-9 * np.trace(A):
+                break
+            x = np.linalg.solve(A, (n * (w * np.einsum("ij,ij->i", n, points - c))[:, None]).sum(axis=0))
+            c = c + x
+            if np.linalg.norm(x) < 1e-9 * scale:
+                break
+        return c
+
+    rng = np.random.default_rng(3)
+    for trial in range(300):
+        k = int(rng.integers(2, 300))
+        centre = rng.normal(size=2)
+        phi = rng.uniform(0, 2 * np.pi, k)
+        d = np.stack([np.cos(phi), np.sin(phi)], 1)
+        if trial % 10 == 0:
+            d[:] = d[0]                               # parallel lines: no point, the start comes back
+        p = centre + d * rng.uniform(-1, 1, (k, 1)) + rng.normal(size=(k, 2)) * 0.02 * (rng.random((k, 1)) < 0.3)
+        want = numpy_rounds(p, d, centre + 0.01, 0.02)
+        assert np.allclose(robust_centre_2d(p, d, centre + 0.01, scale=0.02), want, rtol=0, atol=1e-12)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houghcore.model.frames import plane_basis
+from houghcore.detectors._axial_fit import axial_fit
 from houghcore.typed import Float, Points
 from houghcore.vote.normals import FaceFrames
 
@@ -29,25 +29,12 @@ def fit_cone_points(points: Points, *, init: tuple[Float, Float, float], weights
     axis tilt (2) and the half-angle (1), in centred and scaled coordinates; ``weights``
     multiply the residuals' squares (the area each point stands for).
     """
-    from scipy.optimize import least_squares
-
-    p = np.asarray(points, np.float64)
-    if len(p) < 6:
-        raise ValueError(f"a cone fit needs at least 6 points, got {len(p)}")
-    pw = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
-    if len(p) > max_points:
-        stride = int(np.ceil(len(p) / max_points))
-        p, pw = p[::stride], pw[::stride]
-    mid = p.mean(axis=0)
-    unit = float(np.sqrt(((p - mid) ** 2).sum(axis=1).mean())) or 1.0
-    q = (p - mid) / unit
-    sw = np.sqrt(pw / pw.mean())
-    a0 = np.asarray(init[1], np.float64) / np.linalg.norm(init[1])
-    u, v = plane_basis(a0)
+    fit = axial_fit(points, weights, init[1], minimum=6, max_points=max_points, what="cone")
+    q, sw = fit.q, fit.root_weights
 
     def unpack(x):
-        a = a0 + x[3] * u + x[4] * v
-        return x[:3], a / np.linalg.norm(a), x[5]
+        a, _ = fit.axis(x)
+        return x[:3], a, x[5]
 
     def fun(x):
         apex, a, alpha = unpack(x)
@@ -55,32 +42,21 @@ def fit_cone_points(points: Points, *, init: tuple[Float, Float, float], weights
 
     def jac(x):
         apex, a, alpha = unpack(x)
-        norm = np.linalg.norm(a0 + x[3] * u + x[4] * v)
-        d = q - apex
-        t = d @ a
-        radial = d - t[:, None] * a
-        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-300)
-        rh = radial / rho[:, None]
+        d, t, rho, rh = fit.axial(apex, a)
         c, s, sg = np.cos(alpha), np.sin(alpha), np.sign(t)
         J = np.empty((len(q), 6))
         J[:, :3] = -(c * rh - (sg * s)[:, None] * a)
-        for col, e in ((3, u), (4, v)):
-            de = (e - (e @ a) * a) / norm
+        for col, de in fit.tilts(a, fit.axis(x)[1]):
             J[:, col] = c * (-t * (rh @ de)) - sg * s * (d @ de)
         J[:, 5] = -rho * s - np.abs(t) * c
         return J * sw[:, None]
 
-    x0 = np.concatenate([(np.asarray(init[0], np.float64) - mid) / unit, [0.0, 0.0, float(init[2])]])
-    fs = 1e-2 if f_scale is None else max(f_scale / unit, 1e-9)
-    res = least_squares(fun, x0, jac=jac, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=50)
-    apex, a, alpha = unpack(res.x)
+    apex, a, alpha = unpack(fit.solve(fun, jac, fit.start(init[0], float(init[2])), f_scale))
     if alpha < 0:
         alpha = -alpha
-    t = (q - apex) @ a
-    if np.average(t, weights=pw) < 0:                  # the axis points into the nappe of the points
+    if np.average((q - apex) @ a, weights=fit.weights) < 0:  # the axis points into the nappe of the points
         a = -a
-    rms = float(np.sqrt(np.average(cone_residuals(q, apex, a, alpha) ** 2, weights=pw))) * unit
-    return apex * unit + mid, a, float(alpha), rms
+    return apex * fit.unit + fit.mid, a, float(alpha), fit.rms(cone_residuals(q, apex, a, alpha))
 
 
 def cone_cosines(frames: FaceFrames, apex: Float, axis: Float, alpha: float) -> Float:

@@ -79,6 +79,60 @@ def line_distances_2d(points: Float, directions: Float, c: Float) -> Float:
     return np.abs((points[:, 0] - c[0]) * directions[:, 1] - (points[:, 1] - c[1]) * directions[:, 0])
 
 
+class LineIndex:
+    """The 2-D lines ``p_i + t d_i`` (unit ``d_i``) indexed for "which pass within ``radius``
+    of ``c``": :meth:`near` is ``np.flatnonzero(line_distances_2d(points, directions, c) <=
+    radius)``, exactly (the same distances, computed on a superset found first), at a cost
+    of the lines near ``c`` rather than of all of them.
+
+    Each line is ``n . (x - o) = rho`` with ``n = (d_1, -d_0)`` turned into ``[0, pi]`` (``o``
+    the lines' mean point); lines are sorted by the bin of ``n``'s angle (``bins`` of width
+    ``w``), then by ``rho``. A line of bin ``b`` within ``radius`` of ``c`` has ``|rho -
+    n_b . (c - o)| <= radius + |c - o| w / 2`` (``n_b`` at the bin's middle angle; ``n`` turns
+    by at most ``w / 2`` from it and ``n . q`` moves by at most ``|q|`` per radian), a range
+    of the sorted ``rho`` found by one search per bin.
+    """
+
+    def __init__(self, points: Float, directions: Float, bins: int = 256) -> None:
+        self.points = np.ascontiguousarray(points, np.float64)
+        self.directions = np.ascontiguousarray(directions, np.float64)
+        k = len(self.points)
+        self.origin = self.points.mean(axis=0) if k else np.zeros(2)
+        nx, ny = self.directions[:, 1].copy(), -self.directions[:, 0]
+        theta = np.arctan2(ny, nx)
+        flip = theta < 0
+        theta = np.where(flip, theta + np.pi, theta)
+        sign = np.where(flip, -1.0, 1.0)
+        q = self.points - self.origin
+        rho = sign * (nx * q[:, 0] + ny * q[:, 1])
+        self.width = np.pi / bins
+        b = np.minimum(np.floor(theta / self.width).astype(np.int64), bins - 1)
+        self.order = np.lexsort((rho, b))
+        span = float(np.abs(rho).max()) if k else 0.0
+        self.stride = 2.0 * span + 4.0 + 1.0                 # keys of two bins never overlap
+        self.key = b[self.order] * self.stride + rho[self.order]
+        mid = (np.arange(bins) + 0.5) * self.width
+        self.mid = np.stack([np.cos(mid), np.sin(mid)], 1)
+        self.base = np.arange(bins) * self.stride
+        self.span = span
+
+    def near(self, c: Float, radius: float) -> Int:
+        """Ascending indices of the lines within ``radius`` of ``c`` (as ``line_distances_2d``)."""
+        if not len(self.points):
+            return np.zeros(0, np.int64)
+        q = np.asarray(c, np.float64)[:2] - self.origin
+        slack = radius + float(np.hypot(*q)) * 0.5 * self.width
+        slack = slack * (1 + 1e-9) + 1e-12 * (1.0 + self.span + float(np.hypot(*q)))
+        if slack >= 0.5 * self.stride - 1.0:                 # a huge radius: every line
+            cand = np.arange(len(self.points))
+        else:                                             # numba: the ranges, sorted, then measured
+            from houghcore.detectors._kernels import near_lines
+
+            return near_lines(self.key, self.order, self.base, self.mid, q, slack, self.points, self.directions,
+                              np.asarray(c, np.float64)[:2], float(radius))
+        return cand[line_distances_2d(self.points[cand], self.directions[cand], c) <= radius]
+
+
 def robust_centre_2d(points: Float, directions: Float, start: Float, *, scale: float,
                      iterations: int = 8) -> Float:
     """Reweighted least-squares point of 2-D lines (unit ``directions``), from ``start``.
@@ -86,20 +140,11 @@ def robust_centre_2d(points: Float, directions: Float, start: Float, *, scale: f
     Each round solves ``sum w_i n_i n_i^T x = sum w_i n_i n_i^T p_i`` (``n_i`` normal to line
     ``i``) about the current point; lines farther than ``max(2.5 sigma, scale)`` get no weight
     (sigma from the median distance), as :func:`houghcore.detectors.sphere.robust_line_center` in 3-D.
+    Compiled (:func:`houghcore.detectors._kernels.robust_centre`): it runs at every circle peak.
     """
-    c = np.asarray(start, np.float64)
-    n = np.stack([-directions[:, 1], directions[:, 0]], axis=1)
-    for _ in range(iterations):
-        dist = line_distances_2d(points, directions, c)
-        w = (dist <= max(2.5 * MAD_TO_SIGMA * float(np.median(dist)), scale)).astype(np.float64)
-        A = (n * w[:, None]).T @ n
-        if w.sum() < 2 or np.linalg.eigvalsh(A)[0] <= 1e-9 * np.trace(A):
-            break                                     # (nearly) parallel lines: no point
-        x = np.linalg.solve(A, (n * (w * np.einsum("ij,ij->i", n, points - c))[:, None]).sum(axis=0))
-        c = c + x
-        if np.linalg.norm(x) < 1e-9 * scale:
-            break
-    return c
+    from houghcore.detectors._kernels import robust_centre
+
+    return robust_centre(points, directions, start, scale, iterations, 2.5 * MAD_TO_SIGMA)   # numba, one call
 
 
 def radius_histogram(distances: Float, weights: Float, *, bin_size: float) -> tuple[Float, Float, Int]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from houghcore.detectors._axial_fit import axial_fit
 from houghcore.detectors.directions import fold
-from houghcore.model.frames import plane_basis
 from houghcore.typed import Float, Points
 from houghcore.vote.normals import FaceFrames
 
@@ -30,55 +30,33 @@ def fit_torus_points(points: Points, *, init: tuple, weights: Float | None = Non
     tilt (2) and both radii, in centred and scaled coordinates; ``weights`` multiply the
     residuals' squares.
     """
-    from scipy.optimize import least_squares
-
-    p = np.asarray(points, np.float64)
-    if len(p) < 7:
-        raise ValueError(f"a torus fit needs at least 7 points, got {len(p)}")
-    pw = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
-    if len(p) > max_points:
-        stride = int(np.ceil(len(p) / max_points))
-        p, pw = p[::stride], pw[::stride]
-    mid = p.mean(axis=0)
-    unit = float(np.sqrt(((p - mid) ** 2).sum(axis=1).mean())) or 1.0
-    q = (p - mid) / unit
-    sw = np.sqrt(pw / pw.mean())
-    a0 = np.asarray(init[1], np.float64) / np.linalg.norm(init[1])
-    u, v = plane_basis(a0)
+    fit = axial_fit(points, weights, init[1], minimum=7, max_points=max_points, what="torus")
+    q, sw = fit.q, fit.root_weights
 
     def unpack(x):
-        a = a0 + x[3] * u + x[4] * v
-        return x[:3], a / np.linalg.norm(a), x[5], x[6]
+        a, _ = fit.axis(x)
+        return x[:3], a, x[5], x[6]
 
     def fun(x):
         return sw * torus_residuals(q, *unpack(x))
 
     def jac(x):
         c, a, big, _ = unpack(x)
-        norm = np.linalg.norm(a0 + x[3] * u + x[4] * v)
-        d = q - c
-        t = d @ a
-        radial = d - t[:, None] * a
-        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-300)
-        rh = radial / rho[:, None]
+        d, t, rho, rh = fit.axial(c, a)
         dist = np.maximum(np.hypot(rho - big, t), 1e-300)
         g0, g1 = (rho - big) / dist, t / dist
         J = np.empty((len(q), 7))
         J[:, :3] = -(g0[:, None] * rh + g1[:, None] * a)
-        for col, e in ((3, u), (4, v)):
-            de = (e - (e @ a) * a) / norm
+        for col, de in fit.tilts(a, fit.axis(x)[1]):
             J[:, col] = g0 * (-t * (rh @ de)) + g1 * (d @ de)
         J[:, 5] = -g0
         J[:, 6] = -1.0
         return J * sw[:, None]
 
-    x0 = np.concatenate([(np.asarray(init[0], np.float64) - mid) / unit, [0.0, 0.0, init[2] / unit, init[3] / unit]])
-    fs = 1e-2 if f_scale is None else max(f_scale / unit, 1e-9)
-    res = least_squares(fun, x0, jac=jac, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=50)
-    c, a, big, small = unpack(res.x)
+    c, a, big, small = unpack(fit.solve(fun, jac, fit.start(init[0], init[2] / fit.unit, init[3] / fit.unit), f_scale))
     small = abs(small)
-    rms = float(np.sqrt(np.average(torus_residuals(q, c, a, big, small) ** 2, weights=pw))) * unit
-    return c * unit + mid, fold(a), float(big * unit), float(small * unit), rms
+    rms = fit.rms(torus_residuals(q, c, a, big, small))
+    return c * fit.unit + fit.mid, fold(a), float(big * fit.unit), float(small * fit.unit), rms
 
 
 def torus_cosines(frames: FaceFrames, c: Float, a: Float, big: float) -> Float:

@@ -1,0 +1,83 @@
+"""What the robust refits of the axial surfaces (cones, tori) share: the points thinned, centred
+and scaled, the axis as a tilt of its first guess, the axial coordinates of the points, and
+one soft-L1 least-squares solve (scipy).
+
+A fit's parameters are ``x = (point (3), tilt (2), shape ...)``: a point of the axis (the
+apex, the centre) in the fit's coordinates, the axis ``a0 + x[3] u + x[4] v`` normalised
+(``u, v`` across the first guess ``a0``), then the surface's own parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houghcore.model.frames import plane_basis
+from houghcore.typed import Float, Points
+
+
+@dataclass(frozen=True)
+class AxialFit:
+    """The points of one fit in its coordinates (``(p - mid) / unit``), their weights."""
+
+    q: Points
+    weights: Float
+    root_weights: Float  # sqrt of the weights over their mean: what multiplies the residuals
+    mid: Float
+    unit: float
+    a0: Float
+    u: Float
+    v: Float
+
+    def axis(self, x) -> tuple[Float, float]:
+        """The unit axis of the parameters ``x`` and the norm it was divided by."""
+        a = self.a0 + x[3] * self.u + x[4] * self.v
+        norm = float(np.linalg.norm(a))
+        return a / norm, norm
+
+    def axial(self, point: Float, a: Float) -> tuple[Points, Float, Float, Points]:
+        """Each point from ``point``: the offset, its height along ``a``, its distance from the
+        axis (at least 1e-300) and the unit radial direction."""
+        d = self.q - point
+        t = d @ a
+        radial = d - t[:, None] * a
+        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-300)
+        return d, t, rho, radial / rho[:, None]
+
+    def tilts(self, a: Float, norm: float):
+        """``(column, d a / d x[column])`` of the two tilt parameters."""
+        return [(col, (e - (e @ a) * a) / norm) for col, e in ((3, self.u), (4, self.v))]
+
+    def start(self, point, *shape: float) -> Float:
+        """The parameters of a first guess: ``point`` in fit coordinates, no tilt, ``shape``."""
+        return np.concatenate([(np.asarray(point, np.float64) - self.mid) / self.unit, [0.0, 0.0, *shape]])
+
+    def solve(self, fun, jac, x0: Float, f_scale: float | None) -> Float:
+        """Soft-L1 least squares (``f_scale`` in mesh units; default 1 % of the spread)."""
+        from scipy.optimize import least_squares
+
+        fs = 1e-2 if f_scale is None else max(f_scale / self.unit, 1e-9)
+        return least_squares(fun, x0, jac=jac, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=50).x
+
+    def rms(self, residuals: Float) -> float:
+        """Weighted RMS of residuals in fit coordinates, in mesh units."""
+        return float(np.sqrt(np.average(residuals**2, weights=self.weights))) * self.unit
+
+
+def axial_fit(points: Points, weights: Float | None, axis: Float, *, minimum: int, max_points: int,
+              what: str) -> AxialFit:
+    """The fit's points: at least ``minimum`` (else ValueError), at most ``max_points`` (an even
+    stride), centred on their mean and scaled to unit RMS spread; ``axis`` the first guess."""
+    p = np.asarray(points, np.float64)
+    if len(p) < minimum:
+        raise ValueError(f"a {what} fit needs at least {minimum} points, got {len(p)}")
+    pw = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
+    if len(p) > max_points:
+        stride = int(np.ceil(len(p) / max_points))
+        p, pw = p[::stride], pw[::stride]
+    mid = p.mean(axis=0)
+    unit = float(np.sqrt(((p - mid) ** 2).sum(axis=1).mean())) or 1.0
+    a0 = np.asarray(axis, np.float64) / np.linalg.norm(axis)
+    u, v = plane_basis(a0)
+    return AxialFit((p - mid) / unit, pw, np.sqrt(pw / pw.mean()), mid, unit, a0, u, v)
