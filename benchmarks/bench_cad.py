@@ -48,7 +48,8 @@ def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
     import trimesh
 
     from houghcore.assess.error import compare_meshes
-    from houghcore.detectors.engine import all_kinds, run
+    from houghcore.detectors.engine import run
+    from houghcore.detectors.protocol import all_kinds
     from houghcore.model.decode import decoded_model
     from houghcore.pipeline import Parameters, simplify, table_row
 

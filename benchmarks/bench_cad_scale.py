@@ -122,7 +122,8 @@ def _kinds(count: Counter) -> str:
 
 
 def measure(mesh, budget: float, objective: str) -> tuple:
-    from houghcore.detectors.engine import all_kinds, run
+    from houghcore.detectors.engine import run
+    from houghcore.detectors.protocol import all_kinds
     from houghcore.pipeline import Parameters
 
     w0, c0 = time.perf_counter(), time.process_time()

@@ -35,7 +35,7 @@ from houghcore.assess.baseline import baseline_error  # noqa: E402
 from houghcore.assess.error import hausdorff
 from houghcore.assess.sampling import surface_samples
 from houghcore.closest import point_to_mesh_distance
-from houghcore.detectors.engine import run  # noqa: E402
+from houghcore.detectors.engine import run
 from houghcore.io.export import obj_text
 from houghcore.io.load import load_mesh
 from houghcore.pipeline import Parameters, simplify  # noqa: E402

@@ -10,7 +10,7 @@ accumulator volume and peaks; then, for each of ``--moves`` cube sizes, the seco
 moment the slider's value is set (a release: the 150 ms debounce included, as a user feels
 it) to the end of the render that shows the new volume. Goal (issue 5): under 1 s on 1 M
 faces. The votes are always exact; what the view reduces is what it draws (at most
-``app.controllers.jobs.MAX_LINES`` normals, ``app.views.scene.view.MAX_CUBES`` cubes, a decimated copy of a
+``app.jobs.MAX_LINES`` normals, ``app.scene_view.MAX_CUBES`` cubes, a decimated copy of a
 mesh over 200 k faces while interacting). On such a mesh the new volume is drawn as soon as
 its votes are cast, before the engine has its candidates: "full mesh again" is then the time
 to the candidates and the full mesh on screen (idle). ``--startup MESH`` measures the start-up
@@ -233,6 +233,7 @@ def main() -> None:
         clock = FrameClock(win.scene, shown=lambda: win.controller.loaded is not None)
         win.show()
         from app import demo
+
         first_mesh = args.startup or demo.demo_path()
         win.controller.open(first_mesh)
         wait(app, lambda: clock.frame_size is not None and win.state.peaks)

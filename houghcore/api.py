@@ -75,10 +75,10 @@ def detect(mesh: Mesh, kinds="sphere", *, max_error: float | None = None, object
     mesh : Mesh
     kinds : str or sequence of str
         ``"sphere"`` (the paper's), a comma list or sequence of kinds, or ``"all"``
-        (:func:`houghcore.detectors.engine.all_kinds`).
+        (:func:`houghcore.detectors.protocol.all_kinds`).
     max_error : float, optional
         The error budget as a fraction of the bounding-box diagonal (default
-        :data:`houghcore.detectors.engine.DEFAULT_MAX_ERROR`).
+        :data:`houghcore.detectors.protocol.DEFAULT_MAX_ERROR`).
     objective : {"bytes", "coverage"}
         ``"bytes"``: every primitive makes the file smaller; ``"coverage"``: every primitive
         within the budget, the most faces first.
@@ -101,7 +101,7 @@ def detect(mesh: Mesh, kinds="sphere", *, max_error: float | None = None, object
     >>> [(p.kind, round(p.radius, 2)) for p in result.primitives]
     [('sphere', 2.0)]
     """
-    from houghcore.detectors.engine import check_kinds
+    from houghcore.detectors.protocol import check_kinds
 
     params = Parameters(kinds=check_kinds(kinds), max_error=max_error, objective=objective, **parameters)
     return run(mesh, params)

@@ -46,15 +46,15 @@ class Parameters:
     area_weighted : bool
         Votes weighted by face area instead of 1 per face.
     kinds : tuple of str
-        Primitive kinds (:func:`houghcore.detectors.engine.all_kinds`); default the paper's spheres.
+        Primitive kinds (:func:`houghcore.detectors.protocol.all_kinds`); default the paper's spheres.
     max_error : float, optional
         The error budget, a fraction of the bounding-box diagonal: no primitive is taken
         whose own Hausdorff error exceeds it, and a primitive takes every connected face
-        within it (:mod:`houghcore.detectors.regions`). None: :data:`houghcore.detectors.engine.DEFAULT_MAX_ERROR`.
+        within it (:mod:`houghcore.detectors.regions`). None: :data:`houghcore.detectors.protocol.DEFAULT_MAX_ERROR`.
     objective : str
         ``"bytes"`` (default, the paper's): a primitive must make the file smaller, the
         largest saving first; ``"coverage"``: every primitive within the budget, the most
-        faces first (:data:`houghcore.detectors.engine.OBJECTIVES`).
+        faces first (:data:`houghcore.detectors.protocol.OBJECTIVES`).
     """
 
     cell_size: float | None = None
@@ -74,7 +74,7 @@ class Parameters:
 
     def as_dict(self) -> dict:
         """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal)."""
-        from houghcore.detectors.engine import budget_of
+        from houghcore.detectors.protocol import budget_of
 
         d = asdict(self)
         d["sphere"] = asdict(self.sphere)

@@ -44,7 +44,7 @@ def test_the_readme_snippet_runs_as_written(tmp_path, monkeypatch):
 def test_table_counts_the_model_as_the_cli_does(tmp_path):
     can = _can_stl(tmp_path / "part.stl")
     mesh = houghcore.load_mesh(tmp_path / "part.stl")
-    row = houghcore.table(houghcore.simplify(mesh, houghcore.detectors(mesh, kinds="all")))
+    row = houghcore.table(houghcore.simplify(mesh, houghcore.detect(mesh, kinds="all")))
     assert (row.before.faces, row.after.faces) == (len(can.faces), 0)
     assert row.before.vertices == len(can.vertices)           # the soup welded back to the can's vertices
 
@@ -52,14 +52,14 @@ def test_table_counts_the_model_as_the_cli_does(tmp_path):
 def test_primitives_chosen_by_hand_simplify_too():
     ball = synthetic.icosphere(radius=2.0, subdivisions=3)
     mesh = houghcore.from_arrays(ball.vertices, ball.faces)
-    found = houghcore.detectors(mesh)
+    found = houghcore.detect(mesh)
     assert houghcore.simplify(mesh, list(found.primitives)).primitives == found.primitives
     assert len(houghcore.simplify(mesh, []).faces) == mesh.n_faces
 
 
 def test_import_loads_the_api_only_on_first_use():
     code = ("import sys, houghcore\nbefore = 'houghcore.api' in sys.modules or 'numba' in sys.modules\n"
-            "houghcore.detectors\nprint(before, 'houghcore.api' in sys.modules)")
+            "houghcore.detect\nprint(before, 'houghcore.api' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.split() == ["False", "True"], out.stderr
 

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from houghcore.cli.main import main
-from houghcore.detectors.engine import budget_of, run
+from houghcore.detectors.engine import run
+from houghcore.detectors.protocol import budget_of
 from houghcore.io.load import load_mesh, mesh_stats
 from houghcore.pipeline import Parameters, simplify, table_row
 

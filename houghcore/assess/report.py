@@ -180,7 +180,7 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
 def report_text(rows, sections, params) -> str:
     """report.md: the parameters, Table I over ``rows`` and the mesh sections."""
     from houghcore.assess.metrics import format_table
-    from houghcore.detectors.engine import budget_of
+    from houghcore.detectors.protocol import budget_of
 
     kinds = ", ".join(params.kinds)
     bound = f"{100 * budget_of(params):g} % of the diagonal per primitive"

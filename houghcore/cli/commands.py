@@ -52,7 +52,7 @@ def _detection_json(mesh, result) -> dict:
          "degenerate_faces": ctx.frames.n_degenerate, "triangulated_polygons": mesh.triangulated}
     if d["grids"]:
         d["grid"] = d["grids"][-1] if len(d["grids"]) > 1 else d["grids"][0]
-    from houghcore.detectors.engine import all_kinds
+    from houghcore.detectors.protocol import all_kinds
 
     for kind in all_kinds():                      # every kind's list, empty when not asked for
         d[PLURALS.get(kind, kind + "s")] = [_primitive_json(p) for p in prims if p.kind == kind]
@@ -232,7 +232,7 @@ def cmd_table(args, out) -> int:
     results = _run_tasks(run_table_task, items, args, "table")
     out.write(format_table([r.value for r in results if r.ok], args.format))
     if args.format == "md":
-        from houghcore.detectors.engine import budget_of
+        from houghcore.detectors.protocol import budget_of
 
         print(f"\nBudget: {100 * budget_of(_params(args)):g} % of the bounding-box diagonal per primitive.", file=out)
     return EXIT_USAGE if any(not r.ok for r in results) else 0

@@ -38,7 +38,7 @@ def _positive_int(text: str) -> int:
 
 
 def _kinds(text: str) -> tuple:
-    from houghcore.detectors.engine import all_kinds, check_kinds
+    from houghcore.detectors.protocol import all_kinds, check_kinds
 
     try:
         return check_kinds(text)
@@ -64,7 +64,7 @@ def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None
 
 
 def _detect_options(p: argparse.ArgumentParser) -> None:
-    from houghcore.detectors.engine import DEFAULT_MAX_ERROR
+    from houghcore.detectors.protocol import DEFAULT_MAX_ERROR
 
     _grid_options(p)
     p.add_argument("--kinds", type=_kinds, default=("sphere",), metavar="KIND,...",

@@ -13,6 +13,9 @@ import numpy as np
 
 from houghcore.typed import Faces, Float, Int
 
+#: The median absolute deviation times this is the standard deviation of normal noise.
+MAD_TO_SIGMA = 1.4826
+
 
 def used_vertices(faces: Faces, which: Int, n_vertices: int) -> Int:
     """Indices of the vertices the faces ``which`` use, ascending."""

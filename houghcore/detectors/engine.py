@@ -38,111 +38,51 @@ The paper's path is this loop with ``kinds=("sphere",)`` at one cube size.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
-from houghcore.typed import Bool, Int
 from houghcore._blas import with_one_blas_thread
+from houghcore.detectors.protocol import (
+    DEFAULT_MAX_ERROR,
+    OBJECTIVES,
+    Detector,
+    Shape,
+    all_kinds,
+    budget_of,
+    check_kinds,
+    objective_of,
+    register,
+    registered,
+)
+from houghcore.typed import Bool
 
-#: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).
-DEFAULT_MAX_ERROR = 0.005
 #: Most primitives one run takes.
 MAX_STEPS = 512
+
+
 #: Samples of a candidate's own Hausdorff error.
 ERROR_SAMPLES = 2000
+
+
 #: A candidate needs at least this many faces.
 MIN_FACES = 3
+
+
 #: A kind with no candidate left looks again once this fraction of the faces it last looked
 #: at has been taken by the others (see :meth:`EngineState.accept`).
 LOOK_AGAIN = 0.25
+
+
 #: The smallest region of the objective ``coverage``: a wall of two triangles is a plane too.
 MIN_FACES_COVERAGE = 2
+
+
 #: Tolerances (times the budget) the region is decided with until the error is within it.
 SHRINK = (1.0, 0.95, 0.8)
+
+
 #: Two candidates sharing more than this fraction of the smaller one's faces are one.
 OVERLAP = 0.5
-
-
-class Detector(Protocol):
-    """A primitive kind's detector.
-
-    ``kind`` names it; ``refresh_on_accept`` (default False) asks for a new proposal after
-    each of its candidates is accepted, not only when they run out. ``propose(context, active)``
-    returns primitives (with ``faces`` and a JSON-ready ``info`` holding the provenance) on
-    the ``active`` faces. An optional ``rest(context, active)`` proposes, with the objective
-    ``coverage``, what is left when no kind's ``propose`` finds anything more.
-    """
-
-    kind: str
-
-    def propose(self, context: "Context", active: Bool) -> list: ...
-
-
-_REGISTRY: dict = {}
-
-
-def register(detector):
-    """Register a detector for its kind (once; the last registration of a kind wins)."""
-    _REGISTRY[detector.kind] = detector
-    return detector
-
-
-def registered() -> dict:
-    """Kind -> detector, in registration order (the tie-break order of the ranking)."""
-    from houghcore.detectors import registry as detectors  # noqa: F401  (registers the built-in kinds)
-
-    return dict(_REGISTRY)
-
-
-def all_kinds() -> tuple:
-    return tuple(registered())
-
-
-def check_kinds(kinds) -> tuple:
-    """``kinds`` as a tuple of registered kinds; ``"all"`` means every kind the engine has."""
-    known = all_kinds()
-    if isinstance(kinds, str):
-        kinds = known if kinds == "all" else tuple(k.strip() for k in kinds.split(",") if k.strip())
-    kinds = tuple(dict.fromkeys(kinds))
-    bad = [k for k in kinds if k not in known]
-    if bad or not kinds:
-        raise ValueError(f"kinds must be some of {', '.join(known)} (or all), got {', '.join(map(str, kinds)) or 'none'}")
-    return kinds
-
-
-#: What the run maximises. ``bytes`` (the paper's simplification): a candidate must make the
-#: written file smaller, best saving first. ``coverage`` (shape detection, as a RANSAC
-#: detector): every candidate within the budget is taken, the most faces first, even one that
-#: costs a few bytes more than its triangles (a small fillet whose every vertex a neighbour's
-#: loop keeps); the bytes are still counted and reported.
-OBJECTIVES = ("bytes", "coverage")
-
-
-def objective_of(params) -> str:
-    """The objective of ``params`` (``bytes`` when it has none), checked."""
-    obj = getattr(params, "objective", "bytes")
-    if obj not in OBJECTIVES:
-        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {obj!r}")
-    return obj
-
-
-def budget_of(params) -> float:
-    """The error budget of ``params`` as a fraction of the diagonal (the default when unset)."""
-    e = DEFAULT_MAX_ERROR if params.max_error is None else float(params.max_error)
-    if not (e > 0 and np.isfinite(e)):
-        raise ValueError(f"max_error must be a positive fraction of the diagonal, got {params.max_error}")
-    return e
-
-
-class Shape(Protocol):
-    """What the engine reads of a primitive: its kind and the input faces it replaces."""
-
-    @property
-    def kind(self) -> str: ...
-
-    @property
-    def faces(self) -> Int: ...
 
 
 @dataclass(frozen=True)
@@ -298,7 +238,7 @@ class Context:
     def order_key(self, c: Candidate) -> tuple:
         """The ranking: the largest saving first (objective ``bytes``) or the most faces
         first (``coverage``); then the kinds' registration order, the first face, the count."""
-        order = list(_REGISTRY)
+        order = list(registered())
         first = -c.bytes_saved if self.objective == "bytes" else -len(c.faces)
         return (first, order.index(c.kind) if c.kind in order else len(order), -c.bytes_saved, int(c.faces[0]),
                 len(c.faces))

@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houghcore.detectors._assign import (
+    MAD_TO_SIGMA,
     compact_faces,
     connected_patches,
     quantile,
@@ -46,10 +47,11 @@ from houghcore.detectors._assign import (
     vertex_areas,
     weighted_median,
 )
-from houghcore.detectors._inputs import check_options, local_inputs
+from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._kernels import follow_patch, touching_faces
-from houghcore.detectors.directions import DirectionGrid, direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.detectors.sphere import MAD_TO_SIGMA
+from houghcore.detectors._options import DirectionOptions
+from houghcore.detectors.directions import DirectionGrid, direction_grid, direction_peaks, smooth_directions
+from houghcore.detectors.flat import flat_patches, mean_direction
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Plane
 from houghcore.typed import Bool, Faces, Float, Int, Points
@@ -62,25 +64,18 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class PlaneOptions:
-    """Tuning of the plane step; lengths are fractions of the scene's bounding-box diagonal.
+class PlaneOptions(DirectionOptions):
+    """Tuning of the plane step, beside :class:`~houghcore.detectors._options.DirectionOptions`'s;
+    lengths are fractions of the scene's bounding-box diagonal.
 
     Parameters
     ----------
-    directions : int
-        Size of the direction grid.
-    smoothing : float
-        Gaussian width of the direction votes, in grid spacings.
-    peak_separation : float
-        Degrees between direction peaks.
     direction_candidates : int
         Direction peaks tried per round.
     band : float
         Degrees: faces within this angle of a peak direction vote for offsets.
     offset_bin : float
         Width of the offset histogram's bins.
-    min_faces : int
-        A plane must replace at least this many faces.
     tolerance_sigmas, min_tolerance : float
         Distance tolerance: this many robust standard deviations, at least ``min_tolerance``.
     min_angle, max_angle : float
@@ -92,23 +87,15 @@ class PlaneOptions:
         (:func:`plane_flatness`).
     """
 
-    directions: int = 4096
-    smoothing: float = 1.0
-    peak_separation: float = 6.0
     direction_candidates: int = 16
     band: float = 15.0
     offset_bin: float = 1e-3
-    min_faces: int = 8
-    tolerance_sigmas: float = 3.0
     min_tolerance: float = 1e-4
     min_angle: float = 3.0
     max_angle: float = 20.0
     iterations: int = 5
     max_rounds: int = 16
     max_flatness: float = 2.0
-
-    def __post_init__(self) -> None:
-        check_options(self)
 
 
 @dataclass(frozen=True)
@@ -331,7 +318,7 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
         peaks = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.direction_candidates)
         found = 0
         for d0, peak_votes in zip(peaks.directions, peaks.votes):
-            n0 = _mean_direction(local, voting, d0, np.radians(2 * opt.peak_separation))
+            n0 = mean_direction(local, voting, d0, np.radians(2 * opt.peak_separation))
             if n0 is None:
                 continue
             cand = voting[np.abs(local.normals[voting] @ n0) >= np.cos(np.radians(opt.band))]
@@ -371,61 +358,3 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
         if not found:
             break
     return fits
-
-
-def _mean_direction(frames: FaceFrames, faces: Int, d0: Float, radius: float) -> Float | None:
-    """Area-weighted mean of the normals (or their opposites) within ``radius`` of ``+-d0``."""
-    near = faces[np.abs(frames.normals[faces] @ d0) >= np.cos(radius)]
-    if len(near) == 0:
-        return None
-    folded = frames.normals[near] * np.sign(frames.normals[near] @ d0)[:, None]
-    n = (folded * frames.areas[near, None]).sum(axis=0)
-    norm = np.linalg.norm(n)
-    return fold(n / norm) if norm > 0 else None
-
-
-def flat_patches(frames: FaceFrames, adjacency, free: Bool, *, max_turn: float = 5.0, min_faces: int = 2) -> list[Plane]:
-    """Planes of the flat patches among the ``free`` faces, largest area first.
-
-    A flat patch is a connected set of faces (across shared edges, ``adjacency`` of
-    :func:`houghcore.detectors.regions.face_adjacency`) whose neighbours' normals turn by at most
-    ``max_turn`` degrees: a wall of a machined part, two triangles or two hundred. Each
-    becomes a :class:`Plane` through its area-weighted centroid with its area-weighted
-    normal; the engine then trims and grows it to the error budget. These are the planes
-    too small for a peak of the direction Hough (a pocket's short walls), proposed when
-    the objective is coverage (:data:`houghcore.detectors.engine.OBJECTIVES`).
-    """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    m = len(free)
-    rows = np.repeat(np.arange(m), np.diff(adjacency.indptr))
-    cols = adjacency.indices
-    n = frames.normals
-    keep = (free[rows] & free[cols] & frames.valid[rows] & frames.valid[cols]
-            & (np.einsum("ij,ij->i", n[rows], n[cols]) >= np.cos(np.radians(max_turn))))
-    graph = coo_matrix((np.ones(int(keep.sum())), (rows[keep], cols[keep])), shape=(m, m))
-    _, label = connected_components(graph, directed=False)
-    idx = np.flatnonzero(free & frames.valid)
-    if not len(idx):
-        return []
-    lab = label[idx]
-    counts = np.bincount(lab, minlength=label.max() + 1)
-    idx, lab = idx[counts[lab] >= min_faces], lab[counts[lab] >= min_faces]
-    if not len(idx):
-        return []
-    order = np.argsort(lab, kind="stable")
-    idx, lab = idx[order], lab[order]
-    cuts = np.flatnonzero(np.diff(lab)) + 1
-    out = []
-    for part in np.split(idx, cuts):
-        w = frames.areas[part]
-        normal = (n[part] * w[:, None]).sum(axis=0)
-        if not np.linalg.norm(normal) > 0:
-            continue
-        normal = normal / np.linalg.norm(normal)
-        centre = (frames.centroids[part] * w[:, None]).sum(axis=0) / max(w.sum(), 1e-300)
-        out.append((float(w.sum()), Plane(normal, float(normal @ centre), faces=np.sort(part),
-                                          info={"seed": "flat patch", "faces": int(len(part))})))
-    out.sort(key=lambda t: -t[0])
-    return [p for _, p in out]

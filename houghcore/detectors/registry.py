@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houghcore.detectors.engine import register
+from houghcore.detectors.protocol import register
 from houghcore.model.primitives import Sphere
 
 #: Cubes along the longest bounding-box edge of the sphere scales, coarse to fine, when the
@@ -138,8 +138,8 @@ def on_active(find, ctx, active) -> list:
     as its first hundred thousand).
     """
     from houghcore.detectors._assign import compact_faces
-    from houghcore.vote.normals import FaceFrames
     from houghcore.model.frames import frozen_faces
+    from houghcore.vote.normals import FaceFrames
 
     active = np.array(active, bool)
     k = int(active.sum())
@@ -177,9 +177,9 @@ class PlaneDetector:
         return on_active(lambda *a, **k: [f.plane for f in find_planes(*a, **k)], ctx, active)
 
     def rest(self, ctx, active) -> list:
-        """The flat patches of the faces no detector's Hough took (:func:`houghcore.detectors.plane.flat_patches`):
+        """The flat patches of the faces no detector's Hough took (:func:`houghcore.detectors.flat.flat_patches`):
         a pocket's short walls, two triangles each."""
-        from houghcore.detectors.plane import flat_patches
+        from houghcore.detectors.flat import flat_patches
 
         return flat_patches(ctx.frames, ctx.adjacency, np.array(active), min_faces=ctx.min_faces)
 

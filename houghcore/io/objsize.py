@@ -100,7 +100,7 @@ def _size_plain(faces, keep, ids, mark_ids: bool, vbytes) -> int:
     ``vt``/``vn``, in one compiled pass (integer counts: exactly the numpy expressions')."""
     kernel = _KERNELS.get("size")
     if kernel is None:                                # compiled on first use: numba is not
-        from numba import njit                        # imported with the module (houghcore --help)
+        from numba import njit  # imported with the module (houghcore --help)
 
         kernel = _KERNELS["size"] = njit(cache=True)(_size_kernel_py)
     return int(kernel(faces, keep, ids, bool(mark_ids), vbytes, _POW10))

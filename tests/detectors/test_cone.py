@@ -11,7 +11,8 @@ import pytest
 from houghcore import synthetic as S
 from houghcore.detectors.cone.detector import ConeOptions, find_cones
 from houghcore.detectors.cone.fit import fit_cone_points
-from houghcore.detectors.engine import all_kinds, run
+from houghcore.detectors.engine import run
+from houghcore.detectors.protocol import all_kinds
 from houghcore.io.load import from_arrays
 from houghcore.model.patches import sample_primitive
 from houghcore.model.primitives import Cone

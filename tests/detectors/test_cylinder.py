@@ -374,7 +374,7 @@ def _fit_cylinder_numpy(q, pw, x0, a, r, fs, iterations):
 
 @pytest.mark.parametrize("iterations", [1, 3, 50])
 def test_cylinder_gauss_newton_kernel_equals_numpy(iterations):
-    from houghcore.detectors._kernels import cylinder_gauss_newton
+    from houghcore.detectors.cylinder._kernels import cylinder_gauss_newton
 
     rng = np.random.default_rng(5)
     a = _unit([0.3, -0.2, 1.0])
@@ -391,7 +391,7 @@ def test_cylinder_gauss_newton_kernel_equals_numpy(iterations):
 
 
 def test_cylinder_terms_kernel_equals_numpy():
-    from houghcore.detectors._kernels import cylinder_terms
+    from houghcore.detectors.cylinder._kernels import cylinder_terms
     from houghcore.detectors.cylinder.fit import cylinder_cosines, cylinder_residuals
 
     scene = S.add_noise(S.combine(S.open_cylinder(C0, 0.4, 1.0, 48, 12, AXIS)), 0.01, rng=2)
@@ -489,8 +489,8 @@ def test_line_index_finds_exactly_the_lines_near_a_point():
 
 def test_robust_centre_2d_is_the_numpy_reweighted_least_squares_point():
     """The compiled rounds agree with the numpy rounds they replaced, to rounding."""
+    from houghcore.detectors._assign import MAD_TO_SIGMA
     from houghcore.detectors.cylinder.circle import line_distances_2d
-    from houghcore.detectors.sphere import MAD_TO_SIGMA
 
     def numpy_rounds(points, directions, start, scale, iterations=8):
         c = np.asarray(start, np.float64)

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
-from houghcore.detectors.engine import all_kinds, budget_of, check_kinds, run, start
+from houghcore.detectors.engine import run, start
+from houghcore.detectors.protocol import all_kinds, budget_of, check_kinds
 from houghcore.io.export import simplified_obj_text, write_obj
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objsize import ObjSizer

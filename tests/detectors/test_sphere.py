@@ -8,7 +8,8 @@ import pytest
 
 from houghcore import synthetic as S
 from houghcore.detectors.engine import run
-from houghcore.detectors.sphere import fit_sphere_points, nearest_point_to_lines, radius_curve
+from houghcore.detectors.radius import nearest_point_to_lines, radius_curve
+from houghcore.detectors.sphere import fit_sphere_points
 from houghcore.io.load import from_arrays
 from houghcore.pipeline import Parameters
 

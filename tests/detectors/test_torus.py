@@ -10,7 +10,8 @@ import pytest
 
 from houghcore import synthetic as S
 from houghcore.detectors._curvature import principal_curvatures
-from houghcore.detectors.engine import all_kinds, run
+from houghcore.detectors.engine import run
+from houghcore.detectors.protocol import all_kinds
 from houghcore.detectors.torus.detector import TorusOptions, find_tori
 from houghcore.detectors.torus.fit import fit_torus_points
 from houghcore.io.load import from_arrays, load_mesh

@@ -11,7 +11,8 @@ import trimesh
 from houghcore import synthetic as S
 from houghcore.assess.error import compare_meshes
 from houghcore.cli.main import main
-from houghcore.detectors.engine import all_kinds, run
+from houghcore.detectors.engine import run
+from houghcore.detectors.protocol import all_kinds
 from houghcore.io.export import simplified_obj_text, write_simplified
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objsize import ObjSizer

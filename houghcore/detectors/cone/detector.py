@@ -43,8 +43,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import vertex_areas, weighted_median
-from houghcore.detectors._inputs import check_options, local_inputs
+from houghcore.detectors._assign import MAD_TO_SIGMA, vertex_areas, weighted_median
+from houghcore.detectors._inputs import local_inputs
+from houghcore.detectors._options import DirectionOptions
 from houghcore.detectors.cone.axis import circle_heights, cone_axis_hough, refine_cone_axis
 from houghcore.detectors.cone.fit import cone_cosines, cone_residuals, fit_cone_points
 from houghcore.detectors.cylinder.circle import (
@@ -56,7 +57,7 @@ from houghcore.detectors.cylinder.circle import (
 )
 from houghcore.detectors.cylinder.gates import angular_span
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.detectors.sphere import MAD_TO_SIGMA, assign_faces, fit_sphere_points
+from houghcore.detectors.sphere import assign_faces, fit_sphere_points
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Cone
 from houghcore.typed import Bool, Faces, Float, Int, Points
@@ -67,13 +68,11 @@ __all__ = ["ConeFit", "ConeOptions", "cone_axis_hough", "cone_residuals", "find_
 
 
 @dataclass(frozen=True)
-class ConeOptions:
-    """Tuning of the cone step.
+class ConeOptions(DirectionOptions):
+    """Tuning of the cone step, beside :class:`~houghcore.detectors._options.DirectionOptions`'s.
 
     Parameters
     ----------
-    directions, smoothing, peak_separation : int, float, float
-        Direction grid size, Gaussian width of its votes (grid spacings), degrees between peaks.
     levels, passes : int
         Triple scales (cubes of 1/2 .. 1/2**levels of the diagonal) and passes per scale.
     axis_candidates, axis_places : int
@@ -84,10 +83,8 @@ class ConeOptions:
         Degrees: faces whose normal is within this of the circle of normals are on it.
     resolution, max_lines : int
         Cells of the 2-D line Hough along its longer side; lines voting in it.
-    min_faces : int
-    tolerance_sigmas, min_tolerance, max_tolerance : float
-        Distance tolerance: robust sigmas, at least ``min_tolerance`` and at most
-        ``max_tolerance`` times the mean radius of the faces.
+    max_tolerance : float
+        The distance tolerance is at most this times the mean radius of the faces.
     max_normal : float
         Degrees between a face normal and the cone's.
     min_patch : float
@@ -99,9 +96,6 @@ class ConeOptions:
         Voting rounds (faces taken leave between rounds).
     """
 
-    directions: int = 4096
-    smoothing: float = 1.0
-    peak_separation: float = 6.0
     levels: int = 5
     passes: int = 2
     axis_candidates: int = 4
@@ -112,8 +106,6 @@ class ConeOptions:
     resolution: int = 96
     max_lines: int = 1000
     min_faces: int = 12
-    tolerance_sigmas: float = 3.0
-    min_tolerance: float = 2e-3
     max_tolerance: float = 0.05
     max_normal: float = 25.0
     min_patch: float = 0.05
@@ -121,9 +113,6 @@ class ConeOptions:
     min_slant: float = 0.1
     min_coverage: float = 0.5
     max_rounds: int = 3
-
-    def __post_init__(self) -> None:
-        check_options(self)
 
 
 @dataclass(frozen=True)

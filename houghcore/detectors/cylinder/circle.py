@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors.sphere import MAD_TO_SIGMA
+from houghcore.detectors._assign import MAD_TO_SIGMA
 from houghcore.typed import Float, Int
 
 
@@ -54,7 +54,7 @@ def circle_hough(points: Float, directions: Float, weights: Float, *, origin: Fl
                  shape: tuple[int, int]) -> Float:
     """2-D accumulator of lines ``p_i + t d_i``: each line adds ``w_i`` to every cell it passes
     (sampled every 0.8 cell), both ways from ``p_i``. ``points``, ``directions``: (k, 2)."""
-    from houghcore.detectors._kernels import circle_votes
+    from houghcore.detectors.cylinder._kernels import circle_votes
 
     reach = cell * float(np.hypot(*shape))
     t = np.arange(-reach, reach + 0.4 * cell, 0.8 * cell)
@@ -126,7 +126,7 @@ class LineIndex:
         if slack >= 0.5 * self.stride - 1.0:                 # a huge radius: every line
             cand = np.arange(len(self.points))
         else:                                             # numba: the ranges, sorted, then measured
-            from houghcore.detectors._kernels import near_lines
+            from houghcore.detectors.cylinder._kernels import near_lines
 
             return near_lines(self.key, self.order, self.base, self.mid, q, slack, self.points, self.directions,
                               np.asarray(c, np.float64)[:2], float(radius))
@@ -139,10 +139,10 @@ def robust_centre_2d(points: Float, directions: Float, start: Float, *, scale: f
 
     Each round solves ``sum w_i n_i n_i^T x = sum w_i n_i n_i^T p_i`` (``n_i`` normal to line
     ``i``) about the current point; lines farther than ``max(2.5 sigma, scale)`` get no weight
-    (sigma from the median distance), as :func:`houghcore.detectors.sphere.robust_line_center` in 3-D.
-    Compiled (:func:`houghcore.detectors._kernels.robust_centre`): it runs at every circle peak.
+    (sigma from the median distance), as :func:`houghcore.detectors.radius.robust_line_center` in 3-D.
+    Compiled (:func:`houghcore.detectors.cylinder._kernels.robust_centre`): it runs at every circle peak.
     """
-    from houghcore.detectors._kernels import robust_centre
+    from houghcore.detectors.cylinder._kernels import robust_centre
 
     return robust_centre(points, directions, start, scale, iterations, 2.5 * MAD_TO_SIGMA)   # numba, one call
 

@@ -50,9 +50,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors._assign import connected_patches, quantile, vertex_areas, weighted_median
-from houghcore.detectors._inputs import check_options, local_inputs
-from houghcore.detectors._kernels import cylinder_terms
+from houghcore.detectors._assign import MAD_TO_SIGMA, quantile, vertex_areas, weighted_median
+from houghcore.detectors._inputs import local_inputs
+from houghcore.detectors._options import DirectionOptions
+from houghcore.detectors.cylinder._kernels import cylinder_terms
 from houghcore.detectors.cylinder.axis import AxisVotes, direction_hough, refine_axis
 from houghcore.detectors.cylinder.circle import (
     CircleVotes,
@@ -60,14 +61,12 @@ from houghcore.detectors.cylinder.circle import (
     RadiusHistogram,
     circle_hough,
     circle_peaks,
-    line_distances_2d,
-    radius_histogram,
-    robust_centre_2d,
 )
 from houghcore.detectors.cylinder.fit import fit_cylinder_points
 from houghcore.detectors.cylinder.gates import passes_gates
+from houghcore.detectors.cylinder.seeds import circle_grid, may_hold, radius_seeds
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.detectors.sphere import MAD_TO_SIGMA, assign_faces, orientation
+from houghcore.detectors.sphere import assign_faces, orientation
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Cylinder
 from houghcore.typed import Bool, Faces, Float, Int, Points
@@ -77,13 +76,12 @@ __all__ = ["CylinderOptions", "CylinderFit", "find_cylinders"]
 
 
 @dataclass(frozen=True)
-class CylinderOptions:
-    """Tuning of the cylinder step; the defaults hold for every mesh the tests build.
+class CylinderOptions(DirectionOptions):
+    """Tuning of the cylinder step, beside :class:`~houghcore.detectors._options.DirectionOptions`'s;
+    the defaults hold for every mesh the tests build.
 
     Parameters
     ----------
-    directions, smoothing, peak_separation : int, float, float
-        Direction grid size, Gaussian width of its votes (grid spacings), degrees between peaks.
     levels, pairs : int
         Pair scales (cubes of 1/2 .. 1/2**levels of the diagonal) and pairing passes per scale.
     axis_candidates : int
@@ -94,7 +92,7 @@ class CylinderOptions:
         Circle accumulator cells along its longer side (at least; finer when the smallest
         radius needs it); circle peaks in a row that were fitted and hold no cylinder before
         an axis is left; peaks in a row that cannot hold one (too few lines, or lines of too
-        few directions, :func:`_may_hold`) before an axis is left; lines voting in it (a
+        few directions, :func:`may_hold`) before an axis is left; lines voting in it (a
         regular subset of the band's faces beyond that).
     min_radius_ratio, max_radius_ratio, cells_per_radius, max_cells : float, float, float, int
         Radii looked for, as fractions of the part's extent across the axis: the accumulator
@@ -103,10 +101,6 @@ class CylinderOptions:
         along a side).
     min_ratio : float
         Circle peaks below this fraction of the band's first peak are not tried.
-    min_faces : int
-        A cylinder must replace at least this many faces.
-    tolerance_sigmas, min_tolerance : float
-        Distance tolerance: robust sigmas, at least ``min_tolerance * r``.
     min_angle, max_angle : float
         Degrees, bounds of the allowed angle between a face normal and the radial direction.
     min_patch : float
@@ -124,9 +118,6 @@ class CylinderOptions:
         assigned area over the area ``arc * r * (h1 - h0)`` the primitive claims.
     """
 
-    directions: int = 4096
-    smoothing: float = 1.0
-    peak_separation: float = 6.0
     levels: int = 6
     pairs: int = 2
     axis_candidates: int = 12
@@ -141,8 +132,6 @@ class CylinderOptions:
     max_empty: int = 64
     max_lines: int = 3000
     min_faces: int = 6
-    tolerance_sigmas: float = 3.0
-    min_tolerance: float = 2e-3
     min_angle: float = 15.0
     max_angle: float = 45.0
     min_patch: float = 0.05
@@ -155,9 +144,6 @@ class CylinderOptions:
     max_radius: float = 1.0
     max_tolerance: float = 0.08
     min_coverage: float = 0.5
-
-    def __post_init__(self) -> None:
-        check_options(self)
 
 
 @dataclass(frozen=True)
@@ -215,91 +201,12 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     return x0, a, r, assigned, tol, angle, sign
 
 
-def _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index=None, n_vertices=None):
-    """Seeds about one circle-Hough peak ``c2``: yields ``(x0, r0, seed faces, radii)``.
-
-    The peak is refined to the least-squares point of the lines through it; the distances to
-    it of those lines' faces vote in a radius histogram, whose peaks (coaxial walls) seed.
-    ``index``, the :class:`~houghcore.detectors.cylinder.circle.LineIndex` of ``(p2, d2)``, finds the
-    lines near a point without measuring every line (the same lines); ``n_vertices`` is the
-    mesh's (default: the faces' largest vertex index + 1).
-    """
-    n_vertices = int(ff.max()) + 1 if n_vertices is None else n_vertices
-    index = LineIndex(p2, d2) if index is None else index
-    near = index.near(c2, 4 * cell)
-    if len(near) < 2:
-        return
-    c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
-    if np.linalg.norm(c3 - c2) > 1.5 * cell:          # moved off: the lines near it are others
-        hit = index.near(c3, 2.5 * cell)
-    else:
-        hit = near[line_distances_2d(p2[near], d2[near], c3) <= 2.5 * cell]
-    rho = np.linalg.norm(p2[hit] - c3[:2], axis=1)
-    bin_size = 0.25 * cell                            # distances are precise: coaxial walls stay apart
-    centers, votes, peaks = radius_histogram(rho, w2[hit], bin_size=bin_size)
-    for k in peaks[:3]:
-        seed = band[hit[np.abs(rho - centers[k]) <= 2.0 * bin_size]]
-        seed = seed[alive[seed]]
-        if len(seed) < opt.min_faces:
-            continue
-        # lines of faces far apart meet at one centre too (a grid of pockets, holes in a row,
-        # the two ends of a bore): each connected patch of the seed is a seed of its own
-        label = connected_patches(ff[seed], n_vertices)   # labelled in the faces' order: as on their own vertices
-        sizes = np.bincount(label)
-        for p in np.argsort(-sizes, kind="stable")[:2]:
-            if sizes[p] < opt.min_faces:
-                break
-            part = seed[label == p]
-            if not _turns(loc.normals[part] @ u, loc.normals[part] @ w_, opt):
-                continue                              # a flat patch: its lines only cross here
-            x0 = c3[0] * u + c3[1] * w_ + float(np.median(loc.centroids[part] @ a)) * a
-            yield x0, float(centers[k]), part, RadiusHistogram(centers, votes)
-
-
-def _turns(du, dv, opt) -> bool:
-    """Whether 2-D directions ``(du, dv)`` turn by at least ``min_arc`` in three directions
-    or more (a cylinder's normals do; the lines of two flat walls meet in two)."""
-    phi = np.sort(np.arctan2(dv, du))
-    if len(phi) < 3:
-        return False
-    gaps = np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi]))
-    return (float(np.degrees(2 * np.pi - gaps.max())) >= opt.min_arc
-            and int((gaps > np.radians(0.5)).sum()) >= 3)
-
-
-def _may_hold(p2, d2, alive, c2, cell, opt, index=None) -> bool:
-    """Whether a circle peak can seed a cylinder at all, before any fit: at least
-    ``min_faces`` live lines pass within 2.5 cells of it, and they turn (:func:`_turns`).
-    ``index`` as in :func:`_radius_seeds`."""
-    near = (LineIndex(p2, d2) if index is None else index).near(c2, 2.5 * cell)
-    near = near[alive[near]]
-    return len(near) >= opt.min_faces and _turns(d2[near, 0], d2[near, 1], opt)
-
-
-def _circle_grid(loc, live, band_p2, u, w_, opt):
-    """``(lo, cell, shape)`` of the circle accumulator of a band: its centroids' box across the
-    axis padded by ``max_radius_ratio`` of the part's extent (centres of partial cylinders lie
-    outside), with cells fine enough that the smallest radius the step looks for
-    (``min_radius_ratio`` of the part's extent) spans ``cells_per_radius`` of them."""
-    part = np.stack([loc.centroids[live] @ u, loc.centroids[live] @ w_], 1)
-    part_ext = float(max(np.ptp(part, axis=0))) or 1.0
-    lo, hi = band_p2.min(axis=0), band_p2.max(axis=0)
-    ext = float(max(hi - lo)) or 1.0
-    pad = max(0.5 * ext, opt.max_radius_ratio * part_ext)
-    lo, hi = lo - pad, hi + pad
-    span = float(max(hi - lo))
-    cell = min(span / opt.resolution, opt.min_radius_ratio * part_ext / opt.cells_per_radius)
-    cell = max(cell, span / opt.max_cells)
-    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
-    return lo, cell, shape
-
-
 def _about_axis(v, ff, loc, alive, a0, opt):
     """Cylinders about axis peak ``a0`` (local units), taking faces from ``alive`` as found.
 
     Two passes over the band's circle Hough. First the coarse one (``resolution`` cells along
     the band's padded box, lines weighted by area): its ``max_centres`` best peaks are tried.
-    Then every circle centre left comes out of a fine one (:func:`_circle_grid`, a vote per
+    Then every circle centre left comes out of a fine one (:func:`circle_grid`, a vote per
     line): its best peak is tried (radii, fit, refit, gates); a cylinder found takes its
     faces out of the band and their lines out of the accumulator, a peak that holds none is
     masked; then the next best, until no peak is left above ``min_ratio`` of the first,
@@ -327,7 +234,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     fitted = [False]                                  # whether the last peak got to a fit
 
     def centre(c2, cell):
-        for x0, r0, seed, radii in _radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index,
+        for x0, r0, seed, radii in radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index,
                                                  len(v)):
             fitted[0] = True
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
@@ -368,7 +275,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     voting &= alive[band]
     if not voting.any():
         return
-    lo, cell, shape = _circle_grid(loc, live, p2, u, w_, opt)
+    lo, cell, shape = circle_grid(loc, live, p2, u, w_, opt)
     ones = np.ones(len(band))
 
     def votes(sel):
@@ -392,7 +299,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
         ij = np.array(np.unravel_index(k, shape))
         c2 = lo + cell * (ij + 0.5)
         hit, fitted[0] = False, False
-        if _may_hold(p2, d2, alive_band, c2, cell, opt, index):
+        if may_hold(p2, d2, alive_band, c2, cell, opt, index):
             tried.append(c2)
             circle = (a, u, w_, lo, cell, acc, np.array(tried))
             for params, seed, radii in centre(c2, cell):

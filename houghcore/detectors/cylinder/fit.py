@@ -60,7 +60,7 @@ def fit_cylinder_points(points: Points, *, init: tuple[Float, Float, float], wei
     a = np.asarray(init[1], np.float64) / np.linalg.norm(init[1])
     r = float(init[2]) / unit
     fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
-    from houghcore.detectors._kernels import cylinder_gauss_newton
+    from houghcore.detectors.cylinder._kernels import cylinder_gauss_newton
 
     # numba: the rounds, the final foot of x0 and the weighted rms in one call
     # (ignore: _kernels.cylinder_gauss_newton is annotated with 3 of the 4 values it returns; drop with that fix)

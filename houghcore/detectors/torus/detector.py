@@ -41,14 +41,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import vertex_areas, weighted_median
+from houghcore.detectors._assign import MAD_TO_SIGMA, vertex_areas, weighted_median
 from houghcore.detectors._curvature import principal_curvatures
-from houghcore.detectors._inputs import check_options, local_inputs
+from houghcore.detectors._inputs import local_inputs
+from houghcore.detectors._options import DirectionOptions
 from houghcore.detectors.cylinder.axis import direction_hough
 from houghcore.detectors.cylinder.circle import circle_hough, circle_peaks, line_distances_2d, robust_centre_2d
 from houghcore.detectors.cylinder.gates import angular_span
 from houghcore.detectors.directions import direction_grid, direction_peaks, smooth_directions
-from houghcore.detectors.sphere import MAD_TO_SIGMA, assign_faces, fit_sphere_points
+from houghcore.detectors.sphere import assign_faces, fit_sphere_points
 from houghcore.detectors.torus.fit import fit_torus_points, torus_cosines, torus_residuals
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Torus
@@ -59,8 +60,8 @@ __all__ = ["TorusFit", "TorusOptions", "find_tori", "fit_torus_points", "princip
 
 
 @dataclass(frozen=True)
-class TorusOptions:
-    """Tuning of the torus step.
+class TorusOptions(DirectionOptions):
+    """Tuning of the torus step, beside :class:`~houghcore.detectors._options.DirectionOptions`'s.
 
     Parameters
     ----------
@@ -74,11 +75,10 @@ class TorusOptions:
         umbilic (spheres, planes) and left out.
     radius_bin, num_radii : float, int
         Width of the tube-radius histogram's bins (natural log) and peaks tried.
-    directions, smoothing, peak_separation, levels, pairs, axis_candidates
-        The axis Hough (as :class:`houghcore.detectors.cylinder.detector.CylinderOptions`).
+    levels, pairs, axis_candidates : int
+        The axis Hough's pair scales, pairing passes and peaks tried per round (as the cylinder's).
     resolution, max_lines : int
         Cells of the 2-D Hough across the axis along its longer side; lines voting in it.
-    min_faces : int
     tolerance_sigmas, min_tolerance, max_tolerance : float
         Distance tolerance: robust sigmas, at least ``min_tolerance`` and at most
         ``max_tolerance`` times the tube radius.
@@ -96,16 +96,12 @@ class TorusOptions:
     min_anisotropy: float = 0.3
     radius_bin: float = 0.06
     num_radii: int = 3
-    directions: int = 4096
-    smoothing: float = 1.0
-    peak_separation: float = 6.0
     levels: int = 5
     pairs: int = 2
     axis_candidates: int = 3
     resolution: int = 96
     max_lines: int = 2000
     min_faces: int = 16
-    tolerance_sigmas: float = 3.0
     min_tolerance: float = 5e-3
     max_tolerance: float = 0.06
     max_normal: float = 25.0
@@ -115,9 +111,6 @@ class TorusOptions:
     min_major: float = 0.2
     min_coverage: float = 0.5
     max_rounds: int = 3
-
-    def __post_init__(self) -> None:
-        check_options(self)
 
 
 @dataclass(frozen=True)
