@@ -26,7 +26,8 @@ from houghcore.typed import Faces, Float, Int
 
 
 @njit(cache=True)
-def _find(parent, v):
+def find_root(parent, v):
+    """The root of ``v`` in the union-find forest ``parent``, the path to it compressed."""
     r = v
     while parent[r] != r:
         r = parent[r]
@@ -36,21 +37,29 @@ def _find(parent, v):
 
 
 @njit(cache=True)
-def _patch_labels_kernel(faces, n_vertices):
+def union_faces(faces, idx, n_vertices):
+    """The union-find forest of the vertices, each face of ``idx`` joining its three (of two
+    roots, the smaller stays the root)."""
     parent = np.arange(n_vertices)
-    for f in range(faces.shape[0]):
-        a = _find(parent, faces[f, 0])
+    for f in idx:
+        a = find_root(parent, faces[f, 0])
         for k in (1, 2):
-            b = _find(parent, faces[f, k])
+            b = find_root(parent, faces[f, k])
             if a != b:
                 if b < a:
                     a, b = b, a
                 parent[b] = a
+    return parent
+
+
+@njit(cache=True)
+def _patch_labels_kernel(faces, n_vertices):
+    parent = union_faces(faces, np.arange(faces.shape[0]), n_vertices)
     label_of_root = np.full(n_vertices, -1, np.int64)
     labels = np.empty(faces.shape[0], np.int64)
     count = 0
     for f in range(faces.shape[0]):
-        root = _find(parent, faces[f, 0])
+        root = find_root(parent, faces[f, 0])
         if label_of_root[root] < 0:
             label_of_root[root] = count
             count += 1
@@ -81,20 +90,12 @@ def _follow_patch_kernel(res, faces, valid, cos, tol, cmin, allowed, current, mi
     idx = np.flatnonzero(on)
     if count == 0:
         return idx
-    parent = np.arange(n_vertices)
-    for f in idx:
-        a = _find(parent, faces[f, 0])
-        for k in (1, 2):
-            b = _find(parent, faces[f, k])
-            if a != b:
-                if b < a:
-                    a, b = b, a
-                parent[b] = a
+    parent = union_faces(faces, idx, n_vertices)
     label_of_root = np.full(n_vertices, -1, np.int64)
     labels = np.empty(count, np.int64)
     n_labels = 0
     for j in range(count):
-        root = _find(parent, faces[idx[j], 0])
+        root = find_root(parent, faces[idx[j], 0])
         if label_of_root[root] < 0:
             label_of_root[root] = n_labels
             n_labels += 1

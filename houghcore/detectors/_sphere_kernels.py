@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from houghcore._threads import threads_for
+from houghcore.detectors._kernels import find_root, union_faces
 from houghcore.typed import Bool, Faces, Float, Int, Points
 
 
@@ -73,32 +74,14 @@ def _on_sphere_kernel(res, faces, valid, cos, tol, cmin, sign, allowed):
 
 
 @njit(cache=True)
-def _root(parent, v):
-    r = v
-    while parent[r] != r:
-        r = parent[r]
-    while parent[v] != r:                  # path compression
-        parent[v], v = r, parent[v]
-    return r
-
-
-@njit(cache=True)
 def _big_patches_kernel(faces, idx, n_vertices, min_patch):
     """Which faces ``idx`` lie in a patch (faces sharing vertices) of at least
     ``max(min_patch * largest, 1)`` faces."""
-    parent = np.arange(n_vertices)
-    for f in idx:
-        a = _root(parent, faces[f, 0])
-        for k in (1, 2):
-            b = _root(parent, faces[f, k])
-            if a != b:
-                if b < a:
-                    a, b = b, a
-                parent[b] = a
+    parent = union_faces(faces, idx, n_vertices)
     size = np.zeros(n_vertices, np.int64)
     label = np.empty(len(idx), np.int64)
     for k in range(len(idx)):
-        label[k] = _root(parent, faces[idx[k], 0])
+        label[k] = find_root(parent, faces[idx[k], 0])
         size[label[k]] += 1
     keep = np.empty(len(idx), np.bool_)
     limit = max(min_patch * size.max(), 1.0)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from houghcore.detectors.cylinder.axis import cube_orders
 from houghcore.typed import Float, Points
 
 __all__ = ["circle_heights", "cone_axis_hough", "refine_cone_axis"]
@@ -42,21 +43,15 @@ def cone_axis_hough(centroids: Points, normals: Points, weights: Float, grid, *,
     votes = np.zeros(len(grid))
     if m < 3:
         return votes
-    c = centroids - centroids.min(axis=0)
-    for level in range(1, levels + 1):
-        h = 2.0 ** -level
-        cube = np.floor((c + rng.uniform(0, h, 3)) / h).astype(np.int64)
-        key = (cube[:, 0] * (2 ** 21) + cube[:, 1]) * (2 ** 21) + cube[:, 2]
-        for _ in range(passes):
-            order = np.lexsort((rng.permutation(m), key))
-            i, j, k = order[:-2], order[1:-1], order[2:]
-            same = key[i] == key[k]
-            i, j, k = i[same], j[same], k[same]
-            x = np.cross(normals[j] - normals[i], normals[k] - normals[i])
-            s2 = np.einsum("ij,ij->i", x, x)
-            ok = s2 > 1e-10
-            w = np.cbrt(weights[i[ok]] * weights[j[ok]] * weights[k[ok]]) * s2[ok]
-            votes += np.bincount(grid.nearest(x[ok]), weights=w, minlength=len(grid))
+    for order, key in cube_orders(centroids, levels, passes, rng):
+        i, j, k = order[:-2], order[1:-1], order[2:]
+        same = key[i] == key[k]
+        i, j, k = i[same], j[same], k[same]
+        x = np.cross(normals[j] - normals[i], normals[k] - normals[i])
+        s2 = np.einsum("ij,ij->i", x, x)
+        ok = s2 > 1e-10
+        w = np.cbrt(weights[i[ok]] * weights[j[ok]] * weights[k[ok]]) * s2[ok]
+        votes += np.bincount(grid.nearest(x[ok]), weights=w, minlength=len(grid))
     return votes
 
 

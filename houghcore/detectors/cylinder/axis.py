@@ -60,22 +60,30 @@ def direction_hough(centroids: Points, normals: Points, weights: Float, grid: Di
     votes = np.zeros(len(grid))
     if m < 2:
         return votes
+    for order, key in cube_orders(centroids, levels, pairs, rng):
+        a, b = order[:-1], order[1:]
+        same = key[a] == key[b]
+        a, b = a[same], b[same]
+        x = cross_rows(normals[a], normals[b])        # np.cross's products, without its overhead
+        s2 = np.einsum("ij,ij->i", x, x)
+        ok = s2 > 1e-12
+        w = np.sqrt(weights[a[ok]] * weights[b[ok]]) * s2[ok]
+        votes += np.bincount(grid.nearest(x[ok]), weights=w, minlength=len(grid))
+    return votes
+
+
+def cube_orders(centroids: Points, levels: int, passes: int, rng):
+    """The faces in random order within cubes of edge ``1/2 .. 1/2**levels`` (of unit-diagonal
+    coordinates), each level's cubes at a random offset: ``(order, cube key)`` per level and
+    pass, so neighbours in ``order`` with the same key share a cube (pairs, triples)."""
+    m = len(centroids)
     c = centroids - centroids.min(axis=0)
     for level in range(1, levels + 1):
         h = 2.0 ** -level
         cube = np.floor((c + rng.uniform(0, h, 3)) / h).astype(np.int64)
         key = (cube[:, 0] * (2 ** 21) + cube[:, 1]) * (2 ** 21) + cube[:, 2]
-        for _ in range(pairs):
-            order = np.lexsort((rng.permutation(m), key))
-            a, b = order[:-1], order[1:]
-            same = key[a] == key[b]
-            a, b = a[same], b[same]
-            x = cross_rows(normals[a], normals[b])        # np.cross's products, without its overhead
-            s2 = np.einsum("ij,ij->i", x, x)
-            ok = s2 > 1e-12
-            w = np.sqrt(weights[a[ok]] * weights[b[ok]]) * s2[ok]
-            votes += np.bincount(grid.nearest(x[ok]), weights=w, minlength=len(grid))
-    return votes
+        for _ in range(passes):
+            yield np.lexsort((rng.permutation(m), key)), key
 
 
 def refine_axis(normals: Points, weights: Float, axis: Float, *, band: float, iterations: int = 3) -> Float:
