@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from houghcore.detectors._assign import MAD_TO_SIGMA, weighted_median
 from houghcore.model.frames import plane_basis
-from houghcore.typed import Float, Points
+from houghcore.typed import Float, Int, Points
 
 
 @dataclass(frozen=True)
@@ -81,3 +82,26 @@ def axial_fit(points: Points, weights: Float | None, axis: Float, *, minimum: in
     a0 = np.asarray(axis, np.float64) / np.linalg.norm(axis)
     u, v = plane_basis(a0)
     return AxialFit((p - mid) / unit, pw, np.sqrt(pw / pw.mean()), mid, unit, a0, u, v)
+
+
+def reassign(res: Float, used: Int, vw: Float, size: float, cos: Float, assigned: Int, faces, frames, alive,
+             opt) -> tuple[Int, float] | None:
+    """One assignment round of an axial surface: ``(faces, tolerance)``, or None when it is no
+    such surface.
+
+    The tolerance is ``tolerance_sigmas`` robust sigmas of the ``used`` vertices' residuals
+    ``res`` (area weights ``vw``), at least ``min_tolerance`` and at most ``max_tolerance``
+    times ``size`` (the surface's radius); the faces are those within it whose normal is within
+    ``max_normal`` of the surface's (``cos``), on the side most of the ``assigned`` faces face,
+    at least ``min_faces`` of them.
+    """
+    from houghcore.detectors.sphere import assign_faces
+
+    sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
+    tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * size)
+    if tol > opt.max_tolerance * size:
+        return None
+    sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
+    new = assign_faces(res, faces, frames, cos, tolerance=tol, max_angle=opt.max_normal, sign=sign, allowed=alive,
+                       min_patch=opt.min_patch)
+    return (new, tol) if len(new) >= opt.min_faces else None

@@ -57,6 +57,10 @@ class LocalInputs:
     origin: Float
     scale: float
 
+    def __iter__(self):
+        """``vertices, faces, frames, alive, origin, scale = local_inputs(...)``."""
+        return iter((self.vertices, self.faces, self.frames, self.alive, self.origin, self.scale))
+
 
 def local_inputs(vertices, faces, frames: FaceFrames, active) -> LocalInputs:
     """:func:`check_inputs`, then everything in the :func:`local_frame` of the live faces."""

@@ -1,6 +1,7 @@
-"""The tuning every detector shares, checked on construction: the assignment of faces to a fitted
-primitive (:class:`Options`) and, for the kinds that vote on the direction sphere, its grid
-(:class:`DirectionOptions`). Each kind's options add their own fields and defaults."""
+"""What the detectors share: their tuning, checked on construction (the assignment of faces to a
+fitted primitive, :class:`Options`; for the kinds that vote on the direction sphere, its grid,
+:class:`DirectionOptions`; for the round surfaces, their gates, :class:`SurfaceOptions`), and the
+shape of what a step finds (:class:`Fit`). Each kind adds its own fields and defaults."""
 
 from __future__ import annotations
 
@@ -48,3 +49,60 @@ class DirectionOptions(Options):
     directions: int = 4096
     smoothing: float = 1.0
     peak_separation: float = 6.0
+
+
+@dataclass(frozen=True)
+class SurfaceOptions(DirectionOptions):
+    """:class:`DirectionOptions` and the gates of the round surfaces (cylinders, cones, tori).
+
+    Parameters
+    ----------
+    max_tolerance : float
+        The distance tolerance is at most this times the primitive's radius (its mean radius,
+        its tube radius).
+    min_patch : float
+        Connected patches smaller than this fraction of the largest are dropped.
+    min_arc, min_coverage : float
+        Gates: degrees of turn about the axis; the assigned area over the area of the surface
+        the primitive claims.
+    max_rounds : int
+        Voting rounds (the faces taken leave between rounds).
+    resolution : int
+        Cells of the 2-D Hough across the axis, along its longer side.
+    """
+
+    resolution: int = 96
+    max_tolerance: float = 0.05
+    min_patch: float = 0.05
+    min_arc: float = 60.0
+    min_coverage: float = 0.5
+    max_rounds: int = 3
+
+
+@dataclass(frozen=True)
+class AxialOptions(SurfaceOptions):
+    """:class:`SurfaceOptions` of the surfaces whose normals are checked against their own at each
+    face (cones and tori; a cylinder bounds the angle to its radial direction instead).
+
+    Parameters
+    ----------
+    max_normal : float
+        Degrees between a face normal and the surface's.
+    """
+
+    max_normal: float = 25.0
+
+
+class Fit:
+    """What a detector's step found for one primitive: the primitive (the field named by the
+    class's ``PRIMITIVE``) and its evidence; :attr:`faces` are the primitive's."""
+
+    PRIMITIVE = ""
+
+    @property
+    def primitive(self):
+        return getattr(self, self.PRIMITIVE)
+
+    @property
+    def faces(self):
+        return self.primitive.faces

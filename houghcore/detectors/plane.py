@@ -49,7 +49,7 @@ from houghcore.detectors._assign import (
 )
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._kernels import follow_patch, touching_faces
-from houghcore.detectors._options import DirectionOptions
+from houghcore.detectors._options import DirectionOptions, Fit
 from houghcore.detectors.directions import DirectionGrid, direction_grid, direction_peaks, smooth_directions
 from houghcore.detectors.flat import flat_patches, mean_direction
 from houghcore.model.frames import plane_basis
@@ -108,8 +108,10 @@ class OffsetHistogram:
 
 
 @dataclass(frozen=True)
-class PlaneFit:
+class PlaneFit(Fit):
     """Everything the plane step found for one plane."""
+
+    PRIMITIVE = "plane"
 
     plane: Plane
     direction: Float               # the direction peak (refined), folded to z >= 0
@@ -121,9 +123,6 @@ class PlaneFit:
     rms: float = 0.0               # world units
     area: float = 0.0
 
-    @property
-    def faces(self) -> Int:
-        return self.plane.faces
 
 
 def offset_histogram(offsets: Float, weights: Float, *, bin_size: float) -> tuple[Float, Float]:
@@ -285,12 +284,9 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
 
     Parameters
     ----------
-    vertices : (n, 3) float64
-    faces : (m, 3) int64
-    frames : FaceFrames
-        Centroids, normals and areas of ``faces``.
-    active : (m,) bool, optional
-        Faces that may be taken (not replaced yet); default all.
+    vertices, faces, frames, active
+        The mesh, its face frames and the faces that may be taken, as
+        :func:`houghcore.detectors._inputs.local_inputs` checks them.
     max_count : int, optional
         Stop after this many planes; default no limit.
     options : PlaneOptions, optional
@@ -301,10 +297,9 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
         In the order found (biggest direction peaks first); no two share a face.
     """
     opt = options or PlaneOptions()
-    inp = local_inputs(vertices, faces, frames, active)
+    q, f, local, alive, origin, scale = local_inputs(vertices, faces, frames, active)
     if max_count is not None and max_count < 1:
         return []
-    q, f, local, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
     grid = direction_grid(opt.directions)
     fits: list[PlaneFit] = []
     failed: list[tuple[Float, list[float]]] = []      # (direction, its offset peaks that gave nothing)

@@ -27,7 +27,7 @@ import numpy as np
 
 from houghcore.detectors import _sphere_kernels as K
 from houghcore.detectors._assign import MAD_TO_SIGMA
-from houghcore.detectors._options import Options
+from houghcore.detectors._options import Fit, Options
 from houghcore.detectors.radius import RadiusCurve, radius_criterion, robust_line_center
 from houghcore.model.primitives import Sphere
 from houghcore.typed import Bool, Faces, Float, Int, Points
@@ -67,8 +67,10 @@ class SphereOptions(Options):
 
 
 @dataclass(frozen=True)
-class SphereFit:
+class SphereFit(Fit):
     """Everything the sphere step found for one peak."""
+
+    PRIMITIVE = "sphere"
 
     sphere: Sphere
     cell: tuple[int, int, int]
@@ -80,9 +82,6 @@ class SphereFit:
     rms: float                    # RMS distance of the assigned vertices to the sphere
     candidates: Int = field(repr=False, default_factory=lambda: np.zeros(0, np.int64))
 
-    @property
-    def faces(self) -> Int:
-        return self.sphere.faces
 
 
 # --------------------------------------------------------------------------- refit

@@ -43,9 +43,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import MAD_TO_SIGMA, vertex_areas, weighted_median
+from houghcore.detectors._assign import vertex_areas, weighted_median
+from houghcore.detectors._axial_fit import reassign
 from houghcore.detectors._inputs import local_inputs
-from houghcore.detectors._options import DirectionOptions
+from houghcore.detectors._options import AxialOptions, Fit
 from houghcore.detectors.cone.axis import circle_heights, cone_axis_hough, refine_cone_axis
 from houghcore.detectors.cone.fit import cone_cosines, cone_residuals, fit_cone_points
 from houghcore.detectors.cylinder.circle import (
@@ -57,7 +58,7 @@ from houghcore.detectors.cylinder.circle import (
 )
 from houghcore.detectors.cylinder.gates import angular_span
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.detectors.sphere import assign_faces, fit_sphere_points
+from houghcore.detectors.sphere import fit_sphere_points
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Cone
 from houghcore.typed import Bool, Faces, Float, Int, Points
@@ -68,8 +69,9 @@ __all__ = ["ConeFit", "ConeOptions", "cone_axis_hough", "cone_residuals", "find_
 
 
 @dataclass(frozen=True)
-class ConeOptions(DirectionOptions):
-    """Tuning of the cone step, beside :class:`~houghcore.detectors._options.DirectionOptions`'s.
+class ConeOptions(AxialOptions):
+    """Tuning of the cone step, beside :class:`~houghcore.detectors._options.AxialOptions`' (the
+    mean radius of the faces is the radius ``max_tolerance`` scales).
 
     Parameters
     ----------
@@ -81,19 +83,11 @@ class ConeOptions(DirectionOptions):
         Degrees: the half-angles a cone may have (nearer 0 it is a cylinder, nearer 90 a plane).
     band : float
         Degrees: faces whose normal is within this of the circle of normals are on it.
-    resolution, max_lines : int
-        Cells of the 2-D line Hough along its longer side; lines voting in it.
-    max_tolerance : float
-        The distance tolerance is at most this times the mean radius of the faces.
-    max_normal : float
-        Degrees between a face normal and the cone's.
-    min_patch : float
-        Connected patches smaller than this fraction of the largest are dropped.
-    min_arc, min_slant, min_coverage : float
-        Gates: degrees of turn about the axis; length along the generators over the mean radius;
-        the assigned area over the area of the frustum (within the arc) the primitive claims.
-    max_rounds : int
-        Voting rounds (faces taken leave between rounds).
+    max_lines : int
+        Lines voting in the 2-D line Hough.
+    min_slant : float
+        Gate: length along the generators over the mean radius (the claimed surface is the
+        frustum within the arc).
     """
 
     levels: int = 5
@@ -103,33 +97,25 @@ class ConeOptions(DirectionOptions):
     min_angle: float = 8.0
     max_angle: float = 80.0
     band: float = 3.0
-    resolution: int = 96
     max_lines: int = 1000
     min_faces: int = 12
-    max_tolerance: float = 0.05
-    max_normal: float = 25.0
-    min_patch: float = 0.05
-    min_arc: float = 60.0
     min_slant: float = 0.1
-    min_coverage: float = 0.5
-    max_rounds: int = 3
 
 
 @dataclass(frozen=True)
-class ConeFit:
+class ConeFit(Fit):
     """What the cone step found for one cone: the primitive and its evidence."""
+
+    PRIMITIVE = "cone"
 
     cone: Cone
     seed_axis: Float
     seed_half_angle: float
     seed_apex: Float
-    tolerance: float               # world units
-    rms: float                     # world units
+    tolerance: float               # of the assignment, in mesh units
+    rms: float                     # of the refit, in mesh units
     arc: float                     # degrees of turn covered
 
-    @property
-    def faces(self) -> Int:
-        return self.cone.faces
 
 
 def _normal_arc(normals: Points, axis: Float) -> float:
@@ -159,15 +145,10 @@ def _assign(v, ff, loc, alive, apex, a, alpha, opt):
         size = float(np.average(t, weights=vw)) * np.tan(alpha)
         if not size > 0:
             return None
-        sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
-        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * size)
-        if tol > opt.max_tolerance * size:
+        got = reassign(res, used, vw, size, cos, assigned, ff, loc, alive, opt)
+        if got is None:
             return None                               # the faces are no cone
-        sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
-        new = assign_faces(res, ff, loc, cos, tolerance=tol, max_angle=opt.max_normal, sign=sign, allowed=alive,
-                           min_patch=opt.min_patch)
-        if len(new) < opt.min_faces:
-            return None
+        new, tol = got
         done = np.array_equal(new, assigned)
         assigned = new
         if done or it == 3:
@@ -318,12 +299,9 @@ def find_cones(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bo
 
     Parameters
     ----------
-    vertices : (n, 3) float64
-    faces : (m, 3) int64
-    frames : FaceFrames
-        Centroids, normals and areas of ``faces``.
-    active : (m,) bool, optional
-        Faces that may be taken; default all.
+    vertices, faces, frames, active
+        The mesh, its face frames and the faces that may be taken, as
+        :func:`houghcore.detectors._inputs.local_inputs` checks them.
     options : ConeOptions, optional
 
     Returns
@@ -332,8 +310,7 @@ def find_cones(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bo
         In the order found (strongest axis peaks first); no two share a face.
     """
     opt = options or ConeOptions()
-    inp = local_inputs(vertices, faces, frames, active)
-    v, ff, loc, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
+    v, ff, loc, alive, origin, scale = local_inputs(vertices, faces, frames, active)
     grid = direction_grid(opt.directions)
     fits: list[ConeFit] = []
     failed: list[Float] = []

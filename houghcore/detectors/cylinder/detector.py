@@ -52,7 +52,7 @@ import numpy as np
 
 from houghcore.detectors._assign import MAD_TO_SIGMA, quantile, vertex_areas, weighted_median
 from houghcore.detectors._inputs import local_inputs
-from houghcore.detectors._options import DirectionOptions
+from houghcore.detectors._options import Fit, SurfaceOptions
 from houghcore.detectors.cylinder._kernels import cylinder_terms
 from houghcore.detectors.cylinder.axis import AxisVotes, direction_hough, refine_axis
 from houghcore.detectors.cylinder.circle import (
@@ -69,15 +69,15 @@ from houghcore.detectors.directions import direction_grid, direction_peaks, fold
 from houghcore.detectors.sphere import assign_faces, orientation
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Cylinder
-from houghcore.typed import Bool, Faces, Float, Int, Points
+from houghcore.typed import Bool, Faces, Float, Points
 from houghcore.vote.normals import FaceFrames
 
 __all__ = ["CylinderOptions", "CylinderFit", "find_cylinders"]
 
 
 @dataclass(frozen=True)
-class CylinderOptions(DirectionOptions):
-    """Tuning of the cylinder step, beside :class:`~houghcore.detectors._options.DirectionOptions`'s;
+class CylinderOptions(SurfaceOptions):
+    """Tuning of the cylinder step, beside :class:`~houghcore.detectors._options.SurfaceOptions`'s;
     the defaults hold for every mesh the tests build.
 
     Parameters
@@ -103,19 +103,16 @@ class CylinderOptions(DirectionOptions):
         Circle peaks below this fraction of the band's first peak are not tried.
     min_angle, max_angle : float
         Degrees, bounds of the allowed angle between a face normal and the radial direction.
-    min_patch : float
-        Connected patches smaller than this fraction of the largest are dropped.
-    iterations, max_rounds : int
-        Assignment / refit rounds; voting rounds (faces taken are removed between rounds).
-    min_arc, min_height, min_curvature, max_radius : float
-        Gates: angular span (degrees), length / r, the curvature ratio (1 on a cylinder, 0 on a
-        plane), radius / scene diagonal.
+    iterations : int
+        Assignment / refit rounds.
+    min_height, min_curvature, max_radius : float
+        Gates: length / r, the curvature ratio (1 on a cylinder, 0 on a plane), radius / scene
+        diagonal.
     max_bend : float
         Gate: the rate at which the normals turn along the axis, times r, at most this
         (:func:`~houghcore.detectors.cylinder.gates.axial_bend`; spheres' bands fail, whatever their arc).
-    max_tolerance, min_coverage : float
-        Gates: the distance tolerance / r (noise up to about a third of it is accepted), and the
-        assigned area over the area ``arc * r * (h1 - h0)`` the primitive claims.
+    max_tolerance : float
+        Noise up to about a third of it is accepted; the claimed area is ``arc * r * (h1 - h0)``.
     """
 
     levels: int = 6
@@ -134,7 +131,6 @@ class CylinderOptions(DirectionOptions):
     min_faces: int = 6
     min_angle: float = 15.0
     max_angle: float = 45.0
-    min_patch: float = 0.05
     iterations: int = 6
     max_rounds: int = 8
     min_arc: float = 30.0
@@ -143,12 +139,13 @@ class CylinderOptions(DirectionOptions):
     min_curvature: float = 0.4
     max_radius: float = 1.0
     max_tolerance: float = 0.08
-    min_coverage: float = 0.5
 
 
 @dataclass(frozen=True)
-class CylinderFit:
+class CylinderFit(Fit):
     """Everything the cylinder step found for one cylinder."""
+
+    PRIMITIVE = "cylinder"
 
     cylinder: Cylinder
     axis_votes: AxisVotes = field(repr=False)
@@ -163,9 +160,6 @@ class CylinderFit:
     arc: float                     # degrees of turn covered
     curvature: float
 
-    @property
-    def faces(self) -> Int:
-        return self.cylinder.faces
 
 
 # --------------------------------------------------------------------------- rounds
@@ -352,10 +346,9 @@ def find_cylinders(vertices: Points, faces: Faces, frames: FaceFrames, *, active
         In the order found (strongest axis peaks first); no two share a face.
     """
     opt = options or CylinderOptions()
-    inp = local_inputs(vertices, faces, frames, active)
+    v, ff, loc, alive, origin, scale = local_inputs(vertices, faces, frames, active)
     if max_count is not None and max_count < 1:
         return []
-    v, ff, loc, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
     grid = direction_grid(opt.directions)
     fits: list[CylinderFit] = []
     failed: list[Float] = []                          # axis peaks that gave no cylinder

@@ -41,27 +41,29 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import MAD_TO_SIGMA, vertex_areas, weighted_median
+from houghcore.detectors._assign import vertex_areas
+from houghcore.detectors._axial_fit import reassign
 from houghcore.detectors._curvature import principal_curvatures
 from houghcore.detectors._inputs import local_inputs
-from houghcore.detectors._options import DirectionOptions
+from houghcore.detectors._options import AxialOptions, Fit
 from houghcore.detectors.cylinder.axis import direction_hough
 from houghcore.detectors.cylinder.circle import circle_hough, circle_peaks, line_distances_2d, robust_centre_2d
 from houghcore.detectors.cylinder.gates import angular_span
 from houghcore.detectors.directions import direction_grid, direction_peaks, smooth_directions
-from houghcore.detectors.sphere import assign_faces, fit_sphere_points
+from houghcore.detectors.sphere import fit_sphere_points
 from houghcore.detectors.torus.fit import fit_torus_points, torus_cosines, torus_residuals
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Torus
-from houghcore.typed import Bool, Faces, Float, Int, Points
+from houghcore.typed import Bool, Faces, Float, Points
 from houghcore.vote.normals import FaceFrames
 
 __all__ = ["TorusFit", "TorusOptions", "find_tori", "fit_torus_points", "principal_curvatures", "torus_residuals"]
 
 
 @dataclass(frozen=True)
-class TorusOptions(DirectionOptions):
-    """Tuning of the torus step, beside :class:`~houghcore.detectors._options.DirectionOptions`'s.
+class TorusOptions(AxialOptions):
+    """Tuning of the torus step, beside :class:`~houghcore.detectors._options.AxialOptions`' (the
+    tube radius is the radius the tolerances scale).
 
     Parameters
     ----------
@@ -77,17 +79,11 @@ class TorusOptions(DirectionOptions):
         Width of the tube-radius histogram's bins (natural log) and peaks tried.
     levels, pairs, axis_candidates : int
         The axis Hough's pair scales, pairing passes and peaks tried per round (as the cylinder's).
-    resolution, max_lines : int
-        Cells of the 2-D Hough across the axis along its longer side; lines voting in it.
-    tolerance_sigmas, min_tolerance, max_tolerance : float
-        Distance tolerance: robust sigmas, at least ``min_tolerance`` and at most
-        ``max_tolerance`` times the tube radius.
-    max_normal, min_patch : float
-        Degrees between a face normal and the torus's; smallest patch kept (fraction).
-    min_arc, min_tube, min_major, min_coverage : float
-        Gates: degrees of turn about the axis and of the normals about the tube; ``R / r``;
-        the assigned area over the area of the torus patch (both spans) the primitive claims.
-    max_rounds : int
+    max_lines : int
+        Lines voting in the 2-D Hough across the axis.
+    min_tube, min_major : float
+        Gates: degrees of turn of the normals about the tube; ``R / r`` (the claimed surface is
+        the torus patch over both spans).
     """
 
     neighbours: int = 8
@@ -99,35 +95,29 @@ class TorusOptions(DirectionOptions):
     levels: int = 5
     pairs: int = 2
     axis_candidates: int = 3
-    resolution: int = 96
     max_lines: int = 2000
     min_faces: int = 16
     min_tolerance: float = 5e-3
     max_tolerance: float = 0.06
-    max_normal: float = 25.0
-    min_patch: float = 0.05
     min_arc: float = 45.0
     min_tube: float = 15.0
     min_major: float = 0.2
-    min_coverage: float = 0.5
-    max_rounds: int = 3
 
 
 @dataclass(frozen=True)
-class TorusFit:
+class TorusFit(Fit):
     """What the torus step found for one torus."""
+
+    PRIMITIVE = "torus"
 
     torus: Torus
     seed_axis: Float
     seed_center: Float
     seed_radii: tuple
-    tolerance: float               # world units
-    rms: float                     # world units
-    arc: float                     # degrees of turn covered
+    tolerance: float               # the assignment's distance tolerance (mesh units)
+    rms: float                     # the refit's RMS distance (mesh units)
+    arc: float                     # degrees about the axis the faces cover
 
-    @property
-    def faces(self) -> Int:
-        return self.torus.faces
 
 
 #: Vertices (an even stride) each refit of the detection rounds uses, at most: seven
@@ -147,16 +137,10 @@ def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
         if not (np.all(np.isfinite(c)) and 0 < small and big >= opt.min_major * small and big < 2.0):
             return None
         res = torus_residuals(v, c, a, big, small)
-        sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
-        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * small)
-        if tol > opt.max_tolerance * small:
+        got = reassign(res, used, vw, small, torus_cosines(loc, c, a, big), assigned, ff, loc, alive, opt)
+        if got is None:
             return None                               # the faces are no torus of this tube
-        cos = torus_cosines(loc, c, a, big)
-        sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
-        new = assign_faces(res, ff, loc, cos, tolerance=tol, max_angle=opt.max_normal, sign=sign, allowed=alive,
-                           min_patch=opt.min_patch)
-        if len(new) < opt.min_faces:
-            return None
+        new, tol = got
         done = np.array_equal(new, assigned)
         assigned = new
         if done:
@@ -255,11 +239,9 @@ def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Boo
 
     Parameters
     ----------
-    vertices : (n, 3) float64
-    faces : (m, 3) int64
-    frames : FaceFrames
-    active : (m,) bool, optional
-        Faces that may be taken; default all.
+    vertices, faces, frames, active
+        The mesh, its face frames and the faces that may be taken, as
+        :func:`houghcore.detectors._inputs.local_inputs` checks them.
     options : TorusOptions, optional
 
     Returns
@@ -268,8 +250,7 @@ def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Boo
         In the order found; no two share a face.
     """
     opt = options or TorusOptions()
-    inp = local_inputs(vertices, faces, frames, active)
-    v, ff, loc, alive, origin, scale = inp.vertices, inp.faces, inp.frames, inp.alive, inp.origin, inp.scale
+    v, ff, loc, alive, origin, scale = local_inputs(vertices, faces, frames, active)
     grid = direction_grid(opt.directions)
     fits: list[TorusFit] = []
     failed: set = set()
