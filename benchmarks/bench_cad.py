@@ -20,6 +20,7 @@ folder (it skips cleanly when the folder is absent) it prints two rows:
   labels points, so it writes no model: no bytes and no Hausdorff error. Without the
   bindings the row says so.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -58,14 +59,20 @@ def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
     took = time.perf_counter() - t0
     simp = simplify(mesh, res.primitives)
     row = table_row(mesh, simp)
-    dv, df = decoded_model(mesh, simp)                # the file a reader gets, decoded
+    dv, df = decoded_model(mesh, simp)  # the file a reader gets, decoded
     err = compare_meshes(mesh, dv, df, rng=0).relative["hausdorff"]
-    area = trimesh.Trimesh(dv, df, process=False).area / trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).area - 1
+    area = (
+        trimesh.Trimesh(dv, df, process=False).area / trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).area - 1
+    )
     replaced = len(np.unique(np.concatenate([np.asarray(p.faces) for p in res.primitives]))) if res.primitives else 0
     count = Counter(p.kind for p in res.primitives)
-    return (f"{100 * replaced / mesh.n_faces:.1f} %", _kinds(count),
-            f"{row.before.bytes:,} → {row.after.bytes:,} ({row.decrease('bytes'):.1f} %)",
-            f"{100 * err:.3f} %, area {100 * area:+.2f} %", f"{took:.2f} s")
+    return (
+        f"{100 * replaced / mesh.n_faces:.1f} %",
+        _kinds(count),
+        f"{row.before.bytes:,} → {row.after.bytes:,} ({row.decrease('bytes'):.1f} %)",
+        f"{100 * err:.3f} %, area {100 * area:+.2f} %",
+        f"{took:.2f} s",
+    )
 
 
 def _samples(mesh, n: int, seed: int = 0):
@@ -103,12 +110,23 @@ def cgal(mesh, budget: float, samples: int) -> tuple:
     label = ps.add_int_map("shape")
     eps = budget * float(mesh.diagonal)
     t0 = time.perf_counter()
-    shapes = efficient_RANSAC(ps, label, min_points=max(20, len(pts) // 1000), epsilon=eps,
-                              cluster_epsilon=10 * eps, normal_threshold=0.9, probability=0.01, planes=True,
-                              cones=True, cylinders=True, spheres=True, tori=True)
+    shapes = efficient_RANSAC(
+        ps,
+        label,
+        min_points=max(20, len(pts) // 1000),
+        epsilon=eps,
+        cluster_epsilon=10 * eps,
+        normal_threshold=0.9,
+        probability=0.01,
+        planes=True,
+        cones=True,
+        cylinders=True,
+        spheres=True,
+        tori=True,
+    )
     took = time.perf_counter() - t0
     lab = np.array([label.get(i) for i in ps.indices()])
-    inlier = lab[:len(faces)] >= 0
+    inlier = lab[: len(faces)] >= 0
     count = Counter(s.split()[1] for s in shapes)
     return (f"{100 * inlier.sum() / mesh.n_faces:.1f} %", _kinds(count), "-", "-", f"{took:.2f} s")
 
@@ -129,15 +147,19 @@ def main() -> None:
     from houghcore.io.load import load_mesh
 
     meshes = [(p, load_mesh(p)) for p in paths]
-    ours(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget)   # compile the JIT
+    ours(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget)  # compile the JIT
     print(f"Budget {100 * args.budget:g} % of the diagonal\n")
-    print("| part | F | method | faces replaced | primitives | OBJ bytes (welded → simplified) "
-          "| decoded: Hausdorff (% diag), area "
-          "| time |\n|---|---|---|---|---|---|---|---|")
+    print(
+        "| part | F | method | faces replaced | primitives | OBJ bytes (welded → simplified) "
+        "| decoded: Hausdorff (% diag), area "
+        "| time |\n|---|---|---|---|---|---|---|---|"
+    )
     for p, mesh in meshes:
-        for name, fn in (("ours, bytes", lambda: ours(mesh, args.budget)),
-                         ("ours, coverage", lambda: ours(mesh, args.budget, "coverage")),
-                         ("CGAL RANSAC", lambda: cgal(mesh, args.budget, args.samples))):
+        for name, fn in (
+            ("ours, bytes", lambda: ours(mesh, args.budget)),
+            ("ours, coverage", lambda: ours(mesh, args.budget, "coverage")),
+            ("CGAL RANSAC", lambda: cgal(mesh, args.budget, args.samples)),
+        ):
             print(f"| {p.stem} | {mesh.n_faces:,} | {name} | " + " | ".join(fn()) + " |", flush=True)
 
 

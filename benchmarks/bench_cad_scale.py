@@ -18,6 +18,7 @@ CPU time is the steadier figure) of ``houghcore.detectors.engine.run`` with ever
 faces replaced by primitives and the primitives by kind. The JIT is compiled on the smallest
 part first. Goal (CAD issue): a 100 k-face machined part in under 10 s.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,7 +41,7 @@ SUFFIXES = (".stl", ".obj", ".ply", ".off")
 
 def _split_once(v: np.ndarray, f: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray, bool]:
     """One pass: every edge longer than ``limit`` split at its midpoint (conforming)."""
-    e = np.stack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]], axis=1).reshape(-1, 2)     # (3m, 2)
+    e = np.stack([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]], axis=1).reshape(-1, 2)  # (3m, 2)
     key = np.sort(e, axis=1)
     uniq, inv = np.unique(key, axis=0, return_inverse=True)
     inv = inv.reshape(-1)
@@ -50,7 +51,7 @@ def _split_once(v: np.ndarray, f: np.ndarray, limit: float) -> tuple[np.ndarray,
     mid_id = np.full(len(uniq), -1, np.int64)
     mid_id[long_] = len(v) + np.arange(int(long_.sum()))
     v = np.concatenate([v, 0.5 * (v[uniq[long_, 0]] + v[uniq[long_, 1]])])
-    m = mid_id[inv].reshape(-1, 3)                   # midpoint of edge k (v[k] -> v[k+1]) or -1
+    m = mid_id[inv].reshape(-1, 3)  # midpoint of edge k (v[k] -> v[k+1]) or -1
     s = m >= 0
     n = s.sum(axis=1)
     out = [f[n == 0]]
@@ -72,8 +73,12 @@ def _split_once(v: np.ndarray, f: np.ndarray, limit: float) -> tuple[np.ndarray,
     if sel.any():
         a, b, c = f[sel, 0], f[sel, 1], f[sel, 2]
         mab, mbc, mca = m[sel, 0], m[sel, 1], m[sel, 2]
-        out += [np.stack([a, mab, mca], 1), np.stack([mab, b, mbc], 1), np.stack([mca, mbc, c], 1),
-                np.stack([mab, mbc, mca], 1)]
+        out += [
+            np.stack([a, mab, mca], 1),
+            np.stack([mab, b, mbc], 1),
+            np.stack([mca, mbc, c], 1),
+            np.stack([mab, mbc, mca], 1),
+        ]
     return v, np.concatenate(out).astype(np.int64), True
 
 
@@ -151,18 +156,23 @@ def main() -> None:
     from houghcore.io.load import load_mesh
 
     meshes = [(p, load_mesh(p)) for p in paths]
-    measure(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget, "bytes")   # compile the JIT
+    measure(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget, "bytes")  # compile the JIT
     print(f"Budget {100 * args.budget:g} % of the diagonal, parts refined to about {args.faces:,} faces\n")
-    print("| part | F (file → refined) | objective | wall s | CPU s | faces replaced | primitives |\n"
-          "|---|---|---|---|---|---|---|")
+    print(
+        "| part | F (file → refined) | objective | wall s | CPU s | faces replaced | primitives |\n"
+        "|---|---|---|---|---|---|---|"
+    )
     for p, mesh in meshes:
         big = refined_mesh(mesh, args.faces)
         for obj in args.objective:
             runs = [measure(big, args.budget, obj) for _ in range(args.repeat)]
             wall = " / ".join(f"{r[0]:.2f}" for r in runs)
             cpu = " / ".join(f"{r[1]:.2f}" for r in runs)
-            print(f"| {p.stem} | {mesh.n_faces:,} → {big.n_faces:,} | {obj} | {wall} | {cpu} | {runs[-1][2]:.1f} % "
-                  f"| {runs[-1][3]} |", flush=True)
+            print(
+                f"| {p.stem} | {mesh.n_faces:,} → {big.n_faces:,} | {obj} | {wall} | {cpu} | {runs[-1][2]:.1f} % "
+                f"| {runs[-1][3]} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

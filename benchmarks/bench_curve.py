@@ -7,6 +7,7 @@ hybrid beats decimation. With ``-o DIR`` the CSV, PNG and PDF of each mesh are w
 
     PYTHONPATH=. python benchmarks/bench_curve.py [-o DIR] [MESH ...]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,8 +38,10 @@ def main(argv=None) -> int:
     ap.add_argument("-o", "--output", help="write <mesh>.curve.{csv,png,pdf} here")
     args = ap.parse_args(argv)
     warmup()
-    print(f"{'mesh':<10} {'faces':>6} {'error %':>8} {'primitives B':>13} {'decimation B':>13} {'hybrid B':>10} "
-          f"{'hybrid/dec':>10}  hybrid from")
+    print(
+        f"{'mesh':<10} {'faces':>6} {'error %':>8} {'primitives B':>13} {'decimation B':>13} {'hybrid B':>10} "
+        f"{'hybrid/dec':>10}  hybrid from"
+    )
     for name in args.meshes:
         path = MODELS_DIR / f"{name}.obj"
         if not path.is_file():
@@ -52,12 +55,22 @@ def main(argv=None) -> int:
             e = level / 100
             b = {m: bytes_at(points, m, e) for m in ("primitives", "decimation", "hybrid")}
             best = [p for p in points if p.model == "hybrid" and p.hausdorff <= e and p.bytes == b["hybrid"]]
-            src = ("-" if not best else "decimation alone" if best[0].primitives == 0 else
-                   f"{best[0].primitives} prims @ {best[0].budget:g}, rest x{best[0].fraction:g}")
-            ratio = "-" if math.isinf(b["decimation"]) or math.isinf(b["hybrid"]) else \
-                f"{b['hybrid'] / b['decimation']:.3f}"
-            print(f"{name:<10} {mesh.n_faces:>6} {level:>8g} {_fmt(b['primitives']):>13} {_fmt(b['decimation']):>13} "
-                  f"{_fmt(b['hybrid']):>10} {ratio:>10}  {src}")
+            src = (
+                "-"
+                if not best
+                else "decimation alone"
+                if best[0].primitives == 0
+                else f"{best[0].primitives} prims @ {best[0].budget:g}, rest x{best[0].fraction:g}"
+            )
+            ratio = (
+                "-"
+                if math.isinf(b["decimation"]) or math.isinf(b["hybrid"])
+                else f"{b['hybrid'] / b['decimation']:.3f}"
+            )
+            print(
+                f"{name:<10} {mesh.n_faces:>6} {level:>8g} {_fmt(b['primitives']):>13} {_fmt(b['decimation']):>13} "
+                f"{_fmt(b['hybrid']):>10} {ratio:>10}  {src}"
+            )
         print(f"{name:<10} ({len(points)} models measured in {took:.0f} s)")
         if args.output:
             out = Path(args.output)

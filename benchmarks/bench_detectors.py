@@ -1,4 +1,5 @@
-"""Time and count of :func:`houghcore.detectors.cylinder.detector.find_cylinders` and :func:`houghcore.detectors.plane.find_planes`.
+"""Time and count of :func:`houghcore.detectors.cylinder.detector.find_cylinders` and
+:func:`houghcore.detectors.plane.find_planes`.
 
 Run ``python benchmarks/bench_detectors.py`` (``--repeat N``: best of N, default 3). For each
 shared organic mesh (``/work/shared/models/*.obj``, or ``$HOUGH_SHARED_MODELS``) and each CAD
@@ -11,6 +12,7 @@ cache) by a warm-up run on a small mesh first, so that is not counted.
 ``--dump FILE`` writes every detection (radius, face count and a hash of the face set;
 normal, offset and face count for planes) as JSON, to compare two versions of the code.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -67,10 +69,19 @@ def run(v, f, frames, repeat: int):
 
 
 def describe(result) -> dict:
-    cyl = [{"r": round(float(x.cylinder.radius), 6), "faces": len(x.faces), "hash": _hash(x.faces)}
-           for x in result["cylinders"][1]]
-    pl = [{"n": [round(float(c), 5) for c in x.plane.normal], "d": round(float(x.plane.offset), 6),
-           "faces": len(x.faces), "hash": _hash(x.faces)} for x in result["planes"][1]]
+    cyl = [
+        {"r": round(float(x.cylinder.radius), 6), "faces": len(x.faces), "hash": _hash(x.faces)}
+        for x in result["cylinders"][1]
+    ]
+    pl = [
+        {
+            "n": [round(float(c), 5) for c in x.plane.normal],
+            "d": round(float(x.plane.offset), 6),
+            "faces": len(x.faces),
+            "hash": _hash(x.faces),
+        }
+        for x in result["planes"][1]
+    ]
     return {"cylinders": cyl, "planes": pl}
 
 
@@ -87,15 +98,16 @@ def main(argv=None) -> int:
         print(f"no shared models under {SHARED}: skipped")
         return 0
     warm = prepare(min(paths, key=lambda p: p.stat().st_size))
-    run(*warm, repeat=1)                              # numba compile / cache load, imports
+    run(*warm, repeat=1)  # numba compile / cache load, imports
     dump = {}
     print(f"{'mesh':24s} {'faces':>7s} {'cyl s':>7s} {'cpu':>6s} {'#cyl':>5s} {'plane s':>8s} {'cpu':>6s} {'#pl':>4s}")
     for p in paths:
         v, f, frames = prepare(p)
         res = run(v, f, frames, args.repeat)
         (tc, cyl, cc), (tp, pl, cp) = res["cylinders"], res["planes"]
-        print(f"{p.name:24s} {len(f):7d} {tc:7.3f} {cc:6.3f} {len(cyl):5d} {tp:8.3f} {cp:6.3f} {len(pl):4d}",
-              flush=True)
+        print(
+            f"{p.name:24s} {len(f):7d} {tc:7.3f} {cc:6.3f} {len(cyl):5d} {tp:8.3f} {cp:6.3f} {len(pl):4d}", flush=True
+        )
         dump[p.name] = describe(res)
     if args.dump:
         args.dump.write_text(json.dumps(dump, indent=1))

@@ -11,6 +11,7 @@ It prints, on each shared mesh (it skips cleanly when the folder is absent):
    process (Python start, imports and the cached JIT included, best of ``--repeat``) and of
    the warm engine run alone, wall and CPU (user + system: less sensitive to a busy machine).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,11 +42,13 @@ def table_one(path: Path, budget: float | None) -> str:
     row = table_row(mesh, simplify(mesh, res.primitives))
     b, a = row.before, row.after
     s = res.steps[0] if res.steps else None
-    sphere = (f"r {s.primitive.radius:.4g}, {len(s.faces):,} faces, error {100 * s.error:.3f} %" if s else "none")
+    sphere = f"r {s.primitive.radius:.4g}, {len(s.faces):,} faces, error {100 * s.error:.3f} %" if s else "none"
     paper = f"{PAPER[path.stem]:.2f} %" if path.stem in PAPER else "-"
-    return (f"| {path.stem} | {100 * res.budget:g} % | {b.vertices:,} → {a.vertices:,} | {b.edges:,} → {a.edges:,} "
-            f"| {b.faces:,} → {a.faces:,} | {b.bytes:,} → {a.bytes:,} | {row.decrease('bytes'):.2f} % | {paper} "
-            f"| {sphere} |")
+    return (
+        f"| {path.stem} | {100 * res.budget:g} % | {b.vertices:,} → {a.vertices:,} | {b.edges:,} → {a.edges:,} "
+        f"| {b.faces:,} → {a.faces:,} | {b.bytes:,} → {a.bytes:,} | {row.decrease('bytes'):.2f} % | {paper} "
+        f"| {sphere} |"
+    )
 
 
 def every_kind(path: Path, repeat: int) -> str:
@@ -62,8 +65,21 @@ def every_kind(path: Path, repeat: int) -> str:
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(repeat):
             t0, c0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
-            subprocess.run([sys.executable, "-m", "houghcore", "simplify", str(path), "--kinds", kinds, "-o",
-                            str(Path(tmp) / "out.obj")], check=True, capture_output=True)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "houghcore",
+                    "simplify",
+                    str(path),
+                    "--kinds",
+                    kinds,
+                    "-o",
+                    str(Path(tmp) / "out.obj"),
+                ],
+                check=True,
+                capture_output=True,
+            )
             c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
             walls.append(time.perf_counter() - t0)
             cpus.append(c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime)
@@ -74,9 +90,11 @@ def every_kind(path: Path, repeat: int) -> str:
     row = table_row(mesh, simplify(mesh, res.primitives))
     count = Counter(p.kind for p in res.primitives)
     replaced = sum(len(p.faces) for p in res.primitives)
-    return (f"| {path.stem} | {count['sphere']} / {count['cylinder']} / {count['plane']} | "
-            f"{replaced:,} of {mesh.n_faces:,} | {row.decrease('bytes'):.2f} % | {min(walls):.2f} s "
-            f"(CPU {min(cpus):.2f} s) | {warm:.2f} s (CPU {warm_cpu:.2f} s) |")
+    return (
+        f"| {path.stem} | {count['sphere']} / {count['cylinder']} / {count['plane']} | "
+        f"{replaced:,} of {mesh.n_faces:,} | {row.decrease('bytes'):.2f} % | {min(walls):.2f} s "
+        f"(CPU {min(cpus):.2f} s) | {warm:.2f} s (CPU {warm_cpu:.2f} s) |"
+    )
 
 
 def main() -> None:
@@ -95,8 +113,10 @@ def main() -> None:
         for p in paths:
             print(table_one(p, budget), flush=True)
     print("\nEvery kind (--kinds sphere,cylinder,plane), default budget\n")
-    print("| model | spheres / cylinders / planes | faces replaced | decrease | simplify, whole process | "
-          "engine, warm |\n|---|---|---|---|---|---|")
+    print(
+        "| model | spheres / cylinders / planes | faces replaced | decrease | simplify, whole process | "
+        "engine, warm |\n|---|---|---|---|---|---|"
+    )
     for p in paths:
         print(every_kind(p, args.repeat), flush=True)
 

@@ -13,6 +13,7 @@ Run ``python benchmarks/bench_error.py [--json]``. Prints
 
 Goal: 100 k samples x 100 k faces in a few seconds on the surface.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -34,7 +35,7 @@ import trimesh  # noqa: E402
 from houghcore.assess.baseline import baseline_error  # noqa: E402
 from houghcore.assess.error import hausdorff
 from houghcore.assess.sampling import surface_samples
-from houghcore.closest import point_to_mesh_distance
+from houghcore.closest import point_to_mesh_distance  # noqa: E402
 from houghcore.detectors.engine import run
 from houghcore.io.export import obj_text
 from houghcore.io.load import load_mesh
@@ -53,19 +54,26 @@ def best_of(f, repeats=3):
 
 
 def bench_distance(rows):
-    ico = trimesh.creation.icosphere(subdivisions=6)                     # 81,920 faces
+    ico = trimesh.creation.icosphere(subdivisions=6)  # 81,920 faces
     rng = np.random.default_rng(0)
     sigma = 0.2 * ico.edges_unique_length.mean()
     v, f = ico.vertices + rng.normal(scale=sigma, size=ico.vertices.shape), np.asarray(ico.faces)
-    v, f = np.concatenate([v, v[:9000] * 1.5]), np.concatenate([f, f[:18000]])   # ~100 k faces
+    v, f = np.concatenate([v, v[:9000] * 1.5]), np.concatenate([f, f[:18000]])  # ~100 k faces
     f = f[np.all(f < len(v), axis=1)]
     pts, _ = surface_samples(v, f, 100_000, rng=1)
-    point_to_mesh_distance(pts[:10], v, f)                              # JIT from the cache
+    point_to_mesh_distance(pts[:10], v, f)  # JIT from the cache
     for offset in (0.0, 0.01, 0.05, 0.2):
         q = pts + offset * rng.normal(size=pts.shape)
         t, _ = best_of(lambda: point_to_mesh_distance(q, v, f))
-        rows.append({"bench": "point_to_mesh_distance", "points": len(q), "faces": len(f),
-                     "offset": offset, "seconds": round(t, 3)})
+        rows.append(
+            {
+                "bench": "point_to_mesh_distance",
+                "points": len(q),
+                "faces": len(f),
+                "offset": offset,
+                "seconds": round(t, 3),
+            }
+        )
         print(f"point_to_mesh_distance  {len(q):>7,} pts x {len(f):>7,} faces  offset {offset:<5}  {t:6.3f} s")
 
 
@@ -75,20 +83,31 @@ def bench_models(rows):
         spheres = run(mesh, Parameters(spheres=1)).primitives
         simp = simplify(mesh, spheres)
         t, rep = best_of(lambda: hausdorff(mesh, simp))
-        target = len(obj_text(simp.vertices, simp.faces, primitives=simp.primitives,
-                              number_format=mesh.number_format).encode())
+        target = len(
+            obj_text(simp.vertices, simp.faces, primitives=simp.primitives, number_format=mesh.number_format).encode()
+        )
         tb, base = best_of(lambda: baseline_error(mesh, target), repeats=1)
-        row = {"model": path.stem, "faces": mesh.n_faces, "replaced": int(sum(len(s.faces) for s in spheres)),
-               "bytes": target, "hausdorff_seconds": round(t, 3), "n_samples": rep.n_samples,
-               "spheres": rep.as_dict(), "decimation": base, "decimation_seconds": round(tb, 3)}
+        row = {
+            "model": path.stem,
+            "faces": mesh.n_faces,
+            "replaced": int(sum(len(s.faces) for s in spheres)),
+            "bytes": target,
+            "hausdorff_seconds": round(t, 3),
+            "n_samples": rep.n_samples,
+            "spheres": rep.as_dict(),
+            "decimation": base,
+            "decimation_seconds": round(tb, 3),
+        }
         rows.append(row)
         d = base["error"]
-        print(f"{path.stem:<10} F={mesh.n_faces:>6,} replaced={row['replaced']:>5,} bytes={target:>8,}  "
-              f"hausdorff {t:5.2f} s ({rep.n_samples:,} samples/direction)\n"
-              f"    sphere     H={rep.hausdorff:.4g} ({100 * rep.relative['hausdorff']:.3f} % diag)  "
-              f"mean={rep.mean:.3g}  rms={rep.rms:.3g}\n"
-              f"    decimation H={d['hausdorff']:.4g} ({100 * d['relative']['hausdorff']:.3f} % diag)  "
-              f"mean={d['mean']:.3g}  rms={d['rms']:.3g}  ({base['faces']:,} F, {base['bytes']:,} B, {tb:.2f} s)")
+        print(
+            f"{path.stem:<10} F={mesh.n_faces:>6,} replaced={row['replaced']:>5,} bytes={target:>8,}  "
+            f"hausdorff {t:5.2f} s ({rep.n_samples:,} samples/direction)\n"
+            f"    sphere     H={rep.hausdorff:.4g} ({100 * rep.relative['hausdorff']:.3f} % diag)  "
+            f"mean={rep.mean:.3g}  rms={rep.rms:.3g}\n"
+            f"    decimation H={d['hausdorff']:.4g} ({100 * d['relative']['hausdorff']:.3f} % diag)  "
+            f"mean={d['mean']:.3g}  rms={d['rms']:.3g}  ({base['faces']:,} F, {base['bytes']:,} B, {tb:.2f} s)"
+        )
 
 
 def main(argv=None):

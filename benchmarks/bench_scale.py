@@ -16,6 +16,7 @@ sphere of radius 1.5 at (0, 0, 2.5), a box) as a binary PLY, then:
 Goal (issue 8): a 1 M-face scan, ``detect`` with default settings, whole process, under 3 s
 on a quiet 2-core machine. The vote grid itself is 4 bytes a cube: 128^3 is 8 MiB.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -74,17 +75,34 @@ def whole_process(path: Path, resolution: int, repeat: int) -> None:
     if spheres:
         s = min(spheres, key=lambda s: np.linalg.norm(np.array(s["center"]) - TRUTH_CENTER))
         err_c = np.linalg.norm(np.array(s["center"]) - TRUTH_CENTER) / TRUTH_RADIUS
-        found = (f"{len(spheres)} sphere(s); nearest r {s['radius']:.4f} (centre off {100 * err_c:.2f} % of r), "
-                 f"{len(s['faces']):,} faces")
-    print(f"  detect (defaults), whole process: {wall:6.2f} s (best of {repeat}: "
-          f"{', '.join(f'{r[0]:.2f}' for r in runs)}), peak RSS {rss / 2**20:7.1f} MiB; {found}", flush=True)
+        found = (
+            f"{len(spheres)} sphere(s); nearest r {s['radius']:.4f} (centre off {100 * err_c:.2f} % of r), "
+            f"{len(s['faces']):,} faces"
+        )
+    print(
+        f"  detect (defaults), whole process: {wall:6.2f} s (best of {repeat}: "
+        f"{', '.join(f'{r[0]:.2f}' for r in runs)}), peak RSS {rss / 2**20:7.1f} MiB; {found}",
+        flush=True,
+    )
     with tempfile.TemporaryDirectory() as tmp:
-        acc = [sys.executable, "-m", "houghcore", "accumulate", str(path), "--resolution", str(resolution),
-               "-o", str(Path(tmp) / "votes.npy")]
+        acc = [
+            sys.executable,
+            "-m",
+            "houghcore",
+            "accumulate",
+            str(path),
+            "--resolution",
+            str(resolution),
+            "-o",
+            str(Path(tmp) / "votes.npy"),
+        ]
         runs = [run_child(acc) for _ in range(repeat)]
     wall, rss, _ = min(runs, key=lambda r: r[0])
-    print(f"  accumulate --resolution {resolution}, whole process: {wall:6.2f} s (best of {repeat}: "
-          f"{', '.join(f'{r[0]:.2f}' for r in runs)}), peak RSS {rss / 2**20:7.1f} MiB", flush=True)
+    print(
+        f"  accumulate --resolution {resolution}, whole process: {wall:6.2f} s (best of {repeat}: "
+        f"{', '.join(f'{r[0]:.2f}' for r in runs)}), peak RSS {rss / 2**20:7.1f} MiB",
+        flush=True,
+    )
 
 
 def stages(path: Path, resolution: int) -> None:
@@ -117,9 +135,12 @@ def stages(path: Path, resolution: int) -> None:
     wall = time.perf_counter() - t0
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    print(f"  engine run, defaults (warm, normals given, traced): {wall:.3f} s, {len(res.primitives)} "
-          f"primitive(s); traced peak {peak / 2**20:.1f} MiB "
-          f"(mesh arrays {(mesh.vertices.nbytes + mesh.faces.nbytes) / 2**20:.1f} MiB)", flush=True)
+    print(
+        f"  engine run, defaults (warm, normals given, traced): {wall:.3f} s, {len(res.primitives)} "
+        f"primitive(s); traced peak {peak / 2**20:.1f} MiB "
+        f"(mesh arrays {(mesh.vertices.nbytes + mesh.faces.nbytes) / 2**20:.1f} MiB)",
+        flush=True,
+    )
 
 
 def main() -> None:
@@ -130,16 +151,22 @@ def main() -> None:
     args = ap.parse_args()
     import numba
 
-    print(f"{os.cpu_count()} CPUs, numba {numba.__version__} with {numba.get_num_threads()} threads, "
-          f"resolution {args.resolution}", flush=True)
+    print(
+        f"{os.cpu_count()} CPUs, numba {numba.__version__} with {numba.get_num_threads()} threads, "
+        f"resolution {args.resolution}",
+        flush=True,
+    )
     # compile (or load from cache) the kernels once so the first row is not the JIT's
     run_child([sys.executable, "-m", "houghcore", "detect", str(REPO / "resources" / "demo.obj")])
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.faces:
             t0 = time.perf_counter()
             path = write_scan(n, Path(tmp))
-            print(f"scan of {n:,} faces: {path.stat().st_size / 2**20:.1f} MiB binary PLY "
-                  f"(generated in {time.perf_counter() - t0:.1f} s)", flush=True)
+            print(
+                f"scan of {n:,} faces: {path.stat().st_size / 2**20:.1f} MiB binary PLY "
+                f"(generated in {time.perf_counter() - t0:.1f} s)",
+                flush=True,
+            )
             whole_process(path, args.resolution, args.repeat)
             stages(path, args.resolution)
             path.unlink()

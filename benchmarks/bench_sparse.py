@@ -10,6 +10,7 @@ and its face frames (the baseline every case pays), and the spheres found.
 Sparse cases are forced (a dense grid may fit this machine even at 1024) and run under the
 machine's memory budget, or ``--budget-mib``; a 1024^3 int32 grid alone needs 4 GiB.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -68,14 +69,19 @@ def scene(counts, subdivisions: int, noise: float, seed: int = 0):
     ``noise``; the bounding box is about a cube, so every axis gets the full resolution."""
     nx, ny, nz = counts
     step = 3.0 * (max(counts) - 1) / np.maximum(np.asarray(counts) - 1, 1)
-    parts = [synthetic.icosphere((step[0] * i, step[1] * j, step[2] * k + 0.1 * ((i + j) % 3)), 1.0, subdivisions)
-             for i in range(nx) for j in range(ny) for k in range(nz)]
+    parts = [
+        synthetic.icosphere((step[0] * i, step[1] * j, step[2] * k + 0.1 * ((i + j) % 3)), 1.0, subdivisions)
+        for i in range(nx)
+        for j in range(ny)
+        for k in range(nz)
+    ]
     return synthetic.add_noise(synthetic.combine(*parts), noise, seed)
 
 
 def run(case: dict) -> dict:
-    res = subprocess.run([sys.executable, "-c", CHILD.format(repo=str(REPO)), json.dumps(case)],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-c", CHILD.format(repo=str(REPO)), json.dumps(case)], capture_output=True, text=True
+    )
     if res.returncode:
         return {"error": (res.stderr.strip().splitlines() or [f"exit code {res.returncode}"])[-1]}
     return json.loads(res.stdout.strip().splitlines()[-1])
@@ -83,13 +89,16 @@ def run(case: dict) -> dict:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--counts", type=int, nargs=3, default=(4, 4, 3),
-                    help="spheres along x, y, z (4 4 3: 48 spheres)")
+    ap.add_argument("--counts", type=int, nargs=3, default=(4, 4, 3), help="spheres along x, y, z (4 4 3: 48 spheres)")
     ap.add_argument("--subdivisions", type=int, default=5, help="icosphere subdivisions (5: 20480 faces)")
     ap.add_argument("--noise", type=float, default=0.002)
     ap.add_argument("--spheres", type=int, default=1, help="spheres detect looks for")
-    ap.add_argument("--budget-mib", type=int, default=0,
-                    help="memory budget of the sparse cases (0: houghcore.vote.grid.memory_budget())")
+    ap.add_argument(
+        "--budget-mib",
+        type=int,
+        default=0,
+        help="memory budget of the sparse cases (0: houghcore.vote.grid.memory_budget())",
+    )
     args = ap.parse_args(argv)
     sc = scene(args.counts, args.subdivisions, args.noise)
     with tempfile.TemporaryDirectory() as tmp:
@@ -98,7 +107,9 @@ def main(argv=None) -> None:
         print(f"mesh: {len(sc.faces):,} faces, {len(sc.parts)} noisy icospheres (noise {args.noise:g})")
         base = run(dict(mesh=mesh, path="baseline"))
         print(f"baseline (load mesh + face frames): peak RSS {base['maxrss_mib']:.0f} MiB")
-        print(f"{'res':>5} {'grid':>15} {'path':>7} {'seconds':>8} {'peak RSS MiB':>13} {'dense grid MiB':>15}  spheres")
+        print(
+            f"{'res':>5} {'grid':>15} {'path':>7} {'seconds':>8} {'peak RSS MiB':>13} {'dense grid MiB':>15}  spheres"
+        )
         for res, path in ((256, "dense"), (512, "dense"), (512, "sparse"), (1024, "sparse")):
             r = run(dict(mesh=mesh, path=path, res=res, spheres=args.spheres, budget=args.budget_mib * 2**20))
             if "error" in r:
@@ -107,8 +118,11 @@ def main(argv=None) -> None:
             shape = "x".join(map(str, r["shape"]))
             dense_mib = np.prod(r["shape"]) * 4 / 2**20
             found = "; ".join(f"c=({s[0]:.3f},{s[1]:.3f},{s[2]:.3f}) r={s[3]:.4f} faces={s[4]}" for s in r["spheres"])
-            print(f"{res:>5} {shape:>15} {'sparse' if r['sparse'] else 'dense':>7} {r['seconds']:>8.2f} "
-                  f"{r['maxrss_mib']:>13.0f} {dense_mib:>15.0f}  {found}", flush=True)
+            print(
+                f"{res:>5} {shape:>15} {'sparse' if r['sparse'] else 'dense':>7} {r['seconds']:>8.2f} "
+                f"{r['maxrss_mib']:>13.0f} {dense_mib:>15.0f}  {found}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ its votes are cast, before the engine has its candidates: "full mesh again" is t
 to the candidates and the full mesh on screen (idle). ``--startup MESH`` measures the start-up
 on MESH instead of the demo.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,8 +42,12 @@ def ensure_display() -> subprocess.Popen | None:
     if exe is None:
         sys.exit("bench_viewer: no DISPLAY and no Xvfb (run scripts/apt-deps.sh as root)")
     r, w = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1600x1200x24", "-nolisten", "tcp"],
-                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [exe, "-displayfd", str(w), "-screen", "0", "1600x1200x24", "-nolisten", "tcp"],
+        pass_fds=(w,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     os.close(w)
     with os.fdopen(r) as f:
         number = f.readline().strip()
@@ -55,10 +60,10 @@ class FrameClock:
 
     def __init__(self, scene, shown=None) -> None:
         self.volume_size = None
-        self.frame_size = None          # cube size of the volume in the last finished render
+        self.frame_size = None  # cube size of the volume in the last finished render
         self.frame_time = 0.0
         self.renders = 0
-        self.first_time = None          # the first finished render once ``shown()`` (a mesh is on screen)
+        self.first_time = None  # the first finished render once ``shown()`` (a mesh is on screen)
         set_volume, render = scene.set_volume, scene.render
 
         def _set_volume(votes, grid, **kw):
@@ -104,8 +109,13 @@ def _stat(times) -> str:
 def _frame_of(app, clock, win, t, target, timeout=120.0) -> float | None:
     """Seconds from ``t`` to the end of the first render showing the volume of cube size ``target``
     (on a large mesh, maybe over its level-of-detail copy: see ``full`` in :func:`bench`)."""
-    ok = wait(app, lambda: clock.frame_size is not None and abs(clock.frame_size - target) <= 1e-9 * target
-              and clock.frame_time > t, timeout)
+    ok = wait(
+        app,
+        lambda: (
+            clock.frame_size is not None and abs(clock.frame_size - target) <= 1e-9 * target and clock.frame_time > t
+        ),
+        timeout,
+    )
     return clock.frame_time - t if ok else None
 
 
@@ -130,18 +140,18 @@ def bench(app, path: Path, moves: int) -> dict:
     # -- s step on slider release (a short drag, then release; debounce included) ----------
     lo, hi = state.cell_size_range
     base = state.cell_size
-    rel, full = [], []                 # full: until the full mesh is drawn again (idle)
+    rel, full = [], []  # full: until the full mesh is drawn again (idle)
     for f in (0.8, 1.25, 0.65, 1.5, 0.9, 1.1)[:moves]:
         s = min(max(base * f, lo), hi)
         idle(app, win)
         p0, p1 = slider.value(), slider.to_pos(s)
         slider.setSliderDown(True)
-        for k in range(1, 5):                      # a drag: a few positions on the way
+        for k in range(1, 5):  # a drag: a few positions on the way
             slider.setValue(int(round(p0 + (p1 - p0) * k / 4)))
             app.processEvents()
             time.sleep(0.03)
         t = time.perf_counter()
-        slider.setSliderDown(False)                # release
+        slider.setSliderDown(False)  # release
         target = float(ctl.grid_for(state.cell_size).cell_size)
         dt = _frame_of(app, clock, win, t, target)
         if dt is not None:
@@ -198,15 +208,27 @@ def bench(app, path: Path, moves: int) -> dict:
         def spy(key, _o=orig):
             _o(key)
             shown["t"] = time.perf_counter()
+
         ctl._show_engine = spy
-        ok = wait(app, lambda: len(state.accepted) > n0 and ctl.analysis_is_current()
-                  and "t" in shown and clock.frame_time >= shown["t"] - 1e-3, 120)
+        ok = wait(
+            app,
+            lambda: (
+                len(state.accepted) > n0
+                and ctl.analysis_is_current()
+                and "t" in shown
+                and clock.frame_time >= shown["t"] - 1e-3
+            ),
+            120,
+        )
         ctl._show_engine = orig
         if ok:
             acc.append(clock.frame_time - t)
     res["accept"] = acc
-    print(f"{path.name}: {res['faces']:,} faces; open {res['open']:.2f} s; s release {_stat(rel)}; "
-          f"s key {_stat(key)}; full mesh after release {_stat(full)}; peak {_stat(peak)}; accept {_stat(acc)}", flush=True)
+    print(
+        f"{path.name}: {res['faces']:,} faces; open {res['open']:.2f} s; s release {_stat(rel)}; "
+        f"s key {_stat(key)}; full mesh after release {_stat(full)}; peak {_stat(peak)}; accept {_stat(acc)}",
+        flush=True,
+    )
     ctl.shutdown()
     win.close()
     app.processEvents()
@@ -218,8 +240,9 @@ def main() -> None:
     ap.add_argument("meshes", nargs="*", type=Path)
     ap.add_argument("--moves", type=int, default=5)
     ap.add_argument("--faces", type=int, nargs="*", default=[1_000_000])
-    ap.add_argument("--startup", type=Path, default=None,
-                    help="the mesh opened for the start-up figure (default: the demo)")
+    ap.add_argument(
+        "--startup", type=Path, default=None, help="the mesh opened for the start-up figure (default: the demo)"
+    )
     args = ap.parse_args()
     xvfb = ensure_display()
     try:
@@ -229,7 +252,7 @@ def main() -> None:
         app = QApplication.instance() or QApplication([])
         from app.views.main_window import create_window
 
-        win = create_window()               # start-up: imports, window, demo, first frame
+        win = create_window()  # start-up: imports, window, demo, first frame
         clock = FrameClock(win.scene, shown=lambda: win.controller.loaded is not None)
         win.show()
         from app import demo
@@ -239,8 +262,11 @@ def main() -> None:
         wait(app, lambda: clock.frame_size is not None and win.state.peaks)
         startup = clock.frame_time - t0
         first = clock.first_time - t0 if clock.first_time is not None else float("nan")
-        print(f"start-up (in-process, imports included): {Path(first_mesh).name} on screen "
-              f"{first:.2f} s, with its candidates and volume {startup:.2f} s", flush=True)
+        print(
+            f"start-up (in-process, imports included): {Path(first_mesh).name} on screen "
+            f"{first:.2f} s, with its candidates and volume {startup:.2f} s",
+            flush=True,
+        )
         win.controller.shutdown()
         win.close()
         meshes = list(args.meshes)
@@ -262,8 +288,11 @@ def main() -> None:
         print("|---|---|---|---|---|---|---|---|")
         for name, r in rows:
             if r:
-                print(f"| {name} | {r['faces']:,} | {r['open']:.2f} | {_stat(r['key'])} | {_stat(r['release'])} | {_stat(r['full'])} "
-                      f"| {_stat(r['peak'])} | {_stat(r['accept'])} |")
+                print(
+                    f"| {name} | {r['faces']:,} | {r['open']:.2f} | {_stat(r['key'])} | {_stat(r['release'])} "
+                    f"| {_stat(r['full'])} "
+                    f"| {_stat(r['peak'])} | {_stat(r['accept'])} |"
+                )
     finally:
         if xvfb is not None:
             xvfb.terminate()

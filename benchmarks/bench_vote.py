@@ -8,6 +8,7 @@ votes at resolution 128 (Python start, imports and the cached JIT included).
 
 Goals: >= 200 M votes/s per core; the whole 850 k-face process < 2 s.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -102,8 +103,9 @@ def whole_process(n_faces_target=850_000, repeats=3):
         runs = []
         for _ in range(repeats):
             t = time.perf_counter()
-            res = subprocess.run([sys.executable, "-c", PROCESS, str(path)], env=env, check=True,
-                                 capture_output=True, text=True)
+            res = subprocess.run(
+                [sys.executable, "-c", PROCESS, str(path)], env=env, check=True, capture_output=True, text=True
+            )
             wall = time.perf_counter() - t
             runs.append((wall, json.loads(res.stdout.strip().splitlines()[-1])))
     return min(runs, key=lambda r: r[0])
@@ -111,20 +113,32 @@ def whole_process(n_faces_target=850_000, repeats=3):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--subdivisions", type=int, nargs="+", default=[5, 6, 7, 8],
-                    help="icosphere subdivisions (5: 20 k faces ... 8: 1.3 M faces)")
+    ap.add_argument(
+        "--subdivisions",
+        type=int,
+        nargs="+",
+        default=[5, 6, 7, 8],
+        help="icosphere subdivisions (5: 20 k faces ... 8: 1.3 M faces)",
+    )
     ap.add_argument("--resolutions", type=int, nargs="+", default=[64, 128, 256])
-    ap.add_argument("--threads", type=int, nargs="+", default=None,
-                    help="thread counts (default 1 and 2, capped at the cores numba sees)")
+    ap.add_argument(
+        "--threads",
+        type=int,
+        nargs="+",
+        default=None,
+        help="thread counts (default 1 and 2, capped at the cores numba sees)",
+    )
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per row; the best counts")
     args = ap.parse_args(argv)
     max_threads = numba.config.NUMBA_NUM_THREADS
     threads = args.threads or sorted({1, min(2, max_threads)})
     t = time.perf_counter()
     warmup()
-    print(f"warm-up (JIT compile or cache load): {time.perf_counter() - t:.2f} s; "
-          f"numba {numba.__version__}, threading layer {numba.threading_layer()}, "
-          f"{max_threads} threads available")
+    print(
+        f"warm-up (JIT compile or cache load): {time.perf_counter() - t:.2f} s; "
+        f"numba {numba.__version__}, threading layer {numba.threading_layer()}, "
+        f"{max_threads} threads available"
+    )
     rng = np.random.default_rng(0)
     header = f"{'faces':>9} {'grid':>5} {'threads':>7} {'votes':>12} {'seconds':>8} {'Mvotes/s':>9} {'per core':>9}"
     print(header)
@@ -141,14 +155,17 @@ def main(argv=None):
                 sec, votes = best_of(lambda: vote(c, n, grid, mask=ok), args.repeats)
                 total = int(votes.sum())
                 rate = total / sec / 1e6
-                print(f"{len(f):>9} {res:>5} {th:>7} {total:>12} {sec:>8.3f} {rate:>9.0f} {rate / th:>9.0f}",
-                      flush=True)
+                print(
+                    f"{len(f):>9} {res:>5} {th:>7} {total:>12} {sec:>8.3f} {rate:>9.0f} {rate / th:>9.0f}", flush=True
+                )
     numba.set_num_threads(max_threads)
     wall, parts = whole_process(repeats=args.repeats)
-    print(f"whole process, {parts['faces']} faces, grid 128, {max_threads} threads: {wall:.2f} s wall "
-          f"(Python start + imports {parts['import']:.2f} s incl. numba, load {parts['load']:.2f} s, "
-          f"normals {parts['normals']:.2f} s, vote {parts['vote']:.2f} s incl. cached JIT load; "
-          f"{parts['votes']} votes)")
+    print(
+        f"whole process, {parts['faces']} faces, grid 128, {max_threads} threads: {wall:.2f} s wall "
+        f"(Python start + imports {parts['import']:.2f} s incl. numba, load {parts['load']:.2f} s, "
+        f"normals {parts['normals']:.2f} s, vote {parts['vote']:.2f} s incl. cached JIT load; "
+        f"{parts['votes']} votes)"
+    )
 
 
 if __name__ == "__main__":

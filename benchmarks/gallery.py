@@ -7,6 +7,7 @@ Each figure is one ``python -m app`` run with the figure flags; its workspace
 (``python -m app --workspace figN.workspace.json --screenshot figN.png``).
 PNG, PDF and SVG of each figure are written into OUT_DIR.
 """
+
 from __future__ import annotations
 
 import os
@@ -22,11 +23,30 @@ SIZE = "640x400"
 #: name -> figure-mode flags (the mesh is the cow)
 FIGURES = {
     "fig2_normals": ["--layers", "mesh,normals", "--camera", "+z"],
-    "fig3_accumulator": ["--layers", "mesh,volume,peak_cell", "--volume-mode", "glyphs", "--threshold", "0.3",
-                         "--opacity", "mesh=0.25", "--camera", "+z"],
+    "fig3_accumulator": [
+        "--layers",
+        "mesh,volume,peak_cell",
+        "--volume-mode",
+        "glyphs",
+        "--threshold",
+        "0.3",
+        "--opacity",
+        "mesh=0.25",
+        "--camera",
+        "+z",
+    ],
     "fig4_sphere": ["--kind", "sphere", "--peak", "1", "--accept", "--layers", "mesh,accepted", "--camera", "+z"],
-    "fig5_cylinders": ["--kind", "cylinder", "--peak", "1", "--accept", "--layers", "mesh,accepted,candidate",
-                       "--camera", "+z"],
+    "fig5_cylinders": [
+        "--kind",
+        "cylinder",
+        "--peak",
+        "1",
+        "--accept",
+        "--layers",
+        "mesh,accepted,candidate",
+        "--camera",
+        "+z",
+    ],
 }
 
 
@@ -37,13 +57,43 @@ def main(argv=None) -> int:
     for name, flags in FIGURES.items():
         ws = out / f"{name}.workspace.json"
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "app", str(COW), *flags, "--size", SIZE, "--legend",
-                        "--screenshot", str(out / f"{name}.png"), "--save-workspace", str(ws)],
-                       cwd=REPO, env=env, check=True)
-        for ext in ("pdf", "svg"):               # from the workspace alone: the same figure
-            subprocess.run([sys.executable, "-m", "app", "--workspace", str(ws), "--legend",
-                            "--scale", "2", "--screenshot", str(out / f"{name}.{ext}")],
-                           cwd=REPO, env=env, check=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "app",
+                str(COW),
+                *flags,
+                "--size",
+                SIZE,
+                "--legend",
+                "--screenshot",
+                str(out / f"{name}.png"),
+                "--save-workspace",
+                str(ws),
+            ],
+            cwd=REPO,
+            env=env,
+            check=True,
+        )
+        for ext in ("pdf", "svg"):  # from the workspace alone: the same figure
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "app",
+                    "--workspace",
+                    str(ws),
+                    "--legend",
+                    "--scale",
+                    "2",
+                    "--screenshot",
+                    str(out / f"{name}.{ext}"),
+                ],
+                cwd=REPO,
+                env=env,
+                check=True,
+            )
         print(f"{name}: {time.perf_counter() - t:.1f} s")
     return 0
 

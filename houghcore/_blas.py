@@ -3,6 +3,7 @@
 Imports neither numba nor scipy at import time (``houghcore --help`` stays fast); the
 context manager loads numpy's and scipy's OpenBLAS when it is first entered.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -54,10 +55,12 @@ def one_blas_thread():
 
 def with_one_blas_thread(func):
     """``func`` run inside :func:`one_blas_thread`."""
+
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         with one_blas_thread():
             return func(*args, **kwargs)
+
     return wrapper
 
 

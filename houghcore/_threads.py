@@ -13,6 +13,7 @@ spin while they wait for each other), and a 100 k-face part makes thousands of s
 The pool is woken for a light kernel from half a million items on, where its saving on idle
 cores outweighs that risk.
 """
+
 from __future__ import annotations
 
 from contextlib import contextmanager

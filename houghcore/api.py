@@ -66,8 +66,9 @@ class Model:
         return self.simplified.faces
 
 
-def detect(mesh: Mesh, kinds="sphere", *, max_error: float | None = None, objective: str = "bytes",
-           **parameters) -> EngineResult:
+def detect(
+    mesh: Mesh, kinds="sphere", *, max_error: float | None = None, objective: str = "bytes", **parameters
+) -> EngineResult:
     """Find primitives: the detection engine over every kind asked for, within an error budget.
 
     Parameters
@@ -169,8 +170,13 @@ def write_simplified(model: Model, path, *, preview=None) -> dict:
     """
     from houghcore.io.export import write_simplified as write
 
-    return write(str(path), model.mesh, model.simplified, parameters=model.parameters.as_dict(),
-                 preview=None if preview is None else str(preview))
+    return write(
+        str(path),
+        model.mesh,
+        model.simplified,
+        parameters=model.parameters.as_dict(),
+        preview=None if preview is None else str(preview),
+    )
 
 
 def rebuild(path, *, segments: int | None = None) -> Mesh:

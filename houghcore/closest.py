@@ -7,6 +7,7 @@ of a batch of triangles to a point (:func:`closest_points_on_triangles`); and th
 of point and mesh arrays at the public boundary, which :mod:`houghcore.model.patches` and
 :mod:`houghcore.assess.error` share.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -17,8 +18,8 @@ from numba import njit, prange
 from houghcore._threads import threads_for
 from houghcore.typed import Faces, Float, Int, Points
 
-_LEAF = 4               # triangles per leaf of the bounding-volume hierarchy
-PARALLEL_MIN_POINTS = 2000   # fewer query points run on the calling thread (houghcore._threads)
+_LEAF = 4  # triangles per leaf of the bounding-volume hierarchy
+PARALLEL_MIN_POINTS = 2000  # fewer query points run on the calling thread (houghcore._threads)
 
 
 # -- validation -------------------------------------------------------------------------------
@@ -56,12 +57,17 @@ def closest_points_on_triangles(triangles, point) -> Points:
         s_ab, s_ac, s_bc = d1 / (d1 - d3), d2 / (d2 - d6), (d4 - d3) / ((d4 - d3) + (d5 - d6))
         v, w = vb / (va + vb + vc), vc / (va + vb + vc)
         choices = [a, b, a + s_ab[:, None] * ab, c, a + s_ac[:, None] * ac, b + s_bc[:, None] * (c - b)]
-        conditions = [(d1 <= 0) & (d2 <= 0), (d3 >= 0) & (d4 <= d3), (vc <= 0) & (d1 >= 0) & (d3 <= 0),
-                      (d6 >= 0) & (d5 <= d6), (vb <= 0) & (d2 >= 0) & (d6 <= 0),
-                      (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0)]
+        conditions = [
+            (d1 <= 0) & (d2 <= 0),
+            (d3 >= 0) & (d4 <= d3),
+            (vc <= 0) & (d1 >= 0) & (d3 <= 0),
+            (d6 >= 0) & (d5 <= d6),
+            (vb <= 0) & (d2 >= 0) & (d6 <= 0),
+            (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0),
+        ]
         out = np.select([m[:, None] for m in conditions], choices, a + v[:, None] * ab + w[:, None] * ac)
     flat = ~(np.linalg.norm(np.cross(ab, ac), axis=1) > 0) | ~np.isfinite(out).all(axis=1)
-    if flat.any():                                   # a segment or a point: the nearest edge point
+    if flat.any():  # a segment or a point: the nearest edge point
         ends = [(a[flat], b[flat]), (b[flat], c[flat]), (c[flat], a[flat])]
         cands = []
         for x, y in ends:
@@ -94,21 +100,23 @@ class Triangles:
 
 def _frames(t: Float) -> Float:
     """``Triangles.params`` of triangles ``t`` (m, 3, 3)."""
-    edge = np.linalg.norm(t[:, [1, 2, 0]] - t, axis=2)          # |ab|, |bc|, |ca|
+    edge = np.linalg.norm(t[:, [1, 2, 0]] - t, axis=2)  # |ab|, |bc|, |ca|
     t = np.take_along_axis(t, ((np.argmax(edge, axis=1)[:, None] + np.arange(3)) % 3)[:, :, None], axis=1)
-    a, ab, ac = t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]   # ab is now the longest edge
+    a, ab, ac = t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]  # ab is now the longest edge
     lab = np.linalg.norm(ab, axis=1)
     u = np.divide(ab, lab[:, None], out=np.tile([1.0, 0.0, 0.0], (len(t), 1)), where=lab[:, None] > 0)
     cx = np.einsum("ij,ij->i", ac, u)
     perp = ac - cx[:, None] * u
-    perp -= np.einsum("ij,ij->i", perp, u)[:, None] * u        # twice: orthogonal even for slivers
+    perp -= np.einsum("ij,ij->i", perp, u)[:, None] * u  # twice: orthogonal even for slivers
     cy = np.linalg.norm(perp, axis=1)
     line = cy == 0
-    if line.any():                                              # collinear: any plane through the line
+    if line.any():  # collinear: any plane through the line
         perp[line] = np.cross(u[line], np.eye(3)[np.argmin(np.abs(u[line]), axis=1)])
     w = perp / np.linalg.norm(perp, axis=1, keepdims=True)
-    inv = [np.divide(1.0, s2, out=np.zeros_like(s2), where=s2 > 0)
-           for s2 in (lab ** 2, (cx - lab) ** 2 + cy ** 2, cx ** 2 + cy ** 2)]
+    inv = [
+        np.divide(1.0, s2, out=np.zeros_like(s2), where=s2 > 0)
+        for s2 in (lab**2, (cx - lab) ** 2 + cy**2, cx**2 + cy**2)
+    ]
     return np.column_stack([a, u, w, np.cross(u, w), lab, cx, cy, *inv])
 
 
@@ -165,7 +173,7 @@ def _boxes(tmin, tmax, lo, hi, left, right):
     for node in range(len(lo) - 1, -1, -1):
         for k in range(3):
             if left[node] < 0:
-                bmin[node, k], bmax[node, k] = tmin[lo[node]:hi[node], k].min(), tmax[lo[node]:hi[node], k].max()
+                bmin[node, k], bmax[node, k] = tmin[lo[node] : hi[node], k].min(), tmax[lo[node] : hi[node], k].max()
             else:
                 bmin[node, k] = min(bmin[left[node], k], bmin[right[node], k])
                 bmax[node, k] = max(bmax[left[node], k], bmax[right[node], k])
@@ -197,8 +205,11 @@ def _triangle_sq(t, px, py, pz):
     bx, cx, cy = t[12], t[13], t[14]
     if cy > 0 and y >= 0 and (cx - bx) * y - cy * (x - bx) >= 0 and cy * x - cx * y >= 0:
         return z * z
-    e = min(_seg_sq(x, y, 0.0, 0.0, bx, 0.0, t[15]), _seg_sq(x, y, bx, 0.0, cx - bx, cy, t[16]),
-            _seg_sq(x, y, cx, cy, -cx, -cy, t[17]))
+    e = min(
+        _seg_sq(x, y, 0.0, 0.0, bx, 0.0, t[15]),
+        _seg_sq(x, y, bx, 0.0, cx - bx, cy, t[16]),
+        _seg_sq(x, y, cx, cy, -cx, -cy, t[17]),
+    )
     return z * z + e
 
 

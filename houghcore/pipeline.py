@@ -5,6 +5,7 @@ The detection itself, the one loop from votes to accepted primitives, is
 :func:`houghcore.detectors.engine.run` (and :func:`houghcore.detectors.engine.start` / ``accept`` step by
 step, as the viewer does); this module holds the plain steps it and the viewer share.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
@@ -111,9 +112,15 @@ def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, p
 def simplify(mesh: Mesh, primitives) -> Simplified:
     """The mesh with the primitives' faces removed, its texture coordinates and file normals
     carried along (see :func:`houghcore.model.substitute.substitute`)."""
-    return substitute(mesh.vertices, mesh.faces, primitives, texcoords=mesh.texcoords,
-                      face_texcoords=mesh.face_texcoords, file_normals=mesh.file_normals,
-                      face_file_normals=mesh.face_file_normals)
+    return substitute(
+        mesh.vertices,
+        mesh.faces,
+        primitives,
+        texcoords=mesh.texcoords,
+        face_texcoords=mesh.face_texcoords,
+        file_normals=mesh.file_normals,
+        face_file_normals=mesh.face_file_normals,
+    )
 
 
 def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) -> TableRow:
@@ -137,10 +144,11 @@ def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) ->
     def counts(simp: Simplified) -> Counts:
         part = output_parts(mesh, simp)
         text = simplified_obj_text(mesh, simp)
-        written = text.count("\nv ") + text.startswith("v ")     # the kept vertices and the loops' own
+        written = text.count("\nv ") + text.startswith("v ")  # the kept vertices and the loops' own
         return Counts(written, count_edges(part.faces), len(part.faces), len(text.encode("utf-8")))
 
     before, after = counts(simplify(mesh, ())), counts(simplified)
     label = name or (os.path.splitext(os.path.basename(mesh.path))[0] if mesh.path else "mesh")
-    return TableRow(label, before, after, len(simplified.primitives), file_vertices=mesh.n_vertices,
-                    file_bytes=mesh.file_bytes)
+    return TableRow(
+        label, before, after, len(simplified.primitives), file_vertices=mesh.n_vertices, file_bytes=mesh.file_bytes
+    )

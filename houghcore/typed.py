@@ -1,4 +1,5 @@
 """Array type aliases used across houghcore (in the spirit of ``trimesh/typed.py``)."""
+
 from __future__ import annotations
 
 import numpy as np

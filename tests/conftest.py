@@ -1,4 +1,5 @@
 """Shared fixtures; GUI tests get Xvfb from tests/app/conftest.py."""
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -1,4 +1,5 @@
 """The public API: the notebook snippet of the README as written, lazy loading, the doctests."""
+
 from __future__ import annotations
 
 import doctest
@@ -24,13 +25,14 @@ def test_the_readme_snippet_runs_as_written(tmp_path, monkeypatch):
     _can_stl(tmp_path / "part.stl")
     monkeypatch.chdir(tmp_path)
     import houghcore as hc
+
     mesh = hc.load_mesh("part.stl")
     result = hc.detect(mesh, kinds="all", max_error=1e-3)
     model = hc.simplify(mesh, result)
     hc.write_simplified(model, "part.simplified.obj")
 
     kinds = sorted(p.kind for p in result.primitives)
-    assert kinds == ["cylinder", "plane", "plane"]             # the wall and the two caps
+    assert kinds == ["cylinder", "plane", "plane"]  # the wall and the two caps
     assert len(model.faces) == 0 and model.primitives == result.primitives
     text = (tmp_path / "part.simplified.obj").read_text()
     assert text.count("#cylinder") == 1 and text.count("#plane") == 2
@@ -46,7 +48,7 @@ def test_table_counts_the_model_as_the_cli_does(tmp_path):
     mesh = houghcore.load_mesh(tmp_path / "part.stl")
     row = houghcore.table(houghcore.simplify(mesh, houghcore.detect(mesh, kinds="all")))
     assert (row.before.faces, row.after.faces) == (len(can.faces), 0)
-    assert row.before.vertices == len(can.vertices)           # the soup welded back to the can's vertices
+    assert row.before.vertices == len(can.vertices)  # the soup welded back to the can's vertices
 
 
 def test_primitives_chosen_by_hand_simplify_too():
@@ -58,8 +60,10 @@ def test_primitives_chosen_by_hand_simplify_too():
 
 
 def test_import_loads_the_api_only_on_first_use():
-    code = ("import sys, houghcore\nbefore = 'houghcore.api' in sys.modules or 'numba' in sys.modules\n"
-            "houghcore.detect\nprint(before, 'houghcore.api' in sys.modules)")
+    code = (
+        "import sys, houghcore\nbefore = 'houghcore.api' in sys.modules or 'numba' in sys.modules\n"
+        "houghcore.detect\nprint(before, 'houghcore.api' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.split() == ["False", "True"], out.stderr
 

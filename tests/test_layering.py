@@ -1,4 +1,5 @@
 """houghcore stays free of any GUI import and starts fast."""
+
 import ast
 import pkgutil
 import subprocess
@@ -25,26 +26,35 @@ def test_no_module_of_houghcore_imports_a_gui_package():
     for path in _modules():
         name = path.relative_to(ROOT).as_posix()
         for node in ast.walk(ast.parse(path.read_text())):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
-                [node.module] if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 else [])
-            offenders += [f"{name}: {n}" for n in names
-                          if n.split(".")[0] in GUI and n.split(".")[0] not in ALLOWED.get(name, ())]
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else ([node.module] if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 else [])
+            )
+            offenders += [
+                f"{name}: {n}" for n in names if n.split(".")[0] in GUI and n.split(".")[0] not in ALLOWED.get(name, ())
+            ]
     assert offenders == []
 
 
 def test_importing_every_module_loads_no_gui_package():
     mods = [m.name for m in pkgutil.walk_packages(houghcore.__path__, "houghcore.") if not m.name.endswith("__main__")]
     assert len(mods) > 40
-    code = ("import sys\n" + "".join(f"import {m}\n" for m in mods)
-            + f"bad = sorted(m for m in sys.modules if m.split('.')[0] in {sorted(GUI)!r})\nprint(bad)")
+    code = (
+        "import sys\n"
+        + "".join(f"import {m}\n" for m in mods)
+        + f"bad = sorted(m for m in sys.modules if m.split('.')[0] in {sorted(GUI)!r})\nprint(bad)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
 
 
 def test_help_imports_neither_numba_nor_scipy():
-    code = ("import sys\nfrom houghcore.cli.main import build_parser\nbuild_parser().format_help()\n"
-            "print(sorted(m for m in ('numba', 'scipy', 'trimesh') if m in sys.modules))")
+    code = (
+        "import sys\nfrom houghcore.cli.main import build_parser\nbuild_parser().format_help()\n"
+        "print(sorted(m for m in ('numba', 'scipy', 'trimesh') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
 
@@ -54,5 +64,6 @@ def test_report_imports_matplotlib_only_inside_functions(module):
     tree = ast.parse((ROOT / module).read_text())
     top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
     names = [a.name for n in top if isinstance(n, ast.Import) for a in n.names] + [
-        n.module for n in top if isinstance(n, ast.ImportFrom) and n.module]
+        n.module for n in top if isinstance(n, ast.ImportFrom) and n.module
+    ]
     assert not [n for n in names if n.split(".")[0] in {"matplotlib", "mpl_toolkits"}]

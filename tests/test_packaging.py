@@ -1,4 +1,5 @@
 """`pip install .` installs the core alone: its CLI runs a detection, and neither Qt nor VTK is there."""
+
 from __future__ import annotations
 
 import json
@@ -25,25 +26,44 @@ def test_a_core_only_install_detects_and_has_no_gui_package(tmp_path):
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     py, exe = venv / "bin" / "python", venv / "bin" / "houghcore"
-    pip = subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check", "-c",
-                          str(src / "constraints.txt"), str(src)], capture_output=True, text=True, timeout=900)
+    pip = subprocess.run(
+        [
+            str(py),
+            "-m",
+            "pip",
+            "install",
+            "-q",
+            "--disable-pip-version-check",
+            "-c",
+            str(src / "constraints.txt"),
+            str(src),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert pip.returncode == 0, pip.stderr[-2000:]
 
     ball = synthetic.icosphere(radius=2.0, subdivisions=3)
     mesh_path = tmp_path / "ball.obj"
     trimesh.Trimesh(ball.vertices, ball.faces, process=False).export(mesh_path)
-    out = subprocess.run([str(exe), "detect", str(mesh_path), "--json"], capture_output=True, text=True,
-                         timeout=600, cwd=tmp_path)
+    out = subprocess.run(
+        [str(exe), "detect", str(mesh_path), "--json"], capture_output=True, text=True, timeout=600, cwd=tmp_path
+    )
     assert out.returncode == 0, out.stderr
     found = json.loads(out.stdout)
     assert len(found["spheres"]) == 1 and abs(found["spheres"][0]["radius"] - 2.0) < 0.05
 
-    probe = ("import importlib.util as u, json\n"
-             f"print(json.dumps([m for m in {GUI!r} if u.find_spec(m) is not None]))")
+    probe = f"import importlib.util as u, json\nprint(json.dumps([m for m in {GUI!r} if u.find_spec(m) is not None]))"
     present = subprocess.run([str(py), "-c", probe], capture_output=True, text=True, timeout=120)
     assert json.loads(present.stdout) == [], present.stderr
     # the figures need the plot extra: without it, one line and exit 2, no traceback
-    report = subprocess.run([str(exe), "report", str(mesh_path), "-o", str(tmp_path / "rep")],
-                            capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    report = subprocess.run(
+        [str(exe), "report", str(mesh_path), "-o", str(tmp_path / "rep")],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,
+    )
     assert report.returncode == 2 and "Traceback" not in report.stderr
     assert "matplotlib" in report.stderr and len(report.stderr.strip().splitlines()) == 1

@@ -1,4 +1,5 @@
 """The real meshes in ../shared/models (skipped cleanly when that folder is absent)."""
+
 import json
 
 import numpy as np
@@ -20,7 +21,7 @@ def test_exact_unit_sphere_is_found_whole(shared_models):
     mesh = load_mesh(shared_models / "sphere.obj")
     (s,) = run(mesh, Parameters()).primitives
     assert np.linalg.norm(s.center) < 1e-4 and s.radius == pytest.approx(1.0, abs=1e-4)
-    assert len(s.faces) == mesh.n_faces                      # every face replaced
+    assert len(s.faces) == mesh.n_faces  # every face replaced
     row = table_row(mesh, simplify(mesh, [s]))
     assert row.after.faces == 0 and row.after.vertices == 0 and row.decrease("bytes") > 99
 
@@ -34,7 +35,7 @@ def test_one_sphere_on_real_meshes_is_consistent(shared_models, name):
     lo, hi = mesh.bounds
     assert np.all(s.center > lo) and np.all(s.center < hi)
     d = np.abs(np.linalg.norm(mesh.vertices[mesh.faces[s.faces]] - s.center, axis=2) - s.radius)
-    assert d.max() <= budget_of(params) * mesh.diagonal * (1 + 1e-9)     # within the budget
+    assert d.max() <= budget_of(params) * mesh.diagonal * (1 + 1e-9)  # within the budget
     row = table_row(mesh, simplify(mesh, [s]))
     assert row.after.faces == mesh.n_faces - len(s.faces)
     assert 0 < row.decrease("bytes") < 100 and row.after.vertices < row.before.vertices
@@ -51,8 +52,9 @@ def test_simplified_spot_keeps_its_texture_coordinates(shared_models, tmp_path):
     d = json.loads(printed.getvalue())
     after = d["table"]["after"]
     assert after["bytes"] == out.stat().st_size
-    replaced = sorted(f for p in json.loads((tmp_path / "spot.primitives.json").read_text())["primitives"]
-                      for f in p["faces"])
+    replaced = sorted(
+        f for p in json.loads((tmp_path / "spot.primitives.json").read_text())["primitives"] for f in p["faces"]
+    )
     kept = np.setdiff1d(np.arange(mesh.n_faces), replaced)
     back = load_mesh(out)
     assert back.n_faces == after["faces"] == len(kept) and back.texcoord_format == mesh.texcoord_format

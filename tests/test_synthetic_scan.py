@@ -1,4 +1,5 @@
 """The benchmark's scan-like scene: about the requested size, and its sphere is where it says."""
+
 import numpy as np
 import pytest
 

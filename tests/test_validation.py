@@ -11,6 +11,7 @@
   invariants); wrong types (None, str, complex, bool, object) too, never a TypeError or a
   silent cast or truncation.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -33,8 +34,12 @@ from houghcore.vote.grid import GridTooLargeError, VoxelGrid
 from houghcore.vote.peaks import find_peaks
 
 #: Examples per property; ``HOUGH_FUZZ_EXAMPLES=2000 pytest tests/test_validation.py`` digs deeper.
-FAST = settings(max_examples=int(os.environ.get("HOUGH_FUZZ_EXAMPLES", "40")), deadline=None, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FAST = settings(
+    max_examples=int(os.environ.get("HOUGH_FUZZ_EXAMPLES", "40")),
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 EXTS = [".obj", ".ply", ".stl", ".off", ".glb", ".gltf"]
 
 
@@ -93,14 +98,64 @@ def _load(folder: Path, ext: str, data: bytes):
     return mesh
 
 
-TOKENS = ["v", "vt", "vn", "f", "l", "p", "g x", "usemtl m", "#", "1", "2", "3", "-1", "-4", "0", "2.5", "nan",
-          "inf", "1e999", "99999999999999999999", "1/1", "1//1", "1/1/1", "/", "\\", "solid", "facet normal 0 0 0",
-          "outer loop", "vertex", "endloop", "endfacet", "endsolid", "OFF", "ply", "format ascii 1.0",
-          "format binary_little_endian 1.0", "element vertex 3", "element face 1", "property float x",
-          "property list uchar int vertex_indices", "end_header", "{", "}", "[", "]", '"asset"', '"nodes"',
-          '"meshes"', ":", ",", "\xef\xbb\xbf", "\r", "\t"]
+TOKENS = [
+    "v",
+    "vt",
+    "vn",
+    "f",
+    "l",
+    "p",
+    "g x",
+    "usemtl m",
+    "#",
+    "1",
+    "2",
+    "3",
+    "-1",
+    "-4",
+    "0",
+    "2.5",
+    "nan",
+    "inf",
+    "1e999",
+    "99999999999999999999",
+    "1/1",
+    "1//1",
+    "1/1/1",
+    "/",
+    "\\",
+    "solid",
+    "facet normal 0 0 0",
+    "outer loop",
+    "vertex",
+    "endloop",
+    "endfacet",
+    "endsolid",
+    "OFF",
+    "ply",
+    "format ascii 1.0",
+    "format binary_little_endian 1.0",
+    "element vertex 3",
+    "element face 1",
+    "property float x",
+    "property list uchar int vertex_indices",
+    "end_header",
+    "{",
+    "}",
+    "[",
+    "]",
+    '"asset"',
+    '"nodes"',
+    '"meshes"',
+    ":",
+    ",",
+    "\xef\xbb\xbf",
+    "\r",
+    "\t",
+]
 token_soup = st.lists(st.lists(st.sampled_from(TOKENS), max_size=8).map(" ".join), max_size=30).map(
-    lambda lines: "\n".join(lines).encode("latin-1"))
+    lambda lines: "\n".join(lines).encode("latin-1")
+)
 
 
 @FAST
@@ -117,9 +172,16 @@ def test_loaders_on_token_soup_raise_only_mesh_error(folder, ext, data):
 
 def _valid_files():
     h = H
-    return {".obj": h.obj_text, ".off": h.off_text, ".ply": h.ply_ascii, ".ply-binary": h.ply_binary,
-            ".stl": h.stl_ascii, ".stl-binary": h.stl_binary, ".glb": lambda v, f: h.glb(*h.gltf_doc(v, f)),
-            ".gltf": lambda v, f: h.gltf_text(v=v, f=f)}
+    return {
+        ".obj": h.obj_text,
+        ".off": h.off_text,
+        ".ply": h.ply_ascii,
+        ".ply-binary": h.ply_binary,
+        ".stl": h.stl_ascii,
+        ".stl-binary": h.stl_binary,
+        ".glb": lambda v, f: h.glb(*h.gltf_doc(v, f)),
+        ".gltf": lambda v, f: h.gltf_text(v=v, f=f),
+    }
 
 
 # coordinates that every format writes exactly (%g, %.6f, float32): multiples of 1/8 below 1000
@@ -140,39 +202,58 @@ def test_random_valid_small_meshes_load_back_exactly_in_every_format(folder, kin
     v, f = mesh
     m = _load(folder, kind.split("-")[0], _valid_files()[kind](v, f))
     assert not isinstance(m, MeshError), str(m)
-    if kind.startswith(".stl"):                        # an STL has 3 vertices per facet
+    if kind.startswith(".stl"):  # an STL has 3 vertices per facet
         v, f = v[f].reshape(-1, 3), np.arange(3 * len(f)).reshape(-1, 3)
     np.testing.assert_array_equal(m.vertices, v)
     np.testing.assert_array_equal(m.faces, f)
 
 
 @FAST
-@given(kind=st.sampled_from(sorted(_valid_files())), mesh=small_meshes(), how=st.sampled_from(
-    ["truncate", "flip", "insert", "duplicate"]), at=st.floats(0, 1), junk=st.binary(min_size=1, max_size=16))
+@given(
+    kind=st.sampled_from(sorted(_valid_files())),
+    mesh=small_meshes(),
+    how=st.sampled_from(["truncate", "flip", "insert", "duplicate"]),
+    at=st.floats(0, 1),
+    junk=st.binary(min_size=1, max_size=16),
+)
 def test_mutated_valid_files_load_or_raise_only_mesh_error(folder, kind, mesh, how, at, junk):
     data = _valid_files()[kind](*mesh)
     k = min(int(at * len(data)), len(data) - 1)
-    data = {"truncate": lambda: data[:k], "flip": lambda: data[:k] + bytes([data[k] ^ junk[0]]) + data[k + 1:],
-            "insert": lambda: data[:k] + junk + data[k:], "duplicate": lambda: data[:k] + data[k // 2:]}[how]()
+    data = {
+        "truncate": lambda: data[:k],
+        "flip": lambda: data[:k] + bytes([data[k] ^ junk[0]]) + data[k + 1 :],
+        "insert": lambda: data[:k] + junk + data[k:],
+        "duplicate": lambda: data[:k] + data[k // 2 :],
+    }[how]()
     _load(folder, kind.split("-")[0], data)
 
 
 # == from_arrays ==========================================================================
-any_dtype = st.one_of(hnp.scalar_dtypes(), hnp.unicode_string_dtypes(max_len=3), hnp.byte_string_dtypes(max_len=3),
-                      st.just(np.dtype(object)))
+any_dtype = st.one_of(
+    hnp.scalar_dtypes(),
+    hnp.unicode_string_dtypes(max_len=3),
+    hnp.byte_string_dtypes(max_len=3),
+    st.just(np.dtype(object)),
+)
 any_array = hnp.arrays(any_dtype, hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=4))
-index_array = hnp.arrays(st.sampled_from([np.int8, np.int64, np.uint64, np.float64, np.float32, bool]),
-                         st.tuples(st.integers(0, 4), st.sampled_from([2, 3, 4])))
-python_values = st.recursive(st.one_of(st.none(), st.booleans(), st.integers(-2**70, 2**70), st.floats(),
-                                       st.complex_numbers(), st.text(max_size=3)),
-                             lambda inner: st.lists(inner, max_size=4), max_leaves=20)
+index_array = hnp.arrays(
+    st.sampled_from([np.int8, np.int64, np.uint64, np.float64, np.float32, bool]),
+    st.tuples(st.integers(0, 4), st.sampled_from([2, 3, 4])),
+)
+python_values = st.recursive(
+    st.one_of(
+        st.none(), st.booleans(), st.integers(-(2**70), 2**70), st.floats(), st.complex_numbers(), st.text(max_size=3)
+    ),
+    lambda inner: st.lists(inner, max_size=4),
+    max_leaves=20,
+)
 
 
 def _from_arrays_checked(vertices, faces, **kwargs):
     with Quiet() as q:
         try:
             m = from_arrays(vertices, faces, path="in memory.obj", **kwargs)
-        except ValueError as exc:                   # MeshError is a ValueError
+        except ValueError as exc:  # MeshError is a ValueError
             assert _one_line(exc), str(exc)
             m = None
     assert not q.caught, [str(w.message) for w in q.caught]
@@ -189,15 +270,22 @@ def test_from_arrays_on_arbitrary_input_raises_only_one_line_value_errors(vertic
 
 
 @FAST
-@given(mesh=small_meshes(), which=st.sampled_from(["texcoords", "file_normals"]),
-       values=st.one_of(any_array, python_values), index=st.one_of(any_array, index_array, python_values))
+@given(
+    mesh=small_meshes(),
+    which=st.sampled_from(["texcoords", "file_normals"]),
+    values=st.one_of(any_array, python_values),
+    index=st.one_of(any_array, index_array, python_values),
+)
 def test_from_arrays_corner_attributes_on_arbitrary_input(mesh, which, values, index):
     _from_arrays_checked(*mesh, **{which: values, "face_" + which: index})
 
 
 @FAST
-@given(mesh=small_meshes(), dtype=st.sampled_from([np.float32, np.float64, np.int32]),
-       fdtype=st.sampled_from([np.int32, np.int64, np.uint16, np.float64]))
+@given(
+    mesh=small_meshes(),
+    dtype=st.sampled_from([np.float32, np.float64, np.int32]),
+    fdtype=st.sampled_from([np.int32, np.int64, np.uint16, np.float64]),
+)
 def test_from_arrays_on_valid_input_keeps_the_arrays_and_copies(mesh, dtype, fdtype):
     v, f = mesh[0].astype(dtype), mesh[1].astype(fdtype)
     v0, f0 = v.copy(), f.copy()
@@ -208,19 +296,22 @@ def test_from_arrays_on_valid_input_keeps_the_arrays_and_copies(mesh, dtype, fdt
     assert not np.shares_memory(m.vertices, v) and (m.vertices == v0).all()
 
 
-@pytest.mark.parametrize("vertices, faces, problem", [
-    (np.zeros((3, 3)) + 1j, [[0, 1, 2]], "vertices must be real numbers"),
-    (np.zeros((3, 3), "m8[s]"), [[0, 1, 2]], "vertices must be real numbers"),
-    (np.zeros((3, 3)), np.array([[0, 1, 2 ** 64 - 1]], np.uint64), "in int64 range"),
-    (np.zeros((3, 3)), [[0, 1, np.inf]], "face indices must be integers"),
-    (np.zeros((3, 3)), [[0, 1, 1e30]], "face indices must be integers"),
-    (np.zeros((3, 3)), [[0, 1, 2 ** 70]], "face indices must be integers"),
-    (np.full((3, 3), 1e200), [[0, 1, 2]], "vertex 0 has a coordinate too large to compute with"),
-    (np.zeros((3, 3)), [[0, 1, -1]], "face 0 refers to vertex -1"),
-    (np.zeros((3, 3)), [[0, 1, 3]], "face 0 refers to vertex 3, but there are 3 vertices"),
-])
+@pytest.mark.parametrize(
+    "vertices, faces, problem",
+    [
+        (np.zeros((3, 3)) + 1j, [[0, 1, 2]], "vertices must be real numbers"),
+        (np.zeros((3, 3), "m8[s]"), [[0, 1, 2]], "vertices must be real numbers"),
+        (np.zeros((3, 3)), np.array([[0, 1, 2**64 - 1]], np.uint64), "in int64 range"),
+        (np.zeros((3, 3)), [[0, 1, np.inf]], "face indices must be integers"),
+        (np.zeros((3, 3)), [[0, 1, 1e30]], "face indices must be integers"),
+        (np.zeros((3, 3)), [[0, 1, 2**70]], "face indices must be integers"),
+        (np.full((3, 3), 1e200), [[0, 1, 2]], "vertex 0 has a coordinate too large to compute with"),
+        (np.zeros((3, 3)), [[0, 1, -1]], "face 0 refers to vertex -1"),
+        (np.zeros((3, 3)), [[0, 1, 3]], "face 0 refers to vertex 3, but there are 3 vertices"),
+    ],
+)
 def test_from_arrays_names_the_problem(vertices, faces, problem):
-    assert _from_arrays_checked(vertices, faces) is None          # refused on one line, without a warning
+    assert _from_arrays_checked(vertices, faces) is None  # refused on one line, without a warning
     with pytest.raises(MeshError) as info:
         from_arrays(vertices, faces, path="in memory.obj")
     assert problem in str(info.value) and str(info.value).startswith("in memory.obj: ")
@@ -232,8 +323,12 @@ positive = st.floats(1e-6, 1e6)
 
 
 @FAST
-@given(origin=st.tuples(finite, finite, finite), cell=positive, shape=st.tuples(*[st.integers(1, 10 ** 6)] * 3),
-       ijk=st.tuples(*[st.floats(0, 1)] * 3))
+@given(
+    origin=st.tuples(finite, finite, finite),
+    cell=positive,
+    shape=st.tuples(*[st.integers(1, 10**6)] * 3),
+    ijk=st.tuples(*[st.floats(0, 1)] * 3),
+)
 def test_voxel_grid_on_valid_input(origin, cell, shape, ijk):
     g = VoxelGrid(origin, cell, shape)
     assert g.shape == shape and g.n_cells == math.prod(shape) and np.isfinite(g.bounds).all()
@@ -264,18 +359,21 @@ def test_voxel_grid_rejects_invalid_values_naming_them(data, what):
     assert _one_line(info.value)
 
 
-@pytest.mark.parametrize("origin, cell, shape, named", [
-    pytest.param((0, 0, 0), None, (2, 2, 2), "cube size", id="cell-None"),
-    pytest.param((0, 0, 0), "1", (2, 2, 2), "cube size", id="cell-str"),
-    pytest.param((0, 0, 0), 1j, (2, 2, 2), "cube size", id="cell-complex"),
-    pytest.param(5, 1.0, (2, 2, 2), "origin", id="origin-scalar"),
-    pytest.param(None, 1.0, (2, 2, 2), "origin", id="origin-None"),
-    pytest.param("abc", 1.0, (2, 2, 2), "origin", id="origin-str"),
-    pytest.param((0, 0, 0), 1.0, (2.5, 2, 2), "shape", id="shape-2.5"),
-    pytest.param((0, 0, 0), 1.0, (math.nan, 2, 2), "shape", id="shape-nan"),
-    pytest.param((0, 0, 0), 1.0, (10 ** 20, 1, 1), "shape", id="shape-1e20"),
-    pytest.param((0, 0, 0), 1.0, None, "shape", id="shape-None"),
-])
+@pytest.mark.parametrize(
+    "origin, cell, shape, named",
+    [
+        pytest.param((0, 0, 0), None, (2, 2, 2), "cube size", id="cell-None"),
+        pytest.param((0, 0, 0), "1", (2, 2, 2), "cube size", id="cell-str"),
+        pytest.param((0, 0, 0), 1j, (2, 2, 2), "cube size", id="cell-complex"),
+        pytest.param(5, 1.0, (2, 2, 2), "origin", id="origin-scalar"),
+        pytest.param(None, 1.0, (2, 2, 2), "origin", id="origin-None"),
+        pytest.param("abc", 1.0, (2, 2, 2), "origin", id="origin-str"),
+        pytest.param((0, 0, 0), 1.0, (2.5, 2, 2), "shape", id="shape-2.5"),
+        pytest.param((0, 0, 0), 1.0, (math.nan, 2, 2), "shape", id="shape-nan"),
+        pytest.param((0, 0, 0), 1.0, (10**20, 1, 1), "shape", id="shape-1e20"),
+        pytest.param((0, 0, 0), 1.0, None, "shape", id="shape-None"),
+    ],
+)
 def test_voxel_grid_rejects_wrong_types_naming_them(origin, cell, shape, named):
     with pytest.raises(ValueError, match=named) as info:
         VoxelGrid(origin, cell, shape)
@@ -290,8 +388,8 @@ def test_voxel_grid_accepts_numpy_and_integral_values():
 
 
 def test_voxel_grid_counts_cells_without_overflow():
-    g = VoxelGrid((0, 0, 0), 1.0, (2 ** 32, 2 ** 32, 1))
-    assert g.n_cells == 2 ** 64
+    g = VoxelGrid((0, 0, 0), 1.0, (2**32, 2**32, 1))
+    assert g.n_cells == 2**64
     with pytest.raises(GridTooLargeError):
         g.check_memory(4)
 
@@ -308,7 +406,7 @@ def lines(draw, n=None):
     n = draw(st.integers(0, 20)) if n is None else n
     p = draw(hnp.arrays(np.float64, (n, 3), elements=st.floats(-10, 10)))
     d = draw(hnp.arrays(np.float64, (n, 3), elements=st.floats(-1, 1)))
-    d[np.abs(d).max(axis=1) < 1e-3] = [0.0, 0.0, 1.0]             # nonzero directions
+    d[np.abs(d).max(axis=1) < 1e-3] = [0.0, 0.0, 1.0]  # nonzero directions
     return p, d
 
 
@@ -323,16 +421,31 @@ def test_vote_on_valid_input(grid, pd, data):
         masked = vote(p, d, grid, mask=mask)
     assert not q.caught
     assert v.shape == grid.shape and v.dtype == np.int32 and weighted.dtype == np.float64
-    assert 0 <= v.min() and v.max() <= len(p)                       # each line once per cube at most
+    assert v.min() >= 0 and v.max() <= len(p)  # each line once per cube at most
     assert v.sum() == count_traversed(p, d, grid)
     np.testing.assert_array_equal(weighted, v)
     np.testing.assert_array_equal(masked, vote(p[mask], d[mask], grid))
 
 
 @FAST
-@given(grid=grids(), pd=lines(n=4), what=st.sampled_from(
-    ["points-shape", "directions-shape", "nan-point", "inf-direction", "zero-direction", "weights-shape",
-     "weights-nan", "mask-dtype", "mask-shape"]), k=st.integers(0, 3))
+@given(
+    grid=grids(),
+    pd=lines(n=4),
+    what=st.sampled_from(
+        [
+            "points-shape",
+            "directions-shape",
+            "nan-point",
+            "inf-direction",
+            "zero-direction",
+            "weights-shape",
+            "weights-nan",
+            "mask-dtype",
+            "mask-shape",
+        ]
+    ),
+    k=st.integers(0, 3),
+)
 def test_vote_rejects_invalid_input_naming_it(grid, pd, what, k):
     p, d = pd
     kwargs = {}
@@ -354,8 +467,15 @@ def test_vote_rejects_invalid_input_naming_it(grid, pd, what, k):
         kwargs["mask"] = np.ones(4, np.int64)
     else:
         kwargs["mask"] = np.ones(k, bool)
-    named = {"points": "points", "directions": "directions", "nan": "non-finite", "inf": "non-finite",
-             "zero": "zero direction", "weights": "weights", "mask": "mask"}[what.split("-")[0]]
+    named = {
+        "points": "points",
+        "directions": "directions",
+        "nan": "non-finite",
+        "inf": "non-finite",
+        "zero": "zero direction",
+        "weights": "weights",
+        "mask": "mask",
+    }[what.split("-")[0]]
     with pytest.raises(ValueError, match=named) as info:
         vote(p, d, grid, **kwargs)
     assert _one_line(info.value)
@@ -368,12 +488,17 @@ def _one_line_vote(**kw):
     return args
 
 
-@pytest.mark.parametrize("args, named", [
-    pytest.param(_one_line_vote(points=np.full((1, 3), 0.5) + 1j), "points", id="points-complex"),
-    pytest.param(_one_line_vote(grid=None), "grid", id="grid-None"),
-    pytest.param(_one_line_vote(directions=np.array([[1.0, 0.2, 0.1]]) * 1j), "directions", id="directions-complex"),
-    pytest.param(_one_line_vote(points=np.full((1, 3), "0.5")), "points", id="points-str"),
-])
+@pytest.mark.parametrize(
+    "args, named",
+    [
+        pytest.param(_one_line_vote(points=np.full((1, 3), 0.5) + 1j), "points", id="points-complex"),
+        pytest.param(_one_line_vote(grid=None), "grid", id="grid-None"),
+        pytest.param(
+            _one_line_vote(directions=np.array([[1.0, 0.2, 0.1]]) * 1j), "directions", id="directions-complex"
+        ),
+        pytest.param(_one_line_vote(points=np.full((1, 3), "0.5")), "points", id="points-str"),
+    ],
+)
 def test_vote_rejects_wrong_types_naming_them(args, named):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -383,17 +508,22 @@ def test_vote_rejects_wrong_types_naming_them(args, named):
 
 # == find_peaks ===========================================================================
 @FAST
-@given(grid=grids(), data=st.data(), min_distance=st.integers(1, 3),
-       threshold=st.one_of(st.none(), st.integers(0, 10)), num_peaks=st.one_of(st.none(), st.integers(1, 5)),
-       dtype=st.sampled_from([np.int32, np.float64]))
+@given(
+    grid=grids(),
+    data=st.data(),
+    min_distance=st.integers(1, 3),
+    threshold=st.one_of(st.none(), st.integers(0, 10)),
+    num_peaks=st.one_of(st.none(), st.integers(1, 5)),
+    dtype=st.sampled_from([np.int32, np.float64]),
+)
 def test_find_peaks_on_valid_input(grid, data, min_distance, threshold, num_peaks, dtype):
     votes = data.draw(hnp.arrays(dtype, grid.shape, elements=st.integers(0, 20)))
-    exclude = np.array(data.draw(st.lists(st.tuples(*[st.integers(0, s - 1) for s in grid.shape]), max_size=3)),
-                       np.int64).reshape(-1, 3)
-    pk = find_peaks(votes, grid, min_distance=min_distance, threshold=threshold, num_peaks=num_peaks,
-                    exclude=exclude)
+    exclude = np.array(
+        data.draw(st.lists(st.tuples(*[st.integers(0, s - 1) for s in grid.shape]), max_size=3)), np.int64
+    ).reshape(-1, 3)
+    pk = find_peaks(votes, grid, min_distance=min_distance, threshold=threshold, num_peaks=num_peaks, exclude=exclude)
     assert len(pk.cells) == len(pk.votes) == len(pk.centers) <= (num_peaks or votes.size)
-    assert (np.diff(pk.votes) <= 0).all()                              # rank order
+    assert (np.diff(pk.votes) <= 0).all()  # rank order
     assert (pk.votes >= (2 if threshold is None else threshold)).all() and (pk.votes > 0).all()
     np.testing.assert_array_equal(pk.votes, votes[tuple(pk.cells.T)])
     np.testing.assert_allclose(pk.centers, grid.cell_center(pk.cells))
@@ -401,7 +531,7 @@ def test_find_peaks_on_valid_input(grid, data, min_distance, threshold, num_peak
     for i, c in enumerate(pk.cells):
         assert tuple(c) not in excluded
         lo, hi = np.maximum(c - min_distance, 0), c + min_distance + 1
-        assert votes[c[0], c[1], c[2]] == votes[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]].max()   # local maximum
+        assert votes[c[0], c[1], c[2]] == votes[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]].max()  # local maximum
         for c2 in pk.cells[:i]:
             assert np.abs(c - c2).max() > min_distance
 
@@ -424,23 +554,26 @@ V4 = np.zeros((4, 4, 4))
 V4[1, 1, 1], V4[3, 0, 0] = 5, 3
 
 
-@pytest.mark.parametrize("votes, kwargs, named", [
-    pytest.param(V4, {"num_peaks": -1}, "num_peaks", id="num_peaks--1"),
-    pytest.param(V4, {"min_distance": 1.5}, "min_distance", id="min_distance-1.5"),
-    pytest.param(V4, {"min_distance": math.nan}, "min_distance", id="min_distance-nan"),
-    pytest.param(V4, {"min_distance": "1"}, "min_distance", id="min_distance-str"),
-    pytest.param(V4, {"threshold": math.nan}, "threshold", id="threshold-nan"),
-    pytest.param(V4, {"threshold": "2"}, "threshold", id="threshold-str"),
-    pytest.param(V4, {"exclude": [[9, 9, 9]]}, "exclude", id="exclude-outside"),
-    pytest.param(V4, {"exclude": [[-1, 0, 0]]}, "exclude", id="exclude-negative"),
-    pytest.param(V4, {"exclude": [[1.5, 1, 1]]}, "exclude", id="exclude-float"),
-    pytest.param(V4, {"exclude": [[1, 2]]}, "exclude", id="exclude-shape"),
-    pytest.param(V4 + 1j, {}, "votes", id="votes-complex"),
-    pytest.param(V4 > 0, {}, "votes", id="votes-bool"),
-    pytest.param(V4.astype(str), {}, "votes", id="votes-str"),
-    pytest.param(V4.astype(object), {}, "votes", id="votes-object"),
-    pytest.param(V4, {"grid": None}, "grid", id="grid-None"),
-])
+@pytest.mark.parametrize(
+    "votes, kwargs, named",
+    [
+        pytest.param(V4, {"num_peaks": -1}, "num_peaks", id="num_peaks--1"),
+        pytest.param(V4, {"min_distance": 1.5}, "min_distance", id="min_distance-1.5"),
+        pytest.param(V4, {"min_distance": math.nan}, "min_distance", id="min_distance-nan"),
+        pytest.param(V4, {"min_distance": "1"}, "min_distance", id="min_distance-str"),
+        pytest.param(V4, {"threshold": math.nan}, "threshold", id="threshold-nan"),
+        pytest.param(V4, {"threshold": "2"}, "threshold", id="threshold-str"),
+        pytest.param(V4, {"exclude": [[9, 9, 9]]}, "exclude", id="exclude-outside"),
+        pytest.param(V4, {"exclude": [[-1, 0, 0]]}, "exclude", id="exclude-negative"),
+        pytest.param(V4, {"exclude": [[1.5, 1, 1]]}, "exclude", id="exclude-float"),
+        pytest.param(V4, {"exclude": [[1, 2]]}, "exclude", id="exclude-shape"),
+        pytest.param(V4 + 1j, {}, "votes", id="votes-complex"),
+        pytest.param(V4 > 0, {}, "votes", id="votes-bool"),
+        pytest.param(V4.astype(str), {}, "votes", id="votes-str"),
+        pytest.param(V4.astype(object), {}, "votes", id="votes-object"),
+        pytest.param(V4, {"grid": None}, "grid", id="grid-None"),
+    ],
+)
 def test_find_peaks_rejects_wrong_input_naming_it(votes, kwargs, named):
     kwargs = dict(kwargs)
     grid = kwargs.pop("grid", G4)
@@ -454,8 +587,18 @@ def test_find_peaks_with_num_peaks_0_finds_none():
     assert len(find_peaks(V4, G4, num_peaks=1)) == 1
 
 
-@pytest.mark.parametrize("exclude", [None, [], np.zeros((0, 3), np.int64), np.zeros((0, 3)),
-                                     np.array([[3, 0, 0]], np.int32), [3, 0, 0], [[3.0, 0.0, 0.0]]])
+@pytest.mark.parametrize(
+    "exclude",
+    [
+        None,
+        [],
+        np.zeros((0, 3), np.int64),
+        np.zeros((0, 3)),
+        np.array([[3, 0, 0]], np.int32),
+        [3, 0, 0],
+        [[3.0, 0.0, 0.0]],
+    ],
+)
 def test_find_peaks_accepts_every_form_of_exclude(exclude):
     cells = find_peaks(V4, G4, exclude=exclude).cells.tolist()
     assert cells == ([[1, 1, 1], [3, 0, 0]] if exclude is None or not len(exclude) else [[1, 1, 1]])

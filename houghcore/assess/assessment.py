@@ -9,6 +9,7 @@ primitive lines alone (:func:`geometry_bytes`). On a mesh with ``vt``/``vn`` rec
 the full after-size would hand decimation the texture's bytes for free: it would keep
 every face and show no error.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,15 +42,23 @@ def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):
     from houghcore.model.decode import decoded_model
 
     dv, df = decoded_model(mesh, simplified)
-    rel = (converged_compare(mesh, dv, df, rng=rng) if samples is None
-           else compare_meshes(mesh, dv, df, samples=samples, rng=rng)).relative
+    rel = (
+        converged_compare(mesh, dv, df, rng=rng)
+        if samples is None
+        else compare_meshes(mesh, dv, df, samples=samples, rng=rng)
+    ).relative
     base = baseline_error(mesh, geometry_bytes(mesh, simplified), samples=samples, rng=rng)["error"]["relative"]
 
     def pct(v):
         return math.nan if v is None else 100.0 * float(v)
 
-    return replace(row, hausdorff_pct=pct(rel["hausdorff"]), rms_pct=pct(rel["rms"]),
-                   baseline_hausdorff_pct=pct(base["hausdorff"]), baseline_rms_pct=pct(base["rms"]))
+    return replace(
+        row,
+        hausdorff_pct=pct(rel["hausdorff"]),
+        rms_pct=pct(rel["rms"]),
+        baseline_hausdorff_pct=pct(base["hausdorff"]),
+        baseline_rms_pct=pct(base["rms"]),
+    )
 
 
 __all__ = ["geometry_bytes", "with_error"]

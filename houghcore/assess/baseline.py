@@ -11,6 +11,7 @@ corners could not be decimated at all); the decimated mesh then has no unused ve
 ``fast-simplification`` keeps one mesh in process-global state: do not call it from two
 threads at once.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -59,7 +60,7 @@ def merged_vertices(vertices, faces) -> tuple[Points, Faces]:
     v = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64)
     _, first, inverse = np.unique(v, axis=0, return_index=True, return_inverse=True)
-    f = first[inverse.reshape(-1)][f]                 # each corner -> first vertex at its position
+    f = first[inverse.reshape(-1)][f]  # each corner -> first vertex at its position
     used, f = np.unique(f, return_inverse=True)
     return v[used], f.reshape(-1, 3)
 
@@ -114,17 +115,17 @@ def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = No
             cache[count] = (v, f, _obj_bytes(v, f, fmt) if len(f) else 0)
         return cache[count]
 
-    if at(len(f0))[2] <= target:                     # merging alone was enough
+    if at(len(f0))[2] <= target:  # merging alone was enough
         v, f, b = at(len(f0))
         return Decimation(v, f, b, target, True, True)
-    lo = 4                                           # the smallest non-empty decimation
+    lo = 4  # the smallest non-empty decimation
     while not len(at(min(lo, len(f0)))[1]) and lo < len(f0):
         lo *= 2
     lo = min(lo, len(f0))
     if at(lo)[2] > target:
         v, f, b = at(lo)
         return Decimation(v, f, b, target, False, True)
-    hi = len(f0)                                     # at(lo) fits, at(hi) does not
+    hi = len(f0)  # at(lo) fits, at(hi) does not
     while hi - lo > 1:
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if 0 < at(mid)[2] <= target else (lo, mid)
@@ -133,8 +134,9 @@ def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = No
     return Decimation(v, f, b, target, True, True)
 
 
-def baseline_error(mesh, target_bytes: int, *, samples: int | None = None, rng=0,
-                   number_format: str | None = None) -> dict:
+def baseline_error(
+    mesh, target_bytes: int, *, samples: int | None = None, rng=0, number_format: str | None = None
+) -> dict:
     """Decimate ``mesh`` to ``target_bytes`` (:func:`decimate_to_bytes`) and measure it as
     :func:`houghcore.assess.error.hausdorff` measures a simplified model.
 
@@ -157,11 +159,21 @@ def baseline_error(mesh, target_bytes: int, *, samples: int | None = None, rng=0
     from houghcore.io.load import count_edges
 
     d = decimate_to_bytes(mesh, target_bytes, number_format=number_format)
-    report = (converged_compare(mesh, d.vertices, d.faces, rng=rng) if samples is None
-              else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng))
-    return {"bytes": d.bytes, "target_bytes": d.target_bytes, "fits": d.fits, "decimated": d.decimated,
-            "vertices": len(d.vertices), "edges": count_edges(d.faces), "faces": len(d.faces),
-            "error": report.as_dict()}
+    report = (
+        converged_compare(mesh, d.vertices, d.faces, rng=rng)
+        if samples is None
+        else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng)
+    )
+    return {
+        "bytes": d.bytes,
+        "target_bytes": d.target_bytes,
+        "fits": d.fits,
+        "decimated": d.decimated,
+        "vertices": len(d.vertices),
+        "edges": count_edges(d.faces),
+        "faces": len(d.faces),
+        "error": report.as_dict(),
+    }
 
 
 __all__ = ["Decimation", "baseline_error", "decimate_to_bytes"]

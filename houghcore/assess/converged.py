@@ -5,6 +5,7 @@ more than :data:`CONVERGED_RTOL`.
 
 Sampled maxima tend to the Hausdorff distance slowly: a decimation's largest error sits in
 narrow spots that even millions of uniform samples can miss by several %."""
+
 from __future__ import annotations
 
 import math
@@ -52,7 +53,7 @@ def _peak(piece, lower: float, rtol: float, atol: float, budget: int) -> tuple[f
         used += len(c)
         if ok.any():
             lower = max(lower, float(d[ok].max()))
-        bound = d + radius                                   # distance is 1-Lipschitz on the model side
+        bound = d + radius  # distance is 1-Lipschitz on the model side
         split = ok & (bound > max(lower * (1 + rtol), lower + atol))
         if (ok & ~split).any():
             upper = max(upper, float(bound[ok & ~split].max()))
@@ -61,9 +62,15 @@ def _peak(piece, lower: float, rtol: float, atol: float, budget: int) -> tuple[f
             if len(live):
                 upper = max(upper, float(bound[split].max()))
             break
-        m = (live + np.roll(live, -1, axis=1)) / 2           # midpoints of edges 01, 12, 20
-        live = np.concatenate([np.stack([live[:, 0], m[:, 0], m[:, 2]], 1), np.stack([m[:, 0], live[:, 1], m[:, 1]], 1),
-                               np.stack([m[:, 2], m[:, 1], live[:, 2]], 1), m])
+        m = (live + np.roll(live, -1, axis=1)) / 2  # midpoints of edges 01, 12, 20
+        live = np.concatenate(
+            [
+                np.stack([live[:, 0], m[:, 0], m[:, 2]], 1),
+                np.stack([m[:, 0], live[:, 1], m[:, 1]], 1),
+                np.stack([m[:, 2], m[:, 1], live[:, 2]], 1),
+                m,
+            ]
+        )
     return lower, max(lower, upper), used
 
 
@@ -80,8 +87,17 @@ def _converged(report: ErrorReport, pieces, rtol: float, atol: float, budget: in
     return replace(report, original_to_model=sides[0], model_to_original=sides[1])
 
 
-def converged_compare(original, vertices, faces, *, primitives=(), rng=0, rtol: float = CONVERGED_RTOL,
-                      atol: float = CONVERGED_ATOL, max_samples: int = CONVERGED_MAX_SAMPLES) -> ErrorReport:
+def converged_compare(
+    original,
+    vertices,
+    faces,
+    *,
+    primitives=(),
+    rng=0,
+    rtol: float = CONVERGED_RTOL,
+    atol: float = CONVERGED_ATOL,
+    max_samples: int = CONVERGED_MAX_SAMPLES,
+) -> ErrorReport:
     """:func:`compare_meshes` with its Hausdorff distance measured to convergence.
 
     The means and RMS are those of :func:`compare_meshes` at its default samples; each
@@ -107,13 +123,23 @@ def converged_compare(original, vertices, faces, *, primitives=(), rng=0, rtol: 
     return _converged(compare_pieces(original, pieces, None, rng), pieces, rtol, atol, max_samples)
 
 
-def converged_hausdorff(original, simplified, *, rng=0, rtol: float = CONVERGED_RTOL, atol: float = CONVERGED_ATOL,
-                        max_samples: int = CONVERGED_MAX_SAMPLES) -> ErrorReport:
+def converged_hausdorff(
+    original,
+    simplified,
+    *,
+    rng=0,
+    rtol: float = CONVERGED_RTOL,
+    atol: float = CONVERGED_ATOL,
+    max_samples: int = CONVERGED_MAX_SAMPLES,
+) -> ErrorReport:
     """:func:`hausdorff` (``region="faces"``) with its Hausdorff distance measured to
     convergence as in :func:`converged_compare`; the kept faces, at distance 0 both ways,
     are not refined."""
     report = hausdorff(original, simplified, rng=rng)
     kept = check_simplified(*as_mesh(original.vertices, original.faces), simplified)
-    pieces = model_pieces(original, simplified.vertices, simplified.faces, simplified.primitives, kept=kept) \
-        if len(simplified.faces) or len(simplified.primitives) else ([], [])
+    pieces = (
+        model_pieces(original, simplified.vertices, simplified.faces, simplified.primitives, kept=kept)
+        if len(simplified.faces) or len(simplified.primitives)
+        else ([], [])
+    )
     return _converged(report, pieces, rtol, atol, max_samples)

@@ -24,6 +24,7 @@ a reader gets it and as ``table --error`` measures it), with its RMS, in % of th
 bounding-box diagonal. ``frontier`` marks the rows no other row
 of the same model beats in both bytes and error.
 """
+
 from __future__ import annotations
 
 import io
@@ -77,10 +78,17 @@ class CurvePoint:
     frontier: bool = False
 
     def row(self) -> dict:
-        return {"model": self.model, "budget": "" if self.budget is None else f"{self.budget:g}",
-                "bytes": self.bytes, "hausdorff_pct": f"{100 * self.hausdorff:.6g}", "rms_pct": f"{100 * self.rms:.6g}",
-                "faces": self.faces, "primitives": self.primitives,
-                "fraction": "" if self.fraction is None else f"{self.fraction:g}", "frontier": int(self.frontier)}
+        return {
+            "model": self.model,
+            "budget": "" if self.budget is None else f"{self.budget:g}",
+            "bytes": self.bytes,
+            "hausdorff_pct": f"{100 * self.hausdorff:.6g}",
+            "rms_pct": f"{100 * self.rms:.6g}",
+            "faces": self.faces,
+            "primitives": self.primitives,
+            "fraction": "" if self.fraction is None else f"{self.fraction:g}",
+            "frontier": int(self.frontier),
+        }
 
 
 def _primitives_at(mesh, budget: float, kinds) -> tuple:
@@ -149,8 +157,10 @@ def hybrid_text(mesh, primitives, vertices, faces) -> str:
         lost = ids[where[ids] < 0]
         where[lost] = len(v) + np.arange(len(lost))
         v = np.concatenate([v, wv[lost]])
-    block = "".join(primitive_line(p, fmt) + "\n" + loop_records([where[lp] for lp in pl], np.arange(len(v)))
-                    for p, pl in zip(primitives, loops))
+    block = "".join(
+        primitive_line(p, fmt) + "\n" + loop_records([where[lp] for lp in pl], np.arange(len(v)))
+        for p, pl in zip(primitives, loops)
+    )
     return obj_text(v, faces, primitive_text=block, trailer=END_RECORD, number_format=fmt)
 
 
@@ -164,8 +174,13 @@ def mark_frontier(points) -> list[CurvePoint]:
     """``points`` with ``frontier`` set per model (Pareto-optimal in bytes and error)."""
     out = []
     for p in points:
-        beaten = any(q.model == p.model and q.bytes <= p.bytes and q.hausdorff <= p.hausdorff
-                     and (q.bytes < p.bytes or q.hausdorff < p.hausdorff) for q in points)
+        beaten = any(
+            q.model == p.model
+            and q.bytes <= p.bytes
+            and q.hausdorff <= p.hausdorff
+            and (q.bytes < p.bytes or q.hausdorff < p.hausdorff)
+            for q in points
+        )
         out.append(replace(p, frontier=not beaten))
     return out
 
@@ -180,8 +195,16 @@ def error_at(points, model: str, size: float) -> float:
     return min((p.hausdorff for p in points if p.model == model and p.bytes <= size), default=math.inf)
 
 
-def curve(mesh, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, decimation=DECIMATION_FRACTIONS,
-          rest=REST_FRACTIONS, rng=0, progress=None) -> list[CurvePoint]:
+def curve(
+    mesh,
+    budgets=DEFAULT_BUDGETS,
+    *,
+    kinds=DEFAULT_KINDS,
+    decimation=DECIMATION_FRACTIONS,
+    rest=REST_FRACTIONS,
+    rng=0,
+    progress=None,
+) -> list[CurvePoint]:
     """Bytes and Hausdorff error of the three models of ``mesh`` (see the module notes).
 
     Parameters
@@ -226,7 +249,7 @@ def curve(mesh, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, decimation=DECI
     for k, budget in enumerate(budgets):
         prims = _primitives_at(mesh, budget, kinds)
         key = tuple((p.kind, tuple(np.asarray(p.faces).tolist())) for p in prims)
-        if key not in seen:                      # the same model as at an earlier budget: measured once
+        if key not in seen:  # the same model as at an earlier budget: measured once
             seen[key] = _measure(mesh, prims, rest, rng)
         points += [replace(p, budget=budget) for p in seen[key]]
         if progress:
@@ -245,14 +268,24 @@ def _measure(mesh, prims, rest, rng) -> list:
     from houghcore.pipeline import simplify
 
     simp = simplify(mesh, prims)
-    dv, df = decoded_model(mesh, simp)                # what a reader of the file gets
+    dv, df = decoded_model(mesh, simp)  # what a reader of the file gets
     report = converged_compare(mesh, dv, df, rng=rng)
     rel = report.relative
-    out = [CurvePoint("primitives", None, geometry_bytes(mesh, simp), float(rel["hausdorff"]), float(rel["rms"]),
-                      len(output_parts(mesh, simp).faces), len(prims), None)]
+    out = [
+        CurvePoint(
+            "primitives",
+            None,
+            geometry_bytes(mesh, simp),
+            float(rel["hausdorff"]),
+            float(rel["rms"]),
+            len(output_parts(mesh, simp).faces),
+            len(prims),
+            None,
+        )
+    ]
     if not prims:
         return out
-    out.append(replace(out[0], model="hybrid", fraction=1.0))        # the rest not decimated
+    out.append(replace(out[0], model="hybrid", fraction=1.0))  # the rest not decimated
     if not len(simp.faces):
         return out
     rv, rf = merged_vertices(simp.vertices, simp.faces)
@@ -262,9 +295,12 @@ def _measure(mesh, prims, rest, rng) -> list:
             continue
         dv, df = decimate_locked(rv, rf, count)
         if len(df) >= len(rf):
-            continue                             # nothing was collapsed (all of it is border)
-        out.append(_point("hybrid", None, mesh, converged_compare(mesh, dv, df, primitives=prims, rng=rng),
-                          dv, df, prims, frac))
+            continue  # nothing was collapsed (all of it is border)
+        out.append(
+            _point(
+                "hybrid", None, mesh, converged_compare(mesh, dv, df, primitives=prims, rng=rng), dv, df, prims, frac
+            )
+        )
     return out
 
 
@@ -295,8 +331,15 @@ def curve_figure(points, title: str = "") -> tuple[bytes, bytes]:
         color, marker = style[model]
         ax.scatter([100 * p.hausdorff for p in pts], [p.bytes for p in pts], c=color, marker=marker, s=14, alpha=0.35)
         front = sorted((p for p in pts if p.frontier), key=lambda p: p.hausdorff)
-        ax.step([100 * p.hausdorff for p in front], [p.bytes for p in front], where="post", color=color,
-                label=model, lw=1.6 if model == "hybrid" else 1.2, ls="--" if model == "hybrid" else "-")
+        ax.step(
+            [100 * p.hausdorff for p in front],
+            [p.bytes for p in front],
+            where="post",
+            color=color,
+            label=model,
+            lw=1.6 if model == "hybrid" else 1.2,
+            ls="--" if model == "hybrid" else "-",
+        )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("Hausdorff error (% of bounding-box diagonal)")
@@ -313,8 +356,9 @@ def curve_figure(points, title: str = "") -> tuple[bytes, bytes]:
     return out[0], out[1]
 
 
-def write_curve(path, out_dir, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, stem: str | None = None,
-                **options) -> tuple[list, list]:
+def write_curve(
+    path, out_dir, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, stem: str | None = None, **options
+) -> tuple[list, list]:
     """Load ``path``, sweep :func:`curve` and write ``out_dir/<stem>.curve.{csv,png,pdf}``
     atomically.
 
@@ -340,6 +384,21 @@ def write_curve(path, out_dir, budgets=DEFAULT_BUDGETS, *, kinds=DEFAULT_KINDS, 
     return points, files
 
 
-__all__ = ["COLUMNS", "CurvePoint", "DECIMATION_FRACTIONS", "DEFAULT_BUDGETS", "DEFAULT_KINDS", "MODELS",
-           "REST_FRACTIONS", "bytes_at", "curve", "curve_csv", "curve_figure", "decimate_locked", "error_at",
-           "hybrid_text", "mark_frontier", "write_curve"]
+__all__ = [
+    "COLUMNS",
+    "CurvePoint",
+    "DECIMATION_FRACTIONS",
+    "DEFAULT_BUDGETS",
+    "DEFAULT_KINDS",
+    "MODELS",
+    "REST_FRACTIONS",
+    "bytes_at",
+    "curve",
+    "curve_csv",
+    "curve_figure",
+    "decimate_locked",
+    "error_at",
+    "hybrid_text",
+    "mark_frontier",
+    "write_curve",
+]

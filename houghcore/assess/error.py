@@ -35,6 +35,7 @@ by more than :data:`CONVERGED_RTOL`.
 patch of each primitive kind (projection, whole-surface samples, feature points, and how to
 add a kind) is :mod:`houghcore.model.patches`; this module samples, measures and reports.
 """
+
 from __future__ import annotations
 
 import math
@@ -43,12 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.assess.sampling import (
-    MIN_PRIMITIVE_SAMPLES,
-    allocate_samples,
-    sample_rng,
-    samples_for,
-)
+from houghcore.assess.sampling import MIN_PRIMITIVE_SAMPLES, allocate_samples, sample_rng, samples_for
 from houghcore.closest import Triangles, as_mesh, as_points, build_triangles, nearest_faces, point_to_mesh_distance
 from houghcore.model.patches import REGIONS, draw_samples, face_areas, surface_kind, unit_normals
 from houghcore.typed import Faces, Float, Points
@@ -96,10 +92,15 @@ class PrimitiveError:
         return max(self.faces_to_primitive.max, self.primitive_to_faces.max)
 
     def as_dict(self, diagonal: float) -> dict:
-        return {"index": self.index, "kind": self.kind, "n_faces": self.n_faces,
-                "hausdorff": _num(self.hausdorff), "relative_hausdorff": _num(_rel(self.hausdorff, diagonal)),
-                "faces_to_primitive": self.faces_to_primitive.as_dict(diagonal),
-                "primitive_to_faces": self.primitive_to_faces.as_dict(diagonal)}
+        return {
+            "index": self.index,
+            "kind": self.kind,
+            "n_faces": self.n_faces,
+            "hausdorff": _num(self.hausdorff),
+            "relative_hausdorff": _num(_rel(self.hausdorff, diagonal)),
+            "faces_to_primitive": self.faces_to_primitive.as_dict(diagonal),
+            "primitive_to_faces": self.primitive_to_faces.as_dict(diagonal),
+        }
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,7 @@ class ErrorReport:
 
     @property
     def rms(self) -> float:
-        return math.sqrt(0.5 * (self.original_to_model.rms ** 2 + self.model_to_original.rms ** 2))
+        return math.sqrt(0.5 * (self.original_to_model.rms**2 + self.model_to_original.rms**2))
 
     @property
     def relative(self) -> dict:
@@ -152,12 +153,19 @@ class ErrorReport:
 
     def as_dict(self) -> dict:
         """JSON-ready (NaN -> None)."""
-        return {"hausdorff": _num(self.hausdorff), "mean": _num(self.mean), "rms": _num(self.rms),
-                "relative": {k: _num(v) for k, v in self.relative.items()}, "diagonal": self.diagonal,
-                "n_samples": self.n_samples, "seed": self.seed, "region": self.region,
-                "original_to_model": self.original_to_model.as_dict(self.diagonal),
-                "model_to_original": self.model_to_original.as_dict(self.diagonal),
-                "primitives": [p.as_dict(self.diagonal) for p in self.primitives]}
+        return {
+            "hausdorff": _num(self.hausdorff),
+            "mean": _num(self.mean),
+            "rms": _num(self.rms),
+            "relative": {k: _num(v) for k, v in self.relative.items()},
+            "diagonal": self.diagonal,
+            "n_samples": self.n_samples,
+            "seed": self.seed,
+            "region": self.region,
+            "original_to_model": self.original_to_model.as_dict(self.diagonal),
+            "model_to_original": self.model_to_original.as_dict(self.diagonal),
+            "primitives": [p.as_dict(self.diagonal) for p in self.primitives],
+        }
 
 
 def _rel(value: float, diagonal: float) -> float:
@@ -185,8 +193,11 @@ def model_distance(points, simplified) -> Float:
     simplified : houghcore.model.substitute.Simplified
     """
     p = as_points(points)
-    return _to_model(p, build_triangles(*as_mesh(simplified.vertices, simplified.faces))
-                     if len(simplified.faces) else None, simplified.primitives)
+    return _to_model(
+        p,
+        build_triangles(*as_mesh(simplified.vertices, simplified.faces)) if len(simplified.faces) else None,
+        simplified.primitives,
+    )
 
 
 def _to_model(p: Points, kept: Triangles | None, primitives) -> Float:
@@ -252,11 +263,13 @@ def hausdorff(original, simplified, *, samples: int | None = None, rng=0, region
     fwd, bwd, per = [], [], []
     for i, (faces_i, count) in enumerate(zip(strata, counts)):
         prim = prims[i] if i < len(prims) else None
-        q, fi = draw_samples(v, f[faces_i], areas[faces_i], count, gen) if count else (np.zeros((0, 3)), np.zeros(0, int))
+        q, fi = (
+            draw_samples(v, f[faces_i], areas[faces_i], count, gen) if count else (np.zeros((0, 3)), np.zeros(0, int))
+        )
         fi = faces_i[fi]
         w = np.full(count, areas[faces_i].sum() / max(count, 1))
         extra = [v[np.unique(f[faces_i])]] + ([surface_kind(prim).features(prim, v[f[faces_i]])] if prim else [])
-        qx = np.concatenate([q, *extra])                             # extra points: for the maximum only
+        qx = np.concatenate([q, *extra])  # extra points: for the maximum only
         wx = np.concatenate([w, np.zeros(len(qx) - count)])
         share = np.where(kept[fi], 0.0, 1.0 / np.maximum(mult[fi], 1))  # the global forward: each area once
         fwd.append((_to_model(qx, kept_tri, prims), np.concatenate([w * share, wx[count:]]), count))
@@ -272,11 +285,19 @@ def hausdorff(original, simplified, *, samples: int | None = None, rng=0, region
             px, pw = surface_kind(prim).full(prim, n_back, gen)
         bwd.append((nearest_faces(whole, px)[0], pw, n_back))
         own = nearest_faces(build_triangles(v, f[faces_i]), px)[0] if len(faces_i) else np.zeros(0)
-        per.append(PrimitiveError(i, prim.kind, len(faces_i), _sided(prim.distance(qx), wx, count),
-                                  _sided(own, pw if len(faces_i) else np.zeros(0), n_back)))
+        per.append(
+            PrimitiveError(
+                i,
+                prim.kind,
+                len(faces_i),
+                _sided(prim.distance(qx), wx, count),
+                _sided(own, pw if len(faces_i) else np.zeros(0), n_back),
+            )
+        )
     kept_area = float(areas[kept].sum())
-    return ErrorReport(_pooled(fwd, kept_area), _pooled(bwd, kept_area), float(original.diagonal), n, seed,
-                       region, tuple(per))
+    return ErrorReport(
+        _pooled(fwd, kept_area), _pooled(bwd, kept_area), float(original.diagonal), n, seed, region, tuple(per)
+    )
 
 
 def _pooled(parts, zero_area: float) -> SidedError:
@@ -289,8 +310,12 @@ def check_simplified(v: Points, f: Faces, s) -> np.ndarray:
     """The kept-face mask, after checking that ``s`` keeps faces of this very mesh."""
     kf, kv = np.asarray(s.kept_faces, np.int64), np.asarray(s.kept_vertices, np.int64)
     sv, sf = as_mesh(s.vertices, s.faces)
-    ok = (len(kf) == len(sf) and len(kv) == len(sv) and (not kf.size or (kf.min() >= 0 and kf.max() < len(f)))
-          and (not kv.size or (kv.min() >= 0 and kv.max() < len(v))))
+    ok = (
+        len(kf) == len(sf)
+        and len(kv) == len(sv)
+        and (not kf.size or (kf.min() >= 0 and kf.max() < len(f)))
+        and (not kv.size or (kv.min() >= 0 and kv.max() < len(v)))
+    )
     if not ok or not (np.array_equal(v[kv], sv) and np.array_equal(kv[sf], f[kf])):
         raise ValueError("the simplified model was not made from this mesh (kept faces or vertices differ)")
     for p in s.primitives:
@@ -367,12 +392,34 @@ def model_pieces(original, vertices, faces, primitives, kept=None):
     whole = build_triangles(v0, f0)
     feats = [surface_kind(p).features(p, v0[f0[np.asarray(p.faces, np.int64)]]) for p in prims]
     src = f0 if kept is None else f0[~kept]
-    forward = [_Piece(v0, src, face_areas(v0, src), unit_normals(v0, src), _identity, lambda q: _to_model(q, other, prims),
-                      np.concatenate([v0[np.unique(src)], *feats]))] if len(src) else []
+    forward = (
+        [
+            _Piece(
+                v0,
+                src,
+                face_areas(v0, src),
+                unit_normals(v0, src),
+                _identity,
+                lambda q: _to_model(q, other, prims),
+                np.concatenate([v0[np.unique(src)], *feats]),
+            )
+        ]
+        if len(src)
+        else []
+    )
     backward = []
     if len(f1) and kept is None:
-        backward.append(_Piece(v1, f1, face_areas(v1, f1), unit_normals(v1, f1), _identity, lambda q: nearest_faces(whole, q)[0],
-                               v1[np.unique(f1)]))
+        backward.append(
+            _Piece(
+                v1,
+                f1,
+                face_areas(v1, f1),
+                unit_normals(v1, f1),
+                _identity,
+                lambda q: nearest_faces(whole, q)[0],
+                v1[np.unique(f1)],
+            )
+        )
     for prim, extra in zip(prims, feats):
         idx = np.asarray(prim.faces, np.int64)
         if not idx.size:
@@ -380,9 +427,18 @@ def model_pieces(original, vertices, faces, primitives, kept=None):
 
         def project(q, nq, prim=prim):
             return surface_kind(prim).project(prim, q, nq)
-        backward.append(_Piece(v0, f0[idx], face_areas(v0, f0[idx]), unit_normals(v0, f0[idx]), project,
-                               lambda q: nearest_faces(whole, q)[0],
-                               np.concatenate([v0[np.unique(f0[idx])], extra])))
+
+        backward.append(
+            _Piece(
+                v0,
+                f0[idx],
+                face_areas(v0, f0[idx]),
+                unit_normals(v0, f0[idx]),
+                project,
+                lambda q: nearest_faces(whole, q)[0],
+                np.concatenate([v0[np.unique(f0[idx])], extra]),
+            )
+        )
     return forward, backward
 
 
@@ -416,5 +472,4 @@ def compare_pieces(original, pieces, samples, rng) -> ErrorReport:
     return ErrorReport(_side(pieces[0], n, gen), _side(pieces[1], n, gen), float(original.diagonal), n, seed, "faces")
 
 
-__all__ = ["ErrorReport", "PrimitiveError", "SidedError", "compare_meshes", "hausdorff",
-           "model_distance", "warmup"]
+__all__ = ["ErrorReport", "PrimitiveError", "SidedError", "compare_meshes", "hausdorff", "model_distance", "warmup"]

@@ -6,6 +6,7 @@ number formats and with the same header lines, as the simplified "after" file
 whatever its file format; a triangle soup (STL) is counted and written welded by position. The
 input file as read is reported beside it: its vertices (a soup's 3F) and its size in bytes.
 """
+
 from __future__ import annotations
 
 import csv
@@ -56,11 +57,16 @@ class TableRow:
         return 100.0 * (b - a) / b if b else 0.0
 
     def as_dict(self) -> dict:
-        return {"model": self.model, "before": self.before.as_dict(), "after": self.after.as_dict(),
-                "primitives": self.primitives,
-                "decrease_percent": {c: self.decrease(c) for c in COLUMNS},
-                "file_vertices": self.file_vertices, "file_bytes": self.file_bytes,
-                **({"error_percent": {k: getattr(self, k) for k in ERROR_FIELDS}} if self.has_error else {})}
+        return {
+            "model": self.model,
+            "before": self.before.as_dict(),
+            "after": self.after.as_dict(),
+            "primitives": self.primitives,
+            "decrease_percent": {c: self.decrease(c) for c in COLUMNS},
+            "file_vertices": self.file_vertices,
+            "file_bytes": self.file_bytes,
+            **({"error_percent": {k: getattr(self, k) for k in ERROR_FIELDS}} if self.has_error else {}),
+        }
 
     @property
     def has_error(self) -> bool:
@@ -78,15 +84,37 @@ def _errors(row: TableRow) -> list[float]:
 
 #: The paper's ten columns, then the input file as read: "File #V" (a soup's unwelded
 #: vertices) and "File size" (its bytes, in its own format).
-HEADER = ("Model", "Orig. #V", "Orig. #E", "Orig. #F", "Orig. size (OBJ)",
-          "New #V", "New #E", "New #F", "New size (OBJ)", "% decrease", "File #V", "File size")
+HEADER = (
+    "Model",
+    "Orig. #V",
+    "Orig. #E",
+    "Orig. #F",
+    "Orig. size (OBJ)",
+    "New #V",
+    "New #E",
+    "New #F",
+    "New size (OBJ)",
+    "% decrease",
+    "File #V",
+    "File size",
+)
 _BYTES, _PERCENT = (3, 7, 10), 8
 
 
 def _values(row: TableRow) -> list[float]:
     b, a = row.before, row.after
-    return [b.vertices, b.edges, b.faces, b.bytes, a.vertices, a.edges, a.faces, a.bytes,
-            row.decrease("bytes"), *(math.nan if x is None else x for x in (row.file_vertices, row.file_bytes))]
+    return [
+        b.vertices,
+        b.edges,
+        b.faces,
+        b.bytes,
+        a.vertices,
+        a.edges,
+        a.faces,
+        a.bytes,
+        row.decrease("bytes"),
+        *(math.nan if x is None else x for x in (row.file_vertices, row.file_bytes)),
+    ]
 
 
 def summary(rows: list[TableRow]) -> tuple[np.ndarray, np.ndarray]:
@@ -100,7 +128,7 @@ def summary(rows: list[TableRow]) -> tuple[np.ndarray, np.ndarray]:
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(n > 0, x.sum(axis=0) / np.maximum(n, 1), np.nan)
         dev = np.where(has, vals - mean, 0.0)
-        std = np.where(n > 1, np.sqrt((dev ** 2).sum(axis=0) / np.maximum(n - 1, 1)), np.where(n > 0, 0.0, np.nan))
+        std = np.where(n > 1, np.sqrt((dev**2).sum(axis=0) / np.maximum(n - 1, 1)), np.where(n > 0, 0.0, np.nan))
     return mean, std
 
 
@@ -139,8 +167,11 @@ def format_table(rows: list[TableRow], fmt: str = "md") -> str:
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(HEADER + (ERROR_HEADER if extra else ()))
         for r in rows:
-            w.writerow([r.model] + [_csv(v, i != _PERCENT) for i, v in enumerate(_values(r))]
-                       + ([f"{v:.4f}" for v in _errors(r)] if extra else []))
+            w.writerow(
+                [r.model]
+                + [_csv(v, i != _PERCENT) for i, v in enumerate(_values(r))]
+                + ([f"{v:.4f}" for v in _errors(r)] if extra else [])
+            )
         if rows:
             mean, std = summary(rows)
             w.writerow(["Average", *(_csv(v, False) for v in mean)])
@@ -152,8 +183,7 @@ def format_table(rows: list[TableRow], fmt: str = "md") -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         errs = [f"{v:.3f} %" for v in _errors(r)] if extra else []
-        lines.append("| " + " | ".join([r.model] + [_fmt(v, i, True) for i, v in enumerate(_values(r))] + errs)
-                     + " |")
+        lines.append("| " + " | ".join([r.model] + [_fmt(v, i, True) for i, v in enumerate(_values(r))] + errs) + " |")
     if rows:
         mean, std = summary(rows)
         lines.append("| Average | " + " | ".join(_fmt(v, i, False) for i, v in enumerate(mean)) + " |")

@@ -6,6 +6,7 @@ accumulator cubes above half the largest vote; 4, the detected sphere(s) on the 
 model's cylinders. Drawn with matplotlib's Agg canvas (imported here only, lazily, never
 pyplot), faces subsampled to :data:`MAX_FACES` for speed.
 """
+
 from __future__ import annotations
 
 import io
@@ -59,7 +60,7 @@ def _frame(ax, bounds):
     ax.set_xlim(c[0] - r, c[0] + r)
     ax.set_ylim(c[1] - r, c[1] + r)
     ax.set_zlim(c[2] - r, c[2] + r)
-    ax.set_box_aspect((1, 1, 1), zoom=1.45)          # the model fills the picture
+    ax.set_box_aspect((1, 1, 1), zoom=1.45)  # the model fills the picture
     ax.view_init(elev=20, azim=-60)
 
 
@@ -89,7 +90,7 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
     v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
     frames = face_frames(v, f)
     out = {}
-    fig, ax = _canvas(size)                                 # Fig. 2: normals
+    fig, ax = _canvas(size)  # Fig. 2: normals
     _add_triangles(ax, v, f, MESH_RGBA)
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
@@ -100,7 +101,7 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
     ax.add_collection3d(Line3DCollection(segs, colors="tab:blue", linewidths=0.8))
     _frame(ax, mesh.bounds)
     out["normals"] = _png(fig)
-    fig, ax = _canvas(size)                                 # Fig. 3: accumulator cubes
+    fig, ax = _canvas(size)  # Fig. 3: accumulator cubes
     grid = make_grid(mesh.bounds, params)
     votes = accumulate(frames, grid, area_weighted=params.area_weighted)
     _add_triangles(ax, v, f, (0.72, 0.72, 0.75, 0.35))
@@ -119,7 +120,7 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
         from houghcore.detectors.cylinder.detector import find_cylinders
 
         cylinders = [c.cylinder for c in find_cylinders(v, f, frames, max_count=8)]
-    for key, prims in (("spheres", spheres), ("cylinders", cylinders)):   # Figs. 4 and 5
+    for key, prims in (("spheres", spheres), ("cylinders", cylinders)):  # Figs. 4 and 5
         fig, ax = _canvas(size)
         replaced = np.zeros(len(f), bool)
         for p in prims:
@@ -142,10 +143,12 @@ def _spheres(mesh, params, frames) -> list:
     return list(run(mesh, replace(params, kinds=("sphere",)), frames=frames).primitives)
 
 
-CAPTIONS = {"normals": "Fig. 2: the mesh and some face normals",
-            "accumulator": "Fig. 3: accumulator cubes above half the largest vote",
-            "spheres": "Fig. 4: the sphere(s) on the model",
-            "cylinders": "Fig. 5: the model as cylinders"}
+CAPTIONS = {
+    "normals": "Fig. 2: the mesh and some face normals",
+    "accumulator": "Fig. 3: accumulator cubes above half the largest vote",
+    "spheres": "Fig. 4: the sphere(s) on the model",
+    "cylinders": "Fig. 5: the model as cylinders",
+}
 
 
 def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None = None):
@@ -184,13 +187,15 @@ def report_text(rows, sections, params) -> str:
 
     kinds = ", ".join(params.kinds)
     bound = f"{100 * budget_of(params):g} % of the diagonal per primitive"
-    return (f"# Hough simplification report\n\nKinds: {kinds}; error budget: {bound}; "
-            f"objective: {getattr(params, 'objective', 'bytes')}. "
-            "Orig. and New sizes are both the OBJ this tool writes (same writer, number formats and "
-            "header; a triangle soup counted and written welded by position); File #V and File size are "
-            "the input file as read. "
-            "Error columns are in % of the bounding-box diagonal; decimation is quadric edge collapse "
-            "to the same OBJ bytes.\n\n" + format_table(list(rows), "md") + "\n" + "\n".join(sections))
+    return (
+        f"# Hough simplification report\n\nKinds: {kinds}; error budget: {bound}; "
+        f"objective: {getattr(params, 'objective', 'bytes')}. "
+        "Orig. and New sizes are both the OBJ this tool writes (same writer, number formats and "
+        "header; a triangle soup counted and written welded by position); File #V and File size are "
+        "the input file as read. "
+        "Error columns are in % of the bounding-box diagonal; decimation is quadric edge collapse "
+        "to the same OBJ bytes.\n\n" + format_table(list(rows), "md") + "\n" + "\n".join(sections)
+    )
 
 
 def write_report(paths, out_dir, params=None, *, size=(640, 480)) -> Path:

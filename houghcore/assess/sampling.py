@@ -1,5 +1,6 @@
 """Area-uniform samples of a triangle surface for the error measures, seeded: how many by default,
 stratified over the pieces of a model (at least :data:`MIN_PRIMITIVE_SAMPLES` each)."""
+
 from __future__ import annotations
 
 import numpy as np

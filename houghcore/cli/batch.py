@@ -12,12 +12,14 @@ values (a :class:`~houghcore.assess.metrics.TableRow`, a dict of paths and count
 grid. A worker that dies (a crash, the out-of-memory killer) breaks the pool; the files it
 took down with it are run again one per fresh process, so only the culprit is reported.
 """
+
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 #: Seconds to wait for a dask scheduler to answer before giving up.
 SCHEDULER_TIMEOUT = 10
@@ -142,10 +144,15 @@ def run_simplify_task(path, out, params_dict: dict, preview=None) -> dict:
     prims = run(mesh, params).primitives
     simp = simplify(mesh, prims)
     written = write_simplified(out, mesh, simp, parameters=params.as_dict(), preview=preview)
-    return {"input": os.fspath(path), "output": written["obj"], "sidecar": written["sidecar"],
-            "preview": written["preview"], "bytes": written["bytes"],
-            "primitives": [p.as_dict(with_faces=False) for p in simp.primitives],
-            "table": table_row(mesh, simp).as_dict()}
+    return {
+        "input": os.fspath(path),
+        "output": written["obj"],
+        "sidecar": written["sidecar"],
+        "preview": written["preview"],
+        "bytes": written["bytes"],
+        "primitives": [p.as_dict(with_faces=False) for p in simp.primitives],
+        "table": table_row(mesh, simp).as_dict(),
+    }
 
 
 def run_report_task(path, params_dict: dict, out_dir, stem: str):
@@ -162,8 +169,15 @@ def table_row_from_dict(d: dict):
     from houghcore.assess.metrics import Counts, TableRow
 
     err = d.get("error_percent") or {}
-    return TableRow(d["model"], Counts(**d["before"]), Counts(**d["after"]), d["primitives"], **err,
-                    file_vertices=d.get("file_vertices"), file_bytes=d.get("file_bytes"))
+    return TableRow(
+        d["model"],
+        Counts(**d["before"]),
+        Counts(**d["after"]),
+        d["primitives"],
+        **err,
+        file_vertices=d.get("file_vertices"),
+        file_bytes=d.get("file_bytes"),
+    )
 
 
 # -- output names ------------------------------------------------------------------------------
@@ -220,7 +234,7 @@ def auto_jobs(paths) -> int:
         try:
             total += os.path.getsize(p)
         except OSError:
-            pass                                    # reported when the task opens it
+            pass  # reported when the task opens it
     return default_jobs() if total >= POOL_MIN_BYTES else 1
 
 
@@ -233,8 +247,9 @@ def default_jobs() -> int:
     return os.cpu_count() or 1
 
 
-def run_batch(fn: Callable, items: Sequence[tuple], *, jobs: int | None = None, scheduler=None,
-              progress=None) -> list[Result]:
+def run_batch(
+    fn: Callable, items: Sequence[tuple], *, jobs: int | None = None, scheduler=None, progress=None
+) -> list[Result]:
     """Run ``fn(*args)`` for every ``args`` in ``items``; one :class:`Result` each, in input order.
 
     Parameters
@@ -306,8 +321,12 @@ def _pool(workers: int, numba_threads: int | None):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker, initargs=(numba_threads,))
+    return ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_init_worker,
+        initargs=(numba_threads,),
+    )
 
 
 def _stop(executor) -> None:
@@ -377,7 +396,9 @@ def _run_dask(fn, items, scheduler, report) -> list:
         try:
             client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
-            raise SchedulerError(f"cannot reach the dask scheduler at {scheduler}: {' '.join(str(exc).split())}") from None
+            raise SchedulerError(
+                f"cannot reach the dask scheduler at {scheduler}: {' '.join(str(exc).split())}"
+            ) from None
     else:
         client = scheduler
     try:
@@ -413,5 +434,16 @@ def _dask_task(fn, args) -> tuple[bool, Any]:
     return _guarded(fn, args)
 
 
-__all__ = ["Result", "SchedulerError", "auto_jobs", "default_jobs", "error_message", "parameters_from_dict", "plan_outputs",
-           "run_batch", "run_simplify_task", "run_table_task", "table_row_from_dict"]
+__all__ = [
+    "Result",
+    "SchedulerError",
+    "auto_jobs",
+    "default_jobs",
+    "error_message",
+    "parameters_from_dict",
+    "plan_outputs",
+    "run_batch",
+    "run_simplify_task",
+    "run_table_task",
+    "table_row_from_dict",
+]

@@ -1,6 +1,7 @@
 """The sub-commands: ``stats``, ``detect``, ``simplify``, ``decode``, ``table``, ``report``, ``curve``
 and ``accumulate``, each ``cmd_NAME(args, out) -> exit code``, over the one pipeline the viewer
 runs too (:mod:`houghcore.pipeline`, :mod:`houghcore.detectors.engine`)."""
+
 from __future__ import annotations
 
 import json
@@ -18,12 +19,19 @@ def _params(args):
     for kind, count in (("cylinder", getattr(args, "cylinders", 0)), ("plane", getattr(args, "planes", 0))):
         if count and kind not in kinds:
             kinds += (kind,)
-    return Parameters(cell_size=getattr(args, "cell_size", None), resolution=getattr(args, "resolution", None),
-                      spheres=getattr(args, "spheres", 0), area_weighted=getattr(args, "area_weighted", False),
-                      origin=tuple(args.origin) if getattr(args, "origin", None) else None,
-                      shape=tuple(args.shape) if getattr(args, "shape", None) else None,
-                      kinds=kinds, cylinders=getattr(args, "cylinders", 0), planes=getattr(args, "planes", 0),
-                      max_error=getattr(args, "max_error", None), objective=getattr(args, "objective", "bytes"))
+    return Parameters(
+        cell_size=getattr(args, "cell_size", None),
+        resolution=getattr(args, "resolution", None),
+        spheres=getattr(args, "spheres", 0),
+        area_weighted=getattr(args, "area_weighted", False),
+        origin=tuple(args.origin) if getattr(args, "origin", None) else None,
+        shape=tuple(args.shape) if getattr(args, "shape", None) else None,
+        kinds=kinds,
+        cylinders=getattr(args, "cylinders", 0),
+        planes=getattr(args, "planes", 0),
+        max_error=getattr(args, "max_error", None),
+        objective=getattr(args, "objective", "bytes"),
+    )
 
 
 def _load(path: str):
@@ -46,15 +54,20 @@ def _detection_json(mesh, result) -> dict:
 
     ctx = result.state.context
     prims = result.primitives
-    d = {"mesh": mesh_stats(mesh).as_dict(), "budget": result.budget,
-         "budget_units": result.budget * float(mesh.diagonal), "kinds": list(ctx.kinds),
-         "grids": [g.as_dict() for g in ctx.memory.get("sphere", {}).get("grids", [])],
-         "degenerate_faces": ctx.frames.n_degenerate, "triangulated_polygons": mesh.triangulated}
+    d = {
+        "mesh": mesh_stats(mesh).as_dict(),
+        "budget": result.budget,
+        "budget_units": result.budget * float(mesh.diagonal),
+        "kinds": list(ctx.kinds),
+        "grids": [g.as_dict() for g in ctx.memory.get("sphere", {}).get("grids", [])],
+        "degenerate_faces": ctx.frames.n_degenerate,
+        "triangulated_polygons": mesh.triangulated,
+    }
     if d["grids"]:
         d["grid"] = d["grids"][-1] if len(d["grids"]) > 1 else d["grids"][0]
     from houghcore.detectors.protocol import all_kinds
 
-    for kind in all_kinds():                      # every kind's list, empty when not asked for
+    for kind in all_kinds():  # every kind's list, empty when not asked for
         d[PLURALS.get(kind, kind + "s")] = [_primitive_json(p) for p in prims if p.kind == kind]
     d["steps"] = [c.as_dict() for c in result.steps]
     return d
@@ -73,11 +86,17 @@ def _primitive_json(p) -> dict:
 
 def _print_primitives(mesh, result, out) -> None:
     ctx = result.state.context
-    print(f"budget: {100 * result.budget:g} % of the diagonal ({result.budget * mesh.diagonal:.6g} units); "
-          f"kinds {','.join(ctx.kinds)}; objective {ctx.objective}", file=out)
+    print(
+        f"budget: {100 * result.budget:g} % of the diagonal ({result.budget * mesh.diagonal:.6g} units); "
+        f"kinds {','.join(ctx.kinds)}; objective {ctx.objective}",
+        file=out,
+    )
     for g in ctx.memory.get("sphere", {}).get("grids", []):
-        print(f"grid: cube {g.cell_size:.6g}, shape {g.shape[0]}x{g.shape[1]}x{g.shape[2]}, "
-              f"origin ({', '.join(f'{v:.6g}' for v in g.origin)})", file=out)
+        print(
+            f"grid: cube {g.cell_size:.6g}, shape {g.shape[0]}x{g.shape[1]}x{g.shape[2]}, "
+            f"origin ({', '.join(f'{v:.6g}' for v in g.origin)})",
+            file=out,
+        )
     if ctx.frames.n_degenerate:
         print(f"zero-area faces left out of voting: {ctx.frames.n_degenerate}", file=out)
     if not result.primitives:
@@ -86,10 +105,16 @@ def _print_primitives(mesh, result, out) -> None:
     for c in result.steps:
         seen[c.kind] = seen.get(c.kind, 0) + 1
         prov = c.provenance
-        extra = (f" votes {prov['votes']:.0f} cell {prov['cell']} cube {prov['cell_size']:.6g}"
-                 if c.kind == "sphere" and "cell" in prov else "")
-        print(f"{c.kind} {seen[c.kind]}: {_describe(c.primitive)} faces {len(c.faces)} saves {c.bytes_saved} B net "
-              f"({c.own_bytes} B line), error {100 * c.error:.3f} % of the diagonal{extra}", file=out)
+        extra = (
+            f" votes {prov['votes']:.0f} cell {prov['cell']} cube {prov['cell_size']:.6g}"
+            if c.kind == "sphere" and "cell" in prov
+            else ""
+        )
+        print(
+            f"{c.kind} {seen[c.kind]}: {_describe(c.primitive)} faces {len(c.faces)} saves {c.bytes_saved} B net "
+            f"({c.own_bytes} B line), error {100 * c.error:.3f} % of the diagonal{extra}",
+            file=out,
+        )
 
 
 def _vec(x) -> str:
@@ -105,11 +130,12 @@ def _describe(p) -> str:
     if p.kind == "plane":
         return f"normal {_vec(p.normal)} offset {p.offset:.6g} outline {len(p.outline)} points"
     if p.kind == "cone":
-        return (f"apex {_vec(p.apex)} direction {_vec(p.axis)} half-angle {math.degrees(p.half_angle):.6g} deg "
-                f"heights {p.t0:.6g}..{p.t1:.6g}")
+        return (
+            f"apex {_vec(p.apex)} direction {_vec(p.axis)} half-angle {math.degrees(p.half_angle):.6g} deg "
+            f"heights {p.t0:.6g}..{p.t1:.6g}"
+        )
     if p.kind == "torus":
-        return (f"centre {_vec(p.center)} direction {_vec(p.axis)} radii R {p.major_radius:.6g} "
-                f"r {p.minor_radius:.6g}")
+        return f"centre {_vec(p.center)} direction {_vec(p.axis)} radii R {p.major_radius:.6g} r {p.minor_radius:.6g}"
     return p.obj_line("%.6g")
 
 
@@ -121,8 +147,11 @@ def cmd_stats(args, out) -> int:
     if args.json:
         print(json.dumps(st.as_dict()), file=out)
     else:
-        print(f"{args.mesh}: V {st.vertices:,}  E {st.edges:,}  F {st.faces:,}  bytes {st.bytes:,}"
-              + (f"  ({mesh.triangulated} polygons triangulated)" if mesh.triangulated else ""), file=out)
+        print(
+            f"{args.mesh}: V {st.vertices:,}  E {st.edges:,}  F {st.faces:,}  bytes {st.bytes:,}"
+            + (f"  ({mesh.triangulated} polygons triangulated)" if mesh.triangulated else ""),
+            file=out,
+        )
     return 0
 
 
@@ -163,11 +192,16 @@ def _simplify_one(args, path: str, out) -> int:
     else:
         _print_primitives(mesh, result, out)
         b, a = row.before, row.after
-        print(f"before: V {b.vertices:,} E {b.edges:,} F {b.faces:,} bytes {b.bytes:,}"
-              + (f" (file: V {row.file_vertices:,}, bytes {row.file_bytes:,})" if row.file_bytes is not None else ""),
-              file=out)
-        print(f"after:  V {a.vertices:,} E {a.edges:,} F {a.faces:,} bytes {a.bytes:,} "
-              f"({row.decrease('bytes'):.2f} % smaller)", file=out)
+        print(
+            f"before: V {b.vertices:,} E {b.edges:,} F {b.faces:,} bytes {b.bytes:,}"
+            + (f" (file: V {row.file_vertices:,}, bytes {row.file_bytes:,})" if row.file_bytes is not None else ""),
+            file=out,
+        )
+        print(
+            f"after:  V {a.vertices:,} E {a.edges:,} F {a.faces:,} bytes {a.bytes:,} "
+            f"({row.decrease('bytes'):.2f} % smaller)",
+            file=out,
+        )
         print(f"wrote {args.output} and {side}" + (f" and {args.preview}" if args.preview else ""), file=out)
     return 0
 
@@ -178,7 +212,7 @@ def _simplify_batch(args, out) -> int:
     from houghcore.cli.batch import plan_outputs, run_simplify_task, table_row_from_dict
     from houghcore.io.export import PREVIEW_FORMATS, ensure_not_input
 
-    if len(args.meshes) == 1:                 # --scheduler with one mesh: OUT is the .obj, as ever
+    if len(args.meshes) == 1:  # --scheduler with one mesh: OUT is the .obj, as ever
         plan = [(args.output, args.preview)]
         for target in filter(None, plan[0]):
             ensure_not_input(target, args.meshes[0])
@@ -189,22 +223,26 @@ def _simplify_batch(args, out) -> int:
         if args.preview:
             ext = args.preview.lower().removeprefix(".")
             if "." + ext not in PREVIEW_FORMATS:
-                raise ValueError("with several meshes --preview is a format, one of "
-                                 f"{', '.join(f[1:] for f in PREVIEW_FORMATS)}; got {args.preview!r}")
+                raise ValueError(
+                    "with several meshes --preview is a format, one of "
+                    f"{', '.join(f[1:] for f in PREVIEW_FORMATS)}; got {args.preview!r}"
+                )
         plan = plan_outputs(args.meshes, args.output, preview_ext=ext)
     params = _params(args).as_dict()
-    items = [(path, os.fspath(obj), params, os.fspath(prev) if prev else None)
-             for path, (obj, prev) in zip(args.meshes, plan)]
+    items = [
+        (path, os.fspath(obj), params, os.fspath(prev) if prev else None)
+        for path, (obj, prev) in zip(args.meshes, plan)
+    ]
     results = _run_tasks(run_simplify_task, items, args, "simplify")
     done = [r.value for r in results if r.ok]
     failed = [r for r in results if not r.ok]
     if args.json:
-        print(json.dumps({"results": done, "failed": [{"file": r.file, "error": r.error} for r in failed]}),
-              file=out)
+        print(json.dumps({"results": done, "failed": [{"file": r.file, "error": r.error} for r in failed]}), file=out)
     else:
         for d in done:
-            print(f"wrote {d['output']} and {d['sidecar']}" + (f" and {d['preview']}" if d["preview"] else ""),
-                  file=out)
+            print(
+                f"wrote {d['output']} and {d['sidecar']}" + (f" and {d['preview']}" if d["preview"] else ""), file=out
+            )
         out.write(format_table([table_row_from_dict(d["table"]) for d in done], "md"))
     return EXIT_USAGE if failed else 0
 
@@ -282,8 +320,10 @@ def cmd_curve(args, out) -> int:
             failed += 1
             from houghcore.cli.batch import error_message
 
-            print(f"houghcore: {error_message(exc, path)}" + (" (skipped)" if len(args.meshes) > 1 else ""),
-                  file=sys.stderr)
+            print(
+                f"houghcore: {error_message(exc, path)}" + (" (skipped)" if len(args.meshes) > 1 else ""),
+                file=sys.stderr,
+            )
             continue
         print(f"wrote {', '.join(map(str, files))} ({len(points)} models)", file=out)
     return EXIT_USAGE if failed else 0
@@ -299,8 +339,10 @@ def cmd_accumulate(args, out) -> int:
     grid.check_memory(4)
     votes = accumulate(face_frames(mesh.vertices, mesh.faces), grid)
     atomic_write_npy(args.output, votes)
-    print(f"wrote {args.output}: votes of shape {votes.shape}, max {int(votes.max())}, "
-          f"cube {grid.cell_size:.6g}", file=out)
+    print(
+        f"wrote {args.output}: votes of shape {votes.shape}, max {int(votes.max())}, cube {grid.cell_size:.6g}",
+        file=out,
+    )
     return 0
 
 
@@ -311,10 +353,21 @@ def cmd_decode(args, out) -> int:
     if args.json:
         print(json.dumps(got), file=out)
     else:
-        print(f"wrote {got['output']}: V {got['vertices']:,} F {got['faces']:,} from {got['primitives']} primitives, "
-              + ("watertight" if got["watertight"] else "not watertight"), file=out)
+        print(
+            f"wrote {got['output']}: V {got['vertices']:,} F {got['faces']:,} from {got['primitives']} primitives, "
+            + ("watertight" if got["watertight"] else "not watertight"),
+            file=out,
+        )
     return 0
 
 
-COMMANDS = {"stats": cmd_stats, "detect": cmd_detect, "simplify": cmd_simplify, "decode": cmd_decode, "table": cmd_table,
-            "report": cmd_report, "curve": cmd_curve, "accumulate": cmd_accumulate}
+COMMANDS = {
+    "stats": cmd_stats,
+    "detect": cmd_detect,
+    "simplify": cmd_simplify,
+    "decode": cmd_decode,
+    "table": cmd_table,
+    "report": cmd_report,
+    "curve": cmd_curve,
+    "accumulate": cmd_accumulate,
+}

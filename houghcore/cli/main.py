@@ -8,6 +8,7 @@ processes (default: every core) or on a dask.distributed cluster (``--scheduler 
 see :mod:`houghcore.cli.batch`: results in input order, a bad file reported on one line and
 skipped, exit code 2 when any file failed.
 """
+
 from __future__ import annotations
 
 import os
@@ -29,12 +30,12 @@ def _escape_unencodable(stream) -> None:
     if getattr(stream, "errors", None) == "strict" and hasattr(stream, "reconfigure"):
         try:
             stream.reconfigure(errors="backslashreplace")
-        except (ValueError, OSError):     # io.UnsupportedOperation is both
+        except (ValueError, OSError):  # io.UnsupportedOperation is both
             pass
 
 
 def main(argv=None, out=None) -> int:
-    if out is None:                               # the process's own stdout
+    if out is None:  # the process's own stdout
         out = sys.stdout
         _escape_unencodable(out)
     parser = build_parser()
@@ -48,9 +49,9 @@ def main(argv=None, out=None) -> int:
         path = args.meshes[0]
     try:
         return _run(args, out, path)
-    except BrokenPipeError:                       # `houghcore detect ... | head`
+    except BrokenPipeError:  # `houghcore detect ... | head`
         try:
-            sys.stdout = open(os.devnull, "w")
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115  (for the rest of the process)
         except OSError:
             pass
         return 0

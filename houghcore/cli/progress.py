@@ -1,4 +1,5 @@
 """Progress on stderr for work longer than a second, only when stderr is a terminal."""
+
 from __future__ import annotations
 
 import sys
@@ -15,8 +16,7 @@ class Progress:
     units done: ``table [#########-------] 3/8 files (38 %) cow.obj``.
     """
 
-    def __init__(self, label: str, *, stream=None, delay: float = 1.0, enabled: bool | None = None,
-                 unit: str = ""):
+    def __init__(self, label: str, *, stream=None, delay: float = 1.0, enabled: bool | None = None, unit: str = ""):
         self.label = label
         self.stream = stream or sys.stderr
         self.delay = delay
@@ -31,14 +31,16 @@ class Progress:
         pct = 100.0 * done / total if total else 100.0
         if self.unit:
             full = round(BAR_WIDTH * done / total) if total else BAR_WIDTH
-            line = f"{self.label} [{'#' * full}{'-' * (BAR_WIDTH - full)}] {done}/{total} {self.unit} ({pct:.0f} %) {what}"
+            line = (
+                f"{self.label} [{'#' * full}{'-' * (BAR_WIDTH - full)}] {done}/{total} {self.unit} ({pct:.0f} %) {what}"
+            )
         else:
             line = f"{self.label}: {done}/{total} ({pct:.0f} %) {what}"
         self.stream.write(f"\r{line}\033[K")
         self.stream.flush()
         self.shown = True
 
-    def __enter__(self) -> "Progress":
+    def __enter__(self) -> Progress:
         return self
 
     def __exit__(self, *exc) -> None:

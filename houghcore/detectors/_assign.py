@@ -7,6 +7,7 @@ Notes
 Faces are ``(m, 3)`` int64 indices into ``n_vertices`` vertices; face subsets (``which``)
 are index arrays into them. Two faces are connected when they share a vertex.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -38,14 +39,16 @@ def connected_patches(faces: Faces, n_vertices: int) -> Int:
     """Connected-component label of each face (faces sharing a vertex are connected)."""
     from houghcore.detectors._kernels import patch_labels
 
-    return patch_labels(faces, n_vertices)     # numba union-find, labelled as scipy's connected_components
+    return patch_labels(faces, n_vertices)  # numba union-find, labelled as scipy's connected_components
 
 
 def vertex_areas(faces: Faces, which: Int, areas: Float, n_vertices: int) -> tuple[Int, Float]:
     """The vertices of the faces ``which`` (ascending) and a third of their faces' areas each:
     fits then weigh the surface, not the vertex density (a dense cap beside a coarse wall)."""
-    w = np.asarray(np.bincount(faces[which].reshape(-1), weights=np.repeat(areas[which] / 3.0, 3),
-                               minlength=n_vertices), np.float64)          # weighted: float64 already
+    w = np.asarray(
+        np.bincount(faces[which].reshape(-1), weights=np.repeat(areas[which] / 3.0, 3), minlength=n_vertices),
+        np.float64,
+    )  # weighted: float64 already
     used = used_vertices(faces, which, n_vertices)
     wu = w[used]
     return used, (wu if wu.sum() > 0 else np.ones(len(used)))
@@ -73,4 +76,3 @@ def quantile(x: Float, q: float) -> float:
     g = vi - lo
     diff = b - a
     return b - diff * (1 - g) if g >= 0.5 else a + diff * g
-

@@ -66,8 +66,9 @@ class AxialFit:
         return float(np.sqrt(np.average(residuals**2, weights=self.weights))) * self.unit
 
 
-def axial_fit(points: Points, weights: Float | None, axis: Float, *, minimum: int, max_points: int,
-              what: str) -> AxialFit:
+def axial_fit(
+    points: Points, weights: Float | None, axis: Float, *, minimum: int, max_points: int, what: str
+) -> AxialFit:
     """The fit's points: at least ``minimum`` (else ValueError), at most ``max_points`` (an even
     stride), centred on their mean and scaled to unit RMS spread; ``axis`` the first guess."""
     p = np.asarray(points, np.float64)
@@ -84,8 +85,9 @@ def axial_fit(points: Points, weights: Float | None, axis: Float, *, minimum: in
     return AxialFit((p - mid) / unit, pw, np.sqrt(pw / pw.mean()), mid, unit, a0, u, v)
 
 
-def reassign(res: Float, used: Int, vw: Float, size: float, cos: Float, assigned: Int, faces, frames, alive,
-             opt) -> tuple[Int, float] | None:
+def reassign(
+    res: Float, used: Int, vw: Float, size: float, cos: Float, assigned: Int, faces, frames, alive, opt
+) -> tuple[Int, float] | None:
     """One assignment round of an axial surface: ``(faces, tolerance)``, or None when it is no
     such surface.
 
@@ -102,6 +104,15 @@ def reassign(res: Float, used: Int, vw: Float, size: float, cos: Float, assigned
     if tol > opt.max_tolerance * size:
         return None
     sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
-    new = assign_faces(res, faces, frames, cos, tolerance=tol, max_angle=opt.max_normal, sign=sign, allowed=alive,
-                       min_patch=opt.min_patch)
+    new = assign_faces(
+        res,
+        faces,
+        frames,
+        cos,
+        tolerance=tol,
+        max_angle=opt.max_normal,
+        sign=sign,
+        allowed=alive,
+        min_patch=opt.min_patch,
+    )
     return (new, tol) if len(new) >= opt.min_faces else None

@@ -1,6 +1,7 @@
 """Principal curvatures and directions of a mesh's faces from their centroids and normals:
 the shape operator ``dn = S dp`` fitted over each face's nearest faces.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -10,8 +11,9 @@ from houghcore.typed import Float, Points
 __all__ = ["principal_curvatures"]
 
 
-def principal_curvatures(centroids: Points, normals: Points, *, neighbours: int = 8,
-                         max_angle: float = 40.0) -> tuple[Float, Points]:
+def principal_curvatures(
+    centroids: Points, normals: Points, *, neighbours: int = 8, max_angle: float = 40.0
+) -> tuple[Float, Points]:
     """Principal curvatures ``(m, 2)`` and directions ``(m, 2, 3)`` of each face.
 
     The shape operator ``dn = S dp`` (``S`` symmetric on the tangent plane) is fitted by least
@@ -49,7 +51,7 @@ def principal_curvatures(centroids: Points, normals: Points, *, neighbours: int 
         return kap, dirs
     s = np.linalg.solve(A[good], b[good][..., None])[..., 0]
     S = np.stack([np.stack([s[:, 0], s[:, 1]], 1), np.stack([s[:, 1], s[:, 2]], 1)], 1)
-    vals, vecs = np.linalg.eigh(S)                          # (g, 2), (g, 2, 2) columns
+    vals, vecs = np.linalg.eigh(S)  # (g, 2), (g, 2, 2) columns
     kap[good] = vals
     dirs[good] = np.einsum("gab,gx->gbx", vecs[:, :1, :], u[good]) + np.einsum("gab,gx->gbx", vecs[:, 1:, :], w[good])
     return kap, dirs

@@ -7,6 +7,7 @@ Local coordinates are ``(x - origin) / scale`` with ``origin`` the centre and ``
 diagonal of the bounding box of the active faces' vertices (:func:`local_frame`), so the
 detectors' defaults hold in any unit and far from the origin.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -66,7 +67,7 @@ def local_inputs(vertices, faces, frames: FaceFrames, active) -> LocalInputs:
     """:func:`check_inputs`, then everything in the :func:`local_frame` of the live faces."""
     v, f, alive = check_inputs(vertices, faces, frames, active)
     origin, scale = local_frame(v, f, alive)
-    local = FaceFrames((frames.centroids - origin) / scale, frames.normals, frames.areas / scale ** 2, frames.valid)
+    local = FaceFrames((frames.centroids - origin) / scale, frames.normals, frames.areas / scale**2, frames.valid)
     return LocalInputs((v - origin) / scale, f, local, alive, origin, scale)
 
 

@@ -16,6 +16,7 @@ Notes
 Inputs are small (a band of faces, a seed's vertices): the kernels run on the calling thread.
 ``fastmath=False`` keeps LLVM from fusing or reordering the floating-point operations.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -106,7 +107,7 @@ def _follow_patch_kernel(res, faces, valid, cos, tol, cmin, allowed, current, mi
         size[labels[j]] += 1
         if current[idx[j]]:
             overlap[labels[j]] += 1
-    best = -1                              # most overlap, then largest, then first labelled
+    best = -1  # most overlap, then largest, then first labelled
     for k in range(n_labels):
         if size[k] < min_faces:
             continue
@@ -117,15 +118,33 @@ def _follow_patch_kernel(res, faces, valid, cos, tol, cmin, allowed, current, mi
     return idx[labels == best]
 
 
-def follow_patch(vertex_residual: Float, faces: Faces, valid, cosines: Float, *, tolerance: float, cmin: float,
-                 allowed, current, min_faces: int) -> Int:
+def follow_patch(
+    vertex_residual: Float,
+    faces: Faces,
+    valid,
+    cosines: Float,
+    *,
+    tolerance: float,
+    cmin: float,
+    allowed,
+    current,
+    min_faces: int,
+) -> Int:
     """The patch of :func:`houghcore.detectors.plane.assign_plane_faces` (same tests, ``cmin`` the cosine
     of the angle) holding most faces of the mask ``current``, ties to the earlier patch in its
     order (largest first); empty when no patch has ``min_faces``."""
     c = np.ascontiguousarray
-    return _follow_patch_kernel(c(vertex_residual, np.float64), c(faces, np.int64), c(valid, np.bool_),
-                                c(cosines, np.float64), float(tolerance), float(cmin), c(allowed, np.bool_),
-                                c(current, np.bool_), int(min_faces))
+    return _follow_patch_kernel(
+        c(vertex_residual, np.float64),
+        c(faces, np.int64),
+        c(valid, np.bool_),
+        c(cosines, np.float64),
+        float(tolerance),
+        float(cmin),
+        c(allowed, np.bool_),
+        c(current, np.bool_),
+        int(min_faces),
+    )
 
 
 @njit(cache=True)
@@ -135,21 +154,44 @@ def _touching_faces_kernel(faces, assigned, n_vertices, alive, valid, dist, cos,
         touch[faces[f, 0]] = touch[faces[f, 1]] = touch[faces[f, 2]] = True
     near = np.zeros(faces.shape[0], np.bool_)
     for i in range(faces.shape[0]):
-        near[i] = (alive[i] and (touch[faces[i, 0]] or touch[faces[i, 1]] or touch[faces[i, 2]])
-                   and dist[i] <= tol and valid[i] and cos[i] >= cmin)
+        near[i] = (
+            alive[i]
+            and (touch[faces[i, 0]] or touch[faces[i, 1]] or touch[faces[i, 2]])
+            and dist[i] <= tol
+            and valid[i]
+            and cos[i] >= cmin
+        )
     for f in assigned:
         near[f] = True
     return np.flatnonzero(near)
 
 
-def touching_faces(faces: Faces, assigned: Int, n_vertices: int, alive, valid, centroid_distance: Float,
-                   cosines: Float, *, tolerance: float, cmin: float) -> Int:
+def touching_faces(
+    faces: Faces,
+    assigned: Int,
+    n_vertices: int,
+    alive,
+    valid,
+    centroid_distance: Float,
+    cosines: Float,
+    *,
+    tolerance: float,
+    cmin: float,
+) -> Int:
     """``assigned`` and the faces sharing a vertex with it that are ``alive`` and ``valid``,
     with ``centroid_distance <= tolerance`` and ``cosines >= cmin``, ascending."""
     c = np.ascontiguousarray
-    return _touching_faces_kernel(c(faces, np.int64), c(assigned, np.int64), int(n_vertices), c(alive, np.bool_),
-                                  c(valid, np.bool_), c(centroid_distance, np.float64), c(cosines, np.float64),
-                                  float(tolerance), float(cmin))
+    return _touching_faces_kernel(
+        c(faces, np.int64),
+        c(assigned, np.int64),
+        int(n_vertices),
+        c(alive, np.bool_),
+        c(valid, np.bool_),
+        c(centroid_distance, np.float64),
+        c(cosines, np.float64),
+        float(tolerance),
+        float(cmin),
+    )
 
 
 __all__ = ["circle_votes", "cylinder_gauss_newton", "cylinder_terms", "follow_patch", "patch_labels", "touching_faces"]

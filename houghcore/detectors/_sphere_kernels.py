@@ -11,6 +11,7 @@ numpy sums ``np.linalg.norm(x, axis=-1)`` of 3 components as ``(x0^2 + x1^2) + x
 ``np.einsum("ij,ij->i", a, b)`` as ``(a0 b0 + a2 b2) + a1 b1`` (numpy 2.x); the kernels use
 those groupings. ``fastmath=False`` keeps LLVM from fusing or reordering them.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -105,7 +106,7 @@ def _neighbour_ratios_kernel(n, rows, j, dist, radius, out):
 def _line_system_kernel(p, d, c, w):
     A = np.zeros((3, 3))
     b = np.zeros(3)
-    for n in range(p.shape[0]):            # in order: numpy's einsum sums n sequentially
+    for n in range(p.shape[0]):  # in order: numpy's einsum sums n sequentially
         wn = w[n]
         x0, x1, x2 = p[n, 0] - c[0], p[n, 1] - c[1], p[n, 2] - c[2]
         for i in range(3):
@@ -198,8 +199,9 @@ def line_distances(points: Points, directions: Points, q, mask: Bool | None = No
     """
     m = np.ones(len(points), np.bool_) if mask is None else _readonly(mask, np.bool_)
     with threads_for(len(points)):
-        return _line_distances_kernel(_readonly(points), _readonly(directions), _readonly(np.reshape(q, 3)), m,
-                                      np.empty(len(points)))
+        return _line_distances_kernel(
+            _readonly(points), _readonly(directions), _readonly(np.reshape(q, 3)), m, np.empty(len(points))
+        )
 
 
 def distances(points: Points, q, index: Int | None = None) -> Float:
@@ -213,13 +215,14 @@ def radial_cosines(centroids: Points, normals: Points, q, index: Int | None = No
     """:func:`houghcore.detectors.sphere.radial_cosines` of the faces ``index`` (all when None)."""
     n = len(centroids) if index is None else len(index)
     with threads_for(n):
-        return _radial_cosines_kernel(_readonly(centroids), _readonly(normals), _index(index),
-                                      _readonly(np.reshape(q, 3)), np.empty(n))
+        return _radial_cosines_kernel(
+            _readonly(centroids), _readonly(normals), _index(index), _readonly(np.reshape(q, 3)), np.empty(n)
+        )
 
 
 @njit(cache=True, fastmath=False)
 def _ring_cosines_kernel(local, n_vertices, c, n, area, index, q, raw, signed, unsigned):
-    acc = np.zeros((n_vertices, 2, 3))              # [:, 0] as oriented, [:, 1] turned away from q
+    acc = np.zeros((n_vertices, 2, 3))  # [:, 0] as oriented, [:, 1] turned away from q
     for k in range(local.shape[0]):
         i = index[k]
         w = area[i]
@@ -229,7 +232,7 @@ def _ring_cosines_kernel(local, n_vertices, c, n, area, index, q, raw, signed, u
             for x in range(3):
                 acc[v, 0, x] += w * n[i, x]
                 acc[v, 1, x] += wu * n[i, x]
-    for k in range(local.shape[0]):                 # the 1-ring sums of each face, against its radial direction
+    for k in range(local.shape[0]):  # the 1-ring sums of each face, against its radial direction
         i = index[k]
         r0, r1, r2 = c[i, 0] - q[0], c[i, 1] - q[1], c[i, 2] - q[2]
         nr = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
@@ -249,8 +252,9 @@ def _ring_cosines_kernel(local, n_vertices, c, n, area, index, q, raw, signed, u
     return signed, unsigned
 
 
-def ring_cosines(local: Faces, n_vertices: int, centroids: Points, normals: Points, areas: Float,
-                 index: Int, q, raw: Float) -> tuple[Float, Float]:
+def ring_cosines(
+    local: Faces, n_vertices: int, centroids: Points, normals: Points, areas: Float, index: Int, q, raw: Float
+) -> tuple[Float, Float]:
     """Radial cosines of the faces ``index`` with their normals averaged over the 1-ring.
 
     Each face's area-weighted normal is added to its three vertices (``local``: the faces
@@ -262,40 +266,72 @@ def ring_cosines(local: Faces, n_vertices: int, centroids: Points, normals: Poin
     oriented). Where a sum vanishes, ``raw`` (``|raw|``).
     """
     n = len(index)
-    return _ring_cosines_kernel(_readonly(local, np.int64), int(n_vertices), _readonly(centroids),
-                                _readonly(normals), _readonly(areas), _readonly(index, np.int64),
-                                _readonly(np.reshape(q, 3)), _readonly(raw), np.empty(n), np.empty(n))
+    return _ring_cosines_kernel(
+        _readonly(local, np.int64),
+        int(n_vertices),
+        _readonly(centroids),
+        _readonly(normals),
+        _readonly(areas),
+        _readonly(index, np.int64),
+        _readonly(np.reshape(q, 3)),
+        _readonly(raw),
+        np.empty(n),
+        np.empty(n),
+    )
 
-def on_sphere(vertex_residual: Float, faces: Faces, valid: Bool, cosines: Float, *, tolerance: float,
-              cmin: float, sign: int, allowed: Bool) -> Bool:
+
+def on_sphere(
+    vertex_residual: Float,
+    faces: Faces,
+    valid: Bool,
+    cosines: Float,
+    *,
+    tolerance: float,
+    cmin: float,
+    sign: int,
+    allowed: Bool,
+) -> Bool:
     """``all(|res[faces]| <= tol, axis=1) & allowed & (aligned | ~valid)`` as in
     :func:`houghcore.detectors.sphere.assign_faces`."""
-    return _on_sphere_kernel(_readonly(vertex_residual), _readonly(faces, np.int64), _readonly(valid, np.bool_),
-                             _readonly(cosines), float(tolerance), float(cmin), int(sign),
-                             _readonly(allowed, np.bool_))
+    return _on_sphere_kernel(
+        _readonly(vertex_residual),
+        _readonly(faces, np.int64),
+        _readonly(valid, np.bool_),
+        _readonly(cosines),
+        float(tolerance),
+        float(cmin),
+        int(sign),
+        _readonly(allowed, np.bool_),
+    )
 
 
 def big_patches(faces: Faces, idx: Int, n_vertices: int, min_patch: float) -> Bool:
     """Of the faces ``idx``, those in a connected patch (faces sharing a vertex) with at
     least ``max(min_patch * largest patch, 1)`` faces."""
-    return _big_patches_kernel(_readonly(faces, np.int64), _readonly(idx, np.int64), int(n_vertices),
-                               float(min_patch))
+    return _big_patches_kernel(_readonly(faces, np.int64), _readonly(idx, np.int64), int(n_vertices), float(min_patch))
 
 
 def neighbour_ratios(normals: Points, j: Int, dist: Float, radius: float, rows: Int | None = None) -> Float:
     """``radius * norm(n[rows][:, None] - n[j[:, 1:]], axis=2) / maximum(dist[:, 1:], 1e-300)``
     (``rows`` None: all rows, in order)."""
     with threads_for(j.size):
-        return _neighbour_ratios_kernel(_readonly(normals), _index(rows), _readonly(j, np.int64), _readonly(dist),
-                                        float(radius), np.empty((j.shape[0], j.shape[1] - 1)))
+        return _neighbour_ratios_kernel(
+            _readonly(normals),
+            _index(rows),
+            _readonly(j, np.int64),
+            _readonly(dist),
+            float(radius),
+            np.empty((j.shape[0], j.shape[1] - 1)),
+        )
 
 
 def line_system(points: Points, directions: Points, c, weights: Float) -> tuple[np.ndarray, Float]:
     """``A = einsum("n,nij->ij", w, P)`` and ``b = einsum("n,nij,nj->i", w, P, points - c)``
     with ``P = I - d d^T`` per line, summed in numpy's order (n sequential; for each n the
     three j terms first)."""
-    return _line_system_kernel(_readonly(points), _readonly(directions), _readonly(np.reshape(c, 3)),
-                               _readonly(weights))
+    return _line_system_kernel(
+        _readonly(points), _readonly(directions), _readonly(np.reshape(c, 3)), _readonly(weights)
+    )
 
 
 def gauss_newton_terms(q: Points, c, r: float, fs: float) -> tuple[np.ndarray, np.ndarray, Float]:
@@ -311,8 +347,9 @@ def gauss_newton_terms(q: Points, c, r: float, fs: float) -> tuple[np.ndarray, n
 def sphere_fit(q: Points, c, r: float, fs: float, iterations: int) -> tuple[np.ndarray, float]:
     """Centre and radius after the Gauss-Newton rounds of
     :func:`houghcore.detectors.sphere.fit_sphere_points` (scaled coordinates ``q``, start ``c, r``)."""
-    c, r = _sphere_fit_kernel(_readonly(q), np.array(np.reshape(c, 3), np.float64), float(r), float(fs),
-                              int(iterations))
+    c, r = _sphere_fit_kernel(
+        _readonly(q), np.array(np.reshape(c, 3), np.float64), float(r), float(fs), int(iterations)
+    )
     return c, float(r)
 
 

@@ -10,6 +10,7 @@ with angular non-maximum suppression. The plane step votes with face normals
 (:mod:`houghcore.detectors.plane`), the cylinder step with cross products of normal pairs
 (:mod:`houghcore.detectors.cylinder.axis`).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -139,8 +140,14 @@ class DirectionPeaks:
         return len(self.indices)
 
 
-def direction_peaks(votes: Float, grid: DirectionGrid, *, min_separation: float = 6.0,
-                    num_peaks: int | None = None, threshold: float | None = None) -> DirectionPeaks:
+def direction_peaks(
+    votes: Float,
+    grid: DirectionGrid,
+    *,
+    min_separation: float = 6.0,
+    num_peaks: int | None = None,
+    threshold: float | None = None,
+) -> DirectionPeaks:
     """Local maxima of ``votes`` on the sphere, at least ``min_separation`` degrees apart.
 
     Parameters
@@ -176,6 +183,12 @@ def direction_peaks(votes: Float, grid: DirectionGrid, *, min_separation: float 
     cos_sep = np.cos(sep)
     # votes above the threshold: the least float64 >= it is the one after it
     thr = 0.0 if threshold is None else np.nextafter(float(threshold), np.inf)
-    idx, _ = rank_and_suppress(v, min_distance=None, num_peaks=num_peaks, threshold=thr, local_max=local_max,
-                               near=lambda kept, i: np.max(np.abs(d[kept] @ d[i])) > cos_sep)
+    idx, _ = rank_and_suppress(
+        v,
+        min_distance=None,
+        num_peaks=num_peaks,
+        threshold=thr,
+        local_max=local_max,
+        near=lambda kept, i: np.max(np.abs(d[kept] @ d[i])) > cos_sep,
+    )
     return DirectionPeaks(idx, d[idx], v[idx])

@@ -35,6 +35,7 @@ Design
 
 The paper's path is this loop with ``kinds=("sphere",)`` at one cube size.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -91,11 +92,11 @@ class Candidate:
     the exact bytes it saves (net of its own line) and how it was found."""
 
     primitive: Shape
-    error: float                   # own Hausdorff error / diagonal
-    bytes_saved: int               # exact, on the written OBJ, net of its own line
+    error: float  # own Hausdorff error / diagonal
+    bytes_saved: int  # exact, on the written OBJ, net of its own line
     own_bytes: int
     provenance: dict = field(default_factory=dict)
-    loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # its loop tokens
+    loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # its loop tokens
 
     @property
     def kind(self) -> str:
@@ -106,8 +107,14 @@ class Candidate:
         return self.primitive.faces
 
     def as_dict(self) -> dict:
-        return {"kind": self.kind, "bytes_saved": self.bytes_saved, "own_bytes": self.own_bytes,
-                "relative_error": self.error, "faces": len(self.faces), **self.provenance}
+        return {
+            "kind": self.kind,
+            "bytes_saved": self.bytes_saved,
+            "own_bytes": self.own_bytes,
+            "relative_error": self.error,
+            "faces": len(self.faces),
+            **self.provenance,
+        }
 
 
 class Context:
@@ -133,11 +140,15 @@ class Context:
         self.detectors = {k: registered()[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
         self.objective = objective_of(params)
-        self._same: dict = {}                     # (id, id) -> (a, b, similar): see _similar
+        self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
-        self.caps = {k: int(getattr(params, {"sphere": "spheres", "cylinder": "cylinders",
-                                              "plane": "planes"}.get(k, "_"), 0) or 0) or MAX_STEPS
-                     for k in self.kinds}
+        self.caps = {
+            k: int(
+                getattr(params, {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes"}.get(k, "_"), 0) or 0
+            )
+            or MAX_STEPS
+            for k in self.kinds
+        }
 
     # ------------------------------------------------------------------ candidates
     def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
@@ -150,9 +161,10 @@ class Context:
         from houghcore.detectors.regions import region
 
         m = self.mesh
-        for shrink in SHRINK:                          # a sample between the test points may
-            got = region(prim, self.vertices, self.faces, self.frames, self.adjacency, active,
-                         shrink * self.tolerance)      # still exceed: test a little tighter
+        for shrink in SHRINK:  # a sample between the test points may
+            got = region(
+                prim, self.vertices, self.faces, self.frames, self.adjacency, active, shrink * self.tolerance
+            )  # still exceed: test a little tighter
             if got is None or len(got.faces) < self.min_faces:
                 return None
             gone = removed.copy()
@@ -176,7 +188,7 @@ class Context:
         objective ``bytes``)."""
         gone = removed.copy()
         gone[cand.faces] = True
-        ids = self.sizer.loop_vertices(cand.primitive)     # also for a candidate made outside (the viewer's)
+        ids = self.sizer.loop_vertices(cand.primitive)  # also for a candidate made outside (the viewer's)
         net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, ids))
         if net <= 0 and self.objective == "bytes":
             return None
@@ -200,7 +212,7 @@ class Context:
         from houghcore.detectors.regions import merged
 
         kept: list = []
-        owner = np.full(len(self.faces), -1, np.int64)       # face -> kept candidate
+        owner = np.full(len(self.faces), -1, np.int64)  # face -> kept candidate
         for c in sorted(cands, key=self.order_key):
             mine = owner[c.faces]
             shared = np.bincount(mine[mine >= 0], minlength=len(kept)) if (mine >= 0).any() else None
@@ -240,8 +252,13 @@ class Context:
         first (``coverage``); then the kinds' registration order, the first face, the count."""
         order = list(registered())
         first = -c.bytes_saved if self.objective == "bytes" else -len(c.faces)
-        return (first, order.index(c.kind) if c.kind in order else len(order), -c.bytes_saved, int(c.faces[0]),
-                len(c.faces))
+        return (
+            first,
+            order.index(c.kind) if c.kind in order else len(order),
+            -c.bytes_saved,
+            int(c.faces[0]),
+            len(c.faces),
+        )
 
 
 @dataclass(frozen=True)
@@ -253,7 +270,7 @@ class EngineState:
     taken: tuple = ()
     pool: dict = field(default_factory=dict)
     size: int = 0
-    seen: dict = field(default_factory=dict)      # kind -> faces in the mesh when it last proposed
+    seen: dict = field(default_factory=dict)  # kind -> faces in the mesh when it last proposed
 
     @property
     def primitives(self) -> tuple:
@@ -286,7 +303,7 @@ class EngineState:
         return w
 
     @with_one_blas_thread
-    def accept(self, cand: Candidate) -> "EngineState":
+    def accept(self, cand: Candidate) -> EngineState:
         """Take ``cand``: its faces leave the mesh (and stop voting), candidates that shared
         faces or vertices with it are decided again on what is left, and its kind proposes
         again on the faces still in the mesh (see the module notes for when).
@@ -316,12 +333,12 @@ class EngineState:
             for c in self.pool.get(kind, ()):
                 if c.primitive is cand.primitive:
                     continue
-                if not active[c.faces].all():          # it lost faces: decide its region again
+                if not active[c.faces].all():  # it lost faces: decide its region again
                     d = ctx.decide(c.primitive, active, removed, lines, size, c.provenance)
-                elif touched[faces[c.faces].reshape(-1)].any():    # shares vertices: count again
+                elif touched[faces[c.faces].reshape(-1)].any():  # shares vertices: count again
                     d = ctx.rebyte(c, removed, lines, size)
                 else:
-                    d = c                              # ranked on its bytes so far
+                    d = c  # ranked on its bytes so far
                 if d is not None:
                     redecided.append(d)
             pool[kind] = tuple(ctx._dedupe(redecided, active, removed, lines, size))
@@ -332,12 +349,15 @@ class EngineState:
             return sum(c.kind == k for c in taken) < ctx.caps.get(k, MAX_STEPS)
 
         def again(k) -> None:
-            pool[k] = tuple(ctx.propose(k, active, removed, lines, size))      # the faces taken stop voting
+            pool[k] = tuple(ctx.propose(k, active, removed, lines, size))  # the faces taken stop voting
             seen[k] = left
 
         kind = cand.kind
-        if kind in pool and open_(kind) and (getattr(ctx.detectors[kind], "refresh_on_accept", False)
-                                             or not pool[kind]):
+        if (
+            kind in pool
+            and open_(kind)
+            and (getattr(ctx.detectors[kind], "refresh_on_accept", False) or not pool[kind])
+        ):
             again(kind)
         if not any(pool.get(k) for k in ctx.kinds if open_(k)):
             # nothing left to take: every kind that last looked at more faces looks again (a
@@ -346,7 +366,7 @@ class EngineState:
                 if open_(k) and left <= (1 - LOOK_AGAIN) * seen.get(k, 0):
                     again(k)
         if ctx.objective == "coverage" and not any(pool.get(k) for k in ctx.kinds if open_(k)):
-            for k in ctx.kinds:                        # then what no Hough found (a detector's ``rest``)
+            for k in ctx.kinds:  # then what no Hough found (a detector's ``rest``)
                 rest = getattr(ctx.detectors[k], "rest", None)
                 if open_(k) and rest is not None:
                     pool[k] = tuple(ctx.candidates(k, rest(ctx, active), active, removed, lines, size))
@@ -416,15 +436,34 @@ def primitive_error(mesh, prim) -> float:
     v = np.asarray(mesh.vertices, np.float64)
     f = np.asarray(mesh.faces, np.int64)[np.asarray(prim.faces, np.int64)]
     tri = v[f]
-    pts = [tri.reshape(-1, 3), tri.mean(axis=1), 0.5 * (tri + np.roll(tri, -1, axis=1)).reshape(-1, 3),
-           surface_kind(prim).features(prim, tri)]
+    pts = [
+        tri.reshape(-1, 3),
+        tri.mean(axis=1),
+        0.5 * (tri + np.roll(tri, -1, axis=1)).reshape(-1, 3),
+        surface_kind(prim).features(prim, tri),
+    ]
     areas = face_areas(v, f)
     if areas.sum() > 0:
         pts.append(draw_samples(v, f, areas, ERROR_SAMPLES, np.random.default_rng(0))[0])
-    d = GEOMETRY[prim.kind].distance(prim, np.concatenate(pts))   # to the surface: the patch is
-    return float(d.max() / mesh.diagonal) if len(d) else 0.0       # the faces' projection on it
+    d = GEOMETRY[prim.kind].distance(prim, np.concatenate(pts))  # to the surface: the patch is
+    return float(d.max() / mesh.diagonal) if len(d) else 0.0  # the faces' projection on it
 
 
-__all__ = ["Candidate", "Context", "DEFAULT_MAX_ERROR", "Detector", "EngineResult", "EngineState", "OBJECTIVES",
-           "all_kinds", "budget_of", "check_kinds", "objective_of", "primitive_error", "register", "registered",
-           "run", "start"]
+__all__ = [
+    "Candidate",
+    "Context",
+    "DEFAULT_MAX_ERROR",
+    "Detector",
+    "EngineResult",
+    "EngineState",
+    "OBJECTIVES",
+    "all_kinds",
+    "budget_of",
+    "check_kinds",
+    "objective_of",
+    "primitive_error",
+    "register",
+    "registered",
+    "run",
+    "start",
+]

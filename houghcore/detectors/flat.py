@@ -1,6 +1,7 @@
 """What is left flat: the patches of faces that no plane Hough peak explains but that lie within the
 budget of their mean plane (the plane detector's ``rest`` under the objective ``coverage``), and
 the mean normal direction of faces about a direction."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -22,7 +23,9 @@ def mean_direction(frames: FaceFrames, faces: Int, d0: Float, radius: float) -> 
     return fold(n / norm) if norm > 0 else None
 
 
-def flat_patches(frames: FaceFrames, adjacency, free: Bool, *, max_turn: float = 5.0, min_faces: int = 2) -> list[Plane]:
+def flat_patches(
+    frames: FaceFrames, adjacency, free: Bool, *, max_turn: float = 5.0, min_faces: int = 2
+) -> list[Plane]:
     """Planes of the flat patches among the ``free`` faces, largest area first.
 
     A flat patch is a connected set of faces (across shared edges, ``adjacency`` of
@@ -40,8 +43,13 @@ def flat_patches(frames: FaceFrames, adjacency, free: Bool, *, max_turn: float =
     rows = np.repeat(np.arange(m), np.diff(adjacency.indptr))
     cols = adjacency.indices
     n = frames.normals
-    keep = (free[rows] & free[cols] & frames.valid[rows] & frames.valid[cols]
-            & (np.einsum("ij,ij->i", n[rows], n[cols]) >= np.cos(np.radians(max_turn))))
+    keep = (
+        free[rows]
+        & free[cols]
+        & frames.valid[rows]
+        & frames.valid[cols]
+        & (np.einsum("ij,ij->i", n[rows], n[cols]) >= np.cos(np.radians(max_turn)))
+    )
     graph = coo_matrix((np.ones(int(keep.sum())), (rows[keep], cols[keep])), shape=(m, m))
     _, label = connected_components(graph, directed=False)
     idx = np.flatnonzero(free & frames.valid)
@@ -63,7 +71,16 @@ def flat_patches(frames: FaceFrames, adjacency, free: Bool, *, max_turn: float =
             continue
         normal = normal / np.linalg.norm(normal)
         centre = (frames.centroids[part] * w[:, None]).sum(axis=0) / max(w.sum(), 1e-300)
-        out.append((float(w.sum()), Plane(normal, float(normal @ centre), faces=np.sort(part),
-                                          info={"seed": "flat patch", "faces": int(len(part))})))
+        out.append(
+            (
+                float(w.sum()),
+                Plane(
+                    normal,
+                    float(normal @ centre),
+                    faces=np.sort(part),
+                    info={"seed": "flat patch", "faces": int(len(part))},
+                ),
+            )
+        )
     out.sort(key=lambda t: -t[0])
     return [p for _, p in out]

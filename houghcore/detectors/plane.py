@@ -32,6 +32,7 @@ The direction sphere (grid, lookup, smoothing, peaks) is :mod:`houghcore.detecto
 with the cylinder detector; input validation and the local frame are
 :mod:`houghcore.detectors._inputs`; vertex sets, patches and weights are :mod:`houghcore.detectors._assign`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -58,8 +59,17 @@ from houghcore.typed import Bool, Faces, Float, Int, Points
 from houghcore.vote.normals import FaceFrames
 
 __all__ = [
-    "PlaneOptions", "OffsetHistogram", "PlaneFit", "offset_histogram", "offset_peaks", "fit_plane_points",
-    "plane_flatness", "plane_outline", "assign_plane_faces", "find_planes", "flat_patches",
+    "PlaneOptions",
+    "OffsetHistogram",
+    "PlaneFit",
+    "offset_histogram",
+    "offset_peaks",
+    "fit_plane_points",
+    "plane_flatness",
+    "plane_outline",
+    "assign_plane_faces",
+    "find_planes",
+    "flat_patches",
 ]
 
 
@@ -114,15 +124,14 @@ class PlaneFit(Fit):
     PRIMITIVE = "plane"
 
     plane: Plane
-    direction: Float               # the direction peak (refined), folded to z >= 0
-    direction_votes: Float = field(repr=False)   # (N,) smoothed votes on ``grid``
+    direction: Float  # the direction peak (refined), folded to z >= 0
+    direction_votes: Float = field(repr=False)  # (N,) smoothed votes on ``grid``
     grid: DirectionGrid = field(repr=False)
     offsets: OffsetHistogram = field(repr=False)
-    tolerance: float = 0.0         # world units
-    max_angle: float = 0.0         # degrees
-    rms: float = 0.0               # world units
+    tolerance: float = 0.0  # world units
+    max_angle: float = 0.0  # degrees
+    rms: float = 0.0  # world units
     area: float = 0.0
-
 
 
 def offset_histogram(offsets: Float, weights: Float, *, bin_size: float) -> tuple[Float, Float]:
@@ -132,7 +141,7 @@ def offset_histogram(offsets: Float, weights: Float, *, bin_size: float) -> tupl
         return np.zeros(0), np.zeros(0)
     lo = np.floor(d.min() / bin_size) - 2
     k = np.floor(d / bin_size - lo).astype(np.int64)
-    votes = np.asarray(np.bincount(k, weights=weights, minlength=int(k.max()) + 3), np.float64)   # weighted: float64
+    votes = np.asarray(np.bincount(k, weights=weights, minlength=int(k.max()) + 3), np.float64)  # weighted: float64
     return (lo + np.arange(len(votes)) + 0.5) * bin_size, votes
 
 
@@ -160,12 +169,12 @@ def fit_plane_points(points: Points, *, weights: Float | None = None) -> tuple[F
     if w.shape != (len(p),) or not np.all(w >= 0) or w.sum() <= 0:
         raise ValueError(f"weights must be {len(p)} non-negative numbers, not all zero")
     wc = w[:, None]
-    mid = (p * wc).sum(axis=0) / wc.sum(axis=0)       # np.average's own sums, without its checks
+    mid = (p * wc).sum(axis=0) / wc.sum(axis=0)  # np.average's own sums, without its checks
     q = p - mid
     _, vecs = np.linalg.eigh((q * wc).T @ q)
     n = vecs[:, 0]
     res = q @ n
-    return n, float(n @ mid), float(np.sqrt(np.multiply(res ** 2, w).sum() / w.sum()))
+    return n, float(n @ mid), float(np.sqrt(np.multiply(res**2, w).sum() / w.sum()))
 
 
 def plane_flatness(points: Points, normal: Float, offset: float) -> float:
@@ -182,7 +191,7 @@ def plane_flatness(points: Points, normal: Float, offset: float) -> float:
     h = points @ normal - offset
     A = np.column_stack([x * x, x * y, y * y, x, y, np.ones_like(x)])
     coef, *_ = np.linalg.lstsq(A, h, rcond=None)
-    rms_plane = float(np.sqrt(np.mean(h ** 2)))
+    rms_plane = float(np.sqrt(np.mean(h**2)))
     rms_quad = float(np.sqrt(np.mean((h - A @ coef) ** 2)))
     return rms_plane / max(rms_quad, 1e-12 * s)
 
@@ -207,8 +216,17 @@ def plane_outline(points: Points, normal: Float, offset: float) -> Points:
     return xy[:, :1] * u + xy[:, 1:] * v + offset * np.asarray(normal)
 
 
-def assign_plane_faces(vertex_residual: Float, faces: Faces, frames: FaceFrames, cosines: Float, *,
-                       tolerance: float, max_angle: float, allowed: Bool, min_faces: int = 1) -> list[Int]:
+def assign_plane_faces(
+    vertex_residual: Float,
+    faces: Faces,
+    frames: FaceFrames,
+    cosines: Float,
+    *,
+    tolerance: float,
+    max_angle: float,
+    allowed: Bool,
+    min_faces: int = 1,
+) -> list[Int]:
     """Connected patches of faces on the plane, largest first.
 
     A face is on it when all its vertices have ``|residual| <= tolerance`` and
@@ -243,10 +261,10 @@ def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
         cos = frames.normals[ok] @ n_fit
         w = frames.areas[ok]
         if w.sum() > 0 and (w * np.sign(cos)).sum() < 0:
-            n_fit, d = -n_fit, -d                      # face the side the faces face
+            n_fit, d = -n_fit, -d  # face the side the faces face
             cos = -cos
         if it == 0 and plane_flatness(v[used], n_fit, d) > opt.max_flatness:
-            return None                               # a curved seed (a ring of a sphere)
+            return None  # a curved seed (a ring of a sphere)
         res = v @ n_fit - d
         sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
         tol = max(opt.tolerance_sigmas * sigma, min_tol)
@@ -256,8 +274,17 @@ def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
         current = np.zeros(len(faces), bool)
         current[assigned] = True
         cos_all = frames.normals @ n_fit
-        new = follow_patch(res, faces, frames.valid, cos_all, tolerance=tol, cmin=np.cos(np.radians(angle)),
-                           allowed=alive, current=current, min_faces=opt.min_faces)
+        new = follow_patch(
+            res,
+            faces,
+            frames.valid,
+            cos_all,
+            tolerance=tol,
+            cmin=np.cos(np.radians(angle)),
+            allowed=alive,
+            current=current,
+            min_faces=opt.min_faces,
+        )
         if len(new) == 0:
             return None
         if np.array_equal(new, assigned) or it == opt.iterations - 1:
@@ -267,19 +294,35 @@ def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
     # faces noise pushed out of the patch (one vertex beyond the tolerance): touching it, with
     # the centroid within the tolerance and the normal within the angle
     # (n_fit, d, tol, angle and cos_all are the last round's; numba, exact)
-    assigned = touching_faces(faces, assigned, len(v), alive, frames.valid, np.abs(frames.centroids @ n_fit - d),
-                              cos_all, tolerance=tol, cmin=np.cos(np.radians(angle)))
+    assigned = touching_faces(
+        faces,
+        assigned,
+        len(v),
+        alive,
+        frames.valid,
+        np.abs(frames.centroids @ n_fit - d),
+        cos_all,
+        tolerance=tol,
+        cmin=np.cos(np.radians(angle)),
+    )
     used, vw = vertex_areas(faces, assigned, frames.areas, len(v))
     n_fit, d, rms = fit_plane_points(v[used], weights=vw)
     if (frames.areas[assigned] * np.sign(frames.normals[assigned] @ n_fit)).sum() < 0:
         n_fit, d = -n_fit, -d
     if plane_flatness(v[used], n_fit, d) > opt.max_flatness:
-        return None                                   # a curved patch (a sphere cap) is no plane
+        return None  # a curved patch (a sphere cap) is no plane
     return n_fit, d, assigned, tol, angle, rms
 
 
-def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,
-                max_count: int | None = None, options: PlaneOptions | None = None) -> list[PlaneFit]:
+def find_planes(
+    vertices: Points,
+    faces: Faces,
+    frames: FaceFrames,
+    *,
+    active: Bool | None = None,
+    max_count: int | None = None,
+    options: PlaneOptions | None = None,
+) -> list[PlaneFit]:
     """Planar patches of the mesh, found by the normal-direction and offset Hough transforms.
 
     Parameters
@@ -302,13 +345,15 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
         return []
     grid = direction_grid(opt.directions)
     fits: list[PlaneFit] = []
-    failed: list[tuple[Float, list[float]]] = []      # (direction, its offset peaks that gave nothing)
+    failed: list[tuple[Float, list[float]]] = []  # (direction, its offset peaks that gave nothing)
     for _ in range(opt.max_rounds):
         voting = np.flatnonzero(alive & local.valid)
         if len(voting) < opt.min_faces:
             break
-        raw = np.asarray(np.bincount(grid.nearest(local.normals[voting]), weights=local.areas[voting],
-                                     minlength=len(grid)), np.float64)       # weighted: float64 already
+        raw = np.asarray(
+            np.bincount(grid.nearest(local.normals[voting]), weights=local.areas[voting], minlength=len(grid)),
+            np.float64,
+        )  # weighted: float64 already
         votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
         peaks = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.direction_candidates)
         found = 0
@@ -321,16 +366,17 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
             offsets = OffsetHistogram(n0, centers * scale + n0 @ origin, hist)
             dc = local.centroids[cand] @ n0
             cos_sep = np.cos(np.radians(opt.peak_separation))
-            prior = [d1 for n1, d1 in failed if d1 and abs(n0 @ n1) > cos_sep]     # offsets failed along ~n0
+            prior = [d1 for n1, d1 in failed if d1 and abs(n0 @ n1) > cos_sep]  # offsets failed along ~n0
             tried = np.concatenate(prior) if prior else np.zeros(0)
-            mine: list[float] = []                    # and those failing along n0 now
+            mine: list[float] = []  # and those failing along n0 now
             failed.append((n0, mine))
             for k in offset_peaks(hist):
-                if ((len(tried) and np.min(np.abs(centers[k] - tried)) <= 3 * opt.offset_bin)
-                        or (mine and np.min(np.abs(centers[k] - np.asarray(mine))) <= 3 * opt.offset_bin)):
-                    continue                          # tried in an earlier round, nothing there
+                if (len(tried) and np.min(np.abs(centers[k] - tried)) <= 3 * opt.offset_bin) or (
+                    mine and np.min(np.abs(centers[k] - np.asarray(mine))) <= 3 * opt.offset_bin
+                ):
+                    continue  # tried in an earlier round, nothing there
                 before = len(fits)
-                while True:                           # every patch of this offset, largest first
+                while True:  # every patch of this offset, largest first
                     seed = cand[(np.abs(dc - centers[k]) <= 3 * opt.offset_bin) & alive[cand]]
                     if len(seed) < opt.min_faces:
                         break
@@ -339,11 +385,31 @@ def find_planes(vertices: Points, faces: Faces, frames: FaceFrames, *, active: B
                         break
                     n, d, assigned, tol, angle, rms = got
                     outline = plane_outline(q[used_vertices(f, assigned, len(q))], n, d)
-                    plane = Plane(n, d * scale + n @ origin, outline * scale + origin if len(outline) else outline,
-                                  assigned, info={"tolerance": tol * scale, "max_angle": angle, "rms": rms * scale,
-                                                  "direction_votes": float(peak_votes)})
-                    fits.append(PlaneFit(plane, n0, votes, grid, offsets, tol * scale, angle, rms * scale,
-                                         float(frames.areas[assigned].sum())))
+                    plane = Plane(
+                        n,
+                        d * scale + n @ origin,
+                        outline * scale + origin if len(outline) else outline,
+                        assigned,
+                        info={
+                            "tolerance": tol * scale,
+                            "max_angle": angle,
+                            "rms": rms * scale,
+                            "direction_votes": float(peak_votes),
+                        },
+                    )
+                    fits.append(
+                        PlaneFit(
+                            plane,
+                            n0,
+                            votes,
+                            grid,
+                            offsets,
+                            tol * scale,
+                            angle,
+                            rms * scale,
+                            float(frames.areas[assigned].sum()),
+                        )
+                    )
                     alive[assigned] = False
                     found += 1
                     if max_count is not None and len(fits) >= max_count:

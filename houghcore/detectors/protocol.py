@@ -1,5 +1,6 @@
 """What a detector is to the engine (:class:`Detector`), the registry of kinds, the objectives and
 the error budget a run is asked for."""
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Protocol
@@ -27,7 +28,7 @@ class Detector(Protocol):
 
     kind: str
 
-    def propose(self, context: "Context", active: Bool) -> list: ...
+    def propose(self, context: Context, active: Bool) -> list: ...
 
 
 _REGISTRY: dict = {}
@@ -58,7 +59,9 @@ def check_kinds(kinds) -> tuple:
     kinds = tuple(dict.fromkeys(kinds))
     bad = [k for k in kinds if k not in known]
     if bad or not kinds:
-        raise ValueError(f"kinds must be some of {', '.join(known)} (or all), got {', '.join(map(str, kinds)) or 'none'}")
+        raise ValueError(
+            f"kinds must be some of {', '.join(known)} (or all), got {', '.join(map(str, kinds)) or 'none'}"
+        )
     return kinds
 
 

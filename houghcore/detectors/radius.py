@@ -2,6 +2,7 @@
 reweighted so that lines far from it stop pulling) and the radius rule: grow a sphere about the
 centre C; F_A(r) counts the inside faces whose normal line hits C, F_B(r) those whose line
 misses; the radius is the smallest r where F_A - F_B is largest."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -51,12 +52,11 @@ def solve_lines(p: Points, d: Points, w: Float, origin=(0.0, 0.0, 0.0)) -> Float
     A, b = K.line_system(p, d, origin, w)
     ev = np.linalg.eigvalsh(A)
     if ev[0] <= 1e-6 * max(ev[-1], 1e-300):
-        return None                               # (nearly) parallel lines: no point
+        return None  # (nearly) parallel lines: no point
     return np.linalg.solve(A, b)
 
 
-def robust_line_center(points: Points, directions: Points, start: Float, *, scale: float,
-                       iterations: int = 8) -> Float:
+def robust_line_center(points: Points, directions: Points, start: Float, *, scale: float, iterations: int = 8) -> Float:
     """Reweighted least-squares point of the lines, starting near ``start``.
 
     Lines farther than ``max(2.5 sigma, scale)`` from the current point get no weight
@@ -84,17 +84,25 @@ def robust_line_center(points: Points, directions: Points, start: Float, *, scal
 
 
 # --------------------------------------------------------------------------- radius
-def radius_curve(centroids: Points, line_dist: Float, center: Float, *, cell_size: float,
-                 hit_radius: float, active: Bool, samples: int = 256) -> RadiusCurve:
+def radius_curve(
+    centroids: Points,
+    line_dist: Float,
+    center: Float,
+    *,
+    cell_size: float,
+    hit_radius: float,
+    active: Bool,
+    samples: int = 256,
+) -> RadiusCurve:
     """The paper's rule: the smallest r >= s where F_A(r) - F_B(r) is largest."""
     active = np.asarray(active, bool)
     d = K.distances(np.asarray(centroids)[active], center)
-    return radius_criterion(d, np.asarray(line_dist)[active] <= hit_radius, cell_size=cell_size,
-                         hit_radius=hit_radius, samples=samples)
+    return radius_criterion(
+        d, np.asarray(line_dist)[active] <= hit_radius, cell_size=cell_size, hit_radius=hit_radius, samples=samples
+    )
 
 
-def radius_criterion(d: Float, hit: Bool, *, cell_size: float, hit_radius: float,
-                  samples: int = 256) -> RadiusCurve:
+def radius_criterion(d: Float, hit: Bool, *, cell_size: float, hit_radius: float, samples: int = 256) -> RadiusCurve:
     """:func:`radius_curve` from the faces' distances ``d`` to C and whether their line hits C.
 
     Notes
@@ -106,12 +114,12 @@ def radius_criterion(d: Float, hit: Bool, *, cell_size: float, hit_radius: float
     """
     s = float(cell_size)
     dh, dm = np.sort(d[hit]), np.sort(d[~hit])
-    hits_from_s = dh[np.searchsorted(dh, s, side="left"):]
-    misses_from_s = dm[np.searchsorted(dm, s, side="left"):]
+    hits_from_s = dh[np.searchsorted(dh, s, side="left") :]
+    misses_from_s = dm[np.searchsorted(dm, s, side="left") :]
     if len(hits_from_s) or len(misses_from_s):
         smallest = min(hits_from_s[:1].tolist() + misses_from_s[:1].tolist())
         cand = hits_from_s if len(hits_from_s) and hits_from_s[0] == smallest else np.r_[smallest, hits_from_s]
-        score = (np.searchsorted(dh, cand, side="right") - np.searchsorted(dm, cand, side="right"))
+        score = np.searchsorted(dh, cand, side="right") - np.searchsorted(dm, cand, side="right")
         best = int(np.argmax(score))
         radius, best_score = float(cand[best]), int(score[best])
         if best_score <= 0:

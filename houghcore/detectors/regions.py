@@ -19,10 +19,11 @@ times the diagonal) decide the region:
 Each kind's geometry (unbounded distance, surface normal, rebuild, refit, similarity) is one
 :class:`Geometry` entry in :data:`GEOMETRY`; a new kind adds one.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Callable
 
 import numpy as np
 
@@ -71,7 +72,7 @@ def face_adjacency(vertices: Points, faces: Faces, *, tolerance: float = 0.0) ->
     key = e[:, 0] * (int(f.max(initial=0)) + 1) + e[:, 1]
     o = np.argsort(key, kind="stable")
     key, owner = key[o], owner[o]
-    same = key[1:] == key[:-1]                      # consecutive faces on one edge are neighbours
+    same = key[1:] == key[:-1]  # consecutive faces on one edge are neighbours
     a, b = owner[:-1][same], owner[1:][same]
     rows = np.concatenate([a, b])
     cols = np.concatenate([b, a])
@@ -87,11 +88,11 @@ def face_adjacency(vertices: Points, faces: Faces, *, tolerance: float = 0.0) ->
 class Geometry:
     """What the region steps need of one primitive kind."""
 
-    distance: Callable          # (prim, points) -> (n,) unbounded surface distance
-    normal: Callable            # (prim, points) -> (n, 3) unit surface normal, either side
-    rebuild: Callable           # (prim, faces, vertices, mesh_faces) -> prim with those faces
-    refit: Callable             # (prim, faces, vertices, mesh_faces) -> prim or None
-    similar: Callable           # (a, b, tolerance) -> bool
+    distance: Callable  # (prim, points) -> (n,) unbounded surface distance
+    normal: Callable  # (prim, points) -> (n, 3) unit surface normal, either side
+    rebuild: Callable  # (prim, faces, vertices, mesh_faces) -> prim with those faces
+    refit: Callable  # (prim, faces, vertices, mesh_faces) -> prim or None
+    similar: Callable  # (a, b, tolerance) -> bool
 
 
 def _unit(x: Points) -> Points:
@@ -115,8 +116,10 @@ def _sphere_refit(p, which, vertices, faces):
 
 
 def _sphere_similar(a, b, tol) -> bool:
-    return bool(np.linalg.norm(a.center - b.center) <= max(4 * tol, 0.1 * min(a.radius, b.radius))
-                and abs(a.radius - b.radius) <= max(4 * tol, 0.25 * min(a.radius, b.radius)))
+    return bool(
+        np.linalg.norm(a.center - b.center) <= max(4 * tol, 0.1 * min(a.radius, b.radius))
+        and abs(a.radius - b.radius) <= max(4 * tol, 0.25 * min(a.radius, b.radius))
+    )
 
 
 def _cyl_distance(p, x):
@@ -152,8 +155,10 @@ def _cyl_similar(a, b, tol) -> bool:
         return False
     d = b.axis_point - a.axis_point
     off = np.linalg.norm(d - (d @ a.axis) * a.axis)
-    return bool(off <= max(4 * tol, 0.1 * min(a.radius, b.radius))
-                and abs(a.radius - b.radius) <= max(4 * tol, 0.1 * min(a.radius, b.radius)))
+    return bool(
+        off <= max(4 * tol, 0.1 * min(a.radius, b.radius))
+        and abs(a.radius - b.radius) <= max(4 * tol, 0.1 * min(a.radius, b.radius))
+    )
 
 
 def _plane_distance(p, x):
@@ -211,7 +216,7 @@ def _cone_normal(p, x):
 def _cone_rebuild(p, which, vertices, faces):
     t, rho, _ = _cone_coords(p, _points(vertices, faces, which))
     c, s = np.cos(p.half_angle), np.sin(p.half_angle)
-    h = np.maximum(t * c + rho * s, 0.0) * c                  # heights of the feet on the generators
+    h = np.maximum(t * c + rho * s, 0.0) * c  # heights of the feet on the generators
     return replace(p, t0=float(h.min()), t1=float(h.max()), faces=which)
 
 
@@ -245,8 +250,9 @@ def _torus_refit(p, which, vertices, faces):
     from houghcore.detectors.torus.fit import fit_torus_points
 
     try:
-        c, a, big, small, _ = fit_torus_points(_points(vertices, faces, which),
-                                               init=(p.center, p.axis, p.major_radius, p.minor_radius))
+        c, a, big, small, _ = fit_torus_points(
+            _points(vertices, faces, which), init=(p.center, p.axis, p.major_radius, p.minor_radius)
+        )
     except (ValueError, np.linalg.LinAlgError):
         return None
     if not (np.all(np.isfinite(c)) and big > 0 and small > 0):
@@ -259,19 +265,31 @@ def _torus_similar(a, b, tol) -> bool:
         return False
     small = min(a.minor_radius, b.minor_radius)
     lim = max(4 * tol, 0.1 * small)
-    return bool(np.linalg.norm(a.center - b.center) <= lim and abs(a.major_radius - b.major_radius) <= lim
-                and abs(a.minor_radius - b.minor_radius) <= lim)
+    return bool(
+        np.linalg.norm(a.center - b.center) <= lim
+        and abs(a.major_radius - b.major_radius) <= lim
+        and abs(a.minor_radius - b.minor_radius) <= lim
+    )
 
 
 GEOMETRY: dict[str, Geometry] = {
-    "sphere": Geometry(lambda p, x: np.abs(np.linalg.norm(x - p.center, axis=1) - p.radius),
-                       lambda p, x: _unit(x - p.center),
-                       lambda p, which, v, f: replace(p, faces=which), _sphere_refit, _sphere_similar),
+    "sphere": Geometry(
+        lambda p, x: np.abs(np.linalg.norm(x - p.center, axis=1) - p.radius),
+        lambda p, x: _unit(x - p.center),
+        lambda p, which, v, f: replace(p, faces=which),
+        _sphere_refit,
+        _sphere_similar,
+    ),
     "cylinder": Geometry(_cyl_distance, _cyl_normal, _cyl_rebuild, _cyl_refit, _cyl_similar),
     "plane": Geometry(_plane_distance, _plane_normal, _plane_rebuild, _plane_refit, _plane_similar),
     "cone": Geometry(_cone_distance, _cone_normal, _cone_rebuild, _cone_refit, _cone_similar),
-    "torus": Geometry(lambda p, x: p.distance(x), _torus_normal, lambda p, which, v, f: replace(p, faces=which),
-                      _torus_refit, _torus_similar),
+    "torus": Geometry(
+        lambda p, x: p.distance(x),
+        _torus_normal,
+        lambda p, which, v, f: replace(p, faces=which),
+        _torus_refit,
+        _torus_similar,
+    ),
 }
 
 
@@ -279,8 +297,20 @@ GEOMETRY: dict[str, Geometry] = {
 #: Barycentric points of a face where the region tests the distance: the corners, the edge
 #: midpoints, the centroid and the midpoints of the centroid's spokes (a curved surface
 #: can bow away from a face between its corners: the chord's sagitta).
-_PATTERN = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [.5, .5, 0], [0, .5, .5], [.5, 0, .5], [1 / 3, 1 / 3, 1 / 3],
-                     [2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
+_PATTERN = np.array(
+    [
+        [1, 0, 0],
+        [0, 1, 0],
+        [0, 0, 1],
+        [0.5, 0.5, 0],
+        [0, 0.5, 0.5],
+        [0.5, 0, 0.5],
+        [1 / 3, 1 / 3, 1 / 3],
+        [2 / 3, 1 / 6, 1 / 6],
+        [1 / 6, 2 / 3, 1 / 6],
+        [1 / 6, 1 / 6, 2 / 3],
+    ]
+)
 
 
 def _within(geom, prim, vertices, faces, frames, tol, candidates: Int) -> Bool:
@@ -288,13 +318,22 @@ def _within(geom, prim, vertices, faces, frames, tol, candidates: Int) -> Bool:
     point."""
     if not len(candidates):
         return np.zeros(0, bool)
-    tri = vertices[faces[candidates]]                      # (k, 3, 3)
+    tri = vertices[faces[candidates]]  # (k, 3, 3)
     pts = np.einsum("pc,kcx->kpx", _PATTERN, tri).reshape(-1, 3)
     return geom.distance(prim, pts).reshape(len(candidates), -1).max(axis=1) <= tol
 
 
-def region(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, active: Bool, tol: float, *,
-           max_angle: float = MAX_ANGLE):
+def region(
+    prim,
+    vertices: Points,
+    faces: Faces,
+    frames,
+    adjacency: Adjacency,
+    active: Bool,
+    tol: float,
+    *,
+    max_angle: float = MAX_ANGLE,
+):
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
     units."""
@@ -307,8 +346,10 @@ def region(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, a
     inside = np.zeros(len(faces), bool)
     inside[seed] = True
     nrm = frames.normals
-    side = np.sign(np.einsum("ij,ij->", nrm[seed] * frames.areas[seed, None],
-                             geom.normal(prim, frames.centroids[seed]))) or 1.0
+    side = (
+        np.sign(np.einsum("ij,ij->", nrm[seed] * frames.areas[seed, None], geom.normal(prim, frames.centroids[seed])))
+        or 1.0
+    )
     cos_max = np.cos(np.radians(max_angle))
     frontier = seed
     while len(frontier):
@@ -335,5 +376,14 @@ def similar(a, b, tol: float) -> bool:
     return a.kind == b.kind and GEOMETRY[a.kind].similar(a, b, tol)
 
 
-__all__ = ["Adjacency", "GEOMETRY", "Geometry", "MAX_ANGLE", "face_adjacency", "merged", "region", "similar",
-           "welded_ids"]
+__all__ = [
+    "Adjacency",
+    "GEOMETRY",
+    "Geometry",
+    "MAX_ANGLE",
+    "face_adjacency",
+    "merged",
+    "region",
+    "similar",
+    "welded_ids",
+]

@@ -18,6 +18,7 @@
 Each proposes primitives with their provenance in ``info``; the engine decides their
 regions under the budget, their bytes and their errors.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -49,7 +50,7 @@ def _same_sphere(point, sphere, cell_size: float) -> bool:
 
 class SphereDetector:
     kind = "sphere"
-    refresh_on_accept = True           # cheap: votes updated, unchanged peaks' fits reused
+    refresh_on_accept = True  # cheap: votes updated, unchanged peaks' fits reused
 
     def propose(self, ctx, active) -> list:
         from dataclasses import replace
@@ -62,14 +63,15 @@ class SphereDetector:
             failed = mem.setdefault(("failed", gi), [])
             excluded = np.array(failed, np.int64).reshape(-1, 3)
             votes = self._votes(mem, gi, grid, ctx, active)
-            peaks = votes.find_peaks(min_distance=params.min_distance, num_peaks=params.peaks_per_sphere,
-                                     exclude=excluded)
-            votes = votes.data                      # the dense array, or the sparse votes
+            peaks = votes.find_peaks(
+                min_distance=params.min_distance, num_peaks=params.peaks_per_sphere, exclude=excluded
+            )
+            votes = votes.data  # the dense array, or the sparse votes
             evidence[gi] = (grid, votes, peaks)
             found: list[Sphere] = []
             for cell, v, centre in zip(peaks.cells, peaks.votes, peaks.centers):
                 if any(_same_sphere(centre, s, grid.cell_size) for s in found):
-                    continue                        # split votes of a sphere already fitted
+                    continue  # split votes of a sphere already fitted
                 fit = self._fit(mem, gi, grid, cell, v, ctx, active)
                 if fit is None:
                     failed.append(tuple(int(x) for x in cell))
@@ -78,7 +80,6 @@ class SphereDetector:
                 found.append(s)
                 out.append(replace(s, info={**s.info, "cell_size": float(grid.cell_size), "scale": gi}))
         return out
-
 
     @staticmethod
     def _votes(mem, gi, grid, ctx, active):
@@ -92,12 +93,15 @@ class SphereDetector:
         last = mem.setdefault("cast", {}).get(gi)
         if last is not None and not weighted and not last[1].is_sparse and not (active & ~last[0]).any():
             gone = last[0] & ~active
-            votes = (Votes(grid, last[1].data - cast_votes(ctx.frames, grid, active=gone, sparse=False).data)
-                     if gone.any() else last[1])
+            votes = (
+                Votes(grid, last[1].data - cast_votes(ctx.frames, grid, active=gone, sparse=False).data)
+                if gone.any()
+                else last[1]
+            )
         else:
-            last = mem["cast"].pop(gi, None)        # let the last votes go before casting anew
+            last = mem["cast"].pop(gi, None)  # let the last votes go before casting anew
             del last
-            mem.get("votes", {}).pop(gi, None)      # (sparse votes of a huge grid are large)
+            mem.get("votes", {}).pop(gi, None)  # (sparse votes of a huge grid are large)
             votes = cast_votes(ctx.frames, grid, active=active, area_weighted=weighted)
         mem["cast"][gi] = (np.array(active), votes)
         return votes
@@ -114,8 +118,9 @@ class SphereDetector:
         hit = cache.get(key)
         if hit is not None and hit[0] == votes and active[hit[2]].all():
             return hit[1]
-        fit = fit_sphere_at_peak(ctx.vertices, ctx.faces, ctx.frames, grid, cell, votes=votes, active=active,
-                                 options=ctx.params.sphere)
+        fit = fit_sphere_at_peak(
+            ctx.vertices, ctx.faces, ctx.frames, grid, cell, votes=votes, active=active, options=ctx.params.sphere
+        )
         if fit is not None:
             cache[key] = (votes, fit, np.union1d(fit.candidates, fit.faces))
         return fit
@@ -208,5 +213,14 @@ register(PlaneDetector())
 register(ConeDetector())
 register(TorusDetector())
 
-__all__ = ["COMPACT", "ConeDetector", "CylinderDetector", "PlaneDetector", "SPHERE_SCALES", "SphereDetector", "TorusDetector",
-           "on_active", "sphere_grids"]
+__all__ = [
+    "COMPACT",
+    "ConeDetector",
+    "CylinderDetector",
+    "PlaneDetector",
+    "SPHERE_SCALES",
+    "SphereDetector",
+    "TorusDetector",
+    "on_active",
+    "sphere_grids",
+]

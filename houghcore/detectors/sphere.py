@@ -19,6 +19,7 @@ Steps, each kept visible in :class:`SphereFit`:
    sphere's orientation (zero-area faces need only the vertex test); connected patches that
    are tiny beside the largest one are dropped (:func:`assign_faces`).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -75,19 +76,23 @@ class SphereFit(Fit):
     sphere: Sphere
     cell: tuple[int, int, int]
     votes: float
-    seed_center: Float            # the sub-cube centre (least-squares point of the lines)
+    seed_center: Float  # the sub-cube centre (least-squares point of the lines)
     curve: RadiusCurve
-    tolerance: float              # distance tolerance used for the assignment
-    max_angle: float              # degrees
-    rms: float                    # RMS distance of the assigned vertices to the sphere
+    tolerance: float  # distance tolerance used for the assignment
+    max_angle: float  # degrees
+    rms: float  # RMS distance of the assigned vertices to the sphere
     candidates: Int = field(repr=False, default_factory=lambda: np.zeros(0, np.int64))
 
 
-
 # --------------------------------------------------------------------------- refit
-def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None,
-                      f_scale: float | None = None, max_points: int = 200_000,
-                      iterations: int = 50) -> tuple[Float, float, float]:
+def fit_sphere_points(
+    points: Points,
+    *,
+    init: tuple[Float, float] | None = None,
+    f_scale: float | None = None,
+    max_points: int = 200_000,
+    iterations: int = 50,
+) -> tuple[Float, float, float]:
     """Geometric least-squares sphere through points: ``(center, radius, rms)``.
 
     An algebraic (Kasa) fit, or ``init``, seeds a robust Gauss-Newton refinement of the
@@ -118,7 +123,7 @@ def fit_sphere_points(points: Points, *, init: tuple[Float, float] | None = None
     c, r = K.sphere_fit(q, c, r, fs, iterations)
     r = abs(r)
     res = np.linalg.norm(q - c, axis=1) - r
-    rms = float(np.sqrt(np.mean(res ** 2))) * unit
+    rms = float(np.sqrt(np.mean(res**2))) * unit
     return c * unit + mid, r * unit, rms
 
 
@@ -136,12 +141,30 @@ def orientation(cosines: Float) -> int:
     return 1 if out >= 0.8 else (-1 if out <= 0.2 else 0)
 
 
-def assign_faces(vertex_residual: Float, faces: Faces, frames: FaceFrames, cosines: Float, *,
-                 tolerance: float, max_angle: float, sign: int, allowed: Bool,
-                 min_patch: float = 0.05) -> Int:
+def assign_faces(
+    vertex_residual: Float,
+    faces: Faces,
+    frames: FaceFrames,
+    cosines: Float,
+    *,
+    tolerance: float,
+    max_angle: float,
+    sign: int,
+    allowed: Bool,
+    min_patch: float = 0.05,
+) -> Int:
     """Faces on the sphere: vertices within ``tolerance``, normal within ``max_angle``."""
-    return _assign(vertex_residual, faces, frames.valid, cosines, tolerance=tolerance, max_angle=max_angle,
-                   sign=sign, allowed=allowed, min_patch=min_patch)
+    return _assign(
+        vertex_residual,
+        faces,
+        frames.valid,
+        cosines,
+        tolerance=tolerance,
+        max_angle=max_angle,
+        sign=sign,
+        allowed=allowed,
+        min_patch=min_patch,
+    )
 
 
 def _assign(vertex_residual, faces, valid, cosines, *, tolerance, max_angle, sign, allowed, min_patch):
@@ -149,17 +172,33 @@ def _assign(vertex_residual, faces, valid, cosines, *, tolerance, max_angle, sig
     sharing vertices) is smaller than ``min_patch`` times the largest is dropped."""
     faces = np.asarray(faces)
     allowed = np.broadcast_to(np.asarray(allowed, bool), (len(faces),))
-    on = K.on_sphere(vertex_residual, faces, valid, cosines, tolerance=tolerance,
-                     cmin=np.cos(np.radians(max_angle)), sign=sign, allowed=allowed)
+    on = K.on_sphere(
+        vertex_residual,
+        faces,
+        valid,
+        cosines,
+        tolerance=tolerance,
+        cmin=np.cos(np.radians(max_angle)),
+        sign=sign,
+        allowed=allowed,
+    )
     idx = np.flatnonzero(on)
     if len(idx) == 0 or min_patch <= 0:
         return idx
     return idx[K.big_patches(faces, idx, len(vertex_residual), min_patch)]
 
 
-def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid: VoxelGrid,
-                       cell, *, votes: float = 0.0, active: Bool | None = None,
-                       options: SphereOptions | None = None) -> SphereFit | None:
+def fit_sphere_at_peak(
+    vertices: Points,
+    faces: Faces,
+    frames: FaceFrames,
+    grid: VoxelGrid,
+    cell,
+    *,
+    votes: float = 0.0,
+    active: Bool | None = None,
+    options: SphereOptions | None = None,
+) -> SphereFit | None:
     """The sphere of the peak cube ``cell``, or None when no sphere of enough faces is there.
 
     Parameters
@@ -190,7 +229,7 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
         return None
     center = robust_line_center(frames.centroids[cand], frames.normals[cand], peak_center, scale=s)
     if np.linalg.norm(center - peak_center) > 2 * opt.candidate_pad * s:
-        center = peak_center                       # the lines do not meet near this cube
+        center = peak_center  # the lines do not meet near this cube
 
     # 3. the paper's radius rule about C
     line_dist = K.line_distances(frames.centroids, frames.normals, center, voting)
@@ -199,7 +238,7 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
     hit_radius = 0.5 * np.sqrt(3.0) * s
     for _ in range(4):
         curve = radius_criterion(dc_voting, line_dist_voting <= hit_radius, cell_size=s, hit_radius=hit_radius)
-        if curve.best_score >= opt.min_faces:       # noisy normals miss C: widen the hit radius
+        if curve.best_score >= opt.min_faces:  # noisy normals miss C: widen the hit radius
             break
         hit_radius *= 2.0
     if curve.best_score <= 0:
@@ -216,7 +255,11 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
     except ValueError:
         return None
     # the sphere must stay where the lines meet, and no larger than the grid
-    limits = (center, max(2 * opt.candidate_pad * s, 0.5 * r_seed), float(np.linalg.norm(grid.bounds[1] - grid.bounds[0])))
+    limits = (
+        center,
+        max(2 * opt.candidate_pad * s, 0.5 * r_seed),
+        float(np.linalg.norm(grid.bounds[1] - grid.bounds[0])),
+    )
     fit = _refine(vertices, faces, frames, alive, seed_faces, c, r, opt, limits)
     if fit is None:
         return None
@@ -225,22 +268,43 @@ def fit_sphere_at_peak(vertices: Points, faces: Faces, frames: FaceFrames, grid:
     if kappa < opt.min_curvature:
         return None
     vres = np.linalg.norm(vertices[_used(faces, assigned, len(vertices))] - c, axis=1) - r
-    rms = float(np.sqrt(np.mean(vres ** 2)))
-    sphere = Sphere(c, r, assigned, info={
-        "votes": float(votes), "cell": list(cell),
-        "paper_radius": curve.radius, "seed_center": [float(v) for v in center],
-        "tolerance": tol, "max_angle": angle, "rms": rms, "orientation": sign, "curvature": kappa,
-    })
-    return SphereFit(sphere=sphere, cell=cell, votes=float(votes), seed_center=center, curve=curve,
-                     tolerance=tol, max_angle=angle, rms=rms, candidates=cand)
+    rms = float(np.sqrt(np.mean(vres**2)))
+    sphere = Sphere(
+        c,
+        r,
+        assigned,
+        info={
+            "votes": float(votes),
+            "cell": list(cell),
+            "paper_radius": curve.radius,
+            "seed_center": [float(v) for v in center],
+            "tolerance": tol,
+            "max_angle": angle,
+            "rms": rms,
+            "orientation": sign,
+            "curvature": kappa,
+        },
+    )
+    return SphereFit(
+        sphere=sphere,
+        cell=cell,
+        votes=float(votes),
+        seed_center=center,
+        curve=curve,
+        tolerance=tol,
+        max_angle=angle,
+        rms=rms,
+        candidates=cand,
+    )
 
 
 #: Faces whose neighbours the curvature test looks at, at most (evenly spread over the sphere).
 CURVATURE_QUERIES = 20_000
 
 
-def curvature_consistency(frames: FaceFrames, faces: Int, center: Float, radius: float, *,
-                          neighbours: int = 3) -> float:
+def curvature_consistency(
+    frames: FaceFrames, faces: Int, center: Float, radius: float, *, neighbours: int = 3
+) -> float:
     """Median of ``r |n_i - n_j| / |c_i - c_j|`` over each face (up to
     :data:`CURVATURE_QUERIES`, evenly spread) and its nearest faces.
 
@@ -257,8 +321,8 @@ def curvature_consistency(frames: FaceFrames, faces: Int, center: Float, radius:
     c = frames.centroids[idx]
     n = frames.normals[idx] * np.where(np.einsum("ij,ij->i", frames.normals[idx], c - center) < 0, -1.0, 1.0)[:, None]
     k = min(neighbours + 1, len(idx))
-    rows = np.arange(0, len(idx), -(-len(idx) // CURVATURE_QUERIES))   # evenly spread: a median needs no more
-    dist, j = cKDTree(c).query(c[rows], k=k)   # one thread: no Python threads started from the core
+    rows = np.arange(0, len(idx), -(-len(idx) // CURVATURE_QUERIES))  # evenly spread: a median needs no more
+    dist, j = cKDTree(c).query(c[rows], k=k)  # one thread: no Python threads started from the core
     return float(np.median(K.neighbour_ratios(n, j.reshape(len(rows), k), dist.reshape(len(rows), k), radius, rows)))
 
 
@@ -285,7 +349,7 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
     max_angle, orientation)`` or None.
     """
     tol, angle, sign = 0.0, opt.max_angle, 0
-    region = None
+    region, region_c, region_r = None, c, 0.0
     seed_c, max_drift, max_r = limits
     for it in range(opt.iterations):
         if not (np.isfinite(r) and 0 < r <= max_r and np.linalg.norm(c - seed_c) <= max_drift):
@@ -303,8 +367,9 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         # the angle test sees normals averaged over each face's 1-ring: a fine noisy scan's
         # face normals scatter by tens of degrees, their ring average by a few. As oriented
         # in the file when that is consistent, else each turned away from c first.
-        signed, unsigned = K.ring_cosines(local, len(rverts), frames.centroids, frames.normals, frames.areas,
-                                          region, c, raw)
+        signed, unsigned = K.ring_cosines(
+            local, len(rverts), frames.centroids, frames.normals, frames.areas, region, c, raw
+        )
         pos = in_region[assigned]
         pos = pos[pos >= 0]
         if len(pos) < opt.min_faces:
@@ -316,19 +381,30 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         sign = orientation(signed[vpos])
         cos = signed if sign else unsigned
         ang = np.degrees(np.arccos(np.clip(sign * cos[vpos] if sign else np.abs(cos[vpos]), -1, 1)))
-        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) \
-            if len(ang) else opt.max_angle
-        new = region[_assign(vres, local, valid, cos, tolerance=tol, max_angle=angle, sign=sign,
-                             allowed=np.ones(len(region), bool), min_patch=opt.min_patch)]
+        angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
+        new = region[
+            _assign(
+                vres,
+                local,
+                valid,
+                cos,
+                tolerance=tol,
+                max_angle=angle,
+                sign=sign,
+                allowed=np.ones(len(region), bool),
+                min_patch=opt.min_patch,
+            )
+        ]
         if len(new) < opt.min_faces:
             return None
         converged = len(new) == len(assigned) and np.array_equal(new, assigned)
         assigned = new
         if converged or it == opt.iterations - 1:
-            break                                   # (c, r) is the sphere these faces were assigned to
+            break  # (c, r) is the sphere these faces were assigned to
         try:
-            c, r, _ = fit_sphere_points(vertices[_used(faces, assigned, len(vertices))], init=(c, r),
-                                        f_scale=max(tol, 1e-12))
+            c, r, _ = fit_sphere_points(
+                vertices[_used(faces, assigned, len(vertices))], init=(c, r), f_scale=max(tol, 1e-12)
+            )
         except ValueError:
             return None
     return c, r, assigned, tol, angle, sign

@@ -1,5 +1,6 @@
 """What the text and binary readers share: the parse error, the number format of a file, polygon
 fans, float rows and token records."""
+
 from __future__ import annotations
 
 import re
@@ -80,7 +81,10 @@ def fan_polygons(flat, counts, n_vertices: int, *, lines=None):
     """
     flat = np.asarray(flat, dtype=np.int64)
     counts = np.asarray(counts, dtype=np.int64)
-    where = (lambda k: f"face {k}" + (f" (line {lines[k]})" if lines is not None else ""))
+
+    def where(k):
+        return f"face {k}" + (f" (line {lines[k]})" if lines is not None else "")
+
     if len(counts) and counts.min() < 3:
         k = int(np.argmax(counts < 3))
         raise ParseError(f"{where(k)} has {counts[k]} corners; a face needs at least 3")
@@ -119,7 +123,10 @@ def float_rows(rows, what: str, first_line=None, flat=None):
 def token_records(lines, key: str | bytes):
     """Tokens after ``key`` of each line: (flat tokens when every line has 3, else None; rows())."""
     toks: list = (b" " if isinstance(key, bytes) else " ").join(lines).split()
-    rows = (lambda: [s.split()[1:] for s in lines])
+
+    def rows():
+        return [s.split()[1:] for s in lines]
+
     if len(toks) == 4 * len(lines) and toks[::4].count(key) == len(lines):
         del toks[::4]
         return toks, rows

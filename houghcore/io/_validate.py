@@ -1,5 +1,6 @@
 """Validation of a mesh's arrays: real coordinates, integer indices in range, per-corner attributes;
 each refusal a one-line :class:`houghcore.io.errors.MeshError` naming the file."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -55,14 +56,18 @@ def validated_arrays(vertices, faces, path) -> tuple[Points, Faces]:
         raise MeshError(path, f"vertex {bad[0]} has a non-finite coordinate {tuple(v[bad[0]].tolist())}")
     bad = np.flatnonzero((np.abs(v) > MAX_COORDINATE).any(axis=1))
     if len(bad):
-        raise MeshError(path, f"vertex {bad[0]} has a coordinate too large to compute with "
-                              f"{tuple(v[bad[0]].tolist())}; at most {MAX_COORDINATE:g} in magnitude")
+        raise MeshError(
+            path,
+            f"vertex {bad[0]} has a coordinate too large to compute with "
+            f"{tuple(v[bad[0]].tolist())}; at most {MAX_COORDINATE:g} in magnitude",
+        )
     if len(f):
         out = (f < 0) | (f >= len(v))
         if out.any():
             k = int(np.flatnonzero(out.any(axis=1))[0])
-            raise MeshError(path, f"face {k} refers to vertex {f[k][out[k]][0]}, but there are "
-                                  f"{len(v)} vertices (0-based indices)")
+            raise MeshError(
+                path, f"face {k} refers to vertex {f[k][out[k]][0]}, but there are {len(v)} vertices (0-based indices)"
+            )
     v.setflags(write=False)
     f.setflags(write=False)
     return v, f
@@ -103,8 +108,10 @@ def validated_corners(values, index, n_faces: int, *, name: str, widths=(3,), pa
     out = (i < -1) | (i >= len(v))
     if out.any():
         k = int(np.flatnonzero(out.any(axis=1))[0])
-        raise MeshError(path, f"face {k} refers to {name} row {i[k][out[k]][0]}, but there are {len(v)} "
-                              "(0-based indices, -1 for none)")
+        raise MeshError(
+            path,
+            f"face {k} refers to {name} row {i[k][out[k]][0]}, but there are {len(v)} (0-based indices, -1 for none)",
+        )
     v.setflags(write=False)
     i.setflags(write=False)
     return v, i

@@ -1,5 +1,6 @@
 """Atomic writes: a temporary file beside the target, fsync, rename, so a crash or an error never
 leaves a half-written or clobbered output; new files get the user's umask."""
+
 from __future__ import annotations
 
 import io

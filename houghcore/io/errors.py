@@ -1,4 +1,5 @@
 """What a mesh file can be refused for: :class:`MeshError`, one line naming the file and the problem."""
+
 from __future__ import annotations
 
 import os

@@ -16,6 +16,7 @@ line come its boundary loops as ``#loop n t1 ... tn`` records (:mod:`houghcore.m
 plane's line then carries no outline), and a file with primitives ends with ``#end``, so
 ``houghcore decode`` rebuilds the whole model from it alone (:mod:`houghcore.model.decode`).
 """
+
 from __future__ import annotations
 
 import os
@@ -48,9 +49,22 @@ def _check_number_format(number_format: str) -> None:
         raise ValueError(f"number_format must be a printf format for one number, e.g. '%.6f', got {number_format!r}")
 
 
-def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=(), texcoords=None,
-             face_texcoords=None, file_normals=None, face_file_normals=None, texcoord_format: str | None = None,
-             normal_format: str | None = None, primitive_text: str | None = None, trailer: str = "") -> str:
+def obj_text(
+    vertices,
+    faces,
+    *,
+    primitives=(),
+    number_format: str = "%.6f",
+    header_lines=(),
+    texcoords=None,
+    face_texcoords=None,
+    file_normals=None,
+    face_file_normals=None,
+    texcoord_format: str | None = None,
+    normal_format: str | None = None,
+    primitive_text: str | None = None,
+    trailer: str = "",
+) -> str:
     """The OBJ text of a triangle mesh plus primitive comment lines.
 
     Parameters
@@ -108,11 +122,16 @@ def obj_text(vertices, faces, *, primitives=(), number_format: str = "%.6f", hea
     vt, ft = _corner_attribute("texcoords", texcoords, face_texcoords, f, (1, 2, 3))
     vn, fn = _corner_attribute("file_normals", file_normals, face_file_normals, f, (3,))
     head = [h if h.startswith("#") else "# " + h for h in (" ".join(str(x).splitlines()) for x in header_lines)]
-    prims = ("".join(p.obj_line(number_format) + "\n" for p in primitives) if primitive_text is None
-             else primitive_text)
-    return ("".join(line + "\n" for line in head) + number_records("v", v, number_format)
-            + number_records("vt", vt, texcoord_format) + number_records("vn", vn, normal_format)
-            + prims + _face_lines(f, ft, fn) + trailer)
+    prims = "".join(p.obj_line(number_format) + "\n" for p in primitives) if primitive_text is None else primitive_text
+    return (
+        "".join(line + "\n" for line in head)
+        + number_records("v", v, number_format)
+        + number_records("vt", vt, texcoord_format)
+        + number_records("vn", vn, normal_format)
+        + prims
+        + _face_lines(f, ft, fn)
+        + trailer
+    )
 
 
 def _corner_attribute(name, values, index, faces, widths):
@@ -152,8 +171,8 @@ def _face_lines(f, ft, fn) -> str:
     zeros = np.zeros(f.shape, np.int64)
     has_t = ft >= 0 if ft is not None else zeros.astype(bool)
     has_n = fn >= 0 if fn is not None else zeros.astype(bool)
-    shape = has_t * 1 + has_n * 2                     # per corner: which of vt, vn it has
-    combo = shape @ np.array([16, 4, 1])              # per face
+    shape = has_t * 1 + has_n * 2  # per corner: which of vt, vn it has
+    combo = shape @ np.array([16, 4, 1])  # per face
     kinds = np.unique(combo)
     lines = np.empty(len(f), object) if len(kinds) > 1 else None
     for kind in kinds:
@@ -176,14 +195,14 @@ def _face_lines(f, ft, fn) -> str:
     return "\n".join(lines.tolist()) + "\n"
 
 
-def write_obj(path, vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=(),
-              **corners) -> int:
+def write_obj(path, vertices, faces, *, primitives=(), number_format: str = "%.6f", header_lines=(), **corners) -> int:
     """Write :func:`obj_text` to ``path`` atomically; return the file size in bytes.
 
     ``corners`` are :func:`obj_text`'s texture-coordinate and normal keywords.
     """
-    text = obj_text(vertices, faces, primitives=primitives, number_format=number_format, header_lines=header_lines,
-                    **corners)
+    text = obj_text(
+        vertices, faces, primitives=primitives, number_format=number_format, header_lines=header_lines, **corners
+    )
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -215,7 +234,7 @@ def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str
     kept = np.asarray(part.kept_vertices if len(part.faces) else np.zeros(0), np.int64)
     loops = [primitive_loops(p, wv, wf) for p in part.primitives]
     ids = np.concatenate([kept] + [lp for pl in loops for lp in pl])
-    written = np.unique(ids)                          # a loop's vertices stay v lines
+    written = np.unique(ids)  # a loop's vertices stay v lines
     faces = np.searchsorted(written, kept)[np.asarray(part.faces, np.int64)] if len(part.faces) else part.faces
     fmt = style["number_format"]
     block = "".join(primitive_line(p, fmt) + "\n" + loop_records(pl, written) for p, pl in zip(part.primitives, loops))
@@ -258,10 +277,16 @@ def mesh_obj_text(mesh) -> str:
 
 
 def _obj_style(mesh, part) -> dict:
-    return {"number_format": mesh.number_format or "%.6f", "texcoord_format": mesh.texcoord_format,
-            "normal_format": mesh.normal_format, "texcoords": part.texcoords, "face_texcoords": part.face_texcoords,
-            "file_normals": part.file_normals, "face_file_normals": part.face_file_normals,
-            "header_lines": getattr(mesh, "header_lines", ())}
+    return {
+        "number_format": mesh.number_format or "%.6f",
+        "texcoord_format": mesh.texcoord_format,
+        "normal_format": mesh.normal_format,
+        "texcoords": part.texcoords,
+        "face_texcoords": part.face_texcoords,
+        "file_normals": part.file_normals,
+        "face_file_normals": part.face_file_normals,
+        "header_lines": getattr(mesh, "header_lines", ()),
+    }
 
 
 def read_obj_primitives(path) -> list:
@@ -274,8 +299,7 @@ def read_obj_primitives(path) -> list:
         The file cannot be read.
     """
     text = Path(path).read_bytes().decode("utf-8", errors="replace")
-    found = (parse_primitive_line(line) for line in text.splitlines()
-             if line.lstrip().startswith(PRIMITIVE_TAGS))
+    found = (parse_primitive_line(line) for line in text.splitlines() if line.lstrip().startswith(PRIMITIVE_TAGS))
     return [p for p in found if p is not None]
 
 
@@ -302,8 +326,9 @@ def write_preview(path, vertices, faces, primitives, *, subdivisions: int = 3) -
         n += len(pv)
     if not sum(len(x) for x in fs):
         raise ValueError("nothing to preview: no faces and no primitives")
-    mesh = trimesh.Trimesh(np.concatenate(vs), np.concatenate(fs),
-                           vertex_colors=np.concatenate(cs).astype(np.uint8), process=False)
+    mesh = trimesh.Trimesh(
+        np.concatenate(vs), np.concatenate(fs), vertex_colors=np.concatenate(cs).astype(np.uint8), process=False
+    )
     data = mesh.export(file_type=ext[1:])
     assert not isinstance(data, dict)  # one file, not a multi-file export (.obj with a material)
     return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
@@ -366,12 +391,26 @@ def write_simplified(out_obj, mesh, simplified, *, parameters: dict, preview=Non
     if preview and Path(preview).suffix.lower() not in PREVIEW_FORMATS:
         raise ValueError(f"preview format must be one of {', '.join(PREVIEW_FORMATS)}, got {Path(preview).name!r}")
     n = atomic_write_bytes(out_obj, simplified_obj_text(mesh, simplified).encode("utf-8"))
-    write_sidecar(side, source=os.path.abspath(mesh.path) if mesh.path else None, parameters=parameters,
-                  primitives=simplified.primitives)
+    write_sidecar(
+        side,
+        source=os.path.abspath(mesh.path) if mesh.path else None,
+        parameters=parameters,
+        primitives=simplified.primitives,
+    )
     if preview:
         write_preview(preview, simplified.vertices, simplified.faces, simplified.primitives)
     return {"obj": str(out_obj), "sidecar": str(side), "preview": str(preview) if preview else None, "bytes": n}
 
 
-__all__ = ["PREVIEW_FORMATS", "ensure_not_input", "mesh_obj_text", "obj_text", "output_parts", "read_obj_primitives",
-           "simplified_obj_text", "write_obj", "write_preview", "write_simplified"]
+__all__ = [
+    "PREVIEW_FORMATS",
+    "ensure_not_input",
+    "mesh_obj_text",
+    "obj_text",
+    "output_parts",
+    "read_obj_primitives",
+    "simplified_obj_text",
+    "write_obj",
+    "write_preview",
+    "write_simplified",
+]

@@ -1,4 +1,5 @@
 """The glTF 2.0 and GLB reader: every triangle primitive of the default scene, nodes in file order."""
+
 from __future__ import annotations
 
 import base64
@@ -20,8 +21,14 @@ _GL_NORM = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
 _GL_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
 
 
-_GL_ITEM = {"nodes": "node", "meshes": "mesh", "accessors": "accessor", "bufferViews": "buffer view",
-            "buffers": "buffer", "scenes": "scene"}
+_GL_ITEM = {
+    "nodes": "node",
+    "meshes": "mesh",
+    "accessors": "accessor",
+    "bufferViews": "buffer view",
+    "buffers": "buffer",
+    "scenes": "scene",
+}
 
 
 #: Most values an accessor without data (no ``bufferView``: all zeros) may declare.
@@ -53,8 +60,12 @@ def _gltf_accessor(g, buffers, i):
     start = int(bv.get("byteOffset", 0)) + int(a.get("byteOffset", 0))
     stride = int(bv.get("byteStride") or dt.itemsize * width)
     end = start + stride * (count - 1) + dt.itemsize * width if count else start
-    if start < 0 or count < 0 or stride < dt.itemsize * width or end > min(
-            len(buf), int(bv.get("byteOffset", 0)) + int(bv["byteLength"])):
+    if (
+        start < 0
+        or count < 0
+        or stride < dt.itemsize * width
+        or end > min(len(buf), int(bv.get("byteOffset", 0)) + int(bv["byteLength"]))
+    ):
         raise ParseError(f"the file is truncated: accessor {i} reads past the end of its buffer")
     arr = np.ndarray((count, width), dt, buffer=buf, offset=start, strides=(stride, dt.itemsize))
     if a.get("normalized") and a["componentType"] in _GL_NORM:
@@ -66,9 +77,13 @@ def _node_matrix(node) -> np.ndarray:
     if "matrix" in node:
         return np.array(node["matrix"], dtype=np.float64).reshape(4, 4).T  # column-major in glTF
     x, y, z, w = np.array(node.get("rotation", [0, 0, 0, 1]), dtype=np.float64)
-    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    r = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
     m = np.eye(4)
     m[:3, :3] = r * np.array(node.get("scale", [1, 1, 1]), dtype=np.float64)
     m[:3, 3] = node.get("translation", [0, 0, 0])
@@ -83,9 +98,9 @@ def read_gltf(data: bytes, path):
         n, kind = struct.unpack_from("<II", data, 12)
         if kind != 0x4E4F534A or 20 + n > len(data):
             raise ParseError("not a valid GLB file (no JSON chunk)")
-        doc, at = data[20:20 + n], 20 + ((n + 3) & ~3)
+        doc, at = data[20 : 20 + n], 20 + ((n + 3) & ~3)
         if at + 8 <= len(data) and struct.unpack_from("<I", data, at + 4)[0] == 0x004E4942:
-            chunk = data[at + 8:at + 8 + struct.unpack_from("<I", data, at)[0]]
+            chunk = data[at + 8 : at + 8 + struct.unpack_from("<I", data, at)[0]]
     elif Path(path).suffix.lower() == ".glb":
         raise ParseError("not a valid GLB file (no 'glTF' magic)")
     else:
@@ -115,10 +130,13 @@ def read_gltf(data: bytes, path):
         return cache[b]
 
     nodes, vs, fs, nv = g.get("nodes", []), [], [], 0
-    scenes = g.get("scenes") or [{"nodes": sorted(set(range(len(nodes))) - {
-        c for nd in nodes for c in nd.get("children", [])})}]
-    stack, seen = [(i, np.eye(4)) for i in reversed(_ref(g | {"scenes": scenes}, "scenes", g.get("scene", 0))
-                                                    .get("nodes", []))], set()
+    scenes = g.get("scenes") or [
+        {"nodes": sorted(set(range(len(nodes))) - {c for nd in nodes for c in nd.get("children", [])})}
+    ]
+    stack, seen = (
+        [(i, np.eye(4)) for i in reversed(_ref(g | {"scenes": scenes}, "scenes", g.get("scene", 0)).get("nodes", []))],
+        set(),
+    )
     while stack:  # depth-first, children in file order
         i, parent = stack.pop()
         node = _ref(g, "nodes", i)
@@ -132,8 +150,11 @@ def read_gltf(data: bytes, path):
             if mode not in (4, 5, 6):
                 continue  # points and lines
             pos = _gltf_accessor(g, buffers, prim["attributes"]["POSITION"]).astype(np.float64)
-            idx = (_gltf_accessor(g, buffers, prim["indices"]).astype(np.int64)
-                   if "indices" in prim else np.arange(len(pos))[:, None])
+            idx = (
+                _gltf_accessor(g, buffers, prim["indices"]).astype(np.int64)
+                if "indices" in prim
+                else np.arange(len(pos))[:, None]
+            )
             if pos.shape[1] != 3 or idx.shape[1] != 1:
                 raise ParseError("not a valid glTF file (POSITION must be VEC3 and indices SCALAR)")
             idx = idx.ravel()
@@ -143,8 +164,11 @@ def read_gltf(data: bytes, path):
                 tri = idx.reshape(-1, 3)
             else:
                 k = np.arange(max(len(idx) - 2, 0))
-                tri = (np.stack([np.zeros_like(k), k + 1, k + 2], 1) if mode == 6 else
-                       np.stack([k, k + 1 + k % 2, k + 2 - k % 2], 1))
+                tri = (
+                    np.stack([np.zeros_like(k), k + 1, k + 2], 1)
+                    if mode == 6
+                    else np.stack([k, k + 1 + k % 2, k + 2 - k % 2], 1)
+                )
                 tri = idx[tri] if len(k) else np.zeros((0, 3), np.int64)
             if np.linalg.det(world[:3, :3]) < 0:
                 tri = tri[:, ::-1]  # a mirroring transform flips the winding

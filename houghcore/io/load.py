@@ -12,6 +12,7 @@ The file formats are parsed in :mod:`houghcore.io.readers` (which says why not b
 and :mod:`houghcore.io.obj`; this module owns the :class:`Mesh` model, its validation,
 the counts and the dispatch by file extension.
 """
+
 from __future__ import annotations
 
 import os
@@ -106,8 +107,9 @@ class Mesh:
         object.__setattr__(self, "faces", f)
         object.__setattr__(self, "header_lines", tuple(str(h) for h in (self.header_lines or ())))
         for name, widths in (("texcoords", (1, 2, 3)), ("file_normals", (3,))):
-            values, index = validated_corners(getattr(self, name), getattr(self, "face_" + name), len(f),
-                                               name=name, widths=widths, path=self.path)
+            values, index = validated_corners(
+                getattr(self, name), getattr(self, "face_" + name), len(f), name=name, widths=widths, path=self.path
+            )
             object.__setattr__(self, name, values)
             object.__setattr__(self, "face_" + name, index)
 
@@ -123,8 +125,11 @@ class Mesh:
     def bounds(self) -> Float:
         """(2, 3) float64, read-only: min and max corner of the bounding box (zeros when
         empty). Computed once per mesh (the arrays of a Mesh are not changed in place)."""
-        b = np.zeros((2, 3)) if not len(self.vertices) else np.stack([self.vertices.min(axis=0),
-                                                                      self.vertices.max(axis=0)])
+        b = (
+            np.zeros((2, 3))
+            if not len(self.vertices)
+            else np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+        )
         b.setflags(write=False)
         return b
 
@@ -163,8 +168,18 @@ class MeshStats:
         return {"vertices": self.vertices, "edges": self.edges, "faces": self.faces, "bytes": self.bytes}
 
 
-def from_arrays(vertices, faces, *, path=None, number_format: str = "%.9g", texcoords=None, face_texcoords=None,
-                file_normals=None, face_file_normals=None, header_lines=()) -> Mesh:
+def from_arrays(
+    vertices,
+    faces,
+    *,
+    path=None,
+    number_format: str = "%.9g",
+    texcoords=None,
+    face_texcoords=None,
+    file_normals=None,
+    face_file_normals=None,
+    header_lines=(),
+) -> Mesh:
     """A validated :class:`Mesh` from arrays (copied; the inputs are not touched).
 
     Parameters
@@ -193,10 +208,19 @@ def from_arrays(vertices, faces, *, path=None, number_format: str = "%.9g", texc
     >>> mesh.n_vertices, mesh.n_faces
     (3, 1)
     """
-    return Mesh(vertices, faces, path=None if path is None else str(path), number_format=number_format,
-                texcoords=texcoords, face_texcoords=face_texcoords, file_normals=file_normals,
-                face_file_normals=face_file_normals, texcoord_format=number_format, normal_format=number_format,
-                header_lines=tuple(header_lines))
+    return Mesh(
+        vertices,
+        faces,
+        path=None if path is None else str(path),
+        number_format=number_format,
+        texcoords=texcoords,
+        face_texcoords=face_texcoords,
+        file_normals=file_normals,
+        face_file_normals=face_file_normals,
+        texcoord_format=number_format,
+        normal_format=number_format,
+        header_lines=tuple(header_lines),
+    )
 
 
 def count_edges(faces) -> int:
@@ -212,7 +236,7 @@ def count_edges(faces) -> int:
     if not keep.any():
         return 0
     key = lo[keep] * (int(hi.max()) + 1) + hi[keep]
-    key.sort()                                 # a sort and a diff: numpy's hash unique is 10x slower here
+    key.sort()  # a sort and a diff: numpy's hash unique is 10x slower here
     return int(np.count_nonzero(key[1:] != key[:-1]) + 1)
 
 
@@ -235,7 +259,7 @@ def weld_by_position(vertices, tolerance: float = 0.0) -> tuple[np.ndarray, Poin
         The position of each welded vertex: that of its first input vertex (a position the
         file holds, not an average).
     """
-    v = np.ascontiguousarray(np.asarray(vertices, np.float64).reshape(-1, 3) + 0.0)   # -0.0 -> 0.0
+    v = np.ascontiguousarray(np.asarray(vertices, np.float64).reshape(-1, 3) + 0.0)  # -0.0 -> 0.0
     if not len(v):
         return np.zeros(0, np.int64), v
     _, first, inverse = np.unique(v.view(np.dtype((np.void, 24))).ravel(), return_index=True, return_inverse=True)
@@ -303,8 +327,9 @@ def load_mesh(path) -> Mesh:
             raise MeshError(name, "is a directory, not a mesh file")
         fmt = FORMATS.get(p.suffix.lower())
         if fmt is None:
-            raise MeshError(name, f"unsupported file type {p.suffix or '(no extension)'!r}; expected one of "
-                                  + ", ".join(FORMATS))
+            raise MeshError(
+                name, f"unsupported file type {p.suffix or '(no extension)'!r}; expected one of " + ", ".join(FORMATS)
+            )
         if not p.is_file():  # reading a pipe waits for a writer; a device may never end
             raise MeshError(name, "is not a regular file (a device, pipe or socket)")
         data = p.read_bytes()
@@ -326,8 +351,9 @@ def load_mesh(path) -> Mesh:
         raise MeshError(name, f"too large to load into memory ({size:,} bytes)") from exc
     except Exception as exc:  # a parser failure of any kind is a bad file, never a crash
         reason = str(exc).strip().splitlines()[0][:120] if str(exc).strip() else ""
-        raise MeshError(name, f"not a valid {fmt.upper()} file ({type(exc).__name__}: {reason})"
-                              + _content_hint(data, fmt)) from exc
+        raise MeshError(
+            name, f"not a valid {fmt.upper()} file ({type(exc).__name__}: {reason})" + _content_hint(data, fmt)
+        ) from exc
     if not len(fields["faces"]):
         raise MeshError(name, "the file has no faces (only points or lines)")
     try:
@@ -337,9 +363,14 @@ def load_mesh(path) -> Mesh:
 
 
 #: What each format's content starts with (matched at the start of the first 4 KB).
-_SNIFF = [("glb", re.compile(rb"glTF")), ("ply", re.compile(rb"ply\r?\n")), ("off", re.compile(rb"\s*(ST)?C?N?OFF\s")),
-          ("stl", re.compile(rb"\s*solid\b[^\0]*?\bfacet\b", re.I)), ("gltf", re.compile(rb'\s*\{[^\0]*?"asset"')),
-          ("obj", re.compile(rb"(?:#[^\n]*\n|\s)*(?:[a-z_]+[ \t][^\n]*\n\s*)*v[ \t]+[-+.\d]"))]
+_SNIFF = [
+    ("glb", re.compile(rb"glTF")),
+    ("ply", re.compile(rb"ply\r?\n")),
+    ("off", re.compile(rb"\s*(ST)?C?N?OFF\s")),
+    ("stl", re.compile(rb"\s*solid\b[^\0]*?\bfacet\b", re.I)),
+    ("gltf", re.compile(rb'\s*\{[^\0]*?"asset"')),
+    ("obj", re.compile(rb"(?:#[^\n]*\n|\s)*(?:[a-z_]+[ \t][^\n]*\n\s*)*v[ \t]+[-+.\d]")),
+]
 
 
 _NAMES = {"obj": "OBJ", "ply": "PLY", "off": "OFF", "stl": "STL", "glb": "GLB", "gltf": "glTF (JSON)"}
@@ -351,8 +382,8 @@ def _content_hint(data: bytes, fmt: str) -> str:
     head = data[:4096]
     like = next((kind for kind, rx in _SNIFF if rx.match(head)), None)
     if like is None and len(data) >= 84 and len(data) == 84 + 50 * int.from_bytes(data[80:84], "little"):
-        like = "stl"                                 # the size a binary STL's header declares
-    if like is None or like == fmt or (fmt, like) == ("gltf", "glb"):   # the glTF reader reads GLB too
+        like = "stl"  # the size a binary STL's header declares
+    if like is None or like == fmt or (fmt, like) == ("gltf", "glb"):  # the glTF reader reads GLB too
         return ""
     return f"; the content looks like {_NAMES[like]}: is the file extension wrong?"
 
@@ -360,5 +391,17 @@ def _content_hint(data: bytes, fmt: str) -> str:
 _READERS = {"obj": read_obj, **READERS}
 
 
-__all__ = ["FORMATS", "FORMAT_SAMPLE", "Mesh", "MeshError", "MeshStats", "WELD_TOLERANCE", "count_edges",
-           "detect_number_format", "from_arrays", "load_mesh", "mesh_stats", "weld_by_position"]
+__all__ = [
+    "FORMATS",
+    "FORMAT_SAMPLE",
+    "Mesh",
+    "MeshError",
+    "MeshStats",
+    "WELD_TOLERANCE",
+    "count_edges",
+    "detect_number_format",
+    "from_arrays",
+    "load_mesh",
+    "mesh_stats",
+    "weld_by_position",
+]

@@ -18,6 +18,7 @@ components (the most any record has; missing ones are 0, OBJ's default). Lines e
 ``\\`` continue on the next line. Other records (``vp``, ``l``, ``p``, ``o``, ``g``, ``s``,
 ``usemtl``, ``mtllib``) and comments are skipped.
 """
+
 from __future__ import annotations
 
 import re
@@ -29,8 +30,11 @@ from houghcore.io._parse import FORMAT_SAMPLE, ParseError, detect_number_format,
 
 _SPACE, _TAB, _NL, _SLASH = 32, 9, 10, 47
 #: Per-record-kind keyword, and how many numbers each record needs and keeps.
-_KINDS = {"v": (b"v", 3, 3, "3 coordinates"), "vt": (b"vt", 1, 3, "1 to 3 texture coordinates"),
-          "vn": (b"vn", 3, 3, "3 normal components")}
+_KINDS = {
+    "v": (b"v", 3, 3, "3 coordinates"),
+    "vt": (b"vt", 1, 3, "1 to 3 texture coordinates"),
+    "vn": (b"vn", 3, 3, "3 normal components"),
+}
 _ABSENT = np.iinfo(np.int64).min
 #: Indices this large are out of range of any file (and near what int64 holds).
 _BIG = 2**62
@@ -91,14 +95,16 @@ _HASH = 35
 _PRIMITIVE_LINE = ("#sphere", "#cylinder", "#plane")
 
 
-def _header(lines: "_Lines") -> tuple:
+def _header(lines: _Lines) -> tuple:
     """The comment lines before the first record (blank lines skipped), decoded as UTF-8."""
     first = lines.byte(0)
     lead = (first == _HASH) | (first == _NL)
     end = int(np.argmin(lead)) if not lead.all() else len(lead)
     idx = np.flatnonzero(first[:end] == _HASH)
-    text = (lines.data[s:e].decode("utf-8", errors="replace")
-            for s, e in zip(lines.starts[idx].tolist(), lines.ends[idx].tolist()))
+    text = (
+        lines.data[s:e].decode("utf-8", errors="replace")
+        for s, e in zip(lines.starts[idx].tolist(), lines.ends[idx].tolist())
+    )
     return tuple(t for t in text if not t.startswith(_PRIMITIVE_LINE))
 
 
@@ -141,7 +147,7 @@ class _Lines:
         """The lines ``idx`` one after another, keywords blanked: (bytes (b,) uint8, line starts)."""
         breaks = np.flatnonzero(np.diff(idx) != 1) + 1
         first, last = idx[np.r_[0, breaks]], idx[np.r_[breaks - 1, len(idx) - 1]]
-        runs = [self.buf[s:e + 1] for s, e in zip(self.starts[first].tolist(), self.ends[last].tolist())]
+        runs = [self.buf[s : e + 1] for s, e in zip(self.starts[first].tolist(), self.ends[last].tolist())]
         arr = runs[0].copy() if len(runs) == 1 else np.concatenate(runs)
         length = self.ends[idx] - self.starts[idx] + 1
         at = np.cumsum(length) - length
@@ -151,8 +157,10 @@ class _Lines:
 
     def tokens(self, idx: np.ndarray) -> list[list[str]]:
         """The whitespace-separated tokens (str, as latin-1) after the keyword of lines ``idx``."""
-        return [self.data[s:e].decode("latin-1").split()[1:]
-                for s, e in zip(self.starts[idx].tolist(), self.ends[idx].tolist())]
+        return [
+            self.data[s:e].decode("latin-1").split()[1:]
+            for s, e in zip(self.starts[idx].tolist(), self.ends[idx].tolist())
+        ]
 
 
 class _Tokens:
@@ -224,7 +232,7 @@ def _numbers_by_line(lines: _Lines, idx: np.ndarray, kind: str) -> tuple[np.ndar
         except ValueError:
             got = " ".join(r[:4])
             raise ParseError(f"line {idx[i] + 1}: expected {what}, got {got!r}") from None
-        out[i, :len(vals)] = vals
+        out[i, : len(vals)] = vals
     return out, detect_number_format([t for r in rows[:FORMAT_SAMPLE] for t in r[:width]])
 
 
@@ -245,16 +253,20 @@ def _face_corners(lines: _Lines, idx: np.ndarray):
         ok, empty = True, False
         if s:
             by = slash.reshape(-1, s)
-            ok = bool(((by[:, 0] > starts) & (by[:, -1] < np.append(starts[1:], len(arr)))
-                       & (arr[by[:, -1] + 1] > _SPACE)).all())
-            empty = s == 2 and ok and bool(by[0, 1] == by[0, 0] + 1)       # v//vn
+            ok = bool(
+                (
+                    (by[:, 0] > starts) & (by[:, -1] < np.append(starts[1:], len(arr))) & (arr[by[:, -1] + 1] > _SPACE)
+                ).all()
+            )
+            empty = s == 2 and ok and bool(by[0, 1] == by[0, 0] + 1)  # v//vn
             ok = ok and (s < 2 or bool(((by[:, 1] == by[:, 0] + 1) == empty).all()))
         if ok:
             arr[slash] = _SPACE
             flat = _parse(arr, np.int64)
             fields = s + 1 - empty
-            if flat is not None and len(flat) == fields * len(starts) and not (
-                    (flat <= -_BIG) | (flat >= _BIG)).any():  # fromstring saturates what overflows int64
+            if (
+                flat is not None and len(flat) == fields * len(starts) and not ((flat <= -_BIG) | (flat >= _BIG)).any()
+            ):  # fromstring saturates what overflows int64
                 cols = flat.reshape(-1, fields)
                 v, t, n = cols[:, 0], (cols[:, 1] if s and not empty else None), (cols[:, -1] if s == 2 else None)
                 return counts, (v, t, n)
@@ -276,17 +288,20 @@ def _face_corners_by_line(lines: _Lines, idx: np.ndarray):
                 for j in (1, 2):
                     cols[j].append(int(parts[j]) if len(parts) > j and parts[j] else _ABSENT)
         except ValueError:
-            text = lines.data[lines.starts[idx[i]]:lines.ends[idx[i]]].decode("latin-1")
+            text = lines.data[lines.starts[idx[i]] : lines.ends[idx[i]]].decode("latin-1")
             raise ParseError(f"line {idx[i] + 1}: face indices must be integers, got {text[:60]!r}") from None
-        big = next((v for c in cols for v in c[len(c) - len(r):] if v != _ABSENT and abs(v) >= _BIG), None)
+        big = next((v for c in cols for v in c[len(c) - len(r) :] if v != _ABSENT and abs(v) >= _BIG), None)
         if big is not None:
             raise ParseError(f"line {idx[i] + 1}: face index {big} is out of range of any file")
     out = [np.array(c, np.int64) for c in cols]
     return counts, tuple(c if j == 0 or (c != _ABSENT).any() else None for j, c in enumerate(out))
 
 
-_NAMES = {"v": ("index", "vertex", "vertices"), "vt": ("texture coordinate index", "texture coordinate",
-          "texture coordinates"), "vn": ("normal index", "normal", "normals")}
+_NAMES = {
+    "v": ("index", "vertex", "vertices"),
+    "vt": ("texture coordinate index", "texture coordinate", "texture coordinates"),
+    "vn": ("normal index", "normal", "normals"),
+}
 
 
 def _resolve(flat, counts, face_lines, record_lines, total: int, kind: str) -> np.ndarray:
@@ -311,8 +326,7 @@ def _resolve(flat, counts, face_lines, record_lines, total: int, kind: str) -> n
         t = int(np.argmax(out))
         if raw[t] < 0:
             raise ParseError(f"{face(t)} refers to {one} {raw[t]}, but only {seen[t]} {many} come before it")
-        raise ParseError(f"{face(t)} refers to {one} {raw[t]}, but the file has {total} {many} "
-                         "(indices start at 1)")
+        raise ParseError(f"{face(t)} refers to {one} {raw[t]}, but the file has {total} {many} (indices start at 1)")
     return np.where(present, flat - 1, -1)
 
 

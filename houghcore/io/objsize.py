@@ -16,6 +16,7 @@ candidate costs a full OBJ write; this module counts the same bytes from line le
 :func:`ObjSizer.size` equals ``len(simplified_obj_text(mesh, simplify(mesh, primitives)))``
 exactly (a test checks it on meshes with and without ``vt``/``vn``).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -99,7 +100,7 @@ def _size_plain(faces, keep, ids, mark_ids: bool, vbytes) -> int:
     """:meth:`ObjSizer.size`'s count of the v and f lines and loop tokens of a mesh without
     ``vt``/``vn``, in one compiled pass (integer counts: exactly the numpy expressions')."""
     kernel = _KERNELS.get("size")
-    if kernel is None:                                # compiled on first use: numba is not
+    if kernel is None:  # compiled on first use: numba is not
         from numba import njit  # imported with the module (houghcore --help)
 
         kernel = _KERNELS["size"] = njit(cache=True)(_size_kernel_py)
@@ -126,7 +127,7 @@ class Written:
     loop_vertices: Int = field(default_factory=lambda: np.zeros(0, np.int64))
     count: int = 0
 
-    def plus(self, own: int, loop_vertices) -> "Written":
+    def plus(self, own: int, loop_vertices) -> Written:
         """With one more primitive of ``own`` bytes and these loop tokens."""
         ids = np.concatenate([self.loop_vertices, np.asarray(loop_vertices, np.int64)])
         return Written(self.bytes + int(own), ids, self.count + 1)
@@ -156,10 +157,8 @@ class ObjSizer:
         self.vbytes = _record_bytes(vertices, fmt, "v")
         self.ft = None if mesh.face_texcoords is None else np.asarray(mesh.face_texcoords, np.int64)
         self.fn = None if mesh.face_file_normals is None else np.asarray(mesh.face_file_normals, np.int64)
-        self.tbytes = (None if self.ft is None
-                       else _record_bytes(mesh.texcoords, mesh.texcoord_format or fmt, "vt"))
-        self.nbytes = (None if self.fn is None
-                       else _record_bytes(mesh.file_normals, mesh.normal_format or fmt, "vn"))
+        self.tbytes = None if self.ft is None else _record_bytes(mesh.texcoords, mesh.texcoord_format or fmt, "vt")
+        self.nbytes = None if self.fn is None else _record_bytes(mesh.file_normals, mesh.normal_format or fmt, "vn")
 
     def loops(self, primitive) -> list:
         """The primitive's boundary loops on the working vertices (:func:`houghcore.model.loops.primitive_loops`)."""
@@ -180,8 +179,11 @@ class ObjSizer:
     def primitive_bytes(self, primitive) -> int:
         """Its comment line and newline and the frames of its ``#loop`` records (their
         tokens depend on what else is removed: :meth:`size` counts them)."""
-        return (len(primitive_line(primitive, self.number_format).encode("utf-8")) + 1
-                + loop_frame_bytes(self.loops(primitive)))
+        return (
+            len(primitive_line(primitive, self.number_format).encode("utf-8"))
+            + 1
+            + loop_frame_bytes(self.loops(primitive))
+        )
 
     def size(self, removed: Bool, primitives=(), *, extra: int = 0, written: Written | None = None) -> int:
         """Bytes of the simplified OBJ with the faces ``removed`` (a (m,) mask) replaced by
@@ -189,10 +191,10 @@ class ObjSizer:
         frames; their loop tokens are counted here), plus ``extra`` bytes; header lines are
         not counted (the same on every candidate)."""
         keep = ~np.asarray(removed, bool)
-        if self.ft is None and self.fn is None:       # one compiled pass (a CAD part, an STL)
-            ids = [written.loop_vertices] if written is not None else []
-            ids += [self.loop_vertices(p) for p in primitives]
-            ids = np.ascontiguousarray(np.concatenate(ids) if ids else np.zeros(0, np.int64), np.int64)
+        if self.ft is None and self.fn is None:  # one compiled pass (a CAD part, an STL)
+            runs = [written.loop_vertices] if written is not None else []
+            runs += [self.loop_vertices(p) for p in primitives]
+            ids = np.ascontiguousarray(np.concatenate(runs) if runs else np.zeros(0, np.int64), np.int64)
             total = 0
             mark = bool(primitives or (written is not None and written.count))
             if mark:
@@ -208,24 +210,24 @@ class ObjSizer:
         total = 0
         if primitives or (written is not None and written.count):
             total += len(END_RECORD) + (written.bytes if written is not None else 0)
-            used_v[ids] = True                           # a loop's vertices stay v lines
+            used_v[ids] = True  # a loop's vertices stay v lines
         rank = np.cumsum(used_v)
         total += int(self.vbytes[used_v].sum()) + int(_digits(np.maximum(rank[ids], 1)).sum())
-        corner = _digits(np.maximum(rank[f], 1))         # every corner has a vertex
+        corner = _digits(np.maximum(rank[f], 1))  # every corner has a vertex
         has_t = np.zeros(f.shape, bool)
         if self.ft is not None:
-            assert self.tbytes is not None                   # set with ft
+            assert self.tbytes is not None  # set with ft
             nt, used_t = _compacted_index(self.ft, keep, len(self.tbytes))
             has_t = nt > 0
             total += int(self.tbytes[used_t].sum())
             corner = corner + np.where(has_t, 1 + _digits(np.maximum(nt, 1)), 0)
         if self.fn is not None:
-            assert self.nbytes is not None                   # set with fn
+            assert self.nbytes is not None  # set with fn
             nn, used_n = _compacted_index(self.fn, keep, len(self.nbytes))
             has_n = nn > 0
             total += int(self.nbytes[used_n].sum())
             corner = corner + np.where(has_n, 2 - has_t + _digits(np.maximum(nn, 1)), 0)
-        total += int(corner.sum()) + 5 * len(f)          # "f", three spaces, newline
+        total += int(corner.sum()) + 5 * len(f)  # "f", three spaces, newline
         return total + extra + sum(self.primitive_bytes(p) for p in primitives)
 
 

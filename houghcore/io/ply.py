@@ -1,4 +1,5 @@
 """The PLY reader: ASCII and binary (both byte orders), any property layout, in file order."""
+
 from __future__ import annotations
 
 import re
@@ -7,9 +8,24 @@ import numpy as np
 
 from houghcore.io._parse import FORMAT_SAMPLE, ParseError, detect_number_format, fan_polygons, mesh_fields
 
-_PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
-              "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
-              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+_PLY_TYPES = {
+    "char": "i1",
+    "int8": "i1",
+    "uchar": "u1",
+    "uint8": "u1",
+    "short": "i2",
+    "int16": "i2",
+    "ushort": "u2",
+    "uint16": "u2",
+    "int": "i4",
+    "int32": "i4",
+    "uint": "u4",
+    "uint32": "u4",
+    "float": "f4",
+    "float32": "f4",
+    "double": "f8",
+    "float64": "f8",
+}
 
 
 def _ply_header(data: bytes):
@@ -18,7 +34,7 @@ def _ply_header(data: bytes):
         raise ParseError("not a valid PLY file (no 'ply' ... 'end_header' header)")
     fmt = None
     elements: list = []  # [(name, count, [(property, type, list count type or None)])]
-    for line in data[:end.start()].decode("latin-1").splitlines()[1:]:
+    for line in data[: end.start()].decode("latin-1").splitlines()[1:]:
         t = line.split()
         if not t or t[0] in ("comment", "obj_info"):
             continue
@@ -28,8 +44,14 @@ def _ply_header(data: bytes):
             elements.append((t[1], int(t[2]), []))
         elif t[0] == "property" and elements and len(t) == 3 and t[1] in _PLY_TYPES:
             elements[-1][2].append((t[2], _PLY_TYPES[t[1]], None))
-        elif (t[0] == "property" and elements and len(t) == 5 and t[1] == "list"
-              and t[2] in _PLY_TYPES and t[3] in _PLY_TYPES):
+        elif (
+            t[0] == "property"
+            and elements
+            and len(t) == 5
+            and t[1] == "list"
+            and t[2] in _PLY_TYPES
+            and t[3] in _PLY_TYPES
+        ):
             elements[-1][2].append((t[4], _PLY_TYPES[t[3]], _PLY_TYPES[t[2]]))
         else:
             raise ParseError(f"not a valid PLY file (header line {line.strip()[:60]!r})")
@@ -48,16 +70,17 @@ def _ply_columns(rows, props):
         if ct is None:
             cols[name] = np.array(vals, dtype=np.float64).reshape(-1)
         else:
-            cols[name] = (np.array([len(x) for x in vals], dtype=np.int64),
-                          np.concatenate([np.asarray(x, np.float64).reshape(-1) for x in vals]) if vals
-                          else np.zeros(0))
+            cols[name] = (
+                np.array([len(x) for x in vals], dtype=np.int64),
+                np.concatenate([np.asarray(x, np.float64).reshape(-1) for x in vals]) if vals else np.zeros(0),
+            )
     return cols
 
 
 def _ply_ascii_element(lines, at, name, count, props):
     if at + count > len(lines):
         raise ParseError(f"the file is truncated: {count} {name} rows declared, {len(lines) - at} left")
-    rows = lines[at:at + count]
+    rows = lines[at : at + count]
     width, j = [], 0
     for _, _, ct in props:  # row 0 decides the widths of the fast path
         width.append(1 if ct is None else 1 + int(rows[0][j]) if rows else 1)
@@ -69,7 +92,7 @@ def _ply_ascii_element(lines, at, name, count, props):
             if ct is None:
                 cols[name] = table[:, j].astype(np.float64)
             elif (table[:, j].astype(np.int64) == w - 1).all():
-                cols[name] = (np.full(count, w - 1, np.int64), table[:, j + 1:j + w].astype(np.int64).ravel())
+                cols[name] = (np.full(count, w - 1, np.int64), table[:, j + 1 : j + w].astype(np.int64).ravel())
             else:
                 break
             j += w
@@ -83,7 +106,7 @@ def _ply_ascii_element(lines, at, name, count, props):
             j += ct is not None
             if n < 0 or j + n > len(r):
                 raise ParseError("the file is truncated or malformed: an element row is too short")
-            vals.append([float(t) for t in r[j:j + n]] if ct else float(r[j]))
+            vals.append([float(t) for t in r[j : j + n]] if ct else float(r[j]))
             j += n
         out.append(vals)
     return _ply_columns(out, props), at + count
@@ -114,13 +137,14 @@ def _ply_binary_element(data, pos, count, props, order):
         fields += [(name + "#n", order + ct), (name, order + t, (len(x),))] if ct else [(name, order + t)]
     dt = np.dtype(fields) if fields else np.dtype([])
     if count * dt.itemsize > len(data) - pos and all(ct is None for _, _, ct in props):
-        raise ParseError(f"the file is truncated: {count} rows of {dt.itemsize} bytes declared, "
-                         f"{len(data) - pos} left")
+        raise ParseError(f"the file is truncated: {count} rows of {dt.itemsize} bytes declared, {len(data) - pos} left")
     if count and count * dt.itemsize <= len(data) - pos:
         arr = np.frombuffer(data, dt, count, pos)
         if all((arr[n + "#n"] == arr.dtype[n].shape[0]).all() for n, _, ct in props if ct):
-            cols = {n: (np.full(count, arr.dtype[n].shape[0], np.int64), arr[n].ravel())
-                    if ct else arr[n] for n, _, ct in props}
+            cols = {
+                n: (np.full(count, arr.dtype[n].shape[0], np.int64), arr[n].ravel()) if ct else arr[n]
+                for n, _, ct in props
+            }
             return cols, pos + count * dt.itemsize
     out = []
     for _ in range(count):  # mixed list sizes: walk row by row
@@ -154,14 +178,16 @@ def read_ply(data: bytes, path):
         n_at = next(k for k, e in enumerate(elements) if e[0] == "vertex")
         skip = sum(e[1] for e in elements[:n_at])
         number_format = detect_number_format(
-            lines[skip + i][j] for i in range(min(len(v), FORMAT_SAMPLE)) for j in cidx)
+            lines[skip + i][j] for i in range(min(len(v), FORMAT_SAMPLE)) for j in cidx
+        )
     else:
         number_format = "%.17g" if "f8" in (types["x"], types["y"], types["z"]) else "%.9g"
     if "face" not in cols:
         return mesh_fields(v, np.zeros((0, 3), np.int64), 0, number_format)
     fc, fprops = cols["face"]
     lst = next((n for n, _, ct in fprops if ct and n in ("vertex_indices", "vertex_index")), None) or next(
-        (n for n, _, ct in fprops if ct), None)
+        (n for n, _, ct in fprops if ct), None
+    )
     if lst is None:
         raise ParseError("not a valid PLY file (the face element has no vertex index list)")
     counts, flat = fc[lst]

@@ -17,6 +17,7 @@ rejects binary PLY with mixed polygon sizes, fails on OFF under numpy 2, logs tr
 returns partial data for bad ASCII STL, and walks glTF nodes in reverse (its scene order is
 not the file's).
 """
+
 from __future__ import annotations
 
 from houghcore.io.gltf import read_gltf
@@ -25,8 +26,7 @@ from houghcore.io.ply import read_ply
 from houghcore.io.stl import read_stl
 
 #: ``source_format`` -> reader ``(data: bytes, path) -> dict``, OBJ aside (:mod:`houghcore.io.obj`).
-READERS = {"off": read_off, "ply": read_ply, "stl": read_stl,
-           "glb": read_gltf, "gltf": read_gltf}
+READERS = {"off": read_off, "ply": read_ply, "stl": read_stl, "glb": read_gltf, "gltf": read_gltf}
 
 
 __all__ = ["READERS"]

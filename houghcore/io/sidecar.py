@@ -1,4 +1,5 @@
 """The JSON provenance sidecar beside a simplified OBJ: the source, the parameters, every primitive."""
+
 from __future__ import annotations
 
 import json
@@ -38,8 +39,10 @@ def sidecar_text(*, source, parameters: dict, primitives) -> str:
     """The sidecar JSON text: source, parameters (indented), one primitive per line."""
     params = json.dumps(_jsonable(dict(parameters)), indent=2, allow_nan=False).replace("\n", "\n  ")
     prims = ",\n".join("    " + json.dumps(_jsonable(p.as_dict()), allow_nan=False) for p in primitives)
-    return (f'{{\n  "source": {json.dumps(_jsonable(source))},\n  "parameters": {params},\n'
-            f'  "primitives": [' + (f"\n{prims}\n  " if prims else "") + "]\n}\n")
+    return (
+        f'{{\n  "source": {json.dumps(_jsonable(source))},\n  "parameters": {params},\n'
+        f'  "primitives": [' + (f"\n{prims}\n  " if prims else "") + "]\n}\n"
+    )
 
 
 def write_sidecar(path, *, source, parameters: dict, primitives) -> None:

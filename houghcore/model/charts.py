@@ -14,6 +14,7 @@ For the sphere and the torus, whose charts could hold either side of the loops, 
 the one on the loops' left (their orientation, :mod:`houghcore.model.loops`).
 :mod:`houghcore.model.trimmed` triangulates inside the loops in these charts.
 """
+
 from __future__ import annotations
 
 import math
@@ -66,15 +67,14 @@ def _axial(points, origin, axis):
 def _plane_chart(p, probe) -> Chart:
     u, v = plane_basis(p.normal)
     c = p.offset * p.normal
-    return Chart(p, lambda x: np.stack([(x - c) @ u, (x - c) @ v], 1),
-                 lambda w: c + w[:, :1] * u + w[:, 1:] * v, probe)
+    return Chart(p, lambda x: np.stack([(x - c) @ u, (x - c) @ v], 1), lambda w: c + w[:, :1] * u + w[:, 1:] * v, probe)
 
 
 def _cylinder_chart(p, probe, loops) -> Chart:
     a, o = p.axis, p.axis_point
     h = np.concatenate([(lp - o) @ a for lp in loops])
     hm = 0.5 * float(h.min() + h.max())
-    r = p.radius * max(1.0, float(h.max() - h.min()) / (p.radius * CHART_SPAN))   # a long part: not conformal
+    r = p.radius * max(1.0, float(h.max() - h.min()) / (p.radius * CHART_SPAN))  # a long part: not conformal
 
     def fwd(x):
         ang, h, _, _ = _axial(x, o, a)
@@ -95,7 +95,7 @@ def _cone_chart(p, probe, loops) -> Chart:
     s = np.concatenate([(lp - o) @ a for lp in loops]) / c_al
     sref = float(np.sqrt(max(s.min(), 1e-12 * s.max()) * s.max())) if s.max() > 0 else 1.0
     span = math.log(max(s.max(), 1e-300) / max(s.min(), 1e-12 * s.max(), 1e-300))
-    k = min(1.0 / s_al, CHART_SPAN / span) if span > 0 else 1.0 / s_al   # a slender cone: not conformal
+    k = min(1.0 / s_al, CHART_SPAN / span) if span > 0 else 1.0 / s_al  # a slender cone: not conformal
 
     def fwd(x):
         ang, t, _, _ = _axial(x, o, a)
@@ -183,19 +183,22 @@ def chart(p, loops) -> Chart:
         # loop's own direction (a sphere with holes: the pole in one of them), either sign.
         pts = np.concatenate(loops) - p.center
         unit = pts / np.maximum(np.linalg.norm(pts, axis=1, keepdims=True), 1e-300)
-        dirs = [pts.mean(axis=0), np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)[2][-1],
-                outward(p, probe[None])[0]] + [(lp - p.center).mean(axis=0) for lp in loops]
+        dirs = [
+            pts.mean(axis=0),
+            np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)[2][-1],
+            outward(p, probe[None])[0],
+        ] + [(lp - p.center).mean(axis=0) for lp in loops]
         best, clearance = None, -np.inf
         for d in dirs:
             if not np.linalg.norm(d) > 1e-9 * p.radius:
                 continue
             for cand in (d / np.linalg.norm(d), -d / np.linalg.norm(d)):
-                with np.errstate(divide="ignore", invalid="ignore"):   # a loop point at the pole
+                with np.errstate(divide="ignore", invalid="ignore"):  # a loop point at the pole
                     ch = _sphere_chart(p, probe, cand)
                     area = sum(signed_area(ch.forward(lp)) for lp in loops)
                 if not (np.isfinite(area) and area > 0):
                     continue
-                gap = float(np.min(1 + unit @ cand))       # 0 where a loop point is at the pole
+                gap = float(np.min(1 + unit @ cand))  # 0 where a loop point is at the pole
                 if gap > clearance:
                     best, clearance = ch, gap
         if best is not None:
@@ -225,7 +228,9 @@ def curvature_radius(p, loops) -> float:
         return p.minor_radius
     if k == "cone":
         t = np.concatenate([(lp - p.apex) @ p.axis for lp in loops]) if loops else np.array([p.t1])
-        return max(float(np.max(t)) * math.tan(p.half_angle) * 0.25, float(np.min(np.maximum(t, 0))) * math.tan(p.half_angle))
+        return max(
+            float(np.max(t)) * math.tan(p.half_angle) * 0.25, float(np.min(np.maximum(t, 0))) * math.tan(p.half_angle)
+        )
     return math.inf
 
 

@@ -9,6 +9,7 @@ welds everything by exact position, so the loops' vertices (written once, as ``v
 as the same coordinates in every loop that has them) join the pieces edge to edge: the
 result is watertight wherever the input was.
 """
+
 from __future__ import annotations
 
 import math
@@ -84,7 +85,7 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
     verts: list[list[float]] = []
     faces: list[list[int]] = []
     prims = []
-    loops: list[list[list[list[float] | int]]] = []             # per primitive, per loop: xyz or a vertex index
+    loops: list[list[list[list[float] | int]]] = []  # per primitive, per loop: xyz or a vertex index
     refs: list[int] = []
     ended = False
     for no, raw in enumerate(text.splitlines(), 1):
@@ -121,8 +122,10 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
                     raise ValueError("a #loop before any primitive")
                 n = int(parts[1]) if len(parts) > 1 else -1
                 if n < 3 or len(parts) != n + 2:
-                    raise ValueError(f"a #loop record needs a count of at least 3 and that many vertices, "
-                                     f"got {len(parts) - 2} for {parts[1] if len(parts) > 1 else 'none'}")
+                    raise ValueError(
+                        f"a #loop record needs a count of at least 3 and that many vertices, "
+                        f"got {len(parts) - 2} for {parts[1] if len(parts) > 1 else 'none'}"
+                    )
                 pts: list[list[float] | int] = []
                 for t in parts[2:]:
                     if "," in t:
@@ -139,9 +142,7 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
                 refs.append(no)
             elif tag == "#end":
                 ended = True
-            elif tag.startswith("#") and tag != "#" and verts:
-                raise ValueError(f"unknown record {tag[:40]}")
-            elif not tag.startswith("#"):
+            elif tag.startswith("#") and tag != "#" and verts or not tag.startswith("#"):
                 raise ValueError(f"unknown record {tag[:40]}")
         except ValueError as exc:
             raise MeshError(path, f"line {no}: {exc}") from None
@@ -150,8 +151,9 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
     if not faces and not prims:
         raise MeshError(path, "nothing to decode: no faces and no primitives")
     v = np.array(verts, np.float64).reshape(-1, 3)
-    coords = tuple(tuple(np.array([v[t] if isinstance(t, int) else t for t in lp], np.float64) for lp in pl)
-                   for pl in loops)
+    coords = tuple(
+        tuple(np.array([v[t] if isinstance(t, int) else t for t in lp], np.float64) for lp in pl) for pl in loops
+    )
     kept = tuple(replace(p, outline=c[0]) if isinstance(p, Plane) and c else p for p, c in zip(prims, coords))
     return Encoded(v, np.array(faces, np.int64).reshape(-1, 3), kept, coords)
 
@@ -178,8 +180,9 @@ def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Poin
         n += len(pv)
     v = np.concatenate(vs)
     if not np.isfinite(v).all():
-        raise ValueError("a primitive's tessellation left its chart (loops too far from it, or a part too long "
-                         "for its radius)")
+        raise ValueError(
+            "a primitive's tessellation left its chart (loops too far from it, or a part too long for its radius)"
+        )
     f = np.concatenate(fs).astype(np.int64)
     owner = np.concatenate(owners)
     v, inv = np.unique(v, axis=0, return_inverse=True)
@@ -232,10 +235,11 @@ def write_decoded(path, vertices, faces) -> int:
 
     ext = Path(path).suffix.lower()
     if ext not in DECODE_FORMATS:
-        raise ValueError(f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, "
-                         f"got {ext or 'no extension'!r}")
+        raise ValueError(
+            f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, got {ext or 'no extension'!r}"
+        )
     data = trimesh.Trimesh(vertices, faces, process=False).export(file_type=ext[1:])
-    assert not isinstance(data, dict)                    # only file_type="dict" exports a dict
+    assert not isinstance(data, dict)  # only file_type="dict" exports a dict
     return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
 
 
@@ -261,21 +265,37 @@ def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
 
     ensure_not_input(out, path)
     if Path(out).suffix.lower() not in DECODE_FORMATS:
-        raise ValueError(f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, "
-                         f"got {Path(out).name!r}")
+        raise ValueError(
+            f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, got {Path(out).name!r}"
+        )
     import shapely.errors
 
     enc = read_simplified(path)
     try:
-        with np.errstate(all="ignore"):                  # a damaged loop's overflow is the error below
+        with np.errstate(all="ignore"):  # a damaged loop's overflow is the error below
             v, f = rebuild(enc, segments=segments)
-    except (ValueError, ArithmeticError, RuntimeError, shapely.errors.ShapelyError) as exc:   # RuntimeError: Qhull
+    except (ValueError, ArithmeticError, RuntimeError, shapely.errors.ShapelyError) as exc:  # RuntimeError: Qhull
         raise MeshError(path, f"cannot rebuild the primitives: {exc}") from None
     n = write_decoded(out, v, f)
     tight = bool(trimesh.Trimesh(v, f, process=False).is_watertight)
-    return {"output": str(out), "vertices": len(v), "faces": len(f), "primitives": len(enc.primitives),
-            "watertight": tight, "bytes": n}
+    return {
+        "output": str(out),
+        "vertices": len(v),
+        "faces": len(f),
+        "primitives": len(enc.primitives),
+        "watertight": tight,
+        "bytes": n,
+    }
 
 
-__all__ = ["DECODE_FORMATS", "DEFAULT_SEGMENTS", "Encoded", "decode", "decoded_model", "parse_simplified",
-           "read_simplified", "rebuild", "write_decoded"]
+__all__ = [
+    "DECODE_FORMATS",
+    "DEFAULT_SEGMENTS",
+    "Encoded",
+    "decode",
+    "decoded_model",
+    "parse_simplified",
+    "read_simplified",
+    "rebuild",
+    "write_decoded",
+]

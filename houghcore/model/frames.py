@@ -1,5 +1,6 @@
 """Array helpers of the primitives: frozen (read-only, checked) arrays and face lists, orthonormal
 bases across a normal, axial coordinates, and the faces between rings of vertices."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -74,4 +75,6 @@ def ring_mesh(rings: Float, sections: int, closed_rows: bool = False) -> Int:
     j = np.arange(sections)[None, :]
     a, b = i * sections + j, i * sections + (j + 1) % sections
     c, d = ((i + 1) % n) * sections + (j + 1) % sections, ((i + 1) % n) * sections + j
-    return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]).astype(np.int64)
+    return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]).astype(
+        np.int64
+    )

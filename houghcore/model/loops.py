@@ -14,6 +14,7 @@ each ``i`` a 1-based ``v`` line, like ``f``: a loop vertex no kept face uses is 
 as a ``v`` line (once, however many loops share it). A reader also takes a token ``x,y,z``
 as a vertex of the loop's own.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -88,7 +89,7 @@ def outward(prim, points) -> Float:
         rn = radial / np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
         return np.cos(prim.half_angle) * rn - np.sin(prim.half_angle) * prim.axis
     rn = radial / np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    return d - prim.major_radius * rn                 # torus: from the tube's centre circle
+    return d - prim.major_radius * rn  # torus: from the tube's centre circle
 
 
 def primitive_loops(prim, vertices, faces) -> list:
@@ -133,11 +134,18 @@ def loop_records(loops, written) -> str:
 
 def loop_frame_bytes(loops) -> int:
     """Bytes of the ``#loop`` records of ``loops`` other than their tokens."""
-    return sum(7 + len(str(len(lp))) + len(lp) for lp in loops)   # "#loop", " n", " " per token, "\n"
+    return sum(7 + len(str(len(lp))) + len(lp) for lp in loops)  # "#loop", " n", " " per token, "\n"
 
 
 #: The record that ends a simplified OBJ holding primitives (a file cut short has none).
 END_RECORD = "#end\n"
 
-__all__ = ["END_RECORD", "boundary_loops", "loop_frame_bytes", "loop_records", "outward",
-           "primitive_line", "primitive_loops"]
+__all__ = [
+    "END_RECORD",
+    "boundary_loops",
+    "loop_frame_bytes",
+    "loop_records",
+    "outward",
+    "primitive_line",
+    "primitive_loops",
+]

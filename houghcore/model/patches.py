@@ -17,11 +17,13 @@ uses them for the two-sided error.
 of face points onto its surface with the area scaling, uniform samples of its whole
 surface, and its feature points.
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 
@@ -95,14 +97,14 @@ def _project_sphere(prim, q: Points, normals: Points) -> tuple[Points, Float]:
     p = np.full_like(q, np.nan)
     p[ok] = prim.center + rel[ok] * (prim.radius / dist[ok])[:, None]
     jac = np.zeros(len(q))
-    jac[ok] = prim.radius ** 2 * np.abs(np.einsum("ij,ij->i", normals[ok], rel[ok])) / dist[ok] ** 3
+    jac[ok] = prim.radius**2 * np.abs(np.einsum("ij,ij->i", normals[ok], rel[ok])) / dist[ok] ** 3
     return p, jac
 
 
 def _full_sphere(prim, n: int, rng) -> tuple[Points, Float]:
     d = rng.normal(size=(n, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    return prim.center + prim.radius * d, np.full(n, 4 * math.pi * prim.radius ** 2 / n)
+    return prim.center + prim.radius * d, np.full(n, 4 * math.pi * prim.radius**2 / n)
 
 
 def _sphere_feet(prim, t: Float) -> Points:
@@ -192,13 +194,13 @@ def _full_cone(prim, n: int, rng) -> tuple[Points, Float]:
     """Area-uniform on the frustum: slant distance with density proportional to it."""
     c, s = math.cos(prim.half_angle), math.sin(prim.half_angle)
     s0, s1 = prim.t0 / c, prim.t1 / c
-    slant = np.sqrt(s0 ** 2 + rng.random(n) * (s1 ** 2 - s0 ** 2))
+    slant = np.sqrt(s0**2 + rng.random(n) * (s1**2 - s0**2))
     phi = 2 * math.pi * rng.random(n)
     e = np.eye(3)[np.argmin(np.abs(prim.axis))]
     u = np.cross(prim.axis, e)
     u /= np.linalg.norm(u)
     ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * np.cross(prim.axis, u)
-    area = math.pi * s * (s1 ** 2 - s0 ** 2)
+    area = math.pi * s * (s1**2 - s0**2)
     return prim.apex + (slant * c)[:, None] * prim.axis + (slant * s)[:, None] * ring, np.full(n, area / n)
 
 
@@ -239,7 +241,7 @@ def _full_torus(prim, n: int, rng) -> tuple[Points, Float]:
     u /= np.linalg.norm(u)
     ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * np.cross(prim.axis, u)
     pts = prim.center + (big + small * np.cos(v))[:, None] * ring + (small * np.sin(v))[:, None] * prim.axis
-    return pts, np.full(n, 4 * math.pi ** 2 * big * small / n)
+    return pts, np.full(n, 4 * math.pi**2 * big * small / n)
 
 
 #: Barycentric grid (step 1/8) searched for a face's farthest point from a curved surface.
@@ -256,11 +258,13 @@ def _farthest_feet(prim, t: Float) -> Points:
     return pts[np.arange(len(t)), d.argmax(axis=1)]
 
 
-_KINDS = {"sphere": _Kind(_project_sphere, _full_sphere, _sphere_feet),
-          "cylinder": _Kind(_project_cylinder, _full_cylinder, _cylinder_feet),
-          "plane": _Kind(_project_plane, _full_plane, _no_features),
-          "cone": _Kind(_project_cone, _full_cone, _farthest_feet),
-          "torus": _Kind(_project_torus, _full_torus, _farthest_feet)}
+_KINDS = {
+    "sphere": _Kind(_project_sphere, _full_sphere, _sphere_feet),
+    "cylinder": _Kind(_project_cylinder, _full_cylinder, _cylinder_feet),
+    "plane": _Kind(_project_plane, _full_plane, _no_features),
+    "cone": _Kind(_project_cone, _full_cone, _farthest_feet),
+    "torus": _Kind(_project_torus, _full_torus, _farthest_feet),
+}
 
 
 def surface_kind(prim) -> _Kind:

@@ -6,6 +6,7 @@ OBJ comment line (``#sphere cx cy cz r``, ``#cylinder px py pz dx dy dz r h0 h1`
 ``#torus cx cy cz dx dy dz R r``; read back by :mod:`houghcore.model.text`) and how it is
 tessellated for a preview.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -102,7 +103,6 @@ class Sphere(_Record):
         return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
 
 
-
 @dataclass(frozen=True)
 class Cylinder(_Record):
     """A finite open cylinder (the lateral surface only, no caps) substituted for mesh faces.
@@ -149,8 +149,14 @@ class Cylinder(_Record):
             raise ValueError(f"a cylinder needs a positive radius, got {self.radius}")
         if not (np.isfinite(h0) and np.isfinite(h1) and h0 <= h1):
             raise ValueError(f"a cylinder needs finite heights h0 <= h1, got {h0}, {h1}")
-        for name, value in (("axis_point", p), ("axis", a), ("radius", r), ("h0", h0), ("h1", h1),
-                            ("faces", frozen_faces(self.faces))):
+        for name, value in (
+            ("axis_point", p),
+            ("axis", a),
+            ("radius", r),
+            ("h0", h0),
+            ("h1", h1),
+            ("faces", frozen_faces(self.faces)),
+        ):
             object.__setattr__(self, name, value)
 
     @property
@@ -162,16 +168,22 @@ class Cylinder(_Record):
         return (*self.axis_point, *self.axis, self.radius, self.h0, self.h1)
 
     def fields(self) -> dict:
-        return {"axis_point": _vector(self.axis_point), "axis": _vector(self.axis), "radius": self.radius,
-                "h0": self.h0, "h1": self.h1}
+        return {
+            "axis_point": _vector(self.axis_point),
+            "axis": _vector(self.axis),
+            "radius": self.radius,
+            "h0": self.h0,
+            "h1": self.h1,
+        }
 
     def tessellate(self, sections: int = 32) -> tuple[Float, Int]:
         """Vertices and faces of the open lateral surface (``sections`` quads, two triangles each)."""
         u, v = plane_basis(self.axis)
         phi = 2 * np.pi * np.arange(sections) / sections
         ring = self.radius * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
-        verts = np.concatenate([self.axis_point + self.h0 * self.axis + ring,
-                                self.axis_point + self.h1 * self.axis + ring])
+        verts = np.concatenate(
+            [self.axis_point + self.h0 * self.axis + ring, self.axis_point + self.h1 * self.axis + ring]
+        )
         i = np.arange(sections)
         j = (i + 1) % sections
         faces = np.concatenate([np.stack([i, j, sections + j], 1), np.stack([i, sections + j, sections + i], 1)])
@@ -280,8 +292,8 @@ class Plane(_Record):
         poly = np.stack([self.outline @ u, self.outline @ v], axis=-1)
         a, b = poly, np.roll(poly, -1, axis=0)
         out = np.empty(len(q))
-        for s in range(0, len(q), 4096):                      # (points x edges) in chunks
-            x = q[s:s + 4096, None, :]
+        for s in range(0, len(q), 4096):  # (points x edges) in chunks
+            x = q[s : s + 4096, None, :]
             ab = b - a
             t = np.clip(np.einsum("pej,ej->pe", x - a, ab) / np.maximum((ab * ab).sum(1), 1e-300), 0, 1)
             edge = np.sqrt(((x - (a + t[..., None] * ab)) ** 2).sum(-1)).min(axis=1)
@@ -289,7 +301,7 @@ class Plane(_Record):
             cross = (ya > x[..., 1]) != (yb > x[..., 1])
             xint = a[:, 0] + (x[..., 1] - ya) * (b[:, 0] - a[:, 0]) / np.where(yb == ya, 1.0, yb - ya)
             inside = (np.sum(cross & (x[..., 0] < xint), axis=1) % 2) == 1
-            out[s:s + 4096] = np.where(inside, 0.0, edge)
+            out[s : s + 4096] = np.where(inside, 0.0, edge)
         return np.hypot(h.reshape(-1), out).reshape(h.shape)
 
 
@@ -331,8 +343,14 @@ class Cone(_Record):
             raise ValueError(f"a cone needs a half-angle in (0, pi/2) radians, got {self.half_angle}")
         if not (np.isfinite(t0) and np.isfinite(t1) and 0 <= t0 <= t1):
             raise ValueError(f"a cone needs finite heights 0 <= t0 <= t1, got {t0}, {t1}")
-        for name, value in (("apex", p), ("axis", a), ("half_angle", alpha), ("t0", t0), ("t1", t1),
-                            ("faces", frozen_faces(self.faces))):
+        for name, value in (
+            ("apex", p),
+            ("axis", a),
+            ("half_angle", alpha),
+            ("t0", t0),
+            ("t1", t1),
+            ("faces", frozen_faces(self.faces)),
+        ):
             object.__setattr__(self, name, value)
 
     def radius_at(self, t) -> Float:
@@ -344,8 +362,13 @@ class Cone(_Record):
         return (*self.apex, *self.axis, self.half_angle, self.t0, self.t1)
 
     def fields(self) -> dict:
-        return {"apex": _vector(self.apex), "axis_direction": _vector(self.axis), "half_angle": self.half_angle,
-                "t0": self.t0, "t1": self.t1}
+        return {
+            "apex": _vector(self.apex),
+            "axis_direction": _vector(self.axis),
+            "half_angle": self.half_angle,
+            "t0": self.t0,
+            "t1": self.t1,
+        }
 
     def tessellate(self, sections: int = 32, rings: int = 4) -> tuple[Float, Int]:
         """Vertices and faces of the open lateral surface between ``t0`` and ``t1``."""
@@ -360,7 +383,7 @@ class Cone(_Record):
         """Unsigned distance from points to the finite open surface (rims included)."""
         t, rho = axial(points, self.apex, self.axis)
         c, s = np.cos(self.half_angle), np.sin(self.half_angle)
-        along = np.clip(t * c + rho * s, self.t0 / c, self.t1 / c)     # slant distance of the foot
+        along = np.clip(t * c + rho * s, self.t0 / c, self.t1 / c)  # slant distance of the foot
         return np.hypot(t - along * c, rho - along * s)
 
 
@@ -402,8 +425,13 @@ class Torus(_Record):
         big, small = float(self.major_radius), float(self.minor_radius)
         if not (np.isfinite(big) and big > 0 and np.isfinite(small) and small > 0):
             raise ValueError(f"a torus needs positive radii, got {self.major_radius}, {self.minor_radius}")
-        for name, value in (("center", c), ("axis", a), ("major_radius", big), ("minor_radius", small),
-                            ("faces", frozen_faces(self.faces))):
+        for name, value in (
+            ("center", c),
+            ("axis", a),
+            ("major_radius", big),
+            ("minor_radius", small),
+            ("faces", frozen_faces(self.faces)),
+        ):
             object.__setattr__(self, name, value)
 
     def numbers(self) -> tuple:
@@ -411,8 +439,12 @@ class Torus(_Record):
         return (*self.center, *self.axis, self.major_radius, self.minor_radius)
 
     def fields(self) -> dict:
-        return {"center": _vector(self.center), "axis_direction": _vector(self.axis),
-                "major_radius": self.major_radius, "minor_radius": self.minor_radius}
+        return {
+            "center": _vector(self.center),
+            "axis_direction": _vector(self.axis),
+            "major_radius": self.major_radius,
+            "minor_radius": self.minor_radius,
+        }
 
     def tessellate(self, sections: int = 48, tube: int = 16) -> tuple[Float, Int]:
         """Vertices and faces of the closed surface (``sections`` around the axis, ``tube``
@@ -421,8 +453,14 @@ class Torus(_Record):
         phi = 2 * np.pi * np.arange(sections) / sections
         e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
         psi = 2 * np.pi * np.arange(tube) / tube
-        verts = np.concatenate([self.center + (self.major_radius + self.minor_radius * np.cos(q)) * e
-                                + self.minor_radius * np.sin(q) * self.axis for q in psi])
+        verts = np.concatenate(
+            [
+                self.center
+                + (self.major_radius + self.minor_radius * np.cos(q)) * e
+                + self.minor_radius * np.sin(q) * self.axis
+                for q in psi
+            ]
+        )
         return verts, ring_mesh(psi, sections, closed_rows=True)
 
     def distance(self, points) -> Float:

@@ -1,4 +1,5 @@
 """Substitution: remove the faces primitives replace, drop unused vertices, keep the order."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -43,8 +44,16 @@ class Simplified:
     face_file_normals: Faces | None = None
 
 
-def substitute(vertices: Points, faces: Faces, primitives=(), *, texcoords=None, face_texcoords=None,
-               file_normals=None, face_file_normals=None) -> Simplified:
+def substitute(
+    vertices: Points,
+    faces: Faces,
+    primitives=(),
+    *,
+    texcoords=None,
+    face_texcoords=None,
+    file_normals=None,
+    face_file_normals=None,
+) -> Simplified:
     """Remove every face a primitive replaces; vertices no remaining face uses go too.
 
     Everything else keeps its relative order, so the output is a sub-sequence of the input.
@@ -78,8 +87,10 @@ def substitute(vertices: Points, faces: Faces, primitives=(), *, texcoords=None,
     kept_faces = np.flatnonzero(~remove)
     kept_vertices, kf = _compacted(len(v), f[kept_faces])
     corners = {}
-    for name, values, index in (("texcoords", texcoords, face_texcoords),
-                                ("file_normals", file_normals, face_file_normals)):
+    for name, values, index in (
+        ("texcoords", texcoords, face_texcoords),
+        ("file_normals", file_normals, face_file_normals),
+    ):
         if values is None and index is None:
             continue
         if values is None or index is None:

@@ -1,5 +1,6 @@
 """The text form of the primitives read back: one OBJ comment line each (``#sphere``, ``#cylinder``,
 ``#plane``, ``#cone``, ``#torus``; :mod:`houghcore.model.primitives` writes them)."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -10,6 +10,7 @@ Delaunay triangulation of the loops (it adds no point) refined by bisecting inte
 a plane is the constrained triangulation alone. The region is the inside of the loops by the
 even-odd rule.
 """
+
 from __future__ import annotations
 
 import math
@@ -64,7 +65,7 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
     for lp in loops:
         w = ch.forward(lp)
         ids = []
-        for q, wq in zip(lp, w):
+        for q in lp:
             key = tuple(q.tolist())
             if key not in index:
                 index[key] = len(pts3)
@@ -111,6 +112,7 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
 
 def _surface_points(p, loops, target: float) -> Points:
     """Points on the primitive about ``target`` apart, over the part of it the loops span."""
+
     def rings(radii, heights, origin, axis):
         u, v = plane_basis(axis)
         out = []
@@ -140,8 +142,11 @@ def _surface_points(p, loops, target: float) -> Points:
             rad = p.major_radius + p.minor_radius * math.cos(q)
             n = max(3, math.ceil(2 * math.pi * rad / target))
             phi = 2 * np.pi * np.arange(n) / n
-            out.append(p.center + p.minor_radius * math.sin(q) * p.axis
-                       + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))
+            out.append(
+                p.center
+                + p.minor_radius * math.sin(q) * p.axis
+                + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
+            )
         return np.concatenate(out)
     return np.zeros((0, 3))
 
@@ -162,7 +167,7 @@ def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4):
     near = cKDTree((P[a][None] * (1 - t) + P[b][None] * t).reshape(-1, 3))
     S = S[near.query(S)[0] > 0.5 * target]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        Ws = ch.forward(S)                                  # a sphere's pole goes to infinity
+        Ws = ch.forward(S)  # a sphere's pole goes to infinity
     fine = np.isfinite(Ws).all(axis=1)
     S, Ws = S[fine], Ws[fine]
     inside = shapely.contains_xy(geom, Ws[:, 0], Ws[:, 1])
@@ -217,7 +222,7 @@ def _refine(W, P, F, boundary: set, target: float, lift):
         wm = 0.5 * (W[uniq[split, 0]] + W[uniq[split, 1]])
         W = np.concatenate([W, wm])
         P = np.concatenate([P, lift(wm)])
-        m = mid[inv].reshape(3, -1).T                     # midpoint of edges (01, 12, 20) or -1
+        m = mid[inv].reshape(3, -1).T  # midpoint of edges (01, 12, 20) or -1
         F = _split(F, m)
     return W, P, F
 
@@ -227,7 +232,7 @@ def _split(F, m) -> Faces:
     out = []
     s = (m >= 0).sum(1)
     out.append(F[s == 0])
-    for r in range(3):                                    # rotate so the pattern is canonical
+    for r in range(3):  # rotate so the pattern is canonical
         Fr, mr = np.roll(F, -r, axis=1), np.roll(m, -r, axis=1)
         a, b, c = Fr[:, 0], Fr[:, 1], Fr[:, 2]
         m0, m1, m2 = mr[:, 0], mr[:, 1], mr[:, 2]

@@ -1,6 +1,7 @@
 """Machined parts and scenes built of the shapes: chamfered, filleted and partial cylinders, plates
 with holes and countersinks, pocket grids, filleted blocks, the demo figure, terrains and
 scan-like meshes of any size."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -26,16 +27,16 @@ from houghcore.synthetic._shapes import (
 def demo_figure() -> Scene:
     """The built-in demo: a toy figure of spheres, cylinders and boxes (head, body, limbs)."""
     return combine(
-        icosphere((0, 0, 3.2), 0.8, 4),                           # head
-        cylinder((0, 0, 1.6), 0.6, 1.8, 48),                      # body
+        icosphere((0, 0, 3.2), 0.8, 4),  # head
+        cylinder((0, 0, 1.6), 0.6, 1.8, 48),  # body
         sphere_cap((0, 0, 0.7), 0.6, 4, min_z=-0.05, axis=(0, 0, -1)),  # belly
-        cylinder((-1.05, 0, 1.9), 0.22, 1.6, 32, axis=(1, 0, 0.6)),     # arms
+        cylinder((-1.05, 0, 1.9), 0.22, 1.6, 32, axis=(1, 0, 0.6)),  # arms
         cylinder((1.05, 0, 1.9), 0.22, 1.6, 32, axis=(-1, 0, 0.6)),
-        icosphere((-1.75, 0, 1.45), 0.3, 3),                      # hands
+        icosphere((-1.75, 0, 1.45), 0.3, 3),  # hands
         icosphere((1.75, 0, 1.45), 0.3, 3),
-        box((-0.35, 0, -0.6), (0.35, 0.5, 1.2), 3),               # legs
+        box((-0.35, 0, -0.6), (0.35, 0.5, 1.2), 3),  # legs
         box((0.35, 0, -0.6), (0.35, 0.5, 1.2), 3),
-        box((0, 0, -1.3), (2.4, 1.4, 0.2), 3),                    # plinth
+        box((0, 0, -1.3), (2.4, 1.4, 0.2), 3),  # plinth
     )
 
 
@@ -46,8 +47,12 @@ def terrain(n_faces: int, *, size=10.0, amplitude=0.4, rng=0) -> Part:
     k = max(int(np.sqrt(n_faces / 2.0)), 1)
     x = np.linspace(-size / 2, size / 2, k + 1)
     gx, gy = np.meshgrid(x, x, indexing="ij")
-    waves = sum(rng.uniform(0.3, 1.0) * np.sin(rng.uniform(0.3, 1.5) * gx + rng.uniform(0, 6))
-                * np.cos(rng.uniform(0.3, 1.5) * gy + rng.uniform(0, 6)) for _ in range(4))
+    waves = sum(
+        rng.uniform(0.3, 1.0)
+        * np.sin(rng.uniform(0.3, 1.5) * gx + rng.uniform(0, 6))
+        * np.cos(rng.uniform(0.3, 1.5) * gy + rng.uniform(0, 6))
+        for _ in range(4)
+    )
     z = amplitude * waves / 4.0
     verts = np.column_stack([gx.ravel(), gy.ravel(), z.ravel()])
     return Part(verts, grid_faces(k + 1, k + 1, closed=False), "terrain")
@@ -59,32 +64,32 @@ def scan(n_faces: int, *, noise=2e-3, rng=0) -> Scene:
     sphere with its thin pole triangles) and a box, with vertex noise of ``noise`` times
     the sphere radius. Ground truth: the sphere at (0, 0, 2.5), radius 1.5."""
     third = max(n_faces // 3, 8)
-    rows = max(int(np.sqrt(third / 8.0)), 4)                     # about 8 rows^2 faces
+    rows = max(int(np.sqrt(third / 8.0)), 4)  # about 8 rows^2 faces
     ball = uv_sphere((0.0, 0.0, 2.5), 1.5, (rows, 2 * rows))
     block = box((3.0, 3.0, 1.0), (1.5, 1.5, 1.5), subdivisions=max(int(np.log(third / 12.0) / np.log(4.0)), 0))
-    ground = terrain(max(n_faces - len(ball.faces) - len(block.faces), 2), rng=rng)   # the rest
+    ground = terrain(max(n_faces - len(ball.faces) - len(block.faces), 2), rng=rng)  # the rest
     parts = [ground, ball, block]
     scene = combine(*parts)
     return add_noise(scene, noise * 1.5, rng=rng) if noise else scene
 
 
-def chamfered_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, chamfer=0.1, sections=48, rings=8,
-                       axis=(0, 0, 1)):
+def chamfered_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, chamfer=0.1, sections=48, rings=8, axis=(0, 0, 1)):
     """``(wall, chamfer cone, top cap, bottom cap)``: a cylinder whose top edge is chamfered at
     45 degrees by ``chamfer`` (weld to close it); the cone's apex is on the axis above."""
     a, _, _ = axis_frame(axis)
     c = np.asarray(center, float)
     wall = open_cylinder(c - a * chamfer / 2, radius, height - chamfer, sections, rings, a)
     top_z = height / 2
-    apex = c + a * (top_z - chamfer + radius)            # 45 degrees: apex at radius above the ring
+    apex = c + a * (top_z - chamfer + radius)  # 45 degrees: apex at radius above the ring
     ring = cone(apex, 45.0, radius - chamfer, radius, sections, 2, -a)
     top = disk(c + a * top_z, radius - chamfer, sections, 3, a)
     bottom = disk(c - a * top_z, radius, sections, 3, -a)
     return wall, ring, top, bottom
 
 
-def filleted_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, fillet=0.15, sections=48, rings=8, tube=6,
-                      axis=(0, 0, 1)):
+def filleted_cylinder(
+    center=(0, 0, 0), radius=0.5, height=2.0, fillet=0.15, sections=48, rings=8, tube=6, axis=(0, 0, 1)
+):
     """``(wall, fillet torus band, top cap, bottom cap)``: a cylinder whose top edge is rounded
     by a quarter torus of tube radius ``fillet`` (``R = radius - fillet``; weld to close it)."""
     a, _, _ = axis_frame(axis)
@@ -96,17 +101,32 @@ def filleted_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, fillet=0.15, sec
     return wall, band, top, bottom
 
 
-def arc_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, arc=(0.0, 90.0), sections=12, rings=4, axis=(0, 0, 1),
-                 *, inward: bool = False) -> Part:
+def arc_cylinder(
+    center=(0, 0, 0),
+    radius=0.5,
+    height=2.0,
+    arc=(0.0, 90.0),
+    sections=12,
+    rings=4,
+    axis=(0, 0, 1),
+    *,
+    inward: bool = False,
+) -> Part:
     """A partial lateral surface (a fillet along a straight edge): the angles ``arc`` (degrees,
     about ``axis`` from the frame's first direction) of a cylinder, ``sections`` quads round."""
     a, u, v = axis_frame(axis)
     c = np.asarray(center, float)
     phi = np.radians(np.linspace(arc[0], arc[1], sections + 1))
-    verts = np.concatenate([ring_points(c, a, u, v, radius, h, phi)
-                            for h in np.linspace(-height / 2, height / 2, rings + 1)])
-    return Part(verts, grid_faces(rings + 1, sections + 1, closed=False, flip=inward), "cylinder",
-                tuple(map(float, c)), float(radius))
+    verts = np.concatenate(
+        [ring_points(c, a, u, v, radius, h, phi) for h in np.linspace(-height / 2, height / 2, rings + 1)]
+    )
+    return Part(
+        verts,
+        grid_faces(rings + 1, sections + 1, closed=False, flip=inward),
+        "cylinder",
+        tuple(map(float, c)),
+        float(radius),
+    )
 
 
 def plate_with_holes(holes, size=(2.0, 1.5), thickness=0.1, sections=32, divisions=(16, 12)):
@@ -115,8 +135,10 @@ def plate_with_holes(holes, size=(2.0, 1.5), thickness=0.1, sections=32, divisio
     ``z``. The sheets are not cut (their normals are along the axis, off every bore's band)."""
     w, d = size
     t = thickness
-    walls = [plane_sheet((0, 0, t / 2), size, divisions, (0, 0, 1)),
-             plane_sheet((0, 0, -t / 2), size, divisions, (0, 0, -1))]
+    walls = [
+        plane_sheet((0, 0, t / 2), size, divisions, (0, 0, 1)),
+        plane_sheet((0, 0, -t / 2), size, divisions, (0, 0, -1)),
+    ]
     for sign in (-1, 1):
         walls.append(plane_sheet((sign * w / 2, 0, 0), (d, t), (divisions[1], 1), (sign, 0, 0)))
         walls.append(plane_sheet((0, sign * d / 2, 0), (w, t), (divisions[0], 1), (0, sign, 0)))
@@ -135,8 +157,7 @@ def countersunk_plate(holes, thickness=0.1, sections=32, angle=45.0, divisions=(
     k = np.tan(np.radians(angle))
     for x, y, r in holes:
         apex = (x, y, t / 2 - 2 * r / k)
-        parts.append(cone(apex=apex, half_angle=angle, t0=r / k, t1=2 * r / k, sections=sections, rings=1,
-                          inward=True))
+        parts.append(cone(apex=apex, half_angle=angle, t0=r / k, t1=2 * r / k, sections=sections, rings=1, inward=True))
         cones.append((np.array(apex, float), float(np.radians(angle))))
     return tuple(parts), cones
 
@@ -164,10 +185,12 @@ def pocket_grid(shape=(3, 3), pitch=0.8, size=(0.6, 0.5), depth=0.1, fillet=0.08
             cx, cy = (i - (nx - 1) / 2) * pitch, (j - (ny - 1) / 2) * pitch
             parts.append(plane_sheet((cx, cy, -depth), size, (2, 2), (0, 0, 1)))
             for sign in (-1, 1):
-                parts.append(plane_sheet((cx + sign * hx, cy, -depth / 2), (2 * (hy - r), depth), (1, 1),
-                                         (-sign, 0, 0)))
-                parts.append(plane_sheet((cx, cy + sign * hy, -depth / 2), (2 * (hx - r), depth), (1, 1),
-                                         (0, -sign, 0)))
+                parts.append(
+                    plane_sheet((cx + sign * hx, cy, -depth / 2), (2 * (hy - r), depth), (1, 1), (-sign, 0, 0))
+                )
+                parts.append(
+                    plane_sheet((cx, cy + sign * hy, -depth / 2), (2 * (hx - r), depth), (1, 1), (0, -sign, 0))
+                )
             for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
                 corner = np.array([cx + sx * (hx - r), cy + sy * (hy - r), -depth / 2])
                 start = float(np.degrees(np.arctan2(np.array([sx, 0, 0]) @ v, np.array([sx, 0, 0]) @ u)))
@@ -184,8 +207,10 @@ def filleted_block(extents=(1.0, 0.8, 0.5), fillet=0.1, sections=8, rings=4):
     sheets (rectangles; their normals are along the fillets' axis)."""
     ex, ey, ez = extents
     fx, fy = ex / 2 - fillet, ey / 2 - fillet
-    parts = [plane_sheet((0, 0, ez / 2), (ex, ey), (8, 8), (0, 0, 1)),
-             plane_sheet((0, 0, -ez / 2), (ex, ey), (8, 8), (0, 0, -1))]
+    parts = [
+        plane_sheet((0, 0, ez / 2), (ex, ey), (8, 8), (0, 0, 1)),
+        plane_sheet((0, 0, -ez / 2), (ex, ey), (8, 8), (0, 0, -1)),
+    ]
     for sign in (-1, 1):
         parts.append(plane_sheet((sign * ex / 2, 0, 0), (2 * fy, ez), (6, rings), (sign, 0, 0)))
         parts.append(plane_sheet((0, sign * ey / 2, 0), (2 * fx, ez), (6, rings), (0, sign, 0)))

@@ -1,5 +1,6 @@
 """Parts and scenes: a part's vertices and faces with its ground truth, parts combined into a scene
 (each face knowing its part), noise, rigid transforms and welding."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -13,7 +14,7 @@ from houghcore.typed import Faces, Int, Points
 class Part:
     vertices: Points
     faces: Faces
-    kind: str                      # "sphere", "box", "cylinder", ...
+    kind: str  # "sphere", "box", "cylinder", ...
     center: tuple = (0.0, 0.0, 0.0)
     radius: float = 0.0
 
@@ -22,7 +23,7 @@ class Part:
 class Scene:
     vertices: Points
     faces: Faces
-    labels: Int                    # (m,) index of the part each face belongs to
+    labels: Int  # (m,) index of the part each face belongs to
     parts: list = field(default_factory=list)
 
     def faces_of(self, part: int) -> Int:
@@ -67,8 +68,12 @@ def transform(scene: Scene, *, scale=1.0, rotation=None, translation=(0, 0, 0)) 
     R = np.eye(3) if rotation is None else np.asarray(rotation, float)
     t = np.asarray(translation, float)
     v = scale * scene.vertices @ R.T + t
-    parts = [Part(scale * p.vertices @ R.T + t, p.faces, p.kind,
-                  tuple(scale * R @ np.asarray(p.center) + t), scale * p.radius) for p in scene.parts]
+    parts = [
+        Part(
+            scale * p.vertices @ R.T + t, p.faces, p.kind, tuple(scale * R @ np.asarray(p.center) + t), scale * p.radius
+        )
+        for p in scene.parts
+    ]
     return Scene(v, scene.faces, scene.labels, parts)
 
 
@@ -89,7 +94,7 @@ def weld(scene: Scene, *, tolerance: float | None = None) -> Scene:
         tolerance = 1e-9 * float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)) or 1.0)
     key = np.round((v - v.min(axis=0)) / tolerance).astype(np.int64)
     _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    order = np.argsort(first)                        # keep the first vertex of each group, in order
+    order = np.argsort(first)  # keep the first vertex of each group, in order
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     return Scene(v[first[order]], rank[inverse.reshape(-1)][scene.faces], scene.labels, scene.parts)

@@ -1,5 +1,6 @@
 """The elementary shapes, each with its ground truth: spheres and caps, boxes, cylinders (open,
 closed, capsules, tubes, bent pipes), disks, sheets, cones and tori."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -10,8 +11,13 @@ from houghcore.typed import Faces
 
 def icosphere(center=(0, 0, 0), radius=1.0, subdivisions=3) -> Part:
     m = trimesh_module().creation.icosphere(subdivisions=subdivisions, radius=radius)
-    return Part(np.asarray(m.vertices) + center, np.asarray(m.faces, np.int64), "sphere",
-                tuple(map(float, center)), float(radius))
+    return Part(
+        np.asarray(m.vertices) + center,
+        np.asarray(m.faces, np.int64),
+        "sphere",
+        tuple(map(float, center)),
+        float(radius),
+    )
 
 
 def uv_sphere(center=(0, 0, 0), radius=1.0, count=(24, 48)) -> Part:
@@ -46,8 +52,13 @@ def cylinder(center=(0, 0, 0), radius=0.5, height=2.0, sections=32, axis=(0, 0, 
     a = np.asarray(axis, float) / np.linalg.norm(axis)
     rot = tm.geometry.align_vectors([0, 0, 1], a)
     m.apply_transform(rot)
-    return Part(np.asarray(m.vertices) + center, np.asarray(m.faces, np.int64), "cylinder",
-                tuple(map(float, center)), float(radius))
+    return Part(
+        np.asarray(m.vertices) + center,
+        np.asarray(m.faces, np.int64),
+        "cylinder",
+        tuple(map(float, center)),
+        float(radius),
+    )
 
 
 # --------------------------------------------------------------------------- cylinders, planes
@@ -85,16 +96,17 @@ def ring_points(center, a, u, v, radius, h, phi):
     return center + h * a + radius * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
 
 
-def open_cylinder(center=(0, 0, 0), radius=0.5, height=2.0, sections=48, rings=8, axis=(0, 0, 1),
-                  *, inward: bool = False) -> Part:
+def open_cylinder(
+    center=(0, 0, 0), radius=0.5, height=2.0, sections=48, rings=8, axis=(0, 0, 1), *, inward: bool = False
+) -> Part:
     """The lateral surface only (no caps) of a cylinder about ``center`` along ``axis``."""
     a, u, v = axis_frame(axis)
     c = np.asarray(center, float)
     phi = 2 * np.pi * np.arange(sections) / sections
-    verts = np.concatenate([ring_points(c, a, u, v, radius, h, phi)
-                            for h in np.linspace(-height / 2, height / 2, rings + 1)])
-    return Part(verts, grid_faces(rings + 1, sections, flip=inward), "cylinder", tuple(map(float, c)),
-                float(radius))
+    verts = np.concatenate(
+        [ring_points(c, a, u, v, radius, h, phi) for h in np.linspace(-height / 2, height / 2, rings + 1)]
+    )
+    return Part(verts, grid_faces(rings + 1, sections, flip=inward), "cylinder", tuple(map(float, c)), float(radius))
 
 
 def disk(center=(0, 0, 0), radius=0.5, sections=48, rings=3, normal=(0, 0, 1), *, inner_radius=0.0) -> Part:
@@ -108,8 +120,9 @@ def disk(center=(0, 0, 0), radius=0.5, sections=48, rings=3, normal=(0, 0, 1), *
         faces = grid_faces(rings + 1, sections)
     else:
         verts = np.concatenate([ring_points(c, a, u, v, r, 0.0, phi) for r in radii[:-1]] + [c[None]])
-        faces = np.concatenate([grid_faces(rings, sections),
-                                fan_faces((rings - 1) * sections, sections, rings * sections)])
+        faces = np.concatenate(
+            [grid_faces(rings, sections), fan_faces((rings - 1) * sections, sections, rings * sections)]
+        )
     return Part(verts, faces, "plane", tuple(map(float, c)))
 
 
@@ -127,11 +140,17 @@ def _hemisphere(base, a, u, v, radius, sections, rings, sign):
     """UV hemisphere over the ring at ``base`` towards ``sign * a``; outward normals."""
     phi = 2 * np.pi * np.arange(sections) / sections
     theta = np.linspace(0, np.pi / 2, rings + 1)[:-1]
-    verts = [base + radius * (np.cos(t) * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v) + sign * np.sin(t) * a)
-             for t in theta]
+    verts = [
+        base + radius * (np.cos(t) * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v) + sign * np.sin(t) * a)
+        for t in theta
+    ]
     verts = np.concatenate(verts + [(base + sign * radius * a)[None]])
-    faces = np.concatenate([grid_faces(rings, sections, flip=sign < 0),
-                            fan_faces((rings - 1) * sections, sections, rings * sections, flip=sign < 0)])
+    faces = np.concatenate(
+        [
+            grid_faces(rings, sections, flip=sign < 0),
+            fan_faces((rings - 1) * sections, sections, rings * sections, flip=sign < 0),
+        ]
+    )
     return verts, faces
 
 
@@ -148,16 +167,14 @@ def capsule(center=(0, 0, 0), radius=0.5, height=2.0, sections=48, rings=8, cap_
     return tuple(parts)
 
 
-def tube(center=(0, 0, 0), inner_radius=0.3, outer_radius=0.5, height=2.0, sections=48, rings=8,
-         axis=(0, 0, 1)):
+def tube(center=(0, 0, 0), inner_radius=0.3, outer_radius=0.5, height=2.0, sections=48, rings=8, axis=(0, 0, 1)):
     """``(outer wall, inner wall, bottom annulus, top annulus)``: a thick-walled pipe; the
     inner wall's normals point at the axis."""
     a, _, _ = axis_frame(axis)
     c = np.asarray(center, float)
     outer = open_cylinder(c, outer_radius, height, sections, rings, a)
     inner = open_cylinder(c, inner_radius, height, sections, rings, a, inward=True)
-    ends = [disk(c + s * a * height / 2, outer_radius, sections, 2, s * a, inner_radius=inner_radius)
-            for s in (-1, 1)]
+    ends = [disk(c + s * a * height / 2, outer_radius, sections, 2, s * a, inner_radius=inner_radius) for s in (-1, 1)]
     return outer, inner, *ends
 
 
@@ -177,13 +194,15 @@ def bent_pipe(joint=(0, 0, 0), radius=0.5, length=2.0, angle=60.0, sections=48, 
     m /= np.linalg.norm(m)
     phi = 2 * np.pi * np.arange(sections) / sections
     e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
-    q = j + radius * e - (radius * (e @ m) / (a1 @ m))[:, None] * a1        # the mitre ellipse
+    q = j + radius * e - (radius * (e @ m) / (a1 @ m))[:, None] * a1  # the mitre ellipse
     s = np.linspace(0, 1, rings + 1)[:, None, None]
     first = q[None] - (1 - s) * (length + (q - j) @ a1)[None, :, None] * a1
     second = q[None] + s * (length - (q - j) @ a2)[None, :, None] * a2
     faces = grid_faces(rings + 1, sections)
-    return (Part(first.reshape(-1, 3), faces, "cylinder", tuple(j - a1 * length / 2), float(radius)),
-            Part(second.reshape(-1, 3), faces, "cylinder", tuple(j + a2 * length / 2), float(radius)))
+    return (
+        Part(first.reshape(-1, 3), faces, "cylinder", tuple(j - a1 * length / 2), float(radius)),
+        Part(second.reshape(-1, 3), faces, "cylinder", tuple(j + a2 * length / 2), float(radius)),
+    )
 
 
 def plane_sheet(center=(0, 0, 0), size=(2.0, 2.0), divisions=(8, 8), normal=(0, 0, 1)) -> Part:
@@ -198,8 +217,9 @@ def plane_sheet(center=(0, 0, 0), size=(2.0, 2.0), divisions=(8, 8), normal=(0, 
 
 
 # --------------------------------------------------------------------------- cones, tori
-def cone(apex=(0, 0, 0), half_angle=30.0, t0=0.5, t1=2.0, sections=48, rings=8, axis=(0, 0, 1), *,
-         inward: bool = False) -> Part:
+def cone(
+    apex=(0, 0, 0), half_angle=30.0, t0=0.5, t1=2.0, sections=48, rings=8, axis=(0, 0, 1), *, inward: bool = False
+) -> Part:
     """The lateral surface of a frustum of the cone with ``apex``, ``axis`` (into the nappe)
     and ``half_angle`` degrees, between heights ``t0`` and ``t1`` from the apex; outward
     normals unless ``inward`` (a countersink). ``center`` is the apex, ``radius`` the
@@ -209,12 +229,22 @@ def cone(apex=(0, 0, 0), half_angle=30.0, t0=0.5, t1=2.0, sections=48, rings=8, 
     k = np.tan(np.radians(half_angle))
     phi = 2 * np.pi * np.arange(sections) / sections
     verts = np.concatenate([ring_points(c, a, u, v, k * h, h, phi) for h in np.linspace(t0, t1, rings + 1)])
-    return Part(verts, grid_faces(rings + 1, sections, flip=inward), "cone", tuple(map(float, c)),
-                float(np.radians(half_angle)))
+    return Part(
+        verts, grid_faces(rings + 1, sections, flip=inward), "cone", tuple(map(float, c)), float(np.radians(half_angle))
+    )
 
 
-def torus(center=(0, 0, 0), major_radius=1.0, minor_radius=0.3, sections=64, tube=24, axis=(0, 0, 1), *,
-          tube_range=(0.0, 360.0), inward: bool = False) -> Part:
+def torus(
+    center=(0, 0, 0),
+    major_radius=1.0,
+    minor_radius=0.3,
+    sections=64,
+    tube=24,
+    axis=(0, 0, 1),
+    *,
+    tube_range=(0.0, 360.0),
+    inward: bool = False,
+) -> Part:
     """A torus about ``axis`` (``sections`` around it, ``tube`` around the tube); with
     ``tube_range`` (degrees from the outer equator towards ``+axis``) a band of it, e.g. a
     fillet; outward normals unless ``inward`` (a groove). ``radius`` is the major radius."""
@@ -225,14 +255,19 @@ def torus(center=(0, 0, 0), major_radius=1.0, minor_radius=0.3, sections=64, tub
     lo, hi = np.radians(tube_range[0]), np.radians(tube_range[1])
     full = np.isclose(hi - lo, 2 * np.pi)
     psi = lo + (hi - lo) * np.arange(tube + (0 if full else 1)) / tube
-    verts = np.concatenate([c + (major_radius + minor_radius * np.cos(q)) * e + minor_radius * np.sin(q) * a
-                            for q in psi])
+    verts = np.concatenate(
+        [c + (major_radius + minor_radius * np.cos(q)) * e + minor_radius * np.sin(q) * a for q in psi]
+    )
     faces = grid_faces(len(psi), sections, flip=inward)
     if full:
         n = len(psi) * sections
         last = np.arange(sections)
         top = (len(psi) - 1) * sections
-        extra = np.concatenate([np.stack([top + last, top + (last + 1) % sections, (last + 1) % sections], 1),
-                                np.stack([top + last, (last + 1) % sections, last], 1)])
+        extra = np.concatenate(
+            [
+                np.stack([top + last, top + (last + 1) % sections, (last + 1) % sections], 1),
+                np.stack([top + last, (last + 1) % sections, last], 1),
+            ]
+        )
         faces = np.concatenate([faces, extra[:, ::-1] if inward else extra]) % n
     return Part(verts, faces.astype(np.int64), "torus", tuple(map(float, c)), float(major_radius))

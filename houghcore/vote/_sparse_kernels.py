@@ -21,6 +21,7 @@ their halo (the rule of :func:`houghcore.vote.peaks.find_peaks`: equal to the ma
 ``(2 min_distance + 1)^3`` cube, -inf outside the grid); the greedy non-maximum
 suppression is :func:`houghcore.vote.peaks.suppress`, the one of ``find_peaks``.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -34,7 +35,7 @@ def _coarse_after(p, d, inv, axis, lo, hi, b, t_ev, rank):
     """Like :func:`houghcore.vote._traversal.cell_after`, for coarse cubes ``[lo, hi)`` of ``b`` fine
     cubes:
     the coarse cube after the last coarse-plane crossing before the event ``(t_ev, rank)``."""
-    sgn, off = (1, 0.0) if d > 0.0 else (-1, 1.0)    # coarse cube C is entered through (C + off) b
+    sgn, off = (1, 0.0) if d > 0.0 else (-1, 1.0)  # coarse cube C is entered through (C + off) b
     first, last = (lo, hi - 1) if d > 0.0 else (hi - 1, lo)
     c = int(min(max(np.floor((p + d * t_ev) / b), lo), hi - 1))
     while c != first:
@@ -72,8 +73,9 @@ def _coarse_slab(q, u, inv, w, count, b, nx, ny, nz, X0, X1, cy, cz, mode, votes
     for i in range(q.shape[0]):
         if count[i] == 0:
             continue
-        ok, t_in, a_in, t_out, a_out = clip_box(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2],
-                                             inv[i, 0], inv[i, 1], inv[i, 2], x0, x1, 0, ny, 0, nz)
+        ok, t_in, a_in, t_out, a_out = clip_box(
+            q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0], inv[i, 1], inv[i, 2], x0, x1, 0, ny, 0, nz
+        )
         if not ok:
             continue
         X = _coarse_start(q[i, 0], u[i, 0], inv[i, 0], 0, X0, X1, b, t_in, a_in, t_out, a_out, cy * cz)
@@ -98,8 +100,27 @@ def _coarse_slab(q, u, inv, w, count, b, nx, ny, nz, X0, X1, cy, cz, mode, votes
 def coarse_pass(q, u, inv, w, count, b, nx, ny, nz, bounds, cy, cz, mode, votes, counts, slot, cursor, lists):
     """:func:`_coarse_slab` for each slab ``[bounds[s], bounds[s+1])`` of coarse x, in parallel."""
     for s in prange(len(bounds) - 1):
-        _coarse_slab(q, u, inv, w, count, b, nx, ny, nz, bounds[s], bounds[s + 1], cy, cz, mode,
-                     votes, counts, slot, cursor, lists)
+        _coarse_slab(
+            q,
+            u,
+            inv,
+            w,
+            count,
+            b,
+            nx,
+            ny,
+            nz,
+            bounds[s],
+            bounds[s + 1],
+            cy,
+            cz,
+            mode,
+            votes,
+            counts,
+            slot,
+            cursor,
+            lists,
+        )
 
 
 @njit(cache=True, fastmath=False)
@@ -109,8 +130,29 @@ def _trace_box(q, u, inv, w, lines, lo, hi, out):
     base = lo[0] * sy * sz + lo[1] * sz + lo[2]
     max_steps = (hi[0] - lo[0]) + sy + sz + 3
     for i in lines:
-        trace_line(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0], inv[i, 1], inv[i, 2], w[i],
-                   lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], sy * sz, sz, base, max_steps, out)
+        trace_line(
+            q[i, 0],
+            q[i, 1],
+            q[i, 2],
+            u[i, 0],
+            u[i, 1],
+            u[i, 2],
+            inv[i, 0],
+            inv[i, 1],
+            inv[i, 2],
+            w[i],
+            lo[0],
+            hi[0],
+            lo[1],
+            hi[1],
+            lo[2],
+            hi[2],
+            sy * sz,
+            sz,
+            base,
+            max_steps,
+            out,
+        )
 
 
 @njit(parallel=True, cache=True, fastmath=False)
@@ -119,7 +161,7 @@ def trace_blocks(q, u, inv, w, lists, begins, ends, los, his, out, offsets):
     into ``out[offsets[k]:offsets[k + 1]]``; blocks in parallel, each block's lines in
     input order."""
     for k in prange(los.shape[0]):
-        _trace_box(q, u, inv, w, lists[begins[k]:ends[k]], los[k], his[k], out[offsets[k]:offsets[k + 1]])
+        _trace_box(q, u, inv, w, lists[begins[k] : ends[k]], los[k], his[k], out[offsets[k] : offsets[k + 1]])
 
 
 @njit(cache=True, fastmath=False)

@@ -6,6 +6,7 @@ events ``(t, axis)``, ties broken x, then y, then z), each axis' state set up fr
 entry, and the next plane crossed until the exit. Exactly the cubes the line passes
 through, each once, in order: the votes of a box are the same whether the whole grid or a
 block of it is traced."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -103,8 +104,9 @@ def dda_step(idx, X, Y, Z):
 
 
 @njit(cache=True, fastmath=False)
-def trace_line(px, py, pz, dx, dy, dz, vx, vy, vz, wi, x0, x1, y0, y1, z0, z1, stride_x, stride_y, base, max_steps,
-               out):
+def trace_line(
+    px, py, pz, dx, dy, dz, vx, vy, vz, wi, x0, x1, y0, y1, z0, z1, stride_x, stride_y, base, max_steps, out
+):
     """Add ``wi`` to every cube of the box ``[x0, x1) x [y0, y1) x [z0, z1)`` the line visits.
 
     ``out`` is flat, C order, the cube ``(i, j, k)`` at ``i stride_x + j stride_y + k - base``

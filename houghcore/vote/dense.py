@@ -16,6 +16,7 @@ identical array. A direction component that is exactly 0 puts the line in cube `
 on that axis (a line in a grid plane votes on its upper side). A cube that a line only
 touches along an edge or at a corner may or may not be counted.
 """
+
 from __future__ import annotations
 
 import numba
@@ -74,13 +75,16 @@ def prepare_lines(points, directions, grid: VoxelGrid, mask, extents: bool = Tru
     shape = np.asarray(grid.shape, dtype=np.int64)
     with threads_for_lines(len(index)):
         q, u, inv, status, first, last, count = _local_lines(
-            p, d, index, np.asarray(grid.origin), grid.cell_size, shape, extents)
-    for code, problem in ((1, "non-finite points or directions"), (2, "a zero direction"),
-                          (3, "points too far from the grid to express in cube units")):
+            p, d, index, np.asarray(grid.origin), grid.cell_size, shape, extents
+        )
+    for code, problem in (
+        (1, "non-finite points or directions"),
+        (2, "a zero direction"),
+        (3, "points too far from the grid to express in cube units"),
+    ):
         bad = status == code
         if bad.any():
-            raise ValueError(f"{int(bad.sum())} line(s) have {problem}, "
-                             f"first line {int(index[np.argmax(bad)])}")
+            raise ValueError(f"{int(bad.sum())} line(s) have {problem}, first line {int(index[np.argmax(bad)])}")
     return q, u, inv, first, last, count, index
 
 
@@ -89,7 +93,7 @@ def _real_array(values, name: str) -> np.ndarray:
     complex, string or object array raises rather than losing its meaning to float64."""
     try:
         a = np.asarray(values)
-    except ValueError:                              # ragged
+    except ValueError:  # ragged
         raise ValueError(f"{name} must be an (n, 3) array of real numbers") from None
     if a.dtype.kind not in "biuf":
         raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
@@ -109,8 +113,14 @@ def _local_lines(p, d, index, origin, cell, shape, extents):
     reach2 = (0.5 * np.sqrt(np.sum(shape.astype(np.float64) ** 2)) + 1.0) ** 2
     for k in prange(n):
         i = index[k]
-        if not (np.isfinite(p[i, 0]) and np.isfinite(p[i, 1]) and np.isfinite(p[i, 2])
-                and np.isfinite(d[i, 0]) and np.isfinite(d[i, 1]) and np.isfinite(d[i, 2])):
+        if not (
+            np.isfinite(p[i, 0])
+            and np.isfinite(p[i, 1])
+            and np.isfinite(p[i, 2])
+            and np.isfinite(d[i, 0])
+            and np.isfinite(d[i, 1])
+            and np.isfinite(d[i, 2])
+        ):
             status[k] = 1
             continue
         scale = max(abs(d[i, 0]), abs(d[i, 1]), abs(d[i, 2]))
@@ -138,9 +148,20 @@ def _local_lines(p, d, index, origin, cell, shape, extents):
         # a line farther than the half diagonal from the centre misses (and the kernel can
         # rely on |q| being of the grid's size)
         if extents and r2 <= reach2:
-            first[k], last[k], count[k] = _extent(q[k, 0], q[k, 1], q[k, 2], u[k, 0], u[k, 1],
-                                                  u[k, 2], inv[k, 0], inv[k, 1], inv[k, 2],
-                                                  shape[0], shape[1], shape[2])
+            first[k], last[k], count[k] = _extent(
+                q[k, 0],
+                q[k, 1],
+                q[k, 2],
+                u[k, 0],
+                u[k, 1],
+                u[k, 2],
+                inv[k, 0],
+                inv[k, 1],
+                inv[k, 2],
+                shape[0],
+                shape[1],
+                shape[2],
+            )
     return q, u, inv, status, first, last, count
 
 
@@ -172,8 +193,29 @@ def _trace_slab(q, u, inv, w, first, last, count, x0, x1, ny, nz, out):
         # a cube of slack either side: the slab's own clipping has the final word
         if count[i] == 0 or last[i] + 1 < x0 or first[i] - 1 >= x1:
             continue
-        trace_line(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0], inv[i, 1], inv[i, 2], w[i],
-                   x0, x1, 0, ny, 0, nz, ny * nz, nz, 0, max_steps, out)
+        trace_line(
+            q[i, 0],
+            q[i, 1],
+            q[i, 2],
+            u[i, 0],
+            u[i, 1],
+            u[i, 2],
+            inv[i, 0],
+            inv[i, 1],
+            inv[i, 2],
+            w[i],
+            x0,
+            x1,
+            0,
+            ny,
+            0,
+            nz,
+            ny * nz,
+            nz,
+            0,
+            max_steps,
+            out,
+        )
 
 
 @njit(parallel=True, cache=True, fastmath=False)
@@ -191,8 +233,23 @@ def _in_box(q, u, inv, lo, hi):
     hit = np.zeros(q.shape[0], np.bool_)
     for i in range(q.shape[0]):
         if np.isfinite(q[i, 0]) and np.isfinite(q[i, 1]) and np.isfinite(q[i, 2]):
-            hit[i] = clip_box(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0],
-                           inv[i, 1], inv[i, 2], lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])[0]
+            hit[i] = clip_box(
+                q[i, 0],
+                q[i, 1],
+                q[i, 2],
+                u[i, 0],
+                u[i, 1],
+                u[i, 2],
+                inv[i, 0],
+                inv[i, 1],
+                inv[i, 2],
+                lo[0],
+                hi[0],
+                lo[1],
+                hi[1],
+                lo[2],
+                hi[2],
+            )[0]
     return hit
 
 
@@ -206,8 +263,9 @@ def slab_bounds(first, last, count, nx: int, n_slabs: int) -> Int:
 
 
 # -- public API ----------------------------------------------------------------------------
-def vote(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float | None = None,
-         mask: Bool | None = None) -> np.ndarray:
+def vote(
+    points: Points, directions: Points, grid: VoxelGrid, *, weights: Float | None = None, mask: Bool | None = None
+) -> np.ndarray:
     """Accumulate lines: each adds one vote to every grid cube it passes through.
 
     Parameters
@@ -266,14 +324,14 @@ def vote(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float 
     return out.reshape(grid.shape)
 
 
-def count_traversed(points: Points, directions: Points, grid: VoxelGrid, *,
-                    mask: Bool | None = None) -> int:
+def count_traversed(points: Points, directions: Points, grid: VoxelGrid, *, mask: Bool | None = None) -> int:
     """Number of (line, cube) visits, i.e. ``vote(...).sum()``, without the grid's memory."""
     return int(prepare_lines(points, directions, grid, mask)[5].sum())
 
 
-def lines_through_cell(points: Points, directions: Points, grid: VoxelGrid, ijk, *,
-                       mask: Bool | None = None, pad: float = 0.0) -> Int:
+def lines_through_cell(
+    points: Points, directions: Points, grid: VoxelGrid, ijk, *, mask: Bool | None = None, pad: float = 0.0
+) -> Int:
     """Indices of the lines that pass through cube ``ijk`` (the cube's face references).
 
     Parameters

@@ -5,6 +5,7 @@ Notes
 Cube ``(i, j, k)`` covers the half-open box ``origin + s * [i, i+1) x [j, j+1) x [k, k+1)``;
 its centre is ``origin + s * (ijk + 0.5)``. Index order is ``[i, j, k]`` along x, y, z.
 """
+
 from __future__ import annotations
 
 import math
@@ -58,15 +59,16 @@ class VoxelGrid:
             raise ValueError(f"cube size must be a positive finite number, got {shown_value(self.cell_size)}")
         shape = _items(self.shape, whole_number)
         if shape is None or len(shape) != 3 or not all(1 <= v <= MAX_CUBES for v in shape):
-            raise ValueError(f"grid shape must be 3 positive integers (at most 2**63 - 1), "
-                             f"got {shown_value(self.shape)}")
+            raise ValueError(
+                f"grid shape must be 3 positive integers (at most 2**63 - 1), got {shown_value(self.shape)}"
+            )
         object.__setattr__(self, "origin", origin)
         object.__setattr__(self, "shape", shape)
         object.__setattr__(self, "cell_size", cell)
 
     # -- construction ---------------------------------------------------------------
     @classmethod
-    def from_cell_size(cls, bounds: Float, cell_size: float, *, origin=None, shape=None) -> "VoxelGrid":
+    def from_cell_size(cls, bounds: Float, cell_size: float, *, origin=None, shape=None) -> VoxelGrid:
         """Grid of cube edge ``cell_size`` covering ``bounds`` ((2, 3): min, max).
 
         The origin defaults to the bounding-box minimum and the shape to
@@ -83,10 +85,10 @@ class VoxelGrid:
             if not np.all(np.isfinite(n)) or n.max() > 2**31:
                 raise GridTooLargeError(f"cube size {s:g} gives a grid too large to index")
             shape = tuple(int(v) for v in np.maximum(n.astype(np.int64), 1))
-        return cls(tuple(lo), s, shape)           # an explicit shape is validated, not truncated
+        return cls(tuple(lo), s, shape)  # an explicit shape is validated, not truncated
 
     @classmethod
-    def from_resolution(cls, bounds: Float, resolution: int, *, origin=None) -> "VoxelGrid":
+    def from_resolution(cls, bounds: Float, resolution: int, *, origin=None) -> VoxelGrid:
         """Grid with ``resolution`` cubes along the longest bounding-box edge."""
         n = whole_number(resolution)
         if n is None or n < 1:
@@ -100,7 +102,7 @@ class VoxelGrid:
     # -- geometry -------------------------------------------------------------------
     @property
     def n_cells(self) -> int:
-        return math.prod(self.shape)           # a Python int: no int64 wrap-around
+        return math.prod(self.shape)  # a Python int: no int64 wrap-around
 
     @property
     def bounds(self) -> Float:
@@ -149,7 +151,7 @@ def real_number(value) -> float | None:
         return None
     try:
         return float(value)
-    except OverflowError:                     # an int beyond float range
+    except OverflowError:  # an int beyond float range
         return math.inf
 
 
@@ -172,7 +174,7 @@ def _items(values, convert) -> tuple | None:
         return None
     try:
         items = tuple(convert(v) for v in values)
-    except TypeError:                         # not iterable
+    except TypeError:  # not iterable
         return None
     return None if any(v is None for v in items) else items
 

@@ -7,6 +7,7 @@ from O to the other vertices, and averages the three results. For a flat triangl
 products are equal in exact arithmetic; averaging them evens out rounding. The normal line of
 a face goes through its centroid along that normal, both ways.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -21,11 +21,12 @@ The rule, on an array of votes of any dimension:
 
 Plateaus (neighbouring cells with equal votes) thus yield one peak.
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from numba import njit
@@ -80,8 +81,9 @@ class PeakArgs:
     exclude: Int
 
 
-def check_peak_args(shape, *, min_distance=1, threshold=None, num_peaks=None, exclude=None,
-                    default_threshold: float = DEFAULT_THRESHOLD) -> PeakArgs:
+def check_peak_args(
+    shape, *, min_distance=1, threshold=None, num_peaks=None, exclude=None, default_threshold: float = DEFAULT_THRESHOLD
+) -> PeakArgs:
     """The one check of the peak arguments every peak finder takes.
 
     Parameters
@@ -120,8 +122,9 @@ def rank(flat: Int, vals) -> Int:
     return np.lexsort((flat, -vals))
 
 
-def suppress(cells: Int, min_distance: int, num_peaks: int | None = None, *,
-             near: Callable[[Int, int], bool] | None = None) -> Int:
+def suppress(
+    cells: Int, min_distance: int, num_peaks: int | None = None, *, near: Callable[[Int, int], bool] | None = None
+) -> Int:
     """Greedy non-maximum suppression of ranked candidates: the positions kept.
 
     Parameters
@@ -186,10 +189,17 @@ def _suppress_chebyshev(cells, min_distance, k_max):
     return keep[:n_keep]
 
 
-def rank_and_suppress(values, *, min_distance: int | None = 1, num_peaks: int | None = None,
-                      threshold: float | None = None, exclude: Int | None = None,
-                      default_threshold: float = DEFAULT_THRESHOLD, local_max=None,
-                      near: Callable[[Int, int], bool] | None = None) -> tuple[Int, np.ndarray]:
+def rank_and_suppress(
+    values,
+    *,
+    min_distance: int | None = 1,
+    num_peaks: int | None = None,
+    threshold: float | None = None,
+    exclude: Int | None = None,
+    default_threshold: float = DEFAULT_THRESHOLD,
+    local_max=None,
+    near: Callable[[Int, int], bool] | None = None,
+) -> tuple[Int, np.ndarray]:
     """Peaks of an array of votes of any dimension, by the module's rule.
 
     Parameters
@@ -220,14 +230,18 @@ def rank_and_suppress(values, *, min_distance: int | None = 1, num_peaks: int | 
     values = np.asarray(values)
     if min_distance is None and (local_max is None or near is None):
         raise ValueError("min_distance must be an integer >= 1, got None")
-    args = check_peak_args(values.shape, min_distance=1 if min_distance is None else min_distance,
-                           threshold=threshold, num_peaks=num_peaks, exclude=exclude,
-                           default_threshold=default_threshold)
+    args = check_peak_args(
+        values.shape,
+        min_distance=1 if min_distance is None else min_distance,
+        threshold=threshold,
+        num_peaks=num_peaks,
+        exclude=exclude,
+        default_threshold=default_threshold,
+    )
     if local_max is None:
         from scipy import ndimage
 
-        local_max = ndimage.maximum_filter(values, size=2 * args.min_distance + 1, mode="constant",
-                                           cval=-np.inf)
+        local_max = ndimage.maximum_filter(values, size=2 * args.min_distance + 1, mode="constant", cval=-np.inf)
     elif np.shape(local_max) != values.shape:
         raise ValueError(f"local_max of shape {np.shape(local_max)} does not match votes of shape {values.shape}")
     cand = (values == local_max) & (values >= args.threshold) & (values > 0)
@@ -238,16 +252,21 @@ def rank_and_suppress(values, *, min_distance: int | None = 1, num_peaks: int | 
     order = rank(flat, vals)
     flat, vals = flat[order], vals[order]
     if near is None:
-        keep = suppress(np.stack(np.unravel_index(flat, values.shape), axis=1), args.min_distance,
-                        args.num_peaks)
+        keep = suppress(np.stack(np.unravel_index(flat, values.shape), axis=1), args.min_distance, args.num_peaks)
     else:
         keep = suppress(flat, args.min_distance, args.num_peaks, near=near)
     return flat[keep], vals[keep]
 
 
-def find_peaks(votes: np.ndarray, grid: VoxelGrid, *, min_distance: int = 1,
-               threshold: float | None = None, num_peaks: int | None = None,
-               exclude: Int | None = None) -> Peaks:
+def find_peaks(
+    votes: np.ndarray,
+    grid: VoxelGrid,
+    *,
+    min_distance: int = 1,
+    threshold: float | None = None,
+    num_peaks: int | None = None,
+    exclude: Int | None = None,
+) -> Peaks:
     """Local maxima of ``votes`` with non-maximum suppression (:func:`rank_and_suppress`).
 
     Parameters
@@ -283,8 +302,9 @@ def find_peaks(votes: np.ndarray, grid: VoxelGrid, *, min_distance: int = 1,
         raise ValueError(f"votes must be an integer or float array, got dtype {votes.dtype}")
     if votes.shape != tuple(grid.shape):
         raise ValueError(f"votes of shape {votes.shape} do not match grid shape {grid.shape}")
-    flat, vals = rank_and_suppress(votes, min_distance=min_distance, threshold=threshold,
-                                   num_peaks=num_peaks, exclude=exclude)
+    flat, vals = rank_and_suppress(
+        votes, min_distance=min_distance, threshold=threshold, num_peaks=num_peaks, exclude=exclude
+    )
     cells = np.stack(np.unravel_index(flat, votes.shape), axis=1).astype(np.int64)
     return Peaks(cells=cells, votes=vals.astype(np.float64), centers=grid.cell_center(cells))
 
@@ -296,11 +316,11 @@ def _exclude(exclude, shape) -> Int:
         return np.zeros((0, d), np.int64)
     try:
         ex = np.asarray(exclude)
-    except ValueError:                          # ragged
+    except ValueError:  # ragged
         raise ValueError(f"exclude must be an (e, {d}) integer array, got {shown_value(exclude)}") from None
     if ex.size == 0:
         return np.zeros((0, d), np.int64)
-    if ex.shape == (d,):                        # one cell
+    if ex.shape == (d,):  # one cell
         ex = ex.reshape(1, d)
     if ex.ndim != 2 or ex.shape[1] != d or ex.dtype.kind not in "iuf":
         raise ValueError(f"exclude must be an (e, {d}) integer array, got {ex.dtype} of shape {ex.shape}")
@@ -314,5 +334,13 @@ def _exclude(exclude, shape) -> Int:
     return ex.astype(np.int64)
 
 
-__all__ = ["DEFAULT_THRESHOLD", "PeakArgs", "Peaks", "check_peak_args", "find_peaks", "rank",
-           "rank_and_suppress", "suppress"]
+__all__ = [
+    "DEFAULT_THRESHOLD",
+    "PeakArgs",
+    "Peaks",
+    "check_peak_args",
+    "find_peaks",
+    "rank",
+    "rank_and_suppress",
+    "suppress",
+]

@@ -29,6 +29,7 @@ the traced blocks kept for later calls. All is checked against
 :func:`houghcore.vote.grid.memory_budget` before it is allocated; what does not fit raises
 :class:`~houghcore.vote.grid.GridTooLargeError`, never an out-of-memory kill.
 """
+
 from __future__ import annotations
 
 import math
@@ -99,7 +100,8 @@ def _too_large(grid: VoxelGrid, what: str, need: int, budget: int) -> GridTooLar
     return GridTooLargeError(
         f"sparse accumulation of a {sh[0]}x{sh[1]}x{sh[2]} grid needs {need / 2**30:.2f} GiB for "
         f"{what}, more than the {budget / 2**30:.2f} GiB available (use a larger cube size, "
-        f"fewer faces, or a larger block)")
+        f"fewer faces, or a larger block)"
+    )
 
 
 class SparseVotes:
@@ -110,9 +112,17 @@ class SparseVotes:
     Traced blocks are kept, so repeated calls (other ``exclude``) cost little.
     """
 
-    def __init__(self, points: Points, directions: Points, grid: VoxelGrid, *,
-                 weights: Float | None = None, mask: Bool | None = None, block: int = DEFAULT_BLOCK,
-                 budget: int | None = None):
+    def __init__(
+        self,
+        points: Points,
+        directions: Points,
+        grid: VoxelGrid,
+        *,
+        weights: Float | None = None,
+        mask: Bool | None = None,
+        block: int = DEFAULT_BLOCK,
+        budget: int | None = None,
+    ):
         if isinstance(block, bool) or int(block) != block or block < 1:
             raise ValueError(f"block must be a positive integer, got {block!r}")
         self.grid, self.block = grid, int(block)
@@ -137,7 +147,7 @@ class SparseVotes:
             w = np.ascontiguousarray(w[index])
             if not np.isfinite(w).all():
                 raise ValueError("weights of the voting lines must be finite")
-            w_bound = np.maximum(w, 0.0)   # rounding is monotone: sums of these bound any subset sum
+            w_bound = np.maximum(w, 0.0)  # rounding is monotone: sums of these bound any subset sum
             cvotes = np.zeros(n_coarse, np.float64)
         self._q, self._u, self._inv, self._w, self._count = q, u, inv, w, count
         ccounts = np.zeros(n_coarse, np.int64)
@@ -147,16 +157,34 @@ class SparseVotes:
         if len(q):
             with threads_for_lines(len(q)), numba.parallel_chunksize(1):
                 self._bounds = slab_bounds(first // b, last // b, count, cx, 2 * numba.get_num_threads())
-                K.coarse_pass(q, u, inv, w_bound, count, b, nx, ny, nz, self._bounds, cy, cz, 0,
-                              cvotes, ccounts, self._slot, np.zeros(0, np.int64), np.zeros(0, np.int32))
+                K.coarse_pass(
+                    q,
+                    u,
+                    inv,
+                    w_bound,
+                    count,
+                    b,
+                    nx,
+                    ny,
+                    nz,
+                    self._bounds,
+                    cy,
+                    cz,
+                    0,
+                    cvotes,
+                    ccounts,
+                    self._slot,
+                    np.zeros(0, np.int64),
+                    np.zeros(0, np.int32),
+                )
         else:
             self._bounds = np.array([0, cx], np.int64)
         self.bounds, self.counts = cvotes, ccounts
         self._fixed = fixed
-        self._where = np.full(n_coarse, -1, np.int64)   # coarse flat index -> slot in the pool
+        self._where = np.full(n_coarse, -1, np.int64)  # coarse flat index -> slot in the pool
         self._pool = np.zeros((0, b, b, b), self.dtype)  # traced fine votes of blocks
         self._n_pool = 0
-        self._cands: dict = {}                        # (min_distance, thr) -> {block: (flat, vals)}
+        self._cands: dict = {}  # (min_distance, thr) -> {block: (flat, vals)}
         self.nbytes = fixed
 
     # -- tracing -----------------------------------------------------------------------
@@ -193,25 +221,42 @@ class SparseVotes:
         _, cy, cz = self.coarse_shape
         try:
             with threads_for_lines(len(self._q)), numba.parallel_chunksize(1):
-                K.coarse_pass(self._q, self._u, self._inv, self._w, self._count, self.block, nx, ny, nz,
-                              self._bounds, cy, cz, 1, self.bounds, self.counts, self._slot, cursor, lists)
+                K.coarse_pass(
+                    self._q,
+                    self._u,
+                    self._inv,
+                    self._w,
+                    self._count,
+                    self.block,
+                    nx,
+                    ny,
+                    nz,
+                    self._bounds,
+                    cy,
+                    cz,
+                    1,
+                    self.bounds,
+                    self.counts,
+                    self._slot,
+                    cursor,
+                    lists,
+                )
         finally:
             self._slot[c] = -1
-        if not np.array_equal(cursor, starts + sizes):   # the two passes must agree exactly
+        if not np.array_equal(cursor, starts + sizes):  # the two passes must agree exactly
             raise RuntimeError("sparse accumulation: coarse line lists disagree with the counts")
         out = np.zeros(int(offsets[-1]), self.dtype)
         with threads_for_lines(int(sizes.sum())):
-            K.trace_blocks(self._q, self._u, self._inv, self._w, lists, starts, starts + sizes, lo, hi,
-                           out, offsets)
+            K.trace_blocks(self._q, self._u, self._inv, self._w, lists, starts, starts + sizes, lo, hi, out, offsets)
         del lists
         if self._n_pool + len(c) > len(self._pool):
             grown = np.zeros((max(2 * len(self._pool), self._n_pool + len(c)),) + self._pool.shape[1:], self.dtype)
             self.nbytes = max(self.nbytes, self._fixed + self._pool.nbytes + grown.nbytes + out.nbytes)
-            grown[:self._n_pool] = self._pool[:self._n_pool]
+            grown[: self._n_pool] = self._pool[: self._n_pool]
             self._pool = grown
         for k, ci in enumerate(c.tolist()):
             sx, sy, sz = (int(v) for v in hi[k] - lo[k])
-            self._pool[self._n_pool, :sx, :sy, :sz] = out[offsets[k]:offsets[k + 1]].reshape(sx, sy, sz)
+            self._pool[self._n_pool, :sx, :sy, :sz] = out[offsets[k] : offsets[k + 1]].reshape(sx, sy, sz)
             self._where[ci] = self._n_pool
             self._n_pool += 1
 
@@ -220,9 +265,12 @@ class SparseVotes:
         new = self._neighbours(targets, ring)
         new = new[self._where[new] < 0]
         grow = max(0, self._n_pool + len(new) - len(self._pool))
-        block_bytes = self.block ** 3 * self.dtype.itemsize
-        need = int(self.counts[new].sum()) * LIST_BYTES + len(new) * block_bytes \
+        block_bytes = self.block**3 * self.dtype.itemsize
+        need = (
+            int(self.counts[new].sum()) * LIST_BYTES
+            + len(new) * block_bytes
             + (max(grow, len(self._pool)) + len(self._pool)) * block_bytes * (grow > 0)
+        )
         return new, need
 
     def _forget(self) -> None:
@@ -241,11 +289,12 @@ class SparseVotes:
             if self._pool.nbytes + need <= room:
                 break
             if self._n_pool:
-                self._forget()                       # drop kept blocks before shrinking the batch
+                self._forget()  # drop kept blocks before shrinking the batch
                 continue
             if len(targets) == 1:
-                raise _too_large(self.grid, "the line lists of one block and its neighbours",
-                                 self._fixed + need, self.budget)
+                raise _too_large(
+                    self.grid, "the line lists of one block and its neighbours", self._fixed + need, self.budget
+                )
             targets = targets[: len(targets) // 2]
         self._trace(new)
         return targets
@@ -259,8 +308,7 @@ class SparseVotes:
         marks = np.zeros((len(targets), b, b, b), np.uint8)
         self.nbytes = max(self.nbytes, self._fixed + self._pool.nbytes + marks.nbytes)
         with _one_thread_unless(len(targets) >= PARALLEL_MIN_BLOCKS):
-            ok = K.pool_candidates(self._pool, self._where, cy, cz, b, nx, ny, nz, targets, int(m),
-                                   float(thr), marks)
+            ok = K.pool_candidates(self._pool, self._where, cy, cz, b, nx, ny, nz, targets, int(m), float(thr), marks)
         if not ok.all():
             raise RuntimeError("sparse accumulation: a neighbouring block was not traced")
         t, i, j, k = np.nonzero(marks)
@@ -271,8 +319,14 @@ class SparseVotes:
         return list(zip(np.split(flat.astype(np.int64), cut), np.split(vals, cut)))
 
     # -- peaks -------------------------------------------------------------------------
-    def find_peaks(self, *, min_distance: int = 1, threshold: float | None = None,
-                   num_peaks: int | None = None, exclude: Int | None = None) -> SparsePeaks:
+    def find_peaks(
+        self,
+        *,
+        min_distance: int = 1,
+        threshold: float | None = None,
+        num_peaks: int | None = None,
+        exclude: Int | None = None,
+    ) -> SparsePeaks:
         """:func:`houghcore.vote.peaks.find_peaks` of the dense votes, without the dense array.
 
         Parameters
@@ -285,13 +339,15 @@ class SparseVotes:
         SparsePeaks
             Identical cells, votes and centres, in the same order.
         """
-        args = check_peak_args(self.grid.shape, min_distance=min_distance, threshold=threshold,
-                               num_peaks=num_peaks, exclude=exclude)
+        args = check_peak_args(
+            self.grid.shape, min_distance=min_distance, threshold=threshold, num_peaks=num_peaks, exclude=exclude
+        )
         m, thr, k_max = args.min_distance, args.threshold, args.num_peaks
         ex = set(np.ravel_multi_index(tuple(args.exclude.T), self.grid.shape).tolist()) if len(args.exclude) else set()
-        if k_max == 0:                                # as find_peaks: no peak asked, none given
-            return SparsePeaks(np.zeros((0, 3), np.int64), np.zeros(0, np.float64), np.zeros((0, 3)),
-                               nbytes=self.nbytes, blocks=0)
+        if k_max == 0:  # as find_peaks: no peak asked, none given
+            return SparsePeaks(
+                np.zeros((0, 3), np.int64), np.zeros(0, np.float64), np.zeros((0, 3)), nbytes=self.nbytes, blocks=0
+            )
         ring = -(-m // self.block)
         ok = (self.bounds >= thr) & (self.bounds > 0)
         eligible = np.flatnonzero(ok)
@@ -301,28 +357,32 @@ class SparseVotes:
         done, batch = 0, FIRST_BATCH
         shape = self.grid.shape
         while True:
-            todo = eligible[done:done + batch]
+            todo = eligible[done : done + batch]
             todo = todo[[ci not in found for ci in todo.tolist()]] if len(todo) else todo
             if len(todo):
                 todo_done = self._prepare_batch(todo, ring)
                 found.update(zip(todo_done.tolist(), self._candidates(todo_done, m, thr)))
-                if len(todo_done) < len(todo):        # memory cut the batch: go on from there
+                if len(todo_done) < len(todo):  # memory cut the batch: go on from there
                     done = int(np.flatnonzero(eligible == todo[len(todo_done)])[0])
                     continue
             done = min(done + batch, len(eligible))
             batch *= 2
             if k_max is None and done < len(eligible):
-                continue                              # every candidate is needed: rank once
+                continue  # every candidate is needed: rank once
             bound_next = self.bounds[eligible[done]] if done < len(eligible) else -np.inf
             flat, vals = _gather(found, eligible[:done], ex)
             head = vals > bound_next
             keep = suppress(np.stack(np.unravel_index(flat[head], shape), axis=1), m, k_max)
-            if done >= len(eligible) or (k_max is not None and len(keep) >= k_max):   # k_max None: done is all
+            if done >= len(eligible) or (k_max is not None and len(keep) >= k_max):  # k_max None: done is all
                 break
         cells = np.stack(np.unravel_index(flat[head][keep], shape), axis=1).astype(np.int64)
-        return SparsePeaks(cells=cells, votes=vals[head][keep].astype(np.float64),
-                           centers=self.grid.cell_center(cells), nbytes=int(self.nbytes),
-                           blocks=self._n_pool)
+        return SparsePeaks(
+            cells=cells,
+            votes=vals[head][keep].astype(np.float64),
+            centers=self.grid.cell_center(cells),
+            nbytes=int(self.nbytes),
+            blocks=self._n_pool,
+        )
 
 
 def _gather(found: dict, blocks: Int, ex: set):
@@ -337,8 +397,16 @@ def _gather(found: dict, blocks: Int, ex: set):
     return flat[order], vals[order]
 
 
-def sparse_votes(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float | None = None,
-                 mask: Bool | None = None, block: int = DEFAULT_BLOCK, budget: int | None = None) -> SparseVotes:
+def sparse_votes(
+    points: Points,
+    directions: Points,
+    grid: VoxelGrid,
+    *,
+    weights: Float | None = None,
+    mask: Bool | None = None,
+    block: int = DEFAULT_BLOCK,
+    budget: int | None = None,
+) -> SparseVotes:
     """The coarse pass of the lines: a :class:`SparseVotes` to take peaks from.
 
     Parameters
@@ -360,10 +428,20 @@ def sparse_votes(points: Points, directions: Points, grid: VoxelGrid, *, weights
     return SparseVotes(points, directions, grid, weights=weights, mask=mask, block=block, budget=budget)
 
 
-def find_peaks_sparse(points: Points, directions: Points, grid: VoxelGrid, *, weights: Float | None = None,
-                      mask: Bool | None = None, min_distance: int = 1, num_peaks: int | None = None,
-                      threshold: float | None = None, exclude: Int | None = None,
-                      block: int = DEFAULT_BLOCK, budget: int | None = None) -> SparsePeaks:
+def find_peaks_sparse(
+    points: Points,
+    directions: Points,
+    grid: VoxelGrid,
+    *,
+    weights: Float | None = None,
+    mask: Bool | None = None,
+    min_distance: int = 1,
+    num_peaks: int | None = None,
+    threshold: float | None = None,
+    exclude: Int | None = None,
+    block: int = DEFAULT_BLOCK,
+    budget: int | None = None,
+) -> SparsePeaks:
     """``find_peaks(vote(points, directions, grid, ...), grid, ...)`` without the dense grid.
 
     Parameters

@@ -7,6 +7,7 @@ budget, else the block bounds of sparse accumulation (:class:`houghcore.vote.spa
 centres, order) either way: both go through :func:`houghcore.vote.peaks.rank_and_suppress`'s
 checks, ranking and suppression.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -73,8 +74,14 @@ class Votes:
         """int32 for counts, float64 for weighted votes."""
         return self.data.dtype
 
-    def find_peaks(self, *, min_distance: int = 1, num_peaks: int | None = None,
-                   threshold: float | None = None, exclude: Int | None = None) -> Peaks:
+    def find_peaks(
+        self,
+        *,
+        min_distance: int = 1,
+        num_peaks: int | None = None,
+        threshold: float | None = None,
+        exclude: Int | None = None,
+    ) -> Peaks:
         """Local maxima with non-maximum suppression, most votes first.
 
         Parameters
@@ -94,10 +101,12 @@ class Votes:
             A bad argument, in one line naming it.
         """
         if isinstance(self.data, SparseVotes):
-            return self.data.find_peaks(min_distance=min_distance, num_peaks=num_peaks, threshold=threshold,
-                                        exclude=exclude)
-        return find_peaks(self.data, self.grid, min_distance=min_distance, num_peaks=num_peaks,
-                          threshold=threshold, exclude=exclude)
+            return self.data.find_peaks(
+                min_distance=min_distance, num_peaks=num_peaks, threshold=threshold, exclude=exclude
+            )
+        return find_peaks(
+            self.data, self.grid, min_distance=min_distance, num_peaks=num_peaks, threshold=threshold, exclude=exclude
+        )
 
     def max(self) -> float:
         """The most votes in a cube; 0.0 when no cube holds a positive vote.
@@ -120,8 +129,15 @@ def dense_fits(grid: VoxelGrid, area_weighted: bool = False, *, budget: int | No
     return True
 
 
-def cast_votes(frames: FaceFrames, grid: VoxelGrid, *, active=None, area_weighted: bool = False,
-               sparse: bool | None = None, budget: int | None = None) -> Votes:
+def cast_votes(
+    frames: FaceFrames,
+    grid: VoxelGrid,
+    *,
+    active=None,
+    area_weighted: bool = False,
+    sparse: bool | None = None,
+    budget: int | None = None,
+) -> Votes:
     """The votes of the normal lines of the active valid faces.
 
     Parameters
@@ -163,8 +179,9 @@ def cast_votes(frames: FaceFrames, grid: VoxelGrid, *, active=None, area_weighte
     if sparse is None:
         sparse = not dense_fits(grid, area_weighted, budget=budget)
     if sparse:
-        return Votes(grid, sparse_votes(frames.centroids, frames.normals, grid, weights=weights, mask=mask,
-                                        budget=budget))
+        return Votes(
+            grid, sparse_votes(frames.centroids, frames.normals, grid, weights=weights, mask=mask, budget=budget)
+        )
     if budget is not None:
         grid.check_memory(8 if area_weighted else 4, budget=budget)
     return Votes(grid, vote(frames.centroids, frames.normals, grid, weights=weights, mask=mask))

@@ -1,4 +1,5 @@
 """The error columns: decimation gets the simplified model's geometry bytes, not its texture's."""
+
 import numpy as np
 
 from houghcore import synthetic as syn
@@ -18,7 +19,9 @@ def test_without_texture_the_target_is_the_after_size():
     v, f = _scene()
     mesh = from_arrays(v, f, number_format="%.6f")
     simp = simplify(mesh, run(mesh, Parameters()).primitives)
-    assert geometry_bytes(mesh, simp) == len(simplified_obj_text(mesh, simp).encode()) == table_row(mesh, simp).after.bytes
+    assert (
+        geometry_bytes(mesh, simp) == len(simplified_obj_text(mesh, simp).encode()) == table_row(mesh, simp).after.bytes
+    )
 
 
 def test_texture_coordinates_are_not_given_to_the_baseline():
@@ -28,7 +31,7 @@ def test_texture_coordinates_are_not_given_to_the_baseline():
     textured = from_arrays(v, f, number_format="%.6f", texcoords=uv, face_texcoords=f)
     spheres = run(plain, Parameters()).primitives
     sp, st = simplify(plain, spheres), simplify(textured, spheres)
-    assert table_row(textured, st).after.bytes > table_row(plain, sp).after.bytes    # the vt lines
+    assert table_row(textured, st).after.bytes > table_row(plain, sp).after.bytes  # the vt lines
     assert geometry_bytes(textured, st) == geometry_bytes(plain, sp)
     rp = with_error(plain, sp, table_row(plain, sp), samples=4000)
     rt = with_error(textured, st, table_row(textured, st), samples=4000)

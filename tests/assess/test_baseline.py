@@ -1,4 +1,5 @@
 """Quadric decimation to a byte budget, the baseline the primitives are compared with."""
+
 import numpy as np
 import pytest
 
@@ -10,7 +11,7 @@ from houghcore.io.load import from_arrays, load_mesh
 
 @pytest.fixture(scope="module")
 def ico4():
-    part = S.icosphere((0.5, -1.0, 2.0), 1.5, 4)                       # 2562 V, 5120 F
+    part = S.icosphere((0.5, -1.0, 2.0), 1.5, 4)  # 2562 V, 5120 F
     return from_arrays(part.vertices, part.faces, number_format="%.6f")
 
 
@@ -25,8 +26,8 @@ def test_decimated_obj_fits_the_target_within_five_percent(ico4, fraction):
     assert d.fits and d.decimated
     assert d.bytes == _bytes(d.vertices, d.faces) <= target
     assert d.bytes >= 0.95 * target
-    v, f, b = d                                                         # unpacks as a tuple
-    assert b == d.bytes and len(np.unique(f)) == len(v)                 # no unused vertices
+    v, f, b = d  # unpacks as a tuple
+    assert b == d.bytes and len(np.unique(f)) == len(v)  # no unused vertices
 
 
 def test_a_target_the_mesh_already_meets_returns_it_unchanged_with_zero_error(ico4):
@@ -51,7 +52,7 @@ def test_error_grows_as_the_target_shrinks(ico4):
     assert 0 < mean[0] < mean[1] < mean[2]
     # a decimated sphere stays near it: well under its radius, and it shrinks inward
     assert h[2] < 0.1 * 1.5
-    assert runs[0]["edges"] == 3 * runs[0]["faces"] // 2                  # still a closed surface
+    assert runs[0]["edges"] == 3 * runs[0]["faces"] // 2  # still a closed surface
 
 
 def test_a_target_too_small_gives_the_smallest_mesh_and_says_so(ico4):
@@ -69,8 +70,9 @@ def test_deterministic(ico4):
 
 
 def test_unshared_corners_are_merged_so_the_mesh_can_be_decimated(ico4):
-    soup = from_arrays(ico4.vertices[ico4.faces].reshape(-1, 3), np.arange(3 * ico4.n_faces).reshape(-1, 3),
-                       number_format="%.6f")                           # an STL-style triangle soup
+    soup = from_arrays(
+        ico4.vertices[ico4.faces].reshape(-1, 3), np.arange(3 * ico4.n_faces).reshape(-1, 3), number_format="%.6f"
+    )  # an STL-style triangle soup
     target = int(0.3 * _bytes(ico4.vertices, ico4.faces))
     d = decimate_to_bytes(soup, target)
     assert d.fits and 0.95 * target <= d.bytes <= target
@@ -80,7 +82,7 @@ def test_number_format_sets_the_bytes(ico4):
     target = int(0.3 * _bytes(ico4.vertices, ico4.faces))
     d = decimate_to_bytes(ico4, target, number_format="%.3f")
     assert d.bytes == _bytes(d.vertices, d.faces, "%.3f") <= target
-    assert len(d.faces) > len(decimate_to_bytes(ico4, target).faces)    # shorter numbers, more faces
+    assert len(d.faces) > len(decimate_to_bytes(ico4, target).faces)  # shorter numbers, more faces
 
 
 def test_bad_target_raises(ico4):
@@ -94,4 +96,4 @@ def test_cow_at_the_bytes_of_a_small_budget(shared_models):
     target = 60_000
     out = baseline_error(cow, target, samples=10_000)
     assert out["fits"] and 0.95 * target <= out["bytes"] <= target
-    assert out["error"]["relative"]["hausdorff"] < 0.05                 # still a cow
+    assert out["error"]["relative"]["hausdorff"] < 0.05  # still a cow

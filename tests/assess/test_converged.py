@@ -1,5 +1,6 @@
 """Hausdorff distance to convergence (houghcore.assess.converged.converged_compare / converged_hausdorff):
 against brute-force dense sampling and MeshLab's."""
+
 import numpy as np
 import pytest
 
@@ -17,7 +18,7 @@ def blob_and_decimation():
     """A bumpy sphere (its peaks of error lie inside faces) and a coarse quadric decimation."""
     part = S.icosphere((0, 0, 0), 1.0, 3)
     v = np.asarray(part.vertices, float)
-    v *= (1 + 0.08 * np.sin(5 * v[:, :1]) * np.cos(4 * v[:, 1:2]))
+    v *= 1 + 0.08 * np.sin(5 * v[:, :1]) * np.cos(4 * v[:, 1:2])
     mesh = from_arrays(v, part.faces, number_format="%.6f")
     import fast_simplification
 
@@ -27,17 +28,17 @@ def blob_and_decimation():
 
 def test_converged_hausdorff_matches_brute_force_dense_sampling(blob_and_decimation):
     mesh, dv, df = blob_and_decimation
-    dense = compare_meshes(mesh, dv, df, samples=3_000_000, rng=11).hausdorff    # ~2,500 samples per face
+    dense = compare_meshes(mesh, dv, df, samples=3_000_000, rng=11).hausdorff  # ~2,500 samples per face
     conv = converged_compare(mesh, dv, df)
-    assert conv.hausdorff >= (1 - 0.01) * dense                      # never (much) below dense sampling ...
-    assert conv.hausdorff <= (1 + 0.02) * dense                      # ... and a lower bound, so not far above
+    assert conv.hausdorff >= (1 - 0.01) * dense  # never (much) below dense sampling ...
+    assert conv.hausdorff <= (1 + 0.02) * dense  # ... and a lower bound, so not far above
     assert conv.hausdorff >= compare_meshes(mesh, dv, df).hausdorff  # at least the default sampling's
     again = converged_compare(mesh, dv, df)
-    assert again.hausdorff == conv.hausdorff                          # deterministic
+    assert again.hausdorff == conv.hausdorff  # deterministic
 
 
 def test_converged_hausdorff_of_a_simplified_model_is_its_sagitta():
-    part = S.icosphere((0.3, 0, 0), 2.0, 2)                           # chords under a sphere of radius 2
+    part = S.icosphere((0.3, 0, 0), 2.0, 2)  # chords under a sphere of radius 2
     mesh = from_arrays(part.vertices, part.faces, number_format="%.6f")
     simp = simplify(mesh, [Sphere((0.3, 0, 0), 2.0, faces=np.arange(mesh.n_faces))])
     t = mesh.vertices[mesh.faces]
@@ -58,8 +59,9 @@ def _meshlab_hausdorff(a_v, a_f, b_v, b_f, samples: int) -> float:
         ms = pymeshlab.MeshSet()
         ms.add_mesh(pymeshlab.Mesh(np.asarray(sv, float), np.asarray(sf, np.int32)))
         ms.add_mesh(pymeshlab.Mesh(np.asarray(tv, float), np.asarray(tf, np.int32)))
-        r = ms.get_hausdorff_distance(sampledmesh=0, targetmesh=1, samplevert=True, sampleedge=True,
-                                      sampleface=True, samplenum=samples)
+        r = ms.get_hausdorff_distance(
+            sampledmesh=0, targetmesh=1, samplevert=True, sampleedge=True, sampleface=True, samplenum=samples
+        )
         out = max(out, float(r["max"]))
     return out
 

@@ -1,5 +1,6 @@
 """houghcore.assess.curve: bytes against converged Hausdorff error of primitives, decimation and the
 hybrid (primitives plus the rest decimated with locked borders), and `houghcore curve`."""
+
 import csv
 import io
 
@@ -59,9 +60,12 @@ def test_the_sphere_is_found_and_the_hybrid_has_it(swept):
 
 def test_hybrid_is_strictly_better_than_decimation_at_equal_bytes_where_a_sphere_exists(swept):
     _, _, points = swept
-    margin = 1 + 2 * CONVERGED_RTOL                  # beyond what the two measurements may be off by
-    wins = [p for p in points if p.model == "hybrid" and p.primitives
-            and error_at(points, "decimation", p.bytes) > margin * p.hausdorff]
+    margin = 1 + 2 * CONVERGED_RTOL  # beyond what the two measurements may be off by
+    wins = [
+        p
+        for p in points
+        if p.model == "hybrid" and p.primitives and error_at(points, "decimation", p.bytes) > margin * p.hausdorff
+    ]
     assert wins, "no byte size where primitives plus decimated rest beat decimation"
     # at the same error, decimation needs clearly more bytes than the hybrid
     assert any(bytes_at(points, "decimation", p.hausdorff) > 1.2 * p.bytes for p in wins)
@@ -83,7 +87,7 @@ def test_frontier_is_the_pareto_set_per_model(swept):
 
 
 def test_locked_decimation_keeps_every_border_vertex():
-    part = S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.2)              # an open cap with one border loop
+    part = S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.2)  # an open cap with one border loop
     v, f = np.asarray(part.vertices, float), np.asarray(part.faces, np.int64)
     edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
     uniq, count = np.unique(edges, axis=0, return_counts=True)
@@ -91,7 +95,7 @@ def test_locked_decimation_keeps_every_border_vertex():
     dv, df = decimate_locked(v, f, len(f) // 5)
     assert len(df) < len(f) // 2
     d = np.linalg.norm(border[:, None] - dv[None], axis=2).min(axis=1)
-    assert d.max() == 0.0                                          # each one still there, exactly
+    assert d.max() == 0.0  # each one still there, exactly
     assert len(np.unique(df)) == len(dv)
 
 
@@ -129,10 +133,15 @@ def test_cli_writes_csv_png_and_pdf_and_reads_back(small_obj, tmp_path, capsys):
     assert "scene.curve.csv" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("argv", [["curve", "{missing}", "-o", "{out}"],
-                                  ["curve", "{obj}", "-o", "{out}", "--budgets", "0.01,2"],
-                                  ["curve", "{obj}", "-o", "{out}", "--budgets", "x"],
-                                  ["curve", "{obj}", "-o", "{out}", "--kinds", "donut"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["curve", "{missing}", "-o", "{out}"],
+        ["curve", "{obj}", "-o", "{out}", "--budgets", "0.01,2"],
+        ["curve", "{obj}", "-o", "{out}", "--budgets", "x"],
+        ["curve", "{obj}", "-o", "{out}", "--kinds", "donut"],
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(argv, small_obj, tmp_path, capsys):
     subs = {"missing": str(tmp_path / "nope.obj"), "out": str(tmp_path / "o"), "obj": str(small_obj)}
     assert main([a.format(**subs) for a in argv]) == 2

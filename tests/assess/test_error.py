@@ -3,6 +3,7 @@
 Tolerances: distances that are exact by construction are checked to 1e-12; sampled means
 within five standard errors (``5 sigma / sqrt(n)``, sigma from an independent quadrature).
 """
+
 import json
 import math
 from dataclasses import replace
@@ -34,11 +35,10 @@ def _to_each_triangle(p, v, f):
     n = np.cross(b - a, c - a)
     nn = np.einsum("ij,ij->i", n, n)
     P = np.broadcast_to(p, a.shape)
-    edges = np.minimum(np.minimum(_segment_distance(P, a, b), _segment_distance(P, b, c)),
-                       _segment_distance(P, c, a))
+    edges = np.minimum(np.minimum(_segment_distance(P, a, b), _segment_distance(P, b, c)), _segment_distance(P, c, a))
     with np.errstate(divide="ignore", invalid="ignore"):
-        h = np.einsum("ij,ij->i", p - a, n) / nn                         # signed offset / |n|
-        q = p - h[:, None] * n                                            # foot on the plane
+        h = np.einsum("ij,ij->i", p - a, n) / nn  # signed offset / |n|
+        q = p - h[:, None] * n  # foot on the plane
         inside = np.ones(len(f), bool)
         for x, y in ((a, b), (b, c), (c, a)):
             inside &= np.einsum("ij,ij->i", np.cross(y - x, q - x), n) >= 0
@@ -56,10 +56,10 @@ def _random_mesh(seed):
     rng = np.random.default_rng(seed)
     v = rng.normal(size=(40, 3))
     f = np.array([rng.choice(40, 3, replace=False) for _ in range(60)])
-    f[0] = [3, 3, 7]                                 # a repeated corner: a segment
+    f[0] = [3, 3, 7]  # a repeated corner: a segment
     v[12] = 0.5 * (v[10] + v[11])
-    f[1] = [10, 11, 12]                              # collinear corners: a segment
-    f[2] = [20, 20, 20]                              # a point
+    f[1] = [10, 11, 12]  # collinear corners: a segment
+    f[2] = [20, 20, 20]  # a point
     return v, f
 
 
@@ -67,8 +67,9 @@ def _random_mesh(seed):
 def test_point_to_mesh_distance_equals_brute_force(seed):
     v, f = _random_mesh(seed)
     rng = np.random.default_rng(100 + seed)
-    pts = np.concatenate([rng.normal(size=(300, 3)) * 2, v[:10], 0.5 * (v[f[5:15, 0]] + v[f[5:15, 1]]),
-                          rng.normal(size=(20, 3)) * 50])
+    pts = np.concatenate(
+        [rng.normal(size=(300, 3)) * 2, v[:10], 0.5 * (v[f[5:15, 0]] + v[f[5:15, 1]]), rng.normal(size=(20, 3)) * 50]
+    )
     d, face = point_to_mesh_distance(pts, v, f, return_faces=True)
     np.testing.assert_allclose(d, _brute(pts, v, f), rtol=0, atol=1e-12)
     np.testing.assert_allclose([_brute(p[None], v, f[[k]])[0] for p, k in zip(pts, face)], d, atol=1e-12)
@@ -79,7 +80,7 @@ def test_points_on_the_surface_and_slivers_are_at_distance_zero():
     keep = np.array([i for i in range(len(f)) if len(set(f[i])) == 3])
     pts, _ = surface_samples(v, f[keep], 2000, rng=3)
     assert point_to_mesh_distance(pts, v, f).max() <= 1e-12
-    sliver = np.array([[0, 0, 0], [1, 0, 0], [0.5, 1e-9, 0]], float)   # width 1e-9
+    sliver = np.array([[0, 0, 0], [1, 0, 0], [0.5, 1e-9, 0]], float)  # width 1e-9
     p = np.array([[0.5, 0.5e-9, 1.0], [0.5, -1.0, 0.0], [2.0, 0.0, 0.0]])
     np.testing.assert_allclose(point_to_mesh_distance(p, sliver, [[0, 1, 2]]), [1.0, 1.0, 1.0], atol=1e-12)
 
@@ -89,8 +90,8 @@ def test_closest_points_on_triangles_lie_on_them_and_are_nearest():
     p = np.random.default_rng(0).normal(size=(len(f), 3)) * 2
     q = closest_points_on_triangles(v[f], p)
     for k in range(len(f)):
-        assert _brute(q[k:k + 1], v, f[[k]])[0] <= 1e-12
-        assert abs(np.linalg.norm(q[k] - p[k]) - _brute(p[k:k + 1], v, f[[k]])[0]) <= 1e-12
+        assert _brute(q[k : k + 1], v, f[[k]])[0] <= 1e-12
+        assert abs(np.linalg.norm(q[k] - p[k]) - _brute(p[k : k + 1], v, f[[k]])[0]) <= 1e-12
 
 
 # -- icosphere against its circumscribed sphere ---------------------------------------------------
@@ -107,7 +108,7 @@ def _quadrature(mesh, levels=8):
     bary = [np.stack([(i + 1 / 3) / levels, (j + 1 / 3) / levels], -1)[up]]
     down = (i + j) < levels - 1
     bary.append(np.stack([(i + 2 / 3) / levels, (j + 2 / 3) / levels], -1)[down])
-    uv = np.concatenate(bary)                                           # levels^2 centroids
+    uv = np.concatenate(bary)  # levels^2 centroids
     t = mesh.vertices[mesh.faces]
     a, ab, ac = t[:, None, 0], t[:, None, 1] - t[:, None, 0], t[:, None, 2] - t[:, None, 0]
     pts = a + uv[None, :, :1] * ab + uv[None, :, 1:] * ac
@@ -118,7 +119,7 @@ def _quadrature(mesh, levels=8):
 def _fibonacci_sphere(center, radius, n):
     k = np.arange(n) + 0.5
     z = 1 - 2 * k / n
-    phi = np.pi * (1 + 5 ** 0.5) * k
+    phi = np.pi * (1 + 5**0.5) * k
     r = np.sqrt(1 - z * z)
     return np.asarray(center) + radius * np.stack([r * np.cos(phi), r * np.sin(phi), z], 1)
 
@@ -129,12 +130,12 @@ def test_icosphere_against_its_sphere_max_is_the_largest_sagitta(subdivisions):
     rep = hausdorff(mesh, simplify(mesh, [sphere]), samples=20_000, rng=1)
     sagitta = sphere.radius - _to_each_triangle(sphere.center, mesh.vertices, mesh.faces).min()
     assert rep.original_to_model.max == pytest.approx(sagitta, abs=1e-12)
-    assert rep.model_to_original.max == pytest.approx(sagitta, abs=1e-12)   # convex: above that foot
+    assert rep.model_to_original.max == pytest.approx(sagitta, abs=1e-12)  # convex: above that foot
     assert rep.hausdorff == pytest.approx(sagitta, abs=1e-12)
     (prim,) = rep.primitives
     assert prim.hausdorff == pytest.approx(sagitta, abs=1e-12)
     assert rep.original_to_model.area == pytest.approx(mesh_area(mesh), rel=1e-12)
-    assert rep.model_to_original.area == pytest.approx(4 * math.pi * sphere.radius ** 2, rel=0.01)
+    assert rep.model_to_original.area == pytest.approx(4 * math.pi * sphere.radius**2, rel=0.01)
 
 
 @pytest.mark.parametrize("subdivisions", [2, 4])
@@ -143,12 +144,11 @@ def test_icosphere_against_its_sphere_means_match_quadrature(subdivisions):
     n = 20_000
     rep = hausdorff(mesh, simplify(mesh, [sphere]), samples=n, rng=2)
     q, w = _quadrature(mesh)
-    d = sphere.radius - np.linalg.norm(q - sphere.center, axis=1)       # inside the sphere
+    d = sphere.radius - np.linalg.norm(q - sphere.center, axis=1)  # inside the sphere
     mean, sd = w @ d / w.sum(), math.sqrt(w @ (d - w @ d / w.sum()) ** 2 / w.sum())
     assert abs(rep.original_to_model.mean - mean) <= 5 * sd / math.sqrt(n)
-    assert abs(rep.original_to_model.rms - math.sqrt(w @ d ** 2 / w.sum())) <= 5 * sd / math.sqrt(n)
-    back = point_to_mesh_distance(_fibonacci_sphere(sphere.center, sphere.radius, 200_000), mesh.vertices,
-                                  mesh.faces)
+    assert abs(rep.original_to_model.rms - math.sqrt(w @ d**2 / w.sum())) <= 5 * sd / math.sqrt(n)
+    back = point_to_mesh_distance(_fibonacci_sphere(sphere.center, sphere.radius, 200_000), mesh.vertices, mesh.faces)
     assert abs(rep.model_to_original.mean - back.mean()) <= 5 * back.std() / math.sqrt(n)
     assert rep.mean == pytest.approx(0.5 * (rep.original_to_model.mean + rep.model_to_original.mean))
 
@@ -168,8 +168,8 @@ def test_full_region_of_a_whole_sphere_matches_its_patch_and_exceeds_a_caps():
     m = from_arrays(cap.vertices, cap.faces)
     s = simplify(m, [Sphere((0, 0, 0), 1.0, faces=np.arange(m.n_faces))])
     faces_only, full = hausdorff(m, s), hausdorff(m, s, region="full")
-    assert faces_only.model_to_original.max < 0.01                      # the cap's own patch: a sagitta
-    assert full.model_to_original.max > 1.0                              # the far side of the sphere
+    assert faces_only.model_to_original.max < 0.01  # the cap's own patch: a sagitta
+    assert full.model_to_original.max > 1.0  # the far side of the sphere
 
 
 def _prism(sections=24, rings=6, radius=0.8, height=2.0, axis_point=(0.1, 0.2, -0.3)):
@@ -190,7 +190,7 @@ def test_prism_against_its_cylinder_max_is_the_sagitta_and_the_patch_its_area():
     mesh = _prism(sections, radius=radius, height=height)
     cyl = Cylinder((0.1, 0.2, -0.3), (0, 0, 1), radius, 0.0, height, faces=np.arange(mesh.n_faces))
     rep = hausdorff(mesh, simplify(mesh, [cyl]), samples=20_000, rng=4)
-    sagitta = radius * (1 - math.cos(math.pi / sections))               # mid-line of each side
+    sagitta = radius * (1 - math.cos(math.pi / sections))  # mid-line of each side
     assert rep.original_to_model.max == pytest.approx(sagitta, abs=1e-12)
     assert rep.model_to_original.max == pytest.approx(sagitta, rel=1e-3)
     assert rep.model_to_original.area == pytest.approx(2 * math.pi * radius * height, rel=0.005)
@@ -283,8 +283,9 @@ def test_kept_faces_count_as_zero_error_by_their_area():
     (prim,) = rep.primitives
     sphere_area = prim.faces_to_primitive.area
     # the box is far from the sphere's faces, so their distance to the model is the sphere's
-    assert rep.original_to_model.mean == pytest.approx(prim.faces_to_primitive.mean * sphere_area
-                                                       / mesh_area(mesh), rel=1e-12)
+    assert rep.original_to_model.mean == pytest.approx(
+        prim.faces_to_primitive.mean * sphere_area / mesh_area(mesh), rel=1e-12
+    )
     assert rep.original_to_model.area == pytest.approx(mesh_area(mesh), rel=1e-12)
     assert rep.original_to_model.max == prim.faces_to_primitive.max
     assert prim.n_faces == len(simp.primitives[0].faces)
@@ -293,12 +294,12 @@ def test_kept_faces_count_as_zero_error_by_their_area():
 
 
 def test_a_face_neither_kept_nor_replaced_is_a_hole_measured_to_the_kept_mesh():
-    v, f = _grid(4, 4.0)                                                # right triangles, legs 1
+    v, f = _grid(4, 4.0)  # right triangles, legs 1
     mesh = from_arrays(v, f)
-    hole = 5                                                            # an inner triangle
+    hole = 5  # an inner triangle
     simp = replace(simplify(mesh, [Sphere((0, 0, 9), 1.0, faces=[hole])]), primitives=())
     rep = hausdorff(mesh, simp, samples=20_000)
-    inradius = (2 - math.sqrt(2)) / 2                                   # farthest from its rim
+    inradius = (2 - math.sqrt(2)) / 2  # farthest from its rim
     assert inradius * 0.95 <= rep.original_to_model.max <= inradius + 1e-12
     assert rep.original_to_model.area == pytest.approx(mesh_area(mesh), rel=1e-12)
     assert rep.model_to_original.max == 0.0 and rep.primitives == ()
@@ -309,7 +310,7 @@ def test_model_distance_is_the_nearest_of_kept_mesh_and_primitives():
     sphere = simp.primitives[0]
     on_sphere = sphere.center + sphere.radius * np.eye(3)
     on_box = simp.vertices[simp.faces[:5]].mean(axis=1)
-    between = np.array([[1.9, 0.0, 0.0]])                               # box face at x = 2.0
+    between = np.array([[1.9, 0.0, 0.0]])  # box face at x = 2.0
     d = model_distance(np.concatenate([on_sphere, on_box, between]), simp)
     np.testing.assert_allclose(d[:3], 0, atol=1e-12)
     np.testing.assert_allclose(d[3:8], 0, atol=1e-12)
@@ -320,13 +321,13 @@ def test_sample_primitive_points_lie_on_the_sphere_and_weigh_its_area():
     mesh, sphere = _icosphere(3)
     p, w = sample_primitive(sphere, mesh, 20_000, rng=0)
     np.testing.assert_allclose(np.linalg.norm(p - sphere.center, axis=1), sphere.radius, rtol=1e-13)
-    assert w.sum() == pytest.approx(4 * math.pi * sphere.radius ** 2, rel=0.005)
+    assert w.sum() == pytest.approx(4 * math.pi * sphere.radius**2, rel=0.005)
     p2, w2 = sample_primitive(sphere, mesh, 500, rng=0, region="full")
-    assert len(p2) == 500 and w2.sum() == pytest.approx(4 * math.pi * sphere.radius ** 2, rel=1e-12)
+    assert len(p2) == 500 and w2.sum() == pytest.approx(4 * math.pi * sphere.radius**2, rel=1e-12)
 
 
 def test_surface_samples_are_area_uniform_on_the_faces_and_seeded():
-    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 5], [3, 0, 5], [0, 2, 5]], float)   # areas 0.5, 3
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 5], [3, 0, 5], [0, 2, 5]], float)  # areas 0.5, 3
     f = np.array([[0, 1, 2], [3, 4, 5]])
     p, face = surface_samples(v, f, 40_000, rng=9)
     share = 0.5 / 3.5
@@ -351,7 +352,7 @@ def test_bad_input_raises_value_error_naming_it():
         surface_samples(np.zeros((3, 3)), [[0, 1, 2]], 10)
 
     class Wedge(Sphere):
-        kind = "wedge"                      # a kind without an error model
+        kind = "wedge"  # a kind without an error model
 
     with pytest.raises(ValueError, match="wedge"):
         hausdorff(mesh, simplify(mesh, [Wedge((0, 0, 0), 1.0, faces=[0])]))
@@ -359,7 +360,7 @@ def test_bad_input_raises_value_error_naming_it():
 
 def test_primitive_without_faces_has_no_patch():
     mesh, simp = _scene_model()
-    bare = Sphere((0, 0, 0), 1.0)                                       # as read back from an OBJ line
+    bare = Sphere((0, 0, 0), 1.0)  # as read back from an OBJ line
     rep = hausdorff(mesh, simplify(mesh, [bare]))
     assert rep.primitives[0].n_faces == 0 and math.isnan(rep.primitives[0].hausdorff)
     assert rep.hausdorff == 0.0
@@ -372,7 +373,11 @@ def test_brute_force_agrees_on_a_real_shape(shared_models):
     cow = load_mesh(shared_models / "cow.obj")
     lo, hi = cow.bounds
     rng = np.random.default_rng(0)
-    pts = np.concatenate([lo + rng.random((200, 3)) * (hi - lo), surface_samples(cow.vertices, cow.faces, 100, 1)[0]
-                          + rng.normal(scale=1e-3 * cow.diagonal, size=(100, 3))])
+    pts = np.concatenate(
+        [
+            lo + rng.random((200, 3)) * (hi - lo),
+            surface_samples(cow.vertices, cow.faces, 100, 1)[0] + rng.normal(scale=1e-3 * cow.diagonal, size=(100, 3)),
+        ]
+    )
     d = point_to_mesh_distance(pts, cow.vertices, cow.faces)
     np.testing.assert_allclose(d, _brute(pts, cow.vertices, cow.faces), rtol=0, atol=1e-12)

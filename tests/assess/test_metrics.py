@@ -5,9 +5,11 @@ import pytest
 from houghcore.assess.metrics import Counts, TableRow, format_table, summary
 
 # The paper's Table I (Cow, Cheburashka, Homer); sizes in kB as printed
-PAPER = [("Cow", (2903, 8706, 5804, 185000), (2762, 8177, 5415, 177000)),
-         ("Chueburashka", (6669, 20001, 13334, 413000), (5746, 16857, 11114, 350000)),
-         ("Homer", (6002, 18000, 12000, 362000), (5899, 17587, 11690, 340000))]
+PAPER = [
+    ("Cow", (2903, 8706, 5804, 185000), (2762, 8177, 5415, 177000)),
+    ("Chueburashka", (6669, 20001, 13334, 413000), (5746, 16857, 11114, 350000)),
+    ("Homer", (6002, 18000, 12000, 362000), (5899, 17587, 11690, 340000)),
+]
 
 
 def _rows():

@@ -20,7 +20,7 @@ def test_report_writes_markdown_and_images(tmp_path):
         assert f"]({png.name})" in text
         img = imread(png)
         assert img.shape[:2] == (240, 320)
-        assert (img[..., :3] < 0.95).any(axis=-1).mean() > 0.01      # something drawn on white
+        assert (img[..., :3] < 0.95).any(axis=-1).mean() > 0.01  # something drawn on white
 
 
 def test_cli_report_over_many_files_skips_a_bad_one(tmp_path, capsys):
@@ -34,8 +34,9 @@ def test_cli_report_over_many_files_skips_a_bad_one(tmp_path, capsys):
     bad = tmp_path / "bad.obj"
     bad.write_bytes(b"v 0 0 nan\nf 1 2 3\n")
     out = tmp_path / "rep"
-    assert main(["report", str(good[0]), str(bad), str(good[1]), "-o", str(out), "--resolution", "16",
-                 "--jobs", "1"]) == 2
+    assert (
+        main(["report", str(good[0]), str(bad), str(good[1]), "-o", str(out), "--resolution", "16", "--jobs", "1"]) == 2
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bad.obj" in err[0] and "skipped" in err[0]
     text = (out / "report.md").read_text()

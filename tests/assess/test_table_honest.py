@@ -1,6 +1,7 @@
 """Table I compares like with like: before and after are both the OBJ this tool writes (same
 writer, number formats, header), a triangle soup is counted and written welded by position,
 and the input file as read is reported beside (File #V, File size)."""
+
 import json
 
 import numpy as np
@@ -30,7 +31,8 @@ def _write(path, scene, kind):
         write_obj(path, scene.vertices, scene.faces, number_format="%.6f", header_lines=HEADER_LINES)
     else:
         data = trimesh.Trimesh(scene.vertices, scene.faces, process=False).export(
-            file_type={"ply": "ply", "stl": "stl", "stl_ascii": "stl_ascii"}[kind])
+            file_type={"ply": "ply", "stl": "stl", "stl_ascii": "stl_ascii"}[kind]
+        )
         path.write_bytes(data.encode() if isinstance(data, str) else data)
     return path
 
@@ -55,10 +57,11 @@ def test_obj_header_is_counted_on_both_sides(tmp_path, scene):
     mesh = load_mesh(path)
     assert mesh.header_lines == tuple(HEADER_LINES)
     row = table_row(mesh, simplify(mesh, []))
-    assert row.before.bytes == row.file_bytes                       # our own file: reproduced byte for byte
+    assert row.before.bytes == row.file_bytes  # our own file: reproduced byte for byte
     plain = from_arrays(scene.vertices, scene.faces, number_format="%.6f")
     assert row.before.bytes == table_row(plain, simplify(plain, [])).before.bytes + sum(
-        len(h) + 1 for h in HEADER_LINES)
+        len(h) + 1 for h in HEADER_LINES
+    )
 
 
 def test_header_survives_a_simplify_round_trip(tmp_path, scene):
@@ -67,9 +70,9 @@ def test_header_survives_a_simplify_round_trip(tmp_path, scene):
     simp = simplify(mesh, [Sphere(np.array([0.5, 0.2, 0.1]), 1.0, faces=np.arange(320))])
     written = write_simplified(tmp_path / "out.obj", mesh, simp, parameters={})
     text = (tmp_path / "out.obj").read_text()
-    assert text.splitlines()[:len(HEADER_LINES)] == HEADER_LINES and text.splitlines()[len(HEADER_LINES)][:2] == "v "
+    assert text.splitlines()[: len(HEADER_LINES)] == HEADER_LINES and text.splitlines()[len(HEADER_LINES)][:2] == "v "
     back = load_mesh(tmp_path / "out.obj")
-    assert back.header_lines == tuple(HEADER_LINES)             # the #sphere line is not header
+    assert back.header_lines == tuple(HEADER_LINES)  # the #sphere line is not header
     assert written["bytes"] == table_row(mesh, simp).after.bytes
     again = tmp_path / "again.obj"
     write_simplified(again, back, simplify(back, []), parameters={})
@@ -79,8 +82,9 @@ def test_header_survives_a_simplify_round_trip(tmp_path, scene):
 
 def test_obj_header_is_the_comments_before_the_first_record(tmp_path):
     path = tmp_path / "h.obj"
-    path.write_text("# one\n\n#two  \n  # indented\n#sphere 0 0 0 1\nv 0 0 0\n# not header\nv 1 0 0\nv 0 1 0\n"
-                    "f 1 2 3\n")
+    path.write_text(
+        "# one\n\n#two  \n  # indented\n#sphere 0 0 0 1\nv 0 0 0\n# not header\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    )
     assert load_mesh(path).header_lines == ("# one", "#two  ", "# indented")
     path.write_text("v 0 0 0\n# late\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     assert load_mesh(path).header_lines == ()
@@ -108,18 +112,18 @@ def test_stl_soup_of_a_cube_counts_8_vertices_and_18_edges(tmp_path):
 
 def test_weld_rule_merges_noise_not_distinct_corners():
     v, f = _cube_soup()
-    v = v + 1.0                                           # corners at 0 and 2
+    v = v + 1.0  # corners at 0 and 2
     noisy = v.copy()
     zero = noisy == 0
-    noisy[zero & (np.arange(36) % 3 == 0)[:, None]] = 1e-17     # exporter noise around zero
+    noisy[zero & (np.arange(36) % 3 == 0)[:, None]] = 1e-17  # exporter noise around zero
     noisy[zero & (np.arange(36) % 3 == 1)[:, None]] = -0.0
     index, welded = weld_by_position(noisy, WELD_TOLERANCE * np.sqrt(12.0))
     assert len(welded) == 8 and index.max() == 7 and index[0] == 0
     assert np.abs(welded[index] - noisy).max() <= 1e-16
     near = v.copy()
-    near[0] += 1e-6                                       # a real, if close, corner: kept apart
+    near[0] += 1e-6  # a real, if close, corner: kept apart
     assert len(weld_by_position(near, WELD_TOLERANCE * np.sqrt(12.0))[1]) == 9
-    assert len(weld_by_position(noisy)[1]) > 8            # exact equality would not weld the noise
+    assert len(weld_by_position(noisy)[1]) > 8  # exact equality would not weld the noise
     m = from_arrays(noisy, f)
     assert m.is_soup and table_row(m, simplify(m, [])).before.vertices == 8
 
@@ -133,11 +137,16 @@ def test_substituted_soup_is_written_welded_and_valid(tmp_path, scene):
     written = write_simplified(tmp_path / "out.obj", mesh, simp, parameters={})
     back = load_mesh(tmp_path / "out.obj")
     assert written["bytes"] == row.after.bytes == (tmp_path / "out.obj").stat().st_size
-    assert (back.n_vertices, back.n_faces) == (row.after.vertices, row.after.faces) == (
-        len(scene.vertices) - 162, len(scene.faces) - 320)              # the box, welded as it was indexed
-    assert row.after.edges == 3 * row.after.faces // 2                  # a closed box
+    assert (
+        (back.n_vertices, back.n_faces)
+        == (row.after.vertices, row.after.faces)
+        == (len(scene.vertices) - 162, len(scene.faces) - 320)
+    )  # the box, welded as it was indexed
+    assert row.after.edges == 3 * row.after.faces // 2  # a closed box
     # same faces in the same order, at the same positions; the primitive still names input faces
-    np.testing.assert_allclose(back.vertices[back.faces], mesh.vertices[mesh.faces[simp.kept_faces]], rtol=1e-7, atol=1e-7)
+    np.testing.assert_allclose(
+        back.vertices[back.faces], mesh.vertices[mesh.faces[simp.kept_faces]], rtol=1e-7, atol=1e-7
+    )
     part = output_parts(mesh, simp)
     np.testing.assert_array_equal(part.kept_faces, np.arange(320, len(scene.faces)))
     side = json.loads((tmp_path / "out.primitives.json").read_text())
@@ -172,8 +181,8 @@ def test_file_columns_in_every_format_and_the_dict_round_trip(tmp_path, scene):
     md = format_table([row, no_file], "md").splitlines()
     assert md[0].endswith("| % decrease | File #V | File size |")
     assert md[2].endswith(f"| {3 * len(scene.faces):,} | {row.file_bytes / 1000:.0f}kB |")
-    assert md[3].endswith("| — |")                                         # no file: no size
-    assert md[4].endswith(f"| {row.file_bytes / 1000:.2f}kB |")            # the average of the rows that have one
+    assert md[3].endswith("| — |")  # no file: no size
+    assert md[4].endswith(f"| {row.file_bytes / 1000:.2f}kB |")  # the average of the rows that have one
     csv = format_table([row, no_file], "csv").splitlines()
     assert csv[0].endswith(",File #V,File size") and csv[1].endswith(f",{3 * len(scene.faces)},{row.file_bytes}")
     assert csv[2].endswith(",")

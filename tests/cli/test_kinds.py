@@ -1,4 +1,5 @@
 """CLI contract of --kinds/--cylinders/--planes/--max-error and the JSON fields."""
+
 import io
 import json
 
@@ -12,8 +13,11 @@ from houghcore.io.sidecar import sidecar_path
 
 @pytest.fixture(scope="module")
 def scene(tmp_path_factory):
-    s = syn.combine(syn.icosphere((0, 0, 0), 1.0, 3), syn.open_cylinder((4, 0, 0), 0.6, 2.5, sections=32, rings=6),
-                    syn.plane_sheet((0, 4, -1), (3, 3), (8, 8)))
+    s = syn.combine(
+        syn.icosphere((0, 0, 0), 1.0, 3),
+        syn.open_cylinder((4, 0, 0), 0.6, 2.5, sections=32, rings=6),
+        syn.plane_sheet((0, 4, -1), (3, 3), (8, 8)),
+    )
     p = tmp_path_factory.mktemp("m") / "scene.obj"
     write_obj(p, s.vertices, s.faces)
     return p
@@ -34,8 +38,21 @@ def test_default_json_has_empty_cylinders_and_planes(scene):
 
 def test_kinds_give_every_kind_with_its_fields(scene, tmp_path):
     out = tmp_path / "s.obj"
-    code, text = _run("simplify", scene, "-o", out, "--json", "--resolution", 32, "--kinds", "sphere,cylinder,plane",
-                      "--max-error", 0.01, "--preview", tmp_path / "p.ply")
+    code, text = _run(
+        "simplify",
+        scene,
+        "-o",
+        out,
+        "--json",
+        "--resolution",
+        32,
+        "--kinds",
+        "sphere,cylinder,plane",
+        "--max-error",
+        0.01,
+        "--preview",
+        tmp_path / "p.ply",
+    )
     d = json.loads(text)
     assert code == 0
     c, p = d["cylinders"][0], d["planes"][0]
@@ -73,8 +90,12 @@ def test_all_kinds_list_cones_and_tori(scene):
 def test_table_error_columns(scene):
     code, text = _run("table", scene, "--resolution", 32, "--error", "--format", "json")
     row = json.loads(text)["rows"][0]
-    assert code == 0 and set(row["error_percent"]) == {"hausdorff_pct", "rms_pct", "baseline_hausdorff_pct",
-                                                       "baseline_rms_pct"}
+    assert code == 0 and set(row["error_percent"]) == {
+        "hausdorff_pct",
+        "rms_pct",
+        "baseline_hausdorff_pct",
+        "baseline_rms_pct",
+    }
     assert 0 <= row["error_percent"]["rms_pct"] <= row["error_percent"]["hausdorff_pct"]
 
 

@@ -1,4 +1,5 @@
 """The CLI contract: JSON fields, files written, exit codes, one-line errors."""
+
 import io
 import json
 import subprocess
@@ -38,9 +39,13 @@ def test_stats_json(mesh_file, scene):
     code, out = run("stats", mesh_file, "--json")
     st = json.loads(out)
     assert code == 0
-    assert st == {"vertices": len(scene.vertices), "edges": st["edges"], "faces": len(scene.faces),
-                  "bytes": mesh_file.stat().st_size}
-    assert st["edges"] == 1920 + 192 * 3 // 2         # icosphere(3): 1920 edges; closed box: 3F/2
+    assert st == {
+        "vertices": len(scene.vertices),
+        "edges": st["edges"],
+        "faces": len(scene.faces),
+        "bytes": mesh_file.stat().st_size,
+    }
+    assert st["edges"] == 1920 + 192 * 3 // 2  # icosphere(3): 1920 edges; closed box: 3F/2
 
 
 def test_detect_json_contract(mesh_file, scene):
@@ -54,7 +59,7 @@ def test_detect_json_contract(mesh_file, scene):
     (sph,) = d["spheres"]
     assert set(sph) >= {"center", "radius", "votes", "cell", "faces"}
     assert np.allclose(sph["center"], [0.5, 0.2, 0.1], atol=0.01) and sph["radius"] == pytest.approx(1, abs=0.01)
-    assert sorted(sph["faces"]) == list(range(1280))           # exactly the icosphere's faces
+    assert sorted(sph["faces"]) == list(range(1280))  # exactly the icosphere's faces
     assert sph["votes"] >= 1000 and len(sph["cell"]) == 3
 
 
@@ -81,7 +86,7 @@ def test_simplify_writes_obj_sidecar_preview(tmp_path, mesh_file, scene):
     assert p["kind"] == "sphere" and len(p["faces"]) == 1280 and p["radius"] == pytest.approx(1, abs=0.01)
     assert d["table"]["after"]["faces"] == 192 and d["table"]["after"]["bytes"] == out_obj.stat().st_size
     loaded = trimesh.load(prev, force="mesh", process=False)
-    assert len(loaded.faces) == 192 + 1280                 # the box plus an icosphere(3) preview
+    assert len(loaded.faces) == 192 + 1280  # the box plus an icosphere(3) preview
 
 
 def test_simplify_refuses_to_overwrite_input(mesh_file, capsys):
@@ -112,8 +117,22 @@ def test_accumulate_saves_the_vote_grid(tmp_path, mesh_file, scene):
     from houghcore.vote.normals import face_frames
 
     npy = tmp_path / "votes.npy"
-    code, _ = run("accumulate", mesh_file, "--cell-size", "0.25", "--origin", "-1", "-1", "-1",
-                  "--shape", "9", "8", "7", "-o", npy)
+    code, _ = run(
+        "accumulate",
+        mesh_file,
+        "--cell-size",
+        "0.25",
+        "--origin",
+        "-1",
+        "-1",
+        "-1",
+        "--shape",
+        "9",
+        "8",
+        "7",
+        "-o",
+        npy,
+    )
     votes = np.load(npy)
     assert code == 0 and votes.shape == (9, 8, 7) and np.issubdtype(votes.dtype, np.integer)
     fr = face_frames(scene.vertices, scene.faces)
@@ -123,16 +142,19 @@ def test_accumulate_saves_the_vote_grid(tmp_path, mesh_file, scene):
     assert votes[tuple(c)] == votes.max() >= 1000
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["stats", "{d}/missing.obj"], "missing.obj"),
-    (["detect", "{m}", "--resolution", "0"], "--resolution"),
-    (["detect", "{m}", "--cell-size", "abc"], "--cell-size"),
-    (["detect", "{m}", "--cell-size", "1", "--resolution", "3"], "not allowed with"),
-    (["detect", "{m}", "--cell-size", "1e-5"], "scene.obj"),                  # grid too big
-    (["accumulate", "{m}", "-o", "{d}/v.npy"], "required"),
-    (["simplify", "{m}", "-o", "{d}/nodir/out.obj"], "nodir"),
-    (["frobnicate"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["stats", "{d}/missing.obj"], "missing.obj"),
+        (["detect", "{m}", "--resolution", "0"], "--resolution"),
+        (["detect", "{m}", "--cell-size", "abc"], "--cell-size"),
+        (["detect", "{m}", "--cell-size", "1", "--resolution", "3"], "not allowed with"),
+        (["detect", "{m}", "--cell-size", "1e-5"], "scene.obj"),  # grid too big
+        (["accumulate", "{m}", "-o", "{d}/v.npy"], "required"),
+        (["simplify", "{m}", "-o", "{d}/nodir/out.obj"], "nodir"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
 def test_user_errors_exit_2_with_one_line(tmp_path, mesh_file, capsys, argv, needle):
     argv = [a.format(d=tmp_path, m=mesh_file) for a in argv]
     code, _ = run(*argv)
@@ -142,9 +164,17 @@ def test_user_errors_exit_2_with_one_line(tmp_path, mesh_file, capsys, argv, nee
 
 
 def test_module_entry_point_runs_in_a_fresh_process(tmp_path, mesh_file):
-    ok = subprocess.run([sys.executable, "-m", "houghcore", "stats", str(mesh_file), "--json"],
-                        capture_output=True, text=True, timeout=120)
+    ok = subprocess.run(
+        [sys.executable, "-m", "houghcore", "stats", str(mesh_file), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert ok.returncode == 0 and json.loads(ok.stdout)["faces"] == 1472
-    bad = subprocess.run([sys.executable, "-m", "houghcore", "detect", str(tmp_path / "nope.stl")],
-                         capture_output=True, text=True, timeout=120)
+    bad = subprocess.run(
+        [sys.executable, "-m", "houghcore", "detect", str(tmp_path / "nope.stl")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "nope.stl" in bad.stderr

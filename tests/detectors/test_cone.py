@@ -5,6 +5,7 @@ fit precision (apex within 1e-6 of the radius, axis within 1e-4 degrees, half-an
 1e-6 rad); with vertex noise of 0.5 % of the mean radius the apex is within 3 % of it, the
 axis within 1 degree and the half-angle within 0.5 degrees.
 """
+
 import numpy as np
 import pytest
 
@@ -39,8 +40,10 @@ def _best(fits, faces):
     return max(fits, key=lambda f: len(truth & set(f.faces.tolist())), default=None)
 
 
-@pytest.mark.parametrize("half_angle, t0, t1, inward", [(30.0, 0.5, 2.0, False), (45.0, 0.2, 0.6, True),
-                                                        (12.0, 1.0, 3.0, False), (75.0, 0.1, 0.4, False)])
+@pytest.mark.parametrize(
+    "half_angle, t0, t1, inward",
+    [(30.0, 0.5, 2.0, False), (45.0, 0.2, 0.6, True), (12.0, 1.0, 3.0, False), (75.0, 0.1, 0.4, False)],
+)
 def test_a_clean_cone_is_recovered_exactly(half_angle, t0, t1, inward):
     part = S.cone(APEX, half_angle, t0, t1, 48, 8, AXIS, inward=inward)
     scene = S.combine(part)
@@ -80,21 +83,29 @@ def test_a_moved_cone_moves_its_fit():
 
 
 def test_the_cone_is_found_among_boxes_cylinders_and_spheres_and_nothing_else():
-    scene = S.combine(S.cone((3, 0, 0), 30.0, 0.5, 2.0, 48, 8, AXIS), S.box((0, 0, 0), (1, 2, 1), 3),
-                      S.icosphere((-3, 0, 0), 1.0, 3), *S.closed_cylinder((0, -3, 0), 0.5, 2.0, 48, 8, AXIS))
+    scene = S.combine(
+        S.cone((3, 0, 0), 30.0, 0.5, 2.0, 48, 8, AXIS),
+        S.box((0, 0, 0), (1, 2, 1), 3),
+        S.icosphere((-3, 0, 0), 1.0, 3),
+        *S.closed_cylinder((0, -3, 0), 0.5, 2.0, 48, 8, AXIS),
+    )
     fits = _find(scene)
     assert len(fits) == 1
     assert set(scene.labels[fits[0].faces].tolist()) == {0}
     assert len(fits[0].faces) == len(scene.faces_of(0))
 
 
-@pytest.mark.parametrize("scene", [
-    S.combine(S.icosphere((0, 0, 0), 1.0, 4)),
-    S.combine(S.uv_sphere((0, 0, 0), 1.0)),
-    S.weld(S.combine(*S.closed_cylinder((0, 0, 0), 0.5, 2.0, 48, 8, AXIS))),
-    S.combine(S.box((0, 0, 0), (1, 2, 1), 3), S.box((2, 0, 0), (1, 1, 1), 2)),
-    S.combine(S.plane_sheet((0, 0, 0), (2, 2), (12, 12), AXIS)),
-], ids=["icosphere", "uv-sphere", "closed-cylinder", "boxes", "plane"])
+@pytest.mark.parametrize(
+    "scene",
+    [
+        S.combine(S.icosphere((0, 0, 0), 1.0, 4)),
+        S.combine(S.uv_sphere((0, 0, 0), 1.0)),
+        S.weld(S.combine(*S.closed_cylinder((0, 0, 0), 0.5, 2.0, 48, 8, AXIS))),
+        S.combine(S.box((0, 0, 0), (1, 2, 1), 3), S.box((2, 0, 0), (1, 1, 1), 2)),
+        S.combine(S.plane_sheet((0, 0, 0), (2, 2), (12, 12), AXIS)),
+    ],
+    ids=["icosphere", "uv-sphere", "closed-cylinder", "boxes", "plane"],
+)
 def test_no_cone_on_spheres_cylinders_or_planes(scene):
     assert _find(scene) == []
 
@@ -136,10 +147,13 @@ def test_every_countersink_of_a_plate_is_a_cone(radius):
     parts, truths = S.countersunk_plate(holes)
     scene = S.weld(S.combine(*parts))
     sinks = np.isin(scene.labels, [i for i, p in enumerate(scene.parts) if p.kind == "cone"])
-    assert len(find_cones(scene.vertices, scene.faces, face_frames(scene.vertices, scene.faces),
-                          active=sinks)) == len(truths)
-    result = run(from_arrays(scene.vertices, scene.faces, number_format="%.9g"),
-                 Parameters(kinds=("plane", "cylinder", "cone"), max_error=0.001))
+    assert len(find_cones(scene.vertices, scene.faces, face_frames(scene.vertices, scene.faces), active=sinks)) == len(
+        truths
+    )
+    result = run(
+        from_arrays(scene.vertices, scene.faces, number_format="%.9g"),
+        Parameters(kinds=("plane", "cylinder", "cone"), max_error=0.001),
+    )
     cones = [p for p in result.primitives if p.kind == "cone"]
     assert sorted(p.kind for p in result.primitives).count("cylinder") == len(holes)
     assert len(cones) == len(truths)
@@ -173,8 +187,17 @@ def test_the_obj_line_round_trips_and_the_dict_has_the_parameters():
     assert parse_primitive_line("#cone 1 2 3") is None
 
 
-@pytest.mark.parametrize("bad", [dict(half_angle=0.0), dict(half_angle=np.pi / 2), dict(t0=-0.1),
-                                 dict(t0=2.0, t1=1.0), dict(axis=(0, 0, 0)), dict(apex=(np.nan, 0, 0))])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(half_angle=0.0),
+        dict(half_angle=np.pi / 2),
+        dict(t0=-0.1),
+        dict(t0=2.0, t1=1.0),
+        dict(axis=(0, 0, 0)),
+        dict(apex=(np.nan, 0, 0)),
+    ],
+)
 def test_invalid_cones_are_refused(bad):
     kw = dict(apex=(0, 0, 0), axis=(0, 0, 1), half_angle=0.3, t0=0.0, t1=1.0) | bad
     with pytest.raises(ValueError):

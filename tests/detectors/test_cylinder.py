@@ -4,6 +4,7 @@ Each case recovers the axis direction within 1 degree, the radius within 1 % (3 
 noise of 1 % of r), the axis position within 1 % of r, and the wall's faces (recall >= 0.9,
 precision >= 0.98 on clean meshes), with default options.
 """
+
 import numpy as np
 import pytest
 
@@ -69,20 +70,25 @@ def _closed():
 
 
 def _tube():
-    return (S.weld(S.combine(*S.tube(C0, 0.3, 0.5, 2.0, 48, 8, AXIS))),
-            [(0, C0, AXIS, 0.5), (1, C0, AXIS, 0.3)])
+    return (S.weld(S.combine(*S.tube(C0, 0.3, 0.5, 2.0, 48, 8, AXIS))), [(0, C0, AXIS, 0.5), (1, C0, AXIS, 0.3)])
 
 
 def _bent():
     parts = S.bent_pipe(C0, 0.5, 2.0, 60.0, 48, 8, AXIS)
     second = _unit(np.asarray(parts[1].center) - C0)
-    return S.weld(S.combine(*parts)), [(0, np.asarray(parts[0].center), AXIS, 0.5),
-                                       (1, np.asarray(parts[1].center), second, 0.5)]
+    return S.weld(S.combine(*parts)), [
+        (0, np.asarray(parts[0].center), AXIS, 0.5),
+        (1, np.asarray(parts[1].center), second, 0.5),
+    ]
 
 
 def _among_boxes():
-    parts = (S.box((-1.6, 0, 0), (1, 2, 1), 3), S.open_cylinder((0, 0, 0), 0.4, 2.0, 48, 8, AXIS),
-             S.box((1.3, 0.2, 0), (1, 1, 3), 3), S.icosphere((0, 2, 0), 0.5, 3))
+    parts = (
+        S.box((-1.6, 0, 0), (1, 2, 1), 3),
+        S.open_cylinder((0, 0, 0), 0.4, 2.0, 48, 8, AXIS),
+        S.box((1.3, 0.2, 0), (1, 1, 3), 3),
+        S.icosphere((0, 2, 0), 0.5, 3),
+    )
     return S.weld(S.combine(*parts)), [(1, np.zeros(3), AXIS, 0.4)]
 
 
@@ -90,8 +96,14 @@ def _capsule():
     return S.weld(S.combine(*S.capsule(C0, 0.5, 2.0, 48, 8, 8, AXIS))), [(0, C0, AXIS, 0.5)]
 
 
-CASES = {"open": _open, "closed": _closed, "tube": _tube, "bent-pipe": _bent, "among-boxes": _among_boxes,
-         "capsule": _capsule}
+CASES = {
+    "open": _open,
+    "closed": _closed,
+    "tube": _tube,
+    "bent-pipe": _bent,
+    "among-boxes": _among_boxes,
+    "capsule": _capsule,
+}
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -99,7 +111,7 @@ def test_clean(name):
     scene, truths = CASES[name]()
     fits = _find(scene)
     _check(scene, fits, truths)
-    assert len(fits) == len(truths), [f.cylinder for f in fits]      # nothing else is a cylinder
+    assert len(fits) == len(truths), [f.cylinder for f in fits]  # nothing else is a cylinder
     taken = np.concatenate([f.faces for f in fits])
     assert len(np.unique(taken)) == len(taken), "cylinders share faces"
 
@@ -112,7 +124,7 @@ def test_closed_cylinder_leaves_its_caps():
 
 
 def test_one_ring_trimesh_cylinder_long_thin_faces():
-    scene = S.combine(S.cylinder(C0, 0.5, 2.0, 64, AXIS))       # caps and 128 full-height slivers
+    scene = S.combine(S.cylinder(C0, 0.5, 2.0, 64, AXIS))  # caps and 128 full-height slivers
     frames = face_frames(scene.vertices, scene.faces)
     wall = lambda part: np.flatnonzero(np.abs(frames.normals @ AXIS) < 1e-6)  # noqa: E731
     (fit,) = _find(scene)
@@ -161,8 +173,9 @@ def test_noisy_capsule_geometry():
 @pytest.mark.parametrize("name", ["closed", "tube", "bent-pipe", "among-boxes"])
 def test_rotated_far_from_origin_in_millimetres(name):
     scene, truths = CASES[name]()
-    moved, moved_truths = _moved(scene, truths, scale=1000.0, rotation=S.random_rotation(5),
-                                 translation=(3e6, -1e6, 2e6))
+    moved, moved_truths = _moved(
+        scene, truths, scale=1000.0, rotation=S.random_rotation(5), translation=(3e6, -1e6, 2e6)
+    )
     _check(moved, _find(moved), moved_truths)
 
 
@@ -188,8 +201,9 @@ def test_active_mask_and_max_count():
 
 
 def test_planes_and_spheres_are_no_cylinders():
-    scene = S.weld(S.combine(S.box((0, 0, 0), (1, 2, 3), 3), S.icosphere((3, 0, 0), 1.0, 4),
-                             S.uv_sphere((0, 4, 0), 0.7, (24, 48))))
+    scene = S.weld(
+        S.combine(S.box((0, 0, 0), (1, 2, 3), 3), S.icosphere((3, 0, 0), 1.0, 4), S.uv_sphere((0, 4, 0), 0.7, (24, 48)))
+    )
     assert _find(scene) == []
 
 
@@ -206,11 +220,14 @@ def test_evidence_is_kept_for_plotting():
     assert fit.radii.centers[np.argmax(fit.radii.votes)] == pytest.approx(0.5, abs=2 * circle.cell)
 
 
-@pytest.mark.parametrize("parts, volume", [
-    (S.closed_cylinder(C0, 0.5, 2.0, 256, 2, AXIS), np.pi * 0.25 * 2.0),
-    (S.capsule(C0, 0.5, 2.0, 256, 2, 64, AXIS), np.pi * 0.25 * 2.0 + 4 / 3 * np.pi * 0.125),
-    (S.tube(C0, 0.3, 0.5, 2.0, 256, 2, AXIS), np.pi * (0.25 - 0.09) * 2.0),
-])
+@pytest.mark.parametrize(
+    "parts, volume",
+    [
+        (S.closed_cylinder(C0, 0.5, 2.0, 256, 2, AXIS), np.pi * 0.25 * 2.0),
+        (S.capsule(C0, 0.5, 2.0, 256, 2, 64, AXIS), np.pi * 0.25 * 2.0 + 4 / 3 * np.pi * 0.125),
+        (S.tube(C0, 0.3, 0.5, 2.0, 256, 2, AXIS), np.pi * (0.25 - 0.09) * 2.0),
+    ],
+)
 def test_welded_builders_are_closed_and_face_outwards(parts, volume):
     import trimesh
 
@@ -238,7 +255,7 @@ def test_fit_cylinder_points_partial_arc_far_from_origin():
     a = _unit([0.3, -0.5, 0.8])
     u = _unit(np.cross(a, [1, 0, 0]))
     v = np.cross(a, u)
-    phi, h = rng.uniform(0, 1.2, 500), rng.uniform(-3, 3, 500)      # a 70-degree sliver
+    phi, h = rng.uniform(0, 1.2, 500), rng.uniform(-3, 3, 500)  # a 70-degree sliver
     p0 = np.array([1e6, -2e6, 5e5])
     pts = p0 + h[:, None] * a + 0.25 * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
     x0, axis, r, rms = fit_cylinder_points(pts, init=(p0 + 0.01 * u, _unit(a + 0.02 * u), 0.27))
@@ -260,17 +277,18 @@ def test_robust_centre_2d_ignores_clutter():
     got = robust_centre_2d(np.r_[p, clutter_p], np.r_[d, clutter_d], q + [0.05, -0.05], scale=0.1)
     assert np.allclose(got, q, atol=1e-9)
     start = q + 1.0
-    assert np.array_equal(robust_centre_2d(clutter_p, clutter_d, start, scale=0.1), start)   # parallel
+    assert np.array_equal(robust_centre_2d(clutter_p, clutter_d, start, scale=0.1), start)  # parallel
 
 
 def test_assignment_and_curvature_on_known_cylinder():
     scene = S.weld(S.combine(*S.closed_cylinder(C0, 0.5, 2.0, 48, 8, AXIS)))
     fr = face_frames(scene.vertices, scene.faces)
-    got = assign_cylinder_faces(scene.vertices, scene.faces, fr, axis_point=C0, axis=AXIS, radius=0.5,
-                                tolerance=1e-3, max_angle=15.0, sign=1)
+    got = assign_cylinder_faces(
+        scene.vertices, scene.faces, fr, axis_point=C0, axis=AXIS, radius=0.5, tolerance=1e-3, max_angle=15.0, sign=1
+    )
     assert np.array_equal(got, scene.faces_of(0))
     assert cylinder_curvature(fr, got, C0, AXIS, 0.5) == pytest.approx(1.0, abs=0.1)
-    assert cylinder_curvature(fr, scene.faces_of(1), C0, AXIS, 0.5) < 0.05   # a flat cap
+    assert cylinder_curvature(fr, scene.faces_of(1), C0, AXIS, 0.5) < 0.05  # a flat cap
 
 
 def test_bad_inputs_raise():
@@ -300,7 +318,7 @@ def test_cylinder_primitive_text_distance_and_tessellation():
     u = _unit(np.cross(AXIS, [1, 0, 0]))
     on = C0 + 0.7 * AXIS + 0.5 * u
     assert c.distance(on[None])[0] == pytest.approx(0.0, abs=1e-12)
-    assert c.distance((C0 + 0.2 * u)[None])[0] == pytest.approx(0.3)            # inside, mid-height
+    assert c.distance((C0 + 0.2 * u)[None])[0] == pytest.approx(0.3)  # inside, mid-height
     assert c.distance((C0 + 2.5 * AXIS + 0.5 * u)[None])[0] == pytest.approx(1.0)  # beyond the top rim
     assert c.distance((C0 + 2.5 * AXIS)[None])[0] == pytest.approx(np.hypot(1.0, 0.5))  # no caps
     v, f = c.tessellate(16)
@@ -317,12 +335,13 @@ def _circle_hough_numpy(points, directions, weights, *, origin, cell, shape):
     reach = cell * float(np.hypot(*shape))
     t = np.arange(-reach, reach + 0.4 * cell, 0.8 * cell)
     for s in range(0, len(points), 1024):
-        p, d, w = points[s:s + 1024], directions[s:s + 1024], weights[s:s + 1024]
+        p, d, w = points[s : s + 1024], directions[s : s + 1024], weights[s : s + 1024]
         ij = np.floor((p[:, None, :] + t[None, :, None] * d[:, None, :] - origin) / cell).astype(np.int64)
         inside = (ij[..., 0] >= 0) & (ij[..., 0] < shape[0]) & (ij[..., 1] >= 0) & (ij[..., 1] < shape[1])
         flat = ij[..., 0] * shape[1] + ij[..., 1]
-        votes += np.bincount(flat[inside], weights=np.broadcast_to(w[:, None], inside.shape)[inside],
-                             minlength=len(votes))
+        votes += np.bincount(
+            flat[inside], weights=np.broadcast_to(w[:, None], inside.shape)[inside], minlength=len(votes)
+        )
     return votes.reshape(shape)
 
 
@@ -334,8 +353,8 @@ def test_circle_hough_kernel_equals_numpy_bit_for_bit():
     d = rng.normal(size=(2500, 2))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     w = rng.random(2500)
-    p[:200] *= 4                                      # some outside the box, some lines missing it
-    d[200:210] = [[1.0, 0.0], [0.0, -1.0]] * 5          # axis-parallel lines
+    p[:200] *= 4  # some outside the box, some lines missing it
+    d[200:210] = [[1.0, 0.0], [0.0, -1.0]] * 5  # axis-parallel lines
     kw = dict(origin=np.array([-3.0, -2.5]), cell=0.05, shape=(120, 100))
     np.testing.assert_array_equal(circle_hough(p, d, w, **kw), _circle_hough_numpy(p, d, w, **kw))
     kw = dict(origin=np.array([-1.0, -0.5]), cell=0.013, shape=(97, 131))
@@ -412,8 +431,11 @@ def _radius_tolerance(r, sections):
 def _bores(fits, truths, sections):
     """Each truth ``(x, y, r)`` (axis z) has exactly one fit about it with its radius."""
     for x, y, r in truths:
-        near = [f for f in fits if abs(abs(f.cylinder.axis[2]) - 1) < 1e-3
-                and np.hypot(*(f.cylinder.axis_point[:2] - (x, y))) < 0.05 * r]
+        near = [
+            f
+            for f in fits
+            if abs(abs(f.cylinder.axis[2]) - 1) < 1e-3 and np.hypot(*(f.cylinder.axis_point[:2] - (x, y))) < 0.05 * r
+        ]
         assert len(near) == 1, (x, y, r, len(near))
         assert abs(near[0].cylinder.radius - r) <= _radius_tolerance(r, sections), (x, y, r, near[0].cylinder.radius)
 
@@ -421,8 +443,7 @@ def _bores(fits, truths, sections):
 def test_plate_with_twelve_holes_of_four_radii_all_come_out():
     """Twelve bores of four radii (1.5 % to 6 % of the plate's width) share the axis z with
     the plate's four side walls: after the one axis peak every circle centre comes out."""
-    holes = [(-0.75 + 0.5 * i, -0.45 + 0.45 * j, r)
-             for j in range(3) for i, r in enumerate([0.03, 0.05, 0.08, 0.12])]
+    holes = [(-0.75 + 0.5 * i, -0.45 + 0.45 * j, r) for j in range(3) for i, r in enumerate([0.03, 0.05, 0.08, 0.12])]
     scene = S.weld(S.combine(*S.plate_with_holes(holes, sections=32)))
     fits = _find(scene)
     _bores(fits, holes, 32)
@@ -435,7 +456,7 @@ def test_block_fillets_quarter_cylinders_come_out():
     scene = S.weld(S.combine(*S.filleted_block((1.0, 0.8, 0.5), fillet=0.1, sections=8)))
     fits = _find(scene)
     corners = [(sx * 0.4, sy * 0.3, 0.1) for sx in (-1, 1) for sy in (-1, 1)]
-    _bores(fits, corners, 32)              # 8 facets per quarter: 32 per turn
+    _bores(fits, corners, 32)  # 8 facets per quarter: 32 per turn
     assert len(fits) == 4
 
 
@@ -447,7 +468,7 @@ def test_every_fillet_of_a_grid_of_pockets_comes_out():
     parts, fillets = S.pocket_grid((3, 3), fillet=0.08, sections=6)
     scene = S.weld(S.combine(*parts))
     fits = _find(scene)
-    _bores(fits, [(c[0], c[1], r) for c, r in fillets], 24)     # six facets per quarter: 24 per turn
+    _bores(fits, [(c[0], c[1], r) for c, r in fillets], 24)  # six facets per quarter: 24 per turn
     assert len(fits) == len(fillets)
     assert all(len(f.cylinder.faces) == 12 for f in fits)
 
@@ -481,8 +502,10 @@ def test_line_index_finds_exactly_the_lines_near_a_point():
             d[: k // 2] = [[1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]][trial % 3]
         d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
         index = LineIndex(p, d)
-        for c, r in [(rng.normal(size=2) * rng.uniform(0, 5), rng.uniform(0, 0.3)) for _ in range(10)] + \
-                    [(p[0] if k else np.zeros(2), 0.0), (np.zeros(2), 50.0)]:
+        for c, r in [(rng.normal(size=2) * rng.uniform(0, 5), rng.uniform(0, 0.3)) for _ in range(10)] + [
+            (p[0] if k else np.zeros(2), 0.0),
+            (np.zeros(2), 50.0),
+        ]:
             want = np.flatnonzero(line_distances_2d(p, d, c) <= r)
             assert np.array_equal(index.near(c, r), want)
 
@@ -514,7 +537,7 @@ def test_robust_centre_2d_is_the_numpy_reweighted_least_squares_point():
         phi = rng.uniform(0, 2 * np.pi, k)
         d = np.stack([np.cos(phi), np.sin(phi)], 1)
         if trial % 10 == 0:
-            d[:] = d[0]                               # parallel lines: no point, the start comes back
+            d[:] = d[0]  # parallel lines: no point, the start comes back
         p = centre + d * rng.uniform(-1, 1, (k, 1)) + rng.normal(size=(k, 2)) * 0.02 * (rng.random((k, 1)) < 0.3)
         want = numpy_rounds(p, d, centre + 0.01, 0.02)
         assert np.allclose(robust_centre_2d(p, d, centre + 0.01, scale=0.02), want, rtol=0, atol=1e-12)

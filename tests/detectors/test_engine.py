@@ -1,4 +1,5 @@
 """The one engine: exact bytes, the error budget, the loop, scales and duplicates."""
+
 import numpy as np
 import pytest
 
@@ -62,8 +63,7 @@ def test_sizer_of_a_soup_counts_the_welded_file(tmp_path):
 
 # -- the budget ----------------------------------------------------------------------------------
 def _noisy_sphere_scene(sigma):
-    return S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), S.box((2.5, 0, 0), (1.5, 1.5, 1.5), 3)),
-                       sigma, rng=7)
+    return S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), S.box((2.5, 0, 0), (1.5, 1.5, 1.5), 3)), sigma, rng=7)
 
 
 @pytest.mark.parametrize("budget", [0.003, 0.01, 0.03])
@@ -89,7 +89,7 @@ def test_the_budget_drives_the_assignment():
         res = run(mesh, Parameters(spheres=1, max_error=budget))
         (s,) = res.primitives
         taken.append(np.isin(truth, s.faces).mean())
-        assert np.isin(s.faces, truth).all()                      # never the box
+        assert np.isin(s.faces, truth).all()  # never the box
     assert taken[0] < taken[1] < taken[2]
     assert taken[2] >= 0.99
 
@@ -103,8 +103,14 @@ def test_default_budget_is_used_and_reported():
 
 # -- the loop ------------------------------------------------------------------------------------
 def _mixed():
-    return _mesh(S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((0, 0, 1.8), 0.7, 3),
-                           *S.closed_cylinder((3, 0, 0), 0.5, 2.0), S.box((0, 3, 0), (2, 1, 1), 2)))
+    return _mesh(
+        S.combine(
+            S.icosphere((0, 0, 0), 1.0, 3),
+            S.icosphere((0, 0, 1.8), 0.7, 3),
+            *S.closed_cylinder((3, 0, 0), 0.5, 2.0),
+            S.box((0, 3, 0), (2, 1, 1), 2),
+        )
+    )
 
 
 def test_run_is_accepting_the_first_candidate_again_and_again():
@@ -118,7 +124,7 @@ def test_run_is_accepting_the_first_candidate_again_and_again():
         ranking = state.ranking()
         assert [c.bytes_saved for c in ranking] == sorted((c.bytes_saved for c in ranking), reverse=True)
         nxt = state.accept(ranking[0])
-        np.testing.assert_array_equal(state.active, before)           # states are immutable
+        np.testing.assert_array_equal(state.active, before)  # states are immutable
         state = nxt
         taken = state.primitives
     assert [p.obj_line() for p in taken] == [p.obj_line() for p in res.primitives]
@@ -185,8 +191,9 @@ def test_a_kind_that_found_nothing_looks_again_once_the_others_are_done(monkeypa
 
 
 def test_spheres_are_uncapped_by_default_and_capped_on_request():
-    snowman = _mesh(S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((0, 0, 1.6), 0.7, 3),
-                              S.icosphere((0, 0, 2.7), 0.45, 3)))
+    snowman = _mesh(
+        S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((0, 0, 1.6), 0.7, 3), S.icosphere((0, 0, 2.7), 0.45, 3))
+    )
     assert len(run(snowman, Parameters()).primitives) == 3
     assert len(run(snowman, Parameters(spheres=1)).primitives) == 1
 
@@ -202,8 +209,12 @@ def test_kinds_all_is_every_registered_kind():
 def test_a_big_and_a_small_sphere_come_out_of_one_run():
     """A head of 30 % of the scene's extent and a sphere of 2 % (radius) beside it."""
     extent = 10.0
-    sc = S.combine(S.icosphere((0, 0, 0), 0.3 * extent / 2, 4), S.icosphere((4.8, 0, 0), 0.02 * extent, 3),
-                   S.box((-2.0, -4.5, 0), (6.0, 1.0, 1.0), 3), S.box((0, 0, -4.5), (1.0, 1.0, 1.0), 2))
+    sc = S.combine(
+        S.icosphere((0, 0, 0), 0.3 * extent / 2, 4),
+        S.icosphere((4.8, 0, 0), 0.02 * extent, 3),
+        S.box((-2.0, -4.5, 0), (6.0, 1.0, 1.0), 3),
+        S.box((0, 0, -4.5), (1.0, 1.0, 1.0), 2),
+    )
     mesh = _mesh(sc)
     assert max(np.ptp(mesh.vertices, axis=0)) == pytest.approx(extent, rel=0.05)
     spheres = [p for p in run(mesh, Parameters()).primitives if p.kind == "sphere"]
@@ -217,7 +228,7 @@ def test_a_sphere_seen_at_every_scale_is_one_primitive():
     res = run(mesh, Parameters())
     spheres = [p for p in res.primitives if p.kind == "sphere"]
     assert len(spheres) == 1
-    assert len(spheres[0].faces) == 20 * 4 ** 4                   # all its faces
+    assert len(spheres[0].faces) == 20 * 4**4  # all its faces
 
 
 def test_a_cylinder_split_at_a_seam_is_one_cylinder():
@@ -271,16 +282,30 @@ def _ellipsoid(center, axes, subdivisions=4):
 def _cheburashka():
     """A large round head (30 % of the model's height in radius) with two flat ears and a
     smaller body, all noisy: the model on which the head was missed or split in two."""
-    return S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), _ellipsoid((1.15, 0, 0.75), (0.55, 0.2, 0.55)),
-                                 _ellipsoid((-1.15, 0, 0.75), (0.55, 0.2, 0.55)),
-                                 _ellipsoid((0, 0, -1.75), (0.75, 0.65, 0.9))), 0.004, rng=11)
+    return S.add_noise(
+        S.combine(
+            S.icosphere((0, 0, 0), 1.0, 4),
+            _ellipsoid((1.15, 0, 0.75), (0.55, 0.2, 0.55)),
+            _ellipsoid((-1.15, 0, 0.75), (0.55, 0.2, 0.55)),
+            _ellipsoid((0, 0, -1.75), (0.75, 0.65, 0.9)),
+        ),
+        0.004,
+        rng=11,
+    )
 
 
 def _homer():
     """A round head on a pear-shaped body with arms: the head is the one sphere."""
-    return S.add_noise(S.combine(S.icosphere((0, 0, 1.9), 0.55, 4), _ellipsoid((0, 0, 0), (0.9, 0.75, 1.35)),
-                                 _ellipsoid((1.05, 0, 0.3), (0.18, 0.18, 0.8), 3),
-                                 _ellipsoid((-1.05, 0, 0.3), (0.18, 0.18, 0.8), 3)), 0.003, rng=12)
+    return S.add_noise(
+        S.combine(
+            S.icosphere((0, 0, 1.9), 0.55, 4),
+            _ellipsoid((0, 0, 0), (0.9, 0.75, 1.35)),
+            _ellipsoid((1.05, 0, 0.3), (0.18, 0.18, 0.8), 3),
+            _ellipsoid((-1.05, 0, 0.3), (0.18, 0.18, 0.8), 3),
+        ),
+        0.003,
+        rng=12,
+    )
 
 
 @pytest.mark.parametrize("make, radius", [(_cheburashka, 1.0), (_homer, 0.55)])
@@ -312,14 +337,18 @@ def test_a_detector_on_the_sub_mesh_of_the_active_faces_finds_what_it_finds_on_t
     from houghcore.detectors.plane import find_planes
     from houghcore.detectors.torus.detector import find_tori
 
-    sc = S.combine(S.box((-3, 0, 0), (1, 1, 1), 3), *S.closed_cylinder((0, 0, 0), 0.5, 2.0, 48, 8),
-                   S.cone((3, 0, 0), 30.0, 0.5, 2.0, 48, 8),
-                   S.torus((0, 4, 0), 1.0, 0.3, 48, 16), S.box((4, 4, 0), (1, 1, 1), 3))
+    sc = S.combine(
+        S.box((-3, 0, 0), (1, 1, 1), 3),
+        *S.closed_cylinder((0, 0, 0), 0.5, 2.0, 48, 8),
+        S.cone((3, 0, 0), 30.0, 0.5, 2.0, 48, 8),
+        S.torus((0, 4, 0), 1.0, 0.3, 48, 16),
+        S.box((4, 4, 0), (1, 1, 1), 3),
+    )
     mesh = _mesh(sc)
     ctx = Context(mesh, Parameters(kinds=(kind,), max_error=0.002))
     active = np.ones(mesh.n_faces, bool)
-    active[sc.labels == 0] = False                   # the first box's faces are taken
-    active[::7] = False                               # and a few of every part's
+    active[sc.labels == 0] = False  # the first box's faces are taken
+    active[::7] = False  # and a few of every part's
     find = {"cylinder": find_cylinders, "plane": find_planes, "cone": find_cones, "torus": find_tori}[kind]
     attr = {"cylinder": "cylinder", "plane": "plane", "cone": "cone", "torus": "torus"}[kind]
 
@@ -345,7 +374,7 @@ def test_the_engine_runs_openblas_on_one_thread_and_restores_it():
     setters = threads._blas_setters()
 
     def read():
-        now = [fn(1) for fn in setters]              # set returns the count it replaces
+        now = [fn(1) for fn in setters]  # set returns the count it replaces
         for fn, n in zip(setters, now):
             fn(n)
         return now
@@ -355,4 +384,4 @@ def test_the_engine_runs_openblas_on_one_thread_and_restores_it():
         inside = read()
     assert all(n == 1 for n in inside)
     assert read() == before
-    assert start.__wrapped__ is not None          # start (and EngineState.accept) run inside it
+    assert start.__wrapped__ is not None  # start (and EngineState.accept) run inside it

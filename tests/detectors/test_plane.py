@@ -4,6 +4,7 @@ A box gives its six sides with exact normals, offsets and rectangular outlines; 
 take the faces of a sphere beside or on them; a tilted plane far from the origin in
 millimetres is exact; noise moves normals by less than a degree.
 """
+
 import numpy as np
 import pytest
 
@@ -52,15 +53,20 @@ def test_box_gives_six_exact_sides():
         assert np.allclose(f.plane.distance(corners), 0.0, atol=1e-12)
         o = f.plane.outline
         assert np.linalg.norm(np.cross(o[1] - o[0], o[2] - o[0])) == pytest.approx(frames.areas[truth].sum(), rel=1e-9)
-        assert np.cross(o[1] - o[0], o[2] - o[1]) @ n > 0              # counter-clockwise about n
+        assert np.cross(o[1] - o[0], o[2] - o[1]) @ n > 0  # counter-clockwise about n
     taken = np.concatenate([f.faces for f in fits])
     assert len(taken) == len(scene.faces) == len(np.unique(taken))
 
 
 def test_sphere_resting_on_and_beside_a_plane_keeps_its_faces():
     sheet = S.plane_sheet((0, 0, 0), (6.0, 4.0), (12, 8))
-    scene = S.weld(S.combine(sheet, S.icosphere((0, 0, 1.0), 1.0, 4),      # resting on it
-                             S.icosphere((2.0, 0.5, 0.6), 0.5, 3)))         # beside it, cut by it
+    scene = S.weld(
+        S.combine(
+            sheet,
+            S.icosphere((0, 0, 1.0), 1.0, 4),  # resting on it
+            S.icosphere((2.0, 0.5, 0.6), 0.5, 3),
+        )
+    )  # beside it, cut by it
     fits = _find(scene)
     sheet_faces = scene.faces_of(0)
     plane = _match(fits, np.array([0, 0, 1.0]), 0.0)
@@ -87,7 +93,7 @@ def test_tilted_plane_far_from_origin_in_millimetres():
     scene = S.combine(S.plane_sheet(centre, (2000.0, 1000.0), (20, 10), n))
     (fit,) = _find(scene)
     assert abs(fit.plane.normal @ n) == pytest.approx(1.0, abs=1e-12)
-    assert fit.plane.normal @ n > 0                                 # faces the way its faces face
+    assert fit.plane.normal @ n > 0  # faces the way its faces face
     assert fit.plane.offset == pytest.approx(n @ centre, abs=1e-6)
     assert len(fit.faces) == len(scene.faces) and len(fit.plane.outline) == 4
     assert np.allclose(fit.plane.distance(scene.vertices), 0.0, atol=1e-6)
@@ -148,7 +154,7 @@ def test_direction_grid_is_even_and_folds_opposites():
     x = rng.normal(size=(5000, 3))
     x /= np.linalg.norm(x, axis=1, keepdims=True)
     worst = np.degrees(np.arccos(np.min(np.abs(np.einsum("ij,ij->i", d[grid.nearest(x)], x)))))
-    assert worst < np.degrees(grid.spacing)                       # every direction has a close bin
+    assert worst < np.degrees(grid.spacing)  # every direction has a close bin
     assert np.all(fold(x)[:, 2] >= 0)
 
 
@@ -157,8 +163,8 @@ def test_direction_peaks_non_maximum_suppression():
     votes = np.zeros(len(grid))
     a, b = grid.nearest([[0, 0, 1.0]])[0], grid.nearest([[1.0, 0, 0.01]])[0]
     votes[a], votes[b] = 5.0, 3.0
-    near_a = grid.nearest([[0.07, 0, 1.0]])[0]             # 4 degrees away
-    votes[near_a] = 4.0                                             # within the separation of a
+    near_a = grid.nearest([[0.07, 0, 1.0]])[0]  # 4 degrees away
+    votes[near_a] = 4.0  # within the separation of a
     peaks = direction_peaks(votes, grid, min_separation=6.0)
     assert peaks.indices.tolist() == [a, b] and peaks.votes.tolist() == [5.0, 3.0]
     with pytest.raises(ValueError):
@@ -173,7 +179,7 @@ def test_fit_plane_flatness_and_outline():
     assert abs(n[2]) == pytest.approx(1.0) and d * n[2] == pytest.approx(5.0) and rms < 1e-12
     noisy = flat + rng.normal(scale=1e-3, size=flat.shape)
     assert plane_flatness(noisy, *fit_plane_points(noisy)[:2]) < 1.3
-    bowl = np.c_[xy, 0.1 * (xy ** 2).sum(1)]
+    bowl = np.c_[xy, 0.1 * (xy**2).sum(1)]
     assert plane_flatness(bowl, *fit_plane_points(bowl)[:2]) > 10
     hull = plane_outline(flat, np.array([0, 0, 1.0]), 5.0)
     assert np.allclose(hull[:, 2], 5.0) and 4 <= len(hull) <= 40
@@ -184,9 +190,9 @@ def test_plane_primitive_text_distance_and_tessellation():
     square = np.array([[0, 0, 1.0], [2, 0, 1], [2, 2, 1], [0, 2, 1]])
     p = Plane([0, 0, 2.0], 2.0, square, faces=[5, 4])
     assert np.allclose(p.normal, [0, 0, 1]) and p.offset == 1.0 and p.faces.tolist() == [4, 5]
-    assert p.distance([[1, 1, 3.0]])[0] == pytest.approx(2.0)                 # above the patch
-    assert p.distance([[3, 1, 1.0]])[0] == pytest.approx(1.0)                 # beside it, in plane
-    assert p.distance([[3, 3, 2.0]])[0] == pytest.approx(np.sqrt(3.0))        # off a corner
+    assert p.distance([[1, 1, 3.0]])[0] == pytest.approx(2.0)  # above the patch
+    assert p.distance([[3, 1, 1.0]])[0] == pytest.approx(1.0)  # beside it, in plane
+    assert p.distance([[3, 3, 2.0]])[0] == pytest.approx(np.sqrt(3.0))  # off a corner
     back = parse_primitive_line(p.obj_line("%.17g"))
     assert isinstance(back, Plane) and np.allclose(back.outline, square) and back.offset == 1.0
     assert p.bytes == len(p.obj_line())
@@ -194,8 +200,8 @@ def test_plane_primitive_text_distance_and_tessellation():
     assert f.shape == (2, 3) and np.allclose(p.distance(v), 0)
     infinite = parse_primitive_line("#plane 0 0 1 -3")
     assert not infinite.bounded and infinite.distance([[100, -50, 0.0]])[0] == pytest.approx(3.0)
-    assert parse_primitive_line("#plane 0 0 1 0 2 1 1 1 2 2 2") is None          # 2-point outline
-    assert parse_primitive_line("#plane 0 0 1 0 3 1 1 1") is None                # truncated
+    assert parse_primitive_line("#plane 0 0 1 0 2 1 1 1 2 2 2") is None  # 2-point outline
+    assert parse_primitive_line("#plane 0 0 1 0 3 1 1 1") is None  # truncated
     with pytest.raises(ValueError):
         Plane([0, 0, 0], 1.0)
 
@@ -207,13 +213,13 @@ def test_connected_patches_label_as_scipy():
     from houghcore.detectors._assign import connected_patches
 
     rng = np.random.default_rng(2)
-    faces = 9 * rng.integers(0, 100, size=(600, 1)) + rng.integers(0, 9, size=(600, 3))   # ~100 blocks
+    faces = 9 * rng.integers(0, 100, size=(600, 1)) + rng.integers(0, 9, size=(600, 3))  # ~100 blocks
     m, n = len(faces), 900
     graph = coo_matrix((np.ones(3 * m), (np.repeat(np.arange(m), 3), m + faces.reshape(-1))), shape=(m + n,) * 2)
     want = connected_components(graph, directed=False)[1][:m]
     got = connected_patches(faces, n)
     np.testing.assert_array_equal(got, want)
-    assert len(np.unique(got)) > 10                   # several patches, numbered by first face
+    assert len(np.unique(got)) > 10  # several patches, numbered by first face
 
 
 def test_follow_patch_kernel_equals_assign_plane_faces():
@@ -226,18 +232,37 @@ def test_follow_patch_kernel_equals_assign_plane_faces():
     n = np.array([0.0, 0.0, 1.0])
     res, cos = scene.vertices @ n - 0.5, fr.normals @ n
     allowed = rng.random(len(scene.faces)) < 0.9
-    patches = assign_plane_faces(res, scene.faces, fr, cos, tolerance=0.006, max_angle=5.0, allowed=allowed,
-                                 min_faces=8)
+    patches = assign_plane_faces(
+        res, scene.faces, fr, cos, tolerance=0.006, max_angle=5.0, allowed=allowed, min_faces=8
+    )
     assert len(patches) >= 2
     for current in (patches[1][:5], np.concatenate([patches[0][:3], patches[1][:3]]), np.zeros(0, np.int64)):
         mask = np.zeros(len(scene.faces), bool)
         mask[current] = True
         overlap = [np.isin(p, current).sum() for p in patches]
-        got = follow_patch(res, scene.faces, fr.valid, cos, tolerance=0.006, cmin=np.cos(np.radians(5.0)),
-                           allowed=allowed, current=mask, min_faces=8)
+        got = follow_patch(
+            res,
+            scene.faces,
+            fr.valid,
+            cos,
+            tolerance=0.006,
+            cmin=np.cos(np.radians(5.0)),
+            allowed=allowed,
+            current=mask,
+            min_faces=8,
+        )
         np.testing.assert_array_equal(got, patches[int(np.argmax(overlap))])
-    none = follow_patch(res, scene.faces, fr.valid, cos, tolerance=0.006, cmin=np.cos(np.radians(5.0)),
-                        allowed=allowed, current=mask, min_faces=10 ** 6)
+    none = follow_patch(
+        res,
+        scene.faces,
+        fr.valid,
+        cos,
+        tolerance=0.006,
+        cmin=np.cos(np.radians(5.0)),
+        allowed=allowed,
+        current=mask,
+        min_faces=10**6,
+    )
     assert len(none) == 0
 
 

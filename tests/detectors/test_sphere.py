@@ -3,6 +3,7 @@
 Each case recovers centre and radius within 1 % of r (3 % with noise) and the sphere's faces
 (recall >= 0.9, precision >= 0.98 on clean meshes) through the one engine (``houghcore.detectors.engine.run``).
 """
+
 import numpy as np
 import pytest
 
@@ -38,14 +39,15 @@ def _check(scene, det, *, rel=0.01, recall=0.9, precision=0.98):
 CLEAN = {
     "icosphere": lambda: S.combine(S.icosphere((0.3, -0.2, 0.1), 1.0, 3)),
     "uv-sphere-thin-poles": lambda: S.combine(S.uv_sphere((0, 0, 0), 2.0, (32, 96))),
-    "dome-on-box": lambda: S.combine(S.sphere_cap((0, 0, 0.5), 1.0, 4, min_z=0.05),
-                                     S.box((0, 0, 0), (3, 3, 1), 3)),
+    "dome-on-box": lambda: S.combine(S.sphere_cap((0, 0, 0.5), 1.0, 4, min_z=0.05), S.box((0, 0, 0), (3, 3, 1), 3)),
     "quarter-sphere": lambda: S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.5, axis=(1, 1, 0))),
-    "sphere-among-boxes": lambda: S.combine(S.box((-1.6, 0, 0), (1, 2, 1), 3), S.icosphere((0, 0, 0), 0.5, 3),
-                                            S.box((1.3, 0.2, 0), (1, 1, 3), 3),
-                                            S.cylinder((0, 1.8, 0), 0.4, 2.0, 48)),
-    "small-sphere-big-scene": lambda: S.combine(S.box((0, 0, 0), (20, 20, 1), 3),
-                                                S.icosphere((3, 4, 1.5), 0.4, 3)),
+    "sphere-among-boxes": lambda: S.combine(
+        S.box((-1.6, 0, 0), (1, 2, 1), 3),
+        S.icosphere((0, 0, 0), 0.5, 3),
+        S.box((1.3, 0.2, 0), (1, 1, 3), 3),
+        S.cylinder((0, 1.8, 0), 0.4, 2.0, 48),
+    ),
+    "small-sphere-big-scene": lambda: S.combine(S.box((0, 0, 0), (20, 20, 1), 3), S.icosphere((3, 4, 1.5), 0.4, 3)),
 }
 
 
@@ -56,8 +58,7 @@ def test_clean_scenes(name):
 
 
 def test_vertex_noise():
-    scene = S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), S.box((2.2, 0, 0), (1.5, 1.5, 1.5), 3)),
-                        0.01, rng=1)
+    scene = S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), S.box((2.2, 0, 0), (1.5, 1.5, 1.5), 3)), 0.01, rng=1)
     _check(scene, _detect(scene, 1), rel=0.03, recall=0.9, precision=0.95)
 
 
@@ -67,19 +68,20 @@ def test_far_from_origin_in_millimetres():
 
 
 def test_several_sizes_touching_and_overlapping():
-    scene = S.combine(S.icosphere((0, 0, 0), 1.0, 4),
-                      S.icosphere((1.5, 0, 0), 0.5, 3),          # touches the first at (1, 0, 0)
-                      S.icosphere((-0.8, 1.2, 0), 0.7, 3),       # overlaps the first
-                      S.box((0, -2.5, 0), (2, 1, 1), 3))
+    scene = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 4),
+        S.icosphere((1.5, 0, 0), 0.5, 3),  # touches the first at (1, 0, 0)
+        S.icosphere((-0.8, 1.2, 0), 0.7, 3),  # overlaps the first
+        S.box((0, -2.5, 0), (2, 1, 1), 3),
+    )
     det = _detect(scene, 3)
     _check(scene, det)
     faces = [set(s.faces.tolist()) for s in det.primitives]
-    assert all(not (a & b) for i, a in enumerate(faces) for b in faces[i + 1:]), "spheres share faces"
+    assert all(not (a & b) for i, a in enumerate(faces) for b in faces[i + 1 :]), "spheres share faces"
 
 
 def test_k_requested_spheres_are_distinct_and_stop_when_none_left():
-    scene = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((4, 0, 0), 1.0, 3),
-                      S.box((2, 3, 0), (2, 1, 1), 3))
+    scene = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((4, 0, 0), 1.0, 3), S.box((2, 3, 0), (2, 1, 1), 3))
     det = _detect(scene, 5)
     centres = np.array([s.center for s in det.primitives])
     assert len(det.primitives) >= 2
@@ -109,13 +111,13 @@ def test_nearest_point_to_lines_is_exact_for_concurrent_lines():
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     p = q + d * rng.uniform(-5, 5, size=(50, 1))
     assert np.allclose(nearest_point_to_lines(p, d), q, atol=1e-9)
-    assert nearest_point_to_lines(p[:5], np.tile(d[:1], (5, 1))) is None   # parallel lines
+    assert nearest_point_to_lines(p[:5], np.tile(d[:1], (5, 1))) is None  # parallel lines
 
 
 def test_fit_sphere_points_far_from_origin_and_partial():
     rng = np.random.default_rng(4)
     u = rng.normal(size=(400, 3))
-    u = u[u[:, 2] > 0.3]                                  # a cap only
+    u = u[u[:, 2] > 0.3]  # a cap only
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     c = np.array([1e6, 2e6, -3e5])
     c_fit, r_fit, rms = fit_sphere_points(c + 0.25 * u)
@@ -156,14 +158,19 @@ def _with_box(sphere):
     return S.combine(sphere, S.box((2.2, 0, 0), (1.5, 1.5, 1.5), 3))
 
 
-@pytest.mark.parametrize("name, make", [
-    ("inside-out", lambda: _flip(_with_box(S.icosphere((0, 0, 0), 1.0, 3)), 1.0)),
-    ("mixed-orientation", lambda: _flip(_with_box(S.icosphere((0, 0, 0), 1.0, 3)), 0.5)),
-    ("triangle-soup", lambda: _soup(_with_box(S.icosphere((0, 0, 0), 1.0, 3)))),
-    ("low-poly-80-faces", lambda: _with_box(S.icosphere((0, 0, 0), 1.0, 1))),
-    ("closed-hemisphere", lambda: S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.0),
-                                            S.box((0, 0, -0.05), (2.2, 2.2, 0.1), 3))),
-])
+@pytest.mark.parametrize(
+    "name, make",
+    [
+        ("inside-out", lambda: _flip(_with_box(S.icosphere((0, 0, 0), 1.0, 3)), 1.0)),
+        ("mixed-orientation", lambda: _flip(_with_box(S.icosphere((0, 0, 0), 1.0, 3)), 0.5)),
+        ("triangle-soup", lambda: _soup(_with_box(S.icosphere((0, 0, 0), 1.0, 3)))),
+        ("low-poly-80-faces", lambda: _with_box(S.icosphere((0, 0, 0), 1.0, 1))),
+        (
+            "closed-hemisphere",
+            lambda: S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.0), S.box((0, 0, -0.05), (2.2, 2.2, 0.1), 3)),
+        ),
+    ],
+)
 def test_orientation_connectivity_and_tessellation(name, make):
     scene = make()
     _check(scene, _detect(scene, 1))
@@ -176,8 +183,7 @@ def test_stronger_noise_two_percent():
 
 def test_planes_and_boxes_are_not_spheres():
     # only flat faces: no peak may become a sphere (a plane would fit as a huge sphere)
-    scene = S.combine(S.box((0, 0, 0), (2, 1, 1), 4), S.box((3, 0, 0), (1, 3, 1), 4),
-                      S.box((0, 3, 0), (4, 1, 2), 4))
+    scene = S.combine(S.box((0, 0, 0), (2, 1, 1), 4), S.box((3, 0, 0), (1, 3, 1), 4), S.box((0, 3, 0), (4, 1, 2), 4))
     assert _detect(scene, 3).primitives == ()
 
 
@@ -212,7 +218,9 @@ def _median_normal_error(scene, part, center):
     idx = scene.faces_of(part)
     radial = fr.centroids[idx] - center
     radial /= np.linalg.norm(radial, axis=1, keepdims=True)
-    return float(np.median(np.degrees(np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", fr.normals[idx], radial)), 0, 1)))))
+    return float(
+        np.median(np.degrees(np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", fr.normals[idx], radial)), 0, 1))))
+    )
 
 
 @pytest.mark.parametrize("noise, recall, min_error", [(0.09, 0.9, 15.0), (0.18, 0.8, 28.0)])
@@ -224,8 +232,11 @@ def test_fine_scan_noise_scatters_face_normals_by_tens_of_degrees(noise, recall,
     normals averaged over each face's 1-ring, so the sphere is still found exactly (the
     vertices are unbiased) and holds most of its faces, and nothing else."""
     center = (0.3, -0.2, 0.1)
-    scene = S.add_noise(S.combine(S.uv_sphere(center, 1.0, (64, 128)), S.box((2.5, 0, 0), (1.5, 1.5, 1.5), 4)),
-                        noise * np.pi / 64, rng=3)
+    scene = S.add_noise(
+        S.combine(S.uv_sphere(center, 1.0, (64, 128)), S.box((2.5, 0, 0), (1.5, 1.5, 1.5), 4)),
+        noise * np.pi / 64,
+        rng=3,
+    )
     assert _median_normal_error(scene, 0, center) > min_error
     _check(scene, _detect(scene, 1), rel=0.01, recall=recall, precision=0.98)
 
@@ -236,6 +247,11 @@ def test_a_head_on_a_rounded_body_does_not_creep_over_the_body(axes):
     penguin): the body is round enough that a distance tolerance grown round after round
     from the faces just taken would spread the sphere over it. The head is found, alone."""
     body = S.icosphere((0, 0, 0), 1.0, 4)
-    scene = S.add_noise(S.combine(S.icosphere((1.55, 0, 0.2), 0.5, 4),
-                                  S.Part(body.vertices * np.asarray(axes), body.faces, "ellipsoid")), 0.005, rng=4)
+    scene = S.add_noise(
+        S.combine(
+            S.icosphere((1.55, 0, 0.2), 0.5, 4), S.Part(body.vertices * np.asarray(axes), body.faces, "ellipsoid")
+        ),
+        0.005,
+        rng=4,
+    )
     _check(scene, _detect(scene, 1), rel=0.03, recall=0.9, precision=0.98)

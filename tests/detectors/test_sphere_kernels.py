@@ -1,4 +1,5 @@
 """The sphere step's compiled kernels against the numpy expressions they replace."""
+
 import numpy as np
 import pytest
 from scipy.sparse import coo_matrix
@@ -9,14 +10,15 @@ from houghcore.detectors import _sphere_kernels as K
 from houghcore.vote.dense import line_point_distance
 from houghcore.vote.normals import face_frames
 
-RTOL = 1e-13          # the kernels follow numpy's summation order; allow a few ulps anyway
+RTOL = 1e-13  # the kernels follow numpy's summation order; allow a few ulps anyway
 
 
 @pytest.fixture(scope="module")
 def data():
     rng = np.random.default_rng(7)
-    scene = S.add_noise(S.combine(S.icosphere((1e3, -2e3, 5e2), 3.0, 3), S.box((1e3 + 6, -2e3, 5e2), (2, 2, 2), 2)),
-                        0.05, rng=1)
+    scene = S.add_noise(
+        S.combine(S.icosphere((1e3, -2e3, 5e2), 3.0, 3), S.box((1e3 + 6, -2e3, 5e2), (2, 2, 2), 2)), 0.05, rng=1
+    )
     fr = face_frames(scene.vertices, scene.faces)
     return scene, fr, rng
 
@@ -30,8 +32,9 @@ def test_line_and_point_distances(data):
     assert np.isinf(got[~mask]).all()
     idx = np.flatnonzero(mask)
     np.testing.assert_allclose(K.distances(scene.vertices, q), np.linalg.norm(scene.vertices - q, axis=1), rtol=RTOL)
-    np.testing.assert_allclose(K.distances(fr.centroids, q, idx), np.linalg.norm(fr.centroids[idx] - q, axis=1),
-                               rtol=RTOL)
+    np.testing.assert_allclose(
+        K.distances(fr.centroids, q, idx), np.linalg.norm(fr.centroids[idx] - q, axis=1), rtol=RTOL
+    )
 
 
 def test_radial_cosines(data):
@@ -54,7 +57,7 @@ def test_ring_cosines_average_the_normals_of_every_face_sharing_a_vertex(data):
     raw = K.radial_cosines(fr.centroids, fr.normals, q, idx)
     signed, unsigned = K.ring_cosines(local, len(used), fr.centroids, fr.normals, fr.areas, idx, q, raw)
     # brute force: for each face, the faces (of idx) sharing a vertex, counted once per shared vertex
-    shared = (local[:, None, :, None] == local[None, :, None, :]).any(axis=3).sum(axis=2)   # (n, n) vertices shared
+    shared = (local[:, None, :, None] == local[None, :, None, :]).any(axis=3).sum(axis=2)  # (n, n) vertices shared
     radial = fr.centroids[idx] - q
     radial /= np.linalg.norm(radial, axis=1, keepdims=True)
     for turn, got in ((np.ones(len(idx)), signed), (np.where(raw >= 0, 1.0, -1.0), unsigned)):
@@ -63,7 +66,7 @@ def test_ring_cosines_average_the_normals_of_every_face_sharing_a_vertex(data):
         avg /= np.linalg.norm(avg, axis=1, keepdims=True)
         want = np.einsum("ij,ij->i", avg, radial)
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
-    on_ball = scene.labels[idx] == 0                         # turned away from q: outward on the sphere
+    on_ball = scene.labels[idx] == 0  # turned away from q: outward on the sphere
     assert (unsigned[on_ball] > 0.9).all() and (unsigned[on_ball] >= np.abs(raw[on_ball]) - 0.05).mean() > 0.9
 
 
@@ -114,6 +117,8 @@ def test_gauss_newton_terms_and_neighbour_ratios(data):
     n = fr.normals[:200]
     j = rng.integers(0, 200, size=(200, 5))
     dd = rng.random((200, 5)) + 0.1
-    np.testing.assert_allclose(K.neighbour_ratios(n, j, dd, 2.0),
-                               2.0 * np.linalg.norm(n[:, None, :] - n[j[:, 1:]], axis=2) / np.maximum(dd[:, 1:], 1e-300),
-                               rtol=RTOL)
+    np.testing.assert_allclose(
+        K.neighbour_ratios(n, j, dd, 2.0),
+        2.0 * np.linalg.norm(n[:, None, :] - n[j[:, 1:]], axis=2) / np.maximum(dd[:, 1:], 1e-300),
+        rtol=RTOL,
+    )

@@ -5,6 +5,7 @@ a groove is recovered to fit precision (centre within 1e-6 of r, axis within 1e-
 radii within 1e-6 relative); with vertex noise of 1 % of r the centre is within 2 % of r, the
 axis within 1 degree, R within 1 % and r within 3 %.
 """
+
 import numpy as np
 import pytest
 
@@ -32,16 +33,24 @@ def _find(scene, **kw):
 def _errors(t, center, axis, big, small):
     """(centre offset / r, axis degrees, |dR| / R, |dr| / r)."""
     ang = np.degrees(np.arccos(min(1.0, abs(t.axis @ axis))))
-    return (np.linalg.norm(t.center - center) / small, ang, abs(t.major_radius - big) / big,
-            abs(t.minor_radius - small) / small)
+    return (
+        np.linalg.norm(t.center - center) / small,
+        ang,
+        abs(t.major_radius - big) / big,
+        abs(t.minor_radius - small) / small,
+    )
 
 
-@pytest.mark.parametrize("big, small, tube_range, inward", [
-    (1.0, 0.3, (0, 360), False),             # a whole torus (an O-ring)
-    (1.0, 0.3, (0, 90), False),              # the fillet of a boss's top edge
-    (1.0, 0.2, (90, 270), True),             # a groove
-    (0.6, 0.4, (0, 360), False),             # a fat ring
-], ids=["torus", "fillet", "groove", "fat"])
+@pytest.mark.parametrize(
+    "big, small, tube_range, inward",
+    [
+        (1.0, 0.3, (0, 360), False),  # a whole torus (an O-ring)
+        (1.0, 0.3, (0, 90), False),  # the fillet of a boss's top edge
+        (1.0, 0.2, (90, 270), True),  # a groove
+        (0.6, 0.4, (0, 360), False),  # a fat ring
+    ],
+    ids=["torus", "fillet", "groove", "fat"],
+)
 def test_a_clean_torus_is_recovered_exactly(big, small, tube_range, inward):
     tube = 24 if tube_range == (0, 360) else 8
     scene = S.combine(S.torus(C0, big, small, 64, tube, AXIS, tube_range=tube_range, inward=inward))
@@ -75,23 +84,31 @@ def test_a_moved_torus_moves_its_fit():
 
 
 def test_the_torus_is_found_among_boxes_cylinders_spheres_and_cones_and_nothing_else():
-    scene = S.combine(S.torus((0, 3, 0), 1.0, 0.3, 64, 24), S.box((0, 0, 0), (1, 1, 1), 3),
-                      S.icosphere((-3, 0, 0), 1.0, 3), S.cone((3, 0, 0), 30.0, 0.5, 2.0, 48, 8, AXIS),
-                      *S.closed_cylinder((0, -3, 0), 0.5, 2.0, 48, 8))
+    scene = S.combine(
+        S.torus((0, 3, 0), 1.0, 0.3, 64, 24),
+        S.box((0, 0, 0), (1, 1, 1), 3),
+        S.icosphere((-3, 0, 0), 1.0, 3),
+        S.cone((3, 0, 0), 30.0, 0.5, 2.0, 48, 8, AXIS),
+        *S.closed_cylinder((0, -3, 0), 0.5, 2.0, 48, 8),
+    )
     fits = _find(scene)
     assert len(fits) == 1
     assert set(scene.labels[fits[0].faces].tolist()) == {0} and len(fits[0].faces) == len(scene.faces_of(0))
 
 
-@pytest.mark.parametrize("scene", [
-    S.combine(S.icosphere((0, 0, 0), 1.0, 4)),
-    S.combine(S.uv_sphere((0, 0, 0), 1.0)),
-    S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.3)),
-    S.weld(S.combine(*S.closed_cylinder((0, 0, 0), 0.5, 2.0, 48, 8, AXIS))),
-    S.weld(S.combine(*S.capsule((0, 0, 0), 0.5, 2.0, 48, 8, 8, AXIS))),
-    S.combine(S.cone((0, 0, 0), 30.0, 0.5, 2.0, 48, 8, AXIS)),
-    S.combine(S.box((0, 0, 0), (1, 2, 1), 3)),
-], ids=["icosphere", "uv-sphere", "cap", "cylinder", "capsule", "cone", "box"])
+@pytest.mark.parametrize(
+    "scene",
+    [
+        S.combine(S.icosphere((0, 0, 0), 1.0, 4)),
+        S.combine(S.uv_sphere((0, 0, 0), 1.0)),
+        S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, min_z=0.3)),
+        S.weld(S.combine(*S.closed_cylinder((0, 0, 0), 0.5, 2.0, 48, 8, AXIS))),
+        S.weld(S.combine(*S.capsule((0, 0, 0), 0.5, 2.0, 48, 8, 8, AXIS))),
+        S.combine(S.cone((0, 0, 0), 30.0, 0.5, 2.0, 48, 8, AXIS)),
+        S.combine(S.box((0, 0, 0), (1, 2, 1), 3)),
+    ],
+    ids=["icosphere", "uv-sphere", "cap", "cylinder", "capsule", "cone", "box"],
+)
 def test_no_torus_on_spheres_cylinders_cones_or_planes(scene):
     assert _find(scene) == []
 
@@ -135,8 +152,9 @@ def test_the_obj_line_round_trips_and_the_dict_has_the_parameters():
     assert parse_primitive_line("#torus 0 0 0 0 0 1 1 -1") is None
 
 
-@pytest.mark.parametrize("bad", [dict(major_radius=0.0), dict(minor_radius=-1.0), dict(axis=(0, 0, 0)),
-                                 dict(center=(0, np.inf, 0))])
+@pytest.mark.parametrize(
+    "bad", [dict(major_radius=0.0), dict(minor_radius=-1.0), dict(axis=(0, 0, 0)), dict(center=(0, np.inf, 0))]
+)
 def test_invalid_tori_are_refused(bad):
     with pytest.raises(ValueError):
         Torus(**(dict(center=(0, 0, 0), axis=(0, 0, 1), major_radius=1.0, minor_radius=0.2) | bad))
@@ -148,12 +166,12 @@ def test_distance_tessellation_and_error_model_agree():
     assert t.distance(v).max() < 1e-12
     assert t.distance(C0[None])[0] == pytest.approx(np.hypot(1.0, 0.0) - 0.3)
     pts, w = sample_primitive(t, None, 20000, 0, region="full")
-    assert t.distance(pts).max() < 1e-12 and w.sum() == pytest.approx(4 * np.pi ** 2 * 0.3)
+    assert t.distance(pts).max() < 1e-12 and w.sum() == pytest.approx(4 * np.pi**2 * 0.3)
     scene = S.combine(S.torus(C0, 1.0, 0.3, 128, 48, AXIS))
     patch = Torus(C0, AXIS, 1.0, 0.3, np.arange(len(scene.faces)))
     pts, w = sample_primitive(patch, from_arrays(scene.vertices, scene.faces), 20000, 0)
     assert patch.distance(pts).max() < 1e-9
-    assert w.sum() == pytest.approx(4 * np.pi ** 2 * 0.3, rel=0.01)
+    assert w.sum() == pytest.approx(4 * np.pi**2 * 0.3, rel=0.01)
 
 
 def test_principal_curvatures_of_a_torus():
@@ -202,8 +220,11 @@ def test_an_o_ring_beside_a_chamfered_part_round_trips_through_the_obj(tmp_path)
     from houghcore.io.export import read_obj_primitives, write_obj
     from houghcore.pipeline import simplify
 
-    scene = S.weld(S.combine(S.torus((0, 0, 0), 1.0, 0.3, 64, 24, AXIS),
-                             *S.chamfered_cylinder((3, 0, 0), 0.5, 2.0, 0.1, 48, 8, AXIS)))
+    scene = S.weld(
+        S.combine(
+            S.torus((0, 0, 0), 1.0, 0.3, 64, 24, AXIS), *S.chamfered_cylinder((3, 0, 0), 0.5, 2.0, 0.1, 48, 8, AXIS)
+        )
+    )
     mesh = from_arrays(scene.vertices, scene.faces)
     result = run(mesh, Parameters(kinds=all_kinds()))
     assert sorted(p.kind for p in result.primitives) == ["cone", "cylinder", "plane", "plane", "torus"]

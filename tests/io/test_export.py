@@ -1,4 +1,5 @@
 """houghcore.io.export: atomic writes, the OBJ with primitive lines, the sidecar, the preview."""
+
 from __future__ import annotations
 
 import json
@@ -40,8 +41,10 @@ def mesh():
 
 @pytest.fixture
 def spheres():
-    return [Sphere(np.array([0.1, -0.2, 0.3]), 1.5, faces=[3, 1, 2], info={"votes": np.int64(42)}),
-            Sphere(np.array([10.0, 20.0, 30.0]), 0.25, info={"residual": np.float64(1e-3)})]
+    return [
+        Sphere(np.array([0.1, -0.2, 0.3]), 1.5, faces=[3, 1, 2], info={"votes": np.int64(42)}),
+        Sphere(np.array([10.0, 20.0, 30.0]), 0.25, info={"residual": np.float64(1e-3)}),
+    ]
 
 
 def leftovers(folder: Path) -> list[str]:
@@ -68,7 +71,7 @@ def test_atomic_write_keeps_the_old_file_when_the_write_fails(tmp_path, monkeypa
     with pytest.raises(OSError, match="disk on fire"):
         atomic_write_bytes(target, b"new contents")
     assert target.read_bytes() == b"old contents" and leftovers(tmp_path) == []
-    with pytest.raises(TypeError):                       # str is not bytes: fails inside the write
+    with pytest.raises(TypeError):  # str is not bytes: fails inside the write
         atomic_write_bytes(target, "not bytes")
     assert target.read_bytes() == b"old contents" and leftovers(tmp_path) == []
 
@@ -101,7 +104,7 @@ def test_atomic_write_permissions(tmp_path):
     os.umask(old)
     fresh = tmp_path / "fresh.obj"
     atomic_write_bytes(fresh, b"x")
-    assert fresh.stat().st_mode & 0o777 == 0o666 & ~old     # like open(): not mkstemp's 0600
+    assert fresh.stat().st_mode & 0o777 == 0o666 & ~old  # like open(): not mkstemp's 0600
     kept = tmp_path / "kept.obj"
     kept.write_bytes(b"x")
     kept.chmod(0o640)
@@ -120,24 +123,34 @@ def test_atomic_write_npy_writes_exactly_the_given_path(tmp_path):
 # -- OBJ ------------------------------------------------------------------------------------
 def test_obj_text_layout():
     v = np.array([[0.0, 0.5, -2.0], [1.0, 2.0, 3.0], [-0.0, 1e-7, 4.0]])
-    text = obj_text(v, [[0, 1, 2]], primitives=[Sphere(np.array([1.0, 2.0, 3.0]), 0.5)],
-                    number_format="%.3f", header_lines=["made by a test", "# already a comment", "two\nlines"])
-    assert text == ("# made by a test\n# already a comment\n# two lines\n"
-                    "v 0.000 0.500 -2.000\nv 1.000 2.000 3.000\nv -0.000 0.000 4.000\n"
-                    "#sphere 1.000 2.000 3.000 0.500\n"
-                    "f 1 2 3\n")
+    text = obj_text(
+        v,
+        [[0, 1, 2]],
+        primitives=[Sphere(np.array([1.0, 2.0, 3.0]), 0.5)],
+        number_format="%.3f",
+        header_lines=["made by a test", "# already a comment", "two\nlines"],
+    )
+    assert text == (
+        "# made by a test\n# already a comment\n# two lines\n"
+        "v 0.000 0.500 -2.000\nv 1.000 2.000 3.000\nv -0.000 0.000 4.000\n"
+        "#sphere 1.000 2.000 3.000 0.500\n"
+        "f 1 2 3\n"
+    )
     assert obj_text(np.zeros((0, 3)), np.zeros((0, 3), int)) == ""
 
 
-@pytest.mark.parametrize("kwargs, vertices, faces, message", [
-    ({"number_format": "%q"}, None, None, "number_format must be a printf format"),
-    ({"number_format": "%f %f"}, None, None, "number_format must be a printf format"),
-    ({}, np.zeros((3, 2)), [[0, 1, 2]], "vertices must have shape"),
-    ({}, None, [[0, 1]], "faces must have shape"),
-    ({}, np.array([[0, 0, 0], [np.nan, 0, 0], [0, 1, 0]]), [[0, 1, 2]], "vertex 1 has a non-finite"),
-    ({}, None, [[0, 1, 6]], "face indices must lie in 0..5"),
-    ({}, None, [[-1, 1, 2]], "face indices must lie in 0..5"),
-])
+@pytest.mark.parametrize(
+    "kwargs, vertices, faces, message",
+    [
+        ({"number_format": "%q"}, None, None, "number_format must be a printf format"),
+        ({"number_format": "%f %f"}, None, None, "number_format must be a printf format"),
+        ({}, np.zeros((3, 2)), [[0, 1, 2]], "vertices must have shape"),
+        ({}, None, [[0, 1]], "faces must have shape"),
+        ({}, np.array([[0, 0, 0], [np.nan, 0, 0], [0, 1, 0]]), [[0, 1, 2]], "vertex 1 has a non-finite"),
+        ({}, None, [[0, 1, 6]], "face indices must lie in 0..5"),
+        ({}, None, [[-1, 1, 2]], "face indices must lie in 0..5"),
+    ],
+)
 def test_obj_text_validates(mesh, kwargs, vertices, faces, message):
     v = mesh[0] if vertices is None else vertices
     f = mesh[1] if faces is None else faces
@@ -177,7 +190,7 @@ def test_cow_rewrite_reproduces_the_source_lines():
     text = obj_text(mesh.vertices, mesh.faces, number_format=mesh.number_format)
     assert abs(len(text.encode()) - mesh.file_bytes) <= 0.01 * mesh.file_bytes
     records = [line for line in src.read_text().splitlines() if line[:2] in ("v ", "f ")]
-    assert text.splitlines() == records                    # only the MeshLab header is dropped
+    assert text.splitlines() == records  # only the MeshLab header is dropped
 
 
 def test_cow_write_obj_size_within_one_percent(tmp_path):
@@ -194,12 +207,23 @@ def test_obj_text_writes_texcoords_normals_and_each_corner_shape():
     f = [[0, 1, 2], [1, 3, 2], [0, 1, 3], [0, 3, 2]]
     ft = [[0, 1, 2], [-1, -1, -1], [0, 1, -1], [2, 2, 2]]
     fn = [[0, 0, 0], [0, 0, 0], [-1, -1, -1], [-1, 0, -1]]
-    text = obj_text(v, f, number_format="%.1f", texcoords=[[0, 0], [1, 0], [0.5, 1]], face_texcoords=ft,
-                    file_normals=[[0, 0, 1]], face_file_normals=fn, texcoord_format="%.2f", normal_format="%g",
-                    primitives=[Sphere(np.array([1.0, 2.0, 3.0]), 0.5)])
-    assert text == ("v 0.0 0.0 0.0\nv 1.0 0.0 0.0\nv 0.0 1.0 0.0\nv 1.0 1.0 0.0\n"
-                    "vt 0.00 0.00\nvt 1.00 0.00\nvt 0.50 1.00\nvn 0 0 1\n#sphere 1.0 2.0 3.0 0.5\n"
-                    "f 1/1/1 2/2/1 3/3/1\nf 2//1 4//1 3//1\nf 1/1 2/2 4\nf 1/3 4/3/1 3/3\n")
+    text = obj_text(
+        v,
+        f,
+        number_format="%.1f",
+        texcoords=[[0, 0], [1, 0], [0.5, 1]],
+        face_texcoords=ft,
+        file_normals=[[0, 0, 1]],
+        face_file_normals=fn,
+        texcoord_format="%.2f",
+        normal_format="%g",
+        primitives=[Sphere(np.array([1.0, 2.0, 3.0]), 0.5)],
+    )
+    assert text == (
+        "v 0.0 0.0 0.0\nv 1.0 0.0 0.0\nv 0.0 1.0 0.0\nv 1.0 1.0 0.0\n"
+        "vt 0.00 0.00\nvt 1.00 0.00\nvt 0.50 1.00\nvn 0 0 1\n#sphere 1.0 2.0 3.0 0.5\n"
+        "f 1/1/1 2/2/1 3/3/1\nf 2//1 4//1 3//1\nf 1/1 2/2 4\nf 1/3 4/3/1 3/3\n"
+    )
     uniform = obj_text(v[:3], [[0, 1, 2]], number_format="%g", texcoords=[[0.0, 0.5, 1.0]], face_texcoords=[[0, 0, 0]])
     assert uniform == "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0.5 1\nf 1/1 2/1 3/1\n"
     with pytest.raises(ValueError, match="texcoords and face_texcoords must be given together"):
@@ -216,12 +240,26 @@ def test_textured_obj_round_trip(tmp_path):
     f = np.array([[0, 1, 2], [0, 2, 3], [1, 3, 4]])
     uv, ft = rng.uniform(0, 1, (4, 3)), np.array([[0, 1, 2], [0, 2, 3], [3, 2, 1]])
     vn, fn = rng.normal(size=(2, 3)), np.array([[0, 0, 1], [1, 1, 1], [0, 1, 0]])
-    n = write_obj(tmp_path / "t.obj", v, f, number_format="%.17g", texcoords=uv, face_texcoords=ft,
-                  file_normals=vn, face_file_normals=fn)
+    n = write_obj(
+        tmp_path / "t.obj",
+        v,
+        f,
+        number_format="%.17g",
+        texcoords=uv,
+        face_texcoords=ft,
+        file_normals=vn,
+        face_file_normals=fn,
+    )
     back = load_mesh(tmp_path / "t.obj")
     assert n == back.file_bytes
-    for got, want in ((back.vertices, v), (back.faces, f), (back.texcoords, uv), (back.face_texcoords, ft),
-                      (back.file_normals, vn), (back.face_file_normals, fn)):
+    for got, want in (
+        (back.vertices, v),
+        (back.faces, f),
+        (back.texcoords, uv),
+        (back.face_texcoords, ft),
+        (back.file_normals, vn),
+        (back.face_file_normals, fn),
+    ):
         np.testing.assert_array_equal(got, want)
     assert (back.number_format, back.texcoord_format, back.normal_format) == ("%.17g",) * 3
 
@@ -233,9 +271,16 @@ def test_spot_rewrite_keeps_its_texture_coordinates(tmp_path):
     mesh = load_mesh(src)
     text = mesh_obj_text(mesh)
     assert abs(len(text.encode()) - mesh.file_bytes) <= 0.01 * mesh.file_bytes
-    assert text == src.read_text()                      # v, vt and "f v/vt" only: reproduced byte for byte
-    write_obj(tmp_path / "spot.obj", mesh.vertices, mesh.faces, number_format=mesh.number_format,
-              texcoords=mesh.texcoords, face_texcoords=mesh.face_texcoords, texcoord_format=mesh.texcoord_format)
+    assert text == src.read_text()  # v, vt and "f v/vt" only: reproduced byte for byte
+    write_obj(
+        tmp_path / "spot.obj",
+        mesh.vertices,
+        mesh.faces,
+        number_format=mesh.number_format,
+        texcoords=mesh.texcoords,
+        face_texcoords=mesh.face_texcoords,
+        texcoord_format=mesh.texcoord_format,
+    )
     back = load_mesh(tmp_path / "spot.obj")
     np.testing.assert_array_equal(back.texcoords, mesh.texcoords)
     np.testing.assert_array_equal(back.face_texcoords, mesh.face_texcoords)
@@ -261,13 +306,16 @@ def test_write_simplified_writes_obj_sidecar_preview(tmp_path, textured):
     simp = simplify(mesh, spheres)
     out = tmp_path / "out"
     out.mkdir()
-    got = write_simplified(out / "s.obj", mesh, simp, parameters={"cell_size": np.float64(0.1)},
-                           preview=out / "p.glb")
-    assert got == {"obj": str(out / "s.obj"), "sidecar": str(out / "s.primitives.json"),
-                   "preview": str(out / "p.glb"), "bytes": (out / "s.obj").stat().st_size}
+    got = write_simplified(out / "s.obj", mesh, simp, parameters={"cell_size": np.float64(0.1)}, preview=out / "p.glb")
+    assert got == {
+        "obj": str(out / "s.obj"),
+        "sidecar": str(out / "s.primitives.json"),
+        "preview": str(out / "p.glb"),
+        "bytes": (out / "s.obj").stat().st_size,
+    }
     text = (out / "s.obj").read_text()
     assert text == simplified_obj_text(mesh, simp)
-    assert got["bytes"] == table_row(mesh, simp).after.bytes          # Table I counts the file written
+    assert got["bytes"] == table_row(mesh, simp).after.bytes  # Table I counts the file written
     back = load_mesh(out / "s.obj")
     assert back.n_faces == mesh.n_faces - 3 and back.texcoords.shape == (3 * back.n_faces, 2)
     kept = [0, 2, 3, 5, 7]
@@ -290,35 +338,55 @@ def test_write_simplified_of_arrays_has_no_source(tmp_path, mesh):
     assert got["bytes"] == len(mesh_obj_text(m).encode()) == table_row(m, simplify(m, [])).before.bytes
 
 
-@pytest.mark.parametrize("target, preview, error, message", [
-    ("in.obj", None, ValueError, "refusing to overwrite the input mesh"),
-    ("s.obj", "in.obj", ValueError, "refusing to overwrite the input mesh"),
-    ("s.obj", "s.obj", ValueError, "must be different files"),
-    ("s.obj", "p.xyz", ValueError, "preview format must be one of"),
-    ("s.obj", "missing/p.glb", FileNotFoundError, "does not exist"),
-    ("missing/s.obj", None, FileNotFoundError, "does not exist"),
-])
+@pytest.mark.parametrize(
+    "target, preview, error, message",
+    [
+        ("in.obj", None, ValueError, "refusing to overwrite the input mesh"),
+        ("s.obj", "in.obj", ValueError, "refusing to overwrite the input mesh"),
+        ("s.obj", "s.obj", ValueError, "must be different files"),
+        ("s.obj", "p.xyz", ValueError, "preview format must be one of"),
+        ("s.obj", "missing/p.glb", FileNotFoundError, "does not exist"),
+        ("missing/s.obj", None, FileNotFoundError, "does not exist"),
+    ],
+)
 def test_write_simplified_checks_every_target_before_writing(tmp_path, textured, target, preview, error, message):
     mesh, spheres = textured
     before = sorted(p.name for p in tmp_path.iterdir())
     source = Path(mesh.path).read_bytes()
     with pytest.raises(error, match=message):
-        write_simplified(tmp_path / target, mesh, simplify(mesh, spheres), parameters={},
-                         preview=tmp_path / preview if preview else None)
+        write_simplified(
+            tmp_path / target,
+            mesh,
+            simplify(mesh, spheres),
+            parameters={},
+            preview=tmp_path / preview if preview else None,
+        )
     assert sorted(p.name for p in tmp_path.iterdir()) == before and Path(mesh.path).read_bytes() == source
 
 
 # -- sidecar ----------------------------------------------------------------------------------
-@pytest.mark.parametrize("out, side", [("OUT.obj", "OUT.primitives.json"), ("dir/a.b.OBJ", "dir/a.b.primitives.json"),
-                                       ("noext", "noext.primitives.json")])
+@pytest.mark.parametrize(
+    "out, side",
+    [
+        ("OUT.obj", "OUT.primitives.json"),
+        ("dir/a.b.OBJ", "dir/a.b.primitives.json"),
+        ("noext", "noext.primitives.json"),
+    ],
+)
 def test_sidecar_path(out, side):
     assert sidecar_path(out) == Path(side)
 
 
 def test_sidecar_fields(tmp_path, spheres):
-    params = {"cell_size": np.float64(0.05), "n_spheres": np.int64(2), "area_weighted": True,
-              "bounds": np.array([[0.0, 0], [1, 1]]), "max_radius": float("inf"), "name": None,
-              "nested": {"path": Path("/x/y.obj"), "ratio": np.float32(0.5)}}
+    params = {
+        "cell_size": np.float64(0.05),
+        "n_spheres": np.int64(2),
+        "area_weighted": True,
+        "bounds": np.array([[0.0, 0], [1, 1]]),
+        "max_radius": float("inf"),
+        "name": None,
+        "nested": {"path": Path("/x/y.obj"), "ratio": np.float32(0.5)},
+    }
     path = tmp_path / "OUT.primitives.json"
     write_sidecar(path, source=tmp_path / "in.obj", parameters=params, primitives=spheres)
     doc = json.loads(path.read_text())
@@ -328,7 +396,7 @@ def test_sidecar_fields(tmp_path, spheres):
     assert p["cell_size"] == 0.05 and isinstance(p["cell_size"], float)
     assert p["n_spheres"] == 2 and isinstance(p["n_spheres"], int)
     assert p["area_weighted"] is True and p["bounds"] == [[0, 0], [1, 1]]
-    assert p["max_radius"] is None and p["name"] is None                       # JSON has no inf
+    assert p["max_radius"] is None and p["name"] is None  # JSON has no inf
     assert p["nested"] == {"path": "/x/y.obj", "ratio": 0.5}
     a, b = doc["primitives"]
     assert a == {"kind": "sphere", "center": [0.1, -0.2, 0.3], "radius": 1.5, "faces": [1, 2, 3], "votes": 42}
@@ -342,7 +410,7 @@ def test_sidecar_without_primitives_and_bad_values(tmp_path):
     assert json.loads(path.read_text()) == {"source": "in.obj", "parameters": {}, "primitives": []}
     with pytest.raises(TypeError, match="cannot write a object"):
         write_sidecar(path, source="in.obj", parameters={"x": object()}, primitives=[])
-    assert json.loads(path.read_text())["primitives"] == []                    # old file kept
+    assert json.loads(path.read_text())["primitives"] == []  # old file kept
 
 
 # -- preview ----------------------------------------------------------------------------------
@@ -360,7 +428,7 @@ def test_preview_has_the_mesh_faces_plus_the_tessellated_faces(tmp_path, mesh, s
     # the kept faces come first, then each sphere's block, in order (float32 in binary formats)
     np.testing.assert_allclose(loaded.vertices[loaded.faces[:5]], v[f[:5]], atol=1e-6)
     for i, s in enumerate(spheres):
-        block = loaded.vertices[loaded.faces[5 + 320 * i:5 + 320 * (i + 1)]]
+        block = loaded.vertices[loaded.faces[5 + 320 * i : 5 + 320 * (i + 1)]]
         d = np.abs(np.linalg.norm(block - s.center, axis=-1) - s.radius)
         assert d.max() < 1e-6 * (s.radius + np.linalg.norm(s.center))
 
@@ -397,7 +465,7 @@ def test_ensure_not_input(tmp_path):
     os.link(src, hard)
     with pytest.raises(ValueError, match="refusing to overwrite"):
         ensure_not_input(hard, src)
-    ensure_not_input(tmp_path / "out.obj", src)                     # does not exist yet
+    ensure_not_input(tmp_path / "out.obj", src)  # does not exist yet
     other = tmp_path / "other.obj"
     other.write_text("v 0 0 0\n")
     ensure_not_input(other, src)

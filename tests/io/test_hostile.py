@@ -15,6 +15,7 @@ reads any file whatever its mode), as in ``test_mesh.py``.
 
 :func:`build_corpus` is also used by ``tests/app/test_hostile_viewer.py``.
 """
+
 from __future__ import annotations
 
 import base64
@@ -41,38 +42,53 @@ TET_F = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]], dtype=np.int64)
 
 
 def obj_text(v=TET_V, polys=TET_F, extra: str = "") -> bytes:
-    return ("".join("v %.6f %.6f %.6f\n" % tuple(p) for p in v)
-            + "".join("f " + " ".join(str(i + 1) for i in f) + "\n" for f in polys) + extra).encode()
+    return (
+        "".join("v %.6f %.6f %.6f\n" % tuple(p) for p in v)
+        + "".join("f " + " ".join(str(i + 1) for i in f) + "\n" for f in polys)
+        + extra
+    ).encode()
 
 
 def off_text(v=TET_V, polys=TET_F, *, nf=None) -> bytes:
-    return (f"OFF\n{len(v)} {len(polys) if nf is None else nf} 0\n"
-            + "".join("%g %g %g\n" % tuple(p) for p in v)
-            + "".join(f"{len(f)} " + " ".join(map(str, f)) + "\n" for f in polys)).encode()
+    return (
+        f"OFF\n{len(v)} {len(polys) if nf is None else nf} 0\n"
+        + "".join("%g %g %g\n" % tuple(p) for p in v)
+        + "".join(f"{len(f)} " + " ".join(map(str, f)) + "\n" for f in polys)
+    ).encode()
 
 
 def ply_header(fmt: str, nv: int, nf: int, vtype: str = "float") -> bytes:
-    return (f"ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty {vtype} x\nproperty {vtype} y\n"
-            f"property {vtype} z\nelement face {nf}\nproperty list uchar int vertex_indices\n"
-            "end_header\n").encode()
+    return (
+        f"ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty {vtype} x\nproperty {vtype} y\n"
+        f"property {vtype} z\nelement face {nf}\nproperty list uchar int vertex_indices\n"
+        "end_header\n"
+    ).encode()
 
 
 def ply_ascii(v=TET_V, polys=TET_F, *, nv=None, nf=None) -> bytes:
-    return ply_header("ascii", len(v) if nv is None else nv, len(polys) if nf is None else nf) + (
-        "".join("%g %g %g\n" % tuple(p) for p in v)
-        + "".join(f"{len(f)} " + " ".join(map(str, f)) + "\n" for f in polys)).encode()
+    return (
+        ply_header("ascii", len(v) if nv is None else nv, len(polys) if nf is None else nf)
+        + (
+            "".join("%g %g %g\n" % tuple(p) for p in v)
+            + "".join(f"{len(f)} " + " ".join(map(str, f)) + "\n" for f in polys)
+        ).encode()
+    )
 
 
 def ply_binary(v=TET_V, polys=TET_F, *, nv=None, nf=None) -> bytes:
     body = np.asarray(v, "<f4").tobytes() + b"".join(
-        struct.pack("<B", len(f)) + np.asarray(f, "<i4").tobytes() for f in polys)
-    return ply_header("binary_little_endian", len(v) if nv is None else nv,
-                      len(polys) if nf is None else nf) + body
+        struct.pack("<B", len(f)) + np.asarray(f, "<i4").tobytes() for f in polys
+    )
+    return ply_header("binary_little_endian", len(v) if nv is None else nv, len(polys) if nf is None else nf) + body
 
 
 def stl_ascii(v=TET_V, f=TET_F) -> bytes:
-    facets = "".join("facet normal 0 0 0\n outer loop\n" + "".join("  vertex %g %g %g\n" % tuple(v[i]) for i in t)
-                     + " endloop\nendfacet\n" for t in f)
+    facets = "".join(
+        "facet normal 0 0 0\n outer loop\n"
+        + "".join("  vertex %g %g %g\n" % tuple(v[i]) for i in t)
+        + " endloop\nendfacet\n"
+        for t in f
+    )
     return f"solid tet\n{facets}endsolid tet\n".encode()
 
 
@@ -87,14 +103,22 @@ def gltf_doc(v=TET_V, f=TET_F, *, nodes=None, scene_nodes=(0,), uri=None):
     pos = np.asarray(v, "<f4").tobytes()
     idx = np.asarray(f, "<u4").tobytes()
     buf = pos + idx
-    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": list(scene_nodes)}],
-           "nodes": nodes if nodes is not None else [{"mesh": 0}],
-           "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
-           "buffers": [{"byteLength": len(buf)}],
-           "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": len(pos)},
-                           {"buffer": 0, "byteOffset": len(pos), "byteLength": len(idx)}],
-           "accessors": [{"bufferView": 0, "componentType": 5126, "count": len(v), "type": "VEC3"},
-                         {"bufferView": 1, "componentType": 5125, "count": np.size(f), "type": "SCALAR"}]}
+    doc = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": list(scene_nodes)}],
+        "nodes": nodes if nodes is not None else [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "buffers": [{"byteLength": len(buf)}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": len(pos)},
+            {"buffer": 0, "byteOffset": len(pos), "byteLength": len(idx)},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": len(v), "type": "VEC3"},
+            {"bufferView": 1, "componentType": 5125, "count": np.size(f), "type": "SCALAR"},
+        ],
+    }
     if uri:
         doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(buf).decode()
     return doc, buf
@@ -151,15 +175,15 @@ class Case:
     data: bytes | None = None
     problem: str | None = None
     counts: tuple[int, int] | None = None
-    kind: str = "file"                   # file, dir, missing, fifo, symlink
+    kind: str = "file"  # file, dir, missing, fifo, symlink
     mode: int = 0o644
-    nobody: bool = False                 # as root: read by a child that dropped to nobody
+    nobody: bool = False  # as root: read by a child that dropped to nobody
     arg: str = ""
     detect_problem: str | None = None
-    huge: bool = False                   # must fail fast without allocating
-    gui: bool = False                    # also opened in the viewer (tests/app/test_hostile_viewer.py)
-    skip: str = ""                       # why this platform cannot make the file
-    endless: bool = False                # reading it would never end: only in a subprocess with a timeout
+    huge: bool = False  # must fail fast without allocating
+    gui: bool = False  # also opened in the viewer (tests/app/test_hostile_viewer.py)
+    skip: str = ""  # why this platform cannot make the file
+    endless: bool = False  # reading it would never end: only in a subprocess with a timeout
 
     @property
     def ok(self) -> bool:
@@ -179,7 +203,7 @@ BOM = b"\xef\xbb\xbf"
 
 def _huge_zero_accessor() -> bytes:
     doc, _ = gltf_doc(uri=True)
-    doc["accessors"][0] = {"componentType": 5126, "count": 10 ** 12, "type": "VEC3"}  # no bufferView: zeros
+    doc["accessors"][0] = {"componentType": 5126, "count": 10**12, "type": "VEC3"}  # no bufferView: zeros
     return json.dumps(doc).encode()
 
 
@@ -188,8 +212,7 @@ def _cases() -> list[Case]:
     tet_glb, tet_gltf = glb(), gltf_text()
     no_mode = os.name != "posix" and "POSIX permission bits"
     rel = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 0 0 1\nf -4 -3 -1\nf 1 -2 4\n"
-    mixed = (b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nl 1 2\nl 1 2 3 4\nf 1 2 3 4\np 5\n"
-             b"f 1 2 5\nl 4 5\n")
+    mixed = b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nl 1 2\nl 1 2 3 4\nf 1 2 3 4\np 5\nf 1 2 5\nl 4 5\n"
     return [
         # truncated, one per format
         Case("truncated-obj", "trunc.obj", obj_text()[:-4], "face 3 (line 8) has 1 corners", gui=True),
@@ -202,65 +225,142 @@ def _cases() -> list[Case]:
         Case("truncated-glb-buffer", "trunc_buffer.glb", tet_glb[:-20], "the file is truncated"),
         Case("truncated-glb-json", "trunc_json.glb", tet_glb[:60], "not a valid GLB file (no JSON chunk)"),
         Case("truncated-glb-header", "trunc_header.glb", tet_glb[:10], "the GLB file is truncated"),
-        Case("truncated-gltf", "trunc.gltf", tet_gltf[:len(tet_gltf) // 2], "not a valid GLTF file (JSONDecodeError"),
+        Case("truncated-gltf", "trunc.gltf", tet_gltf[: len(tet_gltf) // 2], "not a valid GLTF file (JSONDecodeError"),
         # random bytes under each extension
-        *[Case(f"random-{ext}", f"random.{ext}", random_bytes(k), problem)
-          for k, (ext, problem) in enumerate([
-              ("obj", "not a valid OBJ file (binary data"), ("ply", "not a valid PLY file"),
-              ("stl", "the binary STL is truncated"), ("off", "not a valid OFF file (binary data"),
-              ("glb", "not a valid GLB file (no 'glTF' magic)"), ("gltf", "not a valid GLTF file")])],
+        *[
+            Case(f"random-{ext}", f"random.{ext}", random_bytes(k), problem)
+            for k, (ext, problem) in enumerate(
+                [
+                    ("obj", "not a valid OBJ file (binary data"),
+                    ("ply", "not a valid PLY file"),
+                    ("stl", "the binary STL is truncated"),
+                    ("off", "not a valid OFF file (binary data"),
+                    ("glb", "not a valid GLB file (no 'glTF' magic)"),
+                    ("gltf", "not a valid GLTF file"),
+                ]
+            )
+        ],
         # NaN, infinity, and finite coordinates too large to compute with
         Case("nan-obj", "nan.obj", b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "vertex 1 " + NONFINITE),
         Case("inf-ply-ascii", "inf.ply", ply_ascii().replace(b"\n1 0 0\n", b"\n1 inf 0\n"), "vertex 1 " + NONFINITE),
-        Case("nan-ply-binary", "nan_binary.ply", ply_binary(np.where(TET_V == 1, np.nan, TET_V)),
-             "vertex 1 " + NONFINITE, gui=True),
+        Case(
+            "nan-ply-binary",
+            "nan_binary.ply",
+            ply_binary(np.where(TET_V == 1, np.nan, TET_V)),
+            "vertex 1 " + NONFINITE,
+            gui=True,
+        ),
         Case("inf-stl-binary", "inf.stl", stl_binary(np.where(TET_V == 1, np.inf, TET_V)), "vertex 1 " + NONFINITE),
         Case("nan-stl-ascii", "nan_ascii.stl", stl_ascii(np.where(TET_V == 1, np.nan, TET_V)), NONFINITE),
         Case("inf-off", "inf.off", off_text(np.where(TET_V == 1, -np.inf, TET_V)), "vertex 1 " + NONFINITE),
         Case("nan-gltf", "nan.gltf", gltf_text(v=np.where(TET_V == 1, np.nan, TET_V)), "vertex 1 " + NONFINITE),
-        Case("obj-1e308-coordinates", "huge_coordinates.obj", b"v 1e308 0 0\nv -1e308 0 0\nv 0 1e308 0\nf 1 2 3\n",
-             "vertex 0 has a coordinate too large to compute with"),
-        Case("obj-all-vertices-coincide", "one_point.obj", b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n", counts=(3, 1),
-             detect_problem="the mesh has no extent"),
+        Case(
+            "obj-1e308-coordinates",
+            "huge_coordinates.obj",
+            b"v 1e308 0 0\nv -1e308 0 0\nv 0 1e308 0\nf 1 2 3\n",
+            "vertex 0 has a coordinate too large to compute with",
+        ),
+        Case(
+            "obj-all-vertices-coincide",
+            "one_point.obj",
+            b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n",
+            counts=(3, 1),
+            detect_problem="the mesh has no extent",
+        ),
         # empty files, each extension
-        *[Case(f"empty-{ext}", f"empty.{ext}", b"", EMPTY, gui=ext == "glb")
-          for ext in ("obj", "ply", "stl", "off", "glb", "gltf")],
+        *[
+            Case(f"empty-{ext}", f"empty.{ext}", b"", EMPTY, gui=ext == "glb")
+            for ext in ("obj", "ply", "stl", "off", "glb", "gltf")
+        ],
         Case("blank-obj", "blank.obj", b"  \n\t\r\n\n", EMPTY),
         # face indices: out of range, negative (OBJ: relative, legal or reaching before the first vertex)
-        Case("obj-index-too-big", "big_index.obj", obj_text(extra="f 1 2 5\n"),
-             "face 4 (line 9) refers to vertex 5, but the file has 4 vertices", gui=True),
-        Case("obj-relative-before-first", "relative_bad.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
-             "face 0 (line 4) refers to vertex -4, but only 3 vertices come before it", gui=True),
+        Case(
+            "obj-index-too-big",
+            "big_index.obj",
+            obj_text(extra="f 1 2 5\n"),
+            "face 4 (line 9) refers to vertex 5, but the file has 4 vertices",
+            gui=True,
+        ),
+        Case(
+            "obj-relative-before-first",
+            "relative_bad.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
+            "face 0 (line 4) refers to vertex -4, but only 3 vertices come before it",
+            gui=True,
+        ),
         Case("obj-relative-legal", "relative_ok.obj", rel, counts=(4, 3)),
-        Case("obj-index-0", "zero_index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
-             "face 0 (line 4) has index 0; OBJ indices start at 1"),
-        Case("obj-index-beyond-int64", "overflow_index.obj",
-             b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999999\n",
-             "line 4: face index 99999999999999999999999 is out of range"),
-        Case("ply-negative-index", "negative.ply", ply_ascii(TET_V, [[0, 1, -1]] + TET_F[1:].tolist()),
-             "face 0 refers to vertex -1, but the file has 4 vertices"),
-        Case("ply-index-too-big", "big_index.ply", ply_binary(TET_V, [[0, 1, 2 ** 31 - 1]]),
-             "face 0 refers to vertex 2147483647, but the file has 4 vertices"),
-        Case("off-index-too-big", "big_index.off", off_text(TET_V, [[0, 1, 4]]),
-             "face 0 (line 7) refers to vertex 4, but the file has 4 vertices"),
+        Case(
+            "obj-index-0",
+            "zero_index.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+            "face 0 (line 4) has index 0; OBJ indices start at 1",
+        ),
+        Case(
+            "obj-index-beyond-int64",
+            "overflow_index.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999999\n",
+            "line 4: face index 99999999999999999999999 is out of range",
+        ),
+        Case(
+            "ply-negative-index",
+            "negative.ply",
+            ply_ascii(TET_V, [[0, 1, -1]] + TET_F[1:].tolist()),
+            "face 0 refers to vertex -1, but the file has 4 vertices",
+        ),
+        Case(
+            "ply-index-too-big",
+            "big_index.ply",
+            ply_binary(TET_V, [[0, 1, 2**31 - 1]]),
+            "face 0 refers to vertex 2147483647, but the file has 4 vertices",
+        ),
+        Case(
+            "off-index-too-big",
+            "big_index.off",
+            off_text(TET_V, [[0, 1, 4]]),
+            "face 0 (line 7) refers to vertex 4, but the file has 4 vertices",
+        ),
         Case("off-negative-counts", "negative_counts.off", b"OFF\n-1 1 0\n0 0 0\n3 0 0 0\n", "negative counts"),
         Case("gltf-index-too-big", "big_index.gltf", gltf_text(f=[[0, 1, 7]]), "face index out of range (0..3)"),
-        Case("gltf-negative-node", "negative_node.gltf", gltf_text(nodes=[{"mesh": 0}], scene_nodes=[-1]),
-             "node -1 does not exist"),
+        Case(
+            "gltf-negative-node",
+            "negative_node.gltf",
+            gltf_text(nodes=[{"mesh": 0}], scene_nodes=[-1]),
+            "node -1 does not exist",
+        ),
         # polygons, points and lines among the faces
         Case("obj-lines-points-and-quad", "mixed.obj", mixed, counts=(5, 3)),
-        Case("obj-two-corner-face", "two_corner.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n",
-             "face 1 (line 5) has 2 corners; a face needs at least 3"),
-        Case("obj-only-lines", "only_lines.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\n",
-             "the file has no faces (only points or lines)"),
-        Case("off-two-corner-face", "two_corner.off", off_text(TET_V, [[0, 1, 2], [0, 1]]),
-             "face 1 (line 8) has 2 corners"),
+        Case(
+            "obj-two-corner-face",
+            "two_corner.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n",
+            "face 1 (line 5) has 2 corners; a face needs at least 3",
+        ),
+        Case(
+            "obj-only-lines",
+            "only_lines.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\n",
+            "the file has no faces (only points or lines)",
+        ),
+        Case(
+            "off-two-corner-face",
+            "two_corner.off",
+            off_text(TET_V, [[0, 1, 2], [0, 1]]),
+            "face 1 (line 8) has 2 corners",
+        ),
         Case("ply-two-corner-face", "two_corner.ply", ply_binary(TET_V, [[0, 1, 2], [0, 1]]), "face 1 has 2 corners"),
         # a binary STL whose 80-byte header starts with "solid" is binary, and loads
-        Case("stl-binary-solid-header", "solid_header.stl",
-             stl_binary(header=b"solid but binary: this header starts with the ASCII keyword"), counts=(12, 4)),
-        Case("stl-binary-solid-header-padded", "solid_padded.stl", stl_binary(header=b"solid" + b" " * 75),
-             counts=(12, 4)),
+        Case(
+            "stl-binary-solid-header",
+            "solid_header.stl",
+            stl_binary(header=b"solid but binary: this header starts with the ASCII keyword"),
+            counts=(12, 4),
+        ),
+        Case(
+            "stl-binary-solid-header-padded",
+            "solid_padded.stl",
+            stl_binary(header=b"solid" + b" " * 75),
+            counts=(12, 4),
+        ),
         # a UTF-8 byte order mark before a text format
         Case("obj-utf8-bom", "bom.obj", BOM + obj_text(), counts=(4, 4)),
         Case("off-utf8-bom", "bom.off", BOM + off_text(), counts=(4, 4)),
@@ -269,29 +369,73 @@ def _cases() -> list[Case]:
         # more faces declared than held
         Case("ply-ascii-claims-more", "more_ascii.ply", ply_ascii(nf=9), "the file is truncated: 9 face rows declared"),
         Case("ply-binary-claims-more", "more_binary.ply", ply_binary(nf=9), "the file is truncated"),
-        Case("off-claims-more", "more.off", off_text(nf=9),
-             "the file is truncated: the header declares 4 vertices and 9 faces"),
-        Case("stl-claims-more", "more.stl", stl_binary(n=9),
-             "the binary STL is truncated: its header declares 9 facets (534 bytes) but the file has 284 bytes"),
+        Case(
+            "off-claims-more",
+            "more.off",
+            off_text(nf=9),
+            "the file is truncated: the header declares 4 vertices and 9 faces",
+        ),
+        Case(
+            "stl-claims-more",
+            "more.stl",
+            stl_binary(n=9),
+            "the binary STL is truncated: its header declares 9 facets (534 bytes) but the file has 284 bytes",
+        ),
         # absurd header counts: fail fast, allocate nothing
-        Case("ply-binary-1e12-faces", "huge_faces.ply", ply_binary(nf=10 ** 12), "the file is truncated",
-             huge=True, gui=True),
-        Case("ply-ascii-1e12-faces", "huge_faces_ascii.ply", ply_ascii(nf=10 ** 12),
-             "the file is truncated: 1000000000000 face rows declared", huge=True),
-        Case("ply-binary-1e12-vertices", "huge_vertices.ply", ply_binary(nv=10 ** 12),
-             "the file is truncated: 1000000000000 rows of 12 bytes declared", huge=True),
-        Case("ply-4e9-corner-face", "huge_list.ply",
-             ply_header("binary_little_endian", 4, 1).replace(b"list uchar", b"list uint")
-             + np.asarray(TET_V, "<f4").tobytes() + struct.pack("<I", 4 * 10 ** 9) + b"\0" * 12,
-             "the file is truncated", huge=True),
-        Case("off-1e12-faces", "huge.off", off_text(nf=10 ** 12), "the file is truncated", huge=True),
-        Case("stl-4e9-facets", "huge.stl", stl_binary(n=2 ** 32 - 1),
-             "the binary STL is truncated: its header declares 4294967295 facets", huge=True),
-        Case("gltf-1e12-accessor", "huge_accessor.gltf",
-             gltf_text().replace(b'"count": 4,', b'"count": 1000000000000,'),
-             "the file is truncated: accessor 0 reads past the end of its buffer", huge=True),
-        Case("gltf-1e12-zeros-accessor", "huge_zeros.gltf", _huge_zero_accessor(),
-             "accessor 0 declares 1,000,000,000,000 values but has no data", huge=True),
+        Case(
+            "ply-binary-1e12-faces",
+            "huge_faces.ply",
+            ply_binary(nf=10**12),
+            "the file is truncated",
+            huge=True,
+            gui=True,
+        ),
+        Case(
+            "ply-ascii-1e12-faces",
+            "huge_faces_ascii.ply",
+            ply_ascii(nf=10**12),
+            "the file is truncated: 1000000000000 face rows declared",
+            huge=True,
+        ),
+        Case(
+            "ply-binary-1e12-vertices",
+            "huge_vertices.ply",
+            ply_binary(nv=10**12),
+            "the file is truncated: 1000000000000 rows of 12 bytes declared",
+            huge=True,
+        ),
+        Case(
+            "ply-4e9-corner-face",
+            "huge_list.ply",
+            ply_header("binary_little_endian", 4, 1).replace(b"list uchar", b"list uint")
+            + np.asarray(TET_V, "<f4").tobytes()
+            + struct.pack("<I", 4 * 10**9)
+            + b"\0" * 12,
+            "the file is truncated",
+            huge=True,
+        ),
+        Case("off-1e12-faces", "huge.off", off_text(nf=10**12), "the file is truncated", huge=True),
+        Case(
+            "stl-4e9-facets",
+            "huge.stl",
+            stl_binary(n=2**32 - 1),
+            "the binary STL is truncated: its header declares 4294967295 facets",
+            huge=True,
+        ),
+        Case(
+            "gltf-1e12-accessor",
+            "huge_accessor.gltf",
+            gltf_text().replace(b'"count": 4,', b'"count": 1000000000000,'),
+            "the file is truncated: accessor 0 reads past the end of its buffer",
+            huge=True,
+        ),
+        Case(
+            "gltf-1e12-zeros-accessor",
+            "huge_zeros.gltf",
+            _huge_zero_accessor(),
+            "accessor 0 declares 1,000,000,000,000 values but has no data",
+            huge=True,
+        ),
         # wrong extensions
         Case("obj-named-stl", "obj_named.stl", obj_text(), "the content looks like OBJ: is the file extension wrong?"),
         Case("ply-named-obj", "ply_named.obj", ply_ascii(), "the content looks like PLY", gui=True),
@@ -299,36 +443,82 @@ def _cases() -> list[Case]:
         Case("stl-named-ply", "stl_named.ply", stl_binary(), "the content looks like STL"),
         Case("off-named-obj", "off_named.obj", off_text(), "the content looks like OFF"),
         Case("gltf-named-glb", "gltf_named.glb", tet_gltf, "the content looks like glTF (JSON)"),
-        Case("glb-named-gltf", "glb_named.gltf", tet_glb, counts=(4, 4)),   # the glTF reader reads GLB too
+        Case("glb-named-gltf", "glb_named.gltf", tet_glb, counts=(4, 4)),  # the glTF reader reads GLB too
         Case("unknown-extension", "mesh.xyz", obj_text(), "unsupported file type '.xyz'"),
         # paths
         Case("non-ascii-path-valid", "mes hé/façade ☃.obj", ico, counts=(ICO_V, ICO_F)),
         Case("non-ascii-path-invalid", "mes hé/cassé ☃.ply", ply_binary()[:-9], "the file is truncated", gui=True),
         Case("dotted-path", "dots/empty.obj", b"", EMPTY, arg="{root}//dots/./empty.obj"),
-        Case("newline-in-name", "new\nline.obj", b"", EMPTY, gui=True,
-             skip=os.name != "posix" and "no newline in Windows file names"),
+        Case(
+            "newline-in-name",
+            "new\nline.obj",
+            b"",
+            EMPTY,
+            gui=True,
+            skip=os.name != "posix" and "no newline in Windows file names",
+        ),
         Case("directory", "folder.obj", kind="dir", problem="is a directory, not a mesh file", gui=True),
         Case("directory-no-extension", "folder", kind="dir", problem="is a directory, not a mesh file"),
         Case("missing", "absent.obj", kind="missing", problem="no such file", gui=True),
-        Case("unreadable", "locked.obj", obj_text(), mode=0, nobody=True, problem="cannot be read (permission denied)",
-             gui=True, skip=no_mode),
+        Case(
+            "unreadable",
+            "locked.obj",
+            obj_text(),
+            mode=0,
+            nobody=True,
+            problem="cannot be read (permission denied)",
+            gui=True,
+            skip=no_mode,
+        ),
         Case("readable-beside-unreadable", "unlocked.obj", obj_text(), nobody=True, counts=(4, 4), skip=no_mode),
-        Case("fifo", "pipe.obj", kind="fifo", problem="is not a regular file", gui=True,
-             skip=not hasattr(os, "mkfifo") and "no named pipes"),
-        Case("symlink-to-dev-zero", "zero.stl", kind="symlink", problem="is not a regular file", endless=True,
-             skip=not os.path.exists("/dev/zero") and "no /dev/zero"),
+        Case(
+            "fifo",
+            "pipe.obj",
+            kind="fifo",
+            problem="is not a regular file",
+            gui=True,
+            skip=not hasattr(os, "mkfifo") and "no named pipes",
+        ),
+        Case(
+            "symlink-to-dev-zero",
+            "zero.stl",
+            kind="symlink",
+            problem="is not a regular file",
+            endless=True,
+            skip=not os.path.exists("/dev/zero") and "no /dev/zero",
+        ),
         # glTF node trees
         Case("gltf-deep-chain", "deep.gltf", gltf_text(nodes=nested_nodes(5000)), counts=(4, 4)),
-        Case("gltf-deep-chain-overflow", "deep_overflow.gltf", gltf_text(nodes=nested_nodes(400, 10.0)),
-             "vertex 0 " + NONFINITE),
-        Case("gltf-node-cycle", "cycle.gltf", gltf_text(nodes=[{"children": [1]}, {"children": [0], "mesh": 0}]),
-             "the node hierarchy is not a tree"),
-        Case("gltf-self-child", "self_child.gltf", gltf_text(nodes=[{"children": [0], "mesh": 0}]),
-             "the node hierarchy is not a tree"),
-        Case("gltf-missing-child", "missing_node.gltf", gltf_text(nodes=[{"children": [5], "mesh": 0}]),
-             "node 5 does not exist; there are 1"),
-        Case("gltf-deep-json", "deep_json.gltf", b'{"nodes": ' + b"[" * 100000 + b"]" * 100000 + b"}",
-             "not a valid GLTF file (RecursionError"),
+        Case(
+            "gltf-deep-chain-overflow",
+            "deep_overflow.gltf",
+            gltf_text(nodes=nested_nodes(400, 10.0)),
+            "vertex 0 " + NONFINITE,
+        ),
+        Case(
+            "gltf-node-cycle",
+            "cycle.gltf",
+            gltf_text(nodes=[{"children": [1]}, {"children": [0], "mesh": 0}]),
+            "the node hierarchy is not a tree",
+        ),
+        Case(
+            "gltf-self-child",
+            "self_child.gltf",
+            gltf_text(nodes=[{"children": [0], "mesh": 0}]),
+            "the node hierarchy is not a tree",
+        ),
+        Case(
+            "gltf-missing-child",
+            "missing_node.gltf",
+            gltf_text(nodes=[{"children": [5], "mesh": 0}]),
+            "node 5 does not exist; there are 1",
+        ),
+        Case(
+            "gltf-deep-json",
+            "deep_json.gltf",
+            b'{"nodes": ' + b"[" * 100000 + b"]" * 100000 + b"}",
+            "not a valid GLTF file (RecursionError",
+        ),
         Case("glb-zero-bytes", "zero.glb", b"", EMPTY),
     ]
 
@@ -392,7 +582,7 @@ class fifo_guard:
     def _release(self) -> None:
         if self._done.wait(self.seconds):
             return
-        try:                                   # fails (ENXIO) when nobody is reading: nothing to release
+        try:  # fails (ENXIO) when nobody is reading: nothing to release
             os.close(os.open(self.path, os.O_WRONLY | os.O_NONBLOCK))
         except OSError:
             pass
@@ -511,11 +701,13 @@ def drive(jobs_file, results_file) -> None:
             fh.flush()
 
 
-DRIVER = ("import importlib.util, sys\n"
-          "spec = importlib.util.spec_from_file_location('hostile_corpus', sys.argv[1])\n"
-          "m = sys.modules['hostile_corpus'] = importlib.util.module_from_spec(spec)\n"
-          "spec.loader.exec_module(m)\n"
-          "m.drive(sys.argv[2], sys.argv[3])\n")
+DRIVER = (
+    "import importlib.util, sys\n"
+    "spec = importlib.util.spec_from_file_location('hostile_corpus', sys.argv[1])\n"
+    "m = sys.modules['hostile_corpus'] = importlib.util.module_from_spec(spec)\n"
+    "spec.loader.exec_module(m)\n"
+    "m.drive(sys.argv[2], sys.argv[3])\n"
+)
 
 
 # -- fixtures ----------------------------------------------------------------------------
@@ -538,20 +730,29 @@ def _case(corpus, case_id) -> Case:
 @pytest.fixture(scope="module")
 def cli_results(corpus):
     """Every case through ``stats --json`` and ``detect``, in ONE driver subprocess."""
-    warm = corpus["obj-relative-legal"].arg    # imports, and the voting kernel loaded, before any timing
-    jobs = [{"id": "warmup/stats", "argv": ["stats", warm], "nobody": False},
-            {"id": "warmup/detect", "argv": ["detect", warm], "nobody": False}]
+    warm = corpus["obj-relative-legal"].arg  # imports, and the voting kernel loaded, before any timing
+    jobs = [
+        {"id": "warmup/stats", "argv": ["stats", warm], "nobody": False},
+        {"id": "warmup/detect", "argv": ["detect", warm], "nobody": False},
+    ]
     for case in corpus.values():
         if not case.skip:  # a forked child must not vote: numba's OpenMP layer kills a child that forked
-            jobs += [{"id": f"{case.id}/stats", "argv": ["stats", case.arg, "--json"], "nobody": case.nobody},
-                     {"id": f"{case.id}/detect", "argv": ["detect", case.arg], "nobody": case.nobody and not case.ok}]
+            jobs += [
+                {"id": f"{case.id}/stats", "argv": ["stats", case.arg, "--json"], "nobody": case.nobody},
+                {"id": f"{case.id}/detect", "argv": ["detect", case.arg], "nobody": case.nobody and not case.ok},
+            ]
     work = Path(tempfile.mkdtemp(prefix="hough-driver-"))
     try:
         (work / "jobs.json").write_text(json.dumps(jobs))
         results = work / "results.jsonl"
         try:
-            proc = subprocess.run([sys.executable, "-c", DRIVER, __file__, str(work / "jobs.json"), str(results)],
-                                  cwd=REPO, capture_output=True, text=True, timeout=TIMEOUT)
+            proc = subprocess.run(
+                [sys.executable, "-c", DRIVER, __file__, str(work / "jobs.json"), str(results)],
+                cwd=REPO,
+                capture_output=True,
+                text=True,
+                timeout=TIMEOUT,
+            )
         except subprocess.TimeoutExpired:
             started = [json.loads(line)["id"] for line in results.read_text().splitlines()]
             pytest.fail(f"the CLI did not finish within {TIMEOUT} s; it hangs on {started[-1]}")
@@ -596,7 +797,7 @@ def test_cli_exit_code_and_one_stderr_line(request, corpus, cli_results, case_id
     assert "Traceback" not in r["err"] and r["code"] != "escaped", r["err"]
     refused = case.problem if not case.ok else case.detect_problem if command == "detect" else None
     if refused is None:
-        assert (r["code"], r["err"]) == (0, ""), r["err"]    # not even a warning
+        assert (r["code"], r["err"]) == (0, ""), r["err"]  # not even a warning
         if command == "stats":
             st = json.loads(r["out"])
             assert (st["vertices"], st["faces"]) == case.counts
@@ -612,7 +813,7 @@ def test_cli_detect_finds_the_sphere_behind_a_non_ascii_path(corpus, cli_results
 
     out = cli_results["non-ascii-path-valid/detect"]["out"]
     radius = float(re.search(r"sphere 1: .* radius ([-+.\de]+)", out).group(1))
-    assert abs(radius - 1.0) < 0.05, out          # the unit icosphere (faces slightly inside)
+    assert abs(radius - 1.0) < 0.05, out  # the unit icosphere (faces slightly inside)
 
 
 @pytest.mark.parametrize("case_id", [c.id for c in CASES if c.huge])
@@ -625,15 +826,28 @@ def test_absurd_header_counts_fail_fast_without_allocating(corpus, cli_results, 
 
 
 def _cli(*argv, env=None):
-    return subprocess.run([sys.executable, "-m", "houghcore", *argv], cwd=REPO, capture_output=True,
-                          timeout=TIMEOUT, env={**os.environ, **(env or {})})
+    return subprocess.run(
+        [sys.executable, "-m", "houghcore", *argv],
+        cwd=REPO,
+        capture_output=True,
+        timeout=TIMEOUT,
+        env={**os.environ, **(env or {})},
+    )
 
 
-@pytest.mark.parametrize("case_id, command", [
-    ("truncated-ply-binary", "stats"), ("ply-binary-1e12-faces", "detect"), ("random-glb", "stats"),
-    ("directory", "detect"), ("fifo", "stats"), ("symlink-to-dev-zero", "stats"), ("non-ascii-path-invalid", "detect"),
-    ("unknown-extension", "stats"),
-])
+@pytest.mark.parametrize(
+    "case_id, command",
+    [
+        ("truncated-ply-binary", "stats"),
+        ("ply-binary-1e12-faces", "detect"),
+        ("random-glb", "stats"),
+        ("directory", "detect"),
+        ("fifo", "stats"),
+        ("symlink-to-dev-zero", "stats"),
+        ("non-ascii-path-invalid", "detect"),
+        ("unknown-extension", "stats"),
+    ],
+)
 def test_true_cli_subprocess_exits_2_with_one_line(corpus, case_id, command):
     case = _case(corpus, case_id)
     r = _cli(command, case.arg)

@@ -1,4 +1,5 @@
 """houghcore.io.load: exact counts and order for every format, number formats, bad inputs."""
+
 from __future__ import annotations
 
 import base64
@@ -19,35 +20,65 @@ from houghcore.io.load import Mesh, count_edges, from_arrays, load_mesh, mesh_st
 MODELS = Path(__file__).resolve().parents[2].parent / "shared" / "models"
 
 # A tetrahedron, a quad and a pentagon; coordinates exact in float32.
-V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1],
-              [2, 0, 0], [3, 0, 0], [3, 1, 0], [2, 1, 0],
-              [4, 0, 0.5], [5, 0, 0.5], [5.5, 1, 0.5], [4.5, 1.5, 0.5], [3.75, 1, 0.5]], dtype=np.float64)
+V = np.array(
+    [
+        [0, 0, 0],
+        [1, 0, 0],
+        [0, 1, 0],
+        [0, 0, 1],
+        [2, 0, 0],
+        [3, 0, 0],
+        [3, 1, 0],
+        [2, 1, 0],
+        [4, 0, 0.5],
+        [5, 0, 0.5],
+        [5.5, 1, 0.5],
+        [4.5, 1.5, 0.5],
+        [3.75, 1, 0.5],
+    ],
+    dtype=np.float64,
+)
 POLYS = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2], [4, 5, 6, 7], [8, 9, 10, 11, 12], [1, 1, 2]]
 # fan triangulation in place; the degenerate last triangle is kept
-TRIS = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2], [4, 5, 6], [4, 6, 7],
-                 [8, 9, 10], [8, 10, 11], [8, 11, 12], [1, 1, 2]])
+TRIS = np.array(
+    [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2], [4, 5, 6], [4, 6, 7], [8, 9, 10], [8, 10, 11], [8, 11, 12], [1, 1, 2]]
+)
 SPLIT = 2
 
 
 def obj_bytes(verts=V, polys=POLYS) -> bytes:
-    return ("# test\n" + "".join("v %.6f %.6f %.6f\n" % tuple(v) for v in verts)
-            + "".join("f " + " ".join(str(i + 1) for i in p) + "\n" for p in polys)).encode()
+    return (
+        "# test\n"
+        + "".join("v %.6f %.6f %.6f\n" % tuple(v) for v in verts)
+        + "".join("f " + " ".join(str(i + 1) for i in p) + "\n" for p in polys)
+    ).encode()
 
 
 def off_bytes() -> bytes:
-    return ("OFF\n# comment\n%d %d 0\n" % (len(V), len(POLYS)) + "".join("%.4f %.4f %.4f\n" % tuple(v) for v in V)
-            + "".join(f"{len(p)} " + " ".join(map(str, p)) + "\n" for p in POLYS)).encode()
+    return (
+        "OFF\n# comment\n%d %d 0\n" % (len(V), len(POLYS))
+        + "".join("%.4f %.4f %.4f\n" % tuple(v) for v in V)
+        + "".join(f"{len(p)} " + " ".join(map(str, p)) + "\n" for p in POLYS)
+    ).encode()
 
 
-def ply_header(fmt, vtype="float", nv=len(V), nf=len(POLYS)) -> bytes:
-    return (f"ply\nformat {fmt} 1.0\ncomment made by the test\nelement vertex {nv}\n"
-            f"property {vtype} x\nproperty {vtype} y\nproperty {vtype} z\nproperty uchar red\n"
-            f"element face {nf}\nproperty list uchar int vertex_indices\nend_header\n").encode()
+def ply_header(fmt, vtype="float", nv=None, nf=None) -> bytes:
+    nv, nf = len(V) if nv is None else nv, len(POLYS) if nf is None else nf
+    return (
+        f"ply\nformat {fmt} 1.0\ncomment made by the test\nelement vertex {nv}\n"
+        f"property {vtype} x\nproperty {vtype} y\nproperty {vtype} z\nproperty uchar red\n"
+        f"element face {nf}\nproperty list uchar int vertex_indices\nend_header\n"
+    ).encode()
 
 
 def ply_ascii() -> bytes:
-    return ply_header("ascii") + ("".join("%g %g %g 255\n" % tuple(v) for v in V)
-                                  + "".join(f"{len(p)} " + " ".join(map(str, p)) + "\n" for p in POLYS)).encode()
+    return (
+        ply_header("ascii")
+        + (
+            "".join("%g %g %g 255\n" % tuple(v) for v in V)
+            + "".join(f"{len(p)} " + " ".join(map(str, p)) + "\n" for p in POLYS)
+        ).encode()
+    )
 
 
 def ply_binary(order="<", vtype="float") -> bytes:
@@ -61,8 +92,10 @@ def ply_binary(order="<", vtype="float") -> bytes:
 
 def stl_ascii() -> bytes:
     vertex = "   vertex %.5f %.5f %.5f\n"
-    body = "".join(" facet normal 0 0 0\n  outer loop\n" + "".join(vertex % tuple(V[i]) for i in t)
-                   + "  endloop\n endfacet\n" for t in TRIS)
+    body = "".join(
+        " facet normal 0 0 0\n  outer loop\n" + "".join(vertex % tuple(V[i]) for i in t) + "  endloop\n endfacet\n"
+        for t in TRIS
+    )
     return f"solid test\n{body}endsolid test\n".encode()
 
 
@@ -135,15 +168,27 @@ def _gltf(tmp_path, nodes, scene_nodes, *, mode=4) -> Path:
     pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "<f4").tobytes()
     idx = np.array([0, 1, 2], "<u2").tobytes() + b"\0\0"
     buf = pos + idx
-    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": scene_nodes}], "nodes": nodes,
-           "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "mode": mode}]},
-                      {"primitives": [{"attributes": {"POSITION": 0}, "mode": 0}]}],
-           "buffers": [{"byteLength": len(buf),
-                        "uri": "data:application/octet-stream;base64," + base64.b64encode(buf).decode()}],
-           "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
-                           {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
-           "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
-                         {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]}
+    doc = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": scene_nodes}],
+        "nodes": nodes,
+        "meshes": [
+            {"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "mode": mode}]},
+            {"primitives": [{"attributes": {"POSITION": 0}, "mode": 0}]},
+        ],
+        "buffers": [
+            {"byteLength": len(buf), "uri": "data:application/octet-stream;base64," + base64.b64encode(buf).decode()}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 36, "byteLength": 6},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+            {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"},
+        ],
+    }
     p = tmp_path / "m.gltf"
     p.write_text(json.dumps(doc))
     return p
@@ -152,10 +197,12 @@ def _gltf(tmp_path, nodes, scene_nodes, *, mode=4) -> Path:
 def test_gltf_walks_the_node_tree_depth_first_and_composes_transforms(tmp_path):
     # root 0 (translate x+10) has children [2, 1]; node 1 scales by 2; node 2 is a points mesh;
     # root 3 has the triangle untransformed but is listed first in the scene.
-    nodes = [{"translation": [10, 0, 0], "children": [2, 1], "mesh": 0},
-             {"scale": [2, 2, 2], "mesh": 0},
-             {"mesh": 1},
-             {"mesh": 0, "rotation": [0, 0, 1, 0]}]  # 180 degrees about z
+    nodes = [
+        {"translation": [10, 0, 0], "children": [2, 1], "mesh": 0},
+        {"scale": [2, 2, 2], "mesh": 0},
+        {"mesh": 1},
+        {"mesh": 0, "rotation": [0, 0, 1, 0]},
+    ]  # 180 degrees about z
     m = load_mesh(_gltf(tmp_path, nodes, [3, 0]))
     tri = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
     expected = np.concatenate([tri * [-1, -1, 1], tri + [10, 0, 0], tri * 2 + [10, 0, 0]])
@@ -170,8 +217,10 @@ def test_gltf_triangle_strip_and_mirroring_transform(tmp_path):
 
 
 def test_obj_relative_indices_slashes_materials_and_continuations(tmp_path):
-    text = ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nusemtl a\nf 1/1/1 2/1/1 3/1/1\n"
-            "v 0 0 1\nusemtl b\nf -4//1 -3//1 -1//1\nusemtl a\nf 2 3 \\\n 4\n  f 1 3 4\n")
+    text = (
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nusemtl a\nf 1/1/1 2/1/1 3/1/1\n"
+        "v 0 0 1\nusemtl b\nf -4//1 -3//1 -1//1\nusemtl a\nf 2 3 \\\n 4\n  f 1 3 4\n"
+    )
     m = load_mesh(write(tmp_path, "m.obj", text.encode()))
     np.testing.assert_array_equal(m.faces, [[0, 1, 2], [0, 1, 3], [1, 2, 3], [0, 2, 3]])
     assert m.number_format == "%.6g"
@@ -182,10 +231,12 @@ def test_obj_relative_indices_slashes_materials_and_continuations(tmp_path):
     np.testing.assert_array_equal(m.file_normals, [[0, 0, 1]])
 
 
-QUAD_AND_RELATIVE = ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
-                     "vt 0.25 0.5\nvt 0.75 0.5\nvt 0.5 1\nvt 0 0\nvn 0 0 1\nvn 0 0 -1\n"
-                     "f 1/1/1 2/2/1 3/3/1 4/4/1\n"          # a quad: its corners are fanned like its vertices
-                     "f -4/-4/-2 -2/-2/-2 -1/-1/-1\n")      # relative to the records read so far
+QUAD_AND_RELATIVE = (
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+    "vt 0.25 0.5\nvt 0.75 0.5\nvt 0.5 1\nvt 0 0\nvn 0 0 1\nvn 0 0 -1\n"
+    "f 1/1/1 2/2/1 3/3/1 4/4/1\n"  # a quad: its corners are fanned like its vertices
+    "f -4/-4/-2 -2/-2/-2 -1/-1/-1\n"
+)  # relative to the records read so far
 
 
 def test_obj_texture_coordinates_and_normals_per_corner(tmp_path):
@@ -200,15 +251,18 @@ def test_obj_texture_coordinates_and_normals_per_corner(tmp_path):
     assert not m.texcoords.flags.writeable and not m.face_file_normals.flags.writeable
 
 
-@pytest.mark.parametrize("records, faces, texcoords, normals", [
-    ("vt 0.5 0.25 0.125\nvt 1 1 1\n", "f 1/1 2/2 3/1\n", [[0.5, 0.25, 0.125], [1, 1, 1]], None),  # 3 kept
-    ("vt 0.5 0.25\nvt 1 1 1\n", "f 1/1 2/2 3/1\n", [[0.5, 0.25, 0], [1, 1, 1]], None),      # w = 0 default
-    ("vt 0.5\n", "f 1/1 2/1 3/1\n", [[0.5]], None),                                         # u only
-    ("vn 0 0 1\n", "f 1//1 2//1 3//1\n", None, [[0, 0, 1]]),
-    ("vn nan nan nan\n", "f 1//1 2//1 3//1\n", None, [[np.nan] * 3]),                        # kept as written
-    ("", "f 1/1/1 2/1/1 3/1/1\n", None, None),                 # indices without records: ignored
-    ("vt x y\nvn 0 0\n", "f 1 2 3\n", None, None),           # records no face uses: not read
-])
+@pytest.mark.parametrize(
+    "records, faces, texcoords, normals",
+    [
+        ("vt 0.5 0.25 0.125\nvt 1 1 1\n", "f 1/1 2/2 3/1\n", [[0.5, 0.25, 0.125], [1, 1, 1]], None),  # 3 kept
+        ("vt 0.5 0.25\nvt 1 1 1\n", "f 1/1 2/2 3/1\n", [[0.5, 0.25, 0], [1, 1, 1]], None),  # w = 0 default
+        ("vt 0.5\n", "f 1/1 2/1 3/1\n", [[0.5]], None),  # u only
+        ("vn 0 0 1\n", "f 1//1 2//1 3//1\n", None, [[0, 0, 1]]),
+        ("vn nan nan nan\n", "f 1//1 2//1 3//1\n", None, [[np.nan] * 3]),  # kept as written
+        ("", "f 1/1/1 2/1/1 3/1/1\n", None, None),  # indices without records: ignored
+        ("vt x y\nvn 0 0\n", "f 1 2 3\n", None, None),  # records no face uses: not read
+    ],
+)
 def test_obj_corner_attribute_variants(tmp_path, records, faces, texcoords, normals):
     m = load_mesh(write(tmp_path, "m.obj", ("v 0 0 0\nv 1 0 0\nv 0 1 0\n" + records + faces).encode()))
     np.testing.assert_array_equal(m.faces, [[0, 1, 2]])
@@ -258,8 +312,10 @@ def _read_both_ways(text: str):
             return str(exc)
 
     fast = attempt()
-    with mock.patch.object(obj_reader, "_face_corners", obj_reader._face_corners_by_line), \
-            mock.patch.object(obj_reader, "_numbers", obj_reader._numbers_by_line):
+    with (
+        mock.patch.object(obj_reader, "_face_corners", obj_reader._face_corners_by_line),
+        mock.patch.object(obj_reader, "_numbers", obj_reader._numbers_by_line),
+    ):
         return fast, attempt()
 
 
@@ -277,20 +333,23 @@ def _assert_same_fields(fast, slow):
             assert fast[key] == slow[key], key
 
 
-@pytest.mark.parametrize("faces", [
-    "f 1/1/1 2 3/1\n",            # as many slashes as a uniform v/vt face, but mixed
-    "f 1//1 2/1/1 3/1/1\n",       # v//vn among v/vt/vn
-    "f 1//1 2/1/1 3//\n",         # ... with as many numbers as three v//vn corners
-    "f 1//1 2/1/1 //1\n",
-    "f 1//1 2/1/1 /1/\n",
-    "f 1/1 2/ 3/1\n",             # an empty vt field
-    "f 1/1/1 2/1/1 3/1/1\nf 1/1 2/1 3/1 1/1 2/1 3/1\n",   # 2 slashes per token on average only
-    "f /1 2/1 3/1\n",             # an empty vertex field
-    "f 1/1 2/1 3/1/\n",
-    "f 1 2 3\nf 1/1 2/1 3/1\n",  # faces with and without texture coordinates
-    "f 1/1 2\x01/1 3/1\n",       # a control byte inside a corner
-    "f 1/1 2/1 3/1 # comment\n",
-])
+@pytest.mark.parametrize(
+    "faces",
+    [
+        "f 1/1/1 2 3/1\n",  # as many slashes as a uniform v/vt face, but mixed
+        "f 1//1 2/1/1 3/1/1\n",  # v//vn among v/vt/vn
+        "f 1//1 2/1/1 3//\n",  # ... with as many numbers as three v//vn corners
+        "f 1//1 2/1/1 //1\n",
+        "f 1//1 2/1/1 /1/\n",
+        "f 1/1 2/ 3/1\n",  # an empty vt field
+        "f 1/1/1 2/1/1 3/1/1\nf 1/1 2/1 3/1 1/1 2/1 3/1\n",  # 2 slashes per token on average only
+        "f /1 2/1 3/1\n",  # an empty vertex field
+        "f 1/1 2/1 3/1/\n",
+        "f 1 2 3\nf 1/1 2/1 3/1\n",  # faces with and without texture coordinates
+        "f 1/1 2\x01/1 3/1\n",  # a control byte inside a corner
+        "f 1/1 2/1 3/1 # comment\n",
+    ],
+)
 def test_obj_irregular_corners_read_like_line_by_line(faces):
     fast, slow = _read_both_ways("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n" + faces)
     _assert_same_fields(fast, slow)
@@ -304,15 +363,18 @@ def test_obj_vectorised_reader_equals_the_line_by_line_reader(text):
 
     from houghcore.io import obj as obj_reader
 
-    with mock.patch.object(obj_reader, "_face_corners_by_line", wraps=obj_reader._face_corners_by_line) as f_spy, \
-            mock.patch.object(obj_reader, "_numbers_by_line", wraps=obj_reader._numbers_by_line) as n_spy:
+    with (
+        mock.patch.object(obj_reader, "_face_corners_by_line", wraps=obj_reader._face_corners_by_line) as f_spy,
+        mock.patch.object(obj_reader, "_numbers_by_line", wraps=obj_reader._numbers_by_line) as n_spy,
+    ):
         fast = obj_reader.read_obj(text.encode())
     assert not f_spy.called and all(len(c.args[1]) == 0 for c in n_spy.call_args_list)  # it was the fast path
     _assert_same_fields(fast, _read_both_ways(text)[1])
 
 
-@pytest.mark.parametrize("name, counts, nbytes", [("cow", (2903, 8706, 5804), 180177),
-                                                  ("spot", (2930, 8784, 5856), 330624)])
+@pytest.mark.parametrize(
+    "name, counts, nbytes", [("cow", (2903, 8706, 5804), 180177), ("spot", (2930, 8784, 5856), 330624)]
+)
 def test_shared_models_match_table_one(name, counts, nbytes):
     path = MODELS / f"{name}.obj"
     if not path.is_file():
@@ -337,25 +399,28 @@ def test_shared_models_match_table_one(name, counts, nbytes):
 def test_count_edges_on_known_meshes():
     import trimesh
 
-    assert count_edges(TRIS[:4]) == 6                              # tetrahedron
+    assert count_edges(TRIS[:4]) == 6  # tetrahedron
     assert count_edges(trimesh.creation.icosahedron().faces) == 30
     assert count_edges(trimesh.creation.icosphere(2).faces) == 480
     assert count_edges(np.zeros((0, 3), int)) == 0
-    assert count_edges([[0, 1, 2], [2, 1, 0], [0, 0, 1]]) == 3     # orientation and self-loops ignored
-    assert count_edges([[0, 1, 2], [1, 2, 3]]) == 5                  # shared edge counted once
+    assert count_edges([[0, 1, 2], [2, 1, 0], [0, 0, 1]]) == 3  # orientation and self-loops ignored
+    assert count_edges([[0, 1, 2], [1, 2, 3]]) == 5  # shared edge counted once
 
 
-@pytest.mark.parametrize("tokens, fmt", [
-    (["2.292449", "-0.871852", "0.000000"], "%.6f"),
-    (["1.50", "-2.25", "3.00"], "%.2f"),
-    (["0.348799", "-0.0832331", "0.881192", "1e-05", "0"], "%.6g"),
-    (["0.10000000000000001", "0.5"], "%.17g"),
-    (["0.1", "0.30000000000000004"], "%.9g"),      # Python repr style: no printf format reproduces it
-    (["1", "-2", "30"], "%.6g"),                   # integers: %g reproduces them, new values keep 6 digits
-    (["1.5", "2.25", "1.0"], "%.9g"),              # "1.0" is neither %f-uniform nor %g
-    (["+1.5", "2"], "%.9g"),
-    ([], "%.9g"),
-])
+@pytest.mark.parametrize(
+    "tokens, fmt",
+    [
+        (["2.292449", "-0.871852", "0.000000"], "%.6f"),
+        (["1.50", "-2.25", "3.00"], "%.2f"),
+        (["0.348799", "-0.0832331", "0.881192", "1e-05", "0"], "%.6g"),
+        (["0.10000000000000001", "0.5"], "%.17g"),
+        (["0.1", "0.30000000000000004"], "%.9g"),  # Python repr style: no printf format reproduces it
+        (["1", "-2", "30"], "%.6g"),  # integers: %g reproduces them, new values keep 6 digits
+        (["1.5", "2.25", "1.0"], "%.9g"),  # "1.0" is neither %f-uniform nor %g
+        (["+1.5", "2"], "%.9g"),
+        ([], "%.9g"),
+    ],
+)
 def test_number_format_detection(tokens, fmt):
     assert detect_number_format(tokens) == fmt
 
@@ -373,13 +438,16 @@ def test_mesh_properties_and_from_arrays_copies():
     assert empty.n_faces == 0 and empty.diagonal == 0.0 and mesh_stats(empty).edges == 0
 
 
-@pytest.mark.parametrize("vertices, faces, problem", [
-    (V[:, :2], TRIS, "vertices must have shape (n, 3)"),
-    (V, TRIS[:, :2], "faces must have shape (m, 3)"),
-    (np.where(np.arange(len(V))[:, None] == 12, np.inf, V), TRIS, "vertex 12 has a non-finite coordinate"),
-    (V, TRIS + [0, 0, 1], "face 8 refers to vertex 13"),
-    (V, TRIS - [1, 0, 0], "face 0 refers to vertex -1"),
-])
+@pytest.mark.parametrize(
+    "vertices, faces, problem",
+    [
+        (V[:, :2], TRIS, "vertices must have shape (n, 3)"),
+        (V, TRIS[:, :2], "faces must have shape (m, 3)"),
+        (np.where(np.arange(len(V))[:, None] == 12, np.inf, V), TRIS, "vertex 12 has a non-finite coordinate"),
+        (V, TRIS + [0, 0, 1], "face 8 refers to vertex 13"),
+        (V, TRIS - [1, 0, 0], "face 0 refers to vertex -1"),
+    ],
+)
 def test_from_arrays_validates(vertices, faces, problem):
     with pytest.raises(MeshError) as info:
         from_arrays(vertices, faces, path="arrays.obj")
@@ -389,19 +457,34 @@ def test_from_arrays_validates(vertices, faces, problem):
 
 def test_from_arrays_corner_attributes():
     uv = np.array([[0, 0], [1, 0], [0, 1]], float)
-    ft = np.array([[0, 1, 2], [0, 2, -1], [-1, -1, -1], [2, 1, 0], [0, 0, 0], [1, 1, 1], [2, 2, 2],
-                   [0, 1, 2], [0, 1, 2], [0, 1, 2]])
+    ft = np.array(
+        [
+            [0, 1, 2],
+            [0, 2, -1],
+            [-1, -1, -1],
+            [2, 1, 0],
+            [0, 0, 0],
+            [1, 1, 1],
+            [2, 2, 2],
+            [0, 1, 2],
+            [0, 1, 2],
+            [0, 1, 2],
+        ]
+    )
     m = from_arrays(V, TRIS, texcoords=uv, face_texcoords=ft, number_format="%.4f")
     np.testing.assert_array_equal(m.face_texcoords, ft)
     assert m.texcoord_format == "%.4f" and m.file_normals is None
-    cases = [({"texcoords": uv}, "texcoords and face_texcoords must be given together"),
-             ({"texcoords": uv[:, :1].repeat(4, 1), "face_texcoords": ft},
-              "texcoords must have shape (t, 1 or 2 or 3)"),
-             ({"texcoords": uv, "face_texcoords": ft[:4]}, "face_texcoords must have shape (10, 3) like faces"),
-             ({"texcoords": uv, "face_texcoords": ft + (np.arange(10) == 6)[:, None]},
-              "face 6 refers to texcoords row 3, but there are 3"),
-             ({"file_normals": uv, "face_file_normals": ft}, "file_normals must have shape (t, 3)"),
-             ({"file_normals": np.zeros((3, 3)), "face_file_normals": ft - 1}, "face 1 refers to file_normals row -2")]
+    cases = [
+        ({"texcoords": uv}, "texcoords and face_texcoords must be given together"),
+        ({"texcoords": uv[:, :1].repeat(4, 1), "face_texcoords": ft}, "texcoords must have shape (t, 1 or 2 or 3)"),
+        ({"texcoords": uv, "face_texcoords": ft[:4]}, "face_texcoords must have shape (10, 3) like faces"),
+        (
+            {"texcoords": uv, "face_texcoords": ft + (np.arange(10) == 6)[:, None]},
+            "face 6 refers to texcoords row 3, but there are 3",
+        ),
+        ({"file_normals": uv, "face_file_normals": ft}, "file_normals must have shape (t, 3)"),
+        ({"file_normals": np.zeros((3, 3)), "face_file_normals": ft - 1}, "face 1 refers to file_normals row -2"),
+    ]
     for kwargs, problem in cases:
         with pytest.raises(MeshError) as info:
             from_arrays(V, TRIS, path="a.obj", **kwargs)
@@ -423,43 +506,98 @@ BAD_FILES = [
     ("obj only lines", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n", "has no faces"),
     ("obj nan", "m.obj", b"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", "vertex 1 has a non-finite coordinate"),
     ("obj inf", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 -inf\nf 1 2 3\n", "vertex 2 has a non-finite coordinate"),
-    ("obj index too big", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n",
-     "face 1 (line 5) refers to vertex 9, but the file has 3 vertices"),
+    (
+        "obj index too big",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n",
+        "face 1 (line 5) refers to vertex 9, but the file has 3 vertices",
+    ),
     ("obj index 0", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "index 0; OBJ indices start at 1"),
-    ("obj relative index too far back", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 -2 -1\n",
-     "face 0 (line 4) refers to vertex -4, but only 3 vertices come before it"),
+    (
+        "obj relative index too far back",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 -2 -1\n",
+        "face 0 (line 4) refers to vertex -4, but only 3 vertices come before it",
+    ),
     ("obj two-corner face", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "face 0 (line 4) has 2 corners"),
     ("obj short vertex", "m.obj", b"v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1: expected 3 coordinates"),
     ("obj word as index", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", "line 4: face indices must be integers"),
-    ("obj texcoord index too big", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1/1 2/2 3/1\n",
-     "face 1 (line 6) refers to texture coordinate 2, but the file has 1 texture coordinates"),
-    ("obj normal index 0", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//0 3//1\n",
-     "face 0 (line 5) has normal index 0; OBJ indices start at 1"),
-    ("obj relative normal too far back", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//-2 2//1 3//1\n",
-     "face 0 (line 5) refers to normal -2, but only 1 normals come before it"),
-    ("obj bad texcoord", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 x\nf 1/1 2/1 3/1\n",
-     "line 4: expected 1 to 3 texture coordinates, got '0 x'"),
-    ("obj short normal", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 1\nf 1//1 2//1 3//1\n",
-     "line 4: expected 3 normal components"),
-    ("obj four-part corner", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n",
-     "line 4: face indices must be integers"),
+    (
+        "obj texcoord index too big",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1/1 2/2 3/1\n",
+        "face 1 (line 6) refers to texture coordinate 2, but the file has 1 texture coordinates",
+    ),
+    (
+        "obj normal index 0",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//0 3//1\n",
+        "face 0 (line 5) has normal index 0; OBJ indices start at 1",
+    ),
+    (
+        "obj relative normal too far back",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//-2 2//1 3//1\n",
+        "face 0 (line 5) refers to normal -2, but only 1 normals come before it",
+    ),
+    (
+        "obj bad texcoord",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 x\nf 1/1 2/1 3/1\n",
+        "line 4: expected 1 to 3 texture coordinates, got '0 x'",
+    ),
+    (
+        "obj short normal",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 1\nf 1//1 2//1 3//1\n",
+        "line 4: expected 3 normal components",
+    ),
+    (
+        "obj four-part corner",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n",
+        "line 4: face indices must be integers",
+    ),
     ("off garbage", "m.off", b"not an off file\n1 2 3\n", "must start with 'OFF'"),
     ("off truncated", "m.off", b"OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n", "the file is truncated"),
     ("off negative index", "m.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n", "refers to vertex -1"),
     ("ply garbage", "m.ply", b"ply\nthis is not a header\n", "not a valid PLY file"),
     ("ply truncated ascii", "m.ply", ply_ascii()[:-12], "the file is truncated: 7 face rows declared, 6 left"),
-    ("ply claims more faces", "m.ply", ply_header("binary_little_endian", nf=10**9)
-     + ply_binary()[len(ply_header("binary_little_endian")):], "the file is truncated"),
-    ("ply claims more vertices", "m.ply", ply_header("binary_little_endian", nv=10**12)
-     + ply_binary()[len(ply_header("binary_little_endian")):], "the file is truncated"),
-    ("ply no faces", "m.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-     b"property float z\nend_header\n0 0 0\n", "has no faces"),
-    ("ply index out of range", "m.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
-     b"property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
-     b"0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n", "face 0 refers to vertex 7"),
-    ("ply nan", "m.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
-     b"property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
-     b"0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n", "vertex 1 has a non-finite coordinate"),
+    (
+        "ply claims more faces",
+        "m.ply",
+        ply_header("binary_little_endian", nf=10**9) + ply_binary()[len(ply_header("binary_little_endian")) :],
+        "the file is truncated",
+    ),
+    (
+        "ply claims more vertices",
+        "m.ply",
+        ply_header("binary_little_endian", nv=10**12) + ply_binary()[len(ply_header("binary_little_endian")) :],
+        "the file is truncated",
+    ),
+    (
+        "ply no faces",
+        "m.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+        b"property float z\nend_header\n0 0 0\n",
+        "has no faces",
+    ),
+    (
+        "ply index out of range",
+        "m.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+        b"property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+        b"0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
+        "face 0 refers to vertex 7",
+    ),
+    (
+        "ply nan",
+        "m.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+        b"property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+        b"0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n",
+        "vertex 1 has a non-finite coordinate",
+    ),
     ("stl truncated binary", "m.stl", stl_binary()[:-20], "the binary STL is truncated"),
     ("stl truncated binary with solid header", "m.stl", stl_binary(b"solid x")[:-20], "the binary STL is truncated"),
     ("stl truncated ascii", "m.stl", stl_ascii()[:150], "not a valid ASCII STL file"),
@@ -469,12 +607,21 @@ BAD_FILES = [
     ("glb truncated", "m.glb", _truncated_glb(), "the file is truncated"),
     ("gltf garbage", "m.gltf", b"{ this is not json", "not a valid GLTF file"),
     ("gltf without mesh", "m.gltf", GLTF_NO_MESH, "contains no triangle mesh"),
-    ("gltf missing buffer file", "m.gltf", json.dumps({
-        "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
-        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
-        "bufferViews": [{"buffer": 0, "byteLength": 36}], "buffers": [{"uri": "gone.bin", "byteLength": 36}]}).encode(),
-     "buffer file 'gone.bin' not found"),
+    (
+        "gltf missing buffer file",
+        "m.gltf",
+        json.dumps(
+            {
+                "scenes": [{"nodes": [0]}],
+                "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+                "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
+                "bufferViews": [{"buffer": 0, "byteLength": 36}],
+                "buffers": [{"uri": "gone.bin", "byteLength": 36}],
+            }
+        ).encode(),
+        "buffer file 'gone.bin' not found",
+    ),
 ]
 
 
@@ -574,7 +721,7 @@ def test_unreadable_file_by_mode():
 
 @pytest.mark.parametrize("case", list(FORMAT_CASES) + ["glb"])
 def test_truncated_files_load_or_raise_mesh_error(tmp_path, case):
-    name, make = (FORMAT_CASES[case][:2] if case != "glb" else ("m.glb", lambda: glb_bytes()[0]))
+    name, make = FORMAT_CASES[case][:2] if case != "glb" else ("m.glb", lambda: glb_bytes()[0])
     data = make()
     for cut in np.unique(np.linspace(1, len(data) - 1, 41).astype(int)):
         path = write(tmp_path, name, data[:cut])
@@ -586,15 +733,23 @@ def test_truncated_files_load_or_raise_mesh_error(tmp_path, case):
             assert m.n_faces <= len(TRIS) and m.faces.max() < m.n_vertices
 
 
-HEADERS = [b"", b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-           b"property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n",
-           b"OFF\n3 1 0\n", b"v 0 0 0\nf ", b"glTF\x02\x00\x00\x00", b"solid x\nfacet normal 0 0 0\n"]
+HEADERS = [
+    b"",
+    b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+    b"property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n",
+    b"OFF\n3 1 0\n",
+    b"v 0 0 0\nf ",
+    b"glTF\x02\x00\x00\x00",
+    b"solid x\nfacet normal 0 0 0\n",
+]
 
 
-@settings(max_examples=30, deadline=None, database=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(ext=st.sampled_from([".obj", ".ply", ".stl", ".off", ".glb", ".gltf"]),
-       head=st.sampled_from(HEADERS), body=st.binary(max_size=400))
+@settings(max_examples=30, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    ext=st.sampled_from([".obj", ".ply", ".stl", ".off", ".glb", ".gltf"]),
+    head=st.sampled_from(HEADERS),
+    body=st.binary(max_size=400),
+)
 def test_random_bytes_never_raise_anything_but_mesh_error(tmp_path, ext, head, body):
     path = write(tmp_path, "fuzz" + ext, head + body)
     try:

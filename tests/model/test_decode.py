@@ -2,7 +2,10 @@
 the rebuilt mesh stands for the original (area within 1 %, Hausdorff within 0.2 % of the
 diagonal), watertight wherever the input was; the engine's byte count of the file with its
 loops is exact; damaged files are one line, exit 2, no output."""
+
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,10 +31,13 @@ def _sheet_with_holes():
     """A plate of 12 x 8 quads with three square holes (one quad each, two of 2 x 2)."""
     p = S.plane_sheet((0, 0, 0), (3.0, 2.0), (12, 8))
     cols = 12
-    quad = np.arange(len(p.faces)) % (len(p.faces) // 2)    # first triangles, then second ones
+    quad = np.arange(len(p.faces)) % (len(p.faces) // 2)  # first triangles, then second ones
     qx, qy = quad % cols, quad // cols
-    hole = ((qx == 2) & (qy == 2)) | ((qx >= 5) & (qx <= 6) & (qy >= 3) & (qy <= 4)) | \
-           ((qx >= 9) & (qx <= 10) & (qy >= 1) & (qy <= 2))
+    hole = (
+        ((qx == 2) & (qy == 2))
+        | ((qx >= 5) & (qx <= 6) & (qy >= 3) & (qy <= 4))
+        | ((qx >= 9) & (qx <= 10) & (qy >= 1) & (qy <= 2))
+    )
     return S.Part(p.vertices, p.faces[~hole], "plane")
 
 
@@ -50,15 +56,17 @@ CASES = {
     "cone": (lambda: S.combine(S.cone()), ("cone",)),
     "torus": (lambda: S.combine(S.torus()), ("torus",)),
     "plane_sheet_holes": (lambda: S.combine(_sheet_with_holes()), ("plane",)),
-    "sphere_and_kept_box": (lambda: S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((3, 0, 0), (1, 1, 1), 2)),
-                            ("sphere",)),
+    "sphere_and_kept_box": (
+        lambda: S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((3, 0, 0), (1, 1, 1), 2)),
+        ("sphere",),
+    ),
     "sphere_cap": (lambda: S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, 0.3)), ("sphere",)),
     "open_cylinder": (lambda: S.combine(S.open_cylinder()), ("cylinder",)),
-    "filleted_cylinder": (lambda: S.weld(S.combine(*S.filleted_cylinder())), all_kinds()),     # a torus band
-    "chamfered_cylinder": (lambda: S.weld(S.combine(*S.chamfered_cylinder())), all_kinds()),   # a cone frustum
-    "tube": (lambda: S.weld(S.combine(*S.tube())), all_kinds()),                  # an inward-facing wall
-    "capsule": (lambda: S.weld(S.combine(*S.capsule())), all_kinds()),            # two hemispheres
-    "sphere_band": (lambda: S.combine(_sphere_band()), ("sphere",)),              # two loops about the centre
+    "filleted_cylinder": (lambda: S.weld(S.combine(*S.filleted_cylinder())), all_kinds()),  # a torus band
+    "chamfered_cylinder": (lambda: S.weld(S.combine(*S.chamfered_cylinder())), all_kinds()),  # a cone frustum
+    "tube": (lambda: S.weld(S.combine(*S.tube())), all_kinds()),  # an inward-facing wall
+    "capsule": (lambda: S.weld(S.combine(*S.capsule())), all_kinds()),  # two hemispheres
+    "sphere_band": (lambda: S.combine(_sphere_band()), ("sphere",)),  # two loops about the centre
 }
 
 
@@ -97,7 +105,7 @@ def test_round_trip_of_every_kind(name, tmp_path):
     removed = np.zeros(mesh.n_faces, bool)
     for p in res.primitives:
         removed[p.faces] = True
-    size = written["bytes"]                                  # the engine's count is the file's
+    size = written["bytes"]  # the engine's count is the file's
     assert ObjSizer(mesh).size(removed, res.primitives) == size == res.state.size
 
 
@@ -109,8 +117,8 @@ def test_a_part_replaced_whole_decodes_watertight(tmp_path):
     res, simp, _, v, f = _round_trip(mesh, ("cylinder", "plane"), tmp_path)
     assert len(simp.faces) == 0 and sorted(p.kind for p in res.primitives) == ["cylinder", "plane", "plane"]
     lines = (tmp_path / "out.obj").read_text().splitlines()
-    row = table_row(mesh, simp)                               # Table I's #V is the v records written:
-    assert row.after.vertices == sum(ln.startswith("v ") for ln in lines) > 0      # the loops' own
+    row = table_row(mesh, simp)  # Table I's #V is the v records written:
+    assert row.after.vertices == sum(ln.startswith("v ") for ln in lines) > 0  # the loops' own
     assert row.after.faces == 0 and row.after.bytes == (tmp_path / "out.obj").stat().st_size
     tm = trimesh.Trimesh(v, f, process=False)
     assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0
@@ -122,11 +130,11 @@ def test_a_plate_with_holes_is_one_plane_with_its_loops(tmp_path):
     res, _, written, v, f = _round_trip(mesh, ("plane",), tmp_path)
     assert [p.kind for p in res.primitives] == ["plane"]
     enc = read_simplified(written["obj"])
-    assert len(enc.loops[0]) == 4                            # the outline and three holes
-    assert len(enc.primitives[0].outline) == 2 * (12 + 8)   # Plane.outline: the outer loop
-    text = open(written["obj"]).read()
+    assert len(enc.loops[0]) == 4  # the outline and three holes
+    assert len(enc.primitives[0].outline) == 2 * (12 + 8)  # Plane.outline: the outer loop
+    text = Path(written["obj"]).read_text()
     plane = [s for s in text.splitlines() if s.startswith("#plane")]
-    assert text.endswith("#end\n") and len(plane) == 1 and len(plane[0].split()) == 5   # no hull
+    assert text.endswith("#end\n") and len(plane) == 1 and len(plane[0].split()) == 5  # no hull
 
 
 def test_loops_are_closed_and_consistently_oriented():
@@ -135,7 +143,7 @@ def test_loops_are_closed_and_consistently_oriented():
     e = np.concatenate([sc.faces[:, [0, 1]], sc.faces[:, [1, 2]], sc.faces[:, [2, 0]]])
     directed = {tuple(x) for x in e.tolist()}
     assert len(loops) == 4
-    for lp in loops:                                         # each loop edge runs as its face's
+    for lp in loops:  # each loop edge runs as its face's
         assert all((int(a), int(b)) in directed for a, b in zip(lp, np.roll(lp, -1)))
 
 
@@ -145,7 +153,7 @@ def test_a_reader_that_ignores_comments_sees_a_valid_obj(tmp_path):
     res, simp, written, _, _ = _round_trip(mesh, ("sphere",), tmp_path)
     back = load_mesh(written["obj"])
     assert back.n_faces == len(simp.faces)
-    assert all(line.startswith(("v ", "f ", "#")) for line in open(written["obj"]))
+    assert all(line.startswith(("v ", "f ", "#")) for line in Path(written["obj"]).read_text().splitlines())
 
 
 @pytest.mark.parametrize("ext", ["ply", "obj", "stl", "glb"])
@@ -183,7 +191,7 @@ def _damaged(text: str) -> dict:
     loop = next(i for i, s in enumerate(lines) if s.startswith("#loop"))
 
     def at(i, new):
-        return "".join(lines[:i] + [new] + lines[i + 1:]).encode()
+        return "".join(lines[:i] + [new] + lines[i + 1 :]).encode()
 
     return {
         "nan_parameter": at(prim, "#sphere 0 0 0 nan\n"),
@@ -195,7 +203,7 @@ def _damaged(text: str) -> dict:
         "loop_count_mismatch": at(loop, "#loop 5 1 2 3\n"),
         "loop_first": ("#loop 3 1 2 3\n" + text).encode(),
         "nan_vertex": text.replace("v ", "v nan ", 1).encode(),
-        "cut_in_half": text.encode()[:len(text) // 2],
+        "cut_in_half": text.encode()[: len(text) // 2],
         "cut_before_end": text.replace("#end\n", "").encode(),
         "huge_loop": at(loop, "#loop 3 1e308,1e308,1e308 -1e308,0,0 0,1e308,0\n"),
         "degenerate_loop": at(loop, "#loop 3 1 1 1\n"),
@@ -229,9 +237,14 @@ def test_decode_exit_path_in_a_real_process(tmp_path):
     loop = text.index("#loop")
     src.write_text(text[:loop] + "#loop 3 1e308,1e308,1e308 -1e308,0,0 0,1e308,0\n" + text[loop:])
     repo = Path(__file__).resolve().parents[2]
-    got = subprocess.run([sys.executable, "-m", "houghcore", "decode", str(src), "-o", str(tmp_path / "x.ply")],
-                         capture_output=True, text=True, timeout=120, cwd=repo,
-                         env={**__import__("os").environ, "PYTHONPATH": str(repo)})
+    got = subprocess.run(
+        [sys.executable, "-m", "houghcore", "decode", str(src), "-o", str(tmp_path / "x.ply")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=repo,
+        env={**__import__("os").environ, "PYTHONPATH": str(repo)},
+    )
     assert got.returncode == 2 and len(got.stderr.strip().splitlines()) == 1 and str(src) in got.stderr
     assert not (tmp_path / "x.ply").exists()
 
@@ -291,11 +304,11 @@ def test_a_cylinder_patch_keeps_its_loops_and_lies_on_it(radius, height):
     ring = np.stack([radius * np.cos(phi), radius * np.sin(phi), np.zeros(32)], 1)
     bottom, top = ring + (0, 0, -height / 2), (ring + (0, 0, height / 2))[::-1]
     v, f = patch(cyl, [bottom, top], 32)
-    assert np.array_equal(v[:32], bottom) and np.array_equal(v[32:64], top)     # the loops, exactly
+    assert np.array_equal(v[:32], bottom) and np.array_equal(v[32:64], top)  # the loops, exactly
     assert cyl.distance(v).max() < 1e-9 * height
     tm = trimesh.Trimesh(v, f, process=False)
     assert abs(tm.area / (2 * np.pi * radius * height) - 1) < 0.01
     target = 2 * np.pi * radius / 32
-    assert len(f) < 4 * tm.area / (0.433 * target ** 2)                        # about the density asked
+    assert len(f) < 4 * tm.area / (0.433 * target**2)  # about the density asked
     edges = {tuple(sorted(e)) for e in tm.edges_unique.tolist()}
     assert all((i, (i + 1) % 32) in edges or ((i + 1) % 32, i) in edges for i in range(32))

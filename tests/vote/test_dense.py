@@ -1,4 +1,5 @@
 """The voting kernel against brute force, and its invariances, determinism and errors."""
+
 import numba
 import numpy as np
 import pytest
@@ -38,8 +39,7 @@ def brute_force(points, directions, grid):
 
 
 def per_line_votes(points, directions, grid):
-    return np.array([vote(points[i:i + 1], directions[i:i + 1], grid).ravel()
-                     for i in range(len(points))])
+    return np.array([vote(points[i : i + 1], directions[i : i + 1], grid).ravel() for i in range(len(points))])
 
 
 def tricky_lines(grid, n, rng):
@@ -53,14 +53,14 @@ def tricky_lines(grid, n, rng):
     on_grid = lo + s * (k + rng.choice([0.0, 0.0, 0.25, 0.5], (n, 3)))
     p[: n // 2] = on_grid[: n // 2]
     m = n // 12
-    d[0 * m:1 * m, 1:] = 0  # along x
-    d[1 * m:2 * m, [0, 2]] = 0  # along y
-    d[2 * m:3 * m, :2] = 0  # along z
-    d[3 * m:4 * m, 0] = 0  # in a plane x = const
-    d[4 * m:5 * m] = rng.choice([-1.0, 1.0], (m, 3))  # diagonals through grid vertices
-    d[5 * m:6 * m] = rng.choice([-2.0, -1.0, 0.0, 1.0, 2.0], (m, 3))
-    d[5 * m:6 * m, 2] = 3.0
-    p[6 * m:7 * m] -= 1e3 * s * _unit(d[6 * m:7 * m])  # anchor far out along the line
+    d[0 * m : 1 * m, 1:] = 0  # along x
+    d[1 * m : 2 * m, [0, 2]] = 0  # along y
+    d[2 * m : 3 * m, :2] = 0  # along z
+    d[3 * m : 4 * m, 0] = 0  # in a plane x = const
+    d[4 * m : 5 * m] = rng.choice([-1.0, 1.0], (m, 3))  # diagonals through grid vertices
+    d[5 * m : 6 * m] = rng.choice([-2.0, -1.0, 0.0, 1.0, 2.0], (m, 3))
+    d[5 * m : 6 * m, 2] = 3.0
+    p[6 * m : 7 * m] -= 1e3 * s * _unit(d[6 * m : 7 * m])  # anchor far out along the line
     return p, d
 
 
@@ -129,8 +129,9 @@ def test_weights_and_mask():
     np.testing.assert_allclose(weighted.ravel(), w @ ind, rtol=1e-12, atol=1e-12)
     mask = rng.random(len(p)) < 0.4
     np.testing.assert_array_equal(vote(p, d, grid, mask=mask).ravel(), ind[mask].sum(axis=0))
-    np.testing.assert_allclose(vote(p, d, grid, weights=w, mask=mask).ravel(), w[mask] @ ind[mask],
-                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        vote(p, d, grid, weights=w, mask=mask).ravel(), w[mask] @ ind[mask], rtol=1e-12, atol=1e-12
+    )
     # lines that are masked out are not validated
     p_bad, d_bad = p.copy(), d.copy()
     p_bad[~mask] = np.nan
@@ -173,10 +174,12 @@ def test_lines_through_cell_agrees_with_vote():
         votes = per_line_votes(p, d, grid)
         mask = rng.random(len(p)) < 0.5
         for c, ijk in enumerate(np.ndindex(grid.shape)):
-            np.testing.assert_array_equal(lines_through_cell(p, d, grid, ijk),
-                                          np.flatnonzero(votes[:, c]), err_msg=f"cube {ijk}")
-            np.testing.assert_array_equal(lines_through_cell(p, d, grid, ijk, mask=mask),
-                                          np.flatnonzero(votes[:, c] & mask))
+            np.testing.assert_array_equal(
+                lines_through_cell(p, d, grid, ijk), np.flatnonzero(votes[:, c]), err_msg=f"cube {ijk}"
+            )
+            np.testing.assert_array_equal(
+                lines_through_cell(p, d, grid, ijk, mask=mask), np.flatnonzero(votes[:, c] & mask)
+            )
     # a pad of 1 gives the lines through the 3 x 3 x 3 block (general position)
     grid, rng = small_grid(0)
     lo, hi = grid.bounds

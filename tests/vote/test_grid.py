@@ -5,7 +5,7 @@ from houghcore.vote.grid import GridTooLargeError, VoxelGrid
 
 
 def test_from_resolution_uses_longest_edge_and_ceil_shape():
-    bounds = np.array([[1.0, 2.0, 3.0], [5.0, 3.0, 3.5]])      # extents 4, 1, 0.5
+    bounds = np.array([[1.0, 2.0, 3.0], [5.0, 3.0, 3.5]])  # extents 4, 1, 0.5
     g = VoxelGrid.from_resolution(bounds, 8)
     assert g.cell_size == pytest.approx(0.5)
     assert g.shape == (8, 2, 1)
@@ -13,7 +13,7 @@ def test_from_resolution_uses_longest_edge_and_ceil_shape():
 
 
 def test_from_cell_size_shape_and_explicit_origin_shape():
-    bounds = np.array([[0.0, 0.0, 0.0], [1.0, 0.25, 0.0]])     # flat in z: at least 1 cube
+    bounds = np.array([[0.0, 0.0, 0.0], [1.0, 0.25, 0.0]])  # flat in z: at least 1 cube
     g = VoxelGrid.from_cell_size(bounds, 0.3)
     assert g.shape == (4, 1, 1)
     g2 = VoxelGrid.from_cell_size(bounds, 0.3, origin=(-1, -1, -1), shape=(2, 3, 4))
@@ -29,8 +29,16 @@ def test_world_index_round_trip_and_cell_centres():
     assert np.allclose(g.bounds, [[10, -5, 2], [11, -4, 3]])
 
 
-@pytest.mark.parametrize("bad", [dict(cell_size=0), dict(cell_size=-1), dict(cell_size=float("nan")),
-                                 dict(shape=(0, 1, 1)), dict(origin=(0, float("inf"), 0))])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(cell_size=0),
+        dict(cell_size=-1),
+        dict(cell_size=float("nan")),
+        dict(shape=(0, 1, 1)),
+        dict(origin=(0, float("inf"), 0)),
+    ],
+)
 def test_invalid_grids_raise(bad):
     kw = dict(origin=(0, 0, 0), cell_size=1.0, shape=(1, 1, 1)) | bad
     with pytest.raises(ValueError):

@@ -25,10 +25,14 @@ def test_unit_normals_centroids_areas_and_orientation():
 
 def test_zero_area_faces_do_not_vote_but_thin_faces_do():
     v = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1e-4, 0], [0, 0, 0]], float)
-    f = np.array([[0, 1, 2],      # collinear
-                  [0, 1, 4],      # repeated position
-                  [0, 0, 1],      # repeated index
-                  [0, 1, 3]])     # thin (1e-4 aspect) but real
+    f = np.array(
+        [
+            [0, 1, 2],  # collinear
+            [0, 1, 4],  # repeated position
+            [0, 0, 1],  # repeated index
+            [0, 1, 3],
+        ]
+    )  # thin (1e-4 aspect) but real
     fr = face_frames(v, f)
     assert fr.valid.tolist() == [False, False, False, True]
     assert fr.n_degenerate == 3

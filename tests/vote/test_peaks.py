@@ -11,7 +11,7 @@ def _grid(shape):
 
 def test_ranked_by_votes_with_suppression():
     v = np.zeros((10, 10, 10), np.int32)
-    v[2, 2, 2], v[2, 3, 2] = 50, 40           # 40 is a neighbour: suppressed
+    v[2, 2, 2], v[2, 3, 2] = 50, 40  # 40 is a neighbour: suppressed
     v[7, 7, 7] = 30
     v[5, 1, 8] = 45
     p = find_peaks(v, _grid(v.shape), min_distance=1)
@@ -22,8 +22,8 @@ def test_ranked_by_votes_with_suppression():
 
 def test_plateau_gives_one_peak_and_ties_break_by_index():
     v = np.zeros((6, 6, 6), np.int32)
-    v[1:3, 1:3, 1:3] = 9                      # a plateau of 8 equal cubes
-    v[4, 4, 4] = 9                            # same votes elsewhere
+    v[1:3, 1:3, 1:3] = 9  # a plateau of 8 equal cubes
+    v[4, 4, 4] = 9  # same votes elsewhere
     p = find_peaks(v, _grid(v.shape), min_distance=1)
     assert len(p) == 2
     assert p.cells.tolist() == [[1, 1, 1], [4, 4, 4]]

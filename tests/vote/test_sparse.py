@@ -1,4 +1,5 @@
 """Sparse accumulation (houghcore.vote.sparse): the dense peaks exactly, in bounded memory."""
+
 from __future__ import annotations
 
 import json
@@ -38,12 +39,15 @@ def _scene(rng, n, shape, centres=5, spread=1.5):
     return p, d
 
 
-@pytest.mark.parametrize("shape, block, weighted, masked", [
-    ((64, 64, 64), 8, False, False),
-    ((72, 50, 41), 4, False, True),     # blocks cut short at the far borders
-    ((64, 64, 64), 8, True, True),      # area-like float weights, input-order sums
-    ((33, 70, 47), 8, True, False),
-])
+@pytest.mark.parametrize(
+    "shape, block, weighted, masked",
+    [
+        ((64, 64, 64), 8, False, False),
+        ((72, 50, 41), 4, False, True),  # blocks cut short at the far borders
+        ((64, 64, 64), 8, True, True),  # area-like float weights, input-order sums
+        ((33, 70, 47), 8, True, False),
+    ],
+)
 def test_equals_dense_on_random_scenes(shape, block, weighted, masked):
     rng = np.random.default_rng(sum(shape) + block)
     grid = VoxelGrid((-1.0, 2.0, 0.5), 0.75, shape)
@@ -55,12 +59,13 @@ def test_equals_dense_on_random_scenes(shape, block, weighted, masked):
     sv = sparse_votes(p, d, grid, weights=w, mask=mask, block=block)
     for m in (1, 2, 3):
         for k in (1, 6, 25):
-            _same(find_peaks(votes, grid, min_distance=m, num_peaks=k),
-                  sv.find_peaks(min_distance=m, num_peaks=k))
+            _same(find_peaks(votes, grid, min_distance=m, num_peaks=k), sv.find_peaks(min_distance=m, num_peaks=k))
     _same(find_peaks(votes, grid, min_distance=2), sv.find_peaks(min_distance=2))
     top = find_peaks(votes, grid, min_distance=2, num_peaks=3).cells
-    _same(find_peaks(votes, grid, min_distance=2, num_peaks=6, exclude=top, threshold=3.5),
-          sv.find_peaks(min_distance=2, num_peaks=6, exclude=top, threshold=3.5))
+    _same(
+        find_peaks(votes, grid, min_distance=2, num_peaks=6, exclude=top, threshold=3.5),
+        sv.find_peaks(min_distance=2, num_peaks=6, exclude=top, threshold=3.5),
+    )
 
 
 def _axis_lines(cells, copies):
@@ -80,21 +85,32 @@ def test_ties_plateaus_and_block_borders(block):
     gives one peak; a peak on the grid's last cube and next to it a suppressed neighbour."""
     n = 40
     grid = VoxelGrid((0.0, 0.0, 0.0), 1.0, (n, n, n))
-    cells = [(7, 3, 3), (8, 3, 3),             # plateau across the border of blocks 0 and 1
-             (15, 16, 23), (24, 31, 8),        # ties with each other, each next to a border
-             (39, 39, 39), (0, 0, 0),          # grid corners
-             (16, 16, 16), (17, 17, 15),       # neighbours across a corner of 8 blocks
-             (31, 32, 12), (20, 5, 33)]
+    cells = [
+        (7, 3, 3),
+        (8, 3, 3),  # plateau across the border of blocks 0 and 1
+        (15, 16, 23),
+        (24, 31, 8),  # ties with each other, each next to a border
+        (39, 39, 39),
+        (0, 0, 0),  # grid corners
+        (16, 16, 16),
+        (17, 17, 15),  # neighbours across a corner of 8 blocks
+        (31, 32, 12),
+        (20, 5, 33),
+    ]
     copies = [5, 5, 4, 4, 3, 3, 6, 5, 2, 2]
     p, d = _axis_lines(cells, copies)
     votes = vote(p, d, grid)
     assert votes[7, 3, 3] == votes[8, 3, 3] and votes[15, 16, 23] == votes[24, 31, 8]
     for m in (1, 2, 5, 9):
         for k in (None, 1, 2, 3, 8):
-            _same(find_peaks(votes, grid, min_distance=m, num_peaks=k),
-                  find_peaks_sparse(p, d, grid, min_distance=m, num_peaks=k, block=block))
-        _same(find_peaks(votes, grid, min_distance=m, exclude=[[7, 3, 3], [39, 39, 39]]),
-              find_peaks_sparse(p, d, grid, min_distance=m, exclude=[[7, 3, 3], [39, 39, 39]], block=block))
+            _same(
+                find_peaks(votes, grid, min_distance=m, num_peaks=k),
+                find_peaks_sparse(p, d, grid, min_distance=m, num_peaks=k, block=block),
+            )
+        _same(
+            find_peaks(votes, grid, min_distance=m, exclude=[[7, 3, 3], [39, 39, 39]]),
+            find_peaks_sparse(p, d, grid, min_distance=m, exclude=[[7, 3, 3], [39, 39, 39]], block=block),
+        )
 
 
 def test_no_lines_and_no_peaks():
@@ -112,7 +128,7 @@ def test_rejects_bad_arguments_and_too_small_a_budget():
         find_peaks_sparse(p, d, grid, min_distance=0)
     with pytest.raises(ValueError, match="num_peaks"):
         find_peaks_sparse(p, d, grid, num_peaks=-1)
-    assert len(find_peaks_sparse(p, d, grid, num_peaks=0)) == 0          # as find_peaks: none asked
+    assert len(find_peaks_sparse(p, d, grid, num_peaks=0)) == 0  # as find_peaks: none asked
     with pytest.raises(ValueError, match="block"):
         find_peaks_sparse(p, d, grid, block=0)
     with pytest.raises(GridTooLargeError, match="sparse accumulation of a 16x16x16 grid"):
@@ -123,9 +139,15 @@ def test_rejects_bad_arguments_and_too_small_a_budget():
 
 
 def _two_spheres():
-    sc = synthetic.add_noise(synthetic.combine(
-        synthetic.icosphere((0.0, 0.0, 0.0), 1.0, 3), synthetic.icosphere((2.6, 0.4, 0.3), 0.7, 3),
-        synthetic.box((1.2, -2.0, 0.0), (1.0, 1.0, 1.0), 2)), 0.002, 3)
+    sc = synthetic.add_noise(
+        synthetic.combine(
+            synthetic.icosphere((0.0, 0.0, 0.0), 1.0, 3),
+            synthetic.icosphere((2.6, 0.4, 0.3), 0.7, 3),
+            synthetic.box((1.2, -2.0, 0.0), (1.0, 1.0, 1.0), 2),
+        ),
+        0.002,
+        3,
+    )
     return sc, from_arrays(sc.vertices, sc.faces)
 
 
@@ -136,7 +158,7 @@ def test_detect_on_a_grid_forced_sparse_finds_the_dense_spheres(monkeypatch, are
     dense = run(mesh, params)
     assert isinstance(_evidence(dense), np.ndarray)
     need = make_grid(mesh.bounds, params).nbytes(8 if area_weighted else 4)
-    monkeypatch.setattr(grid_mod, "memory_budget", lambda: need // 2)   # dense no longer fits
+    monkeypatch.setattr(grid_mod, "memory_budget", lambda: need // 2)  # dense no longer fits
     sparse = run(mesh, params)
     assert not isinstance(_evidence(sparse), np.ndarray)
     assert len(sparse.steps) == len(dense.steps) >= (1 if area_weighted else 2)
@@ -145,9 +167,11 @@ def test_detect_on_a_grid_forced_sparse_finds_the_dense_spheres(monkeypatch, are
         np.testing.assert_array_equal(a.primitive.center, b.primitive.center)
         assert a.primitive.radius == b.primitive.radius
         np.testing.assert_array_equal(a.faces, b.faces)
-    for f in sparse.primitives:                  # each a true sphere
-        assert min(np.linalg.norm(np.subtract(p.center, f.center)) + abs(p.radius - f.radius)
-                   for _, p in sc.spheres()) < 0.02
+    for f in sparse.primitives:  # each a true sphere
+        assert (
+            min(np.linalg.norm(np.subtract(p.center, f.center)) + abs(p.radius - f.radius) for _, p in sc.spheres())
+            < 0.02
+        )
 
 
 def _evidence(result):
@@ -169,8 +193,9 @@ def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
     """A fresh process: detect at resolution 1024 under a 1 GiB budget, where the dense int32
     grid alone would need 4 GiB; the detection adds less than that budget to the resident
     memory of the process (Python, numba and the mesh already loaded)."""
-    sc = synthetic.add_noise(synthetic.combine(*[synthetic.icosphere((3.0 * i, 3.0 * i, 3.0 * i), 1.0, 4)
-                                                  for i in range(3)]), 0.001, 5)
+    sc = synthetic.add_noise(
+        synthetic.combine(*[synthetic.icosphere((3.0 * i, 3.0 * i, 3.0 * i), 1.0, 4) for i in range(3)]), 0.001, 5
+    )
     np.savez(tmp_path / "mesh.npz", vertices=sc.vertices, faces=sc.faces)
     code = textwrap.dedent(f"""
         import json, resource, sys
@@ -198,7 +223,7 @@ def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
     r = json.loads(out.stdout.strip().splitlines()[-1])
     assert max(r["shape"]) == 1024 and r["sparse"]
     dense_bytes = int(np.prod(r["shape"])) * 4
-    assert dense_bytes > 2**31                      # the dense grid: more than 2 GiB
-    assert r["maxrss"] - r["base"] < 2**30          # the detection stays within its 1 GiB budget
-    assert len(r["centres"]) == 1                                  # one sphere asked for: one cast
+    assert dense_bytes > 2**31  # the dense grid: more than 2 GiB
+    assert r["maxrss"] - r["base"] < 2**30  # the detection stays within its 1 GiB budget
+    assert len(r["centres"]) == 1  # one sphere asked for: one cast
     assert min(np.linalg.norm(np.subtract(r["centres"][0], p.center)) for _, p in sc.spheres()) < 0.01

@@ -1,4 +1,5 @@
 """One vote type (houghcore.vote.votes) and the one peak helper (houghcore.vote.peaks.rank_and_suppress)."""
+
 from __future__ import annotations
 
 import math
@@ -50,8 +51,9 @@ def test_dense_and_sparse_votes_give_identical_peaks(shape, weighted):
     assert sparse.is_sparse and sparse.dense is None and isinstance(sparse.sparse, SparseVotes)
     assert dense.dtype == sparse.dtype == (np.float64 if weighted else np.int32)
     mask = frames.valid & active
-    np.testing.assert_array_equal(dense.dense, vote(frames.centroids, frames.normals, grid, mask=mask,
-                                                    weights=frames.areas if weighted else None))
+    np.testing.assert_array_equal(
+        dense.dense, vote(frames.centroids, frames.normals, grid, mask=mask, weights=frames.areas if weighted else None)
+    )
     assert dense.max() == sparse.max() == float(dense.dense.max()) > 0
     for m in (1, 2, 3):
         for k in (None, 1, 6):
@@ -64,8 +66,10 @@ def test_dense_and_sparse_votes_give_identical_peaks(shape, weighted):
     top = dense.find_peaks(min_distance=2, num_peaks=3).cells
     for ex in (top, top[0], rng.integers(0, shape, (20, 3)), np.zeros((0, 3), np.int64), []):
         for thr in (None, 1.5, 4):
-            _same(dense.find_peaks(min_distance=2, num_peaks=6, exclude=ex, threshold=thr),
-                  sparse.find_peaks(min_distance=2, num_peaks=6, exclude=ex, threshold=thr))
+            _same(
+                dense.find_peaks(min_distance=2, num_peaks=6, exclude=ex, threshold=thr),
+                sparse.find_peaks(min_distance=2, num_peaks=6, exclude=ex, threshold=thr),
+            )
 
 
 def test_votes_without_any_vote():
@@ -83,18 +87,18 @@ def test_cast_votes_picks_sparse_when_the_budget_is_small(monkeypatch):
     need = grid.nbytes(4)
     assert dense_fits(grid, budget=need) and not dense_fits(grid, budget=need - 1)
     assert dense_fits(grid, True, budget=2 * need) and not dense_fits(grid, True, budget=2 * need - 1)
-    assert not cast_votes(frames, grid).is_sparse                          # the machine's budget
+    assert not cast_votes(frames, grid).is_sparse  # the machine's budget
     assert not cast_votes(frames, grid, budget=need).is_sparse
     assert cast_votes(frames, grid, budget=need - 1).is_sparse
-    assert cast_votes(frames, grid, area_weighted=True, budget=need).is_sparse   # float64: twice the bytes
-    assert cast_votes(frames, grid, sparse=True).is_sparse                 # forced either way
+    assert cast_votes(frames, grid, area_weighted=True, budget=need).is_sparse  # float64: twice the bytes
+    assert cast_votes(frames, grid, sparse=True).is_sparse  # forced either way
     assert not cast_votes(frames, grid, sparse=False).is_sparse
     with pytest.raises(GridTooLargeError):
         cast_votes(frames, grid, sparse=False, budget=need - 1)
     with pytest.raises(GridTooLargeError, match="sparse accumulation"):
-        cast_votes(frames, grid, budget=100)                               # even sparse does not fit
+        cast_votes(frames, grid, budget=100)  # even sparse does not fit
     want = cast_votes(frames, grid).find_peaks(min_distance=2, num_peaks=4)
-    monkeypatch.setattr(grid_mod, "memory_budget", lambda: need // 2)       # as test_sparse forces it
+    monkeypatch.setattr(grid_mod, "memory_budget", lambda: need // 2)  # as test_sparse forces it
     v = cast_votes(frames, grid)
     assert v.is_sparse and v.sparse.budget == need // 2
     _same(v.find_peaks(min_distance=2, num_peaks=4), want)
@@ -106,14 +110,26 @@ _FR = FaceFrames(_P, np.eye(3), np.ones(3), np.ones(3, bool))
 
 
 @pytest.mark.parametrize("sparse", [False, True], ids=["dense", "sparse"])
-@pytest.mark.parametrize("kwargs, named", [
-    ({"min_distance": 0}, "min_distance"), ({"min_distance": 1.5}, "min_distance"),
-    ({"min_distance": math.nan}, "min_distance"), ({"min_distance": "1"}, "min_distance"),
-    ({"min_distance": True}, "min_distance"), ({"num_peaks": -1}, "num_peaks"), ({"num_peaks": 1.5}, "num_peaks"),
-    ({"threshold": math.nan}, "threshold"), ({"threshold": math.inf}, "threshold"), ({"threshold": "2"}, "threshold"),
-    ({"exclude": [[9, 9, 9]]}, "exclude"), ({"exclude": [[-1, 0, 0]]}, "exclude"),
-    ({"exclude": [[1.5, 1, 1]]}, "exclude"), ({"exclude": [[1, 2]]}, "exclude"), ({"exclude": [[1], [2, 3]]}, "exclude"),
-])
+@pytest.mark.parametrize(
+    "kwargs, named",
+    [
+        ({"min_distance": 0}, "min_distance"),
+        ({"min_distance": 1.5}, "min_distance"),
+        ({"min_distance": math.nan}, "min_distance"),
+        ({"min_distance": "1"}, "min_distance"),
+        ({"min_distance": True}, "min_distance"),
+        ({"num_peaks": -1}, "num_peaks"),
+        ({"num_peaks": 1.5}, "num_peaks"),
+        ({"threshold": math.nan}, "threshold"),
+        ({"threshold": math.inf}, "threshold"),
+        ({"threshold": "2"}, "threshold"),
+        ({"exclude": [[9, 9, 9]]}, "exclude"),
+        ({"exclude": [[-1, 0, 0]]}, "exclude"),
+        ({"exclude": [[1.5, 1, 1]]}, "exclude"),
+        ({"exclude": [[1, 2]]}, "exclude"),
+        ({"exclude": [[1], [2, 3]]}, "exclude"),
+    ],
+)
 def test_peak_argument_errors_are_one_line_naming_the_argument(sparse, kwargs, named):
     v = cast_votes(_FR, G, sparse=sparse)
     with pytest.raises(ValueError, match=named) as info:
@@ -121,14 +137,17 @@ def test_peak_argument_errors_are_one_line_naming_the_argument(sparse, kwargs, n
     assert _one_line(info.value)
 
 
-@pytest.mark.parametrize("call, named", [
-    (lambda: cast_votes(_FR, G, sparse="yes"), "sparse"),
-    (lambda: cast_votes(_FR, G, active=np.ones(2, bool)), "active"),
-    (lambda: cast_votes(_FR, None), "grid"),
-    (lambda: Votes(G, np.zeros((2, 2, 2))), "shape"),
-    (lambda: Votes(G, np.zeros((6, 6, 6), complex)), "votes"),
-    (lambda: Votes(None, np.zeros((6, 6, 6))), "grid"),
-])
+@pytest.mark.parametrize(
+    "call, named",
+    [
+        (lambda: cast_votes(_FR, G, sparse="yes"), "sparse"),
+        (lambda: cast_votes(_FR, G, active=np.ones(2, bool)), "active"),
+        (lambda: cast_votes(_FR, None), "grid"),
+        (lambda: Votes(G, np.zeros((2, 2, 2))), "shape"),
+        (lambda: Votes(G, np.zeros((6, 6, 6), complex)), "votes"),
+        (lambda: Votes(None, np.zeros((6, 6, 6))), "grid"),
+    ],
+)
 def test_cast_votes_and_votes_argument_errors_are_one_line(call, named):
     with pytest.raises(ValueError, match=named) as info:
         call()
@@ -169,7 +188,7 @@ def _brute(values, m, num_peaks, thr, exclude):
 def test_rank_and_suppress_matches_brute_force(shape):
     rng = np.random.default_rng(len(shape) * 100 + sum(shape))
     for trial in range(12):
-        values = rng.integers(-1, 5, shape)                         # small ints: plateaus and ties
+        values = rng.integers(-1, 5, shape)  # small ints: plateaus and ties
         if trial % 2:
             values = values.astype(np.float64) * 0.5
         for m in (1, 2, 3):
@@ -216,8 +235,12 @@ def test_suppress_chebyshev_equals_a_callable_rule_and_the_checks_are_shared():
     for m in (1, 2, 4):
         for k in (None, 0, 1, 5):
             a = suppress(cells, m, k)
-            b = suppress(np.arange(len(cells)), m, k,
-                         near=lambda kept, i: bool(np.any(np.abs(cells[kept] - cells[i]).max(axis=1) <= m)))
+            b = suppress(
+                np.arange(len(cells)),
+                m,
+                k,
+                near=lambda kept, i: bool(np.any(np.abs(cells[kept] - cells[i]).max(axis=1) <= m)),
+            )
             assert a.tolist() == b.tolist() and a.dtype == np.int64
     assert suppress(np.zeros((0, 2), np.int64), 1).tolist() == []
     args = check_peak_args((4, 5), min_distance=2.0, threshold=1, num_peaks=np.int64(3), exclude=[1, 4])

@@ -9,6 +9,7 @@ squared area of the triangle of normals (:func:`cone_axis_hough`); coplanar face
 cast no vote, a cylinder's great circle votes for its axis (the cone step leaves it out by
 its half-angle).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,8 +20,9 @@ from houghcore.typed import Float, Points
 __all__ = ["circle_heights", "cone_axis_hough", "refine_cone_axis"]
 
 
-def cone_axis_hough(centroids: Points, normals: Points, weights: Float, grid, *, levels: int = 5,
-                    passes: int = 2, rng=0) -> Float:
+def cone_axis_hough(
+    centroids: Points, normals: Points, weights: Float, grid, *, levels: int = 5, passes: int = 2, rng=0
+) -> Float:
     """Votes of face triples for the normal of the plane of their normals (not smoothed).
 
     Parameters
@@ -55,8 +57,9 @@ def cone_axis_hough(centroids: Points, normals: Points, weights: Float, grid, *,
     return votes
 
 
-def refine_cone_axis(normals: Points, weights: Float, axis: Float, height: float, *, band: float,
-                     iterations: int = 4) -> tuple[Float, float]:
+def refine_cone_axis(
+    normals: Points, weights: Float, axis: Float, height: float, *, band: float, iterations: int = 4
+) -> tuple[Float, float]:
     """The axis and circle height ``c`` of the normals within ``band`` degrees of the circle
     ``n . axis = height``: the normal and offset of the plane of their normals."""
     a, h = np.asarray(axis, np.float64), float(height)

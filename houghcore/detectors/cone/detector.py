@@ -37,6 +37,7 @@ Notes
 The work is in the detector's local frame (:mod:`houghcore.detectors._inputs`); results are in
 world coordinates. A cone found twice (two peaks, two seeds) is merged by the engine.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -64,8 +65,15 @@ from houghcore.model.primitives import Cone
 from houghcore.typed import Bool, Faces, Float, Int, Points
 from houghcore.vote.normals import FaceFrames
 
-__all__ = ["ConeFit", "ConeOptions", "cone_axis_hough", "cone_residuals", "find_cones", "fit_cone_points",
-           "refine_cone_axis"]
+__all__ = [
+    "ConeFit",
+    "ConeOptions",
+    "cone_axis_hough",
+    "cone_residuals",
+    "find_cones",
+    "fit_cone_points",
+    "refine_cone_axis",
+]
 
 
 @dataclass(frozen=True)
@@ -112,10 +120,9 @@ class ConeFit(Fit):
     seed_axis: Float
     seed_half_angle: float
     seed_apex: Float
-    tolerance: float               # of the assignment, in mesh units
-    rms: float                     # of the refit, in mesh units
-    arc: float                     # degrees of turn covered
-
+    tolerance: float  # of the assignment, in mesh units
+    rms: float  # of the refit, in mesh units
+    arc: float  # degrees of turn covered
 
 
 def _normal_arc(normals: Points, axis: Float) -> float:
@@ -147,15 +154,16 @@ def _assign(v, ff, loc, alive, apex, a, alpha, opt):
             return None
         got = reassign(res, used, vw, size, cos, assigned, ff, loc, alive, opt)
         if got is None:
-            return None                               # the faces are no cone
+            return None  # the faces are no cone
         new, tol = got
         done = np.array_equal(new, assigned)
         assigned = new
         if done or it == 3:
             break
         used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
-        apex, a, alpha, _ = fit_cone_points(v[used], init=(apex, a, alpha), weights=vw, f_scale=max(tol, 1e-9),
-                                          max_points=5000)
+        apex, a, alpha, _ = fit_cone_points(
+            v[used], init=(apex, a, alpha), weights=vw, f_scale=max(tol, 1e-9), max_points=5000
+        )
         if not np.radians(opt.min_angle) <= alpha <= np.radians(opt.max_angle):
             return None
     return apex, a, alpha, assigned, tol, size
@@ -176,10 +184,10 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
     ok = assigned[loc.valid[assigned]]
     if arc < opt.min_arc or _normal_arc(loc.normals[ok], a) < opt.min_arc:
         return None
-    claimed = np.radians(arc) / 2 * s * ((t1 / c) ** 2 - (t0 / c) ** 2)      # arc of the frustum's area
+    claimed = np.radians(arc) / 2 * s * ((t1 / c) ** 2 - (t0 / c) ** 2)  # arc of the frustum's area
     if loc.areas[assigned].sum() < opt.min_coverage * claimed:
-        return None                                   # patches far apart are no cone between them
-    pts = np.concatenate([v[used], loc.centroids[assigned]])     # centroids: faceted bands fit many surfaces
+        return None  # patches far apart are no cone between them
+    pts = np.concatenate([v[used], loc.centroids[assigned]])  # centroids: faceted bands fit many surfaces
     rms = float(np.sqrt(np.mean(cone_residuals(v[used], apex, a, alpha) ** 2)))
     both = float(np.sqrt(np.mean(cone_residuals(pts, apex, a, alpha) ** 2)))
     try:
@@ -187,7 +195,7 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
     except ValueError:
         sphere_rms = np.inf
     if sphere_rms <= 1.25 * both:
-        return None                                   # a sphere's zone: the sphere step's
+        return None  # a sphere's zone: the sphere step's
     return t0, t1, rms, arc
 
 
@@ -233,7 +241,7 @@ def _apex_seeds(loc, alive, live, a, h, opt):
         radial = rel - t[:, None] * a
         rho = np.linalg.norm(radial, axis=1)
         outward = np.einsum("ij,ij->i", loc.normals[band], radial) >= 0
-        opens = -np.sign(loc.normals[band] @ a) * np.where(outward, 1.0, -1.0)   # +1: opens along +a
+        opens = -np.sign(loc.normals[band] @ a) * np.where(outward, 1.0, -1.0)  # +1: opens along +a
         apex_t = t - opens * rho / np.tan(alpha)
         base = float(apex_t[hit].min()) if hit.any() else 0.0
         centres, _, peaks = radius_histogram(apex_t[hit] - base, wts[hit], bin_size=cell)
@@ -242,7 +250,7 @@ def _apex_seeds(loc, alive, live, a, h, opt):
             seed_mask = hit & (np.abs(apex_t - top) <= 2 * cell)
             if not seed_mask.any():
                 continue
-            top = weighted_median(apex_t[seed_mask], wts[seed_mask])   # the peak, finer than its bin
+            top = weighted_median(apex_t[seed_mask], wts[seed_mask])  # the peak, finer than its bin
             seed = band[seed_mask]
             seed = seed[alive[seed]]
             if len(seed) < opt.min_faces:
@@ -272,15 +280,15 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     """Cones about axis peak ``a0`` (local units), taking faces from ``alive`` as found."""
     for here, a, h in _circles(loc, alive, a0, opt):
         for apex, axis, alpha, seed in _apex_seeds(loc, alive, here[alive[here]], a, h, opt):
-            if (_normal_arc(loc.normals[seed], axis) < opt.min_arc or angular_span(loc, seed, apex, axis) < opt.min_arc):
-                continue                              # no turn about the axis: a plane, an edge
+            if _normal_arc(loc.normals[seed], axis) < opt.min_arc or angular_span(loc, seed, apex, axis) < opt.min_arc:
+                continue  # no turn about the axis: a plane, an edge
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
-            try:                                      # fitted first: the seed's apex is only a bin
+            try:  # fitted first: the seed's apex is only a bin
                 ap1, a1, al1, _ = fit_cone_points(v[used], init=(apex, axis, alpha), weights=vw, max_points=2000)
                 t = (v[used] - ap1) @ a1
                 size = float(np.average(np.abs(t), weights=vw)) * np.tan(al1)
                 if not size > 0 or np.median(np.abs(cone_residuals(v[used], ap1, a1, al1))) > opt.max_tolerance * size:
-                    continue                          # the seed's vertices are on no cone
+                    continue  # the seed's vertices are on no cone
                 got = _assign(v, ff, loc, alive, ap1, a1, al1, opt)
             except (ValueError, np.linalg.LinAlgError):
                 continue
@@ -293,8 +301,14 @@ def _about_axis(v, ff, loc, alive, a0, opt):
                 yield ap1, a1, al1, assigned, tol, gates, (axis, alpha, apex)
 
 
-def find_cones(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,
-               options: ConeOptions | None = None) -> list[ConeFit]:
+def find_cones(
+    vertices: Points,
+    faces: Faces,
+    frames: FaceFrames,
+    *,
+    active: Bool | None = None,
+    options: ConeOptions | None = None,
+) -> list[ConeFit]:
     """Cones of the mesh by the axis and apex Hough transforms (see the module notes).
 
     Parameters
@@ -318,8 +332,9 @@ def find_cones(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bo
         voting = np.flatnonzero(alive & loc.valid)
         if len(voting) < opt.min_faces:
             break
-        raw = cone_axis_hough(loc.centroids[voting], loc.normals[voting], loc.areas[voting], grid,
-                              levels=opt.levels, passes=opt.passes)
+        raw = cone_axis_hough(
+            loc.centroids[voting], loc.normals[voting], loc.areas[voting], grid, levels=opt.levels, passes=opt.passes
+        )
         votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
         peaks = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.axis_candidates)
         found = 0
@@ -328,11 +343,19 @@ def find_cones(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bo
                 continue
             before = len(fits)
             for ap, a, alpha, assigned, tol, (t0, t1, rms, arc), seed in _about_axis(v, ff, loc, alive, a0, opt):
-                info = {"tolerance": float(tol * scale), "rms": float(rms * scale), "arc": float(arc), "axis_votes": float(nv),
-                        "seed_half_angle": float(seed[1])}
+                info = {
+                    "tolerance": float(tol * scale),
+                    "rms": float(rms * scale),
+                    "arc": float(arc),
+                    "axis_votes": float(nv),
+                    "seed_half_angle": float(seed[1]),
+                }
                 cone = Cone(ap * scale + origin, a, alpha, t0 * scale, t1 * scale, assigned, info=info)
-                fits.append(ConeFit(cone, fold(seed[0]), float(seed[1]), seed[2] * scale + origin, tol * scale,
-                                    rms * scale, arc))
+                fits.append(
+                    ConeFit(
+                        cone, fold(seed[0]), float(seed[1]), seed[2] * scale + origin, tol * scale, rms * scale, arc
+                    )
+                )
                 found += 1
             if len(fits) == before:
                 failed.append(a0)

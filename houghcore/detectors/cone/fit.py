@@ -1,6 +1,7 @@
 """The cone surface against the mesh: signed distances to the generators, the cosines of the
 face normals with the cone's, and the robust geometric refit through points.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -20,8 +21,14 @@ def cone_residuals(points: Points, apex: Float, axis: Float, half_angle: float) 
     return rho * np.cos(half_angle) - np.abs(t) * np.sin(half_angle)
 
 
-def fit_cone_points(points: Points, *, init: tuple[Float, Float, float], weights: Float | None = None,
-                    f_scale: float | None = None, max_points: int = 20_000) -> tuple[Float, Float, float, float]:
+def fit_cone_points(
+    points: Points,
+    *,
+    init: tuple[Float, Float, float],
+    weights: Float | None = None,
+    f_scale: float | None = None,
+    max_points: int = 20_000,
+) -> tuple[Float, Float, float, float]:
     """Geometric least-squares cone through points: ``(apex, axis, half_angle, rms)``.
 
     Robust (soft-L1 of scale ``f_scale``, default 1 % of the points' spread) least squares of

@@ -22,6 +22,7 @@ Notes
 -----
 Inputs are small (a band of faces, a seed's vertices): the kernels run on the calling thread.
 ``fastmath=False`` keeps LLVM from fusing or reordering the floating-point operations."""
+
 from __future__ import annotations
 
 import math
@@ -36,7 +37,7 @@ from houghcore.typed import Float, Int
 def _circle_votes_kernel(p, d, w, t, origin, cell, n0, n1, chunk):
     votes = np.zeros(n0 * n1)
     part = np.zeros(n0 * n1)
-    for s in range(0, p.shape[0], chunk):          # numpy: one bincount per chunk, added in order
+    for s in range(0, p.shape[0], chunk):  # numpy: one bincount per chunk, added in order
         part[:] = 0.0
         for i in range(s, min(s + chunk, p.shape[0])):
             # samples outside the box (by more than a cell along the line) cast nothing: skip
@@ -59,14 +60,30 @@ def _circle_votes_kernel(p, d, w, t, origin, cell, n0, n1, chunk):
     return votes
 
 
-def circle_votes(points: Float, directions: Float, weights: Float, t: Float, origin: Float, cell: float,
-                 shape: tuple[int, int], chunk: int = 1024) -> Float:
+def circle_votes(
+    points: Float,
+    directions: Float,
+    weights: Float,
+    t: Float,
+    origin: Float,
+    cell: float,
+    shape: tuple[int, int],
+    chunk: int = 1024,
+) -> Float:
     """Flat accumulator of :func:`~houghcore.detectors.cylinder.circle.circle_hough`: each line ``p + t d``
     adds its weight to the cell of every sample ``t``, in chunks of ``chunk`` lines."""
     c = np.ascontiguousarray
-    return _circle_votes_kernel(c(points, np.float64), c(directions, np.float64), c(weights, np.float64),
-                                c(t, np.float64), c(origin, np.float64), float(cell), int(shape[0]),
-                                int(shape[1]), int(chunk))
+    return _circle_votes_kernel(
+        c(points, np.float64),
+        c(directions, np.float64),
+        c(weights, np.float64),
+        c(t, np.float64),
+        c(origin, np.float64),
+        float(cell),
+        int(shape[0]),
+        int(shape[1]),
+        int(chunk),
+    )
 
 
 @njit(cache=True, fastmath=False)
@@ -108,7 +125,7 @@ def _cylinder_gn_kernel(q, pw, x0, a, r, fs, iterations):
     for _ in range(iterations):
         xa = x0[0] * a[0] + x0[1] * a[1] + x0[2] * a[2]
         x0 = x0 - xa * a
-        if abs(a[0]) < 0.6:                                # houghcore.detectors.cylinder.fit._basis
+        if abs(a[0]) < 0.6:  # houghcore.detectors.cylinder.fit._basis
             e0, e1, e2 = 1.0, 0.0, 0.0
         else:
             e0, e1, e2 = 0.0, 1.0, 0.0
@@ -166,13 +183,21 @@ def _cylinder_gn_kernel(q, pw, x0, a, r, fs, iterations):
     return x0, a, r, math.sqrt(num / den)
 
 
-def cylinder_gauss_newton(q: Float, weights: Float, x0: Float, axis: Float, r: float, f_scale: float,
-                          iterations: int) -> tuple[Float, Float, float, float]:
+def cylinder_gauss_newton(
+    q: Float, weights: Float, x0: Float, axis: Float, r: float, f_scale: float, iterations: int
+) -> tuple[Float, Float, float, float]:
     """The Gauss-Newton rounds of :func:`~houghcore.detectors.cylinder.fit.fit_cylinder_points` on
     centred, scaled points ``q``: ``(x0 at the foot of the origin, axis, |r|, weighted rms)``."""
     c = np.ascontiguousarray
-    return _cylinder_gn_kernel(c(q, np.float64), c(weights, np.float64), c(x0, np.float64), c(axis, np.float64),
-                               float(r), float(f_scale), int(iterations))
+    return _cylinder_gn_kernel(
+        c(q, np.float64),
+        c(weights, np.float64),
+        c(x0, np.float64),
+        c(axis, np.float64),
+        float(r),
+        float(f_scale),
+        int(iterations),
+    )
 
 
 @njit(cache=True, fastmath=False)
@@ -193,13 +218,21 @@ def _cylinder_terms_kernel(v, c, n, x0, a, r, res, cos):
     return res, cos
 
 
-def cylinder_terms(vertices: Float, centroids: Float, normals: Float, axis_point: Float, axis: Float,
-                   radius: float) -> tuple[Float, Float]:
+def cylinder_terms(
+    vertices: Float, centroids: Float, normals: Float, axis_point: Float, axis: Float, radius: float
+) -> tuple[Float, Float]:
     """``(cylinder_residuals(vertices, ...), cylinder_cosines(frames, ...))`` in one call."""
     c = np.ascontiguousarray
-    return _cylinder_terms_kernel(c(vertices, np.float64), c(centroids, np.float64), c(normals, np.float64),
-                                  c(axis_point, np.float64), c(axis, np.float64), float(radius),
-                                  np.empty(len(vertices)), np.empty(len(centroids)))
+    return _cylinder_terms_kernel(
+        c(vertices, np.float64),
+        c(centroids, np.float64),
+        c(normals, np.float64),
+        c(axis_point, np.float64),
+        c(axis, np.float64),
+        float(radius),
+        np.empty(len(vertices)),
+        np.empty(len(centroids)),
+    )
 
 
 @njit(cache=True, fastmath=False)
@@ -234,7 +267,7 @@ def _robust_centre_kernel(p, d, start, scale, iterations, k_sigma):
         tr = a00 + a11
         lam = 0.5 * tr - math.sqrt(0.25 * (a00 - a11) ** 2 + a01 * a01)
         if ws < 2 or lam <= 1e-9 * tr:
-            break                                     # (nearly) parallel lines: no point
+            break  # (nearly) parallel lines: no point
         det = a00 * a11 - a01 * a01
         x0 = (a11 * b0 - a01 * b1) / det
         x1 = (a00 * b1 - a01 * b0) / det
@@ -246,13 +279,19 @@ def _robust_centre_kernel(p, d, start, scale, iterations, k_sigma):
     return out
 
 
-def robust_centre(points: Float, directions: Float, start: Float, scale: float, iterations: int,
-                  k_sigma: float) -> Float:
+def robust_centre(
+    points: Float, directions: Float, start: Float, scale: float, iterations: int, k_sigma: float
+) -> Float:
     """The reweighted least-squares point of :func:`houghcore.detectors.cylinder.circle.robust_centre_2d`
     (lines farther than ``max(k_sigma * median distance, scale)`` get no weight)."""
-    return _robust_centre_kernel(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(directions, np.float64),
-                                 np.ascontiguousarray(np.reshape(start, 2), np.float64), float(scale), int(iterations),
-                                 float(k_sigma))
+    return _robust_centre_kernel(
+        np.ascontiguousarray(points, np.float64),
+        np.ascontiguousarray(directions, np.float64),
+        np.ascontiguousarray(np.reshape(start, 2), np.float64),
+        float(scale),
+        int(iterations),
+        float(k_sigma),
+    )
 
 
 @njit(cache=True, fastmath=False)
@@ -288,5 +327,17 @@ def near_lines(key, order, base, mid, q, slack, points, directions, c, radius) -
     """Ascending indices of the lines within ``radius`` of ``c`` among the candidate ranges of
     :class:`houghcore.detectors.cylinder.circle.LineIndex` (its sorted ``key``, ``order``, bin ``base``
     and middle normals ``mid``; ``q = c - origin``, ``slack`` its bound)."""
-    return _near_lines_kernel(key, order, base, mid, float(q[0]), float(q[1]), float(slack), points, directions,
-                              float(c[0]), float(c[1]), float(radius))
+    return _near_lines_kernel(
+        key,
+        order,
+        base,
+        mid,
+        float(q[0]),
+        float(q[1]),
+        float(slack),
+        points,
+        directions,
+        float(c[0]),
+        float(c[1]),
+        float(radius),
+    )

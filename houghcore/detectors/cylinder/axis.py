@@ -10,6 +10,7 @@ variance of its direction under normal noise), so coplanar faces cast no vote
 ``sum w n n^T`` over the faces whose normal is nearly perpendicular to it
 (:func:`refine_axis`). Smoothing and peaks are :mod:`houghcore.detectors.directions`'.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -30,9 +31,9 @@ class AxisVotes:
     peaks: DirectionPeaks = field(repr=False)
 
 
-
-def direction_hough(centroids: Points, normals: Points, weights: Float, grid: DirectionGrid, *,
-                    levels: int = 6, pairs: int = 2, rng=0) -> Float:
+def direction_hough(
+    centroids: Points, normals: Points, weights: Float, grid: DirectionGrid, *, levels: int = 6, pairs: int = 2, rng=0
+) -> Float:
     """Votes of face pairs for their normals' cross product on ``grid`` (not smoothed).
 
     Parameters
@@ -64,7 +65,7 @@ def direction_hough(centroids: Points, normals: Points, weights: Float, grid: Di
         a, b = order[:-1], order[1:]
         same = key[a] == key[b]
         a, b = a[same], b[same]
-        x = cross_rows(normals[a], normals[b])        # np.cross's products, without its overhead
+        x = cross_rows(normals[a], normals[b])  # np.cross's products, without its overhead
         s2 = np.einsum("ij,ij->i", x, x)
         ok = s2 > 1e-12
         w = np.sqrt(weights[a[ok]] * weights[b[ok]]) * s2[ok]
@@ -79,9 +80,9 @@ def cube_orders(centroids: Points, levels: int, passes: int, rng):
     m = len(centroids)
     c = centroids - centroids.min(axis=0)
     for level in range(1, levels + 1):
-        h = 2.0 ** -level
+        h = 2.0**-level
         cube = np.floor((c + rng.uniform(0, h, 3)) / h).astype(np.int64)
-        key = (cube[:, 0] * (2 ** 21) + cube[:, 1]) * (2 ** 21) + cube[:, 2]
+        key = (cube[:, 0] * (2**21) + cube[:, 1]) * (2**21) + cube[:, 2]
         for _ in range(passes):
             yield np.lexsort((rng.permutation(m), key)), key
 

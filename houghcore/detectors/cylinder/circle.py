@@ -13,6 +13,7 @@ Notes
 ``u, v`` across the axis; accumulator cell ``(i, j)`` covers ``origin + cell * [i, i + 1) x
 [j, j + 1)``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -49,16 +50,16 @@ class RadiusHistogram:
     votes: Float
 
 
-
-def circle_hough(points: Float, directions: Float, weights: Float, *, origin: Float, cell: float,
-                 shape: tuple[int, int]) -> Float:
+def circle_hough(
+    points: Float, directions: Float, weights: Float, *, origin: Float, cell: float, shape: tuple[int, int]
+) -> Float:
     """2-D accumulator of lines ``p_i + t d_i``: each line adds ``w_i`` to every cell it passes
     (sampled every 0.8 cell), both ways from ``p_i``. ``points``, ``directions``: (k, 2)."""
     from houghcore.detectors.cylinder._kernels import circle_votes
 
     reach = cell * float(np.hypot(*shape))
     t = np.arange(-reach, reach + 0.4 * cell, 0.8 * cell)
-    votes = circle_votes(points, directions, weights, t, origin, cell, shape)   # numba, numpy's order
+    votes = circle_votes(points, directions, weights, t, origin, cell, shape)  # numba, numpy's order
     return votes.reshape(shape)
 
 
@@ -109,7 +110,7 @@ class LineIndex:
         b = np.minimum(np.floor(theta / self.width).astype(np.int64), bins - 1)
         self.order = np.lexsort((rho, b))
         span = float(np.abs(rho).max()) if k else 0.0
-        self.stride = 2.0 * span + 4.0 + 1.0                 # keys of two bins never overlap
+        self.stride = 2.0 * span + 4.0 + 1.0  # keys of two bins never overlap
         self.key = b[self.order] * self.stride + rho[self.order]
         mid = (np.arange(bins) + 0.5) * self.width
         self.mid = np.stack([np.cos(mid), np.sin(mid)], 1)
@@ -123,18 +124,27 @@ class LineIndex:
         q = np.asarray(c, np.float64)[:2] - self.origin
         slack = radius + float(np.hypot(*q)) * 0.5 * self.width
         slack = slack * (1 + 1e-9) + 1e-12 * (1.0 + self.span + float(np.hypot(*q)))
-        if slack >= 0.5 * self.stride - 1.0:                 # a huge radius: every line
+        if slack >= 0.5 * self.stride - 1.0:  # a huge radius: every line
             cand = np.arange(len(self.points))
-        else:                                             # numba: the ranges, sorted, then measured
+        else:  # numba: the ranges, sorted, then measured
             from houghcore.detectors.cylinder._kernels import near_lines
 
-            return near_lines(self.key, self.order, self.base, self.mid, q, slack, self.points, self.directions,
-                              np.asarray(c, np.float64)[:2], float(radius))
+            return near_lines(
+                self.key,
+                self.order,
+                self.base,
+                self.mid,
+                q,
+                slack,
+                self.points,
+                self.directions,
+                np.asarray(c, np.float64)[:2],
+                float(radius),
+            )
         return cand[line_distances_2d(self.points[cand], self.directions[cand], c) <= radius]
 
 
-def robust_centre_2d(points: Float, directions: Float, start: Float, *, scale: float,
-                     iterations: int = 8) -> Float:
+def robust_centre_2d(points: Float, directions: Float, start: Float, *, scale: float, iterations: int = 8) -> Float:
     """Reweighted least-squares point of 2-D lines (unit ``directions``), from ``start``.
 
     Each round solves ``sum w_i n_i n_i^T x = sum w_i n_i n_i^T p_i`` (``n_i`` normal to line
@@ -144,7 +154,7 @@ def robust_centre_2d(points: Float, directions: Float, start: Float, *, scale: f
     """
     from houghcore.detectors.cylinder._kernels import robust_centre
 
-    return robust_centre(points, directions, start, scale, iterations, 2.5 * MAD_TO_SIGMA)   # numba, one call
+    return robust_centre(points, directions, start, scale, iterations, 2.5 * MAD_TO_SIGMA)  # numba, one call
 
 
 def radius_histogram(distances: Float, weights: Float, *, bin_size: float) -> tuple[Float, Float, Int]:
@@ -152,8 +162,11 @@ def radius_histogram(distances: Float, weights: Float, *, bin_size: float) -> tu
     from scipy import ndimage
 
     k = np.floor(distances / bin_size).astype(np.int64)
-    votes = (np.asarray(np.bincount(k, weights=weights, minlength=int(k.max()) + 2), np.float64)  # weighted: float64
-             if len(k) else np.zeros(1))
+    votes = (
+        np.asarray(np.bincount(k, weights=weights, minlength=int(k.max()) + 2), np.float64)  # weighted: float64
+        if len(k)
+        else np.zeros(1)
+    )
     s = ndimage.gaussian_filter1d(votes, 1.0, mode="constant")
     mx = ndimage.maximum_filter1d(s, 5, mode="constant")
     peaks = np.flatnonzero((s >= mx) & (s > 0))

@@ -44,6 +44,7 @@ Notes
 All the work is in local coordinates (bounding box of the active faces at the origin, unit
 diagonal, :mod:`houghcore.detectors._inputs`); results are in world coordinates.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -55,13 +56,7 @@ from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._options import Fit, SurfaceOptions
 from houghcore.detectors.cylinder._kernels import cylinder_terms
 from houghcore.detectors.cylinder.axis import AxisVotes, direction_hough, refine_axis
-from houghcore.detectors.cylinder.circle import (
-    CircleVotes,
-    LineIndex,
-    RadiusHistogram,
-    circle_hough,
-    circle_peaks,
-)
+from houghcore.detectors.cylinder.circle import CircleVotes, LineIndex, RadiusHistogram, circle_hough, circle_peaks
 from houghcore.detectors.cylinder.fit import fit_cylinder_points
 from houghcore.detectors.cylinder.gates import passes_gates
 from houghcore.detectors.cylinder.seeds import circle_grid, may_hold, radius_seeds
@@ -154,33 +149,33 @@ class CylinderFit(Fit):
     seed_axis: Float
     seed_point: Float
     seed_radius: float
-    tolerance: float               # world units
-    max_angle: float               # degrees
-    rms: float                     # world units
-    arc: float                     # degrees of turn covered
+    tolerance: float  # world units
+    max_angle: float  # degrees
+    rms: float  # world units
+    arc: float  # degrees of turn covered
     curvature: float
-
 
 
 # --------------------------------------------------------------------------- rounds
 def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
     """Alternate assignment and refit (local units); ``None`` when the fit leaves the scene."""
     assigned, tol, angle, sign = seed, 0.0, opt.max_angle, 0
-    used, vw = vertex_areas(f, assigned, frames.areas, len(v))     # of ``assigned``, kept up to date
+    used, vw = vertex_areas(f, assigned, frames.areas, len(v))  # of ``assigned``, kept up to date
     for it in range(opt.iterations):
         if not (np.all(np.isfinite(x0)) and np.isfinite(r) and 0 < r <= max_r):
             return None
-        res, cos = cylinder_terms(v, frames.centroids, frames.normals, x0, a, r)    # numba, one pass
+        res, cos = cylinder_terms(v, frames.centroids, frames.normals, x0, a, r)  # numba, one pass
         sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
         tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
         if tol > opt.max_tolerance * r:
-            return None                               # the faces are no cylinder of this radius
+            return None  # the faces are no cylinder of this radius
         ok = assigned[frames.valid[assigned]]
         sign = orientation(cos[ok])
         ang = np.degrees(np.arccos(np.clip(sign * cos[ok] if sign else np.abs(cos[ok]), -1, 1)))
         angle = float(np.clip(1.5 * quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
-        new = assign_faces(res, f, frames, cos, tolerance=tol, max_angle=angle, sign=sign, allowed=alive,
-                           min_patch=opt.min_patch)
+        new = assign_faces(
+            res, f, frames, cos, tolerance=tol, max_angle=angle, sign=sign, allowed=alive, min_patch=opt.min_patch
+        )
         if len(new) < opt.min_faces:
             return None
         converged = np.array_equal(new, assigned)
@@ -188,7 +183,7 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
         if converged or it == opt.iterations - 1:
             break
         try:
-            used, vw = vertex_areas(f, assigned, frames.areas, len(v))      # also the next round's
+            used, vw = vertex_areas(f, assigned, frames.areas, len(v))  # also the next round's
             x0, a, r, _ = fit_cylinder_points(v[used], init=(x0, a, r), weights=vw, f_scale=max(tol, 1e-12))
         except ValueError:
             return None
@@ -220,31 +215,33 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     d2 = np.stack([loc.normals[band] @ u, loc.normals[band] @ w_], 1)
     d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
     w2 = loc.areas[band]
-    index = LineIndex(p2, d2)                         # the lines near a peak, without all of them
-    step = int(np.ceil(len(band) / opt.max_lines))    # enough lines to find the centres
+    index = LineIndex(p2, d2)  # the lines near a peak, without all of them
+    step = int(np.ceil(len(band) / opt.max_lines))  # enough lines to find the centres
     voting = np.zeros(len(band), bool)
     voting[::step] = True
 
-    fitted = [False]                                  # whether the last peak got to a fit
+    fitted = [False]  # whether the last peak got to a fit
 
     def centre(c2, cell):
-        for x0, r0, seed, radii in radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index,
-                                                 len(v)):
+        for x0, r0, seed, radii in radius_seeds(
+            loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index, len(v)
+        ):
             fitted[0] = True
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
             try:
-                x1, a1, r1, rms0 = fit_cylinder_points(v[used], init=(x0, a, r0), weights=vw, f_scale=0.05 * r0,
-                                                       iterations=15)
+                x1, a1, r1, rms0 = fit_cylinder_points(
+                    v[used], init=(x0, a, r0), weights=vw, f_scale=0.05 * r0, iterations=15
+                )
             except ValueError:
                 continue
             if not 0 < r1 <= opt.max_radius or rms0 > opt.max_tolerance * r1:
-                continue                              # the seed is no cylinder: do not refine it
+                continue  # the seed is no cylinder: do not refine it
             got = _refine(v, ff, loc, alive, seed, x1, a1, r1, opt, opt.max_radius)
             if got is None:
                 continue
             x1, a1, r1, assigned, tol, angle, sign = got
             if abs(float(a1 @ a)) < np.cos(np.radians(opt.peak_separation)):
-                continue                              # drifted off this axis peak: not about it
+                continue  # drifted off this axis peak: not about it
             gates = passes_gates(v, ff, loc, assigned, x1, a1, r1, tol, opt)
             if gates is not None:
                 alive[assigned] = False
@@ -253,7 +250,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     # the coarse pass: area-weighted votes, the best few peaks
     lo, hi = p2.min(axis=0), p2.max(axis=0)
     ext = float(max(hi - lo)) or 1.0
-    lo, hi = lo - 0.5 * ext, hi + 0.5 * ext          # centres of partial cylinders lie outside
+    lo, hi = lo - 0.5 * ext, hi + 0.5 * ext  # centres of partial cylinders lie outside
     cell = float(max(hi - lo)) / opt.resolution
     shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
     acc = circle_hough(p2[voting], d2[voting], w2[voting], origin=lo, cell=cell, shape=shape)
@@ -276,14 +273,14 @@ def _about_axis(v, ff, loc, alive, a0, opt):
         return circle_hough(p2[sel], d2[sel], ones[sel], origin=lo, cell=cell, shape=shape)
 
     acc = votes(voting)
-    sm = ndimage.gaussian_filter(acc, 1.0, mode="constant")   # linear: kept up to date below
+    sm = ndimage.gaussian_filter(acc, 1.0, mode="constant")  # linear: kept up to date below
     blocked = np.zeros(shape, bool)
     yy, xx = np.ogrid[-3:4, -3:4]
-    disk = yy ** 2 + xx ** 2 <= 9
+    disk = yy**2 + xx**2 <= 9
     tried: list = []
     first, misses, empty = None, 0, 0
-    masked = np.where(blocked, 0.0, sm)               # the votes of the peaks not yet masked
-    alive_band = alive[band]                          # changes only when a cylinder takes faces
+    masked = np.where(blocked, 0.0, sm)  # the votes of the peaks not yet masked
+    alive_band = alive[band]  # changes only when a cylinder takes faces
     for _ in range(len(band) // opt.min_faces + opt.max_centres + opt.max_empty):
         k = int(np.argmax(masked))
         top = float(sm.flat[k])
@@ -302,7 +299,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
             if hit:
                 alive_band = alive[band]
             gone = voting & ~alive_band
-            if gone.any():                            # the faces taken stop voting
+            if gone.any():  # the faces taken stop voting
                 acc = acc - votes(gone)
                 sm = sm - ndimage.gaussian_filter(votes(gone), 1.0, mode="constant")
                 masked = np.where(blocked, 0.0, sm)
@@ -311,21 +308,28 @@ def _about_axis(v, ff, loc, alive, a0, opt):
             misses = empty = 0
         elif fitted[0]:
             misses += 1
-        else:                                         # too few lines, of one direction, or flat
+        else:  # too few lines, of one direction, or flat
             empty += 1
-        if not hit:                                   # nothing there: mask the peak
+        if not hit:  # nothing there: mask the peak
             if misses >= opt.max_centres or empty >= opt.max_empty:
                 break
             i0, j0 = ij - 3
             sl = (slice(max(i0, 0), i0 + 7), slice(max(j0, 0), j0 + 7))
-            blocked[sl] |= disk[max(-i0, 0):, max(-j0, 0):][:blocked[sl].shape[0], :blocked[sl].shape[1]]
+            blocked[sl] |= disk[max(-i0, 0) :, max(-j0, 0) :][: blocked[sl].shape[0], : blocked[sl].shape[1]]
             masked[sl][blocked[sl]] = 0.0
         if not voting.any() or alive_band.sum() < opt.min_faces:
             break
 
 
-def find_cylinders(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,
-                   max_count: int | None = None, options: CylinderOptions | None = None) -> list[CylinderFit]:
+def find_cylinders(
+    vertices: Points,
+    faces: Faces,
+    frames: FaceFrames,
+    *,
+    active: Bool | None = None,
+    max_count: int | None = None,
+    options: CylinderOptions | None = None,
+) -> list[CylinderFit]:
     """Cylinders of the mesh by the axis and circle Hough transforms (see the module notes).
 
     Parameters
@@ -351,20 +355,21 @@ def find_cylinders(vertices: Points, faces: Faces, frames: FaceFrames, *, active
         return []
     grid = direction_grid(opt.directions)
     fits: list[CylinderFit] = []
-    failed: list[Float] = []                          # axis peaks that gave no cylinder
+    failed: list[Float] = []  # axis peaks that gave no cylinder
     for _ in range(opt.max_rounds):
         voting = np.flatnonzero(alive & loc.valid)
         if len(voting) < opt.min_faces:
             break
-        raw = direction_hough(loc.centroids[voting], loc.normals[voting], loc.areas[voting], grid,
-                              levels=opt.levels, pairs=opt.pairs)
+        raw = direction_hough(
+            loc.centroids[voting], loc.normals[voting], loc.areas[voting], grid, levels=opt.levels, pairs=opt.pairs
+        )
         votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
         peaks = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.axis_candidates)
         evidence = AxisVotes(grid, votes, peaks)
         found = 0
         for a0 in peaks.directions:
             if any(abs(a0 @ b) > np.cos(np.radians(opt.peak_separation)) for b in failed):
-                continue                              # tried in an earlier round, nothing there
+                continue  # tried in an earlier round, nothing there
             before = len(fits)
             for params, seed, circle, radii in _about_axis(v, ff, loc, alive, a0, opt):
                 fits.append(_world_fit(params, seed, circle, radii, evidence, origin, scale))
@@ -381,13 +386,32 @@ def find_cylinders(vertices: Points, faces: Faces, frames: FaceFrames, *, active
 def _world_fit(params, seed, circle, radii, evidence, origin, scale) -> CylinderFit:
     """A :class:`CylinderFit` in world units from the local-unit results."""
     x0, a, r, assigned, tol, angle, sign, h0, h1, rms, arc, kappa = params
-    mid = x0 + 0.5 * (h0 + h1) * a                    # heights symmetric about the axis point
+    mid = x0 + 0.5 * (h0 + h1) * a  # heights symmetric about the axis point
     half = 0.5 * (h1 - h0) * scale
-    info = {"tolerance": tol * scale, "max_angle": angle, "rms": rms * scale, "orientation": sign,
-            "arc": arc, "curvature": kappa, "seed_radius": seed[2] * scale}
+    info = {
+        "tolerance": tol * scale,
+        "max_angle": angle,
+        "rms": rms * scale,
+        "orientation": sign,
+        "arc": arc,
+        "curvature": kappa,
+        "seed_radius": seed[2] * scale,
+    }
     cyl = Cylinder(mid * scale + origin, fold(a), r * scale, -half, half, assigned, info=info)
     ca, u, w_, lo, cell, acc, centres = circle
     shift = np.array([origin @ u, origin @ w_])
     evidence_2d = CircleVotes(ca, u, w_, lo * scale + shift, cell * scale, acc, centres * scale + shift)
-    return CylinderFit(cyl, evidence, evidence_2d, RadiusHistogram(radii.centers * scale, radii.votes),
-                       seed[0], seed[1] * scale + origin, seed[2] * scale, tol * scale, angle, rms * scale, arc, kappa)
+    return CylinderFit(
+        cyl,
+        evidence,
+        evidence_2d,
+        RadiusHistogram(radii.centers * scale, radii.votes),
+        seed[0],
+        seed[1] * scale + origin,
+        seed[2] * scale,
+        tol * scale,
+        angle,
+        rms * scale,
+        arc,
+        kappa,
+    )

@@ -7,6 +7,7 @@ The refit (:func:`fit_cylinder_points`) is robust Gauss-Newton (soft-L1 IRLS) of
 surface and whose normal is within an angle of the radial direction, in connected patches
 (as for spheres, :func:`houghcore.detectors.sphere.assign_faces`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,9 +32,15 @@ def cylinder_residuals(points: Points, axis_point: Float, axis: Float, radius: f
     return np.linalg.norm(radial, axis=1) - radius
 
 
-def fit_cylinder_points(points: Points, *, init: tuple[Float, Float, float], weights: Float | None = None,
-                        f_scale: float | None = None, max_points: int = 200_000,
-                        iterations: int = 50) -> tuple[Float, Float, float, float]:
+def fit_cylinder_points(
+    points: Points,
+    *,
+    init: tuple[Float, Float, float],
+    weights: Float | None = None,
+    f_scale: float | None = None,
+    max_points: int = 200_000,
+    iterations: int = 50,
+) -> tuple[Float, Float, float, float]:
     """Geometric least-squares cylinder through points: ``(axis_point, axis, radius, rms)``.
 
     Gauss-Newton on the distances ``|(p - x0) x a| - r`` from ``init = (x0, a, r)``,
@@ -69,7 +76,6 @@ def fit_cylinder_points(points: Points, *, init: tuple[Float, Float, float], wei
     return x0 * unit + mid, a, r * unit, rms
 
 
-
 # --------------------------------------------------------------------------- faces
 def cylinder_cosines(frames: FaceFrames, axis_point: Float, axis: Float, which: Int | None = None) -> Float:
     """Cosine between each face normal (of ``which``, default all) and the direction from the
@@ -83,13 +89,33 @@ def cylinder_cosines(frames: FaceFrames, axis_point: Float, axis: Float, which: 
     return np.einsum("ij,ij->i", n, radial) / length
 
 
-def assign_cylinder_faces(vertices: Points, faces: Faces, frames: FaceFrames, *, axis_point: Float,
-                          axis: Float, radius: float, tolerance: float, max_angle: float, sign: int = 0,
-                          allowed: Bool | None = None, min_patch: float = 0.05) -> Int:
+def assign_cylinder_faces(
+    vertices: Points,
+    faces: Faces,
+    frames: FaceFrames,
+    *,
+    axis_point: Float,
+    axis: Float,
+    radius: float,
+    tolerance: float,
+    max_angle: float,
+    sign: int = 0,
+    allowed: Bool | None = None,
+    min_patch: float = 0.05,
+) -> Int:
     """Faces on the cylinder: all vertices within ``tolerance`` of the surface and the normal
     within ``max_angle`` degrees of the radial direction (outwards for ``sign = 1``, inwards
     for -1, either for 0); patches smaller than ``min_patch`` of the largest are dropped."""
     res = cylinder_residuals(vertices, axis_point, axis, radius)
     ok = np.ones(len(faces), bool) if allowed is None else allowed
-    return assign_faces(res, faces, frames, cylinder_cosines(frames, axis_point, axis), tolerance=tolerance,
-                        max_angle=max_angle, sign=sign, allowed=ok, min_patch=min_patch)
+    return assign_faces(
+        res,
+        faces,
+        frames,
+        cylinder_cosines(frames, axis_point, axis),
+        tolerance=tolerance,
+        max_angle=max_angle,
+        sign=sign,
+        allowed=ok,
+        min_patch=min_patch,
+    )

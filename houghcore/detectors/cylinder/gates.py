@@ -14,6 +14,7 @@ Notes
 -----
 Inputs are in the detector's local units (:mod:`houghcore.detectors._inputs`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,8 +38,9 @@ def angular_span(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float)
     return float(np.degrees(2 * np.pi - gaps.max()))
 
 
-def cylinder_curvature(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, radius: float, *,
-                       neighbours: int = 6) -> float:
+def cylinder_curvature(
+    frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, radius: float, *, neighbours: int = 6
+) -> float:
     """``r`` times the least-squares rate at which normals turn with position across the axis.
 
     Over each face and its nearest faces (by centroid), ``|r sum dn_perp . dc_perp| /
@@ -61,7 +63,6 @@ def cylinder_curvature(frames: FaceFrames, faces: Int, axis_point: Float, axis: 
     dc -= (dc @ axis)[..., None] * axis
     dn -= (dn @ axis)[..., None] * axis
     return float(abs(radius * np.einsum("ijk,ijk->", dn, dc)) / max(np.einsum("ijk,ijk->", dc, dc), 1e-300))
-
 
 
 def axial_bend(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, radius: float) -> float:
@@ -112,7 +113,7 @@ def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt):
     if arc < opt.min_arc or loc.areas[assigned].sum() < opt.min_coverage * np.radians(arc) * r * (h1 - h0):
         return None
     if axial_bend(loc, assigned, x0, a, r) > opt.max_bend:
-        return None                                   # straight along its axis (a sphere's band bends)
+        return None  # straight along its axis (a sphere's band bends)
     kappa = cylinder_curvature(loc, assigned, x0, a, r)
     if kappa < opt.min_curvature or sphere_like(v[used], loc, assigned, x0, a, r):
         return None

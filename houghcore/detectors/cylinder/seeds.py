@@ -1,6 +1,7 @@
 """From a circle-Hough peak to the seeds of cylinders: the peak refined to the point of its lines,
 the radii its faces vote for (several for coaxial walls), the seed patches; the cheap test that
 a peak can hold a cylinder at all, and the circle accumulator's grid across an axis."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -30,12 +31,12 @@ def radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, inde
     if len(near) < 2:
         return
     c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
-    if np.linalg.norm(c3 - c2) > 1.5 * cell:          # moved off: the lines near it are others
+    if np.linalg.norm(c3 - c2) > 1.5 * cell:  # moved off: the lines near it are others
         hit = index.near(c3, 2.5 * cell)
     else:
         hit = near[line_distances_2d(p2[near], d2[near], c3) <= 2.5 * cell]
     rho = np.linalg.norm(p2[hit] - c3[:2], axis=1)
-    bin_size = 0.25 * cell                            # distances are precise: coaxial walls stay apart
+    bin_size = 0.25 * cell  # distances are precise: coaxial walls stay apart
     centers, votes, peaks = radius_histogram(rho, w2[hit], bin_size=bin_size)
     for k in peaks[:3]:
         seed = band[hit[np.abs(rho - centers[k]) <= 2.0 * bin_size]]
@@ -44,14 +45,14 @@ def radius_seeds(loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, inde
             continue
         # lines of faces far apart meet at one centre too (a grid of pockets, holes in a row,
         # the two ends of a bore): each connected patch of the seed is a seed of its own
-        label = connected_patches(ff[seed], n_vertices)   # labelled in the faces' order: as on their own vertices
+        label = connected_patches(ff[seed], n_vertices)  # labelled in the faces' order: as on their own vertices
         sizes = np.bincount(label)
         for p in np.argsort(-sizes, kind="stable")[:2]:
             if sizes[p] < opt.min_faces:
                 break
             part = seed[label == p]
             if not turns(loc.normals[part] @ u, loc.normals[part] @ w_, opt):
-                continue                              # a flat patch: its lines only cross here
+                continue  # a flat patch: its lines only cross here
             x0 = c3[0] * u + c3[1] * w_ + float(np.median(loc.centroids[part] @ a)) * a
             yield x0, float(centers[k]), part, RadiusHistogram(centers, votes)
 
@@ -63,8 +64,7 @@ def turns(du, dv, opt) -> bool:
     if len(phi) < 3:
         return False
     gaps = np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi]))
-    return (float(np.degrees(2 * np.pi - gaps.max())) >= opt.min_arc
-            and int((gaps > np.radians(0.5)).sum()) >= 3)
+    return float(np.degrees(2 * np.pi - gaps.max())) >= opt.min_arc and int((gaps > np.radians(0.5)).sum()) >= 3
 
 
 def may_hold(p2, d2, alive, c2, cell, opt, index=None) -> bool:

@@ -35,6 +35,7 @@ Notes
 The work is in the detector's local frame (:mod:`houghcore.detectors._inputs`); results are in
 world coordinates.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -114,10 +115,9 @@ class TorusFit(Fit):
     seed_axis: Float
     seed_center: Float
     seed_radii: tuple
-    tolerance: float               # the assignment's distance tolerance (mesh units)
-    rms: float                     # the refit's RMS distance (mesh units)
-    arc: float                     # degrees about the axis the faces cover
-
+    tolerance: float  # the assignment's distance tolerance (mesh units)
+    rms: float  # the refit's RMS distance (mesh units)
+    arc: float  # degrees about the axis the faces cover
 
 
 #: Vertices (an even stride) each refit of the detection rounds uses, at most: seven
@@ -130,16 +130,17 @@ def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
     """Alternate refit and assignment (local units); None when the faces are no torus."""
     assigned = seed
     tol = 0.0
-    for it in range(5):
+    for _ in range(5):
         used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
-        c, a, big, small, _ = fit_torus_points(v[used], init=(c, a, big, small), weights=vw,
-                                               f_scale=max(tol, 0.01 * small), max_points=FIT_POINTS)
-        if not (np.all(np.isfinite(c)) and 0 < small and big >= opt.min_major * small and big < 2.0):
+        c, a, big, small, _ = fit_torus_points(
+            v[used], init=(c, a, big, small), weights=vw, f_scale=max(tol, 0.01 * small), max_points=FIT_POINTS
+        )
+        if not (np.all(np.isfinite(c)) and small > 0 and big >= opt.min_major * small and big < 2.0):
             return None
         res = torus_residuals(v, c, a, big, small)
         got = reassign(res, used, vw, small, torus_cosines(loc, c, a, big), assigned, ff, loc, alive, opt)
         if got is None:
-            return None                               # the faces are no torus of this tube
+            return None  # the faces are no torus of this tube
         new, tol = got
         done = np.array_equal(new, assigned)
         assigned = new
@@ -171,12 +172,12 @@ def _gates(v, ff, loc, assigned, c, a, big, small, tol, opt):
     radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
     tube = _span(np.arctan2(loc.normals[ok] @ a, np.einsum("ij,ij->i", loc.normals[ok], radial)))
     if np.degrees(tube) < opt.min_tube:
-        return None                                   # the normals do not turn about the tube: a ring
+        return None  # the normals do not turn about the tube: a ring
     # the area of the patch the spans claim, at most (the tube span centred on the outer equator)
     claimed = np.radians(arc) * small * (big * tube + 2 * small * np.sin(min(tube, 2 * np.pi) / 2))
     if loc.areas[assigned].sum() < opt.min_coverage * claimed:
-        return None                                   # patches far apart are no torus between them
-    pts = np.concatenate([v[used], loc.centroids[assigned]])     # centroids: faceted bands fit many surfaces
+        return None  # patches far apart are no torus between them
+    pts = np.concatenate([v[used], loc.centroids[assigned]])  # centroids: faceted bands fit many surfaces
     rms = float(np.sqrt(np.mean(torus_residuals(v[used], c, a, big, small) ** 2)))
     both = float(np.sqrt(np.mean(torus_residuals(pts, c, a, big, small) ** 2)))
     try:
@@ -184,7 +185,7 @@ def _gates(v, ff, loc, assigned, c, a, big, small, tol, opt):
     except ValueError:
         sphere_rms = np.inf
     if sphere_rms <= 1.25 * both:
-        return None                                   # a sphere: the sphere step's
+        return None  # a sphere: the sphere step's
     return rms, arc
 
 
@@ -195,7 +196,7 @@ def _circle_seeds(loc, alive, cand, q, a, opt):
     p2 = np.stack([loc.centroids[cand] @ u, loc.centroids[cand] @ w_], 1)
     d2 = np.stack([loc.normals[cand] @ u, loc.normals[cand] @ w_], 1)
     lens = np.linalg.norm(d2, axis=1)
-    keep = lens > 0.2                                 # near the top and bottom the lines lose their way
+    keep = lens > 0.2  # near the top and bottom the lines lose their way
     p2, d2, wts = p2[keep], d2[keep] / lens[keep, None], loc.areas[cand][keep] * lens[keep]
     if len(p2) < opt.min_faces:
         return
@@ -222,8 +223,9 @@ def _circle_seeds(loc, alive, cand, q, a, opt):
             continue
         from scipy import ndimage
 
-        hist = np.bincount(ij[:, 0] * shape2[1] + ij[:, 1], weights=loc.areas[cand],
-                           minlength=shape2[0] * shape2[1]).reshape(shape2)
+        hist = np.bincount(
+            ij[:, 0] * shape2[1] + ij[:, 1], weights=loc.areas[cand], minlength=shape2[0] * shape2[1]
+        ).reshape(shape2)
         hist = ndimage.gaussian_filter(hist, 1.0, mode="constant")
         i, k = np.unravel_index(int(np.argmax(hist)), shape2)
         big, zc = (i + 0.5) * cell, (k + 0.5) * cell + zlo
@@ -233,8 +235,14 @@ def _circle_seeds(loc, alive, cand, q, a, opt):
             yield x0 + zc * a, big, seed
 
 
-def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Bool | None = None,
-              options: TorusOptions | None = None) -> list[TorusFit]:
+def find_tori(
+    vertices: Points,
+    faces: Faces,
+    frames: FaceFrames,
+    *,
+    active: Bool | None = None,
+    options: TorusOptions | None = None,
+) -> list[TorusFit]:
     """Tori of the mesh by the tube-radius, axis and circle Hough transforms (module notes).
 
     Parameters
@@ -258,11 +266,12 @@ def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Boo
         live = np.flatnonzero(alive & loc.valid)
         if len(live) < opt.min_faces:
             break
-        kap, dirs = principal_curvatures(loc.centroids[live], loc.normals[live], neighbours=opt.neighbours,
-                                         max_angle=opt.max_angle)
+        kap, dirs = principal_curvatures(
+            loc.centroids[live], loc.normals[live], neighbours=opt.neighbours, max_angle=opt.max_angle
+        )
         big_k = np.abs(kap).max(axis=1)
         aniso = np.abs(kap[:, 1] - kap[:, 0]) >= opt.min_anisotropy * np.maximum(big_k, 1e-300)
-        curved = np.abs(kap) > 1.0                    # radius below the diagonal
+        curved = np.abs(kap) > 1.0  # radius below the diagonal
         use = aniso[:, None] & curved
         if use.sum() < opt.min_faces:
             break
@@ -273,8 +282,10 @@ def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Boo
         from scipy import ndimage
 
         hist = ndimage.gaussian_filter1d(np.bincount(bins, weights=w), 1.0, mode="constant")
-        peaks = np.flatnonzero((hist >= ndimage.maximum_filter1d(hist, 5, mode="constant")) & (hist > 0.05 * hist.max()))
-        peaks = peaks[np.argsort(-hist[peaks], kind="stable")][:opt.num_radii]
+        peaks = np.flatnonzero(
+            (hist >= ndimage.maximum_filter1d(hist, 5, mode="constant")) & (hist > 0.05 * hist.max())
+        )
+        peaks = peaks[np.argsort(-hist[peaks], kind="stable")][: opt.num_radii]
         found = 0
         for pk in peaks:
             r0 = float(np.exp(lo + (pk + 0.5) * opt.radius_bin))
@@ -299,7 +310,7 @@ def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Boo
                 for c0, big0, seed in _circle_seeds(loc, alive, cand, q, a0, opt):
                     used = np.unique(ff[seed].reshape(-1))
                     if np.median(np.abs(torus_residuals(v[used], c0, a0, big0, r0))) > 2 * opt.max_tolerance * r0:
-                        continue                      # the seed's vertices are not on its torus
+                        continue  # the seed's vertices are not on its torus
                     try:
                         got = _refine(v, ff, loc, alive, seed, c0, a0, big0, r0, opt)
                     except (ValueError, np.linalg.LinAlgError):
@@ -311,11 +322,25 @@ def find_tori(vertices: Points, faces: Faces, frames: FaceFrames, *, active: Boo
                     if gates is None:
                         continue
                     alive[assigned] = False
-                    info = {"tolerance": float(tol * scale), "rms": float(gates[0] * scale), "arc": float(gates[1]),
-                            "seed_minor_radius": float(r0 * scale), "seed_major_radius": float(big0 * scale)}
+                    info = {
+                        "tolerance": float(tol * scale),
+                        "rms": float(gates[0] * scale),
+                        "arc": float(gates[1]),
+                        "seed_minor_radius": float(r0 * scale),
+                        "seed_major_radius": float(big0 * scale),
+                    }
                     tor = Torus(c * scale + origin, a, big * scale, small * scale, assigned, info=info)
-                    fits.append(TorusFit(tor, a0, c0 * scale + origin, (big0 * scale, r0 * scale), tol * scale,
-                                         gates[0] * scale, gates[1]))
+                    fits.append(
+                        TorusFit(
+                            tor,
+                            a0,
+                            c0 * scale + origin,
+                            (big0 * scale, r0 * scale),
+                            tol * scale,
+                            gates[0] * scale,
+                            gates[1],
+                        )
+                    )
                     found += 1
                     break
                 if len(fits) > before:

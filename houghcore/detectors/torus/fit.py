@@ -1,6 +1,7 @@
 """The torus surface against the mesh: signed distances, the cosines of the face normals with
 the torus's, and the robust geometric refit through points.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,8 +22,9 @@ def torus_residuals(points: Points, center: Float, axis: Float, major: float, mi
     return np.hypot(rho - major, t) - minor
 
 
-def fit_torus_points(points: Points, *, init: tuple, weights: Float | None = None, f_scale: float | None = None,
-                     max_points: int = 20_000) -> tuple[Float, Float, float, float, float]:
+def fit_torus_points(
+    points: Points, *, init: tuple, weights: Float | None = None, f_scale: float | None = None, max_points: int = 20_000
+) -> tuple[Float, Float, float, float, float]:
     """Geometric least-squares torus through points: ``(center, axis, R, r, rms)``.
 
     Robust (soft-L1 of scale ``f_scale``, default 1 % of the points' spread) least squares of
