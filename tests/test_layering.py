@@ -67,3 +67,25 @@ def test_report_imports_matplotlib_only_inside_functions(module):
         n.module for n in top if isinstance(n, ast.ImportFrom) and n.module
     ]
     assert not [n for n in names if n.split(".")[0] in {"matplotlib", "mpl_toolkits"}]
+
+
+def test_every_numba_kernel_is_cached_on_disk():
+    """Each test process (and each CLI subprocess) loads the kernels the first compiled: a kernel
+    without ``cache=True`` would compile again in every one of them."""
+    uncached, kernels = [], 0
+    for path in _modules():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.FunctionDef):
+                continue
+            for dec in node.decorator_list:
+                call = dec if isinstance(dec, ast.Call) else None
+                name = call.func if call else dec
+                name = getattr(name, "id", getattr(name, "attr", ""))
+                if name in ("njit", "jit", "vectorize", "guvectorize"):
+                    kernels += 1
+                    cached = call is not None and any(
+                        k.arg == "cache" and getattr(k.value, "value", False) is True for k in call.keywords
+                    )
+                    if not cached:
+                        uncached.append(f"{path.relative_to(ROOT)}:{node.name}")
+    assert kernels > 40 and uncached == []
