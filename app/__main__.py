@@ -11,6 +11,7 @@ restore one left by a viewer that was killed (:mod:`app.model.recovery`; ``--res
 ``--no-restore`` decide without asking). Figure mode never asks and never deletes an
 autosave; with ``--restore`` it renders the newest one.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,6 +50,7 @@ def _int_in(lo: int, hi: int | None = None):
         if v < lo or (hi is not None and v > hi):
             raise argparse.ArgumentTypeError(f"expected {lo}..{hi if hi is not None else ''}, got {v}")
         return v
+
     return parse
 
 
@@ -98,7 +100,7 @@ def _fraction(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from houghcore.detectors.engine import OBJECTIVES, all_kinds
+    from houghcore.detectors.protocol import OBJECTIVES, all_kinds
 
     p = _Parser(prog=PROG, description="Viewer/editor of the sphere Hough transform of face-normal lines.")
     p.add_argument("mesh", nargs="?", metavar="MESH", help="mesh to open (default: the built-in demo)")
@@ -106,38 +108,64 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--cell-size", type=_positive_float, metavar="S", help="cube edge s in mesh units")
     g.add_argument("--resolution", type=_int_in(1), metavar="N", help="cubes along the longest bounding-box edge")
     p.add_argument("--kind", choices=all_kinds(), help="primitive kind of the candidate list (default sphere)")
-    p.add_argument("--max-error", type=_positive_float, metavar="E",
-                   help="error budget, a fraction of the bounding-box diagonal (default 0.005), as houghcore's")
+    p.add_argument(
+        "--max-error",
+        type=_positive_float,
+        metavar="E",
+        help="error budget, a fraction of the bounding-box diagonal (default 0.005), as houghcore's",
+    )
     p.add_argument("--objective", choices=OBJECTIVES, help="bytes (default) or coverage, as houghcore's")
-    p.add_argument("--peak", type=_int_in(1), metavar="K",
-                   help="show candidate K of the engine's ranking (1 = saves the most bytes)")
+    p.add_argument(
+        "--peak",
+        type=_int_in(1),
+        metavar="K",
+        help="show candidate K of the engine's ranking (1 = saves the most bytes)",
+    )
     p.add_argument("--accept", action="store_true", help="accept the current candidate")
-    p.add_argument("--workspace", metavar="FILE", help="open a saved workspace (mesh, parameters, substitutions, camera)")
+    p.add_argument(
+        "--workspace", metavar="FILE", help="open a saved workspace (mesh, parameters, substitutions, camera)"
+    )
     p.add_argument("--camera", choices=("isometric", "+x", "-x", "+y", "-y", "+z", "-z"), help="camera preset")
     p.add_argument("--up", choices=("z", "y"), help="the mesh axis shown upwards (default z; y for Y-up meshes)")
     p.add_argument("--screenshot", metavar="FILE", help="write the 3-D view (.png, .svg, .pdf) and exit")
     p.add_argument("--scale", type=_int_in(1, 4), default=1, metavar="N", help="screenshot scale 1..4")
     p.add_argument("--transparent", action="store_true", help="transparent screenshot background")
-    p.add_argument("--no-scalar-bar", "--no-colorbar", dest="no_scalar_bar", action="store_true",
-                   help="leave the colour bars out of the screenshot")
-    p.add_argument("--layers", type=_layers, metavar="L1,L2,...",
-                   help="the layers shown (all others hidden), e.g. mesh,normals")
-    p.add_argument("--opacity", type=_opacity, action="append", default=[], metavar="LAYER=VALUE",
-                   help="opacity 0..1 of a layer (repeatable)")
-    p.add_argument("--threshold", type=_fraction, metavar="F",
-                   help="heat volume: show cubes with at least F x the largest vote")
-    p.add_argument("--volume-mode", choices=("cubes", "glyphs", "mip", "slices"),
-                   help="how the heat volume is drawn")
+    p.add_argument(
+        "--no-scalar-bar",
+        "--no-colorbar",
+        dest="no_scalar_bar",
+        action="store_true",
+        help="leave the colour bars out of the screenshot",
+    )
+    p.add_argument(
+        "--layers", type=_layers, metavar="L1,L2,...", help="the layers shown (all others hidden), e.g. mesh,normals"
+    )
+    p.add_argument(
+        "--opacity",
+        type=_opacity,
+        action="append",
+        default=[],
+        metavar="LAYER=VALUE",
+        help="opacity 0..1 of a layer (repeatable)",
+    )
+    p.add_argument(
+        "--threshold", type=_fraction, metavar="F", help="heat volume: show cubes with at least F x the largest vote"
+    )
+    p.add_argument("--volume-mode", choices=("cubes", "glyphs", "mip", "slices"), help="how the heat volume is drawn")
     p.add_argument("--legend", action="store_true", help="add a legend of the visible layers to the screenshot")
     p.add_argument("--size", type=_size, metavar="WxH", help="size of the 3-D view in pixels")
     p.add_argument("--grab-window", metavar="FILE", help="write the whole window, panels included (.png), and exit")
     p.add_argument("--save-workspace", metavar="FILE", help="write the workspace (.json) and exit")
     p.add_argument("--export", metavar="OUT.obj", help="write the simplified model (+ .primitives.json) and exit")
     r = p.add_mutually_exclusive_group()
-    r.add_argument("--restore", dest="restore", action="store_true", default=None,
-                   help="restore the autosave of a viewer that did not exit cleanly, without asking")
-    r.add_argument("--no-restore", dest="restore", action="store_false",
-                   help="discard such autosaves without asking")
+    r.add_argument(
+        "--restore",
+        dest="restore",
+        action="store_true",
+        default=None,
+        help="restore the autosave of a viewer that did not exit cleanly, without asking",
+    )
+    r.add_argument("--no-restore", dest="restore", action="store_false", help="discard such autosaves without asking")
     return p
 
 
@@ -148,17 +176,20 @@ def _headless(args) -> bool:
 def _check(args) -> None:
     if (args.scale != 1 or args.transparent or args.no_scalar_bar or args.legend) and not args.screenshot:
         raise UsageError(f"{PROG}: --scale, --transparent, --no-colorbar and --legend need --screenshot")
-    figure = (args.layers is not None or args.opacity or args.threshold is not None or args.volume_mode)
+    figure = args.layers is not None or args.opacity or args.threshold is not None or args.volume_mode
     if figure and not _headless(args):
-        raise UsageError(f"{PROG}: --layers, --opacity, --threshold and --volume-mode apply in figure mode "
-                         "(with --screenshot, --grab-window or --save-workspace)")
+        raise UsageError(
+            f"{PROG}: --layers, --opacity, --threshold and --volume-mode apply in figure mode "
+            "(with --screenshot, --grab-window or --save-workspace)"
+        )
     if args.accept and not _headless(args):
         raise UsageError(f"{PROG}: --accept needs an output option (--screenshot, --grab-window, ...)")
     if args.grab_window and not args.grab_window.lower().endswith(".png"):
         raise UsageError(f"{PROG}: --grab-window writes PNG; expected a .png file, got {args.grab_window}")
     if args.restore and _headless(args) and (args.workspace or args.mesh):
-        raise UsageError(f"{PROG}: in figure mode --restore renders the autosaved session; "
-                         "it excludes --workspace and MESH")
+        raise UsageError(
+            f"{PROG}: in figure mode --restore renders the autosaved session; it excludes --workspace and MESH"
+        )
 
 
 def _prepare(args):
@@ -190,7 +221,7 @@ def _prepare(args):
     cell = None
     if args.cell_size or args.resolution:
         grid = make_grid(loaded.mesh.bounds, Parameters(cell_size=args.cell_size, resolution=args.resolution))
-        grid.check_memory(4)                     # GridTooLargeError -> exit 2
+        grid.check_memory(4)  # GridTooLargeError -> exit 2
         cell = grid.cell_size
     return loaded, ws, cell
 
@@ -208,7 +239,7 @@ def _engine_options(args, controller) -> None:
 def _run_headless(args, window, cell_size) -> list[str]:
     """Apply the options to the (synchronous) window and write the outputs."""
     st, ctl = window.state, window.controller
-    if "sha256 mismatch" in st.error:            # reported, not fatal
+    if "sha256 mismatch" in st.error:  # reported, not fatal
         print(f"{PROG}: warning: {st.error}", file=sys.stderr)
         st.error = ""
     ws_kind = getattr(args, "_ws", None) and args._ws.kind
@@ -235,8 +266,13 @@ def _run_headless(args, window, cell_size) -> list[str]:
     legend = args.legend or bool(fig.get("legend", False))
     colorbar = not args.no_scalar_bar and bool(fig.get("colorbar", True))
     transparent = args.transparent or bool(fig.get("transparent", False))
-    ctl.figure = {"size": list(window.scene.widget.size().toTuple()), "scale": scale, "legend": legend,
-                  "colorbar": colorbar, "transparent": transparent}
+    ctl.figure = {
+        "size": list(window.scene.widget.size().toTuple()),
+        "scale": scale,
+        "legend": legend,
+        "colorbar": colorbar,
+        "transparent": transparent,
+    }
     written = []
     if args.export:
         written += ctl.export(args.export)
@@ -248,8 +284,7 @@ def _run_headless(args, window, cell_size) -> list[str]:
     ctl.scene.render()
     QApplication.processEvents()
     if args.screenshot:
-        ctl.screenshot(args.screenshot, scale=scale, transparent=transparent,
-                       scalar_bar=colorbar, legend=legend)
+        ctl.screenshot(args.screenshot, scale=scale, transparent=transparent, scalar_bar=colorbar, legend=legend)
         written.append(args.screenshot)
     if args.grab_window:
         ctl.grab_window(window, args.grab_window)
@@ -287,8 +322,8 @@ def main(argv=None) -> int:
     from houghcore.io.errors import MeshError
     from houghcore.vote.grid import GridTooLargeError
 
-    QCoreApplication.setOrganizationName(PROG)   # before any QApplication: the autosave folder
-    QCoreApplication.setApplicationName(PROG)    # (QStandardPaths.AppDataLocation) depends on them
+    QCoreApplication.setOrganizationName(PROG)  # before any QApplication: the autosave folder
+    QCoreApplication.setApplicationName(PROG)  # (QStandardPaths.AppDataLocation) depends on them
     headless = _headless(args)
     try:
         if headless:
@@ -306,7 +341,7 @@ def main(argv=None) -> int:
         from app.views import gc_guard
         from app.views.main_window import create_window
 
-        gc_guard.install(app)                       # cyclic garbage is freed on this thread only
+        gc_guard.install(app)  # cyclic garbage is freed on this thread only
 
         window = create_window(synchronous=headless, autosave=not headless, confirm_unsaved=not headless)
         _engine_options(args, window.controller)
@@ -328,7 +363,7 @@ def main(argv=None) -> int:
 
         try:
             restoring = recover(window, policy=policy_from(args.restore))
-        except OSError as exc:                   # an unreadable autosave folder: start anyway
+        except OSError as exc:  # an unreadable autosave folder: start anyway
             window.state.error = f"autosave: {' '.join(str(exc).split())}"
             restoring = False
         if not restoring:
@@ -384,9 +419,8 @@ def _open_interactive(args, window) -> None:
         window.open_path(args.workspace)
         return
     path = os.fspath(args.mesh or demo_path())
-    if args.cell_size or args.peak:              # applied once the mesh is loaded
-        window.controller.open(path, restore=Workspace(path, cell_size=args.cell_size,
-                                                       peak_index=(args.peak or 1) - 1))
+    if args.cell_size or args.peak:  # applied once the mesh is loaded
+        window.controller.open(path, restore=Workspace(path, cell_size=args.cell_size, peak_index=(args.peak or 1) - 1))
     else:
         window.open_path(path)
     if args.resolution or args.camera:

@@ -4,6 +4,7 @@ The file is generated from :func:`houghcore.synthetic.demo_figure` with
 :func:`houghcore.io.export.write_obj` when it is missing (``python resources/make_demo.py``
 regenerates it), so the demo opens like any mesh file: by path, with a sha256.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -21,8 +22,13 @@ def make_demo(path=DEMO) -> Path:
     scene = demo_figure()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_obj(path, scene.vertices, scene.faces, number_format=NUMBER_FORMAT,
-              header_lines=["hough-simplify demo: houghcore.synthetic.demo_figure()"])
+    write_obj(
+        path,
+        scene.vertices,
+        scene.faces,
+        number_format=NUMBER_FORMAT,
+        header_lines=["hough-simplify demo: houghcore.synthetic.demo_figure()"],
+    )
     return path
 
 

@@ -2,6 +2,7 @@
 
 Usage: python resources/make_demo.py [OUT.obj]
 """
+
 import sys
 from pathlib import Path
 

@@ -5,6 +5,7 @@ Nothing here re-implements a step of the method: the candidates are the states o
 ``houghcore.pipeline`` / ``houghcore.io.export`` functions the CLI uses. No Qt here, so
 these run in a worker thread (or inline in tests) and can be tested on their own.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -20,8 +21,8 @@ MAX_LINES = 20_000
 class Loaded:
     """A mesh ready for analysis: the mesh, its face frames and the file's sha256."""
 
-    mesh: object                  # houghcore.io.load.Mesh
-    frames: object                # houghcore.vote.normals.FaceFrames
+    mesh: object  # houghcore.io.load.Mesh
+    frames: object  # houghcore.vote.normals.FaceFrames
     sha256: str = ""
 
 
@@ -59,8 +60,9 @@ def lod_mesh(vertices, faces, target: int):
     try:
         import fast_simplification
 
-        pv_, pf = fast_simplification.simplify(v.astype(np.float32), f.astype(np.int32),
-                                               target_reduction=1.0 - target / len(f))
+        pv_, pf = fast_simplification.simplify(
+            v.astype(np.float32), f.astype(np.int32), target_reduction=1.0 - target / len(f)
+        )
         if len(pf):
             return np.asarray(pv_, np.float64), np.asarray(pf, np.int64)
     except ImportError:
@@ -125,8 +127,9 @@ def votes_then_states(mesh, frames, params, base, subs):
     from houghcore.detectors.registry import sphere_grids
     from houghcore.vote.votes import cast_votes
 
-    grids = sphere_grids(mesh, params) if base is None and "sphere" in params.kinds \
-        and params.cell_size is not None else []
+    grids = (
+        sphere_grids(mesh, params) if base is None and "sphere" in params.kinds and params.cell_size is not None else []
+    )
     if len(grids) == 1:
         votes = cast_votes(frames, grids[0], area_weighted=params.area_weighted)
         if not votes.is_sparse:

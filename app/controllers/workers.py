@@ -11,12 +11,13 @@ jobs at once; a stale job still queued returns at once without computing. With
 ``synchronous=True`` (tests, headless figure mode) a job runs to completion inside
 :meth:`Runner.submit` and its callbacks are called before ``submit`` returns.
 """
+
 from __future__ import annotations
 
 import inspect
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from qtpy.QtCore import QObject, QThreadPool, QTimer, Signal, Slot
 
@@ -51,7 +52,7 @@ class Job:
     on_yield: Callable | None = None
     on_done: Callable | None = None
     on_error: Callable | None = None
-    on_finished: Callable | None = None     # after it left the running set (stale or not)
+    on_finished: Callable | None = None  # after it left the running set (stale or not)
     started: float = field(default_factory=time.perf_counter)
     worker: object = None
 
@@ -72,7 +73,7 @@ class _Failure:
 class _Relay(QObject):
     """Lives in the GUI thread; worker signals connect to its slots (queued delivery)."""
 
-    def __init__(self, runner: "Runner", job: Job) -> None:
+    def __init__(self, runner: Runner, job: Job) -> None:
         super().__init__()
         self.runner, self.job = runner, job
 
@@ -111,17 +112,27 @@ class Runner(QObject):
         super().__init__(parent)
         self.synchronous = bool(synchronous)
         self._generation: dict[str, int] = {}
-        self._running: dict[int, Job] = {}        # id(job) -> job, current or stale
+        self._running: dict[int, Job] = {}  # id(job) -> job, current or stale
         self._relays: dict[int, _Relay] = {}
         self._pool = QThreadPool(self)
         self._pool.setMaxThreadCount(1)
         self._last_activity = ""
         self._abandoned = False
-        self._finished: list = []                 # (worker, relay) of finished jobs, see _bury
+        self._finished: list = []  # (worker, relay) of finished jobs, see _bury
 
     # -- public ---------------------------------------------------------------------------
-    def submit(self, kind: str, fn, *args, label: str = "", on_yield=None, on_done=None,
-               on_error=None, on_finished=None, **kwargs) -> Job:
+    def submit(
+        self,
+        kind: str,
+        fn,
+        *args,
+        label: str = "",
+        on_yield=None,
+        on_done=None,
+        on_error=None,
+        on_finished=None,
+        **kwargs,
+    ) -> Job:
         """Start ``fn(*args, **kwargs)``; earlier jobs of ``kind`` become stale.
 
         ``on_finished()`` is called once the job has left the running set, after its result
@@ -140,7 +151,7 @@ class Runner(QObject):
         from superqt.utils import create_worker
 
         def guarded(*a, **k):
-            if not self.is_current(job):        # queued behind a newer job: skip the work
+            if not self.is_current(job):  # queued behind a newer job: skip the work
                 return None
             try:
                 return (yield from genfn(*a, **k))
@@ -148,7 +159,7 @@ class Runner(QObject):
                 return _Failure(exc)
 
         worker = create_worker(guarded, *args, _start_thread=False, **kwargs)
-        worker.setAutoDelete(False)             # released in the GUI thread: see _bury
+        worker.setAutoDelete(False)  # released in the GUI thread: see _bury
         relay = _Relay(self, job)
         worker.yielded.connect(relay.yielded)
         worker.returned.connect(relay.returned)
@@ -297,7 +308,7 @@ class Runner(QObject):
         in two threads). Nor in the slot itself: the relay would die under its own call."""
         if not self._finished:
             return
-        if self._pool.activeThreadCount() > 0:   # a worker may still be returning from run()
+        if self._pool.activeThreadCount() > 0:  # a worker may still be returning from run()
             QTimer.singleShot(50, self._bury)
             return
         self._finished.clear()

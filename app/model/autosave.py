@@ -9,6 +9,7 @@ private writer thread, at most once per ``delay_ms`` while changes keep coming. 
 exit (:meth:`Autosaver.close`) removes it; a killed viewer leaves it for
 :mod:`app.model.recovery` to offer at the next start.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -31,8 +32,18 @@ DELAY_MS = 1000
 PATTERN = "session-*.json"
 KEY = "autosave"
 #: State fields whose change is worth an autosave (everything a workspace holds, but the camera).
-WATCHED = ("mesh", "cell_size", "peak_index", "accepted", "rejected", "layers", "normals_length",
-           "volume_threshold", "show_scalar_bar", "up_axis")
+WATCHED = (
+    "mesh",
+    "cell_size",
+    "peak_index",
+    "accepted",
+    "rejected",
+    "layers",
+    "normals_length",
+    "volume_threshold",
+    "show_scalar_bar",
+    "up_axis",
+)
 
 
 def autosave_dir() -> Path:
@@ -120,14 +131,14 @@ class Autosaver(QObject):
     Parameters
     ----------
     controller : app.controllers.controller.Controller
-        Its ``state`` is watched and its :meth:`~app.controllers.files.FileCommands.workspace` written.
+        Its ``state`` is watched and its :meth:`~app.controllers.controller.Controller.workspace` written.
     directory : path-like, optional
         Where to write (default :func:`autosave_dir`); created (mode 0700) on first write.
     delay_ms : int
         Throttle: the first change starts the timer, later changes ride along.
     """
 
-    failed = Signal(str)                  # from the writer thread, delivered in the GUI thread
+    failed = Signal(str)  # from the writer thread, delivered in the GUI thread
 
     def __init__(self, controller, directory=None, *, delay_ms: int = DELAY_MS, parent=None) -> None:
         super().__init__(parent)

@@ -5,6 +5,7 @@ of frozen :class:`app.model.state.Substitution` records, so a snapshot is cheap 
 mutated behind the history's back. Parameter changes (the cube size) are not edits: they
 re-run the analysis on the same substitutions.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -35,7 +36,7 @@ class History:
         if before == after:
             return
         self._done.append(Edit(label, before, after))
-        del self._done[:-self.limit]
+        del self._done[: -self.limit]
         self._undone.clear()
 
     def undo(self) -> Edit | None:

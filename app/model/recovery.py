@@ -9,6 +9,7 @@ restored or discarded as the policy says (``--restore`` / ``--no-restore``, or
 deleted once the new session's own autosave has replaced it, so a crash while restoring
 loses nothing either.
 """
+
 from __future__ import annotations
 
 import os
@@ -18,12 +19,20 @@ from app.model import autosave
 
 #: ``yes``/``no`` restore or discard without asking; anything else asks.
 ENV_POLICY = "HOUGH_SIMPLIFY_RESTORE"
-_WORDS = {"1": "yes", "yes": "yes", "true": "yes", "restore": "yes",
-          "0": "no", "no": "no", "false": "no", "discard": "no"}
+_WORDS = {
+    "1": "yes",
+    "yes": "yes",
+    "true": "yes",
+    "restore": "yes",
+    "0": "no",
+    "no": "no",
+    "false": "no",
+    "discard": "no",
+}
 
 
 def policy_from(flag: bool | None = None) -> str:
-    """"yes", "no" or "ask": the command-line flag if given, else the environment."""
+    """ "yes", "no" or "ask": the command-line flag if given, else the environment."""
     if flag is not None:
         return "yes" if flag else "no"
     return _WORDS.get(os.environ.get(ENV_POLICY, "").strip().lower(), "ask")
@@ -33,8 +42,10 @@ def describe(found: autosave.Found) -> str:
     """One sentence about an autosave for the question and the status bar."""
     ws = found.workspace
     when = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(found.saved)) if found.saved else "an unknown time"
-    return (f"{os.path.basename(ws.mesh_path)}, saved {when}: {len(ws.accepted)} accepted and "
-            f"{len(ws.rejected)} rejected substitutions")
+    return (
+        f"{os.path.basename(ws.mesh_path)}, saved {when}: {len(ws.accepted)} accepted and "
+        f"{len(ws.rejected)} rejected substitutions"
+    )
 
 
 def restorable(directory=None) -> autosave.Found | None:
@@ -70,7 +81,7 @@ def recover(window, *, policy: str = "ask", directory=None, ask=None) -> bool:
             notes.append(f"discarded the autosave of {os.path.basename(f.workspace.mesh_path)}: {f.error}")
         else:
             usable.append(f)
-    if notes:                        # shown now, and again once the start-up mesh is loaded
+    if notes:  # shown now, and again once the start-up mesh is loaded
         text = "Autosave: " + "; ".join(notes)
         st.error = text
         _after_next_load(st, lambda: setattr(st, "error", "; ".join(filter(None, (st.error, text)))))
@@ -110,7 +121,7 @@ def _loaded(state, found, note: str, delete: bool) -> None:
     if os.path.abspath(state.mesh_path) != os.path.abspath(found.workspace.mesh_path):
         return
     state.status = f"{state.status}; {note}" if state.status else note[0].upper() + note[1:]
-    if delete:                       # no autosaver of our own to replace it
+    if delete:  # no autosaver of our own to replace it
         autosave.discard(found.path)
 
 
@@ -129,9 +140,12 @@ def _after_next_load(state, fn) -> None:
 def _ask(window, found: autosave.Found) -> str:
     from qtpy.QtWidgets import QMessageBox
 
-    box = QMessageBox(QMessageBox.Icon.Question, "Restore unsaved work?",
-                      "hough-simplify did not exit cleanly last time.\n\n"
-                      f"Restore the autosaved session of {describe(found)}?", parent=window)
+    box = QMessageBox(
+        QMessageBox.Icon.Question,
+        "Restore unsaved work?",
+        f"hough-simplify did not exit cleanly last time.\n\nRestore the autosaved session of {describe(found)}?",
+        parent=window,
+    )
     box.setObjectName("restore_dialog")
     box.setInformativeText(f"Discard deletes {found.path}.")
     restore = box.addButton("Restore", QMessageBox.ButtonRole.AcceptRole)

@@ -10,6 +10,7 @@ Within one process several sessions may exist (tests build several windows); the
 still open are registered here, so a session of this very pid that is not registered is a
 leftover of an earlier process with the same pid.
 """
+
 from __future__ import annotations
 
 import os
@@ -17,7 +18,7 @@ import socket
 import sys
 import uuid
 
-_LIVE: set[str] = set()           # session ids open in this process
+_LIVE: set[str] = set()  # session ids open in this process
 
 
 def process_token(pid: int) -> str | None:
@@ -30,7 +31,7 @@ def process_token(pid: int) -> str | None:
             stat = f.read().decode("ascii", "replace")
     except OSError:
         return None
-    fields = stat[stat.rfind(")") + 2:].split()   # the command name may hold spaces and ")"
+    fields = stat[stat.rfind(")") + 2 :].split()  # the command name may hold spaces and ")"
     return f"linux:{fields[19]}" if len(fields) > 19 else None
 
 
@@ -40,14 +41,14 @@ def _zombie(pid: int) -> bool:
             stat = f.read().decode("ascii", "replace")
     except OSError:
         return False
-    return stat[stat.rfind(")") + 2:][:1] in ("Z", "X")
+    return stat[stat.rfind(")") + 2 :][:1] in ("Z", "X")
 
 
 def _windows_alive(pid: int) -> bool:
     import ctypes
 
     kernel32 = ctypes.windll.kernel32
-    handle = kernel32.OpenProcess(0x1000, False, int(pid))   # PROCESS_QUERY_LIMITED_INFORMATION
+    handle = kernel32.OpenProcess(0x1000, False, int(pid))  # PROCESS_QUERY_LIMITED_INFORMATION
     if not handle:
         return False
     try:
@@ -65,10 +66,10 @@ def pid_alive(pid: int, token: str | None = None) -> bool:
     if sys.platform == "win32":
         return _windows_alive(pid)
     try:
-        os.kill(pid, 0)                 # signal 0: existence check only
+        os.kill(pid, 0)  # signal 0: existence check only
     except ProcessLookupError:
         return False
-    except PermissionError:             # exists, owned by another user
+    except PermissionError:  # exists, owned by another user
         pass
     if _zombie(pid):
         return False
@@ -80,8 +81,7 @@ def new_session() -> dict:
     """The lock of a new session of this process, registered as live until :func:`release`."""
     session = uuid.uuid4().hex
     _LIVE.add(session)
-    return {"pid": os.getpid(), "host": socket.gethostname(), "token": process_token(os.getpid()),
-            "session": session}
+    return {"pid": os.getpid(), "host": socket.gethostname(), "token": process_token(os.getpid()), "session": session}
 
 
 def release(lock: dict) -> None:
@@ -94,7 +94,7 @@ def is_live(lock: dict) -> bool:
     try:
         pid = int(lock["pid"])
     except (KeyError, TypeError, ValueError):
-        return False                    # no usable owner: nobody can be using it
+        return False  # no usable owner: nobody can be using it
     if lock.get("host") and lock["host"] != socket.gethostname():
         return True
     if pid == os.getpid():

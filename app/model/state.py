@@ -13,6 +13,7 @@ Records are frozen and hold plain Python values (tuples, floats), so equality is
 exact and no event fires for an unchanged value. The candidate ``SphereFit`` is compared by
 identity (it holds numpy arrays).
 """
+
 from __future__ import annotations
 
 import operator
@@ -20,8 +21,8 @@ from dataclasses import dataclass, field, replace
 
 from psygnal import evented
 
-from app.views.scene.colors import DEFAULT_STYLES, LayerStyle
-from houghcore.detectors.engine import all_kinds
+from app.model.styles import DEFAULT_STYLES, LayerStyle
+from houghcore.detectors.protocol import all_kinds
 
 #: The 3-D view's layers, in drawing order (the same names as ``app.views.scene.view.LAYERS``).
 LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate", "accepted", "error")
@@ -46,9 +47,8 @@ HIDDEN_BY_DEFAULT = ("normals", "lines", "error")
 
 
 def default_layers() -> dict[str, LayerStyle]:
-    """The palette of :mod:`app.views.scene.colors`, with the on-request layers hidden."""
-    return {name: replace(style, visible=name not in HIDDEN_BY_DEFAULT)
-            for name, style in DEFAULT_STYLES.items()}
+    """The default styles (:mod:`app.model.styles`), with the on-request layers hidden."""
+    return {name: replace(style, visible=name not in HIDDEN_BY_DEFAULT) for name, style in DEFAULT_STYLES.items()}
 
 
 @dataclass(frozen=True)
@@ -75,31 +75,47 @@ class Substitution:
     params: dict = field(default_factory=dict, hash=False)
 
     @classmethod
-    def from_candidate(cls, cand) -> "Substitution":
+    def from_candidate(cls, cand) -> Substitution:
         """From a :class:`houghcore.detectors.engine.Candidate` (its primitive and provenance)."""
         prim = cand.primitive
         if prim.kind != "sphere":
             return cls.from_primitive(prim)
         prov = cand.provenance
         cell = tuple(int(v) for v in prov.get("cell", (0, 0, 0)))
-        return cls(tuple(float(v) for v in prim.center), float(prim.radius), tuple(int(v) for v in prim.faces),
-                   cell, float(prov.get("cell_size", 0.0)), float(prov.get("votes", 0.0)), dict(prim.info))
+        return cls(
+            tuple(float(v) for v in prim.center),
+            float(prim.radius),
+            tuple(int(v) for v in prim.faces),
+            cell,
+            float(prov.get("cell_size", 0.0)),
+            float(prov.get("votes", 0.0)),
+            dict(prim.info),
+        )
 
     @classmethod
-    def from_primitive(cls, prim) -> "Substitution":
+    def from_primitive(cls, prim) -> Substitution:
         """From a :class:`houghcore.model.primitives.Cylinder` or ``Plane``."""
         import numpy as np
 
-        from app.controllers.kinds import center_of
+        from app.model.primitives import center_of
 
         if prim.kind in _PARAMS:
             params = {k: v for k, v in prim.as_dict(with_faces=False).items() if k in _PARAMS[prim.kind]}
-        else:                                   # any other kind: its exact OBJ line
+        else:  # any other kind: its exact OBJ line
             params = {"line": prim.obj_line("%.17g")}
         center = center_of(prim)
         radius = float(prim.radius) if prim.kind == "cylinder" else 0.0
-        return cls(tuple(float(v) for v in np.asarray(center)), radius, tuple(int(v) for v in prim.faces),
-                   (0, 0, 0), 0.0, float(len(prim.faces)), dict(prim.info), prim.kind, params)
+        return cls(
+            tuple(float(v) for v in np.asarray(center)),
+            radius,
+            tuple(int(v) for v in prim.faces),
+            (0, 0, 0),
+            0.0,
+            float(len(prim.faces)),
+            dict(prim.info),
+            prim.kind,
+            params,
+        )
 
     def sphere(self):
         """The :class:`houghcore.model.primitives.Sphere` (with its provenance) for export."""
@@ -118,7 +134,7 @@ class Substitution:
         if self.kind == "sphere":
             return self.sphere()
         faces, p = np.asarray(self.faces, np.int64), self.params
-        if "line" in p:                         # a kind kept as its OBJ line (cone, torus, ...)
+        if "line" in p:  # a kind kept as its OBJ line (cone, torus, ...)
             from dataclasses import replace
 
             from houghcore.model.text import parse_primitive_line
@@ -128,20 +144,40 @@ class Substitution:
                 raise ValueError(f"not a {self.kind} line: {str(p['line'])[:60]!r}")
             return replace(prim, faces=faces, info=dict(self.info))
         if self.kind == "cylinder":
-            return Cylinder(np.asarray(p["axis_point"], float), np.asarray(p["axis"], float), float(p["radius"]),
-                            float(p["h0"]), float(p["h1"]), faces, info=dict(self.info))
-        return Plane(np.asarray(p["normal"], float), float(p["offset"]),
-                     np.asarray(p.get("outline", []), float).reshape(-1, 3), faces, info=dict(self.info))
+            return Cylinder(
+                np.asarray(p["axis_point"], float),
+                np.asarray(p["axis"], float),
+                float(p["radius"]),
+                float(p["h0"]),
+                float(p["h1"]),
+                faces,
+                info=dict(self.info),
+            )
+        return Plane(
+            np.asarray(p["normal"], float),
+            float(p["offset"]),
+            np.asarray(p.get("outline", []), float).reshape(-1, 3),
+            faces,
+            info=dict(self.info),
+        )
 
     def as_dict(self) -> dict:
-        d = {"kind": self.kind, "center": list(self.center), "radius": self.radius, "faces": list(self.faces),
-             "cell": list(self.cell), "cell_size": self.cell_size, "votes": self.votes, "info": self.info}
+        d = {
+            "kind": self.kind,
+            "center": list(self.center),
+            "radius": self.radius,
+            "faces": list(self.faces),
+            "cell": list(self.cell),
+            "cell_size": self.cell_size,
+            "votes": self.votes,
+            "info": self.info,
+        }
         if self.kind != "sphere":
             d["params"] = self.params
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Substitution":
+    def from_dict(cls, d: dict) -> Substitution:
         """Inverse of :meth:`as_dict`; a record without "kind" (older workspaces) is a sphere."""
         kind = str(d.get("kind", "sphere"))
         if kind not in KINDS:
@@ -158,10 +194,19 @@ class Substitution:
             if missing:
                 raise ValueError(f"a {kind} substitution needs {', '.join(sorted(missing))}")
             params = {k: raw[k] for k in need if k in raw}
-        sub = cls(center, float(d["radius"]), tuple(int(v) for v in d["faces"]), cell,
-                  float(d["cell_size"]), float(d.get("votes", 0.0)), dict(d.get("info", {})), kind, params)
+        sub = cls(
+            center,
+            float(d["radius"]),
+            tuple(int(v) for v in d["faces"]),
+            cell,
+            float(d["cell_size"]),
+            float(d.get("votes", 0.0)),
+            dict(d.get("info", {})),
+            kind,
+            params,
+        )
         if kind != "sphere":
-            sub.primitive()                 # validates the parameters (raises ValueError)
+            sub.primitive()  # validates the parameters (raises ValueError)
         return sub
 
 
@@ -176,18 +221,18 @@ class PeakRow:
     "failed" (the analysis stopped on an error before fitting it); a cylinder or plane row has
     status and ``kind`` "cylinder" or "plane" and its parameters in ``summary``."""
 
-    rank: int                               # 1-based
+    rank: int  # 1-based
     cell: tuple[int, int, int]
     votes: float
     center: tuple[float, float, float]
     radius: float | None = None
     faces: int | None = None
     status: str = "pending"
-    kind: str = "sphere"                    # a cylinder or plane row is always fitted
-    summary: str = ""                       # a cylinder's or plane's parameters, for the list
-    error: float | None = None              # the candidate's own error / diagonal (engine)
-    bytes_saved: int | None = None          # exact bytes it saves on the written OBJ (engine)
-    cell_size: float | None = None          # a sphere's cube size (its scale)
+    kind: str = "sphere"  # a cylinder or plane row is always fitted
+    summary: str = ""  # a cylinder's or plane's parameters, for the list
+    error: float | None = None  # the candidate's own error / diagonal (engine)
+    bytes_saved: int | None = None  # exact bytes it saves on the written OBJ (engine)
+    cell_size: float | None = None  # a sphere's cube size (its scale)
 
 
 @dataclass(frozen=True)
@@ -204,29 +249,29 @@ class MeshInfo:
 class AppState:
     # -- inputs --------------------------------------------------------------------------
     mesh_path: str = ""
-    cell_size: float = 0.0                  # cube edge s, mesh units
-    peak_index: int = 0                     # 0-based index into ``peaks``
-    accepted: tuple = ()                    # Substitution, in acceptance order
+    cell_size: float = 0.0  # cube edge s, mesh units
+    peak_index: int = 0  # 0-based index into ``peaks``
+    accepted: tuple = ()  # Substitution, in acceptance order
     rejected: tuple = ()
     layers: dict = field(default_factory=default_layers)
-    normals_length: float = 0.03            # fraction of the bounding-box diagonal
-    volume_threshold: float = 0.25          # fraction of the largest vote
-    kind: str = "sphere"                    # primitive kind of the candidate list (KINDS)
+    normals_length: float = 0.03  # fraction of the bounding-box diagonal
+    volume_threshold: float = 0.25  # fraction of the largest vote
+    kind: str = "sphere"  # primitive kind of the candidate list (KINDS)
     show_scalar_bar: bool = True
-    volume_mode: str = "cubes"              # how the votes are drawn (VOLUME_MODES)
-    up_axis: str = "z"                      # the mesh axis shown upwards: "z" or "y" (UP_AXES)
-    dragging: bool = False                  # the cube-size slider is held down (a drag)
+    volume_mode: str = "cubes"  # how the votes are drawn (VOLUME_MODES)
+    up_axis: str = "z"  # the mesh axis shown upwards: "z" or "y" (UP_AXES)
+    dragging: bool = False  # the cube-size slider is held down (a drag)
     # -- results (written by the controller only) ----------------------------------------
     mesh: MeshInfo | None = None
-    cell_size_range: tuple = (0.001, 1.0)   # slider bounds for this mesh
+    cell_size_range: tuple = (0.001, 1.0)  # slider bounds for this mesh
     grid_shape: tuple = ()
-    peaks: tuple = ()                       # PeakRow
-    max_votes: float = 0.0                  # largest vote of the accumulator shown
-    candidate: object = None                # houghcore.detectors.engine.Candidate of the current row
-    curve: object = None                    # its RadiusCurve (a sphere's, from the detector's fit)
-    table: object = None                    # houghcore.assess.metrics.TableRow (live Table I)
-    error_report: object = None             # houghcore.assess.error.ErrorReport of the current result
-    busy: str = ""                          # what is computing ("" when idle)
+    peaks: tuple = ()  # PeakRow
+    max_votes: float = 0.0  # largest vote of the accumulator shown
+    candidate: object = None  # houghcore.detectors.engine.Candidate of the current row
+    curve: object = None  # its RadiusCurve (a sphere's, from the detector's fit)
+    table: object = None  # houghcore.assess.metrics.TableRow (live Table I)
+    error_report: object = None  # houghcore.assess.error.ErrorReport of the current result
+    busy: str = ""  # what is computing ("" when idle)
     status: str = ""
     error: str = ""
     can_undo: bool = False

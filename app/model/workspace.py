@@ -6,6 +6,7 @@ result and view as when it was saved: the cube size, accepted and rejected subst
 is named by its absolute path and by its path relative to the workspace file (so a folder
 can be moved); the sha256 tells whether it is still the same mesh.
 """
+
 from __future__ import annotations
 
 import json
@@ -14,7 +15,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from app.model.state import Substitution
-from app.views.scene.colors import LayerStyle
+from app.model.styles import LayerStyle
 
 FORMAT = "hough-simplify-workspace"
 VERSION = 1
@@ -38,10 +39,10 @@ class Workspace:
     volume_threshold: float | None = None
     show_scalar_bar: bool | None = None
     camera: dict | None = None
-    volume_mode: str | None = None          # figure settings: a figure is rebuilt from this file alone
+    volume_mode: str | None = None  # figure settings: a figure is rebuilt from this file alone
     kind: str | None = None
-    figure: dict = field(default_factory=dict)   # size [w, h], scale, legend, ... of figure mode
-    up_axis: str | None = None              # "z" or "y": the mesh axis shown upwards
+    figure: dict = field(default_factory=dict)  # size [w, h], scale, legend, ... of figure mode
+    up_axis: str | None = None  # "z" or "y": the mesh axis shown upwards
 
 
 def _jsonable(x):
@@ -60,7 +61,7 @@ def to_dict(ws: Workspace, *, base: str | os.PathLike | None = None) -> dict:
     if base is not None:
         try:
             mesh["relative"] = os.path.relpath(os.path.abspath(ws.mesh_path), os.path.abspath(base))
-        except ValueError:          # another drive (Windows)
+        except ValueError:  # another drive (Windows)
             pass
     return {
         "format": FORMAT,
@@ -71,8 +72,7 @@ def to_dict(ws: Workspace, *, base: str | os.PathLike | None = None) -> dict:
         "rejected": [s.as_dict() for s in ws.rejected],
         "view": {
             "peak_index": ws.peak_index,
-            "layers": {k: {"visible": v.visible, "color": v.color, "opacity": v.opacity}
-                       for k, v in ws.layers.items()},
+            "layers": {k: {"visible": v.visible, "color": v.color, "opacity": v.opacity} for k, v in ws.layers.items()},
             "normals_length": ws.normals_length,
             "volume_threshold": ws.volume_threshold,
             "show_scalar_bar": ws.show_scalar_bar,
@@ -101,8 +101,10 @@ def from_dict(d: dict, *, base: str | os.PathLike | None = None) -> Workspace:
         params = dict(d.get("parameters") or {})
         cell = params.pop("cell_size", None)
         view = d.get("view") or {}
-        layers = {str(k): LayerStyle(bool(v.get("visible", True)), v.get("color"), float(v.get("opacity", 1.0)))
-                  for k, v in (view.get("layers") or {}).items()}
+        layers = {
+            str(k): LayerStyle(bool(v.get("visible", True)), v.get("color"), float(v.get("opacity", 1.0)))
+            for k, v in (view.get("layers") or {}).items()
+        }
         return Workspace(
             mesh_path=path,
             sha256=str(mesh.get("sha256", "")),
@@ -172,8 +174,9 @@ def check_faces(ws: Workspace, n_faces: int) -> None:
     for kind, subs in (("accepted", ws.accepted), ("rejected", ws.rejected)):
         for k, s in enumerate(subs):
             if s.faces and (min(s.faces) < 0 or max(s.faces) >= n_faces):
-                raise WorkspaceError(f"{kind} substitution {k + 1} refers to face {max(s.faces)}, "
-                                     f"but the mesh has {n_faces} faces")
+                raise WorkspaceError(
+                    f"{kind} substitution {k + 1} refers to face {max(s.faces)}, but the mesh has {n_faces} faces"
+                )
 
 
 def parameters(ws: Workspace, base):

@@ -4,6 +4,7 @@ Every action either assigns the state (next/previous peak, colour bar) or calls 
 controller command (open, accept, reject, undo, export, ...). File errors are shown in the
 status bar, never raised into Qt.
 """
+
 from __future__ import annotations
 
 import os
@@ -14,12 +15,20 @@ from qtpy.QtWidgets import QFileDialog
 
 from app.views.dialogs import MESH_FILTER, PLOT_FILTER, WORKSPACE_FILTER, ExportDialog, ScreenshotDialog
 
-CAMERA_PRESETS = (("Isometric", "isometric"), ("From +X", "+x"), ("From −X", "-x"), ("From +Y", "+y"),
-                  ("From −Y", "-y"), ("From +Z (top)", "+z"), ("From −Z (bottom)", "-z"))
+CAMERA_PRESETS = (
+    ("Isometric", "isometric"),
+    ("From +X", "+x"),
+    ("From −X", "-x"),
+    ("From +Y", "+y"),
+    ("From −Y", "-y"),
+    ("From +Z (top)", "+z"),
+    ("From −Z (bottom)", "-z"),
+)
 
 
 def _guard(window, fn):
     """Run a file command; show its error in the status bar (the session stays as it was)."""
+
     def run(*_):
         try:
             fn()
@@ -27,6 +36,7 @@ def _guard(window, fn):
             window.state.error = " ".join(str(exc).split()) or type(exc).__name__
         except Exception as exc:  # noqa: BLE001 - e.g. a VTK or PIL failure while writing
             window.state.error = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+
     return run
 
 
@@ -77,8 +87,13 @@ def install_actions(window) -> dict[str, QAction]:
     recent = m.addMenu("Open &recent")
     recent.aboutToShow.connect(lambda: _fill_recent(window, recent))
     m.addSeparator()
-    add(m, "save_workspace", "&Save workspace…", _guard(window, lambda: _save_workspace(window)),
-        QKeySequence.StandardKey.Save)
+    add(
+        m,
+        "save_workspace",
+        "&Save workspace…",
+        _guard(window, lambda: _save_workspace(window)),
+        QKeySequence.StandardKey.Save,
+    )
     add(m, "export", "&Export simplified model…", _guard(window, lambda: _export(window)), "Ctrl+E")
     add(m, "screenshot", "Screens&hot of the 3-D view…", _guard(window, lambda: _screenshot(window)), "Ctrl+Shift+S")
     add(m, "save_plot", "Save criterion &plot…", _guard(window, lambda: _save_plot(window)))
@@ -91,7 +106,7 @@ def install_actions(window) -> dict[str, QAction]:
     add(m, "undo", "&Undo", ctl.undo, "Ctrl+Z")
     add(m, "redo", "&Redo", ctl.redo, ["Ctrl+Shift+Z", "Ctrl+Y"])
     m.addSeparator()
-    add(m, "accept", "&Accept candidate sphere", ctl.accept, "A")       # texts follow state.kind
+    add(m, "accept", "&Accept candidate sphere", ctl.accept, "A")  # texts follow state.kind
     add(m, "reject", "Re&ject candidate sphere", ctl.reject, "R")
     add(m, "next_peak", "&Next peak", lambda: _step(st, +1), ["N", "PgDown"])
     add(m, "previous_peak", "&Previous peak", lambda: _step(st, -1), ["P", "PgUp"])
@@ -105,8 +120,9 @@ def install_actions(window) -> dict[str, QAction]:
         add(cam, f"camera_{name}", text, lambda _=False, p=name: ctl.camera_preset(p), f"Ctrl+{n}")
     upm = m.addMenu("&Up axis")
     for axis in ("z", "y"):
-        add(upm, f"up_{axis}", f"{axis.upper()} up", lambda on, a=axis: on and setattr(st, "up_axis", a),
-            checkable=True)
+        add(
+            upm, f"up_{axis}", f"{axis.upper()} up", lambda on, a=axis: on and setattr(st, "up_axis", a), checkable=True
+        )
 
     def redraw_up(axis):
         for a in ("z", "y"):
@@ -115,8 +131,9 @@ def install_actions(window) -> dict[str, QAction]:
             acts[f"up_{a}"].blockSignals(False)
 
     window.bind("up_axis", redraw_up)
-    bar_action = add(m, "scalar_bar", "Vote colour &bar", lambda on: setattr(st, "show_scalar_bar", bool(on)),
-                     checkable=True)
+    bar_action = add(
+        m, "scalar_bar", "Vote colour &bar", lambda on: setattr(st, "show_scalar_bar", bool(on)), checkable=True
+    )
     m.addSeparator()
     for dock in window.docks.values():
         m.addAction(dock.toggleViewAction())
@@ -162,8 +179,9 @@ def _demo() -> str:
 
 def _open_dialog(window) -> None:
     start = str(window.settings.value("dirs/open", "") or "")
-    path, _ = QFileDialog.getOpenFileName(window, "Open mesh or workspace", start if os.path.isdir(start) else "",
-                                          MESH_FILTER)
+    path, _ = QFileDialog.getOpenFileName(
+        window, "Open mesh or workspace", start if os.path.isdir(start) else "", MESH_FILTER
+    )
     if path:
         window.settings.setValue("dirs/open", os.path.dirname(os.path.abspath(path)))
         window.open_path(path)
@@ -181,8 +199,7 @@ def _fill_recent(window, menu) -> None:
 
 def _save_workspace(window) -> bool:
     """Ask for a workspace file and save it; False when the user cancelled."""
-    path, _ = QFileDialog.getSaveFileName(window, "Save workspace", _stem(window) + ".workspace.json",
-                                          WORKSPACE_FILTER)
+    path, _ = QFileDialog.getSaveFileName(window, "Save workspace", _stem(window) + ".workspace.json", WORKSPACE_FILTER)
     if path:
         window.controller.save_workspace(path)
         window.add_recent(path)
@@ -207,14 +224,14 @@ def _export(window) -> None:
 def _screenshot(window) -> None:
     opts = ScreenshotDialog.ask(_stem(window) + ".png", window, settings=window.settings)
     if opts:
-        window.controller.screenshot(opts.path, scale=opts.scale, transparent=opts.transparent,
-                                     scalar_bar=opts.scalar_bar, legend=opts.legend)
+        window.controller.screenshot(
+            opts.path, scale=opts.scale, transparent=opts.transparent, scalar_bar=opts.scalar_bar, legend=opts.legend
+        )
         remember_dir(window, opts.path)
 
 
 def _save_plot(window) -> None:
-    path, _ = QFileDialog.getSaveFileName(window, "Save criterion plot", _stem(window) + ".criterion.png",
-                                          PLOT_FILTER)
+    path, _ = QFileDialog.getSaveFileName(window, "Save criterion plot", _stem(window) + ".criterion.png", PLOT_FILTER)
     if path:
         window.plot.save(path, protect=[window.state.mesh_path] if window.state.mesh_path else ())
         window.controller.report(f"Wrote {os.path.basename(path)}")
@@ -222,16 +239,18 @@ def _save_plot(window) -> None:
 
 
 def _save_table(window) -> None:
-    path, _ = QFileDialog.getSaveFileName(window, "Save Table I", _stem(window) + ".table.md",
-                                          "Markdown (*.md);;CSV (*.csv);;JSON (*.json)")
+    path, _ = QFileDialog.getSaveFileName(
+        window, "Save Table I", _stem(window) + ".table.md", "Markdown (*.md);;CSV (*.csv);;JSON (*.json)"
+    )
     if path:
         window.controller.save_table(path)
         remember_dir(window, path)
 
 
 def _grab(window) -> None:
-    path, _ = QFileDialog.getSaveFileName(window, "Save window image", _stem(window) + ".window.png",
-                                          "PNG image (*.png)")
+    path, _ = QFileDialog.getSaveFileName(
+        window, "Save window image", _stem(window) + ".window.png", "PNG image (*.png)"
+    )
     if path:
         window.controller.grab_window(window, path)
         remember_dir(window, path)

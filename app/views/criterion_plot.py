@@ -1,7 +1,7 @@
 """The paper's radius criterion of the current peak: F_A, F_B and F_A − F_B against r.
 
-Draws ``state.curve`` (the ``houghcore.detectors.sphere.RadiusCurve`` of the current sphere candidate) on a matplotlib QtAgg
-canvas, with the chosen radius marked. The figure is saved as PNG/SVG/PDF by
+Draws ``state.curve`` (the ``houghcore.detectors.radius.RadiusCurve`` of the current sphere candidate)
+on a matplotlib QtAgg canvas, with the chosen radius marked. The figure is saved as PNG/SVG/PDF by
 :meth:`CriterionPlot.save` (``Figure.savefig``, atomically, fonts embedded as in :mod:`app.views.scene.vector_export`).
 
 matplotlib (half a second of imports) is not needed for the first frame: the canvas is made
@@ -10,6 +10,7 @@ when it is first needed (:meth:`CriterionPlot.materialize`): when the first cand
 read (saving, tests) or when the window is grabbed. Until then a label says what the empty
 plot would say ("no peak").
 """
+
 from __future__ import annotations
 
 from qtpy.QtCore import Qt
@@ -28,15 +29,15 @@ class CriterionPlot(QWidget, StateView):
         self._figure = self._canvas = self._ax = None
         self._lay = QVBoxLayout(self)
         self._lay.setContentsMargins(0, 0, 0, 0)
-        self._placeholder = QLabel(self)           # until the canvas exists (materialize)
+        self._placeholder = QLabel(self)  # until the canvas exists (materialize)
         self._placeholder.setObjectName("criterion_placeholder")
         self._placeholder.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self._placeholder.setStyleSheet("color: #666666;")
         self._placeholder.setMinimumHeight(MIN_HEIGHT)
         self._placeholder.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         self._lay.addWidget(self._placeholder)
-        self.shown = None           # the RadiusCurve drawn (None: empty plot)
-        self._fit = None            # the candidate of the last redraw
+        self.shown = None  # the RadiusCurve drawn (None: empty plot)
+        self._fit = None  # the candidate of the last redraw
         self.bind("candidate", self._redraw)
         self.bind("peaks", self._redraw_pending, now=False)
 
@@ -88,26 +89,31 @@ class CriterionPlot(QWidget, StateView):
 
     # -- state -> plot ------------------------------------------------------------------
     def _redraw_pending(self, peaks) -> None:
-        if peaks and self._canvas is None:      # the first candidates: the real plot from now on
+        if peaks and self._canvas is None:  # the first candidates: the real plot from now on
             return self.materialize()
-        if self.shown is None:          # "fitting…" may have become "no sphere"
+        if self.shown is None:  # "fitting…" may have become "no sphere"
             self._redraw(self.state.candidate)
 
     def _redraw(self, fit) -> None:
         self._fit = fit
-        curve = self.state.curve if fit is not None else None   # cylinders and planes have none
+        curve = self.state.curve if fit is not None else None  # cylinders and planes have none
         self.shown = curve
         if self._canvas is None and curve is None and not self.state.peaks:
             self._placeholder.setText(self._why())
             return
-        self.materialize()              # a no-op when it exists; else it draws
+        self.materialize()  # a no-op when it exists; else it draws
         if self._canvas is not None:
             self._draw(fit)
 
     def _why(self) -> str:
         row = self.state.current_peak
-        return ("no peak" if row is None else f"no radius criterion for a {row.kind}" if row.kind != "sphere"
-                else ("fitting…" if row.status == "pending" else "no sphere at this peak"))
+        return (
+            "no peak"
+            if row is None
+            else f"no radius criterion for a {row.kind}"
+            if row.kind != "sphere"
+            else ("fitting…" if row.status == "pending" else "no sphere at this peak")
+        )
 
     def _draw(self, fit) -> None:
         ax = self._ax
@@ -124,13 +130,17 @@ class CriterionPlot(QWidget, StateView):
             ax.plot(curve.radii, curve.score, color=COLORS["score"], lw=1.6, label="$F_A - F_B$")
             ax.axvline(curve.radius, color="0.35", ls="--", lw=1)
             ax.plot([curve.radius], [curve.best_score], "o", color=COLORS["score"], ms=5)
-            ax.annotate(f"chosen r = {curve.radius:.4g}", (curve.radius, curve.best_score), xytext=(6, 6),
-                        textcoords="offset points", fontsize=8)
+            ax.annotate(
+                f"chosen r = {curve.radius:.4g}",
+                (curve.radius, curve.best_score),
+                xytext=(6, 6),
+                textcoords="offset points",
+                fontsize=8,
+            )
             ax.axhline(0, color="0.8", lw=0.8)
             ax.legend(fontsize=7, loc="best", frameon=False)
             rank = self.state.peak_index + 1
-            ax.set_title(f"peak {rank}: sphere r = {fit.primitive.radius:.4g}, {len(fit.faces):,} faces",
-                         fontsize=9)
+            ax.set_title(f"peak {rank}: sphere r = {fit.primitive.radius:.4g}, {len(fit.faces):,} faces", fontsize=9)
         self._canvas.draw_idle()
 
     def save(self, path, *, dpi: int = 200, transparent: bool = False, protect=()) -> None:
@@ -142,7 +152,7 @@ class CriterionPlot(QWidget, StateView):
         from app.views.scene.screenshot import atomic_path
         from app.views.scene.vector_export import rc
 
-        figure = self.figure                               # made now if it was not yet
-        with atomic_path(path, protect) as tmp, rc():     # TrueType fonts embedded, text as text
+        figure = self.figure  # made now if it was not yet
+        with atomic_path(path, protect) as tmp, rc():  # TrueType fonts embedded, text as text
             figure.savefig(tmp, dpi=dpi, transparent=transparent, format=tmp.suffix[1:].lower())
-        self._canvas.draw_idle()                           # the on-screen canvas keeps redrawing
+        self._canvas.draw_idle()  # the on-screen canvas keeps redrawing

@@ -3,6 +3,7 @@
 Each returns plain options (a dataclass) or None when cancelled; the main window hands
 them to the controller. No state is touched here.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -84,9 +85,13 @@ class ScreenshotDialog(QDialog):
         form.addRow(buttons)
 
     def options(self) -> ScreenshotOptions:
-        return ScreenshotOptions(self.path.edit.text(), self.scale.currentIndex() + 1,
-                                 self.transparent.isChecked(), self.scalar_bar.isChecked(),
-                                 self.legend.isChecked())
+        return ScreenshotOptions(
+            self.path.edit.text(),
+            self.scale.currentIndex() + 1,
+            self.transparent.isChecked(),
+            self.scalar_bar.isChecked(),
+            self.legend.isChecked(),
+        )
 
     def restore(self, settings) -> None:
         """The options chosen last time (QSettings "screenshot/*")."""

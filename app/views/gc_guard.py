@@ -7,6 +7,7 @@ scipy started a thread pool inside a sphere fit). The viewer therefore turns aut
 collection off and collects from a timer on the GUI thread, by generation, as the
 interpreter would (objects freed by reference counting are unaffected).
 """
+
 from __future__ import annotations
 
 import gc

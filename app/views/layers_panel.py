@@ -5,6 +5,7 @@ normals' length (fraction of the bounding-box diagonal), the heat volume's vote 
 (fraction of the largest vote) and the colour-bar toggle. User handlers assign the state;
 state handlers redraw inside ``signals_blocked``.
 """
+
 from __future__ import annotations
 
 from qtpy.QtCore import Qt
@@ -28,7 +29,7 @@ from app.model.state import VOLUME_MODES
 from app.views.scene.colors import KIND_COLORS, LABELS, layer_label
 from app.views.viewbase import StateView
 
-NORMALS_MAX = 0.15        # longest normals: 15 % of the diagonal
+NORMALS_MAX = 0.15  # longest normals: 15 % of the diagonal
 
 
 def _slider(lo: int, hi: int, parent) -> QSlider:
@@ -73,8 +74,10 @@ class LayersPanel(QWidget, StateView):
         self.volume_mode = QComboBox(knobs)
         self.volume_mode.setObjectName("volume_mode")
         self.volume_mode.addItems(VOLUME_MODES)
-        self.volume_mode.setToolTip("cubes: translucent heat volume; glyphs: cubes above the threshold; "
-                                    "mip: maximum-intensity projection; slices: axis slices through the peak")
+        self.volume_mode.setToolTip(
+            "cubes: translucent heat volume; glyphs: cubes above the threshold; "
+            "mip: maximum-intensity projection; slices: axis slices through the peak"
+        )
         self.scalar_bar = QCheckBox("vote colour bar", knobs)
         self.scalar_bar.setObjectName("scalar_bar")
         form.addRow("normals length", self.normals_length)
@@ -89,7 +92,8 @@ class LayersPanel(QWidget, StateView):
         lay.addStretch(1)
 
         self.normals_length.valueChanged.connect(
-            lambda v: setattr(self.state, "normals_length", v / 1000.0 * NORMALS_MAX))
+            lambda v: setattr(self.state, "normals_length", v / 1000.0 * NORMALS_MAX)
+        )
         self.threshold.valueChanged.connect(lambda v: setattr(self.state, "volume_threshold", v / 100.0))
         self.volume_mode.currentTextChanged.connect(lambda t: setattr(self.state, "volume_mode", t))
         self.scalar_bar.toggled.connect(lambda on: setattr(self.state, "show_scalar_bar", bool(on)))
@@ -124,8 +128,11 @@ class LayersPanel(QWidget, StateView):
             else:
                 btn.setStyleSheet("")
                 btn.setText("▦")
-                btn.setToolTip("coloured by kind: " + ", ".join(f"{k} {c}" for k, c in KIND_COLORS.items())
-                               if name == "accepted" else "coloured by its colormap")
+                btn.setToolTip(
+                    "coloured by kind: " + ", ".join(f"{k} {c}" for k, c in KIND_COLORS.items())
+                    if name == "accepted"
+                    else "coloured by its colormap"
+                )
                 btn.setEnabled(False)
 
     def _redraw_normals(self, value: float) -> None:

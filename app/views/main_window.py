@@ -5,6 +5,7 @@ reject, remove) and the menu commands go to the controller. The status bar shows
 state's status or error line and, when work has run for more than ``BUSY_DELAY_MS``, a busy
 indicator with a Cancel button.
 """
+
 from __future__ import annotations
 
 import os
@@ -49,9 +50,12 @@ class LetterShortcuts(QObject):
         self.keys = frozenset(int(k) for k in keys)
 
     def eventFilter(self, obj, event) -> bool:
-        if event.type() == QEvent.Type.ShortcutOverride and event.key() in self.keys \
-                and not (event.modifiers() & ~Qt.KeyboardModifier.KeypadModifier):
-            event.ignore()                      # not overridden: the shortcut map takes it
+        if (
+            event.type() == QEvent.Type.ShortcutOverride
+            and event.key() in self.keys
+            and not (event.modifiers() & ~Qt.KeyboardModifier.KeypadModifier)
+        ):
+            event.ignore()  # not overridden: the shortcut map takes it
             return True
         return False
 
@@ -66,8 +70,8 @@ class MainWindow(QMainWindow, StateView):
     def __init__(self, state, controller, scene, *, settings: QSettings | None = None, parent=None) -> None:
         super().__init__(parent)
         self.state, self.controller, self.scene = state, controller, scene
-        self.autosaver = None                       # app.model.autosave.Autosaver, set by create_window
-        self.confirm_unsaved = False                # ask before Open / Quit drop unsaved edits
+        self.autosaver = None  # app.model.autosave.Autosaver, set by create_window
+        self.confirm_unsaved = False  # ask before Open / Quit drop unsaved edits
         self.settings = settings if settings is not None else QSettings("hough-simplify", "viewer")
         self.setObjectName("main_window")
         self.setAcceptDrops(True)
@@ -82,12 +86,14 @@ class MainWindow(QMainWindow, StateView):
         self.docks = {}
         left = Qt.DockWidgetArea.LeftDockWidgetArea
         right = Qt.DockWidgetArea.RightDockWidgetArea
-        for name, title, panel, area in (("params", "Cube size", self.params, left),
-                                         ("peaks", "Peaks", self.peaks, left),
-                                         ("substitutions", "Substitutions", self.substitutions, left),
-                                         ("plot", "Radius criterion", self.plot, right),
-                                         ("stats", "Table I", self.stats, right),
-                                         ("layers", "Layers", self.layers, right)):
+        for name, title, panel, area in (
+            ("params", "Cube size", self.params, left),
+            ("peaks", "Peaks", self.peaks, left),
+            ("substitutions", "Substitutions", self.substitutions, left),
+            ("plot", "Radius criterion", self.plot, right),
+            ("stats", "Table I", self.stats, right),
+            ("layers", "Layers", self.layers, right),
+        ):
             dock = QDockWidget(title, self)
             dock.setObjectName(f"dock_{name}")
             dock.setWidget(panel)
@@ -113,8 +119,11 @@ class MainWindow(QMainWindow, StateView):
         keys = set()
         for action in self.actions_.values():
             for seq in action.shortcuts():
-                if seq.count() == 1 and not (seq[0].keyboardModifiers() & ~Qt.KeyboardModifier.KeypadModifier) \
-                        and Qt.Key.Key_A <= seq[0].key() <= Qt.Key.Key_Z:
+                if (
+                    seq.count() == 1
+                    and not (seq[0].keyboardModifiers() & ~Qt.KeyboardModifier.KeypadModifier)
+                    and Qt.Key.Key_A <= seq[0].key() <= Qt.Key.Key_Z
+                ):
                     keys.add(seq[0].key())
         self._letters = LetterShortcuts(keys, self)
         for w in self.findChildren(QAbstractSpinBox) + self.findChildren(QComboBox):
@@ -128,7 +137,7 @@ class MainWindow(QMainWindow, StateView):
         self.message.setObjectName("status_message")
         self.busy_label = QLabel(self)
         self.progress = QProgressBar(self)
-        self.progress.setRange(0, 0)                # indeterminate
+        self.progress.setRange(0, 0)  # indeterminate
         self.progress.setMaximumWidth(120)
         self.cancel_button = QToolButton(self)
         self.cancel_button.setText("Cancel")
@@ -180,7 +189,7 @@ class MainWindow(QMainWindow, StateView):
             if workspace:
                 self.controller.load_workspace(path)
             else:
-                self.controller.open(path)      # a recent file once it has loaded (_remember)
+                self.controller.open(path)  # a recent file once it has loaded (_remember)
         except (WorkspaceError, OSError, ValueError) as exc:
             self.state.error = str(exc)
             return
@@ -204,9 +213,13 @@ class MainWindow(QMainWindow, StateView):
         """The Save / Discard / Cancel question; "save", "discard" or "cancel"."""
         B = QMessageBox.StandardButton
         n = len(self.state.accepted)
-        box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved substitutions",
-                          f"{n} accepted substitution{'s' if n != 1 else ''} "
-                          "not exported or saved in a workspace.", B.Save | B.Discard | B.Cancel, self)
+        box = QMessageBox(
+            QMessageBox.Icon.Warning,
+            "Unsaved substitutions",
+            f"{n} accepted substitution{'s' if n != 1 else ''} not exported or saved in a workspace.",
+            B.Save | B.Discard | B.Cancel,
+            self,
+        )
         box.setObjectName("unsaved_dialog")
         box.setInformativeText(f"Save a workspace before {doing}?")
         box.setDefaultButton(B.Save)
@@ -256,9 +269,16 @@ class MainWindow(QMainWindow, StateView):
             super().closeEvent(event)
 
 
-def create_window(*, synchronous: bool = False, settings: QSettings | None = None, scene=None,
-                  debounce_ms: int | None = None, autosave=False, autosave_ms: int | None = None,
-                  confirm_unsaved: bool = False):
+def create_window(
+    *,
+    synchronous: bool = False,
+    settings: QSettings | None = None,
+    scene=None,
+    debounce_ms: int | None = None,
+    autosave=False,
+    autosave_ms: int | None = None,
+    confirm_unsaved: bool = False,
+):
     """Build state, 3-D view, controller and window; returns the window.
 
     ``scene`` replaces the real :class:`app.views.scene.view.SceneView` (e.g. a mock in tests).
@@ -275,14 +295,19 @@ def create_window(*, synchronous: bool = False, settings: QSettings | None = Non
         from app.views.scene.view import SceneView
 
         scene = SceneView()
-    controller = Controller(state, scene, synchronous=synchronous,
-                            **({} if debounce_ms is None else {"debounce_ms": debounce_ms}))
+    controller = Controller(
+        state, scene, synchronous=synchronous, **({} if debounce_ms is None else {"debounce_ms": debounce_ms})
+    )
     window = MainWindow(state, controller, scene, settings=settings)
     controller.setParent(window)
     window.confirm_unsaved = bool(confirm_unsaved)
     if autosave is not False and autosave is not None:
         from app.model.autosave import DELAY_MS, Autosaver
 
-        window.autosaver = Autosaver(controller, None if autosave is True else autosave, parent=window,
-                                     delay_ms=DELAY_MS if autosave_ms is None else autosave_ms)
+        window.autosaver = Autosaver(
+            controller,
+            None if autosave is True else autosave,
+            parent=window,
+            delay_ms=DELAY_MS if autosave_ms is None else autosave_ms,
+        )
     return window

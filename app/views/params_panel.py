@@ -4,6 +4,7 @@ Bound to ``state.cell_size`` both ways without echo. The slider assigns on every
 controller debounces the re-vote and refuses (and snaps back) sizes whose grid would not
 fit in memory, the message showing in the status bar.
 """
+
 from __future__ import annotations
 
 import math
@@ -14,7 +15,7 @@ from superqt.utils import signals_blocked
 
 from app.views.viewbase import StateView
 
-STEPS = 1000        # slider positions across the range (log scale)
+STEPS = 1000  # slider positions across the range (log scale)
 
 
 class CellSizeSlider(QSlider):
@@ -84,7 +85,7 @@ class ParamsPanel(QWidget, StateView):
         self.box.clamped.connect(self.clamped)
         self.box.setObjectName("cell_size_box")
         self.box.setDecimals(5)
-        self.box.setKeyboardTracking(False)      # assign on Return / focus-out / arrows
+        self.box.setKeyboardTracking(False)  # assign on Return / focus-out / arrows
         self.box.setToolTip("Cube size s in mesh units")
         self.shape_label = QLabel("–", self)
         self.shape_label.setObjectName("grid_shape")
@@ -116,7 +117,7 @@ class ParamsPanel(QWidget, StateView):
     def _redraw_range(self, rng) -> None:
         lo, hi = float(rng[0]), float(rng[1])
         self.slider.lo, self.slider.hi = lo, hi
-        with signals_blocked(self.box):         # typing may go beyond the slider's range
+        with signals_blocked(self.box):  # typing may go beyond the slider's range
             self.box.setRange(lo / 10.0, hi * 6.0)
             self.box.setSingleStep(lo)
             self.box.setDecimals(max(3, 3 - int(math.floor(math.log10(lo)))))

@@ -6,6 +6,7 @@ exact bytes saved, for spheres the votes and cube size of the peak, and the para
 Choosing a row or a spinner value assigns ``state.peak_index``. Accept and Reject are
 requests (Qt signals) the main window routes to the controller's undoable edit commands.
 """
+
 from __future__ import annotations
 
 from qtpy.QtCore import Signal
@@ -34,7 +35,9 @@ def _cells(row) -> list[str]:
     err = "–" if row.error is None else f"{100 * row.error:.3g}"
     saved = "–" if row.bytes_saved is None else f"{row.bytes_saved:,}"
     faces = "–" if row.faces is None else f"{row.faces:,}"
-    votes = (f"{row.votes:,.0f}" + (f" / s={row.cell_size:.4g}" if row.cell_size else "")) if row.kind == "sphere" else "–"
+    votes = (
+        (f"{row.votes:,.0f}" + (f" / s={row.cell_size:.4g}" if row.cell_size else "")) if row.kind == "sphere" else "–"
+    )
     return [str(row.rank), row.kind, faces, err, saved, votes, row.summary]
 
 

@@ -6,6 +6,7 @@ the same Markdown the CLI's ``table`` command prints. Below it, the geometric er
 current result (``state.error_report``, ``houghcore.assess.error.hausdorff``): the two-sided
 Hausdorff distance and the RMS distance, in % of the bounding-box diagonal.
 """
+
 from __future__ import annotations
 
 from qtpy.QtCore import Qt
@@ -37,13 +38,18 @@ class StatsPanel(QWidget, StateView):
         self.table.setEditTriggers(QTableWidget.EditTrigger.NoEditTriggers)
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Stretch)
         self.table.setVerticalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
-        self.table.setFixedHeight(self.table.horizontalHeader().sizeHint().height()
-                                  + self.table.verticalHeader().length() + 2 * self.table.frameWidth())
+        self.table.setFixedHeight(
+            self.table.horizontalHeader().sizeHint().height()
+            + self.table.verticalHeader().length()
+            + 2 * self.table.frameWidth()
+        )
         self.primitives = QLabel(self)
         self.error = QLabel(self)
         self.error.setObjectName("geometric_error")
-        self.error.setToolTip("distance between the original and the simplified model "
-                              "(primitives as exact surfaces), % of the bounding-box diagonal")
+        self.error.setToolTip(
+            "distance between the original and the simplified model "
+            "(primitives as exact surfaces), % of the bounding-box diagonal"
+        )
         self.copy_button = QPushButton("Copy as Markdown", self)
         self.copy_button.clicked.connect(self._copy)
         lay = QVBoxLayout(self)
@@ -66,8 +72,7 @@ class StatsPanel(QWidget, StateView):
             if row is None:
                 texts = ("–", "–", "–")
             else:
-                texts = (f"{getattr(row.before, col):,}", f"{getattr(row.after, col):,}",
-                         f"{row.decrease(col):.2f} %")
+                texts = (f"{getattr(row.before, col):,}", f"{getattr(row.after, col):,}", f"{row.decrease(col):.2f} %")
             for c, text in enumerate(texts):
                 item = QTableWidgetItem(text)
                 item.setTextAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
@@ -76,11 +81,11 @@ class StatsPanel(QWidget, StateView):
         self.copy_button.setEnabled(row is not None)
 
     def _kinds(self, row) -> str:
-        """"2 spheres, 1 cylinder" from the accepted substitutions (the table's count if none)."""
+        """ "2 spheres, 1 cylinder" from the accepted substitutions (the table's count if none)."""
         from app.views.scene.colors import count_kinds
 
         kinds = [s.kind for s in self.state.accepted]
-        if len(kinds) != row.primitives:     # the table is of another result: its count only
+        if len(kinds) != row.primitives:  # the table is of another result: its count only
             return f"{row.primitives} primitive" + ("" if row.primitives == 1 else "s")
         return count_kinds(kinds)
 

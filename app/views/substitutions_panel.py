@@ -4,6 +4,7 @@ Shows ``state.accepted`` and ``state.rejected``. Removing an item is a request (
 carrying the list and the index) that the main window routes to the controller's undoable
 ``remove`` command.
 """
+
 from __future__ import annotations
 
 from qtpy.QtCore import Qt, Signal
@@ -39,7 +40,7 @@ def tooltip(sub) -> str:
 
 
 class SubstitutionsPanel(QWidget, StateView):
-    removeRequested = Signal(str, int)       # "accepted" | "rejected", index
+    removeRequested = Signal(str, int)  # "accepted" | "rejected", index
 
     def __init__(self, state, parent=None) -> None:
         super().__init__(parent)

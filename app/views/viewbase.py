@@ -5,6 +5,7 @@ handlers* redraw its widgets inside ``superqt.utils.signals_blocked`` so that re
 never echoes back into the state. :class:`StateView` keeps the psygnal connections of a
 panel and drops them when the Qt widget is destroyed.
 """
+
 from __future__ import annotations
 
 

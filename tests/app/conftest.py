@@ -14,6 +14,7 @@ libxcb-icccm4 libxcb-keysyms1 on this image).
 - Never ``PYVISTA_OFF_SCREEN=true`` here: the QtInteractor would then have no interactor.
   Plain ``pyvista.Plotter`` objects get ``off_screen=True`` explicitly.
 """
+
 from __future__ import annotations
 
 import os
@@ -26,9 +27,9 @@ from pathlib import Path
 import pytest
 
 # Must be in place before pytest-qt's qapp fixture creates the QApplication.
-os.environ["QT_QPA_PLATFORM"] = "xcb"            # override a CI-wide 'offscreen'
+os.environ["QT_QPA_PLATFORM"] = "xcb"  # override a CI-wide 'offscreen'
 os.environ.setdefault("PYTEST_QT_API", "pyside6")
-os.environ.setdefault("QT_API", "pyside6")        # qtpy, used by pyvistaqt
+os.environ.setdefault("QT_API", "pyside6")  # qtpy, used by pyvistaqt
 
 HERE = Path(__file__).resolve().parent
 _PROBE = "from PySide6.QtWidgets import QApplication; print(QApplication([]).platformName())"
@@ -45,9 +46,12 @@ def _start_xvfb() -> str:
     r, w = os.pipe()
     _xvfb = subprocess.Popen(
         [exe, "-displayfd", str(w), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
-        pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        pass_fds=(w,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     os.close(w)
-    with os.fdopen(r) as f:                       # Xvfb writes the number once it is ready
+    with os.fdopen(r) as f:  # Xvfb writes the number once it is ready
         ready, _, _ = select.select([f], [], [], 15.0)
         number = f.readline().strip() if ready else ""
     if not number:
@@ -71,8 +75,13 @@ def _stop_xvfb() -> None:
 def _probe_qt() -> str | None:
     """None if a QApplication starts on xcb in a subprocess, else why not."""
     try:
-        out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True,
-                             timeout=60, env={**os.environ, "QT_DEBUG_PLUGINS": "0"})
+        out = subprocess.run(
+            [sys.executable, "-c", _PROBE],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env={**os.environ, "QT_DEBUG_PLUGINS": "0"},
+        )
     except subprocess.TimeoutExpired:
         return "Qt xcb probe timed out"
     if out.returncode == 0 and out.stdout.strip() == "xcb":
@@ -81,7 +90,7 @@ def _probe_qt() -> str | None:
     return f"Qt cannot start on xcb ({tail}); run scripts/apt-deps.sh as root"
 
 
-@pytest.hookimpl(trylast=True)                   # after pytest-xvfb's own pytest_configure
+@pytest.hookimpl(trylast=True)  # after pytest-xvfb's own pytest_configure
 def pytest_configure(config):
     global _skip_reason
     plugin = config.pluginmanager.get_plugin("xvfb")
@@ -116,8 +125,9 @@ def mesh_file(tmp_path):
     from houghcore import synthetic as S
     from houghcore.io.export import write_obj
 
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
-                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
+    sc = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2), S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2)
+    )
     path = tmp_path / "two_spheres.obj"
     write_obj(path, sc.vertices, sc.faces, number_format="%.9g")
     return path

@@ -1,23 +1,17 @@
-"""The default look of the 3-D view: layer colours, opacities and colormaps.
+"""The look of the 3-D view: kind colours, colormaps, text and background (the layers' default
+styles are :data:`app.model.styles.DEFAULT_STYLES`, re-exported here).
 
 One place to change the palette. Colours are hex strings (anything pyvista's ``Color`` takes
 is accepted by :meth:`app.views.scene.view.SceneView.set_layer_style`). A layer whose default
 ``color`` is ``None`` is coloured through its colormap (``volume`` by votes, ``peaks`` by rank,
 ``error`` by the distance to the simplified model, ``accepted`` by primitive kind).
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-
-@dataclass(frozen=True)
-class LayerStyle:
-    """How one layer is drawn: ``color=None`` means "through the layer's colormap"."""
-
-    visible: bool = True
-    color: str | None = None
-    opacity: float = 1.0
-
+# the layers' default look lives with the state; re-exported for the views
+from app.model.styles import DEFAULT_STYLES as DEFAULT_STYLES
+from app.model.styles import LayerStyle as LayerStyle
 
 #: Window background (white, like the paper's figures) and 2-D text (scalar bar, legend).
 BACKGROUND = "#ffffff"
@@ -30,13 +24,16 @@ HIGHLIGHT = "#d81b60"
 #: the lists' swatches. ``KIND_RGB`` is the same palette as 0..255 integers, for reuse by
 #: non-Qt code (e.g. ``houghcore.assess.report``) without importing pyvista.
 KINDS = ("sphere", "cylinder", "plane", "cone", "torus")
-KIND_COLORS: dict[str, str] = {"sphere": "#2ca02c",      # green, as in the paper's Fig. 4
-                               "cylinder": "#1f5fbf",    # strong blue (darker than the mesh)
-                               "plane": "#c08a00",       # ochre
-                               "cone": "#8e3fbf",        # purple
-                               "torus": "#138f8f"}       # teal
+KIND_COLORS: dict[str, str] = {
+    "sphere": "#2ca02c",  # green, as in the paper's Fig. 4
+    "cylinder": "#1f5fbf",  # strong blue (darker than the mesh)
+    "plane": "#c08a00",  # ochre
+    "cone": "#8e3fbf",  # purple
+    "torus": "#138f8f",
+}  # teal
 KIND_RGB: dict[str, tuple[int, int, int]] = {
-    k: (int(h[1:3], 16), int(h[3:5], 16), int(h[5:7], 16)) for k, h in KIND_COLORS.items()}
+    k: (int(h[1:3], 16), int(h[3:5], 16), int(h[5:7], 16)) for k, h in KIND_COLORS.items()
+}
 
 _PLURAL = {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes", "cone": "cones", "torus": "tori"}
 
@@ -59,24 +56,17 @@ PEAKS_CMAP = "coolwarm_r"
 #: Colormap of the distance from the original mesh to the simplified model (0 is dark).
 ERROR_CMAP = "inferno"
 
-#: Layer name -> default style. The order is the drawing/legend order of the layers.
-DEFAULT_STYLES: dict[str, LayerStyle] = {
-    "mesh": LayerStyle(color="#a7c7e7"),                    # light blue, as in the paper
-    "normals": LayerStyle(color="#3c3c3c"),
-    "volume": LayerStyle(color=None),                       # heat volume: its LUT sets the opacity
-    "peak_cell": LayerStyle(color="#000000"),
-    "peaks": LayerStyle(color=None),                        # by rank, PEAKS_CMAP
-    "lines": LayerStyle(color="#7b1fa2"),
-    "candidate": LayerStyle(color="#ff8c00", opacity=0.35),  # translucent orange
-    "accepted": LayerStyle(color=None),                     # opaque, by kind (KIND_COLORS)
-    "error": LayerStyle(color=None),                        # distance heat map, ERROR_CMAP
-}
-
 #: Display name of each layer (legend entries; the candidate's is :func:`layer_label`).
 LABELS: dict[str, str] = {
-    "mesh": "mesh", "normals": "normals", "volume": "votes", "peak_cell": "peak cube",
-    "peaks": "peaks", "lines": "voting lines", "candidate": "candidate",
-    "accepted": "accepted primitives", "error": "distance to model",
+    "mesh": "mesh",
+    "normals": "normals",
+    "volume": "votes",
+    "peak_cell": "peak cube",
+    "peaks": "peaks",
+    "lines": "voting lines",
+    "candidate": "candidate",
+    "accepted": "accepted primitives",
+    "error": "distance to model",
 }
 
 

@@ -1,5 +1,6 @@
 """Off-screen figures: a :class:`~app.views.scene.view.SceneView` without a window (no Qt),
 given its layers as keyword dicts, rendered once and written atomically."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,15 +9,34 @@ from app.views.scene.screenshot import check_target
 from app.views.scene.view import SceneView
 
 #: Layer key of :func:`render_figure` -> the SceneView method its keyword dict is passed to.
-_SETTERS = {"mesh": "set_mesh", "face_state": "set_face_state", "normals": "set_normals",
-            "volume": "set_volume", "peak_cell": "set_peak_cell", "peaks": "set_peaks",
-            "lines": "set_voting_lines", "candidate": "set_candidate_sphere",
-            "accepted": "set_accepted_spheres", "error": "set_error_map"}
+_SETTERS = {
+    "mesh": "set_mesh",
+    "face_state": "set_face_state",
+    "normals": "set_normals",
+    "volume": "set_volume",
+    "peak_cell": "set_peak_cell",
+    "peaks": "set_peaks",
+    "lines": "set_voting_lines",
+    "candidate": "set_candidate_sphere",
+    "accepted": "set_accepted_spheres",
+    "error": "set_error_map",
+}
 
 
-def render_figure(path, layers: dict, *, size=(1200, 900), camera="isometric", styles=None,
-                  scale: int = 1, transparent: bool = False, scalar_bar: bool = True,
-                  legend: bool = False, show_scalar_bar: bool = True, protect=()) -> np.ndarray:
+def render_figure(
+    path,
+    layers: dict,
+    *,
+    size=(1200, 900),
+    camera="isometric",
+    styles=None,
+    scale: int = 1,
+    transparent: bool = False,
+    scalar_bar: bool = True,
+    legend: bool = False,
+    show_scalar_bar: bool = True,
+    protect=(),
+) -> np.ndarray:
     """Render a figure off screen (no window, no Qt) and write it to ``path``.
 
     Parameters
@@ -45,7 +65,7 @@ def render_figure(path, layers: dict, *, size=(1200, 900), camera="isometric", s
     if unknown:
         raise ValueError(f"unknown layer keys {sorted(unknown)}; expected some of {list(_SETTERS)}")
     if path is not None:
-        check_target(path, protect)          # fail before the (slow) rendering
+        check_target(path, protect)  # fail before the (slow) rendering
     view = SceneView(off_screen=True, window_size=tuple(int(v) for v in size))
     try:
         for key in _SETTERS:
@@ -58,7 +78,8 @@ def render_figure(path, layers: dict, *, size=(1200, 900), camera="isometric", s
             view.set_camera_preset(camera)
         elif camera is not None:
             view.restore_camera(camera)
-        return view.screenshot(path, scale=scale, transparent=transparent,
-                               scalar_bar=scalar_bar, legend=legend, protect=protect)
+        return view.screenshot(
+            path, scale=scale, transparent=transparent, scalar_bar=scalar_bar, legend=legend, protect=protect
+        )
     finally:
         view.close()

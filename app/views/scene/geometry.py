@@ -2,18 +2,29 @@
 
 Accumulator cube ``(i, j, k)`` is drawn as the box ``origin + cell_size * [i, i+1] x ...``.
 """
+
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pyvista as pv
 
+if TYPE_CHECKING:
+    from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
+
+if TYPE_CHECKING:
+    from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
+
 from app.views.scene import colors
 
-FEATURE_ANGLE = 40.0                        # degrees: sharper mesh edges are not smoothed
-_VOXEL = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0],
-                   [0, 0, 1], [1, 0, 1], [0, 1, 1], [1, 1, 1]], dtype=np.float64)
-_VOXEL_QUADS = np.array([[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4],
-                         [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]], dtype=np.int64)
+FEATURE_ANGLE = 40.0  # degrees: sharper mesh edges are not smoothed
+_VOXEL = np.array(
+    [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 0, 1], [1, 0, 1], [0, 1, 1], [1, 1, 1]], dtype=np.float64
+)
+_VOXEL_QUADS = np.array(
+    [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]], dtype=np.int64
+)
 
 
 def points(a, name: str) -> np.ndarray:
@@ -47,10 +58,16 @@ def shaded(v: np.ndarray, f: np.ndarray, *, feature_angle: float = FEATURE_ANGLE
     poly = pv.PolyData.from_regular_faces(v, f)
     if len(f) == 0:
         return poly
-    out = poly.compute_normals(cell_normals=False, point_normals=True, split_vertices=True,
-                               feature_angle=feature_angle, consistent_normals=False,
-                               auto_orient_normals=False, non_manifold_traversal=False)
-    if out.n_cells != len(f):                # never seen; fall back to flat shading
+    out = poly.compute_normals(
+        cell_normals=False,
+        point_normals=True,
+        split_vertices=True,
+        feature_angle=feature_angle,
+        consistent_normals=False,
+        auto_orient_normals=False,
+        non_manifold_traversal=False,
+    )
+    if out.n_cells != len(f):  # never seen; fall back to flat shading
         return poly
     shaded = pv.PolyData.from_regular_faces(out.points, out.regular_faces)
     shaded.point_data.active_normals = out.point_data["Normals"]
@@ -81,10 +98,10 @@ def cap_threshold(votes: np.ndarray, threshold: float, cap: int) -> tuple[float,
     if n <= cap:
         return float(threshold), mask, False
     sel = votes[mask]
-    kth = np.partition(sel, n - cap)[n - cap]            # the cap-th largest value
+    kth = np.partition(sel, n - cap)[n - cap]  # the cap-th largest value
     if np.count_nonzero(sel >= kth) <= cap:
         thr = float(kth)
-    else:                                               # ties at kth: the next value up
+    else:  # ties at kth: the next value up
         above = sel[sel > kth]
         thr = float(above.min()) if above.size else float(np.nextafter(kth, np.inf))
     return thr, votes >= thr, True
@@ -122,7 +139,7 @@ def integer_ticks(lo: float, hi: float, n: int = 6) -> list[float]:
 
     inner = [float(t) for t in MaxNLocator(nbins=n - 1, integer=True).tick_values(lo, hi) if lo < t < hi]
     step = (hi - lo) / (n - 1)
-    inner = [t for t in inner if t - lo >= 0.4 * step and hi - t >= 0.4 * step]   # labels never collide
+    inner = [t for t in inner if t - lo >= 0.4 * step and hi - t >= 0.4 * step]  # labels never collide
     return [float(lo)] + inner + [float(hi)]
 
 
@@ -131,8 +148,7 @@ def nice_ticks(lo: float, hi: float, n: int = 6) -> list[float]:
     from matplotlib.ticker import MaxNLocator
 
     step = (hi - lo) / (n - 1) if hi > lo else 1.0
-    inner = [float(t) for t in MaxNLocator(nbins=n - 1).tick_values(lo, hi)
-             if lo + 0.4 * step <= t <= hi - 0.4 * step]
+    inner = [float(t) for t in MaxNLocator(nbins=n - 1).tick_values(lo, hi) if lo + 0.4 * step <= t <= hi - 0.4 * step]
     return [float(lo)] + inner + [float(hi)]
 
 
@@ -203,7 +219,7 @@ def merged(a: pv.PolyData | None, b: pv.PolyData | None) -> pv.PolyData | None:
     return out
 
 
-def legend(entries) -> "vtkLegendBoxActor":
+def legend(entries) -> vtkLegendBoxActor:
     """A legend (transparent, no box): a swatch and black text per ``[label, colour]``;
     a list of colours is drawn as a gradient (colormapped layers, peak ranks)."""
     from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
@@ -216,3 +232,43 @@ def legend(entries) -> "vtkLegendBoxActor":
     box.SetUseBackground(False)
     box.SetBorder(False)
     return box
+
+
+def accepted(sphere_list, surface_list, surface_kinds) -> tuple:
+    """``(poly, kinds)``: the accepted primitives merged into ONE dataset, each cell's kind
+    colour in cell data "rgb", and the kinds present (in :data:`colors.KINDS` order)."""
+    kinds = list(surface_kinds) if surface_kinds is not None else ["cylinder"] * len(surface_list)
+    if len(kinds) != len(surface_list):
+        raise ValueError(f"surface_kinds must name the kind of each of the {len(surface_list)} surfaces")
+    balls = None
+    if sphere_list:
+        pairs = [(s.center, s.radius) if hasattr(s, "center") else s for s in sphere_list]
+        centers = points([c for c, _ in pairs], "sphere centres")
+        balls = spheres(centers, radii([r for _, r in pairs]))
+    other = surfaces(list(surface_list)) if surface_list else None
+    poly = merged(balls, other)
+    per_cell = ["sphere"] * (balls.n_cells if balls is not None else 0) + [
+        k for (_, f), k in zip(surface_list, kinds) for _ in range(len(np.asarray(f).reshape(-1, 3)))
+    ]
+    rgb = np.array([colors.KIND_RGB.get(k, colors.KIND_RGB["cylinder"]) for k in per_cell], np.uint8)
+    poly.cell_data["rgb"] = rgb.reshape(-1, 3)
+    return poly, tuple(k for k in colors.KINDS if k in per_cell)
+
+
+def cell_box(grid, cell) -> pv.PolyData:
+    """The box of accumulator cube ``cell`` = (i, j, k) of ``grid``."""
+    lo = np.asarray(grid.origin, dtype=np.float64) + grid.cell_size * np.asarray(cell, dtype=np.float64)
+    hi = lo + grid.cell_size
+    return pv.Box(bounds=(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]))
+
+
+def distance_surface(vertices, faces, distances, clim=None) -> tuple:
+    """``(poly, (lo, hi))``: the mesh with point data "distance" and its colour range
+    (``clim``, default ``(0, max)``)."""
+    poly = surfaces([(vertices, faces)])
+    d = np.asarray(distances, dtype=np.float64).ravel()
+    if d.shape != (poly.n_points,):
+        raise ValueError(f"distances must have one value per vertex ({poly.n_points}), got {d.shape}")
+    poly.point_data["distance"] = d
+    top = float(d.max()) if d.size else 0.0
+    return poly, (clim if clim is not None else (0.0, top if top > 0 else 1.0))

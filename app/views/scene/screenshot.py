@@ -5,6 +5,7 @@ Every file is written to a temporary name in the target's directory and then mov
 target with ``os.replace``, so a reader never sees half an image, and no path given as
 ``protect`` (e.g. the input mesh) is ever written.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -18,6 +19,7 @@ import numpy as np
 #: Suffixes written by ``save_graphic`` (GL2PS): text is vector, the 3-D scene one raster image.
 VECTOR_SUFFIXES = (".svg", ".pdf", ".eps", ".ps")
 RASTER_SUFFIXES = (".png",)
+
 
 def check_target(path, protect=()) -> Path:
     """``path`` as a Path after checking it is a supported image and not protected.

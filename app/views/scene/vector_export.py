@@ -11,6 +11,7 @@ free (:data:`app.views.scene.view.MARGIN`), so they never cover the model.
 No Qt, no VTK: numpy arrays and matplotlib only. :func:`rc` is the one set of font
 settings, shared with :mod:`app.views.criterion_plot`.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -20,9 +21,15 @@ import numpy as np
 from app.views.scene import colors
 
 #: matplotlib settings of every vector export (fonts embedded as TrueType / text as text).
-RC = {"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "none", "font.family": "DejaVu Sans",
-      "pdf.compression": 6, "svg.image_inline": True}
-PPI = 72.0                   # points per window pixel: the 3-D image's scale-1 resolution
+RC = {
+    "pdf.fonttype": 42,
+    "ps.fonttype": 42,
+    "svg.fonttype": "none",
+    "font.family": "DejaVu Sans",
+    "pdf.compression": 6,
+    "svg.image_inline": True,
+}
+PPI = 72.0  # points per window pixel: the 3-D image's scale-1 resolution
 
 
 def rc():
@@ -38,8 +45,9 @@ def _rgb(c):
     return mc.to_rgb(c) if isinstance(c, str) else tuple(float(v) for v in c[:3])
 
 
-def compose(path, image: np.ndarray, *, scale: int = 1, viewport=(0.0, 0.0, 1.0, 1.0), bars=(),
-            legend=(), title: str = "") -> Path:
+def compose(
+    path, image: np.ndarray, *, scale: int = 1, viewport=(0.0, 0.0, 1.0, 1.0), bars=(), legend=(), title: str = ""
+) -> Path:
     """Write ``image`` ((h, w, 3|4) uint8, the whole window at some scale) with overlays.
 
     Parameters
@@ -84,8 +92,15 @@ def compose(path, image: np.ndarray, *, scale: int = 1, viewport=(0.0, 0.0, 1.0,
             for i, (label, color) in enumerate(legend):
                 cols = color if isinstance(color, list) else [color]
                 for k, c in enumerate(cols):
-                    lax.add_patch(Rectangle((0.02 + 0.16 * k / len(cols), i + 0.2), 0.16 / len(cols), 0.6,
-                                            facecolor=_rgb(c), edgecolor="none"))
+                    lax.add_patch(
+                        Rectangle(
+                            (0.02 + 0.16 * k / len(cols), i + 0.2),
+                            0.16 / len(cols),
+                            0.6,
+                            facecolor=_rgb(c),
+                            edgecolor="none",
+                        )
+                    )
                 lax.text(0.22, i + 0.5, label, va="center", ha="left", fontsize=8, color=colors.TEXT)
             top -= row * n + 0.05
         if bars:
@@ -108,7 +123,7 @@ def compose(path, image: np.ndarray, *, scale: int = 1, viewport=(0.0, 0.0, 1.0,
                     cb.set_ticks(ticks)
                     integral = all(float(t).is_integer() for t in ticks)
                     cb.set_ticklabels([f"{t:.0f}" if integral else f"{t:.3g}" for t in ticks])
-                cb.solids.set_rasterized(False)       # a vector gradient, not a 72-ppi image
+                cb.solids.set_rasterized(False)  # a vector gradient, not a 72-ppi image
                 cb.solids.set_edgecolor("face")
                 cb.ax.tick_params(labelsize=8)
                 cb.outline.set_linewidth(0.5)

@@ -4,6 +4,7 @@ Shortcuts whatever has focus, stale errors cleared, unsaved edits asked about, a
 close during a vote, the camera fitted to each mesh and its up axis, dialogs that remember,
 and a clamped cube size that says so.
 """
+
 from __future__ import annotations
 
 import os
@@ -55,7 +56,7 @@ def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, tmp_path
     qtbot.keyClick(box, Qt.Key.Key_R)
     assert len(st.rejected) == 1
     assert box.hasFocus()
-    box.lineEdit().selectAll()                              # digits still go into the box
+    box.lineEdit().selectAll()  # digits still go into the box
     qtbot.keyClicks(box, "0.25")
     assert box.lineEdit().text() == "0.25"
 
@@ -67,7 +68,7 @@ def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, tmp_path
     _focus(qtbot, w, combo)
     qtbot.keyClick(combo, Qt.Key.Key_N)
     assert st.peak_index == 1 and st.kind == "sphere"
-    spin = w.peaks.spin                                     # the current-row spinner too
+    spin = w.peaks.spin  # the current-row spinner too
     _focus(qtbot, w, spin)
     qtbot.keyClick(spin, Qt.Key.Key_P)
     assert st.peak_index == 0
@@ -77,8 +78,7 @@ def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, tmp_path
 
 
 # -- 2. stale errors ----------------------------------------------------------------------
-def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtbot, tmp_path, mesh_file,
-                                                                              monkeypatch):
+def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtbot, tmp_path, mesh_file, monkeypatch):
     import app.views.actions as actions
     import app.views.scene.screenshot as screenshot
     from app.views.dialogs import ExportDialog, ExportOptions
@@ -89,11 +89,11 @@ def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtb
     out.mkdir()
     answer = {}
     monkeypatch.setattr(actions.QFileDialog, "getSaveFileName", lambda *a, **k: (answer["path"], ""))
-    answer["path"] = str(out / "table.txt")                   # not a Table I format: an error
+    answer["path"] = str(out / "table.txt")  # not a Table I format: an error
     w.actions_["save_table"].trigger()
     assert "Table I is written as" in w.state.error and "c62828" in w.message.styleSheet()
     monkeypatch.setattr(ExportDialog, "ask", classmethod(lambda cls, *a, **k: ExportOptions(str(out / "m.obj"))))
-    w.actions_["export"].trigger()                          # a success
+    w.actions_["export"].trigger()  # a success
     assert w.state.error == "" and w.message.text().startswith("Wrote m.obj")
     assert "c62828" not in w.message.styleSheet()
     seen = []
@@ -107,7 +107,7 @@ def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtb
     w.state.error = "stale failure"
     w.actions_["save_table"].setEnabled(True)
     answer["path"] = str(out / "t.md")
-    w.actions_["save_table"].trigger()                      # a success again
+    w.actions_["save_table"].trigger()  # a success again
     assert w.state.error == "" and w.message.text() == "Wrote t.md"
     answer["path"] = str(out / "window.png")
     w.actions_["grab"].trigger()
@@ -119,9 +119,10 @@ def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtb
 # -- 4. closing during a vote -------------------------------------------------------------
 def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, tmp_path, mesh_file, monkeypatch, capfd):
     from app.controllers import jobs, workers
+
     started, release = threading.Event(), threading.Event()
 
-    def slow(*args, **kwargs):                             # a vote: no yield to stop at
+    def slow(*args, **kwargs):  # a vote: no yield to stop at
         started.set()
         release.wait(30)
         return []
@@ -137,9 +138,9 @@ def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, tmp_pa
     assert took < 1.0, f"closeEvent took {took:.2f} s"
     assert not w.isVisible() and w.state.busy == ""
     assert workers.abandoned_running()
-    release.set()                                          # the vote ends, unseen
+    release.set()  # the vote ends, unseen
     qtbot.waitUntil(lambda: not workers.abandoned_running(), timeout=10000)
-    qtbot.wait(100)                                        # its late signals are delivered (to no one)
+    qtbot.wait(100)  # its late signals are delivered (to no one)
     err = capfd.readouterr().err
     assert "Traceback" not in err and "Signal source has been deleted" not in err, err
 
@@ -148,6 +149,7 @@ _QUIT_SCRIPT = textwrap.dedent("""
     import sys, threading, time
     from app.controllers import jobs
     import app.views.main_window as mw
+
     def slow(*args, **kwargs):          # a vote that takes a minute, with no yield
         time.sleep(60)
         return []
@@ -181,12 +183,24 @@ _QUIT_SCRIPT = textwrap.dedent("""
 def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
     home = tmp_path / "home"
     home.mkdir()
-    env = {**os.environ, "QT_QPA_PLATFORM": "xcb", "HOME": str(home), "XDG_CONFIG_HOME": str(home / ".config"),
-           "XDG_DATA_HOME": str(home / ".local"), "HOUGH_SIMPLIFY_AUTOSAVE_DIR": str(tmp_path / "autosave"),
-           "PYTHONPATH": str(REPO)}
+    env = {
+        **os.environ,
+        "QT_QPA_PLATFORM": "xcb",
+        "HOME": str(home),
+        "XDG_CONFIG_HOME": str(home / ".config"),
+        "XDG_DATA_HOME": str(home / ".local"),
+        "HOUGH_SIMPLIFY_AUTOSAVE_DIR": str(tmp_path / "autosave"),
+        "PYTHONPATH": str(REPO),
+    }
     t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-c", _QUIT_SCRIPT, str(mesh_file)], cwd=REPO, env=env,
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-c", _QUIT_SCRIPT, str(mesh_file)],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     took = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr
     assert "voting" in r.stdout
@@ -194,7 +208,7 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
     assert close < 1.0
     assert took < 45, f"the process lingered ({took:.1f} s; the vote takes 60 s)"
     assert "Traceback" not in r.stderr and "Signal source" not in r.stderr, r.stderr
-    assert not list((tmp_path / "autosave").glob("session-*.json"))       # a clean exit
+    assert not list((tmp_path / "autosave").glob("session-*.json"))  # a clean exit
 
 
 # -- 3. unsaved edits ---------------------------------------------------------------------
@@ -203,6 +217,7 @@ def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path
     from qtpy.QtWidgets import QApplication, QMessageBox
 
     import app.views.actions as actions
+
     w = _window(qtbot, tmp_path, confirm_unsaved=True)
     w.open_path(mesh_file)
     assert not w.controller.unsaved_edits()
@@ -212,7 +227,7 @@ def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path
     other.write_bytes(Path(mesh_file).read_bytes())
     seen = []
 
-    def click_cancel():                                     # the real QMessageBox, answered Cancel
+    def click_cancel():  # the real QMessageBox, answered Cancel
         box = QApplication.activeModalWidget()
         seen.append(box.objectName() if box is not None else None)
         if box is not None:
@@ -225,11 +240,11 @@ def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path
     answers = []
     monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: answers.append(doing) or "cancel")
     w.close()
-    assert w.isVisible() and answers == ["quitting"]         # Cancel keeps the window
+    assert w.isVisible() and answers == ["quitting"]  # Cancel keeps the window
     monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: "save")
     ws = tmp_path / "saved.workspace.json"
     monkeypatch.setattr(actions.QFileDialog, "getSaveFileName", lambda *a, **k: (str(ws), ""))
-    w.open_path(other)                                      # Save: a workspace, then the open
+    w.open_path(other)  # Save: a workspace, then the open
     assert ws.is_file() and w.state.mesh_path == str(other) and w.state.accepted == ()
     w.controller.accept()
     monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: "discard")
@@ -246,14 +261,14 @@ def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mes
     w.open_path(mesh_file)
     w.controller.accept()
     monkeypatch.setattr(ExportDialog, "ask", classmethod(lambda cls, *a, **k: ExportOptions(str(tmp_path / "m.obj"))))
-    w.actions_["export"].trigger()                          # exported: nothing unsaved
+    w.actions_["export"].trigger()  # exported: nothing unsaved
     assert not w.controller.unsaved_edits()
     w.controller.accept()
-    w.controller.undo()                                     # back to what was exported
+    w.controller.undo()  # back to what was exported
     w.open_path(mesh_file)
     assert asked == []
     w.controller.accept()
-    w.confirm_unsaved = False                               # tests and figure mode
+    w.confirm_unsaved = False  # tests and figure mode
     w.close()
     assert asked == [] and not w.isVisible()
 
@@ -295,18 +310,18 @@ def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp
     w.open_path(mesh_file)
     cam = w.scene.plotter.renderer.camera
     cam.zoom(4.0)
-    cam.azimuth = 70                                         # the user moved the camera
+    cam.azimuth = 70  # the user moved the camera
     small = S.icosphere((50.0, -20.0, 10.0), 0.01, 2)
     path = tmp_path / "small.obj"
     write_obj(path, small.vertices, small.faces, number_format="%.9g")
     w.open_path(path)
     np.testing.assert_allclose(cam.focal_point, (50.0, -20.0, 10.0), atol=1e-3)
     dist = np.linalg.norm(np.subtract(cam.position, cam.focal_point))
-    assert dist < 0.2, dist                                  # fitted to a 0.02-wide mesh
+    assert dist < 0.2, dist  # fitted to a 0.02-wide mesh
     d = np.subtract(cam.position, cam.focal_point) / dist
-    np.testing.assert_allclose(d, np.ones(3) / np.sqrt(3), atol=1e-6)   # the default view again
+    np.testing.assert_allclose(d, np.ones(3) / np.sqrt(3), atol=1e-6)  # the default view again
     np.testing.assert_allclose(cam.up, (0, 0, 1), atol=1e-6)
-    w.actions_["up_y"].trigger()                             # View > Up axis > Y up
+    w.actions_["up_y"].trigger()  # View > Up axis > Y up
     assert w.state.up_axis == "y" and w.actions_["up_y"].isChecked() and not w.actions_["up_z"].isChecked()
     np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
     w.controller.camera_preset("+x")
@@ -326,9 +341,27 @@ def test_figure_mode_up_flag(tmp_path, mesh_file):
 
     ws = tmp_path / "ws.json"
     env = {**os.environ, "QT_QPA_PLATFORM": "xcb"}
-    r = subprocess.run([sys.executable, "-m", "app", str(mesh_file), "--up", "y", "--camera", "isometric",
-                        "--save-workspace", str(ws), "--size", "200x160"], cwd=REPO, env=env,
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "app",
+            str(mesh_file),
+            "--up",
+            "y",
+            "--camera",
+            "isometric",
+            "--save-workspace",
+            str(ws),
+            "--size",
+            "200x160",
+        ],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     doc = json.loads(ws.read_text())
     assert doc["view"]["up_axis"] == "y"
@@ -336,8 +369,7 @@ def test_figure_mode_up_flag(tmp_path, mesh_file):
 
 
 # -- 6. dialogs remember ------------------------------------------------------------------
-def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(qtbot, tmp_path, mesh_file,
-                                                                             monkeypatch):
+def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(qtbot, tmp_path, mesh_file, monkeypatch):
     from qtpy.QtWidgets import QDialog
 
     import app.views.actions as actions
@@ -349,13 +381,16 @@ def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(q
     asked = []
     out = tmp_path / "figures"
     out.mkdir()
-    monkeypatch.setattr(actions.QFileDialog, "getSaveFileName",
-                        lambda parent, title, default, *a: asked.append(default) or (str(out / "t.md"), ""))
+    monkeypatch.setattr(
+        actions.QFileDialog,
+        "getSaveFileName",
+        lambda parent, title, default, *a: asked.append(default) or (str(out / "t.md"), ""),
+    )
     w.actions_["save_table"].trigger()
-    assert os.path.dirname(asked[0]) != mesh_dir            # documents or home, not beside the input
+    assert os.path.dirname(asked[0]) != mesh_dir  # documents or home, not beside the input
     assert os.path.basename(asked[0]) == "two_spheres.table.md"
     w.actions_["save_table"].trigger()
-    assert os.path.dirname(asked[1]) == str(out)           # the last export folder
+    assert os.path.dirname(asked[1]) == str(out)  # the last export folder
     shown = []
 
     def run(dlg):
@@ -369,5 +404,5 @@ def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(q
     w.actions_["screenshot"].trigger()
     w.actions_["screenshot"].trigger()
     assert shown[0] == (str(out / "two_spheres.png"), False, 0)
-    assert shown[1][1:] == (True, 1)                       # the options of last time
+    assert shown[1][1:] == (True, 1)  # the options of last time
     assert (out / "view.png").is_file()

@@ -3,6 +3,7 @@
 Each test asserts which view methods were called with which data, and that the state
 holds exactly what the houghcore pipeline computes for the same input.
 """
+
 from __future__ import annotations
 
 import json
@@ -28,8 +29,9 @@ from houghcore.vote.normals import face_frames
 
 def _scene():
     """Two spheres beside a box: two clear peaks, ~2.9k faces (fast)."""
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
-                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
+    sc = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2), S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2)
+    )
     return sc, from_arrays(sc.vertices, sc.faces)
 
 
@@ -110,11 +112,11 @@ def test_accept_stops_the_faces_voting_and_updates_table(setup):
     expected = accumulate(face_frames(mesh.vertices, mesh.faces), grid, active=active)
     np.testing.assert_array_equal(_last(scene, "set_volume").args[0], expected)
     np.testing.assert_array_equal(_last(scene, "set_face_state").kwargs["hidden"], np.sort(cand.faces))
-    (center, radius), = _last(scene, "set_accepted_spheres").args[0]
+    ((center, radius),) = _last(scene, "set_accepted_spheres").args[0]
     np.testing.assert_allclose(center, cand.primitive.center)
     assert state.table.after.faces == mesh.n_faces - len(cand.faces)
     assert state.table.primitives == 1
-    assert abs(state.candidate.primitive.radius - 0.6) < 0.01   # next: the small sphere
+    assert abs(state.candidate.primitive.radius - 0.6) < 0.01  # next: the small sphere
     assert state.peak_index == 0 and state.can_undo and not state.can_redo
     eng = _engine(mesh)
     assert ctl.engine_state().primitives[0].as_dict() == eng.accept(eng.ranking()[0]).primitives[0].as_dict()
@@ -137,7 +139,7 @@ def test_reject_undo_redo(setup):
     first = state.peaks[0].cell
     assert ctl.reject()
     assert state.rejected[0].cell == first
-    assert first not in [r.cell for r in state.peaks]          # excluded from the search
+    assert first not in [r.cell for r in state.peaks]  # excluded from the search
     assert ctl.undo()
     assert state.rejected == () and state.peaks[0].cell == first
     assert state.can_redo
@@ -222,14 +224,14 @@ def test_async_slider_moves_are_debounced_and_stale_accepts_refused(qtbot):
     ctl.open_mesh(mesh)
     assert ctl.runner.wait(20000) and state.peaks
     scene.reset_mock()
-    for s in (0.2, 0.21, 0.22):                          # a drag: three values in a row
+    for s in (0.2, 0.21, 0.22):  # a drag: three values in a row
         state.cell_size = s
     qtbot.waitUntil(lambda: any(c[0] == "set_volume" for c in scene.method_calls), timeout=10000)
     assert ctl.runner.wait(20000)
     grids = [c.args[1] for c in scene.method_calls if c[0] == "set_volume"]
-    assert [g.cell_size for g in grids] == [0.22]        # one re-vote, for the last value
-    assert ctl.accept()                                  # re-votes in the worker ...
-    assert not ctl.accept()                              # ... meanwhile the old peak is stale
+    assert [g.cell_size for g in grids] == [0.22]  # one re-vote, for the last value
+    assert ctl.accept()  # re-votes in the worker ...
+    assert not ctl.accept()  # ... meanwhile the old peak is stale
     assert "recomputed" in state.error and len(state.accepted) == 1
     assert ctl.runner.wait(20000)
     assert ctl.accept() and len(state.accepted) == 2
@@ -278,12 +280,15 @@ def test_export_is_byte_identical_to_the_cli(qapp, tmp_path):
     state, scene = AppState(), MagicMock(spec=SceneView)
     ctl = Controller(state, scene, synchronous=True)
     ctl.show_loaded(jobs.load(path))
-    ctl.accept()                                 # the engine's first sphere
+    ctl.accept()  # the engine's first sphere
     out = tmp_path / "viewer.obj"
     ctl.export(out)
     cli = tmp_path / "cli.obj"
-    r = subprocess.run([sys.executable, "-m", "houghcore", "simplify", path, "-o", str(cli),
-                        "--spheres", "1"], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "houghcore", "simplify", path, "-o", str(cli), "--spheres", "1"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     assert out.read_bytes() == cli.read_bytes()
     side_v = json.loads((tmp_path / "viewer.primitives.json").read_text())
@@ -291,7 +296,7 @@ def test_export_is_byte_identical_to_the_cli(qapp, tmp_path):
     assert side_v == side_c
     with pytest.raises(ValueError, match="overwrite"):
         ctl.export(path)
-    assert load_mesh(path).n_faces == 13150      # the input is untouched
+    assert load_mesh(path).n_faces == 13150  # the input is untouched
 
 
 def test_switching_the_kind_back_is_a_cache_lookup(setup, monkeypatch):

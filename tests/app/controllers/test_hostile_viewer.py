@@ -4,6 +4,7 @@ A bad file must leave ONE line in the status bar naming the file and the problem
 mesh that was open (its peaks, substitutions and drawing) and let no exception escape;
 ``python -m app BAD --screenshot x.png`` must exit 2 with one stderr line.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -70,9 +71,17 @@ def _new_window(settings_dir: Path, *, synchronous: bool):
 
 def _snapshot(w) -> dict:
     st = w.state
-    return {"mesh": st.mesh, "path": st.mesh_path, "loaded": id(w.controller.loaded), "peaks": st.peaks,
-            "accepted": st.accepted, "cell_size": st.cell_size, "peak_index": st.peak_index,
-            "shown": len(w.scene.shown_faces()), "title": w.windowTitle()}
+    return {
+        "mesh": st.mesh,
+        "path": st.mesh_path,
+        "loaded": id(w.controller.loaded),
+        "peaks": st.peaks,
+        "accepted": st.accepted,
+        "cell_size": st.cell_size,
+        "peak_index": st.peak_index,
+        "shown": len(w.scene.shown_faces()),
+        "title": w.windowTitle(),
+    }
 
 
 @pytest.fixture(scope="module")
@@ -104,6 +113,7 @@ def _assert_one_line_naming(w, case):
 
 def test_the_net_catches_an_exception_in_a_qt_slot(qtbot):
     """What the other tests rely on: pytest-qt records an exception raised in a slot."""
+
     def boom():
         raise RuntimeError("raised inside a Qt slot")
 
@@ -122,11 +132,11 @@ def test_bad_file_in_the_window_one_status_line_and_the_mesh_kept(qtbot, corpus,
     w.state.error = ""
     with qtbot.captureExceptions() as exceptions, H.fifo_guard(case.arg):
         w.open_path(case.arg)
-        qtbot.wait(10)                         # let queued events run
+        qtbot.wait(10)  # let queued events run
     assert not exceptions, exceptions
     _assert_one_line_naming(w, case)
     assert _snapshot(w) == before
-    assert w.message.styleSheet() and "c62828" in w.message.styleSheet()   # shown as an error
+    assert w.message.styleSheet() and "c62828" in w.message.styleSheet()  # shown as an error
 
 
 def test_the_window_still_works_after_the_bad_files(qtbot, corpus, viewer):
@@ -170,7 +180,7 @@ def test_a_file_that_failed_to_open_is_not_a_recent_file(qtbot, corpus, viewer):
     viewer.open_path(case.arg)
     qtbot.waitUntil(lambda: "corners" in viewer.state.error, timeout=20000)
     assert os.path.abspath(case.arg) not in viewer.recent_files()
-    assert os.path.abspath(good) in viewer.recent_files()          # the mesh that did load
+    assert os.path.abspath(good) in viewer.recent_files()  # the mesh that did load
 
 
 @pytest.mark.skipif(sys.platform in ("win32", "darwin"), reason="file names that are not valid UTF-8")
@@ -206,8 +216,9 @@ def test_figure_mode_with_a_bad_file_exits_2_with_one_line(qapp, tmp_path, corpu
 
 def _figure(*argv):
     env = {**os.environ, "QT_QPA_PLATFORM": "xcb"}
-    return subprocess.run([sys.executable, "-m", "app", *map(str, argv)], cwd=REPO, env=env,
-                          capture_output=True, text=True, timeout=60)
+    return subprocess.run(
+        [sys.executable, "-m", "app", *map(str, argv)], cwd=REPO, env=env, capture_output=True, text=True, timeout=60
+    )
 
 
 def test_figure_mode_subprocess_bad_non_ascii_path(tmp_path, corpus):
@@ -215,8 +226,9 @@ def test_figure_mode_subprocess_bad_non_ascii_path(tmp_path, corpus):
     case = _case(cases, "non-ascii-path-invalid")
     r = _figure(case.arg, "--screenshot", tmp_path / "x.png")
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
-    assert r.stderr.splitlines() == [f"hough-simplify: {case.arg}: the file is truncated: it ends inside an "
-                                     "element row"]
+    assert r.stderr.splitlines() == [
+        f"hough-simplify: {case.arg}: the file is truncated: it ends inside an element row"
+    ]
     assert not (tmp_path / "x.png").exists()
 
 

@@ -3,21 +3,22 @@
 A closed cylinder (wall + two caps), a sphere and a box; the controller runs synchronously
 against a real off-screen SceneView, so the layers' datasets can be checked.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from app.controllers.controller import Controller
-from app.controllers.kinds import surface
 from app.model import workspace as wsio
+from app.model.primitives import surface
 from app.model.state import AppState, Substitution
 from app.views.scene.view import SceneView
 from houghcore import synthetic as S
 from houghcore.io.load import from_arrays
 from houghcore.pipeline import simplify
 
-WALL, SPHERE = 0, 3                      # part indices in the scene
+WALL, SPHERE = 0, 3  # part indices in the scene
 
 
 def _scene():
@@ -64,7 +65,7 @@ def test_cylinder_is_listed_accepted_hiding_its_faces_and_undone(setup):
     shown = scene.shown_faces()
     assert len(shown) == mesh.n_faces - len(wall) and not np.isin(wall, shown).any()
     assert scene.layer_dataset("accepted").n_cells == len(surface(sub.primitive())[1])
-    assert all(len(np.intersect1d(f.faces, wall)) == 0 for f in ctl.view[3])   # listed again without it
+    assert all(len(np.intersect1d(f.faces, wall)) == 0 for f in ctl.view[3])  # listed again without it
     assert ctl.undo()
     assert st.accepted == () and len(scene.shown_faces()) == mesh.n_faces
     assert scene.layer_dataset("accepted") is None
@@ -93,19 +94,20 @@ def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_subst
     from houghcore.model.decode import decoded_model
 
     sc, mesh, st, scene, ctl = setup
-    digits = 1e-8 * float(np.abs(mesh.vertices).max())          # what %.9g keeps of a coordinate
+    digits = 1e-8 * float(np.abs(mesh.vertices).max())  # what %.9g keeps of a coordinate
     d0 = scene.layer_dataset("error")["distance"]
-    assert np.allclose(d0, 0.0, atol=digits)                   # nothing substituted yet
+    assert np.allclose(d0, 0.0, atol=digits)  # nothing substituted yet
     st.kind = "cylinder"
     _choose_wall(sc, st)
     assert ctl.accept()
     st.set_layer("error", visible=True)
     d = np.asarray(scene.layer_dataset("error")["distance"])
-    expected = point_to_mesh_distance(mesh.vertices, *decoded_model(mesh, simplify(mesh, [s.primitive() for s in st.accepted])))
+    decoded = decoded_model(mesh, simplify(mesh, [s.primitive() for s in st.accepted]))
+    expected = point_to_mesh_distance(mesh.vertices, *decoded)
     assert d.shape == (mesh.n_vertices,)
     assert np.allclose(d, expected, atol=1e-12)
-    assert d.max() > 100 * digits                              # the cylinder is a tessellation of its own
-    far = np.unique(mesh.faces[sc.faces_of(SPHERE)])           # the sphere, far from the cylinder
+    assert d.max() > 100 * digits  # the cylinder is a tessellation of its own
+    far = np.unique(mesh.faces[sc.faces_of(SPHERE)])  # the sphere, far from the cylinder
     assert np.all(d[far] <= digits)
     assert "distance" in scene.plotter.scalar_bars
     rep = st.error_report
@@ -150,13 +152,16 @@ def test_candidate_cylinder_is_drawn(qapp):
     from houghcore.detectors.cylinder.detector import find_cylinders
     from houghcore.vote.normals import face_frames
 
-    fit = next(f for f in find_cylinders(mesh.vertices, mesh.faces, face_frames(mesh.vertices, mesh.faces))
-               if len(f.faces) == len(sc.faces_of(WALL)))
+    fit = next(
+        f
+        for f in find_cylinders(mesh.vertices, mesh.faces, face_frames(mesh.vertices, mesh.faces))
+        if len(f.faces) == len(sc.faces_of(WALL))
+    )
     view = SceneView(off_screen=True, window_size=(320, 240))
     try:
         view.set_mesh(mesh.vertices, mesh.faces)
-        view.set_camera_preset("+y")                     # fitted to the mesh, then the mesh hidden:
-        view.set_layer_style("mesh", visible=False)      # only the candidate against the background
+        view.set_camera_preset("+y")  # fitted to the mesh, then the mesh hidden:
+        view.set_layer_style("mesh", visible=False)  # only the candidate against the background
         before = view.screenshot(None)
         ren = view.plotter.renderer
 
@@ -165,15 +170,15 @@ def test_candidate_cylinder_is_drawn(qapp):
             ren.WorldToDisplay()
             return np.asarray(ren.GetDisplayPoint()[:2])
 
-        edge, axis = display((3.5, 0.0, 0.0)), display((3.0, 0.0, 0.0))   # silhouette x = 3 + r
-        x, y = edge + 2.0 * np.sign(axis - edge)                           # two pixels inside it
+        edge, axis = display((3.5, 0.0, 0.0)), display((3.0, 0.0, 0.0))  # silhouette x = 3 + r
+        x, y = edge + 2.0 * np.sign(axis - edge)  # two pixels inside it
         view.set_candidate_surface(*surface(fit.cylinder))
         after = view.screenshot(None)
         h = before.shape[0]
         col, row = int(round(x)), h - 1 - int(round(y))
         assert np.array_equal(before[row, col, :3], [255, 255, 255])
         assert not np.array_equal(after[row, col, :3], before[row, col, :3])
-        assert after[row, col, 0] > after[row, col, 2]   # orange-ish over white
+        assert after[row, col, 0] > after[row, col, 2]  # orange-ish over white
     finally:
         view.close()
 
@@ -182,7 +187,7 @@ def test_candidate_cylinder_is_drawn(qapp):
 def test_new_kinds_are_named_drawn_and_round_trip_as_substitutions(make):
     """A cone or a torus (the engine's newer kinds) has a row summary, a centre, a surface to
     draw and a colour, and survives a workspace record (kept as its exact OBJ line)."""
-    from app.controllers.kinds import center_of, summary, surface
+    from app.model.primitives import center_of, summary, surface
     from app.model.state import Substitution
     from app.views.scene import colors
     from houghcore.model.primitives import Cone, Torus

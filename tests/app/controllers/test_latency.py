@@ -2,6 +2,7 @@
 a peak step does no engine work and renders once; an s step at a cached cube size is a cache
 lookup; layers update their datasets in place rather than re-adding actors; a large mesh is
 drawn as its level-of-detail copy while the user interacts and in full once idle."""
+
 from __future__ import annotations
 
 from unittest.mock import MagicMock
@@ -19,8 +20,9 @@ from houghcore.io.load import from_arrays
 
 
 def _mesh():
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
-                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
+    sc = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2), S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2)
+    )
     return from_arrays(sc.vertices, sc.faces)
 
 
@@ -31,7 +33,7 @@ def sync(qapp, monkeypatch):
     real = jobs.engine_states
 
     def counted(*a, **k):
-        calls.append(a[3])                    # the base state (None: a fresh engine start)
+        calls.append(a[3])  # the base state (None: a fresh engine start)
         return real(*a, **k)
 
     monkeypatch.setattr(jobs, "engine_states", counted)
@@ -44,7 +46,7 @@ def sync(qapp, monkeypatch):
 
 def test_peak_step_does_no_engine_work_and_one_render(sync):
     state, scene, ctl, calls = sync
-    state.cell_size = 0.15                    # one grid for every candidate
+    state.cell_size = 0.15  # one grid for every candidate
     assert len(state.peaks) >= 2
     submitted = []
     ctl.runner.submit = lambda *a, **k: submitted.append(a[0])
@@ -64,7 +66,7 @@ def test_s_step_at_a_cached_cube_size_reuses_the_cache(sync):
     state.cell_size = b
     n = len(calls)
     scene.reset_mock()
-    state.cell_size = a                       # back: a lookup
+    state.cell_size = a  # back: a lookup
     assert len(calls) == n
     grids = [c.args[1] for c in scene.method_calls if c[0] == "set_volume"]
     assert [g.cell_size for g in grids] == [pytest.approx(ctl.grid_for(a).cell_size)]
@@ -72,24 +74,25 @@ def test_s_step_at_a_cached_cube_size_reuses_the_cache(sync):
 
 
 def test_lod_copy_is_made_for_large_meshes_shown_while_interacting_and_dropped_when_idle(qtbot, monkeypatch):
-    import app.controllers.controller as C
+    import app.controllers.display as C
+
     monkeypatch.setattr(C, "IDLE_MS", 50)
     state, scene = AppState(), MagicMock(spec=SceneView)
     shown = []
     scene.show_lod.side_effect = lambda on: (shown.append(bool(on)), True)[1]
     ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
-    ctl.lod_faces, ctl.lod_target = 100, 500   # the test mesh counts as large
+    ctl.lod_faces, ctl.lod_target = 100, 500  # the test mesh counts as large
     mesh = _mesh()
     ctl.open_mesh(mesh)
     assert ctl.runner.wait(30000) and state.peaks
     lod = [c for c in scene.method_calls if c[0] == "set_lod_mesh"]
     assert len(lod) == 1 and 0 < len(lod[0].args[1]) < mesh.n_faces
-    state.dragging = True                      # slider pressed: the LOD copy at once
+    state.dragging = True  # slider pressed: the LOD copy at once
     assert shown == [True]
     state.cell_size = state.cell_size_range[0] * 5
-    state.dragging = False                     # released: the vote starts without the debounce
-    assert not ctl._timer.isActive() and ctl.runner.running("analysis")
-    qtbot.waitUntil(lambda: shown[-1] is False, timeout=30000)     # idle: the full mesh again
+    state.dragging = False  # released: the vote starts without the debounce
+    assert not ctl.analysis.timer.isActive() and ctl.runner.running("analysis")
+    qtbot.waitUntil(lambda: shown[-1] is False, timeout=30000)  # idle: the full mesh again
     vols = [c for c in scene.method_calls if c[0] == "set_volume"]
     assert vols[-1].args[1].cell_size == pytest.approx(ctl.grid_for(state.cell_size).cell_size)
     # the votes come from the full mesh, never from the copy
@@ -157,7 +160,7 @@ def test_highlight_change_keeps_the_mesh_faces(view):
     mesh = view.layer_dataset("mesh")
     polys = mesh.GetPolys()
     view.set_face_state(highlighted=np.array([0, 5]))
-    assert mesh.GetPolys() is polys                       # the triangles were not rebuilt
+    assert mesh.GetPolys() is polys  # the triangles were not rebuilt
     assert np.flatnonzero(mesh.cell_data["state"]).tolist() == [0, 5]
     view.set_face_state(hidden=np.array([1]), highlighted=np.array([0]))
     assert mesh.n_cells == len(view.shown_faces()) == 1279
@@ -165,14 +168,14 @@ def test_highlight_change_keeps_the_mesh_faces(view):
 
 
 def test_lod_is_drawn_instead_of_the_mesh_and_back(view):
-    assert not view.show_lod(True)                        # no copy: always the full mesh
+    assert not view.show_lod(True)  # no copy: always the full mesh
     ico = pv.Icosphere(radius=1.0, nsub=1)
     view.set_lod_mesh(np.asarray(ico.points), np.asarray(ico.regular_faces))
     assert view.show_lod(True) and view.lod_shown()
     actors = view.plotter.renderer.actors
     assert actors["mesh_lod"].GetVisibility() and not actors["mesh"].GetVisibility()
     view.render()
-    assert not view.show_lod(True)                        # no change: nothing to render
+    assert not view.show_lod(True)  # no change: nothing to render
     assert view.show_lod(False) and not view.lod_shown()
     actors = view.plotter.renderer.actors
     assert actors["mesh"].GetVisibility() and not actors["mesh_lod"].GetVisibility()
@@ -185,20 +188,20 @@ def test_the_first_frame_is_drawn_before_the_engine_grid_is_made(qapp):
     at_render = []
     scene.render.side_effect = lambda: at_render.append(state.cell_size)
     ctl = Controller(state, scene, synchronous=True)
-    assert ctl._base_params is None                        # no Parameters() (nor its imports) yet
+    assert ctl.analysis._base_params is None  # no Parameters() (nor its imports) yet
     ctl.open_mesh(_mesh())
-    assert at_render[0] == 0.0                             # the mesh alone: no grid chosen yet
+    assert at_render[0] == 0.0  # the mesh alone: no grid chosen yet
     assert state.cell_size > 0 and state.peaks
-    assert ctl.base_params is ctl.params                   # made once, when first needed
+    assert ctl.base_params is ctl.params  # made once, when first needed
     ctl.shutdown()
 
 
 def test_large_meshes_show_the_exact_votes_of_a_new_cube_size_before_the_candidates(sync):
     state, scene, ctl, calls = sync
-    ctl.preview_faces = 100                                 # the test mesh counts as large
+    ctl.analysis.preview_faces = 100  # the test mesh counts as large
     order = []
-    real_show = ctl._show_engine
-    ctl._show_engine = lambda key: (order.append("candidates"), real_show(key))[1]
+    real_show = ctl.analysis.show_engine
+    ctl.analysis.show_engine = lambda key: (order.append("candidates"), real_show(key))[1]
     scene.reset_mock()
     scene.set_volume.side_effect = lambda votes, grid, **kw: order.append(("votes", np.array(votes), grid))
     state.cell_size = state.cell_size_range[0] * 8
@@ -222,12 +225,12 @@ def test_small_meshes_vote_once_per_cube_size(sync, monkeypatch):
 def test_large_meshes_compute_the_other_kinds_only_when_asked(qtbot):
     state, scene = AppState(), MagicMock(spec=SceneView)
     ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
-    ctl.prefetch_faces = 100                                # the test mesh counts as large
+    ctl.analysis.prefetch_faces = 100  # the test mesh counts as large
     ctl.open_mesh(_mesh())
     assert ctl.runner.wait(30000) and state.peaks
-    ctl._prefetch()                                         # idle: nothing is started
+    ctl.analysis.prefetch()  # idle: nothing is started
     assert not ctl.runner.running("prefetch")
-    ctl.prefetch_faces = 10 ** 9
-    ctl._prefetch()
+    ctl.analysis.prefetch_faces = 10**9
+    ctl.analysis.prefetch()
     assert ctl.runner.running("prefetch")
     ctl.shutdown()

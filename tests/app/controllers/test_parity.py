@@ -1,5 +1,6 @@
 """The viewer runs the one engine: its first candidate accepted is the CLI's first primitive,
 and accepting the first candidate again and again is ``engine.run``."""
+
 from __future__ import annotations
 
 import os
@@ -33,9 +34,10 @@ def _write(kind: str, tmp_path) -> Path:
 
 
 def _run(*args, timeout=300):
-    env = {**os.environ, "QT_QPA_PLATFORM": "xcb"}     # the test display (conftest starts Xvfb)
-    return subprocess.run([sys.executable, *map(str, args)], cwd=REPO, env=env, capture_output=True, text=True,
-                          timeout=timeout)
+    env = {**os.environ, "QT_QPA_PLATFORM": "xcb"}  # the test display (conftest starts Xvfb)
+    return subprocess.run(
+        [sys.executable, *map(str, args)], cwd=REPO, env=env, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def _primitive_lines(path) -> list[str]:
@@ -51,7 +53,7 @@ def test_viewer_accept_first_equals_cli_first(kind, tmp_path):
     r = _run("-m", "houghcore", "simplify", mesh, "--kinds", kind, CAPS[kind], "1", "-o", b)
     assert r.returncode == 0, r.stderr
     la, lb = _primitive_lines(a), _primitive_lines(b)
-    assert lb and any(ln.startswith("#" + kind) for ln in lb)    # the mesh has that kind
+    assert lb and any(ln.startswith("#" + kind) for ln in lb)  # the mesh has that kind
     assert la == lb
 
 
@@ -77,7 +79,7 @@ def test_accepting_the_first_candidate_again_and_again_is_engine_run(kind, qapp)
             assert p.kind == q.kind and list(p.faces) == list(q.faces)
             assert p.as_dict() == q.as_dict()
         assert ctl.engine_state().primitives == tuple(got)
-        while st.can_undo:                          # undo walks back the engine's states
+        while st.can_undo:  # undo walks back the engine's states
             ctl.undo()
         assert not st.accepted and ctl.engine_state().taken == ()
     finally:

@@ -3,6 +3,7 @@
 The window runs its jobs in the real worker thread (``synchronous=False``); a houghcore
 function the jobs call is monkeypatched to raise, then restored to show the next action works.
 """
+
 from __future__ import annotations
 
 import pytest
@@ -17,14 +18,14 @@ from app.views.main_window import create_window
 
 def _ready(w) -> bool:
     st, ctl = w.state, w.controller
-    return (not st.busy and bool(st.peaks) and ctl.analysis_is_current()
-            and all(r.status != "pending" for r in st.peaks))
+    return not st.busy and bool(st.peaks) and ctl.analysis_is_current() and all(r.status != "pending" for r in st.peaks)
 
 
 @pytest.fixture
 def window(qtbot, tmp_path, mesh_file):
-    w = create_window(synchronous=False, debounce_ms=20,
-                      settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat))
+    w = create_window(
+        synchronous=False, debounce_ms=20, settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
+    )
     qtbot.addWidget(w)
     w.show()
     qtbot.waitExposed(w)
@@ -44,6 +45,7 @@ def _session(w):
 def _raise(text):
     def boom(*args, **kwargs):
         raise RuntimeError(text)
+
     return boom
 
 
@@ -54,11 +56,11 @@ def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window
     st.cell_size = st.cell_size * 0.9
     qtbot.waitUntil(lambda: "voting kernel crashed" in st.error and not st.busy, timeout=10000)
     assert "analysis failed: voting kernel crashed" in w.message.text()
-    assert _session(w) == before                     # cube size snapped back, nothing else moved
-    assert w.controller.analysis_is_current()        # the result shown is still a valid one
+    assert _session(w) == before  # cube size snapped back, nothing else moved
+    assert w.controller.analysis_is_current()  # the result shown is still a valid one
 
     monkeypatch.undo()
-    st.cell_size = before[4] * 0.9                   # the same change again, now it works
+    st.cell_size = before[4] * 0.9  # the same change again, now it works
     qtbot.waitUntil(lambda: _ready(w) and st.cell_size == pytest.approx(before[4] * 0.9), timeout=20000)
     assert st.error == "" and st.peaks != before[3] and st.accepted == before[1]
     assert w.controller.accept() and len(st.accepted) == 2
@@ -68,15 +70,15 @@ def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkey
     w, st = window, window.state
     mesh, accepted, _, peaks, cell, _, shown = _session(w)
     monkeypatch.setattr(votes, "cast_votes", _raise("out of voting"))
-    assert w.controller.accept()                     # the edit itself is the user's work: kept
+    assert w.controller.accept()  # the edit itself is the user's work: kept
     qtbot.waitUntil(lambda: "out of voting" in st.error and not st.busy, timeout=10000)
     assert len(st.accepted) == len(accepted) + 1 and st.accepted[:-1] == accepted
     assert st.mesh == mesh and st.peaks == peaks and st.cell_size == cell
-    assert len(w.scene.shown_faces()) < shown       # its faces are replaced on screen
+    assert len(w.scene.shown_faces()) < shown  # its faces are replaced on screen
     assert not w.controller.accept()
-    assert "last analysis failed" in st.error        # not "being recomputed": nothing is running
+    assert "last analysis failed" in st.error  # not "being recomputed": nothing is running
     monkeypatch.undo()
-    assert w.controller.undo()                       # a good action: undo re-votes
+    assert w.controller.undo()  # a good action: undo re-votes
     qtbot.waitUntil(lambda: _ready(w), timeout=20000)
     assert st.accepted == accepted and st.peaks == peaks and st.error == ""
 
@@ -86,6 +88,7 @@ def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, wi
     asked for none of them, so a failure there neither shows nor overwrites the status, and
     the same state is not tried again in a loop. Asking for that kind reports the error."""
     import app.controllers.jobs as jobs
+
     w, st = window, window.state
     real, tried, shown = jobs.engine_states, [], st.kind
 
@@ -96,16 +99,17 @@ def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, wi
         return real(mesh, frames, params, base, subs)
 
     monkeypatch.setattr(jobs, "engine_states", only_the_shown_kind)
-    st.cell_size = st.cell_size * 0.9                 # a new key: shown, then the others prefetched
+    st.cell_size = st.cell_size * 0.9  # a new key: shown, then the others prefetched
     others = len(KINDS) - 1
-    qtbot.waitUntil(lambda: _ready(w) and len(tried) >= others and not w.controller.runner.running("prefetch"),
-                    timeout=20000)
+    qtbot.waitUntil(
+        lambda: _ready(w) and len(tried) >= others and not w.controller.runner.running("prefetch"), timeout=20000
+    )
     assert st.error == "" and "candidate(s)" in w.message.text()
     assert sorted(k for (k,) in tried) == sorted(k for k in KINDS if k != st.kind)
     qtbot.wait(200)
-    assert len(tried) == others                       # none tried twice
+    assert len(tried) == others  # none tried twice
     assert shown != "plane"
-    st.kind = "plane"                                 # asked for: it is the user's analysis now
+    st.kind = "plane"  # asked for: it is the user's analysis now
     qtbot.waitUntil(lambda: "background boom" in st.error and not st.busy, timeout=10000)
     assert "analysis failed: background boom" in w.message.text()
 
@@ -162,8 +166,8 @@ def test_a_raising_result_handler_is_the_jobs_error(qtbot):
 
     runner.submit("k", steps, on_yield=handler, on_done=later.append, on_error=errors.append)
     assert runner.wait(5000)
-    assert [str(e) for e in errors] == ["cannot show 1"] and later == [1]   # later results dropped
+    assert [str(e) for e in errors] == ["cannot show 1"] and later == [1]  # later results dropped
     got = []
-    runner.submit("k", steps, on_done=got.append)                           # the kind still works
+    runner.submit("k", steps, on_done=got.append)  # the kind still works
     assert runner.wait(5000) and got == [3]
     assert runner.current_labels() == []

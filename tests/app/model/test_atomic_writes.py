@@ -3,6 +3,7 @@
 A symlink named like an output but pointing at the input mesh stands for the user choosing
 the mesh itself as the target.
 """
+
 from __future__ import annotations
 
 import pytest
@@ -48,7 +49,7 @@ def test_the_criterion_plot_is_written_atomically(window, tmp_path, monkeypatch)
     monkeypatch.setattr(w.plot.figure, "savefig", half_written)
     with pytest.raises(OSError, match="disk full"):
         w.plot.save(out)
-    assert out.read_bytes() == good                               # the old plot is intact
+    assert out.read_bytes() == good  # the old plot is intact
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
     monkeypatch.undo()
     with pytest.raises(ValueError, match="protected"):
@@ -58,6 +59,7 @@ def test_the_criterion_plot_is_written_atomically(window, tmp_path, monkeypatch)
 
 def test_the_save_plot_action_protects_the_mesh(window, tmp_path, monkeypatch):
     from app.views import actions
+
     w, mesh, data = window
     link = _link(tmp_path, "mesh.png", mesh)
     monkeypatch.setattr(actions.QFileDialog, "getSaveFileName", lambda *a, **k: (str(link), ""))
@@ -73,10 +75,10 @@ def test_table_workspace_and_export_never_replace_the_mesh(window, tmp_path):
         ctl.save_table(_link(tmp_path, "t.md", mesh))
     with pytest.raises(ValueError, match="input mesh"):
         ctl.save_workspace(_link(tmp_path, "ws.json", mesh))
-    _link(tmp_path, "out.primitives.json", mesh)                  # the sidecar would hit the mesh
+    _link(tmp_path, "out.primitives.json", mesh)  # the sidecar would hit the mesh
     with pytest.raises(ValueError, match="input mesh"):
         ctl.export(tmp_path / "out.obj")
-    assert not (tmp_path / "out.obj").exists()                    # refused before writing anything
+    assert not (tmp_path / "out.obj").exists()  # refused before writing anything
     assert mesh.read_bytes() == data
     ctl.save_table(tmp_path / "t2.md")
     assert "Model" in (tmp_path / "t2.md").read_text()

@@ -3,6 +3,7 @@
 The autosave folder is a ``tmp_path`` (``create_window(autosave=folder)`` or
 ``$HOUGH_SIMPLIFY_AUTOSAVE_DIR``), never the user's real one.
 """
+
 from __future__ import annotations
 
 import json
@@ -33,8 +34,13 @@ def folder(tmp_path):
 
 
 def _window(qtbot, tmp_path, folder, **kw):
-    w = create_window(synchronous=True, autosave=folder, autosave_ms=50,
-                      settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat), **kw)
+    w = create_window(
+        synchronous=True,
+        autosave=folder,
+        autosave_ms=50,
+        settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat),
+        **kw,
+    )
     qtbot.addWidget(w)
     w.resize(900, 700)
     w.show()
@@ -63,8 +69,9 @@ def _orphan(folder, ws: wsio.Workspace, *, pid=None, token=None) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     pid = _dead_pid() if pid is None else pid
     path = folder / f"session-{pid}-0badc0de.json"
-    path.write_text(autosave.dumps(ws, {"pid": pid, "host": socket.gethostname(), "token": token,
-                                        "session": "0badc0de" * 4}))
+    path.write_text(
+        autosave.dumps(ws, {"pid": pid, "host": socket.gethostname(), "token": token, "session": "0badc0de" * 4})
+    )
     return path
 
 
@@ -81,12 +88,12 @@ def test_an_edit_is_autosaved_atomically_with_the_accepted_sphere(qtbot, tmp_pat
     assert abs(doc["accepted"][0]["radius"] - 1.0) < 0.01
     lock = doc["autosave"]
     assert lock["pid"] == os.getpid() and lock["session"] == w.autosaver.lock["session"]
-    assert wsio.from_dict(doc).accepted == st.accepted            # a loadable workspace
+    assert wsio.from_dict(doc).accepted == st.accepted  # a loadable workspace
     assert set(doc["camera"]) >= {"position", "focal_point", "view_up"}
 
-    st.cell_size = st.cell_size * 0.8                             # a parameter change
+    st.cell_size = st.cell_size * 0.8  # a parameter change
     qtbot.waitUntil(lambda: _saved(folder)[0]["parameters"]["cell_size"] == st.cell_size, timeout=5000)
-    assert [p.name for p in folder.iterdir()] == [w.autosaver.path.name]   # no temporary files
+    assert [p.name for p in folder.iterdir()] == [w.autosaver.path.name]  # no temporary files
     assert oct(folder.stat().st_mode & 0o777) == "0o700"
 
 
@@ -119,10 +126,15 @@ app.exec()
 def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, mesh_file):
     script = tmp_path / "viewer.py"
     script.write_text(_KILLED_VIEWER)
-    env = {**os.environ, "QT_QPA_PLATFORM": "xcb", autosave.ENV_DIR: str(folder),
-           "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen([sys.executable, str(script), str(mesh_file)], cwd=REPO, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = {**os.environ, "QT_QPA_PLATFORM": "xcb", autosave.ENV_DIR: str(folder), "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(
+        [sys.executable, str(script), str(mesh_file)],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 120
         while not any(len(d["accepted"]) == 1 for d in _saved(folder)):
@@ -132,7 +144,7 @@ def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, 
         [doc] = _saved(folder)
         assert doc["autosave"]["pid"] == proc.pid
     finally:
-        proc.send_signal(signal.SIGKILL)                          # no clean exit
+        proc.send_signal(signal.SIGKILL)  # no clean exit
         proc.communicate(timeout=30)
     [left] = folder.glob(autosave.PATTERN)
     accepted = tuple(Substitution.from_dict(d) for d in doc["accepted"])
@@ -141,7 +153,7 @@ def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, 
     assert recovery.recover(w, policy="yes")
     st = w.state
     assert st.mesh_path == str(mesh_file) and st.error == ""
-    assert st.accepted == accepted and w.controller.fixed_cell == doc["parameters"]["cell_size"]   # None: scales
+    assert st.accepted == accepted and w.controller.fixed_cell == doc["parameters"]["cell_size"]  # None: scales
     n_faces = st.mesh.n_faces - len(accepted[0].faces)
     assert len(w.scene.shown_faces()) == n_faces
     assert st.table == jobs.table(w.controller.loaded.mesh, [s.sphere() for s in accepted])
@@ -172,10 +184,10 @@ def test_a_corrupt_autosave_is_reported_and_set_aside(qtbot, tmp_path, folder, m
     assert not broken.exists() and broken.with_suffix(".corrupt").read_text() == "{ not json"
     assert wrong.with_suffix(".corrupt").exists()
     assert st.mesh is None
-    w.open_path(mesh_file)                                        # the start goes on as usual
+    w.open_path(mesh_file)  # the start goes on as usual
     assert st.mesh.name == "two_spheres.obj" and st.peaks
-    qtbot.waitUntil(lambda: "corrupt autosave" in st.error, timeout=5000)   # still reported
-    assert autosave.orphans(folder) == []                         # never offered again
+    qtbot.waitUntil(lambda: "corrupt autosave" in st.error, timeout=5000)  # still reported
+    assert autosave.orphans(folder) == []  # never offered again
 
 
 def test_problems_are_still_reported_after_a_restore(qtbot, tmp_path, folder, mesh_file):
@@ -214,13 +226,12 @@ def test_a_live_viewers_autosave_is_not_offered(qtbot, tmp_path, folder, mesh_fi
         assert not recovery.recover(b, policy="ask", ask=lambda *args: asked.append(args) or "yes")
         assert asked == [] and b.state.mesh is None and b.state.error == ""
         assert theirs.exists() and ours.exists()
-        if session_lock.process_token(other.pid) is not None:    # a reused pid is not the owner
-            assert not session_lock.is_live({"pid": other.pid, "host": socket.gethostname(),
-                                             "token": "linux:0"})
+        if session_lock.process_token(other.pid) is not None:  # a reused pid is not the owner
+            assert not session_lock.is_live({"pid": other.pid, "host": socket.gethostname(), "token": "linux:0"})
     finally:
         other.kill()
         other.wait()
-    assert [f.path for f in autosave.orphans(folder)] == [theirs]    # now it is gone
+    assert [f.path for f in autosave.orphans(folder)] == [theirs]  # now it is gone
     assert recovery.recover(b, policy="yes") and b.state.mesh_path == str(mesh_file)
 
 
@@ -229,7 +240,7 @@ def test_the_question_offers_restore_and_discard(qtbot, tmp_path, folder, mesh_f
     a.open_path(mesh_file)
     assert a.controller.accept()
     left = a.autosaver.flush()
-    session_lock.release(a.autosaver.lock)                        # as if that viewer had died
+    session_lock.release(a.autosaver.lock)  # as if that viewer had died
     seen = []
 
     def answer():
@@ -257,8 +268,9 @@ def test_restore_policy_from_flags_and_environment(monkeypatch):
     assert recovery.policy_from(None) == "no" and recovery.policy_from(True) == "yes"
 
 
-def test_figure_mode_renders_the_autosave_with_restore_and_keeps_it(qapp, tmp_path, folder, mesh_file,
-                                                                     monkeypatch, capsys):
+def test_figure_mode_renders_the_autosave_with_restore_and_keeps_it(
+    qapp, tmp_path, folder, mesh_file, monkeypatch, capsys
+):
     from app.__main__ import main
 
     sub = Substitution((0.0, 0.0, 0.0), 1.0, (0, 1, 2), (1, 1, 1), 0.1, 5.0)
@@ -267,7 +279,7 @@ def test_figure_mode_renders_the_autosave_with_restore_and_keeps_it(qapp, tmp_pa
     out = tmp_path / "restored.json"
     assert main(["--restore", "--save-workspace", str(out), "--size", "200x150"]) == 0, capsys.readouterr().err
     assert wsio.load(out).accepted == (sub,)
-    assert left.exists()                                          # figure mode deletes nothing
+    assert left.exists()  # figure mode deletes nothing
     left.unlink()
     assert main(["--restore", "--save-workspace", str(out)]) == 2
     assert "no autosaved session" in capsys.readouterr().err

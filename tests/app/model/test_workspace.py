@@ -1,4 +1,5 @@
 """Workspace files: a save/load round trip restores the same result and view."""
+
 from __future__ import annotations
 
 import json
@@ -17,8 +18,9 @@ from houghcore.io.export import write_obj
 
 @pytest.fixture
 def mesh_file(tmp_path):
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2),
-                   S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2))
+    sc = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2), S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2)
+    )
     path = tmp_path / "models" / "two_spheres.obj"
     path.parent.mkdir()
     write_obj(path, sc.vertices, sc.faces, number_format="%.9g")
@@ -88,7 +90,7 @@ def test_sha256_mismatch_is_reported(qtbot, tmp_path, mesh_file):
     b = _window(qtbot, tmp_path)
     b.open_path(path)
     assert "sha256 mismatch" in b.state.error
-    assert b.state.accepted == a.state.accepted          # faces still fit: loaded anyway
+    assert b.state.accepted == a.state.accepted  # faces still fit: loaded anyway
 
 
 def test_mesh_found_relative_to_a_moved_workspace(qtbot, tmp_path, mesh_file):

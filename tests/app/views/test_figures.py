@@ -1,6 +1,7 @@
 """Figures a journal accepts, and a viewer that never misleads: kind names and colours, the
 heat volume, overlays beside (never over) the model, no z-fighting, real vector exports,
 figure-mode flags saved in the workspace."""
+
 from __future__ import annotations
 
 import shutil
@@ -47,8 +48,8 @@ def ico():
 def _votes():
     g = Grid((-1.0, -1.0, -1.0), 0.2, (10, 10, 10))
     x = np.indices(g.shape).transpose(1, 2, 3, 0) - 4.5
-    votes = np.round(200 * np.exp(-(x ** 2).sum(-1) / 6))
-    votes[0] = 0                                         # a slab of empty cubes
+    votes = np.round(200 * np.exp(-(x**2).sum(-1) / 6))
+    votes[0] = 0  # a slab of empty cubes
     return g, votes
 
 
@@ -67,9 +68,9 @@ def _plane():
 
 # -- 1. kinds ---------------------------------------------------------------------------------
 def test_kind_colours_defined_once_and_exported_as_rgb():
-    from houghcore.detectors.engine import all_kinds
+    from houghcore.detectors.protocol import all_kinds
 
-    assert set(colors.KIND_COLORS) == set(all_kinds())               # one colour per kind the engine has
+    assert set(colors.KIND_COLORS) == set(all_kinds())  # one colour per kind the engine has
     assert len(set(colors.KIND_COLORS.values())) == len(colors.KIND_COLORS)
     for k, hexc in colors.KIND_COLORS.items():
         assert colors.KIND_RGB[k] == pv.Color(hexc).int_rgb
@@ -105,8 +106,9 @@ def test_lists_summary_and_layers_name_each_kind(qtbot):
 
 def test_accepted_kinds_drawn_in_their_colours_and_legend(view):
     cyl, pl = _cylinder(), _plane()
-    view.set_accepted_spheres([((3.0, 0.0, 0.0), 0.5)], surfaces=[cyl.tessellate(24), pl.tessellate()],
-                              surface_kinds=["cylinder", "plane"])
+    view.set_accepted_spheres(
+        [((3.0, 0.0, 0.0), 0.5)], surfaces=[cyl.tessellate(24), pl.tessellate()], surface_kinds=["cylinder", "plane"]
+    )
     ds = view.layer_dataset("accepted")
     rgb = {tuple(c) for c in np.asarray(ds.cell_data["rgb"])}
     assert rgb == {colors.KIND_RGB[k] for k in ("sphere", "cylinder", "plane")}
@@ -120,14 +122,14 @@ def test_volume_shares_the_bar_lut_opacity_rises_ticks_are_integers(view, ico):
     view.set_mesh(*ico)
     g, votes = _votes()
     info = view.set_volume(votes, g, threshold=0.0, mode="cubes")
-    assert info.n_cubes == int((votes > 0).sum())         # empty cubes are never drawn
+    assert info.n_cubes == int((votes > 0).sum())  # empty cubes are never drawn
     assert float(view.layer_dataset("volume").cell_data["votes"].min()) > 0
     actor = view.plotter.renderer.actors["volume"]
     bar = view.plotter.scalar_bars["votes"]
     assert bar.GetLookupTable() is actor.mapper.lookup_table  # the same colours as the bar
     alpha = np.asarray(actor.mapper.lookup_table.values)[:, 3]
     assert alpha[0] < alpha[-1] and np.all(np.diff(alpha.astype(int)) >= 0)
-    assert not actor.prop.lighting                            # unlit: exactly the LUT colours
+    assert not actor.prop.lighting  # unlit: exactly the LUT colours
     ticks = view.bar_ticks("votes")
     assert ticks and all(float(t).is_integer() for t in ticks)
     assert view.plotter.renderer.actors["mesh"].prop.opacity <= 0.35  # see-through over the volume
@@ -146,10 +148,10 @@ def test_volume_colour_in_the_render_is_on_the_bar(view):
     table = table * (255 if table.max() <= 1 else 1)
     x0 = int((1 - 0.2) * img.shape[1])
     px = img[:, :x0].reshape(-1, 3)
-    px = px[np.abs(px - 255).sum(1) > 60]                     # not background
-    px = px[px.sum(1) > 150]                                  # not the dark glyph edges
+    px = px[np.abs(px - 255).sum(1) > 60]  # not background
+    px = px[px.sum(1) > 150]  # not the dark glyph edges
     d = np.min(np.abs(px[:, None, :] - table[None]).sum(-1), axis=1)
-    assert len(px) > 50 and np.median(d) < 12                 # the colours drawn are on the bar
+    assert len(px) > 50 and np.median(d) < 12  # the colours drawn are on the bar
 
 
 @pytest.mark.parametrize("mode", ["glyphs", "mip", "slices"])
@@ -161,8 +163,9 @@ def test_other_volume_modes(view, mode):
     if mode == "mip":
         assert isinstance(actor, pv.Volume) and actor.mapper.blend_mode == "maximum"
     elif mode == "slices":
-        assert info.n_cubes == int((np.isin(np.arange(10), [5])[:, None, None] | np.isin(np.arange(10), [5])[None, :, None]
-                                    | np.isin(np.arange(10), [5])[None, None, :]).__and__(votes > 0).sum())
+        on = np.isin(np.arange(10), [5])
+        slabs = on[:, None, None] | on[None, :, None] | on[None, None, :]
+        assert info.n_cubes == int((slabs & (votes > 0)).sum())
     else:
         assert info.n_cubes == int((votes >= 0.5 * votes.max()).sum())
         assert actor.prop.show_edges
@@ -213,11 +216,11 @@ def test_no_overlay_covers_the_cow_in_side_view(view):
             b.SetVisibility(True)
         ys, xs = np.nonzero(np.abs(img - 255).sum(-1) > 30)
         h = img.shape[0]
-        model = (xs.min(), h - 1 - ys.max(), xs.max(), h - 1 - ys.min())   # bottom-left origin
+        model = (xs.min(), h - 1 - ys.max(), xs.max(), h - 1 - ys.min())  # bottom-left origin
         for name, (x0, y0, x1, y1) in boxes.items():
             apart = model[2] < x0 or x1 < model[0] or model[3] < y0 or y1 < model[1]
             assert apart, (preset, name, model, (x0, y0, x1, y1))
-        assert boxes["votes"][1] > boxes["distance"][3]           # bars stacked, not overlapping
+        assert boxes["votes"][1] > boxes["distance"][3]  # bars stacked, not overlapping
 
 
 def test_legend_is_transparent_and_peaks_swatch_is_the_rank_colours(view):
@@ -227,7 +230,7 @@ def test_legend_is_transparent_and_peaks_swatch_is_the_rank_colours(view):
     lut = view.plotter.renderer.actors["peaks"].mapper.lookup_table
     first = np.array(lut.map_value(0.0)[:3], float)
     first = first / 255 if first.max() > 1 else first
-    assert np.allclose(swatch[0], first, atol=0.02)            # rank 1's colour first
+    assert np.allclose(swatch[0], first, atol=0.02)  # rank 1's colour first
     from app.views.scene.geometry import legend
 
     box = legend(list(entries.items()))
@@ -247,12 +250,12 @@ def test_candidate_is_offset_towards_the_camera(view, ico):
     assert float(factor) < 0 and float(units) < 0
     view.set_camera_preset("+z")
     shots = []
-    for r in (1.0, 1.03):        # coincident with the faces, then clearly in front of them
+    for r in (1.0, 1.03):  # coincident with the faces, then clearly in front of them
         view.set_candidate_sphere((0, 0, 0), r)
         view.render()
-        shots.append(view.screenshot(None).astype(int)[..., :3][H // 2 - 80:H // 2 + 80, W // 2 - 120:W // 2 + 40])
+        shots.append(view.screenshot(None).astype(int)[..., :3][H // 2 - 80 : H // 2 + 80, W // 2 - 120 : W // 2 + 40])
     patchy = (np.abs(shots[0] - shots[1]).sum(-1) > 30).mean()
-    assert patchy < 0.08, patchy     # without the offset ~21 % of the pixels z-fight
+    assert patchy < 0.08, patchy  # without the offset ~21 % of the pixels z-fight
 
 
 # -- 5. vector export ---------------------------------------------------------------------------
@@ -285,10 +288,10 @@ def test_pdf_svg_are_vector_with_embedded_fonts_image_at_scale_fast(view, tmp_pa
     svg_s = time.perf_counter() - t
     assert pdf_s < 2.0 and svg_s < 2.0, (pdf_s, svg_s)
     fonts = _pdffonts(tmp_path / "cow.pdf")
-    assert fonts and all(row[-5] == "yes" for row in fonts), fonts       # emb = yes
+    assert fonts and all(row[-5] == "yes" for row in fonts), fonts  # emb = yes
     assert all("Type 1" not in " ".join(row) for row in fonts)
     images = _pdfimages(tmp_path / "cow.pdf")
-    assert len(images) == 1, images                                      # the 3-D render only
+    assert len(images) == 1, images  # the 3-D render only
     width, height, xppi = int(images[0][3]), int(images[0][4]), int(images[0][12])
     assert (width, height) == (2 * W, 2 * H) and xppi >= 144
     svg = (tmp_path / "cow.svg").read_text()
@@ -317,9 +320,26 @@ def test_criterion_plot_pdf_embeds_fonts_and_keeps_redrawing(qtbot, tmp_path):
 def test_figure_flags_parse_and_apply_to_the_state():
     from app.__main__ import _apply_figure_settings, build_parser
 
-    args = build_parser().parse_args(["m.obj", "--layers", "mesh,volume", "--opacity", "mesh=0.4",
-                                      "--threshold", "0.3", "--volume-mode", "glyphs", "--no-colorbar",
-                                      "--camera", "+x", "--size", "400x300", "--screenshot", "x.png"])
+    args = build_parser().parse_args(
+        [
+            "m.obj",
+            "--layers",
+            "mesh,volume",
+            "--opacity",
+            "mesh=0.4",
+            "--threshold",
+            "0.3",
+            "--volume-mode",
+            "glyphs",
+            "--no-colorbar",
+            "--camera",
+            "+x",
+            "--size",
+            "400x300",
+            "--screenshot",
+            "x.png",
+        ]
+    )
     st = AppState()
     _apply_figure_settings(args, st)
     assert [n for n, s in st.layers.items() if s.visible] == ["mesh", "volume"]
@@ -329,8 +349,13 @@ def test_figure_flags_parse_and_apply_to_the_state():
 
 def test_workspace_keeps_the_figure_settings(tmp_path):
     from app.model import workspace as wsio
-    ws = wsio.Workspace("m.obj", volume_mode="mip", kind="cylinder",
-                        figure={"size": [400, 300], "scale": 2, "legend": True, "colorbar": False})
+
+    ws = wsio.Workspace(
+        "m.obj",
+        volume_mode="mip",
+        kind="cylinder",
+        figure={"size": [400, 300], "scale": 2, "legend": True, "colorbar": False},
+    )
     wsio.save(tmp_path / "w.json", ws)
     back = wsio.load(tmp_path / "w.json")
     assert back.volume_mode == "mip" and back.kind == "cylinder"

@@ -1,4 +1,5 @@
 """The whole window with the real 3-D view on Xvfb: shortcuts, peaks, busy indicator, drops."""
+
 from __future__ import annotations
 
 import time
@@ -39,7 +40,7 @@ def test_shortcuts_accept_undo_redo_change_the_shown_faces(qtbot, tmp_path, mesh
     assert w.substitutions.lists["accepted"].count() == 0
     qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier)
     assert len(st.accepted) == 1 and len(scene.shown_faces()) == n0 - faces
-    qtbot.keyClick(w, Qt.Key.Key_R)                          # reject the next peak
+    qtbot.keyClick(w, Qt.Key.Key_R)  # reject the next peak
     assert len(st.rejected) == 1 and w.substitutions.lists["rejected"].count() == 1
 
 
@@ -62,7 +63,7 @@ def test_choosing_a_peak_updates_candidate_layer_and_plot(qtbot, tmp_path, mesh_
 def test_busy_indicator_after_delay_and_cancel(qtbot, tmp_path, mesh_file):
     w = _window(qtbot, tmp_path, synchronous=False)
     w.open_path(mesh_file)
-    qtbot.waitUntil(lambda: bool(w.state.peaks) and not w.state.busy, timeout=15000)   # prefetches too
+    qtbot.waitUntil(lambda: bool(w.state.peaks) and not w.state.busy, timeout=15000)  # prefetches too
     peaks, good = w.state.peaks, w.state.cell_size
 
     def slow():
@@ -89,8 +90,9 @@ def test_drop_opens_the_file_and_remembers_it(qtbot, tmp_path, mesh_file):
     w = _window(qtbot, tmp_path)
     mime = QMimeData()
     mime.setUrls([QUrl.fromLocalFile(str(mesh_file))])
-    event = QDropEvent(QPointF(10, 10), Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton,
-                       Qt.KeyboardModifier.NoModifier)
+    event = QDropEvent(
+        QPointF(10, 10), Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier
+    )
     w.dropEvent(event)
     assert w.state.mesh.name == "two_spheres.obj"
     assert w.windowTitle().endswith("two_spheres.obj")

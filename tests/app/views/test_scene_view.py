@@ -1,4 +1,5 @@
 """SceneView rendered for real (Xvfb + Mesa llvmpipe): pixels, files, camera, actors."""
+
 from __future__ import annotations
 
 import json
@@ -75,18 +76,18 @@ def test_mesh_centre_has_mesh_colour_and_corners_background(view, ico):
 def test_highlighted_faces_recolour_and_hidden_faces_show_background(view, ico):
     v, f, c = ico
     view.set_mesh(v, f)
-    view.set_camera_preset("+z")                 # x right, y up; the sphere spans ~0.3..0.7
+    view.set_camera_preset("+z")  # x right, y up; the sphere spans ~0.3..0.7
     view.set_face_state(hidden=c[:, 0] > 0, highlighted=np.flatnonzero(c[:, 1] > 0.2))
     img = shot(view)
     right, upper_left, lower_left = px(img, 0.6, 0.5), px(img, 0.42, 0.38), px(img, 0.42, 0.6)
-    assert np.array_equal(right, WHITE)                        # hidden: background shows
+    assert np.array_equal(right, WHITE)  # hidden: background shows
     assert upper_left[0] > upper_left[2] + 50 and upper_left[0] > upper_left[1] + 50  # magenta
     assert is_bluish(lower_left)
     assert view.layer_dataset("mesh").n_cells == np.count_nonzero(c[:, 0] <= 0)
     np.testing.assert_array_equal(view.shown_faces(), np.flatnonzero(c[:, 0] <= 0))
-    view.set_face_state(hidden=None, highlighted=None)       # back to the plain mesh
+    view.set_face_state(hidden=None, highlighted=None)  # back to the plain mesh
     assert is_bluish(px(shot(view), 0.6, 0.5))
-    view.set_face_state(highlighted=np.ones(len(f), bool))    # all highlighted: no rescaling
+    view.set_face_state(highlighted=np.ones(len(f), bool))  # all highlighted: no rescaling
     centre = px(shot(view), 0.5, 0.5)
     assert centre[0] > centre[2] + 50 and centre[0] > centre[1] + 50
 
@@ -96,7 +97,7 @@ def test_mesh_colour_style_changes_rendered_colour(view, ico):
     view.set_camera_preset("+z")
     view.set_layer_style("mesh", color="#ffff00")
     p = px(shot(view), 0.5, 0.5)
-    assert p[0] > p[2] + 60 and p[1] > p[2] + 60               # yellow, not blue
+    assert p[0] > p[2] + 60 and p[1] > p[2] + 60  # yellow, not blue
 
 
 def test_candidate_is_translucent_orange_and_accepted_opaque_green(view):
@@ -105,9 +106,9 @@ def test_candidate_is_translucent_orange_and_accepted_opaque_green(view):
     view.set_camera_preset("+z")
     img = shot(view)
     cand, acc = px(img, 0.5 - 0.17, 0.5), px(img, 0.5 + 0.17, 0.5)
-    assert acc[1] > acc[0] + 40 and acc[1] > acc[2] + 40       # green
-    assert cand[0] > cand[1] > cand[2]                          # orange hue ...
-    assert cand[2] > 100                                        # ... blended with the white
+    assert acc[1] > acc[0] + 40 and acc[1] > acc[2] + 40  # green
+    assert cand[0] > cand[1] > cand[2]  # orange hue ...
+    assert cand[2] > 100  # ... blended with the white
     assert np.abs(cand - acc).sum() > 150
 
 
@@ -162,7 +163,7 @@ def test_legend_and_scalar_bar_are_optional_in_exports(view, ico):
     plain = view.screenshot(None)
     with_legend = view.screenshot(None, legend=True)
     assert np.abs(plain.astype(int) - with_legend).sum() > 0
-    assert len(view.plotter.renderer.actors) == n_actors       # the legend was removed
+    assert len(view.plotter.renderer.actors) == n_actors  # the legend was removed
     votes = np.zeros((4, 4, 4))
     votes[1, 1, 1] = 5.0
     view.set_volume(votes, Grid((-1, -1, -1), 0.5, (4, 4, 4)), threshold=1)
@@ -170,7 +171,7 @@ def test_legend_and_scalar_bar_are_optional_in_exports(view, ico):
     assert "votes" in view.plotter.scalar_bars
     no_bar = view.screenshot(None, scalar_bar=False)
     bar = view.screenshot(None)
-    assert np.abs(bar[:, int(0.86 * W):].astype(int) - no_bar[:, int(0.86 * W):]).sum() > 0
+    assert np.abs(bar[:, int(0.86 * W) :].astype(int) - no_bar[:, int(0.86 * W) :]).sum() > 0
     view.set_show_scalar_bar(False)
     assert "votes" not in view.plotter.scalar_bars
     view.set_show_scalar_bar(True)
@@ -180,8 +181,7 @@ def test_legend_and_scalar_bar_are_optional_in_exports(view, ico):
 
 def test_camera_presets_and_state_round_trip(view, ico):
     view.set_mesh(*ico[:2])
-    for name, direction in (("+z", (0, 0, -1)), ("-z", (0, 0, 1)), ("+x", (-1, 0, 0)),
-                            ("-y", (0, 1, 0))):
+    for name, direction in (("+z", (0, 0, -1)), ("-z", (0, 0, 1)), ("+x", (-1, 0, 0)), ("-y", (0, 1, 0))):
         view.set_camera_preset(name)
         cam = view.camera_state()
         d = np.subtract(cam["focal_point"], cam["position"])
@@ -227,10 +227,10 @@ def test_volume_cap_raises_the_threshold(view):
     info = view.set_volume(votes, grid, threshold=1.0, max_cubes=5000)
     assert info.capped and info.threshold > 1.0
     assert info.n_cubes == np.count_nonzero(votes >= info.threshold) <= 5000
-    lower = votes[votes < info.threshold].max()                # the next value down ...
-    assert np.count_nonzero(votes >= lower) > 5000             # ... would exceed the cap
+    lower = votes[votes < info.threshold].max()  # the next value down ...
+    assert np.count_nonzero(votes >= lower) > 5000  # ... would exceed the cap
     assert view.layer_dataset("volume").n_cells == 6 * info.n_cubes
-    big = Grid((0.0, 0.0, 0.0), 1.0, (128, 128, 128))          # the default cap: 200k
+    big = Grid((0.0, 0.0, 0.0), 1.0, (128, 128, 128))  # the default cap: 200k
     info = view.set_volume(rng.random(big.shape), big, threshold=0.0)
     assert info.capped and 0 < info.n_cubes <= 200_000
 
@@ -300,9 +300,14 @@ def test_set_methods_do_not_render_only_render_does(view, ico):
 
 def test_render_figure_off_screen_and_window_grab(view, ico, tmp_path):
     v, f, c = ico
-    img = render_figure(tmp_path / "fig.png", {"mesh": {"vertices": v, "faces": f},
-                                               "face_state": {"hidden": None, "highlighted": c[:, 1] > 0.2}},
-                        size=(200, 150), camera="+z", scale=2, legend=True)
+    img = render_figure(
+        tmp_path / "fig.png",
+        {"mesh": {"vertices": v, "faces": f}, "face_state": {"hidden": None, "highlighted": c[:, 1] > 0.2}},
+        size=(200, 150),
+        camera="+z",
+        scale=2,
+        legend=True,
+    )
     with Image.open(tmp_path / "fig.png") as im:
         assert im.size == (400, 300)
     assert is_bluish(px(img, 0.5, 0.65)) and np.array_equal(px(img, 0, 1), WHITE)

@@ -1,5 +1,6 @@
 """Panels bound to the state, both directions (napari style): a user action assigns the
 state; assigning the state redraws the widget without echoing back."""
+
 from __future__ import annotations
 
 from unittest.mock import MagicMock
@@ -30,9 +31,22 @@ def _count(signal):
 
 
 def _rows(n=4):
-    return tuple(PeakRow(i + 1, (i, 0, 0), 100.0 - i, (float(i), 0.0, 0.0), 0.5 + i, 10 * (i + 1), "sphere",
-                         summary=f"r={0.5 + i:.4g}", error=0.001, bytes_saved=1000 - i, cell_size=0.1)
-                 for i in range(n))
+    return tuple(
+        PeakRow(
+            i + 1,
+            (i, 0, 0),
+            100.0 - i,
+            (float(i), 0.0, 0.0),
+            0.5 + i,
+            10 * (i + 1),
+            "sphere",
+            summary=f"r={0.5 + i:.4g}",
+            error=0.001,
+            bytes_saved=1000 - i,
+            cell_size=0.1,
+        )
+        for i in range(n)
+    )
 
 
 def test_layer_names_match_the_scene_view():
@@ -48,7 +62,7 @@ def test_cell_size_slider_assigns_state_and_revotes(qtbot):
     qtbot.addWidget(panel)
     before = state.grid_shape
     scene.reset_mock()
-    panel.slider.setValue(panel.slider.value() + 200)          # as a drag would
+    panel.slider.setValue(panel.slider.value() + 200)  # as a drag would
     assert state.cell_size == pytest.approx(panel.slider.to_value(panel.slider.value()))
     assert state.grid_shape != before
     votes, grid = [c for c in scene.method_calls if c[0] == "set_volume"][-1].args[:2]
@@ -63,7 +77,7 @@ def test_state_moves_cell_size_widgets_without_echo(qtbot):
     qtbot.addWidget(panel)
     events = _count(state.events.cell_size)
     state.cell_size = 0.1
-    assert events == [0.1]                                      # one event, no echo
+    assert events == [0.1]  # one event, no echo
     assert panel.slider.value() == panel.slider.to_pos(0.1) == 500
     assert panel.box.value() == pytest.approx(0.1)
     state.grid_shape = (3, 4, 5)
@@ -86,15 +100,14 @@ def test_peak_list_and_spinner_both_ways(qtbot):
     state.peaks = _rows(4)
     assert panel.table.rowCount() == 4
     # the engine's columns: kind, faces, error %, bytes saved, votes / cube, parameters
-    assert [panel.table.item(1, c).text() for c in range(1, 7)] == ["sphere", "20", "0.1", "999", "99 / s=0.1",
-                                                                    "r=1.5"]
+    assert [panel.table.item(1, c).text() for c in range(1, 7)] == ["sphere", "20", "0.1", "999", "99 / s=0.1", "r=1.5"]
     events = _count(state.events.peak_index)
-    panel.table.selectRow(2)                                    # user picks a row
+    panel.table.selectRow(2)  # user picks a row
     assert state.peak_index == 2 and panel.spin.value() == 3
-    panel.spin.setValue(4)                                      # user steps the spinner
+    panel.spin.setValue(4)  # user steps the spinner
     assert state.peak_index == 3
     assert events == [2, 3]
-    state.peak_index = 1                                        # state -> widgets
+    state.peak_index = 1  # state -> widgets
     assert panel.spin.value() == 2
     assert [i.row() for i in panel.table.selectionModel().selectedRows()] == [1]
     assert events == [2, 3, 1]
@@ -154,7 +167,7 @@ def test_stats_panel_shows_table_one(qtbot):
     assert panel.value("faces", "before") == "5,804"
     assert panel.value("faces", "after") == "5,000"
     assert panel.value("bytes", "% decrease") == "16.75 %"
-    assert panel.primitives.text() == "cow: 2 primitives"       # no accepted list: the count, no wrong kind
+    assert panel.primitives.text() == "cow: 2 primitives"  # no accepted list: the count, no wrong kind
 
 
 def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
@@ -164,7 +177,7 @@ def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
     sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2))
     eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
     cand = eng.ranking()[0]
-    prov = cand.provenance                       # the sphere detector's fit at the candidate's peak
+    prov = cand.provenance  # the sphere detector's fit at the candidate's peak
     fit = eng.context.memory["sphere"]["fits"][(prov["scale"], tuple(prov["cell"]))][1]
     state = AppState()
     plot = CriterionPlot(state)
@@ -215,6 +228,6 @@ def test_criterion_plot_saved_before_any_candidate(qtbot, tmp_path):
     plot = CriterionPlot(state)
     qtbot.addWidget(plot)
     assert not plot.materialized()
-    plot.save(tmp_path / "empty.svg")                      # made on demand, the empty plot
+    plot.save(tmp_path / "empty.svg")  # made on demand, the empty plot
     assert plot.materialized() and (tmp_path / "empty.svg").read_text().lstrip().startswith("<?xml")
     assert plot.ax.texts and plot.ax.texts[0].get_text() == "no peak"

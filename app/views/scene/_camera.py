@@ -1,0 +1,79 @@
+"""The camera of the 3-D view: presets, the fit to the mesh, and its JSON-ready state.
+
+Presets name the side the camera looks FROM (see :mod:`app.views.scene.view`'s Notes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+PRESETS = ("isometric", "+x", "-x", "+y", "-y", "+z", "-z")
+UP_AXES = ("z", "y")
+_ISO = {"z": ((1, 1, 1), (0, 0, 1)), "y": ((1, 1, 1), (0, 1, 0))}
+_VIEW_Y = {
+    "+x": ((1, 0, 0), (0, 1, 0)),
+    "-x": ((-1, 0, 0), (0, 1, 0)),
+    "+z": ((0, 0, 1), (0, 1, 0)),
+    "-z": ((0, 0, -1), (0, 1, 0)),
+    "+y": ((0, 1, 0), (0, 0, -1)),
+    "-y": ((0, -1, 0), (0, 0, 1)),
+}
+_VIEW = {
+    "+x": ((1, 0, 0), (0, 0, 1)),
+    "-x": ((-1, 0, 0), (0, 0, 1)),
+    "+y": ((0, 1, 0), (0, 0, 1)),
+    "-y": ((0, -1, 0), (0, 0, 1)),
+    "+z": ((0, 0, 1), (0, 1, 0)),
+    "-z": ((0, 0, -1), (0, 1, 0)),
+}
+
+
+def fit(plotter, bounds, up: str) -> None:
+    """The isometric view of the ``up`` axis, fitted to ``bounds`` alone."""
+    center = np.array([(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, (bounds[4] + bounds[5]) / 2])
+    cam = plotter.renderer.camera
+    direction, view_up = _ISO[up]
+    cam.focal_point = tuple(center)
+    cam.position = tuple(center + np.asarray(direction, float))
+    cam.up = view_up
+    plotter.renderer.ResetCamera(*bounds)
+
+
+def preset(plotter, name: str, up: str) -> None:
+    """View from ``name`` in :data:`PRESETS`, fitted to the scene."""
+    if name not in PRESETS:
+        raise ValueError(f"camera preset must be one of {PRESETS}, got {name!r}")
+    if name == "isometric" and up == "z":
+        plotter.view_isometric(render=False)
+        return
+    axis, view_up = _ISO[up] if name == "isometric" else (_VIEW if up == "z" else _VIEW_Y)[name]
+    cam = plotter.renderer.camera
+    focal = np.asarray(cam.focal_point)
+    cam.position = tuple(focal + np.asarray(axis, dtype=np.float64))
+    cam.up = view_up
+    plotter.renderer.reset_camera(render=False)
+
+
+def state(plotter) -> dict:
+    """JSON-ready camera: position, focal_point, view_up, view_angle, parallel_*."""
+    cam = plotter.renderer.camera
+    return {
+        "position": [float(x) for x in cam.position],
+        "focal_point": [float(x) for x in cam.focal_point],
+        "view_up": [float(x) for x in cam.up],
+        "view_angle": float(cam.view_angle),
+        "parallel_projection": bool(cam.parallel_projection),
+        "parallel_scale": float(cam.parallel_scale),
+    }
+
+
+def restore(plotter, saved: dict) -> None:
+    """Apply a dict from :func:`state`."""
+    cam = plotter.renderer.camera
+    cam.position = tuple(saved["position"])
+    cam.focal_point = tuple(saved["focal_point"])
+    cam.up = tuple(saved["view_up"])
+    cam.view_angle = float(saved.get("view_angle", 30.0))
+    cam.parallel_projection = bool(saved.get("parallel_projection", False))
+    cam.parallel_scale = float(saved.get("parallel_scale", 1.0))
+    plotter.renderer.reset_camera_clipping_range()

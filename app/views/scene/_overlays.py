@@ -1,0 +1,184 @@
+"""The 2-D overlays of the 3-D view: colour bars and legend, in a right margin of their own.
+
+:class:`Overlays` owns the margin renderer (the model is fitted into the rest of the window,
+:data:`MARGIN`), the colour bars' placement and the legend actor while one is shown. The view
+tells it which colormapped actors are shown (:meth:`Overlays.sync`); it draws no layer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyvista as pv
+
+from app.views.scene import colors, geometry
+
+BARS = {"volume": "votes", "error": "distance"}  # layer -> title of its colour bar
+MARGIN = 0.2  # window fraction kept on the right for bars + legend
+
+
+class Overlays:
+    """Colour bars and legend of one plotter."""
+
+    def __init__(self, plotter) -> None:
+        from vtkmodules.vtkRenderingCore import vtkRenderer
+
+        self.plotter = plotter
+        self.margin = vtkRenderer()  # colour bars and legend: never over the model
+        self.margin.SetViewport(1.0 - MARGIN, 0.0, 1.0, 1.0)
+        self.margin.SetBackground(pv.Color(colors.BACKGROUND).float_rgb)
+        self.margin.InteractiveOff()
+        self.margin.DrawOff()
+        plotter.render_window.AddRenderer(self.margin)
+        self.legend = None  # the legend actor while shown
+        self.show_bar = True  # the colour bars are wanted
+        self.volume_ticks: list = []  # integer ticks of the "votes" bar
+
+    def boxes(self) -> list:
+        """``(name, (x0, y0, x1, y1))`` in window pixels (origin bottom left) of every shown
+        overlay: colour bars and legend. They all lie in the right margin."""
+        w, h = self.plotter.render_window.GetSize()
+        out = [
+            (name, _box(bar, self.margin, w, h))
+            for name, bar in self.plotter.scalar_bars.items()
+            if bar.GetVisibility()
+        ]
+        if self.legend is not None:
+            out.append(("legend", _box(self.legend, self.margin, w, h)))
+        return out
+
+    def add_legend(self, entries) -> None:
+        self.legend = geometry.legend(entries)
+        self.margin.AddViewProp(self.legend)
+        self.legend.GetPositionCoordinate().SetViewport(self.margin)
+
+    def remove_legend(self) -> None:
+        if self.legend is not None:
+            self.margin.RemoveViewProp(self.legend)
+            self.legend = None
+
+    def layout(self) -> None:
+        """Stack the legend and the bars in the right margin; the scene gets the rest."""
+        items = ([("legend", self.legend)] if self.legend is not None else []) + [
+            (n, b) for n, b in self.plotter.scalar_bars.items() if b.GetVisibility()
+        ]
+        on = bool(items)
+        self.margin.SetDraw(on)
+        self.plotter.renderer.SetViewport(0.0, 0.0, 1.0 - MARGIN if on else 1.0, 1.0)
+        if not on:
+            return
+        top = 0.97
+        if self.legend is not None:
+            n = self.legend.GetNumberOfEntries()
+            height = min(0.055 * n + 0.02, 0.5)
+            self.legend.SetPosition(0.04, top - height)
+            self.legend.SetPosition2(0.94, height)
+            top -= height + 0.04
+        bars = [b for n, b in items if n != "legend"]
+        if not bars:
+            return
+        share = (top - 0.03) / len(bars)
+        for k, bar in enumerate(bars):
+            y1 = top - k * share
+            bar.SetPosition(0.08, y1 - share + 0.03)
+            bar.SetPosition2(0.5, share - 0.12)  # the title sits above the bar, clear of the top tick
+
+    def sync(self, shown: dict, *, rebuild: bool = False) -> None:
+        """The "votes" ("distance") bar exists iff the volume (error) layer is shown through
+        its colormap and wanted; ``shown`` maps each layer of :data:`BARS` to its ``(actor or
+        None, style)``; ``rebuild`` ties the bars to new actors. Bars live in the right margin
+        (a renderer of their own), the model is fitted into the rest."""
+        plotter = self.plotter
+        live = list(plotter.scalar_bars.values())
+        props = self.margin.GetViewProps()
+        for stale in [props.GetItemAsObject(i) for i in range(props.GetNumberOfItems())]:
+            if stale is not self.legend and not any(stale is b for b in live):
+                self.margin.RemoveViewProp(stale)  # pyvista dropped it with its old actor
+        for layer, title in BARS.items():
+            actor, style = shown[layer]
+            want = self.show_bar and actor is not None and style.visible and style.color is None
+            have = title in plotter.scalar_bars
+            if have and (rebuild or not want):
+                self.margin.RemoveViewProp(plotter.scalar_bars[title])
+                plotter.remove_scalar_bar(title, render=False)
+                have = False
+            if want and not have:
+                bar = plotter.add_scalar_bar(
+                    title,
+                    mapper=actor.mapper,
+                    color=colors.TEXT,
+                    vertical=True,
+                    fmt="%.0f" if layer == "volume" else "%.3g",
+                    render=False,
+                )
+                plotter.renderer.remove_actor(bar, reset_camera=False, render=False)
+                self.margin.AddViewProp(bar)
+                bar.GetPositionCoordinate().SetViewport(self.margin)
+                bar.SetVerticalTitleSeparation(6)
+                bar.SetTextPad(3)
+                bar.UnconstrainedFontSizeOn()
+                bar.GetTitleTextProperty().SetFontSize(14)
+                bar.GetLabelTextProperty().SetFontSize(12)
+                bar.SetTitleRatio(0.5)
+                ticks = self.volume_ticks if layer == "volume" else geometry.nice_ticks(*actor.mapper.scalar_range)
+                geometry.set_bar_ticks(bar, ticks)
+        self.layout()
+
+    def bar_ticks(self, title: str) -> list:
+        """Tick values of the colour bar ``title`` ("votes": integers)."""
+        arr = self.plotter.scalar_bars[title].GetCustomLabels()
+        return [arr.GetValue(i) for i in range(arr.GetNumberOfTuples())] if arr is not None else []
+
+    def bars(self) -> list:
+        """``[(title, lookup table, (lo, hi), ticks)]`` of the shown colour bars."""
+        out = []
+        for title, bar in self.plotter.scalar_bars.items():
+            if bar.GetVisibility():
+                lut = bar.GetLookupTable()
+                out.append(
+                    (
+                        title,
+                        pv.LookupTable(lut) if not isinstance(lut, pv.LookupTable) else lut,
+                        tuple(lut.GetRange()),
+                        self.bar_ticks(title),
+                    )
+                )
+        return out
+
+
+def legend_entries(layers, *, candidate_kind: str, accepted_kinds, highlighted: bool) -> list:
+    """[label, colour or list of colours] of every visible, non-empty layer of ``layers``
+    (``(name, actor or None, style)`` in drawing order): colormapped layers show the colours
+    drawn (peaks: rank 0..n; accepted: one entry per kind); ``highlighted`` adds the mesh's
+    highlighted faces."""
+    import matplotlib
+
+    out = []
+    for layer, actor, style in layers:
+        if actor is None or not style.visible:
+            continue
+        color = style.color
+        label = colors.layer_label(layer, candidate_kind)
+        if layer == "accepted" and color is None:
+            out += [[f"accepted {colors.kind_name(k, 2)}", colors.KIND_COLORS[k]] for k in accepted_kinds]
+            continue
+        if color is None:
+            if layer == "peaks":
+                lut, rng = actor.mapper.lookup_table, actor.mapper.scalar_range
+                color = [lut.map_value(v)[:3] for v in np.linspace(rng[0], rng[1], 5)]
+                color = [tuple(c / 255.0 for c in rgb) if max(rgb) > 1 else rgb for rgb in color]
+                label = "peaks (rank 1 → n)"
+            else:
+                cmap = {"volume": colors.VOLUME_CMAP, "error": colors.ERROR_CMAP}[layer]
+                color = [matplotlib.colormaps[cmap](t)[:3] for t in np.linspace(0, 1, 5)]
+        out.append([label, color])
+        if layer == "mesh" and highlighted:
+            out.append(["highlighted faces", colors.HIGHLIGHT])
+    return out
+
+
+def _box(actor2d, renderer, w: int, h: int) -> tuple:
+    """Window-pixel box of a 2-D actor placed in ``renderer``'s normalized viewport."""
+    vx0, vy0, vx1, vy1 = renderer.GetViewport()
+    (px, py), (sx, sy) = actor2d.GetPosition(), actor2d.GetPosition2()
+    x0, y0 = (vx0 + px * (vx1 - vx0)) * w, (vy0 + py * (vy1 - vy0)) * h
+    return (x0, y0, x0 + sx * (vx1 - vx0) * w, y0 + sy * (vy1 - vy0) * h)
