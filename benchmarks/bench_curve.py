@@ -18,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from houghcore.assess.curve import bytes_at, curve, curve_csv, curve_figure  # noqa: E402
+from houghcore.assess.curve import bytes_at, curve, curve_csv, curve_figure
 from houghcore.assess.error import warmup
 from houghcore.io.load import load_mesh
 

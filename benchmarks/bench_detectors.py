@@ -29,7 +29,7 @@ try:
 except ImportError:  # run from a checkout without ``pip install -e .``
     sys.path.insert(0, str(REPO))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 SHARED = Path(os.environ.get("HOUGH_SHARED_MODELS", "/work/shared/models"))
 

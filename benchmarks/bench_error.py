@@ -30,16 +30,16 @@ try:
 except ImportError:  # run from a checkout without ``pip install -e .``
     sys.path.insert(0, str(REPO))
 
-import trimesh  # noqa: E402
+import trimesh
 
-from houghcore.assess.baseline import baseline_error  # noqa: E402
+from houghcore.assess.baseline import baseline_error
 from houghcore.assess.error import hausdorff
 from houghcore.assess.sampling import surface_samples
-from houghcore.closest import point_to_mesh_distance  # noqa: E402
+from houghcore.closest import point_to_mesh_distance
 from houghcore.detectors.engine import run
 from houghcore.io.export import obj_text
 from houghcore.io.load import load_mesh
-from houghcore.pipeline import Parameters, simplify  # noqa: E402
+from houghcore.pipeline import Parameters, simplify
 
 MODELS = REPO.parent / "shared" / "models"
 

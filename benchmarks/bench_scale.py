@@ -37,7 +37,7 @@ try:
 except ImportError:  # run from a checkout without ``pip install -e .``
     sys.path.insert(0, str(REPO))
 
-from houghcore import synthetic as synthetic  # noqa: E402
+from houghcore import synthetic as synthetic
 
 TRUTH_CENTER, TRUTH_RADIUS = np.array([0.0, 0.0, 2.5]), 1.5
 

@@ -28,7 +28,7 @@ try:
 except ImportError:  # run from a checkout without ``pip install -e .``
     sys.path.insert(0, str(REPO))
 
-from houghcore import synthetic as synthetic  # noqa: E402
+from houghcore import synthetic as synthetic
 
 CHILD = r"""
 import json, resource, sys, time

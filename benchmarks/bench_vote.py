@@ -28,11 +28,11 @@ try:
 except ImportError:  # run from a checkout without ``pip install -e .``
     sys.path.insert(0, str(REPO))
 
-import numba  # noqa: E402
-import trimesh  # noqa: E402
+import numba
+import trimesh
 
 from houghcore.vote.dense import vote, warmup
-from houghcore.vote.grid import VoxelGrid  # noqa: E402
+from houghcore.vote.grid import VoxelGrid
 
 
 def lines_of(vertices, faces):

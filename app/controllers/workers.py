@@ -280,7 +280,7 @@ class Runner(QObject):
             return
         try:
             cb(value)
-        except Exception as exc:  # noqa: BLE001 - handed to the job's error callback
+        except Exception as exc:
             self._generation[job.kind] = job.generation + 1
             if job.worker is not None:
                 job.worker.quit()

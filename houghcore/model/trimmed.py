@@ -156,7 +156,7 @@ def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4):
     chart, when every loop edge is one of its edges (points in the way are dropped); None
     when that fails."""
     import shapely
-    from scipy.spatial import Delaunay, cKDTree
+    from scipy.spatial import Delaunay, QhullError, cKDTree
 
     S = _surface_points(p, [P], target)
     if not len(S) or geom.is_empty:
@@ -177,7 +177,7 @@ def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4):
         allw = np.concatenate([W, Ws[keep]])
         try:
             tri = Delaunay(allw).simplices
-        except Exception:
+        except (QhullError, ValueError):  # degenerate: too few or coplanar points
             return None
         e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
         have = set(map(tuple, e.tolist()))
