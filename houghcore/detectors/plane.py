@@ -222,9 +222,9 @@ def assign_plane_faces(
     frames: FaceFrames,
     cosines: Float,
     *,
+    allowed: Bool,
     tolerance: float,
     max_angle: float,
-    allowed: Bool,
     min_faces: int = 1,
 ) -> list[Int]:
     """Connected patches of faces on the plane, largest first.

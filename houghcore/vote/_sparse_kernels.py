@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from houghcore.vote._traversal import HUGE, clip_box, dda_step, trace_line
+from houghcore.vote._traversal import HUGE, clip_row, dda_step, trace_line
 
 
 @njit(cache=True, fastmath=False)
@@ -73,9 +73,7 @@ def _coarse_slab(q, u, inv, w, count, b, nx, ny, nz, X0, X1, cy, cz, mode, votes
     for i in range(q.shape[0]):
         if count[i] == 0:
             continue
-        ok, t_in, a_in, t_out, a_out = clip_box(
-            q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0], inv[i, 1], inv[i, 2], x0, x1, 0, ny, 0, nz
-        )
+        ok, t_in, a_in, t_out, a_out = clip_row(q, u, inv, i, x0, x1, 0, ny, 0, nz)
         if not ok:
             continue
         X = _coarse_start(q[i, 0], u[i, 0], inv[i, 0], 0, X0, X1, b, t_in, a_in, t_out, a_out, cy * cz)
@@ -130,29 +128,7 @@ def _trace_box(q, u, inv, w, lines, lo, hi, out):
     base = lo[0] * sy * sz + lo[1] * sz + lo[2]
     max_steps = (hi[0] - lo[0]) + sy + sz + 3
     for i in lines:
-        trace_line(
-            q[i, 0],
-            q[i, 1],
-            q[i, 2],
-            u[i, 0],
-            u[i, 1],
-            u[i, 2],
-            inv[i, 0],
-            inv[i, 1],
-            inv[i, 2],
-            w[i],
-            lo[0],
-            hi[0],
-            lo[1],
-            hi[1],
-            lo[2],
-            hi[2],
-            sy * sz,
-            sz,
-            base,
-            max_steps,
-            out,
-        )
+        trace_line(q, u, inv, i, w[i], lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], sy * sz, sz, base, max_steps, out)
 
 
 @njit(parallel=True, cache=True, fastmath=False)

@@ -104,21 +104,28 @@ def dda_step(idx, X, Y, Z):
 
 
 @njit(cache=True, fastmath=False)
-def trace_line(
-    px, py, pz, dx, dy, dz, vx, vy, vz, wi, x0, x1, y0, y1, z0, z1, stride_x, stride_y, base, max_steps, out
-):
-    """Add ``wi`` to every cube of the box ``[x0, x1) x [y0, y1) x [z0, z1)`` the line visits.
+def clip_row(q, u, inv, i, x0, x1, y0, y1, z0, z1):
+    """:func:`clip_box` of line ``i`` of the arrays ``q`` (points), ``u`` (directions) and
+    ``inv`` (their reciprocals), in grid units."""
+    return clip_box(q[i, 0], q[i, 1], q[i, 2], u[i, 0], u[i, 1], u[i, 2], inv[i, 0], inv[i, 1], inv[i, 2],
+                    x0, x1, y0, y1, z0, z1)  # fmt: skip
+
+
+@njit(cache=True, fastmath=False)
+def trace_line(q, u, inv, i, wi, x0, x1, y0, y1, z0, z1, stride_x, stride_y, base, max_steps, out):
+    """Add ``wi`` to every cube of the box ``[x0, x1) x [y0, y1) x [z0, z1)`` that line ``i`` of
+    ``q``, ``u``, ``inv`` (as :func:`clip_row`) visits.
 
     ``out`` is flat, C order, the cube ``(i, j, k)`` at ``i stride_x + j stride_y + k - base``
     (the whole grid: strides ``ny nz``, ``nz`` and base 0; a block: its own strides and the
     flat index of its first cube).
     """
-    ok, t_in, a_in, t_out, a_out = clip_box(px, py, pz, dx, dy, dz, vx, vy, vz, x0, x1, y0, y1, z0, z1)
+    ok, t_in, a_in, t_out, a_out = clip_row(q, u, inv, i, x0, x1, y0, y1, z0, z1)
     if not ok:
         return
-    X = axis_start(px, dx, vx, 0, x0, x1, t_in, a_in, t_out, a_out, stride_x)
-    Y = axis_start(py, dy, vy, 1, y0, y1, t_in, a_in, t_out, a_out, stride_y)
-    Z = axis_start(pz, dz, vz, 2, z0, z1, t_in, a_in, t_out, a_out, 1)
+    X = axis_start(q[i, 0], u[i, 0], inv[i, 0], 0, x0, x1, t_in, a_in, t_out, a_out, stride_x)
+    Y = axis_start(q[i, 1], u[i, 1], inv[i, 1], 1, y0, y1, t_in, a_in, t_out, a_out, stride_y)
+    Z = axis_start(q[i, 2], u[i, 2], inv[i, 2], 2, z0, z1, t_in, a_in, t_out, a_out, 1)
     idx, X, Y, Z = X[0] + Y[0] + Z[0] - base, X[1:], Y[1:], Z[1:]
     for _ in range(max_steps):
         out[idx] += wi

@@ -25,7 +25,7 @@ from numba import njit, prange
 
 from houghcore._threads import threads_for
 from houghcore.typed import Bool, Float, Int, Points
-from houghcore.vote._traversal import cell_after, clip_box, trace_line
+from houghcore.vote._traversal import cell_after, clip_box, clip_row, trace_line
 from houghcore.vote.grid import VoxelGrid
 
 #: Direction components below this (the largest being 1) count as 0: the line moves less
@@ -193,29 +193,7 @@ def _trace_slab(q, u, inv, w, first, last, count, x0, x1, ny, nz, out):
         # a cube of slack either side: the slab's own clipping has the final word
         if count[i] == 0 or last[i] + 1 < x0 or first[i] - 1 >= x1:
             continue
-        trace_line(
-            q[i, 0],
-            q[i, 1],
-            q[i, 2],
-            u[i, 0],
-            u[i, 1],
-            u[i, 2],
-            inv[i, 0],
-            inv[i, 1],
-            inv[i, 2],
-            w[i],
-            x0,
-            x1,
-            0,
-            ny,
-            0,
-            nz,
-            ny * nz,
-            nz,
-            0,
-            max_steps,
-            out,
-        )
+        trace_line(q, u, inv, i, w[i], x0, x1, 0, ny, 0, nz, ny * nz, nz, 0, max_steps, out)
 
 
 @njit(parallel=True, cache=True, fastmath=False)
@@ -233,23 +211,7 @@ def _in_box(q, u, inv, lo, hi):
     hit = np.zeros(q.shape[0], np.bool_)
     for i in range(q.shape[0]):
         if np.isfinite(q[i, 0]) and np.isfinite(q[i, 1]) and np.isfinite(q[i, 2]):
-            hit[i] = clip_box(
-                q[i, 0],
-                q[i, 1],
-                q[i, 2],
-                u[i, 0],
-                u[i, 1],
-                u[i, 2],
-                inv[i, 0],
-                inv[i, 1],
-                inv[i, 2],
-                lo[0],
-                hi[0],
-                lo[1],
-                hi[1],
-                lo[2],
-                hi[2],
-            )[0]
+            hit[i] = clip_row(q, u, inv, i, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])[0]
     return hit
 
 

@@ -157,26 +157,9 @@ class SparseVotes:
         if len(q):
             with threads_for_lines(len(q)), numba.parallel_chunksize(1):
                 self._bounds = slab_bounds(first // b, last // b, count, cx, 2 * numba.get_num_threads())
-                K.coarse_pass(
-                    q,
-                    u,
-                    inv,
-                    w_bound,
-                    count,
-                    b,
-                    nx,
-                    ny,
-                    nz,
-                    self._bounds,
-                    cy,
-                    cz,
-                    0,
-                    cvotes,
-                    ccounts,
-                    self._slot,
-                    np.zeros(0, np.int64),
-                    np.zeros(0, np.int32),
-                )
+                K.coarse_pass(q, u, inv, w_bound, count, b, nx, ny, nz, self._bounds, cy, cz,
+                              0, cvotes, ccounts, self._slot,
+                              np.zeros(0, np.int64), np.zeros(0, np.int32))  # fmt: skip
         else:
             self._bounds = np.array([0, cx], np.int64)
         self.bounds, self.counts = cvotes, ccounts
@@ -221,26 +204,9 @@ class SparseVotes:
         _, cy, cz = self.coarse_shape
         try:
             with threads_for_lines(len(self._q)), numba.parallel_chunksize(1):
-                K.coarse_pass(
-                    self._q,
-                    self._u,
-                    self._inv,
-                    self._w,
-                    self._count,
-                    self.block,
-                    nx,
-                    ny,
-                    nz,
-                    self._bounds,
-                    cy,
-                    cz,
-                    1,
-                    self.bounds,
-                    self.counts,
-                    self._slot,
-                    cursor,
-                    lists,
-                )
+                K.coarse_pass(self._q, self._u, self._inv, self._w, self._count, self.block,
+                              nx, ny, nz, self._bounds, cy, cz,
+                              1, self.bounds, self.counts, self._slot, cursor, lists)  # fmt: skip
         finally:
             self._slot[c] = -1
         if not np.array_equal(cursor, starts + sizes):  # the two passes must agree exactly
@@ -397,35 +363,8 @@ def _gather(found: dict, blocks: Int, ex: set):
     return flat[order], vals[order]
 
 
-def sparse_votes(
-    points: Points,
-    directions: Points,
-    grid: VoxelGrid,
-    *,
-    weights: Float | None = None,
-    mask: Bool | None = None,
-    block: int = DEFAULT_BLOCK,
-    budget: int | None = None,
-) -> SparseVotes:
-    """The coarse pass of the lines: a :class:`SparseVotes` to take peaks from.
-
-    Parameters
-    ----------
-    points, directions, weights, mask
-        As for :func:`houghcore.vote.dense.vote`.
-    grid : VoxelGrid
-        The fine grid; it need not fit in memory.
-    block : int
-        Fine cubes along each edge of a block.
-    budget : int, optional
-        Bytes the sparse accumulation may hold; default :func:`houghcore.vote.grid.memory_budget`.
-
-    Raises
-    ------
-    GridTooLargeError
-        The lines and the coarse grid would not fit in the budget.
-    """
-    return SparseVotes(points, directions, grid, weights=weights, mask=mask, block=block, budget=budget)
+#: The coarse pass of the lines, a :class:`SparseVotes` to take peaks from (its constructor).
+sparse_votes = SparseVotes
 
 
 def find_peaks_sparse(
@@ -433,12 +372,12 @@ def find_peaks_sparse(
     directions: Points,
     grid: VoxelGrid,
     *,
-    weights: Float | None = None,
-    mask: Bool | None = None,
     min_distance: int = 1,
     num_peaks: int | None = None,
     threshold: float | None = None,
     exclude: Int | None = None,
+    weights: Float | None = None,
+    mask: Bool | None = None,
     block: int = DEFAULT_BLOCK,
     budget: int | None = None,
 ) -> SparsePeaks:
