@@ -2,7 +2,7 @@
 
 Each kernel computes exactly what the numpy expression named in its docstring computes, with
 the same operations in the same order, so the sphere step gives the same numbers bit for bit
-(``tests/core/test_sphere_kernels.py`` checks them against numpy, to the ulp). What they save
+(``tests/detectors/test_sphere_kernels.py`` checks them against numpy, to the ulp). What they save
 is numpy's temporaries: a 1 M-face pass costs a few milliseconds instead of tens.
 
 Notes
