@@ -117,14 +117,40 @@ class Candidate:
         }
 
 
+#: The last meshes' working vertices, faces and face adjacency (:func:`_mesh_parts`).
+_PARTS: list = []
+
+
+def _mesh_parts(mesh):
+    """The vertices and faces the engine works on (:func:`houghcore.io.objsize.working_parts`)
+    and their face adjacency, computed once per mesh: the viewer starts a run at every cube
+    size of one mesh, and the adjacency of a million faces takes seconds. The last two meshes
+    are kept, by weak reference (a mesh's arrays are read-only, so the parts stay its own)."""
+    import weakref
+
+    from houghcore.detectors.regions import face_adjacency
+    from houghcore.io.objsize import working_parts
+
+    for ref, parts in _PARTS:
+        if ref() is mesh:
+            return parts
+    vertices, faces = working_parts(mesh)
+    adjacency = face_adjacency(vertices, faces)
+    for array in (vertices, faces, adjacency.indptr, adjacency.indices):
+        if array.flags.writeable:
+            array.setflags(write=False)  # shared by every run on the mesh
+    parts = (vertices, faces, adjacency)
+    _PARTS[:] = [(weakref.ref(mesh), parts), *[(r, p) for r, p in _PARTS if r() is not None][:1]]
+    return parts
+
+
 class Context:
     """What every step of one run shares: the mesh, its frames, the parameters, the budget in
     mesh units, the exact sizer, the face adjacency and each detector's memory (failed
     peaks, evidence for the viewer)."""
 
     def __init__(self, mesh, params, frames=None) -> None:
-        from houghcore.detectors.regions import face_adjacency
-        from houghcore.io.objsize import ObjSizer, working_parts
+        from houghcore.io.objsize import ObjSizer
         from houghcore.vote.normals import face_frames
 
         self.mesh = mesh
@@ -135,8 +161,7 @@ class Context:
         self.tolerance = self.budget * self.diagonal
         self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
         self.sizer = ObjSizer(mesh)
-        self.vertices, self.faces = working_parts(mesh)
-        self.adjacency = face_adjacency(self.vertices, self.faces)
+        self.vertices, self.faces, self.adjacency = _mesh_parts(mesh)
         self.detectors = {k: registered()[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
         self.objective = objective_of(params)

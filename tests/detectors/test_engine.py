@@ -385,3 +385,20 @@ def test_the_engine_runs_openblas_on_one_thread_and_restores_it():
     assert all(n == 1 for n in inside)
     assert read() == before
     assert start.__wrapped__ is not None  # start (and EngineState.accept) run inside it
+
+
+def test_runs_on_one_mesh_share_its_adjacency_and_find_the_same():
+    """The viewer starts the engine at every cube size of one mesh: the working faces and their
+    adjacency are computed once (read-only, shared), and a run finds what a first one found."""
+    from houghcore.detectors.engine import run, start
+
+    sc = S.combine(S.icosphere(radius=1.0, subdivisions=3), S.box((3, 0, 0), (1, 1, 1), 2))
+    mesh = _mesh(sc)
+    a = start(mesh, Parameters(kinds=("sphere", "plane"), resolution=40))
+    b = start(mesh, Parameters(kinds=("sphere", "plane"), resolution=64))
+    assert a.context.adjacency is b.context.adjacency and a.context.faces is b.context.faces
+    assert not a.context.faces.flags.writeable and not a.context.adjacency.indices.flags.writeable
+    other = start(_mesh(sc), Parameters(kinds=("sphere",)))
+    assert other.context.adjacency is not a.context.adjacency
+    first, again = (run(mesh, Parameters(kinds=("sphere", "plane"))) for _ in range(2))
+    assert [p.obj_line("%.17g") for p in first.primitives] == [p.obj_line("%.17g") for p in again.primitives]
