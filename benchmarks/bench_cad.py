@@ -131,6 +131,19 @@ def cgal(mesh, budget: float, samples: int) -> tuple:
     return (f"{100 * inlier.sum() / mesh.n_faces:.1f} %", _kinds(count), "-", "-", f"{took:.2f} s")
 
 
+def cad_parts(models: Path, only=None) -> list:
+    """``[(path, mesh)]`` of the parts in ``models`` (the file stems in ``only``, when given);
+    empty, with a line saying so, when there are none (``../shared`` absent)."""
+    from houghcore.io.load import load_mesh
+
+    paths = sorted(p for p in models.glob("*") if p.suffix.lower() in SUFFIXES) if models.is_dir() else []
+    if only:
+        paths = [p for p in paths if p.stem in only]
+    if not paths:
+        print(f"no CAD parts at {models}: nothing to measure")
+    return [(p, load_mesh(p)) for p in paths]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--models", type=Path, default=REPO.parent / "shared" / "models" / "cad")
@@ -138,15 +151,9 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=20000)
     ap.add_argument("--only", nargs="*", help="part names (file stems) to run")
     args = ap.parse_args()
-    paths = sorted(p for p in args.models.glob("*") if p.suffix.lower() in SUFFIXES) if args.models.is_dir() else []
-    if args.only:
-        paths = [p for p in paths if p.stem in args.only]
-    if not paths:
-        print(f"no CAD parts at {args.models}: nothing to measure")
+    meshes = cad_parts(args.models, args.only)
+    if not meshes:
         return
-    from houghcore.io.load import load_mesh
-
-    meshes = [(p, load_mesh(p)) for p in paths]
     ours(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget)  # compile the JIT
     print(f"Budget {100 * args.budget:g} % of the diagonal\n")
     print(

@@ -35,8 +35,9 @@ try:
 except ImportError:  # run from a checkout without ``pip install -e .``
     sys.path.insert(0, str(REPO))
 
+from bench_cad import cad_parts  # the same parts bench_cad.py measures (this folder is on sys.path)
+
 KINDS = ("plane", "cylinder", "sphere", "cone", "torus")
-SUFFIXES = (".stl", ".obj", ".ply", ".off")
 
 
 def _split_once(v: np.ndarray, f: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -147,15 +148,9 @@ def main() -> None:
     ap.add_argument("--objective", nargs="*", default=["bytes", "coverage"])
     ap.add_argument("--only", nargs="*", help="part names (file stems) to run")
     args = ap.parse_args()
-    paths = sorted(p for p in args.models.glob("*") if p.suffix.lower() in SUFFIXES) if args.models.is_dir() else []
-    if args.only:
-        paths = [p for p in paths if p.stem in args.only]
-    if not paths:
-        print(f"no CAD parts at {args.models}: nothing to measure")
+    meshes = cad_parts(args.models, args.only)
+    if not meshes:
         return
-    from houghcore.io.load import load_mesh
-
-    meshes = [(p, load_mesh(p)) for p in paths]
     measure(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget, "bytes")  # compile the JIT
     print(f"Budget {100 * args.budget:g} % of the diagonal, parts refined to about {args.faces:,} faces\n")
     print(

@@ -3,7 +3,6 @@ from tests/app/conftest.py."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pytest
@@ -18,7 +17,6 @@ def pytest_sessionstart(session) -> None:
     of the run (the CLI and batch subprocesses, the viewer's worker threads) then loads them
     instead of compiling, and no test's timeout includes a compilation (a clean clone spends
     about 40 s here, a warm one about 3 s)."""
-    t = time.perf_counter()
     from houghcore import synthetic as S
     from houghcore.api import detect, from_arrays
     from houghcore.assess.error import warmup as warm_error
@@ -35,7 +33,6 @@ def pytest_sessionstart(session) -> None:
     )
     scene = S.combine(*parts)
     detect(from_arrays(scene.vertices, scene.faces), kinds="all", objective="coverage")
-    session.config.hough_warmup_seconds = time.perf_counter() - t
 
 
 @pytest.fixture
