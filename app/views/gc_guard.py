@@ -26,10 +26,14 @@ class GuiThreadCollector(QObject):
         super().__init__(parent)
         self.thresholds = gc.get_threshold()
         self.collections = 0
-        gc.disable()
         self._timer = QTimer(self)
         self._timer.setInterval(int(interval_ms))
         self._timer.timeout.connect(self.check)
+        self.start()
+
+    def start(self) -> None:
+        """Turn automatic collection off and collect from the timer (again, after :meth:`stop`)."""
+        gc.disable()
         self._timer.start()
 
     def check(self) -> None:
@@ -48,9 +52,14 @@ class GuiThreadCollector(QObject):
 
 
 def install(app) -> GuiThreadCollector:
-    """Install the collector on the QApplication ``app`` (kept as ``app.gc_guard``)."""
-    guard = GuiThreadCollector(app)
-    app.gc_guard = guard
+    """Install the collector on the QApplication ``app`` (kept as ``app.gc_guard``).
+
+    Installing again (a second window in the same process) keeps the one collector, started."""
+    guard = getattr(app, "gc_guard", None)
+    if guard is None:
+        guard = app.gc_guard = GuiThreadCollector(app)
+    else:
+        guard.start()
     return guard
 
 

@@ -4,7 +4,9 @@ import gc
 import threading
 import weakref
 
-from app.views.gc_guard import GuiThreadCollector
+from PySide6.QtWidgets import QApplication
+
+from app.views.gc_guard import GuiThreadCollector, install
 
 
 class _Node:
@@ -12,7 +14,12 @@ class _Node:
 
 
 def test_cycles_are_freed_by_the_gui_thread_timer_not_by_workers(qtbot):
+    # a viewer started in this process (tests of app.__main__) left its collector on the
+    # application: it runs on the GUI thread too, so either may be the one that frees
+    installed = getattr(QApplication.instance(), "gc_guard", None)
     guard = GuiThreadCollector(interval_ms=20)
+    collectors = [guard] + ([installed] if installed is not None else [])
+    before = sum(c.collections for c in collectors)
     try:
         assert not gc.isenabled()
         freed_in = []
@@ -26,8 +33,23 @@ def test_cycles_are_freed_by_the_gui_thread_timer_not_by_workers(qtbot):
         assert freed_in == []  # the worker did not collect
         keep = [[] for _ in range(2 * gc.get_threshold()[0])]  # past the threshold, on this thread
         qtbot.waitUntil(lambda: bool(freed_in), timeout=5000)
-        assert freed_in == [threading.main_thread().name] and guard.collections >= 1
+        assert freed_in == [threading.main_thread().name]
+        assert sum(c.collections for c in collectors) > before  # by a collector's timer
         del keep
     finally:
         guard.stop()
     assert gc.isenabled()
+    if installed is not None:
+        installed.start()  # the viewer's collector runs on, as it did before
+
+
+def test_installing_twice_keeps_one_collector(qapp):
+    had = getattr(qapp, "gc_guard", None)
+    first = install(qapp)
+    try:
+        assert install(qapp) is first and qapp.gc_guard is first
+        assert not gc.isenabled()
+    finally:
+        if had is None:
+            first.stop()
+            del qapp.gc_guard
