@@ -85,6 +85,15 @@ def axial_fit(
     return AxialFit((p - mid) / unit, pw, np.sqrt(pw / pw.mean()), mid, unit, a0, u, v)
 
 
+def tolerance_of(res_used: Float, vw: Float, size: float, opt) -> float | None:
+    """The assignment's tolerance from the fitted vertices' residuals ``res_used`` (area
+    weights ``vw``): ``tolerance_sigmas`` robust sigmas, at least ``min_tolerance`` times
+    ``size``; None past ``max_tolerance`` times ``size`` (the vertices are on no such surface)."""
+    sigma = MAD_TO_SIGMA * weighted_median(np.abs(res_used), vw)
+    tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * size)
+    return None if tol > opt.max_tolerance * size else tol
+
+
 def reassign(
     res: Float, used: Int, vw: Float, size: float, cos: Float, assigned: Int, faces, frames, alive, opt
 ) -> tuple[Int, float] | None:
@@ -99,9 +108,8 @@ def reassign(
     """
     from houghcore.detectors.sphere import assign_faces
 
-    sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
-    tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * size)
-    if tol > opt.max_tolerance * size:
+    tol = tolerance_of(res[used], vw, size, opt)
+    if tol is None:
         return None
     sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
     new = assign_faces(

@@ -22,6 +22,7 @@ from houghcore.synthetic._parts import (
     filleted_cylinder,
     plate_with_holes,
     pocket_grid,
+    rounded_plate,
     scan,
     terrain,
 )
@@ -74,6 +75,7 @@ __all__ = [
     "filleted_cylinder",
     "plate_with_holes",
     "pocket_grid",
+    "rounded_plate",
     "scan",
     "terrain",
 ]

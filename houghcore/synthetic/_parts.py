@@ -222,3 +222,48 @@ def filleted_block(extents=(1.0, 0.8, 0.5), fillet=0.1, sections=8, rings=4):
         lo, hi = sorted((start, start + turn))
         parts.append(arc_cylinder(corner, fillet, ez, (lo, hi), sections, rings, (0, 0, 1)))
     return tuple(parts)
+
+
+def _quarter(axis, start, end) -> tuple[float, float]:
+    """The arc (degrees, in :func:`axis_frame`'s frame of ``axis``) from direction ``start`` to
+    ``end``, the short way round, as ``(lo, hi)``."""
+    _, u, v = axis_frame(axis)
+    a0, a1 = (float(np.degrees(np.arctan2(np.dot(d, v), np.dot(d, u)))) for d in (start, end))
+    turn = (a1 - a0 + 180.0) % 360.0 - 180.0
+    return min(a0, a0 + turn), max(a0, a0 + turn)
+
+
+def rounded_plate(size=(2.0, 3.0), thickness=0.12, corner=0.25, fillet=0.06, sections=4, tube=3):
+    """A plate with rounded corners (quarter cylinders of radius ``corner`` about ``z``) whose
+    bottom edge is rounded by a fillet of radius ``fillet``: straight quarter cylinders along
+    the sides, each one long strip across (a CAD export's tessellation), joined round the
+    corners by quarter tori (``R = corner - fillet``, ``r = fillet``) of ``sections`` by
+    ``tube`` quads. Parts: top, bottom, the four walls, the four corner walls, the four
+    straight fillets, the four corner tori (in that order; ``center`` and ``radius`` of a
+    torus part are its centre and major radius)."""
+    hx, hy = size[0] / 2, size[1] / 2
+    t, r, rc = float(thickness), float(fillet), float(corner)
+    z = np.array([0.0, 0.0, 1.0])
+    parts = [
+        plane_sheet((0, 0, t), (2 * (hx - rc), 2 * (hy - rc)), (4, 6), (0, 0, 1)),
+        plane_sheet((0, 0, 0), (2 * (hx - rc), 2 * (hy - rc)), (4, 6), (0, 0, -1)),
+    ]
+    for sign in (-1, 1):
+        parts.append(plane_sheet((sign * hx, 0, (t + r) / 2), (2 * (hy - rc), t - r), (6, 1), (sign, 0, 0)))
+        parts.append(plane_sheet((0, sign * hy, (t + r) / 2), (2 * (hx - rc), t - r), (4, 1), (0, sign, 0)))
+    corners = [(sx, sy) for sx in (1, -1) for sy in (1, -1)]
+    for sx, sy in corners:
+        c = np.array([sx * (hx - rc), sy * (hy - rc), (t + r) / 2])
+        arc = _quarter(z, (sx, 0, 0), (0, sy, 0))
+        parts.append(arc_cylinder(c, rc, t - r, arc, 2 * sections, 1, z))
+    for sign in (-1, 1):
+        y_axis, x_axis = np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0])
+        c = np.array([sign * (hx - r), 0.0, r])
+        parts.append(arc_cylinder(c, r, 2 * (hy - rc), _quarter(y_axis, (sign, 0, 0), (0, 0, -1)), tube, 1, y_axis))
+        c = np.array([0.0, sign * (hy - r), r])
+        parts.append(arc_cylinder(c, r, 2 * (hx - rc), _quarter(x_axis, (0, sign, 0), (0, 0, -1)), tube, 1, x_axis))
+    for sx, sy in corners:
+        c = np.array([sx * (hx - rc), sy * (hy - rc), r])
+        arc = _quarter(z, (sx, 0, 0), (0, sy, 0))
+        parts.append(torus(c, rc - r, r, sections, tube, z, tube_range=(-90.0, 0.0), arc=arc))
+    return tuple(parts)

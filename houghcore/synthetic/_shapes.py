@@ -243,13 +243,27 @@ def torus(
     axis=(0, 0, 1),
     *,
     tube_range=(0.0, 360.0),
+    arc=(0.0, 360.0),
     inward: bool = False,
 ) -> Part:
     """A torus about ``axis`` (``sections`` around it, ``tube`` around the tube); with
     ``tube_range`` (degrees from the outer equator towards ``+axis``) a band of it, e.g. a
-    fillet; outward normals unless ``inward`` (a groove). ``radius`` is the major radius."""
+    fillet; with ``arc`` (degrees about ``axis`` from the frame's first direction, as
+    :func:`houghcore.synthetic.arc_cylinder`) a sector of it, e.g. the fillet round a rounded
+    corner; outward normals unless ``inward`` (a groove). ``radius`` is the major radius."""
     a, u, v = axis_frame(axis)
     c = np.asarray(center, float)
+    around = np.isclose(arc[1] - arc[0], 360.0)
+    if not around:  # a sector: an open grid of sections + 1 meridians
+        phi = np.radians(np.linspace(arc[0], arc[1], sections + 1))
+        lo, hi = np.radians(tube_range[0]), np.radians(tube_range[1])
+        psi = lo + (hi - lo) * np.arange(tube + 1) / tube
+        e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+        verts = np.concatenate(
+            [c + (major_radius + minor_radius * np.cos(q)) * e + minor_radius * np.sin(q) * a for q in psi]
+        )
+        faces = grid_faces(len(psi), sections + 1, closed=False, flip=inward)
+        return Part(verts, faces, "torus", tuple(map(float, c)), float(major_radius))
     phi = 2 * np.pi * np.arange(sections) / sections
     e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
     lo, hi = np.radians(tube_range[0]), np.radians(tube_range[1])

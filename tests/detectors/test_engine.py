@@ -402,3 +402,20 @@ def test_runs_on_one_mesh_share_its_adjacency_and_find_the_same():
     assert other.context.adjacency is not a.context.adjacency
     first, again = (run(mesh, Parameters(kinds=("sphere", "plane"))) for _ in range(2))
     assert [p.obj_line("%.17g") for p in first.primitives] == [p.obj_line("%.17g") for p in again.primitives]
+
+
+def test_shared_plate_is_replaced_whole_with_its_rounded_corners_as_tori(shared_models):
+    """The plate with holes (inches exported in mm): under coverage every face is a primitive,
+    and the bottom fillet (1/4 in) round each rounded corner (1 in) is a torus of R = 3/4 in,
+    r = 1/4 in, not spheres or facets of cylinders."""
+    path = shared_models / "cad" / "plate_holes.STL"
+    if not path.is_file():
+        pytest.skip(f"{path} not available")
+    mesh = load_mesh(path)
+    result = run(mesh, Parameters(kinds=all_kinds(), max_error=1e-3, objective="coverage"))
+    assert not result.state.active.any()
+    tori = [p for p in result.primitives if p.kind == "torus"]
+    assert len(tori) == 4
+    for t in tori:
+        assert abs(t.major_radius - 19.05) < 1e-3 * 19.05 and abs(t.minor_radius - 6.35) < 1e-3 * 6.35
+        assert abs(abs(t.axis[2]) - 1) < 1e-6

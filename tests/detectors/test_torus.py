@@ -237,3 +237,43 @@ def test_an_o_ring_beside_a_chamfered_part_round_trips_through_the_obj(tmp_path)
     assert [p.kind for p in back] == [p.kind for p in result.primitives]
     t = next(p for p in back if p.kind == "torus")
     assert (t.major_radius, t.minor_radius) == pytest.approx((1.0, 0.3), abs=1e-6)
+
+
+def _corner_tori(parts):
+    """The rounded plate's corner tori: (faces, centre) of each (its last four parts)."""
+    scene = S.weld(S.combine(*parts))
+    return scene, [
+        (set(scene.faces_of(i).tolist()), np.asarray(parts[i].center)) for i in range(len(parts) - 4, len(parts))
+    ]
+
+
+@pytest.mark.parametrize("sections, tube", [(6, 4), (8, 6)])
+def test_the_rounded_corners_of_a_plate_are_tori_beside_straight_fillets_of_their_tube(sections, tube):
+    """Four quarter tori round the corners of a plate's filleted bottom edge, joined by straight
+    fillets of the same tube radius, each one long strip across (as a CAD export writes them):
+    the strips' curvatures and lines weigh no more than a face's, so every corner comes out,
+    exactly (its vertices lie on it), and no torus takes a face of another surface."""
+    parts = S.rounded_plate(sections=sections, tube=tube)
+    scene, corners = _corner_tori(parts)
+    fits = _find(scene)
+    assert len(fits) == 4
+    for faces, center in corners:
+        t = next(f.torus for f in fits if np.linalg.norm(f.torus.center - center) < 0.06)
+        errs = _errors(t, center, np.array([0.0, 0.0, 1.0]), 0.19, 0.06)
+        assert max(errs) < 1e-4, errs
+        assert set(t.faces.tolist()) <= faces and len(t.faces) >= 0.8 * len(faces)
+
+
+def test_the_engine_replaces_a_plates_rounded_corners_by_tori():
+    """At a budget the corners' facets meet (0.05 % of the diagonal: their sagitta is below it),
+    the engine takes the four corner tori under both objectives."""
+    scene, corners = _corner_tori(S.rounded_plate(sections=6, tube=4))
+    mesh = from_arrays(scene.vertices, scene.faces)
+    for objective in ("bytes", "coverage"):
+        result = run(mesh, Parameters(kinds=all_kinds(), max_error=5e-4, objective=objective))
+        tori = [p for p in result.primitives if p.kind == "torus"]
+        assert len(tori) == 4, objective
+        for faces, center in corners:
+            t = next(t for t in tori if np.linalg.norm(t.center - center) < 0.06)
+            assert set(t.faces.tolist()) <= faces
+            assert abs(t.major_radius - 0.19) < 1e-6 and abs(t.minor_radius - 0.06) < 1e-6

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import vertex_areas
-from houghcore.detectors._axial_fit import reassign
+from houghcore.detectors._assign import connected_patches, vertex_areas
+from houghcore.detectors._axial_fit import reassign, tolerance_of
 from houghcore.detectors._curvature import principal_curvatures
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._options import AxialOptions, Fit
@@ -137,8 +137,17 @@ def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
         )
         if not (np.all(np.isfinite(c)) and small > 0 and big >= opt.min_major * small and big < 2.0):
             return None
+        if tolerance_of(torus_residuals(v[used], c, a, big, small), vw, small, opt) is None:
+            return None  # the fitted vertices are off it: no pass over the whole mesh
         res = torus_residuals(v, c, a, big, small)
-        got = reassign(res, used, vw, small, torus_cosines(loc, c, a, big), assigned, ff, loc, alive, opt)
+        # a face is assigned only with its three vertices within the tolerance, at most
+        # max_tolerance * r: the normals of the others are never looked at
+        near = alive & (np.abs(res) <= opt.max_tolerance * small)[ff].all(axis=1)
+        look = near.copy()
+        look[assigned] = True  # their normals choose the side
+        cos = np.zeros(len(ff))
+        cos[look] = torus_cosines(loc, c, a, big, look)
+        got = reassign(res, used, vw, small, cos, assigned, ff, loc, near, opt)
         if got is None:
             return None  # the faces are no torus of this tube
         new, tol = got
@@ -189,15 +198,28 @@ def _gates(v, ff, loc, assigned, c, a, big, small, tol, opt):
     return rms, arc
 
 
-def _circle_seeds(loc, alive, cand, q, a, opt):
-    """Seeds ``(centre, R, seed faces)`` about axis ``a``: the axis trace by the line Hough of
-    the projected normals, then the peak of the focal points in the axial half-plane."""
+def _circle_seeds(loc, alive, cand, q, a, bent, opt):
+    """Seeds ``(centre, R, seed faces, cell)`` about axis ``a`` (known to a ``cell``): the axis
+    trace by the line Hough of the projected normals, then the peak of the focal points in the
+    axial half-plane.
+
+    Only the faces ``bent`` along their parallel direction (its curvature radius below the
+    diagonal) cast lines: on a torus that is every face whose projected normal is long enough
+    to be traced, while a cylinder of the same tube radius (a straight fillet beside a
+    rounded corner) is straight there, and its long faces' lines, crossing in the middle of
+    the part, would outvote the corners' axes."""
+    if len(cand) < opt.min_faces:
+        return
     u, w_ = plane_basis(a)
-    p2 = np.stack([loc.centroids[cand] @ u, loc.centroids[cand] @ w_], 1)
-    d2 = np.stack([loc.normals[cand] @ u, loc.normals[cand] @ w_], 1)
-    lens = np.linalg.norm(d2, axis=1)
-    keep = lens > 0.2  # near the top and bottom the lines lose their way
-    p2, d2, wts = p2[keep], d2[keep] / lens[keep, None], loc.areas[cand][keep] * lens[keep]
+    p2_all = np.stack([loc.centroids[cand] @ u, loc.centroids[cand] @ w_], 1)
+    d2_all = np.stack([loc.normals[cand] @ u, loc.normals[cand] @ w_], 1)
+    lens = np.linalg.norm(d2_all, axis=1)
+    traced = lens > 0.2  # near the top and bottom the lines lose their way
+    d2_all[traced] /= lens[traced, None]
+    keep = traced & bent
+    area = loc.areas[cand]
+    area = np.minimum(area, np.median(area))  # a few long strips (a straight fillet's) weigh no more than a face
+    p2, d2, wts = p2_all[keep], d2_all[keep], area[keep] * lens[keep]
     if len(p2) < opt.min_faces:
         return
     lo, hi = p2.min(axis=0), p2.max(axis=0)
@@ -213,6 +235,9 @@ def _circle_seeds(loc, alive, cand, q, a, opt):
             continue
         c3 = robust_centre_2d(p2[near], d2[near], c2, scale=2 * cell)
         x0 = c3[0] * u + c3[1] * w_
+        # the focal points of the faces whose lines pass this trace (or cannot be traced)
+        # vote in the axial half-plane
+        through = ~traced | (line_distances_2d(p2_all, d2_all, c3) <= 4 * cell)
         rel = q - x0
         z = rel @ a
         rho = np.linalg.norm(rel - z[:, None] * a, axis=1)
@@ -224,7 +249,7 @@ def _circle_seeds(loc, alive, cand, q, a, opt):
         from scipy import ndimage
 
         hist = np.bincount(
-            ij[:, 0] * shape2[1] + ij[:, 1], weights=loc.areas[cand], minlength=shape2[0] * shape2[1]
+            ij[:, 0] * shape2[1] + ij[:, 1], weights=area * through, minlength=shape2[0] * shape2[1]
         ).reshape(shape2)
         hist = ndimage.gaussian_filter(hist, 1.0, mode="constant")
         i, k = np.unravel_index(int(np.argmax(hist)), shape2)
@@ -232,7 +257,70 @@ def _circle_seeds(loc, alive, cand, q, a, opt):
         seed = cand[np.hypot(rho - big, z - zc) <= 3 * cell]
         seed = seed[alive[seed]]
         if len(seed) >= opt.min_faces and big > 2 * cell:
-            yield x0 + zc * a, big, seed
+            yield x0 + zc * a, big, seed, cell
+
+
+def _search(cand, rows, which, v, ff, loc, alive, kap, dirs, r0, grid, scale, origin, tried, opt) -> list:
+    """The tori of tube radius ``r0`` on the candidate faces ``cand`` (their curvature rows and
+    which of the two principal radii is ``r0``): the axis Hough of their parallel directions,
+    then the circle seeds about each axis, refined and gated; every seed is tried (a part's
+    rounded corners are several tori of one axis and one tube), once: ``tried`` holds the
+    seeds refined before on the same faces left. Faces taken leave ``alive``."""
+    q = loc.centroids[cand] - loc.normals[cand] / kap[rows, which][:, None]
+    f = dirs[rows, 1 - which]
+    bent = np.abs(kap[rows, 1 - which]) > 1.0  # along the parallel circle (local units)
+    if bent.sum() < opt.min_faces:
+        return []  # too few faces to trace a circle of centres (a cylinder's, a faceted band's)
+    raw = direction_hough(loc.centroids[cand], f, loc.areas[cand], grid, levels=opt.levels, pairs=opt.pairs)
+    votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
+    axes = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.axis_candidates)
+    out: list[TorusFit] = []
+    for a0 in axes.directions:
+        more = True
+        while more:  # again on the faces left: the circle Hough shows two traces at a time
+            more = False
+            left = alive[cand]
+            for c0, big0, seed, cell in _circle_seeds(loc, alive, cand[left], q[left], a0, bent[left], opt):
+                key = (hash(seed.tobytes()), int(alive.sum()))
+                if key in tried:
+                    continue  # refined before, on the same faces: it fails again
+                tried.add(key)
+                used = np.unique(ff[seed].reshape(-1))
+                off = np.median(np.abs(torus_residuals(v[used], c0, a0, big0, r0)))
+                if off > max(2 * opt.max_tolerance * r0, cell):
+                    continue  # the seed's vertices are not on its torus (as far as its cell tells)
+                try:
+                    got = _refine(v, ff, loc, alive, seed, c0, a0, big0, r0, opt)
+                except (ValueError, np.linalg.LinAlgError):
+                    continue
+                if got is None:
+                    continue
+                c, a, big, small, assigned, tol = got
+                gates = _gates(v, ff, loc, assigned, c, a, big, small, tol, opt)
+                if gates is None:
+                    continue
+                alive[assigned] = False
+                info = {
+                    "tolerance": float(tol * scale),
+                    "rms": float(gates[0] * scale),
+                    "arc": float(gates[1]),
+                    "seed_minor_radius": float(r0 * scale),
+                    "seed_major_radius": float(big0 * scale),
+                }
+                tor = Torus(c * scale + origin, a, big * scale, small * scale, assigned, info=info)
+                out.append(
+                    TorusFit(
+                        tor,
+                        a0,
+                        c0 * scale + origin,
+                        (big0 * scale, r0 * scale),
+                        tol * scale,
+                        gates[0] * scale,
+                        gates[1],
+                    )
+                )
+                more = True
+    return out
 
 
 def find_tori(
@@ -262,6 +350,7 @@ def find_tori(
     grid = direction_grid(opt.directions)
     fits: list[TorusFit] = []
     failed: set = set()
+    tried: set = set()
     for _ in range(opt.max_rounds):
         live = np.flatnonzero(alive & loc.valid)
         if len(live) < opt.min_faces:
@@ -276,7 +365,9 @@ def find_tori(
         if use.sum() < opt.min_faces:
             break
         logr = -np.log(np.abs(kap[use]))
-        w = np.broadcast_to(loc.areas[live][:, None], kap.shape)[use]
+        area = loc.areas[live]
+        area = np.minimum(area, np.median(area))  # long strips' curvatures are the least sure: no more than a face
+        w = np.broadcast_to(area[:, None], kap.shape)[use]
         lo = float(logr.min())
         bins = np.floor((logr - lo) / opt.radius_bin).astype(np.int64)
         from scipy import ndimage
@@ -301,50 +392,19 @@ def find_tori(
             rows, which, cand = rows[cand_ok], which[cand_ok], cand[cand_ok]
             if len(cand) < opt.min_faces:
                 continue
-            q = loc.centroids[cand] - loc.normals[cand] / kap[rows, which][:, None]
-            f = dirs[rows, 1 - which]
-            raw = direction_hough(loc.centroids[cand], f, loc.areas[cand], grid, levels=opt.levels, pairs=opt.pairs)
-            votes = smooth_directions(raw, grid, sigma=opt.smoothing * grid.spacing)
-            axes = direction_peaks(votes, grid, min_separation=opt.peak_separation, num_peaks=opt.axis_candidates)
-            for a0 in axes.directions:
-                for c0, big0, seed in _circle_seeds(loc, alive, cand, q, a0, opt):
-                    used = np.unique(ff[seed].reshape(-1))
-                    if np.median(np.abs(torus_residuals(v[used], c0, a0, big0, r0))) > 2 * opt.max_tolerance * r0:
-                        continue  # the seed's vertices are not on its torus
-                    try:
-                        got = _refine(v, ff, loc, alive, seed, c0, a0, big0, r0, opt)
-                    except (ValueError, np.linalg.LinAlgError):
-                        continue
-                    if got is None:
-                        continue
-                    c, a, big, small, assigned, tol = got
-                    gates = _gates(v, ff, loc, assigned, c, a, big, small, tol, opt)
-                    if gates is None:
-                        continue
-                    alive[assigned] = False
-                    info = {
-                        "tolerance": float(tol * scale),
-                        "rms": float(gates[0] * scale),
-                        "arc": float(gates[1]),
-                        "seed_minor_radius": float(r0 * scale),
-                        "seed_major_radius": float(big0 * scale),
-                    }
-                    tor = Torus(c * scale + origin, a, big * scale, small * scale, assigned, info=info)
-                    fits.append(
-                        TorusFit(
-                            tor,
-                            a0,
-                            c0 * scale + origin,
-                            (big0 * scale, r0 * scale),
-                            tol * scale,
-                            gates[0] * scale,
-                            gates[1],
-                        )
-                    )
-                    found += 1
-                    break
-                if len(fits) > before:
-                    break
+            args = (v, ff, loc, alive, kap, dirs, r0, grid, scale, origin, tried, opt)
+            fits += _search(cand, rows, which, *args)
+            if len(fits) == before:
+                # clutter of the same tube radius (a part's chamfers, its straight fillets) can
+                # hide a torus's circle: each connected patch of the candidates on its own
+                label = connected_patches(ff[cand], len(v))
+                by = np.argsort(label, kind="stable")
+                groups = np.split(by, np.flatnonzero(np.diff(label[by])) + 1)
+                groups = [g for g in groups if len(g) >= opt.min_faces]
+                if len(groups) > 1:
+                    for g in sorted(groups, key=lambda g: -loc.areas[cand[g]].sum()):
+                        fits += _search(cand[g], rows[g], which[g], *args)
+            found += len(fits) - before
             if len(fits) == before:
                 failed.add(round(np.log(r0) / opt.radius_bin))
         if not found:

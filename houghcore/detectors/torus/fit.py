@@ -61,11 +61,15 @@ def fit_torus_points(
     return c * fit.unit + fit.mid, fold(a), float(big * fit.unit), float(small * fit.unit), rms
 
 
-def torus_cosines(frames: FaceFrames, c: Float, a: Float, big: float) -> Float:
-    p = frames.centroids - c
+def torus_cosines(frames: FaceFrames, c: Float, a: Float, big: float, which=None) -> Float:
+    """Cosine of each face's normal with the torus's normal at its centroid (of the faces
+    ``which``, an index or mask, when given)."""
+    x = frames.centroids if which is None else frames.centroids[which]
+    n = frames.normals if which is None else frames.normals[which]
+    p = x - c
     t = p @ a
     radial = p - t[:, None] * a
     radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    off = frames.centroids - (c + big * radial)
+    off = x - (c + big * radial)
     off /= np.maximum(np.linalg.norm(off, axis=1, keepdims=True), 1e-300)
-    return np.einsum("ij,ij->i", frames.normals, off)
+    return np.einsum("ij,ij->i", n, off)
