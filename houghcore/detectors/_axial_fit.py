@@ -1,6 +1,6 @@
 """What the robust refits of the axial surfaces (cones, tori) share: the points thinned, centred
 and scaled, the axis as a tilt of its first guess, the axial coordinates of the points, and
-one soft-L1 least-squares solve (scipy).
+one soft-L1 least-squares solve (:func:`soft_l1_lm`).
 
 A fit's parameters are ``x = (point (3), tilt (2), shape ...)``: a point of the axis (the
 apex, the centre) in the fit's coordinates, the axis ``a0 + x[3] u + x[4] v`` normalised
@@ -55,15 +55,73 @@ class AxialFit:
         return np.concatenate([(np.asarray(point, np.float64) - self.mid) / self.unit, [0.0, 0.0, *shape]])
 
     def solve(self, fun, jac, x0: Float, f_scale: float | None) -> Float:
-        """Soft-L1 least squares (``f_scale`` in mesh units; default 1 % of the spread)."""
-        from scipy.optimize import least_squares
-
+        """Soft-L1 least squares (``f_scale`` in mesh units; default 1 % of the spread): see
+        :func:`soft_l1_lm`."""
         fs = 1e-2 if f_scale is None else max(f_scale / self.unit, 1e-9)
-        return least_squares(fun, x0, jac=jac, loss="soft_l1", f_scale=fs, x_scale="jac", max_nfev=50).x
+        return soft_l1_lm(fun, jac, x0, fs)
 
     def rms(self, residuals: Float) -> float:
         """Weighted RMS of residuals in fit coordinates, in mesh units."""
         return float(np.sqrt(np.average(residuals**2, weights=self.weights))) * self.unit
+
+
+#: Most evaluations of the residuals one solve makes (as scipy's ``max_nfev``).
+MAX_NFEV = 50
+
+
+def soft_l1_lm(fun, jac, x0: Float, f_scale: float, *, max_nfev: int = MAX_NFEV, tol: float = 1e-8) -> Float:
+    """Minimise ``sum(rho((fun(x) / f_scale) ** 2))``, ``rho(z) = 2 (sqrt(1 + z) - 1)`` (the
+    soft-L1 loss of :func:`scipy.optimize.least_squares`), by Levenberg-Marquardt on the
+    iteratively reweighted normal equations: weights ``rho'(z) = 1 / sqrt(1 + z)``, damping
+    scaled by the diagonal (scipy's ``x_scale="jac"``), a step kept only when it lowers the
+    cost. Stops when the cost falls by less than ``tol`` of itself, the step is below ``tol``
+    of ``x``, or after ``max_nfev`` evaluations of ``fun``.
+
+    A handful of parameters and a few thousand residuals: the 7 x 7 normal equations cost
+    nothing, where scipy's trust region factors the whole Jacobian at every step (three to
+    five times the time of the fits of cones and tori, measured on machined parts)."""
+    x = np.asarray(x0, np.float64).copy()
+    fs2 = f_scale * f_scale
+
+    def cost(f):
+        return float(np.sum(np.sqrt(1.0 + f * f / fs2) - 1.0))
+
+    f = fun(x)
+    c = cost(f)
+    nfev, lam = 1, 1e-3
+    while nfev < max_nfev and np.isfinite(c):
+        J = jac(x)
+        w = 1.0 / np.sqrt(1.0 + f * f / fs2)
+        Jw = J * w[:, None]
+        A = J.T @ Jw
+        g = Jw.T @ f
+        d = np.maximum(np.diag(A), 1e-12 * max(float(np.diag(A).max()), 1e-300))
+        improved = False
+        while nfev < max_nfev:
+            try:
+                dx = np.linalg.solve(A + lam * np.diag(d), -g)
+            except np.linalg.LinAlgError:
+                lam *= 10.0
+                continue
+            xn = x + dx
+            fn = fun(xn)
+            nfev += 1
+            cn = cost(fn)
+            if np.isfinite(cn) and cn < c:
+                small = np.linalg.norm(dx) <= tol * (tol + np.linalg.norm(x))
+                flat = c - cn <= tol * c
+                x, f, c = xn, fn, cn
+                lam = max(lam / 3.0, 1e-12)
+                improved = True
+                if small or flat:
+                    return x
+                break
+            lam *= 4.0
+            if lam > 1e12:
+                return x
+        if not improved:
+            break
+    return x
 
 
 def axial_fit(
