@@ -157,12 +157,17 @@ class CylinderFit(Fit):
 
 
 # --------------------------------------------------------------------------- rounds
-def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r):
-    """Alternate assignment and refit (local units); ``None`` when the fit leaves the scene."""
+def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r, peak=None):
+    """Alternate assignment and refit (local units); ``None`` when the fit leaves the scene,
+    or the axis peak ``peak`` (a refit whose axis turns past ``peak_separation`` from it is
+    abandoned at once: it is about another axis, and the search there will find it)."""
     assigned, tol, angle, sign = seed, 0.0, opt.max_angle, 0
     used, vw = vertex_areas(f, assigned, frames.areas, len(v))  # of ``assigned``, kept up to date
+    min_cos = np.cos(np.radians(opt.peak_separation))
     for it in range(opt.iterations):
         if not (np.all(np.isfinite(x0)) and np.isfinite(r) and 0 < r <= max_r):
+            return None
+        if peak is not None and abs(float(a @ peak)) < min_cos:
             return None
         res, cos = cylinder_terms(v, frames.centroids, frames.normals, x0, a, r)  # numba, one pass
         sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
@@ -236,7 +241,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
                 continue
             if not 0 < r1 <= opt.max_radius or rms0 > opt.max_tolerance * r1:
                 continue  # the seed is no cylinder: do not refine it
-            got = _refine(v, ff, loc, alive, seed, x1, a1, r1, opt, opt.max_radius)
+            got = _refine(v, ff, loc, alive, seed, x1, a1, r1, opt, opt.max_radius, a)
             if got is None:
                 continue
             x1, a1, r1, assigned, tol, angle, sign = got
