@@ -541,3 +541,23 @@ def test_robust_centre_2d_is_the_numpy_reweighted_least_squares_point():
         p = centre + d * rng.uniform(-1, 1, (k, 1)) + rng.normal(size=(k, 2)) * 0.02 * (rng.random((k, 1)) < 0.3)
         want = numpy_rounds(p, d, centre + 0.01, 0.02)
         assert np.allclose(robust_centre_2d(p, d, centre + 0.01, scale=0.02), want, rtol=0, atol=1e-12)
+
+
+def test_cube_orders_are_the_lexsort_of_cube_then_random_rank():
+    """The pairing order of the direction Hough: faces sorted by cube, ties in a random rank,
+    exactly as ``np.lexsort((rank, cube key))`` with the same random draws."""
+    from houghcore.detectors.cylinder.axis import cube_orders
+
+    pts = np.random.default_rng(3).random((5000, 3))
+    ref_rng = np.random.default_rng(11)
+    c = pts - pts.min(axis=0)
+    got = list(cube_orders(pts, 4, 2, np.random.default_rng(11)))
+    assert len(got) == 8
+    for level in range(1, 5):
+        h = 2.0**-level
+        cube = np.floor((c + ref_rng.uniform(0, h, 3)) / h).astype(np.int64)
+        key = (cube[:, 0] * (2**21) + cube[:, 1]) * (2**21) + cube[:, 2]
+        for p in range(2):
+            order, k = got[2 * (level - 1) + p]
+            assert np.array_equal(k, key)
+            assert np.array_equal(order, np.lexsort((ref_rng.permutation(len(pts)), key)))

@@ -84,7 +84,11 @@ def cube_orders(centroids: Points, levels: int, passes: int, rng):
         cube = np.floor((c + rng.uniform(0, h, 3)) / h).astype(np.int64)
         key = (cube[:, 0] * (2**21) + cube[:, 1]) * (2**21) + cube[:, 2]
         for _ in range(passes):
-            yield np.lexsort((rng.permutation(m), key)), key
+            # np.lexsort((rank, key)) for a random rank, at half its cost: a stable sort by
+            # the cube of the faces taken in rank order (the same order, exactly)
+            by_rank = np.empty(m, np.int64)
+            by_rank[rng.permutation(m)] = np.arange(m)
+            yield by_rank[np.argsort(key[by_rank], kind="stable")], key
 
 
 def refine_axis(normals: Points, weights: Float, axis: Float, *, band: float, iterations: int = 3) -> Float:
