@@ -140,10 +140,9 @@ def _assign(v, ff, loc, alive, apex, a, alpha, opt):
     tol = 0.0
     for it in range(4):
         res = cone_residuals(v, apex, a, alpha)
-        cos = cone_cosines(loc, apex, a, alpha)
         if assigned is None:
-            near = np.flatnonzero(alive & loc.valid & (np.abs(cos) >= np.cos(np.radians(opt.max_normal))))
-            sel = near[np.abs(res[ff[near]]).max(axis=1) <= 0.02]
+            close = np.flatnonzero(alive & loc.valid & (np.abs(res) <= 0.02)[ff].all(axis=1))
+            sel = close[np.abs(cone_cosines(loc, apex, a, alpha, close)) >= np.cos(np.radians(opt.max_normal))]
             if len(sel) < opt.min_faces:
                 return None
             assigned = sel
@@ -152,6 +151,12 @@ def _assign(v, ff, loc, alive, apex, a, alpha, opt):
         size = float(np.average(t, weights=vw)) * np.tan(alpha)
         if not size > 0:
             return None
+        # a face is assigned only with its three vertices within the tolerance, at most
+        # max_tolerance * size: the normals of the others are never looked at
+        look = alive & (np.abs(res) <= opt.max_tolerance * size)[ff].all(axis=1)
+        look[assigned] = True  # their normals choose the side
+        cos = np.zeros(len(ff))
+        cos[look] = cone_cosines(loc, apex, a, alpha, look)
         got = reassign(res, used, vw, size, cos, assigned, ff, loc, alive, opt)
         if got is None:
             return None  # the faces are no cone

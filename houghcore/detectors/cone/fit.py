@@ -66,10 +66,13 @@ def fit_cone_points(
     return apex * fit.unit + fit.mid, a, float(alpha), fit.rms(cone_residuals(q, apex, a, alpha))
 
 
-def cone_cosines(frames: FaceFrames, apex: Float, axis: Float, alpha: float) -> Float:
-    """Cosine between each face normal and the outward cone normal at its centroid."""
-    p = frames.centroids - apex
+def cone_cosines(frames: FaceFrames, apex: Float, axis: Float, alpha: float, which=None) -> Float:
+    """Cosine between each face normal and the outward cone normal at its centroid (of the
+    faces ``which``, an index or mask, when given)."""
+    x = frames.centroids if which is None else frames.centroids[which]
+    n = frames.normals if which is None else frames.normals[which]
+    p = x - apex
     t = p @ axis
     radial = p - t[:, None] * axis
     radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    return np.einsum("ij,ij->i", frames.normals, np.cos(alpha) * radial - np.sin(alpha) * axis)
+    return np.einsum("ij,ij->i", n, np.cos(alpha) * radial - np.sin(alpha) * axis)
