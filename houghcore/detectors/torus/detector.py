@@ -21,9 +21,14 @@ gates and the rounds (:func:`find_tori`). Steps:
    (:func:`houghcore.detectors.cylinder.axis.direction_hough`, as the cylinder step does with normals; the
    parallel directions of a cylinder are one direction and cast no vote).
 4. **Circle of centres**: across the axis the projected normal lines pass through its trace
-   (the 2-D line Hough of :mod:`houghcore.detectors.cylinder.circle`); in the axial half-plane the focal
-   points ``(rho, z)`` vote in a 2-D histogram whose peak is ``(R, z_centre)``. Spheres,
-   cylinders and cones have their focal points on the axis (``R = 0``) and fail here.
+   (the 2-D line Hough of :mod:`houghcore.detectors.cylinder.circle`, cast by the faces bent
+   along their parallel circle; each trace in turn, the Hough again on the faces left after
+   a torus is taken: a part's rounded corners are several tori of one axis and tube); in the
+   axial half-plane the focal points ``(rho, z)`` of the faces through the trace vote in a
+   2-D histogram whose peak is ``(R, z_centre)``. Spheres, cylinders and cones have their
+   focal points on the axis (``R = 0``) and fail here. A face weighs its area, at most the
+   median face's (a CAD export's long strips would outvote everything), and when the
+   candidates together give no torus each connected patch of them is searched alone.
 5. **Refit** (:func:`fit_torus_points`): robust least squares of
    ``|(rho - R, z)| - r`` over centre, axis and both radii; then the faces within three
    robust sigmas whose normal agrees, in connected patches, and the gates (turn about the
@@ -281,7 +286,7 @@ def _search(cand, rows, which, v, ff, loc, alive, kap, dirs, r0, grid, scale, or
             more = False
             left = alive[cand]
             for c0, big0, seed, cell in _circle_seeds(loc, alive, cand[left], q[left], a0, bent[left], opt):
-                key = (hash(seed.tobytes()), int(alive.sum()))
+                key = (seed.tobytes(), int(alive.sum()))  # the faces themselves: no hash to collide
                 if key in tried:
                     continue  # refined before, on the same faces: it fails again
                 tried.add(key)
