@@ -236,3 +236,23 @@ def test_options_are_checked():
         ConeOptions(min_angle=50.0, max_angle=40.0)
     with pytest.raises(ValueError):
         ConeOptions(band=-1.0)
+
+
+def test_countersinks_are_found_among_coarse_frusta_of_their_angle():
+    """Two countersinks beside four coarse frusta (six big facets each) whose normals make the
+    same angle with the axis: the facets' long lines cross everywhere in the Hough across the
+    axis, but each line weighs at most a median face, so both countersinks come out, exactly
+    (their vertices lie on them), and no facet is taken."""
+    parts, cones = S.countersunk_plate([(-0.5, 0.0, 0.1), (0.5, 0.0, 0.1)])
+    sinks = [p for p in parts if p.kind == "cone"]
+    clutter = [
+        S.cone(apex=(x, y, -1.0), half_angle=45.0, t0=0.6, t1=1.0, sections=6, rings=1)
+        for x, y in [(-1.6, 1.2), (1.6, 1.2), (0.0, -1.4), (1.6, -1.2)]
+    ]
+    scene = S.combine(*sinks, *clutter)
+    fits = _find(scene)
+    assert len(fits) == 2
+    for i, (apex, alpha) in enumerate(cones):
+        c = next(f.cone for f in fits if np.linalg.norm(f.cone.apex - apex) < 0.05)
+        assert np.linalg.norm(c.apex - apex) < 1e-6 and abs(c.half_angle - alpha) < 1e-6
+        assert set(c.faces.tolist()) == set(scene.faces_of(i).tolist())

@@ -214,7 +214,8 @@ def _traces(loc, faces: Int, a: Float, opt, num: int = 2, *, min_ratio: float = 
     p2 = np.stack([loc.centroids[faces] @ u, loc.centroids[faces] @ w_], 1)
     d2 = np.stack([loc.normals[faces] @ u, loc.normals[faces] @ w_], 1)
     d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
-    wts = loc.areas[faces] ** weight
+    area = loc.areas[faces]
+    wts = np.minimum(area, np.median(area)) ** weight  # long facets weigh no more than a face
     lo, hi = p2.min(axis=0), p2.max(axis=0)
     ext = float(max(hi - lo)) or 1.0
     lo, hi = lo - 0.5 * ext, hi + 0.5 * ext
