@@ -42,6 +42,13 @@ def connected_patches(faces: Faces, n_vertices: int) -> Int:
     return patch_labels(faces, n_vertices)  # numba union-find, labelled as scipy's connected_components
 
 
+def capped_areas(areas: Float) -> Float:
+    """Face areas as vote weights: each at most the median's. A CAD export writes a straight
+    fillet or a long facet as a few strips; by their area alone they outvote the many small
+    faces of the surfaces beside them (and their curvature is the least sure)."""
+    return np.minimum(areas, np.median(areas)) if len(areas) else areas
+
+
 def vertex_areas(faces: Faces, which: Int, areas: Float, n_vertices: int) -> tuple[Int, Float]:
     """The vertices of the faces ``which`` (ascending) and a third of their faces' areas each:
     fits then weigh the surface, not the vertex density (a dense cap beside a coarse wall)."""

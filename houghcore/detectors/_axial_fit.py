@@ -102,6 +102,8 @@ def soft_l1_lm(fun, jac, x0: Float, f_scale: float, *, max_nfev: int = MAX_NFEV,
                 dx = np.linalg.solve(A + lam * np.diag(d), -g)
             except np.linalg.LinAlgError:
                 lam *= 10.0
+                if lam > 1e12:
+                    return x
                 continue
             xn = x + dx
             fn = fun(xn)
@@ -143,13 +145,18 @@ def axial_fit(
     return AxialFit((p - mid) / unit, pw, np.sqrt(pw / pw.mean()), mid, unit, a0, u, v)
 
 
-def tolerance_of(res_used: Float, vw: Float, size: float, opt) -> float | None:
-    """The assignment's tolerance from the fitted vertices' residuals ``res_used`` (area
-    weights ``vw``): ``tolerance_sigmas`` robust sigmas, at least ``min_tolerance`` times
-    ``size``; None past ``max_tolerance`` times ``size`` (the vertices are on no such surface)."""
-    sigma = MAD_TO_SIGMA * weighted_median(np.abs(res_used), vw)
-    tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * size)
-    return None if tol > opt.max_tolerance * size else tol
+def cosines_near(res: Float, faces, alive, assigned: Int, bound: float, cosines, frames, *surface) -> Float:
+    """``cosines(frames, *surface, which)`` (a surface's cosines with the face normals, as
+    :func:`houghcore.detectors.torus.fit.torus_cosines`) of the faces that
+    :func:`reassign` may look at, zero elsewhere: the ``alive`` faces whose three vertices
+    are within ``bound`` of the surface (``res``; pass ``max_tolerance * size``, the largest
+    tolerance an assignment takes, so no other face can be assigned), and the ``assigned``
+    ones, whose normals choose the side. The assignment is the one every cosine would give."""
+    look = alive & (np.abs(res) <= bound)[faces].all(axis=1)
+    look[assigned] = True
+    cos = np.zeros(len(faces))
+    cos[look] = cosines(frames, *surface, look)
+    return cos
 
 
 def reassign(
@@ -166,8 +173,9 @@ def reassign(
     """
     from houghcore.detectors.sphere import assign_faces
 
-    tol = tolerance_of(res[used], vw, size, opt)
-    if tol is None:
+    sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
+    tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * size)
+    if tol > opt.max_tolerance * size:
         return None
     sign = 1 if np.mean(cos[assigned] > 0) >= 0.5 else -1
     new = assign_faces(

@@ -256,8 +256,8 @@ def rounded_plate(size=(2.0, 3.0), thickness=0.12, corner=0.25, fillet=0.06, sec
         c = np.array([sx * (hx - rc), sy * (hy - rc), (t + r) / 2])
         arc = _quarter(z, (sx, 0, 0), (0, sy, 0))
         parts.append(arc_cylinder(c, rc, t - r, arc, 2 * sections, 1, z))
+    x_axis, y_axis = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
     for sign in (-1, 1):
-        y_axis, x_axis = np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0])
         c = np.array([sign * (hx - r), 0.0, r])
         parts.append(arc_cylinder(c, r, 2 * (hy - rc), _quarter(y_axis, (sign, 0, 0), (0, 0, -1)), tube, 1, y_axis))
         c = np.array([0.0, sign * (hy - r), r])

@@ -253,26 +253,19 @@ def torus(
     corner; outward normals unless ``inward`` (a groove). ``radius`` is the major radius."""
     a, u, v = axis_frame(axis)
     c = np.asarray(center, float)
-    around = np.isclose(arc[1] - arc[0], 360.0)
-    if not around:  # a sector: an open grid of sections + 1 meridians
+    around = bool(np.isclose(arc[1] - arc[0], 360.0))
+    if around:
+        phi = 2 * np.pi * np.arange(sections) / sections
+    else:  # a sector: an open grid of sections + 1 meridians
         phi = np.radians(np.linspace(arc[0], arc[1], sections + 1))
-        lo, hi = np.radians(tube_range[0]), np.radians(tube_range[1])
-        psi = lo + (hi - lo) * np.arange(tube + 1) / tube
-        e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
-        verts = np.concatenate(
-            [c + (major_radius + minor_radius * np.cos(q)) * e + minor_radius * np.sin(q) * a for q in psi]
-        )
-        faces = grid_faces(len(psi), sections + 1, closed=False, flip=inward)
-        return Part(verts, faces, "torus", tuple(map(float, c)), float(major_radius))
-    phi = 2 * np.pi * np.arange(sections) / sections
     e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
     lo, hi = np.radians(tube_range[0]), np.radians(tube_range[1])
-    full = np.isclose(hi - lo, 2 * np.pi)
+    full = around and bool(np.isclose(hi - lo, 2 * np.pi))
     psi = lo + (hi - lo) * np.arange(tube + (0 if full else 1)) / tube
     verts = np.concatenate(
         [c + (major_radius + minor_radius * np.cos(q)) * e + minor_radius * np.sin(q) * a for q in psi]
     )
-    faces = grid_faces(len(psi), sections, flip=inward)
+    faces = grid_faces(len(psi), len(phi), closed=around, flip=inward)
     if full:
         n = len(psi) * sections
         last = np.arange(sections)

@@ -44,8 +44,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import vertex_areas, weighted_median
-from houghcore.detectors._axial_fit import reassign
+from houghcore.detectors._assign import capped_areas, vertex_areas, weighted_median
+from houghcore.detectors._axial_fit import cosines_near, reassign
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._options import AxialOptions, Fit
 from houghcore.detectors.cone.axis import circle_heights, cone_axis_hough, refine_cone_axis
@@ -151,12 +151,7 @@ def _assign(v, ff, loc, alive, apex, a, alpha, opt):
         size = float(np.average(t, weights=vw)) * np.tan(alpha)
         if not size > 0:
             return None
-        # a face is assigned only with its three vertices within the tolerance, at most
-        # max_tolerance * size: the normals of the others are never looked at
-        look = alive & (np.abs(res) <= opt.max_tolerance * size)[ff].all(axis=1)
-        look[assigned] = True  # their normals choose the side
-        cos = np.zeros(len(ff))
-        cos[look] = cone_cosines(loc, apex, a, alpha, look)
+        cos = cosines_near(res, ff, alive, assigned, opt.max_tolerance * size, cone_cosines, loc, apex, a, alpha)
         got = reassign(res, used, vw, size, cos, assigned, ff, loc, alive, opt)
         if got is None:
             return None  # the faces are no cone
@@ -214,8 +209,7 @@ def _traces(loc, faces: Int, a: Float, opt, num: int = 2, *, min_ratio: float = 
     p2 = np.stack([loc.centroids[faces] @ u, loc.centroids[faces] @ w_], 1)
     d2 = np.stack([loc.normals[faces] @ u, loc.normals[faces] @ w_], 1)
     d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
-    area = loc.areas[faces]
-    wts = np.minimum(area, np.median(area)) ** weight  # long facets weigh no more than a face
+    wts = capped_areas(loc.areas[faces]) ** weight  # long facets weigh no more than a face
     lo, hi = p2.min(axis=0), p2.max(axis=0)
     ext = float(max(hi - lo)) or 1.0
     lo, hi = lo - 0.5 * ext, hi + 0.5 * ext

@@ -47,8 +47,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import connected_patches, vertex_areas
-from houghcore.detectors._axial_fit import reassign, tolerance_of
+from houghcore.detectors._assign import capped_areas, connected_patches, vertex_areas
+from houghcore.detectors._axial_fit import cosines_near, reassign
 from houghcore.detectors._curvature import principal_curvatures
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._options import AxialOptions, Fit
@@ -142,17 +142,9 @@ def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
         )
         if not (np.all(np.isfinite(c)) and small > 0 and big >= opt.min_major * small and big < 2.0):
             return None
-        if tolerance_of(torus_residuals(v[used], c, a, big, small), vw, small, opt) is None:
-            return None  # the fitted vertices are off it: no pass over the whole mesh
         res = torus_residuals(v, c, a, big, small)
-        # a face is assigned only with its three vertices within the tolerance, at most
-        # max_tolerance * r: the normals of the others are never looked at
-        near = alive & (np.abs(res) <= opt.max_tolerance * small)[ff].all(axis=1)
-        look = near.copy()
-        look[assigned] = True  # their normals choose the side
-        cos = np.zeros(len(ff))
-        cos[look] = torus_cosines(loc, c, a, big, look)
-        got = reassign(res, used, vw, small, cos, assigned, ff, loc, near, opt)
+        cos = cosines_near(res, ff, alive, assigned, opt.max_tolerance * small, torus_cosines, loc, c, a, big)
+        got = reassign(res, used, vw, small, cos, assigned, ff, loc, alive, opt)
         if got is None:
             return None  # the faces are no torus of this tube
         new, tol = got
@@ -222,8 +214,7 @@ def _circle_seeds(loc, alive, cand, q, a, bent, opt):
     traced = lens > 0.2  # near the top and bottom the lines lose their way
     d2_all[traced] /= lens[traced, None]
     keep = traced & bent
-    area = loc.areas[cand]
-    area = np.minimum(area, np.median(area))  # a few long strips (a straight fillet's) weigh no more than a face
+    area = capped_areas(loc.areas[cand])  # a straight fillet's strips weigh no more than a face
     p2, d2, wts = p2_all[keep], d2_all[keep], area[keep] * lens[keep]
     if len(p2) < opt.min_faces:
         return
@@ -370,9 +361,7 @@ def find_tori(
         if use.sum() < opt.min_faces:
             break
         logr = -np.log(np.abs(kap[use]))
-        area = loc.areas[live]
-        area = np.minimum(area, np.median(area))  # long strips' curvatures are the least sure: no more than a face
-        w = np.broadcast_to(area[:, None], kap.shape)[use]
+        w = np.broadcast_to(capped_areas(loc.areas[live])[:, None], kap.shape)[use]
         lo = float(logr.min())
         bins = np.floor((logr - lo) / opt.radius_bin).astype(np.int64)
         from scipy import ndimage
