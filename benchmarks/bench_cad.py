@@ -19,6 +19,9 @@ folder (it skips cleanly when the folder is absent) it prints two rows:
   kind, the share of faces whose centroid is an inlier of some shape and the time. It only
   labels points, so it writes no model: no bytes and no Hausdorff error. Without the
   bindings the row says so.
+
+With ``--machined`` it also measures the machined parts :mod:`houghcore.synthetic` makes by
+mesh booleans (:func:`machined_parts`), parts no file of ``../shared`` holds.
 """
 
 from __future__ import annotations
@@ -144,14 +147,36 @@ def cad_parts(models: Path, only=None) -> list:
     return [(p, load_mesh(p)) for p in paths]
 
 
+def machined_parts(only=None) -> list:
+    """``[(name, mesh)]`` of the machined parts :mod:`houghcore.synthetic` makes by mesh
+    booleans (needs manifold3d): a block with 30 holes, a bearing holder, a sensor housing,
+    and the bearing holder with the creases a boolean of two tessellations of one circle leaves."""
+    from houghcore import synthetic
+    from houghcore.io.load import from_arrays
+
+    made = {
+        "bored_block": synthetic.bored_block,
+        "bearing_holder": synthetic.bearing_holder,
+        "sensor_housing": synthetic.sensor_housing,
+        "bearing_holder_creases": lambda: synthetic.bearing_holder(creases=True),
+    }
+    out = []
+    for name, build in made.items():
+        if not only or name in only:
+            part = build().part
+            out.append((Path(name), from_arrays(part.vertices, part.faces)))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--models", type=Path, default=REPO.parent / "shared" / "models" / "cad")
     ap.add_argument("--budget", type=float, default=0.001)
     ap.add_argument("--samples", type=int, default=20000)
     ap.add_argument("--only", nargs="*", help="part names (file stems) to run")
+    ap.add_argument("--machined", action="store_true", help="also the machined parts houghcore.synthetic makes")
     args = ap.parse_args()
-    meshes = cad_parts(args.models, args.only)
+    meshes = cad_parts(args.models, args.only) + (machined_parts(args.only) if args.machined else [])
     if not meshes:
         return
     ours(min((m for _, m in meshes), key=lambda m: m.n_faces), args.budget)  # compile the JIT

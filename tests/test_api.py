@@ -13,6 +13,7 @@ import houghcore
 from houghcore import api, synthetic
 from houghcore.closest import point_to_mesh_distance
 from houghcore.io import load
+from houghcore.synthetic import _csg
 
 
 def _can_stl(path):
@@ -73,7 +74,7 @@ def test_an_unknown_name_is_an_attribute_error():
         houghcore.detekt  # noqa: B018
 
 
-@pytest.mark.parametrize("module", [houghcore, api, load, synthetic], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [houghcore, api, load, synthetic, _csg], ids=lambda m: m.__name__)
 def test_the_docstring_examples_hold(module):
     failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert attempted > 0 and failed == 0

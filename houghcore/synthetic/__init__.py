@@ -13,6 +13,7 @@ Examples
 ['sphere', 'box']
 """
 
+from houghcore.synthetic._csg import Machined, bearing_holder, bored_block, sensor_housing
 from houghcore.synthetic._parts import (
     arc_cylinder,
     chamfered_cylinder,
@@ -45,6 +46,10 @@ from houghcore.synthetic._shapes import (
 )
 
 __all__ = [
+    "Machined",
+    "bearing_holder",
+    "bored_block",
+    "sensor_housing",
     "Part",
     "Scene",
     "add_noise",
