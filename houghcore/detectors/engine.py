@@ -17,7 +17,8 @@ Design
   first (:data:`OBJECTIVES`).
 - **State** (:class:`EngineState`, immutable): the faces still in the mesh, the primitives
   taken, the pool of candidates. :meth:`EngineState.ranking` is the candidates best first
-  (bytes saved, then kind order, then first face); :meth:`EngineState.accept` takes one
+  (bytes saved, or faces and then own error, then kind order, then first face);
+  :meth:`EngineState.accept` takes one
   and returns the next state: the taken faces stop voting, candidates that shared faces
   with it are re-decided on the faces left to them, and the accepted kind proposes again on
   what is left: after each of its primitives when its detector says ``refresh_on_accept``
@@ -274,11 +275,15 @@ class Context:
 
     def order_key(self, c: Candidate) -> tuple:
         """The ranking: the largest saving first (objective ``bytes``) or the most faces
-        first (``coverage``); then the kinds' registration order, the first face, the count."""
+        first (``coverage``), then (``coverage``) the smaller own error: of two kinds on the
+        same faces, both within the budget (a short chamfer is a cone and, within 0.02 % of
+        the diagonal, a sphere too), the one the faces lie on. Then the kinds' registration
+        order, the first face, the count."""
         order = list(registered())
-        first = -c.bytes_saved if self.objective == "bytes" else -len(c.faces)
+        coverage = self.objective == "coverage"
         return (
-            first,
+            -len(c.faces) if coverage else -c.bytes_saved,
+            c.error if coverage else 0.0,
             order.index(c.kind) if c.kind in order else len(order),
             -c.bytes_saved,
             int(c.faces[0]),

@@ -133,11 +133,18 @@ def radial_cosines(frames: FaceFrames, center: Float) -> Float:
     return K.radial_cosines(frames.centroids, frames.normals, center)
 
 
-def orientation(cosines: Float) -> int:
-    """+1 when the faces point outwards, -1 inwards, 0 when mixed (then |cos| is used)."""
+def orientation(cosines: Float, areas: Float | None = None) -> int:
+    """+1 when the faces point outwards, -1 inwards, 0 when mixed (then |cos| is used).
+
+    The share is of the faces' ``areas`` when given, else of their count: many slivers
+    facing the other way (the two walls of a crease thinner than the tolerance, left by a
+    mesh boolean) must not make a surface "mixed" and let the wall facing away in."""
     if len(cosines) == 0:
         return 0
-    out = float(np.mean(cosines > 0))
+    if areas is not None and float(np.sum(areas)) > 0:
+        out = float(np.sum(areas[cosines > 0]) / np.sum(areas))
+    else:
+        out = float(np.mean(cosines > 0))
     return 1 if out >= 0.8 else (-1 if out <= 0.2 else 0)
 
 
@@ -378,7 +385,7 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         sigma = MAD_TO_SIGMA * float(np.median(np.abs(vres[inl])))
         tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
         vpos = pos[valid[pos]]
-        sign = orientation(signed[vpos])
+        sign = orientation(signed[vpos], frames.areas[region[vpos]])
         cos = signed if sign else unsigned
         ang = np.degrees(np.arccos(np.clip(sign * cos[vpos] if sign else np.abs(cos[vpos]), -1, 1)))
         angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle

@@ -175,7 +175,7 @@ def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r, peak=None):
         if tol > opt.max_tolerance * r:
             return None  # the faces are no cylinder of this radius
         ok = assigned[frames.valid[assigned]]
-        sign = orientation(cos[ok])
+        sign = orientation(cos[ok], frames.areas[ok])
         ang = np.degrees(np.arccos(np.clip(sign * cos[ok] if sign else np.abs(cos[ok]), -1, 1)))
         angle = float(np.clip(1.5 * quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
         new = assign_faces(

@@ -1,0 +1,113 @@
+"""The engine on machined parts made by mesh booleans, as a CAD program makes them
+(:mod:`houghcore.synthetic._csg`): under the objective ``coverage`` every face is a primitive,
+every bore, counterbore, drill point, countersink, chamfer and fillet is found as its own kind
+on its own true surface, and the decoded model is within the issue's bounds (0.2 % of the
+diagonal, 1 % of the area), wherever the part lies (turned, and 10 m from the origin)."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from houghcore import synthetic as S
+from houghcore.assess.error import compare_meshes
+from houghcore.detectors.engine import run
+from houghcore.detectors.protocol import all_kinds
+from houghcore.io.load import from_arrays
+from houghcore.model.decode import decoded_model
+from houghcore.model.primitives import Cone, Cylinder, Torus
+from houghcore.pipeline import Parameters, simplify
+from houghcore.vote.normals import face_frames
+
+BUDGET = 1e-3
+BUILDERS = {"bored_block": S.bored_block, "bearing_holder": S.bearing_holder, "sensor_housing": S.sensor_housing}
+PLACEMENTS = {"as_made": (np.eye(3), np.zeros(3)), "turned_far": (S.random_rotation(7), np.array([1e4, -2e4, 5e3]))}
+
+
+def _truth(feature, rotation, shift):
+    """The feature as a primitive (its surface only: no faces) in the part's placement."""
+    k, turn = feature["kind"], (lambda x: rotation @ np.asarray(x, float))
+    none = np.zeros(0, np.int64)
+    if k == "cylinder":
+        return Cylinder(turn(feature["point"]) + shift, turn(feature["axis"]), feature["radius"], -1e9, 1e9, none)
+    if k == "cone":
+        return Cone(turn(feature["apex"]) + shift, turn(feature["axis"]), feature["half_angle"], 0.0, 1e9, none)
+    return Torus(
+        turn(feature["center"]) + shift, turn(feature["axis"]), feature["major_radius"], feature["minor_radius"], none
+    )
+
+
+def _faces_on(surface, mesh, frames, tol):
+    """The faces on a true surface: every vertex on it and the normal along its own (either way)."""
+    from houghcore.detectors.regions import GEOMETRY
+
+    geometry = GEOMETRY[surface.kind]
+    on = (geometry.distance(surface, mesh.vertices) <= tol)[mesh.faces].all(axis=1)
+    normal = geometry.normal(surface, frames.centroids)
+    along = np.abs(np.einsum("ij,ij->i", normal, frames.normals)) >= np.cos(np.radians(30))
+    return np.flatnonzero(on & along)
+
+
+@pytest.fixture(scope="module")
+def made():
+    cache = {}
+
+    def get(name, placement, **kw):
+        key = (name, placement, tuple(sorted(kw.items())))
+        if key not in cache:
+            part = BUILDERS[name](**kw)
+            rotation, shift = PLACEMENTS[placement]
+            mesh = from_arrays(part.part.vertices @ rotation.T + shift, part.part.faces)
+            result = run(mesh, Parameters(kinds=all_kinds(), max_error=BUDGET, objective="coverage"))
+            cache[key] = (part, mesh, result, rotation, shift)
+        return cache[key]
+
+    return get
+
+
+@pytest.mark.parametrize("placement", PLACEMENTS)
+@pytest.mark.parametrize("name", BUILDERS)
+def test_every_face_of_a_machined_part_is_a_primitive(made, name, placement):
+    part, mesh, result, _, _ = made(name, placement)
+    assert trimesh.Trimesh(part.part.vertices, part.part.faces, process=False).is_watertight
+    assert not result.state.active.any(), f"{int(result.state.active.sum())} of {mesh.n_faces} faces left"
+
+
+@pytest.mark.parametrize("placement", PLACEMENTS)
+@pytest.mark.parametrize("name", BUILDERS)
+def test_every_curved_feature_is_one_primitive_of_its_kind_on_its_true_surface(made, name, placement):
+    part, mesh, result, rotation, shift = made(name, placement)
+    tol = BUDGET * mesh.diagonal
+    frames = face_frames(mesh.vertices, mesh.faces)
+    owner = np.full(mesh.n_faces, -1)
+    for i, p in enumerate(result.primitives):
+        owner[np.asarray(p.faces)] = i
+    for feature in part.features:
+        truth = _truth(feature, rotation, shift)
+        faces = _faces_on(truth, mesh, frames, 1e-6 * mesh.diagonal)
+        assert len(faces), f"no face on {feature}"
+        ids, area = np.unique(owner[faces], return_inverse=True)
+        share = np.bincount(area, weights=frames.areas[faces]) / frames.areas[faces].sum()
+        best = ids[np.argmax(share)]
+        assert best >= 0 and share.max() >= 0.9, f"{feature}: {share.max():.2f} of it in one primitive"
+        prim = result.primitives[best]
+        assert prim.kind == feature["kind"], f"{feature} found as a {prim.kind}"
+        on_truth = mesh.vertices[np.unique(mesh.faces[faces])]
+        assert prim.distance(on_truth).max() <= tol, f"{feature}: its primitive is off its surface"
+
+
+@pytest.mark.parametrize(
+    "name, kw",
+    [("bored_block", {}), ("bearing_holder", {}), ("sensor_housing", {}), ("bearing_holder", {"creases": True})],
+    ids=["bored_block", "bearing_holder", "sensor_housing", "bearing_holder_creases"],
+)
+def test_the_decoded_part_is_within_the_bounds(made, name, kw):
+    """Creases: a mesh boolean of a fillet ring and a boss tessellated two ways leaves slits far
+    thinner than the budget, each with two walls facing opposite ways. Counted by faces, the
+    walls facing in made the boss's cylinder "mixed", so it took both walls, which cancel in its
+    decoded patch: a hole 4 mm deep in the model (0.8 % of the diagonal)."""
+    _, mesh, result, _, _ = made(name, "as_made", **kw)
+    v, f = decoded_model(mesh, simplify(mesh, result.primitives))
+    error = compare_meshes(mesh, v, f, rng=0).relative["hausdorff"]
+    assert error <= 2 * BUDGET
+    area = trimesh.Trimesh(v, f, process=False).area / trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).area
+    assert abs(area - 1) <= 0.01
