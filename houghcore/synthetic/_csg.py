@@ -8,9 +8,11 @@ the watertight part and the ground truth of its curved features (every bore's ax
 every cone's apex and half angle, every fillet's torus), which the tests look for among the
 primitives found.
 
-``creases=True`` keeps what a mesh boolean leaves when two solids meet on one circle tessellated
-two ways (a fillet ring whose inner circle is the boss's, a countersink whose narrow end is the
-hole's): thin slits, far thinner than any budget, whose two walls face opposite ways.
+``chord`` sets the tolerance of a builder's export (a coarse export: 0.05 mm, five times the
+default). ``creases=True`` keeps what a mesh boolean leaves when two solids meet on one circle
+tessellated two ways (a fillet ring whose inner circle is the boss's, a countersink whose
+narrow end is the hole's): thin slits, far thinner than any budget, whose two walls face
+opposite ways.
 """
 
 from __future__ import annotations
@@ -47,11 +49,12 @@ def _manifold():
     return manifold3d
 
 
-def _cylinder(r, h, at=(0.0, 0.0, 0.0), r_top=None, n=None):
-    """A frustum from radius ``r`` at ``at`` up ``h`` along +z to ``r_top`` (default ``r``)."""
+def _cylinder(r, h, at=(0.0, 0.0, 0.0), r_top=None, n=None, chord=CHORD):
+    """A frustum from radius ``r`` at ``at`` up ``h`` along +z to ``r_top`` (default ``r``),
+    ``n`` edges round (default: by the ``chord`` tolerance)."""
     m = _manifold()
     top = r if r_top is None else r_top
-    return m.Manifold.cylinder(h, r, top, n or segments(max(r, top))).translate(tuple(map(float, at)))
+    return m.Manifold.cylinder(h, r, top, n or segments(max(r, top), chord)).translate(tuple(map(float, at)))
 
 
 def _box(lo, hi):
@@ -84,7 +87,7 @@ def _z_cylinder(x, y, r):
     return {"kind": "cylinder", "point": (x, y, 0.0), "axis": (0.0, 0.0, 1.0), "radius": r}
 
 
-def bored_block(grid=(6, 5), size=(120.0, 80.0, 30.0)) -> Machined:
+def bored_block(grid=(6, 5), size=(120.0, 80.0, 30.0), *, chord: float = CHORD) -> Machined:
     """A block with a grid of holes in three kinds, in turn: a through bore (r 3), a bore
     (r 3.3) with a counterbore (r 5.5, 6 deep), a blind drilled hole (r 2.5, 18 deep) with a
     118 degree drill point (a cone).
@@ -103,17 +106,20 @@ def bored_block(grid=(6, 5), size=(120.0, 80.0, 30.0)) -> Machined:
             x, y = sx * (i + 0.5) / grid[0], sy * (j + 0.5) / grid[1]
             kind = (i + j) % 3
             if kind == 0:
-                cuts.append(_cylinder(3.0, sz + 2, (x, y, -1)))
+                cuts.append(_cylinder(3.0, sz + 2, (x, y, -1), chord=chord))
                 truth.append(_z_cylinder(x, y, 3.0))
             elif kind == 1:
-                cuts += [_cylinder(3.3, sz + 2, (x, y, -1)), _cylinder(5.5, 7.0, (x, y, sz - 6))]
+                cuts += [
+                    _cylinder(3.3, sz + 2, (x, y, -1), chord=chord),
+                    _cylinder(5.5, 7.0, (x, y, sz - 6), chord=chord),
+                ]
                 truth += [_z_cylinder(x, y, 3.3), _z_cylinder(x, y, 5.5)]
             else:
                 depth, r, half = 18.0, 2.5, math.radians(59.0)
                 tip = r / math.tan(half)
                 cuts += [
-                    _cylinder(r, depth + 1, (x, y, sz - depth)),
-                    _cylinder(0.0, tip, (x, y, sz - depth - tip), r_top=r, n=segments(r)),
+                    _cylinder(r, depth + 1, (x, y, sz - depth), chord=chord),
+                    _cylinder(0.0, tip, (x, y, sz - depth - tip), r_top=r, n=segments(r, chord), chord=chord),
                 ]
                 truth += [
                     _z_cylinder(x, y, r),
@@ -122,7 +128,7 @@ def bored_block(grid=(6, 5), size=(120.0, 80.0, 30.0)) -> Machined:
     return Machined(_part(_box((0, 0, 0), size) - _union(cuts), "bored_block"), truth)
 
 
-def bearing_holder(*, creases: bool = False) -> Machined:
+def bearing_holder(*, creases: bool = False, chord: float = CHORD) -> Machined:
     """A base plate (100 x 60 x 12) with four countersunk bolt holes, a boss (r 25, 30 high)
     filleted to the plate (r 4: a torus), a through bore (r 16) chamfered at its bottom (a
     cone) and a bearing seat (r 20, 10 deep) at its top.
@@ -135,21 +141,23 @@ def bearing_holder(*, creases: bool = False) -> Machined:
     5
     """
     fillet, boss, bore = 4.0, 25.0, 16.0
-    n_boss = segments(boss)
+    n_boss = segments(boss, chord)
     ring = [(boss, 12.0), (boss + fillet, 12.0)] + _quarter(boss + fillet, 12 + fillet, fillet, -math.pi / 2, -math.pi)[
         1:
     ]
     body = _union(
         [
             _box((-50, -30, 0), (50, 30, 12)),
-            _cylinder(boss, 30.0, (0, 0, 12), n=n_boss),
-            _revolve(ring, segments(boss + fillet, 2 * CHORD) if creases else n_boss),
+            _cylinder(boss, 30.0, (0, 0, 12), n=n_boss, chord=chord),
+            _revolve(ring, segments(boss + fillet, 2 * chord) if creases else n_boss),
         ]
     )
     cuts = [
-        _cylinder(bore, 50.0, (0, 0, -1)),
-        _cylinder(20.0, 10.01, (0, 0, 32)),
-        _cylinder(bore + 1.5, 1.5, (0, 0, -1e-4), r_top=bore, n=None if creases else segments(bore)),
+        _cylinder(bore, 50.0, (0, 0, -1), chord=chord),
+        _cylinder(20.0, 10.01, (0, 0, 32), chord=chord),
+        _cylinder(
+            bore + 1.5, 1.5, (0, 0, -1e-4), r_top=bore, n=None if creases else segments(bore, chord), chord=chord
+        ),
     ]
     truth = [
         _z_cylinder(0, 0, boss),
@@ -168,8 +176,10 @@ def bearing_holder(*, creases: bool = False) -> Machined:
         for y in (-20.0, 20.0):
             r = 3.2
             cuts += [
-                _cylinder(r, 14.0, (x, y, -1)),
-                _cylinder(r, r, (x, y, 12 - r + 1e-4), r_top=2 * r, n=None if creases else segments(r)),
+                _cylinder(r, 14.0, (x, y, -1), chord=chord),
+                _cylinder(
+                    r, r, (x, y, 12 - r + 1e-4), r_top=2 * r, n=None if creases else segments(r, chord), chord=chord
+                ),
             ]
             truth += [
                 _z_cylinder(x, y, r),
@@ -178,7 +188,7 @@ def bearing_holder(*, creases: bool = False) -> Machined:
     return Machined(_part(body - _union(cuts), "bearing_holder"), truth)
 
 
-def sensor_housing() -> Machined:
+def sensor_housing(*, chord: float = CHORD) -> Machined:
     """A turned housing: a flange (r 35, 8 thick) with six bolt holes (r 2.7), a tube (r 20,
     bore r 12) filleted to the flange (r 4: a torus), a chamfer at its top (a cone), an O-ring
     groove (r 18.2 to 21, 3 wide) and a radial port (r 4) through the tube's wall.
@@ -190,7 +200,7 @@ def sensor_housing() -> Machined:
     >>> [f["kind"] for f in housing.features].count("cylinder")
     11
     """
-    n = segments(35.0, 2 * CHORD)
+    n = segments(35.0, 2 * chord)
     profile = (
         [(12.0, 0.0), (35.0, 0.0), (35.0, 8.0)]
         + _quarter(24.0, 12.0, 4.0, -math.pi / 2, -math.pi)[:-1]
@@ -198,9 +208,10 @@ def sensor_housing() -> Machined:
     )
     body = _revolve(profile, n) - _revolve([(18.2, 30), (21, 30), (21, 33), (18.2, 33)], n)
     cuts = [
-        _cylinder(2.7, 10.0, (29 * math.cos(a), 29 * math.sin(a), -1)) for a in (2 * math.pi * k / 6 for k in range(6))
+        _cylinder(2.7, 10.0, (29 * math.cos(a), 29 * math.sin(a), -1), chord=chord)
+        for a in (2 * math.pi * k / 6 for k in range(6))
     ]
-    cuts.append(_cylinder(4.0, 30.0).rotate((0.0, 90.0, 0.0)).translate((0.0, 0.0, 25.0)))
+    cuts.append(_cylinder(4.0, 30.0, chord=chord).rotate((0.0, 90.0, 0.0)).translate((0.0, 0.0, 25.0)))
     truth = [
         _z_cylinder(0, 0, 12.0),
         _z_cylinder(0, 0, 20.0),

@@ -2,7 +2,9 @@
 (:mod:`houghcore.synthetic._csg`): under the objective ``coverage`` every face is a primitive,
 every bore, counterbore, drill point, countersink, chamfer and fillet is found as its own kind
 on its own true surface, and the decoded model is within the issue's bounds (0.2 % of the
-diagonal, 1 % of the area), wherever the part lies (turned, and 10 m from the origin)."""
+diagonal, 1 % of the area), wherever the part lies (turned, and 10 m from the origin) and
+however finely it was exported (0.01 mm of chord, and a coarse 0.05 mm: a 1.5 mm chamfer is
+then one band of facets, which a sphere fits as well as its cone)."""
 
 import numpy as np
 import pytest
@@ -21,6 +23,7 @@ from houghcore.vote.normals import face_frames
 BUDGET = 1e-3
 BUILDERS = {"bored_block": S.bored_block, "bearing_holder": S.bearing_holder, "sensor_housing": S.sensor_housing}
 PLACEMENTS = {"as_made": (np.eye(3), np.zeros(3)), "turned_far": (S.random_rotation(7), np.array([1e4, -2e4, 5e3]))}
+EXPORTS = {"fine": {}, "coarse": {"chord": 0.05}}
 
 
 def _truth(feature, rotation, shift):
@@ -64,18 +67,20 @@ def made():
     return get
 
 
+@pytest.mark.parametrize("export", EXPORTS)
 @pytest.mark.parametrize("placement", PLACEMENTS)
 @pytest.mark.parametrize("name", BUILDERS)
-def test_every_face_of_a_machined_part_is_a_primitive(made, name, placement):
-    part, mesh, result, _, _ = made(name, placement)
+def test_every_face_of_a_machined_part_is_a_primitive(made, name, placement, export):
+    part, mesh, result, _, _ = made(name, placement, **EXPORTS[export])
     assert trimesh.Trimesh(part.part.vertices, part.part.faces, process=False).is_watertight
     assert not result.state.active.any(), f"{int(result.state.active.sum())} of {mesh.n_faces} faces left"
 
 
+@pytest.mark.parametrize("export", EXPORTS)
 @pytest.mark.parametrize("placement", PLACEMENTS)
 @pytest.mark.parametrize("name", BUILDERS)
-def test_every_curved_feature_is_one_primitive_of_its_kind_on_its_true_surface(made, name, placement):
-    part, mesh, result, rotation, shift = made(name, placement)
+def test_every_curved_feature_is_one_primitive_of_its_kind_on_its_true_surface(made, name, placement, export):
+    part, mesh, result, rotation, shift = made(name, placement, **EXPORTS[export])
     tol = BUDGET * mesh.diagonal
     frames = face_frames(mesh.vertices, mesh.faces)
     owner = np.full(mesh.n_faces, -1)
@@ -97,8 +102,14 @@ def test_every_curved_feature_is_one_primitive_of_its_kind_on_its_true_surface(m
 
 @pytest.mark.parametrize(
     "name, kw",
-    [("bored_block", {}), ("bearing_holder", {}), ("sensor_housing", {}), ("bearing_holder", {"creases": True})],
-    ids=["bored_block", "bearing_holder", "sensor_housing", "bearing_holder_creases"],
+    [
+        ("bored_block", {}),
+        ("bearing_holder", {}),
+        ("sensor_housing", {}),
+        ("bearing_holder", {"creases": True}),
+        ("sensor_housing", {"chord": 0.05}),
+    ],
+    ids=["bored_block", "bearing_holder", "sensor_housing", "bearing_holder_creases", "sensor_housing_coarse"],
 )
 def test_the_decoded_part_is_within_the_bounds(made, name, kw):
     """Creases: a mesh boolean of a fillet ring and a boss tessellated two ways leaves slits far

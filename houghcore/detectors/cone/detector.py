@@ -29,8 +29,11 @@ the options, the apex Hough, the gates and the rounds (:func:`find_cones`). Step
 5. **Assignment and gates**: faces within three robust sigmas of the cone and their normal
    within :attr:`ConeOptions.max_normal` of its normal, in connected patches; they must turn
    about the axis (centroids and normals alike span ``min_arc``), stay within
-   ``max_tolerance`` of the radius, reach along the generators, and no sphere may explain
-   them as well; they cover at least ``min_coverage`` of the frustum they claim.
+   ``max_tolerance`` of the radius (their vertices, and the middles of their facets: a
+   hexagonal frustum is no cone), reach along the generators, and no sphere may explain them
+   clearly better (a band of two rings, a short chamfer coarsely exported, both fit: the
+   engine takes the one whose own error is smaller); they cover at least ``min_coverage`` of
+   the frustum they claim.
 
 Notes
 -----
@@ -187,15 +190,18 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
     claimed = np.radians(arc) / 2 * s * ((t1 / c) ** 2 - (t0 / c) ** 2)  # arc of the frustum's area
     if loc.areas[assigned].sum() < opt.min_coverage * claimed:
         return None  # patches far apart are no cone between them
+    off = cone_residuals(loc.centroids[assigned], apex, a, alpha)
+    if float(np.median(np.abs(off))) > opt.max_tolerance * size:
+        return None  # a few big facets (a hexagonal frustum): their middles are far off any cone
     pts = np.concatenate([v[used], loc.centroids[assigned]])  # centroids: faceted bands fit many surfaces
     rms = float(np.sqrt(np.mean(cone_residuals(v[used], apex, a, alpha) ** 2)))
-    both = float(np.sqrt(np.mean(cone_residuals(pts, apex, a, alpha) ** 2)))
+    both = float(np.sqrt(np.mean(np.concatenate([cone_residuals(v[used], apex, a, alpha), off]) ** 2)))
     try:
         _, _, sphere_rms = fit_sphere_points(pts)
     except ValueError:
         sphere_rms = np.inf
-    if sphere_rms <= 1.25 * both:
-        return None  # a sphere's zone: the sphere step's
+    if 1.25 * sphere_rms <= both:
+        return None  # a sphere's zone (the sphere step's); a band of two rings, which both fit, is left to the engine
     return t0, t1, rms, arc
 
 
