@@ -31,11 +31,19 @@ def test_cycles_are_freed_by_the_gui_thread_timer_not_by_workers(qtbot):
         worker.start()  # allocates past every threshold
         worker.join()
         assert freed_in == []  # the worker did not collect
-        keep = [[] for _ in range(2 * gc.get_threshold()[0])]  # past the threshold, on this thread
-        qtbot.waitUntil(lambda: bool(freed_in), timeout=5000)
+        keep: list = []
+
+        def allocated_and_freed():
+            # past the threshold, on this thread, at every poll: the events processed while
+            # waiting (deferred deletes of earlier tests' widgets) free objects by reference
+            # counting, and each such free takes one off the count the collector reads
+            keep.extend([] for _ in range(2 * gc.get_threshold()[0]))
+            return bool(freed_in)
+
+        qtbot.waitUntil(allocated_and_freed, timeout=5000)
         assert freed_in == [threading.main_thread().name]
         assert sum(c.collections for c in collectors) > before  # by a collector's timer
-        del keep
+        keep.clear()
     finally:
         guard.stop()
     assert gc.isenabled()
