@@ -44,8 +44,9 @@ def boundary_loops(faces, region) -> list:
     if not len(f):
         return []
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    key = np.sort(e, axis=1)
-    _, inv, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    n = int(e.max()) + 1
+    key = np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])  # one number per edge: a 1-D sort
+    _, inv, count = np.unique(key, return_inverse=True, return_counts=True)
     b = e[count[inv.reshape(-1)] == 1]
     if not len(b):
         return []
