@@ -14,6 +14,7 @@ from dataclasses import replace
 
 from app.controllers import jobs
 from app.model import workspace as wsio
+from app.model.state import KINDS
 
 
 class Files:
@@ -168,6 +169,8 @@ class Files:
         if ws.cell_size:  # a fixed cube size (None: the engine's scales)
             st.cell_size = self.analysis.fixed_cell = float(ws.cell_size)
         st.accepted, st.rejected = tuple(ws.accepted), tuple(ws.rejected)
+        if ws.kind in KINDS:  # the candidate list the workspace was saved on
+            st.kind = ws.kind
         st.peak_index = max(int(ws.peak_index), 0)
         if ws.layers:
             st.layers = {**st.layers, **{k: v for k, v in ws.layers.items() if k in st.layers}}

@@ -122,3 +122,17 @@ def test_bad_workspaces_are_refused_and_keep_the_state(qtbot, tmp_path, mesh_fil
     assert a.state.accepted == before
     with pytest.raises(wsio.WorkspaceError, match="not a hough-simplify-workspace"):
         wsio.from_dict({"format": "other"})
+
+
+def test_the_workspace_reopens_on_the_kind_it_was_saved_on(qtbot, tmp_path, mesh_file):
+    """Not only in figure mode: the interactive viewer lists the saved kind's candidates."""
+    a = _window(qtbot, tmp_path)
+    a.open_path(mesh_file)
+    a.state.kind = "plane"
+    assert a.state.peaks and all(r.kind == "plane" for r in a.state.peaks)
+    path = tmp_path / "planes.json"
+    a.controller.save_workspace(path)
+    b = _window(qtbot, tmp_path)
+    b.open_path(path)
+    assert b.state.error == "" and b.state.kind == "plane"
+    assert b.state.peaks == a.state.peaks
