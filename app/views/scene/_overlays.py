@@ -14,6 +14,9 @@ from app.views.scene import colors, geometry
 
 BARS = {"volume": "votes", "error": "distance"}  # layer -> title of its colour bar
 MARGIN = 0.2  # window fraction kept on the right for bars + legend
+LABEL_FONT = 12  # points of a bar's tick labels (the title: 14)
+LABEL_PITCH = 1.4  # a label's height with its gap to the next, in font sizes
+STRIP = 0.8  # the share of a bar's box its colour strip spans (the title takes the rest)
 
 
 class Overlays:
@@ -32,6 +35,7 @@ class Overlays:
         self.legend = None  # the legend actor while shown
         self.show_bar = True  # the colour bars are wanted
         self.volume_ticks: list = []  # integer ticks of the "votes" bar
+        self.wanted: dict = {}  # bar title -> its ticks before spacing (:meth:`set_ticks`)
 
     def boxes(self) -> list:
         """``(name, (x0, y0, x1, y1))`` in window pixels (origin bottom left) of every shown
@@ -81,6 +85,27 @@ class Overlays:
             y1 = top - k * share
             bar.SetPosition(0.08, y1 - share + 0.03)
             bar.SetPosition2(0.5, share - 0.12)  # the title sits above the bar, clear of the top tick
+        for title, bar in self.plotter.scalar_bars.items():
+            self._space(title, bar)
+
+    def set_ticks(self, title: str, ticks) -> None:
+        """The ticks wanted on bar ``title``; it shows those its height can hold apart."""
+        self.wanted[title] = list(ticks)
+        if title in self.plotter.scalar_bars:
+            self._space(title, self.plotter.scalar_bars[title])
+
+    def _space(self, title: str, bar) -> None:
+        """Set the bar's labels: the wanted ticks, no two closer than a label's height in the
+        pixels the bar now spans (both ends always shown)."""
+        lo, hi = bar.GetLookupTable().GetRange()
+        ticks = self.wanted.get(title)
+        if ticks is None or not hi > lo:
+            return
+        _, h = self.plotter.render_window.GetSize()
+        _, vy0, _, vy1 = self.margin.GetViewport()
+        strip = max(STRIP * bar.GetPosition2()[1] * (vy1 - vy0) * h, 1.0)  # pixels of the colour strip
+        gap = (hi - lo) * LABEL_PITCH * LABEL_FONT / strip
+        geometry.set_bar_ticks(bar, geometry.spaced_ticks(ticks, lo, hi, gap))
 
     def sync(self, shown: dict, *, rebuild: bool = False) -> None:
         """The "votes" ("distance") bar exists iff the volume (error) layer is shown through
@@ -117,10 +142,10 @@ class Overlays:
                 bar.SetTextPad(3)
                 bar.UnconstrainedFontSizeOn()
                 bar.GetTitleTextProperty().SetFontSize(14)
-                bar.GetLabelTextProperty().SetFontSize(12)
+                bar.GetLabelTextProperty().SetFontSize(LABEL_FONT)
                 bar.SetTitleRatio(0.5)
                 ticks = self.volume_ticks if layer == "volume" else geometry.nice_ticks(*actor.mapper.scalar_range)
-                geometry.set_bar_ticks(bar, ticks)
+                self.wanted[title] = ticks
         self.layout()
 
     def bar_ticks(self, title: str) -> list:

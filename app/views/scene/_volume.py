@@ -113,6 +113,6 @@ def draw(view, votes, grid, plan: Plan, mode: str) -> None:
     bar = bars[BARS["volume"]] if BARS["volume"] in bars else None  # noqa: SIM401 (ScalarBars has no .get)
     if mode != "mip" and view._actors.in_place and bar is not None:  # same actor: retie the bar
         bar.SetLookupTable(actor.mapper.lookup_table)
-        geometry.set_bar_ticks(bar, view._overlays.volume_ticks)
+        view._overlays.set_ticks(BARS["volume"], view._overlays.volume_ticks)
     else:
         view._sync_scalar_bar(rebuild=True)

@@ -152,6 +152,17 @@ def nice_ticks(lo: float, hi: float, n: int = 6) -> list[float]:
     return [float(lo)] + inner + [float(hi)]
 
 
+def spaced_ticks(ticks, lo: float, hi: float, min_gap: float) -> list[float]:
+    """``ticks`` with both ends kept and every inner tick at least ``min_gap`` (in value)
+    from the last one kept and from ``hi``: labels a bar's height apart never collide."""
+    inner, last = [], float(lo)
+    for t in sorted(float(t) for t in ticks):
+        if lo < t < hi and t - last >= min_gap and hi - t >= min_gap:
+            inner.append(t)
+            last = t
+    return [float(lo)] + inner + [float(hi)]
+
+
 def vote_lut(cmap: str, clim, *, alpha=None, n: int = 256) -> pv.LookupTable:
     """The ONE lookup table of the votes (3-D layer and colour bar); ``alpha=(a0, a1)``
     makes the opacity rise linearly with the votes."""

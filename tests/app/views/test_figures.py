@@ -360,3 +360,30 @@ def test_workspace_keeps_the_figure_settings(tmp_path):
     back = wsio.load(tmp_path / "w.json")
     assert back.volume_mode == "mip" and back.kind == "cylinder"
     assert back.figure == {"size": [400, 300], "scale": 2, "legend": True, "colorbar": False}
+
+
+def _text_runs(column: np.ndarray, background) -> int:
+    """Runs of rows holding text (pixels off the background) in an image column."""
+    ink = (np.abs(column - np.asarray(background)).sum(-1) > 90).any(axis=1)
+    return int(np.sum(ink[1:] & ~ink[:-1]) + ink[0])
+
+
+def test_bar_labels_never_collide(view, ico):
+    """In the render, each colour bar's title and each of its tick labels is a run of text rows
+    of its own: the range's ends beside round ticks (176 beside 160 on a bar 90 pixels high)
+    used to print over each other."""
+    v, f = ico
+    view.set_mesh(v, f)
+    g, votes = _votes()
+    view.set_volume(votes, g, threshold=10)
+    view.set_error_map(v, f, 0.0123 * np.linalg.norm(v - v.mean(0), axis=1))
+    view.set_layer_style("error", visible=True)
+    view.render()
+    img = np.asarray(view.plotter.screenshot(None))[..., :3].astype(int)
+    h, w = img.shape[:2]
+    boxes = dict(view.overlay_boxes())
+    for title in ("votes", "distance"):
+        x0, y0, x1, y1 = boxes[title]
+        # the labels' column, right of the colour strip; from a little above the box (the title)
+        column = img[max(int(h - y1) - 20, 0) : int(h - y0) + 8, int(x0 + 0.4 * (x1 - x0)) : min(int(x1) + 24, w)]
+        assert _text_runs(column, pv.Color(colors.BACKGROUND).int_rgb) == len(view.bar_ticks(title)) + 1, title
