@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.model.primitives import center_of, summary, surface
+from app.model.primitives import center_of, summary, trimmed_surface
 from app.model.state import PeakRow
 
 
@@ -63,9 +63,25 @@ class Kinds:
     def __init__(self, ctx, analysis) -> None:
         self.ctx, self.analysis = ctx, analysis
         self.error_distances = None  # (n_vertices,) distances of the last error job
+        self._drawn: dict = {}  # substitution -> its trimmed surface, for the mesh loaded
+        self._parts = None  # (mesh, working vertices, working faces)
 
     def clear(self) -> None:
         self.error_distances = None
+        self._drawn.clear()
+        self._parts = None
+
+    def _trimmed(self, sub):
+        """The accepted substitution's surface inside its region's loops (computed once)."""
+        mesh = self.ctx.loaded.mesh
+        if self._parts is None or self._parts[0] is not mesh:
+            from houghcore.io.objsize import working_parts
+
+            self._parts = (mesh, *working_parts(mesh))
+            self._drawn.clear()
+        if sub not in self._drawn:
+            self._drawn[sub] = trimmed_surface(sub.primitive(), self._parts[1], self._parts[2])
+        return self._drawn[sub]
 
     def on_kind(self, value, old=None) -> None:
         """Another kind's engine run: listed at once when cached, else computed in the worker."""
@@ -87,7 +103,7 @@ class Kinds:
         acc = self.ctx.state.accepted
         self.ctx.scene.set_accepted_spheres(
             [(np.asarray(s.center), s.radius) for s in acc if s.kind == "sphere"],
-            surfaces=[surface(s.primitive()) for s in acc if s.kind != "sphere"],
+            surfaces=[self._trimmed(s) for s in acc if s.kind != "sphere"],  # the region, not the whole surface
             surface_kinds=[s.kind for s in acc if s.kind != "sphere"],
         )
 

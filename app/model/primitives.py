@@ -14,6 +14,26 @@ def surface(prim):
     return prim.tessellate()
 
 
+def trimmed_surface(prim, vertices, faces):
+    """``(vertices, faces)`` of what the written file holds of a primitive: its surface inside
+    the boundary loops of its region (on the working vertices and faces of
+    :func:`houghcore.io.objsize.working_parts`), as ``houghcore decode`` rebuilds it. A
+    fillet's cylinder is then its quarter turn, not the whole cylinder; a torus its corner.
+    The whole surface (:func:`surface`) when the loops cannot be triangulated."""
+    from houghcore.model.decode import DEFAULT_SEGMENTS
+    from houghcore.model.loops import primitive_loops
+    from houghcore.model.trimmed import patch
+
+    v = np.asarray(vertices, np.float64)
+    loops = primitive_loops(prim, v, faces)
+    if not loops:
+        return surface(prim)
+    try:
+        return patch(prim, [v[lp] for lp in loops], DEFAULT_SEGMENTS)
+    except ValueError:
+        return surface(prim)
+
+
 def summary(prim) -> str:
     """A primitive's parameters in one short line."""
     if prim.kind == "sphere":

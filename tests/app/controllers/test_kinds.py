@@ -11,7 +11,7 @@ import pytest
 
 from app.controllers.controller import Controller
 from app.model import workspace as wsio
-from app.model.primitives import surface
+from app.model.primitives import surface, trimmed_surface
 from app.model.state import AppState, Substitution
 from app.views.scene.view import SceneView
 from houghcore import synthetic as S
@@ -64,7 +64,9 @@ def test_cylinder_is_listed_accepted_hiding_its_faces_and_undone(setup):
     assert abs(sub.primitive().radius - 0.5) < 0.01
     shown = scene.shown_faces()
     assert len(shown) == mesh.n_faces - len(wall) and not np.isin(wall, shown).any()
-    assert scene.layer_dataset("accepted").n_cells == len(surface(sub.primitive())[1])
+    assert scene.layer_dataset("accepted").n_cells == len(
+        trimmed_surface(sub.primitive(), mesh.vertices, mesh.faces)[1]
+    )
     assert all(len(np.intersect1d(f.faces, wall)) == 0 for f in ctl.view[3])  # listed again without it
     assert ctl.undo()
     assert st.accepted == () and len(scene.shown_faces()) == mesh.n_faces
@@ -206,3 +208,32 @@ def test_new_kinds_are_named_drawn_and_round_trip_as_substitutions(make):
     back = Substitution.from_dict(sub.as_dict()).primitive()
     assert back.kind == make and back.obj_line("%.9g") == prim.obj_line("%.9g")
     assert np.array_equal(back.faces, prim.faces)
+
+
+def test_an_accepted_fillet_is_drawn_over_its_region_not_as_the_whole_cylinder(qapp):
+    """What the file holds: a quarter-turn fillet's cylinder is drawn inside its loops (the
+    area of its faces), not as the full turn the primitive's parameters describe (four times
+    that)."""
+    fillet = S.arc_cylinder((0, 0, 0), 0.5, 2.0, arc=(0.0, 90.0), sections=24, rings=8)
+    sc = S.combine(fillet, S.box((2.0, 0, 0), (1.0, 1.0, 1.0), 3))
+    mesh = from_arrays(sc.vertices, sc.faces)
+    state, scene = AppState(), SceneView(off_screen=True, window_size=(320, 240))
+    ctl = Controller(state, scene, synchronous=True)
+    try:
+        ctl.open_mesh(mesh)
+        state.kind = "cylinder"
+        rows = [i for i, r in enumerate(state.peaks) if r.faces == len(sc.faces_of(0))]
+        assert rows
+        state.peak_index = rows[0]
+        assert ctl.accept()
+        drawn = scene.layer_dataset("accepted").area
+        region = trimesh_area(sc.vertices, sc.faces[sc.faces_of(0)])
+        assert abs(drawn - region) <= 0.02 * region
+    finally:
+        ctl.shutdown()
+        scene.close()
+
+
+def trimesh_area(v, f) -> float:
+    t = v[f]
+    return float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
