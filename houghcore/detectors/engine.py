@@ -27,9 +27,9 @@ Design
   of the voting before the next). When no kind has a candidate left, every kind whose last
   proposal saw a quarter more faces than are left (:data:`LOOK_AGAIN`) proposes again: on a
   machined part the chamfers' votes are lost among the planes' until the planes are taken.
-  With the objective ``coverage``, when that finds nothing either, a detector's optional
-  ``rest(context, active)`` proposes what no Hough transform found (the plane detector:
-  every flat patch).
+  When that finds nothing either, a detector's optional ``rest(context, active)`` proposes
+  what no Hough transform found (the plane detector: every flat patch), decided as every
+  candidate is (under ``bytes`` only the patches that pay survive: a pocket's floors).
 - **The loop** (:func:`run`) accepts the first candidate of the ranking until none is left
   or the caps are reached. The viewer steps the same states, so accepting its first
   candidate again and again gives exactly the CLI's result; undo is the previous state.
@@ -395,8 +395,8 @@ class EngineState:
             for k in ctx.kinds:
                 if open_(k) and left <= (1 - LOOK_AGAIN) * seen.get(k, 0):
                     again(k)
-        if ctx.objective == "coverage" and not any(pool.get(k) for k in ctx.kinds if open_(k)):
-            for k in ctx.kinds:  # then what no Hough found (a detector's ``rest``)
+        if not any(pool.get(k) for k in ctx.kinds if open_(k)):
+            for k in ctx.kinds:  # then what no Hough found (a detector's ``rest``; under bytes what pays)
                 rest = getattr(ctx.detectors[k], "rest", None)
                 if open_(k) and rest is not None:
                     pool[k] = tuple(ctx.candidates(k, rest(ctx, active), active, removed, lines, size))

@@ -13,7 +13,14 @@ Examples
 ['sphere', 'box']
 """
 
-from houghcore.synthetic._csg import Machined, bearing_holder, bored_block, sensor_housing
+from houghcore.synthetic._csg import (
+    Machined,
+    bearing_holder,
+    bored_block,
+    pocketed_plate,
+    polygon_pockets,
+    sensor_housing,
+)
 from houghcore.synthetic._parts import (
     arc_cylinder,
     chamfered_cylinder,
@@ -49,6 +56,8 @@ __all__ = [
     "Machined",
     "bearing_holder",
     "bored_block",
+    "pocketed_plate",
+    "polygon_pockets",
     "sensor_housing",
     "Part",
     "Scene",

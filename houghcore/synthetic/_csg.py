@@ -225,4 +225,66 @@ def sensor_housing(*, chord: float = CHORD) -> Machined:
     return Machined(_part(body - _union(cuts), "sensor_housing"), truth)
 
 
-__all__ = ["CHORD", "Machined", "bearing_holder", "bored_block", "segments", "sensor_housing"]
+def pocketed_plate(
+    grid=(6, 4), pocket=(10.0, 8.0), corner=1.5, depth=3.0, size=(100.0, 60.0, 10.0), *, chord: float = CHORD
+) -> Machined:
+    """A plate with a grid of rounded-rectangle pockets milled ``depth`` deep, each with
+    four corner fillets of radius ``corner`` (quarter cylinders) and four flat walls. In rows
+    the walls are coplanar, so their normal lines coincide, as on a milled part.
+
+    Examples
+    --------
+    >>> from houghcore import synthetic
+    >>> plate = synthetic.pocketed_plate(grid=(2, 1))
+    >>> len(plate.features), plate.features[0]["radius"]
+    (8, 1.5)
+    """
+    m = _manifold()
+    sx, sy, sz = size
+    cuts, truth = [], []
+    for i in range(grid[0]):
+        for j in range(grid[1]):
+            cx, cy = sx * (i + 0.5) / grid[0], sy * (j + 0.5) / grid[1]
+            corners = [
+                (cx + a * (pocket[0] / 2 - corner), cy + b * (pocket[1] / 2 - corner)) for a in (-1, 1) for b in (-1, 1)
+            ]
+            posts = [_cylinder(corner, depth + 1, (x, y, sz - depth), chord=chord) for x, y in corners]
+            cuts.append(m.Manifold.batch_hull(posts))
+            truth += [_z_cylinder(x, y, corner) for x, y in corners]
+    return Machined(_part(_box((0, 0, 0), size) - _union(cuts), "pocketed_plate"), truth)
+
+
+def polygon_pockets(grid=(5, 4), sides=8, radius=4.0, depth=2.0, twist=7.0, size=(100.0, 60.0, 10.0)) -> Machined:
+    """A plate with a grid of regular ``sides``-gon pockets ``depth`` deep, each turned
+    ``twist`` degrees more than the last: every wall is a plane of its own, a quad of two
+    triangles, too small for the plane Hough to see among the plate's big faces.
+
+    Examples
+    --------
+    >>> from houghcore import synthetic
+    >>> plate = synthetic.polygon_pockets(grid=(2, 1))
+    >>> plate.part.kind, plate.features
+    ('polygon_pockets', [])
+    """
+    m = _manifold()
+    sx, sy, sz = size
+    cuts = [
+        m.Manifold.cylinder(depth + 1, radius, radius, sides)
+        .rotate((0.0, 0.0, twist * (i * grid[1] + j)))
+        .translate((sx * (i + 0.5) / grid[0], sy * (j + 0.5) / grid[1], sz - depth))
+        for i in range(grid[0])
+        for j in range(grid[1])
+    ]
+    return Machined(_part(_box((0, 0, 0), size) - _union(cuts), "polygon_pockets"), [])
+
+
+__all__ = [
+    "CHORD",
+    "Machined",
+    "bearing_holder",
+    "bored_block",
+    "pocketed_plate",
+    "polygon_pockets",
+    "segments",
+    "sensor_housing",
+]

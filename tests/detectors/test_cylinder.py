@@ -561,3 +561,24 @@ def test_cube_orders_are_the_lexsort_of_cube_then_random_rank():
             order, k = got[2 * (level - 1) + p]
             assert np.array_equal(k, key)
             assert np.array_equal(order, np.lexsort((ref_rng.permutation(len(pts)), key)))
+
+
+def test_coincident_lines_of_four_patches_or_more_vote_as_one():
+    from houghcore.detectors.cylinder.circle import coincident_weights
+
+    cell = 0.1
+    # five walls in a row (patches 0..4): their normal lines lie on y = 1, some pointing back
+    row = np.stack([np.arange(5.0), np.ones(5)], 1)
+    row_dirs = np.array([[1.0, 0], [-1, 0], [1, 0], [-1, 0], [1, 1e-4]])
+    # three walls on x = 7 (a regular tessellation's chance), one patch's four lines on y = 3
+    few = np.array([[7.0, 0], [7, 2], [7, 4]])
+    one = np.stack([np.arange(4.0), np.full(4, 3.0)], 1)
+    # a cylinder's lines through (0, 0): no two coincide
+    phi = np.linspace(0, np.pi, 6, endpoint=False)
+    circle = np.stack([np.cos(phi), np.sin(phi)], 1)
+    points = np.concatenate([row, few, one, circle])
+    dirs = np.concatenate([row_dirs, [[0, 1.0]] * 3, [[1.0, 0]] * 4, circle])
+    patches = np.concatenate([np.arange(5), [5, 6, 7], [8] * 4, [9] * 6])
+    w = coincident_weights(points, dirs, patches, cell)
+    np.testing.assert_allclose(w[:5], 0.2)
+    np.testing.assert_allclose(w[5:], 1.0)

@@ -122,3 +122,50 @@ def test_the_decoded_part_is_within_the_bounds(made, name, kw):
     assert error <= 2 * BUDGET
     area = trimesh.Trimesh(v, f, process=False).area / trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).area
     assert abs(area - 1) <= 0.01
+
+
+@pytest.mark.parametrize("placement", PLACEMENTS)
+def test_the_fillets_of_pockets_in_rows_are_cylinders(placement):
+    """24 pockets in rows, 96 corner fillets (r 1.5 mm, 1.3 % of the plate's length). The
+    pockets' coplanar walls put their normal lines on common lines, whose crossings outvoted
+    every fillet's centre in the circle Hough: none was found, and under bytes half the
+    faces stayed triangles. Now lines that coincide across patches vote as one. At least 95
+    of the 96 are cylinders on their true surfaces (turned, one is taken by a cylinder of a
+    wrong radius that is still within the budget), and under coverage at most one face is
+    left."""
+    part = S.pocketed_plate()
+    rotation, shift = PLACEMENTS[placement]
+    mesh = from_arrays(part.part.vertices @ rotation.T + shift, part.part.faces)
+    result = run(mesh, Parameters(kinds=all_kinds(), max_error=BUDGET, objective="coverage"))
+    frames = face_frames(mesh.vertices, mesh.faces)
+    owner = np.full(mesh.n_faces, -1)
+    for i, p in enumerate(result.primitives):
+        owner[np.asarray(p.faces)] = i
+    found = 0
+    for feature in part.features:
+        faces = _faces_on(_truth(feature, rotation, shift), mesh, frames, 1e-6 * mesh.diagonal)
+        ids, area = np.unique(owner[faces], return_inverse=True)
+        share = np.bincount(area, weights=frames.areas[faces]) / frames.areas[faces].sum()
+        best = ids[np.argmax(share)]
+        if best >= 0 and share.max() >= 0.9 and result.primitives[best].kind == "cylinder":
+            on_truth = mesh.vertices[np.unique(mesh.faces[faces])]
+            found += result.primitives[best].distance(on_truth).max() <= BUDGET * mesh.diagonal
+    assert len(part.features) == 96 and found >= 95
+    assert result.state.active.sum() <= 1
+
+
+def test_under_bytes_no_flat_patch_that_would_pay_is_left():
+    """Twenty octagonal pockets, each turned 7 degrees from the last: each wall is a plane of
+    its own (two triangles), each floor an octagon of six. Under bytes the flat patches no
+    Hough found (the plane detector's ``rest``) were proposed only under coverage, so a run
+    ended with twenty floors that would each still save 24 to 29 bytes; now no flat patch
+    left would pay."""
+    from houghcore.detectors.flat import flat_patches
+
+    part = S.polygon_pockets()
+    mesh = from_arrays(part.part.vertices, part.part.faces)
+    state = run(mesh, Parameters(kinds=all_kinds(), max_error=BUDGET, objective="bytes")).state
+    ctx = state.context
+    patches = flat_patches(ctx.frames, ctx.adjacency, np.array(state.active), min_faces=ctx.min_faces)
+    paying = [ctx.decide(p, state.active, ~state.active, state.written, state.size) for p in patches]
+    assert all(c is None for c in paying), [(len(c.faces), c.bytes_saved) for c in paying if c is not None]

@@ -51,12 +51,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors._assign import MAD_TO_SIGMA, quantile, vertex_areas, weighted_median
+from houghcore.detectors._assign import MAD_TO_SIGMA, connected_patches, quantile, vertex_areas, weighted_median
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._options import Fit, SurfaceOptions
 from houghcore.detectors.cylinder._kernels import cylinder_terms
 from houghcore.detectors.cylinder.axis import AxisVotes, direction_hough, refine_axis
-from houghcore.detectors.cylinder.circle import CircleVotes, LineIndex, RadiusHistogram, circle_hough, circle_peaks
+from houghcore.detectors.cylinder.circle import (
+    CircleVotes,
+    LineIndex,
+    RadiusHistogram,
+    circle_hough,
+    circle_peaks,
+    coincident_weights,
+)
 from houghcore.detectors.cylinder.fit import fit_cylinder_points
 from houghcore.detectors.cylinder.gates import passes_gates
 from houghcore.detectors.cylinder.seeds import circle_grid, may_hold, radius_seeds
@@ -201,10 +208,12 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     Two passes over the band's circle Hough. First the coarse one (``resolution`` cells along
     the band's padded box, lines weighted by area): its ``max_centres`` best peaks are tried.
     Then every circle centre left comes out of a fine one (:func:`circle_grid`, a vote per
-    line): its best peak is tried (radii, fit, refit, gates); a cylinder found takes its
-    faces out of the band and their lines out of the accumulator, a peak that holds none is
-    masked; then the next best, until no peak is left above ``min_ratio`` of the first,
-    ``max_centres`` peaks in a row held nothing, or the band's faces are used up.
+    line, lines that coincide across connected patches one vote together:
+    :func:`~houghcore.detectors.cylinder.circle.coincident_weights`): its best peak is tried
+    (radii, fit, refit, gates); a cylinder found takes its faces out of the band and their
+    lines out of the accumulator, a peak that holds none is masked; then the next best,
+    until no peak is left above ``min_ratio`` of the first, ``max_centres`` peaks in a row
+    held nothing, or the band's faces are used up.
 
     Yields ``(cylinder parameters, seed, circle evidence)`` per accepted cylinder.
     """
@@ -272,7 +281,9 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     if not voting.any():
         return
     lo, cell, shape = circle_grid(loc, live, p2, u, w_, opt)
-    ones = np.ones(len(band))
+    # a vote per line; lines that coincide across patches (coplanar walls in a row) one together
+    ones = np.zeros(len(band))
+    ones[voting] = coincident_weights(p2[voting], d2[voting], connected_patches(ff[band], len(v))[voting], cell)
 
     def votes(sel):
         return circle_hough(p2[sel], d2[sel], ones[sel], origin=lo, cell=cell, shape=shape)
