@@ -150,7 +150,8 @@ def cad_parts(models: Path, only=None) -> list:
 def machined_parts(only=None) -> list:
     """``[(name, mesh)]`` of the machined parts :mod:`houghcore.synthetic` makes by mesh
     booleans (needs manifold3d): a block with 30 holes, a bearing holder, a sensor housing,
-    and the bearing holder with the creases a boolean of two tessellations of one circle leaves."""
+    the bearing holder with the creases a boolean of two tessellations of one circle leaves,
+    a plate of 24 filleted pockets in rows and one of 20 turned octagonal pockets."""
     from houghcore import synthetic
     from houghcore.io.load import from_arrays
 
@@ -159,6 +160,8 @@ def machined_parts(only=None) -> list:
         "bearing_holder": synthetic.bearing_holder,
         "sensor_housing": synthetic.sensor_housing,
         "bearing_holder_creases": lambda: synthetic.bearing_holder(creases=True),
+        "pocketed_plate": synthetic.pocketed_plate,
+        "polygon_pockets": synthetic.polygon_pockets,
     }
     out = []
     for name, build in made.items():
