@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.model.primitives import center_of, summary, trimmed_surface
+from app.model.primitives import center_of, summary, surface, trimmed_surface
 from app.model.state import PeakRow
 
 
@@ -32,6 +32,16 @@ def error_map(mesh, primitives):
 
     dv, df = decoded_model(mesh, simplify(mesh, list(primitives)))
     return point_to_mesh_distance(mesh.vertices, dv, df), compare_meshes(mesh, dv, df)
+
+
+def trimmed_surfaces(mesh, substitutions) -> dict:
+    """``{substitution: (vertices, faces)}``: each accepted primitive's surface inside its
+    region's loops (:func:`app.model.primitives.trimmed_surface`), on the mesh's working
+    vertices and faces."""
+    from houghcore.io.objsize import working_parts
+
+    vertices, faces = working_parts(mesh)
+    return {s: trimmed_surface(s.primitive(), vertices, faces) for s in substitutions}
 
 
 # -- list rows ----------------------------------------------------------------------------
@@ -64,24 +74,12 @@ class Kinds:
         self.ctx, self.analysis = ctx, analysis
         self.error_distances = None  # (n_vertices,) distances of the last error job
         self._drawn: dict = {}  # substitution -> its trimmed surface, for the mesh loaded
-        self._parts = None  # (mesh, working vertices, working faces)
+        self._drawn_mesh = None  # the mesh they were trimmed on
 
     def clear(self) -> None:
         self.error_distances = None
         self._drawn.clear()
-        self._parts = None
-
-    def _trimmed(self, sub):
-        """The accepted substitution's surface inside its region's loops (computed once)."""
-        mesh = self.ctx.loaded.mesh
-        if self._parts is None or self._parts[0] is not mesh:
-            from houghcore.io.objsize import working_parts
-
-            self._parts = (mesh, *working_parts(mesh))
-            self._drawn.clear()
-        if sub not in self._drawn:
-            self._drawn[sub] = trimmed_surface(sub.primitive(), self._parts[1], self._parts[2])
-        return self._drawn[sub]
+        self._drawn_mesh = None
 
     def on_kind(self, value, old=None) -> None:
         """Another kind's engine run: listed at once when cached, else computed in the worker."""
@@ -100,12 +98,37 @@ class Kinds:
 
     # -- accepted primitives and the error map ----------------------------------------------
     def draw_accepted(self) -> None:
+        """Spheres whole; the other kinds inside their regions' loops (as the file holds
+        them), trimmed in the worker once per substitution: until then the whole surface."""
         acc = self.ctx.state.accepted
+        mesh = self.ctx.loaded.mesh if self.ctx.loaded is not None else None
+        if self._drawn_mesh is not mesh:
+            self._drawn.clear()
+            self._drawn_mesh = mesh
+        others = [s for s in acc if s.kind != "sphere"]
         self.ctx.scene.set_accepted_spheres(
             [(np.asarray(s.center), s.radius) for s in acc if s.kind == "sphere"],
-            surfaces=[self._trimmed(s) for s in acc if s.kind != "sphere"],  # the region, not the whole surface
-            surface_kinds=[s.kind for s in acc if s.kind != "sphere"],
+            surfaces=[self._drawn.get(s) or surface(s.primitive()) for s in others],
+            surface_kinds=[s.kind for s in others],
         )
+        missing = [s for s in others if s not in self._drawn]
+        if missing and mesh is not None:
+            self.ctx.runner.submit(
+                "trim",
+                trimmed_surfaces,
+                mesh,
+                missing,
+                label="Trimming the primitives",
+                on_done=lambda got: self._on_trimmed(mesh, got),
+                on_error=self.ctx.fail,
+            )
+
+    def _on_trimmed(self, mesh, got: dict) -> None:
+        if self.ctx.loaded is None or mesh is not self.ctx.loaded.mesh:
+            return  # another mesh since
+        self._drawn.update(got)
+        self.draw_accepted()
+        self.ctx.scene.render()
 
     def request_error(self) -> None:
         prims = [s.primitive() for s in self.ctx.state.accepted]

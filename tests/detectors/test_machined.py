@@ -50,6 +50,29 @@ def _faces_on(surface, mesh, frames, tol):
     return np.flatnonzero(on & along)
 
 
+def _owners(part, mesh, result, rotation, shift):
+    """Per ground-truth feature: the largest share of its faces' area one primitive holds,
+    that primitive (None when the faces left hold it) and its largest distance to the
+    feature's vertices (inf without one)."""
+    frames = face_frames(mesh.vertices, mesh.faces)
+    owner = np.full(mesh.n_faces, -1)
+    for i, p in enumerate(result.primitives):
+        owner[np.asarray(p.faces)] = i
+    out = []
+    for feature in part.features:
+        faces = _faces_on(_truth(feature, rotation, shift), mesh, frames, 1e-6 * mesh.diagonal)
+        assert len(faces), f"no face on {feature}"
+        ids, area = np.unique(owner[faces], return_inverse=True)
+        share = np.bincount(area, weights=frames.areas[faces]) / frames.areas[faces].sum()
+        best = int(ids[np.argmax(share)])
+        if best < 0:
+            out.append((0.0, None, np.inf))
+            continue
+        prim = result.primitives[best]
+        out.append((float(share.max()), prim, float(prim.distance(mesh.vertices[np.unique(mesh.faces[faces])]).max())))
+    return out
+
+
 @pytest.fixture(scope="module")
 def made():
     cache = {}
@@ -81,23 +104,10 @@ def test_every_face_of_a_machined_part_is_a_primitive(made, name, placement, exp
 @pytest.mark.parametrize("name", BUILDERS)
 def test_every_curved_feature_is_one_primitive_of_its_kind_on_its_true_surface(made, name, placement, export):
     part, mesh, result, rotation, shift = made(name, placement, **EXPORTS[export])
-    tol = BUDGET * mesh.diagonal
-    frames = face_frames(mesh.vertices, mesh.faces)
-    owner = np.full(mesh.n_faces, -1)
-    for i, p in enumerate(result.primitives):
-        owner[np.asarray(p.faces)] = i
-    for feature in part.features:
-        truth = _truth(feature, rotation, shift)
-        faces = _faces_on(truth, mesh, frames, 1e-6 * mesh.diagonal)
-        assert len(faces), f"no face on {feature}"
-        ids, area = np.unique(owner[faces], return_inverse=True)
-        share = np.bincount(area, weights=frames.areas[faces]) / frames.areas[faces].sum()
-        best = ids[np.argmax(share)]
-        assert best >= 0 and share.max() >= 0.9, f"{feature}: {share.max():.2f} of it in one primitive"
-        prim = result.primitives[best]
+    for feature, (share, prim, off) in zip(part.features, _owners(part, mesh, result, rotation, shift)):
+        assert share >= 0.9, f"{feature}: {share:.2f} of it in one primitive"
         assert prim.kind == feature["kind"], f"{feature} found as a {prim.kind}"
-        on_truth = mesh.vertices[np.unique(mesh.faces[faces])]
-        assert prim.distance(on_truth).max() <= tol, f"{feature}: its primitive is off its surface"
+        assert off <= BUDGET * mesh.diagonal, f"{feature}: its primitive is off its surface"
 
 
 @pytest.mark.parametrize(
@@ -137,19 +147,10 @@ def test_the_fillets_of_pockets_in_rows_are_cylinders(placement):
     rotation, shift = PLACEMENTS[placement]
     mesh = from_arrays(part.part.vertices @ rotation.T + shift, part.part.faces)
     result = run(mesh, Parameters(kinds=all_kinds(), max_error=BUDGET, objective="coverage"))
-    frames = face_frames(mesh.vertices, mesh.faces)
-    owner = np.full(mesh.n_faces, -1)
-    for i, p in enumerate(result.primitives):
-        owner[np.asarray(p.faces)] = i
-    found = 0
-    for feature in part.features:
-        faces = _faces_on(_truth(feature, rotation, shift), mesh, frames, 1e-6 * mesh.diagonal)
-        ids, area = np.unique(owner[faces], return_inverse=True)
-        share = np.bincount(area, weights=frames.areas[faces]) / frames.areas[faces].sum()
-        best = ids[np.argmax(share)]
-        if best >= 0 and share.max() >= 0.9 and result.primitives[best].kind == "cylinder":
-            on_truth = mesh.vertices[np.unique(mesh.faces[faces])]
-            found += result.primitives[best].distance(on_truth).max() <= BUDGET * mesh.diagonal
+    found = sum(
+        share >= 0.9 and prim.kind == "cylinder" and off <= BUDGET * mesh.diagonal
+        for share, prim, off in _owners(part, mesh, result, rotation, shift)
+    )
     assert len(part.features) == 96 and found >= 95
     assert result.state.active.sum() <= 1
 

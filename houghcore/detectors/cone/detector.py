@@ -194,8 +194,9 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
     if float(np.median(np.abs(off))) > opt.max_tolerance * size:
         return None  # a few big facets (a hexagonal frustum): their middles are far off any cone
     pts = np.concatenate([v[used], loc.centroids[assigned]])  # centroids: faceted bands fit many surfaces
-    rms = float(np.sqrt(np.mean(cone_residuals(v[used], apex, a, alpha) ** 2)))
-    both = float(np.sqrt(np.mean(np.concatenate([cone_residuals(v[used], apex, a, alpha), off]) ** 2)))
+    res = cone_residuals(v[used], apex, a, alpha)
+    rms = float(np.sqrt(np.mean(res**2)))
+    both = float(np.sqrt(np.mean(np.concatenate([res, off]) ** 2)))
     try:
         _, _, sphere_rms = fit_sphere_points(pts)
     except ValueError:
