@@ -56,6 +56,7 @@ from houghcore.detectors.protocol import (
     register,
     registered,
 )
+from houghcore.model.soundness import AREA_TOLERANCE
 from houghcore.typed import Bool
 
 #: Most primitives one run takes.
@@ -98,6 +99,7 @@ class Candidate:
     own_bytes: int
     provenance: dict = field(default_factory=dict)
     loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # its loop tokens
+    area_change: float = 0.0  # its decoded patch's area less its faces' (mesh units squared)
 
     @property
     def kind(self) -> str:
@@ -167,7 +169,10 @@ class Context:
         self.memory: dict = {k: {} for k in self.kinds}
         self.objective = objective_of(params)
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
+        self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
+        # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
+        self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
         self.caps = {
             k: int(
                 getattr(params, {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes"}.get(k, "_"), 0) or 0
@@ -184,7 +189,7 @@ class Context:
 
         ``lines`` is the :class:`houghcore.io.objsize.Written` of the primitives taken (their
         lines and ``#loop`` records)."""
-        from houghcore.detectors.regions import region
+        from houghcore.detectors.regions import region, sound
 
         m = self.mesh
         for shrink in SHRINK:  # a sample between the test points may
@@ -192,6 +197,14 @@ class Context:
                 prim, self.vertices, self.faces, self.frames, self.adjacency, active, shrink * self.tolerance
             )  # still exceed: test a little tighter
             if got is None or len(got.faces) < self.min_faces:
+                return None
+            settled = sound(
+                got, self.vertices, self.faces, self.frames, self.adjacency, self.tolerance, self.sizer.loops
+            )
+            if settled is None or len(settled[0].faces) < self.min_faces:  # no repair of it decodes
+                return None
+            got, verdict = settled
+            if abs(verdict.area_change) > self.area_allowance:
                 return None
             gone = removed.copy()
             gone[got.faces] = True
@@ -207,7 +220,7 @@ class Context:
             return None
         prim = got
         prov = dict(provenance if provenance is not None else prim.info)
-        return Candidate(prim, err, int(net), int(own), prov, ids)
+        return Candidate(prim, err, int(net), int(own), prov, ids, float(verdict.area_change))
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays,
@@ -218,7 +231,26 @@ class Context:
         net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, ids))
         if net <= 0 and self.objective == "bytes":
             return None
-        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, ids)
+        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, ids, cand.area_change)
+
+    def decoded(self, cand: Candidate) -> Candidate | None:
+        """``cand`` with the area change of the patch ``decode`` builds for it (from its loops
+        alone, at the default segments), or None when that patch leaves the budget of its
+        faces either way (:func:`houghcore.model.soundness.patch_error`). Measured once per
+        region."""
+        from dataclasses import replace
+
+        from houghcore.model.decode import DEFAULT_SEGMENTS
+        from houghcore.model.soundness import patch_error
+
+        prim = cand.primitive
+        key = (prim.kind, prim.obj_line("%.17g"), np.asarray(prim.faces, np.int64).tobytes())
+        hit = self._decoded.get(key)
+        if hit is None:
+            loops = self.sizer.loops(prim)
+            hit = self._decoded[key] = patch_error(prim, loops, self.vertices, self.faces, segments=DEFAULT_SEGMENTS)
+        err, area = hit
+        return replace(cand, area_change=area) if err <= self.tolerance else None
 
     def propose(self, kind: str, active: Bool, removed: Bool, lines, size: int) -> list:
         """The candidates of one kind on the active faces: proposed, decided, the same surface
@@ -314,8 +346,20 @@ class EngineState:
         ctx = self.context
         if len(self.taken) >= MAX_STEPS:
             return ()
-        out = [c for k in ctx.kinds if self.count(k) < ctx.caps[k] for c in self.pool.get(k, ())]
+        room = ctx.area_allowance - self.area_drift
+        out = [
+            c
+            for k in ctx.kinds
+            if self.count(k) < ctx.caps[k]
+            for c in self.pool.get(k, ())
+            if abs(c.area_change) <= room
+        ]
         return tuple(sorted(out, key=ctx.order_key))
+
+    @property
+    def area_drift(self) -> float:
+        """The taken primitives' area changes, as absolute values (the area budget spent)."""
+        return float(sum(abs(c.area_change) for c in self.taken))
 
     @property
     def line_bytes(self) -> int:
@@ -338,11 +382,18 @@ class EngineState:
         faces or vertices with it are decided again on what is left, and its kind proposes
         again on the faces still in the mesh (see the module notes for when).
 
-        Its exact saving is counted first; a candidate that no longer pays (the numbering of
-        the vertices moved since it was ranked) leaves the pool and nothing is taken.
+        Its exact saving is counted first, then its patch as ``decode`` builds it is measured
+        against its faces (:meth:`Context.decoded`); a candidate that no longer pays (the
+        numbering of the vertices moved since it was ranked), whose decoded patch leaves the
+        budget or whose decoded area change exceeds the area budget left leaves the pool, and
+        nothing is taken.
         """
         ctx = self.context
         exact = ctx.rebyte(cand, ~self.active, self.written, self.size)
+        if exact is not None:
+            exact = ctx.decoded(exact)
+        if exact is not None and abs(exact.area_change) > ctx.area_allowance - self.area_drift:
+            exact = None  # its patch as decoded would spend more than the area budget left
         if exact is None:
             pool = {k: tuple(c for c in v if c is not cand) for k, v in self.pool.items()}
             return EngineState(ctx, self.active, self.taken, pool, self.size, self.seen)

@@ -323,6 +323,15 @@ def _within(geom, prim, vertices, faces, frames, tol, candidates: Int) -> Bool:
     return geom.distance(prim, pts).reshape(len(candidates), -1).max(axis=1) <= tol
 
 
+def thin_faces(vertices: Points, faces: Faces, frames, which: Int, width: float) -> Bool:
+    """Which of the faces ``which`` are slivers: narrower than ``width`` (twice the area over
+    the longest edge)."""
+    tri = vertices[faces[which]]
+    e = np.stack([tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 1], tri[:, 0] - tri[:, 2]], 1)
+    longest = np.sqrt(np.einsum("kij,kij->ki", e, e).max(axis=1)) if len(which) else np.zeros(0)
+    return 2 * frames.areas[which] <= width * longest
+
+
 def region(
     prim,
     vertices: Points,
@@ -343,13 +352,14 @@ def region(
     seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed)]
     if not len(seed):
         return None
+    nrm = frames.normals
+    facing = np.einsum("ij,ij->i", nrm[seed], geom.normal(prim, frames.centroids[seed]))
+    side = np.sign(np.dot(facing, frames.areas[seed])) or 1.0
+    # one side of the surface: the far wall of a tube or of a thin plate lies within the budget
+    # too, facing the other way; only slivers thinner than the budget may (a boolean's slits)
+    seed = seed[(side * facing > 0) | ~frames.valid[seed] | thin_faces(vertices, faces, frames, seed, tol)]
     inside = np.zeros(len(faces), bool)
     inside[seed] = True
-    nrm = frames.normals
-    side = (
-        np.sign(np.einsum("ij,ij->", nrm[seed] * frames.areas[seed, None], geom.normal(prim, frames.centroids[seed])))
-        or 1.0
-    )
     cos_max = np.cos(np.radians(max_angle))
     frontier = seed
     while len(frontier):
@@ -363,6 +373,53 @@ def region(
         inside[nb] = True
         frontier = nb
     return geom.rebuild(prim, np.flatnonzero(inside), vertices, faces)
+
+
+#: Rounds of repair of a region that does not decode (its folded faces dropped, then its largest
+#: connected part kept) before it is refused.
+REPAIRS = 3
+
+
+def _largest_part(which: Int, adjacency: Adjacency, areas) -> Int:
+    """The connected part of the faces ``which`` (across edges) of the largest area."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    which = np.sort(np.asarray(which, np.int64))
+    if len(which) < 2:
+        return which
+    counts = adjacency.indptr[which + 1] - adjacency.indptr[which]
+    rows = np.repeat(np.arange(len(which)), counts)
+    cols = np.searchsorted(which, adjacency.neighbours(which))
+    ok = (cols < len(which)) & (which[np.minimum(cols, len(which) - 1)] == adjacency.neighbours(which))
+    graph = coo_matrix((np.ones(int(ok.sum())), (rows[ok], cols[ok])), shape=(len(which), len(which)))
+    n, label = connected_components(graph, directed=False)
+    if n == 1:
+        return which
+    best = int(np.argmax(np.bincount(label, weights=areas[which], minlength=n)))
+    return which[label == best]
+
+
+def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, tol: float, loops_of):
+    """The primitive with a region that decodes soundly (:func:`houghcore.model.soundness.check`
+    on its loops ``loops_of(prim)``) and its :class:`houghcore.model.soundness.Verdict`,
+    repaired when it does not: the faces folded over the surface dropped, then the connected
+    part of the largest area kept; None when no repair makes it decode."""
+    from houghcore.model.soundness import check
+
+    geom = GEOMETRY[prim.kind]
+    for _ in range(REPAIRS + 1):
+        verdict = check(prim, loops_of(prim), vertices, faces, tolerance=tol)
+        if verdict.ok:
+            return prim, verdict
+        which = np.asarray(prim.faces, np.int64)
+        if verdict.aligned is not None:
+            which = which[verdict.aligned]
+        part = _largest_part(which, adjacency, frames.areas)
+        if not len(part) or len(part) == len(prim.faces):
+            return None
+        prim = geom.rebuild(prim, part, vertices, faces)
+    return None
 
 
 def merged(a, b, vertices: Points, faces: Faces):
@@ -385,5 +442,7 @@ __all__ = [
     "merged",
     "region",
     "similar",
+    "sound",
+    "thin_faces",
     "welded_ids",
 ]

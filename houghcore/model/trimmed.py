@@ -19,6 +19,7 @@ import numpy as np
 
 from houghcore.model.charts import chart, curvature_radius
 from houghcore.model.frames import plane_basis
+from houghcore.model.skirt import SKIRT, on_surface, rim_offsets, skirt
 from houghcore.typed import Faces, Points
 
 #: Most bisection passes (each halves the longest interior edges).
@@ -58,31 +59,8 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
     loops = [np.asarray(lp, np.float64) for lp in loops if len(lp) >= 3]
     if not loops:
         return _whole(p, segments)
-    ch = chart(p, loops)
-    pts3: list[np.ndarray] = []
-    index: dict[tuple[float, ...], int] = {}
-    rings = []
-    for lp in loops:
-        w = ch.forward(lp)
-        ids = []
-        for q in lp:
-            key = tuple(q.tolist())
-            if key not in index:
-                index[key] = len(pts3)
-                pts3.append(q)
-            ids.append(index[key])
-        rings.append((w, ids))
-    P = np.array(pts3)
-    W = np.zeros((len(P), 2))
-    for w, ids in rings:
-        W[ids] = w
+    ch, P, W, rings, geom = domain(p, loops)
     lookup = {tuple(W[i].tolist()): i for i in range(len(W))}
-    geom = shapely.MultiPolygon()
-    for w, _ in rings:
-        ring = shapely.Polygon(w)
-        if not ring.is_valid:
-            ring = shapely.make_valid(ring)
-        geom = geom.symmetric_difference(ring)
     tris = []
     for g in getattr(geom, "geoms", [geom]):
         if g.geom_type != "Polygon" or g.is_empty:
@@ -102,12 +80,121 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
         for a, b in zip(ids, ids[1:] + ids[:1]):
             boundary.add((min(a, b), max(a, b)))
     target = 2 * math.pi * curvature_radius(p, loops) / segments
-    if math.isfinite(target):
-        got = _delaunay(p, geom, W, P, boundary, target, ch)
+    rim = rim_offsets(P, ch)
+    off = not on_surface(P, rim)  # the loops of a mesh that only approximates the primitive
+    if not math.isfinite(target) and off:
+        # a plane whose loop vertices lie off it (within the budget): points inside as far
+        # apart as the loop's vertices, so that the loops' offsets are carried inside smoothly
+        # rather than spanned by a skin of triangles across the whole region
+        # in the skirt only, as far apart as the loop's vertices and at least four across it
+        reach = SKIRT * float(np.linalg.norm(rim, axis=1).max())
+        target = min(float(np.median([np.linalg.norm(P[a] - P[b]) for a, b in boundary])), reach / 4)
+    if math.isfinite(target) and target > 0:
+        got = _delaunay(p, geom, W, P, boundary, target, ch, guard=off, rim=rim)
         if got is not None:
             W, P, F = got
-        W, P, F = _refine(W, P, F, boundary, 2 * target if got is not None else target, ch.inverse)
+        if p.kind != "plane" or got is None:  # a plane is flat: its skirt's points are all it needs
+            W, P, F = _refine(W, P, F, boundary, 2 * target if got is not None else target, ch, guard=off)
+        if off and len(P) > len(lookup):  # the inner points fade from the loops' offsets
+            P = P.copy()
+            P[len(lookup) :] += skirt(P[len(lookup) :], P[: len(lookup)], rim, sorted(boundary))
     return P, F
+
+
+def domain(p, loops):
+    """The loops in the primitive's chart and the region they bound there (even-odd).
+
+    Returns
+    -------
+    ch : houghcore.model.charts.Chart
+    P : (n, 3) float64
+        The loops' distinct vertices, in first-seen order.
+    W : (n, 2) float64
+        Their chart coordinates.
+    rings : list of ((k, 2) float64, list of int)
+        Each loop in the chart and its vertices' rows of ``P``.
+    geom : shapely geometry
+        The region: the symmetric difference of the loops' polygons.
+
+    Raises
+    ------
+    ValueError
+        The loops bound no region in any chart of the primitive.
+    """
+    import shapely
+
+    ch = chart(p, loops)
+    pts3: list[np.ndarray] = []
+    index: dict[tuple[float, ...], int] = {}
+    rings = []
+    for lp in loops:
+        w = ch.forward(lp)
+        ids = []
+        for q in lp:
+            key = tuple(q.tolist())
+            if key not in index:
+                index[key] = len(pts3)
+                pts3.append(q)
+            ids.append(index[key])
+        rings.append((w, ids))
+    P = np.array(pts3)
+    W = np.zeros((len(P), 2))
+    for w, ids in rings:
+        W[ids] = w
+    geom = shapely.MultiPolygon()
+    for w, _ in rings:
+        ring = shapely.Polygon(w)
+        if not ring.is_valid:
+            ring = shapely.make_valid(ring)
+        geom = geom.symmetric_difference(ring)
+    return ch, P, W, rings, geom
+
+
+#: A loop edge bows away from the surface when its midpoint's offset differs from its ends'
+#: by more than this share of its length (a chord of an arc; a ruling of a cylinder does not).
+BOW = 0.01
+
+
+def _bowed(P, a, b, ch) -> np.ndarray:
+    """Which loop edges ``P[a] - P[b]`` are chords the surface bows away from (:data:`BOW`)."""
+    with np.errstate(all="ignore"):
+        mid = 0.5 * (P[a] + P[b])
+        off = [x - ch.inverse(ch.forward(x)) for x in (P[a], P[b], mid)]
+    bow = np.linalg.norm(off[2] - 0.5 * (off[0] + off[1]), axis=1)
+    return np.nan_to_num(bow, nan=np.inf) > BOW * np.linalg.norm(P[b] - P[a], axis=1)
+
+
+def _skirt_points(p, P, rim, boundary, target: float) -> Points:
+    """Points of the plane ``p`` on a triangular lattice ``target`` apart, within the skirt of
+    the loops (:data:`houghcore.model.skirt.SKIRT` times their largest offset ``rim``) of the
+    loop edges' feet: the lattice is laid only over the squares of the skirt's width that the
+    feet come near."""
+    from scipy.spatial import cKDTree
+
+    reach = SKIRT * float(np.linalg.norm(rim, axis=1).max(initial=0.0))
+    if not (reach > 0 and target > 0) or not boundary:
+        return np.zeros((0, 3))
+    u, v = plane_basis(p.normal)
+    a, b = np.array(sorted(boundary)).T
+    ground = P - rim
+    k = np.clip(np.ceil(4 * np.linalg.norm(ground[b] - ground[a], axis=1) / target), 1, 4096).astype(np.int64)
+    row = np.repeat(np.arange(len(a)), k)
+    t = ((np.arange(len(row)) - np.repeat(np.cumsum(k) - k, k)) / k[row])[:, None]
+    feet = ground[a[row]] + t * (ground[b[row]] - ground[a[row]])
+    fx, fy = feet @ u, feet @ v
+    cells = np.unique(np.stack([np.floor(fx / reach), np.floor(fy / reach)], 1).astype(np.int64), axis=0)
+    ring = np.array([[i, j] for i in (-1, 0, 1) for j in (-1, 0, 1)])
+    cells = np.unique((cells[:, None, :] + ring).reshape(-1, 2), axis=0)
+    n = max(1, math.ceil(reach / target))
+    gx, gy = np.meshgrid(np.arange(n) * target, np.arange(math.ceil(n * 2 / math.sqrt(3))) * target * math.sqrt(3) / 2)
+    gx = gx + 0.5 * target * (np.arange(gx.shape[0]) % 2)[:, None]
+    local = np.stack([gx.ravel(), gy.ravel()], 1)
+    local = local[(local[:, 0] < reach) & (local[:, 1] < reach)]
+    if len(cells) * len(local) > 5_000_000:
+        return np.zeros((0, 3))
+    xy = (cells[:, None, :] * reach + local[None]).reshape(-1, 2)
+    xy = xy[cKDTree(np.stack([fx, fy], 1)).query(xy)[0] < reach]
+    return p.offset * p.normal + xy[:, :1] * u + xy[:, 1:] * v
 
 
 def _surface_points(p, loops, target: float) -> Points:
@@ -151,14 +238,17 @@ def _surface_points(p, loops, target: float) -> Points:
     return np.zeros((0, 3))
 
 
-def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4):
+def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4, *, guard: bool = False, rim=None):
     """Delaunay of the loop vertices and surface points ``target`` apart inside them, in the
     chart, when every loop edge is one of its edges (points in the way are dropped); None
     when that fails."""
     import shapely
     from scipy.spatial import Delaunay, QhullError, cKDTree
 
-    S = _surface_points(p, [P], target)
+    if p.kind == "plane" and rim is not None:  # a plane needs points in its skirt only
+        S = _skirt_points(p, P, rim, boundary, target)
+    else:
+        S = _surface_points(p, [P], target)
     if not len(S) or geom.is_empty:
         return None
     a = np.array([e[0] for e in boundary])
@@ -166,6 +256,15 @@ def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4):
     t = np.linspace(0, 1, 9)[:, None, None]
     near = cKDTree((P[a][None] * (1 - t) + P[b][None] * t).reshape(-1, 3))
     S = S[near.query(S)[0] > 0.5 * target]
+    # nor inside a loop edge's diametral ball: a loop edge is a chord below the curved surface,
+    # and a surface point close to it would stand on it as a fin (area, not shape)
+    bowed = _bowed(P, a, b, ch) if guard else np.zeros(len(a), bool)
+    if len(S) and bowed.any():
+        mids, half = 0.5 * (P[a] + P[b]), 0.5 * np.linalg.norm(P[b] - P[a], axis=1)
+        hits = cKDTree(S).query_ball_point(mids[bowed], half[bowed])
+        inside_ball = np.zeros(len(S), bool)
+        inside_ball[[i for h in hits for i in h]] = True
+        S = S[~inside_ball]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         Ws = ch.forward(S)  # a sphere's pole goes to infinity
     fine = np.isfinite(Ws).all(axis=1)
@@ -189,8 +288,10 @@ def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4):
         i, j = np.array(missing).T
         c, r = 0.5 * (W[i] + W[j]), 0.5 * np.linalg.norm(W[i] - W[j], axis=1)
         rows = np.flatnonzero(keep)
-        d = np.linalg.norm(Ws[rows][:, None, :] - c[None], axis=2) if len(rows) else np.zeros((0, len(c)))
-        drop = (d < 1.05 * r[None]).any(axis=1)
+        drop = np.zeros(len(rows), bool)
+        if len(rows):
+            hits = cKDTree(Ws[rows]).query_ball_point(c, 1.05 * r)
+            drop[[h for hit in hits for h in hit]] = True
         if not drop.any():
             return None
         keep[rows[drop]] = False
@@ -205,8 +306,17 @@ def _ccw(W, F) -> Faces:
     return F
 
 
-def _refine(W, P, F, boundary: set, target: float, lift):
-    """Bisect every interior edge longer than ``target`` (3-D chord), red-green, until none is."""
+def _refine(W, P, F, boundary: set, target: float, ch, *, guard: bool = False):
+    """Bisect every interior edge longer than ``target`` (3-D chord), red-green, until none is;
+    an edge from a loop vertex only while it is longer than the bowed loop edges there too
+    (:func:`_bowed`): such a loop edge is a chord below the curved surface, and midpoints
+    lifted onto the surface close beside it would stand on it as fins, adding area, not shape."""
+    rim = np.zeros(len(P))
+    if boundary and guard:
+        a, b = np.array(sorted(boundary)).T
+        length = np.where(_bowed(P, a, b, ch), np.linalg.norm(P[a] - P[b], axis=1), 0.0)
+        np.maximum.at(rim, a, length)
+        np.maximum.at(rim, b, length)
     for _ in range(MAX_PASSES):
         e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
         key = np.sort(e, axis=1)
@@ -214,14 +324,16 @@ def _refine(W, P, F, boundary: set, target: float, lift):
         inv = inv.reshape(-1)
         length = np.linalg.norm(P[uniq[:, 0]] - P[uniq[:, 1]], axis=1)
         fixed = np.array([(int(a), int(b)) in boundary for a, b in uniq], bool)
-        split = (length > target) & ~fixed
+        longest = np.maximum(rim[uniq[:, 0]], rim[uniq[:, 1]])
+        split = (length > np.maximum(target, longest)) & ~fixed
         if not split.any():
             break
         mid = np.full(len(uniq), -1, np.int64)
         mid[split] = len(P) + np.arange(int(split.sum()))
         wm = 0.5 * (W[uniq[split, 0]] + W[uniq[split, 1]])
         W = np.concatenate([W, wm])
-        P = np.concatenate([P, lift(wm)])
+        P = np.concatenate([P, ch.inverse(wm)])
+        rim = np.concatenate([rim, np.zeros(len(wm))])
         m = mid[inv].reshape(3, -1).T  # midpoint of edges (01, 12, 20) or -1
         F = _split(F, m)
     return W, P, F
@@ -247,4 +359,4 @@ def _split(F, m) -> Faces:
     return np.concatenate(out).astype(np.int64)
 
 
-__all__ = ["MAX_PASSES", "patch"]
+__all__ = ["MAX_PASSES", "domain", "patch"]

@@ -15,7 +15,7 @@ from houghcore import synthetic as S
 from houghcore.assess.error import compare_meshes
 from houghcore.cli.main import main
 from houghcore.detectors.engine import run
-from houghcore.detectors.protocol import all_kinds
+from houghcore.detectors.protocol import DEFAULT_MAX_ERROR, all_kinds
 from houghcore.io.export import simplified_obj_text, write_simplified
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objsize import ObjSizer
@@ -24,7 +24,9 @@ from houghcore.model.loops import boundary_loops
 from houghcore.pipeline import Parameters, simplify
 
 AREA = 0.01
-HAUSDORFF = 0.002
+#: The file's claim: its decoded model lies within the budget of the input (the default 0.5 %;
+#: a region grown into a neighbouring fillet carries its loop vertices' offsets inside).
+HAUSDORFF = DEFAULT_MAX_ERROR
 
 
 def _sheet_with_holes():

@@ -1,0 +1,215 @@
+"""Does a primitive's region decode to what it replaces? The checks the engine makes before a
+region becomes a candidate, on the very chart and loops :func:`houghcore.model.trimmed.patch`
+tessellates in (:mod:`houghcore.model.decode`).
+
+A region decodes soundly when, in its primitive's chart (:mod:`houghcore.model.charts`):
+
+1. **its loops bound a region** without crossing: the even-odd region of the loops' polygons
+   has no vertex that is not a loop vertex (a crossing would be one, and ``decode`` refuses it);
+2. **it is a graph over the surface**: every face's image in the chart turns the way the
+   region does (a face that turns the other way is folded over the surface: the far wall of a
+   tube, the back of a thin plate), except slivers thinner than the budget, and the images
+   cover the loops' region exactly once (their areas add up to its area: no two parts of the
+   region lie over one another);
+3. **it stays with its faces**: the decoder's patch (the surface inside the loops moved by the
+   loop vertices' offsets faded out over a skirt, :mod:`houghcore.model.skirt`) stays within
+   the budget of every vertex of the region.
+   Its area is measured too (:attr:`Verdict.area_change`): the engine keeps the decoded
+   model's area within :data:`AREA_TOLERANCE` of the input's (a sphere much larger than the
+   bump it stands for, within the budget at every point, still inflates it).
+
+Faces are straight in the chart between their corners' images, as the loops' edges are in
+the decoder, so 1 and 2 are exact statements about what ``decode`` builds; 3 lifts each
+face's image back onto the surface (subdivided :data:`AREA_LEVELS` times) with the offsets
+interpolated over the region's own vertices, as the decoder does over its tessellation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houghcore.model.skirt import on_surface, skirt
+from houghcore.typed import Bool, Faces, Points
+
+#: The largest relative change of area between the input and its decoded model: the sum of
+#: the primitives' area changes (taken as absolute values) stays within this share of the
+#: input's area.
+AREA_TOLERANCE = 0.01
+#: Midpoint subdivisions of a face's chart image when its surface area is measured.
+AREA_LEVELS = 2
+#: Relative slack of the chart-area balance (rounding of the chart coordinates).
+_COVER_SLACK = 1e-6
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The outcome of :func:`check`.
+
+    Parameters
+    ----------
+    ok : bool
+    reason : str
+        Why not ("" when ``ok``).
+    aligned : (k,) bool or None
+        Per face of the region (in its order): its chart image turns the region's way (or it
+        is a sliver). None when the chart could not be made.
+    area_ratio : float
+        The decoded patch's area over the faces' (nan when not measured).
+    area_change : float
+        The decoded patch's area less the faces', in mesh units squared (0 when not measured).
+    """
+
+    ok: bool
+    reason: str = ""
+    aligned: Bool | None = None
+    area_ratio: float = float("nan")
+    area_change: float = 0.0
+
+
+def _subdivided(levels: int) -> np.ndarray:
+    """Barycentric corners of the triangles of ``levels`` midpoint subdivisions, (t, 3, 3)."""
+    tris = np.eye(3)[None]
+    for _ in range(levels):
+        a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+        ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+        tris = np.concatenate([np.stack(t, 1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))], axis=0)
+    return tris
+
+
+_SUB = {k: _subdivided(k) for k in range(4)}
+
+
+def _signed(w) -> np.ndarray:
+    a, b, c = w[:, 0], w[:, 1], w[:, 2]
+    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+
+def _areas3(t) -> np.ndarray:
+    return 0.5 * np.linalg.norm(np.cross(t[..., 1, :] - t[..., 0, :], t[..., 2, :] - t[..., 0, :]), axis=-1)
+
+
+def check(prim, loops: list, vertices: Points, faces: Faces, *, tolerance: float) -> Verdict:
+    """Whether the region ``prim.faces`` decodes soundly (see the module notes).
+
+    Parameters
+    ----------
+    prim : primitive
+        With its region's faces.
+    loops : list of (k,) int
+        Its boundary loops on ``vertices``, oriented as written
+        (:func:`houghcore.model.loops.primitive_loops`).
+    vertices, faces : arrays
+        The working vertices and faces the region and loops index.
+    tolerance : float
+        The budget in mesh units: faces thinner than it (twice their area over their longest
+        edge) may face either way, and the decoded surface stays within it of the faces.
+    """
+    import shapely
+
+    from houghcore.model.trimmed import domain
+
+    region = np.asarray(prim.faces, np.int64)
+    loops3 = [np.asarray(vertices[lp], np.float64) for lp in loops if len(lp) >= 3]
+    if not loops3:
+        return Verdict(True)  # a closed surface: decoded whole
+    try:
+        with np.errstate(all="ignore"):
+            ch, _, W, _, geom = domain(prim, loops3)
+    except (ValueError, shapely.errors.ShapelyError) as exc:
+        return Verdict(False, str(exc))
+    tri = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)[region]]  # (k, 3, 3)
+    with np.errstate(all="ignore"):
+        w = ch.forward(tri.reshape(-1, 3)).reshape(-1, 3, 2)
+    if not np.isfinite(w).all():
+        return Verdict(False, f"a face of the {prim.kind} leaves its chart")
+    a2 = _signed(w)
+    side = 1.0 if a2.sum() >= 0 else -1.0
+    e = np.stack([tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 1], tri[:, 0] - tri[:, 2]], 1)
+    longest = np.sqrt(np.max(np.einsum("kij,kij->ki", e, e), axis=1))
+    area3 = _areas3(tri)
+    thin = 2 * area3 <= tolerance * np.maximum(longest, 1e-300)
+    aligned = (side * a2 > 0) | thin
+    if geom.is_empty or not geom.area > 0:
+        return Verdict(False, f"a {prim.kind}'s loops bound no region", aligned)
+    corners = shapely.get_coordinates(geom)
+    known = {tuple(x) for x in W.tolist()}
+    if any(tuple(x) not in known for x in corners.tolist()):
+        return Verdict(False, f"a {prim.kind}'s loops cross each other in its chart", aligned)
+    if not aligned.all():
+        return Verdict(False, f"{int((~aligned).sum())} faces fold over the {prim.kind}", aligned)
+    cover = float(np.abs(a2).sum())
+    region_area = float(geom.area)
+    slack = _COVER_SLACK * cover + 2 * float(np.abs(a2[thin & (side * a2 < 0)]).sum())
+    if abs(cover - region_area) > slack:
+        return Verdict(False, f"parts of the region lie over one another on the {prim.kind}", aligned)
+    # what decode builds inside: the surface moved by the loop vertices' offsets carried
+    # inside over a skirt (houghcore.model.skirt); here on the region's own vertices
+    used, local = np.unique(np.asarray(faces, np.int64)[region], return_inverse=True)
+    local = local.reshape(-1, 3)
+    pts = np.asarray(vertices, np.float64)[used]
+    with np.errstate(all="ignore"):
+        wv = ch.forward(pts)
+        ground = ch.inverse(wv)
+    offset = pts - ground
+    rows = [np.searchsorted(used, np.asarray(lp, np.int64)) for lp in loops if len(lp) >= 3]
+    rim = np.zeros(len(used), bool)
+    rim[np.concatenate(rows)] = True
+    edges = np.concatenate([np.stack([r, np.roll(r, -1)], 1) for r in rows])
+    inner = offset.copy()  # the loop vertices are kept; the rest as the decoder lifts them
+    if not on_surface(pts[rim], offset[rim]):
+        ids = np.flatnonzero(rim)
+        remap = np.full(len(used), -1, np.int64)
+        remap[ids] = np.arange(len(ids))
+        inner[~rim] = skirt(ground[~rim], pts[ids], offset[ids], remap[edges])
+    else:
+        inner[~rim] = 0.0
+    gap = np.linalg.norm(inner - offset, axis=1)
+    if gap.max(initial=0.0) > tolerance:
+        return Verdict(
+            False, f"its decoded {prim.kind} passes {gap.max() / tolerance:.2f} budgets from its faces", aligned
+        )
+    sub = _SUB[AREA_LEVELS]
+    wb = np.einsum("tcb,kbx->ktcx", sub, wv[local])  # (k, t, 3, 2)
+    ob = np.einsum("tcb,kbx->ktcx", sub, inner[local])
+    with np.errstate(all="ignore"):
+        lifted = ch.inverse(wb.reshape(-1, 2)).reshape(ob.shape) + ob
+    patch_area = float(np.nansum(_areas3(lifted)))
+    faces_area = float(area3.sum())
+    ratio = patch_area / faces_area if faces_area > 0 else float("nan")
+    return Verdict(True, "", aligned, ratio, patch_area - faces_area)
+
+
+def patch_error(prim, loops: list, vertices: Points, faces: Faces, *, segments: int) -> tuple[float, float]:
+    """The two-sided distance between the region's faces ``faces[prim.faces]`` and the patch
+    ``decode`` builds for it from ``loops`` at ``segments`` (inf when it builds none), and the
+    patch's area less the faces'.
+
+    Sampled exactly at the patch's vertices, triangle centroids and edge midpoints, and at the
+    faces' corners, edge midpoints, centroids and the midpoints of the centroid's spokes."""
+    import shapely
+
+    from houghcore.closest import build_triangles, nearest_faces
+    from houghcore.model.trimmed import patch
+
+    v = np.asarray(vertices, np.float64)
+    f = np.asarray(faces, np.int64)[np.asarray(prim.faces, np.int64)]
+    try:
+        with np.errstate(all="ignore"):
+            pv, pf = patch(prim, [v[np.asarray(lp, np.int64)] for lp in loops if len(lp) >= 3], segments)
+    except (ValueError, ArithmeticError, RuntimeError, shapely.errors.ShapelyError):
+        return float("inf"), 0.0
+    if not len(pf) or not np.isfinite(pv).all():
+        return float("inf"), 0.0
+    t = pv[pf]
+    mine = np.concatenate([pv, t.mean(axis=1), 0.5 * (t + np.roll(t, -1, axis=1)).reshape(-1, 3)])
+    tri = v[f]
+    w = np.array([[1, 0, 0], [0.5, 0.5, 0], [1 / 3, 1 / 3, 1 / 3], [2 / 3, 1 / 6, 1 / 6]])
+    theirs = np.concatenate([np.einsum("pc,kcx->kpx", np.roll(w, r, axis=1), tri).reshape(-1, 3) for r in range(3)])
+    there = nearest_faces(build_triangles(v, f), mine)[0].max(initial=0.0)
+    back = nearest_faces(build_triangles(pv, pf), theirs)[0].max(initial=0.0)
+    return float(max(there, back)), float(_areas3(t).sum() - _areas3(tri).sum())
+
+
+__all__ = ["AREA_LEVELS", "AREA_TOLERANCE", "Verdict", "check", "patch_error"]

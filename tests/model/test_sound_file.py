@@ -1,0 +1,197 @@
+"""The written file is the model it claims to be: every simplified OBJ decodes, its decoded
+model lies within the budget of the input and keeps its area, and the solid stays a solid.
+
+Each case writes the real file, decodes it with the real ``decode`` and measures the decoded
+mesh against the input (converged two-sided Hausdorff, :mod:`houghcore.assess.converged`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+import houghcore as hc
+from houghcore import synthetic as S
+from houghcore.assess.converged import converged_compare
+from houghcore.detectors.regions import thin_faces
+from houghcore.model.decode import decode
+from houghcore.model.loops import outward
+from houghcore.model.soundness import AREA_TOLERANCE, check
+from houghcore.vote.normals import face_frames
+
+REPO = Path(__file__).resolve().parents[2]
+SHARED = REPO.parent / "shared" / "models"
+#: The tessellation's share of the budget the decoded model may use beyond it (the issue's 10 %).
+TESSELLATION = 1.10
+
+
+def _welded(v, f) -> trimesh.Trimesh:
+    return trimesh.Trimesh(np.asarray(v, float), np.asarray(f), process=True)
+
+
+def _round_trip(mesh, tmp_path, **detect):
+    """Detect, write, decode the file as a reader does; the decoded mesh and the result."""
+    result = hc.detect(mesh, **detect)
+    out = tmp_path / "model.simplified.obj"
+    hc.write_simplified(hc.simplify(mesh, result), out)
+    rebuilt = tmp_path / "model.rebuilt.ply"
+    decode(out, rebuilt)
+    got = trimesh.load(rebuilt, process=False)
+    return got, result
+
+
+def _assert_sound(mesh, got, budget: float, *, volume: float | None = None) -> None:
+    """Within the budget (plus the tessellation's share), the input's area within 1 %, closed
+    where the input was closed, and then its volume: within ``volume`` of the input's, or by
+    default within what a surface within the budget of the input's can change it by (the
+    budget times the input's area)."""
+    rep = converged_compare(mesh, np.asarray(got.vertices), np.asarray(got.faces))
+    assert rep.hausdorff / mesh.diagonal <= TESSELLATION * budget, rep.hausdorff / mesh.diagonal
+    source = _welded(mesh.vertices, mesh.faces)
+    decoded = _welded(got.vertices, got.faces)
+    assert abs(decoded.area / source.area - 1) <= 0.01
+    if source.is_watertight:
+        assert decoded.is_watertight
+        bound = volume * source.volume if volume is not None else budget * mesh.diagonal * source.area
+        assert abs(decoded.volume - source.volume) <= bound, (decoded.volume, source.volume)
+
+
+def _one_sided(result, mesh, tolerance: float) -> None:
+    """Every primitive's faces face one side of its surface (slivers thinner than the budget aside)."""
+    frames = face_frames(mesh.vertices, mesh.faces)
+    for p in result.primitives:
+        f = np.asarray(p.faces)
+        o = outward(p, frames.centroids[f])
+        o = o / np.linalg.norm(o, axis=1, keepdims=True)
+        facing = np.einsum("ij,ij->i", frames.normals[f], o)
+        side = np.sign(np.dot(facing, frames.areas[f]))
+        wrong = (side * facing <= 0) & ~thin_faces(mesh.vertices, mesh.faces, frames, f, tolerance)
+        assert not wrong.any(), (p.kind, int(wrong.sum()), len(f))
+
+
+def test_tube_walls_stay_two_surfaces(tmp_path) -> None:
+    """A tube whose wall is the budget thick: one cylinder of the mean radius lies within the
+    budget of both walls, whose normals face opposite ways; each wall must be its own
+    primitive, and the decoded tube a closed solid of the tube's volume (one sheet before)."""
+    outer = 1.0
+    diag = np.sqrt(2**2 + 2**2 + 2**2)
+    inner = outer - 0.005 * diag
+    scene = S.combine(*S.tube(inner_radius=inner, outer_radius=outer, height=2.0, sections=96, rings=8))
+    mesh = hc.from_arrays(scene.vertices, scene.faces)
+    got, result = _round_trip(mesh, tmp_path, kinds="all")
+    cylinders = [p for p in result.primitives if p.kind == "cylinder"]
+    assert len(cylinders) == 2
+    assert sorted(round(p.radius / inner, 3) for p in cylinders) == [1.0, round(outer / inner, 3)]
+    _one_sided(result, mesh, 0.005 * mesh.diagonal)
+    _assert_sound(mesh, got, 0.005, volume=0.01)
+
+
+def test_thin_plate_keeps_both_faces(tmp_path) -> None:
+    """A plate as thick as the budget: its top and bottom lie within the budget of one mid
+    plane; they stay two planes and the decoded plate keeps its volume."""
+    thick = 0.005 * np.sqrt(4 + 4 + 0.005**2)
+    plate = S.box(extents=(2.0, 2.0, thick), subdivisions=3)
+    mesh = hc.from_arrays(plate.vertices, plate.faces)
+    got, result = _round_trip(mesh, tmp_path, kinds="plane")
+    tops = [p for p in result.primitives if abs(p.normal[2]) > 0.99]
+    assert len(tops) == 2 and tops[0].normal[2] * tops[1].normal[2] < 0
+    _one_sided(result, mesh, 0.005 * mesh.diagonal)
+    _assert_sound(mesh, got, 0.005, volume=0.01)
+
+
+def test_check_refuses_a_region_folded_over_its_surface() -> None:
+    """Both walls of a tube in one cylinder of the mean radius: the inner wall's faces turn the
+    other way in the chart, and the check says so face by face."""
+    parts = S.tube(inner_radius=0.98, outer_radius=1.0, height=2.0, sections=48, rings=4)
+    scene = S.combine(parts[0], parts[1])
+    mesh = hc.from_arrays(scene.vertices, scene.faces)
+    from houghcore.io.objsize import working_parts
+    from houghcore.model.loops import primitive_loops
+    from houghcore.model.primitives import Cylinder
+
+    v, f = working_parts(mesh)
+    both = Cylinder(np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.99, -1.0, 1.0, faces=np.arange(len(f)))
+    verdict = check(both, primitive_loops(both, v, f), v, f, tolerance=0.02)
+    assert not verdict.ok
+    assert verdict.aligned is not None
+    inner_faces = scene.labels == 1
+    assert (verdict.aligned == ~inner_faces).all()
+    outer = Cylinder(np.zeros(3), np.array([0.0, 0.0, 1.0]), 1.0, -1.0, 1.0, faces=np.flatnonzero(~inner_faces))
+    ok = check(outer, primitive_loops(outer, v, f), v, f, tolerance=0.02)
+    assert ok.ok and abs(ok.area_ratio - 1) <= AREA_TOLERANCE
+
+
+def test_check_refuses_a_sphere_that_inflates_its_bump() -> None:
+    """A shallow cap lying the budget inside a sphere of three times its curvature radius is
+    within the budget at every point, yet the sphere's patch over it has another area than
+    the cap: refused for its area, and the cap's own sphere is not."""
+    cap = S.sphere_cap(radius=1.0, subdivisions=4, min_z=0.5)
+    mesh = hc.from_arrays(cap.vertices, cap.faces)
+    from houghcore.io.objsize import working_parts
+    from houghcore.model.loops import primitive_loops
+    from houghcore.model.primitives import Sphere
+
+    v, f = working_parts(mesh)
+    own = Sphere(np.zeros(3), 1.0, faces=np.arange(len(f)))
+    assert check(own, primitive_loops(own, v, f), v, f, tolerance=0.01).ok
+    big = Sphere(np.array([0.0, 0.0, -0.1]), 1.1, faces=np.arange(len(f)))  # the cap ~0.1 inside it
+    verdict = check(big, primitive_loops(big, v, f), v, f, tolerance=0.2)
+    assert not verdict.ok and abs(verdict.area_ratio - 1) > AREA_TOLERANCE
+
+
+# --------------------------------------------------------------------------- the whole grid
+SETTINGS = (
+    pytest.param({}, 0.005, id="defaults"),
+    pytest.param({"kinds": "all", "max_error": 0.001}, 0.001, id="all-0.1%"),
+    pytest.param({"kinds": "all", "max_error": 0.02}, 0.02, id="all-2%"),
+)
+
+
+def _shared(name: str) -> Path:
+    path = SHARED / name
+    if not path.is_file():
+        pytest.skip(f"real meshes not available at {SHARED}")
+    return path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("detect", "budget"), SETTINGS)
+@pytest.mark.parametrize(
+    "name",
+    [
+        "cow.obj",
+        "spot.obj",
+        "penguin.obj",
+        "human_man.obj",
+        "sphere.obj",
+        "cad/plate_holes.STL",
+        "cad/angle_block.STL",
+        "cad/octagonal_pocket.stl",
+        "cad/1002_tray_bottom.STL",
+        "cad/cylinder.stl",
+        "cad/torus.STL",
+    ],
+)
+def test_every_written_file_decodes_within_its_budget(name, detect, budget, tmp_path) -> None:
+    mesh = hc.load_mesh(_shared(name))
+    got, _ = _round_trip(mesh, tmp_path, **detect)
+    _assert_sound(mesh, got, budget)
+
+
+@pytest.mark.parametrize(("detect", "budget"), SETTINGS)
+def test_synthetic_scene_decodes_within_its_budget(detect, budget, tmp_path) -> None:
+    scene = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 3),
+        *S.closed_cylinder((3, 0, 0), 0.5, 2.0),
+        S.box((6, 0, 0), (1, 1, 1), 2),
+        S.torus((3, 3, 0), 1.0, 0.3),
+        S.cone((0, 3, 0), 30.0, 0.5, 2.0),
+    )
+    rng = np.random.default_rng(7)
+    v = scene.vertices + rng.normal(scale=2e-4 * 9.0, size=scene.vertices.shape)  # noise under every budget
+    mesh = hc.from_arrays(v, scene.faces)
+    got, _ = _round_trip(mesh, tmp_path, **detect)
+    _assert_sound(mesh, got, budget)
