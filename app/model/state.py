@@ -201,13 +201,24 @@ class Substitution:
             cell,
             float(d["cell_size"]),
             float(d.get("votes", 0.0)),
-            dict(d.get("info", {})),
+            _provenance(kind, d.get("info", {})),
             kind,
             params,
         )
         if kind != "sphere":
             sub.primitive()  # validates the parameters (raises ValueError)
         return sub
+
+
+def _provenance(kind: str, info) -> dict:
+    """A saved substitution's ``info`` without the primitive record's own keys
+    (:meth:`houghcore.model.primitives.Sphere.record_keys`), which a primitive refuses in its
+    provenance: workspaces saved before a flat patch's face count became ``seed_faces``
+    hold ``"faces"`` there."""
+    from houghcore.model.primitives import Cone, Cylinder, Plane, Sphere, Torus
+
+    cls = {c.kind: c for c in (Sphere, Cylinder, Plane, Cone, Torus)}.get(kind, Sphere)
+    return {k: v for k, v in dict(info).items() if k not in cls.record_keys()}
 
 
 #: The parameters a cylinder or plane substitution keeps (``Substitution.params``); any

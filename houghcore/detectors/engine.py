@@ -108,14 +108,14 @@ class Candidate:
         return self.primitive.faces
 
     def as_dict(self) -> dict:
-        return {
+        d = {
             "kind": self.kind,
             "bytes_saved": self.bytes_saved,
             "own_bytes": self.own_bytes,
             "relative_error": self.error,
             "faces": len(self.faces),
-            **self.provenance,
         }
+        return {**d, **{k: v for k, v in self.provenance.items() if k not in d}}  # never over the record
 
 
 #: The last meshes' working vertices, faces and face adjacency (:func:`_mesh_parts`).

@@ -78,7 +78,7 @@ def flat_patches(
                     normal,
                     float(normal @ centre),
                     faces=np.sort(part),
-                    info={"seed": "flat patch", "faces": int(len(part))},
+                    info={"seed": "flat patch", "seed_faces": int(len(part))},
                 ),
             )
         )

@@ -23,11 +23,34 @@ def _vector(x) -> list[float]:
 
 class _Record:
     """What every primitive shares: its OBJ comment line (``#kind`` then :meth:`numbers`), its size
-    in the output, and its JSON (``kind``, :meth:`fields`, the faces, the provenance)."""
+    in the output, and its JSON (``kind``, :meth:`fields`, the faces, the provenance).
+
+    The JSON's own keys (:meth:`record_keys`: ``kind``, ``faces`` and :data:`FIELDS`, the keys of
+    :meth:`fields`) are the record's alone: a primitive whose ``info`` holds one is refused on
+    construction (:meth:`_own_info`), so the provenance merged into :meth:`as_dict` never
+    shadows what the primitive is or which faces it replaces."""
 
     kind = ""
+    #: The keys of :meth:`fields`, in order.
+    FIELDS: tuple[str, ...] = ()
     faces: Int
     info: dict
+
+    @classmethod
+    def record_keys(cls) -> frozenset:
+        """The keys :meth:`as_dict` writes of the record itself; ``info`` may use none."""
+        return frozenset(("kind", "faces", *cls.FIELDS))
+
+    def _own_info(self) -> None:
+        """Keep a copy of ``info`` (the caller's dict may change later); refuse a record key in it."""
+        info = dict(self.info)
+        clash = sorted(set(info) & self.record_keys())
+        if clash:
+            raise ValueError(
+                f"a {self.kind}'s info may not hold {', '.join(map(repr, clash))}: "
+                "the record's own field (the provenance never replaces what the primitive is)"
+            )
+        object.__setattr__(self, "info", info)
 
     def numbers(self) -> tuple:
         raise NotImplementedError
@@ -45,10 +68,14 @@ class _Record:
         return len(self.obj_line())
 
     def as_dict(self, *, with_faces: bool = True) -> dict:
+        """``kind``, the parameters (:meth:`fields`), ``faces`` (the input faces replaced, a
+        list of indices into the input's faces) unless ``with_faces`` is False, then the
+        provenance ``info`` (whose keys are never the record's, :meth:`_own_info`)."""
         d = {"kind": self.kind, **self.fields()}
         if with_faces:
             d["faces"] = [int(v) for v in self.faces]
-        d.update(self.info)
+        for k, v in self.info.items():
+            d.setdefault(k, v)  # a record key is refused in info; were one there, the record wins
         return d
 
 
@@ -72,8 +99,10 @@ class Sphere(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "sphere"
+    FIELDS = ("center", "radius")
 
     def __post_init__(self) -> None:
+        self._own_info()
         c = np.asarray(self.center, dtype=np.float64).reshape(3)
         if not (np.all(np.isfinite(c)) and np.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"a sphere needs a finite centre and a positive radius, got {c}, {self.radius}")
@@ -136,8 +165,10 @@ class Cylinder(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "cylinder"
+    FIELDS = ("axis_point", "axis", "radius", "h0", "h1")
 
     def __post_init__(self) -> None:
+        self._own_info()
         p = frozen(self.axis_point, 3, "a cylinder's axis point")
         a = np.array(self.axis, dtype=np.float64).reshape(3)
         na = float(np.linalg.norm(a))
@@ -228,8 +259,10 @@ class Plane(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "plane"
+    FIELDS = ("normal", "offset", "outline")
 
     def __post_init__(self) -> None:
+        self._own_info()
         n = np.array(self.normal, dtype=np.float64).reshape(3)
         nn = float(np.linalg.norm(n))
         if not (np.isfinite(nn) and nn > 0):
@@ -334,8 +367,10 @@ class Cone(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "cone"
+    FIELDS = ("apex", "axis_direction", "half_angle", "t0", "t1")
 
     def __post_init__(self) -> None:
+        self._own_info()
         p = frozen(self.apex, 3, "a cone's apex")
         a = unit_axis(self.axis, "a cone")
         alpha, t0, t1 = float(self.half_angle), float(self.t0), float(self.t1)
@@ -418,8 +453,10 @@ class Torus(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "torus"
+    FIELDS = ("center", "axis_direction", "major_radius", "minor_radius")
 
     def __post_init__(self) -> None:
+        self._own_info()
         c = frozen(self.center, 3, "a torus's centre")
         a = unit_axis(self.axis, "a torus")
         big, small = float(self.major_radius), float(self.minor_radius)
