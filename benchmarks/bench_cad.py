@@ -60,7 +60,7 @@ def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
     t0 = time.perf_counter()
     res = run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective=objective))
     took = time.perf_counter() - t0
-    simp = simplify(mesh, res.primitives)
+    simp = simplify(mesh, res.primitives, budget=res.budget)
     row = table_row(mesh, simp)
     dv, df = decoded_model(mesh, simp)  # the file a reader gets, decoded
     err = compare_meshes(mesh, dv, df, rng=0).relative["hausdorff"]

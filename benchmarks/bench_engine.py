@@ -39,7 +39,7 @@ def table_one(path: Path, budget: float | None) -> str:
 
     mesh = load_mesh(path)
     res = run(mesh, Parameters(spheres=1, max_error=budget))
-    row = table_row(mesh, simplify(mesh, res.primitives))
+    row = table_row(mesh, simplify(mesh, res.primitives, budget=res.budget))
     b, a = row.before, row.after
     s = res.steps[0] if res.steps else None
     sphere = f"r {s.primitive.radius:.4g}, {len(s.faces):,} faces, error {100 * s.error:.3f} %" if s else "none"
@@ -87,7 +87,7 @@ def every_kind(path: Path, repeat: int) -> str:
     t0, c0 = time.perf_counter(), time.process_time()
     res = run(mesh, Parameters(kinds=tuple(kinds.split(","))))
     warm, warm_cpu = time.perf_counter() - t0, time.process_time() - c0
-    row = table_row(mesh, simplify(mesh, res.primitives))
+    row = table_row(mesh, simplify(mesh, res.primitives, budget=res.budget))
     count = Counter(p.kind for p in res.primitives)
     replaced = sum(len(p.faces) for p in res.primitives)
     return (

@@ -134,10 +134,10 @@ def simplify(mesh: Mesh, result: EngineResult | tuple | list) -> Model:
     from houghcore.pipeline import simplify as substitute
 
     if isinstance(result, EngineResult):
-        prims, params = result.primitives, result.state.context.params
+        prims, params, budget = result.primitives, result.state.context.params, result.budget
     else:
-        prims, params = tuple(result), Parameters()
-    return Model(mesh, substitute(mesh, prims), params)
+        prims, params, budget = tuple(result), Parameters(), None  # by hand: no budget recorded
+    return Model(mesh, substitute(mesh, prims, budget=budget), params)
 
 
 def write_simplified(model: Model, path, *, preview=None) -> dict:

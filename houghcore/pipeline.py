@@ -109,10 +109,17 @@ def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, p
     return lines_through_cell(frames.centroids, frames.normals, grid, cell, mask=mask, pad=pad)
 
 
-def simplify(mesh: Mesh, primitives) -> Simplified:
+def simplify(mesh: Mesh, primitives, *, budget: float | None = None) -> Simplified:
     """The mesh with the primitives' faces removed, its texture coordinates and file normals
-    carried along (see :func:`houghcore.model.substitute.substitute`)."""
-    return substitute(
+    carried along (see :func:`houghcore.model.substitute.substitute`).
+
+    ``budget`` is the error budget (a fraction of the diagonal, ``EngineResult.budget``) the
+    primitives were taken within: the simplified OBJ records it (:mod:`houghcore.model.budget`)
+    and ``decode`` checks the file against it. None (primitives chosen by hand): no record.
+    """
+    from houghcore.model.budget import Budget
+
+    simp = substitute(
         mesh.vertices,
         mesh.faces,
         primitives,
@@ -121,6 +128,7 @@ def simplify(mesh: Mesh, primitives) -> Simplified:
         file_normals=mesh.file_normals,
         face_file_normals=mesh.face_file_normals,
     )
+    return simp if budget is None else replace(simp, budget=Budget.of(budget, mesh.diagonal))
 
 
 def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) -> TableRow:

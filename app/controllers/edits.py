@@ -128,12 +128,15 @@ class Edits:
         self.display.draw_normals()
 
     def request_table(self) -> None:
+        from houghcore.detectors.protocol import budget_of
+
         prims = [s.primitive() for s in self.ctx.state.accepted]
         self.ctx.runner.submit(
             "table",
             jobs.table,
             self.ctx.loaded.mesh,
             prims,
+            budget_of(self.analysis.params),  # the export's record
             label="Counting",
             on_done=lambda row: setattr(self.ctx.state, "table", row),
             on_error=self.ctx.fail,

@@ -142,11 +142,12 @@ def evidence_of(state) -> dict:
     return dict(state.context.memory.get("sphere", {}).get("votes", {}))
 
 
-def table(mesh, spheres):
-    """Table I before/after for the mesh with ``spheres`` substituted."""
+def table(mesh, spheres, budget=None):
+    """Table I before/after for the mesh with ``spheres`` substituted (the file recording
+    ``budget``, a fraction of the diagonal, as the export writes it)."""
     from houghcore.pipeline import simplify, table_row
 
-    return table_row(mesh, simplify(mesh, list(spheres)))
+    return table_row(mesh, simplify(mesh, list(spheres), budget=budget))
 
 
 def export_model(mesh, primitives, params, out, *, preview=None) -> list[str]:
@@ -155,8 +156,10 @@ def export_model(mesh, primitives, params, out, *, preview=None) -> list[str]:
     The very function ``houghcore.cli.commands.cmd_simplify`` calls; refuses to overwrite the input
     mesh. Returns the paths written.
     """
+    from houghcore.detectors.protocol import budget_of
     from houghcore.io.export import write_simplified
     from houghcore.pipeline import simplify
 
-    w = write_simplified(out, mesh, simplify(mesh, list(primitives)), parameters=params.as_dict(), preview=preview)
+    simp = simplify(mesh, list(primitives), budget=budget_of(params))  # the budget the engine took them within
+    w = write_simplified(out, mesh, simp, parameters=params.as_dict(), preview=preview)
     return [str(w["obj"]), str(w["sidecar"])] + ([str(w["preview"])] if w["preview"] else [])

@@ -168,8 +168,9 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
 
     params = params or Parameters()
     mesh = load_mesh(path)
-    prims = run(mesh, params).primitives
-    simp = simplify(mesh, prims)
+    result = run(mesh, params)
+    prims = result.primitives
+    simp = simplify(mesh, prims, budget=result.budget)
     row = with_error(mesh, simp, table_row(mesh, simp))
     stem = stem or Path(path).stem
     lines = [f"## {row.model}", ""]

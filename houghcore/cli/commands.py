@@ -181,7 +181,7 @@ def _simplify_one(args, path: str, out) -> int:
     mesh = _load(path)
     params = _params(args)
     result = _detect(mesh, params, path)
-    simp = simplify(mesh, result.primitives)
+    simp = simplify(mesh, result.primitives, budget=result.budget)
     written = write_simplified(args.output, mesh, simp, parameters=params.as_dict(), preview=args.preview)
     side = written["sidecar"]
     row = table_row(mesh, simp)

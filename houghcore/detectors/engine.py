@@ -161,7 +161,7 @@ class Context:
         self.diagonal = float(mesh.diagonal)
         self.tolerance = self.budget * self.diagonal
         self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
-        self.sizer = ObjSizer(mesh)
+        self.sizer = ObjSizer(mesh, budget=self.budget)  # the file records the budget
         self.vertices, self.faces, self.adjacency = _mesh_parts(mesh)
         self.detectors = {k: registered()[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}

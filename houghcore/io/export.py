@@ -14,7 +14,10 @@ mesh unchanged.
 The simplified OBJ (:func:`simplified_obj_text`) is self-contained: after each primitive's
 line come its boundary loops as ``#loop n t1 ... tn`` records (:mod:`houghcore.model.loops`; a
 plane's line then carries no outline), and a file with primitives ends with ``#end``, so
-``houghcore decode`` rebuilds the whole model from it alone (:mod:`houghcore.model.decode`).
+``houghcore decode`` rebuilds the whole model from it alone (:mod:`houghcore.model.decode`). A
+file with primitives taken within a budget records it after the header lines
+(``#budget rule=hausdorff fraction=... tolerance=...``, :mod:`houghcore.model.budget`), and
+``decode`` checks every loop against it.
 """
 
 from __future__ import annotations
@@ -218,18 +221,29 @@ def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str
     simplified : houghcore.model.substitute.Simplified
         Of ``mesh`` (``houghcore.pipeline.simplify(mesh, ...)``).
     geometry_only : bool
-        Without the texture coordinates, file normals and header lines (the geometry the
-        decimation baseline is measured at, :func:`houghcore.assess.assessment.geometry_bytes`).
+        Without the texture coordinates, file normals, header lines and budget record (the
+        geometry the decimation baseline is measured at,
+        :func:`houghcore.assess.assessment.geometry_bytes`).
+
+    Notes
+    -----
+    With primitives and ``simplified.budget``, the ``#budget`` record
+    (:meth:`houghcore.model.budget.Budget.record`) follows the header lines; a header line that
+    is a ``#budget`` record (an older simplification's, read back as a header) is not written.
     """
     from houghcore.io.objsize import working_parts
+    from houghcore.model.budget import TAG
     from houghcore.model.loops import END_RECORD, loop_records, primitive_line, primitive_loops
 
     part = output_parts(mesh, simplified)
     style = _obj_style(mesh, part)
+    style["header_lines"] = [h for h in style["header_lines"] if h.split()[:1] != [TAG]]
     if geometry_only:
         style = {"number_format": style["number_format"]}
     if not part.primitives:
         return obj_text(part.vertices, part.faces, **style)
+    if simplified.budget is not None and not geometry_only:
+        style["header_lines"] = [*style["header_lines"], simplified.budget.record()]
     wv, wf = working_parts(mesh)
     kept = np.asarray(part.kept_vertices if len(part.faces) else np.zeros(0), np.int64)
     loops = [primitive_loops(p, wv, wf) for p in part.primitives]

@@ -11,10 +11,12 @@ candidate costs a full OBJ write; this module counts the same bytes from line le
 - each primitive adds its comment line and its ``#loop`` records (:mod:`houghcore.model.loops`):
   their frame is the primitive's own, each token is the digits of a vertex's new index; a
   loop's vertices stay ``v`` lines even when no kept face uses them (they count as used in
-  the compaction); a file with primitives ends with ``#end``.
+  the compaction); a file with primitives ends with ``#end`` and, when made within a budget,
+  holds its ``#budget`` record (:mod:`houghcore.model.budget`).
 
-:func:`ObjSizer.size` equals ``len(simplified_obj_text(mesh, simplify(mesh, primitives)))``
-exactly (a test checks it on meshes with and without ``vt``/``vn``).
+:func:`ObjSizer.size` equals ``len(simplified_obj_text(mesh, simplify(mesh, primitives, budget=b)))``
+of ``ObjSizer(mesh, budget=b)`` exactly, header lines aside (a test checks it on meshes with and
+without ``vt``/``vn``).
 """
 
 from __future__ import annotations
@@ -145,11 +147,20 @@ class ObjSizer:
     mesh : houghcore.io.load.Mesh
         Written in its own number formats, with its texture coordinates and file normals; a
         triangle soup welded (:func:`working_parts`).
+    budget : float, optional
+        The budget (a fraction of the diagonal) the file records when it holds primitives
+        (:func:`houghcore.pipeline.simplify`'s ``budget``); None: no record.
     """
 
-    def __init__(self, mesh) -> None:
+    def __init__(self, mesh, *, budget: float | None = None) -> None:
+        from houghcore.model.budget import Budget
+
         fmt = mesh.number_format or "%.6f"
         self.number_format = fmt
+        #: The bytes a file with primitives adds: ``#end`` and the ``#budget`` record.
+        self.closing = len(END_RECORD) + (
+            0 if budget is None else len(Budget.of(budget, mesh.diagonal).record().encode("utf-8")) + 1
+        )
         vertices, self.faces = working_parts(mesh)
         self.vertices = vertices
         self.n_vertices = len(vertices)
@@ -198,7 +209,7 @@ class ObjSizer:
             total = 0
             mark = bool(primitives or (written is not None and written.count))
             if mark:
-                total += len(END_RECORD) + (written.bytes if written is not None else 0)
+                total += self.closing + (written.bytes if written is not None else 0)
             total += _size_plain(self.faces, keep, ids, mark, self.vbytes)
             return total + extra + sum(self.primitive_bytes(p) for p in primitives)
         f = self.faces[keep]
@@ -209,7 +220,7 @@ class ObjSizer:
         ids = np.concatenate(tokens) if tokens else np.zeros(0, np.int64)
         total = 0
         if primitives or (written is not None and written.count):
-            total += len(END_RECORD) + (written.bytes if written is not None else 0)
+            total += self.closing + (written.bytes if written is not None else 0)
             used_v[ids] = True  # a loop's vertices stay v lines
         rank = np.cumsum(used_v)
         total += int(self.vbytes[used_v].sum()) + int(_digits(np.maximum(rank[ids], 1)).sum())

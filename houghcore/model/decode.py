@@ -8,6 +8,11 @@ ends with ``#end``. :func:`read_simplified` reads it strictly (any damage is a
 welds everything by exact position, so the loops' vertices (written once, as ``v`` lines or
 as the same coordinates in every loop that has them) join the pieces edge to edge: the
 result is watertight wherever the input was.
+
+A file made within a budget records it (``#budget``, :mod:`houghcore.model.budget`), and the
+reader checks that every loop vertex lies on its primitive's surface within it: a primitive
+whose parameters were damaged (its loops far off its surface) is refused, not rebuilt. A
+file without the record (written before it existed) is not checked: it named no budget.
 """
 
 from __future__ import annotations
@@ -19,6 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from houghcore.io.errors import MeshError
+from houghcore.model.budget import TAG as BUDGET_TAG
+from houghcore.model.budget import Budget, check_loops, parse_budget
 from houghcore.model.primitives import Plane
 from houghcore.model.text import PRIMITIVE_TAGS, parse_primitive_line
 from houghcore.typed import Faces, Points
@@ -44,12 +51,15 @@ class Encoded:
         The primitives, in file order (a plane's ``outline`` is its first loop).
     loops : tuple of tuple of (k, 3) float64
         Each primitive's loops, as coordinates.
+    budget : houghcore.model.budget.Budget or None
+        The file's ``#budget`` record (None: it has none, and was not checked).
     """
 
     vertices: Points
     faces: Faces
     primitives: tuple
     loops: tuple
+    budget: Budget | None = None
 
 
 def _float(tok: str) -> float:
@@ -67,7 +77,9 @@ def read_simplified(path) -> Encoded:
     houghcore.io.errors.MeshError
         Binary data, a bad or unknown record, a primitive with invalid parameters, a loop
         before any primitive or pointing past the vertices, a file cut short (primitives and
-        no ``#end``), data after ``#end``, or nothing to decode.
+        no ``#end``), data after ``#end``, nothing to decode, a bad ``#budget`` record (or two,
+        or one after a primitive), or a loop vertex off its primitive's surface by more than
+        the recorded budget (:func:`houghcore.model.budget.check_loops`).
     OSError
         The file cannot be read.
     """
@@ -87,6 +99,9 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
     prims = []
     loops: list[list[list[list[float] | int]]] = []  # per primitive, per loop: xyz or a vertex index
     refs: list[int] = []
+    prim_lines: list[int] = []
+    budget: Budget | None = None
+    budget_line = 0
     ended = False
     for no, raw in enumerate(text.splitlines(), 1):
         line = raw.strip()
@@ -116,6 +131,7 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
                 if p is None:
                     raise ValueError(f"invalid {tag} record (wrong count, or non-finite or out-of-range parameters)")
                 prims.append(p)
+                prim_lines.append(no)
                 loops.append([])
             elif tag == "#loop":
                 if not prims:
@@ -142,6 +158,12 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
                 refs.append(no)
             elif tag == "#end":
                 ended = True
+            elif tag == BUDGET_TAG:
+                if budget is not None:
+                    raise ValueError(f"a second {BUDGET_TAG} record (the first on line {budget_line})")
+                if prims:
+                    raise ValueError(f"a {BUDGET_TAG} record after the primitives")
+                budget, budget_line = parse_budget(line), no
             elif tag.startswith("#") and tag != "#" and verts or not tag.startswith("#"):
                 raise ValueError(f"unknown record {tag[:40]}")
         except ValueError as exc:
@@ -155,7 +177,31 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
         tuple(np.array([v[t] if isinstance(t, int) else t for t in lp], np.float64) for lp in pl) for pl in loops
     )
     kept = tuple(replace(p, outline=c[0]) if isinstance(p, Plane) and c else p for p, c in zip(prims, coords))
-    return Encoded(v, np.array(faces, np.int64).reshape(-1, 3), kept, coords)
+    if budget is not None and kept:
+        bad = check_loops(kept, coords, budget, _number_format(text))
+        if bad is not None:
+            i, d, allowed = bad
+            raise MeshError(
+                path,
+                f"line {prim_lines[i]}: the {kept[i].kind}'s loops lie up to {d:.6g} from its surface, past the "
+                f"file's budget of {budget.tolerance:.6g} ({BUDGET_TAG} on line {budget_line}; allowed {allowed:.6g} "
+                "with the printing's rounding)",
+            )
+    return Encoded(v, np.array(faces, np.int64).reshape(-1, 3), kept, coords, budget)
+
+
+def _number_format(text: str) -> str:
+    """The printf format of the file's ``v`` records (the writer prints the primitives' numbers
+    in it too): :func:`houghcore.io._parse.detect_number_format` of the first few."""
+    from houghcore.io._parse import FORMAT_SAMPLE, detect_number_format
+
+    tokens: list[str] = []
+    for line in text.splitlines():
+        if line.startswith("v "):
+            tokens += line.split()[1:4]
+            if len(tokens) >= FORMAT_SAMPLE:
+                break
+    return detect_number_format(tokens)
 
 
 def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Points, Faces]:

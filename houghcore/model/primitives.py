@@ -131,6 +131,8 @@ class Sphere(_Record):
         p = np.asarray(points, dtype=np.float64)
         return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
 
+    surface_distance = distance  # the sphere is whole
+
 
 @dataclass(frozen=True)
 class Cylinder(_Record):
@@ -227,6 +229,11 @@ class Cylinder(_Record):
         rho = np.linalg.norm(p - t[..., None] * self.axis, axis=-1)
         dt = t - np.clip(t, self.h0, self.h1)
         return np.hypot(dt, rho - self.radius)
+
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the unbounded surface (whatever the heights)."""
+        _, rho = axial(points, self.axis_point, self.axis)
+        return np.abs(rho - self.radius)
 
 
 # --------------------------------------------------------------------------- plane
@@ -337,6 +344,10 @@ class Plane(_Record):
             out[s : s + 4096] = np.where(inside, 0.0, edge)
         return np.hypot(h.reshape(-1), out).reshape(h.shape)
 
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the unbounded plane (whatever the outline)."""
+        return np.abs(np.asarray(points, dtype=np.float64) @ self.normal - self.offset)
+
 
 @dataclass(frozen=True)
 class Cone(_Record):
@@ -419,6 +430,13 @@ class Cone(_Record):
         t, rho = axial(points, self.apex, self.axis)
         c, s = np.cos(self.half_angle), np.sin(self.half_angle)
         along = np.clip(t * c + rho * s, self.t0 / c, self.t1 / c)  # slant distance of the foot
+        return np.hypot(t - along * c, rho - along * s)
+
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the whole nappe (every height from the apex on)."""
+        t, rho = axial(points, self.apex, self.axis)
+        c, s = np.cos(self.half_angle), np.sin(self.half_angle)
+        along = np.maximum(t * c + rho * s, 0.0)
         return np.hypot(t - along * c, rho - along * s)
 
 
@@ -504,6 +522,8 @@ class Torus(_Record):
         """Unsigned distance from points to the surface."""
         t, rho = axial(points, self.center, self.axis)
         return np.abs(np.hypot(rho - self.major_radius, t) - self.minor_radius)
+
+    surface_distance = distance  # the torus is whole
 
 
 Primitive = Sphere | Cylinder | Plane | Cone | Torus

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from houghcore.model.budget import Budget
 from houghcore.typed import Faces, Float, Int, Points
 
 
@@ -31,6 +32,9 @@ class Simplified:
     file_normals : (q', 3) float64 or None
     face_file_normals : (m', 3) int64 or None
         The same for the normals read from the file.
+    budget : houghcore.model.budget.Budget or None
+        The error budget the primitives were taken within, recorded in the simplified OBJ
+        (:func:`houghcore.pipeline.simplify`); None: primitives chosen by hand, no record.
     """
 
     vertices: Points
@@ -42,6 +46,7 @@ class Simplified:
     face_texcoords: Faces | None = None
     file_normals: Points | None = None
     face_file_normals: Faces | None = None
+    budget: Budget | None = None
 
 
 def substitute(
@@ -102,7 +107,17 @@ def substitute(
             raise ValueError(f"face_{name} must lie in -1..{len(values) - 1}")
         kept, corners["face_" + name] = _compacted(len(values), index[kept_faces])
         corners[name] = values[kept]
-    return Simplified(v[kept_vertices], kf, kept_faces, kept_vertices, tuple(primitives), **corners)
+    return Simplified(
+        v[kept_vertices],
+        kf,
+        kept_faces,
+        kept_vertices,
+        tuple(primitives),
+        texcoords=corners.get("texcoords"),
+        face_texcoords=corners.get("face_texcoords"),
+        file_normals=corners.get("file_normals"),
+        face_file_normals=corners.get("face_file_normals"),
+    )
 
 
 def _compacted(n: int, index: np.ndarray) -> tuple[Int, np.ndarray]:

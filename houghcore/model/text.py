@@ -51,6 +51,26 @@ def _parse_torus(nums: list[float]) -> Torus | None:
 _PARSERS = {"#cylinder": _parse_cylinder, "#plane": _parse_plane, "#cone": _parse_cone, "#torus": _parse_torus}
 
 
+def primitive_of(kind: str, numbers) -> Sphere | Cylinder | Plane | Cone | Torus:
+    """The primitive of ``kind`` whose line holds ``numbers`` (its ``numbers()``).
+
+    Raises
+    ------
+    ValueError
+        An unknown kind, the wrong count, or numbers that make no valid primitive.
+    """
+    nums = [float(v) for v in numbers]
+    if kind == "sphere":
+        if len(nums) != 4:
+            raise ValueError(f"a sphere has 4 numbers, got {len(nums)}")
+        return Sphere(np.array(nums[:3]), nums[3])
+    parse = _PARSERS.get("#" + kind)
+    prim = parse(nums) if parse is not None else None
+    if prim is None:
+        raise ValueError(f"no {kind} of {len(nums)} numbers")
+    return prim
+
+
 #: The comment tags of every primitive line :func:`parse_primitive_line` reads.
 PRIMITIVE_TAGS = ("#sphere", *_PARSERS)
 

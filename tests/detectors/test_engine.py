@@ -35,13 +35,16 @@ def test_sizer_equals_the_written_file(corners):
     if "vn" in corners:
         kw.update(file_normals=rng.normal(size=(len(v), 3)), face_file_normals=f)
     mesh = from_arrays(v, f, number_format="%.6f", **kw)
-    sizer = ObjSizer(mesh)
-    for k in (0, 1, 17, 300, len(f)):
-        faces = np.sort(rng.choice(len(f), k, replace=False))
-        prims = [Sphere((0, 0, 0), 1.0, faces)] if k else []
-        removed = np.zeros(len(f), bool)
-        removed[faces] = True
-        assert sizer.size(removed, prims) == len(simplified_obj_text(mesh, simplify(mesh, prims)).encode())
+    for budget in (None, 0.005, 1 / 3):  # the #budget record, when the file holds primitives
+        sizer = ObjSizer(mesh, budget=budget)
+        for k in (0, 1, 17, 300, len(f)):
+            faces = np.sort(rng.choice(len(f), k, replace=False))
+            prims = [Sphere((0, 0, 0), 1.0, faces)] if k else []
+            removed = np.zeros(len(f), bool)
+            removed[faces] = True
+            text = simplified_obj_text(mesh, simplify(mesh, prims, budget=budget))
+            assert sizer.size(removed, prims) == len(text.encode())
+            assert text.count("#budget ") == (budget is not None and k > 0)
 
 
 def test_sizer_of_a_soup_counts_the_welded_file(tmp_path):
@@ -53,12 +56,13 @@ def test_sizer_of_a_soup_counts_the_welded_file(tmp_path):
     trimesh.Trimesh(soup_v, np.arange(len(soup_v)).reshape(-1, 3), process=False).export(path)
     mesh = load_mesh(path)
     assert mesh.is_soup
-    sizer = ObjSizer(mesh)
     faces = np.arange(0, mesh.n_faces, 3)
     removed = np.zeros(mesh.n_faces, bool)
     removed[faces] = True
     prims = [Sphere((2, 0, 0), 0.5, faces)]
-    assert sizer.size(removed, prims) == len(simplified_obj_text(mesh, simplify(mesh, prims)).encode())
+    for budget in (None, 0.001):
+        text = simplified_obj_text(mesh, simplify(mesh, prims, budget=budget))
+        assert ObjSizer(mesh, budget=budget).size(removed, prims) == len(text.encode())
 
 
 # -- the budget ----------------------------------------------------------------------------------

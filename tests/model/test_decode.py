@@ -72,7 +72,7 @@ CASES = {
 
 def _round_trip(mesh, kinds, tmp_path, **params):
     res = run(mesh, Parameters(kinds=kinds, **params))
-    simp = simplify(mesh, res.primitives)
+    simp = simplify(mesh, res.primitives, budget=res.budget)
     out = tmp_path / "out.obj"
     written = write_simplified(out, mesh, simp, parameters={})
     v, f = rebuild(read_simplified(out))
@@ -106,7 +106,7 @@ def test_round_trip_of_every_kind(name, tmp_path):
     for p in res.primitives:
         removed[p.faces] = True
     size = written["bytes"]  # the engine's count is the file's
-    assert ObjSizer(mesh).size(removed, res.primitives) == size == res.state.size
+    assert ObjSizer(mesh, budget=res.budget).size(removed, res.primitives) == size == res.state.size
 
 
 def test_a_part_replaced_whole_decodes_watertight(tmp_path):
@@ -182,7 +182,7 @@ def _good_text(tmp_path) -> str:
     sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2), S.box((3, 0, 0), (1, 1, 1), 1))
     mesh = from_arrays(sc.vertices, sc.faces, number_format="%.6f")
     res = run(mesh, Parameters(kinds=("sphere", "plane")))
-    return simplified_obj_text(mesh, simplify(mesh, res.primitives))
+    return simplified_obj_text(mesh, simplify(mesh, res.primitives, budget=res.budget))
 
 
 def _damaged(text: str) -> dict:
@@ -269,7 +269,7 @@ def test_a_milled_plate_under_coverage_is_replaced_whole_and_rebuilds(tmp_path):
     area, hd = _figures(mesh, v, f)
     assert area < AREA and hd < HAUSDORFF, (area, hd)
     removed = np.ones(mesh.n_faces, bool)
-    assert ObjSizer(mesh).size(removed, res.primitives) == written["bytes"] == res.state.size
+    assert ObjSizer(mesh, budget=res.budget).size(removed, res.primitives) == written["bytes"] == res.state.size
 
 
 # -- real CAD parts --------------------------------------------------------------------------
@@ -290,7 +290,7 @@ def test_round_trip_of_shared_cad_parts(name, shared_models, tmp_path):
     removed = np.zeros(mesh.n_faces, bool)
     for p in res.primitives:
         removed[p.faces] = True
-    assert ObjSizer(mesh).size(removed, res.primitives) == written["bytes"]
+    assert ObjSizer(mesh, budget=res.budget).size(removed, res.primitives) == written["bytes"]
 
 
 # -- the charts ------------------------------------------------------------------------------
@@ -312,3 +312,154 @@ def test_a_cylinder_patch_keeps_its_loops_and_lies_on_it(radius, height):
     assert len(f) < 4 * tm.area / (0.433 * target**2)  # about the density asked
     edges = {tuple(sorted(e)) for e in tm.edges_unique.tolist()}
     assert all((i, (i + 1) % 32) in edges or ((i + 1) % 32, i) in edges for i in range(32))
+
+
+# -- the budget the file records, and the check of it ----------------------------------------
+def _capsule_file(tmp_path):
+    """A capsule simplified at the default budget and written: a cylinder and two hemispheres,
+    each with its loop (a whole sphere has none to check)."""
+    sc = S.weld(S.combine(*S.capsule()))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.6f")
+    res, simp, written, _, _ = _round_trip(mesh, all_kinds(), tmp_path)
+    assert sorted(p.kind for p in res.primitives) == ["cylinder", "sphere", "sphere"]
+    return mesh, res, Path(written["obj"])
+
+
+def _decode_fails(src, capsys) -> str:
+    out = src.with_suffix(".ply")
+    rc = main(["decode", str(src), "-o", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and str(src) in err and "Traceback" not in err, err
+    assert not out.exists() and not list(src.parent.glob(f".{out.name}.*"))
+    return err
+
+
+def test_the_file_records_its_budget(tmp_path):
+    mesh, res, path = _capsule_file(tmp_path)
+    lines = path.read_text().splitlines()
+    (record,) = [s for s in lines if s.startswith("#budget")]
+    assert lines.index(record) < min(i for i, s in enumerate(lines) if s.startswith("v "))
+    enc = read_simplified(path)
+    assert enc.budget.rule == "hausdorff" and enc.budget.fraction == res.budget
+    assert enc.budget.tolerance == pytest.approx(res.budget * mesh.diagonal, rel=1e-8)
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((3, 0, 0), (1, 1, 1), 2))
+    first = from_arrays(sc.vertices, sc.faces, number_format="%.6f")
+    _round_trip(first, ("sphere",), tmp_path)
+    again = load_mesh(tmp_path / "out.obj")  # a simplified OBJ simplified again records its own budget only
+    assert any(h.startswith("#budget") for h in again.header_lines)
+    res2 = run(again, Parameters(kinds=("plane",), max_error=0.002))
+    text = simplified_obj_text(again, simplify(again, res2.primitives, budget=res2.budget))
+    assert [s for s in text.splitlines() if s.startswith("#budget")] == [
+        f"#budget rule=hausdorff fraction=0.002 tolerance={0.002 * again.diagonal:.9g}"
+    ]
+
+
+def test_a_primitive_far_off_its_loops_is_refused(tmp_path, capsys):
+    """The issue's damaged file: a sphere's numbers replaced by 999999999999 put its loop
+    1e12 off its surface; decode said nothing and wrote a mesh (exit 0)."""
+    _, _, path = _capsule_file(tmp_path)
+    text = path.read_text()
+    line = next(s for s in text.splitlines() if s.startswith("#sphere"))
+    bad = tmp_path / "damaged.obj"
+    bad.write_text(text.replace(line, "#sphere 999999999999 999999999999 999999999999 999999999999"))
+    err = _decode_fails(bad, capsys)
+    assert "sphere" in err and "budget" in err and f"line {text.splitlines().index(line) + 1}:" in err
+
+
+@pytest.mark.parametrize("factor, refused", [(1.5, True), (0.5, False)])
+def test_a_radius_nudged_past_the_budget_is_refused(factor, refused, tmp_path, capsys):
+    """The cylinder's radius moved by ``factor`` times the tolerance, plus how far its loop
+    vertices already were: past the budget it is refused, within it the file decodes."""
+    from houghcore.model.text import parse_primitive_line
+
+    _, _, path = _capsule_file(tmp_path)
+    text = path.read_text()
+    enc = read_simplified(path)
+    i = next(k for k, p in enumerate(enc.primitives) if p.kind == "cylinder")
+    cyl, tol = enc.primitives[i], enc.budget.tolerance
+    pts = np.concatenate(enc.loops[i])
+    gap = cyl.surface_distance(pts)  # signed: the loop outside the radius or inside
+    rho = cyl.radius + gap * np.sign(np.linalg.norm(np.cross(pts - cyl.axis_point, cyl.axis), axis=1) - cyl.radius)
+    radius = float(rho.min()) - factor * tol  # every loop vertex at least factor * tol outside
+    line = next(s for s in text.splitlines() if s.startswith("#cylinder"))
+    nums = line.split()[1:]
+    nums[6] = "%.6f" % radius
+    nudged = parse_primitive_line("#cylinder " + " ".join(nums))
+    assert nudged.surface_distance(pts).max() == pytest.approx(factor * tol + rho.max() - rho.min(), abs=1e-6)
+    src = tmp_path / "nudged.obj"
+    src.write_text(text.replace(line, "#cylinder " + " ".join(nums)))
+    if refused:
+        assert "cylinder" in _decode_fails(src, capsys)
+    else:
+        assert main(["decode", str(src), "-o", str(tmp_path / "ok.ply")]) == 0
+
+
+def test_a_file_without_the_record_is_not_checked(tmp_path, capsys):
+    """A file written before the record (no budget named) decodes unchecked: any budget was
+    allowed, so no default would be sound."""
+    _, _, path = _capsule_file(tmp_path)
+    text = path.read_text()
+    line = next(s for s in text.splitlines() if s.startswith("#cylinder"))
+    nums = line.split()[1:]
+    nums[6] = "%.6f" % (1.2 * float(nums[6]))  # 0.1 off: 6 times the tolerance
+    old = "".join(s for s in text.splitlines(keepends=True) if not s.startswith("#budget"))
+    src = tmp_path / "older.obj"
+    src.write_text(old.replace(line, "#cylinder " + " ".join(nums)))
+    assert read_simplified(src).budget is None
+    assert main(["decode", str(src), "-o", str(tmp_path / "older.ply")]) == 0
+    src = tmp_path / "newer.obj"
+    src.write_text(text.replace(line, "#cylinder " + " ".join(nums)))  # with it: refused
+    _decode_fails(src, capsys)
+
+
+@pytest.mark.parametrize(
+    "record",
+    [
+        "#budget rule=hausdorff fraction=0.005",
+        "#budget rule=area fraction=0.005 tolerance=0.01",
+        "#budget rule=hausdorff fraction=-0.005 tolerance=0.01",
+        "#budget rule=hausdorff fraction=0.005 tolerance=nan",
+        "#budget rule=hausdorff fraction=0.005 tolerance=0.01 tolerance=0.02",
+        "#budget rule=hausdorff fraction=0.005 tolerance=0.01 colour=red",
+    ],
+)
+def test_a_bad_budget_record_is_refused(record, tmp_path, capsys):
+    _, _, path = _capsule_file(tmp_path)
+    text = path.read_text()
+    line = next(s for s in text.splitlines() if s.startswith("#budget"))
+    src = tmp_path / "bad_budget.obj"
+    src.write_text(text.replace(line, record))
+    assert "#budget" in _decode_fails(src, capsys)
+
+
+def test_a_second_or_late_budget_record_is_refused(tmp_path, capsys):
+    _, _, path = _capsule_file(tmp_path)
+    text = path.read_text()
+    line = next(s for s in text.splitlines() if s.startswith("#budget"))
+    for name, damaged in {
+        "twice": text.replace(line, line + "\n" + line),
+        "late": text.replace(line + "\n", "").replace("#end\n", line + "\n#end\n"),
+    }.items():
+        src = tmp_path / f"{name}.obj"
+        src.write_text(damaged)
+        assert "#budget" in _decode_fails(src, capsys), name
+
+
+@pytest.mark.parametrize("name", ["angle_block.STL", "plate_holes.STL"])
+def test_a_damaged_cad_file_is_refused(name, shared_models, tmp_path, capsys):
+    """A real part at --kinds all --max-error 0.001: its file decodes, and with one plane's or
+    cylinder's numbers replaced by 999999999999 it is refused in one line, nothing written
+    (the plane's decoded, exit 0, before the check)."""
+    path = shared_models / "cad" / name
+    if not path.is_file():
+        pytest.skip(f"{path} not available")
+    out = tmp_path / "part.obj"
+    assert main(["simplify", str(path), "-o", str(out), "--kinds", "all", "--max-error", "0.001"]) == 0
+    assert main(["decode", str(out), "-o", str(tmp_path / "part.ply")]) == 0
+    text = out.read_text()
+    capsys.readouterr()
+    for kind, count in (("plane", 4), ("cylinder", 9)):
+        line = next(s for s in text.splitlines() if s.startswith(f"#{kind} "))
+        bad = tmp_path / f"damaged_{kind}.obj"
+        bad.write_text(text.replace(line, f"#{kind} " + " ".join(["999999999999"] * count)))
+        assert kind in _decode_fails(bad, capsys)

@@ -156,7 +156,7 @@ def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, 
     assert st.accepted == accepted and w.controller.fixed_cell == doc["parameters"]["cell_size"]  # None: scales
     n_faces = st.mesh.n_faces - len(accepted[0].faces)
     assert len(w.scene.shown_faces()) == n_faces
-    assert st.table == jobs.table(w.controller.loaded.mesh, [s.sphere() for s in accepted])
+    assert st.table == jobs.table(w.controller.loaded.mesh, [s.sphere() for s in accepted], doc["parameters"]["budget"])
     assert st.table.primitives == 1 and st.table.after.faces < st.table.before.faces
     qtbot.waitUntil(lambda: "restored the autosaved session" in st.status, timeout=5000)
     assert "restored the autosaved session (two_spheres.obj" in w.message.text()
