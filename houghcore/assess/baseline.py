@@ -5,9 +5,14 @@ Notes
 -----
 Bytes are those of :func:`houghcore.io.export.obj_text` of the decimated mesh in the mesh's
 number format: ``v`` and ``f`` lines only (decimation keeps no texture coordinates or file
-normals, and there are no primitives). Before decimating, vertices at exactly the same
-position are merged (quadric decimation collapses edges, so an STL-style mesh of unshared
-corners could not be decimated at all); the decimated mesh then has no unused vertices.
+normals, and there are no primitives). Decimation starts from the mesh the simplified OBJ
+writes (:func:`welded_mesh`): a triangle soup (every STL) welded by position as the writer
+welds it (:attr:`houghcore.io.load.Mesh.soup_weld`, within 1e-9 of the diagonal: CAD exporters
+leave noise of 1e-15 where corners meet), then vertices at exactly the same position merged
+(quadric decimation collapses edges, so a mesh of unshared corners could not be decimated at
+all: merging exact positions only left a soup's noisy corners apart, and angle_block.STL's
+decimation at 0.1 % was 19.85 % off instead of 0.100 %); the decimated mesh then has no unused
+vertices.
 ``fast-simplification`` keeps one mesh in process-global state: do not call it from two
 threads at once.
 """
@@ -55,6 +60,15 @@ def _obj_bytes(vertices, faces, number_format: str) -> int:
     return len(obj_text(vertices, faces, number_format=number_format).encode("utf-8"))
 
 
+def welded_mesh(mesh) -> tuple[Points, Faces]:
+    """The mesh a decimation of ``mesh`` starts from: its vertices as the simplified OBJ writes
+    them (:func:`houghcore.io.objsize.working_parts`: a soup welded by position), those at
+    identical positions merged and unused ones dropped (:func:`merged_vertices`)."""
+    from houghcore.io.objsize import working_parts
+
+    return merged_vertices(*working_parts(mesh))
+
+
 def merged_vertices(vertices, faces) -> tuple[Points, Faces]:
     """Vertices at identical positions merged into the first, unused ones dropped (input order)."""
     v = np.asarray(vertices, np.float64)
@@ -79,8 +93,9 @@ def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = No
     Returns
     -------
     Decimation
-        The mesh unchanged (``decimated=False``) when its own OBJ text already fits; else the
-        decimation with the most bytes that fit, found by bisection on the target face count
+        The mesh unchanged (``decimated=False``; a soup welded, as written) when its own OBJ
+        text already fits; else the decimation of :func:`welded_mesh` with the most bytes
+        that fit, found by bisection on the target face count
         (OBJ bytes are nearly linear in V and F); when nothing fits, the smallest non-empty
         decimation with ``fits=False``.
 
@@ -101,11 +116,14 @@ def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = No
     if not mesh.n_faces:
         raise ValueError("the mesh has no faces to decimate")
     target = int(target_bytes)
+    from houghcore.io.objsize import working_parts
+
     fmt = number_format or mesh.number_format or "%.6f"
-    own = _obj_bytes(mesh.vertices, mesh.faces, fmt)
+    wv, wf = working_parts(mesh)
+    own = _obj_bytes(wv, wf, fmt)
     if own <= target:
-        return Decimation(np.array(mesh.vertices), np.array(mesh.faces), own, target, True, False)
-    v0, f0 = merged_vertices(mesh.vertices, mesh.faces)
+        return Decimation(np.array(wv), np.array(wf), own, target, True, False)
+    v0, f0 = welded_mesh(mesh)
     cache: dict[int, tuple] = {}
 
     def at(count: int):
@@ -176,4 +194,4 @@ def baseline_error(
     }
 
 
-__all__ = ["Decimation", "baseline_error", "decimate_to_bytes"]
+__all__ = ["Decimation", "baseline_error", "decimate_to_bytes", "merged_vertices", "welded_mesh"]

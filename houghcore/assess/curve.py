@@ -232,7 +232,7 @@ def curve(
     ValueError
         No faces, or a budget or fraction out of range.
     """
-    from houghcore.assess.baseline import merged_vertices
+    from houghcore.assess.baseline import welded_mesh
     from houghcore.assess.converged import converged_compare
 
     budgets, decimation, rest = (tuple(float(x) for x in seq) for seq in (budgets, decimation, rest))
@@ -241,7 +241,7 @@ def curve(
             raise ValueError(f"every {name} must lie in (0, 1], got {list(seq)}")
     if not mesh.n_faces:
         raise ValueError("the mesh has no faces")
-    v0, f0 = merged_vertices(mesh.vertices, mesh.faces)
+    v0, f0 = welded_mesh(mesh)  # a soup welded as the file is written
     points, seen = [], {}
     for frac in sorted(set(decimation), reverse=True):
         dv, df = _decimate(v0, f0, max(MIN_FACES, round(frac * len(f0))))
@@ -288,7 +288,8 @@ def _measure(mesh, prims, rest, rng) -> list:
     out.append(replace(out[0], model="hybrid", fraction=1.0))  # the rest not decimated
     if not len(simp.faces):
         return out
-    rv, rf = merged_vertices(simp.vertices, simp.faces)
+    rest_part = output_parts(mesh, simp)  # a soup's rest welded as the file writes it
+    rv, rf = merged_vertices(rest_part.vertices, rest_part.faces)
     for frac in sorted(set(rest) - {1.0}, reverse=True):
         count = round(frac * len(rf))
         if count < MIN_FACES:

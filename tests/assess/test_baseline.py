@@ -97,3 +97,54 @@ def test_cow_at_the_bytes_of_a_small_budget(shared_models):
     out = baseline_error(cow, target, samples=10_000)
     assert out["fits"] and 0.95 * target <= out["bytes"] <= target
     assert out["error"]["relative"]["hausdorff"] < 0.05  # still a cow
+
+
+def _soup(mesh_v, mesh_f, noise, rng=0):
+    """The mesh as an STL holds it: three corners per facet, each off by up to ``noise`` (a CAD
+    exporter's 1e-15 where corners meet)."""
+    v = mesh_v[mesh_f.reshape(-1)]
+    v = v + np.random.default_rng(rng).uniform(-noise, noise, v.shape)
+    return v, np.arange(len(v)).reshape(-1, 3)
+
+
+def _welded_copy(mesh):
+    from houghcore.io.objsize import working_parts
+
+    return from_arrays(*working_parts(mesh), number_format=mesh.number_format)
+
+
+def _same_error(soup, welded, target):
+    """The baseline's error on the soup and on its welded copy, at the same target bytes."""
+    a = baseline_error(soup, target, samples=20_000)
+    b = baseline_error(welded, target, samples=20_000)
+    assert a["faces"] == b["faces"] and a["bytes"] == b["bytes"]
+    return a["error"]["relative"]["hausdorff"], b["error"]["relative"]["hausdorff"]
+
+
+def test_a_soup_is_decimated_as_its_welded_copy():
+    """A sphere and a box as an STL soup with 1e-15 noise at the corners: the decimation
+    merged exact positions only, so the soup's corners stayed apart and could not collapse."""
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((3, 0, 0), (1, 1, 1), 3))
+    soup = from_arrays(*_soup(sc.vertices, sc.faces, 1e-15), number_format="%.9g")
+    assert soup.is_soup
+    welded = _welded_copy(soup)
+    assert welded.n_vertices == len(sc.vertices) and not welded.is_soup
+    target = int(0.3 * _bytes(welded.vertices, welded.faces, "%.9g"))
+    hs, hw = _same_error(soup, welded, target)
+    # the same decimation; the 1e-15 noise and the sampling (same seed) move it by far less
+    # than one edge of the coarse sphere (about 0.3 of its unit radius)
+    assert hs == pytest.approx(hw, rel=1e-6, abs=1e-9) and hw < 0.05
+
+
+def test_angle_block_is_decimated_as_its_welded_copy(shared_models):
+    """angle_block.STL at the bytes of its simplified file at 0.1 %: the baseline reported
+    19.85 % on the soup as read, 0.100 % on the same part written as a welded PLY."""
+    path = shared_models / "cad" / "angle_block.STL"
+    if not path.is_file():
+        pytest.skip(f"{path} not available")
+    soup = load_mesh(path)
+    assert soup.is_soup
+    welded = _welded_copy(soup)
+    target = 17_000  # about the simplified file's size at --kinds all --max-error 0.001
+    hs, hw = _same_error(soup, welded, target)
+    assert hs == pytest.approx(hw, rel=1e-6, abs=1e-9) and hw < 0.01, (hs, hw)
