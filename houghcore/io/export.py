@@ -230,6 +230,9 @@ def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str
     With primitives and ``simplified.budget``, the ``#budget`` record
     (:meth:`houghcore.model.budget.Budget.record`) follows the header lines; a header line that
     is a ``#budget`` record (an older simplification's, read back as a header) is not written.
+    A primitive whose loops lie farther from it than that budget (taken within a larger one, or
+    made by hand) is refused with ``ValueError``: ``decode`` would refuse the file
+    (:func:`houghcore.model.budget.check_loops`).
     """
     from houghcore.io.objsize import working_parts
     from houghcore.model.budget import TAG
@@ -251,6 +254,16 @@ def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str
     written = np.unique(ids)  # a loop's vertices stay v lines
     faces = np.searchsorted(written, kept)[np.asarray(part.faces, np.int64)] if len(part.faces) else part.faces
     fmt = style["number_format"]
+    if simplified.budget is not None and not geometry_only:
+        from houghcore.model.budget import check_loops
+
+        bad = check_loops(part.primitives, [[wv[lp] for lp in pl] for pl in loops], simplified.budget, fmt)
+        if bad is not None:
+            i, d, _ = bad
+            raise ValueError(
+                f"primitive {i + 1} (a {part.primitives[i].kind}) lies up to {d:.6g} from its loops, past the budget "
+                f"of {simplified.budget.tolerance:.6g} the file would record: decode would refuse it"
+            )
     block = "".join(primitive_line(p, fmt) + "\n" + loop_records(pl, written) for p, pl in zip(part.primitives, loops))
     return obj_text(wv[written], faces, primitive_text=block, trailer=END_RECORD, **style)
 

@@ -35,7 +35,9 @@ def test_sizer_equals_the_written_file(corners):
     if "vn" in corners:
         kw.update(file_normals=rng.normal(size=(len(v), 3)), face_file_normals=f)
     mesh = from_arrays(v, f, number_format="%.6f", **kw)
-    for budget in (None, 0.005, 1 / 3):  # the #budget record, when the file holds primitives
+    # the #budget record when the file holds primitives; budgets the hand-made sphere's loops
+    # (on any faces of the scene, up to 2.6 from it) lie within, or the writer refuses the file
+    for budget in (None, 2 / 3, 0.9):
         sizer = ObjSizer(mesh, budget=budget)
         for k in (0, 1, 17, 300, len(f)):
             faces = np.sort(rng.choice(len(f), k, replace=False))
@@ -60,7 +62,7 @@ def test_sizer_of_a_soup_counts_the_welded_file(tmp_path):
     removed = np.zeros(mesh.n_faces, bool)
     removed[faces] = True
     prims = [Sphere((2, 0, 0), 0.5, faces)]
-    for budget in (None, 0.001):
+    for budget in (None, 1.0):  # the box's loops lie up to 2.1 from the sphere: within 1.0 of the diagonal
         text = simplified_obj_text(mesh, simplify(mesh, prims, budget=budget))
         assert ObjSizer(mesh, budget=budget).size(removed, prims) == len(text.encode())
 

@@ -463,3 +463,22 @@ def test_a_damaged_cad_file_is_refused(name, shared_models, tmp_path, capsys):
         bad = tmp_path / f"damaged_{kind}.obj"
         bad.write_text(text.replace(line, f"#{kind} " + " ".join(["999999999999"] * count)))
         assert kind in _decode_fails(bad, capsys)
+
+
+def test_the_writer_refuses_a_file_decode_would_refuse(tmp_path):
+    """A primitive off its loops by more than the budget it is written with (one taken within
+    a larger budget, or made by hand) is refused before anything is written."""
+    from dataclasses import replace
+
+    sc = S.combine(S.sphere_cap((0, 0, 0), 1.0, 4, 0.3), S.box((3, 0, 0), (1, 1, 1), 2))
+    mesh = from_arrays(sc.vertices, sc.faces, number_format="%.6f")
+    res = run(mesh, Parameters(kinds=("sphere",)))
+    (cap,) = res.primitives
+    out = tmp_path / "out.obj"
+    write_simplified(out, mesh, simplify(mesh, [cap], budget=res.budget), parameters={})
+    assert read_simplified(out).budget is not None
+    moved = replace(cap, radius=cap.radius * 1.1)  # its loop 0.1 off: 20 times the budget
+    with pytest.raises(ValueError, match="decode would refuse it"):
+        write_simplified(tmp_path / "bad.obj", mesh, simplify(mesh, [moved], budget=res.budget), parameters={})
+    assert not (tmp_path / "bad.obj").exists() and not (tmp_path / "bad.primitives.json").exists()
+    write_simplified(tmp_path / "hand.obj", mesh, simplify(mesh, [moved]), parameters={})  # no budget: no check
