@@ -355,7 +355,12 @@ def cmd_decode(args, out) -> int:
     else:
         print(
             f"wrote {got['output']}: V {got['vertices']:,} F {got['faces']:,} from {got['primitives']} primitives, "
-            + ("watertight" if got["watertight"] else "not watertight"),
+            + ("watertight" if got["watertight"] else "not watertight")
+            + (
+                "; no budget recorded, loops not checked"
+                if got["budget"] is None
+                else f"; loops within the file's budget ({100 * got['budget']:g} % of the diagonal)"
+            ),
             file=out,
         )
     return 0

@@ -303,7 +303,9 @@ def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
     Returns
     -------
     dict
-        ``{"output", "vertices", "faces", "primitives", "watertight", "bytes"}``.
+        ``{"output", "vertices", "faces", "primitives", "watertight", "bytes", "budget"}``;
+        ``budget`` is the fraction of the diagonal the loops were checked within (None: the
+        file records none, and was not checked).
     """
     import trimesh
 
@@ -331,6 +333,7 @@ def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
         "primitives": len(enc.primitives),
         "watertight": tight,
         "bytes": n,
+        "budget": None if enc.budget is None else enc.budget.fraction,
     }
 
 

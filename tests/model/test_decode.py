@@ -163,7 +163,8 @@ def test_cli_decode_writes_every_format(ext, tmp_path, capsys):
     _round_trip(mesh, ("cylinder", "plane"), tmp_path)
     out = tmp_path / f"rebuilt.{ext}"
     assert main(["decode", str(tmp_path / "out.obj"), "-o", str(out), "--segments", "24"]) == 0
-    assert "watertight" in capsys.readouterr().out
+    said = capsys.readouterr().out
+    assert "watertight" in said and "loops within the file's budget (0.5 % of the diagonal)" in said
     tm = trimesh.load(out, force="mesh", process=True)
     assert tm.is_watertight
 
