@@ -181,7 +181,7 @@ def _simplify_one(args, path: str, out) -> int:
     mesh = _load(path)
     params = _params(args)
     result = _detect(mesh, params, path)
-    simp = simplify(mesh, result.primitives)
+    simp = simplify(mesh, result.primitives, budget=result.budget)
     written = write_simplified(args.output, mesh, simp, parameters=params.as_dict(), preview=args.preview)
     side = written["sidecar"]
     row = table_row(mesh, simp)
@@ -355,7 +355,12 @@ def cmd_decode(args, out) -> int:
     else:
         print(
             f"wrote {got['output']}: V {got['vertices']:,} F {got['faces']:,} from {got['primitives']} primitives, "
-            + ("watertight" if got["watertight"] else "not watertight"),
+            + ("watertight" if got["watertight"] else "not watertight")
+            + (
+                "; no budget recorded, loops not checked"
+                if got["budget"] is None
+                else f"; loops within the file's budget ({100 * got['budget']:g} % of the diagonal)"
+            ),
             file=out,
         )
     return 0

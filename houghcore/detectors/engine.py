@@ -110,14 +110,14 @@ class Candidate:
         return self.primitive.faces
 
     def as_dict(self) -> dict:
-        return {
+        d = {
             "kind": self.kind,
             "bytes_saved": self.bytes_saved,
             "own_bytes": self.own_bytes,
             "relative_error": self.error,
             "faces": len(self.faces),
-            **self.provenance,
         }
+        return {**d, **{k: v for k, v in self.provenance.items() if k not in d}}  # never over the record
 
 
 #: The last meshes' working vertices, faces and face adjacency (:func:`_mesh_parts`).
@@ -163,7 +163,7 @@ class Context:
         self.diagonal = float(mesh.diagonal)
         self.tolerance = self.budget * self.diagonal
         self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
-        self.sizer = ObjSizer(mesh)
+        self.sizer = ObjSizer(mesh, budget=self.budget)  # the file records the budget
         self.vertices, self.faces, self.adjacency = _mesh_parts(mesh)
         self.detectors = {k: registered()[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}

@@ -23,11 +23,34 @@ def _vector(x) -> list[float]:
 
 class _Record:
     """What every primitive shares: its OBJ comment line (``#kind`` then :meth:`numbers`), its size
-    in the output, and its JSON (``kind``, :meth:`fields`, the faces, the provenance)."""
+    in the output, and its JSON (``kind``, :meth:`fields`, the faces, the provenance).
+
+    The JSON's own keys (:meth:`record_keys`: ``kind``, ``faces`` and :data:`FIELDS`, the keys of
+    :meth:`fields`) are the record's alone: a primitive whose ``info`` holds one is refused on
+    construction (:meth:`_own_info`), so the provenance merged into :meth:`as_dict` never
+    shadows what the primitive is or which faces it replaces."""
 
     kind = ""
+    #: The keys of :meth:`fields`, in order.
+    FIELDS: tuple[str, ...] = ()
     faces: Int
     info: dict
+
+    @classmethod
+    def record_keys(cls) -> frozenset:
+        """The keys :meth:`as_dict` writes of the record itself; ``info`` may use none."""
+        return frozenset(("kind", "faces", *cls.FIELDS))
+
+    def _own_info(self) -> None:
+        """Keep a copy of ``info`` (the caller's dict may change later); refuse a record key in it."""
+        info = dict(self.info)
+        clash = sorted(set(info) & self.record_keys())
+        if clash:
+            raise ValueError(
+                f"a {self.kind}'s info may not hold {', '.join(map(repr, clash))}: "
+                "the record's own field (the provenance never replaces what the primitive is)"
+            )
+        object.__setattr__(self, "info", info)
 
     def numbers(self) -> tuple:
         raise NotImplementedError
@@ -45,10 +68,14 @@ class _Record:
         return len(self.obj_line())
 
     def as_dict(self, *, with_faces: bool = True) -> dict:
+        """``kind``, the parameters (:meth:`fields`), ``faces`` (the input faces replaced, a
+        list of indices into the input's faces) unless ``with_faces`` is False, then the
+        provenance ``info`` (whose keys are never the record's, :meth:`_own_info`)."""
         d = {"kind": self.kind, **self.fields()}
         if with_faces:
             d["faces"] = [int(v) for v in self.faces]
-        d.update(self.info)
+        for k, v in self.info.items():
+            d.setdefault(k, v)  # a record key is refused in info; were one there, the record wins
         return d
 
 
@@ -72,8 +99,10 @@ class Sphere(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "sphere"
+    FIELDS = ("center", "radius")
 
     def __post_init__(self) -> None:
+        self._own_info()
         c = np.asarray(self.center, dtype=np.float64).reshape(3)
         if not (np.all(np.isfinite(c)) and np.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"a sphere needs a finite centre and a positive radius, got {c}, {self.radius}")
@@ -101,6 +130,8 @@ class Sphere(_Record):
         """Unsigned distance from points to the sphere surface."""
         p = np.asarray(points, dtype=np.float64)
         return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
+
+    surface_distance = distance  # the sphere is whole
 
 
 @dataclass(frozen=True)
@@ -136,8 +167,10 @@ class Cylinder(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "cylinder"
+    FIELDS = ("axis_point", "axis", "radius", "h0", "h1")
 
     def __post_init__(self) -> None:
+        self._own_info()
         p = frozen(self.axis_point, 3, "a cylinder's axis point")
         a = np.array(self.axis, dtype=np.float64).reshape(3)
         na = float(np.linalg.norm(a))
@@ -197,6 +230,11 @@ class Cylinder(_Record):
         dt = t - np.clip(t, self.h0, self.h1)
         return np.hypot(dt, rho - self.radius)
 
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the unbounded surface (whatever the heights)."""
+        _, rho = axial(points, self.axis_point, self.axis)
+        return np.abs(rho - self.radius)
+
 
 # --------------------------------------------------------------------------- plane
 @dataclass(frozen=True)
@@ -228,8 +266,10 @@ class Plane(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "plane"
+    FIELDS = ("normal", "offset", "outline")
 
     def __post_init__(self) -> None:
+        self._own_info()
         n = np.array(self.normal, dtype=np.float64).reshape(3)
         nn = float(np.linalg.norm(n))
         if not (np.isfinite(nn) and nn > 0):
@@ -304,6 +344,10 @@ class Plane(_Record):
             out[s : s + 4096] = np.where(inside, 0.0, edge)
         return np.hypot(h.reshape(-1), out).reshape(h.shape)
 
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the unbounded plane (whatever the outline)."""
+        return np.abs(np.asarray(points, dtype=np.float64) @ self.normal - self.offset)
+
 
 @dataclass(frozen=True)
 class Cone(_Record):
@@ -334,8 +378,10 @@ class Cone(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "cone"
+    FIELDS = ("apex", "axis_direction", "half_angle", "t0", "t1")
 
     def __post_init__(self) -> None:
+        self._own_info()
         p = frozen(self.apex, 3, "a cone's apex")
         a = unit_axis(self.axis, "a cone")
         alpha, t0, t1 = float(self.half_angle), float(self.t0), float(self.t1)
@@ -386,6 +432,13 @@ class Cone(_Record):
         along = np.clip(t * c + rho * s, self.t0 / c, self.t1 / c)  # slant distance of the foot
         return np.hypot(t - along * c, rho - along * s)
 
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the whole nappe (every height from the apex on)."""
+        t, rho = axial(points, self.apex, self.axis)
+        c, s = np.cos(self.half_angle), np.sin(self.half_angle)
+        along = np.maximum(t * c + rho * s, 0.0)
+        return np.hypot(t - along * c, rho - along * s)
+
 
 @dataclass(frozen=True)
 class Torus(_Record):
@@ -418,8 +471,10 @@ class Torus(_Record):
     info: dict = field(default_factory=dict)
 
     kind = "torus"
+    FIELDS = ("center", "axis_direction", "major_radius", "minor_radius")
 
     def __post_init__(self) -> None:
+        self._own_info()
         c = frozen(self.center, 3, "a torus's centre")
         a = unit_axis(self.axis, "a torus")
         big, small = float(self.major_radius), float(self.minor_radius)
@@ -467,6 +522,8 @@ class Torus(_Record):
         """Unsigned distance from points to the surface."""
         t, rho = axial(points, self.center, self.axis)
         return np.abs(np.hypot(rho - self.major_radius, t) - self.minor_radius)
+
+    surface_distance = distance  # the torus is whole
 
 
 Primitive = Sphere | Cylinder | Plane | Cone | Torus
