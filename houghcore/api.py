@@ -67,7 +67,13 @@ class Model:
 
 
 def detect(
-    mesh: Mesh, kinds="sphere", *, max_error: float | None = None, objective: str = "bytes", **parameters
+    mesh: Mesh,
+    kinds="sphere",
+    *,
+    max_error: float | None = None,
+    objective: str = "bytes",
+    rest: str = "keep",
+    **parameters,
 ) -> EngineResult:
     """Find primitives: the detection engine over every kind asked for, within an error budget.
 
@@ -83,6 +89,9 @@ def detect(
     objective : {"bytes", "coverage"}
         ``"bytes"``: every primitive makes the file smaller; ``"coverage"``: every primitive
         within the budget, the most faces first.
+    rest : {"keep", "decimate"}
+        ``"keep"`` (the paper's): a primitive's saving is counted against its triangles;
+        ``"decimate"`` (the hybrid, for ``simplify``): against decimating them.
     **parameters
         Any other field of :class:`houghcore.pipeline.Parameters` (``cell_size``,
         ``resolution``, ``spheres``, ``cylinders``, ``planes``...).
@@ -104,11 +113,11 @@ def detect(
     """
     from houghcore.detectors.protocol import check_kinds
 
-    params = Parameters(kinds=check_kinds(kinds), max_error=max_error, objective=objective, **parameters)
+    params = Parameters(kinds=check_kinds(kinds), max_error=max_error, objective=objective, rest=rest, **parameters)
     return run(mesh, params)
 
 
-def simplify(mesh: Mesh, result: EngineResult | tuple | list) -> Model:
+def simplify(mesh: Mesh, result: EngineResult | tuple | list, *, rest: str | None = None) -> Model:
     """The mesh with the found primitives' faces removed and the primitives kept.
 
     Parameters
@@ -116,6 +125,12 @@ def simplify(mesh: Mesh, result: EngineResult | tuple | list) -> Model:
     mesh : Mesh
     result : EngineResult or sequence of primitives
         What :func:`detect` returned, or primitives chosen by hand.
+    rest : {"keep", "decimate"}, optional
+        The faces no primitive takes: kept as they are (``"keep"``, the paper's), or decimated
+        within the budget with the primitives' loops locked (``"decimate"``, the hybrid;
+        :func:`houghcore.model.hybrid.decimate_rest`). Default: the ``rest`` the detection ran
+        with (``detect(..., rest="decimate")`` prices each primitive against decimating its
+        faces), else ``"keep"``.
 
     Returns
     -------
@@ -130,14 +145,22 @@ def simplify(mesh: Mesh, result: EngineResult | tuple | list) -> Model:
     >>> model = hc.simplify(mesh, hc.detect(mesh, spheres=1))
     >>> len(model.faces) == len(scene.faces_of(1)), [p.kind for p in model.primitives]
     (True, ['sphere'])
+    >>> hybrid = hc.simplify(mesh, hc.detect(mesh, rest="decimate"))
+    >>> hybrid.simplified.rest, len(hybrid.faces) < len(scene.faces_of(1))
+    ('decimate', True)
     """
+    from dataclasses import replace
+
+    from houghcore.detectors.protocol import budget_of
     from houghcore.pipeline import simplify as substitute
 
     if isinstance(result, EngineResult):
         prims, params = result.primitives, result.state.context.params
     else:
         prims, params = tuple(result), Parameters()
-    return Model(mesh, substitute(mesh, prims), params)
+    if rest is not None:
+        params = replace(params, rest=rest)
+    return Model(mesh, substitute(mesh, prims, rest=params.rest, budget=budget_of(params)), params)
 
 
 def write_simplified(model: Model, path, *, preview=None) -> dict:

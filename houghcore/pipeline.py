@@ -56,6 +56,12 @@ class Parameters:
         ``"bytes"`` (default, the paper's): a primitive must make the file smaller, the
         largest saving first; ``"coverage"``: every primitive within the budget, the most
         faces first (:data:`houghcore.detectors.protocol.OBJECTIVES`).
+    rest : {"keep", "decimate"}
+        The faces no primitive takes: ``"keep"`` (default, the paper's) writes them as they
+        are; ``"decimate"`` (the hybrid) decimates them within the budget, the loops locked
+        (:func:`houghcore.model.hybrid.decimate_rest`), and the engine then takes a primitive
+        only where it saves bytes against the decimated cost of its region
+        (:mod:`houghcore.detectors.pricing`).
     """
 
     cell_size: float | None = None
@@ -72,6 +78,12 @@ class Parameters:
     planes: int = 0
     max_error: float | None = None
     objective: str = "bytes"
+    rest: str = "keep"
+
+    def __post_init__(self) -> None:
+        from houghcore.model.hybrid import check_rest
+
+        check_rest(self.rest)
 
     def as_dict(self) -> dict:
         """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal)."""
@@ -109,9 +121,20 @@ def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, p
     return lines_through_cell(frames.centroids, frames.normals, grid, cell, mask=mask, pad=pad)
 
 
-def simplify(mesh: Mesh, primitives) -> Simplified:
+def simplify(mesh: Mesh, primitives, *, rest: str = "keep", budget: float | None = None) -> Simplified:
     """The mesh with the primitives' faces removed, its texture coordinates and file normals
-    carried along (see :func:`houghcore.model.substitute.substitute`)."""
+    carried along (see :func:`houghcore.model.substitute.substitute`); with
+    ``rest="decimate"`` the faces left decimated within ``budget`` (a fraction of the
+    diagonal, default :data:`houghcore.detectors.protocol.DEFAULT_MAX_ERROR`), the
+    primitives' loops locked (:func:`houghcore.model.hybrid.decimate_rest`)."""
+    from houghcore.model.hybrid import check_rest
+
+    if check_rest(rest) == "decimate":
+        from houghcore.detectors.protocol import DEFAULT_MAX_ERROR
+        from houghcore.model.hybrid import decimate_rest
+
+        kept = simplify(mesh, primitives)
+        return decimate_rest(mesh, kept, DEFAULT_MAX_ERROR if budget is None else budget)
     return substitute(
         mesh.vertices,
         mesh.faces,

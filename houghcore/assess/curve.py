@@ -33,6 +33,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from houghcore.model.hybrid import decimate_locked, hybrid_text
+
 #: Error budgets swept, as fractions of the bounding-box diagonal.
 DEFAULT_BUDGETS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
 #: Fractions of the faces quadric decimation keeps.
@@ -105,63 +107,6 @@ def _decimate(vertices, faces, count: int):
 
     v, f = fast_simplification.simplify(vertices, faces, target_count=count)
     return np.asarray(v, np.float64), np.asarray(f, np.int64).reshape(-1, 3)
-
-
-def decimate_locked(vertices, faces, count: int, *, aggressiveness: float = 7.0):
-    """Quadric decimation of an open mesh to about ``count`` faces with its border vertices
-    kept in place (``pyfqmr``, ``preserve_border=True``): the boundary a primitive region
-    leaves stays exactly where the primitive's patch meets it.
-
-    Returns
-    -------
-    vertices : (n, 3) float64
-    faces : (m, 3) int64
-        Unused vertices dropped.
-    """
-    import pyfqmr
-
-    s = pyfqmr.Simplify()
-    s.setMesh(np.ascontiguousarray(vertices, np.float64), np.ascontiguousarray(faces, np.int32))
-    s.simplify_mesh(target_count=int(count), aggressiveness=aggressiveness, preserve_border=True, verbose=False)
-    v, f, _ = s.getMesh()
-    f = np.asarray(f, np.int64).reshape(-1, 3)
-    used, f = np.unique(f, return_inverse=True)
-    return np.asarray(v, np.float64)[used], f.reshape(-1, 3)
-
-
-def hybrid_text(mesh, primitives, vertices, faces) -> str:
-    """The simplified OBJ of ``primitives`` beside the triangles ``vertices, faces`` (the rest
-    of ``mesh`` decimated with its border locked, :func:`decimate_locked`), as
-    :func:`houghcore.io.export.simplified_obj_text` writes one: each primitive's line and its
-    ``#loop`` records, the loops' vertices found among ``vertices`` by position (a locked
-    border keeps them) or written as ``v`` lines of their own, then ``#end``."""
-    from scipy.spatial import cKDTree
-
-    from houghcore.io.export import obj_text
-    from houghcore.io.objsize import working_parts
-    from houghcore.model.loops import END_RECORD, loop_records, primitive_line, primitive_loops
-
-    fmt = mesh.number_format or "%.6f"
-    if not primitives:
-        return obj_text(vertices, faces, number_format=fmt)
-    wv, wf = working_parts(mesh)
-    loops = [primitive_loops(p, wv, wf) for p in primitives]
-    ids = np.unique(np.concatenate([lp for pl in loops for lp in pl] or [np.zeros(0, np.int64)]))
-    v = np.asarray(vertices, np.float64).reshape(-1, 3)
-    where = np.full(len(wv), -1, np.int64)
-    if len(ids):
-        if len(v):
-            dist, near = cKDTree(v).query(wv[ids])
-            found = dist <= 1e-12 * max(float(mesh.diagonal), 1.0)
-            where[ids[found]] = near[found]
-        lost = ids[where[ids] < 0]
-        where[lost] = len(v) + np.arange(len(lost))
-        v = np.concatenate([v, wv[lost]])
-    block = "".join(
-        primitive_line(p, fmt) + "\n" + loop_records([where[lp] for lp in pl], np.arange(len(v)))
-        for p, pl in zip(primitives, loops)
-    )
-    return obj_text(v, faces, primitive_text=block, trailer=END_RECORD, number_format=fmt)
 
 
 def _point(model, budget, mesh, report, v, f, prims, fraction) -> CurvePoint:

@@ -168,8 +168,9 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
 
     params = params or Parameters()
     mesh = load_mesh(path)
-    prims = run(mesh, params).primitives
-    simp = simplify(mesh, prims)
+    result = run(mesh, params)
+    prims = result.primitives
+    simp = simplify(mesh, prims, rest=params.rest, budget=result.budget)
     row = with_error(mesh, simp, table_row(mesh, simp))
     stem = stem or Path(path).stem
     lines = [f"## {row.model}", ""]
@@ -187,9 +188,10 @@ def report_text(rows, sections, params) -> str:
 
     kinds = ", ".join(params.kinds)
     bound = f"{100 * budget_of(params):g} % of the diagonal per primitive"
+    hybrid = "; the rest decimated within the budget (the hybrid)" if params.rest == "decimate" else ""
     return (
         f"# Hough simplification report\n\nKinds: {kinds}; error budget: {bound}; "
-        f"objective: {getattr(params, 'objective', 'bytes')}. "
+        f"objective: {getattr(params, 'objective', 'bytes')}{hybrid}. "
         "Orig. and New sizes are both the OBJ this tool writes (same writer, number formats and "
         "header; a triangle soup counted and written welded by position); File #V and File size are "
         "the input file as read. "

@@ -115,8 +115,9 @@ def run_table_task(path, params_dict: dict, error: bool = False):
     from houghcore.pipeline import simplify, table_row
 
     mesh = load_mesh(path)
-    prims = run(mesh, parameters_from_dict(params_dict)).primitives
-    simp = simplify(mesh, prims)
+    params = parameters_from_dict(params_dict)
+    result = run(mesh, params)
+    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget)
     row = table_row(mesh, simp)
     if error:
         from houghcore.assess.assessment import with_error
@@ -141,8 +142,8 @@ def run_simplify_task(path, out, params_dict: dict, preview=None) -> dict:
 
     params = parameters_from_dict(params_dict)
     mesh = load_mesh(path)
-    prims = run(mesh, params).primitives
-    simp = simplify(mesh, prims)
+    result = run(mesh, params)
+    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget)
     written = write_simplified(out, mesh, simp, parameters=params.as_dict(), preview=preview)
     return {
         "input": os.fspath(path),

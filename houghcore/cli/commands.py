@@ -31,6 +31,7 @@ def _params(args):
         planes=getattr(args, "planes", 0),
         max_error=getattr(args, "max_error", None),
         objective=getattr(args, "objective", "bytes"),
+        rest=getattr(args, "rest", "keep"),
     )
 
 
@@ -88,7 +89,8 @@ def _print_primitives(mesh, result, out) -> None:
     ctx = result.state.context
     print(
         f"budget: {100 * result.budget:g} % of the diagonal ({result.budget * mesh.diagonal:.6g} units); "
-        f"kinds {','.join(ctx.kinds)}; objective {ctx.objective}",
+        f"kinds {','.join(ctx.kinds)}; objective {ctx.objective}"
+        + ("; rest decimated within the budget (the hybrid)" if ctx.params.rest == "decimate" else ""),
         file=out,
     )
     for g in ctx.memory.get("sphere", {}).get("grids", []):
@@ -181,7 +183,7 @@ def _simplify_one(args, path: str, out) -> int:
     mesh = _load(path)
     params = _params(args)
     result = _detect(mesh, params, path)
-    simp = simplify(mesh, result.primitives)
+    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget)
     written = write_simplified(args.output, mesh, simp, parameters=params.as_dict(), preview=args.preview)
     side = written["sidecar"]
     row = table_row(mesh, simp)

@@ -114,6 +114,18 @@ def _detect_options(p: argparse.ArgumentParser) -> None:
         help="at most K planes (implies the kind; default: as many as pay)",
     )
     p.add_argument("--area-weighted", action="store_true", help="weight each face's vote by its area")
+    _rest_option(p)
+
+
+def _rest_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--rest",
+        choices=("keep", "decimate"),
+        default="keep",
+        help="the faces no primitive takes: keep (default, the paper's) writes them as they are; "
+        "decimate (the hybrid) decimates them within the budget, the primitives' loops locked, "
+        "and takes a primitive only where it saves bytes against decimating its faces",
+    )
 
 
 def _batch_options(p: argparse.ArgumentParser) -> None:

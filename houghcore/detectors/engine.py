@@ -40,6 +40,7 @@ The paper's path is this loop with ``kinds=("sphere",)`` at one cube size.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -57,6 +58,9 @@ from houghcore.detectors.protocol import (
     registered,
 )
 from houghcore.typed import Bool
+
+if TYPE_CHECKING:
+    from houghcore.detectors.pricing import RestPrice
 
 #: Most primitives one run takes.
 MAX_STEPS = 512
@@ -167,6 +171,7 @@ class Context:
         self.memory: dict = {k: {} for k in self.kinds}
         self.objective = objective_of(params)
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
+        self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         self.caps = {
             k: int(
@@ -177,6 +182,22 @@ class Context:
         }
 
     # ------------------------------------------------------------------ candidates
+    def saving(self, prim, gone: Bool, lines, own: int, ids, size: int) -> int:
+        """Bytes taking ``prim`` (``own`` bytes of line and frames, loop tokens ``ids``) saves
+        when the faces ``gone`` are taken, its own included: on the written OBJ, exactly
+        (``rest="keep"``), or against the decimated cost of its region in the hybrid
+        (``rest="decimate"``, :class:`houghcore.detectors.pricing.RestPrice`, made once per run)."""
+        if self.params.rest == "keep":
+            return size - self.sizer.size(gone, written=lines.plus(own, ids))
+        price = self._price
+        if price is None:
+            from houghcore.detectors.pricing import RestPrice
+
+            price = self._price = RestPrice(
+                self.vertices, self.faces, self.tolerance, self.sizer.vbytes, self.sizer.number_format
+            )
+        return price.saving(prim.faces, gone, lines, own, ids)
+
     def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
         """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when
         its region is empty, its error exceeds the budget or (objective ``bytes``) it saves no
@@ -197,7 +218,7 @@ class Context:
             gone[got.faces] = True
             own = self.sizer.primitive_bytes(got)
             ids = self.sizer.loop_vertices(got)
-            net = size - self.sizer.size(gone, written=lines.plus(own, ids))
+            net = self.saving(got, gone, lines, own, ids, size)
             if net <= 0 and self.objective == "bytes":
                 return None
             err = primitive_error(m, got)
@@ -215,7 +236,7 @@ class Context:
         gone = removed.copy()
         gone[cand.faces] = True
         ids = self.sizer.loop_vertices(cand.primitive)  # also for a candidate made outside (the viewer's)
-        net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, ids))
+        net = self.saving(cand.primitive, gone, lines, cand.own_bytes, ids, size)
         if net <= 0 and self.objective == "bytes":
             return None
         return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, ids)

@@ -228,6 +228,12 @@ def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str
     style = _obj_style(mesh, part)
     if geometry_only:
         style = {"number_format": style["number_format"]}
+    if simplified.rest == "decimate":  # the hybrid: its loops name the decimated rest's vertices
+        from houghcore.model.hybrid import hybrid_block
+
+        v, block = hybrid_block(mesh, part.primitives, part.vertices)
+        trailer = END_RECORD if part.primitives else ""
+        return obj_text(v, part.faces, primitive_text=block, trailer=trailer, **style)
     if not part.primitives:
         return obj_text(part.vertices, part.faces, **style)
     wv, wf = working_parts(mesh)
@@ -257,7 +263,7 @@ def output_parts(mesh, simplified):
     houghcore.model.substitute.Simplified
     """
     weld = getattr(mesh, "soup_weld", None)
-    if weld is None or not len(simplified.faces):
+    if weld is None or not len(simplified.faces) or simplified.rest == "decimate":  # a hybrid's are welded
         return simplified
     index, welded = weld
     kept = np.asarray(simplified.kept_vertices, np.int64)

@@ -31,6 +31,11 @@ class Simplified:
     file_normals : (q', 3) float64 or None
     face_file_normals : (m', 3) int64 or None
         The same for the normals read from the file.
+    rest : {"keep", "decimate"}
+        ``"keep"``: ``faces`` are the input's faces no primitive takes (the paper's model);
+        ``"decimate"``: they are those faces decimated within the budget, on new vertices in
+        the working (welded) coordinates, and no input face is kept as it was
+        (:func:`houghcore.model.hybrid.decimate_rest`).
     """
 
     vertices: Points
@@ -42,6 +47,7 @@ class Simplified:
     face_texcoords: Faces | None = None
     file_normals: Points | None = None
     face_file_normals: Faces | None = None
+    rest: str = "keep"
 
 
 def substitute(
@@ -102,7 +108,17 @@ def substitute(
             raise ValueError(f"face_{name} must lie in -1..{len(values) - 1}")
         kept, corners["face_" + name] = _compacted(len(values), index[kept_faces])
         corners[name] = values[kept]
-    return Simplified(v[kept_vertices], kf, kept_faces, kept_vertices, tuple(primitives), **corners)
+    return Simplified(
+        v[kept_vertices],
+        kf,
+        kept_faces,
+        kept_vertices,
+        tuple(primitives),
+        texcoords=corners.get("texcoords"),
+        face_texcoords=corners.get("face_texcoords"),
+        file_normals=corners.get("file_normals"),
+        face_file_normals=corners.get("face_file_normals"),
+    )
 
 
 def _compacted(n: int, index: np.ndarray) -> tuple[Int, np.ndarray]:

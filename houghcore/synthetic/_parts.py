@@ -58,6 +58,21 @@ def terrain(n_faces: int, *, size=10.0, amplitude=0.4, rng=0) -> Part:
     return Part(verts, grid_faces(k + 1, k + 1, closed=False), "terrain")
 
 
+def half_bumpy_sphere(center=(0, 0, 0), radius=1.0, subdivisions=4, *, noise=2e-3, rng=0) -> Part:
+    """A closed organic-like surface: an icosphere whose lower half (z below the centre) is
+    exactly the sphere and whose upper half carries smooth bumps (up to 16 % of the radius)
+    and vertex noise of ``noise`` times the radius, blended in over the lowest 30 % of it, so
+    that no primitive fits the upper half and the sphere's region borders faces it cannot
+    take. Ground truth: the sphere (``center``, ``radius``) of the lower half."""
+    part = icosphere((0, 0, 0), 1.0, subdivisions)
+    r = np.asarray(part.vertices, float)
+    up = np.clip(r[:, 2:] / 0.3, 0, 1)
+    bumps = 1 + up * (0.12 * np.sin(4 * r[:, :1]) * np.cos(3 * r[:, 1:2]) + 0.04 * np.sin(9 * r[:, 2:]))
+    jitter = up * np.random.default_rng(rng).normal(scale=noise, size=r.shape)
+    v = radius * (r * bumps + jitter) + np.asarray(center, float)
+    return Part(v, part.faces, "bumpy", tuple(map(float, center)), float(radius))
+
+
 def scan(n_faces: int, *, noise=2e-3, rng=0) -> Scene:
     """A scan-sized benchmark scene of about ``n_faces`` triangles: a bumpy terrain holding
     at least a third of them, a sphere of radius 1.5 (another third, as a finely subdivided UV

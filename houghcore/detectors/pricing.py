@@ -1,0 +1,93 @@
+"""What a primitive saves in the hybrid (``rest="decimate"``): bytes against the decimated
+cost of its region, not against its full triangles.
+
+Notes
+-----
+*The decimated cost of a region* is estimated once per run from one locked decimation of the
+whole working mesh within the budget (:func:`houghcore.model.hybrid.decimate_to_tolerance`,
+measured at the probes, not to convergence: an estimate): each decimated triangle's bytes
+(the decimated OBJ's size over its faces: its ``f`` line and its share of ``v`` lines) are
+shared among the input faces whose centroid it is nearest to. A region's cost is the sum
+over its faces, so a flat or gently curved region, which decimation covers with a few large
+triangles, is worth little, and a finely curved one more.
+
+*What a primitive costs in the hybrid*: its line and loop frames (exact,
+:meth:`houghcore.io.objsize.ObjSizer.primitive_bytes`), one token per loop vertex (a space and
+the digits of the decimated model's vertex count), and for each loop vertex that neither a
+primitive taken before has locked nor the decimation keeps anyway (a sharp corner: the input
+vertex nearest to a vertex of the decimation), its ``v`` line (exact) and, when a face still
+in the mesh touches it, one ``f`` line of the rest (a locked border vertex keeps at least one
+triangle of the rest: the decimation cannot collapse across it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from houghcore.typed import Bool
+
+
+class RestPrice:
+    """The hybrid's pricing of candidates on one mesh (see the module notes).
+
+    Parameters
+    ----------
+    vertices, faces : (n, 3) float64, (m, 3) int64
+        The working mesh (:func:`houghcore.io.objsize.working_parts`).
+    tolerance : float
+        The budget in mesh units.
+    vbytes : (n,) int64
+        Bytes of each vertex's ``v`` line (:class:`houghcore.io.objsize.ObjSizer`).
+    number_format : str
+    """
+
+    def __init__(self, vertices, faces, tolerance: float, vbytes, number_format: str) -> None:
+        from houghcore.closest import point_to_mesh_distance
+        from houghcore.io.export import obj_text
+        from houghcore.model.hybrid import decimate_to_tolerance
+
+        v = np.asarray(vertices, np.float64)
+        f = np.asarray(faces, np.int64)
+        dv, df, _ = decimate_to_tolerance(v, f, tolerance, converged=False, aggressiveness=(7.0,))
+        text = obj_text(dv, df, number_format=number_format)
+        per_face = len(text.encode("utf-8")) / max(len(df), 1)
+        _, near = point_to_mesh_distance(v[f].mean(axis=1), dv, df, return_faces=True)
+        share = np.bincount(near, minlength=len(df))
+        #: Decimated bytes each input face stands for.
+        self.face_bytes = per_face / share[near]
+        f_lines = text[text.find("\nf ") + 1 :] if "\nf " in text else ""
+        #: Bytes of one ``f`` line of the decimated model.
+        self.f_line = len(f_lines.encode("utf-8")) / max(len(df), 1)
+        #: Bytes of one loop token: a space and the digits of the decimated vertex count.
+        self.token = 1 + len(str(max(len(dv), 1)))
+        from scipy.spatial import cKDTree
+
+        #: Input vertices the decimation keeps (the nearest to each of its vertices): free to lock.
+        self.survives = np.zeros(len(v), bool)
+        self.survives[cKDTree(v).query(dv)[1]] = True
+        self.vbytes = np.asarray(vbytes, np.int64)
+        self.decimated_faces = len(df)
+        order = np.argsort(f.reshape(-1), kind="stable")  # vertex -> its faces (CSR)
+        self._vf = order // 3
+        self._start = np.searchsorted(f.reshape(-1)[order], np.arange(len(v) + 1))
+
+    def saving(self, region, gone: Bool, written, own: int, ids) -> int:
+        """Bytes the hybrid saves by taking the primitive of ``region`` (input faces) with
+        loop tokens ``ids`` (working vertices) and ``own`` bytes of line and frames, when the
+        faces ``gone`` are taken (its own included) and ``written`` (a
+        :class:`houghcore.io.objsize.Written`) holds the primitives taken before."""
+        ids = np.asarray(ids, np.int64)
+        new = np.setdiff1d(ids, written.loop_vertices)
+        new = new[~self.survives[new]]
+        touched = 0
+        if len(new):
+            lo, hi = self._start[new], self._start[new + 1]
+            counts = hi - lo
+            faces = self._vf[np.repeat(lo - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())]
+            left = (~np.asarray(gone, bool)[faces]).astype(np.int64)
+            touched = int(np.count_nonzero(np.add.reduceat(left, np.cumsum(counts) - counts)[counts > 0]))
+        cost = own + self.token * len(ids) + int(self.vbytes[new].sum()) + self.f_line * touched
+        return int(np.floor(float(self.face_bytes[np.asarray(region, np.int64)].sum()) - cost))
+
+
+__all__ = ["RestPrice"]

@@ -1,0 +1,288 @@
+"""The hybrid model (``rest="decimate"``): the primitives, and the faces no primitive takes
+decimated by quadric edge collapse to the same error budget, the primitives' loops locked.
+
+Notes
+-----
+*Locked loops.* The rest (the kept faces, on the working vertices: a soup welded) is one open
+mesh whose border is the primitives' region boundaries and the input's own open edges.
+``pyfqmr`` with ``preserve_border`` collapses no edge that touches a border vertex
+(:func:`decimate_locked`), so every loop vertex stays where it was, bit for bit: the written
+loops name the decimated rest's own ``v`` lines and ``decode`` welds the primitives' patches
+to it edge to edge, watertight where the input was.
+
+*The budget.* The decimation target is the fewest faces whose two-sided deviation from the
+rest's original faces stays within the budget (:func:`decimate_to_tolerance`): bisection on
+the face count, each step measured exactly at the vertices, face centroids and edge midpoints
+of both sides (:func:`houghcore.closest.point_to_mesh_distance`), the result then measured to
+convergence (:func:`houghcore.assess.converged.converged_compare`) and given more faces while
+that exceeds the budget. A primitive's own error is within the budget too, so the whole
+model is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from houghcore.typed import Faces, Points
+
+#: ``rest`` values: keep the faces no primitive takes (the paper's), or decimate them.
+RESTS = ("keep", "decimate")
+
+#: The quadric decimation's aggressiveness values the rest is decimated with (the fewest faces
+#: within the budget wins): its largest errors are erratic in the target and in this setting
+#: (on spot at 1,650 faces 0.53 % of the diagonal at 7, 0.26 % at 4; on the cow at 3,000 faces
+#: 0.28 % at 7, 0.61 % at 4).
+AGGRESSIVENESS = (7.0, 4.0)
+
+#: Bisection on the face count stops when the bracket is this narrow (relative).
+COUNT_RTOL = 0.03
+
+#: Most rounds of "more faces" when the converged error exceeds the budget.
+MORE_ROUNDS = 8
+
+#: The bisection aims the probes' deviation (:func:`deviation`, a lower bound) at this
+#: fraction of the budget: on the cow at 0.2 % they miss up to 9 % of the converged distance.
+PROBE_MARGIN = 0.9
+
+#: Distance evaluations of the converged check of the result (per source surface): a tenth
+#: of :data:`houghcore.assess.converged.CONVERGED_MAX_SAMPLES` (5 s on a CAD part's slivers).
+CHECK_SAMPLES = 100_000
+
+
+def check_rest(rest) -> str:
+    """``rest`` validated: one of :data:`RESTS`."""
+    if rest not in RESTS:
+        raise ValueError(f"rest must be one of {', '.join(RESTS)}, got {rest!r}")
+    return str(rest)
+
+
+def decimate_locked(
+    vertices, faces, count: int, *, aggressiveness: float = 7.0, max_iterations: int = 200
+) -> tuple[Points, Faces]:
+    """Quadric decimation of an open mesh to about ``count`` faces with its border vertices
+    kept in place (``pyfqmr``, ``preserve_border=True``): the boundary a primitive region
+    leaves stays exactly where the primitive's patch meets it.
+
+    Returns
+    -------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+        Unused vertices dropped.
+    """
+    import pyfqmr
+
+    s = pyfqmr.Simplify()
+    s.setMesh(np.array(vertices, np.float64, order="C"), np.array(faces, np.int32, order="C"))  # copies: pyfqmr writes
+    s.simplify_mesh(
+        target_count=int(count),
+        aggressiveness=aggressiveness,
+        max_iterations=max_iterations,
+        preserve_border=True,
+        verbose=False,
+    )
+    v, f, _ = s.getMesh()
+    f = np.asarray(f, np.int64).reshape(-1, 3)
+    used, f = np.unique(f, return_inverse=True)
+    return np.asarray(v, np.float64)[used], f.reshape(-1, 3)
+
+
+def _probes(v, f) -> Points:
+    """Vertices, face centroids and edge midpoints of a mesh: where a deviation peaks."""
+    tri = v[f]
+    return np.concatenate([v, tri.mean(axis=1), 0.5 * (tri + np.roll(tri, -1, axis=1)).reshape(-1, 3)])
+
+
+def deviation(v0, f0, v1, f1) -> float:
+    """Two-sided deviation of two meshes in their units, measured exactly at each side's
+    :func:`_probes` (a lower bound of the Hausdorff distance, close to it for a decimation)."""
+    from houghcore.closest import point_to_mesh_distance
+
+    if not len(f1):
+        return float("inf")
+    a = point_to_mesh_distance(_probes(v0, f0), v1, f1)
+    b = point_to_mesh_distance(_probes(v1, f1), v0, f0)
+    return float(max(a.max(initial=0.0), b.max(initial=0.0)))
+
+
+def decimate_to_tolerance(vertices, faces, tolerance: float, *, converged: bool = True, aggressiveness=AGGRESSIVENESS):
+    """The locked decimation (:func:`decimate_locked`) with the fewest faces whose deviation
+    from ``vertices, faces`` is within ``tolerance`` (mesh units).
+
+    Bisection on the target face count at each ``aggressiveness``, each step measured by
+    :func:`deviation`, the fewest faces kept; with
+    ``converged`` it aims at :data:`PROBE_MARGIN` of the tolerance, then the result is measured
+    to convergence (at most :data:`CHECK_SAMPLES` evaluations) and given more faces (a quarter
+    more each round, at most :data:`MORE_ROUNDS`, then none collapsed) while that exceeds the
+    tolerance.
+
+    Returns
+    -------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    error : float
+        Its deviation (converged with ``converged``), mesh units; 0 when nothing collapsed.
+    """
+    v0 = np.asarray(vertices, np.float64)
+    f0 = np.asarray(faces, np.int64).reshape(-1, 3)
+    n = len(f0)
+    if n < 8:
+        return v0, f0, 0.0
+    aim = PROBE_MARGIN * tolerance if converged else tolerance
+    found = [_bisect(v0, f0, aim, agg) for agg in aggressiveness]
+    count, agg, (dv, df, err) = min(found, key=lambda x: (len(x[2][1]), x[2][2]))
+    if not converged or len(df) >= n:
+        return dv, df, err
+    for _ in range(MORE_ROUNDS):
+        err = _converged(v0, f0, dv, df)
+        if err <= tolerance:
+            return dv, df, err
+        count = int(np.ceil(1.25 * count))
+        if count >= n:
+            break
+        dv, df = decimate_locked(v0, f0, count, aggressiveness=agg)
+    return v0, f0, 0.0
+
+
+def _bisect(v0, f0, aim: float, aggressiveness: float) -> tuple:
+    """``(count, aggressiveness, (vertices, faces, deviation))``: the smallest target count
+    (within :data:`COUNT_RTOL`) whose locked decimation deviates at most ``aim``."""
+    n = len(f0)
+    cache: dict = {}
+
+    def at(count: int):
+        if count not in cache:
+            dv, df = decimate_locked(v0, f0, count, aggressiveness=aggressiveness)
+            err = 0.0 if len(df) >= n else deviation(v0, f0, dv, df)
+            cache[count] = (dv, df, err)
+        return cache[count]
+
+    lo, hi = 4, n  # at(hi) is within (nothing collapsed), at(lo) is assumed not
+    if at(lo)[2] <= aim:
+        hi = lo
+    while hi - lo > max(1, COUNT_RTOL * hi):
+        mid = int(round(np.sqrt(lo * hi)))  # geometric: the count spans decades
+        mid = min(max(mid, lo + 1), hi - 1)
+        lo, hi = (lo, mid) if at(mid)[2] <= aim else (mid, hi)
+    return hi, aggressiveness, at(hi)
+
+
+def _converged(v0, f0, v1, f1) -> float:
+    """The two-sided Hausdorff distance of ``v1, f1`` to ``v0, f0`` measured to convergence."""
+    from houghcore.assess.converged import converged_compare
+    from houghcore.io.load import from_arrays
+
+    return float(converged_compare(from_arrays(v0, f0), v1, f1, max_samples=CHECK_SAMPLES).hausdorff)
+
+
+@dataclass(frozen=True)
+class RestParts:
+    """The rest of a substitution on the working vertices: ``vertices`` (those some kept face
+    uses, working order) and ``faces`` indexing them."""
+
+    vertices: Points
+    faces: Faces
+
+
+def rest_parts(mesh, simplified) -> RestParts:
+    """The kept faces of ``simplified`` on the working (welded) vertices, compacted."""
+    from houghcore.io.objsize import working_parts
+
+    wv, wf = working_parts(mesh)
+    f = wf[np.asarray(simplified.kept_faces, np.int64)]
+    used, inv = np.unique(f, return_inverse=True)
+    return RestParts(wv[used], inv.reshape(-1, 3).astype(np.int64))
+
+
+def decimate_rest(mesh, simplified, budget: float):
+    """The hybrid of ``simplified`` (a substitution of ``mesh``): its primitives, and its kept
+    faces decimated within ``budget`` (a fraction of the diagonal) with the loops locked.
+
+    Returns
+    -------
+    houghcore.model.substitute.Simplified
+        ``rest="decimate"``: ``vertices, faces`` the decimated rest (working coordinates), no
+        input face kept as it was (``kept_faces`` and ``kept_vertices`` empty), no texture
+        coordinates or file normals; the primitives those of ``simplified``.
+    """
+    if not 0 < float(budget) <= 1:
+        raise ValueError(f"the budget must lie in (0, 1], got {budget!r}")
+    part = rest_parts(mesh, simplified)
+    v, f = part.vertices, part.faces
+    if len(f):
+        v, f, _ = decimate_to_tolerance(v, f, float(budget) * float(mesh.diagonal))
+    empty = np.zeros(0, np.int64)
+    return replace(
+        simplified,
+        vertices=v,
+        faces=f,
+        kept_faces=empty,
+        kept_vertices=empty,
+        texcoords=None,
+        face_texcoords=None,
+        file_normals=None,
+        face_file_normals=None,
+        rest="decimate",
+    )
+
+
+def hybrid_block(mesh, primitives, vertices) -> tuple[Points, str]:
+    """The ``v`` rows and the primitive block (each line and its ``#loop`` records) of the
+    hybrid whose triangles use ``vertices``: each loop's vertices found among ``vertices`` by
+    position (a locked border keeps them) or appended as ``v`` rows of their own (a loop
+    between two primitives, touching no triangle)."""
+    from scipy.spatial import cKDTree
+
+    from houghcore.io.objsize import working_parts
+    from houghcore.model.loops import loop_records, primitive_line, primitive_loops
+
+    fmt = mesh.number_format or "%.6f"
+    v = np.asarray(vertices, np.float64).reshape(-1, 3)
+    if not primitives:
+        return v, ""
+    wv, wf = working_parts(mesh)
+    loops = [primitive_loops(p, wv, wf) for p in primitives]
+    ids = np.unique(np.concatenate([lp for pl in loops for lp in pl] or [np.zeros(0, np.int64)]))
+    where = np.full(len(wv), -1, np.int64)
+    if len(ids):
+        if len(v):
+            dist, near = cKDTree(v).query(wv[ids])
+            found = dist <= 1e-12 * max(float(mesh.diagonal), 1.0)
+            where[ids[found]] = near[found]
+        lost = ids[where[ids] < 0]
+        where[lost] = len(v) + np.arange(len(lost))
+        v = np.concatenate([v, wv[lost]])
+    block = "".join(
+        primitive_line(p, fmt) + "\n" + loop_records([where[lp] for lp in pl], np.arange(len(v)))
+        for p, pl in zip(primitives, loops)
+    )
+    return v, block
+
+
+def hybrid_text(mesh, primitives, vertices, faces) -> str:
+    """The simplified OBJ of ``primitives`` beside the triangles ``vertices, faces`` (the rest
+    of ``mesh`` decimated with its border locked, :func:`decimate_locked`), geometry only, as
+    :func:`houghcore.io.export.simplified_obj_text` writes one (:func:`hybrid_block`, then
+    ``#end``)."""
+    from houghcore.io.export import obj_text
+    from houghcore.model.loops import END_RECORD
+
+    fmt = mesh.number_format or "%.6f"
+    if not primitives:
+        return obj_text(vertices, faces, number_format=fmt)
+    v, block = hybrid_block(mesh, primitives, vertices)
+    return obj_text(v, faces, primitive_text=block, trailer=END_RECORD, number_format=fmt)
+
+
+__all__ = [
+    "RESTS",
+    "check_rest",
+    "decimate_locked",
+    "decimate_rest",
+    "decimate_to_tolerance",
+    "deviation",
+    "hybrid_block",
+    "hybrid_text",
+    "rest_parts",
+]

@@ -1,0 +1,113 @@
+"""houghcore.model.hybrid and the engine's hybrid pricing (rest="decimate"): the rest decimated
+within the budget with the loops locked, the written file decoding watertight within the
+budget, smaller than the paper's file, and the default path untouched."""
+
+import numpy as np
+import pytest
+
+from houghcore import synthetic as S
+from houghcore.assess.converged import converged_compare
+from houghcore.detectors.engine import run, start
+from houghcore.io.export import simplified_obj_text
+from houghcore.io.load import from_arrays
+from houghcore.io.objsize import working_parts
+from houghcore.model.decode import parse_simplified, rebuild
+from houghcore.model.hybrid import decimate_to_tolerance, rest_parts
+from houghcore.model.loops import primitive_loops
+from houghcore.pipeline import Parameters, simplify
+
+BUDGET = 0.005
+
+
+def _half_blob(subdivisions=4):
+    """The organic-like closed mesh: the exact sphere below, bumps and noise above
+    (:func:`houghcore.synthetic.half_bumpy_sphere`), so the sphere's region borders faces it
+    cannot take."""
+    part = S.half_bumpy_sphere(subdivisions=subdivisions)
+    return from_arrays(part.vertices, part.faces, number_format="%.6f")
+
+
+@pytest.fixture(scope="module")
+def models():
+    mesh = _half_blob()
+    out = {}
+    for rest in ("keep", "decimate"):
+        result = run(mesh, Parameters(kinds=("sphere",), max_error=BUDGET, rest=rest))
+        simp = simplify(mesh, result.primitives, rest=rest, budget=BUDGET)
+        out[rest] = (result, simp, simplified_obj_text(mesh, simp))
+    return mesh, out
+
+
+def test_the_hybrid_file_decodes_watertight_within_the_budget_and_is_smaller(models):
+    mesh, out = models
+    result, simp, text = out["decimate"]
+    assert [p.kind for p in result.primitives] == ["sphere"]
+    assert simp.rest == "decimate" and 0 < len(simp.faces) < mesh.n_faces // 4
+    enc = parse_simplified(text.encode("utf-8"))
+    v, f = rebuild(enc)
+    import trimesh
+
+    assert trimesh.Trimesh(v, f, process=False).is_watertight  # the input is closed
+    err = converged_compare(mesh, v, f).relative["hausdorff"]
+    assert err <= 1.1 * BUDGET  # the budget, plus 10 % for the tessellation
+    keep = len(out["keep"][2].encode("utf-8"))
+    assert len(text.encode("utf-8")) < 0.5 * keep  # the bumpy half decimated, not kept
+
+
+def test_the_locked_loop_vertices_survive_bit_for_bit(models):
+    mesh, out = models
+    result, simp, text = out["decimate"]
+    wv, wf = working_parts(mesh)
+    enc = parse_simplified(text.encode("utf-8"))
+    rest = {tuple(x) for x in np.asarray(simp.vertices).tolist()}
+    for prim, loops in zip(result.primitives, enc.loops):
+        want = primitive_loops(prim, wv, wf)
+        assert len(want) == len(loops) >= 1
+        for lp, got in zip(want, loops):
+            assert all(tuple(x) in rest for x in wv[lp].tolist())  # a vertex of the decimated rest
+            np.testing.assert_allclose(got, wv[lp], atol=1e-6)  # as written (6 decimals)
+
+
+def test_the_rest_is_decimated_within_the_budget_to_convergence(models):
+    mesh, out = models
+    part = rest_parts(mesh, simplify(mesh, out["decimate"][0].primitives))
+    tol = BUDGET * mesh.diagonal
+    v, f, err = decimate_to_tolerance(part.vertices, part.faces, tol)
+    assert 0 < err <= tol and len(f) < len(part.faces) // 4
+    rest = from_arrays(part.vertices, part.faces)
+    assert converged_compare(rest, v, f).hausdorff <= 1.01 * tol
+
+
+def _hybrid_saving(hybrid, cand, n_faces):
+    """What the hybrid engine counts ``cand`` (a candidate of the paper's engine) to save."""
+    gone = np.zeros(n_faces, bool)
+    gone[cand.faces] = True
+    return hybrid.context.saving(cand.primitive, gone, hybrid.written, cand.own_bytes, cand.loop_vertices, 0)
+
+
+def test_a_primitive_saves_against_the_decimated_cost_of_its_region_not_its_triangles():
+    mesh = _half_blob()
+    keep = start(mesh, Parameters(kinds=("sphere",), max_error=BUDGET))
+    hybrid = start(mesh, Parameters(kinds=("sphere",), max_error=BUDGET, rest="decimate"))
+    ranked = keep.ranking()
+    big = ranked[0]  # the lower half: 2,848 triangles, 88 kB of f and v lines kept
+    assert len(big.faces) > 2500 and big.bytes_saved > 80_000
+    assert 500 < _hybrid_saving(hybrid, big, mesh.n_faces) < 0.05 * big.bytes_saved  # decimated: a few kB
+    # the bumps' patches (140 to 284 faces) pay 3 to 7 kB against their triangles, not against
+    # their decimation: their loops' locked vertices cost more than the decimated triangles
+    small = ranked[1:]
+    assert len(small) >= 3 and all(c.bytes_saved > 2000 for c in small)
+    assert all(_hybrid_saving(hybrid, c, mesh.n_faces) < 0 for c in small)
+    assert [len(c.faces) > 2500 for c in hybrid.ranking()] == [True]  # the hybrid's only candidate
+    assert keep.context._price is None  # the paper's path never decimates
+
+
+def test_the_default_is_the_papers_keep_and_a_bad_rest_is_refused(models):
+    mesh, out = models
+    assert Parameters().rest == "keep" and Parameters().as_dict()["rest"] == "keep"
+    result, simp, text = out["keep"]
+    assert simp.rest == "keep" and simplified_obj_text(mesh, simplify(mesh, result.primitives)) == text
+    with pytest.raises(ValueError, match="rest must be one of keep, decimate"):
+        Parameters(rest="drop")
+    with pytest.raises(ValueError, match="rest must be one of"):
+        simplify(mesh, (), rest="decimated")
