@@ -93,12 +93,62 @@ class CurvePoint:
         }
 
 
-def _primitives_at(mesh, budget: float, kinds) -> tuple:
+def _primitives_at(mesh, budget: float, kinds, rest: str = "keep") -> tuple:
     """The primitives found at an error budget: the one call of the detection engine."""
     from houghcore.detectors.engine import run
     from houghcore.pipeline import Parameters
 
-    return tuple(run(mesh, Parameters(kinds=tuple(kinds), max_error=budget)).primitives)
+    return tuple(run(mesh, Parameters(kinds=tuple(kinds), max_error=budget, rest=rest)).primitives)
+
+
+def welded(mesh):
+    """``mesh`` as the simplified OBJ holds it: a triangle soup welded by position
+    (:func:`houghcore.io.objsize.working_parts`), in its number format; the decimation peer
+    decimates that, never the soup."""
+    from houghcore.io.load import from_arrays
+    from houghcore.io.objsize import working_parts
+
+    if getattr(mesh, "soup_weld", None) is None:
+        return mesh
+    v, f = working_parts(mesh)
+    return from_arrays(v, f, number_format=mesh.number_format or "%.6f")
+
+
+def _decoded_error(mesh, simp, rng) -> dict:
+    """The relative Hausdorff and RMS errors of ``simp``'s file as it decodes, against ``mesh``
+    (converged); both infinite when the file does not decode (its loops cross in a chart)."""
+    from houghcore.assess.converged import converged_compare
+    from houghcore.model.decode import decoded_model
+
+    try:
+        dv, df = decoded_model(mesh, simp)  # what a reader of the file gets
+    except ValueError:
+        return {"hausdorff": math.inf, "rms": math.inf}
+    return converged_compare(mesh, dv, df, rng=rng).relative
+
+
+def _hybrid_at(mesh, budget: float, kinds, rng) -> list:
+    """The ``rest="decimate"`` model at ``budget`` (the engine pricing each primitive against
+    decimating its faces, the rest decimated within the budget) as its file decodes, and
+    quadric decimation of the welded mesh at its bytes
+    (:func:`houghcore.assess.baseline.decimate_to_bytes`)."""
+    from houghcore.assess.assessment import geometry_bytes
+    from houghcore.assess.baseline import decimate_to_bytes
+    from houghcore.assess.converged import converged_compare
+    from houghcore.pipeline import simplify
+
+    prims = _primitives_at(mesh, budget, kinds, rest="decimate")
+    simp = simplify(mesh, prims, rest="decimate", budget=budget)
+    size = geometry_bytes(mesh, simp)
+    rel = _decoded_error(mesh, simp, rng)
+    hybrid = CurvePoint("hybrid", budget, size, float(rel["hausdorff"]), float(rel["rms"]), len(simp.faces), len(prims))
+    peer = decimate_to_bytes(welded(mesh), size, number_format=mesh.number_format)
+    rel = converged_compare(mesh, peer.vertices, peer.faces, rng=rng).relative
+    frac = len(peer.faces) / max(mesh.n_faces, 1)
+    dec = CurvePoint(
+        "decimation", budget, peer.bytes, float(rel["hausdorff"]), float(rel["rms"]), len(peer.faces), 0, frac
+    )
+    return [hybrid, dec]
 
 
 def _decimate(vertices, faces, count: int):
@@ -147,6 +197,7 @@ def curve(
     kinds=DEFAULT_KINDS,
     decimation=DECIMATION_FRACTIONS,
     rest=REST_FRACTIONS,
+    rest_mode: str = "keep",
     rng=0,
     progress=None,
 ) -> list[CurvePoint]:
@@ -160,7 +211,15 @@ def curve(
     kinds : sequence of str
         Primitive kinds to look for.
     decimation, rest : sequence of float
-        Face fractions in (0, 1] of the decimation alone and of the hybrid's rest.
+        Face fractions in (0, 1] of the decimation alone and of the hybrid's rest
+        (``rest_mode="keep"``).
+    rest_mode : {"keep", "decimate"}
+        ``"keep"``: the hybrid rows are the primitives of each budget with the rest decimated
+        at the ``rest`` fractions, and the decimation rows as hybrids without primitives.
+        ``"decimate"``: the hybrid row of each budget is the file ``simplify --rest decimate``
+        writes (:func:`houghcore.pipeline.simplify`), decoded, beside a decimation row of the
+        welded mesh at its bytes (with that ``budget``; ``fraction`` its faces kept); the
+        decimation sweep is of the welded mesh.
     rng : int
         Seed of the error sampling.
     progress : callable, optional
@@ -179,14 +238,17 @@ def curve(
     """
     from houghcore.assess.baseline import merged_vertices
     from houghcore.assess.converged import converged_compare
+    from houghcore.io.objsize import working_parts
+    from houghcore.model.hybrid import check_rest
 
+    check_rest(rest_mode)
     budgets, decimation, rest = (tuple(float(x) for x in seq) for seq in (budgets, decimation, rest))
     for name, seq in (("budget", budgets), ("decimation fraction", decimation), ("rest fraction", rest)):
         if not seq or not all(0 < x <= 1 for x in seq):
             raise ValueError(f"every {name} must lie in (0, 1], got {list(seq)}")
     if not mesh.n_faces:
         raise ValueError("the mesh has no faces")
-    v0, f0 = merged_vertices(mesh.vertices, mesh.faces)
+    v0, f0 = merged_vertices(*(working_parts(mesh) if rest_mode == "decimate" else (mesh.vertices, mesh.faces)))
     points, seen = [], {}
     for frac in sorted(set(decimation), reverse=True):
         dv, df = _decimate(v0, f0, max(MIN_FACES, round(frac * len(f0))))
@@ -195,11 +257,14 @@ def curve(
         prims = _primitives_at(mesh, budget, kinds)
         key = tuple((p.kind, tuple(np.asarray(p.faces).tolist())) for p in prims)
         if key not in seen:  # the same model as at an earlier budget: measured once
-            seen[key] = _measure(mesh, prims, rest, rng)
+            seen[key] = _measure(mesh, prims, rest if rest_mode == "keep" else None, rng)
         points += [replace(p, budget=budget) for p in seen[key]]
+        if rest_mode == "decimate":
+            points += _hybrid_at(mesh, budget, kinds, rng)
         if progress:
             progress(k + 1, len(budgets))
-    points += [replace(p, model="hybrid", budget=None) for p in points if p.model == "decimation"]
+    if rest_mode == "keep":
+        points += [replace(p, model="hybrid", budget=None) for p in points if p.model == "decimation"]
     return mark_frontier(points)
 
 
@@ -209,13 +274,10 @@ def _measure(mesh, prims, rest, rng) -> list:
     from houghcore.assess.baseline import merged_vertices
     from houghcore.assess.converged import converged_compare
     from houghcore.io.export import output_parts
-    from houghcore.model.decode import decoded_model
     from houghcore.pipeline import simplify
 
     simp = simplify(mesh, prims)
-    dv, df = decoded_model(mesh, simp)  # what a reader of the file gets
-    report = converged_compare(mesh, dv, df, rng=rng)
-    rel = report.relative
+    rel = _decoded_error(mesh, simp, rng)
     out = [
         CurvePoint(
             "primitives",
@@ -229,6 +291,8 @@ def _measure(mesh, prims, rest, rng) -> list:
         )
     ]
     if not prims:
+        return out
+    if rest is None:  # rest_mode "decimate": the hybrid is measured on its own
         return out
     out.append(replace(out[0], model="hybrid", fraction=1.0))  # the rest not decimated
     if not len(simp.faces):
@@ -270,7 +334,7 @@ def curve_figure(points, title: str = "") -> tuple[bytes, bytes]:
     ax = fig.add_subplot(1, 1, 1)
     style = {"decimation": ("tab:blue", "o"), "primitives": ("tab:orange", "s"), "hybrid": ("tab:green", "^")}
     for model in ("decimation", "primitives", "hybrid"):
-        pts = [p for p in points if p.model == model and p.hausdorff > 0]
+        pts = [p for p in points if p.model == model and 0 < p.hausdorff < math.inf]
         if not pts:
             continue
         color, marker = style[model]
@@ -345,5 +409,6 @@ __all__ = [
     "error_at",
     "hybrid_text",
     "mark_frontier",
+    "welded",
     "write_curve",
 ]

@@ -317,7 +317,9 @@ def cmd_curve(args, out) -> int:
     failed = 0
     for path, stem in zip(args.meshes, stems):
         try:
-            points, files = write_curve(path, out_dir, args.budgets or DEFAULT_BUDGETS, kinds=args.kinds, stem=stem)
+            points, files = write_curve(
+                path, out_dir, args.budgets or DEFAULT_BUDGETS, kinds=args.kinds, stem=stem, rest_mode=args.rest
+            )
         except (ValueError, OSError, MemoryError, GridTooLargeError) as exc:
             failed += 1
             from houghcore.cli.batch import error_message

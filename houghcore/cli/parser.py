@@ -228,6 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KIND,...",
         help="primitive kinds, some of sphere,cylinder,plane (default all)",
     )
+    _rest_option(p)
     p = sub.add_parser("accumulate", help="save the vote grid as .npy")
     p.add_argument("mesh")
     _grid_options(p, required=True)

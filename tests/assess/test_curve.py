@@ -173,3 +173,21 @@ def test_the_primitives_row_is_the_written_file_and_a_hybrid_file_decodes(swept)
     assert [p.kind for p in enc.primitives] == [p.kind for p in prims] and len(enc.faces) == len(df)
     v, f = rebuild(enc)
     assert len(f) > len(df)
+
+
+def test_a_file_that_does_not_decode_is_a_row_of_infinite_error_not_a_failed_curve(monkeypatch):
+    """`curve` runs on every mesh: a model whose loops cannot be rebuilt (today the cow's sphere
+    at 0.5 %) is reported as not decoding (infinite error), and the other models still come."""
+    import houghcore.model.decode as D
+
+    def refuse(mesh, simplified, **kw):
+        raise ValueError("a sphere's loops cross each other")
+
+    monkeypatch.setattr(D, "decoded_model", refuse)
+    mesh, _ = _scene(3)
+    points = curve(mesh, (BUDGET,), kinds=("sphere",), decimation=(0.2,), rest=(0.5,))
+    prim = [p for p in points if p.model == "primitives"]
+    assert len(prim) == 1 and prim[0].hausdorff == np.inf and prim[0].primitives >= 1
+    dec = [p for p in points if p.model == "decimation"]
+    assert len(dec) == 1 and np.isfinite(dec[0].hausdorff)  # decimation is measured as ever
+    assert "inf" in curve_csv(points)

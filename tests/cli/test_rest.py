@@ -1,7 +1,8 @@
-"""`--rest keep|decimate` on simplify, table and report, and `rest=` in the API: the
+"""`--rest keep|decimate` on simplify, table, report and curve, and `rest=` in the API: the
 hybrid's file decodes (`houghcore decode`), is smaller than the paper's, and the default stays
 the paper's."""
 
+import csv
 import io
 import json
 
@@ -62,7 +63,19 @@ def test_table_rest_decimate_counts_the_hybrid(blob_obj):
     assert h["after"]["bytes"] < 0.6 * k["after"]["bytes"] and h["before"] == k["before"]
 
 
-@pytest.mark.parametrize("command", ["simplify", "table"])
+def test_curve_rest_decimate_has_the_hybrid_and_decimation_at_its_bytes(blob_obj, tmp_path):
+    out = tmp_path / "curve"
+    argv = ["curve", blob_obj, "-o", out, "--budgets", BUDGET, "--kinds", "sphere", "--rest", "decimate"]
+    assert run(*argv)[0] == 0
+    rows = list(csv.DictReader((out / "blob.curve.csv").open()))
+    hyb = [r for r in rows if r["model"] == "hybrid"]
+    peer = [r for r in rows if r["model"] == "decimation" and r["budget"]]
+    assert len(hyb) == len(peer) == 1 and hyb[0]["budget"] == peer[0]["budget"] == f"{BUDGET:g}"
+    assert int(hyb[0]["primitives"]) >= 1 and float(hyb[0]["hausdorff_pct"]) <= 110 * BUDGET  # decoded
+    assert int(peer[0]["bytes"]) <= int(hyb[0]["bytes"])  # the peer fits the hybrid's bytes
+
+
+@pytest.mark.parametrize("command", ["simplify", "table", "curve"])
 def test_a_bad_rest_is_one_line_and_exit_2(command, blob_obj, tmp_path, capsys):
     argv = [command, blob_obj] + (["-o", tmp_path / "x.obj"] if command != "table" else []) + ["--rest", "drop"]
     assert run(*argv)[0] == 2
