@@ -186,9 +186,11 @@ class Context:
         """Bytes taking ``prim`` (``own`` bytes of line and frames, loop tokens ``ids``) saves
         when the faces ``gone`` are taken, its own included: on the written OBJ, exactly
         (``rest="keep"``), or against the decimated cost of its region in the hybrid
-        (``rest="decimate"``, :class:`houghcore.detectors.pricing.RestPrice`, made once per run)."""
+        (``rest="decimate"``, :class:`houghcore.detectors.pricing.RestPrice`, made once per run;
+        at most the exact saving: decimating a region never costs more than keeping it)."""
+        exact = size - self.sizer.size(gone, written=lines.plus(own, ids))
         if self.params.rest == "keep":
-            return size - self.sizer.size(gone, written=lines.plus(own, ids))
+            return exact
         price = self._price
         if price is None:
             from houghcore.detectors.pricing import RestPrice
@@ -196,7 +198,7 @@ class Context:
             price = self._price = RestPrice(
                 self.vertices, self.faces, self.tolerance, self.sizer.vbytes, self.sizer.number_format
             )
-        return price.saving(prim.faces, gone, lines, own, ids)
+        return min(exact, price.saving(prim.faces, gone, lines, own, ids))  # decimating never costs more
 
     def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
         """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when

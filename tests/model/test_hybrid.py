@@ -82,7 +82,7 @@ def _hybrid_saving(hybrid, cand, n_faces):
     """What the hybrid engine counts ``cand`` (a candidate of the paper's engine) to save."""
     gone = np.zeros(n_faces, bool)
     gone[cand.faces] = True
-    return hybrid.context.saving(cand.primitive, gone, hybrid.written, cand.own_bytes, cand.loop_vertices, 0)
+    return hybrid.context.saving(cand.primitive, gone, hybrid.written, cand.own_bytes, cand.loop_vertices, hybrid.size)
 
 
 def test_a_primitive_saves_against_the_decimated_cost_of_its_region_not_its_triangles():
@@ -111,3 +111,20 @@ def test_the_default_is_the_papers_keep_and_a_bad_rest_is_refused(models):
         Parameters(rest="drop")
     with pytest.raises(ValueError, match="rest must be one of"):
         simplify(mesh, (), rest="decimated")
+
+
+def test_the_hybrid_never_counts_more_than_the_exact_saving_of_keeping_the_faces():
+    """Decimating a region never costs more than keeping its triangles: an estimate above the
+    exact saving (the octagonal pocket's pricing took 95 primitives against keep's 78) is cut
+    to it."""
+
+    class Generous:
+        def saving(self, *args):
+            return 10**9
+
+    mesh = _half_blob(subdivisions=3)
+    keep = start(mesh, Parameters(kinds=("sphere",), max_error=BUDGET))
+    hybrid = start(mesh, Parameters(kinds=("sphere",), max_error=BUDGET, rest="decimate"))
+    hybrid.context._price = Generous()
+    for c in keep.ranking():
+        assert _hybrid_saving(hybrid, c, mesh.n_faces) == c.bytes_saved
