@@ -10,7 +10,8 @@ curve --rest decimate`` runs) on cow, spot, penguin, human_man and sphere from
 - ``keep``: the primitives alone (the paper's file, ``--rest keep``): bytes and error;
 - ``hybrid``: the ``--rest decimate`` file: bytes, error and primitives;
 - ``dec@B``: quadric decimation (fast-simplification) of the welded mesh at the hybrid's
-  bytes, and ``x`` its error over the hybrid's (above 1: the hybrid is more accurate);
+  bytes (``none``: even its smallest decimation is larger), and ``x`` its error over the
+  hybrid's (above 1: the hybrid is more accurate);
 - ``dec<=E``: the fewest bytes of the decimation sweep within the hybrid's error (the sweep's
   resolution: face fractions 1 to 0.01), and ``/`` those over the hybrid's bytes;
 - time: detection and simplification with ``--rest keep`` and with ``--rest decimate``, and
@@ -126,11 +127,13 @@ def main(argv=None) -> int:
             t_keep = clock.t.get(("engine", "keep", b), math.nan)
             added = clock.t.get(("rest", b), 0.0) + clock.t.get(("price", tol[b]), 0.0)
             t_hyb = clock.t.get(("engine", "decimate", b), math.nan) + clock.t.get(("rest", b), 0.0)
-            ratio = peer.hausdorff / hyb.hausdorff if hyb.hausdorff > 0 else math.inf
+            fits = peer.bytes <= hyb.bytes  # else decimation's smallest is larger than the hybrid
+            at_b = _pct(peer.hausdorff) if fits else "none"
+            ratio = peer.hausdorff / hyb.hausdorff if hyb.hausdorff > 0 and fits else math.nan
             smaller = need / hyb.bytes if math.isfinite(need) else math.inf
             print(
                 f"{path.stem:<22} {mesh.n_faces:>6} {100 * b:>5g}% | {_b(keep.bytes):>9} {_pct(keep.hausdorff):>6} | "
-                f"{_b(hyb.bytes):>9} {_pct(hyb.hausdorff):>6} {hyb.primitives:>5} | {_pct(peer.hausdorff):>6} "
+                f"{_b(hyb.bytes):>9} {_pct(hyb.hausdorff):>6} {hyb.primitives:>5} | {at_b:>6} "
                 f"{ratio:>5.2f} | {_b(need):>9} {smaller:>5.2f} | {t_keep:>6.1f} {t_hyb:>6.1f} {added:>7.1f}"
             )
         if args.output:
