@@ -40,6 +40,7 @@ The paper's path is this loop with ``kinds=("sphere",)`` at one cube size.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -58,6 +59,9 @@ from houghcore.detectors.protocol import (
 )
 from houghcore.model.soundness import AREA_TOLERANCE
 from houghcore.typed import Bool
+
+if TYPE_CHECKING:
+    from houghcore.detectors.pricing import RestPrice
 
 #: Most primitives one run takes.
 MAX_STEPS = 512
@@ -170,6 +174,7 @@ class Context:
         self.objective = objective_of(params)
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
+        self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
         self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
@@ -182,6 +187,24 @@ class Context:
         }
 
     # ------------------------------------------------------------------ candidates
+    def saving(self, prim, gone: Bool, lines, own: int, ids, size: int) -> int:
+        """Bytes taking ``prim`` (``own`` bytes of line and frames, loop tokens ``ids``) saves
+        when the faces ``gone`` are taken, its own included: on the written OBJ, exactly
+        (``rest="keep"``), or against the decimated cost of its region in the hybrid
+        (``rest="decimate"``, :class:`houghcore.detectors.pricing.RestPrice`, made once per run;
+        at most the exact saving: decimating a region never costs more than keeping it)."""
+        exact = size - self.sizer.size(gone, written=lines.plus(own, ids))
+        if self.params.rest == "keep":
+            return exact
+        price = self._price
+        if price is None:
+            from houghcore.detectors.pricing import RestPrice
+
+            price = self._price = RestPrice(
+                self.vertices, self.faces, self.tolerance, self.sizer.vbytes, self.sizer.number_format
+            )
+        return min(exact, price.saving(prim.faces, gone, lines, own, ids))  # decimating never costs more
+
     def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
         """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when
         its region is empty, its error exceeds the budget or (objective ``bytes``) it saves no
@@ -210,7 +233,7 @@ class Context:
             gone[got.faces] = True
             own = self.sizer.primitive_bytes(got)
             ids = self.sizer.loop_vertices(got)
-            net = size - self.sizer.size(gone, written=lines.plus(own, ids))
+            net = self.saving(got, gone, lines, own, ids, size)
             if net <= 0 and self.objective == "bytes":
                 return None
             err = primitive_error(m, got)
@@ -228,7 +251,7 @@ class Context:
         gone = removed.copy()
         gone[cand.faces] = True
         ids = self.sizer.loop_vertices(cand.primitive)  # also for a candidate made outside (the viewer's)
-        net = size - self.sizer.size(gone, written=lines.plus(cand.own_bytes, ids))
+        net = self.saving(cand.primitive, gone, lines, cand.own_bytes, ids, size)
         if net <= 0 and self.objective == "bytes":
             return None
         return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, ids, cand.area_change)

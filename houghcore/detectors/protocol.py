@@ -90,10 +90,12 @@ def budget_of(params) -> float:
 
 
 class Shape(Protocol):
-    """What the engine reads of a primitive: its kind and the input faces it replaces."""
+    """What the engine reads of a primitive: its kind, the input faces it replaces and its line."""
 
     @property
     def kind(self) -> str: ...
 
     @property
     def faces(self) -> Int: ...
+
+    def obj_line(self, number_format: str) -> str: ...

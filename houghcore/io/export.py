@@ -243,10 +243,16 @@ def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str
     style["header_lines"] = [h for h in style["header_lines"] if h.split()[:1] != [TAG]]
     if geometry_only:
         style = {"number_format": style["number_format"]}
+    if part.primitives and simplified.budget is not None and not geometry_only:
+        style["header_lines"] = [*style["header_lines"], simplified.budget.record()]
+    if simplified.rest == "decimate":  # the hybrid: its loops name the decimated rest's vertices
+        from houghcore.model.hybrid import hybrid_block
+
+        v, block = hybrid_block(mesh, part.primitives, part.vertices)
+        trailer = END_RECORD if part.primitives else ""
+        return obj_text(v, part.faces, primitive_text=block, trailer=trailer, **style)
     if not part.primitives:
         return obj_text(part.vertices, part.faces, **style)
-    if simplified.budget is not None and not geometry_only:
-        style["header_lines"] = [*style["header_lines"], simplified.budget.record()]
     wv, wf = working_parts(mesh)
     kept = np.asarray(part.kept_vertices if len(part.faces) else np.zeros(0), np.int64)
     loops = [primitive_loops(p, wv, wf) for p in part.primitives]
@@ -284,7 +290,7 @@ def output_parts(mesh, simplified):
     houghcore.model.substitute.Simplified
     """
     weld = getattr(mesh, "soup_weld", None)
-    if weld is None or not len(simplified.faces):
+    if weld is None or not len(simplified.faces) or simplified.rest == "decimate":  # a hybrid's are welded
         return simplified
     index, welded = weld
     kept = np.asarray(simplified.kept_vertices, np.int64)

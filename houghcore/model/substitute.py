@@ -35,6 +35,11 @@ class Simplified:
     budget : houghcore.model.budget.Budget or None
         The error budget the primitives were taken within, recorded in the simplified OBJ
         (:func:`houghcore.pipeline.simplify`); None: primitives chosen by hand, no record.
+    rest : {"keep", "decimate"}
+        ``"keep"``: ``faces`` are the input's faces no primitive takes (the paper's model);
+        ``"decimate"``: they are those faces decimated within the budget, on new vertices in
+        the working (welded) coordinates, and no input face is kept as it was
+        (:func:`houghcore.model.hybrid.decimate_rest`).
     """
 
     vertices: Points
@@ -47,6 +52,7 @@ class Simplified:
     file_normals: Points | None = None
     face_file_normals: Faces | None = None
     budget: Budget | None = None
+    rest: str = "keep"
 
 
 def substitute(
