@@ -153,6 +153,12 @@ class CriterionPlot(QWidget, StateView):
         from app.views.scene.vector_export import rc
 
         figure = self.figure  # made now if it was not yet
-        with atomic_path(path, protect) as tmp, rc():  # TrueType fonts embedded, text as text
-            figure.savefig(tmp, dpi=dpi, transparent=transparent, format=tmp.suffix[1:].lower())
-        self._canvas.draw_idle()  # the on-screen canvas keeps redrawing
+        try:
+            with atomic_path(path, protect) as tmp, rc():  # TrueType fonts embedded, text as text
+                figure.savefig(tmp, dpi=dpi, transparent=transparent, format=tmp.suffix[1:].lower())
+        finally:
+            # FigureCanvasQTAgg.print_figure leaves its "draw pending" flag set for the next
+            # paint event but asks for none, and draw_idle() does nothing while the flag is
+            # set: the plot on screen froze until something else repainted it (after a save
+            # dialog, nothing did). Asking for that paint event draws the pending frame.
+            self._canvas.update()
