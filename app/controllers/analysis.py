@@ -24,6 +24,7 @@ from qtpy.QtCore import QTimer
 from app.controllers import jobs
 from app.controllers._context import message
 from app.controllers.kinds import row_of
+from app.controllers.workers import BACKGROUND, USER
 from app.model.state import KINDS, TOP_PEAKS
 
 CACHE = 64  # engine states kept (kind x cube size x accepted substitutions)
@@ -62,6 +63,8 @@ class Analysis:
         self.prefetch_timer.setSingleShot(True)
         self.prefetch_timer.setInterval(PREFETCH_MS)
         self.prefetch_timer.timeout.connect(self.prefetch)
+        self.on_shown = None  # called once the list of the current key is shown (queued edits)
+        self.on_failed = None  # called when the analysis of the current key failed
 
     # houghcore.pipeline (numba with it) is imported once the first frame is drawn, not before
     @property
@@ -194,6 +197,8 @@ class Analysis:
             return self.show_engine(key)
         if self.prefetching == key and self.ctx.runner.running("prefetch"):
             return  # being computed in the background: shown when done
+        if self.ctx.runner.cancel("prefetch"):  # another key's: queued, it never starts
+            self.prefetching = None
         self._submit_states("analysis", key)
 
     def _submit_states(self, job: str, key) -> None:
@@ -226,6 +231,7 @@ class Analysis:
             on_done=lambda out: self._on_states(key, n, base is None, out),
             on_error=self.on_analysis_error if job == "analysis" else (lambda exc: self._on_prefetch_error(key, exc)),
             on_finished=self.prefetch,
+            priority=USER if job == "analysis" else BACKGROUND,  # before the queued background work
         )  # the next kind, once this one is done
 
     def _on_prefetch_error(self, key, exc) -> None:
@@ -318,10 +324,14 @@ class Analysis:
         scene.render()
         if not self.ctx.runner.synchronous and not self.ctx.runner.running("analysis"):
             self.prefetch_timer.start()  # shown from the cache: no job to finish first
+        if self.on_shown is not None and key == self.engine_key():
+            self.on_shown()
 
     def on_analysis_error(self, exc) -> None:
         """Keep what is shown (and its cube size: fixed, or the engine's scales)."""
         self.ctx.state.error = f"analysis failed: {message(exc)}"
+        if self.on_failed is not None:
+            self.on_failed()
         if self.view is not None:
             self.fixed_cell = self.view[0][1]
         self.revert_cell_size()

@@ -39,6 +39,7 @@ from app.controllers.display import Display, Lod
 from app.controllers.edits import Edits
 from app.controllers.files import Files
 from app.controllers.kinds import Kinds
+from app.controllers.workers import USER
 from app.model import workspace as wsio
 from app.model.history import History
 from app.model.state import TOP_PEAKS, AppState, MeshInfo
@@ -75,8 +76,9 @@ class Controller(QObject):
         self.lod = Lod(ctx, busy=lambda: self.analysis.busy(), parent=self)
         self.analysis = Analysis(ctx, self.lod, params=params, top=top, debounce_ms=debounce_ms, parent=self)
         self.display = Display(ctx, self.analysis, parent=self)
-        self.kinds = Kinds(ctx, self.analysis)
+        self.kinds = Kinds(ctx, self.analysis, parent=self)
         self.edits = Edits(ctx, self.analysis, self.kinds, self.display)
+        self.analysis.on_shown, self.analysis.on_failed = self.edits.run_queued, self.edits.on_analysis_failed
         self.files = Files(ctx, self.analysis, open=self.open)
         self._restore: wsio.Workspace | None = None
         self.lod_faces, self.lod_target = LOD_FACES, LOD_TARGET
@@ -153,6 +155,7 @@ class Controller(QObject):
             label=f"Loading {os.path.basename(path)}",
             on_done=self._on_loaded,
             on_error=self.ctx.fail,
+            priority=USER,
         )
 
     def open_mesh(self, mesh, *, sha256: str = "") -> None:
@@ -216,12 +219,12 @@ class Controller(QObject):
             grids = sphere_grids(mesh, replace(an.params, cell_size=None, resolution=None))
             with self.ctx.quietly():
                 st.cell_size = grids[-1].cell_size
-        note = ""
+        note = self.edits.drop_queued("another mesh was opened")
         if ws is not None and ws.sha256 and loaded.sha256 and ws.sha256 != loaded.sha256:
             st.error = (
                 f"{name} has changed since the workspace was saved (sha256 mismatch); substitutions may not fit it"
             )
-            note = " (sha256 mismatch)"
+            note += " (sha256 mismatch)"
         st.status = f"Opened {name}: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces{note}"
         if an.fixed_cell is not None:
             an.set_cell_size(an.fixed_cell, immediate=True)
@@ -339,10 +342,11 @@ class Controller(QObject):
         """Stop the running work; the last good result stays on screen."""
         kinds = self.runner.cancel()
         self.analysis.timer.stop()
+        note = self.edits.drop_queued("cancelled")
         if "analysis" in kinds or self.state.cell_size != self.analysis.good_cell_size:
             self.analysis.revert_cell_size()
-        if kinds:
-            self.report("Cancelled; showing the previous result")
+        if kinds or note:
+            self.report("Cancelled; showing the previous result" + note)
 
     def note_clamped(self, typed: float, used: float) -> None:
         """A typed cube size out of range was clamped: say so now and with the next result."""
@@ -362,6 +366,7 @@ class Controller(QObject):
         self.ctx.shut = True  # no background job starts after this
         self.lod.timer.stop()
         self.analysis.prefetch_timer.stop()
+        self.kinds.timer.stop()
         if wait:
             self.runner.shutdown()
         else:

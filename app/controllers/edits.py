@@ -20,14 +20,20 @@ class Edits:
 
     def __init__(self, ctx, analysis, kinds, display) -> None:
         self.ctx, self.analysis, self.kinds, self.display = ctx, analysis, kinds, display
+        self.queued: list[str] = []  # "accept" / "reject" asked while the candidates were recomputed
+        self._running_queue = False
 
     def accept(self) -> bool:
         """Accept the current candidate (any kind): recorded as a substitution; the worker steps
-        the engine (``EngineState.accept`` of that candidate) and lists the next ranking."""
+        the engine (``EngineState.accept`` of that candidate) and lists the next ranking.
+
+        While the candidates are being recomputed (after an edit, a new cube size or kind),
+        the accept is queued and applied to the list once it is shown (:meth:`run_queued`),
+        to its current row: the first after an accept, as the engine takes them. Returns
+        whether the accept was applied or queued."""
         st = self.ctx.state
         if not self.analysis.is_current():
-            st.error = self._not_current("accept")
-            return False
+            return self._queue("accept")
         cand = self.analysis.current_fit()
         if cand is None:
             st.error = f"no {st.kind} candidate to accept"
@@ -41,8 +47,7 @@ class Edits:
         states do not change)."""
         st = self.ctx.state
         if not self.analysis.is_current():
-            st.error = self._not_current("reject")
-            return False
+            return self._queue("reject")
         cand = self.analysis.current_fit()
         if cand is None:
             st.error = "no candidate to reject"
@@ -64,23 +69,61 @@ class Edits:
     def undo(self) -> bool:
         edit = self.ctx.history.undo()
         if edit is not None:
-            self._apply(edit.before, f"Undid: {edit.label}")
+            self._apply(edit.before, f"Undid: {edit.label}" + self.drop_queued("undone before they applied"))
         return edit is not None
 
     def redo(self) -> bool:
         edit = self.ctx.history.redo()
         if edit is not None:
-            self._apply(edit.after, f"Redid: {edit.label}")
+            self._apply(edit.after, f"Redid: {edit.label}" + self.drop_queued("redone before they applied"))
         return edit is not None
 
-    def _not_current(self, verb: str) -> str:
+    # -- edits asked for while the candidates are recomputed -------------------------------
+    def recomputing(self) -> bool:
+        """Whether the list of the current kind, cube size and substitutions is on its way."""
         runner = self.ctx.runner
-        if runner.running("analysis") or runner.running("load") or self.analysis.timer.isActive():
-            return f"the candidates are being recomputed; {verb} again when they are shown"
-        return (
-            f"the peaks shown are out of date (the last analysis failed); change the cube size "
-            f"or undo, then {verb} again"
+        return bool(runner.running("analysis") or runner.running("load") or self.analysis.timer.isActive())
+
+    def _queue(self, verb: str) -> bool:
+        st = self.ctx.state
+        if not self.recomputing():
+            st.error = (
+                f"the peaks shown are out of date (the last analysis failed); change the cube size "
+                f"or undo, then {verb} again"
+            )
+            return False
+        self.queued.append(verb)
+        n = len(self.queued)
+        self.ctx.report(
+            f"{verb.capitalize()} queued ({n} waiting): applied to the {st.kind} candidates being computed, "
+            "as soon as they are shown"
         )
+        return True
+
+    def run_queued(self) -> None:
+        """The list of the current key is shown: apply the queued accepts and rejects, in
+        order, while the list stays current (an accept changes it: the rest waits again)."""
+        if self._running_queue:
+            return
+        self._running_queue = True
+        try:
+            while self.queued and self.analysis.is_current():
+                verb = self.queued.pop(0)
+                if not (self.accept() if verb == "accept" else self.reject()):  # no candidate: said
+                    if self.queued:
+                        self.ctx.state.error += self.drop_queued("no candidate left")
+                    break
+        finally:
+            self._running_queue = False
+
+    def drop_queued(self, why: str) -> str:
+        """Forget the queued edits; a note for the status line ("" when there were none)."""
+        n, self.queued = len(self.queued), []
+        return f"; {n} queued accept/reject not applied ({why})" if n else ""
+
+    def on_analysis_failed(self) -> None:
+        """The analysis's ``on_failed``: the queued edits are dropped, and the error says so."""
+        self.ctx.state.error += self.drop_queued("the candidates could not be computed")
 
     def _edit(self, label: str, *, accepted=None, rejected=None, peak_index=None) -> bool:
         if self.ctx.loaded is None:

@@ -15,33 +15,44 @@ The job function has no Qt; :class:`Kinds` is a collaborator of
 from __future__ import annotations
 
 import numpy as np
+from qtpy.QtCore import QTimer
 
 from app.model.primitives import center_of, summary, surface, trimmed_surface
 from app.model.state import PeakRow
+
+BACKGROUND_MS = 700  # trimming and the error map start after this long without an edit
 
 
 # -- jobs (worker thread, no Qt) -----------------------------------------------------------
 def error_map(mesh, primitives):
     """``(distances (n_vertices,), ErrorReport)`` of the mesh with ``primitives`` substituted,
     measured on what a reader of the written file gets, as ``table --error`` measures it:
-    the simplified OBJ rebuilt from its lines and loops (``houghcore.model.decode.decoded_model``)."""
+    the simplified OBJ rebuilt from its lines and loops (``houghcore.model.decode.decoded_model``).
+
+    A generator (a job): it yields between its stages, where a job made stale by a newer
+    edit stops (on a CAD part the decoded model alone takes seconds) instead of holding the
+    worker that the edit's candidates wait for."""
     from houghcore.assess.error import compare_meshes
     from houghcore.closest import point_to_mesh_distance
     from houghcore.model.decode import decoded_model
     from houghcore.pipeline import simplify
 
     dv, df = decoded_model(mesh, simplify(mesh, list(primitives)))
-    return point_to_mesh_distance(mesh.vertices, dv, df), compare_meshes(mesh, dv, df)
+    yield None
+    d = point_to_mesh_distance(mesh.vertices, dv, df)
+    yield None
+    return d, compare_meshes(mesh, dv, df)
 
 
-def trimmed_surfaces(mesh, substitutions) -> dict:
-    """``{substitution: (vertices, faces)}``: each accepted primitive's surface inside its
-    region's loops (:func:`app.model.primitives.trimmed_surface`), on the mesh's working
-    vertices and faces."""
+def trimmed_surfaces(mesh, substitutions):
+    """Yield ``{substitution: (vertices, faces)}`` for each accepted primitive in turn: its
+    surface inside its region's loops (:func:`app.model.primitives.trimmed_surface`), on the
+    mesh's working vertices and faces (a job that stops between two primitives when stale)."""
     from houghcore.io.objsize import working_parts
 
     vertices, faces = working_parts(mesh)
-    return {s: trimmed_surface(s.primitive(), vertices, faces) for s in substitutions}
+    for s in substitutions:
+        yield {s: trimmed_surface(s.primitive(), vertices, faces)}
 
 
 # -- list rows ----------------------------------------------------------------------------
@@ -68,15 +79,27 @@ def row_of(rank: int, cand) -> PeakRow:
 
 # -- the controller's part --------------------------------------------------------------------
 class Kinds:
-    """The kind selector and the error map; a collaborator of the controller."""
+    """The kind selector and the error map; a collaborator of the controller.
 
-    def __init__(self, ctx, analysis) -> None:
+    Trimming and the error map are background work: after an edit they start once the edits
+    pause for :data:`BACKGROUND_MS` (at once when synchronous), and an edit stops them at
+    their next stage, so the edit's candidates (the user's job, :data:`app.controllers.workers.USER`)
+    never wait behind seconds of measuring."""
+
+    def __init__(self, ctx, analysis, *, parent=None) -> None:
         self.ctx, self.analysis = ctx, analysis
         self.error_distances = None  # (n_vertices,) distances of the last error job
         self._drawn: dict = {}  # substitution -> its trimmed surface, for the mesh loaded
         self._drawn_mesh = None  # the mesh they were trimmed on
+        self._want_error = False  # an error map is due
+        self.timer = QTimer(parent)  # background work waits for a pause in the edits
+        self.timer.setSingleShot(True)
+        self.timer.setInterval(BACKGROUND_MS)
+        self.timer.timeout.connect(self._start_background)
 
     def clear(self) -> None:
+        self.timer.stop()
+        self._want_error = False
         self.error_distances = None
         self._drawn.clear()
         self._drawn_mesh = None
@@ -111,15 +134,45 @@ class Kinds:
             surfaces=[self._drawn.get(s) or surface(s.primitive()) for s in others],
             surface_kinds=[s.kind for s in others],
         )
-        missing = [s for s in others if s not in self._drawn]
-        if missing and mesh is not None:
+        if any(s not in self._drawn for s in others) and mesh is not None:
+            self._schedule()
+
+    def request_error(self) -> None:
+        self._want_error = True
+        self._schedule()
+
+    def _schedule(self) -> None:
+        if self.ctx.runner.synchronous:
+            return self._start_background()
+        for kind in ("trim", "error"):  # stale now: they stop at their next stage
+            self.ctx.runner.cancel(kind)
+        self.timer.start()  # (again: the work waits for the edits to pause)
+
+    def _start_background(self) -> None:
+        loaded = self.ctx.loaded
+        if loaded is None or self.ctx.shut:
+            return
+        mesh, acc = loaded.mesh, self.ctx.state.accepted
+        missing = [s for s in acc if s.kind != "sphere" and s not in self._drawn]
+        if missing:
             self.ctx.runner.submit(
                 "trim",
                 trimmed_surfaces,
                 mesh,
                 missing,
                 label="Trimming the primitives",
-                on_done=lambda got: self._on_trimmed(mesh, got),
+                on_yield=lambda got: self._on_trimmed(mesh, got),
+                on_error=self.ctx.fail,
+            )
+        if self._want_error:
+            self._want_error = False
+            self.ctx.runner.submit(
+                "error",
+                error_map,
+                mesh,
+                [s.primitive() for s in acc],
+                label="Measuring the error",
+                on_done=self._on_error_map,
                 on_error=self.ctx.fail,
             )
 
@@ -129,18 +182,6 @@ class Kinds:
         self._drawn.update(got)
         self.draw_accepted()
         self.ctx.scene.render()
-
-    def request_error(self) -> None:
-        prims = [s.primitive() for s in self.ctx.state.accepted]
-        self.ctx.runner.submit(
-            "error",
-            error_map,
-            self.ctx.loaded.mesh,
-            prims,
-            label="Measuring the error",
-            on_done=self._on_error_map,
-            on_error=self.ctx.fail,
-        )
 
     def _on_error_map(self, result) -> None:
         d, report = result

@@ -7,7 +7,9 @@ earlier jobs of that kind stale (a generation counter), so their late results ar
 and they are asked to quit at their next ``yield``.
 
 Jobs run on a private one-thread pool, so the numba kernels and the caches never see two
-jobs at once; a stale job still queued returns at once without computing. With
+jobs at once; a stale job still queued returns at once without computing. A job submitted
+with a higher ``priority`` (the user's own request, :data:`USER`) starts before the queued
+background work (Table I, the error map, trimming, prefetch), not behind it. With
 ``synchronous=True`` (tests, headless figure mode) a job runs to completion inside
 :meth:`Runner.submit` and its callbacks are called before ``submit`` returns.
 """
@@ -24,6 +26,9 @@ from qtpy.QtCore import QObject, QThreadPool, QTimer, Signal, Slot
 #: Jobs (their workers and thread pools) left running by :meth:`Runner.abandon`: kept alive
 #: here so no Qt object they emit from is deleted under them; see :func:`abandoned_running`.
 _ABANDONED: list = []
+
+BACKGROUND = 0  #: priority of work nobody waits for
+USER = 10  #: priority of what the user waits for (the candidates after an edit, a load)
 
 
 def abandoned_running() -> bool:
@@ -131,9 +136,12 @@ class Runner(QObject):
         on_done=None,
         on_error=None,
         on_finished=None,
+        priority: int = BACKGROUND,
         **kwargs,
     ) -> Job:
         """Start ``fn(*args, **kwargs)``; earlier jobs of ``kind`` become stale.
+
+        Queued jobs start by ``priority`` (highest first), then in the order submitted.
 
         ``on_finished()`` is called once the job has left the running set, after its result
         or error was delivered (when :meth:`running` no longer counts it): the place to
@@ -169,7 +177,7 @@ class Runner(QObject):
         self._running[id(job)] = job
         self._relays[id(job)] = relay
         self._emit_activity()
-        self._pool.start(worker)
+        self._pool.start(worker, int(priority))
         return job
 
     def is_current(self, job: Job) -> bool:

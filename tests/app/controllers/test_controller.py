@@ -217,7 +217,7 @@ def test_normals_are_subsampled_on_big_meshes(qapp):
     assert call.kwargs["length"] == pytest.approx(state.normals_length * mesh.diagonal)
 
 
-def test_async_slider_moves_are_debounced_and_stale_accepts_refused(qtbot):
+def test_async_slider_moves_are_debounced_and_stale_accepts_queued(qtbot):
     sc, mesh = _scene()
     state, scene = AppState(), MagicMock(spec=SceneView)
     ctl = Controller(state, scene, synchronous=False, debounce_ms=60)
@@ -231,10 +231,10 @@ def test_async_slider_moves_are_debounced_and_stale_accepts_refused(qtbot):
     grids = [c.args[1] for c in scene.method_calls if c[0] == "set_volume"]
     assert [g.cell_size for g in grids] == [0.22]  # one re-vote, for the last value
     assert ctl.accept()  # re-votes in the worker ...
-    assert not ctl.accept()  # ... meanwhile the old peak is stale
-    assert "recomputed" in state.error and len(state.accepted) == 1
+    assert ctl.accept()  # ... meanwhile the old peak is stale: queued, not refused
+    assert "queued" in state.status and state.error == "" and len(state.accepted) == 1
     assert ctl.runner.wait(20000)
-    assert ctl.accept() and len(state.accepted) == 2
+    assert len(state.accepted) == 2 and not ctl.edits.queued
     assert ctl.runner.wait(20000)
     ctl.shutdown()
 

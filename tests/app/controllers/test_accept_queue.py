@@ -1,0 +1,142 @@
+"""An accept is never refused nor left waiting behind background work: pressed while the
+candidates are recomputed it is queued and applied to the list once shown, and the user's
+jobs start before the queued measuring (the error map, trimming) of earlier edits."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from unittest.mock import MagicMock
+
+import pytest
+
+from app.controllers.controller import Controller
+from app.controllers.workers import BACKGROUND, USER, Runner
+from app.model.state import AppState
+from app.views.scene.view import SceneView
+from houghcore import synthetic as S
+from houghcore.io.load import from_arrays, load_mesh
+
+PLATE = Path("/work/shared/models/cad/plate_holes.STL")
+
+
+def _mesh():
+    sc = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((2.6, 0, 0), 0.6, 2), S.box((1.2, 0, -1.4), (4.5, 2.0, 0.4), 2)
+    )
+    return from_arrays(sc.vertices, sc.faces)
+
+
+def _controller(mesh, **kw):
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, **kw)
+    ctl.open_mesh(mesh)
+    assert ctl.runner.wait(60000) and state.peaks
+    return state, ctl
+
+
+def _shown(ctl) -> bool:
+    return ctl.analysis_is_current() and not getattr(ctl.edits, "queued", ())
+
+
+def test_accepts_pressed_while_the_candidates_are_recomputed_are_queued_and_applied(qtbot):
+    state, ctl = _controller(_mesh())
+    sync_state = AppState()
+    sync = Controller(sync_state, MagicMock(spec=SceneView), synchronous=True)
+    sync.open_mesh(_mesh())
+    for _ in range(2):
+        assert sync.accept()
+    try:
+        assert ctl.accept()  # applied; its candidates are computed in the worker ...
+        assert ctl.accept()  # ... meanwhile this one was refused ("being recomputed")
+        assert state.error == "" and "queued" in state.status
+        qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
+        assert state.error == "" and len(state.accepted) == 2
+        assert state.accepted == sync_state.accepted  # the first two the engine takes
+    finally:
+        ctl.shutdown()
+        sync.shutdown()
+
+
+def test_a_queued_accept_that_cannot_apply_says_so(qtbot, monkeypatch):
+    from app.controllers import jobs
+
+    state, ctl = _controller(_mesh())
+    try:
+        monkeypatch.setattr(jobs, "engine_states", lambda *a, **k: 1 / 0)
+        assert ctl.accept()  # its candidates fail ...
+        assert ctl.accept()  # ... so this one, queued, cannot apply
+        qtbot.waitUntil(lambda: not ctl.runner.running("analysis"), timeout=20000)
+        assert "1 queued accept/reject not applied" in state.error
+        assert not ctl.edits.queued
+    finally:
+        ctl.shutdown()
+
+
+def test_the_runner_starts_user_jobs_before_queued_background_work(qtbot):
+    runner = Runner(synchronous=False)
+    order = []
+
+    def job(name, pause=0.0):
+        time.sleep(pause)
+        return name
+
+    runner.submit("blocker", job, "blocker", 0.3, on_done=order.append)
+    runner.submit("error", job, "error", on_done=order.append, priority=BACKGROUND)
+    runner.submit("trim", job, "trim", on_done=order.append)
+    runner.submit("analysis", job, "analysis", on_done=order.append, priority=USER)
+    assert runner.wait(5000)
+    assert order == ["blocker", "analysis", "error", "trim"]
+
+
+def test_an_accept_does_not_wait_behind_the_error_map_of_the_last_one(qtbot, monkeypatch):
+    import houghcore.model.decode as decode
+
+    real = decode.decoded_model
+    measured = []
+
+    def slow(*a, **k):  # what decoding a CAD part's trimmed surfaces costs
+        time.sleep(1.5)
+        measured.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(decode, "decoded_model", slow)
+    state, ctl = _controller(_mesh())
+    try:
+        idle = lambda: state.error_report is not None and not ctl.runner.current_labels()  # noqa: E731
+        qtbot.waitUntil(idle, timeout=30000)  # the error of the mesh as opened
+        measured.clear()
+        state.error_report = None
+        waits = []
+        for _ in range(2):  # the mesh's two spheres
+            t0 = time.perf_counter()
+            assert ctl.accept()
+            qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
+            waits.append(time.perf_counter() - t0)
+            qtbot.wait(150)  # the next press comes soon after the list
+        assert max(waits) < 1.0, waits  # 1.5 s and more behind the last accept's error map before
+        assert not measured
+        qtbot.waitUntil(idle, timeout=30000)
+        assert len(measured) == 1  # measured once the edits paused: for both accepts
+    finally:
+        ctl.shutdown()
+
+
+@pytest.mark.skipif(not PLATE.is_file(), reason="needs /work/shared/models/cad/plate_holes.STL")
+def test_accepts_in_a_row_on_a_cad_part_are_never_refused(qtbot):
+    state, ctl = _controller(load_mesh(str(PLATE)))
+    try:
+        state.kind = "cylinder"
+        qtbot.waitUntil(lambda: _shown(ctl) and bool(state.peaks), timeout=60000)
+        waits = []
+        for _ in range(8):
+            t0 = time.perf_counter()
+            assert ctl.accept(), state.error
+            qtbot.waitUntil(lambda: _shown(ctl), timeout=30000)
+            waits.append(time.perf_counter() - t0)
+            assert state.error == ""
+            qtbot.wait(100)
+        assert len(state.accepted) == 8 and all(s.kind == "cylinder" for s in state.accepted)
+        assert sorted(waits)[len(waits) // 2] < 0.5, waits
+    finally:
+        ctl.shutdown()
