@@ -81,6 +81,7 @@ class Controller(QObject):
         self.analysis.on_shown, self.analysis.on_failed = self.edits.run_queued, self.edits.on_analysis_failed
         self.files = Files(ctx, self.analysis, open=self.open)
         self._restore: wsio.Workspace | None = None
+        self._recovered = False  # the workspace being restored is an autosave
         self.lod_faces, self.lod_target = LOD_FACES, LOD_TARGET
         an, dp = self.analysis, self.display
         ev = state.events
@@ -145,9 +146,12 @@ class Controller(QObject):
         self.analysis.show_engine = fn
 
     # == opening ===========================================================================
-    def open(self, path, *, restore: wsio.Workspace | None = None) -> None:
-        """Load a mesh file in the worker; ``restore`` a workspace once it is loaded."""
-        self._restore = restore
+    def open(self, path, *, restore: wsio.Workspace | None = None, recovered: bool = False) -> None:
+        """Load a mesh file in the worker; ``restore`` a workspace once it is loaded.
+
+        ``recovered``: the workspace is an autosave (crash recovery), not the user's file:
+        its substitutions count as unsaved (:meth:`unsaved_edits`) until exported or saved."""
+        self._restore, self._recovered = restore, bool(recovered and restore is not None)
         self.runner.submit(
             "load",
             jobs.load,
@@ -160,7 +164,7 @@ class Controller(QObject):
 
     def open_mesh(self, mesh, *, sha256: str = "") -> None:
         """Show an in-memory :class:`houghcore.io.load.Mesh` (tests, synthetic meshes)."""
-        self._restore = None
+        self._restore, self._recovered = None, False
         self.runner.submit(
             "load",
             jobs.prepare,
@@ -173,11 +177,12 @@ class Controller(QObject):
 
     def show_loaded(self, loaded: jobs.Loaded, *, restore: wsio.Workspace | None = None) -> None:
         """Show a mesh already read with :func:`app.controllers.jobs.load` (headless figure mode)."""
-        self._restore = restore
+        self._restore, self._recovered = restore, False
         self._on_loaded(loaded)
 
     def _on_loaded(self, loaded: jobs.Loaded) -> None:
         ws, self._restore = self._restore, None
+        recovered, self._recovered = self._recovered, False
         if ws is not None:
             try:
                 wsio.check_faces(ws, loaded.mesh.n_faces)
@@ -202,7 +207,10 @@ class Controller(QObject):
             if ws is not None:
                 self.files.apply_workspace_fields(ws)
             st.can_undo = st.can_redo = False
-        self.files.mark_saved()
+        if recovered:  # an autosave's work is in no file of the user's yet
+            self.files.mark_unsaved()
+        else:
+            self.files.mark_saved()
         self.display.clear_layers()
         scene.set_up_axis(st.up_axis)
         self.lod.timer.stop()

@@ -30,9 +30,14 @@ class Files:
         """The accepted substitutions are in the user's file now (opened, exported, saved)."""
         self._clean_accepted = tuple(self.ctx.state.accepted)
 
+    def mark_unsaved(self) -> None:
+        """The accepted substitutions are in no file of the user's (restored from an autosave)."""
+        self._clean_accepted = ()
+
     def unsaved_edits(self) -> bool:
         """Accepted substitutions neither exported nor saved in a workspace since the open
-        (the autosave does not count: it is not the user's file)."""
+        (the autosave does not count: it is not the user's file; work restored from one is
+        unsaved until exported or saved)."""
         return self.ctx.loaded is not None and tuple(self.ctx.state.accepted) != self._clean_accepted
 
     def _protect(self) -> list:

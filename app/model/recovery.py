@@ -7,7 +7,9 @@ newest usable one is offered with a Restore / Discard question, or, with no dial
 restored or discarded as the policy says (``--restore`` / ``--no-restore``, or
 ``$HOUGH_SIMPLIFY_RESTORE=yes|no``). Restoring opens it like a workspace; the file is
 deleted once the new session's own autosave has replaced it, so a crash while restoring
-loses nothing either.
+loses nothing either. The restored substitutions count as unsaved (Open and Quit ask
+before dropping them), so the work stays in an autosave until it is saved, exported or
+discarded at that question.
 """
 
 from __future__ import annotations
@@ -110,7 +112,7 @@ def _restore(window, found: autosave.Found) -> bool:
         saver.supersede(found.path)
     _after_next_load(st, lambda: _loaded(st, found, note, saver is None))
     try:
-        window.controller.open(ws.mesh_path, restore=ws)
+        window.controller.open(ws.mesh_path, restore=ws, recovered=True)  # unsaved until saved
     except (OSError, ValueError) as exc:
         st.error = f"could not restore the autosave {found.path}: {exc}"
         return False

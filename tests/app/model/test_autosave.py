@@ -284,3 +284,28 @@ def test_figure_mode_renders_the_autosave_with_restore_and_keeps_it(
     assert main(["--restore", "--save-workspace", str(out)]) == 2
     assert "no autosaved session" in capsys.readouterr().err
     assert list(folder.iterdir()) == []
+
+
+def test_restored_work_is_unsaved_until_saved_and_its_autosave_is_kept(qtbot, tmp_path, folder, mesh_file):
+    sub = Substitution((0.0, 0.0, 0.0), 1.0, (0, 1, 2), (1, 1, 1), 0.1, 5.0)
+    _orphan(folder, wsio.Workspace(str(mesh_file), cell_size=0.1, accepted=(sub,)))
+    other = tmp_path / "other.obj"
+    other.write_bytes(mesh_file.read_bytes())
+    w = _window(qtbot, tmp_path, folder, confirm_unsaved=True)
+    asked = []
+    w.ask_unsaved = lambda doing: asked.append(doing) or answer
+    assert recovery.recover(w, policy="yes")
+    st = w.state
+    assert st.accepted == (sub,) and w.controller.unsaved_edits()  # in no file of the user's
+    qtbot.waitUntil(lambda: [len(d["accepted"]) for d in _saved(folder)] == [1], timeout=5000)
+    answer = "cancel"
+    w.open_path(other)  # dropped the restored sphere without a question before
+    assert asked == ["opening other.obj"] and st.mesh_path == str(mesh_file) and st.accepted == (sub,)
+    w.close()  # quitting asks too, and keeps the autosave when cancelled
+    assert len(asked) == 2 and w.isVisible()
+    qtbot.wait(200)
+    assert [len(d["accepted"]) for d in _saved(folder)] == [1]  # the work is still on disk
+    w.controller.save_workspace(tmp_path / "mine.json")  # saved: the user's file now
+    assert not w.controller.unsaved_edits()
+    w.open_path(other)
+    assert len(asked) == 2 and st.mesh_path == str(other)
