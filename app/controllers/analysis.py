@@ -303,6 +303,8 @@ class Analysis:
         cands = tuple(c for c in state.ranking() if not any(jobs.same(r, c) for r in rejected))[: self.top]
         self.view = (key, state, evidence, cands)
         with self.ctx.quietly():
+            st.budget = float(state.context.budget)
+            st.own_errors = tuple(float(c.error) for c in state.taken)
             st.peaks = tuple(row_of(i + 1, c) for i, c in enumerate(cands))
             st.peak_index = min(st.peak_index, max(len(cands) - 1, 0))
             st.candidate = None

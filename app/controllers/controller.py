@@ -202,7 +202,7 @@ class Controller(QObject):
             st.mesh = MeshInfo(name, mesh.n_vertices, mesh.n_faces, mesh.diagonal, loaded.sha256)
             st.cell_size_range = (longest / 400.0, longest / 6.0)
             st.accepted, st.rejected, st.peaks, st.candidate, st.table = (), (), (), None, None
-            st.error_report = None
+            st.error_report, st.own_errors = None, ()
             st.peak_index, st.grid_shape, st.error = 0, (), ""
             if ws is not None:
                 self.files.apply_workspace_fields(ws)

@@ -271,6 +271,8 @@ class AppState:
     curve: object = None  # its RadiusCurve (a sphere's, from the detector's fit)
     table: object = None  # houghcore.assess.metrics.TableRow (live Table I)
     error_report: object = None  # houghcore.assess.error.ErrorReport of the current result
+    budget: float = 0.0  # the engine's error budget E, fraction of the diagonal (0: unknown)
+    own_errors: tuple = ()  # each primitive taken: its own error over its faces / diagonal
     busy: str = ""  # what is computing ("" when idle)
     status: str = ""
     error: str = ""

@@ -2,9 +2,17 @@
 
 Shows ``state.table`` (a ``houghcore.assess.metrics.TableRow`` the controller computes with
 ``houghcore.pipeline.table_row`` on ``houghcore.pipeline.simplify``), and can copy it as
-the same Markdown the CLI's ``table`` command prints. Below it, the geometric error of the
-current result (``state.error_report``, ``houghcore.assess.error.hausdorff``): the two-sided
-Hausdorff distance and the RMS distance, in % of the bounding-box diagonal.
+the same Markdown the CLI's ``table`` command prints. Below it, two different errors, each
+labelled with what it measures, in % of the bounding-box diagonal:
+
+* the model's: the simplified file as a reader decodes it (its primitives tessellated
+  inside their loops) against the input mesh, two-sided, on sampled points
+  (``state.error_report``, ``houghcore.assess.error.compare_meshes``, as ``table --error``);
+* each primitive's own: its exact surface against the faces it replaces, which the engine
+  keeps within the budget E (``state.own_errors``, ``state.budget``).
+
+The model's can exceed E a little: the tessellation's chords and the seams between a
+primitive's loops and the faces kept are in it, and neither is in a primitive's own error.
 """
 
 from __future__ import annotations
@@ -46,9 +54,13 @@ class StatsPanel(QWidget, StateView):
         self.primitives = QLabel(self)
         self.error = QLabel(self)
         self.error.setObjectName("geometric_error")
+        self.error.setWordWrap(True)
         self.error.setToolTip(
-            "distance between the original and the simplified model "
-            "(primitives as exact surfaces), % of the bounding-box diagonal"
+            "Model: the simplified file as decoded (primitives tessellated inside their loops) against "
+            "the input mesh, two-sided, on sampled points; it includes the tessellation's chords and "
+            "the seams, so it can exceed the budget a little.\n"
+            "Own: each primitive's exact surface against the faces it replaces; the engine keeps it "
+            "within the budget E. All in % of the bounding-box diagonal."
         )
         self.copy_button = QPushButton("Copy as Markdown", self)
         self.copy_button.clicked.connect(self._copy)
@@ -60,6 +72,7 @@ class StatsPanel(QWidget, StateView):
         lay.addWidget(self.copy_button)
         self.bind("table", self._redraw)
         self.bind("error_report", self._redraw_error)
+        self.bind("own_errors", lambda _: self._redraw_error(self.state.error_report), now=False)
 
     def value(self, column: str, which: str) -> str:
         """Displayed text of ``column`` ("faces", ...) in ``which`` ("before", "after", "% decrease")."""
@@ -90,14 +103,29 @@ class StatsPanel(QWidget, StateView):
         return count_kinds(kinds)
 
     def _redraw_error(self, report) -> None:
-        if report is None:
-            self.error.setText("Hausdorff –   RMS –")
-            return
-        rel = report.relative
-        self.error.setText(f"Hausdorff {100 * rel['hausdorff']:.3g} %   RMS {100 * rel['rms']:.3g} % of the diagonal")
+        self.error.setText(error_text(report, self.state.own_errors, self.state.budget))
 
     def _copy(self) -> None:
         from houghcore.assess.metrics import format_table
 
         if self.state.table is not None:
             QApplication.clipboard().setText(format_table([self.state.table], "md"))
+
+
+def error_text(report, own_errors=(), budget: float = 0.0) -> str:
+    """The two lines of the error label: the decoded model's sampled error, then the largest
+    of the primitives' own errors against the budget."""
+    if report is None:
+        model = "Model (decoded file) vs input: Hausdorff –   RMS –"
+    else:
+        rel = report.relative
+        model = (
+            f"Model (decoded file) vs input, {report.n_samples:,} samples: "
+            f"Hausdorff {100 * rel['hausdorff']:.3g} %   RMS {100 * rel['rms']:.3g} % of the diagonal"
+        )
+    e = f", budget {100 * budget:.3g} %" if budget > 0 else ""
+    if own_errors:
+        own = f"Primitives' own error (exact surface vs its faces): max {100 * max(own_errors):.3g} %{e}"
+    else:
+        own = f"Primitives' own error: none taken{e}"
+    return model + "\n" + own

@@ -118,7 +118,17 @@ def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_subst
     from app.views.stats_panel import StatsPanel
 
     panel = StatsPanel(st)
-    assert panel.error.text().startswith("Hausdorff ") and "RMS" in panel.error.text()
+    model, own = panel.error.text().split("\n")
+    # each line says what it measures: the decoded file, sampled; the primitives' own error vs E
+    assert model.startswith("Model (decoded file) vs input, ") and f"{rep.n_samples:,} samples" in model
+    assert f"Hausdorff {100 * rep.relative['hausdorff']:.3g} %" in model and "RMS" in model
+    taken = ctl.engine_state().taken
+    assert st.own_errors == tuple(c.error for c in taken) and len(taken) == 1
+    assert st.budget == ctl.engine_state().context.budget and max(st.own_errors) <= st.budget
+    assert own == (
+        f"Primitives' own error (exact surface vs its faces): max {100 * taken[0].error:.3g} %, "
+        f"budget {100 * st.budget:.3g} %"
+    )
     assert ctl.undo()
     assert np.allclose(scene.layer_dataset("error")["distance"], 0.0, atol=digits)
     panel.deleteLater()
