@@ -1,7 +1,10 @@
 """The paper's radius criterion of the current peak: F_A, F_B and F_A − F_B against r.
 
 Draws ``state.curve`` (the ``houghcore.detectors.radius.RadiusCurve`` of the current sphere candidate)
-on a matplotlib QtAgg canvas, with the chosen radius marked. The figure is saved as PNG/SVG/PDF by
+on a matplotlib QtAgg canvas, with its two radii named apart: the criterion's maximum (about
+the peak cube's centre) and the fitted sphere's (centre and radius refined on the faces),
+the legend beside the axes and the x-axis near the peak (:func:`x_range`). Other kinds have
+no such criterion: the panel says so, with no empty axes. The figure is saved as PNG/SVG/PDF by
 :meth:`CriterionPlot.save` (``Figure.savefig``, atomically, fonts embedded as in :mod:`app.views.scene.vector_export`).
 
 matplotlib (half a second of imports) is not needed for the first frame: the canvas is made
@@ -13,13 +16,23 @@ plot would say ("no peak").
 
 from __future__ import annotations
 
+import numpy as np
 from qtpy.QtCore import Qt
 from qtpy.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from app.views.viewbase import StateView
 
-COLORS = {"fa": "#1e88e5", "fb": "#e53935", "score": "#000000"}
+COLORS = {"fa": "#1e88e5", "fb": "#e53935", "score": "#000000", "fitted": "#2e7d32"}
 MIN_HEIGHT = 160
+SPAN = 2.5  #: the x-axis ends at this many times the larger of the two radii (or the curve's end)
+
+
+def x_range(curve, fitted: float) -> tuple[float, float]:
+    """The radii plotted: from 0 to :data:`SPAN` times the larger of the criterion's maximum
+    and the fitted radius, or to the curve's last radius if that comes first (the curve runs
+    to the farthest face, r = 10 on the cow for a peak at 0.4: the peak was in its first 5 %)."""
+    top = float(curve.radii[-1]) if len(curve.radii) else 1.0
+    return 0.0, min(top, SPAN * max(float(curve.radius), fitted)) or 1.0
 
 
 class CriterionPlot(QWidget, StateView):
@@ -38,6 +51,7 @@ class CriterionPlot(QWidget, StateView):
         self._lay.addWidget(self._placeholder)
         self.shown = None  # the RadiusCurve drawn (None: empty plot)
         self._fit = None  # the candidate of the last redraw
+        self._legend = None  # the figure legend, beside the axes
         self.bind("candidate", self._redraw)
         self.bind("peaks", self._redraw_pending, now=False)
 
@@ -110,7 +124,7 @@ class CriterionPlot(QWidget, StateView):
         return (
             "no peak"
             if row is None
-            else f"no radius criterion for a {row.kind}"
+            else f"No radius criterion for a {row.kind}:\nthe F_A / F_B curve is the sphere detector's"
             if row.kind != "sphere"
             else ("fitting…" if row.status == "pending" else "no sphere at this peak")
         )
@@ -118,29 +132,39 @@ class CriterionPlot(QWidget, StateView):
     def _draw(self, fit) -> None:
         ax = self._ax
         ax.clear()
-        ax.set_xlabel("radius r")
-        ax.set_ylabel("faces")
+        if self._legend is not None:
+            self._legend.remove()
+            self._legend = None
         curve = self.shown
-        if curve is None:
-            ax.text(0.5, 0.5, self._why(), ha="center", va="center", transform=ax.transAxes, color="0.4")
-            ax.set_title("radius criterion")
-        else:
-            ax.plot(curve.radii, curve.fa, color=COLORS["fa"], label="$F_A$ (lines hit C)")
-            ax.plot(curve.radii, curve.fb, color=COLORS["fb"], label="$F_B$ (lines miss C)")
-            ax.plot(curve.radii, curve.score, color=COLORS["score"], lw=1.6, label="$F_A - F_B$")
-            ax.axvline(curve.radius, color="0.35", ls="--", lw=1)
-            ax.plot([curve.radius], [curve.best_score], "o", color=COLORS["score"], ms=5)
-            ax.annotate(
-                f"chosen r = {curve.radius:.4g}",
-                (curve.radius, curve.best_score),
-                xytext=(6, 6),
-                textcoords="offset points",
-                fontsize=8,
-            )
-            ax.axhline(0, color="0.8", lw=0.8)
-            ax.legend(fontsize=7, loc="best", frameon=False)
-            rank = self.state.peak_index + 1
-            ax.set_title(f"peak {rank}: sphere r = {fit.primitive.radius:.4g}, {len(fit.faces):,} faces", fontsize=9)
+        if curve is None:  # no curve to plot: say so, with no empty axes
+            ax.set_axis_off()
+            ax.text(0.5, 0.5, self._why(), ha="center", va="center", transform=ax.transAxes, color="0.4", wrap=True)
+            self._canvas.draw_idle()
+            return
+        ax.set_axis_on()
+        ax.set_xlabel("r (about the peak cube's centre)", fontsize=8)
+        ax.set_ylabel("faces")
+        fitted = float(fit.primitive.radius)
+        ax.plot(curve.radii, curve.fa, color=COLORS["fa"], label="$F_A$ (lines hit C)")
+        ax.plot(curve.radii, curve.fb, color=COLORS["fb"], label="$F_B$ (lines miss C)")
+        ax.plot(curve.radii, curve.score, color=COLORS["score"], lw=1.6, label="$F_A - F_B$")
+        ax.axvline(curve.radius, color="0.35", ls="--", lw=1, label=f"criterion max, r = {curve.radius:.4g}")
+        ax.axvline(fitted, color=COLORS["fitted"], ls=":", lw=1.4, label=f"fitted sphere, r = {fitted:.4g}")
+        ax.plot([curve.radius], [curve.best_score], "o", color=COLORS["score"], ms=5)
+        ax.axhline(0, color="0.8", lw=0.8)
+        lo, hi = x_range(curve, fitted)
+        ax.set_xlim(lo, hi)
+        seen = np.asarray(curve.radii) <= hi  # the y-axis fits the curves as far as they are shown
+        if seen.any():
+            ys = np.concatenate([np.asarray(v)[seen] for v in (curve.fa, curve.fb, curve.score)] + [[0.0]])
+            pad = 0.06 * (float(ys.max() - ys.min()) or 1.0)
+            ax.set_ylim(float(ys.min()) - pad, float(ys.max()) + pad)
+        # below the axes, never over the curves (the figure's constrained layout makes room)
+        self._legend = self._figure.legend(
+            *ax.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=7, frameon=False
+        )
+        rank = self.state.peak_index + 1
+        ax.set_title(f"peak {rank}: sphere r = {fitted:.4g} (fitted), {len(fit.faces):,} faces", fontsize=9)
         self._canvas.draw_idle()
 
     def save(self, path, *, dpi: int = 200, transparent: bool = False, protect=()) -> None:

@@ -58,3 +58,40 @@ def test_the_plot_on_screen_follows_the_peak_after_a_vector_save(qtbot, tmp_path
     st.peak_index = 1
     _settle(qtbot)
     assert np.array_equal(_on_screen(plot.canvas), second)
+
+
+def _texts(plot) -> list[str]:
+    fig = plot.figure
+    out = [t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_text"))]
+    return [t for t in out if t]
+
+
+def test_each_radius_is_named_once_the_legend_is_beside_the_curves_and_the_axis_near_the_peak(window):
+    plot, st = window.plot, window.state
+    st.peak_index = 0
+    curve, fit = st.curve, st.candidate
+    assert curve is not None and fit is not None
+    plot.canvas.draw()
+    texts = _texts(plot)
+    fitted = f"{fit.primitive.radius:.4g}"
+    assert f"sphere r = {fitted} (fitted)" in plot.ax.get_title()
+    assert f"criterion max, r = {curve.radius:.4g}" in texts and f"fitted sphere, r = {fitted}" in texts
+    assert not any("chosen r" in t for t in texts)  # "chosen r" beside a title with another r before
+    # the legend is beside the axes, never over the curves
+    legend = plot.figure.legends[0] if plot.figure.legends else plot.ax.get_legend()
+    box, axes = legend.get_window_extent(), plot.ax.get_window_extent()
+    assert box.x0 >= axes.x1 - 1 or box.y0 >= axes.y1 - 1 or box.y1 <= axes.y0 + 1, (box, axes)
+    # the x-axis ends near the peak, not at the farthest face
+    lo, hi = plot.ax.get_xlim()
+    top = max(curve.radius, fit.primitive.radius)
+    assert lo == 0.0 and hi <= 2.5 * top + 1e-9 and hi < curve.radii[-1]
+    assert curve.radius / hi >= 0.3
+
+
+def test_a_kind_without_a_radius_criterion_says_so_with_no_empty_axes(qtbot, window):
+    plot, st = window.plot, window.state
+    st.kind = "plane"
+    qtbot.waitUntil(lambda: bool(st.peaks) and st.peaks[0].kind == "plane", timeout=20000)
+    assert plot.shown is None
+    assert not plot.ax.axison  # empty 0..1 axes before
+    assert plot.ax.texts and plot.ax.texts[0].get_text().startswith("No radius criterion for a plane")

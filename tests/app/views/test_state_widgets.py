@@ -210,7 +210,7 @@ def test_criterion_plot_makes_its_canvas_with_the_first_candidates(qtbot, tmp_pa
     assert not plot.materialized() and plot.placeholder_text() == "no peak"
     state.peaks = (PeakRow(1, (0, 0, 0), 5.0, (0.0, 0.0, 0.0), kind="cylinder", status="cylinder"),)
     assert plot.materialized() and plot.placeholder_text() == ""
-    assert "radius criterion" in plot.ax.get_title()
+    assert "No radius criterion for a cylinder" in plot.ax.texts[0].get_text() and not plot.ax.axison
     sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2))
     eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
     cand = eng.ranking()[0]
