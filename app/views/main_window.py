@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 
 from qtpy.QtCore import QEvent, QObject, QSettings, Qt, QTimer
+from qtpy.QtGui import QKeySequence
 from qtpy.QtWidgets import (
     QAbstractSpinBox,
     QComboBox,
@@ -37,24 +38,26 @@ WORKSPACE_SUFFIX = ".json"
 
 
 class LetterShortcuts(QObject):
-    """Event filter that lets the window's one-letter shortcuts (A, R, N, P) through while a
-    spin box or a list-only combo box has the focus.
+    """Event filter that lets the window's one-letter shortcuts (A, R, N, P) and its undo and
+    redo (Ctrl+Z, Ctrl+Shift+Z, Ctrl+Y) through while a spin box or a list-only combo box has
+    the focus.
 
-    Such a widget claims every printable key for itself (``ShortcutOverride`` accepted), so
-    the shortcut never fires; letters are no input there anyway. Digits, the decimal point,
-    arrows and everything with a modifier still reach the widget.
+    Such a widget claims every printable key, and its line edit claims undo and redo, for
+    itself (``ShortcutOverride`` accepted), so the shortcut never fires; letters are no input
+    there anyway, and undoing the typing of a number is no loss. Digits, the decimal point,
+    arrows and the other keys with a modifier still reach the widget.
     """
 
-    def __init__(self, keys, parent=None) -> None:
+    def __init__(self, keys, parent=None, *, combos=()) -> None:
         super().__init__(parent)
         self.keys = frozenset(int(k) for k in keys)
+        self.combos = frozenset(QKeySequence(c).toString() for c in combos)
 
     def eventFilter(self, obj, event) -> bool:
-        if (
-            event.type() == QEvent.Type.ShortcutOverride
-            and event.key() in self.keys
-            and not (event.modifiers() & ~Qt.KeyboardModifier.KeypadModifier)
-        ):
+        if event.type() != QEvent.Type.ShortcutOverride:
+            return False
+        letter = event.key() in self.keys and not (event.modifiers() & ~Qt.KeyboardModifier.KeypadModifier)
+        if letter or (self.combos and QKeySequence(event.keyCombination()).toString() in self.combos):
             event.ignore()  # not overridden: the shortcut map takes it
             return True
         return False
@@ -125,7 +128,8 @@ class MainWindow(QMainWindow, StateView):
                     and Qt.Key.Key_A <= seq[0].key() <= Qt.Key.Key_Z
                 ):
                     keys.add(seq[0].key())
-        self._letters = LetterShortcuts(keys, self)
+        combos = [seq for name in ("undo", "redo") for seq in self.actions_[name].shortcuts()]
+        self._letters = LetterShortcuts(keys, self, combos=combos)
         for w in self.findChildren(QAbstractSpinBox) + self.findChildren(QComboBox):
             if not (isinstance(w, QComboBox) and w.isEditable()):
                 self._letters.install(w)

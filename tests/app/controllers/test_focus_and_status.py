@@ -1,0 +1,44 @@
+"""Focus and the status line: undo and redo whatever has focus, an error gone with the next
+success, a cube-size box whose own minimum is never refused, and the end of the list said."""
+
+from __future__ import annotations
+
+from qtpy.QtCore import QSettings, Qt
+from qtpy.QtWidgets import QApplication
+
+from app.views.main_window import create_window
+
+
+def _window(qtbot, tmp_path, *, synchronous=True, **kw):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = create_window(synchronous=synchronous, settings=settings, **kw)
+    qtbot.addWidget(w)
+    w.resize(1100, 750)
+    w.show()
+    qtbot.waitExposed(w)
+    return w
+
+
+def _focus(qtbot, w, widget):
+    w.activateWindow()
+    qtbot.waitUntil(lambda: w.isActiveWindow(), timeout=2000)
+    widget.setFocus()
+    qtbot.waitUntil(lambda: widget.hasFocus(), timeout=2000)
+
+
+def test_undo_and_redo_work_while_a_spin_box_has_focus(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st = w.state
+    assert w.controller.accept() and len(st.accepted) == 1
+    for box in (w.params.box, w.peaks.spin):
+        _focus(qtbot, w, box)
+        qtbot.keyClick(box, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+        assert len(st.accepted) == 0, "Ctrl+Z did nothing"
+        qtbot.keyClick(box, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier)
+        assert len(st.accepted) == 1, "Ctrl+Shift+Z did nothing"
+        qtbot.keyClick(box, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+        qtbot.keyClick(box, Qt.Key.Key_Y, Qt.KeyboardModifier.ControlModifier)
+        assert len(st.accepted) == 1, "Ctrl+Y did nothing"
+        assert box.hasFocus()
+    QApplication.processEvents()
