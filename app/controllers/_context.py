@@ -40,5 +40,11 @@ class Context:
         self.state.error = ""
         self.state.status = text
 
+    def clear_error(self) -> None:
+        """A user action succeeded (a peak, a kind or a cube size shown): an error from an
+        earlier action is stale and goes (the status line turns back from red)."""
+        if self.state.error:
+            self.state.error = ""
+
     def fail(self, exc) -> None:
         self.state.error = message(exc)

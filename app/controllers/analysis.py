@@ -139,6 +139,7 @@ class Analysis:
             self.ctx.state.error = (f"{note}; " if note else "") + f"cube size {value:.6g} refused: {message(exc)}"
             self.revert_cell_size()
             return
+        self.ctx.clear_error()  # (a clamp's note is said with the result)
         self.fixed_cell = float(grid.cell_size)
         self.ctx.state.grid_shape = tuple(grid.shape)
         if self.debounce and not immediate:
@@ -342,6 +343,7 @@ class Analysis:
     def on_peak_index(self, value, old=None) -> None:
         if self.ctx.quiet or self.view is None:
             return
+        self.ctx.clear_error()
         self.draw_current_peak()
         self.ctx.scene.render()
 

@@ -109,6 +109,7 @@ class Kinds:
         ctx, an = self.ctx, self.analysis
         if ctx.quiet or ctx.loaded is None:
             return
+        ctx.clear_error()
         an.timer.stop()
         with ctx.quietly():
             ctx.state.peaks, ctx.state.peak_index, ctx.state.candidate = (), 0, None

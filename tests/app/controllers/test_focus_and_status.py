@@ -42,3 +42,24 @@ def test_undo_and_redo_work_while_a_spin_box_has_focus(qtbot, tmp_path, mesh_fil
         assert len(st.accepted) == 1, "Ctrl+Y did nothing"
         assert box.hasFocus()
     QApplication.processEvents()
+
+
+def _red(w) -> bool:
+    return "c62828" in w.message.styleSheet()
+
+
+def test_a_red_error_goes_with_the_next_success(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st = w.state
+    for succeed in (
+        lambda: w.actions_["next_peak"].trigger(),  # the next peak (N)
+        lambda: setattr(st, "kind", "plane"),  # another kind listed
+        lambda: setattr(st, "cell_size", st.cell_size_range[1] / 2),  # a cube size voted
+    ):
+        w.actions_["save_table"].setEnabled(True)
+        st.error = "table.txt: Table I is written as .md, .csv or .json"
+        assert _red(w)
+        succeed()
+        assert st.error == "" and not _red(w), st.error
+        assert w.message.text() == st.status
