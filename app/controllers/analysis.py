@@ -124,6 +124,28 @@ class Analysis:
         grid.check_memory(8 if self.params.area_weighted else 4)
         return grid
 
+    def smallest_cell(self, lo: float, hi: float) -> float:
+        """The smallest cube size in ``[lo, hi]`` whose grid fits in memory (:meth:`grid_for`
+        refuses none at or above it); ``lo`` when it fits, ``hi`` when nothing smaller does."""
+
+        def fits(s: float) -> bool:
+            try:
+                self.grid_for(s)
+            except ValueError:
+                return False
+            return True
+
+        if fits(lo):
+            return lo
+        if not fits(hi):
+            return hi
+        for _ in range(40):  # bisection in log scale: the grid's cubes grow as 1 / s^3
+            mid = (lo * hi) ** 0.5
+            lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+            if hi / lo < 1.001:
+                break
+        return hi
+
     def on_cell_size(self, value, old=None) -> None:
         if not self.ctx.quiet:
             self.set_cell_size(value)
@@ -136,7 +158,11 @@ class Analysis:
             grid = self.grid_for(value)
         except ValueError as exc:  # GridTooLargeError is a ValueError
             note, self.note = self.note, ""
-            self.ctx.state.error = (f"{note}; " if note else "") + f"cube size {value:.6g} refused: {message(exc)}"
+            floor = self.ctx.state.cell_size_floor
+            least = f", the smallest that fits is {floor:.6g}" if floor > 0 else ""
+            self.ctx.state.error = (
+                f"{note}; " if note else ""
+            ) + f"cube size {value:.6g} refused{least}: {message(exc)}"
             self.revert_cell_size()
             return
         self.ctx.clear_error()  # (a clamp's note is said with the result)

@@ -221,6 +221,12 @@ class Controller(QObject):
         if ws is not None and ws.camera:
             scene.restore_camera(ws.camera)
         scene.render()  # the first frame: the mesh alone, at once
+        lo_s, hi_s = st.cell_size_range
+        floor = an.smallest_cell(lo_s / 10.0, hi_s)  # what the cube-size box may go down to
+        with self.ctx.quietly():
+            st.cell_size_floor = floor if floor > lo_s / 10.0 else 0.0
+            if floor > lo_s:  # the slider never offers a size that is refused
+                st.cell_size_range = (floor, max(hi_s, floor))
         if an.fixed_cell is None:  # the engine's default scale (a workspace may fix s)
             from houghcore.detectors.registry import sphere_grids
 

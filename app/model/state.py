@@ -264,6 +264,7 @@ class AppState:
     # -- results (written by the controller only) ----------------------------------------
     mesh: MeshInfo | None = None
     cell_size_range: tuple = (0.001, 1.0)  # slider bounds for this mesh
+    cell_size_floor: float = 0.0  # the smallest cube size whose grid fits in memory (0: any)
     grid_shape: tuple = ()
     peaks: tuple = ()  # PeakRow
     max_votes: float = 0.0  # largest vote of the accumulator shown

@@ -101,6 +101,7 @@ class ParamsPanel(QWidget, StateView):
         self.slider.sliderReleased.connect(lambda: setattr(self.state, "dragging", False))
         self.box.valueChanged.connect(self._user_box)
         self.bind("cell_size_range", self._redraw_range)
+        self.bind("cell_size_floor", lambda _: self._redraw_range(self.state.cell_size_range), now=False)
         self.bind("cell_size", self._redraw_value)
         self.bind("grid_shape", self._redraw_shape)
         self.bind("mesh", lambda m: self.setEnabled(m is not None))
@@ -117,10 +118,12 @@ class ParamsPanel(QWidget, StateView):
     def _redraw_range(self, rng) -> None:
         lo, hi = float(rng[0]), float(rng[1])
         self.slider.lo, self.slider.hi = lo, hi
-        with signals_blocked(self.box):  # typing may go beyond the slider's range
-            self.box.setRange(lo / 10.0, hi * 6.0)
+        with signals_blocked(self.box):  # typing may go beyond the slider's range, not below a fit
+            decimals = max(3, 3 - int(math.floor(math.log10(lo))))
+            self.box.setDecimals(decimals)
+            floor = math.ceil(float(self.state.cell_size_floor) * 10**decimals) / 10**decimals  # as shown
+            self.box.setRange(max(lo / 10.0, floor), hi * 6.0)
             self.box.setSingleStep(lo)
-            self.box.setDecimals(max(3, 3 - int(math.floor(math.log10(lo)))))
         self._redraw_value(self.state.cell_size)
 
     def _redraw_value(self, value) -> None:

@@ -3,6 +3,7 @@ success, a cube-size box whose own minimum is never refused, and the end of the 
 
 from __future__ import annotations
 
+import pytest
 from qtpy.QtCore import QSettings, Qt
 from qtpy.QtWidgets import QApplication
 
@@ -63,3 +64,22 @@ def test_a_red_error_goes_with_the_next_success(qtbot, tmp_path, mesh_file):
         succeed()
         assert st.error == "" and not _red(w), st.error
         assert w.message.text() == st.status
+
+
+def test_the_cube_size_boxs_own_minimum_is_never_refused(qtbot, tmp_path, mesh_file, monkeypatch):
+    import houghcore.vote.grid as grid
+
+    monkeypatch.setattr(grid, "memory_budget", lambda: 4 * 120**3)  # a small machine: ~120^3 cubes fit
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st, box = w.state, w.params.box
+    lo, hi = st.cell_size_range
+    assert st.cell_size_floor > 0 and box.minimum() >= st.cell_size_floor  # lo / 10 would need 2 GB
+    w.controller.grid_for(box.minimum())  # fits
+    st.cell_size = box.minimum()  # the box's down arrow held to its end
+    assert st.error == "" and st.cell_size == box.minimum()
+    st.cell_size = st.cell_size_floor * 0.9  # typed past it (a script): refused, and says what fits
+    assert f"the smallest that fits is {st.cell_size_floor:.6g}" in st.error
+    w.params.slider.setValue(10)
+    w.params.slider.setValue(0)  # the slider's own minimum fits too
+    assert st.error == "" and st.cell_size == pytest.approx(max(lo, st.cell_size_floor))
