@@ -13,6 +13,11 @@ libxcb-icccm4 libxcb-keysyms1 on this image).
   with the reason instead (or fail, with ``HOUGH_REQUIRE_GUI=1``, for CI).
 - Never ``PYVISTA_OFF_SCREEN=true`` here: the QtInteractor would then have no interactor.
   Plain ``pyvista.Plotter`` objects get ``off_screen=True`` explicitly.
+- The user's own settings and data are never touched: ``XDG_CONFIG_HOME`` and
+  ``XDG_DATA_HOME`` point into a temporary folder for the whole run (subprocesses inherit
+  them), and ``QSettings.setPath`` sends every default ``QSettings`` there too, so a window
+  made without ``settings=`` (or a viewer subprocess) writes its recent files and folders
+  there, and an autosave goes to a temporary AppDataLocation.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import select
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -32,6 +38,10 @@ os.environ.setdefault("PYTEST_QT_API", "pyside6")
 os.environ.setdefault("QT_API", "pyside6")  # qtpy, used by pyvistaqt
 
 HERE = Path(__file__).resolve().parent
+#: Where this run's QSettings and application data go (never the user's own).
+SETTINGS_HOME = Path(tempfile.mkdtemp(prefix="hough-tests-settings-"))
+os.environ["XDG_CONFIG_HOME"] = str(SETTINGS_HOME / "config")
+os.environ["XDG_DATA_HOME"] = str(SETTINGS_HOME / "data")
 _PROBE = "from PySide6.QtWidgets import QApplication; print(QApplication([]).platformName())"
 _xvfb: subprocess.Popen | None = None
 _skip_reason: str | None = None
@@ -108,6 +118,23 @@ def pytest_configure(config):
 
 def pytest_unconfigure(config):
     _stop_xvfb()
+    shutil.rmtree(SETTINGS_HOME, ignore_errors=True)
+
+
+def _settings_paths() -> None:
+    """Default QSettings (organisation and application names, no file) in SETTINGS_HOME."""
+    from qtpy.QtCore import QSettings
+
+    for fmt in (QSettings.Format.NativeFormat, QSettings.Format.IniFormat):
+        for scope in (QSettings.Scope.UserScope, QSettings.Scope.SystemScope):
+            QSettings.setPath(fmt, scope, str(SETTINGS_HOME / "config"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _own_settings():
+    """Every test of this folder: default QSettings in this run's temporary folder."""
+    _settings_paths()
+    yield
 
 
 def pytest_collection_modifyitems(config, items):
