@@ -108,8 +108,8 @@ def install_actions(window) -> dict[str, QAction]:
     m.addSeparator()
     add(m, "accept", "&Accept candidate sphere", ctl.accept, "A")  # texts follow state.kind
     add(m, "reject", "Re&ject candidate sphere", ctl.reject, "R")
-    add(m, "next_peak", "&Next peak", lambda: _step(st, +1), ["N", "PgDown"])
-    add(m, "previous_peak", "&Previous peak", lambda: _step(st, -1), ["P", "PgUp"])
+    add(m, "next_peak", "&Next peak", lambda: _step(window, +1), ["N", "PgDown"])
+    add(m, "previous_peak", "&Previous peak", lambda: _step(window, -1), ["P", "PgUp"])
     add(m, "clear", "&Clear substitutions", ctl.clear)
     m.addSeparator()
     add(m, "cancel", "Cancel running work", ctl.cancel, "Esc")
@@ -141,9 +141,11 @@ def install_actions(window) -> dict[str, QAction]:
     def redraw_edit(*_):
         acts["undo"].setEnabled(st.can_undo)
         acts["redo"].setEnabled(st.can_redo)
-        acts["accept"].setEnabled(st.candidate is not None)
-        acts["reject"].setEnabled(st.current_peak is not None)
         loaded = st.mesh is not None
+        # with a mesh, always: while the candidates are recomputed A and R are queued, and
+        # without a candidate the status says so (a disabled action ignored the key silently)
+        acts["accept"].setEnabled(loaded)
+        acts["reject"].setEnabled(loaded)
         for key in ("save_workspace", "export", "screenshot", "clear", "save_table"):
             acts[key].setEnabled(loaded)
 
@@ -166,9 +168,17 @@ def install_actions(window) -> dict[str, QAction]:
     return acts
 
 
-def _step(state, delta: int) -> None:
-    if state.peaks:
-        state.peak_index = min(max(state.peak_index + delta, 0), len(state.peaks) - 1)
+def _step(window, delta: int) -> None:
+    """The next (``delta`` +1) or previous candidate; at either end the status says so."""
+    state = window.state
+    n = len(state.peaks)
+    if not n:
+        return window.controller.report(f"no {state.kind} candidate is listed")
+    index = state.peak_index + delta
+    if not 0 <= index < n:
+        end = "last" if delta > 0 else "first"
+        return window.controller.report(f"{state.kind} candidate {state.peak_index + 1} of {n} is the {end}")
+    state.peak_index = index
 
 
 def _demo() -> str:
