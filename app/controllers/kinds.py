@@ -189,5 +189,6 @@ class Kinds:
         self.error_distances = d
         self.ctx.state.error_report = report
         m = self.ctx.loaded.mesh
-        self.ctx.scene.set_error_map(m.vertices, m.faces, d)
+        # in % of the diagonal, as Table I's errors (the layer's bar says so)
+        self.ctx.scene.set_error_map(m.vertices, m.faces, 100.0 * np.asarray(d) / (m.diagonal or 1.0))
         self.ctx.scene.render()

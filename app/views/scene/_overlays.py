@@ -12,7 +12,7 @@ import pyvista as pv
 
 from app.views.scene import colors, geometry
 
-BARS = {"volume": "votes", "error": "distance"}  # layer -> title of its colour bar
+BARS = {"volume": "votes", "error": "distance, % of diagonal"}  # layer -> title of its colour bar
 MARGIN = 0.2  # window fraction kept on the right for bars + legend
 LABEL_FONT = 12  # points of a bar's tick labels (the title: 14)
 LABEL_PITCH = 1.4  # a label's height with its gap to the next, in font sizes

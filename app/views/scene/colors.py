@@ -50,11 +50,23 @@ def count_kinds(kinds) -> str:
     return ", ".join(parts) or "no primitives"
 
 
+def shade(rgb, j: int) -> tuple:
+    """The ``j``-th shade of ``rgb`` (0: ``rgb`` itself): darker or lighter by a factor in
+    [0.62, 1.12) from the golden-ratio sequence, so no two primitives of a kind share one."""
+    if j <= 0:
+        return tuple(int(c) for c in rgb)
+    f = 0.62 + 0.5 * ((j * 0.6180339887) % 1.0)
+    if f <= 1.0:
+        return tuple(int(round(c * f)) for c in rgb)
+    return tuple(int(round(c + (255 - c) * (f - 1.0))) for c in rgb)
+
+
 #: Colormaps: votes of the accumulator cubes; peak rank (rank 0, the most salient, is red).
 VOLUME_CMAP = "YlOrRd"
 PEAKS_CMAP = "coolwarm_r"
-#: Colormap of the distance from the original mesh to the simplified model (0 is dark).
-ERROR_CMAP = "inferno"
+#: Colormap of the distance from the original mesh to the simplified model: 0 is near white
+#: (shaded like the mesh, never a black silhouette), the largest distance dark red.
+ERROR_CMAP = "Reds"
 
 #: Display name of each layer (legend entries; the candidate's is :func:`layer_label`).
 LABELS: dict[str, str] = {

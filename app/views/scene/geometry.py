@@ -261,8 +261,17 @@ def accepted(sphere_list, surface_list, surface_kinds) -> tuple:
     per_cell = ["sphere"] * (balls.n_cells if balls is not None else 0) + [
         k for (_, f), k in zip(surface_list, kinds) for _ in range(len(np.asarray(f).reshape(-1, 3)))
     ]
-    rgb = np.array([colors.KIND_RGB.get(k, colors.KIND_RGB["cylinder"]) for k in per_cell], np.uint8)
-    poly.cell_data["rgb"] = rgb.reshape(-1, 3)
+    # each primitive its own shade of its kind's colour (the first of a kind exactly it): two
+    # parallel planes lit alike, the top and bottom of a plate, were one colour and its holes
+    # vanished
+    parts = [("sphere", balls.n_cells // len(sphere_list))] * len(sphere_list) if balls is not None else []
+    parts += [(k, len(np.asarray(f).reshape(-1, 3))) for (_, f), k in zip(surface_list, kinds)]
+    seen: dict = {}
+    shades = []
+    for k, n in parts:
+        j = seen[k] = seen.get(k, -1) + 1
+        shades += [colors.shade(colors.KIND_RGB.get(k, colors.KIND_RGB["cylinder"]), j)] * n
+    poly.cell_data["rgb"] = np.array(shades, np.uint8).reshape(-1, 3)
     return poly, tuple(k for k in colors.KINDS if k in per_cell)
 
 

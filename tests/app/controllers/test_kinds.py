@@ -97,13 +97,13 @@ def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_subst
 
     sc, mesh, st, scene, ctl = setup
     digits = 1e-8 * float(np.abs(mesh.vertices).max())  # what %.9g keeps of a coordinate
-    d0 = scene.layer_dataset("error")["distance"]
+    d0 = np.asarray(scene.layer_dataset("error")["distance"]) * mesh.diagonal / 100  # drawn in % of the diagonal
     assert np.allclose(d0, 0.0, atol=digits)  # nothing substituted yet
     st.kind = "cylinder"
     _choose_wall(sc, st)
     assert ctl.accept()
     st.set_layer("error", visible=True)
-    d = np.asarray(scene.layer_dataset("error")["distance"])
+    d = np.asarray(scene.layer_dataset("error")["distance"]) * mesh.diagonal / 100  # drawn in % of the diagonal
     decoded = decoded_model(mesh, simplify(mesh, [s.primitive() for s in st.accepted]))
     expected = point_to_mesh_distance(mesh.vertices, *decoded)
     assert d.shape == (mesh.n_vertices,)
@@ -111,7 +111,7 @@ def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_subst
     assert d.max() > 100 * digits  # the cylinder is a tessellation of its own
     far = np.unique(mesh.faces[sc.faces_of(SPHERE)])  # the sphere, far from the cylinder
     assert np.all(d[far] <= digits)
-    assert "distance" in scene.plotter.scalar_bars
+    assert "distance, % of diagonal" in scene.plotter.scalar_bars
     rep = st.error_report
     assert rep is not None and np.isfinite(rep.hausdorff) and rep.relative["hausdorff"] < 0.01
 
@@ -130,7 +130,7 @@ def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_subst
         f"budget {100 * st.budget:.3g} %"
     )
     assert ctl.undo()
-    assert np.allclose(scene.layer_dataset("error")["distance"], 0.0, atol=digits)
+    assert np.allclose(np.asarray(scene.layer_dataset("error")["distance"]) * mesh.diagonal / 100, 0.0, atol=digits)
     panel.deleteLater()
 
 

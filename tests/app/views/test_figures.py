@@ -205,7 +205,7 @@ def test_no_overlay_covers_the_cow_in_side_view(view):
         view.set_camera_preset(preset)
         view.render()
         boxes = dict(view.overlay_boxes())
-        assert {"votes", "distance"} <= set(boxes)
+        assert {"votes", "distance, % of diagonal"} <= set(boxes)
         # the model alone (overlays hidden, the same layout)
         bars = list(view.plotter.scalar_bars.values())
         for b in bars:
@@ -220,7 +220,7 @@ def test_no_overlay_covers_the_cow_in_side_view(view):
         for name, (x0, y0, x1, y1) in boxes.items():
             apart = model[2] < x0 or x1 < model[0] or model[3] < y0 or y1 < model[1]
             assert apart, (preset, name, model, (x0, y0, x1, y1))
-        assert boxes["votes"][1] > boxes["distance"][3]  # bars stacked, not overlapping
+        assert boxes["votes"][1] > boxes["distance, % of diagonal"][3]  # bars stacked, not overlapping
 
 
 def test_legend_is_transparent_and_peaks_swatch_is_the_rank_colours(view):
@@ -382,7 +382,7 @@ def test_bar_labels_never_collide(view, ico):
     img = np.asarray(view.plotter.screenshot(None))[..., :3].astype(int)
     h, w = img.shape[:2]
     boxes = dict(view.overlay_boxes())
-    for title in ("votes", "distance"):
+    for title in ("votes", "distance, % of diagonal"):
         x0, y0, x1, y1 = boxes[title]
         # the labels' column, right of the colour strip; from a little above the box (the title)
         column = img[max(int(h - y1) - 20, 0) : int(h - y0) + 8, int(x0 + 0.4 * (x1 - x0)) : min(int(x1) + 24, w)]

@@ -256,7 +256,7 @@ def test_one_actor_per_layer_and_styles_persist(view, ico):
         names = set(view.plotter.renderer.actors)
         assert set(LAYERS) <= names and len(names) <= len(LAYERS) + len(view.plotter.scalar_bars), names
         counts.append(len(names))
-    assert counts == [counts[0]] * 3 and set(view.plotter.scalar_bars.keys()) == {"votes", "distance"}
+    assert counts == [counts[0]] * 3 and set(view.plotter.scalar_bars.keys()) == {"votes", "distance, % of diagonal"}
     assert view.layer_dataset("normals").n_cells == 10 * len(c)
     assert not view.plotter.renderer.actors["normals"].GetVisibility()
     acc = view.plotter.renderer.actors["accepted"]
