@@ -64,12 +64,41 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def _opacity(text: str) -> tuple[str, float]:
+def layer_names() -> dict[str, str]:
+    """Every name a layer may be given on the command line -> the layer: the state's name
+    (``peak_cell``) and the one the window's Layers panel and legend show ("peak cube"),
+    in any case, with spaces, hyphens or underscores alike."""
     from app.model.state import LAYERS
+    from app.views.scene.colors import LABELS
 
-    name, sep, value = text.partition("=")
-    if not sep or name not in LAYERS:
-        raise argparse.ArgumentTypeError(f"expected LAYER=VALUE with LAYER one of {', '.join(LAYERS)}, got {text!r}")
+    names = {}
+    for layer in LAYERS:
+        for name in (layer, LABELS.get(layer, layer)):
+            names[_key(name)] = layer
+    names[_key("distance")] = "error"
+    return names
+
+
+def _key(name: str) -> str:
+    return "".join(c for c in name.lower() if c.isalnum())
+
+
+def _shown_names() -> str:
+    from app.model.state import LAYERS
+    from app.views.scene.colors import LABELS
+
+    return ", ".join(LABELS.get(n, n).replace(" ", "-") for n in LAYERS)
+
+
+def _layer(name: str) -> str | None:
+    return layer_names().get(_key(name))
+
+
+def _opacity(text: str) -> tuple[str, float]:
+    raw, sep, value = text.partition("=")
+    name = _layer(raw)
+    if not sep or name is None:
+        raise argparse.ArgumentTypeError(f"expected LAYER=VALUE with LAYER one of {_shown_names()}, got {text!r}")
     try:
         v = float(value)
     except ValueError:
@@ -80,13 +109,11 @@ def _opacity(text: str) -> tuple[str, float]:
 
 
 def _layers(text: str) -> tuple[str, ...]:
-    from app.model.state import LAYERS
-
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    bad = [n for n in names if n not in LAYERS]
+    given = [n.strip() for n in text.split(",") if n.strip()]
+    bad = [n for n in given if _layer(n) is None]
     if bad:
-        raise argparse.ArgumentTypeError(f"unknown layer(s) {', '.join(bad)}; layers are {', '.join(LAYERS)}")
-    return names
+        raise argparse.ArgumentTypeError(f"unknown layer(s) {', '.join(bad)}; layers are {_shown_names()}")
+    return tuple(dict.fromkeys(_layer(n) for n in given))
 
 
 def _fraction(text: str) -> float:
@@ -138,7 +165,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="leave the colour bars out of the screenshot",
     )
     p.add_argument(
-        "--layers", type=_layers, metavar="L1,L2,...", help="the layers shown (all others hidden), e.g. mesh,normals"
+        "--layers",
+        type=_layers,
+        metavar="L1,L2,...",
+        help="the layers shown (all others hidden), named as in the Layers panel, e.g. mesh,votes,peak-cube",
     )
     p.add_argument(
         "--opacity",
@@ -176,14 +206,14 @@ def _headless(args) -> bool:
 def _check(args) -> None:
     if (args.scale != 1 or args.transparent or args.no_scalar_bar or args.legend) and not args.screenshot:
         raise UsageError(f"{PROG}: --scale, --transparent, --no-colorbar and --legend need --screenshot")
-    figure = args.layers is not None or args.opacity or args.threshold is not None or args.volume_mode
-    if figure and not _headless(args):
-        raise UsageError(
-            f"{PROG}: --layers, --opacity, --threshold and --volume-mode apply in figure mode "
-            "(with --screenshot, --grab-window or --save-workspace)"
-        )
     if args.accept and not _headless(args):
         raise UsageError(f"{PROG}: --accept needs an output option (--screenshot, --grab-window, ...)")
+    if args.screenshot:
+        from app.views.scene.screenshot import RASTER_SUFFIXES, VECTOR_SUFFIXES
+
+        suffixes = RASTER_SUFFIXES + VECTOR_SUFFIXES
+        if os.path.splitext(args.screenshot)[1].lower() not in suffixes:  # before any work, not after it
+            raise UsageError(f"{PROG}: --screenshot writes {', '.join(suffixes)}; got {args.screenshot}")
     if args.grab_window and not args.grab_window.lower().endswith(".png"):
         raise UsageError(f"{PROG}: --grab-window writes PNG; expected a .png file, got {args.grab_window}")
     if args.restore and _headless(args) and (args.workspace or args.mesh):
@@ -415,6 +445,12 @@ def _open_interactive(args, window) -> None:
     from app.demo import demo_path
     from app.model.workspace import Workspace
 
+    st = window.state  # the display flags, as in figure mode (a workspace's own come after)
+    if args.kind:
+        st.kind = args.kind
+    if args.up:
+        st.up_axis = args.up
+    _apply_figure_settings(args, st)
     if args.workspace:
         window.open_path(args.workspace)
         return
