@@ -187,11 +187,19 @@ def _demo() -> str:
     return str(demo_path())
 
 
+def open_dir(window) -> str:
+    """Where the Open dialog starts: beside the mesh shown (the last one opened, however it
+    was: dialog, command line, recent files, drop), else the last folder opened from, else
+    the current directory ("")."""
+    mesh = window.state.mesh_path
+    for start in (os.path.dirname(os.path.abspath(mesh)) if mesh else "", str(window.settings.value("dirs/open", ""))):
+        if start and os.path.isdir(start):
+            return start
+    return ""
+
+
 def _open_dialog(window) -> None:
-    start = str(window.settings.value("dirs/open", "") or "")
-    path, _ = QFileDialog.getOpenFileName(
-        window, "Open mesh or workspace", start if os.path.isdir(start) else "", MESH_FILTER
-    )
+    path, _ = QFileDialog.getOpenFileName(window, "Open mesh or workspace", open_dir(window), MESH_FILTER)
     if path:
         window.settings.setValue("dirs/open", os.path.dirname(os.path.abspath(path)))
         window.open_path(path)

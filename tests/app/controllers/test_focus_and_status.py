@@ -83,3 +83,25 @@ def test_the_cube_size_boxs_own_minimum_is_never_refused(qtbot, tmp_path, mesh_f
     w.params.slider.setValue(10)
     w.params.slider.setValue(0)  # the slider's own minimum fits too
     assert st.error == "" and st.cell_size == pytest.approx(max(lo, st.cell_size_floor))
+
+
+def test_the_open_dialog_starts_beside_the_mesh_shown(qtbot, tmp_path, mesh_file, monkeypatch):
+    import os
+
+    import app.views.actions as actions
+
+    w = _window(qtbot, tmp_path)
+    started = []
+    monkeypatch.setattr(
+        actions.QFileDialog, "getOpenFileName", lambda parent, title, where, *a: started.append(where) or ("", "")
+    )
+    w.actions_["open"].trigger()
+    assert started[-1] == ""  # nothing open, nothing remembered: the current directory
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    w.settings.setValue("dirs/open", str(elsewhere))
+    w.actions_["open"].trigger()
+    assert started[-1] == str(elsewhere)
+    w.open_path(mesh_file)  # e.g. from the command line or Open recent
+    w.actions_["open"].trigger()
+    assert started[-1] == os.path.dirname(os.path.abspath(mesh_file))  # the current directory before
