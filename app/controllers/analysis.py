@@ -33,6 +33,7 @@ DRAG_MS = 250  # while the slider is held, a position is voted once it rests thi
 PREVIEW_FACES = 200_000  # meshes with more faces show a new cube size's votes before its candidates
 PREFETCH_FACES = 200_000  # meshes with more faces compute the other kinds only when asked
 PREFETCH_MS = 600  # the other kinds' states are computed after this long without input
+BOX_SHARE = 0.125  # the cube-size box goes down to grids of this share of the memory budget
 
 
 class Analysis:
@@ -124,13 +125,20 @@ class Analysis:
         grid.check_memory(8 if self.params.area_weighted else 4)
         return grid
 
-    def smallest_cell(self, lo: float, hi: float) -> float:
-        """The smallest cube size in ``[lo, hi]`` whose grid fits in memory (:meth:`grid_for`
-        refuses none at or above it); ``lo`` when it fits, ``hi`` when nothing smaller does."""
+    def smallest_cell(self, lo: float, hi: float, *, share: float = BOX_SHARE) -> float:
+        """The smallest cube size in ``[lo, hi]`` whose grid takes at most ``share`` of the
+        memory budget (:meth:`grid_for` refuses none at or above it, and a vote there stays
+        interactive); ``lo`` when it fits, ``hi`` when nothing smaller does."""
+        from houghcore.pipeline import make_grid
+        from houghcore.vote.grid import memory_budget
+
+        budget = share * memory_budget()
+        itemsize = 8 if self.params.area_weighted else 4
 
         def fits(s: float) -> bool:
             try:
-                self.grid_for(s)
+                grid = make_grid(self.ctx.loaded.mesh.bounds, replace(self.params, cell_size=float(s)))
+                grid.check_memory(itemsize, budget=int(budget))
             except ValueError:
                 return False
             return True

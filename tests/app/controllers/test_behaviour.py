@@ -274,7 +274,11 @@ def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mes
 
 
 # -- 7. a clamped cube size ---------------------------------------------------------------
-def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_path, mesh_file):
+def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_path, mesh_file, monkeypatch):
+    import houghcore.vote.grid as grid
+
+    # a small machine: the box's minimum (the smallest interactive grid) stays a light vote
+    monkeypatch.setattr(grid, "memory_budget", lambda: 8 * 4 * 160**3)
     w = _window(qtbot, tmp_path)
     w.open_path(mesh_file)
     st, box = w.state, w.params.box

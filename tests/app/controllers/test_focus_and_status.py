@@ -78,7 +78,7 @@ def test_the_cube_size_boxs_own_minimum_is_never_refused(qtbot, tmp_path, mesh_f
     w.controller.grid_for(box.minimum())  # fits
     st.cell_size = box.minimum()  # the box's down arrow held to its end
     assert st.error == "" and st.cell_size == box.minimum()
-    st.cell_size = st.cell_size_floor * 0.9  # typed past it (a script): refused, and says what fits
+    st.cell_size = st.cell_size_floor * 0.3  # far past it (a script): refused, and says what fits
     assert f"the smallest that fits is {st.cell_size_floor:.6g}" in st.error
     w.params.slider.setValue(10)
     w.params.slider.setValue(0)  # the slider's own minimum fits too
