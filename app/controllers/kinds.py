@@ -164,6 +164,7 @@ class Kinds:
                 label="Trimming the primitives",
                 on_yield=lambda got: self._on_trimmed(mesh, got),
                 on_error=self.ctx.fail,
+                lane="side",  # arrays in, arrays out: never in the way of the user's job
             )
         if self._want_error:
             self._want_error = False
@@ -175,6 +176,7 @@ class Kinds:
                 label="Measuring the error",
                 on_done=self._on_error_map,
                 on_error=self.ctx.fail,
+                lane="side",
             )
 
     def _on_trimmed(self, mesh, got: dict) -> None:

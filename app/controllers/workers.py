@@ -9,7 +9,13 @@ and they are asked to quit at their next ``yield``.
 Jobs run on a private one-thread pool, so the numba kernels and the caches never see two
 jobs at once; a stale job still queued returns at once without computing. A job submitted
 with a higher ``priority`` (the user's own request, :data:`USER`) starts before the queued
-background work (Table I, the error map, trimming, prefetch), not behind it. With
+background work (Table I, the error map, trimming, prefetch), not behind it.
+
+Measuring jobs that touch no engine state or cache (the error map, trimming: arrays in,
+arrays out) may ask for ``lane="side"``: a second one-thread pool, so their stages of
+seconds never hold up the user's job. It is used only when numba's threading layer is
+thread-safe (``omp`` or ``tbb``; two threads launching ``workqueue`` kernels abort the
+process); otherwise such jobs run in the one pool, as any other. With
 ``synchronous=True`` (tests, headless figure mode) a job runs to completion inside
 :meth:`Runner.submit` and its callbacks are called before ``submit`` returns.
 """
@@ -35,6 +41,18 @@ def abandoned_running() -> bool:
     """Whether a job left behind by :meth:`Runner.abandon` still computes (then the process
     should end with ``os._exit``: a thread pool's destructor would wait for it)."""
     return any(pool.activeThreadCount() > 0 for pool in _ABANDONED if isinstance(pool, QThreadPool))
+
+
+def side_lane_safe() -> bool:
+    """Whether a second worker thread may run numba's parallel kernels beside the first:
+    numba's threading layer is ``omp`` or ``tbb`` (not ``workqueue``). Unknown until a
+    parallel kernel has run: then False."""
+    try:
+        import numba
+
+        return numba.threading_layer() in ("omp", "tbb")
+    except (ImportError, ValueError):
+        return False
 
 
 def _as_generator(fn):
@@ -121,6 +139,8 @@ class Runner(QObject):
         self._relays: dict[int, _Relay] = {}
         self._pool = QThreadPool(self)
         self._pool.setMaxThreadCount(1)
+        self._side = QThreadPool(self)  # lane="side" (see the module's docstring)
+        self._side.setMaxThreadCount(1)
         self._last_activity = ""
         self._abandoned = False
         self._finished: list = []  # (worker, relay) of finished jobs, see _bury
@@ -137,11 +157,13 @@ class Runner(QObject):
         on_error=None,
         on_finished=None,
         priority: int = BACKGROUND,
+        lane: str = "main",
         **kwargs,
     ) -> Job:
         """Start ``fn(*args, **kwargs)``; earlier jobs of ``kind`` become stale.
 
         Queued jobs start by ``priority`` (highest first), then in the order submitted.
+        ``lane="side"``: a measuring job that touches no engine state (see the module's docstring).
 
         ``on_finished()`` is called once the job has left the running set, after its result
         or error was delivered (when :meth:`running` no longer counts it): the place to
@@ -177,7 +199,8 @@ class Runner(QObject):
         self._running[id(job)] = job
         self._relays[id(job)] = relay
         self._emit_activity()
-        self._pool.start(worker, int(priority))
+        pool = self._side if lane == "side" and side_lane_safe() else self._pool
+        pool.start(worker, int(priority))
         return job
 
     def is_current(self, job: Job) -> bool:
@@ -213,7 +236,8 @@ class Runner(QObject):
 
         deadline = time.perf_counter() + timeout_ms / 1000
         while self._running:
-            self._pool.waitForDone(20)
+            self._pool.waitForDone(10)
+            self._side.waitForDone(10)
             QCoreApplication.processEvents()
             if time.perf_counter() > deadline:
                 return False
@@ -222,6 +246,7 @@ class Runner(QObject):
     def shutdown(self, timeout_ms: int = 5000) -> None:
         self.cancel()
         self._pool.waitForDone(timeout_ms)
+        self._side.waitForDone(timeout_ms)
 
     def abandon(self) -> None:
         """Stop at once, waiting for nothing (the window closes): every job is cancelled and
@@ -241,11 +266,14 @@ class Runner(QObject):
             _ABANDONED.append((job.worker, relay))
         self._running.clear()
         self._relays.clear()
-        if busy or self._pool.activeThreadCount():
-            self._pool.setParent(None)
-            _ABANDONED.append(self._pool)
-            self._pool = QThreadPool()
-            self._pool.setMaxThreadCount(1)
+        for name in ("_pool", "_side"):
+            pool = getattr(self, name)
+            if busy or pool.activeThreadCount():
+                pool.setParent(None)
+                _ABANDONED.append(pool)
+                fresh = QThreadPool()
+                fresh.setMaxThreadCount(1)
+                setattr(self, name, fresh)
         self._emit_activity()
 
     # -- delivery -------------------------------------------------------------------------
@@ -316,7 +344,7 @@ class Runner(QObject):
         in two threads). Nor in the slot itself: the relay would die under its own call."""
         if not self._finished:
             return
-        if self._pool.activeThreadCount() > 0:  # a worker may still be returning from run()
+        if self._pool.activeThreadCount() + self._side.activeThreadCount() > 0:  # still returning from run()
             QTimer.singleShot(50, self._bury)
             return
         self._finished.clear()

@@ -181,3 +181,27 @@ def test_n_on_the_last_candidate_says_so(qtbot, tmp_path, mesh_file):
     st.peak_index = 0
     w.actions_["previous_peak"].trigger()
     assert st.status == f"sphere candidate 1 of {n} is the first"
+
+
+def test_measuring_jobs_run_beside_the_users_job(qtbot):
+    """A stage of the error map or of trimming (seconds on a CAD part, not interruptible)
+    runs on the side lane: the accept's candidates never wait for it."""
+    from app.controllers.workers import side_lane_safe
+
+    if not side_lane_safe():
+        pytest.skip("numba's threading layer is not thread-safe here: one lane only")
+    runner = Runner(synchronous=False)
+    done = {}
+
+    def job(name, pause):
+        time.sleep(pause)
+        return name
+
+    t0 = time.perf_counter()
+    runner.submit(
+        "error", job, "error", 1.5, on_done=lambda n: done.setdefault(n, time.perf_counter() - t0), lane="side"
+    )
+    qtbot.wait(100)  # the measuring has started
+    runner.submit("analysis", job, "analysis", 0.0, on_done=lambda n: done.setdefault(n, time.perf_counter() - t0))
+    assert runner.wait(5000)
+    assert done["analysis"] < 0.8 < done["error"], done  # 1.5 s and more behind it on one lane
