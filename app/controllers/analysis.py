@@ -155,7 +155,8 @@ class Analysis:
         return hi
 
     def on_cell_size(self, value, old=None) -> None:
-        if not self.ctx.quiet:
+        if not self.ctx.quiet:  # the user's new cube size: an earlier error is stale (a refusal sets its own)
+            self.ctx.clear_error()
             self.set_cell_size(value)
 
     def set_cell_size(self, value: float, *, immediate: bool = False) -> None:
@@ -173,7 +174,6 @@ class Analysis:
             ) + f"cube size {value:.6g} refused{least}: {message(exc)}"
             self.revert_cell_size()
             return
-        self.ctx.clear_error()  # (a clamp's note is said with the result)
         self.fixed_cell = float(grid.cell_size)
         self.ctx.state.grid_shape = tuple(grid.shape)
         if self.debounce and not immediate:
