@@ -24,6 +24,7 @@ from qtpy.QtCore import QTimer
 from app.controllers import jobs
 from app.controllers._context import message
 from app.controllers.kinds import row_of
+from app.controllers.workers import BACKGROUND, USER
 from app.model.state import KINDS, TOP_PEAKS
 
 CACHE = 64  # engine states kept (kind x cube size x accepted substitutions)
@@ -32,6 +33,7 @@ DRAG_MS = 250  # while the slider is held, a position is voted once it rests thi
 PREVIEW_FACES = 200_000  # meshes with more faces show a new cube size's votes before its candidates
 PREFETCH_FACES = 200_000  # meshes with more faces compute the other kinds only when asked
 PREFETCH_MS = 600  # the other kinds' states are computed after this long without input
+BOX_SHARE = 0.125  # the cube-size box goes down to grids of this share of the memory budget
 
 
 class Analysis:
@@ -62,6 +64,8 @@ class Analysis:
         self.prefetch_timer.setSingleShot(True)
         self.prefetch_timer.setInterval(PREFETCH_MS)
         self.prefetch_timer.timeout.connect(self.prefetch)
+        self.on_shown = None  # called once the list of the current key is shown (queued edits)
+        self.on_failed = None  # called when the analysis of the current key failed
 
     # houghcore.pipeline (numba with it) is imported once the first frame is drawn, not before
     @property
@@ -121,8 +125,38 @@ class Analysis:
         grid.check_memory(8 if self.params.area_weighted else 4)
         return grid
 
+    def smallest_cell(self, lo: float, hi: float, *, share: float = BOX_SHARE) -> float:
+        """The smallest cube size in ``[lo, hi]`` whose grid takes at most ``share`` of the
+        memory budget (:meth:`grid_for` refuses none at or above it, and a vote there stays
+        interactive); ``lo`` when it fits, ``hi`` when nothing smaller does."""
+        from houghcore.pipeline import make_grid
+        from houghcore.vote.grid import memory_budget
+
+        budget = share * memory_budget()
+        itemsize = 8 if self.params.area_weighted else 4
+
+        def fits(s: float) -> bool:
+            try:
+                grid = make_grid(self.ctx.loaded.mesh.bounds, replace(self.params, cell_size=float(s)))
+                grid.check_memory(itemsize, budget=int(budget))
+            except ValueError:
+                return False
+            return True
+
+        if fits(lo):
+            return lo
+        if not fits(hi):
+            return hi
+        for _ in range(40):  # bisection in log scale: the grid's cubes grow as 1 / s^3
+            mid = (lo * hi) ** 0.5
+            lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+            if hi / lo < 1.001:
+                break
+        return hi
+
     def on_cell_size(self, value, old=None) -> None:
-        if not self.ctx.quiet:
+        if not self.ctx.quiet:  # the user's new cube size: an earlier error is stale (a refusal sets its own)
+            self.ctx.clear_error()
             self.set_cell_size(value)
 
     def set_cell_size(self, value: float, *, immediate: bool = False) -> None:
@@ -133,7 +167,11 @@ class Analysis:
             grid = self.grid_for(value)
         except ValueError as exc:  # GridTooLargeError is a ValueError
             note, self.note = self.note, ""
-            self.ctx.state.error = (f"{note}; " if note else "") + f"cube size {value:.6g} refused: {message(exc)}"
+            floor = self.ctx.state.cell_size_floor
+            least = f", the smallest that fits is {floor:.6g}" if floor > 0 else ""
+            self.ctx.state.error = (
+                f"{note}; " if note else ""
+            ) + f"cube size {value:.6g} refused{least}: {message(exc)}"
             self.revert_cell_size()
             return
         self.fixed_cell = float(grid.cell_size)
@@ -194,6 +232,8 @@ class Analysis:
             return self.show_engine(key)
         if self.prefetching == key and self.ctx.runner.running("prefetch"):
             return  # being computed in the background: shown when done
+        if self.ctx.runner.cancel("prefetch"):  # another key's: queued, it never starts
+            self.prefetching = None
         self._submit_states("analysis", key)
 
     def _submit_states(self, job: str, key) -> None:
@@ -226,6 +266,7 @@ class Analysis:
             on_done=lambda out: self._on_states(key, n, base is None, out),
             on_error=self.on_analysis_error if job == "analysis" else (lambda exc: self._on_prefetch_error(key, exc)),
             on_finished=self.prefetch,
+            priority=USER if job == "analysis" else BACKGROUND,  # before the queued background work
         )  # the next kind, once this one is done
 
     def _on_prefetch_error(self, key, exc) -> None:
@@ -297,6 +338,8 @@ class Analysis:
         cands = tuple(c for c in state.ranking() if not any(jobs.same(r, c) for r in rejected))[: self.top]
         self.view = (key, state, evidence, cands)
         with self.ctx.quietly():
+            st.budget = float(state.context.budget)
+            st.own_errors = tuple(float(c.error) for c in state.taken)
             st.peaks = tuple(row_of(i + 1, c) for i, c in enumerate(cands))
             st.peak_index = min(st.peak_index, max(len(cands) - 1, 0))
             st.candidate = None
@@ -318,10 +361,14 @@ class Analysis:
         scene.render()
         if not self.ctx.runner.synchronous and not self.ctx.runner.running("analysis"):
             self.prefetch_timer.start()  # shown from the cache: no job to finish first
+        if self.on_shown is not None and key == self.engine_key():
+            self.on_shown()
 
     def on_analysis_error(self, exc) -> None:
         """Keep what is shown (and its cube size: fixed, or the engine's scales)."""
         self.ctx.state.error = f"analysis failed: {message(exc)}"
+        if self.on_failed is not None:
+            self.on_failed()
         if self.view is not None:
             self.fixed_cell = self.view[0][1]
         self.revert_cell_size()
@@ -330,6 +377,7 @@ class Analysis:
     def on_peak_index(self, value, old=None) -> None:
         if self.ctx.quiet or self.view is None:
             return
+        self.ctx.clear_error()
         self.draw_current_peak()
         self.ctx.scene.render()
 

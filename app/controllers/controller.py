@@ -39,6 +39,7 @@ from app.controllers.display import Display, Lod
 from app.controllers.edits import Edits
 from app.controllers.files import Files
 from app.controllers.kinds import Kinds
+from app.controllers.workers import USER
 from app.model import workspace as wsio
 from app.model.history import History
 from app.model.state import TOP_PEAKS, AppState, MeshInfo
@@ -75,10 +76,12 @@ class Controller(QObject):
         self.lod = Lod(ctx, busy=lambda: self.analysis.busy(), parent=self)
         self.analysis = Analysis(ctx, self.lod, params=params, top=top, debounce_ms=debounce_ms, parent=self)
         self.display = Display(ctx, self.analysis, parent=self)
-        self.kinds = Kinds(ctx, self.analysis)
+        self.kinds = Kinds(ctx, self.analysis, parent=self)
         self.edits = Edits(ctx, self.analysis, self.kinds, self.display)
+        self.analysis.on_shown, self.analysis.on_failed = self.edits.run_queued, self.edits.on_analysis_failed
         self.files = Files(ctx, self.analysis, open=self.open)
         self._restore: wsio.Workspace | None = None
+        self._recovered = False  # the workspace being restored is an autosave
         self.lod_faces, self.lod_target = LOD_FACES, LOD_TARGET
         an, dp = self.analysis, self.display
         ev = state.events
@@ -143,9 +146,12 @@ class Controller(QObject):
         self.analysis.show_engine = fn
 
     # == opening ===========================================================================
-    def open(self, path, *, restore: wsio.Workspace | None = None) -> None:
-        """Load a mesh file in the worker; ``restore`` a workspace once it is loaded."""
-        self._restore = restore
+    def open(self, path, *, restore: wsio.Workspace | None = None, recovered: bool = False) -> None:
+        """Load a mesh file in the worker; ``restore`` a workspace once it is loaded.
+
+        ``recovered``: the workspace is an autosave (crash recovery), not the user's file:
+        its substitutions count as unsaved (:meth:`unsaved_edits`) until exported or saved."""
+        self._restore, self._recovered = restore, bool(recovered and restore is not None)
         self.runner.submit(
             "load",
             jobs.load,
@@ -153,11 +159,12 @@ class Controller(QObject):
             label=f"Loading {os.path.basename(path)}",
             on_done=self._on_loaded,
             on_error=self.ctx.fail,
+            priority=USER,
         )
 
     def open_mesh(self, mesh, *, sha256: str = "") -> None:
         """Show an in-memory :class:`houghcore.io.load.Mesh` (tests, synthetic meshes)."""
-        self._restore = None
+        self._restore, self._recovered = None, False
         self.runner.submit(
             "load",
             jobs.prepare,
@@ -170,11 +177,12 @@ class Controller(QObject):
 
     def show_loaded(self, loaded: jobs.Loaded, *, restore: wsio.Workspace | None = None) -> None:
         """Show a mesh already read with :func:`app.controllers.jobs.load` (headless figure mode)."""
-        self._restore = restore
+        self._restore, self._recovered = restore, False
         self._on_loaded(loaded)
 
     def _on_loaded(self, loaded: jobs.Loaded) -> None:
         ws, self._restore = self._restore, None
+        recovered, self._recovered = self._recovered, False
         if ws is not None:
             try:
                 wsio.check_faces(ws, loaded.mesh.n_faces)
@@ -194,12 +202,15 @@ class Controller(QObject):
             st.mesh = MeshInfo(name, mesh.n_vertices, mesh.n_faces, mesh.diagonal, loaded.sha256)
             st.cell_size_range = (longest / 400.0, longest / 6.0)
             st.accepted, st.rejected, st.peaks, st.candidate, st.table = (), (), (), None, None
-            st.error_report = None
+            st.error_report, st.own_errors = None, ()
             st.peak_index, st.grid_shape, st.error = 0, (), ""
             if ws is not None:
                 self.files.apply_workspace_fields(ws)
             st.can_undo = st.can_redo = False
-        self.files.mark_saved()
+        if recovered:  # an autosave's work is in no file of the user's yet
+            self.files.mark_unsaved()
+        else:
+            self.files.mark_saved()
         self.display.clear_layers()
         scene.set_up_axis(st.up_axis)
         self.lod.timer.stop()
@@ -210,18 +221,24 @@ class Controller(QObject):
         if ws is not None and ws.camera:
             scene.restore_camera(ws.camera)
         scene.render()  # the first frame: the mesh alone, at once
+        lo_s, hi_s = st.cell_size_range
+        floor = an.smallest_cell(lo_s / 10.0, hi_s)  # what the cube-size box may go down to
+        with self.ctx.quietly():
+            st.cell_size_floor = floor if floor > lo_s / 10.0 else 0.0
+            if floor > lo_s:  # the slider never offers a size that is refused
+                st.cell_size_range = (floor, max(hi_s, floor))
         if an.fixed_cell is None:  # the engine's default scale (a workspace may fix s)
             from houghcore.detectors.registry import sphere_grids
 
             grids = sphere_grids(mesh, replace(an.params, cell_size=None, resolution=None))
             with self.ctx.quietly():
                 st.cell_size = grids[-1].cell_size
-        note = ""
+        note = self.edits.drop_queued("another mesh was opened")
         if ws is not None and ws.sha256 and loaded.sha256 and ws.sha256 != loaded.sha256:
             st.error = (
                 f"{name} has changed since the workspace was saved (sha256 mismatch); substitutions may not fit it"
             )
-            note = " (sha256 mismatch)"
+            note += " (sha256 mismatch)"
         st.status = f"Opened {name}: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces{note}"
         if an.fixed_cell is not None:
             an.set_cell_size(an.fixed_cell, immediate=True)
@@ -339,10 +356,11 @@ class Controller(QObject):
         """Stop the running work; the last good result stays on screen."""
         kinds = self.runner.cancel()
         self.analysis.timer.stop()
+        note = self.edits.drop_queued("cancelled")
         if "analysis" in kinds or self.state.cell_size != self.analysis.good_cell_size:
             self.analysis.revert_cell_size()
-        if kinds:
-            self.report("Cancelled; showing the previous result")
+        if kinds or note:
+            self.report("Cancelled; showing the previous result" + note)
 
     def note_clamped(self, typed: float, used: float) -> None:
         """A typed cube size out of range was clamped: say so now and with the next result."""
@@ -362,6 +380,7 @@ class Controller(QObject):
         self.ctx.shut = True  # no background job starts after this
         self.lod.timer.stop()
         self.analysis.prefetch_timer.stop()
+        self.kinds.timer.stop()
         if wait:
             self.runner.shutdown()
         else:

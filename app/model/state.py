@@ -275,6 +275,7 @@ class AppState:
     # -- results (written by the controller only) ----------------------------------------
     mesh: MeshInfo | None = None
     cell_size_range: tuple = (0.001, 1.0)  # slider bounds for this mesh
+    cell_size_floor: float = 0.0  # the smallest cube size whose grid fits in memory (0: any)
     grid_shape: tuple = ()
     peaks: tuple = ()  # PeakRow
     max_votes: float = 0.0  # largest vote of the accumulator shown
@@ -282,6 +283,8 @@ class AppState:
     curve: object = None  # its RadiusCurve (a sphere's, from the detector's fit)
     table: object = None  # houghcore.assess.metrics.TableRow (live Table I)
     error_report: object = None  # houghcore.assess.error.ErrorReport of the current result
+    budget: float = 0.0  # the engine's error budget E, fraction of the diagonal (0: unknown)
+    own_errors: tuple = ()  # each primitive taken: its own error over its faces / diagonal
     busy: str = ""  # what is computing ("" when idle)
     status: str = ""
     error: str = ""

@@ -1,0 +1,107 @@
+"""Focus and the status line: undo and redo whatever has focus, an error gone with the next
+success, a cube-size box whose own minimum is never refused, and the end of the list said."""
+
+from __future__ import annotations
+
+import pytest
+from qtpy.QtCore import QSettings, Qt
+from qtpy.QtWidgets import QApplication
+
+from app.views.main_window import create_window
+
+
+def _window(qtbot, tmp_path, *, synchronous=True, **kw):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    w = create_window(synchronous=synchronous, settings=settings, **kw)
+    qtbot.addWidget(w)
+    w.resize(1100, 750)
+    w.show()
+    qtbot.waitExposed(w)
+    return w
+
+
+def _focus(qtbot, w, widget):
+    w.activateWindow()
+    qtbot.waitUntil(lambda: w.isActiveWindow(), timeout=2000)
+    widget.setFocus()
+    qtbot.waitUntil(lambda: widget.hasFocus(), timeout=2000)
+
+
+def test_undo_and_redo_work_while_a_spin_box_has_focus(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st = w.state
+    assert w.controller.accept() and len(st.accepted) == 1
+    for box in (w.params.box, w.peaks.spin):
+        _focus(qtbot, w, box)
+        qtbot.keyClick(box, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+        assert len(st.accepted) == 0, "Ctrl+Z did nothing"
+        qtbot.keyClick(box, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier)
+        assert len(st.accepted) == 1, "Ctrl+Shift+Z did nothing"
+        qtbot.keyClick(box, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+        qtbot.keyClick(box, Qt.Key.Key_Y, Qt.KeyboardModifier.ControlModifier)
+        assert len(st.accepted) == 1, "Ctrl+Y did nothing"
+        assert box.hasFocus()
+    QApplication.processEvents()
+
+
+def _red(w) -> bool:
+    return "c62828" in w.message.styleSheet()
+
+
+def test_a_red_error_goes_with_the_next_success(qtbot, tmp_path, mesh_file):
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st = w.state
+    for succeed in (
+        lambda: w.actions_["next_peak"].trigger(),  # the next peak (N)
+        lambda: setattr(st, "kind", "plane"),  # another kind listed
+        lambda: setattr(st, "cell_size", st.cell_size_range[1] / 2),  # a cube size voted
+    ):
+        w.actions_["save_table"].setEnabled(True)
+        st.error = "table.txt: Table I is written as .md, .csv or .json"
+        assert _red(w)
+        succeed()
+        assert st.error == "" and not _red(w), st.error
+        assert w.message.text() == st.status
+
+
+def test_the_cube_size_boxs_own_minimum_is_never_refused(qtbot, tmp_path, mesh_file, monkeypatch):
+    import houghcore.vote.grid as grid
+
+    monkeypatch.setattr(grid, "memory_budget", lambda: 4 * 120**3)  # a small machine: ~120^3 cubes fit
+    w = _window(qtbot, tmp_path)
+    w.open_path(mesh_file)
+    st, box = w.state, w.params.box
+    lo, hi = st.cell_size_range
+    assert st.cell_size_floor > 0 and box.minimum() >= st.cell_size_floor  # lo / 10 would need 2 GB
+    w.controller.grid_for(box.minimum())  # fits
+    st.cell_size = box.minimum()  # the box's down arrow held to its end
+    assert st.error == "" and st.cell_size == box.minimum()
+    st.cell_size = st.cell_size_floor * 0.3  # far past it (a script): refused, and says what fits
+    assert f"the smallest that fits is {st.cell_size_floor:.6g}" in st.error
+    w.params.slider.setValue(10)
+    w.params.slider.setValue(0)  # the slider's own minimum fits too
+    assert st.error == "" and st.cell_size == pytest.approx(max(lo, st.cell_size_floor))
+
+
+def test_the_open_dialog_starts_beside_the_mesh_shown(qtbot, tmp_path, mesh_file, monkeypatch):
+    import os
+
+    import app.views.actions as actions
+
+    w = _window(qtbot, tmp_path)
+    started = []
+    monkeypatch.setattr(
+        actions.QFileDialog, "getOpenFileName", lambda parent, title, where, *a: started.append(where) or ("", "")
+    )
+    w.actions_["open"].trigger()
+    assert started[-1] == ""  # nothing open, nothing remembered: the current directory
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    w.settings.setValue("dirs/open", str(elsewhere))
+    w.actions_["open"].trigger()
+    assert started[-1] == str(elsewhere)
+    w.open_path(mesh_file)  # e.g. from the command line or Open recent
+    w.actions_["open"].trigger()
+    assert started[-1] == os.path.dirname(os.path.abspath(mesh_file))  # the current directory before
