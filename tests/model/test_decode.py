@@ -182,7 +182,7 @@ def test_density_follows_segments(tmp_path):
 
 # -- damaged files -------------------------------------------------------------------------
 def _good_text(tmp_path) -> str:
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2), S.box((3, 0, 0), (1, 1, 1), 1))
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((3, 0, 0), (1, 1, 1), 1))
     mesh = from_arrays(sc.vertices, sc.faces, number_format="%.6f")
     res = run(mesh, Parameters(kinds=("sphere", "plane")))
     return simplified_obj_text(mesh, simplify(mesh, res.primitives, budget=res.budget))

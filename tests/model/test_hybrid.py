@@ -106,7 +106,10 @@ def test_the_default_is_the_papers_keep_and_a_bad_rest_is_refused(models):
     mesh, out = models
     assert Parameters().rest == "keep" and Parameters().as_dict()["rest"] == "keep"
     result, simp, text = out["keep"]
-    assert simp.rest == "keep" and simplified_obj_text(mesh, simplify(mesh, result.primitives)) == text
+    assert (
+        simp.rest == "keep"
+        and simplified_obj_text(mesh, simplify(mesh, result.primitives, budget=result.budget)) == text
+    )
     with pytest.raises(ValueError, match="rest must be one of keep, decimate"):
         Parameters(rest="drop")
     with pytest.raises(ValueError, match="rest must be one of"):

@@ -43,20 +43,38 @@ def _round_trip(mesh, tmp_path, **detect):
     return got, result
 
 
-def _assert_sound(mesh, got, budget: float, *, volume: float | None = None) -> None:
+def _figures(mesh, got) -> dict:
+    """What the soundness asks of a decoded mesh ``got`` of ``mesh``, measured."""
+    rep = converged_compare(mesh, np.asarray(got.vertices), np.asarray(got.faces))
+    source = _welded(mesh.vertices, mesh.faces)
+    decoded = _welded(got.vertices, got.faces)
+    closed = bool(source.is_watertight)
+    return {
+        "hausdorff": rep.hausdorff / mesh.diagonal,
+        "area": decoded.area / source.area - 1,
+        "closed": closed,
+        "decoded_closed": bool(decoded.is_watertight),
+        "volume": float(decoded.volume) if closed else 0.0,
+        "source_volume": float(source.volume) if closed else 0.0,
+        "area_times_diagonal": float(source.area * mesh.diagonal),
+    }
+
+
+def _assert_figures(fig: dict, budget: float, *, volume: float | None = None) -> None:
     """Within the budget (plus the tessellation's share), the input's area within 1 %, closed
     where the input was closed, and then its volume: within ``volume`` of the input's, or by
     default within what a surface within the budget of the input's can change it by (the
     budget times the input's area)."""
-    rep = converged_compare(mesh, np.asarray(got.vertices), np.asarray(got.faces))
-    assert rep.hausdorff / mesh.diagonal <= TESSELLATION * budget, rep.hausdorff / mesh.diagonal
-    source = _welded(mesh.vertices, mesh.faces)
-    decoded = _welded(got.vertices, got.faces)
-    assert abs(decoded.area / source.area - 1) <= 0.01
-    if source.is_watertight:
-        assert decoded.is_watertight
-        bound = volume * source.volume if volume is not None else budget * mesh.diagonal * source.area
-        assert abs(decoded.volume - source.volume) <= bound, (decoded.volume, source.volume)
+    assert fig["hausdorff"] <= TESSELLATION * budget, fig
+    assert abs(fig["area"]) <= 0.01, fig
+    if fig["closed"]:
+        assert fig["decoded_closed"], fig
+        bound = volume * fig["source_volume"] if volume is not None else budget * fig["area_times_diagonal"]
+        assert abs(fig["volume"] - fig["source_volume"]) <= bound, fig
+
+
+def _assert_sound(mesh, got, budget: float, *, volume: float | None = None) -> None:
+    _assert_figures(_figures(mesh, got), budget, volume=volume)
 
 
 def _one_sided(result, mesh, tolerance: float) -> None:
@@ -124,22 +142,33 @@ def test_check_refuses_a_region_folded_over_its_surface() -> None:
     assert ok.ok and abs(ok.area_ratio - 1) <= AREA_TOLERANCE
 
 
-def test_check_refuses_a_sphere_that_inflates_its_bump() -> None:
-    """A shallow cap lying the budget inside a sphere of three times its curvature radius is
-    within the budget at every point, yet the sphere's patch over it has another area than
-    the cap: refused for its area, and the cap's own sphere is not."""
-    cap = S.sphere_cap(radius=1.0, subdivisions=4, min_z=0.5)
-    mesh = hc.from_arrays(cap.vertices, cap.faces)
-    from houghcore.io.objsize import working_parts
+def test_a_sphere_that_inflates_its_bump_is_no_candidate() -> None:
+    """A cap lying up to a tenth inside a larger sphere is within a loose budget of it at
+    every point, yet that sphere's patch over it has about 4 % more area than the cap (the
+    cone through the cap's rim cuts 2 pi 1.1^2 (1 - cos 55.3 deg) from it, against the cap's
+    2 pi (1 - 0.5)): the check measures the change, and the engine, whose area budget is 1 %
+    of the mesh's area, refuses the candidate while the cap's own sphere passes."""
+    from houghcore.detectors.engine import Context
+    from houghcore.io.objsize import Written, working_parts
     from houghcore.model.loops import primitive_loops
     from houghcore.model.primitives import Sphere
+    from houghcore.pipeline import Parameters
 
+    cap = S.sphere_cap(radius=1.0, subdivisions=4, min_z=0.5)
+    mesh = hc.from_arrays(cap.vertices, cap.faces)
     v, f = working_parts(mesh)
-    own = Sphere(np.zeros(3), 1.0, faces=np.arange(len(f)))
-    assert check(own, primitive_loops(own, v, f), v, f, tolerance=0.01).ok
-    big = Sphere(np.array([0.0, 0.0, -0.1]), 1.1, faces=np.arange(len(f)))  # the cap ~0.1 inside it
-    verdict = check(big, primitive_loops(big, v, f), v, f, tolerance=0.2)
-    assert not verdict.ok and abs(verdict.area_ratio - 1) > AREA_TOLERANCE
+    everything = np.arange(len(f))
+    own = Sphere(np.zeros(3), 1.0, faces=everything)
+    big = Sphere(np.array([0.0, 0.0, -0.1]), 1.1, faces=everything)
+    budget = 0.11 / float(mesh.diagonal)  # the cap lies within it of the big sphere
+    verdict = check(big, primitive_loops(big, v, f), v, f, tolerance=budget * mesh.diagonal)
+    assert verdict.ok and verdict.area_ratio > 1 + AREA_TOLERANCE
+    ctx = Context(mesh, Parameters(max_error=budget))
+    active = np.ones(len(f), bool)
+    size = ctx.sizer.size(~active)
+    assert ctx.decide(big, active, ~active, Written(), size) is None
+    took = ctx.decide(own, active, ~active, Written(), size)
+    assert took is not None and abs(took.area_change) <= ctx.area_allowance
 
 
 # --------------------------------------------------------------------------- the whole grid
@@ -157,28 +186,52 @@ def _shared(name: str) -> Path:
     return path
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize(("detect", "budget"), SETTINGS)
-@pytest.mark.parametrize(
-    "name",
-    [
-        "cow.obj",
-        "spot.obj",
-        "penguin.obj",
-        "human_man.obj",
-        "sphere.obj",
-        "cad/plate_holes.STL",
-        "cad/angle_block.STL",
-        "cad/octagonal_pocket.stl",
-        "cad/1002_tray_bottom.STL",
-        "cad/cylinder.stl",
-        "cad/torus.STL",
-    ],
+SHARED_MESHES = (
+    "cow.obj",
+    "spot.obj",
+    "penguin.obj",
+    "human_man.obj",
+    "sphere.obj",
+    "cad/plate_holes.STL",
+    "cad/angle_block.STL",
+    "cad/octagonal_pocket.stl",
+    "cad/1002_tray_bottom.STL",
+    "cad/cylinder.stl",
+    "cad/torus.STL",
 )
-def test_every_written_file_decodes_within_its_budget(name, detect, budget, tmp_path) -> None:
-    mesh = hc.load_mesh(_shared(name))
-    got, _ = _round_trip(mesh, tmp_path, **detect)
-    _assert_sound(mesh, got, budget)
+
+
+def _measure_shared(name: str, detect: dict) -> dict:
+    """One case of the grid, in a worker process: write, decode and measure."""
+    import tempfile
+
+    mesh = hc.load_mesh(SHARED / name)
+    with tempfile.TemporaryDirectory() as folder:
+        got, _ = _round_trip(mesh, Path(folder), **detect)
+        return _figures(mesh, got)
+
+
+@pytest.fixture(scope="module")
+def shared_grid() -> dict:
+    """Every shared mesh at every setting, measured on both cores (spawned workers: the
+    engine's kernels load from numba's cache)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    if not all((SHARED / n).is_file() for n in SHARED_MESHES):
+        pytest.skip(f"real meshes not available at {SHARED}")
+    cases = [(n, p.id, p.values[0]) for n in SHARED_MESHES for p in SETTINGS]
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {(n, k): pool.submit(_measure_shared, n, d) for n, k, d in cases}
+        return {key: f.result() for key, f in futures.items()}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("setting", [p.id for p in SETTINGS])
+@pytest.mark.parametrize("name", SHARED_MESHES)
+def test_every_written_file_decodes_within_its_budget(name, setting, shared_grid) -> None:
+    budget = {p.id: p.values[1] for p in SETTINGS}[setting]
+    _assert_figures(shared_grid[name, setting], budget)
 
 
 @pytest.mark.parametrize(("detect", "budget"), SETTINGS)
