@@ -66,7 +66,7 @@ def _assert_figures(fig: dict, budget: float, *, volume: float | None = None) ->
     default within what a surface within the budget of the input's can change it by (the
     budget times the input's area)."""
     assert fig["hausdorff"] <= TESSELLATION * budget, fig
-    assert abs(fig["area"]) <= 0.01, fig
+    assert abs(fig["area"]) <= 0.01 + 1e-4, fig  # the area budget, and the file's rounded digits
     if fig["closed"]:
         assert fig["decoded_closed"], fig
         bound = volume * fig["source_volume"] if volume is not None else budget * fig["area_times_diagonal"]
