@@ -260,17 +260,24 @@ class Context:
         """``cand`` with the area change of the patch ``decode`` builds for it (from its loops
         alone, at the default segments), or None when that patch leaves the budget of its
         faces either way (:func:`houghcore.model.soundness.patch_error`). Measured once per
-        region."""
+        region, and only when its loops lie off its surface: loops on it (an exact part) are
+        decoded on the surface itself, which the region's check already measured."""
         from dataclasses import replace
 
+        from houghcore.detectors.regions import GEOMETRY
         from houghcore.model.decode import DEFAULT_SEGMENTS
+        from houghcore.model.skirt import ROUNDING
         from houghcore.model.soundness import patch_error
 
         prim = cand.primitive
+        loops = self.sizer.loops(prim)
+        rim = self.vertices[np.concatenate(loops)] if loops else np.zeros((0, 3))
+        span = float(np.ptp(rim, axis=0).max()) if len(rim) else 0.0
+        if not len(rim) or GEOMETRY[prim.kind].distance(prim, rim).max() <= ROUNDING * span:
+            return cand  # loops on the surface: decoded as checked (a graph over it, its faces within the budget)
         key = (prim.kind, prim.obj_line("%.17g"), np.asarray(prim.faces, np.int64).tobytes())
         hit = self._decoded.get(key)
         if hit is None:
-            loops = self.sizer.loops(prim)
             hit = self._decoded[key] = patch_error(prim, loops, self.vertices, self.faces, segments=DEFAULT_SEGMENTS)
         err, area = hit
         return replace(cand, area_change=area) if err <= self.tolerance else None

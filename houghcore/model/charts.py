@@ -38,8 +38,11 @@ class Chart:
     #: A torus chart's ``angles(points) -> (phi, psi)`` (set by :func:`_torus_chart` only).
     angles: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
-    def __init__(self, prim, forward, inverse, probe) -> None:
+    def __init__(self, prim, forward, inverse, probe, *, sign: float | None = None) -> None:
         self.forward_raw, self.inverse_raw, self.sign = forward, inverse, 1.0
+        if sign is not None:  # known already (a sphere's charts all turn alike)
+            self.sign = sign
+            return
         p = np.asarray(probe, np.float64).reshape(1, 3)
         o = outward(prim, p)[0]
         o = o / np.linalg.norm(o)
@@ -111,7 +114,7 @@ def _cone_chart(p, probe, loops) -> Chart:
     return Chart(p, fwd, inv, probe)
 
 
-def _sphere_chart(p, probe, n) -> Chart:
+def _sphere_chart(p, probe, n, sign: float | None = None) -> Chart:
     c, r = p.center, p.radius
     u, v = plane_basis(n)
 
@@ -126,7 +129,7 @@ def _sphere_chart(p, probe, n) -> Chart:
         xn = (1 - q) / (1 + q)
         return c + r * ((2 * w[:, :1] / (1 + q)[:, None]) * u + (2 * w[:, 1:] / (1 + q)[:, None]) * v + xn[:, None] * n)
 
-    return Chart(p, fwd, inv, probe)
+    return Chart(p, fwd, inv, probe, sign=sign)
 
 
 def _torus_chart(p, probe, cut) -> Chart:
@@ -188,14 +191,20 @@ def chart(p, loops) -> Chart:
             np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)[2][-1],
             outward(p, probe[None])[0],
         ] + [(lp - p.center).mean(axis=0) for lp in loops]
-        best, clearance = None, -np.inf
+        sizes = np.array([len(lp) for lp in loops])
+        nxt = np.arange(len(pts)) + 1
+        ends = np.cumsum(sizes) - 1
+        nxt[ends] = ends - sizes + 1  # each loop's last point is followed by its first
+        best, clearance, sign = None, -np.inf, None
         for d in dirs:
             if not np.linalg.norm(d) > 1e-9 * p.radius:
                 continue
             for cand in (d / np.linalg.norm(d), -d / np.linalg.norm(d)):
-                with np.errstate(divide="ignore", invalid="ignore"):  # a loop point at the pole
-                    ch = _sphere_chart(p, probe, cand)
-                    area = sum(signed_area(ch.forward(lp)) for lp in loops)
+                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a loop point at the pole
+                    ch = _sphere_chart(p, probe, cand, sign)  # stereographic charts all turn alike
+                    sign = ch.sign
+                    w = ch.forward(pts + p.center)  # every loop in one pass
+                    area = 0.5 * float(np.sum(w[:, 0] * w[nxt, 1] - w[nxt, 0] * w[:, 1]))
                 if not (np.isfinite(area) and area > 0):
                     continue
                 gap = float(np.min(1 + unit @ cand))  # 0 where a loop point is at the pole

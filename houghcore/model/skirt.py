@@ -24,7 +24,7 @@ SKIRT = 4.0
 #: exact samples, written in a file's digits, is closer).
 ROUNDING = 1e-6
 #: Most samples of the loops when their nearest point is looked up.
-_MAX_SAMPLES = 200_000
+_MAX_SAMPLES = 20_000
 
 
 def rim_offsets(rim: Points, ch) -> Points:
@@ -64,7 +64,8 @@ def skirt(points: Points, rim: Points, offsets: Points, edges) -> Points:
     t = ((np.arange(len(row)) - np.repeat(np.cumsum(k) - k, k)) / k[row])[:, None]
     where = ground[a[row]] + t * (ground[b[row]] - ground[a[row]])
     value = offsets[a[row]] + t * (offsets[b[row]] - offsets[a[row]])
-    dist, near = cKDTree(where).query(points)
+    dist, near = cKDTree(where).query(points, distance_upper_bound=reach)
+    near = np.minimum(near, len(where) - 1)  # beyond the reach: weight 0 below
     weight = np.clip(1.0 - dist / reach, 0.0, 1.0) ** 2
     return value[near] * weight[:, None]
 
