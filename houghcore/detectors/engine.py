@@ -265,9 +265,8 @@ class Context:
         from dataclasses import replace
 
         from houghcore.detectors.regions import GEOMETRY
-        from houghcore.model.decode import DEFAULT_SEGMENTS
         from houghcore.model.skirt import ROUNDING
-        from houghcore.model.soundness import patch_error
+        from houghcore.model.soundness import check_segments, patch_error
 
         prim = cand.primitive
         loops = self.sizer.loops(prim)
@@ -278,7 +277,8 @@ class Context:
         key = (prim.kind, prim.obj_line("%.17g"), np.asarray(prim.faces, np.int64).tobytes())
         hit = self._decoded.get(key)
         if hit is None:
-            hit = self._decoded[key] = patch_error(prim, loops, self.vertices, self.faces, segments=DEFAULT_SEGMENTS)
+            segments = check_segments(prim, [self.vertices[lp] for lp in loops], self.frames.areas[prim.faces].sum())
+            hit = self._decoded[key] = patch_error(prim, loops, self.vertices, self.faces, segments=segments)
         err, area = hit
         return replace(cand, area_change=area) if err <= self.tolerance else None
 

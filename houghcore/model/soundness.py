@@ -181,6 +181,33 @@ def check(prim, loops: list, vertices: Points, faces: Faces, *, tolerance: float
     return Verdict(True, "", aligned, ratio, patch_area - faces_area)
 
 
+#: Most triangles the engine's measure of a decoded patch tessellates (:func:`check_segments`).
+CHECK_TRIANGLES = 20_000
+
+
+def check_segments(prim, loops: list, area: float) -> int:
+    """The segments per turn the engine measures a decoded patch at: ``decode``'s default, or
+    fewer where that would tessellate more than :data:`CHECK_TRIANGLES` (a long fillet of a
+    small radius: its chords then lie a few hundredths of that radius off it, which the measure
+    counts against the budget, never for it)."""
+    import math
+
+    from houghcore.model.charts import CHART_SPAN, curvature_radius
+    from houghcore.model.decode import DEFAULT_SEGMENTS
+
+    r = curvature_radius(prim, loops)
+    if not (math.isfinite(r) and r > 0 and area > 0):
+        return DEFAULT_SEGMENTS
+    stretch = 1.0  # a long cylinder's or cone's chart is stretched along it: the tessellation refines as much more
+    if prim.kind in ("cylinder", "cone") and loops:
+        origin = prim.axis_point if prim.kind == "cylinder" else prim.apex
+        h = np.concatenate([(np.asarray(lp) - origin) @ prim.axis for lp in loops])
+        stretch = max(1.0, float(np.ptp(h)) / (r * CHART_SPAN))
+    # triangles of edge 2 pi r / s cover the area in about area / (0.43 (2 pi r / s) ** 2)
+    fit = 2 * math.pi * r * math.sqrt(0.43 * CHECK_TRIANGLES / area) / stretch
+    return int(max(8, min(DEFAULT_SEGMENTS, fit)))
+
+
 def patch_error(prim, loops: list, vertices: Points, faces: Faces, *, segments: int) -> tuple[float, float]:
     """The two-sided distance between the region's faces ``faces[prim.faces]`` and the patch
     ``decode`` builds for it from ``loops`` at ``segments`` (inf when it builds none), and the
@@ -212,4 +239,4 @@ def patch_error(prim, loops: list, vertices: Points, faces: Faces, *, segments: 
     return float(max(there, back)), float(_areas3(t).sum() - _areas3(tri).sum())
 
 
-__all__ = ["AREA_LEVELS", "AREA_TOLERANCE", "Verdict", "check", "patch_error"]
+__all__ = ["AREA_LEVELS", "AREA_TOLERANCE", "CHECK_TRIANGLES", "Verdict", "check", "check_segments", "patch_error"]
