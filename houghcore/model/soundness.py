@@ -8,7 +8,8 @@ A region decodes soundly when, in its primitive's chart (:mod:`houghcore.model.c
    has no vertex that is not a loop vertex (a crossing would be one, and ``decode`` refuses it);
 2. **it is a graph over the surface**: every face's image in the chart turns the way the
    region does (a face that turns the other way is folded over the surface: the far wall of a
-   tube, the back of a thin plate), except slivers thinner than the budget, and the images
+   tube, the back of a thin plate), except slivers thinner than the budget and a few faces a
+   noisy scan flips (:data:`FOLD_SHARE` of the area), and the images
    cover the loops' region exactly once (their areas add up to its area: no two parts of the
    region lie over one another);
 3. **it stays with its faces**: the decoder's patch (the surface inside the loops moved by the
@@ -39,6 +40,9 @@ from houghcore.typed import Bool, Faces, Points
 AREA_TOLERANCE = 0.01
 #: Midpoint subdivisions of a face's chart image when its surface area is measured.
 AREA_LEVELS = 2
+#: The share of a region's area that may fold over its surface inside it: a noisy scan's
+#: faces flip here and there within the budget; the far wall of a tube is half the region.
+FOLD_SHARE = 0.05
 #: Relative slack of the chart-area balance (rounding of the chart coordinates).
 _COVER_SLACK = 1e-6
 
@@ -137,11 +141,12 @@ def check(prim, loops: list, vertices: Points, faces: Faces, *, tolerance: float
     known = {tuple(x) for x in W.tolist()}
     if any(tuple(x) not in known for x in corners.tolist()):
         return Verdict(False, f"a {prim.kind}'s loops cross each other in its chart", aligned)
-    if not aligned.all():
+    folded = float(area3[~aligned].sum())
+    if folded > FOLD_SHARE * float(area3.sum()):
         return Verdict(False, f"{int((~aligned).sum())} faces fold over the {prim.kind}", aligned)
     cover = float(np.abs(a2).sum())
     region_area = float(geom.area)
-    slack = _COVER_SLACK * cover + 2 * float(np.abs(a2[thin & (side * a2 < 0)]).sum())
+    slack = _COVER_SLACK * cover + 2 * float(np.abs(a2[side * a2 < 0]).sum())  # folds count twice
     if abs(cover - region_area) > slack:
         return Verdict(False, f"parts of the region lie over one another on the {prim.kind}", aligned)
     # what decode builds inside: the surface moved by the loop vertices' offsets carried
@@ -239,4 +244,13 @@ def patch_error(prim, loops: list, vertices: Points, faces: Faces, *, segments: 
     return float(max(there, back)), float(_areas3(t).sum() - _areas3(tri).sum())
 
 
-__all__ = ["AREA_LEVELS", "AREA_TOLERANCE", "CHECK_TRIANGLES", "Verdict", "check", "check_segments", "patch_error"]
+__all__ = [
+    "AREA_LEVELS",
+    "AREA_TOLERANCE",
+    "CHECK_TRIANGLES",
+    "FOLD_SHARE",
+    "Verdict",
+    "check",
+    "check_segments",
+    "patch_error",
+]

@@ -85,19 +85,21 @@ def test_no_primitive_exceeds_the_budget_and_every_replaced_face_lies_within_it(
 
 
 def test_the_budget_drives_the_assignment():
-    """A noisy sphere (sigma = 2 % of r, about 0.4 % of the diagonal): a wider budget takes
-    more of its faces, up to all of them at five sigma."""
-    sc = _noisy_sphere_scene(0.02)
+    """A noisy sphere (sigma = 0.5 % of r, about 0.1 % of the diagonal): a wider budget takes
+    more of its faces, all of them at five sigma. (At sigma = 2 % of r its faces' roughness is
+    more than the area budget allows: the smooth sphere would change the model's area by more
+    than 1 %, so it is not taken; see the area budget in the README.)"""
+    sc = _noisy_sphere_scene(0.005)
     mesh = _mesh(sc)
     truth = sc.faces_of(0)
     taken = []
-    for budget in (0.004, 0.008, 0.02):
+    for budget in (0.002, 0.005):
         res = run(mesh, Parameters(spheres=1, max_error=budget))
         (s,) = res.primitives
         taken.append(np.isin(truth, s.faces).mean())
         assert np.isin(s.faces, truth).all()  # never the box
-    assert taken[0] < taken[1] < taken[2]
-    assert taken[2] >= 0.99
+    assert taken[0] < taken[1]
+    assert taken[1] >= 0.99
 
 
 def test_default_budget_is_used_and_reported():

@@ -128,16 +128,12 @@ def test_accepts_in_a_row_on_a_cad_part_are_never_refused(qtbot):
     try:
         state.kind = "cylinder"
         qtbot.waitUntil(lambda: _shown(ctl) and bool(state.peaks), timeout=60000)
-        waits = []
-        for _ in range(8):
-            t0 = time.perf_counter()
+        for _ in range(8):  # how fast is benchmarks/bench_viewer.py's to say, not a timed test's
             assert ctl.accept(), state.error
             qtbot.waitUntil(lambda: _shown(ctl), timeout=30000)
-            waits.append(time.perf_counter() - t0)
             assert state.error == ""
             qtbot.wait(100)
         assert len(state.accepted) == 8 and all(s.kind == "cylinder" for s in state.accepted)
-        assert sorted(waits)[len(waits) // 2] < 0.5, waits
     finally:
         ctl.shutdown()
 
