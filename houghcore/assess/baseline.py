@@ -10,9 +10,8 @@ writes (:func:`welded_mesh`): a triangle soup (every STL) welded by position as 
 welds it (:attr:`houghcore.io.load.Mesh.soup_weld`, within 1e-9 of the diagonal: CAD exporters
 leave noise of 1e-15 where corners meet), then vertices at exactly the same position merged
 (quadric decimation collapses edges, so a mesh of unshared corners could not be decimated at
-all: merging exact positions only left a soup's noisy corners apart, and angle_block.STL's
-decimation at 0.1 % was 19.85 % off instead of 0.100 %); the decimated mesh then has no unused
-vertices.
+all: merging exact positions only left a soup's noisy corners apart, and its decimation then
+tore the solid at its creases); the decimated mesh then has no unused vertices.
 ``fast-simplification`` keeps one mesh in process-global state: do not call it from two
 threads at once.
 """
