@@ -39,7 +39,7 @@ The paper's path is this loop with ``kinds=("sphere",)`` at one cube size.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -57,7 +57,7 @@ from houghcore.detectors.protocol import (
     register,
     registered,
 )
-from houghcore.model.soundness import AREA_TOLERANCE
+from houghcore.model.soundness import AREA_TOLERANCE, forgiven
 from houghcore.typed import Bool
 
 if TYPE_CHECKING:
@@ -103,7 +103,8 @@ class Candidate:
     own_bytes: int
     provenance: dict = field(default_factory=dict)
     loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # its loop tokens
-    area_change: float = 0.0  # its decoded patch's area less its faces' (mesh units squared)
+    area_change: float = 0.0  # its decoded patch's area less its faces', less what is forgiven (mesh units^2)
+    roughness: float = 0.0  # its faces' noise (+) or chords (-) against its surface (soundness.Verdict, forgiven)
 
     @property
     def kind(self) -> str:
@@ -227,7 +228,8 @@ class Context:
             if settled is None or len(settled[0].faces) < self.min_faces:  # no repair of it decodes
                 return None
             got, verdict = settled
-            if abs(verdict.area_change) > self.area_allowance:
+            change = verdict.area_change + forgiven(verdict.roughness, self.objective)
+            if abs(change) > self.area_allowance:
                 return None
             gone = removed.copy()
             gone[got.faces] = True
@@ -243,7 +245,7 @@ class Context:
             return None
         prim = got
         prov = dict(provenance if provenance is not None else prim.info)
-        return Candidate(prim, err, int(net), int(own), prov, ids, float(verdict.area_change))
+        return Candidate(prim, err, int(net), int(own), prov, ids, change, verdict.roughness)
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays,
@@ -254,7 +256,7 @@ class Context:
         net = self.saving(cand.primitive, gone, lines, cand.own_bytes, ids, size)
         if net <= 0 and self.objective == "bytes":
             return None
-        return Candidate(cand.primitive, cand.error, int(net), cand.own_bytes, cand.provenance, ids, cand.area_change)
+        return replace(cand, bytes_saved=int(net), loop_vertices=ids)
 
     def decoded(self, cand: Candidate) -> Candidate | None:
         """``cand`` with the area change of the patch ``decode`` builds for it (from its loops
@@ -262,8 +264,6 @@ class Context:
         faces either way (:func:`houghcore.model.soundness.patch_error`). Measured once per
         region, and only when its loops lie off its surface: loops on it (an exact part) are
         decoded on the surface itself, which the region's check already measured."""
-        from dataclasses import replace
-
         from houghcore.detectors.regions import GEOMETRY
         from houghcore.model.skirt import ROUNDING
         from houghcore.model.soundness import check_segments, patch_error
@@ -279,8 +279,10 @@ class Context:
         if hit is None:
             segments = check_segments(prim, [self.vertices[lp] for lp in loops], self.frames.areas[prim.faces].sum())
             hit = self._decoded[key] = patch_error(prim, loops, self.vertices, self.faces, segments=segments)
-        err, area = hit
-        return replace(cand, area_change=area) if err <= self.tolerance else None
+        err, area = hit  # the patch's area less the faces'
+        if err > self.tolerance:
+            return None
+        return replace(cand, area_change=area + forgiven(cand.roughness, self.objective))
 
     def propose(self, kind: str, active: Bool, removed: Bool, lines, size: int) -> list:
         """The candidates of one kind on the active faces: proposed, decided, the same surface

@@ -372,7 +372,68 @@ def region(
         nb = nb[_within(geom, prim, vertices, faces, frames, tol, nb)]
         inside[nb] = True
         frontier = nb
+    inside |= _holes(geom, prim, vertices, faces, frames, adjacency, active, inside, tol, side)
     return geom.rebuild(prim, np.flatnonzero(inside), vertices, faces)
+
+
+#: Rings of faces around a region searched for the holes it encloses (:func:`_holes`).
+HOLE_RINGS = 8
+
+
+def _holes(geom, prim, vertices, faces, frames, adjacency: Adjacency, active: Bool, inside: Bool, tol, side) -> Bool:
+    """The faces of the holes the region ``inside`` encloses that lie within ``tol`` of its
+    surface, (m,) bool: a few faces a scan's noise tilted past the normal test, or a slit of
+    slivers. Each hole would cost a loop in the file, and its loop, drawn on the surface
+    around faces that fold over it, may cross itself in the chart (which ``decode``
+    refuses); filled, the region decodes over them within the budget.
+
+    A hole is a connected set of active faces outside the region, at most
+    :data:`HOLE_RINGS` rings from it, every one of its faces within the budget and off no
+    edge of the mesh, bordered by the region alone, and facing the region's side (area-weighted)
+    unless it is as small as the region may fold (:data:`houghcore.model.soundness.FOLD_SHARE`:
+    a scan's flipped faces; the far wall of a thin plate is as large as the region)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from houghcore.model.soundness import FOLD_SHARE
+
+    m = len(faces)
+    reached = np.zeros(m, bool)
+    blocked = np.zeros(m, bool)
+    full = (adjacency.indptr[1:] - adjacency.indptr[:-1]) >= 3  # no edge on the mesh's boundary
+    frontier = np.unique(adjacency.neighbours(np.flatnonzero(inside)))
+    for _ in range(HOLE_RINGS):
+        frontier = frontier[~inside[frontier] & ~reached[frontier]]
+        if not len(frontier):
+            break
+        reached[frontier] = True
+        good = active[frontier] & full[frontier]
+        good[good] = _within(geom, prim, vertices, faces, frames, tol, frontier[good])
+        blocked[frontier[~good]] = True
+        frontier = np.unique(adjacency.neighbours(frontier[good]))
+    else:
+        frontier = frontier[~inside[frontier] & ~reached[frontier]]
+        reached[frontier] = blocked[frontier] = True  # beyond the rings searched: no hole
+    which = np.flatnonzero(reached & ~blocked)
+    if not len(which):
+        return np.zeros(m, bool)
+    ring = np.flatnonzero(reached)
+    counts = adjacency.indptr[ring + 1] - adjacency.indptr[ring]
+    nb = adjacency.neighbours(ring)
+    rows = np.repeat(np.arange(len(ring)), counts)
+    link = reached[nb]
+    cols = np.searchsorted(ring, nb[link])
+    graph = coo_matrix((np.ones(len(cols)), (rows[link], cols)), shape=(len(ring), len(ring)))
+    _, label = connected_components(graph, directed=False)
+    bad = np.zeros(label.max() + 1, bool)
+    bad[label[blocked[ring]]] = True
+    facing = np.einsum("ij,ij->i", frames.normals[ring], geom.normal(prim, frames.centroids[ring]))
+    weight = np.bincount(label, weights=side * facing * frames.areas[ring], minlength=len(bad))
+    area = np.bincount(label, weights=frames.areas[ring], minlength=len(bad))
+    small = area <= FOLD_SHARE * float(frames.areas[inside].sum())  # a few flipped faces: the fold check's
+    hole = np.zeros(m, bool)
+    hole[ring] = ~bad[label] & ((weight[label] > 0) | small[label])
+    return hole
 
 
 #: Rounds of repair of a region that does not decode (its folded faces dropped, then its largest

@@ -17,7 +17,8 @@ A region decodes soundly when, in its primitive's chart (:mod:`houghcore.model.c
    the budget of every vertex of the region.
    Its area is measured too (:attr:`Verdict.area_change`): the engine keeps the decoded
    model's area within :data:`AREA_TOLERANCE` of the input's (a sphere much larger than the
-   bump it stands for, within the budget at every point, still inflates it).
+   bump it stands for, within the budget at every point, still inflates it), forgiving the
+   area a scan's noise adds to its faces (:attr:`Verdict.roughness`, :func:`forgiven`).
 
 Faces are straight in the chart between their corners' images, as the loops' edges are in
 the decoder, so 1 and 2 are exact statements about what ``decode`` builds; 3 lifts each
@@ -63,6 +64,11 @@ class Verdict:
         The decoded patch's area over the faces' (nan when not measured).
     area_change : float
         The decoded patch's area less the faces', in mesh units squared (0 when not measured).
+    roughness : float
+        The faces' area less the area they stand for on the surface (:func:`_stands_for`):
+        positive where they tilt against it (a scan's noise, which a primitive removes without
+        changing the model), negative where they are its chords (a coarse tessellation).
+        :func:`forgiven` says how much of it the area budget forgives.
     """
 
     ok: bool
@@ -70,6 +76,7 @@ class Verdict:
     aligned: Bool | None = None
     area_ratio: float = float("nan")
     area_change: float = 0.0
+    roughness: float = 0.0
 
 
 def _subdivided(levels: int) -> np.ndarray:
@@ -117,7 +124,7 @@ def check(prim, loops: list, vertices: Points, faces: Faces, *, tolerance: float
     region = np.asarray(prim.faces, np.int64)
     loops3 = [np.asarray(vertices[lp], np.float64) for lp in loops if len(lp) >= 3]
     if not loops3:
-        return Verdict(True)  # a closed surface: decoded whole
+        return _whole(prim, np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)[region]])
     try:
         with np.errstate(all="ignore"):
             ch, _, W, _, geom = domain(prim, loops3)
@@ -179,11 +186,69 @@ def check(prim, loops: list, vertices: Points, faces: Faces, *, tolerance: float
     wb = np.einsum("tcb,kbx->ktcx", sub, wv[local])  # (k, t, 3, 2)
     ob = np.einsum("tcb,kbx->ktcx", sub, inner[local])
     with np.errstate(all="ignore"):
-        lifted = ch.inverse(wb.reshape(-1, 2)).reshape(ob.shape) + ob
-    patch_area = float(np.nansum(_areas3(lifted)))
+        base = ch.inverse(wb.reshape(-1, 2)).reshape(ob.shape)
+    patch_area = float(np.nansum(_areas3(base + ob)))
     faces_area = float(area3.sum())
     ratio = patch_area / faces_area if faces_area > 0 else float("nan")
-    return Verdict(True, "", aligned, ratio, patch_area - faces_area)
+    stands = _stands_for(tri, ground[local], np.nansum(_areas3(base), axis=1))
+    rough = float(np.nansum(area3 - stands))  # summed: a face's chart image is not its own footprint
+    return Verdict(True, "", aligned, ratio, patch_area - faces_area, rough)
+
+
+def _whole(prim, tri: np.ndarray) -> Verdict:
+    """The verdict of a region without loops: the whole closed surface, decoded whole (a
+    graph over it by the detector's one side), its area measured on the tessellation ``decode``
+    builds and the faces' roughness on the feet of their corners (found in the chart of a
+    face's own corners: their chart images need not tile the closed surface, so each face
+    stands for its share of the whole)."""
+    from houghcore.model.charts import chart
+    from houghcore.model.decode import DEFAULT_SEGMENTS
+    from houghcore.model.trimmed import patch
+
+    try:
+        with np.errstate(all="ignore"):
+            pv, pf = patch(prim, [], DEFAULT_SEGMENTS)
+            ch = chart(prim, [tri[0]])
+            feet = ch.inverse(ch.forward(tri.reshape(-1, 3))).reshape(tri.shape)
+    except (ValueError, ArithmeticError):
+        return Verdict(True)  # not measured
+    whole = float(_areas3(pv[pf]).sum())
+    area3 = _areas3(tri)
+    faces_area = float(area3.sum())
+    n = np.cross(feet[:, 1] - feet[:, 0], feet[:, 2] - feet[:, 0])
+    twice = np.linalg.norm(n, axis=1)
+    crossed = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    ok = np.isfinite(twice) & (twice > 0)
+    projected = np.abs(np.einsum("kx,kx->k", crossed[ok], n[ok])) / twice[ok]
+    stands = whole * float(projected.sum()) / float(twice[ok].sum()) if ok.any() else whole
+    ratio = whole / faces_area if faces_area > 0 else float("nan")
+    return Verdict(True, "", np.ones(len(tri), bool), ratio, whole - faces_area, faces_area - stands)
+
+
+def _stands_for(tri: np.ndarray, feet: np.ndarray, surface: np.ndarray) -> np.ndarray:
+    """The area of the surface each face stands for, (k,): its area projected on the triangle
+    of its corners' feet on the surface, scaled by the surface over that triangle (``surface``,
+    over the face's chart image).
+
+    A face tilted against the surface (a scan's noise) stands for less than its area; a chord
+    of it (a coarse tessellation, corners on the surface) for more; a face whose corners lie
+    off the surface on its curved side by ``d`` for ``J(d)`` times its projected extent (a
+    sphere's ``(r / (r - d)) ** 2``): that is the change the primitive makes."""
+    n = np.cross(feet[:, 1] - feet[:, 0], feet[:, 2] - feet[:, 0])
+    twice = np.linalg.norm(n, axis=1)
+    crossed = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    with np.errstate(all="ignore"):
+        projected = np.abs(np.einsum("kx,kx->k", crossed, n)) / np.where(twice > 0, twice, np.nan)
+        scale = np.where(twice > 0, projected / twice, 1.0)
+    return surface * np.where(np.isfinite(scale), scale, 1.0)
+
+
+def forgiven(roughness: float, objective: str) -> float:
+    """The share of a region's ``roughness`` (:attr:`Verdict.roughness`) that is no change of
+    the model's area: its noise always; its chords too under ``coverage``, which judges a
+    primitive by the input's vertices (the true surface a coarse export cuts chords of), but
+    not under ``bytes``, which judges the file against the mesh as given."""
+    return roughness if objective == "coverage" else max(roughness, 0.0)
 
 
 #: Most triangles the engine's measure of a decoded patch tessellates (:func:`check_segments`).
@@ -252,5 +317,6 @@ __all__ = [
     "Verdict",
     "check",
     "check_segments",
+    "forgiven",
     "patch_error",
 ]

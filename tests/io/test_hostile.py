@@ -139,10 +139,11 @@ def glb(doc: dict | None = None, buf: bytes | None = None) -> bytes:
 
 
 def icosphere_obj() -> tuple[bytes, int, int]:
-    """A unit icosphere (162 vertices, 320 faces) as OBJ text: a mesh detect finds a sphere in."""
+    """A unit icosphere (642 vertices, 1,280 faces) as OBJ text: a mesh detect finds a sphere
+    in (its facets' chords lie within the default budget of it, and it has 0.5 % less area)."""
     import trimesh
 
-    s = trimesh.creation.icosphere(2)
+    s = trimesh.creation.icosphere(3)
     return obj_text(s.vertices, s.faces), len(s.vertices), len(s.faces)
 
 
@@ -195,7 +196,7 @@ class Case:
         return "".join(repr(c)[1:-1] if c in "\n\r\t\x0b\x0c" else c for c in self.arg)
 
 
-ICO_V, ICO_F = 162, 320
+ICO_V, ICO_E, ICO_F = 642, 1920, 1280
 EMPTY = "the file is empty"
 NONFINITE = "has a non-finite coordinate"
 BOM = b"\xef\xbb\xbf"
@@ -862,7 +863,7 @@ def test_true_cli_subprocess_stats_of_a_non_ascii_path(corpus):
     r = _cli("stats", case.arg)
     assert (r.returncode, r.stderr) == (0, b"")
     size = Path(case.arg).stat().st_size
-    assert r.stdout.decode() == f"{case.arg}: V {ICO_V}  E 480  F {ICO_F}  bytes {size:,}\n"
+    assert r.stdout.decode() == f"{case.arg}: V {ICO_V:,}  E {ICO_E:,}  F {ICO_F:,}  bytes {size:,}\n"
 
 
 def test_true_cli_stats_of_a_non_ascii_path_on_an_ascii_stdout(corpus):
@@ -872,7 +873,7 @@ def test_true_cli_stats_of_a_non_ascii_path_on_an_ascii_stdout(corpus):
     r = _cli("stats", case.arg, env={"PYTHONIOENCODING": "ascii"})
     assert (r.returncode, r.stderr) == (0, b""), r.stderr.decode()
     shown = case.arg.encode("ascii", "backslashreplace")
-    assert r.stdout.startswith(shown + f": V {ICO_V}  E 480  F {ICO_F}".encode()), r.stdout
+    assert r.stdout.startswith(shown + f": V {ICO_V:,}  E {ICO_E:,}  F {ICO_F:,}".encode()), r.stdout
 
 
 @pytest.mark.skipif(sys.platform in ("win32", "darwin"), reason="file names that are not valid UTF-8")

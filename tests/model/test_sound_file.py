@@ -171,6 +171,70 @@ def test_a_sphere_that_inflates_its_bump_is_no_candidate() -> None:
     assert took is not None and abs(took.area_change) <= ctx.area_allowance
 
 
+def test_a_scans_noise_is_forgiven_and_a_coarse_exports_chords_only_under_coverage() -> None:
+    """The area budget counts what a primitive changes, not the input's approximation of it.
+    A sphere under 2 % vertex noise decodes about 17 % smaller than its rough faces, nearly all
+    of it their tilt; a level-2 icosphere, corners on the sphere, is 1.8 % smaller than it (its
+    chords). Under ``bytes`` (the file judged against the mesh as given) the chords count and
+    the lone icosphere's sphere spends more than the 1 % budget; under ``coverage`` (the
+    vertices are the true surface's) it is taken."""
+    from houghcore.detectors.engine import Context
+    from houghcore.io.objsize import Written, working_parts
+    from houghcore.model.primitives import Sphere
+    from houghcore.model.soundness import forgiven
+    from houghcore.pipeline import Parameters
+
+    area = 4 * np.pi
+    noisy = S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4)), 0.02, rng=1)
+    every = np.arange(len(noisy.faces))
+    rough = check(Sphere(np.zeros(3), 1.0, faces=every), [], noisy.vertices, noisy.faces, tolerance=0.1)
+    assert rough.area_change < -0.1 * area and rough.roughness > 0.1 * area
+    assert abs(rough.area_change + forgiven(rough.roughness, "bytes")) <= AREA_TOLERANCE * area
+
+    coarse = S.combine(S.icosphere((0, 0, 0), 1.0, 2))
+    mesh = hc.from_arrays(coarse.vertices, coarse.faces)
+    v, f = working_parts(mesh)
+    every = np.arange(len(f))
+    chords = check(Sphere(np.zeros(3), 1.0, faces=every), [], v, f, tolerance=0.1)
+    assert chords.area_change > AREA_TOLERANCE * area and chords.roughness < 0
+    assert forgiven(chords.roughness, "bytes") == 0.0
+    assert abs(chords.area_change + forgiven(chords.roughness, "coverage")) <= 1e-3 * area
+    for objective, taken in (("bytes", False), ("coverage", True)):
+        ctx = Context(mesh, Parameters(max_error=0.02, objective=objective))
+        active = np.ones(len(f), bool)
+        got = ctx.decide(Sphere(np.zeros(3), 1.0, faces=every), active, ~active, Written(), ctx.sizer.size(~active))
+        assert (got is not None) == taken, objective
+
+
+def test_a_hole_of_tilted_faces_within_the_budget_is_filled_and_one_beyond_it_is_not() -> None:
+    """A flat sheet with one vertex raised: its six faces tilt past the normal test (27 deg on
+    a 0.1 edge raised 0.05). Within the budget (0.06) they are taken with the plane, which
+    then has one loop, its outline; raised past the budget (0.2) they stay a hole."""
+    from houghcore.detectors.engine import Context
+    from houghcore.io.objsize import Written, working_parts
+    from houghcore.model.loops import primitive_loops
+    from houghcore.model.primitives import Plane
+    from houghcore.pipeline import Parameters
+
+    sheet = S.plane_sheet((0, 0, 0), (2.0, 2.0), (20, 20))
+    v = np.array(sheet.vertices, float)
+    middle = int(np.argmin(np.linalg.norm(v[:, :2], axis=1)))
+    for raised, filled in ((0.05, True), (0.2, False)):
+        bumped = v.copy()
+        bumped[middle, 2] = raised
+        mesh = hc.from_arrays(bumped, sheet.faces)
+        vv, ff = working_parts(mesh)
+        ring = np.flatnonzero((ff == middle).any(axis=1))
+        ctx = Context(mesh, Parameters(max_error=0.06 / float(mesh.diagonal)))
+        active = np.ones(len(ff), bool)
+        flat = np.setdiff1d(np.arange(len(ff)), ring)
+        plane = Plane(np.array([0.0, 0.0, 1.0]), 0.0, faces=flat)
+        got = ctx.decide(plane, active, ~active, Written(), ctx.sizer.size(~active))
+        assert got is not None
+        assert np.isin(ring, got.faces).all() == filled, raised
+        assert (len(primitive_loops(got.primitive, vv, ff)) == 1) == filled, raised
+
+
 # --------------------------------------------------------------------------- the whole grid
 SETTINGS = (
     pytest.param({}, 0.005, id="defaults"),

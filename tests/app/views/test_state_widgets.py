@@ -174,7 +174,7 @@ def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
     from houghcore.detectors.engine import start
     from houghcore.pipeline import Parameters
 
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2))
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3))  # level 2's chords lie past the default budget
     eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
     cand = eng.ranking()[0]
     prov = cand.provenance  # the sphere detector's fit at the candidate's peak
@@ -211,7 +211,7 @@ def test_criterion_plot_makes_its_canvas_with_the_first_candidates(qtbot, tmp_pa
     state.peaks = (PeakRow(1, (0, 0, 0), 5.0, (0.0, 0.0, 0.0), kind="cylinder", status="cylinder"),)
     assert plot.materialized() and plot.placeholder_text() == ""
     assert "No radius criterion for a cylinder" in plot.ax.texts[0].get_text() and not plot.ax.axison
-    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 2))
+    sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3))  # level 2's chords lie past the default budget
     eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
     cand = eng.ranking()[0]
     prov = cand.provenance
