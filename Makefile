@@ -19,8 +19,11 @@ $(STAMP): pyproject.toml constraints.txt
 run: install
 	$(PY) -m app $(ARGS)
 
+# the suite on every core (pytest-xdist), a test module to a worker: a module's fixtures (the
+# decoded grid, the hostile corpus's CLI runs) are made once; WORKERS=0 runs it in one process
+WORKERS ?= auto
 test: lint
-	HOUGH_REQUIRE_GUI=1 $(PY) -m pytest $(ARGS)
+	HOUGH_REQUIRE_GUI=1 $(PY) -m pytest -n $(WORKERS) --dist loadscope $(ARGS)
 
 # ruff (lint and format, configured in pyproject.toml) and mypy on houghcore
 lint: install
