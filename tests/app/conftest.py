@@ -169,3 +169,66 @@ def _collect_on_the_gui_thread():
     import gc
 
     gc.collect()
+
+
+def window_ready(w) -> bool:
+    """True when ``w`` has nothing under way: the candidates of the shown key are listed and
+    fitted, and no job of the user's runs (a worker-thread window's "settled")."""
+    st, ctl = w.state, w.controller
+    return not st.busy and bool(st.peaks) and ctl.analysis_is_current() and all(r.status != "pending" for r in st.peaks)
+
+
+class WindowMaker:
+    """The GUI tests' one set-up of a main window (the ``make_window`` fixture).
+
+    ``make_window(mesh=None, *, synchronous=True, size=(1100, 750), settings_dir=None, **kw)``
+    makes a window with ``create_window(synchronous=..., settings=<an INI file of its own>,
+    **kw)``, sizes it (``size=None`` leaves Qt's), shows it and waits until it is exposed,
+    then opens ``mesh`` if given; a worker-thread window (``synchronous=False``) is then
+    waited on until :func:`window_ready`. ``settings_dir`` (default the test's ``tmp_path``)
+    holds its ``settings.ini``: two windows of one test share their settings unless told
+    otherwise. Every worker-thread window is shut down at the end of the test.
+    """
+
+    def __init__(self, qtbot, tmp_path):
+        self.qtbot, self.tmp_path = qtbot, tmp_path
+        self.made: list = []
+
+    ready = staticmethod(window_ready)
+
+    def __call__(self, mesh=None, *, synchronous=True, size=(1100, 750), settings_dir=None, timeout=30000, **kw):
+        from qtpy.QtCore import QSettings
+
+        from app.views.main_window import create_window
+
+        folder = Path(settings_dir if settings_dir is not None else self.tmp_path)
+        folder.mkdir(parents=True, exist_ok=True)
+        settings = QSettings(str(folder / "settings.ini"), QSettings.Format.IniFormat)
+        w = create_window(synchronous=synchronous, settings=settings, **kw)
+        self.qtbot.addWidget(w)
+        self.made.append(w)
+        if size is not None:
+            w.resize(*size)
+        w.show()
+        self.qtbot.waitExposed(w)
+        if mesh is not None:
+            w.open_path(mesh)
+            if not synchronous:
+                self.settle(w, timeout=timeout)
+        return w
+
+    def settle(self, w, *, timeout=30000) -> None:
+        """Wait until ``w`` is :func:`window_ready` (at once for a synchronous window)."""
+        self.qtbot.waitUntil(lambda: window_ready(w), timeout=timeout)
+
+    def close_all(self) -> None:
+        for w in self.made:
+            w.controller.shutdown()
+
+
+@pytest.fixture
+def make_window(qtbot, tmp_path):
+    """Make shown main windows, each with its own settings file (see :class:`WindowMaker`)."""
+    maker = WindowMaker(qtbot, tmp_path)
+    yield maker
+    maker.close_all()

@@ -138,38 +138,21 @@ def test_accepts_in_a_row_on_a_cad_part_are_never_refused(qtbot):
         ctl.shutdown()
 
 
-def test_a_press_of_a_during_a_kind_switch_is_queued_never_ignored(qtbot, tmp_path, mesh_file):
-    from qtpy.QtCore import QSettings
-
-    from app.views.main_window import create_window
-
-    w = create_window(synchronous=False, settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat))
-    qtbot.addWidget(w)
-    w.show()
-    try:
-        w.open_path(mesh_file)
-        qtbot.waitUntil(lambda: bool(w.state.peaks) and not w.state.busy, timeout=30000)
-        w.controller.analysis.states.clear()  # the other kind is not cached: it is computed
-        w.controller.analysis.prefetch_timer.stop()
-        w.state.kind = "plane"
-        assert w.state.candidate is None and w.controller.runner.running("analysis")
-        assert w.actions_["accept"].isEnabled()  # disabled before: the key did nothing, said nothing
-        w.actions_["accept"].trigger()
-        assert "queued" in w.state.status
-        qtbot.waitUntil(lambda: _shown(w.controller), timeout=30000)
-        assert [s.kind for s in w.state.accepted] == ["plane"]
-    finally:
-        w.controller.shutdown()
+def test_a_press_of_a_during_a_kind_switch_is_queued_never_ignored(qtbot, mesh_file, make_window):
+    w = make_window(mesh_file, synchronous=False, size=None)
+    w.controller.analysis.states.clear()  # the other kind is not cached: it is computed
+    w.controller.analysis.prefetch_timer.stop()
+    w.state.kind = "plane"
+    assert w.state.candidate is None and w.controller.runner.running("analysis")
+    assert w.actions_["accept"].isEnabled()  # disabled before: the key did nothing, said nothing
+    w.actions_["accept"].trigger()
+    assert "queued" in w.state.status
+    qtbot.waitUntil(lambda: _shown(w.controller), timeout=30000)
+    assert [s.kind for s in w.state.accepted] == ["plane"]
 
 
-def test_n_on_the_last_candidate_says_so(qtbot, tmp_path, mesh_file):
-    from qtpy.QtCore import QSettings
-
-    from app.views.main_window import create_window
-
-    w = create_window(synchronous=True, settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat))
-    qtbot.addWidget(w)
-    w.open_path(mesh_file)
+def test_n_on_the_last_candidate_says_so(mesh_file, make_window):
+    w = make_window(mesh_file, size=None)
     st, n = w.state, len(w.state.peaks)
     st.peak_index = n - 1
     w.actions_["next_peak"].trigger()

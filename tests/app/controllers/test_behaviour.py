@@ -17,21 +17,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from qtpy.QtCore import QSettings, Qt
-
-from app.views.main_window import create_window
+from qtpy.QtCore import Qt
 
 REPO = Path(__file__).resolve().parents[3]
-
-
-def _window(qtbot, tmp_path, *, synchronous=True, **kw):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = create_window(synchronous=synchronous, settings=settings, **kw)
-    qtbot.addWidget(w)
-    w.resize(1100, 750)
-    w.show()
-    qtbot.waitExposed(w)
-    return w
 
 
 def _focus(qtbot, w, widget):
@@ -42,9 +30,8 @@ def _focus(qtbot, w, widget):
 
 
 # -- 1. shortcuts ------------------------------------------------------------------------
-def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, mesh_file, make_window):
+    w = make_window(mesh_file)
     st, box = w.state, w.params.box
     _focus(qtbot, w, box)
     qtbot.keyClick(box, Qt.Key.Key_N)
@@ -61,9 +48,8 @@ def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, tmp_path
     assert box.lineEdit().text() == "0.25"
 
 
-def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, mesh_file, make_window):
+    w = make_window(mesh_file)
     st, combo = w.state, w.peaks.kind
     _focus(qtbot, w, combo)
     qtbot.keyClick(combo, Qt.Key.Key_N)
@@ -78,13 +64,14 @@ def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, tmp_path
 
 
 # -- 2. stale errors ----------------------------------------------------------------------
-def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(
+    tmp_path, mesh_file, monkeypatch, make_window
+):
     import app.views.actions as actions
     import app.views.scene.screenshot as screenshot
     from app.views.dialogs import ExportDialog, ExportOptions
 
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     out = tmp_path / "out"
     out.mkdir()
     answer = {}
@@ -117,7 +104,7 @@ def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtb
 
 
 # -- 4. closing during a vote -------------------------------------------------------------
-def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, tmp_path, mesh_file, monkeypatch, capfd):
+def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, mesh_file, monkeypatch, capfd, make_window):
     from app.controllers import jobs, workers
 
     started, release = threading.Event(), threading.Event()
@@ -128,7 +115,7 @@ def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, tmp_pa
         return []
 
     monkeypatch.setattr(jobs, "engine_states", slow)
-    w = _window(qtbot, tmp_path, synchronous=False)
+    w = make_window(synchronous=False)
     w.open_path(mesh_file)
     qtbot.waitUntil(started.is_set, timeout=20000)
     assert w.state.busy.startswith("Finding")
@@ -212,14 +199,13 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
 
 
 # -- 3. unsaved edits ---------------------------------------------------------------------
-def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_open_and_quit_ask_before_dropping_unsaved_substitutions(tmp_path, mesh_file, monkeypatch, make_window):
     from qtpy.QtCore import QTimer
     from qtpy.QtWidgets import QApplication, QMessageBox
 
     import app.views.actions as actions
 
-    w = _window(qtbot, tmp_path, confirm_unsaved=True)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file, confirm_unsaved=True)
     assert not w.controller.unsaved_edits()
     w.controller.accept()
     assert w.controller.unsaved_edits()
@@ -252,11 +238,11 @@ def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path
     assert not w.isVisible()
 
 
-def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_no_question_without_unsaved_edits_or_when_bypassed(tmp_path, mesh_file, monkeypatch, make_window):
     from app.views.dialogs import ExportDialog, ExportOptions
 
     asked = []
-    w = _window(qtbot, tmp_path, confirm_unsaved=True)
+    w = make_window(confirm_unsaved=True)
     monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: asked.append(doing) or "cancel")
     w.open_path(mesh_file)
     w.controller.accept()
@@ -274,13 +260,12 @@ def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mes
 
 
 # -- 7. a clamped cube size ---------------------------------------------------------------
-def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, mesh_file, monkeypatch, make_window):
     import houghcore.vote.grid as grid
 
     # a small machine: the box's minimum (the smallest interactive grid) stays a light vote
     monkeypatch.setattr(grid, "memory_budget", lambda: 8 * 4 * 160**3)
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     st, box = w.state, w.params.box
     lo = box.minimum()
     _focus(qtbot, w, box)
@@ -306,12 +291,11 @@ def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_p
 
 
 # -- 5. camera -----------------------------------------------------------------------------
-def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp_path, mesh_file):
+def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp_path, mesh_file, make_window):
     from houghcore import synthetic as S
     from houghcore.io.export import write_obj
 
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     cam = w.scene.plotter.renderer.camera
     cam.zoom(4.0)
     cam.azimuth = 70  # the user moved the camera
@@ -335,7 +319,7 @@ def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp
     import json
 
     assert json.loads(ws.read_text())["view"]["up_axis"] == "y"
-    w2 = _window(qtbot, tmp_path / "second" if (tmp_path / "second").mkdir() is None else tmp_path)
+    w2 = make_window(settings_dir=tmp_path / "second")
     w2.open_path(ws)
     assert w2.state.up_axis == "y" and w2.actions_["up_y"].isChecked()
 
@@ -373,14 +357,15 @@ def test_figure_mode_up_flag(tmp_path, mesh_file):
 
 
 # -- 6. dialogs remember ------------------------------------------------------------------
-def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(
+    tmp_path, mesh_file, monkeypatch, make_window
+):
     from qtpy.QtWidgets import QDialog
 
     import app.views.actions as actions
     from app.views.dialogs import ScreenshotDialog
 
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     mesh_dir = str(Path(mesh_file).parent)
     asked = []
     out = tmp_path / "figures"

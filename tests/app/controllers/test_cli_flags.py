@@ -7,10 +7,8 @@ from __future__ import annotations
 import time
 
 import pytest
-from qtpy.QtCore import QSettings
 
 from app.__main__ import _open_interactive, build_parser, main
-from app.views.main_window import create_window
 
 
 def test_layers_are_named_as_in_the_layers_panel():
@@ -21,15 +19,14 @@ def test_layers_are_named_as_in_the_layers_panel():
     assert parse(["--opacity", "votes=0.4"]).opacity == [("volume", 0.4)]
 
 
-def test_the_interactive_viewer_applies_the_display_flags(qtbot, tmp_path, mesh_file):
+def test_the_interactive_viewer_applies_the_display_flags(mesh_file, make_window):
     argv = [str(mesh_file), "--kind", "plane", "--up", "y", "--layers", "mesh,votes", "--opacity", "mesh=0.3"]
     argv += ["--threshold", "0.6", "--volume-mode", "slices"]
     from app.__main__ import _check
 
     args = build_parser().parse_args(argv)
     _check(args)  # refused before ("apply in figure mode"), and --up and --kind were ignored
-    w = create_window(synchronous=True, settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat))
-    qtbot.addWidget(w)
+    w = make_window(size=None)
     _open_interactive(args, w)
     st = w.state
     assert st.mesh is not None and st.kind == "plane" and all(r.kind == "plane" for r in st.peaks)

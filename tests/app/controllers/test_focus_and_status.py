@@ -4,20 +4,8 @@ success, a cube-size box whose own minimum is never refused, and the end of the 
 from __future__ import annotations
 
 import pytest
-from qtpy.QtCore import QSettings, Qt
+from qtpy.QtCore import Qt
 from qtpy.QtWidgets import QApplication
-
-from app.views.main_window import create_window
-
-
-def _window(qtbot, tmp_path, *, synchronous=True, **kw):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = create_window(synchronous=synchronous, settings=settings, **kw)
-    qtbot.addWidget(w)
-    w.resize(1100, 750)
-    w.show()
-    qtbot.waitExposed(w)
-    return w
 
 
 def _focus(qtbot, w, widget):
@@ -27,9 +15,8 @@ def _focus(qtbot, w, widget):
     qtbot.waitUntil(lambda: widget.hasFocus(), timeout=2000)
 
 
-def test_undo_and_redo_work_while_a_spin_box_has_focus(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_undo_and_redo_work_while_a_spin_box_has_focus(qtbot, mesh_file, make_window):
+    w = make_window(mesh_file)
     st = w.state
     assert w.controller.accept() and len(st.accepted) == 1
     for box in (w.params.box, w.peaks.spin):
@@ -49,9 +36,8 @@ def _red(w) -> bool:
     return "c62828" in w.message.styleSheet()
 
 
-def test_a_red_error_goes_with_the_next_success(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_a_red_error_goes_with_the_next_success(mesh_file, make_window):
+    w = make_window(mesh_file)
     st = w.state
     for succeed in (
         lambda: w.actions_["next_peak"].trigger(),  # the next peak (N)
@@ -66,12 +52,11 @@ def test_a_red_error_goes_with_the_next_success(qtbot, tmp_path, mesh_file):
         assert w.message.text() == st.status
 
 
-def test_the_cube_size_boxs_own_minimum_is_never_refused(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_the_cube_size_boxs_own_minimum_is_never_refused(mesh_file, monkeypatch, make_window):
     import houghcore.vote.grid as grid
 
     monkeypatch.setattr(grid, "memory_budget", lambda: 4 * 120**3)  # a small machine: ~120^3 cubes fit
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     st, box = w.state, w.params.box
     lo, hi = st.cell_size_range
     assert st.cell_size_floor > 0 and box.minimum() >= st.cell_size_floor  # lo / 10 would need 2 GB
@@ -85,12 +70,12 @@ def test_the_cube_size_boxs_own_minimum_is_never_refused(qtbot, tmp_path, mesh_f
     assert st.error == "" and st.cell_size == pytest.approx(max(lo, st.cell_size_floor))
 
 
-def test_the_open_dialog_starts_beside_the_mesh_shown(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_the_open_dialog_starts_beside_the_mesh_shown(tmp_path, mesh_file, monkeypatch, make_window):
     import os
 
     import app.views.actions as actions
 
-    w = _window(qtbot, tmp_path)
+    w = make_window()
     started = []
     monkeypatch.setattr(
         actions.QFileDialog, "getOpenFileName", lambda parent, title, where, *a: started.append(where) or ("", "")

@@ -153,25 +153,19 @@ def test_the_window_still_works_after_the_bad_files(qtbot, corpus, viewer):
 
 
 @pytest.mark.parametrize("case_id", ["truncated-ply-binary", "fifo", "ply-binary-1e12-faces"])
-def test_bad_file_in_a_threaded_window(qtbot, tmp_path, corpus, case_id):
+def test_bad_file_in_a_threaded_window(qtbot, corpus, case_id, make_window):
     """The worker-thread path: the error arrives through the runner's signals."""
     cases, good = corpus
     case = _case(cases, case_id)
-    w = _new_window(tmp_path, synchronous=False)
-    qtbot.addWidget(w)
-    try:
-        w.open_path(good)
-        qtbot.waitUntil(lambda: bool(w.state.peaks) and w.state.busy == "", timeout=20000)
-        before = _snapshot(w)
-        with qtbot.captureExceptions() as exceptions, H.fifo_guard(case.arg):
-            w.open_path(case.arg)
-            qtbot.waitUntil(lambda: w.state.error != "", timeout=20000)
-            assert w.controller.runner.wait(20000)
-        assert not exceptions, exceptions
-        _assert_one_line_naming(w, case)
-        assert _snapshot(w) == before
-    finally:
-        w.controller.shutdown()
+    w = make_window(good, synchronous=False, size=(1000, 700))
+    before = _snapshot(w)
+    with qtbot.captureExceptions() as exceptions, H.fifo_guard(case.arg):
+        w.open_path(case.arg)
+        qtbot.waitUntil(lambda: w.state.error != "", timeout=20000)
+        assert w.controller.runner.wait(20000)
+    assert not exceptions, exceptions
+    _assert_one_line_naming(w, case)
+    assert _snapshot(w) == before
 
 
 def test_a_file_that_failed_to_open_is_not_a_recent_file(qtbot, corpus, viewer):

@@ -7,34 +7,19 @@ function the jobs call is monkeypatched to raise, then restored to show the next
 from __future__ import annotations
 
 import pytest
-from qtpy.QtCore import QSettings
 
 import houghcore.pipeline as pipeline
 import houghcore.vote.votes as votes
 from app.controllers.workers import Runner
 from app.model.state import KINDS
-from app.views.main_window import create_window
-
-
-def _ready(w) -> bool:
-    st, ctl = w.state, w.controller
-    return not st.busy and bool(st.peaks) and ctl.analysis_is_current() and all(r.status != "pending" for r in st.peaks)
 
 
 @pytest.fixture
-def window(qtbot, tmp_path, mesh_file):
-    w = create_window(
-        synchronous=False, debounce_ms=20, settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
-    )
-    qtbot.addWidget(w)
-    w.show()
-    qtbot.waitExposed(w)
-    w.open_path(mesh_file)
-    qtbot.waitUntil(lambda: _ready(w), timeout=20000)
+def window(make_window, mesh_file):
+    w = make_window(mesh_file, synchronous=False, size=None, debounce_ms=20)
     assert w.controller.accept()
-    qtbot.waitUntil(lambda: _ready(w), timeout=20000)
-    yield w
-    w.controller.shutdown()
+    make_window.settle(w)
+    return w
 
 
 def _session(w):
@@ -49,7 +34,7 @@ def _raise(text):
     return boom
 
 
-def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window, monkeypatch):
+def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window, monkeypatch, make_window):
     w, st = window, window.state
     before = _session(w)
     monkeypatch.setattr(votes, "cast_votes", _raise("voting kernel crashed"))
@@ -61,12 +46,12 @@ def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window
 
     monkeypatch.undo()
     st.cell_size = before[4] * 0.9  # the same change again, now it works
-    qtbot.waitUntil(lambda: _ready(w) and st.cell_size == pytest.approx(before[4] * 0.9), timeout=20000)
+    qtbot.waitUntil(lambda: make_window.ready(w) and st.cell_size == pytest.approx(before[4] * 0.9), timeout=20000)
     assert st.error == "" and st.peaks != before[3] and st.accepted == before[1]
     assert w.controller.accept() and len(st.accepted) == 2
 
 
-def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkeypatch):
+def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkeypatch, make_window):
     w, st = window, window.state
     mesh, accepted, _, peaks, cell, _, shown = _session(w)
     monkeypatch.setattr(votes, "cast_votes", _raise("out of voting"))
@@ -79,11 +64,11 @@ def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkey
     assert "last analysis failed" in st.error  # not "being recomputed": nothing is running
     monkeypatch.undo()
     assert w.controller.undo()  # a good action: undo re-votes
-    qtbot.waitUntil(lambda: _ready(w), timeout=20000)
+    qtbot.waitUntil(lambda: make_window.ready(w), timeout=20000)
     assert st.accepted == accepted and st.peaks == peaks and st.error == ""
 
 
-def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, window, monkeypatch):
+def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, window, monkeypatch, make_window):
     """The other kinds' states are computed in the background after each result; the user
     asked for none of them, so a failure there neither shows nor overwrites the status, and
     the same state is not tried again in a loop. Asking for that kind reports the error."""
@@ -102,7 +87,8 @@ def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, wi
     st.cell_size = st.cell_size * 0.9  # a new key: shown, then the others prefetched
     others = len(KINDS) - 1
     qtbot.waitUntil(
-        lambda: _ready(w) and len(tried) >= others and not w.controller.runner.running("prefetch"), timeout=20000
+        lambda: make_window.ready(w) and len(tried) >= others and not w.controller.runner.running("prefetch"),
+        timeout=20000,
     )
     assert st.error == "" and "candidate(s)" in w.message.text()
     assert sorted(k for (k,) in tried) == sorted(k for k in KINDS if k != st.kind)
@@ -114,7 +100,7 @@ def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, wi
     assert "analysis failed: background boom" in w.message.text()
 
 
-def test_a_failing_fit_keeps_the_list_and_the_edits(qtbot, window, monkeypatch):
+def test_a_failing_fit_keeps_the_list_and_the_edits(qtbot, window, monkeypatch, make_window):
     """The engine's sphere detector fits each peak (houghcore.detectors.sphere.fit_sphere_at_peak); a
     fit that raises fails the whole engine step: the list shown and the edits stay."""
     import houghcore.detectors.sphere as sphere
@@ -137,7 +123,7 @@ def test_a_failing_fit_keeps_the_list_and_the_edits(qtbot, window, monkeypatch):
     monkeypatch.undo()
     st.peak_index = 0
     st.cell_size = st.cell_size * 0.9
-    qtbot.waitUntil(lambda: _ready(w) and st.error == "", timeout=20000)
+    qtbot.waitUntil(lambda: make_window.ready(w) and st.error == "", timeout=20000)
     assert st.accepted == accepted
 
 

@@ -7,23 +7,17 @@ the mesh itself as the target.
 from __future__ import annotations
 
 import pytest
-from qtpy.QtCore import QSettings
 
-from app.views.main_window import create_window
 from houghcore import synthetic as S
 from houghcore.io.export import write_obj
 
 
 @pytest.fixture
-def window(qtbot, tmp_path):
+def window(make_window, tmp_path):
     sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.box((1.6, 0, -1.4), (3.5, 2.0, 0.4), 2))
     mesh = tmp_path / "model.obj"
     write_obj(mesh, sc.vertices, sc.faces, number_format="%.9g")
-    w = create_window(synchronous=True, settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat))
-    qtbot.addWidget(w)
-    w.show()
-    qtbot.waitExposed(w)
-    w.open_path(mesh)
+    w = make_window(mesh, size=None)
     assert w.state.candidate is not None
     return w, mesh, mesh.read_bytes()
 

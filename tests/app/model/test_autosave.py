@@ -16,14 +16,13 @@ import time
 from pathlib import Path
 
 import pytest
-from qtpy.QtCore import QSettings, QTimer
+from qtpy.QtCore import QTimer
 from qtpy.QtWidgets import QApplication, QMessageBox
 
 from app.controllers import jobs
 from app.model import autosave, recovery, session_lock
 from app.model import workspace as wsio
 from app.model.state import Substitution
-from app.views.main_window import create_window
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -33,19 +32,10 @@ def folder(tmp_path):
     return tmp_path / "autosave"
 
 
-def _window(qtbot, tmp_path, folder, **kw):
-    w = create_window(
-        synchronous=True,
-        autosave=folder,
-        autosave_ms=50,
-        settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat),
-        **kw,
-    )
-    qtbot.addWidget(w)
-    w.resize(900, 700)
-    w.show()
-    qtbot.waitExposed(w)
-    return w
+@pytest.fixture
+def window_in(make_window):
+    """A window whose autosave goes to ``folder``, every 50 ms."""
+    return lambda folder, **kw: make_window(autosave=folder, autosave_ms=50, size=(900, 700), **kw)
 
 
 def _saved(folder) -> list[dict]:
@@ -75,8 +65,8 @@ def _orphan(folder, ws: wsio.Workspace, *, pid=None, token=None) -> Path:
     return path
 
 
-def test_an_edit_is_autosaved_atomically_with_the_accepted_sphere(qtbot, tmp_path, folder, mesh_file):
-    w = _window(qtbot, tmp_path, folder)
+def test_an_edit_is_autosaved_atomically_with_the_accepted_sphere(qtbot, folder, mesh_file, window_in):
+    w = window_in(folder)
     w.open_path(mesh_file)
     st = w.state
     assert w.controller.accept()
@@ -97,8 +87,8 @@ def test_an_edit_is_autosaved_atomically_with_the_accepted_sphere(qtbot, tmp_pat
     assert oct(folder.stat().st_mode & 0o777) == "0o700"
 
 
-def test_a_clean_close_removes_the_autosave(qtbot, tmp_path, folder, mesh_file):
-    w = _window(qtbot, tmp_path, folder)
+def test_a_clean_close_removes_the_autosave(folder, mesh_file, window_in):
+    w = window_in(folder)
     w.open_path(mesh_file)
     assert w.controller.accept()
     path = w.autosaver.flush()
@@ -123,7 +113,7 @@ app.exec()
 """
 
 
-def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, mesh_file):
+def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, mesh_file, window_in):
     script = tmp_path / "viewer.py"
     script.write_text(_KILLED_VIEWER)
     env = {**os.environ, "QT_QPA_PLATFORM": "xcb", autosave.ENV_DIR: str(folder), "PYTHONPATH": str(REPO)}
@@ -149,7 +139,7 @@ def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, 
     [left] = folder.glob(autosave.PATTERN)
     accepted = tuple(Substitution.from_dict(d) for d in doc["accepted"])
 
-    w = _window(qtbot, tmp_path, folder)
+    w = window_in(folder)
     assert recovery.recover(w, policy="yes")
     st = w.state
     assert st.mesh_path == str(mesh_file) and st.error == ""
@@ -169,13 +159,13 @@ def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, 
     assert list(folder.glob(autosave.PATTERN)) == []
 
 
-def test_a_corrupt_autosave_is_reported_and_set_aside(qtbot, tmp_path, folder, mesh_file):
+def test_a_corrupt_autosave_is_reported_and_set_aside(qtbot, folder, mesh_file, window_in):
     folder.mkdir()
     broken = folder / "session-1-00000000.json"
     broken.write_text("{ not json")
     wrong = folder / "session-2-00000000.json"
     wrong.write_text(json.dumps({"format": "something else"}))
-    w = _window(qtbot, tmp_path, folder)
+    w = window_in(folder)
     assert not recovery.recover(w, policy="yes")
     st = w.state
     assert st.error.count("corrupt autosave") == 2
@@ -190,11 +180,11 @@ def test_a_corrupt_autosave_is_reported_and_set_aside(qtbot, tmp_path, folder, m
     assert autosave.orphans(folder) == []  # never offered again
 
 
-def test_problems_are_still_reported_after_a_restore(qtbot, tmp_path, folder, mesh_file):
+def test_problems_are_still_reported_after_a_restore(qtbot, folder, mesh_file, window_in):
     sub = Substitution((0.0, 0.0, 0.0), 1.0, (0, 1, 2), (1, 1, 1), 0.1, 5.0)
     left = _orphan(folder, wsio.Workspace(str(mesh_file), cell_size=0.1, accepted=(sub,)))
     (folder / "session-3-00000000.json").write_text("")
-    w = _window(qtbot, tmp_path, folder)
+    w = window_in(folder)
     assert recovery.recover(w, policy="yes")
     st = w.state
     assert st.accepted == (sub,)
@@ -202,26 +192,26 @@ def test_problems_are_still_reported_after_a_restore(qtbot, tmp_path, folder, me
     qtbot.waitUntil(lambda: not left.exists(), timeout=5000)
 
 
-def test_an_autosave_whose_mesh_is_gone_is_reported_and_discarded(qtbot, tmp_path, folder):
+def test_an_autosave_whose_mesh_is_gone_is_reported_and_discarded(tmp_path, folder, window_in):
     gone = _orphan(folder, wsio.Workspace(str(tmp_path / "deleted.obj"), cell_size=0.1))
-    w = _window(qtbot, tmp_path, folder)
+    w = window_in(folder)
     assert not recovery.recover(w, policy="yes")
     assert "deleted.obj" in w.state.error and "no longer exists" in w.state.error
     assert not gone.exists() and w.state.mesh is None
 
 
-def test_a_live_viewers_autosave_is_not_offered(qtbot, tmp_path, folder, mesh_file):
+def test_a_live_viewers_autosave_is_not_offered(folder, mesh_file, window_in):
     # another viewer process, still running
     other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
         ws = wsio.Workspace(str(mesh_file), cell_size=0.1)
         theirs = _orphan(folder, ws, pid=other.pid, token=session_lock.process_token(other.pid))
         # a viewer of this process, still open
-        a = _window(qtbot, tmp_path, folder)
+        a = window_in(folder)
         a.open_path(mesh_file)
         assert a.controller.accept()
         ours = a.autosaver.flush()
-        b = _window(qtbot, tmp_path, folder)
+        b = window_in(folder)
         asked = []
         assert not recovery.recover(b, policy="ask", ask=lambda *args: asked.append(args) or "yes")
         assert asked == [] and b.state.mesh is None and b.state.error == ""
@@ -235,8 +225,8 @@ def test_a_live_viewers_autosave_is_not_offered(qtbot, tmp_path, folder, mesh_fi
     assert recovery.recover(b, policy="yes") and b.state.mesh_path == str(mesh_file)
 
 
-def test_the_question_offers_restore_and_discard(qtbot, tmp_path, folder, mesh_file):
-    a = _window(qtbot, tmp_path, folder)
+def test_the_question_offers_restore_and_discard(folder, mesh_file, window_in):
+    a = window_in(folder)
     a.open_path(mesh_file)
     assert a.controller.accept()
     left = a.autosaver.flush()
@@ -251,7 +241,7 @@ def test_the_question_offers_restore_and_discard(qtbot, tmp_path, folder, mesh_f
         next(b for b in box.buttons() if b.text() == "Discard").click()
 
     QTimer.singleShot(50, answer)
-    b = _window(qtbot, tmp_path, folder)
+    b = window_in(folder)
     assert not recovery.recover(b, policy="ask")
     [(text, buttons)] = seen
     assert "two_spheres.obj" in text and "1 accepted" in text
@@ -286,12 +276,12 @@ def test_figure_mode_renders_the_autosave_with_restore_and_keeps_it(
     assert list(folder.iterdir()) == []
 
 
-def test_restored_work_is_unsaved_until_saved_and_its_autosave_is_kept(qtbot, tmp_path, folder, mesh_file):
+def test_restored_work_is_unsaved_until_saved_and_its_autosave_is_kept(qtbot, tmp_path, folder, mesh_file, window_in):
     sub = Substitution((0.0, 0.0, 0.0), 1.0, (0, 1, 2), (1, 1, 1), 0.1, 5.0)
     _orphan(folder, wsio.Workspace(str(mesh_file), cell_size=0.1, accepted=(sub,)))
     other = tmp_path / "other.obj"
     other.write_bytes(mesh_file.read_bytes())
-    w = _window(qtbot, tmp_path, folder, confirm_unsaved=True)
+    w = window_in(folder, confirm_unsaved=True)
     asked = []
     w.ask_unsaved = lambda doing: asked.append(doing) or answer
     assert recovery.recover(w, policy="yes")

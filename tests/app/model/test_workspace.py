@@ -7,11 +7,9 @@ import shutil
 
 import numpy as np
 import pytest
-from qtpy.QtCore import QSettings
 
 from app.controllers.jobs import file_sha256
 from app.model import workspace as wsio
-from app.views.main_window import create_window
 from houghcore import synthetic as S
 from houghcore.io.export import write_obj
 
@@ -27,18 +25,8 @@ def mesh_file(tmp_path):
     return path
 
 
-def _window(qtbot, tmp_path):
-    w = create_window(synchronous=True, settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat))
-    qtbot.addWidget(w)
-    w.resize(900, 700)
-    w.show()
-    qtbot.waitExposed(w)
-    return w
-
-
-def _edited(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def _edited(make_window, mesh_file):
+    w = make_window(mesh_file)
     st, ctl = w.state, w.controller
     st.cell_size = st.cell_size * 0.8
     assert ctl.accept() and ctl.reject()
@@ -50,8 +38,8 @@ def _edited(qtbot, tmp_path, mesh_file):
     return w
 
 
-def test_round_trip_restores_result_and_view(qtbot, tmp_path, mesh_file):
-    a = _edited(qtbot, tmp_path, mesh_file)
+def test_round_trip_restores_result_and_view(tmp_path, mesh_file, make_window):
+    a = _edited(make_window, mesh_file)
     path = tmp_path / "session.json"
     a.controller.save_workspace(path)
     doc = json.loads(path.read_text())
@@ -60,8 +48,7 @@ def test_round_trip_restores_result_and_view(qtbot, tmp_path, mesh_file):
     assert len(doc["accepted"]) == 1 and len(doc["rejected"]) == 1
     assert set(doc["accepted"][0]) >= {"center", "radius", "faces", "cell"}
 
-    b = _window(qtbot, tmp_path)
-    b.open_path(path)
+    b = make_window(path)
     sa, sb = a.state, b.state
     assert sb.error == ""
     assert sb.cell_size == sa.cell_size and sb.grid_shape == sa.grid_shape
@@ -81,20 +68,19 @@ def test_round_trip_restores_result_and_view(qtbot, tmp_path, mesh_file):
     assert b.recent_files()[0] == str(path)
 
 
-def test_sha256_mismatch_is_reported(qtbot, tmp_path, mesh_file):
-    a = _edited(qtbot, tmp_path, mesh_file)
+def test_sha256_mismatch_is_reported(tmp_path, mesh_file, make_window):
+    a = _edited(make_window, mesh_file)
     path = tmp_path / "session.json"
     a.controller.save_workspace(path)
     with open(mesh_file, "a") as f:
         f.write("# edited later\n")
-    b = _window(qtbot, tmp_path)
-    b.open_path(path)
+    b = make_window(path)
     assert "sha256 mismatch" in b.state.error
     assert b.state.accepted == a.state.accepted  # faces still fit: loaded anyway
 
 
-def test_mesh_found_relative_to_a_moved_workspace(qtbot, tmp_path, mesh_file):
-    a = _edited(qtbot, tmp_path, mesh_file)
+def test_mesh_found_relative_to_a_moved_workspace(tmp_path, mesh_file, make_window):
+    a = _edited(make_window, mesh_file)
     a.controller.save_workspace(tmp_path / "session.json")
     moved = tmp_path / "moved"
     shutil.copytree(mesh_file.parent, moved / "models")
@@ -104,8 +90,8 @@ def test_mesh_found_relative_to_a_moved_workspace(qtbot, tmp_path, mesh_file):
     assert ws.mesh_path == str(moved / "models" / "two_spheres.obj")
 
 
-def test_bad_workspaces_are_refused_and_keep_the_state(qtbot, tmp_path, mesh_file):
-    a = _edited(qtbot, tmp_path, mesh_file)
+def test_bad_workspaces_are_refused_and_keep_the_state(tmp_path, mesh_file, make_window):
+    a = _edited(make_window, mesh_file)
     good = tmp_path / "session.json"
     a.controller.save_workspace(good)
     doc = json.loads(good.read_text())
@@ -124,15 +110,13 @@ def test_bad_workspaces_are_refused_and_keep_the_state(qtbot, tmp_path, mesh_fil
         wsio.from_dict({"format": "other"})
 
 
-def test_the_workspace_reopens_on_the_kind_it_was_saved_on(qtbot, tmp_path, mesh_file):
+def test_the_workspace_reopens_on_the_kind_it_was_saved_on(tmp_path, mesh_file, make_window):
     """Not only in figure mode: the interactive viewer lists the saved kind's candidates."""
-    a = _window(qtbot, tmp_path)
-    a.open_path(mesh_file)
+    a = make_window(mesh_file)
     a.state.kind = "plane"
     assert a.state.peaks and all(r.kind == "plane" for r in a.state.peaks)
     path = tmp_path / "planes.json"
     a.controller.save_workspace(path)
-    b = _window(qtbot, tmp_path)
-    b.open_path(path)
+    b = make_window(path)
     assert b.state.error == "" and b.state.kind == "plane"
     assert b.state.peaks == a.state.peaks

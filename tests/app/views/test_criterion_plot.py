@@ -6,21 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from qtpy.QtCore import QPoint, QSettings
+from qtpy.QtCore import QPoint
 from qtpy.QtWidgets import QApplication
-
-from app.views.main_window import create_window
 
 
 @pytest.fixture
-def window(qtbot, tmp_path, mesh_file):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = create_window(synchronous=True, settings=settings)
-    qtbot.addWidget(w)
-    w.resize(1100, 750)
-    w.show()
-    qtbot.waitExposed(w)
-    w.open_path(mesh_file)
+def window(make_window, mesh_file):
+    w = make_window(mesh_file)
     assert len(w.state.peaks) >= 2
     return w
 

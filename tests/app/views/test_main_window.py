@@ -5,25 +5,14 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from qtpy.QtCore import QMimeData, QPointF, QSettings, Qt, QUrl
+from qtpy.QtCore import QMimeData, QPointF, Qt, QUrl
 from qtpy.QtGui import QDropEvent
 
-from app.views.main_window import BUSY_DELAY_MS, create_window
+from app.views.main_window import BUSY_DELAY_MS
 
 
-def _window(qtbot, tmp_path, *, synchronous=True):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = create_window(synchronous=synchronous, settings=settings)
-    qtbot.addWidget(w)
-    w.resize(1100, 750)
-    w.show()
-    qtbot.waitExposed(w)
-    return w
-
-
-def test_shortcuts_accept_undo_redo_change_the_shown_faces(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_shortcuts_accept_undo_redo_change_the_shown_faces(qtbot, mesh_file, make_window):
+    w = make_window(mesh_file)
     st, scene = w.state, w.scene
     n0 = len(scene.shown_faces())
     assert n0 == st.mesh.n_faces == 1280 + 320 + 6 * 16 * 2
@@ -44,9 +33,8 @@ def test_shortcuts_accept_undo_redo_change_the_shown_faces(qtbot, tmp_path, mesh
     assert len(st.rejected) == 1 and w.substitutions.lists["rejected"].count() == 1
 
 
-def test_choosing_a_peak_updates_candidate_layer_and_plot(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_choosing_a_peak_updates_candidate_layer_and_plot(mesh_file, make_window):
+    w = make_window(mesh_file)
     st = w.state
     i = next(k for k, r in enumerate(st.peaks) if r.status == "sphere" and abs(r.radius - 0.6) < 0.01)
     w.peaks.table.selectRow(i)
@@ -60,9 +48,8 @@ def test_choosing_a_peak_updates_candidate_layer_and_plot(qtbot, tmp_path, mesh_
     assert w.actions_["accept"].isEnabled()
 
 
-def test_busy_indicator_after_delay_and_cancel(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path, synchronous=False)
-    w.open_path(mesh_file)
+def test_busy_indicator_after_delay_and_cancel(qtbot, mesh_file, make_window):
+    w = make_window(mesh_file, synchronous=False)
     qtbot.waitUntil(lambda: bool(w.state.peaks) and not w.state.busy, timeout=15000)  # prefetches too
     peaks, good = w.state.peaks, w.state.cell_size
 
@@ -86,8 +73,8 @@ def test_busy_indicator_after_delay_and_cancel(qtbot, tmp_path, mesh_file):
     w.controller.shutdown()
 
 
-def test_drop_opens_the_file_and_remembers_it(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
+def test_drop_opens_the_file_and_remembers_it(mesh_file, make_window):
+    w = make_window()
     mime = QMimeData()
     mime.setUrls([QUrl.fromLocalFile(str(mesh_file))])
     event = QDropEvent(
@@ -99,9 +86,8 @@ def test_drop_opens_the_file_and_remembers_it(qtbot, tmp_path, mesh_file):
     assert w.recent_files()[0] == str(mesh_file)
 
 
-def test_bad_file_shows_an_error_and_keeps_the_mesh(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_bad_file_shows_an_error_and_keeps_the_mesh(tmp_path, mesh_file, make_window):
+    w = make_window(mesh_file)
     bad = tmp_path / "bad.obj"
     bad.write_text("v 0 0 0\nf 1 2 3\n")
     w.open_path(bad)
