@@ -36,6 +36,7 @@ class Overlays:
         self.show_bar = True  # the colour bars are wanted
         self.volume_ticks: list = []  # integer ticks of the "votes" bar
         self.wanted: dict = {}  # bar title -> its ticks before spacing (:meth:`set_ticks`)
+        self.bar_luts: dict = {}  # bar title -> the opaque lookup table it shows (else its actor's)
 
     def boxes(self) -> list:
         """``(name, (x0, y0, x1, y1))`` in window pixels (origin bottom left) of every shown
@@ -136,6 +137,8 @@ class Overlays:
                     render=False,
                 )
                 plotter.renderer.remove_actor(bar, reset_camera=False, render=False)
+                if title in self.bar_luts:
+                    bar.SetLookupTable(self.bar_luts[title])
                 self.margin.AddViewProp(bar)
                 bar.GetPositionCoordinate().SetViewport(self.margin)
                 bar.SetVerticalTitleSeparation(6)
@@ -192,9 +195,10 @@ def legend_entries(layers, *, candidate_kind: str, accepted_kinds, highlighted: 
                 color = [lut.map_value(v)[:3] for v in np.linspace(rng[0], rng[1], 5)]
                 color = [tuple(c / 255.0 for c in rgb) if max(rgb) > 1 else rgb for rgb in color]
                 label = "peaks (rank 1 → n)"
+            elif layer == "volume":
+                color = colors.volume_colors(5)
             else:
-                cmap = {"volume": colors.VOLUME_CMAP, "error": colors.ERROR_CMAP}[layer]
-                color = [matplotlib.colormaps[cmap](t)[:3] for t in np.linspace(0, 1, 5)]
+                color = [matplotlib.colormaps[colors.ERROR_CMAP](t)[:3] for t in np.linspace(0, 1, 5)]
         out.append([label, color])
         if layer == "mesh" and highlighted:
             out.append(["highlighted faces", colors.HIGHLIGHT])

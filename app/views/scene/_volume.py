@@ -12,7 +12,7 @@ from app.views.scene import colors, geometry
 
 MAX_CUBES = 200_000  # default cap of displayed accumulator cubes
 VOLUME_MODES = ("cubes", "glyphs", "mip", "slices")  # how the heat volume is drawn (set_volume)
-ALPHA_RANGE = (0.06, 0.9)  # "cubes": opacity of the fewest .. most votes
+ALPHA_RANGE = (0.45, 1.0)  # "cubes": opacity of the fewest .. most votes (the most: opaque)
 
 
 class VolumeInfo(NamedTuple):
@@ -58,7 +58,8 @@ def plan(votes: np.ndarray, grid, *, threshold: float, max_cubes: int, mode: str
         return VolumeInfo(thr, 0, capped)
     top = float(votes[mask].max())
     lo, hi = geometry.integer_range(thr, top)
-    lut = geometry.vote_lut(colors.VOLUME_CMAP, (lo, hi), alpha=ALPHA_RANGE if mode == "cubes" else None)
+    alpha = ALPHA_RANGE if mode == "cubes" else None
+    lut = geometry.vote_lut(colors.VOLUME_CMAP, (lo, hi), alpha=alpha, span=colors.VOLUME_CMAP_SPAN)
     return Plan(VolumeInfo(thr, n, capped), mask, (lo, hi), lut)
 
 
@@ -107,12 +108,14 @@ def draw(view, votes, grid, plan: Plan, mode: str) -> None:
             show_edges=mode == "glyphs",
             edge_color="#303030",
             line_width=1,
+            culling="back" if mode == "cubes" else None,  # one layer per cube: its bar's colour
         )
     view._overlays.volume_ticks = geometry.integer_ticks(lo, hi)
+    view._overlays.bar_luts[BARS["volume"]] = geometry.bar_lut(lut, colors.BACKGROUND)
     bars = view._plotter.scalar_bars
     bar = bars[BARS["volume"]] if BARS["volume"] in bars else None  # noqa: SIM401 (ScalarBars has no .get)
     if mode != "mip" and view._actors.in_place and bar is not None:  # same actor: retie the bar
-        bar.SetLookupTable(actor.mapper.lookup_table)
+        bar.SetLookupTable(view._overlays.bar_luts[BARS["volume"]])
         view._overlays.set_ticks(BARS["volume"], view._overlays.volume_ticks)
     else:
         view._sync_scalar_bar(rebuild=True)

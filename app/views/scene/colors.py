@@ -63,6 +63,9 @@ def shade(rgb, j: int) -> tuple:
 
 #: Colormaps: votes of the accumulator cubes; peak rank (rank 0, the most salient, is red).
 VOLUME_CMAP = "YlOrRd"
+#: The part of :data:`VOLUME_CMAP` the votes span: its first 40 % runs from cream to pale
+#: yellow, which cannot be told from the white background (the fewest votes must show).
+VOLUME_CMAP_SPAN = (0.4, 1.0)
 PEAKS_CMAP = "coolwarm_r"
 #: Colormap of the distance from the original mesh to the simplified model: 0 is near white
 #: (shaded like the mesh, never a black silhouette), the largest distance dark red.
@@ -80,6 +83,23 @@ LABELS: dict[str, str] = {
     "accepted": "accepted primitives",
     "error": "distance to model",
 }
+
+
+def volume_colors(n: int) -> list:
+    """``n`` RGB colours (0..1) of the votes, fewest to most (the colour bar's, opaque)."""
+    import matplotlib
+    import numpy as np
+
+    cmap = matplotlib.colormaps[VOLUME_CMAP]
+    return [tuple(cmap(t)[:3]) for t in np.linspace(*VOLUME_CMAP_SPAN, n)]
+
+
+def over_background(rgba, background=BACKGROUND) -> tuple:
+    """``rgba`` (0..255) as it shows over ``background``: the opaque RGB (0..255) of one
+    translucent layer of it (what a lone voted cube looks like in the view)."""
+    bg = [int(background[i : i + 2], 16) for i in (1, 3, 5)]
+    a = rgba[3] / 255.0 if len(rgba) > 3 else 1.0
+    return tuple(int(round(a * c + (1.0 - a) * b)) for c, b in zip(rgba[:3], bg))
 
 
 def layer_label(layer: str, kind: str = "sphere") -> str:

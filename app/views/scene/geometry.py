@@ -163,16 +163,32 @@ def spaced_ticks(ticks, lo: float, hi: float, min_gap: float) -> list[float]:
     return [float(lo)] + inner + [float(hi)]
 
 
-def vote_lut(cmap: str, clim, *, alpha=None, n: int = 256) -> pv.LookupTable:
-    """The ONE lookup table of the votes (3-D layer and colour bar); ``alpha=(a0, a1)``
-    makes the opacity rise linearly with the votes."""
+def vote_lut(cmap: str, clim, *, alpha=None, span=(0.0, 1.0), n: int = 256) -> pv.LookupTable:
+    """The ONE lookup table of the votes' 3-D layer: ``cmap`` from ``span[0]`` to ``span[1]``
+    over ``clim``; ``alpha=(a0, a1)`` makes the opacity rise linearly with the votes (the
+    colour bar shows it over the background: :func:`bar_lut`)."""
+    import matplotlib
+
     lut = pv.LookupTable(cmap=cmap, n_values=n)
     lut.scalar_range = tuple(float(v) for v in clim)
+    vals = np.round(255 * matplotlib.colormaps[cmap](np.linspace(span[0], span[1], n))).astype(np.uint8)
     if alpha is not None:
-        vals = np.array(lut.values)
         vals[:, 3] = np.round(255 * np.linspace(alpha[0], alpha[1], n)).astype(np.uint8)
-        lut.values = vals
+    lut.values = vals
     return lut
+
+
+def bar_lut(lut: pv.LookupTable, background: str) -> pv.LookupTable:
+    """The colour bar of ``lut``: each colour opaque, as one layer of it shows over
+    ``background`` (a translucent bar would be blended on screen and opaque in a PDF)."""
+    from app.views.scene.colors import over_background
+
+    vals = np.array(lut.values)
+    out = pv.LookupTable(n_values=len(vals))
+    out.scalar_range = tuple(lut.scalar_range)
+    opaque = np.array([(*over_background(v, background), 255) for v in vals], np.uint8)
+    out.values = opaque
+    return out
 
 
 def set_bar_ticks(bar, ticks) -> None:

@@ -126,7 +126,10 @@ def test_volume_shares_the_bar_lut_opacity_rises_ticks_are_integers(view, ico):
     assert float(view.layer_dataset("volume").cell_data["votes"].min()) > 0
     actor = view.plotter.renderer.actors["volume"]
     bar = view.plotter.scalar_bars["votes"]
-    assert bar.GetLookupTable() is actor.mapper.lookup_table  # the same colours as the bar
+    drawn, shown = np.asarray(actor.mapper.lookup_table.values), np.asarray(bar.GetLookupTable().values)
+    assert bar.GetLookupTable().GetRange() == actor.mapper.lookup_table.GetRange()
+    assert [colors.over_background(c) for c in drawn] == [tuple(c[:3]) for c in shown]  # one cube on white
+    assert np.all(shown[:, 3] == 255)  # opaque: the same bar on screen and in a PDF
     alpha = np.asarray(actor.mapper.lookup_table.values)[:, 3]
     assert alpha[0] < alpha[-1] and np.all(np.diff(alpha.astype(int)) >= 0)
     assert not actor.prop.lighting  # unlit: exactly the LUT colours
@@ -152,6 +155,63 @@ def test_volume_colour_in_the_render_is_on_the_bar(view):
     px = px[px.sum(1) > 150]  # not the dark glyph edges
     d = np.min(np.abs(px[:, None, :] - table[None]).sum(-1), axis=1)
     assert len(px) > 50 and np.median(d) < 12  # the colours drawn are on the bar
+
+
+def _pixel(view, img, p) -> np.ndarray:
+    """The colour ``img`` (the view's screenshot) shows at world point ``p``."""
+    r = view.plotter.renderer
+    r.SetWorldPoint(*p, 1.0)
+    r.WorldToDisplay()
+    x, y, _ = r.GetDisplayPoint()
+    return img[img.shape[0] - 1 - int(round(y)), int(round(x)), :3].astype(int)
+
+
+def _bar_table(view) -> np.ndarray:
+    """(n, 3) 0..255: the colours the exported figure's "votes" bar draws (view.bars())."""
+    [(name, lut, rng, ticks)] = [b for b in view.bars() if b[0] == "votes"]
+    return np.asarray(lut.values, float)[:, :3]
+
+
+def _bar_colour(view, v) -> np.ndarray:
+    lut = view.plotter.scalar_bars["votes"].GetLookupTable()
+    rgb = np.asarray(lut.map_value(float(v))[:3], float)
+    return rgb * (255 if rgb.max() <= 1 else 1)
+
+
+def test_the_heat_volume_reads_on_white_in_the_colours_its_bar_states(view, tmp_path):
+    """Paper's Fig. 3: each voted cube shows on the white background the colour the bar gives
+    its votes (the fewest clearly not white, the most the bar's top), and the bar on screen is
+    the bar of the vector figure (defect 5)."""
+    import re
+
+    g = Grid((0.0, 0.0, 0.0), 1.0, (6, 1, 1))  # six cubes in a row, seen from above
+    votes = np.array([3.0, 10, 30, 60, 100, 135]).reshape(6, 1, 1)
+    view.set_volume(votes, g, threshold=1.0, mode="cubes")
+    view.set_camera_preset("+z")
+    view.render()
+    img = view.screenshot(None).astype(int)
+    shown = np.array([_pixel(view, img, (i + 0.5, 0.5, 1.0)) for i in range(6)])
+    lowest = 255 - shown[0]
+    assert lowest.max() >= 60, shown[0]  # the fewest votes are not near-white on white
+    for v, px in zip(votes.ravel(), shown):
+        assert np.abs(px - _bar_colour(view, v)).max() <= 12, (v, px, _bar_colour(view, v))
+    table = _bar_table(view)
+    # the bar on screen: its colour strip holds the figure bar's colours, low end included
+    (x0, y0, x1, y1) = dict(view.overlay_boxes())["votes"]
+    strip = img[img.shape[0] - int(y1) : img.shape[0] - int(y0), int(x0) : int(x1), :3].reshape(-1, 3)
+    strip = strip[(strip.max(1) - strip.min(1)) > 30]  # coloured, not the black or grey text
+    d = np.abs(strip[:, None, :] - table[None]).max(-1)
+    assert len(strip) > 100 and np.median(d.min(1)) <= 6  # on screen as in the PDF/SVG
+    assert d[:, 0].min() <= 8 and d[:, -1].min() <= 8  # both ends shown
+    # the SVG's bar is drawn in those colours (vector paths)
+    out = view.screenshot(tmp_path / "fig.svg")
+    assert out is not None
+    fills = {
+        tuple(int(h[i : i + 2], 16) for i in (0, 2, 4))
+        for h in re.findall(r"fill: ?#([0-9a-f]{6})", (tmp_path / "fig.svg").read_text())
+    }
+    fills = np.array(sorted(fills), float)
+    assert np.abs(fills[:, None, :] - table[[0, -1]][None]).max(-1).min(0).max() <= 2  # both ends
 
 
 @pytest.mark.parametrize("mode", ["glyphs", "mip", "slices"])
