@@ -28,15 +28,42 @@ _VIEW = {
 }
 
 
+MARGIN = 1.06  # the fitted box's widest corner this far inside the view's edge
+
+
+def aspect(plotter) -> float:
+    """Width over height, in pixels, of the 3-D scene's viewport (the colour bars' margin out)."""
+    w, h = plotter.render_window.GetSize()
+    x0, y0, x1, y1 = plotter.renderer.GetViewport()
+    return max((x1 - x0) * w, 1.0) / max((y1 - y0) * h, 1.0)
+
+
 def fit(plotter, bounds, up: str) -> None:
-    """The isometric view of the ``up`` axis, fitted to ``bounds`` alone."""
-    center = np.array([(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, (bounds[4] + bounds[5]) / 2])
+    """The isometric view of the ``up`` axis, fitted to ``bounds`` alone: every corner of the
+    box inside the viewport's width and height as they are now (VTK's ``ResetCamera`` fits
+    the bounding sphere to the height alone, so a plate overflowed a narrow view)."""
+    b = np.asarray(bounds, float)
+    center = np.array([(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2])
     cam = plotter.renderer.camera
     direction, view_up = _ISO[up]
     cam.focal_point = tuple(center)
     cam.position = tuple(center + np.asarray(direction, float))
     cam.up = view_up
-    plotter.renderer.ResetCamera(*bounds)
+    plotter.renderer.ResetCamera(*bounds)  # the clipping range and a first distance
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    u = np.asarray(view_up, float) - np.dot(view_up, d) * d  # the screen's up
+    u /= np.linalg.norm(u)
+    r = np.cross(u, d)
+    corners = np.array([[x, y, z] for x in b[0:2] for y in b[2:4] for z in b[4:6]]) - center
+    xs, ys, zs = np.abs(corners @ r), np.abs(corners @ u), corners @ d
+    ar = aspect(plotter)
+    if cam.parallel_projection:
+        cam.parallel_scale = float(MARGIN * max(ys.max(), xs.max() / ar, 1e-12))
+    else:
+        ty = np.tan(np.radians(cam.view_angle) / 2)
+        dist = float(max((zs + MARGIN * np.maximum(ys / ty, xs / (ty * ar))).max(), 1e-12))
+        cam.position = tuple(center + dist * d)
+    plotter.renderer.ResetCameraClippingRange()
 
 
 def preset(plotter, name: str, up: str) -> None:

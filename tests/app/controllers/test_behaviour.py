@@ -324,6 +324,36 @@ def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp
     assert w2.state.up_axis == "y" and w2.actions_["up_y"].isChecked()
 
 
+def test_a_plate_opened_after_another_mesh_is_not_clipped_when_the_docks_settle(
+    qtbot, tmp_path, mesh_file, make_window
+):
+    """Defect 8: plate_holes was clipped at both sides at start-up and when opened after the
+    cow: the camera was fitted before the docks widened. Pixels of the 3-D view."""
+    from qtpy.QtWidgets import QApplication
+
+    from houghcore import synthetic as S
+    from houghcore.io.export import write_obj
+
+    plate = S.box((0.0, 0.0, 0.0), (12.0, 4.0, 0.3), 1)
+    path = tmp_path / "plate.obj"
+    write_obj(path, plate.vertices, plate.faces, number_format="%.9g")
+    w = make_window(mesh_file)
+    w.open_path(path)
+    view = w.scene.widget
+    before = view.width()
+    docks = [w.docks["peaks"], w.docks["plot"]]
+    w.resizeDocks(docks, [d.width() + 150 for d in docks], Qt.Orientation.Horizontal)  # the docks widen
+    qtbot.waitUntil(lambda: view.width() < before - 200, timeout=3000)
+    for _ in range(3):
+        qtbot.wait(30)
+        QApplication.processEvents()
+    img = w.scene.screenshot(None).astype(int)[..., :3]
+    x1 = int(round(w.scene.model_viewport()[2] * img.shape[1]))
+    cols = np.flatnonzero((np.abs(img[:, :x1] - 255).sum(-1) > 30).any(axis=0))
+    assert cols[0] > 0 and cols[-1] < x1 - 1, (cols[0], cols[-1], x1)  # both sides shown
+    assert cols[-1] - cols[0] > 0.6 * x1  # fitted, not tiny
+
+
 def test_figure_mode_up_flag(tmp_path, mesh_file):
     import json
 

@@ -322,3 +322,41 @@ def test_render_figure_off_screen_and_window_grab(view, ico, tmp_path):
 
 def test_default_palette_is_complete():
     assert set(colors.DEFAULT_STYLES) == set(LAYERS) == set(colors.LABELS)
+
+
+def _model_columns(v) -> tuple:
+    """First and last image columns of the model's viewport where the mesh is drawn, and the
+    viewport's width (pixels that are not the white background)."""
+    img = v.screenshot(None).astype(int)[..., :3]
+    x1 = int(round(v.model_viewport()[2] * img.shape[1]))
+    cols = np.flatnonzero((np.abs(img[:, :x1] - WHITE).sum(-1) > 30).any(axis=0))
+    return int(cols[0]), int(cols[-1]), x1
+
+
+def test_a_plate_is_refitted_when_the_view_narrows_after_its_fit_unless_the_user_moved_it(qtbot):
+    """Defect 8: the fit happened before the docks widened, so a plate was clipped at both
+    sides; an untouched camera is fitted again to the view's new size."""
+    from houghcore import synthetic as S
+
+    plate = S.box((0.0, 0.0, 0.0), (10.0, 4.0, 0.3), 1)
+    v = SceneView(window_size=(900, 360))
+    try:
+        v.widget.show()
+        qtbot.waitExposed(v.widget)
+        v.set_mesh(plate.vertices, plate.faces)  # fitted to the wide view
+        v.render()
+        v.widget.resize(300, 360)  # the docks widen after the first frame
+        qtbot.waitUntil(lambda: tuple(v.plotter.window_size) == (300, 360), timeout=3000)
+        qtbot.wait(50)
+        v.render()
+        first, last, width = _model_columns(v)
+        assert first > 0 and last < width - 1, (first, last, width)  # not clipped at either side
+        assert last - first > 0.6 * width  # and still fitted, not tiny
+        v.plotter.renderer.camera.zoom(3.0)  # the user zooms in: that camera is kept
+        kept = v.camera_state()
+        v.widget.resize(500, 360)
+        qtbot.waitUntil(lambda: tuple(v.plotter.window_size) == (500, 360), timeout=3000)
+        qtbot.wait(50)
+        assert v.camera_state() == kept
+    finally:
+        v.close()
