@@ -17,10 +17,12 @@ from qtpy.QtWidgets import (
     QAbstractSpinBox,
     QComboBox,
     QDockWidget,
+    QFrame,
     QLabel,
     QMainWindow,
     QMessageBox,
     QProgressBar,
+    QScrollArea,
     QToolButton,
     QWidget,
 )
@@ -69,6 +71,34 @@ class LetterShortcuts(QObject):
             edit.installEventFilter(self)
 
 
+DEFAULT_SIZE = (1400, 900)  # the window's first size, where the screen has room for it
+
+
+def fitting_size(widget, want=DEFAULT_SIZE) -> tuple:
+    """``want``, shrunk to the available area of ``widget``'s screen (a 1366 x 768 laptop
+    keeps its taskbar and the window's frame)."""
+    screen = widget.screen() if hasattr(widget, "screen") else None
+    if screen is None:
+        return want
+    room = screen.availableGeometry()
+    frame = 40  # title bar and borders the window manager adds
+    return (min(want[0], room.width()), min(want[1], room.height() - frame))
+
+
+def _scrolled(panel) -> QScrollArea:
+    """``panel`` in a frameless scroll area: a dock's minimum size no longer grows with its
+    contents (the window fits a 1366 x 768 screen; a long label or a filled table scrolls
+    instead of widening the dock and moving the model after the first frame)."""
+    area = QScrollArea()
+    area.setObjectName(f"scroll_{panel.objectName() or type(panel).__name__}")
+    area.setWidget(panel)
+    area.setWidgetResizable(True)
+    area.setFrameShape(QFrame.Shape.NoFrame)
+    area.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAsNeeded)
+    area.setMinimumSize(120, 60)
+    return area
+
+
 class MainWindow(QMainWindow, StateView):
     def __init__(self, state, controller, scene, *, settings: QSettings | None = None, parent=None) -> None:
         super().__init__(parent)
@@ -99,9 +129,11 @@ class MainWindow(QMainWindow, StateView):
         ):
             dock = QDockWidget(title, self)
             dock.setObjectName(f"dock_{name}")
-            dock.setWidget(panel)
+            dock.setWidget(_scrolled(panel))
             self.addDockWidget(area, dock)
             self.docks[name] = dock
+        lefts = [self.docks[n] for n in ("params", "peaks", "substitutions")]
+        self.resizeDocks(lefts, [self.peaks.columns_width()] * 3, Qt.Orientation.Horizontal)
         self.params.clamped.connect(controller.note_clamped)
         self.peaks.acceptRequested.connect(controller.accept)
         self.peaks.rejectRequested.connect(controller.reject)
@@ -116,7 +148,7 @@ class MainWindow(QMainWindow, StateView):
         self.bind("status", lambda _: self._redraw_message())
         self.bind("error", lambda _: self._redraw_message())
         self.bind("busy", self._redraw_busy)
-        self.resize(1400, 900)
+        self.resize(*fitting_size(self))
 
     def _install_letter_shortcuts(self) -> None:
         keys = set()

@@ -29,6 +29,9 @@ from app.model.state import KINDS
 from app.views.viewbase import StateView
 
 COLUMNS = ("rank", "kind", "faces", "error %", "bytes saved", "votes / cube", "parameters")
+#: The widest text each of the first columns usually holds; the docks are made wide enough
+#: for the columns up to "bytes saved" (:meth:`PeaksPanel.columns_width`).
+TYPICAL = ("999", "cylinder", "99,999", "0.499", "999,999")
 
 
 def _cells(row) -> list[str]:
@@ -93,6 +96,18 @@ class PeaksPanel(QWidget, StateView):
         self.bind("peaks", self._redraw_peaks)
         self.bind("peak_index", self._redraw_index)
         self.bind("candidate", self._redraw_buttons)
+
+    def columns_width(self) -> int:
+        """The panel's width for the table's columns up to "bytes saved" with their usual
+        text, the table's frame, its vertical scroll bar and the margins."""
+        from qtpy.QtWidgets import QStyle
+
+        header = self.table.horizontalHeader()
+        fm = header.fontMetrics()
+        pad = 2 * self.style().pixelMetric(QStyle.PixelMetric.PM_HeaderMargin) + 12
+        cols = sum(max(fm.horizontalAdvance(h), fm.horizontalAdvance(t)) + pad for h, t in zip(COLUMNS, TYPICAL))
+        bar = self.style().pixelMetric(QStyle.PixelMetric.PM_ScrollBarExtent)
+        return int(cols + bar + 2 * self.table.frameWidth() + 24)
 
     # -- user -> state -------------------------------------------------------------------
     def _user_kind(self, kind: str) -> None:

@@ -53,6 +53,9 @@ class SubstitutionsPanel(QWidget, StateView):
         lay.setContentsMargins(4, 4, 4, 4)
         for kind, lst in self.lists.items():
             lst.setObjectName(f"{kind}_list")
+            lst.setWordWrap(True)  # a long line wraps in the dock, never cut
+            lst.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+            lst.setResizeMode(QListWidget.ResizeMode.Adjust)
             lst.itemSelectionChanged.connect(lambda k=kind: self._user_selected(k))
             lay.addWidget(self.titles[kind])
             lay.addWidget(lst, 2 if kind == "accepted" else 1)

@@ -93,3 +93,54 @@ def test_bad_file_shows_an_error_and_keeps_the_mesh(tmp_path, mesh_file, make_wi
     w.open_path(bad)
     assert "bad.obj" in w.state.error and w.state.mesh.name == "two_spheres.obj"
     assert w.state.peaks
+
+
+def _settle(qtbot):
+    for _ in range(4):
+        qtbot.wait(30)
+
+
+def test_the_window_fits_a_laptop_screen_its_docks_stay_and_no_column_is_cut(qtbot, mesh_file, make_window):
+    """Defect 11: the window could not be shorter than 891 px (a 1366 x 768 screen), the
+    docks widened after the first frame and with the candidates (the model jumped), and the
+    peaks table's "bytes saved" column and the accepted list's lines were cut."""
+    from qtpy.QtCore import QRect
+
+    w = make_window(size=(1366, 700))
+    _settle(qtbot)
+    hint = w.minimumSizeHint()
+    assert hint.width() <= 1366 and hint.height() <= 700, hint
+    assert (w.width(), w.height()) == (1366, 700)
+    view = w.scene.widget
+    first = (view.x(), view.width())
+    w.open_path(mesh_file)
+    _settle(qtbot)
+    assert w.controller.accept()
+    w.state.kind = "plane"
+    w.state.kind = "sphere"
+    _settle(qtbot)
+    assert (view.x(), view.width()) == first  # the model never moves
+    table = w.peaks.table
+    for c in range(5):  # rank .. bytes saved: inside the table as it is shown
+        assert table.columnViewportPosition(c) + table.columnWidth(c) <= table.viewport().width(), c
+        assert table.columnWidth(c) >= table.horizontalHeader().sectionSizeHint(c)
+    lst = w.substitutions.lists["accepted"]
+    item = lst.item(0)
+    rect = lst.visualItemRect(item)
+    text = lst.fontMetrics().boundingRect(QRect(0, 0, rect.width(), 10_000), Qt.TextFlag.TextWordWrap, item.text())
+    assert rect.right() <= lst.viewport().width() and text.height() <= rect.height(), (rect, text)
+
+
+def test_the_first_window_fits_the_screen(make_window, monkeypatch):
+    from qtpy.QtCore import QRect
+    from qtpy.QtWidgets import QApplication
+
+    from app.views import main_window
+
+    room = QApplication.primaryScreen().availableGeometry()
+    w = make_window(size=None)  # the size the window gives itself
+    assert w.width() <= room.width() and w.height() <= room.height()
+    laptop = QRect(0, 0, 1366, 740)  # 1366 x 768 less a taskbar
+    screen = type("Screen", (), {"availableGeometry": lambda self: laptop})()
+    monkeypatch.setattr(w, "screen", lambda: screen)
+    assert main_window.fitting_size(w) == (1366, 700)  # was always 1400 x 900
