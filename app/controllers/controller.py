@@ -350,6 +350,7 @@ class Controller(QObject):
 
     # == busy, cancel, errors ==============================================================
     def _on_activity(self, text: str) -> None:
+        self.state.busy_counts = self.runner.counts() if text else ()
         self.state.busy = text
 
     def cancel(self) -> None:

@@ -100,14 +100,17 @@ def engine_states(mesh, frames, params, base, subs):
     before the first substitution when ``base`` is None, then one per substitution;
     ``evidence`` is the sphere detector's votes per scale as they were then (its memory is
     the latest evidence of the run, so it is copied with each state)."""
+    from app.controllers.workers import report
     from houghcore.detectors.engine import start
 
     out = []
     state = base
     if state is None:
+        report(f"voting and ranking {', '.join(params.kinds)} on {mesh.n_faces:,} faces")
         state = start(mesh, params, frames=frames)
         out.append((state, evidence_of(state)))
-    for sub in subs:
+    for i, sub in enumerate(subs):
+        report("substitution", i + 1, len(subs))
         cand = next((c for c in state.pool.get(sub.kind, ()) if same(sub, c)), None)
         nxt = state.accept(cand) if cand is not None else None
         if nxt is None or len(nxt.taken) == len(state.taken):

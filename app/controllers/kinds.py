@@ -32,15 +32,19 @@ def error_map(mesh, primitives):
     A generator (a job): it yields between its stages, where a job made stale by a newer
     edit stops (on a CAD part the decoded model alone takes seconds) instead of holding the
     worker that the edit's candidates wait for."""
+    from app.controllers.workers import report
     from houghcore.assess.error import compare_meshes
     from houghcore.closest import point_to_mesh_distance
     from houghcore.model.decode import decoded_model
     from houghcore.pipeline import simplify
 
+    report(f"decoding {len(primitives)} primitive(s)", 1, 3)
     dv, df = decoded_model(mesh, simplify(mesh, list(primitives)))
     yield None
+    report(f"distances of {len(mesh.vertices):,} vertices", 2, 3)
     d = point_to_mesh_distance(mesh.vertices, dv, df)
     yield None
+    report("sampling both surfaces", 3, 3)
     return d, compare_meshes(mesh, dv, df)
 
 
@@ -48,10 +52,12 @@ def trimmed_surfaces(mesh, substitutions):
     """Yield ``{substitution: (vertices, faces)}`` for each accepted primitive in turn: its
     surface inside its region's loops (:func:`app.model.primitives.trimmed_surface`), on the
     mesh's working vertices and faces (a job that stops between two primitives when stale)."""
+    from app.controllers.workers import report
     from houghcore.io.objsize import working_parts
 
     vertices, faces = working_parts(mesh)
-    for s in substitutions:
+    for i, s in enumerate(substitutions):
+        report("primitive", i + 1, len(substitutions))
         yield {s: trimmed_surface(s.primitive(), vertices, faces)}
 
 

@@ -18,11 +18,16 @@ thread-safe (``omp`` or ``tbb``; two threads launching ``workqueue`` kernels abo
 process); otherwise such jobs run in the one pool, as any other. With
 ``synchronous=True`` (tests, headless figure mode) a job runs to completion inside
 :meth:`Runner.submit` and its callbacks are called before ``submit`` returns.
+
+A job says what it is doing with :func:`report` (``report("accepting", 3, 8)``), from any
+function it calls, in its own thread: the step and its counts join the job's label in
+:attr:`Runner.activity` ("Accepting (cylinders): accepting 3 of 8") and :meth:`Runner.counts`.
 """
 
 from __future__ import annotations
 
 import inspect
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -35,6 +40,25 @@ _ABANDONED: list = []
 
 BACKGROUND = 0  #: priority of work nobody waits for
 USER = 10  #: priority of what the user waits for (the candidates after an edit, a load)
+
+_here = threading.local()  # .job, .runner: the job running in this thread (report)
+
+
+def report(what: str, done: int | None = None, total: int | None = None) -> None:
+    """Say what the job running in this thread is doing, with counts when known: shown
+    beside the job's label while it runs. Outside a job (a direct call) it does nothing."""
+    job, runner = getattr(_here, "job", None), getattr(_here, "runner", None)
+    if job is not None and runner is not None:
+        runner.stepped.emit((job, str(what), done, total))
+
+
+def step_text(label: str, step) -> str:
+    """``label`` with the job's last :func:`report`: "Trimming: primitive 2 of 5"."""
+    if not step:
+        return label
+    what, done, total = step
+    counts = f" {done} of {total}" if done is not None and total else (f" {done}" if done is not None else "")
+    return f"{label}: {what}{counts}"
 
 
 def abandoned_running() -> bool:
@@ -78,6 +102,7 @@ class Job:
     on_finished: Callable | None = None  # after it left the running set (stale or not)
     started: float = field(default_factory=time.perf_counter)
     worker: object = None
+    step: tuple = ()  # (what, done, total) of its last report()
 
 
 @dataclass(frozen=True)
@@ -130,6 +155,7 @@ class Runner(QObject):
     """
 
     activity = Signal(str)
+    stepped = Signal(object)  # (job, what, done, total) from report(), in the job's thread
 
     def __init__(self, *, synchronous: bool = False, parent=None) -> None:
         super().__init__(parent)
@@ -144,6 +170,7 @@ class Runner(QObject):
         self._last_activity = ""
         self._abandoned = False
         self._finished: list = []  # (worker, relay) of finished jobs, see _bury
+        self.stepped.connect(self._on_step)  # queued from a worker thread: runs in the GUI's
 
     # -- public ---------------------------------------------------------------------------
     def submit(
@@ -183,10 +210,13 @@ class Runner(QObject):
         def guarded(*a, **k):
             if not self.is_current(job):  # queued behind a newer job: skip the work
                 return None
+            _here.job, _here.runner = job, self
             try:
                 return (yield from genfn(*a, **k))
             except Exception as exc:  # noqa: BLE001 - delivered to on_error (see _Failure)
                 return _Failure(exc)
+            finally:
+                _here.job = _here.runner = None
 
         worker = create_worker(guarded, *args, _start_thread=False, **kwargs)
         worker.setAutoDelete(False)  # released in the GUI thread: see _bury
@@ -223,7 +253,22 @@ class Runner(QObject):
         return any(j.kind == kind and self.is_current(j) for j in self._running.values())
 
     def current_labels(self) -> list[str]:
-        return [j.label for j in self._running.values() if self.is_current(j)]
+        """What each current job is doing: its label and its last :func:`report`."""
+        return [step_text(j.label, j.step) for j in self._running.values() if self.is_current(j)]
+
+    def counts(self) -> tuple:
+        """``(done, total)`` of the first current job that reported both, else ``()``."""
+        for j in self._running.values():
+            if self.is_current(j) and j.step and j.step[1] is not None and j.step[2]:
+                return (int(j.step[1]), int(j.step[2]))
+        return ()
+
+    @Slot(object)
+    def _on_step(self, value) -> None:
+        job, what, done, total = value
+        if id(job) in self._running and self.is_current(job) and not self._abandoned:
+            job.step = (what, done, total)
+            self._emit_activity()
 
     def elapsed(self) -> float:
         """Seconds the oldest current job has been running (0 when idle)."""
@@ -280,6 +325,8 @@ class Runner(QObject):
     def _run_inline(self, job: Job, genfn, args, kwargs) -> None:
         self._running[id(job)] = job
         self._emit_activity()
+        outer = getattr(_here, "job", None), getattr(_here, "runner", None)
+        _here.job, _here.runner = job, self
         try:
             it = genfn(*args, **kwargs)
             while True:
@@ -295,6 +342,7 @@ class Runner(QObject):
         except Exception as exc:  # noqa: BLE001 - handed to the job's error callback
             self._deliver(job, "error", exc)
         finally:
+            _here.job, _here.runner = outer
             self._finish(job)
 
     def _deliver(self, job: Job, what: str, value) -> None:

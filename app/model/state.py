@@ -285,7 +285,8 @@ class AppState:
     error_report: object = None  # houghcore.assess.error.ErrorReport of the current result
     budget: float = 0.0  # the engine's error budget E, fraction of the diagonal (0: unknown)
     own_errors: tuple = ()  # each primitive taken: its own error over its faces / diagonal
-    busy: str = ""  # what is computing ("" when idle)
+    busy: str = ""  # what is computing ("" when idle), with the step it reported
+    busy_counts: tuple = ()  # (done, total) of that step when it has counts, else ()
     status: str = ""
     error: str = ""
     can_undo: bool = False

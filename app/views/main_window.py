@@ -148,6 +148,7 @@ class MainWindow(QMainWindow, StateView):
         self.bind("status", lambda _: self._redraw_message())
         self.bind("error", lambda _: self._redraw_message())
         self.bind("busy", self._redraw_busy)
+        self.bind("busy_counts", lambda _: self._redraw_busy(self.state.busy))
         self.resize(*fitting_size(self))
 
     def _install_letter_shortcuts(self) -> None:
@@ -187,6 +188,9 @@ class MainWindow(QMainWindow, StateView):
         self._busy_timer.setSingleShot(True)
         self._busy_timer.setInterval(BUSY_DELAY_MS)
         self._busy_timer.timeout.connect(self._show_busy)
+        self._clock = QTimer(self)  # the seconds of long work, while the indicator shows
+        self._clock.setInterval(1000)
+        self._clock.timeout.connect(lambda: self._redraw_busy(self.state.busy))
 
     def _redraw_message(self) -> None:
         err = self.state.error
@@ -195,12 +199,27 @@ class MainWindow(QMainWindow, StateView):
         self.message.setToolTip(err or self.state.status)
 
     def _redraw_busy(self, text: str) -> None:
+        """What is being done, its step's counts on the bar (indeterminate without counts)
+        and, after a few seconds, how long it has run."""
         if text:
-            self.busy_label.setText(text + "…")
+            runner = getattr(self.controller, "runner", None)
+            secs = int(runner.elapsed()) if runner is not None else 0
+            self.busy_label.setText(text + "…" + (f" {secs} s" if secs >= 3 else ""))
+            self.busy_label.setToolTip(text)
+            counts = self.state.busy_counts
+            if counts:
+                self.progress.setRange(0, counts[1])
+                self.progress.setValue(counts[0])
+                self.progress.setFormat(f"{counts[0]} of {counts[1]}")
+                self.progress.setTextVisible(True)
+            else:
+                self.progress.setRange(0, 0)  # indeterminate
+                self.progress.setTextVisible(False)
             if not self.progress.isVisible() and not self._busy_timer.isActive():
                 self._busy_timer.start()
         else:
             self._busy_timer.stop()
+            self._clock.stop()
             for w in (self.busy_label, self.progress, self.cancel_button):
                 w.hide()
 
@@ -208,6 +227,7 @@ class MainWindow(QMainWindow, StateView):
         if self.state.busy:
             for w in (self.busy_label, self.progress, self.cancel_button):
                 w.show()
+            self._clock.start()
 
     def _redraw_title(self, mesh) -> None:
         self.setWindowTitle("hough-simplify" + (f" — {mesh.name}" if mesh is not None else ""))

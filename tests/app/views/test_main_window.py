@@ -144,3 +144,40 @@ def test_the_first_window_fits_the_screen(make_window, monkeypatch):
     screen = type("Screen", (), {"availableGeometry": lambda self: laptop})()
     monkeypatch.setattr(w, "screen", lambda: screen)
     assert main_window.fitting_size(w) == (1366, 700)  # was always 1400 x 900
+
+
+def test_long_work_says_what_it_does_with_counts(qtbot, mesh_file, make_window):
+    """Defect 13: a minute of CAD work showed only an indeterminate bar."""
+    import threading
+
+    from app.controllers.workers import report
+
+    w = make_window(mesh_file, synchronous=False)
+    gate = threading.Event()
+
+    def job():  # in the worker thread, as the engine's jobs
+        report("primitive", 2, 5)
+        gate.wait(20)
+
+    w.controller.runner.submit("trim", job, label="Trimming the primitives")
+    try:
+        qtbot.waitUntil(lambda: w.progress.isVisible() and w.progress.maximum() == 5, timeout=5000)
+        assert w.busy_label.text().startswith("Trimming the primitives: primitive 2 of 5")
+        assert w.progress.value() == 2 and w.progress.text() == "2 of 5" and w.state.busy_counts == (2, 5)
+    finally:
+        gate.set()
+    qtbot.waitUntil(lambda: not w.progress.isVisible(), timeout=5000)
+    assert w.state.busy == "" and w.state.busy_counts == ()
+
+
+def test_the_engine_jobs_report_their_steps_and_counts(mesh_file, make_window):
+    w = make_window(mesh_file)
+    st, seen = w.state, []
+    w.controller.runner.activity.connect(seen.append)
+    assert w.controller.accept() and w.controller.accept()
+    st.cell_size = st.cell_size * 0.9  # a new cube size: the engine starts again and re-takes both
+    assert len(st.accepted) == 2
+    faces = f"{st.mesh.n_faces:,}"
+    assert any(s.startswith(f"Finding spheres: voting and ranking sphere on {faces} faces") for s in seen), seen
+    assert any(s.endswith("substitution 1 of 2") for s in seen) and any(s.endswith("substitution 2 of 2") for s in seen)
+    assert any("Measuring the error: decoding 2 primitive(s) 1 of 3" in s for s in seen), seen
