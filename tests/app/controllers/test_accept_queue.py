@@ -90,35 +90,51 @@ def test_the_runner_starts_user_jobs_before_queued_background_work(qtbot):
 
 
 def test_an_accept_does_not_wait_behind_the_error_map_of_the_last_one(qtbot, monkeypatch):
+    """The measuring of an edit (decoding a CAD part's trimmed surfaces: seconds) starts only
+    once the edits pause, and an accept pressed while it runs is shown while it still runs
+    (a decode held on an event here: before, the accept's job queued behind it)."""
+    import threading
+
     import houghcore.model.decode as decode
+    from app.controllers.workers import side_lane_safe
 
     real = decode.decoded_model
-    measured = []
+    measured, entered, release = [], threading.Event(), threading.Event()
+    release.set()
 
-    def slow(*a, **k):  # what decoding a CAD part's trimmed surfaces costs
-        time.sleep(1.5)
+    def held(*a, **k):
         measured.append(1)
+        entered.set()
+        release.wait(30)
         return real(*a, **k)
 
-    monkeypatch.setattr(decode, "decoded_model", slow)
+    monkeypatch.setattr(decode, "decoded_model", held)
     state, ctl = _controller(_mesh())
     try:
         idle = lambda: state.error_report is not None and not ctl.runner.current_labels()  # noqa: E731
         qtbot.waitUntil(idle, timeout=30000)  # the error of the mesh as opened
         measured.clear()
         state.error_report = None
-        waits = []
-        for _ in range(2):  # the mesh's two spheres
-            t0 = time.perf_counter()
+        assert ctl.accept()
+        qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
+        qtbot.wait(150)  # the next press comes soon after the list
+        assert not measured  # nothing measured between two quick presses
+        if side_lane_safe():  # measuring runs beside the user's job: hold it and accept
+            entered.clear()
+            release.clear()
+            qtbot.waitUntil(entered.is_set, timeout=20000)  # the first accept's error map runs
             assert ctl.accept()
             qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
-            waits.append(time.perf_counter() - t0)
-            qtbot.wait(150)  # the next press comes soon after the list
-        assert max(waits) < 1.0, waits  # 1.5 s and more behind the last accept's error map before
-        assert not measured
+            assert not release.is_set() and len(state.accepted) == 2  # shown while it is held
+            release.set()
+        else:  # one lane: the second press comes before the measuring starts
+            assert ctl.accept()
+            qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
+            assert not measured
         qtbot.waitUntil(idle, timeout=30000)
-        assert len(measured) == 1  # measured once the edits paused: for both accepts
+        assert len(state.accepted) == 2 and state.error_report is not None  # measured for both
     finally:
+        release.set()
         ctl.shutdown()
 
 
@@ -169,18 +185,22 @@ def test_measuring_jobs_run_beside_the_users_job(qtbot):
 
     if not side_lane_safe():
         pytest.skip("numba's threading layer is not thread-safe here: one lane only")
+    import threading
+
     runner = Runner(synchronous=False)
-    done = {}
+    done, started, release = [], threading.Event(), threading.Event()
 
-    def job(name, pause):
-        time.sleep(pause)
-        return name
+    def measuring():
+        started.set()
+        release.wait(20)  # a stage that cannot stop
+        return "error"
 
-    t0 = time.perf_counter()
-    runner.submit(
-        "error", job, "error", 1.5, on_done=lambda n: done.setdefault(n, time.perf_counter() - t0), lane="side"
-    )
-    qtbot.wait(100)  # the measuring has started
-    runner.submit("analysis", job, "analysis", 0.0, on_done=lambda n: done.setdefault(n, time.perf_counter() - t0))
-    assert runner.wait(5000)
-    assert done["analysis"] < 0.8 < done["error"], done  # 1.5 s and more behind it on one lane
+    try:
+        runner.submit("error", measuring, on_done=done.append, lane="side")
+        assert started.wait(5)  # the measuring runs
+        runner.submit("analysis", lambda: "analysis", on_done=done.append)
+        qtbot.waitUntil(lambda: "analysis" in done, timeout=5000)  # on one lane: behind the held stage
+        assert done == ["analysis"] and runner.running("error")
+    finally:
+        release.set()
+    assert runner.wait(5000) and done == ["analysis", "error"]

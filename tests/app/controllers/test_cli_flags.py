@@ -4,8 +4,6 @@ screenshot suffix refused before any work."""
 
 from __future__ import annotations
 
-import time
-
 import pytest
 
 from app.__main__ import _open_interactive, build_parser, main
@@ -40,8 +38,6 @@ def test_an_unwritable_screenshot_suffix_is_refused_before_any_work(capsys, mesh
     from app.controllers import jobs
 
     monkeypatch.setattr(jobs, "load", lambda *a, **k: pytest.fail("the mesh was read first"))
-    t0 = time.perf_counter()
-    code = main([str(mesh_file), "--screenshot", "x.jpg"])
+    code = main([str(mesh_file), "--screenshot", "x.jpg"])  # refused before the mesh is read
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and ".png" in err[0] and "x.jpg" in err[0], err
-    assert time.perf_counter() - t0 < 2.0
