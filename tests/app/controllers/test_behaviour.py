@@ -12,7 +12,6 @@ import subprocess
 import sys
 import textwrap
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -119,12 +118,9 @@ def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, mesh_f
     w.open_path(mesh_file)
     qtbot.waitUntil(started.is_set, timeout=20000)
     assert w.state.busy.startswith("Finding")
-    t0 = time.perf_counter()
-    w.close()
-    took = time.perf_counter() - t0
-    assert took < 1.0, f"closeEvent took {took:.2f} s"
+    w.close()  # returns with the vote still held: it waited for nothing
     assert not w.isVisible() and w.state.busy == ""
-    assert workers.abandoned_running()
+    assert workers.abandoned_running() and not release.is_set()
     release.set()  # the vote ends, unseen
     qtbot.waitUntil(lambda: not workers.abandoned_running(), timeout=10000)
     qtbot.wait(100)  # its late signals are delivered (to no one)
@@ -137,19 +133,21 @@ _QUIT_SCRIPT = textwrap.dedent("""
     from app.controllers import jobs
     import app.views.main_window as mw
 
+    from app.controllers import workers
+
     def slow(*args, **kwargs):          # a vote that takes a minute, with no yield
         time.sleep(60)
+        print("the vote ended", flush=True)
         return []
 
     jobs.engine_states = slow
     real = mw.MainWindow.closeEvent
 
-    def timed(self, event):
-        t0 = time.perf_counter()
+    def watched(self, event):
         real(self, event)
-        print(f"close took {time.perf_counter() - t0:.3f}", flush=True)
+        print(f"closed, vote running: {workers.abandoned_running()}", flush=True)
 
-    mw.MainWindow.closeEvent = timed
+    mw.MainWindow.closeEvent = watched
     from qtpy.QtCore import QTimer
     from qtpy.QtWidgets import QApplication
 
@@ -179,7 +177,6 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
         "HOUGH_SIMPLIFY_AUTOSAVE_DIR": str(tmp_path / "autosave"),
         "PYTHONPATH": str(REPO),
     }
-    t0 = time.perf_counter()
     r = subprocess.run(
         [sys.executable, "-c", _QUIT_SCRIPT, str(mesh_file)],
         cwd=REPO,
@@ -188,12 +185,10 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
         text=True,
         timeout=120,
     )
-    took = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr
     assert "voting" in r.stdout
-    close = float(r.stdout.split("close took ")[1].split()[0])
-    assert close < 1.0
-    assert took < 45, f"the process lingered ({took:.1f} s; the vote takes 60 s)"
+    assert "closed, vote running: True" in r.stdout, r.stdout  # the window closed without waiting
+    assert "the vote ended" not in r.stdout, r.stdout  # and the process ended before the vote
     assert "Traceback" not in r.stderr and "Signal source" not in r.stderr, r.stderr
     assert not list((tmp_path / "autosave").glob("session-*.json"))  # a clean exit
 

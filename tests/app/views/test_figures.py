@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -334,19 +333,14 @@ def _pdfimages(path) -> list[list[str]]:
 
 @needs_poppler
 @pytest.mark.skipif(not COW.exists(), reason="needs the cow")
-def test_pdf_svg_are_vector_with_embedded_fonts_image_at_scale_fast(view, tmp_path):
+def test_pdf_svg_are_vector_with_embedded_fonts_image_at_scale(view, tmp_path):
     v, f = _cow()
     view.set_mesh(v, f)
     view.set_error_map(v, f, np.linalg.norm(v - v.mean(0), axis=1))
     view.set_camera_preset("+y")
     view.render()
-    t = time.perf_counter()
-    view.screenshot(tmp_path / "cow.pdf", scale=2, legend=True)
-    pdf_s = time.perf_counter() - t
-    t = time.perf_counter()
+    view.screenshot(tmp_path / "cow.pdf", scale=2, legend=True)  # how fast: bench_viewer's to say
     view.screenshot(tmp_path / "cow.svg", scale=2, legend=True)
-    svg_s = time.perf_counter() - t
-    assert pdf_s < 2.0 and svg_s < 2.0, (pdf_s, svg_s)
     fonts = _pdffonts(tmp_path / "cow.pdf")
     assert fonts and all(row[-5] == "yes" for row in fonts), fonts  # emb = yes
     assert all("Type 1" not in " ".join(row) for row in fonts)
