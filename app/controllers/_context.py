@@ -24,6 +24,7 @@ class Context:
         self.loaded = None
         self.quiet = 0  # > 0: the state handlers ignore events (the controller's own writes)
         self.shut = False  # shut down: no background job starts
+        self.up_chosen = False  # the up axis was set by the user (menu, --up): never guessed
 
     @contextlib.contextmanager
     def quietly(self):

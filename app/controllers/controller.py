@@ -206,6 +206,8 @@ class Controller(QObject):
             st.peak_index, st.grid_shape, st.error = 0, (), ""
             if ws is not None:
                 self.files.apply_workspace_fields(ws)
+            guess = jobs.guess_up(mesh) if ws is None and not self.ctx.up_chosen else None
+            st.up_axis = guess[0] if guess else (st.up_axis if ws is not None or self.ctx.up_chosen else "z")
             st.can_undo = st.can_redo = False
         if recovered:  # an autosave's work is in no file of the user's yet
             self.files.mark_unsaved()
@@ -221,6 +223,9 @@ class Controller(QObject):
         if ws is not None and ws.camera:
             scene.restore_camera(ws.camera)
         scene.render()  # the first frame: the mesh alone, at once
+        if guess:  # said now, and before the candidates' line when they come
+            an.note = f"shown {guess[0].upper()} up ({guess[1]}; View > Up axis to change)"
+            self.ctx.report(f"{name}: {an.note}")
         lo_s, hi_s = st.cell_size_range
         floor = an.smallest_cell(lo_s / 10.0, hi_s)  # what the cube-size box may go down to
         with self.ctx.quietly():

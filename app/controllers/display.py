@@ -131,6 +131,7 @@ class Display:
     def on_up_axis(self, value, old=None) -> None:
         if self.ctx.quiet:
             return
+        self.ctx.up_chosen = True  # the next mesh keeps it
         self.ctx.scene.set_up_axis(value)
         self.ctx.scene.fit_camera()
         self.ctx.scene.render()

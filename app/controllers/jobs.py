@@ -140,6 +140,28 @@ def votes_then_states(mesh, frames, params, base, subs):
     return engine_states(mesh, frames, params, base, subs)
 
 
+#: File formats whose writers put +Y up (Wavefront OBJ by custom, glTF by its specification);
+#: the others (STL, PLY, OFF: CAD and scanners) put +Z up.
+Y_UP_SUFFIXES = (".obj", ".gltf", ".glb")
+FLAT = 0.25  # an extent under this share of the other two is a part's thickness
+
+
+def guess_up(mesh) -> tuple | None:
+    """``(axis, why)``: the up axis a mesh file was most likely written with, or None to keep
+    the default ("z"). An OBJ or glTF taller in y than in z is Y-up (the cow, a standing
+    figure); an STL, PLY or OFF part thin in y only is Y-up (a tray exported lying in XZ)."""
+    import os
+
+    lo, hi = mesh.bounds
+    x, y, z = (float(v) for v in (hi - lo))
+    suffix = os.path.splitext(mesh.path or "")[1].lower()
+    if suffix in Y_UP_SUFFIXES and y > 1.05 * z:
+        return "y", f"a {suffix[1:].upper()} taller in y than in z"
+    if suffix and suffix not in Y_UP_SUFFIXES and y < FLAT * min(x, z):
+        return "y", f"a part thin in y ({suffix[1:].upper()})"
+    return None
+
+
 def evidence_of(state) -> dict:
     """``{scale index: (grid, votes, peaks)}`` of the sphere detector now (empty without spheres)."""
     return dict(state.context.memory.get("sphere", {}).get("votes", {}))

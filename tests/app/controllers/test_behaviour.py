@@ -349,6 +349,39 @@ def test_a_plate_opened_after_another_mesh_is_not_clipped_when_the_docks_settle(
     assert cols[-1] - cols[0] > 0.6 * x1  # fitted, not tiny
 
 
+def test_a_y_up_obj_stands_up_a_flat_stl_lies_flat_and_a_chosen_axis_is_kept(qtbot, tmp_path, make_window):
+    """Defect 9: a Y-up OBJ such as the cow opened lying on its side (no up-axis guess)."""
+    import trimesh
+
+    from houghcore import synthetic as S
+    from houghcore.io.export import write_obj
+
+    def ellipsoid(ext):
+        ico = S.icosphere((0.0, 0.0, 0.0), 1.0, 2)
+        return ico.vertices * (np.asarray(ext) / 2.0), ico.faces
+
+    animal = tmp_path / "animal.obj"  # long in x, standing in y, narrow in z: the cow's shape
+    write_obj(animal, *ellipsoid((10.4, 6.4, 3.4)), number_format="%.9g")
+    tray = tmp_path / "tray.stl"  # a CAD part lying in XZ (as 1002_tray_bottom.STL)
+    trimesh.Trimesh(*ellipsoid((30.0, 1.0, 30.0))).export(tray)
+    plate = tmp_path / "plate.stl"  # a CAD part lying in XY (as plate_holes.STL)
+    trimesh.Trimesh(*ellipsoid((20.0, 30.0, 1.2))).export(plate)
+    w = make_window(animal)
+    cam = w.scene.plotter.renderer.camera
+    assert w.state.up_axis == "y" and w.actions_["up_y"].isChecked()
+    np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
+    assert "Y up" in w.state.status and "View > Up axis" in w.state.status
+    w.open_path(plate)
+    assert w.state.up_axis == "z"
+    np.testing.assert_allclose(cam.up, (0, 0, 1), atol=1e-6)
+    w.open_path(tray)
+    assert w.state.up_axis == "y"
+    w.actions_["up_z"].trigger()  # the user's choice ...
+    w.open_path(animal)
+    assert w.state.up_axis == "z"  # ... is kept for the next mesh
+    np.testing.assert_allclose(cam.up, (0, 0, 1), atol=1e-6)
+
+
 def test_figure_mode_up_flag(tmp_path, mesh_file):
     import json
 
