@@ -104,3 +104,53 @@ def restore(plotter, saved: dict) -> None:
     cam.parallel_projection = bool(saved.get("parallel_projection", False))
     cam.parallel_scale = float(saved.get("parallel_scale", 1.0))
     plotter.renderer.reset_camera_clipping_range()
+
+
+class AutoFit:
+    """The camera's last automatic :func:`fit` and the viewport's aspect then: fitted again
+    (:meth:`refit`) when the aspect changed, as long as the camera is still the fitted one."""
+
+    def __init__(self, plotter) -> None:
+        self.plotter = plotter
+        self.fitted: tuple | None = None  # (camera state, aspect)
+
+    def fit(self, bounds, up: str) -> None:
+        fit(self.plotter, bounds, up)
+        self.fitted = (state(self.plotter), aspect(self.plotter))
+
+    def forget(self) -> None:
+        """A camera chosen (a preset, a workspace's, the user's): never refitted."""
+        self.fitted = None
+
+    def refit(self, bounds, up: str) -> bool:
+        """Fit again if the viewport's shape changed and the camera was not moved; True if so."""
+        if self.fitted is None:
+            return False
+        was_state, was_aspect = self.fitted
+        if state(self.plotter) != was_state:
+            self.fitted = None  # the user's camera from now on
+            return False
+        if abs(aspect(self.plotter) - was_aspect) < 1e-3:
+            return False
+        self.fit(bounds, up)
+        return True
+
+
+class ResizeWatch:
+    """Calls ``refit`` (then renders) once a resize of ``widget`` has reached VTK."""
+
+    def __init__(self, widget, refit) -> None:
+        from qtpy.QtCore import QEvent, QObject, QTimer
+
+        class _Filter(QObject):
+            def eventFilter(self, obj, event):
+                if event.type() == QEvent.Type.Resize:
+                    QTimer.singleShot(0, self.after)
+                return False
+
+            def after(self):
+                if refit():
+                    widget.render()
+
+        self.filter = _Filter(widget)
+        widget.installEventFilter(self.filter)

@@ -91,9 +91,9 @@ class SceneView:
         self._actors = Actors(self._plotter, self._styles)  # one named actor per layer
         self._closed = False
         self._up = "z"  # the mesh axis shown upwards (UP_AXES)
-        self._fitted: tuple | None = None  # (camera state, aspect) of the last fit, while untouched
+        self._fit = _camera.AutoFit(self._plotter)  # refitted while nobody moved the camera
         if self._widget is not None:
-            self._resize_watch = _ResizeWatch(self._widget, self._refit_if_untouched)
+            self._resize_watch = _camera.ResizeWatch(self._widget, self._refit_if_untouched)
 
     @property
     def widget(self):
@@ -145,25 +145,16 @@ class SceneView:
         """The isometric view of the up axis, fitted to the mesh alone (never to the layers of
         a previous mesh, nor keeping its zoom)."""
         if self._meshes.mesh is None:
-            self._fitted = None
+            self._fit.forget()
             return self.set_camera_preset("isometric")
-        _camera.fit(self._plotter, self._meshes.mesh.bounds, self._up)
-        self._fitted = (_camera.state(self._plotter), _camera.aspect(self._plotter))
+        self._fit.fit(self._meshes.mesh.bounds, self._up)
 
     def _refit_if_untouched(self) -> bool:
-        """Fit the camera again when the viewport's shape changed since :meth:`fit_camera`
-        (the docks settled, the window was resized, the colour bars' margin appeared) and
-        nobody moved the camera since; True when it did (then render)."""
-        if self._fitted is None or self._closed or self._meshes.mesh is None:
+        """Refit when the viewport's shape changed (docks, resize, bars) and nobody moved the
+        camera since :meth:`fit_camera` (:class:`._camera.AutoFit`); True when it did."""
+        if self._closed or self._meshes.mesh is None:
             return False
-        state, was = self._fitted
-        if _camera.state(self._plotter) != state:
-            self._fitted = None  # the user's camera from now on
-            return False
-        if abs(_camera.aspect(self._plotter) - was) < 1e-3:
-            return False
-        self.fit_camera()
-        return True
+        return self._fit.refit(self._meshes.mesh.bounds, self._up)
 
     # -- level of detail ---------------------------------------------------------------
     def set_lod_mesh(self, vertices, faces) -> None:
@@ -373,7 +364,7 @@ class SceneView:
 
     def restore_camera(self, state: dict) -> None:
         """Apply a dict from :meth:`camera_state` (a camera chosen: never refitted)."""
-        self._fitted = None
+        self._fit.forget()
         _camera.restore(self._plotter, state)
 
     def render(self) -> None:
@@ -501,26 +492,6 @@ class SceneView:
     def bars(self) -> list:
         """``[(title, lookup table, (lo, hi), ticks)]`` of the shown colour bars."""
         return self._overlays.bars()
-
-
-class _ResizeWatch:
-    """Calls ``refit`` (then renders) once a resize of ``widget`` has reached VTK."""
-
-    def __init__(self, widget, refit) -> None:
-        from qtpy.QtCore import QEvent, QObject, QTimer
-
-        class _Filter(QObject):
-            def eventFilter(self, obj, event):
-                if event.type() == QEvent.Type.Resize:
-                    QTimer.singleShot(0, self.after)
-                return False
-
-            def after(self):
-                if refit():
-                    widget.render()
-
-        self.filter = _Filter(widget)
-        widget.installEventFilter(self.filter)
 
 
 def _in_front(actor) -> None:
