@@ -134,7 +134,11 @@ def build_parser() -> argparse.ArgumentParser:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--cell-size", type=_positive_float, metavar="S", help="cube edge s in mesh units")
     g.add_argument("--resolution", type=_int_in(1), metavar="N", help="cubes along the longest bounding-box edge")
-    p.add_argument("--kind", choices=all_kinds(), help="primitive kind of the candidate list (default sphere)")
+    p.add_argument(
+        "--kind",
+        choices=(*all_kinds(), "all"),
+        help='primitive kind of the candidate list (default sphere; "all": one ranking of every kind)',
+    )
     p.add_argument(
         "--max-error",
         type=_positive_float,

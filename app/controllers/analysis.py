@@ -25,7 +25,7 @@ from app.controllers import jobs
 from app.controllers._context import message
 from app.controllers.kinds import row_of
 from app.controllers.workers import BACKGROUND, USER
-from app.model.state import KINDS, TOP_PEAKS
+from app.model.state import KINDS, TOP_PEAKS, kind_words, kinds_of
 
 CACHE = 64  # engine states kept (kind x cube size x accepted substitutions)
 DEBOUNCE_MS = 60  # cube-size changes coalesce for this long (key repeat, slider moves); a release is at once
@@ -194,7 +194,7 @@ class Analysis:
         cube size fixed by the user (None: the engine's multi-scale default), every cap open."""
         return replace(
             self.params,
-            kinds=(kind or self.ctx.state.kind,),
+            kinds=kinds_of(kind or self.ctx.state.kind),
             cell_size=self.fixed_cell,
             resolution=None,
             spheres=0,
@@ -242,7 +242,7 @@ class Analysis:
         n = next((n for n in range(len(acc), -1, -1) if (kind, cell, acc[:n]) in self.states), None)
         base = None if n is None else self.states[(kind, cell, acc[:n])][0]
         n = n or 0
-        label = f"Finding {kind}s" if base is None else f"Accepting ({kind}s)"
+        label = f"Finding {kind_words(kind, 2)}" if base is None else f"Accepting ({kind_words(kind, 2)})"
         if job == "prefetch":
             self.prefetching = key
         # a large mesh at a fixed cube size: its exact votes are shown before the engine's fits
@@ -327,7 +327,7 @@ class Analysis:
         scene.set_peak_cell(None, None)
         scene.set_voting_lines(None, None, length=0.0)
         scene.set_volume(votes, grid, threshold=st.volume_threshold * top, mode=st.volume_mode)
-        st.status = f"s = {float(grid.cell_size):.4g}: votes shown; finding {key[0]}s…"
+        st.status = f"s = {float(grid.cell_size):.4g}: votes shown; finding {kind_words(key[0], 2)}…"
         scene.render()
 
     def show_engine(self, key) -> None:
@@ -347,7 +347,7 @@ class Analysis:
         note, self.note = self.note, ""
         st.status = (
             (f"{note}; " if note else "")
-            + f"{len(cands)} {key[0]} candidate(s), {scale}, budget {100 * state.context.budget:g} % "
+            + f"{len(cands)} {kind_words(key[0])} candidate(s), {scale}, budget {100 * state.context.budget:g} % "
             f"of the diagonal, {len(state.taken)} taken"
         )
         if st.error.startswith(("cube size", "analysis failed")):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from app.controllers import jobs
 from app.model.history import Snapshot
-from app.model.state import Substitution
+from app.model.state import Substitution, kind_words
 
 
 class Edits:
@@ -36,7 +36,7 @@ class Edits:
             return self._queue("accept")
         cand = self.analysis.current_fit()
         if cand is None:
-            st.error = f"no {st.kind} candidate to accept"
+            st.error = f"no {kind_words(st.kind)} candidate to accept"
             return False
         sub = Substitution.from_candidate(cand)
         what = f"sphere r={sub.radius:.4g}" if sub.kind == "sphere" else f"{sub.kind} ({len(sub.faces):,} faces)"
@@ -53,7 +53,7 @@ class Edits:
             st.error = "no candidate to reject"
             return False
         sub = Substitution.from_candidate(cand)
-        return self._edit(f"Reject {st.kind} {st.peak_index + 1}", rejected=st.rejected + (sub,))
+        return self._edit(f"Reject {kind_words(st.kind)} {st.peak_index + 1}", rejected=st.rejected + (sub,))
 
     def remove(self, kind: str, index: int) -> bool:
         """Remove accepted (``kind="accepted"``) or rejected substitution ``index``."""
@@ -95,8 +95,8 @@ class Edits:
         self.queued.append(verb)
         n = len(self.queued)
         self.ctx.report(
-            f"{verb.capitalize()} queued ({n} waiting): applied to the {st.kind} candidates being computed, "
-            "as soon as they are shown"
+            f"{verb.capitalize()} queued ({n} waiting): applied to the {kind_words(st.kind)} candidates being "
+            "computed, as soon as they are shown"
         )
         return True
 

@@ -14,7 +14,7 @@ from dataclasses import replace
 
 from app.controllers import jobs
 from app.model import workspace as wsio
-from app.model.state import KINDS
+from app.model.state import KIND_CHOICES
 
 
 class Files:
@@ -174,7 +174,7 @@ class Files:
         if ws.cell_size:  # a fixed cube size (None: the engine's scales)
             st.cell_size = self.analysis.fixed_cell = float(ws.cell_size)
         st.accepted, st.rejected = tuple(ws.accepted), tuple(ws.rejected)
-        if ws.kind in KINDS:  # the candidate list the workspace was saved on
+        if ws.kind in KIND_CHOICES:  # the candidate list the workspace was saved on
             st.kind = ws.kind
         st.peak_index = max(int(ws.peak_index), 0)
         if ws.layers:

@@ -30,6 +30,23 @@ LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate
 #: Primitive kinds the candidate list can come from (the peaks panel's kind selector): the
 #: core's kinds, in its order.
 KINDS = all_kinds()
+#: The kind selector's "every kind": one ranking of all the core's kinds, as ``--kinds all``.
+ALL = "all"
+KIND_CHOICES = (*KINDS, ALL)
+
+
+def kinds_of(kind: str) -> tuple:
+    """The engine's kinds behind a choice of the selector ("all": every kind)."""
+    return tuple(KINDS) if kind == ALL else (kind,)
+
+
+def kind_words(kind: str, n: int = 1) -> str:
+    """How texts name the candidates of ``kind``: "sphere", "cylinders", "primitive" (all)."""
+    if kind == ALL:
+        return "primitive" if n == 1 else "primitives"
+    plural = {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes", "cone": "cones", "torus": "tori"}
+    return kind if n == 1 else plural.get(kind, kind + "s")
+
 
 #: How the heat volume can be drawn (the layers panel's selector; app.views.scene.view.VOLUME_MODES).
 VOLUME_MODES = ("cubes", "glyphs", "mip", "slices")
@@ -267,7 +284,7 @@ class AppState:
     layers: dict = field(default_factory=default_layers)
     normals_length: float = 0.03  # fraction of the bounding-box diagonal
     volume_threshold: float = 0.25  # fraction of the largest vote
-    kind: str = "sphere"  # primitive kind of the candidate list (KINDS)
+    kind: str = "sphere"  # primitive kind of the candidate list (KIND_CHOICES: a kind, or "all")
     show_scalar_bar: bool = True
     volume_mode: str = "cubes"  # how the votes are drawn (VOLUME_MODES)
     up_axis: str = "z"  # the mesh axis shown upwards: "z" or "y" (UP_AXES)

@@ -13,6 +13,7 @@ from pathlib import Path
 from qtpy.QtGui import QAction, QKeySequence
 from qtpy.QtWidgets import QFileDialog
 
+from app.model.state import kind_words
 from app.views.dialogs import MESH_FILTER, PLOT_FILTER, WORKSPACE_FILTER, ExportDialog, ScreenshotDialog
 
 CAMERA_PRESETS = (
@@ -155,10 +156,14 @@ def install_actions(window) -> dict[str, QAction]:
         bar_action.blockSignals(False)
 
     def redraw_kind(kind):
-        acts["accept"].setText(f"&Accept candidate {kind}")
-        acts["reject"].setText(f"Re&ject candidate {kind}")
-        acts["next_peak"].setText(f"&Next {kind} candidate")
-        acts["previous_peak"].setText(f"&Previous {kind} candidate")
+        word = kind_words(kind)
+        acts["accept"].setText(f"&Accept candidate {word}")
+        acts["reject"].setText(f"Re&ject candidate {word}")
+        acts["next_peak"].setText(f"&Next {word} candidate")
+        acts["previous_peak"].setText(f"&Previous {word} candidate")
+        dock = window.docks.get("peaks")
+        if dock is not None:  # 'Peaks' is what a sphere's candidates are; the others are not
+            dock.setWindowTitle("Peaks (sphere candidates)" if kind == "sphere" else f"{word.capitalize()} candidates")
 
     window.bind("kind", redraw_kind)
     for field in ("can_undo", "can_redo", "candidate", "peaks", "peak_index", "mesh"):
@@ -173,11 +178,13 @@ def _step(window, delta: int) -> None:
     state = window.state
     n = len(state.peaks)
     if not n:
-        return window.controller.report(f"no {state.kind} candidate is listed")
+        return window.controller.report(f"no {kind_words(state.kind)} candidate is listed")
     index = state.peak_index + delta
     if not 0 <= index < n:
         end = "last" if delta > 0 else "first"
-        return window.controller.report(f"{state.kind} candidate {state.peak_index + 1} of {n} is the {end}")
+        return window.controller.report(
+            f"{kind_words(state.kind)} candidate {state.peak_index + 1} of {n} is the {end}"
+        )
     state.peak_index = index
 
 

@@ -116,7 +116,7 @@ class ExportDialog(QDialog):
         super().__init__(parent)
         self.setWindowTitle("Export the simplified model")
         self.path = _PathRow(default_path, "Export simplified OBJ", "OBJ (*.obj)", self)
-        self.preview = QCheckBox("also write a preview with the spheres tessellated (.glb)", self)
+        self.preview = QCheckBox("also write a preview with the primitives tessellated (.glb)", self)
         form = QFormLayout(self)
         form.addRow("OBJ", self.path)
         form.addRow(self.preview)

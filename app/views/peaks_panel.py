@@ -25,7 +25,7 @@ from qtpy.QtWidgets import (
 )
 from superqt.utils import signals_blocked
 
-from app.model.state import KINDS
+from app.model.state import ALL, KIND_CHOICES
 from app.views.viewbase import StateView
 
 COLUMNS = ("rank", "kind", "faces", "error %", "bytes saved", "votes / cube", "parameters")
@@ -53,8 +53,8 @@ class PeaksPanel(QWidget, StateView):
         self.state = state
         self.kind = QComboBox(self)
         self.kind.setObjectName("kind")
-        self.kind.addItems(KINDS)
-        self.kind.setToolTip("primitive kind of the candidates")
+        self.kind.addItems(KIND_CHOICES)
+        self.kind.setToolTip('primitive kind of the candidates ("all": one ranking of every kind)')
         self.spin = QSpinBox(self)
         self.spin.setObjectName("peak_spin")
         self.spin.setPrefix("peak ")
@@ -126,7 +126,7 @@ class PeaksPanel(QWidget, StateView):
     def _redraw_kind(self, kind: str) -> None:
         with signals_blocked(self.kind):
             self.kind.setCurrentText(kind)
-        self.spin.setPrefix("peak " if kind == "sphere" else f"{kind} ")
+        self.spin.setPrefix("peak " if kind == "sphere" else "candidate " if kind == ALL else f"{kind} ")
 
     def _redraw_peaks(self, peaks) -> None:
         with signals_blocked(self.table), signals_blocked(self.spin):

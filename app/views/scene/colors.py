@@ -104,4 +104,6 @@ def over_background(rgba, background=BACKGROUND) -> tuple:
 
 def layer_label(layer: str, kind: str = "sphere") -> str:
     """Display name of ``layer`` when the candidates are of ``kind`` ("candidate cylinder")."""
-    return f"candidate {kind}" if layer == "candidate" else LABELS.get(layer, layer)
+    if layer == "candidate":
+        return "candidate" if kind == "all" else f"candidate {kind}"
+    return LABELS.get(layer, layer)

@@ -12,6 +12,7 @@ import pytest
 from app.controllers.controller import Controller
 from app.model import workspace as wsio
 from app.model.primitives import surface, trimmed_surface
+from app.model.state import KINDS as KINDS_ALL
 from app.model.state import AppState, Substitution
 from app.views.scene.view import SceneView
 from houghcore import synthetic as S
@@ -247,3 +248,29 @@ def test_an_accepted_fillet_is_drawn_over_its_region_not_as_the_whole_cylinder(q
 def trimesh_area(v, f) -> float:
     t = v[f]
     return float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
+
+
+def test_all_kinds_is_the_engines_one_ranking_and_every_label_names_the_kind(make_window, mesh_file):
+    """Defect 9: the GUI had no "all kinds" ranking, and its labels said "Peaks" and "preview
+    with the spheres tessellated" for every kind."""
+    from app.views.dialogs import ExportDialog
+    from houghcore.detectors.engine import start
+
+    w = make_window(mesh_file)
+    st, ctl = w.state, w.controller
+    assert w.docks["peaks"].windowTitle() == "Peaks (sphere candidates)"
+    w.peaks.kind.setCurrentText("all")  # the user picks "all" in the selector
+    assert st.kind == "all" and ctl.engine_params().kinds == tuple(KINDS_ALL)
+    expected = start(ctl.loaded.mesh, ctl.engine_params()).ranking()
+    assert [(r.kind, r.bytes_saved) for r in st.peaks] == [(c.kind, c.bytes_saved) for c in expected][: len(st.peaks)]
+    assert {"sphere", "plane"} <= {r.kind for r in st.peaks}  # one list of several kinds
+    assert w.docks["peaks"].windowTitle() == "Primitive candidates"
+    assert w.layers.visible["candidate"].text() == "candidate"
+    assert w.actions_["accept"].text() == "&Accept candidate primitive"
+    assert ctl.accept() and st.accepted[0].kind == expected[0].kind
+    st.kind = "plane"
+    assert w.docks["peaks"].windowTitle() == "Plane candidates"
+    assert w.layers.visible["candidate"].text() == "candidate plane"
+    dialog = ExportDialog("m.obj", w)
+    assert dialog.preview.text() == "also write a preview with the primitives tessellated (.glb)"
+    dialog.deleteLater()
