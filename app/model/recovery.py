@@ -96,6 +96,8 @@ def recover(window, *, policy: str = "ask", directory=None, ask=None) -> bool:
         for f in usable if policy == "no" else usable[:1]:
             autosave.discard(f.path)
         st.status = "Discarded the autosaved session"
+    else:  # "keep": later
+        st.status = f"Kept the autosaved session of {describe(usable[0])}: offered again at the next start"
     return False
 
 
@@ -149,10 +151,12 @@ def _ask(window, found: autosave.Found) -> str:
         parent=window,
     )
     box.setObjectName("restore_dialog")
-    box.setInformativeText(f"Discard deletes {found.path}.")
+    box.setInformativeText(f"Discard deletes {found.path}. Later keeps it and asks at the next start.")
     restore = box.addButton("Restore", QMessageBox.ButtonRole.AcceptRole)
     discard = box.addButton("Discard", QMessageBox.ButtonRole.DestructiveRole)
+    later = box.addButton("Later", QMessageBox.ButtonRole.RejectRole)
     box.setDefaultButton(restore)
+    box.setEscapeButton(later)
     box.exec()
     clicked = box.clickedButton()
     return "yes" if clicked is restore else "no" if clicked is discard else "keep"

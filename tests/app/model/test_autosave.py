@@ -225,7 +225,9 @@ def test_a_live_viewers_autosave_is_not_offered(folder, mesh_file, window_in):
     assert recovery.recover(b, policy="yes") and b.state.mesh_path == str(mesh_file)
 
 
-def test_the_question_offers_restore_and_discard(folder, mesh_file, window_in):
+def test_the_question_offers_restore_discard_and_later(folder, mesh_file, window_in):
+    """Defect 15: the recovery dialog had no "later": Later keeps the autosave, which the next
+    start offers again; Discard deletes it."""
     a = window_in(folder)
     a.open_path(mesh_file)
     assert a.controller.accept()
@@ -233,19 +235,26 @@ def test_the_question_offers_restore_and_discard(folder, mesh_file, window_in):
     session_lock.release(a.autosaver.lock)  # as if that viewer had died
     seen = []
 
-    def answer():
-        box = QApplication.activeModalWidget()
-        if not isinstance(box, QMessageBox):
-            return QTimer.singleShot(50, answer)
-        seen.append((box.text(), [b.text() for b in box.buttons()]))
-        next(b for b in box.buttons() if b.text() == "Discard").click()
+    def answer(button):
+        def click():
+            box = QApplication.activeModalWidget()
+            if not isinstance(box, QMessageBox):
+                return QTimer.singleShot(50, click)
+            seen.append((box.text(), [b.text() for b in box.buttons()]))
+            next(b for b in box.buttons() if b.text() == button).click()
 
-    QTimer.singleShot(50, answer)
+        QTimer.singleShot(50, click)
+
     b = window_in(folder)
+    answer("Later")
     assert not recovery.recover(b, policy="ask")
-    [(text, buttons)] = seen
-    assert "two_spheres.obj" in text and "1 accepted" in text
-    assert sorted(buttons) == ["Discard", "Restore"]
+    assert left.exists() and b.state.mesh is None  # kept, nothing opened
+    assert "Kept the autosaved session" in b.state.status and "next start" in b.state.status
+    answer("Discard")
+    assert not recovery.recover(b, policy="ask")  # offered again
+    [(text, buttons), (again, _)] = seen
+    assert "two_spheres.obj" in text and "1 accepted" in text and again == text
+    assert sorted(buttons) == ["Discard", "Later", "Restore"]
     assert not left.exists() and b.state.mesh is None
     assert "Discarded" in b.state.status
 
