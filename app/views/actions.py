@@ -222,9 +222,20 @@ def _fill_recent(window, menu) -> None:
         menu.addAction("(none)").setEnabled(False)
 
 
+def workspace_default(window) -> str:
+    """Where Save workspace starts: beside the mesh shown (a workspace names its mesh by a
+    path relative to itself, and belongs with it), when that folder can be written; else
+    where the other output dialogs start (:func:`out_dir`)."""
+    mesh = window.state.mesh_path
+    folder = os.path.dirname(os.path.abspath(mesh)) if mesh else ""
+    if folder and os.path.isdir(folder) and os.access(folder, os.W_OK):
+        return os.path.join(folder, Path(mesh).stem + ".workspace.json")
+    return _stem(window) + ".workspace.json"
+
+
 def _save_workspace(window) -> bool:
     """Ask for a workspace file and save it; False when the user cancelled."""
-    path, _ = QFileDialog.getSaveFileName(window, "Save workspace", _stem(window) + ".workspace.json", WORKSPACE_FILTER)
+    path, _ = QFileDialog.getSaveFileName(window, "Save workspace", workspace_default(window), WORKSPACE_FILTER)
     if path:
         window.controller.save_workspace(path)
         window.add_recent(path)

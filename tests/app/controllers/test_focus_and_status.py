@@ -90,3 +90,25 @@ def test_the_open_dialog_starts_beside_the_mesh_shown(tmp_path, mesh_file, monke
     w.open_path(mesh_file)  # e.g. from the command line or Open recent
     w.actions_["open"].trigger()
     assert started[-1] == os.path.dirname(os.path.abspath(mesh_file))  # the current directory before
+
+
+def test_save_workspace_starts_beside_the_mesh_shown(tmp_path, mesh_file, monkeypatch, make_window):
+    """Defect 15: Save workspace started in $HOME (or the last export folder), not beside the
+    mesh a workspace belongs with (and names by a relative path)."""
+    import os
+
+    import app.views.actions as actions
+
+    w = make_window(mesh_file)
+    out = tmp_path / "exports"
+    out.mkdir()
+    w.settings.setValue("dirs/export", str(out))  # an earlier export went elsewhere
+    asked = []
+    monkeypatch.setattr(
+        actions.QFileDialog, "getSaveFileName", lambda parent, title, default, *a: asked.append(default) or ("", "")
+    )
+    w.actions_["save_workspace"].trigger()
+    assert asked == [os.path.join(os.path.dirname(os.path.abspath(mesh_file)), "two_spheres.workspace.json")]
+    monkeypatch.setattr(os, "access", lambda *a, **k: False)  # a read-only folder: the export folder
+    w.actions_["save_workspace"].trigger()
+    assert asked[-1] == str(out / "two_spheres.workspace.json")
