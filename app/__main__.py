@@ -54,6 +54,15 @@ def _int_in(lo: int, hi: int | None = None):
     return parse
 
 
+def _width(text: str) -> float:
+    from app.views.scene.physical import parse_width
+
+    try:
+        return parse_width(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
@@ -160,6 +169,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--up", choices=("z", "y"), help="the mesh axis shown upwards (default z; y for Y-up meshes)")
     p.add_argument("--screenshot", metavar="FILE", help="write the 3-D view (.png, .svg, .pdf) and exit")
     p.add_argument("--scale", type=_int_in(1, 4), default=1, metavar="N", help="screenshot scale 1..4")
+    p.add_argument(
+        "--width",
+        type=_width,
+        metavar="LENGTH",
+        help="a figure of this physical width (3.5in, 8.9cm, 89mm): text in points, margins only for what is drawn",
+    )
+    p.add_argument("--dpi", type=_int_in(50, 2400), default=300, metavar="N", help="with --width: the image's dpi")
     p.add_argument("--transparent", action="store_true", help="transparent screenshot background")
     p.add_argument(
         "--no-scalar-bar",
@@ -187,6 +203,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--volume-mode", choices=("cubes", "glyphs", "mip", "slices"), help="how the heat volume is drawn")
     p.add_argument("--legend", action="store_true", help="add a legend of the visible layers to the screenshot")
+    p.add_argument(
+        "--no-highlight",
+        action="store_true",
+        help="figure mode: the current candidate's faces are not highlighted in the mesh",
+    )
     p.add_argument("--size", type=_size, metavar="WxH", help="size of the 3-D view in pixels")
     p.add_argument("--grab-window", metavar="FILE", help="write the whole window, panels included (.png), and exit")
     p.add_argument("--save-workspace", metavar="FILE", help="write the workspace (.json) and exit")
@@ -208,8 +229,8 @@ def _headless(args) -> bool:
 
 
 def _check(args) -> None:
-    if (args.scale != 1 or args.transparent or args.no_scalar_bar or args.legend) and not args.screenshot:
-        raise UsageError(f"{PROG}: --scale, --transparent, --no-colorbar and --legend need --screenshot")
+    if (args.scale != 1 or args.transparent or args.no_scalar_bar or args.legend or args.width) and not args.screenshot:
+        raise UsageError(f"{PROG}: --scale, --width, --transparent, --no-colorbar and --legend need --screenshot")
     if args.accept and not _headless(args):
         raise UsageError(f"{PROG}: --accept needs an output option (--screenshot, --grab-window, ...)")
     if args.screenshot:
@@ -315,10 +336,15 @@ def _run_headless(args, window, cell_size) -> list[str]:
         written.append(args.save_workspace)
     from qtpy.QtWidgets import QApplication
 
+    if args.no_highlight:  # the next candidate's faces are no part of a figure of the normals or a sphere
+        ctl.scene.set_face_state(hidden=st.removed_faces(), highlighted=None)
     ctl.scene.render()
     QApplication.processEvents()
     if args.screenshot:
-        ctl.screenshot(args.screenshot, scale=scale, transparent=transparent, scalar_bar=colorbar, legend=legend)
+        size = {"width": args.width, "dpi": args.dpi} if args.width else {}
+        ctl.screenshot(
+            args.screenshot, scale=scale, transparent=transparent, scalar_bar=colorbar, legend=legend, **size
+        )
         written.append(args.screenshot)
     if args.grab_window:
         ctl.grab_window(window, args.grab_window)

@@ -339,10 +339,9 @@ class Controller(QObject):
     def load_workspace(self, path) -> None:
         self.files.load_workspace(path)
 
-    def screenshot(
-        self, path, *, scale: int = 1, transparent: bool = False, scalar_bar: bool = True, legend: bool = False
-    ):
-        return self.files.screenshot(path, scale=scale, transparent=transparent, scalar_bar=scalar_bar, legend=legend)
+    def screenshot(self, path, *, scale: int = 1, transparent: bool = False, scalar_bar: bool = True, **kw):
+        """See :meth:`app.controllers.files.Files.screenshot` (``legend``, ``width``, ``dpi``)."""
+        return self.files.screenshot(path, scale=scale, transparent=transparent, scalar_bar=scalar_bar, **kw)
 
     def grab_window(self, window, path):
         return self.files.grab_window(window, path)

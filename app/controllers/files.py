@@ -135,9 +135,18 @@ class Files:
         self._open(ws.mesh_path, restore=ws)
 
     def screenshot(
-        self, path, *, scale: int = 1, transparent: bool = False, scalar_bar: bool = True, legend: bool = False
+        self,
+        path,
+        *,
+        scale: int = 1,
+        transparent: bool = False,
+        scalar_bar: bool = True,
+        legend: bool = False,
+        width: float | None = None,
+        dpi: int = 300,
     ):
-        """The 3-D view as PNG (x1..x4, optionally transparent) or SVG/PDF (by extension).
+        """The 3-D view as PNG (x1..x4, optionally transparent) or SVG/PDF (by extension);
+        ``width`` (inches): a figure of that physical size, text in points, at ``dpi``.
 
         ``scalar_bar``/``legend`` choose the colour bar and layer legend of this image only.
         The input mesh is never overwritten. Returns the image array.
@@ -149,6 +158,7 @@ class Files:
             scalar_bar=bool(scalar_bar),
             legend=bool(legend),
             protect=self._protect(),
+            **({"width": float(width), "dpi": int(dpi)} if width is not None else {}),
         )
         self.ctx.report(f"Wrote {os.path.basename(os.fspath(path))}")
         return img

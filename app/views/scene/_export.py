@@ -11,13 +11,32 @@ from app.views.scene.screenshot import VECTOR_SUFFIXES, atomic_path, write_image
 
 
 def screenshot(
-    plotter, overlays, path, *, scale: int, transparent: bool, scalar_bar: bool, entries: list, protect=()
+    plotter,
+    overlays,
+    path,
+    *,
+    scale: int,
+    transparent: bool,
+    scalar_bar: bool,
+    entries: list,
+    protect=(),
+    width: float | None = None,
+    dpi: int = 300,
 ) -> np.ndarray:
     """Write ``path`` (None: none) and return the 3-D image; see :meth:`SceneView.screenshot
-    <app.views.scene.view.SceneView.screenshot>`. ``entries`` is the legend (empty: none)."""
+    <app.views.scene.view.SceneView.screenshot>`. ``entries`` is the legend (empty: none);
+    ``width`` (inches) a figure of that physical size at ``dpi`` (:mod:`.physical`)."""
     if isinstance(scale, bool) or int(scale) != scale or not 1 <= scale <= 4:
         raise ValueError(f"scale must be an integer 1..4, got {scale!r}")
-    vector = path is not None and Path(path).suffix.lower() in VECTOR_SUFFIXES
+    if width is not None:
+        if not 0.5 <= float(width) <= 40:
+            raise ValueError(f"a figure width must be 0.5 to 40 inches, got {width!r}")
+        if not 50 <= int(dpi) <= 2400:
+            raise ValueError(f"dpi must be 50..2400, got {dpi!r}")
+        x0, _, x1, _ = plotter.renderer.GetViewport()
+        wanted = float(width) * int(dpi) / max((x1 - x0) * plotter.render_window.GetSize()[0], 1.0)
+        scale = int(min(4, max(1, np.ceil(wanted - 1e-9))))  # the image's pixels for that dpi
+    vector = path is not None and (width is not None or Path(path).suffix.lower() in VECTOR_SUFFIXES)
     bars = [b for b in plotter.scalar_bars.values() if b.GetVisibility()]
     bar_info = overlays.bars() if scalar_bar else []
     for bar in bars if not scalar_bar else ():
@@ -35,7 +54,14 @@ def screenshot(
     try:
         plotter.render()
         img = plotter.screenshot(None, transparent_background=bool(transparent), scale=int(scale))
-        if vector:
+        if vector and width is not None:
+            from app.views.scene import physical
+
+            with atomic_path(path, protect) as tmp:
+                physical.write(
+                    tmp, img, width=float(width), dpi=int(dpi), viewport=viewport, bars=bar_info, legend=entries
+                )
+        elif vector:
             from app.views.scene import vector_export
 
             with atomic_path(path, protect) as tmp:

@@ -7,8 +7,8 @@ Layers (:data:`LAYERS`): "mesh", "normals", "volume", "peak_cell", "peaks", "lin
 "candidate", "accepted", "error" (the original mesh coloured by its distance to the
 simplified model). Each is at most ONE named actor (the renderer's actor name is the
 layer name); new data replaces it or updates its dataset in place. The ``set_*`` methods never
-render: call :meth:`SceneView.render` once per state change (``auto_update=False``).
-Call it from the GUI thread only (VTK and Qt objects are not thread-safe).
+render: call :meth:`SceneView.render` once per state change (``auto_update=False``), from the
+GUI thread only (VTK and Qt objects are not thread-safe).
 The view holds its parts as objects: the named actors (:mod:`._actors`), the mesh and its LOD copy
 (:mod:`._mesh`), colour bars and legend (:mod:`._overlays`); camera, heat volume and image output are
 functions of the plotter (:mod:`._camera`, :mod:`._volume`, :mod:`._export`).
@@ -382,18 +382,16 @@ class SceneView:
         scalar_bar: bool = True,
         legend: bool = False,
         protect=(),
+        width: float | None = None,
+        dpi: int = 300,
     ) -> np.ndarray:
         """Write the view to ``path`` and return the 3-D image, (h*scale, w*scale, 3 or 4) uint8.
 
-        ``.png`` is the window at ``scale`` x (1..4), RGBA with a transparent background when
-        ``transparent``. ``.svg``/``.pdf``/``.eps``/``.ps`` hold the 3-D scene as ONE image at
-        ``scale`` x the window (72 ppi per window pixel: ``scale=2`` is 144 ppi) under vector
-        overlays drawn by matplotlib (:mod:`app.views.scene.vector_export`: colour bars, ticks, legend,
-        text in embedded TrueType fonts). ``scalar_bar=False`` leaves the colour bars out;
-        ``legend=True`` adds a legend of the visible layers. Bars and legend sit in the right
-        margin, never over the model. The file is written atomically and never over a
-        ``protect`` path. ``path=None`` only returns the image.
-        """
+        ``.png`` is the window at ``scale`` x (1..4), RGBA if ``transparent``; ``.svg``/``.pdf``/
+        ``.eps``/``.ps`` the 3-D scene as ONE image at 72 * ``scale`` ppi under vector overlays
+        (:mod:`.vector_export`). ``width`` (inches) makes a figure of that physical size instead,
+        text in points, its image at ``dpi`` (:mod:`.physical`). ``scalar_bar``, ``legend``: the bars
+        and a legend (never over the model). Atomic, never over ``protect``; ``path=None``: no file."""
         return _export.screenshot(
             self._plotter,
             self._overlays,
@@ -403,6 +401,8 @@ class SceneView:
             scalar_bar=scalar_bar,
             entries=self.legend_entries() if legend else [],
             protect=protect,
+            width=width,
+            dpi=dpi,
         )
 
     def close(self) -> None:

@@ -104,3 +104,31 @@ def test_bad_input_exits_2_with_one_line(qapp, tmp_path, mesh_file, capsys, argv
 def test_console_script_is_declared():
     scripts = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
     assert scripts["hough-simplify"] == "app.__main__:main"
+
+
+def test_figure_mode_width_makes_a_figure_of_that_physical_size(qapp, tmp_path, mesh_file, capsys):
+    """Defect 6: --size 1200x800 gave a 16.7 x 11.1 in PDF page; --width 7in gives a 7 in page
+    and a PNG of 7 x dpi pixels; a bad length is refused in one line."""
+    import re
+
+    pdf, png = tmp_path / "fig.pdf", tmp_path / "fig.png"
+    assert main([str(mesh_file), "--screenshot", str(pdf), "--width", "7in", "--size", "400x300", "--legend"]) == 0
+    box = re.search(rb"/MediaBox \[\s*0 0 ([0-9.]+) ([0-9.]+)\s*\]", pdf.read_bytes())
+    assert box and float(box.group(1)) == pytest.approx(504.0, abs=0.5)
+    argv = [str(mesh_file), "--screenshot", str(png), "--width", "8.9cm", "--dpi", "200", "--size", "400x300"]
+    assert main(argv) == 0
+    assert abs(Image.open(png).size[0] - 8.9 / 2.54 * 200) <= 1
+    capsys.readouterr()
+    assert main([str(mesh_file), "--screenshot", str(png), "--width", "wide"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "3.5in" in err[0], err
+
+
+def test_figure_mode_no_highlight_leaves_the_candidates_faces_out(qapp, tmp_path, mesh_file):
+    """Defect 6: the next candidate's highlighted faces showed in the normals and sphere
+    figures, with no flag to hide them."""
+    shown, bare = tmp_path / "shown.svg", tmp_path / "bare.svg"
+    argv = [str(mesh_file), "--legend", "--width", "3.5in", "--size", "320x240", "--screenshot"]
+    assert main([*argv, str(shown)]) == 0
+    assert main([*argv, str(bare), "--no-highlight"]) == 0
+    assert "highlighted faces" in shown.read_text() and "highlighted faces" not in bare.read_text()

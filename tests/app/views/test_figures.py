@@ -441,3 +441,67 @@ def test_bar_labels_never_collide(view, ico):
         # the labels' column, right of the colour strip; from a little above the box (the title)
         column = img[max(int(h - y1) - 20, 0) : int(h - y0) + 8, int(x0 + 0.4 * (x1 - x0)) : min(int(x1) + 24, w)]
         assert _text_runs(column, pv.Color(colors.BACKGROUND).int_rgb) == len(view.bar_ticks(title)) + 1, title
+
+
+# -- 6. figures by physical size ------------------------------------------------------------------
+def _box_scene(view):
+    from houghcore import synthetic as S
+
+    plate = S.box((0.0, 0.0, 0.0), (6.0, 3.0, 0.4), 1)
+    view.set_mesh(plate.vertices, plate.faces)
+    g, votes = _votes()
+    view.set_volume(votes, g, threshold=0.5 * votes.max(), mode="cubes")
+    view.render()
+
+
+def test_a_figure_is_built_by_physical_size_text_in_points(view, tmp_path):
+    """Defect 6: a PDF's page was its pixel size in points (--size 1200x800 gave 16.7 x 11.1 in
+    with 7 pt text), and a fifth of the width was kept for bars even with none drawn."""
+    import re
+
+    from PIL import Image
+
+    _box_scene(view)
+    pdf, png, svg = tmp_path / "f.pdf", tmp_path / "f.png", tmp_path / "f.svg"
+    view.screenshot(pdf, width=3.5, dpi=300, legend=True)
+    box = re.search(rb"/MediaBox \[\s*0 0 ([0-9.]+) ([0-9.]+)\s*\]", pdf.read_bytes())
+    assert box and float(box.group(1)) == pytest.approx(252.0, abs=0.5)  # 3.5 in
+    view.screenshot(png, width=3.5, dpi=300, legend=True)
+    im = Image.open(png)
+    assert im.size[0] == 1050 and im.info["dpi"][0] == pytest.approx(300, abs=1)
+    view.screenshot(svg, width=3.5, dpi=300, legend=True)
+    sizes = {float(s) for s in re.findall(r"font-size: ?([0-9.]+)px", svg.read_text())}
+    assert sizes and all(8.0 <= s <= 10.0 for s in sizes), sizes  # every text 8-10 pt at print size
+    assert "votes" in svg.read_text() and "mesh" in svg.read_text()
+    # no bar, no legend: no margin kept for them; the model spans the page
+    bare = tmp_path / "bare.png"
+    view.set_layer_style("volume", visible=False)
+    view.screenshot(bare, width=3.5, dpi=150, scalar_bar=False)
+    img = np.asarray(Image.open(bare).convert("RGB")).astype(int)
+    cols = np.flatnonzero((np.abs(img - 255).sum(-1) > 30).any(axis=0))
+    assert img.shape[:2] == (round(525 * H / W), 525)  # the page is the scene alone
+    assert cols[-1] > 0.8 * img.shape[1], (cols[0], cols[-1], img.shape)  # its right fifth is no margin
+
+
+def test_every_text_of_a_narrow_figure_is_inside_it(tmp_path):
+    """The PNG legend was clipped at the right and lost its "→"; at 3.5 in every legend and
+    bar text lies inside the figure (no tick, title or label cut)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from app.views.scene import physical
+
+    image = np.full((400, 600, 3), 255, np.uint8)
+    legend = [["mesh", "#a0b0c0"], ["peaks (rank 1 → n)", ["#ff0000", "#0000ff"]], ["accepted cylinders", "#1f5fbf"]]
+    legend += [["distance to model", ["#fee0d2", "#a50f15"]], ["highlighted faces", colors.HIGHLIGHT]]
+    bars = [("distance, % of diagonal", "Reds", (0.0, 0.5), [0.0, 0.25, 0.5]), ("votes", "YlOrRd", (1, 176), [1, 176])]
+    with physical.rc():
+        fig = physical.figure(image, width=3.5, viewport=(0, 0, 0.8, 1), bars=bars, legend=legend)
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        page = fig.bbox
+        texts = [t for t in fig.findobj(lambda a: hasattr(a, "get_text") and a.get_text())]
+        assert len(texts) >= len(legend) + 2
+        for t in texts:
+            b = t.get_window_extent(renderer=canvas.get_renderer())
+            assert page.x0 - 0.5 <= b.x0 and b.x1 <= page.x1 + 0.5 and page.y0 - 0.5 <= b.y0, t.get_text()
+    assert fig.get_figwidth() == pytest.approx(3.5)
