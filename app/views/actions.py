@@ -260,8 +260,14 @@ def _export(window) -> None:
 def _screenshot(window) -> None:
     opts = ScreenshotDialog.ask(_stem(window) + ".png", window, settings=window.settings)
     if opts:
+        size = {"width": opts.width, "dpi": 300} if opts.width else {}
         window.controller.screenshot(
-            opts.path, scale=opts.scale, transparent=opts.transparent, scalar_bar=opts.scalar_bar, legend=opts.legend
+            opts.path,
+            scale=opts.scale,
+            transparent=opts.transparent,
+            scalar_bar=opts.scalar_bar,
+            legend=opts.legend,
+            **size,
         )
         remember_dir(window, opts.path)
 

@@ -35,6 +35,11 @@ class ScreenshotOptions:
     transparent: bool = False
     scalar_bar: bool = True
     legend: bool = False
+    width: float | None = None  # inches: a figure of that physical size (None: the window's pixels)
+
+
+#: The screenshot dialog's figure sizes: (label, inches or None), a journal's column and page.
+FIGURE_WIDTHS = (("the window's pixels", None), ("3.5 in (a column), 300 dpi", 3.5), ("7 in (a page), 300 dpi", 7.0))
 
 
 @dataclass(frozen=True)
@@ -66,15 +71,20 @@ class ScreenshotDialog(QDialog):
     def __init__(self, default_path: str, parent=None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Screenshot of the 3-D view")
+        self.setMinimumWidth(self.fontMetrics().horizontalAdvance(self.windowTitle()) + 160)  # its title whole
         self.path = _PathRow(default_path, "Save screenshot", IMAGE_FILTER, self)
         self.scale = QComboBox(self)
         self.scale.addItems(["x1", "x2", "x3", "x4"])
+        self.figure_size = QComboBox(self)
+        self.figure_size.addItems([label for label, _ in FIGURE_WIDTHS])
+        self.figure_size.setToolTip("a figure of that physical width: text in points, the image at 300 dpi")
         self.transparent = QCheckBox("transparent background (PNG)", self)
         self.scalar_bar = QCheckBox("vote colour bar", self)
         self.scalar_bar.setChecked(True)
         self.legend = QCheckBox("legend of the visible layers", self)
         form = QFormLayout(self)
         form.addRow("file", self.path)
+        form.addRow("figure size", self.figure_size)
         form.addRow("scale", self.scale)
         form.addRow(self.transparent)
         form.addRow(self.scalar_bar)
@@ -91,6 +101,7 @@ class ScreenshotDialog(QDialog):
             self.transparent.isChecked(),
             self.scalar_bar.isChecked(),
             self.legend.isChecked(),
+            FIGURE_WIDTHS[max(self.figure_size.currentIndex(), 0)][1],
         )
 
     def restore(self, settings) -> None:
@@ -99,11 +110,15 @@ class ScreenshotDialog(QDialog):
         self.transparent.setChecked(_bool(settings.value("screenshot/transparent", False)))
         self.scalar_bar.setChecked(_bool(settings.value("screenshot/scalar_bar", True)))
         self.legend.setChecked(_bool(settings.value("screenshot/legend", False)))
+        self.figure_size.setCurrentIndex(
+            min(max(_int(settings.value("screenshot/width_index", 0)), 0), len(FIGURE_WIDTHS) - 1)
+        )
 
     def remember(self, settings) -> None:
         o = self.options()
         for key in ("scale", "transparent", "scalar_bar", "legend"):
             settings.setValue(f"screenshot/{key}", getattr(o, key))
+        settings.setValue("screenshot/width_index", self.figure_size.currentIndex())
 
     @classmethod
     def ask(cls, default_path: str, parent=None, *, settings=None) -> ScreenshotOptions | None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 from qtpy.QtCore import QMimeData, QPointF, Qt, QUrl
 from qtpy.QtGui import QDropEvent
 
@@ -181,3 +182,33 @@ def test_the_engine_jobs_report_their_steps_and_counts(mesh_file, make_window):
     assert any(s.startswith(f"Finding spheres: voting and ranking sphere on {faces} faces") for s in seen), seen
     assert any(s.endswith("substitution 1 of 2") for s in seen) and any(s.endswith("substitution 2 of 2") for s in seen)
     assert any("Measuring the error: decoding 2 primitive(s) 1 of 3" in s for s in seen), seen
+
+
+def test_the_screenshot_dialog_shows_its_title_and_makes_a_figure_of_a_chosen_width(
+    qtbot, tmp_path, mesh_file, make_window, monkeypatch
+):
+    """Defect 11: the screenshot dialog's title was truncated and it had no figure-size field."""
+    import re
+
+    from qtpy.QtWidgets import QDialog
+
+    from app.views.dialogs import ScreenshotDialog
+
+    w = make_window(mesh_file)
+    dlg = ScreenshotDialog(str(tmp_path / "a.png"), w)
+    qtbot.addWidget(dlg)
+    dlg.show()
+    qtbot.waitExposed(dlg)
+    assert dlg.width() >= dlg.fontMetrics().horizontalAdvance(dlg.windowTitle()) + 100  # room for it and the buttons
+    dlg.close()
+    out = tmp_path / "fig.pdf"
+
+    def run(d):
+        d.path.edit.setText(str(out))
+        d.figure_size.setCurrentIndex(1)  # 3.5 in (a column)
+        return QDialog.DialogCode.Accepted
+
+    monkeypatch.setattr(ScreenshotDialog, "exec", run)
+    w.actions_["screenshot"].trigger()
+    box = re.search(rb"/MediaBox \[\s*0 0 ([0-9.]+) ([0-9.]+)\s*\]", out.read_bytes())
+    assert box and float(box.group(1)) == pytest.approx(252.0, abs=0.5)
