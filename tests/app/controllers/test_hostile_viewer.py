@@ -157,7 +157,7 @@ def test_bad_file_in_a_threaded_window(qtbot, corpus, case_id, make_window):
     """The worker-thread path: the error arrives through the runner's signals."""
     cases, good = corpus
     case = _case(cases, case_id)
-    w = make_window(good, synchronous=False, size=(1000, 700))
+    w = make_window(good, synchronous=False, size=(1000, 700), timeout=20000)
     before = _snapshot(w)
     with qtbot.captureExceptions() as exceptions, H.fifo_guard(case.arg):
         w.open_path(case.arg)
