@@ -164,13 +164,25 @@ def bench(app, path: Path, moves: int) -> dict:
                 full.append(dt)
     res["release"], res["full"] = rel, full
 
-    # -- s step from the keyboard (slider focused, Right / Left: 5 of 1000 positions) -------
+    # -- s step from the keyboard (slider focused, 5 of 1000 positions a press) ------------
+    # always to a cube size not voted before: Right until the end of the range, then Left
+    # from below where the presses started (alternating Right / Left measured the cache
+    # after the first two presses)
     key = []
     slider.setFocus()
-    for k in range(moves):
+    seen = {round(float(state.cell_size), 12)}
+    direction = Qt.Key.Key_Right
+    for _ in range(moves):
         idle(app, win)
+        if slider.value() >= slider.maximum():
+            direction = Qt.Key.Key_Left
+            slider.setValue(min(slider.to_pos(min(seen)) - 1, slider.maximum()))  # below every size seen
+            idle(app, win)
         t = time.perf_counter()
-        QTest.keyClick(slider, Qt.Key.Key_Right if k % 2 == 0 else Qt.Key.Key_Left)
+        QTest.keyClick(slider, direction)
+        if round(float(state.cell_size), 12) in seen:
+            continue  # a size voted before (cached): not a step to a new value
+        seen.add(round(float(state.cell_size), 12))
         target = float(ctl.grid_for(state.cell_size).cell_size)
         dt = _frame_of(app, clock, win, t, target)
         if dt is not None:
