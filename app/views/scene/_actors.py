@@ -108,6 +108,9 @@ def paint(actor, layer: str, style, *, lod_on: bool, mesh_opacity: float) -> Non
     if layer == "mesh":
         actor.SetVisibility(style.visible and not lod_on)
         actor.prop.opacity = mesh_opacity
+        # see-through over the heat volume: its near side is left out (a cutaway; the far side
+        # frames the cubes), so a cube inside shows the colour its bar gives its votes
+        actor.prop.culling = "front" if mesh_opacity < style.opacity else "none"
         rgba = [list(pv.Color(c, opacity=1.0).int_rgba) for c in (style.color, colors.HIGHLIGHT)]
         actor.mapper.lookup_table.values = np.array(rgba, dtype=np.uint8)
     elif layer in COLORMAPPED:

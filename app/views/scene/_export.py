@@ -9,6 +9,8 @@ import numpy as np
 
 from app.views.scene.screenshot import VECTOR_SUFFIXES, atomic_path, write_image
 
+DEPTH_PEELS = 4  # layers of translucency sorted in an image written (see screenshot)
+
 
 def screenshot(
     plotter,
@@ -51,6 +53,12 @@ def screenshot(
     for prop in sized:  # pixel sizes would shrink in a scaled image
         prop.point_size, prop.line_width = prop.point_size * scale, prop.line_width * scale
     viewport = tuple(plotter.renderer.GetViewport())
+    # translucent layers sorted per pixel (depth peeling) in an image written, not on screen (a
+    # cost per frame there): without it the see-through mesh's far side is blended over the
+    # voted cubes inside it, which then show other colours than their bar's
+    peel = any(a.HasTranslucentPolygonalGeometry() for a in plotter.renderer.actors.values() if a.GetVisibility())
+    if peel:
+        plotter.enable_depth_peeling(DEPTH_PEELS)
     try:
         plotter.render()
         img = plotter.screenshot(None, transparent_background=bool(transparent), scale=int(scale))
@@ -75,5 +83,7 @@ def screenshot(
             bar.SetVisibility(True)
         overlays.remove_legend()
         overlays.layout()
+        if peel:
+            plotter.disable_depth_peeling()
         plotter.render()  # the window shows the scene again
     return np.asarray(img)

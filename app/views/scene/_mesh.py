@@ -67,6 +67,7 @@ class MeshLayer:
             lod.SetVisibility(style.visible and self.lod_on)
             lod.prop.opacity = opacity
             lod.prop.color = style.color
+            lod.prop.culling = "front" if opacity < style.opacity else "none"  # as the mesh (paint)
 
     def highlighted(self) -> bool:
         """Whether some shown face is highlighted."""

@@ -213,6 +213,25 @@ def test_the_heat_volume_reads_on_white_in_the_colours_its_bar_states(view, tmp_
     assert np.abs(fills[:, None, :] - table[[0, -1]][None]).max(-1).min(0).max() <= 2  # both ends
 
 
+def test_a_cube_inside_the_see_through_mesh_shows_its_bar_colour_in_a_figure(view, ico, tmp_path):
+    """Defect 5: the 135-vote peak cube rendered (198, 106, 69) where the bar's top is
+    (142, 26, 60): the see-through mesh's far side was blended over it. A written image sorts
+    the translucent layers per pixel (depth peeling)."""
+    from PIL import Image
+
+    v, f = ico
+    view.set_mesh(v * 3.0, f)  # a closed surface around the cubes
+    g = Grid((-1.0, -0.5, -0.5), 1.0, (2, 1, 1))
+    view.set_volume(np.array([3.0, 135.0]).reshape(2, 1, 1), g, threshold=1.0, mode="cubes")
+    view.set_camera_preset("+z")
+    view.render()
+    view.screenshot(tmp_path / "fig.png")
+    img = np.asarray(Image.open(tmp_path / "fig.png").convert("RGB")).astype(int)
+    px, top = _pixel(view, img, (0.5, 0.0, 0.5)), _bar_colour(view, 135.0)  # the peak cube's top face
+    assert np.abs(px - top).max() <= 12, (px, top)
+    assert not view.plotter.renderer.GetUseDepthPeeling()  # the screen's frames stay as fast
+
+
 @pytest.mark.parametrize("mode", ["glyphs", "mip", "slices"])
 def test_other_volume_modes(view, mode):
     g, votes = _votes()
