@@ -55,8 +55,11 @@ def screenshot(
     viewport = tuple(plotter.renderer.GetViewport())
     # translucent layers sorted per pixel (depth peeling) in an image written, not on screen (a
     # cost per frame there): without it the see-through mesh's far side is blended over the
-    # voted cubes inside it, which then show other colours than their bar's
-    peel = any(a.HasTranslucentPolygonalGeometry() for a in plotter.renderer.actors.values() if a.GetVisibility())
+    # voted cubes inside it, which then show other colours than their bar's. Not on a plain
+    # off-screen plotter: its window, made without alpha planes, then drops translucent layers
+    peel = not getattr(plotter, "off_screen", False) and any(
+        a.HasTranslucentPolygonalGeometry() for a in plotter.renderer.actors.values() if a.GetVisibility()
+    )
     if peel:
         plotter.enable_depth_peeling(DEPTH_PEELS)
     try:
