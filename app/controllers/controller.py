@@ -206,6 +206,8 @@ class Controller(QObject):
             st.peak_index, st.grid_shape, st.error = 0, (), ""
             if ws is not None:
                 self.files.apply_workspace_fields(ws)
+            guess = jobs.guess_up(mesh) if ws is None and not self.ctx.up_chosen else None
+            st.up_axis = guess[0] if guess else (st.up_axis if ws is not None or self.ctx.up_chosen else "z")
             st.can_undo = st.can_redo = False
         if recovered:  # an autosave's work is in no file of the user's yet
             self.files.mark_unsaved()
@@ -221,6 +223,9 @@ class Controller(QObject):
         if ws is not None and ws.camera:
             scene.restore_camera(ws.camera)
         scene.render()  # the first frame: the mesh alone, at once
+        if guess:  # said now, and before the candidates' line when they come
+            an.note = f"shown {guess[0].upper()} up ({guess[1]}; View > Up axis to change)"
+            self.ctx.report(f"{name}: {an.note}")
         lo_s, hi_s = st.cell_size_range
         floor = an.smallest_cell(lo_s / 10.0, hi_s)  # what the cube-size box may go down to
         with self.ctx.quietly():
@@ -334,10 +339,9 @@ class Controller(QObject):
     def load_workspace(self, path) -> None:
         self.files.load_workspace(path)
 
-    def screenshot(
-        self, path, *, scale: int = 1, transparent: bool = False, scalar_bar: bool = True, legend: bool = False
-    ):
-        return self.files.screenshot(path, scale=scale, transparent=transparent, scalar_bar=scalar_bar, legend=legend)
+    def screenshot(self, path, *, scale: int = 1, transparent: bool = False, scalar_bar: bool = True, **kw):
+        """See :meth:`app.controllers.files.Files.screenshot` (``legend``, ``width``, ``dpi``)."""
+        return self.files.screenshot(path, scale=scale, transparent=transparent, scalar_bar=scalar_bar, **kw)
 
     def grab_window(self, window, path):
         return self.files.grab_window(window, path)
@@ -350,6 +354,7 @@ class Controller(QObject):
 
     # == busy, cancel, errors ==============================================================
     def _on_activity(self, text: str) -> None:
+        self.state.busy_counts = self.runner.counts() if text else ()
         self.state.busy = text
 
     def cancel(self) -> None:

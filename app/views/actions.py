@@ -13,6 +13,7 @@ from pathlib import Path
 from qtpy.QtGui import QAction, QKeySequence
 from qtpy.QtWidgets import QFileDialog
 
+from app.model.state import kind_words
 from app.views.dialogs import MESH_FILTER, PLOT_FILTER, WORKSPACE_FILTER, ExportDialog, ScreenshotDialog
 
 CAMERA_PRESETS = (
@@ -155,10 +156,14 @@ def install_actions(window) -> dict[str, QAction]:
         bar_action.blockSignals(False)
 
     def redraw_kind(kind):
-        acts["accept"].setText(f"&Accept candidate {kind}")
-        acts["reject"].setText(f"Re&ject candidate {kind}")
-        acts["next_peak"].setText(f"&Next {kind} candidate")
-        acts["previous_peak"].setText(f"&Previous {kind} candidate")
+        word = kind_words(kind)
+        acts["accept"].setText(f"&Accept candidate {word}")
+        acts["reject"].setText(f"Re&ject candidate {word}")
+        acts["next_peak"].setText(f"&Next {word} candidate")
+        acts["previous_peak"].setText(f"&Previous {word} candidate")
+        dock = window.docks.get("peaks")
+        if dock is not None:  # 'Peaks' is what a sphere's candidates are; the others are not
+            dock.setWindowTitle("Peaks (sphere candidates)" if kind == "sphere" else f"{word.capitalize()} candidates")
 
     window.bind("kind", redraw_kind)
     for field in ("can_undo", "can_redo", "candidate", "peaks", "peak_index", "mesh"):
@@ -173,11 +178,13 @@ def _step(window, delta: int) -> None:
     state = window.state
     n = len(state.peaks)
     if not n:
-        return window.controller.report(f"no {state.kind} candidate is listed")
+        return window.controller.report(f"no {kind_words(state.kind)} candidate is listed")
     index = state.peak_index + delta
     if not 0 <= index < n:
         end = "last" if delta > 0 else "first"
-        return window.controller.report(f"{state.kind} candidate {state.peak_index + 1} of {n} is the {end}")
+        return window.controller.report(
+            f"{kind_words(state.kind)} candidate {state.peak_index + 1} of {n} is the {end}"
+        )
     state.peak_index = index
 
 
@@ -215,9 +222,20 @@ def _fill_recent(window, menu) -> None:
         menu.addAction("(none)").setEnabled(False)
 
 
+def workspace_default(window) -> str:
+    """Where Save workspace starts: beside the mesh shown (a workspace names its mesh by a
+    path relative to itself, and belongs with it), when that folder can be written; else
+    where the other output dialogs start (:func:`out_dir`)."""
+    mesh = window.state.mesh_path
+    folder = os.path.dirname(os.path.abspath(mesh)) if mesh else ""
+    if folder and os.path.isdir(folder) and os.access(folder, os.W_OK):
+        return os.path.join(folder, Path(mesh).stem + ".workspace.json")
+    return _stem(window) + ".workspace.json"
+
+
 def _save_workspace(window) -> bool:
     """Ask for a workspace file and save it; False when the user cancelled."""
-    path, _ = QFileDialog.getSaveFileName(window, "Save workspace", _stem(window) + ".workspace.json", WORKSPACE_FILTER)
+    path, _ = QFileDialog.getSaveFileName(window, "Save workspace", workspace_default(window), WORKSPACE_FILTER)
     if path:
         window.controller.save_workspace(path)
         window.add_recent(path)
@@ -242,8 +260,14 @@ def _export(window) -> None:
 def _screenshot(window) -> None:
     opts = ScreenshotDialog.ask(_stem(window) + ".png", window, settings=window.settings)
     if opts:
+        size = {"width": opts.width, "dpi": 300} if opts.width else {}
         window.controller.screenshot(
-            opts.path, scale=opts.scale, transparent=opts.transparent, scalar_bar=opts.scalar_bar, legend=opts.legend
+            opts.path,
+            scale=opts.scale,
+            transparent=opts.transparent,
+            scalar_bar=opts.scalar_bar,
+            legend=opts.legend,
+            **size,
         )
         remember_dir(window, opts.path)
 

@@ -25,10 +25,13 @@ from qtpy.QtWidgets import (
 )
 from superqt.utils import signals_blocked
 
-from app.model.state import KINDS
+from app.model.state import ALL, KIND_CHOICES
 from app.views.viewbase import StateView
 
 COLUMNS = ("rank", "kind", "faces", "error %", "bytes saved", "votes / cube", "parameters")
+#: The widest text each of the first columns usually holds; the docks are made wide enough
+#: for the columns up to "bytes saved" (:meth:`PeaksPanel.columns_width`).
+TYPICAL = ("999", "cylinder", "99,999", "0.499", "999,999")
 
 
 def _cells(row) -> list[str]:
@@ -50,8 +53,8 @@ class PeaksPanel(QWidget, StateView):
         self.state = state
         self.kind = QComboBox(self)
         self.kind.setObjectName("kind")
-        self.kind.addItems(KINDS)
-        self.kind.setToolTip("primitive kind of the candidates")
+        self.kind.addItems(KIND_CHOICES)
+        self.kind.setToolTip('primitive kind of the candidates ("all": one ranking of every kind)')
         self.spin = QSpinBox(self)
         self.spin.setObjectName("peak_spin")
         self.spin.setPrefix("peak ")
@@ -94,6 +97,18 @@ class PeaksPanel(QWidget, StateView):
         self.bind("peak_index", self._redraw_index)
         self.bind("candidate", self._redraw_buttons)
 
+    def columns_width(self) -> int:
+        """The panel's width for the table's columns up to "bytes saved" with their usual
+        text, the table's frame, its vertical scroll bar and the margins."""
+        from qtpy.QtWidgets import QStyle
+
+        header = self.table.horizontalHeader()
+        fm = header.fontMetrics()
+        pad = 2 * self.style().pixelMetric(QStyle.PixelMetric.PM_HeaderMargin) + 12
+        cols = sum(max(fm.horizontalAdvance(h), fm.horizontalAdvance(t)) + pad for h, t in zip(COLUMNS, TYPICAL))
+        bar = self.style().pixelMetric(QStyle.PixelMetric.PM_ScrollBarExtent)
+        return int(cols + bar + 2 * self.table.frameWidth() + 24)
+
     # -- user -> state -------------------------------------------------------------------
     def _user_kind(self, kind: str) -> None:
         self.state.kind = kind
@@ -111,7 +126,7 @@ class PeaksPanel(QWidget, StateView):
     def _redraw_kind(self, kind: str) -> None:
         with signals_blocked(self.kind):
             self.kind.setCurrentText(kind)
-        self.spin.setPrefix("peak " if kind == "sphere" else f"{kind} ")
+        self.spin.setPrefix("peak " if kind == "sphere" else "candidate " if kind == ALL else f"{kind} ")
 
     def _redraw_peaks(self, peaks) -> None:
         with signals_blocked(self.table), signals_blocked(self.spin):

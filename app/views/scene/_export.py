@@ -9,15 +9,36 @@ import numpy as np
 
 from app.views.scene.screenshot import VECTOR_SUFFIXES, atomic_path, write_image
 
+DEPTH_PEELS = 4  # layers of translucency sorted in an image written (see screenshot)
+
 
 def screenshot(
-    plotter, overlays, path, *, scale: int, transparent: bool, scalar_bar: bool, entries: list, protect=()
+    plotter,
+    overlays,
+    path,
+    *,
+    scale: int,
+    transparent: bool,
+    scalar_bar: bool,
+    entries: list,
+    protect=(),
+    width: float | None = None,
+    dpi: int = 300,
 ) -> np.ndarray:
     """Write ``path`` (None: none) and return the 3-D image; see :meth:`SceneView.screenshot
-    <app.views.scene.view.SceneView.screenshot>`. ``entries`` is the legend (empty: none)."""
+    <app.views.scene.view.SceneView.screenshot>`. ``entries`` is the legend (empty: none);
+    ``width`` (inches) a figure of that physical size at ``dpi`` (:mod:`.physical`)."""
     if isinstance(scale, bool) or int(scale) != scale or not 1 <= scale <= 4:
         raise ValueError(f"scale must be an integer 1..4, got {scale!r}")
-    vector = path is not None and Path(path).suffix.lower() in VECTOR_SUFFIXES
+    if width is not None:
+        if not 0.5 <= float(width) <= 40:
+            raise ValueError(f"a figure width must be 0.5 to 40 inches, got {width!r}")
+        if not 50 <= int(dpi) <= 2400:
+            raise ValueError(f"dpi must be 50..2400, got {dpi!r}")
+        x0, _, x1, _ = plotter.renderer.GetViewport()
+        wanted = float(width) * int(dpi) / max((x1 - x0) * plotter.render_window.GetSize()[0], 1.0)
+        scale = int(min(4, max(1, np.ceil(wanted - 1e-9))))  # the image's pixels for that dpi
+    vector = path is not None and (width is not None or Path(path).suffix.lower() in VECTOR_SUFFIXES)
     bars = [b for b in plotter.scalar_bars.values() if b.GetVisibility()]
     bar_info = overlays.bars() if scalar_bar else []
     for bar in bars if not scalar_bar else ():
@@ -32,10 +53,26 @@ def screenshot(
     for prop in sized:  # pixel sizes would shrink in a scaled image
         prop.point_size, prop.line_width = prop.point_size * scale, prop.line_width * scale
     viewport = tuple(plotter.renderer.GetViewport())
+    # translucent layers sorted per pixel (depth peeling) in an image written, not on screen (a
+    # cost per frame there): without it the see-through mesh's far side is blended over the
+    # voted cubes inside it, which then show other colours than their bar's. Not on a plain
+    # off-screen plotter: its window, made without alpha planes, then drops translucent layers
+    peel = not getattr(plotter, "off_screen", False) and any(
+        a.HasTranslucentPolygonalGeometry() for a in plotter.renderer.actors.values() if a.GetVisibility()
+    )
+    if peel:
+        plotter.enable_depth_peeling(DEPTH_PEELS)
     try:
         plotter.render()
         img = plotter.screenshot(None, transparent_background=bool(transparent), scale=int(scale))
-        if vector:
+        if vector and width is not None:
+            from app.views.scene import physical
+
+            with atomic_path(path, protect) as tmp:
+                physical.write(
+                    tmp, img, width=float(width), dpi=int(dpi), viewport=viewport, bars=bar_info, legend=entries
+                )
+        elif vector:
             from app.views.scene import vector_export
 
             with atomic_path(path, protect) as tmp:
@@ -49,5 +86,7 @@ def screenshot(
             bar.SetVisibility(True)
         overlays.remove_legend()
         overlays.layout()
+        if peel:
+            plotter.disable_depth_peeling()
         plotter.render()  # the window shows the scene again
     return np.asarray(img)

@@ -12,26 +12,13 @@ import subprocess
 import sys
 import textwrap
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from qtpy.QtCore import QSettings, Qt
-
-from app.views.main_window import create_window
+from qtpy.QtCore import Qt
 
 REPO = Path(__file__).resolve().parents[3]
-
-
-def _window(qtbot, tmp_path, *, synchronous=True, **kw):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = create_window(synchronous=synchronous, settings=settings, **kw)
-    qtbot.addWidget(w)
-    w.resize(1100, 750)
-    w.show()
-    qtbot.waitExposed(w)
-    return w
 
 
 def _focus(qtbot, w, widget):
@@ -42,9 +29,8 @@ def _focus(qtbot, w, widget):
 
 
 # -- 1. shortcuts ------------------------------------------------------------------------
-def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, mesh_file, make_window):
+    w = make_window(mesh_file)
     st, box = w.state, w.params.box
     _focus(qtbot, w, box)
     qtbot.keyClick(box, Qt.Key.Key_N)
@@ -61,9 +47,8 @@ def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, tmp_path
     assert box.lineEdit().text() == "0.25"
 
 
-def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, tmp_path, mesh_file):
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, mesh_file, make_window):
+    w = make_window(mesh_file)
     st, combo = w.state, w.peaks.kind
     _focus(qtbot, w, combo)
     qtbot.keyClick(combo, Qt.Key.Key_N)
@@ -78,13 +63,14 @@ def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, tmp_path
 
 
 # -- 2. stale errors ----------------------------------------------------------------------
-def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(
+    tmp_path, mesh_file, monkeypatch, make_window
+):
     import app.views.actions as actions
     import app.views.scene.screenshot as screenshot
     from app.views.dialogs import ExportDialog, ExportOptions
 
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     out = tmp_path / "out"
     out.mkdir()
     answer = {}
@@ -117,7 +103,7 @@ def test_an_error_clears_on_the_next_success_and_never_reaches_a_window_grab(qtb
 
 
 # -- 4. closing during a vote -------------------------------------------------------------
-def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, tmp_path, mesh_file, monkeypatch, capfd):
+def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, mesh_file, monkeypatch, capfd, make_window):
     from app.controllers import jobs, workers
 
     started, release = threading.Event(), threading.Event()
@@ -128,16 +114,13 @@ def test_closing_during_a_vote_cancels_at_once_without_a_traceback(qtbot, tmp_pa
         return []
 
     monkeypatch.setattr(jobs, "engine_states", slow)
-    w = _window(qtbot, tmp_path, synchronous=False)
+    w = make_window(synchronous=False)
     w.open_path(mesh_file)
     qtbot.waitUntil(started.is_set, timeout=20000)
     assert w.state.busy.startswith("Finding")
-    t0 = time.perf_counter()
-    w.close()
-    took = time.perf_counter() - t0
-    assert took < 1.0, f"closeEvent took {took:.2f} s"
+    w.close()  # returns with the vote still held: it waited for nothing
     assert not w.isVisible() and w.state.busy == ""
-    assert workers.abandoned_running()
+    assert workers.abandoned_running() and not release.is_set()
     release.set()  # the vote ends, unseen
     qtbot.waitUntil(lambda: not workers.abandoned_running(), timeout=10000)
     qtbot.wait(100)  # its late signals are delivered (to no one)
@@ -150,19 +133,21 @@ _QUIT_SCRIPT = textwrap.dedent("""
     from app.controllers import jobs
     import app.views.main_window as mw
 
+    from app.controllers import workers
+
     def slow(*args, **kwargs):          # a vote that takes a minute, with no yield
         time.sleep(60)
+        print("the vote ended", flush=True)
         return []
 
     jobs.engine_states = slow
     real = mw.MainWindow.closeEvent
 
-    def timed(self, event):
-        t0 = time.perf_counter()
+    def watched(self, event):
         real(self, event)
-        print(f"close took {time.perf_counter() - t0:.3f}", flush=True)
+        print(f"closed, vote running: {workers.abandoned_running()}", flush=True)
 
-    mw.MainWindow.closeEvent = timed
+    mw.MainWindow.closeEvent = watched
     from qtpy.QtCore import QTimer
     from qtpy.QtWidgets import QApplication
 
@@ -192,7 +177,6 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
         "HOUGH_SIMPLIFY_AUTOSAVE_DIR": str(tmp_path / "autosave"),
         "PYTHONPATH": str(REPO),
     }
-    t0 = time.perf_counter()
     r = subprocess.run(
         [sys.executable, "-c", _QUIT_SCRIPT, str(mesh_file)],
         cwd=REPO,
@@ -201,25 +185,22 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
         text=True,
         timeout=120,
     )
-    took = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr
     assert "voting" in r.stdout
-    close = float(r.stdout.split("close took ")[1].split()[0])
-    assert close < 1.0
-    assert took < 45, f"the process lingered ({took:.1f} s; the vote takes 60 s)"
+    assert "closed, vote running: True" in r.stdout, r.stdout  # the window closed without waiting
+    assert "the vote ended" not in r.stdout, r.stdout  # and the process ended before the vote
     assert "Traceback" not in r.stderr and "Signal source" not in r.stderr, r.stderr
     assert not list((tmp_path / "autosave").glob("session-*.json"))  # a clean exit
 
 
 # -- 3. unsaved edits ---------------------------------------------------------------------
-def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_open_and_quit_ask_before_dropping_unsaved_substitutions(tmp_path, mesh_file, monkeypatch, make_window):
     from qtpy.QtCore import QTimer
     from qtpy.QtWidgets import QApplication, QMessageBox
 
     import app.views.actions as actions
 
-    w = _window(qtbot, tmp_path, confirm_unsaved=True)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file, confirm_unsaved=True)
     assert not w.controller.unsaved_edits()
     w.controller.accept()
     assert w.controller.unsaved_edits()
@@ -252,11 +233,11 @@ def test_open_and_quit_ask_before_dropping_unsaved_substitutions(qtbot, tmp_path
     assert not w.isVisible()
 
 
-def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_no_question_without_unsaved_edits_or_when_bypassed(tmp_path, mesh_file, monkeypatch, make_window):
     from app.views.dialogs import ExportDialog, ExportOptions
 
     asked = []
-    w = _window(qtbot, tmp_path, confirm_unsaved=True)
+    w = make_window(confirm_unsaved=True)
     monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: asked.append(doing) or "cancel")
     w.open_path(mesh_file)
     w.controller.accept()
@@ -274,13 +255,12 @@ def test_no_question_without_unsaved_edits_or_when_bypassed(qtbot, tmp_path, mes
 
 
 # -- 7. a clamped cube size ---------------------------------------------------------------
-def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, mesh_file, monkeypatch, make_window):
     import houghcore.vote.grid as grid
 
     # a small machine: the box's minimum (the smallest interactive grid) stays a light vote
     monkeypatch.setattr(grid, "memory_budget", lambda: 8 * 4 * 160**3)
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     st, box = w.state, w.params.box
     lo = box.minimum()
     _focus(qtbot, w, box)
@@ -306,12 +286,11 @@ def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, tmp_p
 
 
 # -- 5. camera -----------------------------------------------------------------------------
-def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp_path, mesh_file):
+def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp_path, mesh_file, make_window):
     from houghcore import synthetic as S
     from houghcore.io.export import write_obj
 
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     cam = w.scene.plotter.renderer.camera
     cam.zoom(4.0)
     cam.azimuth = 70  # the user moved the camera
@@ -335,9 +314,72 @@ def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp
     import json
 
     assert json.loads(ws.read_text())["view"]["up_axis"] == "y"
-    w2 = _window(qtbot, tmp_path / "second" if (tmp_path / "second").mkdir() is None else tmp_path)
+    w2 = make_window(settings_dir=tmp_path / "second")
     w2.open_path(ws)
     assert w2.state.up_axis == "y" and w2.actions_["up_y"].isChecked()
+
+
+def test_a_plate_opened_after_another_mesh_is_not_clipped_when_the_docks_settle(
+    qtbot, tmp_path, mesh_file, make_window
+):
+    """Defect 8: plate_holes was clipped at both sides at start-up and when opened after the
+    cow: the camera was fitted before the docks widened. Pixels of the 3-D view."""
+    from qtpy.QtWidgets import QApplication
+
+    from houghcore import synthetic as S
+    from houghcore.io.export import write_obj
+
+    plate = S.box((0.0, 0.0, 0.0), (12.0, 4.0, 0.3), 1)
+    path = tmp_path / "plate.obj"
+    write_obj(path, plate.vertices, plate.faces, number_format="%.9g")
+    w = make_window(mesh_file)
+    w.open_path(path)
+    view = w.scene.widget
+    before = view.width()
+    docks = [w.docks["peaks"], w.docks["plot"]]
+    w.resizeDocks(docks, [d.width() + 150 for d in docks], Qt.Orientation.Horizontal)  # the docks widen
+    qtbot.waitUntil(lambda: view.width() < before - 200, timeout=3000)
+    for _ in range(3):
+        qtbot.wait(30)
+        QApplication.processEvents()
+    img = w.scene.screenshot(None).astype(int)[..., :3]
+    x1 = int(round(w.scene.model_viewport()[2] * img.shape[1]))
+    cols = np.flatnonzero((np.abs(img[:, :x1] - 255).sum(-1) > 30).any(axis=0))
+    assert cols[0] > 0 and cols[-1] < x1 - 1, (cols[0], cols[-1], x1)  # both sides shown
+    assert cols[-1] - cols[0] > 0.6 * x1  # fitted, not tiny
+
+
+def test_a_y_up_obj_stands_up_a_flat_stl_lies_flat_and_a_chosen_axis_is_kept(qtbot, tmp_path, make_window):
+    """Defect 9: a Y-up OBJ such as the cow opened lying on its side (no up-axis guess)."""
+    import trimesh
+
+    from houghcore import synthetic as S
+    from houghcore.io.export import write_obj
+
+    def ellipsoid(ext):
+        ico = S.icosphere((0.0, 0.0, 0.0), 1.0, 2)
+        return ico.vertices * (np.asarray(ext) / 2.0), ico.faces
+
+    animal = tmp_path / "animal.obj"  # long in x, standing in y, narrow in z: the cow's shape
+    write_obj(animal, *ellipsoid((10.4, 6.4, 3.4)), number_format="%.9g")
+    tray = tmp_path / "tray.stl"  # a CAD part lying in XZ (as 1002_tray_bottom.STL)
+    trimesh.Trimesh(*ellipsoid((30.0, 1.0, 30.0))).export(tray)
+    plate = tmp_path / "plate.stl"  # a CAD part lying in XY (as plate_holes.STL)
+    trimesh.Trimesh(*ellipsoid((20.0, 30.0, 1.2))).export(plate)
+    w = make_window(animal)
+    cam = w.scene.plotter.renderer.camera
+    assert w.state.up_axis == "y" and w.actions_["up_y"].isChecked()
+    np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
+    assert "Y up" in w.state.status and "View > Up axis" in w.state.status
+    w.open_path(plate)
+    assert w.state.up_axis == "z"
+    np.testing.assert_allclose(cam.up, (0, 0, 1), atol=1e-6)
+    w.open_path(tray)
+    assert w.state.up_axis == "y"
+    w.actions_["up_z"].trigger()  # the user's choice ...
+    w.open_path(animal)
+    assert w.state.up_axis == "z"  # ... is kept for the next mesh
+    np.testing.assert_allclose(cam.up, (0, 0, 1), atol=1e-6)
 
 
 def test_figure_mode_up_flag(tmp_path, mesh_file):
@@ -373,14 +415,15 @@ def test_figure_mode_up_flag(tmp_path, mesh_file):
 
 
 # -- 6. dialogs remember ------------------------------------------------------------------
-def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(qtbot, tmp_path, mesh_file, monkeypatch):
+def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(
+    tmp_path, mesh_file, monkeypatch, make_window
+):
     from qtpy.QtWidgets import QDialog
 
     import app.views.actions as actions
     from app.views.dialogs import ScreenshotDialog
 
-    w = _window(qtbot, tmp_path)
-    w.open_path(mesh_file)
+    w = make_window(mesh_file)
     mesh_dir = str(Path(mesh_file).parent)
     asked = []
     out = tmp_path / "figures"

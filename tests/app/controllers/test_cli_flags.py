@@ -4,13 +4,9 @@ screenshot suffix refused before any work."""
 
 from __future__ import annotations
 
-import time
-
 import pytest
-from qtpy.QtCore import QSettings
 
 from app.__main__ import _open_interactive, build_parser, main
-from app.views.main_window import create_window
 
 
 def test_layers_are_named_as_in_the_layers_panel():
@@ -21,15 +17,14 @@ def test_layers_are_named_as_in_the_layers_panel():
     assert parse(["--opacity", "votes=0.4"]).opacity == [("volume", 0.4)]
 
 
-def test_the_interactive_viewer_applies_the_display_flags(qtbot, tmp_path, mesh_file):
+def test_the_interactive_viewer_applies_the_display_flags(mesh_file, make_window):
     argv = [str(mesh_file), "--kind", "plane", "--up", "y", "--layers", "mesh,votes", "--opacity", "mesh=0.3"]
     argv += ["--threshold", "0.6", "--volume-mode", "slices"]
     from app.__main__ import _check
 
     args = build_parser().parse_args(argv)
     _check(args)  # refused before ("apply in figure mode"), and --up and --kind were ignored
-    w = create_window(synchronous=True, settings=QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat))
-    qtbot.addWidget(w)
+    w = make_window(size=None)
     _open_interactive(args, w)
     st = w.state
     assert st.mesh is not None and st.kind == "plane" and all(r.kind == "plane" for r in st.peaks)
@@ -43,8 +38,6 @@ def test_an_unwritable_screenshot_suffix_is_refused_before_any_work(capsys, mesh
     from app.controllers import jobs
 
     monkeypatch.setattr(jobs, "load", lambda *a, **k: pytest.fail("the mesh was read first"))
-    t0 = time.perf_counter()
-    code = main([str(mesh_file), "--screenshot", "x.jpg"])
+    code = main([str(mesh_file), "--screenshot", "x.jpg"])  # refused before the mesh is read
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and ".png" in err[0] and "x.jpg" in err[0], err
-    assert time.perf_counter() - t0 < 2.0

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -126,7 +125,10 @@ def test_volume_shares_the_bar_lut_opacity_rises_ticks_are_integers(view, ico):
     assert float(view.layer_dataset("volume").cell_data["votes"].min()) > 0
     actor = view.plotter.renderer.actors["volume"]
     bar = view.plotter.scalar_bars["votes"]
-    assert bar.GetLookupTable() is actor.mapper.lookup_table  # the same colours as the bar
+    drawn, shown = np.asarray(actor.mapper.lookup_table.values), np.asarray(bar.GetLookupTable().values)
+    assert bar.GetLookupTable().GetRange() == actor.mapper.lookup_table.GetRange()
+    assert [colors.over_background(c) for c in drawn] == [tuple(c[:3]) for c in shown]  # one cube on white
+    assert np.all(shown[:, 3] == 255)  # opaque: the same bar on screen and in a PDF
     alpha = np.asarray(actor.mapper.lookup_table.values)[:, 3]
     assert alpha[0] < alpha[-1] and np.all(np.diff(alpha.astype(int)) >= 0)
     assert not actor.prop.lighting  # unlit: exactly the LUT colours
@@ -152,6 +154,82 @@ def test_volume_colour_in_the_render_is_on_the_bar(view):
     px = px[px.sum(1) > 150]  # not the dark glyph edges
     d = np.min(np.abs(px[:, None, :] - table[None]).sum(-1), axis=1)
     assert len(px) > 50 and np.median(d) < 12  # the colours drawn are on the bar
+
+
+def _pixel(view, img, p) -> np.ndarray:
+    """The colour ``img`` (the view's screenshot) shows at world point ``p``."""
+    r = view.plotter.renderer
+    r.SetWorldPoint(*p, 1.0)
+    r.WorldToDisplay()
+    x, y, _ = r.GetDisplayPoint()
+    return img[img.shape[0] - 1 - int(round(y)), int(round(x)), :3].astype(int)
+
+
+def _bar_table(view) -> np.ndarray:
+    """(n, 3) 0..255: the colours the exported figure's "votes" bar draws (view.bars())."""
+    [(name, lut, rng, ticks)] = [b for b in view.bars() if b[0] == "votes"]
+    return np.asarray(lut.values, float)[:, :3]
+
+
+def _bar_colour(view, v) -> np.ndarray:
+    lut = view.plotter.scalar_bars["votes"].GetLookupTable()
+    rgb = np.asarray(lut.map_value(float(v))[:3], float)
+    return rgb * (255 if rgb.max() <= 1 else 1)
+
+
+def test_the_heat_volume_reads_on_white_in_the_colours_its_bar_states(view, tmp_path):
+    """Paper's Fig. 3: each voted cube shows on the white background the colour the bar gives
+    its votes (the fewest clearly not white, the most the bar's top), and the bar on screen is
+    the bar of the vector figure (defect 5)."""
+    import re
+
+    g = Grid((0.0, 0.0, 0.0), 1.0, (6, 1, 1))  # six cubes in a row, seen from above
+    votes = np.array([3.0, 10, 30, 60, 100, 135]).reshape(6, 1, 1)
+    view.set_volume(votes, g, threshold=1.0, mode="cubes")
+    view.set_camera_preset("+z")
+    view.render()
+    img = view.screenshot(None).astype(int)
+    shown = np.array([_pixel(view, img, (i + 0.5, 0.5, 1.0)) for i in range(6)])
+    lowest = 255 - shown[0]
+    assert lowest.max() >= 60, shown[0]  # the fewest votes are not near-white on white
+    for v, px in zip(votes.ravel(), shown):
+        assert np.abs(px - _bar_colour(view, v)).max() <= 12, (v, px, _bar_colour(view, v))
+    table = _bar_table(view)
+    # the bar on screen: its colour strip holds the figure bar's colours, low end included
+    (x0, y0, x1, y1) = dict(view.overlay_boxes())["votes"]
+    strip = img[img.shape[0] - int(y1) : img.shape[0] - int(y0), int(x0) : int(x1), :3].reshape(-1, 3)
+    strip = strip[(strip.max(1) - strip.min(1)) > 30]  # coloured, not the black or grey text
+    d = np.abs(strip[:, None, :] - table[None]).max(-1)
+    assert len(strip) > 100 and np.median(d.min(1)) <= 6  # on screen as in the PDF/SVG
+    assert d[:, 0].min() <= 8 and d[:, -1].min() <= 8  # both ends shown
+    # the SVG's bar is drawn in those colours (vector paths)
+    out = view.screenshot(tmp_path / "fig.svg")
+    assert out is not None
+    fills = {
+        tuple(int(h[i : i + 2], 16) for i in (0, 2, 4))
+        for h in re.findall(r"fill: ?#([0-9a-f]{6})", (tmp_path / "fig.svg").read_text())
+    }
+    fills = np.array(sorted(fills), float)
+    assert np.abs(fills[:, None, :] - table[[0, -1]][None]).max(-1).min(0).max() <= 2  # both ends
+
+
+def test_a_cube_inside_the_see_through_mesh_shows_its_bar_colour_in_a_figure(view, ico, tmp_path):
+    """Defect 5: the 135-vote peak cube rendered (198, 106, 69) where the bar's top is
+    (142, 26, 60): the see-through mesh's far side was blended over it. A written image sorts
+    the translucent layers per pixel (depth peeling)."""
+    from PIL import Image
+
+    v, f = ico
+    view.set_mesh(v * 3.0, f)  # a closed surface around the cubes
+    g = Grid((-1.0, -0.5, -0.5), 1.0, (2, 1, 1))
+    view.set_volume(np.array([3.0, 135.0]).reshape(2, 1, 1), g, threshold=1.0, mode="cubes")
+    view.set_camera_preset("+z")
+    view.render()
+    view.screenshot(tmp_path / "fig.png")
+    img = np.asarray(Image.open(tmp_path / "fig.png").convert("RGB")).astype(int)
+    px, top = _pixel(view, img, (0.5, 0.0, 0.5)), _bar_colour(view, 135.0)  # the peak cube's top face
+    assert np.abs(px - top).max() <= 12, (px, top)
+    assert not view.plotter.renderer.GetUseDepthPeeling()  # the screen's frames stay as fast
 
 
 @pytest.mark.parametrize("mode", ["glyphs", "mip", "slices"])
@@ -274,19 +352,14 @@ def _pdfimages(path) -> list[list[str]]:
 
 @needs_poppler
 @pytest.mark.skipif(not COW.exists(), reason="needs the cow")
-def test_pdf_svg_are_vector_with_embedded_fonts_image_at_scale_fast(view, tmp_path):
+def test_pdf_svg_are_vector_with_embedded_fonts_image_at_scale(view, tmp_path):
     v, f = _cow()
     view.set_mesh(v, f)
     view.set_error_map(v, f, np.linalg.norm(v - v.mean(0), axis=1))
     view.set_camera_preset("+y")
     view.render()
-    t = time.perf_counter()
-    view.screenshot(tmp_path / "cow.pdf", scale=2, legend=True)
-    pdf_s = time.perf_counter() - t
-    t = time.perf_counter()
+    view.screenshot(tmp_path / "cow.pdf", scale=2, legend=True)  # how fast: bench_viewer's to say
     view.screenshot(tmp_path / "cow.svg", scale=2, legend=True)
-    svg_s = time.perf_counter() - t
-    assert pdf_s < 2.0 and svg_s < 2.0, (pdf_s, svg_s)
     fonts = _pdffonts(tmp_path / "cow.pdf")
     assert fonts and all(row[-5] == "yes" for row in fonts), fonts  # emb = yes
     assert all("Type 1" not in " ".join(row) for row in fonts)
@@ -387,3 +460,67 @@ def test_bar_labels_never_collide(view, ico):
         # the labels' column, right of the colour strip; from a little above the box (the title)
         column = img[max(int(h - y1) - 20, 0) : int(h - y0) + 8, int(x0 + 0.4 * (x1 - x0)) : min(int(x1) + 24, w)]
         assert _text_runs(column, pv.Color(colors.BACKGROUND).int_rgb) == len(view.bar_ticks(title)) + 1, title
+
+
+# -- 6. figures by physical size ------------------------------------------------------------------
+def _box_scene(view):
+    from houghcore import synthetic as S
+
+    plate = S.box((0.0, 0.0, 0.0), (6.0, 3.0, 0.4), 1)
+    view.set_mesh(plate.vertices, plate.faces)
+    g, votes = _votes()
+    view.set_volume(votes, g, threshold=0.5 * votes.max(), mode="cubes")
+    view.render()
+
+
+def test_a_figure_is_built_by_physical_size_text_in_points(view, tmp_path):
+    """Defect 6: a PDF's page was its pixel size in points (--size 1200x800 gave 16.7 x 11.1 in
+    with 7 pt text), and a fifth of the width was kept for bars even with none drawn."""
+    import re
+
+    from PIL import Image
+
+    _box_scene(view)
+    pdf, png, svg = tmp_path / "f.pdf", tmp_path / "f.png", tmp_path / "f.svg"
+    view.screenshot(pdf, width=3.5, dpi=300, legend=True)
+    box = re.search(rb"/MediaBox \[\s*0 0 ([0-9.]+) ([0-9.]+)\s*\]", pdf.read_bytes())
+    assert box and float(box.group(1)) == pytest.approx(252.0, abs=0.5)  # 3.5 in
+    view.screenshot(png, width=3.5, dpi=300, legend=True)
+    im = Image.open(png)
+    assert im.size[0] == 1050 and im.info["dpi"][0] == pytest.approx(300, abs=1)
+    view.screenshot(svg, width=3.5, dpi=300, legend=True)
+    sizes = {float(s) for s in re.findall(r"font-size: ?([0-9.]+)px", svg.read_text())}
+    assert sizes and all(8.0 <= s <= 10.0 for s in sizes), sizes  # every text 8-10 pt at print size
+    assert "votes" in svg.read_text() and "mesh" in svg.read_text()
+    # no bar, no legend: no margin kept for them; the model spans the page
+    bare = tmp_path / "bare.png"
+    view.set_layer_style("volume", visible=False)
+    view.screenshot(bare, width=3.5, dpi=150, scalar_bar=False)
+    img = np.asarray(Image.open(bare).convert("RGB")).astype(int)
+    cols = np.flatnonzero((np.abs(img - 255).sum(-1) > 30).any(axis=0))
+    assert img.shape[:2] == (round(525 * H / W), 525)  # the page is the scene alone
+    assert cols[-1] > 0.8 * img.shape[1], (cols[0], cols[-1], img.shape)  # its right fifth is no margin
+
+
+def test_every_text_of_a_narrow_figure_is_inside_it(tmp_path):
+    """The PNG legend was clipped at the right and lost its "→"; at 3.5 in every legend and
+    bar text lies inside the figure (no tick, title or label cut)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from app.views.scene import physical
+
+    image = np.full((400, 600, 3), 255, np.uint8)
+    legend = [["mesh", "#a0b0c0"], ["peaks (rank 1 → n)", ["#ff0000", "#0000ff"]], ["accepted cylinders", "#1f5fbf"]]
+    legend += [["distance to model", ["#fee0d2", "#a50f15"]], ["highlighted faces", colors.HIGHLIGHT]]
+    bars = [("distance, % of diagonal", "Reds", (0.0, 0.5), [0.0, 0.25, 0.5]), ("votes", "YlOrRd", (1, 176), [1, 176])]
+    with physical.rc():
+        fig = physical.figure(image, width=3.5, viewport=(0, 0, 0.8, 1), bars=bars, legend=legend)
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        page = fig.bbox
+        texts = [t for t in fig.findobj(lambda a: hasattr(a, "get_text") and a.get_text())]
+        assert len(texts) >= len(legend) + 2
+        for t in texts:
+            b = t.get_window_extent(renderer=canvas.get_renderer())
+            assert page.x0 - 0.5 <= b.x0 and b.x1 <= page.x1 + 0.5 and page.y0 - 0.5 <= b.y0, t.get_text()
+    assert fig.get_figwidth() == pytest.approx(3.5)
