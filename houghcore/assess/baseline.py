@@ -78,7 +78,9 @@ def merged_vertices(vertices, faces) -> tuple[Points, Faces]:
     return v[used], f.reshape(-1, 3)
 
 
-def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = None) -> Decimation:
+def decimate_to_bytes(
+    mesh, target_bytes: int, *, number_format: str | None = None, aggressiveness: float = 7.0
+) -> Decimation:
     """The largest quadric decimation of ``mesh`` whose OBJ text is at most ``target_bytes``.
 
     Parameters
@@ -88,6 +90,9 @@ def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = No
         Positive.
     number_format : str, optional
         printf format of the coordinates; default ``mesh.number_format``.
+    aggressiveness : float
+        fast-simplification's ``agg`` (its default 7; :func:`best_decimation` tries the
+        hybrid's settings and keeps the most accurate).
 
     Returns
     -------
@@ -127,7 +132,7 @@ def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = No
 
     def at(count: int):
         if count not in cache:
-            v, f = fast_simplification.simplify(v0, f0, target_count=count)
+            v, f = fast_simplification.simplify(v0, f0, target_count=count, agg=aggressiveness)
             v, f = np.asarray(v, np.float64), np.asarray(f, np.int64).reshape(-1, 3)
             cache[count] = (v, f, _obj_bytes(v, f, fmt) if len(f) else 0)
         return cache[count]
@@ -151,11 +156,35 @@ def decimate_to_bytes(mesh, target_bytes: int, *, number_format: str | None = No
     return Decimation(v, f, b, target, True, True)
 
 
+def best_decimation(mesh, target_bytes: int, *, samples: int | None = None, rng=0, number_format: str | None = None):
+    """The peer at its best: :func:`decimate_to_bytes` at each aggressiveness the hybrid's own
+    rest decimation tries (:data:`houghcore.model.hybrid.AGGRESSIVENESS`; a quadric
+    decimation's largest errors are erratic in it), the most accurate kept, with its
+    :class:`houghcore.assess.error.ErrorReport` (converged, or at ``samples`` per direction)."""
+    from houghcore.assess.converged import converged_compare
+    from houghcore.assess.error import compare_meshes
+    from houghcore.model.hybrid import AGGRESSIVENESS
+
+    best = None
+    for agg in AGGRESSIVENESS:
+        d = decimate_to_bytes(mesh, target_bytes, number_format=number_format, aggressiveness=agg)
+        report = (
+            converged_compare(mesh, d.vertices, d.faces, rng=rng)
+            if samples is None
+            else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng)
+        )
+        if best is None or report.hausdorff < best[1].hausdorff:
+            best = (d, report)
+        if not d.decimated:
+            break  # the mesh as it is: no setting to try
+    return best
+
+
 def baseline_error(
     mesh, target_bytes: int, *, samples: int | None = None, rng=0, number_format: str | None = None
 ) -> dict:
-    """Decimate ``mesh`` to ``target_bytes`` (:func:`decimate_to_bytes`) and measure it as
-    :func:`houghcore.assess.error.hausdorff` measures a simplified model.
+    """Decimate ``mesh`` to ``target_bytes`` at its best (:func:`best_decimation`) and
+    measure it as :func:`houghcore.assess.error.hausdorff` measures a simplified model.
 
     Parameters
     ----------
@@ -171,16 +200,9 @@ def baseline_error(
         ``edges``, ``faces`` of the decimated mesh and ``error``, the
         :meth:`houghcore.assess.error.ErrorReport.as_dict` of :func:`houghcore.assess.error.compare_meshes`.
     """
-    from houghcore.assess.converged import converged_compare
-    from houghcore.assess.error import compare_meshes
     from houghcore.io.load import count_edges
 
-    d = decimate_to_bytes(mesh, target_bytes, number_format=number_format)
-    report = (
-        converged_compare(mesh, d.vertices, d.faces, rng=rng)
-        if samples is None
-        else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng)
-    )
+    d, report = best_decimation(mesh, target_bytes, samples=samples, rng=rng, number_format=number_format)
     return {
         "bytes": d.bytes,
         "target_bytes": d.target_bytes,
@@ -193,4 +215,4 @@ def baseline_error(
     }
 
 
-__all__ = ["Decimation", "baseline_error", "decimate_to_bytes", "merged_vertices", "welded_mesh"]
+__all__ = ["Decimation", "baseline_error", "best_decimation", "decimate_to_bytes", "merged_vertices", "welded_mesh"]

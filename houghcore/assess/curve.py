@@ -131,10 +131,9 @@ def _hybrid_at(mesh, budget: float, kinds, rng) -> list:
     """The ``rest="decimate"`` model at ``budget`` (the engine pricing each primitive against
     decimating its faces, the rest decimated within the budget) as its file decodes, and
     quadric decimation of the welded mesh at its bytes
-    (:func:`houghcore.assess.baseline.decimate_to_bytes`)."""
+    at its best (:func:`houghcore.assess.baseline.best_decimation`)."""
     from houghcore.assess.assessment import geometry_bytes
-    from houghcore.assess.baseline import decimate_to_bytes
-    from houghcore.assess.converged import converged_compare
+    from houghcore.assess.baseline import best_decimation
     from houghcore.pipeline import simplify
 
     prims = _primitives_at(mesh, budget, kinds, rest="decimate")
@@ -142,8 +141,8 @@ def _hybrid_at(mesh, budget: float, kinds, rng) -> list:
     size = geometry_bytes(mesh, simp)
     rel = _decoded_error(mesh, simp, rng)
     hybrid = CurvePoint("hybrid", budget, size, float(rel["hausdorff"]), float(rel["rms"]), len(simp.faces), len(prims))
-    peer = decimate_to_bytes(welded(mesh), size, number_format=mesh.number_format)
-    rel = converged_compare(mesh, peer.vertices, peer.faces, rng=rng).relative
+    peer, report = best_decimation(welded(mesh), size, rng=rng, number_format=mesh.number_format)
+    rel = report.relative
     frac = len(peer.faces) / max(mesh.n_faces, 1)
     dec = CurvePoint(
         "decimation", budget, peer.bytes, float(rel["hausdorff"]), float(rel["rms"]), len(peer.faces), 0, frac

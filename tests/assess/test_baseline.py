@@ -148,3 +148,23 @@ def test_angle_block_is_decimated_as_its_welded_copy(shared_models):
     target = 17_000  # about the simplified file's size at --kinds all --max-error 0.001
     hs, hw = _same_error(soup, welded, target)
     assert hs == pytest.approx(hw, rel=1e-6, abs=1e-9) and hw < 0.01, (hs, hw)
+
+
+def test_the_peer_is_taken_at_its_best_of_the_hybrids_aggressiveness(ico4):
+    """The baseline decimates at every aggressiveness the hybrid's own rest decimation tries
+    and keeps the most accurate at the bytes: the hybrid is never compared with a setting it
+    does not use itself."""
+    from houghcore.assess.baseline import best_decimation
+    from houghcore.assess.error import compare_meshes
+    from houghcore.model.hybrid import AGGRESSIVENESS
+
+    noisy = from_arrays(S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4)), 0.01, rng=4).vertices, ico4.faces)
+    target = int(0.1 * _bytes(noisy.vertices, noisy.faces))
+    each = []
+    for agg in AGGRESSIVENESS:
+        d = decimate_to_bytes(noisy, target, aggressiveness=agg)
+        each.append(compare_meshes(noisy, d.vertices, d.faces, samples=4000, rng=0).hausdorff)
+    assert len(set(each)) == len(AGGRESSIVENESS)  # the settings decimate differently
+    got, report = best_decimation(noisy, target, samples=4000, rng=0)
+    assert got.bytes <= target and report.hausdorff == min(each)
+    assert baseline_error(noisy, target, samples=4000)["error"]["hausdorff"] == pytest.approx(min(each))
