@@ -159,7 +159,7 @@ def decimate_to_bytes(
 def best_decimation(mesh, target_bytes: int, *, samples: int | None = None, rng=0, number_format: str | None = None):
     """The peer at its best: :func:`decimate_to_bytes` at each aggressiveness the hybrid's own
     rest decimation tries (:data:`houghcore.model.hybrid.AGGRESSIVENESS`; a quadric
-    decimation's largest errors are erratic in it), the most accurate kept, with its
+    decimation's largest errors are erratic in it), the most accurate that fits kept, with its
     :class:`houghcore.assess.error.ErrorReport` (converged, or at ``samples`` per direction)."""
     from houghcore.assess.converged import converged_compare
     from houghcore.assess.error import compare_meshes
@@ -173,8 +173,8 @@ def best_decimation(mesh, target_bytes: int, *, samples: int | None = None, rng=
             if samples is None
             else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng)
         )
-        if best is None or report.hausdorff < best[1].hausdorff:
-            best = (d, report)
+        if best is None or (not d.fits, report.hausdorff) < (not best[0].fits, best[1].hausdorff):
+            best = (d, report)  # one that fits the bytes first
         if not d.decimated:
             break  # the mesh as it is: no setting to try
     return best
