@@ -147,7 +147,7 @@ def axial_fit(
 
 def cosines_near(res: Float, faces, alive, assigned: Int, bound: float, cosines, frames, *surface) -> Float:
     """``cosines(frames, *surface, which)`` (a surface's cosines with the face normals, as
-    :func:`houghcore.detectors.torus.fit.torus_cosines`) of the faces that
+    :func:`houghcore.kinds.torus.cosines`) of the faces that
     :func:`reassign` may look at, zero elsewhere: the ``alive`` faces whose three vertices
     are within ``bound`` of the surface (``res``; pass ``max_tolerance * size``, the largest
     tolerance an assignment takes, so no other face can be assigned), and the ``assigned``

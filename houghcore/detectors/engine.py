@@ -57,6 +57,7 @@ from houghcore.detectors.protocol import (
     register,
     registered,
 )
+from houghcore.kinds import KINDS
 from houghcore.model.soundness import AREA_TOLERANCE, forgiven
 from houghcore.typed import Bool
 
@@ -264,7 +265,6 @@ class Context:
         faces either way (:func:`houghcore.model.soundness.patch_error`). Measured once per
         region, and only when its loops lie off its surface: loops on it (an exact part) are
         decoded on the surface itself, which the region's check already measured."""
-        from houghcore.detectors.regions import GEOMETRY
         from houghcore.model.skirt import ROUNDING
         from houghcore.model.soundness import check_segments, patch_error
 
@@ -272,7 +272,7 @@ class Context:
         loops = self.sizer.loops(prim)
         rim = self.vertices[np.concatenate(loops)] if loops else np.zeros((0, 3))
         span = float(np.ptp(rim, axis=0).max()) if len(rim) else 0.0
-        if not len(rim) or GEOMETRY[prim.kind].distance(prim, rim).max() <= ROUNDING * span:
+        if not len(rim) or KINDS[prim.kind].distance(prim, rim).max() <= ROUNDING * span:
             return cand  # loops on the surface: decoded as checked (a graph over it, its faces within the budget)
         key = (prim.kind, prim.obj_line("%.17g"), np.asarray(prim.faces, np.int64).tobytes())
         hit = self._decoded.get(key)
@@ -543,7 +543,6 @@ def primitive_error(mesh, prim) -> float:
     points and :data:`ERROR_SAMPLES` area-uniform points (fixed seed), as in
     :func:`houghcore.assess.error.hausdorff`.
     """
-    from houghcore.detectors.regions import GEOMETRY
     from houghcore.model.patches import draw_samples, face_areas, surface_kind
 
     v = np.asarray(mesh.vertices, np.float64)
@@ -558,7 +557,7 @@ def primitive_error(mesh, prim) -> float:
     areas = face_areas(v, f)
     if areas.sum() > 0:
         pts.append(draw_samples(v, f, areas, ERROR_SAMPLES, np.random.default_rng(0))[0])
-    d = GEOMETRY[prim.kind].distance(prim, np.concatenate(pts))  # to the surface: the patch is
+    d = KINDS[prim.kind].distance(prim, np.concatenate(pts))  # to the surface: the patch is
     return float(d.max() / mesh.diagonal) if len(d) else 0.0  # the faces' projection on it
 
 

@@ -16,17 +16,17 @@ times the diagonal) decide the region:
    shells of a sphere, one bore from two scales, a cylinder split at a seam) become one:
    the union of their faces is refitted, trimmed and grown again.
 
-Each kind's geometry (unbounded distance, surface normal, rebuild, refit, similarity) is one
-:class:`Geometry` entry in :data:`GEOMETRY`; a new kind adds one.
+Each kind's geometry (unbounded distance, surface normal, rebuild, refit, similarity) is its
+kind's, :mod:`houghcore.kinds`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
+from houghcore.kinds import kind_of
 from houghcore.typed import Bool, Faces, Int, Points
 
 #: Degrees between a face normal and the surface normal for a face to join a region.
@@ -83,216 +83,6 @@ def face_adjacency(vertices: Points, faces: Faces, *, tolerance: float = 0.0) ->
     return Adjacency(np.cumsum(indptr), cols.astype(np.int64))
 
 
-# --------------------------------------------------------------------------- geometry per kind
-@dataclass(frozen=True)
-class Geometry:
-    """What the region steps need of one primitive kind."""
-
-    distance: Callable  # (prim, points) -> (n,) unbounded surface distance
-    normal: Callable  # (prim, points) -> (n, 3) unit surface normal, either side
-    rebuild: Callable  # (prim, faces, vertices, mesh_faces) -> prim with those faces
-    refit: Callable  # (prim, faces, vertices, mesh_faces) -> prim or None
-    similar: Callable  # (a, b, tolerance) -> bool
-
-
-def _unit(x: Points) -> Points:
-    n = np.linalg.norm(x, axis=-1, keepdims=True)
-    return np.divide(x, n, out=np.zeros_like(x), where=n > 0)
-
-
-def _points(vertices, faces, which) -> Points:
-    return vertices[np.unique(faces[which].reshape(-1))]
-
-
-def _sphere_refit(p, which, vertices, faces):
-    from houghcore.detectors.sphere import fit_sphere_points
-
-    pts = _points(vertices, faces, which)
-    try:
-        c, r, _ = fit_sphere_points(pts, init=(p.center, p.radius), f_scale=0.01 * p.radius)
-    except ValueError:
-        return None
-    return replace(p, center=c, radius=r, faces=which) if np.isfinite(r) and r > 0 else None
-
-
-def _sphere_similar(a, b, tol) -> bool:
-    return bool(
-        np.linalg.norm(a.center - b.center) <= max(4 * tol, 0.1 * min(a.radius, b.radius))
-        and abs(a.radius - b.radius) <= max(4 * tol, 0.25 * min(a.radius, b.radius))
-    )
-
-
-def _cyl_distance(p, x):
-    d = x - p.axis_point
-    return np.abs(np.linalg.norm(d - (d @ p.axis)[:, None] * p.axis, axis=1) - p.radius)
-
-
-def _cyl_normal(p, x):
-    d = x - p.axis_point
-    return _unit(d - (d @ p.axis)[:, None] * p.axis)
-
-
-def _cyl_rebuild(p, which, vertices, faces):
-    t = (_points(vertices, faces, which) - p.axis_point) @ p.axis
-    return replace(p, h0=float(t.min()), h1=float(t.max()), faces=which)
-
-
-def _cyl_refit(p, which, vertices, faces):
-    from houghcore.detectors.cylinder.fit import fit_cylinder_points
-
-    pts = _points(vertices, faces, which)
-    try:
-        x0, a, r, _ = fit_cylinder_points(pts, init=(p.axis_point, p.axis, p.radius), f_scale=0.01 * p.radius)
-    except (ValueError, np.linalg.LinAlgError):
-        return None
-    if not (np.isfinite(r) and r > 0):
-        return None
-    return _cyl_rebuild(replace(p, axis_point=x0, axis=a, radius=r), which, vertices, faces)
-
-
-def _cyl_similar(a, b, tol) -> bool:
-    if abs(a.axis @ b.axis) < np.cos(np.radians(3.0)):
-        return False
-    d = b.axis_point - a.axis_point
-    off = np.linalg.norm(d - (d @ a.axis) * a.axis)
-    return bool(
-        off <= max(4 * tol, 0.1 * min(a.radius, b.radius))
-        and abs(a.radius - b.radius) <= max(4 * tol, 0.1 * min(a.radius, b.radius))
-    )
-
-
-def _plane_distance(p, x):
-    return np.abs(x @ p.normal - p.offset)
-
-
-def _plane_normal(p, x):
-    return np.broadcast_to(p.normal, x.shape)
-
-
-def _plane_rebuild(p, which, vertices, faces):
-    from houghcore.detectors.plane import plane_outline
-
-    outline = plane_outline(_points(vertices, faces, which), p.normal, p.offset)
-    return replace(p, outline=outline, faces=which)
-
-
-def _plane_refit(p, which, vertices, faces):
-    from houghcore.detectors.plane import fit_plane_points
-
-    try:
-        n, d, _ = fit_plane_points(_points(vertices, faces, which))
-    except ValueError:
-        return None
-    if n @ p.normal < 0:
-        n, d = -n, -d
-    return _plane_rebuild(replace(p, normal=n, offset=d), which, vertices, faces)
-
-
-def _plane_similar(a, b, tol) -> bool:
-    return bool(a.normal @ b.normal >= np.cos(np.radians(2.0)) and abs(a.offset - b.offset) <= 2 * tol)
-
-
-def _cone_coords(p, x):
-    """Height along the axis from the apex, distance from the axis, and unit radial vectors."""
-    d = x - p.apex
-    t = d @ p.axis
-    radial = d - t[:, None] * p.axis
-    return t, np.linalg.norm(radial, axis=1), _unit(radial)
-
-
-def _cone_distance(p, x):
-    """Distance to the whole nappe (the generator half-lines from the apex)."""
-    t, rho, _ = _cone_coords(p, x)
-    c, s = np.cos(p.half_angle), np.sin(p.half_angle)
-    along = t * c + rho * s
-    return np.where(along >= 0, np.abs(rho * c - t * s), np.hypot(t, rho))
-
-
-def _cone_normal(p, x):
-    _, _, r = _cone_coords(p, x)
-    return _unit(np.cos(p.half_angle) * r - np.sin(p.half_angle) * p.axis)
-
-
-def _cone_rebuild(p, which, vertices, faces):
-    t, rho, _ = _cone_coords(p, _points(vertices, faces, which))
-    c, s = np.cos(p.half_angle), np.sin(p.half_angle)
-    h = np.maximum(t * c + rho * s, 0.0) * c  # heights of the feet on the generators
-    return replace(p, t0=float(h.min()), t1=float(h.max()), faces=which)
-
-
-def _cone_refit(p, which, vertices, faces):
-    from houghcore.detectors.cone.fit import fit_cone_points
-
-    try:
-        apex, a, alpha, _ = fit_cone_points(_points(vertices, faces, which), init=(p.apex, p.axis, p.half_angle))
-    except (ValueError, np.linalg.LinAlgError):
-        return None
-    if not (np.all(np.isfinite(apex)) and 0 < alpha < np.pi / 2):
-        return None
-    return _cone_rebuild(replace(p, apex=apex, axis=a, half_angle=alpha), which, vertices, faces)
-
-
-def _cone_similar(a, b, tol) -> bool:
-    if a.axis @ b.axis < np.cos(np.radians(3.0)) or abs(a.half_angle - b.half_angle) > np.radians(2.0):
-        return False
-    size = min(a.t1, b.t1) * np.tan(min(a.half_angle, b.half_angle))
-    return bool(np.linalg.norm(a.apex - b.apex) <= max(4 * tol, 0.1 * size))
-
-
-def _torus_normal(p, x):
-    d = x - p.center
-    t = d @ p.axis
-    spine = p.center + p.major_radius * _unit(d - t[:, None] * p.axis)
-    return _unit(x - spine)
-
-
-def _torus_refit(p, which, vertices, faces):
-    from houghcore.detectors.torus.fit import fit_torus_points
-
-    try:
-        c, a, big, small, _ = fit_torus_points(
-            _points(vertices, faces, which), init=(p.center, p.axis, p.major_radius, p.minor_radius)
-        )
-    except (ValueError, np.linalg.LinAlgError):
-        return None
-    if not (np.all(np.isfinite(c)) and big > 0 and small > 0):
-        return None
-    return replace(p, center=c, axis=a, major_radius=big, minor_radius=small, faces=which)
-
-
-def _torus_similar(a, b, tol) -> bool:
-    if abs(a.axis @ b.axis) < np.cos(np.radians(3.0)):
-        return False
-    small = min(a.minor_radius, b.minor_radius)
-    lim = max(4 * tol, 0.1 * small)
-    return bool(
-        np.linalg.norm(a.center - b.center) <= lim
-        and abs(a.major_radius - b.major_radius) <= lim
-        and abs(a.minor_radius - b.minor_radius) <= lim
-    )
-
-
-GEOMETRY: dict[str, Geometry] = {
-    "sphere": Geometry(
-        lambda p, x: np.abs(np.linalg.norm(x - p.center, axis=1) - p.radius),
-        lambda p, x: _unit(x - p.center),
-        lambda p, which, v, f: replace(p, faces=which),
-        _sphere_refit,
-        _sphere_similar,
-    ),
-    "cylinder": Geometry(_cyl_distance, _cyl_normal, _cyl_rebuild, _cyl_refit, _cyl_similar),
-    "plane": Geometry(_plane_distance, _plane_normal, _plane_rebuild, _plane_refit, _plane_similar),
-    "cone": Geometry(_cone_distance, _cone_normal, _cone_rebuild, _cone_refit, _cone_similar),
-    "torus": Geometry(
-        lambda p, x: p.distance(x),
-        _torus_normal,
-        lambda p, which, v, f: replace(p, faces=which),
-        _torus_refit,
-        _torus_similar,
-    ),
-}
-
-
 # --------------------------------------------------------------------------- the region
 #: Barycentric points of a face where the region tests the distance: the corners, the edge
 #: midpoints, the centroid and the midpoints of the centroid's spokes (a curved surface
@@ -346,7 +136,7 @@ def region(
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
     units."""
-    geom = GEOMETRY[prim.kind]
+    geom = kind_of(prim)
     seed = np.asarray(prim.faces, np.int64)
     seed = seed[active[seed]]
     seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed)]
@@ -468,7 +258,7 @@ def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, to
     part of the largest area kept; None when no repair makes it decode."""
     from houghcore.model.soundness import check
 
-    geom = GEOMETRY[prim.kind]
+    geom = kind_of(prim)
     for _ in range(REPAIRS + 1):
         verdict = check(prim, loops_of(prim), vertices, faces, tolerance=tol)
         if verdict.ok:
@@ -486,18 +276,16 @@ def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, to
 def merged(a, b, vertices: Points, faces: Faces):
     """One refitted primitive on the faces of both, or None when the kind cannot refit."""
     which = np.union1d(a.faces, b.faces)
-    return GEOMETRY[a.kind].refit(a, which, vertices, faces)
+    return kind_of(a).refit(a, which, vertices, faces)
 
 
 def similar(a, b, tol: float) -> bool:
     """Are ``a`` and ``b`` (one kind) the same surface within ``tol``?"""
-    return a.kind == b.kind and GEOMETRY[a.kind].similar(a, b, tol)
+    return a.kind == b.kind and kind_of(a).similar(a, b, tol)
 
 
 __all__ = [
     "Adjacency",
-    "GEOMETRY",
-    "Geometry",
     "MAX_ANGLE",
     "face_adjacency",
     "merged",

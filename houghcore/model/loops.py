@@ -21,6 +21,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from houghcore.kinds import kind_of
 from houghcore.typed import Float
 
 
@@ -74,23 +75,9 @@ def boundary_loops(faces, region) -> list:
 
 
 def outward(prim, points) -> Float:
-    """The primitive's geometric outside normal direction at ``points`` (not normalised)."""
-    p = np.asarray(points, np.float64)
-    k = prim.kind
-    if k == "plane":
-        return np.broadcast_to(prim.normal, p.shape)
-    if k == "sphere":
-        return p - prim.center
-    origin = prim.axis_point if k == "cylinder" else prim.apex if k == "cone" else prim.center
-    d = p - origin
-    radial = d - (d @ prim.axis)[:, None] * prim.axis
-    if k == "cylinder":
-        return radial
-    if k == "cone":
-        rn = radial / np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-        return np.cos(prim.half_angle) * rn - np.sin(prim.half_angle) * prim.axis
-    rn = radial / np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    return d - prim.major_radius * rn  # torus: from the tube's centre circle
+    """The primitive's geometric outside normal direction at ``points`` (not normalised): its
+    kind's (:meth:`houghcore.kinds._base.Kind.outward`)."""
+    return kind_of(prim).outward(prim, points)
 
 
 def primitive_loops(prim, vertices, faces) -> list:

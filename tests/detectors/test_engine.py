@@ -18,9 +18,9 @@ def _mesh(scene, **kw):
 
 
 def _surface_distance(p, x):
-    from houghcore.detectors.regions import GEOMETRY
+    from houghcore.kinds import KINDS
 
-    return GEOMETRY[p.kind].distance(p, x)
+    return KINDS[p.kind].distance(p, x)
 
 
 # -- exact bytes ---------------------------------------------------------------------------------

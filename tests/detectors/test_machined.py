@@ -41,9 +41,9 @@ def _truth(feature, rotation, shift):
 
 def _faces_on(surface, mesh, frames, tol):
     """The faces on a true surface: every vertex on it and the normal along its own (either way)."""
-    from houghcore.detectors.regions import GEOMETRY
+    from houghcore.kinds import KINDS
 
-    geometry = GEOMETRY[surface.kind]
+    geometry = KINDS[surface.kind]
     on = (geometry.distance(surface, mesh.vertices) <= tol)[mesh.faces].all(axis=1)
     normal = geometry.normal(surface, frames.centroids)
     along = np.abs(np.einsum("ij,ij->i", normal, frames.normals)) >= np.cos(np.radians(30))

@@ -52,7 +52,7 @@ from houghcore.detectors._axial_fit import cosines_near, reassign
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._options import AxialOptions, Fit
 from houghcore.detectors.cone.axis import circle_heights, cone_axis_hough, refine_cone_axis
-from houghcore.detectors.cone.fit import cone_cosines, cone_residuals, fit_cone_points
+from houghcore.detectors.cone.fit import cone_residuals, fit_cone_points
 from houghcore.detectors.cylinder.circle import (
     circle_hough,
     circle_peaks,
@@ -63,6 +63,7 @@ from houghcore.detectors.cylinder.circle import (
 from houghcore.detectors.cylinder.gates import angular_span
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
 from houghcore.detectors.sphere import fit_sphere_points
+from houghcore.kinds.cone import cosines as cone_cosines
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Cone
 from houghcore.typed import Bool, Faces, Float, Int, Points

@@ -1,5 +1,6 @@
-"""The cone surface against the mesh: signed distances to the generators, the cosines of the
-face normals with the cone's, and the robust geometric refit through points.
+"""The cone surface against the mesh: signed distances to the generators and the robust
+geometric refit through points (the cosines of the face normals with the cone's are the cone
+kind's, :func:`houghcore.kinds.cone.cosines`).
 """
 
 from __future__ import annotations
@@ -8,9 +9,8 @@ import numpy as np
 
 from houghcore.detectors._axial_fit import axial_fit
 from houghcore.typed import Float, Points
-from houghcore.vote.normals import FaceFrames
 
-__all__ = ["cone_cosines", "cone_residuals", "fit_cone_points"]
+__all__ = ["cone_residuals", "fit_cone_points"]
 
 
 def cone_residuals(points: Points, apex: Float, axis: Float, half_angle: float) -> Float:
@@ -64,15 +64,3 @@ def fit_cone_points(
     if np.average((q - apex) @ a, weights=fit.weights) < 0:  # the axis points into the nappe of the points
         a = -a
     return apex * fit.unit + fit.mid, a, float(alpha), fit.rms(cone_residuals(q, apex, a, alpha))
-
-
-def cone_cosines(frames: FaceFrames, apex: Float, axis: Float, alpha: float, which=None) -> Float:
-    """Cosine between each face normal and the outward cone normal at its centroid (of the
-    faces ``which``, an index or mask, when given)."""
-    x = frames.centroids if which is None else frames.centroids[which]
-    n = frames.normals if which is None else frames.normals[which]
-    p = x - apex
-    t = p @ axis
-    radial = p - t[:, None] * axis
-    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    return np.einsum("ij,ij->i", n, np.cos(alpha) * radial - np.sin(alpha) * axis)

@@ -57,7 +57,8 @@ from houghcore.detectors.cylinder.circle import circle_hough, circle_peaks, line
 from houghcore.detectors.cylinder.gates import angular_span
 from houghcore.detectors.directions import direction_grid, direction_peaks, smooth_directions
 from houghcore.detectors.sphere import fit_sphere_points
-from houghcore.detectors.torus.fit import fit_torus_points, torus_cosines, torus_residuals
+from houghcore.detectors.torus.fit import fit_torus_points, torus_residuals
+from houghcore.kinds.torus import cosines as torus_cosines
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Torus
 from houghcore.typed import Bool, Faces, Float, Points

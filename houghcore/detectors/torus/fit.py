@@ -1,5 +1,6 @@
-"""The torus surface against the mesh: signed distances, the cosines of the face normals with
-the torus's, and the robust geometric refit through points.
+"""The torus surface against the mesh: signed distances and the robust geometric refit through
+points (the cosines of the face normals with the torus's are the torus kind's,
+:func:`houghcore.kinds.torus.cosines`).
 """
 
 from __future__ import annotations
@@ -9,9 +10,8 @@ import numpy as np
 from houghcore.detectors._axial_fit import axial_fit
 from houghcore.detectors.directions import fold
 from houghcore.typed import Float, Points
-from houghcore.vote.normals import FaceFrames
 
-__all__ = ["fit_torus_points", "torus_cosines", "torus_residuals"]
+__all__ = ["fit_torus_points", "torus_residuals"]
 
 
 def torus_residuals(points: Points, center: Float, axis: Float, major: float, minor: float) -> Float:
@@ -59,17 +59,3 @@ def fit_torus_points(
     small = abs(small)
     rms = fit.rms(torus_residuals(q, c, a, big, small))
     return c * fit.unit + fit.mid, fold(a), float(big * fit.unit), float(small * fit.unit), rms
-
-
-def torus_cosines(frames: FaceFrames, c: Float, a: Float, big: float, which=None) -> Float:
-    """Cosine of each face's normal with the torus's normal at its centroid (of the faces
-    ``which``, an index or mask, when given)."""
-    x = frames.centroids if which is None else frames.centroids[which]
-    n = frames.normals if which is None else frames.normals[which]
-    p = x - c
-    t = p @ a
-    radial = p - t[:, None] * a
-    radial /= np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
-    off = x - (c + big * radial)
-    off /= np.maximum(np.linalg.norm(off, axis=1, keepdims=True), 1e-300)
-    return np.einsum("ij,ij->i", n, off)

@@ -1,0 +1,175 @@
+"""The cone: the generators from ``apex`` at ``half_angle`` about ``axis``, between the heights
+``t0`` and ``t1`` along the axis."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import partial
+
+import numpy as np
+
+from houghcore.kinds._base import Kind, region_points, ring_basis, rings, unit, vec
+from houghcore.kinds._chart import CHART_SPAN, Chart, axial_angles
+from houghcore.model.frames import plane_basis
+from houghcore.model.primitives import Cone
+from houghcore.typed import Float, Points
+
+
+def _coords(prim, points: Points):
+    """Height along the axis from the apex, distance from the axis, and unit radial vectors."""
+    d = points - prim.apex
+    t = d @ prim.axis
+    radial = d - t[:, None] * prim.axis
+    return t, np.linalg.norm(radial, axis=1), unit(radial)
+
+
+def outward_at(points: Points, apex: Float, axis: Float, half_angle: float) -> Points:
+    """(n, 3) the outward normal of the cone ``(apex, axis, half_angle)`` at ``points`` (unit up
+    to rounding; zero radial part on the axis)."""
+    d = np.asarray(points, np.float64) - apex
+    radial = d - (d @ axis)[:, None] * axis
+    radial = radial / np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-300)
+    return np.cos(half_angle) * radial - np.sin(half_angle) * axis
+
+
+def cosines(frames, apex: Float, axis: Float, half_angle: float, which=None) -> Float:
+    """Cosine between each face normal of ``frames`` and the cone's outward normal at its
+    centroid (of the faces ``which``, an index or mask, when given)."""
+    x = frames.centroids if which is None else frames.centroids[which]
+    n = frames.normals if which is None else frames.normals[which]
+    return np.einsum("ij,ij->i", n, outward_at(x, apex, axis, half_angle))
+
+
+class ConeKind(Kind):
+    name = "cone"
+
+    def parse(self, numbers):
+        if len(numbers) != 9:
+            return None
+        return Cone(np.array(numbers[0:3]), np.array(numbers[3:6]), numbers[6], numbers[7], numbers[8])
+
+    def summary(self, prim) -> str:
+        a = ", ".join(f"{v:.2f}" for v in prim.axis)
+        return f"half-angle {np.degrees(prim.half_angle):.3g}° axis ({a})"
+
+    def centre(self, prim):
+        return prim.apex + 0.5 * (prim.t0 + prim.t1) * prim.axis
+
+    def describe(self, prim) -> str:
+        return (
+            f"apex {vec(prim.apex)} direction {vec(prim.axis)} half-angle {math.degrees(prim.half_angle):.6g} deg "
+            f"heights {prim.t0:.6g}..{prim.t1:.6g}"
+        )
+
+    def distance(self, prim, points: Points) -> Float:
+        """To the whole nappe (the generator half-lines from the apex)."""
+        t, rho, _ = _coords(prim, points)
+        c, s = np.cos(prim.half_angle), np.sin(prim.half_angle)
+        along = t * c + rho * s
+        return np.where(along >= 0, np.abs(rho * c - t * s), np.hypot(t, rho))
+
+    def outward(self, prim, points: Points) -> Points:
+        return outward_at(points, prim.apex, prim.axis, prim.half_angle)
+
+    def rebuild(self, prim, which, vertices, faces):
+        t, rho, _ = _coords(prim, region_points(vertices, faces, which))
+        c, s = np.cos(prim.half_angle), np.sin(prim.half_angle)
+        h = np.maximum(t * c + rho * s, 0.0) * c  # heights of the feet on the generators
+        return replace(prim, t0=float(h.min()), t1=float(h.max()), faces=which)
+
+    def refit(self, prim, which, vertices, faces):
+        from houghcore.detectors.cone.fit import fit_cone_points  # the detector's own fit
+
+        try:
+            apex, a, alpha, _ = fit_cone_points(
+                region_points(vertices, faces, which), init=(prim.apex, prim.axis, prim.half_angle)
+            )
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        if not (np.all(np.isfinite(apex)) and 0 < alpha < np.pi / 2):
+            return None
+        return self.rebuild(replace(prim, apex=apex, axis=a, half_angle=alpha), which, vertices, faces)
+
+    def similar(self, a, b, tol: float) -> bool:
+        if a.axis @ b.axis < np.cos(np.radians(3.0)) or abs(a.half_angle - b.half_angle) > np.radians(2.0):
+            return False
+        size = min(a.t1, b.t1) * np.tan(min(a.half_angle, b.half_angle))
+        return bool(np.linalg.norm(a.apex - b.apex) <= max(4 * tol, 0.1 * size))
+
+    def chart(self, prim, loops) -> Chart:
+        """``s ** (-1 / sin alpha) (cos a, sin a)`` (slant distance from the apex); a slender
+        cone is stretched to :data:`CHART_SPAN` (no longer conformal)."""
+        s_al, c_al, a, o = math.sin(prim.half_angle), math.cos(prim.half_angle), prim.axis, prim.apex
+        s = np.concatenate([(lp - o) @ a for lp in loops]) / c_al
+        sref = float(np.sqrt(max(s.min(), 1e-12 * s.max()) * s.max())) if s.max() > 0 else 1.0
+        span = math.log(max(s.max(), 1e-300) / max(s.min(), 1e-12 * s.max(), 1e-300))
+        k = min(1.0 / s_al, CHART_SPAN / span) if span > 0 else 1.0 / s_al  # a slender cone: not conformal
+
+        def fwd(x):
+            ang, t, _, _ = axial_angles(x, o, a)
+            rho = (np.maximum(t / c_al, 0) / sref) ** k
+            return np.stack([rho * np.cos(ang), rho * np.sin(ang)], 1)
+
+        def inv(w):
+            u, v = plane_basis(a)
+            ang = np.arctan2(w[:, 1], w[:, 0])
+            s = sref * np.hypot(w[:, 0], w[:, 1]) ** (1 / k)
+            ring = np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v
+            return o + (s * c_al)[:, None] * a + (s * s_al)[:, None] * ring
+
+        return Chart(partial(self.outward, prim), fwd, inv, loops[0][0])
+
+    def curvature_radius(self, prim, loops) -> float:
+        t = np.concatenate([(lp - prim.apex) @ prim.axis for lp in loops]) if loops else np.array([prim.t1])
+        return max(
+            float(np.max(t)) * math.tan(prim.half_angle) * 0.25,
+            float(np.min(np.maximum(t, 0))) * math.tan(prim.half_angle),
+        )
+
+    def whole(self, prim, segments: int, patch):
+        step = 2 * math.pi / segments
+        return prim.tessellate(
+            segments, max(1, math.ceil((prim.t1 - prim.t0) / (step * max(prim.radius_at(prim.t1), 1e-12))))
+        )
+
+    def surface_points(self, prim, loops, target: float) -> Points:
+        t = np.concatenate([(lp - prim.apex) @ prim.axis for lp in loops])
+        ts = np.arange(0.5 * target, t.max(), target * math.cos(prim.half_angle))
+        return rings(ts * math.tan(prim.half_angle), ts, prim.apex, prim.axis, target)
+
+    def project(self, prim, q, normals):
+        """Orthogonal projection onto the generator in the point's axial half-plane and its area
+        scaling ``rho_foot / rho |n . n_cone|`` (the circle through the point shrinks to the
+        foot's; along the generator lengths are kept); none beyond ``t0..t1`` or on the axis."""
+        rel = q - prim.apex
+        t = rel @ prim.axis
+        radial = rel - t[:, None] * prim.axis
+        rho = np.linalg.norm(radial, axis=1)
+        c, s = math.cos(prim.half_angle), math.sin(prim.half_angle)
+        along = t * c + rho * s
+        h = along * c
+        ok = (rho > 0) & (h >= prim.t0) & (h <= prim.t1) & (along > 0)
+        p = np.full_like(q, np.nan)
+        unit = radial[ok] / rho[ok, None]
+        p[ok] = prim.apex + h[ok, None] * prim.axis + (along[ok] * s)[:, None] * unit
+        n_cone = c * unit - s * prim.axis
+        jac = np.zeros(len(q))
+        jac[ok] = along[ok] * s / rho[ok] * np.abs(np.einsum("ij,ij->i", normals[ok], n_cone))
+        return p, jac
+
+    def full(self, prim, n, rng):
+        """Area-uniform on the frustum: slant distance with density proportional to it."""
+        c, s = math.cos(prim.half_angle), math.sin(prim.half_angle)
+        s0, s1 = prim.t0 / c, prim.t1 / c
+        slant = np.sqrt(s0**2 + rng.random(n) * (s1**2 - s0**2))
+        phi = 2 * math.pi * rng.random(n)
+        u, w = ring_basis(prim.axis)
+        ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * w
+        area = math.pi * s * (s1**2 - s0**2)
+        return prim.apex + (slant * c)[:, None] * prim.axis + (slant * s)[:, None] * ring, np.full(n, area / n)
+
+
+CONE = ConeKind()
+
+__all__ = ["CONE", "ConeKind", "cosines", "outward_at"]

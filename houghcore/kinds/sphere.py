@@ -1,0 +1,162 @@
+"""The sphere: ``|x - center| = radius``."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import partial
+
+import numpy as np
+
+from houghcore.kinds._base import Kind, region_points, vec
+from houghcore.kinds._chart import Chart
+from houghcore.model.frames import plane_basis
+from houghcore.model.primitives import Sphere
+from houghcore.typed import Float, Points
+
+
+class SphereKind(Kind):
+    name = "sphere"
+    cap = "spheres"
+
+    def parse(self, numbers):
+        if len(numbers) != 4:
+            return None
+        return Sphere(np.array(numbers[:3]), numbers[3])
+
+    def count_error(self, count: int) -> str:
+        return f"a sphere has 4 numbers, got {count}"
+
+    def describe(self, prim) -> str:
+        return f"centre {vec(prim.center)} radius {prim.radius:.6g}"
+
+    def summary(self, prim) -> str:
+        return f"r={prim.radius:.4g}"
+
+    def centre(self, prim):
+        return prim.center
+
+    def distance(self, prim, points: Points) -> Float:
+        return prim.surface_distance(points)
+
+    def outward(self, prim, points: Points) -> Points:
+        return np.asarray(points, np.float64) - prim.center
+
+    def refit(self, prim, which, vertices, faces):
+        from houghcore.detectors.sphere import fit_sphere_points  # the detector's own fit
+
+        pts = region_points(vertices, faces, which)
+        try:
+            c, r, _ = fit_sphere_points(pts, init=(prim.center, prim.radius), f_scale=0.01 * prim.radius)
+        except ValueError:
+            return None
+        return replace(prim, center=c, radius=r, faces=which) if np.isfinite(r) and r > 0 else None
+
+    def similar(self, a, b, tol: float) -> bool:
+        return bool(
+            np.linalg.norm(a.center - b.center) <= max(4 * tol, 0.1 * min(a.radius, b.radius))
+            and abs(a.radius - b.radius) <= max(4 * tol, 0.25 * min(a.radius, b.radius))
+        )
+
+    def chart(self, prim, loops) -> Chart:
+        """The stereographic projection from a pole ``-n`` off the region.
+
+        The pole must lie off the region (then the loops, region on their left, enclose a
+        positive area) and as far from every loop as can be. Candidates: the loops' mean
+        direction (a cap), the flattest direction of their points (a band about the equator,
+        the wall of a hole through a plate), and each loop's own direction (a sphere with
+        holes: the pole in one of them), either sign.
+        """
+        probe = loops[0][0]
+        pts = np.concatenate(loops) - prim.center
+        unit = pts / np.maximum(np.linalg.norm(pts, axis=1, keepdims=True), 1e-300)
+        dirs = [
+            pts.mean(axis=0),
+            np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)[2][-1],
+            self.outward(prim, probe[None])[0],
+        ] + [(lp - prim.center).mean(axis=0) for lp in loops]
+        sizes = np.array([len(lp) for lp in loops])
+        nxt = np.arange(len(pts)) + 1
+        ends = np.cumsum(sizes) - 1
+        nxt[ends] = ends - sizes + 1  # each loop's last point is followed by its first
+        best, clearance, sign = None, -np.inf, None
+        for d in dirs:
+            if not np.linalg.norm(d) > 1e-9 * prim.radius:
+                continue
+            for cand in (d / np.linalg.norm(d), -d / np.linalg.norm(d)):
+                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a loop point at the pole
+                    ch = self._stereographic(prim, probe, cand, sign)  # stereographic charts all turn alike
+                    sign = ch.sign
+                    w = ch.forward(pts + prim.center)  # every loop in one pass
+                    area = 0.5 * float(np.sum(w[:, 0] * w[nxt, 1] - w[nxt, 0] * w[:, 1]))
+                if not (np.isfinite(area) and area > 0):
+                    continue
+                gap = float(np.min(1 + unit @ cand))  # 0 where a loop point is at the pole
+                if gap > clearance:
+                    best, clearance = ch, gap
+        if best is not None:
+            return best
+        raise ValueError("a sphere's loops bound no region on it")
+
+    def _stereographic(self, prim, probe, n, sign: float | None = None) -> Chart:
+        c, r = prim.center, prim.radius
+        u, v = plane_basis(n)
+
+        def fwd(x):
+            d = x - c
+            d = d / np.linalg.norm(d, axis=1, keepdims=True)
+            den = 1 + d @ n
+            return np.stack([d @ u, d @ v], 1) / den[:, None]
+
+        def inv(w):
+            q = (w * w).sum(1)
+            xn = (1 - q) / (1 + q)
+            return c + r * (
+                (2 * w[:, :1] / (1 + q)[:, None]) * u + (2 * w[:, 1:] / (1 + q)[:, None]) * v + xn[:, None] * n
+            )
+
+        return Chart(partial(self.outward, prim), fwd, inv, probe, sign=sign)
+
+    def preview(self, prim, subdivisions: int):
+        return prim.tessellate(subdivisions)
+
+    def curvature_radius(self, prim, loops) -> float:
+        return prim.radius
+
+    def whole(self, prim, segments: int, patch):
+        """An icosphere with edges about ``2 pi r / segments``."""
+        step = 2 * math.pi / segments
+        return prim.tessellate(int(min(7, max(1, math.ceil(math.log2(1.05 / step))))))
+
+    def surface_points(self, prim, loops, target: float) -> Points:
+        sub = int(min(7, max(1, math.ceil(math.log2(1.05 * prim.radius / target)))))
+        return prim.tessellate(sub)[0]
+
+    def project(self, prim, q, normals):
+        """Radial projection onto the sphere and its area scaling ``r^2 |n.(q-c)| / |q-c|^3``."""
+        rel = q - prim.center
+        dist = np.linalg.norm(rel, axis=1)
+        ok = dist > 0
+        p = np.full_like(q, np.nan)
+        p[ok] = prim.center + rel[ok] * (prim.radius / dist[ok])[:, None]
+        jac = np.zeros(len(q))
+        jac[ok] = prim.radius**2 * np.abs(np.einsum("ij,ij->i", normals[ok], rel[ok])) / dist[ok] ** 3
+        return p, jac
+
+    def full(self, prim, n, rng):
+        d = rng.normal(size=(n, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        return prim.center + prim.radius * d, np.full(n, 4 * math.pi * prim.radius**2 / n)
+
+    def features(self, prim, triangles):
+        """The point of each triangle nearest the centre: there ``r - |q - c|`` peaks (the other
+        extreme, ``|q - c| - r``, peaks at a vertex), so with the vertices the sampled maximum
+        of a face against its sphere is exact."""
+        from houghcore.closest import closest_points_on_triangles
+
+        return closest_points_on_triangles(triangles, prim.center)
+
+
+SPHERE = SphereKind()
+
+__all__ = ["SPHERE", "SphereKind"]

@@ -1,0 +1,196 @@
+"""The torus: the points at ``minor_radius`` from the circle of radius ``major_radius`` about
+the axis through ``center``."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import partial
+
+import numpy as np
+
+from houghcore.kinds._base import Kind, region_points, ring_basis, unit, vec
+from houghcore.kinds._chart import Chart, axial_angles, signed_area
+from houghcore.model.frames import plane_basis
+from houghcore.model.primitives import Torus
+from houghcore.typed import Float, Points
+
+
+def outward_at(points: Points, center: Float, axis: Float, major_radius: float) -> Points:
+    """(n, 3) from the circle of centres (the spine) of the torus ``(center, axis, major_radius)``
+    to ``points``, not normalised: the outward side of the tube."""
+    x = np.asarray(points, np.float64)
+    d = x - center
+    spine = center + major_radius * unit(d - (d @ axis)[:, None] * axis)
+    return x - spine
+
+
+def cosines(frames, center: Float, axis: Float, major_radius: float, which=None) -> Float:
+    """Cosine of each face normal of ``frames`` with the torus's normal at its centroid (of the
+    faces ``which``, an index or mask, when given)."""
+    x = frames.centroids if which is None else frames.centroids[which]
+    n = frames.normals if which is None else frames.normals[which]
+    return np.einsum("ij,ij->i", n, unit(outward_at(x, center, axis, major_radius)))
+
+
+class TorusKind(Kind):
+    name = "torus"
+    plural = "tori"
+
+    def parse(self, numbers):
+        if len(numbers) != 8:
+            return None
+        return Torus(np.array(numbers[0:3]), np.array(numbers[3:6]), numbers[6], numbers[7])
+
+    def summary(self, prim) -> str:
+        return f"R={prim.major_radius:.4g} r={prim.minor_radius:.4g}"
+
+    def centre(self, prim):
+        return prim.center
+
+    def describe(self, prim) -> str:
+        return (
+            f"centre {vec(prim.center)} direction {vec(prim.axis)} "
+            f"radii R {prim.major_radius:.6g} r {prim.minor_radius:.6g}"
+        )
+
+    def distance(self, prim, points: Points) -> Float:
+        return prim.distance(points)
+
+    def outward(self, prim, points: Points) -> Points:
+        return outward_at(points, prim.center, prim.axis, prim.major_radius)
+
+    def refit(self, prim, which, vertices, faces):
+        from houghcore.detectors.torus.fit import fit_torus_points  # the detector's own fit
+
+        try:
+            c, a, big, small, _ = fit_torus_points(
+                region_points(vertices, faces, which),
+                init=(prim.center, prim.axis, prim.major_radius, prim.minor_radius),
+            )
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        if not (np.all(np.isfinite(c)) and big > 0 and small > 0):
+            return None
+        return replace(prim, center=c, axis=a, major_radius=big, minor_radius=small, faces=which)
+
+    def similar(self, a, b, tol: float) -> bool:
+        if abs(a.axis @ b.axis) < np.cos(np.radians(3.0)):
+            return False
+        small = min(a.minor_radius, b.minor_radius)
+        lim = max(4 * tol, 0.1 * small)
+        return bool(
+            np.linalg.norm(a.center - b.center) <= lim
+            and abs(a.major_radius - b.major_radius) <= lim
+            and abs(a.minor_radius - b.minor_radius) <= lim
+        )
+
+    def chart(self, prim, loops) -> Chart:
+        """``exp(sigma(psi)) (cos phi, sin phi)``, the tube angle ``psi`` cut where no loop is,
+        on the side of the loops' left."""
+        probe = loops[0][0]
+        probe_ch = self._chart(prim, probe, 0.0)
+        psi = np.sort(np.concatenate([probe_ch.angles(lp)[1] for lp in loops]))
+        gaps = np.diff(np.concatenate([psi, [psi[0] + 2 * np.pi]]))
+        for g in np.argsort(-gaps)[:4]:
+            cut = float(psi[g] + 0.5 * gaps[g])
+            ch = self._chart(prim, probe, cut)
+            if sum(signed_area(ch.forward(lp)) for lp in loops) > 0:
+                return ch
+        raise ValueError("a torus's loops bound no region on it that does not wrap round the tube")
+
+    def _chart(self, prim, probe, cut: float) -> Chart:
+        big, small, a, o = prim.major_radius, prim.minor_radius, prim.axis, prim.center
+        tau = np.linspace(0, 2 * np.pi, 4097)
+        dens = small / (big + small * np.cos(cut + tau))
+        sigma = np.concatenate([[0], np.cumsum(0.5 * (dens[1:] + dens[:-1]) * np.diff(tau))])
+
+        def angles(x):
+            phi, t, u, v = axial_angles(x, o, a)
+            d = x - o
+            radial = d - t[:, None] * a
+            rho = np.linalg.norm(radial, axis=1)
+            psi = np.arctan2(t, rho - big)
+            return phi, np.mod(psi - cut, 2 * np.pi)
+
+        def fwd(x):
+            phi, psi = angles(x)
+            e = np.exp(np.interp(psi, tau, sigma))
+            return np.stack([e * np.cos(phi), e * np.sin(phi)], 1)
+
+        def inv(w):
+            u, v = plane_basis(a)
+            phi = np.arctan2(w[:, 1], w[:, 0])
+            psi = cut + np.interp(np.log(np.maximum(np.hypot(w[:, 0], w[:, 1]), 1e-300)), sigma, tau)
+            ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+            return o + (big + small * np.cos(psi))[:, None] * ring + (small * np.sin(psi))[:, None] * a
+
+        ch = Chart(partial(self.outward, prim), fwd, inv, probe)
+        ch.angles = angles
+        return ch
+
+    def curvature_radius(self, prim, loops) -> float:
+        return prim.minor_radius
+
+    def whole(self, prim, segments: int, patch):
+        return prim.tessellate(
+            max(8, math.ceil(segments * (prim.major_radius + prim.minor_radius) / prim.minor_radius)), segments
+        )
+
+    def surface_points(self, prim, loops, target: float) -> Points:
+        k = max(3, math.ceil(2 * math.pi * prim.minor_radius / target))
+        psi = 2 * np.pi * np.arange(k) / k
+        u, v = plane_basis(prim.axis)
+        out = []
+        for q in psi:
+            rad = prim.major_radius + prim.minor_radius * math.cos(q)
+            n = max(3, math.ceil(2 * math.pi * rad / target))
+            phi = 2 * np.pi * np.arange(n) / n
+            out.append(
+                prim.center
+                + prim.minor_radius * math.sin(q) * prim.axis
+                + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
+            )
+        return np.concatenate(out)
+
+    def project(self, prim, q, normals):
+        """Projection from the circle of centres (the nearest surface point) and its area scaling
+        ``r^2 (R + r cos v) / (d^2 rho) |n . n_torus|`` with ``d`` the distance to the circle and
+        ``rho`` to the axis; none on the circle or the axis."""
+        rel = q - prim.center
+        t = rel @ prim.axis
+        radial = rel - t[:, None] * prim.axis
+        rho = np.linalg.norm(radial, axis=1)
+        unit = radial / np.maximum(rho, 1e-300)[:, None]
+        spine = prim.center + prim.major_radius * unit
+        off = q - spine
+        d = np.linalg.norm(off, axis=1)
+        ok = (rho > 0) & (d > 0)
+        p = np.full_like(q, np.nan)
+        dirn = off[ok] / d[ok, None]
+        p[ok] = spine[ok] + prim.minor_radius * dirn
+        foot = p[ok] - prim.center
+        rho_p = np.linalg.norm(foot - (foot @ prim.axis)[:, None] * prim.axis, axis=1)
+        jac = np.zeros(len(q))
+        jac[ok] = (prim.minor_radius / d[ok]) * (rho_p / rho[ok]) * np.abs(np.einsum("ij,ij->i", normals[ok], dirn))
+        return p, jac
+
+    def full(self, prim, n, rng):
+        """Area-uniform on the torus: the tube angle ``v`` by rejection on ``R + r cos v``."""
+        big, small = prim.major_radius, prim.minor_radius
+        out = np.zeros(0)
+        while len(out) < n:
+            v = 2 * math.pi * rng.random(2 * n)
+            keep = rng.random(2 * n) * (big + small) <= big + small * np.cos(v)
+            out = np.concatenate([out, v[keep]])
+        v = out[:n]
+        phi = 2 * math.pi * rng.random(n)
+        u, w = ring_basis(prim.axis)
+        ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * w
+        pts = prim.center + (big + small * np.cos(v))[:, None] * ring + (small * np.sin(v))[:, None] * prim.axis
+        return pts, np.full(n, 4 * math.pi**2 * big * small / n)
+
+
+TORUS = TorusKind()
+
+__all__ = ["TORUS", "TorusKind", "cosines", "outward_at"]
