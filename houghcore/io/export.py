@@ -30,6 +30,7 @@ import numpy as np
 
 from houghcore.io.atomic import atomic_write_bytes
 from houghcore.io.sidecar import sidecar_path, write_sidecar
+from houghcore.kinds import KINDS
 from houghcore.model.text import PRIMITIVE_TAGS, parse_primitive_line
 
 #: Preview formats :func:`write_preview` writes (trimesh picks the writer by extension).
@@ -352,7 +353,7 @@ def write_preview(path, vertices, faces, primitives, *, subdivisions: int = 3) -
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     vs, fs, cs, n = [v], [f], [np.tile(MESH_COLOR, (len(v), 1))], len(v)
     for p in primitives:
-        pv, pf = p.tessellate(subdivisions) if p.kind == "sphere" else p.tessellate()
+        pv, pf = KINDS[p.kind].preview(p, subdivisions)
         vs.append(pv)
         fs.append(pf + n)
         cs.append(np.tile(PRIMITIVE_COLOR, (len(pv), 1)))

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from houghcore.io.errors import MeshError
+from houghcore.kinds import kind_of
 from houghcore.model.budget import TAG as BUDGET_TAG
 from houghcore.model.budget import Budget, check_loops, parse_budget
 from houghcore.model.primitives import Plane
@@ -235,7 +236,7 @@ def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Poin
     f = inv.reshape(-1)[f]
     good = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
     f, owner = f[good], owner[good]
-    f = _orient(f, owner, [p.kind == "plane" for p in encoded.primitives])
+    f = _orient(f, owner, [kind_of(p).anchored for p in encoded.primitives])
     used = np.unique(f)
     remap = np.full(len(v), -1, np.int64)
     remap[used] = np.arange(len(used))

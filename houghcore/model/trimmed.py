@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from houghcore.kinds import kind_of
 from houghcore.model.charts import chart, curvature_radius
 from houghcore.model.frames import plane_basis
 from houghcore.model.skirt import SKIRT, on_surface, rim_offsets, skirt
@@ -28,18 +29,7 @@ MAX_PASSES = 12
 
 def _whole(p, segments: int) -> tuple[Points, Faces]:
     """A primitive without loops: its whole surface (a plane's outline when it has one)."""
-    step = 2 * math.pi / segments
-    if p.kind == "sphere":
-        return p.tessellate(int(min(7, max(1, math.ceil(math.log2(1.05 / step))))))
-    if p.kind == "torus":
-        return p.tessellate(max(8, math.ceil(segments * (p.major_radius + p.minor_radius) / p.minor_radius)), segments)
-    if p.kind == "plane":
-        if not p.bounded:
-            return np.zeros((0, 3)), np.zeros((0, 3), np.int64)
-        return patch(p, [p.outline], segments)
-    if p.kind == "cone":
-        return p.tessellate(segments, max(1, math.ceil((p.t1 - p.t0) / (step * max(p.radius_at(p.t1), 1e-12)))))
-    return p.tessellate(segments)
+    return kind_of(p).whole(p, segments, patch)
 
 
 def patch(p, loops, segments: int) -> tuple[Points, Faces]:
@@ -93,7 +83,7 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
         got = _delaunay(p, geom, W, P, boundary, target, ch, guard=off, rim=rim)
         if got is not None:
             W, P, F = got
-        if p.kind != "plane" or got is None:  # a plane is flat: its skirt's points are all it needs
+        if not kind_of(p).flat or got is None:  # a plane is flat: its skirt's points are all it needs
             W, P, F = _refine(W, P, F, boundary, 2 * target if got is not None else target, ch, guard=off)
         if off and len(P) > len(lookup):  # the inner points fade from the loops' offsets
             P = P.copy()
@@ -199,43 +189,7 @@ def _skirt_points(p, P, rim, boundary, target: float) -> Points:
 
 def _surface_points(p, loops, target: float) -> Points:
     """Points on the primitive about ``target`` apart, over the part of it the loops span."""
-
-    def rings(radii, heights, origin, axis):
-        u, v = plane_basis(axis)
-        out = []
-        for rad, h in zip(radii, heights):
-            k = max(3, math.ceil(2 * math.pi * rad / target))
-            phi = 2 * np.pi * (np.arange(k) + 0.5 * (len(out) % 2)) / k
-            out.append(origin + h * axis + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v))
-        return np.concatenate(out) if out else np.zeros((0, 3))
-
-    if p.kind == "sphere":
-        sub = int(min(7, max(1, math.ceil(math.log2(1.05 * p.radius / target)))))
-        return p.tessellate(sub)[0]
-    if p.kind == "cylinder":
-        h = np.concatenate([(lp - p.axis_point) @ p.axis for lp in loops])
-        hs = np.arange(h.min() + 0.5 * target, h.max(), target)
-        return rings(np.full(len(hs), p.radius), hs, p.axis_point, p.axis)
-    if p.kind == "cone":
-        t = np.concatenate([(lp - p.apex) @ p.axis for lp in loops])
-        ts = np.arange(0.5 * target, t.max(), target * math.cos(p.half_angle))
-        return rings(ts * math.tan(p.half_angle), ts, p.apex, p.axis)
-    if p.kind == "torus":
-        k = max(3, math.ceil(2 * math.pi * p.minor_radius / target))
-        psi = 2 * np.pi * np.arange(k) / k
-        u, v = plane_basis(p.axis)
-        out = []
-        for q in psi:
-            rad = p.major_radius + p.minor_radius * math.cos(q)
-            n = max(3, math.ceil(2 * math.pi * rad / target))
-            phi = 2 * np.pi * np.arange(n) / n
-            out.append(
-                p.center
-                + p.minor_radius * math.sin(q) * p.axis
-                + rad * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
-            )
-        return np.concatenate(out)
-    return np.zeros((0, 3))
+    return kind_of(p).surface_points(p, loops, target)
 
 
 def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4, *, guard: bool = False, rim=None):
@@ -245,7 +199,7 @@ def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4, *
     import shapely
     from scipy.spatial import Delaunay, QhullError, cKDTree
 
-    if p.kind == "plane" and rim is not None:  # a plane needs points in its skirt only
+    if kind_of(p).flat and rim is not None:  # a flat patch needs points in its skirt only
         S = _skirt_points(p, P, rim, boundary, target)
     else:
         S = _surface_points(p, [P], target)
