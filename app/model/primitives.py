@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from houghcore.kinds import KINDS
+
 
 def surface(prim):
     """``(vertices, faces)`` to draw a primitive other than a sphere (a cylinder open and
@@ -35,34 +37,13 @@ def trimmed_surface(prim, vertices, faces):
 
 
 def summary(prim) -> str:
-    """A primitive's parameters in one short line."""
-    if prim.kind == "sphere":
-        return f"r={prim.radius:.4g}"
-    if prim.kind == "cylinder":
-        a = ", ".join(f"{v:.2f}" for v in prim.axis)
-        return f"r={prim.radius:.4g} h={prim.height:.4g} axis ({a})"
-    if prim.kind == "plane":
-        n = ", ".join(f"{v:.2f}" for v in prim.normal)
-        return f"n=({n}) d={prim.offset:.4g}"
-    if prim.kind == "cone":
-        a = ", ".join(f"{v:.2f}" for v in prim.axis)
-        return f"half-angle {np.degrees(prim.half_angle):.3g}° axis ({a})"
-    if prim.kind == "torus":
-        return f"R={prim.major_radius:.4g} r={prim.minor_radius:.4g}"
-    return prim.obj_line("%.4g")
+    """A primitive's parameters in one short line: its kind's."""
+    kind = KINDS.get(prim.kind)
+    return kind.summary(prim) if kind is not None else prim.obj_line("%.4g")
 
 
 def center_of(prim) -> tuple:
-    if prim.kind == "sphere":
-        c = prim.center
-    elif prim.kind == "cylinder":
-        c = prim.axis_point + 0.5 * (prim.h0 + prim.h1) * prim.axis
-    elif prim.kind == "plane":
-        c = prim.outline.mean(axis=0) if prim.bounded else prim.offset * prim.normal
-    elif prim.kind == "cone":
-        c = prim.apex + 0.5 * (prim.t0 + prim.t1) * prim.axis
-    elif prim.kind == "torus":
-        c = prim.center
-    else:
-        c = np.asarray(prim.tessellate()[0]).mean(axis=0)
+    """A point to centre a view of the primitive on: its kind's."""
+    kind = KINDS.get(prim.kind)
+    c = kind.centre(prim) if kind is not None else np.asarray(prim.tessellate()[0]).mean(axis=0)
     return tuple(float(v) for v in np.asarray(c))

@@ -5,7 +5,6 @@ runs too (:mod:`houghcore.pipeline`, :mod:`houghcore.detectors.engine`)."""
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 
@@ -67,21 +66,11 @@ def _detection_json(mesh, result) -> dict:
     if d["grids"]:
         d["grid"] = d["grids"][-1] if len(d["grids"]) > 1 else d["grids"][0]
     from houghcore.detectors.protocol import all_kinds
+    from houghcore.kinds import KINDS
 
     for kind in all_kinds():  # every kind's list, empty when not asked for
-        d[PLURALS.get(kind, kind + "s")] = [_primitive_json(p) for p in prims if p.kind == kind]
+        d[KINDS[kind].plural_name] = [KINDS[kind].as_json(p) for p in prims if p.kind == kind]
     d["steps"] = [c.as_dict() for c in result.steps]
-    return d
-
-
-#: The JSON list of each kind whose plural is not ``kind + "s"``.
-PLURALS = {"torus": "tori"}
-
-
-def _primitive_json(p) -> dict:
-    d = p.as_dict()
-    if p.kind == "cylinder":
-        d.update(axis_direction=d["axis"], height=p.height)
     return d
 
 
@@ -119,26 +108,12 @@ def _print_primitives(mesh, result, out) -> None:
         )
 
 
-def _vec(x) -> str:
-    return "(" + ", ".join(f"{v:.6g}" for v in x) + ")"
-
-
 def _describe(p) -> str:
-    """A primitive's parameters in words (its exact line is in the written OBJ)."""
-    if p.kind == "sphere":
-        return f"centre {_vec(p.center)} radius {p.radius:.6g}"
-    if p.kind == "cylinder":
-        return f"axis {_vec(p.axis_point)} direction {_vec(p.axis)} radius {p.radius:.6g} height {p.height:.6g}"
-    if p.kind == "plane":
-        return f"normal {_vec(p.normal)} offset {p.offset:.6g} outline {len(p.outline)} points"
-    if p.kind == "cone":
-        return (
-            f"apex {_vec(p.apex)} direction {_vec(p.axis)} half-angle {math.degrees(p.half_angle):.6g} deg "
-            f"heights {p.t0:.6g}..{p.t1:.6g}"
-        )
-    if p.kind == "torus":
-        return f"centre {_vec(p.center)} direction {_vec(p.axis)} radii R {p.major_radius:.6g} r {p.minor_radius:.6g}"
-    return p.obj_line("%.6g")
+    """A primitive's parameters in words (its exact line is in the written OBJ): its kind's."""
+    from houghcore.kinds import KINDS
+
+    kind = KINDS.get(p.kind)
+    return kind.describe(p) if kind is not None else p.obj_line("%.6g")
 
 
 def cmd_stats(args, out) -> int:

@@ -180,13 +180,7 @@ class Context:
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
         self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
-        self.caps = {
-            k: int(
-                getattr(params, {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes"}.get(k, "_"), 0) or 0
-            )
-            or MAX_STEPS
-            for k in self.kinds
-        }
+        self.caps = {k: int(getattr(params, KINDS[k].cap or "_", 0) or 0) or MAX_STEPS for k in self.kinds}
 
     # ------------------------------------------------------------------ candidates
     def saving(self, prim, gone: Bool, lines, own: int, ids, size: int) -> int:

@@ -17,8 +17,6 @@ as a vertex of the loop's own.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from houghcore.kinds import kind_of
@@ -97,9 +95,7 @@ def primitive_loops(prim, vertices, faces) -> list:
 def primitive_line(prim, number_format: str) -> str:
     """The primitive's line in the simplified OBJ: its ``obj_line``; a plane without the
     convex-hull outline (its loops bound it)."""
-    if prim.kind == "plane" and prim.bounded:
-        prim = replace(prim, outline=np.zeros((0, 3)))
-    return prim.obj_line(number_format)
+    return kind_of(prim).line(prim, number_format)
 
 
 def loop_records(loops, written) -> str:
