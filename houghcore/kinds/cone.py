@@ -44,24 +44,6 @@ def cosines(frames, apex: Float, axis: Float, half_angle: float, which=None) -> 
 class ConeKind(Kind):
     name = "cone"
 
-    def parse(self, numbers):
-        if len(numbers) != 9:
-            return None
-        return Cone(np.array(numbers[0:3]), np.array(numbers[3:6]), numbers[6], numbers[7], numbers[8])
-
-    def summary(self, prim) -> str:
-        a = ", ".join(f"{v:.2f}" for v in prim.axis)
-        return f"half-angle {np.degrees(prim.half_angle):.3g}° axis ({a})"
-
-    def centre(self, prim):
-        return prim.apex + 0.5 * (prim.t0 + prim.t1) * prim.axis
-
-    def describe(self, prim) -> str:
-        return (
-            f"apex {vec(prim.apex)} direction {vec(prim.axis)} half-angle {math.degrees(prim.half_angle):.6g} deg "
-            f"heights {prim.t0:.6g}..{prim.t1:.6g}"
-        )
-
     def distance(self, prim, points: Points) -> Float:
         """To the whole nappe (the generator half-lines from the apex)."""
         t, rho, _ = _coords(prim, points)
@@ -168,6 +150,24 @@ class ConeKind(Kind):
         ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * w
         area = math.pi * s * (s1**2 - s0**2)
         return prim.apex + (slant * c)[:, None] * prim.axis + (slant * s)[:, None] * ring, np.full(n, area / n)
+
+    def parse(self, numbers):
+        if len(numbers) != 9:
+            return None
+        return Cone(np.array(numbers[0:3]), np.array(numbers[3:6]), numbers[6], numbers[7], numbers[8])
+
+    def describe(self, prim) -> str:
+        return (
+            f"apex {vec(prim.apex)} direction {vec(prim.axis)} half-angle {math.degrees(prim.half_angle):.6g} deg "
+            f"heights {prim.t0:.6g}..{prim.t1:.6g}"
+        )
+
+    def summary(self, prim) -> str:
+        a = ", ".join(f"{v:.2f}" for v in prim.axis)
+        return f"half-angle {np.degrees(prim.half_angle):.3g}° axis ({a})"
+
+    def centre(self, prim):
+        return prim.apex + 0.5 * (prim.t0 + prim.t1) * prim.axis
 
 
 CONE = ConeKind()

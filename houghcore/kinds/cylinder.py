@@ -26,29 +26,6 @@ class CylinderKind(Kind):
     name = "cylinder"
     cap = "cylinders"
 
-    def parse(self, numbers):
-        if len(numbers) != 9:
-            return None
-        return Cylinder(np.array(numbers[0:3]), np.array(numbers[3:6]), numbers[6], numbers[7], numbers[8])
-
-    def describe(self, prim) -> str:
-        return (
-            f"axis {vec(prim.axis_point)} direction {vec(prim.axis)} radius {prim.radius:.6g} height {prim.height:.6g}"
-        )
-
-    def summary(self, prim) -> str:
-        a = ", ".join(f"{v:.2f}" for v in prim.axis)
-        return f"r={prim.radius:.4g} h={prim.height:.4g} axis ({a})"
-
-    def centre(self, prim):
-        return prim.axis_point + 0.5 * (prim.h0 + prim.h1) * prim.axis
-
-    def as_json(self, prim) -> dict:
-        """With ``axis_direction`` (the axis, as the cone and the torus name theirs) and ``height``."""
-        d = prim.as_dict()
-        d.update(axis_direction=d["axis"], height=prim.height)
-        return d
-
     def distance(self, prim, points: Points) -> Float:
         return prim.surface_distance(points)
 
@@ -144,6 +121,29 @@ class CylinderKind(Kind):
             h = np.clip((q - prim.axis_point) @ prim.axis, prim.h0, prim.h1)
             q = closest_points_on_triangles(triangles, prim.axis_point + h[:, None] * prim.axis)
         return q
+
+    def parse(self, numbers):
+        if len(numbers) != 9:
+            return None
+        return Cylinder(np.array(numbers[0:3]), np.array(numbers[3:6]), numbers[6], numbers[7], numbers[8])
+
+    def describe(self, prim) -> str:
+        return (
+            f"axis {vec(prim.axis_point)} direction {vec(prim.axis)} radius {prim.radius:.6g} height {prim.height:.6g}"
+        )
+
+    def summary(self, prim) -> str:
+        a = ", ".join(f"{v:.2f}" for v in prim.axis)
+        return f"r={prim.radius:.4g} h={prim.height:.4g} axis ({a})"
+
+    def centre(self, prim):
+        return prim.axis_point + 0.5 * (prim.h0 + prim.h1) * prim.axis
+
+    def as_json(self, prim) -> dict:
+        """With ``axis_direction`` (the axis, as the cone and the torus name theirs) and ``height``."""
+        d = prim.as_dict()
+        d.update(axis_direction=d["axis"], height=prim.height)
+        return d
 
 
 CYLINDER = CylinderKind()

@@ -18,24 +18,8 @@ from houghcore.typed import Float, Points
 class PlaneKind(Kind):
     name = "plane"
     cap = "planes"
-
-    def parse(self, numbers):
-        """``nx ny nz d``, then, when bounded, ``k x1 y1 z1 ... xk yk zk``."""
-        if len(numbers) == 4:
-            return Plane(np.array(numbers[:3]), numbers[3])
-        if len(numbers) < 5 or numbers[4] != int(numbers[4]) or len(numbers) != 5 + 3 * int(numbers[4]):
-            return None
-        return Plane(np.array(numbers[:3]), numbers[3], np.array(numbers[5:]).reshape(-1, 3))
-
-    def describe(self, prim) -> str:
-        return f"normal {vec(prim.normal)} offset {prim.offset:.6g} outline {len(prim.outline)} points"
-
-    def summary(self, prim) -> str:
-        n = ", ".join(f"{v:.2f}" for v in prim.normal)
-        return f"n=({n}) d={prim.offset:.4g}"
-
-    def centre(self, prim):
-        return prim.outline.mean(axis=0) if prim.bounded else prim.offset * prim.normal
+    flat = True
+    anchored = True
 
     def distance(self, prim, points: Points) -> Float:
         return prim.surface_distance(points)
@@ -64,15 +48,6 @@ class PlaneKind(Kind):
 
     def similar(self, a, b, tol: float) -> bool:
         return bool(a.normal @ b.normal >= np.cos(np.radians(2.0)) and abs(a.offset - b.offset) <= 2 * tol)
-
-    flat = True
-    anchored = True
-
-    def line(self, prim, number_format: str) -> str:
-        """``#plane nx ny nz d``: without the convex-hull outline (its loops bound it)."""
-        if prim.bounded:
-            prim = replace(prim, outline=np.zeros((0, 3)))
-        return prim.obj_line(number_format)
 
     def chart(self, prim, loops) -> Chart:
         """In-plane coordinates."""
@@ -106,6 +81,30 @@ class PlaneKind(Kind):
     def features(self, prim, triangles):
         """A plane's distance is linear on a face: it peaks at a vertex."""
         return np.zeros((0, 3))
+
+    def parse(self, numbers):
+        """``nx ny nz d``, then, when bounded, ``k x1 y1 z1 ... xk yk zk``."""
+        if len(numbers) == 4:
+            return Plane(np.array(numbers[:3]), numbers[3])
+        if len(numbers) < 5 or numbers[4] != int(numbers[4]) or len(numbers) != 5 + 3 * int(numbers[4]):
+            return None
+        return Plane(np.array(numbers[:3]), numbers[3], np.array(numbers[5:]).reshape(-1, 3))
+
+    def line(self, prim, number_format: str) -> str:
+        """``#plane nx ny nz d``: without the convex-hull outline (its loops bound it)."""
+        if prim.bounded:
+            prim = replace(prim, outline=np.zeros((0, 3)))
+        return prim.obj_line(number_format)
+
+    def describe(self, prim) -> str:
+        return f"normal {vec(prim.normal)} offset {prim.offset:.6g} outline {len(prim.outline)} points"
+
+    def summary(self, prim) -> str:
+        n = ", ".join(f"{v:.2f}" for v in prim.normal)
+        return f"n=({n}) d={prim.offset:.4g}"
+
+    def centre(self, prim):
+        return prim.outline.mean(axis=0) if prim.bounded else prim.offset * prim.normal
 
 
 PLANE = PlaneKind()

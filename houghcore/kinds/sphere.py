@@ -19,23 +19,6 @@ class SphereKind(Kind):
     name = "sphere"
     cap = "spheres"
 
-    def parse(self, numbers):
-        if len(numbers) != 4:
-            return None
-        return Sphere(np.array(numbers[:3]), numbers[3])
-
-    def count_error(self, count: int) -> str:
-        return f"a sphere has 4 numbers, got {count}"
-
-    def describe(self, prim) -> str:
-        return f"centre {vec(prim.center)} radius {prim.radius:.6g}"
-
-    def summary(self, prim) -> str:
-        return f"r={prim.radius:.4g}"
-
-    def centre(self, prim):
-        return prim.center
-
     def distance(self, prim, points: Points) -> Float:
         return prim.surface_distance(points)
 
@@ -117,9 +100,6 @@ class SphereKind(Kind):
 
         return Chart(partial(self.outward, prim), fwd, inv, probe, sign=sign)
 
-    def preview(self, prim, subdivisions: int):
-        return prim.tessellate(subdivisions)
-
     def curvature_radius(self, prim, loops) -> float:
         return prim.radius
 
@@ -131,6 +111,9 @@ class SphereKind(Kind):
     def surface_points(self, prim, loops, target: float) -> Points:
         sub = int(min(7, max(1, math.ceil(math.log2(1.05 * prim.radius / target)))))
         return prim.tessellate(sub)[0]
+
+    def preview(self, prim, subdivisions: int):
+        return prim.tessellate(subdivisions)
 
     def project(self, prim, q, normals):
         """Radial projection onto the sphere and its area scaling ``r^2 |n.(q-c)| / |q-c|^3``."""
@@ -155,6 +138,23 @@ class SphereKind(Kind):
         from houghcore.closest import closest_points_on_triangles
 
         return closest_points_on_triangles(triangles, prim.center)
+
+    def parse(self, numbers):
+        if len(numbers) != 4:
+            return None
+        return Sphere(np.array(numbers[:3]), numbers[3])
+
+    def count_error(self, count: int) -> str:
+        return f"a sphere has 4 numbers, got {count}"
+
+    def describe(self, prim) -> str:
+        return f"centre {vec(prim.center)} radius {prim.radius:.6g}"
+
+    def summary(self, prim) -> str:
+        return f"r={prim.radius:.4g}"
+
+    def centre(self, prim):
+        return prim.center
 
 
 SPHERE = SphereKind()

@@ -37,23 +37,6 @@ class TorusKind(Kind):
     name = "torus"
     plural = "tori"
 
-    def parse(self, numbers):
-        if len(numbers) != 8:
-            return None
-        return Torus(np.array(numbers[0:3]), np.array(numbers[3:6]), numbers[6], numbers[7])
-
-    def summary(self, prim) -> str:
-        return f"R={prim.major_radius:.4g} r={prim.minor_radius:.4g}"
-
-    def centre(self, prim):
-        return prim.center
-
-    def describe(self, prim) -> str:
-        return (
-            f"centre {vec(prim.center)} direction {vec(prim.axis)} "
-            f"radii R {prim.major_radius:.6g} r {prim.minor_radius:.6g}"
-        )
-
     def distance(self, prim, points: Points) -> Float:
         return prim.distance(points)
 
@@ -189,6 +172,23 @@ class TorusKind(Kind):
         ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * w
         pts = prim.center + (big + small * np.cos(v))[:, None] * ring + (small * np.sin(v))[:, None] * prim.axis
         return pts, np.full(n, 4 * math.pi**2 * big * small / n)
+
+    def parse(self, numbers):
+        if len(numbers) != 8:
+            return None
+        return Torus(np.array(numbers[0:3]), np.array(numbers[3:6]), numbers[6], numbers[7])
+
+    def describe(self, prim) -> str:
+        return (
+            f"centre {vec(prim.center)} direction {vec(prim.axis)} "
+            f"radii R {prim.major_radius:.6g} r {prim.minor_radius:.6g}"
+        )
+
+    def summary(self, prim) -> str:
+        return f"R={prim.major_radius:.4g} r={prim.minor_radius:.4g}"
+
+    def centre(self, prim):
+        return prim.center
 
 
 TORUS = TorusKind()
