@@ -79,8 +79,9 @@ class Kind:
 
     def distance(self, prim, points: Points) -> Float:
         """(n,) unsigned distance from (n, 3) ``points`` to the unbounded surface (a plane's
-        whole plane, a cylinder's every height, a cone's whole nappe)."""
-        raise NotImplementedError
+        whole plane, a cylinder's every height, a cone's whole nappe): the record's own
+        ``surface_distance`` unless the kind says otherwise."""
+        return prim.surface_distance(points)
 
     def outward(self, prim, points: Points) -> Points:
         """(n, 3) the surface's geometric outside direction at ``points``, not normalised: away

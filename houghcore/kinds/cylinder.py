@@ -13,7 +13,7 @@ from houghcore.kinds._base import Kind, region_points, ring_basis, rings, vec
 from houghcore.kinds._chart import CHART_SPAN, Chart, axial_angles
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Cylinder
-from houghcore.typed import Float, Points
+from houghcore.typed import Points
 
 
 def _radial(prim, points: Points) -> Points:
@@ -25,9 +25,6 @@ def _radial(prim, points: Points) -> Points:
 class CylinderKind(Kind):
     name = "cylinder"
     cap = "cylinders"
-
-    def distance(self, prim, points: Points) -> Float:
-        return prim.surface_distance(points)
 
     def outward(self, prim, points: Points) -> Points:
         return _radial(prim, points)

@@ -12,7 +12,7 @@ from houghcore.kinds._chart import Chart
 from houghcore.model.area import draw_samples, face_areas
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Plane
-from houghcore.typed import Float, Points
+from houghcore.typed import Points
 
 
 class PlaneKind(Kind):
@@ -20,9 +20,6 @@ class PlaneKind(Kind):
     cap = "planes"
     flat = True
     anchored = True
-
-    def distance(self, prim, points: Points) -> Float:
-        return prim.surface_distance(points)
 
     def outward(self, prim, points: Points) -> Points:
         return np.broadcast_to(prim.normal, np.shape(points))

@@ -12,15 +12,12 @@ from houghcore.kinds._base import Kind, region_points, vec
 from houghcore.kinds._chart import Chart
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Sphere
-from houghcore.typed import Float, Points
+from houghcore.typed import Points
 
 
 class SphereKind(Kind):
     name = "sphere"
     cap = "spheres"
-
-    def distance(self, prim, points: Points) -> Float:
-        return prim.surface_distance(points)
 
     def outward(self, prim, points: Points) -> Points:
         return np.asarray(points, np.float64) - prim.center

@@ -215,12 +215,9 @@ def _whole(prim, tri: np.ndarray) -> Verdict:
     whole = float(_areas3(pv[pf]).sum())
     area3 = _areas3(tri)
     faces_area = float(area3.sum())
-    n = np.cross(feet[:, 1] - feet[:, 0], feet[:, 2] - feet[:, 0])
-    twice = np.linalg.norm(n, axis=1)
-    crossed = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    ok = np.isfinite(twice) & (twice > 0)
-    projected = np.abs(np.einsum("kx,kx->k", crossed[ok], n[ok])) / twice[ok]
-    stands = whole * float(projected.sum()) / float(twice[ok].sum()) if ok.any() else whole
+    projected, twice = _projected(tri, feet)
+    ok = np.isfinite(projected)
+    stands = whole * float(projected[ok].sum()) / float(twice[ok].sum()) if ok.any() else whole
     ratio = whole / faces_area if faces_area > 0 else float("nan")
     return Verdict(True, "", np.ones(len(tri), bool), ratio, whole - faces_area, faces_area - stands)
 
@@ -234,13 +231,21 @@ def _stands_for(tri: np.ndarray, feet: np.ndarray, surface: np.ndarray) -> np.nd
     of it (a coarse tessellation, corners on the surface) for more; a face whose corners lie
     off the surface on its curved side by ``d`` for ``J(d)`` times its projected extent (a
     sphere's ``(r / (r - d)) ** 2``): that is the change the primitive makes."""
+    projected, twice = _projected(tri, feet)
+    with np.errstate(all="ignore"):
+        scale = projected / twice
+    return surface * np.where(np.isfinite(scale), scale, 1.0)
+
+
+def _projected(tri: np.ndarray, feet: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Twice each face's area projected on the plane of its feet triangle (nan where that
+    triangle is degenerate or not finite), and twice the feet triangle's area, (k,) each."""
     n = np.cross(feet[:, 1] - feet[:, 0], feet[:, 2] - feet[:, 0])
     twice = np.linalg.norm(n, axis=1)
     crossed = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     with np.errstate(all="ignore"):
         projected = np.abs(np.einsum("kx,kx->k", crossed, n)) / np.where(twice > 0, twice, np.nan)
-        scale = np.where(twice > 0, projected / twice, 1.0)
-    return surface * np.where(np.isfinite(scale), scale, 1.0)
+    return projected, twice
 
 
 def forgiven(roughness: float, objective: str) -> float:
