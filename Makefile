@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 PYTHON ?= python3
 
-.PHONY: install run test lint format bench demo clean
+.PHONY: install run test test-fast lint format bench demo clean
 
 install: $(STAMP)
 	@bash scripts/apt-deps.sh
@@ -24,6 +24,11 @@ run: install
 WORKERS ?= auto
 test: lint
 	HOUGH_REQUIRE_GUI=1 $(PY) -m pytest -n $(WORKERS) --dist loadscope $(ARGS)
+
+# the quick pass: the same set-up, the suite without the tests marked slow (about 1.5 s or more on
+# an idle core, and the CLI, the viewer or pip in a subprocess); `make test` runs them too
+test-fast: lint
+	HOUGH_REQUIRE_GUI=1 $(PY) -m pytest -n $(WORKERS) --dist loadscope -m "not slow" $(ARGS)
 
 # ruff (lint and format, configured in pyproject.toml) and mypy on houghcore
 lint: install

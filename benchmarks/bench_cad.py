@@ -53,9 +53,9 @@ def ours(mesh, budget: float, objective: str = "bytes") -> tuple:
 
     from houghcore.assess.error import compare_meshes
     from houghcore.detectors.engine import run
-    from houghcore.detectors.protocol import all_kinds
-    from houghcore.model.decode import decoded_model
-    from houghcore.pipeline import Parameters, simplify, table_row
+    from houghcore.io.decoded import decoded_model
+    from houghcore.parameters import Parameters, all_kinds
+    from houghcore.pipeline import simplify, table_row
 
     t0 = time.perf_counter()
     res = run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective=objective))

@@ -129,8 +129,7 @@ def _kinds(count: Counter) -> str:
 
 def measure(mesh, budget: float, objective: str) -> tuple:
     from houghcore.detectors.engine import run
-    from houghcore.detectors.protocol import all_kinds
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters, all_kinds
 
     w0, c0 = time.perf_counter(), time.process_time()
     res = run(mesh, Parameters(kinds=all_kinds(), max_error=budget, objective=objective))

@@ -8,10 +8,13 @@ curve --rest decimate`` runs) on cow, spot, penguin, human_man and sphere from
 0.1 % (``--kinds all``). Per mesh and budget it prints:
 
 - ``keep``: the primitives alone (the paper's file, ``--rest keep``): bytes and error;
-- ``hybrid``: the ``--rest decimate`` file: bytes, error and primitives;
+- ``hybrid``: the ``--rest decimate`` file: bytes, error and the primitives it holds (0 where
+  no primitive pays and the file is plain decimation, :class:`houghcore.model.hybrid.Choice`);
 - ``dec@B``: quadric decimation (fast-simplification) of the welded mesh at the hybrid's
-  bytes (``none``: even its smallest decimation is larger), and ``x`` its error over the
-  hybrid's (above 1: the hybrid is more accurate);
+  bytes, at its best of the hybrid's aggressiveness values
+  (:func:`houghcore.assess.baseline.best_decimation`; ``none``: even its smallest decimation is
+  larger), and ``x`` its error over the hybrid's (above 1: the hybrid is more accurate; 1.00
+  where the file is that decimation);
 - ``dec<=E``: the fewest bytes of the decimation sweep within the hybrid's error (the sweep's
   resolution: face fractions 1 to 0.01), and ``/`` those over the hybrid's bytes;
 - time: detection and simplification with ``--rest keep`` and with ``--rest decimate``, and

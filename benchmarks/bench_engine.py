@@ -35,7 +35,8 @@ MODELS = ("cow", "spot", "penguin", "human_man", "sphere")
 def table_one(path: Path, budget: float | None) -> str:
     from houghcore.detectors.engine import run
     from houghcore.io.load import load_mesh
-    from houghcore.pipeline import Parameters, simplify, table_row
+    from houghcore.parameters import Parameters
+    from houghcore.pipeline import simplify, table_row
 
     mesh = load_mesh(path)
     res = run(mesh, Parameters(spheres=1, max_error=budget))
@@ -56,7 +57,8 @@ def every_kind(path: Path, repeat: int) -> str:
 
     from houghcore.detectors.engine import run
     from houghcore.io.load import load_mesh
-    from houghcore.pipeline import Parameters, simplify, table_row
+    from houghcore.parameters import Parameters
+    from houghcore.pipeline import simplify, table_row
 
     kinds = "sphere,cylinder,plane"
     import resource

@@ -37,9 +37,10 @@ from houghcore.assess.error import hausdorff
 from houghcore.assess.sampling import surface_samples
 from houghcore.closest import point_to_mesh_distance
 from houghcore.detectors.engine import run
-from houghcore.io.export import obj_text
 from houghcore.io.load import load_mesh
-from houghcore.pipeline import Parameters, simplify
+from houghcore.io.objtext import obj_text
+from houghcore.parameters import Parameters
+from houghcore.pipeline import simplify
 
 MODELS = REPO.parent / "shared" / "models"
 

@@ -109,7 +109,8 @@ def stages(path: Path, resolution: int) -> None:
     from houghcore.detectors.engine import run
     from houghcore.detectors.sphere import fit_sphere_at_peak
     from houghcore.io.load import load_mesh
-    from houghcore.pipeline import Parameters, accumulate, make_grid
+    from houghcore.parameters import Parameters, make_grid
+    from houghcore.pipeline import accumulate
     from houghcore.vote.normals import face_frames
     from houghcore.vote.peaks import find_peaks
 

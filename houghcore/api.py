@@ -27,7 +27,7 @@ from pathlib import Path
 from houghcore.detectors.engine import EngineResult, run
 from houghcore.io.load import Mesh, from_arrays, load_mesh
 from houghcore.model.substitute import Simplified
-from houghcore.pipeline import Parameters
+from houghcore.parameters import Parameters
 
 __all__ = ["Model", "load_mesh", "from_arrays", "detect", "simplify", "write_simplified", "rebuild", "table"]
 
@@ -82,10 +82,10 @@ def detect(
     mesh : Mesh
     kinds : str or sequence of str
         ``"sphere"`` (the paper's), a comma list or sequence of kinds, or ``"all"``
-        (:func:`houghcore.detectors.protocol.all_kinds`).
+        (:func:`houghcore.parameters.all_kinds`).
     max_error : float, optional
         The error budget as a fraction of the bounding-box diagonal (default
-        :data:`houghcore.detectors.protocol.DEFAULT_MAX_ERROR`).
+        :data:`houghcore.parameters.DEFAULT_MAX_ERROR`).
     objective : {"bytes", "coverage"}
         ``"bytes"``: every primitive makes the file smaller; ``"coverage"``: every primitive
         within the budget, the most faces first.
@@ -93,7 +93,7 @@ def detect(
         ``"keep"`` (the paper's): a primitive's saving is counted against its triangles;
         ``"decimate"`` (the hybrid, for ``simplify``): against decimating them.
     **parameters
-        Any other field of :class:`houghcore.pipeline.Parameters` (``cell_size``,
+        Any other field of :class:`houghcore.parameters.Parameters` (``cell_size``,
         ``resolution``, ``spheres``, ``cylinders``, ``planes``...).
 
     Returns
@@ -111,7 +111,7 @@ def detect(
     >>> [(p.kind, round(p.radius, 2)) for p in result.primitives]
     [('sphere', 2.0)]
     """
-    from houghcore.detectors.protocol import check_kinds
+    from houghcore.parameters import check_kinds
 
     params = Parameters(kinds=check_kinds(kinds), max_error=max_error, objective=objective, rest=rest, **parameters)
     return run(mesh, params)
@@ -130,7 +130,8 @@ def simplify(mesh: Mesh, result: EngineResult | tuple | list, *, rest: str | Non
         within the budget with the primitives' loops locked (``"decimate"``, the hybrid;
         :func:`houghcore.model.hybrid.decimate_rest`). Default: the ``rest`` the detection ran
         with (``detect(..., rest="decimate")`` prices each primitive against decimating its
-        faces), else ``"keep"``.
+        faces), else ``"keep"``. The hybrid is plain decimation where that is no larger and
+        no less accurate; ``model.simplified.choice`` gives the figures.
 
     Returns
     -------

@@ -74,6 +74,7 @@ def test_an_unknown_name_is_an_attribute_error():
         houghcore.detekt  # noqa: B018
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 @pytest.mark.parametrize("module", [houghcore, api, load, synthetic, _csg], ids=lambda m: m.__name__)
 def test_the_docstring_examples_hold(module):
     failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)

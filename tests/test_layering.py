@@ -89,3 +89,30 @@ def test_every_numba_kernel_is_cached_on_disk():
                     if not cached:
                         uncached.append(f"{path.relative_to(ROOT)}:{node.name}")
     assert kernels > 40 and uncached == []
+
+
+def test_no_import_circle_between_houghcore_modules(import_graph):
+    graph = import_graph("houghcore")
+    assert "houghcore.parameters" in graph.graph["houghcore.detectors.engine"]  # the walk sees the imports
+    assert graph.cycles() == []
+
+
+@pytest.mark.parametrize(
+    "low, high",
+    [
+        ("houghcore.parameters", "houghcore.detectors.engine"),  # the parameters are below the engine
+        ("houghcore.detectors.protocol", "houghcore.detectors.engine"),  # the contract knows no engine
+        ("houghcore.io.objsize", "houghcore.io.export"),  # the sizer and the writer share objtext
+        ("houghcore.model.hybrid", "houghcore.assess.against"),  # the model measures nothing
+    ],
+)
+def test_a_lower_module_imports_no_higher_one(import_graph, low, high):
+    graph = import_graph("houghcore").graph
+    seen, todo = {low}, [low]
+    while todo:
+        todo += [m for m in graph[todo.pop()] if m not in seen and not seen.add(m)]
+    assert high not in seen
+
+
+def test_the_cycle_check_finds_a_circle(import_graph):
+    assert import_graph.cycles_of({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]

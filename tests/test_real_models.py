@@ -7,9 +7,9 @@ import pytest
 
 from houghcore.cli.main import main
 from houghcore.detectors.engine import run
-from houghcore.detectors.protocol import budget_of
 from houghcore.io.load import load_mesh, mesh_stats
-from houghcore.pipeline import Parameters, simplify, table_row
+from houghcore.parameters import Parameters, budget_of
+from houghcore.pipeline import simplify, table_row
 
 
 def test_cow_counts_match_table_one(shared_models):
@@ -41,6 +41,7 @@ def test_one_sphere_on_real_meshes_is_consistent(shared_models, name):
     assert 0 < row.decrease("bytes") < 100 and row.after.vertices < row.before.vertices
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_simplified_spot_keeps_its_texture_coordinates(shared_models, tmp_path):
     """Table I compares like with like: the textured input against a textured output."""
     import io

@@ -6,7 +6,7 @@ import pytest
 from houghcore import synthetic as S
 from houghcore.detectors.engine import run
 from houghcore.io.load import from_arrays
-from houghcore.pipeline import Parameters
+from houghcore.parameters import Parameters
 
 
 @pytest.mark.parametrize("n", [5_000, 60_000])

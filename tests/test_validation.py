@@ -263,12 +263,14 @@ def _from_arrays_checked(vertices, faces, **kwargs):
     return m
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @FAST
 @given(vertices=st.one_of(any_array, python_values), faces=st.one_of(any_array, index_array, python_values))
 def test_from_arrays_on_arbitrary_input_raises_only_one_line_value_errors(vertices, faces):
     _from_arrays_checked(vertices, faces)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @FAST
 @given(
     mesh=small_meshes(),

@@ -29,7 +29,7 @@ def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):
     """``row`` (a :class:`houghcore.assess.metrics.TableRow`) with its error fields filled in.
 
     The model's error is that of what a reader of the written file gets: the simplified
-    OBJ rebuilt from its primitive lines and loops (:func:`houghcore.model.decode.decoded_model`)
+    OBJ rebuilt from its primitive lines and loops (:func:`houghcore.io.decoded.decoded_model`)
     against ``mesh`` (:func:`houghcore.assess.error.compare_meshes`); the baseline's is
     :func:`houghcore.assess.baseline.baseline_error` at :func:`geometry_bytes` of ``simplified``
     (``row.after.bytes`` when the mesh has no texture coordinates or file normals). Without
@@ -39,7 +39,7 @@ def with_error(mesh, simplified, row, *, samples: int | None = None, rng=0):
     from houghcore.assess.baseline import baseline_error
     from houghcore.assess.converged import converged_compare
     from houghcore.assess.error import compare_meshes
-    from houghcore.model.decode import decoded_model
+    from houghcore.io.decoded import decoded_model
 
     dv, df = decoded_model(mesh, simplified)
     rel = (

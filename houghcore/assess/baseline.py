@@ -3,7 +3,7 @@
 
 Notes
 -----
-Bytes are those of :func:`houghcore.io.export.obj_text` of the decimated mesh in the mesh's
+Bytes are those of :func:`houghcore.io.objtext.obj_text` of the decimated mesh in the mesh's
 number format: ``v`` and ``f`` lines only (decimation keeps no texture coordinates or file
 normals, and there are no primitives). Decimation starts from the mesh the simplified OBJ
 writes (:func:`welded_mesh`): a triangle soup (every STL) welded by position as the writer
@@ -54,7 +54,7 @@ class Decimation:
 
 
 def _obj_bytes(vertices, faces, number_format: str) -> int:
-    from houghcore.io.export import obj_text
+    from houghcore.io.objtext import obj_text
 
     return len(obj_text(vertices, faces, number_format=number_format).encode("utf-8"))
 

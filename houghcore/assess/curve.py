@@ -96,7 +96,7 @@ class CurvePoint:
 def _primitives_at(mesh, budget: float, kinds, rest: str = "keep") -> tuple:
     """The primitives found at an error budget: the one call of the detection engine."""
     from houghcore.detectors.engine import run
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     return tuple(run(mesh, Parameters(kinds=tuple(kinds), max_error=budget, rest=rest)).primitives)
 
@@ -118,7 +118,7 @@ def _decoded_error(mesh, simp, rng) -> dict:
     """The relative Hausdorff and RMS errors of ``simp``'s file as it decodes, against ``mesh``
     (converged); both infinite when the file does not decode (its loops cross in a chart)."""
     from houghcore.assess.converged import converged_compare
-    from houghcore.model.decode import decoded_model
+    from houghcore.io.decoded import decoded_model
 
     try:
         dv, df = decoded_model(mesh, simp)  # what a reader of the file gets
@@ -140,7 +140,9 @@ def _hybrid_at(mesh, budget: float, kinds, rng) -> list:
     simp = simplify(mesh, prims, rest="decimate", budget=budget)
     size = geometry_bytes(mesh, simp)
     rel = _decoded_error(mesh, simp, rng)
-    hybrid = CurvePoint("hybrid", budget, size, float(rel["hausdorff"]), float(rel["rms"]), len(simp.faces), len(prims))
+    hybrid = CurvePoint(
+        "hybrid", budget, size, float(rel["hausdorff"]), float(rel["rms"]), len(simp.faces), len(simp.primitives)
+    )
     peer, report = best_decimation(welded(mesh), size, rng=rng, number_format=mesh.number_format)
     rel = report.relative
     frac = len(peer.faces) / max(mesh.n_faces, 1)
@@ -237,7 +239,7 @@ def curve(
     """
     from houghcore.assess.baseline import welded_mesh
     from houghcore.assess.converged import converged_compare
-    from houghcore.model.hybrid import check_rest
+    from houghcore.parameters import check_rest
 
     check_rest(rest_mode)
     budgets, decimation, rest = (tuple(float(x) for x in seq) for seq in (budgets, decimation, rest))

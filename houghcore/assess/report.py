@@ -79,11 +79,12 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
     primitives : sequence
         Detected primitives; Fig. 4 draws the spheres, Fig. 5 the cylinders among them, or
         when there are none, those :func:`houghcore.detectors.cylinder.detector.find_cylinders` finds.
-    params : houghcore.pipeline.Parameters, optional
+    params : houghcore.parameters.Parameters, optional
         The grid of Fig. 3 (and the spheres of Fig. 4 when ``primitives`` has none).
     size : (width, height) pixels
     """
-    from houghcore.pipeline import Parameters, accumulate, make_grid
+    from houghcore.parameters import Parameters, make_grid
+    from houghcore.pipeline import accumulate
     from houghcore.vote.normals import face_frames
 
     params = params or Parameters()
@@ -164,7 +165,8 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
     from houghcore.detectors.engine import run
     from houghcore.io.atomic import atomic_write_bytes
     from houghcore.io.load import load_mesh
-    from houghcore.pipeline import Parameters, simplify, table_row
+    from houghcore.parameters import Parameters
+    from houghcore.pipeline import simplify, table_row
 
     params = params or Parameters()
     mesh = load_mesh(path)
@@ -184,7 +186,7 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
 def report_text(rows, sections, params) -> str:
     """report.md: the parameters, Table I over ``rows`` and the mesh sections."""
     from houghcore.assess.metrics import format_table
-    from houghcore.detectors.protocol import budget_of
+    from houghcore.parameters import budget_of
 
     kinds = ", ".join(params.kinds)
     bound = f"{100 * budget_of(params):g} % of the diagonal per primitive"
@@ -211,7 +213,7 @@ def write_report(paths, out_dir, params=None, *, size=(640, 480)) -> Path:
         The report.
     """
     from houghcore.io.atomic import atomic_write_text
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     params = params or Parameters()
     out = Path(out_dir)

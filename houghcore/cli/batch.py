@@ -82,9 +82,9 @@ def _guarded(fn: Callable, args: tuple) -> tuple[bool, Any]:
 
 # -- the tasks ---------------------------------------------------------------------------------
 def parameters_from_dict(d: dict):
-    """The :class:`~houghcore.pipeline.Parameters` of ``Parameters.as_dict()`` (lists back
+    """The :class:`~houghcore.parameters.Parameters` of ``Parameters.as_dict()`` (lists back
     to tuples, nested option dicts back to their dataclasses)."""
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     kwargs = {}
     for f in fields(Parameters):

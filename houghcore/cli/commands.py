@@ -12,10 +12,11 @@ from houghcore.cli.parser import EXIT_USAGE
 
 
 def _params(args):
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     kinds = tuple(getattr(args, "kinds", ("sphere",)))
-    for kind, count in (("cylinder", getattr(args, "cylinders", 0)), ("plane", getattr(args, "planes", 0))):
+    caps = {k: getattr(args, k + "s" if k != "torus" else "tori", 0) for k in ("cylinder", "plane", "cone", "torus")}
+    for kind, count in caps.items():
         if count and kind not in kinds:
             kinds += (kind,)
     return Parameters(
@@ -26,8 +27,10 @@ def _params(args):
         origin=tuple(args.origin) if getattr(args, "origin", None) else None,
         shape=tuple(args.shape) if getattr(args, "shape", None) else None,
         kinds=kinds,
-        cylinders=getattr(args, "cylinders", 0),
-        planes=getattr(args, "planes", 0),
+        cylinders=caps["cylinder"],
+        planes=caps["plane"],
+        cones=caps["cone"],
+        tori=caps["torus"],
         max_error=getattr(args, "max_error", None),
         objective=getattr(args, "objective", "bytes"),
         rest=getattr(args, "rest", "keep"),
@@ -65,8 +68,8 @@ def _detection_json(mesh, result) -> dict:
     }
     if d["grids"]:
         d["grid"] = d["grids"][-1] if len(d["grids"]) > 1 else d["grids"][0]
-    from houghcore.detectors.protocol import all_kinds
     from houghcore.kinds import KINDS
+    from houghcore.parameters import all_kinds
 
     for kind in all_kinds():  # every kind's list, empty when not asked for
         d[KINDS[kind].plural_name] = [KINDS[kind].as_json(p) for p in prims if p.kind == kind]
@@ -165,9 +168,13 @@ def _simplify_one(args, path: str, out) -> int:
     if args.json:
         d = _detection_json(mesh, result)
         d.update(table=row.as_dict(), output=args.output, sidecar=side, preview=args.preview)
+        if simp.choice is not None:
+            d["hybrid"] = simp.choice.as_dict()
         print(json.dumps(d), file=out)
     else:
         _print_primitives(mesh, result, out)
+        if simp.choice is not None:
+            print(simp.choice.summary(), file=out)
         b, a = row.before, row.after
         print(
             f"before: V {b.vertices:,} E {b.edges:,} F {b.faces:,} bytes {b.bytes:,}"
@@ -247,7 +254,7 @@ def cmd_table(args, out) -> int:
     results = _run_tasks(run_table_task, items, args, "table")
     out.write(format_table([r.value for r in results if r.ok], args.format))
     if args.format == "md":
-        from houghcore.detectors.protocol import budget_of
+        from houghcore.parameters import budget_of
 
         print(f"\nBudget: {100 * budget_of(_params(args)):g} % of the bounding-box diagonal per primitive.", file=out)
     return EXIT_USAGE if any(not r.ok for r in results) else 0
@@ -310,7 +317,8 @@ def cmd_curve(args, out) -> int:
 
 def cmd_accumulate(args, out) -> int:
     from houghcore.io.atomic import atomic_write_npy
-    from houghcore.pipeline import accumulate, make_grid
+    from houghcore.parameters import make_grid
+    from houghcore.pipeline import accumulate
     from houghcore.vote.normals import face_frames
 
     mesh = _load(args.mesh)
@@ -326,7 +334,8 @@ def cmd_accumulate(args, out) -> int:
 
 
 def cmd_decode(args, out) -> int:
-    from houghcore.model.decode import DEFAULT_SEGMENTS, decode
+    from houghcore.io.decoded import decode
+    from houghcore.model.decode import DEFAULT_SEGMENTS
 
     got = decode(args.mesh, args.output, segments=args.segments or DEFAULT_SEGMENTS)
     if args.json:

@@ -39,7 +39,7 @@ def _positive_int(text: str) -> int:
 
 
 def _kinds(text: str) -> tuple:
-    from houghcore.detectors.protocol import all_kinds, check_kinds
+    from houghcore.parameters import all_kinds, check_kinds
 
     try:
         return check_kinds(text)
@@ -66,7 +66,7 @@ def _grid_options(p: argparse.ArgumentParser, *, required: bool = False) -> None
 
 
 def _detect_options(p: argparse.ArgumentParser) -> None:
-    from houghcore.detectors.protocol import DEFAULT_MAX_ERROR
+    from houghcore.parameters import DEFAULT_MAX_ERROR
 
     _grid_options(p)
     p.add_argument(
@@ -113,6 +113,14 @@ def _detect_options(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help="at most K planes (implies the kind; default: as many as pay)",
     )
+    for flag, kind in (("--cones", "cones"), ("--tori", "tori")):
+        p.add_argument(
+            flag,
+            type=_positive_int,
+            default=0,
+            metavar="K",
+            help=f"at most K {kind} (implies the kind; default: as many as pay)",
+        )
     p.add_argument("--area-weighted", action="store_true", help="weight each face's vote by its area")
     _rest_option(p)
 

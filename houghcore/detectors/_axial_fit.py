@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import MAD_TO_SIGMA, weighted_median
+from houghcore.detectors._common.assign import MAD_TO_SIGMA, weighted_median
 from houghcore.model.frames import plane_basis
 from houghcore.typed import Float, Int, Points
 
@@ -171,7 +171,7 @@ def reassign(
     ``max_normal`` of the surface's (``cos``), on the side most of the ``assigned`` faces face,
     at least ``min_faces`` of them.
     """
-    from houghcore.detectors.sphere import assign_faces
+    from houghcore.detectors._common.assign import assign_faces
 
     sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
     tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * size)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.detectors._assign import used_vertices
+from houghcore.detectors._common.assign import used_vertices
 from houghcore.typed import Bool, Faces, Float, Points
 from houghcore.vote.normals import FaceFrames
 
@@ -47,9 +47,21 @@ def check_inputs(vertices, faces, frames: FaceFrames, active) -> tuple[Points, F
 
 @dataclass(frozen=True)
 class LocalInputs:
-    """A detector's checked inputs in its local frame: ``vertices`` and ``frames`` in local
-    coordinates, int64 ``faces``, the ``alive`` mask (a copy the detector may clear) and
-    ``(origin, scale)`` to map results back (``x = local * scale + origin``)."""
+    """A detector's checked inputs in its local frame.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float64
+        The mesh's vertices in local coordinates.
+    faces : (m, 3) int64
+    frames : FaceFrames
+        The faces' centroids and areas in local coordinates (normals unchanged).
+    alive : (m,) bool
+        The faces the detector may take: a copy, which it clears as it takes them.
+    origin : (3,) float64
+    scale : float
+        ``x = local * scale + origin`` maps a local point back to the world.
+    """
 
     vertices: Points
     faces: Faces
@@ -57,10 +69,6 @@ class LocalInputs:
     alive: Bool
     origin: Float
     scale: float
-
-    def __iter__(self):
-        """``vertices, faces, frames, alive, origin, scale = local_inputs(...)``."""
-        return iter((self.vertices, self.faces, self.frames, self.alive, self.origin, self.scale))
 
 
 def local_inputs(vertices, faces, frames: FaceFrames, active) -> LocalInputs:

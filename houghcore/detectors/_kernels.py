@@ -3,7 +3,7 @@ loop that was all interpreter overhead (the cylinder's own are :mod:`houghcore.d
 
 - :func:`patch_labels`: connected components of faces sharing a vertex, labelled in the order
   of each component's first face, as :func:`scipy.sparse.csgraph.connected_components` labels
-  the face-vertex graph (:func:`houghcore.detectors._assign.connected_patches`).
+  the face-vertex graph (:func:`houghcore.detectors._common.assign.connected_patches`).
 - :func:`follow_patch`: one assignment of the plane refit (``houghcore.detectors.plane._refine_plane``):
   the faces on the plane, their patches and the one holding most of the current faces, with
   :func:`houghcore.detectors.plane.assign_plane_faces`' tests and order (exact: only comparisons
@@ -22,7 +22,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from houghcore.detectors.cylinder._kernels import circle_votes, cylinder_gauss_newton, cylinder_terms
 from houghcore.typed import Faces, Float, Int
 
 
@@ -194,4 +193,4 @@ def touching_faces(
     )
 
 
-__all__ = ["circle_votes", "cylinder_gauss_newton", "cylinder_terms", "follow_patch", "patch_labels", "touching_faces"]
+__all__ = ["follow_patch", "patch_labels", "touching_faces"]

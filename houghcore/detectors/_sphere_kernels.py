@@ -136,7 +136,7 @@ def _gauss_newton_kernel(q, c, r, fs, J, JW, res):
 
 @njit(cache=True, fastmath=False)
 def _sphere_fit_kernel(q, c0, r0, fs, iterations):
-    """Every soft-L1 Gauss-Newton round of :func:`houghcore.detectors.sphere.fit_sphere_points` in one
+    """Every soft-L1 Gauss-Newton round of :func:`houghcore.detectors._common.sphere_fit.fit_sphere_points` in one
     call: the 4 x 4 normal equations summed point by point, solved by least squares."""
     c = c0.copy()
     r = r0
@@ -292,7 +292,7 @@ def on_sphere(
     allowed: Bool,
 ) -> Bool:
     """``all(|res[faces]| <= tol, axis=1) & allowed & (aligned | ~valid)`` as in
-    :func:`houghcore.detectors.sphere.assign_faces`."""
+    :func:`houghcore.detectors._common.assign.assign_faces`."""
     return _on_sphere_kernel(
         _readonly(vertex_residual),
         _readonly(faces, np.int64),
@@ -336,7 +336,7 @@ def line_system(points: Points, directions: Points, c, weights: Float) -> tuple[
 
 def gauss_newton_terms(q: Points, c, r: float, fs: float) -> tuple[np.ndarray, np.ndarray, Float]:
     """``J, J * w[:, None], res`` of one soft-L1 Gauss-Newton round of
-    :func:`houghcore.detectors.sphere.fit_sphere_points` (distances summed as numpy's einsum does)."""
+    :func:`houghcore.detectors._common.sphere_fit.fit_sphere_points` (distances summed as numpy's einsum does)."""
     n = len(q)
     J, JW, res = np.empty((n, 4)), np.empty((n, 4)), np.empty(n)
     with threads_for(n):
@@ -346,7 +346,7 @@ def gauss_newton_terms(q: Points, c, r: float, fs: float) -> tuple[np.ndarray, n
 
 def sphere_fit(q: Points, c, r: float, fs: float, iterations: int) -> tuple[np.ndarray, float]:
     """Centre and radius after the Gauss-Newton rounds of
-    :func:`houghcore.detectors.sphere.fit_sphere_points` (scaled coordinates ``q``, start ``c, r``)."""
+    :func:`houghcore.detectors._common.sphere_fit.fit_sphere_points` (scaled coordinates ``q``, start ``c, r``)."""
     c, r = _sphere_fit_kernel(
         _readonly(q), np.array(np.reshape(c, 3), np.float64), float(r), float(fs), int(iterations)
     )

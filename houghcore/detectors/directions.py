@@ -8,7 +8,7 @@ nearest each vector through a Lambert equal-area lookup table; :func:`smooth_dir
 convolves votes with a Gaussian on the sphere; :func:`direction_peaks` takes local maxima
 with angular non-maximum suppression. The plane step votes with face normals
 (:mod:`houghcore.detectors.plane`), the cylinder step with cross products of normal pairs
-(:mod:`houghcore.detectors.cylinder.axis`).
+(:mod:`houghcore.detectors._common.axis_hough`).
 """
 
 from __future__ import annotations

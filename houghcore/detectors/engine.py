@@ -3,10 +3,10 @@ candidates, driven by the user's error budget.
 
 Design
 ------
-- **Detectors** (:class:`Detector`) are registered once per kind (:func:`register`; the
-  built-in sphere, cylinder and plane detectors live in :mod:`houghcore.detectors.registry`). A
-  detector proposes primitives on the faces still in the mesh; it knows nothing of bytes or
-  budgets.
+- **Detectors** (:class:`houghcore.detectors.protocol.Detector`), one per kind, are given to
+  :func:`start` (default the built-in ones, :data:`houghcore.detectors.registry.BUILTIN`, whose
+  order is the ranking's tie-break). A detector proposes primitives on the faces still in the
+  mesh; it knows nothing of bytes or budgets.
 - **Candidates** (:class:`Candidate`): each proposal's region is decided by the budget
   (:func:`houghcore.detectors.regions.region`: trim, grow across edges, rebuild), then it carries its
   own error (Hausdorff of its faces against its surface over the diagonal, as
@@ -14,7 +14,7 @@ Design
   line (:class:`houghcore.io.objsize.ObjSizer`) and its provenance (votes, cube, scale). Only
   candidates within the budget exist, and (objective ``bytes``, the default) only those
   that save bytes; the objective ``coverage`` keeps every one and ranks the most faces
-  first (:data:`OBJECTIVES`).
+  first (:data:`houghcore.parameters.OBJECTIVES`).
 - **State** (:class:`EngineState`, immutable): the faces still in the mesh, the primitives
   taken, the pool of candidates. :meth:`EngineState.ranking` is the candidates best first
   (bytes saved, or faces and then own error, then kind order, then first face);
@@ -45,20 +45,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from houghcore._blas import with_one_blas_thread
-from houghcore.detectors.protocol import (
-    DEFAULT_MAX_ERROR,
-    OBJECTIVES,
-    Detector,
-    Shape,
-    all_kinds,
-    budget_of,
-    check_kinds,
-    objective_of,
-    register,
-    registered,
-)
+from houghcore.detectors.protocol import Shape
+from houghcore.detectors.registry import BUILTIN
 from houghcore.kinds import KINDS
 from houghcore.model.soundness import AREA_TOLERANCE, forgiven
+from houghcore.parameters import Parameters, budget_of, check_kinds, objective_of
 from houghcore.typed import Bool
 
 if TYPE_CHECKING:
@@ -158,20 +149,22 @@ class Context:
     mesh units, the exact sizer, the face adjacency and each detector's memory (failed
     peaks, evidence for the viewer)."""
 
-    def __init__(self, mesh, params, frames=None) -> None:
+    def __init__(self, mesh, params, frames=None, detectors=None) -> None:
         from houghcore.io.objsize import ObjSizer
         from houghcore.vote.normals import face_frames
 
         self.mesh = mesh
         self.params = params
-        self.kinds = check_kinds(params.kinds)
+        #: Kind -> detector, in the ranking's tie-break order.
+        self.available = dict(BUILTIN if detectors is None else {d.kind: d for d in detectors})
+        self.kinds = check_kinds(params.kinds, tuple(self.available))
         self.budget = budget_of(params)
         self.diagonal = float(mesh.diagonal)
         self.tolerance = self.budget * self.diagonal
         self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
         self.sizer = ObjSizer(mesh, budget=self.budget)  # the file records the budget
         self.vertices, self.faces, self.adjacency = _mesh_parts(mesh)
-        self.detectors = {k: registered()[k] for k in self.kinds}
+        self.detectors = {k: self.available[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
         self.objective = objective_of(params)
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
@@ -337,7 +330,7 @@ class Context:
         same faces, both within the budget (a short chamfer is a cone and, within 0.02 % of
         the diagonal, a sphere too), the one the faces lie on. Then the kinds' registration
         order, the first face, the count."""
-        order = list(registered())
+        order = list(self.available)
         coverage = self.objective == "coverage"
         return (
             -len(c.faces) if coverage else -c.bytes_saved,
@@ -460,11 +453,7 @@ class EngineState:
             seen[k] = left
 
         kind = cand.kind
-        if (
-            kind in pool
-            and open_(kind)
-            and (getattr(ctx.detectors[kind], "refresh_on_accept", False) or not pool[kind])
-        ):
+        if kind in pool and open_(kind) and (ctx.detectors[kind].refresh_on_accept or not pool[kind]):
             again(kind)
         if not any(pool.get(k) for k in ctx.kinds if open_(k)):
             # nothing left to take: every kind that last looked at more faces looks again (a
@@ -474,19 +463,22 @@ class EngineState:
                     again(k)
         if not any(pool.get(k) for k in ctx.kinds if open_(k)):
             for k in ctx.kinds:  # then what no Hough found (a detector's ``rest``; under bytes what pays)
-                rest = getattr(ctx.detectors[k], "rest", None)
-                if open_(k) and rest is not None:
-                    pool[k] = tuple(ctx.candidates(k, rest(ctx, active), active, removed, lines, size))
+                found = ctx.detectors[k].rest(ctx, active) if open_(k) else None
+                if found is not None:
+                    pool[k] = tuple(ctx.candidates(k, found, active, removed, lines, size))
         return EngineState(ctx, active, taken, pool, size, seen)
 
 
 @with_one_blas_thread
-def start(mesh, params=None, *, frames=None) -> EngineState:
-    """The first state of a run: nothing taken, every kind's candidates on the whole mesh."""
-    from houghcore.io.objsize import Written
-    from houghcore.pipeline import Parameters
+def start(mesh, params=None, *, frames=None, detectors=None) -> EngineState:
+    """The first state of a run: nothing taken, every kind's candidates on the whole mesh.
 
-    ctx = Context(mesh, params or Parameters(), frames)
+    ``detectors``: the detectors the run may ask (one per kind, in the ranking's tie-break
+    order); default the built-in ones (:data:`houghcore.detectors.registry.BUILTIN`).
+    ``params.kinds`` picks among them."""
+    from houghcore.io.objsize import Written
+
+    ctx = Context(mesh, params or Parameters(), frames, detectors)
     active = np.ones(mesh.n_faces, bool)
     active.setflags(write=False)
     removed = ~active
@@ -512,9 +504,10 @@ class EngineResult:
         return ev[-1] if ev else None
 
 
-def run(mesh, params=None, *, frames=None, progress=None) -> EngineResult:
-    """The one loop: accept the best candidate until none is left (see the module notes)."""
-    state = start(mesh, params, frames=frames)
+def run(mesh, params=None, *, frames=None, progress=None, detectors=None) -> EngineResult:
+    """The one loop: accept the best candidate until none is left (see the module notes);
+    ``detectors`` as in :func:`start`."""
+    state = start(mesh, params, frames=frames, detectors=detectors)
     while True:
         if progress:
             progress(len(state.taken), MAX_STEPS)
@@ -555,21 +548,4 @@ def primitive_error(mesh, prim) -> float:
     return float(d.max() / mesh.diagonal) if len(d) else 0.0  # the faces' projection on it
 
 
-__all__ = [
-    "Candidate",
-    "Context",
-    "DEFAULT_MAX_ERROR",
-    "Detector",
-    "EngineResult",
-    "EngineState",
-    "OBJECTIVES",
-    "all_kinds",
-    "budget_of",
-    "check_kinds",
-    "objective_of",
-    "primitive_error",
-    "register",
-    "registered",
-    "run",
-    "start",
-]
+__all__ = ["Candidate", "Context", "EngineResult", "EngineState", "primitive_error", "run", "start"]

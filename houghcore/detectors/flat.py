@@ -34,7 +34,7 @@ def flat_patches(
     becomes a :class:`Plane` through its area-weighted centroid with its area-weighted
     normal; the engine then trims and grows it to the error budget. These are the planes
     too small for a peak of the direction Hough (a pocket's short walls), proposed when
-    the objective is coverage (:data:`houghcore.detectors.protocol.OBJECTIVES`).
+    the objective is coverage (:data:`houghcore.parameters.OBJECTIVES`).
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components

@@ -30,7 +30,7 @@ All the work is done in local coordinates: the bounding box of the active faces 
 the origin and scaled to unit diagonal, so defaults hold in any unit and far from the origin.
 The direction sphere (grid, lookup, smoothing, peaks) is :mod:`houghcore.detectors.directions`, shared
 with the cylinder detector; input validation and the local frame are
-:mod:`houghcore.detectors._inputs`; vertex sets, patches and weights are :mod:`houghcore.detectors._assign`.
+:mod:`houghcore.detectors._inputs`; vertex sets, patches and weights are :mod:`houghcore.detectors._common.assign`.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors._assign import (
+from houghcore.detectors._common.assign import (
     MAD_TO_SIGMA,
     compact_faces,
     connected_patches,
@@ -245,10 +245,38 @@ def assign_plane_faces(
     return [idx[labels == k] for k in order if sizes[k] >= min_faces]
 
 
+@dataclass(frozen=True)
+class Refined:
+    """A plane and its faces after the refit / assignment rounds (local units).
+
+    Attributes
+    ----------
+    normal : (3,) float64
+        Unit normal, on the side most of the faces' area faces.
+    offset : float
+        ``normal . x = offset`` on the plane.
+    faces : (k,) int64
+        The faces assigned to it (one connected patch).
+    tolerance : float
+        The last round's distance tolerance.
+    max_angle : float
+        The last round's normal angle bound, degrees.
+    rms : float
+        RMS distance of the faces' vertices to the plane.
+    """
+
+    normal: Float
+    offset: float
+    faces: Int = field(repr=False)
+    tolerance: float
+    max_angle: float
+    rms: float
+
+
 def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
     """Alternate PCA refit and assignment from ``seed`` faces; follows the largest patch.
 
-    Returns ``(normal, offset, faces, tolerance, angle, rms)`` in local units, or None.
+    Returns a :class:`Refined`, or None.
     """
     assigned = seed
     tol = angle = 0.0
@@ -311,7 +339,7 @@ def _refine_plane(v, faces, frames, alive, seed, opt, min_tol):
         n_fit, d = -n_fit, -d
     if plane_flatness(v[used], n_fit, d) > opt.max_flatness:
         return None  # a curved patch (a sphere cap) is no plane
-    return n_fit, d, assigned, tol, angle, rms
+    return Refined(n_fit, d, assigned, tol, angle, rms)
 
 
 def find_planes(
@@ -340,7 +368,9 @@ def find_planes(
         In the order found (biggest direction peaks first); no two share a face.
     """
     opt = options or PlaneOptions()
-    q, f, local, alive, origin, scale = local_inputs(vertices, faces, frames, active)
+    inp = local_inputs(vertices, faces, frames, active)
+    q, f, local, alive = inp.vertices, inp.faces, inp.frames, inp.alive
+    origin, scale = inp.origin, inp.scale
     if max_count is not None and max_count < 1:
         return []
     grid = direction_grid(opt.directions)
@@ -383,7 +413,8 @@ def find_planes(
                     got = _refine_plane(q, f, local, alive, seed, opt, opt.min_tolerance)
                     if got is None:
                         break
-                    n, d, assigned, tol, angle, rms = got
+                    n, d, assigned = got.normal, got.offset, got.faces
+                    tol, angle, rms = got.tolerance, got.max_angle, got.rms
                     outline = plane_outline(q[used_vertices(f, assigned, len(q))], n, d)
                     plane = Plane(
                         n,

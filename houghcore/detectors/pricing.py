@@ -43,7 +43,7 @@ class RestPrice:
 
     def __init__(self, vertices, faces, tolerance: float, vbytes, number_format: str) -> None:
         from houghcore.closest import point_to_mesh_distance
-        from houghcore.io.export import obj_text
+        from houghcore.io.objtext import obj_text
         from houghcore.model.hybrid import decimate_to_tolerance
 
         v = np.asarray(vertices, np.float64)

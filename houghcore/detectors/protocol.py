@@ -1,92 +1,58 @@
-"""What a detector is to the engine (:class:`Detector`), the registry of kinds, the objectives and
-the error budget a run is asked for."""
+"""What a detector is to the engine (:class:`Detector`), what it reads of a run
+(:class:`Inputs`) and what the engine reads of a primitive (:class:`Shape`). The built-in
+detectors are :data:`houghcore.detectors.registry.BUILTIN`; the parameters, the budget and the
+objectives are :mod:`houghcore.parameters`."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from typing import Any, Protocol
 
-import numpy as np
-
-from houghcore.typed import Bool, Int
-
-if TYPE_CHECKING:
-    from houghcore.detectors.engine import Context
-
-#: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).
-DEFAULT_MAX_ERROR = 0.005
+from houghcore.typed import Bool, Faces, Int, Points
 
 
-class Detector(Protocol):
-    """A primitive kind's detector.
+class Inputs(Protocol):
+    """What a detector reads of a run (:class:`houghcore.detectors.engine.Context` is one): the
+    mesh and its working parts, its face frames, the parameters, the budget (a fraction of the
+    diagonal, and in mesh units ``tolerance``) and the detector's own memory (its kind's key)."""
 
-    ``kind`` names it; ``refresh_on_accept`` (default False) asks for a new proposal after
-    each of its candidates is accepted, not only when they run out. ``propose(context, active)``
-    returns primitives (with ``faces`` and a JSON-ready ``info`` holding the provenance) on
-    the ``active`` faces. An optional ``rest(context, active)`` proposes, with the objective
-    ``coverage``, what is left when no kind's ``propose`` finds anything more.
+    mesh: Any
+    params: Any
+    frames: Any
+    vertices: Points
+    faces: Faces
+    budget: float
+    tolerance: float
+    diagonal: float
+    memory: dict
+
+
+class Detector:
+    """A primitive kind's detector: subclass it, name its ``kind`` and give it to the engine
+    (:func:`houghcore.detectors.engine.start`'s ``detectors``; the built-in ones are
+    :data:`houghcore.detectors.registry.BUILTIN`). It proposes primitives; it knows nothing of
+    bytes or budgets, which the engine decides.
+
+    Attributes
+    ----------
+    kind : str
+        The kind of surface it proposes (a key of :data:`houghcore.kinds.KINDS`).
+    refresh_on_accept : bool
+        Propose again after each of its candidates is accepted, not only when they run out.
     """
 
-    kind: str
+    kind: str = ""
+    refresh_on_accept: bool = False
 
-    def propose(self, context: Context, active: Bool) -> list: ...
+    def propose(self, context: Inputs, active: Bool) -> list:
+        """Primitives (with ``faces`` and a JSON-ready ``info`` holding the provenance) on the
+        ``active`` faces."""
+        raise NotImplementedError
 
-
-_REGISTRY: dict = {}
-
-
-def register(detector):
-    """Register a detector for its kind (once; the last registration of a kind wins)."""
-    _REGISTRY[detector.kind] = detector
-    return detector
-
-
-def registered() -> dict:
-    """Kind -> detector, in registration order (the tie-break order of the ranking)."""
-    from houghcore.detectors import registry as detectors  # noqa: F401  (registers the built-in kinds)
-
-    return dict(_REGISTRY)
-
-
-def all_kinds() -> tuple:
-    return tuple(registered())
-
-
-def check_kinds(kinds) -> tuple:
-    """``kinds`` as a tuple of registered kinds; ``"all"`` means every kind the engine has."""
-    known = all_kinds()
-    if isinstance(kinds, str):
-        kinds = known if kinds == "all" else tuple(k.strip() for k in kinds.split(",") if k.strip())
-    kinds = tuple(dict.fromkeys(kinds))
-    bad = [k for k in kinds if k not in known]
-    if bad or not kinds:
-        raise ValueError(
-            f"kinds must be some of {', '.join(known)} (or all), got {', '.join(map(str, kinds)) or 'none'}"
-        )
-    return kinds
-
-
-#: What the run maximises. ``bytes`` (the paper's simplification): a candidate must make the
-#: written file smaller, best saving first. ``coverage`` (shape detection, as a RANSAC
-#: detector): every candidate within the budget is taken, the most faces first, even one that
-#: costs a few bytes more than its triangles (a small fillet whose every vertex a neighbour's
-#: loop keeps); the bytes are still counted and reported.
-OBJECTIVES = ("bytes", "coverage")
-
-
-def objective_of(params) -> str:
-    """The objective of ``params`` (``bytes`` when it has none), checked."""
-    obj = getattr(params, "objective", "bytes")
-    if obj not in OBJECTIVES:
-        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {obj!r}")
-    return obj
-
-
-def budget_of(params) -> float:
-    """The error budget of ``params`` as a fraction of the diagonal (the default when unset)."""
-    e = DEFAULT_MAX_ERROR if params.max_error is None else float(params.max_error)
-    if not (e > 0 and np.isfinite(e)):
-        raise ValueError(f"max_error must be a positive fraction of the diagonal, got {params.max_error}")
-    return e
+    def rest(self, context: Inputs, active: Bool) -> list | None:
+        """What is left to propose (with the objective ``coverage``, or what pays under
+        ``bytes``) when no kind's :meth:`propose` finds anything more; None (the default):
+        this kind has no such step."""
+        return None
 
 
 class Shape(Protocol):

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from houghcore.detectors import _sphere_kernels as K
-from houghcore.detectors._assign import MAD_TO_SIGMA
+from houghcore.detectors._common.assign import MAD_TO_SIGMA
 from houghcore.typed import Bool, Float, Int, Points
 
 

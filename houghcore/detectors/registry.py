@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houghcore.detectors.protocol import register
+from houghcore.detectors.protocol import Detector
 from houghcore.model.primitives import Sphere
 
 #: Cubes along the longest bounding-box edge of the sphere scales, coarse to fine, when the
@@ -36,7 +36,7 @@ def sphere_grids(mesh, params) -> list:
     per :data:`SPHERE_SCALES`."""
     from dataclasses import replace
 
-    from houghcore.pipeline import make_grid
+    from houghcore.parameters import make_grid
 
     if params.cell_size is not None or params.resolution is not None:
         return [make_grid(mesh.bounds, params)]
@@ -48,7 +48,7 @@ def _same_sphere(point, sphere, cell_size: float) -> bool:
     return bool(np.linalg.norm(point - sphere.center) <= max(3 * cell_size, 0.1 * sphere.radius))
 
 
-class SphereDetector:
+class SphereDetector(Detector):
     kind = "sphere"
     refresh_on_accept = True  # cheap: votes updated, unchanged peaks' fits reused
 
@@ -142,7 +142,7 @@ def on_active(find, ctx, active) -> list:
     whole mesh each fit and assignment makes (a part's last few hundred faces cost as much
     as its first hundred thousand).
     """
-    from houghcore.detectors._assign import compact_faces
+    from houghcore.detectors._common.assign import compact_faces
     from houghcore.model.frames import frozen_faces
     from houghcore.vote.normals import FaceFrames
 
@@ -160,16 +160,18 @@ def on_active(find, ctx, active) -> list:
     return out
 
 
-class CylinderDetector:
+class CylinderDetector(Detector):
     kind = "cylinder"
 
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.cylinder.detector import find_cylinders
 
-        return on_active(lambda *a, **k: [f.cylinder for f in find_cylinders(*a, **k)], ctx, active)
+        return on_active(
+            lambda *a, **k: [f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, **k)], ctx, active
+        )
 
 
-class PlaneDetector:
+class PlaneDetector(Detector):
     """The planes of the direction and offset Hough (:func:`houghcore.detectors.plane.find_planes`);
     last, with the objective ``coverage``, the flat patches every kind left, however small
     (:meth:`rest`)."""
@@ -179,7 +181,7 @@ class PlaneDetector:
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.plane import find_planes
 
-        return on_active(lambda *a, **k: [f.plane for f in find_planes(*a, **k)], ctx, active)
+        return on_active(lambda *a, **k: [f.plane for f in find_planes(*a, options=ctx.params.plane, **k)], ctx, active)
 
     def rest(self, ctx, active) -> list:
         """The flat patches of the faces no detector's Hough took (:func:`houghcore.detectors.flat.flat_patches`):
@@ -189,31 +191,32 @@ class PlaneDetector:
         return flat_patches(ctx.frames, ctx.adjacency, np.array(active), min_faces=ctx.min_faces)
 
 
-class ConeDetector:
+class ConeDetector(Detector):
     kind = "cone"
 
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.cone.detector import find_cones
 
-        return on_active(lambda *a, **k: [f.cone for f in find_cones(*a, **k)], ctx, active)
+        return on_active(lambda *a, **k: [f.cone for f in find_cones(*a, options=ctx.params.cone, **k)], ctx, active)
 
 
-class TorusDetector:
+class TorusDetector(Detector):
     kind = "torus"
 
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.torus.detector import find_tori
 
-        return on_active(lambda *a, **k: [f.torus for f in find_tori(*a, **k)], ctx, active)
+        return on_active(lambda *a, **k: [f.torus for f in find_tori(*a, options=ctx.params.torus, **k)], ctx, active)
 
 
-register(SphereDetector())
-register(CylinderDetector())
-register(PlaneDetector())
-register(ConeDetector())
-register(TorusDetector())
+#: The built-in detectors, kind -> detector, in the ranking's tie-break order (the kinds'
+#: order, :data:`houghcore.kinds.KINDS`).
+BUILTIN: dict = {
+    d.kind: d for d in (SphereDetector(), CylinderDetector(), PlaneDetector(), ConeDetector(), TorusDetector())
+}
 
 __all__ = [
+    "BUILTIN",
     "COMPACT",
     "ConeDetector",
     "CylinderDetector",

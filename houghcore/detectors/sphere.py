@@ -12,12 +12,13 @@ Steps, each kept visible in :class:`SphereFit`:
    where F_A - F_B is largest (:func:`~houghcore.detectors.radius.radius_curve`). When noise leaves F_A - F_B <= 0
    everywhere, the hit ball is doubled (up to 8 times the cube) and the rule applied again.
 4. **Refit**: a robust geometric least-squares sphere through the vertices of the F_A faces,
-   then alternating assignment and refit (:func:`fit_sphere_points`).
+   then alternating assignment and refit (:func:`~houghcore.detectors._common.sphere_fit.fit_sphere_points`).
 5. **Assignment**: a face belongs to the sphere when all its vertices lie within a tolerance
    of the surface (three robust standard deviations of the inliers' residuals, at least
    ``min_tolerance * r``) and its normal is within an angle of the radial direction with the
    sphere's orientation (zero-area faces need only the vertex test); connected patches that
-   are tiny beside the largest one are dropped (:func:`assign_faces`).
+   are tiny beside the largest one are dropped
+   (:func:`~houghcore.detectors._common.assign.assign_faces`).
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houghcore.detectors import _sphere_kernels as K
-from houghcore.detectors._assign import MAD_TO_SIGMA
+from houghcore.detectors._common.assign import MAD_TO_SIGMA, assign_valid, orientation
+from houghcore.detectors._common.sphere_fit import fit_sphere_points
 from houghcore.detectors._options import Fit, Options
 from houghcore.detectors.radius import RadiusCurve, radius_criterion, robust_line_center
 from houghcore.model.primitives import Sphere
@@ -84,115 +86,36 @@ class SphereFit(Fit):
     candidates: Int = field(repr=False, default_factory=lambda: np.zeros(0, np.int64))
 
 
-# --------------------------------------------------------------------------- refit
-def fit_sphere_points(
-    points: Points,
-    *,
-    init: tuple[Float, float] | None = None,
-    f_scale: float | None = None,
-    max_points: int = 200_000,
-    iterations: int = 50,
-) -> tuple[Float, float, float]:
-    """Geometric least-squares sphere through points: ``(center, radius, rms)``.
+@dataclass(frozen=True)
+class Refined:
+    """A sphere and its faces after the assignment / refit rounds (:func:`_refine`).
 
-    An algebraic (Kasa) fit, or ``init``, seeds a robust Gauss-Newton refinement of the
-    distances ``|p - c| - r`` (iteratively reweighted with the soft-L1 loss of scale
-    ``f_scale``). Coordinates are centred and scaled first, so the fit is the same in any unit
-    and far from the origin. More than ``max_points`` points are thinned by a fixed stride.
+    Attributes
+    ----------
+    center : (3,) float64
+    radius : float
+    faces : (k,) int64
+        The faces assigned to it.
+    tolerance : float
+        The last round's distance tolerance.
+    max_angle : float
+        The last round's normal angle bound, degrees.
+    orientation : int
+        +1 the faces face outwards, -1 inwards, 0 mixed.
     """
-    p = np.asarray(points, dtype=np.float64)
-    if len(p) < 4:
-        raise ValueError(f"a sphere fit needs at least 4 points, got {len(p)}")
-    if len(p) > max_points:
-        p = p[:: int(np.ceil(len(p) / max_points))]
-    mid = p.mean(axis=0)
-    q = p - mid
-    unit = float(np.sqrt((q * q).sum(axis=1).mean())) or 1.0
-    q /= unit
-    if init is None:
-        A = np.column_stack([2 * q, np.ones(len(q))])
-        sol, *_ = np.linalg.lstsq(A, (q * q).sum(axis=1), rcond=None)
-        c = sol[:3]
-        r = float(np.sqrt(max(sol[3] + c @ c, 1e-12)))
-    else:
-        c = (np.asarray(init[0], dtype=np.float64) - mid) / unit
-        r = float(init[1]) / unit
-    fs = 1e-2 * r if f_scale is None else max(f_scale / unit, 1e-9 * r)
-    # soft-L1 IRLS Gauss-Newton on |q - c| - r until a step is below 1e-10 (coordinates are
-    # scaled to about 1), all rounds in one compiled call
-    c, r = K.sphere_fit(q, c, r, fs, iterations)
-    r = abs(r)
-    res = np.linalg.norm(q - c, axis=1) - r
-    rms = float(np.sqrt(np.mean(res**2))) * unit
-    return c * unit + mid, r * unit, rms
+
+    center: Float
+    radius: float
+    faces: Int = field(repr=False)
+    tolerance: float
+    max_angle: float
+    orientation: int
 
 
 # --------------------------------------------------------------------------- assignment
 def radial_cosines(frames: FaceFrames, center: Float) -> Float:
     """Cosine between each face normal and the direction from ``center`` to its centroid."""
     return K.radial_cosines(frames.centroids, frames.normals, center)
-
-
-def orientation(cosines: Float, areas: Float | None = None) -> int:
-    """+1 when the faces point outwards, -1 inwards, 0 when mixed (then |cos| is used).
-
-    The share is of the faces' ``areas`` when given, else of their count: many slivers
-    facing the other way (the two walls of a crease thinner than the tolerance, left by a
-    mesh boolean) must not make a surface "mixed" and let the wall facing away in."""
-    if len(cosines) == 0:
-        return 0
-    if areas is not None and float(np.sum(areas)) > 0:
-        out = float(np.sum(areas[cosines > 0]) / np.sum(areas))
-    else:
-        out = float(np.mean(cosines > 0))
-    return 1 if out >= 0.8 else (-1 if out <= 0.2 else 0)
-
-
-def assign_faces(
-    vertex_residual: Float,
-    faces: Faces,
-    frames: FaceFrames,
-    cosines: Float,
-    *,
-    tolerance: float,
-    max_angle: float,
-    sign: int,
-    allowed: Bool,
-    min_patch: float = 0.05,
-) -> Int:
-    """Faces on the sphere: vertices within ``tolerance``, normal within ``max_angle``."""
-    return _assign(
-        vertex_residual,
-        faces,
-        frames.valid,
-        cosines,
-        tolerance=tolerance,
-        max_angle=max_angle,
-        sign=sign,
-        allowed=allowed,
-        min_patch=min_patch,
-    )
-
-
-def _assign(vertex_residual, faces, valid, cosines, *, tolerance, max_angle, sign, allowed, min_patch):
-    """:func:`assign_faces` given the faces' ``valid`` flags; a face whose patch (faces
-    sharing vertices) is smaller than ``min_patch`` times the largest is dropped."""
-    faces = np.asarray(faces)
-    allowed = np.broadcast_to(np.asarray(allowed, bool), (len(faces),))
-    on = K.on_sphere(
-        vertex_residual,
-        faces,
-        valid,
-        cosines,
-        tolerance=tolerance,
-        cmin=np.cos(np.radians(max_angle)),
-        sign=sign,
-        allowed=allowed,
-    )
-    idx = np.flatnonzero(on)
-    if len(idx) == 0 or min_patch <= 0:
-        return idx
-    return idx[K.big_patches(faces, idx, len(vertex_residual), min_patch)]
 
 
 def fit_sphere_at_peak(
@@ -270,7 +193,8 @@ def fit_sphere_at_peak(
     fit = _refine(vertices, faces, frames, alive, seed_faces, c, r, opt, limits)
     if fit is None:
         return None
-    c, r, assigned, tol, angle, sign = fit
+    c, r, assigned = fit.center, fit.radius, fit.faces
+    tol, angle, sign = fit.tolerance, fit.max_angle, fit.orientation
     kappa = curvature_consistency(frames, assigned, c, r)
     if kappa < opt.min_curvature:
         return None
@@ -347,13 +271,12 @@ def _used(faces: Faces, which: Int, n_vertices: int) -> Int:
     return K.used_vertices(faces, n_vertices, np.flatnonzero(which) if which.dtype == bool else which)
 
 
-def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
+def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits) -> Refined | None:
     """Alternate assignment and refit; faces are looked at only near the sphere.
 
     ``limits = (seed centre, max drift, max radius)``: a fit whose centre leaves the place
     where the normal lines meet, or that grows larger than the grid (a plane seen as a huge
-    sphere), is no sphere of this peak. Returns ``(center, radius, faces, tolerance,
-    max_angle, orientation)`` or None.
+    sphere), is no sphere of this peak. Returns a :class:`Refined`, or None.
     """
     tol, angle, sign = 0.0, opt.max_angle, 0
     region, region_c, region_r = None, c, 0.0
@@ -390,7 +313,7 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
         ang = np.degrees(np.arccos(np.clip(sign * cos[vpos] if sign else np.abs(cos[vpos]), -1, 1)))
         angle = float(np.clip(1.5 * np.quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
         new = region[
-            _assign(
+            assign_valid(
                 vres,
                 local,
                 valid,
@@ -414,4 +337,4 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits):
             )
         except ValueError:
             return None
-    return c, r, assigned, tol, angle, sign
+    return Refined(c, r, assigned, tol, angle, sign)

@@ -11,7 +11,7 @@ MAX_COORDINATE = 1e100
 
 
 def printable(path: str) -> str:
-    """``path`` with control and line-separator characters escaped (``\\n``), so a message
+    r"""``path`` with control and line-separator characters escaped (``\n``), so a message
     naming it stays one line; other characters (non-ASCII included) are kept."""
     if path.isprintable():
         return path

@@ -1,4 +1,4 @@
-"""Parse Wavefront OBJ ``v``, ``vt``, ``vn`` and ``f`` records into arrays, vectorised.
+r"""Parse Wavefront OBJ ``v``, ``vt``, ``vn`` and ``f`` records into arrays, vectorised.
 
 The bytes are split into lines once; records are told apart by their first bytes, and the
 numbers of each record kind are parsed in one ``numpy.fromstring`` call after the keyword
@@ -15,7 +15,7 @@ arrays returned are 0-based. Corners without a ``/vt`` (``/vn``) get ``-1`` in
 one, or when the file has no ``vt`` (``vn``) records at all; records no face refers to
 are not read (nor checked). ``vt`` keeps its 1, 2 or 3
 components (the most any record has; missing ones are 0, OBJ's default). Lines ending in
-``\\`` continue on the next line. Other records (``vp``, ``l``, ``p``, ``o``, ``g``, ``s``,
+``\`` continue on the next line. Other records (``vp``, ``l``, ``p``, ``o``, ``g``, ``s``,
 ``usemtl``, ``mtllib``) and comments are skipped.
 """
 
@@ -109,8 +109,8 @@ def _header(lines: _Lines) -> tuple:
 
 
 def _normalised(data: bytes) -> bytes:
-    """Line continuations joined and every line break made ``\\n`` (as ``str.splitlines``
-    on latin-1 text); ends with ``\\n``. Copies only what it changes."""
+    r"""Line continuations joined and every line break made ``\n`` (as ``str.splitlines``
+    on latin-1 text); ends with ``\n``. Copies only what it changes."""
     if b"\\" in data:
         data = re.sub(rb"\\\r?\n", b" ", data)
     if any(c in data for c in (b"\r", b"\x0b", b"\x0c", b"\x1c", b"\x1d", b"\x1e", b"\x85")):
@@ -119,7 +119,7 @@ def _normalised(data: bytes) -> bytes:
 
 
 class _Lines:
-    """The ``\\n``-terminated lines of ``data``: start and end (the ``\\n``) of each."""
+    r"""The ``\n``-terminated lines of ``data``: start and end (the ``\n``) of each."""
 
     def __init__(self, data: bytes) -> None:
         self.data = data
@@ -129,8 +129,8 @@ class _Lines:
         self._byte: dict[int, np.ndarray] = {}
 
     def byte(self, k: int) -> np.ndarray:
-        """Byte ``k`` of every line; past a line's ``\\n`` it is from the next line, so look
-        at byte ``k`` only where bytes ``0..k-1`` are not ``\\n``."""
+        r"""Byte ``k`` of every line; past a line's ``\n`` it is from the next line, so look
+        at byte ``k`` only where bytes ``0..k-1`` are not ``\n``."""
         if k not in self._byte:
             self._byte[k] = self.buf[np.minimum(self.starts + k, len(self.buf) - 1)]
         return self._byte[k]
@@ -164,10 +164,10 @@ class _Lines:
 
 
 class _Tokens:
-    """Where the tokens of a block (from :meth:`_Lines.block`) start, and how many each line has.
+    r"""Where the tokens of a block (from :meth:`_Lines.block`) start, and how many each line has.
 
     Bytes up to 32 separate tokens; the block starts and ends with one (a blanked keyword,
-    the final ``\\n``). Control bytes other than space, tab and ``\\n`` make :func:`_parse`
+    the final ``\n``). Control bytes other than space, tab and ``\n`` make :func:`_parse`
     fail, so the line-by-line path decides about them.
     """
 

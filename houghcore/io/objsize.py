@@ -40,7 +40,7 @@ def _record_bytes(values, number_format: str, keyword: str) -> Int:
     """Byte length (newline included) of each ``keyword x y ...`` line."""
     if values is None or not len(values):
         return np.zeros(0, np.int64)
-    from houghcore.io.export import number_records
+    from houghcore.io.objtext import number_records
 
     text = number_records(keyword, np.asarray(values, np.float64), number_format).encode("utf-8")
     lines = text.split(b"\n")[:-1]

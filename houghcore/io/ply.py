@@ -7,6 +7,10 @@ import re
 import numpy as np
 
 from houghcore.io._parse import FORMAT_SAMPLE, ParseError, detect_number_format, fan_polygons, mesh_fields
+from houghcore.typed import Float, Int
+
+# one element's property: a scalar column (n,), or a list property's (counts, flat values)
+Column = Float | tuple[Int, np.ndarray]
 
 _PLY_TYPES = {
     "char": "i1",
@@ -64,7 +68,7 @@ def _ply_header(data: bytes):
 
 def _ply_columns(rows, props):
     """Columns of one element from per-row values: scalar -> (n,), list -> (counts, flat)."""
-    cols = {}
+    cols: dict[str, Column] = {}
     for k, (name, _, ct) in enumerate(props):
         vals = [r[k] for r in rows]
         if ct is None:
@@ -87,7 +91,8 @@ def _ply_ascii_element(lines, at, name, count, props):
         j += width[-1]
     if rows and all(len(r) == j for r in rows):  # one table
         table = np.array(rows)
-        cols, j = {}, 0
+        cols: dict[str, Column] = {}
+        j = 0
         for (name, _, ct), w in zip(props, width):
             if ct is None:
                 cols[name] = table[:, j].astype(np.float64)
@@ -132,7 +137,7 @@ def _ply_binary_element(data, pos, count, props, order):
     if not props:
         return {}, pos
     first = row(pos)[0] if count else []
-    fields = []
+    fields: list[tuple] = []  # a structured dtype's (name, format[, shape]) entries
     for (name, t, ct), x in zip(props, first):  # fast path: every list as long as in row 0
         fields += [(name + "#n", order + ct), (name, order + t, (len(x),))] if ct else [(name, order + t)]
     dt = np.dtype(fields) if fields else np.dtype([])

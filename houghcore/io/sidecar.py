@@ -35,18 +35,20 @@ def _jsonable(x):
     raise TypeError(f"cannot write a {type(x).__name__} to the sidecar JSON: {x!r}")
 
 
-def sidecar_text(*, source, parameters: dict, primitives) -> str:
-    """The sidecar JSON text: source, parameters (indented), one primitive per line."""
+def sidecar_text(*, source, parameters: dict, primitives, hybrid: dict | None = None) -> str:
+    """The sidecar JSON text: source, parameters (indented), the hybrid's choice when given
+    (:meth:`houghcore.model.hybrid.Choice.as_dict`), one primitive per line."""
     params = json.dumps(_jsonable(dict(parameters)), indent=2, allow_nan=False).replace("\n", "\n  ")
     prims = ",\n".join("    " + json.dumps(_jsonable(p.as_dict()), allow_nan=False) for p in primitives)
+    choice = "" if hybrid is None else f'  "hybrid": {json.dumps(_jsonable(hybrid), allow_nan=False)},\n'
     return (
-        f'{{\n  "source": {json.dumps(_jsonable(source))},\n  "parameters": {params},\n'
+        f'{{\n  "source": {json.dumps(_jsonable(source))},\n  "parameters": {params},\n{choice}'
         f'  "primitives": [' + (f"\n{prims}\n  " if prims else "") + "]\n}\n"
     )
 
 
-def write_sidecar(path, *, source, parameters: dict, primitives) -> None:
-    """Write the provenance JSON ``{"source", "parameters", "primitives"}`` atomically.
+def write_sidecar(path, *, source, parameters: dict, primitives, hybrid: dict | None = None) -> None:
+    """Write the provenance JSON ``{"source", "parameters", "hybrid", "primitives"}`` atomically.
 
     Parameters
     ----------
@@ -58,9 +60,12 @@ def write_sidecar(path, *, source, parameters: dict, primitives) -> None:
         The detection parameters; numpy values become plain numbers.
     primitives : sequence of Sphere
         Written with ``as_dict()`` (centre, radius, replaced input faces, provenance).
+    hybrid : dict, optional
+        ``--rest decimate``: the hybrid measured against plain decimation, and what the file
+        holds (:meth:`houghcore.model.hybrid.Choice.as_dict`); no ``"hybrid"`` key without.
 
     Notes
     -----
     Non-finite floats (JSON has none) are written as ``null``.
     """
-    atomic_write_text(path, sidecar_text(source=source, parameters=parameters, primitives=primitives))
+    atomic_write_text(path, sidecar_text(source=source, parameters=parameters, primitives=primitives, hybrid=hybrid))

@@ -9,7 +9,7 @@ A kind is one object (CGAL's ``Shape_base``) with everything the rest of the cod
 - the error's patch (:mod:`houghcore.model.patches`): projection of face points, samples of the
   whole surface, the feature points of a face;
 - text: its line in the simplified OBJ, its parse, its description (the command line's and the
-  viewer's), its JSON, its plural and the :class:`houghcore.pipeline.Parameters` field capping it.
+  viewer's), its JSON, its plural and the :class:`houghcore.parameters.Parameters` field capping it.
 
 The primitive it is about is the record of :mod:`houghcore.model.primitives` named by
 :attr:`Kind.name`.
@@ -162,7 +162,7 @@ class Kind:
     # ------------------------------------------------------------------ text
     #: How the outputs name a list of this kind (the JSON's key); ``name + "s"`` when empty.
     plural = ""
-    #: The :class:`houghcore.pipeline.Parameters` field capping how many of this kind the
+    #: The :class:`houghcore.parameters.Parameters` field capping how many of this kind the
     #: engine takes (None: no cap of its own).
     cap: str | None = None
 

@@ -23,7 +23,7 @@ class SphereKind(Kind):
         return np.asarray(points, np.float64) - prim.center
 
     def refit(self, prim, which, vertices, faces):
-        from houghcore.detectors.sphere import fit_sphere_points  # the detector's own fit
+        from houghcore.detectors._common.sphere_fit import fit_sphere_points  # the detector's own fit
 
         pts = region_points(vertices, faces, which)
         try:

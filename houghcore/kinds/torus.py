@@ -35,6 +35,7 @@ def cosines(frames, center: Float, axis: Float, major_radius: float, which=None)
 
 class TorusKind(Kind):
     name = "torus"
+    cap = "tori"
     plural = "tori"
 
     def distance(self, prim, points: Points) -> Float:

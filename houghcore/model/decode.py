@@ -33,8 +33,6 @@ from houghcore.typed import Faces, Points
 
 #: Default segments per full turn of the smallest radius of curvature.
 DEFAULT_SEGMENTS = 48
-#: Formats :func:`write_decoded` writes (trimesh picks the writer by extension).
-DECODE_FORMATS = (".ply", ".obj", ".stl", ".glb")
 _IGNORED = {"vt", "vn", "vp", "o", "g", "s", "usemtl", "mtllib", "l"}
 
 
@@ -274,78 +272,4 @@ def _orient(f, owner, anchored) -> Faces:
     return f
 
 
-def write_decoded(path, vertices, faces) -> int:
-    """Write the rebuilt mesh atomically in the format of ``path``'s extension; return its bytes."""
-    import trimesh
-
-    from houghcore.io.atomic import atomic_write_bytes
-
-    ext = Path(path).suffix.lower()
-    if ext not in DECODE_FORMATS:
-        raise ValueError(
-            f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, got {ext or 'no extension'!r}"
-        )
-    data = trimesh.Trimesh(vertices, faces, process=False).export(file_type=ext[1:])
-    assert not isinstance(data, dict)  # only file_type="dict" exports a dict
-    return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
-
-
-def decoded_model(mesh, simplified, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Points, Faces]:
-    """What a reader of the simplified OBJ gets: the exact text :func:`houghcore.io.export.write_simplified`
-    writes for ``simplified`` (of ``mesh``), parsed and rebuilt (:func:`rebuild`)."""
-    from houghcore.io.export import simplified_obj_text
-
-    return rebuild(parse_simplified(simplified_obj_text(mesh, simplified).encode("utf-8")), segments=segments)
-
-
-def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
-    """Read ``path``, rebuild it and write ``out``; nothing is written on any error.
-
-    Returns
-    -------
-    dict
-        ``{"output", "vertices", "faces", "primitives", "watertight", "bytes", "budget"}``;
-        ``budget`` is the fraction of the diagonal the loops were checked within (None: the
-        file records none, and was not checked).
-    """
-    import trimesh
-
-    from houghcore.io.export import ensure_not_input
-
-    ensure_not_input(out, path)
-    if Path(out).suffix.lower() not in DECODE_FORMATS:
-        raise ValueError(
-            f"the rebuilt mesh's format must be one of {', '.join(DECODE_FORMATS)}, got {Path(out).name!r}"
-        )
-    import shapely.errors
-
-    enc = read_simplified(path)
-    try:
-        with np.errstate(all="ignore"):  # a damaged loop's overflow is the error below
-            v, f = rebuild(enc, segments=segments)
-    except (ValueError, ArithmeticError, RuntimeError, shapely.errors.ShapelyError) as exc:  # RuntimeError: Qhull
-        raise MeshError(path, f"cannot rebuild the primitives: {exc}") from None
-    n = write_decoded(out, v, f)
-    tight = bool(trimesh.Trimesh(v, f, process=False).is_watertight)
-    return {
-        "output": str(out),
-        "vertices": len(v),
-        "faces": len(f),
-        "primitives": len(enc.primitives),
-        "watertight": tight,
-        "bytes": n,
-        "budget": None if enc.budget is None else enc.budget.fraction,
-    }
-
-
-__all__ = [
-    "DECODE_FORMATS",
-    "DEFAULT_SEGMENTS",
-    "Encoded",
-    "decode",
-    "decoded_model",
-    "parse_simplified",
-    "read_simplified",
-    "rebuild",
-    "write_decoded",
-]
+__all__ = ["DEFAULT_SEGMENTS", "Encoded", "parse_simplified", "read_simplified", "rebuild"]

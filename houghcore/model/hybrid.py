@@ -17,6 +17,16 @@ of both sides (:func:`houghcore.closest.point_to_mesh_distance`), the result the
 convergence (:func:`houghcore.assess.converged.converged_compare`) and given more faces while
 that exceeds the budget. A primitive's own error is within the budget too, so the whole
 model is.
+
+*Against decimation.* The engine prices each primitive against an estimate of its region's
+decimated cost; the file is then measured against plain quadric decimation of the whole mesh
+as a reader would measure it (:func:`houghcore.assess.against.against_decimation`: geometry bytes, the converged
+Hausdorff distance of what the file decodes to). Where the decimation within the budget, or
+the peer's decimation at the same bytes, is no larger and no less accurate, the file is that
+decimation and holds no primitive (:class:`Choice` says so, the command line prints it and the
+sidecar records it): on the cow and spot at 0.2 and 0.5 % of the diagonal the primitives the
+engine takes save less than their loops cost, and a quadric decimation's largest error is
+erratic in its face count, so at the hybrid's bytes one is often more accurate.
 """
 
 from __future__ import annotations
@@ -26,9 +36,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from houghcore.typed import Faces, Points
-
-#: ``rest`` values: keep the faces no primitive takes (the paper's), or decimate them.
-RESTS = ("keep", "decimate")
 
 #: The quadric decimation's aggressiveness values the rest is decimated with (the fewest faces
 #: within the budget wins): its largest errors are erratic in the target and in this setting
@@ -49,13 +56,6 @@ PROBE_MARGIN = 0.9
 #: Distance evaluations of the converged check of the result (per source surface): a tenth
 #: of :data:`houghcore.assess.converged.CONVERGED_MAX_SAMPLES` (5 s on a CAD part's slivers).
 CHECK_SAMPLES = 100_000
-
-
-def check_rest(rest) -> str:
-    """``rest`` validated: one of :data:`RESTS`."""
-    if rest not in RESTS:
-        raise ValueError(f"rest must be one of {', '.join(RESTS)}, got {rest!r}")
-    return str(rest)
 
 
 def decimate_locked(
@@ -204,7 +204,11 @@ def decimate_rest(mesh, simplified, budget: float):
     houghcore.model.substitute.Simplified
         ``rest="decimate"``: ``vertices, faces`` the decimated rest (working coordinates), no
         input face kept as it was (``kept_faces`` and ``kept_vertices`` empty), no texture
-        coordinates or file normals; the primitives those of ``simplified``.
+        coordinates or file normals; the primitives those of ``simplified``. With primitives,
+        ``choice`` (a :class:`Choice`) is the hybrid measured against plain decimation, and
+        where a decimation is no larger and no less accurate the model is that decimation,
+        without primitives (:func:`houghcore.assess.against.against_decimation`, which
+        :func:`houghcore.pipeline.simplify` calls).
     """
     if not 0 < float(budget) <= 1:
         raise ValueError(f"the budget must lie in (0, 1], got {budget!r}")
@@ -212,6 +216,11 @@ def decimate_rest(mesh, simplified, budget: float):
     v, f = part.vertices, part.faces
     if len(f):
         v, f, _ = decimate_to_tolerance(v, f, float(budget) * float(mesh.diagonal))
+    return as_rest(simplified, v, f)
+
+
+def as_rest(simplified, v, f):
+    """``simplified`` with the triangles ``v, f`` as its decimated rest."""
     empty = np.zeros(0, np.int64)
     return replace(
         simplified,
@@ -225,6 +234,50 @@ def decimate_rest(mesh, simplified, budget: float):
         face_file_normals=None,
         rest="decimate",
     )
+
+
+#: The models :func:`decimate_rest` measures, by what :attr:`Choice.written` calls them.
+MODELS = ("hybrid", "decimation within the budget", "decimation at equal bytes")
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The hybrid measured against plain quadric decimation, and the model written.
+
+    Parameters
+    ----------
+    written : str
+        One of :data:`MODELS`.
+    primitives : int
+        Primitives the hybrid had (none are written unless ``written == "hybrid"``).
+    bytes, errors : tuple
+        Geometry bytes and two-sided Hausdorff distances (converged, fractions of the diagonal;
+        the hybrid's of its decoded file) of each of :data:`MODELS`, in that order; the last is
+        the decimation at the bytes of the better of the first two.
+    """
+
+    written: str
+    primitives: int
+    bytes: tuple[int, ...]
+    errors: tuple[float, ...]
+
+    def as_dict(self) -> dict:
+        """JSON-ready, as the sidecar's ``"hybrid"`` records it."""
+        return {
+            "written": self.written,
+            "primitives": self.primitives,
+            "models": [
+                {"model": m, "bytes": int(b), "hausdorff": float(e)} for m, b, e in zip(MODELS, self.bytes, self.errors)
+            ],
+        }
+
+    def summary(self) -> str:
+        """One line: what was measured and what the file holds."""
+        figures = "; ".join(f"{m} {b:,} B, {100 * e:.3f} %" for m, b, e in zip(MODELS, self.bytes, self.errors))
+        if self.written == "hybrid":
+            return f"hybrid kept: no decimation is as small and as accurate ({figures})"
+        n = self.primitives
+        return f"the {n} primitive{'s' if n != 1 else ''} do not pay: the file is the {self.written} ({figures})"
 
 
 def hybrid_block(mesh, primitives, vertices) -> tuple[Points, str]:
@@ -265,7 +318,7 @@ def hybrid_text(mesh, primitives, vertices, faces) -> str:
     of ``mesh`` decimated with its border locked, :func:`decimate_locked`), geometry only, as
     :func:`houghcore.io.export.simplified_obj_text` writes one (:func:`hybrid_block`, then
     ``#end``)."""
-    from houghcore.io.export import obj_text
+    from houghcore.io.objtext import obj_text
     from houghcore.model.loops import END_RECORD
 
     fmt = mesh.number_format or "%.6f"
@@ -276,8 +329,9 @@ def hybrid_text(mesh, primitives, vertices, faces) -> str:
 
 
 __all__ = [
-    "RESTS",
-    "check_rest",
+    "MODELS",
+    "as_rest",
+    "Choice",
     "decimate_locked",
     "decimate_rest",
     "decimate_to_tolerance",

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from houghcore.model.budget import Budget
 from houghcore.typed import Faces, Float, Int, Points
+
+if TYPE_CHECKING:
+    from houghcore.model.hybrid import Choice
 
 
 @dataclass(frozen=True)
@@ -40,6 +44,9 @@ class Simplified:
         ``"decimate"``: they are those faces decimated within the budget, on new vertices in
         the working (welded) coordinates, and no input face is kept as it was
         (:func:`houghcore.model.hybrid.decimate_rest`).
+    choice : houghcore.model.hybrid.Choice or None
+        ``rest="decimate"``: the hybrid measured against plain decimation, and which of them
+        this model is (:func:`houghcore.model.hybrid.decimate_rest`); None otherwise.
     """
 
     vertices: Points
@@ -53,6 +60,7 @@ class Simplified:
     face_file_normals: Faces | None = None
     budget: Budget | None = None
     rest: str = "keep"
+    choice: Choice | None = None
 
 
 def substitute(

@@ -271,13 +271,15 @@ def _refine(W, P, F, boundary: set, target: float, ch, *, guard: bool = False):
         length = np.where(_bowed(P, a, b, ch), np.linalg.norm(P[a] - P[b], axis=1), 0.0)
         np.maximum.at(rim, a, length)
         np.maximum.at(rim, b, length)
+    loop = np.array(sorted(boundary), np.int64).reshape(-1, 2)
     for _ in range(MAX_PASSES):
-        e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-        key = np.sort(e, axis=1)
-        uniq, inv = np.unique(key, axis=0, return_inverse=True)
+        e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+        n = np.int64(len(P))  # an edge (a, b), a < b, as the one integer a n + b: sorts as the pair
+        keys, inv = np.unique(e[:, 0] * n + e[:, 1], return_inverse=True)
+        uniq = np.stack([keys // n, keys % n], axis=1)
         inv = inv.reshape(-1)
         length = np.linalg.norm(P[uniq[:, 0]] - P[uniq[:, 1]], axis=1)
-        fixed = np.array([(int(a), int(b)) in boundary for a, b in uniq], bool)
+        fixed = np.isin(keys, loop[:, 0] * n + loop[:, 1])  # a loop edge is never split
         longest = np.maximum(rim[uniq[:, 0]], rim[uniq[:, 1]])
         split = (length > np.maximum(target, longest)) & ~fixed
         if not split.any():

@@ -140,11 +140,11 @@ def _hemisphere(base, a, u, v, radius, sections, rings, sign):
     """UV hemisphere over the ring at ``base`` towards ``sign * a``; outward normals."""
     phi = 2 * np.pi * np.arange(sections) / sections
     theta = np.linspace(0, np.pi / 2, rings + 1)[:-1]
-    verts = [
+    circles = [
         base + radius * (np.cos(t) * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v) + sign * np.sin(t) * a)
         for t in theta
     ]
-    verts = np.concatenate(verts + [(base + sign * radius * a)[None]])
+    verts = np.concatenate(circles + [(base + sign * radius * a)[None]])
     faces = np.concatenate(
         [
             grid_faces(rings, sections, flip=sign < 0),

@@ -7,7 +7,8 @@ from houghcore.assess.assessment import geometry_bytes, with_error
 from houghcore.detectors.engine import run
 from houghcore.io.export import simplified_obj_text
 from houghcore.io.load import from_arrays
-from houghcore.pipeline import Parameters, simplify, table_row
+from houghcore.parameters import Parameters
+from houghcore.pipeline import simplify, table_row
 
 
 def _scene():

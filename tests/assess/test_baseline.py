@@ -5,8 +5,8 @@ import pytest
 
 from houghcore import synthetic as S
 from houghcore.assess.baseline import baseline_error, decimate_to_bytes
-from houghcore.io.export import obj_text
 from houghcore.io.load import from_arrays, load_mesh
+from houghcore.io.objtext import obj_text
 
 
 @pytest.fixture(scope="module")

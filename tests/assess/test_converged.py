@@ -26,6 +26,7 @@ def blob_and_decimation():
     return mesh, np.asarray(dv, float), np.asarray(df, np.int64)
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_converged_hausdorff_matches_brute_force_dense_sampling(blob_and_decimation):
     mesh, dv, df = blob_and_decimation
     dense = compare_meshes(mesh, dv, df, samples=3_000_000, rng=11).hausdorff  # ~2,500 samples per face
@@ -37,6 +38,7 @@ def test_converged_hausdorff_matches_brute_force_dense_sampling(blob_and_decimat
     assert again.hausdorff == conv.hausdorff  # deterministic
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_converged_hausdorff_of_a_simplified_model_is_its_sagitta():
     part = S.icosphere((0.3, 0, 0), 2.0, 2)  # chords under a sphere of radius 2
     mesh = from_arrays(part.vertices, part.faces, number_format="%.6f")
@@ -66,6 +68,7 @@ def _meshlab_hausdorff(a_v, a_f, b_v, b_f, samples: int) -> float:
     return out
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_converged_hausdorff_agrees_with_meshlab(blob_and_decimation):
     pytest.importorskip("pymeshlab")
     mesh, dv, df = blob_and_decimation

@@ -47,6 +47,7 @@ def swept():
     return mesh, scene, curve(mesh, (BUDGET,), kinds=("sphere",))
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_sphere_is_found_and_the_hybrid_has_it(swept):
     mesh, scene, points = swept
     prim = [p for p in points if p.model == "primitives"]
@@ -58,6 +59,7 @@ def test_the_sphere_is_found_and_the_hybrid_has_it(swept):
     assert prim[0].hausdorff <= BUDGET * (1 + 5 * CONVERGED_RTOL)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_hybrid_is_strictly_better_than_decimation_at_equal_bytes_where_a_sphere_exists(swept):
     _, _, points = swept
     margin = 1 + 2 * CONVERGED_RTOL  # beyond what the two measurements may be off by
@@ -71,12 +73,14 @@ def test_hybrid_is_strictly_better_than_decimation_at_equal_bytes_where_a_sphere
     assert any(bytes_at(points, "decimation", p.hausdorff) > 1.2 * p.bytes for p in wins)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_hybrid_is_never_worse_than_decimation_at_any_error(swept):
     _, _, points = swept
     for e in sorted({p.hausdorff for p in points}):
         assert bytes_at(points, "hybrid", e) <= bytes_at(points, "decimation", e)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_frontier_is_the_pareto_set_per_model(swept):
     _, _, points = swept
     again = mark_frontier(points)
@@ -99,6 +103,7 @@ def test_locked_decimation_keeps_every_border_vertex():
     assert len(np.unique(df)) == len(dv)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_csv_has_the_columns_and_one_row_per_point(swept):
     _, _, points = swept
     rows = list(csv.DictReader(io.StringIO(curve_csv(points))))
@@ -121,6 +126,7 @@ def small_obj(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_cli_writes_csv_png_and_pdf_and_reads_back(small_obj, tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["curve", str(small_obj), "-o", str(out), "--budgets", "0.005", "--kinds", "sphere"]) == 0
@@ -149,6 +155,7 @@ def test_bad_input_is_one_line_and_exit_2(argv, small_obj, tmp_path, capsys):
     assert err.count("\n") == 1 and err.strip() and "Traceback" not in err
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_primitives_row_is_the_written_file_and_a_hybrid_file_decodes(swept):
     """The primitives row's bytes are those of the file ``simplify`` writes (geometry only,
     ``#loop`` records and ``#end`` counted); a hybrid's text keeps the loops on the locked
@@ -158,7 +165,8 @@ def test_the_primitives_row_is_the_written_file_and_a_hybrid_file_decodes(swept)
     from houghcore.assess.curve import hybrid_text
     from houghcore.detectors.engine import run
     from houghcore.model.decode import parse_simplified, rebuild
-    from houghcore.pipeline import Parameters, simplify
+    from houghcore.parameters import Parameters
+    from houghcore.pipeline import simplify
 
     mesh, scene, points = swept
     prims = run(mesh, Parameters(kinds=("sphere",), max_error=BUDGET)).primitives
@@ -175,10 +183,11 @@ def test_the_primitives_row_is_the_written_file_and_a_hybrid_file_decodes(swept)
     assert len(f) > len(df)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_file_that_does_not_decode_is_a_row_of_infinite_error_not_a_failed_curve(monkeypatch):
     """`curve` runs on every mesh: a model whose loops cannot be rebuilt (today the cow's sphere
     at 0.5 %) is reported as not decoding (infinite error), and the other models still come."""
-    import houghcore.model.decode as D
+    import houghcore.io.decoded as D
 
     def refuse(mesh, simplified, **kw):
         raise ValueError("a sphere's loops cross each other")

@@ -367,6 +367,7 @@ def test_primitive_without_faces_has_no_patch():
     assert json.loads(json.dumps(rep.as_dict(), allow_nan=False))["primitives"][0]["hausdorff"] is None
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_brute_force_agrees_on_a_real_shape(shared_models):
     from houghcore.io.load import load_mesh
 

@@ -1,11 +1,14 @@
 """houghcore report: report.md with the table and the four figures as real PNGs."""
 
+import pytest
+
 from houghcore import synthetic as syn
 from houghcore.assess.report import FIGURES, write_report
 from houghcore.io.export import write_obj
-from houghcore.pipeline import Parameters
+from houghcore.parameters import Parameters
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_report_writes_markdown_and_images(tmp_path):
     from matplotlib.image import imread
 
@@ -23,6 +26,7 @@ def test_report_writes_markdown_and_images(tmp_path):
         assert (img[..., :3] < 0.95).any(axis=-1).mean() > 0.01  # something drawn on white
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_cli_report_over_many_files_skips_a_bad_one(tmp_path, capsys):
     from houghcore.cli.main import main
 

@@ -62,6 +62,7 @@ def _err_lines(capsys):
     return capsys.readouterr().err.strip().splitlines()
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_table_on_two_workers_equals_one_in_input_order_bad_files_skipped(meshes, capsys):
     files, bad = meshes
     code1, out1 = run("table", *files, *DETECT, "--format", "json", "--jobs", "1")
@@ -80,6 +81,7 @@ def test_table_on_two_workers_equals_one_in_input_order_bad_files_skipped(meshes
         assert line.startswith("houghcore: ") and str(path) in line and line.endswith("(skipped)")
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_all_good_files_exit_0(meshes, capsys):
     files, bad = meshes
     good = [f for f in files if f not in bad][:3]
@@ -88,6 +90,7 @@ def test_all_good_files_exit_0(meshes, capsys):
     assert [line.split(",")[0] for line in out.splitlines()] == ["Model", "a", "b", "c", "Average", "Std. Dev."]
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_simplify_several_writes_what_single_runs_write(meshes, tmp_path, capsys):
     files, bad = meshes
     picked = [files[0], bad[0], files[3], files[4]]  # a, bad.obj, c, d
@@ -114,6 +117,7 @@ def test_simplify_several_writes_what_single_runs_write(meshes, tmp_path, capsys
     assert [line.split(" | ")[0] for line in lines[5:]] == ["| a", "| c", "| d", "| Average", "| Std. Dev."]
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_simplify_several_json_is_one_object(meshes, tmp_path, capsys):
     import trimesh
 
@@ -131,6 +135,7 @@ def test_simplify_several_json_is_one_object(meshes, tmp_path, capsys):
     assert len(_err_lines(capsys)) == 1
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_same_stem_inputs_get_distinct_outputs(tmp_path):
     a, b = tmp_path / "one", tmp_path / "two"
     a.mkdir(), b.mkdir()
@@ -163,6 +168,7 @@ def test_plan_outputs_never_names_an_input(tmp_path):
     ]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_run_batch_errors_are_one_line_and_the_batch_goes_on():
     # eval stands in for a task: a value, a user error, a bug, a worker that dies, a value
     items = [("1 + 1",), ("int('x')",), ("1 / 0",), ("__import__('os')._exit(3)",), ("6 * 7",)]
@@ -185,7 +191,7 @@ def test_run_batch_in_process_reports_progress_per_file():
 
 def test_parameters_survive_a_json_round_trip():
     from houghcore.detectors.sphere import SphereOptions
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     p = Parameters(
         cell_size=0.1,
@@ -235,6 +241,7 @@ def test_scheduler_without_dask_is_one_line(meshes, monkeypatch, capsys):
     assert code == 2 and out == "" and len(err) == 1 and "hough-simplify[dask]" in err[0]
 
 
+@pytest.mark.slow  # a dask cluster of worker processes
 def test_table_on_a_dask_cluster_equals_in_process(meshes, capsys):
     distributed = pytest.importorskip("distributed")
     files, bad = meshes
@@ -249,6 +256,7 @@ def test_table_on_a_dask_cluster_equals_in_process(meshes, capsys):
     assert len(err) == 2 and all(str(p) in line for p, line in zip(bad, err))
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_module_entry_point_with_two_jobs(meshes):
     files, bad = meshes
     _, reference = run("table", *files, *DETECT, "--format", "csv", "--jobs", "1")

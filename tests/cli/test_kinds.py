@@ -87,6 +87,7 @@ def test_all_kinds_list_cones_and_tori(scene):
     assert d["cones"] == [] and d["tori"] == []
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_table_error_columns(scene):
     code, text = _run("table", scene, "--resolution", 32, "--error", "--format", "json")
     row = json.loads(text)["rows"][0]

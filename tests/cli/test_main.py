@@ -97,6 +97,7 @@ def test_simplify_refuses_to_overwrite_input(mesh_file, capsys):
     assert len(err.strip().splitlines()) == 1 and "scene.obj" in err
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_table_formats_and_bad_file_skipped(tmp_path, mesh_file, capsys):
     other = _write_scene(tmp_path / "two.ply", S.combine(S.icosphere((0, 0, 0), 2.0, 3)))
     code, out = run("table", mesh_file, other, "--format", "csv")
@@ -163,6 +164,7 @@ def test_user_errors_exit_2_with_one_line(tmp_path, mesh_file, capsys, argv, nee
     assert len(err.splitlines()) == 1 and needle in err and "Traceback" not in err
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_module_entry_point_runs_in_a_fresh_process(tmp_path, mesh_file):
     ok = subprocess.run(
         [sys.executable, "-m", "houghcore", "stats", str(mesh_file), "--json"],

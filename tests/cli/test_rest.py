@@ -36,6 +36,7 @@ def _simplify(blob_obj, tmp_path, rest):
     return out, json.loads(text)
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_simplify_rest_decimate_writes_a_smaller_file_that_decodes(blob_obj, tmp_path):
     keep, k = _simplify(blob_obj, tmp_path, "keep")
     hyb, h = _simplify(blob_obj, tmp_path, "decimate")
@@ -48,6 +49,7 @@ def test_simplify_rest_decimate_writes_a_smaller_file_that_decodes(blob_obj, tmp
     assert code == 0 and got["watertight"] and got["primitives"] == len(h["spheres"]) >= 1
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_the_default_is_keep_and_the_same_file(blob_obj, tmp_path):
     out = tmp_path / "default.obj"
     assert run("simplify", blob_obj, "-o", out, "--max-error", BUDGET)[0] == 0
@@ -55,6 +57,7 @@ def test_the_default_is_keep_and_the_same_file(blob_obj, tmp_path):
     assert out.read_bytes() == keep.read_bytes()
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_table_rest_decimate_counts_the_hybrid(blob_obj):
     code, keep = run("table", blob_obj, "--max-error", BUDGET, "--format", "json")
     code2, hyb = run("table", blob_obj, "--max-error", BUDGET, "--format", "json", "--rest", "decimate")
@@ -63,6 +66,7 @@ def test_table_rest_decimate_counts_the_hybrid(blob_obj):
     assert h["after"]["bytes"] < 0.6 * k["after"]["bytes"] and h["before"] == k["before"]
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_curve_rest_decimate_has_the_hybrid_and_decimation_at_its_bytes(blob_obj, tmp_path):
     out = tmp_path / "curve"
     argv = ["curve", blob_obj, "-o", out, "--budgets", BUDGET, "--kinds", "sphere", "--rest", "decimate"]
@@ -83,6 +87,7 @@ def test_a_bad_rest_is_one_line_and_exit_2(command, blob_obj, tmp_path, capsys):
     assert err.count("\n") == 1 and "--rest" in err and "Traceback" not in err
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_the_api_takes_rest(blob_obj):
     import houghcore as hc
 
@@ -97,6 +102,7 @@ def test_the_api_takes_rest(blob_obj):
         hc.detect(mesh, rest="drop")
 
 
+@pytest.mark.slow  # heavy: about 5 s or more on an idle core
 def test_report_rest_decimate_reports_the_hybrid(blob_obj, tmp_path):
     pytest.importorskip("matplotlib")
     out = tmp_path / "report"

@@ -13,12 +13,11 @@ from houghcore import synthetic as S
 from houghcore.detectors.cone.detector import ConeOptions, find_cones
 from houghcore.detectors.cone.fit import fit_cone_points
 from houghcore.detectors.engine import run
-from houghcore.detectors.protocol import all_kinds
 from houghcore.io.load import from_arrays
 from houghcore.model.patches import sample_primitive
 from houghcore.model.primitives import Cone
 from houghcore.model.text import parse_primitive_line
-from houghcore.pipeline import Parameters
+from houghcore.parameters import Parameters, all_kinds
 from houghcore.vote.normals import face_frames
 
 AXIS = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
@@ -110,6 +109,7 @@ def test_no_cone_on_spheres_cylinders_or_planes(scene):
     assert _find(scene) == []
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_engine_takes_no_cone_on_a_capsule():
     """One ring of a latitude-longitude hemisphere is exactly a frustum (the detector may see
     it), but the sphere that holds every ring pays more: the engine takes spheres."""
@@ -118,6 +118,7 @@ def test_the_engine_takes_no_cone_on_a_capsule():
     assert sorted(p.kind for p in result.primitives) == ["cylinder", "sphere", "sphere"]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_engine_takes_the_cone_whole_within_the_budget():
     scene = S.combine(S.cone(APEX, 30.0, 0.5, 2.0, 48, 8, AXIS))
     result = run(from_arrays(scene.vertices, scene.faces), Parameters(kinds=all_kinds()))
@@ -126,6 +127,7 @@ def test_the_engine_takes_the_cone_whole_within_the_budget():
     assert result.steps[0].error <= result.budget
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_engine_takes_a_chamfer_as_a_cone():
     scene = S.weld(S.combine(*S.chamfered_cylinder((0, 0, 0), 0.5, 2.0, 0.1, 48, 8, AXIS)))
     result = run(from_arrays(scene.vertices, scene.faces), Parameters(kinds=all_kinds()))
@@ -136,6 +138,7 @@ def test_the_engine_takes_a_chamfer_as_a_cone():
     assert np.degrees(cone.half_angle) == pytest.approx(45.0, abs=1e-6)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("radius", [0.06, 0.015])
 def test_every_countersink_of_a_plate_is_a_cone(radius):
     """Eight countersinks (one ring of 32 facets each, 45 degrees) on the bores of a plate,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
-from houghcore.detectors.cylinder.axis import direction_hough
-from houghcore.detectors.cylinder.circle import robust_centre_2d
+from houghcore.detectors._common.axis_hough import direction_hough
+from houghcore.detectors._common.hough2d import robust_centre_2d
 from houghcore.detectors.cylinder.detector import CylinderOptions, find_cylinders
 from houghcore.detectors.cylinder.fit import assign_cylinder_faces, fit_cylinder_points
 from houghcore.detectors.cylinder.gates import cylinder_curvature
@@ -131,6 +131,7 @@ def test_one_ring_trimesh_cylinder_long_thin_faces():
     _check(scene, [fit], [(0, C0, AXIS, 0.5)], faces_of=wall, recall=1.0, precision=1.0)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_capsule_takes_the_wall_only():
     scene, truths = _capsule()
     (fit,) = _find(scene)
@@ -152,6 +153,7 @@ def test_bent_pipe_axes_meet_at_the_bend():
     assert between == pytest.approx(60.0, abs=0.1)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("name", ["closed", "tube", "bent-pipe", "among-boxes"])
 def test_noise_one_percent_of_r(name):
     scene, truths = CASES[name]()
@@ -160,6 +162,7 @@ def test_noise_one_percent_of_r(name):
     _check(noisy, _find(noisy), truths, rel=0.03, recall=0.9, precision=0.95)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_noisy_capsule_geometry():
     """Under noise the hemispheres' first ring is within the tolerance of the wall (its
     sagitta is 2 % of r): the geometry holds, precision is lower."""
@@ -170,6 +173,7 @@ def test_noisy_capsule_geometry():
     _check(noisy, fits, truths, rel=0.03, recall=0.9, precision=0.75)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("name", ["closed", "tube", "bent-pipe", "among-boxes"])
 def test_rotated_far_from_origin_in_millimetres(name):
     scene, truths = CASES[name]()
@@ -179,6 +183,7 @@ def test_rotated_far_from_origin_in_millimetres(name):
     _check(moved, _find(moved), moved_truths)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_invariance_under_similarity():
     scene, truths = _among_boxes()
     R, t, s = S.random_rotation(11), np.array([5.0, -2.0, 9.0]), 3.7
@@ -200,6 +205,7 @@ def test_active_mask_and_max_count():
     assert _find(scene, active=np.zeros(len(scene.faces), bool)) == []
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_planes_and_spheres_are_no_cylinders():
     scene = S.weld(
         S.combine(S.box((0, 0, 0), (1, 2, 3), 3), S.icosphere((3, 0, 0), 1.0, 4), S.uv_sphere((0, 4, 0), 0.7, (24, 48)))
@@ -346,7 +352,7 @@ def _circle_hough_numpy(points, directions, weights, *, origin, cell, shape):
 
 
 def test_circle_hough_kernel_equals_numpy_bit_for_bit():
-    from houghcore.detectors.cylinder.circle import circle_hough
+    from houghcore.detectors._common.hough2d import circle_hough
 
     rng = np.random.default_rng(3)
     p = rng.normal(size=(2500, 2))
@@ -440,6 +446,7 @@ def _bores(fits, truths, sections):
         assert abs(near[0].cylinder.radius - r) <= _radius_tolerance(r, sections), (x, y, r, near[0].cylinder.radius)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_plate_with_twelve_holes_of_four_radii_all_come_out():
     """Twelve bores of four radii (1.5 % to 6 % of the plate's width) share the axis z with
     the plate's four side walls: after the one axis peak every circle centre comes out."""
@@ -450,6 +457,7 @@ def test_plate_with_twelve_holes_of_four_radii_all_come_out():
     assert sum(f.cylinder.radius < 0.2 for f in fits) == len(holes)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_block_fillets_quarter_cylinders_come_out():
     """Four quarter-cylinder fillets along a block's straight edges (arcs of 90 degrees, 8
     facets each) are partial cylinders the gates accept."""
@@ -460,6 +468,7 @@ def test_block_fillets_quarter_cylinders_come_out():
     assert len(fits) == 4
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_every_fillet_of_a_grid_of_pockets_comes_out():
     """Nine milled pockets in rows, 36 corner fillets (quarter cylinders of six facets, one
     quad high: twelve triangles each) sharing the axis z with 36 two-triangle walls: the
@@ -491,7 +500,7 @@ def test_line_index_finds_exactly_the_lines_near_a_point():
     """LineIndex.near is np.flatnonzero(line_distances_2d(...) <= radius), exactly: random
     lines, lines of a few directions only (axis-parallel walls), points far and near, radii
     from zero to wider than the scene."""
-    from houghcore.detectors.cylinder.circle import LineIndex, line_distances_2d
+    from houghcore.detectors._common.hough2d import LineIndex, line_distances_2d
 
     rng = np.random.default_rng(7)
     for trial in range(60):
@@ -512,8 +521,8 @@ def test_line_index_finds_exactly_the_lines_near_a_point():
 
 def test_robust_centre_2d_is_the_numpy_reweighted_least_squares_point():
     """The compiled rounds agree with the numpy rounds they replaced, to rounding."""
-    from houghcore.detectors._assign import MAD_TO_SIGMA
-    from houghcore.detectors.cylinder.circle import line_distances_2d
+    from houghcore.detectors._common.assign import MAD_TO_SIGMA
+    from houghcore.detectors._common.hough2d import line_distances_2d
 
     def numpy_rounds(points, directions, start, scale, iterations=8):
         c = np.asarray(start, np.float64)
@@ -546,7 +555,7 @@ def test_robust_centre_2d_is_the_numpy_reweighted_least_squares_point():
 def test_cube_orders_are_the_lexsort_of_cube_then_random_rank():
     """The pairing order of the direction Hough: faces sorted by cube, ties in a random rank,
     exactly as ``np.lexsort((rank, cube key))`` with the same random draws."""
-    from houghcore.detectors.cylinder.axis import cube_orders
+    from houghcore.detectors._common.axis_hough import cube_orders
 
     pts = np.random.default_rng(3).random((5000, 3))
     ref_rng = np.random.default_rng(11)

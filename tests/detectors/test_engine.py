@@ -5,12 +5,12 @@ import pytest
 
 from houghcore import synthetic as S
 from houghcore.detectors.engine import run, start
-from houghcore.detectors.protocol import all_kinds, budget_of, check_kinds
 from houghcore.io.export import simplified_obj_text, write_obj
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objsize import ObjSizer
 from houghcore.model.primitives import Sphere
-from houghcore.pipeline import Parameters, simplify
+from houghcore.parameters import Parameters, all_kinds, budget_of, check_kinds
+from houghcore.pipeline import simplify
 
 
 def _mesh(scene, **kw):
@@ -72,6 +72,7 @@ def _noisy_sphere_scene(sigma):
     return S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4), S.box((2.5, 0, 0), (1.5, 1.5, 1.5), 3)), sigma, rng=7)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("budget", [0.003, 0.01, 0.03])
 def test_no_primitive_exceeds_the_budget_and_every_replaced_face_lies_within_it(budget):
     mesh = _mesh(_noisy_sphere_scene(0.01))
@@ -84,11 +85,12 @@ def test_no_primitive_exceeds_the_budget_and_every_replaced_face_lies_within_it(
         assert _surface_distance(c.primitive, corners).max() <= tol * (1 + 1e-9)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_budget_drives_the_assignment():
     """A noisy sphere (sigma = 0.5 % of r, about 0.1 % of the diagonal): a wider budget takes
-    more of its faces, all of them at five sigma. (At sigma = 2 % of r its faces' roughness is
+    more of its faces, all of them at five sigma. At sigma = 2 % of r its faces' roughness is
     more than the area budget allows: the smooth sphere would change the model's area by more
-    than 1 %, so it is not taken; see the area budget in the README.)"""
+    than 1 %, so it is not taken (see the area budget in the README)."""
     sc = _noisy_sphere_scene(0.005)
     mesh = _mesh(sc)
     truth = sc.faces_of(0)
@@ -121,6 +123,7 @@ def _mixed():
     )
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_run_is_accepting_the_first_candidate_again_and_again():
     mesh = _mixed()
     params = Parameters(kinds=all_kinds())
@@ -146,6 +149,7 @@ def _pockets():
     return _mesh(S.weld(S.combine(*parts))), fillets
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_objective_bytes_takes_only_what_pays_and_coverage_takes_every_surface():
     """A milled plate's short walls (two triangles) and fillets (twelve) cost about what
     their triangles cost: with the objective ``bytes`` each primitive taken saves bytes;
@@ -175,6 +179,7 @@ def test_coverage_ranks_the_most_faces_first():
         start(mesh, Parameters(objective="area"))
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_kind_that_found_nothing_looks_again_once_the_others_are_done(monkeypatch):
     """A kind whose votes are drowned at the start (here: a cone detector that sees nothing
     while the whole plate is there, as the plate's planes drown a real part's chamfers)
@@ -198,6 +203,7 @@ def test_a_kind_that_found_nothing_looks_again_once_the_others_are_done(monkeypa
     assert calls[0] == mesh.n_faces and len(calls) >= 2 and calls[1] < mesh.n_faces
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_spheres_are_uncapped_by_default_and_capped_on_request():
     snowman = _mesh(
         S.combine(S.icosphere((0, 0, 0), 1.0, 3), S.icosphere((0, 0, 1.6), 0.7, 3), S.icosphere((0, 0, 2.7), 0.45, 3))
@@ -270,6 +276,7 @@ def test_shared_soup_cylinder_is_replaced_whole(shared_models):
     assert sorted(p.kind for p in res.primitives) == ["cylinder", "plane", "plane"]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_write_obj_round_trip_of_an_engine_result(tmp_path):
     mesh = _mixed()
     res = run(mesh, Parameters(kinds=all_kinds()))
@@ -316,6 +323,7 @@ def _homer():
     )
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("make, radius", [(_cheburashka, 1.0), (_homer, 0.55)])
 def test_one_sphere_at_two_percent_is_the_head_whole(make, radius):
     """``--spheres 1 --max-error 0.02``: the head comes out as one sphere, not missed and not
@@ -334,6 +342,7 @@ def test_one_sphere_at_two_percent_is_the_head_whole(make, radius):
     assert np.isin(truth, s.faces).mean() >= 0.8
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("kind", ["cylinder", "plane", "cone", "torus"])
 def test_a_detector_on_the_sub_mesh_of_the_active_faces_finds_what_it_finds_on_the_mesh(kind):
     """on_active runs the finders on the active faces alone when they are few: the same
@@ -395,6 +404,7 @@ def test_the_engine_runs_openblas_on_one_thread_and_restores_it():
     assert start.__wrapped__ is not None  # start (and EngineState.accept) run inside it
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_runs_on_one_mesh_share_its_adjacency_and_find_the_same():
     """The viewer starts the engine at every cube size of one mesh: the working faces and their
     adjacency are computed once (read-only, shared), and a run finds what a first one found."""
@@ -412,6 +422,7 @@ def test_runs_on_one_mesh_share_its_adjacency_and_find_the_same():
     assert [p.obj_line("%.17g") for p in first.primitives] == [p.obj_line("%.17g") for p in again.primitives]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_shared_plate_is_replaced_whole_with_its_rounded_corners_as_tori(shared_models):
     """The plate with holes (inches exported in mm): under coverage every face is a primitive,
     and the bottom fillet (1/4 in) round each rounded corner (1 in) is a torus of R = 3/4 in,

@@ -13,12 +13,15 @@ import trimesh
 from houghcore import synthetic as S
 from houghcore.assess.error import compare_meshes
 from houghcore.detectors.engine import run
-from houghcore.detectors.protocol import all_kinds
+from houghcore.io.decoded import decoded_model
 from houghcore.io.load import from_arrays
-from houghcore.model.decode import decoded_model
 from houghcore.model.primitives import Cone, Cylinder, Torus
-from houghcore.pipeline import Parameters, simplify
+from houghcore.parameters import Parameters, all_kinds
+from houghcore.pipeline import simplify
 from houghcore.vote.normals import face_frames
+
+# mesh booleans (manifold3d) and the engine at the finest chord: 5-25 s a test
+pytestmark = pytest.mark.slow
 
 BUDGET = 1e-3
 BUILDERS = {"bored_block": S.bored_block, "bearing_holder": S.bearing_holder, "sensor_housing": S.sensor_housing}

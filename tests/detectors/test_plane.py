@@ -36,6 +36,7 @@ def _match(fits, normal, offset):
     return min(fits, key=lambda f: np.linalg.norm(f.plane.normal - normal) + abs(f.plane.offset - offset))
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_box_gives_six_exact_sides():
     center, extents = (0.3, -0.2, 0.1), (1.0, 2.0, 3.0)
     scene = S.combine(S.box(center, extents, 2))
@@ -210,7 +211,7 @@ def test_connected_patches_label_as_scipy():
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    from houghcore.detectors._assign import connected_patches
+    from houghcore.detectors._common.assign import connected_patches
 
     rng = np.random.default_rng(2)
     faces = 9 * rng.integers(0, 100, size=(600, 1)) + rng.integers(0, 9, size=(600, 3))  # ~100 blocks
@@ -267,7 +268,7 @@ def test_follow_patch_kernel_equals_assign_plane_faces():
 
 
 def test_quantile_equals_numpy_bit_for_bit():
-    from houghcore.detectors._assign import quantile
+    from houghcore.detectors._common.assign import quantile
 
     rng = np.random.default_rng(6)
     for n in list(range(1, 12)) + [97, 1000]:

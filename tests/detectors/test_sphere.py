@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from houghcore import synthetic as S
+from houghcore.detectors._common.sphere_fit import fit_sphere_points
 from houghcore.detectors.engine import run
 from houghcore.detectors.radius import nearest_point_to_lines, radius_curve
-from houghcore.detectors.sphere import fit_sphere_points
 from houghcore.io.load import from_arrays
-from houghcore.pipeline import Parameters
+from houghcore.parameters import Parameters
 
 
 def _detect(scene, k):

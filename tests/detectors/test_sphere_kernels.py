@@ -102,6 +102,7 @@ def test_used_vertices_and_line_system(data):
     np.testing.assert_allclose(b, np.einsum("n,nij,nj->i", w, P, p - c), rtol=1e-9, atol=1e-9 * np.abs(b).max())
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_gauss_newton_terms_and_neighbour_ratios(data):
     scene, fr, rng = data
     q, c, r, fs = scene.vertices, np.array([1e3, -2e3, 5e2]), 3.0, 0.03

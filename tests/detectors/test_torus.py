@@ -12,14 +12,13 @@ import pytest
 from houghcore import synthetic as S
 from houghcore.detectors._curvature import principal_curvatures
 from houghcore.detectors.engine import run
-from houghcore.detectors.protocol import all_kinds
 from houghcore.detectors.torus.detector import TorusOptions, find_tori
 from houghcore.detectors.torus.fit import fit_torus_points
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.model.patches import sample_primitive
 from houghcore.model.primitives import Torus
 from houghcore.model.text import parse_primitive_line
-from houghcore.pipeline import Parameters
+from houghcore.parameters import Parameters, all_kinds
 from houghcore.vote.normals import face_frames
 
 AXIS = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
@@ -113,6 +112,7 @@ def test_no_torus_on_spheres_cylinders_cones_or_planes(scene):
     assert _find(scene) == []
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_engine_takes_the_torus_whole_within_the_budget():
     scene = S.combine(S.torus(C0, 1.0, 0.3, 64, 24, AXIS))
     result = run(from_arrays(scene.vertices, scene.faces), Parameters(kinds=all_kinds()))
@@ -121,6 +121,7 @@ def test_the_engine_takes_the_torus_whole_within_the_budget():
     assert result.steps[0].error <= result.budget
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_real_torus_part_is_one_torus(shared_models):
     """shared/models/cad/torus.STL: a triangle soup of 8,700 faces, 3 x 3 x 1 (R = 1, r = 0.5)."""
     mesh = load_mesh(shared_models / "cad" / "torus.STL")
@@ -198,6 +199,7 @@ def test_options_are_checked():
         TorusOptions(min_major=-1.0)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_engine_takes_a_fillet_as_a_torus():
     """A cylinder whose top edge is rounded: wall, quarter-torus fillet, two caps. The fillet's
     first ring (15 degrees off the wall) lies within the budget of the cylinder, which pays
@@ -214,6 +216,7 @@ def test_the_engine_takes_a_fillet_as_a_torus():
     assert max(errs) < 1e-4, errs
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_an_o_ring_beside_a_chamfered_part_round_trips_through_the_obj(tmp_path):
     """Coaxial in direction but apart in space: the small chamfer is read apart from the big
     torus; every primitive line is read back from the written OBJ."""
@@ -264,6 +267,7 @@ def test_the_rounded_corners_of_a_plate_are_tori_beside_straight_fillets_of_thei
         assert set(t.faces.tolist()) <= faces and len(t.faces) >= 0.8 * len(faces)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_engine_replaces_a_plates_rounded_corners_by_tori():
     """At a budget the corners' facets meet (0.05 % of the diagonal: their sagitta is below it),
     the engine takes the four corner tori under both objectives."""

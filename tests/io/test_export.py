@@ -14,7 +14,6 @@ from houghcore.io.export import (
     PREVIEW_FORMATS,
     ensure_not_input,
     mesh_obj_text,
-    obj_text,
     read_obj_primitives,
     simplified_obj_text,
     write_obj,
@@ -22,6 +21,7 @@ from houghcore.io.export import (
     write_simplified,
 )
 from houghcore.io.load import from_arrays, load_mesh
+from houghcore.io.objtext import obj_text
 from houghcore.io.sidecar import sidecar_path, write_sidecar
 from houghcore.model.primitives import Sphere
 from houghcore.pipeline import simplify, table_row

@@ -558,7 +558,7 @@ def build_corpus(folder) -> dict[str, Case]:
     return out
 
 
-class fifo_guard:
+class fifo_guard:  # noqa: N801 - named as the `with` statement reads, as contextlib.suppress
     """While inside, a reader blocked on the FIFO ``path`` is released after ``seconds`` (a
     writer opens and closes it: the reader sees an empty file), so a regression fails a test
     instead of hanging the test process. No-op for other paths."""
@@ -790,6 +790,7 @@ def test_the_readable_file_beside_the_unreadable_one_is_the_same_file(corpus):
 
 
 # -- the CLI -----------------------------------------------------------------------------
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize("command", ["stats", "detect"])
 @pytest.mark.parametrize("case_id", CASE_IDS)
 def test_cli_exit_code_and_one_stderr_line(request, corpus, cli_results, case_id, command):
@@ -809,6 +810,7 @@ def test_cli_exit_code_and_one_stderr_line(request, corpus, cli_results, case_id
     assert r["out"] == ""
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_cli_detect_finds_the_sphere_behind_a_non_ascii_path(corpus, cli_results):
     import re
 
@@ -817,6 +819,7 @@ def test_cli_detect_finds_the_sphere_behind_a_non_ascii_path(corpus, cli_results
     assert abs(radius - 1.0) < 0.05, out  # the unit icosphere (faces slightly inside)
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize("case_id", [c.id for c in CASES if c.huge])
 def test_absurd_header_counts_fail_fast_without_allocating(corpus, cli_results, case_id):
     _case(corpus, case_id)
@@ -836,6 +839,7 @@ def _cli(*argv, env=None):
     )
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize(
     "case_id, command",
     [
@@ -858,6 +862,7 @@ def test_true_cli_subprocess_exits_2_with_one_line(corpus, case_id, command):
     assert r.stdout == b""
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_true_cli_subprocess_stats_of_a_non_ascii_path(corpus):
     case = _case(corpus, "non-ascii-path-valid")
     r = _cli("stats", case.arg)
@@ -866,6 +871,7 @@ def test_true_cli_subprocess_stats_of_a_non_ascii_path(corpus):
     assert r.stdout.decode() == f"{case.arg}: V {ICO_V:,}  E {ICO_E:,}  F {ICO_F:,}  bytes {size:,}\n"
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_true_cli_stats_of_a_non_ascii_path_on_an_ascii_stdout(corpus):
     """A stdout that cannot encode the path (a legacy Windows console, PYTHONIOENCODING=ascii)
     gets it backslash-escaped, as stderr does; a valid file still exits 0."""
@@ -876,6 +882,7 @@ def test_true_cli_stats_of_a_non_ascii_path_on_an_ascii_stdout(corpus):
     assert r.stdout.startswith(shown + f": V {ICO_V:,}  E {ICO_E:,}  F {ICO_F:,}".encode()), r.stdout
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.skipif(sys.platform in ("win32", "darwin"), reason="file names that are not valid UTF-8")
 def test_true_cli_with_a_file_name_that_is_not_utf8(tmp_path):
     """A name with byte 0xff: Python decodes it with surrogateescape; it must still load, and

@@ -355,6 +355,7 @@ def test_obj_irregular_corners_read_like_line_by_line(faces):
     _assert_same_fields(fast, slow)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @settings(max_examples=80, deadline=None, database=None)
 @given(text=_obj_text_strategy())
 def test_obj_vectorised_reader_equals_the_line_by_line_reader(text):

@@ -130,6 +130,7 @@ SCENES = {
 }
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_sidecar_names_the_faces_of_every_kind_and_seed(tmp_path, monkeypatch, capsys):
     seen: set = set()
     for name, scene in SCENES.items():
@@ -146,6 +147,7 @@ def test_the_sidecar_names_the_faces_of_every_kind_and_seed(tmp_path, monkeypatc
     assert {"hough", "merge"} <= {s for _, s in seen}, seen
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_sidecar_of_a_cad_part_names_the_faces_of_its_flat_patches(shared_models, tmp_path, monkeypatch):
     """A machined part at 0.1 %: its walls and floors are flat-patch planes (their sidecar
     entries said ``"faces": 2`` before, the patch's count, not what the plane replaced)."""

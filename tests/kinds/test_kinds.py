@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import houghcore
-from houghcore.detectors.protocol import all_kinds
 from houghcore.kinds import KINDS, kind_of
 from houghcore.model.primitives import Cone, Cylinder, Plane, Sphere, Torus
 from houghcore.model.text import PRIMITIVE_TAGS, parse_primitive_line
+from houghcore.parameters import all_kinds
 
 ROOT = Path(houghcore.__file__).parent
 
@@ -28,7 +28,7 @@ def test_the_table_holds_every_detected_kind_in_the_engines_order():
     assert tuple(KINDS) == tuple(all_kinds())
     assert PRIMITIVE_TAGS == ("#sphere", "#cylinder", "#plane", "#cone", "#torus")
     assert [KINDS[k].plural_name for k in KINDS] == ["spheres", "cylinders", "planes", "cones", "tori"]
-    assert [KINDS[k].cap for k in KINDS] == ["spheres", "cylinders", "planes", None, None]
+    assert [KINDS[k].cap for k in KINDS] == ["spheres", "cylinders", "planes", "cones", "tori"]
 
 
 @pytest.mark.parametrize("name", sorted(PRIMS))

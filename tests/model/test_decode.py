@@ -15,13 +15,13 @@ from houghcore import synthetic as S
 from houghcore.assess.error import compare_meshes
 from houghcore.cli.main import main
 from houghcore.detectors.engine import run
-from houghcore.detectors.protocol import DEFAULT_MAX_ERROR, all_kinds
 from houghcore.io.export import simplified_obj_text, write_simplified
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objsize import ObjSizer
 from houghcore.model.decode import read_simplified, rebuild
 from houghcore.model.loops import boundary_loops
-from houghcore.pipeline import Parameters, simplify
+from houghcore.parameters import DEFAULT_MAX_ERROR, Parameters, all_kinds
+from houghcore.pipeline import simplify
 
 AREA = 0.01
 #: The file's claim: its decoded model lies within the budget of the input (the default 0.5 %;
@@ -92,6 +92,7 @@ def _watertight(v, f) -> bool:
     return bool(trimesh.Trimesh(v, f, process=False).is_watertight)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("name", list(CASES))
 def test_round_trip_of_every_kind(name, tmp_path):
     scene, kinds = CASES[name]
@@ -111,6 +112,7 @@ def test_round_trip_of_every_kind(name, tmp_path):
     assert ObjSizer(mesh, budget=res.budget).size(removed, res.primitives) == size == res.state.size
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_part_replaced_whole_decodes_watertight(tmp_path):
     from houghcore.pipeline import table_row
 
@@ -158,6 +160,7 @@ def test_a_reader_that_ignores_comments_sees_a_valid_obj(tmp_path):
     assert all(line.startswith(("v ", "f ", "#")) for line in Path(written["obj"]).read_text().splitlines())
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("ext", ["ply", "obj", "stl", "glb"])
 def test_cli_decode_writes_every_format(ext, tmp_path, capsys):
     sc = S.weld(S.combine(*S.closed_cylinder()))
@@ -230,6 +233,7 @@ def test_damaged_files_are_one_line_exit_2_no_output(tmp_path, capsys):
         assert not list(tmp_path.glob(f".{name}.ply.*")), name
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_decode_exit_path_in_a_real_process(tmp_path):
     import subprocess
     import sys
@@ -261,6 +265,7 @@ def test_decode_refuses_a_bad_format_and_its_own_input(tmp_path, capsys):
     assert not (tmp_path / "x.xyz").exists() and not (tmp_path / "x.ply").exists()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_milled_plate_under_coverage_is_replaced_whole_and_rebuilds(tmp_path):
     """Every wall, fillet and floor of a grid of pockets a primitive (objective coverage):
     the decoded file stands for the plate as closely as the kept triangles would."""
@@ -276,7 +281,7 @@ def test_a_milled_plate_under_coverage_is_replaced_whole_and_rebuilds(tmp_path):
 
 
 # -- real CAD parts --------------------------------------------------------------------------
-@pytest.mark.parametrize("name", ["cylinder.stl", "plate_holes.STL"])
+@pytest.mark.parametrize("name", ["cylinder.stl", pytest.param("plate_holes.STL", marks=pytest.mark.slow)])
 def test_round_trip_of_shared_cad_parts(name, shared_models, tmp_path):
     path = shared_models / "cad" / name
     if not path.is_file():
@@ -297,6 +302,7 @@ def test_round_trip_of_shared_cad_parts(name, shared_models, tmp_path):
 
 
 # -- the charts ------------------------------------------------------------------------------
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("radius, height", [(0.5, 2.0), (0.05, 4.0)])
 def test_a_cylinder_patch_keeps_its_loops_and_lies_on_it(radius, height):
     from houghcore.model.primitives import Cylinder
@@ -337,6 +343,7 @@ def _decode_fails(src, capsys) -> str:
     return err
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_file_records_its_budget(tmp_path):
     mesh, res, path = _capsule_file(tmp_path)
     lines = path.read_text().splitlines()
@@ -357,6 +364,7 @@ def test_the_file_records_its_budget(tmp_path):
     ]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_primitive_far_off_its_loops_is_refused(tmp_path, capsys):
     """The issue's damaged file: a sphere's numbers replaced by 999999999999 put its loop
     1e12 off its surface; decode said nothing and wrote a mesh (exit 0)."""
@@ -369,6 +377,7 @@ def test_a_primitive_far_off_its_loops_is_refused(tmp_path, capsys):
     assert "sphere" in err and "budget" in err and f"line {text.splitlines().index(line) + 1}:" in err
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("factor, refused", [(1.5, True), (0.5, False)])
 def test_a_radius_nudged_past_the_budget_is_refused(factor, refused, tmp_path, capsys):
     """The cylinder's radius moved by ``factor`` times the tolerance, plus how far its loop
@@ -397,6 +406,7 @@ def test_a_radius_nudged_past_the_budget_is_refused(factor, refused, tmp_path, c
         assert main(["decode", str(src), "-o", str(tmp_path / "ok.ply")]) == 0
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_file_without_the_record_is_not_checked(tmp_path, capsys):
     """A file written before the record (no budget named) decodes unchecked: any budget was
     allowed, so no default would be sound."""
@@ -415,6 +425,7 @@ def test_a_file_without_the_record_is_not_checked(tmp_path, capsys):
     _decode_fails(src, capsys)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize(
     "record",
     [
@@ -435,6 +446,7 @@ def test_a_bad_budget_record_is_refused(record, tmp_path, capsys):
     assert "#budget" in _decode_fails(src, capsys)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_second_or_late_budget_record_is_refused(tmp_path, capsys):
     _, _, path = _capsule_file(tmp_path)
     text = path.read_text()
@@ -448,7 +460,8 @@ def test_a_second_or_late_budget_record_is_refused(tmp_path, capsys):
         assert "#budget" in _decode_fails(src, capsys), name
 
 
-@pytest.mark.parametrize("name", ["angle_block.STL", "plate_holes.STL"])
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
+@pytest.mark.parametrize("name", ["angle_block.STL", pytest.param("plate_holes.STL", marks=pytest.mark.slow)])
 def test_a_damaged_cad_file_is_refused(name, shared_models, tmp_path, capsys):
     """A real part at --kinds all --max-error 0.001: its file decodes, and with one plane's or
     cylinder's numbers replaced by 999999999999 it is refused in one line, nothing written

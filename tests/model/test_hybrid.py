@@ -14,7 +14,11 @@ from houghcore.io.objsize import working_parts
 from houghcore.model.decode import parse_simplified, rebuild
 from houghcore.model.hybrid import decimate_to_tolerance, rest_parts
 from houghcore.model.loops import primitive_loops
-from houghcore.pipeline import Parameters, simplify
+from houghcore.parameters import Parameters
+from houghcore.pipeline import simplify
+
+# the hybrids (locked decimation to convergence) of a module fixture: about 25 s
+pytestmark = pytest.mark.slow
 
 BUDGET = 0.005
 

@@ -17,7 +17,7 @@ import houghcore as hc
 from houghcore import synthetic as S
 from houghcore.assess.converged import converged_compare
 from houghcore.detectors.regions import thin_faces
-from houghcore.model.decode import decode
+from houghcore.io.decoded import decode
 from houghcore.model.loops import outward
 from houghcore.model.soundness import AREA_TOLERANCE, check
 from houghcore.vote.normals import face_frames
@@ -90,6 +90,7 @@ def _one_sided(result, mesh, tolerance: float) -> None:
         assert not wrong.any(), (p.kind, int(wrong.sum()), len(f))
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_tube_walls_stay_two_surfaces(tmp_path) -> None:
     """A tube whose wall is the budget thick: one cylinder of the mean radius lies within the
     budget of both walls, whose normals face opposite ways; each wall must be its own
@@ -107,6 +108,7 @@ def test_tube_walls_stay_two_surfaces(tmp_path) -> None:
     _assert_sound(mesh, got, 0.005, volume=0.01)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_thin_plate_keeps_both_faces(tmp_path) -> None:
     """A plate as thick as the budget: its top and bottom lie within the budget of one mid
     plane; they stay two planes and the decoded plate keeps its volume."""
@@ -152,7 +154,7 @@ def test_a_sphere_that_inflates_its_bump_is_no_candidate() -> None:
     from houghcore.io.objsize import Written, working_parts
     from houghcore.model.loops import primitive_loops
     from houghcore.model.primitives import Sphere
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     cap = S.sphere_cap(radius=1.0, subdivisions=4, min_z=0.5)
     mesh = hc.from_arrays(cap.vertices, cap.faces)
@@ -182,7 +184,7 @@ def test_a_scans_noise_is_forgiven_and_a_coarse_exports_chords_only_under_covera
     from houghcore.io.objsize import Written, working_parts
     from houghcore.model.primitives import Sphere
     from houghcore.model.soundness import forgiven
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     area = 4 * np.pi
     noisy = S.add_noise(S.combine(S.icosphere((0, 0, 0), 1.0, 4)), 0.02, rng=1)
@@ -214,7 +216,7 @@ def test_a_hole_of_tilted_faces_within_the_budget_is_filled_and_one_beyond_it_is
     from houghcore.io.objsize import Written, working_parts
     from houghcore.model.loops import primitive_loops
     from houghcore.model.primitives import Plane
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     sheet = S.plane_sheet((0, 0, 0), (2.0, 2.0), (20, 20))
     v = np.array(sheet.vertices, float)
@@ -298,7 +300,8 @@ def test_every_written_file_decodes_within_its_budget(name, setting, shared_grid
     _assert_figures(shared_grid[name, setting], budget)
 
 
-@pytest.mark.parametrize(("detect", "budget"), SETTINGS)
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
+@pytest.mark.parametrize("detect,budget", SETTINGS)
 def test_synthetic_scene_decodes_within_its_budget(detect, budget, tmp_path) -> None:
     scene = S.combine(
         S.icosphere((0, 0, 0), 1.0, 3),

@@ -167,6 +167,7 @@ def test_translation_and_scaling_give_identical_votes():
     np.testing.assert_array_equal(vote(q + shift, e, moved), vote(q, e, grid))
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_lines_through_cell_agrees_with_vote():
     for seed in (0, 3):  # grid planes, edges and vertices included: the same clipping
         grid, rng = small_grid(seed)

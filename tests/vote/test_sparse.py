@@ -15,7 +15,8 @@ import houghcore.vote.grid as grid_mod
 from houghcore import synthetic as synthetic
 from houghcore.detectors.engine import run
 from houghcore.io.load import from_arrays
-from houghcore.pipeline import Parameters, accumulate, make_grid
+from houghcore.parameters import Parameters, make_grid
+from houghcore.pipeline import accumulate
 from houghcore.vote.dense import vote
 from houghcore.vote.grid import GridTooLargeError, VoxelGrid
 from houghcore.vote.peaks import find_peaks
@@ -79,6 +80,7 @@ def _axis_lines(cells, copies):
     return np.array(p), np.array(d)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("block", [4, 8])
 def test_ties_plateaus_and_block_borders(block):
     """Equal peaks in different blocks rank by flat index; a plateau across a block border
@@ -151,6 +153,7 @@ def _two_spheres():
     return sc, from_arrays(sc.vertices, sc.faces)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("area_weighted", [False, True])
 def test_detect_on_a_grid_forced_sparse_finds_the_dense_spheres(monkeypatch, area_weighted):
     sc, mesh = _two_spheres()
@@ -189,6 +192,7 @@ def test_default_detect_stays_dense():
     np.testing.assert_array_equal(_evidence(res), accumulate(ctx.frames, grid, active=res.state.active))
 
 
+@pytest.mark.slow  # a 1024-cube grid in a subprocess
 def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
     """A fresh process: detect at resolution 1024 under a 1 GiB budget, where the dense int32
     grid alone would need 4 GiB; the detection adds less than that budget to the resident
@@ -204,7 +208,7 @@ def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
         import houghcore.vote.grid as grid_mod
         from houghcore.io.load import from_arrays
         from houghcore.detectors.engine import run
-        from houghcore.pipeline import Parameters
+        from houghcore.parameters import Parameters
         grid_mod.memory_budget = lambda: 2**30
         d = np.load({str(tmp_path / "mesh.npz")!r})
         mesh = from_arrays(d["vertices"], d["faces"])

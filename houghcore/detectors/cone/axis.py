@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houghcore.detectors.cylinder.axis import cube_orders
+from houghcore.detectors._common.axis_hough import cube_orders
 from houghcore.typed import Float, Points
 
 __all__ = ["circle_heights", "cone_axis_hough", "refine_cone_axis"]

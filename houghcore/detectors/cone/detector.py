@@ -20,7 +20,7 @@ the options, the apex Hough, the gates and the rounds (:func:`find_cones`). Step
    out); the faces of a circle refine the axis to the normal of the plane of their normals
    (smallest eigenvector of their covariance) and ``c`` to its offset (:func:`refine_cone_axis`).
 3. **Apex Hough**: every normal line of a cone meets the axis. Across the axis the projected
-   lines pass through its trace: the 2-D line Hough of :mod:`houghcore.detectors.cylinder.circle` finds
+   lines pass through its trace: the 2-D line Hough of :mod:`houghcore.detectors._common.hough2d` finds
    it. Along the axis, each face votes for the apex height ``t - s rho / tan(half_angle)``
    (its height ``t`` and distance ``rho`` from the axis; ``s`` the side the cone opens to,
    read from the face's normal) in a 1-D histogram.
@@ -43,27 +43,26 @@ world coordinates. A cone found twice (two peaks, two seeds) is merged by the en
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors._assign import capped_areas, vertex_areas, weighted_median
-from houghcore.detectors._axial_fit import cosines_near, reassign
-from houghcore.detectors._inputs import local_inputs
-from houghcore.detectors._options import AxialOptions, Fit
-from houghcore.detectors.cone.axis import circle_heights, cone_axis_hough, refine_cone_axis
-from houghcore.detectors.cone.fit import cone_residuals, fit_cone_points
-from houghcore.detectors.cylinder.circle import (
+from houghcore.detectors._common.arc import angular_span
+from houghcore.detectors._common.assign import capped_areas, vertex_areas, weighted_median
+from houghcore.detectors._common.hough2d import (
     circle_hough,
     circle_peaks,
     line_distances_2d,
     radius_histogram,
     robust_centre_2d,
 )
-from houghcore.detectors.cylinder.gates import angular_span
+from houghcore.detectors._common.sphere_fit import fit_sphere_points
+from houghcore.detectors._inputs import local_inputs
+from houghcore.detectors._options import AxialOptions, Fit
+from houghcore.detectors.cone.axis import circle_heights, cone_axis_hough, refine_cone_axis
+from houghcore.detectors.cone.fit import cone_residuals, fit_cone_points
+from houghcore.detectors.cone.refine import Refined, refine_cone
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.detectors.sphere import fit_sphere_points
-from houghcore.kinds.cone import cosines as cone_cosines
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Cone
 from houghcore.typed import Bool, Faces, Float, Int, Points
@@ -138,43 +137,69 @@ def _normal_arc(normals: Points, axis: Float) -> float:
     return float(np.degrees(2 * np.pi - np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi])).max()))
 
 
-def _assign(v, ff, loc, alive, apex, a, alpha, opt):
-    """Tolerance and faces of the cone (local units), alternating with the refit."""
-    assigned = None
-    tol = 0.0
-    for it in range(4):
-        res = cone_residuals(v, apex, a, alpha)
-        if assigned is None:
-            close = np.flatnonzero(alive & loc.valid & (np.abs(res) <= 0.02)[ff].all(axis=1))
-            sel = close[np.abs(cone_cosines(loc, apex, a, alpha, close)) >= np.cos(np.radians(opt.max_normal))]
-            if len(sel) < opt.min_faces:
-                return None
-            assigned = sel
-        used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
-        t = (v[used] - apex) @ a
-        size = float(np.average(t, weights=vw)) * np.tan(alpha)
-        if not size > 0:
-            return None
-        cos = cosines_near(res, ff, alive, assigned, opt.max_tolerance * size, cone_cosines, loc, apex, a, alpha)
-        got = reassign(res, used, vw, size, cos, assigned, ff, loc, alive, opt)
-        if got is None:
-            return None  # the faces are no cone
-        new, tol = got
-        done = np.array_equal(new, assigned)
-        assigned = new
-        if done or it == 3:
-            break
-        used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
-        apex, a, alpha, _ = fit_cone_points(
-            v[used], init=(apex, a, alpha), weights=vw, f_scale=max(tol, 1e-9), max_points=5000
-        )
-        if not np.radians(opt.min_angle) <= alpha <= np.radians(opt.max_angle):
-            return None
-    return apex, a, alpha, assigned, tol, size
+@dataclass(frozen=True)
+class Measures:
+    """What the gates measured of faces that pass them all (local units).
+
+    Attributes
+    ----------
+    t0, t1 : float
+        The nearest and farthest height of their vertices' feet along the axis, from the apex.
+    rms : float
+        RMS distance of their vertices to the cone.
+    arc : float
+        Degrees of turn about the axis their centroids cover.
+    """
+
+    t0: float
+    t1: float
+    rms: float
+    arc: float
 
 
-def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
-    """``(t0, t1, rms, arc)`` when the faces pass every gate, else None."""
+@dataclass(frozen=True)
+class ApexSeed:
+    """A seed of a cone about a circle of normals (local units).
+
+    Attributes
+    ----------
+    apex : (3,) float64
+        The apex: the axis trace at the apex histogram's peak height.
+    axis : (3,) float64
+        Unit axis direction, opening to the seed faces' nappe.
+    half_angle : float
+        Radians, from the circle of normals' height.
+    faces : (s,) int64
+        The live faces whose apex votes are near the peak.
+    """
+
+    apex: Float
+    axis: Float
+    half_angle: float
+    faces: Int = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Found:
+    """A cone that passed the gates (local units), as :func:`_about_axis` yields it.
+
+    Attributes
+    ----------
+    fit : Refined
+        The cone and its faces.
+    measures : Measures
+        What the gates measured of them.
+    seed : ApexSeed
+        The seed the fit started from.
+    """
+
+    fit: Refined
+    measures: Measures
+    seed: ApexSeed = field(repr=False)
+
+
+def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt) -> Measures | None:
+    """The :class:`Measures` of the faces ``assigned`` when they pass every gate, else None."""
     used = np.unique(ff[assigned].reshape(-1))
     c, s = np.cos(alpha), np.sin(alpha)
     p = v[used] - apex
@@ -204,7 +229,7 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt):
         sphere_rms = np.inf
     if 1.25 * sphere_rms <= both:
         return None  # a sphere's zone (the sphere step's); a band of two rings, which both fit, is left to the engine
-    return t0, t1, rms, arc
+    return Measures(t0, t1, rms, arc)
 
 
 def _traces(loc, faces: Int, a: Float, opt, num: int = 2, *, min_ratio: float = 0.1, weight: float = 1.0):
@@ -235,8 +260,8 @@ def _traces(loc, faces: Int, a: Float, opt, num: int = 2, *, min_ratio: float = 
 
 
 def _apex_seeds(loc, alive, live, a, h, opt):
-    """Seeds about the circle ``n . a = h``: ``(apex, axis opening to the nappe, half-angle,
-    seed faces)`` from the line Hough across the axis and the apex histogram along it."""
+    """Yields the :class:`ApexSeed` seeds about the circle ``n . a = h``, from the line Hough
+    across the axis and the apex histogram along it."""
     ang = np.abs(np.arcsin(np.clip(loc.normals[live] @ a, -1, 1)) - np.arcsin(np.clip(h, -1, 1)))
     band = live[ang < np.radians(opt.band)]
     if len(band) < opt.min_faces:
@@ -264,7 +289,7 @@ def _apex_seeds(loc, alive, live, a, h, opt):
             if len(seed) < opt.min_faces:
                 continue
             side = 1.0 if opens[seed_mask].mean() >= 0 else -1.0
-            yield x0 + top * a, side * a, alpha, seed
+            yield ApexSeed(x0 + top * a, side * a, alpha, seed)
 
 
 def _circles(loc, alive, a0, opt):
@@ -285,9 +310,11 @@ def _circles(loc, alive, a0, opt):
 
 
 def _about_axis(v, ff, loc, alive, a0, opt):
-    """Cones about axis peak ``a0`` (local units), taking faces from ``alive`` as found."""
+    """Cones about axis peak ``a0`` (local units), taking faces from ``alive`` as found: yields
+    a :class:`Found` per accepted cone."""
     for here, a, h in _circles(loc, alive, a0, opt):
-        for apex, axis, alpha, seed in _apex_seeds(loc, alive, here[alive[here]], a, h, opt):
+        for start in _apex_seeds(loc, alive, here[alive[here]], a, h, opt):
+            apex, axis, alpha, seed = start.apex, start.axis, start.half_angle, start.faces
             if _normal_arc(loc.normals[seed], axis) < opt.min_arc or angular_span(loc, seed, apex, axis) < opt.min_arc:
                 continue  # no turn about the axis: a plane, an edge
             used, vw = vertex_areas(ff, seed, loc.areas, len(v))
@@ -297,16 +324,15 @@ def _about_axis(v, ff, loc, alive, a0, opt):
                 size = float(np.average(np.abs(t), weights=vw)) * np.tan(al1)
                 if not size > 0 or np.median(np.abs(cone_residuals(v[used], ap1, a1, al1))) > opt.max_tolerance * size:
                     continue  # the seed's vertices are on no cone
-                got = _assign(v, ff, loc, alive, ap1, a1, al1, opt)
+                got = refine_cone(v, ff, loc, alive, ap1, a1, al1, opt)
             except (ValueError, np.linalg.LinAlgError):
                 continue
             if got is None:
                 continue
-            ap1, a1, al1, assigned, tol, size = got
-            gates = _gates(v, ff, loc, assigned, ap1, a1, al1, tol, size, opt)
+            gates = _gates(v, ff, loc, got.faces, got.apex, got.axis, got.half_angle, got.tolerance, got.size, opt)
             if gates is not None:
-                alive[assigned] = False
-                yield ap1, a1, al1, assigned, tol, gates, (axis, alpha, apex)
+                alive[got.faces] = False
+                yield Found(got, gates, start)
 
 
 def find_cones(
@@ -332,7 +358,9 @@ def find_cones(
         In the order found (strongest axis peaks first); no two share a face.
     """
     opt = options or ConeOptions()
-    v, ff, loc, alive, origin, scale = local_inputs(vertices, faces, frames, active)
+    inp = local_inputs(vertices, faces, frames, active)
+    v, ff, loc, alive = inp.vertices, inp.faces, inp.frames, inp.alive
+    origin, scale = inp.origin, inp.scale
     grid = direction_grid(opt.directions)
     fits: list[ConeFit] = []
     failed: list[Float] = []
@@ -350,18 +378,33 @@ def find_cones(
             if any(abs(a0 @ b) > np.cos(np.radians(opt.peak_separation)) for b in failed):
                 continue
             before = len(fits)
-            for ap, a, alpha, assigned, tol, (t0, t1, rms, arc), seed in _about_axis(v, ff, loc, alive, a0, opt):
+            for got in _about_axis(v, ff, loc, alive, a0, opt):
+                ap, a, alpha, assigned, tol = (
+                    got.fit.apex,
+                    got.fit.axis,
+                    got.fit.half_angle,
+                    got.fit.faces,
+                    got.fit.tolerance,
+                )
+                t0, t1, rms, arc = got.measures.t0, got.measures.t1, got.measures.rms, got.measures.arc
+                seed = got.seed
                 info = {
                     "tolerance": float(tol * scale),
                     "rms": float(rms * scale),
                     "arc": float(arc),
                     "axis_votes": float(nv),
-                    "seed_half_angle": float(seed[1]),
+                    "seed_half_angle": float(seed.half_angle),
                 }
                 cone = Cone(ap * scale + origin, a, alpha, t0 * scale, t1 * scale, assigned, info=info)
                 fits.append(
                     ConeFit(
-                        cone, fold(seed[0]), float(seed[1]), seed[2] * scale + origin, tol * scale, rms * scale, arc
+                        cone,
+                        fold(seed.axis),
+                        float(seed.half_angle),
+                        seed.apex * scale + origin,
+                        tol * scale,
+                        rms * scale,
+                        arc,
                     )
                 )
                 found += 1

@@ -16,16 +16,16 @@ Steps, each kept visible in :class:`CylinderFit`:
    (:mod:`houghcore.detectors.directions`), are smoothed, and the peaks (angular non-maximum
    suppression) are refined to the smallest eigenvector of ``sum w n n^T`` over the faces in
    the band (:func:`~houghcore.detectors.cylinder.axis.refine_axis`).
-2. **Circle Hough** (:mod:`houghcore.detectors.cylinder.circle`): the band's faces are projected on the
+2. **Circle Hough** (:mod:`houghcore.detectors._common.hough2d`): the band's faces are projected on the
    plane across the axis; there their normal lines pass through the circle centre, so each
    line votes along its length in a 2-D accumulator. Peaks are refined to the least-squares
-   point of the lines through them (:func:`~houghcore.detectors.cylinder.circle.robust_centre_2d`), and a
+   point of the lines through them (:func:`~houghcore.detectors._common.hough2d.robust_centre_2d`), and a
    1-D histogram of the distances of those lines' faces to the centre gives the radii
-   (several for coaxial walls, :func:`~houghcore.detectors.cylinder.circle.radius_histogram`); the
+   (several for coaxial walls, :func:`~houghcore.detectors._common.hough2d.radius_histogram`); the
    histogram's peak stands in for the paper's F_A - F_B rule.
 3. **Refit** (:func:`~houghcore.detectors.cylinder.fit.fit_cylinder_points`): robust Gauss-Newton
    (soft-L1 IRLS) of ``|(p - x0) x a| - r`` over the seed faces' vertices, each weighted by
-   the area it stands for (:func:`~houghcore.detectors._assign.vertex_areas`), alternating with the
+   the area it stands for (:func:`~houghcore.detectors._common.assign.vertex_areas`), alternating with the
    assignment.
 4. **Assignment** (:func:`~houghcore.detectors.cylinder.fit.assign_cylinder_faces`): vertices within
    three robust sigmas of the surface (area-weighted, at least ``min_tolerance * r``), normal
@@ -51,24 +51,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors._assign import MAD_TO_SIGMA, connected_patches, quantile, vertex_areas, weighted_median
+from houghcore.detectors._common.assign import connected_patches, vertex_areas
+from houghcore.detectors._common.axis_hough import direction_hough
+from houghcore.detectors._common.hough2d import LineIndex, circle_hough, circle_peaks
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._options import Fit, SurfaceOptions
-from houghcore.detectors.cylinder._kernels import cylinder_terms
-from houghcore.detectors.cylinder.axis import AxisVotes, direction_hough, refine_axis
-from houghcore.detectors.cylinder.circle import (
-    CircleVotes,
-    LineIndex,
-    RadiusHistogram,
-    circle_hough,
-    circle_peaks,
-    coincident_weights,
-)
+from houghcore.detectors.cylinder.axis import AxisVotes, refine_axis
+from houghcore.detectors.cylinder.circle import CircleVotes, RadiusHistogram, coincident_weights
 from houghcore.detectors.cylinder.fit import fit_cylinder_points
-from houghcore.detectors.cylinder.gates import passes_gates
-from houghcore.detectors.cylinder.seeds import circle_grid, may_hold, radius_seeds
+from houghcore.detectors.cylinder.gates import Measures, passes_gates
+from houghcore.detectors.cylinder.refine import Refined, refine_cylinder
+from houghcore.detectors.cylinder.seeds import Band, CircleSeed, circle_grid, may_hold, radius_seeds
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
-from houghcore.detectors.sphere import assign_faces, orientation
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Cylinder
 from houghcore.typed import Bool, Faces, Float, Points
@@ -163,43 +157,30 @@ class CylinderFit(Fit):
     curvature: float
 
 
-# --------------------------------------------------------------------------- rounds
-def _refine(v, f, frames, alive, seed, x0, a, r, opt, max_r, peak=None):
-    """Alternate assignment and refit (local units); ``None`` when the fit leaves the scene,
-    or the axis peak ``peak`` (a refit whose axis turns past ``peak_separation`` from it is
-    abandoned at once: it is about another axis, and the search there will find it)."""
-    assigned, tol, angle, sign = seed, 0.0, opt.max_angle, 0
-    used, vw = vertex_areas(f, assigned, frames.areas, len(v))  # of ``assigned``, kept up to date
-    min_cos = np.cos(np.radians(opt.peak_separation))
-    for it in range(opt.iterations):
-        if not (np.all(np.isfinite(x0)) and np.isfinite(r) and 0 < r <= max_r):
-            return None
-        if peak is not None and abs(float(a @ peak)) < min_cos:
-            return None
-        res, cos = cylinder_terms(v, frames.centroids, frames.normals, x0, a, r)  # numba, one pass
-        sigma = MAD_TO_SIGMA * weighted_median(np.abs(res[used]), vw)
-        tol = max(opt.tolerance_sigmas * sigma, opt.min_tolerance * r)
-        if tol > opt.max_tolerance * r:
-            return None  # the faces are no cylinder of this radius
-        ok = assigned[frames.valid[assigned]]
-        sign = orientation(cos[ok], frames.areas[ok])
-        ang = np.degrees(np.arccos(np.clip(sign * cos[ok] if sign else np.abs(cos[ok]), -1, 1)))
-        angle = float(np.clip(1.5 * quantile(ang, 0.9), opt.min_angle, opt.max_angle)) if len(ang) else opt.max_angle
-        new = assign_faces(
-            res, f, frames, cos, tolerance=tol, max_angle=angle, sign=sign, allowed=alive, min_patch=opt.min_patch
-        )
-        if len(new) < opt.min_faces:
-            return None
-        converged = np.array_equal(new, assigned)
-        assigned = new
-        if converged or it == opt.iterations - 1:
-            break
-        try:
-            used, vw = vertex_areas(f, assigned, frames.areas, len(v))  # also the next round's
-            x0, a, r, _ = fit_cylinder_points(v[used], init=(x0, a, r), weights=vw, f_scale=max(tol, 1e-12))
-        except ValueError:
-            return None
-    return x0, a, r, assigned, tol, angle, sign
+@dataclass(frozen=True)
+class Found:
+    """A cylinder that passed the gates, with its evidence (local units), as
+    :func:`_about_axis` yields it and :func:`_world_fit` maps it to the world.
+
+    Attributes
+    ----------
+    fit : Refined
+        The cylinder and its faces.
+    measures : Measures
+        What the gates measured of them.
+    seed_axis : (3,) float64
+        The refined axis of the band the seed came from.
+    seed : CircleSeed
+        The seed the fit started from (its point, radius and radius histogram).
+    circle : CircleVotes
+        The circle Hough about the band (local units).
+    """
+
+    fit: Refined
+    measures: Measures
+    seed_axis: Float
+    seed: CircleSeed = field(repr=False)
+    circle: CircleVotes = field(repr=False)
 
 
 def _about_axis(v, ff, loc, alive, a0, opt):
@@ -215,7 +196,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     until no peak is left above ``min_ratio`` of the first, ``max_centres`` peaks in a row
     held nothing, or the band's faces are used up.
 
-    Yields ``(cylinder parameters, seed, circle evidence)`` per accepted cylinder.
+    Yields a :class:`Found` per accepted cylinder.
     """
     from scipy import ndimage
 
@@ -230,6 +211,7 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     d2 /= np.maximum(np.linalg.norm(d2, axis=1, keepdims=True), 1e-300)
     w2 = loc.areas[band]
     index = LineIndex(p2, d2)  # the lines near a peak, without all of them
+    lines = Band(loc, ff, len(v), alive, band, a, u, w_, p2, d2, w2, index)
     step = int(np.ceil(len(band) / opt.max_lines))  # enough lines to find the centres
     voting = np.zeros(len(band), bool)
     voting[::step] = True
@@ -237,11 +219,10 @@ def _about_axis(v, ff, loc, alive, a0, opt):
     fitted = [False]  # whether the last peak got to a fit
 
     def centre(c2, cell):
-        for x0, r0, seed, radii in radius_seeds(
-            loc, alive, band, p2, d2, w2, c2, a, u, w_, cell, opt, ff, index, len(v)
-        ):
+        for seed in radius_seeds(lines, c2, cell=cell, options=opt):
             fitted[0] = True
-            used, vw = vertex_areas(ff, seed, loc.areas, len(v))
+            x0, r0 = seed.point, seed.radius
+            used, vw = vertex_areas(ff, seed.faces, loc.areas, len(v))
             try:
                 x1, a1, r1, rms0 = fit_cylinder_points(
                     v[used], init=(x0, a, r0), weights=vw, f_scale=0.05 * r0, iterations=15
@@ -250,29 +231,29 @@ def _about_axis(v, ff, loc, alive, a0, opt):
                 continue
             if not 0 < r1 <= opt.max_radius or rms0 > opt.max_tolerance * r1:
                 continue  # the seed is no cylinder: do not refine it
-            got = _refine(v, ff, loc, alive, seed, x1, a1, r1, opt, opt.max_radius, a)
+            got = refine_cylinder(v, ff, loc, alive, seed.faces, x1, a1, r1, opt, opt.max_radius, a)
             if got is None:
                 continue
-            x1, a1, r1, assigned, tol, angle, sign = got
-            if abs(float(a1 @ a)) < np.cos(np.radians(opt.peak_separation)):
+            if abs(float(got.axis @ a)) < np.cos(np.radians(opt.peak_separation)):
                 continue  # drifted off this axis peak: not about it
-            gates = passes_gates(v, ff, loc, assigned, x1, a1, r1, tol, opt)
+            gates = passes_gates(v, ff, loc, got.faces, got.point, got.axis, got.radius, got.tolerance, opt)
             if gates is not None:
-                alive[assigned] = False
-                yield (x1, a1, r1, assigned, tol, angle, sign, *gates), (a, x0, r0), radii
+                alive[got.faces] = False
+                yield got, gates, seed
 
     # the coarse pass: area-weighted votes, the best few peaks
     lo, hi = p2.min(axis=0), p2.max(axis=0)
     ext = float(max(hi - lo)) or 1.0
     lo, hi = lo - 0.5 * ext, hi + 0.5 * ext  # centres of partial cylinders lie outside
     cell = float(max(hi - lo)) / opt.resolution
-    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    nx, ny = (int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    shape = (nx, ny)
     acc = circle_hough(p2[voting], d2[voting], w2[voting], origin=lo, cell=cell, shape=shape)
     centres = lo + cell * (circle_peaks(acc, num_peaks=opt.max_centres) + 0.5)
-    circle = (a, u, w_, lo, cell, acc, centres)
+    circle = CircleVotes(a, u, w_, lo, cell, acc, centres)
     for c2 in centres:
-        for params, seed, radii in centre(c2, cell):
-            yield params, seed, circle, radii
+        for got, gates, seed in centre(c2, cell):
+            yield Found(got, gates, a, seed, circle)
     if alive[band].sum() < opt.min_faces:
         return
 
@@ -308,10 +289,10 @@ def _about_axis(v, ff, loc, alive, a0, opt):
         hit, fitted[0] = False, False
         if may_hold(p2, d2, alive_band, c2, cell, opt, index):
             tried.append(c2)
-            circle = (a, u, w_, lo, cell, acc, np.array(tried))
-            for params, seed, radii in centre(c2, cell):
+            circle = CircleVotes(a, u, w_, lo, cell, acc, np.array(tried))
+            for got, gates, seed in centre(c2, cell):
                 hit = True
-                yield params, seed, circle, radii
+                yield Found(got, gates, a, seed, circle)
             if hit:
                 alive_band = alive[band]
             gone = voting & ~alive_band
@@ -366,7 +347,9 @@ def find_cylinders(
         In the order found (strongest axis peaks first); no two share a face.
     """
     opt = options or CylinderOptions()
-    v, ff, loc, alive, origin, scale = local_inputs(vertices, faces, frames, active)
+    inp = local_inputs(vertices, faces, frames, active)
+    v, ff, loc, alive = inp.vertices, inp.faces, inp.frames, inp.alive
+    origin, scale = inp.origin, inp.scale
     if max_count is not None and max_count < 1:
         return []
     grid = direction_grid(opt.directions)
@@ -387,8 +370,8 @@ def find_cylinders(
             if any(abs(a0 @ b) > np.cos(np.radians(opt.peak_separation)) for b in failed):
                 continue  # tried in an earlier round, nothing there
             before = len(fits)
-            for params, seed, circle, radii in _about_axis(v, ff, loc, alive, a0, opt):
-                fits.append(_world_fit(params, seed, circle, radii, evidence, origin, scale))
+            for got in _about_axis(v, ff, loc, alive, a0, opt):
+                fits.append(_world_fit(got, evidence, origin, scale))
                 found += 1
                 if max_count is not None and len(fits) >= max_count:
                     return fits
@@ -399,9 +382,12 @@ def find_cylinders(
     return fits
 
 
-def _world_fit(params, seed, circle, radii, evidence, origin, scale) -> CylinderFit:
+def _world_fit(found: Found, evidence: AxisVotes, origin: Float, scale: float) -> CylinderFit:
     """A :class:`CylinderFit` in world units from the local-unit results."""
-    x0, a, r, assigned, tol, angle, sign, h0, h1, rms, arc, kappa = params
+    fit, m, seed = found.fit, found.measures, found.seed
+    x0, a, r, assigned = fit.point, fit.axis, fit.radius, fit.faces
+    tol, angle, sign = fit.tolerance, fit.max_angle, fit.orientation
+    h0, h1, rms, arc, kappa = m.h0, m.h1, m.rms, m.arc, m.curvature
     mid = x0 + 0.5 * (h0 + h1) * a  # heights symmetric about the axis point
     half = 0.5 * (h1 - h0) * scale
     info = {
@@ -411,20 +397,29 @@ def _world_fit(params, seed, circle, radii, evidence, origin, scale) -> Cylinder
         "orientation": sign,
         "arc": arc,
         "curvature": kappa,
-        "seed_radius": seed[2] * scale,
+        "seed_radius": seed.radius * scale,
     }
     cyl = Cylinder(mid * scale + origin, fold(a), r * scale, -half, half, assigned, info=info)
-    ca, u, w_, lo, cell, acc, centres = circle
+    circle = found.circle
+    ca, u, w_, lo, cell, acc, centres = (
+        circle.axis,
+        circle.u,
+        circle.v,
+        circle.origin,
+        circle.cell,
+        circle.votes,
+        circle.centers,
+    )
     shift = np.array([origin @ u, origin @ w_])
     evidence_2d = CircleVotes(ca, u, w_, lo * scale + shift, cell * scale, acc, centres * scale + shift)
     return CylinderFit(
         cyl,
         evidence,
         evidence_2d,
-        RadiusHistogram(radii.centers * scale, radii.votes),
-        seed[0],
-        seed[1] * scale + origin,
-        seed[2] * scale,
+        RadiusHistogram(seed.radii.centers * scale, seed.radii.votes),
+        found.seed_axis,
+        seed.point * scale + origin,
+        seed.radius * scale,
         tol * scale,
         angle,
         rms * scale,

@@ -5,14 +5,14 @@ The refit (:func:`fit_cylinder_points`) is robust Gauss-Newton (soft-L1 IRLS) of
 ``|(p - x0) x a| - r``, each point weighted by the area it stands for; the assignment
 (:func:`assign_cylinder_faces`) takes the faces whose vertices are within a tolerance of the
 surface and whose normal is within an angle of the radial direction, in connected patches
-(as for spheres, :func:`houghcore.detectors.sphere.assign_faces`).
+(as for spheres, :func:`houghcore.detectors._common.assign.assign_faces`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from houghcore.detectors.sphere import assign_faces
+from houghcore.detectors._common.assign import assign_faces
 from houghcore.typed import Bool, Faces, Float, Int, Points
 from houghcore.vote.normals import FaceFrames
 

@@ -1,7 +1,8 @@
 """The gates a fitted cylinder must pass: angular span about the axis, the curvature of its
 normal field, length, tolerance, coverage of the surface it claims, and no sphere as good.
 
-The faces turn about the axis (angular span >= ``min_arc``, :func:`angular_span`); their
+The faces turn about the axis (angular span >= ``min_arc``,
+:func:`~houghcore.detectors._common.arc.angular_span`); their
 normals turn at the rate ``1 / r`` with position across the axis (:func:`cylinder_curvature`:
 planes fail); they cover at least ``min_coverage`` of the surface ``arc * r * (h1 - h0)`` the
 primitive claims (two rings far apart are no cylinder between them); they are at least
@@ -17,25 +18,16 @@ Inputs are in the detector's local units (:mod:`houghcore.detectors._inputs`).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from houghcore.detectors._assign import used_vertices
+from houghcore.detectors._common.arc import angular_span
+from houghcore.detectors._common.assign import used_vertices
+from houghcore.detectors._common.sphere_fit import fit_sphere_points
 from houghcore.detectors.cylinder.fit import cylinder_cosines, cylinder_residuals
-from houghcore.detectors.sphere import fit_sphere_points
-from houghcore.model.frames import plane_basis
 from houghcore.typed import Float, Int
 from houghcore.vote.normals import FaceFrames
-
-
-def angular_span(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float) -> float:
-    """Degrees of turn about the axis the faces' centroids cover (360 minus the largest gap)."""
-    u, v = plane_basis(axis)
-    p = frames.centroids[faces] - axis_point
-    phi = np.sort(np.arctan2(p @ v, p @ u))
-    if len(phi) < 2:
-        return 0.0
-    gaps = np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi]))
-    return float(np.degrees(2 * np.pi - gaps.max()))
 
 
 def cylinder_curvature(
@@ -102,8 +94,31 @@ def sphere_like(points, loc, assigned, x0, a, r) -> bool:
     return bool(off_sph <= 1.25 * off_cyl + 1e-12)
 
 
-def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt):
-    """``(h0, h1, rms, arc, curvature)`` in local units when the faces pass every gate, else None."""
+@dataclass(frozen=True)
+class Measures:
+    """What the gates measured of faces that pass them all (local units).
+
+    Attributes
+    ----------
+    h0, h1 : float
+        The lowest and highest height of their vertices along the axis, from the axis point.
+    rms : float
+        RMS distance of their vertices to the cylinder.
+    arc : float
+        Degrees of turn about the axis their centroids cover.
+    curvature : float
+        :func:`cylinder_curvature` of the faces (1 on a cylinder, 0 on a plane).
+    """
+
+    h0: float
+    h1: float
+    rms: float
+    arc: float
+    curvature: float
+
+
+def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt) -> Measures | None:
+    """The :class:`Measures` of the faces ``assigned`` when they pass every gate, else None."""
     used = used_vertices(ff, assigned, len(v))
     h = (v[used] - x0) @ a
     h0, h1 = float(h.min()), float(h.max())
@@ -118,4 +133,4 @@ def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt):
     if kappa < opt.min_curvature or sphere_like(v[used], loc, assigned, x0, a, r):
         return None
     rms = float(np.sqrt(np.mean(cylinder_residuals(v[used], x0, a, r) ** 2)))
-    return h0, h1, rms, arc, kappa
+    return Measures(h0, h1, rms, arc, kappa)

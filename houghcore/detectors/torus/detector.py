@@ -18,10 +18,10 @@ gates and the rounds (:func:`find_tori`). Steps:
    of centres) and their other principal direction ``f`` (along the parallel circle).
 3. **Axis Hough**: the parallel directions of a torus are all perpendicular to its axis, so
    pairs of faces vote for ``f_i x f_j`` on the direction sphere
-   (:func:`houghcore.detectors.cylinder.axis.direction_hough`, as the cylinder step does with normals; the
+   (:func:`houghcore.detectors._common.axis_hough.direction_hough`, as the cylinder step does with normals; the
    parallel directions of a cylinder are one direction and cast no vote).
 4. **Circle of centres**: across the axis the projected normal lines pass through its trace
-   (the 2-D line Hough of :mod:`houghcore.detectors.cylinder.circle`, cast by the faces bent
+   (the 2-D line Hough of :mod:`houghcore.detectors._common.hough2d`, cast by the faces bent
    along their parallel circle; each trace in turn, the Hough again on the faces left after
    a torus is taken: a part's rounded corners are several tori of one axis and tube); in the
    axial half-plane the focal points ``(rho, z)`` of the faces through the trace vote in a
@@ -43,25 +43,24 @@ world coordinates.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors._assign import capped_areas, connected_patches, vertex_areas
-from houghcore.detectors._axial_fit import cosines_near, reassign
+from houghcore.detectors._common.arc import angular_span
+from houghcore.detectors._common.assign import capped_areas, connected_patches
+from houghcore.detectors._common.axis_hough import direction_hough
+from houghcore.detectors._common.hough2d import circle_hough, circle_peaks, line_distances_2d, robust_centre_2d
+from houghcore.detectors._common.sphere_fit import fit_sphere_points
 from houghcore.detectors._curvature import principal_curvatures
-from houghcore.detectors._inputs import local_inputs
+from houghcore.detectors._inputs import LocalInputs, local_inputs
 from houghcore.detectors._options import AxialOptions, Fit
-from houghcore.detectors.cylinder.axis import direction_hough
-from houghcore.detectors.cylinder.circle import circle_hough, circle_peaks, line_distances_2d, robust_centre_2d
-from houghcore.detectors.cylinder.gates import angular_span
-from houghcore.detectors.directions import direction_grid, direction_peaks, smooth_directions
-from houghcore.detectors.sphere import fit_sphere_points
+from houghcore.detectors.directions import DirectionGrid, direction_grid, direction_peaks, smooth_directions
 from houghcore.detectors.torus.fit import fit_torus_points, torus_residuals
-from houghcore.kinds.torus import cosines as torus_cosines
+from houghcore.detectors.torus.refine import refine_torus
 from houghcore.model.frames import plane_basis
 from houghcore.model.primitives import Torus
-from houghcore.typed import Bool, Faces, Float, Points
+from houghcore.typed import Bool, Faces, Float, Int, Points
 from houghcore.vote.normals import FaceFrames
 
 __all__ = ["TorusFit", "TorusOptions", "find_tori", "fit_torus_points", "principal_curvatures", "torus_residuals"]
@@ -126,34 +125,57 @@ class TorusFit(Fit):
     arc: float  # degrees about the axis the faces cover
 
 
-#: Vertices (an even stride) each refit of the detection rounds uses, at most: seven
-#: parameters are settled by a few thousand points, and scipy's trust region factors the
-#: whole Jacobian (an SVD) at every evaluation; the cone step does the same.
-FIT_POINTS = 5000
+@dataclass(frozen=True)
+class RingSeed:
+    """A seed of a torus about an axis, from the circle Hough across it (local units).
+
+    Attributes
+    ----------
+    center : (3,) float64
+        The torus centre: the axis trace at the height of the focal points' peak.
+    major : float
+        The radius of the circle of tube centres (the focal points' peak).
+    faces : (s,) int64
+        The live faces whose focal points are near that circle.
+    cell : float
+        The size of the Hough cells (how well the seed is known).
+    """
+
+    center: Float
+    major: float
+    faces: Int = field(repr=False)
+    cell: float
 
 
-def _refine(v, ff, loc, alive, seed, c, a, big, small, opt):
-    """Alternate refit and assignment (local units); None when the faces are no torus."""
-    assigned = seed
-    tol = 0.0
-    for _ in range(5):
-        used, vw = vertex_areas(ff, assigned, loc.areas, len(v))
-        c, a, big, small, _ = fit_torus_points(
-            v[used], init=(c, a, big, small), weights=vw, f_scale=max(tol, 0.01 * small), max_points=FIT_POINTS
-        )
-        if not (np.all(np.isfinite(c)) and small > 0 and big >= opt.min_major * small and big < 2.0):
-            return None
-        res = torus_residuals(v, c, a, big, small)
-        cos = cosines_near(res, ff, alive, assigned, opt.max_tolerance * small, torus_cosines, loc, c, a, big)
-        got = reassign(res, used, vw, small, cos, assigned, ff, loc, alive, opt)
-        if got is None:
-            return None  # the faces are no torus of this tube
-        new, tol = got
-        done = np.array_equal(new, assigned)
-        assigned = new
-        if done:
-            break
-    return c, a, big, small, assigned, tol
+@dataclass(frozen=True)
+class TubeSearch:
+    """What the search for the tori of one tube radius reads besides its candidate faces.
+
+    Attributes
+    ----------
+    inputs : LocalInputs
+        The detector's inputs in its local frame; their ``alive`` mask is cleared as tori
+        take faces.
+    kappa : (l, 2) float64
+        The principal curvatures of the round's live faces (local units).
+    directions : (l, 2, 3) float64
+        Their principal directions.
+    tube : float
+        The tube radius looked for (local units).
+    grid : DirectionGrid
+        The direction grid of the axis Hough.
+    tried : set
+        Keys of the seeds refined before on the same faces left (filled as seeds are tried).
+    options : TorusOptions
+    """
+
+    inputs: LocalInputs = field(repr=False)
+    kappa: Float = field(repr=False)
+    directions: Float = field(repr=False)
+    tube: float
+    grid: DirectionGrid = field(repr=False)
+    tried: set = field(repr=False)
+    options: TorusOptions = field(repr=False)
 
 
 def _span(angles: Float) -> float:
@@ -197,9 +219,9 @@ def _gates(v, ff, loc, assigned, c, a, big, small, tol, opt):
 
 
 def _circle_seeds(loc, alive, cand, q, a, bent, opt):
-    """Seeds ``(centre, R, seed faces, cell)`` about axis ``a`` (known to a ``cell``): the axis
-    trace by the line Hough of the projected normals, then the peak of the focal points in the
-    axial half-plane.
+    """Yields the :class:`RingSeed` seeds about axis ``a`` (known to a ``cell``): the axis trace
+    by the line Hough of the projected normals, then the peak of the focal points in the axial
+    half-plane.
 
     Only the faces ``bent`` along their parallel direction (its curvature radius below the
     diagonal) cast lines: on a torus that is every face whose projected normal is long enough
@@ -223,7 +245,8 @@ def _circle_seeds(loc, alive, cand, q, a, bent, opt):
     ext = float(max(hi - lo)) or 1.0
     lo, hi = lo - 0.25 * ext, hi + 0.25 * ext
     cell = float(max(hi - lo)) / opt.resolution
-    shape = tuple(int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    nx, ny = (int(x) for x in np.maximum(np.ceil((hi - lo) / cell), 1))
+    shape = (nx, ny)
     step = int(np.ceil(len(p2) / opt.max_lines))
     acc = circle_hough(p2[::step], d2[::step], wts[::step], origin=lo, cell=cell, shape=shape)
     for c2 in lo + cell * (circle_peaks(acc, num_peaks=2) + 0.5):
@@ -254,15 +277,19 @@ def _circle_seeds(loc, alive, cand, q, a, bent, opt):
         seed = cand[np.hypot(rho - big, z - zc) <= 3 * cell]
         seed = seed[alive[seed]]
         if len(seed) >= opt.min_faces and big > 2 * cell:
-            yield x0 + zc * a, big, seed, cell
+            yield RingSeed(x0 + zc * a, big, seed, cell)
 
 
-def _search(cand, rows, which, v, ff, loc, alive, kap, dirs, r0, grid, scale, origin, tried, opt) -> list:
-    """The tori of tube radius ``r0`` on the candidate faces ``cand`` (their curvature rows and
-    which of the two principal radii is ``r0``): the axis Hough of their parallel directions,
-    then the circle seeds about each axis, refined and gated; every seed is tried (a part's
-    rounded corners are several tori of one axis and one tube), once: ``tried`` holds the
-    seeds refined before on the same faces left. Faces taken leave ``alive``."""
+def _search(cand, rows, which, search: TubeSearch) -> list[TorusFit]:
+    """The tori of tube radius ``search.tube`` on the candidate faces ``cand`` (their curvature
+    rows and which of the two principal radii is the tube's): the axis Hough of their parallel
+    directions, then the circle seeds about each axis, refined and gated; every seed is tried
+    (a part's rounded corners are several tori of one axis and one tube), once:
+    ``search.tried`` holds the seeds refined before on the same faces left. Faces taken leave
+    ``search.inputs.alive``."""
+    inp, kap, dirs, r0 = search.inputs, search.kappa, search.directions, search.tube
+    v, ff, loc, alive = inp.vertices, inp.faces, inp.frames, inp.alive
+    grid, scale, origin, tried, opt = search.grid, inp.scale, inp.origin, search.tried, search.options
     q = loc.centroids[cand] - loc.normals[cand] / kap[rows, which][:, None]
     f = dirs[rows, 1 - which]
     bent = np.abs(kap[rows, 1 - which]) > 1.0  # along the parallel circle (local units)
@@ -277,7 +304,8 @@ def _search(cand, rows, which, v, ff, loc, alive, kap, dirs, r0, grid, scale, or
         while more:  # again on the faces left: the circle Hough shows two traces at a time
             more = False
             left = alive[cand]
-            for c0, big0, seed, cell in _circle_seeds(loc, alive, cand[left], q[left], a0, bent[left], opt):
+            for ring in _circle_seeds(loc, alive, cand[left], q[left], a0, bent[left], opt):
+                c0, big0, seed, cell = ring.center, ring.major, ring.faces, ring.cell
                 key = (seed.tobytes(), int(alive.sum()))  # the faces themselves: no hash to collide
                 if key in tried:
                     continue  # refined before, on the same faces: it fails again
@@ -287,12 +315,12 @@ def _search(cand, rows, which, v, ff, loc, alive, kap, dirs, r0, grid, scale, or
                 if off > max(2 * opt.max_tolerance * r0, cell):
                     continue  # the seed's vertices are not on its torus (as far as its cell tells)
                 try:
-                    got = _refine(v, ff, loc, alive, seed, c0, a0, big0, r0, opt)
+                    got = refine_torus(v, ff, loc, alive, seed, c0, a0, big0, r0, opt)
                 except (ValueError, np.linalg.LinAlgError):
                     continue
                 if got is None:
                     continue
-                c, a, big, small, assigned, tol = got
+                c, a, big, small, assigned, tol = got.center, got.axis, got.major, got.minor, got.faces, got.tolerance
                 gates = _gates(v, ff, loc, assigned, c, a, big, small, tol, opt)
                 if gates is None:
                     continue
@@ -343,7 +371,8 @@ def find_tori(
         In the order found; no two share a face.
     """
     opt = options or TorusOptions()
-    v, ff, loc, alive, origin, scale = local_inputs(vertices, faces, frames, active)
+    inp = local_inputs(vertices, faces, frames, active)
+    v, ff, loc, alive = inp.vertices, inp.faces, inp.frames, inp.alive
     grid = direction_grid(opt.directions)
     fits: list[TorusFit] = []
     failed: set = set()
@@ -387,8 +416,8 @@ def find_tori(
             rows, which, cand = rows[cand_ok], which[cand_ok], cand[cand_ok]
             if len(cand) < opt.min_faces:
                 continue
-            args = (v, ff, loc, alive, kap, dirs, r0, grid, scale, origin, tried, opt)
-            fits += _search(cand, rows, which, *args)
+            search = TubeSearch(inp, kap, dirs, r0, grid, tried, opt)
+            fits += _search(cand, rows, which, search)
             if len(fits) == before:
                 # clutter of the same tube radius (a part's chamfers, its straight fillets) can
                 # hide a torus's circle: each connected patch of the candidates on its own
@@ -398,7 +427,7 @@ def find_tori(
                 groups = [g for g in groups if len(g) >= opt.min_faces]
                 if len(groups) > 1:
                     for g in sorted(groups, key=lambda g: -loc.areas[cand[g]].sum()):
-                        fits += _search(cand[g], rows[g], which[g], *args)
+                        fits += _search(cand[g], rows[g], which[g], search)
             found += len(fits) - before
             if len(fits) == before:
                 failed.add(round(np.log(r0) / opt.radius_bin))

@@ -1,6 +1,8 @@
-"""Face assignment helpers shared by the detectors: the vertices a set of faces uses, faces
-re-indexed into them, connected patches, the surface area each vertex stands for and the
-weighted median of residuals (the robust tolerance).
+"""Face assignment shared by the detectors: the vertices a set of faces uses, faces
+re-indexed into them, connected patches, the surface area each vertex stands for, the
+weighted median of residuals (the robust tolerance), the orientation of a set of faces about
+a surface and the faces on a surface (:func:`assign_faces`: vertices within a tolerance,
+normals within an angle, tiny patches dropped), for every kind.
 
 Notes
 -----
@@ -12,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from houghcore.typed import Faces, Float, Int
+from houghcore.typed import Bool, Faces, Float, Int
+from houghcore.vote.normals import FaceFrames
 
 #: The median absolute deviation times this is the standard deviation of normal noise.
 MAD_TO_SIGMA = 1.4826
@@ -83,3 +86,82 @@ def quantile(x: Float, q: float) -> float:
     g = vi - lo
     diff = b - a
     return b - diff * (1 - g) if g >= 0.5 else a + diff * g
+
+
+def orientation(cosines: Float, areas: Float | None = None) -> int:
+    """+1 when the faces point outwards, -1 inwards, 0 when mixed (then |cos| is used).
+
+    The share is of the faces' ``areas`` when given, else of their count: many slivers
+    facing the other way (the two walls of a crease thinner than the tolerance, left by a
+    mesh boolean) must not make a surface "mixed" and let the wall facing away in."""
+    if len(cosines) == 0:
+        return 0
+    if areas is not None and float(np.sum(areas)) > 0:
+        out = float(np.sum(areas[cosines > 0]) / np.sum(areas))
+    else:
+        out = float(np.mean(cosines > 0))
+    return 1 if out >= 0.8 else (-1 if out <= 0.2 else 0)
+
+
+def assign_faces(
+    vertex_residual: Float,
+    faces: Faces,
+    frames: FaceFrames,
+    cosines: Float,
+    *,
+    tolerance: float,
+    max_angle: float,
+    sign: int,
+    allowed: Bool,
+    min_patch: float = 0.05,
+) -> Int:
+    """Faces on a surface: vertices within ``tolerance``, normal within ``max_angle``.
+
+    ``vertex_residual`` are the vertices' signed distances to the surface, ``cosines`` the
+    faces' normals against its outward normal (``sign`` +1 outwards, -1 inwards, 0 either);
+    zero-area faces (not ``frames.valid``) need only the vertex test."""
+    return assign_valid(
+        vertex_residual,
+        faces,
+        frames.valid,
+        cosines,
+        tolerance=tolerance,
+        max_angle=max_angle,
+        sign=sign,
+        allowed=allowed,
+        min_patch=min_patch,
+    )
+
+
+def assign_valid(
+    vertex_residual: Float,
+    faces: Faces,
+    valid: Bool,
+    cosines: Float,
+    *,
+    tolerance: float,
+    max_angle: float,
+    sign: int,
+    allowed: Bool,
+    min_patch: float,
+) -> Int:
+    """:func:`assign_faces` given the faces' ``valid`` flags; a face whose patch (faces
+    sharing vertices) is smaller than ``min_patch`` times the largest is dropped."""
+    from houghcore.detectors import _sphere_kernels as K
+
+    faces = np.asarray(faces)
+    allowed = np.broadcast_to(np.asarray(allowed, bool), (len(faces),))
+    on = K.on_sphere(
+        vertex_residual,
+        faces,
+        valid,
+        cosines,
+        tolerance=tolerance,
+        cmin=np.cos(np.radians(max_angle)),
+        sign=sign,
+        allowed=allowed,
+    )
+    idx = np.flatnonzero(on)
+    if len(idx) == 0 or min_patch <= 0:
+        return idx
+    return idx[K.big_patches(faces, idx, len(vertex_residual), min_patch)]

@@ -1,0 +1,122 @@
+"""The hybrid (rest="decimate") measured against plain quadric decimation as a reader measures
+a file: where a decimation is no larger and no less accurate, the file is that decimation
+(no primitive), so at its own bytes no decimation beats it; where the primitives pay, the
+hybrid is kept and beats the decimation at its bytes. The choice is printed and recorded."""
+
+import io
+import json
+from pathlib import Path
+
+import pytest
+
+from houghcore import synthetic as S
+from houghcore.assess.assessment import geometry_bytes
+from houghcore.assess.baseline import best_decimation
+from houghcore.assess.converged import converged_compare
+from houghcore.cli.main import main
+from houghcore.detectors.engine import run
+from houghcore.io.decoded import decoded_model
+from houghcore.io.export import simplified_obj_text, write_obj
+from houghcore.io.load import from_arrays
+from houghcore.model.decode import parse_simplified
+from houghcore.model.hybrid import MODELS
+from houghcore.parameters import Parameters
+from houghcore.pipeline import simplify
+
+# primitives priced against decimation on terrains: 5-20 s a test
+pytestmark = pytest.mark.slow
+
+BUDGET = 0.005
+KINDS = ("sphere", "cylinder", "plane")
+
+
+def _mesh(part):
+    return from_arrays(part.vertices, part.faces, number_format="%.6f")
+
+
+@pytest.fixture(scope="module")
+def unpaid():
+    """A terrain under the paper's primitives (found with ``rest="keep"``, never priced against
+    decimation): ten small patches whose loops cost more than decimating their faces."""
+    mesh = _mesh(S.terrain(4000))
+    prims = run(mesh, Parameters(kinds=KINDS, max_error=BUDGET)).primitives
+    assert len(prims) >= 3
+    return mesh, prims, simplify(mesh, prims, rest="decimate", budget=BUDGET)
+
+
+@pytest.fixture(scope="module")
+def paid():
+    """A noisy scan with a sphere in it, the sphere priced against decimation."""
+    mesh = _mesh(S.scan(6000))
+    prims = run(mesh, Parameters(kinds=("sphere",), max_error=BUDGET, rest="decimate")).primitives
+    return mesh, prims, simplify(mesh, prims, rest="decimate", budget=BUDGET)
+
+
+def _file_error(mesh, simp) -> float:
+    return converged_compare(mesh, *decoded_model(mesh, simp)).relative["hausdorff"]
+
+
+def _rounding(mesh) -> float:
+    """How far the file's six decimals move a vertex, over the diagonal: the peer's error is
+    measured before it is written."""
+    return 0.5e-6 * 3**0.5 / float(mesh.diagonal)
+
+
+def test_primitives_that_do_not_pay_leave_a_plain_decimation_within_the_budget(unpaid):
+    mesh, prims, simp = unpaid
+    choice = simp.choice
+    assert choice.written in MODELS[1:] and choice.primitives == len(prims)
+    assert simp.primitives == () and simp.rest == "decimate"
+    text = simplified_obj_text(mesh, simp)
+    assert not parse_simplified(text.encode("utf-8")).primitives  # no primitive line, no loop
+    written = MODELS.index(choice.written)
+    assert choice.bytes[written] == geometry_bytes(mesh, simp) < choice.bytes[0]  # smaller than the hybrid
+    err = _file_error(mesh, simp)
+    assert err == pytest.approx(choice.errors[written]) and err <= choice.errors[0]  # and no less accurate
+    assert err <= BUDGET
+
+
+@pytest.mark.parametrize("case", ["unpaid", "paid"])
+def test_no_decimation_at_the_files_own_bytes_is_more_accurate(case, request):
+    mesh, _, simp = request.getfixturevalue(case)
+    size = geometry_bytes(mesh, simp)
+    peer, report = best_decimation(mesh, size, number_format=mesh.number_format)
+    assert peer.fits and peer.bytes <= size
+    assert report.relative["hausdorff"] >= _file_error(mesh, simp) - _rounding(mesh)
+
+
+def test_primitives_that_pay_are_kept_and_beat_decimation_at_their_bytes(paid):
+    mesh, prims, simp = paid
+    assert [p.kind for p in simp.primitives] == ["sphere"] and simp.choice.written == "hybrid"
+    hybrid_bytes, _, peer_bytes = simp.choice.bytes
+    hybrid_err, _, peer_err = simp.choice.errors
+    assert peer_bytes <= hybrid_bytes and peer_err > hybrid_err  # the sphere buys accuracy
+    assert hybrid_err == pytest.approx(_file_error(mesh, simp))
+
+
+def test_the_command_line_says_what_the_file_holds_and_the_sidecar_records_it(paid, tmp_path):
+    mesh = paid[0]
+    src = tmp_path / "scan.obj"
+    write_obj(src, mesh.vertices, mesh.faces)
+    out = io.StringIO()
+    argv = ["simplify", src, "-o", tmp_path / "s.obj", "--max-error", BUDGET, "--kinds", "sphere", "--rest", "decimate"]
+    assert main([str(a) for a in argv], out=out) == 0
+    assert "hybrid kept: no decimation is as small and as accurate (hybrid " in out.getvalue()
+    side = json.loads((tmp_path / "s.primitives.json").read_text())
+    assert side["hybrid"]["written"] == "hybrid" and side["hybrid"]["primitives"] == len(side["primitives"]) == 1
+    hybrid = side["hybrid"]["models"][0]
+    assert f"(hybrid {hybrid['bytes']:,} B, {100 * hybrid['hausdorff']:.3f} %;" in out.getvalue()  # one measurement
+
+
+def test_the_sidecar_of_a_plain_decimation_names_the_hybrid_it_replaced(unpaid, tmp_path):
+    from houghcore.io.export import write_simplified
+
+    mesh, prims, simp = unpaid
+    written = write_simplified(tmp_path / "t.obj", mesh, simp, parameters={"rest": "decimate"})
+    side = json.loads(Path(written["sidecar"]).read_text())
+    assert side["primitives"] == []
+    h = side["hybrid"]
+    assert h["written"] == simp.choice.written and h["primitives"] == len(prims)
+    assert [m["model"] for m in h["models"]] == list(MODELS)
+    assert [m["bytes"] for m in h["models"]] == list(simp.choice.bytes)
+    assert f"the {len(prims)} primitives do not pay: the file is the {h['written']}" in simp.choice.summary()
