@@ -18,8 +18,11 @@ import argparse
 import os
 import sys
 
+from app import arguments
+
 EXIT_USAGE = 2
 PROG = "hough-simplify"
+DPI = 300  # --dpi's default
 
 
 class UsageError(Exception):
@@ -31,118 +34,16 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (0 < v < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return v
-
-
-def _int_in(lo: int, hi: int | None = None):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-        if v < lo or (hi is not None and v > hi):
-            raise argparse.ArgumentTypeError(f"expected {lo}..{hi if hi is not None else ''}, got {v}")
-        return v
-
-    return parse
-
-
-def _width(text: str) -> float:
-    from app.views.scene.physical import parse_width
-
-    try:
-        return parse_width(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got {text!r}") from None
-    if not (16 <= w <= 8192 and 16 <= h <= 8192):
-        raise argparse.ArgumentTypeError(f"size must be 16..8192 pixels each way, got {text!r}")
-    return w, h
-
-
-def layer_names() -> dict[str, str]:
-    """Every name a layer may be given on the command line -> the layer: the state's name
-    (``peak_cell``) and the one the window's Layers panel and legend show ("peak cube"),
-    in any case, with spaces, hyphens or underscores alike."""
-    from app.model.state import LAYERS
-    from app.views.scene.colors import LABELS
-
-    names = {}
-    for layer in LAYERS:
-        for name in (layer, LABELS.get(layer, layer)):
-            names[_key(name)] = layer
-    names[_key("distance")] = "error"
-    return names
-
-
-def _key(name: str) -> str:
-    return "".join(c for c in name.lower() if c.isalnum())
-
-
-def _shown_names() -> str:
-    from app.model.state import LAYERS
-    from app.views.scene.colors import LABELS
-
-    return ", ".join(LABELS.get(n, n).replace(" ", "-") for n in LAYERS)
-
-
-def _layer(name: str) -> str | None:
-    return layer_names().get(_key(name))
-
-
-def _opacity(text: str) -> tuple[str, float]:
-    raw, sep, value = text.partition("=")
-    name = _layer(raw)
-    if not sep or name is None:
-        raise argparse.ArgumentTypeError(f"expected LAYER=VALUE with LAYER one of {_shown_names()}, got {text!r}")
-    try:
-        v = float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an opacity 0..1, got {value!r}") from None
-    if not 0.0 <= v <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected an opacity 0..1, got {value!r}")
-    return name, v
-
-
-def _layers(text: str) -> tuple[str, ...]:
-    given = [n.strip() for n in text.split(",") if n.strip()]
-    bad = [n for n in given if _layer(n) is None]
-    if bad:
-        raise argparse.ArgumentTypeError(f"unknown layer(s) {', '.join(bad)}; layers are {_shown_names()}")
-    return tuple(dict.fromkeys(_layer(n) for n in given))
-
-
-def _fraction(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number 0..1, got {text!r}") from None
-    if not 0.0 <= v <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a fraction of the largest vote, 0..1, got {text!r}")
-    return v
-
-
 def build_parser() -> argparse.ArgumentParser:
-    from houghcore.detectors.protocol import OBJECTIVES, all_kinds
+    from houghcore.parameters import OBJECTIVES, all_kinds
 
     p = _Parser(prog=PROG, description="Viewer/editor of the sphere Hough transform of face-normal lines.")
     p.add_argument("mesh", nargs="?", metavar="MESH", help="mesh to open (default: the built-in demo)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--cell-size", type=_positive_float, metavar="S", help="cube edge s in mesh units")
-    g.add_argument("--resolution", type=_int_in(1), metavar="N", help="cubes along the longest bounding-box edge")
+    g.add_argument("--cell-size", type=arguments.positive_float, metavar="S", help="cube edge s in mesh units")
+    g.add_argument(
+        "--resolution", type=arguments.int_in(1), metavar="N", help="cubes along the longest bounding-box edge"
+    )
     p.add_argument(
         "--kind",
         choices=(*all_kinds(), "all"),
@@ -150,14 +51,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--max-error",
-        type=_positive_float,
+        type=arguments.positive_float,
         metavar="E",
         help="error budget, a fraction of the bounding-box diagonal (default 0.005), as houghcore's",
     )
     p.add_argument("--objective", choices=OBJECTIVES, help="bytes (default) or coverage, as houghcore's")
     p.add_argument(
         "--peak",
-        type=_int_in(1),
+        type=arguments.int_in(1),
         metavar="K",
         help="show candidate K of the engine's ranking (1 = saves the most bytes)",
     )
@@ -168,14 +69,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--camera", choices=("isometric", "+x", "-x", "+y", "-y", "+z", "-z"), help="camera preset")
     p.add_argument("--up", choices=("z", "y"), help="the mesh axis shown upwards (default z; y for Y-up meshes)")
     p.add_argument("--screenshot", metavar="FILE", help="write the 3-D view (.png, .svg, .pdf) and exit")
-    p.add_argument("--scale", type=_int_in(1, 4), default=1, metavar="N", help="screenshot scale 1..4")
+    p.add_argument("--scale", type=arguments.int_in(1, 4), default=1, metavar="N", help="screenshot scale 1..4")
     p.add_argument(
         "--width",
-        type=_width,
+        type=arguments.width,
         metavar="LENGTH",
         help="a figure of this physical width (3.5in, 8.9cm, 89mm): text in points, margins only for what is drawn",
     )
-    p.add_argument("--dpi", type=_int_in(50, 2400), default=300, metavar="N", help="with --width: the image's dpi")
+    p.add_argument(
+        "--dpi", type=arguments.int_in(50, 2400), metavar="N", help="with --width: the image's dpi (default 300)"
+    )
     p.add_argument("--transparent", action="store_true", help="transparent screenshot background")
     p.add_argument(
         "--no-scalar-bar",
@@ -186,20 +89,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--layers",
-        type=_layers,
+        type=arguments.layers,
         metavar="L1,L2,...",
         help="the layers shown (all others hidden), named as in the Layers panel, e.g. mesh,votes,peak-cube",
     )
     p.add_argument(
         "--opacity",
-        type=_opacity,
+        type=arguments.opacity,
         action="append",
         default=[],
         metavar="LAYER=VALUE",
         help="opacity 0..1 of a layer (repeatable)",
     )
     p.add_argument(
-        "--threshold", type=_fraction, metavar="F", help="heat volume: show cubes with at least F x the largest vote"
+        "--threshold",
+        type=arguments.fraction,
+        metavar="F",
+        help="heat volume: show cubes with at least F x the largest vote",
     )
     p.add_argument("--volume-mode", choices=("cubes", "glyphs", "mip", "slices"), help="how the heat volume is drawn")
     p.add_argument("--legend", action="store_true", help="add a legend of the visible layers to the screenshot")
@@ -208,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="figure mode: the current candidate's faces are not highlighted in the mesh",
     )
-    p.add_argument("--size", type=_size, metavar="WxH", help="size of the 3-D view in pixels")
+    p.add_argument("--size", type=arguments.size, metavar="WxH", help="size of the 3-D view in pixels")
     p.add_argument("--grab-window", metavar="FILE", help="write the whole window, panels included (.png), and exit")
     p.add_argument("--save-workspace", metavar="FILE", help="write the workspace (.json) and exit")
     p.add_argument("--export", metavar="OUT.obj", help="write the simplified model (+ .primitives.json) and exit")
@@ -256,7 +162,7 @@ def _prepare(args):
     from app.demo import demo_path
     from app.model import workspace as wsio
     from houghcore.io.export import ensure_not_input
-    from houghcore.pipeline import Parameters, make_grid
+    from houghcore.parameters import Parameters, make_grid
 
     ws = wsio.load(args.workspace) if args.workspace else None
     if args.restore:
@@ -288,7 +194,7 @@ def _engine_options(args, controller) -> None:
 
     kw = {k: v for k, v in (("max_error", args.max_error), ("objective", args.objective)) if v is not None}
     if kw:
-        controller.base_params = controller.params = replace(controller.base_params, **kw)
+        controller.analysis.base_params = controller.analysis.params = replace(controller.analysis.base_params, **kw)
 
 
 def _run_headless(args, window, cell_size) -> list[str]:
@@ -306,48 +212,53 @@ def _run_headless(args, window, cell_size) -> list[str]:
         raise ValueError(st.error)
     if args.peak:
         if args.peak > len(st.peaks):
-            where = "multi-scale" if ctl.fixed_cell is None else f"at s = {ctl.fixed_cell:.6g}"
+            where = "multi-scale" if ctl.analysis.fixed_cell is None else f"at s = {ctl.analysis.fixed_cell:.6g}"
             raise ValueError(f"--peak {args.peak}: there are {len(st.peaks)} {st.kind} candidates {where}")
         st.peak_index = args.peak - 1
-    if args.accept and not ctl.accept():
+    if args.accept and not ctl.edits.accept():
         raise ValueError(f"{st.kind} candidate {st.peak_index + 1} cannot be accepted ({st.error})")
     _apply_figure_settings(args, st)
     if args.up:
         st.up_axis = args.up
     if args.camera:
-        ctl.camera_preset(args.camera)
+        ctl.display.camera_preset(args.camera)
     fig = dict(getattr(args, "_ws", None).figure) if getattr(args, "_ws", None) is not None else {}
     scale = args.scale if args.scale != 1 else int(fig.get("scale", 1))
     legend = args.legend or bool(fig.get("legend", False))
     colorbar = not args.no_scalar_bar and bool(fig.get("colorbar", True))
     transparent = args.transparent or bool(fig.get("transparent", False))
-    ctl.figure = {
+    highlight = not args.no_highlight and bool(fig.get("highlight", True))
+    width = args.width or fig.get("width")  # inches: a figure by physical size
+    ctl.files.figure = {
         "size": list(window.scene.widget.size().toTuple()),
         "scale": scale,
         "legend": legend,
         "colorbar": colorbar,
         "transparent": transparent,
+        "highlight": highlight,
     }
+    if width:
+        ctl.files.figure |= {"width": float(width), "dpi": int(args.dpi or fig.get("dpi") or DPI)}
     written = []
     if args.export:
-        written += ctl.export(args.export)
+        written += ctl.files.export(args.export)
     if args.save_workspace:
-        ctl.save_workspace(args.save_workspace)
+        ctl.files.save_workspace(args.save_workspace)
         written.append(args.save_workspace)
     from qtpy.QtWidgets import QApplication
 
-    if args.no_highlight:  # the next candidate's faces are no part of a figure of the normals or a sphere
+    if not highlight:  # the next candidate's faces are no part of a figure of the normals or a sphere
         ctl.scene.set_face_state(hidden=st.removed_faces(), highlighted=None)
     ctl.scene.render()
     QApplication.processEvents()
     if args.screenshot:
-        size = {"width": args.width, "dpi": args.dpi} if args.width else {}
-        ctl.screenshot(
+        size = {k: ctl.files.figure[k] for k in ("width", "dpi") if k in ctl.files.figure}
+        ctl.files.screenshot(
             args.screenshot, scale=scale, transparent=transparent, scalar_bar=colorbar, legend=legend, **size
         )
         written.append(args.screenshot)
     if args.grab_window:
-        ctl.grab_window(window, args.grab_window)
+        ctl.files.grab_window(window, args.grab_window)
         written.append(args.grab_window)
     return written
 

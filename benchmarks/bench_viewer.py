@@ -8,10 +8,12 @@ demo, ../shared/models/cow.obj when present, and scan-like meshes of 500 k and 1
 For each mesh: the seconds from ``open`` to the first frame showing the mesh with its
 accumulator volume and peaks; then, for each of ``--moves`` cube sizes, the seconds from the
 moment the slider's value is set (a release: the 150 ms debounce included, as a user feels
-it) to the end of the render that shows the new volume. Goal (issue 5): under 1 s on 1 M
-faces. The votes are always exact; what the view reduces is what it draws (at most
-``app.jobs.MAX_LINES`` normals, ``app.scene_view.MAX_CUBES`` cubes, a decimated copy of a
-mesh over 200 k faces while interacting). On such a mesh the new volume is drawn as soon as
+it) to the end of the render that shows the new volume; then the next candidate (peak step),
+a switch of kind (to cylinders and back to spheres, cached) and an accept, each to the
+frame showing the new ranking. Goal (issue 5): the slider under 1 s on 1 M faces. The votes
+are always exact; what the view reduces is what it draws (at most ``app.jobs.MAX_LINES``
+normals, ``app.scene_view.MAX_CUBES`` cubes, a decimated copy of a mesh over 200 k faces
+while interacting). On such a mesh the new volume is drawn as soon as
 its votes are cast, before the engine has its candidates: "full mesh again" is then the time
 to the candidates and the full mesh on screen (idle). ``--startup MESH`` measures the start-up
 on MESH instead of the demo.
@@ -119,6 +121,30 @@ def _frame_of(app, clock, win, t, target, timeout=120.0) -> float | None:
     return clock.frame_time - t if ok else None
 
 
+def _ranking_shown(app, clock, ctl, t, act, done) -> float | None:
+    """Seconds from ``t`` to the frame showing the engine's ranking after ``act()`` (False
+    from ``act``: nothing done, None) once ``done()``; None when not within 120 s."""
+    shown = {}
+    orig = ctl.analysis.show_engine
+
+    def spy(key, _o=orig):
+        _o(key)
+        shown["t"] = time.perf_counter()
+
+    ctl.analysis.show_engine = spy
+    try:
+        if act() is False:
+            return None
+        ok = wait(
+            app,
+            lambda: done() and ctl.analysis.is_current() and "t" in shown and clock.frame_time >= shown["t"] - 1e-3,
+            120,
+        )
+    finally:
+        ctl.analysis.show_engine = orig
+    return clock.frame_time - t if ok else None
+
+
 def bench(app, path: Path, moves: int) -> dict:
     from PySide6.QtCore import Qt
     from PySide6.QtTest import QTest
@@ -152,7 +178,7 @@ def bench(app, path: Path, moves: int) -> dict:
             time.sleep(0.03)
         t = time.perf_counter()
         slider.setSliderDown(False)  # release
-        target = float(ctl.grid_for(state.cell_size).cell_size)
+        target = float(ctl.analysis.grid_for(state.cell_size).cell_size)
         dt = _frame_of(app, clock, win, t, target)
         if dt is not None:
             rel.append(dt)
@@ -183,7 +209,7 @@ def bench(app, path: Path, moves: int) -> dict:
         if round(float(state.cell_size), 12) in seen:
             continue  # a size voted before (cached): not a step to a new value
         seen.add(round(float(state.cell_size), 12))
-        target = float(ctl.grid_for(state.cell_size).cell_size)
+        target = float(ctl.analysis.grid_for(state.cell_size).cell_size)
         dt = _frame_of(app, clock, win, t, target)
         if dt is not None:
             key.append(dt)
@@ -204,6 +230,16 @@ def bench(app, path: Path, moves: int) -> dict:
             peak.append(clock.frame_time - t)
     res["peak"] = peak
 
+    # -- kind switch (the other kind's ranking on screen; back to spheres, cached) --------------
+    kind = []
+    for k in ("cylinder", "sphere") * max(1, moves // 2):
+        idle(app, win)
+        t = time.perf_counter()
+        dt = _ranking_shown(app, clock, ctl, t, lambda k=k: setattr(state, "kind", k), lambda: True)
+        if dt is not None:
+            kind.append(dt)
+    res["kind"] = kind
+
     # -- accept (the next ranking on screen) ------------------------------------------------
     acc = []
     for k in range(max(1, moves // 2)):
@@ -212,33 +248,15 @@ def bench(app, path: Path, moves: int) -> dict:
             break
         n0 = len(state.accepted)
         t = time.perf_counter()
-        if not ctl.accept():
+        dt = _ranking_shown(app, clock, ctl, t, ctl.edits.accept, lambda n0=n0: len(state.accepted) > n0)
+        if dt is None:
             break
-        shown = {}
-        orig = ctl._show_engine
-
-        def spy(key, _o=orig):
-            _o(key)
-            shown["t"] = time.perf_counter()
-
-        ctl._show_engine = spy
-        ok = wait(
-            app,
-            lambda: (
-                len(state.accepted) > n0
-                and ctl.analysis_is_current()
-                and "t" in shown
-                and clock.frame_time >= shown["t"] - 1e-3
-            ),
-            120,
-        )
-        ctl._show_engine = orig
-        if ok:
-            acc.append(clock.frame_time - t)
+        acc.append(dt)
     res["accept"] = acc
     print(
         f"{path.name}: {res['faces']:,} faces; open {res['open']:.2f} s; s release {_stat(rel)}; "
-        f"s key {_stat(key)}; full mesh after release {_stat(full)}; peak {_stat(peak)}; accept {_stat(acc)}",
+        f"s key {_stat(key)}; full mesh after release {_stat(full)}; peak {_stat(peak)}; kind {_stat(kind)}; "
+        f"accept {_stat(acc)}",
         flush=True,
     )
     ctl.shutdown()
@@ -265,7 +283,7 @@ def main() -> None:
         from app.views.main_window import create_window
 
         win = create_window()  # start-up: imports, window, demo, first frame
-        clock = FrameClock(win.scene, shown=lambda: win.controller.loaded is not None)
+        clock = FrameClock(win.scene, shown=lambda: win.controller.ctx.loaded is not None)
         win.show()
         from app import demo
 
@@ -296,14 +314,17 @@ def main() -> None:
                     meshes.append(p)
             rows = [(Path(p).name, bench(app, Path(p), args.moves)) for p in meshes]
         print(f"\nstart-up: the mesh on screen {first:.2f} s, its candidates {startup:.2f} s\n")
-        print("| mesh | faces | open | s step (key) | s step (release) | full mesh again | peak step | accept |")
-        print("|---|---|---|---|---|---|---|---|")
+        print(
+            "| mesh | faces | open | s step (key) | s step (release) | full mesh again | peak step | kind switch "
+            "| accept |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|")
         for name, r in rows:
             if r:
                 print(
                     f"| {name} | {r['faces']:,} | {r['open']:.2f} | {_stat(r['key'])} | {_stat(r['release'])} "
                     f"| {_stat(r['full'])} "
-                    f"| {_stat(r['peak'])} | {_stat(r['accept'])} |"
+                    f"| {_stat(r['peak'])} | {_stat(r['kind'])} | {_stat(r['accept'])} |"
                 )
     finally:
         if xvfb is not None:

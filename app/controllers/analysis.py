@@ -16,6 +16,7 @@ the shared :class:`~app.controllers._context.Context` and the level-of-detail sw
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -24,7 +25,8 @@ from qtpy.QtCore import QTimer
 from app.controllers import jobs
 from app.controllers._context import message
 from app.controllers.kinds import row_of
-from app.controllers.workers import BACKGROUND, USER
+from app.controllers.listing import EngineKey, Shown
+from app.controllers.workers import BACKGROUND, USER, JobKind
 from app.model.state import KINDS, TOP_PEAKS, kind_words, kinds_of
 
 CACHE = 64  # engine states kept (kind x cube size x accepted substitutions)
@@ -46,10 +48,10 @@ class Analysis:
         self._base_params = params  # None: Parameters(), made when first read
         self._params = None  # None: the base parameters
         self.states: OrderedDict = OrderedDict()  # engine_key() -> (EngineState, sphere evidence)
-        self.view = None  # (key, EngineState, evidence, candidates listed)
+        self.view: Shown | None = None  # the list on screen
         self.fixed_cell: float | None = None  # the user's cube size; None: the engine's scales
         self.volume_shown = None  # the votes array drawn as heat volume
-        self.prefetching = None  # the engine key a "prefetch" job computes
+        self.prefetching: EngineKey | None = None  # the engine key a "prefetch" job computes
         self.prefetch_failed: set = set()  # keys whose prefetch raised: not retried
         self.good_cell_size = 0.0  # cube size of the grid shown
         self.note = ""  # said with the next analysis status (a clamp)
@@ -64,15 +66,17 @@ class Analysis:
         self.prefetch_timer.setSingleShot(True)
         self.prefetch_timer.setInterval(PREFETCH_MS)
         self.prefetch_timer.timeout.connect(self.prefetch)
-        self.on_shown = None  # called once the list of the current key is shown (queued edits)
-        self.on_failed = None  # called when the analysis of the current key failed
+        self.on_shown: Callable[[], None] | None = None  # once the list of the current key is shown (queued edits)
+        self.on_failed: Callable[[], None] | None = None  # when the analysis of the current key failed
+        ctx.opening.connect(self._on_opening)
+        ctx.opened.connect(self._on_opened)
 
     # houghcore.pipeline (numba with it) is imported once the first frame is drawn, not before
     @property
     def base_params(self):
         """The parameters every engine run starts from (``Parameters()`` unless given)."""
         if self._base_params is None:
-            from houghcore.pipeline import Parameters
+            from houghcore.parameters import Parameters
 
             self._base_params = Parameters()
         return self._base_params
@@ -93,8 +97,8 @@ class Analysis:
     def reset(self, params) -> None:
         """A new mesh: nothing cached, nothing shown, the engine's scales (``params``: a
         workspace's parameters, None: the base ones)."""
-        self.ctx.runner.cancel("analysis")
-        self.ctx.runner.cancel("prefetch")
+        self.ctx.runner.cancel(JobKind.ANALYSIS)
+        self.ctx.runner.cancel(JobKind.PREFETCH)
         self.prefetching = None
         self.prefetch_failed = set()
         self.params = params
@@ -102,9 +106,42 @@ class Analysis:
         self.states.clear()
         self.fixed_cell = None
 
+    def _on_opening(self, opened) -> None:
+        """A new mesh: nothing cached, the workspace's parameters (else the base ones); a
+        guessed up axis is said with the first candidates' line."""
+        from app.model import workspace as wsio
+
+        ws = opened.workspace
+        self.reset(wsio.parameters(ws, self.base_params) if ws is not None else None)  # None: the base
+        if opened.guess:
+            self.note = opened.guess_note
+
+    def _on_opened(self, opened) -> None:
+        """The cube sizes this mesh offers (none whose grid is refused), the engine's default
+        scale unless a workspace fixed one, then its candidates."""
+        st = self.ctx.state
+        lo_s, hi_s = st.cell_size_range
+        floor = jobs.smallest_cell(
+            self.ctx.loaded.mesh.bounds, self.params, lo_s / 10.0, hi_s, share=BOX_SHARE
+        )  # what the cube-size box may go down to
+        with self.ctx.quietly():
+            st.cell_size_floor = floor if floor > lo_s / 10.0 else 0.0
+            if floor > lo_s:  # the slider never offers a size that is refused
+                st.cell_size_range = (floor, max(hi_s, floor))
+        if self.fixed_cell is None:  # the engine's default scale (a workspace may fix s)
+            from houghcore.detectors.registry import sphere_grids
+
+            grids = sphere_grids(opened.loaded.mesh, replace(self.params, cell_size=None, resolution=None))
+            with self.ctx.quietly():
+                st.cell_size = grids[-1].cell_size
+        if self.fixed_cell is not None:
+            self.set_cell_size(self.fixed_cell, immediate=True)
+        else:
+            self.request_analysis()
+
     def busy(self) -> bool:
         """Input or an analysis under way (the full mesh waits for it)."""
-        return bool(self.ctx.state.dragging or self.timer.isActive() or self.ctx.runner.running("analysis"))
+        return bool(self.ctx.state.dragging or self.timer.isActive() or self.ctx.runner.running(JobKind.ANALYSIS))
 
     def on_dragging(self, value, old=None) -> None:
         if self.ctx.quiet or self.ctx.loaded is None:
@@ -119,40 +156,11 @@ class Analysis:
     # == cube size and the engine ==========================================================
     def grid_for(self, cell_size: float):
         """The accumulator grid of cube size ``cell_size`` (memory-checked), as the CLI makes it."""
-        from houghcore.pipeline import make_grid
+        from houghcore.parameters import make_grid
 
         grid = make_grid(self.ctx.loaded.mesh.bounds, replace(self.params, cell_size=float(cell_size)))
         grid.check_memory(8 if self.params.area_weighted else 4)
         return grid
-
-    def smallest_cell(self, lo: float, hi: float, *, share: float = BOX_SHARE) -> float:
-        """The smallest cube size in ``[lo, hi]`` whose grid takes at most ``share`` of the
-        memory budget (:meth:`grid_for` refuses none at or above it, and a vote there stays
-        interactive); ``lo`` when it fits, ``hi`` when nothing smaller does."""
-        from houghcore.pipeline import make_grid
-        from houghcore.vote.grid import memory_budget
-
-        budget = share * memory_budget()
-        itemsize = 8 if self.params.area_weighted else 4
-
-        def fits(s: float) -> bool:
-            try:
-                grid = make_grid(self.ctx.loaded.mesh.bounds, replace(self.params, cell_size=float(s)))
-                grid.check_memory(itemsize, budget=int(budget))
-            except ValueError:
-                return False
-            return True
-
-        if fits(lo):
-            return lo
-        if not fits(hi):
-            return hi
-        for _ in range(40):  # bisection in log scale: the grid's cubes grow as 1 / s^3
-            mid = (lo * hi) ** 0.5
-            lo, hi = (lo, mid) if fits(mid) else (mid, hi)
-            if hi / lo < 1.001:
-                break
-        return hi
 
     def on_cell_size(self, value, old=None) -> None:
         if not self.ctx.quiet:  # the user's new cube size: an earlier error is stale (a refusal sets its own)
@@ -184,6 +192,12 @@ class Analysis:
             self.timer.stop()
             self.request_analysis()
 
+    def note_clamped(self, typed: float, used: float) -> None:
+        """A typed cube size out of range was clamped: say so now and with the next result."""
+        bound = "smallest" if used > typed else "largest"
+        self.note = f"s = {typed:.6g} is beyond the {bound} cube size; clamped to {used:.6g}"
+        self.ctx.report(self.note)
+
     def revert_cell_size(self) -> None:
         if self.good_cell_size and self.ctx.state.cell_size != self.good_cell_size:
             with self.ctx.quietly():
@@ -202,9 +216,9 @@ class Analysis:
             planes=0,
         )
 
-    def engine_key(self, kind: str | None = None) -> tuple:
-        """(kind, fixed cube size or None, accepted substitutions): what an engine state depends on."""
-        return (kind or self.ctx.state.kind, self.fixed_cell, tuple(self.ctx.state.accepted))
+    def engine_key(self, kind: str | None = None) -> EngineKey:
+        """What the engine state of ``kind`` (default: the selector's) depends on now."""
+        return EngineKey(kind or self.ctx.state.kind, self.fixed_cell, tuple(self.ctx.state.accepted))
 
     def engine_state(self, key=None):
         """The cached ``EngineState`` of ``key`` (default: the current one), or None."""
@@ -214,7 +228,7 @@ class Analysis:
     def is_current(self) -> bool:
         """True when the list shown is the engine state of the current kind, cube size and
         substitutions."""
-        return self.view is not None and self.view[0] == self.engine_key()
+        return self.view is not None and self.view.key == self.engine_key()
 
     def active_mask(self) -> np.ndarray:
         active = np.ones(self.ctx.loaded.mesh.n_faces, bool)
@@ -228,26 +242,27 @@ class Analysis:
             return
         key = self.engine_key()
         if key in self.states:
-            self.ctx.runner.cancel("analysis")
+            self.ctx.runner.cancel(JobKind.ANALYSIS)
             return self.show_engine(key)
-        if self.prefetching == key and self.ctx.runner.running("prefetch"):
+        if self.prefetching == key and self.ctx.runner.running(JobKind.PREFETCH):
             return  # being computed in the background: shown when done
-        if self.ctx.runner.cancel("prefetch"):  # another key's: queued, it never starts
+        if self.ctx.runner.cancel(JobKind.PREFETCH):  # another key's: queued, it never starts
             self.prefetching = None
-        self._submit_states("analysis", key)
+        self._submit_states(JobKind.ANALYSIS, key)
 
-    def _submit_states(self, job: str, key) -> None:
+    def _submit_states(self, job: JobKind, key: EngineKey) -> None:
         kind, cell, acc = key
         loaded = self.ctx.loaded
         n = next((n for n in range(len(acc), -1, -1) if (kind, cell, acc[:n]) in self.states), None)
         base = None if n is None else self.states[(kind, cell, acc[:n])][0]
         n = n or 0
         label = f"Finding {kind_words(kind, 2)}" if base is None else f"Accepting ({kind_words(kind, 2)})"
-        if job == "prefetch":
+        asked = job is JobKind.ANALYSIS  # the user's (else a prefetch)
+        if not asked:
             self.prefetching = key
         # a large mesh at a fixed cube size: its exact votes are shown before the engine's fits
         early = (
-            job == "analysis"
+            asked
             and base is None
             and cell is not None
             and kind == "sphere"
@@ -264,9 +279,11 @@ class Analysis:
             label=label,
             on_yield=(lambda gv: self._on_votes(key, *gv)) if early else None,
             on_done=lambda out: self._on_states(key, n, base is None, out),
-            on_error=self.on_analysis_error if job == "analysis" else (lambda exc: self._on_prefetch_error(key, exc)),
+            on_error=self.on_analysis_error
+            if job is JobKind.ANALYSIS
+            else (lambda exc: self._on_prefetch_error(key, exc)),
             on_finished=self.prefetch,
-            priority=USER if job == "analysis" else BACKGROUND,  # before the queued background work
+            priority=USER if asked else BACKGROUND,  # before the queued background work
         )  # the next kind, once this one is done
 
     def _on_prefetch_error(self, key, exc) -> None:
@@ -285,8 +302,8 @@ class Analysis:
             runner.synchronous
             or self.ctx.loaded is None
             or self.ctx.shut
-            or runner.running("analysis")
-            or runner.running("prefetch")
+            or runner.running(JobKind.ANALYSIS)
+            or runner.running(JobKind.PREFETCH)
             or self.engine_key() not in self.states
         ):
             return  # (nothing shown for this key: nothing to go with)
@@ -298,7 +315,7 @@ class Analysis:
             k for k in KINDS if self.engine_key(k) not in self.states and self.engine_key(k) not in self.prefetch_failed
         ]
         if missing:
-            self._submit_states("prefetch", self.engine_key(missing[0]))
+            self._submit_states(JobKind.PREFETCH, self.engine_key(missing[0]))
 
     def _on_states(self, key, n: int, fresh: bool, out) -> None:
         kind, cell, acc = key
@@ -336,7 +353,7 @@ class Analysis:
         state, evidence = self.states[key]
         rejected = st.rejected
         cands = tuple(c for c in state.ranking() if not any(jobs.same(r, c) for r in rejected))[: self.top]
-        self.view = (key, state, evidence, cands)
+        self.view = Shown(key, state, evidence, cands)
         with self.ctx.quietly():
             st.budget = float(state.context.budget)
             st.own_errors = tuple(float(c.error) for c in state.taken)
@@ -359,7 +376,7 @@ class Analysis:
         )
         self.draw_current_peak()
         scene.render()
-        if not self.ctx.runner.synchronous and not self.ctx.runner.running("analysis"):
+        if not self.ctx.runner.synchronous and not self.ctx.runner.running(JobKind.ANALYSIS):
             self.prefetch_timer.start()  # shown from the cache: no job to finish first
         if self.on_shown is not None and key == self.engine_key():
             self.on_shown()
@@ -370,7 +387,7 @@ class Analysis:
         if self.on_failed is not None:
             self.on_failed()
         if self.view is not None:
-            self.fixed_cell = self.view[0][1]
+            self.fixed_cell = self.view.key.cell_size
         self.revert_cell_size()
 
     # == the current candidate ===============================================================
@@ -384,9 +401,9 @@ class Analysis:
     def current_fit(self):
         """The engine ``Candidate`` of the current row (None when none is shown)."""
         v, i = self.view, self.ctx.state.peak_index
-        if v is None or v[0] != self.engine_key() or not 0 <= i < len(v[3]):
+        if v is None or v.key != self.engine_key() or not 0 <= i < len(v.candidates):
             return None
-        return v[3][i]
+        return v.candidates[i]
 
     def curve_of(self, cand):
         """The radius criterion of a sphere candidate: the curve of the sphere detector's fit at
@@ -394,16 +411,16 @@ class Analysis:
         if cand is None or cand.kind != "sphere" or self.view is None:
             return None
         prov = cand.provenance
-        fits = self.view[1].context.memory.get("sphere", {}).get("fits", {})
+        fits = self.view.state.context.memory.get("sphere", {}).get("fits", {})
         hit = fits.get((prov.get("scale"), tuple(int(v) for v in prov.get("cell", ()))))
         return getattr(hit[1], "curve", None) if hit is not None else None
 
     def shown_grid(self):
         """``(grid, votes)`` of the sphere evidence shown: the current candidate's scale, else the
         finest grid; (None, None) without sphere votes."""
-        if self.view is None or not self.view[2]:
+        if self.view is None or not self.view.evidence:
             return None, None
-        ev = self.view[2]
+        ev = self.view.evidence
         cand = self.current_fit()
         gi = max(ev)
         if cand is not None and cand.kind == "sphere":
@@ -436,7 +453,7 @@ class Analysis:
         if has_cell and st.layers["lines"].visible:
             loaded = self.ctx.loaded
             fr = loaded.frames
-            active = np.asarray(self.view[1].active)
+            active = np.asarray(self.view.state.active)
             idx = lines_through_cell(fr.centroids, fr.normals, grid, cell, mask=active & fr.valid)
             idx = idx[jobs.subsample(len(idx))]
             scene.set_voting_lines(fr.centroids[idx], fr.normals[idx], length=loaded.mesh.diagonal)

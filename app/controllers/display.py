@@ -24,12 +24,32 @@ class Lod:
     """The level-of-detail copy: drawn on input that changes the frame, the full mesh again
     once ``busy()`` (input or work under way) is False for :data:`IDLE_MS`."""
 
-    def __init__(self, ctx, busy, parent=None) -> None:
+    def __init__(self, ctx, busy, *, faces: int, target: int, parent=None) -> None:
         self.ctx, self._busy = ctx, busy
+        self.faces, self.target = int(faces), int(target)  # meshes with more faces get a copy of ``target``
         self.timer = QTimer(parent)  # back to the full mesh once idle
         self.timer.setSingleShot(True)
         self.timer.setInterval(IDLE_MS)
         self.timer.timeout.connect(self.settle)
+        ctx.opening.connect(lambda opened: self.timer.stop())
+        ctx.opened.connect(self._on_opened, priority=-1)  # after the user's work is asked for
+
+    def _on_opened(self, opened) -> None:
+        """A large mesh: its level-of-detail copy, made in the background."""
+        mesh = opened.loaded.mesh
+        if mesh.n_faces > self.faces:
+            from app.controllers.workers import JobKind
+
+            self.ctx.runner.submit(
+                JobKind.LOD,
+                jobs.lod_mesh,
+                mesh.vertices,
+                mesh.faces,
+                self.target,
+                label="Simplifying the display copy",
+                on_done=lambda vf, m=mesh: self.on_lod(m, vf),
+                on_error=self.ctx.fail,
+            )
 
     def on_lod(self, mesh, vf) -> None:
         if self.ctx.loaded is not None and self.ctx.loaded.mesh is mesh:
@@ -59,6 +79,13 @@ class Display:
         self.timer.setSingleShot(True)
         self.timer.setInterval(DRAW_MS)
         self.timer.timeout.connect(self.flush)
+        ctx.opening.connect(lambda opened: self.clear_layers())
+        ctx.showing.connect(lambda opened: self.show_all_styles())
+
+    def camera_preset(self, name: str) -> None:
+        """Look at the mesh from a named side ("+x", "-z", "iso", ...)."""
+        self.ctx.scene.set_camera_preset(name)
+        self.ctx.scene.render()
 
     def _later(self, key: str, fn) -> None:
         if self.ctx.quiet:

@@ -10,18 +10,24 @@ is recomputed too. :class:`Edits` is a collaborator of :class:`app.controllers.c
 from __future__ import annotations
 
 from app.controllers import jobs
+from app.controllers.workers import JobKind
 from app.model.history import Snapshot
 from app.model.state import Substitution, kind_words
 
 
 class Edits:
-    """The edit commands, over the shared context, the analysis (what is listed), the kinds
-    (the accepted layer, the error map) and the display (the normals of the faces left)."""
+    """The edit commands, over the shared context, the analysis (what is listed), the accepted
+    surfaces and the error map (redrawn and remeasured after an edit) and the display (the
+    normals of the faces left)."""
 
-    def __init__(self, ctx, analysis, kinds, display) -> None:
-        self.ctx, self.analysis, self.kinds, self.display = ctx, analysis, kinds, display
+    def __init__(self, ctx, analysis, surfaces, error_map, display) -> None:
+        self.ctx, self.analysis, self.display = ctx, analysis, display
+        self.surfaces, self.error_map = surfaces, error_map
         self.queued: list[str] = []  # "accept" / "reject" asked while the candidates were recomputed
         self._running_queue = False
+        ctx.opening.connect(self._on_opening)
+        ctx.showing.connect(lambda opened: self.draw_substitutions())
+        ctx.opened.connect(lambda opened: self.request_table())
 
     def accept(self) -> bool:
         """Accept the current candidate (any kind): recorded as a substitution; the worker steps
@@ -39,7 +45,8 @@ class Edits:
             st.error = f"no {kind_words(st.kind)} candidate to accept"
             return False
         sub = Substitution.from_candidate(cand)
-        what = f"sphere r={sub.radius:.4g}" if sub.kind == "sphere" else f"{sub.kind} ({len(sub.faces):,} faces)"
+        prim = sub.primitive
+        what = f"sphere r={prim.radius:.4g}" if sub.kind == "sphere" else f"{sub.kind} ({len(sub.faces):,} faces)"
         return self._edit(f"Accept {what}", accepted=st.accepted + (sub,), peak_index=0)
 
     def reject(self) -> bool:
@@ -82,7 +89,7 @@ class Edits:
     def recomputing(self) -> bool:
         """Whether the list of the current kind, cube size and substitutions is on its way."""
         runner = self.ctx.runner
-        return bool(runner.running("analysis") or runner.running("load") or self.analysis.timer.isActive())
+        return bool(runner.running(JobKind.ANALYSIS) or runner.running(JobKind.LOAD) or self.analysis.timer.isActive())
 
     def _queue(self, verb: str) -> bool:
         st = self.ctx.state
@@ -115,6 +122,13 @@ class Edits:
                     break
         finally:
             self._running_queue = False
+
+    def _on_opening(self, opened) -> None:
+        """A new mesh: no undo history, and the queued edits (of the last mesh) dropped."""
+        self.ctx.history.clear()
+        note = self.drop_queued("another mesh was opened")
+        if note:
+            opened.notes.append(note)
 
     def drop_queued(self, why: str) -> str:
         """Forget the queued edits; a note for the status line ("" when there were none)."""
@@ -165,17 +179,17 @@ class Edits:
 
     def draw_substitutions(self) -> None:
         st = self.ctx.state
-        self.kinds.draw_accepted()
+        self.surfaces.draw()
         fit = self.analysis.current_fit()
         self.ctx.scene.set_face_state(hidden=st.removed_faces(), highlighted=fit.faces if fit is not None else None)
         self.display.draw_normals()
 
     def request_table(self) -> None:
-        from houghcore.detectors.protocol import budget_of
+        from houghcore.parameters import budget_of
 
-        prims = [s.primitive() for s in self.ctx.state.accepted]
+        prims = [s.primitive for s in self.ctx.state.accepted]
         self.ctx.runner.submit(
-            "table",
+            JobKind.TABLE,
             jobs.table,
             self.ctx.loaded.mesh,
             prims,
@@ -184,4 +198,4 @@ class Edits:
             on_done=lambda row: setattr(self.ctx.state, "table", row),
             on_error=self.ctx.fail,
         )
-        self.kinds.request_error()
+        self.error_map.request()

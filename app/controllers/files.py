@@ -25,6 +25,17 @@ class Files:
         self.ctx, self.analysis, self._open = ctx, analysis, open
         self.figure: dict = {}  # figure settings saved with a workspace (``--size`` ...)
         self._clean_accepted: tuple = ()  # the accepted substitutions last opened or saved
+        ctx.opening.connect(self._on_opening)
+
+    def _on_opening(self, opened) -> None:
+        """A new mesh: the workspace's fields into the state; its substitutions count as saved
+        unless they come from an autosave (in no file of the user's yet)."""
+        if opened.workspace is not None:
+            self.apply_workspace_fields(opened.workspace)
+        if opened.recovered:
+            self.mark_unsaved()
+        else:
+            self.mark_saved()
 
     def mark_saved(self) -> None:
         """The accepted substitutions are in the user's file now (opened, exported, saved)."""
@@ -58,7 +69,7 @@ class Files:
         """The parameters recorded with an export, as the CLI records them for the same result:
         the kinds taken (else the kind shown) with a cap of as many of each as were taken
         (``houghcore simplify --kinds K --Ks N``)."""
-        from houghcore.detectors.protocol import all_kinds
+        from houghcore.parameters import all_kinds
 
         kinds = tuple(k for k in all_kinds() if any(p.kind == k for p in prims)) or (self.ctx.state.kind,)
         n = {k: sum(p.kind == k for p in prims) for k in all_kinds()}
@@ -76,7 +87,7 @@ class Files:
         state = self.analysis.engine_state()
         if state is not None and len(state.primitives) == len(self.ctx.state.accepted):
             return list(state.primitives)
-        return [s.primitive() for s in self.ctx.state.accepted]
+        return [s.primitive for s in self.ctx.state.accepted]
 
     def save_table(self, path) -> None:
         """Table I of the current result as Markdown, CSV or JSON (by extension), as the CLI prints it."""

@@ -9,9 +9,14 @@ these run in a worker thread (or inline in tests) and can be tested on their own
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from houghcore.io.load import Mesh
+    from houghcore.vote.normals import FaceFrames
 
 #: At most this many normals (and voting lines) are drawn; larger sets are subsampled.
 MAX_LINES = 20_000
@@ -21,8 +26,8 @@ MAX_LINES = 20_000
 class Loaded:
     """A mesh ready for analysis: the mesh, its face frames and the file's sha256."""
 
-    mesh: object  # houghcore.io.load.Mesh
-    frames: object  # houghcore.vote.normals.FaceFrames
+    mesh: Mesh
+    frames: FaceFrames
     sha256: str = ""
 
 
@@ -114,7 +119,7 @@ def engine_states(mesh, frames, params, base, subs):
         cand = next((c for c in state.pool.get(sub.kind, ()) if same(sub, c)), None)
         nxt = state.accept(cand) if cand is not None else None
         if nxt is None or len(nxt.taken) == len(state.taken):
-            nxt = impose(state, sub.primitive())
+            nxt = impose(state, sub.primitive)
         state = nxt
         out.append((state, evidence_of(state)))
     return out
@@ -181,10 +186,41 @@ def export_model(mesh, primitives, params, out, *, preview=None) -> list[str]:
     The very function ``houghcore.cli.commands.cmd_simplify`` calls; refuses to overwrite the input
     mesh. Returns the paths written.
     """
-    from houghcore.detectors.protocol import budget_of
     from houghcore.io.export import write_simplified
+    from houghcore.parameters import budget_of
     from houghcore.pipeline import simplify
 
     simp = simplify(mesh, list(primitives), budget=budget_of(params))  # the budget the engine took them within
     w = write_simplified(out, mesh, simp, parameters=params.as_dict(), preview=preview)
     return [str(w["obj"]), str(w["sidecar"])] + ([str(w["preview"])] if w["preview"] else [])
+
+
+def smallest_cell(bounds, params, lo: float, hi: float, *, share: float) -> float:
+    """The smallest cube size in ``[lo, hi]`` whose grid, for a mesh of ``bounds`` and the
+    ``params`` of its grids, takes at most ``share`` of the memory budget (the viewer's
+    ``grid_for`` refuses none at or above it, and a vote there stays interactive); ``lo`` when
+    it fits, ``hi`` when nothing smaller does."""
+    from houghcore.parameters import make_grid
+    from houghcore.vote.grid import memory_budget
+
+    budget = share * memory_budget()
+    itemsize = 8 if params.area_weighted else 4
+
+    def fits(s: float) -> bool:
+        try:
+            grid = make_grid(bounds, replace(params, cell_size=float(s)))
+            grid.check_memory(itemsize, budget=int(budget))
+        except ValueError:
+            return False
+        return True
+
+    if fits(lo):
+        return lo
+    if not fits(hi):
+        return hi
+    for _ in range(40):  # bisection in log scale: the grid's cubes grow as 1 / s^3
+        mid = (lo * hi) ** 0.5
+        lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+        if hi / lo < 1.001:
+            break
+    return hi

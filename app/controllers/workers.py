@@ -2,7 +2,7 @@
 
 A job is a generator function (a plain function is wrapped). Each ``yield`` hands a partial
 result to ``on_yield`` in the GUI thread and is also where a cancelled job stops. Jobs are
-grouped by *kind* ("load", "analysis", "table", ...): submitting a job of a kind makes the
+grouped by *kind* (:class:`JobKind`: load, analysis, table, ...): submitting a job of a kind makes the
 earlier jobs of that kind stale (a generation counter), so their late results are dropped
 and they are asked to quit at their next ``yield``.
 
@@ -31,12 +31,29 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from qtpy.QtCore import QObject, QThreadPool, QTimer, Signal, Slot
 
 #: Jobs (their workers and thread pools) left running by :meth:`Runner.abandon`: kept alive
 #: here so no Qt object they emit from is deleted under them; see :func:`abandoned_running`.
 _ABANDONED: list = []
+
+
+class JobKind(StrEnum):
+    """The kinds of the viewer's jobs: a job of a kind makes the earlier ones of it stale.
+
+    A ``str`` enum: a kind equals its name (``JobKind.ANALYSIS == "analysis"``), and the
+    runner groups any string the same way (tests use their own)."""
+
+    LOAD = "load"  #: reading and preparing a mesh
+    LOD = "lod"  #: the level-of-detail copy of a large mesh
+    ANALYSIS = "analysis"  #: the engine state the user asked for
+    PREFETCH = "prefetch"  #: the other kinds' engine states, when idle
+    TABLE = "table"  #: Table I of the accepted substitutions
+    TRIM = "trim"  #: the accepted surfaces inside their loops
+    ERROR = "error"  #: the error map
+
 
 BACKGROUND = 0  #: priority of work nobody waits for
 USER = 10  #: priority of what the user waits for (the candidates after an edit, a load)

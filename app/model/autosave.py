@@ -131,7 +131,7 @@ class Autosaver(QObject):
     Parameters
     ----------
     controller : app.controllers.controller.Controller
-        Its ``state`` is watched and its :meth:`~app.controllers.controller.Controller.workspace` written.
+        Its ``state`` is watched and its ``files.workspace()`` (:meth:`app.controllers.files.Files.workspace`) written.
     directory : path-like, optional
         Where to write (default :func:`autosave_dir`); created (mode 0700) on first write.
     delay_ms : int
@@ -170,9 +170,9 @@ class Autosaver(QObject):
     def snapshot(self) -> wsio.Workspace | None:
         """The workspace to save now (GUI thread: it reads the camera), or None."""
         ctl = self.controller
-        if ctl.loaded is None or not ctl.loaded.mesh.path:
+        if ctl.ctx.loaded is None or not ctl.ctx.loaded.mesh.path:
             return None
-        return ctl.workspace()
+        return ctl.files.workspace()
 
     def save(self) -> Future | None:
         """Queue a write of the current session (what the timer calls)."""

@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import operator
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 from psygnal import evented
 
 from app.model.styles import DEFAULT_STYLES, LayerStyle
-from houghcore.detectors.protocol import all_kinds
+from houghcore.parameters import all_kinds
 
 #: The 3-D view's layers, in drawing order (the same names as ``app.views.scene.view.LAYERS``).
 LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate", "accepted", "error")
@@ -70,26 +71,37 @@ def default_layers() -> dict[str, LayerStyle]:
 
 @dataclass(frozen=True)
 class Substitution:
-    """One primitive accepted (or rejected) for the faces it replaces.
+    """One primitive accepted (or rejected) for the faces it replaces, and its provenance.
 
-    ``kind`` is one of the engine's kinds (:data:`KINDS`). A sphere is ``center``/``radius``; ``cell``
-    and ``cell_size`` name the accumulator peak it came from (a rejected peak is excluded
-    from the peak search again only on a grid of the same cube size). A cylinder or plane
-    keeps its parameters in ``params`` (the primitive's ``as_dict`` without faces and
-    provenance); ``center`` is then a point of it for display, ``radius`` the cylinder's (0
-    for a plane), ``cell_size`` 0. ``info`` is the fit's provenance (as in the CLI's sidecar)
-    and takes no part in equality.
+    ``primitive`` is the houghcore primitive of any of the engine's kinds (:data:`KINDS`), with
+    its faces and the fit's provenance in its ``info`` (as in the CLI's sidecar). A sphere's
+    ``cell`` and ``cell_size`` name the accumulator peak it came from (a rejected peak is
+    excluded from the peak search again only on a grid of the same cube size); another kind's
+    are ``(0, 0, 0)`` and 0, and its ``votes`` its face count.
+
+    Equality and hashing go by the primitive's exact OBJ record (``record``, its kind's line
+    at full precision), its faces and the peak provenance, never by ``info``. A record is
+    written and parsed by its kind module (:data:`houghcore.kinds.KINDS`).
     """
 
-    center: tuple[float, float, float]
-    radius: float
-    faces: tuple[int, ...]
-    cell: tuple[int, int, int]
-    cell_size: float
+    primitive: Any = field(compare=False, repr=False)
+    cell: tuple[int, int, int] = (0, 0, 0)
+    cell_size: float = 0.0
     votes: float = 0.0
-    info: dict = field(default_factory=dict, compare=False, hash=False)
-    kind: str = "sphere"
-    params: dict = field(default_factory=dict, hash=False)
+    kind: str = field(init=False)
+    record: str = field(init=False)
+    faces: tuple[int, ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        prim = self.primitive
+        if prim.kind not in KINDS:
+            raise ValueError(f"unknown primitive kind {prim.kind!r}; expected one of {KINDS}")
+        object.__setattr__(self, "kind", str(prim.kind))
+        object.__setattr__(self, "record", prim.obj_line(RECORD_FORMAT))
+        object.__setattr__(self, "faces", tuple(int(v) for v in prim.faces))
+        object.__setattr__(self, "cell", tuple(int(v) for v in self.cell))
+        object.__setattr__(self, "cell_size", float(self.cell_size))
+        object.__setattr__(self, "votes", float(self.votes))
 
     @classmethod
     def from_candidate(cls, cand) -> Substitution:
@@ -99,132 +111,100 @@ class Substitution:
             return cls.from_primitive(prim)
         prov = cand.provenance
         cell = tuple(int(v) for v in prov.get("cell", (0, 0, 0)))
-        return cls(
-            tuple(float(v) for v in prim.center),
-            float(prim.radius),
-            tuple(int(v) for v in prim.faces),
-            cell,
-            float(prov.get("cell_size", 0.0)),
-            float(prov.get("votes", 0.0)),
-            dict(prim.info),
-        )
+        return cls(prim, cell, float(prov.get("cell_size", 0.0)), float(prov.get("votes", 0.0)))
 
     @classmethod
     def from_primitive(cls, prim) -> Substitution:
-        """From a :class:`houghcore.model.primitives.Cylinder` or ``Plane``."""
-        import numpy as np
-
-        from app.model.primitives import center_of
-
-        if prim.kind in _PARAMS:
-            params = {k: v for k, v in prim.as_dict(with_faces=False).items() if k in _PARAMS[prim.kind]}
-        else:  # any other kind: its exact OBJ line
-            params = {"line": prim.obj_line("%.17g")}
-        center = center_of(prim)
-        radius = float(prim.radius) if prim.kind == "cylinder" else 0.0
-        return cls(
-            tuple(float(v) for v in np.asarray(center)),
-            radius,
-            tuple(int(v) for v in prim.faces),
-            (0, 0, 0),
-            0.0,
-            float(len(prim.faces)),
-            dict(prim.info),
-            prim.kind,
-            params,
-        )
-
-    def sphere(self):
-        """The :class:`houghcore.model.primitives.Sphere` (with its provenance) for export."""
-        import numpy as np
-
-        from houghcore.model.primitives import Sphere
-
-        return Sphere(np.asarray(self.center), self.radius, np.asarray(self.faces, np.int64), info=dict(self.info))
-
-    def primitive(self):
-        """The houghcore primitive of any kind (Sphere, Cylinder, Plane), with its faces."""
-        import numpy as np
-
-        from houghcore.model.primitives import Cylinder, Plane
-
-        if self.kind == "sphere":
-            return self.sphere()
-        faces, p = np.asarray(self.faces, np.int64), self.params
-        if "line" in p:  # a kind kept as its OBJ line (cone, torus, ...)
-            from dataclasses import replace
-
-            from houghcore.model.text import parse_primitive_line
-
-            prim = parse_primitive_line(str(p["line"]))
-            if prim is None or prim.kind != self.kind:
-                raise ValueError(f"not a {self.kind} line: {str(p['line'])[:60]!r}")
-            return replace(prim, faces=faces, info=dict(self.info))
-        if self.kind == "cylinder":
-            return Cylinder(
-                np.asarray(p["axis_point"], float),
-                np.asarray(p["axis"], float),
-                float(p["radius"]),
-                float(p["h0"]),
-                float(p["h1"]),
-                faces,
-                info=dict(self.info),
-            )
-        return Plane(
-            np.asarray(p["normal"], float),
-            float(p["offset"]),
-            np.asarray(p.get("outline", []), float).reshape(-1, 3),
-            faces,
-            info=dict(self.info),
-        )
+        """From a primitive found without a peak (a cylinder, plane, cone, torus): votes are
+        its face count."""
+        return cls(prim, (0, 0, 0), 0.0, float(len(prim.faces)))
 
     def as_dict(self) -> dict:
-        d = {
+        """The workspace record: the kind, its exact OBJ record, faces, peak provenance, info."""
+        return {
             "kind": self.kind,
-            "center": list(self.center),
-            "radius": self.radius,
+            "record": self.record,
             "faces": list(self.faces),
             "cell": list(self.cell),
             "cell_size": self.cell_size,
             "votes": self.votes,
-            "info": self.info,
+            "info": dict(self.primitive.info),
         }
-        if self.kind != "sphere":
-            d["params"] = self.params
-        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> Substitution:
-        """Inverse of :meth:`as_dict`; a record without "kind" (older workspaces) is a sphere."""
-        kind = str(d.get("kind", "sphere"))
+        """Inverse of :meth:`as_dict`; also reads the records of workspaces written before
+        (:func:`_old_primitive`).
+
+        Raises
+        ------
+        ValueError
+            An unknown kind, or a record that makes no valid primitive of it.
+        """
+        import numpy as np
+
+        kind = str(d.get("kind", "sphere"))  # a record without "kind" (the oldest) is a sphere
         if kind not in KINDS:
             raise ValueError(f"unknown primitive kind {kind!r}; expected one of {KINDS}")
-        center = tuple(float(v) for v in d["center"])
-        cell = tuple(int(v) for v in d["cell"])
-        if len(center) != 3 or len(cell) != 3:
-            raise ValueError("a substitution needs a 3-number centre and a 3-integer cell")
-        params = {}
-        if kind != "sphere":
-            raw = dict(d["params"])
-            need = _PARAMS.get(kind, ("line",))
-            missing = set(need) - set(raw) - {"outline"}
-            if missing:
-                raise ValueError(f"a {kind} substitution needs {', '.join(sorted(missing))}")
-            params = {k: raw[k] for k in need if k in raw}
-        sub = cls(
-            center,
-            float(d["radius"]),
-            tuple(int(v) for v in d["faces"]),
-            cell,
-            float(d["cell_size"]),
-            float(d.get("votes", 0.0)),
-            _provenance(kind, d.get("info", {})),
-            kind,
-            params,
+        cell = tuple(int(v) for v in d.get("cell", (0, 0, 0)))
+        if len(cell) != 3:
+            raise ValueError("a substitution needs a 3-integer cell")
+        faces = np.asarray([int(v) for v in d["faces"]], np.int64)
+        prim = _record_primitive(kind, str(d["record"])) if "record" in d else _old_primitive(kind, d)
+        prim = replace(prim, faces=faces, info=_provenance(kind, d.get("info", {})))
+        return cls(prim, cell, float(d.get("cell_size", 0.0)), float(d.get("votes", 0.0)))
+
+
+#: How a substitution's record writes its numbers: exactly (a float's shortest round trip).
+RECORD_FORMAT = "%.17g"
+
+
+def _record_primitive(kind: str, line: str):
+    """The primitive of ``kind`` whose OBJ record is ``line``, parsed by its kind module."""
+    from houghcore.kinds import KINDS as TABLE
+
+    known = TABLE[kind]
+    parts = line.split()
+    if not parts or parts[0] != known.tag:
+        raise ValueError(f"not a {kind} record: {line[:60]!r}")
+    nums = [float(v) for v in parts[1:]]
+    prim = known.parse(nums)
+    if prim is None:
+        raise ValueError(known.count_error(len(nums)))
+    return prim
+
+
+def _old_primitive(kind: str, d: dict):
+    """The primitive of a record written before substitutions kept their OBJ record
+    (workspace version 1): a sphere as ``center``/``radius``, a cylinder or plane as
+    ``params`` (its ``as_dict`` fields), any other kind as ``params = {"line": ...}``."""
+    import numpy as np
+
+    from houghcore.model.primitives import Cylinder, Plane, Sphere
+
+    if kind == "sphere":
+        center = [float(v) for v in d["center"]]
+        if len(center) != 3:
+            raise ValueError("a substitution needs a 3-number centre")
+        return Sphere(np.asarray(center), float(d["radius"]))
+    p = dict(d["params"])
+    need = _OLD_PARAMS.get(kind, ("line",))
+    missing = set(need) - set(p) - {"outline"}
+    if missing:
+        raise ValueError(f"a {kind} substitution needs {', '.join(sorted(missing))}")
+    if "line" in need:
+        return _record_primitive(kind, str(p["line"]))
+    if kind == "cylinder":
+        return Cylinder(
+            np.asarray(p["axis_point"], float),
+            np.asarray(p["axis"], float),
+            float(p["radius"]),
+            float(p["h0"]),
+            float(p["h1"]),
         )
-        if kind != "sphere":
-            sub.primitive()  # validates the parameters (raises ValueError)
-        return sub
+    return Plane(
+        np.asarray(p["normal"], float), float(p["offset"]), np.asarray(p.get("outline", []), float).reshape(-1, 3)
+    )
 
 
 def _provenance(kind: str, info) -> dict:
@@ -238,9 +218,9 @@ def _provenance(kind: str, info) -> dict:
     return {k: v for k, v in dict(info).items() if k not in cls.record_keys()}
 
 
-#: The parameters a cylinder or plane substitution keeps (``Substitution.params``); any
-#: other kind keeps its exact OBJ line as ``{"line": ...}``.
-_PARAMS = {"cylinder": ("axis_point", "axis", "radius", "h0", "h1"), "plane": ("normal", "offset", "outline")}
+#: The parameters a cylinder or plane substitution of workspace version 1 kept in ``params``;
+#: any other kind kept its exact OBJ line as ``{"line": ...}``.
+_OLD_PARAMS = {"cylinder": ("axis_point", "axis", "radius", "h0", "h1"), "plane": ("normal", "offset", "outline")}
 
 
 @dataclass(frozen=True)

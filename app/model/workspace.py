@@ -18,7 +18,7 @@ from app.model.state import Substitution
 from app.model.styles import LayerStyle
 
 FORMAT = "hough-simplify-workspace"
-VERSION = 1
+VERSION = 2  # 2: a substitution is its kind, OBJ record and provenance (1: fields; still read)
 
 
 class WorkspaceError(ValueError):
@@ -180,20 +180,17 @@ def check_faces(ws: Workspace, n_faces: int) -> None:
 
 
 def parameters(ws: Workspace, base):
-    """``base`` (a ``houghcore.pipeline.Parameters``) with the workspace's detection knobs.
+    """``base`` (a ``houghcore.parameters.Parameters``) with the workspace's detection knobs.
 
     The grid is always made from the cube size alone, as the viewer makes it.
     """
-    from houghcore.detectors.sphere import SphereOptions
+    from houghcore.parameters import OPTIONS, options_record
 
     p = dict(ws.parameters)
-    known = {f for f in base.__dataclass_fields__} - {"cell_size", "resolution", "origin", "shape", "sphere"}
+    known = {f for f in base.__dataclass_fields__} - {"cell_size", "resolution", "origin", "shape", *OPTIONS}
     kw = {k: p[k] for k in known if k in p}
-    sphere = p.get("sphere")
-    if isinstance(sphere, dict):
-        names = set(SphereOptions.__dataclass_fields__)
-        kw["sphere"] = SphereOptions(**{k: v for k, v in sphere.items() if k in names})
     try:
+        kw |= {name: options_record(name, p[name]) for name in OPTIONS if isinstance(p.get(name), dict)}
         return replace(base, **kw)
     except (TypeError, ValueError) as exc:
         raise WorkspaceError(f"malformed parameters ({exc})") from None

@@ -104,21 +104,21 @@ def install_actions(window) -> dict[str, QAction]:
     add(m, "quit", "&Quit", window.close, QKeySequence.StandardKey.Quit)
     # -- Edit ------------------------------------------------------------------------------
     m = bar.addMenu("&Edit")
-    add(m, "undo", "&Undo", ctl.undo, "Ctrl+Z")
-    add(m, "redo", "&Redo", ctl.redo, ["Ctrl+Shift+Z", "Ctrl+Y"])
+    add(m, "undo", "&Undo", ctl.edits.undo, "Ctrl+Z")
+    add(m, "redo", "&Redo", ctl.edits.redo, ["Ctrl+Shift+Z", "Ctrl+Y"])
     m.addSeparator()
-    add(m, "accept", "&Accept candidate sphere", ctl.accept, "A")  # texts follow state.kind
-    add(m, "reject", "Re&ject candidate sphere", ctl.reject, "R")
+    add(m, "accept", "&Accept candidate sphere", ctl.edits.accept, "A")  # texts follow state.kind
+    add(m, "reject", "Re&ject candidate sphere", ctl.edits.reject, "R")
     add(m, "next_peak", "&Next peak", lambda: _step(window, +1), ["N", "PgDown"])
     add(m, "previous_peak", "&Previous peak", lambda: _step(window, -1), ["P", "PgUp"])
-    add(m, "clear", "&Clear substitutions", ctl.clear)
+    add(m, "clear", "&Clear substitutions", ctl.edits.clear)
     m.addSeparator()
     add(m, "cancel", "Cancel running work", ctl.cancel, "Esc")
     # -- View ------------------------------------------------------------------------------
     m = bar.addMenu("&View")
     cam = m.addMenu("&Camera")
     for n, (text, name) in enumerate(CAMERA_PRESETS):
-        add(cam, f"camera_{name}", text, lambda _=False, p=name: ctl.camera_preset(p), f"Ctrl+{n}")
+        add(cam, f"camera_{name}", text, lambda _=False, p=name: ctl.display.camera_preset(p), f"Ctrl+{n}")
     upm = m.addMenu("&Up axis")
     for axis in ("z", "y"):
         add(
@@ -178,11 +178,11 @@ def _step(window, delta: int) -> None:
     state = window.state
     n = len(state.peaks)
     if not n:
-        return window.controller.report(f"no {kind_words(state.kind)} candidate is listed")
+        return window.controller.ctx.report(f"no {kind_words(state.kind)} candidate is listed")
     index = state.peak_index + delta
     if not 0 <= index < n:
         end = "last" if delta > 0 else "first"
-        return window.controller.report(
+        return window.controller.ctx.report(
             f"{kind_words(state.kind)} candidate {state.peak_index + 1} of {n} is the {end}"
         )
     state.peak_index = index
@@ -237,7 +237,7 @@ def _save_workspace(window) -> bool:
     """Ask for a workspace file and save it; False when the user cancelled."""
     path, _ = QFileDialog.getSaveFileName(window, "Save workspace", workspace_default(window), WORKSPACE_FILTER)
     if path:
-        window.controller.save_workspace(path)
+        window.controller.files.save_workspace(path)
         window.add_recent(path)
         remember_dir(window, path)
     return bool(path)
@@ -253,7 +253,7 @@ def save_before_discarding(window) -> bool:
 def _export(window) -> None:
     opts = ExportDialog.ask(_stem(window) + ".simplified.obj", window, settings=window.settings)
     if opts:
-        window.controller.export(opts.path, preview=opts.preview)
+        window.controller.files.export(opts.path, preview=opts.preview)
         remember_dir(window, opts.path)
 
 
@@ -261,7 +261,7 @@ def _screenshot(window) -> None:
     opts = ScreenshotDialog.ask(_stem(window) + ".png", window, settings=window.settings)
     if opts:
         size = {"width": opts.width, "dpi": 300} if opts.width else {}
-        window.controller.screenshot(
+        window.controller.files.screenshot(
             opts.path,
             scale=opts.scale,
             transparent=opts.transparent,
@@ -276,7 +276,7 @@ def _save_plot(window) -> None:
     path, _ = QFileDialog.getSaveFileName(window, "Save criterion plot", _stem(window) + ".criterion.png", PLOT_FILTER)
     if path:
         window.plot.save(path, protect=[window.state.mesh_path] if window.state.mesh_path else ())
-        window.controller.report(f"Wrote {os.path.basename(path)}")
+        window.controller.ctx.report(f"Wrote {os.path.basename(path)}")
         remember_dir(window, path)
 
 
@@ -285,7 +285,7 @@ def _save_table(window) -> None:
         window, "Save Table I", _stem(window) + ".table.md", "Markdown (*.md);;CSV (*.csv);;JSON (*.json)"
     )
     if path:
-        window.controller.save_table(path)
+        window.controller.files.save_table(path)
         remember_dir(window, path)
 
 
@@ -294,5 +294,5 @@ def _grab(window) -> None:
         window, "Save window image", _stem(window) + ".window.png", "PNG image (*.png)"
     )
     if path:
-        window.controller.grab_window(window, path)
+        window.controller.files.grab_window(window, path)
         remember_dir(window, path)

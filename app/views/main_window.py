@@ -134,10 +134,10 @@ class MainWindow(QMainWindow, StateView):
             self.docks[name] = dock
         lefts = [self.docks[n] for n in ("params", "peaks", "substitutions")]
         self.resizeDocks(lefts, [self.peaks.columns_width()] * 3, Qt.Orientation.Horizontal)
-        self.params.clamped.connect(controller.note_clamped)
-        self.peaks.acceptRequested.connect(controller.accept)
-        self.peaks.rejectRequested.connect(controller.reject)
-        self.substitutions.removeRequested.connect(controller.remove)
+        self.params.clamped.connect(controller.analysis.note_clamped)
+        self.peaks.acceptRequested.connect(controller.edits.accept)
+        self.peaks.rejectRequested.connect(controller.edits.reject)
+        self.substitutions.removeRequested.connect(controller.edits.remove)
         self._build_status_bar()
         from app.views.actions import install_actions
 
@@ -243,7 +243,7 @@ class MainWindow(QMainWindow, StateView):
         workspace = Path(path).suffix.lower() == WORKSPACE_SUFFIX
         try:
             if workspace:
-                self.controller.load_workspace(path)
+                self.controller.files.load_workspace(path)
             else:
                 self.controller.open(path)  # a recent file once it has loaded (_remember)
         except (WorkspaceError, OSError, ValueError) as exc:
@@ -256,7 +256,7 @@ class MainWindow(QMainWindow, StateView):
     def may_discard(self, doing: str) -> bool:
         """True when the session may be replaced: nothing unsaved, prompts off
         (``confirm_unsaved``: tests, figure mode), or the user chose Discard, or Save and saved."""
-        if not self.confirm_unsaved or not self.controller.unsaved_edits():
+        if not self.confirm_unsaved or not self.controller.files.unsaved_edits():
             return True
         answer = self.ask_unsaved(doing)
         if answer == "save":

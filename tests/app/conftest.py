@@ -134,7 +134,6 @@ def _settings_paths() -> None:
 def _own_settings():
     """Every test of this folder: default QSettings in this run's temporary folder."""
     _settings_paths()
-    yield
 
 
 def pytest_collection_modifyitems(config, items):
@@ -175,7 +174,7 @@ def window_ready(w) -> bool:
     """True when ``w`` has nothing under way: the candidates of the shown key are listed and
     fitted, and no job of the user's runs (a worker-thread window's "settled")."""
     st, ctl = w.state, w.controller
-    return not st.busy and bool(st.peaks) and ctl.analysis_is_current() and all(r.status != "pending" for r in st.peaks)
+    return not st.busy and bool(st.peaks) and ctl.analysis.is_current() and all(r.status != "pending" for r in st.peaks)
 
 
 class WindowMaker:

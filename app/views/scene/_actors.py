@@ -89,10 +89,11 @@ class Actors:
         self.drawn[layer] = (actor, self.signature(kwargs, culling))
 
 
-def paint(actor, layer: str, style, *, lod_on: bool, mesh_opacity: float) -> None:
+def paint(actor, layer: str, style, *, lod_on: bool, mesh_opacity: float, cutaway: bool = False) -> None:
     """Give a layer's actor its style: visibility, opacity, colour (the mesh: its two-entry
-    lookup table, plain and highlighted; a colormapped layer: its colormap unless a colour is
-    set; the "mip" volume: nothing more, its lookup table holds colours and opacity)."""
+    lookup table, plain and highlighted, and its near side left out when ``cutaway``; a
+    colormapped layer: its colormap unless a colour is set; the "mip" volume: nothing more,
+    its lookup table holds colours and opacity)."""
     import numpy as np
     import pyvista as pv
 
@@ -110,7 +111,7 @@ def paint(actor, layer: str, style, *, lod_on: bool, mesh_opacity: float) -> Non
         actor.prop.opacity = mesh_opacity
         # see-through over the heat volume: its near side is left out (a cutaway; the far side
         # frames the cubes), so a cube inside shows the colour its bar gives its votes
-        actor.prop.culling = "front" if mesh_opacity < style.opacity else "none"
+        actor.prop.culling = "front" if cutaway else "none"
         rgba = [list(pv.Color(c, opacity=1.0).int_rgba) for c in (style.color, colors.HIGHLIGHT)]
         actor.mapper.lookup_table.values = np.array(rgba, dtype=np.uint8)
     elif layer in COLORMAPPED:
@@ -119,3 +120,9 @@ def paint(actor, layer: str, style, *, lod_on: bool, mesh_opacity: float) -> Non
             actor.prop.color = style.color
     else:
         actor.prop.color = style.color
+
+
+def in_front(actor) -> None:
+    """Resolve coincident topology: draw the actor slightly towards the camera."""
+    actor.mapper.SetResolveCoincidentTopologyToPolygonOffset()
+    actor.mapper.SetRelativeCoincidentTopologyPolygonOffsetParameters(-1.0, -2.0)

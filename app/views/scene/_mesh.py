@@ -60,14 +60,15 @@ class MeshLayer:
         self.lod_on = on
         return True
 
-    def style_lod(self, style, opacity: float) -> None:
-        """The LOD actor in the mesh's style (shown only while :attr:`lod_on`)."""
+    def style_lod(self, style, opacity: float, cutaway: bool = False) -> None:
+        """The LOD actor in the mesh's style (shown only while :attr:`lod_on`), its near side
+        left out when ``cutaway``."""
         lod = self.plotter.renderer.actors.get("mesh_lod") if self.lod is not None else None
         if lod is not None:
             lod.SetVisibility(style.visible and self.lod_on)
             lod.prop.opacity = opacity
             lod.prop.color = style.color
-            lod.prop.culling = "front" if opacity < style.opacity else "none"  # as the mesh (paint)
+            lod.prop.culling = "front" if cutaway else "none"  # as the mesh (paint)
 
     def highlighted(self) -> bool:
         """Whether some shown face is highlighted."""

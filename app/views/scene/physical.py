@@ -4,7 +4,8 @@ at ``dpi``, and margins only for what is drawn (the colour bars' strip, the lege
 The screen's layout keeps a fifth of the window on the right for the colour bars and the
 legend, and sizes their text in pixels; a journal wants a figure 3.5 in (a column) or 7 in
 (a page) wide with 8-10 pt text whatever the pixels. Here the 3-D render (cropped to the
-scene's viewport, so no blank margin is kept) fills the width, a strip of
+scene's viewport, then to what is drawn in it with :data:`TRIM` of blank around, so no
+blank margin is kept) fills the width, a strip of
 :data:`BAR_STRIP` inches on its right holds the colour bars when there are any, and the
 legend goes below it in as many columns as its labels allow. PNG, PDF, SVG, EPS and PS
 come from the same matplotlib figure (a PNG at ``dpi``, with that resolution recorded).
@@ -30,6 +31,7 @@ BAR_WIDTH = 0.11  #: inches of a bar's colour strip
 SWATCH = 0.22  #: inches of a legend swatch
 ROW = 1.45 * FONT / 72.0  #: inches per legend row
 PAD = 0.04  #: inches between the parts
+TRIM = 0.02  #: blank kept around what is drawn, a fraction of its longer side
 _UNITS = {"in": 1.0, "cm": 1 / 2.54, "mm": 1 / 25.4, "pt": 1 / 72.0}
 
 
@@ -54,14 +56,31 @@ def crop(image: np.ndarray, viewport) -> np.ndarray:
     return image[r0:r1, c0:c1]
 
 
+def trim(image: np.ndarray, *, pad: float = TRIM) -> np.ndarray:
+    """``image`` cut to the rows and columns holding anything but its background, with
+    ``pad`` x the longer side of what is drawn of background kept around. The background is the corners'
+    colour; with corners of different colours (the model reaches one) nothing is cut."""
+    corners = image[[0, 0, -1, -1], [0, -1, 0, -1]].astype(np.int16)
+    if np.ptp(corners, axis=0).max() > 2:
+        return image
+    ink = np.abs(image.astype(np.int16) - corners[0]).max(axis=-1) > 2
+    if not ink.any():
+        return image
+    h, w = ink.shape
+    rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+    p = int(round(pad * max(rows[-1] - rows[0] + 1, cols[-1] - cols[0] + 1)))
+    return image[max(rows[0] - p, 0) : min(rows[-1] + p + 1, h), max(cols[0] - p, 0) : min(cols[-1] + p + 1, w)]
+
+
 def figure(image: np.ndarray, *, width: float, viewport=(0.0, 0.0, 1.0, 1.0), bars=(), legend=()):
     """The matplotlib ``Figure`` of ``image`` (the window's render) ``width`` inches wide:
-    the scene cropped from ``viewport``, ``bars`` (``(title, lookup table or colormap name,
-    (lo, hi), ticks)``) in a strip on its right, ``legend`` (``[label, colour or colours]``)
-    in rows below it. Every text is :data:`FONT` points."""
+    the scene cropped from ``viewport`` and to what is drawn in it (:func:`trim`), ``bars``
+    (``(title, lookup table or colormap name, (lo, hi), ticks)``) in a strip on its right,
+    ``legend`` (``[label, colour or colours]``) in rows below it. Every text is
+    :data:`FONT` points."""
     from matplotlib.figure import Figure
 
-    scene = crop(np.ascontiguousarray(image), viewport)
+    scene = trim(crop(np.ascontiguousarray(image), viewport))
     strip = BAR_STRIP if bars else 0.0
     img_w = width - strip
     img_h = img_w * scene.shape[0] / max(scene.shape[1], 1)
@@ -132,10 +151,11 @@ def _bar(fig, bar, k: int, n: int, *, x: float, strip: float, bottom: float, top
     chars = int((BAR_STRIP - 0.08) / (EM * FONT / 72.0))
     lines = textwrap.wrap(str(title), chars) or [""]
     share = (top - bottom) / n
-    title_h = (len(lines) * 1.25 * FONT / 72.0 + PAD) / height
+    half = 0.5 * FONT / 72.0 / height  # the end ticks' labels stand out of the bar by half a line
+    title_h = (len(lines) * 1.25 * FONT / 72.0 + PAD) / height + half
     y1 = top - k * share - 0.5 * PAD / height
     y0 = y1 - share + PAD / height
-    bax = fig.add_axes((x + inset, y0 + 0.02 * share, BAR_WIDTH / fig.get_figwidth(), y1 - y0 - title_h))
+    bax = fig.add_axes((x + inset, y0 + half, BAR_WIDTH / fig.get_figwidth(), y1 - y0 - title_h - half))
     if hasattr(lut, "values"):
         cmap = ListedColormap(np.asarray(lut.values, dtype=float)[:, :3] / 255.0)
     else:

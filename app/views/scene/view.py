@@ -31,7 +31,7 @@ import pyvista as pv
 from app.model.styles import COLORMAPPED
 from app.views.scene import _camera, _export, colors, geometry
 from app.views.scene import _volume as volume
-from app.views.scene._actors import Actors, paint
+from app.views.scene._actors import Actors, in_front, paint
 from app.views.scene._camera import PRESETS, UP_AXES
 from app.views.scene._mesh import MeshLayer
 from app.views.scene._overlays import BARS, MARGIN, Overlays, legend_entries
@@ -276,7 +276,7 @@ class SceneView:
         sphere = pv.Sphere(radius=radius, center=center, theta_resolution=48, phi_resolution=24)
         self._candidate_kind = "sphere"
         actor = self._place("candidate", sphere, culling="back")  # clean single-layer translucency
-        _in_front(actor)  # no z-fighting with the faces it replaces
+        in_front(actor)  # no z-fighting with the faces it replaces
 
     def set_candidate_surface(self, vertices, faces, *, kind: str = "cylinder") -> None:
         """The translucent candidate cylinder or plane patch, as a triangulated surface
@@ -285,7 +285,7 @@ class SceneView:
         if vertices is None or faces is None or len(faces) == 0:
             return self._clear("candidate")
         self._candidate_kind = str(kind)
-        _in_front(self._place("candidate", geometry.surfaces([(vertices, faces)]), culling=None))
+        in_front(self._place("candidate", geometry.surfaces([(vertices, faces)]), culling=None))
 
     def set_accepted_spheres(self, spheres: list, *, surfaces=(), surface_kinds=None) -> None:
         """Accepted primitives, opaque and merged into ONE actor, each in its kind's colour
@@ -447,11 +447,10 @@ class SceneView:
         return actor
 
     def _apply_style(self, layer: str) -> None:
+        op, cut = self.mesh_opacity(), self.mesh_cutaway()
         if layer == "mesh":
-            self._meshes.style_lod(self._styles["mesh"], self.mesh_opacity())
-        paint(
-            self._actor(layer), layer, self._styles[layer], lod_on=self._meshes.lod_on, mesh_opacity=self.mesh_opacity()
-        )
+            self._meshes.style_lod(self._styles["mesh"], op, cut)
+        paint(self._actor(layer), layer, self._styles[layer], lod_on=self._meshes.lod_on, mesh_opacity=op, cutaway=cut)
 
     def volume_shown(self) -> bool:
         """Whether the heat volume is drawn and visible (it lies inside the mesh)."""
@@ -462,6 +461,12 @@ class SceneView:
         heat volume (inside the mesh) is shown, so the volume is never hidden."""
         op = self._styles["mesh"].opacity
         return min(op, SEE_THROUGH) if self.volume_shown() else op
+
+    def mesh_cutaway(self) -> bool:
+        """Whether the mesh's near side is left out: while the heat volume is shown inside a
+        translucent mesh, at any opacity (one made fainter by hand, under :data:`SEE_THROUGH`,
+        too), so a cube inside shows the colour its bar gives its votes."""
+        return self.volume_shown() and self.mesh_opacity() < 1.0
 
     def overlay_boxes(self) -> list:
         """``(name, (x0, y0, x1, y1))`` in window pixels (origin bottom left) of every shown
@@ -492,9 +497,3 @@ class SceneView:
     def bars(self) -> list:
         """``[(title, lookup table, (lo, hi), ticks)]`` of the shown colour bars."""
         return self._overlays.bars()
-
-
-def _in_front(actor) -> None:
-    """Resolve coincident topology: draw the actor slightly towards the camera."""
-    actor.mapper.SetResolveCoincidentTopologyToPolygonOffset()
-    actor.mapper.SetRelativeCoincidentTopologyPolygonOffsetParameters(-1.0, -2.0)

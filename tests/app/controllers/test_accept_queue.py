@@ -36,19 +36,20 @@ def _controller(mesh, **kw):
 
 
 def _shown(ctl) -> bool:
-    return ctl.analysis_is_current() and not getattr(ctl.edits, "queued", ())
+    return ctl.analysis.is_current() and not getattr(ctl.edits, "queued", ())
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_accepts_pressed_while_the_candidates_are_recomputed_are_queued_and_applied(qtbot):
     state, ctl = _controller(_mesh())
     sync_state = AppState()
     sync = Controller(sync_state, MagicMock(spec=SceneView), synchronous=True)
     sync.open_mesh(_mesh())
     for _ in range(2):
-        assert sync.accept()
+        assert sync.edits.accept()
     try:
-        assert ctl.accept()  # applied; its candidates are computed in the worker ...
-        assert ctl.accept()  # ... meanwhile this one was refused ("being recomputed")
+        assert ctl.edits.accept()  # applied; its candidates are computed in the worker ...
+        assert ctl.edits.accept()  # ... meanwhile this one was refused ("being recomputed")
         assert state.error == "" and "queued" in state.status
         qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
         assert state.error == "" and len(state.accepted) == 2
@@ -58,14 +59,15 @@ def test_accepts_pressed_while_the_candidates_are_recomputed_are_queued_and_appl
         sync.shutdown()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_queued_accept_that_cannot_apply_says_so(qtbot, monkeypatch):
     from app.controllers import jobs
 
     state, ctl = _controller(_mesh())
     try:
         monkeypatch.setattr(jobs, "engine_states", lambda *a, **k: 1 / 0)
-        assert ctl.accept()  # its candidates fail ...
-        assert ctl.accept()  # ... so this one, queued, cannot apply
+        assert ctl.edits.accept()  # its candidates fail ...
+        assert ctl.edits.accept()  # ... so this one, queued, cannot apply
         qtbot.waitUntil(lambda: not ctl.runner.running("analysis"), timeout=20000)
         assert "1 queued accept/reject not applied" in state.error
         assert not ctl.edits.queued
@@ -89,13 +91,14 @@ def test_the_runner_starts_user_jobs_before_queued_background_work(qtbot):
     assert order == ["blocker", "analysis", "error", "trim"]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_an_accept_does_not_wait_behind_the_error_map_of_the_last_one(qtbot, monkeypatch):
     """The measuring of an edit (decoding a CAD part's trimmed surfaces: seconds) starts only
     once the edits pause, and an accept pressed while it runs is shown while it still runs
     (a decode held on an event here: before, the accept's job queued behind it)."""
     import threading
 
-    import houghcore.model.decode as decode
+    import houghcore.io.decoded as decode
     from app.controllers.workers import side_lane_safe
 
     real = decode.decoded_model
@@ -115,7 +118,7 @@ def test_an_accept_does_not_wait_behind_the_error_map_of_the_last_one(qtbot, mon
         qtbot.waitUntil(idle, timeout=30000)  # the error of the mesh as opened
         measured.clear()
         state.error_report = None
-        assert ctl.accept()
+        assert ctl.edits.accept()
         qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
         qtbot.wait(150)  # the next press comes soon after the list
         assert not measured  # nothing measured between two quick presses
@@ -123,12 +126,12 @@ def test_an_accept_does_not_wait_behind_the_error_map_of_the_last_one(qtbot, mon
             entered.clear()
             release.clear()
             qtbot.waitUntil(entered.is_set, timeout=20000)  # the first accept's error map runs
-            assert ctl.accept()
+            assert ctl.edits.accept()
             qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
             assert not release.is_set() and len(state.accepted) == 2  # shown while it is held
             release.set()
         else:  # one lane: the second press comes before the measuring starts
-            assert ctl.accept()
+            assert ctl.edits.accept()
             qtbot.waitUntil(lambda: _shown(ctl), timeout=20000)
             assert not measured
         qtbot.waitUntil(idle, timeout=30000)
@@ -138,6 +141,7 @@ def test_an_accept_does_not_wait_behind_the_error_map_of_the_last_one(qtbot, mon
         ctl.shutdown()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.skipif(not PLATE.is_file(), reason="needs /work/shared/models/cad/plate_holes.STL")
 def test_accepts_in_a_row_on_a_cad_part_are_never_refused(qtbot):
     state, ctl = _controller(load_mesh(str(PLATE)))
@@ -145,7 +149,7 @@ def test_accepts_in_a_row_on_a_cad_part_are_never_refused(qtbot):
         state.kind = "cylinder"
         qtbot.waitUntil(lambda: _shown(ctl) and bool(state.peaks), timeout=60000)
         for _ in range(8):  # how fast is benchmarks/bench_viewer.py's to say, not a timed test's
-            assert ctl.accept(), state.error
+            assert ctl.edits.accept(), state.error
             qtbot.waitUntil(lambda: _shown(ctl), timeout=30000)
             assert state.error == ""
             qtbot.wait(100)
@@ -154,6 +158,7 @@ def test_accepts_in_a_row_on_a_cad_part_are_never_refused(qtbot):
         ctl.shutdown()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_press_of_a_during_a_kind_switch_is_queued_never_ignored(qtbot, mesh_file, make_window):
     w = make_window(mesh_file, synchronous=False, size=None)
     w.controller.analysis.states.clear()  # the other kind is not cached: it is computed
@@ -167,6 +172,7 @@ def test_a_press_of_a_during_a_kind_switch_is_queued_never_ignored(qtbot, mesh_f
     assert [s.kind for s in w.state.accepted] == ["plane"]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_n_on_the_last_candidate_says_so(mesh_file, make_window):
     w = make_window(mesh_file, size=None)
     st, n = w.state, len(w.state.peaks)

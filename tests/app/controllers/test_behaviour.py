@@ -29,6 +29,7 @@ def _focus(qtbot, w, widget):
 
 
 # -- 1. shortcuts ------------------------------------------------------------------------
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, mesh_file, make_window):
     w = make_window(mesh_file)
     st, box = w.state, w.params.box
@@ -47,6 +48,7 @@ def test_letter_shortcuts_work_while_the_cube_size_box_has_focus(qtbot, mesh_fil
     assert box.lineEdit().text() == "0.25"
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_letter_shortcuts_work_while_the_kind_selector_has_focus(qtbot, mesh_file, make_window):
     w = make_window(mesh_file)
     st, combo = w.state, w.peaks.kind
@@ -165,6 +167,7 @@ _QUIT_SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # the viewer in a subprocess
 def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
     home = tmp_path / "home"
     home.mkdir()
@@ -194,6 +197,7 @@ def test_the_viewer_quits_promptly_during_a_vote(tmp_path, mesh_file):
 
 
 # -- 3. unsaved edits ---------------------------------------------------------------------
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_open_and_quit_ask_before_dropping_unsaved_substitutions(tmp_path, mesh_file, monkeypatch, make_window):
     from qtpy.QtCore import QTimer
     from qtpy.QtWidgets import QApplication, QMessageBox
@@ -201,9 +205,9 @@ def test_open_and_quit_ask_before_dropping_unsaved_substitutions(tmp_path, mesh_
     import app.views.actions as actions
 
     w = make_window(mesh_file, confirm_unsaved=True)
-    assert not w.controller.unsaved_edits()
-    w.controller.accept()
-    assert w.controller.unsaved_edits()
+    assert not w.controller.files.unsaved_edits()
+    w.controller.edits.accept()
+    assert w.controller.files.unsaved_edits()
     other = tmp_path / "other.obj"
     other.write_bytes(Path(mesh_file).read_bytes())
     seen = []
@@ -227,12 +231,13 @@ def test_open_and_quit_ask_before_dropping_unsaved_substitutions(tmp_path, mesh_
     monkeypatch.setattr(actions.QFileDialog, "getSaveFileName", lambda *a, **k: (str(ws), ""))
     w.open_path(other)  # Save: a workspace, then the open
     assert ws.is_file() and w.state.mesh_path == str(other) and w.state.accepted == ()
-    w.controller.accept()
+    w.controller.edits.accept()
     monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: "discard")
     w.close()
     assert not w.isVisible()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_no_question_without_unsaved_edits_or_when_bypassed(tmp_path, mesh_file, monkeypatch, make_window):
     from app.views.dialogs import ExportDialog, ExportOptions
 
@@ -240,21 +245,22 @@ def test_no_question_without_unsaved_edits_or_when_bypassed(tmp_path, mesh_file,
     w = make_window(confirm_unsaved=True)
     monkeypatch.setattr(type(w), "ask_unsaved", lambda self, doing: asked.append(doing) or "cancel")
     w.open_path(mesh_file)
-    w.controller.accept()
+    w.controller.edits.accept()
     monkeypatch.setattr(ExportDialog, "ask", classmethod(lambda cls, *a, **k: ExportOptions(str(tmp_path / "m.obj"))))
     w.actions_["export"].trigger()  # exported: nothing unsaved
-    assert not w.controller.unsaved_edits()
-    w.controller.accept()
-    w.controller.undo()  # back to what was exported
+    assert not w.controller.files.unsaved_edits()
+    w.controller.edits.accept()
+    w.controller.edits.undo()  # back to what was exported
     w.open_path(mesh_file)
     assert asked == []
-    w.controller.accept()
+    w.controller.edits.accept()
     w.confirm_unsaved = False  # tests and figure mode
     w.close()
     assert asked == [] and not w.isVisible()
 
 
 # -- 7. a clamped cube size ---------------------------------------------------------------
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, mesh_file, monkeypatch, make_window):
     import houghcore.vote.grid as grid
 
@@ -286,6 +292,7 @@ def test_a_typed_cube_size_below_the_minimum_is_clamped_and_said_so(qtbot, mesh_
 
 
 # -- 5. camera -----------------------------------------------------------------------------
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp_path, mesh_file, make_window):
     from houghcore import synthetic as S
     from houghcore.io.export import write_obj
@@ -307,10 +314,10 @@ def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp
     w.actions_["up_y"].trigger()  # View > Up axis > Y up
     assert w.state.up_axis == "y" and w.actions_["up_y"].isChecked() and not w.actions_["up_z"].isChecked()
     np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
-    w.controller.camera_preset("+x")
+    w.controller.display.camera_preset("+x")
     np.testing.assert_allclose(cam.up, (0, 1, 0), atol=1e-6)
     ws = tmp_path / "ws.json"
-    w.controller.save_workspace(ws)
+    w.controller.files.save_workspace(ws)
     import json
 
     assert json.loads(ws.read_text())["view"]["up_axis"] == "y"
@@ -319,6 +326,7 @@ def test_each_opened_mesh_gets_its_own_camera_and_the_up_axis_is_kept(qtbot, tmp
     assert w2.state.up_axis == "y" and w2.actions_["up_y"].isChecked()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_plate_opened_after_another_mesh_is_not_clipped_when_the_docks_settle(
     qtbot, tmp_path, mesh_file, make_window
 ):
@@ -349,6 +357,7 @@ def test_a_plate_opened_after_another_mesh_is_not_clipped_when_the_docks_settle(
     assert cols[-1] - cols[0] > 0.6 * x1  # fitted, not tiny
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_y_up_obj_stands_up_a_flat_stl_lies_flat_and_a_chosen_axis_is_kept(qtbot, tmp_path, make_window):
     """Defect 9: a Y-up OBJ such as the cow opened lying on its side (no up-axis guess)."""
     import trimesh
@@ -382,6 +391,7 @@ def test_a_y_up_obj_stands_up_a_flat_stl_lies_flat_and_a_chosen_axis_is_kept(qtb
     np.testing.assert_allclose(cam.up, (0, 0, 1), atol=1e-6)
 
 
+@pytest.mark.slow  # the viewer in a subprocess
 def test_figure_mode_up_flag(tmp_path, mesh_file):
     import json
 
@@ -415,6 +425,7 @@ def test_figure_mode_up_flag(tmp_path, mesh_file):
 
 
 # -- 6. dialogs remember ------------------------------------------------------------------
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_dialogs_remember_folder_and_options_and_never_default_beside_the_mesh(
     tmp_path, mesh_file, monkeypatch, make_window
 ):

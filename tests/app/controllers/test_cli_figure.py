@@ -14,6 +14,7 @@ import tomllib
 from PIL import Image
 
 from app.__main__ import main
+from app.model.state import Substitution
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -30,6 +31,7 @@ def _run(*args, timeout=120):
     )
 
 
+@pytest.mark.slow  # the viewer in a subprocess
 def test_figure_mode_writes_files_of_the_requested_size_and_exits_0(tmp_path, mesh_file):
     shot, win, ws = tmp_path / "view.png", tmp_path / "window.png", tmp_path / "ws.json"
     r = _run(
@@ -60,7 +62,7 @@ def test_figure_mode_writes_files_of_the_requested_size_and_exits_0(tmp_path, me
     assert grab.size[0] > 320 and grab.size[1] > 240  # the panels are in it too
     doc = json.loads(ws.read_text())
     assert doc["parameters"]["cell_size"] == 0.1 and len(doc["accepted"]) == 1
-    assert abs(doc["accepted"][0]["radius"] - 1.0) < 0.01
+    assert abs(Substitution.from_dict(doc["accepted"][0]).primitive.radius - 1.0) < 0.01
 
     again = tmp_path / "again.png"  # the workspace gives the same view
     r = _run("--workspace", ws, "--size", "320x240", "--screenshot", again, "--scale", "2", "--transparent")
@@ -69,6 +71,7 @@ def test_figure_mode_writes_files_of_the_requested_size_and_exits_0(tmp_path, me
     assert np.abs(a - b).mean() < 1.0
 
 
+@pytest.mark.slow  # the viewer in a subprocess
 def test_missing_mesh_exits_2_with_one_line(tmp_path):
     r = _run(tmp_path / "nope.obj", "--screenshot", tmp_path / "x.png")
     assert r.returncode == 2
@@ -106,6 +109,7 @@ def test_console_script_is_declared():
     assert scripts["hough-simplify"] == "app.__main__:main"
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_figure_mode_width_makes_a_figure_of_that_physical_size(qapp, tmp_path, mesh_file, capsys):
     """Defect 6: --size 1200x800 gave a 16.7 x 11.1 in PDF page; --width 7in gives a 7 in page
     and a PNG of 7 x dpi pixels; a bad length is refused in one line."""
@@ -124,6 +128,7 @@ def test_figure_mode_width_makes_a_figure_of_that_physical_size(qapp, tmp_path, 
     assert len(err) == 1 and "3.5in" in err[0], err
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_figure_mode_no_highlight_leaves_the_candidates_faces_out(qapp, tmp_path, mesh_file):
     """Defect 6: the next candidate's highlighted faces showed in the normals and sphere
     figures, with no flag to hide them."""
@@ -132,3 +137,18 @@ def test_figure_mode_no_highlight_leaves_the_candidates_faces_out(qapp, tmp_path
     assert main([*argv, str(shown)]) == 0
     assert main([*argv, str(bare), "--no-highlight"]) == 0
     assert "highlighted faces" in shown.read_text() and "highlighted faces" not in bare.read_text()
+
+
+def test_a_workspace_rebuilds_a_figure_by_physical_size_alone(qapp, tmp_path, mesh_file):
+    """The gallery's workspaces rebuilt its figures at the window's pixel size: --width, --dpi
+    and --no-highlight were not saved, so ``--workspace figN.workspace.json --screenshot`` gave
+    another figure than the gallery's."""
+    ws, first, again = tmp_path / "ws.json", tmp_path / "first.png", tmp_path / "again.png"
+    argv = [str(mesh_file), "--size", "320x240", "--legend", "--width", "3.5in", "--dpi", "150", "--no-highlight"]
+    assert main([*argv, "--screenshot", str(first), "--save-workspace", str(ws)]) == 0
+    figure = json.loads(ws.read_text())["view"]["figure"]
+    assert figure["width"] == pytest.approx(3.5) and figure["dpi"] == 150 and figure["highlight"] is False
+    assert main(["--workspace", str(ws), "--screenshot", str(again)]) == 0
+    a, b = Image.open(first), Image.open(again)
+    assert a.size == b.size and a.size[0] == 525 and b.info["dpi"][0] == pytest.approx(150, abs=1)
+    assert np.abs(np.asarray(a, int) - np.asarray(b, int)).max(-1).mean() < 2  # the same figure

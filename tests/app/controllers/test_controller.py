@@ -22,7 +22,8 @@ from app.model.state import AppState
 from app.views.scene.view import SceneView
 from houghcore import synthetic as S
 from houghcore.io.load import from_arrays, load_mesh
-from houghcore.pipeline import Parameters, accumulate, make_grid
+from houghcore.parameters import Parameters, make_grid
+from houghcore.pipeline import accumulate
 from houghcore.vote.dense import lines_through_cell
 from houghcore.vote.normals import face_frames
 
@@ -95,7 +96,7 @@ def test_choosing_a_peak_updates_cell_candidate_and_plot_data(setup):
     scene.reset_mock()
     state.peak_index = i
     assert _last(scene, "set_peak_cell").args[1] == state.peaks[i].cell
-    assert state.candidate is ctl.view[3][i]
+    assert state.candidate is ctl.analysis.view.candidates[i]
     assert _last(scene, "set_candidate_sphere").args[1] == pytest.approx(0.6, rel=0.01)
     names = [c[0] for c in scene.method_calls]
     assert names.count("render") == 1 and names[-1] == "render"
@@ -104,11 +105,11 @@ def test_choosing_a_peak_updates_cell_candidate_and_plot_data(setup):
 def test_accept_stops_the_faces_voting_and_updates_table(setup):
     sc, mesh, state, scene, ctl = setup
     cand = state.candidate
-    assert ctl.accept()
+    assert ctl.edits.accept()
     assert len(state.accepted) == 1 and state.accepted[0].faces == tuple(int(f) for f in cand.faces)
     active = np.ones(mesh.n_faces, bool)
     active[cand.faces] = False
-    grid, _ = ctl.shown_grid()
+    grid, _ = ctl.analysis.shown_grid()
     expected = accumulate(face_frames(mesh.vertices, mesh.faces), grid, active=active)
     np.testing.assert_array_equal(_last(scene, "set_volume").args[0], expected)
     np.testing.assert_array_equal(_last(scene, "set_face_state").kwargs["hidden"], np.sort(cand.faces))
@@ -119,45 +120,45 @@ def test_accept_stops_the_faces_voting_and_updates_table(setup):
     assert abs(state.candidate.primitive.radius - 0.6) < 0.01  # next: the small sphere
     assert state.peak_index == 0 and state.can_undo and not state.can_redo
     eng = _engine(mesh)
-    assert ctl.engine_state().primitives[0].as_dict() == eng.accept(eng.ranking()[0]).primitives[0].as_dict()
+    assert ctl.analysis.engine_state().primitives[0].as_dict() == eng.accept(eng.ranking()[0]).primitives[0].as_dict()
 
 
 def test_table_one_is_saved_as_the_cli_formats_it(setup, tmp_path):
     from houghcore.assess.metrics import format_table
 
     sc, mesh, state, scene, ctl = setup
-    ctl.accept()
+    ctl.edits.accept()
     for ext in ("md", "csv", "json"):
-        ctl.save_table(tmp_path / f"t.{ext}")
+        ctl.files.save_table(tmp_path / f"t.{ext}")
         assert (tmp_path / f"t.{ext}").read_text() == format_table([state.table], ext)
     with pytest.raises(ValueError, match="md, .csv or .json"):
-        ctl.save_table(tmp_path / "t.txt")
+        ctl.files.save_table(tmp_path / "t.txt")
 
 
 def test_reject_undo_redo(setup):
     sc, mesh, state, scene, ctl = setup
     first = state.peaks[0].cell
-    assert ctl.reject()
+    assert ctl.edits.reject()
     assert state.rejected[0].cell == first
     assert first not in [r.cell for r in state.peaks]  # excluded from the search
-    assert ctl.undo()
+    assert ctl.edits.undo()
     assert state.rejected == () and state.peaks[0].cell == first
     assert state.can_redo
-    assert ctl.redo()
+    assert ctl.edits.redo()
     assert len(state.rejected) == 1 and state.peaks[0].cell != first
-    assert not ctl.redo()
+    assert not ctl.edits.redo()
 
 
 def test_remove_an_accepted_substitution_is_undoable(setup):
     sc, mesh, state, scene, ctl = setup
-    ctl.accept()
-    ctl.accept()
+    ctl.edits.accept()
+    ctl.edits.accept()
     assert len(state.accepted) == 2
     second = state.accepted[1]
-    assert ctl.remove("accepted", 0)
+    assert ctl.edits.remove("accepted", 0)
     assert state.accepted == (second,)
     assert state.table.after.faces == mesh.n_faces - len(second.faces)
-    ctl.undo()
+    ctl.edits.undo()
     assert len(state.accepted) == 2
 
 
@@ -197,13 +198,14 @@ def test_voting_lines_are_the_lines_through_the_peak_cube(setup):
     sc, mesh, state, scene, ctl = setup
     state.set_layer("lines", visible=True)
     fr = face_frames(mesh.vertices, mesh.faces)
-    idx = lines_through_cell(fr.centroids, fr.normals, ctl.shown_grid()[0], state.peaks[0].cell, mask=fr.valid)
+    idx = lines_through_cell(fr.centroids, fr.normals, ctl.analysis.shown_grid()[0], state.peaks[0].cell, mask=fr.valid)
     call = _last(scene, "set_voting_lines")
     np.testing.assert_allclose(call.args[0], fr.centroids[idx])
     assert call.kwargs["length"] == pytest.approx(mesh.diagonal)
     assert _last(scene, "set_layer_style").args[0] == "lines"
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_normals_are_subsampled_on_big_meshes(qapp):
     part = S.uv_sphere((0, 0, 0), 1.0, (120, 200))
     mesh = from_arrays(part.vertices, part.faces)
@@ -217,6 +219,7 @@ def test_normals_are_subsampled_on_big_meshes(qapp):
     assert call.kwargs["length"] == pytest.approx(state.normals_length * mesh.diagonal)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_async_slider_moves_are_debounced_and_stale_accepts_queued(qtbot):
     sc, mesh = _scene()
     state, scene = AppState(), MagicMock(spec=SceneView)
@@ -230,8 +233,8 @@ def test_async_slider_moves_are_debounced_and_stale_accepts_queued(qtbot):
     assert ctl.runner.wait(20000)
     grids = [c.args[1] for c in scene.method_calls if c[0] == "set_volume"]
     assert [g.cell_size for g in grids] == [0.22]  # one re-vote, for the last value
-    assert ctl.accept()  # re-votes in the worker ...
-    assert ctl.accept()  # ... meanwhile the old peak is stale: queued, not refused
+    assert ctl.edits.accept()  # re-votes in the worker ...
+    assert ctl.edits.accept()  # ... meanwhile the old peak is stale: queued, not refused
     assert "queued" in state.status and state.error == "" and len(state.accepted) == 1
     assert ctl.runner.wait(20000)
     assert len(state.accepted) == 2 and not ctl.edits.queued
@@ -273,6 +276,7 @@ def test_cancel_drops_the_running_job_and_reports_idle(qtbot):
     assert activity[0] == "Working" and activity[-1] == ""
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_export_is_byte_identical_to_the_cli(qapp, tmp_path):
     from app.demo import demo_path
 
@@ -280,9 +284,9 @@ def test_export_is_byte_identical_to_the_cli(qapp, tmp_path):
     state, scene = AppState(), MagicMock(spec=SceneView)
     ctl = Controller(state, scene, synchronous=True)
     ctl.show_loaded(jobs.load(path))
-    ctl.accept()  # the engine's first sphere
+    ctl.edits.accept()  # the engine's first sphere
     out = tmp_path / "viewer.obj"
-    ctl.export(out)
+    ctl.files.export(out)
     cli = tmp_path / "cli.obj"
     r = subprocess.run(
         [sys.executable, "-m", "houghcore", "simplify", path, "-o", str(cli), "--spheres", "1"],
@@ -295,7 +299,7 @@ def test_export_is_byte_identical_to_the_cli(qapp, tmp_path):
     side_c = json.loads((tmp_path / "cli.primitives.json").read_text())
     assert side_v == side_c
     with pytest.raises(ValueError, match="overwrite"):
-        ctl.export(path)
+        ctl.files.export(path)
     assert load_mesh(path).n_faces == 13150  # the input is untouched
 
 

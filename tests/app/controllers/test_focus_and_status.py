@@ -15,10 +15,11 @@ def _focus(qtbot, w, widget):
     qtbot.waitUntil(lambda: widget.hasFocus(), timeout=2000)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_undo_and_redo_work_while_a_spin_box_has_focus(qtbot, mesh_file, make_window):
     w = make_window(mesh_file)
     st = w.state
-    assert w.controller.accept() and len(st.accepted) == 1
+    assert w.controller.edits.accept() and len(st.accepted) == 1
     for box in (w.params.box, w.peaks.spin):
         _focus(qtbot, w, box)
         qtbot.keyClick(box, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
@@ -36,6 +37,7 @@ def _red(w) -> bool:
     return "c62828" in w.message.styleSheet()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_red_error_goes_with_the_next_success(mesh_file, make_window):
     w = make_window(mesh_file)
     st = w.state
@@ -52,6 +54,7 @@ def test_a_red_error_goes_with_the_next_success(mesh_file, make_window):
         assert w.message.text() == st.status
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_cube_size_boxs_own_minimum_is_never_refused(mesh_file, monkeypatch, make_window):
     import houghcore.vote.grid as grid
 
@@ -60,7 +63,7 @@ def test_the_cube_size_boxs_own_minimum_is_never_refused(mesh_file, monkeypatch,
     st, box = w.state, w.params.box
     lo, hi = st.cell_size_range
     assert st.cell_size_floor > 0 and box.minimum() >= st.cell_size_floor  # lo / 10 would need 2 GB
-    w.controller.grid_for(box.minimum())  # fits
+    w.controller.analysis.grid_for(box.minimum())  # fits
     st.cell_size = box.minimum()  # the box's down arrow held to its end
     assert st.error == "" and st.cell_size == box.minimum()
     st.cell_size = st.cell_size_floor * 0.3  # far past it (a script): refused, and says what fits

@@ -74,7 +74,7 @@ def _snapshot(w) -> dict:
     return {
         "mesh": st.mesh,
         "path": st.mesh_path,
-        "loaded": id(w.controller.loaded),
+        "loaded": id(w.controller.ctx.loaded),
         "peaks": st.peaks,
         "accepted": st.accepted,
         "cell_size": st.cell_size,
@@ -94,7 +94,7 @@ def viewer(qapp, corpus):
     try:
         w.open_path(good)
         assert w.state.error == "" and w.state.mesh.n_faces == H.ICO_F
-        assert w.controller.accept() and len(w.state.accepted) == 1
+        assert w.controller.edits.accept() and len(w.state.accepted) == 1
         yield w
     finally:
         w.controller.shutdown()
@@ -123,6 +123,7 @@ def test_the_net_catches_an_exception_in_a_qt_slot(qtbot):
     assert len(exceptions) == 1 and "raised inside a Qt slot" in str(exceptions[0][1])
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("case_id", GUI_IDS)
 def test_bad_file_in_the_window_one_status_line_and_the_mesh_kept(qtbot, corpus, viewer, case_id):
     cases, _ = corpus
@@ -139,6 +140,7 @@ def test_bad_file_in_the_window_one_status_line_and_the_mesh_kept(qtbot, corpus,
     assert w.message.styleSheet() and "c62828" in w.message.styleSheet()  # shown as an error
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_window_still_works_after_the_bad_files(qtbot, corpus, viewer):
     """After every bad file: choosing another peak draws its candidate, and the good mesh reopens."""
     _, good = corpus
@@ -152,6 +154,7 @@ def test_the_window_still_works_after_the_bad_files(qtbot, corpus, viewer):
     assert w.state.error == "" and w.state.mesh.n_faces == H.ICO_F and w.state.accepted == ()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("case_id", ["truncated-ply-binary", "fifo", "ply-binary-1e12-faces"])
 def test_bad_file_in_a_threaded_window(qtbot, corpus, case_id, make_window):
     """The worker-thread path: the error arrives through the runner's signals."""
@@ -168,6 +171,7 @@ def test_bad_file_in_a_threaded_window(qtbot, corpus, case_id, make_window):
     assert _snapshot(w) == before
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_file_that_failed_to_open_is_not_a_recent_file(qtbot, corpus, viewer):
     cases, good = corpus
     case = _case(cases, "truncated-obj")
@@ -177,6 +181,7 @@ def test_a_file_that_failed_to_open_is_not_a_recent_file(qtbot, corpus, viewer):
     assert os.path.abspath(good) in viewer.recent_files()  # the mesh that did load
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.skipif(sys.platform in ("win32", "darwin"), reason="file names that are not valid UTF-8")
 def test_a_file_name_that_is_not_utf8_in_the_status_bar(qtbot, tmp_path, viewer):
     """Byte 0xff in the name: a lone surrogate in Python; the label must still show one line."""
@@ -215,6 +220,7 @@ def _figure(*argv):
     )
 
 
+@pytest.mark.slow  # the viewer in a subprocess
 def test_figure_mode_subprocess_bad_non_ascii_path(tmp_path, corpus):
     cases, _ = corpus
     case = _case(cases, "non-ascii-path-invalid")
@@ -226,6 +232,7 @@ def test_figure_mode_subprocess_bad_non_ascii_path(tmp_path, corpus):
     assert not (tmp_path / "x.png").exists()
 
 
+@pytest.mark.slow  # the viewer in a subprocess
 def test_figure_mode_subprocess_non_ascii_mesh_and_screenshot_paths(tmp_path, corpus):
     cases, _ = corpus
     case = _case(cases, "non-ascii-path-valid")

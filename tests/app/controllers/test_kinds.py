@@ -50,6 +50,7 @@ def _choose_wall(sc, state) -> int:
     return hits[0]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_cylinder_is_listed_accepted_hiding_its_faces_and_undone(setup):
     sc, mesh, st, scene, ctl = setup
     st.kind = "cylinder"
@@ -58,43 +59,43 @@ def test_cylinder_is_listed_accepted_hiding_its_faces_and_undone(setup):
     assert row.kind == "cylinder" and abs(row.radius - 0.5) < 0.01 and row.summary.startswith("r=0.5")
     cand = scene.layer_dataset("candidate")
     assert cand is not None and cand.n_cells == len(surface(st.candidate.primitive)[1])
-    assert ctl.accept()
+    assert ctl.edits.accept()
     wall = sc.faces_of(WALL)
     sub = st.accepted[-1]
     assert sub.kind == "cylinder" and np.array_equal(st.removed_faces(), wall)
-    assert abs(sub.primitive().radius - 0.5) < 0.01
+    assert abs(sub.primitive.radius - 0.5) < 0.01
     shown = scene.shown_faces()
     assert len(shown) == mesh.n_faces - len(wall) and not np.isin(wall, shown).any()
-    assert scene.layer_dataset("accepted").n_cells == len(
-        trimmed_surface(sub.primitive(), mesh.vertices, mesh.faces)[1]
-    )
-    assert all(len(np.intersect1d(f.faces, wall)) == 0 for f in ctl.view[3])  # listed again without it
-    assert ctl.undo()
+    assert scene.layer_dataset("accepted").n_cells == len(trimmed_surface(sub.primitive, mesh.vertices, mesh.faces)[1])
+    assert all(len(np.intersect1d(f.faces, wall)) == 0 for f in ctl.analysis.view.candidates)  # listed again without it
+    assert ctl.edits.undo()
     assert st.accepted == () and len(scene.shown_faces()) == mesh.n_faces
     assert scene.layer_dataset("accepted") is None
-    assert ctl.redo() and st.accepted == (sub,)
+    assert ctl.edits.redo() and st.accepted == (sub,)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_reject_leaves_the_cylinder_out_and_sphere_kind_still_works(setup):
     sc, mesh, st, scene, ctl = setup
     st.kind = "cylinder"
     _choose_wall(sc, st)
     n = len(st.peaks)
-    assert ctl.reject() and st.rejected[-1].kind == "cylinder"
+    assert ctl.edits.reject() and st.rejected[-1].kind == "cylinder"
     assert len(st.peaks) == n - 1 and all(r.faces != len(sc.faces_of(WALL)) for r in st.peaks)
     st.kind = "sphere"
     assert st.peaks and all(r.kind == "sphere" for r in st.peaks)
-    fit = ctl.current_fit()
+    fit = ctl.analysis.current_fit()
     assert fit is not None and abs(fit.primitive.radius - 1.0) < 0.05
-    assert ctl.accept() and st.accepted[-1].kind == "sphere"
+    assert ctl.edits.accept() and st.accepted[-1].kind == "sphere"
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_substitutions(setup):
     """The error layer is what ``table --error`` measures: the distance of the original
     vertices to the simplified OBJ as a reader rebuilds it (``decoded_model``). Far from a
     substitution it is zero up to the written coordinates' precision (9 significant digits)."""
     from houghcore.closest import point_to_mesh_distance
-    from houghcore.model.decode import decoded_model
+    from houghcore.io.decoded import decoded_model
 
     sc, mesh, st, scene, ctl = setup
     digits = 1e-8 * float(np.abs(mesh.vertices).max())  # what %.9g keeps of a coordinate
@@ -102,10 +103,10 @@ def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_subst
     assert np.allclose(d0, 0.0, atol=digits)  # nothing substituted yet
     st.kind = "cylinder"
     _choose_wall(sc, st)
-    assert ctl.accept()
+    assert ctl.edits.accept()
     st.set_layer("error", visible=True)
     d = np.asarray(scene.layer_dataset("error")["distance"]) * mesh.diagonal / 100  # drawn in % of the diagonal
-    decoded = decoded_model(mesh, simplify(mesh, [s.primitive() for s in st.accepted]))
+    decoded = decoded_model(mesh, simplify(mesh, [s.primitive for s in st.accepted]))
     expected = point_to_mesh_distance(mesh.vertices, *decoded)
     assert d.shape == (mesh.n_vertices,)
     assert np.allclose(d, expected, atol=1e-12)
@@ -123,43 +124,45 @@ def test_error_layer_is_the_distance_to_the_decoded_file_and_zero_far_from_subst
     # each line says what it measures: the decoded file, sampled; the primitives' own error vs E
     assert model.startswith("Model (decoded file) vs input, ") and f"{rep.n_samples:,} samples" in model
     assert f"Hausdorff {100 * rep.relative['hausdorff']:.3g} %" in model and "RMS" in model
-    taken = ctl.engine_state().taken
+    taken = ctl.analysis.engine_state().taken
     assert st.own_errors == tuple(c.error for c in taken) and len(taken) == 1
-    assert st.budget == ctl.engine_state().context.budget and max(st.own_errors) <= st.budget
+    assert st.budget == ctl.analysis.engine_state().context.budget and max(st.own_errors) <= st.budget
     assert own == (
         f"Primitives' own error (exact surface vs its faces): max {100 * taken[0].error:.3g} %, "
         f"budget {100 * st.budget:.3g} %"
     )
-    assert ctl.undo()
+    assert ctl.edits.undo()
     assert np.allclose(np.asarray(scene.layer_dataset("error")["distance"]) * mesh.diagonal / 100, 0.0, atol=digits)
     panel.deleteLater()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_workspace_round_trips_cylinder_and_plane(setup, tmp_path):
     sc, mesh, st, scene, ctl = setup
     st.kind = "cylinder"
     _choose_wall(sc, st)
-    assert ctl.accept()
+    assert ctl.edits.accept()
     st.kind = "plane"
     assert st.peaks and all(r.kind == "plane" for r in st.peaks)
-    assert ctl.accept() and st.accepted[-1].kind == "plane"
-    assert ctl.reject()
+    assert ctl.edits.accept() and st.accepted[-1].kind == "plane"
+    assert ctl.edits.reject()
     path = tmp_path / "ws.json"
     wsio.save(path, wsio.Workspace(mesh_path=str(tmp_path / "m.obj"), accepted=st.accepted, rejected=st.rejected))
     back = wsio.load(path)
     assert back.accepted == st.accepted and back.rejected == st.rejected
     for a, b in zip(back.accepted, st.accepted):
-        pa, pb = a.primitive(), b.primitive()
+        pa, pb = a.primitive, b.primitive
         assert pa.kind == pb.kind and np.array_equal(pa.faces, pb.faces)
         assert pa.obj_line() == pb.obj_line()
     # an old workspace record (no "kind") is a sphere
     old = {"center": [0, 0, 0], "radius": 1.0, "faces": [1, 2], "cell": [1, 2, 3], "cell_size": 0.1}
     s = Substitution.from_dict(old)
-    assert s.kind == "sphere" and s.primitive().kind == "sphere"
+    assert s.kind == "sphere" and s.primitive.kind == "sphere"
     with pytest.raises(ValueError):
         Substitution.from_dict({**old, "kind": "cylinder", "params": {"radius": 1.0}})
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_candidate_cylinder_is_drawn(qapp):
     sc, mesh = _scene()
     from houghcore.detectors.cylinder.detector import find_cylinders
@@ -216,11 +219,12 @@ def test_new_kinds_are_named_drawn_and_round_trip_as_substitutions(make):
     assert len(f) > 0 and np.isfinite(v).all()
     assert make in colors.KIND_COLORS and colors.kind_name(make, 2) in ("cones", "tori")
     sub = Substitution.from_primitive(prim)
-    back = Substitution.from_dict(sub.as_dict()).primitive()
+    back = Substitution.from_dict(sub.as_dict()).primitive
     assert back.kind == make and back.obj_line("%.9g") == prim.obj_line("%.9g")
     assert np.array_equal(back.faces, prim.faces)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_an_accepted_fillet_is_drawn_over_its_region_not_as_the_whole_cylinder(qapp):
     """What the file holds: a quarter-turn fillet's cylinder is drawn inside its loops (the
     area of its faces), not as the full turn the primitive's parameters describe (four times
@@ -236,7 +240,7 @@ def test_an_accepted_fillet_is_drawn_over_its_region_not_as_the_whole_cylinder(q
         rows = [i for i, r in enumerate(state.peaks) if r.faces == len(sc.faces_of(0))]
         assert rows
         state.peak_index = rows[0]
-        assert ctl.accept()
+        assert ctl.edits.accept()
         drawn = scene.layer_dataset("accepted").area
         region = trimesh_area(sc.vertices, sc.faces[sc.faces_of(0)])
         assert abs(drawn - region) <= 0.02 * region
@@ -250,6 +254,7 @@ def trimesh_area(v, f) -> float:
     return float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_all_kinds_is_the_engines_one_ranking_and_every_label_names_the_kind(make_window, mesh_file):
     """Defect 9: the GUI had no "all kinds" ranking, and its labels said "Peaks" and "preview
     with the spheres tessellated" for every kind."""
@@ -260,14 +265,14 @@ def test_all_kinds_is_the_engines_one_ranking_and_every_label_names_the_kind(mak
     st, ctl = w.state, w.controller
     assert w.docks["peaks"].windowTitle() == "Peaks (sphere candidates)"
     w.peaks.kind.setCurrentText("all")  # the user picks "all" in the selector
-    assert st.kind == "all" and ctl.engine_params().kinds == tuple(KINDS_ALL)
-    expected = start(ctl.loaded.mesh, ctl.engine_params()).ranking()
+    assert st.kind == "all" and ctl.analysis.engine_params().kinds == tuple(KINDS_ALL)
+    expected = start(ctl.ctx.loaded.mesh, ctl.analysis.engine_params()).ranking()
     assert [(r.kind, r.bytes_saved) for r in st.peaks] == [(c.kind, c.bytes_saved) for c in expected][: len(st.peaks)]
     assert {"sphere", "plane"} <= {r.kind for r in st.peaks}  # one list of several kinds
     assert w.docks["peaks"].windowTitle() == "Primitive candidates"
     assert w.layers.visible["candidate"].text() == "candidate"
     assert w.actions_["accept"].text() == "&Accept candidate primitive"
-    assert ctl.accept() and st.accepted[0].kind == expected[0].kind
+    assert ctl.edits.accept() and st.accepted[0].kind == expected[0].kind
     st.kind = "plane"
     assert w.docks["peaks"].windowTitle() == "Plane candidates"
     assert w.layers.visible["candidate"].text() == "candidate plane"

@@ -69,10 +69,11 @@ def test_s_step_at_a_cached_cube_size_reuses_the_cache(sync):
     state.cell_size = a  # back: a lookup
     assert len(calls) == n
     grids = [c.args[1] for c in scene.method_calls if c[0] == "set_volume"]
-    assert [g.cell_size for g in grids] == [pytest.approx(ctl.grid_for(a).cell_size)]
+    assert [g.cell_size for g in grids] == [pytest.approx(ctl.analysis.grid_for(a).cell_size)]
     assert [c[0] for c in scene.method_calls].count("render") == 1
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_lod_copy_is_made_for_large_meshes_shown_while_interacting_and_dropped_when_idle(qtbot, monkeypatch):
     import app.controllers.display as C
 
@@ -81,7 +82,7 @@ def test_lod_copy_is_made_for_large_meshes_shown_while_interacting_and_dropped_w
     shown = []
     scene.show_lod.side_effect = lambda on: (shown.append(bool(on)), True)[1]
     ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
-    ctl.lod_faces, ctl.lod_target = 100, 500  # the test mesh counts as large
+    ctl.lod.faces, ctl.lod.target = 100, 500  # the test mesh counts as large
     mesh = _mesh()
     ctl.open_mesh(mesh)
     assert ctl.runner.wait(30000) and state.peaks
@@ -94,9 +95,9 @@ def test_lod_copy_is_made_for_large_meshes_shown_while_interacting_and_dropped_w
     assert not ctl.analysis.timer.isActive() and ctl.runner.running("analysis")
     qtbot.waitUntil(lambda: shown[-1] is False, timeout=30000)  # idle: the full mesh again
     vols = [c for c in scene.method_calls if c[0] == "set_volume"]
-    assert vols[-1].args[1].cell_size == pytest.approx(ctl.grid_for(state.cell_size).cell_size)
+    assert vols[-1].args[1].cell_size == pytest.approx(ctl.analysis.grid_for(state.cell_size).cell_size)
     # the votes come from the full mesh, never from the copy
-    assert ctl.engine_state().context.mesh is mesh
+    assert ctl.analysis.engine_state().context.mesh is mesh
     ctl.shutdown()
 
 
@@ -192,7 +193,7 @@ def test_the_first_frame_is_drawn_before_the_engine_grid_is_made(qapp):
     ctl.open_mesh(_mesh())
     assert at_render[0] == 0.0  # the mesh alone: no grid chosen yet
     assert state.cell_size > 0 and state.peaks
-    assert ctl.base_params is ctl.params  # made once, when first needed
+    assert ctl.analysis.base_params is ctl.analysis.params  # made once, when first needed
     ctl.shutdown()
 
 
@@ -208,10 +209,10 @@ def test_large_meshes_show_the_exact_votes_of_a_new_cube_size_before_the_candida
     first = order[0]
     assert first[0] == "votes" and order.index("candidates") > 0
     # the votes drawn early are the engine's accumulator at that cube size, exactly
-    grid, votes = ctl.shown_grid()
+    grid, votes = ctl.analysis.shown_grid()
     assert first[2].cell_size == pytest.approx(grid.cell_size) and first[2].shape == grid.shape
     np.testing.assert_array_equal(first[1], votes)
-    assert first[2].cell_size == pytest.approx(ctl.grid_for(state.cell_size).cell_size)
+    assert first[2].cell_size == pytest.approx(ctl.analysis.grid_for(state.cell_size).cell_size)
 
 
 def test_small_meshes_vote_once_per_cube_size(sync, monkeypatch):

@@ -44,6 +44,7 @@ def _primitive_lines(path) -> list[str]:
     return [ln for ln in Path(path).read_text().splitlines() if ln.startswith(PRIMITIVE_LINES)]
 
 
+@pytest.mark.slow  # the viewer and the CLI in subprocesses
 @pytest.mark.parametrize("kind", ["sphere", "cylinder", "plane"])
 def test_viewer_accept_first_equals_cli_first(kind, tmp_path):
     mesh = _write(kind, tmp_path)
@@ -57,6 +58,7 @@ def test_viewer_accept_first_equals_cli_first(kind, tmp_path):
     assert la == lb
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("kind", ["sphere", "plane"])
 def test_accepting_the_first_candidate_again_and_again_is_engine_run(kind, qapp):
     from app.views.main_window import create_window
@@ -71,22 +73,23 @@ def test_accepting_the_first_candidate_again_and_again_is_engine_run(kind, qapp)
         ctl.open_mesh(mesh)
         st.kind = kind
         while st.peaks:
-            assert ctl.accept()
-        expected = run(mesh, ctl.engine_params(kind)).primitives
-        got = ctl.accepted_primitives()
+            assert ctl.edits.accept()
+        expected = run(mesh, ctl.analysis.engine_params(kind)).primitives
+        got = ctl.files.accepted_primitives()
         assert len(got) == len(expected) > 0
         for p, q in zip(got, expected):
             assert p.kind == q.kind and list(p.faces) == list(q.faces)
             assert p.as_dict() == q.as_dict()
-        assert ctl.engine_state().primitives == tuple(got)
+        assert ctl.analysis.engine_state().primitives == tuple(got)
         while st.can_undo:  # undo walks back the engine's states
-            ctl.undo()
-        assert not st.accepted and ctl.engine_state().taken == ()
+            ctl.edits.undo()
+        assert not st.accepted and ctl.analysis.engine_state().taken == ()
     finally:
         w.close()
         w.deleteLater()
 
 
+@pytest.mark.slow  # the viewer and the CLI in subprocesses
 def test_the_viewer_takes_the_budget_and_the_objective_of_the_cli(tmp_path):
     """``--max-error`` and ``--objective`` reach the viewer's engine: its first fillet of a
     milled plate is the CLI's at the same budget and objective, and its sidecar records both."""

@@ -17,7 +17,7 @@ from app.model.state import KINDS
 @pytest.fixture
 def window(make_window, mesh_file):
     w = make_window(mesh_file, synchronous=False, size=None, debounce_ms=20)
-    assert w.controller.accept()
+    assert w.controller.edits.accept()
     make_window.settle(w)
     return w
 
@@ -34,6 +34,7 @@ def _raise(text):
     return boom
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window, monkeypatch, make_window):
     w, st = window, window.state
     before = _session(w)
@@ -42,32 +43,34 @@ def test_a_failing_vote_keeps_the_session_and_a_later_action_works(qtbot, window
     qtbot.waitUntil(lambda: "voting kernel crashed" in st.error and not st.busy, timeout=10000)
     assert "analysis failed: voting kernel crashed" in w.message.text()
     assert _session(w) == before  # cube size snapped back, nothing else moved
-    assert w.controller.analysis_is_current()  # the result shown is still a valid one
+    assert w.controller.analysis.is_current()  # the result shown is still a valid one
 
     monkeypatch.undo()
     st.cell_size = before[4] * 0.9  # the same change again, now it works
     qtbot.waitUntil(lambda: make_window.ready(w) and st.cell_size == pytest.approx(before[4] * 0.9), timeout=20000)
     assert st.error == "" and st.peaks != before[3] and st.accepted == before[1]
-    assert w.controller.accept() and len(st.accepted) == 2
+    assert w.controller.edits.accept() and len(st.accepted) == 2
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_failing_revote_after_an_accept_keeps_the_accept(qtbot, window, monkeypatch, make_window):
     w, st = window, window.state
     mesh, accepted, _, peaks, cell, _, shown = _session(w)
     monkeypatch.setattr(votes, "cast_votes", _raise("out of voting"))
-    assert w.controller.accept()  # the edit itself is the user's work: kept
+    assert w.controller.edits.accept()  # the edit itself is the user's work: kept
     qtbot.waitUntil(lambda: "out of voting" in st.error and not st.busy, timeout=10000)
     assert len(st.accepted) == len(accepted) + 1 and st.accepted[:-1] == accepted
     assert st.mesh == mesh and st.peaks == peaks and st.cell_size == cell
     assert len(w.scene.shown_faces()) < shown  # its faces are replaced on screen
-    assert not w.controller.accept()
+    assert not w.controller.edits.accept()
     assert "last analysis failed" in st.error  # not "being recomputed": nothing is running
     monkeypatch.undo()
-    assert w.controller.undo()  # a good action: undo re-votes
+    assert w.controller.edits.undo()  # a good action: undo re-votes
     qtbot.waitUntil(lambda: make_window.ready(w), timeout=20000)
     assert st.accepted == accepted and st.peaks == peaks and st.error == ""
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, window, monkeypatch, make_window):
     """The other kinds' states are computed in the background after each result; the user
     asked for none of them, so a failure there neither shows nor overwrites the status, and
@@ -100,6 +103,7 @@ def test_a_failing_background_prefetch_says_nothing_and_is_not_retried(qtbot, wi
     assert "analysis failed: background boom" in w.message.text()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_failing_fit_keeps_the_list_and_the_edits(qtbot, window, monkeypatch, make_window):
     """The engine's sphere detector fits each peak (houghcore.detectors.sphere.fit_sphere_at_peak); a
     fit that raises fails the whole engine step: the list shown and the edits stay."""
@@ -119,7 +123,7 @@ def test_a_failing_fit_keeps_the_list_and_the_edits(qtbot, window, monkeypatch, 
     st.cell_size = st.cell_size * 0.85
     qtbot.waitUntil(lambda: "fit diverged" in st.error and not st.busy, timeout=20000)
     assert st.accepted == accepted and st.peaks == peaks and st.cell_size == cell
-    assert w.controller.analysis_is_current()
+    assert w.controller.analysis.is_current()
     monkeypatch.undo()
     st.peak_index = 0
     st.cell_size = st.cell_size * 0.9
@@ -127,11 +131,12 @@ def test_a_failing_fit_keeps_the_list_and_the_edits(qtbot, window, monkeypatch, 
     assert st.accepted == accepted
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_failing_table_keeps_the_last_table(qtbot, window, monkeypatch):
     w, st = window, window.state
     table = st.table
     monkeypatch.setattr(pipeline, "simplify", _raise("cannot count"))
-    assert w.controller.reject()
+    assert w.controller.edits.reject()
     qtbot.waitUntil(lambda: "cannot count" in st.error and not st.busy, timeout=10000)
     assert st.table is table and len(st.rejected) == 1
     assert "cannot count" in w.message.text()

@@ -61,18 +61,19 @@ def test_the_save_plot_action_protects_the_mesh(window, tmp_path, monkeypatch):
     assert "protected" in w.state.error and mesh.read_bytes() == data
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_table_workspace_and_export_never_replace_the_mesh(window, tmp_path):
     w, mesh, data = window
     ctl = w.controller
-    assert ctl.accept()
+    assert ctl.edits.accept()
     with pytest.raises(ValueError, match="input mesh"):
-        ctl.save_table(_link(tmp_path, "t.md", mesh))
+        ctl.files.save_table(_link(tmp_path, "t.md", mesh))
     with pytest.raises(ValueError, match="input mesh"):
-        ctl.save_workspace(_link(tmp_path, "ws.json", mesh))
+        ctl.files.save_workspace(_link(tmp_path, "ws.json", mesh))
     _link(tmp_path, "out.primitives.json", mesh)  # the sidecar would hit the mesh
     with pytest.raises(ValueError, match="input mesh"):
-        ctl.export(tmp_path / "out.obj")
+        ctl.files.export(tmp_path / "out.obj")
     assert not (tmp_path / "out.obj").exists()  # refused before writing anything
     assert mesh.read_bytes() == data
-    ctl.save_table(tmp_path / "t2.md")
+    ctl.files.save_table(tmp_path / "t2.md")
     assert "Model" in (tmp_path / "t2.md").read_text()

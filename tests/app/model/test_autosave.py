@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from qtpy.QtCore import QTimer
 from qtpy.QtWidgets import QApplication, QMessageBox
@@ -23,6 +24,7 @@ from app.controllers import jobs
 from app.model import autosave, recovery, session_lock
 from app.model import workspace as wsio
 from app.model.state import Substitution
+from houghcore.model.primitives import Sphere
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -65,17 +67,18 @@ def _orphan(folder, ws: wsio.Workspace, *, pid=None, token=None) -> Path:
     return path
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_an_edit_is_autosaved_atomically_with_the_accepted_sphere(qtbot, folder, mesh_file, window_in):
     w = window_in(folder)
     w.open_path(mesh_file)
     st = w.state
-    assert w.controller.accept()
+    assert w.controller.edits.accept()
     qtbot.waitUntil(lambda: any(len(d["accepted"]) == 1 for d in _saved(folder)), timeout=5000)
     [doc] = _saved(folder)
     assert doc["format"] == wsio.FORMAT and doc["mesh"]["sha256"] == jobs.file_sha256(mesh_file)
     assert doc["mesh"]["path"] == str(mesh_file)
     assert Substitution.from_dict(doc["accepted"][0]) == st.accepted[0]
-    assert abs(doc["accepted"][0]["radius"] - 1.0) < 0.01
+    assert abs(Substitution.from_dict(doc["accepted"][0]).primitive.radius - 1.0) < 0.01
     lock = doc["autosave"]
     assert lock["pid"] == os.getpid() and lock["session"] == w.autosaver.lock["session"]
     assert wsio.from_dict(doc).accepted == st.accepted  # a loadable workspace
@@ -87,10 +90,11 @@ def test_an_edit_is_autosaved_atomically_with_the_accepted_sphere(qtbot, folder,
     assert oct(folder.stat().st_mode & 0o777) == "0o700"
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_clean_close_removes_the_autosave(folder, mesh_file, window_in):
     w = window_in(folder)
     w.open_path(mesh_file)
-    assert w.controller.accept()
+    assert w.controller.edits.accept()
     path = w.autosaver.flush()
     assert path is not None and path.is_file()
     w.close()
@@ -107,12 +111,13 @@ app = QApplication(sys.argv[:1])
 w = create_window(synchronous=True, autosave=True, autosave_ms=100)
 w.show()
 w.open_path(sys.argv[1])
-assert w.controller.accept(), w.state.error
+assert w.controller.edits.accept(), w.state.error
 print("accepted", flush=True)
 app.exec()
 """
 
 
+@pytest.mark.slow  # the viewer in a subprocess
 def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, mesh_file, window_in):
     script = tmp_path / "viewer.py"
     script.write_text(_KILLED_VIEWER)
@@ -143,10 +148,13 @@ def test_a_killed_viewer_is_restored_at_the_next_start(qtbot, tmp_path, folder, 
     assert recovery.recover(w, policy="yes")
     st = w.state
     assert st.mesh_path == str(mesh_file) and st.error == ""
-    assert st.accepted == accepted and w.controller.fixed_cell == doc["parameters"]["cell_size"]  # None: scales
+    fixed = w.controller.analysis.fixed_cell
+    assert st.accepted == accepted and fixed == doc["parameters"]["cell_size"]  # None: scales
     n_faces = st.mesh.n_faces - len(accepted[0].faces)
     assert len(w.scene.shown_faces()) == n_faces
-    assert st.table == jobs.table(w.controller.loaded.mesh, [s.sphere() for s in accepted], doc["parameters"]["budget"])
+    assert st.table == jobs.table(
+        w.controller.ctx.loaded.mesh, [s.primitive for s in accepted], doc["parameters"]["budget"]
+    )
     assert st.table.primitives == 1 and st.table.after.faces < st.table.before.faces
     qtbot.waitUntil(lambda: "restored the autosaved session" in st.status, timeout=5000)
     assert "restored the autosaved session (two_spheres.obj" in w.message.text()
@@ -181,7 +189,7 @@ def test_a_corrupt_autosave_is_reported_and_set_aside(qtbot, folder, mesh_file, 
 
 
 def test_problems_are_still_reported_after_a_restore(qtbot, folder, mesh_file, window_in):
-    sub = Substitution((0.0, 0.0, 0.0), 1.0, (0, 1, 2), (1, 1, 1), 0.1, 5.0)
+    sub = Substitution(Sphere(np.array((0.0, 0.0, 0.0)), 1.0, np.array((0, 1, 2))), (1, 1, 1), 0.1, 5.0)
     left = _orphan(folder, wsio.Workspace(str(mesh_file), cell_size=0.1, accepted=(sub,)))
     (folder / "session-3-00000000.json").write_text("")
     w = window_in(folder)
@@ -200,6 +208,7 @@ def test_an_autosave_whose_mesh_is_gone_is_reported_and_discarded(tmp_path, fold
     assert not gone.exists() and w.state.mesh is None
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_live_viewers_autosave_is_not_offered(folder, mesh_file, window_in):
     # another viewer process, still running
     other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
@@ -209,7 +218,7 @@ def test_a_live_viewers_autosave_is_not_offered(folder, mesh_file, window_in):
         # a viewer of this process, still open
         a = window_in(folder)
         a.open_path(mesh_file)
-        assert a.controller.accept()
+        assert a.controller.edits.accept()
         ours = a.autosaver.flush()
         b = window_in(folder)
         asked = []
@@ -225,12 +234,13 @@ def test_a_live_viewers_autosave_is_not_offered(folder, mesh_file, window_in):
     assert recovery.recover(b, policy="yes") and b.state.mesh_path == str(mesh_file)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_question_offers_restore_discard_and_later(folder, mesh_file, window_in):
     """Defect 15: the recovery dialog had no "later": Later keeps the autosave, which the next
     start offers again; Discard deletes it."""
     a = window_in(folder)
     a.open_path(mesh_file)
-    assert a.controller.accept()
+    assert a.controller.edits.accept()
     left = a.autosaver.flush()
     session_lock.release(a.autosaver.lock)  # as if that viewer had died
     seen = []
@@ -272,7 +282,7 @@ def test_figure_mode_renders_the_autosave_with_restore_and_keeps_it(
 ):
     from app.__main__ import main
 
-    sub = Substitution((0.0, 0.0, 0.0), 1.0, (0, 1, 2), (1, 1, 1), 0.1, 5.0)
+    sub = Substitution(Sphere(np.array((0.0, 0.0, 0.0)), 1.0, np.array((0, 1, 2))), (1, 1, 1), 0.1, 5.0)
     left = _orphan(folder, wsio.Workspace(str(mesh_file), cell_size=0.1, accepted=(sub,)))
     monkeypatch.setenv(autosave.ENV_DIR, str(folder))
     out = tmp_path / "restored.json"
@@ -285,8 +295,9 @@ def test_figure_mode_renders_the_autosave_with_restore_and_keeps_it(
     assert list(folder.iterdir()) == []
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_restored_work_is_unsaved_until_saved_and_its_autosave_is_kept(qtbot, tmp_path, folder, mesh_file, window_in):
-    sub = Substitution((0.0, 0.0, 0.0), 1.0, (0, 1, 2), (1, 1, 1), 0.1, 5.0)
+    sub = Substitution(Sphere(np.array((0.0, 0.0, 0.0)), 1.0, np.array((0, 1, 2))), (1, 1, 1), 0.1, 5.0)
     _orphan(folder, wsio.Workspace(str(mesh_file), cell_size=0.1, accepted=(sub,)))
     other = tmp_path / "other.obj"
     other.write_bytes(mesh_file.read_bytes())
@@ -295,7 +306,7 @@ def test_restored_work_is_unsaved_until_saved_and_its_autosave_is_kept(qtbot, tm
     w.ask_unsaved = lambda doing: asked.append(doing) or answer
     assert recovery.recover(w, policy="yes")
     st = w.state
-    assert st.accepted == (sub,) and w.controller.unsaved_edits()  # in no file of the user's
+    assert st.accepted == (sub,) and w.controller.files.unsaved_edits()  # in no file of the user's
     qtbot.waitUntil(lambda: [len(d["accepted"]) for d in _saved(folder)] == [1], timeout=5000)
     answer = "cancel"
     w.open_path(other)  # dropped the restored sphere without a question before
@@ -304,7 +315,7 @@ def test_restored_work_is_unsaved_until_saved_and_its_autosave_is_kept(qtbot, tm
     assert len(asked) == 2 and w.isVisible()
     qtbot.wait(200)
     assert [len(d["accepted"]) for d in _saved(folder)] == [1]  # the work is still on disk
-    w.controller.save_workspace(tmp_path / "mine.json")  # saved: the user's file now
-    assert not w.controller.unsaved_edits()
+    w.controller.files.save_workspace(tmp_path / "mine.json")  # saved: the user's file now
+    assert not w.controller.files.unsaved_edits()
     w.open_path(other)
     assert len(asked) == 2 and st.mesh_path == str(other)

@@ -32,6 +32,7 @@ def _settle(qtbot):
         qtbot.wait(40)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("suffix", [".pdf", ".svg"])
 def test_the_plot_on_screen_follows_the_peak_after_a_vector_save(qtbot, tmp_path, window, suffix):
     plot, st = window.plot, window.state
@@ -80,6 +81,7 @@ def test_each_radius_is_named_once_the_legend_is_beside_the_curves_and_the_axis_
     assert curve.radius / hi >= 0.3
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_kind_without_a_radius_criterion_says_so_with_no_empty_axes(qtbot, window):
     plot, st = window.plot, window.state
     st.kind = "plane"

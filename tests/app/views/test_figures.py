@@ -67,7 +67,7 @@ def _plane():
 
 # -- 1. kinds ---------------------------------------------------------------------------------
 def test_kind_colours_defined_once_and_exported_as_rgb():
-    from houghcore.detectors.protocol import all_kinds
+    from houghcore.parameters import all_kinds
 
     assert set(colors.KIND_COLORS) == set(all_kinds())  # one colour per kind the engine has
     assert len(set(colors.KIND_COLORS.values())) == len(colors.KIND_COLORS)
@@ -232,6 +232,29 @@ def test_a_cube_inside_the_see_through_mesh_shows_its_bar_colour_in_a_figure(vie
     assert not view.plotter.renderer.GetUseDepthPeeling()  # the screen's frames stay as fast
 
 
+@pytest.mark.parametrize("mode", ["cubes", "glyphs"])
+def test_a_cube_inside_a_mesh_made_fainter_by_hand_shows_its_bar_colour(view, ico, tmp_path, mode):
+    """The gallery's Fig. 3 (``--opacity mesh=0.25``, glyphs): the mesh, already fainter than
+    the see-through opacity, was not cut away, and its near side tinted every cube inside the
+    cow: of the cubes' pixels 5 % were within 12 of a bar colour, against 96 % without the
+    mesh. While the volume is shown a translucent mesh is cut away at any opacity."""
+    from PIL import Image
+
+    v, f = ico
+    view.set_mesh(v * 3.0, f)
+    view.set_layer_style("mesh", opacity=0.25)  # under SEE_THROUGH: the view did not lower it
+    g = Grid((-1.0, -0.5, -0.5), 1.0, (2, 1, 1))
+    view.set_volume(np.array([3.0, 135.0]).reshape(2, 1, 1), g, threshold=1.0, mode=mode)
+    view.set_camera_preset("+z")
+    view.render()
+    view.screenshot(tmp_path / "fig.png")
+    img = np.asarray(Image.open(tmp_path / "fig.png").convert("RGB")).astype(int)
+    px, top = _pixel(view, img, (0.5, 0.0, 0.5)), _bar_colour(view, 135.0)  # the peak cube's face
+    assert np.abs(px - top).max() <= 12, (px, top)
+    view.set_layer_style("volume", visible=False)  # no volume: the mesh whole again
+    assert view.plotter.renderer.actors["mesh"].prop.culling == "none"
+
+
 @pytest.mark.parametrize("mode", ["glyphs", "mip", "slices"])
 def test_other_volume_modes(view, mode):
     g, votes = _votes()
@@ -316,6 +339,7 @@ def test_legend_is_transparent_and_peaks_swatch_is_the_rank_colours(view):
 
 
 # -- 4. z-fighting ------------------------------------------------------------------------------
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_candidate_is_offset_towards_the_camera(view, ico):
     view.set_mesh(*ico)
     view.set_face_state(highlighted=np.arange(len(ico[1])))
@@ -350,6 +374,7 @@ def _pdfimages(path) -> list[list[str]]:
     return [ln.split() for ln in out.splitlines()[2:] if ln.strip()]
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @needs_poppler
 @pytest.mark.skipif(not COW.exists(), reason="needs the cow")
 def test_pdf_svg_are_vector_with_embedded_fonts_image_at_scale(view, tmp_path):
@@ -473,6 +498,7 @@ def _box_scene(view):
     view.render()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_figure_is_built_by_physical_size_text_in_points(view, tmp_path):
     """Defect 6: a PDF's page was its pixel size in points (--size 1200x800 gave 16.7 x 11.1 in
     with 7 pt text), and a fifth of the width was kept for bars even with none drawn."""
@@ -498,8 +524,36 @@ def test_a_figure_is_built_by_physical_size_text_in_points(view, tmp_path):
     view.screenshot(bare, width=3.5, dpi=150, scalar_bar=False)
     img = np.asarray(Image.open(bare).convert("RGB")).astype(int)
     cols = np.flatnonzero((np.abs(img - 255).sum(-1) > 30).any(axis=0))
-    assert img.shape[:2] == (round(525 * H / W), 525)  # the page is the scene alone
+    assert img.shape[1] == 525 and img.shape[0] <= round(525 * H / W)  # the page is the scene alone
     assert cols[-1] > 0.8 * img.shape[1], (cols[0], cols[-1], img.shape)  # its right fifth is no margin
+
+
+def test_a_figure_keeps_no_blank_around_the_model(view, tmp_path):
+    """The cow's Fig. 5 at 7 in was a 5.7 in tall page with the model in its middle third: the
+    camera's fit leaves blank around the model (more in a perspective view), and the page kept
+    it. Now the model reaches the page's edges on all four sides, less a thin pad."""
+    from PIL import Image
+
+    from app.views.scene import physical
+
+    _box_scene(view)
+    view.set_layer_style("volume", visible=False)
+    view.plotter.camera.zoom(0.4)  # the plate in the middle of the view, blank all round
+    view.render()
+    out = tmp_path / "far.png"
+    view.screenshot(out, width=3.5, dpi=150, scalar_bar=False)
+    img = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    ink = np.abs(img - 255).sum(-1) > 30
+    rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+    h, w = img.shape[:2]
+    pad = physical.TRIM * max(h, w) + 3
+    assert w == 525
+    assert rows[0] <= pad and h - 1 - rows[-1] <= pad, (rows[0], rows[-1], h)
+    assert cols[0] <= pad and w - 1 - cols[-1] <= pad, (cols[0], cols[-1], w)
+    # a figure whose model reaches a corner (no background corner to go by) is not cut
+    full = np.zeros((40, 60, 3), np.uint8)
+    full[:, 30:] = 255
+    assert physical.trim(full).shape == full.shape
 
 
 def test_every_text_of_a_narrow_figure_is_inside_it(tmp_path):
@@ -524,3 +578,28 @@ def test_every_text_of_a_narrow_figure_is_inside_it(tmp_path):
             b = t.get_window_extent(renderer=canvas.get_renderer())
             assert page.x0 - 0.5 <= b.x0 and b.x1 <= page.x1 + 0.5 and page.y0 - 0.5 <= b.y0, t.get_text()
     assert fig.get_figwidth() == pytest.approx(3.5)
+
+
+@pytest.mark.parametrize("aspect", [0.6, 1.0, 1.4])
+def test_a_bar_title_never_covers_its_top_tick(aspect):
+    """The cow's 7 in Fig. 3 (a 5.7 in tall page) printed "votes" over "259": the bar was
+    lifted by 2 % of the page's height above the room kept for its title, so the taller the
+    figure, the more the top tick label rose into the title."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from app.views.scene import physical
+
+    image = np.full((int(400 * aspect), 400, 3), 255, np.uint8)
+    image[40:-40, 40:-40] = 90  # a model filling the scene: nothing trimmed
+    bars = [("votes", "YlOrRd", (77.0, 259.0), [77.0, 120.0, 160.0, 200.0, 240.0, 259.0])]
+    with physical.rc():
+        fig = physical.figure(image, width=7.0, bars=bars)
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        r = canvas.get_renderer()
+        [title] = [t for t in fig.texts if t.get_text() == "votes"]
+        ticks = [t for t in fig.axes[-1].get_yticklabels() if t.get_text()]
+        top = max(ticks, key=lambda t: t.get_window_extent(renderer=r).y1)
+        assert top.get_text() == "259"
+        tb, kb = title.get_window_extent(renderer=r), top.get_window_extent(renderer=r)
+        assert kb.y1 <= tb.y0 + 0.5, (kb, tb)  # the top tick label wholly under the title

@@ -12,6 +12,7 @@ from qtpy.QtGui import QDropEvent
 from app.views.main_window import BUSY_DELAY_MS
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_shortcuts_accept_undo_redo_change_the_shown_faces(qtbot, mesh_file, make_window):
     w = make_window(mesh_file)
     st, scene = w.state, w.scene
@@ -49,6 +50,7 @@ def test_choosing_a_peak_updates_candidate_layer_and_plot(mesh_file, make_window
     assert w.actions_["accept"].isEnabled()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_busy_indicator_after_delay_and_cancel(qtbot, mesh_file, make_window):
     w = make_window(mesh_file, synchronous=False)
     qtbot.waitUntil(lambda: bool(w.state.peaks) and not w.state.busy, timeout=15000)  # prefetches too
@@ -101,6 +103,7 @@ def _settle(qtbot):
         qtbot.wait(30)
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_window_fits_a_laptop_screen_its_docks_stay_and_no_column_is_cut(qtbot, mesh_file, make_window):
     """Defect 11: the window could not be shorter than 891 px (a 1366 x 768 screen), the
     docks widened after the first frame and with the candidates (the model jumped), and the
@@ -116,7 +119,7 @@ def test_the_window_fits_a_laptop_screen_its_docks_stay_and_no_column_is_cut(qtb
     first = (view.x(), view.width())
     w.open_path(mesh_file)
     _settle(qtbot)
-    assert w.controller.accept()
+    assert w.controller.edits.accept()
     w.state.kind = "plane"
     w.state.kind = "sphere"
     _settle(qtbot)
@@ -147,6 +150,7 @@ def test_the_first_window_fits_the_screen(make_window, monkeypatch):
     assert main_window.fitting_size(w) == (1366, 700)  # was always 1400 x 900
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_long_work_says_what_it_does_with_counts(qtbot, mesh_file, make_window):
     """Defect 13: a minute of CAD work showed only an indeterminate bar."""
     import threading
@@ -171,11 +175,12 @@ def test_long_work_says_what_it_does_with_counts(qtbot, mesh_file, make_window):
     assert w.state.busy == "" and w.state.busy_counts == ()
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_engine_jobs_report_their_steps_and_counts(mesh_file, make_window):
     w = make_window(mesh_file)
     st, seen = w.state, []
     w.controller.runner.activity.connect(seen.append)
-    assert w.controller.accept() and w.controller.accept()
+    assert w.controller.edits.accept() and w.controller.edits.accept()
     st.cell_size = st.cell_size * 0.9  # a new cube size: the engine starts again and re-takes both
     assert len(st.accepted) == 2
     faces = f"{st.mesh.n_faces:,}"
@@ -184,6 +189,7 @@ def test_the_engine_jobs_report_their_steps_and_counts(mesh_file, make_window):
     assert any("Measuring the error: decoding 2 primitive(s) 1 of 3" in s for s in seen), seen
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_the_screenshot_dialog_shows_its_title_and_makes_a_figure_of_a_chosen_width(
     qtbot, tmp_path, mesh_file, make_window, monkeypatch
 ):

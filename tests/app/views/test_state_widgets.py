@@ -22,6 +22,7 @@ from app.views.substitutions_panel import SubstitutionsPanel
 from houghcore import synthetic as S
 from houghcore.assess.metrics import Counts, TableRow
 from houghcore.io.load import from_arrays
+from houghcore.model.primitives import Sphere
 
 
 def _count(signal):
@@ -129,8 +130,8 @@ def test_substitution_list_shows_state_and_requests_removal(qtbot):
     state = AppState()
     panel = SubstitutionsPanel(state)
     qtbot.addWidget(panel)
-    a = Substitution((0.0, 0.0, 1.0), 0.5, (1, 2, 3), (1, 2, 3), 0.1, 40.0)
-    b = Substitution((1.0, 0.0, 0.0), 0.25, (4, 5), (4, 4, 4), 0.1, 20.0)
+    a = Substitution(Sphere(np.array((0.0, 0.0, 1.0)), 0.5, np.array((1, 2, 3))), (1, 2, 3), 0.1, 40.0)
+    b = Substitution(Sphere(np.array((1.0, 0.0, 0.0)), 0.25, np.array((4, 5))), (4, 4, 4), 0.1, 20.0)
     state.accepted = (a, b)
     lst = panel.lists["accepted"]
     assert lst.count() == 2 and "r=0.25" in lst.item(1).text()
@@ -170,9 +171,10 @@ def test_stats_panel_shows_table_one(qtbot):
     assert panel.primitives.text() == "cow: 2 primitives"  # no accepted list: the count, no wrong kind
 
 
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
     from houghcore.detectors.engine import start
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3))  # level 2's chords lie past the default budget
     eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
@@ -201,7 +203,7 @@ def test_criterion_plot_makes_its_canvas_with_the_first_candidates(qtbot, tmp_pa
     """No matplotlib figure before there is something to plot; then it draws and exports."""
     from app.model.state import PeakRow
     from houghcore.detectors.engine import start
-    from houghcore.pipeline import Parameters
+    from houghcore.parameters import Parameters
 
     state = AppState()
     plot = CriterionPlot(state)
