@@ -58,8 +58,13 @@ def simplify(mesh: Mesh, primitives, *, rest: str = "keep", budget: float | None
         from houghcore.parameters import DEFAULT_MAX_ERROR
 
         tolerance = DEFAULT_MAX_ERROR if budget is None else budget
-        hybrid = decimate_rest(mesh, simplify(mesh, primitives, budget=budget), tolerance)
-        return against_decimation(mesh, hybrid, tolerance) if hybrid.primitives else hybrid
+        base = simplify(mesh, primitives, budget=budget)
+        hybrid = decimate_rest(mesh, base, tolerance)
+        if not hybrid.primitives:
+            return hybrid
+        return against_decimation(
+            mesh, hybrid, tolerance, careful=lambda: decimate_rest(mesh, base, tolerance, careful=True)
+        )
     simp = substitute(
         mesh.vertices,
         mesh.faces,

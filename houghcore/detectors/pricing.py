@@ -12,10 +12,12 @@ over its faces, so a flat or gently curved region, which decimation covers with 
 triangles, is worth little, and a finely curved one more.
 
 *What a primitive costs in the hybrid*: its line and loop frames (exact,
-:meth:`houghcore.io.objsize.ObjSizer.primitive_bytes`), one token per loop vertex (a space and
-the digits of the decimated model's vertex count), and for each loop vertex that neither a
+:meth:`houghcore.io.objsize.ObjSizer.primitive_bytes`), one token per vertex of its compact
+loops (a space and the digits of the decimated model's vertex count; each loop simplified
+alone, :func:`houghcore.model.compact.compact_alone`, as the file will write it where its
+neighbours are primitives too), and for each such vertex that neither a
 primitive taken before has locked nor the decimation keeps anyway (a sharp corner: the input
-vertex nearest to a vertex of the decimation), its ``v`` line (exact) and, when a face still
+vertex nearest to a vertex of the decimation), half its ``v`` line (:data:`SHARED`) and, when a face still
 in the mesh touches it, one ``f`` line of the rest (a locked border vertex keeps at least one
 triangle of the rest: the decimation cannot collapse across it).
 """
@@ -25,6 +27,11 @@ from __future__ import annotations
 import numpy as np
 
 from houghcore.typed import Bool
+
+#: The share of a new loop vertex's ``v`` line a primitive pays: a boundary has two sides, and
+#: whichever holds the other (a primitive, or the decimated rest, which needs a vertex there too)
+#: writes the same line.
+SHARED = 0.5
 
 
 class RestPrice:
@@ -44,7 +51,7 @@ class RestPrice:
     def __init__(self, vertices, faces, tolerance: float, vbytes, number_format: str) -> None:
         from houghcore.closest import point_to_mesh_distance
         from houghcore.io.objtext import obj_text
-        from houghcore.model.hybrid import decimate_to_tolerance
+        from houghcore.model.hybrid import LOOP_SHARE, decimate_to_tolerance
 
         v = np.asarray(vertices, np.float64)
         f = np.asarray(faces, np.int64)
@@ -66,15 +73,25 @@ class RestPrice:
         self.survives = np.zeros(len(v), bool)
         self.survives[cKDTree(v).query(dv)[1]] = True
         self.vbytes = np.asarray(vbytes, np.int64)
+        self.vertices = v
+        #: How far a compact loop's chords may stray (:data:`houghcore.model.hybrid.LOOP_SHARE`).
+        self.loop_tolerance = LOOP_SHARE * float(tolerance)
         self.decimated_faces = len(df)
         order = np.argsort(f.reshape(-1), kind="stable")  # vertex -> its faces (CSR)
         self._vf = order // 3
         self._start = np.searchsorted(f.reshape(-1)[order], np.arange(len(v) + 1))
 
+    def compact(self, loops) -> np.ndarray:
+        """The loop tokens of ``loops`` (working vertices) once compact, in order."""
+        from houghcore.model.compact import compact_alone
+
+        out = [compact_alone(lp, self.vertices, self.loop_tolerance) for lp in loops]
+        return np.concatenate(out) if out else np.zeros(0, np.int64)
+
     def saving(self, region, gone: Bool, written, own: int, ids) -> int:
         """Bytes the hybrid saves by taking the primitive of ``region`` (input faces) with
-        loop tokens ``ids`` (working vertices) and ``own`` bytes of line and frames, when the
-        faces ``gone`` are taken (its own included) and ``written`` (a
+        compact loop tokens ``ids`` (working vertices, :meth:`compact`) and ``own`` bytes of line
+        and frames, when the faces ``gone`` are taken (its own included) and ``written`` (a
         :class:`houghcore.io.objsize.Written`) holds the primitives taken before."""
         ids = np.asarray(ids, np.int64)
         new = np.setdiff1d(ids, written.loop_vertices)
@@ -86,8 +103,8 @@ class RestPrice:
             faces = self._vf[np.repeat(lo - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())]
             left = (~np.asarray(gone, bool)[faces]).astype(np.int64)
             touched = int(np.count_nonzero(np.add.reduceat(left, np.cumsum(counts) - counts)[counts > 0]))
-        cost = own + self.token * len(ids) + int(self.vbytes[new].sum()) + self.f_line * touched
+        cost = own + self.token * len(ids) + SHARED * int(self.vbytes[new].sum()) + self.f_line * touched
         return int(np.floor(float(self.face_bytes[np.asarray(region, np.int64)].sum()) - cost))
 
 
-__all__ = ["RestPrice"]
+__all__ = ["SHARED", "RestPrice"]

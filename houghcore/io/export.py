@@ -95,7 +95,7 @@ def simplified_obj_text(mesh, simplified, *, geometry_only: bool = False) -> str
     if simplified.rest == "decimate":  # the hybrid: its loops name the decimated rest's vertices
         from houghcore.model.hybrid import hybrid_block
 
-        v, block = hybrid_block(mesh, part.primitives, part.vertices)
+        v, block = hybrid_block(mesh, part.primitives, part.vertices, simplified.loops)
         trailer = END_RECORD if part.primitives else ""
         return obj_text(v, part.faces, primitive_text=block, trailer=trailer, **style)
     if not part.primitives:

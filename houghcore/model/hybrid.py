@@ -1,10 +1,17 @@
-"""The hybrid model (``rest="decimate"``): the primitives, and the faces no primitive takes
-decimated by quadric edge collapse to the same error budget, the primitives' loops locked.
+"""The hybrid model (``rest="decimate"``): the primitives with compact loops, and the faces no
+primitive takes decimated by quadric edge collapse to the same error budget, their border
+following the loops and locked.
 
 Notes
 -----
+*Compact loops* (:mod:`houghcore.model.compact`): each run of a loop between two anchors keeps
+only the vertices its chords need within :data:`LOOP_SHARE` of the budget, the same on both
+sides of every boundary, so a bore exported with 64 facets is written with as few vertices as
+a decimation would keep. The rest's border vertices the loops drop are collapsed onto the
+vertices kept (:func:`houghcore.model.compact.follow`).
+
 *Locked loops.* The rest (the kept faces, on the working vertices: a soup welded) is one open
-mesh whose border is the primitives' region boundaries and the input's own open edges.
+mesh whose border is the primitives' compact loops and the input's own open edges.
 ``pyfqmr`` with ``preserve_border`` collapses no edge that touches a border vertex
 (:func:`decimate_locked`), so every loop vertex stays where it was, bit for bit: the written
 loops name the decimated rest's own ``v`` lines and ``decode`` welds the primitives' patches
@@ -21,9 +28,10 @@ model is.
 *Against decimation.* The engine prices each primitive against an estimate of its region's
 decimated cost; the file is then measured against plain quadric decimation of the whole mesh
 as a reader would measure it (:func:`houghcore.assess.against.against_decimation`: geometry bytes, the converged
-Hausdorff distance of what the file decodes to). Where the decimation within the budget, or
-the peer's decimation at the same bytes, is no larger and no less accurate, the file is that
-decimation and holds no primitive (:class:`Choice` says so, the command line prints it and the
+Hausdorff distance of what the file decodes to). Where the decimation within the budget is no
+larger, or the peer's decimation at the same bytes no less accurate, or the hybrid decodes past
+the budget, the file is that decimation and holds no primitive (:class:`Choice` says so, the
+command line prints it and the
 sidecar records it): on the cow and spot at 0.2 and 0.5 % of the diagonal the primitives the
 engine takes save less than their loops cost, and a quadric decimation's largest error is
 erratic in its face count, so at the hybrid's bytes one is often more accurate.
@@ -52,6 +60,14 @@ MORE_ROUNDS = 8
 #: The bisection aims the probes' deviation (:func:`deviation`, a lower bound) at this
 #: fraction of the budget: on the cow at 0.2 % they miss up to 9 % of the converged distance.
 PROBE_MARGIN = 0.9
+
+#: The share of the budget a compact loop's chords may stray from the loop they replace
+#: (:func:`hybrid_block`): the rest of the budget is the primitives' own and the tessellation's.
+LOOP_SHARE = 0.9
+
+#: Rounds of "keep the vertices whose collapse would flip a face of the rest" before the
+#: loops are written whole (:func:`decimate_rest`).
+FOLLOW_ROUNDS = 4
 
 #: Distance evaluations of the converged check of the result (per source surface): a tenth
 #: of :data:`houghcore.assess.converged.CONVERGED_MAX_SAMPLES` (5 s on a CAD part's slivers).
@@ -106,9 +122,12 @@ def deviation(v0, f0, v1, f1) -> float:
     return float(max(a.max(initial=0.0), b.max(initial=0.0)))
 
 
-def decimate_to_tolerance(vertices, faces, tolerance: float, *, converged: bool = True, aggressiveness=AGGRESSIVENESS):
+def decimate_to_tolerance(
+    vertices, faces, tolerance: float, *, converged: bool = True, aggressiveness=AGGRESSIVENESS, source=None
+):
     """The locked decimation (:func:`decimate_locked`) with the fewest faces whose deviation
-    from ``vertices, faces`` is within ``tolerance`` (mesh units).
+    from ``vertices, faces`` (or from ``source``, a ``(vertices, faces)`` pair: the rest before
+    its border followed the compact loops) is within ``tolerance`` (mesh units).
 
     Bisection on the target face count at each ``aggressiveness``, each step measured by
     :func:`deviation`, the fewest faces kept; with
@@ -130,12 +149,13 @@ def decimate_to_tolerance(vertices, faces, tolerance: float, *, converged: bool 
     if n < 8:
         return v0, f0, 0.0
     aim = PROBE_MARGIN * tolerance if converged else tolerance
-    found = [_bisect(v0, f0, aim, agg) for agg in aggressiveness]
+    vs, fs = (v0, f0) if source is None else (np.asarray(source[0], np.float64), np.asarray(source[1], np.int64))
+    found = [_bisect(v0, f0, aim, agg, vs, fs) for agg in aggressiveness]
     count, agg, (dv, df, err) = min(found, key=lambda x: (len(x[2][1]), x[2][2]))
     if not converged or len(df) >= n:
         return dv, df, err
     for _ in range(MORE_ROUNDS):
-        err = _converged(v0, f0, dv, df)
+        err = _converged(vs, fs, dv, df)
         if err <= tolerance:
             return dv, df, err
         count = int(np.ceil(1.25 * count))
@@ -145,7 +165,7 @@ def decimate_to_tolerance(vertices, faces, tolerance: float, *, converged: bool 
     return v0, f0, 0.0
 
 
-def _bisect(v0, f0, aim: float, aggressiveness: float) -> tuple:
+def _bisect(v0, f0, aim: float, aggressiveness: float, vs, fs) -> tuple:
     """``(count, aggressiveness, (vertices, faces, deviation))``: the smallest target count
     (within :data:`COUNT_RTOL`) whose locked decimation deviates at most ``aim``."""
     n = len(f0)
@@ -154,7 +174,7 @@ def _bisect(v0, f0, aim: float, aggressiveness: float) -> tuple:
     def at(count: int):
         if count not in cache:
             dv, df = decimate_locked(v0, f0, count, aggressiveness=aggressiveness)
-            err = 0.0 if len(df) >= n else deviation(v0, f0, dv, df)
+            err = 0.0 if len(df) >= n else deviation(vs, fs, dv, df)
             cache[count] = (dv, df, err)
         return cache[count]
 
@@ -195,28 +215,81 @@ def rest_parts(mesh, simplified) -> RestParts:
     return RestParts(wv[used], inv.reshape(-1, 3).astype(np.int64))
 
 
-def decimate_rest(mesh, simplified, budget: float):
-    """The hybrid of ``simplified`` (a substitution of ``mesh``): its primitives, and its kept
-    faces decimated within ``budget`` (a fraction of the diagonal) with the loops locked.
+def decimate_rest(mesh, simplified, budget: float, *, careful: bool = False):
+    """The hybrid of ``simplified`` (a substitution of ``mesh``): its primitives with compact
+    loops, and its kept faces decimated within ``budget`` (a fraction of the diagonal) with
+    their border following those loops and locked.
+
+    The loops are simplified within :data:`LOOP_SHARE` of the budget
+    (:func:`houghcore.model.compact.compact_loops`, the faces no primitive takes one more
+    neighbour); the rest's border vertices the loops drop are collapsed onto the nearer
+    vertex they keep (:func:`houghcore.model.compact.follow`; a vertex whose collapse would
+    flip a face stays, and the loops are simplified again); the rest is then decimated with
+    its border locked, measured against the rest as it was. ``careful``: each vertex's share
+    less its own distance from its primitives (:func:`loop_tolerances`), for a hybrid whose
+    primitives only just fit (it decoded past the budget with the whole share).
 
     Returns
     -------
     houghcore.model.substitute.Simplified
         ``rest="decimate"``: ``vertices, faces`` the decimated rest (working coordinates), no
         input face kept as it was (``kept_faces`` and ``kept_vertices`` empty), no texture
-        coordinates or file normals; the primitives those of ``simplified``. With primitives,
-        ``choice`` (a :class:`Choice`) is the hybrid measured against plain decimation, and
-        where a decimation is no larger and no less accurate the model is that decimation,
-        without primitives (:func:`houghcore.assess.against.against_decimation`, which
+        coordinates or file normals; the primitives those of ``simplified`` and ``loops``
+        their compact loops. With primitives, ``choice`` (a :class:`Choice`) is the hybrid
+        measured against plain decimation, and where a decimation is no larger and no less
+        accurate the model is that decimation, without primitives
+        (:func:`houghcore.assess.against.against_decimation`, which
         :func:`houghcore.pipeline.simplify` calls).
     """
+    from houghcore.io.objsize import working_parts
+    from houghcore.model.compact import compact_loops, follow, open_border
+    from houghcore.model.loops import primitive_loops
+
     if not 0 < float(budget) <= 1:
         raise ValueError(f"the budget must lie in (0, 1], got {budget!r}")
-    part = rest_parts(mesh, simplified)
-    v, f = part.vertices, part.faces
+    tolerance = float(budget) * float(mesh.diagonal)
+    wv, wf = working_parts(mesh)
+    kept = wf[np.asarray(simplified.kept_faces, np.int64)]
+    prims = tuple(simplified.primitives)
+    loops = [primitive_loops(p, wv, wf) for p in prims]
+    rest = np.zeros(len(wv), bool)
+    rest[kept.reshape(-1)] = True
+    locked = np.zeros(len(wv), bool)
+    border = open_border(wf, len(wv))
+    share = loop_tolerances(prims, loops, wv, tolerance) if careful else LOOP_SHARE * tolerance
+    compact, faces = loops, kept
+    for _ in range(FOLLOW_ROUNDS):
+        trial = compact_loops(prims, loops, wv, locked, share, border=border, rest=rest)
+        followed, flipped = follow(kept, loops, trial, wv)
+        if not flipped.any():
+            compact, faces = trial, followed
+            break
+        locked |= flipped
+    used, inv = np.unique(faces, return_inverse=True)
+    v, f = wv[used], inv.reshape(-1, 3).astype(np.int64)
     if len(f):
-        v, f, _ = decimate_to_tolerance(v, f, float(budget) * float(mesh.diagonal))
-    return as_rest(simplified, v, f)
+        src_used, src_inv = np.unique(kept, return_inverse=True)
+        source = (wv[src_used], src_inv.reshape(-1, 3))
+        v, f, _ = decimate_to_tolerance(v, f, tolerance, source=source)
+    out = as_rest(simplified, v, f)
+    return replace(out, loops=tuple(tuple(np.asarray(lp, np.int64) for lp in pl) for pl in compact))
+
+
+def loop_tolerances(primitives, loops, vertices, tolerance: float) -> np.ndarray:
+    """How far a compact loop may stray at each working vertex (mesh units): what
+    :data:`LOOP_SHARE` of the budget ``tolerance`` leaves after the vertex's own distance from
+    the surfaces of the primitives whose ``loops`` pass through it. There the two add up: a
+    chord between loop vertices 1 % off a sphere fitted to a cow's hoof lies that much farther
+    from the input (the cow at 2 % decoded at 3.1 % with the whole share everywhere)."""
+    v = np.asarray(vertices, np.float64)
+    off = np.zeros(len(v))
+    for p, pl in zip(primitives, loops):
+        ids = np.unique(np.concatenate(pl)) if len(pl) else np.zeros(0, np.int64)
+        if len(ids):
+            with np.errstate(all="ignore"):
+                d = np.nan_to_num(p.surface_distance(v[ids]), nan=np.inf)
+            off[ids] = np.maximum(off[ids], d)
+    return np.maximum(0.0, LOOP_SHARE * float(tolerance) - off)
 
 
 def as_rest(simplified, v, f):
@@ -280,11 +353,13 @@ class Choice:
         return f"the {n} primitive{'s' if n != 1 else ''} do not pay: the file is the {self.written} ({figures})"
 
 
-def hybrid_block(mesh, primitives, vertices) -> tuple[Points, str]:
+def hybrid_block(mesh, primitives, vertices, loops=None) -> tuple[Points, str]:
     """The ``v`` rows and the primitive block (each line and its ``#loop`` records) of the
     hybrid whose triangles use ``vertices``: each loop's vertices found among ``vertices`` by
     position (a locked border keeps them) or appended as ``v`` rows of their own (a loop
-    between two primitives, touching no triangle)."""
+    between two primitives, touching no triangle). ``loops``: each primitive's loops on the
+    working vertices (the compact ones of :func:`decimate_rest`); None: their regions'
+    boundaries whole."""
     from scipy.spatial import cKDTree
 
     from houghcore.io.objsize import working_parts
@@ -295,7 +370,8 @@ def hybrid_block(mesh, primitives, vertices) -> tuple[Points, str]:
     if not primitives:
         return v, ""
     wv, wf = working_parts(mesh)
-    loops = [primitive_loops(p, wv, wf) for p in primitives]
+    if loops is None:
+        loops = [primitive_loops(p, wv, wf) for p in primitives]
     ids = np.unique(np.concatenate([lp for pl in loops for lp in pl] or [np.zeros(0, np.int64)]))
     where = np.full(len(wv), -1, np.int64)
     if len(ids):
@@ -313,7 +389,7 @@ def hybrid_block(mesh, primitives, vertices) -> tuple[Points, str]:
     return v, block
 
 
-def hybrid_text(mesh, primitives, vertices, faces) -> str:
+def hybrid_text(mesh, primitives, vertices, faces, loops=None) -> str:
     """The simplified OBJ of ``primitives`` beside the triangles ``vertices, faces`` (the rest
     of ``mesh`` decimated with its border locked, :func:`decimate_locked`), geometry only, as
     :func:`houghcore.io.export.simplified_obj_text` writes one (:func:`hybrid_block`, then
@@ -324,7 +400,7 @@ def hybrid_text(mesh, primitives, vertices, faces) -> str:
     fmt = mesh.number_format or "%.6f"
     if not primitives:
         return obj_text(vertices, faces, number_format=fmt)
-    v, block = hybrid_block(mesh, primitives, vertices)
+    v, block = hybrid_block(mesh, primitives, vertices, loops)
     return obj_text(v, faces, primitive_text=block, trailer=END_RECORD, number_format=fmt)
 
 
@@ -335,7 +411,10 @@ __all__ = [
     "decimate_locked",
     "decimate_rest",
     "decimate_to_tolerance",
+    "FOLLOW_ROUNDS",
     "deviation",
+    "LOOP_SHARE",
+    "loop_tolerances",
     "hybrid_block",
     "hybrid_text",
     "rest_parts",

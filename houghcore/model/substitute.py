@@ -47,6 +47,10 @@ class Simplified:
     choice : houghcore.model.hybrid.Choice or None
         ``rest="decimate"``: the hybrid measured against plain decimation, and which of them
         this model is (:func:`houghcore.model.hybrid.decimate_rest`); None otherwise.
+    loops : tuple or None
+        ``rest="decimate"``: each primitive's compact loops on the working vertices, which the
+        decimated rest's border follows (:func:`houghcore.model.hybrid.decimate_rest`); None:
+        the loops as the regions' boundaries give them.
     """
 
     vertices: Points
@@ -61,6 +65,7 @@ class Simplified:
     budget: Budget | None = None
     rest: str = "keep"
     choice: Choice | None = None
+    loops: tuple | None = None
 
 
 def substitute(

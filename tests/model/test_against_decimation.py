@@ -1,12 +1,14 @@
 """The hybrid (rest="decimate") measured against plain quadric decimation as a reader measures
-a file: where a decimation is no larger and no less accurate, the file is that decimation
-(no primitive), so at its own bytes no decimation beats it; where the primitives pay, the
+a file: where a decimation within the budget is no larger, or one at the same bytes no less
+accurate, the file is that decimation (no primitive), so at its own bytes no decimation beats
+it; where the primitives pay, the
 hybrid is kept and beats the decimation at its bytes. The choice is printed and recorded."""
 
 import io
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from houghcore import synthetic as S
@@ -34,13 +36,36 @@ def _mesh(part):
     return from_arrays(part.vertices, part.faces, number_format="%.6f")
 
 
+def _small_planes(mesh, count: int = 10, rings: int = 1):
+    """Planes chosen by hand on ``count`` small patches of a smooth terrain (a face and its
+    ``rings`` rings of neighbours each, fitted by least squares): each saves a dozen triangles
+    but pins a ring of vertices the decimation of the terrain would not keep."""
+    from houghcore.model.primitives import Plane
+
+    v, f = mesh.vertices, mesh.faces
+    seeds = np.linspace(len(f) // 10, len(f) - len(f) // 10, count).astype(int)
+    prims = []
+    for s in seeds:
+        patch = {int(s)}
+        for _ in range(rings):
+            verts = np.unique(f[sorted(patch)])
+            patch |= set(np.flatnonzero(np.isin(f, verts).any(axis=1)).tolist())
+        faces = np.array(sorted(patch))
+        pts = v[np.unique(f[faces])]
+        c = pts.mean(axis=0)
+        normal = np.linalg.svd(pts - c)[2][2]
+        normal = normal if normal[2] > 0 else -normal
+        prims.append(Plane(normal=normal, offset=float(normal @ c), faces=faces))
+    return prims
+
+
 @pytest.fixture(scope="module")
 def unpaid():
-    """A terrain under the paper's primitives (found with ``rest="keep"``, never priced against
-    decimation): ten small patches whose loops cost more than decimating their faces."""
+    """A smooth terrain with small planes chosen by hand (never priced against decimation):
+    their loops cost more than decimating their faces. (The paper's engine's own primitives on
+    a terrain now pay: their compact loops are cheaper than the decimation around them)."""
     mesh = _mesh(S.terrain(4000))
-    prims = run(mesh, Parameters(kinds=KINDS, max_error=BUDGET)).primitives
-    assert len(prims) >= 3
+    prims = _small_planes(mesh)
     return mesh, prims, simplify(mesh, prims, rest="decimate", budget=BUDGET)
 
 
@@ -72,8 +97,7 @@ def test_primitives_that_do_not_pay_leave_a_plain_decimation_within_the_budget(u
     written = MODELS.index(choice.written)
     assert choice.bytes[written] == geometry_bytes(mesh, simp) < choice.bytes[0]  # smaller than the hybrid
     err = _file_error(mesh, simp)
-    assert err == pytest.approx(choice.errors[written]) and err <= choice.errors[0]  # and no less accurate
-    assert err <= BUDGET
+    assert err == pytest.approx(choice.errors[written]) and err <= BUDGET  # and within the budget, as the hybrid
 
 
 @pytest.mark.parametrize("case", ["unpaid", "paid"])

@@ -96,7 +96,7 @@ def test_a_primitive_saves_against_the_decimated_cost_of_its_region_not_its_tria
     ranked = keep.ranking()
     big = ranked[0]  # the lower half: 2,848 triangles, 88 kB of f and v lines kept
     assert len(big.faces) > 2500 and big.bytes_saved > 80_000
-    assert 500 < _hybrid_saving(hybrid, big, mesh.n_faces) < 0.05 * big.bytes_saved  # decimated: a few kB
+    assert 500 < _hybrid_saving(hybrid, big, mesh.n_faces) < 0.1 * big.bytes_saved  # decimated: a few kB
     # the bumps' patches (140 to 284 faces) pay 3 to 7 kB against their triangles, not against
     # their decimation: their loops' locked vertices cost more than the decimated triangles
     small = ranked[1:]
@@ -126,6 +126,9 @@ def test_the_hybrid_never_counts_more_than_the_exact_saving_of_keeping_the_faces
     to it."""
 
     class Generous:
+        def compact(self, loops):
+            return np.concatenate(loops)
+
         def saving(self, *args):
             return 10**9
 
