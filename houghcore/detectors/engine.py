@@ -193,7 +193,7 @@ class Context:
                 self.vertices, self.faces, self.tolerance, self.sizer.vbytes, self.sizer.number_format
             )
         compact = price.compact(self.sizer.loops(prim))
-        return min(exact, price.saving(prim.faces, gone, lines, own, compact))  # decimating never costs more
+        return min(exact, price.saving(prim.faces, gone, lines, own, compact, ids))  # decimating never costs more
 
     def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
         """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when

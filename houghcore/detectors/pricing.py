@@ -14,10 +14,10 @@ triangles, is worth little, and a finely curved one more.
 *What a primitive costs in the hybrid*: its line and loop frames (exact,
 :meth:`houghcore.io.objsize.ObjSizer.primitive_bytes`), one token per vertex of its compact
 loops (a space and the digits of the decimated model's vertex count; each loop simplified
-alone, :func:`houghcore.model.compact.compact_alone`, as the file will write it where its
-neighbours are primitives too), and for each such vertex that neither a
-primitive taken before has locked nor the decimation keeps anyway (a sharp corner: the input
-vertex nearest to a vertex of the decimation), half its ``v`` line (:data:`SHARED`) and, when a face still
+alone, :func:`houghcore.model.compact.compact_alone`, as the file will write it), and for
+each such vertex no primitive taken before has written, less as many as the decimation keeps
+of the whole loops anyway (a sharp rim or corner: the input vertices nearest to the
+decimation's), its ``v`` line and, when a face still
 in the mesh touches it, one ``f`` line of the rest (a locked border vertex keeps at least one
 triangle of the rest: the decimation cannot collapse across it).
 """
@@ -27,11 +27,6 @@ from __future__ import annotations
 import numpy as np
 
 from houghcore.typed import Bool
-
-#: The share of a new loop vertex's ``v`` line a primitive pays: a boundary has two sides, and
-#: whichever holds the other (a primitive, or the decimated rest, which needs a vertex there too)
-#: writes the same line.
-SHARED = 0.5
 
 
 class RestPrice:
@@ -88,14 +83,20 @@ class RestPrice:
         out = [compact_alone(lp, self.vertices, self.loop_tolerance) for lp in loops]
         return np.concatenate(out) if out else np.zeros(0, np.int64)
 
-    def saving(self, region, gone: Bool, written, own: int, ids) -> int:
+    def saving(self, region, gone: Bool, written, own: int, ids, whole=None) -> int:
         """Bytes the hybrid saves by taking the primitive of ``region`` (input faces) with
         compact loop tokens ``ids`` (working vertices, :meth:`compact`) and ``own`` bytes of line
         and frames, when the faces ``gone`` are taken (its own included) and ``written`` (a
-        :class:`houghcore.io.objsize.Written`) holds the primitives taken before."""
+        :class:`houghcore.io.objsize.Written`) holds the primitives taken before. ``whole``: the
+        loops' tokens before compaction (default ``ids``); as many of the compact vertices are
+        free as the decimation keeps of the whole loops' (a sharp rim: the decimation keeps
+        about as many of its vertices as its chords need)."""
         ids = np.asarray(ids, np.int64)
+        whole = ids if whole is None else np.asarray(whole, np.int64)
         new = np.setdiff1d(ids, written.loop_vertices)
-        new = new[~self.survives[new]]
+        kept = int(np.count_nonzero(self.survives[np.setdiff1d(whole, written.loop_vertices)]))
+        pay = max(0, len(new) - kept)
+        share = pay / len(new) if len(new) else 0.0
         touched = 0
         if len(new):
             lo, hi = self._start[new], self._start[new + 1]
@@ -103,8 +104,8 @@ class RestPrice:
             faces = self._vf[np.repeat(lo - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())]
             left = (~np.asarray(gone, bool)[faces]).astype(np.int64)
             touched = int(np.count_nonzero(np.add.reduceat(left, np.cumsum(counts) - counts)[counts > 0]))
-        cost = own + self.token * len(ids) + SHARED * int(self.vbytes[new].sum()) + self.f_line * touched
+        cost = own + self.token * len(ids) + share * (int(self.vbytes[new].sum()) + self.f_line * touched)
         return int(np.floor(float(self.face_bytes[np.asarray(region, np.int64)].sum()) - cost))
 
 
-__all__ = ["SHARED", "RestPrice"]
+__all__ = ["RestPrice"]
