@@ -101,7 +101,7 @@ def _print_primitives(mesh, result, out) -> None:
         prov = c.provenance
         extra = (
             f" votes {prov['votes']:.0f} cell {prov['cell']} cube {prov['cell_size']:.6g}"
-            if c.kind == "sphere" and "cell" in prov
+            if {"votes", "cell", "cell_size"} <= prov.keys()  # a vote's peak (the sphere's)
             else ""
         )
         print(

@@ -32,7 +32,7 @@ from houghcore.io.atomic import atomic_write_bytes
 from houghcore.io.objtext import obj_text
 from houghcore.io.sidecar import sidecar_path, write_sidecar
 from houghcore.kinds import KINDS
-from houghcore.model.text import PRIMITIVE_TAGS, parse_primitive_line
+from houghcore.model.text import parse_primitive_line, primitive_tags
 
 #: Preview formats :func:`write_preview` writes (trimesh picks the writer by extension).
 PREVIEW_FORMATS = (".glb", ".ply", ".obj", ".stl")
@@ -179,7 +179,7 @@ def read_obj_primitives(path) -> list:
         The file cannot be read.
     """
     text = Path(path).read_bytes().decode("utf-8", errors="replace")
-    found = (parse_primitive_line(line) for line in text.splitlines() if line.lstrip().startswith(PRIMITIVE_TAGS))
+    found = (parse_primitive_line(line) for line in text.splitlines() if line.lstrip().startswith(primitive_tags()))
     return [p for p in found if p is not None]
 
 

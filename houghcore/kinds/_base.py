@@ -128,6 +128,13 @@ class Kind:
         """The smallest radius of curvature of the surface over its ``loops`` (inf when flat)."""
         return math.inf
 
+    def stretch(self, prim, loops, radius: float) -> float:
+        """How much longer than :data:`houghcore.kinds._chart.CHART_SPAN` radii ``radius`` the
+        ``loops`` run along the surface's axis (at least 1): a long cylinder's or cone's chart
+        is stretched along it, and its tessellation refines as much more. 1 for a kind
+        without an axis."""
+        return 1.0
+
     def whole(self, prim, segments: int, patch):
         """Vertices and faces of the whole surface (no loops), about ``segments`` edges per
         turn of its smallest radius; ``patch(prim, loops, segments)`` tessellates inside loops

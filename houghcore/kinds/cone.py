@@ -103,6 +103,12 @@ class ConeKind(Kind):
 
         return Chart(partial(self.outward, prim), fwd, inv, loops[0][0])
 
+    def stretch(self, prim, loops, radius: float) -> float:
+        if not loops:
+            return 1.0
+        h = np.concatenate([(np.asarray(lp) - prim.apex) @ prim.axis for lp in loops])
+        return max(1.0, float(np.ptp(h)) / (radius * CHART_SPAN))
+
     def curvature_radius(self, prim, loops) -> float:
         t = np.concatenate([(lp - prim.apex) @ prim.axis for lp in loops]) if loops else np.array([prim.t1])
         return max(

@@ -28,7 +28,7 @@ from houghcore.kinds import kind_of
 from houghcore.model.budget import TAG as BUDGET_TAG
 from houghcore.model.budget import Budget, check_loops, parse_budget
 from houghcore.model.primitives import Plane
-from houghcore.model.text import PRIMITIVE_TAGS, parse_primitive_line
+from houghcore.model.text import parse_primitive_line, primitive_tags
 from houghcore.typed import Faces, Points
 
 #: Default segments per full turn of the smallest radius of curvature.
@@ -102,6 +102,7 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
     budget: Budget | None = None
     budget_line = 0
     ended = False
+    tags = primitive_tags()
     for no, raw in enumerate(text.splitlines(), 1):
         line = raw.strip()
         if not line:
@@ -125,7 +126,7 @@ def parse_simplified(data: bytes, path="<simplified OBJ>") -> Encoded:
                 faces.extend([idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1))
             elif tag in _IGNORED:
                 continue
-            elif tag in PRIMITIVE_TAGS:
+            elif tag in tags:
                 p = parse_primitive_line(line)
                 if p is None:
                     raise ValueError(f"invalid {tag} record (wrong count, or non-finite or out-of-range parameters)")

@@ -267,17 +267,14 @@ def check_segments(prim, loops: list, area: float) -> int:
     counts against the budget, never for it)."""
     import math
 
-    from houghcore.model.charts import CHART_SPAN, curvature_radius
+    from houghcore.kinds import kind_of
+    from houghcore.model.charts import curvature_radius
     from houghcore.model.decode import DEFAULT_SEGMENTS
 
     r = curvature_radius(prim, loops)
     if not (math.isfinite(r) and r > 0 and area > 0):
         return DEFAULT_SEGMENTS
-    stretch = 1.0  # a long cylinder's or cone's chart is stretched along it: the tessellation refines as much more
-    if prim.kind in ("cylinder", "cone") and loops:
-        origin = prim.axis_point if prim.kind == "cylinder" else prim.apex
-        h = np.concatenate([(np.asarray(lp) - origin) @ prim.axis for lp in loops])
-        stretch = max(1.0, float(np.ptp(h)) / (r * CHART_SPAN))
+    stretch = kind_of(prim).stretch(prim, loops, r)  # a long cylinder's chart is stretched along it
     # triangles of edge 2 pi r / s cover the area in about area / (0.43 (2 pi r / s) ** 2)
     fit = 2 * math.pi * r * math.sqrt(0.43 * CHECK_TRIANGLES / area) / stretch
     return int(max(8, min(DEFAULT_SEGMENTS, fit)))

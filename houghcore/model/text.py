@@ -7,18 +7,28 @@ from __future__ import annotations
 from houghcore.kinds import KINDS
 from houghcore.model.primitives import Cone, Cylinder, Plane, Sphere, Torus
 
-#: Each kind by the comment tag of its line.
-_BY_TAG = {kind.tag: kind for kind in KINDS.values()}
 
-#: The comment tags of every primitive line :func:`parse_primitive_line` reads.
-PRIMITIVE_TAGS = tuple(_BY_TAG)
+def primitive_tags() -> tuple[str, ...]:
+    """The comment tags of every primitive line :func:`parse_primitive_line` reads: those of
+    the kinds registered now (:data:`houghcore.kinds.KINDS`; a kind registered later is read
+    too)."""
+    return tuple(kind.tag for kind in KINDS.values())
+
+
+def _by_tag(tag: str):
+    return next((kind for kind in KINDS.values() if kind.tag == tag), None)
+
+
+#: The comment tags of the built-in kinds' lines (:func:`primitive_tags` for the kinds
+#: registered at any time).
+PRIMITIVE_TAGS = primitive_tags()
 
 
 def parse_primitive_line(line: str) -> Sphere | Cylinder | Plane | Cone | Torus | None:
     """Read a primitive back from its OBJ comment line; ``None`` when the line is not one (or
     its numbers make no valid primitive)."""
     parts = line.strip().split()
-    kind = _BY_TAG.get(parts[0]) if parts else None
+    kind = _by_tag(parts[0]) if parts else None
     if kind is None:
         return None
     try:
