@@ -226,20 +226,21 @@ def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4, *
     inside = shapely.contains_xy(geom, Ws[:, 0], Ws[:, 1])
     S, Ws = S[inside], Ws[inside]
     keep = np.ones(len(S), bool)
+    lo, hi = a.astype(np.int64), b.astype(np.int64)  # the loop edges, as (min, max) pairs
     for _ in range(tries):
         allw = np.concatenate([W, Ws[keep]])
         try:
             tri = Delaunay(allw).simplices
         except (QhullError, ValueError):  # degenerate: too few or coplanar points
             return None
-        e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
-        have = set(map(tuple, e.tolist()))
-        missing = [(i, j) for i, j in boundary if (i, j) not in have]
-        if not missing:
+        e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1).astype(np.int64)
+        n = len(allw)
+        lost = ~np.isin(lo * n + hi, e[:, 0] * n + e[:, 1])  # one number per edge
+        if not lost.any():
             cen = allw[tri].mean(axis=1)
             tri = tri[shapely.contains_xy(geom, cen[:, 0], cen[:, 1])]
             return allw, np.concatenate([P, S[keep]]), _ccw(allw, tri.astype(np.int64))
-        i, j = np.array(missing).T
+        i, j = lo[lost], hi[lost]
         c, r = 0.5 * (W[i] + W[j]), 0.5 * np.linalg.norm(W[i] - W[j], axis=1)
         rows = np.flatnonzero(keep)
         drop = np.zeros(len(rows), bool)
