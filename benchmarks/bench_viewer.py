@@ -92,10 +92,24 @@ def wait(app, until, timeout=120.0) -> bool:
     return False
 
 
+def _timers(controller) -> list:
+    """Every QTimer the controller and its collaborators (analysis, display, surfaces, error
+    map, ...) hold as an attribute: the debounces and prefetches that start jobs."""
+    from qtpy.QtCore import QTimer
+
+    found, seen = [], set()
+    for owner in [controller, *vars(controller).values()]:
+        for value in vars(owner).values() if hasattr(owner, "__dict__") else ():
+            if isinstance(value, QTimer) and id(value) not in seen:
+                seen.add(id(value))
+                found.append(value)
+    return found
+
+
 def idle(app, win, settle=0.05) -> None:
     """No job running and no timer about to start one (prefetches finish first)."""
-    c = win.controller
-    timers = [getattr(c, n) for n in ("_timer", "_draw_timer", "_lod_timer", "_prefetch_timer") if hasattr(c, n)]
+    timers = _timers(win.controller)
+    assert timers, "the controller's debounce and prefetch timers were not found"
     wait(app, lambda: not win.state.busy and not any(tm.isActive() for tm in timers), timeout=120)
     t = time.perf_counter() + settle
     wait(app, lambda: time.perf_counter() > t and not win.state.busy, timeout=120)
