@@ -63,7 +63,7 @@ def simplify(mesh: Mesh, primitives, *, rest: str = "keep", budget: float | None
         if not hybrid.primitives:
             return hybrid
         return against_decimation(
-            mesh, hybrid, tolerance, careful=lambda: decimate_rest(mesh, base, tolerance, careful=True)
+            mesh, hybrid, tolerance, rebuild=lambda care: decimate_rest(mesh, base, tolerance, care=care)
         )
     simp = substitute(
         mesh.vertices,

@@ -215,7 +215,7 @@ def rest_parts(mesh, simplified) -> RestParts:
     return RestParts(wv[used], inv.reshape(-1, 3).astype(np.int64))
 
 
-def decimate_rest(mesh, simplified, budget: float, *, careful: bool = False):
+def decimate_rest(mesh, simplified, budget: float, *, care: int = 0):
     """The hybrid of ``simplified`` (a substitution of ``mesh``): its primitives with compact
     loops, and its kept faces decimated within ``budget`` (a fraction of the diagonal) with
     their border following those loops and locked.
@@ -225,9 +225,12 @@ def decimate_rest(mesh, simplified, budget: float, *, careful: bool = False):
     neighbour); the rest's border vertices the loops drop are collapsed onto the nearer
     vertex they keep (:func:`houghcore.model.compact.follow`; a vertex whose collapse would
     flip a face stays, and the loops are simplified again); the rest is then decimated with
-    its border locked, measured against the rest as it was. ``careful``: each vertex's share
-    less its own distance from its primitives (:func:`loop_tolerances`), for a hybrid whose
-    primitives only just fit (it decoded past the budget with the whole share).
+    its border locked, measured against the rest as it was. ``care``: 0, the whole share
+    everywhere; 1, each vertex's share less its own distance from its primitives
+    (:func:`loop_tolerances`), for a hybrid whose primitives only just fit; 2, the loops
+    whole (the rest's border locked as the regions leave it), for one whose compact loops
+    change what its patches cover (a sphere fitted to a cylinder's band, bounded by
+    octagons, covers a quarter more than the band).
 
     Returns
     -------
@@ -256,7 +259,7 @@ def decimate_rest(mesh, simplified, budget: float, *, careful: bool = False):
     rest[kept.reshape(-1)] = True
     locked = np.zeros(len(wv), bool)
     border = open_border(wf, len(wv))
-    share = loop_tolerances(prims, loops, wv, tolerance) if careful else LOOP_SHARE * tolerance
+    share = (LOOP_SHARE * tolerance, loop_tolerances(prims, loops, wv, tolerance), 0.0)[care]
     compact, faces = loops, kept
     for _ in range(FOLLOW_ROUNDS):
         trial = compact_loops(prims, loops, wv, locked, share, border=border, rest=rest)

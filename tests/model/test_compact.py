@@ -163,7 +163,7 @@ def test_a_vertex_off_its_primitive_leaves_its_chords_the_rest_of_the_share():
     np.testing.assert_allclose(got, [LOOP_SHARE, LOOP_SHARE - 0.3, 0.0, LOOP_SHARE])  # 0.95 > the share: none
 
 
-def test_a_hybrid_that_decodes_past_its_budget_is_built_again_with_care(can):
+def test_a_hybrid_that_decodes_past_its_budget_is_built_again_with_more_care(can):
     from dataclasses import replace
 
     from houghcore.assess.against import against_decimation
@@ -175,12 +175,12 @@ def test_a_hybrid_that_decodes_past_its_budget_is_built_again_with_care(can):
     bad = replace(good, primitives=tuple(moved))  # its loops far off its cylinder: decode refuses it
     calls = []
 
-    def careful():
-        calls.append(1)
-        return good
+    def rebuild(care):
+        calls.append(care)
+        return good if care == 2 else bad  # the careful share does not help here; whole loops do
 
-    out = against_decimation(mesh, bad, BUDGET, careful=careful)
-    assert calls == [1] and out.choice.written == "hybrid" and out.primitives == good.primitives
+    out = against_decimation(mesh, bad, BUDGET, rebuild=rebuild)
+    assert calls == [1, 2] and out.choice.written == "hybrid" and out.primitives == good.primitives
     assert out.choice.errors[0] <= 1.1 * BUDGET
     fallback = against_decimation(mesh, bad, BUDGET)  # no careful build: the decimation is written
     assert fallback.primitives == () and fallback.choice.errors[0] == float("inf")

@@ -315,3 +315,31 @@ def test_synthetic_scene_decodes_within_its_budget(detect, budget, tmp_path) -> 
     mesh = hc.from_arrays(v, scene.faces)
     got, _ = _round_trip(mesh, tmp_path, **detect)
     _assert_sound(mesh, got, budget)
+
+
+@pytest.mark.slow  # heavy: the hybrid's decimations and its measure against decimation
+@pytest.mark.parametrize("detect,budget", SETTINGS)
+def test_the_hybrid_of_a_synthetic_scene_decodes_within_its_budget(detect, budget, tmp_path) -> None:
+    """``--rest decimate`` writes compact loops and a rest that follows them: the file (the
+    hybrid, or the decimation it lost to) decodes within the budget, keeps the area and is
+    closed where the scene is."""
+    scene = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 3),
+        *S.closed_cylinder((3, 0, 0), 0.5, 2.0, sections=96),
+        S.box((6, 0, 0), (1, 1, 1), 2),
+        S.torus((3, 3, 0), 1.0, 0.3),
+        S.cone((0, 3, 0), 30.0, 0.5, 2.0),
+    )
+    mesh = hc.from_arrays(scene.vertices, scene.faces)
+    got, result = _round_trip(mesh, tmp_path, rest="decimate", **detect)
+    assert result.primitives  # the scene's surfaces are primitives: the hybrid has something to compact
+    _assert_sound(mesh, got, budget)
+
+
+@pytest.mark.slow
+def test_the_hybrid_of_a_machined_part_decodes_within_its_budget(tmp_path) -> None:
+    mesh = hc.load_mesh(_shared("cad/plate_holes.STL"))
+    got, result = _round_trip(mesh, tmp_path, kinds="all", max_error=0.001, rest="decimate")
+    text = (tmp_path / "model.simplified.obj").read_text()
+    assert text.count("#loop") > 20  # the hybrid, not the decimation: its bores' loops compact
+    _assert_sound(mesh, got, 0.001)
