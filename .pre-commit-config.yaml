@@ -14,8 +14,8 @@ repos:
         language: system
         types: [python]
       - id: mypy
-        name: mypy (houghcore)
+        name: mypy (houghcore, app)
         entry: .venv/bin/mypy
         language: system
         pass_filenames: false
-        files: ^houghcore/
+        files: ^(houghcore|app)/

@@ -30,7 +30,7 @@ test: lint
 test-fast: lint
 	HOUGH_REQUIRE_GUI=1 $(PY) -m pytest -n $(WORKERS) --dist loadscope -m "not slow" $(ARGS)
 
-# ruff (lint and format, configured in pyproject.toml) and mypy on houghcore
+# ruff (lint and format, configured in pyproject.toml) and mypy on houghcore and app (files in pyproject.toml)
 lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .

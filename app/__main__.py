@@ -222,7 +222,8 @@ def _run_headless(args, window, cell_size) -> list[str]:
         st.up_axis = args.up
     if args.camera:
         ctl.display.camera_preset(args.camera)
-    fig = dict(getattr(args, "_ws", None).figure) if getattr(args, "_ws", None) is not None else {}
+    ws = getattr(args, "_ws", None)
+    fig = dict(ws.figure) if ws is not None else {}
     scale = args.scale if args.scale != 1 else int(fig.get("scale", 1))
     legend = args.legend or bool(fig.get("legend", False))
     colorbar = not args.no_scalar_bar and bool(fig.get("colorbar", True))

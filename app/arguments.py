@@ -94,10 +94,11 @@ def opacity(text: str) -> tuple[str, float]:
 
 def layers(text: str) -> tuple[str, ...]:
     given = [n.strip() for n in text.split(",") if n.strip()]
-    bad = [n for n in given if layer(n) is None]
+    names = [layer(n) for n in given]
+    bad = [n for n, name in zip(given, names) if name is None]
     if bad:
         raise argparse.ArgumentTypeError(f"unknown layer(s) {', '.join(bad)}; layers are {shown_names()}")
-    return tuple(dict.fromkeys(layer(n) for n in given))
+    return tuple(dict.fromkeys(name for name in names if name is not None))
 
 
 def fraction(text: str) -> float:

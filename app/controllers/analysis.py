@@ -451,6 +451,7 @@ class Analysis:
             scene.set_candidate_sphere(None, None)
         scene.set_face_state(hidden=st.removed_faces(), highlighted=cand.faces if cand is not None else None)
         if has_cell and st.layers["lines"].visible:
+            assert self.view is not None  # the candidate is one of its list (current_fit)
             loaded = self.ctx.loaded
             fr = loaded.frames
             active = np.asarray(self.view.state.active)

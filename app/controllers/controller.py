@@ -84,7 +84,7 @@ class Controller(QObject):
         self.history = History()
         self.ctx = ctx = Context(state, scene, self.runner, self.history)
         self.lod = Lod(ctx, busy=lambda: self.analysis.busy(), faces=LOD_FACES, target=LOD_TARGET, parent=self)
-        self.analysis = Analysis(ctx, self.lod, params=params, top=top, debounce_ms=debounce_ms, parent=self)
+        self.analysis: Analysis = Analysis(ctx, self.lod, params=params, top=top, debounce_ms=debounce_ms, parent=self)
         self.display = Display(ctx, self.analysis, parent=self)
         self.selector = KindSelector(ctx, self.analysis)
         self.surfaces = AcceptedSurfaces(ctx, parent=self)

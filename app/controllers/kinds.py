@@ -11,7 +11,7 @@ accepted surfaces are drawn by :mod:`app.controllers.surfaces`, the error map me
 from __future__ import annotations
 
 from app.model.primitives import center_of, summary
-from app.model.state import PeakRow
+from app.model.state import PeakRow, as_cell
 
 
 def row_of(rank: int, cand) -> PeakRow:
@@ -21,7 +21,7 @@ def row_of(rank: int, cand) -> PeakRow:
     sphere = prim.kind == "sphere"
     return PeakRow(
         rank,
-        tuple(int(v) for v in prov.get("cell", (0, 0, 0))) if sphere else (0, 0, 0),
+        as_cell(prov.get("cell", (0, 0, 0))) if sphere else (0, 0, 0),
         float(prov.get("votes", 0.0)) if sphere else float(len(prim.faces)),
         center_of(prim),
         float(prim.radius) if prim.kind in ("sphere", "cylinder") else None,

@@ -32,8 +32,12 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import TYPE_CHECKING
 
 from qtpy.QtCore import QObject, QThreadPool, QTimer, Signal, Slot
+
+if TYPE_CHECKING:
+    from superqt.utils import WorkerBase
 
 #: Jobs (their workers and thread pools) left running by :meth:`Runner.abandon`: kept alive
 #: here so no Qt object they emit from is deleted under them; see :func:`abandoned_running`.
@@ -118,7 +122,7 @@ class Job:
     on_error: Callable | None = None
     on_finished: Callable | None = None  # after it left the running set (stale or not)
     started: float = field(default_factory=time.perf_counter)
-    worker: object = None
+    worker: WorkerBase | None = None  # set by Runner.submit while it runs off the GUI thread
     step: tuple = ()  # (what, done, total) of its last report()
 
 

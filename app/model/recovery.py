@@ -43,6 +43,7 @@ def policy_from(flag: bool | None = None) -> str:
 def describe(found: autosave.Found) -> str:
     """One sentence about an autosave for the question and the status bar."""
     ws = found.workspace
+    assert ws is not None  # a readable autosave (not corrupt)
     when = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(found.saved)) if found.saved else "an unknown time"
     return (
         f"{os.path.basename(ws.mesh_path)}, saved {when}: {len(ws.accepted)} accepted and "
@@ -73,7 +74,7 @@ def recover(window, *, policy: str = "ask", directory=None, ask=None) -> bool:
     found = autosave.orphans(directory if directory is not None else _directory(window))
     notes, usable = [], []
     for f in found:
-        if f.corrupt:
+        if f.workspace is None:  # corrupt
             try:
                 notes.append(f"a corrupt autosave was set aside as {autosave.set_aside(f.path)} ({f.error})")
             except OSError as exc:
@@ -108,6 +109,7 @@ def _directory(window):
 
 def _restore(window, found: autosave.Found) -> bool:
     st, ws = window.state, found.workspace
+    assert ws is not None  # a usable autosave (not corrupt)
     saver = getattr(window, "autosaver", None)
     note = f"restored the autosaved session ({describe(found)})"
     if saver is not None:

@@ -44,18 +44,20 @@ def _zombie(pid: int) -> bool:
     return stat[stat.rfind(")") + 2 :][:1] in ("Z", "X")
 
 
-def _windows_alive(pid: int) -> bool:
-    import ctypes
+if sys.platform == "win32":  # ctypes.windll exists only there (and mypy checks this only there)
 
-    kernel32 = ctypes.windll.kernel32
-    handle = kernel32.OpenProcess(0x1000, False, int(pid))  # PROCESS_QUERY_LIMITED_INFORMATION
-    if not handle:
-        return False
-    try:
-        code = ctypes.c_ulong()
-        return bool(kernel32.GetExitCodeProcess(handle, ctypes.byref(code))) and code.value == 259
-    finally:
-        kernel32.CloseHandle(handle)
+    def _windows_alive(pid: int) -> bool:
+        import ctypes
+
+        kernel32 = ctypes.windll.kernel32
+        handle = kernel32.OpenProcess(0x1000, False, int(pid))  # PROCESS_QUERY_LIMITED_INFORMATION
+        if not handle:
+            return False
+        try:
+            code = ctypes.c_ulong()
+            return bool(kernel32.GetExitCodeProcess(handle, ctypes.byref(code))) and code.value == 259
+        finally:
+            kernel32.CloseHandle(handle)
 
 
 def pid_alive(pid: int, token: str | None = None) -> bool:

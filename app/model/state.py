@@ -18,12 +18,15 @@ from __future__ import annotations
 
 import operator
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from psygnal import evented
 
 from app.model.styles import DEFAULT_STYLES, LayerStyle
 from houghcore.parameters import all_kinds
+
+if TYPE_CHECKING:
+    from psygnal import SignalGroup
 
 #: The 3-D view's layers, in drawing order (the same names as ``app.views.scene.view.LAYERS``).
 LAYERS = ("mesh", "normals", "volume", "peak_cell", "peaks", "lines", "candidate", "accepted", "error")
@@ -69,6 +72,12 @@ def default_layers() -> dict[str, LayerStyle]:
     return {name: replace(style, visible=name not in HIDDEN_BY_DEFAULT) for name, style in DEFAULT_STYLES.items()}
 
 
+def as_cell(value) -> tuple[int, int, int]:
+    """An accumulator cell ``(i, j, k)`` (numpy ints, a list, ...) as three Python ints."""
+    i, j, k = value
+    return int(i), int(j), int(k)
+
+
 @dataclass(frozen=True)
 class Substitution:
     """One primitive accepted (or rejected) for the faces it replaces, and its provenance.
@@ -110,7 +119,7 @@ class Substitution:
         if prim.kind != "sphere":
             return cls.from_primitive(prim)
         prov = cand.provenance
-        cell = tuple(int(v) for v in prov.get("cell", (0, 0, 0)))
+        cell = as_cell(prov.get("cell", (0, 0, 0)))
         return cls(prim, cell, float(prov.get("cell_size", 0.0)), float(prov.get("votes", 0.0)))
 
     @classmethod
@@ -255,6 +264,9 @@ class MeshInfo:
 @evented(equality_operators={"candidate": operator.is_, "curve": operator.is_, "error_report": operator.is_})
 @dataclass
 class AppState:
+    if TYPE_CHECKING:  # added by @evented: one signal per field (``events.<field>``)
+        events: ClassVar[SignalGroup]
+
     # -- inputs --------------------------------------------------------------------------
     mesh_path: str = ""
     cell_size: float = 0.0  # cube edge s, mesh units

@@ -120,10 +120,13 @@ def install_actions(window) -> dict[str, QAction]:
     for n, (text, name) in enumerate(CAMERA_PRESETS):
         add(cam, f"camera_{name}", text, lambda _=False, p=name: ctl.display.camera_preset(p), f"Ctrl+{n}")
     upm = m.addMenu("&Up axis")
+
+    def set_up(on: bool, axis: str) -> None:
+        if on:
+            st.up_axis = axis
+
     for axis in ("z", "y"):
-        add(
-            upm, f"up_{axis}", f"{axis.upper()} up", lambda on, a=axis: on and setattr(st, "up_axis", a), checkable=True
-        )
+        add(upm, f"up_{axis}", f"{axis.upper()} up", lambda on, a=axis: set_up(on, a), checkable=True)
 
     def redraw_up(axis):
         for a in ("z", "y"):

@@ -16,11 +16,19 @@ plot would say ("no peak").
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from qtpy.QtCore import Qt
 from qtpy.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from app.views.viewbase import StateView
+
+if TYPE_CHECKING:  # matplotlib is imported when the canvas is made (materialize)
+    from matplotlib.axes import Axes
+    from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
+    from matplotlib.figure import Figure
+    from matplotlib.legend import Legend
 
 COLORS = {"fa": "#1e88e5", "fb": "#e53935", "score": "#000000", "fitted": "#2e7d32"}
 MIN_HEIGHT = 160
@@ -39,10 +47,12 @@ class CriterionPlot(QWidget, StateView):
     def __init__(self, state, parent=None) -> None:
         super().__init__(parent)
         self.state = state
-        self._figure = self._canvas = self._ax = None
+        self._figure: Figure | None = None  # the three made by materialize
+        self._canvas: FigureCanvasQTAgg | None = None
+        self._ax: Axes | None = None
         self._lay = QVBoxLayout(self)
         self._lay.setContentsMargins(0, 0, 0, 0)
-        self._placeholder = QLabel(self)  # until the canvas exists (materialize)
+        self._placeholder: QLabel | None = QLabel(self)  # until the canvas exists (materialize)
         self._placeholder.setObjectName("criterion_placeholder")
         self._placeholder.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self._placeholder.setStyleSheet("color: #666666;")
@@ -51,7 +61,7 @@ class CriterionPlot(QWidget, StateView):
         self._lay.addWidget(self._placeholder)
         self.shown = None  # the RadiusCurve drawn (None: empty plot)
         self._fit = None  # the candidate of the last redraw
-        self._legend = None  # the figure legend, beside the axes
+        self._legend: Legend | None = None  # the figure legend, beside the axes
         self.bind("candidate", self._redraw)
         self.bind("peaks", self._redraw_pending, now=False)
 
@@ -70,31 +80,36 @@ class CriterionPlot(QWidget, StateView):
         from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
         from matplotlib.figure import Figure
 
-        self._figure = Figure(figsize=(4.0, 2.8), dpi=100, layout="constrained")
-        canvas = FigureCanvasQTAgg(self._figure)
+        placeholder = self._placeholder
+        assert placeholder is not None  # shown until the canvas exists
+        self._figure = figure = Figure(figsize=(4.0, 2.8), dpi=100, layout="constrained")
+        canvas = FigureCanvasQTAgg(figure)
         canvas.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         canvas.setMinimumHeight(MIN_HEIGHT)
-        self._ax = self._figure.add_subplot(1, 1, 1)
+        self._ax = figure.add_subplot(1, 1, 1)
         self._canvas = canvas
-        self._lay.replaceWidget(self._placeholder, canvas)
-        self._placeholder.hide()
-        self._placeholder.deleteLater()
+        self._lay.replaceWidget(placeholder, canvas)
+        placeholder.hide()
+        placeholder.deleteLater()
         self._placeholder = None
         self._draw(self._fit)
 
     @property
-    def figure(self):
+    def figure(self) -> Figure:
         self.materialize()
+        assert self._figure is not None
         return self._figure
 
     @property
-    def canvas(self):
+    def canvas(self) -> FigureCanvasQTAgg:
         self.materialize()
+        assert self._canvas is not None
         return self._canvas
 
     @property
-    def ax(self):
+    def ax(self) -> Axes:
         self.materialize()
+        assert self._ax is not None
         return self._ax
 
     def placeholder_text(self) -> str:
@@ -113,6 +128,7 @@ class CriterionPlot(QWidget, StateView):
         curve = self.state.curve if fit is not None else None  # cylinders and planes have none
         self.shown = curve
         if self._canvas is None and curve is None and not self.state.peaks:
+            assert self._placeholder is not None  # shown until the canvas exists
             self._placeholder.setText(self._why())
             return
         self.materialize()  # a no-op when it exists; else it draws
@@ -130,7 +146,8 @@ class CriterionPlot(QWidget, StateView):
         )
 
     def _draw(self, fit) -> None:
-        ax = self._ax
+        ax, figure, canvas = self._ax, self._figure, self._canvas
+        assert ax is not None and figure is not None and canvas is not None  # drawn once materialized
         ax.clear()
         if self._legend is not None:
             self._legend.remove()
@@ -139,7 +156,7 @@ class CriterionPlot(QWidget, StateView):
         if curve is None:  # no curve to plot: say so, with no empty axes
             ax.set_axis_off()
             ax.text(0.5, 0.5, self._why(), ha="center", va="center", transform=ax.transAxes, color="0.4", wrap=True)
-            self._canvas.draw_idle()
+            canvas.draw_idle()
             return
         ax.set_axis_on()
         ax.set_xlabel("r (about the peak cube's centre)", fontsize=8)
@@ -160,12 +177,12 @@ class CriterionPlot(QWidget, StateView):
             pad = 0.06 * (float(ys.max() - ys.min()) or 1.0)
             ax.set_ylim(float(ys.min()) - pad, float(ys.max()) + pad)
         # below the axes, never over the curves (the figure's constrained layout makes room)
-        self._legend = self._figure.legend(
+        self._legend = figure.legend(
             *ax.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=7, frameon=False
         )
         rank = self.state.peak_index + 1
         ax.set_title(f"peak {rank}: sphere r = {fitted:.4g} (fitted), {len(fit.faces):,} faces", fontsize=9)
-        self._canvas.draw_idle()
+        canvas.draw_idle()
 
     def save(self, path, *, dpi: int = 200, transparent: bool = False, protect=()) -> None:
         """Write the plot; the format follows the extension (png, svg, pdf).
@@ -185,4 +202,4 @@ class CriterionPlot(QWidget, StateView):
             # paint event but asks for none, and draw_idle() does nothing while the flag is
             # set: the plot on screen froze until something else repainted it (after a save
             # dialog, nothing did). Asking for that paint event draws the pending frame.
-            self._canvas.update()
+            self.canvas.update()

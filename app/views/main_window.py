@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from qtpy.QtCore import QEvent, QObject, QSettings, Qt, QTimer
 from qtpy.QtGui import QKeySequence
@@ -34,6 +35,9 @@ from app.views.peaks_panel import PeaksPanel
 from app.views.stats_panel import StatsPanel
 from app.views.substitutions_panel import SubstitutionsPanel
 from app.views.viewbase import StateView
+
+if TYPE_CHECKING:
+    from app.model.autosave import Autosaver
 
 BUSY_DELAY_MS = 300
 WORKSPACE_SUFFIX = ".json"
@@ -103,7 +107,7 @@ class MainWindow(QMainWindow, StateView):
     def __init__(self, state, controller, scene, *, settings: QSettings | None = None, parent=None) -> None:
         super().__init__(parent)
         self.state, self.controller, self.scene = state, controller, scene
-        self.autosaver = None  # app.model.autosave.Autosaver, set by create_window
+        self.autosaver: Autosaver | None = None  # set by create_window
         self.confirm_unsaved = False  # ask before Open / Quit drop unsaved edits
         self.settings = settings if settings is not None else QSettings("hough-simplify", "viewer")
         self.setObjectName("main_window")
@@ -290,9 +294,11 @@ class MainWindow(QMainWindow, StateView):
 
     def recent_files(self) -> list[str]:
         value = self.settings.value("recent", [])
-        if isinstance(value, str):
+        if isinstance(value, str):  # one file: some settings backends store no list of one
             value = [value]
-        return [str(v) for v in (value or [])]
+        if not isinstance(value, (list, tuple)):  # none stored (None), or not a list
+            return []
+        return [str(v) for v in value]
 
     def add_recent(self, path: str, *, limit: int = 10) -> None:
         path = os.path.abspath(path)

@@ -148,7 +148,9 @@ class PeaksPanel(QWidget, StateView):
         with signals_blocked(self.table), signals_blocked(self.spin):
             if 0 <= index < self.table.rowCount():
                 self.table.selectRow(index)
-                self.table.scrollToItem(self.table.item(index, 0))
+                item = self.table.item(index, 0)
+                if item is not None:  # every row has its items (_redraw_peaks)
+                    self.table.scrollToItem(item)
                 self.spin.setValue(index + 1)
             else:
                 self.table.clearSelection()

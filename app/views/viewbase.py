@@ -8,11 +8,29 @@ panel and drops them when the Qt widget is destroyed.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Protocol
+
+if TYPE_CHECKING:
+    from qtpy.QtCore import SignalInstance
+
+    from app.model.state import AppState
+
+
+class _Panel(Protocol):
+    """What :class:`StateView` needs of the widget it is mixed into."""
+
+    state: AppState
+
+    @property
+    def destroyed(self) -> SignalInstance: ...
+
+    def _unbind_all(self) -> None: ...
+
 
 class StateView:
     """Mixin for QWidget panels bound to an :class:`app.model.state.AppState`."""
 
-    def bind(self, field: str, slot, *, now: bool = True) -> None:
+    def bind(self: _Panel, field: str, slot, *, now: bool = True) -> None:
         """Call ``slot(value)`` whenever ``state.<field>`` changes (and once now)."""
         sig = getattr(self.state.events, field)
         sig.connect(slot)

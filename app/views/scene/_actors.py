@@ -74,6 +74,7 @@ class Actors:
         )
         if not self.in_place:
             return None
+        assert kept is not None  # in_place says so
         kept.copy_from(data, deep=False)
         cmap = kwargs.get("cmap")
         if isinstance(cmap, pv.LookupTable):

@@ -87,15 +87,20 @@ class MeshLayer:
         if np.array_equal(keep, self.shown_faces):  # same faces: only the highlight changes
             old = self.mesh.cell_data["state"]
             if not np.array_equal(old, state):
-                old[:] = state
-                self.mesh.cell_data["state"].VTKObject.Modified()
+                # pyvista_ndarray.__setitem__ is typed for ints and int arrays only, not slices
+                old[:] = state  # type: ignore[index]
+                vtk_array = self.mesh.cell_data["state"].VTKObject
+                assert vtk_array is not None  # a dataset's array wraps its VTK array
+                vtk_array.Modified()
                 self.mesh.Modified()
             return
         faces = self.faces if len(keep) == n else self.faces[keep]
         self._set_face_arrays(faces, state, keep)
 
     def _set_face_arrays(self, faces, state, keep) -> None:
-        self.mesh.regular_faces = faces
-        self.mesh.cell_data["state"] = state
-        self.mesh.set_active_scalars("state", preference="cell")
+        mesh = self.mesh
+        assert mesh is not None  # made by load
+        mesh.regular_faces = faces
+        mesh.cell_data["state"] = state
+        mesh.set_active_scalars("state", preference="cell")
         self.shown_faces = keep

@@ -7,10 +7,16 @@ tells it which colormapped actors are shown (:meth:`Overlays.sync`); it draws no
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 import numpy as np
 import pyvista as pv
 
 from app.views.scene import colors, geometry
+
+if TYPE_CHECKING:
+    from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
+    from vtkmodules.vtkRenderingCore import vtkProp
 
 BARS = {"volume": "votes", "error": "distance, % of diagonal"}  # layer -> title of its colour bar
 MARGIN = 0.2  # window fraction kept on the right for bars + legend
@@ -32,7 +38,7 @@ class Overlays:
         self.margin.InteractiveOff()
         self.margin.DrawOff()
         plotter.render_window.AddRenderer(self.margin)
-        self.legend = None  # the legend actor while shown
+        self.legend: vtkLegendBoxActor | None = None  # the legend actor while shown
         self.show_bar = True  # the colour bars are wanted
         self.volume_ticks: list = []  # integer ticks of the "votes" bar
         self.wanted: dict = {}  # bar title -> its ticks before spacing (:meth:`set_ticks`)
@@ -52,9 +58,9 @@ class Overlays:
         return out
 
     def add_legend(self, entries) -> None:
-        self.legend = geometry.legend(entries)
-        self.margin.AddViewProp(self.legend)
-        self.legend.GetPositionCoordinate().SetViewport(self.margin)
+        self.legend = legend = geometry.legend(entries)
+        self.margin.AddViewProp(legend)
+        legend.GetPositionCoordinate().SetViewport(self.margin)
 
     def remove_legend(self) -> None:
         if self.legend is not None:
@@ -116,7 +122,8 @@ class Overlays:
         plotter = self.plotter
         live = list(plotter.scalar_bars.values())
         props = self.margin.GetViewProps()
-        for stale in [props.GetItemAsObject(i) for i in range(props.GetNumberOfItems())]:
+        # a vtkPropCollection: its items are props (GetItemAsObject is typed as vtkCollection's)
+        for stale in [cast("vtkProp", props.GetItemAsObject(i)) for i in range(props.GetNumberOfItems())]:
             if stale is not self.legend and not any(stale is b for b in live):
                 self.margin.RemoveViewProp(stale)  # pyvista dropped it with its old actor
         for layer, title in BARS.items():

@@ -13,9 +13,6 @@ import pyvista as pv
 if TYPE_CHECKING:
     from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
 
-if TYPE_CHECKING:
-    from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
-
 from app.views.scene import colors
 
 FEATURE_ANGLE = 40.0  # degrees: sharper mesh edges are not smoothed
@@ -114,7 +111,10 @@ def cubes(votes: np.ndarray, mask: np.ndarray, origin, size: float, *, shrink: f
     unit = 0.5 + float(shrink) * (_VOXEL - 0.5)
     pts = np.asarray(origin) + size * (ijk[:, None, :] + unit[None])
     quads = np.arange(len(ijk))[:, None, None] * 8 + _VOXEL_QUADS[None]
-    poly = pv.PolyData.from_regular_faces(pts.reshape(-1, 3).astype(np.float32), quads.reshape(-1, 4))
+    # pyvista's stubs want ``dtype[float]`` points and ``dtype[int]`` faces: float32 points and
+    # numpy integer faces (int64 here and below) fail them, though VTK takes both
+    pts32 = pts.reshape(-1, 3).astype(np.float32)
+    poly = pv.PolyData.from_regular_faces(pts32, quads.reshape(-1, 4))  # type: ignore[arg-type]
     poly.cell_data["votes"] = np.repeat(votes[mask].astype(np.float32), 6)
     return poly
 
@@ -170,7 +170,8 @@ def vote_lut(cmap: str, clim, *, alpha=None, span=(0.0, 1.0), n: int = 256) -> p
     import matplotlib
 
     lut = pv.LookupTable(cmap=cmap, n_values=n)
-    lut.scalar_range = tuple(float(v) for v in clim)
+    lo, hi = clim
+    lut.scalar_range = (float(lo), float(hi))
     vals = np.round(255 * matplotlib.colormaps[cmap](np.linspace(span[0], span[1], n))).astype(np.uint8)
     if alpha is not None:
         vals[:, 3] = np.round(255 * np.linspace(alpha[0], alpha[1], n)).astype(np.uint8)
@@ -185,7 +186,7 @@ def bar_lut(lut: pv.LookupTable, background: str) -> pv.LookupTable:
 
     vals = np.array(lut.values)
     out = pv.LookupTable(n_values=len(vals))
-    out.scalar_range = tuple(lut.scalar_range)
+    out.scalar_range = lut.scalar_range
     opaque = np.array([(*over_background(v, background), 255) for v in vals], np.uint8)
     out.values = opaque
     return out
@@ -216,10 +217,11 @@ def swatch(color, size: int = 16) -> pv.ImageData:
 def spheres(centers: np.ndarray, radii: np.ndarray, *, res: int = 32) -> pv.PolyData:
     """Many tessellated spheres merged into one PolyData with point normals."""
     unit = pv.Sphere(radius=1.0, theta_resolution=res, phi_resolution=res // 2)
-    up, uf = np.asarray(unit.points, dtype=np.float64), unit.regular_faces
+    up, uf = np.asarray(unit.points, dtype=np.float64), np.asarray(unit.regular_faces, dtype=np.int64)
     pts = centers[:, None, :] + radii[:, None, None] * up[None]
     faces = uf[None] + (np.arange(len(centers)) * len(up))[:, None, None]
-    poly = pv.PolyData.from_regular_faces(pts.reshape(-1, 3), faces.reshape(-1, 3))
+    # int64 faces: pyvista's ``dtype[int]`` (see cubes)
+    poly = pv.PolyData.from_regular_faces(pts.reshape(-1, 3), faces.reshape(-1, 3))  # type: ignore[arg-type]
     poly.point_data.active_normals = np.tile(up, (len(centers), 1))
     return poly
 
@@ -232,7 +234,7 @@ def surfaces(parts) -> pv.PolyData:
     tris = np.concatenate([f + o for (_, f), o in zip(parts, offsets)]) if parts else np.zeros((0, 3), np.int64)
     if tris.size and (tris.min() < 0 or tris.max() >= len(pts)):
         raise ValueError("surface faces must index their own vertices")
-    return pv.PolyData.from_regular_faces(pts, tris)
+    return pv.PolyData.from_regular_faces(pts, tris)  # type: ignore[arg-type]  # int64 faces (see cubes)
 
 
 def merged(a: pv.PolyData | None, b: pv.PolyData | None) -> pv.PolyData | None:
@@ -254,7 +256,7 @@ def legend(entries) -> vtkLegendBoxActor:
     box = vtkLegendBoxActor()
     box.SetNumberOfEntries(len(entries))
     for i, (text, color) in enumerate(entries):
-        box.SetEntry(i, swatch(color), text, pv.Color(colors.TEXT).float_rgb)
+        box.SetEntry(i, swatch(color), text, list(pv.Color(colors.TEXT).float_rgb))
     box.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
     box.SetUseBackground(False)
     box.SetBorder(False)
@@ -274,6 +276,7 @@ def accepted(sphere_list, surface_list, surface_kinds) -> tuple:
         balls = spheres(centers, radii([r for _, r in pairs]))
     other = surfaces(list(surface_list)) if surface_list else None
     poly = merged(balls, other)
+    assert poly is not None  # the caller passes at least one primitive (view.set_accepted_spheres)
     per_cell = ["sphere"] * (balls.n_cells if balls is not None else 0) + [
         k for (_, f), k in zip(surface_list, kinds) for _ in range(len(np.asarray(f).reshape(-1, 3)))
     ]

@@ -144,7 +144,7 @@ def _entry(fig, label: str, color, *, x: float, y: float, width: float) -> None:
 def _bar(fig, bar, k: int, n: int, *, x: float, strip: float, bottom: float, top: float, height: float) -> None:
     """Colour bar ``k`` of ``n`` in the strip right of the image: its title wrapped above it."""
     from matplotlib.cm import ScalarMappable
-    from matplotlib.colors import ListedColormap, Normalize
+    from matplotlib.colors import Colormap, ListedColormap, Normalize
 
     title, lut, (lo, hi), ticks = bar
     inset = 0.04 / fig.get_figwidth()  # figure fraction
@@ -156,6 +156,7 @@ def _bar(fig, bar, k: int, n: int, *, x: float, strip: float, bottom: float, top
     y1 = top - k * share - 0.5 * PAD / height
     y0 = y1 - share + PAD / height
     bax = fig.add_axes((x + inset, y0 + half, BAR_WIDTH / fig.get_figwidth(), y1 - y0 - title_h - half))
+    cmap: Colormap
     if hasattr(lut, "values"):
         cmap = ListedColormap(np.asarray(lut.values, dtype=float)[:, :3] / 255.0)
     else:

@@ -15,13 +15,18 @@ settings, shared with :mod:`app.views.criterion_plot`.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from app.views.scene import colors
 
+if TYPE_CHECKING:
+    from matplotlib.colors import Colormap
+    from matplotlib.typing import RcKeyType
+
 #: matplotlib settings of every vector export (fonts embedded as TrueType / text as text).
-RC = {
+RC: dict[RcKeyType, Any] = {
     "pdf.fonttype": 42,
     "ps.fonttype": 42,
     "svg.fonttype": "none",
@@ -108,6 +113,7 @@ def compose(
             for k, (name, lut, (lo, hi), ticks) in enumerate(bars):
                 y1 = top - k * share
                 bax = fig.add_axes((x1 + 0.03, y1 - share + 0.04, 0.035, share - 0.12))
+                cmap: Colormap
                 if hasattr(lut, "values"):
                     vals = np.asarray(lut.values, dtype=float)[:, :3] / 255.0
                     cmap = ListedColormap(vals)
@@ -123,8 +129,10 @@ def compose(
                     cb.set_ticks(ticks)
                     integral = all(float(t).is_integer() for t in ticks)
                     cb.set_ticklabels([f"{t:.0f}" if integral else f"{t:.3g}" for t in ticks])
-                cb.solids.set_rasterized(False)  # a vector gradient, not a 72-ppi image
-                cb.solids.set_edgecolor("face")
+                solids = cb.solids
+                assert solids is not None  # drawn by fig.colorbar (a ScalarMappable's colours)
+                solids.set_rasterized(False)  # a vector gradient, not a 72-ppi image
+                solids.set_edgecolor("face")
                 cb.ax.tick_params(labelsize=8)
                 cb.outline.set_linewidth(0.5)
                 bax.set_title(name, fontsize=9, pad=8, loc="left")

@@ -70,8 +70,8 @@ class SceneView:
     """
 
     def __init__(self, parent=None, *, off_screen: bool = False, window_size=None) -> None:
-        if off_screen:  # figures: the theme's multisampling
-            self._plotter = pv.Plotter(off_screen=True, window_size=window_size)
+        if off_screen:  # figures: the theme's multisampling (on screen: a QtInteractor)
+            self._plotter: pv.BasePlotter = pv.Plotter(off_screen=True, window_size=window_size)
             self._widget = None
         else:  # interactive on llvmpipe: MSAA costs ~3x, FXAA ~0.3x
             from pyvistaqt import QtInteractor
@@ -81,7 +81,8 @@ class SceneView:
             self._widget = self._plotter
             if window_size is not None:
                 self._widget.resize(*window_size)
-        self._plotter.set_background(colors.BACKGROUND)
+        # functools.wraps makes set_background a _Wrapped, not a method: mypy binds no self
+        self._plotter.set_background(colors.BACKGROUND)  # type: ignore[arg-type]
         self._overlays = Overlays(self._plotter)  # colour bars and legend, in the right margin
         self._meshes = MeshLayer(self._plotter)  # the mesh's dataset and its level-of-detail copy
         self._styles = dict(colors.DEFAULT_STYLES)
