@@ -98,18 +98,27 @@ def _samples(mesh, n: int, seed: int = 0):
     return pts, nrm, np.flatnonzero(ok)
 
 
-def cgal(mesh, budget: float, samples: int) -> tuple:
+def cgal_shapes(mesh, budget: float, samples: int):
+    """CGAL's Efficient RANSAC on ``mesh``'s samples (:func:`_samples`): ``(shapes, labels,
+    faces, seconds)``, the shapes' descriptions, each sample's shape (-1: none) in the order
+    of the samples, the faces whose centroids are the first samples, and the time; None
+    without the bindings."""
     try:
         from CGAL.CGAL_Kernel import Point_3, Vector_3
         from CGAL.CGAL_Point_set_3 import Point_set_3
         from CGAL.CGAL_Shape_detection import efficient_RANSAC
     except ImportError:
-        return ("-", "cgal bindings not installed (pip install .[bench])", "-", "-", "-")
+        return None
     pts, nrm, faces = _samples(mesh, samples)
     ps = Point_set_3()
     ps.add_normal_map()
     for p, n in zip(pts.tolist(), nrm.tolist()):
         ps.insert(Point_3(*p), Vector_3(*n))
+    # Efficient RANSAC permutes the point set's indices (its shapes' inliers end up together):
+    # each point carries the place it was inserted at, to read the labels back in that order
+    origin = ps.add_int_map("origin")
+    for k, i in enumerate(ps.indices()):
+        origin.set(i, k)
     label = ps.add_int_map("shape")
     eps = budget * float(mesh.diagonal)
     t0 = time.perf_counter()
@@ -128,7 +137,17 @@ def cgal(mesh, budget: float, samples: int) -> tuple:
         tori=True,
     )
     took = time.perf_counter() - t0
-    lab = np.array([label.get(i) for i in ps.indices()])
+    lab = np.full(len(pts), -1, np.int64)
+    for i in ps.indices():
+        lab[origin.get(i)] = label.get(i)
+    return list(shapes), lab, faces, took
+
+
+def cgal(mesh, budget: float, samples: int) -> tuple:
+    found = cgal_shapes(mesh, budget, samples)
+    if found is None:
+        return ("-", "cgal bindings not installed (pip install .[bench])", "-", "-", "-")
+    shapes, lab, faces, took = found
     inlier = lab[: len(faces)] >= 0
     count = Counter(s.split()[1] for s in shapes)
     return (f"{100 * inlier.sum() / mesh.n_faces:.1f} %", _kinds(count), "-", "-", f"{took:.2f} s")
