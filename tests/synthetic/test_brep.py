@@ -1,0 +1,102 @@
+"""The B-rep parts: every triangle's recorded surface is the true one, each part has the
+surfaces it was built with, and the welded mesh is a closed solid of the part's genus."""
+
+import math
+import subprocess
+import sys
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from houghcore.synthetic import brep
+
+#: Every test makes parts in the kernel: importing build123d and OpenCascade takes 2 s alone.
+pytestmark = pytest.mark.slow
+
+#: The genus of each part: its through holes (plate: 3 holes; bracket: the bore and the slot).
+GENUS = {"plate_holes": 3, "bracket": 2, "bushing": 1, "filleted_block": 0, "boss_block": 1, "turned_shaft": 0}
+TESSELLATIONS = {"fine": brep.FINE, "coarse": brep.COARSE}
+_MADE: dict = {}
+
+
+def _part(name, tess):
+    if (name, tess) not in _MADE:
+        solid = brep.build(name)
+        _MADE[name, tess] = (solid, brep.tessellate(solid, *TESSELLATIONS[tess], name=name))
+    return _MADE[name, tess]
+
+
+CASES = [(n, t) for n in brep.PARTS for t in TESSELLATIONS]
+
+
+@pytest.mark.parametrize("name,tess", CASES)
+def test_every_triangle_lies_on_its_recorded_surface(name, tess):
+    _, part = _part(name, tess)
+    tri = part.vertices[part.faces]
+    for j, surface in enumerate(part.surfaces):
+        on = tri[part.face_surface == j]
+        assert len(on) > 0
+        # the mesher's nodes are points of the surface; a triangle's centroid is off it by its
+        # chord, which the linear deflection bounds
+        assert brep.distance(surface, on.reshape(-1, 3)).max() < 1e-9 * part.diagonal
+        assert brep.distance(surface, on.mean(axis=1)).max() <= part.deflection
+
+
+@pytest.mark.parametrize("name,tess", CASES)
+def test_each_part_has_the_surfaces_it_was_built_with(name, tess):
+    _, part = _part(name, tess)
+    assert Counter(part.kinds) == Counter(brep.PARTS[name][1])
+    assert part.face_surface.shape == part.face_id.shape == (len(part.faces),)
+    for t in np.unique(part.face_id):  # each B-rep face is on one surface, which lists it
+        (j,) = np.unique(part.face_surface[part.face_id == t])
+        assert t in part.surfaces[j].faces
+
+
+@pytest.mark.parametrize("name,tess", CASES)
+def test_the_welded_mesh_is_a_closed_oriented_solid_of_the_parts_genus(name, tess):
+    solid, part = _part(name, tess)
+    f = part.faces
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    # every edge once in each direction: closed, manifold along its edges, consistently wound
+    keys, counts = np.unique(directed, axis=0, return_counts=True)
+    assert counts.max() == 1
+    flipped = {tuple(e) for e in keys[:, ::-1].tolist()}
+    assert flipped == {tuple(e) for e in keys.tolist()}
+    v, e = len(np.unique(f)), len(keys) // 2
+    assert v == len(part.vertices)
+    assert v - e + len(f) == 2 - 2 * GENUS[name]
+    # outward: the signed volume is the solid's, within the deflection over the surface
+    tri = part.vertices[f]
+    volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6
+    area = sum(s.area for s in part.surfaces)
+    assert abs(volume - solid.volume) <= part.deflection * area
+
+
+def test_the_faces_of_one_geometric_surface_are_one_surface():
+    _, part = _part("turned_shaft", "coarse")
+    (body,) = [s for s in part.surfaces if s.kind == "cylinder" and math.isclose(s.parameters["radius"], 10)]
+    assert len(body.faces) == 2  # the groove cuts the body in two faces
+    assert len(part.surfaces) == len(np.unique(part.face_id)) - 1
+    # the surface's area is the kernel's: the body's 40 long, less the groove's width 4 and the
+    # chamfer's 1
+    assert body.area == pytest.approx(2 * math.pi * 10 * (40 - 4 - 1), rel=1e-9)
+
+
+def test_the_true_parameters_are_those_the_part_was_built_with():
+    _, part = _part("boss_block", "coarse")
+    (torus,) = [s.parameters for s in part.surfaces if s.kind == "torus"]
+    assert torus["major_radius"] == pytest.approx(13) and torus["minor_radius"] == pytest.approx(3)
+    assert torus["center"] == pytest.approx([0, 0, 13]) and torus["axis"] == pytest.approx([0, 0, 1])
+    (cone,) = [s.parameters for s in part.surfaces if s.kind == "cone"]
+    assert cone["half_angle"] == pytest.approx(math.pi / 4)
+    assert cone["axis"] == pytest.approx([0, 0, -1])  # from the apex (above the boss) into the cone
+    assert cone["apex"] == pytest.approx([0, 0, 25 + 8.5])  # the top's rim: r 8.5 at z 25
+    radii = sorted(s.parameters["radius"] for s in part.surfaces if s.kind == "cylinder")
+    assert radii == pytest.approx([4, 5, 5, 5, 5, 10])
+
+
+def test_importing_the_module_needs_no_kernel():
+    code = "import sys, houghcore.synthetic.brep\nprint(sorted(m for m in ('build123d', 'OCP') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "[]", out.stderr
