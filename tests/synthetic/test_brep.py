@@ -9,6 +9,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from houghcore.assess.segmentation import score_labelled
 from houghcore.synthetic import brep
 
 #: Every test makes parts in the kernel: importing build123d and OpenCascade takes 2 s alone.
@@ -94,6 +95,20 @@ def test_the_true_parameters_are_those_the_part_was_built_with():
     assert cone["apex"] == pytest.approx([0, 0, 25 + 8.5])  # the top's rim: r 8.5 at z 25
     radii = sorted(s.parameters["radius"] for s in part.surfaces if s.kind == "cylinder")
     assert radii == pytest.approx([4, 5, 5, 5, 5, 10])
+
+
+def test_the_truth_scores_one_against_itself():
+    _, part = _part("filleted_block", "coarse")
+    from types import SimpleNamespace
+
+    truth = [
+        SimpleNamespace(kind=s.kind, faces=np.flatnonzero(part.face_surface == j), **s.parameters)
+        for j, s in enumerate(part.surfaces)
+    ]
+    s = score_labelled(part, truth)
+    assert (s.surfaces, s.primitives) == (26, 26)
+    assert s.surface_miou == s.abc_miou == s.type_accuracy == s.primitives_per_surface == 1.0
+    assert s.radius_error == 0.0 and s.radius_pairs == 20  # 12 cylinders and 8 spheres
 
 
 def test_importing_the_module_needs_no_kernel():
