@@ -21,7 +21,8 @@ corner blend's sphere) collapse to segments and are dropped: the mesh is waterti
 
 :data:`PARTS` names the builders; :func:`labelled` builds and tessellates one;
 :func:`distance` is the distance of points to a recorded surface (the tests check every
-triangle against its own).
+triangle against its own); :func:`chord_deviation` how far each surface's triangles leave
+it (what an error budget below it cannot accept).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ __all__ = [
     "tessellate",
     "labelled",
     "distance",
+    "chord_deviation",
 ]
 
 #: ``(linear, angular)`` deflections of a fine export: 0.05 % of the diagonal, 0.1 rad.
@@ -423,3 +425,17 @@ def distance(surface: Surface, points) -> np.ndarray:
         a = p["half_angle"]  # the full cone (both nappes' generator lines through the apex)
         return np.abs(rho * math.cos(a) - np.abs(h) * math.sin(a))
     return np.full(len(x), np.nan)
+
+
+def chord_deviation(part: Labelled) -> np.ndarray:
+    """Per surface, the largest distance of its triangles' centroids and edge midpoints to
+    it: the tessellation's chord error (at most the linear deflection); NaN for ``other``."""
+    tri = part.vertices[part.faces]
+    points = np.stack(
+        [tri.mean(axis=1), (tri[:, 0] + tri[:, 1]) / 2, (tri[:, 1] + tri[:, 2]) / 2, (tri[:, 2] + tri[:, 0]) / 2], 1
+    )
+    out = np.full(len(part.surfaces), np.nan)
+    for j, surface in enumerate(part.surfaces):
+        if surface.kind != "other":
+            out[j] = distance(surface, points[part.face_surface == j].reshape(-1, 3)).max()
+    return out

@@ -111,6 +111,15 @@ def test_the_truth_scores_one_against_itself():
     assert s.radius_error == 0.0 and s.radius_pairs == 20  # 12 cylinders and 8 spheres
 
 
+def test_the_chord_deviation_of_a_bore_is_its_sagitta():
+    _, part = _part("bushing", "coarse")
+    (j,) = [j for j, s in enumerate(part.surfaces) if s.kind == "cylinder" and math.isclose(s.parameters["radius"], 10)]
+    on = np.unique(part.faces[part.face_surface == j])
+    n = len(np.unique(np.round(np.arctan2(*part.vertices[on, :2].T), 9)))  # segments round the bore
+    assert brep.chord_deviation(part)[j] == pytest.approx(10 * (1 - math.cos(math.pi / n)), rel=1e-9)
+    assert np.nanmax(brep.chord_deviation(part)) <= part.deflection
+
+
 def test_importing_the_module_needs_no_kernel():
     code = "import sys, houghcore.synthetic.brep\nprint(sorted(m for m in ('build123d', 'OCP') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
