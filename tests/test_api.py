@@ -13,7 +13,7 @@ import houghcore
 from houghcore import api, synthetic
 from houghcore.closest import point_to_mesh_distance
 from houghcore.io import load
-from houghcore.synthetic import _csg
+from houghcore.synthetic import _csg, brep
 
 
 def _can_stl(path):
@@ -75,7 +75,7 @@ def test_an_unknown_name_is_an_attribute_error():
 
 
 @pytest.mark.slow  # heavy: about 5 s or more on an idle core
-@pytest.mark.parametrize("module", [houghcore, api, load, synthetic, _csg], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [houghcore, api, load, synthetic, _csg, brep], ids=lambda m: m.__name__)
 def test_the_docstring_examples_hold(module):
     failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert attempted > 0 and failed == 0

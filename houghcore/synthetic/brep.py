@@ -398,9 +398,9 @@ def labelled(name: str, deflection: tuple = FINE) -> Labelled:
     Examples
     --------
     >>> from houghcore.synthetic import brep
-    >>> part = brep.labelled("bushing", brep.COARSE)  # doctest: +SKIP
-    >>> sorted(set(part.kinds))  # doctest: +SKIP
-    ['cone', 'cylinder', 'plane']
+    >>> part = brep.labelled("bushing", brep.COARSE)
+    >>> sorted(set(part.kinds)), len(part.surfaces)
+    (['cone', 'cylinder', 'plane'], 10)
     """
     return tessellate(build(name), *deflection, name=name)
 
