@@ -44,11 +44,14 @@ __all__ = [
     "filleted_block",
     "boss_block",
     "turned_shaft",
+    "pocket_plate",
+    "grip",
     "build",
     "tessellate",
     "labelled",
     "distance",
     "chord_deviation",
+    "face_distance",
 ]
 
 #: ``(linear, angular)`` deflections of a fine export: 0.05 % of the diagonal, 0.1 rad.
@@ -204,6 +207,34 @@ def turned_shaft():
     return chamfer(part.edges().filter_by(GeomType.CIRCLE).sort_by(Axis.Z)[0], 1.0)
 
 
+def pocket_plate():
+    """A plate 80 x 60 x 15 with a pocket 50 x 30, 8 deep, its vertical corners rounded (r 6)
+    and its floor filleted (r 2): the floor's straight fillets are cylinders, its corners
+    tori (R 4, r 2): 11 planes, 8 cylinders, 4 tori."""
+    from build123d import Align, Axis, Box, Pos, RectangleRounded, extrude, fillet
+
+    part = Box(80, 60, 15, align=(Align.CENTER, Align.CENTER, Align.MIN)) - Pos(0, 0, 7) * extrude(
+        RectangleRounded(50, 30, 6), 10
+    )
+    (floor,) = part.faces().filter_by(Axis.Z).filter_by_position(Axis.Z, 6.9, 7.1)
+    return fillet(floor.edges(), 2)
+
+
+def grip():
+    """A handle turned about z whose grip is a B-spline profile revolved (a surface of
+    revolution, no primitive kind: ``other``), bored through (r 2): 2 planes, 1 cylinder,
+    1 other."""
+    from build123d import Axis, BuildLine, BuildSketch, Cylinder, Plane, Polyline, Spline, make_face, revolve
+
+    points = [(4, 0), (7, 10), (5, 25), (8, 40), (4, 45)]
+    with BuildSketch(Plane.XZ) as profile:
+        with BuildLine(Plane.XZ):
+            Spline(*points)
+            Polyline(points[-1], (0, 45), (0, 0), points[0])
+        make_face()
+    return revolve(profile.sketch, Axis.Z) - Cylinder(2, 200)
+
+
 #: The parts by name, and the surfaces by kind each is built with.
 PARTS = {
     "plate_holes": (plate_holes, {"plane": 7, "cylinder": 4, "cone": 1}),
@@ -212,6 +243,8 @@ PARTS = {
     "filleted_block": (filleted_block, {"plane": 6, "cylinder": 12, "sphere": 8}),
     "boss_block": (boss_block, {"plane": 7, "cylinder": 6, "torus": 1, "cone": 1}),
     "turned_shaft": (turned_shaft, {"plane": 1, "cylinder": 2, "cone": 2, "torus": 1, "sphere": 1}),
+    "pocket_plate": (pocket_plate, {"plane": 11, "cylinder": 8, "torus": 4}),
+    "grip": (grip, {"plane": 2, "cylinder": 1, "other": 1}),
 }
 
 
@@ -439,3 +472,23 @@ def chord_deviation(part: Labelled) -> np.ndarray:
         if surface.kind != "other":
             out[j] = distance(surface, points[part.face_surface == j].reshape(-1, 3)).max()
     return out
+
+
+def face_distance(shape, face: int, points) -> np.ndarray:
+    """The distance of ``points`` ``(n, 3)`` to the surface of B-rep face ``face`` (the
+    order of :func:`tessellate`'s ``face_id``), as the kernel projects them: any kind,
+    ``other`` too."""
+    from OCP.BRep import BRep_Tool
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.gp import gp_Pnt
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    explorer = TopExp_Explorer(getattr(shape, "wrapped", shape), TopAbs_FACE)
+    for _ in range(face):
+        explorer.Next()
+    surface = BRep_Tool.Surface_s(TopoDS.Face(explorer.Current()))
+    return np.array(
+        [GeomAPI_ProjectPointOnSurf(gp_Pnt(*map(float, q)), surface).LowerDistance() for q in np.asarray(points)]
+    )

@@ -16,7 +16,16 @@ from houghcore.synthetic import brep
 pytestmark = pytest.mark.slow
 
 #: The genus of each part: its through holes (plate: 3 holes; bracket: the bore and the slot).
-GENUS = {"plate_holes": 3, "bracket": 2, "bushing": 1, "filleted_block": 0, "boss_block": 1, "turned_shaft": 0}
+GENUS = {
+    "plate_holes": 3,
+    "bracket": 2,
+    "bushing": 1,
+    "filleted_block": 0,
+    "boss_block": 1,
+    "turned_shaft": 0,
+    "pocket_plate": 0,
+    "grip": 1,
+}
 TESSELLATIONS = {"fine": brep.FINE, "coarse": brep.COARSE}
 _MADE: dict = {}
 
@@ -33,15 +42,40 @@ CASES = [(n, t) for n in brep.PARTS for t in TESSELLATIONS]
 
 @pytest.mark.parametrize("name,tess", CASES)
 def test_every_triangle_lies_on_its_recorded_surface(name, tess):
-    _, part = _part(name, tess)
+    solid, part = _part(name, tess)
     tri = part.vertices[part.faces]
     for j, surface in enumerate(part.surfaces):
         on = tri[part.face_surface == j]
         assert len(on) > 0
         # the mesher's nodes are points of the surface; a triangle's centroid is off it by its
         # chord, which the linear deflection bounds
-        assert brep.distance(surface, on.reshape(-1, 3)).max() < 1e-9 * part.diagonal
-        assert brep.distance(surface, on.mean(axis=1)).max() <= part.deflection
+        if surface.kind != "other":
+            assert brep.distance(surface, on.reshape(-1, 3)).max() < 1e-9 * part.diagonal
+            assert brep.distance(surface, on.mean(axis=1)).max() <= part.deflection
+            continue
+        # an ``other`` surface, as the kernel projects (400 triangles of it): BRepMesh controls
+        # the chord of a freeform face approximately (the grip's, fine: 1.4 deflections)
+        (face,) = surface.faces
+        on = on[np.random.default_rng(0).choice(len(on), min(len(on), 400), replace=False)]
+        assert brep.face_distance(solid, face, on.reshape(-1, 3)).max() < 1e-9 * part.diagonal
+        assert brep.face_distance(solid, face, on.mean(axis=1)).max() <= 2 * part.deflection
+
+
+@pytest.mark.parametrize("name", list(brep.PARTS))
+def test_the_recorded_parameters_measure_distance_as_the_kernel_does(name):
+    """Points 1 % of the diagonal off each face: the distance by the recorded parameters is the
+    kernel's projection onto the face's surface (the parameters are its exact ones)."""
+    solid, part = _part(name, "coarse")
+    rng = np.random.default_rng(0)
+    for surface in part.surfaces:
+        if surface.kind == "other":
+            continue
+        for face in surface.faces:
+            corners = part.vertices[part.faces[part.face_id == face]].reshape(-1, 3)
+            q = corners[rng.choice(len(corners), 8)] + rng.normal(size=(8, 3)) * 0.01 * part.diagonal / math.sqrt(3)
+            assert brep.distance(surface, q) == pytest.approx(
+                brep.face_distance(solid, face, q), abs=1e-9 * part.diagonal
+            )
 
 
 @pytest.mark.parametrize("name,tess", CASES)
@@ -95,6 +129,22 @@ def test_the_true_parameters_are_those_the_part_was_built_with():
     assert cone["apex"] == pytest.approx([0, 0, 25 + 8.5])  # the top's rim: r 8.5 at z 25
     radii = sorted(s.parameters["radius"] for s in part.surfaces if s.kind == "cylinder")
     assert radii == pytest.approx([4, 5, 5, 5, 5, 10])
+
+
+def test_a_bspline_grip_is_other_and_left_out_of_type_accuracy():
+    _, part = _part("grip", "coarse")
+    (grip,) = [s for s in part.surfaces if s.kind == "other"]
+    assert grip.parameters == {"type": "GeomAbs_SurfaceOfRevolution"}
+    from types import SimpleNamespace
+
+    analytic = [
+        SimpleNamespace(kind=s.kind, faces=np.flatnonzero(part.face_surface == j))
+        for j, s in enumerate(part.surfaces)
+        if s.kind != "other"
+    ]
+    s = score_labelled(part, analytic)
+    assert s.type_accuracy == 1.0  # every analytic surface under its kind; the grip counts for none
+    assert s.surface_miou == pytest.approx(3 / 4)  # the grip unmatched
 
 
 def test_the_truth_scores_one_against_itself():
