@@ -56,7 +56,7 @@ if case["path"] != "baseline":
     run(tiny, pipeline.Parameters(resolution=64))
     t = time.perf_counter()
     res = run(mesh, pipeline.Parameters(resolution=case["res"], spheres=case["spheres"]), frames=frames)
-    votes = res.state.context.memory["sphere"]["votes"][0][1]
+    votes = res.state.memory["sphere"]["votes"][0][1]
     out = dict(seconds=time.perf_counter() - t, sparse=not isinstance(votes, np.ndarray), shape=list(res.grid.shape),
                spheres=[[*map(float, p.center), float(p.radius), len(p.faces)] for p in res.primitives])
 out["maxrss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

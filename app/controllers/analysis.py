@@ -411,7 +411,7 @@ class Analysis:
         if cand is None or cand.kind != "sphere" or self.view is None:
             return None
         prov = cand.provenance
-        fits = self.view.state.context.memory.get("sphere", {}).get("fits", {})
+        fits = self.view.state.memory.get("sphere", {}).get("fits", {})
         hit = fits.get((prov.get("scale"), tuple(int(v) for v in prov.get("cell", ()))))
         return getattr(hit[1], "curve", None) if hit is not None else None
 

@@ -169,7 +169,7 @@ def guess_up(mesh) -> tuple | None:
 
 def evidence_of(state) -> dict:
     """``{scale index: (grid, votes, peaks)}`` of the sphere detector now (empty without spheres)."""
-    return dict(state.context.memory.get("sphere", {}).get("votes", {}))
+    return dict(state.memory.get("sphere", {}).get("votes", {}))
 
 
 def table(mesh, spheres, budget=None):

@@ -62,7 +62,7 @@ def _detection_json(mesh, result) -> dict:
         "budget": result.budget,
         "budget_units": result.budget * float(mesh.diagonal),
         "kinds": list(ctx.kinds),
-        "grids": [g.as_dict() for g in ctx.memory.get("sphere", {}).get("grids", [])],
+        "grids": [g.as_dict() for g in result.state.memory.get("sphere", {}).get("grids", [])],
         "degenerate_faces": ctx.frames.n_degenerate,
         "triangulated_polygons": mesh.triangulated,
     }
@@ -85,7 +85,7 @@ def _print_primitives(mesh, result, out) -> None:
         + ("; rest decimated within the budget (the hybrid)" if ctx.params.rest == "decimate" else ""),
         file=out,
     )
-    for g in ctx.memory.get("sphere", {}).get("grids", []):
+    for g in result.state.memory.get("sphere", {}).get("grids", []):
         print(
             f"grid: cube {g.cell_size:.6g}, shape {g.shape[0]}x{g.shape[1]}x{g.shape[2]}, "
             f"origin ({', '.join(f'{v:.6g}' for v in g.origin)})",

@@ -144,10 +144,23 @@ def _mesh_parts(mesh):
     return parts
 
 
+def branch(memory):
+    """A copy of a detectors' memory a new state may change without touching its parent's:
+    every dict and list copied, down to their leaves (arrays, tuples, grids, fits), which are
+    shared (a detector replaces them; it never changes one in place)."""
+    if isinstance(memory, dict):
+        return {k: branch(v) for k, v in memory.items()}
+    if isinstance(memory, list):
+        return [branch(v) for v in memory]
+    return memory
+
+
 class Context:
     """What every step of one run shares: the mesh, its frames, the parameters, the budget in
-    mesh units, the exact sizer, the face adjacency and each detector's memory (failed
-    peaks, evidence for the viewer)."""
+    mesh units, the exact sizer, the face adjacency, and the detectors' memory of the state
+    that is proposing (:attr:`memory`: each :class:`EngineState` holds its own, and points
+    this at it before its detectors are asked, so an undo and a different accept never see
+    what a later state remembered: failed peaks, cast votes, fits)."""
 
     def __init__(self, mesh, params, frames=None, detectors=None) -> None:
         from houghcore.io.objsize import ObjSizer
@@ -353,6 +366,7 @@ class EngineState:
     pool: dict = field(default_factory=dict)
     size: int = 0
     seen: dict = field(default_factory=dict)  # kind -> faces in the mesh when it last proposed
+    memory: dict = field(default_factory=dict)  # the detectors' memory as of this state (see Context)
 
     @property
     def primitives(self) -> tuple:
@@ -416,8 +430,9 @@ class EngineState:
             exact = None  # its patch as decoded would spend more than the area budget left
         if exact is None:
             pool = {k: tuple(c for c in v if c is not cand) for k, v in self.pool.items()}
-            return EngineState(ctx, self.active, self.taken, pool, self.size, self.seen)
+            return EngineState(ctx, self.active, self.taken, pool, self.size, self.seen, self.memory)
         cand = exact
+        memory = ctx.memory = branch(self.memory)  # this state's detectors remember in their own copy
         active = self.active.copy()
         active[cand.faces] = False
         active.setflags(write=False)
@@ -467,7 +482,7 @@ class EngineState:
                 found = ctx.detectors[k].rest(ctx, active) if open_(k) else None
                 if found is not None:
                     pool[k] = tuple(ctx.candidates(k, found, active, removed, lines, size))
-        return EngineState(ctx, active, taken, pool, size, seen)
+        return EngineState(ctx, active, taken, pool, size, seen, memory)
 
 
 @with_one_blas_thread
@@ -485,7 +500,7 @@ def start(mesh, params=None, *, frames=None, detectors=None) -> EngineState:
     removed = ~active
     size = ctx.sizer.size(removed)
     pool = {k: tuple(ctx.propose(k, active, removed, Written(), size)) for k in ctx.kinds}
-    return EngineState(ctx, active, (), pool, size, {k: mesh.n_faces for k in ctx.kinds})
+    return EngineState(ctx, active, (), pool, size, {k: mesh.n_faces for k in ctx.kinds}, ctx.memory)
 
 
 @dataclass(frozen=True)
@@ -501,7 +516,7 @@ class EngineResult:
     @property
     def grid(self):
         """The sphere detector's finest grid (None without spheres)."""
-        ev = self.state.context.memory.get("sphere", {}).get("grids")
+        ev = self.state.memory.get("sphere", {}).get("grids")
         return ev[-1] if ev else None
 
 

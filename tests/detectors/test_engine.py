@@ -261,7 +261,7 @@ def test_a_cylinder_split_at_a_seam_is_one_cylinder():
 def test_the_paper_path_at_a_fixed_cube_size_votes_once():
     mesh = _mixed()
     res = run(mesh, Parameters(cell_size=0.1, spheres=1))
-    grids = res.state.context.memory["sphere"]["grids"]
+    grids = res.state.memory["sphere"]["grids"]
     assert len(grids) == 1 and grids[0].cell_size == pytest.approx(0.1)
     assert res.steps[0].provenance["cell_size"] == pytest.approx(0.1)
 
@@ -438,3 +438,33 @@ def test_shared_plate_is_replaced_whole_with_its_rounded_corners_as_tori(shared_
     for t in tori:
         assert abs(t.major_radius - 19.05) < 1e-3 * 19.05 and abs(t.minor_radius - 6.35) < 1e-3 * 6.35
         assert abs(abs(t.axis[2]) - 1) < 1e-6
+
+
+@pytest.mark.slow  # a branch of eight accepts, then three more runs
+def test_an_undo_and_a_different_accept_see_no_memory_of_a_later_state():
+    """Each state keeps its detectors' memory: after a branch is taken and undone, accepting
+    from the earlier state gives what a fresh run gives (before, the failed peaks and fits of
+    the undone branch leaked in: 12 candidates where a fresh run has 8)."""
+    scene = S.combine(
+        S.icosphere((0, 0, 0), 1.0, 3),
+        *S.closed_cylinder((3, 0, 0), 0.5, 2.0, sections=96),
+        S.box((6, 0, 0), (1, 1, 1), 2),
+        S.torus((3, 3, 0), 1.0, 0.3),
+        S.cone((0, 3, 0), 30.0, 0.5, 2.0),
+    )
+    mesh = from_arrays(scene.vertices, scene.faces)
+    params = Parameters(kinds=("sphere",), max_error=0.005)
+
+    def seen(state):
+        return [(c.kind, tuple(c.faces), c.bytes_saved, c.error) for c in state.ranking()]
+
+    s0 = start(mesh, params)
+    first = s0.ranking()
+    assert len(first) >= 3
+    s = s0
+    while s.ranking() and len(s.taken) < 8:  # a branch whose failed peaks and fits pile up
+        s = s.accept(s.ranking()[0])
+    assert len(s.taken) >= 4
+    for i in range(3):
+        assert seen(s0.accept(first[i])) == seen(start(mesh, params).accept(first[i]))
+    assert seen(s0) == [(c.kind, tuple(c.faces), c.bytes_saved, c.error) for c in first]

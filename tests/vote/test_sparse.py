@@ -179,7 +179,7 @@ def test_detect_on_a_grid_forced_sparse_finds_the_dense_spheres(monkeypatch, are
 
 def _evidence(result):
     """The votes the sphere detector cast last at its (one) scale."""
-    return result.state.context.memory["sphere"]["votes"][0][1]
+    return result.state.memory["sphere"]["votes"][0][1]
 
 
 def test_default_detect_stays_dense():
@@ -217,7 +217,7 @@ def test_detect_at_1024_cubes_per_axis_in_bounded_memory(tmp_path):
         run(from_arrays(tiny.vertices, tiny.faces), Parameters(resolution=1024, spheres=1))
         base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024   # Python, compiled numba, the mesh
         res = run(mesh, Parameters(resolution=1024, spheres=1))
-        votes = res.state.context.memory["sphere"]["votes"][0][1]
+        votes = res.state.memory["sphere"]["votes"][0][1]
         print(json.dumps(dict(shape=res.grid.shape, sparse=not isinstance(votes, np.ndarray),
                               centres=[list(map(float, p.center)) for p in res.primitives],
                               base=base, maxrss=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)))

@@ -71,7 +71,7 @@ def test_open_draws_mesh_votes_and_peaks_from_the_engine(setup):
     assert [r.faces for r in state.peaks] == [len(c.faces) for c in ranking]
     assert [r.bytes_saved for r in state.peaks] == [c.bytes_saved for c in ranking]
     first = ranking[0]
-    grid = next(g for g in eng.context.memory["sphere"]["grids"] if g.cell_size == first.provenance["cell_size"])
+    grid = next(g for g in eng.memory["sphere"]["grids"] if g.cell_size == first.provenance["cell_size"])
     votes = accumulate(face_frames(mesh.vertices, mesh.faces), grid)
     call = _last(scene, "set_volume")
     np.testing.assert_array_equal(call.args[0], votes)

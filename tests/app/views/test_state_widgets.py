@@ -180,7 +180,7 @@ def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
     eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
     cand = eng.ranking()[0]
     prov = cand.provenance  # the sphere detector's fit at the candidate's peak
-    fit = eng.context.memory["sphere"]["fits"][(prov["scale"], tuple(prov["cell"]))][1]
+    fit = eng.memory["sphere"]["fits"][(prov["scale"], tuple(prov["cell"]))][1]
     state = AppState()
     plot = CriterionPlot(state)
     qtbot.addWidget(plot)
@@ -217,7 +217,7 @@ def test_criterion_plot_makes_its_canvas_with_the_first_candidates(qtbot, tmp_pa
     eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
     cand = eng.ranking()[0]
     prov = cand.provenance
-    fit = eng.context.memory["sphere"]["fits"][(prov["scale"], tuple(prov["cell"]))][1]
+    fit = eng.memory["sphere"]["fits"][(prov["scale"], tuple(prov["cell"]))][1]
     state.curve = fit.curve
     state.candidate = cand
     assert plot.shown is fit.curve and len(plot.ax.get_lines()) >= 3
