@@ -159,7 +159,7 @@ def _ranking_shown(app, clock, ctl, t, act, done) -> float | None:
     return clock.frame_time - t if ok else None
 
 
-def bench(app, path: Path, moves: int) -> dict:
+def bench(app, path: Path, moves: int, accepts: int = 0) -> dict:
     from PySide6.QtCore import Qt
     from PySide6.QtTest import QTest
 
@@ -267,6 +267,30 @@ def bench(app, path: Path, moves: int) -> dict:
             break
         acc.append(dt)
     res["accept"] = acc
+
+    # -- a run of accepts over every kind (each back to a shown ranking) ---------------------
+    run = []
+    if accepts:
+        idle(app, win)
+        state.kind = "all"
+        idle(app, win)
+        for _ in range(accepts):
+            idle(app, win)
+            if not state.peaks:
+                break
+            n0 = len(state.accepted)
+            t = time.perf_counter()
+            dt = _ranking_shown(app, clock, ctl, t, ctl.edits.accept, lambda n0=n0: len(state.accepted) > n0)
+            if dt is None:
+                break
+            run.append(dt)
+        if run:
+            print(
+                f"{path.name}: {len(run)} accepts over every kind: first {run[0]:.3f}, median "
+                f"{sorted(run)[len(run) // 2]:.3f}, worst {max(run):.3f}, last {run[-1]:.3f} s",
+                flush=True,
+            )
+    res["accepts"] = run
     print(
         f"{path.name}: {res['faces']:,} faces; open {res['open']:.2f} s; s release {_stat(rel)}; "
         f"s key {_stat(key)}; full mesh after release {_stat(full)}; peak {_stat(peak)}; kind {_stat(kind)}; "
@@ -283,6 +307,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("meshes", nargs="*", type=Path)
     ap.add_argument("--moves", type=int, default=5)
+    ap.add_argument("--accepts", type=int, default=0, help="then this many accepts over every kind (each timed)")
     ap.add_argument("--faces", type=int, nargs="*", default=[1_000_000])
     ap.add_argument(
         "--startup", type=Path, default=None, help="the mesh opened for the start-up figure (default: the demo)"
@@ -326,7 +351,7 @@ def main() -> None:
                     p = Path(tmp) / f"scan_{n}.ply"
                     trimesh.Trimesh(sc.vertices, sc.faces, process=False).export(p, file_type="ply", encoding="binary")
                     meshes.append(p)
-            rows = [(Path(p).name, bench(app, Path(p), args.moves)) for p in meshes]
+            rows = [(Path(p).name, bench(app, Path(p), args.moves, args.accepts)) for p in meshes]
         print(f"\nstart-up: the mesh on screen {first:.2f} s, its candidates {startup:.2f} s\n")
         print(
             "| mesh | faces | open | s step (key) | s step (release) | full mesh again | peak step | kind switch "
