@@ -16,8 +16,10 @@ loop that has it, so simplifying it in a canonical direction (from its smaller e
 same vertices for both.
 
 *Anchors.* A vertex stays where the boundary changes neighbour: where three or more of the
-primitives, the kept faces and the mesh's open border meet; where a loop passes twice (a
-pinch); and every vertex a kept face uses (``locked``: a triangle of the file ends there). A
+primitives, the faces no primitive takes (``rest``, a neighbour like a primitive: the hybrid's
+decimated rest follows the loops, :func:`follow`) and the mesh's open border meet; where a
+loop passes twice (a pinch); and every vertex the caller ``locked`` (one whose collapse would
+flip a face of the rest). A
 loop with fewer than two anchors (a hole's rim between a plane and its bore) gets canonical
 ones, the same from either side: its smallest vertex index, the vertex farthest from it and
 the one farthest from the line of those two.
