@@ -159,6 +159,22 @@ def _ranking_shown(app, clock, ctl, t, act, done) -> float | None:
     return clock.frame_time - t if ok else None
 
 
+def _accepts(app, win, clock, ctl, state, count: int) -> list:
+    """Seconds of up to ``count`` accepts, each from idle to the next ranking on screen."""
+    times = []
+    for _ in range(count):
+        idle(app, win)
+        if not state.peaks:
+            break
+        n0 = len(state.accepted)
+        t = time.perf_counter()
+        dt = _ranking_shown(app, clock, ctl, t, ctl.edits.accept, lambda n0=n0: len(state.accepted) > n0)
+        if dt is None:
+            break
+        times.append(dt)
+    return times
+
+
 def bench(app, path: Path, moves: int, accepts: int = 0) -> dict:
     from PySide6.QtCore import Qt
     from PySide6.QtTest import QTest
@@ -255,17 +271,7 @@ def bench(app, path: Path, moves: int, accepts: int = 0) -> dict:
     res["kind"] = kind
 
     # -- accept (the next ranking on screen) ------------------------------------------------
-    acc = []
-    for k in range(max(1, moves // 2)):
-        idle(app, win)
-        if not state.peaks:
-            break
-        n0 = len(state.accepted)
-        t = time.perf_counter()
-        dt = _ranking_shown(app, clock, ctl, t, ctl.edits.accept, lambda n0=n0: len(state.accepted) > n0)
-        if dt is None:
-            break
-        acc.append(dt)
+    acc = _accepts(app, win, clock, ctl, state, max(1, moves // 2))
     res["accept"] = acc
 
     # -- a run of accepts over every kind (each back to a shown ranking) ---------------------
@@ -273,17 +279,7 @@ def bench(app, path: Path, moves: int, accepts: int = 0) -> dict:
     if accepts:
         idle(app, win)
         state.kind = "all"
-        idle(app, win)
-        for _ in range(accepts):
-            idle(app, win)
-            if not state.peaks:
-                break
-            n0 = len(state.accepted)
-            t = time.perf_counter()
-            dt = _ranking_shown(app, clock, ctl, t, ctl.edits.accept, lambda n0=n0: len(state.accepted) > n0)
-            if dt is None:
-                break
-            run.append(dt)
+        run = _accepts(app, win, clock, ctl, state, accepts)
         if run:
             print(
                 f"{path.name}: {len(run)} accepts over every kind: first {run[0]:.3f}, median "

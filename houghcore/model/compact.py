@@ -40,41 +40,12 @@ from houghcore.typed import Bool, Points
 ROUNDS = 4
 
 
-def douglas_peucker(points: Points, tolerance: float) -> Bool:
-    """Which points of the open polyline ``points`` Douglas-Peucker keeps at ``tolerance``
-    (3-D distance to the chord; both ends always)."""
-    p = np.asarray(points, np.float64)
-    n = len(p)
-    keep = np.zeros(n, bool)
-    if n:
-        keep[[0, n - 1]] = True
-    stack = [(0, n - 1)]
-    while stack:
-        a, b = stack.pop()
-        if b - a < 2:
-            continue
-        seg = p[b] - p[a]
-        rel = p[a + 1 : b] - p[a]
-        ll = float(seg @ seg)
-        if ll > 0:
-            t = np.clip(rel @ seg / ll, 0.0, 1.0)
-            d = np.linalg.norm(rel - t[:, None] * seg, axis=1)
-        else:
-            d = np.linalg.norm(rel, axis=1)
-        k = int(np.argmax(d))
-        if d[k] > tolerance:
-            m = a + 1 + k
-            keep[m] = True
-            stack += [(a, m), (m, b)]
-    return keep
-
-
 def longest_chords(points: Points, tolerance: float) -> Bool:
     """Which points of the open polyline ``points`` a greedy walk keeps at ``tolerance``: from
     each kept point the farthest next point whose chord passes within ``tolerance`` (3-D) of
     every point between (both ends always). On an arc it spaces the chords evenly, as few as
-    the tolerance allows; Douglas-Peucker (:func:`douglas_peucker`) splits at the worst point
-    and so keeps more."""
+    the tolerance allows (Douglas-Peucker, splitting at the worst point, keeps more: plate_holes'
+    hybrid at half the share was 19,615 B with it, 18,088 B with this walk)."""
     p = np.asarray(points, np.float64)
     n = len(p)
     keep = np.zeros(n, bool)
@@ -225,15 +196,11 @@ def compact_loops(primitives, loops, vertices, locked, tolerance, *, border=None
     if not (at > 0).any() or not any(len(pl) for pl in loops):
         return [list(pl) for pl in loops]
     locked = np.asarray(locked, bool).copy()
-    return _compact(primitives, loops, v, locked, at, border, rest)
-
-
-def _compact(primitives, loops, v, locked, tolerance, border, rest) -> list:
     n = len(v)
     border = np.zeros(n, bool) if border is None else np.asarray(border, bool)
     rest = np.zeros(n, bool) if rest is None else np.asarray(rest, bool)
     for _ in range(ROUNDS):
-        keep = _simplify(loops, v, _anchors(loops, n, locked, border, rest), tolerance)
+        keep = _simplify(loops, v, _anchors(loops, n, locked, border, rest), at)
         out = [[lp[keep[lp]] for lp in pl] for pl in loops]
         bad = [i for i, (p, pl, whole) in enumerate(zip(primitives, out, loops)) if pl and not _sound(p, pl, whole, v)]
         if not bad:
@@ -299,12 +266,8 @@ def follow(faces, whole, compact, vertices) -> tuple[np.ndarray, Bool]:
         _, inv, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
         dup = np.zeros(len(f), bool)  # two faces on the same three corners: one folded onto the other
         dup[np.flatnonzero(ok)[count[inv.reshape(-1)] > 1]] = True
-        bad_faces = np.flatnonzero(moved)[bad]
-        bad_faces = np.union1d(bad_faces, np.flatnonzero(dup & moved))
-        for fi in bad_faces:
-            for c in f[fi]:
-                if to[c] != c:
-                    flipped[c] = True
+        corners = f[np.union1d(np.flatnonzero(moved)[bad], np.flatnonzero(dup & moved))].reshape(-1)
+        flipped[corners[to[corners] != corners]] = True  # the corners that moved
     return g[ok], flipped
 
 
@@ -323,4 +286,4 @@ def open_border(faces, n: int) -> Bool:
     return out
 
 
-__all__ = ["ROUNDS", "compact_alone", "compact_loops", "douglas_peucker", "follow", "longest_chords", "open_border"]
+__all__ = ["ROUNDS", "compact_alone", "compact_loops", "follow", "longest_chords", "open_border"]

@@ -259,7 +259,11 @@ def decimate_rest(mesh, simplified, budget: float, *, care: int = 0):
     rest[kept.reshape(-1)] = True
     locked = np.zeros(len(wv), bool)
     border = open_border(wf, len(wv))
-    share = (LOOP_SHARE * tolerance, loop_tolerances(prims, loops, wv, tolerance), 0.0)[care]
+    share: float | np.ndarray
+    if care == 1:
+        share = loop_tolerances(prims, loops, wv, tolerance)
+    else:
+        share = LOOP_SHARE * tolerance if care == 0 else 0.0  # care 2: the loops whole
     compact, faces = loops, kept
     for _ in range(FOLLOW_ROUNDS):
         trial = compact_loops(prims, loops, wv, locked, share, border=border, rest=rest)
@@ -271,9 +275,8 @@ def decimate_rest(mesh, simplified, budget: float, *, care: int = 0):
     used, inv = np.unique(faces, return_inverse=True)
     v, f = wv[used], inv.reshape(-1, 3).astype(np.int64)
     if len(f):
-        src_used, src_inv = np.unique(kept, return_inverse=True)
-        source = (wv[src_used], src_inv.reshape(-1, 3))
-        v, f, _ = decimate_to_tolerance(v, f, tolerance, source=source)
+        before = rest_parts(mesh, simplified)  # the rest as it was: what the decimation answers to
+        v, f, _ = decimate_to_tolerance(v, f, tolerance, source=(before.vertices, before.faces))
     out = as_rest(simplified, v, f)
     return replace(out, loops=tuple(tuple(np.asarray(lp, np.int64) for lp in pl) for pl in compact))
 
