@@ -4,16 +4,16 @@ is the hybrid only where no decimation is as small and as accurate."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
 
 from houghcore.assess.assessment import geometry_bytes
-from houghcore.assess.baseline import best_decimation
-from houghcore.assess.converged import converged_compare
+from houghcore.assess.converged import hausdorff_bounds
 from houghcore.io.decoded import decoded_model
 from houghcore.io.objsize import working_parts
-from houghcore.model.hybrid import MODELS, Choice, as_rest, decimate_to_tolerance
+from houghcore.model.hybrid import CHECK_SAMPLES, MODELS, Choice, as_rest, decimate_to_tolerance
 from houghcore.model.soundness import AREA_TOLERANCE
 
 #: How far past the budget the decoded hybrid may lie (the tessellation of its patches).
@@ -28,19 +28,27 @@ def _area(v, f) -> float:
 def against_decimation(mesh, hybrid, budget: float, *, rebuild=None):
     """``hybrid``, or plain quadric decimation of ``mesh`` where that is no larger (both are
     within the budget: the user asked for the smallest file within it), or no less accurate at
-    the same bytes: first the fewest faces within ``budget``
-    (:func:`houghcore.model.hybrid.decimate_to_tolerance`), then
-    the peer at the bytes of the better so far (:func:`houghcore.assess.baseline.best_decimation`;
-    its largest error is erratic in the face count). Each model is measured as ``table --error``
-    and ``curve`` measure a file: geometry bytes, and the converged two-sided Hausdorff distance
-    of what it decodes to. So at its own bytes no decimation is more accurate than the file.
-    A hybrid that decodes farther from ``mesh`` than the budget and its tessellation's
-    :data:`TESSELLATION_SLACK` (its compact loops' chords, :mod:`houghcore.model.compact`, on top
-    of its primitives' errors), or whose area differs from the input's by more than
-    :data:`houghcore.model.soundness.AREA_TOLERANCE`, is built again by ``rebuild(care)`` when
-    given, with more care each time (``care`` 1, then 2:
-    :func:`houghcore.model.hybrid.decimate_rest`), and is never written while it still is:
-    the decimation within the budget is.
+    the same bytes.
+
+    First the decimation with the fewest faces within ``budget``
+    (:func:`houghcore.model.hybrid.decimate_to_tolerance`). A hybrid no smaller than it loses
+    unmeasured (its error is NaN in the :class:`houghcore.model.hybrid.Choice`). A smaller
+    one is measured; if it decodes farther from ``mesh`` than the budget and its
+    tessellation's :data:`TESSELLATION_SLACK` (its compact loops' chords,
+    :mod:`houghcore.model.compact`, on top of its primitives' errors), or its area differs from
+    the input's by more than :data:`houghcore.model.soundness.AREA_TOLERANCE`, it is built
+    again by ``rebuild(care)`` when given, with more care each time (``care`` 1, then 2:
+    :func:`houghcore.model.hybrid.decimate_rest`), while it stays smaller, and is never
+    written while it still is: the decimation within the budget is. Last, the peer at the
+    bytes of the better so far (:func:`houghcore.assess.baseline.best_decimation`; its largest
+    error is erratic in the face count) is written when it is no less accurate, so at its own
+    bytes no decimation is more accurate than the file.
+
+    Each model is measured as a reader measures a file: geometry bytes, and the two-sided
+    Hausdorff distance of what it decodes to, the largest exact distance the branch and bound
+    of :func:`houghcore.assess.converged.hausdorff_bounds` finds in
+    :data:`houghcore.model.hybrid.CHECK_SAMPLES` evaluations per side (a CAD part's long
+    facets need more to certify the bound than to find the peak, which comes first).
     """
 
     def plain(v, f):
@@ -51,36 +59,71 @@ def against_decimation(mesh, hybrid, budget: float, *, rebuild=None):
             v, f = decoded_model(mesh, model)
         except ValueError:  # the file does not decode: any decimation is better
             return float("inf"), float("inf")
-        return float(converged_compare(mesh, v, f).relative["hausdorff"]), abs(_area(v, f) / area - 1)
-
-    def error(model) -> float:
-        return measured(model)[0]
+        lower = hausdorff_bounds(mesh, v, f, max_samples=CHECK_SAMPLES)[0]
+        return lower / diagonal, abs(_area(v, f) / area - 1)
 
     def sound(err: float, change: float) -> bool:
         return err <= budget * (1 + TESSELLATION_SLACK) and change <= AREA_TOLERANCE
 
+    diagonal = float(mesh.diagonal)
     area = _area(mesh.vertices, mesh.faces)
-    first, change = measured(hybrid)
-    for care in (1, 2) if rebuild is not None else ():
-        if sound(first, change):
-            break
-        hybrid = rebuild(care)
-        first, change = measured(hybrid)
-    models, sizes, errors = [hybrid], [geometry_bytes(mesh, hybrid)], [first]
     wv, wf = working_parts(mesh)
-    dv, df, _ = decimate_to_tolerance(wv, wf, budget * float(mesh.diagonal))
-    models.append(plain(dv, df))
-    sizes.append(geometry_bytes(mesh, models[1]))
-    errors.append(error(models[1]))
-    over = not sound(first, change)  # the hybrid decodes past its budget or changes the area
-    best = 1 if over or sizes[1] <= sizes[0] else 0  # both within the budget: the smaller
-    peer, report = best_decimation(mesh, sizes[best], number_format=mesh.number_format)
+    dv, df, derr = decimate_to_tolerance(wv, wf, budget * diagonal)  # measured as below, unrounded
+    decimation = plain(dv, df)
+    size = geometry_bytes(mesh, decimation)
+    first, over = float("nan"), True  # the hybrid unmeasured: it loses
+    for care in (0, 1, 2) if rebuild is not None else (0,):
+        if care:
+            hybrid = rebuild(care)
+        if geometry_bytes(mesh, hybrid) >= size:
+            break  # no smaller than the decimation within the budget (more care is no smaller)
+        first, change = measured(hybrid)
+        over = not sound(first, change)
+        if not over:
+            break
+    models = [hybrid, decimation]
+    sizes, errors = [geometry_bytes(mesh, hybrid), size], [first, derr / diagonal + _rounding(mesh, dv)]
+    best = 1 if over else 0  # the hybrid past its budget, or no smaller: the decimation
+    peer, err = _peer(mesh, sizes[best], errors[best])
     models.append(plain(peer.vertices, peer.faces))
     sizes.append(geometry_bytes(mesh, models[2]))
-    errors.append(float(report.relative["hausdorff"]))
+    errors.append(err)
     if peer.fits and errors[2] <= errors[best]:
         best = 2
     return replace(models[best], choice=Choice(MODELS[best], len(hybrid.primitives), tuple(sizes), tuple(errors)))
+
+
+def _rounding(mesh, vertices) -> float:
+    """How far, over the diagonal, writing ``vertices`` in the file's digits moves the
+    farthest (the decimation is measured before it is written; a surface moved by at most
+    ``r`` is within ``r`` more of any other)."""
+    from houghcore.io.objtext import number_records
+
+    v = np.asarray(vertices, np.float64).reshape(-1, 3)
+    text = number_records("", v, mesh.number_format or "%.6f")
+    written = np.array(text.split(), np.float64).reshape(-1, 3)
+    return float(np.linalg.norm(written - v, axis=1).max(initial=0.0)) / float(mesh.diagonal)
+
+
+def _peer(mesh, target: int, within: float):
+    """``(decimation, error)``: :func:`houghcore.assess.baseline.best_decimation`'s peer at
+    ``target`` bytes, each setting measured as the file is, but only as far as telling
+    whether its error is ``within`` (a fraction of the diagonal): one past it loses to the
+    file, and its error is the first distance found past it."""
+    from houghcore.assess.baseline import decimate_to_bytes
+    from houghcore.model.hybrid import AGGRESSIVENESS
+
+    diagonal = float(mesh.diagonal)
+    best = None
+    for agg in AGGRESSIVENESS:
+        d = decimate_to_bytes(mesh, target, number_format=mesh.number_format, aggressiveness=agg)
+        above = within * diagonal if math.isfinite(within) else math.inf
+        err = hausdorff_bounds(mesh, d.vertices, d.faces, above=above, max_samples=CHECK_SAMPLES)[0] / diagonal
+        if best is None or (not d.fits, err) < (not best[0].fits, best[1]):
+            best = (d, err)  # one that fits the bytes first
+        if not d.decimated:
+            break  # the mesh as it is: no setting to try
+    return best
 
 
 __all__ = ["TESSELLATION_SLACK", "against_decimation"]

@@ -156,12 +156,22 @@ def decimate_to_bytes(
     return Decimation(v, f, b, target, True, True)
 
 
-def best_decimation(mesh, target_bytes: int, *, samples: int | None = None, rng=0, number_format: str | None = None):
+def best_decimation(
+    mesh,
+    target_bytes: int,
+    *,
+    samples: int | None = None,
+    rng=0,
+    number_format: str | None = None,
+    max_samples: int | None = None,
+):
     """The peer at its best: :func:`decimate_to_bytes` at each aggressiveness the hybrid's own
     rest decimation tries (:data:`houghcore.model.hybrid.AGGRESSIVENESS`; a quadric
     decimation's largest errors are erratic in it), the most accurate that fits kept, with its
-    :class:`houghcore.assess.error.ErrorReport` (converged, or at ``samples`` per direction)."""
-    from houghcore.assess.converged import converged_compare
+    :class:`houghcore.assess.error.ErrorReport` (converged, at most ``max_samples``
+    evaluations per side, default :data:`houghcore.assess.converged.CONVERGED_MAX_SAMPLES`;
+    or at ``samples`` per direction)."""
+    from houghcore.assess.converged import CONVERGED_MAX_SAMPLES, converged_compare
     from houghcore.assess.error import compare_meshes
     from houghcore.model.hybrid import AGGRESSIVENESS
 
@@ -169,7 +179,7 @@ def best_decimation(mesh, target_bytes: int, *, samples: int | None = None, rng=
     for agg in AGGRESSIVENESS:
         d = decimate_to_bytes(mesh, target_bytes, number_format=number_format, aggressiveness=agg)
         report = (
-            converged_compare(mesh, d.vertices, d.faces, rng=rng)
+            converged_compare(mesh, d.vertices, d.faces, rng=rng, max_samples=max_samples or CONVERGED_MAX_SAMPLES)
             if samples is None
             else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng)
         )

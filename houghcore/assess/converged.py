@@ -37,14 +37,20 @@ CONVERGED_ATOL = 1e-6
 CONVERGED_MAX_SAMPLES = 1_000_000
 
 
-def _peak(piece, lower: float, rtol: float, atol: float, budget: int) -> tuple[float, float, int]:
+def _peak(
+    piece, lower: float, rtol: float, atol: float, budget: int, below: float = -math.inf, above: float = math.inf
+) -> tuple[float, float, int]:
     """``(lower, upper, evaluations)``: bounds of the largest distance over a piece, by
-    branch and bound on its triangles (midpoint subdivision)."""
+    branch and bound on its triangles (midpoint subdivision). A triangle whose bound is at
+    most ``below`` is not split (all that is asked is whether the peak is past it); once a
+    distance past ``above`` is found the search stops, ``upper`` infinite."""
     dx = piece_distance(piece, piece.extra)[0]
     if np.isfinite(dx).any():
         lower = max(lower, float(np.nanmax(dx)))
     live, used, upper = piece.v[piece.f], len(dx), -math.inf
     while len(live):
+        if lower > above:
+            return lower, math.inf, used
         c = live.mean(axis=1)
         d = piece_distance(piece, c)[0]
         corners = piece.position(live.reshape(-1, 3)).reshape(-1, 3, 3)
@@ -54,7 +60,7 @@ def _peak(piece, lower: float, rtol: float, atol: float, budget: int) -> tuple[f
         if ok.any():
             lower = max(lower, float(d[ok].max()))
         bound = d + radius  # distance is 1-Lipschitz on the model side
-        split = ok & (bound > max(lower * (1 + rtol), lower + atol))
+        split = ok & (bound > max(lower * (1 + rtol), lower + atol, below))
         if (ok & ~split).any():
             upper = max(upper, float(bound[ok & ~split].max()))
         live = live[split]
@@ -71,6 +77,8 @@ def _peak(piece, lower: float, rtol: float, atol: float, budget: int) -> tuple[f
                 m,
             ]
         )
+    if lower > above:
+        return lower, math.inf, used
     return lower, max(lower, upper), used
 
 
@@ -121,6 +129,40 @@ def converged_compare(
     """
     pieces = model_pieces(original, vertices, faces, primitives)
     return _converged(compare_pieces(original, pieces, None, rng), pieces, rtol, atol, max_samples)
+
+
+def hausdorff_bounds(
+    original,
+    vertices,
+    faces,
+    *,
+    below: float = 0.0,
+    above: float = math.inf,
+    rtol: float = CONVERGED_RTOL,
+    atol: float = CONVERGED_ATOL,
+    max_samples: int = CONVERGED_MAX_SAMPLES,
+) -> tuple[float, float]:
+    """``(lower, upper)``: bounds of the two-sided Hausdorff distance (mesh units) of the mesh
+    ``vertices, faces`` to ``original``, told only as exactly as a decision needs.
+
+    The branch and bound of :func:`converged_compare` (no sampled means), where a triangle
+    whose bound is at most ``below`` is not split further and the search stops at the first
+    distance past ``above``. So ``upper <= max(below, (1 + rtol) lower)`` unless
+    ``max_samples`` ran out (``upper`` is then still a bound: a triangle's centroid distance
+    plus its radius), and ``upper`` is infinite once ``lower > above``. With the defaults it
+    is :func:`converged_compare`'s Hausdorff distance and its certified upper bound.
+    """
+    pieces = model_pieces(original, vertices, faces, ())
+    budget = sample_count(max_samples)
+    atol = atol * float(original.diagonal)
+    lower, upper = -math.inf, -math.inf
+    for group in pieces:
+        for piece in group:
+            lower, up, _ = _peak(piece, lower, rtol, atol, budget, below, above)
+            upper = max(upper, up)
+            if math.isinf(upper):
+                return lower, math.inf
+    return lower, max(lower, upper)
 
 
 def converged_hausdorff(

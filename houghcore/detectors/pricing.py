@@ -4,8 +4,9 @@ cost of its region, not against its full triangles.
 Notes
 -----
 *The decimated cost of a region* is estimated once per run from one locked decimation of the
-whole working mesh within the budget (:func:`houghcore.model.hybrid.decimate_to_tolerance`,
-measured at the probes, not to convergence: an estimate): each decimated triangle's bytes
+whole working mesh within the budget (:func:`houghcore.model.hybrid.decimate_to_tolerance`:
+the very decimation the written file is checked against, made once for both): each decimated
+triangle's bytes
 (the decimated OBJ's size over its faces: its ``f`` line and its share of ``v`` lines) are
 shared among the input faces whose centroid it is nearest to. A region's cost is the sum
 over its faces, so a flat or gently curved region, which decimation covers with a few large
@@ -50,7 +51,7 @@ class RestPrice:
 
         v = np.asarray(vertices, np.float64)
         f = np.asarray(faces, np.int64)
-        dv, df, _ = decimate_to_tolerance(v, f, tolerance, converged=False, aggressiveness=(7.0,))
+        dv, df, _ = decimate_to_tolerance(v, f, tolerance)
         text = obj_text(dv, df, number_format=number_format)
         per_face = len(text.encode("utf-8")) / max(len(df), 1)
         _, near = point_to_mesh_distance(v[f].mean(axis=1), dv, df, return_faces=True)

@@ -39,6 +39,7 @@ erratic in its face count, so at the hybrid's bytes one is often more accurate.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -113,13 +114,33 @@ def _probes(v, f) -> Points:
 def deviation(v0, f0, v1, f1) -> float:
     """Two-sided deviation of two meshes in their units, measured exactly at each side's
     :func:`_probes` (a lower bound of the Hausdorff distance, close to it for a decimation)."""
-    from houghcore.closest import point_to_mesh_distance
+    return _Deviation(v0, f0)(v1, f1)
 
-    if not len(f1):
-        return float("inf")
-    a = point_to_mesh_distance(_probes(v0, f0), v1, f1)
-    b = point_to_mesh_distance(_probes(v1, f1), v0, f0)
-    return float(max(a.max(initial=0.0), b.max(initial=0.0)))
+
+class _Deviation:
+    """:func:`deviation` from one source mesh, its probes and its triangle tree built once
+    (a bisection measures many decimations of it)."""
+
+    def __init__(self, v0, f0) -> None:
+        from houghcore.closest import build_triangles
+
+        v0, f0 = np.asarray(v0, np.float64), np.asarray(f0, np.int64)
+        self.probes = _probes(v0, f0)
+        self.tree = build_triangles(v0, f0)
+
+    def __call__(self, v1, f1, within: float = math.inf) -> float:
+        """The deviation of ``v1, f1``; once its own probes are past ``within`` that far
+        (the cheaper side: a decimation has few), the source's are not looked at."""
+        from houghcore.closest import build_triangles, nearest_faces
+
+        if not len(f1):
+            return math.inf
+        v1, f1 = np.asarray(v1, np.float64), np.asarray(f1, np.int64)
+        b = float(nearest_faces(self.tree, _probes(v1, f1))[0].max(initial=0.0))
+        if b > within:
+            return b
+        a = float(nearest_faces(build_triangles(v1, f1), self.probes)[0].max(initial=0.0))
+        return max(a, b)
 
 
 def decimate_to_tolerance(
@@ -148,9 +169,36 @@ def decimate_to_tolerance(
     n = len(f0)
     if n < 8:
         return v0, f0, 0.0
-    aim = PROBE_MARGIN * tolerance if converged else tolerance
     vs, fs = (v0, f0) if source is None else (np.asarray(source[0], np.float64), np.asarray(source[1], np.int64))
-    found = [_bisect(v0, f0, aim, agg, vs, fs) for agg in aggressiveness]
+    key = (_digest(v0, f0, vs, fs), float(tolerance), bool(converged), tuple(aggressiveness))
+    made = _MADE.pop(key, None) or _to_tolerance(v0, f0, vs, fs, tolerance, converged, aggressiveness)
+    _MADE[key] = made  # the newest last
+    while len(_MADE) > 2:
+        del _MADE[next(iter(_MADE))]
+    dv, df, err = made
+    return dv.copy(), df.copy(), err
+
+
+#: :func:`decimate_to_tolerance`'s last two results: the engine's pricing and the file's check
+#: against plain decimation ask for the same one (of the whole mesh), the rest's in between.
+_MADE: dict = {}
+
+
+def _digest(*arrays) -> bytes:
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=16)
+    for a in arrays:
+        h.update(str(a.shape).encode())
+        h.update(np.ascontiguousarray(a).data)
+    return h.digest()
+
+
+def _to_tolerance(v0, f0, vs, fs, tolerance: float, converged: bool, aggressiveness):
+    n = len(f0)
+    aim = PROBE_MARGIN * tolerance if converged else tolerance
+    measure = _Deviation(vs, fs)
+    found = [_bisect(v0, f0, aim, agg, measure) for agg in aggressiveness]
     count, agg, (dv, df, err) = min(found, key=lambda x: (len(x[2][1]), x[2][2]))
     if not converged or len(df) >= n:
         return dv, df, err
@@ -165,16 +213,16 @@ def decimate_to_tolerance(
     return v0, f0, 0.0
 
 
-def _bisect(v0, f0, aim: float, aggressiveness: float, vs, fs) -> tuple:
+def _bisect(v0, f0, aim: float, aggressiveness: float, measure: _Deviation) -> tuple:
     """``(count, aggressiveness, (vertices, faces, deviation))``: the smallest target count
-    (within :data:`COUNT_RTOL`) whose locked decimation deviates at most ``aim``."""
+    (within :data:`COUNT_RTOL`) whose locked decimation deviates (``measure``) at most ``aim``."""
     n = len(f0)
     cache: dict = {}
 
     def at(count: int):
         if count not in cache:
             dv, df = decimate_locked(v0, f0, count, aggressiveness=aggressiveness)
-            err = 0.0 if len(df) >= n else deviation(vs, fs, dv, df)
+            err = 0.0 if len(df) >= n else measure(dv, df, within=aim)
             cache[count] = (dv, df, err)
         return cache[count]
 
@@ -189,11 +237,13 @@ def _bisect(v0, f0, aim: float, aggressiveness: float, vs, fs) -> tuple:
 
 
 def _converged(v0, f0, v1, f1) -> float:
-    """The two-sided Hausdorff distance of ``v1, f1`` to ``v0, f0`` measured to convergence."""
-    from houghcore.assess.converged import converged_compare
+    """The two-sided Hausdorff distance of ``v1, f1`` to ``v0, f0`` measured to convergence
+    (:func:`houghcore.assess.converged.hausdorff_bounds`' lower bound, at most
+    :data:`CHECK_SAMPLES` evaluations per side: the measure the file's check uses)."""
+    from houghcore.assess.converged import hausdorff_bounds
     from houghcore.io.load import from_arrays
 
-    return float(converged_compare(from_arrays(v0, f0), v1, f1, max_samples=CHECK_SAMPLES).hausdorff)
+    return float(hausdorff_bounds(from_arrays(v0, f0), v1, f1, max_samples=CHECK_SAMPLES)[0])
 
 
 @dataclass(frozen=True)
@@ -332,7 +382,8 @@ class Choice:
     bytes, errors : tuple
         Geometry bytes and two-sided Hausdorff distances (converged, fractions of the diagonal;
         the hybrid's of its decoded file) of each of :data:`MODELS`, in that order; the last is
-        the decimation at the bytes of the better of the first two.
+        the decimation at the bytes of the better of the first two. A hybrid no smaller than the
+        decimation is not measured: NaN (``None`` in :meth:`as_dict`).
     """
 
     written: str
@@ -346,13 +397,17 @@ class Choice:
             "written": self.written,
             "primitives": self.primitives,
             "models": [
-                {"model": m, "bytes": int(b), "hausdorff": float(e)} for m, b, e in zip(MODELS, self.bytes, self.errors)
+                {"model": m, "bytes": int(b), "hausdorff": None if math.isnan(e) else float(e)}
+                for m, b, e in zip(MODELS, self.bytes, self.errors)
             ],
         }
 
     def summary(self) -> str:
         """One line: what was measured and what the file holds."""
-        figures = "; ".join(f"{m} {b:,} B, {100 * e:.3f} %" for m, b, e in zip(MODELS, self.bytes, self.errors))
+        figures = "; ".join(
+            f"{m} {b:,} B, " + ("not measured" if math.isnan(e) else f"{100 * e:.3f} %")
+            for m, b, e in zip(MODELS, self.bytes, self.errors)
+        )
         if self.written == "hybrid":
             return f"hybrid kept: no decimation is as small and as accurate ({figures})"
         n = self.primitives

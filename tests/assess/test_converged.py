@@ -77,3 +77,35 @@ def test_converged_hausdorff_agrees_with_meshlab(blob_and_decimation):
     # both are sampled lower bounds of the same distance: within MeshLab's sampling gap
     assert conv == pytest.approx(lab, rel=0.02)
     assert conv >= (1 - 0.005) * lab
+
+
+def _square(z: float, dx: float = 0.0):
+    v = np.array([[0, 0, z], [1, 0, z], [1, 1, z], [0, 1, z]], float) + [dx, 0, 0]
+    return v, np.array([[0, 1, 2], [0, 2, 3]])
+
+
+def test_hausdorff_bounds_bracket_the_exact_distance_of_two_offset_squares():
+    """Unit squares ``h`` apart and shifted ``dx`` sideways: the farthest point of either is a
+    corner off the other's edge, ``sqrt(h**2 + dx**2)`` away."""
+    from houghcore.assess.converged import hausdorff_bounds
+
+    h, dx = 0.01, 0.02
+    exact = np.hypot(h, dx)
+    mesh = from_arrays(*_square(0.0))
+    lower, upper = hausdorff_bounds(mesh, *_square(h, dx), rtol=1e-3)
+    assert lower == pytest.approx(exact, rel=1e-12) and lower <= upper <= exact * (1 + 1e-3)
+
+
+def test_hausdorff_bounds_tell_only_what_is_asked():
+    """``above``: the search stops at the first distance past it (the upper bound unknown);
+    ``below``: triangles that cannot exceed it are not refined, so the upper bound is only
+    known to be under it."""
+    from houghcore.assess.converged import hausdorff_bounds
+
+    h, dx = 0.01, 0.02
+    exact = np.hypot(h, dx)
+    mesh = from_arrays(*_square(0.0))
+    lower, upper = hausdorff_bounds(mesh, *_square(h, dx), above=0.5 * exact)
+    assert 0.5 * exact < lower <= exact * (1 + 1e-12) and upper == np.inf
+    lower, upper = hausdorff_bounds(mesh, *_square(h, dx), below=2 * exact)
+    assert lower <= exact * (1 + 1e-12) and exact <= upper * (1 + 1e-12) and upper <= 2 * exact

@@ -6,6 +6,7 @@ hybrid is kept and beats the decimation at its bytes. The choice is printed and 
 
 import io
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -14,14 +15,14 @@ import pytest
 from houghcore import synthetic as S
 from houghcore.assess.assessment import geometry_bytes
 from houghcore.assess.baseline import best_decimation
-from houghcore.assess.converged import converged_compare
+from houghcore.assess.converged import hausdorff_bounds
 from houghcore.cli.main import main
 from houghcore.detectors.engine import run
 from houghcore.io.decoded import decoded_model
 from houghcore.io.export import simplified_obj_text, write_obj
 from houghcore.io.load import from_arrays
 from houghcore.model.decode import parse_simplified
-from houghcore.model.hybrid import MODELS
+from houghcore.model.hybrid import CHECK_SAMPLES, MODELS
 from houghcore.parameters import Parameters
 from houghcore.pipeline import simplify
 
@@ -78,7 +79,9 @@ def paid():
 
 
 def _file_error(mesh, simp) -> float:
-    return converged_compare(mesh, *decoded_model(mesh, simp)).relative["hausdorff"]
+    """The file's error as the check measures it (the largest distance its search finds)."""
+    lower = hausdorff_bounds(mesh, *decoded_model(mesh, simp), max_samples=CHECK_SAMPLES)[0]
+    return lower / float(mesh.diagonal)
 
 
 def _rounding(mesh) -> float:
@@ -97,7 +100,9 @@ def test_primitives_that_do_not_pay_leave_a_plain_decimation_within_the_budget(u
     written = MODELS.index(choice.written)
     assert choice.bytes[written] == geometry_bytes(mesh, simp) < choice.bytes[0]  # smaller than the hybrid
     err = _file_error(mesh, simp)
-    assert err == pytest.approx(choice.errors[written]) and err <= BUDGET  # and within the budget, as the hybrid
+    # measured before its coordinates were rounded as written, plus how far that moves them
+    assert choice.errors[written] - 2 * _rounding(mesh) <= err <= choice.errors[written]
+    assert err <= BUDGET  # within the budget, as the hybrid
 
 
 @pytest.mark.parametrize("case", ["unpaid", "paid"])
@@ -144,3 +149,6 @@ def test_the_sidecar_of_a_plain_decimation_names_the_hybrid_it_replaced(unpaid, 
     assert [m["model"] for m in h["models"]] == list(MODELS)
     assert [m["bytes"] for m in h["models"]] == list(simp.choice.bytes)
     assert f"the {len(prims)} primitives do not pay: the file is the {h['written']}" in simp.choice.summary()
+    # a hybrid no smaller than the decimation within the budget loses unmeasured, and says so
+    assert h["models"][0]["hausdorff"] is None and math.isnan(simp.choice.errors[0])
+    assert f"(hybrid {simp.choice.bytes[0]:,} B, not measured;" in simp.choice.summary()

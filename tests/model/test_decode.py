@@ -498,3 +498,33 @@ def test_the_writer_refuses_a_file_decode_would_refuse(tmp_path):
         write_simplified(tmp_path / "bad.obj", mesh, simplify(mesh, [moved], budget=res.budget), parameters={})
     assert not (tmp_path / "bad.obj").exists() and not (tmp_path / "bad.primitives.json").exists()
     write_simplified(tmp_path / "hand.obj", mesh, simplify(mesh, [moved]), parameters={})  # no budget: no check
+
+
+def test_a_plane_skirt_follows_its_fade_and_leaves_the_plane_inside_exact():
+    """A plane whose loop lies ``o`` off it fades the offset out over its skirt as
+    ``o (1 - d / reach) ** 2``. Two lattice rows across the skirt interpolate that within
+    ``M rho**2 / 2`` along a straight run (curvature ``M = 2 o / reach**2``, an equilateral
+    lattice's circumradius ``rho = reach / (2 sqrt 3)``): ``o / 12``. At a corner of the loop
+    the fade is the larger of two edges' (a ridge), and a triangle across the ridge cuts it by
+    up to a quarter of ``o``. Past the skirt a row of points at no offset holds the
+    rest of the region on the plane exactly."""
+    from houghcore.model.primitives import Plane
+    from houghcore.model.skirt import SKIRT, skirt
+    from houghcore.model.trimmed import patch
+
+    o = 0.01
+    reach = SKIRT * o
+    t = np.linspace(0, 1, 9)[:-1]
+    ring = np.concatenate([np.c_[t, 0 * t], np.c_[1 + 0 * t, t], np.c_[1 - t, 1 + 0 * t], np.c_[0 * t, 1 - t]])
+    loop = np.c_[ring, np.full(len(ring), o)]  # a unit square, 8 vertices a side, o above the plane
+    P, F = patch(Plane(normal=np.array([0.0, 0.0, 1.0]), offset=0.0), [loop], 48)
+    edges = [(i, (i + 1) % len(loop)) for i in range(len(loop))]
+    w = np.random.default_rng(0).dirichlet((1, 1, 1), size=(len(F), 4))  # points inside each face
+    q = np.einsum("fkc,fcd->fkd", w, P[F]).reshape(-1, 3)
+    want = skirt(q * [1, 1, 0], loop, np.tile([0.0, 0.0, o], (len(loop), 1)), edges)[:, 2]
+    gap = np.abs(q[:, 2] - want)
+    corner = np.linalg.norm(q[:, :2] - np.round(q[:, :2]), axis=1) < 2 * reach
+    assert (want > 0).any() and (want == 0).any()  # the skirt fades out inside: both were sampled
+    assert gap[~corner].max() <= o / 12 and gap.max() <= o / 4
+    inside = np.min(np.c_[q[:, :2], 1 - q[:, :2]], axis=1) > 1.5 * reach
+    assert inside.any() and np.abs(q[inside, 2]).max() <= 1e-15

@@ -138,3 +138,41 @@ def test_the_hybrid_never_counts_more_than_the_exact_saving_of_keeping_the_faces
     hybrid.context._price = Generous()
     for c in keep.ranking():
         assert _hybrid_saving(hybrid, c, mesh.n_faces) == c.bytes_saved
+
+
+def test_a_deviation_past_its_bound_stops_at_the_cheaper_side_and_is_exact_otherwise():
+    """The bisection asks only "within ``aim``?": a decimation whose own probes are already
+    farther stops there (a lower bound past it); one within is measured both ways, as
+    :func:`deviation`."""
+    from houghcore.model.hybrid import _Deviation, deviation
+
+    part = S.icosphere((0, 0, 0), 1.0, 3)
+    v0, f0 = np.asarray(part.vertices, float), np.asarray(part.faces, np.int64)
+    coarse = S.icosphere((0, 0, 0), 1.0, 1)
+    v1, f1 = np.asarray(coarse.vertices, float), np.asarray(coarse.faces, np.int64)
+    full = deviation(v0, f0, v1, f1)
+    measure = _Deviation(v0, f0)
+    assert measure(v1, f1) == full and measure(v1, f1, within=2 * full) == full
+    early = measure(v1, f1, within=0.0)
+    assert 0.0 < early <= full
+
+
+def test_the_same_decimation_asked_twice_is_made_once_and_handed_out_as_copies(monkeypatch):
+    """The engine's pricing and the file's check ask for the same decimation of the whole mesh,
+    the rest's in between: the third call is the first's, and a caller writing into its
+    arrays changes nobody else's."""
+    import houghcore.model.hybrid as H
+
+    part = S.icosphere((0, 0, 0), 1.0, 3)
+    v, f = np.asarray(part.vertices, float), np.asarray(part.faces, np.int64)
+    made = []
+    real = H._to_tolerance
+    monkeypatch.setattr(H, "_to_tolerance", lambda *a: made.append(a[4]) or real(*a))
+    monkeypatch.setattr(H, "_MADE", {})
+    first = H.decimate_to_tolerance(v, f, 0.02)
+    first[0][:] = 0.0  # the caller's own copy
+    other = S.icosphere((0, 0, 0), 2.0, 2)
+    H.decimate_to_tolerance(np.asarray(other.vertices, float), np.asarray(other.faces, np.int64), 0.02)  # between
+    again = H.decimate_to_tolerance(v, f, 0.02)
+    assert made == [0.02, 0.02] and np.abs(again[0]).max() > 0.9
+    assert len(again[1]) < len(f) and again[2] <= 0.02

@@ -1,0 +1,76 @@
+"""What ``--rest decimate`` adds to ``simplify`` (issue 16: at most 20 %): the whole process of
+``houghcore simplify`` with ``--rest keep`` and with ``--rest decimate`` side by side, on the
+shared meshes at the default budget and the CAD parts at ``--kinds all --max-error 0.001``.
+
+Run ``python benchmarks/bench_rest.py`` (``--repeat`` runs of each, the best kept, default 3;
+``--only`` file names). For each file it prints both wall times, their ratio, and what the
+hybrid wrote (the choice line ``simplify`` prints). Each run is a fresh process, as a user
+runs it: start-up, the JIT cache, the detection (priced for the rest each mode keeps), the
+rest's decimation and the check of the file against plain decimation. Benchmarks print
+figures; they are not tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared" / "models"
+ORGANIC = ["cow.obj", "spot.obj", "penguin.obj", "human_man.obj"]
+
+
+def _files(only) -> list[tuple[Path, list[str]]]:
+    out = [(SHARED / name, []) for name in ORGANIC if (SHARED / name).exists()]
+    cad = sorted((SHARED / "cad").glob("*")) if (SHARED / "cad").is_dir() else []
+    out += [(p, ["--kinds", "all", "--max-error", "0.001"]) for p in cad if p.suffix.lower() == ".stl"]
+    return [(p, a) for p, a in out if not only or p.name in only or p.stem in only]
+
+
+def _run(path: Path, extra: list[str], rest: str, out: Path) -> tuple[float, str]:
+    cmd = [sys.executable, "-m", "houghcore", "simplify", str(path), "-o", str(out), *extra, "--rest", rest]
+    t0 = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
+    took = time.perf_counter() - t0
+    if done.returncode:
+        return float("nan"), done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
+    said = [ln for ln in done.stdout.splitlines() if ln.startswith(("hybrid kept", "the "))]
+    return took, said[0] if said else ""
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--only", nargs="*")
+    args = ap.parse_args()
+    files = _files(args.only)
+    if not files:
+        print(f"no input: {SHARED} is absent")
+        return
+    print("| file | keep s | decimate s | ratio | the file |")
+    print("|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for path, extra in files:
+            best = {}
+            said = ""
+            for rest in ("keep", "decimate"):
+                times = []
+                for _ in range(args.repeat):
+                    took, line = _run(path, extra, rest, Path(tmp) / f"{path.stem}_{rest}.obj")
+                    times.append(took)
+                    said = line if rest == "decimate" else said
+                best[rest] = min(times)
+            what = said.split(":")[0] if said else ""
+            print(
+                f"| {path.name} | {best['keep']:.2f} | {best['decimate']:.2f} | "
+                f"{best['decimate'] / best['keep']:.2f} | {what} |",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
