@@ -104,14 +104,37 @@ def test_no_import_circle_between_houghcore_modules(import_graph):
         ("houghcore.detectors.protocol", "houghcore.detectors.engine"),  # the contract knows no engine
         ("houghcore.io.objsize", "houghcore.io.export"),  # the sizer and the writer share objtext
         ("houghcore.model.hybrid", "houghcore.assess.against"),  # the model measures nothing
+        ("houghcore.kinds", "houghcore.model.text"),  # the kinds (and their records) are below the model
+        ("houghcore.kinds", "houghcore.detectors.plane"),  # a kind reaches its detector's fit, not its detector
+        ("houghcore.detectors._common.plane_fit", "houghcore.kinds"),  # the fit a kind imports builds no record
     ],
 )
 def test_a_lower_module_imports_no_higher_one(import_graph, low, high):
-    graph = import_graph("houghcore").graph
-    seen, todo = {low}, [low]
+    assert high not in _reached(import_graph("houghcore").graph, low)
+
+
+def _reached(graph: dict, start: str) -> set:
+    """The modules ``start`` imports, directly or not (and itself)."""
+    seen, todo = {start}, [start]
     while todo:
         todo += [m for m in graph[todo.pop()] if m not in seen and not seen.add(m)]
-    assert high not in seen
+    return seen
+
+
+def test_the_kinds_sit_below_the_model_and_the_detectors(import_graph):
+    """The kinds and their records reach no module of the model but its frames and face areas, and
+    of the detectors only the point fits a kind's refit runs (none of which builds a record)."""
+    graph = import_graph("houghcore").graph
+    seen = _reached(graph, "houghcore.kinds")
+    assert {m for m in seen if m.startswith("houghcore.model.")} == {"houghcore.model.frames", "houghcore.model.area"}
+    fits = {m for m in seen if m.startswith("houghcore.detectors.")}
+    assert "houghcore.detectors.cylinder.fit" in fits  # the walk sees the refit's lazy imports
+    assert not {
+        m for m in fits if m.rpartition(".")[2] in ("detector", "engine", "registry", "plane", "sphere", "flat")
+    }
+    assert not any(
+        "houghcore.kinds" in graph[m] or any(k.startswith("houghcore.kinds.") for k in graph[m]) for m in fits
+    )
 
 
 def test_the_cycle_check_finds_a_circle(import_graph):

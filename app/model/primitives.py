@@ -1,5 +1,5 @@
 """What the lists and the 3-D view show of a primitive: its surface to draw, a one-line summary,
-its centre. Pure functions of a :mod:`houghcore.model.primitives` object (no Qt)."""
+its centre. Pure functions of a primitive record of :mod:`houghcore.kinds` (no Qt)."""
 
 from __future__ import annotations
 

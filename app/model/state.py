@@ -189,7 +189,7 @@ def _old_primitive(kind: str, d: dict):
     ``params`` (its ``as_dict`` fields), any other kind as ``params = {"line": ...}``."""
     import numpy as np
 
-    from houghcore.model.primitives import Cylinder, Plane, Sphere
+    from houghcore.kinds import Cylinder, Plane, Sphere
 
     if kind == "sphere":
         center = [float(v) for v in d["center"]]
@@ -218,10 +218,10 @@ def _old_primitive(kind: str, d: dict):
 
 def _provenance(kind: str, info) -> dict:
     """A saved substitution's ``info`` without the primitive record's own keys
-    (:meth:`houghcore.model.primitives.Sphere.record_keys`), which a primitive refuses in its
+    (:meth:`houghcore.kinds.sphere.Sphere.record_keys`), which a primitive refuses in its
     provenance: workspaces saved before a flat patch's face count became ``seed_faces``
     hold ``"faces"`` there."""
-    from houghcore.model.primitives import Cone, Cylinder, Plane, Sphere, Torus
+    from houghcore.kinds import Cone, Cylinder, Plane, Sphere, Torus
 
     cls = {c.kind: c for c in (Sphere, Cylinder, Plane, Cone, Torus)}.get(kind, Sphere)
     return {k: v for k, v in dict(info).items() if k not in cls.record_keys()}

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from houghcore.detectors.directions import fold
-from houghcore.model.primitives import Plane
+from houghcore.kinds import Plane
 from houghcore.typed import Bool, Float, Int
 from houghcore.vote.normals import FaceFrames
 

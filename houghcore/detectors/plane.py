@@ -22,7 +22,7 @@ Steps, each kept visible in :class:`PlaneFit`:
    (:func:`plane_flatness`).
 5. **Outline**: the convex hull of the patch's vertices projected on the plane
    (:func:`plane_outline`). A concave patch (an L-shaped face) gets its convex hull, so the
-   primitive's :meth:`~houghcore.model.primitives.Plane.distance` is exact only for convex patches.
+   primitive's :meth:`~houghcore.kinds.plane.Plane.distance` is exact only for convex patches.
 
 Notes
 -----
@@ -48,13 +48,14 @@ from houghcore.detectors._common.assign import (
     vertex_areas,
     weighted_median,
 )
+from houghcore.detectors._common.plane_fit import fit_plane_points, plane_outline
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._kernels import follow_patch, touching_faces
 from houghcore.detectors._options import DirectionOptions, Fit
 from houghcore.detectors.directions import DirectionGrid, direction_grid, direction_peaks, smooth_directions
 from houghcore.detectors.flat import flat_patches, mean_direction
+from houghcore.kinds import Plane
 from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Plane
 from houghcore.typed import Bool, Faces, Float, Int, Points
 from houghcore.vote.normals import FaceFrames
 
@@ -156,27 +157,6 @@ def offset_peaks(votes: Float, *, min_separation: int = 3) -> Int:
     return rank_and_suppress(s, min_distance=min_separation, threshold=0.0)[0].astype(np.int64)
 
 
-def fit_plane_points(points: Points, *, weights: Float | None = None) -> tuple[Float, float, float]:
-    """Least-squares plane through points: ``(unit normal, offset, rms)`` with ``n . x = d``.
-
-    The normal is the smallest principal axis of the (weighted) centred points; its sign is
-    arbitrary.
-    """
-    p = np.asarray(points, dtype=np.float64)
-    if len(p) < 3:
-        raise ValueError(f"a plane fit needs at least 3 points, got {len(p)}")
-    w = np.ones(len(p)) if weights is None else np.asarray(weights, np.float64)
-    if w.shape != (len(p),) or not np.all(w >= 0) or w.sum() <= 0:
-        raise ValueError(f"weights must be {len(p)} non-negative numbers, not all zero")
-    wc = w[:, None]
-    mid = (p * wc).sum(axis=0) / wc.sum(axis=0)  # np.average's own sums, without its checks
-    q = p - mid
-    _, vecs = np.linalg.eigh((q * wc).T @ q)
-    n = vecs[:, 0]
-    res = q @ n
-    return n, float(n @ mid), float(np.sqrt(np.multiply(res**2, w).sum() / w.sum()))
-
-
 def plane_flatness(points: Points, normal: Float, offset: float) -> float:
     """RMS distance of points to the plane over their RMS distance to the best quadric height
     field over it: about 1 on a (noisy) plane, large on a curved patch; 1 for fewer than
@@ -194,26 +174,6 @@ def plane_flatness(points: Points, normal: Float, offset: float) -> float:
     rms_plane = float(np.sqrt(np.mean(h**2)))
     rms_quad = float(np.sqrt(np.mean((h - A @ coef) ** 2)))
     return rms_plane / max(rms_quad, 1e-12 * s)
-
-
-def plane_outline(points: Points, normal: Float, offset: float) -> Points:
-    """Convex hull of ``points`` projected on the plane, counter-clockwise about ``normal``,
-    without vertices on straight runs; empty when the points are collinear."""
-    from scipy.spatial import ConvexHull, QhullError
-
-    u, v = plane_basis(normal)
-    q = np.stack([points @ u, points @ v], axis=1)
-    try:
-        hull = ConvexHull(q)
-    except (QhullError, ValueError):
-        return np.zeros((0, 3))
-    xy = q[hull.vertices]
-    # drop vertices on straight runs that rounding left in the hull (convex: all at once)
-    e_in, e_out = xy - np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0) - xy
-    turn = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
-    keep = turn > 1e-9 * np.linalg.norm(e_in, axis=1) * np.linalg.norm(e_out, axis=1)
-    xy = xy[keep] if keep.sum() >= 3 else xy
-    return xy[:, :1] * u + xy[:, 1:] * v + offset * np.asarray(normal)
 
 
 def assign_plane_faces(

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from houghcore.detectors.protocol import Detector
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 
 #: Cubes along the longest bounding-box edge of the sphere scales, coarse to fine, when the
 #: user fixes neither the cube size nor the resolution.

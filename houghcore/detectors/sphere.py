@@ -32,7 +32,7 @@ from houghcore.detectors._common.assign import MAD_TO_SIGMA, assign_valid, orien
 from houghcore.detectors._common.sphere_fit import fit_sphere_points
 from houghcore.detectors._options import Fit, Options
 from houghcore.detectors.radius import RadiusCurve, radius_criterion, robust_line_center
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 from houghcore.typed import Bool, Faces, Float, Int, Points
 from houghcore.vote.grid import VoxelGrid
 from houghcore.vote.normals import FaceFrames

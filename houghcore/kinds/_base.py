@@ -11,8 +11,9 @@ A kind is one object (CGAL's ``Shape_base``) with everything the rest of the cod
 - text: its line in the simplified OBJ, its parse, its description (the command line's and the
   viewer's), its JSON, its plural and the :class:`houghcore.parameters.Parameters` field capping it.
 
-The primitive it is about is the record of :mod:`houghcore.model.primitives` named by
-:attr:`Kind.name`.
+The primitive it is about is the record its own module holds beside it (a
+:class:`houghcore.kinds._record._Record` whose ``kind`` is :attr:`Kind.name`:
+:class:`houghcore.kinds.sphere.Sphere` beside :data:`houghcore.kinds.sphere.SPHERE`).
 """
 
 from __future__ import annotations

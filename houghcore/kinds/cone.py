@@ -1,19 +1,110 @@
 """The cone: the generators from ``apex`` at ``half_angle`` about ``axis``, between the heights
-``t0`` and ``t1`` along the axis."""
+``t0`` and ``t1`` along the axis; its record :class:`Cone` and its kind :data:`CONE`."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
 from houghcore.kinds._base import Kind, region_points, ring_basis, rings, unit, vec
 from houghcore.kinds._chart import CHART_SPAN, Chart, axial_angles
-from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Cone
-from houghcore.typed import Float, Points
+from houghcore.kinds._record import _Record, _vector
+from houghcore.model.frames import axial, frozen, frozen_faces, plane_basis, ring_mesh, unit_axis
+from houghcore.typed import Float, Int, Points
+
+
+@dataclass(frozen=True)
+class Cone(_Record):
+    """A finite open circular cone (the lateral surface of a frustum) substituted for mesh faces.
+
+    Parameters
+    ----------
+    apex : (3,) float64
+    axis : (3,) float64
+        Normalised on construction; points from the apex into the nappe the surface is on.
+    half_angle : float
+        Radians, ``0 < half_angle < pi / 2``: the angle between the axis and a generator.
+    t0, t1 : float
+        The surface spans heights ``0 <= t0 <= t <= t1`` along the axis from the apex (radius
+        ``t tan(half_angle)`` at height ``t``).
+    faces : (k,) int64
+        Indices of the *input* faces the cone replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+    """
+
+    apex: Float
+    axis: Float
+    half_angle: float
+    t0: float
+    t1: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "cone"
+    FIELDS = ("apex", "axis_direction", "half_angle", "t0", "t1")
+
+    def __post_init__(self) -> None:
+        self._own_info()
+        p = frozen(self.apex, 3, "a cone's apex")
+        a = unit_axis(self.axis, "a cone")
+        alpha, t0, t1 = float(self.half_angle), float(self.t0), float(self.t1)
+        if not (np.isfinite(alpha) and 0 < alpha < np.pi / 2):
+            raise ValueError(f"a cone needs a half-angle in (0, pi/2) radians, got {self.half_angle}")
+        if not (np.isfinite(t0) and np.isfinite(t1) and 0 <= t0 <= t1):
+            raise ValueError(f"a cone needs finite heights 0 <= t0 <= t1, got {t0}, {t1}")
+        for name, value in (
+            ("apex", p),
+            ("axis", a),
+            ("half_angle", alpha),
+            ("t0", t0),
+            ("t1", t1),
+            ("faces", frozen_faces(self.faces)),
+        ):
+            object.__setattr__(self, name, value)
+
+    def radius_at(self, t) -> Float:
+        """Radius of the cone at height ``t`` from the apex."""
+        return np.asarray(t, np.float64) * np.tan(self.half_angle)
+
+    def numbers(self) -> tuple:
+        """``#cone ax ay az dx dy dz half_angle t0 t1``."""
+        return (*self.apex, *self.axis, self.half_angle, self.t0, self.t1)
+
+    def fields(self) -> dict:
+        return {
+            "apex": _vector(self.apex),
+            "axis_direction": _vector(self.axis),
+            "half_angle": self.half_angle,
+            "t0": self.t0,
+            "t1": self.t1,
+        }
+
+    def tessellate(self, sections: int = 32, rings: int = 4) -> tuple[Float, Int]:
+        """Vertices and faces of the open lateral surface between ``t0`` and ``t1``."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+        ts = np.linspace(self.t0, self.t1, rings + 1)
+        verts = np.concatenate([self.apex + t * self.axis + self.radius_at(t) * e for t in ts])
+        return verts, ring_mesh(ts, sections)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the finite open surface (rims included)."""
+        t, rho = axial(points, self.apex, self.axis)
+        c, s = np.cos(self.half_angle), np.sin(self.half_angle)
+        along = np.clip(t * c + rho * s, self.t0 / c, self.t1 / c)  # slant distance of the foot
+        return np.hypot(t - along * c, rho - along * s)
+
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the whole nappe (every height from the apex on)."""
+        t, rho = axial(points, self.apex, self.axis)
+        c, s = np.cos(self.half_angle), np.sin(self.half_angle)
+        along = np.maximum(t * c + rho * s, 0.0)
+        return np.hypot(t - along * c, rho - along * s)
 
 
 def _coords(prim, points: Points):
@@ -179,4 +270,4 @@ class ConeKind(Kind):
 
 CONE = ConeKind()
 
-__all__ = ["CONE", "ConeKind", "cosines", "outward_at"]
+__all__ = ["CONE", "Cone", "ConeKind", "cosines", "outward_at"]

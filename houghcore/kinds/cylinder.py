@@ -1,19 +1,121 @@
 """The cylinder: the points at ``radius`` from the axis through ``axis_point`` along ``axis``,
-between the heights ``h0`` and ``h1``."""
+between the heights ``h0`` and ``h1``; its record :class:`Cylinder` and its kind :data:`CYLINDER`."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
 from houghcore.kinds._base import Kind, region_points, ring_basis, rings, vec
 from houghcore.kinds._chart import CHART_SPAN, Chart, axial_angles
-from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Cylinder
-from houghcore.typed import Points
+from houghcore.kinds._record import _Record, _vector
+from houghcore.model.frames import axial, frozen, frozen_faces, plane_basis
+from houghcore.typed import Float, Int, Points
+
+
+@dataclass(frozen=True)
+class Cylinder(_Record):
+    """A finite open cylinder (the lateral surface only, no caps) substituted for mesh faces.
+
+    Parameters
+    ----------
+    axis_point : (3,) float64
+        A point on the axis; heights are measured from it.
+    axis : (3,) float64
+        Axis direction; normalised on construction.
+    radius : float
+    h0, h1 : float
+        The surface spans ``axis_point + t * axis`` for ``h0 <= t <= h1`` (``h0 <= h1``).
+    faces : (k,) int64
+        Indices of the *input* faces the cylinder replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+
+    Notes
+    -----
+    The primitive is the full turn about the axis; a partial cylinder (a fillet) records its
+    angular span in ``info["arc"]`` only.
+    """
+
+    axis_point: Float
+    axis: Float
+    radius: float
+    h0: float
+    h1: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "cylinder"
+    FIELDS = ("axis_point", "axis", "radius", "h0", "h1")
+
+    def __post_init__(self) -> None:
+        self._own_info()
+        p = frozen(self.axis_point, 3, "a cylinder's axis point")
+        a = np.array(self.axis, dtype=np.float64).reshape(3)
+        na = float(np.linalg.norm(a))
+        if not (np.isfinite(na) and na > 0):
+            raise ValueError(f"a cylinder needs a non-zero finite axis, got {a}")
+        a = frozen(a / na, 3, "a cylinder's axis")
+        r, h0, h1 = float(self.radius), float(self.h0), float(self.h1)
+        if not (np.isfinite(r) and r > 0):
+            raise ValueError(f"a cylinder needs a positive radius, got {self.radius}")
+        if not (np.isfinite(h0) and np.isfinite(h1) and h0 <= h1):
+            raise ValueError(f"a cylinder needs finite heights h0 <= h1, got {h0}, {h1}")
+        for name, value in (
+            ("axis_point", p),
+            ("axis", a),
+            ("radius", r),
+            ("h0", h0),
+            ("h1", h1),
+            ("faces", frozen_faces(self.faces)),
+        ):
+            object.__setattr__(self, name, value)
+
+    @property
+    def height(self) -> float:
+        return self.h1 - self.h0
+
+    def numbers(self) -> tuple:
+        """``#cylinder px py pz dx dy dz r h0 h1``."""
+        return (*self.axis_point, *self.axis, self.radius, self.h0, self.h1)
+
+    def fields(self) -> dict:
+        return {
+            "axis_point": _vector(self.axis_point),
+            "axis": _vector(self.axis),
+            "radius": self.radius,
+            "h0": self.h0,
+            "h1": self.h1,
+        }
+
+    def tessellate(self, sections: int = 32) -> tuple[Float, Int]:
+        """Vertices and faces of the open lateral surface (``sections`` quads, two triangles each)."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        ring = self.radius * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
+        verts = np.concatenate(
+            [self.axis_point + self.h0 * self.axis + ring, self.axis_point + self.h1 * self.axis + ring]
+        )
+        i = np.arange(sections)
+        j = (i + 1) % sections
+        faces = np.concatenate([np.stack([i, j, sections + j], 1), np.stack([i, sections + j, sections + i], 1)])
+        return verts, faces.astype(np.int64)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the finite open surface (rims included, no caps)."""
+        p = np.asarray(points, dtype=np.float64) - self.axis_point
+        t = p @ self.axis
+        rho = np.linalg.norm(p - t[..., None] * self.axis, axis=-1)
+        dt = t - np.clip(t, self.h0, self.h1)
+        return np.hypot(dt, rho - self.radius)
+
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the unbounded surface (whatever the heights)."""
+        _, rho = axial(points, self.axis_point, self.axis)
+        return np.abs(rho - self.radius)
 
 
 def _radial(prim, points: Points) -> Points:
@@ -151,4 +253,4 @@ class CylinderKind(Kind):
 
 CYLINDER = CylinderKind()
 
-__all__ = ["CYLINDER", "CylinderKind"]
+__all__ = ["CYLINDER", "Cylinder", "CylinderKind"]

@@ -1,18 +1,131 @@
-"""The plane: ``normal . x = offset``, bounded by its outline (or, in a file, its loops)."""
+"""The plane: ``normal . x = offset``, bounded by its outline (or, in a file, its loops); its
+record :class:`Plane` and its kind :data:`PLANE`."""
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
 from houghcore.kinds._base import Kind, region_points, vec
 from houghcore.kinds._chart import Chart
+from houghcore.kinds._record import _Record, _vector
 from houghcore.model.area import draw_samples, face_areas
-from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Plane
-from houghcore.typed import Points
+from houghcore.model.frames import frozen_faces, plane_basis
+from houghcore.typed import Float, Int, Points
+
+
+@dataclass(frozen=True)
+class Plane(_Record):
+    """A planar patch substituted for mesh faces: ``normal . x = offset`` inside ``outline``.
+
+    Parameters
+    ----------
+    normal : (3,) float64
+        Normalised on construction; points to the side the replaced faces face.
+    offset : float
+        Signed distance of the plane from the origin along ``normal``.
+    outline : (k, 3) float64, optional
+        The patch boundary, a simple polygon in order (the detector stores the convex hull of
+        the replaced faces; a plane read back by :func:`houghcore.model.decode.read_simplified` has
+        its outer boundary loop, the holes being its other loops), projected onto the plane on
+        construction. Empty (the default): the infinite plane. The simplified OBJ writes a
+        plane without it, bounded by its ``#loop`` records (:mod:`houghcore.model.loops`).
+    faces : (k,) int64
+        Indices of the *input* faces the plane replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+    """
+
+    normal: Float
+    offset: float
+    outline: Float = field(default_factory=lambda: np.zeros((0, 3)))
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "plane"
+    FIELDS = ("normal", "offset", "outline")
+
+    def __post_init__(self) -> None:
+        self._own_info()
+        n = np.array(self.normal, dtype=np.float64).reshape(3)
+        nn = float(np.linalg.norm(n))
+        if not (np.isfinite(nn) and nn > 0):
+            raise ValueError(f"a plane needs a non-zero finite normal, got {n}")
+        n = n / nn
+        d = float(self.offset) / nn
+        if not np.isfinite(d):
+            raise ValueError(f"a plane needs a finite offset, got {self.offset}")
+        o = np.array(self.outline, dtype=np.float64).reshape(-1, 3)
+        if len(o) and (len(o) < 3 or not np.all(np.isfinite(o))):
+            raise ValueError(f"a plane outline needs at least 3 finite points, got {len(o)}")
+        o = o - (o @ n - d)[:, None] * n
+        n.setflags(write=False)
+        o.setflags(write=False)
+        for name, value in (("normal", n), ("offset", d), ("outline", o), ("faces", frozen_faces(self.faces))):
+            object.__setattr__(self, name, value)
+
+    @property
+    def bounded(self) -> bool:
+        return len(self.outline) > 0
+
+    def numbers(self) -> tuple:
+        """``#plane nx ny nz d``."""
+        return (*self.normal, self.offset)
+
+    def obj_line(self, number_format: str = "%.6f") -> str:
+        """One OBJ comment line: ``#plane nx ny nz d`` then, when bounded, ``k x1 y1 z1 ... xk yk zk``."""
+        line = super().obj_line(number_format)
+        if not self.bounded:
+            return line
+        pts = " ".join(number_format % v for v in self.outline.reshape(-1))
+        return f"{line} {len(self.outline)} {pts}"
+
+    def fields(self) -> dict:
+        return {"normal": _vector(self.normal), "offset": self.offset, "outline": self.outline.tolist()}
+
+    def tessellate(self, size: float = 1.0) -> tuple[Float, Int]:
+        """A fan of the outline (exact for the convex outlines the detector stores); an
+        unbounded plane gives a square of side ``size`` about the point nearest the origin."""
+        if self.bounded:
+            k = len(self.outline)
+            i = np.arange(1, k - 1)
+            return self.outline.copy(), np.stack([np.zeros(k - 2, np.int64), i, i + 1], 1).astype(np.int64)
+        u, v = plane_basis(self.normal)
+        c = self.offset * self.normal
+        h = 0.5 * size
+        verts = np.array([c + h * (sx * u + sy * v) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+        return verts, np.array([[0, 1, 2], [0, 2, 3]], np.int64)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the patch inside the outline (to the whole plane
+        when unbounded)."""
+        p = np.asarray(points, dtype=np.float64)
+        h = p @ self.normal - self.offset
+        if not self.bounded:
+            return np.abs(h)
+        u, v = plane_basis(self.normal)
+        flat = p.reshape(-1, 3)
+        q = np.stack([flat @ u, flat @ v], axis=-1)
+        poly = np.stack([self.outline @ u, self.outline @ v], axis=-1)
+        a, b = poly, np.roll(poly, -1, axis=0)
+        out = np.empty(len(q))
+        for s in range(0, len(q), 4096):  # (points x edges) in chunks
+            x = q[s : s + 4096, None, :]
+            ab = b - a
+            t = np.clip(np.einsum("pej,ej->pe", x - a, ab) / np.maximum((ab * ab).sum(1), 1e-300), 0, 1)
+            edge = np.sqrt(((x - (a + t[..., None] * ab)) ** 2).sum(-1)).min(axis=1)
+            ya, yb = a[:, 1], b[:, 1]
+            cross = (ya > x[..., 1]) != (yb > x[..., 1])
+            xint = a[:, 0] + (x[..., 1] - ya) * (b[:, 0] - a[:, 0]) / np.where(yb == ya, 1.0, yb - ya)
+            inside = (np.sum(cross & (x[..., 0] < xint), axis=1) % 2) == 1
+            out[s : s + 4096] = np.where(inside, 0.0, edge)
+        return np.hypot(h.reshape(-1), out).reshape(h.shape)
+
+    def surface_distance(self, points) -> Float:
+        """Unsigned distance from points to the unbounded plane (whatever the outline)."""
+        return np.abs(np.asarray(points, dtype=np.float64) @ self.normal - self.offset)
 
 
 class PlaneKind(Kind):
@@ -27,13 +140,13 @@ class PlaneKind(Kind):
     normal = outward  # unit already
 
     def rebuild(self, prim, which, vertices, faces):
-        from houghcore.detectors.plane import plane_outline  # the detector's outline of its faces
+        from houghcore.detectors._common.plane_fit import plane_outline  # the detector's outline of its faces
 
         outline = plane_outline(region_points(vertices, faces, which), prim.normal, prim.offset)
         return replace(prim, outline=outline, faces=which)
 
     def refit(self, prim, which, vertices, faces):
-        from houghcore.detectors.plane import fit_plane_points  # the detector's own fit
+        from houghcore.detectors._common.plane_fit import fit_plane_points  # the detector's own fit
 
         try:
             n, d, _ = fit_plane_points(region_points(vertices, faces, which))
@@ -106,4 +219,4 @@ class PlaneKind(Kind):
 
 PLANE = PlaneKind()
 
-__all__ = ["PLANE", "PlaneKind"]
+__all__ = ["PLANE", "Plane", "PlaneKind"]

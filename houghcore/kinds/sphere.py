@@ -1,18 +1,73 @@
-"""The sphere: ``|x - center| = radius``."""
+"""The sphere: ``|x - center| = radius``; its record :class:`Sphere` and its kind :data:`SPHERE`."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
 from houghcore.kinds._base import Kind, region_points, vec
 from houghcore.kinds._chart import Chart
-from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Sphere
-from houghcore.typed import Points
+from houghcore.kinds._record import _Record, _vector
+from houghcore.model.frames import frozen_faces, plane_basis
+from houghcore.typed import Float, Int, Points
+
+
+@dataclass(frozen=True)
+class Sphere(_Record):
+    """A sphere substituted for mesh faces.
+
+    Parameters
+    ----------
+    center : (3,) float64
+    radius : float
+    faces : (k,) int64
+        Indices of the *input* faces the sphere replaces, ascending.
+    info : dict
+        Detection provenance (votes, cell, paper radius, fit residuals, ...); JSON-ready.
+    """
+
+    center: Float
+    radius: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "sphere"
+    FIELDS = ("center", "radius")
+
+    def __post_init__(self) -> None:
+        self._own_info()
+        c = np.asarray(self.center, dtype=np.float64).reshape(3)
+        if not (np.all(np.isfinite(c)) and np.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"a sphere needs a finite centre and a positive radius, got {c}, {self.radius}")
+        c.setflags(write=False)
+        f = frozen_faces(self.faces)
+        object.__setattr__(self, "center", c)
+        object.__setattr__(self, "radius", float(self.radius))
+        object.__setattr__(self, "faces", f)
+
+    def numbers(self) -> tuple:
+        """``#sphere cx cy cz r``."""
+        return (*self.center, self.radius)
+
+    def fields(self) -> dict:
+        return {"center": _vector(self.center), "radius": self.radius}
+
+    def tessellate(self, subdivisions: int = 3) -> tuple[Float, Int]:
+        """Vertices and faces of an icosphere approximating the sphere."""
+        import trimesh
+
+        ico = trimesh.creation.icosphere(subdivisions=subdivisions, radius=self.radius)
+        return np.asarray(ico.vertices) + self.center, np.asarray(ico.faces, dtype=np.int64)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the sphere surface."""
+        p = np.asarray(points, dtype=np.float64)
+        return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
+
+    surface_distance = distance  # the sphere is whole
 
 
 class SphereKind(Kind):
@@ -156,4 +211,4 @@ class SphereKind(Kind):
 
 SPHERE = SphereKind()
 
-__all__ = ["SPHERE", "SphereKind"]
+__all__ = ["SPHERE", "Sphere", "SphereKind"]

@@ -1,19 +1,105 @@
 """The torus: the points at ``minor_radius`` from the circle of radius ``major_radius`` about
-the axis through ``center``."""
+the axis through ``center``; its record :class:`Torus` and its kind :data:`TORUS`."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
 from houghcore.kinds._base import Kind, region_points, ring_basis, unit, vec
 from houghcore.kinds._chart import Chart, axial_angles, signed_area
-from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Torus
-from houghcore.typed import Float, Points
+from houghcore.kinds._record import _Record, _vector
+from houghcore.model.frames import axial, frozen, frozen_faces, plane_basis, ring_mesh, unit_axis
+from houghcore.typed import Float, Int, Points
+
+
+@dataclass(frozen=True)
+class Torus(_Record):
+    """A full torus substituted for mesh faces: the points at ``minor_radius`` from the circle
+    of radius ``major_radius`` about the axis through ``center``.
+
+    Parameters
+    ----------
+    center : (3,) float64
+    axis : (3,) float64
+        Normalised on construction.
+    major_radius, minor_radius : float
+        ``R > 0`` (the circle of centres), ``r > 0`` (the tube).
+    faces : (k,) int64
+        Indices of the *input* faces the torus replaces, ascending.
+    info : dict
+        Detection provenance; JSON-ready.
+
+    Notes
+    -----
+    The primitive is the whole torus; a partial one (a fillet, a groove) records the faces it
+    replaces only.
+    """
+
+    center: Float
+    axis: Float
+    major_radius: float
+    minor_radius: float
+    faces: Int = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    info: dict = field(default_factory=dict)
+
+    kind = "torus"
+    FIELDS = ("center", "axis_direction", "major_radius", "minor_radius")
+
+    def __post_init__(self) -> None:
+        self._own_info()
+        c = frozen(self.center, 3, "a torus's centre")
+        a = unit_axis(self.axis, "a torus")
+        big, small = float(self.major_radius), float(self.minor_radius)
+        if not (np.isfinite(big) and big > 0 and np.isfinite(small) and small > 0):
+            raise ValueError(f"a torus needs positive radii, got {self.major_radius}, {self.minor_radius}")
+        for name, value in (
+            ("center", c),
+            ("axis", a),
+            ("major_radius", big),
+            ("minor_radius", small),
+            ("faces", frozen_faces(self.faces)),
+        ):
+            object.__setattr__(self, name, value)
+
+    def numbers(self) -> tuple:
+        """``#torus cx cy cz dx dy dz R r``."""
+        return (*self.center, *self.axis, self.major_radius, self.minor_radius)
+
+    def fields(self) -> dict:
+        return {
+            "center": _vector(self.center),
+            "axis_direction": _vector(self.axis),
+            "major_radius": self.major_radius,
+            "minor_radius": self.minor_radius,
+        }
+
+    def tessellate(self, sections: int = 48, tube: int = 16) -> tuple[Float, Int]:
+        """Vertices and faces of the closed surface (``sections`` around the axis, ``tube``
+        around the tube)."""
+        u, v = plane_basis(self.axis)
+        phi = 2 * np.pi * np.arange(sections) / sections
+        e = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+        psi = 2 * np.pi * np.arange(tube) / tube
+        verts = np.concatenate(
+            [
+                self.center
+                + (self.major_radius + self.minor_radius * np.cos(q)) * e
+                + self.minor_radius * np.sin(q) * self.axis
+                for q in psi
+            ]
+        )
+        return verts, ring_mesh(psi, sections, closed_rows=True)
+
+    def distance(self, points) -> Float:
+        """Unsigned distance from points to the surface."""
+        t, rho = axial(points, self.center, self.axis)
+        return np.abs(np.hypot(rho - self.major_radius, t) - self.minor_radius)
+
+    surface_distance = distance  # the torus is whole
 
 
 def outward_at(points: Points, center: Float, axis: Float, major_radius: float) -> Points:
@@ -194,4 +280,4 @@ class TorusKind(Kind):
 
 TORUS = TorusKind()
 
-__all__ = ["TORUS", "TorusKind", "cosines", "outward_at"]
+__all__ = ["TORUS", "Torus", "TorusKind", "cosines", "outward_at"]

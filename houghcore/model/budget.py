@@ -109,7 +109,7 @@ def rounding_slack(prim, points, number_format: str) -> Float:
 
     Parameters
     ----------
-    prim : a primitive of :mod:`houghcore.model.primitives`
+    prim : a primitive record of :mod:`houghcore.kinds`
         As read back (its numbers already rounded).
     points : (n, 3) float64
     number_format : str

@@ -24,10 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from houghcore.io.errors import MeshError
-from houghcore.kinds import kind_of
+from houghcore.kinds import Plane, kind_of
 from houghcore.model.budget import TAG as BUDGET_TAG
 from houghcore.model.budget import Budget, check_loops, parse_budget
-from houghcore.model.primitives import Plane
 from houghcore.model.text import parse_primitive_line, primitive_tags
 from houghcore.typed import Faces, Points
 

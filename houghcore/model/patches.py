@@ -34,7 +34,7 @@ REGIONS = ("faces", "full")
 
 
 class SurfacePrimitive(Protocol):
-    """What the error needs of a primitive (:class:`houghcore.model.primitives.Sphere` is one)."""
+    """What the error needs of a primitive (:class:`houghcore.kinds.sphere.Sphere` is one)."""
 
     kind: str
     faces: Int

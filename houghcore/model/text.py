@@ -1,11 +1,10 @@
 """The text form of the primitives read back: one OBJ comment line each (``#sphere``, ``#cylinder``,
-``#plane``, ``#cone``, ``#torus``; :mod:`houghcore.model.primitives` writes them, each kind's
-:meth:`houghcore.kinds._base.Kind.parse` reads its own)."""
+``#plane``, ``#cone``, ``#torus``; each kind's record writes its own (``obj_line``, its module in
+:mod:`houghcore.kinds`), each kind's :meth:`houghcore.kinds._base.Kind.parse` reads its own)."""
 
 from __future__ import annotations
 
-from houghcore.kinds import KINDS
-from houghcore.model.primitives import Cone, Cylinder, Plane, Sphere, Torus
+from houghcore.kinds import KINDS, Cone, Cylinder, Plane, Sphere, Torus
 
 
 def primitive_tags() -> tuple[str, ...]:

@@ -9,7 +9,7 @@ from houghcore.assess.baseline import merged_vertices
 from houghcore.assess.converged import converged_compare, converged_hausdorff
 from houghcore.assess.error import compare_meshes, hausdorff
 from houghcore.io.load import from_arrays
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 from houghcore.pipeline import simplify
 
 

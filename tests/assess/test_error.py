@@ -16,8 +16,8 @@ from houghcore.assess.error import compare_meshes, hausdorff, model_distance
 from houghcore.assess.sampling import surface_samples
 from houghcore.closest import closest_points_on_triangles, point_to_mesh_distance
 from houghcore.io.load import from_arrays
+from houghcore.kinds import Cylinder, Plane, Sphere
 from houghcore.model.patches import sample_primitive
-from houghcore.model.primitives import Cylinder, Plane, Sphere
 from houghcore.pipeline import simplify
 
 

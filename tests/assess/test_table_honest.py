@@ -12,7 +12,7 @@ from houghcore.assess.metrics import HEADER, format_table
 from houghcore.cli.batch import table_row_from_dict
 from houghcore.io.export import output_parts, simplified_obj_text, write_obj, write_simplified
 from houghcore.io.load import WELD_TOLERANCE, from_arrays, load_mesh, weld_by_position
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 from houghcore.pipeline import simplify, table_row
 
 HEADER_LINES = ["####", "# made by a test", "#", "# Vertices: many"]

@@ -14,8 +14,8 @@ from houghcore.detectors.cone.detector import ConeOptions, find_cones
 from houghcore.detectors.cone.fit import fit_cone_points
 from houghcore.detectors.engine import run
 from houghcore.io.load import from_arrays
+from houghcore.kinds import Cone
 from houghcore.model.patches import sample_primitive
-from houghcore.model.primitives import Cone
 from houghcore.model.text import parse_primitive_line
 from houghcore.parameters import Parameters, all_kinds
 from houghcore.vote.normals import face_frames

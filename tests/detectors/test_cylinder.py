@@ -15,7 +15,7 @@ from houghcore.detectors.cylinder.detector import CylinderOptions, find_cylinder
 from houghcore.detectors.cylinder.fit import assign_cylinder_faces, fit_cylinder_points
 from houghcore.detectors.cylinder.gates import cylinder_curvature
 from houghcore.detectors.directions import direction_grid, direction_peaks, smooth_directions
-from houghcore.model.primitives import Cylinder
+from houghcore.kinds import Cylinder
 from houghcore.model.text import parse_primitive_line
 from houghcore.vote.normals import face_frames
 

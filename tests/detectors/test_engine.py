@@ -8,7 +8,7 @@ from houghcore.detectors.engine import run, start
 from houghcore.io.export import simplified_obj_text, write_obj
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objsize import ObjSizer
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 from houghcore.parameters import Parameters, all_kinds, budget_of, check_kinds
 from houghcore.pipeline import simplify
 

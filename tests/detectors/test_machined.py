@@ -15,7 +15,7 @@ from houghcore.assess.error import compare_meshes
 from houghcore.detectors.engine import run
 from houghcore.io.decoded import decoded_model
 from houghcore.io.load import from_arrays
-from houghcore.model.primitives import Cone, Cylinder, Torus
+from houghcore.kinds import Cone, Cylinder, Torus
 from houghcore.parameters import Parameters, all_kinds
 from houghcore.pipeline import simplify
 from houghcore.vote.normals import face_frames

@@ -11,7 +11,7 @@ import pytest
 from houghcore import synthetic as S
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold
 from houghcore.detectors.plane import PlaneOptions, find_planes, fit_plane_points, plane_flatness, plane_outline
-from houghcore.model.primitives import Plane
+from houghcore.kinds import Plane
 from houghcore.model.text import parse_primitive_line
 from houghcore.vote.normals import face_frames
 

@@ -15,8 +15,8 @@ from houghcore.detectors.engine import run
 from houghcore.detectors.torus.detector import TorusOptions, find_tori
 from houghcore.detectors.torus.fit import fit_torus_points
 from houghcore.io.load import from_arrays, load_mesh
+from houghcore.kinds import Torus
 from houghcore.model.patches import sample_primitive
-from houghcore.model.primitives import Torus
 from houghcore.model.text import parse_primitive_line
 from houghcore.parameters import Parameters, all_kinds
 from houghcore.vote.normals import face_frames

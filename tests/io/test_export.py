@@ -23,7 +23,7 @@ from houghcore.io.export import (
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.io.objtext import obj_text
 from houghcore.io.sidecar import sidecar_path, write_sidecar
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 from houghcore.pipeline import simplify, table_row
 
 MODELS = Path(__file__).resolve().parents[2].parent / "shared" / "models"

@@ -16,7 +16,7 @@ from houghcore.cli.main import main
 from houghcore.io.export import write_obj
 from houghcore.io.load import load_mesh
 from houghcore.io.objsize import working_parts
-from houghcore.model.primitives import Cone, Cylinder, Plane, Sphere, Torus
+from houghcore.kinds import Cone, Cylinder, Plane, Sphere, Torus
 
 PRIMITIVES = {
     "sphere": Sphere((0, 0, 0), 1.0, [0, 1]),

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 import houghcore
-from houghcore.kinds import KINDS, kind_of
-from houghcore.model.primitives import Cone, Cylinder, Plane, Sphere, Torus
+from houghcore.kinds import KINDS, Cone, Cylinder, Plane, Sphere, Torus, kind_of
 from houghcore.model.text import PRIMITIVE_TAGS, parse_primitive_line
 from houghcore.parameters import all_kinds
 

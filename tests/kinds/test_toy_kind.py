@@ -14,10 +14,10 @@ from houghcore.detectors.protocol import Detector
 from houghcore.io.decoded import decode
 from houghcore.io.export import write_simplified
 from houghcore.io.load import from_arrays
-from houghcore.kinds import KINDS
+from houghcore.kinds import KINDS, Plane
 from houghcore.kinds._base import Kind, region_points
+from houghcore.kinds._record import _Record
 from houghcore.kinds.plane import PLANE
-from houghcore.model.primitives import Plane, _Record
 from houghcore.parameters import Parameters
 from houghcore.pipeline import simplify
 

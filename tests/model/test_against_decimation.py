@@ -40,7 +40,7 @@ def _small_planes(mesh, count: int = 10, rings: int = 1):
     """Planes chosen by hand on ``count`` small patches of a smooth terrain (a face and its
     ``rings`` rings of neighbours each, fitted by least squares): each saves a dozen triangles
     but pins a ring of vertices the decimation of the terrain would not keep."""
-    from houghcore.model.primitives import Plane
+    from houghcore.kinds import Plane
 
     v, f = mesh.vertices, mesh.faces
     seeds = np.linspace(len(f) // 10, len(f) - len(f) // 10, count).astype(int)

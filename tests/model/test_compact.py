@@ -12,11 +12,11 @@ from houghcore.detectors.engine import run
 from houghcore.io.export import simplified_obj_text
 from houghcore.io.load import from_arrays
 from houghcore.io.objsize import working_parts
+from houghcore.kinds import Plane
 from houghcore.model.compact import compact_loops, follow, longest_chords, open_border
 from houghcore.model.decode import parse_simplified, rebuild
 from houghcore.model.hybrid import LOOP_SHARE, decimate_rest
 from houghcore.model.loops import primitive_loops
-from houghcore.model.primitives import Plane
 from houghcore.parameters import Parameters
 from houghcore.pipeline import simplify
 

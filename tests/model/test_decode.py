@@ -305,7 +305,7 @@ def test_round_trip_of_shared_cad_parts(name, shared_models, tmp_path):
 @pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 @pytest.mark.parametrize("radius, height", [(0.5, 2.0), (0.05, 4.0)])
 def test_a_cylinder_patch_keeps_its_loops_and_lies_on_it(radius, height):
-    from houghcore.model.primitives import Cylinder
+    from houghcore.kinds import Cylinder
     from houghcore.model.trimmed import patch
 
     cyl = Cylinder((0, 0, 0), (0, 0, 1), radius, -height / 2, height / 2)

@@ -129,8 +129,8 @@ def test_check_refuses_a_region_folded_over_its_surface() -> None:
     scene = S.combine(parts[0], parts[1])
     mesh = hc.from_arrays(scene.vertices, scene.faces)
     from houghcore.io.objsize import working_parts
+    from houghcore.kinds import Cylinder
     from houghcore.model.loops import primitive_loops
-    from houghcore.model.primitives import Cylinder
 
     v, f = working_parts(mesh)
     both = Cylinder(np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.99, -1.0, 1.0, faces=np.arange(len(f)))
@@ -152,8 +152,8 @@ def test_a_sphere_that_inflates_its_bump_is_no_candidate() -> None:
     of the mesh's area, refuses the candidate while the cap's own sphere passes."""
     from houghcore.detectors.engine import Context
     from houghcore.io.objsize import Written, working_parts
+    from houghcore.kinds import Sphere
     from houghcore.model.loops import primitive_loops
-    from houghcore.model.primitives import Sphere
     from houghcore.parameters import Parameters
 
     cap = S.sphere_cap(radius=1.0, subdivisions=4, min_z=0.5)
@@ -182,7 +182,7 @@ def test_a_scans_noise_is_forgiven_and_a_coarse_exports_chords_only_under_covera
     vertices are the true surface's) it is taken."""
     from houghcore.detectors.engine import Context
     from houghcore.io.objsize import Written, working_parts
-    from houghcore.model.primitives import Sphere
+    from houghcore.kinds import Sphere
     from houghcore.model.soundness import forgiven
     from houghcore.parameters import Parameters
 
@@ -214,8 +214,8 @@ def test_a_hole_of_tilted_faces_within_the_budget_is_filled_and_one_beyond_it_is
     then has one loop, its outline; raised past the budget (0.2) they stay a hole."""
     from houghcore.detectors.engine import Context
     from houghcore.io.objsize import Written, working_parts
+    from houghcore.kinds import Plane
     from houghcore.model.loops import primitive_loops
-    from houghcore.model.primitives import Plane
     from houghcore.parameters import Parameters
 
     sheet = S.plane_sheet((0, 0, 0), (2.0, 2.0), (20, 20))

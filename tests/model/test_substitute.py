@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 from houghcore.model.substitute import substitute
 
 

@@ -63,8 +63,8 @@ from houghcore.detectors.cone.axis import circle_heights, cone_axis_hough, refin
 from houghcore.detectors.cone.fit import cone_residuals, fit_cone_points
 from houghcore.detectors.cone.refine import Refined, refine_cone
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
+from houghcore.kinds import Cone
 from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Cone
 from houghcore.typed import Bool, Faces, Float, Int, Points
 from houghcore.vote.normals import FaceFrames
 

@@ -63,8 +63,8 @@ from houghcore.detectors.cylinder.gates import Measures, passes_gates
 from houghcore.detectors.cylinder.refine import Refined, refine_cylinder
 from houghcore.detectors.cylinder.seeds import Band, CircleSeed, circle_grid, may_hold, radius_seeds
 from houghcore.detectors.directions import direction_grid, direction_peaks, fold, smooth_directions
+from houghcore.kinds import Cylinder
 from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Cylinder
 from houghcore.typed import Bool, Faces, Float, Points
 from houghcore.vote.normals import FaceFrames
 

@@ -58,8 +58,8 @@ from houghcore.detectors._options import AxialOptions, Fit
 from houghcore.detectors.directions import DirectionGrid, direction_grid, direction_peaks, smooth_directions
 from houghcore.detectors.torus.fit import fit_torus_points, torus_residuals
 from houghcore.detectors.torus.refine import refine_torus
+from houghcore.kinds import Torus
 from houghcore.model.frames import plane_basis
-from houghcore.model.primitives import Torus
 from houghcore.typed import Bool, Faces, Float, Int, Points
 from houghcore.vote.normals import FaceFrames
 

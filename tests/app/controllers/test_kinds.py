@@ -206,7 +206,7 @@ def test_new_kinds_are_named_drawn_and_round_trip_as_substitutions(make):
     from app.model.primitives import center_of, summary, surface
     from app.model.state import Substitution
     from app.views.scene import colors
-    from houghcore.model.primitives import Cone, Torus
+    from houghcore.kinds import Cone, Torus
 
     if make == "cone":
         prim = Cone((0, 0, 0), (0, 0, 1), np.radians(30), 0.5, 2.0, np.arange(7))

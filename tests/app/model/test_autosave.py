@@ -24,7 +24,7 @@ from app.controllers import jobs
 from app.model import autosave, recovery, session_lock
 from app.model import workspace as wsio
 from app.model.state import Substitution
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 
 REPO = Path(__file__).resolve().parents[3]
 

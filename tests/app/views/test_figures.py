@@ -53,13 +53,13 @@ def _votes():
 
 
 def _cylinder():
-    from houghcore.model.primitives import Cylinder
+    from houghcore.kinds import Cylinder
 
     return Cylinder(np.zeros(3), np.array([0.0, 0.0, 1.0]), 1.397, 0.0, 2.0, np.arange(10))
 
 
 def _plane():
-    from houghcore.model.primitives import Plane
+    from houghcore.kinds import Plane
 
     outline = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
     return Plane(np.array([0.0, 0.0, 1.0]), 0.0, outline, np.arange(4))

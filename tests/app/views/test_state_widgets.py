@@ -22,7 +22,7 @@ from app.views.substitutions_panel import SubstitutionsPanel
 from houghcore import synthetic as S
 from houghcore.assess.metrics import Counts, TableRow
 from houghcore.io.load import from_arrays
-from houghcore.model.primitives import Sphere
+from houghcore.kinds import Sphere
 
 
 def _count(signal):
