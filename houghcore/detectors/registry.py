@@ -1,12 +1,10 @@
-"""The built-in detectors of the engine (:mod:`houghcore.detectors.engine`), registered once each.
+"""The built-in detectors of the engine (:mod:`houghcore.detectors.engine`), registered once each:
+each kind's detector runs its finder, in its own module.
 
-- **sphere**: the paper's Hough transform of face-normal lines. Votes are cast by the faces
-  still in the mesh at every scale of :func:`sphere_grids` (one cube size when the user
+- **sphere**: :func:`houghcore.detectors.sphere.propose_spheres` (the paper's Hough transform of
+  face-normal lines) at every scale of :func:`sphere_grids` (one cube size when the user
   fixes ``cell_size`` or ``resolution``, as in the paper; else coarse to fine, so a head
-  of 30 % of the model and a hole of 2 % come out in one run); the top peaks of each scale
-  are fitted (:func:`houghcore.detectors.sphere.fit_sphere_at_peak`). Peaks that hold no sphere are
-  remembered and excluded from later rounds. After each accepted sphere it votes again
-  without the faces taken (the votes updated, the fits of unchanged peaks reused).
+  of 30 % of the model and a hole of 2 % come out in one run).
 - **cylinder**: :func:`houghcore.detectors.cylinder.detector.find_cylinders` (axis Hough on the direction sphere,
   circle Hough across the axis) over the faces still in the mesh.
 - **plane**: :func:`houghcore.detectors.plane.find_planes` (direction and offset Hough).
@@ -24,7 +22,6 @@ from __future__ import annotations
 import numpy as np
 
 from houghcore.detectors.protocol import Detector
-from houghcore.kinds import Sphere
 
 #: Cubes along the longest bounding-box edge of the sphere scales, coarse to fine, when the
 #: user fixes neither the cube size nor the resolution.
@@ -43,87 +40,19 @@ def sphere_grids(mesh, params) -> list:
     return [make_grid(mesh.bounds, replace(params, resolution=r)) for r in SPHERE_SCALES]
 
 
-def _same_sphere(point, sphere, cell_size: float) -> bool:
-    """Is a peak at ``point`` the centre of ``sphere`` seen again (within 3 cubes or r/10)?"""
-    return bool(np.linalg.norm(point - sphere.center) <= max(3 * cell_size, 0.1 * sphere.radius))
-
-
 class SphereDetector(Detector):
+    """The paper's votes at every scale of :func:`sphere_grids`, their peaks fitted
+    (:func:`houghcore.detectors.sphere.propose_spheres`, which keeps the votes and the fits
+    from round to round in the engine's memory of the kind)."""
+
     kind = "sphere"
     refresh_on_accept = True  # cheap: votes updated, unchanged peaks' fits reused
 
     def propose(self, ctx, active) -> list:
-        from dataclasses import replace
+        from houghcore.detectors.sphere import propose_spheres
 
-        mesh, params, mem = ctx.mesh, ctx.params, ctx.memory[self.kind]
-        grids = mem.setdefault("grids", sphere_grids(mesh, params))
-        out = []
-        evidence = mem.setdefault("votes", {})
-        for gi, grid in enumerate(grids):
-            failed = mem.setdefault(("failed", gi), [])
-            excluded = np.array(failed, np.int64).reshape(-1, 3)
-            votes = self._votes(mem, gi, grid, ctx, active)
-            peaks = votes.find_peaks(
-                min_distance=params.min_distance, num_peaks=params.peaks_per_sphere, exclude=excluded
-            )
-            votes = votes.data  # the dense array, or the sparse votes
-            evidence[gi] = (grid, votes, peaks)
-            found: list[Sphere] = []
-            for cell, v, centre in zip(peaks.cells, peaks.votes, peaks.centers):
-                if any(_same_sphere(centre, s, grid.cell_size) for s in found):
-                    continue  # split votes of a sphere already fitted
-                fit = self._fit(mem, gi, grid, cell, v, ctx, active)
-                if fit is None:
-                    failed.append(tuple(int(x) for x in cell))
-                    continue
-                s = fit.sphere
-                found.append(s)
-                out.append(replace(s, info={**s.info, "cell_size": float(grid.cell_size), "scale": gi}))
-        return out
-
-    @staticmethod
-    def _votes(mem, gi, grid, ctx, active):
-        """The :class:`~houghcore.vote.votes.Votes` of the ``active`` faces (sparse when the dense
-        grid does not fit). Dense counts (not area weights) are updated from the last
-        round's by taking away the lines of the faces taken since: exact, and a round after
-        an acceptance costs the lines it removes, not the whole mesh."""
-        from houghcore.vote.votes import Votes, cast_votes
-
-        weighted = ctx.params.area_weighted
-        last = mem.setdefault("cast", {}).get(gi)
-        if last is not None and not weighted and not last[1].is_sparse and not (active & ~last[0]).any():
-            gone = last[0] & ~active
-            votes = (
-                Votes(grid, last[1].data - cast_votes(ctx.frames, grid, active=gone, sparse=False).data)
-                if gone.any()
-                else last[1]
-            )
-        else:
-            last = mem["cast"].pop(gi, None)  # let the last votes go before casting anew
-            del last
-            mem.get("votes", {}).pop(gi, None)  # (sparse votes of a huge grid are large)
-            votes = cast_votes(ctx.frames, grid, active=active, area_weighted=weighted)
-        mem["cast"][gi] = (np.array(active), votes)
-        return votes
-
-    @staticmethod
-    def _fit(mem, gi, grid, cell, votes, ctx, active):
-        """The peak's sphere; a fit from an earlier round is reused while the peak has the same
-        votes and every face it read (the lines near the cube, the faces it took) is still in
-        the mesh, so it would come out the same."""
-        from houghcore.detectors.sphere import fit_sphere_at_peak
-
-        key = (gi, tuple(int(x) for x in cell))
-        cache = mem.setdefault("fits", {})
-        hit = cache.get(key)
-        if hit is not None and hit[0] == votes and active[hit[2]].all():
-            return hit[1]
-        fit = fit_sphere_at_peak(
-            ctx.vertices, ctx.faces, ctx.frames, grid, cell, votes=votes, active=active, options=ctx.params.sphere
-        )
-        if fit is not None:
-            cache[key] = (votes, fit, np.union1d(fit.candidates, fit.faces))
-        return fit
+        mem = ctx.memory[self.kind]
+        return propose_spheres(ctx, active, mem, mem.setdefault("grids", sphere_grids(ctx.mesh, ctx.params)))
 
 
 #: A finder runs on the sub-mesh of the faces still in the mesh when they are fewer than this

@@ -1,4 +1,5 @@
-"""A sphere for an accumulator peak: sub-cube centre, the paper's radius rule, refit, faces.
+"""The sphere detector: a sphere for an accumulator peak (sub-cube centre, the paper's radius rule,
+refit, faces), and the engine's rounds of votes and fits.
 
 Steps, each kept visible in :class:`SphereFit`:
 
@@ -19,11 +20,16 @@ Steps, each kept visible in :class:`SphereFit`:
    sphere's orientation (zero-area faces need only the vertex test); connected patches that
    are tiny beside the largest one are dropped
    (:func:`~houghcore.detectors._common.assign.assign_faces`).
+
+The engine's rounds (:func:`propose_spheres`, which the registered detector runs): the votes of
+the faces still in the mesh on every grid, their top peaks fitted. Peaks that hold no sphere are
+remembered and excluded from later rounds; after each accepted sphere the detector votes again
+without the faces taken (the votes updated, the fits of unchanged peaks reused).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -338,3 +344,88 @@ def _refine(vertices, faces, frames, alive, assigned, c, r, opt, limits) -> Refi
         except ValueError:
             return None
     return Refined(c, r, assigned, tol, angle, sign)
+
+
+# --------------------------------------------------------------------------- the engine's rounds
+def _same_sphere(point, sphere, cell_size: float) -> bool:
+    """Is a peak at ``point`` the centre of ``sphere`` seen again (within 3 cubes or r/10)?"""
+    return bool(np.linalg.norm(point - sphere.center) <= max(3 * cell_size, 0.1 * sphere.radius))
+
+
+def propose_spheres(ctx, active, mem: dict, grids) -> list:
+    """The spheres of the top peaks of the votes of the ``active`` faces on each of ``grids``
+    (an engine round of the sphere detector; ``ctx`` the engine's
+    :class:`~houghcore.detectors.engine.Context`), their ``info`` giving the grid's cube size and
+    its index ``scale``.
+
+    ``mem`` is the detector's memory across the rounds of a run (the engine's
+    ``ctx.memory["sphere"]``): each grid's votes, updated after an acceptance by taking away the
+    faces taken (:func:`_round_votes`); the fits of its peaks, reused while the peak and the
+    faces it read are unchanged (:func:`_cached_fit`); and the peaks that held no sphere,
+    excluded from later rounds. A peak within 3 cubes or r/10 of a sphere already fitted on the
+    same grid is its votes split, not fitted again.
+    """
+    params = ctx.params
+    out = []
+    evidence = mem.setdefault("votes", {})
+    for gi, grid in enumerate(grids):
+        failed = mem.setdefault(("failed", gi), [])
+        excluded = np.array(failed, np.int64).reshape(-1, 3)
+        votes = _round_votes(mem, gi, grid, ctx, active)
+        peaks = votes.find_peaks(min_distance=params.min_distance, num_peaks=params.peaks_per_sphere, exclude=excluded)
+        votes = votes.data  # the dense array, or the sparse votes
+        evidence[gi] = (grid, votes, peaks)
+        found: list[Sphere] = []
+        for cell, v, centre in zip(peaks.cells, peaks.votes, peaks.centers):
+            if any(_same_sphere(centre, s, grid.cell_size) for s in found):
+                continue  # split votes of a sphere already fitted
+            fit = _cached_fit(mem, gi, grid, cell, v, ctx, active)
+            if fit is None:
+                failed.append(tuple(int(x) for x in cell))
+                continue
+            s = fit.sphere
+            found.append(s)
+            out.append(replace(s, info={**s.info, "cell_size": float(grid.cell_size), "scale": gi}))
+    return out
+
+
+def _round_votes(mem, gi, grid, ctx, active):
+    """The :class:`~houghcore.vote.votes.Votes` of the ``active`` faces (sparse when the dense
+    grid does not fit). Dense counts (not area weights) are updated from the last
+    round's by taking away the lines of the faces taken since: exact, and a round after
+    an acceptance costs the lines it removes, not the whole mesh."""
+    from houghcore.vote.votes import Votes, cast_votes
+
+    weighted = ctx.params.area_weighted
+    last = mem.setdefault("cast", {}).get(gi)
+    if last is not None and not weighted and not last[1].is_sparse and not (active & ~last[0]).any():
+        gone = last[0] & ~active
+        votes = (
+            Votes(grid, last[1].data - cast_votes(ctx.frames, grid, active=gone, sparse=False).data)
+            if gone.any()
+            else last[1]
+        )
+    else:
+        last = mem["cast"].pop(gi, None)  # let the last votes go before casting anew
+        del last
+        mem.get("votes", {}).pop(gi, None)  # (sparse votes of a huge grid are large)
+        votes = cast_votes(ctx.frames, grid, active=active, area_weighted=weighted)
+    mem["cast"][gi] = (np.array(active), votes)
+    return votes
+
+
+def _cached_fit(mem, gi, grid, cell, votes, ctx, active):
+    """The peak's sphere; a fit from an earlier round is reused while the peak has the same
+    votes and every face it read (the lines near the cube, the faces it took) is still in
+    the mesh, so it would come out the same."""
+    key = (gi, tuple(int(x) for x in cell))
+    cache = mem.setdefault("fits", {})
+    hit = cache.get(key)
+    if hit is not None and hit[0] == votes and active[hit[2]].all():
+        return hit[1]
+    fit = fit_sphere_at_peak(
+        ctx.vertices, ctx.faces, ctx.frames, grid, cell, votes=votes, active=active, options=ctx.params.sphere
+    )
+    if fit is not None:
+        cache[key] = (votes, fit, np.union1d(fit.candidates, fit.faces))
+    return fit
