@@ -508,7 +508,7 @@ def test_a_plane_skirt_follows_its_fade_and_leaves_the_plane_inside_exact():
     the fade is the larger of two edges' (a ridge), and a triangle across the ridge cuts it by
     up to a quarter of ``o``. Past the skirt a row of points at no offset holds the
     rest of the region on the plane exactly."""
-    from houghcore.model.primitives import Plane
+    from houghcore.kinds import Plane
     from houghcore.model.skirt import SKIRT, skirt
     from houghcore.model.trimmed import patch
 
