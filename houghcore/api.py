@@ -210,7 +210,8 @@ def rebuild(path, *, segments: int | None = None) -> Mesh:
     path : str or os.PathLike
         A file :func:`write_simplified` wrote.
     segments : int, optional
-        Tessellation density of the primitives (segments per full turn).
+        Tessellation density of the primitives (segments per full turn); default as fine as
+        the file's budget needs (:func:`houghcore.model.decode.budget_segments`).
 
     Returns
     -------
@@ -227,10 +228,10 @@ def rebuild(path, *, segments: int | None = None) -> Mesh:
     4
     """
     from houghcore.io.load import from_arrays as arrays
-    from houghcore.model.decode import DEFAULT_SEGMENTS, read_simplified
+    from houghcore.model.decode import read_simplified
     from houghcore.model.decode import rebuild as tessellate
 
-    v, f = tessellate(read_simplified(path), segments=DEFAULT_SEGMENTS if segments is None else segments)
+    v, f = tessellate(read_simplified(path), segments=segments)
     return arrays(v, f, path=str(Path(path)))
 
 

@@ -13,11 +13,9 @@ from houghcore.assess.assessment import geometry_bytes
 from houghcore.assess.converged import hausdorff_bounds
 from houghcore.io.decoded import decoded_model
 from houghcore.io.objsize import working_parts
+from houghcore.model.budget import TESSELLATION_SLACK
 from houghcore.model.hybrid import CHECK_SAMPLES, MODELS, Choice, as_rest, decimate_to_tolerance
 from houghcore.model.soundness import AREA_TOLERANCE
-
-#: How far past the budget the decoded hybrid may lie (the tessellation of its patches).
-TESSELLATION_SLACK = 0.1
 
 
 def _area(v, f) -> float:
@@ -126,4 +124,4 @@ def _peer(mesh, target: int, within: float):
     return best
 
 
-__all__ = ["TESSELLATION_SLACK", "against_decimation"]
+__all__ = ["against_decimation"]

@@ -335,9 +335,8 @@ def cmd_accumulate(args, out) -> int:
 
 def cmd_decode(args, out) -> int:
     from houghcore.io.decoded import decode
-    from houghcore.model.decode import DEFAULT_SEGMENTS
 
-    got = decode(args.mesh, args.output, segments=args.segments or DEFAULT_SEGMENTS)
+    got = decode(args.mesh, args.output, segments=args.segments)
     if args.json:
         print(json.dumps(got), file=out)
     else:

@@ -197,7 +197,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_int,
         default=None,
         metavar="N",
-        help="edges per full turn of a primitive's smallest radius of curvature (default 48)",
+        help="edges per full turn of a primitive's smallest radius of curvature (default: as many as keep "
+        "its triangles within a tenth of the file's budget, 12 to 512; 48 for a file that records none)",
     )
     p.add_argument("--json", action="store_true")
     p = sub.add_parser("table", help="the paper's Table I over several meshes")

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from houghcore.io.errors import MeshError
-from houghcore.model.decode import DEFAULT_SEGMENTS, parse_simplified, read_simplified, rebuild
+from houghcore.model.decode import parse_simplified, read_simplified, rebuild
 from houghcore.typed import Faces, Points
 
 #: Formats :func:`write_decoded` writes (trimesh picks the writer by extension).
@@ -32,7 +32,7 @@ def write_decoded(path, vertices, faces) -> int:
     return atomic_write_bytes(path, data.encode("utf-8") if isinstance(data, str) else data)
 
 
-def decoded_model(mesh, simplified, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Points, Faces]:
+def decoded_model(mesh, simplified, *, segments: int | None = None) -> tuple[Points, Faces]:
     """What a reader of the simplified OBJ gets: the exact text :func:`houghcore.io.export.write_simplified`
     writes for ``simplified`` (of ``mesh``), parsed and rebuilt (:func:`rebuild`)."""
     from houghcore.io.export import simplified_obj_text
@@ -40,7 +40,7 @@ def decoded_model(mesh, simplified, *, segments: int = DEFAULT_SEGMENTS) -> tupl
     return rebuild(parse_simplified(simplified_obj_text(mesh, simplified).encode("utf-8")), segments=segments)
 
 
-def decode(path, out, *, segments: int = DEFAULT_SEGMENTS) -> dict:
+def decode(path, out, *, segments: int | None = None) -> dict:
     """Read ``path``, rebuild it and write ``out``; nothing is written on any error.
 
     Returns

@@ -35,6 +35,11 @@ RULES = ("hausdorff", "vertices")
 #: Relative slack on the recorded tolerance (its own printing, a welded soup's vertex moves).
 RELATIVE_SLACK = 1e-6
 
+#: How far past its budget a file's decoded model may lie: the tessellation of its patches
+#: (``decode`` tessellates each primitive within this share of the budget,
+#: :func:`houghcore.model.decode.budget_segments`).
+TESSELLATION_SLACK = 0.1
+
 
 @dataclass(frozen=True)
 class Budget:
@@ -164,4 +169,14 @@ def check_loops(primitives, loops, budget: Budget, number_format: str) -> tuple[
     return None
 
 
-__all__ = ["RELATIVE_SLACK", "RULES", "TAG", "Budget", "check_loops", "parse_budget", "quantum", "rounding_slack"]
+__all__ = [
+    "RELATIVE_SLACK",
+    "RULES",
+    "TAG",
+    "TESSELLATION_SLACK",
+    "Budget",
+    "check_loops",
+    "parse_budget",
+    "quantum",
+    "rounding_slack",
+]

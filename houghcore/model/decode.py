@@ -26,12 +26,18 @@ import numpy as np
 from houghcore.io.errors import MeshError
 from houghcore.kinds import Plane, kind_of
 from houghcore.model.budget import TAG as BUDGET_TAG
-from houghcore.model.budget import Budget, check_loops, parse_budget
+from houghcore.model.budget import TESSELLATION_SLACK, Budget, check_loops, parse_budget
 from houghcore.model.text import parse_primitive_line, primitive_tags
 from houghcore.typed import Faces, Points
 
-#: Default segments per full turn of the smallest radius of curvature.
+#: Segments per full turn of the smallest radius of curvature for a file that records no
+#: budget (and the engine's check of a candidate's patch, at most).
 DEFAULT_SEGMENTS = 48
+
+#: Fewest and most segments per turn a file's budget gives (:func:`budget_segments`): never
+#: finer than the default (past about 100 a sphere's band, its loops chords of the input's
+#: rings, grows fins along them: 2 % more area at 124).
+MIN_SEGMENTS, MAX_SEGMENTS = 12, DEFAULT_SEGMENTS
 _IGNORED = {"vt", "vn", "vp", "o", "g", "s", "usemtl", "mtllib", "l"}
 
 
@@ -203,10 +209,31 @@ def _number_format(text: str) -> str:
     return detect_number_format(tokens)
 
 
-def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Points, Faces]:
+def budget_segments(p, loops, tolerance: float) -> int:
+    """Segments per turn of ``p``'s smallest radius of curvature ``r`` (over its loops) whose
+    triangles lie within ``tolerance`` of it: an edge subtending ``theta`` has a sagitta of
+    ``r (1 - cos(theta / 2))``, a triangle of such edges stands a third more off a sphere at
+    its centre, and the patch's longest edges are twice its spacing ``2 pi r / segments``
+    (:func:`houghcore.model.trimmed.patch` splits longer ones), so ``cos(2 pi / segments)`` is
+    held to ``1 - 3/4 tolerance / r``; between :data:`MIN_SEGMENTS` and :data:`MAX_SEGMENTS`
+    (:data:`DEFAULT_SEGMENTS` for a plane, which has no chords, or without a tolerance): a
+    loose budget tessellates a small radius coarser than the default, never a large one finer."""
+    from houghcore.model.charts import curvature_radius
+
+    r = curvature_radius(p, loops)
+    if not (math.isfinite(r) and r > 0 and tolerance > 0):
+        return DEFAULT_SEGMENTS
+    sag = 0.75 * tolerance / r
+    if sag >= 1:
+        return MIN_SEGMENTS
+    return int(min(MAX_SEGMENTS, max(MIN_SEGMENTS, math.ceil(2 * math.pi / math.acos(1 - sag)))))
+
+
+def rebuild(encoded: Encoded, *, segments: int | None = None) -> tuple[Points, Faces]:
     """The whole triangle mesh: the kept faces and every primitive tessellated inside its
-    loops at ``segments`` per turn, welded by exact position, faces oriented with their
-    neighbours (:func:`_orient`).
+    loops at ``segments`` per turn (default: within :data:`houghcore.model.budget.TESSELLATION_SLACK`
+    of the file's budget, :func:`budget_segments`; :data:`DEFAULT_SEGMENTS` when it records
+    none), welded by exact position, faces oriented with their neighbours (:func:`_orient`).
 
     Raises
     ------
@@ -215,10 +242,14 @@ def rebuild(encoded: Encoded, *, segments: int = DEFAULT_SEGMENTS) -> tuple[Poin
     """
     from houghcore.model.trimmed import patch
 
+    slack = 0.0 if encoded.budget is None else TESSELLATION_SLACK * encoded.budget.tolerance
     vs, fs, owners = [encoded.vertices], [encoded.faces], [np.full(len(encoded.faces), -1)]
     n = len(encoded.vertices)
     for i, (p, lps) in enumerate(zip(encoded.primitives, encoded.loops)):
-        pv, pf = patch(p, list(lps), segments)
+        seg = segments
+        if seg is None:
+            seg = DEFAULT_SEGMENTS if encoded.budget is None else budget_segments(p, list(lps), slack)
+        pv, pf = patch(p, list(lps), seg)
         vs.append(pv)
         fs.append(pf + n)
         owners.append(np.full(len(pf), i))
@@ -272,4 +303,13 @@ def _orient(f, owner, anchored) -> Faces:
     return f
 
 
-__all__ = ["DEFAULT_SEGMENTS", "Encoded", "parse_simplified", "read_simplified", "rebuild"]
+__all__ = [
+    "DEFAULT_SEGMENTS",
+    "MAX_SEGMENTS",
+    "MIN_SEGMENTS",
+    "budget_segments",
+    "Encoded",
+    "parse_simplified",
+    "read_simplified",
+    "rebuild",
+]

@@ -528,3 +528,27 @@ def test_a_plane_skirt_follows_its_fade_and_leaves_the_plane_inside_exact():
     assert gap[~corner].max() <= o / 12 and gap.max() <= o / 4
     inside = np.min(np.c_[q[:, :2], 1 - q[:, :2]], axis=1) > 1.5 * reach
     assert inside.any() and np.abs(q[inside, 2]).max() <= 1e-15
+
+
+@pytest.mark.parametrize("radius, tolerance", [(1.0, 2e-2), (0.05, 1e-3), (0.02, 1e-3)])
+def test_a_files_budget_sets_how_finely_its_curved_patches_are_tessellated(radius, tolerance):
+    """``decode`` tessellates a primitive within a tenth of the file's budget: its triangles
+    (those off the loop, whose chords are the file's) stand within ``tolerance`` of a sphere,
+    at the fewest segments per turn that do, fewer than the default where the radius is small
+    against the budget; never more than the default."""
+    from houghcore.kinds import Sphere
+    from houghcore.model.decode import DEFAULT_SEGMENTS, MAX_SEGMENTS, MIN_SEGMENTS, budget_segments
+    from houghcore.model.trimmed import patch
+
+    sphere = Sphere(center=np.zeros(3), radius=radius, faces=np.zeros(0, np.int64))
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    cap = radius * np.c_[np.sin(1.0) * np.cos(t), np.sin(1.0) * np.sin(t), np.full(40, np.cos(1.0))]
+    segments = budget_segments(sphere, [cap], tolerance)
+    pts, tris = patch(sphere, [cap], segments)
+    w = np.random.default_rng(0).dirichlet((1, 1, 1), size=(len(tris), 8))
+    q = np.einsum("fkc,fcd->fkd", w, pts[tris])[(tris >= len(cap)).all(axis=1)].reshape(-1, 3)
+    assert len(q) and np.abs(np.linalg.norm(q, axis=1) - radius).max() <= tolerance
+    # the fewest that hold it: one segment fewer would tilt an edge's angle past it
+    held = 1 - 0.75 * tolerance / radius
+    assert np.cos(2 * np.pi / segments) >= held > np.cos(2 * np.pi / (segments - 1)) and segments > MIN_SEGMENTS
+    assert segments < DEFAULT_SEGMENTS == MAX_SEGMENTS == budget_segments(sphere, [cap], 1e-4 * radius)
