@@ -32,7 +32,9 @@ def flat_patches(
     :func:`houghcore.detectors.regions.face_adjacency`) whose neighbours' normals turn by at most
     ``max_turn`` degrees: a wall of a machined part, two triangles or two hundred. Each
     becomes a :class:`Plane` through its area-weighted centroid with its area-weighted
-    normal; the engine then trims and grows it to the error budget. These are the planes
+    normal; the engine then trims and grows it to the error budget, within the spread of its
+    faces' normals (:class:`houghcore.detectors.plane.Agreement`: the walls of a CAD part leave
+    the first facet rows of their fillets to the fillets). These are the planes
     too small for a peak of the direction Hough (a pocket's short walls), proposed when
     the objective is coverage (:data:`houghcore.parameters.OBJECTIVES`).
     """

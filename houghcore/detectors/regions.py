@@ -9,9 +9,13 @@ times the diagonal) decide the region:
 2. **Grow**: every face connected across edges to the region (vertices welded by position, so
    triangle soups connect) joins it when its vertices and centroid lie within ``E`` and its
    normal agrees with the surface normal there (within :data:`MAX_ANGLE`, on the side the
-   region faces).
+   region faces, or the kind's own tighter bound, :meth:`houghcore.kinds._base.Kind.agreement`:
+   a plane's is the spread of its faces' normals, so a plane takes no facet row of the fillet
+   beside it; the proposed faces beyond that bound are dropped first and the primitive refitted
+   on the others, and the bound is measured again as the region grows, :data:`REMEASURE`).
 3. **Rebuild**: the primitive's extent follows its faces (a cylinder's heights, a plane's
-   outline); its surface parameters stay those of the fit.
+   outline); its surface parameters stay those of the fit (a plane's are refitted when faces
+   beyond its own bound were dropped, step 2).
 4. **Merge**: two candidates of one kind that are the same surface seen twice (concentric
    shells of a sphere, one bore from two scales, a cylinder split at a seam) become one:
    the union of their faces is refitted, trimmed and grown again.
@@ -31,6 +35,10 @@ from houghcore.typed import Bool, Faces, Int, Points
 
 #: Degrees between a face normal and the surface normal for a face to join a region.
 MAX_ANGLE = 30.0
+
+#: A kind's own bound on the normals (:meth:`houghcore.kinds._base.Kind.agreement`) is measured
+#: again on the region each time it has grown by this factor since it was last measured.
+REMEASURE = 1.25
 
 
 # --------------------------------------------------------------------------- adjacency
@@ -135,8 +143,36 @@ def region(
 ):
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
-    units."""
+    units.
+
+    When the kind bounds its normals itself (:meth:`houghcore.kinds._base.Kind.agreement`, a
+    plane), the proposed faces beyond the bound their own spread sets are dropped and the
+    primitive refitted on the others (:meth:`~houghcore.kinds._base.Kind.refit`) before it grows
+    within the bound; and when its refit on the grown region drops faces (a plane proposed on
+    a fillet's first facet row grows onto the face beside it, whose area then sets the bound),
+    the region is decided once more from that refit."""
     geom = kind_of(prim)
+    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle)
+    if got is None:
+        return None
+    prim, inside, bounded = got
+    if bounded:
+        which = np.flatnonzero(inside)
+        refitted = geom.refit(prim, which, vertices, faces)
+        if refitted is None:
+            return None
+        if len(refitted.faces) < len(which):
+            got = _grown(geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle)
+            if got is None:
+                return None
+            prim, inside = got[0], got[1]
+    return geom.rebuild(prim, np.flatnonzero(inside), vertices, faces)
+
+
+def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle):
+    """:func:`region`'s trim and growth: ``(primitive, inside, bounded)`` (the primitive, refitted
+    when the kind's bound dropped some of its faces; the faces of the region, (m,) bool; whether
+    the kind bounds the normals itself), or None when no face is left."""
     seed = np.asarray(prim.faces, np.int64)
     seed = seed[active[seed]]
     seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed)]
@@ -147,23 +183,46 @@ def region(
     side = np.sign(np.dot(facing, frames.areas[seed])) or 1.0
     # one side of the surface: the far wall of a tube or of a thin plate lies within the budget
     # too, facing the other way; only slivers thinner than the budget may (a boolean's slits)
-    seed = seed[(side * facing > 0) | ~frames.valid[seed] | thin_faces(vertices, faces, frames, seed, tol)]
+    thin = thin_faces(vertices, faces, frames, seed, tol)
+    keep = (side * facing > 0) | ~frames.valid[seed] | thin
+    seed, facing, thin = seed[keep], facing[keep], thin[keep]
+    # the kind's own bound on the normals (a plane's: the spread of its faces'), the seed's
+    # faces beyond it dropped and the primitive refitted on the rest
+    bound = geom.agreement(prim, seed, vertices, faces, frames, max_angle)
+    if bound is not None:
+        agree = (side * facing >= np.cos(np.radians(bound(seed)))) | ~frames.valid[seed] | (thin & (side * facing <= 0))
+        if not agree.all():
+            prim = geom.refit(prim, seed[agree], vertices, faces)
+            if prim is None:
+                return None
+            seed = np.asarray(prim.faces, np.int64)
+            seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed)]
+            if not len(seed):
+                return None
+    cos_max = np.cos(np.radians(max_angle))
     inside = np.zeros(len(faces), bool)
     inside[seed] = True
-    cos_max = np.cos(np.radians(max_angle))
     frontier = seed
+    count = measured = len(seed)
     while len(frontier):
         nb = np.unique(adjacency.neighbours(frontier))
         nb = nb[active[nb] & ~inside[nb]]
         if not len(nb):
             break
-        agree = side * np.einsum("ij,ij->i", nrm[nb], geom.normal(prim, frames.centroids[nb])) >= cos_max
+        cos_nb = cos_max if bound is None else np.cos(np.radians(bound(nb)))
+        agree = side * np.einsum("ij,ij->i", nrm[nb], geom.normal(prim, frames.centroids[nb])) >= cos_nb
         nb = nb[agree | ~frames.valid[nb]]
         nb = nb[_within(geom, prim, vertices, faces, frames, tol, nb)]
         inside[nb] = True
         frontier = nb
+        count += len(nb)
+        if bound is not None and count >= REMEASURE * measured:
+            # measured again on the region grown so far: a plane on a curved scan's cap spreads
+            # as it grows (its rim turns most), an exact CAD face stays at rounding
+            bound = geom.agreement(prim, np.flatnonzero(inside), vertices, faces, frames, max_angle)
+            measured = count
     inside |= _holes(geom, prim, vertices, faces, frames, adjacency, active, inside, tol, side)
-    return geom.rebuild(prim, np.flatnonzero(inside), vertices, faces)
+    return prim, inside, bound is not None
 
 
 #: Rings of faces around a region searched for the holes it encloses (:func:`_holes`).
@@ -287,6 +346,7 @@ def similar(a, b, tol: float) -> bool:
 __all__ = [
     "Adjacency",
     "MAX_ANGLE",
+    "REMEASURE",
     "face_adjacency",
     "merged",
     "region",

@@ -108,6 +108,16 @@ class Kind:
         """Are ``a`` and ``b`` (both of this kind) the same surface within ``tol``?"""
         raise NotImplementedError
 
+    def agreement(self, prim, which: Int, vertices: Points, faces: Faces, frames, max_angle: float):
+        """The kind's own bound on how far a face's normal may turn from the surface normal for
+        the face to be in the region that grows from the faces ``which`` (its seed), or None
+        (the default): the region's ``max_angle``, for every kind. When it has one, a callable
+        giving the bound in degrees (at most ``max_angle``) of the faces it is given: a plane
+        measures it on its faces (:class:`houghcore.detectors.plane.Agreement`), so that it
+        takes no facet row of the curved surface beside it, and the region refits it
+        (:meth:`refit`) on the faces that agree."""
+        return None
+
     # ------------------------------------------------------------------ tessellation
     #: A flat kind: ``decode`` adds surface points in its skirt only (a plane's patch is flat).
     flat = False

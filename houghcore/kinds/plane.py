@@ -33,15 +33,23 @@ class PlaneKind(Kind):
         return replace(prim, outline=outline, faces=which)
 
     def refit(self, prim, which, vertices, faces):
-        from houghcore.detectors.plane import fit_plane_points  # the detector's own fit
+        """The plane fitted on the faces of ``which`` whose normals agree with it
+        (:func:`houghcore.detectors.plane.fit_agreeing`) and rebuilt on those: two candidates of
+        one face, one of them holding a fillet's first facet row, merge into the face's plane."""
+        from houghcore.detectors.plane import fit_agreeing  # the detector's own fit
 
-        try:
-            n, d, _ = fit_plane_points(region_points(vertices, faces, which))
-        except ValueError:
+        got = fit_agreeing(vertices, faces, np.asarray(which, np.int64), prim.normal)
+        if got is None:
             return None
-        if n @ prim.normal < 0:
-            n, d = -n, -d
-        return self.rebuild(replace(prim, normal=n, offset=d), which, vertices, faces)
+        n, d, kept = got
+        return self.rebuild(replace(prim, normal=n, offset=d), kept, vertices, faces)
+
+    def agreement(self, prim, which, vertices, faces, frames, max_angle: float):
+        """The spread of its faces' normals and their noise
+        (:func:`houghcore.detectors.plane.plane_agreement`)."""
+        from houghcore.detectors.plane import plane_agreement
+
+        return plane_agreement(vertices, faces, frames, which, prim.normal, prim.offset, max_angle=max_angle)
 
     def similar(self, a, b, tol: float) -> bool:
         return bool(a.normal @ b.normal >= np.cos(np.radians(2.0)) and abs(a.offset - b.offset) <= 2 * tol)

@@ -2,7 +2,9 @@
 
 A box gives its six sides with exact normals, offsets and rectangular outlines; planes never
 take the faces of a sphere beside or on them; a tilted plane far from the origin in
-millimetres is exact; noise moves normals by less than a degree.
+millimetres is exact; noise moves normals by less than a degree. A plane takes no facet row
+of the fillet beside it (whose vertices lie within the budget of the plane): its faces agree
+with it within their own spread, and it is fitted on them, exactly.
 """
 
 import numpy as np
@@ -275,3 +277,134 @@ def test_quantile_equals_numpy_bit_for_bit():
         for x in (rng.random(n) * 90, np.round(rng.random(n) * 9, 0)):
             for q in (0.0, 0.1, 0.5, 0.9, 1.0):
                 assert quantile(x, q) == float(np.quantile(x, q))
+
+
+# --------------------------------------------------------------------------- agreement
+def _filleted_corner(radius=0.1, rows=12, floor=30, length=1.0, height=0.3, along=4):
+    """A floor (``z = 0``, ``x`` in [0, 1], ``floor`` columns) rising into a wall (``x = 1 + r``,
+    up to ``height``) through a concave quarter-cylinder fillet of ``radius`` in ``rows`` facet
+    rows (a CAD export's: each row turned 90 / rows degrees from the last), extruded along
+    ``y``; and each face's surface, ``floor``, ``fillet`` or ``wall``."""
+    theta = np.radians(np.linspace(0.0, 90.0, rows + 1))
+    prof = np.array(
+        [(x, 0.0) for x in np.linspace(0.0, 1.0, floor + 1)[:-1]]
+        + [(1 + radius * np.sin(t), radius - radius * np.cos(t)) for t in theta[:-1]]
+        + [(1 + radius, z) for z in np.linspace(radius, height, 3)]
+    )
+    surface = ["floor"] * floor + ["fillet"] * rows + ["wall"] * 2
+    k = len(prof)
+    ys = np.linspace(0.0, length, along + 1)
+    vertices = np.array([(x, y, z) for y in ys for x, z in prof])
+    faces, labels = [], []
+    for j in range(along):
+        for i in range(k - 1):
+            a, b, c, d = j * k + i, j * k + i + 1, (j + 1) * k + i + 1, (j + 1) * k + i
+            faces += [(a, b, c), (a, c, d)]
+            labels += [surface[i]] * 2
+    return vertices, np.array(faces, np.int64), np.array(labels)
+
+
+def _first_row(v, f, surface):
+    """The fillet's first facet row (beside the floor), its two faces per step along ``y``."""
+    fillet = np.flatnonzero(surface == "fillet")
+    low = v[f[fillet]][..., 2].max(axis=1)
+    first = fillet[low == low.min()]
+    assert len(first) == 8
+    return first
+
+
+def test_a_plane_takes_no_facet_row_of_the_fillet_beside_it():
+    """The fillet's first row (7.5 degrees, its far vertices 0.06 % of the diagonal above the
+    floor) lies within the budget (0.1 %) of the floor; the floor's faces agree with it to
+    rounding, so the row is left to the fillet: the cylinder gets its whole surface, the floor
+    and the wall their exact planes."""
+    from houghcore.detectors.engine import run
+    from houghcore.io.load import from_arrays
+    from houghcore.parameters import Parameters
+
+    v, f, surface = _filleted_corner()
+    mesh = from_arrays(v, f)
+    row = v[f[surface == "fillet"]][..., 2].max(axis=1).min()  # the first row's far vertices
+    assert row < 0.001 * mesh.diagonal  # within the budget of the floor: what the region grew on
+    res = run(mesh, Parameters(kinds=("plane", "cylinder"), max_error=0.001))
+    by = {}
+    for p in res.primitives:
+        by.setdefault(p.kind, []).append(p)
+    floor, wall = sorted(by["plane"], key=lambda p: -len(p.faces))
+    np.testing.assert_array_equal(floor.faces, np.flatnonzero(surface == "floor"))
+    np.testing.assert_array_equal(wall.faces, np.flatnonzero(surface == "wall"))
+    assert np.abs(floor.normal - [0, 0, 1]).max() <= 1e-12 and abs(floor.offset) <= 1e-12
+    assert np.abs(wall.normal - [-1, 0, 0]).max() <= 1e-12 and wall.offset == pytest.approx(-1.1, abs=1e-12)
+    (cyl,) = by["cylinder"]
+    np.testing.assert_array_equal(cyl.faces, np.flatnonzero(surface == "fillet"))
+    assert cyl.radius == pytest.approx(0.1, rel=1e-9)
+
+
+def test_a_face_and_its_fillets_first_row_merge_into_the_faces_plane():
+    """Two candidates of the floor, one holding the fillet's first row, merge (refit on the
+    union) into the floor's plane on the floor's faces: a least-squares fit on the union would
+    lean the plane towards the row (its faces 7.5 degrees off)."""
+    from houghcore.kinds import KINDS
+
+    v, f, surface = _filleted_corner()
+    floor = np.flatnonzero(surface == "floor")
+    first = _first_row(v, f, surface)
+    union = np.union1d(floor, first)
+    plane = Plane([0, 0, 1.0], 0.3, faces=union)
+    got = KINDS["plane"].refit(plane, union, v, f)
+    np.testing.assert_array_equal(got.faces, floor)
+    assert np.abs(got.normal - [0, 0, 1]).max() <= 1e-12 and abs(got.offset) <= 1e-12
+
+
+def test_a_plane_proposed_on_a_fillets_first_row_becomes_the_face_beside_it():
+    """A plane proposed on the first row alone with the floor's direction (the offset Hough's
+    peak of the rows round a plate's rounded edge) has the row's spread (7.5 degrees): it grows
+    onto the floor, whose area then sets the bound; the region is the floor's, on the floor's
+    exact plane, and the row stays the fillet's."""
+    from houghcore.detectors.engine import Context, _mesh_parts
+    from houghcore.detectors.regions import region
+    from houghcore.io.load import from_arrays
+    from houghcore.parameters import Parameters
+
+    v, f, surface = _filleted_corner()
+    mesh = from_arrays(v, f)
+    ctx = Context(mesh, Parameters(kinds=("plane",), max_error=0.001))
+    verts, faces, adjacency = _mesh_parts(mesh)
+    first = _first_row(v, f, surface)
+    # the floor's direction at the row's mean height (a ring of rows round a plate has the
+    # floor's normal for its mean; here one straight row, so the direction is given)
+    proposed = Plane([0, 0, 1.0], float(v[np.unique(f[first]), 2].mean()), faces=first)
+    assert proposed.offset > 1e-4  # halfway up the row, off the floor
+    got = region(proposed, verts, faces, ctx.frames, adjacency, np.ones(len(f), bool), ctx.tolerance)
+    np.testing.assert_array_equal(got.faces, np.flatnonzero(surface == "floor"))
+    assert np.abs(got.normal - [0, 0, 1]).max() <= 1e-12 and abs(got.offset) <= 1e-12
+
+
+def test_the_agreement_is_rounding_on_a_cad_face_and_the_noise_on_a_scan():
+    """An exact face's bound is :data:`MIN_AGREEMENT` for every face; a noisy face's is at least
+    the tilt its noise gives each face and four times its spread, so the region of every side
+    of a noisy box keeps all its faces."""
+    from houghcore.detectors.engine import run
+    from houghcore.detectors.plane import MIN_AGREEMENT, SPREAD_FACTOR, plane_agreement
+    from houghcore.io.load import from_arrays
+    from houghcore.parameters import Parameters
+
+    v, f, surface = _filleted_corner()
+    fr = face_frames(v, f)
+    floor = np.flatnonzero(surface == "floor")
+    exact = plane_agreement(v, f, fr, floor, np.array([0, 0, 1.0]), 0.0, max_angle=30.0)
+    assert exact.spread <= 1e-6 and exact.sigma <= 1e-12
+    assert np.all(exact(np.arange(len(f))) == MIN_AGREEMENT)
+
+    clean = S.combine(S.box((0, 0, 0), (1.0, 1.5, 2.0), 3))
+    scene = S.add_noise(clean, 0.005, rng=3)
+    fr = face_frames(scene.vertices, scene.faces)
+    truth = face_frames(clean.vertices, clean.faces).normals
+    res = run(from_arrays(scene.vertices, scene.faces), Parameters(kinds=("plane",), max_error=0.01))
+    assert len(res.primitives) == 6
+    for p in res.primitives:
+        side = np.flatnonzero(truth @ p.normal > 0.999)
+        np.testing.assert_array_equal(p.faces, side)
+        bound = plane_agreement(scene.vertices, scene.faces, fr, side, p.normal, p.offset, max_angle=30.0)
+        assert bound.spread > 1.0 and bound.sigma == pytest.approx(0.005, rel=0.3)
+        assert np.all(bound(side) >= SPREAD_FACTOR * bound.spread)
