@@ -23,6 +23,16 @@ Steps, each kept visible in :class:`PlaneFit`:
 5. **Outline**: the convex hull of the patch's vertices projected on the plane
    (:func:`plane_outline`). A concave patch (an L-shaped face) gets its convex hull, so the
    primitive's :meth:`~houghcore.kinds.plane.Plane.distance` is exact only for convex patches.
+6. **Agreement** (the engine's region, :mod:`houghcore.detectors.regions`, through the plane's
+   kind): the budget alone lets a plane take the first facet row of the fillet or round beside
+   it (its vertices are within the budget, its normal turned by the row's angle, 5 to 10
+   degrees on a CAD export), and a least-squares fit over them leaves the true face. A face
+   stays on the plane only when its normal is within its bound of the plane's (:class:`Agreement`):
+   :data:`SPREAD_FACTOR` times the angular spread of the plane's own faces (their area-weighted
+   median angle to its normal: about 0 on a CAD face, degrees on a scan), at least the tilt the
+   measured noise of their vertices gives the face (by its width) and :data:`MIN_AGREEMENT`; the
+   plane is fitted again on the faces that agree (:func:`fit_agreeing`). The curved neighbour
+   keeps its whole surface; on a noisy scan the spread is wide and next to nothing is dropped.
 
 Notes
 -----
@@ -48,7 +58,15 @@ from houghcore.detectors._common.assign import (
     vertex_areas,
     weighted_median,
 )
-from houghcore.detectors._common.plane_fit import fit_plane_points, plane_outline
+from houghcore.detectors._common.plane_fit import (
+    MIN_AGREEMENT,
+    SPREAD_FACTOR,
+    Agreement,
+    fit_agreeing,
+    fit_plane_points,
+    plane_agreement,
+    plane_outline,
+)
 from houghcore.detectors._inputs import local_inputs
 from houghcore.detectors._kernels import follow_patch, touching_faces
 from houghcore.detectors._options import DirectionOptions, Fit
@@ -69,6 +87,11 @@ __all__ = [
     "plane_flatness",
     "plane_outline",
     "assign_plane_faces",
+    "Agreement",
+    "plane_agreement",
+    "fit_agreeing",
+    "MIN_AGREEMENT",
+    "SPREAD_FACTOR",
     "find_planes",
     "flat_patches",
 ]
