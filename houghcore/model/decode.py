@@ -229,11 +229,55 @@ def budget_segments(p, loops, tolerance: float) -> int:
     return int(min(MAX_SEGMENTS, max(MIN_SEGMENTS, math.ceil(2 * math.pi / math.acos(1 - sag)))))
 
 
+#: Most triangles the engine's measure of a decoded patch tessellates (:func:`check_segments`).
+CHECK_TRIANGLES = 20_000
+
+
+def check_segments(prim, loops: list, area: float) -> int:
+    """The segments per turn the engine measures a decoded patch at: ``decode``'s default, or
+    fewer where that would tessellate more than :data:`CHECK_TRIANGLES` (a long fillet of a
+    small radius: its chords then lie a few hundredths of that radius off it, which the measure
+    counts against the budget, never for it)."""
+    import math
+
+    from houghcore.kinds import kind_of
+    from houghcore.model.charts import curvature_radius
+
+    r = curvature_radius(prim, loops)
+    if not (math.isfinite(r) and r > 0 and area > 0):
+        return DEFAULT_SEGMENTS
+    stretch = kind_of(prim).stretch(prim, loops, r)  # a long cylinder's chart is stretched along it
+    # triangles of edge 2 pi r / s cover the area in about area / (0.43 (2 pi r / s) ** 2)
+    fit = 2 * math.pi * r * math.sqrt(0.43 * CHECK_TRIANGLES / area) / stretch
+    return int(max(8, min(DEFAULT_SEGMENTS, fit)))
+
+
+def _default_patch(p, loops: list, tolerance: float) -> tuple[Points, Faces]:
+    """``p``'s patch at the default density: :func:`budget_segments` of ``tolerance`` (the
+    file's share of its budget; :data:`DEFAULT_SEGMENTS` without one), and no finer than the
+    engine checked it at (:func:`check_segments`: at most about
+    :data:`CHECK_TRIANGLES` triangles, measured on a first patch at
+    :data:`MIN_SEGMENTS`). An edge round along a plate's side, a long cylinder of a small
+    radius, would otherwise be hundreds of thousands of triangles."""
+    from houghcore.model.charts import curvature_radius
+    from houghcore.model.trimmed import patch
+
+    seg = budget_segments(p, loops, tolerance) if tolerance > 0 else DEFAULT_SEGMENTS
+    if not math.isfinite(curvature_radius(p, loops)) or seg <= MIN_SEGMENTS:
+        return patch(p, loops, seg)  # a plane: no chords to tessellate finer
+    pv, pf = patch(p, loops, MIN_SEGMENTS)
+    t = pv[pf]
+    area = float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
+    seg = max(MIN_SEGMENTS, min(seg, check_segments(p, loops, area)))
+    return (pv, pf) if seg == MIN_SEGMENTS else patch(p, loops, seg)
+
+
 def rebuild(encoded: Encoded, *, segments: int | None = None) -> tuple[Points, Faces]:
     """The whole triangle mesh: the kept faces and every primitive tessellated inside its
     loops at ``segments`` per turn (default: within :data:`houghcore.model.budget.TESSELLATION_SLACK`
-    of the file's budget, :func:`budget_segments`; :data:`DEFAULT_SEGMENTS` when it records
-    none), welded by exact position, faces oriented with their neighbours (:func:`_orient`).
+    of the file's budget, :func:`budget_segments`, :data:`DEFAULT_SEGMENTS` when it records
+    none, and no finer than the engine checked it: :func:`_default_patch`), welded by exact
+    position, faces oriented with their neighbours (:func:`_orient`).
 
     Raises
     ------
@@ -246,10 +290,10 @@ def rebuild(encoded: Encoded, *, segments: int | None = None) -> tuple[Points, F
     vs, fs, owners = [encoded.vertices], [encoded.faces], [np.full(len(encoded.faces), -1)]
     n = len(encoded.vertices)
     for i, (p, lps) in enumerate(zip(encoded.primitives, encoded.loops)):
-        seg = segments
-        if seg is None:
-            seg = DEFAULT_SEGMENTS if encoded.budget is None else budget_segments(p, list(lps), slack)
-        pv, pf = patch(p, list(lps), seg)
+        if segments is None:
+            pv, pf = _default_patch(p, list(lps), slack)
+        else:
+            pv, pf = patch(p, list(lps), segments)
         vs.append(pv)
         fs.append(pf + n)
         owners.append(np.full(len(pf), i))
@@ -304,10 +348,12 @@ def _orient(f, owner, anchored) -> Faces:
 
 
 __all__ = [
+    "CHECK_TRIANGLES",
     "DEFAULT_SEGMENTS",
     "MAX_SEGMENTS",
     "MIN_SEGMENTS",
     "budget_segments",
+    "check_segments",
     "Encoded",
     "parse_simplified",
     "read_simplified",

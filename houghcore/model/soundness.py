@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from houghcore.model.decode import CHECK_TRIANGLES, check_segments  # the engine's check density, beside decode's
 from houghcore.model.skirt import on_surface, skirt
 from houghcore.typed import Bool, Faces, Points
 
@@ -254,30 +255,6 @@ def forgiven(roughness: float, objective: str) -> float:
     primitive by the input's vertices (the true surface a coarse export cuts chords of), but
     not under ``bytes``, which judges the file against the mesh as given."""
     return roughness if objective == "coverage" else max(roughness, 0.0)
-
-
-#: Most triangles the engine's measure of a decoded patch tessellates (:func:`check_segments`).
-CHECK_TRIANGLES = 20_000
-
-
-def check_segments(prim, loops: list, area: float) -> int:
-    """The segments per turn the engine measures a decoded patch at: ``decode``'s default, or
-    fewer where that would tessellate more than :data:`CHECK_TRIANGLES` (a long fillet of a
-    small radius: its chords then lie a few hundredths of that radius off it, which the measure
-    counts against the budget, never for it)."""
-    import math
-
-    from houghcore.kinds import kind_of
-    from houghcore.model.charts import curvature_radius
-    from houghcore.model.decode import DEFAULT_SEGMENTS
-
-    r = curvature_radius(prim, loops)
-    if not (math.isfinite(r) and r > 0 and area > 0):
-        return DEFAULT_SEGMENTS
-    stretch = kind_of(prim).stretch(prim, loops, r)  # a long cylinder's chart is stretched along it
-    # triangles of edge 2 pi r / s cover the area in about area / (0.43 (2 pi r / s) ** 2)
-    fit = 2 * math.pi * r * math.sqrt(0.43 * CHECK_TRIANGLES / area) / stretch
-    return int(max(8, min(DEFAULT_SEGMENTS, fit)))
 
 
 def patch_error(prim, loops: list, vertices: Points, faces: Faces, *, segments: int) -> tuple[float, float]:

@@ -552,3 +552,25 @@ def test_a_files_budget_sets_how_finely_its_curved_patches_are_tessellated(radiu
     held = 1 - 0.75 * tolerance / radius
     assert np.cos(2 * np.pi / segments) >= held > np.cos(2 * np.pi / (segments - 1)) and segments > MIN_SEGMENTS
     assert segments < DEFAULT_SEGMENTS == MAX_SEGMENTS == budget_segments(sphere, [cap], 1e-4 * radius)
+
+
+def test_a_long_thin_cylinder_decodes_no_finer_than_the_engine_checked_it():
+    """An edge round along a plate's side is a cylinder a hundred radii long: at the default
+    48 segments per turn its isotropic patch is hundreds of thousands of triangles (plate_holes'
+    four rounds made 1.26 M, 11 s of the file's check). ``decode`` tessellates it as the engine
+    measured it (``check_segments``: about ``CHECK_TRIANGLES``)."""
+    from houghcore.kinds import Cylinder
+    from houghcore.model.decode import DEFAULT_SEGMENTS, _default_patch
+    from houghcore.model.soundness import CHECK_TRIANGLES
+    from houghcore.model.trimmed import patch
+
+    r, length = 0.01, 1.0
+    cyl = Cylinder(axis_point=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]), radius=r, h0=0.0, h1=length)
+    t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ring = np.c_[r * np.cos(t), r * np.sin(t), np.zeros(24)]
+    loops = [ring, (ring + [0, 0, length])[::-1]]
+    full = patch(cyl, loops, DEFAULT_SEGMENTS)[1]
+    pv, pf = _default_patch(cyl, loops, 1e-9)  # a budget that asks for the finest
+    assert len(full) > 5 * CHECK_TRIANGLES and len(pf) <= 2 * CHECK_TRIANGLES
+    radial = np.linalg.norm(pv[:, :2], axis=1)
+    assert np.allclose(radial, r) and np.ptp(pv[:, 2]) == pytest.approx(length)  # still the whole cylinder
