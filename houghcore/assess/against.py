@@ -4,7 +4,6 @@ is the hybrid only where no decimation is as small and as accurate."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
@@ -69,18 +68,19 @@ def against_decimation(mesh, hybrid, budget: float, *, rebuild=None):
     dv, df, derr = decimate_to_tolerance(wv, wf, budget * diagonal)  # measured as below, unrounded
     decimation = plain(dv, df)
     size = geometry_bytes(mesh, decimation)
-    first, over = float("nan"), True  # the hybrid unmeasured: it loses
     for care in (0, 1, 2) if rebuild is not None else (0,):
         if care:
             hybrid = rebuild(care)
-        if geometry_bytes(mesh, hybrid) >= size:
+        hybrid_size = geometry_bytes(mesh, hybrid)
+        first, over = float("nan"), True  # unmeasured, it loses
+        if hybrid_size >= size:
             break  # no smaller than the decimation within the budget (more care is no smaller)
         first, change = measured(hybrid)
         over = not sound(first, change)
         if not over:
             break
     models = [hybrid, decimation]
-    sizes, errors = [geometry_bytes(mesh, hybrid), size], [first, derr / diagonal + _rounding(mesh, dv)]
+    sizes, errors = [hybrid_size, size], [first, derr / diagonal + _rounding(mesh, dv)]
     best = 1 if over else 0  # the hybrid past its budget, or no smaller: the decimation
     peer, err = _peer(mesh, sizes[best], errors[best])
     models.append(plain(peer.vertices, peer.faces))
@@ -105,23 +105,21 @@ def _rounding(mesh, vertices) -> float:
 
 def _peer(mesh, target: int, within: float):
     """``(decimation, error)``: :func:`houghcore.assess.baseline.best_decimation`'s peer at
-    ``target`` bytes, each setting measured as the file is, but only as far as telling
-    whether its error is ``within`` (a fraction of the diagonal): one past it loses to the
-    file, and its error is the first distance found past it."""
-    from houghcore.assess.baseline import decimate_to_bytes
-    from houghcore.model.hybrid import AGGRESSIVENESS
+    ``target`` bytes, each try measured as the file is, but only as far as telling whether its
+    error is ``within`` (a fraction of the diagonal): one past it loses to the file, and its
+    error is the first distance found past it."""
+    from houghcore.assess.baseline import peer_decimations
 
     diagonal = float(mesh.diagonal)
-    best = None
-    for agg in AGGRESSIVENESS:
-        d = decimate_to_bytes(mesh, target, number_format=mesh.number_format, aggressiveness=agg)
-        above = within * diagonal if math.isfinite(within) else math.inf
-        err = hausdorff_bounds(mesh, d.vertices, d.faces, above=above, max_samples=CHECK_SAMPLES)[0] / diagonal
-        if best is None or (not d.fits, err) < (not best[0].fits, best[1]):
-            best = (d, err)  # one that fits the bytes first
-        if not d.decimated:
-            break  # the mesh as it is: no setting to try
-    return best
+
+    def error(d) -> float:
+        return (
+            hausdorff_bounds(mesh, d.vertices, d.faces, above=within * diagonal, max_samples=CHECK_SAMPLES)[0]
+            / diagonal
+        )
+
+    tried = [(d, error(d)) for d in peer_decimations(mesh, target, number_format=mesh.number_format)]
+    return min(tried, key=lambda t: (not t[0].fits, t[1]))  # one that fits the bytes first
 
 
 __all__ = ["against_decimation"]

@@ -156,38 +156,34 @@ def decimate_to_bytes(
     return Decimation(v, f, b, target, True, True)
 
 
-def best_decimation(
-    mesh,
-    target_bytes: int,
-    *,
-    samples: int | None = None,
-    rng=0,
-    number_format: str | None = None,
-    max_samples: int | None = None,
-):
-    """The peer at its best: :func:`decimate_to_bytes` at each aggressiveness the hybrid's own
-    rest decimation tries (:data:`houghcore.model.hybrid.AGGRESSIVENESS`; a quadric
-    decimation's largest errors are erratic in it), the most accurate that fits kept, with its
-    :class:`houghcore.assess.error.ErrorReport` (converged, at most ``max_samples``
-    evaluations per side, default :data:`houghcore.assess.converged.CONVERGED_MAX_SAMPLES`;
-    or at ``samples`` per direction)."""
-    from houghcore.assess.converged import CONVERGED_MAX_SAMPLES, converged_compare
-    from houghcore.assess.error import compare_meshes
+def peer_decimations(mesh, target_bytes: int, *, number_format: str | None = None):
+    """The peer's tries at ``target_bytes``: :func:`decimate_to_bytes` at each aggressiveness
+    the hybrid's own rest decimation tries (:data:`houghcore.model.hybrid.AGGRESSIVENESS`; a
+    quadric decimation's largest errors are erratic in it), one at a time; only the mesh as it
+    is when that already fits (no setting to try)."""
     from houghcore.model.hybrid import AGGRESSIVENESS
 
-    best = None
     for agg in AGGRESSIVENESS:
         d = decimate_to_bytes(mesh, target_bytes, number_format=number_format, aggressiveness=agg)
-        report = (
-            converged_compare(mesh, d.vertices, d.faces, rng=rng, max_samples=max_samples or CONVERGED_MAX_SAMPLES)
-            if samples is None
-            else compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng)
-        )
-        if best is None or (not d.fits, report.hausdorff) < (not best[0].fits, best[1].hausdorff):
-            best = (d, report)  # one that fits the bytes first
+        yield d
         if not d.decimated:
-            break  # the mesh as it is: no setting to try
-    return best
+            return
+
+
+def best_decimation(mesh, target_bytes: int, *, samples: int | None = None, rng=0, number_format: str | None = None):
+    """The peer at its best: of :func:`peer_decimations`, the most accurate that fits (the
+    first of equals), with its :class:`houghcore.assess.error.ErrorReport` (converged, or at
+    ``samples`` per direction)."""
+    from houghcore.assess.converged import converged_compare
+    from houghcore.assess.error import compare_meshes
+
+    def measured(d):
+        if samples is None:
+            return converged_compare(mesh, d.vertices, d.faces, rng=rng)
+        return compare_meshes(mesh, d.vertices, d.faces, samples=samples, rng=rng)
+
+    tried = [(d, measured(d)) for d in peer_decimations(mesh, target_bytes, number_format=number_format)]
+    return min(tried, key=lambda t: (not t[0].fits, t[1].hausdorff))  # one that fits the bytes first
 
 
 def baseline_error(
@@ -225,4 +221,12 @@ def baseline_error(
     }
 
 
-__all__ = ["Decimation", "baseline_error", "best_decimation", "decimate_to_bytes", "merged_vertices", "welded_mesh"]
+__all__ = [
+    "Decimation",
+    "baseline_error",
+    "best_decimation",
+    "decimate_to_bytes",
+    "merged_vertices",
+    "peer_decimations",
+    "welded_mesh",
+]

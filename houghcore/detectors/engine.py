@@ -266,8 +266,9 @@ class Context:
         faces either way (:func:`houghcore.model.soundness.patch_error`). Measured once per
         region, and only when its loops lie off its surface: loops on it (an exact part) are
         decoded on the surface itself, which the region's check already measured."""
+        from houghcore.model.decode import check_segments
         from houghcore.model.skirt import ROUNDING
-        from houghcore.model.soundness import check_segments, patch_error
+        from houghcore.model.soundness import patch_error
 
         prim = cand.primitive
         loops = self.sizer.loops(prim)

@@ -262,7 +262,7 @@ def _default_patch(p, loops: list, tolerance: float) -> tuple[Points, Faces]:
     from houghcore.model.charts import curvature_radius
     from houghcore.model.trimmed import patch
 
-    seg = budget_segments(p, loops, tolerance) if tolerance > 0 else DEFAULT_SEGMENTS
+    seg = budget_segments(p, loops, tolerance)
     if not math.isfinite(curvature_radius(p, loops)) or seg <= MIN_SEGMENTS:
         return patch(p, loops, seg)  # a plane: no chords to tessellate finer
     pv, pf = patch(p, loops, MIN_SEGMENTS)

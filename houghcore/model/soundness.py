@@ -32,7 +32,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houghcore.model.decode import CHECK_TRIANGLES, check_segments  # the engine's check density, beside decode's
 from houghcore.model.skirt import on_surface, skirt
 from houghcore.typed import Bool, Faces, Points
 
@@ -288,14 +287,4 @@ def patch_error(prim, loops: list, vertices: Points, faces: Faces, *, segments: 
     return float(max(there, back)), float(_areas3(t).sum() - _areas3(tri).sum())
 
 
-__all__ = [
-    "AREA_LEVELS",
-    "AREA_TOLERANCE",
-    "CHECK_TRIANGLES",
-    "FOLD_SHARE",
-    "Verdict",
-    "check",
-    "check_segments",
-    "forgiven",
-    "patch_error",
-]
+__all__ = ["AREA_LEVELS", "AREA_TOLERANCE", "FOLD_SHARE", "Verdict", "check", "forgiven", "patch_error"]

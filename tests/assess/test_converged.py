@@ -6,7 +6,7 @@ import pytest
 
 from houghcore import synthetic as S
 from houghcore.assess.baseline import merged_vertices
-from houghcore.assess.converged import converged_compare, converged_hausdorff
+from houghcore.assess.converged import CONVERGED_RTOL, converged_compare, converged_hausdorff
 from houghcore.assess.error import compare_meshes, hausdorff
 from houghcore.io.load import from_arrays
 from houghcore.kinds import Sphere
@@ -109,3 +109,4 @@ def test_hausdorff_bounds_tell_only_what_is_asked():
     assert 0.5 * exact < lower <= exact * (1 + 1e-12) and upper == np.inf
     lower, upper = hausdorff_bounds(mesh, *_square(h, dx), below=2 * exact)
     assert lower <= exact * (1 + 1e-12) and exact <= upper * (1 + 1e-12) and upper <= 2 * exact
+    assert upper > (1 + CONVERGED_RTOL) * lower  # left unrefined: without ``below`` it is within rtol

@@ -560,8 +560,7 @@ def test_a_long_thin_cylinder_decodes_no_finer_than_the_engine_checked_it():
     four rounds made 1.26 M, 11 s of the file's check). ``decode`` tessellates it as the engine
     measured it (``check_segments``: about ``CHECK_TRIANGLES``)."""
     from houghcore.kinds import Cylinder
-    from houghcore.model.decode import DEFAULT_SEGMENTS, _default_patch
-    from houghcore.model.soundness import CHECK_TRIANGLES
+    from houghcore.model.decode import CHECK_TRIANGLES, DEFAULT_SEGMENTS, _default_patch
     from houghcore.model.trimmed import patch
 
     r, length = 0.01, 1.0

@@ -142,19 +142,23 @@ def test_the_hybrid_never_counts_more_than_the_exact_saving_of_keeping_the_faces
 
 def test_a_deviation_past_its_bound_stops_at_the_cheaper_side_and_is_exact_otherwise():
     """The bisection asks only "within ``aim``?": a decimation whose own probes are already
-    farther stops there (a lower bound past it); one within is measured both ways, as
-    :func:`deviation`."""
-    from houghcore.model.hybrid import _Deviation, deviation
+    farther stops there (their distance, a lower bound past it); one within is measured both
+    ways, as :func:`deviation`. A cap of a coarse sphere against the whole fine one: its own
+    probes lie within a sagitta of the sphere, the sphere's far side 1.6 from the cap."""
+    from houghcore.closest import point_to_mesh_distance
+    from houghcore.model.hybrid import _Deviation, _probes, deviation
 
     part = S.icosphere((0, 0, 0), 1.0, 3)
     v0, f0 = np.asarray(part.vertices, float), np.asarray(part.faces, np.int64)
     coarse = S.icosphere((0, 0, 0), 1.0, 1)
     v1, f1 = np.asarray(coarse.vertices, float), np.asarray(coarse.faces, np.int64)
-    full = deviation(v0, f0, v1, f1)
+    cap = f1[v1[f1].mean(axis=1)[:, 2] > 0.5]
+    own = point_to_mesh_distance(_probes(v1, cap), v0, f0).max()  # the cap's probes to the sphere
+    full = deviation(v0, f0, v1, cap)
     measure = _Deviation(v0, f0)
-    assert measure(v1, f1) == full and measure(v1, f1, within=2 * full) == full
-    early = measure(v1, f1, within=0.0)
-    assert 0.0 < early <= full
+    assert own < 0.1 < 1.5 < full
+    assert measure(v1, cap) == full and measure(v1, cap, within=2 * full) == full
+    assert measure(v1, cap, within=0.5 * own) == own  # past the bound: the source's probes never looked at
 
 
 def test_the_same_decimation_asked_twice_is_made_once_and_handed_out_as_copies(monkeypatch):
