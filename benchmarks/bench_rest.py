@@ -3,8 +3,9 @@
 shared meshes at the default budget and the CAD parts at ``--kinds all --max-error 0.001``.
 
 Run ``python benchmarks/bench_rest.py`` (``--repeat`` runs of each, the best kept, default 3;
-``--only`` file names). For each file it prints both wall times, their ratio, and what the
-hybrid wrote (the choice line ``simplify`` prints). Each run is a fresh process, as a user
+``--only`` file names). For each file it prints both wall times and both CPU times (all
+threads; the steadier figure on a shared machine), their ratios, and what the hybrid wrote
+(the choice line ``simplify`` prints). Each run is a fresh process, as a user
 runs it: start-up, the JIT cache, the detection (priced for the rest each mode keeps), the
 rest's decimation and the check of the file against plain decimation. Benchmarks print
 figures; they are not tests.
@@ -13,6 +14,7 @@ figures; they are not tests.
 from __future__ import annotations
 
 import argparse
+import resource
 import subprocess
 import sys
 import tempfile
@@ -31,15 +33,22 @@ def _files(only) -> list[tuple[Path, list[str]]]:
     return [(p, a) for p, a in out if not only or p.name in only or p.stem in only]
 
 
-def _run(path: Path, extra: list[str], rest: str, out: Path) -> tuple[float, str]:
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _run(path: Path, extra: list[str], rest: str, out: Path) -> tuple[float, float, str]:
+    """Wall and CPU seconds of one fresh process (CPU: all its threads; on a shared machine
+    the steadier of the two) and the choice line it printed."""
     cmd = [sys.executable, "-m", "houghcore", "simplify", str(path), "-o", str(out), *extra, "--rest", rest]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
-    took = time.perf_counter() - t0
+    took, cpu = time.perf_counter() - t0, _cpu() - c0
     if done.returncode:
-        return float("nan"), done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
+        return float("nan"), float("nan"), done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
     said = [ln for ln in done.stdout.splitlines() if ln.startswith(("hybrid kept", "the "))]
-    return took, said[0] if said else ""
+    return took, cpu, said[0] if said else ""
 
 
 def main() -> None:
@@ -51,23 +60,25 @@ def main() -> None:
     if not files:
         print(f"no input: {SHARED} is absent")
         return
-    print("| file | keep s | decimate s | ratio | the file |")
-    print("|---|---|---|---|---|")
+    print("| file | keep s | decimate s | ratio | keep CPU s | decimate CPU s | CPU ratio | the file |")
+    print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for path, extra in files:
-            best = {}
+            best, cpu = {}, {}
             said = ""
             for rest in ("keep", "decimate"):
-                times = []
+                times, cpus = [], []
                 for _ in range(args.repeat):
-                    took, line = _run(path, extra, rest, Path(tmp) / f"{path.stem}_{rest}.obj")
+                    took, used, line = _run(path, extra, rest, Path(tmp) / f"{path.stem}_{rest}.obj")
                     times.append(took)
+                    cpus.append(used)
                     said = line if rest == "decimate" else said
-                best[rest] = min(times)
+                best[rest], cpu[rest] = min(times), min(cpus)
             what = said.split(":")[0] if said else ""
             print(
                 f"| {path.name} | {best['keep']:.2f} | {best['decimate']:.2f} | "
-                f"{best['decimate'] / best['keep']:.2f} | {what} |",
+                f"{best['decimate'] / best['keep']:.2f} | {cpu['keep']:.2f} | {cpu['decimate']:.2f} | "
+                f"{cpu['decimate'] / cpu['keep']:.2f} | {what} |",
                 flush=True,
             )
 

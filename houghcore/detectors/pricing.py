@@ -76,12 +76,19 @@ class RestPrice:
         order = np.argsort(f.reshape(-1), kind="stable")  # vertex -> its faces (CSR)
         self._vf = order // 3
         self._start = np.searchsorted(f.reshape(-1)[order], np.arange(len(v) + 1))
+        self._compact: dict = {}  # a loop's vertex ids -> its compact ids (a candidate is decided again and again)
 
     def compact(self, loops) -> np.ndarray:
         """The loop tokens of ``loops`` (working vertices) once compact, in order."""
         from houghcore.model.compact import compact_alone
 
-        out = [compact_alone(lp, self.vertices, self.loop_tolerance) for lp in loops]
+        out = []
+        for lp in loops:
+            key = np.asarray(lp, np.int64).tobytes()
+            hit = self._compact.get(key)
+            if hit is None:
+                hit = self._compact[key] = compact_alone(lp, self.vertices, self.loop_tolerance)
+            out.append(hit)
         return np.concatenate(out) if out else np.zeros(0, np.int64)
 
     def saving(self, region, gone: Bool, written, own: int, ids, whole=None) -> int:

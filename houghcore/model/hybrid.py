@@ -218,12 +218,17 @@ def _bisect(v0, f0, aim: float, aggressiveness: float, measure: _Deviation) -> t
     (within :data:`COUNT_RTOL`) whose locked decimation deviates (``measure``) at most ``aim``."""
     n = len(f0)
     cache: dict = {}
+    floor: list = []  # the decimation that stopped short of its count (see at)
 
     def at(count: int):
+        if floor and count < len(floor[0][1]):
+            return floor[0]  # it ran to its last iteration above this count too: the same mesh
         if count not in cache:
             dv, df = decimate_locked(v0, f0, count, aggressiveness=aggressiveness)
             err = 0.0 if len(df) >= n else measure(dv, df, within=aim)
             cache[count] = (dv, df, err)
+            if len(df) > count:
+                floor[:] = [cache[count]]
         return cache[count]
 
     lo, hi = 4, n  # at(hi) is within (nothing collapsed), at(lo) is assumed not

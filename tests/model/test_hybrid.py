@@ -180,3 +180,28 @@ def test_the_same_decimation_asked_twice_is_made_once_and_handed_out_as_copies(m
     again = H.decimate_to_tolerance(v, f, 0.02)
     assert made == [0.02, 0.02] and np.abs(again[0]).max() > 0.9
     assert len(again[1]) < len(f) and again[2] <= 0.02
+
+
+def test_a_decimation_that_stops_short_of_its_count_stands_for_every_count_below_it(monkeypatch):
+    """pyfqmr at aggressiveness 4 stops at its last iteration short of a small count (192
+    faces of a 1,280-face sphere of radius 10 for a target of 4: its thresholds are absolute):
+    any target below what it kept runs the same iterations to the same mesh. The bisection,
+    whose first middle (72) lies below that, makes it once."""
+    import houghcore.model.hybrid as H
+
+    part = S.icosphere((0, 0, 0), 10.0, 3)
+    v, f = np.asarray(part.vertices, float), np.asarray(part.faces, np.int64)
+    floor = H.decimate_locked(v, f, 4, aggressiveness=4.0)
+    kept = len(floor[1])
+    assert kept > np.sqrt(4 * len(f))  # it stops short, above the bisection's first middle
+    for c in (5, kept // 2, kept - 1):
+        again = H.decimate_locked(v, f, c, aggressiveness=4.0)
+        assert np.array_equal(again[0], floor[0]) and np.array_equal(again[1], floor[1])
+    measure = H._Deviation(v, f)
+    aim = 0.5 * measure(*floor)  # the floor is not within: the answer lies above it
+    asked: list = []
+    real = H.decimate_locked
+    monkeypatch.setattr(H, "decimate_locked", lambda v0, f0, c, **k: asked.append(c) or real(v0, f0, c, **k))
+    got = H._bisect(v, f, aim, 4.0, measure)
+    assert asked[0] == 4 and all(c >= kept for c in asked[1:]) and len(asked) == len(set(asked))
+    assert got[2][2] <= aim and kept < len(got[2][1]) < len(f)
