@@ -1,4 +1,4 @@
-"""The STL reader: binary by trimesh once the size shows it is binary, ASCII here, in file order."""
+"""The STL reader, binary or ASCII (told apart by the size a binary header declares), in file order."""
 
 from __future__ import annotations
 
@@ -8,17 +8,17 @@ import numpy as np
 
 from houghcore.io._parse import FORMAT_SAMPLE, ParseError, detect_number_format, float_rows, mesh_fields, token_records
 
+#: One binary STL facet: its normal, its three corners (little-endian float32) and the
+#: attribute count; the records follow an 80-byte header and the facet count (uint32).
+_FACET = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attributes", "<u2")])
+
 
 def read_stl(data: bytes, path):
-    import io
-
-    from trimesh.exchange import stl
-
     n = int.from_bytes(data[80:84], "little") if len(data) >= 84 else -1
     binary = len(data) == 84 + 50 * n  # an 80-byte header may start with "solid" and still be binary
-    if binary:
-        r = stl.load_stl_binary(io.BytesIO(data))
-        return mesh_fields(np.asarray(r["vertices"], np.float64), np.asarray(r["faces"], np.int64), 0, "%.9g")
+    if binary:  # numpy's view of the records (trimesh's reader, without importing trimesh)
+        v = np.frombuffer(data, _FACET, count=n, offset=84)["corners"].reshape(-1, 3).astype(np.float64)
+        return mesh_fields(v, np.arange(len(v), dtype=np.int64).reshape(-1, 3), 0, "%.9g")
     if not _CONTROL.search(data[:4096]) and data.lstrip()[:5].lower() != b"solid":
         raise ParseError(
             "not a valid STL file (text that does not start with 'solid', and not the size a "

@@ -57,10 +57,8 @@ class Sphere(_Record):
 
     def tessellate(self, subdivisions: int = 3) -> tuple[Float, Int]:
         """Vertices and faces of an icosphere approximating the sphere."""
-        import trimesh
-
-        ico = trimesh.creation.icosphere(subdivisions=subdivisions, radius=self.radius)
-        return np.asarray(ico.vertices) + self.center, np.asarray(ico.faces, dtype=np.int64)
+        v, f = icosphere(subdivisions, self.radius)
+        return v + self.center, f
 
     def distance(self, points) -> Float:
         """Unsigned distance from points to the sphere surface."""
@@ -68,6 +66,43 @@ class Sphere(_Record):
         return np.abs(np.linalg.norm(p - self.center, axis=-1) - self.radius)
 
     surface_distance = distance  # the sphere is whole
+
+
+_A, _B = 0.5257311121191336, 0.85065080835204  # the unit icosahedron's coordinates (trimesh's)
+_ICO_V = np.array(
+    [[-_A, _B, 0], [_A, _B, 0], [-_A, -_B, 0], [_A, -_B, 0], [0, -_A, _B], [0, _A, _B]]
+    + [[0, -_A, -_B], [0, _A, -_B], [_B, 0, -_A], [_B, 0, _A], [-_B, 0, -_A], [-_B, 0, _A]],
+    np.float64,
+)
+_ICO_F = np.array(
+    [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2]]
+    + [[10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5]]
+    + [[2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]],
+    np.int64,
+)
+
+
+def icosphere(subdivisions: int, radius: float) -> tuple[Float, Int]:
+    """The icosphere of ``trimesh.creation.icosphere`` about the origin, vertex for vertex and
+    face for face (a test holds them equal), without importing trimesh (a tenth of a
+    second of every run's start): the icosahedron, each round its edges halved (one midpoint
+    per edge, in the order of the sorted edges' ``(second, first)`` corners) and every vertex
+    pushed out to ``radius``."""
+    radius = float(radius)
+    v, f = _ICO_V, _ICO_F
+    for _ in range(max(int(subdivisions), 1)):  # no subdivision: the icosahedron pushed out once
+        if subdivisions > 0:
+            e = np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+            _, first, inverse = np.unique(e[:, 1] * (len(v) + 1) + e[:, 0], return_index=True, return_inverse=True)
+            mid = inverse.reshape(-1, 3) + len(v)
+            v = np.vstack((v, v[e[first]].mean(axis=1)))
+            f = np.column_stack(
+                [f[:, 0], mid[:, 0], mid[:, 2], mid[:, 0], f[:, 1], mid[:, 1]]
+                + [mid[:, 2], mid[:, 1], f[:, 2], mid[:, 0], mid[:, 1], mid[:, 2]]
+            ).reshape(-1, 3)
+        scalar = np.sqrt(np.dot(v**2, [1, 1, 1]))
+        v = v + (v / scalar.reshape(-1, 1)) * (radius - scalar).reshape(-1, 1)
+    return v, f.copy()
 
 
 class SphereKind(Kind):

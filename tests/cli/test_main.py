@@ -180,3 +180,23 @@ def test_module_entry_point_runs_in_a_fresh_process(tmp_path, mesh_file):
         timeout=120,
     )
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "nope.stl" in bad.stderr
+
+
+@pytest.mark.slow  # the CLI in a fresh process
+def test_simplify_of_a_binary_stl_and_its_spheres_never_import_trimesh(tmp_path):
+    """trimesh's import is a tenth of a second or more of every run's start: the binary STL
+    reader and the sphere's tessellation do without it (issue 19's start-up)."""
+    import trimesh
+
+    part = S.icosphere((0.0, 0.0, 0.0), 1.0, 3)
+    stl = tmp_path / "ball.stl"
+    trimesh.Trimesh(part.vertices, part.faces, process=False).export(stl)  # binary
+    code = (
+        "import sys\nfrom houghcore.cli.main import main\n"
+        f"code = main(['simplify', {str(stl)!r}, '-o', {str(tmp_path / 'out.obj')!r}])\n"
+        "print(code, 'trimesh' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-2:] == ["0", "False"]
+    assert "#sphere" in (tmp_path / "out.obj").read_text()

@@ -757,3 +757,29 @@ def test_random_bytes_never_raise_anything_but_mesh_error(tmp_path, ext, head, b
         load_mesh(path)
     except MeshError as exc:
         assert "\n" not in str(exc) and "fuzz" in str(exc)
+
+
+def test_a_binary_stl_reads_as_trimesh_reads_it():
+    """The binary records are read by numpy (trimesh is not imported on the way to the
+    engine): the same corners, bit for bit, as ``trimesh.exchange.stl.load_stl_binary``,
+    whatever the header and the attribute bytes say."""
+    import io
+
+    from trimesh.exchange import stl
+
+    from houghcore.io.stl import read_stl
+
+    rng = np.random.default_rng(7)
+    n = 257
+    corners = (rng.standard_normal((n, 3, 3)) * 10.0 ** rng.integers(-6, 7, (n, 1, 1))).astype("<f4")
+    records = b"".join(
+        struct.pack("<3f", *rng.standard_normal(3)) + c.tobytes() + struct.pack("<H", int(a))
+        for c, a in zip(corners, rng.integers(0, 65535, n))
+    )
+    data = b"solid header that is binary".ljust(80, b"\0") + struct.pack("<I", n) + records
+    ours = read_stl(data, "m.stl")
+    theirs = stl.load_stl_binary(io.BytesIO(data))
+    assert ours["vertices"].dtype == np.float64
+    assert np.array_equal(ours["vertices"], np.asarray(theirs["vertices"], np.float64))
+    assert np.array_equal(ours["faces"], np.asarray(theirs["faces"]))
+    assert np.array_equal(ours["vertices"].reshape(n, 3, 3), corners.astype(np.float64))

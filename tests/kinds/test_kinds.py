@@ -131,3 +131,18 @@ def _modules_under(*folders):
     for folder in folders:
         for p in sorted((ROOT / folder).rglob("*.py")):
             yield _name(p), p
+
+
+@pytest.mark.parametrize("subdivisions", [0, 1, 2, 3, 5])
+@pytest.mark.parametrize("radius", [1.0, 0.37, 1234.5])
+def test_the_spheres_icosphere_is_trimeshs_vertex_for_vertex(subdivisions, radius):
+    """The sphere tessellates without importing trimesh, into the very icosphere trimesh
+    builds: the same vertices bit for bit, in the same order, and the same faces."""
+    import trimesh
+
+    from houghcore.kinds.sphere import icosphere
+
+    ico = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
+    v, f = icosphere(subdivisions, radius)
+    assert np.array_equal(v, np.asarray(ico.vertices)) and np.array_equal(f, np.asarray(ico.faces))
+    assert len(f) == 20 * 4**subdivisions
