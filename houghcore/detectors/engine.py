@@ -97,6 +97,7 @@ class Candidate:
     loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # its loop tokens
     area_change: float = 0.0  # its decoded patch's area less its faces', less what is forgiven (mesh units^2)
     roughness: float = 0.0  # its faces' noise (+) or chords (-) against its surface (soundness.Verdict, forgiven)
+    seed: bytes = field(default=b"", compare=False, repr=False)  # the proposal it was decided from (seed_of)
 
     @property
     def kind(self) -> str:
@@ -115,6 +116,19 @@ class Candidate:
             "faces": len(self.faces),
         }
         return {**d, **{k: v for k, v in self.provenance.items() if k not in d}}  # never over the record
+
+
+def seed_of(prim) -> bytes:
+    """A proposal's identity: its kind, numbers, faces and provenance, exactly (a detector
+    asked again proposes many of the same primitives: :meth:`EngineState.accept`)."""
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=16)
+    h.update(prim.kind.encode())
+    h.update(np.asarray(prim.numbers(), np.float64).tobytes())
+    h.update(np.asarray(prim.faces, np.int64).tobytes())
+    h.update(repr(sorted(prim.info.items())).encode())
+    return h.digest()
 
 
 #: The last meshes' working vertices, faces and face adjacency (:func:`_mesh_parts`).
@@ -245,9 +259,10 @@ class Context:
                 break
         else:
             return None
+        seed = seed_of(prim) if provenance is None else b""  # a proposal as the detector made it
         prim = got
         prov = dict(provenance if provenance is not None else prim.info)
-        return Candidate(prim, err, int(net), int(own), prov, ids, change, verdict.roughness)
+        return Candidate(prim, err, int(net), int(own), prov, ids, change, verdict.roughness, seed)
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays,
@@ -286,15 +301,32 @@ class Context:
             return None
         return replace(cand, area_change=area + forgiven(cand.roughness, self.objective))
 
-    def propose(self, kind: str, active: Bool, removed: Bool, lines, size: int) -> list:
+    def propose(self, kind: str, active: Bool, removed: Bool, lines, size: int, known=None) -> list:
         """The candidates of one kind on the active faces: proposed, decided, the same surface
-        seen twice merged, overlapping ones reduced to the best."""
-        return self.candidates(kind, self.detectors[kind].propose(self, active), active, removed, lines, size)
+        seen twice merged, overlapping ones reduced to the best. ``known``: as in
+        :meth:`candidates`."""
+        raw = self.detectors[kind].propose(self, active)
+        return self.candidates(kind, raw, active, removed, lines, size, known)
 
-    def candidates(self, kind: str, raw, active: Bool, removed: Bool, lines, size: int) -> list:
+    def candidates(self, kind: str, raw, active: Bool, removed: Bool, lines, size: int, known=None) -> list:
         """``raw`` primitives of ``kind`` decided (:meth:`decide`), the same surface seen twice
-        merged, overlapping ones reduced to the best."""
-        out = [c for c in (self.decide(p, active, removed, lines, size) for p in raw) if c is not None]
+        merged, overlapping ones reduced to the best.
+
+        ``known``: seed (:func:`seed_of`) -> a candidate decided from that very proposal whose
+        faces are all still in the mesh (the accept's own bookkeeping); such a proposal is not
+        decided again, only its bytes counted again (:meth:`rebyte`): its region grows over
+        the same faces, so its decision is the one it had."""
+        known = known or {}
+        out = []
+        for p in raw:
+            hit = known.get(seed_of(p)) if known else None
+            c = (
+                self.rebyte(hit, removed, lines, size)
+                if hit is not None
+                else self.decide(p, active, removed, lines, size)
+            )
+            if c is not None:
+                out.append(c)
         return self._dedupe(out, active, removed, lines, size)
 
     def _dedupe(self, cands: list, active, removed, lines, size) -> list:
@@ -445,8 +477,10 @@ class EngineState:
         touched = np.zeros(len(ctx.vertices), bool)
         touched[faces[cand.faces].reshape(-1)] = True
         pool = {}
+        known: dict = {}  # kind -> seed -> a candidate as decided from it, its faces all left
         for kind in ctx.kinds:
             redecided = []
+            known[kind] = {}
             for c in self.pool.get(kind, ()):
                 if c.primitive is cand.primitive:
                     continue
@@ -454,8 +488,11 @@ class EngineState:
                     d = ctx.decide(c.primitive, active, removed, lines, size, c.provenance)
                 elif touched[faces[c.faces].reshape(-1)].any():  # shares vertices: count again
                     d = ctx.rebyte(c, removed, lines, size)
+                    d = replace(d, seed=b"") if d is not None else None  # decided beside faces now gone
                 else:
                     d = c  # ranked on its bytes so far
+                    if c.seed:  # decided on this very neighbourhood: a proposal of it again is this
+                        known[kind][c.seed] = c
                 if d is not None:
                     redecided.append(d)
             pool[kind] = tuple(ctx._dedupe(redecided, active, removed, lines, size))
@@ -466,7 +503,7 @@ class EngineState:
             return sum(c.kind == k for c in taken) < ctx.caps.get(k, MAX_STEPS)
 
         def again(k) -> None:
-            pool[k] = tuple(ctx.propose(k, active, removed, lines, size))  # the faces taken stop voting
+            pool[k] = tuple(ctx.propose(k, active, removed, lines, size, known.get(k)))  # the faces taken stop voting
             seen[k] = left
 
         kind = cand.kind

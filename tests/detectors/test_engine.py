@@ -468,3 +468,37 @@ def test_an_undo_and_a_different_accept_see_no_memory_of_a_later_state():
     for i in range(3):
         assert seen(s0.accept(first[i])) == seen(start(mesh, params).accept(first[i]))
     assert seen(s0) == [(c.kind, tuple(c.faces), c.bytes_saved, c.error) for c in first]
+
+
+def test_a_proposal_made_again_beside_untouched_faces_is_not_decided_again(monkeypatch):
+    """After an accept the sphere detector proposes again, many of the same spheres as
+    before: one whose candidate lost no face and touches none taken is counted again
+    (bytes), not decided again (region, soundness, error). The run is the one that decides
+    every proposal afresh, step for step, with fewer decisions."""
+    import houghcore.detectors.engine as E
+
+    centres = [(0, 0, 0), (7, 1, 0), (2, 6, 3), (8, 8, -4)]  # apart: few of one's normal lines cross another's cell
+    sc = S.combine(*[S.icosphere(c, 1.0, 3) for c in centres], S.box((0, 3.0, 0), (2.0, 1.0, 1.0), 2))
+    mesh = _mesh(sc)
+    params = Parameters(cell_size=0.25)  # one scale: the same peaks are proposed again
+    calls = {"decide": 0}
+    real = E.Context.decide
+
+    def counted(self, *a, **k):
+        calls["decide"] += 1
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(E.Context, "decide", counted)
+
+    def steps(result):
+        return [(c.kind, c.primitive.obj_line("%.17g"), tuple(c.faces), c.bytes_saved, c.error) for c in result.steps]
+
+    reused = run(mesh, params)
+    n_reused = calls["decide"]
+    fresh_seed = iter(range(10**9))
+    monkeypatch.setattr(E, "seed_of", lambda prim: next(fresh_seed).to_bytes(8, "little"))  # no proposal seen twice
+    calls["decide"] = 0
+    fresh = run(mesh, params)
+    assert sum(p.kind == "sphere" for p in reused.primitives) == 4
+    assert steps(reused) == steps(fresh)
+    assert n_reused < calls["decide"]
