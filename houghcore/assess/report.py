@@ -83,6 +83,8 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
         The grid of Fig. 3 (and the spheres of Fig. 4 when ``primitives`` has none).
     size : (width, height) pixels
     """
+    from houghcore.kinds.cylinder import CYLINDER
+    from houghcore.kinds.sphere import SPHERE
     from houghcore.parameters import Parameters, make_grid
     from houghcore.pipeline import accumulate
     from houghcore.vote.normals import face_frames
@@ -115,8 +117,8 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
         ax.scatter(*centres.T, marker="s", s=30, c=w, cmap="inferno", vmin=0, vmax=1, depthshade=False)
     _frame(ax, mesh.bounds)
     out["accumulator"] = _png(fig)
-    spheres = [p for p in primitives if p.kind == "sphere"] or _spheres(mesh, params, frames)
-    cylinders = [p for p in primitives if p.kind == "cylinder"]
+    spheres = _of(SPHERE, primitives) or _spheres(mesh, params, frames)
+    cylinders = _of(CYLINDER, primitives)
     if not cylinders:
         from houghcore.detectors.cylinder.detector import find_cylinders
 
@@ -133,6 +135,12 @@ def figures(mesh, *, primitives=(), params=None, size=(640, 480)) -> dict:
         _frame(ax, mesh.bounds)
         out[key] = _png(fig)
     return out
+
+
+def _of(kind, primitives) -> list:
+    """The primitives of ``kind`` (a :class:`houghcore.kinds.Kind`): Fig. 4 draws the
+    spheres, Fig. 5 the cylinders."""
+    return [p for p in primitives if p.kind == kind.name]
 
 
 def _spheres(mesh, params, frames) -> list:

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from houghcore.kinds import KINDS
+
 __all__ = ["Segmentation", "score", "score_labelled", "relative_radius_error"]
 
 #: The kinds a primitive can be; a true surface of any other kind (``other``) has no right type.
@@ -111,14 +113,10 @@ def relative_radius_error(kind: str, primitive, truth: dict) -> float | None:
     """The relative error of a primitive's size against its true surface's parameters (the
     :class:`houghcore.synthetic.brep.Surface` names): cylinder and sphere ``radius``, cone
     ``half_angle``, torus the worse of ``major_radius`` and ``minor_radius``; None for a
-    plane or another kind."""
-    if kind in ("cylinder", "sphere"):
-        keys: tuple = ("radius",)
-    elif kind == "cone":
-        keys = ("half_angle",)
-    elif kind == "torus":
-        keys = ("major_radius", "minor_radius")
-    else:
+    plane or another kind (its kind's :attr:`houghcore.kinds.Kind.size_fields`)."""
+    known = KINDS.get(kind)
+    keys = known.size_fields if known is not None else ()
+    if not keys:
         return None
     try:
         return max(abs(float(getattr(primitive, k)) - truth[k]) / truth[k] for k in keys)

@@ -9,7 +9,9 @@ A kind is one object (CGAL's ``Shape_base``) with everything the rest of the cod
 - the error's patch (:mod:`houghcore.model.patches`): projection of face points, samples of the
   whole surface, the feature points of a face;
 - text: its line in the simplified OBJ, its parse, its description (the command line's and the
-  viewer's), its JSON, its plural and the :class:`houghcore.parameters.Parameters` field capping it.
+  viewer's), its JSON, its plural and the :class:`houghcore.parameters.Parameters` field capping it;
+- the viewer and the assessment: whether its candidates are the paper's vote peaks, its size's
+  fields and radius, the ball it is, the surface drawn until trimmed.
 
 The primitive it is about is the record its own module holds beside it (a
 :class:`houghcore.kinds._record._Record` whose ``kind`` is :attr:`Kind.name`:
@@ -228,6 +230,39 @@ class Kind:
     def as_json(self, prim) -> dict:
         """The primitive as the command line's JSON lists it."""
         return prim.as_dict()
+
+    def short_description(self, prim) -> str:
+        """The primitive in a few words after a verb (the viewer's undo history): its kind and
+        its face count."""
+        return f"{self.name} ({len(prim.faces):,} faces)"
+
+    # ------------------------------------------------------------------ the viewer and the assessment
+    #: Its candidates are the peaks of the paper's vote accumulator (the sphere's): a candidate's
+    #: provenance names its ``cell``, ``cell_size``, ``scale`` and ``votes``, and its detector's
+    #: memory (under :attr:`name`) keeps the fit at each peak with its radius criterion curve.
+    #: The viewer lists such candidates as peaks and draws the peak's cell, its voting lines,
+    #: the votes and the curve; a candidate of another kind has none of them.
+    from_peaks = False
+    #: The record's fields that give the surface's size, each measured against the true
+    #: surface's field of that name (:func:`houghcore.assess.segmentation.relative_radius_error`);
+    #: none (the default) for a surface without a size (a plane).
+    size_fields: tuple[str, ...] = ()
+
+    def radius(self, prim) -> float | None:
+        """The surface's one radius (a sphere's, a cylinder's: the viewer's radius column), or
+        None (the default) for a kind without one."""
+        return None
+
+    def ball(self, prim) -> tuple[Float, float] | None:
+        """``(centre, radius)`` when the primitive is the whole surface of a ball (the viewer
+        draws it whole, as a glyph of those two, never trimmed to its region's loops), else
+        None (the default)."""
+        return None
+
+    def drawn(self, prim):
+        """Vertices and faces of the whole surface the viewer draws until it is trimmed to its
+        region's loops: the record's own tessellation by default."""
+        return prim.tessellate()
 
     def __repr__(self) -> str:
         return f"<kind {self.name}>"

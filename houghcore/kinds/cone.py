@@ -135,6 +135,7 @@ def cosines(frames, apex: Float, axis: Float, half_angle: float, which=None) -> 
 class ConeKind(Kind):
     name = "cone"
     cap = "cones"
+    size_fields = ("half_angle",)
 
     def distance(self, prim, points: Points) -> Float:
         """To the whole nappe (the generator half-lines from the apex)."""

@@ -127,6 +127,7 @@ def _radial(prim, points: Points) -> Points:
 class CylinderKind(Kind):
     name = "cylinder"
     cap = "cylinders"
+    size_fields = ("radius",)
 
     def outward(self, prim, points: Points) -> Points:
         return _radial(prim, points)
@@ -243,6 +244,13 @@ class CylinderKind(Kind):
 
     def centre(self, prim):
         return prim.axis_point + 0.5 * (prim.h0 + prim.h1) * prim.axis
+
+    def radius(self, prim) -> float:
+        return float(prim.radius)
+
+    def drawn(self, prim):
+        """48 sections (the record's 32 show their facets in a view)."""
+        return prim.tessellate(48)
 
     def as_json(self, prim) -> dict:
         """With ``axis_direction`` (the axis, as the cone and the torus name theirs) and ``height``."""

@@ -73,6 +73,8 @@ class Sphere(_Record):
 class SphereKind(Kind):
     name = "sphere"
     cap = "spheres"
+    from_peaks = True  # the paper's votes
+    size_fields = ("radius",)
 
     def outward(self, prim, points: Points) -> Points:
         return np.asarray(points, np.float64) - prim.center
@@ -207,6 +209,15 @@ class SphereKind(Kind):
 
     def centre(self, prim):
         return prim.center
+
+    def short_description(self, prim) -> str:
+        return f"sphere r={prim.radius:.4g}"
+
+    def radius(self, prim) -> float:
+        return float(prim.radius)
+
+    def ball(self, prim):
+        return prim.center, prim.radius
 
 
 SPHERE = SphereKind()

@@ -123,6 +123,7 @@ class TorusKind(Kind):
     name = "torus"
     cap = "tori"
     plural = "tori"
+    size_fields = ("major_radius", "minor_radius")
 
     def distance(self, prim, points: Points) -> Float:
         return prim.distance(points)
