@@ -27,6 +27,7 @@ from app.controllers._context import message
 from app.controllers.kinds import row_of
 from app.controllers.listing import EngineKey, Shown
 from app.controllers.workers import BACKGROUND, USER, JobKind
+from app.model.primitives import ball, center_of, from_peaks, surface
 from app.model.state import KINDS, TOP_PEAKS, kind_words, kinds_of
 
 CACHE = 64  # engine states kept (kind x cube size x accepted substitutions)
@@ -265,7 +266,7 @@ class Analysis:
             asked
             and base is None
             and cell is not None
-            and kind == "sphere"
+            and from_peaks(kind)
             and loaded.mesh.n_faces > self.preview_faces
         )
         self.ctx.runner.submit(
@@ -369,10 +370,10 @@ class Analysis:
         )
         if st.error.startswith(("cube size", "analysis failed")):
             st.error = ""
-        spheres = [c for c in cands if c.kind == "sphere"]
+        peaks = [c for c in cands if from_peaks(c.kind)]
         scene.set_peaks(
-            np.array([c.primitive.center for c in spheres]) if spheres else None,
-            np.arange(len(spheres)) if spheres else None,
+            np.array([center_of(c.primitive) for c in peaks]) if peaks else None,
+            np.arange(len(peaks)) if peaks else None,
         )
         self.draw_current_peak()
         scene.render()
@@ -406,12 +407,12 @@ class Analysis:
         return v.candidates[i]
 
     def curve_of(self, cand):
-        """The radius criterion of a sphere candidate: the curve of the sphere detector's fit at
-        its peak (kept in the detector's memory), or None."""
-        if cand is None or cand.kind != "sphere" or self.view is None:
+        """The radius criterion of a peak's candidate (a sphere's): the curve of its detector's fit
+        at its peak (kept in the detector's memory), or None."""
+        if cand is None or not from_peaks(cand.kind) or self.view is None:
             return None
         prov = cand.provenance
-        fits = self.view.state.memory.get("sphere", {}).get("fits", {})
+        fits = self.view.state.memory.get(cand.kind, {}).get("fits", {})
         hit = fits.get((prov.get("scale"), tuple(int(v) for v in prov.get("cell", ()))))
         return getattr(hit[1], "curve", None) if hit is not None else None
 
@@ -423,14 +424,13 @@ class Analysis:
         ev = self.view.evidence
         cand = self.current_fit()
         gi = max(ev)
-        if cand is not None and cand.kind == "sphere":
+        if cand is not None and from_peaks(cand.kind):
             cs = cand.provenance.get("cell_size")
             gi = next((g for g in ev if np.isclose(ev[g][0].cell_size, cs, rtol=1e-9)), gi)
         grid, votes, _ = ev[gi]
         return grid, votes
 
     def draw_current_peak(self) -> None:
-        from app.model.primitives import surface
         from houghcore.vote.dense import lines_through_cell
 
         st, scene = self.ctx.state, self.ctx.scene
@@ -439,12 +439,13 @@ class Analysis:
         st.candidate = cand
         grid, votes = self.shown_grid()
         self._show_grid(grid, votes)
-        sphere = cand is not None and cand.kind == "sphere"
-        cell = tuple(int(v) for v in cand.provenance.get("cell", ())) if sphere else ()
-        has_cell = sphere and grid is not None and len(cell) == 3
+        peak = cand is not None and from_peaks(cand.kind)
+        cell = tuple(int(v) for v in cand.provenance.get("cell", ())) if peak else ()
+        has_cell = peak and grid is not None and len(cell) == 3
         scene.set_peak_cell(grid if has_cell else None, cell if has_cell else None)
-        if sphere:
-            scene.set_candidate_sphere(cand.primitive.center, cand.primitive.radius)
+        glyph = ball(cand.primitive) if cand is not None else None
+        if glyph is not None:
+            scene.set_candidate_sphere(*glyph)
         elif cand is not None:
             scene.set_candidate_surface(*surface(cand.primitive), kind=cand.kind)
         else:
@@ -485,7 +486,7 @@ class Analysis:
             return self.ctx.scene.set_volume(None, None, threshold=0.0)
         top = float(votes.max()) if votes.size else 0.0
         cand = self.current_fit()
-        cell = cand.provenance.get("cell") if cand is not None and cand.kind == "sphere" else None
+        cell = cand.provenance.get("cell") if cand is not None and from_peaks(cand.kind) else None
         self.ctx.scene.set_volume(
             votes, grid, threshold=self.ctx.state.volume_threshold * top, mode=self.ctx.state.volume_mode, cell=cell
         )

@@ -13,6 +13,7 @@ from app.controllers import jobs
 from app.controllers.workers import JobKind
 from app.model.history import Snapshot
 from app.model.state import Substitution, kind_words
+from houghcore.kinds import kind_of
 
 
 class Edits:
@@ -46,7 +47,7 @@ class Edits:
             return False
         sub = Substitution.from_candidate(cand)
         prim = sub.primitive
-        what = f"sphere r={prim.radius:.4g}" if sub.kind == "sphere" else f"{sub.kind} ({len(sub.faces):,} faces)"
+        what = kind_of(prim).short_description(prim)
         return self._edit(f"Accept {what}", accepted=st.accepted + (sub,), peak_index=0)
 
     def reject(self) -> bool:

@@ -12,26 +12,29 @@ from __future__ import annotations
 
 from app.model.primitives import center_of, summary
 from app.model.state import PeakRow, as_cell
+from houghcore.kinds import kind_of
 
 
 def row_of(rank: int, cand) -> PeakRow:
-    """The list row of an engine ``Candidate``: kind, faces, error, bytes saved; a sphere's
-    votes and cube size too."""
+    """The list row of an engine ``Candidate``: kind, faces, error, bytes saved; a peak's
+    votes and cube size too (:attr:`houghcore.kinds.Kind.from_peaks`), the radius of a kind
+    with one."""
     prim, prov = cand.primitive, cand.provenance
-    sphere = prim.kind == "sphere"
+    kind = kind_of(prim)
+    peak = kind.from_peaks
     return PeakRow(
         rank,
-        as_cell(prov.get("cell", (0, 0, 0))) if sphere else (0, 0, 0),
-        float(prov.get("votes", 0.0)) if sphere else float(len(prim.faces)),
+        as_cell(prov.get("cell", (0, 0, 0))) if peak else (0, 0, 0),
+        float(prov.get("votes", 0.0)) if peak else float(len(prim.faces)),
         center_of(prim),
-        float(prim.radius) if prim.kind in ("sphere", "cylinder") else None,
+        kind.radius(prim),
         len(prim.faces),
         status=prim.kind,
         kind=prim.kind,
         summary=summary(prim),
         error=float(cand.error),
         bytes_saved=int(cand.bytes_saved),
-        cell_size=float(prov["cell_size"]) if sphere and "cell_size" in prov else None,
+        cell_size=float(prov["cell_size"]) if peak and "cell_size" in prov else None,
     )
 
 

@@ -1,4 +1,4 @@
-"""The accepted primitives in the 3-D view: spheres whole, the other kinds inside their
+"""The accepted primitives in the 3-D view: balls (spheres) whole, the other kinds inside their
 regions' loops, as the written file holds them (trimmed in the background).
 
 The job function has no Qt; :class:`AcceptedSurfaces` is a collaborator of
@@ -11,7 +11,7 @@ import numpy as np
 from qtpy.QtCore import QTimer
 
 from app.controllers.workers import JobKind
-from app.model.primitives import surface, trimmed_surface
+from app.model.primitives import ball, surface, trimmed_surface
 
 BACKGROUND_MS = 700  # trimming and the error map start after this long without an edit
 
@@ -60,9 +60,10 @@ class AcceptedSurfaces:
         if self._drawn_mesh is not mesh:
             self._drawn.clear()
             self._drawn_mesh = mesh
-        others = [s for s in acc if s.kind != "sphere"]
+        balls = [ball(s.primitive) for s in acc]
+        others = [s for s, b in zip(acc, balls) if b is None]
         self.ctx.scene.set_accepted_spheres(
-            [(np.asarray(s.primitive.center), s.primitive.radius) for s in acc if s.kind == "sphere"],
+            [(np.asarray(b[0]), b[1]) for b in balls if b is not None],
             surfaces=[self._drawn.get(s) or surface(s.primitive) for s in others],
             surface_kinds=[s.kind for s in others],
         )
@@ -80,7 +81,7 @@ class AcceptedSurfaces:
         if loaded is None or self.ctx.shut:
             return
         mesh = loaded.mesh
-        missing = [s for s in self.ctx.state.accepted if s.kind != "sphere" and s not in self._drawn]
+        missing = [s for s in self.ctx.state.accepted if ball(s.primitive) is None and s not in self._drawn]
         if missing:
             self.ctx.runner.submit(
                 JobKind.TRIM,

@@ -5,15 +5,28 @@ from __future__ import annotations
 
 import numpy as np
 
-from houghcore.kinds import KINDS
+from houghcore.kinds import KINDS, kind_of
+
+
+def from_peaks(kind: str) -> bool:
+    """Are the candidates of ``kind`` (a kind's name, or the selector's "all") the peaks of the
+    paper's vote accumulator, with their cells, votes and radius criterion
+    (:attr:`houghcore.kinds.Kind.from_peaks`: the sphere's)?"""
+    known = KINDS.get(kind)
+    return known is not None and known.from_peaks
+
+
+def ball(prim):
+    """``(centre, radius)`` of a primitive drawn whole as a ball (a sphere), else None: its
+    kind's :meth:`houghcore.kinds.Kind.ball`."""
+    return kind_of(prim).ball(prim)
 
 
 def surface(prim):
-    """``(vertices, faces)`` to draw a primitive other than a sphere (a cylinder open and
-    tessellated, a plane patch, a cone's frustum, a torus)."""
-    if prim.kind == "cylinder":
-        return prim.tessellate(48)
-    return prim.tessellate()
+    """``(vertices, faces)`` to draw a primitive other than a ball (a cylinder open and
+    tessellated, a plane patch, a cone's frustum, a torus): its kind's
+    :meth:`houghcore.kinds.Kind.drawn`."""
+    return kind_of(prim).drawn(prim)
 
 
 def trimmed_surface(prim, vertices, faces):

@@ -45,11 +45,14 @@ def kinds_of(kind: str) -> tuple:
 
 
 def kind_words(kind: str, n: int = 1) -> str:
-    """How texts name the candidates of ``kind``: "sphere", "cylinders", "primitive" (all)."""
+    """How texts name the candidates of ``kind``: "sphere", "cylinders", "primitive" (all); a
+    kind's plural is its own (:attr:`houghcore.kinds.Kind.plural_name`: "tori")."""
+    from houghcore.kinds import KINDS as TABLE
+
     if kind == ALL:
         return "primitive" if n == 1 else "primitives"
-    plural = {"sphere": "spheres", "cylinder": "cylinders", "plane": "planes", "cone": "cones", "torus": "tori"}
-    return kind if n == 1 else plural.get(kind, kind + "s")
+    known = TABLE.get(kind)
+    return kind if n == 1 else known.plural_name if known is not None else kind + "s"
 
 
 #: How the heat volume can be drawn (the layers panel's selector; app.views.scene.view.VOLUME_MODES).
@@ -114,9 +117,13 @@ class Substitution:
 
     @classmethod
     def from_candidate(cls, cand) -> Substitution:
-        """From a :class:`houghcore.detectors.engine.Candidate` (its primitive and provenance)."""
+        """From a :class:`houghcore.detectors.engine.Candidate` (its primitive and provenance:
+        a peak's cell, cube size and votes when its kind's candidates are the accumulator's
+        peaks, :attr:`houghcore.kinds.Kind.from_peaks`)."""
+        from app.model.primitives import from_peaks
+
         prim = cand.primitive
-        if prim.kind != "sphere":
+        if not from_peaks(prim.kind):
             return cls.from_primitive(prim)
         prov = cand.provenance
         cell = as_cell(prov.get("cell", (0, 0, 0)))
@@ -186,31 +193,53 @@ def _record_primitive(kind: str, line: str):
 def _old_primitive(kind: str, d: dict):
     """The primitive of a record written before substitutions kept their OBJ record
     (workspace version 1): a sphere as ``center``/``radius``, a cylinder or plane as
-    ``params`` (its ``as_dict`` fields), any other kind as ``params = {"line": ...}``."""
-    import numpy as np
-
-    from houghcore.kinds import Cylinder, Plane, Sphere
-
-    if kind == "sphere":
-        center = [float(v) for v in d["center"]]
-        if len(center) != 3:
-            raise ValueError("a substitution needs a 3-number centre")
-        return Sphere(np.asarray(center), float(d["radius"]))
+    ``params`` (its ``as_dict`` fields), any other kind as ``params = {"line": ...}``
+    (:data:`_OLD_TOP`, :data:`_OLD_PARAMS`)."""
+    if kind in _OLD_TOP:
+        return _OLD_TOP[kind](d)
     p = dict(d["params"])
-    need = _OLD_PARAMS.get(kind, ("line",))
+    need, build = _OLD_PARAMS.get(kind, (("line",), None))
     missing = set(need) - set(p) - {"outline"}
     if missing:
         raise ValueError(f"a {kind} substitution needs {', '.join(sorted(missing))}")
-    if "line" in need:
+    if build is None:
         return _record_primitive(kind, str(p["line"]))
-    if kind == "cylinder":
-        return Cylinder(
-            np.asarray(p["axis_point"], float),
-            np.asarray(p["axis"], float),
-            float(p["radius"]),
-            float(p["h0"]),
-            float(p["h1"]),
-        )
+    return build(p)
+
+
+def _old_sphere(d: dict):
+    """A sphere of workspace version 1: its ``center`` and ``radius`` beside the record's keys."""
+    import numpy as np
+
+    from houghcore.kinds import Sphere
+
+    center = [float(v) for v in d["center"]]
+    if len(center) != 3:
+        raise ValueError("a substitution needs a 3-number centre")
+    return Sphere(np.asarray(center), float(d["radius"]))
+
+
+def _old_cylinder(p: dict):
+    """A cylinder of workspace version 1 from its ``params``."""
+    import numpy as np
+
+    from houghcore.kinds import Cylinder
+
+    return Cylinder(
+        np.asarray(p["axis_point"], float),
+        np.asarray(p["axis"], float),
+        float(p["radius"]),
+        float(p["h0"]),
+        float(p["h1"]),
+    )
+
+
+def _old_plane(p: dict):
+    """A plane of workspace version 1 from its ``params`` (its outline may be missing)."""
+    import numpy as np
+
+    from houghcore.kinds import Plane
+
     return Plane(
         np.asarray(p["normal"], float), float(p["offset"]), np.asarray(p.get("outline", []), float).reshape(-1, 3)
     )
@@ -227,9 +256,15 @@ def _provenance(kind: str, info) -> dict:
     return {k: v for k, v in dict(info).items() if k not in cls.record_keys()}
 
 
-#: The parameters a cylinder or plane substitution of workspace version 1 kept in ``params``;
-#: any other kind kept its exact OBJ line as ``{"line": ...}``.
-_OLD_PARAMS = {"cylinder": ("axis_point", "axis", "radius", "h0", "h1"), "plane": ("normal", "offset", "outline")}
+#: How workspace version 1 kept a substitution's primitive, by kind (a frozen format: the kinds
+#: it names are the kinds it had). A sphere's parameters among the record's own keys:
+_OLD_TOP = {"sphere": _old_sphere}
+#: The parameters a cylinder or plane substitution of workspace version 1 kept in ``params``,
+#: and what builds it from them; any other kind kept its exact OBJ line as ``{"line": ...}``.
+_OLD_PARAMS = {
+    "cylinder": (("axis_point", "axis", "radius", "h0", "h1"), _old_cylinder),
+    "plane": (("normal", "offset", "outline"), _old_plane),
+}
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from pathlib import Path
 from qtpy.QtGui import QAction, QKeySequence
 from qtpy.QtWidgets import QFileDialog
 
+from app.model.primitives import from_peaks
 from app.model.state import kind_words
 from app.views.dialogs import MESH_FILTER, PLOT_FILTER, WORKSPACE_FILTER, ExportDialog, ScreenshotDialog
 
@@ -166,7 +167,7 @@ def install_actions(window) -> dict[str, QAction]:
         acts["previous_peak"].setText(f"&Previous {word} candidate")
         dock = window.docks.get("peaks")
         if dock is not None:  # 'Peaks' is what a sphere's candidates are; the others are not
-            dock.setWindowTitle("Peaks (sphere candidates)" if kind == "sphere" else f"{word.capitalize()} candidates")
+            dock.setWindowTitle(f"Peaks ({word} candidates)" if from_peaks(kind) else f"{word.capitalize()} candidates")
 
     window.bind("kind", redraw_kind)
     for field in ("can_undo", "can_redo", "candidate", "peaks", "peak_index", "mesh"):

@@ -22,6 +22,7 @@ import numpy as np
 from qtpy.QtCore import Qt
 from qtpy.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
+from app.model.primitives import from_peaks
 from app.views.viewbase import StateView
 
 if TYPE_CHECKING:  # matplotlib is imported when the canvas is made (materialize)
@@ -141,7 +142,7 @@ class CriterionPlot(QWidget, StateView):
             "no peak"
             if row is None
             else f"No radius criterion for a {row.kind}:\nthe F_A / F_B curve is the sphere detector's"
-            if row.kind != "sphere"
+            if not from_peaks(row.kind)
             else ("fitting…" if row.status == "pending" else "no sphere at this peak")
         )
 

@@ -25,6 +25,7 @@ from qtpy.QtWidgets import (
 )
 from superqt.utils import signals_blocked
 
+from app.model.primitives import from_peaks
 from app.model.state import ALL, KIND_CHOICES
 from app.views.viewbase import StateView
 
@@ -39,7 +40,7 @@ def _cells(row) -> list[str]:
     saved = "–" if row.bytes_saved is None else f"{row.bytes_saved:,}"
     faces = "–" if row.faces is None else f"{row.faces:,}"
     votes = (
-        (f"{row.votes:,.0f}" + (f" / s={row.cell_size:.4g}" if row.cell_size else "")) if row.kind == "sphere" else "–"
+        (f"{row.votes:,.0f}" + (f" / s={row.cell_size:.4g}" if row.cell_size else "")) if from_peaks(row.kind) else "–"
     )
     return [str(row.rank), row.kind, faces, err, saved, votes, row.summary]
 
@@ -126,7 +127,7 @@ class PeaksPanel(QWidget, StateView):
     def _redraw_kind(self, kind: str) -> None:
         with signals_blocked(self.kind):
             self.kind.setCurrentText(kind)
-        self.spin.setPrefix("peak " if kind == "sphere" else "candidate " if kind == ALL else f"{kind} ")
+        self.spin.setPrefix("peak " if from_peaks(kind) else "candidate " if kind == ALL else f"{kind} ")
 
     def _redraw_peaks(self, peaks) -> None:
         with signals_blocked(self.table), signals_blocked(self.spin):

@@ -12,50 +12,33 @@ from qtpy.QtGui import QColor, QKeySequence, QShortcut
 from qtpy.QtWidgets import QLabel, QListWidget, QListWidgetItem, QPushButton, QVBoxLayout, QWidget
 from superqt.utils import signals_blocked
 
-from app.model.primitives import center_of, summary
+from app.model.primitives import center_of, from_peaks, summary
 from app.views.scene.colors import KIND_COLORS
 from app.views.viewbase import StateView
 
 
-def _sphere(prim, sub, c: str, rejected: bool) -> str:
-    where = f"peak {tuple(sub.cell)} at s={sub.cell_size:.3g}"
-    if rejected and not sub.faces:
-        return f"peak at ({c}), {sub.votes:,.0f} votes — {where}"
-    return f"sphere r={prim.radius:.4g} at ({c}), {len(sub.faces):,} faces — {where}"
-
-
-def _cylinder(prim, sub, c: str, rejected: bool) -> str:
-    axis = ", ".join(f"{float(v):.2f}" for v in prim.axis)
-    h = float(prim.h1) - float(prim.h0)
-    return f"cylinder r={prim.radius:.4g} h={h:.4g} axis ({axis}) at ({c}), {len(sub.faces):,} faces"
-
-
-def _plane(prim, sub, c: str, rejected: bool) -> str:
-    n = ", ".join(f"{float(v):.2f}" for v in prim.normal)
-    return f"plane n=({n}) d={float(prim.offset):.4g} at ({c}), {len(sub.faces):,} faces"
-
-
-def _other(prim, sub, c: str, rejected: bool) -> str:
-    """A cone, a torus or any other kind: in its kind's own words (:func:`app.model.primitives.summary`)."""
-    return f"{sub.kind} {summary(prim)} at ({c}), {len(sub.faces):,} faces"
-
-
-#: How the list words a substitution, by kind (any other: :func:`_other`).
-_WORDS = {"sphere": _sphere, "cylinder": _cylinder, "plane": _plane}
-
-
 def describe(sub, *, rejected: bool = False) -> str:
+    """A substitution in the list's words: its kind, its parameters in its kind's own words
+    (:func:`app.model.primitives.summary`), its centre and faces; a peak's cell and cube size
+    too (:func:`app.model.primitives.from_peaks`), and a rejected peak that took no faces is
+    its votes."""
     prim = sub.primitive
     center = center_of(prim)
     radius = float(getattr(prim, "radius", 0.0))  # a sphere's or a cylinder's
     tiny = 1e-9 * max(1.0, abs(radius), *(abs(float(v)) for v in center))
     c = ", ".join(f"{(0.0 if abs(v) < tiny else float(v)):.4g}" for v in center)
-    return _WORDS.get(sub.kind, _other)(prim, sub, c, rejected)
+    words = f"{sub.kind} {summary(prim)} at ({c}), {len(sub.faces):,} faces"
+    if not from_peaks(sub.kind):
+        return words
+    where = f"peak {tuple(sub.cell)} at s={sub.cell_size:.3g}"
+    if rejected and not sub.faces:
+        return f"peak at ({c}), {sub.votes:,.0f} votes — {where}"
+    return f"{words} — {where}"
 
 
 def tooltip(sub) -> str:
-    """The list item's tooltip: kind, faces and (spheres) votes."""
-    votes = f"; votes {sub.votes:,.0f}" if sub.kind == "sphere" else ""
+    """The list item's tooltip: kind, faces and (peaks) votes."""
+    votes = f"; votes {sub.votes:,.0f}" if from_peaks(sub.kind) else ""
     return f"{sub.kind}: {len(sub.faces):,} faces{votes}"
 
 
