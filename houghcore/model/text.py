@@ -4,7 +4,7 @@
 
 from __future__ import annotations
 
-from houghcore.kinds import KINDS, Cone, Cylinder, Plane, Sphere, Torus
+from houghcore.kinds import KINDS, Primitive
 
 
 def primitive_tags() -> tuple[str, ...]:
@@ -23,7 +23,7 @@ def _by_tag(tag: str):
 PRIMITIVE_TAGS = primitive_tags()
 
 
-def parse_primitive_line(line: str) -> Sphere | Cylinder | Plane | Cone | Torus | None:
+def parse_primitive_line(line: str) -> Primitive | None:
     """Read a primitive back from its OBJ comment line; ``None`` when the line is not one (or
     its numbers make no valid primitive)."""
     parts = line.strip().split()
@@ -36,7 +36,7 @@ def parse_primitive_line(line: str) -> Sphere | Cylinder | Plane | Cone | Torus 
         return None
 
 
-def primitive_of(kind: str, numbers) -> Sphere | Cylinder | Plane | Cone | Torus:
+def primitive_of(kind: str, numbers) -> Primitive:
     """The primitive of ``kind`` whose line holds ``numbers`` (its ``numbers()``).
 
     Raises
