@@ -347,7 +347,7 @@ def test_one_sphere_at_two_percent_is_the_head_whole(make, radius):
 def test_a_detector_on_the_sub_mesh_of_the_active_faces_finds_what_it_finds_on_the_mesh(kind):
     """on_active runs the finders on the active faces alone when they are few: the same
     primitives, the same numbers, their faces numbered in the whole mesh."""
-    from houghcore.detectors import registry as D
+    from houghcore.detectors._common import active as D
     from houghcore.detectors.cone.detector import find_cones
     from houghcore.detectors.cylinder.detector import find_cylinders
     from houghcore.detectors.engine import Context
