@@ -100,6 +100,33 @@ def _graph() -> dict:
     return graph
 
 
+def test_what_the_viewer_and_the_assessment_ask_a_kind():
+    """Only the sphere's candidates are vote peaks and only it is a ball; a sphere and a
+    cylinder have a radius; each curved kind names its size's fields, the plane none."""
+    assert [k for k in KINDS if KINDS[k].from_peaks] == ["sphere"]
+    s = PRIMS["sphere"]
+    ball = {k: KINDS[k].ball(p) for k, p in PRIMS.items()}
+    centre, radius = ball.pop("sphere")
+    assert np.array_equal(centre, s.center) and radius == s.radius and set(ball.values()) == {None}
+    assert {k: KINDS[k].radius(p) for k, p in PRIMS.items()} == {
+        "sphere": 1.5,
+        "cylinder": 0.8,
+        "plane": None,
+        "cone": None,
+        "torus": None,
+    }
+    assert {k: KINDS[k].size_fields for k in KINDS} == {
+        "sphere": ("radius",),
+        "cylinder": ("radius",),
+        "plane": (),
+        "cone": ("half_angle",),
+        "torus": ("major_radius", "minor_radius"),
+    }
+    assert KINDS["sphere"].short_description(s) == "sphere r=1.5"
+    assert KINDS["cone"].short_description(PRIMS["cone"]) == "cone (0 faces)"
+    assert len(KINDS["cylinder"].drawn(PRIMS["cylinder"])[1]) == 2 * 48
+
+
 def test_no_import_circle_runs_through_a_kind():
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components

@@ -147,6 +147,16 @@ def test_a_toy_kind_goes_through_the_engine_the_file_decode_and_the_sidecar(leve
     assert out["obj"] and abs(back.bounds[:, 2] - [-0.25, 0.25]).max() < 1e-6
 
 
+def test_a_toy_kind_answers_the_viewer_and_the_assessment_from_the_base_class(level_kind):
+    """No vote peaks, no ball, no radius, no size to measure; its faces in the undo text."""
+    from houghcore.assess.segmentation import relative_radius_error
+
+    level = Level(0.5, faces=np.arange(3))
+    assert not LEVEL.from_peaks and LEVEL.ball(level) is None and LEVEL.radius(level) is None
+    assert LEVEL.size_fields == () and relative_radius_error("level", level, {"height": 0.5}) is None
+    assert LEVEL.short_description(level) == "level (3 faces)"
+
+
 def test_without_the_toy_kind_registered_its_file_is_refused(level_kind, block, tmp_path):
     params = Parameters(kinds=("level",), max_error=0.001)
     result = run(block, params, detectors=[LevelDetector()])
