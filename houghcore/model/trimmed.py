@@ -33,6 +33,13 @@ MAX_PASSES = 12
 #: four rows took (a CAD plate decoded 2.4 times faster).
 SKIRT_ROWS = 2
 
+#: Most points of a plane's skirt lattice (about as many triangles as five checked patches,
+#: :data:`houghcore.model.decode.CHECK_TRIANGLES`): a skirt narrow beside long loops (offsets
+#: near the file's digits, on a finely cut part) is laid coarser than its rows, its fade then
+#: resolved to about its own tiny offset. An 8-face plane of plate_holes subdivided once took
+#: 590 k points and 12 s; the widest skirt of the shared parts takes 17 k.
+MAX_SKIRT_POINTS = 50_000
+
 
 def _whole(p, segments: int) -> tuple[Points, Faces]:
     """A primitive without loops: its whole surface (a plane's outline when it has one)."""
@@ -86,12 +93,16 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
         # spanned by a skin of triangles across the whole region
         reach = SKIRT * float(np.linalg.norm(rim, axis=1).max())
         target = min(float(np.median([np.linalg.norm(P[a] - P[b]) for a, b in boundary])), reach / SKIRT_ROWS)
+        target = _skirt_spacing(P, boundary, reach, target)
     if math.isfinite(target) and target > 0:
         got = _delaunay(p, geom, W, P, boundary, target, ch, guard=off, rim=rim)
         if got is not None:
             W, P, F = got
         if not kind_of(p).flat or got is None:  # a plane is flat: its skirt's points are all it needs
-            W, P, F = _refine(W, P, F, boundary, 2 * target if got is not None else target, ch, guard=off)
+            step = 2 * target if got is not None else target
+            if kind_of(p).flat:  # no finer than the skirt's lattice could be
+                step = max(step, math.sqrt(float(geom.area) / MAX_SKIRT_POINTS))
+            W, P, F = _refine(W, P, F, boundary, step, ch, guard=off)
         if off and len(P) > len(lookup):  # the inner points fade from the loops' offsets
             P = P.copy()
             P[len(lookup) :] += skirt(P[len(lookup) :], P[: len(lookup)], rim, sorted(boundary))
@@ -161,6 +172,24 @@ def _bowed(P, a, b, ch) -> np.ndarray:
     return np.nan_to_num(bow, nan=np.inf) > BOW * np.linalg.norm(P[b] - P[a], axis=1)
 
 
+def _skirt_spacing(P, boundary, reach: float, target: float) -> float:
+    """``target``, or the coarser spacing at which the skirt's lattice (:func:`_skirt_points`:
+    the points within ``reach`` and a row of the loops, either side) holds at most
+    :data:`MAX_SKIRT_POINTS` points."""
+    if not (reach > 0 and target > 0) or not boundary:
+        return target
+    a, b = np.array(sorted(boundary)).T
+    length = float(np.linalg.norm(P[b] - P[a], axis=1).sum())
+    cell = math.sqrt(3) / 2  # a triangular lattice's area per point, over the spacing squared
+    return max(target, _band_spacing(2 * length, reach, MAX_SKIRT_POINTS / cell))
+
+
+def _band_spacing(length: float, reach: float, n: float) -> float:
+    """The spacing ``h`` at which a band ``length`` long and ``reach + h`` wide holds ``n``
+    squares of side ``h``: the positive root of ``n h**2 - length h - length reach``."""
+    return (length + math.sqrt(length * length + 4 * n * length * reach)) / (2 * n)
+
+
 def _skirt_points(p, P, rim, boundary, target: float) -> Points:
     """Points of the plane ``p`` on a triangular lattice ``target`` apart, within the skirt of
     the loops (:data:`houghcore.model.skirt.SKIRT` times their largest offset ``rim``) of the
@@ -179,17 +208,18 @@ def _skirt_points(p, P, rim, boundary, target: float) -> Points:
     t = ((np.arange(len(row)) - np.repeat(np.cumsum(k) - k, k)) / k[row])[:, None]
     feet = ground[a[row]] + t * (ground[b[row]] - ground[a[row]])
     fx, fy = feet @ u, feet @ v
-    cells = np.unique(np.stack([np.floor(fx / reach), np.floor(fy / reach)], 1).astype(np.int64), axis=0)
+    side = max(reach, target)  # a lattice coarser than the skirt is wide (_skirt_spacing): squares as coarse
+    cells = np.unique(np.stack([np.floor(fx / side), np.floor(fy / side)], 1).astype(np.int64), axis=0)
     ring = np.array([[i, j] for i in (-1, 0, 1) for j in (-1, 0, 1)])
     cells = np.unique((cells[:, None, :] + ring).reshape(-1, 2), axis=0)
-    n = max(1, math.ceil(reach / target))
+    n = max(1, math.ceil(side / target))
     gx, gy = np.meshgrid(np.arange(n) * target, np.arange(math.ceil(n * 2 / math.sqrt(3))) * target * math.sqrt(3) / 2)
     gx = gx + 0.5 * target * (np.arange(gx.shape[0]) % 2)[:, None]
     local = np.stack([gx.ravel(), gy.ravel()], 1)
-    local = local[(local[:, 0] < reach) & (local[:, 1] < reach)]
-    if len(cells) * len(local) > 5_000_000:
+    local = local[(local[:, 0] < side) & (local[:, 1] < side)]
+    if len(cells) * len(local) > 5 * MAX_SKIRT_POINTS:
         return np.zeros((0, 3))
-    xy = (cells[:, None, :] * reach + local[None]).reshape(-1, 2)
+    xy = (cells[:, None, :] * side + local[None]).reshape(-1, 2)
     xy = xy[cKDTree(np.stack([fx, fy], 1)).query(xy)[0] < reach + target]  # and a row where it is faded out
     return p.offset * p.normal + xy[:, :1] * u + xy[:, 1:] * v
 

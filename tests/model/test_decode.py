@@ -530,6 +530,31 @@ def test_a_plane_skirt_follows_its_fade_and_leaves_the_plane_inside_exact():
     assert inside.any() and np.abs(q[inside, 2]).max() <= 1e-15
 
 
+def test_a_skirt_narrow_beside_long_loops_is_laid_coarser_not_finer_than_it_is_wide():
+    """A 10 x 10 square whose 400 loop vertices lie 1e-4 off the plane (above the rounding
+    share, 1e-6 of the span): the skirt is 4e-4 wide along 40 of loop, and two rows across
+    it would be 1.4 M points (a plane of a subdivided CAD part took 12 s so). The lattice is
+    laid at most :data:`MAX_SKIRT_POINTS` points strong; the loop is met exactly, the inside
+    is the plane exactly and nothing strays past the offset."""
+    from houghcore.kinds import Plane
+    from houghcore.model.skirt import SKIRT
+    from houghcore.model.trimmed import MAX_SKIRT_POINTS, patch
+
+    o = 1e-4
+    t = np.linspace(0, 1, 101)[:-1]
+    ring = 10 * np.concatenate([np.c_[t, 0 * t], np.c_[1 + 0 * t, t], np.c_[1 - t, 1 + 0 * t], np.c_[0 * t, 1 - t]])
+    loop = np.c_[ring, o * (-1.0) ** np.arange(len(ring))]  # up and down by o, vertex by vertex
+    P, F = patch(Plane(normal=np.array([0.0, 0.0, 1.0]), offset=0.0), [loop], 48)
+    assert len(loop) < len(P) <= len(loop) + 1.2 * MAX_SKIRT_POINTS
+    assert np.array_equal(P[: len(loop)], loop)
+    assert np.abs(P[:, 2]).max() <= o
+    past = np.min(np.c_[P[:, :2], 10 - P[:, :2]], axis=1) > SKIRT * o * (1 + 1e-9)  # past the skirt
+    assert past.any() and np.abs(P[past, 2]).max() == 0.0  # the row that holds the inside on the plane
+    a, b, c = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()
+    assert 100.0 <= area <= 100.0 * (1 + 1e-5)  # the square, and the zigzag's slopes in a band 40 long
+
+
 @pytest.mark.parametrize("radius, tolerance", [(1.0, 2e-2), (0.05, 1e-3), (0.02, 1e-3)])
 def test_a_files_budget_sets_how_finely_its_curved_patches_are_tessellated(radius, tolerance):
     """``decode`` tessellates a primitive within a tenth of the file's budget: its triangles
