@@ -90,13 +90,14 @@ class Candidate:
     the exact bytes it saves (net of its own line) and how it was found."""
 
     primitive: Shape
-    error: float  # own Hausdorff error / diagonal
+    error: float  # own error / diagonal, by the run's rule (Hausdorff of its faces, or of its vertices: coverage)
     bytes_saved: int  # exact, on the written OBJ, net of its own line
     own_bytes: int
     provenance: dict = field(default_factory=dict)
     loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # its loop tokens
     area_change: float = 0.0  # its decoded patch's area less its faces', less what is forgiven (mesh units^2)
     roughness: float = 0.0  # its faces' noise (+) or chords (-) against its surface (soundness.Verdict, forgiven)
+    hausdorff: float | None = None  # own Hausdorff error of its faces / diagonal (None: it is ``error``)
 
     @property
     def kind(self) -> str:
@@ -114,6 +115,8 @@ class Candidate:
             "relative_error": self.error,
             "faces": len(self.faces),
         }
+        if self.hausdorff is not None:  # the vertices' rule (coverage): both errors
+            d["hausdorff_error"] = self.hausdorff
         return {**d, **{k: v for k, v in self.provenance.items() if k not in d}}  # never over the record
 
 
@@ -180,13 +183,30 @@ class Context:
         self.detectors = {k: self.available[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
         self.objective = objective_of(params)
+        #: What within the budget means for a face and a candidate (regions.RULES): the two-sided
+        #: Hausdorff of its faces under ``bytes``, its vertices (and normals) under ``coverage``.
+        self.rule = "vertices" if self.objective == "coverage" else "hausdorff"
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
         self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
+        self._facets: np.ndarray | None = None  # facet labels (coverage): see round_frames
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
         self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
         self.caps = {k: int(getattr(params, KINDS[k].cap or "_", 0) or 0) or MAX_STEPS for k in self.kinds}
+
+    def round_frames(self, active: Bool):
+        """The face frames the cylinder and cone detectors read: under ``coverage`` each face
+        has its facet's centroid and normal (:func:`houghcore.detectors.facets.facet_frames`,
+        the facets of the ``active`` faces: a coarse export's strip of a bore is one exact
+        sample of its normals, whatever its triangles), under ``bytes`` the mesh's own."""
+        if self.objective != "coverage":
+            return self.frames
+        from houghcore.detectors.facets import facet_frames, facet_labels
+
+        if self._facets is None:
+            self._facets = facet_labels(self.frames, self.adjacency)
+        return facet_frames(self.frames, self._facets, active)
 
     # ------------------------------------------------------------------ candidates
     def saving(self, prim, gone: Bool, lines, own: int, ids, size: int) -> int:
@@ -220,7 +240,14 @@ class Context:
         m = self.mesh
         for shrink in SHRINK:  # a sample between the test points may
             got = region(
-                prim, self.vertices, self.faces, self.frames, self.adjacency, active, shrink * self.tolerance
+                prim,
+                self.vertices,
+                self.faces,
+                self.frames,
+                self.adjacency,
+                active,
+                shrink * self.tolerance,
+                rule=self.rule,
             )  # still exceed: test a little tighter
             if got is None or len(got.faces) < self.min_faces:
                 return None
@@ -240,14 +267,15 @@ class Context:
             net = self.saving(got, gone, lines, own, ids, size)
             if net <= 0 and self.objective == "bytes":
                 return None
-            err = primitive_error(m, got)
+            err = primitive_error(m, got, rule=self.rule)
             if err <= self.budget:
                 break
         else:
             return None
         prim = got
         prov = dict(provenance if provenance is not None else prim.info)
-        return Candidate(prim, err, int(net), int(own), prov, ids, change, verdict.roughness)
+        both = primitive_error(m, got) if self.rule != "hausdorff" else None
+        return Candidate(prim, err, int(net), int(own), prov, ids, change, verdict.roughness, both)
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays,
@@ -280,7 +308,9 @@ class Context:
         hit = self._decoded.get(key)
         if hit is None:
             segments = check_segments(prim, [self.vertices[lp] for lp in loops], self.frames.areas[prim.faces].sum())
-            hit = self._decoded[key] = patch_error(prim, loops, self.vertices, self.faces, segments=segments)
+            hit = self._decoded[key] = patch_error(
+                prim, loops, self.vertices, self.faces, segments=segments, rule=self.rule
+            )
         err, area = hit  # the patch's area less the faces'
         if err > self.tolerance:
             return None
@@ -349,7 +379,7 @@ class Context:
         coverage = self.objective == "coverage"
         return (
             -len(c.faces) if coverage else -c.bytes_saved,
-            c.error if coverage else 0.0,
+            (c.error if c.hausdorff is None else c.hausdorff) if coverage else 0.0,
             order.index(c.kind) if c.kind in order else len(order),
             -c.bytes_saved,
             int(c.faces[0]),
@@ -535,9 +565,11 @@ def run(mesh, params=None, *, frames=None, progress=None, detectors=None) -> Eng
     return EngineResult(state.primitives, state.taken, state, state.context.budget)
 
 
-def primitive_error(mesh, prim) -> float:
+def primitive_error(mesh, prim, *, rule: str = "hausdorff") -> float:
     """The primitive's own two-sided Hausdorff error (its faces against the patch of its
-    surface they stand for) over the diagonal.
+    surface they stand for) over the diagonal; with ``rule="vertices"`` (the objective
+    ``coverage``) the largest distance of its faces' vertices to the surface instead: a
+    coarse export's facets are chords of the true surface, their corners on it.
 
     The patch is the projection of the faces onto the surface (radial for spheres and
     cylinders, orthogonal for planes, :mod:`houghcore.model.patches`), so every patch point lies
@@ -552,6 +584,9 @@ def primitive_error(mesh, prim) -> float:
     v = np.asarray(mesh.vertices, np.float64)
     f = np.asarray(mesh.faces, np.int64)[np.asarray(prim.faces, np.int64)]
     tri = v[f]
+    if rule == "vertices":
+        d = KINDS[prim.kind].distance(prim, tri.reshape(-1, 3))
+        return float(d.max() / mesh.diagonal) if len(d) else 0.0
     pts = [
         tri.reshape(-1, 3),
         tri.mean(axis=1),

@@ -111,14 +111,36 @@ _PATTERN = np.array(
 )
 
 
-def _within(geom, prim, vertices, faces, frames, tol, candidates: Int) -> Bool:
-    """Which of ``candidates`` lie within ``tol`` of the surface at every :data:`_PATTERN`
-    point."""
+#: What "within the budget" means for a face (:data:`houghcore.parameters.OBJECTIVES`):
+#: ``hausdorff`` (objective ``bytes``, the mesh as given), every :data:`_PATTERN` point of the
+#: face within the budget of the surface; ``vertices`` (``coverage``, shape detection), its
+#: corners within the budget and the surface normal at each within the angle bound of the
+#: face's normal: a coarse export's facet is a chord of its surface, its corners on it.
+RULES = ("hausdorff", "vertices")
+
+
+def rule_of(objective: str) -> str:
+    """The :data:`RULES` entry of an objective: ``vertices`` under ``coverage``, else ``hausdorff``."""
+    return "vertices" if objective == "coverage" else "hausdorff"
+
+
+def _within(geom, prim, vertices, faces, frames, tol, candidates: Int, rule: str = "hausdorff", max_angle=MAX_ANGLE) -> Bool:
+    """Which of ``candidates`` lie within ``tol`` of the surface: at every :data:`_PATTERN`
+    point (rule ``hausdorff``), or at their corners with the surface's normal there within
+    ``max_angle`` degrees of the face's, either way (rule ``vertices``: the side is the
+    region's test; a face of a ring of 4 facets about its circumscribed cylinder turns 45
+    degrees from it at its corners, a facet of a ring of 12 only 15)."""
     if not len(candidates):
         return np.zeros(0, bool)
     tri = vertices[faces[candidates]]  # (k, 3, 3)
-    pts = np.einsum("pc,kcx->kpx", _PATTERN, tri).reshape(-1, 3)
-    return geom.distance(prim, pts).reshape(len(candidates), -1).max(axis=1) <= tol
+    if rule == "hausdorff":
+        pts = np.einsum("pc,kcx->kpx", _PATTERN, tri).reshape(-1, 3)
+        return geom.distance(prim, pts).reshape(len(candidates), -1).max(axis=1) <= tol
+    corners = tri.reshape(-1, 3)
+    near = geom.distance(prim, corners).reshape(len(candidates), 3).max(axis=1) <= tol
+    n = np.repeat(frames.normals[candidates], 3, axis=0)
+    cos = np.abs(np.einsum("ij,ij->i", n, geom.normal(prim, corners))).reshape(len(candidates), 3).min(axis=1)
+    return near & ((cos >= np.cos(np.radians(max_angle))) | ~frames.valid[candidates])
 
 
 def thin_faces(vertices: Points, faces: Faces, frames, which: Int, width: float) -> Bool:
@@ -140,10 +162,11 @@ def region(
     tol: float,
     *,
     max_angle: float = MAX_ANGLE,
+    rule: str = "hausdorff",
 ):
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
-    units.
+    units; ``rule`` what within it means for a face (:data:`RULES`).
 
     When the kind bounds its normals itself (:meth:`houghcore.kinds._base.Kind.agreement`, a
     plane), the proposed faces beyond the bound their own spread sets are dropped and the
@@ -152,7 +175,7 @@ def region(
     a fillet's first facet row grows onto the face beside it, whose area then sets the bound),
     the region is decided once more from that refit."""
     geom = kind_of(prim)
-    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle)
+    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule)
     if got is None:
         return None
     prim, inside, bounded = got
@@ -162,20 +185,20 @@ def region(
         if refitted is None:
             return None
         if len(refitted.faces) < len(which):
-            got = _grown(geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle)
+            got = _grown(geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle, rule)
             if got is None:
                 return None
             prim, inside = got[0], got[1]
     return geom.rebuild(prim, np.flatnonzero(inside), vertices, faces)
 
 
-def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle):
+def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule):
     """:func:`region`'s trim and growth: ``(primitive, inside, bounded)`` (the primitive, refitted
     when the kind's bound dropped some of its faces; the faces of the region, (m,) bool; whether
     the kind bounds the normals itself), or None when no face is left."""
     seed = np.asarray(prim.faces, np.int64)
     seed = seed[active[seed]]
-    seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed)]
+    seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle)]
     if not len(seed):
         return None
     nrm = frames.normals
@@ -196,7 +219,7 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
             if prim is None:
                 return None
             seed = np.asarray(prim.faces, np.int64)
-            seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed)]
+            seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle)]
             if not len(seed):
                 return None
     cos_max = np.cos(np.radians(max_angle))
@@ -212,7 +235,7 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
         cos_nb = cos_max if bound is None else np.cos(np.radians(bound(nb)))
         agree = side * np.einsum("ij,ij->i", nrm[nb], geom.normal(prim, frames.centroids[nb])) >= cos_nb
         nb = nb[agree | ~frames.valid[nb]]
-        nb = nb[_within(geom, prim, vertices, faces, frames, tol, nb)]
+        nb = nb[_within(geom, prim, vertices, faces, frames, tol, nb, rule, max_angle)]
         inside[nb] = True
         frontier = nb
         count += len(nb)
@@ -221,7 +244,7 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
             # as it grows (its rim turns most), an exact CAD face stays at rounding
             bound = geom.agreement(prim, np.flatnonzero(inside), vertices, faces, frames, max_angle)
             measured = count
-    inside |= _holes(geom, prim, vertices, faces, frames, adjacency, active, inside, tol, side)
+    inside |= _holes(geom, prim, vertices, faces, frames, adjacency, active, inside, tol, side, rule, max_angle)
     return prim, inside, bound is not None
 
 
@@ -229,7 +252,9 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
 HOLE_RINGS = 8
 
 
-def _holes(geom, prim, vertices, faces, frames, adjacency: Adjacency, active: Bool, inside: Bool, tol, side) -> Bool:
+def _holes(
+    geom, prim, vertices, faces, frames, adjacency: Adjacency, active: Bool, inside: Bool, tol, side, rule, max_angle
+) -> Bool:
     """The faces of the holes the region ``inside`` encloses that lie within ``tol`` of its
     surface, (m,) bool: a few faces a scan's noise tilted past the normal test, or a slit of
     slivers. Each hole would cost a loop in the file, and its loop, drawn on the surface
@@ -257,7 +282,7 @@ def _holes(geom, prim, vertices, faces, frames, adjacency: Adjacency, active: Bo
             break
         reached[frontier] = True
         good = active[frontier] & full[frontier]
-        good[good] = _within(geom, prim, vertices, faces, frames, tol, frontier[good])
+        good[good] = _within(geom, prim, vertices, faces, frames, tol, frontier[good], rule, max_angle)
         blocked[frontier[~good]] = True
         frontier = np.unique(adjacency.neighbours(frontier[good]))
     else:
@@ -347,9 +372,11 @@ __all__ = [
     "Adjacency",
     "MAX_ANGLE",
     "REMEASURE",
+    "RULES",
     "face_adjacency",
     "merged",
     "region",
+    "rule_of",
     "similar",
     "sound",
     "thin_faces",

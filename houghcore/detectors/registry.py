@@ -60,7 +60,7 @@ class SphereDetector(Detector):
 COMPACT = 0.75
 
 
-def on_active(find, ctx, active) -> list:
+def on_active(find, ctx, active, frames=None) -> list:
     """The primitives ``find(vertices, faces, frames, active=...)`` returns, run on the
     sub-mesh of the ``active`` faces (their vertices, ascending, and their frames) when they
     are fewer than :data:`COMPACT` of the mesh, their faces numbered in the mesh again.
@@ -70,6 +70,8 @@ def on_active(find, ctx, active) -> list:
     numbers in the same order and find the same primitives, without the passes over the
     whole mesh each fit and assignment makes (a part's last few hundred faces cost as much
     as its first hundred thousand).
+
+    ``frames`` are the face frames the finder reads (default the mesh's, ``ctx.frames``).
     """
     from houghcore.detectors._common.assign import compact_faces
     from houghcore.model.frames import frozen_faces
@@ -77,11 +79,11 @@ def on_active(find, ctx, active) -> list:
 
     active = np.array(active, bool)
     k = int(active.sum())
+    fr = ctx.frames if frames is None else frames
     if k == 0 or k >= COMPACT * len(active):
-        return find(ctx.vertices, ctx.faces, ctx.frames, active=active)
+        return find(ctx.vertices, ctx.faces, fr, active=active)
     idx = np.flatnonzero(active)
     used, ff = compact_faces(ctx.faces[idx], len(ctx.vertices))
-    fr = ctx.frames
     sub = FaceFrames(fr.centroids[idx], fr.normals[idx], fr.areas[idx], fr.valid[idx])
     out = find(ctx.vertices[used], ff, sub, active=np.ones(len(idx), bool))
     for prim in out:
@@ -96,7 +98,10 @@ class CylinderDetector(Detector):
         from houghcore.detectors.cylinder.detector import find_cylinders
 
         return on_active(
-            lambda *a, **k: [f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, **k)], ctx, active
+            lambda *a, **k: [f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, **k)],
+            ctx,
+            active,
+            ctx.round_frames(active),
         )
 
 
@@ -126,7 +131,12 @@ class ConeDetector(Detector):
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.cone.detector import find_cones
 
-        return on_active(lambda *a, **k: [f.cone for f in find_cones(*a, options=ctx.params.cone, **k)], ctx, active)
+        return on_active(
+            lambda *a, **k: [f.cone for f in find_cones(*a, options=ctx.params.cone, **k)],
+            ctx,
+            active,
+            ctx.round_frames(active),
+        )
 
 
 class TorusDetector(Detector):

@@ -256,13 +256,20 @@ def forgiven(roughness: float, objective: str) -> float:
     return roughness if objective == "coverage" else max(roughness, 0.0)
 
 
-def patch_error(prim, loops: list, vertices: Points, faces: Faces, *, segments: int) -> tuple[float, float]:
+def patch_error(
+    prim, loops: list, vertices: Points, faces: Faces, *, segments: int, rule: str = "hausdorff"
+) -> tuple[float, float]:
     """The two-sided distance between the region's faces ``faces[prim.faces]`` and the patch
     ``decode`` builds for it from ``loops`` at ``segments`` (inf when it builds none), and the
     patch's area less the faces'.
 
     Sampled exactly at the patch's vertices, triangle centroids and edge midpoints, and at the
-    faces' corners, edge midpoints, centroids and the midpoints of the centroid's spokes."""
+    faces' corners, edge midpoints, centroids and the midpoints of the centroid's spokes.
+
+    With ``rule="vertices"`` (the objective ``coverage``, :data:`houghcore.detectors.regions.RULES`)
+    the faces' side is measured at their corners only, and the patch's side less the faces'
+    own chord error (the largest distance of their samples to the surface): the patch stands
+    for the surface the vertices lie on, which a coarse export's facets cut chords of."""
     import shapely
 
     from houghcore.closest import build_triangles, nearest_faces
@@ -283,6 +290,12 @@ def patch_error(prim, loops: list, vertices: Points, faces: Faces, *, segments: 
     w = np.array([[1, 0, 0], [0.5, 0.5, 0], [1 / 3, 1 / 3, 1 / 3], [2 / 3, 1 / 6, 1 / 6]])
     theirs = np.concatenate([np.einsum("pc,kcx->kpx", np.roll(w, r, axis=1), tri).reshape(-1, 3) for r in range(3)])
     there = nearest_faces(build_triangles(v, f), mine)[0].max(initial=0.0)
+    if rule == "vertices":
+        from houghcore.kinds import kind_of
+
+        chord = float(kind_of(prim).distance(prim, theirs).max(initial=0.0))
+        there = max(there - chord, 0.0)
+        theirs = tri.reshape(-1, 3)
     back = nearest_faces(build_triangles(pv, pf), theirs)[0].max(initial=0.0)
     return float(max(there, back)), float(_areas3(t).sum() - _areas3(tri).sum())
 

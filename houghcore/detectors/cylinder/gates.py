@@ -60,7 +60,9 @@ def cylinder_curvature(
 def axial_bend(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, radius: float) -> float:
     """``r`` times the area-weighted least-squares rate at which the normals' component along
     the axis changes with height: 0 on a cylinder (and a cone), about 1 on a band of a sphere
-    of radius about ``r``."""
+    of radius about ``r``. 0 when the centroids do not spread along the axis (beyond a
+    millionth of ``r``: a coarse ring of one row of facets, each seen at its middle,
+    :mod:`houghcore.detectors.facets`): no rate is measured there."""
     idx = np.asarray(faces)[frames.valid[faces]]
     if len(idx) < 3:
         return 0.0
@@ -69,7 +71,9 @@ def axial_bend(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, r
     y = frames.normals[idx] @ axis
     hm, ym = np.average(h, weights=w), np.average(y, weights=w)
     var = float(np.sum(w * (h - hm) ** 2))
-    return float(abs(radius * np.sum(w * (h - hm) * (y - ym)) / var)) if var > 0 else 0.0
+    if not var > (1e-6 * radius) ** 2 * float(w.sum()):
+        return 0.0
+    return float(abs(radius * np.sum(w * (h - hm) * (y - ym)) / var))
 
 
 def sphere_like(points, loc, assigned, x0, a, r) -> bool:

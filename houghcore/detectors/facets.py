@@ -1,0 +1,72 @@
+"""The facets of a mesh: connected faces that lie in one plane (a coarse export's flat strip of a
+cylinder, one, two or ten triangles), and the face frames of the facets (issue 18).
+
+A coarse tessellation of a round surface is a ring of long flat facets whose corners lie on
+the surface. Each facet's normal is an exact sample of the surface's normal, at the facet's
+middle: the normal line through the facet's area-weighted centroid passes through a
+cylinder's axis (and a cone's), while the normal line through one of its triangles'
+centroids misses it by a sixth of the facet's width. :func:`facet_frames` gives every face
+its facet's centroid and normal, so the normal-line transforms of the round kinds see each
+facet as the one sample it is, whatever the number of triangles it is cut into. A face of a
+fine mesh is a facet of its own (its neighbours turn): its frame is unchanged.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from houghcore.typed import Bool, Int
+from houghcore.vote.normals import FaceFrames
+
+#: Degrees two neighbouring faces' normals may differ by and be one facet: the rounding of a CAD
+#: export's coordinates (a coarse export's neighbouring facets turn by degrees; its facets'
+#: triangles by a few millionths of one).
+FACET_TURN = 0.01
+
+
+def facet_labels(frames: FaceFrames, adjacency, *, max_turn: float = FACET_TURN) -> Int:
+    """A facet label per face: faces connected across edges whose normals differ by at most
+    ``max_turn`` degrees share it (zero-area faces are facets of their own)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(frames.areas)
+    rows = np.repeat(np.arange(m), np.diff(adjacency.indptr))
+    cols = adjacency.indices
+    n = frames.normals
+    keep = (
+        frames.valid[rows]
+        & frames.valid[cols]
+        & (np.einsum("ij,ij->i", n[rows], n[cols]) >= np.cos(np.radians(max_turn)))
+    )
+    graph = coo_matrix((np.ones(int(keep.sum())), (rows[keep], cols[keep])), shape=(m, m))
+    return connected_components(graph, directed=False)[1].astype(np.int64)
+
+
+def facet_frames(frames: FaceFrames, labels: Int, active: Bool | None = None) -> FaceFrames:
+    """``frames`` with each face's centroid and normal its facet's (area-weighted; ``labels``
+    of :func:`facet_labels`), the facets made of the ``active`` faces only (default all); areas
+    and validity unchanged."""
+    m = len(frames.areas)
+    free = np.ones(m, bool) if active is None else np.asarray(active, bool)
+    label = np.asarray(labels, np.int64)
+    label = np.where(free, label, -1 - np.arange(m))  # a taken face is no facet of the free ones
+    _, label = np.unique(label, return_inverse=True)
+    k = int(label.max(initial=-1)) + 1
+    w = np.where(frames.valid, frames.areas, 0.0)
+    total = np.bincount(label, weights=w, minlength=k)
+    if not (total[label] > w).any():  # every facet a single face: nothing to change
+        return frames
+    centre = np.stack([np.bincount(label, weights=w * frames.centroids[:, j], minlength=k) for j in range(3)], 1)
+    normal = np.stack([np.bincount(label, weights=w * frames.normals[:, j], minlength=k) for j in range(3)], 1)
+    ok = total > 0
+    centre[ok] /= total[ok, None]
+    length = np.linalg.norm(normal, axis=1)
+    normal[length > 0] /= length[length > 0, None]
+    many = frames.valid & (total[label] > w)  # faces of a facet of several
+    centroids = np.where(many[:, None], centre[label], frames.centroids)
+    normals = np.where(many[:, None], normal[label], frames.normals)
+    return FaceFrames(centroids, normals, frames.areas, frames.valid)
+
+
+__all__ = ["FACET_TURN", "facet_frames", "facet_labels"]
