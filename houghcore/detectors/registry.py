@@ -97,8 +97,11 @@ class CylinderDetector(Detector):
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.cylinder.detector import find_cylinders
 
+        facets = ctx.objective == "coverage"  # the frames are facets' (Context.round_frames)
         return on_active(
-            lambda *a, **k: [f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, **k)],
+            lambda *a, **k: [
+                f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, facets=facets, **k)
+            ],
             ctx,
             active,
             ctx.round_frames(active),

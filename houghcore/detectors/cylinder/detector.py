@@ -183,7 +183,7 @@ class Found:
     circle: CircleVotes = field(repr=False)
 
 
-def _about_axis(v, ff, loc, alive, a0, opt):
+def _about_axis(v, ff, loc, alive, a0, opt, facets=False):
     """Cylinders about axis peak ``a0`` (local units), taking faces from ``alive`` as found.
 
     Two passes over the band's circle Hough. First the coarse one (``resolution`` cells along
@@ -236,7 +236,9 @@ def _about_axis(v, ff, loc, alive, a0, opt):
                 continue
             if abs(float(got.axis @ a)) < np.cos(np.radians(opt.peak_separation)):
                 continue  # drifted off this axis peak: not about it
-            gates = passes_gates(v, ff, loc, got.faces, got.point, got.axis, got.radius, got.tolerance, opt)
+            gates = passes_gates(
+                v, ff, loc, got.faces, got.point, got.axis, got.radius, got.tolerance, opt, facets=facets
+            )
             if gates is not None:
                 alive[got.faces] = False
                 yield got, gates, seed
@@ -326,6 +328,7 @@ def find_cylinders(
     active: Bool | None = None,
     max_count: int | None = None,
     options: CylinderOptions | None = None,
+    facets: bool = False,
 ) -> list[CylinderFit]:
     """Cylinders of the mesh by the axis and circle Hough transforms (see the module notes).
 
@@ -340,6 +343,10 @@ def find_cylinders(
     max_count : int, optional
         Stop after this many cylinders.
     options : CylinderOptions, optional
+    facets : bool
+        ``frames`` are facets' (:func:`houghcore.detectors.facets.facet_frames`, the objective
+        ``coverage``): the sphere gate compares the normals at the faces' corners too
+        (:func:`~houghcore.detectors.cylinder.gates.sphere_like`).
 
     Returns
     -------
@@ -370,7 +377,7 @@ def find_cylinders(
             if any(abs(a0 @ b) > np.cos(np.radians(opt.peak_separation)) for b in failed):
                 continue  # tried in an earlier round, nothing there
             before = len(fits)
-            for got in _about_axis(v, ff, loc, alive, a0, opt):
+            for got in _about_axis(v, ff, loc, alive, a0, opt, facets):
                 fits.append(_world_fit(got, evidence, origin, scale))
                 found += 1
                 if max_count is not None and len(fits) >= max_count:

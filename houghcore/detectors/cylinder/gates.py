@@ -76,11 +76,16 @@ def axial_bend(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float, r
     return float(abs(radius * np.sum(w * (h - hm) * (y - ym)) / var))
 
 
-def sphere_like(points, loc, assigned, x0, a, r) -> bool:
+def sphere_like(points, loc, assigned, x0, a, r, faces: tuple | None = None) -> bool:
     """Does a sphere explain the faces as well: vertices and centroids about as close and
     normals about as radial (a quarter more misfit allowed: it has one parameter fewer)?
 
     Centroids join the vertices because the two rims of a one-ring cylinder lie on a sphere.
+    With ``faces`` (the mesh's local vertices and faces: given when the frames are facets',
+    :mod:`houghcore.detectors.facets`) the normals are compared at the faces'
+    corners too: a coarse ring's facets are chords of both the cylinder and the sphere
+    through its two rims, and seen at its middle each facet's normal is radial to both; at
+    its corners it turns across the axis only on the cylinder, along it too on the sphere.
     """
     pts = np.concatenate([points, loc.centroids[assigned]])
     try:
@@ -95,6 +100,18 @@ def sphere_like(points, loc, assigned, x0, a, r) -> bool:
     cos_sph = np.einsum("ij,ij->i", loc.normals[ok], d) / np.maximum(np.linalg.norm(d, axis=1), 1e-300)
     off_sph = np.mean(1 - np.abs(cos_sph))
     off_cyl = np.mean(1 - np.abs(cylinder_cosines(loc, x0, a, ok)))
+    if faces is not None:
+        corners = faces[0][faces[1][ok]]  # (k, 3, 3) local corners
+        n = loc.normals[ok][:, None, :]
+        d = corners - c
+        cos_sph = np.einsum("kcx,kcx->kc", np.broadcast_to(n, d.shape), d) / np.maximum(np.linalg.norm(d, axis=2), 1e-300)
+        p = corners - x0
+        radial = p - (p @ a)[..., None] * a
+        cos_cyl = np.einsum("kcx,kcx->kc", np.broadcast_to(n, d.shape), radial) / np.maximum(
+            np.linalg.norm(radial, axis=2), 1e-300
+        )
+        off_sph += np.mean(1 - np.abs(cos_sph))
+        off_cyl += np.mean(1 - np.abs(cos_cyl))
     return bool(off_sph <= 1.25 * off_cyl + 1e-12)
 
 
@@ -121,8 +138,9 @@ class Measures:
     curvature: float
 
 
-def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt) -> Measures | None:
-    """The :class:`Measures` of the faces ``assigned`` when they pass every gate, else None."""
+def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt, *, facets: bool = False) -> Measures | None:
+    """The :class:`Measures` of the faces ``assigned`` when they pass every gate, else None
+    (``facets``: the frames are facets', :func:`sphere_like` then compares the corners' normals)."""
     used = used_vertices(ff, assigned, len(v))
     h = (v[used] - x0) @ a
     h0, h1 = float(h.min()), float(h.max())
@@ -134,7 +152,8 @@ def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt) -> Measures | None:
     if axial_bend(loc, assigned, x0, a, r) > opt.max_bend:
         return None  # straight along its axis (a sphere's band bends)
     kappa = cylinder_curvature(loc, assigned, x0, a, r)
-    if kappa < opt.min_curvature or sphere_like(v[used], loc, assigned, x0, a, r):
+    corners = (v, ff) if facets else None
+    if kappa < opt.min_curvature or sphere_like(v[used], loc, assigned, x0, a, r, corners):
         return None
     rms = float(np.sqrt(np.mean(cylinder_residuals(v[used], x0, a, r) ** 2)))
     return Measures(h0, h1, rms, arc, kappa)
