@@ -135,7 +135,9 @@ class ConeDetector(Detector):
         from houghcore.detectors.cone.detector import find_cones
 
         return on_active(
-            lambda *a, **k: [f.cone for f in find_cones(*a, options=ctx.params.cone, **k)],
+            lambda *a, **k: [
+                f.cone for f in find_cones(*a, options=ctx.params.cone, facets=ctx.objective == "coverage", **k)
+            ],
             ctx,
             active,
             ctx.round_frames(active),

@@ -198,8 +198,15 @@ class Found:
     seed: ApexSeed = field(repr=False)
 
 
-def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt) -> Measures | None:
-    """The :class:`Measures` of the faces ``assigned`` when they pass every gate, else None."""
+def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt, facets: bool = False) -> Measures | None:
+    """The :class:`Measures` of the faces ``assigned`` when they pass every gate, else None.
+
+    ``facets``: the frames are facets' (:mod:`houghcore.detectors.facets`, the objective
+    ``coverage``). A band of one row of faces from rim to rim (every corner on one of its two
+    circles: a chamfer, however short) then reaches along its generators as far as it goes,
+    and its faces' edges from rim to rim are generators (straight, on the cone): a sphere
+    through its two rims fits its vertices and normals about as well, and the engine takes
+    the one its faces lie closer to (a band of two rings)."""
     used = np.unique(ff[assigned].reshape(-1))
     c, s = np.cos(alpha), np.sin(alpha)
     p = v[used] - apex
@@ -207,7 +214,8 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt) -> Measures | N
     rho = np.linalg.norm(p - t[:, None] * a, axis=1)
     h = np.maximum(t * c + rho * s, 0) * c
     t0, t1 = float(h.min()), float(h.max())
-    if (t1 - t0) / c < opt.min_slant * size or tol > opt.max_tolerance * size:
+    rims = facets and bool(np.all(np.minimum(h - t0, t1 - h) <= tol))  # one row of faces, rim to rim
+    if ((t1 - t0) / c < opt.min_slant * size and not rims) or tol > opt.max_tolerance * size:
         return None
     arc = angular_span(loc, assigned, apex, a)
     ok = assigned[loc.valid[assigned]]
@@ -227,9 +235,10 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt) -> Measures | N
         _, _, sphere_rms = fit_sphere_points(pts)
     except ValueError:
         sphere_rms = np.inf
-    if 1.25 * sphere_rms <= both:
+    if 1.25 * sphere_rms <= both and not rims:
         return None  # a sphere's zone (the sphere step's); a band of two rings, which both fit, is left to the engine
     return Measures(t0, t1, rms, arc)
+
 
 
 def _traces(loc, faces: Int, a: Float, opt, num: int = 2, *, min_ratio: float = 0.1, weight: float = 1.0):
@@ -309,7 +318,7 @@ def _circles(loc, alive, a0, opt):
                 yield here, a, h
 
 
-def _about_axis(v, ff, loc, alive, a0, opt):
+def _about_axis(v, ff, loc, alive, a0, opt, facets=False):
     """Cones about axis peak ``a0`` (local units), taking faces from ``alive`` as found: yields
     a :class:`Found` per accepted cone."""
     for here, a, h in _circles(loc, alive, a0, opt):
@@ -329,7 +338,9 @@ def _about_axis(v, ff, loc, alive, a0, opt):
                 continue
             if got is None:
                 continue
-            gates = _gates(v, ff, loc, got.faces, got.apex, got.axis, got.half_angle, got.tolerance, got.size, opt)
+            gates = _gates(
+                v, ff, loc, got.faces, got.apex, got.axis, got.half_angle, got.tolerance, got.size, opt, facets
+            )
             if gates is not None:
                 alive[got.faces] = False
                 yield Found(got, gates, start)
@@ -342,6 +353,7 @@ def find_cones(
     *,
     active: Bool | None = None,
     options: ConeOptions | None = None,
+    facets: bool = False,
 ) -> list[ConeFit]:
     """Cones of the mesh by the axis and apex Hough transforms (see the module notes).
 
@@ -351,6 +363,9 @@ def find_cones(
         The mesh, its face frames and the faces that may be taken, as
         :func:`houghcore.detectors._inputs.local_inputs` checks them.
     options : ConeOptions, optional
+    facets : bool
+        ``frames`` are facets' (:func:`houghcore.detectors.facets.facet_frames`, the objective
+        ``coverage``): see :func:`_gates`.
 
     Returns
     -------
@@ -378,7 +393,7 @@ def find_cones(
             if any(abs(a0 @ b) > np.cos(np.radians(opt.peak_separation)) for b in failed):
                 continue
             before = len(fits)
-            for got in _about_axis(v, ff, loc, alive, a0, opt):
+            for got in _about_axis(v, ff, loc, alive, a0, opt, facets):
                 ap, a, alpha, assigned, tol = (
                     got.fit.apex,
                     got.fit.axis,
