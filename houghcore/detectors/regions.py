@@ -138,9 +138,18 @@ def _within(geom, prim, vertices, faces, frames, tol, candidates: Int, rule: str
         return geom.distance(prim, pts).reshape(len(candidates), -1).max(axis=1) <= tol
     corners = tri.reshape(-1, 3)
     near = geom.distance(prim, corners).reshape(len(candidates), 3).max(axis=1) <= tol
-    n = np.repeat(frames.normals[candidates], 3, axis=0)
-    cos = np.abs(np.einsum("ij,ij->i", n, geom.normal(prim, corners))).reshape(len(candidates), 3).min(axis=1)
-    return near & ((cos >= np.cos(np.radians(max_angle))) | ~frames.valid[candidates])
+    n = frames.normals[candidates]
+    cos = np.abs(np.einsum("ij,ij->i", np.repeat(n, 3, axis=0), geom.normal(prim, corners)))
+    cos = cos.reshape(len(candidates), 3).min(axis=1)
+    # at its middle a chord turns from the surface no more than at its corners (a ring's facet
+    # not at all), or than the budget tilts it over its half length: a floor triangle whose
+    # corners lie on the rim of the fillet beside it turns from the fillet at its middle
+    e = tri - np.roll(tri, -1, axis=1)
+    half = 0.5 * np.sqrt(np.einsum("kij,kij->ki", e, e).max(axis=1))
+    tilt = np.cos(np.arctan2(tol, np.maximum(half, 1e-300)))
+    mid = np.abs(np.einsum("ij,ij->i", n, geom.normal(prim, frames.centroids[candidates])))
+    agree = (cos >= np.cos(np.radians(max_angle))) & (mid >= np.minimum(cos, tilt) - 1e-12)
+    return near & (agree | ~frames.valid[candidates])
 
 
 def thin_faces(vertices: Points, faces: Faces, frames, which: Int, width: float) -> Bool:
