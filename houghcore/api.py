@@ -160,7 +160,8 @@ def simplify(mesh: Mesh, result: EngineResult | tuple | list, *, rest: str | Non
         prims, params, budget = tuple(result), Parameters(), None  # by hand: no budget recorded
     if rest is not None:
         params = replace(params, rest=rest)
-    return Model(mesh, substitute(mesh, prims, rest=params.rest, budget=budget), params)
+    rule = result.rule if isinstance(result, EngineResult) else "hausdorff"
+    return Model(mesh, substitute(mesh, prims, rest=params.rest, budget=budget, rule=rule), params)
 
 
 def write_simplified(model: Model, path, *, preview=None) -> dict:

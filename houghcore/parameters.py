@@ -73,6 +73,16 @@ def objective_of(params) -> str:
     return obj
 
 
+def rule_of(params) -> str:
+    """What fits within the budget means for ``params``' objective (the rule a written file
+    records, :data:`houghcore.model.budget.RULES`): under ``bytes`` (simplification of the mesh
+    as given) ``hausdorff``, the two-sided Hausdorff of a primitive's faces; under ``coverage``
+    (shape detection) ``vertices``, its faces' vertices within the budget of its surface and
+    their normals agreeing with it (CGAL's epsilon and normal threshold), so a coarse
+    export's facets, chords of the true surface, still give it."""
+    return "vertices" if objective_of(params) == "coverage" else "hausdorff"
+
+
 def budget_of(params) -> float:
     """The error budget of ``params`` as a fraction of the diagonal (the default when unset)."""
     e = DEFAULT_MAX_ERROR if params.max_error is None else float(params.max_error)
@@ -220,6 +230,7 @@ __all__ = [
     "check_rest",
     "make_grid",
     "objective_of",
+    "rule_of",
     "options_record",
     "OPTIONS",
 ]

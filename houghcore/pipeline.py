@@ -37,13 +37,17 @@ def face_references(frames: FaceFrames, grid: VoxelGrid, cell, *, active=None, p
     return lines_through_cell(frames.centroids, frames.normals, grid, cell, mask=mask, pad=pad)
 
 
-def simplify(mesh: Mesh, primitives, *, rest: str = "keep", budget: float | None = None) -> Simplified:
+def simplify(
+    mesh: Mesh, primitives, *, rest: str = "keep", budget: float | None = None, rule: str = "hausdorff"
+) -> Simplified:
     """The mesh with the primitives' faces removed, its texture coordinates and file normals
     carried along (see :func:`houghcore.model.substitute.substitute`).
 
     ``budget`` is the error budget (a fraction of the diagonal, ``EngineResult.budget``) the
     primitives were taken within: the simplified OBJ records it (:mod:`houghcore.model.budget`)
     and ``decode`` checks the file against it. None (primitives chosen by hand): no record.
+    ``rule`` is what the record says was held within it (``EngineResult.rule``,
+    :func:`houghcore.parameters.rule_of`: ``vertices`` for a ``coverage`` run).
     With ``rest="decimate"`` the faces left are decimated within ``budget`` (default
     :data:`houghcore.parameters.DEFAULT_MAX_ERROR`), the primitives' loops locked
     (:func:`houghcore.model.hybrid.decimate_rest`), and the model is plain decimation where
@@ -58,7 +62,7 @@ def simplify(mesh: Mesh, primitives, *, rest: str = "keep", budget: float | None
         from houghcore.parameters import DEFAULT_MAX_ERROR
 
         tolerance = DEFAULT_MAX_ERROR if budget is None else budget
-        base = simplify(mesh, primitives, budget=budget)
+        base = simplify(mesh, primitives, budget=budget, rule=rule)
         hybrid = decimate_rest(mesh, base, tolerance)
         if not hybrid.primitives:
             return hybrid
@@ -74,7 +78,7 @@ def simplify(mesh: Mesh, primitives, *, rest: str = "keep", budget: float | None
         file_normals=mesh.file_normals,
         face_file_normals=mesh.face_file_normals,
     )
-    return simp if budget is None else replace(simp, budget=Budget.of(budget, mesh.diagonal))
+    return simp if budget is None else replace(simp, budget=Budget.of(budget, mesh.diagonal, rule))
 
 
 def table_row(mesh: Mesh, simplified: Simplified, *, name: str | None = None) -> TableRow:

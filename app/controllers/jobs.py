@@ -187,10 +187,10 @@ def export_model(mesh, primitives, params, out, *, preview=None) -> list[str]:
     mesh. Returns the paths written.
     """
     from houghcore.io.export import write_simplified
-    from houghcore.parameters import budget_of
+    from houghcore.parameters import budget_of, rule_of
     from houghcore.pipeline import simplify
 
-    simp = simplify(mesh, list(primitives), budget=budget_of(params))  # the budget the engine took them within
+    simp = simplify(mesh, list(primitives), budget=budget_of(params), rule=rule_of(params))  # as the engine took them
     w = write_simplified(out, mesh, simp, parameters=params.as_dict(), preview=preview)
     return [str(w["obj"]), str(w["sidecar"])] + ([str(w["preview"])] if w["preview"] else [])
 

@@ -172,7 +172,7 @@ def report_mesh(path, out_dir, params=None, *, size=(640, 480), stem: str | None
     mesh = load_mesh(path)
     result = run(mesh, params)
     prims = result.primitives
-    simp = simplify(mesh, prims, rest=params.rest, budget=result.budget)
+    simp = simplify(mesh, prims, rest=params.rest, budget=result.budget, rule=result.rule)
     row = with_error(mesh, simp, table_row(mesh, simp))
     stem = stem or Path(path).stem
     lines = [f"## {row.model}", ""]

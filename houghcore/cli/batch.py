@@ -117,7 +117,7 @@ def run_table_task(path, params_dict: dict, error: bool = False):
     mesh = load_mesh(path)
     params = parameters_from_dict(params_dict)
     result = run(mesh, params)
-    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget)
+    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget, rule=result.rule)
     row = table_row(mesh, simp)
     if error:
         from houghcore.assess.assessment import with_error
@@ -143,7 +143,7 @@ def run_simplify_task(path, out, params_dict: dict, preview=None) -> dict:
     params = parameters_from_dict(params_dict)
     mesh = load_mesh(path)
     result = run(mesh, params)
-    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget)
+    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget, rule=result.rule)
     written = write_simplified(out, mesh, simp, parameters=params.as_dict(), preview=preview)
     return {
         "input": os.fspath(path),

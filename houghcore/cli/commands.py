@@ -61,6 +61,7 @@ def _detection_json(mesh, result) -> dict:
         "mesh": mesh_stats(mesh).as_dict(),
         "budget": result.budget,
         "budget_units": result.budget * float(mesh.diagonal),
+        "rule": result.rule,
         "kinds": list(ctx.kinds),
         "grids": [g.as_dict() for g in result.state.memory.get("sphere", {}).get("grids", [])],
         "degenerate_faces": ctx.frames.n_degenerate,
@@ -81,7 +82,7 @@ def _print_primitives(mesh, result, out) -> None:
     ctx = result.state.context
     print(
         f"budget: {100 * result.budget:g} % of the diagonal ({result.budget * mesh.diagonal:.6g} units); "
-        f"kinds {','.join(ctx.kinds)}; objective {ctx.objective}"
+        f"kinds {','.join(ctx.kinds)}; objective {ctx.objective}; fit rule {result.rule}"
         + ("; rest decimated within the budget (the hybrid)" if ctx.params.rest == "decimate" else ""),
         file=out,
     )
@@ -104,9 +105,10 @@ def _print_primitives(mesh, result, out) -> None:
             if {"votes", "cell", "cell_size"} <= prov.keys()  # a vote's peak (the sphere's)
             else ""
         )
+        both = "" if c.hausdorff is None else f" (its vertices; its faces' Hausdorff {100 * c.hausdorff:.3f} %)"
         print(
             f"{c.kind} {seen[c.kind]}: {_describe(c.primitive)} faces {len(c.faces)} saves {c.bytes_saved} B net "
-            f"({c.own_bytes} B line), error {100 * c.error:.3f} % of the diagonal{extra}",
+            f"({c.own_bytes} B line), error {100 * c.error:.3f} % of the diagonal{both}{extra}",
             file=out,
         )
 
@@ -161,7 +163,7 @@ def _simplify_one(args, path: str, out) -> int:
     mesh = _load(path)
     params = _params(args)
     result = _detect(mesh, params, path)
-    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget)
+    simp = simplify(mesh, result.primitives, rest=params.rest, budget=result.budget, rule=result.rule)
     written = write_simplified(args.output, mesh, simp, parameters=params.as_dict(), preview=args.preview)
     side = written["sidecar"]
     row = table_row(mesh, simp)

@@ -49,7 +49,7 @@ from houghcore.detectors.protocol import Shape
 from houghcore.detectors.registry import BUILTIN
 from houghcore.kinds import KINDS
 from houghcore.model.soundness import AREA_TOLERANCE, forgiven
-from houghcore.parameters import Parameters, budget_of, check_kinds, objective_of
+from houghcore.parameters import Parameters, budget_of, check_kinds, objective_of, rule_of
 from houghcore.typed import Bool
 
 if TYPE_CHECKING:
@@ -178,14 +178,14 @@ class Context:
         self.diagonal = float(mesh.diagonal)
         self.tolerance = self.budget * self.diagonal
         self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
-        self.sizer = ObjSizer(mesh, budget=self.budget)  # the file records the budget
+        #: What within the budget means for a face and a candidate (:func:`houghcore.parameters.rule_of`):
+        #: the two-sided Hausdorff of its faces under ``bytes``, its vertices and normals under ``coverage``.
+        self.rule = rule_of(params)
+        self.sizer = ObjSizer(mesh, budget=self.budget, rule=self.rule)  # the file records the budget and rule
         self.vertices, self.faces, self.adjacency = _mesh_parts(mesh)
         self.detectors = {k: self.available[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
         self.objective = objective_of(params)
-        #: What within the budget means for a face and a candidate (regions.RULES): the two-sided
-        #: Hausdorff of its faces under ``bytes``, its vertices (and normals) under ``coverage``.
-        self.rule = "vertices" if self.objective == "coverage" else "hausdorff"
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
         self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
@@ -543,6 +543,12 @@ class EngineResult:
     steps: tuple
     state: EngineState
     budget: float
+
+    @property
+    def rule(self) -> str:
+        """What the run held within the budget (:func:`houghcore.parameters.rule_of`), as the
+        written file records it."""
+        return self.state.context.rule
 
     @property
     def grid(self):

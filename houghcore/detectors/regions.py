@@ -111,25 +111,16 @@ _PATTERN = np.array(
 )
 
 
-#: What "within the budget" means for a face (:data:`houghcore.parameters.OBJECTIVES`):
-#: ``hausdorff`` (objective ``bytes``, the mesh as given), every :data:`_PATTERN` point of the
-#: face within the budget of the surface; ``vertices`` (``coverage``, shape detection), its
-#: corners within the budget and the surface normal at each within the angle bound of the
-#: face's normal: a coarse export's facet is a chord of its surface, its corners on it.
-RULES = ("hausdorff", "vertices")
-
-
-def rule_of(objective: str) -> str:
-    """The :data:`RULES` entry of an objective: ``vertices`` under ``coverage``, else ``hausdorff``."""
-    return "vertices" if objective == "coverage" else "hausdorff"
-
-
-def _within(geom, prim, vertices, faces, frames, tol, candidates: Int, rule: str = "hausdorff", max_angle=MAX_ANGLE) -> Bool:
-    """Which of ``candidates`` lie within ``tol`` of the surface: at every :data:`_PATTERN`
-    point (rule ``hausdorff``), or at their corners with the surface's normal there within
-    ``max_angle`` degrees of the face's, either way (rule ``vertices``: the side is the
-    region's test; a face of a ring of 4 facets about its circumscribed cylinder turns 45
-    degrees from it at its corners, a facet of a ring of 12 only 15)."""
+def _within(
+    geom, prim, vertices, faces, frames, tol, candidates: Int, rule: str = "hausdorff", max_angle=MAX_ANGLE
+) -> Bool:
+    """Which of ``candidates`` lie within ``tol`` of the surface, by the run's rule
+    (:func:`houghcore.parameters.rule_of`): ``hausdorff`` (objective ``bytes``, the mesh as
+    given), at every :data:`_PATTERN` point; ``vertices`` (``coverage``), at their corners, the
+    surface's normal at each within ``max_angle`` degrees of the face's, either way (the side
+    is the region's test: a face of a ring of 4 facets about its circumscribed cylinder turns
+    45 degrees from it at its corners, a facet of a ring of 12 only 15), and at its centroid
+    no farther than at its corners or than the budget tilts it over its half length."""
     if not len(candidates):
         return np.zeros(0, bool)
     tri = vertices[faces[candidates]]  # (k, 3, 3)
@@ -175,7 +166,7 @@ def region(
 ):
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
-    units; ``rule`` what within it means for a face (:data:`RULES`).
+    units; ``rule`` what within it means for a face (:func:`houghcore.parameters.rule_of`).
 
     When the kind bounds its normals itself (:meth:`houghcore.kinds._base.Kind.agreement`, a
     plane), the proposed faces beyond the bound their own spread sets are dropped and the
@@ -381,11 +372,9 @@ __all__ = [
     "Adjacency",
     "MAX_ANGLE",
     "REMEASURE",
-    "RULES",
     "face_adjacency",
     "merged",
     "region",
-    "rule_of",
     "similar",
     "sound",
     "thin_faces",

@@ -150,16 +150,18 @@ class ObjSizer:
     budget : float, optional
         The budget (a fraction of the diagonal) the file records when it holds primitives
         (:func:`houghcore.pipeline.simplify`'s ``budget``); None: no record.
+    rule : str
+        The rule the record names (:func:`houghcore.parameters.rule_of`).
     """
 
-    def __init__(self, mesh, *, budget: float | None = None) -> None:
+    def __init__(self, mesh, *, budget: float | None = None, rule: str = "hausdorff") -> None:
         from houghcore.model.budget import Budget
 
         fmt = mesh.number_format or "%.6f"
         self.number_format = fmt
         #: The bytes a file with primitives adds: ``#end`` and the ``#budget`` record.
         self.closing = len(END_RECORD) + (
-            0 if budget is None else len(Budget.of(budget, mesh.diagonal).record().encode("utf-8")) + 1
+            0 if budget is None else len(Budget.of(budget, mesh.diagonal, rule).record().encode("utf-8")) + 1
         )
         vertices, self.faces = working_parts(mesh)
         self.vertices = vertices

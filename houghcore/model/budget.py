@@ -7,10 +7,13 @@ after the input's header lines, before the first ``v`` record::
 
 ``fraction`` is the budget as a fraction of the input's bounding-box diagonal (what
 ``--max-error`` asked), ``tolerance`` the same in mesh units (the reader does not know the
-input's diagonal), ``rule`` what was held within it: ``hausdorff``, every primitive's own
-two-sided Hausdorff error (the engine's, :func:`houghcore.detectors.engine.primitive_error`);
-``vertices`` is reserved for a rule that bounds the replaced vertices only. Under either rule
-every loop vertex (a vertex of the replaced faces) lies within ``tolerance`` of its
+input's diagonal), ``rule`` what was held within it (:func:`houghcore.parameters.rule_of`):
+``hausdorff`` (objective ``bytes``), every primitive's own two-sided Hausdorff error (the
+engine's, :func:`houghcore.detectors.engine.primitive_error`); ``vertices`` (``coverage``),
+the replaced faces' vertices within the budget of the primitive's surface and their normals
+agreeing with it: the decoded model is within the budget of the input's vertices, and its
+distance to a coarse export's facets may exceed the budget by their chord error. Under either
+rule every loop vertex (a vertex of the replaced faces) lies within ``tolerance`` of its
 primitive's surface, and that is what a reader checks (:func:`check_loops`).
 
 A file without the record (written before it existed) names no budget, and any positive
