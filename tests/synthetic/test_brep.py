@@ -174,3 +174,31 @@ def test_importing_the_module_needs_no_kernel():
     code = "import sys, houghcore.synthetic.brep\nprint(sorted(m for m in ('build123d', 'OCP') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "[]", out.stderr
+
+
+#: Coarse parts of bores, bosses, half rounds, slot ends and chamfers (one row of long facets
+#: each, cut deeper than the budget by their chords): issue 18's coarse facets.
+COARSE_ROUND = ["bracket", "bushing"]
+
+
+@pytest.mark.parametrize("name", COARSE_ROUND)
+def test_a_coarse_export_gives_each_true_surface_as_one_primitive_under_coverage(name):
+    """Under ``coverage`` at 0.1 % each true surface of a coarse export is one primitive of
+    its kind taking all its triangles, its radius the true one within the budget; a
+    cylinder's or a cone's facets are exact samples of its normals and its vertices lie on it,
+    whatever the chord."""
+    import houghcore as hc
+
+    _, part = _part(name, "coarse")
+    mesh = hc.from_arrays(part.vertices, part.faces)
+    tol = 1e-3 * mesh.diagonal
+    assert (brep.chord_deviation(part) > tol).any()  # some surface's chords leave it by more than the budget
+    res = hc.detect(mesh, kinds="all", objective="coverage", max_error=1e-3)
+    for j, surface in enumerate(part.surfaces):
+        mine = np.flatnonzero(part.face_surface == j)
+        holders = [p for p in res.primitives if np.isin(p.faces, mine).any()]
+        assert [p.kind for p in holders] == [surface.kind], (j, surface.kind, [p.kind for p in holders])
+        (p,) = holders
+        assert set(np.asarray(p.faces).tolist()) == set(mine.tolist()), (j, surface.kind)
+        if surface.kind == "cylinder":
+            assert abs(p.radius - surface.parameters["radius"]) <= tol
