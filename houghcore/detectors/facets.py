@@ -54,15 +54,18 @@ def facet_frames(frames: FaceFrames, labels: Int, active: Bool | None = None) ->
     _, label = np.unique(label, return_inverse=True)
     k = int(label.max(initial=-1)) + 1
     w = np.where(frames.valid, frames.areas, 0.0)
-    total = np.bincount(label, weights=w, minlength=k)
+    total = np.asarray(np.bincount(label, weights=w, minlength=k), np.float64)
     if not (total[label] > w).any():  # every facet a single face: nothing to change
         return frames
-    centre = np.stack([np.bincount(label, weights=w * frames.centroids[:, j], minlength=k) for j in range(3)], 1)
-    normal = np.stack([np.bincount(label, weights=w * frames.normals[:, j], minlength=k) for j in range(3)], 1)
-    ok = total > 0
-    centre[ok] /= total[ok, None]
-    length = np.linalg.norm(normal, axis=1)
-    normal[length > 0] /= length[length > 0, None]
+    sums = [
+        np.bincount(label, weights=w * x[:, j], minlength=k)
+        for x in (frames.centroids, frames.normals)
+        for j in range(3)
+    ]
+    moments: np.ndarray = np.stack(sums, 1).astype(np.float64)
+    centre = moments[:, :3] / np.where(total > 0, total, 1.0)[:, None]
+    length = np.linalg.norm(moments[:, 3:], axis=1)
+    normal = moments[:, 3:] / np.where(length > 0, length, 1.0)[:, None]
     many = frames.valid & (total[label] > w)  # faces of a facet of several
     centroids = np.where(many[:, None], centre[label], frames.centroids)
     normals = np.where(many[:, None], normal[label], frames.normals)

@@ -99,9 +99,7 @@ class CylinderDetector(Detector):
 
         facets = ctx.objective == "coverage"  # the frames are facets' (Context.round_frames)
         return on_active(
-            lambda *a, **k: [
-                f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, facets=facets, **k)
-            ],
+            lambda *a, **k: [f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, facets=facets, **k)],
             ctx,
             active,
             ctx.round_frames(active),

@@ -4,8 +4,6 @@ samples of its normals), whatever the number of triangles per facet; under ``byt
 two-sided Hausdorff to the mesh as given stays the rule, and each written file says which
 rule it was made by."""
 
-from collections import Counter
-
 import numpy as np
 import pytest
 

@@ -240,7 +240,6 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt, facets: bool = 
     return Measures(t0, t1, rms, arc)
 
 
-
 def _traces(loc, faces: Int, a: Float, opt, num: int = 2, *, min_ratio: float = 0.1, weight: float = 1.0):
     """Where the axis (direction ``a``) crosses the plane across it: the normal lines of
     ``faces`` projected on that plane meet there (2-D line Hough, lines weighing

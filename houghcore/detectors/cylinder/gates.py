@@ -104,7 +104,9 @@ def sphere_like(points, loc, assigned, x0, a, r, faces: tuple | None = None) -> 
         corners = faces[0][faces[1][ok]]  # (k, 3, 3) local corners
         n = loc.normals[ok][:, None, :]
         d = corners - c
-        cos_sph = np.einsum("kcx,kcx->kc", np.broadcast_to(n, d.shape), d) / np.maximum(np.linalg.norm(d, axis=2), 1e-300)
+        cos_sph = np.einsum("kcx,kcx->kc", np.broadcast_to(n, d.shape), d) / np.maximum(
+            np.linalg.norm(d, axis=2), 1e-300
+        )
         p = corners - x0
         radial = p - (p @ a)[..., None] * a
         cos_cyl = np.einsum("kcx,kcx->kc", np.broadcast_to(n, d.shape), radial) / np.maximum(
