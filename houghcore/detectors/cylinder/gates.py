@@ -38,7 +38,8 @@ def cylinder_curvature(
     Over each face and its nearest faces (by centroid), ``|r sum dn_perp . dc_perp| /
     sum |dc_perp|^2`` with ``perp`` the components across the axis. On a cylinder the
     normal field is ``+-(c - axis) / r``, so ``dn_perp = +-dc_perp / r`` and the ratio is 1
-    (faceted or not); on a plane it is 0. Normal noise, uncorrelated with the offsets, averages
+    (faceted or not); on a plane it is 0. Faces sharing one frame (a facet's, seen at its
+    middle) count once. Normal noise, uncorrelated with the offsets, averages
     out instead of adding up.
     """
     from scipy.spatial import cKDTree
@@ -48,7 +49,12 @@ def cylinder_curvature(
         return 0.0
     c = frames.centroids[idx]
     n = frames.normals[idx]
-    k = min(neighbours + 1, len(idx))
+    first = np.unique(c, axis=0, return_index=True)[1]
+    if len(first) < len(idx):  # facets' frames (houghcore.detectors.facets): each facet once
+        c, n = c[np.sort(first)], n[np.sort(first)]
+        if len(c) < 2:
+            return 0.0
+    k = min(neighbours + 1, len(c))
     _, j = cKDTree(c).query(c, k=k)
     dc = c[j[:, 1:]] - c[:, None]
     dn = n[j[:, 1:]] - n[:, None]
