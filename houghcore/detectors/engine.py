@@ -196,10 +196,11 @@ class Context:
         self.caps = {k: int(getattr(params, KINDS[k].cap or "_", 0) or 0) or MAX_STEPS for k in self.kinds}
 
     def round_frames(self, active: Bool):
-        """The face frames the cylinder and cone detectors read: under ``coverage`` each face
-        has its facet's centroid and normal (:func:`houghcore.detectors.facets.facet_frames`,
-        the facets of the ``active`` faces: a coarse export's strip of a bore is one exact
-        sample of its normals, whatever its triangles), under ``bytes`` the mesh's own."""
+        """The face frames the cylinder, cone and torus detectors read: under ``coverage`` each
+        face has its facet's centroid and normal (:func:`houghcore.detectors.facets.facet_frames`,
+        the facets of the ``active`` faces: a coarse export's strip of a bore, or its
+        trapezoid between two parallels of a groove, is one exact sample of its normals,
+        whatever its triangles), under ``bytes`` the mesh's own."""
         if self.objective != "coverage":
             return self.frames
         from houghcore.detectors.facets import facet_frames, facet_labels

@@ -148,7 +148,12 @@ class TorusDetector(Detector):
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.torus.detector import find_tori
 
-        return on_active(lambda *a, **k: [f.torus for f in find_tori(*a, options=ctx.params.torus, **k)], ctx, active)
+        return on_active(
+            lambda *a, **k: [f.torus for f in find_tori(*a, options=ctx.params.torus, **k)],
+            ctx,
+            active,
+            ctx.round_frames(active),
+        )
 
 
 #: The built-in detectors, kind -> detector, in the ranking's tie-break order (the kinds'
