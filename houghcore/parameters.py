@@ -201,10 +201,12 @@ class Parameters:
         budget_of(self)
 
     def as_dict(self) -> dict:
-        """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal)."""
+        """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal) and
+        what was held within it as ``rule`` (:func:`rule_of`)."""
         d = asdict(self)
         d["sphere"] = asdict(self.sphere)
         d["budget"] = budget_of(self)
+        d["rule"] = rule_of(self)  # what fits within it means (the written file's #budget rule)
         return d
 
 

@@ -9,8 +9,11 @@ Design
   mesh; it knows nothing of bytes or budgets.
 - **Candidates** (:class:`Candidate`): each proposal's region is decided by the budget
   (:func:`houghcore.detectors.regions.region`: trim, grow across edges, rebuild), then it carries its
-  own error (Hausdorff of its faces against its surface over the diagonal, as
-  ``table --error`` measures it), the exact bytes it saves on the written OBJ net of its own
+  own error by the run's rule (:func:`houghcore.parameters.rule_of`: under ``bytes`` the
+  Hausdorff of its faces against its surface over the diagonal, as ``table --error``
+  measures it; under ``coverage`` the largest distance of its faces' vertices, the faces'
+  Hausdorff reported beside it: a coarse export's facets are chords of the true surface,
+  deeper than the budget, their corners on it), the exact bytes it saves on the written OBJ net of its own
   line (:class:`houghcore.io.objsize.ObjSizer`) and its provenance (votes, cube, scale). Only
   candidates within the budget exist, and (objective ``bytes``, the default) only those
   that save bytes; the objective ``coverage`` keeps every one and ranks the most faces
@@ -372,9 +375,10 @@ class Context:
 
     def order_key(self, c: Candidate) -> tuple:
         """The ranking: the largest saving first (objective ``bytes``) or the most faces
-        first (``coverage``), then (``coverage``) the smaller own error: of two kinds on the
-        same faces, both within the budget (a short chamfer is a cone and, within 0.02 % of
-        the diagonal, a sphere too), the one the faces lie on. Then the kinds' registration
+        first (``coverage``), then (``coverage``) the smaller own Hausdorff error of the faces:
+        of two kinds on the same faces, both within the budget (a short chamfer is a cone and,
+        within 0.02 % of the diagonal, a sphere too; a coarse boss's facets are chords of its
+        cylinder and of the sphere through its two rims), the one the faces lie on. Then the kinds' registration
         order, the first face, the count."""
         order = list(self.available)
         coverage = self.objective == "coverage"

@@ -6,6 +6,10 @@ times the diagonal) decide the region:
 
 1. **Trim**: a proposed face stays only when its corners, edge midpoints and inner points
    lie within ``E`` of the primitive's (unbounded) surface and the face is still in the mesh.
+   Under the objective ``coverage`` (the rule ``vertices``, :func:`houghcore.parameters.rule_of`)
+   its corners only, the surface's normal at each and at its centroid agreeing with the
+   face's (:func:`_within`): a coarse export's facet is a chord of its surface, its corners
+   on it, its middle up to the chord's sagitta inside.
 2. **Grow**: every face connected across edges to the region (vertices welded by position, so
    triangle soups connect) joins it when its vertices and centroid lie within ``E`` and its
    normal agrees with the surface normal there (within :data:`MAX_ANGLE`, on the side the

@@ -46,9 +46,10 @@ def decode(path, out, *, segments: int | None = None) -> dict:
     Returns
     -------
     dict
-        ``{"output", "vertices", "faces", "primitives", "watertight", "bytes", "budget"}``;
+        ``{"output", "vertices", "faces", "primitives", "watertight", "bytes", "budget", "rule"}``;
         ``budget`` is the fraction of the diagonal the loops were checked within (None: the
-        file records none, and was not checked).
+        file records none, and was not checked), ``rule`` what the file says was held within
+        it (:mod:`houghcore.model.budget`; None without a record).
     """
     import trimesh
 
@@ -77,6 +78,7 @@ def decode(path, out, *, segments: int | None = None) -> dict:
         "watertight": tight,
         "bytes": n,
         "budget": None if enc.budget is None else enc.budget.fraction,
+        "rule": None if enc.budget is None else enc.budget.rule,
     }
 
 
