@@ -8,8 +8,11 @@ import numpy as np
 import pytest
 
 import houghcore as hc
+from houghcore.closest import build_triangles, nearest_faces
 from houghcore.detectors.engine import primitive_error
+from houghcore.io.decoded import decoded_model
 from houghcore.kinds import KINDS
+from houghcore.model.budget import TESSELLATION_SLACK
 from houghcore.model.decode import parse_simplified
 
 BUDGET = 1e-3
@@ -100,3 +103,10 @@ def test_under_bytes_the_hausdorff_rule_holds_and_each_file_records_its_rule(n, 
     assert enc.rule == "vertices" and enc.tolerance == pytest.approx(tol, rel=1e-8)
     (cyl,) = [p for p in files["coverage"].primitives if p.kind == "cylinder"]
     assert KINDS["cylinder"].distance(cyl, v[np.unique(f[side])]).max() <= tol
+    # the decoded model is within the budget (and its tessellation's tenth) of every input vertex,
+    # and farther from the facets' middles than the budget: by their chords
+    dv, df = decoded_model(mesh, hc.simplify(mesh, by_coverage).simplified)
+    tris = build_triangles(np.asarray(dv, float), np.asarray(df, np.int64))
+    assert nearest_faces(tris, v)[0].max() <= (1 + TESSELLATION_SLACK) * tol
+    middles = v[f[side]].mean(axis=1)
+    assert nearest_faces(tris, middles)[0].max() > tol
