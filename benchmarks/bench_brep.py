@@ -98,7 +98,7 @@ def main() -> None:
     ours(hc.from_arrays(first.vertices, first.faces), args.budget)  # compile the JIT
     print(
         f"Budget {100 * args.budget:g} % of the diagonal; chord > budget: the true surfaces whose triangles leave "
-        "them by more than the budget (no primitive of theirs can be within it)\n"
+        "them by more than the budget (under coverage a primitive fits their vertices, which lie on it)\n"
     )
     print(
         "| part | tessellation | F | surfaces (faces) | chord > budget | method | primitives | surface mIoU | ABC mIoU "
