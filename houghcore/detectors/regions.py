@@ -115,6 +115,11 @@ _PATTERN = np.array(
 )
 
 
+#: Where the rule ``vertices`` takes the surface's normal at a face's corner: this share of the
+#: way to its centroid (a cone's apex has no normal; the faces of its fan meet there).
+_INSET = 1e-3
+
+
 def _within(
     geom, prim, vertices, faces, frames, tol, candidates: Int, rule: str = "hausdorff", max_angle=MAX_ANGLE
 ) -> Bool:
@@ -134,7 +139,9 @@ def _within(
     corners = tri.reshape(-1, 3)
     near = geom.distance(prim, corners).reshape(len(candidates), 3).max(axis=1) <= tol
     n = frames.normals[candidates]
-    cos = np.abs(np.einsum("ij,ij->i", np.repeat(n, 3, axis=0), geom.normal(prim, corners)))
+    # the surface's normal just inside each corner (a cone's apex, a fan's corner, has none)
+    inside = ((1 - _INSET) * tri + _INSET * tri.mean(axis=1, keepdims=True)).reshape(-1, 3)
+    cos = np.abs(np.einsum("ij,ij->i", np.repeat(n, 3, axis=0), geom.normal(prim, inside)))
     cos = cos.reshape(len(candidates), 3).min(axis=1)
     # at its middle a chord turns from the surface no more than at its corners (a ring's facet
     # not at all), or than the budget tilts it over its half length: a floor triangle whose
