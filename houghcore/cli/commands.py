@@ -348,7 +348,8 @@ def cmd_decode(args, out) -> int:
             + (
                 "; no budget recorded, loops not checked"
                 if got["budget"] is None
-                else f"; loops within the file's budget ({100 * got['budget']:g} % of the diagonal), fit rule {got['rule']}"
+                else f"; loops within the file's budget ({100 * got['budget']:g} % of the diagonal), "
+                f"fit rule {got['rule']}"
             ),
             file=out,
         )

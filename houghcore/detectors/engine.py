@@ -193,6 +193,7 @@ class Context:
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
         self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
         self._facets: np.ndarray | None = None  # facet labels (coverage): see round_frames
+        self._chords: np.ndarray | None = None  # the faces' chord depths (coverage): see chords
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
         self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
@@ -211,6 +212,17 @@ class Context:
         if self._facets is None:
             self._facets = facet_labels(self.frames, self.adjacency)
         return facet_frames(self.frames, self._facets, active)
+
+    def chords(self):
+        """How far each face may leave a surface between its corners under the rule ``vertices``
+        (:func:`houghcore.detectors.regions.chord_depths`, made once), None under ``hausdorff``."""
+        if self.rule == "hausdorff":
+            return None
+        if self._chords is None:
+            from houghcore.detectors.regions import chord_depths
+
+            self._chords = chord_depths(self.vertices, self.faces, self.frames, self.adjacency)
+        return self._chords
 
     # ------------------------------------------------------------------ candidates
     def saving(self, prim, gone: Bool, lines, own: int, ids, size: int) -> int:
@@ -252,6 +264,7 @@ class Context:
                 active,
                 shrink * self.tolerance,
                 rule=self.rule,
+                chords=self.chords(),
             )  # still exceed: test a little tighter
             if got is None or len(got.faces) < self.min_faces:
                 return None

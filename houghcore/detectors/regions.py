@@ -95,6 +95,28 @@ def face_adjacency(vertices: Points, faces: Faces, *, tolerance: float = 0.0) ->
     return Adjacency(np.cumsum(indptr), cols.astype(np.int64))
 
 
+def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *, max_angle: float = MAX_ANGLE):
+    """How far each face may leave a surface between its corners as a chord of it (the rule
+    ``vertices``, :func:`_within`), (m,): its width across its longest edge times the tangent of
+    half the largest turn of its normal against a neighbour's (within ``max_angle``). A
+    coarse ring's facet of width ``w`` turning ``t`` from the next cuts its cylinder ``w/2
+    tan(t/4)`` deep; a triangle of a coarse sphere about a quarter of this; a face whose
+    neighbours do not turn (a fillet's facet along its axis) may leave its surface by no
+    more than the budget."""
+    m = len(faces)
+    rows = np.repeat(np.arange(m), np.diff(adjacency.indptr))
+    cos = np.clip(np.einsum("ij,ij->i", frames.normals[rows], frames.normals[adjacency.indices]), -1.0, 1.0)
+    turn = np.where(frames.valid[rows] & frames.valid[adjacency.indices], np.arccos(cos), 0.0)
+    turn[turn > np.radians(max_angle)] = 0.0  # a crease: another surface
+    worst = np.zeros(m)
+    np.maximum.at(worst, rows, turn)
+    tri = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
+    e = tri - np.roll(tri, -1, axis=1)
+    longest = np.sqrt(np.einsum("kij,kij->ki", e, e).max(axis=1))
+    width = 2 * frames.areas / np.maximum(longest, 1e-300)
+    return width * np.tan(0.5 * worst)
+
+
 # --------------------------------------------------------------------------- the region
 #: Barycentric points of a face where the region tests the distance: the corners, the edge
 #: midpoints, the centroid and the midpoints of the centroid's spokes (a curved surface
@@ -121,21 +143,26 @@ _INSET = 1e-3
 
 
 def _within(
-    geom, prim, vertices, faces, frames, tol, candidates: Int, rule: str = "hausdorff", max_angle=MAX_ANGLE
+    geom, prim, vertices, faces, frames, tol, candidates: Int, rule: str = "hausdorff", max_angle=MAX_ANGLE, chords=None
 ) -> Bool:
     """Which of ``candidates`` lie within ``tol`` of the surface, by the run's rule
     (:func:`houghcore.parameters.rule_of`): ``hausdorff`` (objective ``bytes``, the mesh as
-    given), at every :data:`_PATTERN` point; ``vertices`` (``coverage``), at their corners, the
+    given), at every :data:`_PATTERN` point; ``vertices`` (``coverage``), as a chord: at their
+    corners, the
     surface's normal at each within ``max_angle`` degrees of the face's, either way (the side
     is the region's test: a face of a ring of 4 facets about its circumscribed cylinder turns
     45 degrees from it at its corners, a facet of a ring of 12 only 15), and at its centroid
-    no farther than at its corners or than the budget tilts it over its half length."""
+    no farther than at its corners or than the budget tilts it over its half length; with
+    ``chords`` (:func:`chord_depths`) its :data:`_PATTERN` points within the budget and its
+    chord's depth: the ring of facets a coarse export cuts of a boss is a chord of the sphere
+    through its two rims too, but straight along the boss, where its facets do not turn."""
     if not len(candidates):
         return np.zeros(0, bool)
     tri = vertices[faces[candidates]]  # (k, 3, 3)
+    pts = np.einsum("pc,kcx->kpx", _PATTERN, tri).reshape(-1, 3)
+    far = geom.distance(prim, pts).reshape(len(candidates), -1).max(axis=1)
     if rule == "hausdorff":
-        pts = np.einsum("pc,kcx->kpx", _PATTERN, tri).reshape(-1, 3)
-        return geom.distance(prim, pts).reshape(len(candidates), -1).max(axis=1) <= tol
+        return far <= tol
     corners = tri.reshape(-1, 3)
     near = geom.distance(prim, corners).reshape(len(candidates), 3).max(axis=1) <= tol
     n = frames.normals[candidates]
@@ -151,6 +178,8 @@ def _within(
     tilt = np.cos(np.arctan2(tol, np.maximum(half, 1e-300)))
     mid = np.abs(np.einsum("ij,ij->i", n, geom.normal(prim, frames.centroids[candidates])))
     agree = (cos >= np.cos(np.radians(max_angle))) & (mid >= np.minimum(cos, tilt) - 1e-12)
+    if chords is not None:
+        near &= far <= tol + chords[candidates]
     return near & (agree | ~frames.valid[candidates])
 
 
@@ -174,10 +203,13 @@ def region(
     *,
     max_angle: float = MAX_ANGLE,
     rule: str = "hausdorff",
+    chords=None,
 ):
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
-    units; ``rule`` what within it means for a face (:func:`houghcore.parameters.rule_of`).
+    units; ``rule`` what within it means for a face (:func:`houghcore.parameters.rule_of`) and
+    ``chords`` how far each face may leave the surface between its corners under the rule
+    ``vertices`` (:func:`chord_depths`).
 
     When the kind bounds its normals itself (:meth:`houghcore.kinds._base.Kind.agreement`, a
     plane), the proposed faces beyond the bound their own spread sets are dropped and the
@@ -186,7 +218,7 @@ def region(
     a fillet's first facet row grows onto the face beside it, whose area then sets the bound),
     the region is decided once more from that refit."""
     geom = kind_of(prim)
-    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule)
+    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords)
     if got is None:
         return None
     prim, inside, bounded = got
@@ -196,20 +228,20 @@ def region(
         if refitted is None:
             return None
         if len(refitted.faces) < len(which):
-            got = _grown(geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle, rule)
+            got = _grown(geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords)
             if got is None:
                 return None
             prim, inside = got[0], got[1]
     return geom.rebuild(prim, np.flatnonzero(inside), vertices, faces)
 
 
-def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule):
+def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords):
     """:func:`region`'s trim and growth: ``(primitive, inside, bounded)`` (the primitive, refitted
     when the kind's bound dropped some of its faces; the faces of the region, (m,) bool; whether
     the kind bounds the normals itself), or None when no face is left."""
     seed = np.asarray(prim.faces, np.int64)
     seed = seed[active[seed]]
-    seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle)]
+    seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle, chords)]
     if not len(seed):
         return None
     nrm = frames.normals
@@ -230,7 +262,7 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
             if prim is None:
                 return None
             seed = np.asarray(prim.faces, np.int64)
-            seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle)]
+            seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle, chords)]
             if not len(seed):
                 return None
     cos_max = np.cos(np.radians(max_angle))
@@ -246,7 +278,7 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
         cos_nb = cos_max if bound is None else np.cos(np.radians(bound(nb)))
         agree = side * np.einsum("ij,ij->i", nrm[nb], geom.normal(prim, frames.centroids[nb])) >= cos_nb
         nb = nb[agree | ~frames.valid[nb]]
-        nb = nb[_within(geom, prim, vertices, faces, frames, tol, nb, rule, max_angle)]
+        nb = nb[_within(geom, prim, vertices, faces, frames, tol, nb, rule, max_angle, chords)]
         inside[nb] = True
         frontier = nb
         count += len(nb)
@@ -255,7 +287,7 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
             # as it grows (its rim turns most), an exact CAD face stays at rounding
             bound = geom.agreement(prim, np.flatnonzero(inside), vertices, faces, frames, max_angle)
             measured = count
-    inside |= _holes(geom, prim, vertices, faces, frames, adjacency, active, inside, tol, side, rule, max_angle)
+    inside |= _holes(geom, prim, vertices, faces, frames, adjacency, active, inside, tol, side, rule, max_angle, chords)
     return prim, inside, bound is not None
 
 
@@ -264,7 +296,19 @@ HOLE_RINGS = 8
 
 
 def _holes(
-    geom, prim, vertices, faces, frames, adjacency: Adjacency, active: Bool, inside: Bool, tol, side, rule, max_angle
+    geom,
+    prim,
+    vertices,
+    faces,
+    frames,
+    adjacency: Adjacency,
+    active: Bool,
+    inside: Bool,
+    tol,
+    side,
+    rule,
+    max_angle,
+    chords,
 ) -> Bool:
     """The faces of the holes the region ``inside`` encloses that lie within ``tol`` of its
     surface, (m,) bool: a few faces a scan's noise tilted past the normal test, or a slit of
@@ -293,7 +337,7 @@ def _holes(
             break
         reached[frontier] = True
         good = active[frontier] & full[frontier]
-        good[good] = _within(geom, prim, vertices, faces, frames, tol, frontier[good], rule, max_angle)
+        good[good] = _within(geom, prim, vertices, faces, frames, tol, frontier[good], rule, max_angle, chords)
         blocked[frontier[~good]] = True
         frontier = np.unique(adjacency.neighbours(frontier[good]))
     else:
@@ -381,6 +425,7 @@ def similar(a, b, tol: float) -> bool:
 
 __all__ = [
     "Adjacency",
+    "chord_depths",
     "MAX_ANGLE",
     "REMEASURE",
     "face_adjacency",

@@ -277,7 +277,8 @@ def test_a_milled_plate_under_coverage_is_replaced_whole_and_rebuilds(tmp_path):
     area, hd = _figures(mesh, v, f)
     assert area < AREA and hd < HAUSDORFF, (area, hd)
     removed = np.ones(mesh.n_faces, bool)
-    assert ObjSizer(mesh, budget=res.budget, rule=res.rule).size(removed, res.primitives) == written["bytes"] == res.state.size
+    sized = ObjSizer(mesh, budget=res.budget, rule=res.rule).size(removed, res.primitives)  # the file records its rule
+    assert sized == written["bytes"] == res.state.size
 
 
 # -- real CAD parts --------------------------------------------------------------------------
