@@ -224,6 +224,27 @@ class Context:
             self._chords = chord_depths(self.vertices, self.faces, self.frames, self.adjacency)
         return self._chords
 
+    def not_curved(self, patches: list, taken: tuple) -> list:
+        """The flat patches (the plane detector's ``rest``) of which no curved primitive taken
+        fits every face (under ``coverage``, :func:`houghcore.detectors.regions.fits`): a strip
+        of two coplanar triangles left beside a cylinder, a cone or a sphere that its vertices
+        and normals lie on is a chord of that surface, no plane of its own (issue 18). Under
+        ``bytes`` all of them."""
+        if self.rule == "hausdorff":
+            return list(patches)
+        from houghcore.detectors.regions import fits
+
+        curved = [c.primitive for c in taken if c.kind != "plane"]
+        chords = self.chords()
+        return [
+            p
+            for p in patches
+            if not any(
+                fits(q, self.vertices, self.faces, self.frames, self.tolerance, np.asarray(p.faces), chords)
+                for q in curved
+            )
+        ]
+
     # ------------------------------------------------------------------ candidates
     def saving(self, prim, gone: Bool, lines, own: int, ids, size: int) -> int:
         """Bytes taking ``prim`` (``own`` bytes of line and frames, loop tokens ``ids``) saves
@@ -530,6 +551,7 @@ class EngineState:
             for k in ctx.kinds:  # then what no Hough found (a detector's ``rest``; under bytes what pays)
                 found = ctx.detectors[k].rest(ctx, active) if open_(k) else None
                 if found is not None:
+                    found = ctx.not_curved(found, taken)
                     pool[k] = tuple(ctx.candidates(k, found, active, removed, lines, size))
         return EngineState(ctx, active, taken, pool, size, seen, memory)
 

@@ -98,7 +98,8 @@ def face_adjacency(vertices: Points, faces: Faces, *, tolerance: float = 0.0) ->
 def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *, max_angle: float = MAX_ANGLE):
     """How far each face may leave a surface between its corners as a chord of it (the rule
     ``vertices``, :func:`_within`), (m,): its width across its longest edge times the tangent of
-    half the largest turn of its normal against a neighbour's (within ``max_angle``). A
+    half the largest turn of its normal against a neighbour's (within twice ``max_angle``: a
+    facet may turn by that much from its surface at its corners). A
     coarse ring's facet of width ``w`` turning ``t`` from the next cuts its cylinder ``w/2
     tan(t/4)`` deep; a triangle of a coarse sphere about a quarter of this; a face whose
     neighbours do not turn (a fillet's facet along its axis) may leave its surface by no
@@ -107,7 +108,7 @@ def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *
     rows = np.repeat(np.arange(m), np.diff(adjacency.indptr))
     cos = np.clip(np.einsum("ij,ij->i", frames.normals[rows], frames.normals[adjacency.indices]), -1.0, 1.0)
     turn = np.where(frames.valid[rows] & frames.valid[adjacency.indices], np.arccos(cos), 0.0)
-    turn[turn > np.radians(max_angle)] = 0.0  # a crease: another surface
+    turn[turn > np.radians(2 * max_angle)] = 0.0  # a crease: another surface (a facet spans at most twice the bound)
     worst = np.zeros(m)
     np.maximum.at(worst, rows, turn)
     tri = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
@@ -181,6 +182,15 @@ def _within(
     if chords is not None:
         near &= far <= tol + chords[candidates]
     return near & (agree | ~frames.valid[candidates])
+
+
+def fits(prim, vertices: Points, faces: Faces, frames, tol: float, which: Int, chords=None) -> bool:
+    """Whether every face of ``which`` lies within ``tol`` of ``prim``'s surface by the rule
+    ``vertices`` (:func:`_within`, with ``chords``)."""
+    geom = kind_of(prim)
+    return bool(len(which)) and bool(
+        _within(geom, prim, vertices, faces, frames, tol, which, "vertices", MAX_ANGLE, chords).all()
+    )
 
 
 def thin_faces(vertices: Points, faces: Faces, frames, which: Int, width: float) -> Bool:
@@ -429,6 +439,7 @@ __all__ = [
     "MAX_ANGLE",
     "REMEASURE",
     "face_adjacency",
+    "fits",
     "merged",
     "region",
     "similar",

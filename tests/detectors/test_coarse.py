@@ -110,3 +110,21 @@ def test_under_bytes_the_hausdorff_rule_holds_and_each_file_records_its_rule(n, 
     assert nearest_faces(tris, v)[0].max() <= (1 + TESSELLATION_SLACK) * tol
     middles = v[f[side]].mean(axis=1)
     assert nearest_faces(tris, middles)[0].max() > tol
+
+
+def test_the_flat_patch_step_takes_no_facet_a_curved_primitive_fits() -> None:
+    """Under ``coverage`` the flat patches the plane detector proposes last drop those every
+    face of which a curved primitive taken fits (a ring's facet beside its cylinder); the caps
+    stay. Under ``bytes`` every patch stays (the Hausdorff rule: a facet is no chord)."""
+    from houghcore.detectors.flat import flat_patches
+
+    v, f, side = _ring(12)
+    mesh = hc.from_arrays(v, f)
+    res = hc.detect(mesh, kinds="all", objective="coverage", max_error=BUDGET)
+    ctx = res.state.context
+    patches = flat_patches(ctx.frames, ctx.adjacency, np.ones(len(f), bool))
+    assert len(patches) == 14  # twelve facets and two caps
+    kept = ctx.not_curved(patches, res.steps)
+    assert sorted(len(p.faces) for p in kept) == [12, 12]  # the caps
+    by_bytes = hc.detect(mesh, kinds="all", objective="bytes", max_error=BUDGET).state.context
+    assert len(by_bytes.not_curved(patches, res.steps)) == 14
