@@ -74,7 +74,7 @@ CASES = {
 
 def _round_trip(mesh, kinds, tmp_path, **params):
     res = run(mesh, Parameters(kinds=kinds, **params))
-    simp = simplify(mesh, res.primitives, budget=res.budget)
+    simp = simplify(mesh, res.primitives, budget=res.budget, rule=res.rule)
     out = tmp_path / "out.obj"
     written = write_simplified(out, mesh, simp, parameters={})
     v, f = rebuild(read_simplified(out))
