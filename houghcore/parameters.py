@@ -73,6 +73,16 @@ def objective_of(params) -> str:
     return obj
 
 
+def rule_of(params) -> str:
+    """What fits within the budget means for ``params``' objective (the rule a written file
+    records, :data:`houghcore.model.budget.RULES`): under ``bytes`` (simplification of the mesh
+    as given) ``hausdorff``, the two-sided Hausdorff of a primitive's faces; under ``coverage``
+    (shape detection) ``vertices``, its faces' vertices within the budget of its surface and
+    their normals agreeing with it (CGAL's epsilon and normal threshold), so a coarse
+    export's facets, chords of the true surface, still give it."""
+    return "vertices" if objective_of(params) == "coverage" else "hausdorff"
+
+
 def budget_of(params) -> float:
     """The error budget of ``params`` as a fraction of the diagonal (the default when unset)."""
     e = DEFAULT_MAX_ERROR if params.max_error is None else float(params.max_error)
@@ -191,10 +201,12 @@ class Parameters:
         budget_of(self)
 
     def as_dict(self) -> dict:
-        """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal)."""
+        """JSON-ready, with the budget in force as ``budget`` (a fraction of the diagonal) and
+        what was held within it as ``rule`` (:func:`rule_of`)."""
         d = asdict(self)
         d["sphere"] = asdict(self.sphere)
         d["budget"] = budget_of(self)
+        d["rule"] = rule_of(self)  # what fits within it means (the written file's #budget rule)
         return d
 
 
@@ -220,6 +232,7 @@ __all__ = [
     "check_rest",
     "make_grid",
     "objective_of",
+    "rule_of",
     "options_record",
     "OPTIONS",
 ]

@@ -9,8 +9,11 @@ Design
   mesh; it knows nothing of bytes or budgets.
 - **Candidates** (:class:`Candidate`): each proposal's region is decided by the budget
   (:func:`houghcore.detectors.regions.region`: trim, grow across edges, rebuild), then it carries its
-  own error (Hausdorff of its faces against its surface over the diagonal, as
-  ``table --error`` measures it), the exact bytes it saves on the written OBJ net of its own
+  own error by the run's rule (:func:`houghcore.parameters.rule_of`: under ``bytes`` the
+  Hausdorff of its faces against its surface over the diagonal, as ``table --error``
+  measures it; under ``coverage`` the largest distance of its faces' vertices, the faces'
+  Hausdorff reported beside it: a coarse export's facets are chords of the true surface,
+  deeper than the budget, their corners on it), the exact bytes it saves on the written OBJ net of its own
   line (:class:`houghcore.io.objsize.ObjSizer`) and its provenance (votes, cube, scale). Only
   candidates within the budget exist, and (objective ``bytes``, the default) only those
   that save bytes; the objective ``coverage`` keeps every one and ranks the most faces
@@ -49,7 +52,7 @@ from houghcore.detectors.protocol import Shape
 from houghcore.detectors.registry import BUILTIN
 from houghcore.kinds import KINDS
 from houghcore.model.soundness import AREA_TOLERANCE, forgiven
-from houghcore.parameters import Parameters, budget_of, check_kinds, objective_of
+from houghcore.parameters import Parameters, budget_of, check_kinds, objective_of, rule_of
 from houghcore.typed import Bool
 
 if TYPE_CHECKING:
@@ -90,13 +93,14 @@ class Candidate:
     the exact bytes it saves (net of its own line) and how it was found."""
 
     primitive: Shape
-    error: float  # own Hausdorff error / diagonal
+    error: float  # own error / diagonal, by the run's rule (Hausdorff of its faces, or of its vertices: coverage)
     bytes_saved: int  # exact, on the written OBJ, net of its own line
     own_bytes: int
     provenance: dict = field(default_factory=dict)
     loop_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # its loop tokens
     area_change: float = 0.0  # its decoded patch's area less its faces', less what is forgiven (mesh units^2)
     roughness: float = 0.0  # its faces' noise (+) or chords (-) against its surface (soundness.Verdict, forgiven)
+    hausdorff: float | None = None  # own Hausdorff error of its faces / diagonal (None: it is ``error``)
     seed: bytes = field(default=b"", compare=False, repr=False)  # the proposal it was decided from (seed_of)
 
     @property
@@ -115,6 +119,8 @@ class Candidate:
             "relative_error": self.error,
             "faces": len(self.faces),
         }
+        if self.hausdorff is not None:  # the vertices' rule (coverage): both errors
+            d["hausdorff_error"] = self.hausdorff
         return {**d, **{k: v for k, v in self.provenance.items() if k not in d}}  # never over the record
 
 
@@ -189,7 +195,10 @@ class Context:
         self.diagonal = float(mesh.diagonal)
         self.tolerance = self.budget * self.diagonal
         self.frames = frames if frames is not None else face_frames(mesh.vertices, mesh.faces)
-        self.sizer = ObjSizer(mesh, budget=self.budget)  # the file records the budget
+        #: What within the budget means for a face and a candidate (:func:`houghcore.parameters.rule_of`):
+        #: the two-sided Hausdorff of its faces under ``bytes``, its vertices and normals under ``coverage``.
+        self.rule = rule_of(params)
+        self.sizer = ObjSizer(mesh, budget=self.budget, rule=self.rule)  # the file records the budget and rule
         self.vertices, self.faces, self.adjacency = _mesh_parts(mesh)
         self.detectors = {k: self.available[k] for k in self.kinds}
         self.memory: dict = {k: {} for k in self.kinds}
@@ -197,10 +206,58 @@ class Context:
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
         self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
+        self._facets: np.ndarray | None = None  # facet labels (coverage): see round_frames
+        self._chords: np.ndarray | None = None  # the faces' chord depths (coverage): see chords
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
         self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
         self.caps = {k: int(getattr(params, KINDS[k].cap or "_", 0) or 0) or MAX_STEPS for k in self.kinds}
+
+    def round_frames(self, active: Bool):
+        """The face frames the cylinder, cone and torus detectors read: under ``coverage`` each
+        face has its facet's centroid and normal (:func:`houghcore.detectors.facets.facet_frames`,
+        the facets of the ``active`` faces: a coarse export's strip of a bore, or its
+        trapezoid between two parallels of a groove, is one exact sample of its normals,
+        whatever its triangles), under ``bytes`` the mesh's own."""
+        if self.objective != "coverage":
+            return self.frames
+        from houghcore.detectors.facets import facet_frames, facet_labels
+
+        if self._facets is None:
+            self._facets = facet_labels(self.frames, self.adjacency)
+        return facet_frames(self.frames, self._facets, active)
+
+    def chords(self):
+        """How far each face may leave a surface between its corners under the rule ``vertices``
+        (:func:`houghcore.detectors.regions.chord_depths`, made once), None under ``hausdorff``."""
+        if self.rule == "hausdorff":
+            return None
+        if self._chords is None:
+            from houghcore.detectors.regions import chord_depths
+
+            self._chords = chord_depths(self.vertices, self.faces, self.frames, self.adjacency)
+        return self._chords
+
+    def not_curved(self, patches: list, taken: tuple) -> list:
+        """The flat patches (the plane detector's ``rest``) of which no curved primitive taken
+        fits every face (under ``coverage``, :func:`houghcore.detectors.regions.fits`): a strip
+        of two coplanar triangles left beside a cylinder, a cone or a sphere that its vertices
+        and normals lie on is a chord of that surface, no plane of its own (issue 18). Under
+        ``bytes`` all of them."""
+        if self.rule == "hausdorff":
+            return list(patches)
+        from houghcore.detectors.regions import fits
+
+        curved = [c.primitive for c in taken if c.kind != "plane"]
+        chords = self.chords()
+        return [
+            p
+            for p in patches
+            if not any(
+                fits(q, self.vertices, self.faces, self.frames, self.tolerance, np.asarray(p.faces), chords)
+                for q in curved
+            )
+        ]
 
     # ------------------------------------------------------------------ candidates
     def saving(self, prim, gone: Bool, lines, own: int, ids, size: int) -> int:
@@ -234,7 +291,15 @@ class Context:
         m = self.mesh
         for shrink in SHRINK:  # a sample between the test points may
             got = region(
-                prim, self.vertices, self.faces, self.frames, self.adjacency, active, shrink * self.tolerance
+                prim,
+                self.vertices,
+                self.faces,
+                self.frames,
+                self.adjacency,
+                active,
+                shrink * self.tolerance,
+                rule=self.rule,
+                chords=self.chords(),
             )  # still exceed: test a little tighter
             if got is None or len(got.faces) < self.min_faces:
                 return None
@@ -254,7 +319,7 @@ class Context:
             net = self.saving(got, gone, lines, own, ids, size)
             if net <= 0 and self.objective == "bytes":
                 return None
-            err = primitive_error(m, got)
+            err = primitive_error(m, got, rule=self.rule)
             if err <= self.budget:
                 break
         else:
@@ -262,7 +327,8 @@ class Context:
         seed = seed_of(prim) if provenance is None else b""  # a proposal as the detector made it
         prim = got
         prov = dict(provenance if provenance is not None else prim.info)
-        return Candidate(prim, err, int(net), int(own), prov, ids, change, verdict.roughness, seed)
+        both = primitive_error(m, got) if self.rule != "hausdorff" else None
+        return Candidate(prim, err, int(net), int(own), prov, ids, change, verdict.roughness, both, seed)
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays,
@@ -295,7 +361,9 @@ class Context:
         hit = self._decoded.get(key)
         if hit is None:
             segments = check_segments(prim, [self.vertices[lp] for lp in loops], self.frames.areas[prim.faces].sum())
-            hit = self._decoded[key] = patch_error(prim, loops, self.vertices, self.faces, segments=segments)
+            hit = self._decoded[key] = patch_error(
+                prim, loops, self.vertices, self.faces, segments=segments, rule=self.rule
+            )
         err, area = hit  # the patch's area less the faces'
         if err > self.tolerance:
             return None
@@ -373,15 +441,16 @@ class Context:
 
     def order_key(self, c: Candidate) -> tuple:
         """The ranking: the largest saving first (objective ``bytes``) or the most faces
-        first (``coverage``), then (``coverage``) the smaller own error: of two kinds on the
-        same faces, both within the budget (a short chamfer is a cone and, within 0.02 % of
-        the diagonal, a sphere too), the one the faces lie on. Then the kinds' registration
+        first (``coverage``), then (``coverage``) the smaller own Hausdorff error of the faces:
+        of two kinds on the same faces, both within the budget (a short chamfer is a cone and,
+        within 0.02 % of the diagonal, a sphere too; a coarse boss's facets are chords of its
+        cylinder and of the sphere through its two rims), the one the faces lie on. Then the kinds' registration
         order, the first face, the count."""
         order = list(self.available)
         coverage = self.objective == "coverage"
         return (
             -len(c.faces) if coverage else -c.bytes_saved,
-            c.error if coverage else 0.0,
+            (c.error if c.hausdorff is None else c.hausdorff) if coverage else 0.0,
             order.index(c.kind) if c.kind in order else len(order),
             -c.bytes_saved,
             int(c.faces[0]),
@@ -519,6 +588,7 @@ class EngineState:
             for k in ctx.kinds:  # then what no Hough found (a detector's ``rest``; under bytes what pays)
                 found = ctx.detectors[k].rest(ctx, active) if open_(k) else None
                 if found is not None:
+                    found = ctx.not_curved(found, taken)
                     pool[k] = tuple(ctx.candidates(k, found, active, removed, lines, size))
         return EngineState(ctx, active, taken, pool, size, seen, memory)
 
@@ -552,6 +622,12 @@ class EngineResult:
     budget: float
 
     @property
+    def rule(self) -> str:
+        """What the run held within the budget (:func:`houghcore.parameters.rule_of`), as the
+        written file records it."""
+        return self.state.context.rule
+
+    @property
     def grid(self):
         """The sphere detector's finest grid (None without spheres)."""
         ev = self.state.memory.get("sphere", {}).get("grids")
@@ -572,9 +648,11 @@ def run(mesh, params=None, *, frames=None, progress=None, detectors=None) -> Eng
     return EngineResult(state.primitives, state.taken, state, state.context.budget)
 
 
-def primitive_error(mesh, prim) -> float:
+def primitive_error(mesh, prim, *, rule: str = "hausdorff") -> float:
     """The primitive's own two-sided Hausdorff error (its faces against the patch of its
-    surface they stand for) over the diagonal.
+    surface they stand for) over the diagonal; with ``rule="vertices"`` (the objective
+    ``coverage``) the largest distance of its faces' vertices to the surface instead: a
+    coarse export's facets are chords of the true surface, their corners on it.
 
     The patch is the projection of the faces onto the surface (radial for spheres and
     cylinders, orthogonal for planes, :mod:`houghcore.model.patches`), so every patch point lies
@@ -589,6 +667,9 @@ def primitive_error(mesh, prim) -> float:
     v = np.asarray(mesh.vertices, np.float64)
     f = np.asarray(mesh.faces, np.int64)[np.asarray(prim.faces, np.int64)]
     tri = v[f]
+    if rule == "vertices":
+        d = KINDS[prim.kind].distance(prim, tri.reshape(-1, 3))
+        return float(d.max() / mesh.diagonal) if len(d) else 0.0
     pts = [
         tri.reshape(-1, 3),
         tri.mean(axis=1),

@@ -62,8 +62,12 @@ class CylinderDetector(Detector):
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.cylinder.detector import find_cylinders
 
+        facets = ctx.objective == "coverage"  # the frames are facets' (Context.round_frames)
         return on_active(
-            lambda *a, **k: [f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, **k)], ctx, active
+            lambda *a, **k: [f.cylinder for f in find_cylinders(*a, options=ctx.params.cylinder, facets=facets, **k)],
+            ctx,
+            active,
+            ctx.round_frames(active),
         )
 
 
@@ -93,7 +97,14 @@ class ConeDetector(Detector):
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.cone.detector import find_cones
 
-        return on_active(lambda *a, **k: [f.cone for f in find_cones(*a, options=ctx.params.cone, **k)], ctx, active)
+        return on_active(
+            lambda *a, **k: [
+                f.cone for f in find_cones(*a, options=ctx.params.cone, facets=ctx.objective == "coverage", **k)
+            ],
+            ctx,
+            active,
+            ctx.round_frames(active),
+        )
 
 
 class TorusDetector(Detector):
@@ -102,7 +113,12 @@ class TorusDetector(Detector):
     def propose(self, ctx, active) -> list:
         from houghcore.detectors.torus.detector import find_tori
 
-        return on_active(lambda *a, **k: [f.torus for f in find_tori(*a, options=ctx.params.torus, **k)], ctx, active)
+        return on_active(
+            lambda *a, **k: [f.torus for f in find_tori(*a, options=ctx.params.torus, **k)],
+            ctx,
+            active,
+            ctx.round_frames(active),
+        )
 
 
 #: The built-in detectors, kind -> detector, in the ranking's tie-break order (the kinds'

@@ -11,7 +11,7 @@ import numpy as np
 COMPACT = 0.75
 
 
-def on_active(find, ctx, active) -> list:
+def on_active(find, ctx, active, frames=None) -> list:
     """The primitives ``find(vertices, faces, frames, active=...)`` returns, run on the
     sub-mesh of the ``active`` faces (their vertices, ascending, and their frames) when they
     are fewer than :data:`COMPACT` of the mesh, their faces numbered in the mesh again.
@@ -21,6 +21,8 @@ def on_active(find, ctx, active) -> list:
     numbers in the same order and find the same primitives, without the passes over the
     whole mesh each fit and assignment makes (a part's last few hundred faces cost as much
     as its first hundred thousand).
+
+    ``frames`` are the face frames the finder reads (default the mesh's, ``ctx.frames``).
     """
     from houghcore.detectors._common.assign import compact_faces
     from houghcore.model.frames import frozen_faces
@@ -28,11 +30,11 @@ def on_active(find, ctx, active) -> list:
 
     active = np.array(active, bool)
     k = int(active.sum())
+    fr = ctx.frames if frames is None else frames
     if k == 0 or k >= COMPACT * len(active):
-        return find(ctx.vertices, ctx.faces, ctx.frames, active=active)
+        return find(ctx.vertices, ctx.faces, fr, active=active)
     idx = np.flatnonzero(active)
     used, ff = compact_faces(ctx.faces[idx], len(ctx.vertices))
-    fr = ctx.frames
     sub = FaceFrames(fr.centroids[idx], fr.normals[idx], fr.areas[idx], fr.valid[idx])
     out = find(ctx.vertices[used], ff, sub, active=np.ones(len(idx), bool))
     for prim in out:
