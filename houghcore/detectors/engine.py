@@ -248,7 +248,7 @@ class Context:
             return list(patches)
         from houghcore.detectors.regions import fits
 
-        curved = [c.primitive for c in taken if c.kind != "plane"]
+        curved = [c.primitive for c in taken if not KINDS[c.kind].flat]
         chords = self.chords()
         return [
             p
