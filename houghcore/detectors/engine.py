@@ -128,12 +128,14 @@ def seed_of(prim) -> bytes:
     """A proposal's identity: its kind, numbers, faces and provenance, exactly (a detector
     asked again proposes many of the same primitives: :meth:`EngineState.accept`)."""
     import hashlib
+    import sys
 
     h = hashlib.blake2b(digest_size=16)
     h.update(prim.kind.encode())
     h.update(np.asarray(prim.numbers(), np.float64).tobytes())
     h.update(np.asarray(prim.faces, np.int64).tobytes())
-    h.update(repr(sorted(prim.info.items())).encode())
+    with np.printoptions(threshold=sys.maxsize, floatmode="unique"):  # arrays whole, to the last digit
+        h.update(repr(sorted(prim.info.items())).encode())
     return h.digest()
 
 

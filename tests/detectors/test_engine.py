@@ -502,3 +502,22 @@ def test_a_proposal_made_again_beside_untouched_faces_is_not_decided_again(monke
     assert sum(p.kind == "sphere" for p in reused.primitives) == 4
     assert steps(reused) == steps(fresh)
     assert n_reused < calls["decide"]
+
+
+def test_a_proposals_seed_tells_apart_what_a_printout_would_not():
+    """Two proposals are the same only when everything the engine decides from is: numbers,
+    faces and provenance to the last digit, a long array in it whole (numpy prints 8 digits
+    and elides the middle of a long array)."""
+    from houghcore.detectors.engine import seed_of
+
+    def sphere(x, y, r=1.0):
+        return Sphere(np.zeros(3), r, np.arange(5), info={"x": x, "y": np.array([y])})
+
+    long = np.arange(5000) * 1.0
+    other = long.copy()
+    other[2500] = -1.0
+    same = seed_of(sphere(long, 0.1234567891234))
+    assert same == seed_of(sphere(long.copy(), 0.1234567891234))
+    assert same != seed_of(sphere(long, 0.1234567891235))
+    assert same != seed_of(sphere(other, 0.1234567891234))
+    assert same != seed_of(sphere(long, 0.1234567891234, r=1.0 + 1e-15))
