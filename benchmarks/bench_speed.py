@@ -124,7 +124,7 @@ def main() -> None:
             for _ in range(args.repeat):  # alternating, so that load on the machine hits both alike
                 ours.append(_timed(ours_cmd))
                 theirs.append(_timed(peer_cmd))
-            (w0, c0), (w1, c1) = min(ours), min(theirs)
+            w0, w1 = min(w for w, _ in ours), min(w for w, _ in theirs)  # the best wall and the best CPU
             c0, c1 = min(c for _, c in ours), min(c for _, c in theirs)
             print(
                 f"| {path.name} | {load_mesh(path).n_faces:,} | {100 * budget:g} % | {w0:.2f} | {w1:.2f} | "
