@@ -98,29 +98,27 @@ def _samples(mesh, n: int, seed: int = 0):
     return pts, nrm, np.flatnonzero(ok)
 
 
-def cgal_shapes(mesh, budget: float, samples: int):
-    """CGAL's Efficient RANSAC on ``mesh``'s samples (:func:`_samples`): ``(shapes, labels,
-    faces, seconds)``, the shapes' descriptions, each sample's shape (-1: none) in the order
-    of the samples, the faces whose centroids are the first samples, and the time; None
-    without the bindings."""
-    try:
-        from CGAL.CGAL_Kernel import Point_3, Vector_3
-        from CGAL.CGAL_Point_set_3 import Point_set_3
-        from CGAL.CGAL_Shape_detection import efficient_RANSAC
-    except ImportError:
-        return None
-    pts, nrm, faces = _samples(mesh, samples)
+def efficient_ransac(pts, nrm, eps: float, *, labels: bool = True):
+    """CGAL's Efficient RANSAC with this benchmark's settings (all five kinds, ``epsilon``
+    ``eps`` in mesh units, cluster epsilon ten times that, normal threshold 0.9, probability
+    0.01, at least 20 points or a thousandth) on points ``pts`` with normals ``nrm``:
+    ``(shapes, labels, seconds)``, the shapes' descriptions, each point's shape (-1: none) in
+    the order given (None without ``labels``), and the time of the detection itself."""
+    from CGAL.CGAL_Kernel import Point_3, Vector_3
+    from CGAL.CGAL_Point_set_3 import Point_set_3
+    from CGAL.CGAL_Shape_detection import efficient_RANSAC
+
     ps = Point_set_3()
     ps.add_normal_map()
-    for p, n in zip(pts.tolist(), nrm.tolist()):
+    for p, n in zip(np.asarray(pts).tolist(), np.asarray(nrm).tolist()):
         ps.insert(Point_3(*p), Vector_3(*n))
     # Efficient RANSAC permutes the point set's indices (its shapes' inliers end up together):
     # each point carries the place it was inserted at, to read the labels back in that order
-    origin = ps.add_int_map("origin")
-    for k, i in enumerate(ps.indices()):
-        origin.set(i, k)
+    origin = ps.add_int_map("origin") if labels else None
+    if origin is not None:
+        for k, i in enumerate(ps.indices()):
+            origin.set(i, k)
     label = ps.add_int_map("shape")
-    eps = budget * float(mesh.diagonal)
     t0 = time.perf_counter()
     shapes = efficient_RANSAC(
         ps,
@@ -137,10 +135,26 @@ def cgal_shapes(mesh, budget: float, samples: int):
         tori=True,
     )
     took = time.perf_counter() - t0
+    if origin is None:
+        return list(shapes), None, took
     lab = np.full(len(pts), -1, np.int64)
     for i in ps.indices():
         lab[origin.get(i)] = label.get(i)
-    return list(shapes), lab, faces, took
+    return list(shapes), lab, took
+
+
+def cgal_shapes(mesh, budget: float, samples: int):
+    """CGAL's Efficient RANSAC (:func:`efficient_ransac`) on ``mesh``'s samples
+    (:func:`_samples`): ``(shapes, labels, faces, seconds)``, the shapes' descriptions, each
+    sample's shape (-1: none) in the order of the samples, the faces whose centroids are the
+    first samples, and the time; None without the bindings."""
+    try:
+        import CGAL  # noqa: F401
+    except ImportError:
+        return None
+    pts, nrm, faces = _samples(mesh, samples)
+    shapes, lab, took = efficient_ransac(pts, nrm, budget * float(mesh.diagonal))
+    return shapes, lab, faces, took
 
 
 def cgal(mesh, budget: float, samples: int) -> tuple:

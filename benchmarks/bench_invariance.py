@@ -16,23 +16,14 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 import numpy as np
+from _shared import SHARED, shared_inputs
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared" / "models"
 ORGANIC = ["cow.obj", "spot.obj", "penguin.obj", "sphere.obj"]
 #: Two primitives are the same when every number agrees to this share of the diagonal (issue 18).
 TOLERANCE = 1e-3
 KINDS = ("sphere", "cylinder", "plane", "cone", "torus")
-
-
-def _files(only) -> list[tuple[Path, dict]]:
-    out = [(SHARED / n, {}) for n in ORGANIC if (SHARED / n).exists()]
-    cad = sorted((SHARED / "cad").glob("*")) if (SHARED / "cad").is_dir() else []
-    out += [(p, {"kinds": "all", "max_error": 1e-3}) for p in cad if p.suffix.lower() == ".stl"]
-    return [(p, kw) for p, kw in out if not only or p.name in only or p.stem in only]
 
 
 def _signature(prim, diagonal: float) -> np.ndarray:
@@ -82,7 +73,7 @@ def main() -> None:
     ap.add_argument("--levels", type=int, nargs="*", default=[0, 1, 2])
     ap.add_argument("--only", nargs="*")
     args = ap.parse_args()
-    files = _files(args.only)
+    files = shared_inputs(ORGANIC, {}, {"kinds": "all", "max_error": 1e-3}, args.only)
     if not files:
         print(f"no input: {SHARED} is absent")
         return

@@ -14,39 +14,22 @@ figures; they are not tests.
 from __future__ import annotations
 
 import argparse
-import resource
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared" / "models"
+from _shared import SHARED, last_error, shared_inputs, timed
+
 ORGANIC = ["cow.obj", "spot.obj", "penguin.obj", "human_man.obj"]
-
-
-def _files(only) -> list[tuple[Path, list[str]]]:
-    out = [(SHARED / name, []) for name in ORGANIC if (SHARED / name).exists()]
-    cad = sorted((SHARED / "cad").glob("*")) if (SHARED / "cad").is_dir() else []
-    out += [(p, ["--kinds", "all", "--max-error", "0.001"]) for p in cad if p.suffix.lower() == ".stl"]
-    return [(p, a) for p, a in out if not only or p.name in only or p.stem in only]
-
-
-def _cpu() -> float:
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
 
 
 def _run(path: Path, extra: list[str], rest: str, out: Path) -> tuple[float, float, str]:
     """Wall and CPU seconds of one fresh process (CPU: all its threads; on a shared machine
     the steadier of the two) and the choice line it printed."""
     cmd = [sys.executable, "-m", "houghcore", "simplify", str(path), "-o", str(out), *extra, "--rest", rest]
-    t0, c0 = time.perf_counter(), _cpu()
-    done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
-    took, cpu = time.perf_counter() - t0, _cpu() - c0
+    took, cpu, done = timed(cmd)
     if done.returncode:
-        return float("nan"), float("nan"), done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
+        return float("nan"), float("nan"), last_error(done)
     said = [ln for ln in done.stdout.splitlines() if ln.startswith(("hybrid kept", "the "))]
     return took, cpu, said[0] if said else ""
 
@@ -56,7 +39,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--only", nargs="*")
     args = ap.parse_args()
-    files = _files(args.only)
+    files = shared_inputs(ORGANIC, [], ["--kinds", "all", "--max-error", "0.001"], args.only)
     if not files:
         print(f"no input: {SHARED} is absent")
         return

@@ -17,33 +17,22 @@ figures; they are not tests.
 from __future__ import annotations
 
 import argparse
-import resource
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared" / "models"
+from _shared import SHARED, last_error, shared_inputs, timed
+
 ORGANIC = ["sphere.obj", "cow.obj", "spot.obj", "penguin.obj", "human_man.obj"]
 DEFAULT_BUDGET = 0.005  # houghcore.parameters.DEFAULT_MAX_ERROR, without importing it here
 CAD_BUDGET = 0.001
 
 
-def _files(only) -> list[tuple[Path, float]]:
-    out = [(SHARED / n, DEFAULT_BUDGET) for n in ORGANIC if (SHARED / n).exists()]
-    cad = sorted((SHARED / "cad").glob("*")) if (SHARED / "cad").is_dir() else []
-    out += [(p, CAD_BUDGET) for p in cad if p.suffix.lower() == ".stl"]
-    return [(p, b) for p, b in out if not only or p.name in only or p.stem in only]
-
-
 def peer(path: Path, budget: float) -> int:
-    """CGAL's run on ``path``: the point set of the face centroids and normals, all five kinds."""
+    """CGAL's run on ``path``: the point set of the face centroids and normals, all five kinds
+    (:func:`bench_cad.efficient_ransac`)."""
     import numpy as np
-    from CGAL.CGAL_Kernel import Point_3, Vector_3
-    from CGAL.CGAL_Point_set_3 import Point_set_3
-    from CGAL.CGAL_Shape_detection import efficient_RANSAC
+    from bench_cad import efficient_ransac
 
     from houghcore.io.load import load_mesh
 
@@ -53,43 +42,15 @@ def peer(path: Path, budget: float) -> int:
     n = np.cross(b - a, c - a)
     length = np.linalg.norm(n, axis=1)
     ok = length > 0
-    pts, nrm = ((a + b + c) / 3)[ok], (n[ok] / length[ok, None])
-    ps = Point_set_3()
-    ps.add_normal_map()
-    for p, q in zip(pts.tolist(), nrm.tolist()):
-        ps.insert(Point_3(*p), Vector_3(*q))
-    label = ps.add_int_map("shape")
-    eps = budget * float(np.linalg.norm(np.ptp(v, axis=0)))
-    shapes = efficient_RANSAC(
-        ps,
-        label,
-        min_points=max(20, len(pts) // 1000),
-        epsilon=eps,
-        cluster_epsilon=10 * eps,
-        normal_threshold=0.9,
-        probability=0.01,
-        planes=True,
-        cones=True,
-        cylinders=True,
-        spheres=True,
-        tori=True,
-    )
-    print(len(list(shapes)))
+    shapes, _, _ = efficient_ransac(((a + b + c) / 3)[ok], n[ok] / length[ok, None], budget * float(mesh.diagonal))
+    print(len(shapes))
     return 0
 
 
-def _cpu() -> float:
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
-
-
 def _timed(cmd: list[str]) -> tuple[float, float]:
-    t0, c0 = time.perf_counter(), _cpu()
-    done = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
-    took, cpu = time.perf_counter() - t0, _cpu() - c0
+    took, cpu, done = timed(cmd)
     if done.returncode:
-        line = done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
-        raise RuntimeError(f"{' '.join(cmd[:4])}: {line}")
+        raise RuntimeError(f"{' '.join(cmd[:4])}: {last_error(done)}")
     return took, cpu
 
 
@@ -107,7 +68,7 @@ def main() -> None:
     except ImportError:
         print("the cgal bindings are not installed (pip install .[bench]): nothing to compare")
         return
-    files = _files(args.only)
+    files = shared_inputs(ORGANIC, DEFAULT_BUDGET, CAD_BUDGET, args.only)
     if not files:
         print(f"no input: {SHARED} is absent")
         return
