@@ -132,6 +132,7 @@ def votes_then_states(mesh, frames, params, base, subs):
     while the engine fits, ranks and sizes the candidates (seconds on a million faces). The
     yield is also where a job made stale by a newer cube size stops. Nothing is yielded when
     there is no single fixed dense grid or ``base`` is given (votes of a later round)."""
+    from houghcore.detectors.engine import sphere_lines
     from houghcore.detectors.registry import sphere_grids
     from houghcore.vote.votes import cast_votes
 
@@ -139,7 +140,10 @@ def votes_then_states(mesh, frames, params, base, subs):
         sphere_grids(mesh, params) if base is None and "sphere" in params.kinds and params.cell_size is not None else []
     )
     if len(grids) == 1:
-        votes = cast_votes(frames, grids[0], area_weighted=params.area_weighted)
+        lines = sphere_lines(mesh, frames)
+        votes = cast_votes(
+            lines.frames, grids[0], active=lines.voters(frames.valid), area_weighted=params.area_weighted
+        )
         if not votes.is_sparse:
             yield grids[0], votes.data
     return engine_states(mesh, frames, params, base, subs)

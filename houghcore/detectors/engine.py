@@ -166,6 +166,15 @@ def _mesh_parts(mesh):
     return parts
 
 
+def sphere_lines(mesh, frames):
+    """The facets of ``mesh`` and their normal lines (``frames`` its faces'), which the sphere's
+    votes are cast from (:func:`houghcore.detectors.facets.facet_lines`): the viewer shows the
+    votes the engine's first round casts."""
+    from houghcore.detectors.facets import facet_lines
+
+    return facet_lines(frames, _mesh_parts(mesh)[2])
+
+
 def branch(memory):
     """A copy of a detectors' memory a new state may change without touching its parent's:
     every dict and list copied, down to their leaves (arrays, tuples, grids, fits), which are
@@ -208,7 +217,7 @@ class Context:
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
         self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
-        self._facets: np.ndarray | None = None  # facet labels (coverage): see round_frames
+        self._facets = None  # the facets' lines: see facets
         self._chords: np.ndarray | None = None  # the faces' chord depths (coverage): see chords
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
@@ -223,11 +232,16 @@ class Context:
         whatever its triangles), under ``bytes`` the mesh's own."""
         if self.objective != "coverage":
             return self.frames
-        from houghcore.detectors.facets import facet_frames, facet_labels
+        from houghcore.detectors.facets import facet_frames
 
+        return facet_frames(self.frames, self.facets().labels, active)
+
+    def facets(self):
+        """The mesh's facets and their normal lines
+        (:class:`houghcore.detectors.facets.FacetLines`, made once): what the sphere's votes read."""
         if self._facets is None:
-            self._facets = facet_labels(self.frames, self.adjacency)
-        return facet_frames(self.frames, self._facets, active)
+            self._facets = sphere_lines(self.mesh, self.frames)
+        return self._facets
 
     def chords(self):
         """How far each face may leave a surface between its corners under the rule ``vertices``
@@ -685,4 +699,4 @@ def primitive_error(mesh, prim, *, rule: str = "hausdorff") -> float:
     return float(d.max() / mesh.diagonal) if len(d) else 0.0  # the faces' projection on it
 
 
-__all__ = ["Candidate", "Context", "EngineResult", "EngineState", "primitive_error", "run", "start"]
+__all__ = ["Candidate", "Context", "EngineResult", "EngineState", "primitive_error", "run", "sphere_lines", "start"]

@@ -9,9 +9,19 @@ centroids misses it by a sixth of the facet's width. :func:`facet_frames` gives 
 its facet's centroid and normal, so the normal-line transforms of the round kinds see each
 facet as the one sample it is, whatever the number of triangles it is cut into. A face of a
 fine mesh is a facet of its own (its neighbours turn): its frame is unchanged.
+
+:class:`FacetLines` is the same for the sphere's votes, under both objectives: each facet's
+normal line votes once, from its centroid, and the paper's radius rule counts it once. On a
+mesh whose neighbouring faces all turn (the paper's meshes) that is the paper's vote, one line
+per face; on the same surface cut finer without moving it (a midpoint subdivision, an
+exporter's strips of two triangles) the lines and their counts are those of the uncut mesh,
+where a literal reading would smear each facet's votes over the cubes its sub-triangles'
+centroids reach and count it as many times as it has triangles.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -72,4 +82,54 @@ def facet_frames(frames: FaceFrames, labels: Int, active: Bool | None = None) ->
     return FaceFrames(centroids, normals, frames.areas, frames.valid)
 
 
-__all__ = ["FACET_TURN", "facet_frames", "facet_labels"]
+@dataclass(frozen=True, eq=False)
+class FacetLines:
+    """The normal lines of a mesh's facets, one per facet, as the sphere's votes read them.
+
+    Attributes
+    ----------
+    labels : (m,) int64
+        Each face's facet (:func:`facet_labels`).
+    frames : FaceFrames
+        Each face at its facet's centroid and normal (:func:`facet_frames` of all the faces:
+        a facet's line stays put while faces are taken, so votes can be taken away exactly),
+        and with its facet's area (the weight of an area-weighted vote).
+    single : bool
+        Every facet is one face: the lines are the faces' own and every face votes.
+    """
+
+    labels: Int
+    frames: FaceFrames
+    single: bool
+
+    def voters(self, active: Bool) -> Bool:
+        """One face of each facet with an ``active`` valid face (its lowest-indexed such face):
+        the faces whose lines vote and whose counts the radius rule takes."""
+        alive = np.asarray(active, bool) & self.frames.valid
+        if self.single:
+            return alive
+        idx = np.flatnonzero(alive)
+        _, first = np.unique(self.labels[idx], return_index=True)
+        out = np.zeros(len(alive), bool)
+        out[idx[first]] = True
+        return out
+
+    def faces_of(self, faces: Int, active: Bool) -> Int:
+        """The ``active`` faces of the facets of ``faces``, ascending."""
+        faces = np.asarray(faces, np.int64)
+        if self.single:
+            return faces
+        return np.flatnonzero(np.isin(self.labels, self.labels[faces]) & np.asarray(active, bool))
+
+
+def facet_lines(frames: FaceFrames, adjacency) -> FacetLines:
+    """The :class:`FacetLines` of a mesh's faces (``adjacency`` their edge adjacency)."""
+    labels = facet_labels(frames, adjacency)
+    if len(labels) == 0 or int(labels.max()) + 1 == len(labels):
+        return FacetLines(labels, frames, True)
+    area: np.ndarray = np.bincount(labels, weights=np.where(frames.valid, frames.areas, 0.0))[labels].astype(np.float64)
+    lines = facet_frames(frames, labels)
+    return FacetLines(labels, FaceFrames(lines.centroids, lines.normals, area, lines.valid), False)
+
+
+__all__ = ["FACET_TURN", "FacetLines", "facet_frames", "facet_labels", "facet_lines"]

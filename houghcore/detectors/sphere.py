@@ -21,6 +21,11 @@ Steps, each kept visible in :class:`SphereFit`:
    are tiny beside the largest one are dropped
    (:func:`~houghcore.detectors._common.assign.assign_faces`).
 
+Steps 1 to 3 read each facet (connected coplanar faces, :mod:`houghcore.detectors.facets`) once,
+at its line: on a mesh whose neighbouring faces all turn, as the paper's, that is each face;
+on the same surface cut finer (a midpoint subdivision, an exporter's strips) it is the uncut
+mesh's lines and counts. Steps 4 and 5 read the faces themselves.
+
 The engine's rounds (:func:`propose_spheres`, which the registered detector runs): the votes of
 the faces still in the mesh on every grid, their top peaks fitted. Peaks that hold no sphere are
 remembered and excluded from later rounds; after each accepted sphere the detector votes again
@@ -37,6 +42,7 @@ from houghcore.detectors import _sphere_kernels as K
 from houghcore.detectors._common.assign import MAD_TO_SIGMA, assign_valid, orientation
 from houghcore.detectors._common.sphere_fit import fit_sphere_points
 from houghcore.detectors._options import Fit, Options
+from houghcore.detectors.facets import FacetLines
 from houghcore.detectors.radius import RadiusCurve, radius_criterion, robust_line_center
 from houghcore.kinds import Sphere
 from houghcore.typed import Bool, Faces, Float, Int, Points
@@ -134,6 +140,7 @@ def fit_sphere_at_peak(
     votes: float = 0.0,
     active: Bool | None = None,
     options: SphereOptions | None = None,
+    facets: FacetLines | None = None,
 ) -> SphereFit | None:
     """The sphere of the peak cube ``cell``, or None when no sphere of enough faces is there.
 
@@ -149,27 +156,31 @@ def fit_sphere_at_peak(
         The peak's votes (kept for the record).
     active : (m,) bool, optional
         Faces still in the mesh (not yet replaced); default all.
+    facets : FacetLines, optional
+        The facets' lines the votes were cast from (:func:`houghcore.detectors.facets.facet_lines`):
+        steps 1 to 3 read each facet once, at its line; default each face its own facet.
     """
     opt = options or SphereOptions()
     s = grid.cell_size
     m = len(faces)
     alive = np.ones(m, bool) if active is None else np.asarray(active, bool)
-    voting = alive & frames.valid
+    lines = frames if facets is None else facets.frames
+    voting = alive & frames.valid if facets is None else facets.voters(alive)
     cell = tuple(int(v) for v in cell)
     peak_center = grid.cell_center(cell)
 
     # 1-2. candidates and the sub-cube centre (line distances are inf for faces that do not vote)
-    dist0 = K.line_distances(frames.centroids, frames.normals, peak_center, voting)
+    dist0 = K.line_distances(lines.centroids, lines.normals, peak_center, voting)
     cand = np.flatnonzero(dist0 <= opt.candidate_pad * s)
     if len(cand) < opt.min_faces:
         return None
-    center = robust_line_center(frames.centroids[cand], frames.normals[cand], peak_center, scale=s)
+    center = robust_line_center(lines.centroids[cand], lines.normals[cand], peak_center, scale=s)
     if np.linalg.norm(center - peak_center) > 2 * opt.candidate_pad * s:
         center = peak_center  # the lines do not meet near this cube
 
     # 3. the paper's radius rule about C
-    line_dist = K.line_distances(frames.centroids, frames.normals, center, voting)
-    dc = K.distances(frames.centroids, center)
+    line_dist = K.line_distances(lines.centroids, lines.normals, center, voting)
+    dc = K.distances(lines.centroids, center)
     dc_voting, line_dist_voting = dc[voting], line_dist[voting]
     hit_radius = 0.5 * np.sqrt(3.0) * s
     for _ in range(4):
@@ -184,6 +195,8 @@ def fit_sphere_at_peak(
     seed_faces = np.flatnonzero(voting & (line_dist <= curve.hit_radius) & (dc <= curve.radius))
     if len(seed_faces) < opt.min_faces:
         return None
+    if facets is not None:
+        seed_faces = facets.faces_of(seed_faces, alive)  # every face of the F_A facets
     pts = vertices[_used(faces, seed_faces, len(vertices))]
     r_seed = float(np.median(np.linalg.norm(pts - center, axis=1)))
     try:
@@ -201,7 +214,12 @@ def fit_sphere_at_peak(
         return None
     c, r, assigned = fit.center, fit.radius, fit.faces
     tol, angle, sign = fit.tolerance, fit.max_angle, fit.orientation
-    kappa = curvature_consistency(frames, assigned, c, r)
+    if facets is None:
+        kappa = curvature_consistency(frames, assigned, c, r)
+    else:  # each facet once: the triangles of one facet do not turn
+        taken = np.zeros(m, bool)
+        taken[assigned] = True
+        kappa = curvature_consistency(lines, np.flatnonzero(facets.voters(taken)), c, r)
     if kappa < opt.min_curvature:
         return None
     vres = np.linalg.norm(vertices[_used(faces, assigned, len(vertices))] - c, axis=1) - r
@@ -390,27 +408,32 @@ def propose_spheres(ctx, active, mem: dict, grids) -> list:
 
 
 def _round_votes(mem, gi, grid, ctx, active):
-    """The :class:`~houghcore.vote.votes.Votes` of the ``active`` faces (sparse when the dense
-    grid does not fit). Dense counts (not area weights) are updated from the last
-    round's by taking away the lines of the faces taken since: exact, and a round after
-    an acceptance costs the lines it removes, not the whole mesh."""
+    """The :class:`~houghcore.vote.votes.Votes` of the facets with ``active`` faces, one line
+    each (:meth:`houghcore.detectors.engine.Context.facets`; sparse when the dense grid does
+    not fit). Dense counts (not area weights) are updated from the last round's by taking away
+    the lines that stopped voting since (and adding a facet's line again where another of its
+    faces now stands for it): exact, and a round after an acceptance costs the lines it
+    changes, not the whole mesh."""
     from houghcore.vote.votes import Votes, cast_votes
 
     weighted = ctx.params.area_weighted
+    facets = ctx.facets()
+    voters = facets.voters(active)
     last = mem.setdefault("cast", {}).get(gi)
-    if last is not None and not weighted and not last[1].is_sparse and not (active & ~last[0]).any():
-        gone = last[0] & ~active
-        votes = (
-            Votes(grid, last[1].data - cast_votes(ctx.frames, grid, active=gone, sparse=False).data)
-            if gone.any()
-            else last[1]
-        )
+    if last is not None and not weighted and not last[1].is_sparse and not (active & ~last[2]).any():
+        gone, new = last[0] & ~voters, voters & ~last[0]
+        votes = last[1]
+        if gone.any() or new.any():
+            data = votes.data - cast_votes(facets.frames, grid, active=gone, sparse=False).data
+            if new.any():
+                data += cast_votes(facets.frames, grid, active=new, sparse=False).data
+            votes = Votes(grid, data)
     else:
         last = mem["cast"].pop(gi, None)  # let the last votes go before casting anew
         del last
         mem.get("votes", {}).pop(gi, None)  # (sparse votes of a huge grid are large)
-        votes = cast_votes(ctx.frames, grid, active=active, area_weighted=weighted)
-    mem["cast"][gi] = (np.array(active), votes)
+        votes = cast_votes(facets.frames, grid, active=voters, area_weighted=weighted)
+    mem["cast"][gi] = (voters, votes, np.array(active))
     return votes
 
 
@@ -424,7 +447,15 @@ def _cached_fit(mem, gi, grid, cell, votes, ctx, active):
     if hit is not None and hit[0] == votes and active[hit[2]].all():
         return hit[1]
     fit = fit_sphere_at_peak(
-        ctx.vertices, ctx.faces, ctx.frames, grid, cell, votes=votes, active=active, options=ctx.params.sphere
+        ctx.vertices,
+        ctx.faces,
+        ctx.frames,
+        grid,
+        cell,
+        votes=votes,
+        active=active,
+        options=ctx.params.sphere,
+        facets=ctx.facets(),
     )
     if fit is not None:
         cache[key] = (votes, fit, np.union1d(fit.candidates, fit.faces))
