@@ -548,6 +548,15 @@ class EngineState:
             exact = None  # its patch as decoded would spend more than the area budget left
         if exact is None:
             pool = {k: tuple(c for c in v if c is not cand) for k, v in self.pool.items()}
+            kind, left = cand.kind, int(self.active.sum())
+            if pool.get(kind) == () and self.count(kind) < ctx.caps[kind] and self.seen.get(kind, 0) > left:
+                # its kind has nothing left, and faces were taken since it last looked: it looks
+                # again, as after an accept (a pipe's inner wall, concentric with the outer one
+                # taken, is proposed only now); once per set of faces, so refusals end
+                memory = ctx.memory = branch(self.memory)
+                removed = ~self.active
+                pool[kind] = tuple(ctx.propose(kind, self.active, removed, self.written, self.size))
+                return EngineState(ctx, self.active, self.taken, pool, self.size, {**self.seen, kind: left}, memory)
             return EngineState(ctx, self.active, self.taken, pool, self.size, self.seen, self.memory)
         cand = exact
         memory = ctx.memory = branch(self.memory)  # this state's detectors remember in their own copy

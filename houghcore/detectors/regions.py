@@ -98,24 +98,50 @@ def face_adjacency(vertices: Points, faces: Faces, *, tolerance: float = 0.0) ->
 def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *, max_angle: float = MAX_ANGLE):
     """How far each face may leave a surface between its corners as a chord of it (the rule
     ``vertices``, :func:`_within`), (m,): its width across its longest edge times the tangent of
-    half the largest turn of its normal against a neighbour's (within twice ``max_angle``: a
-    facet may turn by that much from its surface at its corners). A
-    coarse ring's facet of width ``w`` turning ``t`` from the next cuts its cylinder ``w/2
-    tan(t/4)`` deep; a triangle of a coarse sphere about a quarter of this; a face whose
-    neighbours do not turn (a fillet's facet along its axis) may leave its surface by no
-    more than the budget."""
+    half the largest turn of its normal against a neighbour's (a turn within twice
+    ``max_angle``: a facet may turn by that much from its surface at its corners), or, if more,
+    twice its sagitta across an edge on the curvature the turn over that edge measures, the
+    face and its neighbour there no wider than the narrower of the two.
+
+    A coarse ring's facet of width ``w`` turning ``t`` from the next cuts its cylinder ``w/2
+    tan(t/4)`` deep; a triangle of a coarse sphere about a quarter of this; a long facet of a
+    torus or a sphere turns along its length too and bows by the sagitta of its length there
+    (a coarse pipe elbow's strips along its bend); a face whose neighbours do not turn (a
+    fillet's facet along its axis) may leave its surface by no more than the budget."""
     m = len(faces)
     rows = np.repeat(np.arange(m), np.diff(adjacency.indptr))
-    cos = np.clip(np.einsum("ij,ij->i", frames.normals[rows], frames.normals[adjacency.indices]), -1.0, 1.0)
-    turn = np.where(frames.valid[rows] & frames.valid[adjacency.indices], np.arccos(cos), 0.0)
+    cols = adjacency.indices
+    n = frames.normals
+    cos = np.clip(np.einsum("ij,ij->i", n[rows], n[cols]), -1.0, 1.0)
+    turn = np.where(frames.valid[rows] & frames.valid[cols], np.arccos(cos), 0.0)
     turn[turn > np.radians(2 * max_angle)] = 0.0  # a crease: another surface (a facet spans at most twice the bound)
     worst = np.zeros(m)
     np.maximum.at(worst, rows, turn)
-    tri = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
+    v = np.asarray(vertices, np.float64)
+    f = np.asarray(faces, np.int64)
+    tri = v[f]
     e = tri - np.roll(tri, -1, axis=1)
     longest = np.sqrt(np.einsum("kij,kij->ki", e, e).max(axis=1))
-    width = 2 * frames.areas / np.maximum(longest, 1e-300)
-    return width * np.tan(0.5 * worst)
+    depth = 2 * frames.areas / np.maximum(longest, 1e-300) * np.tan(0.5 * worst)
+    bow = np.zeros(m)
+    ids = welded_ids(v)[f]  # as the adjacency was made: the shared edge by its corners
+    step = 1 << 20  # pairs at a time: a million faces have three million
+    for lo in range(0, len(rows), step):
+        r, c, t = rows[lo : lo + step], cols[lo : lo + step], turn[lo : lo + step]
+        shared = (ids[r][:, :, None] == ids[c][:, None, :]).any(axis=2)  # (k, 3): r's corners on the edge
+        opposite = np.argmin(shared, axis=1)
+        a = np.where(opposite == 0, 1, 0)
+        b = np.where(opposite == 2, 1, 2)
+        edge = np.linalg.norm(v[f[r, a]] - v[f[r, b]], axis=1)
+        h, h_c = (2 * frames.areas[x] / np.maximum(edge, 1e-300) for x in (r, c))  # heights over it
+        # the turn over the centroids' distance across the edge, (h + h_c) / 3, is the curvature
+        # there; the face's sagitta across the edge is h^2 / 8 times it: twice that, over the
+        # smaller of the two heights (a floor's long triangle beside a fillet's strip turns with
+        # the fillet, not itself)
+        low = np.minimum(h, h_c)
+        bow_rc = np.where(shared.sum(axis=1) == 2, 3 * low**2 * t / np.maximum(4 * (h + h_c), 1e-300), 0.0)
+        np.maximum.at(bow, r, bow_rc)
+    return np.maximum(depth, bow)
 
 
 # --------------------------------------------------------------------------- the region

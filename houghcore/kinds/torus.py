@@ -10,7 +10,7 @@ from functools import partial
 import numpy as np
 
 from houghcore.kinds._base import Kind, region_points, ring_basis, unit, vec
-from houghcore.kinds._chart import Chart, axial_angles, signed_area
+from houghcore.kinds._chart import CHART_SPAN, Chart, axial_angles, signed_area
 from houghcore.kinds._record import _Record, _vector
 from houghcore.model.frames import axial, frozen, frozen_faces, plane_basis, ring_mesh, unit_axis
 from houghcore.typed import Float, Int, Points
@@ -119,6 +119,14 @@ def cosines(frames, center: Float, axis: Float, major_radius: float, which=None)
     return np.einsum("ij,ij->i", n, unit(outward_at(x, center, axis, major_radius)))
 
 
+def _crosses(turn: Float, cut: float) -> bool:
+    """Whether a closed loop whose vertices lie at the angles ``turn`` (radians) runs across
+    the angle ``cut``, each edge the shorter way round."""
+    step = np.mod(np.roll(turn, -1) - turn + np.pi, 2 * np.pi) - np.pi
+    to_cut = np.mod(cut - turn + np.pi, 2 * np.pi) - np.pi
+    return bool(np.any(((step > 0) & (to_cut > 0) & (to_cut < step)) | ((step < 0) & (to_cut < 0) & (to_cut > step))))
+
+
 class TorusKind(Kind):
     name = "torus"
     cap = "tori"
@@ -158,17 +166,60 @@ class TorusKind(Kind):
 
     def chart(self, prim, loops) -> Chart:
         """``exp(sigma(psi)) (cos phi, sin phi)``, the tube angle ``psi`` cut where no loop is,
-        on the side of the loops' left."""
+        on the side of the loops' left; a region that wraps round the tube (a pipe elbow's
+        bend, between two of its meridian circles) has no such cut, and its chart is the
+        tube's: ``exp(k phi) (cos s(psi), sin s(psi))``, the angle about the axis ``phi`` cut
+        where no loop is (an annulus, as a cylinder's band is)."""
         probe = loops[0][0]
         probe_ch = self._chart(prim, probe, 0.0)
-        psi = np.sort(np.concatenate([probe_ch.angles(lp)[1] for lp in loops]))
-        gaps = np.diff(np.concatenate([psi, [psi[0] + 2 * np.pi]]))
-        for g in np.argsort(-gaps)[:4]:
-            cut = float(psi[g] + 0.5 * gaps[g])
-            ch = self._chart(prim, probe, cut)
-            if sum(signed_area(ch.forward(lp)) for lp in loops) > 0:
-                return ch
-        raise ValueError("a torus's loops bound no region on it that does not wrap round the tube")
+        phi_psi = [probe_ch.angles(lp) for lp in loops]
+        for coordinate, make in ((1, self._chart), (0, self._tube_chart)):
+            turns = [np.mod(pp[coordinate], 2 * np.pi) for pp in phi_psi]
+            ang = np.sort(np.concatenate(turns))
+            gaps = np.diff(np.concatenate([ang, [ang[0] + 2 * np.pi]]))
+            for g in np.argsort(-gaps)[:4]:
+                cut = float(ang[g] + 0.5 * gaps[g])
+                if any(_crosses(t, cut) for t in turns):
+                    continue  # a loop runs across the cut (round the tube: the gap is between its vertices)
+                ch = make(prim, probe, cut)
+                if sum(signed_area(ch.forward(lp)) for lp in loops) > 0:
+                    return ch
+        raise ValueError("a torus's loops bound no region on it that does not wrap round both its circles")
+
+    def _tube_chart(self, prim, probe, cut: float) -> Chart:
+        """The chart of a region that wraps round the tube, ``phi`` cut at ``cut``: the tube
+        angle ``psi`` is the polar angle (by ``sigma``, scaled to a full turn) and ``phi`` the
+        log-radius, scaled by ``k`` (conformal, unless the region is so long that the radii
+        would span more than :data:`CHART_SPAN`)."""
+        big, small, a, o = prim.major_radius, prim.minor_radius, prim.axis, prim.center
+        tau = np.linspace(0, 2 * np.pi, 4097)
+        dens = small / (big + small * np.cos(tau))
+        sigma = np.concatenate([[0], np.cumsum(0.5 * (dens[1:] + dens[:-1]) * np.diff(tau))])
+        turn = 2 * np.pi / sigma[-1]  # sigma over a full turn of the tube, to 2 pi
+        k = min(turn, CHART_SPAN / (2 * np.pi))
+
+        def angles(x):
+            phi, t, _, _ = axial_angles(x, o, a)
+            d = x - o
+            rho = np.linalg.norm(d - t[:, None] * a, axis=1)
+            return np.mod(phi - cut, 2 * np.pi), np.mod(np.arctan2(t, rho - big), 2 * np.pi)
+
+        def fwd(x):
+            phi, psi = angles(x)
+            e = np.exp(k * (phi - np.pi))
+            polar = turn * np.interp(psi, tau, sigma)
+            return np.stack([e * np.cos(polar), e * np.sin(polar)], 1)
+
+        def inv(w):
+            u, v = plane_basis(a)
+            phi = cut + np.pi + np.log(np.maximum(np.hypot(w[:, 0], w[:, 1]), 1e-300)) / k
+            psi = np.interp(np.mod(np.arctan2(w[:, 1], w[:, 0]), 2 * np.pi) / turn, sigma, tau)
+            ring = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v
+            return o + (big + small * np.cos(psi))[:, None] * ring + (small * np.sin(psi))[:, None] * a
+
+        ch = Chart(partial(self.outward, prim), fwd, inv, probe)
+        ch.angles = angles
+        return ch
 
     def _chart(self, prim, probe, cut: float) -> Chart:
         big, small, a, o = prim.major_radius, prim.minor_radius, prim.axis, prim.center

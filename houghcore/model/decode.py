@@ -282,7 +282,7 @@ def rebuild(encoded: Encoded, *, segments: int | None = None) -> tuple[Points, F
     Raises
     ------
     ValueError
-        A primitive's loops cannot be triangulated (they cross, or a torus's wrap round the tube).
+        A primitive's loops cannot be triangulated (they cross, or a torus's wrap round both its circles).
     """
     from houghcore.model.trimmed import patch
 

@@ -46,6 +46,12 @@ __all__ = [
     "turned_shaft",
     "pocket_plate",
     "grip",
+    "pipe_elbow",
+    "hex_nut",
+    "hex_bolt",
+    "flange",
+    "washer",
+    "ball_bearing",
     "build",
     "tessellate",
     "labelled",
@@ -235,6 +241,93 @@ def grip():
     return revolve(profile.sketch, Axis.Z) - Cylinder(2, 200)
 
 
+# -- standard parts, as a parts library holds them ---------------------------------------------
+
+
+def _hex_chamfer(h: float, across_flats: float, top: bool, bottom: bool):
+    """A hexagonal prism ``h`` high, ``across_flats`` wide, its corners chamfered at 30
+    degrees at the top and/or bottom as a nut's or a bolt head's are (the solid of revolution
+    that cuts them: a cone each end, one B-rep face with six corners)."""
+    import math
+
+    from build123d import Axis, Plane, Polyline, RegularPolygon, extrude, make_face, revolve
+
+    body = extrude(RegularPolygon(across_flats / math.sqrt(3), 6), h)
+    r0 = 0.95 * across_flats / 2  # the chamfer starts just inside the flats
+    big = across_flats / math.sqrt(3) + 1
+    rise = (big - r0) * math.tan(math.radians(30))
+    low = [(0, 0), (r0, 0), (big, rise)] if bottom else [(0, 0), (big, 0)]
+    high = [(big, h - rise), (r0, h), (0, h)] if top else [(big, h), (0, h)]
+    return body & revolve(Plane.XZ * make_face(Polyline(*low, *high, close=True)), Axis.Z)
+
+
+def pipe_elbow():
+    """A 90 degree pipe elbow (bend radius 40; the pipe r 12 outside, r 9 inside) with a
+    straight stub 20 long at each end: 2 tori (the bend's walls), 4 cylinders (the stubs'
+    walls), 2 planes (the annular ends)."""
+    from build123d import Axis, Circle, Plane, Pos, extrude, revolve
+
+    def ring(plane):
+        return plane * Pos(40, 0) * (Circle(12) - Circle(9))
+
+    return revolve(ring(Plane.XZ), Axis.Z, 90) + extrude(ring(Plane.XZ), 20) + extrude(ring(Plane.YZ), -20)
+
+
+def hex_nut():
+    """A hex nut (13 across the flats, 6.5 high) chamfered at 30 degrees at both ends, bored
+    r 4: 8 planes, 1 cylinder, 2 cones."""
+    from build123d import Cylinder
+
+    return _hex_chamfer(6.5, 13, True, True) - Cylinder(4, 40)
+
+
+def hex_bolt():
+    """A hex bolt: the head (13 across the flats, 5.3 high, its top chamfered at 30 degrees),
+    the shank (r 4, 30 long) with its end chamfered (0.8 x 45 degrees): 9 planes, 1 cylinder,
+    2 cones."""
+    from build123d import Align, Axis, Cylinder, GeomType, Pos, chamfer
+
+    shank = Pos(0, 0, -30) * Cylinder(4, 30, align=(Align.CENTER, Align.CENTER, Align.MIN))
+    shank = chamfer(shank.edges().filter_by(GeomType.CIRCLE).sort_by(Axis.Z)[0], 0.8)
+    return _hex_chamfer(5.3, 13, True, False) + shank
+
+
+def flange():
+    """A weld-neck style flange: the disc (r 60, 12 thick) with a raised face (r 54, 2 high:
+    a short band of a large cylinder), a hub behind (r 30, 20 long), a bore (r 20) and 8
+    bolt holes (r 5 on a circle of r 45): 4 planes, 12 cylinders."""
+    from build123d import Align, Cylinder, PolarLocations, Pos
+
+    up = (Align.CENTER, Align.CENTER, Align.MIN)
+    part = Cylinder(60, 12, align=up) + Pos(0, 0, 12) * Cylinder(54, 2, align=up)
+    part += Pos(0, 0, -20) * Cylinder(30, 20, align=up)
+    part -= Cylinder(20, 200)
+    for loc in PolarLocations(45, 8):
+        part -= loc * Cylinder(5, 200)
+    return part
+
+
+def washer():
+    """A plain washer (r 12 outside, r 6.4 inside, 1.6 thick: its walls are short bands):
+    2 planes, 2 cylinders."""
+    from build123d import Align, Cylinder
+
+    return Cylinder(12, 1.6, align=(Align.CENTER, Align.CENTER, Align.MIN)) - Cylinder(6.4, 10)
+
+
+def ball_bearing():
+    """A deep-groove ball bearing: the outer ring (r 20 to 16, 8 wide) and the inner ring
+    (r 12 to 8) with their raceway grooves (one torus, R 14, r 3.3), and 8 balls (r 3.1 on
+    the pitch circle, clear of the grooves): 2 planes, 4 cylinders, 1 torus, 8 spheres."""
+    from build123d import Cylinder, PolarLocations, Sphere, Torus
+
+    part = Cylinder(20, 8) - Cylinder(16, 20) - Torus(14, 3.3)
+    part += Cylinder(12, 8) - Cylinder(8, 20) - Torus(14, 3.3)
+    for loc in PolarLocations(14, 8):
+        part += loc * Sphere(3.1)
+    return part
+
+
 #: The parts by name, and the surfaces by kind each is built with.
 PARTS = {
     "plate_holes": (plate_holes, {"plane": 7, "cylinder": 4, "cone": 1}),
@@ -245,6 +338,12 @@ PARTS = {
     "turned_shaft": (turned_shaft, {"plane": 1, "cylinder": 2, "cone": 2, "torus": 1, "sphere": 1}),
     "pocket_plate": (pocket_plate, {"plane": 11, "cylinder": 8, "torus": 4}),
     "grip": (grip, {"plane": 2, "cylinder": 1, "other": 1}),
+    "pipe_elbow": (pipe_elbow, {"plane": 2, "cylinder": 4, "torus": 2}),
+    "hex_nut": (hex_nut, {"plane": 8, "cylinder": 1, "cone": 2}),
+    "hex_bolt": (hex_bolt, {"plane": 9, "cylinder": 1, "cone": 2}),
+    "flange": (flange, {"plane": 4, "cylinder": 12}),
+    "washer": (washer, {"plane": 2, "cylinder": 2}),
+    "ball_bearing": (ball_bearing, {"plane": 2, "cylinder": 4, "torus": 1, "sphere": 8}),
 }
 
 

@@ -108,6 +108,20 @@ def test_tube_walls_stay_two_surfaces(tmp_path) -> None:
     _assert_sound(mesh, got, 0.005, volume=0.01)
 
 
+def test_a_pipe_bend_round_its_tube_is_one_torus_and_decodes(tmp_path) -> None:
+    """A quarter bend of a pipe: a torus sector between two meridian circles, wrapping round
+    the tube. No cut of the tube angle leaves its loops on one side, so its chart is the
+    tube's (an annulus, as a cylinder's band): it is one torus, and its file decodes within
+    the budget and the area (before, no chart held it and it was no candidate)."""
+    bend = S.weld(S.combine(S.torus((0, 0, 0), 2.0, 0.5, sections=24, tube=24, arc=(0.0, 90.0))))
+    mesh = hc.from_arrays(bend.vertices, bend.faces)
+    got, result = _round_trip(mesh, tmp_path, kinds="torus", max_error=0.005)
+    (torus,) = result.primitives
+    assert len(torus.faces) == mesh.n_faces
+    assert torus.major_radius == pytest.approx(2.0, rel=0.01) and torus.minor_radius == pytest.approx(0.5, rel=0.02)
+    _assert_sound(mesh, got, 0.005)
+
+
 @pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_thin_plate_keeps_both_faces(tmp_path) -> None:
     """A plate as thick as the budget: its top and bottom lie within the budget of one mid

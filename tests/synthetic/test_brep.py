@@ -15,16 +15,24 @@ from houghcore.synthetic import brep
 #: Every test makes parts in the kernel: importing build123d and OpenCascade takes 2 s alone.
 pytestmark = pytest.mark.slow
 
-#: The genus of each part: its through holes (plate: 3 holes; bracket: the bore and the slot).
-GENUS = {
-    "plate_holes": 3,
-    "bracket": 2,
-    "bushing": 1,
-    "filleted_block": 0,
-    "boss_block": 1,
-    "turned_shaft": 0,
-    "pocket_plate": 0,
-    "grip": 1,
+#: The Euler characteristic of each part's surface, V - E + F: 2 - 2 g for a body of genus g
+#: (its through holes: the plate's 3, the bracket's bore and slot, the flange's bore and 8 bolt
+#: holes), summed over its bodies (the bearing's 2 rings, each of genus 1, and 8 balls).
+EULER = {
+    "plate_holes": -4,
+    "bracket": -2,
+    "bushing": 0,
+    "filleted_block": 2,
+    "boss_block": 0,
+    "turned_shaft": 2,
+    "pocket_plate": 2,
+    "grip": 0,
+    "pipe_elbow": 0,
+    "hex_nut": 0,
+    "hex_bolt": 2,
+    "flange": -16,
+    "washer": 0,
+    "ball_bearing": 16,
 }
 TESSELLATIONS = {"fine": brep.FINE, "coarse": brep.COARSE}
 _MADE: dict = {}
@@ -89,7 +97,7 @@ def test_each_part_has_the_surfaces_it_was_built_with(name, tess):
 
 
 @pytest.mark.parametrize("name,tess", CASES)
-def test_the_welded_mesh_is_a_closed_oriented_solid_of_the_parts_genus(name, tess):
+def test_the_welded_mesh_is_a_closed_oriented_solid_of_the_parts_topology(name, tess):
     solid, part = _part(name, tess)
     f = part.faces
     directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
@@ -100,7 +108,7 @@ def test_the_welded_mesh_is_a_closed_oriented_solid_of_the_parts_genus(name, tes
     assert flipped == {tuple(e) for e in keys.tolist()}
     v, e = len(np.unique(f)), len(keys) // 2
     assert v == len(part.vertices)
-    assert v - e + len(f) == 2 - 2 * GENUS[name]
+    assert v - e + len(f) == EULER[name]
     # outward: the signed volume is the solid's, within the deflection over the surface
     tri = part.vertices[f]
     volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6
@@ -202,3 +210,26 @@ def test_a_coarse_export_gives_each_true_surface_as_one_primitive_under_coverage
         assert set(np.asarray(p.faces).tolist()) == set(mine.tolist()), (j, surface.kind)
         if surface.kind == "cylinder":
             assert abs(p.radius - surface.parameters["radius"]) <= tol
+
+
+#: Standard parts, as a parts library holds them, each at both tessellations: a pipe elbow's
+#: bend (two tori wrapping round the tube, between concentric stubs), a nut's and a bolt's
+#: chamfer cones (narrow where the hexagon cuts them), a flange's raised face (2 high on r 54)
+#: and a washer's rims (short bands a sphere through their rims fits as well).
+STANDARD = [(n, t) for n in ("pipe_elbow", "hex_nut", "hex_bolt", "flange", "washer") for t in TESSELLATIONS]
+
+
+@pytest.mark.parametrize("name,tess", STANDARD)
+def test_a_standard_part_gives_each_true_surface_as_one_primitive_of_its_kind(name, tess):
+    """Under ``coverage`` at 0.1 % each true surface is one primitive of its kind holding all
+    its triangles, and no primitive holds triangles of two surfaces."""
+    import houghcore as hc
+
+    _, part = _part(name, tess)
+    res = hc.detect(hc.from_arrays(part.vertices, part.faces), kinds="all", objective="coverage", max_error=1e-3)
+    for j, surface in enumerate(part.surfaces):
+        mine = np.flatnonzero(part.face_surface == j)
+        holders = [p for p in res.primitives if np.isin(p.faces, mine).any()]
+        assert [p.kind for p in holders] == [surface.kind], (j, surface.kind, [p.kind for p in holders])
+        assert np.isin(mine, holders[0].faces).all()
+    assert len(res.primitives) == len(part.surfaces)

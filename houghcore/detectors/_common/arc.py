@@ -25,3 +25,49 @@ def angular_span(frames: FaceFrames, faces: Int, axis_point: Float, axis: Float)
         return 0.0
     gaps = np.diff(np.concatenate([phi, phi[:1] + 2 * np.pi]))
     return float(np.degrees(2 * np.pi - gaps.max()))
+
+
+#: Sectors about the axis in which :func:`covered_share` measures the band each patch claims.
+SECTORS = 36
+
+
+def covered_share(
+    frames: FaceFrames, faces: Int, vertices, local_faces, axis_point: Float, axis: Float, along, band
+) -> float:
+    """The share of the surface the faces claim that their area covers. The claim is measured
+    per connected patch of the faces and per sector of :data:`SECTORS` about the axis (a
+    sector's faces by their centroids): the band between the lowest and the highest of its
+    faces' corners along the surface (``along(points)``, a coordinate along its generators),
+    of area ``band(lo, hi)`` per radian; a sector within the patch's turn that holds none of
+    its faces claims the patch's whole band. A ring narrow in places (a nut's chamfer, cut
+    by its hexagon) then claims only its own width in each sector, and two rings far apart on
+    one surface (a bore cut in two by a groove) each their own band, not the gap between
+    them; faces scattered about the axis claim the turn between them."""
+    from houghcore.detectors._common.assign import connected_patches
+
+    faces = np.asarray(faces, np.int64)
+    if not len(faces):
+        return 0.0
+    u, v = plane_basis(axis)
+    p = frames.centroids[faces] - axis_point
+    sector = np.minimum(((np.arctan2(p @ v, p @ u) + np.pi) / (2 * np.pi) * SECTORS).astype(np.int64), SECTORS - 1)
+    patch = connected_patches(local_faces[faces], len(vertices))
+    corners = along(vertices[local_faces[faces]].reshape(-1, 3)).reshape(-1, 3)
+    low, high = corners.min(axis=1), corners.max(axis=1)
+    claimed = 0.0
+    for k in np.unique(patch):
+        mine = patch == k
+        lo = np.full(SECTORS, np.inf)
+        hi = np.full(SECTORS, -np.inf)
+        np.minimum.at(lo, sector[mine], low[mine])
+        np.maximum.at(hi, sector[mine], high[mine])
+        held = np.flatnonzero(np.isfinite(lo))
+        # the patch's turn: every sector but those of the widest run of empty ones
+        gaps = np.diff(np.concatenate([held, held[:1] + SECTORS]))
+        widest = int(np.argmax(gaps))
+        turn = (held[(widest + 1) % len(held)] + np.arange(SECTORS - gaps[widest] + 1)) % SECTORS
+        empty = turn[~np.isfinite(lo[turn])]
+        lo[empty], hi[empty] = low[mine].min(), high[mine].max()
+        claimed += float(np.sum(band(lo[turn], hi[turn])))
+    claimed *= 2 * np.pi / SECTORS
+    return float(frames.areas[faces].sum()) / claimed if claimed > 0 else np.inf

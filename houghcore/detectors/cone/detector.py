@@ -47,8 +47,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houghcore.detectors._common.arc import angular_span
-from houghcore.detectors._common.assign import capped_areas, vertex_areas, weighted_median
+from houghcore.detectors._common.arc import angular_span, covered_share
+from houghcore.detectors._common.assign import capped_areas, connected_patches, vertex_areas, weighted_median
 from houghcore.detectors._common.hough2d import (
     circle_hough,
     circle_peaks,
@@ -221,8 +221,21 @@ def _gates(v, ff, loc, assigned, apex, a, alpha, tol, size, opt, facets: bool = 
     ok = assigned[loc.valid[assigned]]
     if arc < opt.min_arc or _normal_arc(loc.normals[ok], a) < opt.min_arc:
         return None
-    claimed = np.radians(arc) / 2 * s * ((t1 / c) ** 2 - (t0 / c) ** 2)  # arc of the frustum's area
-    if loc.areas[assigned].sum() < opt.min_coverage * claimed:
+    patch = connected_patches(ff[ok], len(v))
+    for k in range(int(patch.max()) + 1) if patch.max() > 0 else ():  # patches apart: on a cone the
+        mine = ok[patch == k]  # normals of each turn about the axis as its faces do (a flat side's do not)
+        if _normal_arc(loc.normals[mine], a) < 0.5 * angular_span(loc, mine, apex, a):
+            return None
+
+    def slant(q):  # the corners' distance from the apex along the generators, times cos
+        q = q - apex
+        tq = q @ a
+        return np.maximum(tq * c + np.linalg.norm(q - tq[:, None] * a, axis=1) * s, 0) * c
+
+    covered = covered_share(
+        loc, assigned, v, ff, apex, a, slant, lambda lo, hi: s / 2 * ((hi / c) ** 2 - (lo / c) ** 2)
+    )
+    if covered < opt.min_coverage:
         return None  # patches far apart are no cone between them
     off = cone_residuals(loc.centroids[assigned], apex, a, alpha)
     if float(np.median(np.abs(off))) > opt.max_tolerance * size:

@@ -36,8 +36,8 @@ Steps, each kept visible in :class:`CylinderFit`:
    normals turning at the rate ``1 / r`` with position across the axis,
    :func:`~houghcore.detectors.cylinder.gates.cylinder_curvature`: planes fail); they cover at least
    ``min_coverage`` of the surface the primitive claims (two rings far apart are no cylinder
-   between them); they are at least ``min_height * r`` long; and no sphere explains them as
-   well (spheres are the sphere step's).
+   between them); they are at least ``min_height * r`` long or go ``band_arc`` round; and no
+   sphere explains them as well (spheres are the sphere step's).
 
 Notes
 -----
@@ -101,9 +101,12 @@ class CylinderOptions(SurfaceOptions):
         Degrees, bounds of the allowed angle between a face normal and the radial direction.
     iterations : int
         Assignment / refit rounds.
-    min_height, min_curvature, max_radius : float
-        Gates: length / r, the curvature ratio (1 on a cylinder, 0 on a plane), radius / scene
-        diagonal.
+    min_height, band_arc, min_curvature, max_radius : float
+        Gates: length / r, unless the faces go at least ``band_arc`` degrees round (a band
+        however short, a flange's raised face 2 high on r 54, a washer's rim, is a cylinder
+        when its normals say so: it bends not along its axis, and no sphere is as good at its
+        corners; the engine takes the kind its faces lie closer to); the curvature ratio (1 on
+        a cylinder, 0 on a plane); radius / scene diagonal.
     max_bend : float
         Gate: the rate at which the normals turn along the axis, times r, at most this
         (:func:`~houghcore.detectors.cylinder.gates.axial_bend`; spheres' bands fail, whatever their arc).
@@ -132,6 +135,7 @@ class CylinderOptions(SurfaceOptions):
     min_arc: float = 30.0
     max_bend: float = 0.15
     min_height: float = 0.1
+    band_arc: float = 180.0
     min_curvature: float = 0.4
     max_radius: float = 1.0
     max_tolerance: float = 0.08

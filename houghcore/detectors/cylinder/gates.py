@@ -1,14 +1,15 @@
 """The gates a fitted cylinder must pass: angular span about the axis, the curvature of its
-normal field, length, tolerance, coverage of the surface it claims, and no sphere as good.
+normal field, tolerance, coverage of the surface it claims, and no sphere as good.
 
 The faces turn about the axis (angular span >= ``min_arc``,
-:func:`~houghcore.detectors._common.arc.angular_span`); their
-normals turn at the rate ``1 / r`` with position across the axis (:func:`cylinder_curvature`:
-planes fail); they cover at least ``min_coverage`` of the surface ``arc * r * (h1 - h0)`` the
-primitive claims (two rings far apart are no cylinder between them); they are at least
-``min_height * r`` long; their normals do not turn along the axis (:func:`axial_bend`: a
-band of a sphere fails); the tolerance stays below ``max_tolerance * r``; and no sphere
-explains them as well (:func:`sphere_like`: spheres are the sphere step's).
+:func:`~houghcore.detectors._common.arc.angular_span`); their normals turn at the rate
+``1 / r`` with position across the axis (:func:`cylinder_curvature`: planes fail); they cover
+at least ``min_coverage`` of the surface ``arc * r * (h1 - h0)`` they claim (two rings far
+apart are no cylinder between them); they are at least ``min_height * r`` long, or go
+``band_arc`` round (a flange's raised face); their normals do not turn along the axis
+(:func:`axial_bend`: a band of a sphere fails); the tolerance stays below
+``max_tolerance * r``; and no sphere explains them as well (:func:`sphere_like`: spheres are
+the sphere step's).
 :func:`passes_gates` applies them all with a :class:`~houghcore.detectors.cylinder.detector.CylinderOptions`.
 
 Notes
@@ -120,7 +121,9 @@ def sphere_like(points, loc, assigned, x0, a, r, faces: tuple | None = None) -> 
         )
         off_sph += np.mean(1 - np.abs(cos_sph))
         off_cyl += np.mean(1 - np.abs(cos_cyl))
-    return bool(off_sph <= 1.25 * off_cyl + 1e-12)
+    # at the corners the normals tell a short band of a cylinder from the sphere through its
+    # rims (a flange's raised face, 2 high on r 54: 1 degree): whichever fits them better
+    return bool(off_sph <= (1.0 if faces is not None else 1.25) * off_cyl + 1e-12)
 
 
 @dataclass(frozen=True)
@@ -152,9 +155,11 @@ def passes_gates(v, ff, loc, assigned, x0, a, r, tol, opt, *, facets: bool = Fal
     used = used_vertices(ff, assigned, len(v))
     h = (v[used] - x0) @ a
     h0, h1 = float(h.min()), float(h.max())
-    if h1 - h0 < opt.min_height * r or tol > opt.max_tolerance * r:
+    if tol > opt.max_tolerance * r:
         return None
     arc = angular_span(loc, assigned, x0, a)
+    if h1 - h0 < opt.min_height * r and arc < opt.band_arc:
+        return None  # short and of a few degrees: no evidence of an axis (a flange's raised face goes round)
     if arc < opt.min_arc or loc.areas[assigned].sum() < opt.min_coverage * np.radians(arc) * r * (h1 - h0):
         return None
     if axial_bend(loc, assigned, x0, a, r) > opt.max_bend:
