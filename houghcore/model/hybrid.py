@@ -106,15 +106,25 @@ def decimate_locked(
 
 
 def _probes(v, f) -> Points:
-    """Vertices, face centroids and edge midpoints of a mesh: where a deviation peaks."""
+    """Vertices, face centroids and edge midpoints of a mesh: where a deviation peaks. Each
+    edge's midpoint once (its two faces share it: a third fewer probes, and the same points to
+    the bit, ``a + b`` being ``b + a``)."""
     tri = v[f]
-    return np.concatenate([v, tri.mean(axis=1), 0.5 * (tri + np.roll(tri, -1, axis=1)).reshape(-1, 3)])
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1).astype(np.int64)
+    n = np.int64(max(len(v), 1))
+    keys = np.unique(e[:, 0] * n + e[:, 1])
+    return np.concatenate([v, tri.mean(axis=1), 0.5 * (v[keys // n] + v[keys % n])])
 
 
 def deviation(v0, f0, v1, f1) -> float:
     """Two-sided deviation of two meshes in their units, measured exactly at each side's
     :func:`_probes` (a lower bound of the Hausdorff distance, close to it for a decimation)."""
     return _Deviation(v0, f0)(v1, f1)
+
+
+#: How many of the source's probes farthest past the bound a failed measure remembers
+#: (:class:`_Deviation`): the next decimation of a bisection usually fails at the same spots.
+FAR_PROBES = 256
 
 
 class _Deviation:
@@ -127,10 +137,14 @@ class _Deviation:
         v0, f0 = np.asarray(v0, np.float64), np.asarray(f0, np.int64)
         self.probes = _probes(v0, f0)
         self.tree = build_triangles(v0, f0)
+        self.far = np.zeros(0, np.int64)  # the source's probes the last failed measure found past its bound
 
     def __call__(self, v1, f1, within: float = math.inf) -> float:
         """The deviation of ``v1, f1``; once its own probes are past ``within`` that far
-        (the cheaper side: a decimation has few), the source's are not looked at."""
+        (the cheaper side: a decimation has few), the source's are not looked at, and once
+        the source's probes a measure before found past its bound (:data:`FAR_PROBES`) are,
+        no other is: past ``within``, the distance returned is only a lower bound past it
+        (all a bisection asks), within it, the deviation exactly."""
         from houghcore.closest import build_triangles, nearest_faces
 
         if not len(f1):
@@ -139,7 +153,16 @@ class _Deviation:
         b = float(nearest_faces(self.tree, _probes(v1, f1))[0].max(initial=0.0))
         if b > within:
             return b
-        a = float(nearest_faces(build_triangles(v1, f1), self.probes)[0].max(initial=0.0))
+        tree = build_triangles(v1, f1)
+        if len(self.far):
+            c = float(nearest_faces(tree, self.probes[self.far])[0].max())
+            if c > within:
+                return max(b, c)
+        d = nearest_faces(tree, self.probes)[0]
+        a = float(d.max(initial=0.0))
+        if a > within:
+            past = np.flatnonzero(d > within)
+            self.far = past[np.argsort(-d[past], kind="stable")[:FAR_PROBES]]
         return max(a, b)
 
 
