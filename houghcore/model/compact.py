@@ -137,9 +137,11 @@ def _nesting(rings) -> list:
     ]
 
 
-def _sound(prim, loops, whole, v) -> bool:
+def _sound(prim, loops, whole, v, charts: dict | None = None, key=None) -> bool:
     """Whether the compact ``loops`` (vertex indices) of a primitive are simple, disjoint
-    polygons of three or more vertices in its chart, nested as its ``whole`` loops are."""
+    polygons of three or more vertices in its chart, nested as its ``whole`` loops are.
+    ``charts``: the charts made so far, by ``key`` (a primitive's chart is that of its whole
+    loops, the same in every round of :func:`compact_loops`)."""
     import shapely
 
     from houghcore.model.charts import chart
@@ -147,7 +149,10 @@ def _sound(prim, loops, whole, v) -> bool:
     if any(len(lp) < 3 for lp in loops):
         return False
     try:
-        ch = chart(prim, [v[lp] for lp in whole])
+        charts = {} if charts is None else charts
+        if key not in charts:
+            charts[key] = chart(prim, [v[lp] for lp in whole])
+        ch = charts[key]
         rings = [shapely.LinearRing(ch.forward(v[lp])) for lp in loops]
         if not all(r.is_valid and r.is_simple for r in rings):
             return False
@@ -199,10 +204,15 @@ def compact_loops(primitives, loops, vertices, locked, tolerance, *, border=None
     n = len(v)
     border = np.zeros(n, bool) if border is None else np.asarray(border, bool)
     rest = np.zeros(n, bool) if rest is None else np.asarray(rest, bool)
+    charts: dict = {}
     for _ in range(ROUNDS):
         keep = _simplify(loops, v, _anchors(loops, n, locked, border, rest), at)
         out = [[lp[keep[lp]] for lp in pl] for pl in loops]
-        bad = [i for i, (p, pl, whole) in enumerate(zip(primitives, out, loops)) if pl and not _sound(p, pl, whole, v)]
+        bad = [
+            i
+            for i, (p, pl, whole) in enumerate(zip(primitives, out, loops))
+            if pl and not _sound(p, pl, whole, v, charts, i)
+        ]
         if not bad:
             return out
         for i in bad:

@@ -129,6 +129,28 @@ def test_a_hole_the_simplified_outer_loop_would_leave_keeps_the_loops_whole():
     assert len(got[0][0]) == 4 and len(got[0][1]) >= 3  # the square's corners; the hole a triangle at least
 
 
+def test_a_primitive_is_charted_once_over_the_rounds_of_compaction(monkeypatch):
+    """The bump plate's first round crosses (the hole left outside), so a second runs with its
+    loops locked: both judge the compact loops in the chart of the same whole loops, made once."""
+    import houghcore.model.charts as charts
+
+    bump = [(4.0 + 0.25 * i, -0.01) for i in range(9)]
+    outer = [(0.0, 0.0), (4.0, 0.0), *bump, (6.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)]
+    hole = [(4.9, -0.004), (4.9, -0.006), (5.1, -0.006), (5.1, -0.004)][::-1]
+    v = np.array([(x, y, 0.0) for x, y in outer + hole])
+    loops = [[np.arange(len(outer)), len(outer) + np.arange(len(hole))]]
+    plane = Plane(normal=np.array([0.0, 0.0, 1.0]), offset=0.0)
+    made, real, judged = [], charts.chart, []
+    monkeypatch.setattr(charts, "chart", lambda p, lps: made.append(p) or real(p, lps))
+    import houghcore.model.compact as C
+
+    sound = C._sound
+    monkeypatch.setattr(C, "_sound", lambda *a: judged.append(sound(*a)) or judged[-1])
+    out = compact_loops([plane], loops, v, np.zeros(len(v), bool), 0.05)
+    assert judged == [False, True] and len(made) == 1  # two rounds, one chart
+    assert [lp.tolist() for lp in out[0]] == [lp.tolist() for lp in loops[0]]
+
+
 def test_the_rest_follows_the_compact_loops_and_a_flip_keeps_its_vertex():
     # a strip of the rest along a straight run of three vertices: dropping the middle one
     # collapses it onto an end; a fan vertex that lies beyond the chord would flip its face
