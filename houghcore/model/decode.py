@@ -320,13 +320,14 @@ def _orient(f, owner, anchored) -> Faces:
     """Flip whole primitive patches so that each agrees with its neighbours across shared
     edges (opposite directed edges), starting from the kept faces and the planes (whose
     normal is the side their faces faced); a patch with neither keeps its outward side."""
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    x, y = np.concatenate([f[:, 0], f[:, 1], f[:, 2]]), np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
     own = np.tile(owner, 3)
-    key = np.sort(e, axis=1)
-    forward = e[:, 0] < e[:, 1]
-    order = np.lexsort((key[:, 1], key[:, 0]))
+    n = np.int64(f.max(initial=0) + 1)  # an edge as the one integer min n + max: sorts as the pair
+    key = np.minimum(x, y) * n + np.maximum(x, y)
+    forward = x < y
+    order = np.argsort(key, kind="stable")  # ties in input order, as a lexsort of the pair
     k, o, d = key[order], own[order], forward[order]
-    same = (k[1:] == k[:-1]).all(axis=1) & (o[1:] != o[:-1])
+    same = (k[1:] == k[:-1]) & (o[1:] != o[:-1])
     links: dict = {}
     for a, b, par in zip(o[:-1][same].tolist(), o[1:][same].tolist(), (d[:-1][same] == d[1:][same]).tolist()):
         links.setdefault(a, []).append((b, par))

@@ -311,13 +311,16 @@ def _refine(W, P, F, boundary: set, target: float, ch, *, guard: bool = False):
         np.maximum.at(rim, b, length)
     loop = np.array(sorted(boundary), np.int64).reshape(-1, 2)
     for _ in range(MAX_PASSES):
-        e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+        x, y = np.concatenate([F[:, 0], F[:, 1], F[:, 2]]), np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
         n = np.int64(len(P))  # an edge (a, b), a < b, as the one integer a n + b: sorts as the pair
-        keys, inv = np.unique(e[:, 0] * n + e[:, 1], return_inverse=True)
+        keys, inv = np.unique(np.minimum(x, y) * n + np.maximum(x, y), return_inverse=True)
         uniq = np.stack([keys // n, keys % n], axis=1)
         inv = inv.reshape(-1)
         length = np.linalg.norm(P[uniq[:, 0]] - P[uniq[:, 1]], axis=1)
-        fixed = np.isin(keys, loop[:, 0] * n + loop[:, 1])  # a loop edge is never split
+        fixed = np.zeros(len(keys), bool)  # a loop edge is never split (found in the sorted keys)
+        lk = loop[:, 0] * n + loop[:, 1]
+        at = np.minimum(np.searchsorted(keys, lk), len(keys) - 1)
+        fixed[at[keys[at] == lk]] = True
         longest = np.maximum(rim[uniq[:, 0]], rim[uniq[:, 1]])
         split = (length > np.maximum(target, longest)) & ~fixed
         if not split.any():
@@ -339,17 +342,18 @@ def _split(F, m) -> Faces:
     s = (m >= 0).sum(1)
     out.append(F[s == 0])
     for r in range(3):  # rotate so the pattern is canonical
-        Fr, mr = np.roll(F, -r, axis=1), np.roll(m, -r, axis=1)
-        a, b, c = Fr[:, 0], Fr[:, 1], Fr[:, 2]
-        m0, m1, m2 = mr[:, 0], mr[:, 1], mr[:, 2]
-        one = (s == 1) & (m0 >= 0)
-        out += [np.stack([a, m0, c], 1)[one], np.stack([m0, b, c], 1)[one]]
+        a, b, c = F[:, r], F[:, (r + 1) % 3], F[:, (r + 2) % 3]
+        m0, m1, m2 = m[:, r], m[:, (r + 1) % 3], m[:, (r + 2) % 3]
+        one = (s == 1) & (m0 >= 0)  # each pattern's rows picked first: most triangles have none
+        a1, b1, c1, k1 = a[one], b[one], c[one], m0[one]
+        out += [np.stack([a1, k1, c1], 1), np.stack([k1, b1, c1], 1)]
         two = (s == 2) & (m2 < 0)
-        out += [np.stack([m0, b, m1], 1)[two], np.stack([a, m0, m1], 1)[two], np.stack([a, m1, c], 1)[two]]
-    a, b, c = F[:, 0], F[:, 1], F[:, 2]
-    m0, m1, m2 = m[:, 0], m[:, 1], m[:, 2]
+        a2, b2, c2, k0, k1 = a[two], b[two], c[two], m0[two], m1[two]
+        out += [np.stack([k0, b2, k1], 1), np.stack([a2, k0, k1], 1), np.stack([a2, k1, c2], 1)]
     three = s == 3
-    out += [np.stack(x, 1)[three] for x in ((a, m0, m2), (m0, b, m1), (m2, m1, c), (m0, m1, m2))]
+    a, b, c = F[three, 0], F[three, 1], F[three, 2]
+    m0, m1, m2 = m[three, 0], m[three, 1], m[three, 2]
+    out += [np.stack(x, 1) for x in ((a, m0, m2), (m0, b, m1), (m2, m1, c), (m0, m1, m2))]
     return np.concatenate(out).astype(np.int64)
 
 
