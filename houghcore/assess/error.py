@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -355,18 +356,26 @@ def compare_meshes(original, vertices, faces, *, primitives=(), samples: int | N
 
 @dataclass(frozen=True)
 class _Piece:
-    """A source surface of one direction: triangles ``v[f]`` (their areas and normals),
+    """A source surface of one direction: triangles ``v[f]`` (their areas and normals, made
+    when first asked for: the sampled means need them, the branch and bound of
+    :func:`houghcore.assess.converged.hausdorff_bounds` does not),
     ``project(points, normals) -> (images, area scaling)`` onto the model side (the identity,
     or a primitive's projection: NaN where undefined) and ``distance(images)`` to the other
     surface; ``extra`` source points (vertices, feature points) count for the maximum only."""
 
     v: Points
     f: Faces
-    areas: Float
-    normals: Points
     project: Callable
     distance: Callable
     extra: Points
+
+    @cached_property
+    def areas(self) -> Float:
+        return face_areas(self.v, self.f)
+
+    @cached_property
+    def normals(self) -> Points:
+        return unit_normals(self.v, self.f)
 
     def position(self, q: Points) -> Points:
         return self.project(q, np.zeros_like(q))[0]
@@ -393,33 +402,13 @@ def model_pieces(original, vertices, faces, primitives, kept=None):
     feats = [surface_kind(p).features(p, v0[f0[np.asarray(p.faces, np.int64)]]) for p in prims]
     src = f0 if kept is None else f0[~kept]
     forward = (
-        [
-            _Piece(
-                v0,
-                src,
-                face_areas(v0, src),
-                unit_normals(v0, src),
-                _identity,
-                lambda q: _to_model(q, other, prims),
-                np.concatenate([v0[np.unique(src)], *feats]),
-            )
-        ]
+        [_Piece(v0, src, _identity, lambda q: _to_model(q, other, prims), np.concatenate([v0[np.unique(src)], *feats]))]
         if len(src)
         else []
     )
     backward = []
     if len(f1) and kept is None:
-        backward.append(
-            _Piece(
-                v1,
-                f1,
-                face_areas(v1, f1),
-                unit_normals(v1, f1),
-                _identity,
-                lambda q: nearest_faces(whole, q)[0],
-                v1[np.unique(f1)],
-            )
-        )
+        backward.append(_Piece(v1, f1, _identity, lambda q: nearest_faces(whole, q)[0], v1[np.unique(f1)]))
     for prim, extra in zip(prims, feats):
         idx = np.asarray(prim.faces, np.int64)
         if not idx.size:
@@ -432,8 +421,6 @@ def model_pieces(original, vertices, faces, primitives, kept=None):
             _Piece(
                 v0,
                 f0[idx],
-                face_areas(v0, f0[idx]),
-                unit_normals(v0, f0[idx]),
                 project,
                 lambda q: nearest_faces(whole, q)[0],
                 np.concatenate([v0[np.unique(f0[idx])], extra]),
