@@ -248,6 +248,57 @@ def _query(points, params, lo, hi, left, right, bmin, bmax):
     return best_sq, best_row
 
 
+def within_distance(tri: Triangles, points: Points, bound: float) -> bool:
+    """Whether every point lies within ``bound`` of the triangles: ``nearest_faces(tri,
+    points)[0].max() <= bound`` to the bit, at less cost. Each point's search is
+    :func:`nearest_faces`' own, stopped once the nearest so far is within ``bound`` (the
+    nearest found later is no farther), so only a point beyond it is searched to the end."""
+    if not len(points):
+        return True
+    with threads_for(len(points), PARALLEL_MIN_POINTS):
+        ok = _within(np.ascontiguousarray(points, dtype=np.float64), float(bound), tri.params, *tri.nodes)
+    return bool(ok.all())
+
+
+@njit(cache=True, parallel=True)
+def _within(points, bound, params, lo, hi, left, right, bmin, bmax):
+    """:func:`_query`'s search of each point, stopped at the first triangle whose distance is
+    at most ``bound`` (as :func:`nearest_faces` rounds it: the square root of the square)."""
+    n = len(points)
+    ok = np.empty(n, np.bool_)
+    for i in prange(n):
+        x, y, z = points[i, 0], points[i, 1], points[i, 2]
+        stack = np.empty(128, np.int64)
+        stack[0], top = 0, 1
+        best, near = np.inf, False
+        while top and not near:
+            top -= 1
+            node = stack[top]
+            if _box_sq(bmin, bmax, node, x, y, z) >= best:
+                continue
+            if left[node] < 0:
+                for r in range(lo[node], hi[node]):
+                    d = _triangle_sq(params[r], x, y, z)
+                    if d < best:
+                        best = d
+                        if np.sqrt(best) <= bound:
+                            near = True
+                            break
+                continue
+            a, b = left[node], right[node]
+            da, db = _box_sq(bmin, bmax, a, x, y, z), _box_sq(bmin, bmax, b, x, y, z)
+            if da > db:
+                a, b, da, db = b, a, db, da
+            if db < best:
+                stack[top] = b
+                top += 1
+            if da < best:
+                stack[top] = a
+                top += 1
+        ok[i] = np.sqrt(best) <= bound
+    return ok
+
+
 def point_to_mesh_distance(points, vertices, faces, *, return_faces: bool = False):
     """Exact unsigned distance from points to a triangle mesh (closest point on its triangles).
 
@@ -285,4 +336,4 @@ def point_to_mesh_distance(points, vertices, faces, *, return_faces: bool = Fals
     return (d, face) if return_faces else d
 
 
-__all__ = ["closest_points_on_triangles", "point_to_mesh_distance"]
+__all__ = ["closest_points_on_triangles", "point_to_mesh_distance", "within_distance"]

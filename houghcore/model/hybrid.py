@@ -122,8 +122,8 @@ def deviation(v0, f0, v1, f1) -> float:
     return _Deviation(v0, f0)(v1, f1)
 
 
-#: How many of the source's probes farthest past the bound a failed measure remembers
-#: (:class:`_Deviation`): the next decimation of a bisection usually fails at the same spots.
+#: How many of the source's probes farthest past the bound a failed answer remembers
+#: (:meth:`_Deviation.within`): the next decimation of a bisection usually fails at the same spots.
 FAR_PROBES = 256
 
 
@@ -137,14 +137,12 @@ class _Deviation:
         v0, f0 = np.asarray(v0, np.float64), np.asarray(f0, np.int64)
         self.probes = _probes(v0, f0)
         self.tree = build_triangles(v0, f0)
-        self.far = np.zeros(0, np.int64)  # the source's probes the last failed measure found past its bound
+        self.far = np.zeros(0, np.int64)  # the source's probes the last failed answer found past its bound
 
     def __call__(self, v1, f1, within: float = math.inf) -> float:
         """The deviation of ``v1, f1``; once its own probes are past ``within`` that far
-        (the cheaper side: a decimation has few), the source's are not looked at, and once
-        the source's probes a measure before found past its bound (:data:`FAR_PROBES`) are,
-        no other is: past ``within``, the distance returned is only a lower bound past it
-        (all a bisection asks), within it, the deviation exactly."""
+        (the cheaper side: a decimation has few), the source's are not looked at: past
+        ``within``, the distance returned is only a lower bound past it."""
         from houghcore.closest import build_triangles, nearest_faces
 
         if not len(f1):
@@ -153,17 +151,31 @@ class _Deviation:
         b = float(nearest_faces(self.tree, _probes(v1, f1))[0].max(initial=0.0))
         if b > within:
             return b
-        tree = build_triangles(v1, f1)
-        if len(self.far):
-            c = float(nearest_faces(tree, self.probes[self.far])[0].max())
-            if c > within:
-                return max(b, c)
-        d = nearest_faces(tree, self.probes)[0]
-        a = float(d.max(initial=0.0))
-        if a > within:
-            past = np.flatnonzero(d > within)
-            self.far = past[np.argsort(-d[past], kind="stable")[:FAR_PROBES]]
+        a = float(nearest_faces(build_triangles(v1, f1), self.probes)[0].max(initial=0.0))
         return max(a, b)
+
+    def within(self, v1, f1, bound: float) -> bool:
+        """Whether the deviation of ``v1, f1`` is at most ``bound`` (all a bisection asks),
+        told at less cost than measuring it: its own probes first; then the source's probes
+        a failed answer before found farthest past its bound (:data:`FAR_PROBES`); then every
+        source probe, each searched only until a triangle within ``bound`` is found
+        (:func:`houghcore.closest.within_distance`)."""
+        from houghcore.closest import build_triangles, nearest_faces, within_distance
+
+        if not len(f1):
+            return False
+        v1, f1 = np.asarray(v1, np.float64), np.asarray(f1, np.int64)
+        if float(nearest_faces(self.tree, _probes(v1, f1))[0].max(initial=0.0)) > bound:
+            return False
+        tree = build_triangles(v1, f1)
+        if len(self.far) and float(nearest_faces(tree, self.probes[self.far])[0].max()) > bound:
+            return False
+        if within_distance(tree, self.probes, bound):
+            return True
+        d = nearest_faces(tree, self.probes)[0]
+        past = np.flatnonzero(d > bound)
+        self.far = past[np.argsort(-d[past], kind="stable")[:FAR_PROBES]]
+        return False
 
 
 def decimate_to_tolerance(
@@ -248,20 +260,20 @@ def _bisect(v0, f0, aim: float, aggressiveness: float, measure: _Deviation) -> t
             return floor[0]  # it ran to its last iteration above this count too: the same mesh
         if count not in cache:
             dv, df = decimate_locked(v0, f0, count, aggressiveness=aggressiveness)
-            err = 0.0 if len(df) >= n else measure(dv, df, within=aim)
-            cache[count] = (dv, df, err)
+            cache[count] = (dv, df, len(df) >= n or measure.within(dv, df, aim))
             if len(df) > count:
                 floor[:] = [cache[count]]
         return cache[count]
 
     lo, hi = 4, n  # at(hi) is within (nothing collapsed), at(lo) is assumed not
-    if at(lo)[2] <= aim:
+    if at(lo)[2]:
         hi = lo
     while hi - lo > max(1, COUNT_RTOL * hi):
         mid = int(round(np.sqrt(lo * hi)))  # geometric: the count spans decades
         mid = min(max(mid, lo + 1), hi - 1)
-        lo, hi = (lo, mid) if at(mid)[2] <= aim else (mid, hi)
-    return hi, aggressiveness, at(hi)
+        lo, hi = (lo, mid) if at(mid)[2] else (mid, hi)
+    dv, df, _ = at(hi)  # the answer's deviation measured once, as each step's was before it was only told
+    return hi, aggressiveness, (dv, df, 0.0 if len(df) >= n else measure(dv, df, within=aim))
 
 
 def _converged(v0, f0, v1, f1) -> float:
