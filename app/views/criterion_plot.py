@@ -8,10 +8,11 @@ no such criterion: the panel says so, with no empty axes. The figure is saved as
 :meth:`CriterionPlot.save` (``Figure.savefig``, atomically, fonts embedded as in :mod:`app.views.scene.vector_export`).
 
 matplotlib (half a second of imports) is not needed for the first frame: the canvas is made
-when it is first needed (:meth:`CriterionPlot.materialize`): when the first candidates arrive
-(a radius curve or the list of another kind), when ``figure``, ``canvas`` or ``ax`` is first
+when it is first needed (:meth:`CriterionPlot.materialize`): just after the first candidates
+are drawn (a radius curve or the list of another kind: the next turn of the event loop, so
+the 3-D view and the list show them first), when ``figure``, ``canvas`` or ``ax`` is first
 read (saving, tests) or when the window is grabbed. Until then a label says what the empty
-plot would say ("no peak").
+plot would say ("no peak", "fitting…").
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from qtpy.QtCore import Qt
+from qtpy.QtCore import Qt, QTimer
 from qtpy.QtWidgets import QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from app.model.primitives import from_peaks
@@ -63,6 +64,7 @@ class CriterionPlot(QWidget, StateView):
         self.shown = None  # the RadiusCurve drawn (None: empty plot)
         self._fit = None  # the candidate of the last redraw
         self._legend: Legend | None = None  # the figure legend, beside the axes
+        self._soon = False  # materialize is due at the next turn of the event loop
         self.bind("candidate", self._redraw)
         self.bind("peaks", self._redraw_pending, now=False)
 
@@ -119,22 +121,27 @@ class CriterionPlot(QWidget, StateView):
 
     # -- state -> plot ------------------------------------------------------------------
     def _redraw_pending(self, peaks) -> None:
-        if peaks and self._canvas is None:  # the first candidates: the real plot from now on
-            return self.materialize()
-        if self.shown is None:  # "fitting…" may have become "no sphere"
+        if self.shown is None:  # "fitting…" may have become "no sphere"; the first candidates ask for the canvas
             self._redraw(self.state.candidate)
 
     def _redraw(self, fit) -> None:
         self._fit = fit
         curve = self.state.curve if fit is not None else None  # cylinders and planes have none
         self.shown = curve
-        if self._canvas is None and curve is None and not self.state.peaks:
+        if self._canvas is None:  # what the plot will say, until it exists
             assert self._placeholder is not None  # shown until the canvas exists
             self._placeholder.setText(self._why())
+            if curve is not None or self.state.peaks:
+                self._materialize_soon()
             return
-        self.materialize()  # a no-op when it exists; else it draws
-        if self._canvas is not None:
-            self._draw(fit)
+        self._draw(fit)
+
+    def _materialize_soon(self) -> None:
+        """The canvas (and its matplotlib imports, 0.5 s) once the candidates that asked for
+        it are on screen: made while they were drawn, it delayed them by as much."""
+        if not self._soon:
+            self._soon = True
+            QTimer.singleShot(0, self, self.materialize)
 
     def _why(self) -> str:
         row = self.state.current_peak

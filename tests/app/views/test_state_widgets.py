@@ -199,8 +199,9 @@ def test_criterion_plot_draws_the_current_curve_and_saves(qtbot, tmp_path):
     assert plot.shown is None and not plot.ax.get_lines()
 
 
-def test_criterion_plot_makes_its_canvas_with_the_first_candidates(qtbot, tmp_path):
-    """No matplotlib figure before there is something to plot; then it draws and exports."""
+def test_criterion_plot_makes_its_canvas_just_after_the_first_candidates(qtbot, tmp_path):
+    """No matplotlib figure before there is something to plot; then, once the candidates that
+    asked for it are drawn (the next turn of the event loop), it draws and exports."""
     from app.model.state import PeakRow
     from houghcore.detectors.engine import start
     from houghcore.parameters import Parameters
@@ -211,7 +212,9 @@ def test_criterion_plot_makes_its_canvas_with_the_first_candidates(qtbot, tmp_pa
     plot.show()
     assert not plot.materialized() and plot.placeholder_text() == "no peak"
     state.peaks = (PeakRow(1, (0, 0, 0), 5.0, (0.0, 0.0, 0.0), kind="cylinder", status="cylinder"),)
-    assert plot.materialized() and plot.placeholder_text() == ""
+    assert not plot.materialized() and "No radius criterion for a cylinder" in plot.placeholder_text()
+    qtbot.waitUntil(plot.materialized, timeout=5000)
+    assert plot.placeholder_text() == ""
     assert "No radius criterion for a cylinder" in plot.ax.texts[0].get_text() and not plot.ax.axison
     sc = S.combine(S.icosphere((0, 0, 0), 1.0, 3))  # level 2's chords lie past the default budget
     eng = start(from_arrays(sc.vertices, sc.faces), Parameters())
