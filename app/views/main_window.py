@@ -40,6 +40,12 @@ if TYPE_CHECKING:
     from app.model.autosave import Autosaver
 
 BUSY_DELAY_MS = 300
+# Work without counts moves the bar one of PULSE_STEPS steps every PULSE_MS, not Qt's own
+# indeterminate bar: that animates at the display's rate, and with the 3-D view (a
+# QOpenGLWidget) in the window each of its frames composites the whole window through OpenGL;
+# on software Mesa that took a second of CPU from the first analysis (the cow's, two cores).
+PULSE_MS = 250
+PULSE_STEPS = 8
 WORKSPACE_SUFFIX = ".json"
 
 
@@ -178,7 +184,8 @@ class MainWindow(QMainWindow, StateView):
         self.message.setObjectName("status_message")
         self.busy_label = QLabel(self)
         self.progress = QProgressBar(self)
-        self.progress.setRange(0, 0)  # indeterminate
+        self.progress.setRange(0, PULSE_STEPS)
+        self.progress.setTextVisible(False)
         self.progress.setMaximumWidth(120)
         self.cancel_button = QToolButton(self)
         self.cancel_button.setText("Cancel")
@@ -195,6 +202,9 @@ class MainWindow(QMainWindow, StateView):
         self._clock = QTimer(self)  # the seconds of long work, while the indicator shows
         self._clock.setInterval(1000)
         self._clock.timeout.connect(lambda: self._redraw_busy(self.state.busy))
+        self._pulse = QTimer(self)  # the bar of work without counts (see PULSE_MS)
+        self._pulse.setInterval(PULSE_MS)
+        self._pulse.timeout.connect(lambda: self.progress.setValue((self.progress.value() + 1) % (PULSE_STEPS + 1)))
 
     def _redraw_message(self) -> None:
         err = self.state.error
@@ -216,14 +226,18 @@ class MainWindow(QMainWindow, StateView):
                 self.progress.setValue(counts[0])
                 self.progress.setFormat(f"{counts[0]} of {counts[1]}")
                 self.progress.setTextVisible(True)
-            else:
-                self.progress.setRange(0, 0)  # indeterminate
+                self._pulse.stop()
+            elif self.progress.isTextVisible():  # counts before, none now: the pulse again
+                self.progress.setRange(0, PULSE_STEPS)
                 self.progress.setTextVisible(False)
+                if self.progress.isVisible():
+                    self._pulse.start()
             if not self.progress.isVisible() and not self._busy_timer.isActive():
                 self._busy_timer.start()
         else:
             self._busy_timer.stop()
             self._clock.stop()
+            self._pulse.stop()
             for w in (self.busy_label, self.progress, self.cancel_button):
                 w.hide()
 
@@ -232,6 +246,8 @@ class MainWindow(QMainWindow, StateView):
             for w in (self.busy_label, self.progress, self.cancel_button):
                 w.show()
             self._clock.start()
+            if not self.state.busy_counts:
+                self._pulse.start()
 
     def _redraw_title(self, mesh) -> None:
         self.setWindowTitle("hough-simplify" + (f" — {mesh.name}" if mesh is not None else ""))

@@ -9,7 +9,7 @@ import pytest
 from qtpy.QtCore import QMimeData, QPointF, Qt, QUrl
 from qtpy.QtGui import QDropEvent
 
-from app.views.main_window import BUSY_DELAY_MS
+from app.views.main_window import BUSY_DELAY_MS, PULSE_MS, PULSE_STEPS
 
 
 @pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
@@ -74,6 +74,27 @@ def test_busy_indicator_after_delay_and_cancel(qtbot, mesh_file, make_window):
     w.state.error = "something failed"
     assert w.message.text() == "something failed" and "c62828" in w.message.styleSheet()
     w.controller.shutdown()
+
+
+def test_work_without_counts_steps_its_bar_slowly_not_with_qts_animation(qtbot, make_window):
+    """Qt's indeterminate bar (range 0..0) animates at the display's rate, and each of its frames
+    composited the whole window, 3-D view included, through OpenGL: a second of CPU taken from
+    the first analysis on software Mesa. The bar steps every PULSE_MS instead."""
+    import threading
+
+    w = make_window(synchronous=False)
+    gate = threading.Event()
+    w.controller.runner.submit("trim", lambda: gate.wait(20), label="Trimming the primitives")
+    try:
+        qtbot.waitUntil(lambda: w.progress.isVisible(), timeout=5000)
+        assert (w.progress.minimum(), w.progress.maximum()) == (0, PULSE_STEPS) and not w.progress.isTextVisible()
+        assert w._pulse.isActive() and w._pulse.interval() == PULSE_MS
+        first = w.progress.value()
+        qtbot.waitUntil(lambda: w.progress.value() != first, timeout=5 * PULSE_MS + 2000)
+    finally:
+        gate.set()
+    qtbot.waitUntil(lambda: not w.progress.isVisible(), timeout=5000)
+    assert not w._pulse.isActive()
 
 
 def test_drop_opens_the_file_and_remembers_it(mesh_file, make_window):
