@@ -26,9 +26,10 @@ class Edits:
         self.surfaces, self.error_map = surfaces, error_map
         self.queued: list[str] = []  # "accept" / "reject" asked while the candidates were recomputed
         self._running_queue = False
+        self._table_due = False  # Table I of the mesh opened waits for its first candidates
         ctx.opening.connect(self._on_opening)
         ctx.showing.connect(lambda opened: self.draw_substitutions())
-        ctx.opened.connect(lambda opened: self.request_table())
+        ctx.opened.connect(self._on_opened)
 
     def accept(self) -> bool:
         """Accept the current candidate (any kind): recorded as a substitution; the worker steps
@@ -111,6 +112,7 @@ class Edits:
     def run_queued(self) -> None:
         """The list of the current key is shown: apply the queued accepts and rejects, in
         order, while the list stays current (an accept changes it: the rest waits again)."""
+        self._request_due_table()
         if self._running_queue:
             return
         self._running_queue = True
@@ -126,6 +128,7 @@ class Edits:
 
     def _on_opening(self, opened) -> None:
         """A new mesh: no undo history, and the queued edits (of the last mesh) dropped."""
+        self._table_due = False
         self.ctx.history.clear()
         note = self.drop_queued("another mesh was opened")
         if note:
@@ -139,6 +142,22 @@ class Edits:
     def on_analysis_failed(self) -> None:
         """The analysis's ``on_failed``: the queued edits are dropped, and the error says so."""
         self.ctx.state.error += self.drop_queued("the candidates could not be computed")
+        self._request_due_table()
+
+    def _on_opened(self, opened) -> None:
+        """Table I and the error map of the mesh as opened: once its first candidates are
+        shown (or have failed) when they are being computed. Queued behind them, the two jobs
+        started as the candidates arrived and took the CPU from drawing them (houghcore.pipeline's
+        imports, the counting, the decoding: drawing the demo's first candidates took 0.5 s
+        instead of 0.2)."""
+        self._table_due = self.ctx.runner.running(JobKind.ANALYSIS)
+        if not self._table_due:
+            self.request_table()
+
+    def _request_due_table(self) -> None:
+        if self._table_due:
+            self._table_due = False
+            self.request_table()
 
     def _edit(self, label: str, *, accepted=None, rejected=None, peak_index=None) -> bool:
         if self.ctx.loaded is None:

@@ -197,6 +197,29 @@ def test_the_first_frame_is_drawn_before_the_engine_grid_is_made(qapp):
     ctl.shutdown()
 
 
+def test_table_i_and_the_error_map_of_a_mesh_opened_wait_for_its_first_candidates(qtbot):
+    """Queued behind the first analysis, they started as its candidates arrived and took the
+    CPU from drawing them; they are asked for once the candidates are shown."""
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
+    order = []
+    submit, show = ctl.runner.submit, ctl.analysis.show_engine
+    ctl.runner.submit = lambda kind, *a, **k: (order.append(str(kind)), submit(kind, *a, **k))[1]
+    ctl.analysis.show_engine = lambda key: (order.append("candidates"), show(key))[1]
+    ctl.open_mesh(_mesh())
+    qtbot.waitUntil(lambda: state.table is not None and ctl.error_map.distances is not None, timeout=30000)
+    assert order.index("analysis") < order.index("candidates") < order.index("table") < order.index("error")
+    ctl.shutdown()
+
+
+def test_a_synchronous_window_counts_table_i_as_it_opens(qapp):
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=True)
+    ctl.open_mesh(_mesh())
+    assert state.peaks and state.table is not None and ctl.error_map.distances is not None
+    ctl.shutdown()
+
+
 def test_large_meshes_show_the_exact_votes_of_a_new_cube_size_before_the_candidates(sync):
     state, scene, ctl, calls = sync
     ctl.analysis.preview_faces = 100  # the test mesh counts as large
