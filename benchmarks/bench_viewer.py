@@ -16,13 +16,23 @@ normals, ``app.scene_view.MAX_CUBES`` cubes, a decimated copy of a mesh over 200
 while interacting). On such a mesh the new volume is drawn as soon as
 its votes are cast, before the engine has its candidates: "full mesh again" is then the time
 to the candidates and the full mesh on screen (idle). ``--startup MESH`` measures the start-up
-on MESH instead of the demo.
+on MESH instead of the demo; ``--startup-only`` stops after it.
+
+``--fresh N`` times the start-up from outside: N new processes (``--startup-only``), each
+from its spawn (the interpreter's start included) through its phases: Python up (the
+in-process figures start there), imports (PySide6, then the window's modules), the window
+made (pyvista, pyvistaqt and the 3-D view), shown, the mesh loaded (in the worker), its first
+frame, the engine's first run (in the worker), the frame of its candidates; with the
+process's CPU seconds (all its threads: the steadier figure on a shared machine) at the
+first frame and at the candidates.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -299,6 +309,63 @@ def bench(app, path: Path, moves: int, accepts: int = 0) -> dict:
     return res
 
 
+SPAWNED = "BENCH_VIEWER_SPAWNED"  # the parent's wall clock (time.time()) as it spawned this process
+PHASES = ("python", "imports", "window made", "window shown", "mesh loaded", "first frame", "engine", "candidates")
+
+
+class Phases:
+    """Seconds since the process was spawned (:data:`SPAWNED`, else since this object was made)
+    at each phase of the start-up, and the process's CPU seconds at its frames."""
+
+    def __init__(self) -> None:
+        self.origin = float(os.environ.get(SPAWNED, time.time()))
+        self.at: dict = {}
+
+    def mark(self, name: str, *, cpu: bool = False) -> None:
+        if name not in self.at:
+            self.at[name] = time.time() - self.origin
+            if cpu:
+                r = resource.getrusage(resource.RUSAGE_SELF)
+                self.at[name + " cpu"] = r.ru_utime + r.ru_stime
+
+    def watch(self, win) -> None:
+        """Marks the mesh loaded (its delivery to the GUI thread) and the engine's first run
+        (in the worker) of the window ``win``, which is about to open a mesh."""
+        from app.controllers import jobs
+
+        ctl, engine_states = win.controller, jobs.engine_states
+        on_loaded = ctl._on_loaded
+
+        def loaded(lo):
+            self.mark("mesh loaded")
+            on_loaded(lo)
+
+        def timed_engine(*a, **k):
+            out = engine_states(*a, **k)
+            self.mark("engine")
+            return out
+
+        ctl._on_loaded, jobs.engine_states = loaded, timed_engine
+
+
+def fresh(mesh: Path | None, runs: int) -> None:
+    """``runs`` start-ups, each in a new process, timed from its spawn; one table row each."""
+    cmd = [sys.executable, __file__, "--startup-only"] + (["--startup", str(mesh)] if mesh else [])
+    print("| run | " + " | ".join(PHASES) + " | CPU at first frame | CPU at candidates |")
+    print("|---" * (len(PHASES) + 3) + "|")
+    for k in range(runs):
+        env = dict(os.environ, **{SPAWNED: repr(time.time())})
+        done = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=REPO)
+        line = next((ln for ln in done.stdout.splitlines() if ln.startswith("phases ")), None)
+        if line is None:
+            print(f"| {k + 1} | failed: {done.stderr.strip().splitlines()[-1:]} |")
+            continue
+        at = json.loads(line[len("phases ") :])
+        cells = [f"{at[p]:.2f}" if p in at else "-" for p in PHASES]
+        cpus = [f"{at[p]:.2f}" if p in at else "-" for p in ("first frame cpu", "candidates cpu")]
+        print(f"| {k + 1} | " + " | ".join(cells + cpus) + " |", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("meshes", nargs="*", type=Path)
@@ -308,21 +375,43 @@ def main() -> None:
     ap.add_argument(
         "--startup", type=Path, default=None, help="the mesh opened for the start-up figure (default: the demo)"
     )
+    ap.add_argument("--startup-only", action="store_true", help="stop after the start-up figure")
+    ap.add_argument("--fresh", type=int, default=0, metavar="N", help="N start-ups in new processes, by phase")
     args = ap.parse_args()
+    if args.fresh:
+        return fresh(args.startup, args.fresh)
     xvfb = ensure_display()
     try:
+        phases = Phases()
+        phases.mark("python")  # the interpreter up, the bench's own imports done: the in-process figures' origin
         t0 = time.perf_counter()
         from PySide6.QtWidgets import QApplication
 
         app = QApplication.instance() or QApplication([])
         from app.views.main_window import create_window
 
+        phases.mark("imports")
         win = create_window()  # start-up: imports, window, demo, first frame
-        clock = FrameClock(win.scene, shown=lambda: win.controller.ctx.loaded is not None)
+        phases.mark("window made")
+        loaded = lambda: win.controller.ctx.loaded is not None  # noqa: E731
+        clock = FrameClock(win.scene, shown=loaded)
+        first_render = win.scene.render
+
+        def render():  # the phases' marks of the two frames
+            first_render()
+            if loaded():
+                phases.mark("first frame", cpu=True)
+            if clock.frame_size is not None and win.state.peaks:
+                phases.mark("candidates", cpu=True)
+
+        win.scene.render = render
         win.show()
+        app.processEvents()
+        phases.mark("window shown")
         from app import demo
 
         first_mesh = args.startup or demo.demo_path()
+        phases.watch(win)
         win.controller.open(first_mesh)
         wait(app, lambda: clock.frame_size is not None and win.state.peaks)
         startup = clock.frame_time - t0
@@ -332,8 +421,11 @@ def main() -> None:
             f"{first:.2f} s, with its candidates and volume {startup:.2f} s",
             flush=True,
         )
+        print("phases " + json.dumps(phases.at), flush=True)
         win.controller.shutdown()
         win.close()
+        if args.startup_only:
+            return
         meshes = list(args.meshes)
         with tempfile.TemporaryDirectory() as tmp:
             if not meshes:
