@@ -89,7 +89,7 @@ class Controller(QObject):
         self.selector = KindSelector(ctx, self.analysis)
         self.surfaces = AcceptedSurfaces(ctx, parent=self)
         self.error_map = ErrorMap(ctx, parent=self)
-        self.edits = Edits(ctx, self.analysis, self.surfaces, self.error_map, self.display)
+        self.edits = Edits(ctx, self.analysis, self.surfaces, self.error_map, self.display, parent=self)
         self.analysis.on_shown, self.analysis.on_failed = self.edits.run_queued, self.edits.on_analysis_failed
         self.files = Files(ctx, self.analysis, open=self.open)
         self._restore: wsio.Workspace | None = None
@@ -217,6 +217,7 @@ class Controller(QObject):
         self.analysis.prefetch_timer.stop()
         self.surfaces.timer.stop()
         self.error_map.timer.stop()
+        self.edits.frame_timer.stop()
         if wait:
             self.runner.shutdown()
         else:

@@ -9,11 +9,18 @@ is recomputed too. :class:`Edits` is a collaborator of :class:`app.controllers.c
 
 from __future__ import annotations
 
+from qtpy.QtCore import QTimer
+
 from app.controllers import jobs
 from app.controllers.workers import JobKind
 from app.model.history import Snapshot
 from app.model.state import Substitution, kind_words
 from houghcore.kinds import kind_of
+
+#: An edit's own frame (the substitution drawn, its faces hidden) waits this long for the new
+#: ranking, which usually comes sooner: then one render shows both. A frame of the window on
+#: software Mesa is about 90 ms, and the two in a row made an accept's ranking wait for both.
+EDIT_FRAME_MS = 50
 
 
 class Edits:
@@ -21,8 +28,12 @@ class Edits:
     surfaces and the error map (redrawn and remeasured after an edit) and the display (the
     normals of the faces left)."""
 
-    def __init__(self, ctx, analysis, surfaces, error_map, display) -> None:
+    def __init__(self, ctx, analysis, surfaces, error_map, display, *, parent=None) -> None:
         self.ctx, self.analysis, self.display = ctx, analysis, display
+        self.frame_timer = QTimer(parent)  # the edit's own frame, unless the ranking's comes first
+        self.frame_timer.setSingleShot(True)
+        self.frame_timer.setInterval(EDIT_FRAME_MS)
+        self.frame_timer.timeout.connect(lambda: self.ctx.scene.render())
         self.surfaces, self.error_map = surfaces, error_map
         self.queued: list[str] = []  # "accept" / "reject" asked while the candidates were recomputed
         self._running_queue = False
@@ -112,6 +123,7 @@ class Edits:
     def run_queued(self) -> None:
         """The list of the current key is shown: apply the queued accepts and rejects, in
         order, while the list stays current (an accept changes it: the rest waits again)."""
+        self.frame_timer.stop()  # the ranking's frame showed the edit too
         self._request_due_table()
         if self._running_queue:
             return
@@ -192,7 +204,10 @@ class Edits:
         if self.ctx.loaded is None:
             return
         self.draw_substitutions()
-        self.ctx.scene.render()
+        if self.ctx.runner.synchronous:
+            self.ctx.scene.render()
+        else:
+            self.frame_timer.start()  # see EDIT_FRAME_MS
         self.analysis.timer.stop()
         self.analysis.request_analysis()
         self.request_table()
