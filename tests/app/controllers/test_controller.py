@@ -23,7 +23,6 @@ from app.views.scene.view import SceneView
 from houghcore import synthetic as S
 from houghcore.io.load import from_arrays, load_mesh
 from houghcore.parameters import Parameters, make_grid
-from houghcore.pipeline import accumulate
 from houghcore.vote.dense import lines_through_cell
 from houghcore.vote.normals import face_frames
 
@@ -59,6 +58,17 @@ def _engine(mesh, **kw):
     return start(mesh, Parameters(kinds=("sphere",), **kw))
 
 
+def _facet_votes(mesh, grid, active=None):
+    """The votes the sphere detector casts: each facet's line once (the boxes' sides are
+    facets of many triangles), of the facets with faces in the mesh."""
+    from houghcore.detectors.engine import sphere_lines
+    from houghcore.vote.votes import cast_votes
+
+    lines = sphere_lines(mesh, face_frames(mesh.vertices, mesh.faces))
+    alive = np.ones(mesh.n_faces, bool) if active is None else active
+    return cast_votes(lines.frames, grid, active=lines.voters(alive)).data
+
+
 def test_open_draws_mesh_votes_and_peaks_from_the_engine(setup):
     """The list is the engine's ranking (multi-scale by default, as the CLI), the heat volume
     the votes of the current candidate's scale."""
@@ -72,7 +82,7 @@ def test_open_draws_mesh_votes_and_peaks_from_the_engine(setup):
     assert [r.bytes_saved for r in state.peaks] == [c.bytes_saved for c in ranking]
     first = ranking[0]
     grid = next(g for g in eng.memory["sphere"]["grids"] if g.cell_size == first.provenance["cell_size"])
-    votes = accumulate(face_frames(mesh.vertices, mesh.faces), grid)
+    votes = _facet_votes(mesh, grid)
     call = _last(scene, "set_volume")
     np.testing.assert_array_equal(call.args[0], votes)
     assert call.args[1] == grid
@@ -110,7 +120,7 @@ def test_accept_stops_the_faces_voting_and_updates_table(setup):
     active = np.ones(mesh.n_faces, bool)
     active[cand.faces] = False
     grid, _ = ctl.analysis.shown_grid()
-    expected = accumulate(face_frames(mesh.vertices, mesh.faces), grid, active=active)
+    expected = _facet_votes(mesh, grid, active)
     np.testing.assert_array_equal(_last(scene, "set_volume").args[0], expected)
     np.testing.assert_array_equal(_last(scene, "set_face_state").kwargs["hidden"], np.sort(cand.faces))
     ((center, radius),) = _last(scene, "set_accepted_spheres").args[0]
