@@ -1,5 +1,6 @@
 """How far a set of faces turns about an axis: the cylinder, cone and torus gates all ask
-that their faces cover at least ``min_arc`` degrees of it (:func:`angular_span`).
+that their faces cover at least ``min_arc`` degrees of it (:func:`angular_span`); and how much
+of the surface they claim about it their area covers (:func:`covered_share`, the cone's gate).
 
 Notes
 -----
@@ -41,8 +42,9 @@ def covered_share(
     of area ``band(lo, hi)`` per radian; a sector within the patch's turn that holds none of
     its faces claims the patch's whole band. A ring narrow in places (a nut's chamfer, cut
     by its hexagon) then claims only its own width in each sector, and two rings far apart on
-    one surface (a bore cut in two by a groove) each their own band, not the gap between
-    them; faces scattered about the axis claim the turn between them."""
+    one surface each their own band, not the gap between them; faces scattered about the
+    axis claim the turn between them. The cylinder's gate still claims the whole frustum of
+    its faces: measured per patch, scraps of a noisy capsule's caps passed."""
     from houghcore.detectors._common.assign import connected_patches
 
     faces = np.asarray(faces, np.int64)
