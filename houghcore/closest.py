@@ -213,38 +213,49 @@ def _triangle_sq(t, px, py, pz):
     return z * z + e
 
 
+@njit(cache=True, inline="always")  # in each kernel's loop: called, it cost 30 % more (13 k points)
+def _search(x, y, z, stop, params, lo, hi, left, right, bmin, bmax):
+    """Depth-first, nearer child first, pruned by box distance: the squared distance to the
+    nearest triangle row and that row, or (``stop >= 0``) the first found within ``stop`` (as
+    :func:`nearest_faces` rounds it: the square root of the square)."""
+    stack = np.empty(128, np.int64)
+    stack[0], top = 0, 1
+    best, arg = np.inf, -1
+    while top:
+        top -= 1
+        node = stack[top]
+        if _box_sq(bmin, bmax, node, x, y, z) >= best:
+            continue
+        if left[node] < 0:
+            for r in range(lo[node], hi[node]):
+                d = _triangle_sq(params[r], x, y, z)
+                if d < best:
+                    best, arg = d, r
+                    if np.sqrt(best) <= stop:
+                        return best, arg
+            continue
+        a, b = left[node], right[node]
+        da, db = _box_sq(bmin, bmax, a, x, y, z), _box_sq(bmin, bmax, b, x, y, z)
+        if da > db:
+            a, b, da, db = b, a, db, da
+        if db < best:
+            stack[top] = b
+            top += 1
+        if da < best:
+            stack[top] = a
+            top += 1
+    return best, arg
+
+
 @njit(cache=True, parallel=True)
 def _query(points, params, lo, hi, left, right, bmin, bmax):
-    """Depth-first, nearer child first, pruned by box distance: exact nearest triangle row."""
+    """The exact nearest triangle row of each point (:func:`_search` to the end)."""
     n = len(points)
     best_sq, best_row = np.empty(n), np.empty(n, np.int64)
     for i in prange(n):
-        x, y, z = points[i, 0], points[i, 1], points[i, 2]
-        stack = np.empty(128, np.int64)
-        stack[0], top = 0, 1
-        best, arg = np.inf, -1
-        while top:
-            top -= 1
-            node = stack[top]
-            if _box_sq(bmin, bmax, node, x, y, z) >= best:
-                continue
-            if left[node] < 0:
-                for r in range(lo[node], hi[node]):
-                    d = _triangle_sq(params[r], x, y, z)
-                    if d < best:
-                        best, arg = d, r
-                continue
-            a, b = left[node], right[node]
-            da, db = _box_sq(bmin, bmax, a, x, y, z), _box_sq(bmin, bmax, b, x, y, z)
-            if da > db:
-                a, b, da, db = b, a, db, da
-            if db < best:
-                stack[top] = b
-                top += 1
-            if da < best:
-                stack[top] = a
-                top += 1
-        best_sq[i], best_row[i] = best, arg
+        best_sq[i], best_row[i] = _search(
+            points[i, 0], points[i, 1], points[i, 2], -1.0, params, lo, hi, left, right, bmin, bmax
+        )
     return best_sq, best_row
 
 
@@ -262,39 +273,11 @@ def within_distance(tri: Triangles, points: Points, bound: float) -> bool:
 
 @njit(cache=True, parallel=True)
 def _within(points, bound, params, lo, hi, left, right, bmin, bmax):
-    """:func:`_query`'s search of each point, stopped at the first triangle whose distance is
-    at most ``bound`` (as :func:`nearest_faces` rounds it: the square root of the square)."""
+    """:func:`_search` of each point, stopped at the first triangle within ``bound``."""
     n = len(points)
     ok = np.empty(n, np.bool_)
     for i in prange(n):
-        x, y, z = points[i, 0], points[i, 1], points[i, 2]
-        stack = np.empty(128, np.int64)
-        stack[0], top = 0, 1
-        best, near = np.inf, False
-        while top and not near:
-            top -= 1
-            node = stack[top]
-            if _box_sq(bmin, bmax, node, x, y, z) >= best:
-                continue
-            if left[node] < 0:
-                for r in range(lo[node], hi[node]):
-                    d = _triangle_sq(params[r], x, y, z)
-                    if d < best:
-                        best = d
-                        if np.sqrt(best) <= bound:
-                            near = True
-                            break
-                continue
-            a, b = left[node], right[node]
-            da, db = _box_sq(bmin, bmax, a, x, y, z), _box_sq(bmin, bmax, b, x, y, z)
-            if da > db:
-                a, b, da, db = b, a, db, da
-            if db < best:
-                stack[top] = b
-                top += 1
-            if da < best:
-                stack[top] = a
-                top += 1
+        best, _ = _search(points[i, 0], points[i, 1], points[i, 2], bound, params, lo, hi, left, right, bmin, bmax)
         ok[i] = np.sqrt(best) <= bound
     return ok
 

@@ -111,18 +111,23 @@ def test_the_hybrid_of_a_finely_cut_can_is_small_and_decodes_closed_within_the_b
     assert len(text) < len(whole) / 5
 
 
-def test_a_hole_the_simplified_outer_loop_would_leave_keeps_the_loops_whole():
-    # a square plate whose bottom edge has a bump 0.01 deep and 2 wide, with a hole inside the
-    # bump: the bump is within the tolerance, and without it the hole would lie outside the plate
+def _bump_plate():
+    """A square plate whose bottom edge has a bump 0.01 deep and 2 wide, with a hole inside the
+    bump: its outer loop, vertices, loops and plane."""
     bump = [(4.0 + 0.25 * i, -0.01) for i in range(9)]
     outer = [(0.0, 0.0), (4.0, 0.0), *bump, (6.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)]
     hole = [(4.9, -0.004), (4.9, -0.006), (5.1, -0.006), (5.1, -0.004)][::-1]
     v = np.array([(x, y, 0.0) for x, y in outer + hole])
     loops = [[np.arange(len(outer)), len(outer) + np.arange(len(hole))]]
-    plane = Plane(normal=np.array([0.0, 0.0, 1.0]), offset=0.0)
+    return outer, v, loops, Plane(normal=np.array([0.0, 0.0, 1.0]), offset=0.0)
+
+
+def test_a_hole_the_simplified_outer_loop_would_leave_keeps_the_loops_whole():
+    # the bump is within the tolerance, and without it the hole would lie outside the plate
+    outer, v, loops, plane = _bump_plate()
     out = compact_loops([plane], loops, v, np.zeros(len(v), bool), 0.05)
     assert [lp.tolist() for lp in out[0]] == [lp.tolist() for lp in loops[0]]
-    far = [[np.arange(len(outer)), len(outer) + np.arange(len(hole))]]
+    far = [[lp.copy() for lp in loops[0]]]
     v_far = v.copy()
     v_far[len(outer) :, 1] += 5.0  # the same hole in the middle: the bump goes
     got = compact_loops([plane], far, v_far, np.zeros(len(v), bool), 0.05)
@@ -134,12 +139,7 @@ def test_a_primitive_is_charted_once_over_the_rounds_of_compaction(monkeypatch):
     loops locked: both judge the compact loops in the chart of the same whole loops, made once."""
     import houghcore.model.charts as charts
 
-    bump = [(4.0 + 0.25 * i, -0.01) for i in range(9)]
-    outer = [(0.0, 0.0), (4.0, 0.0), *bump, (6.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)]
-    hole = [(4.9, -0.004), (4.9, -0.006), (5.1, -0.006), (5.1, -0.004)][::-1]
-    v = np.array([(x, y, 0.0) for x, y in outer + hole])
-    loops = [[np.arange(len(outer)), len(outer) + np.arange(len(hole))]]
-    plane = Plane(normal=np.array([0.0, 0.0, 1.0]), offset=0.0)
+    _, v, loops, plane = _bump_plate()
     made, real, judged = [], charts.chart, []
     monkeypatch.setattr(charts, "chart", lambda p, lps: made.append(p) or real(p, lps))
     import houghcore.model.compact as C
