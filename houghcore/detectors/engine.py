@@ -218,7 +218,7 @@ class Context:
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
         self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
         self._facets = None  # the facets' lines: see facets
-        self._chords: np.ndarray | None = None  # the faces' chord depths (coverage): see chords
+        self._chords = None  # the faces' chord depths (coverage): see chords
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
         self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
@@ -245,13 +245,14 @@ class Context:
 
     def chords(self):
         """How far each face may leave a surface between its corners under the rule ``vertices``
-        (:func:`houghcore.detectors.regions.chord_depths`, made once), None under ``hausdorff``."""
+        and how far it may turn from it at a corner (:func:`houghcore.detectors.regions.chord_bounds`,
+        made once), None under ``hausdorff``."""
         if self.rule == "hausdorff":
             return None
         if self._chords is None:
-            from houghcore.detectors.regions import chord_depths
+            from houghcore.detectors.regions import chord_bounds
 
-            self._chords = chord_depths(self.vertices, self.faces, self.frames, self.adjacency)
+            self._chords = chord_bounds(self.vertices, self.faces, self.frames, self.adjacency, self.facets().labels)
         return self._chords
 
     def not_curved(self, patches: list, taken: tuple) -> list:

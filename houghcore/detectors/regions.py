@@ -95,6 +95,21 @@ def face_adjacency(vertices: Points, faces: Faces, *, tolerance: float = 0.0) ->
     return Adjacency(np.cumsum(indptr), cols.astype(np.int64))
 
 
+def _turns(frames, adjacency: Adjacency, max_angle: float):
+    """``(rows, cols, turn, worst)``: each pair of faces across an edge, the angle (radians)
+    between their normals (0 past twice ``max_angle``: a crease, another surface; a facet
+    spans at most twice the bound), and each face's largest such turn."""
+    rows = np.repeat(np.arange(len(adjacency.indptr) - 1), np.diff(adjacency.indptr))
+    cols = adjacency.indices
+    n = frames.normals
+    cos = np.clip(np.einsum("ij,ij->i", n[rows], n[cols]), -1.0, 1.0)
+    turn = np.where(frames.valid[rows] & frames.valid[cols], np.arccos(cos), 0.0)
+    turn[turn > np.radians(2 * max_angle)] = 0.0
+    worst = np.zeros(len(adjacency.indptr) - 1)
+    np.maximum.at(worst, rows, turn)
+    return rows, cols, turn, worst
+
+
 def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *, max_angle: float = MAX_ANGLE):
     """How far each face may leave a surface between its corners as a chord of it (the rule
     ``vertices``, :func:`_within`), (m,): its width across its longest edge times the tangent of
@@ -109,14 +124,7 @@ def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *
     (a coarse pipe elbow's strips along its bend); a face whose neighbours do not turn (a
     fillet's facet along its axis) may leave its surface by no more than the budget."""
     m = len(faces)
-    rows = np.repeat(np.arange(m), np.diff(adjacency.indptr))
-    cols = adjacency.indices
-    n = frames.normals
-    cos = np.clip(np.einsum("ij,ij->i", n[rows], n[cols]), -1.0, 1.0)
-    turn = np.where(frames.valid[rows] & frames.valid[cols], np.arccos(cos), 0.0)
-    turn[turn > np.radians(2 * max_angle)] = 0.0  # a crease: another surface (a facet spans at most twice the bound)
-    worst = np.zeros(m)
-    np.maximum.at(worst, rows, turn)
+    rows, cols, turn, worst = _turns(frames, adjacency, max_angle)
     v = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64)
     tri = v[f]
@@ -142,6 +150,38 @@ def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *
         bow_rc = np.where(shared.sum(axis=1) == 2, 3 * low**2 * t / np.maximum(4 * (h + h_c), 1e-300), 0.0)
         np.maximum.at(bow, r, bow_rc)
     return np.maximum(depth, bow)
+
+
+@dataclass(frozen=True)
+class Chords:
+    """How far each face may leave a surface as a chord of it under the rule ``vertices``
+    (:func:`chord_bounds`): ``depth`` (m,), between its corners (:func:`chord_depths`); ``turn``
+    (m,), the largest angle (radians) its normal may make with the surface's at a corner when
+    that is more than the region's bound (0 elsewhere)."""
+
+    depth: np.ndarray
+    turn: np.ndarray
+
+
+def chord_bounds(
+    vertices: Points, faces: Faces, frames, adjacency: Adjacency, labels: Int, *, max_angle: float = MAX_ANGLE
+):
+    """The :class:`Chords` of a mesh whose facets are ``labels``
+    (:func:`houghcore.detectors.facets.facet_labels`).
+
+    A face may turn from its surface at its corners by ``max_angle``, or, alone in its facet
+    (no coplanar neighbour), by as much as it turns against a neighbour, up to twice
+    ``max_angle`` (a crease beyond: another surface). A chord's normal is the mean of the
+    surface's at its corners, and turns from each by about half what it turns from the next
+    chord; a coarse export's widest triangles, near a ball's poles, turn by up to its angular
+    deflection from their neighbours, and a triangle that turns 60 degrees from every
+    neighbour is no chord of a smooth surface. A facet of several triangles keeps
+    ``max_angle``: a disk cut into triangles is a chord of the sphere through its rim too, but
+    its triangles do not turn, and it is a plane."""
+    worst = _turns(frames, adjacency, max_angle)[3]
+    label = np.asarray(labels, np.int64)
+    lone = np.bincount(label)[label] == 1 if len(label) else np.zeros(0, bool)
+    return Chords(chord_depths(vertices, faces, frames, adjacency, max_angle=max_angle), np.where(lone, worst, 0.0))
 
 
 # --------------------------------------------------------------------------- the region
@@ -180,9 +220,10 @@ def _within(
     is the region's test: a face of a ring of 4 facets about its circumscribed cylinder turns
     45 degrees from it at its corners, a facet of a ring of 12 only 15), and at its centroid
     no farther than at its corners or than the budget tilts it over its half length; with
-    ``chords`` (:func:`chord_depths`) its :data:`_PATTERN` points within the budget and its
-    chord's depth: the ring of facets a coarse export cuts of a boss is a chord of the sphere
-    through its two rims too, but straight along the boss, where its facets do not turn."""
+    ``chords`` (:func:`chord_bounds`) its :data:`_PATTERN` points within the budget and its
+    chord's depth (the ring of facets a coarse export cuts of a boss is a chord of the sphere
+    through its two rims too, but straight along the boss, where its facets do not turn), and
+    a face alone in its facet may turn at its corners as far as it turns from a neighbour."""
     if not len(candidates):
         return np.zeros(0, bool)
     tri = vertices[faces[candidates]]  # (k, 3, 3)
@@ -204,9 +245,12 @@ def _within(
     half = 0.5 * np.sqrt(np.einsum("kij,kij->ki", e, e).max(axis=1))
     tilt = np.cos(np.arctan2(tol, np.maximum(half, 1e-300)))
     mid = np.abs(np.einsum("ij,ij->i", n, geom.normal(prim, frames.centroids[candidates])))
-    agree = (cos >= np.cos(np.radians(max_angle))) & (mid >= np.minimum(cos, tilt) - 1e-12)
+    bound = np.cos(
+        np.radians(max_angle) if chords is None else np.maximum(np.radians(max_angle), chords.turn[candidates])
+    )
+    agree = (cos >= bound) & (mid >= np.minimum(cos, tilt) - 1e-12)
     if chords is not None:
-        near &= far <= tol + chords[candidates]
+        near &= far <= tol + chords.depth[candidates]
     return near & (agree | ~frames.valid[candidates])
 
 

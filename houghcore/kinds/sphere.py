@@ -105,6 +105,11 @@ def icosphere(subdivisions: int, radius: float) -> tuple[Float, Int]:
     return v, f.copy()
 
 
+#: How far (``1 - cos`` of the angle) the chart's pole must stay from every loop point: one at
+#: the pole would map to infinity, and one beside it to rounding noise.
+POLE_GAP = 1e-9
+
+
 class SphereKind(Kind):
     name = "sphere"
     cap = "spheres"
@@ -134,10 +139,11 @@ class SphereKind(Kind):
         """The stereographic projection from a pole ``-n`` off the region.
 
         The pole must lie off the region (then the loops, region on their left, enclose a
-        positive area) and as far from every loop as can be. Candidates: the loops' mean
-        direction (a cap), the flattest direction of their points (a band about the equator,
-        the wall of a hole through a plate), and each loop's own direction (a sphere with
-        holes: the pole in one of them), either sign.
+        positive area) and as far from every loop as can be, never on one. Candidates: the
+        loops' mean direction (a cap), the flattest direction of their points (a band about
+        the equator, the wall of a hole through a plate), and each loop's own direction (a
+        sphere with holes: the pole in one of them), either sign. A pole on a loop point
+        (:data:`POLE_GAP`) maps it to infinity, or to rounding noise: it is no chart.
         """
         probe = loops[0][0]
         pts = np.concatenate(loops) - prim.center
@@ -164,7 +170,7 @@ class SphereKind(Kind):
                 if not (np.isfinite(area) and area > 0):
                     continue
                 gap = float(np.min(1 + unit @ cand))  # 0 where a loop point is at the pole
-                if gap > clearance:
+                if gap > max(clearance, POLE_GAP):
                     best, clearance = ch, gap
         if best is not None:
             return best

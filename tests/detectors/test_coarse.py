@@ -128,3 +128,48 @@ def test_the_flat_patch_step_takes_no_facet_a_curved_primitive_fits() -> None:
     assert sorted(len(p.faces) for p in kept) == [12, 12]  # the caps
     by_bytes = hc.detect(mesh, kinds="all", objective="bytes", max_error=BUDGET).state.context
     assert len(by_bytes.not_curved(patches, res.steps)) == 14
+
+
+def test_a_ball_cut_as_coarsely_as_an_icosahedron_is_one_sphere_under_coverage() -> None:
+    """Each of an icosahedron's faces is a chord of its circumsphere, alone in its facet: its
+    normal turns 37.4 degrees from the sphere's at its corners (more than the 30 a face of a
+    facet may) and 41.8 from each neighbour's; its corners lie on the sphere. Under
+    ``coverage`` it is that sphere, as a coarse export's ball is (issue 18)."""
+    from houghcore.kinds.sphere import icosphere
+
+    radius = 5.0
+    v, f = icosphere(0, radius)
+    mesh = hc.from_arrays(v, f)
+    res = hc.detect(mesh, kinds="all", objective="coverage", max_error=BUDGET)
+    assert [p.kind for p in res.primitives] == ["sphere"]
+    (ball,) = res.primitives
+    assert len(ball.faces) == 20
+    assert abs(ball.radius - radius) <= BUDGET * mesh.diagonal
+    assert np.linalg.norm(np.asarray(ball.center)) <= BUDGET * mesh.diagonal
+
+
+def _bands(spans, n: int = 24):
+    """Coaxial rings of ``n`` facets on the cylinder of ``RADIUS`` (facing its axis, as a
+    bore's), one per ``(z0, z1)`` of ``spans``: a bore cut into bands by grooves."""
+    th = 2 * np.pi * np.arange(n) / n
+    v, f = [], []
+    for z0, z1 in spans:
+        b = len(v)
+        v += [[RADIUS * np.cos(t), RADIUS * np.sin(t), z] for z in (z0, z1) for t in th]
+        for i in range(n):
+            a, c, d, e = b + i, b + (i + 1) % n, b + n + (i + 1) % n, b + n + i
+            f += [[a, d, c], [a, e, d]]
+    return np.array(v, float), np.array(f, np.int64)
+
+
+def test_a_bore_cut_in_two_by_a_groove_is_a_cylinder_under_coverage() -> None:
+    """Two short bands of one bore, a groove between them 4 times as wide as each: together
+    they cover a third of the height they span (two rings far apart are no cylinder between
+    them), and each alone is short enough for the sphere through its rims to fit its corners
+    too; but each band's facets do not turn along the axis, and the sphere's normals would."""
+    v, f = _bands(((0.0, 1.0), (5.0, 6.0)))
+    mesh = hc.from_arrays(v, f)
+    res = hc.detect(mesh, kinds="all", objective="coverage", max_error=BUDGET)
+    assert {p.kind for p in res.primitives} == {"cylinder"}
+    assert sorted(np.concatenate([np.asarray(p.faces) for p in res.primitives]).tolist()) == list(range(len(f)))
+    assert all(abs(p.radius - RADIUS) <= BUDGET * mesh.diagonal for p in res.primitives)

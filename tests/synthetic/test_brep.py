@@ -215,8 +215,12 @@ def test_a_coarse_export_gives_each_true_surface_as_one_primitive_under_coverage
 #: Standard parts, as a parts library holds them, each at both tessellations: a pipe elbow's
 #: bend (two tori wrapping round the tube, between concentric stubs), a nut's and a bolt's
 #: chamfer cones (narrow where the hexagon cuts them), a flange's raised face (2 high on r 54)
-#: and a washer's rims (short bands a sphere through their rims fits as well).
-STANDARD = [(n, t) for n in ("pipe_elbow", "hex_nut", "hex_bolt", "flange", "washer") for t in TESSELLATIONS]
+#: and a washer's rims (short bands a sphere through their rims fits as well); and a coarse
+#: ball bearing: balls whose widest triangles turn 33 to 48 degrees from the sphere at their
+#: corners, and ring bores cut in two by the raceway groove (the fine one takes a minute).
+STANDARD = [(n, t) for n in ("pipe_elbow", "hex_nut", "hex_bolt", "flange", "washer") for t in TESSELLATIONS] + [
+    ("ball_bearing", "coarse")
+]
 
 
 @pytest.mark.parametrize("name,tess", STANDARD)
