@@ -47,7 +47,7 @@ diagonal, :mod:`houghcore.detectors._inputs`); results are in world coordinates.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -243,9 +243,10 @@ def _about_axis(v, ff, loc, alive, a0, opt, facets=False):
             gates = passes_gates(
                 v, ff, loc, got.faces, got.point, got.axis, got.radius, got.tolerance, opt, facets=facets
             )
-            if gates is not None:
-                alive[got.faces] = False
-                yield got, gates, seed
+            passed = [(got, gates)] if gates is not None else _parts_passing(v, ff, loc, got, opt) if facets else []
+            for part, measured in passed:
+                alive[part.faces] = False
+                yield part, measured, seed
 
     # the coarse pass: area-weighted votes, the best few peaks
     lo, hi = p2.min(axis=0), p2.max(axis=0)
@@ -322,6 +323,28 @@ def _about_axis(v, ff, loc, alive, a0, opt, facets=False):
             masked[sl][blocked[sl]] = 0.0
         if not voting.any() or alive_band.sum() < opt.min_faces:
             break
+
+
+def _parts_passing(v, ff, loc, got, opt) -> list:
+    """Each connected part of a fitted cylinder's faces (faces sharing a vertex) that passes
+    the gates alone, with its :class:`~houghcore.detectors.cylinder.gates.Measures`, the
+    largest first; none when the faces are one part. Under ``coverage`` (a primitive is one
+    connected region): a bore cut in two by a groove is two bands of one cylinder, which
+    together cover too little of the height they span to pass, and alone are short bands,
+    which a sphere through their rims would take. Only parts that go ``band_arc`` round count:
+    the scraps of a freeform surface a cylinder once fitted are no bands of it."""
+    label = connected_patches(ff[got.faces], len(v))
+    if not len(label) or label.max() == 0:
+        return []
+    out = []
+    for k in np.argsort(-np.bincount(label), kind="stable"):
+        part = got.faces[label == k]
+        if len(part) < opt.min_faces:
+            break
+        measured = passes_gates(v, ff, loc, part, got.point, got.axis, got.radius, got.tolerance, opt, facets=True)
+        if measured is not None and measured.arc >= opt.band_arc:  # a band that goes round (not a scrap of a freeform)
+            out.append((replace(got, faces=part), measured))
+    return out
 
 
 def find_cylinders(
