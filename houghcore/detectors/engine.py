@@ -216,6 +216,7 @@ class Context:
         self.objective = objective_of(params)
         self._same: dict = {}  # (id, id) -> (a, b, similar): see _similar
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
+        self._sound: dict = {}  # a region's primitive and faces -> what regions.sound made of it: see settled
         self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
         self._facets = None  # the facets' lines: see facets
         self._chords = None  # the faces' chord depths (coverage): see chords
@@ -303,7 +304,7 @@ class Context:
 
         ``lines`` is the :class:`houghcore.io.objsize.Written` of the primitives taken (their
         lines and ``#loop`` records)."""
-        from houghcore.detectors.regions import region, sound
+        from houghcore.detectors.regions import region
 
         m = self.mesh
         for shrink in SHRINK:  # a sample between the test points may
@@ -320,9 +321,7 @@ class Context:
             )  # still exceed: test a little tighter
             if got is None or len(got.faces) < self.min_faces:
                 return None
-            settled = sound(
-                got, self.vertices, self.faces, self.frames, self.adjacency, self.tolerance, self.sizer.loops
-            )
+            settled = self.settled(got)
             if settled is None or len(settled[0].faces) < self.min_faces:  # no repair of it decodes
                 return None
             got, verdict = settled
@@ -346,6 +345,20 @@ class Context:
         prov = dict(provenance if provenance is not None else prim.info)
         both = primitive_error(m, got) if self.rule != "hausdorff" else None
         return Candidate(prim, err, int(net), int(own), prov, ids, change, verdict.roughness, both, seed)
+
+    def settled(self, got):
+        """``(primitive, verdict)``: the region of ``got`` repaired until it decodes
+        (:func:`houghcore.detectors.regions.sound`), or None. Made once per region: the check
+        reads only the region and the mesh, and a candidate untouched by an acceptance is
+        decided again with the same region (on the cow, half of the checks)."""
+        from houghcore.detectors.regions import sound
+
+        key = (got.kind, got.obj_line("%.17g"), np.asarray(got.faces, np.int64).tobytes())
+        if key not in self._sound:
+            self._sound[key] = sound(
+                got, self.vertices, self.faces, self.frames, self.adjacency, self.tolerance, self.sizer.loops
+            )
+        return self._sound[key]
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays,
