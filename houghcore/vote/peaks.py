@@ -13,7 +13,8 @@ The rule, on an array of votes of any dimension:
 
 1. **Candidates**: cells equal to the maximum of their neighbourhood (by default the
    ``(2 min_distance + 1)^d`` cube, cells outside the array ignored), with ``votes >=
-   threshold`` and ``votes > 0``, not excluded.
+   threshold`` and ``votes > 0``, not excluded. With ``num_peaks`` given, only the ranked
+   cells the suppression reads are tested (:func:`_first_peaks`), not the whole array.
 2. **Rank**: votes descending, ties by the lower flat (C-order) index.
 3. **Suppress**: greedily in rank order, a candidate is accepted unless an accepted one is
    near it (by default: Chebyshev distance ``<= min_distance``), until ``num_peaks`` are
@@ -238,6 +239,8 @@ def rank_and_suppress(
         exclude=exclude,
         default_threshold=default_threshold,
     )
+    if local_max is None and near is None and args.num_peaks is not None and values.ndim <= 3:
+        return _first_peaks(values, args)
     if local_max is None:
         from scipy import ndimage
 
@@ -256,6 +259,51 @@ def rank_and_suppress(
     else:
         keep = suppress(flat, args.min_distance, args.num_peaks, near=near)
     return flat[keep], vals[keep]
+
+
+#: Ranked cells :func:`_first_peaks` tests for being their neighbourhood's maximum at a time.
+CHUNK = 256
+
+
+def _first_peaks(values: np.ndarray, args: PeakArgs) -> tuple[Int, np.ndarray]:
+    """:func:`rank_and_suppress` by its rule when at most ``args.num_peaks`` are asked for,
+    without the maximum filter of the whole array: the cells over the threshold are ranked,
+    and only as many of them as the greedy suppression reads are tested for being the
+    maximum of their cube (each against its neighbours, cells outside ignored), a chunk at a
+    time. The same peaks: whether a cell is a candidate does not depend on the others', and
+    the suppression visits them in rank order either way. A 128^3 grid's filter of 5^3
+    cubes took 0.1 to 0.3 s a round."""
+    limit = int(args.num_peaks or 0)
+    if not limit:
+        return np.zeros(0, np.int64), values.reshape(-1)[:0]
+    shape = np.asarray(values.shape, np.int64)
+    v = values.reshape(-1)
+    ok = (v >= args.threshold) & (v > 0)
+    if len(args.exclude):
+        ok[np.ravel_multi_index(tuple(args.exclude.T), values.shape)] = False
+    flat = np.flatnonzero(ok)
+    vals = v[flat]
+    order = rank(flat, vals)
+    flat, vals = flat[order], vals[order]
+    d = args.min_distance
+    span = np.arange(-d, d + 1)
+    offsets = np.stack(np.meshgrid(*[span] * values.ndim, indexing="ij"), -1).reshape(-1, values.ndim)
+    kept: list[int] = []  # positions into flat
+    cells = np.zeros((0, values.ndim), np.int64)
+    for lo in range(0, len(flat), CHUNK):
+        ids = flat[lo : lo + CHUNK]
+        at = np.stack(np.unravel_index(ids, values.shape), axis=1)
+        nb = at[:, None, :] + offsets[None]
+        inside = ((nb >= 0) & (nb < shape)).all(axis=2)
+        around = np.where(inside, v[np.ravel_multi_index(tuple(np.clip(nb, 0, shape - 1).T), values.shape)].T, -np.inf)
+        for i in np.flatnonzero(vals[lo : lo + CHUNK] >= around.max(axis=1)):
+            if len(cells) and (np.abs(cells - at[i]).max(axis=1) <= d).any():
+                continue
+            kept.append(lo + int(i))
+            cells = np.vstack([cells, at[i]])
+            if len(kept) >= limit:
+                return flat[kept], vals[kept]
+    return flat[kept], vals[kept]
 
 
 def find_peaks(

@@ -43,3 +43,28 @@ def test_min_distance_num_peaks_threshold_exclude():
 def test_shape_mismatch_raises():
     with pytest.raises(ValueError, match="shape"):
         find_peaks(np.zeros((2, 2, 2)), _grid((3, 3, 3)))
+
+
+def test_the_first_peaks_are_those_of_the_maximum_filter():
+    """Asked for at most ``num_peaks``, the peaks come from testing only the ranked cells the
+    suppression reads (:func:`houghcore.vote.peaks._first_peaks`): on random votes of 1 to 3
+    dimensions, ties and plateaus, exclusions and thresholds, the same cells and votes as
+    the rule's maximum filter of the whole array gives."""
+    from scipy import ndimage
+
+    from houghcore.vote.peaks import check_peak_args, rank_and_suppress
+
+    rng = np.random.default_rng(7)
+    for _ in range(150):
+        shape = tuple(int(s) for s in rng.integers(3, 14, size=rng.integers(1, 4)))
+        votes = rng.poisson(rng.uniform(0.2, 3.0), size=shape).astype(rng.choice([np.float64, np.int64]))
+        d, k = int(rng.integers(1, 4)), int(rng.integers(0, 12))
+        exclude = np.stack([rng.integers(0, s, size=3) for s in shape], axis=1) if rng.random() < 0.4 else None
+        threshold = None if rng.random() < 0.5 else float(rng.integers(0, 4))
+        args = check_peak_args(shape, min_distance=d, threshold=threshold, num_peaks=k, exclude=exclude)
+        whole = ndimage.maximum_filter(votes, size=2 * args.min_distance + 1, mode="constant", cval=-np.inf)
+        kw = {"min_distance": d, "num_peaks": k, "exclude": exclude, "threshold": threshold}
+        flat, vals = rank_and_suppress(votes, **kw)
+        want_flat, want_vals = rank_and_suppress(votes, local_max=whole, **kw)
+        assert np.array_equal(flat, want_flat) and np.array_equal(vals, want_vals)
+        assert vals.dtype == want_vals.dtype
