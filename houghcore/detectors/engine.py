@@ -350,7 +350,9 @@ class Context:
         """``(primitive, verdict)``: the region of ``got`` repaired until it decodes
         (:func:`houghcore.detectors.regions.sound`), or None. Made once per region: the check
         reads only the region and the mesh, and a candidate untouched by an acceptance is
-        decided again with the same region (on the cow, half of the checks)."""
+        decided again with the same region (on the cow, half of the checks). The primitive
+        keeps ``got``'s ``info`` (another peak may propose the same region: its fit's record
+        is its own)."""
         from houghcore.detectors.regions import sound
 
         key = (got.kind, got.obj_line("%.17g"), np.asarray(got.faces, np.int64).tobytes())
@@ -358,7 +360,8 @@ class Context:
             self._sound[key] = sound(
                 got, self.vertices, self.faces, self.frames, self.adjacency, self.tolerance, self.sizer.loops
             )
-        return self._sound[key]
+        hit = self._sound[key]
+        return None if hit is None else (replace(hit[0], info=got.info), hit[1])  # the proposal's own record
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays,
