@@ -157,24 +157,21 @@ class SphereKind(Kind):
         nxt = np.arange(len(pts)) + 1
         ends = np.cumsum(sizes) - 1
         nxt[ends] = ends - sizes + 1  # each loop's last point is followed by its first
-        best, clearance, sign = None, -np.inf, None
-        for d in dirs:
-            if not np.linalg.norm(d) > 1e-9 * prim.radius:
-                continue
-            for cand in (d / np.linalg.norm(d), -d / np.linalg.norm(d)):
-                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a loop point at the pole
-                    ch = self._stereographic(prim, probe, cand, sign)  # stereographic charts all turn alike
-                    sign = ch.sign
-                    w = ch.forward(pts + prim.center)  # every loop in one pass
-                    area = 0.5 * float(np.sum(w[:, 0] * w[nxt, 1] - w[nxt, 0] * w[:, 1]))
-                if not (np.isfinite(area) and area > 0):
-                    continue
-                gap = float(np.min(1 + unit @ cand))  # 0 where a loop point is at the pole
-                if gap > max(clearance, POLE_GAP):
-                    best, clearance = ch, gap
-        if best is not None:
-            return best
-        raise ValueError("a sphere's loops bound no region on it")
+        cands = [s * d / np.linalg.norm(d) for d in dirs if np.linalg.norm(d) > 1e-9 * prim.radius for s in (1, -1)]
+        if not cands:
+            raise ValueError("a sphere's loops bound no region on it")
+        sign = self._stereographic(prim, probe, cands[0]).sign  # stereographic charts all turn alike
+        n = np.array(cands)
+        u, v = (np.array(b) for b in zip(*(plane_basis(c) for c in cands)))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a loop point at the pole
+            den = 1 + unit @ n.T  # (points, candidates): every candidate's chart of every loop at once
+            wu, wv = unit @ u.T / den, sign * (unit @ v.T) / den
+            area = 0.5 * np.sum(wu * wv[nxt] - wu[nxt] * wv, axis=0)
+        gap = den.min(axis=0)  # 0 where a loop point is at the pole
+        ok = np.isfinite(area) & (area > 0) & (gap > POLE_GAP)
+        if not ok.any():
+            raise ValueError("a sphere's loops bound no region on it")
+        return self._stereographic(prim, probe, cands[int(np.argmax(np.where(ok, gap, -np.inf)))], sign)
 
     def _stereographic(self, prim, probe, n, sign: float | None = None) -> Chart:
         c, r = prim.center, prim.radius
