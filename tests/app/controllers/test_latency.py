@@ -278,3 +278,32 @@ def test_large_meshes_compute_the_other_kinds_only_when_asked(qtbot):
     ctl.analysis.prefetch()
     assert ctl.runner.running("prefetch")
     ctl.shutdown()
+
+
+def test_an_accept_whose_ranking_takes_a_software_frame_renders_once(qtbot, monkeypatch):
+    """An accept's ranking takes 50-250 ms on a CAD part: the edit's own frame, drawn 50 ms
+    after the accept, ran beside it (two software-Mesa frames, the second one late), where
+    one frame can show both."""
+    import time
+
+    real = jobs.engine_states
+
+    def a_frame_long(*a, **k):  # the ranking of a CAD part's accept: 120 ms of the worker
+        t = time.perf_counter()
+        out = real(*a, **k)
+        time.sleep(max(0.0, 0.12 - (time.perf_counter() - t)))
+        return out
+
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
+    ctl.open_mesh(_mesh())
+    qtbot.waitUntil(lambda: bool(state.peaks) and not state.busy, timeout=30000)
+    monkeypatch.setattr(jobs, "engine_states", a_frame_long)
+    ctl.analysis.prefetch_timer.stop()
+    qtbot.waitUntil(lambda: not state.busy, timeout=30000)
+    scene.render.reset_mock()
+    assert ctl.edits.accept()
+    qtbot.waitUntil(lambda: len(state.accepted) == 1 and ctl.analysis.is_current(), timeout=30000)
+    renders = scene.render.call_count
+    ctl.shutdown()
+    assert renders == 1
