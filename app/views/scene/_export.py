@@ -64,7 +64,7 @@ def screenshot(
         plotter.enable_depth_peeling(DEPTH_PEELS)
     try:
         plotter.render()
-        img = plotter.screenshot(None, transparent_background=bool(transparent), scale=int(scale))
+        img = _image(plotter, bool(transparent), int(scale))
         if vector and width is not None:
             from app.views.scene import physical
 
@@ -90,3 +90,47 @@ def screenshot(
             plotter.disable_depth_peeling()
         plotter.render()  # the window shows the scene again
     return np.asarray(img)
+
+
+def cutaway_meshes(plotter) -> list:
+    """The mesh actors drawn cut away over the heat volume (their near side culled, see
+    :func:`._actors.paint`): the see-through frame of the cubes inside."""
+    found = (plotter.renderer.actors.get(name) for name in ("mesh", "mesh_lod"))
+    return [a for a in found if a is not None and a.GetVisibility() and a.prop.culling == "front"]
+
+
+def _image(plotter, transparent: bool, scale: int) -> np.ndarray:
+    """The plotter's image; with a cut-away mesh, the mesh drawn first and everything else
+    over it. Culling the mesh's near side leaves the back faces of its folds (a cow's ears,
+    the neck, the eyes) in front of the cubes inside the head, and they tinted the cubes there
+    in Fig. 3 (its specks): 3 % of the cubes' pixels moved by more than 40 levels. The frame is
+    behind every cube, wherever it lies in depth."""
+    under = cutaway_meshes(plotter)
+    if not under:
+        return np.asarray(plotter.screenshot(None, transparent_background=transparent, scale=scale))
+    solid = [a for a in plotter.renderer.actors.values() if a.GetVisibility() and a not in under and a.IsA("vtkProp3D")]
+    for a in solid:
+        a.SetVisibility(False)
+    try:
+        plotter.render()  # (a screenshot at scale 1 reads the last frame)
+        frame = np.asarray(plotter.screenshot(None, transparent_background=transparent, scale=scale), float)
+    finally:
+        for a in solid:
+            a.SetVisibility(True)
+    for a in under:
+        a.SetVisibility(False)
+    try:
+        plotter.render()
+        top = np.asarray(plotter.screenshot(None, transparent_background=True, scale=scale), float)
+    finally:
+        for a in under:
+            a.SetVisibility(True)
+    # ``top`` was blended over the background b: rgb = C + (1 - a) b, so over the frame F
+    # it is C + (1 - a) F = rgb + (1 - a) (F - b)
+    bg = np.asarray(plotter.background_color.int_rgb, float)
+    alpha = top[..., 3:4] / 255.0
+    rgb = top[..., :3] + (1.0 - alpha) * (frame[..., :3] - bg)
+    out = [rgb]
+    if frame.shape[-1] == 4:
+        out.append(255.0 * (1.0 - (1.0 - alpha) * (1.0 - frame[..., 3:4] / 255.0)))
+    return np.clip(np.rint(np.concatenate(out, axis=-1)), 0, 255).astype(np.uint8)
