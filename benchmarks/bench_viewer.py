@@ -18,6 +18,10 @@ its votes are cast, before the engine has its candidates: "full mesh again" is t
 to the candidates and the full mesh on screen (idle). ``--startup MESH`` measures the start-up
 on MESH instead of the demo; ``--startup-only`` stops after it.
 
+``--outside`` times the s step, peak step, kind switch and accept from outside the process:
+X key events into the real window, to the frame of the 3-D view that shows the change, read
+from the X server's pixels (:mod:`bench_outside`); ``--accepts N`` adds N accepts in a row.
+
 ``--fresh N`` times the start-up from outside: N new processes (``--startup-only``), each
 from its spawn (the interpreter's start included) through its phases: Python up (the
 in-process figures start there), imports (PySide6, then the window's modules), the window
@@ -377,10 +381,21 @@ def main() -> None:
     )
     ap.add_argument("--startup-only", action="store_true", help="stop after the start-up figure")
     ap.add_argument("--fresh", type=int, default=0, metavar="N", help="N start-ups in new processes, by phase")
+    ap.add_argument("--outside", action="store_true", help="time X key events to the frame, from outside")
     args = ap.parse_args()
     if args.fresh:
         return fresh(args.startup, args.fresh)
     xvfb = ensure_display()
+    if args.outside:  # benchmarks/bench_outside.py
+        import bench_outside
+
+        try:
+            from app import demo
+
+            return bench_outside.run(args.meshes or [demo.demo_path(), COW], args.moves, args.accepts)
+        finally:
+            if xvfb is not None:
+                xvfb.terminate()
     try:
         phases = Phases()
         phases.mark("python")  # the interpreter up, the bench's own imports done: the in-process figures' origin
