@@ -1,6 +1,6 @@
 """What the viewer's start-up leaves for later, checked in a fresh process (no timings here:
 benchmarks/bench_viewer.py ``--startup`` times it): the first frame of a mesh is drawn before
-matplotlib's pyplot and figure, numba and scipy are imported; the criterion plot's canvas
+matplotlib's pyplot, figure and Agg backend, numba and scipy are imported; the criterion plot's canvas
 comes after the frame of the first candidates."""
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from PySide6.QtWidgets import QApplication
 app = QApplication([])
 from app.views.main_window import create_window
 
-HEAVY = ("matplotlib.figure", "matplotlib.backends.backend_qtagg", "numba", "scipy")
+HEAVY = ("matplotlib.figure", "matplotlib.backends.backend_qtagg", "matplotlib.backend_bases", "numba", "scipy")
 win = create_window()
 seen = {}
 render = win.scene.render
@@ -33,6 +33,7 @@ def spy():
     if "first" not in seen and win.controller.ctx.loaded is not None:
         seen["first"] = sorted(m for m in HEAVY if m in sys.modules)
         seen["pyplot"] = type(sys.modules["matplotlib.pyplot"]).__name__
+        seen["agg"] = type(sys.modules["matplotlib.backends.backend_agg"]).__name__
     if "candidates" not in seen and win.state.peaks:
         seen["candidates"] = win.plot.materialized()
 
@@ -60,5 +61,6 @@ def test_the_first_frame_comes_before_pyplot_numba_and_the_criterion_plot(mesh_f
     seen = json.loads(r.stdout.strip().splitlines()[-1])
     assert seen["first"] == []  # none of them imported for the mesh's first frame
     assert seen["pyplot"] == "_Deferred"  # pyvista's import of it, not run yet
+    assert seen["agg"] == "_DeferredAgg"  # pyvista's charts' canvas: backend_bases, text, patches not run yet
     assert seen["candidates"] is False  # the first candidates drawn before the plot's canvas
     assert seen["plot"] is True  # which follows

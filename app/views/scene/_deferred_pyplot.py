@@ -8,6 +8,13 @@ defines (the criterion plot's ``matplotlib.use`` switching the backend, a chart)
 then as an eager import would have made. Not :class:`importlib.util.LazyLoader`: that loads on any
 attribute, and PySide's signature support reads every module's ``__file__`` when it first explains
 a call, which ran pyplot while the window was built.
+
+``pyvista.plotting.charts`` also reads ``FigureCanvasAgg`` from ``matplotlib.backends.backend_agg``
+at module level (a ``from`` import, which reads the name at once), for its matplotlib chart only:
+that module brings matplotlib's backend base, text, patches and paths, 0.15-0.2 s of CPU before
+the first frame. :func:`defer_agg` defers it too, and hands pyvista's charts a stand-in class
+whose instances are the real canvas; any other reader (the criterion plot's Qt canvas) runs
+the module and gets the real class.
 """
 
 from __future__ import annotations
@@ -17,6 +24,11 @@ import sys
 import types
 
 NAME = "matplotlib.pyplot"
+AGG = "matplotlib.backends.backend_agg"
+#: what the import system (is it a package?) and PySide's import hook (``inspect.unwrap`` of
+#: each module imported) ask of a module: answered without running it
+PROBES = frozenset({"__path__", "__wrapped__"})
+CHARTS = "pyvista.plotting.charts"  # the reader of FigureCanvasAgg given the stand-in
 
 
 class _Deferred(types.ModuleType):
@@ -24,6 +36,8 @@ class _Deferred(types.ModuleType):
     ``__spec__``, ...) are set; the first other name read runs the code, in this module."""
 
     def __getattr__(self, name: str):
+        if name in PROBES:  # asked of any module, never defined by one that is not a package
+            raise AttributeError(name)
         spec = self.__spec__
         assert spec is not None and spec.loader is not None  # as defer_pyplot made it
         self.__class__ = types.ModuleType  # type: ignore[assignment]  # from now on an ordinary module
@@ -35,14 +49,42 @@ class _Deferred(types.ModuleType):
         return getattr(self, name)
 
 
-def defer_pyplot() -> None:
-    """Make ``import matplotlib.pyplot`` cheap until pyplot is used (a no-op once imported)."""
-    if NAME in sys.modules:
+class FigureCanvasAgg:
+    """pyvista's charts' ``FigureCanvasAgg`` until backend_agg runs: making one makes the real one."""
+
+    def __new__(cls, *args, **kwargs):
+        from matplotlib.backends import backend_agg
+
+        return backend_agg.FigureCanvasAgg(*args, **kwargs)
+
+
+class _DeferredAgg(_Deferred):
+    """backend_agg not run yet: pyvista's charts read the stand-in, any other name runs it."""
+
+    def __getattr__(self, name: str):
+        if name == "FigureCanvasAgg" and sys._getframe(1).f_globals.get("__name__") == CHARTS:
+            return FigureCanvasAgg
+        return super().__getattr__(name)
+
+
+def _defer(name: str, kind: type) -> None:
+    if name in sys.modules:
         return
-    spec = importlib.util.find_spec(NAME)  # imports matplotlib itself (pyvista needs its colors)
+    spec = importlib.util.find_spec(name)  # imports its parents (pyvista needs matplotlib's colors)
     if spec is None or spec.loader is None:
         return
     module = importlib.util.module_from_spec(spec)
-    module.__class__ = _Deferred
-    sys.modules[NAME] = module
-    sys.modules["matplotlib"].pyplot = module  # type: ignore[attr-defined]  # as an import binds it
+    module.__class__ = kind
+    sys.modules[name] = module
+    parent, _, child = name.rpartition(".")
+    setattr(sys.modules[parent], child, module)  # as an import binds it
+
+
+def defer_pyplot() -> None:
+    """Make ``import matplotlib.pyplot`` cheap until pyplot is used (a no-op once imported)."""
+    _defer(NAME, _Deferred)
+
+
+def defer_agg() -> None:
+    """Make pyvista's import of matplotlib's Agg backend cheap until a canvas is made."""
+    _defer(AGG, _DeferredAgg)
