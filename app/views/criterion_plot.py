@@ -34,6 +34,11 @@ if TYPE_CHECKING:  # matplotlib is imported when the canvas is made (materialize
 
 COLORS = {"fa": "#1e88e5", "fb": "#e53935", "score": "#000000", "fitted": "#2e7d32"}
 MIN_HEIGHT = 160
+#: The plot follows the 3-D view: it is redrawn this long after the candidate changed (the
+#: changes of a held key coalesce). Drawn at once, its artists (ax.clear, the curves) came
+#: before the view's frame, and its draw (0.27 s of constrained layout on the cow) before the
+#: window showed that frame: a peak step seen from outside took 0.40 s, the frame 0.20 s.
+REDRAW_MS = 120
 SPAN = 2.5  #: the x-axis ends at this many times the larger of the two radii (or the curve's end)
 
 
@@ -65,6 +70,10 @@ class CriterionPlot(QWidget, StateView):
         self._fit = None  # the candidate of the last redraw
         self._legend: Legend | None = None  # the figure legend, beside the axes
         self._soon = False  # materialize is due at the next turn of the event loop
+        self._due = QTimer(self)  # the redraw, once the 3-D view has shown the change (REDRAW_MS)
+        self._due.setSingleShot(True)
+        self._due.setInterval(REDRAW_MS)
+        self._due.timeout.connect(lambda: self._draw(self._fit))
         self.bind("candidate", self._redraw)
         self.bind("peaks", self._redraw_pending, now=False)
 
@@ -97,23 +106,36 @@ class CriterionPlot(QWidget, StateView):
         self._placeholder = None
         self._draw(self._fit)
 
+    # read, the plot is made and drawn as the state is now (a redraw due is done first)
     @property
     def figure(self) -> Figure:
         self.materialize()
+        self._flush()
         assert self._figure is not None
         return self._figure
 
     @property
     def canvas(self) -> FigureCanvasQTAgg:
         self.materialize()
+        self._flush()
         assert self._canvas is not None
         return self._canvas
 
     @property
     def ax(self) -> Axes:
         self.materialize()
+        self._flush()
         assert self._ax is not None
         return self._ax
+
+    def redraw_due(self) -> bool:
+        """Whether the plot waits to follow a change of the candidate (:data:`REDRAW_MS`)."""
+        return self._due.isActive()
+
+    def _flush(self) -> None:
+        if self._due.isActive():
+            self._due.stop()
+            self._draw(self._fit)
 
     def placeholder_text(self) -> str:
         """What the label says while there is no canvas ("" once the canvas exists)."""
@@ -134,7 +156,7 @@ class CriterionPlot(QWidget, StateView):
             if curve is not None or self.state.peaks:
                 self._materialize_soon()
             return
-        self._draw(fit)
+        self._due.start()  # after the 3-D view's frame (REDRAW_MS)
 
     def _materialize_soon(self) -> None:
         """The canvas (and its matplotlib imports, 0.5 s) once the candidates that asked for

@@ -89,3 +89,20 @@ def test_a_kind_without_a_radius_criterion_says_so_with_no_empty_axes(qtbot, win
     assert plot.shown is None
     assert not plot.ax.axison  # empty 0..1 axes before
     assert plot.ax.texts and plot.ax.texts[0].get_text().startswith("No radius criterion for a plane")
+
+
+def test_a_peak_step_shows_the_3d_frame_before_the_plot_is_redrawn(qtbot, window):
+    """The plot's artists were rebuilt before the 3-D view's frame, and its draw (0.27 s of
+    constrained layout on the cow) ran before the window showed that frame: seen from
+    outside, a peak step took twice its frame. The plot follows once the frame is out."""
+    plot, st, scene = window.plot, window.state, window.scene
+    st.peak_index = 0
+    plot.canvas.draw()
+    order = []
+    render, draw = scene.render, plot._draw
+    scene.render = lambda: (order.append("frame"), render())[1]
+    plot._draw = lambda fit: (order.append("plot"), draw(fit))[1]
+    st.peak_index = 1
+    assert order == ["frame"]
+    qtbot.waitUntil(lambda: "plot" in order, timeout=5000)
+    assert order[0] == "frame" and f"peak 2: sphere r = {st.candidate.primitive.radius:.4g}" in plot.ax.get_title()
