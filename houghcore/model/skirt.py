@@ -60,6 +60,10 @@ def skirt(points: Points, rim: Points, offsets: Points, edges) -> Points:
     length = np.linalg.norm(ground[b] - ground[a], axis=1)
     spacing = max(reach / 16, float(length.sum()) / _MAX_SAMPLES)
     k = np.maximum(1, np.ceil(length / spacing)).astype(np.int64)
+    if _beyond(points, ground[a], ground[b], reach):  # every weight 0: no samples to look up
+        last = (k[-1] - 1) / k[-1]  # the last sample's t, as below (the lookup's miss lands on it)
+        value = offsets[a[-1]] + last * (offsets[b[-1]] - offsets[a[-1]])
+        return np.broadcast_to(value * 0.0, points.shape).copy()  # its signed zeros, as below
     row = np.repeat(np.arange(len(a)), k)
     t = ((np.arange(len(row)) - np.repeat(np.cumsum(k) - k, k)) / k[row])[:, None]
     where = ground[a[row]] + t * (ground[b[row]] - ground[a[row]])
@@ -68,6 +72,41 @@ def skirt(points: Points, rim: Points, offsets: Points, edges) -> Points:
     near = np.minimum(near, len(where) - 1)  # beyond the reach: weight 0 below
     weight = np.clip(1.0 - dist / reach, 0.0, 1.0) ** 2
     return value[near] * weight[:, None]
+
+
+#: Most point-segment pairs :func:`_beyond` measures (about the cost of the skirt's lookup).
+_MAX_PAIRS = 200_000
+
+
+def _beyond(points: Points, a: Points, b: Points, reach: float) -> bool:
+    """Is every point farther than ``reach`` from every segment ``a[i] b[i]``, surely (with a
+    margin for rounding)? Then it is from every sample along them, which :func:`skirt` finds
+    none of within its reach: on an exact part the loops' offsets are the file's digits and
+    the skirt a hair's breadth wide, its inner points all past it. Only a point within
+    ``reach`` of a segment's midpoint and half its length can be within ``reach`` of it;
+    those pairs are measured. Told only for finite points and segments and at most
+    :data:`_MAX_PAIRS` such pairs (False otherwise: the lookup decides)."""
+    from scipy.spatial import cKDTree
+
+    if not (np.isfinite(points).all() and np.isfinite(a).all() and np.isfinite(b).all()):
+        return False
+    scale = max(float(np.abs(points).max()), float(np.abs(a).max()), float(np.abs(b).max()))
+    margin = reach + 1e-9 * (scale + reach)  # far above the rounding of a sample or a distance
+    ab = b - a
+    ab2 = np.einsum("ij,ij->i", ab, ab)
+    near = cKDTree(points).query_ball_point(0.5 * (a + b), 0.5 * np.sqrt(ab2) + 2 * margin)
+    count = np.fromiter(map(len, near), np.int64, len(near))
+    if not count.any():
+        return True
+    if count.sum() > _MAX_PAIRS:
+        return False
+    seg = np.repeat(np.arange(len(a)), count)
+    ap = points[np.concatenate(near).astype(np.int64)] - a[seg]
+    with np.errstate(all="ignore"):
+        t = np.clip(np.einsum("ij,ij->i", ap, ab[seg]) / ab2[seg], 0.0, 1.0)
+    t[ab2[seg] == 0] = 0.0  # a point-like segment: its end
+    gap = ap - t[:, None] * ab[seg]
+    return not bool((np.einsum("ij,ij->i", gap, gap) <= margin * margin).any())
 
 
 __all__ = ["ROUNDING", "SKIRT", "on_surface", "rim_offsets", "skirt"]

@@ -556,6 +556,39 @@ def test_a_skirt_narrow_beside_long_loops_is_laid_coarser_not_finer_than_it_is_w
     assert 100.0 <= area <= 100.0 * (1 + 1e-5)  # the square, and the zigzag's slopes in a band 40 long
 
 
+@pytest.mark.parametrize("side", [1.001, 0.999, 0.0])
+def test_a_skirt_whose_points_lie_past_its_reach_is_the_lookups_zeros_bit_for_bit(monkeypatch, side):
+    """An exact part's skirt is a hair's breadth wide and its inner points all past it: the
+    skirt then skips its lookup (:func:`houghcore.model.skirt._beyond`) and must give what the
+    lookup gives, to the sign of each zero (the decoder welds by exact position). Points
+    ``side`` reaches off a loop's edges, offsets of both signs: past the reach the shortcut
+    is taken and agrees; within it, it is not."""
+    import houghcore.model.skirt as sk
+
+    rng = np.random.default_rng(1)
+    t = np.linspace(0, 2 * np.pi, 13)[:-1]
+    rim = np.c_[np.cos(t), np.sin(t), np.zeros_like(t)]  # a regular 12-gon
+    offsets = rng.uniform(-1e-4, 1e-4, (len(rim), 3))
+    edges = [(i, (i + 1) % len(rim)) for i in range(len(rim))]
+    reach = sk.SKIRT * float(np.linalg.norm(offsets, axis=1).max())
+    ground = rim - offsets
+    a, b = ground[[e[0] for e in edges]], ground[[e[1] for e in edges]]
+    k = rng.integers(0, len(a), 200)
+    d = b[k] - a[k]
+    foot = a[k] + rng.uniform(0.2, 0.8, (200, 1)) * d  # away from the corners
+    inward = np.c_[-d[:, 1], d[:, 0], np.zeros(200)]  # the edge's normal in its plane, into the 12-gon
+    inward /= np.linalg.norm(inward, axis=1, keepdims=True)
+    inward *= np.sign(np.einsum("ij,ij->i", inward, -foot))[:, None]
+    points = foot + side * reach * inward  # side reaches off its edge (the feet's plane tilts a hair)
+    points = np.concatenate([points, rng.uniform(-0.25, 0.25, (50, 3)) * [1, 1, 0]])  # the middle: far
+    got = sk.skirt(points, rim, offsets, edges)
+    assert sk._beyond(points, a, b, reach) == (side > 1)
+    monkeypatch.setattr(sk, "_beyond", lambda *_: False)
+    want = sk.skirt(points, rim, offsets, edges)
+    assert got.tobytes() == want.tobytes()
+    assert (side > 1) == (not want.any())  # past the reach every weight is 0, within it not
+
+
 @pytest.mark.parametrize("radius, tolerance", [(1.0, 2e-2), (0.05, 1e-3), (0.02, 1e-3)])
 def test_a_files_budget_sets_how_finely_its_curved_patches_are_tessellated(radius, tolerance):
     """``decode`` tessellates a primitive within a tenth of the file's budget: its triangles
