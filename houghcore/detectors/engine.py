@@ -285,15 +285,34 @@ class Context:
         exact = size - self.sizer.size(gone, written=lines.plus(own, ids))
         if self.params.rest == "keep":
             return exact
-        price = self._price
-        if price is None:
-            from houghcore.detectors.pricing import RestPrice
-
-            price = self._price = RestPrice(
-                self.vertices, self.faces, self.tolerance, self.sizer.vbytes, self.sizer.number_format
-            )
+        price = self.rest_price()
         compact = price.compact(self.sizer.loops(prim))
         return min(exact, price.saving(prim.faces, gone, lines, own, compact, ids))  # decimating never costs more
+
+    def rest_price(self):
+        """The hybrid's pricing (:class:`houghcore.detectors.pricing.RestPrice`), made once per run."""
+        if self._price is None:
+            from houghcore.detectors.pricing import RestPrice
+
+            self._price = RestPrice(
+                self.vertices, self.faces, self.tolerance, self.sizer.vbytes, self.sizer.number_format
+            )
+        return self._price
+
+    def cannot_pay(self, got) -> bool:
+        """Is the region ``got`` (before :func:`houghcore.detectors.regions.sound`) sure to save
+        no byte in the hybrid (objective ``bytes``, ``rest="decimate"``), whatever its repair?
+        :meth:`saving` is at most the pricing's, which is at most
+        :meth:`houghcore.detectors.pricing.RestPrice.most` of any of its faces (``sound`` only
+        drops faces: :meth:`houghcore.kinds._base.Kind.rebuild` on a part of them) and of the
+        line and newline its rebuild writes at least (:meth:`houghcore.kinds._base.Kind.line_floor`;
+        its loop frames and tokens cost more still). Under one byte, its ``net`` is at most 0:
+        :meth:`decide` refuses it as it would after the repair and the pricing, at less cost
+        (the tray: 60 of its 116 regions that pay nothing, before their repair)."""
+        if self.objective != "bytes" or self.params.rest != "decimate":
+            return False
+        own = KINDS[got.kind].line_floor(got, self.sizer.number_format) + 1
+        return self.rest_price().most(got.faces, own) < 1
 
     def decide(self, prim, active: Bool, removed: Bool, lines, size: int, provenance=None):
         """The :class:`Candidate` of a proposed primitive on the ``active`` faces, or None when
@@ -317,7 +336,7 @@ class Context:
                 rule=self.rule,
                 chords=self.chords(),
             )  # still exceed: test a little tighter
-            if got is None or len(got.faces) < self.min_faces:
+            if got is None or len(got.faces) < self.min_faces or self.cannot_pay(got):
                 return None
             settled = sound(
                 got, self.vertices, self.faces, self.frames, self.adjacency, self.tolerance, self.sizer.loops

@@ -113,7 +113,19 @@ class RestPrice:
             left = (~np.asarray(gone, bool)[faces]).astype(np.int64)
             touched = int(np.count_nonzero(np.add.reduceat(left, np.cumsum(counts) - counts)[counts > 0]))
         cost = own + self.token * len(ids) + share * (int(self.vbytes[new].sum()) + self.f_line * touched)
-        return int(np.floor(float(self.face_bytes[np.asarray(region, np.int64)].sum()) - cost))
+        return int(np.floor(self._worth(region) - cost))
+
+    def most(self, region, own: int) -> float:
+        """An upper bound of :meth:`saving` for the faces of ``region`` or any of them, with at
+        least ``own`` bytes of line and frames, whatever else is taken: the decimated bytes of
+        ``region`` less ``own`` (every face's bytes are positive, and every other cost is not
+        negative), a hair above it for the rounding of the sums."""
+        worth = self._worth(region)
+        return worth + 1e-9 * (1.0 + worth) - own
+
+    def _worth(self, region) -> float:
+        """The decimated bytes the input faces ``region`` stand for."""
+        return float(self.face_bytes[np.asarray(region, np.int64)].sum())
 
 
 __all__ = ["RestPrice"]

@@ -215,6 +215,14 @@ class Kind:
         outline)."""
         return prim.obj_line(number_format)
 
+    def line_floor(self, prim, number_format: str) -> int:
+        """Bytes the :meth:`line` of any :meth:`rebuild` of ``prim`` has at least (what the
+        hybrid's early refusal counts on, :meth:`houghcore.detectors.engine.Context.decide`):
+        the base's rebuild changes the faces alone and a plane's its outline too, which its
+        line leaves out, so it is the line's own; a kind whose rebuild moves a number of its
+        line says less."""
+        return len(self.line(prim, number_format).encode("utf-8"))
+
     def describe(self, prim) -> str:
         """The parameters in words, as the command line prints them."""
         return prim.obj_line("%.6g")

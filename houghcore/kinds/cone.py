@@ -153,6 +153,9 @@ class ConeKind(Kind):
         h = np.maximum(t * c + rho * s, 0.0) * c  # heights of the feet on the generators
         return replace(prim, t0=float(h.min()), t1=float(h.max()), faces=which)
 
+    def line_floor(self, prim, number_format: str) -> int:
+        return 0  # its extent follows the faces: its digits are not known before
+
     def refit(self, prim, which, vertices, faces):
         from houghcore.detectors.cone.fit import fit_cone_points  # the detector's own fit
 

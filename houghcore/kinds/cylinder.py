@@ -136,6 +136,9 @@ class CylinderKind(Kind):
         t = (region_points(vertices, faces, which) - prim.axis_point) @ prim.axis
         return replace(prim, h0=float(t.min()), h1=float(t.max()), faces=which)
 
+    def line_floor(self, prim, number_format: str) -> int:
+        return 0  # its heights follow the faces: their digits are not known before
+
     def refit(self, prim, which, vertices, faces):
         from houghcore.detectors.cylinder.fit import fit_cylinder_points  # the detector's own fit
 

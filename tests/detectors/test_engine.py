@@ -521,3 +521,66 @@ def test_a_proposals_seed_tells_apart_what_a_printout_would_not():
     assert same != seed_of(sphere(long, 0.1234567891235))
     assert same != seed_of(sphere(other, 0.1234567891234))
     assert same != seed_of(sphere(long, 0.1234567891234, r=1.0 + 1e-15))
+
+
+def test_the_hybrids_early_refusal_is_a_bound_and_decides_as_the_full_path(monkeypatch):
+    """Under the hybrid pricing a region whose decimated bytes less its line's cannot reach a
+    byte is refused before its repair (:meth:`houghcore.detectors.engine.Context.cannot_pay`):
+    every saving a decision counts after the repair is at most that bound
+    (:meth:`houghcore.detectors.pricing.RestPrice.most` of the region before it), and a run
+    refusing early takes what one refusing only after the repair and the pricing takes, the
+    decimated bytes of half the part cut to a tenth (16 of its 40 regions are refused early)."""
+    import houghcore.detectors.engine as E
+    import houghcore.detectors.pricing as P
+    import houghcore.detectors.regions as R
+    from houghcore.kinds import KINDS
+
+    part = S.polygon_pockets().part
+    mesh = from_arrays(part.vertices, part.faces, number_format="%.6f")
+    params = Parameters(kinds=("plane", "sphere"), max_error=0.001, rest="decimate")
+    made = P.RestPrice.__init__
+
+    def priced(self, *args):
+        made(self, *args)
+        x = self.vertices[mesh.faces].mean(axis=1)[:, 0]
+        self.face_bytes = self.face_bytes * np.where(x < np.median(x), 0.1, 1.0)  # one half cheap
+
+    monkeypatch.setattr(P.RestPrice, "__init__", priced)
+    region, decide, saving, cannot_pay = R.region, E.Context.decide, E.Context.saving, E.Context.cannot_pay
+    now: dict = {}
+    counted, early = [], []
+
+    def spy_region(*args, **kw):
+        got = now["region"] = region(*args, **kw)
+        return got
+
+    def spy_decide(self, *args, **kw):
+        now["deciding"] = True
+        try:
+            return decide(self, *args, **kw)
+        finally:
+            now.clear()
+
+    def spy_saving(self, prim, *args):
+        net = saving(self, prim, *args)
+        if now.get("deciding"):  # not a rebyte: the region before its repair is known
+            got = now["region"]
+            assert np.isin(prim.faces, got.faces).all()  # the repair only drops faces
+            own = KINDS[got.kind].line_floor(got, self.sizer.number_format) + 1
+            counted.append((net, self.rest_price().most(got.faces, own)))
+        return net
+
+    def spy_cannot_pay(self, got):
+        out = cannot_pay(self, got)
+        early.append(out)
+        return out
+
+    monkeypatch.setattr(R, "region", spy_region)
+    monkeypatch.setattr(E.Context, "decide", spy_decide)
+    monkeypatch.setattr(E.Context, "saving", spy_saving)
+    monkeypatch.setattr(E.Context, "cannot_pay", spy_cannot_pay)
+    taken = [p.as_dict() for p in run(mesh, params).primitives]
+    assert counted and all(net <= np.floor(bound) for net, bound in counted)
+    assert any(early) and any(net > 0 for net, _ in counted)  # refused early, and taken
+    monkeypatch.setattr(E.Context, "cannot_pay", lambda self, got: False)
+    assert [p.as_dict() for p in run(mesh, params).primitives] == taken
