@@ -369,18 +369,25 @@ class Context:
         """``(primitive, verdict)``: the region of ``got`` repaired until it decodes
         (:func:`houghcore.detectors.regions.sound`), or None. Made once per region: the check
         reads only the region and the mesh, and a candidate untouched by an acceptance is
-        decided again with the same region (on the cow, half of the checks). The primitive
-        keeps ``got``'s ``info`` (another peak may propose the same region: its fit's record
-        is its own)."""
+        decided again with the same region (on the cow, half of the checks). Only the faces
+        the repair kept and the verdict are kept: the primitive is ``got`` rebuilt on them, so
+        its record (``info``: another peak may propose the same region) and its arrays are
+        its own (a rebuild reads only the surface and the faces: one on the last faces is the
+        repair's chain of them)."""
         from houghcore.detectors.regions import sound
 
         key = (got.kind, got.obj_line("%.17g"), np.asarray(got.faces, np.int64).tobytes())
-        if key not in self._sound:
-            self._sound[key] = sound(
-                got, self.vertices, self.faces, self.frames, self.adjacency, self.tolerance, self.sizer.loops
-            )
-        hit = self._sound[key]
-        return None if hit is None else (replace(hit[0], info=got.info), hit[1])  # the proposal's own record
+        hit = self._sound.get(key, False)
+        if hit is False:
+            made = sound(got, self.vertices, self.faces, self.frames, self.adjacency, self.tolerance, self.sizer.loops)
+            hit = self._sound[key] = None if made is None else (np.array(made[0].faces, np.int64), made[1])
+            return made
+        if hit is None:
+            return None
+        kept, verdict = hit
+        if np.array_equal(kept, got.faces):
+            return got, verdict
+        return KINDS[got.kind].rebuild(got, kept.copy(), self.vertices, self.faces), verdict  # the repair's faces
 
     def rebyte(self, cand: Candidate, removed: Bool, lines, size: int):
         """``cand`` with its bytes counted against a new state (None when it no longer pays,
