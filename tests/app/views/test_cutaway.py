@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 import pyvista as pv
 
-from app.views.scene.view import SceneView
-
 W, H = 480, 320
 
 
@@ -20,15 +18,6 @@ class Grid:
     origin: tuple
     cell_size: float
     shape: tuple
-
-
-@pytest.fixture
-def view(qtbot):
-    v = SceneView(window_size=(W, H))
-    v.widget.show()
-    qtbot.waitExposed(v.widget)
-    yield v
-    v.close()
 
 
 def _folded():

@@ -4,22 +4,11 @@ zero is not black (pixels of real renders)."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import pyvista as pv
 
 from app.views.scene import colors
-from app.views.scene.view import SceneView
 
 W, H = 360, 280
-
-
-@pytest.fixture
-def view(qtbot):
-    v = SceneView(window_size=(W, H))
-    v.widget.show()
-    qtbot.waitExposed(v.widget)
-    yield v
-    v.close()
 
 
 def _square(x0, z):

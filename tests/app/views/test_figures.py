@@ -15,7 +15,6 @@ import pyvista as pv
 
 from app.model.state import AppState, Substitution
 from app.views.scene import colors
-from app.views.scene.view import SceneView
 
 COW = Path("/work/shared/models/cow.obj")
 REPO = Path(__file__).resolve().parents[3]
@@ -27,15 +26,6 @@ class Grid:
     origin: tuple
     cell_size: float
     shape: tuple
-
-
-@pytest.fixture
-def view(qtbot):
-    v = SceneView(window_size=(W, H))
-    v.widget.show()
-    qtbot.waitExposed(v.widget)
-    yield v
-    v.close()
 
 
 @pytest.fixture(scope="module")

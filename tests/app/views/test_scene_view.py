@@ -31,16 +31,6 @@ class Grid:
         return np.asarray(self.origin) + self.cell_size * (np.asarray(ijk, dtype=float) + 0.5)
 
 
-@pytest.fixture
-def view(qtbot):
-    v = SceneView(window_size=(W, H))
-    v.widget.show()
-    qtbot.waitExposed(v.widget)
-    assert tuple(v.plotter.window_size) == (W, H)
-    yield v
-    v.close()
-
-
 @pytest.fixture(scope="module")
 def ico():
     s = pv.Icosphere(radius=1.0, nsub=3)
