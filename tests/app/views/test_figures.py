@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -15,17 +14,11 @@ import pyvista as pv
 
 from app.model.state import AppState, Substitution
 from app.views.scene import colors
+from houghcore.vote.grid import VoxelGrid as Grid
 
 COW = Path("/work/shared/models/cow.obj")
 REPO = Path(__file__).resolve().parents[3]
 W, H = 480, 320
-
-
-@dataclass(frozen=True)
-class Grid:
-    origin: tuple
-    cell_size: float
-    shape: tuple
 
 
 @pytest.fixture(scope="module")
@@ -203,21 +196,27 @@ def test_the_heat_volume_reads_on_white_in_the_colours_its_bar_states(view, tmp_
     assert np.abs(fills[:, None, :] - table[[0, -1]][None]).max(-1).min(0).max() <= 2  # both ends
 
 
-def test_a_cube_inside_the_see_through_mesh_shows_its_bar_colour_in_a_figure(view, ico, tmp_path):
-    """Defect 5: the 135-vote peak cube rendered (198, 106, 69) where the bar's top is
-    (142, 26, 60): the see-through mesh's far side was blended over it. A written image sorts
-    the translucent layers per pixel (depth peeling)."""
+def _two_cubes_shot(view, tmp_path, mode):
+    """A figure of the two cubes of 3 and 135 votes seen from +z: the image, the pixel of the
+    peak cube and its bar colour."""
     from PIL import Image
 
-    v, f = ico
-    view.set_mesh(v * 3.0, f)  # a closed surface around the cubes
     g = Grid((-1.0, -0.5, -0.5), 1.0, (2, 1, 1))
-    view.set_volume(np.array([3.0, 135.0]).reshape(2, 1, 1), g, threshold=1.0, mode="cubes")
+    view.set_volume(np.array([3.0, 135.0]).reshape(2, 1, 1), g, threshold=1.0, mode=mode)
     view.set_camera_preset("+z")
     view.render()
     view.screenshot(tmp_path / "fig.png")
     img = np.asarray(Image.open(tmp_path / "fig.png").convert("RGB")).astype(int)
-    px, top = _pixel(view, img, (0.5, 0.0, 0.5)), _bar_colour(view, 135.0)  # the peak cube's top face
+    return img, _pixel(view, img, (0.5, 0.0, 0.5)), _bar_colour(view, 135.0)
+
+
+def test_a_cube_inside_the_see_through_mesh_shows_its_bar_colour_in_a_figure(view, ico, tmp_path):
+    """Defect 5: the 135-vote peak cube rendered (198, 106, 69) where the bar's top is
+    (142, 26, 60): the see-through mesh's far side was blended over it. A written image sorts
+    the translucent layers per pixel (depth peeling)."""
+    v, f = ico
+    view.set_mesh(v * 3.0, f)  # a closed surface around the cubes
+    img, px, top = _two_cubes_shot(view, tmp_path, "cubes")  # the peak cube's top face
     assert np.abs(px - top).max() <= 12, (px, top)
     assert not view.plotter.renderer.GetUseDepthPeeling()  # the screen's frames stay as fast
 
@@ -228,18 +227,10 @@ def test_a_cube_inside_a_mesh_made_fainter_by_hand_shows_its_bar_colour(view, ic
     the see-through opacity, was not cut away, and its near side tinted every cube inside the
     cow: of the cubes' pixels 5 % were within 12 of a bar colour, against 96 % without the
     mesh. While the volume is shown a translucent mesh is cut away at any opacity."""
-    from PIL import Image
-
     v, f = ico
     view.set_mesh(v * 3.0, f)
     view.set_layer_style("mesh", opacity=0.25)  # under SEE_THROUGH: the view did not lower it
-    g = Grid((-1.0, -0.5, -0.5), 1.0, (2, 1, 1))
-    view.set_volume(np.array([3.0, 135.0]).reshape(2, 1, 1), g, threshold=1.0, mode=mode)
-    view.set_camera_preset("+z")
-    view.render()
-    view.screenshot(tmp_path / "fig.png")
-    img = np.asarray(Image.open(tmp_path / "fig.png").convert("RGB")).astype(int)
-    px, top = _pixel(view, img, (0.5, 0.0, 0.5)), _bar_colour(view, 135.0)  # the peak cube's face
+    img, px, top = _two_cubes_shot(view, tmp_path, mode)  # the peak cube's face
     assert np.abs(px - top).max() <= 12, (px, top)
     view.set_layer_style("volume", visible=False)  # no volume: the mesh whole again
     assert view.plotter.renderer.actors["mesh"].prop.culling == "none"
@@ -593,3 +584,28 @@ def test_a_bar_title_never_covers_its_top_tick(aspect):
         assert top.get_text() == "259"
         tb, kb = title.get_window_extent(renderer=r), top.get_window_extent(renderer=r)
         assert kb.y1 <= tb.y0 + 0.5, (kb, tb)  # the top tick label wholly under the title
+
+
+# A see-through mesh over the heat volume: a cube inside shows the colour its bar gives its votes,
+# whatever part of the mesh lies in front of it (the gallery's Fig. 3: the cow's ears, neck and
+# eyes fold in front of the cubes inside its head).
+def _folded():
+    """A closed surface round the cubes with a fold in front of the peak cube, as seen from
+    +z: a small closed surface inside the large one, whose far half (back faces, drawn while
+    the near side is cut away) lies between the camera and the cube."""
+    big, small = pv.Icosphere(radius=3.0, nsub=3), pv.Icosphere(radius=0.5, nsub=3, center=(0.5, 0.0, 1.5))
+    v = np.vstack([big.points, small.points])
+    f = np.vstack([big.regular_faces, small.regular_faces + big.n_points])
+    return v, f
+
+
+@pytest.mark.parametrize("mode", ["glyphs", "cubes"])
+def test_a_fold_of_the_mesh_in_front_of_a_cube_does_not_tint_it_in_a_figure(view, tmp_path, mode):
+
+    view.set_mesh(*_folded())
+    img, px, top = _two_cubes_shot(view, tmp_path, mode)  # the peak cube, behind the fold
+    assert np.abs(px - top).max() <= 12, (px, top)
+    # the mesh is still drawn round the cubes (the frame), and the view's actors are as before
+    assert np.abs(_pixel(view, img, (-2.0, 1.5, 0.0)) - 255).max() > 8
+    actors = view.plotter.renderer.actors
+    assert actors["mesh"].GetVisibility() and actors["volume"].GetVisibility()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -14,21 +13,10 @@ from app.views.scene import colors
 from app.views.scene.figure import render_figure
 from app.views.scene.screenshot import grab_window
 from app.views.scene.view import LAYERS, SceneView
+from houghcore.vote.grid import VoxelGrid as Grid
 
 W, H = 320, 240
 WHITE = np.array([255, 255, 255])
-
-
-@dataclass(frozen=True)
-class Grid:
-    """The part of houghcore's VoxelGrid the view uses."""
-
-    origin: tuple
-    cell_size: float
-    shape: tuple
-
-    def cell_center(self, ijk):
-        return np.asarray(self.origin) + self.cell_size * (np.asarray(ijk, dtype=float) + 0.5)
 
 
 @pytest.fixture(scope="module")
