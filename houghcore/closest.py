@@ -90,7 +90,8 @@ class Triangles:
     ``ab`` its longest edge and cy >= 0, built by Gram-Schmidt from the edges so that it
     represents the triangle to rounding even when it is a sliver, a segment or a point.
     ``faces[i]`` is the input face of row ``i``; ``nodes`` are the hierarchy's arrays
-    (first row, end row, left child or -1, right child, box min (3), box max (3)).
+    (first row, end row, first child or -1 (the second is the next node), box min (3), box
+    max (3)).
     """
 
     params: Float
@@ -126,7 +127,7 @@ def build_triangles(v: Points, f: Faces) -> Triangles:
     rows = t[order]
     lo, hi, left = nodes[0], nodes[1], nodes[2]
     bmin, bmax = _boxes(rows.min(axis=1), rows.max(axis=1), lo, hi, left, nodes[3])
-    return Triangles(np.ascontiguousarray(_frames(rows)), order, (lo, hi, left, nodes[3], bmin, bmax))
+    return Triangles(np.ascontiguousarray(_frames(rows)), order, (lo, hi, left, bmin, bmax))
 
 
 def nearest_faces(tri: Triangles, points: Points) -> tuple[Float, Int]:
@@ -194,14 +195,19 @@ def _seg_sq(x, y, x0, y0, ex, ey, inv):
     return (x - x0 - s * ex) ** 2 + (y - y0 - s * ey) ** 2
 
 
-@njit(cache=True)
-def _triangle_sq(t, px, py, pz):
+@njit(cache=True, inline="always")
+def _triangle_sq(t, px, py, pz, best):
     """Squared distance from a point to the triangle of ``params`` row ``t``: the offset along
-    its normal, and in its plane 0 inside the triangle or the nearest of its three edges."""
+    its normal, and in its plane 0 inside the triangle or the nearest of its three edges; or
+    ``best`` untouched once the offset alone is no nearer (the sum of it and the in-plane
+    part, both not negative, rounds to no less than it: a triangle skipped so could not
+    have beaten ``best``)."""
     dx, dy, dz = px - t[0], py - t[1], pz - t[2]
+    z = dx * t[9] + dy * t[10] + dz * t[11]
+    if z * z >= best:
+        return best
     x = dx * t[3] + dy * t[4] + dz * t[5]
     y = dx * t[6] + dy * t[7] + dz * t[8]
-    z = dx * t[9] + dy * t[10] + dz * t[11]
     bx, cx, cy = t[12], t[13], t[14]
     if cy > 0 and y >= 0 and (cx - bx) * y - cy * (x - bx) >= 0 and cy * x - cx * y >= 0:
         return z * z
@@ -214,48 +220,55 @@ def _triangle_sq(t, px, py, pz):
 
 
 @njit(cache=True, inline="always")  # in each kernel's loop: called, it cost 30 % more (13 k points)
-def _search(x, y, z, stop, params, lo, hi, left, right, bmin, bmax):
+def _search(x, y, z, stop, params, lo, hi, left, bmin, bmax, stack, gap):
     """Depth-first, nearer child first, pruned by box distance: the squared distance to the
     nearest triangle row and that row, or (``stop >= 0``) the first found within ``stop`` (as
-    :func:`nearest_faces` rounds it: the square root of the square)."""
-    stack = np.empty(128, np.int64)
-    stack[0], top = 0, 1
+    :func:`nearest_faces` rounds it: the square root of the square). ``stack`` and ``gap``
+    (the box distance of each stacked node, as it was found when pushed) are scratch space
+    of the caller, reused from point to point."""
+    stack[0], gap[0], top = 0, _box_sq(bmin, bmax, 0, x, y, z), 1
     best, arg = np.inf, -1
     while top:
         top -= 1
         node = stack[top]
-        if _box_sq(bmin, bmax, node, x, y, z) >= best:
+        if gap[top] >= best:
             continue
-        if left[node] < 0:
+        a = left[node]
+        if a < 0:
             for r in range(lo[node], hi[node]):
-                d = _triangle_sq(params[r], x, y, z)
+                d = _triangle_sq(params[r], x, y, z, best)
                 if d < best:
                     best, arg = d, r
-                    if np.sqrt(best) <= stop:
+                    if stop >= 0 and np.sqrt(best) <= stop:
                         return best, arg
             continue
-        a, b = left[node], right[node]
+        b = a + 1  # the two children of a node are consecutive (_build)
         da, db = _box_sq(bmin, bmax, a, x, y, z), _box_sq(bmin, bmax, b, x, y, z)
         if da > db:
             a, b, da, db = b, a, db, da
         if db < best:
-            stack[top] = b
+            stack[top], gap[top] = b, db
             top += 1
         if da < best:
-            stack[top] = a
+            stack[top], gap[top] = a, da
             top += 1
     return best, arg
 
 
+_CHUNK = 64  # points a kernel thread takes at a time, sharing one scratch stack
+
+
 @njit(cache=True, parallel=True)
-def _query(points, params, lo, hi, left, right, bmin, bmax):
+def _query(points, params, lo, hi, left, bmin, bmax):
     """The exact nearest triangle row of each point (:func:`_search` to the end)."""
     n = len(points)
     best_sq, best_row = np.empty(n), np.empty(n, np.int64)
-    for i in prange(n):
-        best_sq[i], best_row[i] = _search(
-            points[i, 0], points[i, 1], points[i, 2], -1.0, params, lo, hi, left, right, bmin, bmax
-        )
+    for c in prange((n + _CHUNK - 1) // _CHUNK):
+        stack, gap = np.empty(128, np.int64), np.empty(128)
+        for i in range(c * _CHUNK, min(n, (c + 1) * _CHUNK)):
+            best_sq[i], best_row[i] = _search(
+                points[i, 0], points[i, 1], points[i, 2], -1.0, params, lo, hi, left, bmin, bmax, stack, gap
+            )
     return best_sq, best_row
 
 
@@ -272,13 +285,17 @@ def within_distance(tri: Triangles, points: Points, bound: float) -> bool:
 
 
 @njit(cache=True, parallel=True)
-def _within(points, bound, params, lo, hi, left, right, bmin, bmax):
+def _within(points, bound, params, lo, hi, left, bmin, bmax):
     """:func:`_search` of each point, stopped at the first triangle within ``bound``."""
     n = len(points)
     ok = np.empty(n, np.bool_)
-    for i in prange(n):
-        best, _ = _search(points[i, 0], points[i, 1], points[i, 2], bound, params, lo, hi, left, right, bmin, bmax)
-        ok[i] = np.sqrt(best) <= bound
+    for c in prange((n + _CHUNK - 1) // _CHUNK):
+        stack, gap = np.empty(128, np.int64), np.empty(128)
+        for i in range(c * _CHUNK, min(n, (c + 1) * _CHUNK)):
+            best, _ = _search(
+                points[i, 0], points[i, 1], points[i, 2], bound, params, lo, hi, left, bmin, bmax, stack, gap
+            )
+            ok[i] = np.sqrt(best) <= bound
     return ok
 
 
