@@ -149,16 +149,27 @@ def _build(centroids, leaf):
     lo, hi = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
     left, right = np.full(cap, -1, np.int64), np.full(cap, -1, np.int64)
     hi[0] = m
+    low, high, key = np.empty(3), np.empty(3), np.empty(m)
     count, node = 1, 0
     while node < count:
         a, b = lo[node], hi[node]
         if b - a > leaf:
+            for k in range(3):
+                low[k], high[k] = np.inf, -np.inf
+            for i in range(a, b):
+                for k in range(3):
+                    x = centroids[order[i], k]
+                    low[k], high[k] = min(low[k], x), max(high[k], x)
             axis, widest = 0, -1.0
             for k in range(3):
-                values = centroids[order[a:b], k]
-                if values.max() - values.min() > widest:
-                    axis, widest = k, values.max() - values.min()
-            order[a:b] = order[a:b][np.argsort(centroids[order[a:b], axis], kind="mergesort")]
+                if high[k] - low[k] > widest:
+                    axis, widest = k, high[k] - low[k]
+            for i in range(a, b):
+                key[i - a] = centroids[order[i], axis]
+            span = order[a:b].copy()
+            sort = np.argsort(key[: b - a], kind="mergesort")
+            for i in range(b - a):
+                order[a + i] = span[sort[i]]
             mid = (a + b) // 2
             left[node], right[node] = count, count + 1
             lo[count], hi[count], lo[count + 1], hi[count + 1] = a, mid, mid, b
@@ -174,7 +185,13 @@ def _boxes(tmin, tmax, lo, hi, left, right):
     for node in range(len(lo) - 1, -1, -1):
         for k in range(3):
             if left[node] < 0:
-                bmin[node, k], bmax[node, k] = tmin[lo[node] : hi[node], k].min(), tmax[lo[node] : hi[node], k].max()
+                low, high = tmin[lo[node], k], tmax[lo[node], k]
+                for r in range(lo[node] + 1, hi[node]):
+                    if tmin[r, k] < low:
+                        low = tmin[r, k]
+                    if tmax[r, k] > high:
+                        high = tmax[r, k]
+                bmin[node, k], bmax[node, k] = low, high
             else:
                 bmin[node, k] = min(bmin[left[node], k], bmin[right[node], k])
                 bmax[node, k] = max(bmax[left[node], k], bmax[right[node], k])
