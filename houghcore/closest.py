@@ -291,29 +291,37 @@ def _query(points, params, lo, hi, left, bmin, bmax):
 
 def within_distance(tri: Triangles, points: Points, bound: float) -> bool:
     """Whether every point lies within ``bound`` of the triangles: ``nearest_faces(tri,
-    points)[0].max() <= bound`` to the bit, at less cost. Each point's search is
-    :func:`nearest_faces`' own, stopped once the nearest so far is within ``bound`` (the
-    nearest found later is no farther), so only a point beyond it is searched to the end."""
+    points)[0].max() <= bound`` to the bit, at less cost (:func:`beyond`)."""
+    return not len(beyond(tri, points, bound)[0])
+
+
+def beyond(tri: Triangles, points: Points, bound: float) -> tuple[Int, Float]:
+    """The points farther than ``bound`` from the triangles and their distances: those of
+    ``d = nearest_faces(tri, points)[0]`` where ``d > bound``, to the bit, at less cost. Each
+    point's search is :func:`nearest_faces`' own, stopped once the nearest so far is within
+    ``bound`` (the nearest found later is no farther), so only a point beyond it is searched
+    to the end, and its distance is the one the whole search finds."""
     if not len(points):
-        return True
+        return np.zeros(0, np.int64), np.zeros(0)
     with threads_for(len(points), PARALLEL_MIN_POINTS):
-        ok = _within(np.ascontiguousarray(points, dtype=np.float64), float(bound), tri.params, *tri.nodes)
-    return bool(ok.all())
+        d = np.sqrt(_within(np.ascontiguousarray(points, dtype=np.float64), float(bound), tri.params, *tri.nodes))
+    past = np.flatnonzero(d > bound)
+    return past, d[past]
 
 
 @njit(cache=True, parallel=True)
 def _within(points, bound, params, lo, hi, left, bmin, bmax):
-    """:func:`_search` of each point, stopped at the first triangle within ``bound``."""
+    """:func:`_search` of each point, stopped at the first triangle within ``bound``: the
+    squared distance it stopped at."""
     n = len(points)
-    ok = np.empty(n, np.bool_)
+    out = np.empty(n)
     for c in prange((n + _CHUNK - 1) // _CHUNK):
         stack, gap = np.empty(128, np.int64), np.empty(128)
         for i in range(c * _CHUNK, min(n, (c + 1) * _CHUNK)):
-            best, _ = _search(
+            out[i], _ = _search(
                 points[i, 0], points[i, 1], points[i, 2], bound, params, lo, hi, left, bmin, bmax, stack, gap
             )
-            ok[i] = np.sqrt(best) <= bound
-    return ok
+    return out
 
 
 def point_to_mesh_distance(points, vertices, faces, *, return_faces: bool = False):
@@ -353,4 +361,4 @@ def point_to_mesh_distance(points, vertices, faces, *, return_faces: bool = Fals
     return (d, face) if return_faces else d
 
 
-__all__ = ["closest_points_on_triangles", "point_to_mesh_distance", "within_distance"]
+__all__ = ["beyond", "closest_points_on_triangles", "point_to_mesh_distance", "within_distance"]

@@ -3,14 +3,14 @@ against a numpy brute force of the same operations in the same order; its result
 Python transcription of the depth-first, box-pruned search it had before it was made faster
 (which triangles it visits decides the last bit: a triangle's rounded distance can fall below
 its box's, so the search is the minimum over what it visits, not always over all); and
-``within_distance`` against ``nearest_faces``."""
+``within_distance`` and ``beyond`` against ``nearest_faces``."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from houghcore.closest import build_triangles, nearest_faces, within_distance
+from houghcore.closest import beyond, build_triangles, nearest_faces, within_distance
 
 
 def _seg_sq(x, y, x0, y0, ex, ey, inv):
@@ -125,3 +125,5 @@ def test_the_search_is_the_old_one_to_the_bit(case):
     for bound in [0.0, *np.quantile(d, [0.5, 0.9, 0.99]), d.max(), np.nextafter(d.max(), 0)]:
         assert within_distance(tri, p, bound) == (d.max() <= bound)
         assert within_distance(tri, p[:50], bound) == (d[:50].max() <= bound)
+        past, far = beyond(tri, p, bound)
+        assert np.array_equal(past, np.flatnonzero(d > bound)) and np.array_equal(far, d[past])

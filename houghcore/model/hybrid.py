@@ -159,8 +159,9 @@ class _Deviation:
         told at less cost than measuring it: its own probes first; then the source's probes
         a failed answer before found farthest past its bound (:data:`FAR_PROBES`); then every
         source probe, each searched only until a triangle within ``bound`` is found
-        (:func:`houghcore.closest.within_distance`)."""
-        from houghcore.closest import build_triangles, nearest_faces, within_distance
+        (:func:`houghcore.closest.beyond`: those past it, searched to the end, are the
+        next answer's :data:`FAR_PROBES`)."""
+        from houghcore.closest import beyond, build_triangles, nearest_faces
 
         if not len(f1):
             return False
@@ -170,11 +171,10 @@ class _Deviation:
         tree = build_triangles(v1, f1)
         if len(self.far) and float(nearest_faces(tree, self.probes[self.far])[0].max()) > bound:
             return False
-        if within_distance(tree, self.probes, bound):
+        past, d = beyond(tree, self.probes, bound)
+        if not len(past):
             return True
-        d = nearest_faces(tree, self.probes)[0]
-        past = np.flatnonzero(d > bound)
-        self.far = past[np.argsort(-d[past], kind="stable")[:FAR_PROBES]]
+        self.far = past[np.argsort(-d, kind="stable")[:FAR_PROBES]]
         return False
 
 

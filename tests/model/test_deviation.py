@@ -38,8 +38,9 @@ def test_a_failed_answer_remembers_where_the_source_was_far_and_the_next_looks_t
     measure = H._Deviation(v0, f0)
     full = H.deviation(v0, f0, v1, cap)
     sizes: list = []
-    real = C.nearest_faces
+    real, real_beyond = C.nearest_faces, C.beyond
     monkeypatch.setattr(C, "nearest_faces", lambda tree, q: sizes.append(len(q)) or real(tree, q))
+    monkeypatch.setattr(C, "beyond", lambda tree, q, b: sizes.append(len(q)) or real_beyond(tree, q, b))
     assert not measure.within(v1, cap, 0.5) and sizes[-1] == len(measure.probes)  # the whole source
     assert 0 < len(measure.far) <= H.FAR_PROBES
     sizes.clear()
