@@ -54,7 +54,8 @@ def _peak(
         c = live.mean(axis=1)
         d = piece_distance(piece, c)[0]
         corners = piece.position(live.reshape(-1, 3)).reshape(-1, 3, 3)
-        radius = np.linalg.norm(corners - piece.position(c)[:, None], axis=2).max(axis=1)
+        e = corners - piece.position(c)[:, None]  # the largest corner gap: np.linalg.norm's
+        radius = np.sqrt(np.add.reduce(e * e, axis=2).max(axis=1))  # sum, one root (monotone)
         ok = np.isfinite(d) & np.isfinite(radius)
         used += len(c)
         if ok.any():
