@@ -13,8 +13,9 @@ The rule, on an array of votes of any dimension:
 
 1. **Candidates**: cells equal to the maximum of their neighbourhood (by default the
    ``(2 min_distance + 1)^d`` cube, cells outside the array ignored), with ``votes >=
-   threshold`` and ``votes > 0``, not excluded. With ``num_peaks`` given, only the ranked
-   cells the suppression reads are tested (:func:`_first_peaks`), not the whole array.
+   threshold`` and ``votes > 0``, not excluded. With ``num_peaks`` given on a 3-D grid, only
+   the ranked cells the suppression reads are tested (:func:`_first_peaks`), not the whole
+   array.
 2. **Rank**: votes descending, ties by the lower flat (C-order) index.
 3. **Suppress**: greedily in rank order, a candidate is accepted unless an accepted one is
    near it (by default: Chebyshev distance ``<= min_distance``), until ``num_peaks`` are
@@ -239,8 +240,8 @@ def rank_and_suppress(
         exclude=exclude,
         default_threshold=default_threshold,
     )
-    if local_max is None and near is None and args.num_peaks is not None and values.ndim <= 3:
-        return _first_peaks(values, args)
+    if local_max is None and near is None and args.num_peaks is not None and values.ndim == 3:
+        return _first_peaks(values, args)  # the cubes' grids (a plane's 2-D circle votes filter faster)
     if local_max is None:
         from scipy import ndimage
 

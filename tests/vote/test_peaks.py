@@ -47,8 +47,8 @@ def test_shape_mismatch_raises():
 
 def test_the_first_peaks_are_those_of_the_maximum_filter():
     """Asked for at most ``num_peaks``, the peaks come from testing only the ranked cells the
-    suppression reads (:func:`houghcore.vote.peaks._first_peaks`): on random votes of 1 to 3
-    dimensions, ties and plateaus, exclusions and thresholds, the same cells and votes as
+    suppression reads (:func:`houghcore.vote.peaks._first_peaks`): on random 3-D votes, ties and
+    plateaus, exclusions and thresholds, the same cells and votes as
     the rule's maximum filter of the whole array gives."""
     from scipy import ndimage
 
@@ -56,7 +56,7 @@ def test_the_first_peaks_are_those_of_the_maximum_filter():
 
     rng = np.random.default_rng(7)
     for _ in range(150):
-        shape = tuple(int(s) for s in rng.integers(3, 14, size=rng.integers(1, 4)))
+        shape = tuple(int(s) for s in rng.integers(2, 12, size=3))
         votes = rng.poisson(rng.uniform(0.2, 3.0), size=shape).astype(rng.choice([np.float64, np.int64]))
         d, k = int(rng.integers(1, 4)), int(rng.integers(0, 12))
         exclude = np.stack([rng.integers(0, s, size=3) for s in shape], axis=1) if rng.random() < 0.4 else None
