@@ -22,7 +22,7 @@ from houghcore.kinds import kind_of
 #: software Mesa is about 90 ms, and the two in a row made an accept's ranking wait for both.
 #: An accept's ranking takes 50-250 ms of the worker on a CAD part: at 50 ms the edit's frame
 #: (Mesa's threads, and the GIL the engine needs) ran beside it on two shared cores, and
-#: plate_holes' accepts took 0.51 s (median of 12 at load 4-7) instead of 0.35 s at 300 ms.
+#: plate_holes' accepts took 0.51 s (median of 12 at load 4-7) instead of 0.35 s at 250 ms.
 EDIT_FRAME_MS = 250
 
 

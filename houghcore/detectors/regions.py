@@ -110,7 +110,9 @@ def _turns(frames, adjacency: Adjacency, max_angle: float):
     return rows, cols, turn, worst
 
 
-def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *, max_angle: float = MAX_ANGLE):
+def chord_depths(
+    vertices: Points, faces: Faces, frames, adjacency: Adjacency, *, max_angle: float = MAX_ANGLE, turns=None
+):
     """How far each face may leave a surface between its corners as a chord of it (the rule
     ``vertices``, :func:`_within`), (m,): its width across its longest edge times the tangent of
     half the largest turn of its normal against a neighbour's (a turn within twice
@@ -122,9 +124,10 @@ def chord_depths(vertices: Points, faces: Faces, frames, adjacency: Adjacency, *
     tan(t/4)`` deep; a triangle of a coarse sphere about a quarter of this; a long facet of a
     torus or a sphere turns along its length too and bows by the sagitta of its length there
     (a coarse pipe elbow's strips along its bend); a face whose neighbours do not turn (a
-    fillet's facet along its axis) may leave its surface by no more than the budget."""
+    fillet's facet along its axis) may leave its surface by no more than the budget.
+    ``turns``: :func:`_turns` of the mesh at ``max_angle``, when the caller has them."""
     m = len(faces)
-    rows, cols, turn, worst = _turns(frames, adjacency, max_angle)
+    rows, cols, turn, worst = _turns(frames, adjacency, max_angle) if turns is None else turns
     v = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64)
     tri = v[f]
@@ -178,10 +181,11 @@ def chord_bounds(
     neighbour is no chord of a smooth surface. A facet of several triangles keeps
     ``max_angle``: a disk cut into triangles is a chord of the sphere through its rim too, but
     its triangles do not turn, and it is a plane."""
-    worst = _turns(frames, adjacency, max_angle)[3]
+    turns = _turns(frames, adjacency, max_angle)
     label = np.asarray(labels, np.int64)
     lone = np.bincount(label)[label] == 1 if len(label) else np.zeros(0, bool)
-    return Chords(chord_depths(vertices, faces, frames, adjacency, max_angle=max_angle), np.where(lone, worst, 0.0))
+    depth = chord_depths(vertices, faces, frames, adjacency, max_angle=max_angle, turns=turns)
+    return Chords(depth, np.where(lone, turns[3], 0.0))
 
 
 # --------------------------------------------------------------------------- the region

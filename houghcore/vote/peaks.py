@@ -241,7 +241,7 @@ def rank_and_suppress(
         default_threshold=default_threshold,
     )
     if local_max is None and near is None and args.num_peaks is not None and values.ndim == 3:
-        return _first_peaks(values, args)  # the cubes' grids (a plane's 2-D circle votes filter faster)
+        return _first_peaks(values, args)  # the cubes' grids (a circle Hough's 2-D votes filter faster whole)
     if local_max is None:
         from scipy import ndimage
 

@@ -584,3 +584,53 @@ def test_the_hybrids_early_refusal_is_a_bound_and_decides_as_the_full_path(monke
     assert any(early) and any(net > 0 for net, _ in counted)  # refused early, and taken
     monkeypatch.setattr(E.Context, "cannot_pay", lambda self, got: False)
     assert [p.as_dict() for p in run(mesh, params).primitives] == taken
+
+
+@pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
+def test_a_region_checked_once_decides_as_a_fresh_check_and_keeps_each_proposals_record(monkeypatch):
+    """A region's soundness check is made once (:meth:`houghcore.detectors.engine.Context.settled`):
+    a run takes to the last bit what a run checking every region afresh takes, with fewer
+    checks; and two proposals of one region each keep their own record and arrays (another
+    peak's fit, a plane's outline)."""
+    import dataclasses
+
+    import houghcore.detectors.engine as E
+    import houghcore.detectors.regions as R
+    from houghcore.detectors.registry import BUILTIN
+    from houghcore.io.objsize import Written
+
+    mesh = _mixed()  # two spheres, each proposed at several scales
+    params = Parameters()
+    sound, settled, calls = R.sound, E.Context.settled, []
+
+    def counted(*a, **kw):
+        calls.append(1)
+        return sound(*a, **kw)
+
+    monkeypatch.setattr(R, "sound", counted)
+    once = [p.as_dict() for p in run(mesh, params).primitives]
+    checks = len(calls)
+    calls.clear()
+
+    def afresh(self, got):
+        self._sound.clear()
+        return settled(self, got)
+
+    monkeypatch.setattr(E.Context, "settled", afresh)
+    assert [p.as_dict() for p in run(mesh, params).primitives] == once
+    assert checks < len(calls)
+    monkeypatch.setattr(E.Context, "settled", settled)
+
+    mesh, _ = _pockets()
+    ctx = E.Context(mesh, Parameters(kinds=all_kinds(), max_error=0.001))
+    active = np.ones(mesh.n_faces, bool)
+    plane = BUILTIN["plane"].propose(ctx, active)[0]
+    twins = [dataclasses.replace(plane, info={**plane.info, "peak": k}) for k in (1, 2)]
+    calls.clear()
+    a, b = (ctx.decide(p, active, ~active, Written(), ctx.sizer.size(~active)) for p in twins)
+    assert len(calls) == 1  # the second proposal's region was not checked again
+    assert a.provenance["peak"] == 1 and b.provenance["peak"] == 2 and b.primitive.info["peak"] == 2
+    # a region the check kept whole is the proposal's own primitive, not a record made again
+    # (a plane's record re-projects its outline: on a tilted plane it moved in the last bit)
+    got = R.region(twins[1], ctx.vertices, ctx.faces, ctx.frames, ctx.adjacency, active, ctx.tolerance)
+    assert ctx.settled(got)[0] is got and len(calls) == 1

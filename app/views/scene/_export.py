@@ -99,6 +99,18 @@ def cutaway_meshes(plotter) -> list:
     return [a for a in found if a is not None and a.GetVisibility() and a.prop.culling == "front"]
 
 
+def _shot_without(plotter, hidden: list, transparent: bool, scale: int) -> np.ndarray:
+    """The plotter's image (float) with the actors ``hidden`` hidden, then shown again."""
+    for a in hidden:
+        a.SetVisibility(False)
+    try:
+        plotter.render()  # (a screenshot at scale 1 reads the last frame)
+        return np.asarray(plotter.screenshot(None, transparent_background=transparent, scale=scale), float)
+    finally:
+        for a in hidden:
+            a.SetVisibility(True)
+
+
 def _image(plotter, transparent: bool, scale: int) -> np.ndarray:
     """The plotter's image; with a cut-away mesh, the mesh drawn first and everything else
     over it. Culling the mesh's near side leaves the back faces of its folds (a cow's ears,
@@ -109,22 +121,8 @@ def _image(plotter, transparent: bool, scale: int) -> np.ndarray:
     if not under:
         return np.asarray(plotter.screenshot(None, transparent_background=transparent, scale=scale))
     solid = [a for a in plotter.renderer.actors.values() if a.GetVisibility() and a not in under and a.IsA("vtkProp3D")]
-    for a in solid:
-        a.SetVisibility(False)
-    try:
-        plotter.render()  # (a screenshot at scale 1 reads the last frame)
-        frame = np.asarray(plotter.screenshot(None, transparent_background=transparent, scale=scale), float)
-    finally:
-        for a in solid:
-            a.SetVisibility(True)
-    for a in under:
-        a.SetVisibility(False)
-    try:
-        plotter.render()
-        top = np.asarray(plotter.screenshot(None, transparent_background=True, scale=scale), float)
-    finally:
-        for a in under:
-            a.SetVisibility(True)
+    frame = _shot_without(plotter, solid, transparent, scale)
+    top = _shot_without(plotter, under, True, scale)
     # ``top`` was blended over the background b: rgb = C + (1 - a) b, so over the frame F
     # it is C + (1 - a) F = rgb + (1 - a) (F - b)
     bg = np.asarray(plotter.background_color.int_rgb, float)
