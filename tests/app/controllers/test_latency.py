@@ -215,20 +215,33 @@ def test_table_i_and_the_error_map_of_a_mesh_opened_wait_for_its_first_candidate
 def test_an_edit_whose_ranking_is_at_hand_renders_once(qtbot):
     """The edit's own frame waits EDIT_FRAME_MS for the ranking's: an undo (its state cached)
     is one render, not the substitution's frame and then the ranking's (two software-Mesa
-    frames in a row: the ranking waited for both)."""
+    frames in a row: the ranking waited for both). The error map, measured again after the
+    edit pauses, draws its own frame when its measure lands (then or later: not counted)."""
     from app.controllers.edits import EDIT_FRAME_MS
 
     state, scene = AppState(), MagicMock(spec=SceneView)
     ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
+    measured, edit_frames = ctl.error_map._on_done, []
+    in_map = [False]
+
+    def map_done(result):
+        in_map[0] = True
+        try:
+            measured(result)
+        finally:
+            in_map[0] = False
+
+    ctl.error_map._on_done = map_done
+    scene.render.side_effect = lambda *a, **k: None if in_map[0] else edit_frames.append(1)
     ctl.open_mesh(_mesh())
     qtbot.waitUntil(lambda: bool(state.peaks) and not state.busy, timeout=30000)
     assert ctl.edits.accept()
     qtbot.waitUntil(lambda: len(state.accepted) == 1 and ctl.analysis.is_current() and not state.busy, timeout=30000)
     qtbot.wait(2 * EDIT_FRAME_MS)
-    scene.render.reset_mock()
+    edit_frames.clear()
     assert ctl.edits.undo() and ctl.analysis.is_current()  # from the cache, at once
     qtbot.wait(3 * EDIT_FRAME_MS)
-    assert scene.render.call_count == 1
+    assert len(edit_frames) == 1
     ctl.shutdown()
 
 
