@@ -12,10 +12,17 @@ on two busy cores the OpenMP pool took 19 ms of wall and 4.7 ms of CPU for it (i
 spin while they wait for each other), and a 100 k-face part makes thousands of such passes.
 The pool is woken for a light kernel from half a million items on, where its saving on idle
 cores outweighs that risk.
+
+Work the engine needs later but not now runs :func:`in_background`: on a thread of its own
+with one numba thread and one OpenBLAS thread (each setting is the thread's own), so it takes
+the core the engine's Python leaves idle and its results are those of the calling thread.
+Only work that releases the GIL for most of its time gains (numba kernels compiled
+``nogil``, the quadric decimation's C++).
 """
 
 from __future__ import annotations
 
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 
 import numba
@@ -38,4 +45,22 @@ def threads_for(n_items: int, minimum: int = PARALLEL_MIN_ITEMS):
         numba.set_num_threads(before)
 
 
-__all__ = ["PARALLEL_MIN_ITEMS", "threads_for"]
+def in_background(func, *args, **kwargs) -> Future:
+    """``func(*args, **kwargs)`` started on a thread of its own (one numba thread, one OpenBLAS
+    thread); its :class:`~concurrent.futures.Future` gives the result or raises what it raised.
+    The thread is not a daemon: the process waits for it before it exits."""
+    from houghcore._blas import one_blas_thread
+
+    def job():
+        numba.set_num_threads(1)
+        with one_blas_thread():
+            return func(*args, **kwargs)
+
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="houghcore-background")
+    try:
+        return pool.submit(job)
+    finally:
+        pool.shutdown(wait=False)  # the thread ends with its job
+
+
+__all__ = ["PARALLEL_MIN_ITEMS", "in_background", "threads_for"]

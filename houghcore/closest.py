@@ -139,7 +139,7 @@ def nearest_faces(tri: Triangles, points: Points) -> tuple[Float, Int]:
     return np.sqrt(d2), tri.faces[row]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _build(centroids, leaf):
     """Median-split hierarchy over the centroids: the row order and, per node (parents before
     children), its row range ``[lo, hi)`` and children (-1 for a leaf)."""
@@ -178,7 +178,7 @@ def _build(centroids, leaf):
     return order, lo[:count], hi[:count], left[:count], right[:count]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _boxes(tmin, tmax, lo, hi, left, right):
     """Bounding box of every node (children come after their parent)."""
     bmin, bmax = np.empty((len(lo), 3)), np.empty((len(lo), 3))
@@ -275,7 +275,7 @@ def _search(x, y, z, stop, params, lo, hi, left, bmin, bmax, stack, gap):
 _CHUNK = 64  # points a kernel thread takes at a time, sharing one scratch stack
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def _query(points, params, lo, hi, left, bmin, bmax):
     """The exact nearest triangle row of each point (:func:`_search` to the end)."""
     n = len(points)
@@ -309,7 +309,7 @@ def beyond(tri: Triangles, points: Points, bound: float) -> tuple[Int, Float]:
     return past, d[past]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def _within(points, bound, params, lo, hi, left, bmin, bmax):
     """:func:`_search` of each point, stopped at the first triangle within ``bound``: the
     squared distance it stopped at."""

@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from houghcore._threads import in_background
 from houghcore.assess.assessment import geometry_bytes
 from houghcore.assess.converged import hausdorff_bounds
 from houghcore.io.decoded import decoded_model
@@ -68,6 +69,7 @@ def against_decimation(mesh, hybrid, budget: float, *, rebuild=None):
     dv, df, derr = decimate_to_tolerance(wv, wf, budget * diagonal)  # measured as below, unrounded
     decimation = plain(dv, df)
     size = geometry_bytes(mesh, decimation)
+    made = {}  # bytes -> the peer's tries at them, made while a hybrid is measured
     for care in (0, 1, 2) if rebuild is not None else (0,):
         if care:
             hybrid = rebuild(care)
@@ -75,14 +77,16 @@ def against_decimation(mesh, hybrid, budget: float, *, rebuild=None):
         first, over = float("nan"), True  # unmeasured, it loses
         if hybrid_size >= size:
             break  # no smaller than the decimation within the budget (more care is no smaller)
-        first, change = measured(hybrid)
+        job = in_background(measured, hybrid)  # on the other core: the decimations below release the GIL
+        made[hybrid_size] = _tries(mesh, hybrid_size)  # the peer it meets if it is sound
+        first, change = job.result()
         over = not sound(first, change)
         if not over:
             break
     models = [hybrid, decimation]
     sizes, errors = [hybrid_size, size], [first, derr / diagonal + _rounding(mesh, dv)]
     best = 1 if over else 0  # the hybrid past its budget, or no smaller: the decimation
-    peer, err = _peer(mesh, sizes[best], errors[best])
+    peer, err = _peer(mesh, sizes[best], errors[best], made.get(sizes[best]))
     models.append(plain(peer.vertices, peer.faces))
     sizes.append(geometry_bytes(mesh, models[2]))
     errors.append(err)
@@ -103,13 +107,18 @@ def _rounding(mesh, vertices) -> float:
     return float(np.linalg.norm(written - v, axis=1).max(initial=0.0)) / float(mesh.diagonal)
 
 
-def _peer(mesh, target: int, within: float):
-    """``(decimation, error)``: :func:`houghcore.assess.baseline.best_decimation`'s peer at
-    ``target`` bytes, each try measured as the file is, but only as far as telling whether its
-    error is ``within`` (a fraction of the diagonal): one past it loses to the file, and its
-    error is the first distance found past it."""
+def _tries(mesh, target: int) -> list:
+    """:func:`houghcore.assess.baseline.peer_decimations` at ``target`` bytes, all made."""
     from houghcore.assess.baseline import peer_decimations
 
+    return list(peer_decimations(mesh, target, number_format=mesh.number_format))
+
+
+def _peer(mesh, target: int, within: float, tries=None):
+    """``(decimation, error)``: :func:`houghcore.assess.baseline.best_decimation`'s peer at
+    ``target`` bytes (``tries``: its :func:`_tries`, when made already), each try measured as
+    the file is, but only as far as telling whether its error is ``within`` (a fraction of the
+    diagonal): one past it loses to the file, and its error is the first distance found past it."""
     diagonal = float(mesh.diagonal)
 
     def error(d) -> float:
@@ -118,7 +127,7 @@ def _peer(mesh, target: int, within: float):
             / diagonal
         )
 
-    tried = [(d, error(d)) for d in peer_decimations(mesh, target, number_format=mesh.number_format)]
+    tried = [(d, error(d)) for d in (_tries(mesh, target) if tries is None else tries)]
     return min(tried, key=lambda t: (not t[0].fits, t[1]))  # one that fits the bytes first
 
 

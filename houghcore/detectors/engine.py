@@ -218,12 +218,15 @@ class Context:
         self._decoded: dict = {}  # a region's primitive and faces -> its decoded patch's error and area change
         self._sound: dict = {}  # a region's primitive and faces -> what regions.sound made of it: see settled
         self._price: RestPrice | None = None  # the hybrid's pricing (rest="decimate"): see saving
+        self._pricing = None  # its making, started here on the idle core: see rest_price
         self._facets = None  # the facets' lines: see facets
         self._chords = None  # the faces' chord depths (coverage): see chords
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
         self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
         self.caps = {k: int(getattr(params, KINDS[k].cap or "_", 0) or 0) or MAX_STEPS for k in self.kinds}
+        if params.rest == "decimate":
+            self._pricing = self._start_pricing()
 
     def round_frames(self, active: Bool):
         """The face frames the cylinder, cone and torus detectors read: under ``coverage`` each
@@ -292,14 +295,23 @@ class Context:
         return min(exact, price.saving(prim.faces, gone, lines, own, compact, ids))  # decimating never costs more
 
     def rest_price(self):
-        """The hybrid's pricing (:class:`houghcore.detectors.pricing.RestPrice`), made once per run."""
+        """The hybrid's pricing (:class:`houghcore.detectors.pricing.RestPrice`), made once per
+        run: on a thread of its own from the context's making
+        (:func:`houghcore._threads.in_background`), while the detectors propose on this one
+        (it is the decimation, nearest-face search and k-d tree of the whole mesh, which
+        release the GIL), and waited for at the first candidate it prices."""
         if self._price is None:
-            from houghcore.detectors.pricing import RestPrice
-
-            self._price = RestPrice(
-                self.vertices, self.faces, self.tolerance, self.sizer.vbytes, self.sizer.number_format
-            )
+            self._price = (self._pricing or self._start_pricing()).result()
+            self._pricing = None
         return self._price
+
+    def _start_pricing(self):
+        """The making of :meth:`rest_price`'s pricing, started on a thread of its own."""
+        from houghcore._threads import in_background
+        from houghcore.detectors.pricing import RestPrice
+
+        v, f, sizer = self.vertices, self.faces, self.sizer
+        return in_background(RestPrice, v, f, self.tolerance, sizer.vbytes, sizer.number_format)
 
     def cannot_pay(self, got) -> bool:
         """Is the region ``got`` (before :func:`houghcore.detectors.regions.sound`) sure to save
@@ -675,7 +687,10 @@ def start(mesh, params=None, *, frames=None, detectors=None) -> EngineState:
     active.setflags(write=False)
     removed = ~active
     size = ctx.sizer.size(removed)
-    pool = {k: tuple(ctx.propose(k, active, removed, Written(), size)) for k in ctx.kinds}
+    # every kind proposes before any is decided: the hybrid's pricing, which the first decision
+    # waits for, is being made on the other core meanwhile (Context.rest_price)
+    raw = {k: ctx.detectors[k].propose(ctx, active) for k in ctx.kinds}
+    pool = {k: tuple(ctx.candidates(k, raw[k], active, removed, Written(), size)) for k in ctx.kinds}
     return EngineState(ctx, active, (), pool, size, {k: mesh.n_faces for k in ctx.kinds}, ctx.memory)
 
 

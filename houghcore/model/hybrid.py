@@ -40,6 +40,8 @@ erratic in its face count, so at the hybrid's bytes one is often more accurate.
 from __future__ import annotations
 
 import math
+import threading
+from concurrent.futures import Future
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -206,10 +208,7 @@ def decimate_to_tolerance(
         return v0, f0, 0.0
     vs, fs = (v0, f0) if source is None else (np.asarray(source[0], np.float64), np.asarray(source[1], np.int64))
     key = (_digest(v0, f0, vs, fs), float(tolerance), bool(converged), tuple(aggressiveness))
-    made = _MADE.pop(key, None) or _to_tolerance(v0, f0, vs, fs, tolerance, converged, aggressiveness)
-    _MADE[key] = made  # the newest last
-    while len(_MADE) > 2:
-        del _MADE[next(iter(_MADE))]
+    made = _made_once(key, lambda: _to_tolerance(v0, f0, vs, fs, tolerance, converged, aggressiveness))
     dv, df, err = made
     return dv.copy(), df.copy(), err
 
@@ -217,6 +216,40 @@ def decimate_to_tolerance(
 #: :func:`decimate_to_tolerance`'s last two results: the engine's pricing and the file's check
 #: against plain decimation ask for the same one (of the whole mesh), the rest's in between.
 _MADE: dict = {}
+#: Those being made, by key: a second caller waits for the first (the pricing runs on a thread
+#: of its own, :meth:`houghcore.detectors.engine.Context.rest_price`).
+_MAKING: dict = {}
+_LOCK = threading.Lock()
+
+
+def _made_once(key, make):
+    """``make()``, or what it made for ``key`` last (:data:`_MADE`); made by one thread at a
+    time: a caller asking while another thread makes it waits for that one's result."""
+    with _LOCK:
+        made = _MADE.pop(key, None)
+        making, mine = None, False
+        if made is None:
+            making = _MAKING.get(key)
+            if making is None:
+                making = _MAKING[key] = Future()
+                mine = True
+    if making is not None and mine:
+        try:
+            made = make()
+            making.set_result(made)
+        except BaseException as exc:
+            making.set_exception(exc)
+            raise
+        finally:
+            with _LOCK:
+                del _MAKING[key]
+    elif making is not None:
+        made = making.result()  # the engine's pricing is making it on its own thread
+    with _LOCK:
+        _MADE[key] = made  # the newest last
+        while len(_MADE) > 2:
+            del _MADE[next(iter(_MADE))]
+    return made
 
 
 def _digest(*arrays) -> bytes:

@@ -586,6 +586,70 @@ def test_the_hybrids_early_refusal_is_a_bound_and_decides_as_the_full_path(monke
     assert [p.as_dict() for p in run(mesh, params).primitives] == taken
 
 
+def test_the_hybrids_pricing_is_made_on_another_thread_while_every_kind_proposes(monkeypatch):
+    """Under ``rest="decimate"`` the pricing (:class:`houghcore.detectors.pricing.RestPrice`:
+    a decimation of the whole mesh) is started with the run on a thread of its own, every kind
+    proposes before the first decision waits for it, and the run takes what a run making the
+    pricing on its own thread at the first decision takes."""
+    import threading
+
+    import houghcore._threads as T
+    import houghcore.detectors.engine as E
+    import houghcore.detectors.pricing as P
+    from houghcore.detectors.registry import BUILTIN
+
+    part = S.polygon_pockets().part
+    mesh = from_arrays(part.vertices, part.faces, number_format="%.6f")
+    params = Parameters(kinds=("plane", "sphere", "cylinder"), max_error=0.001, rest="decimate")
+    events = []
+    made = P.RestPrice.__init__
+
+    def priced(self, *args):
+        events.append(("priced", threading.current_thread() is threading.main_thread()))
+        made(self, *args)
+
+    class Spy:
+        def __init__(self, inner):
+            self.inner = inner
+
+        def __getattr__(self, name):
+            return getattr(self.inner, name)
+
+        def propose(self, ctx, active):
+            events.append(("propose", self.inner.kind))
+            return self.inner.propose(ctx, active)
+
+    saving = E.Context.saving
+
+    def spy_saving(self, *args):
+        events.append(("decide", None))
+        return saving(self, *args)
+
+    monkeypatch.setattr(P.RestPrice, "__init__", priced)
+    monkeypatch.setattr(E.Context, "saving", spy_saving)
+    detectors = [Spy(BUILTIN[k]) for k in params.kinds]
+    taken = [p.as_dict() for p in run(mesh, params, detectors=detectors).primitives]
+    first = events.index(("decide", None))
+    assert {e[1] for e in events[:first] if e[0] == "propose"} == set(params.kinds)
+    assert ("priced", False) in events and taken  # on another thread; it pays
+    events.clear()
+    inline = T.in_background
+    monkeypatch.setattr(T, "in_background", lambda fn, *a: _Done(fn(*a)))
+    again = [p.as_dict() for p in run(mesh, params, detectors=detectors).primitives]
+    assert ("priced", True) in events and again == taken
+    monkeypatch.setattr(T, "in_background", inline)
+
+
+class _Done:
+    """A finished job (:func:`houghcore._threads.in_background` made inline)."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def result(self, timeout=None):
+        return self.value
+
+
 @pytest.mark.slow  # heavy: about 1.5 s or more on an idle core
 def test_a_region_checked_once_decides_as_a_fresh_check_and_keeps_each_proposals_record(monkeypatch):
     """A region's soundness check is made once (:meth:`houghcore.detectors.engine.Context.settled`):

@@ -182,6 +182,46 @@ def test_the_same_decimation_asked_twice_is_made_once_and_handed_out_as_copies(m
     assert len(again[1]) < len(f) and again[2] <= 0.02
 
 
+def test_the_same_decimation_asked_from_two_threads_is_made_once(monkeypatch):
+    """The engine's pricing makes the decimation of the whole mesh on a thread of its own
+    (:meth:`houghcore.detectors.engine.Context.rest_price`); the file's check asking for it
+    while it is being made waits for it instead of making it again."""
+    import threading
+    import time
+
+    import houghcore.model.hybrid as H
+
+    part = S.icosphere((0, 0, 0), 1.0, 3)
+    v, f = np.asarray(part.vertices, float), np.asarray(part.faces, np.int64)
+    made, started, release = [], threading.Event(), threading.Event()
+    real = H._to_tolerance
+
+    def slow(*a):
+        made.append(threading.current_thread())
+        started.set()
+        release.wait(timeout=30)  # the first is held until the second has asked
+        return real(*a)
+
+    monkeypatch.setattr(H, "_to_tolerance", slow)
+    monkeypatch.setattr(H, "_MADE", {})
+    got = {}
+    first = threading.Thread(target=lambda: got.setdefault("first", H.decimate_to_tolerance(v, f, 0.02)))
+    first.start()
+    assert started.wait(timeout=30)
+    second = threading.Thread(target=lambda: got.setdefault("second", H.decimate_to_tolerance(v, f, 0.02)))
+    second.start()
+    deadline = time.monotonic() + 1.0
+    while len(made) < 2 and time.monotonic() < deadline:  # a second making would show at once
+        time.sleep(0.01)
+    release.set()
+    first.join(timeout=60)
+    second.join(timeout=60)
+    assert len(made) == 1 and not H._MAKING
+    a, b = got["first"], got["second"]
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and a[2] == b[2]
+    assert a[0] is not b[0]  # each caller its own copy
+
+
 def test_a_decimation_that_stops_short_of_its_count_stands_for_every_count_below_it(monkeypatch):
     """pyfqmr at aggressiveness 4 stops at its last iteration short of a small count (192
     faces of a 1,280-face sphere of radius 10 for a target of 4: its thresholds are absolute):
