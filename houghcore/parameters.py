@@ -1,17 +1,16 @@
 """What decides a detection, at the bottom of the core: :class:`Parameters` (checked on
 construction), the error budget (:func:`budget_of`), the objectives, the kinds of surface a run
 may ask for and the accumulator grid the parameters ask for (:func:`make_grid`). Everything
-above reads them; this module imports nothing of the engine."""
+above reads them; this module imports nothing of the engine, and nothing but the standard
+library when it is imported: the command line reads its defaults before it parses (numpy and
+the grid are loaded by :func:`make_grid`)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field, replace
 from functools import partial
 from typing import TYPE_CHECKING
-
-import numpy as np
-
-from houghcore.vote.grid import VoxelGrid
 
 if TYPE_CHECKING:
     from houghcore.detectors.cone.detector import ConeOptions
@@ -19,6 +18,7 @@ if TYPE_CHECKING:
     from houghcore.detectors.plane import PlaneOptions
     from houghcore.detectors.sphere import SphereOptions
     from houghcore.detectors.torus.detector import TorusOptions
+    from houghcore.vote.grid import VoxelGrid
 
 #: Default error budget: a fraction of the bounding-box diagonal (see :func:`budget_of`).
 DEFAULT_MAX_ERROR = 0.005
@@ -86,7 +86,7 @@ def rule_of(params) -> str:
 def budget_of(params) -> float:
     """The error budget of ``params`` as a fraction of the diagonal (the default when unset)."""
     e = DEFAULT_MAX_ERROR if params.max_error is None else float(params.max_error)
-    if not (e > 0 and np.isfinite(e)):
+    if not (e > 0 and math.isfinite(e)):
         raise ValueError(f"max_error must be a positive fraction of the diagonal, got {params.max_error}")
     return e
 
@@ -212,6 +212,8 @@ class Parameters:
 
 def make_grid(bounds, params: Parameters) -> VoxelGrid:
     """The accumulator grid the parameters ask for, over the mesh bounding box ``(2, 3)``."""
+    from houghcore.vote.grid import VoxelGrid
+
     if params.cell_size is not None:
         return VoxelGrid.from_cell_size(bounds, params.cell_size, origin=params.origin, shape=params.shape)
     grid = VoxelGrid.from_resolution(bounds, params.resolution or DEFAULT_RESOLUTION, origin=params.origin)

@@ -59,6 +59,26 @@ def test_help_imports_neither_numba_nor_scipy():
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
 
 
+def test_parsing_a_command_line_imports_no_array_library():
+    """Nothing heavy before parsing: a ``simplify`` line with every option the budget and grid
+    take is parsed with the standard library and the command line's own modules alone (its
+    defaults come from :mod:`houghcore.parameters`, which loads numpy only to build a grid)."""
+    code = (
+        "import sys\nfrom houghcore.cli.main import build_parser\n"
+        "args = build_parser().parse_args(['simplify', 'm.obj', '-o', 'x.obj', '--max-error', '0.001',"
+        " '--resolution', '32', '--objective', 'coverage', '--rest', 'decimate'])\n"
+        "assert args.max_error == 0.001 and args.resolution == 32, args\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numpy', 'scipy', 'numba', 'trimesh')))\n"
+        "print(sorted(m for m in sys.modules if m.startswith('houghcore.')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    heavy, ours = out.stdout.strip().splitlines()
+    assert heavy == "[]"
+    assert ours == str(["houghcore.cli", "houghcore.cli.commands", "houghcore.cli.main", "houghcore.cli.parser",
+                        "houghcore.parameters"])  # fmt: skip
+
+
 @pytest.mark.parametrize("module", sorted(ALLOWED))
 def test_report_imports_matplotlib_only_inside_functions(module):
     tree = ast.parse((ROOT / module).read_text())
