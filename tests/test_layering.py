@@ -111,6 +111,41 @@ def test_every_numba_kernel_is_cached_on_disk():
     assert kernels > 40 and uncached == []
 
 
+@pytest.mark.slow
+def test_each_kernel_is_loaded_in_one_specialisation():
+    """A whole run (every kind on a machined part, the spheres on two round meshes, each
+    simplified) calls each numba kernel with arguments of one type: a kernel called with a
+    read-only array here and a writeable one there loads (or compiles) twice
+    (:mod:`houghcore._kernel_args`)."""
+    code = """
+import sys
+from numba.core.registry import CPUDispatcher
+from houghcore import synthetic
+from houghcore.detectors.engine import run
+from houghcore.io.load import from_arrays
+from houghcore.parameters import Parameters, all_kinds
+from houghcore.pipeline import simplify
+balls = synthetic.combine(synthetic.icosphere(radius=2.0), synthetic.uv_sphere(center=(5, 0, 0)))
+for part, kinds in ((synthetic.bored_block().part, tuple(all_kinds())), (balls, ("sphere",))):
+    mesh = from_arrays(part.vertices, part.faces)
+    result = run(mesh, Parameters(kinds=kinds, max_error=0.001))
+    assert result.primitives
+    simplify(mesh, result.primitives, budget=result.budget)
+kernels = {}
+for name, module in list(sys.modules.items()):
+    if name.startswith("houghcore"):
+        for v in [*vars(module).values(), *getattr(module, "_KERNELS", {}).values()]:
+            if isinstance(v, CPUDispatcher) and v.signatures:
+                kernels[f"{v.py_func.__module__}.{v.__name__}"] = len(v.signatures)
+print(len(kernels), sorted(k for k, n in kernels.items() if n > 1))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    called, twice = out.stdout.split(maxsplit=1)
+    assert int(called) > 15  # the run reached the kernels
+    assert twice.strip() == "[]"
+
+
 def test_no_import_circle_between_houghcore_modules(import_graph):
     graph = import_graph("houghcore")
     assert "houghcore.parameters" in graph.graph["houghcore.detectors.engine"]  # the walk sees the imports

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from houghcore._kernel_args import readonly
 from houghcore.typed import Faces, Float, Int
 
 
@@ -132,7 +133,7 @@ def follow_patch(
     """The patch of :func:`houghcore.detectors.plane.assign_plane_faces` (same tests, ``cmin`` the cosine
     of the angle) holding most faces of the mask ``current``, ties to the earlier patch in its
     order (largest first); empty when no patch has ``min_faces``."""
-    c = np.ascontiguousarray
+    c = readonly
     return _follow_patch_kernel(
         c(vertex_residual, np.float64),
         c(faces, np.int64),
@@ -179,7 +180,7 @@ def touching_faces(
 ) -> Int:
     """``assigned`` and the faces sharing a vertex with it that are ``alive`` and ``valid``,
     with ``centroid_distance <= tolerance`` and ``cosines >= cmin``, ascending."""
-    c = np.ascontiguousarray
+    c = readonly
     return _touching_faces_kernel(
         c(faces, np.int64),
         c(assigned, np.int64),

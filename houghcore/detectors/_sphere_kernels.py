@@ -17,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from houghcore._kernel_args import NO_INDEX as _NONE
+from houghcore._kernel_args import readonly as _readonly
 from houghcore._threads import threads_for
 from houghcore.detectors._kernels import find_root, union_faces
 from houghcore.typed import Bool, Faces, Float, Int, Points
@@ -178,16 +180,6 @@ def _vertex_mask_kernel(faces, index, n_vertices):
 
 
 # -- wrappers ------------------------------------------------------------------------------
-_NONE = np.zeros(0, np.int64)
-
-
-def _readonly(a, dtype=np.float64) -> np.ndarray:
-    """A C-contiguous read-only view: one kernel specialisation for every input."""
-    a = np.ascontiguousarray(a, dtype=dtype).view()
-    a.flags.writeable = False
-    return a
-
-
 def _index(index) -> np.ndarray:
     return _NONE if index is None else _readonly(index, np.int64)
 
@@ -197,7 +189,7 @@ def line_distances(points: Points, directions: Points, q, mask: Bool | None = No
 
     Rows with a zero direction give nan or inf (the caller validates them).
     """
-    m = np.ones(len(points), np.bool_) if mask is None else _readonly(mask, np.bool_)
+    m = _readonly(np.ones(len(points), np.bool_) if mask is None else mask, np.bool_)
     with threads_for(len(points)):
         return _line_distances_kernel(
             _readonly(points), _readonly(directions), _readonly(np.reshape(q, 3)), m, np.empty(len(points))

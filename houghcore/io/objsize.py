@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from houghcore._kernel_args import readonly
 from houghcore.model.loops import END_RECORD, loop_frame_bytes, primitive_line, primitive_loops
 from houghcore.typed import Bool, Int
 
@@ -106,7 +107,7 @@ def _size_plain(faces, keep, ids, mark_ids: bool, vbytes) -> int:
         from numba import njit  # imported with the module (houghcore --help)
 
         kernel = _KERNELS["size"] = njit(cache=True)(_size_kernel_py)
-    return int(kernel(faces, keep, ids, bool(mark_ids), vbytes, _POW10))
+    return int(kernel(readonly(faces, np.int64), keep, ids, bool(mark_ids), vbytes, _POW10))
 
 
 def working_parts(mesh):

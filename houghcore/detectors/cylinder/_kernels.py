@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from houghcore._kernel_args import readonly
 from houghcore.typed import Float
 
 
@@ -161,7 +162,7 @@ def cylinder_terms(
     vertices: Float, centroids: Float, normals: Float, axis_point: Float, axis: Float, radius: float
 ) -> tuple[Float, Float]:
     """``(cylinder_residuals(vertices, ...), cylinder_cosines(frames, ...))`` in one call."""
-    c = np.ascontiguousarray
+    c = readonly
     return _cylinder_terms_kernel(
         c(vertices, np.float64),
         c(centroids, np.float64),
