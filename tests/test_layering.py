@@ -59,6 +59,26 @@ def test_help_imports_neither_numba_nor_scipy():
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
 
 
+def test_parsing_a_command_line_imports_no_array_library():
+    """Nothing heavy before parsing: a ``simplify`` line with every option the budget and grid
+    take is parsed with the standard library and the command line's own modules alone (its
+    defaults come from :mod:`houghcore.parameters`, which loads numpy only to build a grid)."""
+    code = (
+        "import sys\nfrom houghcore.cli.main import build_parser\n"
+        "args = build_parser().parse_args(['simplify', 'm.obj', '-o', 'x.obj', '--max-error', '0.001',"
+        " '--resolution', '32', '--objective', 'coverage', '--rest', 'decimate'])\n"
+        "assert args.max_error == 0.001 and args.resolution == 32, args\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numpy', 'scipy', 'numba', 'trimesh')))\n"
+        "print(sorted(m for m in sys.modules if m.startswith('houghcore.')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    heavy, ours = out.stdout.strip().splitlines()
+    assert heavy == "[]"
+    assert ours == str(["houghcore.cli", "houghcore.cli.commands", "houghcore.cli.main", "houghcore.cli.parser",
+                        "houghcore.parameters"])  # fmt: skip
+
+
 @pytest.mark.parametrize("module", sorted(ALLOWED))
 def test_report_imports_matplotlib_only_inside_functions(module):
     tree = ast.parse((ROOT / module).read_text())
@@ -89,6 +109,41 @@ def test_every_numba_kernel_is_cached_on_disk():
                     if not cached:
                         uncached.append(f"{path.relative_to(ROOT)}:{node.name}")
     assert kernels > 40 and uncached == []
+
+
+@pytest.mark.slow
+def test_each_kernel_is_loaded_in_one_specialisation():
+    """A whole run (every kind on a machined part, the spheres on two round meshes, each
+    simplified) calls each numba kernel with arguments of one type: a kernel called with a
+    read-only array here and a writeable one there loads (or compiles) twice
+    (:mod:`houghcore._kernel_args`)."""
+    code = """
+import sys
+from numba.core.registry import CPUDispatcher
+from houghcore import synthetic
+from houghcore.detectors.engine import run
+from houghcore.io.load import from_arrays
+from houghcore.parameters import Parameters, all_kinds
+from houghcore.pipeline import simplify
+balls = synthetic.combine(synthetic.icosphere(radius=2.0), synthetic.uv_sphere(center=(5, 0, 0)))
+for part, kinds in ((synthetic.bored_block().part, tuple(all_kinds())), (balls, ("sphere",))):
+    mesh = from_arrays(part.vertices, part.faces)
+    result = run(mesh, Parameters(kinds=kinds, max_error=0.001))
+    assert result.primitives
+    simplify(mesh, result.primitives, budget=result.budget)
+kernels = {}
+for name, module in list(sys.modules.items()):
+    if name.startswith("houghcore"):
+        for v in [*vars(module).values(), *getattr(module, "_KERNELS", {}).values()]:
+            if isinstance(v, CPUDispatcher) and v.signatures:
+                kernels[f"{v.py_func.__module__}.{v.__name__}"] = len(v.signatures)
+print(len(kernels), sorted(k for k, n in kernels.items() if n > 1))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    called, twice = out.stdout.split(maxsplit=1)
+    assert int(called) > 15  # the run reached the kernels
+    assert twice.strip() == "[]"
 
 
 def test_no_import_circle_between_houghcore_modules(import_graph):
