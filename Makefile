@@ -7,8 +7,12 @@ PYTHON ?= python3
 
 .PHONY: install run test test-fast lint format bench demo clean
 
+# the bytecode of our own modules, as pip writes it for a non-editable install: an editable one
+# has none, and where PYTHONDONTWRITEBYTECODE is set every run compiled each module it imports (0.25 s of
+# CPU of a 1.9 s simplify on sphere.obj); a module edited since is compiled again here
 install: $(STAMP)
 	@bash scripts/apt-deps.sh
+	@$(PY) -m compileall -q houghcore app >/dev/null
 
 $(STAMP): pyproject.toml constraints.txt
 	@bash scripts/apt-deps.sh
