@@ -172,7 +172,8 @@ def sphere_lines(mesh, frames):
     votes the engine's first round casts."""
     from houghcore.detectors.facets import facet_lines
 
-    return facet_lines(frames, _mesh_parts(mesh)[2])
+    vertices, faces, adjacency = _mesh_parts(mesh)
+    return facet_lines(frames, adjacency, vertices, faces)
 
 
 def branch(memory):
