@@ -101,6 +101,30 @@ def test_an_organic_mesh_cut_finer_fits_the_spheres_of_the_uncut_one(times):
         assert again[key][1] == pytest.approx(area, rel=1e-9), key
 
 
+@pytest.mark.parametrize("times", [1, 2])
+def test_an_organic_mesh_cut_finer_has_the_candidates_of_the_uncut_one(times):
+    # the regions the budget decides and their checks read the uncut triangles too, each taken
+    # whole (regions.region with coarse): the first round's candidates are the uncut mesh's
+    # spheres on the same surface, their faces the cuts of the uncut candidate's
+    from houghcore.detectors.engine import start
+    from houghcore.vote.normals import face_frames
+
+    def candidates(mesh):
+        areas = face_frames(mesh.vertices, mesh.faces).areas
+        d = float(mesh.diagonal)
+        return [(np.r_[c.primitive.center, c.primitive.radius] / d, c.faces) for c in start(mesh).ranking()], areas
+
+    v, f = _blobs()
+    (first, a0), (again, a1) = candidates(from_arrays(v, f)), candidates(_cut(v, f, times))
+    assert len(first) >= 5 and len(again) == len(first)
+    for sphere, faces in first:
+        match = [j for j, (s, _) in enumerate(again) if np.abs(s - sphere).max() <= 1e-9]
+        assert len(match) == 1
+        cut = again[match[0]][1]
+        assert len(cut) == 4**times * len(faces)  # whole uncut triangles
+        assert a1[cut].sum() == pytest.approx(a0[faces].sum(), rel=1e-9)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("times", [1, 2])
 def test_a_shared_organic_mesh_cut_finer_fits_the_spheres_of_the_uncut_one(times, shared_models):
