@@ -224,11 +224,13 @@ class Coarse:
         return np.flatnonzero(whole[self.group] & np.asarray(active, bool))
 
 
-def facet_corners(vertices, faces, labels: Int) -> tuple[Int, Int, Int]:
-    """``(facet, vertex, of)``: ``(facet, vertex)`` pairs, one per corner of a facet, a vertex
-    of its faces where its boundary bends (their angles there sum to neither a straight angle
-    nor a full turn, within :data:`CORNER_BEND`); ``of``, the facet of each of its vertices,
-    corner or not (one entry per facet and vertex). Vertices are welded by position."""
+def facet_corners(vertices, faces, labels: Int) -> tuple[Int, Int, Int, Bool]:
+    """``(facet, vertex, of, pinned)``: ``(facet, vertex)`` pairs, one per corner of a facet, a
+    vertex of its faces where its boundary bends (their angles there sum to neither a straight
+    angle nor a full turn, within :data:`CORNER_BEND`); ``of``, the facet of each of its
+    vertices, corner or not (one entry per facet and vertex); ``pinned`` (per facet), whether a
+    vertex of it that is no corner of it is a corner of another facet. Vertices are welded by
+    position."""
     from houghcore.detectors.regions import welded_ids
 
     v = np.asarray(vertices, np.float64)
@@ -248,18 +250,37 @@ def facet_corners(vertices, faces, labels: Int) -> tuple[Int, Int, Int]:
     first = np.zeros(len(pairs), np.int64)
     first[inverse.reshape(-1)[::-1]] = f.reshape(-1)[::-1]  # a vertex index of each welded position
     owner = facet[np.unique(inverse.reshape(-1), return_index=True)[1]]
-    return owner[corner], first[corner], owner
+    # a facet's vertex that is no corner of it but is one of another facet: its fan would leave
+    # that facet's corner in the middle of its edge (a CAD face's edge, on which its neighbours'
+    # tessellation put their corners; a cut's midpoints are no facet's corners)
+    position = pairs % (int(ids.max(initial=0)) + 1)
+    somewhere = np.zeros(int(ids.max(initial=0)) + 1, bool)
+    somewhere[position[corner]] = True
+    pinned = np.zeros(int(facet.max(initial=-1)) + 1, bool)
+    pinned[owner[~corner & somewhere[position]]] = True
+    return owner[corner], first[corner], owner, pinned
 
 
 #: Corners a facet may have and be made its fan again (:func:`coarse_triangles`): a cut
 #: triangle's three, a strip's quad's four; a plane's wide outline is no sphere's sample.
 MAX_CORNERS = 12
 
+#: The share of the faces of a mesh's facets of at most :data:`MAX_CORNERS` corners (a part's
+#: wide flat faces aside, cut or not) its cut facets must hold for it to be a mesh cut finer
+#: (:func:`coarse_triangles`; a midpoint subdivision's hold them all). A CAD export has a few
+#: flat faces with a vertex inside or on a straight edge no other facet has a corner at (the
+#: tray 9, octagonal_pocket 35); made fans, their spheres and the tray's regions changed (a
+#: plate's spheres under the defaults 150 bytes fewer saved), with nothing cut to undo.
+CUT_SHARE = 0.5
+
 
 def coarse_triangles(vertices, faces, frames: FaceFrames, labels: Int) -> Coarse | None:
     """The :class:`Coarse` mesh of a mesh whose facets are ``labels``, or None when no facet is
-    cut (a vertex of its faces lies inside it or on a straight stretch of its edge: a midpoint
-    of a subdivision) and a convex polygon of at most :data:`MAX_CORNERS` corners. An uncut
+    cut (a vertex of its faces lies inside it or on a straight stretch of its edge, and is no
+    other facet's corner: a midpoint of a subdivision; a CAD face's edge holds its neighbours'
+    corners, and fanned it would fit other spheres: the tray's flat faces spheres of 60 to
+    100 mm, a bore of r 3.3 a sphere) and a convex polygon of at most :data:`MAX_CORNERS`
+    corners. An uncut
     mesh (every vertex a corner of each of its facets: an exporter's strips of two triangles,
     a scan) has none, and the fit, the regions and their checks read its own faces.
 
@@ -276,9 +297,10 @@ def coarse_triangles(vertices, faces, frames: FaceFrames, labels: Int) -> Coarse
     w = np.where(frames.valid, frames.areas, 0.0)
     size = np.bincount(label, minlength=k)
     total = np.bincount(label, weights=w, minlength=k)
-    facet, corner, of = facet_corners(v, f, label)
+    facet, corner, of, pinned = facet_corners(v, f, label)
     count = np.bincount(facet, minlength=k)
-    cut = np.bincount(of, minlength=k) > count  # a vertex inside it or on a straight edge of it
+    # a vertex inside it or on a straight stretch of its edge, each no other facet's corner
+    cut = (np.bincount(of, minlength=k) > count) & ~pinned[:k] if len(pinned) else np.zeros(k, bool)
     maybe = cut & (size > 1) & (count >= 3) & (count <= MAX_CORNERS) & (total > 0)
     if not maybe.any():
         return None
@@ -319,8 +341,9 @@ def coarse_triangles(vertices, faces, frames: FaceFrames, labels: Int) -> Coarse
     fan_area = np.bincount(tf, weights=ta, minlength=k)
     # no hole, no notch (a facet's faces may turn by FACET_TURN: its fan's area is its own to 1e-6)
     whole = maybe & convex & (np.abs(fan_area - total) <= 1e-6 * total)
-    if not whole.any():
-        return None
+    small = (count >= 3) & (count <= MAX_CORNERS)  # the facets that may be fanned, cut or not
+    if size[whole].sum() < CUT_SHARE * size[small].sum():
+        return None  # a mesh as made, a few of its facets cut (a CAD part's): its own faces
     keep = whole[tf]
     tri, tf = tri[keep], tf[keep]
     # a face of a fanned facet belongs to the fan triangle whose wedge about the apex holds its
@@ -365,6 +388,7 @@ def coarse_triangles(vertices, faces, frames: FaceFrames, labels: Int) -> Coarse
 
 __all__ = [
     "CORNER_BEND",
+    "CUT_SHARE",
     "Coarse",
     "FACET_TURN",
     "FacetLines",
