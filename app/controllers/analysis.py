@@ -15,6 +15,7 @@ the shared :class:`~app.controllers._context.Context` and the level-of-detail sw
 
 from __future__ import annotations
 
+import time
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import replace
@@ -31,7 +32,8 @@ from app.model.primitives import ball, center_of, from_peaks, surface
 from app.model.state import KINDS, TOP_PEAKS, kind_words, kinds_of
 
 CACHE = 64  # engine states kept (kind x cube size x accepted substitutions)
-DEBOUNCE_MS = 60  # cube-size changes coalesce for this long (key repeat, slider moves); a release is at once
+DEBOUNCE_MS = 60  # cube-size changes within this long of the last one coalesce (key repeat, typing); the first
+# change after a pause and a release are asked for at once
 DRAG_MS = 250  # while the slider is held, a position is voted once it rests this long
 PREVIEW_FACES = 200_000  # meshes with more faces show a new cube size's votes before its candidates
 PREFETCH_FACES = 200_000  # meshes with more faces compute the other kinds only when asked
@@ -59,6 +61,7 @@ class Analysis:
         self.preview_faces, self.prefetch_faces = PREVIEW_FACES, PREFETCH_FACES
         self.debounce = not ctx.runner.synchronous and debounce_ms > 0
         self._debounce_ms = int(debounce_ms)
+        self._last_change = float("-inf")  # perf_counter() of the last cube-size change (set_cell_size)
         self.timer = QTimer(parent)  # the cube size's debounce
         self.timer.setSingleShot(True)
         self.timer.setInterval(int(debounce_ms))
@@ -185,11 +188,18 @@ class Analysis:
             return
         self.fixed_cell = float(grid.cell_size)
         self.ctx.state.grid_shape = tuple(grid.shape)
-        if self.debounce and not immediate:
+        now, last = time.perf_counter(), self._last_change
+        self._last_change = now
+        # the first change after a pause (one key press) is asked for at once; a change that
+        # follows another within the debounce (a held key, typing) waits for the burst's end
+        lead = not self.ctx.state.dragging and not self.timer.isActive() and now - last > self._debounce_ms / 1000
+        if self.debounce and not immediate and not lead:
             self.lod.interact()
             self.timer.setInterval(max(DRAG_MS, self._debounce_ms) if self.ctx.state.dragging else self._debounce_ms)
             self.timer.start()
         else:
+            if self.debounce and not immediate:
+                self.lod.interact()
             self.timer.stop()
             self.request_analysis()
 

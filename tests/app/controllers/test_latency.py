@@ -320,3 +320,23 @@ def test_an_accept_whose_ranking_takes_a_software_frame_renders_once(qtbot, monk
     renders = scene.render.call_count
     ctl.shutdown()
     assert renders == 1
+
+
+# -- no waiting on what the action does not need ----------------------------------------------
+def test_a_single_cube_size_step_after_a_pause_is_voted_at_once_and_a_burst_coalesces(qtbot):
+    """One key press is asked for at once (the 60 ms debounce was a wait before every s step);
+    the presses of a held key that follow it within the debounce wait for the burst's end."""
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=5000)  # a debounce no test outwaits
+    ctl.open_mesh(_mesh())
+    qtbot.waitUntil(lambda: bool(state.peaks) and not state.busy, timeout=30000)
+    submitted = []
+    submit = ctl.runner.submit
+    ctl.runner.submit = lambda kind, *a, **k: (submitted.append(str(kind)), submit(kind, *a, **k))[1]
+    lo = state.cell_size_range[0]
+    state.cell_size = lo * 5  # one key press
+    assert submitted.count("analysis") == 1 and not ctl.analysis.timer.isActive()
+    state.cell_size = lo * 6  # the key held: these come within the debounce
+    state.cell_size = lo * 7
+    assert submitted.count("analysis") == 1 and ctl.analysis.timer.isActive()
+    ctl.shutdown()
