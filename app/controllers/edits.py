@@ -204,16 +204,27 @@ class Edits:
             self._substitutions_changed()
 
     def _substitutions_changed(self) -> None:
+        """The substitution drawn and the next ranking asked for. A ranking to compute is asked
+        for first: the worker steps the engine while this thread draws the substitution (25 to
+        50 ms of surfaces on a CAD part, which the ranking waited for). One at hand (an undo,
+        a redo) is shown at once, so the substitution is drawn before it, into its frame.
+        Table I and the error map are asked for once the ranking is shown (:meth:`run_queued`):
+        started beside it, they took the CPU and the GIL from its drawing."""
         if self.ctx.loaded is None:
             return
-        self.draw_substitutions()
-        if self.ctx.runner.synchronous:
-            self.ctx.scene.render()
-        else:
-            self.frame_timer.start()  # see EDIT_FRAME_MS
+        self._table_due = True
         self.analysis.timer.stop()
-        self.analysis.request_analysis()
-        self.request_table()
+        if self.ctx.runner.synchronous or self.analysis.engine_key() in self.analysis.states:
+            self.draw_substitutions()
+            if self.ctx.runner.synchronous:
+                self.ctx.scene.render()
+            else:
+                self.frame_timer.start()  # see EDIT_FRAME_MS (the ranking's frame stops it)
+            self.analysis.request_analysis()
+        else:
+            self.frame_timer.start()
+            self.analysis.request_analysis()  # the worker starts on it now
+            self.draw_substitutions()  # meanwhile; its result is delivered after this returns
 
     def draw_substitutions(self) -> None:
         st = self.ctx.state

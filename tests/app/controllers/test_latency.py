@@ -323,6 +323,22 @@ def test_an_accept_whose_ranking_takes_a_software_frame_renders_once(qtbot, monk
 
 
 # -- no waiting on what the action does not need ----------------------------------------------
+@pytest.fixture
+def idle_async(qtbot):
+    """An asynchronous controller over a mock view, idle on the test mesh (prefetches done)."""
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
+    ctl.open_mesh(_mesh())
+    qtbot.waitUntil(lambda: bool(state.peaks) and not state.busy, timeout=30000)
+    ctl.analysis.prefetch_timer.stop()
+    qtbot.waitUntil(lambda: not state.busy and not ctl.runner.running("prefetch"), timeout=30000)
+    order: list = []
+    submit = ctl.runner.submit
+    ctl.runner.submit = lambda kind, *a, **k: (order.append(str(kind)), submit(kind, *a, **k))[1]
+    yield state, scene, ctl, order
+    ctl.shutdown()
+
+
 def test_a_single_cube_size_step_after_a_pause_is_voted_at_once_and_a_burst_coalesces(qtbot):
     """One key press is asked for at once (the 60 ms debounce was a wait before every s step);
     the presses of a held key that follow it within the debounce wait for the burst's end."""
@@ -340,3 +356,36 @@ def test_a_single_cube_size_step_after_a_pause_is_voted_at_once_and_a_burst_coal
     state.cell_size = lo * 7
     assert submitted.count("analysis") == 1 and ctl.analysis.timer.isActive()
     ctl.shutdown()
+
+
+def test_an_accept_asks_for_its_ranking_before_drawing_the_substitution(idle_async):
+    """The worker steps the engine while the GUI thread draws the accepted surface (25-50 ms
+    on a CAD part): drawn first, the ranking's job started only after it."""
+    state, scene, ctl, order = idle_async
+    scene.set_accepted_spheres.side_effect = lambda *a, **k: order.append("substitution drawn")
+    assert ctl.edits.accept()
+    assert order.index("analysis") < order.index("substitution drawn")
+
+
+def test_an_undo_at_hand_draws_the_substitutions_into_its_ranking_frame(idle_async, qtbot):
+    """A ranking at hand is shown at once: the substitutions drawn after it would miss its frame."""
+    state, scene, ctl, order = idle_async
+    assert ctl.edits.accept()
+    qtbot.waitUntil(lambda: ctl.analysis.is_current() and not state.busy, timeout=30000)
+    calls = []
+    scene.set_accepted_spheres.side_effect = lambda *a, **k: calls.append("substitutions")
+    scene.render.side_effect = lambda *a, **k: calls.append("render")
+    assert ctl.edits.undo() and ctl.analysis.is_current()
+    assert calls[:2] == ["substitutions", "render"]
+
+
+def test_table_i_waits_for_the_ranking_of_an_accept(idle_async, qtbot):
+    """Table I and the error map are counted once the accept's ranking is shown: asked for with
+    the accept, they ran beside the ranking's drawing."""
+    state, scene, ctl, order = idle_async
+    real = ctl.analysis.show_engine
+    ctl.analysis.show_engine = lambda key: (order.append("ranking shown"), real(key))[1]
+    assert ctl.edits.accept()
+    assert "table" not in order
+    qtbot.waitUntil(lambda: "table" in order, timeout=30000)
+    assert order.index("analysis") < order.index("ranking shown") < order.index("table")
