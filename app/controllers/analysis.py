@@ -293,9 +293,11 @@ class Analysis:
             on_error=self.on_analysis_error
             if job is JobKind.ANALYSIS
             else (lambda exc: self._on_prefetch_error(key, exc)),
-            on_finished=self.prefetch,
+            # the next kind once this one is done; after the user's own, once the user is idle
+            # (a prefetch cannot be stopped midway: started at once, the next key press waited for it)
+            on_finished=self.prefetch_when_idle if asked else self.prefetch,
             priority=USER if asked else BACKGROUND,  # before the queued background work
-        )  # the next kind, once this one is done
+        )
 
     def _on_prefetch_error(self, key, exc) -> None:
         """A background state the user never asked for failed: say nothing (the error of the
@@ -304,6 +306,11 @@ class Analysis:
         self.prefetch_failed.add(key)
         if self.prefetching == key:
             self.prefetching = None
+
+    def prefetch_when_idle(self) -> None:
+        """:meth:`prefetch` once the user has been idle :data:`PREFETCH_MS`."""
+        if not self.ctx.runner.synchronous and not self.ctx.shut:
+            self.prefetch_timer.start()
 
     def prefetch(self) -> None:
         """Off the GUI thread and only when idle: the other kinds' engine states of the same cube

@@ -172,9 +172,16 @@ def _collect_on_the_gui_thread():
 
 def window_ready(w) -> bool:
     """True when ``w`` has nothing under way: the candidates of the shown key are listed and
-    fitted, and no job of the user's runs (a worker-thread window's "settled")."""
+    fitted, no job runs and none is about to (the other kinds' prefetch waits for the user to
+    be idle: a worker-thread window's "settled")."""
     st, ctl = w.state, w.controller
-    return not st.busy and bool(st.peaks) and ctl.analysis.is_current() and all(r.status != "pending" for r in st.peaks)
+    return (
+        not st.busy
+        and not ctl.analysis.prefetch_timer.isActive()
+        and bool(st.peaks)
+        and ctl.analysis.is_current()
+        and all(r.status != "pending" for r in st.peaks)
+    )
 
 
 class WindowMaker:

@@ -389,3 +389,15 @@ def test_table_i_waits_for_the_ranking_of_an_accept(idle_async, qtbot):
     assert "table" not in order
     qtbot.waitUntil(lambda: "table" in order, timeout=30000)
     assert order.index("analysis") < order.index("ranking shown") < order.index("table")
+
+
+def test_the_other_kinds_are_prefetched_only_once_the_user_is_idle(idle_async, qtbot):
+    """After the user's own analysis, the other kinds' states (a job each, which no key press
+    can stop midway) wait for the prefetch timer: started at once, the next s step waited."""
+    state, scene, ctl, order = idle_async
+    ctl.analysis.prefetch_timer.setInterval(60_000)  # the user is never idle long enough here
+    state.cell_size = state.cell_size_range[0] * 5
+    qtbot.waitUntil(lambda: ctl.analysis.is_current() and not ctl.runner.running("analysis"), timeout=30000)
+    qtbot.wait(200)
+    assert "analysis" in order and "prefetch" not in order
+    assert ctl.analysis.prefetch_timer.isActive()
