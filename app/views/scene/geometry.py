@@ -38,6 +38,27 @@ def radii(r) -> np.ndarray:
     return r
 
 
+_UNIT_SPHERES: dict = {}  # (theta, phi) -> the unit sphere at the origin (see sphere)
+
+
+def sphere(center, radius: float, *, theta: int = 48, phi: int = 24) -> pv.PolyData:
+    """``pyvista.Sphere(radius, center, theta, phi)`` (the same triangles and normals, points to
+    float32 rounding): a unit sphere made once per resolution, scaled and moved. pyvista builds
+    and transforms a new source each time, 35 ms of every candidate sphere drawn."""
+    unit = _UNIT_SPHERES.get((theta, phi))
+    if unit is None:
+        unit = pv.Sphere(radius=1.0, center=(0.0, 0.0, 0.0), theta_resolution=theta, phi_resolution=phi)
+        _UNIT_SPHERES[(theta, phi)] = unit
+    pts = np.asarray(unit.points, np.float64) * float(radius) + np.asarray(center, np.float64)
+    out = pv.PolyData()  # no vertex cells (PolyData(points) makes one a point)
+    out.points = pts.astype(np.float32)  # points of its own (a shallow copy's are the unit's)
+    out.SetPolys(unit.GetPolys())  # the triangles shared: never written
+    for name in unit.point_data:  # the normals (a sphere's are the unit's)
+        out.point_data[name] = np.asarray(unit.point_data[name])
+    out.point_data.active_normals_name = unit.point_data.active_normals_name
+    return out
+
+
 def segments(start: np.ndarray, end: np.ndarray) -> pv.PolyData:
     """One line set: segment ``i`` joins ``start[i]`` and ``end[i]``."""
     if start.shape != end.shape:
@@ -181,13 +202,16 @@ def vote_lut(cmap: str, clim, *, alpha=None, span=(0.0, 1.0), n: int = 256) -> p
 
 def bar_lut(lut: pv.LookupTable, background: str) -> pv.LookupTable:
     """The colour bar of ``lut``: each colour opaque, as one layer of it shows over
-    ``background`` (a translucent bar would be blended on screen and opaque in a PDF)."""
-    from app.views.scene.colors import over_background
-
-    vals = np.array(lut.values)
+    ``background`` (a translucent bar would be blended on screen and opaque in a PDF):
+    :func:`app.views.scene.colors.over_background` of each entry."""
+    vals = np.array(lut.values, np.float64)
     out = pv.LookupTable(n_values=len(vals))
     out.scalar_range = lut.scalar_range
-    opaque = np.array([(*over_background(v, background), 255) for v in vals], np.uint8)
+    bg = np.array([int(background[i : i + 2], 16) for i in (1, 3, 5)], np.float64)
+    a = vals[:, 3:4] / 255.0
+    opaque = np.empty((len(vals), 4), np.uint8)  # over_background of each entry, at once
+    opaque[:, :3] = np.round(a * vals[:, :3] + (1.0 - a) * bg)
+    opaque[:, 3] = 255
     out.values = opaque
     return out
 

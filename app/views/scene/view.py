@@ -274,7 +274,7 @@ class SceneView:
         if center is None or radius is None:
             return self._clear("candidate")
         center, radius = geometry.points([center], "center")[0], geometry.radii([radius])[0]
-        sphere = pv.Sphere(radius=radius, center=center, theta_resolution=48, phi_resolution=24)
+        sphere = geometry.sphere(center, radius, theta=48, phi=24)
         self._candidate_kind = "sphere"
         actor = self._place("candidate", sphere, culling="back")  # clean single-layer translucency
         in_front(actor)  # no z-fighting with the faces it replaces

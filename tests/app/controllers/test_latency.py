@@ -157,6 +157,23 @@ def test_layers_update_in_place_without_re_adding_actors(view):
     assert view.bar_ticks("votes")[-1] == pytest.approx(7.0)
 
 
+def test_the_candidate_sphere_is_one_unit_sphere_moved_not_a_new_source_each_time(view, monkeypatch):
+    """pyvista.Sphere built and transformed a new source for every candidate drawn (35 ms of a
+    peak step); the sphere drawn is still pyvista's, to float32 rounding."""
+    made = []
+    real = pv.Sphere
+    monkeypatch.setattr(pv, "Sphere", lambda *a, **k: (made.append(k), real(*a, **k))[1])
+    for c, r in (((0.0, 0.0, 0.0), 0.5), ((1.0, 2.0, 3.0), 0.25), ((-1.0, 0.0, 2.0), 2.0)):
+        view.set_candidate_sphere(c, r)
+        ref = real(radius=r, center=c, theta_resolution=48, phi_resolution=24)
+        got = view.layer_dataset("candidate")
+        scale = r + float(np.abs(c).max())  # float32 rounding of coordinates this large
+        np.testing.assert_allclose(np.asarray(got.points), np.asarray(ref.points), rtol=0, atol=1e-6 * scale)
+        np.testing.assert_array_equal(got.regular_faces, ref.regular_faces)
+        np.testing.assert_allclose(got.point_data["Normals"], ref.point_data["Normals"], rtol=0, atol=1e-6)
+    assert len(made) <= 1  # the unit sphere, once per process
+
+
 def test_highlight_change_keeps_the_mesh_faces(view):
     mesh = view.layer_dataset("mesh")
     polys = mesh.GetPolys()
