@@ -32,8 +32,7 @@ from app.model.primitives import ball, center_of, from_peaks, surface
 from app.model.state import KINDS, TOP_PEAKS, kind_words, kinds_of
 
 CACHE = 64  # engine states kept (kind x cube size x accepted substitutions)
-DEBOUNCE_MS = 60  # cube-size changes within this long of the last one coalesce (key repeat, typing); the first
-# change after a pause and a release are asked for at once
+DEBOUNCE_MS = 60  # a cube-size change this soon after the last (a held key) waits for the burst's end
 DRAG_MS = 250  # while the slider is held, a position is voted once it rests this long
 PREVIEW_FACES = 200_000  # meshes with more faces show a new cube size's votes before its candidates
 PREFETCH_FACES = 200_000  # meshes with more faces compute the other kinds only when asked
@@ -189,17 +188,14 @@ class Analysis:
         self.fixed_cell = float(grid.cell_size)
         self.ctx.state.grid_shape = tuple(grid.shape)
         now, last = time.perf_counter(), self._last_change
-        self._last_change = now
-        # the first change after a pause (one key press) is asked for at once; a change that
-        # follows another within the debounce (a held key, typing) waits for the burst's end
+        self._last_change = now  # the first change after a pause (a key press) is asked for at once:
         lead = not self.ctx.state.dragging and not self.timer.isActive() and now - last > self._debounce_ms / 1000
-        if self.debounce and not immediate and not lead:
+        if self.debounce and not immediate:
             self.lod.interact()
+        if self.debounce and not immediate and not lead:
             self.timer.setInterval(max(DRAG_MS, self._debounce_ms) if self.ctx.state.dragging else self._debounce_ms)
             self.timer.start()
         else:
-            if self.debounce and not immediate:
-                self.lod.interact()
             self.timer.stop()
             self.request_analysis()
 
@@ -293,9 +289,9 @@ class Analysis:
             on_error=self.on_analysis_error
             if job is JobKind.ANALYSIS
             else (lambda exc: self._on_prefetch_error(key, exc)),
-            # the next kind once this one is done; after the user's own, once the user is idle
-            # (a prefetch cannot be stopped midway: started at once, the next key press waited for it)
-            on_finished=self.prefetch_when_idle if asked else self.prefetch,
+            # the next kind once this one is done; after the user's own, once idle (a prefetch cannot
+            # be stopped midway: started at once, the next key press waited for it)
+            on_finished=self.prefetch_timer.start if asked else self.prefetch,
             priority=USER if asked else BACKGROUND,  # before the queued background work
         )
 
@@ -306,11 +302,6 @@ class Analysis:
         self.prefetch_failed.add(key)
         if self.prefetching == key:
             self.prefetching = None
-
-    def prefetch_when_idle(self) -> None:
-        """:meth:`prefetch` once the user has been idle :data:`PREFETCH_MS`."""
-        if not self.ctx.runner.synchronous and not self.ctx.shut:
-            self.prefetch_timer.start()
 
     def prefetch(self) -> None:
         """Off the GUI thread and only when idle: the other kinds' engine states of the same cube
