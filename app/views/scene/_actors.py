@@ -14,7 +14,12 @@ class Actors:
         self.styles = styles  # layer -> LayerStyle (the view's, shared)
         self.inputs: dict = {}  # layer -> the dataset its actor draws (see keep)
         self.drawn: dict = {}  # layer -> (actor, keywords it was drawn with)
-        self.in_place = False  # the last update copied into a dataset in place
+        # layer -> [(keywords, actor, dataset)]: actors taken out of the renderer (a layer
+        # cleared, or drawn otherwise: the candidate's sphere and surface), put back and filled
+        # in place when the layer is drawn alike again (a kind switch and back re-added four)
+        self.parked: dict = {}
+        self.in_place = False  # the last update copied into the shown actor's dataset in place
+        self.unparked = False  # the last update put a parked actor back
 
     def style(self, layer: str):
         if layer not in self.styles:
@@ -36,13 +41,41 @@ class Actors:
         """
         self.inputs[layer] = data
 
+    def forget(self) -> None:
+        """Let go of every dataset and parked actor (the view is closed)."""
+        self.inputs.clear()
+        self.drawn.clear()
+        self.parked.clear()
+
     def remove(self, layer: str) -> None:
+        """Take the layer's actor out of the renderer; one drawn by :meth:`placed` is parked
+        (kept, with its dataset, for :meth:`update` to put back)."""
+        actor, kept, prev = self.actor(layer), self.inputs.pop(layer, None), self.drawn.pop(layer, None)
+        if actor is not None and kept is not None and prev is not None and prev[0] is actor:
+            shelf = [p for p in self.parked.get(layer, []) if p[0] != prev[1]]
+            self.parked[layer] = shelf + [(prev[1], actor, kept)]
         self.plotter.remove_actor(layer, reset_camera=False, render=False)
-        self.inputs.pop(layer, None)
-        self.drawn.pop(layer, None)
+
+    def _unpark(self, layer: str, data, sig: list):
+        """The parked actor of ``layer`` drawn with ``sig`` back in the renderer (the layer's
+        current actor parked in its place), or None."""
+        shelf = self.parked.get(layer, [])
+        hit = next((p for p in shelf if p[0] == sig and type(p[2]) is type(data)), None)
+        if hit is None:
+            return None
+        if self.actor(layer) is not None:
+            self.remove(layer)
+            shelf = self.parked.get(layer, [])
+        self.parked[layer] = [p for p in shelf if p is not hit]
+        _, actor, kept = hit
+        self.plotter.renderer.add_actor(actor, name=layer, reset_camera=False, render=False)
+        self.inputs[layer], self.drawn[layer] = kept, (actor, sig)
+        return actor
 
     def add(self, layer: str, data, **kwargs):
-        """(Re)place the layer's one named actor (unstyled)."""
+        """(Re)place the layer's one named actor (unstyled); the one it replaces is parked when
+        it was placed (:meth:`remove`), for when the layer is drawn so again."""
+        self.remove(layer)
         kwargs.setdefault("smooth_shading", False)
         actor = self.plotter.add_mesh(
             data, name=layer, show_scalar_bar=False, reset_camera=False, render=False, **kwargs
@@ -60,21 +93,29 @@ class Actors:
         return sig + [("culling", culling)]
 
     def update(self, layer: str, data, kwargs: dict, culling):
-        """``data`` copied into the layer's dataset when its actor was drawn with the same
-        keywords (a new ``clim`` and lookup-table ``cmap`` aside): the actor, else None
-        (:attr:`in_place` says which)."""
+        """``data`` copied into the layer's dataset when its actor (or a parked one, put back)
+        was drawn with the same keywords (a new ``clim`` and lookup-table ``cmap`` aside): the
+        actor, else None (:attr:`in_place` says whether the actor shown was kept; ``unparked``,
+        whether a parked one was put back)."""
         actor, kept, prev = self.actor(layer), self.inputs.get(layer), self.drawn.get(layer)
+        sig = self.signature(kwargs, culling)
         self.in_place = (
             actor is not None
             and kept is not None
             and prev is not None
             and prev[0] is actor
-            and prev[1] == self.signature(kwargs, culling)
+            and prev[1] == sig
             and type(kept) is type(data)
         )
+        self.unparked = False
         if not self.in_place:
-            return None
-        assert kept is not None  # in_place says so
+            actor = self._unpark(layer, data, sig)
+            if actor is None:
+                return None
+            self.unparked = True  # back in the renderer, with the layer's style now (a placed layer is never the mesh)
+            paint(actor, layer, self.styles[layer], lod_on=False, mesh_opacity=1.0)
+            kept = self.inputs[layer]
+        assert kept is not None  # in place, or put back with its dataset
         kept.copy_from(data, deep=False)
         cmap = kwargs.get("cmap")
         if isinstance(cmap, pv.LookupTable):

@@ -411,7 +411,7 @@ class SceneView:
         if not self._closed:
             self._closed = True
             self._plotter.close()
-            self._actors.inputs.clear()
+            self._actors.forget()
 
     # -- internals ---------------------------------------------------------------------
     def _style(self, layer: str) -> colors.LayerStyle:
@@ -437,8 +437,8 @@ class SceneView:
         return actor
 
     def _place(self, layer: str, data, **kwargs):
-        """:meth:`_draw`, or, when the layer's actor was drawn with the same keywords, ``data``
-        copied into its dataset in place (:meth:`Actors.update <app.views.scene._actors.Actors.update>`).
+        """:meth:`_draw`, or ``data`` copied in place into the layer's actor, or one it parked, drawn
+        with the same keywords (:meth:`Actors.update <app.views.scene._actors.Actors.update>`).
         ``culling`` is the actor's face culling."""
         culling = kwargs.pop("culling", None)
         actor = self._actors.update(layer, data, kwargs, culling)

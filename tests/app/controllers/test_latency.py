@@ -174,6 +174,57 @@ def test_the_candidate_sphere_is_one_unit_sphere_moved_not_a_new_source_each_tim
     assert len(made) <= 1  # the unit sphere, once per process
 
 
+def test_layers_cleared_or_drawn_otherwise_get_their_actor_back_when_drawn_alike(view, monkeypatch):
+    """A kind switch and back (spheres -> cylinders -> spheres) cleared the votes, peak cube and
+    peaks and swapped the candidate's sphere for a surface: four actors made anew (add_mesh,
+    10-30 ms each) on the way back. A parked actor comes back with the new data and its style."""
+
+    class Grid:
+        origin, cell_size, shape = (0.0, 0.0, 0.0), 0.1, (10, 10, 10)
+
+    votes = np.zeros(Grid.shape, np.float32)
+    votes[2:4, 2:4, 2:4] = 3.0
+    votes[5:7, 5:7, 5:7] = 1.0
+
+    def spheres(k):
+        view.set_peak_cell(Grid, (k, 1, 1))
+        view.set_candidate_sphere((0, 0, 0), 0.5 * k)
+        view.set_peaks(np.eye(3) * k, None)
+        view.set_volume(votes * k, Grid, threshold=1.0)
+
+    spheres(1)
+    actors = view.plotter.renderer.actors
+    before = {k: actors[k] for k in ("peak_cell", "candidate", "peaks", "volume")}
+    view.render()
+    # cylinders: no votes, no peaks; the candidate a surface
+    view.set_peak_cell(None, None)
+    view.set_peaks(None, None)
+    view.set_volume(None, None, threshold=0.0)
+    square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    view.set_candidate_surface(square, np.array([[0, 1, 2], [0, 2, 3]]), kind="plane")
+    assert not any(k in view.plotter.renderer.actors for k in ("peak_cell", "peaks", "volume"))
+    view.set_layer_style("peaks", visible=False)  # changed while it was out
+    view.render()
+    added = []
+    real = view.plotter.add_mesh
+    monkeypatch.setattr(view.plotter, "add_mesh", lambda *a, **k: (added.append(k.get("name")), real(*a, **k))[1])
+    spheres(2)  # back to spheres
+    view.render()
+    actors = view.plotter.renderer.actors
+    assert added == []
+    for k, a in before.items():
+        assert actors[k] is a, k
+    assert view.layer_dataset("peak_cell").bounds[0] == pytest.approx(0.2)
+    ref = pv.Sphere(radius=1.0, center=(0, 0, 0), theta_resolution=48, phi_resolution=24)
+    assert view.layer_dataset("candidate").bounds == pytest.approx(ref.bounds, abs=1e-6)
+    assert view.layer_dataset("peaks").bounds[1] == pytest.approx(2.0)
+    assert actors["volume"].mapper.scalar_range == pytest.approx((2.0, 6.0))
+    assert view.bar_ticks("votes")[-1] == pytest.approx(6.0) and view.layer_dataset("volume").n_cells == 6 * 16
+    assert not actors["peaks"].GetVisibility() and actors["volume"].GetVisibility()
+    view.set_candidate_surface(square, np.array([[0, 1, 2], [0, 2, 3]]), kind="plane")  # and the surface's back
+    assert added == [] and view.layer_dataset("candidate").n_cells == 2
+
+
 def test_highlight_change_keeps_the_mesh_faces(view):
     mesh = view.layer_dataset("mesh")
     polys = mesh.GetPolys()
