@@ -157,6 +157,74 @@ def test_layers_update_in_place_without_re_adding_actors(view):
     assert view.bar_ticks("votes")[-1] == pytest.approx(7.0)
 
 
+def test_the_candidate_sphere_is_one_unit_sphere_moved_not_a_new_source_each_time(view, monkeypatch):
+    """pyvista.Sphere built and transformed a new source for every candidate drawn (35 ms of a
+    peak step); the sphere drawn is still pyvista's, to float32 rounding."""
+    made = []
+    real = pv.Sphere
+    monkeypatch.setattr(pv, "Sphere", lambda *a, **k: (made.append(k), real(*a, **k))[1])
+    for c, r in (((0.0, 0.0, 0.0), 0.5), ((1.0, 2.0, 3.0), 0.25), ((-1.0, 0.0, 2.0), 2.0)):
+        view.set_candidate_sphere(c, r)
+        ref = real(radius=r, center=c, theta_resolution=48, phi_resolution=24)
+        got = view.layer_dataset("candidate")
+        scale = r + float(np.abs(c).max())  # float32 rounding of coordinates this large
+        np.testing.assert_allclose(np.asarray(got.points), np.asarray(ref.points), rtol=0, atol=1e-6 * scale)
+        np.testing.assert_array_equal(got.regular_faces, ref.regular_faces)
+        np.testing.assert_allclose(got.point_data["Normals"], ref.point_data["Normals"], rtol=0, atol=1e-6)
+    assert len(made) <= 1  # the unit sphere, once per process
+
+
+def test_layers_cleared_or_drawn_otherwise_get_their_actor_back_when_drawn_alike(view, monkeypatch):
+    """A kind switch and back (spheres -> cylinders -> spheres) cleared the votes, peak cube and
+    peaks and swapped the candidate's sphere for a surface: four actors made anew (add_mesh,
+    10-30 ms each) on the way back. A parked actor comes back with the new data and its style."""
+
+    class Grid:
+        origin, cell_size, shape = (0.0, 0.0, 0.0), 0.1, (10, 10, 10)
+
+    votes = np.zeros(Grid.shape, np.float32)
+    votes[2:4, 2:4, 2:4] = 3.0
+    votes[5:7, 5:7, 5:7] = 1.0
+
+    def spheres(k):
+        view.set_peak_cell(Grid, (k, 1, 1))
+        view.set_candidate_sphere((0, 0, 0), 0.5 * k)
+        view.set_peaks(np.eye(3) * k, None)
+        view.set_volume(votes * k, Grid, threshold=1.0)
+
+    spheres(1)
+    actors = view.plotter.renderer.actors
+    before = {k: actors[k] for k in ("peak_cell", "candidate", "peaks", "volume")}
+    view.render()
+    # cylinders: no votes, no peaks; the candidate a surface
+    view.set_peak_cell(None, None)
+    view.set_peaks(None, None)
+    view.set_volume(None, None, threshold=0.0)
+    square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    view.set_candidate_surface(square, np.array([[0, 1, 2], [0, 2, 3]]), kind="plane")
+    assert not any(k in view.plotter.renderer.actors for k in ("peak_cell", "peaks", "volume"))
+    view.set_layer_style("peaks", visible=False)  # changed while it was out
+    view.render()
+    added = []
+    real = view.plotter.add_mesh
+    monkeypatch.setattr(view.plotter, "add_mesh", lambda *a, **k: (added.append(k.get("name")), real(*a, **k))[1])
+    spheres(2)  # back to spheres
+    view.render()
+    actors = view.plotter.renderer.actors
+    assert added == []
+    for k, a in before.items():
+        assert actors[k] is a, k
+    assert view.layer_dataset("peak_cell").bounds[0] == pytest.approx(0.2)
+    ref = pv.Sphere(radius=1.0, center=(0, 0, 0), theta_resolution=48, phi_resolution=24)
+    assert view.layer_dataset("candidate").bounds == pytest.approx(ref.bounds, abs=1e-6)
+    assert view.layer_dataset("peaks").bounds[1] == pytest.approx(2.0)
+    assert actors["volume"].mapper.scalar_range == pytest.approx((2.0, 6.0))
+    assert view.bar_ticks("votes")[-1] == pytest.approx(6.0) and view.layer_dataset("volume").n_cells == 6 * 16
+    assert not actors["peaks"].GetVisibility() and actors["volume"].GetVisibility()
+    view.set_candidate_surface(square, np.array([[0, 1, 2], [0, 2, 3]]), kind="plane")  # and the surface's back
+    assert added == [] and view.layer_dataset("candidate").n_cells == 2
+
+
 def test_highlight_change_keeps_the_mesh_faces(view):
     mesh = view.layer_dataset("mesh")
     polys = mesh.GetPolys()
@@ -320,3 +388,84 @@ def test_an_accept_whose_ranking_takes_a_software_frame_renders_once(qtbot, monk
     renders = scene.render.call_count
     ctl.shutdown()
     assert renders == 1
+
+
+# -- no waiting on what the action does not need ----------------------------------------------
+@pytest.fixture
+def idle_async(qtbot):
+    """An asynchronous controller over a mock view, idle on the test mesh (prefetches done)."""
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=30)
+    ctl.open_mesh(_mesh())
+    qtbot.waitUntil(lambda: bool(state.peaks) and not state.busy, timeout=30000)
+    ctl.analysis.prefetch_timer.stop()
+    qtbot.waitUntil(lambda: not state.busy and not ctl.runner.running("prefetch"), timeout=30000)
+    order: list = []
+    submit = ctl.runner.submit
+    ctl.runner.submit = lambda kind, *a, **k: (order.append(str(kind)), submit(kind, *a, **k))[1]
+    yield state, scene, ctl, order
+    ctl.shutdown()
+
+
+def test_a_single_cube_size_step_after_a_pause_is_voted_at_once_and_a_burst_coalesces(qtbot):
+    """One key press is asked for at once (the 60 ms debounce was a wait before every s step);
+    the presses of a held key that follow it within the debounce wait for the burst's end."""
+    state, scene = AppState(), MagicMock(spec=SceneView)
+    ctl = Controller(state, scene, synchronous=False, debounce_ms=5000)  # a debounce no test outwaits
+    ctl.open_mesh(_mesh())
+    qtbot.waitUntil(lambda: bool(state.peaks) and not state.busy, timeout=30000)
+    submitted = []
+    submit = ctl.runner.submit
+    ctl.runner.submit = lambda kind, *a, **k: (submitted.append(str(kind)), submit(kind, *a, **k))[1]
+    lo = state.cell_size_range[0]
+    state.cell_size = lo * 5  # one key press
+    assert submitted.count("analysis") == 1 and not ctl.analysis.timer.isActive()
+    state.cell_size = lo * 6  # the key held: these come within the debounce
+    state.cell_size = lo * 7
+    assert submitted.count("analysis") == 1 and ctl.analysis.timer.isActive()
+    ctl.shutdown()
+
+
+def test_an_accept_asks_for_its_ranking_before_drawing_the_substitution(idle_async):
+    """The worker steps the engine while the GUI thread draws the accepted surface (25-50 ms
+    on a CAD part): drawn first, the ranking's job started only after it."""
+    state, scene, ctl, order = idle_async
+    scene.set_accepted_spheres.side_effect = lambda *a, **k: order.append("substitution drawn")
+    assert ctl.edits.accept()
+    assert order.index("analysis") < order.index("substitution drawn")
+
+
+def test_an_undo_at_hand_draws_the_substitutions_into_its_ranking_frame(idle_async, qtbot):
+    """A ranking at hand is shown at once: the substitutions drawn after it would miss its frame."""
+    state, scene, ctl, order = idle_async
+    assert ctl.edits.accept()
+    qtbot.waitUntil(lambda: ctl.analysis.is_current() and not state.busy, timeout=30000)
+    calls = []
+    scene.set_accepted_spheres.side_effect = lambda *a, **k: calls.append("substitutions")
+    scene.render.side_effect = lambda *a, **k: calls.append("render")
+    assert ctl.edits.undo() and ctl.analysis.is_current()
+    assert calls[:2] == ["substitutions", "render"]
+
+
+def test_table_i_waits_for_the_ranking_of_an_accept(idle_async, qtbot):
+    """Table I and the error map are counted once the accept's ranking is shown: asked for with
+    the accept, they ran beside the ranking's drawing."""
+    state, scene, ctl, order = idle_async
+    real = ctl.analysis.show_engine
+    ctl.analysis.show_engine = lambda key: (order.append("ranking shown"), real(key))[1]
+    assert ctl.edits.accept()
+    assert "table" not in order
+    qtbot.waitUntil(lambda: "table" in order, timeout=30000)
+    assert order.index("analysis") < order.index("ranking shown") < order.index("table")
+
+
+def test_the_other_kinds_are_prefetched_only_once_the_user_is_idle(idle_async, qtbot):
+    """After the user's own analysis, the other kinds' states (a job each, which no key press
+    can stop midway) wait for the prefetch timer: started at once, the next s step waited."""
+    state, scene, ctl, order = idle_async
+    ctl.analysis.prefetch_timer.setInterval(60_000)  # the user is never idle long enough here
+    state.cell_size = state.cell_size_range[0] * 5
+    qtbot.waitUntil(lambda: ctl.analysis.is_current() and not ctl.runner.running("analysis"), timeout=30000)
+    qtbot.wait(200)
+    assert "analysis" in order and "prefetch" not in order
+    assert ctl.analysis.prefetch_timer.isActive()
