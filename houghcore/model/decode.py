@@ -309,17 +309,25 @@ def rebuild(encoded: Encoded, *, segments: int | None = None) -> tuple[Points, F
     f = inv.reshape(-1)[f]
     good = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
     f, owner = f[good], owner[good]
-    f = _orient(f, owner, [kind_of(p).anchored for p in encoded.primitives])
+    f = _orient(f, owner, [kind_of(p).anchored for p in encoded.primitives], v)
     used = np.unique(f)
     remap = np.full(len(v), -1, np.int64)
     remap[used] = np.arange(len(used))
     return v[used], remap[f]
 
 
-def _orient(f, owner, anchored) -> Faces:
+#: :func:`_orient`: the share of its edges a group of patches may leave open (its seams, welded by
+#: the loops' rounded digits) and still be read as a closed solid.
+SEAM_SHARE = 0.01
+
+
+def _orient(f, owner, anchored, v) -> Faces:
     """Flip whole primitive patches so that each agrees with its neighbours across shared
     edges (opposite directed edges), starting from the kept faces and the planes (whose
-    normal is the side their faces faced); a patch with neither keeps its outward side."""
+    normal is the side their faces faced). Patches joined to neither agree with the first of
+    them, which keeps its outward side; when they close a solid on their own and enclose a
+    negative volume, all of them turn (a tube all primitives: its inner wall faces the axis,
+    not its outward side, and its caps' sphere and outer wall say so)."""
     x, y = np.concatenate([f[:, 0], f[:, 1], f[:, 2]]), np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
     own = np.tile(owner, 3)
     n = np.int64(f.max(initial=0) + 1)  # an edge as the one integer min n + max: sorts as the pair
@@ -335,12 +343,37 @@ def _orient(f, owner, anchored) -> Faces:
     flip = {-1: False}
     flip.update({i: False for i, anchor in enumerate(anchored) if anchor})
     todo = list(flip)
-    while todo:
-        a = todo.pop()
-        for b, par in links.get(a, ()):
-            if b not in flip:
-                flip[b] = flip[a] ^ par
-                todo.append(b)
+
+    def spread(todo: list) -> list:
+        reached = list(todo)
+        while todo:
+            a = todo.pop()
+            for b, par in links.get(a, ()):
+                if b not in flip:
+                    flip[b] = flip[a] ^ par
+                    todo.append(b)
+                    reached.append(b)
+        return reached
+
+    spread(todo)
+    for seed in range(len(anchored)):  # the patches no kept face or plane reaches
+        if seed in flip:
+            continue
+        flip[seed] = False
+        group = spread([seed])
+        rows = np.isin(owner, group)
+        g = f[rows]
+        g = np.where(np.array([flip[i] for i in owner[rows].tolist()], bool)[:, None], g[:, ::-1], g)
+        edges = np.sort(np.concatenate([g[:, [0, 1]], g[:, [1, 2]], g[:, [2, 0]]]), axis=1)
+        uses = np.unique(edges, axis=0, return_counts=True)[1]
+        # a solid: every edge shared by two faces but the few where patches meet at rounding
+        # (their seams are welded by position, within the loops' digits: 32 of 5,344 on a tube)
+        closed = len(g) > 0 and bool((uses <= 2).all()) and np.count_nonzero(uses == 1) <= SEAM_SHARE * len(uses)
+        t = np.asarray(v, np.float64)[g]
+        t = t - t.reshape(-1, 3).mean(axis=0)  # about its middle: a seam's gap weighs nothing
+        if closed and float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum()) < 0:
+            for i in group:
+                flip[i] = not flip[i]
     flips = np.array([flip.get(i, False) for i in range(len(anchored))], bool)
     rows = (owner >= 0) & flips[np.maximum(owner, 0)] if len(anchored) else np.zeros(len(f), bool)
     f = f.copy()

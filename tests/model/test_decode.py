@@ -632,3 +632,30 @@ def test_a_long_thin_cylinder_decodes_no_finer_than_the_engine_checked_it():
     assert len(full) > 5 * CHECK_TRIANGLES and len(pf) <= 2 * CHECK_TRIANGLES
     radial = np.linalg.norm(pv[:, :2], axis=1)
     assert np.allclose(radial, r) and np.ptp(pv[:, 2]) == pytest.approx(length)  # still the whole cylinder
+
+
+def test_a_solid_all_primitives_decodes_facing_out_whatever_each_primitives_outward_side():
+    """A tube whose walls are two cylinders and whose caps are one sphere (through both caps'
+    rims, within the budget of the thin annuli): no kept face or plane says which side is
+    out, and the inner wall's outward side faces away from the solid. The decoded patches
+    agree with one another across their seams and enclose the tube's volume (the inner wall
+    was inside out: trimesh's winding inconsistent, a volume of 12.3 for 0.216)."""
+    from houghcore.io.decoded import decoded_model
+    from houghcore.kinds import Sphere
+
+    inner = 1.0 - 0.005 * np.sqrt(12.0)
+    scene = S.combine(*S.tube(inner_radius=inner, outer_radius=1.0, height=2.0, sections=96, rings=8))
+    mesh = from_arrays(scene.vertices, scene.faces)
+    walls = run(mesh, Parameters(kinds=("cylinder",), max_error=0.005)).primitives
+    assert len(walls) == 2
+    t = np.asarray(mesh.vertices)[np.asarray(mesh.faces)]
+    caps = np.flatnonzero(np.abs(np.abs(t.mean(axis=1)[:, 2]) - 1.0) < 1e-9)
+    radius = float(np.sqrt(np.mean(np.sum(t[caps].reshape(-1, 3) ** 2, axis=1))))  # the rims' sphere
+    model = simplify(mesh, [*walls, Sphere(np.zeros(3), radius, faces=caps)], budget=0.005)
+    assert len(model.faces) == 0  # nothing kept: no side is given
+    v, f = decoded_model(mesh, model)
+    decoded = trimesh.Trimesh(v, f, process=False)
+    decoded.merge_vertices()
+    source = trimesh.Trimesh(np.asarray(mesh.vertices), np.asarray(mesh.faces))
+    assert decoded.is_winding_consistent
+    assert abs(decoded.volume / source.volume - 1.0) < 0.01  # the walls' chords: 0.3 % less
