@@ -361,16 +361,18 @@ def _orient(f, owner, anchored, v) -> Faces:
             continue
         flip[seed] = False
         group = spread([seed])
+        turned = np.zeros(len(anchored), bool)
+        turned[group] = [flip[i] for i in group]
         rows = np.isin(owner, group)
         g = f[rows]
-        g = np.where(np.array([flip[i] for i in owner[rows].tolist()], bool)[:, None], g[:, ::-1], g)
+        g = np.where(turned[owner[rows]][:, None], g[:, ::-1], g)
         edges = np.sort(np.concatenate([g[:, [0, 1]], g[:, [1, 2]], g[:, [2, 0]]]), axis=1)
         uses = np.unique(edges, axis=0, return_counts=True)[1]
         # a solid: every edge shared by two faces but the few where patches meet at rounding
         # (their seams are welded by position, within the loops' digits: 32 of 5,344 on a tube)
         closed = len(g) > 0 and bool((uses <= 2).all()) and np.count_nonzero(uses == 1) <= SEAM_SHARE * len(uses)
         t = np.asarray(v, np.float64)[g]
-        t = t - t.reshape(-1, 3).mean(axis=0)  # about its middle: a seam's gap weighs nothing
+        t = t - t.reshape(-1, 3).mean(axis=0)  # about its middle: a seam's gap weighs little
         if closed and float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum()) < 0:
             for i in group:
                 flip[i] = not flip[i]

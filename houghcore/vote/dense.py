@@ -23,6 +23,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from houghcore._kernel_args import readonly
 from houghcore._threads import threads_for
 from houghcore.typed import Bool, Float, Int, Points
 from houghcore.vote._traversal import cell_after, clip_box, clip_row, trace_line
@@ -70,8 +71,7 @@ def prepare_lines(points, directions, grid: VoxelGrid, mask, extents: bool = Tru
         if m.shape != (len(p),) or m.dtype != np.bool_:
             raise ValueError(f"mask must be a ({len(p)},) bool array, got {m.dtype} {m.shape}")
         index = np.flatnonzero(m)
-    p, d = p.view(), d.view()
-    p.flags.writeable = d.flags.writeable = False  # one kernel specialisation for all input
+    p, d = readonly(p), readonly(d)  # one kernel specialisation for all input
     shape = np.asarray(grid.shape, dtype=np.int64)
     with threads_for_lines(len(index)):
         q, u, inv, status, first, last, count = _local_lines(

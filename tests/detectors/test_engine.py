@@ -633,11 +633,9 @@ def test_the_hybrids_pricing_is_made_on_another_thread_while_every_kind_proposes
     assert {e[1] for e in events[:first] if e[0] == "propose"} == set(params.kinds)
     assert ("priced", False) in events and taken  # on another thread; it pays
     events.clear()
-    inline = T.in_background
     monkeypatch.setattr(T, "in_background", lambda fn, *a: _Done(fn(*a)))
     again = [p.as_dict() for p in run(mesh, params, detectors=detectors).primitives]
     assert ("priced", True) in events and again == taken
-    monkeypatch.setattr(T, "in_background", inline)
 
 
 class _Done:
