@@ -335,6 +335,16 @@ def cmd_accumulate(args, out) -> int:
     return 0
 
 
+def _closure(got: dict) -> str:
+    """What ``decode`` says of the rebuilt mesh's closure: a solid only when it is closed,
+    consistently wound and faces out."""
+    if not got["watertight"]:
+        return "not watertight"
+    if not got["winding_consistent"]:
+        return "watertight, but its faces' winding is inconsistent"
+    return "watertight" if got["volume"] > 0 else "watertight, but inside out (negative volume)"
+
+
 def cmd_decode(args, out) -> int:
     from houghcore.io.decoded import decode
 
@@ -344,7 +354,7 @@ def cmd_decode(args, out) -> int:
     else:
         print(
             f"wrote {got['output']}: V {got['vertices']:,} F {got['faces']:,} from {got['primitives']} primitives, "
-            + ("watertight" if got["watertight"] else "not watertight")
+            + _closure(got)
             + (
                 "; no budget recorded, loops not checked"
                 if got["budget"] is None

@@ -46,7 +46,10 @@ def decode(path, out, *, segments: int | None = None) -> dict:
     Returns
     -------
     dict
-        ``{"output", "vertices", "faces", "primitives", "watertight", "bytes", "budget", "rule"}``;
+        ``{"output", "vertices", "faces", "primitives", "watertight", "winding_consistent",
+        "volume", "bytes", "budget", "rule"}``; ``watertight``: every edge shared by two faces;
+        ``winding_consistent``: each shared edge run opposite ways by its two faces; ``volume``
+        the enclosed one when both hold (negative: the solid faces in), else None;
         ``budget`` is the fraction of the diagonal the loops were checked within (None: the
         file records none, and was not checked), ``rule`` what the file says was held within
         it (:mod:`houghcore.model.budget`; None without a record).
@@ -69,13 +72,16 @@ def decode(path, out, *, segments: int | None = None) -> dict:
     except (ValueError, ArithmeticError, RuntimeError, shapely.errors.ShapelyError) as exc:  # RuntimeError: Qhull
         raise MeshError(path, f"cannot rebuild the primitives: {exc}") from None
     n = write_decoded(out, v, f)
-    tight = bool(trimesh.Trimesh(v, f, process=False).is_watertight)
+    tm = trimesh.Trimesh(v, f, process=False)
+    tight, wound = bool(tm.is_watertight), bool(tm.is_winding_consistent)
     return {
         "output": str(out),
         "vertices": len(v),
         "faces": len(f),
         "primitives": len(enc.primitives),
         "watertight": tight,
+        "winding_consistent": wound,
+        "volume": float(tm.volume) if tight and wound else None,
         "bytes": n,
         "budget": None if enc.budget is None else enc.budget.fraction,
         "rule": None if enc.budget is None else enc.budget.rule,

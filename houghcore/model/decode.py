@@ -309,16 +309,73 @@ def rebuild(encoded: Encoded, *, segments: int | None = None) -> tuple[Points, F
     f = inv.reshape(-1)[f]
     good = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
     f, owner = f[good], owner[good]
-    f = _orient(f, owner, [kind_of(p).anchored for p in encoded.primitives], v)
+    piece, of = _pieces(f, owner)
+    anchored = [kind_of(p).anchored for p in encoded.primitives]
+    f = _orient(f, piece, [anchored[i] for i in of], v)
     used = np.unique(f)
     remap = np.full(len(v), -1, np.int64)
     remap[used] = np.arange(len(used))
     return v[used], remap[f]
 
 
-#: :func:`_orient`: the share of its edges a group of patches may leave open (its seams, welded by
-#: the loops' rounded digits) and still be read as a closed solid.
-SEAM_SHARE = 0.01
+def _pieces(f, owner) -> tuple[np.ndarray, list]:
+    """Each face's piece (-1: a kept face) and each piece's primitive: a primitive's patch
+    split where its faces share no edge. One primitive may take disconnected faces of its
+    surface that face opposite ways (a cylinder through a tray's bore and its boss, at a loose
+    budget), and its patch is one orientation: each piece is oriented on its own."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    on = np.flatnonzero(owner >= 0)
+    piece = np.full(len(f), -1, np.int64)
+    if not len(on):
+        return piece, []
+    g = f[on]
+    x, y = np.concatenate([g[:, 0], g[:, 1], g[:, 2]]), np.concatenate([g[:, 1], g[:, 2], g[:, 0]])
+    n = np.int64(f.max(initial=0) + 1)
+    own = np.tile(owner[on], 3)
+    rows = np.tile(np.arange(len(on)), 3)
+    order = np.lexsort((own, np.minimum(x, y) * n + np.maximum(x, y)))
+    key = (np.minimum(x, y) * n + np.maximum(x, y))[order]
+    join = (key[1:] == key[:-1]) & (own[order][1:] == own[order][:-1])  # an edge of two faces of one patch
+    a, b = rows[order][:-1][join], rows[order][1:][join]
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(len(on), len(on)))
+    _, label = connected_components(graph, directed=False)
+    # number the pieces in the order of their primitives (and, within one, of their first face)
+    first = np.full(label.max() + 1, len(on))
+    np.minimum.at(first, label, np.arange(len(on)))
+    rank = np.lexsort((first, owner[on][first]))
+    renum = np.empty_like(rank)
+    renum[rank] = np.arange(len(rank))
+    piece[on] = renum[label]
+    return piece, owner[on][first][rank].tolist()
+
+
+#: :func:`_seams`: how far apart, over the span of their vertices, two open edges may lie and
+#: still be one seam (patches meeting at loop vertices the file wrote twice, a rounding apart).
+SEAM_GAP = 1e-6
+
+
+def _seams(v, open_edges) -> bool:
+    """Is every open edge (rows of vertex pairs) one side of a seam: another open edge with
+    its ends within :data:`SEAM_GAP` of the span? A group of patches so open is a solid
+    (an unwelded tube's caps meet its walls so: 32 of its 1,456 edges, each beside its
+    twin), where a sheet's open edges are its border, each alone."""
+    if not len(open_edges):
+        return True
+    from scipy.spatial import cKDTree
+
+    ends = v[open_edges]  # (k, 2, 3)
+    if len(open_edges) < 2:
+        return False
+    gap = SEAM_GAP * float(np.ptp(ends.reshape(-1, 3), axis=0).max())
+    mid, half = ends.mean(axis=1), 0.5 * (ends[:, 1] - ends[:, 0])
+    size = np.linalg.norm(half, axis=1)[:, None, None]
+    # an edge whichever way round: its midpoint and h h^T / |h| of its half h (twins differ by a gap)
+    turn = np.divide(half[:, :, None] * half[:, None, :], size, out=np.zeros((len(half), 3, 3)), where=size > 0)
+    key = np.concatenate([mid, turn[:, [0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2]]], axis=1)
+    d = cKDTree(key).query(key, k=2)[0][:, 1]
+    return bool((d <= 4 * gap).all())
 
 
 def _orient(f, owner, anchored, v) -> Faces:
@@ -336,10 +393,13 @@ def _orient(f, owner, anchored, v) -> Faces:
     order = np.argsort(key, kind="stable")  # ties in input order, as a lexsort of the pair
     k, o, d = key[order], own[order], forward[order]
     same = (k[1:] == k[:-1]) & (o[1:] != o[:-1])
-    links: dict = {}
+    votes: dict = {}  # (a, b) -> [edges run opposite ways, the same way]: which says b turns
     for a, b, par in zip(o[:-1][same].tolist(), o[1:][same].tolist(), (d[:-1][same] == d[1:][same]).tolist()):
-        links.setdefault(a, []).append((b, par))
-        links.setdefault(b, []).append((a, par))
+        votes.setdefault((min(a, b), max(a, b)), [0, 0])[par] += 1
+    links: dict = {}
+    for (a, b), (agree, turn) in votes.items():  # by the most edges: a seam's stray triangle is outvoted
+        links.setdefault(a, []).append((b, turn > agree))
+        links.setdefault(b, []).append((a, turn > agree))
     flip = {-1: False}
     flip.update({i: False for i, anchor in enumerate(anchored) if anchor})
     todo = list(flip)
@@ -367,10 +427,8 @@ def _orient(f, owner, anchored, v) -> Faces:
         g = f[rows]
         g = np.where(turned[owner[rows]][:, None], g[:, ::-1], g)
         edges = np.sort(np.concatenate([g[:, [0, 1]], g[:, [1, 2]], g[:, [2, 0]]]), axis=1)
-        uses = np.unique(edges, axis=0, return_counts=True)[1]
-        # a solid: every edge shared by two faces but the few where patches meet at rounding
-        # (their seams are welded by position, within the loops' digits: 32 of 5,344 on a tube)
-        closed = len(g) > 0 and bool((uses <= 2).all()) and np.count_nonzero(uses == 1) <= SEAM_SHARE * len(uses)
+        uniq, uses = np.unique(edges, axis=0, return_counts=True)
+        closed = len(g) > 0 and bool((uses <= 2).all()) and _seams(np.asarray(v, np.float64), uniq[uses == 1])
         t = np.asarray(v, np.float64)[g]
         t = t - t.reshape(-1, 3).mean(axis=0)  # about its middle: a seam's gap weighs little
         if closed and float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum()) < 0:

@@ -5,6 +5,7 @@ loops is exact; damaged files are one line, exit 2, no output."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -659,3 +660,84 @@ def test_a_solid_all_primitives_decodes_facing_out_whatever_each_primitives_outw
     source = trimesh.Trimesh(np.asarray(mesh.vertices), np.asarray(mesh.faces))
     assert decoded.is_winding_consistent
     assert abs(decoded.volume / source.volume - 1.0) < 0.01  # the walls' chords: 0.3 % less
+
+
+@pytest.mark.parametrize(
+    "turned,said,volume",
+    [
+        (0, "watertight;", 1.0),
+        (1, "watertight, but its faces' winding is inconsistent", None),
+        (12, "watertight, but inside out (negative volume)", -1.0),
+    ],
+)
+def test_decode_calls_a_mesh_watertight_only_when_it_is_a_solid_facing_out(turned, said, volume, tmp_path, capsys):
+    """``decode`` says "watertight" of a closed mesh only when its faces are wound one way and
+    face out: a closed unit cube with one face turned, or all 12, is named for what it is (a
+    tube whose inner wall decoded inside out was called watertight)."""
+    cube = trimesh.creation.box()
+    faces = np.array(cube.faces)
+    faces[:turned] = faces[:turned, ::-1]
+    src = tmp_path / "cube.obj"
+    src.write_text(
+        "".join(f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in cube.vertices)
+        + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces)
+    )
+    assert main(["decode", str(src), "-o", str(tmp_path / "rebuilt.ply")]) == 0
+    assert said in capsys.readouterr().out
+    assert main(["decode", str(src), "-o", str(tmp_path / "again.ply"), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["watertight"] and got["winding_consistent"] == (volume is not None)
+    assert got["volume"] == (None if volume is None else pytest.approx(volume))
+
+
+def test_one_primitive_through_a_bore_and_a_rod_decodes_each_piece_facing_out():
+    """One cylinder may take disconnected faces of its surface that face opposite ways: a
+    tube's inner wall faces its axis, and a rod of the same radius on the same axis faces
+    away from it (a loose budget takes a bore and a boss so). Its patch is one orientation:
+    each connected piece agrees with its own neighbours, and the decoded pair is two solids
+    wound one way, of their volumes (the rod or the tube was inside out)."""
+    from houghcore.io.decoded import decoded_model
+    from houghcore.kinds import Cylinder
+
+    r = 0.3
+    tube = S.weld(S.combine(*S.tube(inner_radius=r, outer_radius=0.5, height=2.0, sections=48, rings=4)))
+    rod = S.weld(S.combine(*S.closed_cylinder(center=(0, 0, 3), radius=r, height=2.0, sections=48, rings=4)))
+    v = np.concatenate([tube.vertices, rod.vertices])
+    f = np.concatenate([tube.faces, rod.faces + len(tube.vertices)])
+    mesh = from_arrays(v, f)
+    t = v[f]
+    normal = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    radial = np.linalg.norm(t.mean(axis=1)[:, :2], axis=1)
+    wall = np.flatnonzero((np.abs(radial - r) < 0.02) & (np.abs(normal[:, 2]) < 1e-9 * np.linalg.norm(normal, axis=1)))
+    assert 0 < np.count_nonzero(wall < len(tube.faces)) < len(wall)  # faces of both pieces
+    cyl = Cylinder(axis_point=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]), radius=r, h0=-1.0, h1=4.0, faces=wall)
+    model = simplify(mesh, [cyl], budget=0.005)
+    dv, df = decoded_model(mesh, model)
+    decoded = trimesh.Trimesh(dv, df, process=False)
+    source = trimesh.Trimesh(v, f, process=False)
+    assert source.is_winding_consistent and decoded.is_watertight and decoded.is_winding_consistent
+    assert decoded.volume == pytest.approx(source.volume, rel=0.01)  # the walls' chords: well under 1 %
+
+
+def test_open_edges_are_seams_only_where_each_lies_beside_its_twin():
+    """``_orient`` reads a group of patches as a solid when its open edges are seams: two
+    patches meeting at loop vertices written twice, a rounding apart. A closed box cut in two
+    unwelded halves is so closed (whatever its triangle count); an open band's border, or a
+    box with one face missing, is not."""
+    from houghcore.model.decode import SEAM_GAP, _seams
+
+    def open_edges(v, f):
+        e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+        uniq, uses = np.unique(e, axis=0, return_counts=True)
+        return uniq[uses == 1]
+
+    for subdivisions in (1, 3):
+        box = S.weld(S.combine(S.box(extents=(2.0, 2.0, 2.0), subdivisions=subdivisions)))
+        v, f = np.asarray(box.vertices, float), np.asarray(box.faces)
+        top = v[f].mean(axis=1)[:, 2] > 0
+        moved = v + 0.1 * SEAM_GAP * np.array([1.0, -1.0, 1.0])  # the top half's copy of the seam
+        v2 = np.concatenate([v, moved])
+        f2 = np.where(top[:, None], f + len(v), f)
+        assert len(open_edges(v2, f2)) > 0 and _seams(v2, open_edges(v2, f2))
+        assert not _seams(v, open_edges(v, f[1:]))  # a face missing: a hole's border
+        assert not _seams(v, open_edges(v, f[~top]))  # the bottom half alone: an open box

@@ -53,7 +53,7 @@ def _figures(mesh, got) -> dict:
         "hausdorff": rep.hausdorff / mesh.diagonal,
         "area": decoded.area / source.area - 1,
         "closed": closed,
-        "decoded_closed": bool(decoded.is_watertight),
+        "decoded_closed": bool(decoded.is_watertight and decoded.is_winding_consistent),
         "volume": float(decoded.volume) if closed else 0.0,
         "source_volume": float(source.volume) if closed else 0.0,
         "area_times_diagonal": float(source.area * mesh.diagonal),
