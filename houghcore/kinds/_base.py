@@ -154,9 +154,17 @@ class Kind:
         (a plane's outline)."""
         return prim.tessellate(segments)
 
-    def surface_points(self, prim, loops, target: float) -> Points:
-        """Points on the surface about ``target`` apart, over the part of it ``loops`` span."""
+    def surface_points(self, prim, loops, target: float, along: float | None = None) -> Points:
+        """Points on the surface about ``target`` apart, over the part of it ``loops`` span;
+        ``along`` apart along its :meth:`ruling` (default ``target``)."""
         return np.zeros((0, 3))
+
+    def ruling(self, prim) -> Float | None:
+        """A direction the surface is straight along everywhere (a cylinder's axis), or None:
+        a chord along it lies on the surface, so a patch's edges are measured across it only
+        (:func:`houghcore.model.trimmed.patch`); a triangle's chords off the surface are those
+        of its span across."""
+        return None
 
     # ------------------------------------------------------------------ the error's patch
     def project(self, prim, q: Points, normals: Points) -> tuple[Points, Float]:

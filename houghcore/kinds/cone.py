@@ -217,7 +217,7 @@ class ConeKind(Kind):
             segments, max(1, math.ceil((prim.t1 - prim.t0) / (step * max(prim.radius_at(prim.t1), 1e-12))))
         )
 
-    def surface_points(self, prim, loops, target: float) -> Points:
+    def surface_points(self, prim, loops, target: float, along: float | None = None) -> Points:
         t = np.concatenate([(lp - prim.apex) @ prim.axis for lp in loops])
         ts = np.arange(0.5 * target, t.max(), target * math.cos(prim.half_angle))
         return rings(ts * math.tan(prim.half_angle), ts, prim.apex, prim.axis, target)

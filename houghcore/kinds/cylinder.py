@@ -193,10 +193,17 @@ class CylinderKind(Kind):
     def curvature_radius(self, prim, loops) -> float:
         return prim.radius
 
-    def surface_points(self, prim, loops, target: float) -> Points:
+    def surface_points(self, prim, loops, target: float, along: float | None = None) -> Points:
         h = np.concatenate([(lp - prim.axis_point) @ prim.axis for lp in loops])
-        hs = np.arange(h.min() + 0.5 * target, h.max(), target)
+        if along is None:
+            hs = np.arange(h.min() + 0.5 * target, h.max(), target)
+        else:  # rows along the axis, its ruling
+            n = max(1, math.ceil(float(np.ptp(h)) / along))
+            hs = h.min() + (np.arange(n) + 0.5) * float(np.ptp(h)) / n
         return rings(np.full(len(hs), prim.radius), hs, prim.axis_point, prim.axis, target)
+
+    def ruling(self, prim):
+        return prim.axis
 
     def project(self, prim, q, normals):
         """Radial projection from the axis and its area scaling ``r / rho |n . rho_hat|``; a point

@@ -200,7 +200,7 @@ class SphereKind(Kind):
         step = 2 * math.pi / segments
         return prim.tessellate(int(min(7, max(1, math.ceil(math.log2(1.05 / step))))))
 
-    def surface_points(self, prim, loops, target: float) -> Points:
+    def surface_points(self, prim, loops, target: float, along: float | None = None) -> Points:
         sub = int(min(7, max(1, math.ceil(math.log2(1.05 * prim.radius / target)))))
         return prim.tessellate(sub)[0]
 

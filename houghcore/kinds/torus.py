@@ -259,7 +259,7 @@ class TorusKind(Kind):
             max(8, math.ceil(segments * (prim.major_radius + prim.minor_radius) / prim.minor_radius)), segments
         )
 
-    def surface_points(self, prim, loops, target: float) -> Points:
+    def surface_points(self, prim, loops, target: float, along: float | None = None) -> Points:
         k = max(3, math.ceil(2 * math.pi * prim.minor_radius / target))
         psi = 2 * np.pi * np.arange(k) / k
         u, v = plane_basis(prim.axis)

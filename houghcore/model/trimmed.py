@@ -23,6 +23,12 @@ from houghcore.model.frames import plane_basis
 from houghcore.model.skirt import SKIRT, on_surface, rim_offsets, skirt
 from houghcore.typed import Faces, Points
 
+#: How much farther apart than across it a patch's surface points lie along a ruling of its
+#: surface (:meth:`houghcore.kinds._base.Kind.ruling`, a cylinder's axis) when its loops lie on
+#: it: chords along a ruling are exact, and a long round of a small radius (a plate's edge) is
+#: so a few hundred triangles, not tens of thousands (plate_holes decoded 145 k, 21 k now).
+RULED_ASPECT = 16.0
+
 #: Most bisection passes (each halves the longest interior edges).
 MAX_PASSES = 12
 
@@ -94,15 +100,18 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
         reach = SKIRT * float(np.linalg.norm(rim, axis=1).max())
         target = min(float(np.median([np.linalg.norm(P[a] - P[b]) for a, b in boundary])), reach / SKIRT_ROWS)
         target = _skirt_spacing(P, boundary, reach, target)
+    # on an exact part (loops on the surface) chords along a ruling lie on it: points along it
+    # sparser, edges measured across it; loops off the surface are carried inside densely
+    ruling = None if off else kind_of(p).ruling(p)
     if math.isfinite(target) and target > 0:
-        got = _delaunay(p, geom, W, P, boundary, target, ch, guard=off, rim=rim)
+        got = _delaunay(p, geom, W, P, boundary, target, ch, guard=off, rim=rim, ruling=ruling)
         if got is not None:
             W, P, F = got
         if not kind_of(p).flat or got is None:  # a plane is flat: its skirt's points are all it needs
             step = 2 * target if got is not None else target
             if kind_of(p).flat:  # no finer than the skirt's lattice could be
                 step = max(step, math.sqrt(float(geom.area) / MAX_SKIRT_POINTS))
-            W, P, F = _refine(W, P, F, boundary, step, ch, guard=off)
+            W, P, F = _refine(W, P, F, boundary, step, ch, guard=off, ruling=ruling)
         if off and len(P) > len(lookup):  # the inner points fade from the loops' offsets
             P = P.copy()
             P[len(lookup) :] += skirt(P[len(lookup) :], P[: len(lookup)], rim, sorted(boundary))
@@ -224,22 +233,25 @@ def _skirt_points(p, P, rim, boundary, target: float) -> Points:
     return p.offset * p.normal + xy[:, :1] * u + xy[:, 1:] * v
 
 
-def _surface_points(p, loops, target: float) -> Points:
-    """Points on the primitive about ``target`` apart, over the part of it the loops span."""
-    return kind_of(p).surface_points(p, loops, target)
+def _surface_points(p, loops, target: float, along: float | None = None) -> Points:
+    """Points on the primitive about ``target`` apart (``along`` apart along its ruling), over
+    the part of it the loops span."""
+    return kind_of(p).surface_points(p, loops, target, along)
 
 
-def _delaunay(p, geom, W, P, boundary: set, target: float, ch, tries: int = 4, *, guard: bool = False, rim=None):
-    """Delaunay of the loop vertices and surface points ``target`` apart inside them, in the
-    chart, when every loop edge is one of its edges (points in the way are dropped); None
-    when that fails."""
+def _delaunay(
+    p, geom, W, P, boundary: set, target: float, ch, tries: int = 4, *, guard: bool = False, rim=None, ruling=None
+):
+    """Delaunay of the loop vertices and surface points ``target`` apart inside them
+    (:data:`RULED_ASPECT` times that along the surface's ``ruling``), in the chart, when every
+    loop edge is one of its edges (points in the way are dropped); None when that fails."""
     import shapely
     from scipy.spatial import Delaunay, QhullError, cKDTree
 
     if kind_of(p).flat and rim is not None:  # a flat patch needs points in its skirt only
         S = _skirt_points(p, P, rim, boundary, target)
     else:
-        S = _surface_points(p, [P], target)
+        S = _surface_points(p, [P], target, None if ruling is None else RULED_ASPECT * target)
     if not len(S) or geom.is_empty:
         return None
     a = np.array([e[0] for e in boundary])
@@ -298,8 +310,9 @@ def _ccw(W, F) -> Faces:
     return F
 
 
-def _refine(W, P, F, boundary: set, target: float, ch, *, guard: bool = False):
-    """Bisect every interior edge longer than ``target`` (3-D chord), red-green, until none is;
+def _refine(W, P, F, boundary: set, target: float, ch, *, guard: bool = False, ruling=None):
+    """Bisect every interior edge longer than ``target`` (3-D chord; across the surface's
+    ``ruling`` when it has one, along which chords are exact), red-green, until none is;
     an edge from a loop vertex only while it is longer than the bowed loop edges there too
     (:func:`_bowed`): such a loop edge is a chord below the curved surface, and midpoints
     lifted onto the surface close beside it would stand on it as fins, adding area, not shape."""
@@ -316,7 +329,10 @@ def _refine(W, P, F, boundary: set, target: float, ch, *, guard: bool = False):
         keys, inv = np.unique(np.minimum(x, y) * n + np.maximum(x, y), return_inverse=True)
         uniq = np.stack([keys // n, keys % n], axis=1)
         inv = inv.reshape(-1)
-        length = np.linalg.norm(P[uniq[:, 0]] - P[uniq[:, 1]], axis=1)
+        e = P[uniq[:, 0]] - P[uniq[:, 1]]
+        if ruling is not None:
+            e = e - np.outer(e @ ruling, ruling)
+        length = np.linalg.norm(e, axis=1)
         fixed = np.zeros(len(keys), bool)  # a loop edge is never split (found in the sorted keys)
         lk = loop[:, 0] * n + loop[:, 1]
         at = np.minimum(np.searchsorted(keys, lk), len(keys) - 1)

@@ -614,23 +614,32 @@ def test_a_files_budget_sets_how_finely_its_curved_patches_are_tessellated(radiu
     assert segments < DEFAULT_SEGMENTS == MAX_SEGMENTS == budget_segments(sphere, [cap], 1e-4 * radius)
 
 
-def test_a_long_thin_cylinder_decodes_no_finer_than_the_engine_checked_it():
-    """An edge round along a plate's side is a cylinder a hundred radii long: at the default
-    48 segments per turn its isotropic patch is hundreds of thousands of triangles (plate_holes'
-    four rounds made 1.26 M, 11 s of the file's check). ``decode`` tessellates it as the engine
-    measured it (``check_segments``: about ``CHECK_TRIANGLES``)."""
+def test_a_long_thin_cylinder_is_tessellated_across_its_axis_and_no_finer_than_the_engine_checked_it():
+    """An edge round along a plate's side is a cylinder a hundred radii long. Its loops lie on
+    it (an exact part), and chords along its axis lie on it too: the patch's points are
+    ``RULED_ASPECT`` times sparser along the axis than round it, and its edges are measured
+    across it. At the default 48 segments per turn it is then some thousand triangles (its
+    isotropic patch was hundreds of thousands: plate_holes' four rounds made 1.26 M, 11 s of
+    the file's check), every point of them within the loop chords' sagitta; and ``decode``
+    tessellates it as the engine measured it (``check_segments``: about ``CHECK_TRIANGLES``)."""
     from houghcore.kinds import Cylinder
     from houghcore.model.decode import CHECK_TRIANGLES, DEFAULT_SEGMENTS, _default_patch
-    from houghcore.model.trimmed import patch
+    from houghcore.model.trimmed import RULED_ASPECT, patch
 
     r, length = 0.01, 1.0
     cyl = Cylinder(axis_point=np.zeros(3), axis=np.array([0.0, 0.0, 1.0]), radius=r, h0=0.0, h1=length)
     t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
     ring = np.c_[r * np.cos(t), r * np.sin(t), np.zeros(24)]
     loops = [ring, (ring + [0, 0, length])[::-1]]
-    full = patch(cyl, loops, DEFAULT_SEGMENTS)[1]
+    pv, pf = patch(cyl, loops, DEFAULT_SEGMENTS)
+    rows = np.ceil(length / (RULED_ASPECT * 2 * np.pi * r / DEFAULT_SEGMENTS))  # an isotropic patch: 16 times more
+    assert len(pf) <= 2 * DEFAULT_SEGMENTS * (rows + 1)
+    bary = np.array([(i / 8, j / 8, 1 - (i + j) / 8) for i in range(9) for j in range(9 - i)])
+    inside = np.einsum("bk,fkd->fbd", bary, pv[pf]).reshape(-1, 3)
+    sagitta = r * (1 - np.cos(np.pi / 24))  # of the loops' chords; the patch's own are at most as deep
+    assert np.linalg.norm(inside[:, :2], axis=1).min() >= r - sagitta * (1 + 1e-9)
     pv, pf = _default_patch(cyl, loops, 1e-9)  # a budget that asks for the finest
-    assert len(full) > 5 * CHECK_TRIANGLES and len(pf) <= 2 * CHECK_TRIANGLES
+    assert len(pf) <= 2 * CHECK_TRIANGLES
     radial = np.linalg.norm(pv[:, :2], axis=1)
     assert np.allclose(radial, r) and np.ptp(pv[:, 2]) == pytest.approx(length)  # still the whole cylinder
 
