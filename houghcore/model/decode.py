@@ -333,10 +333,10 @@ def _pieces(f, owner) -> tuple[np.ndarray, list]:
     g = f[on]
     x, y = np.concatenate([g[:, 0], g[:, 1], g[:, 2]]), np.concatenate([g[:, 1], g[:, 2], g[:, 0]])
     n = np.int64(f.max(initial=0) + 1)
-    own = np.tile(owner[on], 3)
-    rows = np.tile(np.arange(len(on)), 3)
-    order = np.lexsort((own, np.minimum(x, y) * n + np.maximum(x, y)))
-    key = (np.minimum(x, y) * n + np.maximum(x, y))[order]
+    own, rows = np.tile(owner[on], 3), np.tile(np.arange(len(on)), 3)
+    edge = np.minimum(x, y) * n + np.maximum(x, y)  # an edge as one integer, as in _orient
+    order = np.lexsort((own, edge))
+    key = edge[order]
     join = (key[1:] == key[:-1]) & (own[order][1:] == own[order][:-1])  # an edge of two faces of one patch
     a, b = rows[order][:-1][join], rows[order][1:][join]
     graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(len(on), len(on)))
@@ -361,13 +361,11 @@ def _seams(v, open_edges) -> bool:
     its ends within :data:`SEAM_GAP` of the span? A group of patches so open is a solid
     (an unwelded tube's caps meet its walls so: 32 of its 1,456 edges, each beside its
     twin), where a sheet's open edges are its border, each alone."""
-    if not len(open_edges):
-        return True
+    if len(open_edges) < 2:
+        return not len(open_edges)
     from scipy.spatial import cKDTree
 
     ends = v[open_edges]  # (k, 2, 3)
-    if len(open_edges) < 2:
-        return False
     gap = SEAM_GAP * float(np.ptp(ends.reshape(-1, 3), axis=0).max())
     mid, half = ends.mean(axis=1), 0.5 * (ends[:, 1] - ends[:, 0])
     size = np.linalg.norm(half, axis=1)[:, None, None]
@@ -379,12 +377,13 @@ def _seams(v, open_edges) -> bool:
 
 
 def _orient(f, owner, anchored, v) -> Faces:
-    """Flip whole primitive patches so that each agrees with its neighbours across shared
-    edges (opposite directed edges), starting from the kept faces and the planes (whose
-    normal is the side their faces faced). Patches joined to neither agree with the first of
-    them, which keeps its outward side; when they close a solid on their own and enclose a
-    negative volume, all of them turn (a tube all primitives: its inner wall faces the axis,
-    not its outward side, and its caps' sphere and outer wall say so)."""
+    """Flip whole patches (``owner``: each face's, -1 a kept face; the pieces of
+    :func:`_pieces`) so that each agrees with its neighbours across shared edges (opposite
+    directed edges, by the most of those it shares with each), starting from the kept faces and
+    the planes (whose normal is the side their faces faced). Patches joined to neither agree
+    with the first of them, which keeps its outward side; when they close a solid on their own
+    (:func:`_seams`) and enclose a negative volume, all of them turn (a tube all primitives: its
+    inner wall faces the axis, not its outward side, and its caps' sphere and outer wall say so)."""
     x, y = np.concatenate([f[:, 0], f[:, 1], f[:, 2]]), np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
     own = np.tile(owner, 3)
     n = np.int64(f.max(initial=0) + 1)  # an edge as the one integer min n + max: sorts as the pair

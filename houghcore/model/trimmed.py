@@ -26,7 +26,7 @@ from houghcore.typed import Faces, Points
 #: How much farther apart than across it a patch's surface points lie along a ruling of its
 #: surface (:meth:`houghcore.kinds._base.Kind.ruling`, a cylinder's axis) when its loops lie on
 #: it: chords along a ruling are exact, and a long round of a small radius (a plate's edge) is
-#: so a few hundred triangles, not tens of thousands (plate_holes decoded 145 k, 21 k now).
+#: so a few hundred triangles, not tens of thousands (plate_holes' hybrid decoded to 145 k, now 26.6 k).
 RULED_ASPECT = 16.0
 
 #: Most bisection passes (each halves the longest interior edges).
