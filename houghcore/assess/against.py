@@ -69,7 +69,7 @@ def against_decimation(mesh, hybrid, budget: float, *, rebuild=None):
     dv, df, derr = decimate_to_tolerance(wv, wf, budget * diagonal)  # measured as below, unrounded
     decimation = plain(dv, df)
     size = geometry_bytes(mesh, decimation)
-    made = {}  # bytes -> the peer's tries at them, made and measured while a hybrid is measured
+    made = {}  # bytes -> the peer's tries at them, made while a hybrid is measured
     for care in (0, 1, 2) if rebuild is not None else (0,):
         if care:
             hybrid = rebuild(care)
@@ -78,8 +78,7 @@ def against_decimation(mesh, hybrid, budget: float, *, rebuild=None):
         if hybrid_size >= size:
             break  # no smaller than the decimation within the budget (more care is no smaller)
         job = in_background(measured, hybrid)  # on the other core: the decimations below release the GIL
-        # the peer it meets if it is sound, measured meanwhile as far as a sound file's error can be
-        made[hybrid_size] = _measured(mesh, _tries(mesh, hybrid_size), budget * (1 + TESSELLATION_SLACK))
+        made[hybrid_size] = _tries(mesh, hybrid_size)  # the peer it meets if it is sound
         first, change = job.result()
         over = not sound(first, change)
         if not over:
@@ -115,11 +114,11 @@ def _tries(mesh, target: int) -> list:
     return list(peer_decimations(mesh, target, number_format=mesh.number_format))
 
 
-def _measured(mesh, tries, within: float) -> list:
-    """``[(decimation, error)]``: each try measured as the file is, but only as far as telling
-    whether its error is ``within`` (a fraction of the diagonal): the error of one past it is
-    the first distance found past it. The branch and bound splits the same triangles whatever
-    ``within`` is, and only stops sooner: a try within a smaller bound is measured the same."""
+def _peer(mesh, target: int, within: float, tries=None):
+    """``(decimation, error)``: :func:`houghcore.assess.baseline.best_decimation`'s peer at
+    ``target`` bytes (``tries``: its :func:`_tries`, when made already), each try measured as
+    the file is, but only as far as telling whether its error is ``within`` (a fraction of the
+    diagonal): one past it loses to the file, and its error is the first distance found past it."""
     diagonal = float(mesh.diagonal)
 
     def error(d) -> float:
@@ -128,16 +127,7 @@ def _measured(mesh, tries, within: float) -> list:
             / diagonal
         )
 
-    return [(d, error(d)) for d in tries]
-
-
-def _peer(mesh, target: int, within: float, tried=None):
-    """``(decimation, error)``: :func:`houghcore.assess.baseline.best_decimation`'s peer at
-    ``target`` bytes, its tries measured as far as telling whether each is ``within`` (a
-    fraction of the diagonal; :func:`_measured`): one past it loses to the file. ``tried``:
-    its tries measured so already, as far as ``within`` or farther."""
-    if tried is None:
-        tried = _measured(mesh, _tries(mesh, target), within)
+    tried = [(d, error(d)) for d in (_tries(mesh, target) if tries is None else tries)]
     return min(tried, key=lambda t: (not t[0].fits, t[1]))  # one that fits the bytes first
 
 

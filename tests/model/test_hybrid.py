@@ -2,8 +2,6 @@
 within the budget with the loops locked, the written file decoding watertight within the
 budget, smaller than the paper's file, and the default path untouched."""
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
@@ -247,44 +245,3 @@ def test_a_decimation_that_stops_short_of_its_count_stands_for_every_count_below
     got = H._bisect(v, f, aim, 4.0, measure)
     assert asked[0] == 4 and all(c >= kept for c in asked[1:]) and len(asked) == len(set(asked))
     assert got[2][2] <= aim and kept < len(got[2][1]) < len(f)
-
-
-def test_the_peers_tries_are_measured_here_while_the_hybrid_is_measured_on_the_other_thread(models, monkeypatch):
-    """The file's check measures the decoded hybrid on the other core and, meanwhile, the
-    peer's tries at its bytes here, as far as a sound file's error can reach (the budget and
-    its tessellation's share): the hybrid's measure is made to wait until a try's has begun
-    on this thread (before, the tries were measured after it, one after the other)."""
-    import threading
-
-    import houghcore.assess.against as against
-    from houghcore.assess.against import against_decimation
-
-    mesh, out = models
-    hybrid = out["decimate"][1]
-    began, here = threading.Event(), threading.get_ident()
-    real, waited = against.hausdorff_bounds, []
-
-    def spy(original, v, f, **kw):
-        if "above" in kw and threading.get_ident() == here:
-            began.set()  # a peer's try measured on the caller's thread
-        elif "above" not in kw and threading.get_ident() != here:
-            waited.append(began.wait(timeout=30))  # the hybrid's measure, on the other thread
-        return real(original, v, f, **kw)
-
-    monkeypatch.setattr(against, "hausdorff_bounds", spy)
-    got = against_decimation(mesh, replace(hybrid, choice=None), BUDGET)
-    assert waited == [True] and got.choice is not None
-
-
-def test_a_try_measured_within_a_smaller_bound_is_measured_the_same_or_past_it():
-    """The peer's tries measured as far as a sound file's error (``_measured``) tell the
-    same as measured as far as the file's own: a try whose error is within the smaller bound
-    has that very error, and one past it is past it either way."""
-    from houghcore.assess.against import _measured, _tries
-
-    mesh = _half_blob(3)
-    tries = _tries(mesh, 6000)
-    wide = _measured(mesh, tries, 2 * BUDGET)
-    for bound in (0.3 * BUDGET, min(e for _, e in wide), 0.5 * (min(e for _, e in wide) + max(e for _, e in wide))):
-        for (_, far), (_, near) in zip(wide, _measured(mesh, tries, bound)):
-            assert near == far if far <= bound else near > bound
