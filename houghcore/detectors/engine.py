@@ -87,6 +87,14 @@ SHRINK = (1.0, 0.95, 0.8)
 OVERLAP = 0.5
 
 
+#: The kinds whose regions, checks and merges read a mesh cut finer as its uncut triangles
+#: (:meth:`Context.coarse`, issue 18), as the sphere's fit does: an organic mesh's spheres. The
+#: CAD kinds read the faces: a machined part cut finer gives its primitives already
+#: (tests/detectors/test_invariance.py), and a part's own flat faces with vertices on their
+#: straight edges would be cut facets too (octagonal_pocket: 30 faces fewer replaced).
+UNCUT_KINDS = ("sphere",)
+
+
 @dataclass(frozen=True)
 class Candidate:
     """A primitive the engine may take: its region decided by the budget, its own error,
@@ -172,7 +180,8 @@ def sphere_lines(mesh, frames):
     votes the engine's first round casts."""
     from houghcore.detectors.facets import facet_lines
 
-    return facet_lines(frames, _mesh_parts(mesh)[2])
+    vertices, faces, adjacency = _mesh_parts(mesh)
+    return facet_lines(frames, adjacency, vertices, faces)
 
 
 def branch(memory):
@@ -246,6 +255,13 @@ class Context:
         if self._facets is None:
             self._facets = sphere_lines(self.mesh, self.frames)
         return self._facets
+
+    def coarse(self, kind: str):
+        """The mesh's triangles cut finer made whole again
+        (:class:`houghcore.detectors.facets.Coarse`, of :meth:`facets`) for a region of ``kind``
+        (:data:`UNCUT_KINDS`), or None: the pieces its region takes whole, the triangles its
+        check and a merge's refit read."""
+        return self.facets().coarse if kind in UNCUT_KINDS else None
 
     def chords(self):
         """How far each face may leave a surface between its corners under the rule ``vertices``
@@ -349,6 +365,7 @@ class Context:
                 shrink * self.tolerance,
                 rule=self.rule,
                 chords=self.chords(),
+                coarse=self.coarse(prim.kind),
             )  # still exceed: test a little tighter
             if got is None or len(got.faces) < self.min_faces or self.cannot_pay(got):
                 return None
@@ -391,7 +408,16 @@ class Context:
         key = (got.kind, got.obj_line("%.17g"), np.asarray(got.faces, np.int64).tobytes())
         hit = self._sound.get(key, False)
         if hit is False:
-            made = sound(got, self.vertices, self.faces, self.frames, self.adjacency, self.tolerance, self.sizer.loops)
+            made = sound(
+                got,
+                self.vertices,
+                self.faces,
+                self.frames,
+                self.adjacency,
+                self.tolerance,
+                self.sizer.loops,
+                self.coarse(got.kind),
+            )
             hit = self._sound[key] = None if made is None else (np.array(made[0].faces, np.int64), made[1])
             return made
         if hit is None:
@@ -482,7 +508,7 @@ class Context:
             drop = False
             for i, k in enumerate(kept):
                 if k.kind == c.kind and self._similar(k.primitive, c.primitive):
-                    u = merged(k.primitive, c.primitive, self.vertices, self.faces)
+                    u = merged(k.primitive, c.primitive, self.vertices, self.faces, self.coarse(c.kind))
                     u = self.decide(u, active, removed, lines, size, k.provenance) if u is not None else None
                     if u is not None and self.order_key(u)[:1] <= self.order_key(k)[:1]:
                         owner[k.faces[owner[k.faces] == i]] = -1

@@ -26,6 +26,11 @@ times the diagonal) decide the region:
 
 Each kind's geometry (unbounded distance, surface normal, rebuild, refit, similarity) is its
 kind's, :mod:`houghcore.kinds`.
+
+On a mesh cut finer (:class:`houghcore.detectors.facets.Coarse`: a midpoint subdivision), steps
+1, 2, 4 and the region's check (:func:`sound`) can read the uncut triangles: each face tested
+as its uncut triangle, each uncut triangle taken whole, the check's roughness measured on
+them, a merge refitted on their corners; the region is then the uncut mesh's, its faces cut.
 """
 
 from __future__ import annotations
@@ -288,6 +293,7 @@ def region(
     max_angle: float = MAX_ANGLE,
     rule: str = "hausdorff",
     chords=None,
+    coarse=None,
 ):
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
@@ -300,8 +306,21 @@ def region(
     primitive refitted on the others (:meth:`~houghcore.kinds._base.Kind.refit`) before it grows
     within the bound; and when its refit on the grown region drops faces (a plane proposed on
     a fillet's first facet row grows onto the face beside it, whose area then sets the bound),
-    the region is decided once more from that refit."""
+    the region is decided once more from that refit.
+
+    ``coarse`` (:class:`houghcore.detectors.facets.Coarse`), optional: the triangles of a mesh
+    cut finer made whole again. Each face is then tested as its uncut triangle (its corners,
+    points and centroid, the surface's normal there), and the region takes each piece (an
+    uncut triangle's faces) whole or not at all (:func:`whole_pieces`): the region of the
+    uncut mesh, its faces cut as the mesh is."""
     geom = kind_of(prim)
+    fine = faces
+    if coarse is not None:
+        from houghcore.vote.normals import FaceFrames
+
+        o, cf = coarse.owner, coarse.frames
+        faces = coarse.faces[o]
+        frames = FaceFrames(cf.centroids[o], cf.normals[o], cf.areas[o], cf.valid[o])
     got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords)
     if got is None:
         return None
@@ -316,7 +335,20 @@ def region(
             if got is None:
                 return None
             prim, inside = got[0], got[1]
-    return geom.rebuild(prim, np.flatnonzero(inside), vertices, faces)
+    if coarse is not None:
+        inside = whole_pieces(inside, active, coarse.group)
+        if not inside.any():
+            return None
+    return geom.rebuild(prim, np.flatnonzero(inside), vertices, fine)
+
+
+def whole_pieces(inside: Bool, active: Bool, pieces: Int) -> Bool:
+    """``inside`` without the faces of the pieces (``pieces``, a label per face) of which an
+    ``active`` face is not inside."""
+    label = np.asarray(pieces, np.int64)
+    out = np.zeros(int(label.max(initial=-1)) + 1, bool)
+    out[label[np.asarray(active, bool) & ~inside]] = True
+    return inside & ~out[label]
 
 
 def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords):
@@ -474,19 +506,35 @@ def _largest_part(which: Int, adjacency: Adjacency, areas) -> Int:
     return which[label == best]
 
 
-def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, tol: float, loops_of):
+def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, tol: float, loops_of, coarse=None):
     """The primitive with a region that decodes soundly (:func:`houghcore.model.soundness.check`
     on its loops ``loops_of(prim)``) and its :class:`houghcore.model.soundness.Verdict`,
     repaired when it does not: the faces folded over the surface dropped, then the connected
-    part of the largest area kept; None when no repair makes it decode."""
+    part of the largest area kept; None when no repair makes it decode.
+
+    With ``coarse`` (:class:`houghcore.detectors.facets.Coarse`), the check reads the uncut
+    triangles of the region's pieces (:func:`region` takes them whole) and its loops through
+    their corners (the cut's midpoints lie on their edges): their roughness against the surface
+    is the uncut mesh's, where the midpoints a cut adds on the chords of a curved surface
+    would count as noise."""
+    from dataclasses import replace
+
     from houghcore.model.soundness import check
 
     geom = kind_of(prim)
     for _ in range(REPAIRS + 1):
-        verdict = check(prim, loops_of(prim), vertices, faces, tolerance=tol)
+        which = np.asarray(prim.faces, np.int64)
+        if coarse is None:
+            verdict = check(prim, loops_of(prim), vertices, faces, tolerance=tol)
+        else:  # the loops by the corners of the uncut triangles: the cut's midpoints on their edges dropped
+            mine = coarse.of(which)
+            corner = coarse.corners(mine)
+            loops = [lp[corner[lp]] for lp in loops_of(prim)]
+            verdict = check(replace(prim, faces=mine), loops, vertices, coarse.faces, tolerance=tol)
+            if verdict.aligned is not None:  # a face is as its coarse triangle
+                verdict = replace(verdict, aligned=verdict.aligned[np.searchsorted(mine, coarse.owner[which])])
         if verdict.ok:
             return prim, verdict
-        which = np.asarray(prim.faces, np.int64)
         if verdict.aligned is not None:
             which = which[verdict.aligned]
         part = _largest_part(which, adjacency, frames.areas)
@@ -496,10 +544,22 @@ def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, to
     return None
 
 
-def merged(a, b, vertices: Points, faces: Faces):
-    """One refitted primitive on the faces of both, or None when the kind cannot refit."""
+def merged(a, b, vertices: Points, faces: Faces, coarse=None):
+    """One refitted primitive on the faces of both, or None when the kind cannot refit; with
+    ``coarse`` (:class:`houghcore.detectors.facets.Coarse`), refitted on the uncut triangles of
+    those faces (the surface's samples, not the midpoints a cut adds on its chords), the
+    faces its own."""
+    from dataclasses import replace
+
     which = np.union1d(a.faces, b.faces)
-    return kind_of(a).refit(a, which, vertices, faces)
+    if coarse is None:
+        return kind_of(a).refit(a, which, vertices, faces)
+    got = kind_of(a).refit(a, coarse.of(which), vertices, coarse.faces)
+    if got is None:
+        return None
+    mine = np.zeros(len(faces), bool)
+    mine[which] = True
+    return replace(got, faces=coarse.fine(got.faces, mine))
 
 
 def similar(a, b, tol: float) -> bool:
@@ -520,4 +580,5 @@ __all__ = [
     "sound",
     "thin_faces",
     "welded_ids",
+    "whole_pieces",
 ]

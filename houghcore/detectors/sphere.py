@@ -24,7 +24,11 @@ Steps, each kept visible in :class:`SphereFit`:
 Steps 1 to 3 read each facet (connected coplanar faces, :mod:`houghcore.detectors.facets`) once,
 at its line: on a mesh whose neighbouring faces all turn, as the paper's, that is each face;
 on the same surface cut finer (a midpoint subdivision, an exporter's strips) it is the uncut
-mesh's lines and counts. Steps 4 and 5 read the faces themselves.
+mesh's lines and counts. Steps 4 and 5 read the faces themselves, or on a mesh cut finer the
+uncut triangles (:class:`~houghcore.detectors.facets.Coarse`): their corners, not the midpoints
+a cut adds on the chords, which lie inside the sphere by the chord's sagitta and would pull
+the fit in, their residuals, rings and counts; the faces assigned are the cut faces of the
+triangles assigned.
 
 The engine's rounds (:func:`propose_spheres`, which the registered detector runs): the votes of
 the faces still in the mesh on every grid, their top peaks fitted. Peaks that hold no sphere are
@@ -197,7 +201,17 @@ def fit_sphere_at_peak(
         return None
     if facets is not None:
         seed_faces = facets.faces_of(seed_faces, alive)  # every face of the F_A facets
-    pts = vertices[_used(faces, seed_faces, len(vertices))]
+    # 4-5 read the uncut triangles of a mesh cut finer (facets.coarse): their corners, counts,
+    # rings and residuals, not the midpoints a cut adds on its chords
+    coarse = None if facets is None else facets.coarse
+    fit_faces, fit_frames, fit_alive = faces, frames, alive
+    if coarse is not None:
+        fit_faces, fit_frames, fit_alive = coarse.faces, coarse.frames, coarse.alive(alive)
+        seed_faces = coarse.of(seed_faces)
+        seed_faces = seed_faces[fit_alive[seed_faces]]
+        if len(seed_faces) < opt.min_faces:
+            return None
+    pts = vertices[_used(fit_faces, seed_faces, len(vertices))]
     r_seed = float(np.median(np.linalg.norm(pts - center, axis=1)))
     try:
         c, r, _ = fit_sphere_points(pts, init=(center, r_seed), f_scale=0.05 * r_seed)
@@ -209,10 +223,13 @@ def fit_sphere_at_peak(
         max(2 * opt.candidate_pad * s, 0.5 * r_seed),
         float(np.linalg.norm(grid.bounds[1] - grid.bounds[0])),
     )
-    fit = _refine(vertices, faces, frames, alive, seed_faces, c, r, opt, limits)
+    fit = _refine(vertices, fit_faces, fit_frames, fit_alive, seed_faces, c, r, opt, limits)
     if fit is None:
         return None
     c, r, assigned = fit.center, fit.radius, fit.faces
+    vres = np.linalg.norm(vertices[_used(fit_faces, assigned, len(vertices))] - c, axis=1) - r
+    if coarse is not None:
+        assigned = coarse.fine(assigned, alive)
     tol, angle, sign = fit.tolerance, fit.max_angle, fit.orientation
     if facets is None:
         kappa = curvature_consistency(frames, assigned, c, r)
@@ -222,7 +239,6 @@ def fit_sphere_at_peak(
         kappa = curvature_consistency(lines, np.flatnonzero(facets.voters(taken)), c, r)
     if kappa < opt.min_curvature:
         return None
-    vres = np.linalg.norm(vertices[_used(faces, assigned, len(vertices))] - c, axis=1) - r
     rms = float(np.sqrt(np.mean(vres**2)))
     sphere = Sphere(
         c,

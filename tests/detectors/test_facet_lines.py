@@ -127,3 +127,71 @@ def test_votes_taken_away_are_the_votes_cast_afresh():
         assert not mem["cast"][gi][1].is_sparse
         fresh = cast_votes(lines.frames, grid, active=lines.voters(later)).data
         assert np.array_equal(mem["cast"][gi][1].data, fresh)
+
+
+def _as_set(vertices, triangles):
+    """Triangles by their corners' positions, whatever their order or numbering."""
+    return {tuple(sorted(map(tuple, np.round(np.asarray(vertices)[t], 12)))) for t in np.asarray(triangles)}
+
+
+def _coarse(v, f):
+    frames = face_frames(v, f)
+    return frames, facet_lines(frames, face_adjacency(v, f), v, f)
+
+
+def test_an_uncut_mesh_reads_its_own_faces():
+    # every vertex of an icosphere, and of a quad of two triangles, is a corner of each of its
+    # facets: nothing to make whole again (the fit, regions and checks read the faces as before)
+    part = S.icosphere((0, 0, 0), 1.0, 3)
+    assert _coarse(part.vertices, part.faces)[1].coarse is None
+    quad = np.array([[0.0, 0, 0], [1, 0, 0], [1.2, 1, 0], [0, 1, 0], [0.5, 0.5, 1]])
+    faces = np.array([[0, 1, 2], [0, 2, 3], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    lines = _coarse(quad, faces)[1]
+    assert not lines.single and lines.coarse is None
+
+
+@pytest.mark.parametrize("times", [1, 2])
+def test_a_mesh_cut_finer_has_the_uncut_triangles(times):
+    # a midpoint subdivision's facets are the uncut triangles: their corners are the uncut
+    # mesh's faces, each cut face lies in its own, and the pieces' areas are the uncut faces'
+    part = S.icosphere((0.3, -0.2, 0.1), 1.0, 2)
+    v, f = _midpoints(part.vertices, part.faces, times)
+    frames, lines = _coarse(v, f)
+    coarse = lines.coarse
+    assert coarse is not None and len(coarse.faces) == len(part.faces)
+    assert _as_set(v, coarse.faces) == _as_set(part.vertices, part.faces)
+    assert np.allclose(np.bincount(coarse.owner, weights=frames.areas), coarse.frames.areas, rtol=1e-9, atol=0)
+    assert np.bincount(coarse.group).max() == np.bincount(coarse.group).min() == 4**times
+    # oriented as its faces
+    assert (np.einsum("ij,ij->i", coarse.frames.normals[coarse.owner], frames.normals) > 1 - 1e-9).all()
+    # more than half of a piece's area left: it is alive, and gives back its faces still active
+    active = np.ones(len(f), bool)
+    one = np.flatnonzero(coarse.group == coarse.group[0])
+    active[one[: len(one) // 2 - 1]] = False
+    alive = coarse.alive(active)
+    assert alive[coarse.owner[one[-1]]] and alive.all()
+    active[one[: len(one) // 2 + 1]] = False
+    assert not coarse.alive(active)[coarse.owner[one[-1]]]
+    assert np.array_equal(coarse.fine(coarse.of(one[:1]), np.ones(len(f), bool)), one)
+
+
+def test_a_cut_quad_is_fanned_from_its_first_corner():
+    # a flat quad of two triangles cut finer: its two triangles again, from its corner first in
+    # x, then y, then z, whichever diagonal the uncut quad had (the choice reads the positions
+    # alone); each cut face in the fan triangle its centroid lies in
+    quad = np.array([[0.0, 0, 0], [2, 0, 0], [2.2, 1, 0], [0, 1.1, 0]])
+    top = np.array([1.0, 0.5, 1.0])
+    for diagonal in ([[0, 1, 2], [0, 2, 3]], [[0, 1, 3], [1, 2, 3]]):
+        faces = np.array(diagonal + [[0, 4, 1], [1, 4, 2], [2, 4, 3], [3, 4, 0]])
+        v, f = _midpoints(np.vstack([quad, top]), faces, 1)
+        frames, lines = _coarse(v, f)
+        coarse = lines.coarse
+        flat = np.flatnonzero(np.abs(frames.centroids[:, 2]) < 1e-12)  # the quad's 8 cut faces
+        assert len(flat) == 8 and len(np.unique(coarse.group[flat])) == 1
+        fan = coarse.faces[np.unique(coarse.owner[flat])]
+        assert _as_set(v, fan) == _as_set(quad, [[0, 1, 2], [0, 2, 3]])
+        for face in flat:
+            a, b, c = v[coarse.faces[coarse.owner[face]]][:, :2]
+            x = frames.centroids[face, :2]
+            w = np.linalg.solve(np.c_[b - a, c - a], x - a)
+            assert w.min() >= -1e-12 and w.sum() <= 1 + 1e-12
