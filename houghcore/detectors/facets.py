@@ -305,9 +305,13 @@ def coarse_triangles(vertices, faces, frames: FaceFrames, labels: Int) -> Coarse
     if not maybe.any():
         return None
     # each facet's plane: its area-weighted normal and centroid, an in-plane basis
-    normal = np.stack([np.bincount(label, weights=w * frames.normals[:, j], minlength=k) for j in range(3)], 1)
+    normal = np.asarray(
+        np.stack([np.bincount(label, weights=w * frames.normals[:, j], minlength=k) for j in range(3)], 1), np.float64
+    )
     normal /= np.maximum(np.linalg.norm(normal, axis=1), 1e-300)[:, None]
-    centre = np.stack([np.bincount(label, weights=w * frames.centroids[:, j], minlength=k) for j in range(3)], 1)
+    centre = np.asarray(
+        np.stack([np.bincount(label, weights=w * frames.centroids[:, j], minlength=k) for j in range(3)], 1), np.float64
+    )
     centre /= np.maximum(total, 1e-300)[:, None]
     seed = np.where(np.abs(normal[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
     u = np.cross(normal, seed)

@@ -70,8 +70,8 @@ def _merges(monkeypatch) -> list:
     made: list = []
     merged = regions.merged
 
-    def spy(a, b, vertices, faces):
-        u = merged(a, b, vertices, faces)
+    def spy(a, b, vertices, faces, coarse=None):
+        u = merged(a, b, vertices, faces, coarse)
         if u is not None:
             made.append(u)
         return u
