@@ -94,6 +94,12 @@ OVERLAP = 0.5
 #: straight edges would be cut facets too (octagonal_pocket: 30 faces fewer replaced).
 UNCUT_KINDS = ("sphere",)
 
+#: The kinds whose proposed faces keep no flat facet of several triangles that their surface
+#: crosses at an angle (:func:`houghcore.detectors.regions.planar_seed`): a sphere through a
+#: tube's two rims holds its flat annuli within the budget, and would be taken for both caps'
+#: planes (the grow step already refuses such faces).
+PLANAR_GATED_KINDS = ("sphere",)
+
 
 @dataclass(frozen=True)
 class Candidate:
@@ -230,6 +236,7 @@ class Context:
         self._pricing = None  # its making, started here on the idle core: see rest_price
         self._facets = None  # the facets' lines: see facets
         self._chords = None  # the faces' chord depths (coverage): see chords
+        self._flats: np.ndarray | None = None  # the flat facets of several triangles: see flats
         self.min_faces = MIN_FACES if self.objective == "bytes" else MIN_FACES_COVERAGE
         # the area budget: the decoded model keeps the input's area within AREA_TOLERANCE
         self.area_allowance = AREA_TOLERANCE * float(self.frames.areas.sum())
@@ -262,6 +269,20 @@ class Context:
         (:data:`UNCUT_KINDS`), or None: the pieces its region takes whole, the triangles its
         check and a merge's refit read."""
         return self.facets().coarse if kind in UNCUT_KINDS else None
+
+    def flats(self, kind: str):
+        """The mesh's flat facets of several (uncut) triangles, a label per face
+        (:func:`houghcore.detectors.regions.flat_facets`, made once) for a region of ``kind``
+        (:data:`PLANAR_GATED_KINDS`), or None."""
+        if kind not in PLANAR_GATED_KINDS:
+            return None
+        if self._flats is None:
+            from houghcore.detectors.regions import flat_facets
+
+            facets = self.facets()
+            units = facets.coarse.owner if facets.coarse is not None else np.arange(len(facets.labels))
+            self._flats = flat_facets(facets.labels, units)
+        return self._flats
 
     def chords(self):
         """How far each face may leave a surface between its corners under the rule ``vertices``
@@ -366,6 +387,7 @@ class Context:
                 rule=self.rule,
                 chords=self.chords(),
                 coarse=self.coarse(prim.kind),
+                flats=self.flats(prim.kind),
             )  # still exceed: test a little tighter
             if got is None or len(got.faces) < self.min_faces or self.cannot_pay(got):
                 return None

@@ -294,6 +294,7 @@ def region(
     rule: str = "hausdorff",
     chords=None,
     coarse=None,
+    flats=None,
 ):
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
@@ -312,7 +313,11 @@ def region(
     cut finer made whole again. Each face is then tested as its uncut triangle (its corners,
     points and centroid, the surface's normal there), and the region takes each piece (an
     uncut triangle's faces) whole or not at all (:func:`whole_pieces`): the region of the
-    uncut mesh, its faces cut as the mesh is."""
+    uncut mesh, its faces cut as the mesh is.
+
+    ``flats`` (a label per face, :func:`flat_facets`), optional: the flat facets of several
+    triangles, whose proposed faces the region keeps only where the facet's normal agrees with
+    the surface's somewhere on it (:func:`planar_seed`)."""
     geom = kind_of(prim)
     fine = faces
     if coarse is not None:
@@ -321,7 +326,7 @@ def region(
         o, cf = coarse.owner, coarse.frames
         faces = coarse.faces[o]
         frames = FaceFrames(cf.centroids[o], cf.normals[o], cf.areas[o], cf.valid[o])
-    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords)
+    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords, flats)
     if got is None:
         return None
     prim, inside, bounded = got
@@ -331,7 +336,9 @@ def region(
         if refitted is None:
             return None
         if len(refitted.faces) < len(which):
-            got = _grown(geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords)
+            got = _grown(
+                geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords, flats
+            )
             if got is None:
                 return None
             prim, inside = got[0], got[1]
@@ -351,13 +358,15 @@ def whole_pieces(inside: Bool, active: Bool, pieces: Int) -> Bool:
     return inside & ~out[label]
 
 
-def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords):
+def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords, flats=None):
     """:func:`region`'s trim and growth: ``(primitive, inside, bounded)`` (the primitive, refitted
     when the kind's bound dropped some of its faces; the faces of the region, (m,) bool; whether
     the kind bounds the normals itself), or None when no face is left."""
     seed = np.asarray(prim.faces, np.int64)
     seed = seed[active[seed]]
     seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle, chords)]
+    if flats is not None:
+        seed = seed[planar_seed(geom, prim, frames, seed, flats, max_angle)]
     if not len(seed):
         return None
     nrm = frames.normals
@@ -405,6 +414,44 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
             measured = count
     inside |= _holes(geom, prim, vertices, faces, frames, adjacency, active, inside, tol, side, rule, max_angle, chords)
     return prim, inside, bound is not None
+
+
+def flat_facets(labels: Int, units: Int) -> Int:
+    """The flat facets of several triangles, a label per face (-1 for a face of a facet of one):
+    ``labels`` the mesh's facets (:func:`houghcore.detectors.facets.facet_labels`), ``units``
+    the triangle each face is a piece of (its own index, or on a mesh cut finer its uncut
+    triangle, :attr:`houghcore.detectors.facets.Coarse.owner`): a triangle cut in four is
+    a facet of one, as uncut."""
+    label = np.asarray(labels, np.int64)
+    if not len(label):
+        return label.copy()
+    pairs = np.unique(np.c_[label, np.asarray(units, np.int64)], axis=0)
+    several = np.bincount(pairs[:, 0], minlength=int(label.max()) + 1) >= 2
+    return np.where(several[label], label, -1)
+
+
+def planar_seed(geom, prim, frames, seed: Int, flats: Int, max_angle: float = MAX_ANGLE) -> Bool:
+    """Which of the proposed faces ``seed`` a curved surface keeps, (k,) bool: all but those of
+    a flat facet of several triangles (``flats``, :func:`flat_facets`) none of whose proposed
+    faces has its normal within ``max_angle`` degrees of the surface's at its centroid, either
+    way. Such a facet is a plane: its faces do not turn, and a surface that crosses it at an
+    angle holds it within the budget only because it is narrow where it crosses (a tube's flat
+    annulus as thin as the budget lies on the sphere through its rims, 45 degrees from it).
+    A facet of a curved surface's tessellation, its corners on it, is a chord that the
+    surface's normal crosses inside it (its plane cuts the surface in a circle whose centre is
+    the foot of the surface's normal), or near it; a face alone in its facet is a sample of
+    its surface whatever its normal's noise, as the grow step reads it."""
+    if not len(seed):
+        return np.zeros(0, bool)
+    label = np.asarray(flats, np.int64)[seed]
+    several = label >= 0
+    if not several.any():
+        return np.ones(len(seed), bool)
+    cos = np.abs(np.einsum("ij,ij->i", frames.normals[seed], geom.normal(prim, frames.centroids[seed])))
+    agree = (cos >= np.cos(np.radians(max_angle))) | ~frames.valid[seed]
+    somewhere = np.zeros(int(label.max()) + 1, bool)
+    somewhere[label[several & agree]] = True
+    return ~several | somewhere[np.maximum(label, 0)]
 
 
 #: Rings of faces around a region searched for the holes it encloses (:func:`_holes`).
@@ -574,7 +621,9 @@ __all__ = [
     "REMEASURE",
     "face_adjacency",
     "fits",
+    "flat_facets",
     "merged",
+    "planar_seed",
     "region",
     "similar",
     "sound",
