@@ -271,9 +271,9 @@ class Context:
         return self.facets().coarse if kind in UNCUT_KINDS else None
 
     def flats(self, kind: str):
-        """The mesh's flat facets of several (uncut) triangles, a label per face
-        (:func:`houghcore.detectors.regions.flat_facets`, made once) for a region of ``kind``
-        (:data:`PLANAR_GATED_KINDS`), or None."""
+        """The mesh's flat facets of as many (uncut) triangles as a primitive needs (its
+        ``min_faces``), a label per face (:func:`houghcore.detectors.regions.flat_facets`, made
+        once) for a region of ``kind`` (:data:`PLANAR_GATED_KINDS`), or None."""
         if kind not in PLANAR_GATED_KINDS:
             return None
         if self._flats is None:
@@ -281,7 +281,7 @@ class Context:
 
             facets = self.facets()
             units = facets.coarse.owner if facets.coarse is not None else np.arange(len(facets.labels))
-            self._flats = flat_facets(facets.labels, units)
+            self._flats = flat_facets(facets.labels, units, self.min_faces)
         return self._flats
 
     def chords(self):

@@ -416,17 +416,20 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
     return prim, inside, bound is not None
 
 
-def flat_facets(labels: Int, units: Int) -> Int:
-    """The flat facets of several triangles, a label per face (-1 for a face of a facet of one):
-    ``labels`` the mesh's facets (:func:`houghcore.detectors.facets.facet_labels`), ``units``
-    the triangle each face is a piece of (its own index, or on a mesh cut finer its uncut
-    triangle, :attr:`houghcore.detectors.facets.Coarse.owner`): a triangle cut in four is
-    a facet of one, as uncut."""
+def flat_facets(labels: Int, units: Int, least: int = 2) -> Int:
+    """The flat facets of at least ``least`` triangles, a label per face (-1 for a face of a
+    smaller facet): ``labels`` the mesh's facets (:func:`houghcore.detectors.facets.facet_labels`),
+    ``units`` the triangle each face is a piece of (its own index, or on a mesh cut finer its
+    uncut triangle, :attr:`houghcore.detectors.facets.Coarse.owner`): a triangle cut in four
+    is a facet of one, as uncut. The engine's ``least`` is the faces a primitive needs
+    (:data:`houghcore.detectors.engine.MIN_FACES`): a facet that many triangles is a plane
+    of its own; a smaller one (an organic mesh's quad of two triangles coplanar by chance, 90
+    of the cow's) is a sample of the surface it lies in, its normal as noisy as a face's."""
     label = np.asarray(labels, np.int64)
     if not len(label):
         return label.copy()
     pairs = np.unique(np.c_[label, np.asarray(units, np.int64)], axis=0)
-    several = np.bincount(pairs[:, 0], minlength=int(label.max()) + 1) >= 2
+    several = np.bincount(pairs[:, 0], minlength=int(label.max()) + 1) >= max(int(least), 2)
     return np.where(several[label], label, -1)
 
 
@@ -439,8 +442,9 @@ def planar_seed(geom, prim, frames, seed: Int, flats: Int, max_angle: float = MA
     annulus as thin as the budget lies on the sphere through its rims, 45 degrees from it).
     A facet of a curved surface's tessellation, its corners on it, is a chord that the
     surface's normal crosses inside it (its plane cuts the surface in a circle whose centre is
-    the foot of the surface's normal), or near it; a face alone in its facet is a sample of
-    its surface whatever its normal's noise, as the grow step reads it."""
+    the foot of the surface's normal), or near it; a face alone in its facet (or in one too
+    small to be a primitive) is a sample of its surface whatever its normal's noise, as the
+    grow step reads it."""
     if not len(seed):
         return np.zeros(0, bool)
     label = np.asarray(flats, np.int64)[seed]
