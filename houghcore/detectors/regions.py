@@ -9,7 +9,10 @@ times the diagonal) decide the region:
    Under the objective ``coverage`` (the rule ``vertices``, :func:`houghcore.parameters.rule_of`)
    its corners only, the surface's normal at each and at its centroid agreeing with the
    face's (:func:`_within`): a coarse export's facet is a chord of its surface, its corners
-   on it, its middle up to the chord's sagitta inside.
+   on it, its middle up to the chord's sagitta inside. A sphere keeps no flat facet of as many
+   triangles as a primitive needs that it crosses at more than :data:`MAX_ANGLE` everywhere
+   (:func:`planar_seed`: a tube's flat annulus as thin as the budget, on the sphere through
+   its rims).
 2. **Grow**: every face connected across edges to the region (vertices welded by position, so
    triangle soups connect) joins it when its vertices and centroid lie within ``E`` and its
    normal agrees with the surface normal there (within :data:`MAX_ANGLE`, on the side the
@@ -320,6 +323,8 @@ def region(
     the surface's somewhere on it (:func:`planar_seed`)."""
     geom = kind_of(prim)
     fine = faces
+    if flats is not None:
+        flats = (flats, frames.areas)  # a flat facet's share by the mesh's own faces' areas
     if coarse is not None:
         from houghcore.vote.normals import FaceFrames
 
@@ -366,7 +371,7 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
     seed = seed[active[seed]]
     seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle, chords)]
     if flats is not None:
-        seed = seed[planar_seed(geom, prim, frames, seed, flats, max_angle)]
+        seed = seed[planar_seed(geom, prim, frames, seed, flats[0], max_angle, flats[1])]
     if not len(seed):
         return None
     nrm = frames.normals
@@ -433,13 +438,19 @@ def flat_facets(labels: Int, units: Int, least: int = 2) -> Int:
     return np.where(several[label], label, -1)
 
 
-def planar_seed(geom, prim, frames, seed: Int, flats: Int, max_angle: float = MAX_ANGLE) -> Bool:
+def planar_seed(
+    geom, prim, frames, seed: Int, flats: Int, max_angle: float = MAX_ANGLE, areas=None, share: float = 0.5
+) -> Bool:
     """Which of the proposed faces ``seed`` a curved surface keeps, (k,) bool: all but those of
-    a flat facet of several triangles (``flats``, :func:`flat_facets`) none of whose proposed
+    a flat facet of several triangles (``flats``, :func:`flat_facets`) more than ``share`` of
+    whose area (``areas`` per face, default the frames') is proposed and none of whose proposed
     faces has its normal within ``max_angle`` degrees of the surface's at its centroid, either
     way. Such a facet is a plane: its faces do not turn, and a surface that crosses it at an
     angle holds it within the budget only because it is narrow where it crosses (a tube's flat
     annulus as thin as the budget lies on the sphere through its rims, 45 degrees from it).
+    A region that takes a flat face's rim alone (a CAD part's slivers about a bore, its edge
+    within the budget) leaves the face, its area and its kind, where it was; a finer cut
+    changes neither share (a mesh cut finer reads its uncut triangles whole).
     A facet of a curved surface's tessellation, its corners on it, is a chord that the
     surface's normal crosses inside it (its plane cuts the surface in a circle whose centre is
     the foot of the surface's normal), or near it; a face alone in its facet (or in one too
@@ -453,9 +464,16 @@ def planar_seed(geom, prim, frames, seed: Int, flats: Int, max_angle: float = MA
         return np.ones(len(seed), bool)
     cos = np.abs(np.einsum("ij,ij->i", frames.normals[seed], geom.normal(prim, frames.centroids[seed])))
     agree = (cos >= np.cos(np.radians(max_angle))) | ~frames.valid[seed]
-    somewhere = np.zeros(int(label.max()) + 1, bool)
+    k = int(label.max()) + 1
+    somewhere = np.zeros(k, bool)
     somewhere[label[several & agree]] = True
-    return ~several | somewhere[np.maximum(label, 0)]
+    area = np.asarray(frames.areas if areas is None else areas, np.float64)
+    every = np.asarray(flats, np.int64)
+    on = every >= 0
+    total = np.bincount(every[on], weights=area[on], minlength=k)[:k]
+    taken = np.bincount(label[several], weights=area[seed[several]], minlength=k)
+    most = taken > share * total
+    return ~several | somewhere[np.maximum(label, 0)] | ~most[np.maximum(label, 0)]
 
 
 #: Rings of faces around a region searched for the holes it encloses (:func:`_holes`).
