@@ -59,6 +59,15 @@ def test_a_flat_annulus_within_the_budget_of_a_sphere_is_no_region_of_it() -> No
     flats = flat_facets(facet_labels(frames, adjacency), np.arange(len(f)))
     assert len(np.unique(flats[caps])) == 2 and (flats[caps] >= 0).all()
     assert region(proposed, v, f, frames, adjacency, active, tol, flats=flats) is None
+    # a third of one annulus (a region's edge within the budget, a flat face's rim) is no
+    # plane taken for a sphere: the gate drops a facet only when most of its area is proposed
+    top = caps[scene.labels[caps] == 3]
+    angle = np.arctan2(frames.centroids[top, 1], frames.centroids[top, 0])
+    third = top[angle < -np.pi / 3]
+    share = frames.areas[third].sum() / frames.areas[top].sum()
+    assert 0.25 < share < 0.5
+    got = region(Sphere(ball.center, ball.radius, third), v, f, frames, adjacency, active, tol, flats=flats)
+    assert got is not None and np.array_equal(np.sort(got.faces), third)
 
 
 @pytest.mark.parametrize("times", [0, 1, 2])
