@@ -11,8 +11,8 @@ times the diagonal) decide the region:
    face's (:func:`_within`): a coarse export's facet is a chord of its surface, its corners
    on it, its middle up to the chord's sagitta inside. A sphere keeps no flat facet of as many
    triangles as a primitive needs that it crosses at more than :data:`MAX_ANGLE` everywhere
-   (:func:`planar_seed`: a tube's flat annulus as thin as the budget, on the sphere through
-   its rims).
+   and of which it was proposed most of the area (:func:`planar_seed`: a tube's flat annulus
+   as thin as the budget, on the sphere through its rims).
 2. **Grow**: every face connected across edges to the region (vertices welded by position, so
    triangle soups connect) joins it when its vertices and centroid lie within ``E`` and its
    normal agrees with the surface normal there (within :data:`MAX_ANGLE`, on the side the
