@@ -9,7 +9,10 @@ times the diagonal) decide the region:
    Under the objective ``coverage`` (the rule ``vertices``, :func:`houghcore.parameters.rule_of`)
    its corners only, the surface's normal at each and at its centroid agreeing with the
    face's (:func:`_within`): a coarse export's facet is a chord of its surface, its corners
-   on it, its middle up to the chord's sagitta inside.
+   on it, its middle up to the chord's sagitta inside. A sphere keeps no flat facet of as many
+   triangles as a primitive needs that it crosses at more than :data:`MAX_ANGLE` everywhere
+   and of which it was proposed most of the area (:func:`planar_seed`: a tube's flat annulus
+   as thin as the budget, on the sphere through its rims).
 2. **Grow**: every face connected across edges to the region (vertices welded by position, so
    triangle soups connect) joins it when its vertices and centroid lie within ``E`` and its
    normal agrees with the surface normal there (within :data:`MAX_ANGLE`, on the side the
@@ -26,6 +29,11 @@ times the diagonal) decide the region:
 
 Each kind's geometry (unbounded distance, surface normal, rebuild, refit, similarity) is its
 kind's, :mod:`houghcore.kinds`.
+
+On a mesh cut finer (:class:`houghcore.detectors.facets.Coarse`: a midpoint subdivision), steps
+1, 2, 4 and the region's check (:func:`sound`) can read the uncut triangles: each face tested
+as its uncut triangle, each uncut triangle taken whole, the check's roughness measured on
+them, a merge refitted on their corners; the region is then the uncut mesh's, its faces cut.
 """
 
 from __future__ import annotations
@@ -288,6 +296,8 @@ def region(
     max_angle: float = MAX_ANGLE,
     rule: str = "hausdorff",
     chords=None,
+    coarse=None,
+    flats=None,
 ):
     """The primitive with its region decided by the budget (trim, grow, rebuild), or None when
     no face is left. ``active`` are the faces still in the mesh; ``tol`` the budget in mesh
@@ -300,9 +310,28 @@ def region(
     primitive refitted on the others (:meth:`~houghcore.kinds._base.Kind.refit`) before it grows
     within the bound; and when its refit on the grown region drops faces (a plane proposed on
     a fillet's first facet row grows onto the face beside it, whose area then sets the bound),
-    the region is decided once more from that refit."""
+    the region is decided once more from that refit.
+
+    ``coarse`` (:class:`houghcore.detectors.facets.Coarse`), optional: the triangles of a mesh
+    cut finer made whole again. Each face is then tested as its uncut triangle (its corners,
+    points and centroid, the surface's normal there), and the region takes each piece (an
+    uncut triangle's faces) whole or not at all (:func:`whole_pieces`): the region of the
+    uncut mesh, its faces cut as the mesh is.
+
+    ``flats`` (a label per face, :func:`flat_facets`), optional: the flat facets of several
+    triangles, whose proposed faces the region keeps only where the facet's normal agrees with
+    the surface's somewhere on it (:func:`planar_seed`)."""
     geom = kind_of(prim)
-    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords)
+    fine = faces
+    if flats is not None:
+        flats = (flats, frames.areas)  # a flat facet's share by the mesh's own faces' areas
+    if coarse is not None:
+        from houghcore.vote.normals import FaceFrames
+
+        o, cf = coarse.owner, coarse.frames
+        faces = coarse.faces[o]
+        frames = FaceFrames(cf.centroids[o], cf.normals[o], cf.areas[o], cf.valid[o])
+    got = _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords, flats)
     if got is None:
         return None
     prim, inside, bounded = got
@@ -312,20 +341,37 @@ def region(
         if refitted is None:
             return None
         if len(refitted.faces) < len(which):
-            got = _grown(geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords)
+            got = _grown(
+                geom, refitted, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords, flats
+            )
             if got is None:
                 return None
             prim, inside = got[0], got[1]
-    return geom.rebuild(prim, np.flatnonzero(inside), vertices, faces)
+    if coarse is not None:
+        inside = whole_pieces(inside, active, coarse.group)
+        if not inside.any():
+            return None
+    return geom.rebuild(prim, np.flatnonzero(inside), vertices, fine)
 
 
-def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords):
+def whole_pieces(inside: Bool, active: Bool, pieces: Int) -> Bool:
+    """``inside`` without the faces of the pieces (``pieces``, a label per face) of which an
+    ``active`` face is not inside."""
+    label = np.asarray(pieces, np.int64)
+    out = np.zeros(int(label.max(initial=-1)) + 1, bool)
+    out[label[np.asarray(active, bool) & ~inside]] = True
+    return inside & ~out[label]
+
+
+def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angle, rule, chords, flats=None):
     """:func:`region`'s trim and growth: ``(primitive, inside, bounded)`` (the primitive, refitted
     when the kind's bound dropped some of its faces; the faces of the region, (m,) bool; whether
     the kind bounds the normals itself), or None when no face is left."""
     seed = np.asarray(prim.faces, np.int64)
     seed = seed[active[seed]]
     seed = seed[_within(geom, prim, vertices, faces, frames, tol, seed, rule, max_angle, chords)]
+    if flats is not None:
+        seed = seed[planar_seed(geom, prim, frames, seed, flats[0], max_angle, flats[1])]
     if not len(seed):
         return None
     nrm = frames.normals
@@ -373,6 +419,61 @@ def _grown(geom, prim, vertices, faces, frames, adjacency, active, tol, max_angl
             measured = count
     inside |= _holes(geom, prim, vertices, faces, frames, adjacency, active, inside, tol, side, rule, max_angle, chords)
     return prim, inside, bound is not None
+
+
+def flat_facets(labels: Int, units: Int, least: int = 2) -> Int:
+    """The flat facets of at least ``least`` triangles, a label per face (-1 for a face of a
+    smaller facet): ``labels`` the mesh's facets (:func:`houghcore.detectors.facets.facet_labels`),
+    ``units`` the triangle each face is a piece of (its own index, or on a mesh cut finer its
+    uncut triangle, :attr:`houghcore.detectors.facets.Coarse.owner`): a triangle cut in four
+    is a facet of one, as uncut. The engine's ``least`` is the faces a primitive needs
+    (:data:`houghcore.detectors.engine.MIN_FACES`): a facet that many triangles is a plane
+    of its own; a smaller one (an organic mesh's quad of two triangles coplanar by chance, 90
+    of the cow's) is a sample of the surface it lies in, its normal as noisy as a face's."""
+    label = np.asarray(labels, np.int64)
+    if not len(label):
+        return label.copy()
+    pairs = np.unique(np.c_[label, np.asarray(units, np.int64)], axis=0)
+    several = np.bincount(pairs[:, 0], minlength=int(label.max()) + 1) >= max(int(least), 2)
+    return np.where(several[label], label, -1)
+
+
+def planar_seed(
+    geom, prim, frames, seed: Int, flats: Int, max_angle: float = MAX_ANGLE, areas=None, share: float = 0.5
+) -> Bool:
+    """Which of the proposed faces ``seed`` a curved surface keeps, (k,) bool: all but those of
+    a flat facet of several triangles (``flats``, :func:`flat_facets`) more than ``share`` of
+    whose area (``areas`` per face, default the frames') is proposed and none of whose proposed
+    faces has its normal within ``max_angle`` degrees of the surface's at its centroid, either
+    way. Such a facet is a plane: its faces do not turn, and a surface that crosses it at an
+    angle holds it within the budget only because it is narrow where it crosses (a tube's flat
+    annulus as thin as the budget lies on the sphere through its rims, 45 degrees from it).
+    A region that takes a flat face's rim alone (a CAD part's slivers about a bore, its edge
+    within the budget) leaves the face, its area and its kind, where it was; a finer cut
+    changes neither share (a mesh cut finer reads its uncut triangles whole).
+    A facet of a curved surface's tessellation, its corners on it, is a chord that the
+    surface's normal crosses inside it (its plane cuts the surface in a circle whose centre is
+    the foot of the surface's normal), or near it; a face alone in its facet (or in one too
+    small to be a primitive) is a sample of its surface whatever its normal's noise, as the
+    grow step reads it."""
+    if not len(seed):
+        return np.zeros(0, bool)
+    label = np.asarray(flats, np.int64)[seed]
+    several = label >= 0
+    if not several.any():
+        return np.ones(len(seed), bool)
+    cos = np.abs(np.einsum("ij,ij->i", frames.normals[seed], geom.normal(prim, frames.centroids[seed])))
+    agree = (cos >= np.cos(np.radians(max_angle))) | ~frames.valid[seed]
+    k = int(label.max()) + 1
+    somewhere = np.zeros(k, bool)
+    somewhere[label[several & agree]] = True
+    area = np.asarray(frames.areas if areas is None else areas, np.float64)
+    every = np.asarray(flats, np.int64)
+    on = every >= 0
+    total = np.bincount(every[on], weights=area[on], minlength=k)[:k]
+    taken = np.bincount(label[several], weights=area[seed[several]], minlength=k)
+    most = taken > share * total
+    return ~several | somewhere[np.maximum(label, 0)] | ~most[np.maximum(label, 0)]
 
 
 #: Rings of faces around a region searched for the holes it encloses (:func:`_holes`).
@@ -474,19 +575,35 @@ def _largest_part(which: Int, adjacency: Adjacency, areas) -> Int:
     return which[label == best]
 
 
-def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, tol: float, loops_of):
+def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, tol: float, loops_of, coarse=None):
     """The primitive with a region that decodes soundly (:func:`houghcore.model.soundness.check`
     on its loops ``loops_of(prim)``) and its :class:`houghcore.model.soundness.Verdict`,
     repaired when it does not: the faces folded over the surface dropped, then the connected
-    part of the largest area kept; None when no repair makes it decode."""
+    part of the largest area kept; None when no repair makes it decode.
+
+    With ``coarse`` (:class:`houghcore.detectors.facets.Coarse`), the check reads the uncut
+    triangles of the region's pieces (:func:`region` takes them whole) and its loops through
+    their corners (the cut's midpoints lie on their edges): their roughness against the surface
+    is the uncut mesh's, where the midpoints a cut adds on the chords of a curved surface
+    would count as noise."""
+    from dataclasses import replace
+
     from houghcore.model.soundness import check
 
     geom = kind_of(prim)
     for _ in range(REPAIRS + 1):
-        verdict = check(prim, loops_of(prim), vertices, faces, tolerance=tol)
+        which = np.asarray(prim.faces, np.int64)
+        if coarse is None:
+            verdict = check(prim, loops_of(prim), vertices, faces, tolerance=tol)
+        else:  # the loops by the corners of the uncut triangles: the cut's midpoints on their edges dropped
+            mine = coarse.of(which)
+            corner = coarse.corners(mine)
+            loops = [lp[corner[lp]] for lp in loops_of(prim)]
+            verdict = check(replace(prim, faces=mine), loops, vertices, coarse.faces, tolerance=tol)
+            if verdict.aligned is not None:  # a face is as its coarse triangle
+                verdict = replace(verdict, aligned=verdict.aligned[np.searchsorted(mine, coarse.owner[which])])
         if verdict.ok:
             return prim, verdict
-        which = np.asarray(prim.faces, np.int64)
         if verdict.aligned is not None:
             which = which[verdict.aligned]
         part = _largest_part(which, adjacency, frames.areas)
@@ -496,10 +613,22 @@ def sound(prim, vertices: Points, faces: Faces, frames, adjacency: Adjacency, to
     return None
 
 
-def merged(a, b, vertices: Points, faces: Faces):
-    """One refitted primitive on the faces of both, or None when the kind cannot refit."""
+def merged(a, b, vertices: Points, faces: Faces, coarse=None):
+    """One refitted primitive on the faces of both, or None when the kind cannot refit; with
+    ``coarse`` (:class:`houghcore.detectors.facets.Coarse`), refitted on the uncut triangles of
+    those faces (the surface's samples, not the midpoints a cut adds on its chords), the
+    faces its own."""
+    from dataclasses import replace
+
     which = np.union1d(a.faces, b.faces)
-    return kind_of(a).refit(a, which, vertices, faces)
+    if coarse is None:
+        return kind_of(a).refit(a, which, vertices, faces)
+    got = kind_of(a).refit(a, coarse.of(which), vertices, coarse.faces)
+    if got is None:
+        return None
+    mine = np.zeros(len(faces), bool)
+    mine[which] = True
+    return replace(got, faces=coarse.fine(got.faces, mine))
 
 
 def similar(a, b, tol: float) -> bool:
@@ -514,10 +643,13 @@ __all__ = [
     "REMEASURE",
     "face_adjacency",
     "fits",
+    "flat_facets",
     "merged",
+    "planar_seed",
     "region",
     "similar",
     "sound",
     "thin_faces",
     "welded_ids",
+    "whole_pieces",
 ]
