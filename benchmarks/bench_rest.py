@@ -2,7 +2,7 @@
 ``houghcore simplify`` with ``--rest keep`` and with ``--rest decimate`` side by side, on the
 shared meshes at the default budget and the CAD parts at ``--kinds all --max-error 0.001``.
 
-Run ``python benchmarks/bench_rest.py`` (``--repeat`` runs of each, the best kept, default 3;
+Run ``python benchmarks/bench_rest.py`` (``--repeat`` runs of each, in turn, the best kept, default 3;
 ``--only`` file names). For each file it prints both wall times and both CPU times (all
 threads; the steadier figure on a shared machine), their ratios, and what the hybrid wrote
 (the choice line ``simplify`` prints). Each run is a fresh process, as a user
@@ -47,16 +47,17 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for path, extra in files:
-            best, cpu = {}, {}
+            times: dict = {"keep": [], "decimate": []}
+            cpus: dict = {"keep": [], "decimate": []}
             said = ""
-            for rest in ("keep", "decimate"):
-                times, cpus = [], []
-                for _ in range(args.repeat):
+            for _ in range(args.repeat):  # the two modes in turn: a drift of the machine's speed hits both
+                for rest in ("keep", "decimate"):
                     took, used, line = _run(path, extra, rest, Path(tmp) / f"{path.stem}_{rest}.obj")
-                    times.append(took)
-                    cpus.append(used)
+                    times[rest].append(took)
+                    cpus[rest].append(used)
                     said = line if rest == "decimate" else said
-                best[rest], cpu[rest] = min(times), min(cpus)
+            best = {k: min(v) for k, v in times.items()}
+            cpu = {k: min(v) for k, v in cpus.items()}
             what = said.split(":")[0] if said else ""
             print(
                 f"| {path.name} | {best['keep']:.2f} | {best['decimate']:.2f} | "
