@@ -224,18 +224,18 @@ class Coarse:
         return np.flatnonzero(whole[self.group] & np.asarray(active, bool))
 
 
-def facet_corners(vertices, faces, labels: Int) -> tuple[Int, Int, Int, Bool]:
+def facet_corners(vertices, faces, labels: Int, positions=None) -> tuple[Int, Int, Int, Bool]:
     """``(facet, vertex, of, pinned)``: ``(facet, vertex)`` pairs, one per corner of a facet, a
     vertex of its faces where its boundary bends (their angles there sum to neither a straight
     angle nor a full turn, within :data:`CORNER_BEND`); ``of``, the facet of each of its
     vertices, corner or not (one entry per facet and vertex); ``pinned`` (per facet), whether a
     vertex of it that is no corner of it is a corner of another facet. Vertices are welded by
-    position."""
+    position (``positions``, each vertex's welded id, when made already)."""
     from houghcore.detectors.regions import welded_ids
 
     v = np.asarray(vertices, np.float64)
     f = np.asarray(faces, np.int64)
-    ids = welded_ids(v)[f]
+    ids = (welded_ids(v) if positions is None else np.asarray(positions, np.int64))[f]
     tri = v[f]
     angles = np.empty((len(f), 3))
     for i in range(3):
@@ -297,7 +297,10 @@ def coarse_triangles(vertices, faces, frames: FaceFrames, labels: Int) -> Coarse
     w = np.where(frames.valid, frames.areas, 0.0)
     size = np.bincount(label, minlength=k)
     total = np.bincount(label, weights=w, minlength=k)
-    facet, corner, of, pinned = facet_corners(v, f, label)
+    from houghcore.detectors.regions import welded_ids
+
+    positions = welded_ids(v)
+    facet, corner, of, pinned = facet_corners(v, f, label, positions)
     count = np.bincount(facet, minlength=k)
     # a vertex inside it or on a straight stretch of its edge, each no other facet's corner
     cut = (np.bincount(of, minlength=k) > count) & ~pinned[:k] if len(pinned) else np.zeros(k, bool)
@@ -384,9 +387,6 @@ def coarse_triangles(vertices, faces, frames: FaceFrames, labels: Int) -> Coarse
     pieces = np.concatenate([tf, k + rest])
     _, inverse = np.unique(np.concatenate([group, pieces]), return_inverse=True)
     inverse = inverse.reshape(-1)
-    from houghcore.detectors.regions import welded_ids
-
-    positions = welded_ids(v)
     return Coarse(coarse, face_frames(v, coarse), owner, inverse[: len(f)], inverse[len(f) :], w, positions)
 
 

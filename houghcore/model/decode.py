@@ -28,7 +28,7 @@ from houghcore.kinds import Plane, kind_of
 from houghcore.model.budget import TAG as BUDGET_TAG
 from houghcore.model.budget import TESSELLATION_SLACK, Budget, check_loops, parse_budget
 from houghcore.model.text import parse_primitive_line, primitive_tags
-from houghcore.typed import Faces, Points
+from houghcore.typed import Faces, Int, Points
 
 #: Segments per full turn of the smallest radius of curvature for a file that records no
 #: budget (and the engine's check of a candidate's patch, at most).
@@ -318,6 +318,15 @@ def rebuild(encoded: Encoded, *, segments: int | None = None) -> tuple[Points, F
     return v[used], remap[f]
 
 
+def _edges(f) -> tuple[Int, Int, Int]:
+    """Each face's directed edges 01, 12, 20 (all first edges, then the second, the third) as
+    ``(x, y, key)``: from, to, and the undirected edge as the one integer ``min n + max``
+    (``n`` past the largest vertex index: it sorts as the pair)."""
+    x, y = np.concatenate([f[:, 0], f[:, 1], f[:, 2]]), np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
+    n = np.int64(f.max(initial=0) + 1)
+    return x, y, np.minimum(x, y) * n + np.maximum(x, y)
+
+
 def _pieces(f, owner) -> tuple[np.ndarray, list]:
     """Each face's piece (-1: a kept face) and each piece's primitive: a primitive's patch
     split where its faces share no edge. One primitive may take disconnected faces of its
@@ -330,11 +339,8 @@ def _pieces(f, owner) -> tuple[np.ndarray, list]:
     piece = np.full(len(f), -1, np.int64)
     if not len(on):
         return piece, []
-    g = f[on]
-    x, y = np.concatenate([g[:, 0], g[:, 1], g[:, 2]]), np.concatenate([g[:, 1], g[:, 2], g[:, 0]])
-    n = np.int64(f.max(initial=0) + 1)
+    _, _, edge = _edges(f[on])
     own, rows = np.tile(owner[on], 3), np.tile(np.arange(len(on)), 3)
-    edge = np.minimum(x, y) * n + np.maximum(x, y)  # an edge as one integer, as in _orient
     order = np.lexsort((own, edge))
     key = edge[order]
     join = (key[1:] == key[:-1]) & (own[order][1:] == own[order][:-1])  # an edge of two faces of one patch
@@ -384,10 +390,8 @@ def _orient(f, owner, anchored, v) -> Faces:
     with the first of them, which keeps its outward side; when they close a solid on their own
     (:func:`_seams`) and enclose a negative volume, all of them turn (a tube all primitives: its
     inner wall faces the axis, not its outward side, and its caps' sphere and outer wall say so)."""
-    x, y = np.concatenate([f[:, 0], f[:, 1], f[:, 2]]), np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
+    x, y, key = _edges(f)
     own = np.tile(owner, 3)
-    n = np.int64(f.max(initial=0) + 1)  # an edge as the one integer min n + max: sorts as the pair
-    key = np.minimum(x, y) * n + np.maximum(x, y)
     forward = x < y
     order = np.argsort(key, kind="stable")  # ties in input order, as a lexsort of the pair
     k, o, d = key[order], own[order], forward[order]

@@ -104,7 +104,8 @@ def patch(p, loops, segments: int) -> tuple[Points, Faces]:
     # sparser, edges measured across it; loops off the surface are carried inside densely
     ruling = None if off else kind_of(p).ruling(p)
     if math.isfinite(target) and target > 0:
-        got = _delaunay(p, geom, W, P, boundary, target, ch, guard=off, rim=rim, ruling=ruling)
+        along = None if ruling is None else RULED_ASPECT * target
+        got = _delaunay(p, geom, W, P, boundary, target, ch, guard=off, rim=rim, along=along)
         if got is not None:
             W, P, F = got
         if not kind_of(p).flat or got is None:  # a plane is flat: its skirt's points are all it needs
@@ -240,18 +241,18 @@ def _surface_points(p, loops, target: float, along: float | None = None) -> Poin
 
 
 def _delaunay(
-    p, geom, W, P, boundary: set, target: float, ch, tries: int = 4, *, guard: bool = False, rim=None, ruling=None
+    p, geom, W, P, boundary: set, target: float, ch, tries: int = 4, *, guard: bool = False, rim=None, along=None
 ):
-    """Delaunay of the loop vertices and surface points ``target`` apart inside them
-    (:data:`RULED_ASPECT` times that along the surface's ``ruling``), in the chart, when every
-    loop edge is one of its edges (points in the way are dropped); None when that fails."""
+    """Delaunay of the loop vertices and surface points ``target`` apart inside them (``along``
+    apart along the surface's ruling, when given), in the chart, when every loop edge is one of
+    its edges (points in the way are dropped); None when that fails."""
     import shapely
     from scipy.spatial import Delaunay, QhullError, cKDTree
 
     if kind_of(p).flat and rim is not None:  # a flat patch needs points in its skirt only
         S = _skirt_points(p, P, rim, boundary, target)
     else:
-        S = _surface_points(p, [P], target, None if ruling is None else RULED_ASPECT * target)
+        S = _surface_points(p, [P], target, along)
     if not len(S) or geom.is_empty:
         return None
     a = np.array([e[0] for e in boundary])
